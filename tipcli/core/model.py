@@ -1,0 +1,118 @@
+"""Assembly of the model's stages: geometry -> stresses -> strain rates -> velocities.
+
+A ``GrowthModel`` holds only the stages a scenario calls for: the wall's anisotropy model
+(transverse or Hill), its property profiles (functions of arc length and time), the yield
+threshold (absent means sigma_y = 0 and no threshold test), and the turgor and thickness.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from .constitutive import HillWall, StrainRates, TransverseWall
+from .equilibrium import membrane_stresses
+from .geometry import Geometry, geometry
+from .kinematics import Velocities, velocities
+
+# A property profile: value(s, t, s_N) -> array on the grid s (or a scalar).
+Profile = Callable[[np.ndarray, float, float], object]
+
+
+class NumericalInstability(RuntimeError):
+    """The state stopped being a valid cell outline; carries a diagnosis."""
+
+    def __init__(self, what: str, time: float, where: Optional[float] = None, step: Optional[int] = None):
+        self.what = what
+        self.time = time
+        self.where = where
+        self.step = step
+        place = "" if where is None else f" at s = {where:.4g}"
+        at_step = "" if step is None else f" (step {step})"
+        super().__init__(f"{what}{place}, t = {time:.6g}{at_step}")
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Everything the model computes from one state."""
+
+    geom: Geometry
+    sigma_s: np.ndarray
+    sigma_theta: np.ndarray
+    rates: StrainRates
+    velocity: Velocities
+    extensibility: np.ndarray
+    yield_stress: np.ndarray
+    wall: object
+    turgor: float
+    thickness: float
+
+
+@dataclass
+class GrowthModel:
+    """The wall's properties and the loads on it.
+
+    extensibility: Phi(s, t, s_N) in 1/(stress time); flow_coupling: nu(s, t, s_N), used when
+    ``hill`` is None; hill: (F, G, H) profiles for the fully anisotropic wall; yield_stress:
+    sigma_y(s, t, s_N) in stress units or None to leave the threshold out; turgor(t) in stress
+    units; thickness in length units.
+    """
+
+    extensibility: Profile
+    flow_coupling: Optional[Profile] = None
+    hill: Optional[tuple[Profile, Profile, Profile]] = None
+    yield_stress: Optional[Profile] = None
+    turgor: Callable[[float], float] = field(default=lambda t: 1.0)
+    thickness: float = 0.5
+
+    def stages(self) -> list[str]:
+        """Names of the stages this model runs, in order."""
+        out = ["geometry", "equilibrium"]
+        out.append("yield threshold" if self.yield_stress is not None else "no yield threshold")
+        out.append("Hill anisotropic wall" if self.hill is not None else "transversely isotropic wall")
+        out += ["flow rule", "velocities"]
+        return out
+
+    def wall_at(self, s: np.ndarray, t: float, s_n: float):
+        if self.hill is not None:
+            F, G, H = (np.broadcast_to(np.asarray(p(s, t, s_n), dtype=float), s.shape) for p in self.hill)
+            return HillWall(F=F, G=G, H=H)
+        nu = self.flow_coupling(s, t, s_n) if self.flow_coupling is not None else 0.5
+        return TransverseWall(np.broadcast_to(np.asarray(nu, dtype=float), s.shape))
+
+    def evaluate(self, r: np.ndarray, z: np.ndarray, t: float, closed: bool = False,
+                 s_grid: Optional[np.ndarray] = None) -> Evaluation:
+        """Stresses, strain rates and velocities of the meridian (r, z) at time t.
+
+        Properties are evaluated on ``s_grid`` when given (the nominal uniform grid), else on
+        the measured arc length.
+        """
+        geom = geometry(r, z, closed)
+        s = geom.s if s_grid is None else s_grid
+        s_n = float(s[-1])
+        turgor = float(self.turgor(t))
+        sigma_s, sigma_theta = membrane_stresses(geom.kappa_s, geom.kappa_theta, turgor, self.thickness)
+        wall = self.wall_at(s, t, s_n)
+        phi_ext = np.broadcast_to(np.asarray(self.extensibility(s, t, s_n), dtype=float), s.shape)
+        if self.yield_stress is None:
+            sigma_y = np.zeros_like(s)
+        else:
+            sigma_y = np.broadcast_to(np.asarray(self.yield_stress(s, t, s_n), dtype=float), s.shape)
+        rates = wall.strain_rates(sigma_s, sigma_theta, phi_ext, sigma_y)
+        vel = velocities(geom, rates.s, rates.theta)
+        return Evaluation(geom=geom, sigma_s=sigma_s, sigma_theta=sigma_theta, rates=rates, velocity=vel,
+                          extensibility=np.asarray(phi_ext), yield_stress=np.asarray(sigma_y), wall=wall,
+                          turgor=turgor, thickness=self.thickness)
+
+
+def constant(value: float) -> Profile:
+    """A profile that is the same everywhere and always."""
+    return lambda s, t, s_n: np.full(np.shape(s), float(value))
+
+
+def tabulated(values: np.ndarray) -> Profile:
+    """A profile given on a uniform grid of [0, s_N], interpolated linearly in s / s_N."""
+    values = np.asarray(values, dtype=float)
+    x = np.linspace(0.0, 1.0, len(values))
+    return lambda s, t, s_n: np.interp(np.asarray(s) / s_n, x, values)

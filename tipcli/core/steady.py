@@ -1,0 +1,144 @@
+"""The analytic steady state of a translating tip (MODEL.md section 7, Eqs. 11-13).
+
+For a flow-coupling profile nu(s) on [0, s_N] the steady shape satisfies
+kappa_s = (1 - 2 nu) kappa_theta, with nu(0) = 0 and nu(s_N) = 1/2, and reaches the
+cylinder (phi = pi/2) at s_N. It is found by the paper's fixed-point iteration (Eq. 13).
+The extensibility that makes the shape translate at speed U follows from V_n = U cos(phi).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .constitutive import TransverseWall
+from .equilibrium import membrane_stresses
+from .kinematics import cumulative_trapezoid
+
+
+class SteadyStateError(ValueError):
+    """The requested steady state does not exist or the iteration failed."""
+
+
+@dataclass(frozen=True)
+class SteadyShape:
+    """The analytic steady tip on a uniform grid s (length unit)."""
+
+    s: np.ndarray
+    r: np.ndarray
+    z: np.ndarray
+    phi: np.ndarray
+    kappa_s: np.ndarray
+    kappa_theta: np.ndarray
+    flow_coupling: np.ndarray
+    iterations: int
+    residual: float
+
+    @property
+    def growth_length(self) -> float:
+        return float(self.s[-1])
+
+    def curvature_at(self, s: np.ndarray) -> np.ndarray:
+        """Meridional curvature interpolated (cubic) at arc lengths s."""
+        from scipy.interpolate import CubicSpline
+
+        ss = np.concatenate((-self.s[:0:-1], self.s))
+        kk = np.concatenate((self.kappa_s[:0:-1], self.kappa_s))
+        return CubicSpline(ss, kk)(np.asarray(s, dtype=float))
+
+    def outline_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(r, z) interpolated (cubic) at arc lengths s."""
+        from scipy.interpolate import CubicSpline
+
+        ss = np.concatenate((-self.s[:0:-1], self.s))
+        rr = CubicSpline(ss, np.concatenate((-self.r[:0:-1], self.r)))
+        zz = CubicSpline(ss, np.concatenate((self.z[:0:-1], self.z)))
+        s = np.asarray(s, dtype=float)
+        return rr(s), zz(s)
+
+
+def check_flow_coupling(nu: np.ndarray, tol: float = 1e-6) -> None:
+    """Raise SteadyStateError unless nu(0) = 0, nu(s_N) = 1/2 and -1 < nu < 1."""
+    nu = np.asarray(nu, dtype=float)
+    if abs(nu[0]) > tol:
+        raise SteadyStateError(
+            f"a steady tip needs flow_coupling = 0 at the pole (kappa_s = kappa_theta there); got {nu[0]:.6g}")
+    if abs(nu[-1] - 0.5) > tol:
+        raise SteadyStateError(
+            "a steady tip needs flow_coupling = 1/2 at the end of the growth zone so the curvature "
+            f"vanishes where the dome meets the cylinder; got {nu[-1]:.6g}")
+    if np.any(nu <= -1.0) or np.any(nu >= 1.0):
+        raise SteadyStateError("flow_coupling must lie in (-1, 1) everywhere")
+    if np.any(nu > 0.5 + tol):
+        raise SteadyStateError("a steady tip needs flow_coupling <= 1/2 everywhere (kappa_s >= 0)")
+
+
+def steady_shape(flow_coupling: Callable[[np.ndarray], np.ndarray] | np.ndarray, growth_length: float,
+                 points: int = 2001, tol: float = 1e-12, max_iterations: int = 20000) -> SteadyShape:
+    """Iterate Eq. 13 from a hemisphere of arc length ``growth_length`` to the steady shape.
+
+    ``flow_coupling`` is a function of arc length or an array on the uniform grid.
+    """
+    s = np.linspace(0.0, growth_length, points)
+    nu = np.asarray(flow_coupling(s) if callable(flow_coupling) else flow_coupling, dtype=float)
+    if nu.shape != s.shape:
+        raise SteadyStateError("flow_coupling array does not match the number of points")
+    check_flow_coupling(nu)
+    target = 0.5 * np.pi
+    kappa = np.full_like(s, target / growth_length)
+    residual = np.inf
+    for k in range(1, max_iterations + 1):
+        phi = cumulative_trapezoid(kappa, s)
+        r = cumulative_trapezoid(np.cos(phi), s)
+        ratio = np.empty_like(s)
+        ratio[1:] = np.sin(phi[1:]) / r[1:]
+        ratio[0] = kappa[0]
+        new = (1.0 - 2.0 * nu) * ratio
+        new *= target / cumulative_trapezoid(new, s)[-1]
+        residual = float(np.max(np.abs(new - kappa)) / new[0])
+        # Relaxation keeps the fixed point stable for strongly graded nu.
+        kappa = 0.5 * (kappa + new)
+        if not np.all(np.isfinite(kappa)):
+            raise SteadyStateError("steady-state iteration produced non-finite curvature")
+        if residual < tol:
+            break
+    else:
+        raise SteadyStateError(f"steady-state iteration did not converge in {max_iterations} iterations "
+                               f"(residual {residual:.3g})")
+    phi = cumulative_trapezoid(kappa, s)
+    r = cumulative_trapezoid(np.cos(phi), s)
+    z = -cumulative_trapezoid(np.sin(phi), s)
+    z -= z[-1]
+    kt = np.empty_like(s)
+    kt[1:] = np.sin(phi[1:]) / r[1:]
+    kt[0] = kappa[0]
+    return SteadyShape(s=s, r=r, z=z, phi=phi, kappa_s=kappa, kappa_theta=kt, flow_coupling=nu,
+                       iterations=k, residual=residual)
+
+
+def steady_yield_stress(shape: SteadyShape, turgor: float, thickness: float, fraction: float) -> float:
+    """A yield stress equal to ``fraction`` of the smallest effective stress of the shape."""
+    sigma_s, sigma_theta = membrane_stresses(shape.kappa_s, shape.kappa_theta, turgor, thickness)
+    sigma_e = TransverseWall(shape.flow_coupling).effective_stress(sigma_s, sigma_theta)
+    return float(fraction * np.min(sigma_e))
+
+
+def steady_extensibility(shape: SteadyShape, tip_speed: float, turgor: float, thickness: float,
+                         yield_stress: float) -> np.ndarray:
+    """Phi(s) = U kappa_theta cos(phi) K / ((sigma_e - sigma_y)(sigma_theta - nu sigma_s)).
+
+    The extensibility (1/(stress time)) for which the steady shape translates at ``tip_speed``.
+    """
+    nu = shape.flow_coupling
+    sigma_s, sigma_theta = membrane_stresses(shape.kappa_s, shape.kappa_theta, turgor, thickness)
+    wall = TransverseWall(nu)
+    sigma_e = wall.effective_stress(sigma_s, sigma_theta)
+    if np.any(sigma_e <= yield_stress):
+        raise SteadyStateError("the yield stress reaches the effective stress of the steady shape; "
+                               "no extensibility can make it grow there")
+    d_s, d_t, d_n = wall.flow_direction(sigma_s, sigma_theta)
+    K = np.sqrt(d_s**2 + d_t**2 + d_n**2)
+    phi_ext = tip_speed * shape.kappa_theta * np.cos(shape.phi) * K / ((sigma_e - yield_stress) * d_t)
+    phi_ext[-1] = 0.0 if abs(np.cos(shape.phi[-1])) < 1e-9 else phi_ext[-1]
+    return np.maximum(phi_ext, 0.0)

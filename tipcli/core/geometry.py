@@ -88,7 +88,8 @@ def tangent_angle(r: np.ndarray, z: np.ndarray, kappa_s: np.ndarray, closed: boo
     """Normal angle phi at every point (rad): 0 at the pole, pi/2 on a cylinder.
 
     Interior points take the direction of the chord p_{i+1} - p_{i-1}; the open end point
-    takes its last chord corrected by half a step of curvature (both second order).
+    takes its last chord turned by half the angle that chord subtends on a circle of the
+    end point's curvature (exact on a circle, second order in general).
     """
     n = len(r)
     phi = np.empty(n)
@@ -100,7 +101,7 @@ def tangent_angle(r: np.ndarray, z: np.ndarray, kappa_s: np.ndarray, closed: boo
         phi[-1] = np.pi
     else:
         seg = np.hypot(r[-1] - r[-2], z[-1] - z[-2])
-        phi[-1] = np.arctan2(-(z[-1] - z[-2]), r[-1] - r[-2]) + 0.5 * kappa_s[-1] * seg
+        phi[-1] = np.arctan2(-(z[-1] - z[-2]), r[-1] - r[-2]) + np.arcsin(np.clip(0.5 * kappa_s[-1] * seg, -1.0, 1.0))
     # Keep phi continuous (no 2 pi jumps) along the meridian.
     return np.unwrap(phi)
 

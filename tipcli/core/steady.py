@@ -75,10 +75,13 @@ def check_flow_coupling(nu: np.ndarray, tol: float = 1e-6) -> None:
 
 
 def steady_shape(flow_coupling: Callable[[np.ndarray], np.ndarray] | np.ndarray, growth_length: float,
-                 points: int = 2001, tol: float = 1e-12, max_iterations: int = 20000) -> SteadyShape:
+                 points: int = 2001, tol: float = 1e-12, max_iterations: int = 20000,
+                 relaxation: float = 1.0) -> SteadyShape:
     """Iterate Eq. 13 from a hemisphere of arc length ``growth_length`` to the steady shape.
 
-    ``flow_coupling`` is a function of arc length or an array on the uniform grid.
+    ``flow_coupling`` is a function of arc length or an array on the uniform grid. With
+    ``relaxation`` = 1 this is the paper's plain iteration; a smaller value blends each new
+    curvature with the last (same fixed point) for profiles where the plain one oscillates.
     """
     s = np.linspace(0.0, growth_length, points)
     nu = np.asarray(flow_coupling(s) if callable(flow_coupling) else flow_coupling, dtype=float)
@@ -97,8 +100,7 @@ def steady_shape(flow_coupling: Callable[[np.ndarray], np.ndarray] | np.ndarray,
         new = (1.0 - 2.0 * nu) * ratio
         new *= target / cumulative_trapezoid(new, s)[-1]
         residual = float(np.max(np.abs(new - kappa)) / new[0])
-        # Relaxation keeps the fixed point stable for strongly graded nu.
-        kappa = 0.5 * (kappa + new)
+        kappa = relaxation * new + (1.0 - relaxation) * kappa
         if not np.all(np.isfinite(kappa)):
             raise SteadyStateError("steady-state iteration produced non-finite curvature")
         if residual < tol:

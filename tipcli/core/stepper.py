@@ -96,7 +96,7 @@ def check_evaluation(ev: Evaluation, time: float, step: int) -> None:
                                    time, float(g.s[i]), step)
 
 
-def stable_time_step(ev: Evaluation, spacing: float, safety: float = 0.2) -> tuple[float, str, float]:
+def stable_time_step(ev: Evaluation, spacing: float, safety: float = 0.5) -> tuple[float, str, float]:
     """A time step the explicit scheme can take from this state: (dt, limit name, s of the limit).
 
     A normal perturbation w of the wall changes kappa_s by -w'', the hoop stress by
@@ -199,7 +199,7 @@ class PaperStepper(Stepper):
     name = "paper"
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
-                 safety: float = 0.2, dt: Optional[float] = None, unsafe: bool = False):
+                 safety: float = 0.5, dt: Optional[float] = None, unsafe: bool = False):
         super().__init__(model, state, boundary)
         self.safety = safety
         self.fixed_dt = dt

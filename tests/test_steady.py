@@ -1,0 +1,71 @@
+import numpy as np
+import pytest
+
+from tipcli.core.constitutive import TransverseWall
+from tipcli.core.equilibrium import membrane_stresses
+from tipcli.core.geometry import geometry
+from tipcli.core.kinematics import velocities
+from tipcli.core.steady import (SteadyStateError, steady_extensibility, steady_shape, steady_yield_stress)
+
+S_N = 0.5 * np.pi
+
+
+def nu_sin2(s):
+    return 0.5 * np.sin(0.5 * np.pi * s / S_N) ** 2
+
+
+def nu_quadratic(s):
+    return 0.5 * (s / S_N) ** 2
+
+
+@pytest.mark.parametrize("nu", [nu_sin2, nu_quadratic])
+def test_steady_shape_satisfies_the_normal_growth_condition(nu):
+    shape = steady_shape(nu, S_N, points=2001)
+    assert shape.phi[-1] == pytest.approx(0.5 * np.pi, abs=1e-10)
+    assert np.allclose(shape.kappa_s, (1 - 2 * shape.flow_coupling) * shape.kappa_theta, atol=1e-9)
+    # Checked independently with the meridian geometry of the (r, z) points.
+    g = geometry(shape.r, shape.z)
+    inner = slice(1, -1)
+    assert np.allclose(g.kappa_s[inner], (1 - 2 * nu(g.s[inner])) * g.kappa_theta[inner], atol=1e-4)
+    assert g.s[-1] == pytest.approx(S_N, rel=1e-6)
+
+
+def test_steady_shape_converges_in_the_grid():
+    ref = steady_shape(nu_sin2, S_N, points=8001)
+    errs = []
+    for n in (201, 401, 801):
+        shape = steady_shape(nu_sin2, S_N, points=n)
+        errs.append(np.max(np.abs(shape.kappa_s - ref.curvature_at(shape.s))) / ref.kappa_s[0])
+    assert errs[-1] < 1e-5
+    assert 1.7 < np.log2(errs[0] / errs[1]) < 2.3
+    assert 1.8 < np.log2(errs[1] / errs[2]) < 2.3
+
+
+def test_isotropic_flank_needs_nu_half_at_the_end():
+    with pytest.raises(SteadyStateError, match="1/2 at the end"):
+        steady_shape(lambda s: 0.4 * (s / S_N) ** 2, S_N)
+    with pytest.raises(SteadyStateError, match="0 at the pole"):
+        steady_shape(lambda s: 0.1 + 0.4 * (s / S_N) ** 2, S_N)
+
+
+def test_implied_extensibility_makes_the_shape_translate():
+    P, delta, U = 0.3, 0.1, 2.5
+    shape = steady_shape(nu_sin2, S_N, points=4001)
+    sigma_y = steady_yield_stress(shape, P, delta, 0.5)
+    phi_ext = steady_extensibility(shape, U, P, delta, sigma_y)
+    assert phi_ext[-1] == 0.0 and np.all(phi_ext >= 0)
+    g = geometry(shape.r, shape.z)
+    ss, st = membrane_stresses(shape.kappa_s, shape.kappa_theta, P, delta)
+    rates = TransverseWall(shape.flow_coupling).strain_rates(ss, st, phi_ext, sigma_y)
+    v = velocities(g, rates.s, rates.theta)
+    # Translation at speed U: V_n = U cos(phi), V_s = 0.
+    assert np.allclose(v.normal, U * np.cos(shape.phi), atol=2e-3 * U)
+    assert np.max(np.abs(v.tangential)) < 2e-3 * U
+    sigma_e = TransverseWall(shape.flow_coupling).effective_stress(ss, st)
+    assert sigma_y == pytest.approx(0.5 * sigma_e.min())
+
+
+def test_extensibility_needs_stress_above_yield():
+    shape = steady_shape(nu_sin2, S_N, points=401)
+    with pytest.raises(SteadyStateError, match="yield"):
+        steady_extensibility(shape, 1.0, 1.0, 0.5, yield_stress=1e6)

@@ -106,6 +106,33 @@ class GrowthModel:
                           turgor=turgor, thickness=self.thickness)
 
 
+class Field:
+    """A property profile with the bookkeeping the run needs.
+
+    A ``time_constant`` field is computed once per grid (the grid is fixed by the number of
+    points and s_N) and reused; ``evaluations`` counts how often it was really computed.
+    """
+
+    def __init__(self, fn: Profile, time_constant: bool = False, name: str = ""):
+        self.fn = fn
+        self.time_constant = time_constant
+        self.name = name
+        self.evaluations = 0
+        self._key = None
+        self._value = None
+
+    def __call__(self, s, t, s_n):
+        if self.time_constant:
+            key = (len(s), float(s_n))
+            if key == self._key:
+                return self._value
+        self.evaluations += 1
+        value = np.broadcast_to(np.asarray(self.fn(s, t, s_n), dtype=float), np.shape(s))
+        if self.time_constant:
+            self._key, self._value = key, value
+        return value
+
+
 def constant(value: float) -> Profile:
     """A profile that is the same everywhere and always."""
     return lambda s, t, s_n: np.full(np.shape(s), float(value))

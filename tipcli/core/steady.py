@@ -127,10 +127,11 @@ def steady_yield_stress(shape: SteadyShape, turgor: float, thickness: float, fra
 
 
 def steady_extensibility(shape: SteadyShape, tip_speed: float, turgor: float, thickness: float,
-                         yield_stress: float) -> np.ndarray:
+                         yield_stress) -> np.ndarray:
     """Phi(s) = U kappa_theta cos(phi) K / ((sigma_e - sigma_y)(sigma_theta - nu sigma_s)).
 
     The extensibility (1/(stress time)) for which the steady shape translates at ``tip_speed``.
+    ``yield_stress`` is a number or an array on the shape's grid.
     """
     nu = shape.flow_coupling
     sigma_s, sigma_theta = membrane_stresses(shape.kappa_s, shape.kappa_theta, turgor, thickness)

@@ -133,11 +133,16 @@ class Stepper(ABC):
         self.model = model
         self.state = state
         self.boundary = boundary
+        self._cached = None
 
     def evaluate(self) -> Evaluation:
+        """The model evaluated on the current state (cached until the state moves)."""
         st = self.state
+        if self._cached is not None and self._cached[0] == (st.steps, st.time):
+            return self._cached[1]
         ev = self.model.evaluate(st.r, st.z, st.time, st.closed, s_grid=st.s)
         check_evaluation(ev, st.time, st.steps)
+        self._cached = ((st.steps, st.time), ev)
         return ev
 
     @abstractmethod

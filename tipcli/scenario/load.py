@@ -1,0 +1,499 @@
+"""Load a TOML scenario into a typed, validated ``Scenario``.
+
+Every key is read through ``Section``, which checks its type and range, converts units,
+fills defaults, records the resolved value and reports unknown keys with a suggestion.
+"""
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional
+
+from ..profiles import PROFILES, Profile, ProfileError, make_profile
+from ..schedule import Alternating, Factor, Phased, Static, TimeProfile
+from .errors import ScenarioError
+from .units import BASE, UnitError, convert
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+SHAPES = ("hemisphere", "sphere", "ellipse", "table")
+BOUNDARIES = ("follows-tip", "material")
+UNIT_SYSTEMS = ("um-MPa-min", "nondimensional")
+
+
+class Section:
+    """One TOML table being read: typed getters that record what they resolved."""
+
+    def __init__(self, data: Any, path: str, file, physical: bool = True):
+        self.file = file
+        self.path = path
+        self.physical = physical
+        if not isinstance(data, dict):
+            raise ScenarioError(file, path, f"'{path}' must be a table, got {type(data).__name__}")
+        self.data = dict(data)
+        self.seen: set[str] = set()
+        self.resolved: dict[str, Any] = {}
+
+    def key(self, name: str) -> str:
+        return f"{self.path}.{name}" if self.path else name
+
+    def error(self, name: str, message: str) -> ScenarioError:
+        return ScenarioError(self.file, self.key(name), message)
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def raw(self, name: str, default: Any = None) -> Any:
+        self.seen.add(name)
+        return self.data.get(name, default)
+
+    def number(self, name: str, default: Optional[float] = None, *, kind: Optional[str] = None,
+               minimum: Optional[float] = None, maximum: Optional[float] = None, positive: bool = False,
+               integer: bool = False, required: bool = False) -> Optional[float]:
+        self.seen.add(name)
+        if name not in self.data:
+            if required:
+                raise self.error(name, f"missing required key '{name}'")
+            if default is not None:
+                self.resolved[name] = default
+            return default
+        value = self.data[name]
+        if isinstance(value, str) and kind is not None:
+            if not self.physical:
+                raise self.error(name, f"'{name}' has a unit ({value!r}) but the scenario is nondimensional")
+            try:
+                value = convert(value, kind)
+            except UnitError as exc:
+                raise self.error(name, str(exc)) from None
+        elif isinstance(value, bool) or not isinstance(value, (int, float)):
+            unit = f" (or a string with a {kind} unit)" if kind and self.physical else ""
+            raise self.error(name, f"'{name}' must be a number{unit}, got {value!r}")
+        if integer and (not float(value).is_integer()):
+            raise self.error(name, f"'{name}' must be a whole number, got {value!r}")
+        value = int(value) if integer else float(value)
+        if not math.isfinite(value):
+            raise self.error(name, f"'{name}' must be finite")
+        if positive and value <= 0:
+            raise self.error(name, f"'{name}' must be positive, got {value:g}")
+        if minimum is not None and value < minimum:
+            raise self.error(name, f"'{name}' must be at least {minimum:g}, got {value:g}")
+        if maximum is not None and value > maximum:
+            raise self.error(name, f"'{name}' must be at most {maximum:g}, got {value:g}")
+        self.resolved[name] = value
+        return value
+
+    def string(self, name: str, default: Optional[str] = None, choices=None, required: bool = False) -> Optional[str]:
+        self.seen.add(name)
+        if name not in self.data:
+            if required:
+                raise self.error(name, f"missing required key '{name}'")
+            if default is not None:
+                self.resolved[name] = default
+            return default
+        value = self.data[name]
+        if not isinstance(value, str):
+            raise self.error(name, f"'{name}' must be a string, got {value!r}")
+        if choices is not None and value not in choices:
+            close = difflib.get_close_matches(value, choices, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise self.error(name, f"'{name}' must be one of {', '.join(choices)}, got '{value}'{hint}")
+        self.resolved[name] = value
+        return value
+
+    def section(self, name: str, required: bool = False) -> "Section":
+        self.seen.add(name)
+        if name not in self.data:
+            if required:
+                raise self.error(name, f"missing required section [{self.key(name)}]")
+            sub = Section({}, self.key(name), self.file, self.physical)
+        else:
+            sub = Section(self.data[name], self.key(name), self.file, self.physical)
+        self.resolved[name] = sub.resolved
+        return sub
+
+    def finish(self) -> None:
+        """Complain about keys nobody read."""
+        unknown = [k for k in self.data if k not in self.seen]
+        if unknown:
+            k = unknown[0]
+            close = difflib.get_close_matches(k, sorted(self.seen), n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            known = ", ".join(sorted(self.seen))
+            raise self.error(k, f"unknown key '{k}'{hint} (known here: {known})")
+
+
+# ----------------------------------------------------------------------------- typed scenario
+
+
+@dataclass
+class CellSpec:
+    shape: str
+    radius: float
+    aspect: float
+    file: Optional[str]
+    turgor: TimeProfile
+    wall_thickness: float
+
+
+@dataclass
+class GrowthZoneSpec:
+    arc_length: float
+    boundary: str
+    switches: list[tuple[float, str]]
+
+
+@dataclass
+class WallSpec:
+    extensibility: TimeProfile
+    flow_coupling: Optional[TimeProfile]
+    yield_stress: Optional[TimeProfile]
+    full: Optional[tuple[TimeProfile, TimeProfile, TimeProfile]]
+
+
+@dataclass
+class NumericsSpec:
+    scheme: str
+    points: int
+    dt: Optional[float]
+    safety: float
+
+
+@dataclass
+class StopSpec:
+    t_end: float
+    rules: list[dict]
+
+
+@dataclass
+class OutputSpec:
+    every: float
+    history_every: int
+    outlines: bool
+
+
+@dataclass
+class Scenario:
+    """A validated scenario; lengths, stresses and times in its units."""
+
+    name: str
+    description: str
+    units: str
+    cell: CellSpec
+    growth_zone: GrowthZoneSpec
+    wall: WallSpec
+    numerics: NumericsSpec
+    stop: StopSpec
+    output: OutputSpec
+    file: Path
+    resolved: dict = field(default_factory=dict)
+
+    @property
+    def physical(self) -> bool:
+        return self.units != "nondimensional"
+
+    def unit(self, kind: str) -> str:
+        """Label of a unit kind ('length', 'stress', 'time', 'speed') for outputs."""
+        return BASE[kind] if self.physical else "1"
+
+
+# ----------------------------------------------------------------------------- overrides
+
+
+def apply_overrides(data: dict, overrides: list[str], file) -> dict:
+    """Apply ``section.key=value`` overrides (value parsed as TOML, else taken as a string)."""
+    data = copy.deepcopy(data)
+    for item in overrides:
+        if "=" not in item:
+            raise ScenarioError(file, item, f"--set needs section.key=value, got '{item}'")
+        path, text = item.split("=", 1)
+        path = path.strip()
+        parts = [p for p in path.split(".") if p]
+        if not parts:
+            raise ScenarioError(file, path, "--set needs a key before '='")
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text.strip()
+        node = data
+        for p in parts[:-1]:
+            nxt = node.get(p)
+            if nxt is None:
+                nxt = node[p] = {}
+            if not isinstance(nxt, dict):
+                raise ScenarioError(file, path, f"--set {path}: '{p}' is not a table")
+            node = nxt
+        if isinstance(node.get(parts[-1]), dict) and not isinstance(value, dict):
+            raise ScenarioError(file, path, f"--set {path}: that key is a table; set one of its keys instead")
+        node[parts[-1]] = value
+    return data
+
+
+# ----------------------------------------------------------------------------- properties
+
+
+def _factor(sec: Section) -> Optional[Factor]:
+    if not sec.has("factor"):
+        return None
+    f = sec.section("factor")
+    wave = f.string("wave", "sine", choices=("sine", "square"))
+    period = f.number("period", kind="time", positive=True, required=True)
+    amplitude = f.number("amplitude", required=True)
+    mean = f.number("mean", 1.0)
+    phase = f.number("phase", 0.0)
+    f.finish()
+    return Factor(wave=wave, period=period, amplitude=amplitude, mean=mean, phase=phase)
+
+
+def _profile(spec: Any, key: str, file, allow_context: bool) -> Profile:
+    if isinstance(spec, (int, float)) and not isinstance(spec, bool):
+        return make_profile({"profile": "constant", "value": float(spec)})
+    if not isinstance(spec, dict):
+        raise ScenarioError(file, key, f"'{key}' must be a number or a profile table such as "
+                                       "{ profile = \"constant\", value = 1.0 }")
+    spec = dict(spec)
+    if "profile" not in spec and "value" in spec:
+        spec["profile"] = "constant"
+    try:
+        prof = make_profile(spec)
+    except ProfileError as exc:
+        sub = exc.key if exc.key != "profile" or "profile" in spec else "profile"
+        raise ScenarioError(file, f"{key}.{sub}", str(exc)) from None
+    if prof.needs_context and not allow_context and prof.profile_name != "table":
+        raise ScenarioError(file, f"{key}.profile", f"profile '{prof.profile_name}' cannot be used for '{key}'")
+    return prof
+
+
+def read_property(parent: Section, name: str, *, allow_context: bool = False, required: bool = False,
+                  default: Any = None) -> Optional[TimeProfile]:
+    """A property: a number, a profile table, or a table with ``phases`` or ``alternate``
+    (each optionally with a periodic ``factor``)."""
+    parent.seen.add(name)
+    if name not in parent.data:
+        if required:
+            raise parent.error(name, f"missing required key '{name}'")
+        if default is None:
+            return None
+        spec = default
+    else:
+        spec = parent.data[name]
+    key = parent.key(name)
+    file = parent.file
+    parent.resolved[name] = copy.deepcopy(spec)
+    if isinstance(spec, dict) and ("phases" in spec or "alternate" in spec):
+        sec = Section(spec, key, file, parent.physical)
+        factor = _factor(sec)
+        if sec.has("phases") and sec.has("alternate"):
+            raise sec.error("phases", "give either 'phases' or 'alternate', not both")
+        if sec.has("phases"):
+            phases = sec.raw("phases")
+            if not isinstance(phases, list) or not phases:
+                raise sec.error("phases", "'phases' must be a non-empty list of profile tables with 'at'")
+            starts, ramps, profs = [], [], []
+            for i, ph in enumerate(phases):
+                pkey = f"{key}.phases[{i}]"
+                if not isinstance(ph, dict):
+                    raise ScenarioError(file, pkey, "each phase must be a table")
+                ph = dict(ph)
+                psec = Section({k: ph.pop(k) for k in ("at", "ramp") if k in ph}, pkey, file, parent.physical)
+                at = psec.number("at", 0.0 if i == 0 else None, kind="time", minimum=0.0, required=i > 0)
+                ramp = psec.number("ramp", 0.0, kind="time", minimum=0.0)
+                if starts and at <= starts[-1]:
+                    raise ScenarioError(file, f"{pkey}.at", "phase start times must increase")
+                if i == 0 and at != 0.0:
+                    raise ScenarioError(file, f"{pkey}.at", "the first phase must start at t = 0")
+                starts.append(at)
+                ramps.append(ramp)
+                profs.append(_profile(ph, pkey, file, False))
+            sec.finish()
+            return Phased(starts, ramps, profs, factor)
+        alt = sec.raw("alternate")
+        if not isinstance(alt, list) or len(alt) < 2:
+            raise sec.error("alternate", "'alternate' must list at least two profile tables")
+        every = sec.number("every", kind="time", positive=True, required=True)
+        ramp = sec.number("ramp", 0.0, kind="time", minimum=0.0)
+        if ramp > every:
+            raise sec.error("ramp", "'ramp' must not exceed 'every'")
+        profs = [_profile(p, f"{key}.alternate[{i}]", file, False) for i, p in enumerate(alt)]
+        sec.finish()
+        return Alternating(profs, every, ramp, factor)
+    factor = None
+    if isinstance(spec, dict) and "factor" in spec:
+        spec = dict(spec)
+        fsec = Section({"factor": spec.pop("factor")}, key, file, parent.physical)
+        factor = _factor(fsec)
+    prof = _profile(spec, key, file, allow_context)
+    return Static(prof, factor)
+
+
+def _scalar_property(parent: Section, name: str, kind: str, required: bool) -> Optional[TimeProfile]:
+    """Turgor and similar scalars: a number, a quantity string, or a time-varying table."""
+    if parent.has(name) and isinstance(parent.data[name], str):
+        value = parent.number(name, kind=kind, positive=True)
+        return Static(make_profile({"profile": "constant", "value": value}))
+    if parent.has(name) and isinstance(parent.data[name], (int, float)) and not isinstance(parent.data[name], bool):
+        value = parent.number(name, positive=True)
+        return Static(make_profile({"profile": "constant", "value": value}))
+    prop = read_property(parent, name, required=required)
+    if prop is not None:
+        for p in prop.profiles():
+            if p.profile_name != "constant":
+                raise parent.error(name, f"'{name}' is one value at a time: use value = ... in each phase")
+    return prop
+
+
+# ----------------------------------------------------------------------------- loader
+
+
+def load_scenario(path, overrides: Optional[list[str]] = None) -> Scenario:
+    """Read, override and validate a scenario file; raises ScenarioError."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(path, "", "scenario file not found")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(path, "", f"invalid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(path, "", "the file is not UTF-8 text") from None
+    data = apply_overrides(data, overrides or [], path)
+    return parse_scenario(data, path)
+
+
+def parse_scenario(data: dict, path: Path) -> Scenario:
+    top = Section(data, "", path)
+    name = top.string("name", path.stem)
+    description = top.string("description", "")
+    units = top.string("units", "um-MPa-min", choices=UNIT_SYSTEMS)
+    physical = units != "nondimensional"
+    top.physical = physical
+
+    cell_s = top.section("cell", required=True)
+    shape = cell_s.string("shape", required=True, choices=SHAPES)
+    radius = cell_s.number("radius", kind="length", positive=True, required=shape != "table")
+    aspect = cell_s.number("aspect", 1.0, positive=True) if shape == "ellipse" else 1.0
+    file = cell_s.string("file", required=True) if shape == "table" else None
+    if shape == "ellipse" and not cell_s.has("aspect"):
+        raise cell_s.error("aspect", "an ellipse needs 'aspect' (axial over radial semi-axis)")
+    turgor = _scalar_property(cell_s, "turgor", "stress", required=True)
+    thickness = cell_s.number("wall_thickness", kind="length", positive=True, required=True)
+    cell_s.finish()
+    if radius is not None and thickness >= radius:
+        raise cell_s.error("wall_thickness", "the wall must be thinner than the cell radius (thin shell)")
+
+    gz = top.section("growth_zone")
+    default_arc = None
+    if shape in ("hemisphere", "ellipse") and radius is not None:
+        default_arc = 0.5 * math.pi * radius
+    arc = gz.number("arc_length", default_arc, kind="length", positive=True, required=default_arc is None)
+    if shape == "sphere" and arc > math.pi * radius * (1 + 1e-9):
+        raise gz.error("arc_length", f"the growth zone cannot be longer than the sphere's meridian "
+                                     f"(pi * radius = {math.pi * radius:g})")
+    boundary = gz.string("boundary", "follows-tip", choices=BOUNDARIES)
+    switches = []
+    raw_sw = gz.raw("switch", [])
+    if not isinstance(raw_sw, list):
+        raise gz.error("switch", "'switch' must be a list of { at = t, boundary = mode } tables")
+    for i, item in enumerate(raw_sw):
+        ssec = Section(item, f"growth_zone.switch[{i}]", path, physical)
+        at = ssec.number("at", kind="time", minimum=0.0, required=True)
+        mode = ssec.string("boundary", required=True, choices=BOUNDARIES)
+        ssec.finish()
+        if switches and at <= switches[-1][0]:
+            raise ssec.error("at", "switch times must increase")
+        switches.append((at, mode))
+    gz.resolved["switch"] = [{"at": a, "boundary": m} for a, m in switches]
+    gz.finish()
+
+    wall_s = top.section("wall", required=True)
+    extensibility = read_property(wall_s, "extensibility", allow_context=True, required=True)
+    _check_profile_kind(wall_s, "extensibility", extensibility, allowed_context=("steady-extensibility", "table"))
+    full = None
+    if wall_s.has("full"):
+        if wall_s.has("flow_coupling"):
+            raise wall_s.error("full", "give either 'flow_coupling' (transverse wall) or 'full' (Hill F, G, H)")
+        fsec = wall_s.section("full")
+        full = tuple(read_property(fsec, c, required=True) for c in ("F", "G", "H"))
+        fsec.finish()
+        flow = None
+    else:
+        flow = read_property(wall_s, "flow_coupling", default=0.5)
+        _check_profile_kind(wall_s, "flow_coupling", flow, allowed_context=("table",))
+    yield_stress = read_property(wall_s, "yield_stress", allow_context=True)
+    if yield_stress is not None:
+        _check_profile_kind(wall_s, "yield_stress", yield_stress, allowed_context=("fraction-of-min-effective", "table"))
+    wall_s.finish()
+
+    num = top.section("numerics")
+    scheme = num.string("scheme", "paper")
+    from ..core.stepper import STEPPERS
+
+    if scheme not in STEPPERS:
+        close = difflib.get_close_matches(scheme, STEPPERS, n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise num.error("scheme", f"unknown scheme '{scheme}'{hint} (known: {', '.join(STEPPERS)})")
+    points = num.number("points", 41, integer=True, minimum=9, maximum=2001)
+    dt_raw = num.raw("dt", "auto")
+    if dt_raw == "auto":
+        dt = None
+        num.resolved["dt"] = "auto"
+    elif isinstance(dt_raw, str) and physical:
+        dt = num.number("dt", kind="time", positive=True)
+    else:
+        if isinstance(dt_raw, str):
+            raise num.error("dt", f"'dt' must be a positive number or \"auto\", got {dt_raw!r}")
+        dt = num.number("dt", positive=True)
+    safety = num.number("safety", 0.5, positive=True, maximum=2.0)
+    num.finish()
+
+    stop = top.section("stop", required=True)
+    t_end = stop.number("t_end", kind="time", positive=True, required=True)
+    rules_raw = stop.raw("rules", [])
+    if not isinstance(rules_raw, list):
+        raise stop.error("rules", "'rules' must be a list of tables such as { rule = \"steady\", tolerance = 1e-3 }")
+    from ..stopping import STOP_RULES, make_rule_spec
+
+    rules = []
+    for i, item in enumerate(rules_raw):
+        rules.append(make_rule_spec(item, f"stop.rules[{i}]", path, physical))
+    stop.resolved["rules"] = copy.deepcopy(rules)
+    stop.finish()
+    del STOP_RULES
+
+    out = top.section("output")
+    every = out.number("every", t_end / 10.0, kind="time", positive=True)
+    history_every = out.number("history_every", 20, integer=True, minimum=1)
+    outlines = out.raw("outlines", True)
+    if not isinstance(outlines, bool):
+        raise out.error("outlines", "'outlines' must be true or false")
+    out.resolved["outlines"] = outlines
+    out.finish()
+    top.finish()
+
+    return Scenario(
+        name=name, description=description, units=units,
+        cell=CellSpec(shape=shape, radius=radius, aspect=aspect, file=file, turgor=turgor, wall_thickness=thickness),
+        growth_zone=GrowthZoneSpec(arc_length=arc, boundary=boundary, switches=switches),
+        wall=WallSpec(extensibility=extensibility, flow_coupling=flow, yield_stress=yield_stress, full=full),
+        numerics=NumericsSpec(scheme=scheme, points=points, dt=dt, safety=safety),
+        stop=StopSpec(t_end=t_end, rules=rules),
+        output=OutputSpec(every=every, history_every=history_every, outlines=outlines),
+        file=path, resolved=top.resolved,
+    )
+
+
+def _check_profile_kind(sec: Section, name: str, prop: TimeProfile, allowed_context: tuple[str, ...]) -> None:
+    for p in prop.profiles():
+        if p.needs_context and p.profile_name not in allowed_context:
+            raise sec.error(f"{name}.profile", f"profile '{p.profile_name}' cannot be used for '{name}'")
+        if p.profile_name in ("steady-extensibility", "fraction-of-min-effective") and not isinstance(prop, Static):
+            raise sec.error(f"{name}.profile", f"profile '{p.profile_name}' cannot vary in time")
+
+
+__all__ = ["Scenario", "load_scenario", "parse_scenario", "apply_overrides", "PROFILES"]

@@ -14,7 +14,11 @@ Two measurements, both starting from the hemisphere of the Fig. 7 case
 (b) convergence: run until the rms curvature error (``case.curvature_error``, evaluated every
     ``--check-every`` time units) first falls below ``--target``, then on to ``--t-end``;
     reports the wall time, steps and simulated time to the target, the final error and the
-    observed order p = log2(e(N) / e(2N)) between successive N.
+    observed order p = log2(e(N) / e(2N)) between successive N;
+(c) discretisation floor: start from the analytic steady shape itself and run to ``--floor-t-end``,
+    so that what is left is the error of the discrete steady state alone (a run from the
+    hemisphere still carries a little of the decaying start-up transient at t = 5, most visibly
+    on the finest grid); reports the error there, one time unit earlier, and the observed order.
 
 The full run (N = 161 to t = 5) takes a few minutes on a laptop-class CPU; run it on an
 otherwise idle machine, the timings are wall-clock.
@@ -37,6 +41,7 @@ try:
 except ImportError:  # pragma: no cover - scipy is a dependency of tipcli
     scipy = None
 
+from tipcli.core.shapes import Outline
 from tipcli.core.stepper import CellState, PaperStepper, stable_time_step
 from tipcli.core.validation import steady_case
 
@@ -160,6 +165,41 @@ def convergence_run(case, points: int, target: float, t_end: float, check_every:
     }
 
 
+def analytic_outline(case, points: int) -> Outline:
+    """The analytic steady shape on N points, on a cylinder shank two radii long."""
+    shape = case.analytic
+    s_n = shape.growth_length
+    r, z = shape.outline_at(np.linspace(0.0, s_n, points))
+    r[0] = 0.0
+    radius = float(r[-1])
+    spacing = s_n / (points - 1)
+    n_shank = int(np.ceil(2.0 * radius / spacing))
+    shank_z = z[-1] - spacing * np.arange(1, n_shank + 1)
+    return Outline(r=r, z=z, shank_r=np.full(n_shank, radius), shank_z=shank_z, growth_length=s_n)
+
+
+def floor_run(case, points: int, t_end: float) -> dict:
+    """(c): from the analytic shape to t_end; error at t_end - 1 and at t_end."""
+    state = CellState.from_outline(analytic_outline(case, points))
+    stepper = PaperStepper(case.model, state)
+
+    def error() -> float:
+        ev = stepper.evaluate()
+        return case.curvature_error(state.s, ev.geom.kappa_s)
+
+    e0 = error()
+    t_mid = max(t_end - 1.0, 0.0)
+    t0 = time.perf_counter()
+    while state.time < t_mid:
+        stepper.step(t_mid)
+    e_mid = error()
+    while state.time < t_end:
+        stepper.step(t_end)
+    wall = time.perf_counter() - t0
+    return {"points": points, "initial_error": e0, "t_mid": t_mid, "mid_error": e_mid, "time": state.time,
+            "final_error": error(), "steps": state.steps, "wall_s": wall}
+
+
 def observed_orders(runs: list[dict]) -> list[tuple[int, int, float]]:
     out = []
     for a, b in zip(runs, runs[1:]):
@@ -192,6 +232,14 @@ def run_table(runs: list[dict], target: float, t_end: float) -> list[list[str]]:
     return [head] + body
 
 
+def floor_table(rows: list[dict]) -> list[list[str]]:
+    t_end, t_mid = rows[0]["time"], rows[0]["t_mid"]
+    head = ["N", "error at start", f"error at t={t_mid:g}", f"error at t={t_end:g}", "steps", "wall (s)"]
+    body = [[str(r["points"]), f"{r['initial_error']:.2e}", f"{r['mid_error']:.3e}", f"{r['final_error']:.3e}",
+             str(r["steps"]), f"{r['wall_s']:.1f}"] for r in rows]
+    return [head] + body
+
+
 def order_table(orders) -> list[list[str]]:
     return [["N -> 2N", "p = log2(e(N)/e(2N))"]] + [[f"{a} -> {b}", f"{p:.2f}"] for a, b, p in orders]
 
@@ -218,7 +266,8 @@ def machine_lines(m: dict) -> list[str]:
     ]
 
 
-def markdown(m: dict, args, steps: list[dict], runs: list[dict], orders, date: str) -> str:
+def markdown(m: dict, args, steps: list[dict], runs: list[dict], orders, floors: list[dict], floor_orders,
+             date: str) -> str:
     out = [
         "# Performance of the paper stepper",
         "",
@@ -254,6 +303,15 @@ def markdown(m: dict, args, steps: list[dict], runs: list[dict], orders, date: s
         "",
         md_table(order_table(orders)),
         "",
+        "## Discretisation floor",
+        "",
+        f"Runs started from the analytic steady shape itself (sampled on N points, on a cylinder), "
+        f"to t = {args.floor_t_end:g}: the error left is that of the discrete steady state.",
+        "",
+        md_table(floor_table(floors)),
+        "",
+        md_table(order_table(floor_orders)),
+        "",
     ]
     return "\n".join(out)
 
@@ -271,6 +329,8 @@ def main(argv=None) -> int:
     parser.add_argument("--t-end", type=float, default=5.0, help="end of the convergence runs (default 5)")
     parser.add_argument("--check-every", type=float, default=0.05,
                         help="simulated time between error checks (default 0.05)")
+    parser.add_argument("--floor-t-end", type=float, default=3.0,
+                        help="end of the runs from the analytic shape (default 3)")
     parser.add_argument("--date", default=_dt.date.today().isoformat(), help="date written into --write output")
     args = parser.parse_args(argv)
 
@@ -314,11 +374,24 @@ def main(argv=None) -> int:
     log(text_table(run_table(runs, args.target, args.t_end)))
     log("")
     log(text_table(order_table(orders)))
+    log("")
+
+    log(f"(c) discretisation floor: from the analytic shape to t = {args.floor_t_end:g}")
+    floors = []
+    for n in run_points:
+        row = floor_run(case, n, args.floor_t_end)
+        floors.append(row)
+        log(f"  N={n}: done in {row['wall_s']:.1f} s, {row['steps']} steps, error {row['final_error']:.3e}")
+    floor_orders = observed_orders(floors)
+    log("")
+    log(text_table(floor_table(floors)))
+    log("")
+    log(text_table(order_table(floor_orders)))
 
     if args.write:
         path = Path(args.write)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(markdown(m, args, steps, runs, orders, args.date), encoding="utf-8")
+        path.write_text(markdown(m, args, steps, runs, orders, floors, floor_orders, args.date), encoding="utf-8")
         log("")
         log(f"wrote {path}")
     return 0

@@ -1,0 +1,1 @@
+"""Output layer: CSV tables, summary.json and PNG figures, written atomically."""

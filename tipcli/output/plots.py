@@ -1,0 +1,121 @@
+"""The run's figures: shape.png, curvature.png, convergence.png (matplotlib, no display)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _units(sc, kind):
+    u = sc.unit(kind)
+    return "" if u == "1" else f" ({u})"
+
+
+def _save(fig, path: Path) -> None:
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def plot_run(built, result, out: Path) -> None:
+    plt = _plt()
+    sc = built.scenario
+    L, T = _units(sc, "length"), _units(sc, "time")
+    snaps = result.snapshots
+    cmap = plt.get_cmap("viridis")
+    tmax = max(snaps[-1].time, 1e-300)
+
+    # shape.png: outlines over time on both flanks, equal axes.
+    fig, ax = plt.subplots(figsize=(5.5, 6.5))
+    for k, snap in enumerate(snaps):
+        color = cmap(snap.time / tmax)
+        lw = 1.8 if k in (0, len(snaps) - 1) else 0.9
+        for sign in (1, -1):
+            ax.plot(sign * snap.r, snap.z, color=color, lw=lw)
+        n = snap.growth_points
+        ax.plot([snap.r[n - 1], -snap.r[n - 1]], [snap.z[n - 1]] * 2, ls=":", color=color, lw=0.6)
+    ax.set_aspect("equal")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(4, symmetric=True))
+    ax.set_xlabel(f"r{L}")
+    ax.set_ylabel(f"z{L}")
+    ax.set_title(f"{sc.name}: outlines at equal time steps")
+    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, tmax))
+    fig.colorbar(sm, ax=ax, label=f"time{T}", shrink=0.7)
+    _save(fig, out / "shape.png")
+
+    # curvature.png: meridional curvature along the growth zone.
+    from ..core.geometry import geometry
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for k, snap in enumerate(snaps):
+        n = snap.growth_points
+        g = geometry(snap.r[:n], snap.z[:n], built.state.closed)
+        s = np.linspace(0, g.s[-1], n)
+        last = k == len(snaps) - 1
+        ax.plot(s, g.kappa_s, color=cmap(snap.time / tmax), lw=2.0 if last else 0.8,
+                label="kappa_s (final)" if last else None)
+    if result.final is not None:
+        ax.plot(built.state.s, result.final.geom.kappa_theta, color="0.3", ls="--", lw=1.2,
+                label="kappa_theta (final)")
+    if built.reference is not None:
+        ref = built.reference
+        ax.plot(ref.s, ref.kappa_s, color="crimson", ls="-.", lw=1.5, label="analytic steady state")
+    ax.set_xlabel(f"arc length from the pole s{L}")
+    ax.set_ylabel(f"curvature (1/{sc.unit('length')})" if sc.physical else "curvature")
+    ax.axhline(0, color="0.8", lw=0.6)
+    ax.legend(frameon=False, fontsize=8)
+    ax.set_title("meridional curvature over time")
+    fig.colorbar(sm, ax=ax, label=f"time{T}")
+    _save(fig, out / "curvature.png")
+
+    # convergence.png: shape change, analytic error and tip speed against time.
+    h = result.history
+    t = np.array([row["t"] for row in h])
+    change = np.array([row["shape_change"] for row in h], dtype=float)
+    speed = np.array([row["tip_speed"] for row in h], dtype=float)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.5, 5.5), sharex=True)
+    ok = np.isfinite(change) & (change > 0)
+    a1.semilogy(t[ok], change[ok], color="tab:blue", label="shape change |d kappa_s/dt| / kappa_s(0)")
+    if h and "error_vs_analytic" in h[0]:
+        err = np.array([row["error_vs_analytic"] for row in h], dtype=float)
+        a1.semilogy(t, err, color="crimson", label="error vs analytic")
+    a1.legend(frameon=False, fontsize=8)
+    a1.set_ylabel("rate / error")
+    a1.set_title("convergence")
+    a2.plot(t, speed, color="tab:green")
+    a2.set_ylabel(f"tip speed{_units(sc, 'speed')}")
+    a2.set_xlabel(f"time{T}")
+    _save(fig, out / "convergence.png")
+
+
+def plot_steady(sc, shape, extensibility, out: Path) -> None:
+    plt = _plt()
+    L = _units(sc, "length")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.5))
+    for sign in (1, -1):
+        a1.plot(sign * shape.r, shape.z, color="k")
+    a1.set_aspect("equal")
+    a1.set_xlabel(f"r{L}")
+    a1.set_ylabel(f"z{L}")
+    a1.set_title("analytic steady shape")
+    a2.plot(shape.s, shape.kappa_s, label="kappa_s")
+    a2.plot(shape.s, shape.kappa_theta, ls="--", label="kappa_theta")
+    a2.plot(shape.s, shape.flow_coupling * shape.kappa_s[0] * 2, ls=":", label="flow coupling (x 2 kappa(0))")
+    if extensibility is not None:
+        e = np.asarray(extensibility)
+        a2.plot(shape.s, e / max(e.max(), 1e-300) * shape.kappa_s[0], ls="-.", label="extensibility (scaled)")
+    a2.set_xlabel(f"s{L}")
+    a2.legend(frameon=False, fontsize=8)
+    _save(fig, out / "shape.png")

@@ -1,0 +1,122 @@
+"""Progress reporting for runs: a live rich display on a terminal, plain lines elsewhere."""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Optional
+
+
+def _eta(elapsed: float, t: float, t_end: float) -> Optional[float]:
+    if t <= 0:
+        return None
+    return elapsed * max(t_end - t, 0.0) / t
+
+
+def _fmt(v, spec=".3g") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+class PlainProgress:
+    """One line per ``interval`` seconds of wall time (and at the start and the end)."""
+
+    def __init__(self, stream=None, interval: float = 2.0):
+        self.stream = stream or sys.stderr
+        self.interval = interval
+        self._last = -1e9
+        self._start = 0.0
+
+    def on_start(self, built):
+        sc = built.scenario
+        self.t_end = sc.stop.t_end
+        self._start = time.perf_counter()
+        print(f"tipcli: running {sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points) to t = {self.t_end:g}",
+              file=self.stream, flush=True)
+
+    def on_record(self, m, row):
+        now = time.perf_counter()
+        if now - self._last < self.interval:
+            return
+        self._last = now
+        err = f" error={_fmt(m.error)}" if m.error is not None else ""
+        eta = _eta(m.wall_seconds, m.time, self.t_end)
+        print(f"  t={m.time:.4g}/{self.t_end:g} ({100 * m.time / self.t_end:5.1f}%) step={m.steps} "
+              f"dt={row['dt']:.3g} tip_speed={row['tip_speed']:.4g} shape_change={_fmt(m.shape_change)}{err} "
+              f"eta={_fmt(eta, '.0f')}s", file=self.stream, flush=True)
+
+    def on_end(self, result):
+        print(f"tipcli: {result.status}: {result.stop_reason} ({result.state.steps} steps, "
+              f"{result.wall_seconds:.1f} s)", file=self.stream, flush=True)
+
+
+class RichProgress:
+    """A live panel: progress bar towards t_end and the run's convergence metrics."""
+
+    def __init__(self, console=None):
+        from rich.console import Console
+
+        self.console = console or Console(stderr=True)
+        self.live = None
+
+    def on_start(self, built):
+        from rich.live import Live
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+        sc = built.scenario
+        self.t_end = sc.stop.t_end
+        self.title = f"{sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points)"
+        self.progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                                 TextColumn("{task.percentage:>5.1f}%"), TimeElapsedColumn(), console=self.console)
+        self.task = self.progress.add_task(self.title, total=self.t_end)
+        self.metrics = {}
+        self.live = Live(self._render(), console=self.console, refresh_per_second=8, transient=False)
+        self.live.start()
+        self._last = 0.0
+
+    def _render(self):
+        from rich.console import Group
+        from rich.table import Table
+
+        table = Table.grid(padding=(0, 2))
+        for _ in range(4):
+            table.add_column()
+        items = list(self.metrics.items())
+        for i in range(0, len(items), 2):
+            pair = items[i:i + 2]
+            cells = []
+            for k, v in pair:
+                cells += [f"[dim]{k}[/dim]", v]
+            table.add_row(*cells)
+        return Group(self.progress, table)
+
+    def on_record(self, m, row):
+        now = time.perf_counter()
+        if now - self._last < 0.1:
+            return
+        self._last = now
+        self.progress.update(self.task, completed=min(m.time, self.t_end))
+        eta = _eta(m.wall_seconds, m.time, self.t_end)
+        self.metrics = {
+            "time": f"{m.time:.4g} / {self.t_end:g}", "step": str(m.steps),
+            "dt": f"{row['dt']:.3g}", "tip speed": f"{row['tip_speed']:.4g}",
+            "shape change": _fmt(m.shape_change), "error vs analytic": _fmt(m.error),
+            "wall time left": "-" if eta is None else f"~{eta:.0f} s",
+        }
+        self.live.update(self._render())
+
+    def on_end(self, result):
+        if self.live is not None:
+            self.progress.update(self.task, completed=min(result.state.time, self.t_end))
+            self.live.update(self._render())
+            self.live.stop()
+        style = {"completed": "green", "stopped": "green", "interrupted": "yellow", "failed": "red"}[result.status]
+        self.console.print(f"[{style}]{result.status}[/]: {result.stop_reason} "
+                           f"({result.state.steps} steps, {result.wall_seconds:.1f} s)")
+
+
+def make_progress(mode: str):
+    """'auto' (rich on a terminal, plain otherwise), 'rich', 'plain' or 'none'."""
+    if mode == "none":
+        return None
+    if mode == "auto":
+        mode = "rich" if sys.stderr.isatty() else "plain"
+    return RichProgress() if mode == "rich" else PlainProgress()

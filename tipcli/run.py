@@ -1,0 +1,155 @@
+"""The run layer: the stepping loop, stopping rules, recording and progress callbacks.
+
+It knows the stepper contract and the built scenario, nothing about files or terminals.
+"""
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+from typing import Optional, Protocol
+
+import numpy as np
+
+from .core.model import Evaluation, NumericalInstability
+from .core.stepper import CellState
+from .scenario.build import BOUNDARY, BuiltScenario
+from .stopping import Monitor, build_rules
+
+
+class Callback(Protocol):
+    def on_start(self, built: BuiltScenario) -> None: ...
+    def on_record(self, monitor: Monitor, row: dict) -> None: ...
+    def on_end(self, result: "RunResult") -> None: ...
+
+
+@dataclass
+class Snapshot:
+    """The whole outline at one recorded time."""
+
+    time: float
+    r: np.ndarray
+    z: np.ndarray
+    growth_points: int
+
+
+@dataclass
+class RunResult:
+    """What a run did and why it stopped. status: completed | stopped | interrupted | failed."""
+
+    status: str
+    stop_reason: str
+    state: CellState
+    final: Optional[Evaluation]
+    history: list[dict]
+    snapshots: list[Snapshot]
+    wall_seconds: float
+    diagnosis: Optional[dict] = None
+    error_vs_analytic: Optional[float] = None
+    field_evaluations: dict = field(default_factory=dict)
+
+    @property
+    def tip_speed(self) -> Optional[float]:
+        if self.final is None:
+            return None
+        return float(self.final.velocity.normal[0])
+
+
+def _snapshot(state: CellState) -> Snapshot:
+    r, z = state.outline()
+    return Snapshot(time=state.time, r=r.copy(), z=z.copy(), growth_points=state.points)
+
+
+def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
+    """Run ``built`` until t_end, a stopping rule, an interrupt or a numerical failure."""
+    sc = built.scenario
+    stepper = built.stepper
+    state = stepper.state
+    rules = build_rules(sc.stop.rules)
+    t_end = sc.stop.t_end
+    switches = list(sc.growth_zone.switches)
+    every = sc.output.every
+    hist_every = sc.output.history_every
+    for cb in callbacks:
+        cb.on_start(built)
+    start = _time.perf_counter()
+    z0 = state.tip_position
+    history: list[dict] = []
+    snapshots = [_snapshot(state)]
+    next_snapshot = every
+    status, reason, diagnosis = "completed", f"reached t_end = {t_end:g}", None
+    last_kappa, last_t = None, None
+    last_row_step = -1
+
+    def record(ev: Evaluation) -> dict:
+        nonlocal last_kappa, last_t, last_row_step
+        k = ev.geom.kappa_s
+        if last_kappa is not None and state.time > last_t and len(last_kappa) == len(k):
+            change = float(np.sqrt(np.mean((k - last_kappa) ** 2)) / abs(k[0]) / (state.time - last_t))
+        else:
+            change = float("inf")
+        last_kappa, last_t = k.copy(), state.time
+        last_row_step = state.steps
+        row = {"step": state.steps, "t": state.time, "dt": last_dt, "tip_z": state.tip_position,
+               "tip_speed": float(ev.velocity.normal[0]), "shape_change": change,
+               "growth_length": state.growth_length}
+        err = built.error_vs_analytic(state.s, k)
+        if err is not None:
+            row["error_vs_analytic"] = err
+        history.append(row)
+        return row
+
+    last_dt = 0.0
+    try:
+        ev = stepper.evaluate()
+        record(ev)
+        while state.time < t_end * (1 - 1e-12):
+            while switches and state.time >= switches[0][0] - 1e-12 * max(1.0, t_end):
+                stepper.boundary = BOUNDARY[switches.pop(0)[1]]
+            t_max = min(t_end, next_snapshot, switches[0][0] if switches else np.inf)
+            report = stepper.step(t_max)
+            last_dt = report.dt
+            hit_snapshot = state.time >= next_snapshot * (1 - 1e-12)
+            if state.steps % hist_every == 0 or hit_snapshot or state.time >= t_end * (1 - 1e-12):
+                ev = stepper.evaluate()
+                row = record(ev)
+                monitor = Monitor(time=state.time, steps=state.steps, wall_seconds=_time.perf_counter() - start,
+                                  tip_advance=state.tip_position - z0, shape_change=row["shape_change"],
+                                  error=row.get("error_vs_analytic"))
+                for cb in callbacks:
+                    cb.on_record(monitor, row)
+                fired = next((msg for msg in (rule.check(monitor) for rule in rules) if msg), None)
+                if fired:
+                    status, reason = "stopped", fired
+                    if sc.output.outlines:
+                        snapshots.append(_snapshot(state))
+                    break
+            if hit_snapshot:
+                if sc.output.outlines:
+                    snapshots.append(_snapshot(state))
+                next_snapshot += every
+    except NumericalInstability as exc:
+        status, reason = "failed", str(exc)
+        diagnosis = {"what": exc.what, "where_s": exc.where, "time": exc.time, "step": exc.step}
+    except KeyboardInterrupt:
+        status, reason = "interrupted", f"interrupted by the user at t = {state.time:g}"
+    final = None
+    if status != "failed":
+        try:
+            final = stepper.evaluate()
+            if last_row_step != state.steps:
+                record(final)
+        except NumericalInstability as exc:
+            status, reason = "failed", str(exc)
+            diagnosis = {"what": exc.what, "where_s": exc.where, "time": exc.time, "step": exc.step}
+    if not sc.output.outlines or snapshots[-1].time < state.time:
+        snapshots.append(_snapshot(state))
+    err = None
+    if final is not None:
+        err = built.error_vs_analytic(state.s, final.geom.kappa_s)
+    evals = {k: f.evaluations for k, f in built.fields.items() if f is not None}
+    result = RunResult(status=status, stop_reason=reason, state=state, final=final, history=history,
+                       snapshots=snapshots, wall_seconds=_time.perf_counter() - start, diagnosis=diagnosis,
+                       error_vs_analytic=err, field_evaluations=evals)
+    for cb in callbacks:
+        cb.on_end(result)
+    return result

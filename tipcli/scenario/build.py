@@ -1,0 +1,259 @@
+"""Turn a validated ``Scenario`` into the core's objects: outline, model, stepper, reference.
+
+Only the stages the scenario declares are assembled; ``describe_pipeline`` lists them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from ..core import shapes
+from ..core.model import Field, GrowthModel
+from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
+from ..core.stepper import FOLLOW_TIP, MATERIAL, STEPPERS, CellState, Stepper
+from ..profiles import FractionOfMinEffective, Precomputed, ProfileError, SteadyExtensibility, Table
+from ..schedule import Static, TimeProfile
+from .errors import ScenarioError
+from .load import Scenario
+from .tables import TableError, read_table
+
+BOUNDARY = {"follows-tip": FOLLOW_TIP, "material": MATERIAL}
+STEADY_POINTS = 4001
+
+
+@dataclass
+class BuiltScenario:
+    """Everything a run needs, in the scenario's units."""
+
+    scenario: Scenario
+    model: GrowthModel
+    state: CellState
+    stepper: Stepper
+    reference: Optional[SteadyShape]
+    effects: list[str]
+    notes: list[str] = field(default_factory=list)
+    fields: dict = field(default_factory=dict)
+
+    def error_vs_analytic(self, s: np.ndarray, kappa_s: np.ndarray) -> Optional[float]:
+        """rms(kappa_s - analytic) / analytic pole curvature, when there is a reference."""
+        if self.reference is None:
+            return None
+        diff = kappa_s - self.reference.curvature_at(s)
+        return float(np.sqrt(np.mean(diff**2)) / self.reference.kappa_s[0])
+
+
+def initial_outline(sc: Scenario) -> shapes.Outline:
+    c = sc.cell
+    n = sc.numerics.points
+    arc = sc.growth_zone.arc_length
+    try:
+        if c.shape == "hemisphere":
+            return shapes.hemisphere_tip(c.radius, arc, n)
+        if c.shape == "ellipse":
+            return shapes.ellipse_tip(arc, c.aspect, n)
+        if c.shape == "sphere":
+            return shapes.sphere(c.radius, arc, n)
+        try:
+            r, z = read_table(sc.file.parent, c.file, ("r", "z"), sorted_by=False)
+        except TableError as exc:
+            raise ScenarioError(sc.file, "cell.file", str(exc)) from None
+        return shapes.from_table(r, z, arc, n)
+    except ValueError as exc:
+        if isinstance(exc, ScenarioError):
+            raise
+        raise ScenarioError(sc.file, "growth_zone.arc_length" if "arc length" in str(exc) else "cell.shape",
+                            str(exc)) from None
+
+
+def _bind_tables(sc: Scenario, prop: Optional[TimeProfile], key: str) -> None:
+    if prop is None:
+        return
+    for p in prop.profiles():
+        if isinstance(p, Table):
+            try:
+                p.bind(sc.file.parent, sc.growth_zone.arc_length)
+            except TableError as exc:
+                raise ScenarioError(sc.file, f"{key}.file", str(exc)) from None
+
+
+def _field(prop: TimeProfile, s0: float, name: str) -> Field:
+    return Field(lambda s, t, s_n: prop(np.asarray(s) / s0, t), time_constant=prop.time_constant, name=name)
+
+
+def build(sc: Scenario) -> BuiltScenario:
+    """Assemble the run for scenario ``sc`` (raises ScenarioError for inconsistent settings)."""
+    w = sc.wall
+    for key, prop in (("wall.extensibility", w.extensibility), ("wall.flow_coupling", w.flow_coupling),
+                      ("wall.yield_stress", w.yield_stress), ("cell.turgor", sc.cell.turgor)):
+        _bind_tables(sc, prop, key)
+    if w.full is not None:
+        for key, prop in zip("FGH", w.full):
+            _bind_tables(sc, prop, f"wall.full.{key}")
+    outline = initial_outline(sc)
+    s0 = outline.growth_length
+    x = np.linspace(0.0, 1.0, sc.numerics.points)
+    _check_ranges(sc, x)
+    notes: list[str] = []
+
+    turgor_prop = sc.cell.turgor
+    turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))
+    fields = {}
+    flow = _field(w.flow_coupling, s0, "flow_coupling") if w.flow_coupling is not None else None
+    hill = tuple(_field(p, s0, n) for p, n in zip(w.full, "FGH")) if w.full is not None else None
+    model = GrowthModel(extensibility=lambda s, t, sn: 0.0, flow_coupling=flow, hill=hill, yield_stress=None,
+                        turgor=turgor, thickness=sc.cell.wall_thickness)
+
+    reference = None
+    ext_profile = w.extensibility.profiles()[0]
+    yield_profile = w.yield_stress.profiles()[0] if w.yield_stress is not None else None
+    needs_steady = isinstance(ext_profile, SteadyExtensibility) or (
+        isinstance(yield_profile, FractionOfMinEffective) and yield_profile.on == "steady")
+    if needs_steady:
+        reference = _steady_reference(sc)
+
+    # Yield stress.
+    if w.yield_stress is not None:
+        if isinstance(yield_profile, FractionOfMinEffective):
+            sigma_y = _yield_fraction(sc, model, outline, reference, yield_profile)
+            model.yield_stress = Field(lambda s, t, sn: np.full(np.shape(s), sigma_y), True, "yield_stress")
+            notes.append(f"yield stress = {yield_profile.fraction:g} x min effective stress on the "
+                         f"{yield_profile.on} shape = {sigma_y:.6g}")
+        else:
+            model.yield_stress = _field(w.yield_stress, s0, "yield_stress")
+
+    # Extensibility.
+    if isinstance(ext_profile, SteadyExtensibility):
+        speed = _tip_speed(sc, ext_profile)
+        ys = 0.0
+        if model.yield_stress is not None:
+            ys = np.asarray(model.yield_stress(reference.s, 0.0, reference.growth_length), dtype=float)
+        try:
+            table = steady_extensibility(reference, speed, turgor(0.0), sc.cell.wall_thickness, ys)
+        except SteadyStateError as exc:
+            raise ScenarioError(sc.file, "wall.extensibility", str(exc)) from None
+        pre = Precomputed(table, f"steady-extensibility (tip speed {speed:g})")
+        w.extensibility = Static(pre)
+        notes.append(f"extensibility built so the analytic steady shape translates at {speed:g}")
+    model.extensibility = _field(w.extensibility, s0, "extensibility")
+
+    state = CellState.from_outline(outline)
+    boundary = BOUNDARY[sc.growth_zone.boundary]
+    if state.closed and boundary == FOLLOW_TIP:
+        raise ScenarioError(sc.file, "growth_zone.boundary",
+                            "a growth zone covering the whole sphere needs boundary = \"material\"")
+    cls = STEPPERS[sc.numerics.scheme]
+    stepper = cls(model, state, boundary=boundary, safety=sc.numerics.safety, dt=sc.numerics.dt)
+    fields = {"extensibility": model.extensibility, "flow_coupling": flow, "yield_stress": model.yield_stress}
+    built = BuiltScenario(scenario=sc, model=model, state=state, stepper=stepper, reference=reference,
+                          effects=[], notes=notes, fields=fields)
+    built.effects = describe_pipeline(built)
+    return built
+
+
+def _check_ranges(sc: Scenario, x: np.ndarray) -> None:
+    """Property values must be physical over the growth zone at sample times."""
+    w = sc.wall
+    times = np.linspace(0.0, sc.stop.t_end, 41)
+    checks = [("wall.extensibility", w.extensibility, 0.0, None), ("wall.yield_stress", w.yield_stress, 0.0, None),
+              ("wall.flow_coupling", w.flow_coupling, -1.0, 1.0), ("cell.turgor", sc.cell.turgor, 0.0, None)]
+    for key, prop, lo, hi in checks:
+        if prop is None or any(p.needs_context and not isinstance(p, Table) for p in prop.profiles()):
+            continue
+        for t in times:
+            try:
+                v = prop(x, t)
+            except ProfileError as exc:
+                raise ScenarioError(sc.file, key, str(exc)) from None
+            if not np.all(np.isfinite(v)):
+                raise ScenarioError(sc.file, key, f"'{key}' is not finite at t = {t:g}")
+            if key == "wall.flow_coupling":
+                if np.any(v <= lo) or np.any(v >= hi):
+                    raise ScenarioError(sc.file, key, f"flow coupling must lie in (-1, 1); it reaches "
+                                                      f"{v.min():.3g}..{v.max():.3g} at t = {t:g}")
+            elif np.any(v < lo):
+                raise ScenarioError(sc.file, key, f"'{key}' must not be negative; it reaches {v.min():.3g} at t = {t:g}")
+    if sc.cell.turgor is not None and all(not p.needs_context for p in sc.cell.turgor.profiles()):
+        if min(float(sc.cell.turgor(np.zeros(1), t)[0]) for t in times) <= 0:
+            raise ScenarioError(sc.file, "cell.turgor", "turgor must stay positive")
+
+
+def _steady_reference(sc: Scenario) -> SteadyShape:
+    w = sc.wall
+    if w.flow_coupling is None or not w.flow_coupling.time_constant:
+        raise ScenarioError(sc.file, "wall.flow_coupling",
+                            "the analytic steady state needs a transversely isotropic wall with a "
+                            "flow_coupling that does not change in time")
+    if sc.growth_zone.boundary != "follows-tip" or sc.growth_zone.switches:
+        raise ScenarioError(sc.file, "growth_zone.boundary", "the analytic steady state needs boundary = \"follows-tip\"")
+    nu = w.flow_coupling
+    try:
+        return steady_shape(lambda s: nu(s / sc.growth_zone.arc_length, 0.0), sc.growth_zone.arc_length,
+                            points=STEADY_POINTS)
+    except SteadyStateError as exc:
+        raise ScenarioError(sc.file, "wall.flow_coupling", str(exc)) from None
+
+
+def _tip_speed(sc: Scenario, prof: SteadyExtensibility) -> float:
+    from .units import UnitError, convert
+
+    v = prof.tip_speed
+    if isinstance(v, str):
+        if not sc.physical:
+            raise ScenarioError(sc.file, "wall.extensibility.tip_speed", "a unit was given but the scenario is nondimensional")
+        try:
+            v = convert(v, "speed")
+        except UnitError as exc:
+            raise ScenarioError(sc.file, "wall.extensibility.tip_speed", str(exc)) from None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+        raise ScenarioError(sc.file, "wall.extensibility.tip_speed", f"'tip_speed' must be a positive number, got {v!r}")
+    return float(v)
+
+
+def _yield_fraction(sc, model, outline, reference, prof: FractionOfMinEffective) -> float:
+    from ..core.constitutive import TransverseWall
+    from ..core.equilibrium import membrane_stresses
+    from ..core.geometry import geometry
+
+    if prof.on == "steady":
+        r, z, s = reference.r, reference.z, reference.s
+        g = geometry(r, z)
+        ks, kt = reference.kappa_s, reference.kappa_theta
+    else:
+        g = geometry(outline.r, outline.z, outline.closed)
+        ks, kt, s = g.kappa_s, g.kappa_theta, np.linspace(0, outline.growth_length, len(outline.r))
+    sigma_s, sigma_theta = membrane_stresses(ks, kt, model.turgor(0.0), model.thickness)
+    wall = model.wall_at(s, 0.0, float(s[-1])) if prof.on == "initial" else TransverseWall(reference.flow_coupling)
+    return float(prof.fraction * np.min(wall.effective_stress(sigma_s, sigma_theta)))
+
+
+def describe_pipeline(b: BuiltScenario) -> list[str]:
+    """The per-step stages this run computes, in order, with what each one uses."""
+    sc = b.scenario
+    w = sc.wall
+
+    def tc(prop):
+        return "constant in time, evaluated once" if prop.time_constant else "varies in time"
+
+    out = [f"geometry: {sc.numerics.points} points, three-point curvature"
+           + (", closed meridian (two poles)" if b.state.closed else "")]
+    out.append("equilibrium: membrane stresses, turgor " + (tc(sc.cell.turgor)))
+    if w.yield_stress is None:
+        out.append("yield threshold: off (sigma_y = 0)")
+    else:
+        out.append(f"yield threshold: {w.yield_stress.describe()} ({tc(w.yield_stress)})")
+    if w.full is not None:
+        out.append("wall: fully anisotropic Hill wall F, G, H: " + ", ".join(p.describe() for p in w.full))
+    else:
+        out.append(f"wall: transversely isotropic, flow coupling {w.flow_coupling.describe()} ({tc(w.flow_coupling)})")
+    out.append(f"flow rule: extensibility {w.extensibility.describe()} ({tc(w.extensibility)})")
+    out.append("velocities: V_s(s_N) = 0, base at rest")
+    mode = sc.growth_zone.boundary
+    sw = "".join(f", switches to {m} at t={a:g}" for a, m in sc.growth_zone.switches)
+    out.append(f"stepper: {sc.numerics.scheme} (explicit move + cubic-spline re-mesh), boundary {mode}{sw}, "
+               + ("dt auto (state-based stable step, safety %g)" % sc.numerics.safety if sc.numerics.dt is None
+                  else f"dt {sc.numerics.dt:g}"))
+    out.append("wall thickness: constant")
+    out.append("analytic reference: " + ("steady state (Eq. 13), error tracked" if b.reference is not None else "none"))
+    return out

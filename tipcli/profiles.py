@@ -1,7 +1,8 @@
-"""Wall-property profiles: functions of the position x = s / s_N0 along the growth zone.
+"""Wall-property profiles: functions of the position x = s / s_N along the growth zone.
 
-s_N0 is the growth zone's arc length at the start of the run, so a profile stays attached
-to the arc length from the pole even when the boundary follows the material. Every
+s_N is the growth zone's current arc length: x = 0 is the pole and x = 1 the end of the
+growth zone. When the boundary is fixed to the material the zone lengthens and a profile
+stretches with it; the wall keeps the same properties relative to its growth zone. Every
 built-in profile is registered with ``@register_profile``; plugins use the same table.
 
 A profile class takes its parameters as keyword arguments (validated in ``__init__``,
@@ -170,9 +171,10 @@ class Sigmoid(Profile):
 
 @register_profile("table")
 class Table(Profile):
-    """Values read from a CSV with columns s,value (s in the scenario's length unit),
-    interpolated with a shape-preserving cubic (PCHIP). ``file`` is resolved relative to the
-    scenario file. Beyond the table the end values hold."""
+    """Values read from a CSV with columns s,value (s in the scenario's length unit, measured
+    on the initial growth zone, so x = s / s_N at the start), interpolated with a
+    shape-preserving cubic (PCHIP). ``file`` is resolved relative to the scenario file.
+    Beyond the table the end values hold."""
 
     needs_context = True
 

@@ -78,8 +78,9 @@ def _bind_tables(sc: Scenario, prop: Optional[TimeProfile], key: str) -> None:
                 raise ScenarioError(sc.file, f"{key}.file", str(exc)) from None
 
 
-def _field(prop: TimeProfile, s0: float, name: str) -> Field:
-    return Field(lambda s, t, s_n: prop(np.asarray(s) / s0, t), time_constant=prop.time_constant, name=name)
+def _field(prop: TimeProfile, name: str) -> Field:
+    """Profiles are laid over the current growth zone: x = s / s_N (s_N grows in material mode)."""
+    return Field(lambda s, t, s_n: prop(np.asarray(s) / s_n, t), time_constant=prop.time_constant, name=name)
 
 
 def build(sc: Scenario) -> BuiltScenario:
@@ -100,8 +101,8 @@ def build(sc: Scenario) -> BuiltScenario:
     turgor_prop = sc.cell.turgor
     turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))
     fields = {}
-    flow = _field(w.flow_coupling, s0, "flow_coupling") if w.flow_coupling is not None else None
-    hill = tuple(_field(p, s0, n) for p, n in zip(w.full, "FGH")) if w.full is not None else None
+    flow = _field(w.flow_coupling, "flow_coupling") if w.flow_coupling is not None else None
+    hill = tuple(_field(p, n) for p, n in zip(w.full, "FGH")) if w.full is not None else None
     model = GrowthModel(extensibility=lambda s, t, sn: 0.0, flow_coupling=flow, hill=hill, yield_stress=None,
                         turgor=turgor, thickness=sc.cell.wall_thickness)
 
@@ -121,7 +122,7 @@ def build(sc: Scenario) -> BuiltScenario:
             notes.append(f"yield stress = {yield_profile.fraction:g} x min effective stress on the "
                          f"{yield_profile.on} shape = {sigma_y:.6g}")
         else:
-            model.yield_stress = _field(w.yield_stress, s0, "yield_stress")
+            model.yield_stress = _field(w.yield_stress, "yield_stress")
 
     # Extensibility.
     if isinstance(ext_profile, SteadyExtensibility):
@@ -136,7 +137,7 @@ def build(sc: Scenario) -> BuiltScenario:
         pre = Precomputed(table, f"steady-extensibility (tip speed {speed:g})")
         w.extensibility = Static(pre)
         notes.append(f"extensibility built so the analytic steady shape translates at {speed:g}")
-    model.extensibility = _field(w.extensibility, s0, "extensibility")
+    model.extensibility = _field(w.extensibility, "extensibility")
 
     state = CellState.from_outline(outline)
     boundary = BOUNDARY[sc.growth_zone.boundary]

@@ -273,9 +273,9 @@ def markdown(m: dict, args, steps: list[dict], runs: list[dict], orders, floors:
         "",
         f"Measured on {date} with `python benchmarks/bench_paper_stepper.py"
         f"{' --quick' if args.quick else ''}` on the Fig. 7 steady-state case "
-        "(`validation.steady_case()`), every run starting from the hemisphere "
-        "(`case.initial(\"hemisphere\", N)`), `PaperStepper` with its default safety 0.5 "
-        "and the follow-tip boundary.",
+        "(`validation.steady_case()`), `PaperStepper` with its default safety 0.5 and the "
+        "follow-tip boundary. The timing and convergence runs start from the hemisphere "
+        "(`case.initial(\"hemisphere\", N)`), the floor runs from the analytic shape.",
         "",
         "## Machine",
         "",

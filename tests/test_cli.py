@@ -1,0 +1,149 @@
+"""The real tipcli commands, through typer's test runner and as a subprocess."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tipcli.cli import app
+
+ROOT = Path(__file__).resolve().parent.parent
+SCEN = ROOT / "scenarios"
+runner = CliRunner()
+
+QUICK = ["--set", "numerics.points=21", "--set", "stop.t_end=0.3", "--progress", "none"]
+
+
+def test_run_writes_every_result_file(tmp_path):
+    out = tmp_path / "fucus"
+    res = runner.invoke(app, ["run", str(SCEN / "fucus.toml"), "--out", str(out), *QUICK])
+    assert res.exit_code == 0, res.output
+    names = {p.name for p in out.iterdir()}
+    assert {"summary.json", "profile.csv", "history.csv", "outline.csv", "shape.png", "curvature.png",
+            "convergence.png"} <= names
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("status", "stop_reason", "steps", "t_end", "wall_seconds", "tip_speed", "scheme", "points",
+                "effects", "tipcli_version", "scenario"):
+        assert key in summary
+    assert summary["status"] == "completed"
+    assert summary["t_end"] == pytest.approx(0.3)
+    assert summary["points"] == 21  # the override is in the resolved scenario too
+    assert summary["scenario"]["numerics"]["points"] == 21
+    header = (out / "profile.csv").read_text().splitlines()[0].split(",")
+    assert header == ["s", "r", "z", "phi", "kappa_s", "kappa_theta", "sigma_s", "sigma_theta", "sigma_e",
+                      "eps_s", "eps_theta", "v_s", "v_n", "extensibility", "flow_coupling", "yield_stress"]
+    profile = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
+    assert len(profile) == 21 and np.all(np.isfinite(profile["kappa_s"]))
+    assert profile["r"][0] == 0.0 and profile["v_s"][-1] == 0.0
+    hist = np.genfromtxt(out / "history.csv", delimiter=",", names=True)
+    assert hist["t"][-1] == pytest.approx(0.3) and np.all(np.diff(hist["t"]) > 0)
+    outline = (out / "outline.csv").read_text().splitlines()
+    assert outline[0] == "t,index,r,z,region" and any(line.endswith("shank") for line in outline)
+    for png in ("shape.png", "curvature.png", "convergence.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_steady_convergence_summary_has_analytic_error(tmp_path):
+    out = tmp_path / "s"
+    res = runner.invoke(app, ["run", str(SCEN / "steady-convergence.toml"), "--out", str(out), "--progress", "none",
+                              "--set", "stop.t_end=0.5", "--no-plots"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert 0 < summary["error_vs_analytic"] < 0.5
+    assert "error_vs_analytic" in (out / "history.csv").read_text().splitlines()[0]
+
+
+def test_check_and_explain(tmp_path):
+    res = runner.invoke(app, ["check", str(SCEN / "fig8.toml")])
+    assert res.exit_code == 0 and "ok" in res.output
+    res = runner.invoke(app, ["explain", str(SCEN / "fucus.toml")])
+    assert res.exit_code == 0
+    assert "yield threshold: off" in res.output
+    assert "constant in time, evaluated once" in res.output
+    res = runner.invoke(app, ["explain", str(SCEN / "pulsatile.toml")])
+    assert "varies in time" in res.output
+
+
+def test_steady_command(tmp_path):
+    out = tmp_path / "st"
+    res = runner.invoke(app, ["steady", str(SCEN / "steady-convergence.toml"), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["iterations"] > 1 and summary["residual"] < 1e-10
+    prof = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
+    assert prof["phi"][-1] == pytest.approx(np.pi / 2, abs=1e-9)
+    assert prof["extensibility"][-1] == 0 and prof["extensibility"].max() > 0
+    assert (out / "shape.png").exists()
+    # A flow coupling that breaks the steady-state conditions gives a clear error.
+    res = runner.invoke(app, ["steady", str(SCEN / "fucus.toml"), "--out", str(tmp_path / "bad")])
+    assert res.exit_code == 2
+    assert "flow_coupling" in res.output and not (tmp_path / "bad").exists()
+
+
+def test_numerical_failure_exits_3_with_diagnosis(tmp_path):
+    out = tmp_path / "blow"
+    res = runner.invoke(app, ["run", str(SCEN / "phycomyces.toml"), "--out", str(out), "--progress", "none",
+                              "--no-plots", "--set", "numerics.points=21", "--set", "stop.t_end=3"])
+    assert res.exit_code == 3, res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed"
+    d = summary["diagnosis"]
+    assert d["what"] and d["time"] > 1.0 and d["step"] > 0
+    assert "failed numerically" in res.output
+    # No NaN anywhere in what was written.
+    for name in ("history.csv", "outline.csv"):
+        assert "nan" not in (out / name).read_text().lower()
+
+
+def test_help_does_not_import_matplotlib_or_scipy():
+    code = "import sys; from tipcli.cli import app; print(any(m.split('.')[0] in ('matplotlib', 'scipy') for m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+    res = subprocess.run([sys.executable, "-m", "tipcli", "--help"], capture_output=True, text=True)
+    assert res.returncode == 0 and "run" in res.stdout
+
+
+def test_subprocess_run_prints_plain_progress_when_not_a_terminal(tmp_path):
+    out = tmp_path / "p"
+    res = subprocess.run([sys.executable, "-m", "tipcli", "run", str(SCEN / "fucus.toml"), "--out", str(out),
+                          "--set", "numerics.points=21", "--set", "stop.t_end=0.3", "--no-plots"],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert "\x1b[" not in res.stderr  # no terminal animation codes
+    assert "tipcli: running fucus" in res.stderr and "tipcli: completed" in res.stderr
+    assert (out / "summary.json").exists()
+
+
+def test_subprocess_bad_scenario_exits_2_without_traceback(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text((SCEN / "fucus.toml").read_text().replace("radius = 1.0", "radius = -1.0"))
+    res = subprocess.run([sys.executable, "-m", "tipcli", "run", str(bad), "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True)
+    assert res.returncode == 2
+    assert "Traceback" not in res.stderr
+    assert "bad.toml" in res.stderr and "cell.radius" in res.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
+def test_ctrl_c_writes_interrupted_results(tmp_path):
+    out = tmp_path / "int"
+    proc = subprocess.Popen([sys.executable, "-m", "tipcli", "run", str(SCEN / "fucus.toml"), "--out", str(out),
+                             "--set", "stop.t_end=100", "--no-plots"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    line = proc.stderr.readline()  # "tipcli: running ..." once the loop has started
+    assert "running" in line
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    assert 0 < summary["t_end"] < 100
+    assert (out / "profile.csv").exists()

@@ -145,6 +145,7 @@ CASES = [
          ("did you mean 'wall_thickness'",)),
     Case("misspelt-required-wall", [R("wall.extensibility", "extensibilty")], "extensibilty",
          ("did you mean 'extensibility'",)),
+    Case("misspelt-required-section", [R("stop", "stopp")], "stopp", ("did you mean 'stop'",)),
     Case("unknown-key-wall", [S("wall.flow_coupliing", 0.3)], "wall.flow_coupliing",
          ("did you mean 'flow_coupling'",)),
     Case("unknown-key-numerics", [S("numerics.point", 21)], "numerics.point", ("did you mean 'points'",)),
@@ -172,6 +173,7 @@ CASES = [
     Case("nu-constant-too-small", [S("wall.flow_coupling", -1.5)], "wall.flow_coupling", ("(-1, 1)",)),
     Case("nu-linear-leaves-range", [S("wall.flow_coupling", {"profile": "linear", "at_pole": 0.5, "at_end": 1.2})],
          "wall.flow_coupling", ("(-1, 1)",)),
+    Case("infinite-extensibility", [S("wall.extensibility", float("inf"))], "wall.extensibility", ("finite",)),
     Case("negative-extensibility", [S("wall.extensibility", -1.0)], "wall.extensibility", ("negative",)),
     Case("extensibility-factor-goes-negative",
          [S("wall.extensibility.factor", {"period": 0.004, "amplitude": 2.0})], "wall.extensibility", ("negative",)),
@@ -180,9 +182,11 @@ CASES = [
     Case("unknown-profile", [S("wall.extensibility.profile", "gausian")], "wall.extensibility.profile",
          ("did you mean 'gaussian'",)),
     Case("profile-name-not-a-string", [S("wall.extensibility.profile", ["cos2"])], "wall.extensibility.profile",
-         ("unknown profile",)),
+         ("must be a profile name",)),
     Case("unknown-profile-parameter", [S("wall.extensibility.widht", 0.5)], "wall.extensibility.widht",
          ("unknown parameter 'widht'",)),
+    Case("misspelt-profile-parameter", [R("wall.extensibility.width", "widht")], "wall.extensibility.widht",
+         ("did you mean 'width'",)),
     Case("profile-missing-parameter", [D("wall.extensibility.width")], "wall.extensibility.width",
          ("missing parameter",)),
     Case("context-profile-misused", [S("wall.flow_coupling", {"profile": "steady-extensibility"})],
@@ -227,7 +231,7 @@ CASES = [
     Case("unknown-stop-rule", [S("stop.rules", [{"rule": "stedy", "tolerance": 1e-3}])], "stop.rules[0].rule",
          ("did you mean 'steady'",)),
     Case("stop-rule-name-not-a-string", [S("stop.rules", [{"rule": ["steady"]}])], "stop.rules[0].rule",
-         ("unknown stopping rule",)),
+         ("must be a rule name",)),
     Case("stop-rule-missing-parameter", [S("stop.rules", [{"rule": "steady"}])], "stop.rules[0].tolerance",
          ("needs 'tolerance'",)),
     Case("stop-rule-unknown-parameter", [S("stop.rules", [{"rule": "max-steps", "step": 10}])],
@@ -297,6 +301,15 @@ def test_base_scenario_is_valid(tmp_path):
                                       "--no-plots"])
     assert result.exit_code == 0, result.output
     assert (tmp_path / "out" / "summary.json").is_file()
+
+
+def test_extreme_but_valid_profile_is_accepted(tmp_path):
+    """A Gaussian centred far beyond the growth zone is just zero there (no overflow)."""
+    case = Case("far-gaussian", [S("wall.extensibility", {"profile": "gaussian", "scale": 1.0, "center": 1e300,
+                                                          "width": 0.2, "offset": 0.1})])
+    path = _write_case(case, tmp_path)
+    result = CliRunner().invoke(app, ["check", str(path)])
+    assert result.exit_code == 0, result.output
 
 
 def test_cases_have_unique_ids():

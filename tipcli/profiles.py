@@ -42,6 +42,12 @@ def register_profile(name: str) -> Callable[[type], type]:
 def _number(params: dict, key: str, default=None, minimum=None, maximum=None, positive=False) -> float:
     if key not in params:
         if default is None:
+            import difflib
+
+            typo = difflib.get_close_matches(key, list(params), n=1)
+            if typo:
+                raise ProfileError(typo[0], f"unknown parameter '{typo[0]}'; did you mean '{key}'? "
+                                            f"(the required parameter '{key}' is missing)")
             raise ProfileError(key, f"missing parameter '{key}'")
         return float(default)
     value = params.pop(key)
@@ -129,7 +135,10 @@ class Gaussian(Profile):
         self.offset = _number(p, "offset", 0.0)
 
     def values(self, x):
-        g = lambda u: np.exp(-0.5 * (u / self.width) ** 2)  # noqa: E731
+        def g(u):
+            with np.errstate(over="ignore"):  # a bump far from the grid underflows to 0
+                return np.exp(-0.5 * np.square(np.asarray(u, dtype=float) / self.width))
+
         norm = 1.0 + g(2.0 * self.center)
         return self.offset + self.scale * (g(x - self.center) + g(x + self.center)) / norm
 
@@ -259,6 +268,8 @@ def make_profile(spec: dict) -> Profile:
     name = spec.pop("profile", None)
     if name is None:
         raise ProfileError("profile", "missing 'profile' (the profile's name)")
+    if not isinstance(name, str):
+        raise ProfileError("profile", f"'profile' must be a profile name (a string), got {name!r}")
     if name not in PROFILES:
         import difflib
 

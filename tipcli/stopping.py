@@ -117,6 +117,8 @@ def make_rule_spec(item, key: str, file, physical: bool) -> dict:
     name = item.pop("rule", None)
     if name is None:
         raise ScenarioError(file, f"{key}.rule", "missing 'rule' (the rule's name)")
+    if not isinstance(name, str):
+        raise ScenarioError(file, f"{key}.rule", f"'rule' must be a rule name (a string), got {name!r}")
     if name not in STOP_RULES:
         close = difflib.get_close_matches(str(name), STOP_RULES, n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
@@ -127,6 +129,11 @@ def make_rule_spec(item, key: str, file, physical: bool) -> dict:
     for pname, (kind, default) in cls.parameters.items():
         if pname not in item:
             if default is None:
+                typo = difflib.get_close_matches(pname, [k for k in item if k not in cls.parameters], n=1)
+                if typo:
+                    raise ScenarioError(file, f"{key}.{typo[0]}", f"unknown parameter '{typo[0]}' for rule "
+                                                                  f"'{name}'; did you mean '{pname}'? (rule "
+                                                                  f"'{name}' needs '{pname}')")
                 raise ScenarioError(file, f"{key}.{pname}", f"rule '{name}' needs '{pname}'")
             out[pname] = default
             continue

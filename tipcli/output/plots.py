@@ -47,7 +47,8 @@ def plot_run(built, result, out: Path) -> None:
     ax.set_aspect("equal")
     from matplotlib.ticker import MaxNLocator
 
-    ax.xaxis.set_major_locator(MaxNLocator(4, symmetric=True))
+    ax.xaxis.set_major_locator(MaxNLocator(3, symmetric=True))
+    ax.tick_params(axis="x", labelsize=8)
     ax.set_xlabel(f"r{L}")
     ax.set_ylabel(f"z{L}")
     ax.set_title(f"{sc.name}: outlines at equal time steps")

@@ -50,6 +50,16 @@ class Section:
     def has(self, name: str) -> bool:
         return name in self.data
 
+    def missing(self, name: str, what: str = "key") -> ScenarioError:
+        """The error for a required ``name`` that is absent; points at a likely misspelling of it."""
+        typo = difflib.get_close_matches(name, [k for k in self.data if k not in self.seen], n=1)
+        if typo:
+            return self.error(typo[0], f"unknown key '{typo[0]}'; did you mean '{name}'? "
+                                       f"(the required {what} [{self.key(name)}] is missing)")
+        if what == "section":
+            return self.error(name, f"missing required section [{self.key(name)}]")
+        return self.error(name, f"missing required key '{name}'")
+
     def raw(self, name: str, default: Any = None) -> Any:
         self.seen.add(name)
         return self.data.get(name, default)
@@ -60,7 +70,7 @@ class Section:
         self.seen.add(name)
         if name not in self.data:
             if required:
-                raise self.error(name, f"missing required key '{name}'")
+                raise self.missing(name)
             if default is not None:
                 self.resolved[name] = default
             return default
@@ -93,7 +103,7 @@ class Section:
         self.seen.add(name)
         if name not in self.data:
             if required:
-                raise self.error(name, f"missing required key '{name}'")
+                raise self.missing(name)
             if default is not None:
                 self.resolved[name] = default
             return default
@@ -111,7 +121,7 @@ class Section:
         self.seen.add(name)
         if name not in self.data:
             if required:
-                raise self.error(name, f"missing required section [{self.key(name)}]")
+                raise self.missing(name, "section")
             sub = Section({}, self.key(name), self.file, self.physical)
         else:
             sub = Section(self.data[name], self.key(name), self.file, self.physical)
@@ -253,6 +263,8 @@ def _factor(sec: Section) -> Optional[Factor]:
 
 def _profile(spec: Any, key: str, file, allow_context: bool) -> Profile:
     if isinstance(spec, (int, float)) and not isinstance(spec, bool):
+        if not math.isfinite(spec):
+            raise ScenarioError(file, key, f"'{key}' must be finite")
         return make_profile({"profile": "constant", "value": float(spec)})
     if not isinstance(spec, dict):
         raise ScenarioError(file, key, f"'{key}' must be a number or a profile table such as "
@@ -277,7 +289,7 @@ def read_property(parent: Section, name: str, *, allow_context: bool = False, re
     parent.seen.add(name)
     if name not in parent.data:
         if required:
-            raise parent.error(name, f"missing required key '{name}'")
+            raise parent.missing(name)
         if default is None:
             return None
         spec = default

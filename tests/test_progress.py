@@ -1,0 +1,44 @@
+"""The live rich display and its plain fallback report the run's metrics."""
+import io
+from pathlib import Path
+
+from rich.console import Console
+
+from tipcli.progress import PlainProgress, RichProgress, make_progress
+from tipcli.run import simulate
+from tipcli.scenario import load_scenario
+from tipcli.scenario.build import build
+
+SCEN = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def _built():
+    return build(load_scenario(SCEN / "steady-convergence.toml", ["numerics.points=21", "stop.t_end=0.3"]))
+
+
+def test_rich_display_shows_the_metrics_on_a_terminal():
+    buf = io.StringIO()
+    console = Console(file=buf, force_terminal=True, width=120)
+    result = simulate(_built(), callbacks=(RichProgress(console=console),))
+    text = buf.getvalue()
+    assert "\x1b[" in text  # it really drew with terminal codes
+    for label in ("tip speed", "shape change", "error vs analytic", "dt", "wall time left"):
+        assert label in text
+    assert "completed" in text
+    assert result.status == "completed"
+
+
+def test_plain_lines_when_not_a_terminal():
+    buf = io.StringIO()
+    simulate(_built(), callbacks=(PlainProgress(stream=buf, interval=0.0),))
+    lines = buf.getvalue().splitlines()
+    assert lines[0].startswith("tipcli: running steady-convergence")
+    assert any("tip_speed=" in line and "error=" in line for line in lines)
+    assert lines[-1].startswith("tipcli: completed")
+    assert "\x1b[" not in buf.getvalue()
+
+
+def test_auto_mode_picks_plain_without_a_terminal():
+    # Under pytest stderr is captured, not a terminal.
+    assert isinstance(make_progress("auto"), PlainProgress)
+    assert make_progress("none") is None

@@ -191,6 +191,12 @@ CASES = [
          ("missing parameter",)),
     Case("context-profile-misused", [S("wall.flow_coupling", {"profile": "steady-extensibility"})],
          "wall.flow_coupling.profile", ("cannot be used",)),
+    Case("steady-extensibility-with-factor", [S("wall.flow_coupling", STEADY_NU), S("wall.extensibility", {
+        "profile": "steady-extensibility", "factor": {"period": 0.5, "amplitude": 0.5}})],
+         "wall.extensibility.profile", ("cannot vary in time",)),
+    Case("yield-fraction-with-factor", [S("wall.yield_stress", {
+        "profile": "fraction-of-min-effective", "fraction": 0.5, "factor": {"period": 0.5, "amplitude": 0.5}})],
+         "wall.yield_stress.profile", ("cannot vary in time",)),
     Case("yield-fraction-above-one",
          [S("wall.yield_stress", {"profile": "fraction-of-min-effective", "fraction": 1.5})],
          "wall.yield_stress.fraction", ("at most 1",)),

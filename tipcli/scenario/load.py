@@ -504,7 +504,8 @@ def _check_profile_kind(sec: Section, name: str, prop: TimeProfile, allowed_cont
     for p in prop.profiles():
         if p.needs_context and p.profile_name not in allowed_context:
             raise sec.error(f"{name}.profile", f"profile '{p.profile_name}' cannot be used for '{name}'")
-        if p.profile_name in ("steady-extensibility", "fraction-of-min-effective") and not isinstance(prop, Static):
+        if p.profile_name in ("steady-extensibility", "fraction-of-min-effective") and (
+                not isinstance(prop, Static) or prop.factor is not None):
             raise sec.error(f"{name}.profile", f"profile '{p.profile_name}' cannot vary in time")
 
 

@@ -2,98 +2,127 @@
 
 s_N is the growth zone's current arc length: x = 0 is the pole and x = 1 the end of the
 growth zone. When the boundary is fixed to the material the zone lengthens and a profile
-stretches with it; the wall keeps the same properties relative to its growth zone. Every
-built-in profile is registered with ``@register_profile``; plugins use the same table.
+stretches with it; the wall keeps the same properties relative to its growth zone.
 
-A profile class takes its parameters as keyword arguments (validated in ``__init__``,
-raising ``ProfileError`` with the parameter's name) and returns values from ``__call__(x)``.
-Profiles positioned away from the pole are mirrored about it so they stay smooth there.
+Every built-in profile is registered with ``@register_profile`` and declares its typed
+``parameters``; plugins use the same decorator and the same declarations. A profile's
+``values`` takes ``(x)``, ``(x, t)`` or ``(x, t, shape)``: it sees the time and, read-only,
+the current geometry (``Shape``) only when it asks for them, and a run re-evaluates it only
+as often as that requires. Profiles positioned away from the pole are mirrored about it so
+they stay smooth there.
 """
 from __future__ import annotations
 
-import math
-from typing import Callable
+import inspect
+from dataclasses import dataclass
 
 import numpy as np
 
+from .registry import Parameter, ParameterError, Registry, read_parameters, unknown_parameter
 
-class ProfileError(ValueError):
+
+class ProfileError(ParameterError):
     """A profile's parameters are wrong; ``key`` names the offending parameter."""
 
-    def __init__(self, key: str, message: str):
-        self.key = key
-        super().__init__(message)
+
+PROFILES = Registry("profile")
 
 
-PROFILES: dict[str, type] = {}
-
-
-def register_profile(name: str) -> Callable[[type], type]:
+def register_profile(name: str):
     """Class decorator: make a profile available under ``name`` in scenarios."""
-
-    def deco(cls: type) -> type:
-        cls.profile_name = name
-        PROFILES[name] = cls
-        return cls
-
-    return deco
+    return PROFILES.register(name, "profile_name")
 
 
-def _number(params: dict, key: str, default=None, minimum=None, maximum=None, positive=False) -> float:
-    if key not in params:
-        if default is None:
-            import difflib
+@dataclass(frozen=True)
+class Shape:
+    """Read-only view of the current growth zone for profiles that depend on the shape.
 
-            typo = difflib.get_close_matches(key, list(params), n=1)
-            if typo:
-                raise ProfileError(typo[0], f"unknown parameter '{typo[0]}'; did you mean '{key}'? "
-                                            f"(the required parameter '{key}' is missing)")
-            raise ProfileError(key, f"missing parameter '{key}'")
-        return float(default)
-    value = params.pop(key)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ProfileError(key, f"'{key}' must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ProfileError(key, f"'{key}' must be finite")
-    if positive and value <= 0:
-        raise ProfileError(key, f"'{key}' must be positive, got {value:g}")
-    if minimum is not None and value < minimum:
-        raise ProfileError(key, f"'{key}' must be at least {minimum:g}, got {value:g}")
-    if maximum is not None and value > maximum:
-        raise ProfileError(key, f"'{key}' must be at most {maximum:g}, got {value:g}")
-    return value
+    s: arc length (length unit), x = s / s_N, r, z, phi (rad), kappa_s, kappa_theta (1/length).
+    """
+
+    s: np.ndarray
+    x: np.ndarray
+    r: np.ndarray
+    z: np.ndarray
+    phi: np.ndarray
+    kappa_s: np.ndarray
+    kappa_theta: np.ndarray
+    growth_length: float
+
+    @classmethod
+    def from_geometry(cls, geom, s_grid) -> "Shape":
+        arrays = {}
+        for name in ("r", "z", "phi", "kappa_s", "kappa_theta"):
+            a = np.array(getattr(geom, name), dtype=float)
+            a.flags.writeable = False
+            arrays[name] = a
+        s = np.array(s_grid, dtype=float)
+        x = s / s[-1]
+        s.flags.writeable = False
+        x.flags.writeable = False
+        return cls(s=s, x=x, growth_length=float(s[-1]), **arrays)
 
 
 class Profile:
-    """Base class: subclasses read their parameters in ``setup`` and implement ``values``."""
+    """Base class of profiles. Subclasses declare ``parameters`` (name -> Parameter) and
+    implement ``values(x)``, ``values(x, t)`` or ``values(x, t, shape)``; ``setup`` may read
+    parameters that need more than a type check."""
 
     profile_name = "abstract"
+    parameters: dict = {}
     needs_context = False
+    source = "built-in"
+    uses_time = False
+    uses_shape = False
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if "values" in cls.__dict__:
+            n = len(inspect.signature(cls.values).parameters) - 1
+            cls.uses_time = n >= 2
+            cls.uses_shape = n >= 3
 
     def __init__(self, **params):
         params = dict(params)
+        owner = f"profile '{self.profile_name}'"
+        try:
+            for key, value in read_parameters(self.parameters, params, owner).items():
+                setattr(self, key, value)
+        except ParameterError as exc:
+            raise ProfileError(exc.key, str(exc)) from None
         self.setup(params)
         if params:
-            key = sorted(params)[0]
-            raise ProfileError(key, f"unknown parameter '{key}' for profile '{self.profile_name}'")
+            exc = unknown_parameter(params, self.parameters, owner)
+            raise ProfileError(exc.key, str(exc))
 
-    def setup(self, params: dict) -> None:  # pragma: no cover - overridden
-        pass
+    def setup(self, params: dict) -> None:
+        """Read parameters beyond the declared ones (pop them from ``params``)."""
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        return np.broadcast_to(np.asarray(self.values(np.asarray(x, dtype=float)), dtype=float), np.shape(x))
+    def __call__(self, x, t: float = 0.0, shape: Shape | None = None) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if self.uses_shape:
+            v = self.values(x, t, shape)
+        elif self.uses_time:
+            v = self.values(x, t)
+        else:
+            v = self.values(x)
+        return np.broadcast_to(np.asarray(v, dtype=float), np.shape(x))
 
-    def values(self, x: np.ndarray) -> np.ndarray:  # pragma: no cover - overridden
+    def values(self, x):  # pragma: no cover - overridden
         raise NotImplementedError
+
+    @classmethod
+    def summary(cls) -> str:
+        """First line of the docstring."""
+        return (inspect.getdoc(cls) or "").strip().splitlines()[0] if inspect.getdoc(cls) else ""
+
 
 
 @register_profile("constant")
 class Constant(Profile):
     """value everywhere."""
 
-    def setup(self, p):
-        self.value = _number(p, "value")
+    parameters = {"value": Parameter(doc="the value")}
 
     def values(self, x):
         return np.full(x.shape, self.value)
@@ -101,11 +130,9 @@ class Constant(Profile):
 
 @register_profile("linear")
 class Linear(Profile):
-    """Straight line from ``at_pole`` (x = 0) to ``at_end`` (x = 1)."""
+    """Straight line from at_pole (x = 0) to at_end (x = 1)."""
 
-    def setup(self, p):
-        self.at_pole = _number(p, "at_pole")
-        self.at_end = _number(p, "at_end")
+    parameters = {"at_pole": Parameter(doc="value at the pole"), "at_end": Parameter(doc="value at s_N")}
 
     def values(self, x):
         return self.at_pole + (self.at_end - self.at_pole) * x
@@ -115,10 +142,7 @@ class Linear(Profile):
 class Power(Profile):
     """offset + scale * x^exponent."""
 
-    def setup(self, p):
-        self.scale = _number(p, "scale")
-        self.exponent = _number(p, "exponent", positive=True)
-        self.offset = _number(p, "offset", 0.0)
+    parameters = {"scale": Parameter(), "exponent": Parameter(positive=True), "offset": Parameter(0.0)}
 
     def values(self, x):
         return self.offset + self.scale * np.abs(x) ** self.exponent
@@ -126,13 +150,10 @@ class Power(Profile):
 
 @register_profile("gaussian")
 class Gaussian(Profile):
-    """offset + scale * bump of standard deviation ``width`` at ``center`` (mirrored at the pole)."""
+    """offset + scale * bump of standard deviation width at center (mirrored at the pole)."""
 
-    def setup(self, p):
-        self.scale = _number(p, "scale")
-        self.center = _number(p, "center", 0.0, minimum=0.0)
-        self.width = _number(p, "width", positive=True)
-        self.offset = _number(p, "offset", 0.0)
+    parameters = {"scale": Parameter(), "center": Parameter(0.0, minimum=0.0), "width": Parameter(positive=True),
+                  "offset": Parameter(0.0)}
 
     def values(self, x):
         def g(u):
@@ -145,13 +166,10 @@ class Gaussian(Profile):
 
 @register_profile("cos2")
 class CosineSquared(Profile):
-    """offset + scale * cos^2(pi (x - center) / (2 width)) within ``width`` of ``center``, 0 beyond."""
+    """offset + scale * cos^2(pi (x - center) / (2 width)) within width of center, 0 beyond."""
 
-    def setup(self, p):
-        self.scale = _number(p, "scale")
-        self.center = _number(p, "center", 0.0, minimum=0.0)
-        self.width = _number(p, "width", positive=True)
-        self.offset = _number(p, "offset", 0.0)
+    parameters = {"scale": Parameter(), "center": Parameter(0.0, minimum=0.0), "width": Parameter(positive=True),
+                  "offset": Parameter(0.0)}
 
     def _window(self, u):
         inside = np.abs(u) < self.width
@@ -166,33 +184,29 @@ class CosineSquared(Profile):
 
 @register_profile("sigmoid")
 class Sigmoid(Profile):
-    """Logistic step from ``at_pole`` to ``at_end`` centred at ``center`` with ``width``."""
+    """Logistic step from at_pole to at_end centred at center with width."""
 
-    def setup(self, p):
-        self.at_pole = _number(p, "at_pole")
-        self.at_end = _number(p, "at_end")
-        self.center = _number(p, "center", 0.5)
-        self.width = _number(p, "width", positive=True)
+    parameters = {"at_pole": Parameter(), "at_end": Parameter(), "center": Parameter(0.5),
+                  "width": Parameter(positive=True)}
 
     def values(self, x):
-        return self.at_pole + (self.at_end - self.at_pole) / (1.0 + np.exp(-(x - self.center) / self.width))
+        with np.errstate(over="ignore"):
+            return self.at_pole + (self.at_end - self.at_pole) / (1.0 + np.exp(-(x - self.center) / self.width))
 
 
 @register_profile("table")
 class Table(Profile):
-    """Values read from a CSV with columns s,value (s in the scenario's length unit, measured
-    on the initial growth zone, so x = s / s_N at the start), interpolated with a
-    shape-preserving cubic (PCHIP). ``file`` is resolved relative to the scenario file.
-    Beyond the table the end values hold."""
+    """Values from a CSV with columns s,value, interpolated by a shape-preserving cubic.
 
+    s is in the scenario's length unit, measured on the initial growth zone (so x = s / s_N
+    at the start); ``file`` is resolved relative to the scenario file; beyond the table the
+    end values hold.
+    """
+
+    parameters = {"file": Parameter(kind="string", doc="CSV file with columns s,value")}
     needs_context = True
 
     def setup(self, p):
-        if "file" not in p:
-            raise ProfileError("file", "missing parameter 'file'")
-        self.file = p.pop("file")
-        if not isinstance(self.file, str):
-            raise ProfileError("file", "'file' must be a path string")
         self.s = None
         self.v = None
 
@@ -211,8 +225,7 @@ class Table(Profile):
 
         if not hasattr(self, "_interp"):
             self._interp = PchipInterpolator(self.s, self.v, extrapolate=False)
-        y = self._interp(np.clip(x, self.s[0], self.s[-1]))
-        return y
+        return self._interp(np.clip(x, self.s[0], self.s[-1]))
 
 
 class Precomputed(Profile):
@@ -232,13 +245,17 @@ class Precomputed(Profile):
 # Context-dependent profiles: resolved by the scenario layer (they need the whole scenario).
 @register_profile("steady-extensibility")
 class SteadyExtensibility(Profile):
-    """The extensibility that makes the analytic steady shape translate at ``tip_speed``
-    (MODEL.md section 7); only for ``extensibility``."""
+    """Extensibility that makes the analytic steady shape translate at tip_speed (extensibility only)."""
 
+    parameters = {"tip_speed": Parameter(1.0, doc="length/time; a number or a speed string")}
     needs_context = True
 
-    def setup(self, p):
-        self.tip_speed = p.pop("tip_speed", 1.0)
+    def __init__(self, **params):
+        # tip_speed may be a quantity string; the scenario layer converts it.
+        self.tip_speed = params.pop("tip_speed", 1.0)
+        if params:
+            exc = unknown_parameter(params, self.parameters, "profile 'steady-extensibility'")
+            raise ProfileError(exc.key, str(exc))
 
     def values(self, x):  # pragma: no cover - replaced by a Precomputed profile on load
         raise ProfileError("profile", "steady-extensibility must be resolved by the scenario loader")
@@ -246,17 +263,11 @@ class SteadyExtensibility(Profile):
 
 @register_profile("fraction-of-min-effective")
 class FractionOfMinEffective(Profile):
-    """A uniform yield stress equal to ``fraction`` of the smallest effective stress on a
-    stated shape: ``on = "initial"`` (the initial cell) or ``"steady"`` (the analytic steady
-    state); only for ``yield_stress``."""
+    """Uniform yield stress: fraction of the smallest effective stress on the initial or steady shape."""
 
+    parameters = {"fraction": Parameter(minimum=0.0, maximum=1.0),
+                  "on": Parameter("initial", kind="string", choices=("initial", "steady"))}
     needs_context = True
-
-    def setup(self, p):
-        self.fraction = _number(p, "fraction", minimum=0.0, maximum=1.0)
-        self.on = p.pop("on", "initial")
-        if self.on not in ("initial", "steady"):
-            raise ProfileError("on", f"'on' must be \"initial\" or \"steady\", got {self.on!r}")
 
     def values(self, x):  # pragma: no cover - replaced on load
         raise ProfileError("profile", "fraction-of-min-effective must be resolved by the scenario loader")
@@ -271,9 +282,12 @@ def make_profile(spec: dict) -> Profile:
     if not isinstance(name, str):
         raise ProfileError("profile", f"'profile' must be a profile name (a string), got {name!r}")
     if name not in PROFILES:
-        import difflib
-
-        close = difflib.get_close_matches(str(name), PROFILES, n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise ProfileError("profile", f"unknown profile '{name}'{hint} (known: {', '.join(sorted(PROFILES))})")
-    return PROFILES[name](**spec)
+        raise ProfileError("profile", PROFILES.unknown(name))
+    cls = PROFILES[name]
+    try:
+        return cls(**spec)
+    except ProfileError:
+        raise
+    except Exception as exc:  # a plugin's own validation failed
+        raise ProfileError("profile", f"profile '{name}' ({cls.source}) rejected its parameters: "
+                                      f"{type(exc).__name__}: {exc}") from None

@@ -44,11 +44,13 @@ class TimeProfile:
     time_constant = False
     factor: Optional[Factor] = None
 
-    def base(self, x: np.ndarray, t: float) -> np.ndarray:  # pragma: no cover - overridden
+    def base(self, x: np.ndarray, t: float, shape=None) -> np.ndarray:  # pragma: no cover - overridden
         raise NotImplementedError
 
-    def __call__(self, x: np.ndarray, t: float) -> np.ndarray:
-        value = self.base(x, t)
+    def __call__(self, x: np.ndarray, t: float, shape=None) -> np.ndarray:
+        """Value at positions x = s / s_N and time t; ``shape`` is the current geometry
+        (a profiles.Shape) for profiles that depend on it."""
+        value = self.base(x, t, shape)
         if self.factor is not None:
             value = value * self.factor(t)
         return value
@@ -72,10 +74,10 @@ class Static(TimeProfile):
     def __init__(self, profile: Profile, factor: Optional[Factor] = None):
         self.profile = profile
         self.factor = factor
-        self.time_constant = factor is None
+        self.time_constant = factor is None and not profile.uses_time and not profile.uses_shape
 
-    def base(self, x, t):
-        return self.profile(x)
+    def base(self, x, t, shape=None):
+        return self.profile(x, t, shape)
 
     def profiles(self):
         return [self.profile]
@@ -95,12 +97,12 @@ class Phased(TimeProfile):
         self.phases = list(phases)
         self.factor = factor
 
-    def base(self, x, t):
+    def base(self, x, t, shape=None):
         i = max(int(np.searchsorted(self.starts, t, side="right")) - 1, 0)
-        cur = self.phases[i](x)
+        cur = self.phases[i](x, t, shape)
         if i > 0 and self.ramps[i] > 0 and t < self.starts[i] + self.ramps[i]:
             w = (t - self.starts[i]) / self.ramps[i]
-            return (1.0 - w) * self.phases[i - 1](x) + w * cur
+            return (1.0 - w) * self.phases[i - 1](x, t, shape) + w * cur
         return cur
 
     def profiles(self):
@@ -122,14 +124,14 @@ class Alternating(TimeProfile):
         self.ramp = ramp
         self.factor = factor
 
-    def base(self, x, t):
+    def base(self, x, t, shape=None):
         k = int(math.floor(t / self.every))
         n = len(self.phases)
-        cur = self.phases[k % n](x)
+        cur = self.phases[k % n](x, t, shape)
         since = t - k * self.every
         if k > 0 and self.ramp > 0 and since < self.ramp:
             w = since / self.ramp
-            return (1.0 - w) * self.phases[(k - 1) % n](x) + w * cur
+            return (1.0 - w) * self.phases[(k - 1) % n](x, t, shape) + w * cur
         return cur
 
     def profiles(self):

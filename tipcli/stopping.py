@@ -1,22 +1,28 @@
 """Stopping rules. Built-ins register with ``@register_stop_rule``, as plugins do.
 
-A rule is built from its scenario table (``{ rule = "steady", tolerance = 1e-3 }``) and asked
-after every recorded step whether the run should stop; it answers with a reason or None.
+A rule is built from its scenario table (``{ rule = "steady", tolerance = 1e-3 }``), its
+typed ``parameters`` validated on load, and asked after every recorded step whether the run
+should stop; it answers with a reason (which becomes ``stop_reason``) or None.
 """
 from __future__ import annotations
 
-import difflib
-import math
+import inspect
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Any, Optional
 
+from .registry import Parameter, ParameterError, Registry, read_parameters, unknown_parameter
 from .scenario.errors import ScenarioError
-from .scenario.units import UnitError, convert
 
 
 @dataclass
 class Monitor:
-    """What the run loop knows when it asks the rules (scenario units)."""
+    """What the run loop knows when it asks the rules (scenario units).
+
+    time, steps, wall_seconds (s of computer time), tip_advance (length along the axis since
+    the start), shape_change (rms d kappa_s/dt / kappa_s(0), 1/time), error (vs the analytic
+    steady state, when there is one), pole_curvature (1/length), tip_speed (length/time), and
+    ``state``: the current CellState (read it, do not change it).
+    """
 
     time: float
     steps: int
@@ -24,48 +30,49 @@ class Monitor:
     tip_advance: float
     shape_change: float
     error: Optional[float] = None
+    pole_curvature: Optional[float] = None
+    tip_speed: Optional[float] = None
+    state: Any = None
 
 
-STOP_RULES: dict[str, type] = {}
+STOP_RULES = Registry("stopping rule")
 
 
-def register_stop_rule(name: str) -> Callable[[type], type]:
+def register_stop_rule(name: str):
     """Class decorator: make a stopping rule available under ``name``."""
-
-    def deco(cls: type) -> type:
-        cls.rule_name = name
-        STOP_RULES[name] = cls
-        return cls
-
-    return deco
-
-
-class RuleError(ValueError):
-    def __init__(self, key: str, message: str):
-        self.key = key
-        super().__init__(message)
+    return STOP_RULES.register(name, "rule_name")
 
 
 class StopRule:
-    """Base class. ``parameters`` maps each parameter to (unit kind or None, default or None)."""
+    """Base class. Subclasses declare ``parameters`` (name -> Parameter) and ``check``."""
 
     rule_name = "abstract"
-    parameters: dict[str, tuple[Optional[str], Optional[float]]] = {}
+    parameters: dict = {}
+    source = "built-in"
 
     def __init__(self, **params):
         for key, value in params.items():
             setattr(self, key, value)
+        self.setup()
+
+    def setup(self) -> None:
+        """Prepare state after the parameters are set (e.g. a history buffer)."""
 
     def check(self, monitor: Monitor) -> Optional[str]:  # pragma: no cover - overridden
         raise NotImplementedError
 
+    @classmethod
+    def summary(cls) -> str:
+        doc = inspect.getdoc(cls) or ""
+        return doc.strip().splitlines()[0] if doc else ""
+
 
 @register_stop_rule("steady")
 class SteadyShape(StopRule):
-    """Stop when the shape changes slower than ``tolerance``: rms change of kappa_s per unit
-    time divided by the pole curvature (1/time), after at least ``after``."""
+    """Stop when the shape change rate (rms d kappa_s/dt over the pole curvature) falls below tolerance."""
 
-    parameters = {"tolerance": (None, None), "after": ("time", 0.0)}
+    parameters = {"tolerance": Parameter(positive=True, doc="1/time"),
+                  "after": Parameter(0.0, minimum=0.0, unit="time", doc="earliest time to stop")}
 
     def check(self, m):
         if m.time >= self.after and m.shape_change < self.tolerance:
@@ -75,9 +82,9 @@ class SteadyShape(StopRule):
 
 @register_stop_rule("tip-length")
 class TipLength(StopRule):
-    """Stop when the tip has advanced ``length`` along the axis."""
+    """Stop when the tip has advanced length along the axis."""
 
-    parameters = {"length": ("length", None)}
+    parameters = {"length": Parameter(positive=True, unit="length")}
 
     def check(self, m):
         if m.tip_advance >= self.length:
@@ -87,9 +94,9 @@ class TipLength(StopRule):
 
 @register_stop_rule("wall-clock")
 class WallClock(StopRule):
-    """Stop after ``seconds`` of computer time."""
+    """Stop after seconds of computer time."""
 
-    parameters = {"seconds": (None, None)}
+    parameters = {"seconds": Parameter(positive=True)}
 
     def check(self, m):
         if m.wall_seconds >= self.seconds:
@@ -99,9 +106,9 @@ class WallClock(StopRule):
 
 @register_stop_rule("max-steps")
 class MaxSteps(StopRule):
-    """Stop after ``steps`` time steps."""
+    """Stop after steps time steps."""
 
-    parameters = {"steps": (None, None)}
+    parameters = {"steps": Parameter(kind="integer", minimum=1)}
 
     def check(self, m):
         if m.steps >= self.steps:
@@ -120,37 +127,16 @@ def make_rule_spec(item, key: str, file, physical: bool) -> dict:
     if not isinstance(name, str):
         raise ScenarioError(file, f"{key}.rule", f"'rule' must be a rule name (a string), got {name!r}")
     if name not in STOP_RULES:
-        close = difflib.get_close_matches(str(name), STOP_RULES, n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise ScenarioError(file, f"{key}.rule", f"unknown stopping rule '{name}'{hint} "
-                                                 f"(known: {', '.join(sorted(STOP_RULES))})")
+        raise ScenarioError(file, f"{key}.rule", STOP_RULES.unknown(name))
     cls = STOP_RULES[name]
-    out = {"rule": name}
-    for pname, (kind, default) in cls.parameters.items():
-        if pname not in item:
-            if default is None:
-                typo = difflib.get_close_matches(pname, [k for k in item if k not in cls.parameters], n=1)
-                if typo:
-                    raise ScenarioError(file, f"{key}.{typo[0]}", f"unknown parameter '{typo[0]}' for rule "
-                                                                  f"'{name}'; did you mean '{pname}'? (rule "
-                                                                  f"'{name}' needs '{pname}')")
-                raise ScenarioError(file, f"{key}.{pname}", f"rule '{name}' needs '{pname}'")
-            out[pname] = default
-            continue
-        value = item.pop(pname)
-        if isinstance(value, str) and kind is not None and physical:
-            try:
-                value = convert(value, kind)
-            except UnitError as exc:
-                raise ScenarioError(file, f"{key}.{pname}", str(exc)) from None
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-            raise ScenarioError(file, f"{key}.{pname}", f"'{pname}' must be a non-negative number, got {value!r}")
-        out[pname] = float(value)
+    owner = f"rule '{name}'"
+    try:
+        out = {"rule": name, **read_parameters(cls.parameters, item, owner, physical)}
+    except ParameterError as exc:
+        raise ScenarioError(file, f"{key}.{exc.key}", str(exc)) from None
     if item:
-        bad = sorted(item)[0]
-        close = difflib.get_close_matches(bad, cls.parameters, n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise ScenarioError(file, f"{key}.{bad}", f"unknown parameter '{bad}' for rule '{name}'{hint}")
+        exc = unknown_parameter(item, cls.parameters, owner)
+        raise ScenarioError(file, f"{key}.{exc.key}", str(exc))
     return out
 
 

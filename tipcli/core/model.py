@@ -74,11 +74,11 @@ class GrowthModel:
         out += ["flow rule", "velocities"]
         return out
 
-    def wall_at(self, s: np.ndarray, t: float, s_n: float):
+    def wall_at(self, s: np.ndarray, t: float, s_n: float, geom: Optional[Geometry] = None):
         if self.hill is not None:
-            F, G, H = (np.broadcast_to(np.asarray(p(s, t, s_n), dtype=float), s.shape) for p in self.hill)
+            F, G, H = (np.broadcast_to(np.asarray(_call(p, s, t, s_n, geom), dtype=float), s.shape) for p in self.hill)
             return HillWall(F=F, G=G, H=H)
-        nu = self.flow_coupling(s, t, s_n) if self.flow_coupling is not None else 0.5
+        nu = _call(self.flow_coupling, s, t, s_n, geom) if self.flow_coupling is not None else 0.5
         return TransverseWall(np.broadcast_to(np.asarray(nu, dtype=float), s.shape))
 
     def evaluate(self, r: np.ndarray, z: np.ndarray, t: float, closed: bool = False,
@@ -93,12 +93,12 @@ class GrowthModel:
         s_n = float(s[-1])
         turgor = float(self.turgor(t))
         sigma_s, sigma_theta = membrane_stresses(geom.kappa_s, geom.kappa_theta, turgor, self.thickness)
-        wall = self.wall_at(s, t, s_n)
-        phi_ext = np.broadcast_to(np.asarray(self.extensibility(s, t, s_n), dtype=float), s.shape)
+        wall = self.wall_at(s, t, s_n, geom)
+        phi_ext = np.broadcast_to(np.asarray(_call(self.extensibility, s, t, s_n, geom), dtype=float), s.shape)
         if self.yield_stress is None:
             sigma_y = np.zeros_like(s)
         else:
-            sigma_y = np.broadcast_to(np.asarray(self.yield_stress(s, t, s_n), dtype=float), s.shape)
+            sigma_y = np.broadcast_to(np.asarray(_call(self.yield_stress, s, t, s_n, geom), dtype=float), s.shape)
         rates = wall.strain_rates(sigma_s, sigma_theta, phi_ext, sigma_y)
         vel = velocities(geom, rates.s, rates.theta)
         return Evaluation(geom=geom, sigma_s=sigma_s, sigma_theta=sigma_theta, rates=rates, velocity=vel,
@@ -106,11 +106,23 @@ class GrowthModel:
                           turgor=turgor, thickness=self.thickness)
 
 
+def _call(profile, s, t, s_n, geom):
+    """Evaluate a Field (which may use the geometry) or a plain (s, t, s_N) callable."""
+    if isinstance(profile, Field):
+        return profile(s, t, s_n, geom)
+    return profile(s, t, s_n)
+
+
+class PropertyFailure(NumericalInstability):
+    """A property profile returned something unusable (wrong shape, NaN, out of range) or raised."""
+
+
 class Field:
     """A property profile with the bookkeeping the run needs.
 
     A ``time_constant`` field is computed once per grid (the grid is fixed by the number of
     points and s_N) and reused; ``evaluations`` counts how often it was really computed.
+    ``fn(s, t, s_N, geom)`` also receives the current geometry (None when not known).
     """
 
     def __init__(self, fn: Profile, time_constant: bool = False, name: str = ""):
@@ -121,13 +133,13 @@ class Field:
         self._key = None
         self._value = None
 
-    def __call__(self, s, t, s_n):
+    def __call__(self, s, t, s_n, geom: Optional[Geometry] = None):
         if self.time_constant:
             key = (len(s), float(s_n))
             if key == self._key:
                 return self._value
         self.evaluations += 1
-        value = np.broadcast_to(np.asarray(self.fn(s, t, s_n), dtype=float), np.shape(s))
+        value = np.broadcast_to(np.asarray(self.fn(s, t, s_n, geom), dtype=float), np.shape(s))
         if self.time_constant:
             self._key, self._value = key, value
         return value

@@ -10,10 +10,10 @@ from typing import Optional
 import numpy as np
 
 from ..core import shapes
-from ..core.model import Field, GrowthModel
+from ..core.model import Field, GrowthModel, PropertyFailure
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
 from ..core.stepper import FOLLOW_TIP, MATERIAL, STEPPERS, CellState, Stepper
-from ..profiles import FractionOfMinEffective, Precomputed, ProfileError, SteadyExtensibility, Table
+from ..profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
 from ..schedule import Static, TimeProfile
 from .errors import ScenarioError
 from .load import Scenario
@@ -78,9 +78,53 @@ def _bind_tables(sc: Scenario, prop: Optional[TimeProfile], key: str) -> None:
                 raise ScenarioError(sc.file, f"{key}.file", str(exc)) from None
 
 
-def _field(prop: TimeProfile, name: str) -> Field:
-    """Profiles are laid over the current growth zone: x = s / s_N (s_N grows in material mode)."""
-    return Field(lambda s, t, s_n: prop(np.asarray(s) / s_n, t), time_constant=prop.time_constant, name=name)
+def _label(prop: TimeProfile) -> str:
+    names = []
+    for p in prop.profiles():
+        src = getattr(p, "source", "built-in")
+        names.append(f"'{p.profile_name}'" + ("" if src == "built-in" else f" ({src})"))
+    return "profile " + " / ".join(dict.fromkeys(names))
+
+
+def _field(prop: TimeProfile, name: str, key: str = "", minimum=None, maximum=None) -> Field:
+    """Profiles are laid over the current growth zone: x = s / s_N (s_N grows in material mode).
+
+    Every value is checked before the model sees it: right shape, finite and in range; a
+    profile that raises is contained. Failures stop the run with a diagnosis naming the key
+    and the profile (and its plugin).
+    """
+    key = key or name
+    wants_shape = any(p.uses_shape for p in prop.profiles())
+
+    def fn(s, t, s_n, geom=None):
+        s = np.asarray(s, dtype=float)
+        x = s / s_n
+        shape = Shape.from_geometry(geom, s) if (wants_shape and geom is not None) else None
+        try:
+            v = np.asarray(prop(x, t, shape), dtype=float)
+        except PropertyFailure:
+            raise
+        except Exception as exc:
+            raise PropertyFailure(f"{key}: {_label(prop)} raised {type(exc).__name__}: {exc}", t) from None
+        if v.shape not in ((), x.shape):
+            raise PropertyFailure(f"{key}: {_label(prop)} returned an array of shape {v.shape}, "
+                                  f"expected {x.shape}", t)
+        v = np.broadcast_to(v, x.shape)
+        bad = ~np.isfinite(v)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise PropertyFailure(f"{key}: {_label(prop)} returned a non-finite value", t, float(s[i]))
+        if minimum is not None and np.any(v < minimum):
+            i = int(np.argmin(v))
+            raise PropertyFailure(f"{key}: {_label(prop)} returned {v[i]:.4g}, below the allowed "
+                                  f"minimum {minimum:g}", t, float(s[i]))
+        if maximum is not None and np.any(v >= maximum):
+            i = int(np.argmax(v))
+            raise PropertyFailure(f"{key}: {_label(prop)} returned {v[i]:.4g}, outside the allowed range "
+                                  f"(must stay below {maximum:g})", t, float(s[i]))
+        return v
+
+    return Field(fn, time_constant=prop.time_constant, name=name)
 
 
 def build(sc: Scenario) -> BuiltScenario:
@@ -95,14 +139,18 @@ def build(sc: Scenario) -> BuiltScenario:
     outline = initial_outline(sc)
     s0 = outline.growth_length
     x = np.linspace(0.0, 1.0, sc.numerics.points)
-    _check_ranges(sc, x)
+    from ..core.geometry import geometry as _geometry
+
+    initial_shape = Shape.from_geometry(_geometry(outline.r, outline.z, outline.closed),
+                                        np.linspace(0.0, outline.growth_length, len(outline.r)))
+    _check_ranges(sc, x, initial_shape)
     notes: list[str] = []
 
     turgor_prop = sc.cell.turgor
     turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))
     fields = {}
-    flow = _field(w.flow_coupling, "flow_coupling") if w.flow_coupling is not None else None
-    hill = tuple(_field(p, n) for p, n in zip(w.full, "FGH")) if w.full is not None else None
+    flow = _field(w.flow_coupling, "flow_coupling", "wall.flow_coupling", None, 1.0) if w.flow_coupling is not None else None
+    hill = tuple(_field(p, n, f"wall.full.{n}") for p, n in zip(w.full, "FGH")) if w.full is not None else None
     model = GrowthModel(extensibility=lambda s, t, sn: 0.0, flow_coupling=flow, hill=hill, yield_stress=None,
                         turgor=turgor, thickness=sc.cell.wall_thickness)
 
@@ -118,11 +166,11 @@ def build(sc: Scenario) -> BuiltScenario:
     if w.yield_stress is not None:
         if isinstance(yield_profile, FractionOfMinEffective):
             sigma_y = _yield_fraction(sc, model, outline, reference, yield_profile)
-            model.yield_stress = Field(lambda s, t, sn: np.full(np.shape(s), sigma_y), True, "yield_stress")
+            model.yield_stress = Field(lambda s, t, sn, geom=None: np.full(np.shape(s), sigma_y), True, "yield_stress")
             notes.append(f"yield stress = {yield_profile.fraction:g} x min effective stress on the "
                          f"{yield_profile.on} shape = {sigma_y:.6g}")
         else:
-            model.yield_stress = _field(w.yield_stress, "yield_stress")
+            model.yield_stress = _field(w.yield_stress, "yield_stress", "wall.yield_stress", 0.0)
 
     # Extensibility.
     if isinstance(ext_profile, SteadyExtensibility):
@@ -137,7 +185,7 @@ def build(sc: Scenario) -> BuiltScenario:
         pre = Precomputed(table, f"steady-extensibility (tip speed {speed:g})")
         w.extensibility = Static(pre)
         notes.append(f"extensibility built so the analytic steady shape translates at {speed:g}")
-    model.extensibility = _field(w.extensibility, "extensibility")
+    model.extensibility = _field(w.extensibility, "extensibility", "wall.extensibility", 0.0)
 
     state = CellState.from_outline(outline)
     boundary = BOUNDARY[sc.growth_zone.boundary]
@@ -153,8 +201,9 @@ def build(sc: Scenario) -> BuiltScenario:
     return built
 
 
-def _check_ranges(sc: Scenario, x: np.ndarray) -> None:
-    """Property values must be physical over the growth zone at sample times."""
+def _check_ranges(sc: Scenario, x: np.ndarray, shape: Shape) -> None:
+    """Property values must be physical over the growth zone at sample times (profiles that
+    depend on the shape see the initial one)."""
     w = sc.wall
     times = np.linspace(0.0, sc.stop.t_end, 41)
     checks = [("wall.extensibility", w.extensibility, 0.0, None), ("wall.yield_stress", w.yield_stress, 0.0, None),
@@ -164,9 +213,13 @@ def _check_ranges(sc: Scenario, x: np.ndarray) -> None:
             continue
         for t in times:
             try:
-                v = prop(x, t)
-            except ProfileError as exc:
-                raise ScenarioError(sc.file, key, str(exc)) from None
+                v = np.asarray(prop(x, t, shape), dtype=float)
+            except Exception as exc:
+                raise ScenarioError(sc.file, key, f"{_label(prop)} failed at t = {t:g}: "
+                                                  f"{type(exc).__name__}: {exc}") from None
+            if v.shape not in ((), x.shape):
+                raise ScenarioError(sc.file, key, f"{_label(prop)} returned an array of shape {v.shape}, "
+                                                  f"expected {x.shape}")
             if not np.all(np.isfinite(v)):
                 raise ScenarioError(sc.file, key, f"'{key}' is not finite at t = {t:g}")
             if key == "wall.flow_coupling":

@@ -54,6 +54,36 @@ class RunResult:
         return float(self.final.velocity.normal[0])
 
 
+COLLAPSE_RATIO = 1e-5  # a step this much smaller than the run's largest means the state is blowing up
+
+
+class RuleFailure(RuntimeError):
+    """A stopping rule raised or answered something that is not a reason."""
+
+    def __init__(self, rule: str, message: str):
+        self.rule = rule
+        super().__init__(message)
+
+
+def _ask_rules(rules, monitor) -> Optional[str]:
+    """The first rule that says stop gives the reason; a rule that raises is contained."""
+    for rule in rules:
+        try:
+            answer = rule.check(monitor)
+        except Exception as exc:
+            raise RuleFailure(rule.rule_name, f"stopping rule '{rule.rule_name}' ({rule.source}) raised "
+                                              f"{type(exc).__name__}: {exc}") from None
+        if answer is None or answer is False:
+            continue
+        if answer is True:
+            return f"stopping rule '{rule.rule_name}' fired"
+        if not isinstance(answer, str):
+            raise RuleFailure(rule.rule_name, f"stopping rule '{rule.rule_name}' ({rule.source}) returned "
+                                              f"{answer!r}; it must return a reason (a string) or None")
+        return answer
+    return None
+
+
 def _snapshot(state: CellState) -> Snapshot:
     r, z = state.outline()
     return Snapshot(time=state.time, r=r.copy(), z=z.copy(), growth_points=state.points)
@@ -99,6 +129,7 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
         return row
 
     last_dt = 0.0
+    largest_dt = 0.0
     try:
         ev = stepper.evaluate()
         record(ev)
@@ -108,16 +139,23 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
             t_max = min(t_end, next_snapshot, switches[0][0] if switches else np.inf)
             report = stepper.step(t_max)
             last_dt = report.dt
+            if report.limited_by in ("diffusion", "displacement"):
+                largest_dt = max(largest_dt, report.dt)
+                if report.dt < COLLAPSE_RATIO * largest_dt:
+                    raise NumericalInstability(
+                        f"the time step collapsed to {report.dt:.3g} ({COLLAPSE_RATIO:g} of its largest value, "
+                        f"{report.limited_by} limit)", state.time, report.limiting_s, state.steps)
             hit_snapshot = state.time >= next_snapshot * (1 - 1e-12)
             if state.steps % hist_every == 0 or hit_snapshot or state.time >= t_end * (1 - 1e-12):
                 ev = stepper.evaluate()
                 row = record(ev)
                 monitor = Monitor(time=state.time, steps=state.steps, wall_seconds=_time.perf_counter() - start,
                                   tip_advance=state.tip_position - z0, shape_change=row["shape_change"],
-                                  error=row.get("error_vs_analytic"))
+                                  error=row.get("error_vs_analytic"), pole_curvature=float(ev.geom.kappa_s[0]),
+                                  tip_speed=row["tip_speed"], state=state)
                 for cb in callbacks:
                     cb.on_record(monitor, row)
-                fired = next((msg for msg in (rule.check(monitor) for rule in rules) if msg), None)
+                fired = _ask_rules(rules, monitor)
                 if fired:
                     status, reason = "stopped", fired
                     if sc.output.outlines:
@@ -130,6 +168,9 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     except NumericalInstability as exc:
         status, reason = "failed", str(exc)
         diagnosis = {"what": exc.what, "where_s": exc.where, "time": exc.time, "step": exc.step}
+    except RuleFailure as exc:
+        status, reason = "failed", str(exc)
+        diagnosis = {"what": str(exc), "rule": exc.rule, "where_s": None, "time": state.time, "step": state.steps}
     except KeyboardInterrupt:
         status, reason = "interrupted", f"interrupted by the user at t = {state.time:g}"
     final = None

@@ -145,4 +145,6 @@ class Alternating(TimeProfile):
 
 def _name(profile: Profile) -> str:
     label = getattr(profile, "label", None)
-    return label or getattr(profile, "profile_name", type(profile).__name__)
+    name = label or getattr(profile, "profile_name", type(profile).__name__)
+    source = getattr(profile, "source", "built-in")
+    return name if source == "built-in" else f"{name} ({source})"

@@ -86,6 +86,9 @@ def check_evaluation(ev: Evaluation, time: float, step: int) -> None:
         bad = ~np.isfinite(arr)
         if np.any(bad):
             raise NumericalInstability(what, time, float(g.s[np.argmax(bad)]), step)
+    if g.kappa_s[0] <= 0.0:
+        raise NumericalInstability("the pole flattened (kappa_s(0) <= 0): the membrane stress at a flat pole "
+                                   "is unbounded", time, 0.0, step)
     inner = g.r[1:-1] if g.closed else g.r[1:]
     if np.any(inner <= 0.0):
         i = int(np.argmax(inner <= 0.0)) + 1
@@ -261,3 +264,13 @@ class PaperStepper(Stepper):
 
 
 STEPPERS: dict[str, type[Stepper]] = {PaperStepper.name: PaperStepper}
+
+
+def _register_spectral() -> None:
+    """The spectral scheme (tipcli.core.spectral) lives in its own module; it imports this one."""
+    from .spectral import SpectralStepper
+
+    STEPPERS[SpectralStepper.name] = SpectralStepper
+
+
+_register_spectral()

@@ -44,9 +44,9 @@ class BuiltScenario:
         return float(np.sqrt(np.mean(diff**2)) / self.reference.kappa_s[0])
 
 
-def initial_outline(sc: Scenario) -> shapes.Outline:
+def initial_outline(sc: Scenario, points: Optional[int] = None) -> shapes.Outline:
     c = sc.cell
-    n = sc.numerics.points
+    n = sc.numerics.points if points is None else points
     arc = sc.growth_zone.arc_length
     try:
         if c.shape == "hemisphere":
@@ -124,7 +124,9 @@ def _field(prop: TimeProfile, name: str, key: str = "", minimum=None, maximum=No
                                   f"(must stay below {maximum:g})", t, float(s[i]))
         return v
 
-    return Field(fn, time_constant=prop.time_constant, name=name)
+    fld = Field(fn, time_constant=prop.time_constant, name=name)
+    fld.schedule = prop  # lets a stepper see switch times and shape-dependent profiles
+    return fld
 
 
 def build(sc: Scenario) -> BuiltScenario:
@@ -193,7 +195,15 @@ def build(sc: Scenario) -> BuiltScenario:
         raise ScenarioError(sc.file, "growth_zone.boundary",
                             "a growth zone covering the whole sphere needs boundary = \"material\"")
     cls = STEPPERS[sc.numerics.scheme]
-    stepper = cls(model, state, boundary=boundary, safety=sc.numerics.safety, dt=sc.numerics.dt)
+    kwargs = dict(boundary=boundary, safety=sc.numerics.safety, dt=sc.numerics.dt)
+    if getattr(cls, "error_controlled", False):
+        # An error-controlled scheme takes its tolerance and a finely sampled initial outline.
+        kwargs.update(tolerance=getattr(sc.numerics, "tolerance", None),
+                      initial=initial_outline(sc, points=max(1001, sc.numerics.points)))
+    try:
+        stepper = cls(model, state, **kwargs)
+    except ValueError as exc:
+        raise ScenarioError(sc.file, "numerics.scheme", str(exc)) from None
     fields = {"extensibility": model.extensibility, "flow_coupling": flow, "yield_stress": model.yield_stress}
     built = BuiltScenario(scenario=sc, model=model, state=state, stepper=stepper, reference=reference,
                           effects=[], notes=notes, fields=fields)
@@ -221,13 +231,16 @@ def _check_ranges(sc: Scenario, x: np.ndarray, shape: Shape) -> None:
                 raise ScenarioError(sc.file, key, f"{_label(prop)} returned an array of shape {v.shape}, "
                                                   f"expected {x.shape}")
             if not np.all(np.isfinite(v)):
-                raise ScenarioError(sc.file, key, f"'{key}' is not finite at t = {t:g}")
+                raise ScenarioError(sc.file, key, f"'{key}' is not finite at t = {t:g}: {_label(prop)} "
+                                                  "returned a non-finite value")
             if key == "wall.flow_coupling":
                 if np.any(v <= lo) or np.any(v >= hi):
                     raise ScenarioError(sc.file, key, f"flow coupling must lie in (-1, 1); it reaches "
                                                       f"{v.min():.3g}..{v.max():.3g} at t = {t:g}")
             elif np.any(v < lo):
-                raise ScenarioError(sc.file, key, f"'{key}' must not be negative; it reaches {v.min():.3g} at t = {t:g}")
+                raise ScenarioError(sc.file, key, f"'{key}' must not be negative; it reaches {v.min():.3g} at "
+                                                  f"t = {t:g} ({_label(prop)} returned a value below the allowed "
+                                                  f"minimum {lo:g})")
     if sc.cell.turgor is not None and all(not p.needs_context for p in sc.cell.turgor.profiles()):
         if min(float(sc.cell.turgor(np.zeros(1), t)[0]) for t in times) <= 0:
             raise ScenarioError(sc.file, "cell.turgor", "turgor must stay positive")
@@ -290,7 +303,9 @@ def describe_pipeline(b: BuiltScenario) -> list[str]:
     def tc(prop):
         return "constant in time, evaluated once" if prop.time_constant else "varies in time"
 
-    out = [f"geometry: {sc.numerics.points} points, three-point curvature"
+    spectral = hasattr(b.stepper, "describe")
+    out = [b.stepper.describe()["geometry"] if spectral else
+           f"geometry: {sc.numerics.points} points, three-point curvature"
            + (", closed meridian (two poles)" if b.state.closed else "")]
     out.append("equilibrium: membrane stresses, turgor " + (tc(sc.cell.turgor)))
     if w.yield_stress is None:
@@ -305,9 +320,12 @@ def describe_pipeline(b: BuiltScenario) -> list[str]:
     out.append("velocities: V_s(s_N) = 0, base at rest")
     mode = sc.growth_zone.boundary
     sw = "".join(f", switches to {m} at t={a:g}" for a, m in sc.growth_zone.switches)
-    out.append(f"stepper: {sc.numerics.scheme} (explicit move + cubic-spline re-mesh), boundary {mode}{sw}, "
-               + ("dt auto (state-based stable step, safety %g)" % sc.numerics.safety if sc.numerics.dt is None
-                  else f"dt {sc.numerics.dt:g}"))
+    if spectral:
+        out.append(b.stepper.describe()["stepper"] + f", boundary {mode}{sw}")
+    else:
+        out.append(f"stepper: {sc.numerics.scheme} (explicit move + cubic-spline re-mesh), boundary {mode}{sw}, "
+                   + ("dt auto (state-based stable step, safety %g)" % sc.numerics.safety if sc.numerics.dt is None
+                      else f"dt {sc.numerics.dt:g}"))
     out.append("wall thickness: constant")
     out.append("analytic reference: " + ("steady state (Eq. 13), error tracked" if b.reference is not None else "none"))
     return out

@@ -173,6 +173,8 @@ class NumericsSpec:
     points: int
     dt: Optional[float]
     safety: float
+    tolerance: Optional[float] = None  # error tolerance of an error-controlled scheme ("spectral")
+    accuracy: Optional[float] = None   # a requested error: the run picks points (and tolerance)
 
 
 @dataclass
@@ -203,6 +205,7 @@ class Scenario:
     output: OutputSpec
     file: Path
     resolved: dict = field(default_factory=dict)
+    sweep: dict = field(default_factory=dict)
 
     @property
     def physical(self) -> bool:
@@ -375,7 +378,24 @@ def load_scenario(path, overrides: Optional[list[str]] = None) -> Scenario:
     except UnicodeDecodeError:
         raise ScenarioError(path, "", "the file is not UTF-8 text") from None
     data = apply_overrides(data, overrides or [], path)
+    load_scenario_plugins(data, path)
     return parse_scenario(data, path)
+
+
+def load_scenario_plugins(data: dict, path: Path) -> list[str]:
+    """Import the plugin files a scenario lists in ``plugins`` (relative to the scenario)."""
+    items = data.get("plugins", [])
+    if not isinstance(items, list) or not all(isinstance(i, str) for i in items):
+        raise ScenarioError(path, "plugins", "'plugins' must be a list of plugin file paths (strings)")
+    from ..plugins import PluginError, load_file
+
+    sources = []
+    for item in items:
+        try:
+            sources.append(load_file(item, relative_to=path.parent))
+        except PluginError as exc:
+            raise ScenarioError(path, "plugins", str(exc)) from None
+    return sources
 
 
 def parse_scenario(data: dict, path: Path) -> Scenario:
@@ -383,6 +403,9 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     name = top.string("name", path.stem)
     description = top.string("description", "")
     units = top.string("units", "um-MPa-min", choices=UNIT_SYSTEMS)
+    plugin_files = top.raw("plugins", [])
+    if plugin_files:
+        top.resolved["plugins"] = list(plugin_files)
     physical = units != "nondimensional"
     top.physical = physical
 
@@ -462,6 +485,16 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
             raise num.error("dt", f"'dt' must be a positive number or \"auto\", got {dt_raw!r}")
         dt = num.number("dt", positive=True)
     safety = num.number("safety", 0.5, positive=True, maximum=2.0)
+    tolerance = num.number("tolerance", None, positive=True, maximum=0.1)
+    scheme_cls = STEPPERS[scheme]
+    if tolerance is not None and not getattr(scheme_cls, "error_controlled", False):
+        raise num.error("tolerance", f"'tolerance' is the error tolerance of an error-controlled scheme "
+                                     f"(\"spectral\"); scheme '{scheme}' has none: its accuracy is set by 'points'")
+    max_points = getattr(scheme_cls, "max_points", None)
+    if max_points is not None and points > max_points:
+        raise num.error("points", f"scheme '{scheme}' takes at most {max_points} points (it converges "
+                                  f"spectrally: a few dozen are usually plenty), got {points}")
+    accuracy = num.number("accuracy", None, positive=True, maximum=0.1)
     num.finish()
 
     stop = top.section("stop", required=True)
@@ -486,6 +519,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         raise out.error("outlines", "'outlines' must be true or false")
     out.resolved["outlines"] = outlines
     out.finish()
+    sweep = _sweep_table(top)
     top.finish()
 
     return Scenario(
@@ -493,11 +527,48 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         cell=CellSpec(shape=shape, radius=radius, aspect=aspect, file=file, turgor=turgor, wall_thickness=thickness),
         growth_zone=GrowthZoneSpec(arc_length=arc, boundary=boundary, switches=switches),
         wall=WallSpec(extensibility=extensibility, flow_coupling=flow, yield_stress=yield_stress, full=full),
-        numerics=NumericsSpec(scheme=scheme, points=points, dt=dt, safety=safety),
+        numerics=NumericsSpec(scheme=scheme, points=points, dt=dt, safety=safety, tolerance=tolerance,
+                              accuracy=accuracy),
         stop=StopSpec(t_end=t_end, rules=rules),
         output=OutputSpec(every=every, history_every=history_every, outlines=outlines),
-        file=path, resolved=top.resolved,
+        file=path, resolved=top.resolved, sweep=sweep,
     )
+
+
+def _sweep_table(top: Section) -> dict:
+    """The optional [sweep] table (axes for ``tipcli sweep``; a single run ignores it).
+
+    Returns {} or {"grid": {...}, "zip": {...}, "random": None | {"samples", "seed", "ranges"}};
+    the axis values themselves are checked by ``tipcli.sweep.design``. The table is not part
+    of ``resolved``: it does not describe one run.
+    """
+    if not top.has("sweep"):
+        top.seen.add("sweep")
+        return {}
+    sec = Section(top.raw("sweep"), "sweep", top.file, top.physical)
+    tables = {}
+    for kind in ("grid", "zip"):
+        value = sec.raw(kind, {})
+        if not isinstance(value, dict):
+            raise sec.error(kind, f"'{kind}' must be a table of key = [values], such as "
+                                  f"{{ \"wall.flow_coupling\" = [0.2, 0.4] }}")
+        tables[kind] = value
+    tables["random"] = None
+    if sec.has("random"):
+        rnd = sec.section("random")
+        samples = rnd.number("samples", integer=True, minimum=1, required=True)
+        seed = rnd.number("seed", 0, integer=True, minimum=0)
+        ranges = rnd.raw("ranges")
+        if ranges is None:
+            raise rnd.missing("ranges")
+        if not isinstance(ranges, dict) or not ranges:
+            raise rnd.error("ranges", "'ranges' must be a table of key = [low, high] or \"log:low:high\"")
+        rnd.finish()
+        tables["random"] = {"samples": samples, "seed": seed, "ranges": ranges}
+    sec.finish()
+    if not (tables["grid"] or tables["zip"] or tables["random"]):
+        raise sec.error("grid", "the [sweep] table declares no axis: give grid, zip or random")
+    return tables
 
 
 def _check_profile_kind(sec: Section, name: str, prop: TimeProfile, allowed_context: tuple[str, ...]) -> None:

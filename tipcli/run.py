@@ -34,7 +34,11 @@ class Snapshot:
 
 @dataclass
 class RunResult:
-    """What a run did and why it stopped. status: completed | stopped | interrupted | failed."""
+    """What a run did and why it stopped. status: completed | stopped | interrupted | failed.
+
+    ``final`` is the evaluation of the last state (for a failed run: the last valid state,
+    whose time is ``diagnosis["last_good_time"]``).
+    """
 
     status: str
     stop_reason: str
@@ -46,6 +50,7 @@ class RunResult:
     diagnosis: Optional[dict] = None
     error_vs_analytic: Optional[float] = None
     field_evaluations: dict = field(default_factory=dict)
+    final_s: Optional[np.ndarray] = None  # nominal arc length of ``final``'s grid
 
     @property
     def tip_speed(self) -> Optional[float]:
@@ -130,6 +135,7 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
 
     last_dt = 0.0
     largest_dt = 0.0
+    last_good = None  # (evaluation, growth length, time) of the last state known to be valid
     try:
         ev = stepper.evaluate()
         record(ev)
@@ -137,8 +143,10 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
             while switches and state.time >= switches[0][0] - 1e-12 * max(1.0, t_end):
                 stepper.boundary = BOUNDARY[switches.pop(0)[1]]
             t_max = min(t_end, next_snapshot, switches[0][0] if switches else np.inf)
+            before_length = state.growth_length
             report = stepper.step(t_max)
             last_dt = report.dt
+            last_good = (report.evaluation, before_length, state.time - report.dt)
             if report.limited_by in ("diffusion", "displacement"):
                 largest_dt = max(largest_dt, report.dt)
                 if report.dt < COLLAPSE_RATIO * largest_dt:
@@ -182,15 +190,27 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
         except NumericalInstability as exc:
             status, reason = "failed", str(exc)
             diagnosis = {"what": exc.what, "where_s": exc.where, "time": exc.time, "step": exc.step}
-    if not sc.output.outlines or snapshots[-1].time < state.time:
+    final_s = state.s
+    if status == "failed":
+        # Report the last valid state, never the broken one.
+        if last_good is not None:
+            final, length, t_good = last_good
+            final_s = np.linspace(0.0, length, len(final.geom.r))
+            snapshots.append(Snapshot(time=t_good, r=np.concatenate((final.geom.r, state.shank_r)),
+                                      z=np.concatenate((final.geom.z, state.shank_z)),
+                                      growth_points=len(final.geom.r)))
+            if diagnosis is not None:
+                diagnosis["last_good_time"] = t_good
+    elif not sc.output.outlines or snapshots[-1].time < state.time:
         snapshots.append(_snapshot(state))
+    snapshots = [snap for snap in snapshots if np.all(np.isfinite(snap.r)) and np.all(np.isfinite(snap.z))]
     err = None
     if final is not None:
-        err = built.error_vs_analytic(state.s, final.geom.kappa_s)
+        err = built.error_vs_analytic(final_s, final.geom.kappa_s)
     evals = {k: f.evaluations for k, f in built.fields.items() if f is not None}
     result = RunResult(status=status, stop_reason=reason, state=state, final=final, history=history,
                        snapshots=snapshots, wall_seconds=_time.perf_counter() - start, diagnosis=diagnosis,
-                       error_vs_analytic=err, field_evaluations=evals)
+                       error_vs_analytic=err, field_evaluations=evals, final_s=final_s)
     for cb in callbacks:
         cb.on_end(result)
     return result

@@ -68,7 +68,8 @@ def plot_run(built, result, out: Path) -> None:
         ax.plot(s, g.kappa_s, color=cmap(snap.time / tmax), lw=2.0 if last else 0.8,
                 label="kappa_s (final)" if last else None)
     if result.final is not None:
-        ax.plot(built.state.s, result.final.geom.kappa_theta, color="0.3", ls="--", lw=1.2,
+        ax.plot(result.final_s if result.final_s is not None else built.state.s, result.final.geom.kappa_theta,
+                color="0.3", ls="--", lw=1.2,
                 label="kappa_theta (final)")
     if built.reference is not None:
         ref = built.reference

@@ -79,10 +79,10 @@ def write_csv(path: Path, columns, rows) -> None:
             w.writerow([_fmt(x) for x in row])
 
 
-def profile_rows(built, ev):
-    """Rows of profile.csv for an evaluation on the current grid."""
+def profile_rows(built, ev, s=None):
+    """Rows of profile.csv for an evaluation; ``s`` is its nominal grid (default: the current one)."""
     g = ev.geom
-    s = built.stepper.state.s
+    s = built.stepper.state.s if s is None else s
     nu = getattr(ev.wall, "flow_coupling", None)
     nu = np.broadcast_to(np.asarray(nu, dtype=float), s.shape) if nu is not None else [None] * len(s)
     cols = (s, g.r, g.z, g.phi, g.kappa_s, g.kappa_theta, ev.sigma_s, ev.sigma_theta, ev.rates.effective_stress,
@@ -123,7 +123,7 @@ def write_run(built, result, out_dir: Path, plots: bool = True) -> Path:
         write_json(stage / "summary.json", summary_dict(built, result))
         write_json(stage / "scenario.json", built.scenario.resolved)
         if result.final is not None:
-            write_csv(stage / "profile.csv", PROFILE_COLUMNS, profile_rows(built, result.final))
+            write_csv(stage / "profile.csv", PROFILE_COLUMNS, profile_rows(built, result.final, result.final_s))
         hist_cols = ["step", "t", "dt", "tip_z", "tip_speed", "shape_change", "growth_length"]
         if built.reference is not None:
             hist_cols.append("error_vs_analytic")

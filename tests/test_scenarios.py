@@ -33,7 +33,7 @@ def snapshot_at(result, t):
 def test_every_scenario_is_covered():
     shipped = {p.stem for p in SCENARIOS.glob("*.toml")}
     tested = {"fucus", "phycomyces", "acetabularia", "pulsatile", "beaded", "steady-convergence",
-              "root-hair", "fig8", "fig9", "moving-ring"}
+              "root-hair", "fig8", "fig9", "moving-ring", "nitella"}
     assert shipped == tested
 
 

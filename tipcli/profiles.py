@@ -225,7 +225,9 @@ class Table(Profile):
 
         if not hasattr(self, "_interp"):
             self._interp = PchipInterpolator(self.s, self.v, extrapolate=False)
-        return self._interp(np.clip(x, self.s[0], self.s[-1]))
+        y = self._interp(np.clip(x, self.s[0], self.s[-1]))
+        # PCHIP never overshoots the data; clamp away round-off below or above the table's range.
+        return np.clip(y, self.v.min(), self.v.max())
 
 
 class Precomputed(Profile):

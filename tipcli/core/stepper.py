@@ -17,6 +17,9 @@ from .shapes import Outline
 FOLLOW_TIP = "follow-tip"
 MATERIAL = "material"
 BOUNDARY_MODES = (FOLLOW_TIP, MATERIAL)
+# A pole curvature this far below its initial value means the pole has flattened: the
+# membrane stress there grows without bound and the thin-shell model no longer applies.
+FLAT_POLE_RATIO = 1e-3
 
 
 @dataclass
@@ -137,6 +140,7 @@ class Stepper(ABC):
         self.state = state
         self.boundary = boundary
         self._cached = None
+        self._initial_pole: Optional[float] = None
 
     def evaluate(self) -> Evaluation:
         """The model evaluated on the current state (cached until the state moves)."""
@@ -145,6 +149,14 @@ class Stepper(ABC):
             return self._cached[1]
         ev = self.model.evaluate(st.r, st.z, st.time, st.closed, s_grid=st.s)
         check_evaluation(ev, st.time, st.steps)
+        pole = float(ev.geom.kappa_s[0])
+        if self._initial_pole is None:
+            self._initial_pole = pole
+        elif pole < FLAT_POLE_RATIO * self._initial_pole:
+            raise NumericalInstability(
+                f"the pole flattened: kappa_s(0) fell to {pole:.3g}, below {FLAT_POLE_RATIO:g} x its initial "
+                f"{self._initial_pole:.3g}; the membrane stress at a flat pole is unbounded "
+                f"(sigma = P / (2 delta kappa) = {ev.sigma_s[0]:.3g})", st.time, 0.0, st.steps)
         self._cached = ((st.steps, st.time), ev)
         return ev
 
@@ -268,6 +280,11 @@ STEPPERS: dict[str, type[Stepper]] = {PaperStepper.name: PaperStepper}
 
 def _register_spectral() -> None:
     """The spectral scheme (tipcli.core.spectral) lives in its own module; it imports this one."""
+    import sys
+
+    partial = sys.modules.get(f"{__package__}.spectral")
+    if partial is not None and not hasattr(partial, "SpectralStepper"):
+        return  # tipcli.core.spectral is being imported first: it registers itself
     from .spectral import SpectralStepper
 
     STEPPERS[SpectralStepper.name] = SpectralStepper

@@ -44,6 +44,7 @@ def plot_run(built, result, out: Path) -> None:
             ax.plot(sign * snap.r, snap.z, color=color, lw=lw)
         n = snap.growth_points
         ax.plot([snap.r[n - 1], -snap.r[n - 1]], [snap.z[n - 1]] * 2, ls=":", color=color, lw=0.6)
+    _overlay_reference(ax, sc, snaps[-1])
     ax.set_aspect("equal")
     from matplotlib.ticker import MaxNLocator
 
@@ -100,6 +101,24 @@ def plot_run(built, result, out: Path) -> None:
     a2.set_ylabel(f"tip speed{_units(sc, 'speed')}")
     a2.set_xlabel(f"time{T}")
     _save(fig, out / "convergence.png")
+
+
+def _overlay_reference(ax, sc, final) -> None:
+    """The scenario's reference outline, dashed, shifted so its pole is on the final pole."""
+    from ..analysis.outlines import align_at_pole, scenario_reference
+    from ..scenario.tables import TableError
+
+    try:
+        ref = scenario_reference(sc)
+    except TableError:
+        return
+    if ref is None:
+        return
+    rr, rz = align_at_pole(ref[0], ref[1], float(final.z[0]))
+    for sign in (1, -1):
+        ax.plot(sign * rr, rz, ls="--", color="crimson", lw=1.4,
+                label="reference outline (aligned at the final pole)" if sign == 1 else None)
+    ax.legend(frameon=True, framealpha=0.85, fontsize=7, loc="best")
 
 
 def plot_steady(sc, shape, extensibility, out: Path) -> None:

@@ -93,7 +93,7 @@ def profile_rows(built, ev, s=None):
 
 def summary_dict(built, result) -> dict:
     sc = built.scenario
-    return {
+    summary = {
         "status": result.status,
         "stop_reason": result.stop_reason,
         "steps": result.state.steps,
@@ -114,6 +114,18 @@ def summary_dict(built, result) -> dict:
         "scenario_file": str(sc.file),
         "scenario": sc.resolved,
     }
+    if getattr(sc.output, "reference_outline", None):
+        from ..analysis.outlines import run_reference_summary
+
+        ref = run_reference_summary(built, result)
+        summary["shape_distance"] = ref["distance"] if ref else None
+        summary["reference_outline"] = ref
+    counters = getattr(built.stepper, "counters", None)
+    if callable(counters):  # an error-controlled scheme reports its solver's work
+        summary["solver"] = counters()
+    if getattr(result, "accuracy", None) is not None:  # a run asked for an accuracy
+        summary["accuracy"] = result.accuracy
+    return summary
 
 
 def write_run(built, result, out_dir: Path, plots: bool = True) -> Path:
@@ -144,7 +156,8 @@ def write_run(built, result, out_dir: Path, plots: bool = True) -> Path:
     return out_dir
 
 
-def write_steady(scenario, shape, extensibility: Optional[np.ndarray], tip_speed: float, out_dir: Path) -> Path:
+def write_steady(scenario, shape, extensibility: Optional[np.ndarray], tip_speed: float, out_dir: Path,
+                 extra: Optional[dict] = None) -> Path:
     """Results of ``tipcli steady``: profile.csv, summary.json, shape.png."""
     from ..core.geometry import geometry
 
@@ -158,7 +171,7 @@ def write_steady(scenario, shape, extensibility: Optional[np.ndarray], tip_speed
             "status": "completed", "iterations": shape.iterations, "residual": shape.residual,
             "growth_length": shape.growth_length, "radius": float(shape.r[-1]), "pole_curvature": float(shape.kappa_s[0]),
             "tip_speed": tip_speed, "points": len(shape.s), "tipcli_version": __version__,
-            "scenario_file": str(scenario.file), "scenario": scenario.resolved,
+            "scenario_file": str(scenario.file), "scenario": scenario.resolved, **(extra or {}),
         })
         from .plots import plot_steady
 

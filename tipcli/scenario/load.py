@@ -188,6 +188,7 @@ class OutputSpec:
     every: float
     history_every: int
     outlines: bool
+    reference_outline: Optional[str] = None  # CSV r,z next to the scenario; compared with the final outline
 
 
 @dataclass
@@ -518,6 +519,15 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     if not isinstance(outlines, bool):
         raise out.error("outlines", "'outlines' must be true or false")
     out.resolved["outlines"] = outlines
+    reference = out.string("reference_outline")
+    if reference is not None:
+        from ..analysis.outlines import read_outline
+        from .tables import TableError
+
+        try:
+            read_outline(path.parent, reference)
+        except TableError as exc:
+            raise out.error("reference_outline", str(exc)) from None
     out.finish()
     sweep = _sweep_table(top)
     top.finish()
@@ -530,7 +540,8 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         numerics=NumericsSpec(scheme=scheme, points=points, dt=dt, safety=safety, tolerance=tolerance,
                               accuracy=accuracy),
         stop=StopSpec(t_end=t_end, rules=rules),
-        output=OutputSpec(every=every, history_every=history_every, outlines=outlines),
+        output=OutputSpec(every=every, history_every=history_every, outlines=outlines,
+                          reference_outline=reference),
         file=path, resolved=top.resolved, sweep=sweep,
     )
 

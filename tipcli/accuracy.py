@@ -1,0 +1,540 @@
+"""What accuracy costs: work-precision studies and runs that ask for an accuracy.
+
+The error of a run is the relative rms curvature error of its final state,
+
+    error = rms over the run's grid of (kappa_s - kappa_s,ref) / |kappa_s,ref(0)|
+
+against the analytic steady state where the scenario has one (``BuiltScenario.reference``), else
+against a converged reference run that is computed here and reported. Curvatures are compared as
+functions of x = s / s_N, so runs whose zone length differs slightly (material boundary) still
+compare point by point. The grid of the paper's scheme is its own N points (three-point
+curvature at the nodes); the spectral scheme is sampled at 201 uniform points (its curvature is
+defined everywhere).
+
+``study`` runs a ladder of resolutions for each scheme (points for the paper's scheme; points and
+tolerance for the spectral one) to the scenario's t_end with its stopping rules off, so that every
+run ends at the same time, and returns one row per run. ``run_to_accuracy`` is ``tipcli run
+--accuracy``: it picks the resolution, runs, and estimates the error by comparing with a coarser
+run at the same final time.
+"""
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+COLUMNS = ("scheme", "points", "tolerance", "error", "wall_seconds", "steps", "rhs_evaluations", "t_end", "status",
+           "tip_speed", "error_basis")
+SPECTRAL_SAMPLES = 201
+PAPER_NOMINAL_ORDER = 2.0
+TIME_NOMINAL_ORDER = 1.0
+
+DEFAULT_PAPER = (11, 21, 41)
+DEFAULT_SPECTRAL = (9, 11, 13, 15, 17, 21)
+DEFAULT_TOLERANCES = (1e-4, 1e-6, 1e-8)
+QUICK_PAPER = (11, 21)
+QUICK_SPECTRAL = (9, 11, 13, 17)
+QUICK_TOLERANCES = (1e-4, 1e-7)
+REFERENCE = (41, 1e-10)
+REFERENCE_CHECK = (33, 1e-9)
+
+
+class AccuracyError(RuntimeError):
+    """A study or an accuracy request could not be carried out."""
+
+
+# --------------------------------------------------------------------------- one run
+
+
+@dataclass
+class Config:
+    scheme: str
+    points: int
+    tolerance: Optional[float] = None
+
+    def label(self) -> str:
+        tol = "" if self.tolerance is None else f", tolerance {self.tolerance:g}"
+        return f"{self.scheme} N={self.points}{tol}"
+
+
+@dataclass
+class Run:
+    """A finished run and how to read its final curvature."""
+
+    config: Config
+    built: object
+    result: object
+    wall_seconds: float
+
+    @property
+    def ok(self) -> bool:
+        return self.result.status in ("completed", "stopped") and self.result.final is not None
+
+    @property
+    def steps(self) -> int:
+        return int(self.result.state.steps)
+
+    @property
+    def rhs_evaluations(self) -> int:
+        counters = getattr(self.built.stepper, "counters", None)
+        if callable(counters):
+            return int(counters()["rhs_evaluations"])
+        return self.steps  # the explicit scheme evaluates the model once per step
+
+    def grid(self) -> np.ndarray:
+        """x = s / s_N of the points its error is measured on."""
+        if hasattr(self.built.stepper, "curvature_at"):
+            return np.linspace(0.0, 1.0, SPECTRAL_SAMPLES)
+        return np.linspace(0.0, 1.0, self.result.state.points)
+
+    def curvature(self, x: np.ndarray) -> np.ndarray:
+        """Final kappa_s at x = s / s_N."""
+        st = self.result.state
+        s_n = st.growth_length
+        x = np.asarray(x, dtype=float)
+        stepper = self.built.stepper
+        if hasattr(stepper, "curvature_at"):
+            return stepper.curvature_at(x * s_n)
+        k = self.result.final.geom.kappa_s
+        xs = np.linspace(0.0, 1.0, len(k))
+        if len(x) == len(xs) and np.allclose(x, xs):
+            return np.asarray(k, dtype=float)
+        from scipy.interpolate import CubicSpline
+
+        return CubicSpline(np.concatenate((-xs[:0:-1], xs)), np.concatenate((k[:0:-1], k)))(x)
+
+    def error_against(self, other: "Run") -> float:
+        x = self.grid()
+        ref = other.curvature(x)
+        return float(np.sqrt(np.mean((self.curvature(x) - ref) ** 2)) / abs(ref[0]))
+
+    def error_vs_analytic(self) -> Optional[float]:
+        ref = self.built.reference
+        if ref is None:
+            return None
+        x = self.grid()
+        s = x * ref.growth_length
+        return float(np.sqrt(np.mean((self.curvature(x) - ref.curvature_at(s)) ** 2)) / ref.kappa_s[0])
+
+
+def load_configured(path, overrides: Sequence[str], config: Config, t_end: Optional[float] = None,
+                    rules: bool = True):
+    """The scenario at ``path`` with ``overrides``, its numerics replaced by ``config``."""
+    from .scenario.errors import ScenarioError
+    from .scenario.load import apply_overrides, parse_scenario, tomllib
+
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ScenarioError(path, "", f"cannot read the scenario: {exc}") from None
+    data = apply_overrides(data, list(overrides), path)
+    num = dict(data.get("numerics", {}) or {})
+    for key in ("tolerance", "accuracy", "scheme", "points"):
+        num.pop(key, None)
+    num["scheme"] = config.scheme
+    num["points"] = int(config.points)
+    if config.tolerance is not None:
+        num["tolerance"] = float(config.tolerance)
+    data["numerics"] = num
+    stop = dict(data.get("stop", {}) or {})
+    if t_end is not None:
+        stop["t_end"] = float(t_end)
+    if not rules:
+        stop["rules"] = []
+    data["stop"] = stop
+    try:
+        from .scenario.load import load_scenario_plugins
+    except ImportError:  # pragma: no cover - older loader without scenario plugins
+        load_scenario_plugins = None
+    if load_scenario_plugins is not None:
+        load_scenario_plugins(data, path)
+    return parse_scenario(data, path)
+
+
+def run_config(path, overrides: Sequence[str], config: Config, t_end: Optional[float] = None, rules: bool = True,
+               callbacks: tuple = ()) -> Run:
+    """Build and run one configuration; wall_seconds is the stepping loop's."""
+    from .run import simulate
+    from .scenario.build import build
+
+    built = build(load_configured(path, overrides, config, t_end, rules))
+    t0 = _time.perf_counter()
+    result = simulate(built, callbacks=callbacks)
+    wall = _time.perf_counter() - t0
+    return Run(config=config, built=built, result=result, wall_seconds=wall)
+
+
+# --------------------------------------------------------------------------- orders
+
+
+def paper_orders(rows: list[dict]) -> list[tuple[int, int, float]]:
+    """p = log(e1/e2) / log((N2-1)/(N1-1)) for successive paper points."""
+    pts = sorted((r["points"], r["error"]) for r in rows if r["scheme"] == "paper" and _finite(r["error"]))
+    return [(a, b, math.log(ea / eb) / math.log((b - 1) / (a - 1))) for (a, ea), (b, eb) in zip(pts, pts[1:])
+            if ea > 0 and eb > 0]
+
+
+def spectral_rates(rows: list[dict]) -> list[tuple[int, int, float]]:
+    """Decay per added point, ln(e1/e2)/(N2-N1), at the tightest tolerance (exponential convergence)."""
+    sp = [r for r in rows if r["scheme"] == "spectral" and _finite(r["error"])]
+    if not sp:
+        return []
+    tol = min(r["tolerance"] for r in sp)
+    pts = sorted((r["points"], r["error"]) for r in sp if r["tolerance"] == tol)
+    return [(a, b, math.log(ea / eb) / (b - a)) for (a, ea), (b, eb) in zip(pts, pts[1:]) if ea > 0 and eb > 0]
+
+
+def tolerance_orders(rows: list[dict]) -> list[tuple[float, float, float]]:
+    """q = log(e1/e2)/log(tol1/tol2) at the largest N (the time integration's error vs tolerance)."""
+    sp = [r for r in rows if r["scheme"] == "spectral" and _finite(r["error"])]
+    if not sp:
+        return []
+    n = max(r["points"] for r in sp)
+    pts = sorted(((r["tolerance"], r["error"]) for r in sp if r["points"] == n), reverse=True)
+    return [(a, b, math.log(ea / eb) / math.log(a / b)) for (a, ea), (b, eb) in zip(pts, pts[1:]) if ea > 0 and eb > 0]
+
+
+def _finite(v) -> bool:
+    return v is not None and isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def pareto(rows: list[dict], scheme: str) -> list[dict]:
+    """The runs of ``scheme`` that no other run beats in both error and wall time."""
+    pts = sorted((r for r in rows if r["scheme"] == scheme and _finite(r["error"])), key=lambda r: r["wall_seconds"])
+    front, best = [], np.inf
+    for r in pts:
+        if r["error"] < best:
+            front.append(r)
+            best = r["error"]
+    return front
+
+
+def verdict(rows: list[dict], target: float) -> str:
+    """One line a user can act on: which scheme and resolution reach ``target`` fastest."""
+    options = []
+    for scheme in ("spectral", "paper"):
+        good = [r for r in rows if r["scheme"] == scheme and _finite(r["error"]) and r["error"] <= target]
+        if good:
+            best = min(good, key=lambda r: r["wall_seconds"])
+            options.append((best["wall_seconds"], scheme, best, False))
+    paper = sorted((r for r in rows if r["scheme"] == "paper" and _finite(r["error"])), key=lambda r: r["points"])
+    paper_line = ""
+    if paper and not any(o[1] == "paper" for o in options):
+        est = extrapolate_paper(paper, target)
+        if est is not None:
+            n, wall = est
+            paper_line = f"; the paper scheme would need N = {n} (extrapolated), about {_duration(wall)}"
+    if not options:
+        return f"no run of the study reached {target:g}{paper_line}: add finer points to the ladder"
+    options.sort(key=lambda o: o[0])
+    wall, scheme, best, _ = options[0]
+    tol = f", tolerance {best['tolerance']:g}" if best["tolerance"] is not None else ""
+    text = f"for {target:g} use scheme {scheme} at N = {best['points']}{tol}, about {_duration(wall)}"
+    others = [o for o in options[1:]]
+    if others:
+        w2, s2, b2, _ = others[0]
+        text += f" ({s2} needs N = {b2['points']}, about {_duration(w2)}: {w2 / max(wall, 1e-12):.0f}x longer)"
+    return text + paper_line
+
+
+def extrapolate_paper(paper: list[dict], target: float) -> Optional[tuple[int, float]]:
+    """N and wall time for the paper scheme to reach ``target``, from its ladder (error ~ (N-1)^-p,
+    wall ~ (N-1)^q fitted to the measured points)."""
+    pts = [r for r in paper if r["error"] > 0 and r["wall_seconds"] > 0]
+    if len(pts) < 2:
+        return None
+    a, b = pts[-2], pts[-1]
+    la, lb = math.log(a["points"] - 1), math.log(b["points"] - 1)
+    p = (math.log(a["error"]) - math.log(b["error"])) / (lb - la)
+    q = (math.log(b["wall_seconds"]) - math.log(a["wall_seconds"])) / (lb - la)
+    if not p > 0.5:
+        return None
+    n1 = (b["points"] - 1) * (b["error"] / target) ** (1.0 / p)
+    wall = b["wall_seconds"] * (n1 / (b["points"] - 1)) ** max(q, 0.0)
+    return int(math.ceil(n1)) + 1, float(wall)
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 1.0:
+        return f"{1e3 * seconds:.0f} ms"
+    if seconds < 120:
+        return f"{seconds:.1f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+# --------------------------------------------------------------------------- the study
+
+
+@dataclass
+class Study:
+    rows: list
+    reference: dict
+    target: float
+    lines: list = field(default_factory=list)
+
+
+def study(path, overrides: Sequence[str] = (), paper_points: Sequence[int] = DEFAULT_PAPER,
+          spectral_points: Sequence[int] = DEFAULT_SPECTRAL, tolerances: Sequence[float] = DEFAULT_TOLERANCES,
+          t_end: Optional[float] = None, target: float = 1e-4, log: Callable[[str], None] = print) -> Study:
+    """Run the ladders and measure each run's error (see the module docstring)."""
+    base = load_configured(path, overrides, Config("spectral", 17, 1e-6), t_end, rules=False)
+    from .scenario.build import build
+
+    has_analytic = build(base).reference is not None
+    t_final = base.stop.t_end
+    reference: dict = {"t_end": t_final}
+    ref_run = None
+    if has_analytic:
+        reference.update(kind="analytic", description="the analytic steady state of the scenario (Eq. 13)")
+    else:
+        log(f"reference: spectral N={REFERENCE[0]}, tolerance {REFERENCE[1]:g}, to t = {t_final:g} ...")
+        ref_run = run_config(path, overrides, Config("spectral", *REFERENCE), t_end, rules=False)
+        if not ref_run.ok:
+            raise AccuracyError(f"the reference run failed: {ref_run.result.stop_reason}")
+        check = run_config(path, overrides, Config("spectral", *REFERENCE_CHECK), t_end, rules=False)
+        self_error = check.error_against(ref_run) if check.ok else None
+        reference.update(kind="reference run", scheme="spectral", points=REFERENCE[0], tolerance=REFERENCE[1],
+                         wall_seconds=ref_run.wall_seconds, steps=ref_run.steps,
+                         check=f"spectral N={REFERENCE_CHECK[0]}, tolerance {REFERENCE_CHECK[1]:g}",
+                         difference_from_check=self_error,
+                         description=f"a converged spectral run (N = {REFERENCE[0]}, tolerance {REFERENCE[1]:g}); "
+                                     f"it differs from one at N = {REFERENCE_CHECK[0]}, tolerance "
+                                     f"{REFERENCE_CHECK[1]:g} by {self_error:.2g}" if self_error is not None else
+                                     "a converged spectral run")
+        log(f"  reference took {ref_run.wall_seconds:.2f} s; check difference {self_error:.2g}"
+            if self_error is not None else "  reference done")
+    if spectral_points and tolerances:  # warm-up: the first run of a process pays for imports and caches
+        run_config(path, overrides, Config("spectral", spectral_points[0], tolerances[0]), 0.01 * t_final,
+                   rules=False)
+    rows = []
+    configs = [Config("paper", n) for n in paper_points]
+    configs += [Config("spectral", n, tol) for tol in tolerances for n in spectral_points]
+    for cfg in configs:
+        run = run_config(path, overrides, cfg, t_end, rules=False)
+        if run.ok:
+            err = run.error_vs_analytic() if has_analytic else run.error_against(ref_run)
+        else:
+            err = None
+        row = {"scheme": cfg.scheme, "points": cfg.points, "tolerance": cfg.tolerance, "error": err,
+               "wall_seconds": run.wall_seconds, "steps": run.steps, "rhs_evaluations": run.rhs_evaluations,
+               "t_end": run.result.state.time, "status": run.result.status,
+               "tip_speed": run.result.tip_speed, "error_basis": reference["kind"]}
+        rows.append(row)
+        e = "failed: " + run.result.stop_reason if err is None else f"error {err:.3e}"
+        log(f"  {cfg.label():34s} {e:18s} {run.wall_seconds:8.3f} s  {run.steps:7d} steps")
+    return Study(rows=rows, reference=reference, target=target)
+
+
+def report_lines(st: Study) -> list[str]:
+    """Observed orders and the verdict, as printed by ``tipcli accuracy``."""
+    lines = []
+    po = paper_orders(st.rows)
+    if po:
+        lines.append("paper scheme, observed order p = log(e1/e2)/log((N2-1)/(N1-1)) (nominal 2): "
+                     + ", ".join(f"{a}->{b}: {p:.2f}" for a, b, p in po))
+    sr = spectral_rates(st.rows)
+    if sr:
+        lines.append("spectral scheme, error decay per added point ln(e1/e2)/(N2-N1) at its tightest tolerance "
+                     "(nominal: exponential, i.e. a positive rate until the tolerance floor): "
+                     + ", ".join(f"{a}->{b}: {r:.2f}" for a, b, r in sr))
+    to = tolerance_orders(st.rows)
+    if to:
+        lines.append("spectral scheme, error vs tolerance q = log(e1/e2)/log(tol1/tol2) at its largest N "
+                     "(nominal 1 while the time error dominates): "
+                     + ", ".join(f"{a:g}->{b:g}: {q:.2f}" for a, b, q in to))
+    lines.append("verdict: " + verdict(st.rows, st.target))
+    return lines
+
+
+def write_study(st: Study, out: Path, scenario_name: str) -> list[Path]:
+    """accuracy.csv, accuracy.png and accuracy.json (the reference and the report) in ``out``."""
+    import csv
+
+    from .output.writer import staged_directory, write_json
+
+    def cell(v):
+        if v is None:
+            return ""
+        if isinstance(v, str):
+            return v
+        if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+            return str(int(v))
+        v = float(v)
+        return f"{v:.6g}" if math.isfinite(v) else ""
+
+    out = Path(out)
+    with staged_directory(out) as stage:
+        with (stage / "accuracy.csv").open("w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(COLUMNS)
+            for r in st.rows:
+                w.writerow([cell(r[c]) for c in COLUMNS])
+        plot_study(st, stage / "accuracy.png", scenario_name)
+        write_json(stage / "accuracy.json", {"reference": st.reference, "target": st.target,
+                                             "report": report_lines(st), "rows": st.rows})
+    return [out / "accuracy.csv", out / "accuracy.png", out / "accuracy.json"]
+
+
+def plot_study(st: Study, path: Path, scenario_name: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    colors = {"paper": "tab:red", "spectral": "tab:blue"}
+    paper = sorted((r for r in st.rows if r["scheme"] == "paper" and _finite(r["error"])), key=lambda r: r["points"])
+    if paper:
+        ax.loglog([r["wall_seconds"] for r in paper], [r["error"] for r in paper], "o-", color=colors["paper"],
+                  label="paper (explicit move + re-mesh), N points")
+        for r in paper:
+            ax.annotate(f"N={r['points']}", (r["wall_seconds"], r["error"]), textcoords="offset points",
+                        xytext=(4, 4), fontsize=7, color=colors["paper"])
+    sp = [r for r in st.rows if r["scheme"] == "spectral" and _finite(r["error"])]
+    if sp:
+        ax.loglog([r["wall_seconds"] for r in sp], [r["error"] for r in sp], ".", color=colors["spectral"],
+                  alpha=0.35, label="spectral, every (N, tolerance)")
+        front = pareto(st.rows, "spectral")
+        ax.loglog([r["wall_seconds"] for r in front], [r["error"] for r in front], "s-", color=colors["spectral"],
+                  label="spectral (Chebyshev + BDF), best (N, tolerance)")
+        for r in front:
+            ax.annotate(f"{r['points']}, {r['tolerance']:.0e}", (r["wall_seconds"], r["error"]),
+                        textcoords="offset points", xytext=(4, -9), fontsize=7, color=colors["spectral"])
+    ax.axhline(st.target, color="0.5", lw=0.8, ls=":")
+    ax.set_xlabel("wall time (s)")
+    ax.set_ylabel("relative rms curvature error")
+    basis = "analytic steady state" if st.reference.get("kind") == "analytic" else "converged reference run"
+    ax.set_title(f"{scenario_name}: error vs cost at t = {st.reference['t_end']:g} (vs {basis})", fontsize=10)
+    ax.grid(True, which="both", alpha=0.25)
+    ax.legend(frameon=False, fontsize=8, loc="best")
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------- accuracy as a request
+
+
+PAPER_FLOOR_CONSTANT = 0.5  # Fig. 7: error ~ 0.4-0.5 / (N - 1)^2 (docs/performance.md)
+SPECTRAL_START = 17
+
+
+def plan(scheme: str, target: float) -> Config:
+    """A first resolution for ``target``; the run then checks it (see run_to_accuracy)."""
+    if scheme == "paper":
+        n = int(math.ceil(1 + math.sqrt(PAPER_FLOOR_CONSTANT / target)))
+        return Config("paper", max(n, 11))
+    return Config(scheme, SPECTRAL_START, _spectral_tolerance(target))
+
+
+def _spectral_tolerance(target: float) -> float:
+    return _round(min(max(target / 10.0, 1e-11), 1e-3))
+
+
+def _round(v: float) -> float:
+    return float(f"{v:.3g}")
+
+
+def _coarser(cfg: Config) -> Config:
+    if cfg.scheme == "paper":
+        return Config("paper", max((cfg.points - 1) // 2 + 1, 9))
+    return Config(cfg.scheme, max(cfg.points - 4, 9), _round(min(4.0 * cfg.tolerance, 1e-2)))
+
+
+def _finer(cfg: Config, estimate: float, target: float) -> Config:
+    if cfg.scheme == "paper":
+        ratio = max(math.sqrt(max(estimate / target, 1.0)) * 1.1, 1.5)
+        return Config("paper", min(int(math.ceil(1 + (cfg.points - 1) * ratio)), 2001))
+    return Config(cfg.scheme, cfg.points + 8, _round(max(cfg.tolerance / 10.0, 1e-12)))
+
+
+def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None) -> tuple[float, str]:
+    """The main run's error from coarser runs at the same final time.
+
+    Paper scheme: Richardson extrapolation from the run at half the intervals, with the order
+    observed against a run at a quarter of them (``coarser``), at most the nominal 2 (2 when
+    there is no third run). Spectral scheme: the difference from the coarser run itself."""
+    diff = main.error_against(coarse)
+    if main.config.scheme == "paper":
+        r = (main.config.points - 1) / (coarse.config.points - 1)
+        order, seen = PAPER_NOMINAL_ORDER, "nominal"
+        if coarser is not None and diff > 0:
+            d2 = coarse.error_against(coarser)
+            r2 = (coarse.config.points - 1) / (coarser.config.points - 1)
+            if d2 > 0:
+                observed = math.log(d2 / diff) / math.log(r2)
+                order, seen = min(max(observed, 0.5), PAPER_NOMINAL_ORDER), f"observed {observed:.2f}"
+        est = diff / (r ** order - 1.0)
+        how = (f"Richardson estimate from the runs at N = {coarse.config.points}"
+               + (f" and {coarser.config.points}" if coarser is not None else "")
+               + f" (same final time): difference {diff:.3g} / ({r:.3g}^p - 1) with p = {order:.2f} ({seen}, "
+                 f"at most the nominal 2)")
+    else:
+        est = diff
+        how = (f"difference from a coarser run (N = {coarse.config.points}, tolerance {coarse.config.tolerance:g}) "
+               f"at the same final time: an upper estimate, since the spectral scheme converges faster than "
+               f"geometrically in N and about linearly in the tolerance")
+    return float(est), how
+
+
+def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, callbacks: tuple = (),
+                    log: Callable[[str], None] = print, max_attempts: int = 4) -> Run:
+    """Run ``scheme`` at a resolution that reaches ``target``; the returned Run's result carries
+    ``accuracy`` (written to summary.json): the request, the estimate and how it was made."""
+    cfg = plan(scheme, target)
+    if cfg.scheme == "paper" and cfg.points > 81:
+        log(f"note: the paper scheme needs about N = {cfg.points} points for {target:g}, and its cost grows like "
+            f"N^3: expect minutes to hours; the spectral scheme (--set numerics.scheme=spectral) gets there in "
+            f"about a second")
+    coarse: Optional[Run] = None
+    attempts = []
+    main = None
+    for attempt in range(1, max_attempts + 1):
+        log(f"accuracy {target:g}: run {attempt} with {cfg.label()}")
+        main = run_config(path, overrides, cfg, callbacks=callbacks)
+        if not main.ok:
+            attempts.append({"config": cfg.label(), "status": main.result.status})
+            break
+        t_final = main.result.state.time
+        coarser = None
+        if cfg.scheme == "paper":  # always at half (and a quarter of) the intervals: a safe Richardson ratio
+            coarse = run_config(path, overrides, _coarser(cfg), t_end=t_final, rules=False)
+            quarter = _coarser(coarse.config)
+            if quarter.points < coarse.config.points and quarter.points >= 6 and coarse.ok:
+                coarser = run_config(path, overrides, quarter, t_end=t_final, rules=False)
+                coarser = coarser if coarser.ok else None
+        elif coarse is None or abs(coarse.result.state.time - t_final) > 1e-9 * max(1.0, t_final):
+            coarse = run_config(path, overrides, _coarser(cfg), t_end=t_final, rules=False)
+        if not coarse.ok:
+            raise AccuracyError(f"the coarser check run ({coarse.config.label()}) failed: "
+                                f"{coarse.result.stop_reason}")
+        est, how = estimate_error(main, coarse, coarser)
+        attempts.append({"config": cfg.label(), "points": cfg.points, "tolerance": cfg.tolerance,
+                         "estimated_error": est, "wall_seconds": main.wall_seconds})
+        log(f"  estimated error {est:.3g} ({'meets' if est <= target else 'misses'} {target:g}), "
+            f"{main.wall_seconds:.2f} s")
+        if est <= target:
+            break
+        nxt = _finer(cfg, est, target)
+        coarse, cfg = main, nxt
+    acc = {"requested": target, "scheme": cfg.scheme, "points": cfg.points, "tolerance": cfg.tolerance,
+           "meaning": "relative rms curvature error of the final state against the exact solution of the "
+                      "model at the same time (the numerical error; error_vs_analytic, where present, is the "
+                      "distance from the steady state and includes any transient not yet decayed)",
+           "attempts": attempts}
+    if attempts and "estimated_error" in attempts[-1]:
+        acc.update(estimated_error=attempts[-1]["estimated_error"], estimated_by=how,
+                   met=bool(attempts[-1]["estimated_error"] <= target))
+        analytic = main.error_vs_analytic()
+        if analytic is not None:
+            acc["error_vs_analytic"] = analytic
+    else:
+        acc.update(estimated_error=None, estimated_by="the run did not finish", met=False)
+    main.result.accuracy = acc
+    return main

@@ -1,0 +1,706 @@
+"""A second time stepper: the shape equation on a fixed arc-length frame, integrated implicitly.
+
+The growth zone is represented by its normal angle phi(s, t) on [0, s_N], collocated at the
+half-Chebyshev points of ``chebyshev.half_chebyshev`` (phi is odd about the pole, so the pole is
+an interior point of the mirrored interval: no patch and no smoothing). The frame moves with the
+curve so that s stays the arc length from the pole. Every point of the frame moves with the
+normal velocity V_n of the wall (the same V_n as ``kinematics.velocities``) plus a tangential
+re-parametrisation velocity W, with dW/ds = -kappa_s V_n and W(0) = 0. Then
+
+    d phi / dt |_s = kappa_s W - dV_n/ds,         d z_tip / dt = V_n(0)
+
+and r = integral cos(phi), z = z_tip - integral sin(phi). When the boundary follows the material
+the zone length changes, d s_N/dt = integral_0^{s_N} eps_s ds = integral kappa_s V_n ds, and the
+frame is the scaled coordinate x = s / s_N, which adds x ds_N/dt to W. The method of lines gives
+a stiff system of ODEs (the shape equation is parabolic), integrated by the error-controlled
+implicit solvers of ``scipy.integrate`` (BDF by default, or Radau), with a finite-difference
+Jacobian computed in one vectorised call. See docs/model.md, section 11.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from dataclasses import fields as dataclass_fields
+from typing import Optional
+
+import numpy as np
+
+from .chebyshev import EVEN, ODD, half_chebyshev
+from .constitutive import HillWall, TransverseWall
+from .geometry import Geometry
+from .kinematics import Velocities
+from .model import Evaluation, Field, GrowthModel, NumericalInstability
+from .stepper import FOLLOW_TIP, MATERIAL, STEPPERS, CellState, Stepper, StepReport, check_evaluation
+
+try:
+    from .stepper import FLAT_POLE_RATIO
+except ImportError:  # pragma: no cover - an older stepper module without the flat-pole guard
+    FLAT_POLE_RATIO = 1e-3
+
+DEFAULT_TOLERANCE = 1e-6
+METHODS = ("BDF", "Radau")
+
+
+class UnsupportedScenario(ValueError):
+    """The spectral scheme cannot run this set-up; the message says why and what to use."""
+
+
+# --------------------------------------------------------------------------- properties
+
+
+class _Property:
+    """One property profile evaluated on a fixed set of x = s / s_N points.
+
+    A ``Field`` that is constant in time is computed once per (grid, s_N) and reused; other
+    profiles are computed at every call. The ``Field``'s own cache is bypassed (it is keyed by
+    the number of points only, and this scheme uses two grids), but its evaluation count is kept.
+    """
+
+    def __init__(self, fn):
+        self.field = fn if isinstance(fn, Field) else None
+        self.fn = fn.fn if isinstance(fn, Field) else fn
+        self.constant = bool(self.field is not None and self.field.time_constant)
+        schedule = getattr(fn, "schedule", None)
+        self.uses_shape = bool(schedule is not None and any(getattr(p, "uses_shape", False)
+                                                            for p in schedule.profiles()))
+        self._cache: dict = {}
+
+    def __call__(self, grid: str, s: np.ndarray, t: float, s_n: float, geom: Optional[Geometry] = None) -> np.ndarray:
+        if self.uses_shape:
+            return self._compute(s, t, s_n, geom)
+        key = (grid, float(s_n)) if self.constant else (grid, float(s_n), float(t))
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        value = self._compute(s, t, s_n, None)
+        if len(self._cache) > 8:
+            self._cache.clear()
+        self._cache[key] = value
+        return value
+
+    def _compute(self, s, t, s_n, geom):
+        raw = self.fn(s, t, s_n, geom) if self.field is not None else self.fn(s, t, s_n)
+        if self.field is not None:
+            self.field.evaluations += 1
+        return np.array(np.broadcast_to(np.asarray(raw, dtype=float), np.shape(s)))
+
+
+def schedule_breakpoints(model: GrowthModel) -> list:
+    """Times at which a property schedule switches or a ramp ends (kinks or jumps in time).
+
+    Read from the ``schedule`` attribute the scenario layer puts on each ``Field``; a model
+    built by hand has none, and the error control then finds the kinks by itself.
+    """
+    out = []
+    fields = [model.extensibility, model.flow_coupling, model.yield_stress]
+    if model.hill is not None:
+        fields += list(model.hill)
+    for f in fields:
+        sch = getattr(f, "schedule", None)
+        if sch is None:
+            continue
+        starts = getattr(sch, "starts", None)
+        if starts is not None:
+            for a, ramp in zip(sch.starts, sch.ramps):
+                out += [a, a + ramp] if ramp > 0 else [a]
+        every = getattr(sch, "every", None)
+        if every is not None:
+            out.append(("every", float(every), float(getattr(sch, "ramp", 0.0))))
+        factor = getattr(sch, "factor", None)
+        if factor is not None and factor.wave == "square":
+            out.append(("every", 0.5 * factor.period, 0.0, -factor.phase * factor.period / (2 * math.pi)))
+    return out
+
+
+def next_breakpoint(points: list, t: float) -> float:
+    """The first breakpoint strictly after t (np.inf if none)."""
+    best = np.inf
+    eps = 1e-12 * max(1.0, abs(t))
+    for p in points:
+        if isinstance(p, tuple):
+            every, ramp = p[1], p[2]
+            shift = p[3] if len(p) > 3 else 0.0
+            k = math.floor((t - shift) / every)
+            for cand in (shift + k * every + ramp, shift + (k + 1) * every, shift + (k + 1) * every + ramp):
+                if cand > t + eps:
+                    best = min(best, cand)
+                    break
+        elif p > t + eps:
+            best = min(best, p)
+    return best
+
+
+# --------------------------------------------------------------------------- the shape equations
+
+
+def _flow_terms(hill: bool, wp: tuple, ss, st):
+    """Effective stress and flow direction (d_s, d_theta, d_n) of the flow rule (Eqs. 1-5)."""
+    if hill:
+        F, G, H = wp
+        se = np.sqrt(np.maximum(F * st * st + G * ss * ss + H * (ss - st) ** 2, 0.0))
+        return se, (G + H) * ss - H * st, (F + H) * st - H * ss, -(G * ss + F * st)
+    nu = wp[0]
+    se = np.sqrt(np.maximum(ss * ss + st * st - 2.0 * nu * ss * st, 0.0))
+    return se, ss - nu * st, st - nu * ss, -(1.0 - nu) * (ss + st)
+
+
+def _hoop_rate(hill, wp, ext, ys, ss, st):
+    """eps_theta (1/time) from the stresses."""
+    se, d_s, d_t, d_n = _flow_terms(hill, wp, ss, st)
+    excess = np.maximum(se - ys, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(excess > 0.0, ext * excess / np.sqrt(d_s * d_s + d_t * d_t + d_n * d_n), 0.0)
+    return scale * d_t
+
+
+@dataclass
+class Kinematics:
+    """What the shape equations compute on the collocation points (one column per state)."""
+
+    kappa_s: np.ndarray
+    kappa_theta: np.ndarray
+    r: np.ndarray
+    eps_s: np.ndarray
+    eps_theta: np.ndarray
+    v_s: np.ndarray
+    v_n: np.ndarray
+    w: np.ndarray
+    turgor: float
+    end_diffusion: np.ndarray
+
+
+class ShapeEquations:
+    """d phi/dt, d z_tip/dt (and d s_N/dt) on ``points`` half-Chebyshev points.
+
+    The unknown vector is y = (phi_1 .. phi_{n-1}, z_tip[, s_N]): phi at every point but the
+    pole (where it is 0). ``rhs`` accepts y of shape (m,) or (m, k): k states at once, which is
+    how the solvers build their finite-difference Jacobian in one call.
+    """
+
+    def __init__(self, model: GrowthModel, points: int):
+        self.model = model
+        self.n = int(points)
+        if self.n < 5:
+            raise ValueError("the spectral scheme needs at least 5 points")
+        self.ops = half_chebyshev(self.n)
+        self.x = self.ops.x
+        self.hill = model.hill is not None
+        self.props = {"extensibility": _Property(model.extensibility)}
+        if self.hill:
+            self.props.update({k: _Property(p) for k, p in zip("FGH", model.hill)})
+        elif model.flow_coupling is not None:
+            self.props["flow_coupling"] = _Property(model.flow_coupling)
+        if model.yield_stress is not None:
+            self.props["yield_stress"] = _Property(model.yield_stress)
+        self.shape_dependent = any(p.uses_shape for p in self.props.values())
+        self.evaluations = 0
+        self._last_props = None
+
+    # -- state vector ------------------------------------------------------------------------
+    def pack(self, phi: np.ndarray, z_tip: float, s_n: Optional[float] = None) -> np.ndarray:
+        tail = [z_tip] if s_n is None else [z_tip, s_n]
+        return np.concatenate((np.asarray(phi, dtype=float)[1:], tail))
+
+    def unpack(self, y: np.ndarray, material: bool, s_n_fixed: float):
+        """(phi on all points, z_tip, s_N), each with one column per state."""
+        y2 = y if y.ndim == 2 else y[:, None]
+        k = y2.shape[1]
+        phi = np.empty((self.n, k))
+        phi[0] = 0.0
+        phi[1:] = y2[: self.n - 1]
+        z_tip = y2[self.n - 1]
+        s_n = y2[self.n] if material else np.full(k, float(s_n_fixed))
+        return phi, z_tip, s_n
+
+    # -- properties --------------------------------------------------------------------------
+    def properties(self, grid: str, s: np.ndarray, t: float, s_n: float, geom: Optional[Geometry] = None):
+        """(extensibility, wall parameters, yield stress) on the arc lengths s at time t; ``geom``
+        is the current shape, for profiles that read it."""
+        p = self.props
+        ext = p["extensibility"](grid, s, t, s_n, geom)
+        if self.hill:
+            wp = (p["F"](grid, s, t, s_n, geom), p["G"](grid, s, t, s_n, geom), p["H"](grid, s, t, s_n, geom))
+        else:
+            wp = (p["flow_coupling"](grid, s, t, s_n, geom) if "flow_coupling" in p else np.full(np.shape(s), 0.5),)
+        ys = p["yield_stress"](grid, s, t, s_n, geom) if "yield_stress" in p else np.zeros(np.shape(s))
+        return ext, wp, ys
+
+    def wall(self, wp: tuple):
+        """The constitutive object for wall parameters ``wp``."""
+        if self.hill:
+            return HillWall(F=wp[0], G=wp[1], H=wp[2])
+        return TransverseWall(wp[0])
+
+    def _column_properties(self, t: float, s_n: np.ndarray, shapes=None):
+        """Properties on the collocation points, shaped to broadcast against the columns.
+
+        ``shapes(j)`` gives the Geometry of column j, for profiles that read the shape (they
+        are evaluated column by column and never cached)."""
+        if self.shape_dependent and shapes is not None:
+            return self._shape_properties(t, s_n, shapes)
+        key = (t, s_n.tobytes())
+        if self._last_props is not None and self._last_props[0] == key:
+            return self._last_props[1]
+        uniq = s_n[:1] if s_n.min() == s_n.max() else sorted(set(s_n.tolist()))
+        if len(uniq) == 1:
+            ext, wp, ys = self.properties("colloc", uniq[0] * self.x, t, float(uniq[0]))
+            out = (ext[:, None], tuple(v[:, None] for v in wp), ys[:, None])
+        else:
+            k = len(s_n)
+            ext = np.empty((self.n, k))
+            ys = np.empty((self.n, k))
+            wps = [np.empty((self.n, k)) for _ in range(3 if self.hill else 1)]
+            for v in uniq:
+                cols = s_n == v
+                e, wp, y_ = self.properties("colloc", v * self.x, t, float(v))
+                ext[:, cols] = e[:, None]
+                ys[:, cols] = y_[:, None]
+                for dst, src in zip(wps, wp):
+                    dst[:, cols] = src[:, None]
+            out = (ext, tuple(wps), ys)
+        self._last_props = (key, out)
+        return out
+
+    def _shape_properties(self, t: float, s_n: np.ndarray, shapes):
+        k = len(s_n)
+        ext = np.empty((self.n, k))
+        ys = np.empty((self.n, k))
+        wps = [np.empty((self.n, k)) for _ in range(3 if self.hill else 1)]
+        for j in range(k):
+            e, wp, y_ = self.properties("colloc", s_n[j] * self.x, t, float(s_n[j]), shapes(j))
+            ext[:, j], ys[:, j] = e, y_
+            for dst, src in zip(wps, wp):
+                dst[:, j] = src
+        return ext, tuple(wps), ys
+
+    # -- the equations -----------------------------------------------------------------------
+    def kinematics(self, phi: np.ndarray, s_n: np.ndarray, t: float, end: bool = True,
+                   z_tip: Optional[np.ndarray] = None) -> Kinematics:
+        """Curvatures, strain rates and velocities of the states ``phi`` (columns)."""
+        ops = self.ops
+        self.evaluations += phi.shape[1]
+        kappa = (ops.d_odd @ phi) / s_n
+        c, sn = np.cos(phi), np.sin(phi)
+        r = (ops.int_even @ c) * s_n
+        turgor = float(self.model.turgor(t))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            kt = sn / r
+            kt[0] = kappa[0]
+        shapes = None
+        if self.shape_dependent:
+            z0 = np.zeros(phi.shape[1]) if z_tip is None else z_tip
+            z = z0 - (ops.int_odd @ sn) * s_n
+
+            def shapes(j):
+                return Geometry(r=r[:, j], z=z[:, j], s=s_n[j] * self.x, phi=phi[:, j], kappa_s=kappa[:, j],
+                                kappa_theta=kt[:, j])
+
+        ext, wp, ys = self._column_properties(t, s_n, shapes)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            ratio = kappa / kt
+            ss = turgor / (2.0 * self.model.thickness * kt)
+            st = ss * (2.0 - ratio)
+            se, d_s, d_t, d_n = _flow_terms(self.hill, wp, ss, st)
+            excess = np.maximum(se - ys, 0.0)
+            scale = np.where(excess > 0.0, ext * excess / np.sqrt(d_s * d_s + d_t * d_t + d_n * d_n), 0.0)
+            eps_s = scale * d_s
+            eps_t = scale * d_t
+            h = (eps_s - ratio * eps_t) / sn
+            h[0] = 0.0
+            big_h = (ops.int_odd @ h) * s_n
+            integral = big_h - big_h[-1]
+            v_n = eps_t / kt - c * integral
+            v_s = sn * integral
+            w = -(ops.int_even @ (kappa * v_n)) * s_n
+            end_term = 0.0
+            if end and np.any(ext[-1] != 0.0):
+                end_term = self._end_diffusion(wp, ext, ys, ss, st, kappa, kt, s_n)
+        return Kinematics(kappa_s=kappa, kappa_theta=kt, r=r, eps_s=eps_s, eps_theta=eps_t, v_s=v_s, v_n=v_n,
+                          w=w, turgor=turgor, end_diffusion=end_term)
+
+    def _end_diffusion(self, wp, ext, ys, ss, st, kappa, kt, s_n):
+        """The curvature-gradient part of dV_n/ds at s_N: (d V_n / d kappa_s) d kappa_s/ds.
+
+        The shape equation is parabolic where the wall flows, and nothing outside the zone fixes
+        the shape at its end. Where the extensibility vanishes at s_N (the usual case: the growth
+        zone ends where growth stops) the equation degenerates there into transport out of the
+        zone and needs no boundary condition, and this term is zero. Where it does not vanish,
+        the end point obeys the shape equation without this term: the outflow condition of a
+        diffusion with transport, continuous with the degenerate case.
+        """
+        e = -1
+        dk = (self.ops.d_even[e] @ kappa) / s_n
+        wpe = tuple(v[e] for v in wp)
+        h = 1e-6 * np.abs(kt[e])
+        st_h = ss[e] * (2.0 - (kappa[e] + h) / kt[e])
+        rate0 = _hoop_rate(self.hill, wpe, ext[e], ys[e], ss[e], st[e])
+        rate1 = _hoop_rate(self.hill, wpe, ext[e], ys[e], ss[e], st_h)
+        return (rate1 - rate0) / h / kt[e] * dk
+
+    def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
+        phi, z_tip, s_n = self.unpack(y, material, s_n_fixed)
+        kin = self.kinematics(phi, s_n, t, z_tip=z_tip)
+        with np.errstate(invalid="ignore", over="ignore"):
+            dvn = (self.ops.d_even @ kin.v_n) / s_n
+            w = kin.w
+            if material:
+                s_dot = -w[-1]
+                w = w + self.x[:, None] * s_dot
+            dphi = kin.kappa_s * w - dvn
+            dphi[-1] += kin.end_diffusion
+        out = np.empty((len(y), phi.shape[1]))
+        out[: self.n - 1] = dphi[1:]
+        out[self.n - 1] = kin.v_n[0]
+        if material:
+            out[self.n] = s_dot
+        bad = ~valid_columns(kin)
+        if np.any(bad):
+            out[:, bad] = np.nan
+        return out if y.ndim == 2 else out[:, 0]
+
+
+def valid_columns(kin: Kinematics) -> np.ndarray:
+    """Columns that are a valid outline: finite, off the axis, kappa_theta > 0."""
+    ok = np.all(np.isfinite(kin.v_n), axis=0) & np.all(np.isfinite(kin.kappa_s), axis=0)
+    ok &= np.all(kin.r[1:] > 0.0, axis=0) & np.all(kin.kappa_theta > 0.0, axis=0)
+    return ok
+
+
+def phi_from_outline(r: np.ndarray, z: np.ndarray, growth_length: float, x: np.ndarray) -> np.ndarray:
+    """The normal angle at x * s_N of an outline sampled at uniform arc length (pole first).
+
+    A cubic spline through the points, mirrored at the pole (r odd, z even), is differentiated.
+    """
+    from scipy.interpolate import CubicSpline
+
+    r = np.asarray(r, dtype=float)
+    z = np.asarray(z, dtype=float)
+    s = np.linspace(0.0, growth_length, len(r))
+    ss = np.concatenate((-s[:0:-1], s))
+    rr = np.concatenate((-r[:0:-1], r))
+    zz = np.concatenate((z[:0:-1], z))
+    spline = CubicSpline(ss, np.column_stack((rr, zz)))
+    d = spline(np.asarray(x) * growth_length, 1)
+    phi = np.unwrap(np.arctan2(-d[:, 1], d[:, 0]))
+    phi[0] = 0.0
+    return phi
+
+
+# --------------------------------------------------------------------------- the stepper
+
+
+def phi_from_outline(r: np.ndarray, z: np.ndarray, growth_length: float, x: np.ndarray) -> np.ndarray:
+    """The normal angle at x * s_N of an outline sampled at uniform arc length (pole first).
+
+    A cubic spline through the points, mirrored at the pole (r odd, z even), is differentiated.
+    """
+    from scipy.interpolate import CubicSpline
+
+    r = np.asarray(r, dtype=float)
+    z = np.asarray(z, dtype=float)
+    s = np.linspace(0.0, growth_length, len(r))
+    ss = np.concatenate((-s[:0:-1], s))
+    rr = np.concatenate((-r[:0:-1], r))
+    zz = np.concatenate((z[:0:-1], z))
+    spline = CubicSpline(ss, np.column_stack((rr, zz)))
+    d = spline(np.asarray(x) * growth_length, 1)
+    phi = np.unwrap(np.arctan2(-d[:, 1], d[:, 0]))
+    phi[0] = 0.0
+    return phi
+
+
+class _LazyEvaluation(Evaluation):
+    """The ``Evaluation`` of a StepReport (the state the step started from), computed on first
+    use: the run loop keeps it only in case the next step fails, and computing it for every step
+    would cost as much as a solver stage."""
+
+    def __init__(self, make):  # the dataclass fields are filled in on first access
+        object.__setattr__(self, "_make", make)
+
+    def __getattr__(self, name):
+        make = self.__dict__.get("_make")
+        if make is None or name.startswith("__"):
+            raise AttributeError(name)
+        ev = make()
+        for f in dataclass_fields(Evaluation):
+            object.__setattr__(self, f.name, getattr(ev, f.name))
+        object.__setattr__(self, "_make", None)
+        return getattr(self, name)
+
+
+class SpectralStepper(Stepper):
+    """Chebyshev collocation in s (the pole exact by symmetry) and an implicit, error-controlled
+    integrator in time (``method`` "BDF" or "Radau" from scipy.integrate; ``tolerance`` is its
+    rtol, and its atol in units of the angle and of the zone length).
+
+    ``points`` is the number of collocation points on [0, s_N] (default: the state's). The state
+    keeps ``state.points`` points at uniform arc length, computed from the collocated solution,
+    so the run loop and the outputs see the same kind of state as with the paper's scheme. Each
+    ``step`` is one internal solver step, or the part of it up to ``t_max`` (the solver may then
+    be ahead, and the state is its dense output at t_max). ``initial`` may give the initial
+    outline more finely than the state does (it sets the initial phi); ``dt`` caps the step.
+    """
+
+    name = "spectral"
+    error_controlled = True
+    max_points = 257
+
+    def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
+                 tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
+                 initial=None, safety=None, dt: Optional[float] = None):
+        super().__init__(model, state, boundary)
+        if state.closed:
+            raise UnsupportedScenario(
+                "the spectral scheme does not run a closed meridian (a growth zone covering the whole "
+                "sphere, with a second pole); use scheme = \"paper\" for it, or make the growth zone "
+                "an arc of the sphere")
+        if method not in METHODS:
+            raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
+        self.tolerance = DEFAULT_TOLERANCE if tolerance is None else float(tolerance)
+        if not 0.0 < self.tolerance < 1.0:
+            raise ValueError("the tolerance must lie between 0 and 1")
+        self.method = method
+        self.max_step = np.inf if dt is None else float(dt)
+        self.collocation = int(points) if points is not None else state.points
+        self.eq = ShapeEquations(model, self.collocation)
+        ops = self.eq.ops
+        self.x_out = np.linspace(0.0, 1.0, state.points)
+        self._p_odd = ops.interpolation(self.x_out, ODD)
+        self._p_even = ops.interpolation(self.x_out, EVEN)
+        self._r_out = self._p_odd @ ops.int_even
+        self._z_out = self._p_even @ ops.int_odd
+        src = initial if initial is not None else state
+        self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x)
+        self._z_tip = float(state.z[0])
+        self._s_n = float(state.growth_length)
+        self._solver = None
+        self._solver_mode = None
+        self._dense = None
+        self._breaks = schedule_breakpoints(model)
+        self.solver_steps = 0
+        self.rhs_evaluations = 0
+        self.jacobian_evaluations = 0
+        self.lu_decompositions = 0
+        self.restarts = 0
+        self._sync_state()
+
+    # -- state <-> vector --------------------------------------------------------------------
+    @property
+    def material(self) -> bool:
+        return self.boundary == MATERIAL
+
+    def _vector(self) -> np.ndarray:
+        return self.eq.pack(self._phi, self._z_tip, self._s_n if self.material else None)
+
+    def _set_vector(self, y: np.ndarray) -> None:
+        phi, z_tip, s_n = self.eq.unpack(np.asarray(y, dtype=float), self._solver_mode == MATERIAL, self._s_n)
+        self._phi = phi[:, 0].copy()
+        self._z_tip = float(z_tip[0])
+        self._s_n = float(s_n[0])
+
+    def _outline(self, phi: np.ndarray, z_tip: float, s_n: float) -> tuple[np.ndarray, np.ndarray]:
+        r = (self._r_out @ np.cos(phi)) * s_n
+        r[0] = 0.0
+        z = z_tip - (self._z_out @ np.sin(phi)) * s_n
+        return r, z
+
+    def _sync_state(self) -> None:
+        st = self.state
+        st.r, st.z = self._outline(self._phi, self._z_tip, self._s_n)
+        st.growth_length = self._s_n
+
+    # -- the solver --------------------------------------------------------------------------
+    def _start_solver(self) -> None:
+        from scipy.integrate import BDF, Radau
+
+        if self._solver is not None:
+            self._count(self._solver)
+            self.restarts += 1
+        material = self.material
+        s_fixed = self._s_n
+        eq = self.eq
+        t0 = self.state.time
+        t_bound = next_breakpoint(self._breaks, t0)
+
+        def fun(t, y):
+            return eq.rhs(t, y, material, s_fixed)
+
+        y0 = self._vector()
+        scale = np.ones_like(y0)
+        scale[eq.n - 1:] = self._s_n  # z_tip and s_N are lengths
+        cls = BDF if self.method == "BDF" else Radau
+        self._solver = cls(fun, t0, y0, t_bound, rtol=self.tolerance, atol=self.tolerance * scale,
+                           vectorized=True, max_step=self.max_step)
+        self._solver_mode = self.boundary
+        self._dense = None
+
+    def _count(self, solver) -> None:
+        self.rhs_evaluations += solver.nfev
+        self.jacobian_evaluations += solver.njev
+        self.lu_decompositions += solver.nlu
+        solver.nfev = solver.njev = solver.nlu = 0
+
+    def counters(self) -> dict:
+        """Work done so far: solver steps, right-hand-side calls, Jacobians, LU factorisations."""
+        if self._solver is not None:
+            self._count(self._solver)
+        return {"solver_steps": self.solver_steps, "rhs_evaluations": self.rhs_evaluations,
+                "jacobian_evaluations": self.jacobian_evaluations, "lu_decompositions": self.lu_decompositions,
+                "restarts": self.restarts, "collocation_points": self.collocation, "tolerance": self.tolerance,
+                "method": self.method}
+
+    def step(self, t_max: float = np.inf) -> StepReport:
+        st = self.state
+        if not t_max > st.time:
+            raise ValueError("t_max must lie after the current time")
+        eps = 1e-12 * max(1.0, abs(st.time))
+        start = (self._phi.copy(), self._z_tip, self._s_n, st.time, st.steps)
+        if self._solver is None or self._solver_mode != self.boundary:
+            self._start_solver()
+        if self._solver.t <= st.time + eps:
+            if self._solver.status == "finished":  # reached a schedule breakpoint
+                self._start_solver()
+            try:
+                msg = self._solver.step()
+            except ValueError as exc:  # a non-finite Jacobian: perturbed states are no longer outlines
+                raise NumericalInstability(f"the implicit solver met a non-finite Jacobian ({exc}): the outline "
+                                           "is about to stop being valid", st.time, None, st.steps) from None
+            if self._solver.status == "failed":
+                raise NumericalInstability(f"the implicit solver failed ({msg})", st.time, None, st.steps)
+            self.solver_steps += 1
+            self._dense = self._solver.dense_output()
+            self._check(self._solver.y, self._solver.t)
+        solver = self._solver
+        if solver.t <= t_max + eps:
+            t_new, y_new, limit = solver.t, solver.y, "error control"
+        else:
+            t_new, y_new, limit = t_max, self._dense(t_max), "end time"
+        if not self.material:
+            self._lay_shank(st.time, t_new)
+        dt = float(t_new - st.time)
+        self._set_vector(y_new)
+        st.time = float(t_new)
+        st.steps += 1
+        self._sync_state()
+        return StepReport(dt=dt, limited_by=limit, limiting_s=0.0,
+                          evaluation=_LazyEvaluation(lambda: self._start_evaluation(start)))
+
+    def _start_evaluation(self, start) -> Evaluation:
+        phi, z_tip, s_n, time, steps = start
+        if self._cached is not None and self._cached[0] == (steps, time):
+            return self._cached[1]
+        return self._evaluation(phi, z_tip, s_n, time)
+
+    def _check(self, y, t) -> None:
+        """Raise NumericalInstability unless the solver's new state is a valid outline."""
+        phi, _, s_n = self.eq.unpack(y, self._solver_mode == MATERIAL, self._s_n)
+        phi, s_n = phi[:, 0], float(s_n[0])
+        ops = self.eq.ops
+        s = self.eq.x * s_n
+        if not np.all(np.isfinite(phi)) or not np.isfinite(s_n):
+            raise NumericalInstability("non-finite state", float(t), None, self.state.steps)
+        pole = float(ops.d_odd[0] @ phi) / s_n
+        if pole <= 0.0:
+            raise NumericalInstability("the pole flattened (kappa_s(0) <= 0): the membrane stress at a flat pole "
+                                       "is unbounded", float(t), 0.0, self.state.steps)
+        self._check_pole(pole, float(t))
+        r = (ops.int_even @ np.cos(phi)) * s_n
+        if np.any(r[1:] <= 0.0):
+            i = int(np.argmax(r[1:] <= 0.0)) + 1
+            raise NumericalInstability("the meridian crossed the cell axis", float(t), float(s[i]), self.state.steps)
+        kt = np.sin(phi[1:]) / r[1:]
+        if np.any(kt <= 0.0):
+            i = int(np.argmax(kt <= 0.0)) + 1
+            raise NumericalInstability("circumferential curvature became non-positive (wall folded back)",
+                                       float(t), float(s[i]), self.state.steps)
+
+    def _end_points(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        phi, z_tip, s_n = self.eq.unpack(y, self._solver_mode == MATERIAL, self._s_n)
+        ops = self.eq.ops
+        return (ops.int_even[-1] @ np.cos(phi)) * s_n, z_tip - (ops.int_odd[-1] @ np.sin(phi)) * s_n
+
+    def _lay_shank(self, t0: float, t1: float) -> None:
+        """Follow-tip: the outline beyond s_N is at rest; add the path of the zone's end to it."""
+        st = self.state
+        if self._dense is None or t1 <= t0:
+            return
+        spacing = st.spacing
+        r, z = self._end_points(self._dense(np.array([t0, t1])))
+        m = int(min(max(np.ceil(2.0 * np.hypot(r[1] - r[0], z[1] - z[0]) / spacing), 1), 400))
+        if m > 1:
+            r, z = self._end_points(self._dense(np.linspace(t0, t1, m + 1)))
+        sr, sz = list(st.shank_r), list(st.shank_z)
+        for pr, pz in zip(r[1:], z[1:]):
+            # A zone that got shorter retreats onto its shank: drop what it covers again.
+            while len(sr) >= 2 and np.hypot(pr - sr[1], pz - sz[1]) < np.hypot(sr[0] - sr[1], sz[0] - sz[1]):
+                sr.pop(0)
+                sz.pop(0)
+            if not sr or np.hypot(pr - sr[0], pz - sz[0]) >= 0.5 * spacing:
+                sr.insert(0, float(pr))
+                sz.insert(0, float(pz))
+        st.shank_r, st.shank_z = np.array(sr), np.array(sz)
+
+    # -- evaluation on the state's grid -------------------------------------------------------
+    def evaluate(self) -> Evaluation:
+        st = self.state
+        if self._cached is not None and self._cached[0] == (st.steps, st.time):
+            return self._cached[1]
+        ev = self._evaluation(self._phi, self._z_tip, self._s_n, st.time)
+        check_evaluation(ev, st.time, st.steps)
+        self._check_pole(float(ev.geom.kappa_s[0]), st.time, float(ev.sigma_s[0]))
+        self._cached = ((st.steps, st.time), ev)
+        return ev
+
+    def _check_pole(self, pole: float, time: float, sigma: Optional[float] = None) -> None:
+        """The flat-pole guard of ``Stepper.evaluate``: the membrane stress at a flat pole is unbounded."""
+        if self._initial_pole is None:
+            self._initial_pole = pole
+        elif pole < FLAT_POLE_RATIO * self._initial_pole:
+            extra = "" if sigma is None else f" (sigma = P / (2 delta kappa) = {sigma:.3g})"
+            raise NumericalInstability(
+                f"the pole flattened: kappa_s(0) fell to {pole:.3g}, below {FLAT_POLE_RATIO:g} x its initial "
+                f"{self._initial_pole:.3g}; the membrane stress at a flat pole is unbounded{extra}", time, 0.0,
+                self.state.steps)
+
+    def _evaluation(self, phi_c: np.ndarray, z_tip: float, s_n: float, time: float) -> Evaluation:
+        """The model on the uniform output grid: geometry and velocities interpolated from the
+        collocation points, stresses and strain rates from the interpolated geometry."""
+        kin = self.eq.kinematics(phi_c[:, None], np.array([s_n]), time, end=False, z_tip=np.array([z_tip]))
+        s = self.x_out * s_n
+        r, z = self._outline(phi_c, z_tip, s_n)
+        phi = self._p_odd @ phi_c
+        kappa = self._p_even @ kin.kappa_s[:, 0]
+        kt = np.empty_like(kappa)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kt[1:] = np.sin(phi[1:]) / r[1:]
+        kt[0] = kappa[0]
+        geom = Geometry(r=r, z=z, s=s, phi=phi, kappa_s=kappa, kappa_theta=kt, closed=False)
+        ext, wp, ys = self.eq.properties("output", s, time, s_n, geom)
+        wall = self.eq.wall(wp)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sig_s = kin.turgor / (2.0 * self.model.thickness * kt)
+            sig_t = sig_s * (2.0 - kappa / kt)
+        rates = wall.strain_rates(sig_s, sig_t, ext, ys)
+        v_s = self._p_odd @ kin.v_s[:, 0]
+        v_n = self._p_even @ kin.v_n[:, 0]
+        v_s[0] = v_s[-1] = 0.0
+        return Evaluation(geom=geom, sigma_s=sig_s, sigma_theta=sig_t, rates=rates,
+                          velocity=Velocities(tangential=v_s, normal=v_n), extensibility=np.asarray(ext),
+                          yield_stress=np.asarray(ys), wall=wall, turgor=kin.turgor, thickness=self.model.thickness)
+
+    def describe(self) -> dict:
+        """Lines for ``tipcli explain``."""
+        n = self.collocation
+        return {"geometry": f"geometry: phi(s) at {n} half-Chebyshev points (spectral; pole exact by symmetry), "
+                            f"written out at {self.state.points} uniform points",
+                "stepper": f"stepper: spectral (method of lines on the arc-length frame, {self.method} from "
+                           f"scipy.integrate, tolerance {self.tolerance:g})"
+                           + ("" if not np.isfinite(self.max_step) else f", step at most {self.max_step:g}")}
+
+    def curvature_at(self, s: np.ndarray) -> np.ndarray:
+        """kappa_s of the collocated solution at arc lengths s (spectral interpolation)."""
+        kappa = (self.eq.ops.d_odd @ self._phi) / self._s_n
+        return self.eq.ops.interpolate(kappa, np.asarray(s, dtype=float) / self._s_n, EVEN)
+
+
+STEPPERS.setdefault(SpectralStepper.name, SpectralStepper)

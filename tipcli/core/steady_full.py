@@ -1,0 +1,200 @@
+"""The steady translating tip of the full model, solved directly (``tipcli steady --mode full``).
+
+A tip translates without changing shape at speed U when the normal velocity of its wall,
+computed from the wall properties exactly as in a time-dependent run (extensibility, flow
+coupling or Hill wall, yield stress; frame V_s(s_N) = 0), is that of a rigid translation,
+V_n(s) = U cos(phi(s)). On the arc-length frame of the spectral scheme that is the same as
+
+    d phi/dt = kappa_s W - dV_n/ds = 0,    W = -integral_0^s kappa_s V_n      (then U = V_n(0))
+
+(V_n' = kappa_s W and W' = -kappa_s V_n with W(0) = 0 give V_n = U cos(phi), W = -U sin(phi)).
+The unknowns are phi on the half-Chebyshev points of ``spectral.ShapeEquations`` (phi(0) = 0
+by symmetry); the equations are the spectral scheme's d phi/dt = 0 at every other point, so the
+solution is exactly the steady state a time-dependent spectral run settles to (with the same
+treatment of the zone's end). They are solved by Newton's method with a finite-difference
+Jacobian computed in one vectorised call and a backtracking line search, from a quarter circle
+of the zone's arc length; ``residual`` reports max |V_n - U cos(phi)| / U of the solution. Unlike the analytic
+path (``steady.steady_shape``) nothing assumes normal growth or builds the extensibility from
+the shape: the wall properties are the scenario's and U is an outcome.
+"""
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .chebyshev import EVEN, ODD
+from .model import GrowthModel
+from .spectral import ShapeEquations
+from .steady import SteadyShape, SteadyStateError
+
+
+@dataclass(frozen=True)
+class TranslatingTip:
+    """The solution on the collocation points (pole first) and what it took."""
+
+    s: np.ndarray
+    phi: np.ndarray
+    kappa_s: np.ndarray
+    tip_speed: float
+    iterations: int
+    residual: float
+    wall_seconds: float
+    points: int
+    equations: ShapeEquations
+
+    @property
+    def growth_length(self) -> float:
+        return float(self.s[-1])
+
+    def curvature_at(self, s) -> np.ndarray:
+        """kappa_s at arc lengths s (spectral interpolation)."""
+        return self.equations.ops.interpolate(self.kappa_s, np.asarray(s, dtype=float) / self.growth_length, EVEN)
+
+    def on_grid(self, points: int, flow_coupling: Optional[np.ndarray] = None) -> SteadyShape:
+        """The shape at ``points`` uniform arc lengths, as a ``SteadyShape`` (z = 0 at s_N)."""
+        ops = self.equations.ops
+        s_n = self.growth_length
+        x = np.linspace(0.0, 1.0, points)
+        p_odd, p_even = ops.interpolation(x, ODD), ops.interpolation(x, EVEN)
+        phi = p_odd @ self.phi
+        r = (p_odd @ (ops.int_even @ np.cos(self.phi))) * s_n
+        r[0] = 0.0
+        z = -(p_even @ (ops.int_odd @ np.sin(self.phi))) * s_n
+        z -= z[-1]
+        kappa = p_even @ self.kappa_s
+        kt = np.empty_like(kappa)
+        kt[1:] = np.sin(phi[1:]) / r[1:]
+        kt[0] = kappa[0]
+        nu = flow_coupling if flow_coupling is not None else np.full(points, np.nan)
+        return SteadyShape(s=x * s_n, r=r, z=z, phi=phi, kappa_s=kappa, kappa_theta=kt, flow_coupling=nu,
+                           iterations=self.iterations, residual=self.residual)
+
+
+def translating_tip(model: GrowthModel, growth_length: float, points: int = 17, time: float = 0.0,
+                    tol: float = 1e-12, max_iterations: int = 60, guess: Optional[np.ndarray] = None,
+                    relax: bool = True) -> TranslatingTip:
+    """Solve V_n = U cos(phi) for the shape phi and the tip speed U (properties at ``time``).
+
+    ``tol`` bounds the final Newton update (rad) and the residual relative to U. If Newton's
+    method does not converge from the quarter circle (or ``guess``), the time-dependent spectral
+    scheme first relaxes the quarter circle towards the steady state and Newton starts again from
+    there (``relax``). Raises SteadyStateError when that fails too or the tip does not grow.
+    """
+    start = _time.perf_counter()
+    try:
+        tip = _newton(model, growth_length, points, time, tol, max_iterations, guess)
+    except SteadyStateError:
+        if not relax:
+            raise
+        tip = _newton(model, growth_length, points, time, tol, max_iterations,
+                      _relaxed_guess(model, growth_length, points, time))
+    return _replace_wall(tip, _time.perf_counter() - start)
+
+
+def _replace_wall(tip: "TranslatingTip", wall: float) -> "TranslatingTip":
+    from dataclasses import replace
+
+    return replace(tip, wall_seconds=wall)
+
+
+def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: float) -> np.ndarray:
+    """phi after the time-dependent spectral scheme has nearly settled, from a quarter circle."""
+    from .shapes import hemisphere_tip
+    from .spectral import SpectralStepper
+    from .stepper import CellState
+
+    radius = 2.0 * growth_length / np.pi
+    outline = hemisphere_tip(radius, growth_length, 201)
+    frozen = GrowthModel(extensibility=_at(model.extensibility, time), flow_coupling=_at(model.flow_coupling, time),
+                         hill=None if model.hill is None else tuple(_at(p, time) for p in model.hill),
+                         yield_stress=_at(model.yield_stress, time), turgor=lambda t: model.turgor(time),
+                         thickness=model.thickness)
+    stepper = SpectralStepper(frozen, CellState.from_outline(outline), tolerance=1e-6, points=points)
+    eq = stepper.eq
+    last = None
+    try:
+        for _ in range(2000):
+            stepper.step()
+            k = (eq.ops.d_odd @ stepper._phi) / growth_length
+            if last is not None:
+                t_scale = growth_length / max(abs(stepper.evaluate().velocity.normal[0]), 1e-300)
+                change = np.sqrt(np.mean((k - last[0]) ** 2)) / abs(k[0]) * t_scale / max(
+                    stepper.state.time - last[1], 1e-300)
+                if change < 1e-3:
+                    break
+            last = (k, stepper.state.time)
+    except Exception as exc:  # a failed relaxation leaves nothing better to start from
+        raise SteadyStateError(f"no steady translating tip found: relaxing towards it failed ({exc})") from None
+    return stepper._phi.copy()
+
+
+def _at(profile, time):
+    """A profile frozen at ``time`` (None stays None)."""
+    if profile is None:
+        return None
+    from .model import Field
+
+    if isinstance(profile, Field):
+        fn = profile.fn
+        return lambda s, t, s_n: fn(s, time, s_n, None)
+    return lambda s, t, s_n: profile(s, time, s_n)
+
+
+def _newton(model: GrowthModel, growth_length: float, points: int, time: float, tol: float, max_iterations: int,
+            guess: Optional[np.ndarray]) -> "TranslatingTip":
+    """Newton's method on d phi/dt = 0 at the collocation points (phi(0) = 0 is not an unknown)."""
+    start = _time.perf_counter()
+    eq = ShapeEquations(model, points)
+    n = eq.n
+    s_n = float(growth_length)
+    phi = 0.5 * np.pi * eq.x if guess is None else np.asarray(guess, dtype=float).copy()
+
+    def f(u: np.ndarray) -> np.ndarray:
+        """d phi/dt at points 1..n-1 for the columns of u (z_tip does not enter)."""
+        y = np.vstack((u, np.zeros((1,) + u.shape[1:]))) if u.ndim == 2 else np.append(u, 0.0)
+        return eq.rhs(time, y, False, s_n)[: n - 1]
+
+    u = phi[1:].copy()
+    r = f(u)
+    if not np.all(np.isfinite(r)):
+        raise SteadyStateError("the starting shape is not a valid outline for these wall properties")
+    norm = float(np.linalg.norm(r))
+    it = 0
+    for it in range(1, max_iterations + 1):
+        h = 1e-7 * np.maximum(np.abs(u), 1e-2)
+        jac = (f(u[:, None] + np.diag(h)) - r[:, None]) / h
+        if not np.all(np.isfinite(jac)):
+            raise SteadyStateError("the Newton iteration left the valid shapes (non-finite Jacobian)")
+        try:
+            du = np.linalg.solve(jac, -r)
+        except np.linalg.LinAlgError:
+            raise SteadyStateError("singular Jacobian in the steady-state Newton iteration") from None
+        lam = 1.0
+        while True:
+            trial = u + lam * du
+            rt = f(trial)
+            nt = float(np.linalg.norm(rt))
+            if np.isfinite(nt) and (nt < (1.0 - 1e-4 * lam) * norm or nt < 1e-13):
+                break
+            lam *= 0.5
+            if lam < 1e-6:
+                raise SteadyStateError(f"the steady-state Newton iteration stalled (residual {norm:.3g})")
+        step = float(np.max(np.abs(lam * du)))
+        u, r, norm = trial, rt, nt
+        if step < tol:
+            break
+    else:
+        raise SteadyStateError(f"the steady-state Newton iteration did not converge in {max_iterations} "
+                               f"iterations (residual {norm:.3g})")
+    phi = np.concatenate(([0.0], u))
+    kin = eq.kinematics(phi[:, None], np.array([s_n]), time)
+    speed = float(kin.v_n[0, 0])
+    if not speed > 0.0:
+        raise SteadyStateError("the steady shape does not grow at the pole (V_n(0) <= 0): no translating tip")
+    # How far the solution is from a rigid translation, relative to the tip speed.
+    translation = float(np.max(np.abs(kin.v_n[:, 0] - speed * np.cos(phi))) / speed)
+    return TranslatingTip(s=eq.x * s_n, phi=phi, kappa_s=kin.kappa_s[:, 0], tip_speed=speed, iterations=it,
+                          residual=translation, wall_seconds=_time.perf_counter() - start, points=n, equations=eq)

@@ -1,0 +1,235 @@
+"""``tipcli sweep``: plan the members, skip the complete ones, run the rest, report.
+
+Layout of a sweep directory::
+
+    DIR/sweep.json          the axes and every member's id, values and overrides
+    DIR/summary.csv         one row per member (rewritten as members finish)
+    DIR/gallery.png         final tips and curvature profiles side by side
+    DIR/members/<id>/       one member: the same files as ``tipcli run``
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+from .design import Member, SweepDesign, SweepError, design_from_options, design_from_table, plan_members
+from .worker import OK_STATUSES, empty_record, is_complete, read_member
+
+SUMMARY_EVERY = 2.0  # s between rewrites of summary.csv while the sweep runs
+
+EXIT_OK, EXIT_INVALID, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 130
+
+
+@dataclass
+class SweepOptions:
+    """Everything ``tipcli sweep`` was asked for."""
+
+    scenario: Path
+    out: Optional[Path] = None
+    grid: list = field(default_factory=list)
+    zipped: list = field(default_factory=list)
+    ranges: list = field(default_factory=list)
+    samples: Optional[int] = None
+    seed: Optional[int] = None
+    sets: list = field(default_factory=list)
+    workers: Optional[int] = None
+    executor: str = "local"
+    scheduler: Optional[str] = None
+    resume: bool = False
+    fail_fast: bool = False
+    progress: str = "auto"
+    plots: bool = True
+    gallery: bool = True
+
+
+@dataclass
+class SweepOutcome:
+    """What a sweep did: its directory, members, their records and the exit code."""
+
+    out_dir: Path
+    members: list
+    records: dict
+    skipped: int
+    exit_code: int
+    run_seconds: float  # wall time of the members phase (s)
+    run_cpu_seconds: float = 0.0  # CPU time of this process in the members phase (s)
+
+
+def _say(text: str) -> None:
+    print(text, file=sys.stdout, flush=True)
+
+
+def sweep_design(opts: SweepOptions, scenario) -> SweepDesign:
+    """The command-line axes if any are given, else the scenario's [sweep] table."""
+    if opts.grid or opts.zipped or opts.ranges or opts.samples is not None:
+        return design_from_options(opts.grid, opts.zipped, opts.ranges, opts.samples, opts.seed)
+    if scenario.sweep:
+        design = design_from_table(scenario.sweep, scenario.file)
+        if opts.seed is not None:
+            if opts.seed < 0:
+                raise SweepError(f"--seed must not be negative, got {opts.seed}")
+            design.seed = opts.seed
+        return design
+    raise SweepError(f"{scenario.file}: no sweep axes: give --grid, --zip or --random with --range, "
+                     "or a [sweep] table in the scenario")
+
+
+class _Lock:
+    """An exclusive lock on DIR/.sweep.lock (released when the process ends, even when killed)."""
+
+    def __init__(self, out_dir: Path):
+        self.path = out_dir / ".sweep.lock"
+        self.fh = None
+
+    def __enter__(self):
+        self.fh = self.path.open("a")
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not POSIX
+            return self
+        try:
+            fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self.fh.close()
+            raise SweepError(f"another sweep is writing to {self.path.parent}") from None
+        return self
+
+    def __exit__(self, *exc):
+        if self.fh is not None:
+            self.fh.close()
+
+
+def _remove_staging(members_dir: Path) -> int:
+    """Remove the staging directories of members killed while writing; returns how many."""
+    n = 0
+    for p in members_dir.iterdir():
+        if p.name.startswith(".") and (p.name.endswith(".partial") or ".old-" in p.name) and p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+            n += 1
+    return n
+
+
+def _write_plan(path: Path, opts: SweepOptions, design: SweepDesign, members: list) -> None:
+    from .report import write_atomic
+
+    plan = {"scenario": str(opts.scenario), "sets": list(opts.sets), "axes": design.describe(),
+            "members": [{"id": m.id, "parameters": m.parameters, "overrides": m.overrides,
+                         **({"error": m.error} if m.error else {})} for m in members]}
+    write_atomic(path, json.dumps(plan, indent=2, default=str) + "\n")
+
+
+def run_sweep(opts: SweepOptions) -> SweepOutcome:
+    """Run a sweep end to end (raises ScenarioError or SweepError for invalid input)."""
+    from ..scenario import load_scenario
+    from .display import Counts, make_sweep_progress
+    from .execute import SweepExecutor, Task, default_workers, run_tasks
+    from .report import print_table, write_gallery, write_summary_csv
+
+    if opts.executor not in ("local", "dask"):
+        raise SweepError(f"unknown executor '{opts.executor}' (known: local, dask)")
+    if opts.executor == "local" and opts.scheduler:
+        raise SweepError("--scheduler is for the dask executor: give --executor dask or leave --executor out")
+    if opts.executor == "dask" and importlib.util.find_spec("distributed") is None:
+        raise SweepError("the dask executor needs the optional package 'distributed': pip install 'tipcli[dask]'")
+    if opts.workers is not None and opts.workers < 1:
+        raise SweepError(f"--workers must be at least 1, got {opts.workers}")
+    base = load_scenario(opts.scenario, opts.sets)
+    design = sweep_design(opts, base)
+    members, duplicates = plan_members(opts.scenario, design, opts.sets)
+    keys = design.keys
+    out_dir = Path(opts.out) if opts.out is not None else Path("runs") / f"{base.name}-sweep"
+    members_dir = out_dir / "members"
+    members_dir.mkdir(parents=True, exist_ok=True)
+    with _Lock(out_dir):
+        _remove_staging(members_dir)
+        _write_plan(out_dir / "sweep.json", opts, design, members)
+        if duplicates:
+            _say(f"note: {duplicates} member{'s' * (duplicates != 1)} resolved to the same values as an "
+                 "earlier one and will not run twice")
+        records: dict[str, dict] = {}
+        tasks: list[Task] = []
+        skipped = 0
+        for m in members:
+            if m.error:
+                records[m.id] = empty_record("failed", m.error)
+            elif opts.resume and is_complete(members_dir / m.id):
+                records[m.id] = read_member(members_dir / m.id)
+                skipped += 1
+            else:
+                tasks.append(Task(m, (members_dir / m.id).resolve()))
+        if opts.resume:
+            _say(f"resuming: {skipped} of {len(members)} members complete, {len(tasks)} to run")
+        counts = Counts(total=len(members), skipped=skipped, started=time.perf_counter())
+        counts.failed = counts.invalid = sum(1 for m in members if m.error)
+        if opts.fail_fast and counts.failed:
+            for t in tasks:
+                records[t.member.id] = empty_record("cancelled", "not run: an earlier member failed (--fail-fast)")
+            counts.cancelled, tasks = len(tasks), []
+        display = make_sweep_progress(opts.progress)
+        last_write = [0.0]
+
+        def save(force: bool = False) -> None:
+            now = time.perf_counter()
+            if force or now - last_write[0] >= SUMMARY_EVERY:
+                last_write[0] = now
+                write_summary_csv(out_dir / "summary.csv", members, records, keys)
+
+        def on_done(member: Member, record: dict, running: int) -> None:
+            records[member.id] = record
+            counts.running = running
+            status = record["status"]
+            if status in OK_STATUSES:
+                counts.done += 1
+            elif status == "cancelled":
+                counts.cancelled += 1
+            else:
+                counts.failed += 1
+            display.member_done(counts, member, record)
+            save()
+
+        def on_tick(running: int) -> None:
+            counts.running = running
+            display.tick(counts)
+
+        interrupted = False
+        save(force=True)
+        run_seconds = run_cpu = 0.0
+        workers = min(opts.workers or default_workers(), max(1, len(tasks)))
+        pool = SweepExecutor(opts.executor, workers, opts.scheduler)
+        if tasks:
+            with pool:
+                start = counts.started = time.perf_counter()  # the members phase starts once the pool is up
+                cpu_start = time.process_time()
+                display.start(counts, base.name, pool.description)
+                try:
+                    run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, opts.plots, opts.fail_fast,
+                              on_done, on_tick)
+                except KeyboardInterrupt:
+                    interrupted = counts.interrupted = True
+                    pool.abort()
+                finally:
+                    run_seconds, run_cpu = time.perf_counter() - start, time.process_time() - cpu_start
+                    counts.running = 0
+                    display.end(counts)
+        for t in tasks:
+            if t.member.id not in records:
+                records[t.member.id] = empty_record("interrupted", "not finished: the sweep was interrupted")
+        save(force=True)
+        print_table(members, records, keys)
+        if opts.gallery and not interrupted:
+            try:
+                write_gallery(out_dir / "gallery.png", members, records, keys, members_dir, base.name)
+            except Exception as exc:  # a figure problem must not hide the results
+                _say(f"warning: gallery.png not written: {type(exc).__name__}: {exc}")
+        bad = sum(1 for r in records.values() if r["status"] not in OK_STATUSES)
+        _say(f"{len(members) - bad} of {len(members)} members ok" + (f", {bad} not" if bad else ""))
+        _say(f"results in {out_dir}")
+    code = EXIT_INTERRUPTED if interrupted else (EXIT_FAILED if bad else EXIT_OK)
+    return SweepOutcome(out_dir=out_dir, members=members, records=records, skipped=skipped, exit_code=code,
+                        run_seconds=run_seconds, run_cpu_seconds=run_cpu)

@@ -1,0 +1,196 @@
+"""Run sweep members on a ``concurrent.futures`` executor: a local process pool or a Dask cluster.
+
+Both executors go through the same loop: members are submitted a few at a time (one more than
+the parallel slots, so that a worker never waits and ``--fail-fast`` leaves little to cancel),
+results are collected as they arrive and reported to the display.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from concurrent.futures import FIRST_COMPLETED, CancelledError, Executor, Future, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional
+
+from .design import Member, SweepError
+from .worker import OK_STATUSES, empty_record, run_member
+
+POLL_SECONDS = 0.2
+QUIET_WORKERS = {"distributed.worker.profile.enabled": False, "distributed.admin.system-monitor.gil.enabled": False}
+
+
+def default_workers() -> int:
+    """The number of CPU cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def _init_local_worker() -> None:
+    """Process-pool worker start: leave Ctrl-C to the sweep (it stops the workers) and preload
+    (a no-op when the forkserver has preloaded)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from .worker import preload
+
+    preload()
+
+
+def _local_context():
+    """forkserver where available (a fork of a process with threads is unsafe), else spawn."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["tipcli.sweep._preload"])
+        return ctx
+    return multiprocessing.get_context("spawn")
+
+
+class SweepExecutor:
+    """A ``concurrent.futures.Executor`` for members and the number of members it runs at once.
+
+    kind "local": a process pool of ``workers`` processes. kind "dask": the executor of a
+    ``distributed.Client`` connected to ``scheduler`` or to a LocalCluster of ``workers``
+    single-threaded worker processes started for the sweep (and closed after it).
+    """
+
+    def __init__(self, kind: str = "local", workers: Optional[int] = None, scheduler: Optional[str] = None):
+        self.kind = kind
+        self.workers = workers or default_workers()
+        self.scheduler = scheduler
+        self.executor: Optional[Executor] = None
+        self.slots = self.workers
+        self.description = ""
+        self._client = None
+        self._cluster = None
+
+    def __enter__(self) -> "SweepExecutor":
+        if self.kind == "local":
+            from concurrent.futures import ProcessPoolExecutor
+
+            self.executor = ProcessPoolExecutor(max_workers=self.workers, mp_context=_local_context(),
+                                                initializer=_init_local_worker)
+            # Start the workers now (they start lazily), so that the members phase is members only.
+            wait([self.executor.submit(int) for _ in range(self.workers)])
+            self.description = f"local process pool, {self.workers} worker{'s' * (self.workers != 1)}"
+        elif self.kind == "dask":
+            self._start_dask()
+        else:
+            raise SweepError(f"unknown executor '{self.kind}' (known: local, dask)")
+        return self
+
+    def _start_dask(self) -> None:
+        try:
+            import distributed
+        except ImportError:
+            raise SweepError("the dask executor needs the optional package 'distributed': "
+                             "pip install 'tipcli[dask]'") from None
+        try:
+            if self.scheduler:
+                self._client = distributed.Client(self.scheduler, timeout="20s")
+            else:
+                import dask.config
+
+                # A member is one long call: the workers' stack sampler and GIL monitor only cost CPU.
+                with dask.config.set(QUIET_WORKERS):
+                    self._cluster = distributed.LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                                             processes=True, dashboard_address=None)
+                self._client = distributed.Client(self._cluster)
+        except (OSError, TimeoutError) as exc:
+            self.close()
+            where = f"the Dask scheduler at {self.scheduler}" if self.scheduler else "a local Dask cluster"
+            raise SweepError(f"could not connect to {where}: {exc}") from None
+        from .worker import preload
+
+        self._client.run(preload)
+        threads = sum(self._client.nthreads().values())
+        self.slots = max(1, threads)
+        self.executor = self._client.get_executor(pure=False)
+        where = f"Dask scheduler {self.scheduler}" if self.scheduler else "local Dask cluster"
+        nworkers = len(self._client.nthreads())
+        self.description = f"{where}, {nworkers} worker{'s' * (nworkers != 1)}, {threads} thread{'s' * (threads != 1)}"
+
+    def abort(self) -> None:
+        """Stop now: cancel what has not started and stop the running members (Ctrl-C)."""
+        if self.kind == "local" and self.executor is not None:
+            processes = list(getattr(self.executor, "_processes", {}).values())
+            self.executor.shutdown(wait=False, cancel_futures=True)
+            for proc in processes:
+                if proc.is_alive():
+                    proc.terminate()
+            self.executor = None
+        self.close(block=False)
+
+    def close(self, block: bool = True) -> None:
+        """Shut the executor down (waiting for running members when ``block``), then the cluster."""
+        if self.executor is not None:
+            self.executor.shutdown(wait=block)
+            self.executor = None
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
+            self.abort()
+        else:
+            self.close()
+
+
+@dataclass
+class Task:
+    """A member to run and the directory its results go to."""
+
+    member: Member
+    out_dir: Path
+
+
+def _record_of(future: Future) -> dict:
+    try:
+        return future.result()
+    except CancelledError:
+        return empty_record("cancelled", "cancelled after a failure (--fail-fast)")
+    except BaseException as exc:  # the worker process died, the cluster went away, ...
+        return empty_record("failed", f"worker error: {type(exc).__name__}: {exc}")
+
+
+def run_tasks(pool: SweepExecutor, scenario: str, tasks: list[Task], plots: bool, fail_fast: bool,
+              on_done: Callable[[Member, dict, int], None], on_tick: Callable[[int], None]) -> bool:
+    """Run ``tasks`` on ``pool``; ``on_done(member, record, running)`` for each member as it finishes,
+    ``on_tick(running)`` as time passes (running: members in progress).
+
+    With ``fail_fast`` the first failed member stops the submission and cancels what has not
+    started; the members already running finish. Returns True when it stopped early.
+    """
+    queue = list(reversed(tasks))
+    in_flight: dict[Future, Task] = {}
+    window = pool.slots + 1
+    stopped = False
+    while queue or in_flight:
+        while queue and not stopped and len(in_flight) < window:
+            task = queue.pop()
+            try:
+                fut = pool.executor.submit(run_member, scenario, list(task.member.overrides), str(task.out_dir), plots)
+            except Exception as exc:  # a broken pool, a closed client
+                on_done(task.member, empty_record("failed", f"worker error: {type(exc).__name__}: {exc}"),
+                        min(pool.slots, len(in_flight)))
+                continue
+            in_flight[fut] = task
+        done, _ = wait(list(in_flight), timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
+        for fut in done:
+            task = in_flight.pop(fut)
+            record = _record_of(fut)
+            on_done(task.member, record, min(pool.slots, len(in_flight)))
+            if fail_fast and not stopped and record["status"] not in OK_STATUSES and record["status"] != "cancelled":
+                stopped = True
+                for other in in_flight:
+                    other.cancel()
+                while queue:
+                    skipped = empty_record("cancelled", "not run: an earlier member failed (--fail-fast)")
+                    on_done(queue.pop().member, skipped, min(pool.slots, len(in_flight)))
+        on_tick(min(pool.slots, len(in_flight)))
+    return stopped

@@ -1,0 +1,291 @@
+"""What a sweep writes at its top level: summary.csv, the final table and gallery.png."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Optional
+
+from .design import format_value, toml_value
+from .worker import METRICS, OK_STATUSES
+
+RESULT_COLUMNS = ("status", "stop_reason") + METRICS
+GALLERY_COLUMNS = 8
+GALLERY_MAX = 48
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return f"{value:.10g}" if math.isfinite(value) else ("inf" if value > 0 else "")
+    if isinstance(value, str):
+        return value
+    return toml_value(value)
+
+
+def _parameter_cell(value: Any) -> str:
+    if isinstance(value, float):
+        return repr(value)
+    return _cell(value)
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and one rename."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with tmp.open("w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def summary_rows(members, records: dict, keys: list[str]) -> list[list[str]]:
+    rows = []
+    for m in members:
+        rec = records.get(m.id) or {"status": "pending", "stop_reason": ""}
+        rows.append([m.id] + [_parameter_cell(m.parameters.get(k)) for k in keys]
+                    + [_cell(rec.get(c)) for c in RESULT_COLUMNS])
+    return rows
+
+
+def write_summary_csv(path: Path, members, records: dict, keys: list[str]) -> None:
+    """summary.csv: member id, one column per axis, then status, stop reason and the metrics.
+
+    Metrics in the scenario's units: steps, wall_seconds (s of computer time), tip_speed
+    (length/time), pole_curvature (1/length), dome_length and dome_width (length),
+    error_vs_analytic (relative, when the scenario has an analytic reference).
+    """
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["member", *keys, *RESULT_COLUMNS])
+    w.writerows(summary_rows(members, records, keys))
+    write_atomic(path, buf.getvalue())
+
+
+# (record key, header, format); dropped from the end of DROP_ORDER first when the terminal is narrow.
+TABLE_METRICS = (("steps", "steps", None), ("wall_seconds", "wall s", ".2f"), ("tip_speed", "tip speed", ".4g"),
+                 ("pole_curvature", "pole curv.", ".4g"), ("dome_length", "length", ".4g"),
+                 ("dome_width", "width", ".4g"), ("error_vs_analytic", "error", ".3g"))
+DROP_ORDER = ("steps", "wall s", "length", "width", "error")
+REASON_MIN_WIDTH = 20
+
+
+def print_table(members, records: dict, keys: list[str], console=None) -> None:
+    """The summary as a rich table on stdout. Metrics that do not fit the terminal are left out
+    and the stop reason gets the width left (wrapped); summary.csv has every column."""
+    import sys
+
+    from rich import box
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    console = console or Console(width=None if sys.stdout.isatty() else 160)
+    names = short_names(keys)
+    recs = [records.get(m.id) or {"status": "pending", "stop_reason": ""} for m in members]
+    columns = [("member", [m.id for m in members], "left")]
+    columns += [(names[k], [format_value(m.parameters.get(k)) for m in members], "right") for k in keys]
+    columns.append(("status", [r["status"] for r in recs], "left"))
+    for key, label, spec in TABLE_METRICS:
+        values = [r.get(key) for r in recs]
+        if key == "error_vs_analytic" and all(v is None for v in values):
+            continue
+        columns.append((label, ["-" if v is None else (str(v) if spec is None else format(v, spec)) for v in values],
+                        "right"))
+
+    def width(cols):
+        return sum(max([len(h)] + [len(c) for c in cells]) + 2 for h, cells, _ in cols)
+
+    for label in DROP_ORDER:
+        if width(columns) <= console.width - 4:
+            break
+        columns = [c for c in columns if c[0] != label]
+    room = console.width - width(columns) - 4
+    reasons = [r.get("stop_reason") or "" for r in recs]
+    table = Table(title="sweep summary", box=box.SIMPLE_HEAD, header_style="bold", pad_edge=False)
+    for header, cells, justify in columns:
+        table.add_column(header, justify=justify, no_wrap=True, min_width=max([len(header)] + [len(c) for c in cells]))
+    if room >= REASON_MIN_WIDTH:
+        columns.append(("stop reason", reasons, "left"))
+        table.add_column("stop reason", overflow="fold", max_width=room)
+    styles = {"completed": "green", "stopped": "green", "cancelled": "yellow"}
+    for i, rec in enumerate(recs):
+        cells = [escape(cells[i]) for _, cells, _ in columns]
+        cells[0] = f"[dim]{cells[0]}[/]"
+        status_at = 1 + len(keys)
+        cells[status_at] = f"[{styles.get(rec['status'], 'red')}]{cells[status_at]}[/]"
+        table.add_row(*cells)
+    console.print(table)
+
+
+def short_names(keys: list[str]) -> dict[str, str]:
+    """The shortest dotted suffix of each key that tells it apart from the others."""
+    names = {}
+    for k in keys:
+        parts = k.split(".")
+        for n in range(1, len(parts) + 1):
+            cand = ".".join(parts[-n:])
+            if sum(1 for other in keys if other == cand or other.endswith("." + cand)) == 1:
+                names[k] = cand
+                break
+        else:
+            names[k] = k
+    return names
+
+
+# ----------------------------------------------------------------------------- gallery
+
+
+def _read_csv(path: Path) -> Optional[list[dict]]:
+    if not path.is_file():
+        return None
+    with path.open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _final_outline(path: Path):
+    """(r, z, growth points) of the last outline in outline.csv, or None."""
+    rows = _read_csv(path)
+    if not rows:
+        return None
+    t_last = rows[-1]["t"]
+    last = [row for row in rows if row["t"] == t_last]
+    r = [float(row["r"]) for row in last]
+    z = [float(row["z"]) for row in last]
+    n = sum(1 for row in last if row["region"] == "growth")
+    return r, z, n
+
+
+def _profile(path: Path):
+    rows = _read_csv(path)
+    if not rows:
+        return None
+    try:
+        return {k: [float(row[k]) for row in rows] for k in ("s", "kappa_s", "kappa_theta")}
+    except (KeyError, ValueError):
+        return None
+
+
+def _length_unit(members_dir: Path, members) -> str:
+    for m in members:
+        try:
+            summary = json.loads((members_dir / m.id / "summary.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        unit = (summary.get("units") or {}).get("length", "1")
+        return "" if unit == "1" else unit
+    return ""
+
+
+def write_gallery(path: Path, members, records: dict, keys: list[str], members_dir: Path, title: str) -> Optional[Path]:
+    """gallery.png: each member's final tip outline (both flanks, equal axes, tips aligned at z = 0)
+    in one row and its curvature profiles kappa_s(s), kappa_theta(s) below, labelled by parameter.
+
+    Sweeps of more than 48 members show 48 of them, evenly spaced in sweep order.
+    """
+    from ..output.plots import _plt
+
+    plt = _plt()
+    shown = list(members)
+    note = ""
+    if len(shown) > GALLERY_MAX:
+        step = (len(shown) - 1) / (GALLERY_MAX - 1)
+        shown = [shown[round(i * step)] for i in range(GALLERY_MAX)]
+        note = f" ({GALLERY_MAX} of {len(members)} shown)"
+    data = []
+    for m in shown:
+        d = members_dir / m.id
+        data.append((m, records.get(m.id) or {"status": "pending"}, _final_outline(d / "outline.csv"),
+                     _profile(d / "profile.csv")))
+    outlines = [o for _, _, o, _ in data if o is not None]
+    if not outlines:
+        return None
+    # Scale the shared axes to the members that finished (a blown-up failure would dwarf them).
+    good = [(o, p) for _, rec, o, p in data if o is not None and rec.get("status") in OK_STATUSES]
+    if good:
+        outlines = [o for o, _ in good]
+    profiles = [p for _, p in good if p is not None]
+    unit = _length_unit(members_dir, shown)
+    lu = f" ({unit})" if unit else ""
+    radius = max(max(r[:n] or r) for r, _, n in outlines)
+    depth = max((z[0] - z[max(n, 1) - 1]) for r, z, n in outlines)
+    ncols = min(len(shown), GALLERY_COLUMNS)
+    blocks = math.ceil(len(shown) / ncols)
+    names = short_names(keys)
+    label_lines = max(1, len(keys))
+    col_w = 1.8  # inches per member
+    h_shape = col_w * (depth + 0.75 * radius) / (2.3 * radius)
+    h_curve = col_w * 0.75
+    h_gap = 0.25 + 0.16 * label_lines  # room for the titles (in) above each outline row
+    fig_h = blocks * (h_shape + h_curve + h_gap + 0.45) + 0.5
+    fig = plt.figure(figsize=(col_w * ncols + 0.8, fig_h))
+    outer = fig.add_gridspec(blocks, 1, hspace=(h_gap + 0.2) / (h_shape + h_curve),
+                             top=1 - (h_gap + 0.25) / fig_h, bottom=0.45 / fig_h)
+    inner = [outer[b].subgridspec(2, ncols, height_ratios=[h_shape, h_curve], wspace=0.12,
+                                  hspace=0.45 / ((h_shape + h_curve) / 2)) for b in range(blocks)]
+    shape_axes, curve_axes = [], []
+    for i, (m, rec, outline, prof) in enumerate(data):
+        b, c = divmod(i, ncols)
+        ax = fig.add_subplot(inner[b][0, c], sharex=shape_axes[0] if shape_axes else None,
+                             sharey=shape_axes[0] if shape_axes else None)
+        axk = fig.add_subplot(inner[b][1, c], sharex=curve_axes[0] if curve_axes else None,
+                              sharey=curve_axes[0] if curve_axes else None)
+        shape_axes.append(ax)
+        curve_axes.append(axk)
+        ok = rec.get("status") in OK_STATUSES
+        color = "C0" if ok else "crimson"
+        ax.set_title("\n".join(f"{names[k]} = {format_value(m.parameters.get(k))}" for k in keys), fontsize=7.5)
+        if outline is not None:
+            r, z, n = outline
+            z0 = z[0]
+            zz = [v - z0 for v in z]
+            for sign in (1, -1):
+                ax.plot([sign * v for v in r[:n]], zz[:n], color=color, lw=1.6)
+                ax.plot([sign * v for v in r[n - 1:]], zz[n - 1:], color="0.55", lw=1.0)
+            ax.plot([r[n - 1], -r[n - 1]], [zz[n - 1]] * 2, ls=":", color="0.5", lw=0.6)
+        if not ok:
+            ax.text(0.5, 0.45, rec.get("status", "?"), transform=ax.transAxes, ha="center", va="center",
+                    color="crimson", fontsize=9, fontweight="bold")
+        ax.text(0.03, 0.97, m.id[:8], transform=ax.transAxes, fontsize=5.5, color="0.5", family="monospace",
+                va="top")
+        ax.set_aspect("equal", adjustable="box")
+        ax.tick_params(labelsize=6.5)
+        if prof is not None:
+            axk.plot(prof["s"], prof["kappa_s"], color=color, lw=1.4, label=r"$\kappa_s$")
+            axk.plot(prof["s"], prof["kappa_theta"], color="0.35", lw=1.0, ls="--", label=r"$\kappa_\theta$")
+        axk.axhline(0, color="0.85", lw=0.6)
+        axk.tick_params(labelsize=6.5)
+        if c == 0:
+            ax.set_ylabel(f"z - z(tip){lu}", fontsize=7)
+            axk.set_ylabel(f"curvature{' (1/' + unit + ')' if unit else ''}", fontsize=7)
+        else:
+            ax.tick_params(labelleft=False)
+            axk.tick_params(labelleft=False)
+        ax.set_xlabel(f"r{lu}", fontsize=7)
+        axk.set_xlabel(f"s{lu}", fontsize=7)
+    shape_axes[0].set_xlim(-1.15 * radius, 1.15 * radius)
+    shape_axes[0].set_ylim(-(depth + 0.6 * radius), 0.15 * radius)
+    if profiles:
+        s_max = max(max(p["s"]) for p in profiles)
+        k_lo = min(0.0, min(min(p["kappa_s"] + p["kappa_theta"]) for p in profiles))
+        k_hi = max(max(p["kappa_s"] + p["kappa_theta"]) for p in profiles)
+        pad = 0.06 * (k_hi - k_lo or 1.0)
+        curve_axes[0].set_xlim(0.0, s_max)
+        curve_axes[0].set_ylim(k_lo - pad, k_hi + pad)
+    curve_axes[0].legend(frameon=False, fontsize=6, loc="best")
+    fig.suptitle(f"{title}: final tips and their curvature{note}", fontsize=10)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    return path

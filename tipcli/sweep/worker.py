@@ -1,0 +1,127 @@
+"""One sweep member, run in a worker process, and the record of its results.
+
+``run_member`` is a top-level function of plain arguments so that any ``concurrent.futures``
+executor (a process pool, a Dask cluster) can ship it. It never raises: whatever goes wrong is
+returned as a failed record with its message.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any, Optional
+
+OK_STATUSES = ("completed", "stopped")
+METRICS = ("steps", "wall_seconds", "tip_speed", "pole_curvature", "dome_length", "dome_width",
+           "error_vs_analytic")
+
+
+def empty_record(status: str, reason: str) -> dict:
+    """A record with no results: status, stop_reason and every metric None."""
+    record: dict[str, Any] = {"status": status, "stop_reason": reason, "diagnosis": None}
+    record.update({k: None for k in METRICS})
+    return record
+
+
+def _float(text: str) -> Optional[float]:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        return None
+    return value if math.isfinite(value) else None
+
+
+def _profile_metrics(path: Path) -> dict:
+    """Pole curvature kappa_s(0) (1/length), dome length z(0) - z(s_N) and width 2 max r (length)."""
+    out = {"pole_curvature": None, "dome_length": None, "dome_width": None}
+    if not path.is_file():
+        return out
+    with path.open(newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        return out
+    r = [_float(row["r"]) for row in rows]
+    z = [_float(row["z"]) for row in rows]
+    out["pole_curvature"] = _float(rows[0]["kappa_s"])
+    if z[0] is not None and z[-1] is not None:
+        out["dome_length"] = z[0] - z[-1]
+    if all(v is not None for v in r):
+        out["dome_width"] = 2.0 * max(r)
+    return out
+
+
+def read_member(directory: Path) -> Optional[dict]:
+    """The record of a member directory, or None when it holds no summary.json (not run, or killed)."""
+    directory = Path(directory)
+    try:
+        summary = json.loads((directory / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    record = empty_record(summary.get("status", "failed"), summary.get("stop_reason", ""))
+    record["diagnosis"] = summary.get("diagnosis")
+    for key in ("steps", "wall_seconds", "tip_speed", "error_vs_analytic"):
+        record[key] = summary.get(key)
+    record.update(_profile_metrics(directory / "profile.csv"))
+    return record
+
+
+def is_complete(directory: Path) -> bool:
+    """A member is complete when its summary.json exists and says it completed or stopped.
+
+    write_run replaces the directory in one rename, so a member killed while running or while
+    writing leaves no summary.json; failed and interrupted members are run again on resume.
+    """
+    record = read_member(directory)
+    return record is not None and record["status"] in OK_STATUSES
+
+
+def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True) -> dict:
+    """Load ``scenario`` with ``overrides``, run it and write its results into ``out_dir``.
+
+    Returns the member's record: status, stop_reason, the metrics (scenario units; wall_seconds
+    is the simulation's computer time in s), ``elapsed``, the worker's whole wall time on it (s),
+    and ``cpu_seconds``, the CPU time it used (s).
+    """
+    start, cpu_start = time.perf_counter(), time.process_time()
+    try:
+        from ..output.writer import write_run
+        from ..run import simulate
+        from ..scenario import ScenarioError, load_scenario
+        from ..scenario.build import build
+
+        try:
+            built = build(load_scenario(scenario, list(overrides)))
+        except ScenarioError as exc:
+            record = empty_record("failed", str(exc))
+        else:
+            result = simulate(built)
+            write_run(built, result, Path(out_dir), plots=plots)
+            record = read_member(Path(out_dir)) or empty_record("failed", "the results could not be read back")
+    except KeyboardInterrupt:
+        record = empty_record("interrupted", "interrupted before the member finished")
+    except Exception as exc:  # the member fails, the sweep goes on
+        record = empty_record("failed", f"{type(exc).__name__}: {exc}")
+    record["elapsed"] = time.perf_counter() - start
+    record["cpu_seconds"] = time.process_time() - cpu_start
+    return record
+
+
+def preload() -> None:
+    """Import what members need, once per worker process (numpy, scipy, the model, matplotlib)."""
+    import importlib.metadata  # noqa: F401  (plugin discovery)
+
+    import scipy.interpolate  # noqa: F401  (imported lazily by the steppers and shapes)
+
+    from ..output import writer  # noqa: F401
+    from ..run import simulate  # noqa: F401
+    from ..scenario.build import build  # noqa: F401
+
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # noqa: F401
+    except ImportError:  # pragma: no cover - matplotlib is a dependency
+        pass

@@ -91,6 +91,13 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True)
         from ..scenario import ScenarioError, load_scenario
         from ..scenario.build import build
 
+        import warnings
+
+        from ..plugins import load_installed
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the sweep command already warned about broken ones
+            load_installed()  # installed plugins reach every worker process
         try:
             built = build(load_scenario(scenario, list(overrides)))
         except ScenarioError as exc:

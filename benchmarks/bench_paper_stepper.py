@@ -44,6 +44,7 @@ except ImportError:  # pragma: no cover - scipy is a dependency of tipcli
 from tipcli.core.shapes import Outline
 from tipcli.core.stepper import CellState, PaperStepper, stable_time_step
 from tipcli.core.validation import steady_case
+from _machine import cpu_model  # noqa: E402  (benchmarks/ is on sys.path when run)
 
 FULL_STEP_POINTS = (41, 81, 161, 321)
 FULL_RUN_POINTS = (41, 81, 161)
@@ -51,18 +52,6 @@ QUICK_POINTS = (41, 81)
 
 
 # --------------------------------------------------------------------------- machine
-
-def cpu_model() -> str:
-    """The CPU model name from /proc/cpuinfo (Linux), else what platform reports."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
-            for line in fh:
-                if line.lower().startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
 
 def machine() -> dict:
     try:

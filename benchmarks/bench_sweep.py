@@ -36,6 +36,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from _machine import cpu_model  # noqa: E402  (benchmarks/ is on sys.path when run)
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "fig8.toml"
@@ -45,18 +46,6 @@ COUPLINGS = [0.3, 0.35, 0.4, 0.45]
 SECTION = "## Sweeps"
 BEGIN = "<!-- bench_sweep.py: measured figures, replaced by --write -->"
 END = "<!-- end of bench_sweep.py figures -->"
-
-
-def cpu_model() -> str:
-    """The CPU model name from /proc/cpuinfo (Linux), else what platform reports."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
-            for line in fh:
-                if line.lower().startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def machine() -> dict:

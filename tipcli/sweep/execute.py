@@ -18,7 +18,20 @@ from .design import Member, SweepError
 from .worker import OK_STATUSES, empty_record, run_member
 
 POLL_SECONDS = 0.2
-QUIET_WORKERS = {"distributed.worker.profile.enabled": False, "distributed.admin.system-monitor.gil.enabled": False}
+# A member is one long, single-process call. On the local cluster the sweep starts for itself,
+# Dask's stack sampler, GIL monitor, memory manager and frequent system polling only cost CPU
+# (together about 15% of a one-second member); they are turned off or slowed down there.
+QUIET_WORKERS = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.gil.enabled": False,
+    "distributed.worker.memory.target": False,
+    "distributed.worker.memory.spill": False,
+    "distributed.worker.memory.pause": False,
+    "distributed.worker.memory.terminate": False,
+    "distributed.worker.memory.monitor-interval": "10s",
+    "distributed.admin.system-monitor.interval": "10s",
+    "distributed.admin.tick.interval": "1s",
+}
 
 
 def default_workers() -> int:
@@ -92,7 +105,6 @@ class SweepExecutor:
             else:
                 import dask.config
 
-                # A member is one long call: the workers' stack sampler and GIL monitor only cost CPU.
                 with dask.config.set(QUIET_WORKERS):
                     self._cluster = distributed.LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                                              processes=True, dashboard_address=None)

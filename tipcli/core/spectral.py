@@ -389,26 +389,6 @@ def phi_from_outline(r: np.ndarray, z: np.ndarray, growth_length: float, x: np.n
 # --------------------------------------------------------------------------- the stepper
 
 
-def phi_from_outline(r: np.ndarray, z: np.ndarray, growth_length: float, x: np.ndarray) -> np.ndarray:
-    """The normal angle at x * s_N of an outline sampled at uniform arc length (pole first).
-
-    A cubic spline through the points, mirrored at the pole (r odd, z even), is differentiated.
-    """
-    from scipy.interpolate import CubicSpline
-
-    r = np.asarray(r, dtype=float)
-    z = np.asarray(z, dtype=float)
-    s = np.linspace(0.0, growth_length, len(r))
-    ss = np.concatenate((-s[:0:-1], s))
-    rr = np.concatenate((-r[:0:-1], r))
-    zz = np.concatenate((z[:0:-1], z))
-    spline = CubicSpline(ss, np.column_stack((rr, zz)))
-    d = spline(np.asarray(x) * growth_length, 1)
-    phi = np.unwrap(np.arctan2(-d[:, 1], d[:, 0]))
-    phi[0] = 0.0
-    return phi
-
-
 class _LazyEvaluation(Evaluation):
     """The ``Evaluation`` of a StepReport (the state the step started from), computed on first
     use: the run loop keeps it only in case the next step fails, and computing it for every step

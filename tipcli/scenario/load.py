@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 from ..profiles import PROFILES, Profile, ProfileError, make_profile
+from ..registry import Parameter, ParameterError
 from ..schedule import Alternating, Factor, Phased, Static, TimeProfile
 from .errors import ScenarioError
 from .units import BASE, UnitError, convert
@@ -85,17 +86,13 @@ class Section:
         elif isinstance(value, bool) or not isinstance(value, (int, float)):
             unit = f" (or a string with a {kind} unit)" if kind and self.physical else ""
             raise self.error(name, f"'{name}' must be a number{unit}, got {value!r}")
-        if integer and (not float(value).is_integer()):
-            raise self.error(name, f"'{name}' must be a whole number, got {value!r}")
-        value = int(value) if integer else float(value)
-        if not math.isfinite(value):
-            raise self.error(name, f"'{name}' must be finite")
-        if positive and value <= 0:
-            raise self.error(name, f"'{name}' must be positive, got {value:g}")
-        if minimum is not None and value < minimum:
-            raise self.error(name, f"'{name}' must be at least {minimum:g}, got {value:g}")
-        if maximum is not None and value > maximum:
-            raise self.error(name, f"'{name}' must be at most {maximum:g}, got {value:g}")
+        # Type, finiteness and range: the same checks as profile and rule parameters.
+        check = Parameter(kind="integer" if integer else "number", minimum=minimum, maximum=maximum,
+                          positive=positive)
+        try:
+            value = check.read(name, value)
+        except ParameterError as exc:
+            raise self.error(name, str(exc)) from None
         self.resolved[name] = value
         return value
 

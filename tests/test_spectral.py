@@ -180,6 +180,26 @@ def test_closed_meridian_is_refused_with_a_clear_message():
     assert "numerics.scheme" in str(info.value)
 
 
+def test_an_unresolved_shape_is_named_in_the_diagnosis(tmp_path):
+    # A compactly supported ring (cos^2, a kink in its second derivative) next to a rigid cap:
+    # the shape stops being smooth at the cap's edge and 25 Chebyshev points no longer resolve it.
+    from tests.stability.test_hard_cases import make
+
+    ring = make(tmp_path, name="ring", boundary="material", t_end=2.0,
+                extensibility='{ profile = "cos2", scale = 1.0, center = 0.6, width = 0.35 }')
+    built = build(load_scenario(ring, ['numerics.scheme="spectral"']))
+    assert built.stepper.resolution() < 1e-5  # the hemisphere it starts from is resolved
+    res = simulate(built)
+    assert res.status == "failed"
+    assert "no longer resolved at 25 points" in res.diagnosis["what"]
+    assert np.all(np.isfinite(res.state.r))
+    # A smooth ring of the same kind stays resolved up to the flat pole, and says nothing of it.
+    smooth = make(tmp_path, name="smooth", boundary="material", t_end=2.0,
+                  extensibility='{ profile = "gaussian", scale = 1.0, center = 0.4, width = 0.2 }')
+    res = simulate(build(load_scenario(smooth, ['numerics.scheme="spectral"'])))
+    assert "pole flattened" in res.diagnosis["what"] and "resolved" not in res.diagnosis["what"]
+
+
 def test_tolerance_belongs_to_the_spectral_scheme():
     with pytest.raises(ScenarioError, match="numerics.tolerance"):
         load_scenario(SCEN / "fucus.toml", ["numerics.tolerance=1e-6"])

@@ -38,6 +38,7 @@ except ImportError:  # pragma: no cover - an older stepper module without the fl
     FLAT_POLE_RATIO = 1e-3
 
 DEFAULT_TOLERANCE = 1e-6
+UNRESOLVED_TAIL = 1e-3  # see SpectralStepper.resolution
 METHODS = ("BDF", "Radau")
 
 
@@ -541,15 +542,9 @@ class SpectralStepper(Stepper):
             if self._solver.status == "finished":  # reached a schedule breakpoint
                 self._start_solver()
             try:
-                msg = self._solver.step()
-            except ValueError as exc:  # a non-finite Jacobian: perturbed states are no longer outlines
-                raise NumericalInstability(f"the implicit solver met a non-finite Jacobian ({exc}): the outline "
-                                           "is about to stop being valid", st.time, None, st.steps) from None
-            if self._solver.status == "failed":
-                raise NumericalInstability(f"the implicit solver failed ({msg})", st.time, None, st.steps)
-            self.solver_steps += 1
-            self._dense = self._solver.dense_output()
-            self._check(self._solver.y, self._solver.t)
+                self._advance_solver()
+            except NumericalInstability as exc:
+                raise self._with_resolution(exc) from None
         solver = self._solver
         if solver.t <= t_max + eps:
             t_new, y_new, limit = solver.t, solver.y, "error control"
@@ -564,6 +559,43 @@ class SpectralStepper(Stepper):
         self._sync_state()
         return StepReport(dt=dt, limited_by=limit, limiting_s=0.0,
                           evaluation=_LazyEvaluation(lambda: self._start_evaluation(start)))
+
+    def _advance_solver(self) -> None:
+        """One internal step of the implicit solver, checked (NumericalInstability if it fails)."""
+        st = self.state
+        try:
+            msg = self._solver.step()
+        except ValueError as exc:  # a non-finite Jacobian: perturbed states are no longer outlines
+            raise NumericalInstability(f"the implicit solver met a non-finite Jacobian ({exc}): the outline "
+                                       "is about to stop being valid", st.time, None, st.steps) from None
+        if self._solver.status == "failed":
+            raise NumericalInstability(f"the implicit solver failed ({msg})", st.time, None, st.steps)
+        self.solver_steps += 1
+        self._dense = self._solver.dense_output()
+        self._check(self._solver.y, self._solver.t)
+
+    def resolution(self, phi: Optional[np.ndarray] = None) -> float:
+        """How well the collocation points resolve phi: the largest of the top eighth of its
+        Chebyshev coefficients over the largest one (about 1e-6 or less for a resolved shape)."""
+        phi = self._phi if phi is None else phi
+        c = np.abs(self.eq.ops.coefficients(phi, ODD))
+        top = c.max()
+        if not np.isfinite(top) or top == 0.0:
+            return float(top)
+        return float(c[-max(2, len(c) // 8):].max() / top)
+
+    def _with_resolution(self, exc: NumericalInstability) -> NumericalInstability:
+        """``exc``, saying so when the last good shape was no longer resolved: then the failure
+        may be the grid's rather than the cell's."""
+        if "pole flattened" in exc.what:
+            return exc
+        tail = self.resolution()
+        if not tail > UNRESOLVED_TAIL:
+            return exc
+        what = (f"{exc.what}; by then the shape was no longer resolved at {self.collocation} points (the top "
+                f"eighth of phi's Chebyshev coefficients reached {tail:.1g} of the largest), so this may be the "
+                "grid's failure rather than the cell's: rerun with more points, or with scheme = \"paper\"")
+        return NumericalInstability(what, exc.time, exc.where, exc.step)
 
     def _start_evaluation(self, start) -> Evaluation:
         phi, z_tip, s_n, time, steps = start
@@ -626,7 +658,10 @@ class SpectralStepper(Stepper):
         if self._cached is not None and self._cached[0] == (st.steps, st.time):
             return self._cached[1]
         ev = self._evaluation(self._phi, self._z_tip, self._s_n, st.time)
-        check_evaluation(ev, st.time, st.steps)
+        try:
+            check_evaluation(ev, st.time, st.steps)
+        except NumericalInstability as exc:
+            raise self._with_resolution(exc) from None
         self._check_pole(float(ev.geom.kappa_s[0]), st.time, float(ev.sigma_s[0]))
         self._cached = ((st.steps, st.time), ev)
         return ev

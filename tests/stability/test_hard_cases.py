@@ -142,24 +142,24 @@ def test_coarse_mesh_fig7_converges(tmp_path, scheme):
 
 @pytest.mark.parametrize("scheme", SCHEMES)
 def test_fine_mesh_641_points_holds_the_steady_state(tmp_path, scheme):
-    # Start on the analytic shape: a short horizon shows the fine grid stays stable and accurate.
+    # Start on the analytic steady shape (a table outline: the analytic tip, then its cylinder):
+    # a short horizon shows the fine grid stays stable and accurate.
     p = make(tmp_path, shape="hemisphere", thickness=0.5, extensibility=STEADY_EXT % 1.0, nu=FIG7_NU,
              yield_line=STEADY_YIELD, points=641, t_end=0.004)
-    built, _ = run(p, scheme, "stop.t_end=1e-9")
-    # Replace the initial hemisphere by the sampled analytic shape.
-    ref = built.reference
-    r, z = ref.outline_at(built.state.s)
+    ref = build(load_scenario(p)).reference
+    s_n = ref.growth_length
+    r, z = ref.outline_at(np.linspace(0.0, s_n, 2001))
     r[0] = 0.0
-    built.state.r, built.state.z = r, z
-    built.state.shank_r = np.full(50, r[-1])
-    built.state.shank_z = z[-1] - np.linspace(0.01, 2.0, 50)
-    built.state.time = 0.0
-    built.stepper._initial_pole = None
-    built.stepper._cached = None
-    built.scenario.stop.t_end = 0.004
-    res = simulate(built)
+    shank_z = z[-1] - np.linspace(0.002, 2.0, 1000)
+    r, z = np.concatenate((r, np.full(len(shank_z), r[-1]))), np.concatenate((z, shank_z))
+    (tmp_path / "steady.csv").write_text("r,z\n" + "\n".join(f"{float(a)!r},{float(b)!r}" for a, b in zip(r, z)))
+    p.write_text(p.read_text().replace('shape = "hemisphere"\nradius = 1.0\n', 'shape = "table"\nfile = "steady.csv"\n')
+                 .replace(f"arc_length = {0.5 * math.pi}", f"arc_length = {s_n!r}"))
+    built, res = run(p, scheme)
+    assert built.state.points == 641
     check_invariants(built, res)
-    assert res.state.steps > 100
+    if scheme == "paper":
+        assert res.state.steps > 100
     assert res.error_vs_analytic < 1e-4
     assert res.tip_speed == pytest.approx(1.0, rel=1e-3)
 

@@ -424,7 +424,6 @@ class SpectralStepper(Stepper):
 
     name = "spectral"
     error_controlled = True
-    max_points = 257
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",

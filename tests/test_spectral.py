@@ -10,7 +10,8 @@ from typer.testing import CliRunner
 from tipcli.cli import app
 from tipcli.core.chebyshev import EVEN, ODD, half_chebyshev
 from tipcli.core.shapes import Outline, hemisphere_tip, sphere
-from tipcli.core.spectral import SpectralStepper, UnsupportedScenario
+from tipcli.core.spectral import SpectralStepper
+from tipcli.core.trigonometric import closed_trigonometric
 from tipcli.core.steady_full import translating_tip
 from tipcli.core.stepper import MATERIAL, STEPPERS, CellState, PaperStepper
 from tipcli.core.validation import steady_case
@@ -170,14 +171,70 @@ def test_material_mode_lengthens_the_zone():
     assert np.array_equal(state.shank_r, shank)  # the shank does not move
 
 
-def test_closed_meridian_is_refused_with_a_clear_message():
-    model = GrowthModel(extensibility=constant(1.0))
-    with pytest.raises(UnsupportedScenario, match="closed meridian"):
-        SpectralStepper(model, CellState.from_outline(sphere(1.0, np.pi, 21)), boundary=MATERIAL)
-    with pytest.raises(ScenarioError) as info:
-        build(load_scenario(SCEN / "fucus.toml", ["numerics.scheme=spectral", "growth_zone.arc_length=3.141592653589793",
-                                                   "growth_zone.boundary=material"]))
-    assert "numerics.scheme" in str(info.value)
+def test_closed_meridian_operators_are_exact_for_double_parity_functions():
+    ops = closed_trigonometric(21)
+    x = ops.x
+    assert x[0] == 0.0 and x[-1] == 1.0 and np.allclose(np.diff(x), 0.05)
+    phi = np.pi * x + 0.3 * np.sin(np.pi * x) ** 3  # odd about 0, phi - pi odd about 1
+    dphi = np.pi + 0.9 * np.pi * np.sin(np.pi * x) ** 2 * np.cos(np.pi * x)
+    assert np.allclose(ops.d_odd @ phi, dphi, atol=1e-11)
+    even = np.cos(2 * np.pi * x) + 0.2 * np.cos(np.pi * x)
+    assert np.allclose(ops.d_even @ even, -2 * np.pi * np.sin(2 * np.pi * x) - 0.2 * np.pi * np.sin(np.pi * x),
+                       atol=1e-11)
+    # A sphere of radius 1/pi: r = integral cos(phi) closes on the axis at the far pole.
+    r = ops.int_even @ np.cos(np.pi * x)
+    assert np.allclose(r, np.sin(np.pi * x) / np.pi, atol=1e-14) and abs(r[-1]) < 1e-14
+    assert np.allclose(ops.int_odd @ np.sin(np.pi * x), (1 - np.cos(np.pi * x)) / np.pi, atol=1e-14)
+    xq = np.linspace(0, 1, 7)
+    assert np.allclose(ops.interpolate(phi, xq, ODD), np.pi * xq + 0.3 * np.sin(np.pi * xq) ** 3, atol=1e-13)
+    assert np.allclose(ops.interpolate(even, xq, EVEN), np.cos(2 * np.pi * xq) + 0.2 * np.cos(np.pi * xq),
+                       atol=1e-13)
+
+
+@pytest.mark.parametrize("nu,sigma_y", [(0.5, 0.0), (0.0, 0.3)])
+def test_closed_sphere_follows_the_closed_form_radius(nu, sigma_y):
+    from scipy.integrate import solve_ivp
+
+    P, delta, phi_ext = 0.4, 0.5, 2.0
+    model = GrowthModel(extensibility=constant(phi_ext), flow_coupling=constant(nu), yield_stress=constant(sigma_y),
+                        turgor=lambda t: P, thickness=delta)
+    state = CellState.from_outline(sphere(1.0, np.pi, 21))
+    stepper = SpectralStepper(model, state, boundary=MATERIAL, tolerance=1e-9)
+    assert "trigonometric" in stepper.describe()["geometry"]
+    times, radii, spread = [0.0], [1.0], 0.0
+    while state.time < 0.5:
+        stepper.step(0.5)
+        rad = np.hypot(state.r, state.z)
+        times.append(state.time)
+        radii.append(rad.mean())
+        spread = max(spread, np.ptp(rad) / rad.mean())
+
+    def rhs(t, R):
+        sigma_e = P * R / (2 * delta) * np.sqrt(2 - 2 * nu)
+        return R * phi_ext * np.maximum(sigma_e - sigma_y, 0) / np.sqrt(6)
+
+    exact = solve_ivp(rhs, (0, 0.5), [1.0], t_eval=times, rtol=1e-11, atol=1e-12).y[0]
+    assert radii[-1] > 1.1
+    assert np.max(np.abs(np.array(radii) - exact) / exact) < 1e-7
+    assert spread < 1e-9  # it stays a sphere, centred where it was
+    assert state.r[0] == 0.0 and state.r[-1] == 0.0
+
+
+def test_closed_meridian_agrees_with_the_paper_scheme():
+    # Tip initiation on a whole sphere: the paper scheme converges (second order) to the spectral result.
+    model = GrowthModel(extensibility=lambda s, t, s_n: np.exp(-0.5 * (s / s_n / 0.12) ** 2),
+                        flow_coupling=constant(0.5), turgor=lambda t: 1.0, thickness=0.05)
+    tips = {}
+    for scheme, n in (("spectral", 41), ("paper", 41), ("paper", 81)):
+        state = CellState.from_outline(sphere(1.0, np.pi, n))
+        stepper = STEPPERS[scheme](model, state, boundary=MATERIAL)
+        while state.time < 0.3:
+            stepper.step(0.3)
+        assert state.z[-1] == pytest.approx(-1.0, abs=1e-6)  # the far pole does not grow
+        tips[scheme, n] = state.tip_position
+    assert tips["spectral", 41] > 1.2
+    err41, err81 = (abs(tips["paper", n] - tips["spectral", 41]) for n in (41, 81))
+    assert err81 < 1e-3 and 3.0 < err41 / err81 < 5.5
 
 
 def test_an_unresolved_shape_is_named_in_the_diagnosis(tmp_path):

@@ -29,6 +29,7 @@ from .chebyshev import EVEN, ODD, half_chebyshev
 from .constitutive import HillWall, TransverseWall
 from .geometry import Geometry
 from .kinematics import Velocities
+from .trigonometric import closed_trigonometric
 from .model import Evaluation, Field, GrowthModel, NumericalInstability
 from .stepper import FOLLOW_TIP, MATERIAL, STEPPERS, CellState, Stepper, StepReport, check_evaluation
 
@@ -39,11 +40,8 @@ except ImportError:  # pragma: no cover - an older stepper module without the fl
 
 DEFAULT_TOLERANCE = 1e-6
 UNRESOLVED_TAIL = 1e-3  # see SpectralStepper.resolution
+CLOSURE_TOLERANCE = 1e-6  # a closed meridian's far pole may drift off the axis by this much of s_N
 METHODS = ("BDF", "Radau")
-
-
-class UnsupportedScenario(ValueError):
-    """The spectral scheme cannot run this set-up; the message says why and what to use."""
 
 
 # --------------------------------------------------------------------------- properties
@@ -178,12 +176,13 @@ class ShapeEquations:
     how the solvers build their finite-difference Jacobian in one call.
     """
 
-    def __init__(self, model: GrowthModel, points: int):
+    def __init__(self, model: GrowthModel, points: int, closed: bool = False):
         self.model = model
         self.n = int(points)
         if self.n < 5:
             raise ValueError("the spectral scheme needs at least 5 points")
-        self.ops = half_chebyshev(self.n)
+        self.closed = bool(closed)
+        self.ops = closed_trigonometric(self.n) if self.closed else half_chebyshev(self.n)
         self.x = self.ops.x
         self.hill = model.hill is not None
         self.props = {"extensibility": _Property(model.extensibility)}
@@ -287,6 +286,8 @@ class ShapeEquations:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             kt = sn / r
             kt[0] = kappa[0]
+            if self.closed:  # the far pole: kappa_theta = kappa_s there as well
+                kt[-1] = kappa[-1]
         shapes = None
         if self.shape_dependent:
             z0 = np.zeros(phi.shape[1]) if z_tip is None else z_tip
@@ -308,13 +309,15 @@ class ShapeEquations:
             eps_t = scale * d_t
             h = (eps_s - ratio * eps_t) / sn
             h[0] = 0.0
+            if self.closed:
+                h[-1] = 0.0
             big_h = (ops.int_odd @ h) * s_n
             integral = big_h - big_h[-1]
             v_n = eps_t / kt - c * integral
             v_s = sn * integral
             w = -(ops.int_even @ (kappa * v_n)) * s_n
             end_term = 0.0
-            if end and np.any(ext[-1] != 0.0):
+            if end and not self.closed and np.any(ext[-1] != 0.0):
                 end_term = self._end_diffusion(wp, ext, ys, ss, st, kappa, kt, s_n)
         return Kinematics(kappa_s=kappa, kappa_theta=kt, r=r, eps_s=eps_s, eps_theta=eps_t, v_s=v_s, v_n=v_n,
                           w=w, turgor=turgor, end_diffusion=end_term)
@@ -354,23 +357,25 @@ class ShapeEquations:
         out[self.n - 1] = kin.v_n[0]
         if material:
             out[self.n] = s_dot
-        bad = ~valid_columns(kin)
+        bad = ~valid_columns(kin, self.closed)
         if np.any(bad):
             out[:, bad] = np.nan
         return out if y.ndim == 2 else out[:, 0]
 
 
-def valid_columns(kin: Kinematics) -> np.ndarray:
-    """Columns that are a valid outline: finite, off the axis, kappa_theta > 0."""
+def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
+    """Columns that are a valid outline: finite, off the axis (but at the poles), kappa_theta > 0."""
     ok = np.all(np.isfinite(kin.v_n), axis=0) & np.all(np.isfinite(kin.kappa_s), axis=0)
-    ok &= np.all(kin.r[1:] > 0.0, axis=0) & np.all(kin.kappa_theta > 0.0, axis=0)
+    ok &= np.all(kin.r[1:-1] > 0.0 if closed else kin.r[1:] > 0.0, axis=0) & np.all(kin.kappa_theta > 0.0, axis=0)
     return ok
 
 
-def phi_from_outline(r: np.ndarray, z: np.ndarray, growth_length: float, x: np.ndarray) -> np.ndarray:
+def phi_from_outline(r: np.ndarray, z: np.ndarray, growth_length: float, x: np.ndarray,
+                     closed: bool = False) -> np.ndarray:
     """The normal angle at x * s_N of an outline sampled at uniform arc length (pole first).
 
-    A cubic spline through the points, mirrored at the pole (r odd, z even), is differentiated.
+    A cubic spline through the points, mirrored at the pole (r odd, z even), and for a closed
+    meridian at the far pole as well, is differentiated.
     """
     from scipy.interpolate import CubicSpline
 
@@ -380,10 +385,16 @@ def phi_from_outline(r: np.ndarray, z: np.ndarray, growth_length: float, x: np.n
     ss = np.concatenate((-s[:0:-1], s))
     rr = np.concatenate((-r[:0:-1], r))
     zz = np.concatenate((z[:0:-1], z))
+    if closed:
+        ss = np.concatenate((ss, 2.0 * growth_length - s[-2::-1]))
+        rr = np.concatenate((rr, -r[-2::-1]))
+        zz = np.concatenate((zz, z[-2::-1]))
     spline = CubicSpline(ss, np.column_stack((rr, zz)))
     d = spline(np.asarray(x) * growth_length, 1)
     phi = np.unwrap(np.arctan2(-d[:, 1], d[:, 0]))
     phi[0] = 0.0
+    if closed:
+        phi[-1] = np.pi
     return phi
 
 
@@ -429,11 +440,7 @@ class SpectralStepper(Stepper):
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
                  initial=None, safety=None, dt: Optional[float] = None):
         super().__init__(model, state, boundary)
-        if state.closed:
-            raise UnsupportedScenario(
-                "the spectral scheme does not run a closed meridian (a growth zone covering the whole "
-                "sphere, with a second pole); use scheme = \"paper\" for it, or make the growth zone "
-                "an arc of the sphere")
+        self.closed = bool(state.closed)
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
         self.tolerance = DEFAULT_TOLERANCE if tolerance is None else float(tolerance)
@@ -442,7 +449,7 @@ class SpectralStepper(Stepper):
         self.method = method
         self.max_step = np.inf if dt is None else float(dt)
         self.collocation = int(points) if points is not None else state.points
-        self.eq = ShapeEquations(model, self.collocation)
+        self.eq = ShapeEquations(model, self.collocation, closed=self.closed)
         ops = self.eq.ops
         self.x_out = np.linspace(0.0, 1.0, state.points)
         self._p_odd = ops.interpolation(self.x_out, ODD)
@@ -450,7 +457,7 @@ class SpectralStepper(Stepper):
         self._r_out = self._p_odd @ ops.int_even
         self._z_out = self._p_even @ ops.int_odd
         src = initial if initial is not None else state
-        self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x)
+        self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x, closed=self.closed)
         self._z_tip = float(state.z[0])
         self._s_n = float(state.growth_length)
         self._solver = None
@@ -481,6 +488,8 @@ class SpectralStepper(Stepper):
     def _outline(self, phi: np.ndarray, z_tip: float, s_n: float) -> tuple[np.ndarray, np.ndarray]:
         r = (self._r_out @ np.cos(phi)) * s_n
         r[0] = 0.0
+        if self.closed:  # the far pole is on the axis (``_check`` watches the closure)
+            r[-1] = 0.0
         z = z_tip - (self._z_out @ np.sin(phi)) * s_n
         return r, z
 
@@ -616,14 +625,24 @@ class SpectralStepper(Stepper):
                                        "is unbounded", float(t), 0.0, self.state.steps)
         self._check_pole(pole, float(t))
         r = (ops.int_even @ np.cos(phi)) * s_n
-        if np.any(r[1:] <= 0.0):
-            i = int(np.argmax(r[1:] <= 0.0)) + 1
+        inner = slice(1, -1) if self.closed else slice(1, None)
+        if np.any(r[inner] <= 0.0):
+            i = int(np.argmax(r[inner] <= 0.0)) + 1
             raise NumericalInstability("the meridian crossed the cell axis", float(t), float(s[i]), self.state.steps)
-        kt = np.sin(phi[1:]) / r[1:]
+        kt = np.sin(phi[inner]) / r[inner]
         if np.any(kt <= 0.0):
             i = int(np.argmax(kt <= 0.0)) + 1
             raise NumericalInstability("circumferential curvature became non-positive (wall folded back)",
                                        float(t), float(s[i]), self.state.steps)
+        if self.closed:
+            far = float(ops.d_odd[-1] @ phi) / s_n
+            if far <= 0.0:
+                raise NumericalInstability("the far pole flattened (kappa_s(s_N) <= 0): the membrane stress there "
+                                           "is unbounded", float(t), float(s_n), self.state.steps)
+            gap = abs(float(r[-1]))
+            if gap > CLOSURE_TOLERANCE * s_n:
+                raise NumericalInstability(f"the meridian no longer closes on the axis: the far pole is {gap:.3g} "
+                                           "off it", float(t), float(s_n), self.state.steps)
 
     def _end_points(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         phi, z_tip, s_n = self.eq.unpack(y, self._solver_mode == MATERIAL, self._s_n)
@@ -688,7 +707,9 @@ class SpectralStepper(Stepper):
         with np.errstate(divide="ignore", invalid="ignore"):
             kt[1:] = np.sin(phi[1:]) / r[1:]
         kt[0] = kappa[0]
-        geom = Geometry(r=r, z=z, s=s, phi=phi, kappa_s=kappa, kappa_theta=kt, closed=False)
+        if self.closed:
+            kt[-1] = kappa[-1]
+        geom = Geometry(r=r, z=z, s=s, phi=phi, kappa_s=kappa, kappa_theta=kt, closed=self.closed)
         ext, wp, ys = self.eq.properties("output", s, time, s_n, geom)
         wall = self.eq.wall(wp)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -705,8 +726,9 @@ class SpectralStepper(Stepper):
     def describe(self) -> dict:
         """Lines for ``tipcli explain``."""
         n = self.collocation
-        return {"geometry": f"geometry: phi(s) at {n} half-Chebyshev points (spectral; pole exact by symmetry), "
-                            f"written out at {self.state.points} uniform points",
+        where = ("uniform points of a trigonometric series (closed meridian; both poles exact by symmetry)"
+                 if self.closed else "half-Chebyshev points (spectral; pole exact by symmetry)")
+        return {"geometry": f"geometry: phi(s) at {n} {where}, written out at {self.state.points} uniform points",
                 "stepper": f"stepper: spectral (method of lines on the arc-length frame, {self.method} from "
                            f"scipy.integrate, tolerance {self.tolerance:g})"
                            + ("" if not np.isfinite(self.max_step) else f", step at most {self.max_step:g}")}

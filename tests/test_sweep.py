@@ -302,6 +302,25 @@ def test_grid_values_may_be_tables():
     assert parse_values("material,follows-tip") == ["material", "follows-tip"]
 
 
+def test_plugin_files_reach_every_worker(tmp_path):
+    # The moving-ring scenario without its `plugins` key: the profile and the rule come from --plugin.
+    text = (SCEN / "moving-ring.toml").read_text()
+    scenario = tmp_path / "ring.toml"
+    scenario.write_text("\n".join(l for l in text.splitlines() if not l.startswith("plugins")) + "\n")
+    out = tmp_path / "ring"
+    args = ["--grid", "wall.extensibility.speed=0.5,1.0", "--workers", 2, *TINY]
+    # (The workers are fresh processes: they know the profile only by loading the file themselves.)
+    res = sweep(scenario, "--out", out, "--plugin", ROOT / "plugins" / "ring.py",
+                "--plugin", ROOT / "plugins" / "pole_settled.py", *args)
+    assert res.exit_code == 0, res.output
+    table = rows(out)
+    assert [r["status"] for r in table] == ["completed", "completed"]
+    assert table[0]["tip_speed"] != table[1]["tip_speed"]  # the ring's speed made a difference
+    res = sweep(scenario, "--out", tmp_path / "broken", "--plugin", tmp_path / "missing.py", *args)
+    assert res.exit_code == 2 and "--plugin" in res.output and "missing.py" in res.output
+    assert not (tmp_path / "broken").exists()
+
+
 # ----------------------------------------------------------------------------- dask
 
 

@@ -360,7 +360,8 @@ def sweep(scenario: Path = typer.Argument(..., help=SWEEP_HELP["scenario"]),
           fail_fast: bool = typer.Option(False, "--fail-fast", help="Cancel the members not started once one fails."),
           progress: ProgressMode = typer.Option(ProgressMode.auto, help="Progress display."),
           no_plots: bool = typer.Option(False, "--no-plots", help="Skip the members' PNG figures."),
-          no_gallery: bool = typer.Option(False, "--no-gallery", help="Skip DIR/gallery.png.")) -> None:
+          no_gallery: bool = typer.Option(False, "--no-gallery", help="Skip DIR/gallery.png."),
+          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
     """Run a parameter sweep in parallel: summary.csv, gallery.png and one run directory per member."""
     from .scenario import ScenarioError
     from .sweep import SweepError
@@ -370,7 +371,7 @@ def sweep(scenario: Path = typer.Argument(..., help=SWEEP_HELP["scenario"]),
     opts = SweepOptions(scenario=scenario, out=out, grid=grid or [], zipped=zip_ or [], ranges=range_ or [],
                         samples=random, seed=seed, sets=set_ or [], workers=workers, executor=kind,
                         scheduler=scheduler, resume=resume, fail_fast=fail_fast, progress=progress.value,
-                        plots=not no_plots, gallery=not no_gallery)
+                        plots=not no_plots, gallery=not no_gallery, plugins=list(plugin or []))
     try:
         outcome = run_sweep(opts)
     except (ScenarioError, SweepError) as exc:

@@ -46,6 +46,7 @@ class SweepOptions:
     progress: str = "auto"
     plots: bool = True
     gallery: bool = True
+    plugins: list = field(default_factory=list)  # plugin files (.py), loaded here and in every worker
 
 
 @dataclass
@@ -124,6 +125,21 @@ def _write_plan(path: Path, opts: SweepOptions, design: SweepDesign, members: li
     write_atomic(path, json.dumps(plan, indent=2, default=str) + "\n")
 
 
+def _load_plugin_files(files: list) -> list[str]:
+    """Load the ``--plugin`` files here (a broken one stops the sweep before it starts) and return
+    their absolute paths, for the workers to load in turn."""
+    from ..plugins import PluginError, load_file
+
+    paths = []
+    for f in files:
+        try:
+            load_file(f)
+        except PluginError as exc:
+            raise SweepError(f"--plugin {f}: {exc}") from None
+        paths.append(str(Path(f).resolve()))
+    return paths
+
+
 def run_sweep(opts: SweepOptions) -> SweepOutcome:
     """Run a sweep end to end (raises ScenarioError or SweepError for invalid input)."""
     from ..scenario import load_scenario
@@ -139,6 +155,7 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
         raise SweepError("the dask executor needs the optional package 'distributed': pip install 'tipcli[dask]'")
     if opts.workers is not None and opts.workers < 1:
         raise SweepError(f"--workers must be at least 1, got {opts.workers}")
+    plugins = _load_plugin_files(opts.plugins)
     base = load_scenario(opts.scenario, opts.sets)
     design = sweep_design(opts, base)
     members, duplicates = plan_members(opts.scenario, design, opts.sets)
@@ -209,7 +226,7 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
                 display.start(counts, base.name, pool.description)
                 try:
                     run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, opts.plots, opts.fail_fast,
-                              on_done, on_tick)
+                              on_done, on_tick, plugins=plugins)
                 except KeyboardInterrupt:
                     interrupted = counts.interrupted = True
                     pool.abort()

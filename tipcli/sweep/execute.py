@@ -12,7 +12,7 @@ import signal
 from concurrent.futures import FIRST_COMPLETED, CancelledError, Executor, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 from .design import Member, SweepError
 from .worker import OK_STATUSES, empty_record, run_member
@@ -171,7 +171,8 @@ def _record_of(future: Future) -> dict:
 
 
 def run_tasks(pool: SweepExecutor, scenario: str, tasks: list[Task], plots: bool, fail_fast: bool,
-              on_done: Callable[[Member, dict, int], None], on_tick: Callable[[int], None]) -> bool:
+              on_done: Callable[[Member, dict, int], None], on_tick: Callable[[int], None],
+              plugins: Sequence[str] = ()) -> bool:
     """Run ``tasks`` on ``pool``; ``on_done(member, record, running)`` for each member as it finishes,
     ``on_tick(running)`` as time passes (running: members in progress).
 
@@ -186,7 +187,8 @@ def run_tasks(pool: SweepExecutor, scenario: str, tasks: list[Task], plots: bool
         while queue and not stopped and len(in_flight) < window:
             task = queue.pop()
             try:
-                fut = pool.executor.submit(run_member, scenario, list(task.member.overrides), str(task.out_dir), plots)
+                fut = pool.executor.submit(run_member, scenario, list(task.member.overrides), str(task.out_dir), plots,
+                                           list(plugins))
             except Exception as exc:  # a broken pool, a closed client
                 on_done(task.member, empty_record("failed", f"worker error: {type(exc).__name__}: {exc}"),
                         min(pool.slots, len(in_flight)))

@@ -77,8 +77,9 @@ def is_complete(directory: Path) -> bool:
     return record is not None and record["status"] in OK_STATUSES
 
 
-def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True) -> dict:
-    """Load ``scenario`` with ``overrides``, run it and write its results into ``out_dir``.
+def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True, plugins: list = ()) -> dict:
+    """Load ``plugins`` (plugin files; once per process) and ``scenario`` with ``overrides``, run it
+    and write its results into ``out_dir``.
 
     Returns the member's record: status, stop_reason, the metrics (scenario units; wall_seconds
     is the simulation's computer time in s), ``elapsed``, the worker's whole wall time on it (s),
@@ -93,13 +94,17 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True)
 
         import warnings
 
-        from ..plugins import load_installed
+        from ..plugins import PluginError, load_file, load_installed
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the sweep command already warned about broken ones
             load_installed()  # installed plugins reach every worker process
         try:
+            for f in plugins:
+                load_file(f)
             built = build(load_scenario(scenario, list(overrides)))
+        except PluginError as exc:
+            record = empty_record("failed", f"plugin: {exc}")
         except ScenarioError as exc:
             record = empty_record("failed", str(exc))
         else:

@@ -9,7 +9,7 @@ from tipcli.core.constitutive import strain_rate_anisotropy  # noqa: E402
 from tipcli.core.equilibrium import stress_anisotropy  # noqa: E402
 from tipcli.core.model import GrowthModel, constant  # noqa: E402
 from tipcli.core.shapes import ellipse_tip  # noqa: E402
-from tipcli.core.stepper import CellState, PaperStepper  # noqa: E402
+from tipcli.core.stepper import STEPPERS, CellState  # noqa: E402
 from tipcli.profiles import make_profile  # noqa: E402
 
 profiles = st.one_of(
@@ -20,10 +20,11 @@ profiles = st.one_of(
 )
 
 
+@pytest.mark.parametrize("scheme", sorted(STEPPERS))
 @settings(max_examples=25, deadline=None)
 @given(aspect=st.floats(0.6, 2.0), points=st.integers(15, 45), ext=profiles,
        nu_pole=st.floats(0.0, 0.9), nu_end=st.floats(0.0, 0.9), yield_fraction=st.floats(0.0, 0.8))
-def test_random_smooth_cases_stay_finite_and_obey_the_identities(aspect, points, ext, nu_pole, nu_end,
+def test_random_smooth_cases_stay_finite_and_obey_the_identities(scheme, aspect, points, ext, nu_pole, nu_end,
                                                                  yield_fraction):
     prof = make_profile(ext)
     nu_prof = make_profile({"profile": "linear", "at_pole": nu_pole, "at_end": nu_end})
@@ -33,7 +34,7 @@ def test_random_smooth_cases_stay_finite_and_obey_the_identities(aspect, points,
     ev0 = model.evaluate(out.r, out.z, 0.0)
     model.yield_stress = constant(yield_fraction * float(ev0.rates.effective_stress.min()))
     state = CellState.from_outline(out)
-    stepper = PaperStepper(model, state)
+    stepper = STEPPERS[scheme](model, state)
     for _ in range(15):
         report = stepper.step()
         ev = report.evaluation

@@ -229,6 +229,10 @@ def test_extensibility_peak_two_grid_spacings_wide(tmp_path, scheme):
     built, res = run(p, scheme)
     check_invariants(built, res)
     assert res.state.tip_position > 1.0
+    _, finer = run(p, scheme, "numerics.points=81")  # the same peak, four spacings wide
+    # A cos^2 window has a kink in its second derivative: a spectral series converges slowly and
+    # oscillates about the limit there (docs/stability.md), so its tolerance is wider.
+    agree(res, finer, 0.05 if scheme == "paper" else 0.08)
 
 
 # ----------------------------------------------------------------------------- 6. whole sphere
@@ -260,6 +264,9 @@ def test_sporangium_dome_doubles(tmp_path, scheme):
     at_switch = min(res.snapshots, key=lambda s: abs(s.time - 1.0))
     width_then = at_switch.r[:at_switch.growth_points].max()
     assert res.state.r.max() > 2.0 * width_then
+    _, finer = run(path, scheme, "numerics.points=49", "output.every=0.05", "stop.t_end=1.56")
+    assert finer.state.r.max() == pytest.approx(res.state.r.max(), rel=0.03)
+    agree(res, finer, 0.05)
 
 
 # ----------------------------------------------------------------------------- 8. long run
@@ -301,6 +308,8 @@ def test_growth_stops_below_yield_and_resumes(tmp_path, scheme):
     v = np.array([row["tip_speed"] for row in res.history])
     assert v[(t > 0.11) & (t < 0.19)].max() == 0.0  # no growth below yield
     assert v[t > 0.21].min() > 0.1  # it resumes
+    _, finer = run(p, scheme, "numerics.points=49")
+    agree(res, finer, 0.05)
 
 
 @pytest.mark.parametrize("scheme", SCHEMES)
@@ -311,6 +320,8 @@ def test_pulsatile_factor_reaching_zero(tmp_path, scheme):
     check_invariants(built, res)
     v = np.array([row["tip_speed"] for row in res.history])
     assert v.min() < 0.02 * v.max()
+    _, finer = run(p, scheme, "numerics.points=49")
+    agree(res, finer, 0.05)
 
 
 # ----------------------------------------------------------------------------- 10. kinked outline
@@ -338,6 +349,9 @@ def test_initial_outline_with_a_corner(tmp_path, scheme):
     late = [row["shape_change"] for row in res.history if row["t"] > 0.1]
     assert max(late) < 100
     assert res.state.tip_position > 1.2
+    # The corner is not smooth, so convergence is slow; the tip still agrees to 5%.
+    _, finer = run(p, scheme, "numerics.points=49")
+    agree(res, finer, 0.05)
 
 
 # ----------------------------------------------------------------------------- 11. flat pole

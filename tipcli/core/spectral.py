@@ -295,7 +295,7 @@ class ShapeEquations:
 
             def shapes(j):
                 return Geometry(r=r[:, j], z=z[:, j], s=s_n[j] * self.x, phi=phi[:, j], kappa_s=kappa[:, j],
-                                kappa_theta=kt[:, j])
+                                kappa_theta=kt[:, j], closed=self.closed)
 
         ext, wp, ys = self._column_properties(t, s_n, shapes)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):

@@ -237,6 +237,18 @@ def test_closed_meridian_agrees_with_the_paper_scheme():
     assert err81 < 1e-3 and 3.0 < err41 / err81 < 5.5
 
 
+def test_stopping_rules_are_asked_at_every_spectral_step():
+    # A whole Fucus zygote inflating ever faster, stopped by its tip-length rule (3): the long,
+    # error-controlled steps must not carry the run far past the limit.
+    sets = ["numerics.scheme=spectral", "growth_zone.arc_length=3.141592653589793", "growth_zone.boundary=material"]
+    built = build(load_scenario(SCEN / "fucus.toml", sets))
+    res = simulate(built)
+    assert res.status == "stopped" and "tip advanced" in res.stop_reason
+    advance = res.state.tip_position - res.snapshots[0].z[0]
+    assert 3.0 <= advance < 3.15
+    assert [row["step"] for row in res.history] == list(range(len(res.history)))  # a row per step
+
+
 def test_an_unresolved_shape_is_named_in_the_diagnosis(tmp_path):
     # A compactly supported ring (cos^2, a kink in its second derivative) next to a rigid cap:
     # the shape stops being smooth at the cap's edge and 25 Chebyshev points no longer resolve it.

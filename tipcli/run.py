@@ -103,7 +103,9 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     t_end = sc.stop.t_end
     switches = list(sc.growth_zone.switches)
     every = sc.output.every
-    hist_every = sc.output.history_every
+    # An error-controlled scheme takes few, long steps: record (and ask the stopping rules) at
+    # every one, or a rule could fire many steps late.
+    hist_every = 1 if getattr(stepper, "error_controlled", False) else sc.output.history_every
     for cb in callbacks:
         cb.on_start(built)
     start = _time.perf_counter()

@@ -227,7 +227,9 @@ def test_extensibility_peak_two_grid_spacings_wide(tmp_path, scheme):
     p = make(tmp_path, extensibility=f'{{ profile = "cos2", scale = 1.0, center = 0.3, width = {width!r}, offset = 0.05 }}',
              points=n, t_end=0.3)
     built, res = run(p, scheme)
-    check_invariants(built, res)
+    # The hemisphere's curvature first adjusts fast to the narrow peak (about 2.5e3 per unit time
+    # in the first steps), then settles.
+    check_invariants(built, res, shape_change_bound=1e4)
     assert res.state.tip_position > 1.0
     _, finer = run(p, scheme, "numerics.points=81")  # the same peak, four spacings wide
     # A cos^2 window has a kink in its second derivative: a spectral series converges slowly and
@@ -285,11 +287,13 @@ def test_100000_steps_without_drift(tmp_path, scheme):
         assert res.state.steps == 100000
     speeds = np.array([row["tip_speed"] for row in res.history])
     errors = np.array([row["error_vs_analytic"] for row in res.history])
-    late = len(speeds) // 2
-    # Settled, no drift: the late values agree to 1e-4 (a step cut short to land on a
-    # recording time perturbs the coarse 11-point grid at that level).
-    assert np.ptp(speeds[late:]) < 1e-4 * speeds[-1]
-    assert np.ptp(errors[late:]) < 1e-4
+    times = np.array([row["t"] for row in res.history])
+    late = times >= 0.5 * times[-1]
+    assert np.count_nonzero(late) >= 5
+    # Settled, no drift: the values over the second half of the run agree to 1e-4 (a step cut
+    # short to land on a recording time perturbs the coarse 11-point grid at that level).
+    assert np.ptp(speeds[late]) < 1e-4 * speeds[-1]
+    assert np.ptp(errors[late]) < 1e-4
     if scheme == "paper":  # its re-mesh keeps the points uniformly spaced
         spacing = np.hypot(np.diff(res.state.r), np.diff(res.state.z))
         assert np.ptp(spacing) < 1e-3 * spacing.mean()  # to second order in the spacing

@@ -249,6 +249,30 @@ def test_stopping_rules_are_asked_at_every_spectral_step():
     assert [row["step"] for row in res.history] == list(range(len(res.history)))  # a row per step
 
 
+def test_a_tip_flattening_at_fixed_size_stops_at_the_flat_pole(tmp_path):
+    # Constant extensibility, follow-tip: the dome widens into a flat disc of radius s_N and the
+    # pole curvature reaches zero in finite time (docs/stability.md). The paper scheme would need
+    # millions of steps to get there, so it is compared on the way only.
+    from tests.stability.test_hard_cases import make
+
+    disc = make(tmp_path, name="disc", extensibility='{ profile = "constant", value = 1.0 }', t_end=1.0)
+    ends = {}
+    for n in (25, 49):
+        res = simulate(build(load_scenario(disc, ["numerics.scheme=spectral", f"numerics.points={n}"])))
+        assert res.status == "failed" and "pole flattened" in res.diagnosis["what"]
+        assert res.diagnosis["where_s"] == 0.0
+        ends[n] = res.diagnosis["time"]
+        growth = res.final.geom
+        assert growth.r.max() == pytest.approx(0.5 * np.pi, rel=0.02)  # a disc of radius s_N
+    assert ends[25] == pytest.approx(ends[49], rel=1e-3)
+    advance = {}
+    for scheme in ("spectral", "paper"):
+        res = simulate(build(load_scenario(disc, [f"numerics.scheme={scheme}", "stop.t_end=0.12"])))
+        assert res.status == "completed"
+        advance[scheme] = res.state.tip_position - res.snapshots[0].z[0]
+    assert advance["paper"] == pytest.approx(advance["spectral"], rel=0.01)
+
+
 def test_an_unresolved_shape_is_named_in_the_diagnosis(tmp_path):
     # A compactly supported ring (cos^2, a kink in its second derivative) next to a rigid cap:
     # the shape stops being smooth at the cap's edge and 25 Chebyshev points no longer resolve it.

@@ -127,3 +127,21 @@ def geometry(r: np.ndarray, z: np.ndarray, closed: bool = False) -> Geometry:
     phi = tangent_angle(r, z, kappa_s, closed)
     kappa_theta = circumferential_curvature(r, phi, kappa_s, closed)
     return Geometry(r=r, z=z, s=s, phi=phi, kappa_s=kappa_s, kappa_theta=kappa_theta, closed=closed)
+
+
+def mirrored_spline(u: np.ndarray, r: np.ndarray, z: np.ndarray, closed: bool = False):
+    """A cubic spline of (r, z) against the parameter u (0 at the pole, increasing), mirrored at
+    the pole (r odd, z even there) and, for a closed meridian, at the second pole as well, so
+    that it has the outline's symmetry instead of free end conditions. Returns the
+    ``scipy.interpolate.CubicSpline`` of the columns (r, z)."""
+    from scipy.interpolate import CubicSpline
+
+    end = float(u[-1])
+    uu = np.concatenate((-u[:0:-1], u))
+    rr = np.concatenate((-r[:0:-1], r))
+    zz = np.concatenate((z[:0:-1], z))
+    if closed:
+        uu = np.concatenate((uu, 2.0 * end - u[-2::-1]))
+        rr = np.concatenate((rr, -r[-2::-1]))
+        zz = np.concatenate((zz, z[-2::-1]))
+    return CubicSpline(uu, np.column_stack((rr, zz)))

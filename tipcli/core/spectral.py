@@ -27,7 +27,7 @@ import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
 from .constitutive import HillWall, TransverseWall
-from .geometry import Geometry
+from .geometry import Geometry, mirrored_spline
 from .kinematics import Velocities
 from .trigonometric import closed_trigonometric
 from .model import Evaluation, Field, GrowthModel, NumericalInstability
@@ -377,19 +377,9 @@ def phi_from_outline(r: np.ndarray, z: np.ndarray, growth_length: float, x: np.n
     A cubic spline through the points, mirrored at the pole (r odd, z even), and for a closed
     meridian at the far pole as well, is differentiated.
     """
-    from scipy.interpolate import CubicSpline
-
     r = np.asarray(r, dtype=float)
     z = np.asarray(z, dtype=float)
-    s = np.linspace(0.0, growth_length, len(r))
-    ss = np.concatenate((-s[:0:-1], s))
-    rr = np.concatenate((-r[:0:-1], r))
-    zz = np.concatenate((z[:0:-1], z))
-    if closed:
-        ss = np.concatenate((ss, 2.0 * growth_length - s[-2::-1]))
-        rr = np.concatenate((rr, -r[-2::-1]))
-        zz = np.concatenate((zz, z[-2::-1]))
-    spline = CubicSpline(ss, np.column_stack((rr, zz)))
+    spline = mirrored_spline(np.linspace(0.0, growth_length, len(r)), r, z, closed)
     d = spline(np.asarray(x) * growth_length, 1)
     phi = np.unwrap(np.arctan2(-d[:, 1], d[:, 0]))
     phi[0] = 0.0

@@ -14,6 +14,7 @@ import numpy as np
 
 from .constitutive import TransverseWall
 from .equilibrium import membrane_stresses
+from .geometry import mirrored_spline
 from .kinematics import cumulative_trapezoid
 
 
@@ -49,13 +50,8 @@ class SteadyShape:
 
     def outline_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(r, z) interpolated (cubic) at arc lengths s."""
-        from scipy.interpolate import CubicSpline
-
-        ss = np.concatenate((-self.s[:0:-1], self.s))
-        rr = CubicSpline(ss, np.concatenate((-self.r[:0:-1], self.r)))
-        zz = CubicSpline(ss, np.concatenate((self.z[:0:-1], self.z)))
-        s = np.asarray(s, dtype=float)
-        return rr(s), zz(s)
+        out = mirrored_spline(self.s, self.r, self.z)(np.asarray(s, dtype=float))
+        return out[..., 0], out[..., 1]
 
 
 def check_flow_coupling(nu: np.ndarray, tol: float = 1e-6) -> None:

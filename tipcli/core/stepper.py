@@ -11,6 +11,7 @@ from typing import Optional
 
 import numpy as np
 
+from .geometry import mirrored_spline
 from .model import Evaluation, GrowthModel, NumericalInstability
 from .shapes import Outline
 
@@ -187,21 +188,10 @@ def remesh(r: np.ndarray, z: np.ndarray, new_length: Optional[float], points: in
 
     Returns (r, z, u, total) where u is the chord length of the input points and total its end.
     """
-    from scipy.interpolate import CubicSpline
-
     u = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
     total = float(u[-1])
-    uu = np.concatenate((-u[:0:-1], u))
-    rr = np.concatenate((-r[:0:-1], r))
-    zz = np.concatenate((z[:0:-1], z))
-    if closed:
-        uu = np.concatenate((uu, 2 * total - u[-2::-1]))
-        rr = np.concatenate((rr, -r[-2::-1]))
-        zz = np.concatenate((zz, z[-2::-1]))
     length = total if new_length is None else new_length
-    s_new = np.linspace(0.0, length, points)
-    spline = CubicSpline(uu, np.column_stack((rr, zz)))
-    out = spline(s_new)
+    out = mirrored_spline(u, r, z, closed)(np.linspace(0.0, length, points))
     new_r, new_z = out[:, 0].copy(), out[:, 1].copy()
     new_r[0] = 0.0
     if closed:

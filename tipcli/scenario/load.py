@@ -65,16 +65,21 @@ class Section:
         self.seen.add(name)
         return self.data.get(name, default)
 
+    def _absent(self, name: str, default, required: bool):
+        """The value of a key the table does not have: its default (recorded as resolved), or an
+        error when it is required."""
+        if required:
+            raise self.missing(name)
+        if default is not None:
+            self.resolved[name] = default
+        return default
+
     def number(self, name: str, default: Optional[float] = None, *, kind: Optional[str] = None,
                minimum: Optional[float] = None, maximum: Optional[float] = None, positive: bool = False,
                integer: bool = False, required: bool = False) -> Optional[float]:
         self.seen.add(name)
         if name not in self.data:
-            if required:
-                raise self.missing(name)
-            if default is not None:
-                self.resolved[name] = default
-            return default
+            return self._absent(name, default, required)
         value = self.data[name]
         if isinstance(value, str) and kind is not None:
             if not self.physical:
@@ -99,11 +104,7 @@ class Section:
     def string(self, name: str, default: Optional[str] = None, choices=None, required: bool = False) -> Optional[str]:
         self.seen.add(name)
         if name not in self.data:
-            if required:
-                raise self.missing(name)
-            if default is not None:
-                self.resolved[name] = default
-            return default
+            return self._absent(name, default, required)
         value = self.data[name]
         if not isinstance(value, str):
             raise self.error(name, f"'{name}' must be a string, got {value!r}")

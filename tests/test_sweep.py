@@ -340,6 +340,27 @@ def test_dask_executor_on_a_local_cluster(tmp_path):
     assert [r["member"] for r in rows(local)] == [r["member"] for r in rows(out)]
 
 
+def _worker_settings():
+    import os
+
+    import dask
+
+    return {"trim": os.environ.get("MALLOC_TRIM_THRESHOLD_"), "omp": os.environ.get("OMP_NUM_THREADS"),
+            "profile": dask.config.get("distributed.worker.profile.enabled")}
+
+
+def test_the_sweeps_own_dask_workers_run_quietly():
+    pytest.importorskip("distributed", reason="the Dask executor needs the optional 'distributed' package "
+                                              "(pip install 'tipcli[dask]')")
+    from tipcli.sweep.execute import SweepExecutor
+
+    with SweepExecutor("dask", workers=1) as pool:
+        settings = list(pool._client.run(_worker_settings).values())
+        assert pool.executor.submit(sum, [1, 2]).result() == 3
+    # No malloc trimming (3.5x the page faults per member), single-threaded BLAS, no stack sampler.
+    assert settings == [{"trim": None, "omp": "1", "profile": False}]
+
+
 @pytest.mark.parametrize("name, keys", [
     ("fig8-sweep", ["wall.extensibility.center"]),
     ("fig9-sweep", ["wall.flow_coupling.at_pole", "wall.flow_coupling.at_end"]),

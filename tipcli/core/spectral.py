@@ -574,7 +574,8 @@ class SpectralStepper(Stepper):
 
     def resolution(self, phi: Optional[np.ndarray] = None) -> float:
         """How well the collocation points resolve phi: the largest of the top eighth of its
-        Chebyshev coefficients over the largest one (about 1e-6 or less for a resolved shape)."""
+        series coefficients (Chebyshev; trigonometric on a closed meridian) over the largest one
+        (about 1e-6 or less for a resolved shape)."""
         phi = self._phi if phi is None else phi
         c = np.abs(self.eq.ops.coefficients(phi, ODD))
         top = c.max()
@@ -585,13 +586,11 @@ class SpectralStepper(Stepper):
     def _with_resolution(self, exc: NumericalInstability) -> NumericalInstability:
         """``exc``, saying so when the last good shape was no longer resolved: then the failure
         may be the grid's rather than the cell's."""
-        if "pole flattened" in exc.what:
-            return exc
         tail = self.resolution()
         if not tail > UNRESOLVED_TAIL:
             return exc
         what = (f"{exc.what}; by then the shape was no longer resolved at {self.collocation} points (the top "
-                f"eighth of phi's Chebyshev coefficients reached {tail:.1g} of the largest), so this may be the "
+                f"eighth of phi's spectral coefficients reached {tail:.1g} of the largest), so this may be the "
                 "grid's failure rather than the cell's: rerun with more points, or with scheme = \"paper\"")
         return NumericalInstability(what, exc.time, exc.where, exc.step)
 

@@ -67,11 +67,11 @@ def test_regions_of_the_anisotropy_plane():
 def test_anisotropy_command_plots_runs_and_observed_cells(runs, tmp_path):
     obs = tmp_path / "observed.csv"
     obs.write_text("# name,S,A from the literature\nname,S,A\nroot hair,0.25,0.9\nNitella,0.33,-0.6\n")
-    png = tmp_path / "fig" / "fig11.png"
-    res = cli("anisotropy", runs["fig9"], runs["nitella"], runs["fucus"], "--observed", obs, "--out", png)
+    out = tmp_path / "fig" / "fig11"
+    res = cli("anisotropy", runs["fig9"], runs["nitella"], runs["fucus"], "--observed", obs, "--out", out)
     assert res.exit_code == 0, res.output
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    rows = read_rows(png.with_suffix(".csv"))
+    assert (out / "anisotropy.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = read_rows(out / "anisotropy.csv")
     assert set(rows[0]) == {"curve", "kind", "s", "S", "A", "nu_implied", "region"}
     by = {}
     for row in rows:
@@ -98,10 +98,10 @@ def test_anisotropy_command_plots_runs_and_observed_cells(runs, tmp_path):
 
 def test_points_that_do_not_grow_are_skipped(runs, tmp_path):
     # fucus: the cos2 extensibility of width 1 vanishes at the end of the growth zone.
-    png = tmp_path / "f.png"
-    res = cli("anisotropy", runs["fucus"], "--out", png)
+    out = tmp_path / "f"
+    res = cli("anisotropy", runs["fucus"], "--out", out)
     assert res.exit_code == 0, res.output
-    rows = [r for r in read_rows(png.with_suffix(".csv")) if r["kind"] == "run"]
+    rows = [r for r in read_rows(out / "anisotropy.csv") if r["kind"] == "run"]
     p = profile(runs["fucus"])
     assert p["eps_s"][-1] == 0 and p["eps_theta"][-1] == 0
     assert len(rows) == len(p) - 1 and "(1 skipped)" in res.output
@@ -126,12 +126,15 @@ def test_hill_wall_lies_outside_the_transversely_isotropic_wedge(runs):
 
 
 def test_anisotropy_errors_exit_2(tmp_path, runs):
-    res = cli("anisotropy", tmp_path, "--out", tmp_path / "x.png")
+    res = cli("anisotropy", tmp_path, "--out", tmp_path / "x")
     assert res.exit_code == 2 and "profile.csv" in res.output
     bad = tmp_path / "obs.csv"
     bad.write_text("cell,S\na,0.1\n")
-    res = cli("anisotropy", runs["fig9"], "--observed", bad, "--out", tmp_path / "x.png")
+    res = cli("anisotropy", runs["fig9"], "--observed", bad, "--out", tmp_path / "x")
     assert res.exit_code == 2 and "name,S,A" in res.output
+    assert not (tmp_path / "x").exists()  # the claimed folder is given up when nothing is written
+    res = cli("anisotropy", runs["fig9"], "--out", tmp_path / "x.png")
+    assert res.exit_code == 2 and "give a folder" in res.output
 
 
 # ----------------------------------------------------------------------------- reference outlines

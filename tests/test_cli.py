@@ -135,13 +135,13 @@ def test_subprocess_bad_scenario_exits_2_without_traceback(tmp_path):
 def test_ctrl_c_writes_interrupted_results(tmp_path):
     out = tmp_path / "int"
     proc = subprocess.Popen([sys.executable, "-m", "tipcli", "run", str(SCEN / "fucus.toml"), "--out", str(out),
-                             "--set", "stop.t_end=100", "--no-plots"], stdout=subprocess.PIPE,
+                             "--set", "stop.t_end=100", "--no-plots", "--progress", "plain"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    line = proc.stderr.readline()  # "tipcli: running ..." once the loop has started
-    assert "running" in line
-    time.sleep(1.0)
+    for line in proc.stderr:  # wait for the first step ("  t=..."), however busy the machine is
+        if line.startswith("  t="):
+            break
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted"

@@ -232,11 +232,14 @@ def test_resume_after_a_kill_keeps_complete_members_and_reruns_the_rest(tmp_path
     ids = [m["id"] for m in plan(out)["members"]]
     done = complete()
     assert ids[0] in done and len(done) < 3
-    # What a member killed mid-write leaves: a directory without summary.json, a staging directory.
+    # What a member killed mid-write leaves: its claimed folder (no summary.json), a staging folder.
     unfinished = [i for i in ids if i not in done][-1]
-    (members / unfinished).mkdir(exist_ok=True)
-    (members / unfinished / "history.csv").write_text("step,t\n0,0\n")
-    (members / f".{unfinished}.abc.partial").mkdir()
+    from tipcli.output.folders import claim
+
+    claim(members / unfinished, "run", in_sweep=True).release()
+    stage = members / f".{unfinished}.abc.partial"
+    stage.mkdir()
+    (stage / ".tipcli").write_text('{"kind": "run", "status": "staging"}')
 
     res = runner.invoke(app, args + ["--resume", "--progress", "none"])
     assert res.exit_code == 0, res.output

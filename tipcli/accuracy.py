@@ -353,11 +353,14 @@ def report_lines(st: Study) -> list[str]:
     return lines
 
 
-def write_study(st: Study, out: Path, scenario_name: str) -> list[Path]:
-    """accuracy.csv, accuracy.png and accuracy.json (the reference and the report) in ``out``."""
+def write_study(st: Study, out, scenario_name: str) -> list[Path]:
+    """accuracy.csv, accuracy.png and accuracy.json (the reference and the report) in ``out``
+    (a claimed OutputFolder or a path); returns the files written."""
     import csv
 
-    from .output.writer import staged_directory, write_json
+    from .output.plots import draw_figures
+    from .output.writer import write_folder, write_json
+    from .provenance import provenance
 
     def cell(v):
         if v is None:
@@ -369,17 +372,20 @@ def write_study(st: Study, out: Path, scenario_name: str) -> list[Path]:
         v = float(v)
         return f"{v:.6g}" if math.isfinite(v) else ""
 
-    out = Path(out)
-    with staged_directory(out) as stage:
+    def fill(stage: Path) -> list:
         with (stage / "accuracy.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(COLUMNS)
             for r in st.rows:
                 w.writerow([cell(r[c]) for c in COLUMNS])
-        plot_study(st, stage / "accuracy.png", scenario_name)
         write_json(stage / "accuracy.json", {"reference": st.reference, "target": st.target,
-                                             "report": report_lines(st), "rows": st.rows})
-    return [out / "accuracy.csv", out / "accuracy.png", out / "accuracy.json"]
+                                             "report": report_lines(st), "rows": st.rows,
+                                             "provenance": provenance()})
+        return draw_figures((("accuracy.png", lambda path: plot_study(st, path, scenario_name)),), stage)
+
+    folder = write_folder(out, "accuracy", fill)
+    return [folder.path / name for name in ("accuracy.csv", "accuracy.png", "accuracy.json")
+            if (folder.path / name).exists()]
 
 
 def plot_study(st: Study, path: Path, scenario_name: str) -> None:
@@ -411,7 +417,9 @@ def plot_study(st: Study, path: Path, scenario_name: str) -> None:
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel("relative rms curvature error")
     basis = "analytic steady state" if st.reference.get("kind") == "analytic" else "converged reference run"
-    ax.set_title(f"{scenario_name}: error vs cost at t = {st.reference['t_end']:g} (vs {basis})", fontsize=10)
+    from .output.plots import literal
+
+    ax.set_title(f"{literal(scenario_name)}: error vs cost at t = {st.reference['t_end']:g} (vs {basis})", fontsize=10)
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(frameon=False, fontsize=8, loc="best")
     fig.savefig(path, dpi=130, bbox_inches="tight")

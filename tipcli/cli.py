@@ -6,13 +6,14 @@ Heavy modules (numpy's users, scipy, matplotlib) are imported inside the command
 from __future__ import annotations
 
 import sys
+from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
-from typing import List, Optional
+from typing import Iterator, List, Optional
 
 import typer
 
-EXIT_OK, EXIT_INVALID, EXIT_NUMERICAL = 0, 2, 3
+EXIT_OK, EXIT_INVALID, EXIT_NUMERICAL, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Simulate tip growth of walled cells (anisotropic-viscoplastic thin shell, "
@@ -66,6 +67,47 @@ def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional
         _fail(str(exc))
 
 
+OVERWRITE_HELP = ("Replace an earlier tipcli result in the output folder (default: keep it and write to "
+                  "the next free numbered folder beside it).")
+
+
+@contextmanager
+def _output(out: Optional[Path], default: Path, kind: str, overwrite: bool) -> Iterator:
+    """Claim the output folder before any work is done (exit 2 when it is refused); the claim is
+    undone when nothing gets written. See tipcli.output.folders for the policy."""
+    from .output.folders import OutputError, claim
+
+    try:
+        folder = claim(out if out is not None else default, kind, overwrite=overwrite)
+    except OutputError as exc:
+        _fail(str(exc))
+    try:
+        yield folder
+    finally:
+        folder.abandon()
+
+
+def _written(folder, write) -> Path:
+    """Call ``write(folder)``; a failure while writing exits 4 with one message. Figures that
+    failed are reported (the tables are kept) and also exit 4, after the final lines."""
+    from .output.folders import OutputWriteError
+
+    try:
+        write(folder)
+    except OutputWriteError as exc:
+        _fail(f"{exc}; nothing was written", EXIT_OUTPUT)
+    for note in folder.notes:
+        typer.echo(f"note: {note}", err=True)
+    return folder.path
+
+
+def _report_problems(folder) -> None:
+    if folder.problems:
+        typer.echo(f"error: some figures could not be drawn (the tables in {folder.path} are complete): "
+                   + "; ".join(folder.problems), err=True)
+        raise typer.Exit(EXIT_OUTPUT)
+
+
 PLUGIN_HELP = "A plugin file (.py) that registers profiles or stopping rules (repeatable)."
 
 
@@ -81,10 +123,16 @@ def run(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP),
         accuracy: Optional[float] = typer.Option(None, "--accuracy", min=1e-12, max=0.1,
                                                  help="Target relative rms curvature error: the run picks its "
-                                                      "points (and tolerance) and reports the estimated error.")) -> None:
+                                                      "points (and tolerance) and reports the estimated error."),
+        overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Run a scenario and write summary.json, CSV tables and PNG figures."""
     sc, built = _load(scenario, set_, plugin)
-    from .output.writer import write_run
+    with _output(out, Path("runs") / sc.name, "run", overwrite) as folder:
+        _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy)
+
+
+def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy) -> None:
+    from .output.writer import write_run_folder
     from .progress import make_progress
     from .run import simulate
 
@@ -107,10 +155,14 @@ def run(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
                        + f": estimated error {acc['estimated_error']:.3g} (requested {target:g})")
     else:
         result = simulate(built, callbacks=(cb,) if cb else ())
-    out_dir = out if out is not None else Path("runs") / sc.name
-    write_run(built, result, out_dir, plots=not no_plots)
+    try:
+        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=not no_plots))
+    except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
+        typer.echo(f"interrupted; results in {folder.path}", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED)
     typer.echo(f"{result.status}: {result.stop_reason}")
     typer.echo(f"results in {out_dir}")
+    _report_problems(folder)
     if result.status == "failed":
         d = result.diagnosis or {}
         where = "" if d.get("where_s") is None else f" at s = {d['where_s']:.4g}"
@@ -118,7 +170,7 @@ def run(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
                    err=True)
         raise typer.Exit(EXIT_NUMERICAL)
     if result.status == "interrupted":
-        raise typer.Exit(130)
+        raise typer.Exit(EXIT_INTERRUPTED)
 
 
 @app.command()
@@ -159,12 +211,13 @@ def steady(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
                                                 "full: the translating shape and tip speed of the whole model with "
                                                 "the scenario's extensibility, flow coupling and yield stress."),
            collocation: int = typer.Option(17, "--collocation", min=5, max=257,
-                                           help="Chebyshev points of the full solve.")) -> None:
+                                           help="Chebyshev points of the full solve."),
+           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """The steady tip: analytic normal-growth shape (default) or the full model's translating shape."""
     from .scenario import ScenarioError, load_scenario
 
     if mode == SteadyMode.full:
-        _steady_full(scenario, out, set_, points, collocation)
+        _steady_full(scenario, out, set_, points, collocation, overwrite)
         return
     try:
         sc = load_scenario(scenario, set_ or [])
@@ -199,14 +252,15 @@ def steady(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
         implied = steady_extensibility(shape, speed, turgor, sc.cell.wall_thickness, ys)
     except SteadyStateError as exc:
         _fail(f"{sc.file}: [wall.flow_coupling] {exc}")
-    out_dir = out if out is not None else Path("runs") / f"{sc.name}-steady"
-    write_steady(sc, shape, implied, speed, out_dir)
+    with _output(out, Path("runs") / f"{sc.name}-steady", "steady", overwrite) as folder:
+        out_dir = _written(folder, lambda f: write_steady(sc, shape, implied, speed, f))
     typer.echo(f"steady state: {shape.iterations} iterations, residual {shape.residual:.2g}, "
                f"radius {shape.r[-1]:.5g}, pole curvature {shape.kappa_s[0]:.5g}")
     typer.echo(f"results in {out_dir}")
+    _report_problems(folder)
 
 
-def _steady_full(scenario: Path, out: Optional[Path], set_, points: int, collocation: int) -> None:
+def _steady_full(scenario: Path, out: Optional[Path], set_, points: int, collocation: int, overwrite: bool) -> None:
     """``tipcli steady --mode full``: Newton on V_n = U cos(phi) (tipcli.core.steady_full)."""
     sc, built = _load(scenario, set_)
     import numpy as np
@@ -242,14 +296,15 @@ def _steady_full(scenario: Path, out: Optional[Path], set_, points: int, colloca
         err = float(np.sqrt(np.mean((tip.curvature_at(built.reference.s) - built.reference.kappa_s) ** 2))
                     / built.reference.kappa_s[0])
         extra["error_vs_analytic"] = err
-    out_dir = out if out is not None else Path("runs") / f"{sc.name}-steady"
-    write_steady(sc, shape, ext, tip.tip_speed, out_dir, extra=extra)
+    with _output(out, Path("runs") / f"{sc.name}-steady-full", "steady", overwrite) as folder:
+        out_dir = _written(folder, lambda f: write_steady(sc, shape, ext, tip.tip_speed, f, extra=extra))
     typer.echo(f"full steady state: tip speed {tip.tip_speed:.8g}, {tip.iterations} Newton iterations on "
                f"{tip.points} points in {1e3 * tip.wall_seconds:.1f} ms, radius {shape.r[-1]:.5g}, "
                f"pole curvature {shape.kappa_s[0]:.5g}")
     if "error_vs_analytic" in extra:
         typer.echo(f"error vs the analytic steady state: {extra['error_vs_analytic']:.3g}")
     typer.echo(f"results in {out_dir}")
+    _report_problems(folder)
 
 
 @app.command(name="accuracy")
@@ -266,9 +321,15 @@ def accuracy_command(
                                                                              "e.g. 1e-4,1e-7."),
         t_end: Optional[float] = typer.Option(None, "--t-end", help="End time of every run (default: the "
                                                                      "scenario's t_end)."),
-        target: float = typer.Option(1e-4, "--target", help="Error the verdict is about.")) -> None:
+        target: float = typer.Option(1e-4, "--target", help="Error the verdict is about."),
+        overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Work-precision study: error against wall time for both schemes (accuracy.csv, accuracy.png)."""
     sc, built = _load(scenario, set_)
+    with _output(out, Path("runs") / f"{sc.name}-accuracy", "accuracy", overwrite) as folder:
+        _accuracy(scenario, set_, sc, folder, quick, paper_points, spectral_points, tolerances, t_end, target)
+
+
+def _accuracy(scenario, set_, sc, folder, quick, paper_points, spectral_points, tolerances, t_end, target) -> None:
     from . import accuracy as acc
 
     def ladder(text, default, cast):
@@ -293,9 +354,9 @@ def accuracy_command(
     typer.echo(f"error against: {st.reference['description']}")
     for line in acc.report_lines(st):
         typer.echo(line)
-    out_dir = out if out is not None else Path("runs") / f"{sc.name}-accuracy"
-    acc.write_study(st, out_dir, sc.name)
+    out_dir = _written(folder, lambda f: acc.write_study(st, f, sc.name))
     typer.echo(f"results in {out_dir}")
+    _report_problems(folder)
 
 
 @app.command(name="plugins")
@@ -357,6 +418,8 @@ def sweep(scenario: Path = typer.Argument(..., help=SWEEP_HELP["scenario"]),
           executor: Optional[ExecutorKind] = typer.Option(None, "--executor", help=SWEEP_HELP["executor"]),
           scheduler: Optional[str] = typer.Option(None, "--scheduler", help=SWEEP_HELP["scheduler"]),
           resume: bool = typer.Option(False, "--resume", help="Skip members whose results are complete."),
+          overwrite: bool = typer.Option(False, "--overwrite", help="Rerun every member into an existing sweep "
+                                         "folder (default: a new numbered folder beside it)."),
           fail_fast: bool = typer.Option(False, "--fail-fast", help="Cancel the members not started once one fails."),
           progress: ProgressMode = typer.Option(ProgressMode.auto, help="Progress display."),
           no_plots: bool = typer.Option(False, "--no-plots", help="Skip the members' PNG figures."),
@@ -371,6 +434,7 @@ def sweep(scenario: Path = typer.Argument(..., help=SWEEP_HELP["scenario"]),
     opts = SweepOptions(scenario=scenario, out=out, grid=grid or [], zipped=zip_ or [], ranges=range_ or [],
                         samples=random, seed=seed, sets=set_ or [], workers=workers, executor=kind,
                         scheduler=scheduler, resume=resume, fail_fast=fail_fast, progress=progress.value,
+                        overwrite=overwrite,
                         plots=not no_plots, gallery=not no_gallery, plugins=list(plugin or []))
     try:
         outcome = run_sweep(opts)
@@ -387,17 +451,24 @@ def anisotropy(run_dirs: List[Path] = typer.Argument(..., metavar="RUN_DIR...", 
                                                      "(each with the profile.csv of a finished run)."),
                observed: Optional[Path] = typer.Option(None, "--observed", help="Observed cells: CSV with "
                                                        "columns name,S,A, drawn as labelled points."),
-               out: Path = typer.Option(Path("anisotropy.png"), "--out", "-o", help="The figure; the curves go "
-                                        "to the same name with .csv.")) -> None:
+               out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder for anisotropy.png, "
+                                                  "anisotropy.csv and summary.json (default runs/anisotropy/)."),
+               overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Fig. 11: stress anisotropy S against strain-rate anisotropy A along each run's meridian."""
     from .analysis.anisotropy import AnisotropyError, anisotropy_report
 
-    if out.suffix.lower() != ".png":
-        _fail(f"--out {out}: the figure must be a .png file")
-    try:
-        report = anisotropy_report(run_dirs, observed, out)
-    except AnisotropyError as exc:
-        _fail(str(exc))
+    if out is not None and out.suffix.lower() == ".png":
+        _fail(f"--out {out}: give a folder; anisotropy.png and anisotropy.csv are written into it")
+    report = {}
+
+    def write(folder):
+        try:
+            report.update(anisotropy_report(run_dirs, observed, folder))
+        except AnisotropyError as exc:
+            _fail(str(exc))
+
+    with _output(out, Path("runs") / "anisotropy", "anisotropy", overwrite) as folder:
+        _written(folder, write)
     for run_info in report["runs"]:
         outside = run_info["points"] - run_info["transverse"]
         typer.echo(f"{run_info['label']}: {run_info['points']} growing points ({run_info['skipped']} skipped), "
@@ -405,6 +476,7 @@ def anisotropy(run_dirs: List[Path] = typer.Argument(..., metavar="RUN_DIR...", 
     for o in report["observed"]:
         typer.echo(f"observed {o['name']}: S = {o['S']:.4g}, A = {o['A']:.4g}: {o['region']}")
     typer.echo(f"figure in {report['png']}, curves in {report['csv']}")
+    _report_problems(folder)
 
 
 class UnitSystem(str, Enum):
@@ -459,7 +531,8 @@ def infer(outline: Path = typer.Argument(..., help="Measured steady outline: CSV
                                               "time to advance 3 growth lengths)."),
           name: Optional[str] = typer.Option(None, "--name", help="Scenario name (default <outline>-inferred)."),
           out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output directory (default "
-                                             "runs/<name>/).")) -> None:
+                                             "runs/<name>/)."),
+          overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Infer the flow coupling and extensibility that a measured steady outline implies."""
     from .analysis.infer import InferenceError, write_inference
     from .analysis.infer import infer as run_inference
@@ -494,9 +567,14 @@ def infer(outline: Path = typer.Argument(..., help="Measured steady outline: CSV
     except InferenceError as exc:
         _fail(f"{outline}: {exc}")
     scenario_name = name or f"{outline.stem}-inferred"
-    out_dir = out if out is not None else Path("runs") / scenario_name
-    write_inference(result, outline, out_dir, name=scenario_name, units=units.value, initial=initial.value,
-                    points=points, t_end=stop)
+    from .names import check_name
+
+    if check_name(scenario_name, "scenario name"):
+        _fail(f"--name: {check_name(scenario_name, 'scenario name')}")
+    with _output(out, Path("runs") / scenario_name, "infer", overwrite) as folder:
+        out_dir = _written(folder, lambda f: write_inference(result, outline, f, name=scenario_name,
+                                                              units=units.value, initial=initial.value,
+                                                              points=points, t_end=stop))
     fit = result.fit
     typer.echo(f"smoothing length {fit.smoothing_length:.4g} ({fit.method}; lambda {fit.lam:.3g}), "
                f"rms residual {fit.rms_residual:.3g}")
@@ -509,11 +587,24 @@ def infer(outline: Path = typer.Argument(..., help="Measured steady outline: CSV
     for note in result.notes:
         typer.echo(f"note: {note}")
     typer.echo(f"results in {out_dir} (run it with: tipcli run {out_dir / 'scenario.toml'})")
+    _report_problems(folder)
+
+
+def _terminate(signum, frame) -> None:
+    """SIGTERM is handled like Ctrl-C: the run stops and writes its last valid state."""
+    raise KeyboardInterrupt
 
 
 def main() -> None:
     """Console entry point."""
-    app()
+    import signal
+
+    signal.signal(signal.SIGTERM, _terminate)
+    try:
+        app()
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -126,3 +126,15 @@ def catalogue() -> list[dict]:
                 rows.append({"kind": kind, "name": name, "source": "failed to load", "parameters": {},
                              "summary": why})
     return rows
+
+
+def provenance() -> list[dict]:
+    """Every plugin file loaded in this process: its resolved path and sha256."""
+    rows = []
+    for key in sorted(_loaded_files):
+        try:
+            digest = hashlib.sha256(Path(key).read_bytes()).hexdigest()
+        except OSError:
+            digest = None
+        rows.append({"kind": "file", "path": key, "sha256": digest})
+    return rows

@@ -248,6 +248,8 @@ def write_curves_csv(path: Path, rows) -> None:
 
 
 def plot_anisotropy(curves, observations, path: Path, title: Optional[str] = None) -> None:
+    from ..output.plots import literal
+
     """The Fig. 11 plane with the regions shaded, the runs as curves and the observations as points."""
     import matplotlib
 
@@ -286,12 +288,12 @@ def plot_anisotropy(curves, observations, path: Path, title: Optional[str] = Non
     for k, c in enumerate(curves):
         outside = int(np.sum(c.regions != "transverse"))
         ax.plot(c.S, c.A, "-o", ms=3, lw=1.3, color=colors(k % 10), zorder=5,
-                label=f"{c.label} ({len(c.S)} growing points, {outside} outside the wedge)")
+                label=f"{literal(c.label)} ({len(c.S)} growing points, {outside} outside the wedge)")
         if len(c.S):
             ax.plot(c.S[0], c.A[0], marker="s", ms=5, color=colors(k % 10), zorder=6)
     for o in observations:
         ax.plot(o.S, o.A, marker="D", ms=6, color="k", mfc="gold", zorder=7, ls="none")
-        ax.annotate(o.name, (o.S, o.A), textcoords="offset points", xytext=(5, 4), fontsize=8, zorder=7)
+        ax.annotate(literal(o.name), (o.S, o.A), textcoords="offset points", xytext=(5, 4), fontsize=8, zorder=7)
 
     ax.text(0.02, 0.97, "full anisotropy only", transform=ax.transAxes, fontsize=8, color="#a4512a",
             va="top")
@@ -301,7 +303,7 @@ def plot_anisotropy(curves, observations, path: Path, title: Optional[str] = Non
     ax.set_ylim(a_lo, a_hi)
     ax.set_xlabel("stress anisotropy S = (sigma_theta - sigma_s) / (sigma_theta + sigma_s)")
     ax.set_ylabel("strain-rate anisotropy A = (eps_theta - eps_s) / (eps_theta + eps_s)")
-    ax.set_title(title or "anisotropy space (Dumais et al. 2006, Fig. 11)")
+    ax.set_title(literal(title) if title else "anisotropy space (Dumais et al. 2006, Fig. 11)")
     handles, labels = ax.get_legend_handles_labels()
     extra = [
         plt.Line2D([], [], color="k", lw=1.6, label="isotropic wall, nu = 1/2: A = 3S"),
@@ -320,20 +322,30 @@ def plot_anisotropy(curves, observations, path: Path, title: Optional[str] = Non
     plt.close(fig)
 
 
-def anisotropy_report(run_dirs, observed=None, out_png: Path = Path("anisotropy.png")) -> dict:
-    """Read the runs (and observations), write OUT.png and OUT.csv; return what was found."""
+def anisotropy_report(run_dirs, observed=None, out=Path("runs") / "anisotropy") -> dict:
+    """Read the runs (and observations), write anisotropy.png, anisotropy.csv and summary.json
+    into the folder ``out`` (a claimed OutputFolder or a path); return what was found."""
+    from ..output.plots import draw_figures
+    from ..output.writer import write_folder, write_json
+    from ..provenance import provenance
+
     curves = [run_curve(d) for d in run_dirs]
     labels = [c.label for c in curves]
     for c in curves:  # two runs of the same scenario: tell them apart by their directories
         if labels.count(c.label) > 1:
             c.label = f"{c.label} ({c.directory})"
     observations = read_observations(observed) if observed is not None else []
-    out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    out_csv = out_png.with_suffix(".csv")
     s_range, _ = view_limits(curves, observations)
-    write_curves_csv(out_csv, curve_rows(curves, observations, s_range))
-    plot_anisotropy(curves, observations, out_png)
+
+    def fill(stage: Path) -> list:
+        write_curves_csv(stage / "anisotropy.csv", curve_rows(curves, observations, s_range))
+        write_json(stage / "summary.json", {"runs": [str(d) for d in run_dirs],
+                                            "observed": str(observed) if observed is not None else None,
+                                            "provenance": provenance()})
+        return draw_figures((("anisotropy.png", lambda path: plot_anisotropy(curves, observations, path)),), stage)
+
+    folder = write_folder(out, "anisotropy", fill)
+    out_png, out_csv = folder.path / "anisotropy.png", folder.path / "anisotropy.csv"
     runs = []
     for c in curves:
         reg = c.regions
@@ -341,5 +353,5 @@ def anisotropy_report(run_dirs, observed=None, out_png: Path = Path("anisotropy.
                      **{r: int(np.sum(reg == r)) for r in REGIONS},
                      "S_range": [float(c.S.min()), float(c.S.max())] if len(c.S) else None,
                      "A_range": [float(c.A.min()), float(c.A.max())] if len(c.A) else None})
-    return {"png": out_png, "csv": out_csv, "runs": runs,
+    return {"png": out_png, "csv": out_csv, "folder": folder, "runs": runs,
             "observed": [{"name": o.name, "S": o.S, "A": o.A, "region": o.region} for o in observations]}

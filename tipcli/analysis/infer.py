@@ -530,14 +530,17 @@ def summary(inf: Inference, outline_file, units: str, initial: str) -> dict:
     }
 
 
-def write_inference(inf: Inference, outline_path: Path, out_dir: Path, *, name: str, units: str,
+def write_inference(inf: Inference, outline_path: Path, out_dir, *, name: str, units: str,
                     initial: str = "table", points: int = 41, t_end: Optional[float] = None) -> Path:
-    """Write the tables, the scenario, summary.json and infer.png into out_dir (atomically)."""
-    from ..output.writer import staged_directory, write_csv, write_json
+    """Write the tables, the scenario, summary.json and infer.png into out_dir (a claimed
+    OutputFolder or a path; atomically); returns the folder written."""
+    from ..output.plots import draw_figures
+    from ..output.writer import write_csv, write_folder, write_json
+    from ..provenance import provenance
 
-    out_dir = Path(out_dir)
     t_end = float(t_end) if t_end is not None else 3.0 * inf.growth_length / inf.tip_speed
-    with staged_directory(out_dir) as stage:
+
+    def fill(stage: Path) -> list:
         write_csv(stage / "flow_coupling.csv", ("s", "value"), zip(inf.s, inf.flow_coupling))
         write_csv(stage / "extensibility.csv", ("s", "value"), zip(inf.s, inf.extensibility))
         sr, sz = _shank(inf, 2.0 * max(inf.radius, inf.growth_length / 4), len(inf.s))
@@ -548,9 +551,11 @@ def write_inference(inf: Inference, outline_path: Path, out_dir: Path, *, name: 
         write_csv(stage / "profile.csv", cols, zip(*(getattr(inf, c) for c in cols)))
         (stage / "scenario.toml").write_text(
             scenario_text(inf, name, units, initial, points, t_end, Path(outline_path).name), encoding="utf-8")
-        write_json(stage / "summary.json", summary(inf, outline_path, units, initial))
-        plot_inference(inf, stage / "infer.png", units)
-    return out_dir
+        write_json(stage / "summary.json", {**summary(inf, outline_path, units, initial),
+                                             "provenance": provenance()})
+        return draw_figures((("infer.png", lambda path: plot_inference(inf, path, units)),), stage)
+
+    return write_folder(out_dir, "infer", fill).path
 
 
 def plot_inference(inf: Inference, path: Path, units: str) -> None:

@@ -20,22 +20,55 @@ def _units(sc, kind):
     return "" if u == "1" else f" ({u})"
 
 
+def literal(text) -> str:
+    """User text (a scenario name, a description, a label) for a figure, shown as written:
+    a dollar sign is escaped so that matplotlib never parses it as mathtext."""
+    return str(text).replace("$", r"\$")
+
+
 def _save(fig, path: Path) -> None:
-    fig.savefig(path, dpi=130, bbox_inches="tight")
     import matplotlib.pyplot as plt
 
-    plt.close(fig)
+    try:
+        fig.savefig(path, dpi=130, bbox_inches="tight")
+    finally:
+        plt.close(fig)
 
 
-def plot_run(built, result, out: Path) -> None:
+def draw_figures(figures, out: Path) -> list[str]:
+    """Draw each ``(file name, function(path))`` into ``out``; a figure that fails is skipped and
+    named in the returned list of problems, so that one broken figure loses nothing else."""
+    problems = []
+    for name, draw in figures:
+        try:
+            draw(out / name)
+        except Exception as exc:  # matplotlib, fonts, a full disk: the tables are already safe
+            import matplotlib.pyplot as plt
+
+            plt.close("all")
+            (out / name).unlink(missing_ok=True)
+            problems.append(f"{name} not written: {type(exc).__name__}: {exc}")
+    return problems
+
+
+def plot_run(built, result, out: Path) -> list[str]:
+    """shape.png, curvature.png and convergence.png in ``out``; returns the figures that failed."""
     plt = _plt()
     sc = built.scenario
     L, T = _units(sc, "length"), _units(sc, "time")
     snaps = result.snapshots
     cmap = plt.get_cmap("viridis")
     tmax = max(snaps[-1].time, 1e-300)
+    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, tmax))
+    return draw_figures((("shape.png", lambda path: _shape_figure(plt, built, snaps, cmap, tmax, sm, L, T, path)),
+                         ("curvature.png", lambda path: _curvature_figure(plt, built, result, snaps, cmap, tmax, sm,
+                                                                          L, T, path)),
+                         ("convergence.png", lambda path: _convergence_figure(plt, sc, result, T, path))), out)
 
-    # shape.png: outlines over time on both flanks, equal axes.
+
+def _shape_figure(plt, built, snaps, cmap, tmax, sm, L, T, path: Path) -> None:
+    """shape.png: outlines over time on both flanks, equal axes."""
+    sc = built.scenario
     fig, ax = plt.subplots(figsize=(5.5, 6.5))
     for k, snap in enumerate(snaps):
         color = cmap(snap.time / tmax)
@@ -52,13 +85,16 @@ def plot_run(built, result, out: Path) -> None:
     ax.tick_params(axis="x", labelsize=8)
     ax.set_xlabel(f"r{L}")
     ax.set_ylabel(f"z{L}")
-    ax.set_title(f"{sc.name}: outlines at equal time steps")
-    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, tmax))
+    ax.set_title(f"{literal(sc.name)}: outlines at equal time steps")
     fig.colorbar(sm, ax=ax, label=f"time{T}", shrink=0.7)
-    _save(fig, out / "shape.png")
+    _save(fig, path)
 
-    # curvature.png: meridional curvature along the growth zone.
+
+def _curvature_figure(plt, built, result, snaps, cmap, tmax, sm, L, T, path: Path) -> None:
+    """curvature.png: meridional curvature along the growth zone."""
     from ..core.geometry import geometry
+
+    sc = built.scenario
 
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     for k, snap in enumerate(snaps):
@@ -81,9 +117,11 @@ def plot_run(built, result, out: Path) -> None:
     ax.legend(frameon=False, fontsize=8)
     ax.set_title("meridional curvature over time")
     fig.colorbar(sm, ax=ax, label=f"time{T}")
-    _save(fig, out / "curvature.png")
+    _save(fig, path)
 
-    # convergence.png: shape change, analytic error and tip speed against time.
+
+def _convergence_figure(plt, sc, result, T, path: Path) -> None:
+    """convergence.png: shape change, analytic error and tip speed against time."""
     h = result.history
     t = np.array([row["t"] for row in h])
     change = np.array([row["shape_change"] for row in h], dtype=float)
@@ -100,7 +138,7 @@ def plot_run(built, result, out: Path) -> None:
     a2.plot(t, speed, color="tab:green")
     a2.set_ylabel(f"tip speed{_units(sc, 'speed')}")
     a2.set_xlabel(f"time{T}")
-    _save(fig, out / "convergence.png")
+    _save(fig, path)
 
 
 def _overlay_reference(ax, sc, final) -> None:
@@ -121,7 +159,12 @@ def _overlay_reference(ax, sc, final) -> None:
     ax.legend(frameon=True, framealpha=0.85, fontsize=7, loc="best")
 
 
-def plot_steady(sc, shape, extensibility, out: Path) -> None:
+def plot_steady(sc, shape, extensibility, out: Path) -> list[str]:
+    """shape.png of a steady state in ``out``; returns the figures that failed."""
+    return draw_figures((("shape.png", lambda path: _steady_figure(sc, shape, extensibility, path)),), out)
+
+
+def _steady_figure(sc, shape, extensibility, path: Path) -> None:
     plt = _plt()
     L = _units(sc, "length")
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.5))
@@ -139,4 +182,4 @@ def plot_steady(sc, shape, extensibility, out: Path) -> None:
         a2.plot(shape.s, e / max(e.max(), 1e-300) * shape.kappa_s[0], ls="-.", label="extensibility (scaled)")
     a2.set_xlabel(f"s{L}")
     a2.legend(frameon=False, fontsize=8)
-    _save(fig, out / "shape.png")
+    _save(fig, path)

@@ -1,46 +1,42 @@
-"""Write a run's results into a directory, atomically.
+"""Write a run's results into a folder, atomically and under the output policy of
+``tipcli.output.folders`` (nothing tipcli did not write is ever replaced).
 
-Everything is written into a hidden staging directory next to the target, which then
-replaces the target in one rename: a reader never sees a half-written result set.
+Tables and summary.json are written first, the figures last: a figure that fails is named
+in summary.json (``output_problems``) and loses nothing else.
 """
 from __future__ import annotations
 
 import csv
 import json
 import math
-import os
-import shutil
-import tempfile
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator, Optional
+from typing import Callable, Optional
 
 import numpy as np
 
 from .. import __version__
+from .folders import OutputFolder, as_folder
 
 PROFILE_COLUMNS = ("s", "r", "z", "phi", "kappa_s", "kappa_theta", "sigma_s", "sigma_theta", "sigma_e",
                    "eps_s", "eps_theta", "v_s", "v_n", "extensibility", "flow_coupling", "yield_stress")
 
 
-@contextmanager
-def staged_directory(target: Path) -> Iterator[Path]:
-    """Yield a staging directory; on success it replaces ``target``, on error it vanishes."""
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent))
+def write_folder(out, kind: str, fill: Callable[[Path], Optional[list]], status: str = "completed") -> OutputFolder:
+    """Write a result folder under the output policy of ``tipcli.output.folders``.
+
+    ``out``: a claimed OutputFolder, or a path (claimed here, replacing only an earlier tipcli
+    result of the same kind). ``fill(stage)`` writes the files and returns the figures that
+    failed, if any (recorded in ``folder.problems``). Returns the folder, whose ``path`` says
+    where the results went.
+    """
+    claimed_here = not isinstance(out, OutputFolder)
+    folder = as_folder(out, kind)
     try:
-        yield stage
-    except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
-        raise
-    old = None
-    if target.exists():
-        old = target.parent / f".{target.name}.old-{os.getpid()}"
-        os.replace(target, old)
-    os.replace(stage, target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        folder.write(lambda stage: folder.problems.extend(fill(stage) or []), status)
+    finally:
+        if claimed_here:  # a caller's claim is the caller's to undo (OutputFolder.abandon)
+            folder.abandon()
+    return folder
 
 
 def _clean(value):
@@ -91,7 +87,12 @@ def profile_rows(built, ev, s=None):
     return list(zip(*cols))
 
 
-def summary_dict(built, result) -> dict:
+def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
+    """summary.json of a run; ``provenance`` defaults to this process's (tipcli.provenance)."""
+    if provenance is None:
+        from ..provenance import provenance as current
+
+        provenance = current()
     sc = built.scenario
     summary = {
         "status": result.status,
@@ -113,6 +114,7 @@ def summary_dict(built, result) -> dict:
         "tipcli_version": __version__,
         "scenario_file": str(sc.file),
         "scenario": sc.resolved,
+        "provenance": provenance,
     }
     if getattr(sc.output, "reference_outline", None):
         from ..analysis.outlines import run_reference_summary
@@ -128,11 +130,20 @@ def summary_dict(built, result) -> dict:
     return summary
 
 
-def write_run(built, result, out_dir: Path, plots: bool = True) -> Path:
-    """Write summary.json, profile.csv, history.csv, outline.csv and the PNGs into out_dir."""
-    out_dir = Path(out_dir)
-    with staged_directory(out_dir) as stage:
-        write_json(stage / "summary.json", summary_dict(built, result))
+def write_run(built, result, out, plots: bool = True, provenance: Optional[dict] = None) -> Path:
+    """Write summary.json, scenario.json, profile.csv, history.csv, outline.csv and the PNGs.
+
+    ``out``: a claimed OutputFolder or a path. Returns the folder the results went to (an
+    interrupted or failed run never replaces a complete earlier result: see folders.py).
+    """
+    return write_run_folder(built, result, out, plots, provenance).path
+
+
+def write_run_folder(built, result, out, plots: bool = True, provenance: Optional[dict] = None) -> OutputFolder:
+    """``write_run``, returning the OutputFolder (its ``problems`` name figures that failed)."""
+    summary = summary_dict(built, result, provenance)
+
+    def fill(stage: Path) -> list:
         write_json(stage / "scenario.json", built.scenario.resolved)
         if result.final is not None:
             write_csv(stage / "profile.csv", PROFILE_COLUMNS, profile_rows(built, result.final, result.final_s))
@@ -149,20 +160,26 @@ def write_run(built, result, out_dir: Path, plots: bool = True) -> Path:
             w.writerow(("t", "index", "r", "z", "region"))
             for t, i, r, z, region in rows:
                 w.writerow((_fmt(t), i, _fmt(r), _fmt(z), region))
+        write_json(stage / "summary.json", summary)  # complete before any figure is tried
+        problems = []
         if plots:
             from .plots import plot_run
 
-            plot_run(built, result, stage)
-    return out_dir
+            problems = plot_run(built, result, stage)
+            if problems:
+                write_json(stage / "summary.json", {**summary, "output_problems": problems})
+        return problems
+
+    return write_folder(out, "run", fill, result.status)
 
 
-def write_steady(scenario, shape, extensibility: Optional[np.ndarray], tip_speed: float, out_dir: Path,
-                 extra: Optional[dict] = None) -> Path:
-    """Results of ``tipcli steady``: profile.csv, summary.json, shape.png."""
-    from ..core.geometry import geometry
+def write_steady(scenario, shape, extensibility: Optional[np.ndarray], tip_speed: float, out,
+                 extra: Optional[dict] = None) -> OutputFolder:
+    """Results of ``tipcli steady``: profile.csv, summary.json, shape.png (``out``: a claimed
+    OutputFolder or a path)."""
+    from ..provenance import provenance
 
-    out_dir = Path(out_dir)
-    with staged_directory(out_dir) as stage:
+    def fill(stage: Path) -> list:
         cols = ("s", "r", "z", "phi", "kappa_s", "kappa_theta", "flow_coupling", "extensibility")
         ext = extensibility if extensibility is not None else [None] * len(shape.s)
         write_csv(stage / "profile.csv", cols, zip(shape.s, shape.r, shape.z, shape.phi, shape.kappa_s,
@@ -172,9 +189,10 @@ def write_steady(scenario, shape, extensibility: Optional[np.ndarray], tip_speed
             "growth_length": shape.growth_length, "radius": float(shape.r[-1]), "pole_curvature": float(shape.kappa_s[0]),
             "tip_speed": tip_speed, "points": len(shape.s), "tipcli_version": __version__,
             "scenario_file": str(scenario.file), "scenario": scenario.resolved, **(extra or {}),
+            "provenance": provenance(),
         })
         from .plots import plot_steady
 
-        plot_steady(scenario, shape, extensibility, stage)
-    del geometry
-    return out_dir
+        return plot_steady(scenario, shape, extensibility, stage)
+
+    return write_folder(out, "steady", fill)

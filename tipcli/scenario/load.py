@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
+from ..names import check_name
 from ..profiles import PROFILES, Profile, ProfileError, make_profile
 from ..registry import Parameter, ParameterError
 from ..schedule import Alternating, Factor, Phased, Static, TimeProfile
@@ -400,6 +401,9 @@ def load_scenario_plugins(data: dict, path: Path) -> list[str]:
 def parse_scenario(data: dict, path: Path) -> Scenario:
     top = Section(data, "", path)
     name = top.string("name", path.stem)
+    bad_name = check_name(name, "scenario name")
+    if bad_name:
+        raise top.error("name", f"{bad_name}: the name becomes the folder runs/<name>/")
     description = top.string("description", "")
     units = top.string("units", "um-MPa-min", choices=UNIT_SYSTEMS)
     plugin_files = top.raw("plugins", [])

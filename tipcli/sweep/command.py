@@ -44,6 +44,7 @@ class SweepOptions:
     resume: bool = False
     fail_fast: bool = False
     progress: str = "auto"
+    overwrite: bool = False  # rerun every member into an existing sweep folder
     plots: bool = True
     gallery: bool = True
     plugins: list = field(default_factory=list)  # plugin files (.py), loaded here and in every worker
@@ -116,10 +117,11 @@ def _remove_staging(members_dir: Path) -> int:
     return n
 
 
-def _write_plan(path: Path, opts: SweepOptions, design: SweepDesign, members: list) -> None:
+def _write_plan(path: Path, opts: SweepOptions, design: SweepDesign, members: list, provenance: dict) -> None:
     from .report import write_atomic
 
     plan = {"scenario": str(opts.scenario), "sets": list(opts.sets), "axes": design.describe(),
+            "provenance": provenance,
             "members": [{"id": m.id, "parameters": m.parameters, "overrides": m.overrides,
                          **({"error": m.error} if m.error else {})} for m in members]}
     write_atomic(path, json.dumps(plan, indent=2, default=str) + "\n")
@@ -142,10 +144,9 @@ def _load_plugin_files(files: list) -> list[str]:
 
 def run_sweep(opts: SweepOptions) -> SweepOutcome:
     """Run a sweep end to end (raises ScenarioError or SweepError for invalid input)."""
+    from ..output.folders import OutputError, claim
+    from ..provenance import provenance
     from ..scenario import load_scenario
-    from .display import Counts, make_sweep_progress
-    from .execute import SweepExecutor, Task, default_workers, run_tasks
-    from .report import print_table, write_gallery, write_summary_csv
 
     if opts.executor not in ("local", "dask"):
         raise SweepError(f"unknown executor '{opts.executor}' (known: local, dask)")
@@ -160,12 +161,33 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
     design = sweep_design(opts, base)
     members, duplicates = plan_members(opts.scenario, design, opts.sets)
     keys = design.keys
-    out_dir = Path(opts.out) if opts.out is not None else Path("runs") / f"{base.name}-sweep"
+    requested = Path(opts.out) if opts.out is not None else Path("runs") / f"{base.name}-sweep"
+    try:  # --resume and --overwrite continue in an existing sweep folder; else a new numbered one
+        folder = claim(requested, "sweep", overwrite=opts.resume or opts.overwrite)
+    except OutputError as exc:
+        raise SweepError(str(exc)) from None
+    try:
+        return _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins, provenance)
+    finally:
+        folder.release()
+
+
+def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins, provenance) -> "SweepOutcome":
+    from .display import Counts, make_sweep_progress
+    from .execute import SweepExecutor, Task, default_workers, run_tasks
+    from .report import print_table, write_gallery, write_summary_csv
+
+    out_dir = folder.path
+    for note in folder.notes:
+        _say(f"note: {note}")
     members_dir = out_dir / "members"
     members_dir.mkdir(parents=True, exist_ok=True)
+    seed = design.seed if design.samples else None
+    record = provenance(dask=opts.executor == "dask", seed=seed)
     with _Lock(out_dir):
+        folder.mark_open()
         _remove_staging(members_dir)
-        _write_plan(out_dir / "sweep.json", opts, design, members)
+        _write_plan(out_dir / "sweep.json", opts, design, members, record)
         if duplicates:
             _say(f"note: {duplicates} member{'s' * (duplicates != 1)} resolved to the same values as an "
                  "earlier one and will not run twice")
@@ -226,7 +248,7 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
                 display.start(counts, base.name, pool.description)
                 try:
                     run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, opts.plots, opts.fail_fast,
-                              on_done, on_tick, plugins=plugins)
+                              on_done, on_tick, plugins=plugins, provenance=record)
                 except KeyboardInterrupt:
                     interrupted = counts.interrupted = True
                     pool.abort()
@@ -235,9 +257,17 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
                     counts.running = 0
                     display.end(counts)
         for t in tasks:
-            if t.member.id not in records:
-                records[t.member.id] = empty_record("interrupted", "not finished: the sweep was interrupted")
+            if records.get(t.member.id, {}).get("status") not in OK_STATUSES:
+                # A member may have finished while the sweep was stopping: its own summary.json decides.
+                own = read_member(t.out_dir)
+                if own is not None and own["status"] in OK_STATUSES:
+                    records[t.member.id] = own
+                elif t.member.id not in records:
+                    records[t.member.id] = empty_record("interrupted", "not finished: the sweep was interrupted")
         save(force=True)
+        if interrupted:
+            left = sum(1 for t in tasks if records[t.member.id]["status"] not in OK_STATUSES)
+            _say(f"interrupted: {len(tasks) - left} of {len(tasks)} members finished; {left} to run with --resume")
         print_table(members, records, keys)
         if opts.gallery and not interrupted:
             try:
@@ -247,6 +277,7 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
         bad = sum(1 for r in records.values() if r["status"] not in OK_STATUSES)
         _say(f"{len(members) - bad} of {len(members)} members ok" + (f", {bad} not" if bad else ""))
         _say(f"results in {out_dir}")
+        folder.mark_written("interrupted" if interrupted else ("failed" if bad else "completed"))
     code = EXIT_INTERRUPTED if interrupted else (EXIT_FAILED if bad else EXIT_OK)
     return SweepOutcome(out_dir=out_dir, members=members, records=records, skipped=skipped, exit_code=code,
                         run_seconds=run_seconds, run_cpu_seconds=run_cpu)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import time
 from concurrent.futures import FIRST_COMPLETED, CancelledError, Executor, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,8 +34,20 @@ QUIET_WORKERS = {
     "distributed.admin.tick.interval": "1s",
     # Dask's default also sets MALLOC_TRIM_THRESHOLD_=65536 in its workers, which makes glibc return
     # freed memory at once: a member then takes 3.5 times the page faults it takes alone.
-    "distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1},
+    # The workers' own log lines (a member cancelled by Ctrl-C, a worker closing) are Dask's
+    # housekeeping, not the sweep's news: the sweep reports what happened in its own words.
+    "distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1,
+                                            "DASK_LOGGING__DISTRIBUTED": "error"},
 }
+
+
+def quiet_dask_logs() -> None:
+    """Dask's warnings in this process (nanny, scheduler, client) only from errors up."""
+    import logging
+
+    for name in ("distributed", "distributed.nanny", "distributed.scheduler", "distributed.core",
+                 "distributed.worker", "distributed.client"):
+        logging.getLogger(name).setLevel(logging.ERROR)
 
 
 def default_workers() -> int:
@@ -45,10 +58,62 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _init_local_worker() -> None:
-    """Process-pool worker start: leave Ctrl-C to the sweep (it stops the workers) and preload
-    (a no-op when the forkserver has preloaded)."""
+WATCH_SECONDS = 0.5
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent() -> None:
+    """Linux: have the kernel kill this process (SIGKILL) when its parent process dies.
+
+    The pool's forkserver calls it at start (its parent is the sweep) and so does every worker
+    (its parent is the forkserver): a sweep killed even by SIGKILL takes its pool with it.
+    """
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - not Linux: the watch thread remains
+        pass
+
+
+def _gone(pid: int) -> bool:
+    """True when process ``pid`` has ended (a zombie waiting to be reaped counts as ended)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:  # pragma: no cover - the pid now belongs to another user's process
+        return True
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+    except (OSError, IndexError):
+        return False
+
+
+def _watch_sweep(sweep_pid: int) -> None:
+    """End this worker as soon as the sweep process is gone, so that no member is written after
+    the sweep released its folder (where the kernel's parent-death signal is not available)."""
+    import threading
+
+    def watch() -> None:
+        while not _gone(sweep_pid):
+            time.sleep(WATCH_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="tipcli-sweep-watch", daemon=True).start()
+
+
+def _init_local_worker(sweep_pid: Optional[int] = None) -> None:
+    """Process-pool worker start: leave Ctrl-C to the sweep (it stops the workers), end with the
+    sweep, and preload (a no-op when the forkserver has preloaded)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent()
+    if sweep_pid is not None:
+        if _gone(sweep_pid):
+            os._exit(1)
+        _watch_sweep(sweep_pid)
     from .worker import preload
 
     preload()
@@ -86,7 +151,7 @@ class SweepExecutor:
             from concurrent.futures import ProcessPoolExecutor
 
             self.executor = ProcessPoolExecutor(max_workers=self.workers, mp_context=_local_context(),
-                                                initializer=_init_local_worker)
+                                                initializer=_init_local_worker, initargs=(os.getpid(),))
             # Start the workers now (they start lazily), so that the members phase is members only.
             wait([self.executor.submit(int) for _ in range(self.workers)])
             self.description = f"local process pool, {self.workers} worker{'s' * (self.workers != 1)}"
@@ -128,6 +193,8 @@ class SweepExecutor:
 
     def abort(self) -> None:
         """Stop now: cancel what has not started and stop the running members (Ctrl-C)."""
+        if self.kind == "dask":
+            quiet_dask_logs()
         if self.kind == "local" and self.executor is not None:
             processes = list(getattr(self.executor, "_processes", {}).values())
             self.executor.shutdown(wait=False, cancel_futures=True)
@@ -175,7 +242,7 @@ def _record_of(future: Future) -> dict:
 
 def run_tasks(pool: SweepExecutor, scenario: str, tasks: list[Task], plots: bool, fail_fast: bool,
               on_done: Callable[[Member, dict, int], None], on_tick: Callable[[int], None],
-              plugins: Sequence[str] = ()) -> bool:
+              plugins: Sequence[str] = (), provenance: Optional[dict] = None) -> bool:
     """Run ``tasks`` on ``pool``; ``on_done(member, record, running)`` for each member as it finishes,
     ``on_tick(running)`` as time passes (running: members in progress).
 
@@ -191,7 +258,7 @@ def run_tasks(pool: SweepExecutor, scenario: str, tasks: list[Task], plots: bool
             task = queue.pop()
             try:
                 fut = pool.executor.submit(run_member, scenario, list(task.member.overrides), str(task.out_dir), plots,
-                                           list(plugins))
+                                           list(plugins), provenance)
             except Exception as exc:  # a broken pool, a closed client
                 on_done(task.member, empty_record("failed", f"worker error: {type(exc).__name__}: {exc}"),
                         min(pool.slots, len(in_flight)))

@@ -195,7 +195,7 @@ def write_gallery(path: Path, members, records: dict, keys: list[str], members_d
 
     Sweeps of more than 48 members show 48 of them, evenly spaced in sweep order.
     """
-    from ..output.plots import _plt
+    from ..output.plots import _plt, literal
 
     plt = _plt()
     shown = list(members)
@@ -246,7 +246,8 @@ def write_gallery(path: Path, members, records: dict, keys: list[str], members_d
         curve_axes.append(axk)
         ok = rec.get("status") in OK_STATUSES
         color = "C0" if ok else "crimson"
-        ax.set_title("\n".join(f"{names[k]} = {format_value(m.parameters.get(k))}" for k in keys), fontsize=7.5)
+        ax.set_title(literal("\n".join(f"{names[k]} = {format_value(m.parameters.get(k))}" for k in keys)),
+                     fontsize=7.5)
         if outline is not None:
             r, z, n = outline
             z0 = z[0]
@@ -285,7 +286,7 @@ def write_gallery(path: Path, members, records: dict, keys: list[str], members_d
         curve_axes[0].set_xlim(0.0, s_max)
         curve_axes[0].set_ylim(k_lo - pad, k_hi + pad)
     curve_axes[0].legend(frameon=False, fontsize=6, loc="best")
-    fig.suptitle(f"{title}: final tips and their curvature{note}", fontsize=10)
+    fig.suptitle(f"{literal(title)}: final tips and their curvature{note}", fontsize=10)
     fig.savefig(path, dpi=130, bbox_inches="tight")
     plt.close(fig)
     return path

@@ -77,9 +77,12 @@ def is_complete(directory: Path) -> bool:
     return record is not None and record["status"] in OK_STATUSES
 
 
-def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True, plugins: list = ()) -> dict:
+def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True, plugins: list = (),
+               provenance: Optional[dict] = None) -> dict:
     """Load ``plugins`` (plugin files; once per process) and ``scenario`` with ``overrides``, run it
-    and write its results into ``out_dir``.
+    and write its results into ``out_dir`` (a member folder of the sweep that holds the lock).
+    ``provenance``: the sweep's record (command line, start time), completed here with this
+    worker's versions and plugins.
 
     Returns the member's record: status, stop_reason, the metrics (scenario units; wall_seconds
     is the simulation's computer time in s), ``elapsed``, the worker's whole wall time on it (s),
@@ -99,18 +102,31 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True,
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the sweep command already warned about broken ones
             load_installed()  # installed plugins reach every worker process
+        from ..output.folders import OutputError, OutputWriteError, claim
+        from ..provenance import provenance as current_provenance
+
         try:
             for f in plugins:
                 load_file(f)
             built = build(load_scenario(scenario, list(overrides)))
+            folder = claim(Path(out_dir), "run", overwrite=True, in_sweep=True)
         except PluginError as exc:
             record = empty_record("failed", f"plugin: {exc}")
-        except ScenarioError as exc:
+        except (ScenarioError, OutputError) as exc:
             record = empty_record("failed", str(exc))
         else:
-            result = simulate(built)
-            write_run(built, result, Path(out_dir), plots=plots)
-            record = read_member(Path(out_dir)) or empty_record("failed", "the results could not be read back")
+            try:
+                result = simulate(built)
+                mine = current_provenance()
+                if provenance:
+                    mine = {**mine, **{k: v for k, v in provenance.items() if k in ("command", "started_utc", "seed")}}
+                write_run(built, result, folder, plots=plots, provenance=mine)
+            except OutputWriteError as exc:
+                record = empty_record("failed", str(exc))
+            else:
+                record = read_member(Path(out_dir)) or empty_record("failed", "the results could not be read back")
+            finally:
+                folder.abandon()
     except KeyboardInterrupt:
         record = empty_record("interrupted", "interrupted before the member finished")
     except Exception as exc:  # the member fails, the sweep goes on

@@ -1,0 +1,96 @@
+"""Where a result came from: the command, the time, the versions, the platform and the plugins.
+
+Every ``summary.json`` and ``sweep.json`` carries this record, so that a number found in a
+result folder months later can be traced to the code and the inputs that made it.
+"""
+from __future__ import annotations
+
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Optional
+
+_START = time.time()
+PACKAGES = ("numpy", "scipy", "matplotlib", "typer", "rich")
+
+
+def started_utc(when: Optional[float] = None) -> str:
+    """An ISO 8601 UTC time stamp (this process's start by default)."""
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(_START if when is None else when))
+
+
+def _version(package: str) -> Optional[str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(package)
+    except PackageNotFoundError:
+        return None
+
+
+def git_commit() -> Optional[dict]:
+    """The commit of the checkout tipcli runs from (None when installed from a package).
+
+    Read from the ``.git`` folder directly, so no ``git`` program is needed.
+    """
+    root = Path(__file__).resolve().parent.parent
+    git = root / ".git"
+    if git.is_file():  # a worktree: "gitdir: PATH"
+        try:
+            git = Path(git.read_text(encoding="utf-8").split(":", 1)[1].strip())
+        except (OSError, IndexError):
+            return None
+    head = git / "HEAD"
+    if not head.is_file():
+        return None
+    try:
+        ref = head.read_text(encoding="utf-8").strip()
+        if not ref.startswith("ref:"):
+            return {"commit": ref, "branch": None}
+        name = ref.split(":", 1)[1].strip()
+        common = git
+        if (git / "commondir").is_file():
+            common = (git / (git / "commondir").read_text(encoding="utf-8").strip()).resolve()
+        for base in (git, common):
+            if (base / name).is_file():
+                return {"commit": (base / name).read_text(encoding="utf-8").strip(), "branch": name.rsplit("/", 1)[-1]}
+        packed = common / "packed-refs"
+        if packed.is_file():
+            for line in packed.read_text(encoding="utf-8").splitlines():
+                parts = line.split()
+                if len(parts) == 2 and parts[1] == name:
+                    return {"commit": parts[0], "branch": name.rsplit("/", 1)[-1]}
+    except OSError:
+        return None
+    return None
+
+
+def provenance(command: Optional[list] = None, dask: bool = False, seed: Optional[int] = None,
+               plugins: Optional[list] = None) -> dict:
+    """The provenance record of this process's result.
+
+    ``command``: the command line (default: this process's). ``plugins``: the plugin record
+    (default: every plugin loaded in this process). ``seed``: a random sweep's seed.
+    """
+    from . import __version__
+
+    if plugins is None:
+        from .plugins import provenance as plugin_provenance
+
+        plugins = plugin_provenance()
+    record = {
+        "command": list(sys.argv) if command is None else list(command),
+        "started_utc": started_utc(),
+        "tipcli_version": __version__,
+        "git": git_commit(),
+        "python": platform.python_version(),
+        "python_implementation": platform.python_implementation(),
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "packages": {name: _version(name) for name in PACKAGES + (("distributed", "dask") if dask else ())},
+        "plugins": plugins,
+    }
+    if seed is not None:
+        record["seed"] = seed
+    return record

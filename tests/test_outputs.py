@@ -426,12 +426,15 @@ def _alive(pid: int) -> bool:
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
-def test_a_killed_sweep_leaves_no_process_behind(tmp_path, sig):
+@pytest.mark.parametrize("executor,sig", [("local", signal.SIGTERM), ("local", signal.SIGKILL),
+                                          ("dask", signal.SIGTERM)])
+def test_a_killed_sweep_leaves_no_process_behind(tmp_path, executor, sig):
+    if executor == "dask":
+        pytest.importorskip("distributed")
     out = tmp_path / "sw"
     proc = _start(["sweep", SCEN / "fig8.toml", "--out", out, "--grid", "stop.t_end=0.02,50,51,52",
                    "--set", "numerics.points=21", "--workers", "2", "--no-plots", "--no-gallery",
-                   "--progress", "plain"], tmp_path)
+                   "--progress", "plain", "--executor", executor], tmp_path)
     for line in proc.stderr:  # the first member finished: the pool and its workers are up
         if "[1/4]" in line:
             break
@@ -451,6 +454,7 @@ def test_a_killed_sweep_leaves_no_process_behind(tmp_path, sig):
         assert proc.returncode == 130
         assert "pending" not in summary_csv and "interrupted" in summary_csv
         assert "to run with --resume" in out_text
+        assert "distributed." not in err + out_text  # one line of the sweep's own, not Dask's log
 
 
 # ----------------------------------------------------------------------------- provenance
@@ -513,3 +517,38 @@ def test_sweep_reruns_go_to_a_new_folder_unless_resumed(tmp_path):
     assert tree(out) == before and (tmp_path / "sw-2" / "summary.csv").exists()
     res = runner.invoke(app, args + ["--resume"])
     assert res.exit_code == 0 and "resuming: 2 of 2 members complete" in res.output
+
+
+def test_a_member_that_finished_while_the_sweep_stopped_keeps_its_own_status(tmp_path):
+    from tipcli.sweep.command import reconcile
+    from tipcli.sweep.design import Member
+    from tipcli.sweep.execute import Task
+    from tipcli.sweep.worker import empty_record
+
+    from tipcli.output.writer import write_run
+    from tipcli.run import simulate
+    from tipcli.scenario import load_scenario
+    from tipcli.scenario.build import build
+
+    built = build(load_scenario(SCEN / "fucus.toml", ["numerics.points=21", "stop.t_end=0.01"]))
+    done = tmp_path / "members" / "a"
+    write_run(built, simulate(built), done, plots=False)
+    tasks = [Task(Member(id=i, parameters={}, overrides=[]), tmp_path / "members" / i) for i in ("a", "b", "c")]
+    records = {"a": empty_record("interrupted", "x"), "c": empty_record("failed", "boom")}
+    reconcile(tasks, records)
+    assert records["a"]["status"] == "completed" and records["a"]["steps"] > 0
+    assert records["b"]["status"] == "interrupted"
+    assert records["c"]["status"] == "failed"
+
+
+def test_steady_modes_write_their_own_folders_and_keep_earlier_ones(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    scen = str(SCEN / "steady-convergence.toml")
+    for args in (["steady", scen, "--points", "201"], ["steady", scen, "--points", "201"],
+                 ["steady", scen, "--mode", "full", "--points", "51"]):
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+    names = sorted(p.name for p in (tmp_path / "runs").iterdir())
+    assert names == ["steady-convergence-steady", "steady-convergence-steady-2", "steady-convergence-steady-full"]
+    full = json.loads((tmp_path / "runs" / "steady-convergence-steady-full" / "summary.json").read_text())
+    assert full["mode"] == "full" and full["provenance"]["command"]

@@ -127,6 +127,19 @@ def _write_plan(path: Path, opts: SweepOptions, design: SweepDesign, members: li
     write_atomic(path, json.dumps(plan, indent=2, default=str) + "\n")
 
 
+def reconcile(tasks: list, records: dict) -> None:
+    """Give each member of ``tasks`` the status its own folder shows: a member that finished while
+    the sweep was stopping says so in its summary.json; one with no record was not finished."""
+    for t in tasks:
+        if records.get(t.member.id, {}).get("status") in OK_STATUSES:
+            continue
+        own = read_member(t.out_dir)
+        if own is not None and own["status"] in OK_STATUSES:
+            records[t.member.id] = own
+        elif t.member.id not in records:
+            records[t.member.id] = empty_record("interrupted", "not finished: the sweep was interrupted")
+
+
 def _load_plugin_files(files: list) -> list[str]:
     """Load the ``--plugin`` files here (a broken one stops the sweep before it starts) and return
     their absolute paths, for the workers to load in turn."""
@@ -256,14 +269,7 @@ def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins,
                     run_seconds, run_cpu = time.perf_counter() - start, time.process_time() - cpu_start
                     counts.running = 0
                     display.end(counts)
-        for t in tasks:
-            if records.get(t.member.id, {}).get("status") not in OK_STATUSES:
-                # A member may have finished while the sweep was stopping: its own summary.json decides.
-                own = read_member(t.out_dir)
-                if own is not None and own["status"] in OK_STATUSES:
-                    records[t.member.id] = own
-                elif t.member.id not in records:
-                    records[t.member.id] = empty_record("interrupted", "not finished: the sweep was interrupted")
+        reconcile(tasks, records)
         save(force=True)
         if interrupted:
             left = sum(1 for t in tasks if records[t.member.id]["status"] not in OK_STATUSES)

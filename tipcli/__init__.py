@@ -1,3 +1,33 @@
-"""tipcli: tip growth of walled cells with the anisotropic-viscoplastic thin-shell model."""
+"""tipcli: tip growth of walled cells with the anisotropic-viscoplastic thin-shell model.
+
+The stable Python API is what ``__all__`` names (see docs/python.md)::
+
+    import tipcli
+    result = tipcli.simulate("scenarios/fucus.toml", set={"stop.t_end": 1.0})
+
+The names are imported on first use, so ``import tipcli`` (and ``tipcli --help``) stays light.
+"""
 
 __version__ = "0.1.0"
+
+__all__ = ["__version__", "load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy",
+           "Result", "SteadyResult", "Scenario", "ScenarioError"]
+
+_API = {"load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy", "Result",
+        "SteadyResult"}
+
+
+def __getattr__(name):
+    if name in _API:
+        from . import api
+
+        return getattr(api, name)
+    if name in ("Scenario", "ScenarioError"):
+        from . import scenario
+
+        return getattr(scenario, name)
+    raise AttributeError(f"module 'tipcli' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -55,14 +55,16 @@ def _load_plugins(plugin_files: Optional[List[Path]]) -> None:
             _fail(f"--plugin {f}: {exc}")
 
 
-def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional[List[Path]] = None):
+def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional[List[Path]] = None,
+          build: bool = True):
+    """The scenario (and, with ``build``, the assembled run); exit 2 with one message when invalid."""
     from .scenario import ScenarioError, load_scenario
-    from .scenario.build import build
+    from .scenario.build import build as assemble
 
     _load_plugins(plugin_files)
     try:
         sc = load_scenario(scenario, overrides or [])
-        return sc, build(sc)
+        return sc, (assemble(sc) if build else None)
     except ScenarioError as exc:
         _fail(str(exc))
 
@@ -202,8 +204,9 @@ def explain(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
 def steady(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
            out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output directory (default runs/<name>-steady/)."),
            set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP),
-           tip_speed: Optional[float] = typer.Option(None, help="Tip speed for the implied extensibility "
-                                                                "(default: the scenario's, else 1)."),
+           tip_speed: Optional[str] = typer.Option(None, "--tip-speed", metavar="SPEED",
+                                                   help="Tip speed for the implied extensibility, a number or a "
+                                                        "quantity such as '5 um/min' (default: the scenario's, else 1)."),
            points: int = typer.Option(2001, help="Grid points of the steady-state iteration (analytic) or of "
                                                  "the written profile (full)."),
            mode: SteadyMode = typer.Option(SteadyMode.analytic, "--mode",
@@ -212,99 +215,50 @@ def steady(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
                                                 "the scenario's extensibility, flow coupling and yield stress."),
            collocation: int = typer.Option(17, "--collocation", min=5, max=257,
                                            help="Chebyshev points of the full solve."),
-           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
+           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
+           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
     """The steady tip: analytic normal-growth shape (default) or the full model's translating shape."""
-    from .scenario import ScenarioError, load_scenario
+    from . import api
+    from .output.writer import write_steady
+    from .scenario import ScenarioError
 
-    if mode == SteadyMode.full:
-        _steady_full(scenario, out, set_, points, collocation, overwrite)
-        return
+    sc, _ = _load(scenario, set_, plugin, build=False)
+    speed = _quantity(tip_speed, "speed", sc.physical, "--tip-speed")
+    if speed is not None and not (speed > 0 and speed < float("inf")):
+        _fail(f"--tip-speed {tip_speed}: must be a positive, finite speed")
     try:
-        sc = load_scenario(scenario, set_ or [])
+        result = api.steady(sc, mode=mode.value, tip_speed=speed, points=points, collocation=collocation)
     except ScenarioError as exc:
         _fail(str(exc))
-    import numpy as np
-
-    from .core.steady import SteadyStateError, steady_extensibility, steady_shape
-    from .output.writer import write_steady
-    from .profiles import SteadyExtensibility
-
-    w = sc.wall
-    if w.flow_coupling is None or not w.flow_coupling.time_constant:
-        _fail(f"{sc.file}: [wall.flow_coupling] the steady state needs a flow_coupling that does not change in time")
-    s_n = sc.growth_zone.arc_length
-    speed = tip_speed
-    ext = w.extensibility.profiles()[0]
-    if speed is None:
-        speed = float(ext.tip_speed) if isinstance(ext, SteadyExtensibility) and not isinstance(ext.tip_speed, str) else 1.0
-    try:
-        shape = steady_shape(lambda s: w.flow_coupling(s / s_n, 0.0), s_n, points=points)
-        turgor = float(sc.cell.turgor(np.zeros(1), 0.0)[0])
-        ys = 0.0
-        yprof = w.yield_stress.profiles()[0] if w.yield_stress is not None else None
-        if yprof is not None:
-            if yprof.profile_name == "fraction-of-min-effective":
-                from .core.steady import steady_yield_stress
-
-                ys = steady_yield_stress(shape, turgor, sc.cell.wall_thickness, yprof.fraction)
-            elif not yprof.needs_context:
-                ys = w.yield_stress(shape.s / s_n, 0.0)
-        implied = steady_extensibility(shape, speed, turgor, sc.cell.wall_thickness, ys)
-    except SteadyStateError as exc:
-        _fail(f"{sc.file}: [wall.flow_coupling] {exc}")
-    with _output(out, Path("runs") / f"{sc.name}-steady", "steady", overwrite) as folder:
-        out_dir = _written(folder, lambda f: write_steady(sc, shape, implied, speed, f))
-    typer.echo(f"steady state: {shape.iterations} iterations, residual {shape.residual:.2g}, "
-               f"radius {shape.r[-1]:.5g}, pole curvature {shape.kappa_s[0]:.5g}")
+    default = Path("runs") / (f"{sc.name}-steady-full" if mode == SteadyMode.full else f"{sc.name}-steady")
+    with _output(out, default, "steady", overwrite) as folder:
+        out_dir = _written(folder, lambda f: write_steady(sc, result.shape, result.extensibility, result.tip_speed,
+                                                          f, extra=result.extra))
+    shape = result.shape
+    if mode == SteadyMode.full:
+        extra = result.extra
+        typer.echo(f"full steady state: tip speed {result.tip_speed:.8g}{_unit(sc, 'speed')}, "
+                   f"{extra['newton_iterations']} Newton iterations on {extra['collocation_points']} points in "
+                   f"{1e3 * extra['solve_seconds']:.1f} ms, radius {shape.r[-1]:.5g}{_unit(sc, 'length')}, "
+                   f"pole curvature {shape.kappa_s[0]:.5g}{_unit(sc, 'curvature')}")
+        if "error_vs_analytic" in extra:
+            typer.echo(f"error vs the analytic steady state: {extra['error_vs_analytic']:.3g}")
+    else:
+        typer.echo(f"steady state: {shape.iterations} iterations, residual {shape.residual:.2g}, "
+                   f"radius {shape.r[-1]:.5g}{_unit(sc, 'length')}, pole curvature "
+                   f"{shape.kappa_s[0]:.5g}{_unit(sc, 'curvature')}, tip speed {result.tip_speed:.8g}"
+                   f"{_unit(sc, 'speed')}")
     typer.echo(f"results in {out_dir}")
     _report_problems(folder)
 
 
-def _steady_full(scenario: Path, out: Optional[Path], set_, points: int, collocation: int, overwrite: bool) -> None:
-    """``tipcli steady --mode full``: Newton on V_n = U cos(phi) (tipcli.core.steady_full)."""
-    sc, built = _load(scenario, set_)
-    import numpy as np
-
-    from .core.steady import SteadyStateError
-    from .core.steady_full import translating_tip
-    from .output.writer import write_steady
-
-    w = sc.wall
-    props = [("wall.extensibility", w.extensibility), ("wall.flow_coupling", w.flow_coupling),
-             ("wall.yield_stress", w.yield_stress), ("cell.turgor", sc.cell.turgor)]
-    props += [(f"wall.full.{k}", p) for k, p in zip("FGH", w.full or ())]
-    for key, prop in props:
-        if prop is not None and not prop.time_constant:
-            _fail(f"{sc.file}: [{key}] a steady translating tip needs wall properties and turgor that do not "
-                  f"change in time (nor depend on the shape)")
-    if built.state.closed:
-        _fail(f"{sc.file}: [growth_zone.arc_length] a closed meridian has no translating steady state")
-    try:
-        tip = translating_tip(built.model, sc.growth_zone.arc_length, points=collocation)
-    except SteadyStateError as exc:
-        _fail(f"{sc.file}: [wall] {exc}")
-    s = np.linspace(0.0, sc.growth_zone.arc_length, points)
-    model = built.model
-    nu = None
-    if model.hill is None and model.flow_coupling is not None:
-        nu = np.asarray(model.flow_coupling.fn(s, 0.0, s[-1], None), dtype=float)
-    shape = tip.on_grid(points, nu)
-    ext = np.asarray(model.extensibility.fn(s, 0.0, s[-1], None), dtype=float)
-    extra = {"mode": "full", "collocation_points": tip.points, "newton_iterations": tip.iterations,
-             "solve_seconds": tip.wall_seconds}
-    if built.reference is not None:
-        err = float(np.sqrt(np.mean((tip.curvature_at(built.reference.s) - built.reference.kappa_s) ** 2))
-                    / built.reference.kappa_s[0])
-        extra["error_vs_analytic"] = err
-    with _output(out, Path("runs") / f"{sc.name}-steady-full", "steady", overwrite) as folder:
-        out_dir = _written(folder, lambda f: write_steady(sc, shape, ext, tip.tip_speed, f, extra=extra))
-    typer.echo(f"full steady state: tip speed {tip.tip_speed:.8g}, {tip.iterations} Newton iterations on "
-               f"{tip.points} points in {1e3 * tip.wall_seconds:.1f} ms, radius {shape.r[-1]:.5g}, "
-               f"pole curvature {shape.kappa_s[0]:.5g}")
-    if "error_vs_analytic" in extra:
-        typer.echo(f"error vs the analytic steady state: {extra['error_vs_analytic']:.3g}")
-    typer.echo(f"results in {out_dir}")
-    _report_problems(folder)
+def _unit(sc, kind: str) -> str:
+    """' um' etc. after a number of a physical scenario; '' in nondimensional ones."""
+    if not sc.physical:
+        return ""
+    if kind == "curvature":
+        return f" 1/{sc.unit('length')}"
+    return f" {sc.unit(kind)}"
 
 
 @app.command(name="accuracy")

@@ -206,6 +206,7 @@ class Scenario:
     file: Path
     resolved: dict = field(default_factory=dict)
     sweep: dict = field(default_factory=dict)
+    overrides: tuple = ()  # the --set values applied to the file, in order
 
     @property
     def physical(self) -> bool:
@@ -379,7 +380,9 @@ def load_scenario(path, overrides: Optional[list[str]] = None) -> Scenario:
         raise ScenarioError(path, "", "the file is not UTF-8 text") from None
     data = apply_overrides(data, overrides or [], path)
     load_scenario_plugins(data, path)
-    return parse_scenario(data, path)
+    sc = parse_scenario(data, path)
+    sc.overrides = tuple(overrides or ())
+    return sc
 
 
 def load_scenario_plugins(data: dict, path: Path) -> list[str]:

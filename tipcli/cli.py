@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import sys
 from contextlib import contextmanager
-from enum import Enum
 from pathlib import Path
 from typing import Iterator, List, Optional
 
@@ -15,21 +14,72 @@ import typer
 
 EXIT_OK, EXIT_INVALID, EXIT_NUMERICAL, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+app = typer.Typer(add_completion=True, no_args_is_help=True, pretty_exceptions_enable=False,
+                  context_settings={"help_option_names": ["-h", "--help"]},
                   help="Simulate tip growth of walled cells (anisotropic-viscoplastic thin shell, "
-                       "Dumais et al. 2006).")
+                       "Dumais et al. 2006).",
+                  epilog="Examples:\n\n  tipcli run scenarios/fucus.toml\n\n  tipcli check scenarios/fig9.toml\n\n"
+                         "  tipcli sweep scenarios/sweeps/fig8-sweep.toml --workers 2\n\n"
+                         "Documentation: README.md and docs/ (docs/python.md for the Python API).")
 
 
-class SteadyMode(str, Enum):
-    analytic = "analytic"
-    full = "full"
+def _examples(*lines: str) -> str:
+    """A command's help epilog: a few example command lines."""
+    return "Examples:\n\n" + "\n\n".join(f"  {line}" for line in lines)
 
 
-class ProgressMode(str, Enum):
-    auto = "auto"
-    rich = "rich"
-    plain = "plain"
-    none = "none"
+def _choice(*allowed: str):
+    """A callback that accepts one of ``allowed`` and says so in plain words otherwise."""
+    def check(value):
+        if value is not None and value not in allowed:
+            raise typer.BadParameter(f"{value!r} is not one of: {', '.join(allowed)}")
+        return value
+
+    return check
+
+
+def _plain_help_types() -> None:
+    """Help in the usual convention: a flag shows no type (not ``<bool>``), an argument shows its
+    name (``SCENARIO``, not ``{SCENARIO}`` and ``<path>``). Typer's display hooks, where present."""
+    from typer import core
+
+    option = getattr(core, "TyperOption", None)
+    if option is not None and hasattr(option, "display_type_rich"):
+        shown = option.display_type_rich
+
+        def option_type(self, ctx):
+            if getattr(self, "is_flag", False) and self.metavar is None:
+                return None
+            return shown(self, ctx)
+
+        option.display_type_rich = option_type
+    argument = getattr(core, "TyperArgument", None)
+    if argument is not None and hasattr(argument, "_usage_display_name"):
+        def usage_name(self):
+            name = self.display_name_raw
+            name = name if self.required else f"[{name}]"
+            return name + ("..." if self.nargs != 1 else "")
+
+        argument._usage_display_name = usage_name
+    if argument is not None and hasattr(argument, "display_type_rich"):
+        argument.display_type_rich = lambda self, ctx: None
+
+
+_plain_help_types()
+
+
+def _show_version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        typer.echo(f"tipcli {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main_options(version: bool = typer.Option(False, "--version", "-V", callback=_show_version, is_eager=True,
+                                               help="Print the tipcli version and exit.")) -> None:
+    """Simulate tip growth of walled cells (anisotropic-viscoplastic thin shell, Dumais et al. 2006)."""
 
 
 def _fail(message: str, code: int = EXIT_INVALID) -> None:
@@ -116,14 +166,14 @@ PLUGIN_HELP = "A plugin file (.py) that registers profiles or stopping rules (re
 SET_HELP = "Override a scenario value: section.key=value (repeatable)."
 
 
-@app.command()
-def run(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
-        out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output directory (default runs/<name>/)."),
-        set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP),
-        progress: ProgressMode = typer.Option(ProgressMode.auto, help="Progress display."),
+@app.command(epilog=_examples('tipcli run scenarios/fucus.toml', 'tipcli run scenarios/fig9.toml --set wall.flow_coupling.at_end=0.3 --out runs/fig9-0.3', 'tipcli run scenarios/root-hair.toml --set "stop.t_end=10 min" --progress plain'))
+def run(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+        out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>/)."),
+        set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
+        progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", callback=_choice("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
         no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG figures."),
-        plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP),
-        accuracy: Optional[float] = typer.Option(None, "--accuracy", min=1e-12, max=0.1,
+        plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
+        accuracy: Optional[float] = typer.Option(None, "--accuracy", min=1e-12, max=0.1, metavar="ERROR",
                                                  help="Target relative rms curvature error: the run picks its "
                                                       "points (and tolerance) and reports the estimated error."),
         overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
@@ -138,7 +188,7 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy) -> Non
     from .progress import make_progress
     from .run import simulate
 
-    cb = make_progress(progress.value)
+    cb = make_progress(progress)
     target = accuracy if accuracy is not None else sc.numerics.accuracy
     if target is not None:
         from .accuracy import AccuracyError, run_to_accuracy
@@ -162,7 +212,8 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy) -> Non
     except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
         typer.echo(f"interrupted; results in {folder.path}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
-    typer.echo(f"{result.status}: {result.stop_reason}")
+    if cb is None:  # a progress display has already said how the run ended: one status line per run
+        typer.echo(f"{result.status}: {result.stop_reason}")
     typer.echo(f"results in {out_dir}")
     _report_problems(folder)
     if result.status == "failed":
@@ -175,19 +226,19 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy) -> Non
         raise typer.Exit(EXIT_INTERRUPTED)
 
 
-@app.command()
-def check(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
-          set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP),
-          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
+@app.command(epilog=_examples('tipcli check scenarios/fucus.toml', 'tipcli check my-cell.toml --set numerics.points=81'))
+def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+          set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
+          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """Validate a scenario without running it."""
     sc, built = _load(scenario, set_, plugin)
     typer.echo(f"{scenario}: ok ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, t_end {sc.stop.t_end:g})")
 
 
-@app.command()
-def explain(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
-            set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP),
-            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
+@app.command(epilog=_examples('tipcli explain scenarios/pulsatile.toml'))
+def explain(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+            set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
+            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """Print the per-step pipeline the scenario assembles."""
     sc, built = _load(scenario, set_, plugin)
     typer.echo(f"{sc.name}: {sc.description}".rstrip(": "))
@@ -200,23 +251,23 @@ def explain(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
     typer.echo(f"stop: t_end = {sc.stop.t_end:g}; rules: {rules}")
 
 
-@app.command()
-def steady(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
-           out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output directory (default runs/<name>-steady/)."),
-           set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP),
+@app.command(epilog=_examples('tipcli steady scenarios/fig9.toml', 'tipcli steady scenarios/root-hair.toml --tip-speed "5 um/min"', 'tipcli steady scenarios/fig8.toml --mode full'))
+def steady(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+           out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-steady/)."),
+           set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
            tip_speed: Optional[str] = typer.Option(None, "--tip-speed", metavar="SPEED",
                                                    help="Tip speed for the implied extensibility, a number or a "
                                                         "quantity such as '5 um/min' (default: the scenario's, else 1)."),
-           points: int = typer.Option(2001, help="Grid points of the steady-state iteration (analytic) or of "
+           points: int = typer.Option(2001, "--points", metavar="N", help="Grid points of the steady-state iteration (analytic) or of "
                                                  "the written profile (full)."),
-           mode: SteadyMode = typer.Option(SteadyMode.analytic, "--mode",
+           mode: str = typer.Option("analytic", "--mode", metavar="analytic|full", callback=_choice("analytic", "full"),
                                            help="analytic: the normal-growth shape of the flow coupling (Eq. 13); "
                                                 "full: the translating shape and tip speed of the whole model with "
                                                 "the scenario's extensibility, flow coupling and yield stress."),
-           collocation: int = typer.Option(17, "--collocation", min=5, max=257,
+           collocation: int = typer.Option(17, "--collocation", min=5, max=257, metavar="N",
                                            help="Chebyshev points of the full solve."),
            overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
-           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
+           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """The steady tip: analytic normal-growth shape (default) or the full model's translating shape."""
     from . import api
     from .output.writer import write_steady
@@ -227,15 +278,15 @@ def steady(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
     if speed is not None and not (speed > 0 and speed < float("inf")):
         _fail(f"--tip-speed {tip_speed}: must be a positive, finite speed")
     try:
-        result = api.steady(sc, mode=mode.value, tip_speed=speed, points=points, collocation=collocation)
+        result = api.steady(sc, mode=mode, tip_speed=speed, points=points, collocation=collocation)
     except ScenarioError as exc:
         _fail(str(exc))
-    default = Path("runs") / (f"{sc.name}-steady-full" if mode == SteadyMode.full else f"{sc.name}-steady")
+    default = Path("runs") / (f"{sc.name}-steady-full" if mode == "full" else f"{sc.name}-steady")
     with _output(out, default, "steady", overwrite) as folder:
         out_dir = _written(folder, lambda f: write_steady(sc, result.shape, result.extensibility, result.tip_speed,
                                                           f, extra=result.extra))
     shape = result.shape
-    if mode == SteadyMode.full:
+    if mode == "full":
         extra = result.extra
         typer.echo(f"full steady state: tip speed {result.tip_speed:.8g}{_unit(sc, 'speed')}, "
                    f"{extra['newton_iterations']} Newton iterations on {extra['collocation_points']} points in "
@@ -261,21 +312,22 @@ def _unit(sc, kind: str) -> str:
     return f" {sc.unit(kind)}"
 
 
-@app.command(name="accuracy")
+@app.command(name="accuracy", epilog=_examples('tipcli accuracy scenarios/steady-convergence.toml --quick', 'tipcli accuracy scenarios/fucus.toml --t-end 0.5 --target 1e-5'))
 def accuracy_command(
-        scenario: Path = typer.Argument(..., help="Scenario TOML file."),
-        out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output directory (default runs/<name>-accuracy/)."),
-        set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP),
+        scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+        out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-accuracy/)."),
+        set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
         quick: bool = typer.Option(False, "--quick", help="A shorter ladder (about a third of the time)."),
-        paper_points: Optional[str] = typer.Option(None, "--paper-points", help="Ladder of the paper scheme, "
+        paper_points: Optional[str] = typer.Option(None, "--paper-points", metavar="N,N,...", help="Ladder of the paper scheme, "
                                                                                  "e.g. 11,21,41."),
-        spectral_points: Optional[str] = typer.Option(None, "--spectral-points", help="Ladder of the spectral "
+        spectral_points: Optional[str] = typer.Option(None, "--spectral-points", metavar="N,N,...", help="Ladder of the spectral "
                                                                                        "scheme, e.g. 7,9,13,17."),
-        tolerances: Optional[str] = typer.Option(None, "--tolerances", help="Tolerances of the spectral scheme, "
+        tolerances: Optional[str] = typer.Option(None, "--tolerances", metavar="TOL,TOL,...", help="Tolerances of the spectral scheme, "
                                                                              "e.g. 1e-4,1e-7."),
-        t_end: Optional[float] = typer.Option(None, "--t-end", help="End time of every run (default: the "
+        t_end: Optional[str] = typer.Option(None, "--t-end", metavar="TIME", help="End time of every run, a number or "
+                                            "a quantity such as '5 min' (default: the "
                                                                      "scenario's t_end)."),
-        target: float = typer.Option(1e-4, "--target", help="Error the verdict is about."),
+        target: float = typer.Option(1e-4, "--target", metavar="ERROR", help="Error the verdict is about."),
         overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Work-precision study: error against wall time for both schemes (accuracy.csv, accuracy.png)."""
     sc, built = _load(scenario, set_)
@@ -284,6 +336,9 @@ def accuracy_command(
 
 
 def _accuracy(scenario, set_, sc, folder, quick, paper_points, spectral_points, tolerances, t_end, target) -> None:
+    t_end = _quantity(t_end, "time", sc.physical, "--t-end")
+    if t_end is not None and not (0 < t_end < float("inf")):
+        _fail("--t-end: must be a positive, finite time")
     from . import accuracy as acc
 
     def ladder(text, default, cast):
@@ -313,8 +368,8 @@ def _accuracy(scenario, set_, sc, folder, quick, paper_points, spectral_points, 
     _report_problems(folder)
 
 
-@app.command(name="plugins")
-def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
+@app.command(name="plugins", epilog=_examples('tipcli plugins', 'tipcli plugins --plugin plugins/ring.py'))
+def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """List every registered profile and stopping rule with its source and parameters."""
     _load_plugins(plugin)
     from rich.console import Console
@@ -331,17 +386,12 @@ def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin"
     Console(width=160).print(table)
 
 
-@app.command()
+@app.command(epilog=_examples('tipcli version', 'tipcli --version'))
 def version() -> None:
     """Print the tipcli version."""
     from . import __version__
 
     typer.echo(__version__)
-
-
-class ExecutorKind(str, Enum):
-    local = "local"
-    dask = "dask"
 
 
 SWEEP_HELP = {
@@ -359,35 +409,36 @@ SWEEP_HELP = {
 }
 
 
-@app.command()
-def sweep(scenario: Path = typer.Argument(..., help=SWEEP_HELP["scenario"]),
-          out: Optional[Path] = typer.Option(None, "--out", "-o", help=SWEEP_HELP["out"]),
-          grid: Optional[List[str]] = typer.Option(None, "--grid", help=SWEEP_HELP["grid"]),
-          zip_: Optional[List[str]] = typer.Option(None, "--zip", help=SWEEP_HELP["zip"]),
-          random: Optional[int] = typer.Option(None, "--random", help=SWEEP_HELP["random"]),
-          seed: Optional[int] = typer.Option(None, "--seed", help=SWEEP_HELP["seed"]),
-          range_: Optional[List[str]] = typer.Option(None, "--range", help=SWEEP_HELP["range"]),
-          set_: Optional[List[str]] = typer.Option(None, "--set", help=SWEEP_HELP["set"]),
-          workers: Optional[int] = typer.Option(None, "--workers", "-j", help=SWEEP_HELP["workers"]),
-          executor: Optional[ExecutorKind] = typer.Option(None, "--executor", help=SWEEP_HELP["executor"]),
-          scheduler: Optional[str] = typer.Option(None, "--scheduler", help=SWEEP_HELP["scheduler"]),
+@app.command(epilog=_examples('tipcli sweep scenarios/sweeps/fig8-sweep.toml --workers 2', 'tipcli sweep scenarios/fig8.toml --grid wall.extensibility.center=0,0.2,0.35 --out runs/fig8-grid', 'tipcli sweep scenarios/sweeps/fig8-sweep.toml --resume'))
+def sweep(scenario: Path = typer.Argument(..., metavar="SCENARIO", help=SWEEP_HELP["scenario"]),
+          out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help=SWEEP_HELP["out"]),
+          grid: Optional[List[str]] = typer.Option(None, "--grid", metavar="K=v1,v2,...", help=SWEEP_HELP["grid"]),
+          zip_: Optional[List[str]] = typer.Option(None, "--zip", metavar="K=v1,v2,...", help=SWEEP_HELP["zip"]),
+          random: Optional[int] = typer.Option(None, "--random", metavar="N", help=SWEEP_HELP["random"]),
+          seed: Optional[int] = typer.Option(None, "--seed", metavar="SEED", help=SWEEP_HELP["seed"]),
+          range_: Optional[List[str]] = typer.Option(None, "--range", metavar="K=lo:hi", help=SWEEP_HELP["range"]),
+          set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SWEEP_HELP["set"]),
+          workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N", help=SWEEP_HELP["workers"]),
+          executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", callback=_choice("local", "dask"),
+                                                 help=SWEEP_HELP["executor"]),
+          scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", help=SWEEP_HELP["scheduler"]),
           resume: bool = typer.Option(False, "--resume", help="Skip members whose results are complete."),
           overwrite: bool = typer.Option(False, "--overwrite", help="Rerun every member into an existing sweep "
                                          "folder (default: a new numbered folder beside it)."),
           fail_fast: bool = typer.Option(False, "--fail-fast", help="Cancel the members not started once one fails."),
-          progress: ProgressMode = typer.Option(ProgressMode.auto, help="Progress display."),
+          progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", callback=_choice("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
           no_plots: bool = typer.Option(False, "--no-plots", help="Skip the members' PNG figures."),
           no_gallery: bool = typer.Option(False, "--no-gallery", help="Skip DIR/gallery.png."),
-          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
+          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """Run a parameter sweep in parallel: summary.csv, gallery.png and one run directory per member."""
     from .scenario import ScenarioError
     from .sweep import SweepError
     from .sweep.command import SweepOptions, run_sweep
 
-    kind = executor.value if executor is not None else ("dask" if scheduler else "local")
+    kind = executor if executor is not None else ("dask" if scheduler else "local")
     opts = SweepOptions(scenario=scenario, out=out, grid=grid or [], zipped=zip_ or [], ranges=range_ or [],
                         samples=random, seed=seed, sets=set_ or [], workers=workers, executor=kind,
-                        scheduler=scheduler, resume=resume, fail_fast=fail_fast, progress=progress.value,
+                        scheduler=scheduler, resume=resume, fail_fast=fail_fast, progress=progress,
                         overwrite=overwrite,
                         plots=not no_plots, gallery=not no_gallery, plugins=list(plugin or []))
     try:
@@ -400,12 +451,12 @@ def sweep(scenario: Path = typer.Argument(..., help=SWEEP_HELP["scenario"]),
         raise typer.Exit(outcome.exit_code)
 
 
-@app.command()
-def anisotropy(run_dirs: List[Path] = typer.Argument(..., metavar="RUN_DIR...", help="Run directories "
+@app.command(epilog=_examples('tipcli anisotropy runs/fig9 runs/nitella --out runs/fig11', 'tipcli anisotropy runs/root-hair --observed cells.csv'))
+def anisotropy(run_dirs: List[Path] = typer.Argument(..., metavar="RUN_DIR", help="Run directories "
                                                      "(each with the profile.csv of a finished run)."),
-               observed: Optional[Path] = typer.Option(None, "--observed", help="Observed cells: CSV with "
+               observed: Optional[Path] = typer.Option(None, "--observed", metavar="CELLS.csv", help="Observed cells: CSV with "
                                                        "columns name,S,A, drawn as labelled points."),
-               out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output folder for anisotropy.png, "
+               out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output folder for anisotropy.png, "
                                                   "anisotropy.csv and summary.json (default runs/anisotropy/)."),
                overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Fig. 11: stress anisotropy S against strain-rate anisotropy A along each run's meridian."""
@@ -433,16 +484,6 @@ def anisotropy(run_dirs: List[Path] = typer.Argument(..., metavar="RUN_DIR...", 
     _report_problems(folder)
 
 
-class UnitSystem(str, Enum):
-    physical = "um-MPa-min"
-    nondimensional = "nondimensional"
-
-
-class InitialShape(str, Enum):
-    table = "table"
-    hemisphere = "hemisphere"
-
-
 def _quantity(text: Optional[str], kind: str, physical: bool, option: str) -> Optional[float]:
     """A number, or (in physical units) a number with a unit such as '0.3 MPa'."""
     if text is None:
@@ -461,30 +502,32 @@ def _quantity(text: Optional[str], kind: str, physical: bool, option: str) -> Op
         _fail(f"{option}: {exc}")
 
 
-@app.command()
-def infer(outline: Path = typer.Argument(..., help="Measured steady outline: CSV with columns r,z, pole first."),
-          tip_speed: str = typer.Option(..., "--tip-speed", help="Steady tip speed U (number, or e.g. '1 um/min')."),
-          turgor: Optional[str] = typer.Option(None, "--turgor", help="Turgor P (default 0.3 MPa; 1 nondimensional)."),
-          wall_thickness: Optional[str] = typer.Option(None, "--wall-thickness", help="Wall thickness delta "
+@app.command(epilog=_examples('tipcli infer my-tip.csv --tip-speed "1.5 um/min" --turgor "0.3 MPa"', 'tipcli infer outline.csv --tip-speed 1 --units nondimensional --out runs/my-tip'))
+def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measured steady outline: CSV with columns r,z, pole first."),
+          tip_speed: str = typer.Option(..., "--tip-speed", metavar="SPEED", help="Steady tip speed U (number, or e.g. '1 um/min')."),
+          turgor: Optional[str] = typer.Option(None, "--turgor", metavar="STRESS", help="Turgor P (default 0.3 MPa; 1 nondimensional)."),
+          wall_thickness: Optional[str] = typer.Option(None, "--wall-thickness", metavar="LENGTH", help="Wall thickness delta "
                                                        "(default 0.2 um; 0.5 nondimensional)."),
-          growth_length: Optional[str] = typer.Option(None, "--growth-length", help="Growth zone arc length s_N "
+          growth_length: Optional[str] = typer.Option(None, "--growth-length", metavar="LENGTH", help="Growth zone arc length s_N "
                                                       "(default: where the fitted outline comes within 0.25 deg "
                                                       "of parallel to the axis)."),
-          yield_fraction: float = typer.Option(0.5, "--yield-fraction", help="Yield stress as a fraction of the "
+          yield_fraction: float = typer.Option(0.5, "--yield-fraction", metavar="F", help="Yield stress as a fraction of the "
                                                "smallest effective stress on the growth zone, 0 <= F < 1."),
-          smoothing: str = typer.Option("auto", "--smoothing", help="Smoothing length of the spline fit (length "
+          smoothing: str = typer.Option("auto", "--smoothing", metavar="auto|gcv|LENGTH", help="Smoothing length of the spline fit (length "
                                         "units), 'gcv', or 'auto' (GCV, then more smoothing until the curvature "
                                         "noise is at most 1% of 1/R)."),
-          units: UnitSystem = typer.Option(UnitSystem.physical, "--units", help="Units of the outline, the "
+          units: str = typer.Option("um-MPa-min", "--units", metavar="um-MPa-min|nondimensional",
+                                    callback=_choice("um-MPa-min", "nondimensional"), help="Units of the outline, the "
                                            "options and the scenario written."),
-          initial: InitialShape = typer.Option(InitialShape.table, "--initial", help="Initial shape of the "
+          initial: str = typer.Option("table", "--initial", metavar="table|hemisphere",
+                                      callback=_choice("table", "hemisphere"), help="Initial shape of the "
                                                "scenario: the smoothed outline (table) or a hemisphere."),
-          points: int = typer.Option(41, "--points", help="numerics.points of the scenario written."),
-          table_points: int = typer.Option(201, "--table-points", help="Rows of the profile tables."),
+          points: int = typer.Option(41, "--points", metavar="N", help="numerics.points of the scenario written."),
+          table_points: int = typer.Option(201, "--table-points", metavar="N", help="Rows of the profile tables."),
           t_end: Optional[str] = typer.Option(None, "--t-end", help="stop.t_end of the scenario (default: the "
                                               "time to advance 3 growth lengths)."),
-          name: Optional[str] = typer.Option(None, "--name", help="Scenario name (default <outline>-inferred)."),
-          out: Optional[Path] = typer.Option(None, "--out", "-o", help="Output directory (default "
+          name: Optional[str] = typer.Option(None, "--name", metavar="NAME", help="Scenario name (default <outline>-inferred)."),
+          out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default "
                                              "runs/<name>/)."),
           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Infer the flow coupling and extensibility that a measured steady outline implies."""
@@ -493,7 +536,7 @@ def infer(outline: Path = typer.Argument(..., help="Measured steady outline: CSV
     from .analysis.outlines import read_outline
     from .scenario.tables import TableError
 
-    physical = units is UnitSystem.physical
+    physical = units == "um-MPa-min"
     speed = _quantity(tip_speed, "speed", physical, "--tip-speed")
     p = _quantity(turgor, "stress", physical, "--turgor")
     d = _quantity(wall_thickness, "length", physical, "--wall-thickness")
@@ -527,7 +570,7 @@ def infer(outline: Path = typer.Argument(..., help="Measured steady outline: CSV
         _fail(f"--name: {check_name(scenario_name, 'scenario name')}")
     with _output(out, Path("runs") / scenario_name, "infer", overwrite) as folder:
         out_dir = _written(folder, lambda f: write_inference(result, outline, f, name=scenario_name,
-                                                              units=units.value, initial=initial.value,
+                                                              units=units, initial=initial,
                                                               points=points, t_end=stop))
     fit = result.fit
     typer.echo(f"smoothing length {fit.smoothing_length:.4g} ({fit.method}; lambda {fit.lam:.3g}), "

@@ -1,0 +1,133 @@
+"""The command line follows the conventions users know: -h, --version, completion, examples in
+every help page, readable usage lines, plain choice errors, units on quantity options; and the
+README renders with every table intact."""
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from tipcli import __version__
+from tipcli.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+SCEN = ROOT / "scenarios"
+runner = CliRunner()
+COMMANDS = ["run", "check", "explain", "steady", "accuracy", "plugins", "version", "sweep", "anisotropy", "infer"]
+
+
+def test_version_and_short_help():
+    res = runner.invoke(app, ["--version"])
+    assert res.exit_code == 0 and res.output.strip() == f"tipcli {__version__}"
+    res = runner.invoke(app, ["-h"])
+    assert res.exit_code == 0 and "--install-completion" in res.output and "Examples:" in res.output
+    res = runner.invoke(app, ["run", "-h"])
+    assert res.exit_code == 0 and re.search(r"Usage: \S+ run \[OPTIONS\] SCENARIO\s*$", res.output, re.M)
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_help_page_has_an_example_and_readable_types(command):
+    res = runner.invoke(app, [command, "--help"], env={"COLUMNS": "140"})
+    assert res.exit_code == 0, res.output
+    text = res.output
+    examples = text[text.index("Examples:"):]
+    assert f"tipcli {command}" in examples or (command == "version" and "tipcli --version" in examples)
+    for unreadable in ("<bool>", "<list[", "<path>", "{scenario}", "{SCENARIO}", "<list[Path]>"):
+        assert unreadable not in text, (command, unreadable)
+
+
+def test_a_bad_choice_is_named_in_plain_words(tmp_path):
+    res = runner.invoke(app, ["run", str(SCEN / "fucus.toml"), "--progress", "fancy", "--out", str(tmp_path / "x")])
+    assert res.exit_code == 2
+    flat = " ".join(res.output.replace("│", " ").split())
+    assert "'fancy' is not one of: auto, rich, plain, none" in flat
+    assert "Value error" not in flat
+    assert not (tmp_path / "x").exists()
+
+
+def test_run_prints_one_status_line(tmp_path):
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "tipcli", "run", str(SCEN / "fucus.toml"), "--out", str(tmp_path / "r"),
+                          "--set", "numerics.points=21", "--set", "stop.t_end=0.05", "--no-plots",
+                          "--progress", "plain"], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    both = res.stdout + res.stderr
+    assert both.count("completed: reached t_end") == 1
+
+
+def test_quantities_with_units_on_run_and_sweep(tmp_path):
+    res = runner.invoke(app, ["run", str(SCEN / "root-hair.toml"), "--out", str(tmp_path / "r"), "--set",
+                              "stop.t_end=3 s", "--set", "numerics.points=21", "--no-plots", "--progress", "none"])
+    assert res.exit_code == 0, res.output
+    assert json.loads((tmp_path / "r" / "summary.json").read_text())["t_end"] == pytest.approx(0.05)
+    res = runner.invoke(app, ["sweep", str(SCEN / "root-hair.toml"), "--out", str(tmp_path / "s"), "--grid",
+                              "stop.t_end=3 s,0.06 min", "--set", "numerics.points=21", "--workers", "1",
+                              "--no-plots", "--no-gallery", "--progress", "none"])
+    assert res.exit_code == 0, res.output
+    ends = sorted(json.loads(p.read_text())["t_end"] for p in (tmp_path / "s" / "members").glob("*/summary.json"))
+    assert ends == pytest.approx([0.05, 0.06])
+
+
+def test_quantities_with_units_on_accuracy(tmp_path):
+    res = runner.invoke(app, ["accuracy", str(SCEN / "root-hair.toml"), "--t-end", "2 parsecs"])
+    assert res.exit_code == 2 and "--t-end" in res.output
+    res = runner.invoke(app, ["accuracy", str(SCEN / "root-hair.toml"), "--t-end", "1.2 s", "--paper-points", "9,11",
+                              "--spectral-points", "9", "--tolerances", "1e-4", "--out", str(tmp_path / "a")])
+    assert res.exit_code == 0, res.output
+    study = json.loads((tmp_path / "a" / "accuracy.json").read_text())
+    assert study["reference"]["t_end"] == pytest.approx(0.02)
+
+
+# ----------------------------------------------------------------------------- README
+
+
+def _tables_and_stray_rows(markdown: str):
+    from markdown_it import MarkdownIt
+
+    tokens = MarkdownIt("commonmark").enable("table").parse(markdown)
+    tables, stray = [], []
+    row, in_table, in_paragraph = None, False, False
+    for tok in tokens:
+        if tok.type == "table_open":
+            in_table, table = True, []
+        elif tok.type == "table_close":
+            in_table = False
+            tables.append(table)
+        elif tok.type == "tr_open":
+            row = 0
+        elif tok.type in ("th_open", "td_open"):
+            row += 1
+        elif tok.type == "tr_close":
+            table.append(row)
+        elif tok.type == "paragraph_open":
+            in_paragraph = True
+        elif tok.type == "paragraph_close":
+            in_paragraph = False
+        elif tok.type == "inline" and in_paragraph and not in_table:
+            stray += [line for line in tok.content.splitlines() if line.lstrip().startswith("|")]
+    return tables, stray
+
+
+def test_the_readme_renders_with_every_table_intact():
+    text = (ROOT / "README.md").read_text()
+    tables, stray = _tables_and_stray_rows(text)
+    assert len(tables) >= 3
+    for table in tables:
+        assert len(set(table)) == 1, table  # every row has the header's number of cells
+    assert stray == []  # no row cut off its table (by a blank line, say)
+    raw_rows = [line for line in text.splitlines() if line.startswith("|") and not re.match(r"\|[-| :]+\|$", line)]
+    assert sum(len(t) for t in tables) == len(raw_rows)
+
+
+def test_the_table_check_catches_a_broken_table():
+    broken = "| a | b |\n|---|---|\n| 1 | 2 |\n\n| 3 | 4 |\n"
+    tables, stray = _tables_and_stray_rows(broken)
+    assert stray == ["| 3 | 4 |"]
+    uneven = "| a | b |\n|---|---|\n| 1 | 2 | 3 |\n"
+    tables, _ = _tables_and_stray_rows(uneven)
+    assert tables == [[2, 2]]  # markdown-it drops the extra cell: the raw-row count test sees the rest

@@ -131,3 +131,92 @@ def test_the_table_check_catches_a_broken_table():
     uneven = "| a | b |\n|---|---|\n| 1 | 2 | 3 |\n"
     tables, _ = _tables_and_stray_rows(uneven)
     assert tables == [[2, 2]]  # markdown-it drops the extra cell: the raw-row count test sees the rest
+
+
+# ----------------------------------------------------------------------------- units everywhere
+
+
+def test_progress_check_and_explain_state_the_units(tmp_path):
+    import io
+
+    from tipcli.progress import PlainProgress
+    from tipcli.run import simulate
+    from tipcli.scenario import load_scenario
+    from tipcli.scenario.build import build
+
+    built = build(load_scenario(SCEN / "root-hair.toml", ["stop.t_end=0.02", "numerics.points=21"]))
+    buf = io.StringIO()
+    simulate(built, callbacks=(PlainProgress(stream=buf, interval=0.0),))
+    lines = buf.getvalue().splitlines()
+    assert lines[0].endswith("to t = 0.02 min")
+    assert re.search(r"t=\S+/0.02 min .* tip_speed=\S+ um/min", lines[1])
+    res = runner.invoke(app, ["check", str(SCEN / "root-hair.toml")])
+    assert res.exit_code == 0 and "t_end 40 min" in res.output
+    res = runner.invoke(app, ["explain", str(SCEN / "root-hair.toml")])
+    assert "speed um/min" in res.output and "t_end = 40 min" in res.output
+
+
+def test_summary_json_names_the_unit_of_every_csv_column(tmp_path):
+    import csv
+
+    out = tmp_path / "r"
+    res = runner.invoke(app, ["run", str(SCEN / "root-hair.toml"), "--out", str(out), "--set", "stop.t_end=0.02",
+                              "--set", "numerics.points=21", "--no-plots", "--progress", "none"])
+    assert res.exit_code == 0, res.output
+    columns = json.loads((out / "summary.json").read_text())["columns"]
+    for name in ("profile.csv", "history.csv", "outline.csv"):
+        with (out / name).open() as fh:
+            header = next(csv.reader(fh))
+        assert set(header) <= set(columns[name]), name
+    assert columns["profile.csv"]["kappa_s"] == "1/um" and columns["history.csv"]["tip_speed"] == "um/min"
+    assert columns["profile.csv"]["extensibility"] == "1/(MPa min)"
+
+
+def test_values_far_outside_the_physiological_range_are_warned_about(tmp_path):
+    res = runner.invoke(app, ["check", str(SCEN / "root-hair.toml"), "--set", "cell.turgor=300"])
+    assert res.exit_code == 0 and "turgor 300 MPa is far above the usual range" in res.output
+    res = runner.invoke(app, ["check", str(SCEN / "root-hair.toml")])
+    assert "warning" not in res.output
+    res = runner.invoke(app, ["check", str(SCEN / "fig9.toml"), "--set", "cell.turgor=300"])
+    assert "warning" not in res.output  # nondimensional: no scale to compare with
+
+
+def test_the_steady_figure_says_what_it_shows(tmp_path, monkeypatch):
+    import tipcli.output.plots as plots
+
+    shown = {}
+
+    def keep(fig, path):
+        shown[Path(path).name] = [(ax.get_title(), ax.get_ylabel()) for ax in fig.axes]
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    res = runner.invoke(app, ["steady", str(SCEN / "fig9.toml"), "--mode", "full", "--out", str(tmp_path / "f")])
+    assert res.exit_code == 0, res.output
+    titles = [t for t, _ in shown["shape.png"]]
+    assert titles[0].startswith("translating steady tip") and "analytic" not in titles[0]
+    labels = [y for _, y in shown["shape.png"]]
+    assert "curvature" in labels and "flow coupling nu" in labels and "extensibility Phi" in labels
+
+
+def test_infer_names_an_outline_file_with_several_times_and_takes_time(tmp_path):
+    out = tmp_path / "r"
+    res = runner.invoke(app, ["run", str(SCEN / "steady-convergence.toml"), "--out", str(out), "--set",
+                              "numerics.points=21", "--set", "stop.t_end=2", "--no-plots", "--progress", "none"])
+    assert res.exit_code == 0, res.output
+    args = ["infer", str(out / "outline.csv"), "--tip-speed", "1", "--units", "nondimensional"]
+    res = runner.invoke(app, args + ["--out", str(tmp_path / "i")])
+    assert res.exit_code == 2 and "holds outlines at" in res.output and "--time" in res.output
+    res = runner.invoke(app, args + ["--time", "2", "--out", str(tmp_path / "i")])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((tmp_path / "i" / "summary.json").read_text())
+    assert summary["provenance"]["command"]
+
+
+def test_the_sweep_table_has_no_two_columns_of_one_name():
+    from tipcli.sweep.report import TABLE_METRICS
+
+    headers = [h for _, h, _ in TABLE_METRICS]
+    assert len(headers) == len(set(headers)) and "width" not in headers

@@ -289,7 +289,7 @@ def study(path, overrides: Sequence[str] = (), paper_points: Sequence[int] = DEF
 
     has_analytic = build(base).reference is not None
     t_final = base.stop.t_end
-    reference: dict = {"t_end": t_final}
+    reference: dict = {"t_end": t_final, "time_unit": base.unit("time")}
     ref_run = None
     if has_analytic:
         reference.update(kind="analytic", description="the analytic steady state of the scenario (Eq. 13)")
@@ -419,7 +419,9 @@ def plot_study(st: Study, path: Path, scenario_name: str) -> None:
     basis = "analytic steady state" if st.reference.get("kind") == "analytic" else "converged reference run"
     from .output.plots import literal
 
-    ax.set_title(f"{literal(scenario_name)}: error vs cost at t = {st.reference['t_end']:g} (vs {basis})", fontsize=10)
+    unit = st.reference.get("time_unit") or ""
+    ax.set_title(f"{literal(scenario_name)}: error vs cost at t = {st.reference['t_end']:g}{' ' + unit if unit and unit != '1' else ''}"
+                 f" (vs {basis})", fontsize=10)
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(frameon=False, fontsize=8, loc="best")
     fig.savefig(path, dpi=130, bbox_inches="tight")

@@ -114,9 +114,17 @@ def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional
     _load_plugins(plugin_files)
     try:
         sc = load_scenario(scenario, overrides or [])
-        return sc, (assemble(sc) if build else None)
+        built = assemble(sc) if build else None
     except ScenarioError as exc:
         _fail(str(exc))
+    from .scenario.ranges import range_warnings
+
+    warnings = range_warnings(sc)
+    for text in warnings:
+        typer.echo(f"warning: {sc.file}: {text}", err=True)
+    if built is not None:
+        built.notes.extend(f"warning: {text}" for text in warnings)
+    return sc, built
 
 
 OVERWRITE_HELP = ("Replace an earlier tipcli result in the output folder (default: keep it and write to "
@@ -232,7 +240,8 @@ def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenari
           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """Validate a scenario without running it."""
     sc, built = _load(scenario, set_, plugin)
-    typer.echo(f"{scenario}: ok ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, t_end {sc.stop.t_end:g})")
+    typer.echo(f"{scenario}: ok ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
+               f"t_end {sc.stop.t_end:g}{_unit(sc, 'time')})")
 
 
 @app.command(epilog=_examples('tipcli explain scenarios/pulsatile.toml'))
@@ -242,13 +251,14 @@ def explain(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scena
     """Print the per-step pipeline the scenario assembles."""
     sc, built = _load(scenario, set_, plugin)
     typer.echo(f"{sc.name}: {sc.description}".rstrip(": "))
-    typer.echo(f"units: {sc.units}")
+    typer.echo(f"units: {sc.units}" + (f" (length {sc.unit('length')}, stress {sc.unit('stress')}, time "
+                                       f"{sc.unit('time')}, speed {sc.unit('speed')})" if sc.physical else ""))
     for i, stage in enumerate(built.effects, 1):
         typer.echo(f"  {i}. {stage}")
     for note in built.notes:
         typer.echo(f"  note: {note}")
     rules = ", ".join(r["rule"] for r in sc.stop.rules) or "none"
-    typer.echo(f"stop: t_end = {sc.stop.t_end:g}; rules: {rules}")
+    typer.echo(f"stop: t_end = {sc.stop.t_end:g}{_unit(sc, 'time')}; rules: {rules}")
 
 
 @app.command(epilog=_examples('tipcli steady scenarios/fig9.toml', 'tipcli steady scenarios/root-hair.toml --tip-speed "5 um/min"', 'tipcli steady scenarios/fig8.toml --mode full'))
@@ -527,6 +537,8 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
           t_end: Optional[str] = typer.Option(None, "--t-end", help="stop.t_end of the scenario (default: the "
                                               "time to advance 3 growth lengths)."),
           name: Optional[str] = typer.Option(None, "--name", metavar="NAME", help="Scenario name (default <outline>-inferred)."),
+          time: Optional[str] = typer.Option(None, "--time", metavar="T", help="For an outline file with a t column "
+                                             "(a run's outline.csv): the time of the outline to use."),
           out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default "
                                              "runs/<name>/)."),
           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
@@ -544,6 +556,11 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
     stop = _quantity(t_end, "time", physical, "--t-end")
     p = p if p is not None else (0.3 if physical else 1.0)
     d = d if d is not None else (0.2 if physical else 0.5)
+    if physical:
+        from .scenario.ranges import speed_warning, turgor_warning
+
+        for text in turgor_warning(p) + speed_warning(speed):
+            typer.echo(f"warning: {text}", err=True)
     if smoothing in ("auto", "gcv"):
         strength = smoothing
     else:
@@ -555,7 +572,7 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
     if stop is not None and not stop > 0:
         _fail(f"--t-end {t_end}: must be positive")
     try:
-        r, z = read_outline(outline.parent, outline.name)
+        r, z = read_outline(outline.parent, outline.name, _quantity(time, "time", physical, "--time"))
     except TableError as exc:
         _fail(f"{outline}: {exc}")
     try:

@@ -16,6 +16,13 @@ def _fmt(v, spec=".3g") -> str:
     return "-" if v is None else format(v, spec)
 
 
+def _units(sc) -> tuple[str, str]:
+    """' min' and ' um/min' after times and speeds of a physical scenario; '' otherwise."""
+    if not sc.physical:
+        return "", ""
+    return f" {sc.unit('time')}", f" {sc.unit('speed')}"
+
+
 class PlainProgress:
     """One line per ``interval`` seconds of wall time (and at the start and the end)."""
 
@@ -28,9 +35,10 @@ class PlainProgress:
     def on_start(self, built):
         sc = built.scenario
         self.t_end = sc.stop.t_end
+        self.time_unit, self.speed_unit = _units(sc)
         self._start = time.perf_counter()
-        print(f"tipcli: running {sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points) to t = {self.t_end:g}",
-              file=self.stream, flush=True)
+        print(f"tipcli: running {sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points) to t = {self.t_end:g}"
+              f"{self.time_unit}", file=self.stream, flush=True)
 
     def on_record(self, m, row):
         now = time.perf_counter()
@@ -39,8 +47,9 @@ class PlainProgress:
         self._last = now
         err = f" error={_fmt(m.error)}" if m.error is not None else ""
         eta = _eta(m.wall_seconds, m.time, self.t_end)
-        print(f"  t={m.time:.4g}/{self.t_end:g} ({100 * m.time / self.t_end:5.1f}%) step={m.steps} "
-              f"dt={row['dt']:.3g} tip_speed={row['tip_speed']:.4g} shape_change={_fmt(m.shape_change)}{err} "
+        print(f"  t={m.time:.4g}/{self.t_end:g}{self.time_unit} ({100 * m.time / self.t_end:5.1f}%) step={m.steps} "
+              f"dt={row['dt']:.3g} tip_speed={row['tip_speed']:.4g}{self.speed_unit} "
+              f"shape_change={_fmt(m.shape_change)}{err} "
               f"eta={_fmt(eta, '.0f')}s", file=self.stream, flush=True)
 
     def on_end(self, result):
@@ -63,6 +72,7 @@ class RichProgress:
 
         sc = built.scenario
         self.t_end = sc.stop.t_end
+        self.time_unit, self.speed_unit = _units(sc)
         self.title = f"{sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points)"
         self.progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
                                  TextColumn("{task.percentage:>5.1f}%"), TimeElapsedColumn(), console=self.console)
@@ -96,8 +106,8 @@ class RichProgress:
         self.progress.update(self.task, completed=min(m.time, self.t_end))
         eta = _eta(m.wall_seconds, m.time, self.t_end)
         self.metrics = {
-            "time": f"{m.time:.4g} / {self.t_end:g}", "step": str(m.steps),
-            "dt": f"{row['dt']:.3g}", "tip speed": f"{row['tip_speed']:.4g}",
+            "time": f"{m.time:.4g} / {self.t_end:g}{self.time_unit}", "step": str(m.steps),
+            "dt": f"{row['dt']:.3g}{self.time_unit}", "tip speed": f"{row['tip_speed']:.4g}{self.speed_unit}",
             "shape change": _fmt(m.shape_change), "error vs analytic": _fmt(m.error),
             "wall time left": "-" if eta is None else f"~{eta:.0f} s",
         }
@@ -106,6 +116,9 @@ class RichProgress:
     def on_end(self, result):
         if self.live is not None:
             self.progress.update(self.task, completed=min(result.state.time, self.t_end))
+            if self.metrics:  # the last frame shows where the run ended, not its last record
+                self.metrics["time"] = f"{result.state.time:.4g} / {self.t_end:g}{self.time_unit}"
+                self.metrics["step"] = str(result.state.steps)
             self.live.update(self._render())
             self.live.stop()
         style = {"completed": "green", "stopped": "green", "interrupted": "yellow", "failed": "red"}[result.status]

@@ -585,6 +585,7 @@ def plot_inference(inf: Inference, path: Path, units: str) -> None:
     a.plot(inf.s, inf.kappa_theta, ls="--", label="kappa_theta = sin(phi)/r")
     a.axhline(0, color="0.8", lw=0.6)
     a.set_xlabel(f"s{L}")
+    a.set_ylabel("curvature" + ("" if units == "nondimensional" else " (1/um)"))
     a.set_title(f"curvature, smoothing length {inf.fit.smoothing_length:.3g} ({inf.fit.method})")
     a.legend(frameon=False, fontsize=8)
     a = axes[1, 0]
@@ -592,6 +593,7 @@ def plot_inference(inf: Inference, path: Path, units: str) -> None:
     a.plot(inf.s, inf.nu_raw, color="0.5", lw=0.8, label="(1 - kappa_s/kappa_theta)/2")
     a.plot(inf.s, inf.flow_coupling, color="tab:blue", lw=1.8, label="flow coupling (clipped)")
     a.set_xlabel(f"s{L}")
+    a.set_ylabel("flow coupling nu")
     a.set_title("flow coupling nu implied by normal growth")
     a.legend(frameon=False, fontsize=8)
     a = axes[1, 1]

@@ -13,6 +13,8 @@ out (their number is reported).
 """
 from __future__ import annotations
 
+import csv
+
 from pathlib import Path
 from typing import Optional
 
@@ -25,12 +27,38 @@ DEFINITION = ("largest distance from a point of the final growth zone to the ref
               "length units; points beyond the end of the reference are left out")
 
 
-def read_outline(base_dir, name: str) -> tuple[np.ndarray, np.ndarray]:
+def _header(path: Path) -> list[str]:
+    """The column names of a CSV file (its first line that is not a comment), or []."""
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as fh:
+            for line in fh:
+                if line.strip() and not line.lstrip().startswith("#"):
+                    return [h.strip() for h in next(csv.reader([line]))]
+    except (OSError, UnicodeDecodeError):
+        pass
+    return []
+
+
+def read_outline(base_dir, name: str, time: Optional[float] = None) -> tuple[np.ndarray, np.ndarray]:
     """Read and check an outline CSV (columns r,z; pole first; no repeated points).
 
+    A file with a ``t`` column (the ``outline.csv`` of a run) holds outlines at several times:
+    ``time`` picks the one nearest to it; without ``time`` such a file must hold one time.
     Raises TableError with a message that names the problem.
     """
-    r, z = read_table(base_dir, name, ("r", "z"), sorted_by=False)
+    if "t" in _header(Path(base_dir) / name):
+        t, r, z = read_table(base_dir, name, ("t", "r", "z"), sorted_by=False)
+        times = np.unique(t)
+        if time is None and len(times) > 1:
+            raise TableError(f"outline file '{name}' holds outlines at {len(times)} times (t = {times[0]:g} to "
+                             f"{times[-1]:g}), as a run's outline.csv does: pick one with --time T")
+        chosen = times[np.argmin(np.abs(times - time))] if time is not None else times[0]
+        keep = t == chosen
+        r, z = r[keep], z[keep]
+    else:
+        if time is not None:
+            raise TableError(f"outline file '{name}' has no t column: --time does not apply")
+        r, z = read_table(base_dir, name, ("r", "z"), sorted_by=False)
     if len(r) < 3:
         raise TableError(f"outline file '{name}' needs at least 3 points")
     scale = max(1.0, float(np.max(np.abs(r))), float(np.ptp(z)))

@@ -159,27 +159,42 @@ def _overlay_reference(ax, sc, final) -> None:
     ax.legend(frameon=True, framealpha=0.85, fontsize=7, loc="best")
 
 
-def plot_steady(sc, shape, extensibility, out: Path) -> list[str]:
+def plot_steady(sc, shape, extensibility, out: Path, mode: str = "analytic", tip_speed=None) -> list[str]:
     """shape.png of a steady state in ``out``; returns the figures that failed."""
-    return draw_figures((("shape.png", lambda path: _steady_figure(sc, shape, extensibility, path)),), out)
+    return draw_figures((("shape.png", lambda path: _steady_figure(sc, shape, extensibility, path, mode,
+                                                                   tip_speed)),), out)
 
 
-def _steady_figure(sc, shape, extensibility, path: Path) -> None:
+def _steady_figure(sc, shape, extensibility, path: Path, mode: str, tip_speed) -> None:
+    """The steady outline, its curvatures, and the wall properties along the meridian."""
     plt = _plt()
     L = _units(sc, "length")
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.5))
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(13, 4.3), gridspec_kw={"width_ratios": [1, 1.2, 1.2]})
     for sign in (1, -1):
         a1.plot(sign * shape.r, shape.z, color="k")
     a1.set_aspect("equal")
     a1.set_xlabel(f"r{L}")
     a1.set_ylabel(f"z{L}")
-    a1.set_title("analytic steady shape")
+    speed = "" if tip_speed is None else f", tip speed {tip_speed:.4g}{_units(sc, 'speed')}"
+    a1.set_title("analytic steady shape (Eq. 13)" if mode == "analytic" else f"translating steady tip{speed}",
+                 fontsize=10)
     a2.plot(shape.s, shape.kappa_s, label="kappa_s")
     a2.plot(shape.s, shape.kappa_theta, ls="--", label="kappa_theta")
-    a2.plot(shape.s, shape.flow_coupling * shape.kappa_s[0] * 2, ls=":", label="flow coupling (x 2 kappa(0))")
-    if extensibility is not None:
-        e = np.asarray(extensibility)
-        a2.plot(shape.s, e / max(e.max(), 1e-300) * shape.kappa_s[0], ls="-.", label="extensibility (scaled)")
-    a2.set_xlabel(f"s{L}")
+    a2.set_xlabel(f"arc length from the pole s{L}")
+    a2.set_ylabel(f"curvature (1/{sc.unit('length')})" if sc.physical else "curvature")
+    a2.set_title("curvatures", fontsize=10)
     a2.legend(frameon=False, fontsize=8)
+    nu = np.asarray(shape.flow_coupling, dtype=float) if shape.flow_coupling is not None else None
+    if nu is not None and nu.shape == np.shape(shape.s):
+        a3.plot(shape.s, nu, color="tab:green", label="flow coupling nu")
+    a3.set_ylabel("flow coupling nu", color="tab:green")
+    a3.set_xlabel(f"arc length from the pole s{L}")
+    if extensibility is not None:
+        ax = a3.twinx()
+        ax.plot(shape.s, np.asarray(extensibility, dtype=float), color="tab:purple", ls="-.")
+        unit = f" (1/({sc.unit('stress')} {sc.unit('time')}))" if sc.physical else ""
+        ax.set_ylabel(f"extensibility Phi{unit}", color="tab:purple")
+    a3.set_title("wall properties", fontsize=10)
+    fig.suptitle(literal(sc.name), fontsize=11)
+    fig.tight_layout()
     _save(fig, path)

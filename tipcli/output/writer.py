@@ -39,6 +39,27 @@ def write_folder(out, kind: str, fill: Callable[[Path], Optional[list]], status:
     return folder
 
 
+HISTORY_COLUMNS = ("step", "t", "dt", "tip_z", "tip_speed", "shape_change", "growth_length", "error_vs_analytic")
+
+
+def column_units(sc) -> dict:
+    """The unit of every column of profile.csv, history.csv and outline.csv, in the scenario's
+    units ("1": a pure number), for summary.json's ``columns``: the CSV headers stay plain names."""
+    L, S, T, V = (sc.unit(k) for k in ("length", "stress", "time", "speed"))
+    one = "1"
+
+    def per(u: str) -> str:
+        return one if u == one else f"1/{u}"
+
+    profile = {"s": L, "r": L, "z": L, "phi": "rad", "kappa_s": per(L), "kappa_theta": per(L), "sigma_s": S,
+               "sigma_theta": S, "sigma_e": S, "eps_s": per(T), "eps_theta": per(T), "v_s": V, "v_n": V,
+               "extensibility": one if S == one else f"1/({S} {T})", "flow_coupling": one, "yield_stress": S}
+    history = {"step": one, "t": T, "dt": T, "tip_z": L, "tip_speed": V, "shape_change": per(T),
+               "growth_length": L, "error_vs_analytic": one}
+    outline = {"t": T, "index": one, "r": L, "z": L, "region": "growth|shank"}
+    return {"profile.csv": profile, "history.csv": history, "outline.csv": outline}
+
+
 def _clean(value):
     """JSON-safe value: numpy scalars to Python, non-finite floats to None."""
     if isinstance(value, dict):
@@ -108,6 +129,7 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
         "effects": built.effects,
         "notes": built.notes,
         "units": {k: sc.unit(k) for k in ("length", "stress", "time", "speed")},
+        "columns": column_units(sc),
         "error_vs_analytic": result.error_vs_analytic,
         "diagnosis": result.diagnosis,
         "field_evaluations": result.field_evaluations,
@@ -188,11 +210,14 @@ def write_steady(scenario, shape, extensibility: Optional[np.ndarray], tip_speed
             "status": "completed", "iterations": shape.iterations, "residual": shape.residual,
             "growth_length": shape.growth_length, "radius": float(shape.r[-1]), "pole_curvature": float(shape.kappa_s[0]),
             "tip_speed": tip_speed, "points": len(shape.s), "tipcli_version": __version__,
+            "units": {k: scenario.unit(k) for k in ("length", "stress", "time", "speed")},
+            "columns": {"profile.csv": {k: column_units(scenario)["profile.csv"][k] for k in cols}},
             "scenario_file": str(scenario.file), "scenario": scenario.resolved, **(extra or {}),
             "provenance": provenance(),
         })
         from .plots import plot_steady
 
-        return plot_steady(scenario, shape, extensibility, stage)
+        return plot_steady(scenario, shape, extensibility, stage, mode=(extra or {}).get("mode", "analytic"),
+                           tip_speed=tip_speed)
 
     return write_folder(out, "steady", fill)

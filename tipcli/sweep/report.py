@@ -76,8 +76,8 @@ def write_summary_csv(path: Path, members, records: dict, keys: list[str]) -> No
 
 # (record key, header, format); dropped from the end of DROP_ORDER first when the terminal is narrow.
 TABLE_METRICS = (("steps", "steps", None), ("wall_seconds", "wall s", ".2f"), ("tip_speed", "tip speed", ".4g"),
-                 ("pole_curvature", "pole curv.", ".4g"), ("dome_length", "length", ".4g"),
-                 ("dome_width", "width", ".4g"), ("error_vs_analytic", "error", ".3g"))
+                 ("pole_curvature", "pole curv.", ".4g"), ("dome_length", "dome length", ".4g"),
+                 ("dome_width", "dome width", ".4g"), ("error_vs_analytic", "error", ".3g"))
 DROP_ORDER = ("steps", "wall s", "length", "width", "error")
 REASON_MIN_WIDTH = 20
 

@@ -220,3 +220,18 @@ def test_the_sweep_table_has_no_two_columns_of_one_name():
 
     headers = [h for _, h, _ in TABLE_METRICS]
     assert len(headers) == len(set(headers)) and "width" not in headers
+
+
+def test_the_command_line_runs_numpy_with_one_blas_thread(tmp_path):
+    import subprocess
+    import sys
+
+    code = ("import os, sys; sys.argv = ['tipcli', '--version']; from tipcli.cli import main\n"
+            "try:\n    main()\nexcept SystemExit:\n    pass\n"
+            "print(os.environ.get('OPENBLAS_NUM_THREADS'), os.environ.get('OMP_NUM_THREADS'))")
+    env = {k: v for k, v in __import__("os").environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.split()[-2:] == ["1", "1"]
+    env["OPENBLAS_NUM_THREADS"] = "4"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.split()[-2] == "4"  # the user's own setting wins

@@ -2,6 +2,7 @@
 import io
 from pathlib import Path
 
+import pytest
 from rich.console import Console
 
 from tipcli.progress import PlainProgress, RichProgress, make_progress
@@ -42,3 +43,18 @@ def test_auto_mode_picks_plain_without_a_terminal():
     # Under pytest stderr is captured, not a terminal.
     assert isinstance(make_progress("auto"), PlainProgress)
     assert make_progress("none") is None
+
+
+def test_no_time_left_is_guessed_before_there_is_a_rate():
+    from tipcli.progress import ETA_MIN_SECONDS, Eta
+
+    eta = Eta(t_end=100.0)
+    assert eta.update(0.0, 0.0) is None
+    assert eta.update(0.5, 1.0) is None  # a rate, but too early: the first steps are not typical
+    assert eta.update(ETA_MIN_SECONDS, 0.5) is None  # 0.5% of t_end: still too early
+    eta = Eta(t_end=100.0, smoothing=1.0)
+    for wall in range(0, 11):
+        left = eta.update(float(wall), 2.0 * wall)  # 2 units of simulated time per second
+    assert left == pytest.approx((100.0 - 20.0) / 2.0)
+    eta.update(11.0, 22.0)
+    assert eta.update(12.0, 100.0) == 0.0

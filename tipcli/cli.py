@@ -609,9 +609,22 @@ def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 def main() -> None:
-    """Console entry point."""
+    """Console entry point.
+
+    A run's linear algebra is small dense systems, which a multi-threaded BLAS only slows down
+    (3 to 17 times the CPU at 161 points); parallelism comes from sweeps. So the command line
+    runs NumPy with one BLAS thread unless the environment already says otherwise.
+    """
+    import os
     import signal
+
+    if "numpy" not in sys.modules:
+        for name in BLAS_THREADS:
+            os.environ.setdefault(name, "1")
 
     signal.signal(signal.SIGTERM, _terminate)
     try:

@@ -6,10 +6,33 @@ import time
 from typing import Optional
 
 
-def _eta(elapsed: float, t: float, t_end: float) -> Optional[float]:
-    if t <= 0:
-        return None
-    return elapsed * max(t_end - t, 0.0) / t
+ETA_MIN_SECONDS = 2.0  # no estimate of the time left before this much wall time ...
+ETA_MIN_FRACTION = 0.02  # ... and this fraction of t_end have passed
+
+
+class Eta:
+    """Wall time left, from the rate at which simulated time advances, smoothed.
+
+    The first steps of a run are not typical (a transient, the start-up of an adaptive step), so
+    there is no estimate until ETA_MIN_SECONDS of wall time and ETA_MIN_FRACTION of t_end have
+    passed; after that the rate is an exponential average over the recent records.
+    """
+
+    def __init__(self, t_end: float, smoothing: float = 0.3):
+        self.t_end = t_end
+        self.smoothing = smoothing
+        self.rate: Optional[float] = None  # simulated time per wall second
+        self._last: Optional[tuple[float, float]] = None
+
+    def update(self, wall: float, t: float) -> Optional[float]:
+        if self._last is not None and wall > self._last[0] and t > self._last[1]:
+            rate = (t - self._last[1]) / (wall - self._last[0])
+            self.rate = rate if self.rate is None else (1 - self.smoothing) * self.rate + self.smoothing * rate
+        if self._last is None or wall > self._last[0]:
+            self._last = (wall, t)
+        if self.rate is None or wall < ETA_MIN_SECONDS or t < ETA_MIN_FRACTION * self.t_end:
+            return None
+        return max(self.t_end - t, 0.0) / self.rate
 
 
 def _fmt(v, spec=".3g") -> str:
@@ -36,6 +59,7 @@ class PlainProgress:
         sc = built.scenario
         self.t_end = sc.stop.t_end
         self.time_unit, self.speed_unit = _units(sc)
+        self.eta = Eta(self.t_end)
         self._start = time.perf_counter()
         print(f"tipcli: running {sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points) to t = {self.t_end:g}"
               f"{self.time_unit}", file=self.stream, flush=True)
@@ -46,11 +70,11 @@ class PlainProgress:
             return
         self._last = now
         err = f" error={_fmt(m.error)}" if m.error is not None else ""
-        eta = _eta(m.wall_seconds, m.time, self.t_end)
+        eta = self.eta.update(m.wall_seconds, m.time)
         print(f"  t={m.time:.4g}/{self.t_end:g}{self.time_unit} ({100 * m.time / self.t_end:5.1f}%) step={m.steps} "
               f"dt={row['dt']:.3g} tip_speed={row['tip_speed']:.4g}{self.speed_unit} "
               f"shape_change={_fmt(m.shape_change)}{err} "
-              f"eta={_fmt(eta, '.0f')}s", file=self.stream, flush=True)
+              f"eta={'-' if eta is None else format(eta, '.0f') + 's'}", file=self.stream, flush=True)
 
     def on_end(self, result):
         print(f"tipcli: {result.status}: {result.stop_reason} ({result.state.steps} steps, "
@@ -73,6 +97,7 @@ class RichProgress:
         sc = built.scenario
         self.t_end = sc.stop.t_end
         self.time_unit, self.speed_unit = _units(sc)
+        self.eta = Eta(self.t_end)
         self.title = f"{sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points)"
         self.progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
                                  TextColumn("{task.percentage:>5.1f}%"), TimeElapsedColumn(), console=self.console)
@@ -104,7 +129,7 @@ class RichProgress:
             return
         self._last = now
         self.progress.update(self.task, completed=min(m.time, self.t_end))
-        eta = _eta(m.wall_seconds, m.time, self.t_end)
+        eta = self.eta.update(m.wall_seconds, m.time)
         self.metrics = {
             "time": f"{m.time:.4g} / {self.t_end:g}{self.time_unit}", "step": str(m.steps),
             "dt": f"{row['dt']:.3g}{self.time_unit}", "tip speed": f"{row['tip_speed']:.4g}{self.speed_unit}",

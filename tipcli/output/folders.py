@@ -273,8 +273,8 @@ def claim(requested: Path, kind: str, overwrite: bool = False, in_sweep: bool = 
         first = i == 1
         if candidate.is_symlink() or (candidate.exists() and not candidate.is_dir()):
             if first:
-                raise OutputError(f"output folder {requested}: refused, it is an existing file, not a folder; "
-                                  "give a folder name")
+                what = "a symbolic link" if candidate.is_symlink() else "an existing file, not a folder"
+                raise OutputError(f"output folder {requested}: refused, it is {what}; give a folder name")
             continue
         if not candidate.exists():
             try:

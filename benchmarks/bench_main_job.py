@@ -1,0 +1,105 @@
+"""The main job, `tipcli run scenarios/fucus.toml`, with each scheme side by side.
+
+For each scheme it measures, over several repeats (best and median):
+
+- the run's own time (``wall_seconds`` of summary.json: the simulation alone),
+- the whole process, from the shell to the last file written (figures included),
+- the error against a converged reference: the final meridional curvature, rms over the growth
+  zone relative to the pole curvature, and the tip advance, against the spectral scheme at
+  129 points and tolerance 1e-10 run to the same time.
+
+Usage: python benchmarks/bench_main_job.py [--repeats 5] [--scenario scenarios/fucus.toml]
+Run it on an otherwise idle machine: the timings are wall-clock.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine import cpu_model  # noqa: E402
+
+SCHEMES = {"paper": ["numerics.scheme=paper"], "spectral": ["numerics.scheme=spectral"]}
+REFERENCE = ["numerics.scheme=spectral", "numerics.points=129", "numerics.tolerance=1e-10"]
+
+
+def run(scenario: Path, sets: list[str], out: Path, plots: bool = True) -> tuple[float, dict, dict]:
+    """Run the command in a fresh process; return (whole-process seconds, summary, profile)."""
+    cmd = [sys.executable, "-m", "tipcli", "run", str(scenario), "--out", str(out), "--progress", "none",
+           "--overwrite"]
+    for item in sets:
+        cmd += ["--set", item]
+    if not plots:
+        cmd.append("--no-plots")
+    start = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    whole = time.perf_counter() - start
+    summary = json.loads((out / "summary.json").read_text())
+    with (out / "profile.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    profile = {k: np.array([float(r[k]) for r in rows]) for k in ("s", "kappa_s")}
+    return whole, summary, profile
+
+
+def curvature_error(profile: dict, ref: dict) -> float:
+    """rms(kappa_s - reference) / reference pole curvature, on the run's own points."""
+    s_ref = ref["s"] / ref["s"][-1]
+    kappa = np.interp(profile["s"] / profile["s"][-1], s_ref, ref["kappa_s"])
+    return float(np.sqrt(np.mean((profile["kappa_s"] - kappa) ** 2)) / abs(ref["kappa_s"][0]))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "fucus.toml")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        print(f"machine: {cpu_model()}; Python {sys.version.split()[0]}, NumPy {np.__version__}")
+        _, first, _ = run(args.scenario, [], tmp / "default", plots=False)
+        print(f"default scheme: {first['scheme']}" + (f" ({first.get('scheme_reason')})" if first.get("scheme_reason")
+                                                        else ""))
+        t_stop = first["t_end"]
+        _, ref_summary, ref = run(args.scenario, REFERENCE + [f"stop.t_end={t_stop!r}", "stop.rules=[]"],
+                                  tmp / "ref", plots=False)
+        ref_advance = ref_summary["tip_advance"]
+        rows = {}
+        for name, sets in SCHEMES.items():
+            sets = sets + [f"stop.t_end={t_stop!r}", "stop.rules=[]"]
+            wholes, runs = [], []
+            for _ in range(args.repeats):
+                whole, summary, profile = run(args.scenario, sets, tmp / name)
+                wholes.append(whole)
+                runs.append(summary["wall_seconds"])
+            rows[name] = {
+                "run_best": min(runs), "run_median": statistics.median(runs),
+                "whole_best": min(wholes), "whole_median": statistics.median(wholes),
+                "steps": summary["steps"], "points": summary["points"],
+                "curvature_error": curvature_error(profile, ref),
+                "advance_error": abs(summary["tip_advance"] - ref_advance) / abs(ref_advance),
+            }
+        print(f"\nto t = {t_stop:g} (the time the default run stops), {args.repeats} repeats, best / median:\n")
+        print("| scheme | points | steps | run (s) | whole process (s) | curvature error | tip-advance error |")
+        print("|---|---|---|---|---|---|---|")
+        for name, r in rows.items():
+            print(f"| {name} | {r['points']} | {r['steps']} | {r['run_best']:.3f} / {r['run_median']:.3f} | "
+                  f"{r['whole_best']:.2f} / {r['whole_median']:.2f} | {r['curvature_error']:.2e} | "
+                  f"{r['advance_error']:.2e} |")
+        p, sp = rows["paper"], rows["spectral"]
+        print(f"\nratios paper / spectral: run {p['run_best'] / sp['run_best']:.0f}x, whole process "
+              f"{p['whole_best'] / sp['whole_best']:.1f}x, curvature error {p['curvature_error'] / sp['curvature_error']:.0f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

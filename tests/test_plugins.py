@@ -155,8 +155,9 @@ def test_plugin_that_fails_to_import(tmp_path):
     assert "broken.py" in res.stderr and "no calibration data" in res.stderr and "Traceback" not in res.stderr
     # The same file named by a scenario.
     sc = scenario(tmp_path, plugins='plugins = ["broken.py"]', name="t.toml")
-    res = tipcli("check", sc)
+    res = tipcli("check", sc, "--trust-plugins")
     assert res.returncode == 2 and "[plugins]" in res.stderr and "broken.py" in res.stderr
+    assert "line 2" in res.stderr
 
 
 def test_missing_plugin_file(tmp_path):
@@ -187,7 +188,7 @@ def test_unknown_rule_lists_known_and_nearest(tmp_path):
 def test_wrong_parameter_type(tmp_path):
     sc = scenario(tmp_path, extensibility='{ profile = "moving-ring", speed = "fast" }',
                   plugins=f'plugins = ["{ROOT / "plugins" / "ring.py"}"]')
-    res = tipcli("check", sc)
+    res = tipcli("check", sc, "--trust-plugins")
     assert res.returncode == 2
     assert "wall.extensibility.speed" in res.stderr and "must be a number" in res.stderr
 

@@ -36,37 +36,53 @@ def _fail(message: str, code: int = EXIT_INVALID) -> None:
     raise typer.Exit(code)
 
 
+def _interrupted(during: str, exc: Optional[BaseException] = None) -> None:
+    """Ctrl-C outside a run's stepping loop: one line (naming the plugin code that was running), exit 130."""
+    from .plugin_failures import running
+
+    busy = running(exc)
+    _fail(f"interrupted while {during}" + (f" ({busy} was running)" if busy else ""), 130)
+
+
 def _load_plugins(plugin_files: Optional[List[Path]]) -> None:
     """Installed plugins (warn when broken) and --plugin files (error when broken)."""
     import warnings
 
     from .plugins import PluginError, load_file, load_installed
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        problems = load_installed()
-    for problem in problems:
-        typer.echo(f"warning: {problem}", err=True)
-    for f in plugin_files or []:
-        try:
-            load_file(f)
-        except PluginError as exc:
-            _fail(f"--plugin {f}: {exc}")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            problems = load_installed()
+        for problem in problems:
+            typer.echo(f"warning: {problem}", err=True)
+        for f in plugin_files or []:
+            try:
+                load_file(f)
+            except PluginError as exc:
+                _fail(f"--plugin {f}: {exc}")
+    except KeyboardInterrupt as exc:
+        _interrupted("loading plugins", exc)
 
 
-def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional[List[Path]] = None):
+def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional[List[Path]] = None,
+          trust_plugins: bool = True):
     from .scenario import ScenarioError, load_scenario
     from .scenario.build import build
 
     _load_plugins(plugin_files)
     try:
-        sc = load_scenario(scenario, overrides or [])
+        sc = load_scenario(scenario, overrides or [], trust_plugins=trust_plugins)
         return sc, build(sc)
     except ScenarioError as exc:
         _fail(str(exc))
+    except KeyboardInterrupt as exc:
+        _interrupted(f"loading {scenario}", exc)
 
 
-PLUGIN_HELP = "A plugin file (.py) that registers profiles or stopping rules (repeatable)."
+PLUGIN_HELP = "A plugin file (.py) that registers profiles or stopping rules (repeatable). It is Python code: it runs."
+TRUST_HELP = ("Import the plugin files the scenario names in 'plugins' (Python code) to check what they "
+              "define. Without it they are read, not run, and what they define is not checked.")
 
 
 SET_HELP = "Override a scenario value: section.key=value (repeatable)."
@@ -114,6 +130,9 @@ def run(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
     if result.status == "failed":
         d = result.diagnosis or {}
         where = "" if d.get("where_s") is None else f" at s = {d['where_s']:.4g}"
+        if d.get("plugin"):
+            typer.echo(f"error: plugin error, the run stopped at t = {d.get('time'):.6g}: {d.get('what')}", err=True)
+            raise typer.Exit(EXIT_NUMERICAL)
         typer.echo(f"error: the simulation failed numerically: {d.get('what')}{where}, t = {d.get('time'):.6g}",
                    err=True)
         raise typer.Exit(EXIT_NUMERICAL)
@@ -124,18 +143,24 @@ def run(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
 @app.command()
 def check(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
           set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP),
-          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
-    """Validate a scenario without running it."""
-    sc, built = _load(scenario, set_, plugin)
-    typer.echo(f"{scenario}: ok ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, t_end {sc.stop.t_end:g})")
+          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP),
+          trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
+    """Validate a scenario without running it (nor the plugin files it names, unless --trust-plugins)."""
+    sc, built = _load(scenario, set_, plugin, trust_plugins)
+    partly = " as far as it can be checked without its plugins" if sc.unloaded_plugins else ""
+    typer.echo(f"{scenario}: ok{partly} ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
+               f"t_end {sc.stop.t_end:g})")
+    for note in sc.unloaded_plugins:
+        typer.echo(f"  not checked: {note}")
 
 
 @app.command()
 def explain(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
             set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP),
-            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
-    """Print the per-step pipeline the scenario assembles."""
-    sc, built = _load(scenario, set_, plugin)
+            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP),
+            trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
+    """Print the per-step pipeline the scenario assembles (plugin files it names are not run unless --trust-plugins)."""
+    sc, built = _load(scenario, set_, plugin, trust_plugins)
     typer.echo(f"{sc.name}: {sc.description}".rstrip(": "))
     typer.echo(f"units: {sc.units}")
     for i, stage in enumerate(built.effects, 1):
@@ -144,6 +169,8 @@ def explain(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
         typer.echo(f"  note: {note}")
     rules = ", ".join(r["rule"] for r in sc.stop.rules) or "none"
     typer.echo(f"stop: t_end = {sc.stop.t_end:g}; rules: {rules}")
+    for note in sc.unloaded_plugins:
+        typer.echo(f"  not checked: {note}")
 
 
 @app.command()
@@ -159,13 +186,26 @@ def steady(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
                                                 "full: the translating shape and tip speed of the whole model with "
                                                 "the scenario's extensibility, flow coupling and yield stress."),
            collocation: int = typer.Option(17, "--collocation", min=5, max=257,
-                                           help="Chebyshev points of the full solve.")) -> None:
+                                           help="Chebyshev points of the full solve."),
+           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
     """The steady tip: analytic normal-growth shape (default) or the full model's translating shape."""
+    from .plugin_failures import PluginFailure
+
+    try:
+        _steady(scenario, out, set_, tip_speed, points, mode, collocation, plugin)
+    except PluginFailure as exc:
+        _fail(f"plugin error: {exc}", EXIT_NUMERICAL)
+    except KeyboardInterrupt as exc:
+        _interrupted("computing the steady state", exc)
+
+
+def _steady(scenario, out, set_, tip_speed, points, mode, collocation, plugin) -> None:
     from .scenario import ScenarioError, load_scenario
 
     if mode == SteadyMode.full:
-        _steady_full(scenario, out, set_, points, collocation)
+        _steady_full(scenario, out, set_, points, collocation, plugin)
         return
+    _load_plugins(plugin)
     try:
         sc = load_scenario(scenario, set_ or [])
     except ScenarioError as exc:
@@ -206,9 +246,9 @@ def steady(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
     typer.echo(f"results in {out_dir}")
 
 
-def _steady_full(scenario: Path, out: Optional[Path], set_, points: int, collocation: int) -> None:
+def _steady_full(scenario: Path, out: Optional[Path], set_, points: int, collocation: int, plugin=None) -> None:
     """``tipcli steady --mode full``: Newton on V_n = U cos(phi) (tipcli.core.steady_full)."""
-    sc, built = _load(scenario, set_)
+    sc, built = _load(scenario, set_, plugin)
     import numpy as np
 
     from .core.steady import SteadyStateError
@@ -266,9 +306,10 @@ def accuracy_command(
                                                                              "e.g. 1e-4,1e-7."),
         t_end: Optional[float] = typer.Option(None, "--t-end", help="End time of every run (default: the "
                                                                      "scenario's t_end)."),
-        target: float = typer.Option(1e-4, "--target", help="Error the verdict is about.")) -> None:
+        target: float = typer.Option(1e-4, "--target", help="Error the verdict is about."),
+        plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
     """Work-precision study: error against wall time for both schemes (accuracy.csv, accuracy.png)."""
-    sc, built = _load(scenario, set_)
+    sc, built = _load(scenario, set_, plugin)
     from . import accuracy as acc
 
     def ladder(text, default, cast):
@@ -301,7 +342,11 @@ def accuracy_command(
 @app.command(name="plugins")
 def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
     """List every registered profile and stopping rule with its source and parameters."""
+    from .plugins import disabled_reason
+
     _load_plugins(plugin)
+    if disabled_reason():
+        typer.echo(f"{disabled_reason()}: only the built-ins are listed")
     from rich.console import Console
     from rich.table import Table
 
@@ -367,6 +412,7 @@ def sweep(scenario: Path = typer.Argument(..., help=SWEEP_HELP["scenario"]),
     from .sweep import SweepError
     from .sweep.command import SweepOptions, run_sweep
 
+    _load_plugins(None)  # installed plugins: the scenario is read here before the workers read it
     kind = executor.value if executor is not None else ("dask" if scheduler else "local")
     opts = SweepOptions(scenario=scenario, out=out, grid=grid or [], zipped=zip_ or [], ranges=range_ or [],
                         samples=random, seed=seed, sets=set_ or [], workers=workers, executor=kind,

@@ -12,39 +12,93 @@ A plugin is ordinary Python that uses the same decorators as tipcli's built-ins:
             ...
 
 Plugins are loaded from three places: installed packages (entry point groups
-``tipcli.profiles`` and ``tipcli.stopping_rules``; skipped when TIPCLI_DISABLE_PLUGINS=1),
-files given with ``--plugin path.py``, and files a scenario lists in ``plugins = [...]``
-(resolved relative to the scenario file).
+``tipcli.profiles`` and ``tipcli.stopping_rules``), files given with ``--plugin path.py``, and
+files a scenario lists in ``plugins = [...]`` (resolved relative to the scenario file). A plugin
+is Python code: loading it runs it. ``TIPCLI_DISABLE_PLUGINS`` set to anything but "" or "0"
+turns every route off (``disabled_reason``).
+
+Each plugin is loaded once per process, however it is reached: a file is known by its device
+and inode (so a symlink or a second path to it is the same file), and a file that is the module
+of an installed plugin package is that package. ``provenance()`` lists what was loaded.
 """
 from __future__ import annotations
 
+import ast
+import contextlib
+import copy
 import hashlib
 import importlib.util
 import os
 import sys
 import warnings
 from pathlib import Path
+from typing import Iterator, Optional
 
+from .plugin_failures import PLUGIN_PATHS, PluginFailure, Running, display_path, location, what_happened
 from .profiles import PROFILES, Profile, Shape, register_profile
 from .registry import Parameter, PluginError
 from .stopping import STOP_RULES, Monitor, StopRule, register_stop_rule
 
 __all__ = ["Parameter", "Profile", "Shape", "register_profile", "StopRule", "Monitor", "register_stop_rule",
-           "PluginError", "load_installed", "load_file", "catalogue"]
+           "PluginError", "PluginFailure", "load_installed", "load_file", "catalogue", "provenance",
+           "disabled_reason", "unloaded", "declared_names"]
 
+DISABLE_VARIABLE = "TIPCLI_DISABLE_PLUGINS"
 ENTRY_POINT_GROUPS = {"tipcli.profiles": PROFILES, "tipcli.stopping_rules": STOP_RULES}
-_loaded_files: dict[str, str] = {}
+_files: dict[tuple[int, int], str] = {}        # (device, inode) of a loaded plugin file -> its source
+_package_modules: dict[str, str] = {}          # top-level module of a plugin package -> its source
+_provenance: list[dict] = []                   # one entry per plugin file or package, in load order
 _installed_done = False
 
 
+def disabled_reason() -> Optional[str]:
+    """Why plugins are off, or None when they are on.
+
+    TIPCLI_DISABLE_PLUGINS unset, empty or "0" (spaces aside): on. Any other value, "false" and
+    "no" included, turns them off: setting the variable at all means "no plugin code".
+    """
+    value = os.environ.get(DISABLE_VARIABLE, "")
+    if value.strip() in ("", "0"):
+        return None
+    return f"plugins are disabled ({DISABLE_VARIABLE}={value!r})"
+
+
+def _names() -> set[tuple[str, str]]:
+    return {("profile", n) for n in PROFILES} | {("stopping rule", n) for n in STOP_RULES}
+
+
+def _forget(added: set[tuple[str, str]]) -> None:
+    for kind, name in added:
+        (PROFILES if kind == "profile" else STOP_RULES).remove(name)
+
+
+def _identity(path: Path) -> tuple[int, int]:
+    st = os.stat(path)
+    return (st.st_dev, st.st_ino)
+
+
+def _module_from(path: Path, ident: tuple[int, int]):
+    """An imported module whose file is ``path`` (under any name), or None."""
+    for module in list(sys.modules.values()):
+        f = getattr(module, "__file__", None)
+        if isinstance(f, str) and os.path.basename(f) == path.name:
+            try:
+                if _identity(Path(f)) == ident:
+                    return module
+            except OSError:
+                continue
+    return None
+
+
 def load_installed(force: bool = False) -> list[str]:
-    """Load plugins of installed packages once; returns warnings for those that failed.
+    """Load plugins of installed packages once; returns warnings (broken plugins, names taken).
 
     A plugin that fails to import only warns: the failure is remembered, and a scenario that
-    names it gets an error that says why it is missing.
+    names it gets an error that says why it is missing. An entry point whose name is already
+    taken (by a built-in or another package) is not used, with a warning.
     """
     global _installed_done
-    if (_installed_done and not force) or os.environ.get("TIPCLI_DISABLE_PLUGINS", "") not in ("", "0"):
+    if (_installed_done and not force) or disabled_reason():
         return []
     _installed_done = True
     from importlib.metadata import entry_points
@@ -54,63 +108,146 @@ def load_installed(force: bool = False) -> list[str]:
         for ep in entry_points(group=group):
             dist = getattr(ep, "dist", None)
             source = f"package {dist.name}" if dist is not None else f"package entry point {ep.value}"
+            before = _names()
             try:
-                with registry.source(source):
+                _reuse_loaded_file(ep)
+                with PROFILES.source(source), STOP_RULES.source(source), Running(f"{source} ({ep.value})"):
                     obj = ep.load()
-                    if ep.name not in registry:
-                        _check_plugin_class(obj, group, ep.name)
+                    _note_package(ep, dist, source)
+                    if ep.name in registry and registry[ep.name] is not obj:
+                        problem = (f"entry point {ep.name!r} of {source} ({ep.value}) is not used: the "
+                                   f"{registry.what} name {ep.name!r} is taken by {registry.sources[ep.name]}")
+                        problems.append(problem)
+                        warnings.warn(f"tipcli: {problem}", stacklevel=2)
+                    elif ep.name not in registry:
                         registry.add(ep.name, obj)
-                        attr = "profile_name" if registry is PROFILES else "rule_name"
-                        setattr(obj, attr, ep.name)
-            except Exception as exc:  # a broken installed plugin must not break unrelated runs
-                message = f"{source} ({ep.value}): {type(exc).__name__}: {exc}"
+                        setattr(obj, "profile_name" if registry is PROFILES else "rule_name", ep.name)
+            except KeyboardInterrupt:
+                raise
+            except BaseException as exc:  # a broken installed plugin must not break unrelated runs
+                _forget(_names() - before)
+                where = location(exc)
+                at = f" at {display_path(where[0])}, line {where[1]}" if where else ""
+                text = str(exc) if isinstance(exc, PluginError) else what_happened(exc)
+                message = f"{source} ({ep.value}): {text}{at}"
                 registry.broken.setdefault(ep.name, message)
                 problems.append(f"plugin {ep.name!r} from {message}")
                 warnings.warn(f"tipcli: could not load plugin {ep.name!r} from {message}", stacklevel=2)
+                continue
+            _record_package(dist, source, sorted(n for _, n in _names() - before))
     return problems
 
 
-def _check_plugin_class(obj, group: str, name: str) -> None:
-    base = Profile if group == "tipcli.profiles" else StopRule
-    if not (isinstance(obj, type) and issubclass(obj, base)):
-        raise PluginError(f"entry point {name!r} must name a subclass of tipcli.plugins.{base.__name__}, got {obj!r}")
+def _reuse_loaded_file(ep) -> None:
+    """When the entry point's module was already loaded as a plugin file, import that one again
+    under the module's name (not a second copy, whose classes would be duplicates)."""
+    module_name = getattr(ep, "module", ep.value.split(":")[0])
+    if "." in module_name or module_name in sys.modules or not _files:
+        return
+    spec = importlib.util.find_spec(module_name)
+    if spec is None or not spec.origin or not os.path.isfile(spec.origin):
+        return
+    loaded = _module_from(Path(spec.origin), _identity(Path(spec.origin)))
+    if loaded is not None and _identity(Path(spec.origin)) in _files:
+        sys.modules[module_name] = loaded
+
+
+def _note_package(ep, dist, source: str) -> None:
+    """Remember the package's top-level module: its files are plugin code, and a plugin file
+    that is one of them is this package."""
+    top = getattr(ep, "module", ep.value.split(":")[0]).split(".")[0]
+    module = sys.modules.get(top)
+    f = getattr(module, "__file__", None)
+    if isinstance(f, str):
+        p = os.path.realpath(f)
+        PLUGIN_PATHS.add(os.path.dirname(p) if os.path.basename(p) == "__init__.py" else p)
+    _package_modules.setdefault(top, source)
+
+
+def _record_package(dist, source: str, provides: list[str]) -> None:
+    name = dist.name if dist is not None else source
+    for entry in _provenance:
+        if entry["kind"] == "package" and entry["package"] == name:
+            entry["provides"] = sorted(set(entry["provides"]) | set(provides))
+            return
+    _provenance.append({"kind": "package", "package": name,
+                        "version": dist.version if dist is not None else None, "provides": provides})
 
 
 def load_file(path, relative_to=None) -> str:
-    """Import a plugin file (once); its decorators register what it defines.
+    """Import a plugin file (once per file); its decorators register what it defines. Returns
+    its source label ("file PATH", or "package NAME" when the file is a plugin package's module).
 
-    Raises PluginError naming the file when it is missing, fails to import or registers a
-    duplicate name.
+    Raises PluginError naming the file when plugins are disabled, the file is missing, fails to
+    import (with the line of the file where it failed) or registers a name already taken.
     """
+    reason = disabled_reason()
+    if reason:
+        raise PluginError(f"{reason}: plugin file {path} not loaded")
     p = Path(path)
     if relative_to is not None and not p.is_absolute():
         p = Path(relative_to) / p
     p = p.resolve()
-    key = str(p)
-    if key in _loaded_files:
-        return _loaded_files[key]
     if not p.is_file():
         raise PluginError(f"plugin file {path} not found" + (f" (looked in {p.parent})" if relative_to else ""))
-    name = "tipcli_plugin_" + hashlib.sha1(key.encode()).hexdigest()[:12]
+    ident = _identity(p)
+    if ident in _files:
+        return _files[ident]
+    known = _module_from(p, ident)
+    if known is not None:  # imported already: by a plugin package, or by another plugin file
+        top = known.__name__.split(".")[0]
+        source = _package_modules.get(top) or f"file {path}"
+        _files[ident] = source
+        if top not in _package_modules:
+            _record_file(p, p.read_bytes(), [])
+        return source
+    if p.suffix != ".py":
+        raise PluginError(f"plugin file {path} cannot be imported: plugin files are Python files ending in .py")
+    try:
+        code_bytes = p.read_bytes()
+    except OSError as exc:
+        raise PluginError(f"plugin file {path} cannot be read: {exc.strerror}") from None
+    name = "tipcli_plugin_" + hashlib.sha1(str(p).encode()).hexdigest()[:12]
     spec = importlib.util.spec_from_file_location(name, p)
-    if spec is None or spec.loader is None:
-        raise PluginError(f"plugin file {path} cannot be imported (is it a .py file?)")
     module = importlib.util.module_from_spec(spec)
     source = f"file {path}"
+    before = _names()
     sys.modules[name] = module
+    PLUGIN_PATHS.add(str(p))
     try:
-        with PROFILES.source(source), STOP_RULES.source(source):
-            spec.loader.exec_module(module)
-    except PluginError as exc:
-        sys.modules.pop(name, None)
-        raise PluginError(f"plugin file {path}: {exc}") from None
+        with PROFILES.source(source), STOP_RULES.source(source), Running(f"plugin file {path}"):
+            # Compiled from the bytes that are hashed (and no __pycache__ is written next to it).
+            exec(compile(code_bytes, str(p), "exec"), module.__dict__)
     except BaseException as exc:
         sys.modules.pop(name, None)
-        if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+        _forget(_names() - before)
+        if isinstance(exc, KeyboardInterrupt):
             raise
-        raise PluginError(f"plugin file {path} failed to import: {type(exc).__name__}: {exc}") from None
-    _loaded_files[key] = source
+        where = location(exc)
+        at = f" (at {display_path(where[0])}, line {where[1]})" if where else ""
+        if isinstance(exc, SyntaxError):
+            raise PluginError(f"plugin file {path} is not valid Python: {exc.msg} (line {exc.lineno})") from None
+        if isinstance(exc, PluginError):
+            raise PluginError(f"plugin file {path}: {exc}{at}") from None
+        raise PluginError(f"plugin file {path} failed to import: {what_happened(exc)}{at}") from None
+    _files[ident] = source
+    _record_file(p, code_bytes, sorted(n for _, n in _names() - before))
     return source
+
+
+def _record_file(path: Path, data: bytes, provides: list[str]) -> None:
+    _provenance.append({"kind": "file", "path": str(path), "sha256": hashlib.sha256(data).hexdigest(),
+                        "provides": provides})
+
+
+def provenance() -> list[dict]:
+    """Every plugin loaded in this process, in load order.
+
+    Files: {"kind": "file", "path": resolved absolute path, "sha256": hex digest of the bytes
+    that were run, "provides": [names]}; packages: {"kind": "package", "package": distribution
+    name, "version": its version, "provides": [names]}.
+    """
+    return copy.deepcopy(_provenance)
 
 
 def catalogue() -> list[dict]:
@@ -126,3 +263,85 @@ def catalogue() -> list[dict]:
                 rows.append({"kind": kind, "name": name, "source": "failed to load", "parameters": {},
                              "summary": why})
     return rows
+
+
+# ----------------------------------------------------------------------------- not loading
+
+
+def declared_names(path) -> list[tuple[str, str]]:
+    """(kind, name) of what a plugin file registers with a literal name, found by reading its
+    source, not running it. Raises PluginError when it is not valid Python."""
+    p = Path(path)
+    try:
+        tree = ast.parse(p.read_bytes(), filename=str(p))
+    except SyntaxError as exc:
+        raise PluginError(f"plugin file {path} is not valid Python: {exc.msg} (line {exc.lineno})") from None
+    except (OSError, ValueError) as exc:
+        raise PluginError(f"plugin file {path} cannot be read: {type(exc).__name__}") from None
+    kinds = {"register_profile": "profile", "register_stop_rule": "stopping rule"}
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and node.args:
+            fn = node.func
+            fname = fn.id if isinstance(fn, ast.Name) else fn.attr if isinstance(fn, ast.Attribute) else None
+            arg = node.args[0]
+            if fname in kinds and isinstance(arg, ast.Constant) and isinstance(arg.value, str):
+                found.append((kinds[fname], arg.value))
+    return found
+
+
+def _stand_in(kind: str, name: str, label: str, notes: list) -> type:
+    """A class that takes the place of a plugin's profile or rule that was not loaded."""
+    note = f"{kind} '{name}' comes from plugin file {label}, not loaded: its parameters and values are not checked"
+
+    def init(self, **params):
+        self.given = params
+        if note not in notes:
+            notes.append(note)
+
+    if kind == "profile":
+        return type("NotLoadedProfile", (Profile,), {
+            "__doc__": f"Stands for profile '{name}' of {label} (not loaded).", "__init__": init, "unloaded": True,
+            "profile_name": name,
+            "values": lambda self, x: __import__("numpy").zeros_like(x)})
+    return type("NotLoadedRule", (StopRule,), {
+        "__doc__": f"Stands for stopping rule '{name}' of {label} (not loaded).", "__init__": init,
+        "unloaded": True, "rule_name": name, "check": lambda self, m: None})
+
+
+@contextlib.contextmanager
+def unloaded(files: list[tuple[str, Path]], option: str = "--trust-plugins") -> Iterator[list[str]]:
+    """Read a scenario's plugin files without running them: while the block runs, what each
+    registers (with a literal name) is known by name only, through a stand-in; other unknown
+    names say the files were not loaded. Yields the notes to show ("... not checked").
+
+    ``files``: (path as written, resolved path). Raises PluginError for a missing or invalid file.
+    """
+    notes: list[str] = []
+    added: list[tuple[object, str]] = []
+    shown = ", ".join(label for label, _ in files)
+    try:
+        for label, path in files:
+            if not path.is_file():
+                raise PluginError(f"plugin file {label} not found (looked in {path.parent})")
+            if path.suffix != ".py":
+                raise PluginError(f"plugin file {label} cannot be imported: plugin files are Python files "
+                                  "ending in .py")
+            for kind, name in declared_names(path):
+                registry = PROFILES if kind == "profile" else STOP_RULES
+                if name in registry:
+                    continue
+                with registry.source(f"file {label}, not loaded"):
+                    registry.add(name, _stand_in(kind, name, label, notes))
+                added.append((registry, name))
+        for registry in (PROFILES, STOP_RULES):
+            registry.unknown_hint = (f"; the scenario's plugin files ({shown}) were not loaded, pass {option} "
+                                     "to load them") if files else ""
+        yield notes
+    finally:
+        for registry, name in added:
+            registry.remove(name)
+        for registry in (PROFILES, STOP_RULES):
+            registry.unknown_hint = ""
+    if files:
+        notes.append(f"plugin files not loaded (they are Python code; pass {option} to run them): {shown}")

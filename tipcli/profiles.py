@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .plugin_failures import PluginFailure, Running, failure
 from .registry import Parameter, ParameterError, Registry, read_parameters, unknown_parameter
 
 
@@ -100,13 +101,56 @@ class Profile:
 
     def __call__(self, x, t: float = 0.0, shape: Shape | None = None) -> np.ndarray:
         x = np.asarray(x, dtype=float)
+        if self.source == "built-in":
+            return np.broadcast_to(np.asarray(self._values(x, t, shape), dtype=float), np.shape(x))
+        # Plugin code: whatever it raises (sys.exit included) and whatever it returns is checked.
+        label = self.display_name()
+        try:
+            with Running(label):
+                v = self._values(x, t, shape)
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:
+            raise failure(label, exc, self.info()) from None
+        return self._checked(v, x, label)
+
+    def _values(self, x, t, shape):
         if self.uses_shape:
-            v = self.values(x, t, shape)
-        elif self.uses_time:
-            v = self.values(x, t)
-        else:
-            v = self.values(x)
-        return np.broadcast_to(np.asarray(v, dtype=float), np.shape(x))
+            return self.values(x, t, shape)
+        if self.uses_time:
+            return self.values(x, t)
+        return self.values(x)
+
+    def _checked(self, v, x: np.ndarray, label: str) -> np.ndarray:
+        """A plugin's answer as floats shaped like x, or a PluginFailure that says, in words, why not."""
+        want = (f"values() must return one number per point of x ({x.size} here) or a single number")
+        if v is None:
+            raise PluginFailure(f"{label} returned None; {want}", self.info())
+        try:
+            arr = np.asarray(v)
+        except Exception:
+            arr = np.asarray(None, dtype=object)
+        kinds = {"b": "true/false values", "c": "complex numbers", "U": "text", "S": "bytes", "O": "Python objects",
+                 "M": "dates", "m": "time spans", "V": "raw records"}
+        if arr.dtype.kind not in "iuf":
+            what = kinds.get(arr.dtype.kind, f"values of type {arr.dtype}")
+            raise PluginFailure(f"{label} returned {what} ({type(v).__name__}), not real numbers; {want}", self.info())
+        if arr.size == 1:
+            return np.broadcast_to(arr.astype(float).reshape(()), x.shape)
+        if arr.shape != x.shape:
+            shape_text = "x".join(map(str, arr.shape))
+            raise PluginFailure(f"{label} returned an array of shape {shape_text} ({arr.size} values) for "
+                                f"{x.size} points; {want}", self.info())
+        return arr.astype(float)
+
+    @classmethod
+    def display_name(cls) -> str:
+        """"profile 'NAME'" and, for a plugin, where it comes from."""
+        return f"profile '{cls.profile_name}'" + ("" if cls.source == "built-in" else f" ({cls.source})")
+
+    @classmethod
+    def info(cls) -> dict:
+        return {"kind": "profile", "name": cls.profile_name, "source": cls.source}
 
     def values(self, x):  # pragma: no cover - overridden
         raise NotImplementedError
@@ -116,6 +160,15 @@ class Profile:
         """First line of the docstring."""
         return (inspect.getdoc(cls) or "").strip().splitlines()[0] if inspect.getdoc(cls) else ""
 
+
+def _check_profile_class(cls: type) -> str | None:
+    n = len(inspect.signature(cls.values).parameters) - 1
+    if n not in (1, 2, 3):
+        return f"values() must take (self, x), (self, x, t) or (self, x, t, shape); it takes {n} argument(s) after self"
+    return None
+
+
+PROFILES.base, PROFILES.method, PROFILES.validate = Profile, "values", _check_profile_class
 
 
 @register_profile("constant")
@@ -287,9 +340,11 @@ def make_profile(spec: dict) -> Profile:
         raise ProfileError("profile", PROFILES.unknown(name))
     cls = PROFILES[name]
     try:
-        return cls(**spec)
-    except ProfileError:
+        with Running(cls.display_name()):
+            return cls(**spec)
+    except (ProfileError, KeyboardInterrupt):
         raise
-    except Exception as exc:  # a plugin's own validation failed
-        raise ProfileError("profile", f"profile '{name}' ({cls.source}) rejected its parameters: "
-                                      f"{type(exc).__name__}: {exc}") from None
+    except BaseException as exc:  # a plugin's own validation failed, or its setup raised or exited
+        if cls.source == "built-in":
+            raise ProfileError("profile", f"profile '{name}' rejected its parameters: {type(exc).__name__}: {exc}") from None
+        raise ProfileError("profile", "plugin error: " + str(failure(f"{cls.display_name()}, setting up,", exc))) from None

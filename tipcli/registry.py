@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Optional
 
 _REQUIRED = object()
+KINDS = ("number", "integer", "string")
+UNIT_KINDS = ("length", "time", "stress", "speed")
 
 
 class ParameterError(ValueError):
@@ -46,6 +48,43 @@ class Parameter:
     @property
     def required(self) -> bool:
         return self.default is _REQUIRED
+
+    def problem(self) -> Optional[str]:
+        """What is wrong with this declaration, in words, or None when it is usable."""
+        if self.kind not in KINDS:
+            return f"kind must be one of {', '.join(KINDS)}, got {self.kind!r}"
+        if self.kind == "string":
+            for attr in ("minimum", "maximum", "unit"):
+                if getattr(self, attr) is not None:
+                    return f"a string parameter cannot have {attr} (set kind=\"number\" for numbers)"
+            if self.positive:
+                return "a string parameter cannot be positive (set kind=\"number\" for numbers)"
+            if self.choices is not None and (not isinstance(self.choices, (tuple, list)) or not self.choices
+                                             or not all(isinstance(c, str) for c in self.choices)):
+                return f"choices must be a non-empty tuple of strings, got {self.choices!r}"
+        else:
+            if self.choices is not None:
+                return "choices are for string parameters (kind=\"string\")"
+            if self.unit is not None and self.unit not in UNIT_KINDS:
+                return f"unit must be one of {', '.join(UNIT_KINDS)}, got {self.unit!r}"
+            for attr in ("minimum", "maximum"):
+                bound = getattr(self, attr)
+                if bound is not None and (isinstance(bound, bool) or not isinstance(bound, (int, float))
+                                          or not math.isfinite(bound)):
+                    return f"{attr} must be a finite number, got {bound!r}"
+            if self.minimum is not None and self.maximum is not None and self.minimum > self.maximum:
+                return f"minimum {self.minimum:g} is above maximum {self.maximum:g}"
+        if not isinstance(self.positive, bool):
+            return f"positive must be True or False, got {self.positive!r}"
+        if not self.required:
+            if self.kind != "string" and isinstance(self.default, str):
+                return (f"the default {self.default!r} is not a number; a {self.kind} parameter needs a "
+                        f"numeric default (in the scenario's units) or kind=\"string\"")
+            try:
+                self.read("default", self.default, physical=False)
+            except ParameterError as exc:
+                return f"the default does not satisfy the declaration: {exc}"
+        return None
 
     def describe(self) -> str:
         parts = [self.kind]
@@ -118,8 +157,30 @@ def unknown_parameter(given: dict, declared, owner: str) -> ParameterError:
     return ParameterError(key, f"unknown parameter '{key}' for {owner}{hint}")
 
 
+def check_declarations(cls: type, what: str, name: str) -> None:
+    """Refuse a class whose ``parameters`` are not a dict of names to valid ``Parameter``s."""
+    params = getattr(cls, "parameters", {})
+    owner = f"{what} '{name}' ({getattr(cls, '__qualname__', cls)})"
+    if not isinstance(params, dict):
+        raise PluginError(f"{owner}: 'parameters' must be a dict of name -> Parameter(...), "
+                          f"got {type(params).__name__}")
+    for key, par in params.items():
+        if not isinstance(key, str) or not key.isidentifier():
+            raise PluginError(f"{owner}: parameter names must be Python identifiers, got {key!r}")
+        if not isinstance(par, Parameter):
+            raise PluginError(f"{owner}: parameter '{key}' must be declared as Parameter(...), e.g. "
+                              f"Parameter({par!r}), got a {type(par).__name__}")
+        problem = par.problem()
+        if problem:
+            raise PluginError(f"{owner}: parameter '{key}': {problem}")
+
+
 class Registry:
-    """A name -> class table that records each entry's source."""
+    """A name -> class table that records each entry's source.
+
+    ``base`` (set once the base class exists) is the class every entry must derive from;
+    ``method`` the method it must implement.
+    """
 
     def __init__(self, what: str):
         self.what = what
@@ -127,6 +188,10 @@ class Registry:
         self.sources: dict[str, str] = {}
         self.broken: dict[str, str] = {}
         self._source = "built-in"
+        self.base: Optional[type] = None
+        self.method = ""
+        self.validate: Optional[Callable[[type], Optional[str]]] = None  # more checks: a problem or None
+        self.unknown_hint = ""  # appended to the message for unknown names (e.g. plugins not loaded)
 
     def __contains__(self, name) -> bool:
         return name in self._items
@@ -158,10 +223,25 @@ class Registry:
         if name in self._items and self._items[name] is not cls:
             raise PluginError(f"duplicate {self.what} name '{name}' from {self._source} "
                               f"(already registered by {self.sources[name]})")
+        if self.base is not None:
+            if not (isinstance(cls, type) and issubclass(cls, self.base)):
+                raise PluginError(f"{self.what} '{name}' must be a subclass of tipcli.plugins."
+                                  f"{self.base.__name__}, got {cls!r}")
+            if self.method and getattr(cls, self.method) is getattr(self.base, self.method):
+                raise PluginError(f"{self.what} '{name}' ({cls.__qualname__}) does not define {self.method}()")
+            problem = self.validate(cls) if self.validate is not None else None
+            if problem:
+                raise PluginError(f"{self.what} '{name}' ({cls.__qualname__}): {problem}")
+        check_declarations(cls, self.what, name)
         self._items[name] = cls
         self.sources.setdefault(name, self._source)
         cls.source = self.sources[name]
         return cls
+
+    def remove(self, name: str) -> None:
+        """Forget ``name`` (used for the stand-ins of plugins that were not loaded)."""
+        self._items.pop(name, None)
+        self.sources.pop(name, None)
 
     def register(self, name: str, attribute: str) -> Callable[[type], type]:
         def deco(cls: type) -> type:
@@ -176,4 +256,4 @@ class Registry:
             return f"{self.what} '{name}' comes from a plugin that failed to load: {self.broken[name]}"
         close = difflib.get_close_matches(str(name), list(self._items), n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
-        return f"unknown {self.what} '{name}'{hint} (known: {', '.join(sorted(self._items))})"
+        return f"unknown {self.what} '{name}'{hint} (known: {', '.join(sorted(self._items))}){self.unknown_hint}"

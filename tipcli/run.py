@@ -13,7 +13,8 @@ import numpy as np
 from .core.model import Evaluation, NumericalInstability
 from .core.stepper import CellState
 from .scenario.build import BOUNDARY, BuiltScenario
-from .stopping import Monitor, build_rules
+from .plugin_failures import PluginFailure
+from .stopping import Monitor, build_rules, reason_to_stop
 
 
 class Callback(Protocol):
@@ -65,27 +66,23 @@ COLLAPSE_RATIO = 1e-5  # a step this much smaller than the run's largest means t
 class RuleFailure(RuntimeError):
     """A stopping rule raised or answered something that is not a reason."""
 
-    def __init__(self, rule: str, message: str):
+    def __init__(self, rule: str, message: str, plugin: Optional[dict] = None):
         self.rule = rule
+        self.plugin = plugin
         super().__init__(message)
 
 
 def _ask_rules(rules, monitor) -> Optional[str]:
-    """The first rule that says stop gives the reason; a rule that raises is contained."""
+    """The first rule that says stop gives the reason; a rule that fails is contained
+    (see stopping.reason_to_stop for the answer contract)."""
     for rule in rules:
         try:
-            answer = rule.check(monitor)
-        except Exception as exc:
-            raise RuleFailure(rule.rule_name, f"stopping rule '{rule.rule_name}' ({rule.source}) raised "
-                                              f"{type(exc).__name__}: {exc}") from None
-        if answer is None or answer is False:
-            continue
-        if answer is True:
-            return f"stopping rule '{rule.rule_name}' fired"
-        if not isinstance(answer, str):
-            raise RuleFailure(rule.rule_name, f"stopping rule '{rule.rule_name}' ({rule.source}) returned "
-                                              f"{answer!r}; it must return a reason (a string) or None")
-        return answer
+            answer = reason_to_stop(rule, monitor)
+        except PluginFailure as exc:
+            plugin = exc.info if rule.source != "built-in" else None
+            raise RuleFailure(rule.rule_name, str(exc), plugin) from None
+        if answer is not None:
+            return answer
     return None
 
 
@@ -178,9 +175,13 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     except NumericalInstability as exc:
         status, reason = "failed", str(exc)
         diagnosis = {"what": exc.what, "where_s": exc.where, "time": exc.time, "step": exc.step}
+        if getattr(exc, "plugin", None):
+            diagnosis["plugin"] = exc.plugin
     except RuleFailure as exc:
         status, reason = "failed", str(exc)
         diagnosis = {"what": str(exc), "rule": exc.rule, "where_s": None, "time": state.time, "step": state.steps}
+        if exc.plugin:
+            diagnosis["plugin"] = exc.plugin
     except KeyboardInterrupt:
         status, reason = "interrupted", f"interrupted by the user at t = {state.time:g}"
     final = None
@@ -192,6 +193,8 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
         except NumericalInstability as exc:
             status, reason = "failed", str(exc)
             diagnosis = {"what": exc.what, "where_s": exc.where, "time": exc.time, "step": exc.step}
+            if getattr(exc, "plugin", None):
+                diagnosis["plugin"] = exc.plugin
     final_s = state.s
     if status == "failed":
         # Report the last valid state, never the broken one.

@@ -10,6 +10,7 @@ import inspect
 from dataclasses import dataclass
 from typing import Any, Optional
 
+from .plugin_failures import PluginFailure, Running, failure
 from .registry import Parameter, ParameterError, Registry, read_parameters, unknown_parameter
 from .scenario.errors import ScenarioError
 
@@ -65,6 +66,44 @@ class StopRule:
     def summary(cls) -> str:
         doc = inspect.getdoc(cls) or ""
         return doc.strip().splitlines()[0] if doc else ""
+
+    @classmethod
+    def display_name(cls) -> str:
+        """"stopping rule 'NAME'" and, for a plugin, where it comes from."""
+        return f"stopping rule '{cls.rule_name}'" + ("" if cls.source == "built-in" else f" ({cls.source})")
+
+    @classmethod
+    def info(cls) -> dict:
+        return {"kind": "stopping rule", "name": cls.rule_name, "source": cls.source}
+
+
+STOP_RULES.base, STOP_RULES.method = StopRule, "check"
+
+
+def reason_to_stop(rule: StopRule, monitor: Monitor) -> Optional[str]:
+    """Ask ``rule``; its answer as a reason to stop, or None to go on.
+
+    The contract: a non-empty string is the reason; None or False means go on; True means stop,
+    with the reason "stopping rule 'NAME' said stop". Anything else, and anything the rule
+    raises (sys.exit included), is a PluginFailure naming the rule.
+    """
+    label = rule.display_name()
+    try:
+        with Running(label):
+            answer = rule.check(monitor)
+    except (KeyboardInterrupt, PluginFailure):
+        raise
+    except BaseException as exc:
+        raise failure(label, exc, rule.info()) from None
+    if answer is None or answer is False:
+        return None
+    if answer is True or type(answer).__name__ == "bool_":  # numpy's booleans too
+        return f"stopping rule '{rule.rule_name}' said stop" if bool(answer) else None
+    if isinstance(answer, str) and answer.strip():
+        return answer
+    what = "an empty string" if isinstance(answer, str) else f"{answer!r} ({type(answer).__name__})"
+    raise PluginFailure(f"{label} returned {what}; check() must return a reason to stop (a non-empty string), "
+                        f"True, or None/False to go on", rule.info())
 
 
 @register_stop_rule("steady")
@@ -129,6 +168,9 @@ def make_rule_spec(item, key: str, file, physical: bool) -> dict:
     if name not in STOP_RULES:
         raise ScenarioError(file, f"{key}.rule", STOP_RULES.unknown(name))
     cls = STOP_RULES[name]
+    if getattr(cls, "unloaded", False):  # from a plugin file that was not loaded: nothing to check
+        cls(**item)
+        return {"rule": name, **item}
     owner = f"rule '{name}'"
     try:
         out = {"rule": name, **read_parameters(cls.parameters, item, owner, physical)}
@@ -137,13 +179,43 @@ def make_rule_spec(item, key: str, file, physical: bool) -> dict:
     if item:
         exc = unknown_parameter(item, cls.parameters, owner)
         raise ScenarioError(file, f"{key}.{exc.key}", str(exc))
+    try:  # run the rule's setup now, so that check finds what run would
+        _make_rule(cls, out)
+    except PluginFailure as exc:
+        raise ScenarioError(file, key, f"plugin error: {exc}") from None
     return out
 
 
+def _make_rule(cls: type, spec: dict) -> StopRule:
+    params = {k: v for k, v in spec.items() if k != "rule"}
+    if cls.source == "built-in":
+        return cls(**params)
+    try:
+        with Running(cls.display_name()):
+            return cls(**params)
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:
+        raise failure(f"{cls.display_name()}, setting up,", exc, cls.info()) from None
+
+
+class _FailedRule(StopRule):
+    """Stands for a rule whose setup failed when the run started: the first question fails the run."""
+
+    def __init__(self, rule: type, problem: PluginFailure):
+        self.rule_name, self.source, self.problem = rule.rule_name, rule.source, problem
+
+    def check(self, monitor):
+        raise self.problem
+
+
 def build_rules(specs: list[dict]) -> list[StopRule]:
+    """The rules of a run; one whose setup fails fails the run at its first recorded step."""
     rules = []
     for spec in specs:
-        spec = dict(spec)
-        cls = STOP_RULES[spec.pop("rule")]
-        rules.append(cls(**spec))
+        cls = STOP_RULES[spec["rule"]]
+        try:
+            rules.append(_make_rule(cls, spec))
+        except PluginFailure as exc:
+            rules.append(_FailedRule(cls, exc))
     return rules

@@ -35,7 +35,7 @@ def read_outline(base_dir, name: str) -> tuple[np.ndarray, np.ndarray]:
         raise TableError(f"outline file '{name}' needs at least 3 points")
     scale = max(1.0, float(np.max(np.abs(r))), float(np.ptp(z)))
     if abs(r[0]) > 1e-9 * scale:
-        raise TableError(f"outline file '{name}' must start at the pole (r = 0), got r = {r[0]:g}")
+        raise TableError(f"outline file '{name}' must start at the pole: its first row needs r = 0")
     if np.any(r < -1e-9 * scale):
         raise TableError(f"outline file '{name}' has negative r: give one flank, r >= 0")
     seg = np.hypot(np.diff(r), np.diff(z))

@@ -13,6 +13,7 @@ from ..core import shapes
 from ..core.model import Field, GrowthModel, PropertyFailure
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
 from ..core.stepper import FOLLOW_TIP, MATERIAL, STEPPERS, CellState, Stepper
+from ..plugin_failures import PluginFailure
 from ..profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
 from ..schedule import Static, TimeProfile
 from .errors import ScenarioError
@@ -78,6 +79,15 @@ def _bind_tables(sc: Scenario, prop: Optional[TimeProfile], key: str) -> None:
                 raise ScenarioError(sc.file, f"{key}.file", str(exc)) from None
 
 
+class PluginPropertyFailure(PropertyFailure):
+    """A plugin profile failed during the run (raised, exited, returned the wrong shape or type);
+    ``plugin`` says which and where."""
+
+    def __init__(self, what: str, time: float, plugin: dict):
+        self.plugin = plugin
+        super().__init__(what, time)
+
+
 def _label(prop: TimeProfile) -> str:
     names = []
     for p in prop.profiles():
@@ -104,6 +114,8 @@ def _field(prop: TimeProfile, name: str, key: str = "", minimum=None, maximum=No
             v = np.asarray(prop(x, t, shape), dtype=float)
         except PropertyFailure:
             raise
+        except PluginFailure as exc:
+            raise PluginPropertyFailure(f"{key}: plugin error: {exc}", t, exc.info) from None
         except Exception as exc:
             raise PropertyFailure(f"{key}: {_label(prop)} raised {type(exc).__name__}: {exc}", t) from None
         if v.shape not in ((), x.shape):
@@ -224,6 +236,9 @@ def _check_ranges(sc: Scenario, x: np.ndarray, shape: Shape) -> None:
         for t in times:
             try:
                 v = np.asarray(prop(x, t, shape), dtype=float)
+            except PluginFailure as exc:
+                raise ScenarioError(sc.file, key, f"plugin error: {exc} (evaluated at t = {t:g} on the "
+                                                  "initial shape)") from None
             except Exception as exc:
                 raise ScenarioError(sc.file, key, f"{_label(prop)} failed at t = {t:g}: "
                                                   f"{type(exc).__name__}: {exc}") from None

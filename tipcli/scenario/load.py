@@ -205,6 +205,7 @@ class Scenario:
     file: Path
     resolved: dict = field(default_factory=dict)
     sweep: dict = field(default_factory=dict)
+    unloaded_plugins: list = field(default_factory=list)  # what was not checked: plugin files not loaded
 
     @property
     def physical(self) -> bool:
@@ -365,8 +366,13 @@ def _scalar_property(parent: Section, name: str, kind: str, required: bool) -> O
 # ----------------------------------------------------------------------------- loader
 
 
-def load_scenario(path, overrides: Optional[list[str]] = None) -> Scenario:
-    """Read, override and validate a scenario file; raises ScenarioError."""
+def load_scenario(path, overrides: Optional[list[str]] = None, trust_plugins: bool = True) -> Scenario:
+    """Read, override and validate a scenario file; raises ScenarioError.
+
+    The plugin files it names (``plugins``) are Python code: they are imported when
+    ``trust_plugins``; otherwise they are only read, what they register stands in by name and
+    ``Scenario.unloaded_plugins`` says what was not checked.
+    """
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(path, "", "scenario file not found")
@@ -377,15 +383,39 @@ def load_scenario(path, overrides: Optional[list[str]] = None) -> Scenario:
     except UnicodeDecodeError:
         raise ScenarioError(path, "", "the file is not UTF-8 text") from None
     data = apply_overrides(data, overrides or [], path)
-    load_scenario_plugins(data, path)
-    return parse_scenario(data, path)
+    if trust_plugins:
+        load_scenario_plugins(data, path)
+        return parse_scenario(data, path)
+    from ..plugins import PluginError, unloaded
+
+    files = [(item, (path.parent / item).resolve()) for item in scenario_plugin_files(data, path)]
+    try:
+        with unloaded(files) as notes:
+            sc = parse_scenario(data, path)
+    except PluginError as exc:
+        raise ScenarioError(path, "plugins", str(exc)) from None
+    sc.unloaded_plugins = notes
+    return sc
+
+
+def scenario_plugin_files(data: dict, path: Path) -> list[str]:
+    """The ``plugins`` list, checked; refused when plugins are disabled (TIPCLI_DISABLE_PLUGINS)."""
+    items = data.get("plugins", [])
+    if not isinstance(items, list) or not all(isinstance(i, str) for i in items):
+        raise ScenarioError(path, "plugins", "'plugins' must be a list of plugin file paths (strings)")
+    from ..plugins import disabled_reason
+
+    reason = disabled_reason()
+    if items and reason:
+        raise ScenarioError(path, "plugins", f"{reason}, but this scenario names plugin files "
+                                             f"({', '.join(items)}), which are Python code: remove the "
+                                             "'plugins' key or unset TIPCLI_DISABLE_PLUGINS to run them")
+    return items
 
 
 def load_scenario_plugins(data: dict, path: Path) -> list[str]:
     """Import the plugin files a scenario lists in ``plugins`` (relative to the scenario)."""
-    items = data.get("plugins", [])
-    if not isinstance(items, list) or not all(isinstance(i, str) for i in items):
-        raise ScenarioError(path, "plugins", "'plugins' must be a list of plugin file paths (strings)")
+    items = scenario_plugin_files(data, path)
     from ..plugins import PluginError, load_file
 
     sources = []

@@ -7,7 +7,6 @@ happened at (the last frame of the traceback that lies in a plugin file or packa
 """
 from __future__ import annotations
 
-import difflib
 import os
 import sys
 from pathlib import Path
@@ -75,15 +74,16 @@ def display_path(path: str) -> str:
 
 
 def _hint(exc: BaseException) -> str:
-    """A 'did you mean' for a misspelt attribute of the objects tipcli hands to plugins."""
+    """For a misspelt attribute of an object tipcli hands to plugins (a Monitor, a Shape): what it has."""
+    import dataclasses
+
     if not isinstance(exc, AttributeError):
         return ""
-    obj, name = getattr(exc, "obj", None), getattr(exc, "name", None)
-    if obj is None or not name:
+    obj = getattr(exc, "obj", None)
+    if obj is None or not dataclasses.is_dataclass(obj) or not type(obj).__module__.startswith("tipcli."):
         return ""
-    fields = [k for k in dir(obj) if not k.startswith("_")]
-    close = difflib.get_close_matches(name, fields, n=1, cutoff=0.5)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+    fields = ", ".join(f.name for f in dataclasses.fields(obj))
+    return f" (a {type(obj).__name__} has: {fields})"
 
 
 def what_happened(exc: BaseException) -> str:

@@ -71,10 +71,14 @@ def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional
     from .scenario.build import build
 
     _load_plugins(plugin_files)
+    sc = None
     try:
         sc = load_scenario(scenario, overrides or [], trust_plugins=trust_plugins)
         return sc, build(sc)
     except ScenarioError as exc:
+        if sc is not None and any(n.startswith("profile ") for n in sc.unloaded_plugins):  # a stand-in's values?
+            _fail(f"{exc} (checked without the scenario's plugin files, whose profiles stand in with the value 0: "
+                  "pass --trust-plugins to check with them)")
         _fail(str(exc))
     except KeyboardInterrupt as exc:
         _interrupted(f"loading {scenario}", exc)

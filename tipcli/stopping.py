@@ -97,7 +97,7 @@ def reason_to_stop(rule: StopRule, monitor: Monitor) -> Optional[str]:
         raise failure(label, exc, rule.info()) from None
     if answer is None or answer is False:
         return None
-    if answer is True or type(answer).__name__ == "bool_":  # numpy's booleans too
+    if answer is True or (type(answer).__module__ == "numpy" and type(answer).__name__ in ("bool", "bool_")):
         return f"stopping rule '{rule.rule_name}' said stop" if bool(answer) else None
     if isinstance(answer, str) and answer.strip():
         return answer

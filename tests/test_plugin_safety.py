@@ -128,8 +128,15 @@ def test_check_and_explain_read_scenario_plugins_without_running_them(tmp_path):
     res = cli("check", bare, "--set", 'plugins=["plug.py"]')
     assert res.exit_code == 0, res.output
     assert not marker.exists()
+    # The same file given with --plugin is loaded, so it is checked.
+    res = cli("check", sc, "--plugin", tmp_path / "plug.py")
+    assert res.exit_code == 0, res.output
+    assert marker.read_text() == "imported\n" and "not checked" not in res.stdout
+    marker.unlink()
     # Asked to: the file runs and everything is checked.
-    res = cli("check", sc, "--trust-plugins")
+    other = scenario(tmp_path, extensibility=f'{{ profile = "{name}2" }}', top='plugins = ["plug2.py"]', name="o.toml")
+    plugin(tmp_path, MARKER_PLUGIN.format(marker=str(marker), name=f"{name}2"), name="plug2.py")
+    res = cli("check", other, "--trust-plugins")
     assert res.exit_code == 0, res.output
     assert marker.read_text() == "imported\n"
     assert "not checked" not in res.stdout and ": ok (" in res.stdout
@@ -524,6 +531,26 @@ def test_steady_takes_plugin_files(tmp_path):
     res = cli("steady", sc, "--plugin", plug, "--out", tmp_path / "o", "--points", "201")
     assert res.exit_code == 0, res.output
     assert "steady state:" in res.stdout
+
+
+def test_accuracy_takes_plugin_files(tmp_path):
+    name = f"ext-{tag(tmp_path)}"
+    plug = plugin(tmp_path, f"""
+        @register_profile("{name}")
+        class Ext(Profile):
+            \"\"\"An extensibility.\"\"\"
+            def values(self, x):
+                return np.cos(0.5 * np.pi * x) ** 2
+    """)
+    sc = scenario(tmp_path, extensibility=f'{{ profile = "{name}" }}')
+    ladder = ["--paper-points", "11,21", "--spectral-points", "9,13", "--tolerances", "1e-3", "--t-end", "0.02"]
+    res = cli("accuracy", sc, *ladder, "--out", tmp_path / "no")
+    assert res.exit_code == 2 and f"unknown profile '{name}'" in res.stderr
+    res = cli("accuracy", sc, *ladder, "--plugin", plug, "--out", tmp_path / "o")
+    assert res.exit_code == 0, res.output
+    with (tmp_path / "o" / "accuracy.csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) >= 4  # two paper runs and two spectral runs
 
 
 def test_steady_and_accuracy_list_the_plugin_option():

@@ -34,6 +34,8 @@ import warnings
 from pathlib import Path
 from typing import Iterator, Optional
 
+import numpy as np
+
 from .plugin_failures import PLUGIN_PATHS, PluginFailure, Running, display_path, location, what_happened
 from .profiles import PROFILES, Profile, Shape, register_profile
 from .registry import Parameter, PluginError
@@ -303,7 +305,7 @@ def _stand_in(kind: str, name: str, label: str, notes: list) -> type:
         return type("NotLoadedProfile", (Profile,), {
             "__doc__": f"Stands for profile '{name}' of {label} (not loaded).", "__init__": init, "unloaded": True,
             "profile_name": name,
-            "values": lambda self, x: __import__("numpy").zeros_like(x)})
+            "values": lambda self, x: np.zeros_like(x)})
     return type("NotLoadedRule", (StopRule,), {
         "__doc__": f"Stands for stopping rule '{name}' of {label} (not loaded).", "__init__": init,
         "unloaded": True, "rule_name": name, "check": lambda self, m: None})
@@ -319,11 +321,13 @@ def unloaded(files: list[tuple[str, Path]], option: str = "--trust-plugins") -> 
     """
     notes: list[str] = []
     added: list[tuple[object, str]] = []
+    for label, path in files:
+        if not path.is_file():
+            raise PluginError(f"plugin file {label} not found (looked in {path.parent})")
+    files = [(label, path) for label, path in files if _identity(path) not in _files]  # loaded already: known
     shown = ", ".join(label for label, _ in files)
     try:
         for label, path in files:
-            if not path.is_file():
-                raise PluginError(f"plugin file {label} not found (looked in {path.parent})")
             if path.suffix != ".py":
                 raise PluginError(f"plugin file {label} cannot be imported: plugin files are Python files "
                                   "ending in .py")

@@ -458,6 +458,38 @@ def test_ctrl_c_in_a_hanging_plugin_profile_at_check_gives_one_line_and_130(tmp_
     assert "interrupted" in lines[0] and "profile 'sleepy' (file plug.py) was running" in lines[0]
 
 
+def test_a_slow_plugin_profile_at_check_gets_a_note(tmp_path, monkeypatch):
+    import tipcli.plugin_failures as pf
+
+    name, released = f"p-{tag(tmp_path)}", tmp_path / "release"
+    plugin(tmp_path, f"""
+        @register_profile("{name}")
+        class Slow(Profile):
+            \"\"\"Waits until the test lets it go.\"\"\"
+            deadline = time.monotonic() + 60  # one minute in all, however often it is called
+            def values(self, x):
+                while not __import__("os").path.exists({str(released)!r}) and time.monotonic() < self.deadline:
+                    time.sleep(0.02)
+                return np.cos(0.5 * np.pi * x) ** 2
+    """)
+    monkeypatch.setattr(pf, "SLOW_SECONDS", 0.2)
+    said = []
+    real_echo = __import__("typer").echo
+
+    def echo(text="", err=False, **kw):
+        said.append(text)
+        if "has been running" in str(text):
+            released.touch()  # the note came: let the profile return
+        real_echo(text, err=err, **kw)
+
+    monkeypatch.setattr("tipcli.cli.typer.echo", echo)
+    sc = scenario(tmp_path, extensibility=f'{{ profile = "{name}" }}', top='plugins = ["plug.py"]')
+    res = cli("check", sc, "--trust-plugins")
+    assert res.exit_code == 0, res.output
+    notes = [t for t in said if "has been running" in str(t)]
+    assert notes == [f"note: profile '{name}' (file plug.py) has been running for 0.2 s; press Ctrl-C to stop it"]
+
+
 # ------------------------------------------------------------------ loaded once, provenance
 
 

@@ -70,11 +70,14 @@ def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional
     from .scenario import ScenarioError, load_scenario
     from .scenario.build import build
 
+    from .plugin_failures import SlowPluginNote
+
     _load_plugins(plugin_files)
     sc = None
     try:
-        sc = load_scenario(scenario, overrides or [], trust_plugins=trust_plugins)
-        return sc, build(sc)
+        with SlowPluginNote(lambda text: typer.echo(text, err=True)):
+            sc = load_scenario(scenario, overrides or [], trust_plugins=trust_plugins)
+            return sc, build(sc)
     except ScenarioError as exc:
         if sc is not None and any(n.startswith("profile ") for n in sc.unloaded_plugins):  # a stand-in's values?
             _fail(f"{exc} (checked without the scenario's plugin files, whose profiles stand in with the value 0: "

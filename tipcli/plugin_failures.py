@@ -132,3 +132,40 @@ class Running:
         if exc_type is not None and issubclass(exc_type, KeyboardInterrupt) and _INTERRUPTED[0] is not exc:
             _INTERRUPTED[:] = [exc, self.label]  # the innermost plugin code it came out of
         return False
+
+
+SLOW_SECONDS = 10.0  # plugin code running this long while a scenario loads gets a note
+
+
+class SlowPluginNote:
+    """``with SlowPluginNote(say):`` calls ``say(text)`` once when one piece of plugin code has
+    been running for SLOW_SECONDS (a profile that never returns would otherwise look like a hang)."""
+
+    def __init__(self, say):
+        import threading
+
+        self.say = say
+        self.done = threading.Event()
+        self.thread = threading.Thread(target=self._watch, daemon=True)
+
+    def _watch(self) -> None:
+        import time
+
+        seen, since = None, time.monotonic()
+        step = min(0.5, SLOW_SECONDS / 4)
+        while not self.done.wait(step):
+            now_running = _RUNNING[-1] if _RUNNING else None
+            if now_running != seen:
+                seen, since = now_running, time.monotonic()
+            elif seen is not None and time.monotonic() - since >= SLOW_SECONDS:
+                self.say(f"note: {seen} has been running for {SLOW_SECONDS:g} s; press Ctrl-C to stop it")
+                return
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.done.set()
+        self.thread.join()
+        return False

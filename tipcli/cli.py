@@ -87,36 +87,56 @@ def _fail(message: str, code: int = EXIT_INVALID) -> None:
     raise typer.Exit(code)
 
 
+def _interrupted(during: str, exc: Optional[BaseException] = None) -> None:
+    """Ctrl-C outside a run's stepping loop: one line (naming the plugin code that was running), exit 130."""
+    from .plugin_failures import running
+
+    busy = running(exc)
+    _fail(f"interrupted while {during}" + (f" ({busy} was running)" if busy else ""), 130)
+
+
 def _load_plugins(plugin_files: Optional[List[Path]]) -> None:
     """Installed plugins (warn when broken) and --plugin files (error when broken)."""
     import warnings
 
     from .plugins import PluginError, load_file, load_installed
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        problems = load_installed()
-    for problem in problems:
-        typer.echo(f"warning: {problem}", err=True)
-    for f in plugin_files or []:
-        try:
-            load_file(f)
-        except PluginError as exc:
-            _fail(f"--plugin {f}: {exc}")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            problems = load_installed()
+        for problem in problems:
+            typer.echo(f"warning: {problem}", err=True)
+        for f in plugin_files or []:
+            try:
+                load_file(f)
+            except PluginError as exc:
+                _fail(f"--plugin {f}: {exc}")
+    except KeyboardInterrupt as exc:
+        _interrupted("loading plugins", exc)
 
 
 def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional[List[Path]] = None,
-          build: bool = True):
+          build: bool = True, trust_plugins: bool = True):
     """The scenario (and, with ``build``, the assembled run); exit 2 with one message when invalid."""
     from .scenario import ScenarioError, load_scenario
     from .scenario.build import build as assemble
 
+    from .plugin_failures import SlowPluginNote
+
     _load_plugins(plugin_files)
+    sc = None
     try:
-        sc = load_scenario(scenario, overrides or [])
-        built = assemble(sc) if build else None
+        with SlowPluginNote(lambda text: typer.echo(text, err=True)):
+            sc = load_scenario(scenario, overrides or [], trust_plugins=trust_plugins)
+            built = assemble(sc) if build else None
     except ScenarioError as exc:
+        if sc is not None and any(n.startswith("profile ") for n in sc.unloaded_plugins):  # a stand-in's values?
+            _fail(f"{exc} (checked without the scenario's plugin files, whose profiles stand in with the value 0: "
+                  "pass --trust-plugins to check with them)")
         _fail(str(exc))
+    except KeyboardInterrupt as exc:
+        _interrupted(f"loading {scenario}", exc)
     from .scenario.ranges import range_warnings
 
     warnings = range_warnings(sc)
@@ -168,7 +188,9 @@ def _report_problems(folder) -> None:
         raise typer.Exit(EXIT_OUTPUT)
 
 
-PLUGIN_HELP = "A plugin file (.py) that registers profiles or stopping rules (repeatable)."
+PLUGIN_HELP = "A plugin file (.py) that registers profiles or stopping rules (repeatable). It is Python code: it runs."
+TRUST_HELP = ("Import the plugin files the scenario names in 'plugins' (Python code) to check what they "
+              "define. Without it they are read, not run, and what they define is not checked.")
 
 
 SET_HELP = "Override a scenario value: section.key=value (repeatable)."
@@ -227,6 +249,9 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy) -> Non
     if result.status == "failed":
         d = result.diagnosis or {}
         where = "" if d.get("where_s") is None else f" at s = {d['where_s']:.4g}"
+        if d.get("plugin"):
+            typer.echo(f"error: plugin error, the run stopped at t = {d.get('time'):.6g}: {d.get('what')}", err=True)
+            raise typer.Exit(EXIT_NUMERICAL)
         typer.echo(f"error: the simulation failed numerically: {d.get('what')}{where}, t = {d.get('time'):.6g}",
                    err=True)
         raise typer.Exit(EXIT_NUMERICAL)
@@ -234,22 +259,28 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy) -> Non
         raise typer.Exit(EXIT_INTERRUPTED)
 
 
-@app.command(epilog=_examples('tipcli check scenarios/fucus.toml', 'tipcli check my-cell.toml --set numerics.points=81'))
+@app.command(epilog=_examples('tipcli check scenarios/fucus.toml', 'tipcli check my-cell.toml --set numerics.points=81',
+                             'tipcli check scenarios/moving-ring.toml --trust-plugins'))
 def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
           set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
-    """Validate a scenario without running it."""
-    sc, built = _load(scenario, set_, plugin)
-    typer.echo(f"{scenario}: ok ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
+          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
+          trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
+    """Validate a scenario without running it (nor the plugin files it names, unless --trust-plugins)."""
+    sc, built = _load(scenario, set_, plugin, trust_plugins=trust_plugins)
+    partly = " as far as it can be checked without its plugins" if sc.unloaded_plugins else ""
+    typer.echo(f"{scenario}: ok{partly} ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
                f"t_end {sc.stop.t_end:g}{_unit(sc, 'time')})")
+    for note in sc.unloaded_plugins:
+        typer.echo(f"  not checked: {note}")
 
 
 @app.command(epilog=_examples('tipcli explain scenarios/pulsatile.toml'))
 def explain(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
             set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
-    """Print the per-step pipeline the scenario assembles."""
-    sc, built = _load(scenario, set_, plugin)
+            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
+            trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
+    """Print the per-step pipeline the scenario assembles (plugin files it names are not run unless --trust-plugins)."""
+    sc, built = _load(scenario, set_, plugin, trust_plugins=trust_plugins)
     typer.echo(f"{sc.name}: {sc.description}".rstrip(": "))
     typer.echo(f"units: {sc.units}" + (f" (length {sc.unit('length')}, stress {sc.unit('stress')}, time "
                                        f"{sc.unit('time')}, speed {sc.unit('speed')})" if sc.physical else ""))
@@ -259,6 +290,8 @@ def explain(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scena
         typer.echo(f"  note: {note}")
     rules = ", ".join(r["rule"] for r in sc.stop.rules) or "none"
     typer.echo(f"stop: t_end = {sc.stop.t_end:g}{_unit(sc, 'time')}; rules: {rules}")
+    for note in sc.unloaded_plugins:
+        typer.echo(f"  not checked: {note}")
 
 
 @app.command(epilog=_examples('tipcli steady scenarios/fig9.toml', 'tipcli steady scenarios/root-hair.toml --tip-speed "5 um/min"', 'tipcli steady scenarios/fig8.toml --mode full'))
@@ -287,10 +320,16 @@ def steady(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenar
     speed = _quantity(tip_speed, "speed", sc.physical, "--tip-speed")
     if speed is not None and not (speed > 0 and speed < float("inf")):
         _fail(f"--tip-speed {tip_speed}: must be a positive, finite speed")
+    from .plugin_failures import PluginFailure
+
     try:
         result = api.steady(sc, mode=mode, tip_speed=speed, points=points, collocation=collocation)
     except ScenarioError as exc:
         _fail(str(exc))
+    except PluginFailure as exc:
+        _fail(f"plugin error: {exc}", EXIT_NUMERICAL)
+    except KeyboardInterrupt as exc:
+        _interrupted("computing the steady state", exc)
     default = Path("runs") / (f"{sc.name}-steady-full" if mode == "full" else f"{sc.name}-steady")
     with _output(out, default, "steady", overwrite) as folder:
         out_dir = _written(folder, lambda f: write_steady(sc, result.shape, result.extensibility, result.tip_speed,
@@ -338,9 +377,10 @@ def accuracy_command(
                                             "a quantity such as '5 min' (default: the "
                                                                      "scenario's t_end)."),
         target: float = typer.Option(1e-4, "--target", metavar="ERROR", help="Error the verdict is about."),
-        overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
+        overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
+        plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """Work-precision study: error against wall time for both schemes (accuracy.csv, accuracy.png)."""
-    sc, built = _load(scenario, set_)
+    sc, built = _load(scenario, set_, plugin)
     with _output(out, Path("runs") / f"{sc.name}-accuracy", "accuracy", overwrite) as folder:
         _accuracy(scenario, set_, sc, folder, quick, paper_points, spectral_points, tolerances, t_end, target)
 
@@ -381,7 +421,11 @@ def _accuracy(scenario, set_, sc, folder, quick, paper_points, spectral_points, 
 @app.command(name="plugins", epilog=_examples('tipcli plugins', 'tipcli plugins --plugin plugins/ring.py'))
 def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """List every registered profile and stopping rule with its source and parameters."""
+    from .plugins import disabled_reason
+
     _load_plugins(plugin)
+    if disabled_reason():
+        typer.echo(f"{disabled_reason()}: only the built-ins are listed")
     from rich.console import Console
     from rich.table import Table
 
@@ -445,6 +489,7 @@ def sweep(scenario: Path = typer.Argument(..., metavar="SCENARIO", help=SWEEP_HE
     from .sweep import SweepError
     from .sweep.command import SweepOptions, run_sweep
 
+    _load_plugins(None)  # installed plugins: the scenario is read here before the workers read it
     kind = executor if executor is not None else ("dask" if scheduler else "local")
     opts = SweepOptions(scenario=scenario, out=out, grid=grid or [], zipped=zip_ or [], ranges=range_ or [],
                         samples=random, seed=seed, sets=set_ or [], workers=workers, executor=kind,

@@ -232,7 +232,7 @@ CASES = [
     Case("dt-negative", [S("numerics.dt", -0.001)], "numerics.dt", ("positive",)),
     Case("dt-bad-string", [S("numerics.dt", "fast")], "numerics.dt", ("auto",)),
     Case("dt-bad-string-physical", [PHYSICAL, S("numerics.dt", "fast")], "numerics.dt", ("cannot read",)),
-    Case("safety-too-large", [S("numerics.safety", 5.0)], "numerics.safety", ("at most 2",)),
+    Case("safety-too-large", [S("numerics.safety", 5.0)], "numerics.safety", ("at most 1",)),
     # --- stopping rules and output
     Case("unknown-stop-rule", [S("stop.rules", [{"rule": "stedy", "tolerance": 1e-3}])], "stop.rules[0].rule",
          ("did you mean 'steady'",)),

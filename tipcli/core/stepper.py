@@ -21,6 +21,12 @@ BOUNDARY_MODES = (FOLLOW_TIP, MATERIAL)
 # A pole curvature this far below its initial value means the pole has flattened: the
 # membrane stress there grows without bound and the thin-shell model no longer applies.
 FLAT_POLE_RATIO = 1e-3
+# The largest ``safety`` of the paper scheme's automatic step. At 1.0 the step is the classical
+# explicit-diffusion limit ds^2 / (2 D) for the estimate D of ``stable_time_step`` (which counts
+# the excess-stress term twice when there is no yield stress); up to it, runs agree with runs at
+# safety 0.25 to well within the scheme's spatial error, and at 1.5 they are 20% off
+# (docs/stability.md, "Limits and guards").
+SAFETY_MAX = 1.0
 
 
 @dataclass
@@ -103,6 +109,20 @@ def check_evaluation(ev: Evaluation, time: float, step: int) -> None:
                                    time, float(g.s[i]), step)
 
 
+def wall_stress_scale(wall) -> np.ndarray | float:
+    """How much faster than a transversely isotropic wall this wall responds to a stress change.
+
+    Under a uniaxial stress sigma_i the Hill effective stress is sqrt(G + H) |sigma_s| or
+    sqrt(F + H) |sigma_theta|; the transversely isotropic wall has G + H = F + H = 1 for every
+    flow coupling, so its scale is 1. A Hill wall F = G = H = 50 has scale 10: its effective
+    stress, and so its strain rates and their sensitivity to the shape, are ten times larger.
+    """
+    if not hasattr(wall, "H"):
+        return 1.0
+    F, G, H = (np.asarray(c, dtype=float) for c in (wall.F, wall.G, wall.H))
+    return np.sqrt(np.maximum(np.maximum(G + H, F + H), 0.0))
+
+
 def stable_time_step(ev: Evaluation, spacing: float, safety: float = 0.5) -> tuple[float, str, float]:
     """A time step the explicit scheme can take from this state: (dt, limit name, s of the limit).
 
@@ -110,13 +130,14 @@ def stable_time_step(ev: Evaluation, spacing: float, safety: float = 0.5) -> tup
     sigma_s w''/kappa_theta and so V_n by about Phi sigma_s / kappa_theta^2 * w'': the scheme
     is a diffusion with local coefficient D = Phi sigma_s (1 + excess/sigma_e) / kappa_theta^2,
     stable for dt < ds^2 / (2 D). A second limit keeps any point from moving more than a
-    fraction of the spacing in one step.
+    fraction of the spacing in one step. A Hill wall multiplies D by its stress scale
+    (``wall_stress_scale``).
     """
     g = ev.geom
     sigma_e = np.maximum(ev.rates.effective_stress, 1e-300)
     active = ev.rates.excess_stress > 0.0
     stiffness = np.where(active, ev.extensibility * np.abs(ev.sigma_s) * (1.0 + ev.rates.excess_stress / sigma_e)
-                         / g.kappa_theta**2, 0.0)
+                         * wall_stress_scale(ev.wall) / g.kappa_theta**2, 0.0)
     i_d = int(np.argmax(stiffness))
     dt_diff = safety * spacing**2 / stiffness[i_d] if stiffness[i_d] > 0 else np.inf
     speed = np.hypot(ev.velocity.normal, ev.velocity.tangential)

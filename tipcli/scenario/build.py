@@ -15,7 +15,10 @@ from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, s
 from ..core.stepper import FOLLOW_TIP, MATERIAL, STEPPERS, CellState, Stepper
 from ..profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
 from ..schedule import Static, TimeProfile
+from ..budget import (MAX_OUTLINE_POINTS, RunBudget, WorkEstimate, default_memory_budget, predict_outline_points,
+                      predict_work, refuse_or_note)
 from .errors import ScenarioError
+from . import limits
 from .load import Scenario
 from .tables import TableError, read_table
 
@@ -35,6 +38,8 @@ class BuiltScenario:
     effects: list[str]
     notes: list[str] = field(default_factory=list)
     fields: dict = field(default_factory=dict)
+    budget: Optional[RunBudget] = None   # wall-clock and memory budget (tipcli.budget)
+    work: Optional[WorkEstimate] = None  # the work predicted before the run
 
     def error_vs_analytic(self, s: np.ndarray, kappa_s: np.ndarray) -> Optional[float]:
         """rms(kappa_s - analytic) / analytic pole curvature, when there is a reference."""
@@ -63,8 +68,9 @@ def initial_outline(sc: Scenario, points: Optional[int] = None) -> shapes.Outlin
     except ValueError as exc:
         if isinstance(exc, ScenarioError):
             raise
-        raise ScenarioError(sc.file, "growth_zone.arc_length" if "arc length" in str(exc) else "cell.shape",
-                            str(exc)) from None
+        key = "growth_zone.arc_length" if "arc length" in str(exc) else (
+            "cell.file" if c.shape == "table" else "cell.shape")
+        raise ScenarioError(sc.file, key, str(exc)) from None
 
 
 def _bind_tables(sc: Scenario, prop: Optional[TimeProfile], key: str) -> None:
@@ -138,15 +144,19 @@ def build(sc: Scenario) -> BuiltScenario:
     if w.full is not None:
         for key, prop in zip("FGH", w.full):
             _bind_tables(sc, prop, f"wall.full.{key}")
+    limits.check_factors(sc)
+    limits.check_growth_zone(sc)
+    error_controlled = getattr(STEPPERS[sc.numerics.scheme], "error_controlled", False)
+    _check_outline_size(sc, max(1001, sc.numerics.points) if error_controlled else sc.numerics.points)
     outline = initial_outline(sc)
-    s0 = outline.growth_length
     x = np.linspace(0.0, 1.0, sc.numerics.points)
     from ..core.geometry import geometry as _geometry
 
-    initial_shape = Shape.from_geometry(_geometry(outline.r, outline.z, outline.closed),
-                                        np.linspace(0.0, outline.growth_length, len(outline.r)))
+    initial_geom = _geometry(outline.r, outline.z, outline.closed)
+    limits.check_resolution(sc, initial_geom)
+    initial_shape = Shape.from_geometry(initial_geom, np.linspace(0.0, outline.growth_length, len(outline.r)))
     _check_ranges(sc, x, initial_shape)
-    notes: list[str] = []
+    notes: list[str] = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape)
 
     turgor_prop = sc.cell.turgor
     turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))
@@ -205,10 +215,52 @@ def build(sc: Scenario) -> BuiltScenario:
     except ValueError as exc:
         raise ScenarioError(sc.file, "numerics.scheme", str(exc)) from None
     fields = {"extensibility": model.extensibility, "flow_coupling": flow, "yield_stress": model.yield_stress}
+    memory = (int(sc.numerics.max_memory_mb * 2**20) if sc.numerics.max_memory_mb is not None
+              else default_memory_budget())
+    work = _predict(sc, stepper, len(state.r) + len(state.shank_r), memory)
+    notes.extend(work.notes)
     built = BuiltScenario(scenario=sc, model=model, state=state, stepper=stepper, reference=reference,
-                          effects=[], notes=notes, fields=fields)
+                          effects=[], notes=notes, fields=fields,
+                          budget=RunBudget(seconds=sc.numerics.max_seconds, memory=memory), work=work)
     built.effects = describe_pipeline(built)
     return built
+
+
+def _check_outline_size(sc: Scenario, initial_points: int) -> None:
+    """Refuse an initial outline too large to build (the shank is sampled at the grid spacing)."""
+    length = None
+    if sc.cell.shape == "table":
+        try:
+            r, z = read_table(sc.file.parent, sc.cell.file, ("r", "z"), sorted_by=False)
+        except TableError as exc:
+            raise ScenarioError(sc.file, "cell.file", str(exc)) from None
+        length = float(np.sum(np.hypot(np.diff(r), np.diff(z))))
+    n = predict_outline_points(sc, initial_points, length)
+    if n > MAX_OUTLINE_POINTS:
+        raise ScenarioError(sc.file, "growth_zone.arc_length",
+                            f"the initial outline would have {n:.3g} points (at most {MAX_OUTLINE_POINTS:g}): the "
+                            f"shank is sampled at the grid spacing, and a growth zone of {sc.growth_zone.arc_length:g} "
+                            f"is tiny next to the outline it sits on")
+
+
+def _predict(sc: Scenario, stepper: Stepper, outline_points: int, memory: Optional[int]) -> WorkEstimate:
+    """The run's work from its first state; refuses absurd work (ScenarioError)."""
+    from ..core.model import NumericalInstability
+    from ..core.stepper import stable_time_step
+
+    try:
+        ev = stepper.evaluate()
+    except NumericalInstability:
+        return WorkEstimate(outline_points, sc.stop.t_end / sc.output.every, None, None, 0.0)
+    first = None
+    if not getattr(stepper, "error_controlled", False):
+        first, _, _ = stable_time_step(ev, stepper.state.spacing, sc.numerics.safety)
+        if sc.numerics.dt is not None:
+            first = min(first, sc.numerics.dt)
+        first = first if np.isfinite(first) else None
+    work = predict_work(sc, outline_points, first, float(ev.velocity.normal[0]))
+    work.notes = refuse_or_note(sc, work, memory)
+    return work
 
 
 def _check_ranges(sc: Scenario, x: np.ndarray, shape: Shape) -> None:

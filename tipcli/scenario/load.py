@@ -27,6 +27,13 @@ else:  # pragma: no cover
 SHAPES = ("hemisphere", "sphere", "ellipse", "table")
 BOUNDARIES = ("follows-tip", "material")
 UNIT_SYSTEMS = ("um-MPa-min", "nondimensional")
+# Guards on what a scenario may contain: tables and arrays nested deeper than this are refused
+# (no scenario key needs more than a few levels), and so are numbers whose magnitude lies
+# outside [SMALLEST_NUMBER, LARGEST_NUMBER] (other than 0): their products, squares and unit
+# conversions overflow or underflow in double precision.
+MAX_NESTING = 32
+LARGEST_NUMBER = 1e100
+SMALLEST_NUMBER = 1e-100
 
 
 class Section:
@@ -98,6 +105,9 @@ class Section:
             value = check.read(name, value)
         except ParameterError as exc:
             raise self.error(name, str(exc)) from None
+        problem = magnitude_problem(value)
+        if problem:
+            raise self.error(name, f"'{name}' = {value!r} {problem}")
         self.resolved[name] = value
         return value
 
@@ -173,6 +183,8 @@ class NumericsSpec:
     safety: float
     tolerance: Optional[float] = None  # error tolerance of an error-controlled scheme ("spectral")
     accuracy: Optional[float] = None   # a requested error: the run picks points (and tolerance)
+    max_seconds: Optional[float] = None    # wall-clock budget of the run (s); None: no limit
+    max_memory_mb: Optional[float] = None  # memory budget (MiB); None: a share of the machine's memory
 
 
 @dataclass
@@ -215,7 +227,65 @@ class Scenario:
         return BASE[kind] if self.physical else "1"
 
 
+# ----------------------------------------------------------------------------- guards
+
+
+def magnitude_problem(value) -> Optional[str]:
+    """Why a number cannot be computed with (None when it can): too large or too small in
+    magnitude for double precision to hold its squares and products."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value == 0:
+        return None
+    if not math.isfinite(value):
+        return "is not finite"
+    if abs(value) > LARGEST_NUMBER:
+        return f"is too large to compute with (|value| must be at most {LARGEST_NUMBER:g})"
+    if abs(value) < SMALLEST_NUMBER:
+        return f"is too small to compute with (|value| must be 0 or at least {SMALLEST_NUMBER:g})"
+    return None
+
+
+def check_values(data: Any, file, path: str = "") -> None:
+    """Refuse tables and arrays nested deeper than MAX_NESTING, naming the key.
+
+    Iterative (an explicit stack), so a file nested thousands of levels deep is refused
+    without a RecursionError. (The magnitude of the scenario's own numbers is checked where
+    they are read; profile parameters may be extreme, since every value a profile returns is
+    checked.)
+    """
+    stack = [(data, path, 0)]
+    while stack:
+        node, key, depth = stack.pop()
+        if depth > MAX_NESTING:
+            raise ScenarioError(file, key.split("[")[0] if key else "", f"tables or arrays are nested more than "
+                                f"{MAX_NESTING} levels deep here; no scenario key needs that")
+        if isinstance(node, dict):
+            stack.extend((v, f"{key}.{k}" if key else str(k), depth + 1) for k, v in node.items())
+        elif isinstance(node, list):
+            stack.extend((v, f"{key}[{i}]", depth + 1) for i, v in enumerate(node))
+
+
+def _parse_toml(text: str):
+    """tomllib.loads, with nesting too deep for the parser reported as a TOMLDecodeError."""
+    try:
+        return tomllib.loads(text)
+    except RecursionError:
+        raise tomllib.TOMLDecodeError(f"tables or arrays are nested too deeply "
+                                      f"(more than {MAX_NESTING} levels are refused)") from None
+
+
 # ----------------------------------------------------------------------------- overrides
+
+
+def _nesting(text: str) -> int:
+    """The deepest bracket nesting in a TOML value (strings included: an upper bound)."""
+    depth = deepest = 0
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
 
 
 def apply_overrides(data: dict, overrides: list[str], file) -> dict:
@@ -229,10 +299,14 @@ def apply_overrides(data: dict, overrides: list[str], file) -> dict:
         parts = [p for p in path.split(".") if p]
         if not parts:
             raise ScenarioError(file, path, "--set needs a key before '='")
+        if text.count("[") + text.count("{") > MAX_NESTING and _nesting(text) > MAX_NESTING:
+            raise ScenarioError(file, path, f"--set {path}: the value is nested more than {MAX_NESTING} levels "
+                                            "deep; no scenario key needs that")
         try:
-            value = tomllib.loads(f"v = {text}")["v"]
+            value = _parse_toml(f"v = {text}")["v"]
         except tomllib.TOMLDecodeError:
             value = text.strip()
+        check_values(value, file, path)
         node = data
         for p in parts[:-1]:
             nxt = node.get(p)
@@ -371,11 +445,12 @@ def load_scenario(path, overrides: Optional[list[str]] = None) -> Scenario:
     if not path.is_file():
         raise ScenarioError(path, "", "scenario file not found")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = _parse_toml(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(path, "", f"invalid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise ScenarioError(path, "", "the file is not UTF-8 text") from None
+    check_values(data, path)
     data = apply_overrides(data, overrides or [], path)
     load_scenario_plugins(data, path)
     return parse_scenario(data, path)
@@ -398,6 +473,7 @@ def load_scenario_plugins(data: dict, path: Path) -> list[str]:
 
 
 def parse_scenario(data: dict, path: Path) -> Scenario:
+    check_values(data, path)
     top = Section(data, "", path)
     name = top.string("name", path.stem)
     description = top.string("description", "")
@@ -483,7 +559,9 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         if isinstance(dt_raw, str):
             raise num.error("dt", f"'dt' must be a positive number or \"auto\", got {dt_raw!r}")
         dt = num.number("dt", positive=True)
-    safety = num.number("safety", 0.5, positive=True, maximum=2.0)
+    from ..core.stepper import SAFETY_MAX
+
+    safety = num.number("safety", 0.5, positive=True, maximum=SAFETY_MAX)
     tolerance = num.number("tolerance", None, positive=True, maximum=0.1)
     scheme_cls = STEPPERS[scheme]
     if tolerance is not None and not getattr(scheme_cls, "error_controlled", False):
@@ -494,6 +572,8 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         raise num.error("points", f"scheme '{scheme}' takes at most {max_points} points (it converges "
                                   f"spectrally: a few dozen are usually plenty), got {points}")
     accuracy = num.number("accuracy", None, positive=True, maximum=0.1)
+    max_seconds = num.number("max_seconds", None, positive=True)
+    max_memory_mb = num.number("max_memory_mb", None, positive=True)
     num.finish()
 
     stop = top.section("stop", required=True)
@@ -536,7 +616,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         growth_zone=GrowthZoneSpec(arc_length=arc, boundary=boundary, switches=switches),
         wall=WallSpec(extensibility=extensibility, flow_coupling=flow, yield_stress=yield_stress, full=full),
         numerics=NumericsSpec(scheme=scheme, points=points, dt=dt, safety=safety, tolerance=tolerance,
-                              accuracy=accuracy),
+                              accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb),
         stop=StopSpec(t_end=t_end, rules=rules),
         output=OutputSpec(every=every, history_every=history_every, outlines=outlines,
                           reference_outline=reference),

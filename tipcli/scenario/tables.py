@@ -21,7 +21,7 @@ def read_table(base_dir, name: str, columns: tuple[str, ...], sorted_by: str | N
     if not path.is_file():
         raise TableError(f"table file '{name}' not found (looked in {path.parent})")
     try:
-        with path.open(newline="") as fh:
+        with path.open(newline="", encoding="utf-8-sig") as fh:  # a BOM is not part of the header
             rows = list(csv.reader(row for row in fh if row.strip() and not row.lstrip().startswith("#")))
     except (OSError, UnicodeDecodeError) as exc:
         raise TableError(f"cannot read table file '{name}': {exc}") from None

@@ -1,0 +1,138 @@
+"""Limits that follow from the model and its schemes, checked before a run starts.
+
+Each check either refuses the scenario (a ScenarioError naming the key and the reason) or
+returns notes: the run goes ahead, and the notes say in ``summary.json`` and on stderr why its
+answer is to be read with care. The limits are stated in docs/scenarios.md next to their keys.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+from .errors import ScenarioError
+
+# The yield function's coupling: nu for a transversely isotropic wall, H / sqrt((G+H)(F+H))
+# for a Hill wall (the off-diagonal of its plane-stress quadratic form, normalised). At 1 the
+# form is no longer positive definite: an equal-biaxial stress (the pole's) does not yield
+# the wall at all, and the meridional rate, proportional to sigma_s - nu sigma_theta, changes
+# sign within a distance of the pole that shrinks to nothing. Above COUPLING_WARN runs on the
+# scenario's grid disagree with finer ones by more than the scheme's own accuracy
+# (docs/stability.md, "Limits and guards"); above COUPLING_MAX no grid the schemes take
+# resolves it.
+COUPLING_WARN = 0.9
+COUPLING_MAX = 0.98
+# F and G must agree at the pole (the meridional and circumferential directions coincide
+# there); relative tolerance of that check.
+POLE_FG_TOLERANCE = 1e-6
+# The growth zone of a hemisphere may reach at most this many radii onto the cylinder (the
+# length of the outline's shank): beyond, the "tip" is a long growing tube.
+CYLINDER_RADII = 2.0
+# The initial outline may turn at most this much (radians) between neighbouring grid points.
+MAX_TURN_PER_SPACING = 0.5
+# A periodic factor whose run spans more periods than this has lost its phase to round-off.
+MAX_PERIODS = 1e9
+
+
+def check_growth_zone(sc) -> None:
+    """Growth-zone length against the outline and the thin-shell model (before any outline
+    is built)."""
+    c, arc = sc.cell, sc.growth_zone.arc_length
+    if c.shape == "hemisphere":
+        longest = (0.5 * math.pi + CYLINDER_RADII) * c.radius
+        if arc > longest * (1 + 1e-9):
+            raise ScenarioError(sc.file, "growth_zone.arc_length",
+                                f"a growth zone of {arc:g} reaches {arc / c.radius - 0.5 * math.pi:.3g} radii onto the "
+                                f"cylinder; the tip model allows at most {CYLINDER_RADII:g} (arc_length <= "
+                                f"(pi/2 + {CYLINDER_RADII:g}) x radius = {longest:g})")
+    if arc <= c.wall_thickness:
+        raise ScenarioError(sc.file, "growth_zone.arc_length",
+                            f"a growth zone of {arc:g} is not longer than the wall is thick ({c.wall_thickness:g}): "
+                            f"the thin-shell model needs lengths much larger than the thickness")
+
+
+def check_resolution(sc, geom) -> None:
+    """The grid must resolve the initial outline: it may turn at most MAX_TURN_PER_SPACING
+    radians between neighbouring points."""
+    ds = sc.growth_zone.arc_length / (sc.numerics.points - 1)
+    kappa = np.abs(np.asarray(geom.kappa_s, dtype=float))
+    turn = float(np.max(kappa)) * ds if kappa.size else 0.0
+    if not math.isfinite(turn) or turn > MAX_TURN_PER_SPACING:
+        need = int(math.ceil(sc.growth_zone.arc_length * float(np.max(kappa)) / MAX_TURN_PER_SPACING)) + 1
+        raise ScenarioError(sc.file, "numerics.points",
+                            f"{sc.numerics.points} points do not resolve the initial outline: it turns "
+                            f"{turn:.3g} rad between neighbouring points (at most {MAX_TURN_PER_SPACING:g}); "
+                            f"give at least {need} points or a shorter growth_zone.arc_length")
+
+
+def _values(prop, x, t, shape) -> Optional[np.ndarray]:
+    if prop is None or any(p.needs_context and p.profile_name != "table" for p in prop.profiles()):
+        return None
+    return np.broadcast_to(np.asarray(prop(x, t, shape), dtype=float), x.shape)
+
+
+def check_wall(sc, x: np.ndarray, times: np.ndarray, shape) -> list[str]:
+    """Positive definite yield function, F = G at the pole, and the coupling below its limits.
+
+    Returns notes for a coupling above COUPLING_WARN; raises ScenarioError beyond the limits.
+    """
+    w = sc.wall
+    worst, worst_t = -np.inf, 0.0
+    for t in times:
+        if w.full is not None:
+            vals = [_values(p, x, t, shape) for p in w.full]
+            if any(v is None for v in vals):
+                continue
+            F, G, H = vals
+            gh, fh = G + H, F + H
+            det = F * G + G * H + H * F
+            if np.any(gh <= 0) or np.any(fh <= 0) or np.any(det <= 0):
+                i = int(np.argmin(np.minimum(np.minimum(gh, fh), det)))
+                raise ScenarioError(sc.file, "wall.full",
+                                    f"the Hill coefficients do not make a positive definite yield function at "
+                                    f"x = {x[i]:.3g}, t = {t:g} (F = {F[i]:.4g}, G = {G[i]:.4g}, H = {H[i]:.4g}): "
+                                    f"it needs G + H > 0, F + H > 0 and FG + GH + HF > 0, or some stresses "
+                                    f"would not yield the wall at all")
+            scale = max(abs(F[0]), abs(G[0]), 1e-300)
+            if abs(F[0] - G[0]) > POLE_FG_TOLERANCE * scale:
+                raise ScenarioError(sc.file, "wall.full",
+                                    f"F = {F[0]:.6g} and G = {G[0]:.6g} differ at the pole (t = {t:g}): the meridional "
+                                    f"and circumferential directions coincide there, so the wall must be "
+                                    f"isotropic in its plane (F = G), or the velocities are singular at the pole")
+            coupling = H / np.sqrt(gh * fh)
+        else:
+            coupling = _values(w.flow_coupling, x, t, shape)
+            if coupling is None:
+                continue
+        i = int(np.argmax(coupling))
+        if coupling[i] > worst:
+            worst, worst_t = float(coupling[i]), float(t)
+    key = "wall.full" if w.full is not None else "wall.flow_coupling"
+    what = ("the Hill wall's coupling H / sqrt((G + H)(F + H))" if w.full is not None else "the flow coupling")
+    if worst >= COUPLING_MAX:
+        raise ScenarioError(sc.file, key,
+                            f"{what} reaches {worst:.4g} (t = {worst_t:g}); at most {COUPLING_MAX:g} is accepted: "
+                            f"near 1 the yield function degenerates (an equal-biaxial stress barely yields the wall) "
+                            f"and the meridional rate changes sign too close to the pole for any grid to resolve")
+    if worst > COUPLING_WARN:
+        return [f"{key}: {what} reaches {worst:.4g} (above {COUPLING_WARN:g}): the meridional rate changes sign "
+                f"close to the pole and the answer depends on the resolution; confirm it with a finer run or "
+                f"--cross-check"]
+    return []
+
+
+def check_factors(sc) -> None:
+    """A periodic factor must keep its phase over the whole run."""
+    props = [("cell.turgor", sc.cell.turgor), ("wall.extensibility", sc.wall.extensibility),
+             ("wall.flow_coupling", sc.wall.flow_coupling), ("wall.yield_stress", sc.wall.yield_stress)]
+    props += [(f"wall.full.{k}", p) for k, p in zip("FGH", sc.wall.full or ())]
+    for key, prop in props:
+        factor = getattr(prop, "factor", None)
+        if factor is None:
+            continue
+        periods = sc.stop.t_end / factor.period
+        if periods > MAX_PERIODS:
+            raise ScenarioError(sc.file, f"{key}.factor.period",
+                                f"the run spans {periods:.3g} periods of the factor (t_end {sc.stop.t_end:g}, period "
+                                f"{factor.period:g}); at most {MAX_PERIODS:g}: beyond, round-off loses its phase")

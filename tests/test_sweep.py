@@ -164,7 +164,7 @@ def test_failing_members_are_recorded_while_the_others_finish(tmp_path):
     # t_end = 3 blows up numerically on this coarse, aggressive grid; flow coupling 1.5 is invalid.
     res = sweep(SCEN / "phycomyces.toml", "--out", out, "--grid", "stop.t_end=0.2,3.0",
                 "--grid", "wall.flow_coupling=0.5,1.5", "--set", "numerics.points=11",
-                "--set", "numerics.safety=2.0", "--workers", 2, "--progress", "none", "--no-plots")
+                "--set", "numerics.safety=1.0", "--workers", 2, "--progress", "none", "--no-plots")
     assert res.exit_code == 3, res.output
     by_values = {(r["stop.t_end"], r["wall.flow_coupling"]): r for r in rows(out)}
     ok = by_values[("0.2", "0.5")]

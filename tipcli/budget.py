@@ -90,17 +90,21 @@ class RunBudget:
     seconds: Optional[float] = None
     memory: Optional[int] = None
     check_every: int = 16
-    _start: float = field(default_factory=time.perf_counter)
+    _start: Optional[float] = None
     _calls: int = 0
 
     def start(self) -> None:
-        self._start = time.perf_counter()
+        """Reset the clock: it starts at the first ``check``, after the first step (whose time
+        includes one-time imports, not work the scenario asks for)."""
+        self._start = None
         self._calls = 0
 
     def check(self, state) -> None:
         """Raise BudgetExceeded when the run is over its budget (cheap: the clock every call,
         the memory every ``check_every`` calls)."""
         self._calls += 1
+        if self._start is None:
+            self._start = time.perf_counter()
         if self.seconds is not None:
             spent = time.perf_counter() - self._start
             if spent > self.seconds:

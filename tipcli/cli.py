@@ -5,6 +5,7 @@ Heavy modules (numpy's users, scipy, matplotlib) are imported inside the command
 """
 from __future__ import annotations
 
+import math
 import sys
 from enum import Enum
 from pathlib import Path
@@ -70,6 +71,27 @@ PLUGIN_HELP = "A plugin file (.py) that registers profiles or stopping rules (re
 
 
 SET_HELP = "Override a scenario value: section.key=value (repeatable)."
+BUDGET_HELP = {
+    "seconds": "Wall-clock budget in seconds (numerics.max_seconds): past it the run stops with exit 3.",
+    "memory": "Memory budget in MiB (numerics.max_memory_mb; default 3/4 of the machine's): past it the run "
+              "stops with exit 3.",
+}
+
+
+def _budget_sets(max_seconds: Optional[float], max_memory_mb: Optional[float]) -> List[str]:
+    """The budget options as --set overrides (validated with the scenario)."""
+    out = []
+    if max_seconds is not None:
+        out.append(f"numerics.max_seconds={max_seconds!r}")
+    if max_memory_mb is not None:
+        out.append(f"numerics.max_memory_mb={max_memory_mb!r}")
+    return out
+
+
+def _echo_notes(built) -> None:
+    """Notes that qualify the answer (model limits, predicted work) go to stderr too."""
+    for note in built.notes:
+        typer.echo(f"note: {note}", err=True)
 
 
 @app.command()
@@ -81,9 +103,14 @@ def run(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP),
         accuracy: Optional[float] = typer.Option(None, "--accuracy", min=1e-12, max=0.1,
                                                  help="Target relative rms curvature error: the run picks its "
-                                                      "points (and tolerance) and reports the estimated error.")) -> None:
+                                                      "points (and tolerance) and reports the estimated error."),
+        max_seconds: Optional[float] = typer.Option(None, "--max-seconds", help=BUDGET_HELP["seconds"]),
+        max_memory_mb: Optional[float] = typer.Option(None, "--max-memory-mb", help=BUDGET_HELP["memory"])) -> None:
     """Run a scenario and write summary.json, CSV tables and PNG figures."""
+    budget_sets = _budget_sets(max_seconds, max_memory_mb)
+    set_ = [*(set_ or []), *budget_sets]
     sc, built = _load(scenario, set_, plugin)
+    _echo_notes(built)
     from .output.writer import write_run
     from .progress import make_progress
     from .run import simulate
@@ -127,6 +154,12 @@ def check(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", help=PLUGIN_HELP)) -> None:
     """Validate a scenario without running it."""
     sc, built = _load(scenario, set_, plugin)
+    _echo_notes(built)
+    work = built.work
+    if work is not None:
+        steps = f", about {work.steps:.3g} steps" if work.steps is not None else ""
+        typer.echo(f"predicted work: {work.outline_points} outline points, {work.records:.3g} recorded times"
+                   f"{steps}, {work.memory / 2**20:.3g} MiB held")
     typer.echo(f"{scenario}: ok ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, t_end {sc.stop.t_end:g})")
 
 
@@ -482,8 +515,10 @@ def infer(outline: Path = typer.Argument(..., help="Measured steady outline: CSV
             _fail(f"--smoothing {smoothing}: the smoothing length must be >= 0")
     if points < 9 or points > 2001:
         _fail(f"--points {points}: must lie between 9 and 2001")
-    if stop is not None and not stop > 0:
-        _fail(f"--t-end {t_end}: must be positive")
+    if stop is not None and not (stop > 0 and math.isfinite(stop)):
+        _fail(f"--t-end {t_end}: must be a positive, finite time")
+    if speed is not None and not (speed > 0 and math.isfinite(speed)):
+        _fail(f"--tip-speed {tip_speed}: must be a positive, finite speed")
     try:
         r, z = read_outline(outline.parent, outline.name)
     except TableError as exc:

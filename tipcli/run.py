@@ -123,7 +123,7 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
         if last_kappa is not None and state.time > last_t and len(last_kappa) == len(k):
             change = float(np.sqrt(np.mean((k - last_kappa) ** 2)) / abs(k[0]) / (state.time - last_t))
         else:
-            change = float("inf")
+            change = None  # nothing to compare with (the first record): written empty
         last_kappa, last_t = k.copy(), state.time
         last_row_step = state.steps
         row = {"step": state.steps, "t": state.time, "dt": last_dt, "tip_z": state.tip_position,
@@ -138,6 +138,9 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     last_dt = 0.0
     largest_dt = 0.0
     last_good = None  # (evaluation, growth length, time) of the last state known to be valid
+    budget = built.budget
+    if budget is not None:
+        budget.start()
     try:
         ev = stepper.evaluate()
         record(ev)
@@ -145,8 +148,13 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
             while switches and state.time >= switches[0][0] - 1e-12 * max(1.0, t_end):
                 stepper.boundary = BOUNDARY[switches.pop(0)[1]]
             t_max = min(t_end, next_snapshot, switches[0][0] if switches else np.inf)
-            before_length = state.growth_length
+            before_length, before_time = state.growth_length, state.time
             report = stepper.step(t_max)
+            if not state.time > before_time:
+                raise NumericalInstability(f"the time step ({report.dt:.3g}) no longer advances the time "
+                                           f"{before_time:.17g} in double precision", state.time, None, state.steps)
+            if budget is not None:
+                budget.check(state)
             last_dt = report.dt
             last_good = (report.evaluation, before_length, state.time - report.dt)
             if report.limited_by in ("diffusion", "displacement"):
@@ -160,7 +168,8 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
                 ev = stepper.evaluate()
                 row = record(ev)
                 monitor = Monitor(time=state.time, steps=state.steps, wall_seconds=_time.perf_counter() - start,
-                                  tip_advance=state.tip_position - z0, shape_change=row["shape_change"],
+                                  tip_advance=state.tip_position - z0,
+                                  shape_change=row["shape_change"] if row["shape_change"] is not None else float("inf"),
                                   error=row.get("error_vs_analytic"), pole_curvature=float(ev.geom.kappa_s[0]),
                                   tip_speed=row["tip_speed"], state=state)
                 for cb in callbacks:

@@ -112,7 +112,7 @@ def check_invariants(built, result, shape_change_bound=1e3):
         assert length >= s0 * (1 - 2e-3)
     r, z = st.outline()
     assert not _segments_cross(r, z), "the meridian crosses itself"
-    changes = [row["shape_change"] for row in result.history if np.isfinite(row["shape_change"])]
+    changes = [row["shape_change"] for row in result.history if row["shape_change"] is not None]
     assert max(changes) < shape_change_bound
 
 
@@ -390,8 +390,7 @@ def test_flattening_pole_stops_cleanly_with_a_diagnosis(tmp_path, scheme):
     for name in ("profile.csv", "history.csv", "outline.csv"):
         text = (out / name).read_text().lower()
         assert "nan" not in text, name
-        if name != "history.csv":  # (its first row has no previous state: shape_change is inf)
-            assert "inf" not in text, name
+        assert "inf" not in text, name  # (history.csv's first shape_change, with nothing to compare, is empty)
     prof = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
     assert np.all(np.isfinite(prof["kappa_s"])) and np.all(np.isfinite(prof["v_n"]))
     # The same singularity at the same time as a finer run of the most accurate scheme.

@@ -289,10 +289,10 @@ def infer(r, z, tip_speed: float, turgor: float, thickness: float, growth_length
 
     ``smoothing``: "auto" (or None), "gcv" or a smoothing length; see the module docstring.
     """
-    if not tip_speed > 0:
-        raise InferenceError(f"the tip speed must be positive, got {tip_speed:g}")
-    if not turgor > 0 or not thickness > 0:
-        raise InferenceError("turgor and wall thickness must be positive")
+    if not (tip_speed > 0 and math.isfinite(tip_speed)):
+        raise InferenceError(f"the tip speed must be a positive, finite number, got {tip_speed:g}")
+    if not (turgor > 0 and thickness > 0 and math.isfinite(turgor) and math.isfinite(thickness)):
+        raise InferenceError("turgor and wall thickness must be positive, finite numbers")
     if not 0.0 <= yield_fraction < 1.0:
         raise InferenceError(f"the yield fraction must lie in [0, 1), got {yield_fraction:g} (at 1 the "
                              "least-stressed point could not grow)")
@@ -306,6 +306,11 @@ def infer(r, z, tip_speed: float, turgor: float, thickness: float, growth_length
     elif isinstance(smoothing, str):
         raise InferenceError(f"smoothing must be 'auto', 'gcv' or a length, got {smoothing!r}")
     else:
+        radius = float(np.max(np.abs(np.asarray(r, dtype=float)))) if len(r) else 0.0
+        if float(smoothing) > radius:
+            raise InferenceError(f"a smoothing length of {float(smoothing):g} is longer than the outline's radius "
+                                 f"{radius:.4g}: it would smooth the dome itself away (wavelengths below "
+                                 f"2 pi x the smoothing length are removed)")
         fit = fit_outline(r, z, float(smoothing))
     uf = np.linspace(0.0, fit.u_max, FINE)
     d = fit.sample(uf)

@@ -156,7 +156,7 @@ def build(sc: Scenario) -> BuiltScenario:
     limits.check_resolution(sc, initial_geom)
     initial_shape = Shape.from_geometry(initial_geom, np.linspace(0.0, outline.growth_length, len(outline.r)))
     _check_ranges(sc, x, initial_shape)
-    notes: list[str] = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape)
+    notes: list[str] = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, error_controlled)
 
     turgor_prop = sc.cell.turgor
     turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))

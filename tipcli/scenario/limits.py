@@ -16,13 +16,14 @@ from .errors import ScenarioError
 # The yield function's coupling: nu for a transversely isotropic wall, H / sqrt((G+H)(F+H))
 # for a Hill wall (the off-diagonal of its plane-stress quadratic form, normalised). At 1 the
 # form is no longer positive definite: an equal-biaxial stress (the pole's) does not yield
-# the wall at all, and the meridional rate, proportional to sigma_s - nu sigma_theta, changes
-# sign within a distance of the pole that shrinks to nothing. Above COUPLING_WARN runs on the
-# scenario's grid disagree with finer ones by more than the scheme's own accuracy
-# (docs/stability.md, "Limits and guards"); above COUPLING_MAX no grid the schemes take
-# resolves it.
+# the wall, and the meridional rate, proportional to sigma_s - nu sigma_theta, changes sign
+# ever closer to the pole. Measured on a cos^2 hemisphere (docs/stability.md, "Limits and
+# guards"): the paper scheme at 41 and 81 points agrees at 0.92 and disagrees by 7% at 0.94
+# (sign of the tip speed at 0.95); the spectral scheme converges up to 0.999 (17, 33 and 65
+# points within 0.8%). Above COUPLING_WARN a run carries a note; above PAPER_COUPLING_MAX the
+# paper scheme is refused.
 COUPLING_WARN = 0.9
-COUPLING_MAX = 0.98
+PAPER_COUPLING_MAX = 0.92
 # F and G must agree at the pole (the meridional and circumferential directions coincide
 # there); relative tolerance of that check.
 POLE_FG_TOLERANCE = 1e-6
@@ -72,10 +73,11 @@ def _values(prop, x, t, shape) -> Optional[np.ndarray]:
     return np.broadcast_to(np.asarray(prop(x, t, shape), dtype=float), x.shape)
 
 
-def check_wall(sc, x: np.ndarray, times: np.ndarray, shape) -> list[str]:
+def check_wall(sc, x: np.ndarray, times: np.ndarray, shape, error_controlled: bool = False) -> list[str]:
     """Positive definite yield function, F = G at the pole, and the coupling below its limits.
 
-    Returns notes for a coupling above COUPLING_WARN; raises ScenarioError beyond the limits.
+    Returns notes for a coupling above COUPLING_WARN; raises ScenarioError beyond the limits
+    (PAPER_COUPLING_MAX for a scheme that is not ``error_controlled``).
     """
     w = sc.wall
     worst, worst_t = -np.inf, 0.0
@@ -110,15 +112,16 @@ def check_wall(sc, x: np.ndarray, times: np.ndarray, shape) -> list[str]:
             worst, worst_t = float(coupling[i]), float(t)
     key = "wall.full" if w.full is not None else "wall.flow_coupling"
     what = ("the Hill wall's coupling H / sqrt((G + H)(F + H))" if w.full is not None else "the flow coupling")
-    if worst >= COUPLING_MAX:
+    if worst > PAPER_COUPLING_MAX and not error_controlled:
         raise ScenarioError(sc.file, key,
-                            f"{what} reaches {worst:.4g} (t = {worst_t:g}); at most {COUPLING_MAX:g} is accepted: "
-                            f"near 1 the yield function degenerates (an equal-biaxial stress barely yields the wall) "
-                            f"and the meridional rate changes sign too close to the pole for any grid to resolve")
+                            f"{what} reaches {worst:.4g} (t = {worst_t:g}); the paper scheme takes at most "
+                            f"{PAPER_COUPLING_MAX:g}: near 1 the yield function degenerates (an equal-biaxial stress "
+                            f"barely yields the wall), the meridional rate changes sign close to the pole and the "
+                            f"paper scheme's answer depends on its grid there; use numerics.scheme = \"spectral\"")
     if worst > COUPLING_WARN:
         return [f"{key}: {what} reaches {worst:.4g} (above {COUPLING_WARN:g}): the meridional rate changes sign "
-                f"close to the pole and the answer depends on the resolution; confirm it with a finer run or "
-                f"--cross-check"]
+                f"close to the pole and the answer depends on the resolution more than elsewhere; confirm it "
+                f"with a finer run"]
     return []
 
 

@@ -1,0 +1,322 @@
+"""Guard rails: model limits, resource guards, overflow and nesting, and clear messages.
+
+Each finding of the fuzzing report (issue 15) has a test here or in tests/test_fuzz.py: the
+case is refused with one message naming the file and the key, ends with exit 3 and a diagnosis,
+or runs and agrees with a more accurate run.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tipcli.cli import app
+from tipcli.core.constitutive import HillWall, TransverseWall
+from tipcli.core.stepper import SAFETY_MAX, stable_time_step
+from tipcli.run import simulate
+from tipcli.scenario import ScenarioError, load_scenario
+from tipcli.scenario.build import build
+from tipcli.scenario.limits import COUPLING_WARN, PAPER_COUPLING_MAX
+
+BASE = """\
+name = "guard"
+units = "nondimensional"
+[cell]
+shape = "hemisphere"
+radius = 1.0
+turgor = 1.0
+wall_thickness = 0.5
+[wall]
+extensibility = { profile = "cos2", scale = 1.0, width = 1.0 }
+WALL
+[numerics]
+points = 21
+[stop]
+t_end = 0.05
+[output]
+every = 0.01
+"""
+
+
+def scenario(tmp_path: Path, wall: str = "flow_coupling = 0.5", name: str = "guard.toml", text: str = None) -> Path:
+    path = tmp_path / name
+    path.write_text(text if text is not None else BASE.replace("WALL", wall))
+    return path
+
+
+def cli(*args):
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+def refused(path: Path, key: str, *words: str, sets=(), command="check"):
+    """The command exits 2 with one error line naming the file and [key] (and the words)."""
+    args = [command, path] + [x for s in sets for x in ("--set", s)]
+    if command == "run":
+        args += ["--out", path.parent / "out", "--progress", "none", "--no-plots"]
+    res = cli(*args)
+    assert res.exit_code == 2, res.output
+    errors = [line for line in res.output.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1, res.output
+    assert path.name in errors[0] and f"[{key}]" in errors[0], errors[0]
+    for w in words:
+        assert w in errors[0], errors[0]
+    assert "Traceback" not in res.output and "Warning" not in res.output
+    return errors[0]
+
+
+# ----------------------------------------------------------------------------- the time step
+
+
+def test_safety_above_its_measured_maximum_is_refused(tmp_path):
+    p = scenario(tmp_path)
+    refused(p, "numerics.safety", "at most 1", sets=["numerics.safety=2.0"])
+    refused(p, "numerics.safety", "at most 1", sets=["numerics.safety=1.5"])
+
+
+def test_safety_at_its_maximum_agrees_with_safety_quarter(tmp_path):
+    """At SAFETY_MAX the answer is within the scheme's spatial accuracy of a run at safety 0.25
+    (the study in docs/stability.md; at 1.5 this case was 20% off)."""
+    p = scenario(tmp_path)
+    out = {}
+    for points, safety in ((11, 0.25), (21, 0.25), (21, SAFETY_MAX)):
+        res = simulate(build(load_scenario(p, [f"numerics.points={points}", f"numerics.safety={safety}",
+                                                "stop.t_end=0.2"])))
+        assert res.status == "completed"
+        out[points, safety] = (res.tip_speed, float(res.final.geom.kappa_s[0]))
+    spatial = [abs(a - b) / 3 for a, b in zip(out[21, 0.25], out[11, 0.25])]  # Richardson, 2nd order
+    for q, ref, err in zip(out[21, SAFETY_MAX], out[21, 0.25], spatial):
+        assert abs(q - ref) < err
+
+
+def test_stable_step_counts_the_hill_scale(tmp_path):
+    """F = G = H = 50 is the isotropic wall with a ten times larger effective stress: the same
+    step as the transverse wall with ten times the extensibility."""
+    sc = load_scenario(scenario(tmp_path, "full = { F = 50.0, G = 50.0, H = 50.0 }"))
+    ev_hill = build(sc).stepper.evaluate()
+    sc10 = load_scenario(scenario(tmp_path, "flow_coupling = 0.5", "t.toml"),
+                         ['wall.extensibility={profile="cos2",scale=10.0,width=1.0}'])
+    ev_tr = build(sc10).stepper.evaluate()
+    assert isinstance(ev_hill.wall, HillWall) and isinstance(ev_tr.wall, TransverseWall)
+    dt_hill = stable_time_step(ev_hill, 0.1)
+    dt_tr = stable_time_step(ev_tr, 0.1)
+    assert dt_hill[1] == dt_tr[1] == "diffusion"
+    assert dt_hill[0] == pytest.approx(dt_tr[0], rel=1e-9)
+
+
+def test_hill_50_wall_runs_on_the_paper_scheme_like_its_transverse_twin(tmp_path):
+    """It used to fail at step 11 with a false 'pole flattened' diagnosis."""
+    hill = simulate(build(load_scenario(scenario(tmp_path, "full = { F = 50.0, G = 50.0, H = 50.0 }"),
+                                        ["stop.t_end=0.02", "output.every=0.01"])))
+    twin = simulate(build(load_scenario(scenario(tmp_path, name="t.toml"),
+                                        ['wall.extensibility={profile="cos2",scale=10.0,width=1.0}',
+                                         "stop.t_end=0.02", "output.every=0.01"])))
+    assert hill.status == twin.status == "completed", hill.stop_reason
+    assert hill.state.steps > 11
+    assert hill.tip_speed == pytest.approx(twin.tip_speed, rel=1e-9)
+
+
+# ----------------------------------------------------------------------------- model limits
+
+
+def test_flow_coupling_near_one_is_refused_on_the_paper_scheme(tmp_path):
+    """At 0.95 and 0.999 the paper scheme's tip speed changed sign between 41 and 81 points."""
+    p = scenario(tmp_path)
+    for nu in (0.95, 0.999):
+        refused(p, "wall.flow_coupling", f"at most {PAPER_COUPLING_MAX:g}", "spectral", sets=[f"wall.flow_coupling={nu}"])
+    assert cli("check", p, "--set", f"wall.flow_coupling={PAPER_COUPLING_MAX}").exit_code == 0
+
+
+def test_flow_coupling_near_one_runs_on_the_spectral_scheme_with_a_note(tmp_path):
+    """The spectral scheme converges at 0.999 (17 and 33 points within 1%); the note says the
+    answer is resolution-sensitive."""
+    p = scenario(tmp_path)
+    runs = {}
+    for points in (17, 33):
+        out = tmp_path / f"out{points}"
+        res = cli("run", p, "--set", "wall.flow_coupling=0.999", "--set", "numerics.scheme='spectral'",
+                  "--set", f"numerics.points={points}", "--set", "stop.t_end=0.2",
+                  "--out", out, "--progress", "none", "--no-plots")
+        assert res.exit_code == 0, res.output
+        assert "note: wall.flow_coupling" in res.output
+        summary = json.loads((out / "summary.json").read_text())
+        assert any("wall.flow_coupling" in n and "resolution" in n for n in summary["notes"])
+        runs[points] = summary["tip_speed"]
+    assert runs[17] == pytest.approx(runs[33], rel=0.02)
+    assert COUPLING_WARN < 0.999
+
+
+def test_growth_zone_far_onto_the_cylinder_is_refused(tmp_path):
+    refused(scenario(tmp_path), "growth_zone.arc_length", "radii onto the cylinder", sets=["growth_zone.arc_length=100"])
+
+
+def test_growth_zone_shorter_than_the_wall_is_thick_is_refused(tmp_path):
+    refused(scenario(tmp_path), "growth_zone.arc_length", "thin-shell",
+            sets=["growth_zone.arc_length=1e-6", "numerics.scheme='spectral'"])
+
+
+@pytest.mark.parametrize("coefficients", ["F = -1.0, G = -1.0, H = -1.0", "F = 0.0, G = 0.0, H = 0.0",
+                                          "F = 1.0, G = 1.0, H = -0.6"])
+def test_hill_coefficients_not_positive_definite_are_refused(tmp_path, coefficients):
+    refused(scenario(tmp_path, f"full = {{ {coefficients} }}"), "wall.full", "positive definite")
+
+
+def test_hill_f_not_g_at_the_pole_is_refused(tmp_path):
+    refused(scenario(tmp_path, "full = { F = 0.5, G = 1.0, H = 0.5 }"), "wall.full", "F = G")
+    # The shipped Nitella wall has F = G at the pole and G rising along the zone: accepted.
+    nitella = Path(__file__).resolve().parent.parent / "scenarios" / "nitella.toml"
+    assert cli("check", nitella).exit_code == 0
+
+
+def test_coarse_grid_that_does_not_resolve_the_outline_is_refused(tmp_path):
+    refused(scenario(tmp_path), "numerics.points", "do not resolve",
+            sets=["numerics.points=9", "cell.shape='ellipse'", "cell.aspect=0.2"])
+
+
+# ----------------------------------------------------------------------------- resources
+
+
+@pytest.mark.parametrize("sets,key,word", [
+    (["output.every=1e-300"], "output.every", "too small"),
+    (["output.every=5e-324"], "output.every", "too small"),
+    (["output.every=1e-9"], "output.every", "recorded times"),
+    (["cell.turgor=9.2e18"], "stop.t_end", "time steps"),
+    (["stop.t_end=1e308"], "stop.t_end", "too large"),
+    (["stop.t_end=1e90"], "output.every", "recorded times"),
+    (["stop.t_end=1e9", "output.every=1e4", "numerics.scheme='spectral'"], "stop.t_end", "growth-zone lengths"),
+    (["growth_zone.arc_length=1e308"], "growth_zone.arc_length", "too large"),
+    (["growth_zone.arc_length=5e-324"], "growth_zone.arc_length", "too small"),
+    (["cell.radius=1e308"], "cell.radius", "too large"),
+    (["growth_zone.arc_length=1e-6", "cell.wall_thickness=1e-9", "numerics.scheme='spectral'"],
+     "growth_zone.arc_length", "points"),
+])
+def test_absurd_work_is_refused_before_it_is_allocated(tmp_path, sets, key, word):
+    refused(scenario(tmp_path), key, word, sets=sets)
+
+
+def test_table_outline_scaled_by_1e9_is_refused(tmp_path):
+    t = np.linspace(0, np.pi / 2, 30)
+    r = np.concatenate((np.sin(t), np.ones(10))) * 1e9
+    z = np.concatenate((np.cos(t), -np.linspace(0.1, 2, 10))) * 1e9
+    np.savetxt(tmp_path / "big.csv", np.column_stack((r, z)), delimiter=",", header="r,z", comments="")
+    text = BASE.replace("WALL", "flow_coupling = 0.5").replace('shape = "hemisphere"', 'shape = "table"\nfile = "big.csv"')
+    text = text.replace("radius = 1.0", "").replace("[wall]", "[growth_zone]\narc_length = 1.5\n[wall]")
+    refused(scenario(tmp_path, text=text), "growth_zone.arc_length", "points")
+
+
+def test_deep_nesting_is_refused_with_one_message(tmp_path):
+    deep = "[" * 3000 + "1" + "]" * 3000
+    p = scenario(tmp_path)
+    refused(p, "output.every", "nested", sets=[f"output.every={deep}"])
+    for command in ("check", "run", "explain"):
+        refused(p, "output.every", "nested", sets=[f"output.every={deep}"], command=command)
+    nested = scenario(tmp_path, text=BASE.replace("WALL", "flow_coupling = 0.5") + f"x = {deep}\n", name="n.toml")
+    res = cli("check", nested)
+    assert res.exit_code == 2 and "nested" in res.output and "Traceback" not in res.output
+
+
+def test_wall_clock_budget_stops_the_run_with_a_diagnosis(tmp_path):
+    out = tmp_path / "out"
+    res = cli("run", scenario(tmp_path), "--set", "stop.t_end=50", "--set", "output.every=1",
+              "--max-seconds", "0.5", "--out", out, "--progress", "none", "--no-plots")
+    assert res.exit_code == 3, res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and "wall-clock budget" in summary["diagnosis"]["what"]
+    assert summary["diagnosis"]["time"] < 50
+    assert "nan" not in (out / "history.csv").read_text().lower()
+
+
+def test_memory_budget_stops_the_run_with_a_diagnosis(tmp_path):
+    out = tmp_path / "out"
+    res = cli("run", scenario(tmp_path), "--set", "numerics.max_memory_mb=1", "--out", out, "--progress", "none",
+              "--no-plots")
+    assert res.exit_code == 3, res.output
+    assert "memory budget" in json.loads((out / "summary.json").read_text())["diagnosis"]["what"]
+
+
+def test_budget_keys_are_validated(tmp_path):
+    refused(scenario(tmp_path), "numerics.max_seconds", "positive", sets=["numerics.max_seconds=-1"])
+    refused(scenario(tmp_path), "numerics.max_memory_mb", sets=["numerics.max_memory_mb='lots'"])
+
+
+def test_check_reports_the_predicted_work(tmp_path):
+    res = cli("check", scenario(tmp_path))
+    assert res.exit_code == 0
+    line = next(x for x in res.output.splitlines() if x.startswith("predicted work"))
+    assert "5 recorded times" in line and "steps" in line
+
+
+# ----------------------------------------------------------------------------- messages
+
+
+def test_periodic_factor_over_too_many_periods_is_refused(tmp_path):
+    p = scenario(tmp_path, "flow_coupling = 0.5")
+    text = p.read_text().replace('width = 1.0 }', 'width = 1.0, factor = { period = 0.5, amplitude = 0.5 } }')
+    p.write_text(text)
+    refused(p, "wall.extensibility.factor.period", "periods", sets=["stop.t_end=1e50", "output.every=1e45"])
+    refused(p, "stop.t_end", "too large", sets=["stop.t_end=1e308"])
+
+
+def _table_scenario(tmp_path, csv_text: str) -> Path:
+    (tmp_path / "o.csv").write_text(csv_text, encoding="utf-8")
+    text = BASE.replace("WALL", "flow_coupling = 0.5").replace('shape = "hemisphere"', 'shape = "table"\nfile = "o.csv"')
+    text = text.replace("radius = 1.0", "").replace("[wall]", "[growth_zone]\narc_length = 1.5\n[wall]")
+    return scenario(tmp_path, text=text)
+
+
+def test_outline_table_errors_are_keyed_cell_file(tmp_path):
+    refused(_table_scenario(tmp_path, "r,z\n0,1\n0.5,0.8\n1,0\n"), "cell.file", "at least 4")
+    refused(_table_scenario(tmp_path, "r,z\n0.2,1\n0.5,0.8\n0.9,0.3\n1,0\n1,-1\n"), "cell.file", "pole")
+
+
+def test_bom_in_a_csv_header_is_not_part_of_the_header(tmp_path):
+    t = np.linspace(0, np.pi / 2, 30)
+    rows = "\n".join(f"{a:.9g},{b:.9g}" for a, b in zip(np.concatenate((np.sin(t), np.ones(10))),
+                                                          np.concatenate((np.cos(t), -np.linspace(0.1, 2, 10)))))
+    p = _table_scenario(tmp_path, "\ufeffr,z\n" + rows + "\n")
+    res = cli("check", p)
+    assert res.exit_code == 0, res.output
+
+
+def test_history_first_shape_change_is_empty_not_inf(tmp_path):
+    out = tmp_path / "out"
+    res = cli("run", scenario(tmp_path), "--out", out, "--progress", "none", "--no-plots")
+    assert res.exit_code == 0, res.output
+    lines = (out / "history.csv").read_text().splitlines()
+    col = lines[0].split(",").index("shape_change")
+    assert lines[1].split(",")[col] == ""
+    assert all(math.isfinite(float(line.split(",")[col])) for line in lines[2:])
+    assert "inf" not in "\n".join(lines).lower()
+
+
+# ----------------------------------------------------------------------------- infer
+
+
+@pytest.fixture
+def dome_csv(tmp_path):
+    t = np.linspace(0, np.pi / 2, 60)
+    r = np.concatenate((np.sin(t), np.ones(20)))
+    z = np.concatenate((np.cos(t), -np.linspace(0.05, 1.0, 20)))
+    path = tmp_path / "dome.csv"
+    np.savetxt(path, np.column_stack((r, z)), delimiter=",", header="r,z", comments="")
+    return path
+
+
+@pytest.mark.parametrize("args,word", [
+    (["--tip-speed", "inf"], "--tip-speed"),
+    (["--tip-speed", "nan"], "--tip-speed"),
+    (["--tip-speed", "1", "--t-end", "inf"], "--t-end"),
+    (["--tip-speed", "1", "--smoothing", "1e9"], "smoothing length"),
+])
+def test_infer_refuses_non_finite_and_absurd_options(dome_csv, tmp_path, args, word):
+    res = cli("infer", dome_csv, *args, "--units", "nondimensional", "--out", tmp_path / "inf")
+    assert res.exit_code == 2, res.output
+    assert word in res.output and "Traceback" not in res.output
+    assert not (tmp_path / "inf" / "scenario.toml").exists()
+
+
+def test_scenario_error_is_a_value_error():
+    assert issubclass(ScenarioError, ValueError)

@@ -169,7 +169,7 @@ def exercise(workdir: Path, scenario: Path, data: dict, tag: str, extra=()) -> t
     return checked.exit_code, ran
 
 
-@settings(max_examples=30, deadline=None, derandomize=True, database=None,
+@settings(max_examples=50, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(data=st.data())
 def test_mutated_shipped_scenarios_exit_cleanly(workdir, data):
@@ -199,7 +199,7 @@ def test_fuzz_regressions(workdir, case):
         for p in parents:
             node = node[p]
         node.pop(last, None)
-    args = []
+    args = list(case.get("args", []))  # after the one-second budget: a case may give itself more
     if "set_arg_deep" in case:
         deep = case["set_arg_deep"]
         args = ["--set", f"{deep['key']}=" + _value(Deep(deep["deep"]))]

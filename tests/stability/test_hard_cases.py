@@ -210,6 +210,13 @@ def test_yield_stress_just_below_the_largest_effective_stress(tmp_path, scheme):
                          ids=["nu0", "nu095", "steep"])
 def test_flow_coupling_near_its_limits(tmp_path, scheme, nu):
     p = make(tmp_path, nu=nu, t_end=0.4, points=25)
+    if nu == "0.95" and scheme == "paper":
+        # Above 0.92 the paper scheme's answer depends on its grid (on a thick-walled cos^2 tip
+        # its tip speed changes sign between 41 and 81 points): refused, naming the key.
+        with pytest.raises(ScenarioError) as refused:
+            run(p, scheme)
+        assert refused.value.key == "wall.flow_coupling" and "spectral" in refused.value.message
+        return
     built, res = run(p, scheme)
     check_invariants(built, res)
     _, finer = run(p, scheme, "numerics.points=49")

@@ -320,3 +320,50 @@ def test_infer_refuses_non_finite_and_absurd_options(dome_csv, tmp_path, args, w
 
 def test_scenario_error_is_a_value_error():
     assert issubclass(ScenarioError, ValueError)
+
+
+# ----------------------------------------------------------------------------- --cross-check
+
+
+def test_cross_check_agrees_on_a_smooth_tip(tmp_path):
+    out = tmp_path / "out"
+    res = cli("run", scenario(tmp_path), "--set", "stop.t_end=0.2", "--cross-check", "--out", out,
+              "--progress", "none", "--no-plots")
+    assert res.exit_code == 0, res.output
+    notes = json.loads((out / "summary.json").read_text())["notes"]
+    line = next(n for n in notes if n.startswith("cross-check with scheme 'spectral' at 17 points"))
+    assert "disagree" not in line and "warning:" not in res.output
+    apart = [float(x) for x in __import__("re").findall(r"\(([0-9.eE+-]+)% apart\)", line)]
+    assert len(apart) == 2 and max(apart) < 1.0
+
+
+def test_cross_check_warns_when_the_schemes_disagree(tmp_path):
+    """Nine points cannot resolve a Gaussian ring of width 0.05: the spectral scheme says so."""
+    out = tmp_path / "out"
+    res = cli("run", scenario(tmp_path), "--set", "stop.t_end=0.3", "--set", "numerics.points=9",
+              "--set", 'wall.extensibility={profile="gaussian",scale=1.0,center=0.3,width=0.05}',
+              "--cross-check", "--out", out, "--progress", "none", "--no-plots")
+    assert res.exit_code == 0, res.output
+    assert "warning: cross-check" in res.output
+    notes = json.loads((out / "summary.json").read_text())["notes"]
+    assert any("disagree by more than 5%" in n for n in notes)
+
+
+def test_cross_check_from_the_spectral_scheme_drops_its_own_settings(tmp_path):
+    """A spectral scenario's tolerance is not the paper scheme's: the check run leaves it out."""
+    out = tmp_path / "out"
+    res = cli("run", scenario(tmp_path), "--set", "stop.t_end=0.1", "--set", "numerics.scheme='spectral'",
+              "--set", "numerics.tolerance=1e-8", "--cross-check", "--out", out, "--progress", "none", "--no-plots")
+    assert res.exit_code == 0, res.output
+    notes = json.loads((out / "summary.json").read_text())["notes"]
+    assert any(n.startswith("cross-check with scheme 'paper' at 21 points, t = 0.1") for n in notes), notes
+
+
+def test_cross_check_reports_when_the_other_scheme_refuses(tmp_path):
+    """The paper scheme takes no flow coupling above 0.92: the note says why there is no check."""
+    out = tmp_path / "out"
+    res = cli("run", scenario(tmp_path), "--set", "stop.t_end=0.05", "--set", "numerics.scheme='spectral'",
+              "--set", "wall.flow_coupling=0.95", "--cross-check", "--out", out, "--progress", "none", "--no-plots")
+    assert res.exit_code == 0, res.output
+    notes = json.loads((out / "summary.json").read_text())["notes"]
+    assert any("cross-check" in n and "not possible" in n and "0.92" in n for n in notes), notes

@@ -105,7 +105,10 @@ def run(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
                                                  help="Target relative rms curvature error: the run picks its "
                                                       "points (and tolerance) and reports the estimated error."),
         max_seconds: Optional[float] = typer.Option(None, "--max-seconds", help=BUDGET_HELP["seconds"]),
-        max_memory_mb: Optional[float] = typer.Option(None, "--max-memory-mb", help=BUDGET_HELP["memory"])) -> None:
+        max_memory_mb: Optional[float] = typer.Option(None, "--max-memory-mb", help=BUDGET_HELP["memory"]),
+        cross_check: bool = typer.Option(False, "--cross-check", help="Also run the other scheme at a coarse "
+                                         "resolution and report how far its tip speed and pole curvature are "
+                                         "(a note; a warning beyond 5%).")) -> None:
     """Run a scenario and write summary.json, CSV tables and PNG figures."""
     budget_sets = _budget_sets(max_seconds, max_memory_mb)
     set_ = [*(set_ or []), *budget_sets]
@@ -134,6 +137,12 @@ def run(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
                        + f": estimated error {acc['estimated_error']:.3g} (requested {target:g})")
     else:
         result = simulate(built, callbacks=(cb,) if cb else ())
+    if cross_check:
+        from .crosscheck import cross_check as run_cross_check
+
+        check = run_cross_check(scenario, set_, sc.numerics.scheme, result, log=lambda m: typer.echo(m, err=True))
+        built.notes.append(check.note())
+        typer.echo(("warning: " if check.disagrees else "note: ") + check.note(), err=True)
     out_dir = out if out is not None else Path("runs") / sc.name
     write_run(built, result, out_dir, plots=not no_plots)
     typer.echo(f"{result.status}: {result.stop_reason}")

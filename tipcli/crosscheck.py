@@ -1,0 +1,105 @@
+"""Two schemes as a cross-check: rerun a scenario with the other scheme at a coarse resolution
+and compare the tip speed and the pole curvature at the same time.
+
+The two schemes share nothing but the model (one is an explicit move and re-mesh on uniform
+points, the other a Chebyshev collocation with an implicit error-controlled integrator), so
+an error of either one shows as a disagreement. ``tipcli run --cross-check`` uses it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+COARSE_POINTS = {"paper": 21, "spectral": 17}
+DISAGREEMENT = 0.05  # relative difference in tip speed or pole curvature that makes a warning
+MIN_SECONDS = 30.0   # wall-clock budget of the check run: at least this, or 3x the main run
+
+
+@dataclass
+class CrossCheck:
+    """The other scheme's run and how far it is from the main one (relative differences)."""
+
+    scheme: str
+    points: int
+    time: Optional[float] = None
+    tip_speed: Optional[float] = None
+    pole_curvature: Optional[float] = None
+    tip_speed_difference: Optional[float] = None
+    pole_curvature_difference: Optional[float] = None
+    problem: Optional[str] = None  # why there is no comparison
+
+    @property
+    def disagrees(self) -> bool:
+        diffs = [d for d in (self.tip_speed_difference, self.pole_curvature_difference) if d is not None]
+        return any(d > DISAGREEMENT for d in diffs)
+
+    def note(self) -> str:
+        """One line for summary.json notes and the terminal."""
+        label = f"cross-check with scheme '{self.scheme}' at {self.points} points"
+        if self.problem is not None:
+            return f"{label}: not possible: {self.problem}"
+        text = (f"{label}, t = {self.time:g}: tip speed {self.tip_speed:.6g} ({100 * self.tip_speed_difference:.2g}% "
+                f"apart), pole curvature {self.pole_curvature:.6g} ({100 * self.pole_curvature_difference:.2g}% apart)")
+        if self.disagrees:
+            text += (f"; the schemes disagree by more than {100 * DISAGREEMENT:g}%: do not trust the answer "
+                     f"before a finer run of both agrees")
+        return text
+
+
+def _relative(a: float, b: float) -> float:
+    scale = max(abs(a), abs(b), 1e-300)
+    return abs(a - b) / scale
+
+
+def cross_check(path, overrides: list[str], scheme: str, result, log: Callable[[str], None] = lambda m: None
+                ) -> CrossCheck:
+    """Run ``path`` (with ``overrides``) on the scheme other than ``scheme`` to the time the main
+    ``result`` reached, and compare. Never raises for a scenario the other scheme refuses."""
+    from pathlib import Path
+
+    from .run import simulate
+    from .scenario import ScenarioError
+    from .scenario.build import build
+    from .scenario.load import apply_overrides, load_scenario_plugins, parse_scenario
+
+    other = "spectral" if scheme == "paper" else "paper"
+    points = COARSE_POINTS[other]
+    check = CrossCheck(scheme=other, points=points)
+    if result.final is None or result.status == "failed":
+        check.problem = "the main run did not finish"
+        return check
+    t = float(result.state.time)
+    seconds = max(MIN_SECONDS, 3.0 * float(result.wall_seconds))
+    extra = [f'numerics.scheme="{other}"', f"numerics.points={points}", f"stop.t_end={t!r}",
+             f"output.every={t!r}", "output.outlines=false", "stop.rules=[]", f"numerics.max_seconds={seconds!r}"]
+    try:
+        data = apply_overrides(_raw(Path(path)), overrides, path)
+        numerics = data.setdefault("numerics", {})
+        if isinstance(numerics, dict):
+            for key in ("tolerance", "accuracy", "dt"):  # settings of one scheme only
+                numerics.pop(key, None)
+        data = apply_overrides(data, extra, path)
+        load_scenario_plugins(data, Path(path))
+        built = build(parse_scenario(data, Path(path)))
+    except ScenarioError as exc:
+        check.problem = exc.message
+        return check
+    log(f"cross-check: running scheme '{other}' at {points} points to t = {t:g}")
+    res = simulate(built)
+    if res.status != "completed" or res.final is None:
+        check.problem = f"its run ended {res.status}: {res.stop_reason}"
+        return check
+    main_speed, main_pole = float(result.tip_speed), float(result.final.geom.kappa_s[0])
+    check.time = float(res.state.time)
+    check.tip_speed = float(res.tip_speed)
+    check.pole_curvature = float(res.final.geom.kappa_s[0])
+    check.tip_speed_difference = _relative(check.tip_speed, main_speed)
+    check.pole_curvature_difference = _relative(check.pole_curvature, main_pole)
+    return check
+
+
+def _raw(path):
+    """The scenario file's TOML data (it has been read and checked once already)."""
+    from .scenario.load import _parse_toml
+
+    return _parse_toml(path.read_text(encoding="utf-8"))

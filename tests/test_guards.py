@@ -367,3 +367,14 @@ def test_cross_check_reports_when_the_other_scheme_refuses(tmp_path):
     assert res.exit_code == 0, res.output
     notes = json.loads((out / "summary.json").read_text())["notes"]
     assert any("cross-check" in n and "not possible" in n and "0.92" in n for n in notes), notes
+
+
+def test_property_numbers_that_overflow_are_refused(tmp_path):
+    p = scenario(tmp_path, text=BASE.replace("WALL", "flow_coupling = 0.5").replace(
+        'extensibility = { profile = "cos2", scale = 1.0, width = 1.0 }', "extensibility = 1e308"))
+    refused(p, "wall.extensibility", "too large")
+    # As a profile parameter the value is evaluated and checked: finite, so the work decides.
+    p = scenario(tmp_path, name="b.toml", text=BASE.replace("WALL", "flow_coupling = 0.5").replace(
+        'extensibility = { profile = "cos2", scale = 1.0, width = 1.0 }',
+        'extensibility = { profile = "constant", value = 1e300 }'))
+    refused(p, "stop.t_end", "time steps")

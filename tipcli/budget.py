@@ -161,8 +161,8 @@ def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed
         if isinstance(length, (int, float)):
             horizon = min(horizon, float(length) / tip_speed)
     steps = None
-    if first_step is not None and first_step > 0:
-        steps = horizon / min(first_step, every)
+    if first_step is not None:  # a step of 0 (rates that overflow) is infinitely many steps
+        steps = horizon / min(first_step, every) if first_step > 0 else math.inf
         if "max-steps" in rules and isinstance(rules["max-steps"].get("steps"), (int, float)):
             steps = min(steps, float(rules["max-steps"]["steps"]))
     advance = abs(tip_speed) * horizon / sc.growth_zone.arc_length

@@ -341,6 +341,9 @@ def _profile(spec: Any, key: str, file, allow_context: bool) -> Profile:
     if isinstance(spec, (int, float)) and not isinstance(spec, bool):
         if not math.isfinite(spec):
             raise ScenarioError(file, key, f"'{key}' must be finite")
+        problem = magnitude_problem(spec)
+        if problem:
+            raise ScenarioError(file, key, f"'{key}' = {spec!r} {problem}")
         return make_profile({"profile": "constant", "value": float(spec)})
     if not isinstance(spec, dict):
         raise ScenarioError(file, key, f"'{key}' must be a number or a profile table such as "

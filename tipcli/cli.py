@@ -89,8 +89,8 @@ def _budget_sets(max_seconds: Optional[float], max_memory_mb: Optional[float]) -
 
 
 def _echo_notes(built) -> None:
-    """Notes that qualify the answer (model limits, predicted work) go to stderr too."""
-    for note in built.notes:
+    """The notes that qualify the answer (model limits, predicted work) go to stderr too."""
+    for note in getattr(built, "cautions", []):
         typer.echo(f"note: {note}", err=True)
 
 

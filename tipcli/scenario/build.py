@@ -38,6 +38,7 @@ class BuiltScenario:
     effects: list[str]
     notes: list[str] = field(default_factory=list)
     fields: dict = field(default_factory=dict)
+    cautions: list[str] = field(default_factory=list)  # the notes that qualify the answer (also in notes)
     budget: Optional[RunBudget] = None   # wall-clock and memory budget (tipcli.budget)
     work: Optional[WorkEstimate] = None  # the work predicted before the run
 
@@ -156,7 +157,8 @@ def build(sc: Scenario) -> BuiltScenario:
     limits.check_resolution(sc, initial_geom)
     initial_shape = Shape.from_geometry(initial_geom, np.linspace(0.0, outline.growth_length, len(outline.r)))
     _check_ranges(sc, x, initial_shape)
-    notes: list[str] = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, error_controlled)
+    cautions = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, error_controlled)
+    notes: list[str] = list(cautions)
 
     turgor_prop = sc.cell.turgor
     turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))
@@ -219,8 +221,9 @@ def build(sc: Scenario) -> BuiltScenario:
               else default_memory_budget())
     work = _predict(sc, stepper, len(state.r) + len(state.shank_r), memory)
     notes.extend(work.notes)
+    cautions.extend(work.notes)
     built = BuiltScenario(scenario=sc, model=model, state=state, stepper=stepper, reference=reference,
-                          effects=[], notes=notes, fields=fields,
+                          effects=[], notes=notes, fields=fields, cautions=cautions,
                           budget=RunBudget(seconds=sc.numerics.max_seconds, memory=memory), work=work)
     built.effects = describe_pipeline(built)
     return built

@@ -378,3 +378,18 @@ def test_property_numbers_that_overflow_are_refused(tmp_path):
         'extensibility = { profile = "cos2", scale = 1.0, width = 1.0 }',
         'extensibility = { profile = "constant", value = 1e300 }'))
     refused(p, "stop.t_end", "time steps")
+
+
+def test_a_step_that_no_longer_advances_the_time_fails_instead_of_spinning(tmp_path):
+    built = build(load_scenario(scenario(tmp_path)))
+    step = built.stepper.step
+
+    def stuck(t_max=np.inf):
+        report = step(t_max)
+        built.stepper.state.time -= report.dt  # as when t + dt rounds back to t
+        return report
+
+    built.stepper.step = stuck
+    res = simulate(built)
+    assert res.status == "failed" and "no longer advances the time" in res.diagnosis["what"]
+    assert res.state.steps == 1

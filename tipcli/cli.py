@@ -5,6 +5,7 @@ Heavy modules (numpy's users, scipy, matplotlib) are imported inside the command
 """
 from __future__ import annotations
 
+import math
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -194,6 +195,27 @@ TRUST_HELP = ("Import the plugin files the scenario names in 'plugins' (Python c
 
 
 SET_HELP = "Override a scenario value: section.key=value (repeatable)."
+BUDGET_HELP = {
+    "seconds": "Wall-clock budget in seconds (numerics.max_seconds): past it the run stops with exit 3.",
+    "memory": "Memory budget in MiB (numerics.max_memory_mb; default 3/4 of the machine's): past it the run "
+              "stops with exit 3.",
+}
+
+
+def _budget_sets(max_seconds: Optional[float], max_memory_mb: Optional[float]) -> List[str]:
+    """The budget options as --set overrides (validated with the scenario)."""
+    out = []
+    if max_seconds is not None:
+        out.append(f"numerics.max_seconds={max_seconds!r}")
+    if max_memory_mb is not None:
+        out.append(f"numerics.max_memory_mb={max_memory_mb!r}")
+    return out
+
+
+def _echo_notes(built) -> None:
+    """The notes that qualify the answer (model limits, predicted work) go to stderr too."""
+    for note in getattr(built, "cautions", []):
+        typer.echo(f"note: {note}", err=True)
 
 
 @app.command(epilog=_examples('tipcli run scenarios/fucus.toml', 'tipcli run scenarios/fig9.toml --set wall.flow_coupling.at_end=0.3 --out runs/fig9-0.3', 'tipcli run scenarios/root-hair.toml --set "stop.t_end=10 min" --progress plain'))
@@ -206,14 +228,22 @@ def run(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
         accuracy: Optional[float] = typer.Option(None, "--accuracy", min=1e-12, max=0.1, metavar="ERROR",
                                                  help="Target relative rms curvature error: the run picks its "
                                                       "points (and tolerance) and reports the estimated error."),
-        overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
+        overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
+        max_seconds: Optional[float] = typer.Option(None, "--max-seconds", metavar="SECONDS", help=BUDGET_HELP["seconds"]),
+        max_memory_mb: Optional[float] = typer.Option(None, "--max-memory-mb", metavar="MB", help=BUDGET_HELP["memory"]),
+        cross_check: bool = typer.Option(False, "--cross-check", help="Also run the other scheme at a coarse "
+                                         "resolution and report how far its tip speed and pole curvature are "
+                                         "(a note; a warning beyond 5%).")) -> None:
     """Run a scenario and write summary.json, CSV tables and PNG figures."""
+    budget_sets = _budget_sets(max_seconds, max_memory_mb)
+    set_ = [*(set_ or []), *budget_sets]
     sc, built = _load(scenario, set_, plugin)
+    _echo_notes(built)
     with _output(out, Path("runs") / sc.name, "run", overwrite) as folder:
-        _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy)
+        _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check)
 
 
-def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy) -> None:
+def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check=False) -> None:
     from .output.writer import write_run_folder
     from .progress import make_progress
     from .run import simulate
@@ -237,6 +267,12 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy) -> Non
                        + f": estimated error {acc['estimated_error']:.3g} (requested {target:g})")
     else:
         result = simulate(built, callbacks=(cb,) if cb else ())
+    if cross_check:
+        from .crosscheck import cross_check as run_cross_check
+
+        check = run_cross_check(scenario, set_, sc.numerics.scheme, result, log=lambda m: typer.echo(m, err=True))
+        built.notes.append(check.note())
+        typer.echo(("warning: " if check.disagrees else "note: ") + check.note(), err=True)
     try:
         out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=not no_plots))
     except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
@@ -267,6 +303,12 @@ def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenari
           trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
     """Validate a scenario without running it (nor the plugin files it names, unless --trust-plugins)."""
     sc, built = _load(scenario, set_, plugin, trust_plugins=trust_plugins)
+    _echo_notes(built)
+    work = built.work
+    if work is not None:
+        steps = f", about {work.steps:.3g} steps" if work.steps is not None else ""
+        typer.echo(f"predicted work: {work.outline_points} outline points, {work.records:.3g} recorded times"
+                   f"{steps}, {work.memory / 2**20:.3g} MiB held")
     partly = " as far as it can be checked without its plugins" if sc.unloaded_plugins else ""
     typer.echo(f"{scenario}: ok{partly} ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
                f"t_end {sc.stop.t_end:g}{_unit(sc, 'time')})")
@@ -614,8 +656,10 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
             _fail(f"--smoothing {smoothing}: the smoothing length must be >= 0")
     if points < 9 or points > 2001:
         _fail(f"--points {points}: must lie between 9 and 2001")
-    if stop is not None and not stop > 0:
-        _fail(f"--t-end {t_end}: must be positive")
+    if stop is not None and not (stop > 0 and math.isfinite(stop)):
+        _fail(f"--t-end {t_end}: must be a positive, finite time")
+    if speed is not None and not (speed > 0 and math.isfinite(speed)):
+        _fail(f"--tip-speed {tip_speed}: must be a positive, finite speed")
     try:
         r, z = read_outline(outline.parent, outline.name, _quantity(time, "time", physical, "--time"))
     except TableError as exc:

@@ -112,7 +112,7 @@ def check_invariants(built, result, shape_change_bound=1e3):
         assert length >= s0 * (1 - 2e-3)
     r, z = st.outline()
     assert not _segments_cross(r, z), "the meridian crosses itself"
-    changes = [row["shape_change"] for row in result.history if np.isfinite(row["shape_change"])]
+    changes = [row["shape_change"] for row in result.history if row["shape_change"] is not None]
     assert max(changes) < shape_change_bound
 
 
@@ -210,6 +210,13 @@ def test_yield_stress_just_below_the_largest_effective_stress(tmp_path, scheme):
                          ids=["nu0", "nu095", "steep"])
 def test_flow_coupling_near_its_limits(tmp_path, scheme, nu):
     p = make(tmp_path, nu=nu, t_end=0.4, points=25)
+    if nu == "0.95" and scheme == "paper":
+        # Above 0.92 the paper scheme's answer depends on its grid (on a thick-walled cos^2 tip
+        # its tip speed changes sign between 41 and 81 points): refused, naming the key.
+        with pytest.raises(ScenarioError) as refused:
+            run(p, scheme)
+        assert refused.value.key == "wall.flow_coupling" and "spectral" in refused.value.message
+        return
     built, res = run(p, scheme)
     check_invariants(built, res)
     _, finer = run(p, scheme, "numerics.points=49")
@@ -390,8 +397,7 @@ def test_flattening_pole_stops_cleanly_with_a_diagnosis(tmp_path, scheme):
     for name in ("profile.csv", "history.csv", "outline.csv"):
         text = (out / name).read_text().lower()
         assert "nan" not in text, name
-        if name != "history.csv":  # (its first row has no previous state: shape_change is inf)
-            assert "inf" not in text, name
+        assert "inf" not in text, name  # (history.csv's first shape_change, with nothing to compare, is empty)
     prof = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
     assert np.all(np.isfinite(prof["kappa_s"])) and np.all(np.isfinite(prof["v_n"]))
     # The same singularity at the same time as a finer run of the most accurate scheme.

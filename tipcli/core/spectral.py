@@ -323,23 +323,23 @@ class ShapeEquations:
                           w=w, turgor=turgor, end_diffusion=end_term)
 
     def _end_diffusion(self, wp, ext, ys, ss, st, kappa, kt, s_n):
-        """The curvature-gradient part of dV_n/ds at s_N: (d V_n / d kappa_s) d kappa_s/ds.
+        """The growth-zone end condition (docs/model.md, section 11): the correction to d phi/dt at
+        s_N that removes the curvature diffusion (d V_n / d kappa_s) d^2 kappa_s/ds^2 from the rate
+        of the end point's curvature, d kappa_s/dt(s_N) (MODEL.md section 10: the end point's
+        curvature is extrapolated from inside the zone, so kappa_s'' plays no part there).
 
-        The shape equation is parabolic where the wall flows, and nothing outside the zone fixes
-        the shape at its end. Where the extensibility vanishes at s_N (the usual case: the growth
-        zone ends where growth stops) the equation degenerates there into transport out of the
-        zone and needs no boundary condition, and this term is zero. Where it does not vanish,
-        the end point obeys the shape equation without this term: the outflow condition of a
-        diffusion with transport, continuous with the degenerate case.
+        phi_t(s_N) only enters kappa_t(s_N) through the last diagonal entry of the
+        differentiation matrix, so the correction is s_N (dV_n/dkappa_s) kappa_s'' / D_NN.
         """
         e = -1
-        dk = (self.ops.d_even[e] @ kappa) / s_n
+        ops = self.ops
+        d2k = (ops.d_odd[e] @ (ops.d_even @ kappa)) / (s_n * s_n)
         wpe = tuple(v[e] for v in wp)
         h = 1e-6 * np.abs(kt[e])
         st_h = ss[e] * (2.0 - (kappa[e] + h) / kt[e])
         rate0 = _hoop_rate(self.hill, wpe, ext[e], ys[e], ss[e], st[e])
         rate1 = _hoop_rate(self.hill, wpe, ext[e], ys[e], ss[e], st_h)
-        return (rate1 - rate0) / h / kt[e] * dk
+        return (rate1 - rate0) / h / kt[e] * d2k * s_n / ops.d_odd[e, e]
 
     def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
         phi, z_tip, s_n = self.unpack(y, material, s_n_fixed)

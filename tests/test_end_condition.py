@@ -1,0 +1,106 @@
+"""The growth-zone end condition (MODEL.md section 10, docs/model.md section 11): where the
+extensibility does not vanish at s_N, both schemes solve the same problem and converge to the
+same transient, each at its own order."""
+import numpy as np
+import pytest
+
+from tipcli.core.model import GrowthModel, constant
+from tipcli.core.shapes import ellipse_tip
+from tipcli.core.spectral import SpectralStepper
+from tipcli.core.stepper import CellState, PaperStepper
+
+GROWTH_LENGTH = 0.5 * np.pi
+# The cheap tests start oblate: the start's curvature varies at s_N, so the end condition acts
+# at once (from a hemisphere, kappa_s'' = 0 everywhere and the closures part only after t ~ 0.2).
+OBLATE, HEMISPHERE = 0.8, 1.0
+SPECTRAL_DEFAULT = dict(points=41, tolerance=1e-6)  # a scenario's defaults (numerics.points, tolerance)
+
+
+def gaussian_extensibility(s, t, s_n):
+    """exp(-x^2 / (2 0.7^2)), x = s / s_N: 0.36 of the peak at the end of the zone."""
+    return np.exp(-0.5 * (np.asarray(s) / (0.7 * s_n)) ** 2)
+
+
+def graded_coupling(s, t, s_n):
+    """nu rising from 0.1 at the pole to 0.4 at s_N (even in s: smooth when mirrored)."""
+    return 0.1 + 0.3 * (np.asarray(s) / s_n) ** 2
+
+
+CASES = {
+    "open end": dict(flow_coupling=constant(0.3)),
+    "graded coupling": dict(flow_coupling=graded_coupling),
+    "yield stress": dict(flow_coupling=constant(0.4), yield_stress=constant(0.5)),
+}
+
+
+def model(case):
+    return GrowthModel(extensibility=gaussian_extensibility, turgor=lambda t: 1.0, thickness=0.5, **CASES[case])
+
+
+def curvature(case, scheme, times, aspect=OBLATE, **options):
+    """kappa_s on 161 uniform points of [0, s_N] at each of ``times`` (one row per time), from an
+    ellipse of ``aspect`` with the zone's arc length."""
+    s = np.linspace(0.0, GROWTH_LENGTH, 161)
+    if scheme == "paper":
+        state = CellState.from_outline(ellipse_tip(GROWTH_LENGTH, aspect, options.pop("points")))
+        stepper = PaperStepper(model(case), state, **options)
+    else:
+        state = CellState.from_outline(ellipse_tip(GROWTH_LENGTH, aspect, 41))
+        stepper = SpectralStepper(model(case), state, initial=ellipse_tip(GROWTH_LENGTH, aspect, 1001), **options)
+    rows = []
+    for t in times:
+        while state.time < t:
+            stepper.step(t)
+        if scheme == "paper":
+            ev = stepper.evaluate()
+            rows.append(np.interp(s, ev.geom.s * GROWTH_LENGTH / ev.geom.s[-1], ev.geom.kappa_s))
+        else:
+            rows.append(stepper.curvature_at(s))
+    return np.array(rows)
+
+
+def rms(a, b):
+    """rms difference in kappa_s relative to the pole curvature, the worst over the times."""
+    return float(np.max(np.sqrt(np.mean((a - b) ** 2, axis=-1)) / np.abs(b[..., 0])))
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_the_paper_scheme_converges_to_the_spectral_transient(case):
+    """t = 0.1 from an oblate tip: the paper scheme closes in on the spectral solution at first
+    order (its end closure sits one spacing inside the zone), and the first-order Richardson
+    extrapolation of its 21 and 41 point runs lands on the spectral solution."""
+    times = [0.05, 0.1]
+    assert gaussian_extensibility(GROWTH_LENGTH, 0.0, GROWTH_LENGTH) > 0.3  # the end condition matters
+    spectral = curvature(case, "spectral", times, **SPECTRAL_DEFAULT)
+    coarse = curvature(case, "paper", times, points=21)
+    fine = curvature(case, "paper", times, points=41)
+    e21, e41 = rms(coarse, spectral), rms(fine, spectral)
+    assert 0.8 < np.log2(e21 / e41) < 1.5, (e21, e41)
+    assert rms(2.0 * fine - coarse, spectral) < 0.35 * e41
+    # The tip has really changed shape in that time, by much more than the difference.
+    start = curvature(case, "spectral", [1e-9], **SPECTRAL_DEFAULT)
+    assert rms(spectral[-1:], start) > 5 * e41
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_the_spectral_scheme_converges_spectrally_on_the_open_end(case):
+    """At a tight tolerance the spectral scheme's error falls by orders of magnitude per few points
+    (from a hemisphere: a start that meets the end condition, so no boundary layer forms at s_N)."""
+    times = [0.5]
+    ref = curvature(case, "spectral", times, aspect=HEMISPHERE, points=21, tolerance=1e-11)
+    errors = [rms(curvature(case, "spectral", times, aspect=HEMISPHERE, points=n, tolerance=1e-11), ref)
+              for n in (5, 7, 9)]
+    assert errors[0] > 100 * errors[2], errors
+    assert errors[1] > errors[2]
+    assert errors[2] < 1e-5, errors
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_spectral_default_and_paper_161_agree(case):
+    """The issue's measure: spectral at its default resolution and paper at 161 points agree to
+    2e-4 rms in kappa_s (relative to the pole curvature) at equal times."""
+    times = [0.25, 0.5]
+    spectral = curvature(case, "spectral", times, aspect=HEMISPHERE, **SPECTRAL_DEFAULT)
+    paper = curvature(case, "paper", times, aspect=HEMISPHERE, points=161)
+    assert rms(paper, spectral) < 2e-4

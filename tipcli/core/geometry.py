@@ -145,3 +145,44 @@ def mirrored_spline(u: np.ndarray, r: np.ndarray, z: np.ndarray, closed: bool = 
         rr = np.concatenate((rr, -r[-2::-1]))
         zz = np.concatenate((zz, z[-2::-1]))
     return CubicSpline(uu, np.column_stack((rr, zz)))
+
+
+def spline_geometry(r: np.ndarray, z: np.ndarray, s_out: np.ndarray, closed: bool = False) -> Geometry:
+    """The geometry of the meridian through (r, z) (pole first, finely and uniformly sampled) at
+    the arc lengths ``s_out``, from the derivatives of its mirrored cubic spline: phi and kappa_s to
+    the spline's accuracy (fourth and second order in the input spacing), not by three points.
+
+    This is how quantities that define the problem (a yield stress set from the initial shape,
+    the initial shape a profile reads) are computed, so that they do not depend on a scheme's grid.
+    """
+    r = np.asarray(r, dtype=float)
+    z = np.asarray(z, dtype=float)
+    spline = mirrored_spline(arc_length(r, z), r, z, closed)
+    s_out = np.asarray(s_out, dtype=float)
+    pos, d1, d2 = spline(s_out), spline(s_out, 1), spline(s_out, 2)
+    speed = np.hypot(d1[:, 0], d1[:, 1])
+    phi = np.unwrap(np.arctan2(-d1[:, 1], d1[:, 0]))
+    phi[0] = 0.0
+    kappa_s = -(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / speed**3
+    rr = pos[:, 0].copy()
+    rr[0] = 0.0
+    if closed:
+        phi[-1] = np.pi
+        rr[-1] = 0.0
+    kappa_theta = circumferential_curvature(rr, phi, kappa_s, closed)
+    return Geometry(r=rr, z=pos[:, 1].copy(), s=s_out, phi=phi, kappa_s=kappa_s, kappa_theta=kappa_theta,
+                    closed=closed)
+
+
+def smallest(values: np.ndarray, s: np.ndarray) -> float:
+    """The minimum of a smooth function sampled at uniform s, refined by the parabola through the
+    smallest sample and its neighbours (exact for a quadratic; the end samples are taken as they are)."""
+    values = np.asarray(values, dtype=float)
+    i = int(np.argmin(values))
+    if i == 0 or i == len(values) - 1:
+        return float(values[i])
+    a, b, c = values[i - 1], values[i], values[i + 1]
+    curv = a - 2.0 * b + c
+    if curv <= 0.0:
+        return float(b)
+    return float(b - (c - a) ** 2 / (8.0 * curv))

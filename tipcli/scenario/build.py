@@ -141,10 +141,8 @@ def build(sc: Scenario) -> BuiltScenario:
     outline = initial_outline(sc)
     s0 = outline.growth_length
     x = np.linspace(0.0, 1.0, sc.numerics.points)
-    from ..core.geometry import geometry as _geometry
-
-    initial_shape = Shape.from_geometry(_geometry(outline.r, outline.z, outline.closed),
-                                        np.linspace(0.0, outline.growth_length, len(outline.r)))
+    start = _initial_geometry(sc, x)
+    initial_shape = Shape.from_geometry(start, start.s)
     _check_ranges(sc, x, initial_shape)
     notes: list[str] = []
 
@@ -278,21 +276,36 @@ def _tip_speed(sc: Scenario, prof: SteadyExtensibility) -> float:
     return float(v)
 
 
+# Samples of the initial shape for quantities that define the problem (independent of the grid).
+SHAPE_SAMPLES = 8001
+
+
+def _initial_geometry(sc: Scenario, x: Optional[np.ndarray] = None):
+    """The initial shape at x = s / s_N (default SHAPE_SAMPLES uniform points), its curvatures from
+    a finely sampled outline's spline (not the three-point curvature of the run's own points)."""
+    from ..core.geometry import spline_geometry
+
+    fine = initial_outline(sc, points=SHAPE_SAMPLES)
+    x = np.linspace(0.0, 1.0, SHAPE_SAMPLES) if x is None else x
+    return spline_geometry(fine.r, fine.z, x * fine.growth_length, fine.closed)
+
+
 def _yield_fraction(sc, model, outline, reference, prof: FractionOfMinEffective) -> float:
+    """fraction x min sigma_e over the initial (or steady) shape, to the accuracy of a fine sampling:
+    the same value at every resolution of every scheme."""
     from ..core.constitutive import TransverseWall
     from ..core.equilibrium import membrane_stresses
-    from ..core.geometry import geometry
+    from ..core.geometry import smallest
 
     if prof.on == "steady":
-        r, z, s = reference.r, reference.z, reference.s
-        g = geometry(r, z)
-        ks, kt = reference.kappa_s, reference.kappa_theta
+        ks, kt, s = reference.kappa_s, reference.kappa_theta, reference.s
+        wall = TransverseWall(reference.flow_coupling)
     else:
-        g = geometry(outline.r, outline.z, outline.closed)
-        ks, kt, s = g.kappa_s, g.kappa_theta, np.linspace(0, outline.growth_length, len(outline.r))
+        g = _initial_geometry(sc)
+        ks, kt, s = g.kappa_s, g.kappa_theta, g.s
+        wall = model.wall_at(s, 0.0, float(s[-1]))
     sigma_s, sigma_theta = membrane_stresses(ks, kt, model.turgor(0.0), model.thickness)
-    wall = model.wall_at(s, 0.0, float(s[-1])) if prof.on == "initial" else TransverseWall(reference.flow_coupling)
-    return float(prof.fraction * np.min(wall.effective_stress(sigma_s, sigma_theta)))
+    return float(prof.fraction * smallest(wall.effective_stress(sigma_s, sigma_theta), s))
 
 
 def describe_pipeline(b: BuiltScenario) -> list[str]:

@@ -1,0 +1,95 @@
+"""Before/after benchmark of both schemes on the Fig. 7 case (``validation.steady_case()``).
+
+Usage::
+
+    python benchmarks/bench_schemes.py            # prints one table
+
+Measures, each as the best of ``--repeats`` timings:
+
+(a) paper scheme: wall time of one ``PaperStepper.step`` (N = 41 and 81), the mean over 200
+    steps after 20 warm-up steps from the hemisphere;
+(b) spectral scheme: the cost of one right-hand-side call (``ShapeEquations.rhs``) on 17 and
+    41 points, for one state and for a block of as many states as there are unknowns (the
+    finite-difference Jacobian's call);
+(c) spectral scheme: wall time from the hemisphere until the rms curvature error against the
+    analytic steady state first falls below 1e-5 (17 points, tolerance 1e-7).
+
+Only public names used since before the scheme contract, so the same file times an older
+checkout too (run it with that checkout first on ``sys.path``). Wall-clock: use an idle machine.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from tipcli.core.spectral import ShapeEquations, SpectralStepper
+from tipcli.core.stepper import CellState, PaperStepper
+from tipcli.core.validation import steady_case
+
+
+def paper_step(case, points: int, steps: int = 200, warmup: int = 20) -> float:
+    state = CellState.from_outline(case.initial("hemisphere", points))
+    stepper = PaperStepper(case.model, state)
+    for _ in range(warmup):
+        stepper.step()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        stepper.step()
+    return (time.perf_counter() - t0) / steps
+
+
+def rhs_cost(case, points: int, columns: int, calls: int = 200) -> float:
+    eq = ShapeEquations(case.model, points)
+    x = eq.x
+    phi = 0.5 * np.pi * x  # the hemisphere of arc length pi/2
+    y = eq.pack(phi, 1.0)
+    block = np.repeat(y[:, None], columns, axis=1) + 1e-8 * np.arange(columns)[None, :]
+    arg = y if columns == 1 else block
+    s_n = case.analytic.growth_length
+    eq.rhs(0.0, arg, False, s_n)
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        eq.rhs(0.0, arg, False, s_n)
+    return (time.perf_counter() - t0) / calls
+
+
+def time_to(case, target: float, points: int = 17, tol: float = 1e-7, t_end: float = 12.0) -> float:
+    init = case.initial("hemisphere", 2001)
+    state = CellState.from_outline(case.initial("hemisphere", 41))
+    stepper = SpectralStepper(case.model, state, tolerance=tol, points=points, initial=init)
+    s = np.linspace(0.0, case.analytic.growth_length, 201)
+    wall = 0.0
+    while state.time < t_end:
+        t0 = time.perf_counter()
+        stepper.step(t_end)
+        wall += time.perf_counter() - t0
+        if case.curvature_error(s, stepper.curvature_at(s)) < target:
+            return wall
+    return float("nan")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args(argv)
+    case = steady_case()
+    rows = []
+    for n in (41, 81):
+        rows.append((f"paper: time per step, N = {n}", min(paper_step(case, n) for _ in range(args.repeats)), "ms"))
+    for n in (17, 41):
+        m = n  # unknowns: n - 1 angles and z_tip
+        rows.append((f"spectral: rhs, 1 state, {n} points", min(rhs_cost(case, n, 1) for _ in range(args.repeats)), "us"))
+        rows.append((f"spectral: rhs, {m} states, {n} points",
+                     min(rhs_cost(case, n, m) for _ in range(args.repeats)), "us"))
+    rows.append(("spectral: time to 1e-5 (17 points, tol 1e-7)", min(time_to(case, 1e-5) for _ in range(args.repeats)),
+                 "ms"))
+    for name, value, unit in rows:
+        scale = 1e3 if unit == "ms" else 1e6
+        print(f"| {name} | {value * scale:.3g} {unit} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -13,7 +13,8 @@ from tipcli.core.shapes import Outline, hemisphere_tip, sphere
 from tipcli.core.spectral import SpectralStepper
 from tipcli.core.trigonometric import closed_trigonometric
 from tipcli.core.steady_full import translating_tip
-from tipcli.core.stepper import MATERIAL, STEPPERS, CellState, PaperStepper
+from tipcli.core.stepper import MATERIAL, CellState, PaperStepper
+from tipcli.schemes import SCHEMES as STEPPERS
 from tipcli.core.validation import steady_case
 from tipcli.core.model import GrowthModel, constant
 from tipcli.run import simulate

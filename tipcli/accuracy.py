@@ -40,6 +40,8 @@ QUICK_PAPER = (11, 21)
 QUICK_SPECTRAL = (9, 11, 13, 17)
 QUICK_TOLERANCES = (1e-4, 1e-7)
 REFERENCE = (41, 1e-10)
+REFERENCE_SCHEME = "spectral"  # the scheme of reference runs and of the spectral ladder
+LADDER_SCHEME = "paper"        # the scheme of the algebraic ladder
 REFERENCE_CHECK = (33, 1e-9)
 
 
@@ -80,32 +82,16 @@ class Run:
 
     @property
     def rhs_evaluations(self) -> int:
-        counters = getattr(self.built.stepper, "counters", None)
-        if callable(counters):
-            return int(counters()["rhs_evaluations"])
-        return self.steps  # the explicit scheme evaluates the model once per step
+        return int(self.built.stepper.counters()["rhs_evaluations"])
 
     def grid(self) -> np.ndarray:
-        """x = s / s_N of the points its error is measured on."""
-        if hasattr(self.built.stepper, "curvature_at"):
-            return np.linspace(0.0, 1.0, SPECTRAL_SAMPLES)
-        return np.linspace(0.0, 1.0, self.result.state.points)
+        """x = s / s_N of the points its error is measured on (the scheme's ``error_grid``)."""
+        return self.built.stepper.error_grid()
 
     def curvature(self, x: np.ndarray) -> np.ndarray:
         """Final kappa_s at x = s / s_N."""
-        st = self.result.state
-        s_n = st.growth_length
         x = np.asarray(x, dtype=float)
-        stepper = self.built.stepper
-        if hasattr(stepper, "curvature_at"):
-            return stepper.curvature_at(x * s_n)
-        k = self.result.final.geom.kappa_s
-        xs = np.linspace(0.0, 1.0, len(k))
-        if len(x) == len(xs) and np.allclose(x, xs):
-            return np.asarray(k, dtype=float)
-        from scipy.interpolate import CubicSpline
-
-        return CubicSpline(np.concatenate((-xs[:0:-1], xs)), np.concatenate((k[:0:-1], k)))(x)
+        return self.built.stepper.curvature_at(x * self.result.state.growth_length)
 
     def error_against(self, other: "Run") -> float:
         x = self.grid()
@@ -174,14 +160,14 @@ def run_config(path, overrides: Sequence[str], config: Config, t_end: Optional[f
 
 def paper_orders(rows: list[dict]) -> list[tuple[int, int, float]]:
     """p = log(e1/e2) / log((N2-1)/(N1-1)) for successive paper points."""
-    pts = sorted((r["points"], r["error"]) for r in rows if r["scheme"] == "paper" and _finite(r["error"]))
+    pts = sorted((r["points"], r["error"]) for r in rows if _algebraic(r["scheme"]) and _finite(r["error"]))
     return [(a, b, math.log(ea / eb) / math.log((b - 1) / (a - 1))) for (a, ea), (b, eb) in zip(pts, pts[1:])
             if ea > 0 and eb > 0]
 
 
 def spectral_rates(rows: list[dict]) -> list[tuple[int, int, float]]:
     """Decay per added point, ln(e1/e2)/(N2-N1), at the tightest tolerance (exponential convergence)."""
-    sp = [r for r in rows if r["scheme"] == "spectral" and _finite(r["error"])]
+    sp = [r for r in rows if not _algebraic(r["scheme"]) and _finite(r["error"])]
     if not sp:
         return []
     tol = min(r["tolerance"] for r in sp)
@@ -191,12 +177,25 @@ def spectral_rates(rows: list[dict]) -> list[tuple[int, int, float]]:
 
 def tolerance_orders(rows: list[dict]) -> list[tuple[float, float, float]]:
     """q = log(e1/e2)/log(tol1/tol2) at the largest N (the time integration's error vs tolerance)."""
-    sp = [r for r in rows if r["scheme"] == "spectral" and _finite(r["error"])]
+    sp = [r for r in rows if not _algebraic(r["scheme"]) and _finite(r["error"])]
     if not sp:
         return []
     n = max(r["points"] for r in sp)
     pts = sorted(((r["tolerance"], r["error"]) for r in sp if r["points"] == n), reverse=True)
     return [(a, b, math.log(ea / eb) / math.log(a / b)) for (a, ea), (b, eb) in zip(pts, pts[1:]) if ea > 0 and eb > 0]
+
+
+def _scheme(name: str):
+    from .schemes import SCHEMES
+
+    return SCHEMES[name]
+
+
+def _algebraic(name: str) -> bool:
+    """Whether scheme ``name`` converges algebraically (error ~ spacing^order) rather than spectrally."""
+    from .core.scheme import ALGEBRAIC
+
+    return _scheme(name).convergence == ALGEBRAIC
 
 
 def _finite(v) -> bool:
@@ -217,14 +216,14 @@ def pareto(rows: list[dict], scheme: str) -> list[dict]:
 def verdict(rows: list[dict], target: float) -> str:
     """One line a user can act on: which scheme and resolution reach ``target`` fastest."""
     options = []
-    for scheme in ("spectral", "paper"):
+    for scheme in sorted({r["scheme"] for r in rows}, key=_algebraic):
         good = [r for r in rows if r["scheme"] == scheme and _finite(r["error"]) and r["error"] <= target]
         if good:
             best = min(good, key=lambda r: r["wall_seconds"])
             options.append((best["wall_seconds"], scheme, best, False))
-    paper = sorted((r for r in rows if r["scheme"] == "paper" and _finite(r["error"])), key=lambda r: r["points"])
+    paper = sorted((r for r in rows if _algebraic(r["scheme"]) and _finite(r["error"])), key=lambda r: r["points"])
     paper_line = ""
-    if paper and not any(o[1] == "paper" for o in options):
+    if paper and not any(_algebraic(o[1]) for o in options):
         est = extrapolate_paper(paper, target)
         if est is not None:
             n, wall = est
@@ -284,7 +283,7 @@ def study(path, overrides: Sequence[str] = (), paper_points: Sequence[int] = DEF
           spectral_points: Sequence[int] = DEFAULT_SPECTRAL, tolerances: Sequence[float] = DEFAULT_TOLERANCES,
           t_end: Optional[float] = None, target: float = 1e-4, log: Callable[[str], None] = print) -> Study:
     """Run the ladders and measure each run's error (see the module docstring)."""
-    base = load_configured(path, overrides, Config("spectral", 17, 1e-6), t_end, rules=False)
+    base = load_configured(path, overrides, Config(REFERENCE_SCHEME, 17, 1e-6), t_end, rules=False)
     from .scenario.build import build
 
     has_analytic = build(base).reference is not None
@@ -295,12 +294,12 @@ def study(path, overrides: Sequence[str] = (), paper_points: Sequence[int] = DEF
         reference.update(kind="analytic", description="the analytic steady state of the scenario (Eq. 13)")
     else:
         log(f"reference: spectral N={REFERENCE[0]}, tolerance {REFERENCE[1]:g}, to t = {t_final:g} ...")
-        ref_run = run_config(path, overrides, Config("spectral", *REFERENCE), t_end, rules=False)
+        ref_run = run_config(path, overrides, Config(REFERENCE_SCHEME, *REFERENCE), t_end, rules=False)
         if not ref_run.ok:
             raise AccuracyError(f"the reference run failed: {ref_run.result.stop_reason}")
-        check = run_config(path, overrides, Config("spectral", *REFERENCE_CHECK), t_end, rules=False)
+        check = run_config(path, overrides, Config(REFERENCE_SCHEME, *REFERENCE_CHECK), t_end, rules=False)
         self_error = check.error_against(ref_run) if check.ok else None
-        reference.update(kind="reference run", scheme="spectral", points=REFERENCE[0], tolerance=REFERENCE[1],
+        reference.update(kind="reference run", scheme=REFERENCE_SCHEME, points=REFERENCE[0], tolerance=REFERENCE[1],
                          wall_seconds=ref_run.wall_seconds, steps=ref_run.steps,
                          check=f"spectral N={REFERENCE_CHECK[0]}, tolerance {REFERENCE_CHECK[1]:g}",
                          difference_from_check=self_error,
@@ -311,11 +310,11 @@ def study(path, overrides: Sequence[str] = (), paper_points: Sequence[int] = DEF
         log(f"  reference took {ref_run.wall_seconds:.2f} s; check difference {self_error:.2g}"
             if self_error is not None else "  reference done")
     if spectral_points and tolerances:  # warm-up: the first run of a process pays for imports and caches
-        run_config(path, overrides, Config("spectral", spectral_points[0], tolerances[0]), 0.01 * t_final,
+        run_config(path, overrides, Config(REFERENCE_SCHEME, spectral_points[0], tolerances[0]), 0.01 * t_final,
                    rules=False)
     rows = []
-    configs = [Config("paper", n) for n in paper_points]
-    configs += [Config("spectral", n, tol) for tol in tolerances for n in spectral_points]
+    configs = [Config(LADDER_SCHEME, n) for n in paper_points]
+    configs += [Config(REFERENCE_SCHEME, n, tol) for tol in tolerances for n in spectral_points]
     for cfg in configs:
         run = run_config(path, overrides, cfg, t_end, rules=False)
         if run.ok:
@@ -389,19 +388,19 @@ def plot_study(st: Study, path: Path, scenario_name: str) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    colors = {"paper": "tab:red", "spectral": "tab:blue"}
-    paper = sorted((r for r in st.rows if r["scheme"] == "paper" and _finite(r["error"])), key=lambda r: r["points"])
+    colors = {"paper": "tab:red", "spectral": "tab:blue"}  # the ladder's two kinds: algebraic, spectral
+    paper = sorted((r for r in st.rows if _algebraic(r["scheme"]) and _finite(r["error"])), key=lambda r: r["points"])
     if paper:
         ax.loglog([r["wall_seconds"] for r in paper], [r["error"] for r in paper], "o-", color=colors["paper"],
                   label="paper (explicit move + re-mesh), N points")
         for r in paper:
             ax.annotate(f"N={r['points']}", (r["wall_seconds"], r["error"]), textcoords="offset points",
                         xytext=(4, 4), fontsize=7, color=colors["paper"])
-    sp = [r for r in st.rows if r["scheme"] == "spectral" and _finite(r["error"])]
+    sp = [r for r in st.rows if not _algebraic(r["scheme"]) and _finite(r["error"])]
     if sp:
         ax.loglog([r["wall_seconds"] for r in sp], [r["error"] for r in sp], ".", color=colors["spectral"],
                   alpha=0.35, label="spectral, every (N, tolerance)")
-        front = pareto(st.rows, "spectral")
+        front = pareto(st.rows, REFERENCE_SCHEME)
         ax.loglog([r["wall_seconds"] for r in front], [r["error"] for r in front], "s-", color=colors["spectral"],
                   label="spectral (Chebyshev + BDF), best (N, tolerance)")
         for r in front:
@@ -427,9 +426,9 @@ SPECTRAL_START = 17
 
 def plan(scheme: str, target: float) -> Config:
     """A first resolution for ``target``; the run then checks it (see run_to_accuracy)."""
-    if scheme == "paper":
+    if _algebraic(scheme):
         n = int(math.ceil(1 + math.sqrt(PAPER_FLOOR_CONSTANT / target)))
-        return Config("paper", max(n, 11))
+        return Config(scheme, max(n, 11))
     return Config(scheme, SPECTRAL_START, _spectral_tolerance(target))
 
 
@@ -442,15 +441,15 @@ def _round(v: float) -> float:
 
 
 def _coarser(cfg: Config) -> Config:
-    if cfg.scheme == "paper":
-        return Config("paper", max((cfg.points - 1) // 2 + 1, 9))
+    if _algebraic(cfg.scheme):
+        return Config(cfg.scheme, max(_scheme(cfg.scheme).coarser(cfg.points)[0], 9))
     return Config(cfg.scheme, max(cfg.points - 4, 9), _round(min(4.0 * cfg.tolerance, 1e-2)))
 
 
 def _finer(cfg: Config, estimate: float, target: float) -> Config:
-    if cfg.scheme == "paper":
+    if _algebraic(cfg.scheme):
         ratio = max(math.sqrt(max(estimate / target, 1.0)) * 1.1, 1.5)
-        return Config("paper", min(int(math.ceil(1 + (cfg.points - 1) * ratio)), 2001))
+        return Config(cfg.scheme, min(int(math.ceil(1 + (cfg.points - 1) * ratio)), 2001))
     return Config(cfg.scheme, cfg.points + 8, _round(max(cfg.tolerance / 10.0, 1e-12)))
 
 
@@ -461,7 +460,7 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None) -> tup
     observed against a run at a quarter of them (``coarser``), at most the nominal 2 (2 when
     there is no third run). Spectral scheme: the difference from the coarser run itself."""
     diff = main.error_against(coarse)
-    if main.config.scheme == "paper":
+    if _algebraic(main.config.scheme):
         r = (main.config.points - 1) / (coarse.config.points - 1)
         order, seen = PAPER_NOMINAL_ORDER, "nominal"
         if coarser is not None and diff > 0:
@@ -488,7 +487,7 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
     """Run ``scheme`` at a resolution that reaches ``target``; the returned Run's result carries
     ``accuracy`` (written to summary.json): the request, the estimate and how it was made."""
     cfg = plan(scheme, target)
-    if cfg.scheme == "paper" and cfg.points > 81:
+    if _algebraic(cfg.scheme) and cfg.points > 81:
         log(f"note: the paper scheme needs about N = {cfg.points} points for {target:g}, and its cost grows like "
             f"N^3: expect minutes to hours; the spectral scheme (--set numerics.scheme=spectral) gets there in "
             f"about a second")
@@ -503,7 +502,7 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
             break
         t_final = main.result.state.time
         coarser = None
-        if cfg.scheme == "paper":  # always at half (and a quarter of) the intervals: a safe Richardson ratio
+        if _algebraic(cfg.scheme):  # always at half (and a quarter of) the intervals: a safe Richardson ratio
             coarse = run_config(path, overrides, _coarser(cfg), t_end=t_final, rules=False)
             quarter = _coarser(coarse.config)
             if quarter.points < coarse.config.points and quarter.points >= 6 and coarse.ok:

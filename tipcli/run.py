@@ -11,7 +11,7 @@ from typing import Optional, Protocol
 import numpy as np
 
 from .core.model import Evaluation, NumericalInstability
-from .core.stepper import CellState
+from .core.scheme import CellState
 from .scenario.build import BOUNDARY, BuiltScenario
 from .stopping import Monitor, build_rules
 
@@ -105,7 +105,7 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     every = sc.output.every
     # An error-controlled scheme takes few, long steps: record (and ask the stopping rules) at
     # every one, or a rule could fire many steps late.
-    hist_every = 1 if getattr(stepper, "error_controlled", False) else sc.output.history_every
+    hist_every = 1 if stepper.error_controlled else sc.output.history_every
     for cb in callbacks:
         cb.on_start(built)
     start = _time.perf_counter()

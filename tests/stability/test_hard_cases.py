@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tipcli.core.stepper import STEPPERS
+from tipcli.schemes import SCHEMES as STEPPERS
 from tipcli.run import simulate
 from tipcli.scenario import ScenarioError, load_scenario
 from tipcli.scenario.build import build

@@ -9,7 +9,8 @@ from tipcli.core.constitutive import strain_rate_anisotropy  # noqa: E402
 from tipcli.core.equilibrium import stress_anisotropy  # noqa: E402
 from tipcli.core.model import GrowthModel, constant  # noqa: E402
 from tipcli.core.shapes import ellipse_tip  # noqa: E402
-from tipcli.core.stepper import STEPPERS, CellState  # noqa: E402
+from tipcli.core.stepper import CellState  # noqa: E402
+from tipcli.schemes import SCHEMES as STEPPERS  # noqa: E402
 from tipcli.profiles import make_profile  # noqa: E402
 
 profiles = st.one_of(

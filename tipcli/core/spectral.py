@@ -31,12 +31,7 @@ from .geometry import Geometry, mirrored_spline
 from .kinematics import Velocities
 from .trigonometric import closed_trigonometric
 from .model import Evaluation, Field, GrowthModel, NumericalInstability
-from .stepper import FOLLOW_TIP, MATERIAL, STEPPERS, CellState, Stepper, StepReport, check_evaluation
-
-try:
-    from .stepper import FLAT_POLE_RATIO
-except ImportError:  # pragma: no cover - an older stepper module without the flat-pole guard
-    FLAT_POLE_RATIO = 1e-3
+from .scheme import FOLLOW_TIP, MATERIAL, SPECTRAL, CellState, Scheme, StepReport, check_evaluation
 
 DEFAULT_TOLERANCE = 1e-6
 UNRESOLVED_TAIL = 1e-3  # see SpectralStepper.resolution
@@ -410,7 +405,7 @@ class _LazyEvaluation(Evaluation):
         return getattr(self, name)
 
 
-class SpectralStepper(Stepper):
+class SpectralStepper(Scheme):
     """Chebyshev collocation in s (the pole exact by symmetry) and an implicit, error-controlled
     integrator in time (``method`` "BDF" or "Radau" from scipy.integrate; ``tolerance`` is its
     rtol, and its atol in units of the angle and of the zone length).
@@ -425,11 +420,15 @@ class SpectralStepper(Stepper):
 
     name = "spectral"
     error_controlled = True
+    convergence = SPECTRAL
+    options = ("tolerance", "points", "method", "initial", "dt")
+    min_points = 5
+    samples = 201  # uniform points its curvature is compared on (``error_grid``)
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
-                 initial=None, safety=None, dt: Optional[float] = None):
-        super().__init__(model, state, boundary)
+                 initial=None, dt: Optional[float] = None, **unused):
+        super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
@@ -674,15 +673,8 @@ class SpectralStepper(Stepper):
         return ev
 
     def _check_pole(self, pole: float, time: float, sigma: Optional[float] = None) -> None:
-        """The flat-pole guard of ``Stepper.evaluate``: the membrane stress at a flat pole is unbounded."""
-        if self._initial_pole is None:
-            self._initial_pole = pole
-        elif pole < FLAT_POLE_RATIO * self._initial_pole:
-            extra = "" if sigma is None else f" (sigma = P / (2 delta kappa) = {sigma:.3g})"
-            raise NumericalInstability(
-                f"the pole flattened: kappa_s(0) fell to {pole:.3g}, below {FLAT_POLE_RATIO:g} x its initial "
-                f"{self._initial_pole:.3g}; the membrane stress at a flat pole is unbounded{extra}", time, 0.0,
-                self.state.steps)
+        """The flat-pole guard of every scheme (``scheme.check_pole``)."""
+        self._guard_pole(pole, time, sigma)
 
     def _evaluation(self, phi_c: np.ndarray, z_tip: float, s_n: float, time: float) -> Evaluation:
         """The model on the uniform output grid: geometry and velocities interpolated from the
@@ -722,10 +714,11 @@ class SpectralStepper(Stepper):
                            f"scipy.integrate, tolerance {self.tolerance:g})"
                            + ("" if not np.isfinite(self.max_step) else f", step at most {self.max_step:g}")}
 
+    def error_grid(self) -> np.ndarray:
+        return np.linspace(0.0, 1.0, self.samples)
+
     def curvature_at(self, s: np.ndarray) -> np.ndarray:
         """kappa_s of the collocated solution at arc lengths s (spectral interpolation)."""
         kappa = (self.eq.ops.d_odd @ self._phi) / self._s_n
         return self.eq.ops.interpolate(kappa, np.asarray(s, dtype=float) / self._s_n, EVEN)
 
-
-STEPPERS.setdefault(SpectralStepper.name, SpectralStepper)

@@ -1,106 +1,18 @@
-"""Time steppers. ``PaperStepper`` is the paper's algorithm, steps i-v (MODEL.md section 6).
+"""The paper's scheme, ``PaperStepper``: its algorithm, steps i-v (MODEL.md section 6).
 
-All steppers share one contract: they own a ``CellState`` and advance it with ``step``,
-which returns a ``StepReport``. The run loop knows nothing else about them.
+The contract it meets (``Scheme``) and the state it advances (``CellState``) are in
+``scheme.py``; they are re-exported here for the callers that import them from this module.
 """
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
-from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import numpy as np
 
 from .geometry import mirrored_spline
 from .model import Evaluation, GrowthModel, NumericalInstability
-from .shapes import Outline
-
-FOLLOW_TIP = "follow-tip"
-MATERIAL = "material"
-BOUNDARY_MODES = (FOLLOW_TIP, MATERIAL)
-# A pole curvature this far below its initial value means the pole has flattened: the
-# membrane stress there grows without bound and the thin-shell model no longer applies.
-FLAT_POLE_RATIO = 1e-3
-
-
-@dataclass
-class CellState:
-    """The cell at one time: growth zone p_0..p_N (pole first) and the shank behind it.
-
-    time in the scenario's time unit, lengths in its length unit.
-    """
-
-    time: float
-    r: np.ndarray
-    z: np.ndarray
-    growth_length: float
-    shank_r: np.ndarray
-    shank_z: np.ndarray
-    closed: bool = False
-    steps: int = 0
-
-    @classmethod
-    def from_outline(cls, outline: Outline, time: float = 0.0) -> "CellState":
-        return cls(time=time, r=outline.r.copy(), z=outline.z.copy(), growth_length=outline.growth_length,
-                   shank_r=outline.shank_r.copy(), shank_z=outline.shank_z.copy(), closed=outline.closed)
-
-    @property
-    def points(self) -> int:
-        return len(self.r)
-
-    @property
-    def spacing(self) -> float:
-        return self.growth_length / (len(self.r) - 1)
-
-    @property
-    def s(self) -> np.ndarray:
-        """Nominal arc length of the grid points."""
-        return np.linspace(0.0, self.growth_length, len(self.r))
-
-    def outline(self) -> tuple[np.ndarray, np.ndarray]:
-        """The whole meridian: growth zone then shank."""
-        return np.concatenate((self.r, self.shank_r)), np.concatenate((self.z, self.shank_z))
-
-    @property
-    def tip_position(self) -> float:
-        return float(self.z[0])
-
-
-@dataclass(frozen=True)
-class StepReport:
-    """What one step did: its size, what limited it, and the state it started from."""
-
-    dt: float
-    limited_by: str
-    limiting_s: float
-    evaluation: Evaluation
-
-
-def check_evaluation(ev: Evaluation, time: float, step: int) -> None:
-    """Raise NumericalInstability when the state is no longer a valid outline."""
-    g = ev.geom
-    checks = (
-        ("non-finite curvature", g.kappa_s),
-        ("non-finite circumferential curvature", g.kappa_theta),
-        ("non-finite stress", ev.sigma_theta),
-        ("non-finite velocity", ev.velocity.normal),
-        ("non-finite velocity", ev.velocity.tangential),
-    )
-    for what, arr in checks:
-        bad = ~np.isfinite(arr)
-        if np.any(bad):
-            raise NumericalInstability(what, time, float(g.s[np.argmax(bad)]), step)
-    if g.kappa_s[0] <= 0.0:
-        raise NumericalInstability("the pole flattened (kappa_s(0) <= 0): the membrane stress at a flat pole "
-                                   "is unbounded", time, 0.0, step)
-    inner = g.r[1:-1] if g.closed else g.r[1:]
-    if np.any(inner <= 0.0):
-        i = int(np.argmax(inner <= 0.0)) + 1
-        raise NumericalInstability("the meridian crossed the cell axis", time, float(g.s[i]), step)
-    if np.any(g.kappa_theta <= 0.0):
-        i = int(np.argmax(g.kappa_theta <= 0.0))
-        raise NumericalInstability("circumferential curvature became non-positive (wall folded back)",
-                                   time, float(g.s[i]), step)
+from .scheme import (BOUNDARY_MODES, FLAT_POLE_RATIO, FOLLOW_TIP, MATERIAL, CellState, Scheme, Stepper,  # noqa: F401
+                     StepReport, check_evaluation, check_pole)
 
 
 def stable_time_step(ev: Evaluation, spacing: float, safety: float = 0.5) -> tuple[float, str, float]:
@@ -125,45 +37,6 @@ def stable_time_step(ev: Evaluation, spacing: float, safety: float = 0.5) -> tup
     if dt_diff <= dt_move:
         return float(dt_diff), "diffusion", float(g.s[i_d])
     return float(dt_move), "displacement", float(g.s[i_v])
-
-
-class Stepper(ABC):
-    """The contract every time stepper meets."""
-
-    name = "abstract"
-
-    def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP):
-        if boundary not in BOUNDARY_MODES:
-            raise ValueError(f"unknown growth-zone boundary mode {boundary!r}; choose from {BOUNDARY_MODES}")
-        if state.closed and boundary == FOLLOW_TIP:
-            raise ValueError("a closed meridian (whole sphere) needs the 'material' boundary mode")
-        self.model = model
-        self.state = state
-        self.boundary = boundary
-        self._cached = None
-        self._initial_pole: Optional[float] = None
-
-    def evaluate(self) -> Evaluation:
-        """The model evaluated on the current state (cached until the state moves)."""
-        st = self.state
-        if self._cached is not None and self._cached[0] == (st.steps, st.time):
-            return self._cached[1]
-        ev = self.model.evaluate(st.r, st.z, st.time, st.closed, s_grid=st.s)
-        check_evaluation(ev, st.time, st.steps)
-        pole = float(ev.geom.kappa_s[0])
-        if self._initial_pole is None:
-            self._initial_pole = pole
-        elif pole < FLAT_POLE_RATIO * self._initial_pole:
-            raise NumericalInstability(
-                f"the pole flattened: kappa_s(0) fell to {pole:.3g}, below {FLAT_POLE_RATIO:g} x its initial "
-                f"{self._initial_pole:.3g}; the membrane stress at a flat pole is unbounded "
-                f"(sigma = P / (2 delta kappa) = {ev.sigma_s[0]:.3g})", st.time, 0.0, st.steps)
-        self._cached = ((st.steps, st.time), ev)
-        return ev
-
-    @abstractmethod
-    def step(self, t_max: float = np.inf) -> StepReport:
-        """Advance the state by one step, never past t_max."""
 
 
 def _thin_append(r_new, z_new, shank_r, shank_z, spacing):
@@ -199,7 +72,7 @@ def remesh(r: np.ndarray, z: np.ndarray, new_length: Optional[float], points: in
     return new_r, new_z, u, total
 
 
-class PaperStepper(Stepper):
+class PaperStepper(Scheme):
     """The paper's explicit scheme: move every point by (V_s t + V_n n) dt, then re-mesh.
 
     ``safety`` scales the state-based stable step (see ``stable_time_step``); ``dt`` fixes
@@ -207,13 +80,33 @@ class PaperStepper(Stepper):
     """
 
     name = "paper"
+    order = 2.0
+    options = ("safety", "dt", "unsafe")
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
-                 safety: float = 0.5, dt: Optional[float] = None, unsafe: bool = False):
-        super().__init__(model, state, boundary)
+                 safety: float = 0.5, dt: Optional[float] = None, unsafe: bool = False, **unused):
+        super().__init__(model, state, boundary, **unused)
         self.safety = safety
         self.fixed_dt = dt
         self.unsafe = unsafe
+
+    def evaluate(self) -> Evaluation:
+        """The model evaluated on the current state (cached until the state moves)."""
+        st = self.state
+        if self._cached is not None and self._cached[0] == (st.steps, st.time):
+            return self._cached[1]
+        ev = self.model.evaluate(st.r, st.z, st.time, st.closed, s_grid=st.s)
+        check_evaluation(ev, st.time, st.steps)
+        self._guard_pole(float(ev.geom.kappa_s[0]), st.time, float(ev.sigma_s[0]))
+        self._cached = ((st.steps, st.time), ev)
+        return ev
+
+    def describe(self) -> dict:
+        closed = ", closed meridian (two poles)" if self.state.closed else ""
+        return {"geometry": f"geometry: {self.state.points} points, three-point curvature{closed}",
+                "stepper": f"stepper: {self.name} (explicit move + cubic-spline re-mesh, "
+                           + ("dt auto: state-based stable step, safety %g)" % self.safety if self.fixed_dt is None
+                              else f"dt {self.fixed_dt:g})")}
 
     def step(self, t_max: float = np.inf) -> StepReport:
         st = self.state
@@ -265,19 +158,3 @@ class PaperStepper(Stepper):
         st.r, st.z = r, z
 
 
-STEPPERS: dict[str, type[Stepper]] = {PaperStepper.name: PaperStepper}
-
-
-def _register_spectral() -> None:
-    """The spectral scheme (tipcli.core.spectral) lives in its own module; it imports this one."""
-    import sys
-
-    partial = sys.modules.get(f"{__package__}.spectral")
-    if partial is not None and not hasattr(partial, "SpectralStepper"):
-        return  # tipcli.core.spectral is being imported first: it registers itself
-    from .spectral import SpectralStepper
-
-    STEPPERS[SpectralStepper.name] = SpectralStepper
-
-
-_register_spectral()

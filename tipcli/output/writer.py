@@ -120,9 +120,8 @@ def summary_dict(built, result) -> dict:
         ref = run_reference_summary(built, result)
         summary["shape_distance"] = ref["distance"] if ref else None
         summary["reference_outline"] = ref
-    counters = getattr(built.stepper, "counters", None)
-    if callable(counters):  # an error-controlled scheme reports its solver's work
-        summary["solver"] = counters()
+    if built.stepper.error_controlled:  # an error-controlled scheme reports its solver's work
+        summary["solver"] = built.stepper.counters()
     if getattr(result, "accuracy", None) is not None:  # a run asked for an accuracy
         summary["accuracy"] = result.accuracy
     return summary

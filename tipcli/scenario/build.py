@@ -12,7 +12,8 @@ import numpy as np
 from ..core import shapes
 from ..core.model import Field, GrowthModel, PropertyFailure
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
-from ..core.stepper import FOLLOW_TIP, MATERIAL, STEPPERS, CellState, Stepper
+from ..core.scheme import FOLLOW_TIP, MATERIAL, CellState, Scheme
+from ..schemes import SCHEMES
 from ..profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
 from ..schedule import Static, TimeProfile
 from .errors import ScenarioError
@@ -30,7 +31,7 @@ class BuiltScenario:
     scenario: Scenario
     model: GrowthModel
     state: CellState
-    stepper: Stepper
+    stepper: Scheme
     reference: Optional[SteadyShape]
     effects: list[str]
     notes: list[str] = field(default_factory=list)
@@ -192,14 +193,14 @@ def build(sc: Scenario) -> BuiltScenario:
     if state.closed and boundary == FOLLOW_TIP:
         raise ScenarioError(sc.file, "growth_zone.boundary",
                             "a growth zone covering the whole sphere needs boundary = \"material\"")
-    cls = STEPPERS[sc.numerics.scheme]
-    kwargs = dict(boundary=boundary, safety=sc.numerics.safety, dt=sc.numerics.dt)
-    if getattr(cls, "error_controlled", False):
-        # An error-controlled scheme takes its tolerance and a finely sampled initial outline.
-        kwargs.update(tolerance=getattr(sc.numerics, "tolerance", None),
-                      initial=initial_outline(sc, points=max(1001, sc.numerics.points)))
+    cls = SCHEMES[sc.numerics.scheme]
+    given = dict(safety=sc.numerics.safety, dt=sc.numerics.dt, tolerance=sc.numerics.tolerance)
+    kwargs = {k: v for k, v in given.items() if cls.takes(k)}
+    if cls.takes("initial"):
+        # A scheme that reads the initial shape between its points gets it finely sampled.
+        kwargs["initial"] = initial_outline(sc, points=max(1001, sc.numerics.points))
     try:
-        stepper = cls(model, state, **kwargs)
+        stepper = cls(model, state, boundary=boundary, **kwargs)
     except ValueError as exc:
         raise ScenarioError(sc.file, "numerics.scheme", str(exc)) from None
     fields = {"extensibility": model.extensibility, "flow_coupling": flow, "yield_stress": model.yield_stress}
@@ -316,10 +317,8 @@ def describe_pipeline(b: BuiltScenario) -> list[str]:
     def tc(prop):
         return "constant in time, evaluated once" if prop.time_constant else "varies in time"
 
-    spectral = hasattr(b.stepper, "describe")
-    out = [b.stepper.describe()["geometry"] if spectral else
-           f"geometry: {sc.numerics.points} points, three-point curvature"
-           + (", closed meridian (two poles)" if b.state.closed else "")]
+    lines = b.stepper.describe()
+    out = [lines["geometry"]]
     out.append("equilibrium: membrane stresses, turgor " + (tc(sc.cell.turgor)))
     if w.yield_stress is None:
         out.append("yield threshold: off (sigma_y = 0)")
@@ -333,12 +332,7 @@ def describe_pipeline(b: BuiltScenario) -> list[str]:
     out.append("velocities: V_s(s_N) = 0, base at rest")
     mode = sc.growth_zone.boundary
     sw = "".join(f", switches to {m} at t={a:g}" for a, m in sc.growth_zone.switches)
-    if spectral:
-        out.append(b.stepper.describe()["stepper"] + f", boundary {mode}{sw}")
-    else:
-        out.append(f"stepper: {sc.numerics.scheme} (explicit move + cubic-spline re-mesh), boundary {mode}{sw}, "
-                   + ("dt auto (state-based stable step, safety %g)" % sc.numerics.safety if sc.numerics.dt is None
-                      else f"dt {sc.numerics.dt:g}"))
+    out.append(lines["stepper"] + f", boundary {mode}{sw}")
     out.append("wall thickness: constant")
     out.append("analytic reference: " + ("steady state (Eq. 13), error tracked" if b.reference is not None else "none"))
     return out

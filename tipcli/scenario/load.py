@@ -466,12 +466,12 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
 
     num = top.section("numerics")
     scheme = num.string("scheme", "paper")
-    from ..core.stepper import STEPPERS
+    from ..schemes import SCHEMES
 
-    if scheme not in STEPPERS:
-        close = difflib.get_close_matches(scheme, STEPPERS, n=1)
+    if scheme not in SCHEMES:
+        close = difflib.get_close_matches(scheme, SCHEMES, n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise num.error("scheme", f"unknown scheme '{scheme}'{hint} (known: {', '.join(STEPPERS)})")
+        raise num.error("scheme", f"unknown scheme '{scheme}'{hint} (known: {', '.join(SCHEMES)})")
     points = num.number("points", 41, integer=True, minimum=9, maximum=2001)
     dt_raw = num.raw("dt", "auto")
     if dt_raw == "auto":
@@ -485,14 +485,16 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         dt = num.number("dt", positive=True)
     safety = num.number("safety", 0.5, positive=True, maximum=2.0)
     tolerance = num.number("tolerance", None, positive=True, maximum=0.1)
-    scheme_cls = STEPPERS[scheme]
-    if tolerance is not None and not getattr(scheme_cls, "error_controlled", False):
-        raise num.error("tolerance", f"'tolerance' is the error tolerance of an error-controlled scheme "
-                                     f"(\"spectral\"); scheme '{scheme}' has none: its accuracy is set by 'points'")
-    max_points = getattr(scheme_cls, "max_points", None)
-    if max_points is not None and points > max_points:
-        raise num.error("points", f"scheme '{scheme}' takes at most {max_points} points (it converges "
-                                  f"spectrally: a few dozen are usually plenty), got {points}")
+    scheme_cls = SCHEMES[scheme]
+    if tolerance is not None and not scheme_cls.takes("tolerance"):
+        raise num.error("tolerance", f"'tolerance' is the error tolerance of an error-controlled scheme; "
+                                     f"scheme '{scheme}' has none: its accuracy is set by 'points'")
+    for key in ("safety", "dt"):
+        if num.has(key) and not scheme_cls.takes(key):
+            raise num.error(key, f"scheme '{scheme}' does not use '{key}' (its options: "
+                                 f"{', '.join(scheme_cls.options)}); remove it")
+    if scheme_cls.max_points is not None and points > scheme_cls.max_points:
+        raise num.error("points", f"scheme '{scheme}' takes at most {scheme_cls.max_points} points, got {points}")
     accuracy = num.number("accuracy", None, positive=True, maximum=0.1)
     num.finish()
 

@@ -1,0 +1,215 @@
+"""The scheme contract: what every time-stepping scheme is, says and does.
+
+A scheme owns a ``CellState`` and advances it with ``step``, which returns a ``StepReport``.
+``Scheme`` declares everything the run loop, the builder, the outputs and the accuracy study
+ask of a scheme (in the spirit of SciPy's ``OdeSolver``): whether its steps are error-controlled,
+how its error falls with resolution (``convergence``, ``order``), the options it takes
+(anything else is an error), its description, its work counters, its curvature at any arc
+length, and how to make it finer or coarser for a work-precision ladder. Schemes are looked up
+by name in ``tipcli.schemes.SCHEMES``; this module knows none of them.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .model import Evaluation, GrowthModel, NumericalInstability
+from .shapes import Outline
+
+ALGEBRAIC = "algebraic"  # error ~ spacing^order
+SPECTRAL = "spectral"    # error falls geometrically with the number of points
+
+FOLLOW_TIP = "follow-tip"
+MATERIAL = "material"
+BOUNDARY_MODES = (FOLLOW_TIP, MATERIAL)
+# A pole curvature this far below its initial value means the pole has flattened: the
+# membrane stress there grows without bound and the thin-shell model no longer applies.
+FLAT_POLE_RATIO = 1e-3
+
+
+@dataclass
+class CellState:
+    """The cell at one time: growth zone p_0..p_N (pole first) and the shank behind it.
+
+    time in the scenario's time unit, lengths in its length unit.
+    """
+
+    time: float
+    r: np.ndarray
+    z: np.ndarray
+    growth_length: float
+    shank_r: np.ndarray
+    shank_z: np.ndarray
+    closed: bool = False
+    steps: int = 0
+
+    @classmethod
+    def from_outline(cls, outline: Outline, time: float = 0.0) -> "CellState":
+        return cls(time=time, r=outline.r.copy(), z=outline.z.copy(), growth_length=outline.growth_length,
+                   shank_r=outline.shank_r.copy(), shank_z=outline.shank_z.copy(), closed=outline.closed)
+
+    @property
+    def points(self) -> int:
+        return len(self.r)
+
+    @property
+    def spacing(self) -> float:
+        return self.growth_length / (len(self.r) - 1)
+
+    @property
+    def s(self) -> np.ndarray:
+        """Nominal arc length of the grid points."""
+        return np.linspace(0.0, self.growth_length, len(self.r))
+
+    def outline(self) -> tuple[np.ndarray, np.ndarray]:
+        """The whole meridian: growth zone then shank."""
+        return np.concatenate((self.r, self.shank_r)), np.concatenate((self.z, self.shank_z))
+
+    @property
+    def tip_position(self) -> float:
+        return float(self.z[0])
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """What one step did: its size, what limited it, and the state it started from."""
+
+    dt: float
+    limited_by: str
+    limiting_s: float
+    evaluation: Evaluation
+
+
+def check_evaluation(ev: Evaluation, time: float, step: int) -> None:
+    """Raise NumericalInstability when the state is no longer a valid outline."""
+    g = ev.geom
+    checks = (
+        ("non-finite curvature", g.kappa_s),
+        ("non-finite circumferential curvature", g.kappa_theta),
+        ("non-finite stress", ev.sigma_theta),
+        ("non-finite velocity", ev.velocity.normal),
+        ("non-finite velocity", ev.velocity.tangential),
+    )
+    for what, arr in checks:
+        bad = ~np.isfinite(arr)
+        if np.any(bad):
+            raise NumericalInstability(what, time, float(g.s[np.argmax(bad)]), step)
+    if g.kappa_s[0] <= 0.0:
+        raise NumericalInstability("the pole flattened (kappa_s(0) <= 0): the membrane stress at a flat pole "
+                                   "is unbounded", time, 0.0, step)
+    inner = g.r[1:-1] if g.closed else g.r[1:]
+    if np.any(inner <= 0.0):
+        i = int(np.argmax(inner <= 0.0)) + 1
+        raise NumericalInstability("the meridian crossed the cell axis", time, float(g.s[i]), step)
+    if np.any(g.kappa_theta <= 0.0):
+        i = int(np.argmax(g.kappa_theta <= 0.0))
+        raise NumericalInstability("circumferential curvature became non-positive (wall folded back)",
+                                   time, float(g.s[i]), step)
+
+
+def check_pole(initial: Optional[float], pole: float, time: float, step: int,
+               sigma: Optional[float] = None) -> float:
+    """The flat-pole guard: raise NumericalInstability when kappa_s(0) has fallen below
+    FLAT_POLE_RATIO x its initial value (the membrane stress at a flat pole is unbounded).
+    Returns the initial pole curvature (``pole`` itself on the first call, ``initial`` None)."""
+    if initial is None:
+        return pole
+    if pole < FLAT_POLE_RATIO * initial:
+        extra = "" if sigma is None else f" (sigma = P / (2 delta kappa) = {sigma:.3g})"
+        raise NumericalInstability(
+            f"the pole flattened: kappa_s(0) fell to {pole:.3g}, below {FLAT_POLE_RATIO:g} x its initial "
+            f"{initial:.3g}; the membrane stress at a flat pole is unbounded{extra}", time, 0.0, step)
+    return initial
+
+
+class Scheme(ABC):
+    """The contract every time-stepping scheme meets.
+
+    Class attributes: ``name`` (its registry name), ``error_controlled`` (steps chosen by an
+    error control, so the run loop records every step), ``convergence`` (ALGEBRAIC or SPECTRAL)
+    and ``order`` (the nominal order in the spacing of an algebraic scheme), ``options`` (the
+    keyword options it takes; any other is a ValueError), ``min_points``/``max_points``.
+    """
+
+    name = "abstract"
+    error_controlled = False
+    convergence = ALGEBRAIC
+    order: Optional[float] = None
+    options: tuple = ()
+    min_points = 3
+    max_points: Optional[int] = None
+
+    def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP, **options):
+        unused = sorted(set(options) - set(self.options))
+        if unused:
+            takes = ", ".join(self.options) or "none"
+            raise ValueError(f"scheme '{self.name}' takes no option {', '.join(map(repr, unused))} "
+                             f"(its options: {takes})")
+        if boundary not in BOUNDARY_MODES:
+            raise ValueError(f"unknown growth-zone boundary mode {boundary!r}; choose from {BOUNDARY_MODES}")
+        if state.closed and boundary == FOLLOW_TIP:
+            raise ValueError("a closed meridian (whole sphere) needs the 'material' boundary mode")
+        self.model = model
+        self.state = state
+        self.boundary = boundary
+        self._cached = None
+        self._initial_pole: Optional[float] = None
+
+    @classmethod
+    def takes(cls, option: str) -> bool:
+        """Whether ``option`` is one of this scheme's options."""
+        return option in cls.options
+
+    @abstractmethod
+    def step(self, t_max: float = np.inf) -> StepReport:
+        """Advance the state by one step, never past t_max."""
+
+    @abstractmethod
+    def evaluate(self) -> Evaluation:
+        """The model evaluated on the current state, checked (NumericalInstability if invalid)."""
+
+    def _guard_pole(self, pole: float, time: float, sigma: Optional[float] = None) -> None:
+        self._initial_pole = check_pole(self._initial_pole, pole, time, self.state.steps, sigma)
+
+    def describe(self) -> dict:
+        """Lines for ``tipcli explain``: "geometry" and "stepper"."""
+        return {"geometry": f"geometry: {self.state.points} points", "stepper": f"stepper: {self.name}"}
+
+    def counters(self) -> dict:
+        """Work done so far; ``rhs_evaluations`` counts evaluations of the model."""
+        return {"steps": self.state.steps, "rhs_evaluations": self.state.steps}
+
+    def error_grid(self) -> np.ndarray:
+        """x = s / s_N of the points the scheme's curvature is compared on (its own nodes)."""
+        return np.linspace(0.0, 1.0, self.state.points)
+
+    def curvature_at(self, s: np.ndarray) -> np.ndarray:
+        """kappa_s at arc lengths s: the nodes' curvature, by a cubic spline mirrored at the pole."""
+        from scipy.interpolate import CubicSpline
+
+        k = np.asarray(self.evaluate().geom.kappa_s, dtype=float)
+        xs = np.linspace(0.0, self.state.growth_length, len(k))
+        s = np.asarray(s, dtype=float)
+        if s.shape == xs.shape and np.allclose(s, xs):
+            return k.copy()
+        return CubicSpline(np.concatenate((-xs[:0:-1], xs)), np.concatenate((k[:0:-1], k)))(s)
+
+    @classmethod
+    def finer(cls, points: int, tolerance: Optional[float] = None) -> tuple[int, Optional[float]]:
+        """The next rung up a work-precision ladder: (points, tolerance)."""
+        if cls.convergence == SPECTRAL:
+            return points + max(2, points // 4), tolerance
+        return 2 * (points - 1) + 1, tolerance
+
+    @classmethod
+    def coarser(cls, points: int, tolerance: Optional[float] = None) -> tuple[int, Optional[float]]:
+        """The next rung down a work-precision ladder (never below ``min_points``)."""
+        if cls.convergence == SPECTRAL:
+            return max(cls.min_points, points - max(2, points // 5)), tolerance
+        return max(cls.min_points, (points - 1) // 2 + 1), tolerance
+
+
+Stepper = Scheme  # the earlier name of the contract

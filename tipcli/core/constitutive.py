@@ -11,6 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# The flow coupling of a transversely isotropic wall that sets none: the isotropic (von Mises) wall.
+DEFAULT_FLOW_COUPLING = 0.5
+
 
 @dataclass(frozen=True)
 class StrainRates:

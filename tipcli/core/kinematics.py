@@ -35,17 +35,28 @@ def velocities(geom: Geometry, eps_s: np.ndarray, eps_theta: np.ndarray) -> Velo
     singularity at the pole. The integrand vanishes at a pole by symmetry (it is odd in s).
     """
     sin_phi = np.sin(geom.phi)
-    g = eps_s - geom.kappa_s / geom.kappa_theta * eps_theta
-    h = np.zeros_like(g)
-    h[1:] = g[1:] / sin_phi[1:]
-    h[0] = 0.0
-    if geom.closed:
-        h[-1] = 0.0
+    h = velocity_integrand(eps_s, eps_theta, geom.kappa_s, geom.kappa_theta, sin_phi, geom.closed)
     running = cumulative_trapezoid(h, geom.s)
-    integral = running - running[-1]
-    v_s = sin_phi * integral
-    v_n = eps_theta / geom.kappa_theta - np.cos(geom.phi) * integral
+    v_s, v_n = velocities_from_integral(running - running[-1], eps_theta, geom.kappa_theta, sin_phi, np.cos(geom.phi))
     return Velocities(tangential=v_s, normal=v_n)
+
+
+def velocity_integrand(eps_s, eps_theta, kappa_s, kappa_theta, sin_phi, closed: bool = False) -> np.ndarray:
+    """[eps_s - (kappa_s/kappa_theta) eps_theta] / sin(phi), 0 at the pole (and at a closing far pole).
+
+    Arrays along the meridian (axis 0), optionally with one column per state (axis 1)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = (eps_s - kappa_s / kappa_theta * eps_theta) / sin_phi
+    h[0] = 0.0
+    if closed:
+        h[-1] = 0.0
+    return h
+
+
+def velocities_from_integral(integral, eps_theta, kappa_theta, sin_phi, cos_phi) -> tuple[np.ndarray, np.ndarray]:
+    """(V_s, V_n) from I(s) = integral_{s_N}^{s} of ``velocity_integrand``: V_s = sin(phi) I and
+    V_n = eps_theta / kappa_theta - cos(phi) I (Eqs. 14-16; the scheme chooses how to integrate)."""
+    return sin_phi * integral, eps_theta / kappa_theta - cos_phi * integral
 
 
 def strain_rates_from_velocities(geom: Geometry, v_s: np.ndarray, v_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

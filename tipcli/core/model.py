@@ -11,7 +11,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .constitutive import HillWall, StrainRates, TransverseWall
+from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, StrainRates, TransverseWall
 from .equilibrium import membrane_stresses
 from .geometry import Geometry, geometry
 from .kinematics import Velocities, velocities
@@ -78,7 +78,7 @@ class GrowthModel:
         if self.hill is not None:
             F, G, H = (np.broadcast_to(np.asarray(_call(p, s, t, s_n, geom), dtype=float), s.shape) for p in self.hill)
             return HillWall(F=F, G=G, H=H)
-        nu = _call(self.flow_coupling, s, t, s_n, geom) if self.flow_coupling is not None else 0.5
+        nu = _call(self.flow_coupling, s, t, s_n, geom) if self.flow_coupling is not None else DEFAULT_FLOW_COUPLING
         return TransverseWall(np.broadcast_to(np.asarray(nu, dtype=float), s.shape))
 
     def evaluate(self, r: np.ndarray, z: np.ndarray, t: float, closed: bool = False,

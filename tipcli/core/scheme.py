@@ -97,17 +97,31 @@ def check_evaluation(ev: Evaluation, time: float, step: int) -> None:
         bad = ~np.isfinite(arr)
         if np.any(bad):
             raise NumericalInstability(what, time, float(g.s[np.argmax(bad)]), step)
-    if g.kappa_s[0] <= 0.0:
-        raise NumericalInstability("the pole flattened (kappa_s(0) <= 0): the membrane stress at a flat pole "
-                                   "is unbounded", time, 0.0, step)
-    inner = g.r[1:-1] if g.closed else g.r[1:]
-    if np.any(inner <= 0.0):
-        i = int(np.argmax(inner <= 0.0)) + 1
-        raise NumericalInstability("the meridian crossed the cell axis", time, float(g.s[i]), step)
-    if np.any(g.kappa_theta <= 0.0):
-        i = int(np.argmax(g.kappa_theta <= 0.0))
-        raise NumericalInstability("circumferential curvature became non-positive (wall folded back)",
-                                   time, float(g.s[i]), step)
+    raise_first_fault(outline_faults(g.r, g.kappa_s, g.kappa_theta, g.closed), g.s, time, step)
+
+
+def outline_faults(r, kappa_s, kappa_theta, closed: bool = False) -> tuple:
+    """The ways a meridian stops being a cell outline, as (what, bad) pairs: ``bad`` marks the
+    failing points (axis 0; further axes, one column per state, are kept). A flat or inverted pole
+    (kappa_s(0) <= 0), a point on or across the axis (r <= 0 off the poles), a wall folded back
+    (kappa_theta <= 0). The checks of every scheme, on its nodes or on its states' columns."""
+    r = np.asarray(r)
+    axis = np.zeros(r.shape, dtype=bool)
+    inner = slice(1, -1) if closed else slice(1, None)
+    axis[inner] = r[inner] <= 0.0
+    pole = np.zeros(r.shape, dtype=bool)
+    pole[0] = np.asarray(kappa_s)[0] <= 0.0
+    return (("the pole flattened (kappa_s(0) <= 0): the membrane stress at a flat pole is unbounded", pole),
+            ("the meridian crossed the cell axis", axis),
+            ("circumferential curvature became non-positive (wall folded back)", np.asarray(kappa_theta) <= 0.0))
+
+
+def raise_first_fault(faults, s: np.ndarray, time: float, step: int) -> None:
+    """Raise NumericalInstability for the first of ``outline_faults`` found (1-D), at its first point."""
+    for what, bad in faults:
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise NumericalInstability(what, time, float(s[i]), step)
 
 
 def check_pole(initial: Optional[float], pole: float, time: float, step: int,

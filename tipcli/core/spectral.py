@@ -26,12 +26,14 @@ from typing import Optional
 import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
-from .constitutive import HillWall, TransverseWall
+from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
+from .equilibrium import membrane_stresses
 from .geometry import Geometry, mirrored_spline
-from .kinematics import Velocities
+from .kinematics import Velocities, velocities_from_integral, velocity_integrand
 from .trigonometric import closed_trigonometric
 from .model import Evaluation, Field, GrowthModel, NumericalInstability
-from .scheme import FOLLOW_TIP, MATERIAL, SPECTRAL, CellState, Scheme, StepReport, check_evaluation
+from .scheme import (FOLLOW_TIP, MATERIAL, SPECTRAL, CellState, Scheme, StepReport, check_evaluation,
+                     outline_faults, raise_first_fault)
 
 DEFAULT_TOLERANCE = 1e-6
 UNRESOLVED_TAIL = 1e-3  # see SpectralStepper.resolution
@@ -127,26 +129,6 @@ def next_breakpoint(points: list, t: float) -> float:
 # --------------------------------------------------------------------------- the shape equations
 
 
-def _flow_terms(hill: bool, wp: tuple, ss, st):
-    """Effective stress and flow direction (d_s, d_theta, d_n) of the flow rule (Eqs. 1-5)."""
-    if hill:
-        F, G, H = wp
-        se = np.sqrt(np.maximum(F * st * st + G * ss * ss + H * (ss - st) ** 2, 0.0))
-        return se, (G + H) * ss - H * st, (F + H) * st - H * ss, -(G * ss + F * st)
-    nu = wp[0]
-    se = np.sqrt(np.maximum(ss * ss + st * st - 2.0 * nu * ss * st, 0.0))
-    return se, ss - nu * st, st - nu * ss, -(1.0 - nu) * (ss + st)
-
-
-def _hoop_rate(hill, wp, ext, ys, ss, st):
-    """eps_theta (1/time) from the stresses."""
-    se, d_s, d_t, d_n = _flow_terms(hill, wp, ss, st)
-    excess = np.maximum(se - ys, 0.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.where(excess > 0.0, ext * excess / np.sqrt(d_s * d_s + d_t * d_t + d_n * d_n), 0.0)
-    return scale * d_t
-
-
 @dataclass
 class Kinematics:
     """What the shape equations compute on the collocation points (one column per state)."""
@@ -216,7 +198,7 @@ class ShapeEquations:
         if self.hill:
             wp = (p["F"](grid, s, t, s_n, geom), p["G"](grid, s, t, s_n, geom), p["H"](grid, s, t, s_n, geom))
         else:
-            wp = (p["flow_coupling"](grid, s, t, s_n, geom) if "flow_coupling" in p else np.full(np.shape(s), 0.5),)
+            wp = (p["flow_coupling"](grid, s, t, s_n, geom) if "flow_coupling" in p else np.full(np.shape(s), DEFAULT_FLOW_COUPLING),)
         ys = p["yield_stress"](grid, s, t, s_n, geom) if "yield_stress" in p else np.zeros(np.shape(s))
         return ext, wp, ys
 
@@ -294,30 +276,20 @@ class ShapeEquations:
 
         ext, wp, ys = self._column_properties(t, s_n, shapes)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            ratio = kappa / kt
-            ss = turgor / (2.0 * self.model.thickness * kt)
-            st = ss * (2.0 - ratio)
-            se, d_s, d_t, d_n = _flow_terms(self.hill, wp, ss, st)
-            excess = np.maximum(se - ys, 0.0)
-            scale = np.where(excess > 0.0, ext * excess / np.sqrt(d_s * d_s + d_t * d_t + d_n * d_n), 0.0)
-            eps_s = scale * d_s
-            eps_t = scale * d_t
-            h = (eps_s - ratio * eps_t) / sn
-            h[0] = 0.0
-            if self.closed:
-                h[-1] = 0.0
+            sigma_s, sigma_theta = membrane_stresses(kappa, kt, turgor, self.model.thickness)
+            rates = self.wall(wp).strain_rates(sigma_s, sigma_theta, ext, ys)
+            eps_s, eps_t = rates.s, rates.theta
+            h = velocity_integrand(eps_s, eps_t, kappa, kt, sn, self.closed)
             big_h = (ops.int_odd @ h) * s_n
-            integral = big_h - big_h[-1]
-            v_n = eps_t / kt - c * integral
-            v_s = sn * integral
+            v_s, v_n = velocities_from_integral(big_h - big_h[-1], eps_t, kt, sn, c)
             w = -(ops.int_even @ (kappa * v_n)) * s_n
             end_term = 0.0
             if end and not self.closed and np.any(ext[-1] != 0.0):
-                end_term = self._end_diffusion(wp, ext, ys, ss, st, kappa, kt, s_n)
+                end_term = self._end_diffusion(wp, ext, ys, sigma_s, kappa, kt, s_n)
         return Kinematics(kappa_s=kappa, kappa_theta=kt, r=r, eps_s=eps_s, eps_theta=eps_t, v_s=v_s, v_n=v_n,
                           w=w, turgor=turgor, end_diffusion=end_term)
 
-    def _end_diffusion(self, wp, ext, ys, ss, st, kappa, kt, s_n):
+    def _end_diffusion(self, wp, ext, ys, sigma_s, kappa, kt, s_n):
         """The growth-zone end condition (docs/model.md, section 11): the correction to d phi/dt at
         s_N that removes the curvature diffusion (d V_n / d kappa_s) d^2 kappa_s/ds^2 from the rate
         of the end point's curvature, d kappa_s/dt(s_N) (MODEL.md section 10: the end point's
@@ -329,12 +301,14 @@ class ShapeEquations:
         e = -1
         ops = self.ops
         d2k = (ops.d_odd[e] @ (ops.d_even @ kappa)) / (s_n * s_n)
-        wpe = tuple(v[e] for v in wp)
+        wall = self.wall(tuple(v[e] for v in wp))
         h = 1e-6 * np.abs(kt[e])
-        st_h = ss[e] * (2.0 - (kappa[e] + h) / kt[e])
-        rate0 = _hoop_rate(self.hill, wpe, ext[e], ys[e], ss[e], st[e])
-        rate1 = _hoop_rate(self.hill, wpe, ext[e], ys[e], ss[e], st_h)
-        return (rate1 - rate0) / h / kt[e] * d2k * s_n / ops.d_odd[e, e]
+        ss = sigma_s[e]
+        # d eps_theta / d kappa_s at fixed kappa_theta: sigma_theta = sigma_s (2 - kappa_s / kappa_theta).
+        rates = wall.strain_rates(np.stack((ss, ss)), np.stack((ss * (2.0 - kappa[e] / kt[e]),
+                                                                ss * (2.0 - (kappa[e] + h) / kt[e]))),
+                                  ext[e], ys[e])
+        return (rates.theta[1] - rates.theta[0]) / h / kt[e] * d2k * s_n / ops.d_odd[e, e]
 
     def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
         phi, z_tip, s_n = self.unpack(y, material, s_n_fixed)
@@ -359,9 +333,10 @@ class ShapeEquations:
 
 
 def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
-    """Columns that are a valid outline: finite, off the axis (but at the poles), kappa_theta > 0."""
+    """Columns that are a valid outline: finite, and none of ``scheme.outline_faults``."""
     ok = np.all(np.isfinite(kin.v_n), axis=0) & np.all(np.isfinite(kin.kappa_s), axis=0)
-    ok &= np.all(kin.r[1:-1] > 0.0 if closed else kin.r[1:] > 0.0, axis=0) & np.all(kin.kappa_theta > 0.0, axis=0)
+    for _, bad in outline_faults(kin.r, kin.kappa_s, kin.kappa_theta, closed)[1:]:
+        ok &= ~np.any(bad, axis=0)
     return ok
 
 
@@ -607,24 +582,17 @@ class SpectralStepper(Scheme):
         s = self.eq.x * s_n
         if not np.all(np.isfinite(phi)) or not np.isfinite(s_n):
             raise NumericalInstability("non-finite state", float(t), None, self.state.steps)
-        pole = float(ops.d_odd[0] @ phi) / s_n
-        if pole <= 0.0:
-            raise NumericalInstability("the pole flattened (kappa_s(0) <= 0): the membrane stress at a flat pole "
-                                       "is unbounded", float(t), 0.0, self.state.steps)
-        self._check_pole(pole, float(t))
+        kappa = (ops.d_odd @ phi) / s_n
         r = (ops.int_even @ np.cos(phi)) * s_n
-        inner = slice(1, -1) if self.closed else slice(1, None)
-        if np.any(r[inner] <= 0.0):
-            i = int(np.argmax(r[inner] <= 0.0)) + 1
-            raise NumericalInstability("the meridian crossed the cell axis", float(t), float(s[i]), self.state.steps)
-        kt = np.sin(phi[inner]) / r[inner]
-        if np.any(kt <= 0.0):
-            i = int(np.argmax(kt <= 0.0)) + 1
-            raise NumericalInstability("circumferential curvature became non-positive (wall folded back)",
-                                       float(t), float(s[i]), self.state.steps)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kt = np.sin(phi) / r
+        kt[0] = kappa[0]
         if self.closed:
-            far = float(ops.d_odd[-1] @ phi) / s_n
-            if far <= 0.0:
+            kt[-1] = kappa[-1]
+        raise_first_fault(outline_faults(r, kappa, kt, self.closed), s, float(t), self.state.steps)
+        self._check_pole(float(kappa[0]), float(t))
+        if self.closed:
+            if kappa[-1] <= 0.0:
                 raise NumericalInstability("the far pole flattened (kappa_s(s_N) <= 0): the membrane stress there "
                                            "is unbounded", float(t), float(s_n), self.state.steps)
             gap = abs(float(r[-1]))
@@ -694,8 +662,7 @@ class SpectralStepper(Scheme):
         ext, wp, ys = self.eq.properties("output", s, time, s_n, geom)
         wall = self.eq.wall(wp)
         with np.errstate(divide="ignore", invalid="ignore"):
-            sig_s = kin.turgor / (2.0 * self.model.thickness * kt)
-            sig_t = sig_s * (2.0 - kappa / kt)
+            sig_s, sig_t = membrane_stresses(kappa, kt, kin.turgor, self.model.thickness)
         rates = wall.strain_rates(sig_s, sig_t, ext, ys)
         v_s = self._p_odd @ kin.v_s[:, 0]
         v_n = self._p_even @ kin.v_n[:, 0]

@@ -25,14 +25,19 @@ import sys
 import warnings
 from pathlib import Path
 
+from .core.scheme import Scheme
 from .profiles import PROFILES, Profile, Shape, register_profile
+from .schemes import SCHEMES, register_scheme
 from .registry import Parameter, PluginError
 from .stopping import STOP_RULES, Monitor, StopRule, register_stop_rule
 
-__all__ = ["Parameter", "Profile", "Shape", "register_profile", "StopRule", "Monitor", "register_stop_rule",
+__all__ = ["Parameter", "Profile", "Shape", "register_profile", "StopRule", "Monitor", "register_stop_rule", "Scheme",
+           "register_scheme",
            "PluginError", "load_installed", "load_file", "catalogue"]
 
-ENTRY_POINT_GROUPS = {"tipcli.profiles": PROFILES, "tipcli.stopping_rules": STOP_RULES}
+ENTRY_POINT_GROUPS = {"tipcli.profiles": PROFILES, "tipcli.stopping_rules": STOP_RULES, "tipcli.schemes": SCHEMES}
+_BASES = {"tipcli.profiles": Profile, "tipcli.stopping_rules": StopRule, "tipcli.schemes": Scheme}
+_NAME_ATTRIBUTES = {"tipcli.profiles": "profile_name", "tipcli.stopping_rules": "rule_name", "tipcli.schemes": "name"}
 _loaded_files: dict[str, str] = {}
 _installed_done = False
 
@@ -60,8 +65,7 @@ def load_installed(force: bool = False) -> list[str]:
                     if ep.name not in registry:
                         _check_plugin_class(obj, group, ep.name)
                         registry.add(ep.name, obj)
-                        attr = "profile_name" if registry is PROFILES else "rule_name"
-                        setattr(obj, attr, ep.name)
+                        setattr(obj, _NAME_ATTRIBUTES[group], ep.name)
             except Exception as exc:  # a broken installed plugin must not break unrelated runs
                 message = f"{source} ({ep.value}): {type(exc).__name__}: {exc}"
                 registry.broken.setdefault(ep.name, message)
@@ -71,7 +75,7 @@ def load_installed(force: bool = False) -> list[str]:
 
 
 def _check_plugin_class(obj, group: str, name: str) -> None:
-    base = Profile if group == "tipcli.profiles" else StopRule
+    base = _BASES[group]
     if not (isinstance(obj, type) and issubclass(obj, base)):
         raise PluginError(f"entry point {name!r} must name a subclass of tipcli.plugins.{base.__name__}, got {obj!r}")
 

@@ -39,7 +39,6 @@ DEFAULT_TOLERANCE = 1e-6
 UNRESOLVED_TAIL = 1e-3  # see SpectralStepper.resolution
 CLOSURE_TOLERANCE = 1e-6  # a closed meridian's far pole may drift off the axis by this much of s_N
 METHODS = ("BDF", "Radau")
-END_PENALTY = 1.0  # see ShapeEquations._end_diffusion
 
 
 # --------------------------------------------------------------------------- properties
@@ -309,7 +308,7 @@ class ShapeEquations:
         rates = wall.strain_rates(np.stack((ss, ss)), np.stack((ss * (2.0 - kappa[e] / kt[e]),
                                                                 ss * (2.0 - (kappa[e] + h) / kt[e]))),
                                   ext[e], ys[e])
-        return END_PENALTY * (rates.theta[1] - rates.theta[0]) / h / kt[e] * d2k * s_n / ops.d_odd[e, e]
+        return (rates.theta[1] - rates.theta[0]) / h / kt[e] * d2k * s_n / ops.d_odd[e, e]
 
     def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
         phi, z_tip, s_n = self.unpack(y, material, s_n_fixed)

@@ -107,6 +107,8 @@ def run(scenario: Path = typer.Argument(..., help="Scenario TOML file."),
                        + f": estimated error {acc['estimated_error']:.3g} (requested {target:g})")
     else:
         result = simulate(built, callbacks=(cb,) if cb else ())
+    for note in built.stepper.notes():
+        typer.echo(f"note: {note}", err=True)
     out_dir = out if out is not None else Path("runs") / sc.name
     write_run(built, result, out_dir, plots=not no_plots)
     typer.echo(f"{result.status}: {result.stop_reason}")

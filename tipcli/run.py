@@ -213,6 +213,7 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     result = RunResult(status=status, stop_reason=reason, state=state, final=final, history=history,
                        snapshots=snapshots, wall_seconds=_time.perf_counter() - start, diagnosis=diagnosis,
                        error_vs_analytic=err, field_evaluations=evals, final_s=final_s)
+    built.notes.extend(note for note in stepper.notes() if note not in built.notes)
     for cb in callbacks:
         cb.on_end(result)
     return result

@@ -196,6 +196,11 @@ class Scheme(ABC):
         """Work done so far; ``rhs_evaluations`` counts evaluations of the model."""
         return {"steps": self.state.steps, "rhs_evaluations": self.state.steps}
 
+    def notes(self) -> list:
+        """What the run should tell its user about its own accuracy (e.g. slow convergence), with
+        what to do about it; empty when there is nothing to say."""
+        return []
+
     def error_grid(self) -> np.ndarray:
         """x = s / s_N of the points the scheme's curvature is compared on (its own nodes)."""
         return np.linspace(0.0, 1.0, self.state.points)

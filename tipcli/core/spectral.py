@@ -433,6 +433,7 @@ class SpectralStepper(Scheme):
         self.jacobian_evaluations = 0
         self.lu_decompositions = 0
         self.restarts = 0
+        self._worst_tail = 0.0
         self._sync_state()
 
     # -- state <-> vector --------------------------------------------------------------------
@@ -544,6 +545,8 @@ class SpectralStepper(Scheme):
             raise NumericalInstability(f"the implicit solver failed ({msg})", st.time, None, st.steps)
         self.solver_steps += 1
         self._dense = self._solver.dense_output()
+        phi, _, _ = self.eq.unpack(self._solver.y, self._solver_mode == MATERIAL, self._s_n)
+        self._worst_tail = max(self._worst_tail, self.resolution(phi[:, 0]))
         self._check(self._solver.y, self._solver.t)
 
     def resolution(self, phi: Optional[np.ndarray] = None) -> float:
@@ -556,6 +559,32 @@ class SpectralStepper(Scheme):
         if not np.isfinite(top) or top == 0.0:
             return float(top)
         return float(c[-max(2, len(c) // 8):].max() / top)
+
+    def suggested_points(self, phi: Optional[np.ndarray] = None) -> int:
+        """Points at which phi's coefficient tail would fall to the tolerance, extrapolating the
+        geometric decay of its odd Chebyshev coefficients over the upper half of the series."""
+        phi = self._phi if phi is None else phi
+        c = np.abs(self.eq.ops.coefficients(phi, ODD))[1::2]
+        top = c.max()
+        tail = c[len(c) // 2:] / top
+        k = np.arange(len(c))[len(c) // 2:]
+        ok = tail > 0
+        slope = np.polyfit(k[ok], np.log(tail[ok]), 1)[0] if np.count_nonzero(ok) >= 2 else 0.0
+        n = self.collocation
+        if not slope < -1e-3:
+            return 2 * n
+        extra = math.log(max(tail.max(), 1e-300) / self.tolerance) / -slope  # odd coefficients = points
+        return int(min(max(n + math.ceil(extra), n + 2), 8 * n))
+
+    def notes(self) -> list:
+        """A note when phi's coefficient tail stayed above the tolerance (``resolution``): the run's
+        error is then set by the points, not the tolerance, with the resolution suggested."""
+        if not self._worst_tail > self.tolerance:
+            return []
+        return [f"slow convergence: phi's spectral coefficient tail reached {self._worst_tail:.1g} of the largest, "
+                f"above the tolerance {self.tolerance:g}, so {self.collocation} points do not resolve the shape to "
+                f"it (a kink at the pole, a sharp neck or too few points); numerics.points = "
+                f"{self.suggested_points()} or more is suggested"]
 
     def _with_resolution(self, exc: NumericalInstability) -> NumericalInstability:
         """``exc``, saying so when the last good shape was no longer resolved: then the failure

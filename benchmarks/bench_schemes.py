@@ -22,6 +22,8 @@ from __future__ import annotations
 import argparse
 import time
 
+CLOCK = time.perf_counter  # --cpu: time.process_time (for a shared, loaded machine)
+
 import numpy as np
 
 from tipcli.core.spectral import ShapeEquations, SpectralStepper
@@ -34,10 +36,10 @@ def paper_step(case, points: int, steps: int = 200, warmup: int = 20) -> float:
     stepper = PaperStepper(case.model, state)
     for _ in range(warmup):
         stepper.step()
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     for _ in range(steps):
         stepper.step()
-    return (time.perf_counter() - t0) / steps
+    return (CLOCK() - t0) / steps
 
 
 def rhs_cost(case, points: int, columns: int, calls: int = 200) -> float:
@@ -49,10 +51,10 @@ def rhs_cost(case, points: int, columns: int, calls: int = 200) -> float:
     arg = y if columns == 1 else block
     s_n = case.analytic.growth_length
     eq.rhs(0.0, arg, False, s_n)
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     for _ in range(calls):
         eq.rhs(0.0, arg, False, s_n)
-    return (time.perf_counter() - t0) / calls
+    return (CLOCK() - t0) / calls
 
 
 def time_to(case, target: float, points: int = 17, tol: float = 1e-7, t_end: float = 12.0) -> float:
@@ -62,9 +64,9 @@ def time_to(case, target: float, points: int = 17, tol: float = 1e-7, t_end: flo
     s = np.linspace(0.0, case.analytic.growth_length, 201)
     wall = 0.0
     while state.time < t_end:
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         stepper.step(t_end)
-        wall += time.perf_counter() - t0
+        wall += CLOCK() - t0
         if case.curvature_error(s, stepper.curvature_at(s)) < target:
             return wall
     return float("nan")
@@ -73,7 +75,12 @@ def time_to(case, target: float, points: int = 17, tol: float = 1e-7, t_end: flo
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--cpu", action="store_true", help="CPU time of this process instead of wall time "
+                        "(set OPENBLAS_NUM_THREADS=1 so that it is one thread's)")
     args = parser.parse_args(argv)
+    global CLOCK
+    if args.cpu:
+        CLOCK = time.process_time
     case = steady_case()
     rows = []
     for n in (41, 81):

@@ -13,6 +13,7 @@ import numpy as np
 
 # The flow coupling of a transversely isotropic wall that sets none: the isotropic (von Mises) wall.
 DEFAULT_FLOW_COUPLING = 0.5
+_TINY = np.finfo(float).tiny
 
 
 @dataclass(frozen=True)
@@ -31,10 +32,10 @@ class StrainRates:
 
 
 def _flow(direction_s, direction_theta, direction_n, sigma_e, extensibility, yield_stress) -> StrainRates:
-    norm = np.sqrt(direction_s**2 + direction_theta**2 + direction_n**2)
-    excess = np.maximum(sigma_e - np.asarray(yield_stress, dtype=float), 0.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.where(excess > 0.0, np.asarray(extensibility, dtype=float) * excess / norm, 0.0)
+    norm = np.sqrt(direction_s * direction_s + direction_theta * direction_theta + direction_n * direction_n)
+    excess = np.maximum(sigma_e - yield_stress, 0.0)
+    # Where the wall does not yield, excess = 0 and so is the rate (norm > 0 wherever excess > 0).
+    scale = extensibility * excess / np.maximum(norm, _TINY)
     return StrainRates(
         s=scale * direction_s,
         theta=scale * direction_theta,
@@ -103,7 +104,7 @@ class TransverseWall:
     def effective_stress(self, sigma_s, sigma_theta) -> np.ndarray:
         """sigma_e = sqrt(sigma_s^2 + sigma_theta^2 - 2 nu sigma_s sigma_theta) (stress unit)."""
         nu = self.flow_coupling
-        value = sigma_s**2 + sigma_theta**2 - 2.0 * nu * sigma_s * sigma_theta
+        value = sigma_s * sigma_s + sigma_theta * sigma_theta - 2.0 * nu * sigma_s * sigma_theta
         return np.sqrt(np.maximum(value, 0.0))
 
     def flow_direction(self, sigma_s, sigma_theta):

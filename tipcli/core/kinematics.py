@@ -35,7 +35,8 @@ def velocities(geom: Geometry, eps_s: np.ndarray, eps_theta: np.ndarray) -> Velo
     singularity at the pole. The integrand vanishes at a pole by symmetry (it is odd in s).
     """
     sin_phi = np.sin(geom.phi)
-    h = velocity_integrand(eps_s, eps_theta, geom.kappa_s, geom.kappa_theta, sin_phi, geom.closed)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = velocity_integrand(eps_s, eps_theta, geom.kappa_s, geom.kappa_theta, sin_phi, geom.closed)
     running = cumulative_trapezoid(h, geom.s)
     v_s, v_n = velocities_from_integral(running - running[-1], eps_theta, geom.kappa_theta, sin_phi, np.cos(geom.phi))
     return Velocities(tangential=v_s, normal=v_n)
@@ -44,9 +45,9 @@ def velocities(geom: Geometry, eps_s: np.ndarray, eps_theta: np.ndarray) -> Velo
 def velocity_integrand(eps_s, eps_theta, kappa_s, kappa_theta, sin_phi, closed: bool = False) -> np.ndarray:
     """[eps_s - (kappa_s/kappa_theta) eps_theta] / sin(phi), 0 at the pole (and at a closing far pole).
 
-    Arrays along the meridian (axis 0), optionally with one column per state (axis 1)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        h = (eps_s - kappa_s / kappa_theta * eps_theta) / sin_phi
+    Arrays along the meridian (axis 0), optionally with one column per state (axis 1). The pole
+    divides 0 by 0 before it is set: call it under ``np.errstate(divide=..., invalid="ignore")``."""
+    h = (eps_s - kappa_s / kappa_theta * eps_theta) / sin_phi
     h[0] = 0.0
     if closed:
         h[-1] = 0.0

@@ -101,27 +101,23 @@ def check_evaluation(ev: Evaluation, time: float, step: int) -> None:
 
 
 def outline_faults(r, kappa_s, kappa_theta, closed: bool = False) -> tuple:
-    """The ways a meridian stops being a cell outline, as (what, bad) pairs: ``bad`` marks the
-    failing points (axis 0; further axes, one column per state, are kept). A flat or inverted pole
-    (kappa_s(0) <= 0), a point on or across the axis (r <= 0 off the poles), a wall folded back
-    (kappa_theta <= 0). The checks of every scheme, on its nodes or on its states' columns."""
-    r = np.asarray(r)
-    axis = np.zeros(r.shape, dtype=bool)
+    """The ways a meridian stops being a cell outline, as (what, first, bad) triples: ``bad`` marks
+    the failing points from index ``first`` on (axis 0; further axes, one column per state, are
+    kept). A flat or inverted pole (kappa_s(0) <= 0), a point on or across the axis (r <= 0 off
+    the poles), a wall folded back (kappa_theta <= 0). The checks of every scheme, on its nodes or
+    on its states' columns."""
     inner = slice(1, -1) if closed else slice(1, None)
-    axis[inner] = r[inner] <= 0.0
-    pole = np.zeros(r.shape, dtype=bool)
-    pole[0] = np.asarray(kappa_s)[0] <= 0.0
-    return (("the pole flattened (kappa_s(0) <= 0): the membrane stress at a flat pole is unbounded", pole),
-            ("the meridian crossed the cell axis", axis),
-            ("circumferential curvature became non-positive (wall folded back)", np.asarray(kappa_theta) <= 0.0))
+    return (("the pole flattened (kappa_s(0) <= 0): the membrane stress at a flat pole is unbounded", 0,
+             np.asarray(kappa_s)[:1] <= 0.0),
+            ("the meridian crossed the cell axis", 1, np.asarray(r)[inner] <= 0.0),
+            ("circumferential curvature became non-positive (wall folded back)", 0, np.asarray(kappa_theta) <= 0.0))
 
 
 def raise_first_fault(faults, s: np.ndarray, time: float, step: int) -> None:
     """Raise NumericalInstability for the first of ``outline_faults`` found (1-D), at its first point."""
-    for what, bad in faults:
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            raise NumericalInstability(what, time, float(s[i]), step)
+    for what, first, bad in faults:
+        if bad.any():
+            raise NumericalInstability(what, time, float(s[first + int(np.argmax(bad))]), step)
 
 
 def check_pole(initial: Optional[float], pole: float, time: float, step: int,

@@ -335,8 +335,8 @@ class ShapeEquations:
 def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
     """Columns that are a valid outline: finite, and none of ``scheme.outline_faults``."""
     ok = np.all(np.isfinite(kin.v_n), axis=0) & np.all(np.isfinite(kin.kappa_s), axis=0)
-    for _, bad in outline_faults(kin.r, kin.kappa_s, kin.kappa_theta, closed)[1:]:
-        ok &= ~np.any(bad, axis=0)
+    for _, _, bad in outline_faults(kin.r, kin.kappa_s, kin.kappa_theta, closed)[1:]:
+        ok &= ~bad.any(axis=0)
     return ok
 
 

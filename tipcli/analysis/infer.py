@@ -50,6 +50,7 @@ import numpy as np
 
 from ..core.constitutive import TransverseWall
 from ..core.equilibrium import membrane_stresses
+from ..core.steady import translation_extensibility
 
 NU_MIN, NU_MAX = 0.0, 0.5
 END_ANGLE_TOL = math.radians(0.25)  # default s_N: where phi first comes within 0.25 deg of pi/2
@@ -378,12 +379,8 @@ def infer(r, z, tip_speed: float, turgor: float, thickness: float, growth_length
     wall = TransverseWall(nu)
     sigma_e = wall.effective_stress(sigma_s, sigma_theta)
     sigma_y = float(yield_fraction * np.min(sigma_e))
-    d_s, d_t, d_n = wall.flow_direction(sigma_s, sigma_theta)
-    K = np.sqrt(d_s**2 + d_t**2 + d_n**2)
+    ext, excess, d_t = translation_extensibility(kappa_theta, phi, sigma_s, sigma_theta, wall, sigma_y, tip_speed)
     cos_phi = np.cos(phi)
-    excess = sigma_e - sigma_y
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ext = tip_speed * kappa_theta * cos_phi * K / (excess * d_t)
     bad_dt = ~(d_t > 0) | ~(excess > 0)
     if bad_dt.any():
         clipped["extensibility_singular"] = {

@@ -122,6 +122,20 @@ def steady_yield_stress(shape: SteadyShape, turgor: float, thickness: float, fra
     return float(fraction * np.min(sigma_e))
 
 
+def translation_extensibility(kappa_theta, phi, sigma_s, sigma_theta, wall, yield_stress, tip_speed: float):
+    """The raw Phi(s) = U kappa_theta cos(phi) K / ((sigma_e - sigma_y)(sigma_theta - nu sigma_s)) for
+    which a shape with these stresses translates at ``tip_speed`` (V_s = 0, eps_theta =
+    U kappa_theta cos(phi)); also returns the excess sigma_e - sigma_y and the hoop flow direction
+    (``d_t`` = df/dsigma_theta), whose signs say where it is meaningful. Not clipped."""
+    sigma_e = wall.effective_stress(sigma_s, sigma_theta)
+    d_s, d_t, d_n = wall.flow_direction(sigma_s, sigma_theta)
+    K = np.sqrt(d_s * d_s + d_t * d_t + d_n * d_n)
+    excess = sigma_e - yield_stress
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi_ext = tip_speed * kappa_theta * np.cos(phi) * K / (excess * d_t)
+    return phi_ext, excess, d_t
+
+
 def steady_extensibility(shape: SteadyShape, tip_speed: float, turgor: float, thickness: float,
                          yield_stress) -> np.ndarray:
     """Phi(s) = U kappa_theta cos(phi) K / ((sigma_e - sigma_y)(sigma_theta - nu sigma_s)).
@@ -129,15 +143,11 @@ def steady_extensibility(shape: SteadyShape, tip_speed: float, turgor: float, th
     The extensibility (1/(stress time)) for which the steady shape translates at ``tip_speed``.
     ``yield_stress`` is a number or an array on the shape's grid.
     """
-    nu = shape.flow_coupling
     sigma_s, sigma_theta = membrane_stresses(shape.kappa_s, shape.kappa_theta, turgor, thickness)
-    wall = TransverseWall(nu)
-    sigma_e = wall.effective_stress(sigma_s, sigma_theta)
-    if np.any(sigma_e <= yield_stress):
+    phi_ext, excess, _ = translation_extensibility(shape.kappa_theta, shape.phi, sigma_s, sigma_theta,
+                                                   TransverseWall(shape.flow_coupling), yield_stress, tip_speed)
+    if np.any(excess <= 0.0):
         raise SteadyStateError("the yield stress reaches the effective stress of the steady shape; "
                                "no extensibility can make it grow there")
-    d_s, d_t, d_n = wall.flow_direction(sigma_s, sigma_theta)
-    K = np.sqrt(d_s**2 + d_t**2 + d_n**2)
-    phi_ext = tip_speed * shape.kappa_theta * np.cos(shape.phi) * K / ((sigma_e - yield_stress) * d_t)
     phi_ext[-1] = 0.0 if abs(np.cos(shape.phi[-1])) < 1e-9 else phi_ext[-1]
     return np.maximum(phi_ext, 0.0)

@@ -273,6 +273,8 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         check = run_cross_check(scenario, set_, sc.numerics.scheme, result, log=lambda m: typer.echo(m, err=True))
         built.notes.append(check.note())
         typer.echo(("warning: " if check.disagrees else "note: ") + check.note(), err=True)
+    for note in built.stepper.notes():
+        typer.echo(f"note: {note}", err=True)
     try:
         out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=not no_plots))
     except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe

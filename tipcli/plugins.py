@@ -37,16 +37,20 @@ from typing import Iterator, Optional
 import numpy as np
 
 from .plugin_failures import PLUGIN_PATHS, PluginFailure, Running, display_path, location, what_happened
+from .core.scheme import Scheme
 from .profiles import PROFILES, Profile, Shape, register_profile
+from .schemes import SCHEMES, register_scheme
 from .registry import Parameter, PluginError
 from .stopping import STOP_RULES, Monitor, StopRule, register_stop_rule
 
 __all__ = ["Parameter", "Profile", "Shape", "register_profile", "StopRule", "Monitor", "register_stop_rule",
            "PluginError", "PluginFailure", "load_installed", "load_file", "catalogue", "provenance",
-           "disabled_reason", "unloaded", "declared_names"]
+           "disabled_reason", "unloaded", "declared_names", "Scheme", "register_scheme"]
 
 DISABLE_VARIABLE = "TIPCLI_DISABLE_PLUGINS"
-ENTRY_POINT_GROUPS = {"tipcli.profiles": PROFILES, "tipcli.stopping_rules": STOP_RULES}
+ENTRY_POINT_GROUPS = {"tipcli.profiles": PROFILES, "tipcli.stopping_rules": STOP_RULES, "tipcli.schemes": SCHEMES}
+_BASES = {"tipcli.profiles": Profile, "tipcli.stopping_rules": StopRule, "tipcli.schemes": Scheme}
+_NAME_ATTRIBUTES = {"tipcli.profiles": "profile_name", "tipcli.stopping_rules": "rule_name", "tipcli.schemes": "name"}
 _files: dict[tuple[int, int], str] = {}        # (device, inode) of a loaded plugin file -> its source
 _package_modules: dict[str, str] = {}          # top-level module of a plugin package -> its source
 _provenance: list[dict] = []                   # one entry per plugin file or package, in load order
@@ -122,8 +126,12 @@ def load_installed(force: bool = False) -> list[str]:
                         problems.append(problem)
                         warnings.warn(f"tipcli: {problem}", stacklevel=2)
                     elif ep.name not in registry:
+                        base = _BASES[group]
+                        if not (isinstance(obj, type) and issubclass(obj, base)):
+                            raise PluginError(f"entry point {ep.name!r} must name a subclass of "
+                                              f"tipcli.plugins.{base.__name__}, got {obj!r}")
                         registry.add(ep.name, obj)
-                        setattr(obj, "profile_name" if registry is PROFILES else "rule_name", ep.name)
+                        setattr(obj, _NAME_ATTRIBUTES[group], ep.name)
             except KeyboardInterrupt:
                 raise
             except BaseException as exc:  # a broken installed plugin must not break unrelated runs

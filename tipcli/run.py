@@ -11,7 +11,7 @@ from typing import Optional, Protocol
 import numpy as np
 
 from .core.model import Evaluation, NumericalInstability
-from .core.stepper import CellState
+from .core.scheme import CellState
 from .scenario.build import BOUNDARY, BuiltScenario
 from .plugin_failures import PluginFailure
 from .stopping import Monitor, build_rules, reason_to_stop
@@ -102,7 +102,7 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     every = sc.output.every
     # An error-controlled scheme takes few, long steps: record (and ask the stopping rules) at
     # every one, or a rule could fire many steps late.
-    hist_every = 1 if getattr(stepper, "error_controlled", False) else sc.output.history_every
+    hist_every = 1 if stepper.error_controlled else sc.output.history_every
     for cb in callbacks:
         cb.on_start(built)
     start = _time.perf_counter()
@@ -225,6 +225,7 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     result = RunResult(status=status, stop_reason=reason, state=state, final=final, history=history,
                        snapshots=snapshots, wall_seconds=_time.perf_counter() - start, diagnosis=diagnosis,
                        error_vs_analytic=err, field_evaluations=evals, final_s=final_s)
+    built.notes.extend(note for note in stepper.notes() if note not in built.notes)
     for cb in callbacks:
         cb.on_end(result)
     return result

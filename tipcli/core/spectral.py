@@ -26,17 +26,14 @@ from typing import Optional
 import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
-from .constitutive import HillWall, TransverseWall
+from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
+from .equilibrium import membrane_stresses
 from .geometry import Geometry, mirrored_spline
-from .kinematics import Velocities
+from .kinematics import Velocities, velocities_from_integral, velocity_integrand
 from .trigonometric import closed_trigonometric
 from .model import Evaluation, Field, GrowthModel, NumericalInstability
-from .stepper import FOLLOW_TIP, MATERIAL, STEPPERS, CellState, Stepper, StepReport, check_evaluation
-
-try:
-    from .stepper import FLAT_POLE_RATIO
-except ImportError:  # pragma: no cover - an older stepper module without the flat-pole guard
-    FLAT_POLE_RATIO = 1e-3
+from .scheme import (FOLLOW_TIP, MATERIAL, SPECTRAL, CellState, Scheme, StepReport, check_evaluation,
+                     outline_faults, raise_first_fault)
 
 DEFAULT_TOLERANCE = 1e-6
 UNRESOLVED_TAIL = 1e-3  # see SpectralStepper.resolution
@@ -132,26 +129,6 @@ def next_breakpoint(points: list, t: float) -> float:
 # --------------------------------------------------------------------------- the shape equations
 
 
-def _flow_terms(hill: bool, wp: tuple, ss, st):
-    """Effective stress and flow direction (d_s, d_theta, d_n) of the flow rule (Eqs. 1-5)."""
-    if hill:
-        F, G, H = wp
-        se = np.sqrt(np.maximum(F * st * st + G * ss * ss + H * (ss - st) ** 2, 0.0))
-        return se, (G + H) * ss - H * st, (F + H) * st - H * ss, -(G * ss + F * st)
-    nu = wp[0]
-    se = np.sqrt(np.maximum(ss * ss + st * st - 2.0 * nu * ss * st, 0.0))
-    return se, ss - nu * st, st - nu * ss, -(1.0 - nu) * (ss + st)
-
-
-def _hoop_rate(hill, wp, ext, ys, ss, st):
-    """eps_theta (1/time) from the stresses."""
-    se, d_s, d_t, d_n = _flow_terms(hill, wp, ss, st)
-    excess = np.maximum(se - ys, 0.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.where(excess > 0.0, ext * excess / np.sqrt(d_s * d_s + d_t * d_t + d_n * d_n), 0.0)
-    return scale * d_t
-
-
 @dataclass
 class Kinematics:
     """What the shape equations compute on the collocation points (one column per state)."""
@@ -221,7 +198,7 @@ class ShapeEquations:
         if self.hill:
             wp = (p["F"](grid, s, t, s_n, geom), p["G"](grid, s, t, s_n, geom), p["H"](grid, s, t, s_n, geom))
         else:
-            wp = (p["flow_coupling"](grid, s, t, s_n, geom) if "flow_coupling" in p else np.full(np.shape(s), 0.5),)
+            wp = (p["flow_coupling"](grid, s, t, s_n, geom) if "flow_coupling" in p else np.full(np.shape(s), DEFAULT_FLOW_COUPLING),)
         ys = p["yield_stress"](grid, s, t, s_n, geom) if "yield_stress" in p else np.zeros(np.shape(s))
         return ext, wp, ys
 
@@ -299,30 +276,20 @@ class ShapeEquations:
 
         ext, wp, ys = self._column_properties(t, s_n, shapes)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            ratio = kappa / kt
-            ss = turgor / (2.0 * self.model.thickness * kt)
-            st = ss * (2.0 - ratio)
-            se, d_s, d_t, d_n = _flow_terms(self.hill, wp, ss, st)
-            excess = np.maximum(se - ys, 0.0)
-            scale = np.where(excess > 0.0, ext * excess / np.sqrt(d_s * d_s + d_t * d_t + d_n * d_n), 0.0)
-            eps_s = scale * d_s
-            eps_t = scale * d_t
-            h = (eps_s - ratio * eps_t) / sn
-            h[0] = 0.0
-            if self.closed:
-                h[-1] = 0.0
+            sigma_s, sigma_theta = membrane_stresses(kappa, kt, turgor, self.model.thickness)
+            rates = self.wall(wp).strain_rates(sigma_s, sigma_theta, ext, ys)
+            eps_s, eps_t = rates.s, rates.theta
+            h = velocity_integrand(eps_s, eps_t, kappa, kt, sn, self.closed)
             big_h = (ops.int_odd @ h) * s_n
-            integral = big_h - big_h[-1]
-            v_n = eps_t / kt - c * integral
-            v_s = sn * integral
+            v_s, v_n = velocities_from_integral(big_h - big_h[-1], eps_t, kt, sn, c)
             w = -(ops.int_even @ (kappa * v_n)) * s_n
             end_term = 0.0
             if end and not self.closed and np.any(ext[-1] != 0.0):
-                end_term = self._end_diffusion(wp, ext, ys, ss, st, kappa, kt, s_n)
+                end_term = self._end_diffusion(wp, ext, ys, sigma_s, kappa, kt, s_n)
         return Kinematics(kappa_s=kappa, kappa_theta=kt, r=r, eps_s=eps_s, eps_theta=eps_t, v_s=v_s, v_n=v_n,
                           w=w, turgor=turgor, end_diffusion=end_term)
 
-    def _end_diffusion(self, wp, ext, ys, ss, st, kappa, kt, s_n):
+    def _end_diffusion(self, wp, ext, ys, sigma_s, kappa, kt, s_n):
         """The curvature-gradient part of dV_n/ds at s_N: (d V_n / d kappa_s) d kappa_s/ds.
 
         The shape equation is parabolic where the wall flows, and nothing outside the zone fixes
@@ -330,16 +297,20 @@ class ShapeEquations:
         zone ends where growth stops) the equation degenerates there into transport out of the
         zone and needs no boundary condition, and this term is zero. Where it does not vanish,
         the end point obeys the shape equation without this term: the outflow condition of a
-        diffusion with transport, continuous with the degenerate case.
+        diffusion with transport, continuous with the degenerate case. This is not yet the
+        paper scheme's condition (kappa_s'' = 0 at s_N, docs/model.md section 11): the two
+        schemes differ slightly where Phi(s_N) > 0 (see "Known limits" there).
         """
         e = -1
         dk = (self.ops.d_even[e] @ kappa) / s_n
-        wpe = tuple(v[e] for v in wp)
+        wall = self.wall(tuple(v[e] for v in wp))
         h = 1e-6 * np.abs(kt[e])
-        st_h = ss[e] * (2.0 - (kappa[e] + h) / kt[e])
-        rate0 = _hoop_rate(self.hill, wpe, ext[e], ys[e], ss[e], st[e])
-        rate1 = _hoop_rate(self.hill, wpe, ext[e], ys[e], ss[e], st_h)
-        return (rate1 - rate0) / h / kt[e] * dk
+        ss = sigma_s[e]
+        # d eps_theta / d kappa_s at fixed kappa_theta: sigma_theta = sigma_s (2 - kappa_s / kappa_theta).
+        rates = wall.strain_rates(np.stack((ss, ss)), np.stack((ss * (2.0 - kappa[e] / kt[e]),
+                                                                ss * (2.0 - (kappa[e] + h) / kt[e]))),
+                                  ext[e], ys[e])
+        return (rates.theta[1] - rates.theta[0]) / h / kt[e] * dk
 
     def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
         phi, z_tip, s_n = self.unpack(y, material, s_n_fixed)
@@ -364,9 +335,10 @@ class ShapeEquations:
 
 
 def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
-    """Columns that are a valid outline: finite, off the axis (but at the poles), kappa_theta > 0."""
+    """Columns that are a valid outline: finite, and none of ``scheme.outline_faults``."""
     ok = np.all(np.isfinite(kin.v_n), axis=0) & np.all(np.isfinite(kin.kappa_s), axis=0)
-    ok &= np.all(kin.r[1:-1] > 0.0 if closed else kin.r[1:] > 0.0, axis=0) & np.all(kin.kappa_theta > 0.0, axis=0)
+    for _, _, bad in outline_faults(kin.r, kin.kappa_s, kin.kappa_theta, closed)[1:]:
+        ok &= ~bad.any(axis=0)
     return ok
 
 
@@ -410,7 +382,7 @@ class _LazyEvaluation(Evaluation):
         return getattr(self, name)
 
 
-class SpectralStepper(Stepper):
+class SpectralStepper(Scheme):
     """Chebyshev collocation in s (the pole exact by symmetry) and an implicit, error-controlled
     integrator in time (``method`` "BDF" or "Radau" from scipy.integrate; ``tolerance`` is its
     rtol, and its atol in units of the angle and of the zone length).
@@ -425,11 +397,15 @@ class SpectralStepper(Stepper):
 
     name = "spectral"
     error_controlled = True
+    convergence = SPECTRAL
+    options = ("tolerance", "points", "method", "initial", "dt")
+    min_points = 5
+    samples = 201  # uniform points its curvature is compared on (``error_grid``)
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
-                 initial=None, safety=None, dt: Optional[float] = None):
-        super().__init__(model, state, boundary)
+                 initial=None, dt: Optional[float] = None, **unused):
+        super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
@@ -459,6 +435,7 @@ class SpectralStepper(Stepper):
         self.jacobian_evaluations = 0
         self.lu_decompositions = 0
         self.restarts = 0
+        self._worst_tail = 0.0
         self._sync_state()
 
     # -- state <-> vector --------------------------------------------------------------------
@@ -570,6 +547,8 @@ class SpectralStepper(Stepper):
             raise NumericalInstability(f"the implicit solver failed ({msg})", st.time, None, st.steps)
         self.solver_steps += 1
         self._dense = self._solver.dense_output()
+        phi, _, _ = self.eq.unpack(self._solver.y, self._solver_mode == MATERIAL, self._s_n)
+        self._worst_tail = max(self._worst_tail, self.resolution(phi[:, 0]))
         self._check(self._solver.y, self._solver.t)
 
     def resolution(self, phi: Optional[np.ndarray] = None) -> float:
@@ -582,6 +561,32 @@ class SpectralStepper(Stepper):
         if not np.isfinite(top) or top == 0.0:
             return float(top)
         return float(c[-max(2, len(c) // 8):].max() / top)
+
+    def suggested_points(self, phi: Optional[np.ndarray] = None) -> int:
+        """Points at which phi's coefficient tail would fall to the tolerance, extrapolating the
+        geometric decay of its odd Chebyshev coefficients over the upper half of the series."""
+        phi = self._phi if phi is None else phi
+        c = np.abs(self.eq.ops.coefficients(phi, ODD))[1::2]
+        top = c.max()
+        tail = c[len(c) // 2:] / top
+        k = np.arange(len(c))[len(c) // 2:]
+        ok = tail > 0
+        slope = np.polyfit(k[ok], np.log(tail[ok]), 1)[0] if np.count_nonzero(ok) >= 2 else 0.0
+        n = self.collocation
+        if not slope < -1e-3:
+            return 2 * n
+        extra = math.log(max(tail.max(), 1e-300) / self.tolerance) / -slope  # odd coefficients = points
+        return int(min(max(n + math.ceil(extra), n + 2), 8 * n))
+
+    def notes(self) -> list:
+        """A note when phi's coefficient tail stayed above the tolerance (``resolution``): the run's
+        error is then set by the points, not the tolerance, with the resolution suggested."""
+        if not self._worst_tail > self.tolerance:
+            return []
+        return [f"slow convergence: phi's spectral coefficient tail reached {self._worst_tail:.1g} of the largest, "
+                f"above the tolerance {self.tolerance:g}, so {self.collocation} points do not resolve the shape to "
+                f"it (a kink at the pole, a sharp neck or too few points); numerics.points = "
+                f"{self.suggested_points()} or more is suggested"]
 
     def _with_resolution(self, exc: NumericalInstability) -> NumericalInstability:
         """``exc``, saying so when the last good shape was no longer resolved: then the failure
@@ -608,24 +613,17 @@ class SpectralStepper(Stepper):
         s = self.eq.x * s_n
         if not np.all(np.isfinite(phi)) or not np.isfinite(s_n):
             raise NumericalInstability("non-finite state", float(t), None, self.state.steps)
-        pole = float(ops.d_odd[0] @ phi) / s_n
-        if pole <= 0.0:
-            raise NumericalInstability("the pole flattened (kappa_s(0) <= 0): the membrane stress at a flat pole "
-                                       "is unbounded", float(t), 0.0, self.state.steps)
-        self._check_pole(pole, float(t))
+        kappa = (ops.d_odd @ phi) / s_n
         r = (ops.int_even @ np.cos(phi)) * s_n
-        inner = slice(1, -1) if self.closed else slice(1, None)
-        if np.any(r[inner] <= 0.0):
-            i = int(np.argmax(r[inner] <= 0.0)) + 1
-            raise NumericalInstability("the meridian crossed the cell axis", float(t), float(s[i]), self.state.steps)
-        kt = np.sin(phi[inner]) / r[inner]
-        if np.any(kt <= 0.0):
-            i = int(np.argmax(kt <= 0.0)) + 1
-            raise NumericalInstability("circumferential curvature became non-positive (wall folded back)",
-                                       float(t), float(s[i]), self.state.steps)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kt = np.sin(phi) / r
+        kt[0] = kappa[0]
         if self.closed:
-            far = float(ops.d_odd[-1] @ phi) / s_n
-            if far <= 0.0:
+            kt[-1] = kappa[-1]
+        raise_first_fault(outline_faults(r, kappa, kt, self.closed), s, float(t), self.state.steps)
+        self._check_pole(float(kappa[0]), float(t))
+        if self.closed:
+            if kappa[-1] <= 0.0:
                 raise NumericalInstability("the far pole flattened (kappa_s(s_N) <= 0): the membrane stress there "
                                            "is unbounded", float(t), float(s_n), self.state.steps)
             gap = abs(float(r[-1]))
@@ -674,15 +672,8 @@ class SpectralStepper(Stepper):
         return ev
 
     def _check_pole(self, pole: float, time: float, sigma: Optional[float] = None) -> None:
-        """The flat-pole guard of ``Stepper.evaluate``: the membrane stress at a flat pole is unbounded."""
-        if self._initial_pole is None:
-            self._initial_pole = pole
-        elif pole < FLAT_POLE_RATIO * self._initial_pole:
-            extra = "" if sigma is None else f" (sigma = P / (2 delta kappa) = {sigma:.3g})"
-            raise NumericalInstability(
-                f"the pole flattened: kappa_s(0) fell to {pole:.3g}, below {FLAT_POLE_RATIO:g} x its initial "
-                f"{self._initial_pole:.3g}; the membrane stress at a flat pole is unbounded{extra}", time, 0.0,
-                self.state.steps)
+        """The flat-pole guard of every scheme (``scheme.check_pole``)."""
+        self._guard_pole(pole, time, sigma)
 
     def _evaluation(self, phi_c: np.ndarray, z_tip: float, s_n: float, time: float) -> Evaluation:
         """The model on the uniform output grid: geometry and velocities interpolated from the
@@ -702,8 +693,7 @@ class SpectralStepper(Stepper):
         ext, wp, ys = self.eq.properties("output", s, time, s_n, geom)
         wall = self.eq.wall(wp)
         with np.errstate(divide="ignore", invalid="ignore"):
-            sig_s = kin.turgor / (2.0 * self.model.thickness * kt)
-            sig_t = sig_s * (2.0 - kappa / kt)
+            sig_s, sig_t = membrane_stresses(kappa, kt, kin.turgor, self.model.thickness)
         rates = wall.strain_rates(sig_s, sig_t, ext, ys)
         v_s = self._p_odd @ kin.v_s[:, 0]
         v_n = self._p_even @ kin.v_n[:, 0]
@@ -722,10 +712,11 @@ class SpectralStepper(Stepper):
                            f"scipy.integrate, tolerance {self.tolerance:g})"
                            + ("" if not np.isfinite(self.max_step) else f", step at most {self.max_step:g}")}
 
+    def error_grid(self) -> np.ndarray:
+        return np.linspace(0.0, 1.0, self.samples)
+
     def curvature_at(self, s: np.ndarray) -> np.ndarray:
         """kappa_s of the collocated solution at arc lengths s (spectral interpolation)."""
         kappa = (self.eq.ops.d_odd @ self._phi) / self._s_n
         return self.eq.ops.interpolate(kappa, np.asarray(s, dtype=float) / self._s_n, EVEN)
 
-
-STEPPERS.setdefault(SpectralStepper.name, SpectralStepper)

@@ -12,8 +12,9 @@ import numpy as np
 from ..core import shapes
 from ..core.model import Field, GrowthModel, PropertyFailure
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
-from ..core.stepper import FOLLOW_TIP, MATERIAL, STEPPERS, CellState, Stepper
+from ..core.scheme import FOLLOW_TIP, MATERIAL, CellState, Scheme
 from ..plugin_failures import PluginFailure
+from ..schemes import SCHEMES
 from ..profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
 from ..schedule import Static, TimeProfile
 from ..budget import (MAX_OUTLINE_POINTS, RunBudget, WorkEstimate, default_memory_budget, predict_outline_points,
@@ -34,7 +35,7 @@ class BuiltScenario:
     scenario: Scenario
     model: GrowthModel
     state: CellState
-    stepper: Stepper
+    stepper: Scheme
     reference: Optional[SteadyShape]
     effects: list[str]
     notes: list[str] = field(default_factory=list)
@@ -159,15 +160,13 @@ def build(sc: Scenario) -> BuiltScenario:
             _bind_tables(sc, prop, f"wall.full.{key}")
     limits.check_factors(sc)
     limits.check_growth_zone(sc)
-    error_controlled = getattr(STEPPERS[sc.numerics.scheme], "error_controlled", False)
+    error_controlled = SCHEMES[sc.numerics.scheme].error_controlled
     _check_outline_size(sc, max(1001, sc.numerics.points) if error_controlled else sc.numerics.points)
     outline = initial_outline(sc)
     x = np.linspace(0.0, 1.0, sc.numerics.points)
-    from ..core.geometry import geometry as _geometry
-
-    initial_geom = _geometry(outline.r, outline.z, outline.closed)
-    limits.check_resolution(sc, initial_geom)
-    initial_shape = Shape.from_geometry(initial_geom, np.linspace(0.0, outline.growth_length, len(outline.r)))
+    start = _initial_geometry(sc, x)
+    limits.check_resolution(sc, start)
+    initial_shape = Shape.from_geometry(start, start.s)
     _check_ranges(sc, x, initial_shape)
     cautions = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, error_controlled)
     notes: list[str] = list(cautions)
@@ -218,14 +217,14 @@ def build(sc: Scenario) -> BuiltScenario:
     if state.closed and boundary == FOLLOW_TIP:
         raise ScenarioError(sc.file, "growth_zone.boundary",
                             "a growth zone covering the whole sphere needs boundary = \"material\"")
-    cls = STEPPERS[sc.numerics.scheme]
-    kwargs = dict(boundary=boundary, safety=sc.numerics.safety, dt=sc.numerics.dt)
-    if getattr(cls, "error_controlled", False):
-        # An error-controlled scheme takes its tolerance and a finely sampled initial outline.
-        kwargs.update(tolerance=getattr(sc.numerics, "tolerance", None),
-                      initial=initial_outline(sc, points=max(1001, sc.numerics.points)))
+    cls = SCHEMES[sc.numerics.scheme]
+    given = dict(safety=sc.numerics.safety, dt=sc.numerics.dt, tolerance=sc.numerics.tolerance)
+    kwargs = {k: v for k, v in given.items() if cls.takes(k)}
+    if cls.takes("initial"):
+        # A scheme that reads the initial shape between its points gets it finely sampled.
+        kwargs["initial"] = initial_outline(sc, points=max(1001, sc.numerics.points))
     try:
-        stepper = cls(model, state, **kwargs)
+        stepper = cls(model, state, boundary=boundary, **kwargs)
     except ValueError as exc:
         raise ScenarioError(sc.file, "numerics.scheme", str(exc)) from None
     fields = {"extensibility": model.extensibility, "flow_coupling": flow, "yield_stress": model.yield_stress}
@@ -258,7 +257,7 @@ def _check_outline_size(sc: Scenario, initial_points: int) -> None:
                             f"is tiny next to the outline it sits on")
 
 
-def _predict(sc: Scenario, stepper: Stepper, outline_points: int, memory: Optional[int]) -> WorkEstimate:
+def _predict(sc: Scenario, stepper: Scheme, outline_points: int, memory: Optional[int]) -> WorkEstimate:
     """The run's work from its first state; refuses absurd work (ScenarioError)."""
     from ..core.model import NumericalInstability
     from ..core.stepper import stable_time_step
@@ -268,7 +267,7 @@ def _predict(sc: Scenario, stepper: Stepper, outline_points: int, memory: Option
     except NumericalInstability:
         return WorkEstimate(outline_points, sc.stop.t_end / sc.output.every, None, None, 0.0)
     first = None
-    if not getattr(stepper, "error_controlled", False):
+    if not stepper.error_controlled:
         first, _, _ = stable_time_step(ev, stepper.state.spacing, sc.numerics.safety)
         if sc.numerics.dt is not None:
             first = min(first, sc.numerics.dt)
@@ -348,21 +347,36 @@ def _tip_speed(sc: Scenario, prof: SteadyExtensibility) -> float:
     return float(v)
 
 
+# Samples of the initial shape for quantities that define the problem (independent of the grid).
+SHAPE_SAMPLES = 8001
+
+
+def _initial_geometry(sc: Scenario, x: Optional[np.ndarray] = None):
+    """The initial shape at x = s / s_N (default SHAPE_SAMPLES uniform points), its curvatures from
+    a finely sampled outline's spline (not the three-point curvature of the run's own points)."""
+    from ..core.geometry import spline_geometry
+
+    fine = initial_outline(sc, points=SHAPE_SAMPLES)
+    x = np.linspace(0.0, 1.0, SHAPE_SAMPLES) if x is None else x
+    return spline_geometry(fine.r, fine.z, x * fine.growth_length, fine.closed)
+
+
 def _yield_fraction(sc, model, outline, reference, prof: FractionOfMinEffective) -> float:
+    """fraction x min sigma_e over the initial (or steady) shape, to the accuracy of a fine sampling:
+    the same value at every resolution of every scheme."""
     from ..core.constitutive import TransverseWall
     from ..core.equilibrium import membrane_stresses
-    from ..core.geometry import geometry
+    from ..core.geometry import smallest
 
     if prof.on == "steady":
-        r, z, s = reference.r, reference.z, reference.s
-        g = geometry(r, z)
-        ks, kt = reference.kappa_s, reference.kappa_theta
+        ks, kt, s = reference.kappa_s, reference.kappa_theta, reference.s
+        wall = TransverseWall(reference.flow_coupling)
     else:
-        g = geometry(outline.r, outline.z, outline.closed)
-        ks, kt, s = g.kappa_s, g.kappa_theta, np.linspace(0, outline.growth_length, len(outline.r))
+        g = _initial_geometry(sc)
+        ks, kt, s = g.kappa_s, g.kappa_theta, g.s
+        wall = model.wall_at(s, 0.0, float(s[-1]))
     sigma_s, sigma_theta = membrane_stresses(ks, kt, model.turgor(0.0), model.thickness)
-    wall = model.wall_at(s, 0.0, float(s[-1])) if prof.on == "initial" else TransverseWall(reference.flow_coupling)
-    return float(prof.fraction * np.min(wall.effective_stress(sigma_s, sigma_theta)))
+    return float(prof.fraction * smallest(wall.effective_stress(sigma_s, sigma_theta), s))
 
 
 def describe_pipeline(b: BuiltScenario) -> list[str]:
@@ -373,10 +387,8 @@ def describe_pipeline(b: BuiltScenario) -> list[str]:
     def tc(prop):
         return "constant in time, evaluated once" if prop.time_constant else "varies in time"
 
-    spectral = hasattr(b.stepper, "describe")
-    out = [b.stepper.describe()["geometry"] if spectral else
-           f"geometry: {sc.numerics.points} points, three-point curvature"
-           + (", closed meridian (two poles)" if b.state.closed else "")]
+    lines = b.stepper.describe()
+    out = [lines["geometry"]]
     out.append("equilibrium: membrane stresses, turgor " + (tc(sc.cell.turgor)))
     if w.yield_stress is None:
         out.append("yield threshold: off (sigma_y = 0)")
@@ -390,12 +402,7 @@ def describe_pipeline(b: BuiltScenario) -> list[str]:
     out.append("velocities: V_s(s_N) = 0, base at rest")
     mode = sc.growth_zone.boundary
     sw = "".join(f", switches to {m} at t={a:g}" for a, m in sc.growth_zone.switches)
-    if spectral:
-        out.append(b.stepper.describe()["stepper"] + f", boundary {mode}{sw}")
-    else:
-        out.append(f"stepper: {sc.numerics.scheme} (explicit move + cubic-spline re-mesh), boundary {mode}{sw}, "
-                   + ("dt auto (state-based stable step, safety %g)" % sc.numerics.safety if sc.numerics.dt is None
-                      else f"dt {sc.numerics.dt:g}"))
+    out.append(lines["stepper"] + f", boundary {mode}{sw}")
     out.append("wall thickness: constant")
     out.append("analytic reference: " + ("steady state (Eq. 13), error tracked" if b.reference is not None else "none"))
     return out

@@ -604,6 +604,105 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
     _report_problems(folder)
 
 
+FIT_HELP = {
+    "data": "Observed outlines: CSV with columns t,r,z (optional sigma), pole first at each time, in the "
+            "scenario's units (see docs/fitting.md).",
+    "free": "A free scenario key and its bounds, KEY=LOW:HIGH in the scenario's units (repeatable); the start "
+            "is the scenario's own value.",
+    "tip_speed": "Observed tip speeds: CSV with columns t,speed (optional sigma).",
+    "align": "shift: each observed outline may slide along the axis (its best shift is fitted per time); "
+             "none: the observed z is in the scenario's frame.",
+    "sigma": "Uncertainty of an outline point (length; default: estimated from the residuals).",
+    "speed_sigma": "Uncertainty of a tip speed (speed; default: estimated from the residuals).",
+    "starts": "Fits from N starts: the scenario's values and N-1 points spread inside the bounds.",
+}
+
+
+@app.command(epilog=_examples('tipcli fit cell.toml --data obs.csv --free wall.extensibility.width=0.2:1 --free wall.flow_coupling=0.1:0.9',
+                              'tipcli fit cell.toml --data obs.csv --tip-speed speeds.csv --free cell.turgor=0.1:1 --starts 4 --workers 2'))
+def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file (the model)."),
+        data: Path = typer.Option(..., "--data", metavar="OBS.csv", help=FIT_HELP["data"]),
+        free: List[str] = typer.Option(..., "--free", metavar="KEY=LOW:HIGH", help=FIT_HELP["free"]),
+        tip_speed: Optional[Path] = typer.Option(None, "--tip-speed", metavar="SPEEDS.csv", help=FIT_HELP["tip_speed"]),
+        align: str = typer.Option("shift", "--align", metavar="shift|none", callback=_choice("shift", "none"),
+                                  help=FIT_HELP["align"]),
+        sigma: Optional[str] = typer.Option(None, "--sigma", metavar="LENGTH", help=FIT_HELP["sigma"]),
+        speed_sigma: Optional[str] = typer.Option(None, "--speed-sigma", metavar="SPEED", help=FIT_HELP["speed_sigma"]),
+        starts: int = typer.Option(1, "--starts", metavar="N", help=FIT_HELP["starts"]),
+        seed: int = typer.Option(0, "--seed", metavar="SEED", help="Seed of the extra starts."),
+        workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N", help=SWEEP_HELP["workers"]),
+        executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", callback=_choice("local", "dask"),
+                                               help=SWEEP_HELP["executor"]),
+        scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", help=SWEEP_HELP["scheduler"]),
+        out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-fit/)."),
+        set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
+        progress: str = typer.Option("auto", "--progress", metavar="auto|plain|none", callback=_choice("auto", "rich", "plain", "none"),
+                                     help="Progress: one line per iteration on stderr (auto, plain), or none."),
+        no_plots: bool = typer.Option(False, "--no-plots", help="Skip fit.png."),
+        plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
+        overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
+    """Fit scenario values to observed outlines at several times (and tip speeds), with error bars."""
+    from . import fit as fitting
+    from .scenario import ScenarioError
+
+    sc, _ = _load(scenario, set_, plugin, build=False)
+    point_sigma = _quantity(sigma, "length", sc.physical, "--sigma")
+    v_sigma = _quantity(speed_sigma, "speed", sc.physical, "--speed-sigma")
+    if workers is not None and workers < 1:
+        _fail(f"--workers {workers}: give at least 1")
+    try:
+        problem = fitting.prepare(scenario, data, free, set=set_ or [], speeds=tip_speed, align=align,
+                                  plugins=[str(p) for p in plugin or []], sigma=point_sigma, speed_sigma=v_sigma,
+                                  starts=starts)
+    except ScenarioError as exc:
+        _fail(str(exc))
+    for note in problem.notes:
+        typer.echo(f"note: {note}", err=True)
+    quiet = progress == "none"
+
+    def on_iteration(info):
+        if not quiet:
+            typer.echo(f"  iteration {info['iteration']}: misfit {info['cost']:.6g}, runs {info['runs']}, "
+                       f"{info['seconds']:.1f} s", err=True)
+
+    def on_start_done(i, record):
+        if not quiet and starts > 1:
+            state = "failed: " + record.get("message", "") if record.get("x") is None else f"misfit {record['cost']:.6g}"
+            typer.echo(f"  start {i + 1}/{starts}: {state} ({record.get('runs', 0)} runs)", err=True)
+
+    kind = executor if executor is not None else ("dask" if scheduler else "local")
+    with _output(out, Path("runs") / f"{sc.name}-fit", "fit", overwrite) as folder:
+        if not quiet:
+            typer.echo(f"tipcli: fitting {', '.join(problem.keys)} of {sc.name} to {len(problem.obs.t)} points at "
+                       f"{len(problem.obs.times)} times" + (f" and {len(problem.obs.speed)} tip speeds"
+                                                             if len(problem.obs.speed) else ""), err=True)
+        try:
+            result = fitting.run_fit(problem, starts=starts, seed=seed, workers=workers, executor=kind,
+                                     scheduler=scheduler, on_iteration=on_iteration, on_start_done=on_start_done)
+        except fitting.RunFailed as exc:
+            _fail(f"{scenario}: {exc}", EXIT_NUMERICAL)
+        except KeyboardInterrupt:
+            _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
+        except Exception as exc:  # an executor that cannot start (a missing dask, a scheduler away)
+            from .sweep import SweepError
+
+            if isinstance(exc, SweepError):
+                _fail(str(exc))
+            raise
+        out_dir = _written(folder, lambda f: fitting.write_fit(result, f, plots=not no_plots))
+    units = sc.unit
+    for key in problem.keys:
+        est, se = result.estimates[key], result.errors[key]
+        typer.echo(f"{key} = {est:.6g}" + (f" +- {se:.2g}" if se is not None else " (not identifiable)"))
+    summary = result.summary()["misfit"]
+    length = "" if units("length") == "1" else f" {units('length')}"
+    typer.echo(f"rms distance {summary['rms_distance']:.4g}{length}, {result.runs} runs, {result.seconds:.1f} s")
+    for text in result.statements:
+        typer.echo(f"note: {text}")
+    typer.echo(f"results in {out_dir} (run the fitted scenario with: tipcli run {out_dir / 'scenario.toml'})")
+    _report_problems(folder)
+
+
 def _terminate(signum, frame) -> None:
     """SIGTERM is handled like Ctrl-C: the run stops and writes its last valid state."""
     raise KeyboardInterrupt

@@ -30,11 +30,11 @@ from .scenario.errors import ScenarioError
 
 CORRELATION_LIMIT = 0.99     # |correlation| above this: the two parameters are not told apart
 SINGULAR_LIMIT = 1e-3        # smallest / largest singular value of the column-scaled Jacobian
-DEFAULT_TOLERANCE = 1e-6     # the spectral scheme's default error tolerance
+FIT_TOLERANCE = 1e-8         # the spectral scheme's tolerance inside a fit, unless the scenario sets one
 PAPER_DIFF_STEP = 1e-2       # relative finite-difference step for a fixed-step scheme
 AGREE_COST = 1e-2            # starts agree: misfit within 1 % of the best ...
 AGREE_SE = 2.0               # ... and every estimate within 2 standard errors of the best
-ALIGNMENTS = ("pole", "none")
+ALIGNMENTS = ("shift", "none")
 
 
 # ----------------------------------------------------------------------------- free parameters
@@ -305,7 +305,7 @@ class Problem:
     """The fit problem: the scenario (file, --set values, plugins), the free keys and the data."""
 
     def __init__(self, scenario, sets: Sequence[str], free: Sequence[FreeParameter], obs: Observations,
-                 align: str = "pole", plugins: Sequence[str] = (), sigma: Optional[float] = None,
+                 align: str = "shift", plugins: Sequence[str] = (), sigma: Optional[float] = None,
                  speed_sigma: Optional[float] = None):
         from .scenario.load import apply_overrides, load_scenario_plugins
         import sys
@@ -333,6 +333,15 @@ class Problem:
         self.point_sigma = sigma       # a common sigma of the outline points (length), when given
         self.speed_sigma = speed_sigma
         self._weights = None
+        self._cache: list = []  # the last few runs, by parameter values
+        self.notes: list[str] = []
+        num = self.data.get("numerics") if isinstance(self.data.get("numerics"), dict) else {}
+        # Runs inside the fit: the spectral scheme at a tight tolerance, so that the misfit is smooth
+        # at the finite-difference step (the fitted scenario keeps the scenario's own numerics).
+        self.run_overrides: list[str] = []
+        if num.get("scheme") == "spectral" and "tolerance" not in num:
+            self.run_overrides.append(f"numerics.tolerance={FIT_TOLERANCE!r}")
+        self.shifts: dict = {}  # time -> axial shift of the observed outline in the last residuals
 
     # the problem travels to worker processes as a plain dict
     def spec(self) -> dict:
@@ -360,8 +369,9 @@ class Problem:
         """The Scenario at parameter values ``x`` (ScenarioError when they are invalid)."""
         from .scenario.load import apply_overrides, parse_scenario
 
-        sc = parse_scenario(apply_overrides(self.data, self.overrides(x), self.file), self.file)
-        sc.overrides = tuple(self.sets + self.overrides(x))
+        extra = self.overrides(x) + self.run_overrides
+        sc = parse_scenario(apply_overrides(self.data, extra, self.file), self.file)
+        sc.overrides = tuple(self.sets + extra)
         return sc
 
     def simulate(self, x) -> Simulated:
@@ -369,6 +379,10 @@ class Problem:
         from .core.model import NumericalInstability
         from .scenario.build import BOUNDARY, build
 
+        cache_key = tuple(float(v) for v in x)
+        for k, hit in self._cache:
+            if k == cache_key:
+                return hit
         start = time.perf_counter()
         self.runs += 1
         built = build(self.scenario(x))
@@ -394,7 +408,9 @@ class Problem:
             raise RunFailed(f"{exc} (t = {state.time:g})") from None
         finally:
             self.run_seconds += time.perf_counter() - start
-        return Simulated(outlines, speeds, time.perf_counter() - start)
+        sim = Simulated(outlines, speeds, time.perf_counter() - start)
+        self._cache = [(cache_key, sim)] + self._cache[:3]
+        return sim
 
     def raw_residuals(self, sim: Simulated) -> tuple[np.ndarray, np.ndarray]:
         """Signed distances of the observed points (length) and speed differences (speed)."""
@@ -403,12 +419,39 @@ class Problem:
         for tk in o.times:
             sel = o.t == tk
             r_sim, z_sim = sim.outlines[float(tk)]
-            z_obs = o.z[sel]
-            if self.align == "pole":
-                z_obs = z_obs + (z_sim[0] - z_obs[0])
-            dist[sel] = signed_distances(r_sim, z_sim, o.r[sel], z_obs)
+            dist[sel], self.shifts[float(tk)] = self.distances(r_sim, z_sim, o.r[sel], o.z[sel],
+                                                               None if o.sigma is None else o.sigma[sel])
         dv = np.array([sim.speeds[float(tk)] - v for tk, v in zip(o.speed_t, o.speed)])
         return dist, dv
+
+    def distances(self, r_sim, z_sim, r_obs, z_obs, sigma=None) -> tuple[np.ndarray, float]:
+        """Signed distances of one observed outline and the axial shift applied to it.
+
+        alignment "shift": the observed outline slides along the axis by the shift that
+        minimises its weighted sum of squared distances (one nuisance parameter per time,
+        solved by Gauss-Newton, starting with the poles together); "none": no shift.
+        """
+        if self.align == "none":
+            return signed_distances(r_sim, z_sim, r_obs, z_obs), 0.0
+        w2 = np.ones(len(r_obs)) if sigma is None else 1.0 / np.asarray(sigma) ** 2
+        shift = float(z_sim[0] - z_obs[0])
+        for _ in range(6):
+            d = signed_distances(r_sim, z_sim, r_obs, z_obs + shift)
+            h = 1e-6 * max(float(np.ptp(z_sim)), float(np.max(r_sim)), 1e-12)
+            dd = (signed_distances(r_sim, z_sim, r_obs, z_obs + shift + h) - d) / h
+            den = float(np.sum(w2 * dd * dd))
+            if den <= 0:
+                break
+            step = -float(np.sum(w2 * d * dd)) / den
+            shift += step
+            if abs(step) < 1e-12 * max(1.0, abs(shift)):
+                break
+        return signed_distances(r_sim, z_sim, r_obs, z_obs + shift), shift
+
+    @property
+    def nuisance(self) -> int:
+        """The nuisance parameters solved inside the misfit (one axial shift per time)."""
+        return len(self.obs.times) if self.align == "shift" else 0
 
     def weights(self) -> tuple[np.ndarray, np.ndarray]:
         """1/sigma of every outline point and every speed (the fit's weights)."""
@@ -451,7 +494,7 @@ class Problem:
         run is about the tolerance, so the step's truncation and noise errors balance there)."""
         sc = self.scenario([p.start for p in self.free])
         if sc.numerics.scheme == "spectral":
-            return math.sqrt(sc.numerics.tolerance or DEFAULT_TOLERANCE)
+            return math.sqrt(sc.numerics.tolerance or FIT_TOLERANCE)
         return PAPER_DIFF_STEP
 
 
@@ -477,8 +520,10 @@ def solve(problem: Problem, x0, on_iteration: Optional[Callable[[dict], None]] =
                           "x": np.asarray(intermediate_result.x).tolist(), "runs": problem.runs - runs0,
                           "seconds": time.perf_counter() - start})
 
+    step = problem.diff_step()
+    stop = max(1e-8, 10.0 * step * step)  # changes below ten times the scheme's tolerance are noise
     res = least_squares(problem.residuals, x0, jac="2-point", bounds=(lo, hi), method="trf",
-                        diff_step=problem.diff_step(), x_scale="jac", max_nfev=max_nfev or 100 * (len(x0) + 1),
+                        diff_step=step, x_scale="jac", ftol=stop, xtol=stop, max_nfev=max_nfev or 100 * (len(x0) + 1),
                         callback=callback)
     return {"x": res.x.tolist(), "x0": x0.tolist(), "cost": float(res.cost), "jac": np.asarray(res.jac).tolist(),
             "fun": res.fun.tolist(), "status": int(res.status), "message": str(res.message),
@@ -501,16 +546,17 @@ def solve_start(spec: dict, x0: list) -> dict:
 
 
 def uncertainty(jac: np.ndarray, fun: np.ndarray, keys: Sequence[str], x: np.ndarray, scaled: bool,
-                active: Optional[Sequence[int]] = None) -> dict:
+                active: Optional[Sequence[int]] = None, nuisance: int = 0) -> dict:
     """Standard errors, correlations, singular values and plain statements from the Jacobian.
 
     ``scaled``: multiply the covariance by chi2/(m - n) (sigmas estimated from the residuals);
-    otherwise the sigmas are taken as given (absolute).
+    otherwise the sigmas are taken as given (absolute). ``nuisance``: parameters solved inside
+    the misfit (they use up degrees of freedom).
     """
     jac = np.asarray(jac, dtype=float)
     fun = np.asarray(fun, dtype=float)
     m, n = jac.shape
-    dof = m - n
+    dof = m - n - nuisance
     chi2 = float(fun @ fun)
     factor = chi2 / dof if (scaled and dof > 0) else 1.0
     norms = np.linalg.norm(jac, axis=0)
@@ -597,6 +643,7 @@ class FitResult:
     diff_step: float
     jacobian_check: Optional[dict]
     sigma: dict
+    shifts: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
 
     @property
@@ -647,8 +694,8 @@ class FitResult:
 
 
 MISFIT_DEFINITION = ("sum of squares of: the signed distance of each observed outline point to the simulated "
-                     "outline at the same time (positive outside; the observed outline shifted along the axis so "
-                     "that the poles coincide when alignment is 'pole'), divided by the point's sigma; and of each "
+                     "outline at the same time (positive outside; with alignment 'shift' each observed outline first "
+                     "slides along the axis by its best least-squares shift), divided by the point's sigma; and of each "
                      "observed tip speed minus the simulated one, divided by its sigma; cost = half that sum")
 
 
@@ -664,22 +711,16 @@ def _start_points(free: Sequence[FreeParameter], n: int, seed: int) -> list[list
     return pts
 
 
-def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=None, align: str = "pole",
-        starts: int = 1, seed: int = 0, workers: Optional[int] = None, executor: str = "local",
-        scheduler: Optional[str] = None, plugins: Sequence[str] = (), sigma: Optional[float] = None,
-        speed_sigma: Optional[float] = None, on_iteration: Optional[Callable[[dict], None]] = None,
-        on_start_done: Optional[Callable[[int, dict], None]] = None, check_jacobian: bool = True) -> FitResult:
-    """Fit the ``free`` keys (``KEY=LOW:HIGH`` strings) of ``scenario`` to the outlines in
-    ``data`` (CSV t,r,z[,sigma]) and the tip speeds in ``speeds`` (CSV t,speed[,sigma]).
+def prepare(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=None, align: str = "shift",
+            plugins: Sequence[str] = (), sigma: Optional[float] = None, speed_sigma: Optional[float] = None,
+            starts: int = 1) -> Problem:
+    """Check the scenario, the free keys and the data and return the fit Problem (no run yet).
 
-    The start is the scenario's own value of each key (refused when outside its bounds);
-    ``starts`` > 1 adds starts inside the bounds, run on the sweep executors (``executor``
-    "local" or "dask", ``workers``). Raises ScenarioError for invalid input and RunFailed
-    when the scenario cannot be run at the start.
+    ``free``: ``KEY=LOW:HIGH`` strings; the start is the scenario's own value of each key
+    (refused when outside its bounds). Raises ScenarioError naming the file, key and problem.
     """
     from .scenario.load import load_scenario
 
-    t0 = time.perf_counter()
     file = Path(scenario)
     if align not in ALIGNMENTS:
         raise ScenarioError(file, "", f"alignment must be one of {', '.join(ALIGNMENTS)}, got {align!r}")
@@ -687,6 +728,9 @@ def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=
         raise ScenarioError(file, "", "give at least one free parameter: --free KEY=LOW:HIGH")
     if starts < 1:
         raise ScenarioError(file, "", f"--starts must be at least 1, got {starts}")
+    for value, name in ((sigma, "--sigma"), (speed_sigma, "--speed-sigma")):
+        if value is not None and not (value > 0 and math.isfinite(value)):
+            raise ScenarioError(file, "", f"{name} must be a positive number, got {value:g}")
     from .plugins import PluginError, load_file
 
     for f in plugins:
@@ -727,18 +771,50 @@ def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=
         raise ScenarioError(Path(data), "", f"the data hold times up to t = {late.max():g}, after the scenario's "
                                             f"t_end = {t_end:g}; raise it with --set stop.t_end=...")
     m = len(obs.t) + len(obs.speed)
-    if m <= len(params):
-        raise ScenarioError(Path(data), "", f"too few data: {m} observations for {len(params)} free parameters "
-                                            "(the fit needs more observations than parameters)")
-    notes = []
-    if sc.numerics.scheme != "spectral":
-        notes.append(f"scheme '{sc.numerics.scheme}': each run is slow and its step sizes change with the "
-                     "parameters; --set numerics.scheme=spectral is faster and smoother")
-    if sc.numerics.accuracy is not None:
-        notes.append("numerics.accuracy is ignored: the fit runs at fixed resolution (numerics.points)")
-    if sc.stop.rules:
-        notes.append("the stopping rules are ignored: each run goes to the last observed time")
+    unknowns = len(params) + (len(obs.times) if align == "shift" else 0)
+    if m <= unknowns:
+        raise ScenarioError(Path(data), "", f"too few data: {m} observations for {len(params)} free parameters"
+                                            + (f" and {len(obs.times)} axial shifts (one per time)" if align == "shift"
+                                               else "") + "; the fit needs more observations than unknowns")
     problem = Problem(file, list(set), params, obs, align, plugins, sigma, speed_sigma)
+    if sc.numerics.scheme != "spectral":
+        problem.notes.append(f"scheme '{sc.numerics.scheme}': each run is slow and its step sizes change with the "
+                             "parameters; --set numerics.scheme=spectral is faster and smoother")
+    if sc.numerics.accuracy is not None:
+        problem.notes.append("numerics.accuracy is ignored: the fit runs at fixed resolution (numerics.points)")
+    if sc.stop.rules:
+        problem.notes.append("the stopping rules are ignored: each run goes to the last observed time")
+    return problem
+
+
+def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=None, align: str = "shift",
+        starts: int = 1, seed: int = 0, workers: Optional[int] = None, executor: str = "local",
+        scheduler: Optional[str] = None, plugins: Sequence[str] = (), sigma: Optional[float] = None,
+        speed_sigma: Optional[float] = None, on_iteration: Optional[Callable[[dict], None]] = None,
+        on_start_done: Optional[Callable[[int, dict], None]] = None, check_jacobian: bool = True) -> FitResult:
+    """Fit the ``free`` keys (``KEY=LOW:HIGH`` strings) of ``scenario`` to the outlines in
+    ``data`` (CSV t,r,z[,sigma]) and the tip speeds in ``speeds`` (CSV t,speed[,sigma]).
+
+    The start is the scenario's own value of each key (refused when outside its bounds);
+    ``starts`` > 1 adds starts inside the bounds, run on the sweep executors (``executor``
+    "local" or "dask", ``workers``). Raises ScenarioError for invalid input and RunFailed
+    when the scenario cannot be run at the start.
+    """
+    problem = prepare(scenario, data, free, set=set, speeds=speeds, align=align, plugins=plugins, sigma=sigma,
+                      speed_sigma=speed_sigma, starts=starts)
+    return run_fit(problem, starts=starts, seed=seed, workers=workers, executor=executor, scheduler=scheduler,
+                   on_iteration=on_iteration, on_start_done=on_start_done, check_jacobian=check_jacobian)
+
+
+def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Optional[int] = None,
+            executor: str = "local", scheduler: Optional[str] = None,
+            on_iteration: Optional[Callable[[dict], None]] = None,
+            on_start_done: Optional[Callable[[int, dict], None]] = None, check_jacobian: bool = True) -> FitResult:
+    """Fit a prepared Problem (see ``fit``)."""
+    t0 = time.perf_counter()
+    params, obs = problem.free, problem.obs
+    sigma, speed_sigma = problem.point_sigma, problem.speed_sigma
+    notes = problem.notes
     x_start = [p.start for p in params]
     try:
         problem.simulate(x_start)
@@ -803,7 +879,7 @@ def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=
     x = np.asarray(best["x"], dtype=float)
     keys = [p.key for p in params]
     unc = uncertainty(np.asarray(best["jac"]), np.asarray(best["fun"]), keys, x, scaled=not problem.sigma_given,
-                      active=best.get("active_mask"))
+                      active=best.get("active_mask"), nuisance=problem.nuisance)
     statements = list(unc["statements"])
     se = unc["standard_errors"]
     agree = None
@@ -841,7 +917,7 @@ def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=
     per_time = []
     for tk in obs.all_times:
         sel = obs.t == tk
-        row = {"t": float(tk), "points": int(sel.sum()),
+        row = {"t": float(tk), "points": int(sel.sum()), "shift": problem.shifts.get(float(tk)) if sel.any() else None,
                "rms_distance": float(np.sqrt(np.mean(dist[sel] ** 2))) if sel.any() else None,
                "max_distance": float(np.max(np.abs(dist[sel]))) if sel.any() else None}
         vs = obs.speed_t == tk
@@ -863,7 +939,7 @@ def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=
                      best=best, starts=records, starts_agree=agree, statements=statements, per_time=per_time,
                      point_residuals=dist, speed_residuals=dv, simulated=sim, runs=problem.runs,
                      seconds=time.perf_counter() - t0, diff_step=diff_step, jacobian_check=jcheck,
-                     sigma=sigma_info, notes=notes)
+                     sigma=sigma_info, shifts=dict(problem.shifts), notes=notes)
 
 
 def _check_jacobian(problem: Problem, x: np.ndarray, jac: np.ndarray, fun: np.ndarray, step: float) -> dict:
@@ -947,7 +1023,7 @@ def fitted_scenario_text(result: FitResult) -> str:
     return toml_text(data, header)
 
 
-def write_fit(result: FitResult, out, provenance: Optional[dict] = None):
+def write_fit(result: FitResult, out, provenance: Optional[dict] = None, plots: bool = True):
     """Write fit.json, fit.csv, residuals.csv, scenario.toml and fit.png (tables first);
     ``out``: a claimed OutputFolder or a path. Returns the OutputFolder."""
     from .output.writer import write_csv, write_folder, write_json
@@ -962,16 +1038,13 @@ def write_fit(result: FitResult, out, provenance: Optional[dict] = None):
         o = result.problem.obs
         write_json(stage / "fit.json", summary)
         (stage / "scenario.toml").write_text(fitted_scenario_text(result), encoding="utf-8")
-        rows = []
-        for i in range(len(o.t)):
-            rows.append((o.t[i], "outline", o.r[i], o.z[i], result.point_residuals[i], None, None))
-        for j in range(len(o.speed)):
-            rows.append((o.speed_t[j], "tip_speed", None, None, result.speed_residuals[j], o.speed[j],
-                         o.speed[j] + result.speed_residuals[j]))
-        write_csv(stage / "residuals.csv", ("t", "kind", "r", "z", "residual", "observed_speed", "simulated_speed"),
-                  rows)
-        cols = ["t", "points", "rms_distance", "max_distance", "observed_speed", "simulated_speed", "speed_residual"]
+        rows = [(o.t[i], o.r[i], o.z[i], o.z[i] + result.shifts.get(float(o.t[i]), 0.0), result.point_residuals[i])
+                for i in range(len(o.t))]
+        write_csv(stage / "residuals.csv", ("t", "r", "z", "z_aligned", "distance"), rows)
+        cols = ["t", "points", "rms_distance", "max_distance", "shift", "observed_speed", "simulated_speed", "speed_residual"]
         write_csv(stage / "fit.csv", cols, ([row.get(c) for c in cols] for row in result.per_time))
+        if not plots:
+            return []
         try:
             plot_fit(result, stage / "fit.png")
         except Exception as exc:  # a figure that fails loses nothing else
@@ -1007,7 +1080,7 @@ def plot_fit(result: FitResult, path: Path) -> None:
         c = cmap(k / max(len(times) - 1, 1))
         r_sim, z_sim = result.simulated.outlines[float(tk)]
         sel = o.t == tk
-        z_obs = o.z[sel] + ((z_sim[0] - o.z[sel][0]) if pr.align == "pole" else 0.0)
+        z_obs = o.z[sel] + result.shifts.get(float(tk), 0.0)
         ax.plot(r_sim, z_sim, "-", color=c, lw=1.2, label=f"t = {tk:g}")
         ax.plot(-r_sim, z_sim, "-", color=c, lw=0.6, alpha=0.4)
         ax.plot(o.r[sel], z_obs, "o", ms=3, mfc="none", color=c)

@@ -11,9 +11,9 @@ The names are imported on first use, so ``import tipcli`` (and ``tipcli --help``
 __version__ = "0.1.0"
 
 __all__ = ["__version__", "load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy",
-           "Result", "SteadyResult", "Scenario", "ScenarioError"]
+           "fit", "Result", "SteadyResult", "Scenario", "ScenarioError"]
 
-_API = {"load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy", "Result",
+_API = {"load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy", "fit", "Result",
         "SteadyResult"}
 
 

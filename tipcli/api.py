@@ -345,3 +345,38 @@ def anisotropy(run_dirs: Sequence[PathLike], observed: Optional[PathLike] = None
         return anisotropy_report([Path(d) for d in run_dirs], Path(observed) if observed else None, folder)
     finally:
         folder.abandon()
+
+
+def fit(scenario: PathLike, data: PathLike, free: Union[Mapping[str, Sequence[float]], Sequence[str]], *,
+        set: Overrides = None, tip_speeds: Optional[PathLike] = None, align: str = "shift", starts: int = 1,
+        seed: int = 0, workers: Optional[int] = None, executor: str = "local", sigma: Optional[float] = None,
+        speed_sigma: Optional[float] = None, out: Optional[PathLike] = None, overwrite: bool = False,
+        plots: bool = True):
+    """Fit scenario keys to observed outlines at several times (tipcli.fitting.FitResult).
+
+    ``free``: {"wall.flow_coupling": (0.1, 0.9)} or ["wall.flow_coupling=0.1:0.9"] (bounds in
+    the scenario's units; the start is the scenario's value). ``data``: CSV t,r,z[,sigma];
+    ``tip_speeds``: CSV t,speed[,sigma]. ``out``: also write fit.json, fit.csv, residuals.csv,
+    scenario.toml and fit.png there (see docs/fitting.md).
+    """
+    from . import fitting
+
+    if isinstance(free, Mapping):
+        items = [f"{k}={float(lo)!r}:{float(hi)!r}" for k, (lo, hi) in free.items()]
+    else:
+        items = [free] if isinstance(free, str) else [str(v) for v in free]
+    folder = None
+    if out is not None:
+        from .output.folders import claim
+
+        folder = claim(Path(out), "fit", overwrite=overwrite)
+    try:
+        result = fitting.fit(Path(scenario), Path(data), items, set=_override_list(set), speeds=tip_speeds,
+                             align=align, starts=starts, seed=seed, workers=workers, executor=executor,
+                             sigma=sigma, speed_sigma=speed_sigma)
+        if folder is not None:
+            result.written = fitting.write_fit(result, folder, plots=plots).path
+    finally:
+        if folder is not None:
+            folder.abandon()
+    return result

@@ -642,7 +642,7 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
         overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Fit scenario values to observed outlines at several times (and tip speeds), with error bars."""
-    from . import fit as fitting
+    from . import fitting
     from .scenario import ScenarioError
 
     sc, _ = _load(scenario, set_, plugin, build=False)

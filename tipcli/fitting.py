@@ -13,6 +13,7 @@ time. The residuals (see docs/fitting.md) are
 ``scipy.optimize.least_squares`` (bounded trust region, "trf") minimises their sum of squares.
 Standard errors and correlations come from the Jacobian at the optimum. This module knows
 nothing of the command line; ``tipcli fit`` and ``tipcli.fit`` call ``fit``.
+(The module is ``fitting``, not ``fit``, so that it never hides the function ``tipcli.fit``.)
 """
 from __future__ import annotations
 
@@ -30,7 +31,7 @@ from .scenario.errors import ScenarioError
 
 CORRELATION_LIMIT = 0.99     # |correlation| above this: the two parameters are not told apart
 SINGULAR_LIMIT = 1e-3        # smallest / largest singular value of the column-scaled Jacobian
-FIT_TOLERANCE = 1e-8         # the spectral scheme's tolerance inside a fit, unless the scenario sets one
+FIT_TOLERANCE = 1e-7         # the spectral scheme's tolerance inside a fit, unless the scenario sets one
 PAPER_DIFF_STEP = 1e-2       # relative finite-difference step for a fixed-step scheme
 AGREE_COST = 1e-2            # starts agree: misfit within 1 % of the best ...
 AGREE_SE = 2.0               # ... and every estimate within 2 standard errors of the best
@@ -644,6 +645,7 @@ class FitResult:
     jacobian_check: Optional[dict]
     sigma: dict
     shifts: dict = field(default_factory=dict)
+    written: Optional[Path] = None
     notes: list = field(default_factory=list)
 
     @property
@@ -774,7 +776,7 @@ def prepare(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), spe
     unknowns = len(params) + (len(obs.times) if align == "shift" else 0)
     if m <= unknowns:
         raise ScenarioError(Path(data), "", f"too few data: {m} observations for {len(params)} free parameters"
-                                            + (f" and {len(obs.times)} axial shifts (one per time)" if align == "shift"
+                                            + (f" and {len(obs.times)} axial shift{'s' * (len(obs.times) != 1)} (one per time)" if align == "shift"
                                                else "") + "; the fit needs more observations than unknowns")
     problem = Problem(file, list(set), params, obs, align, plugins, sigma, speed_sigma)
     if sc.numerics.scheme != "spectral":

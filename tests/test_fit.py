@@ -1,0 +1,290 @@
+"""tipcli fit: a round trip from simulated, noisy outlines back to the wall properties, honest
+uncertainty (standard errors, a non-identifiable pair), the output files and bad input."""
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+from typer.testing import CliRunner
+
+import tipcli
+from tipcli import fitting
+from tipcli.cli import app
+from tipcli.scenario import load_scenario
+
+runner = CliRunner()
+
+CELL = """name = "cell"
+units = "nondimensional"
+
+[cell]
+shape = "hemisphere"
+radius = 1.0
+turgor = {turgor}
+wall_thickness = 0.05
+
+[wall]
+extensibility = {{ profile = "gaussian", scale = {scale}, center = 0.0, width = {width} }}
+flow_coupling = {nu}
+
+[numerics]
+scheme = "spectral"
+points = 9
+
+[stop]
+t_end = 0.2
+
+[output]
+every = 0.1
+"""
+
+TRUTH = {"width": 0.5, "nu": 0.5, "scale": 1.0, "turgor": 1.0}
+
+
+def scenario(path: Path, **values) -> Path:
+    path.write_text(CELL.format(**{**TRUTH, **values}), encoding="utf-8")
+    return path
+
+
+def observed(tmp_path: Path, seed: int = 0, noise: float = 0.005, points: int = 15, **truth) -> Path:
+    """Outlines of the true scenario at t = 0.1 and 0.2 (from tipcli.simulate, not the fit's own
+    loop), sampled along a smooth curve through them and moved along the normal by noise."""
+    truth_file = scenario(tmp_path / "truth.toml", **truth)
+    result = tipcli.simulate(truth_file, set={"numerics.tolerance": 1e-7})
+    rng = np.random.default_rng(seed)
+    rows = []
+    for t, r, z in result.outlines:
+        if t < 0.05:
+            continue
+        u = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
+        mr, mz = np.concatenate((-r[4:0:-1], r)), np.concatenate((z[4:0:-1], z))
+        spline = CubicSpline(np.concatenate((-u[4:0:-1], u)), np.column_stack((mr, mz)), axis=0)
+        uu = np.linspace(0.0, 2.0, points)
+        c, d = spline(uu), spline.derivative()(uu)
+        normal = np.column_stack((-d[:, 1], d[:, 0])) / np.hypot(d[:, 0], d[:, 1])[:, None]
+        p = c + noise * rng.standard_normal(points)[:, None] * normal
+        p[0, 0] = 0.0
+        rows += [(float(t), float(a), float(b)) for a, b in p]
+    data = tmp_path / "obs.csv"
+    data.write_text("t,r,z\n" + "".join(f"{t!r},{a!r},{b!r}\n" for t, a, b in rows), encoding="utf-8")
+    return data
+
+
+# ----------------------------------------------------------------------------- pieces
+
+
+def test_signed_distance_to_a_circle_is_the_radial_offset_positive_outside():
+    a = np.linspace(0.0, 0.5 * np.pi, 30)
+    r, z = np.sin(a), np.cos(a)
+    b = np.array([0.0, 0.3, 0.7, 1.2])
+    offset = np.array([0.02, -0.01, 0.005, -0.03])
+    d = fitting.signed_distances(r, z, (1 + offset) * np.sin(b), (1 + offset) * np.cos(b))
+    np.testing.assert_allclose(d, offset, atol=2e-5)  # a spline through 30 points of the circle
+
+
+def test_uncertainty_gives_the_least_squares_errors_and_flags_a_degenerate_pair():
+    rng = np.random.default_rng(3)
+    jac = rng.standard_normal((40, 2))
+    fun = 0.1 * rng.standard_normal(40)
+    out = fitting.uncertainty(jac, fun, ["a", "b"], np.zeros(2), scaled=True)
+    s2 = fun @ fun / 38
+    np.testing.assert_allclose(out["standard_errors"], np.sqrt(np.diag(np.linalg.inv(jac.T @ jac)) * s2), rtol=1e-10)
+    assert out["identifiable"] and out["statements"] == []
+    twin = np.column_stack((jac[:, 0], 2.0 * jac[:, 0] + 1e-6 * jac[:, 1]))
+    out = fitting.uncertainty(twin, fun, ["a", "b"], np.zeros(2), scaled=True)
+    assert not out["identifiable"]
+    assert out["standard_errors"] == [None, None]
+    assert any("near-zero singular value" in s and "a" in s and "b" in s for s in out["statements"])
+    assert any("correlated" in s for s in out["statements"])
+
+
+# ----------------------------------------------------------------------------- round trips
+
+
+def test_round_trip_recovers_two_wall_properties_within_their_standard_errors(tmp_path):
+    data = observed(tmp_path, seed=0)
+    start = scenario(tmp_path / "start.toml", width=0.6, nu=0.4)  # a perturbed start
+    t0 = time.perf_counter()
+    result = tipcli.fit(start, data, {"wall.extensibility.width": (0.2, 1.0), "wall.flow_coupling": (0.1, 0.9)},
+                        align="none")
+    seconds = time.perf_counter() - t0
+    for key, truth in (("wall.extensibility.width", 0.5), ("wall.flow_coupling", 0.5)):
+        se = result.errors[key]
+        assert se is not None and 0 < se < 0.05
+        assert abs(result.estimates[key] - truth) < 3 * se, (key, result.estimates[key], se)
+    assert result.uncertainty["identifiable"] and result.statements == []
+    assert result.sigma["outline"] == pytest.approx(0.005, rel=0.5)  # the noise, estimated from the residuals
+    assert result.jacobian_check["relative_difference"] < 0.05  # smooth at the finite-difference step
+    assert len(result.per_time) == 2 and all(row["rms_distance"] < 0.02 for row in result.per_time)
+    print(f"round trip: {result.runs} runs, {seconds:.1f} s")
+
+
+def test_a_product_of_two_parameters_is_reported_as_not_identifiable(tmp_path):
+    # Without a yield stress every rate is extensibility x stress, and stress is turgor x geometry:
+    # only the product scale x turgor shows in the outlines.
+    data = observed(tmp_path, seed=1, points=10, scale=1.2)
+    start = scenario(tmp_path / "start.toml")
+    result = tipcli.fit(start, data, ["wall.extensibility.scale=0.5:2", "cell.turgor=0.5:2"], align="none")
+    assert not result.uncertainty["identifiable"]
+    assert result.errors == {"wall.extensibility.scale": None, "cell.turgor": None}
+    text = " ".join(result.statements)
+    assert "wall.extensibility.scale" in text and "cell.turgor" in text and "cannot be told apart" in text
+    product = result.estimates["wall.extensibility.scale"] * result.estimates["cell.turgor"]
+    assert product == pytest.approx(1.2, rel=0.02)  # what the data do determine
+
+
+# ----------------------------------------------------------------------------- the command
+
+
+def test_fit_command_writes_fit_json_tables_figure_and_a_runnable_scenario(tmp_path):
+    data = observed(tmp_path, seed=2, points=10)
+    start = scenario(tmp_path / "start.toml", width=0.56)
+    out = tmp_path / "fitted"
+    res = runner.invoke(app, ["fit", str(start), "--data", str(data), "--free", "wall.extensibility.width=0.2:1",
+                              "--out", str(out), "--progress", "none"])
+    assert res.exit_code == 0, res.output
+    assert "wall.extensibility.width = " in res.output and "results in" in res.output
+    summary = json.loads((out / "fit.json").read_text())
+    par = summary["parameters"]["wall.extensibility.width"]
+    assert par["start"] == 0.56 and par["low"] == 0.2 and par["high"] == 1.0
+    assert abs(par["estimate"] - 0.5) < 3 * par["standard_error"]
+    assert summary["alignment"] == "shift" and summary["misfit"]["degrees_of_freedom"] == 20 - 1 - 2
+    assert summary["provenance"]["command"] and summary["runs"] > 3
+    assert [row["t"] for row in summary["residuals_per_time"]] == [0.1, 0.2]
+    fitted = load_scenario(out / "scenario.toml")
+    assert fitted.resolved["wall"]["extensibility"]["width"] == pytest.approx(par["estimate"], rel=1e-12)
+    residuals = (out / "residuals.csv").read_text().splitlines()
+    assert residuals[0] == "t,r,z,z_aligned,distance" and len(residuals) == 1 + 20
+    assert len((out / "fit.csv").read_text().splitlines()) == 3
+    assert (out / "fit.png").stat().st_size > 10000
+    check = runner.invoke(app, ["check", str(out / "scenario.toml")])
+    assert check.exit_code == 0, check.output
+
+
+@pytest.mark.slow
+def test_fit_with_a_tip_speed_series_recovers_the_extensibility_scale(tmp_path):
+    truth = tipcli.simulate(scenario(tmp_path / "truth.toml", scale=1.3), set={"numerics.tolerance": 1e-7,
+                                                                                   "output.every": 0.05})
+    # the true tip speeds at the recorded times (the history has a row at each of them)
+    times = np.array([t for t, _, _ in truth.outlines if t > 0])
+    v = np.interp(times, truth.history["t"], truth.history["tip_speed"])
+    speeds = tmp_path / "speeds.csv"
+    speeds.write_text("t,speed\n" + "".join(f"{float(t)!r},{float(s)!r}\n" for t, s in zip(times, v)))
+    data = observed(tmp_path, seed=4, points=6, scale=1.3)
+    start = scenario(tmp_path / "start.toml")
+    result = tipcli.fit(start, data, {"wall.extensibility.scale": (0.5, 2.0)}, tip_speeds=speeds, align="shift")
+    assert result.estimates["wall.extensibility.scale"] == pytest.approx(1.3, rel=0.02)
+    assert len(result.speed_residuals) == len(times)
+
+
+# ----------------------------------------------------------------------------- bad input
+
+
+@pytest.fixture()
+def inputs(tmp_path):
+    start = scenario(tmp_path / "start.toml")
+    data = tmp_path / "obs.csv"
+    data.write_text("t,r,z\n" + "".join(f"0.1,{r},{1 - r * r}\n" for r in (0.0, 0.2, 0.4, 0.6)))
+    return start, data
+
+
+def _fails(args, *needles):
+    res = runner.invoke(app, ["fit", *map(str, args), "--progress", "none"])
+    assert res.exit_code == 2, res.output
+    lines = [line for line in res.output.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: "), res.output
+    assert "Traceback" not in res.output
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+    return lines[0]
+
+
+@pytest.mark.parametrize("free, needles", [
+    ("wall.extensibilty.width=0.1:1", ("wall.extensibilty.width", "did you mean 'extensibility'")),
+    ("wall.extensibility.width=1:0.1", ("low bound must be below",)),
+    ("wall.extensibility.width=0.6:0.9", ("the start", "0.5", "outside the bounds")),
+    ("wall.extensibility.width=0:1", ("low bound 0 is not a valid value",)),
+    ("wall.extensibility.width=a:b", ("must be numbers",)),
+    ("wall.extensibility.width", ("KEY=LOW:HIGH",)),
+    ("cell.wall_thickness.x=0:1", ("cell.wall_thickness.x",)),
+    ("wall.extensibility=0:1", ("is a table", "wall.extensibility.width")),
+    ("cell.shape=0:1", ("not a number",)),
+])
+def test_bad_free_parameters_exit_2_with_one_message(inputs, free, needles):
+    start, data = inputs
+    _fails([start, "--data", data, "--free", free], str(start), *needles)
+
+
+@pytest.mark.parametrize("text, needles", [
+    ("t,r\n0.1,0\n", ("needs the columns t, r, z",)),
+    ("t,r,z\n0.1,0,1\n0.1,x,0.9\n0.1,0.4,0.8\n", ("line 3", "column r", "'x' is not a number")),
+    ("t,r,z\n0.1,0,1\n0.1,0.2\n", ("line 3", "2 values for 3 columns")),
+    ("t,r,z\n0.1,0.1,1\n0.1,0.2,0.9\n0.1,0.4,0.8\n", ("must start at the axis",)),
+    ("t,r,z\n0.1,0,1\n0.1,0.2,0.9\n", ("at least 3",)),
+    ("t,r,z\n0.5,0,1\n0.5,0.2,0.9\n0.5,0.4,0.8\n", ("t = 0.5", "t_end = 0.2")),
+    ("t,r,z\n", ("no data rows",)),
+    ("", ("empty",)),
+    ("t,r,z\n0.1,0,1\n0.1,0.2,0.9\n0.1,0.4,0.8\n", ("too few data", "3 observations for 2 free parameters and 1 axial shift ")),
+])
+def test_malformed_data_exits_2_with_one_message(inputs, tmp_path, text, needles):
+    start, _ = inputs
+    bad = tmp_path / "bad.csv"
+    bad.write_text(text)
+    free = ["--free", "wall.extensibility.width=0.2:1", "--free", "wall.flow_coupling=0.1:0.9"]
+    _fails([start, "--data", bad, *free], "bad.csv", *needles)
+
+
+def test_missing_data_file_and_bad_scenario_exit_2(inputs, tmp_path):
+    start, _ = inputs
+    _fails([start, "--data", tmp_path / "none.csv", "--free", "cell.turgor=0.5:2"], "none.csv", "not found")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(start.read_text().replace("radius = 1.0", "radius = -1.0"))
+    _fails([bad, "--data", inputs[1], "--free", "cell.turgor=0.5:2"], "bad.toml", "cell.radius")
+
+
+# ----------------------------------------------------------------------------- slow
+
+
+@pytest.mark.slow
+def test_standard_errors_cover_the_truth_over_noise_seeds(tmp_path):
+    within2 = 0
+    total = 0
+    for seed in range(8):
+        folder = tmp_path / f"s{seed}"
+        folder.mkdir()
+        data = observed(folder, seed=seed)
+        start = scenario(folder / "start.toml", width=0.6, nu=0.4)
+        result = tipcli.fit(start, data, ["wall.extensibility.width=0.2:1", "wall.flow_coupling=0.1:0.9"],
+                            align="none")
+        for key in ("wall.extensibility.width", "wall.flow_coupling"):
+            z = abs(result.estimates[key] - 0.5) / result.errors[key]
+            assert z < 4, (seed, key, z)
+            within2 += z < 2
+            total += 1
+    assert within2 >= 0.75 * total  # about 95% expected; 75% of 16 leaves room for chance
+
+
+@pytest.mark.slow
+def test_multi_start_on_the_process_pool_agrees(tmp_path):
+    data = observed(tmp_path, seed=5, points=10)
+    start = scenario(tmp_path / "start.toml", width=0.6)
+    result = fitting.fit(start, data, ["wall.extensibility.width=0.3:0.9"], starts=3, workers=2, align="none")
+    assert result.starts_agree is True
+    assert len(result.starts) == 4  # three starts and the polish of the best
+    assert any("starts agree" in s for s in result.statements)
+    assert abs(result.estimates["wall.extensibility.width"] - 0.5) < 3 * result.errors["wall.extensibility.width"]
+
+
+@pytest.mark.slow
+def test_the_paper_scheme_gives_the_same_fit_within_errors(tmp_path):
+    data = observed(tmp_path, seed=6, points=10)
+    start = scenario(tmp_path / "start.toml", width=0.58)
+    common = dict(align="none")
+    spectral = tipcli.fit(start, data, {"wall.extensibility.width": (0.2, 1.0)}, **common)
+    paper = tipcli.fit(start, data, {"wall.extensibility.width": (0.2, 1.0)},
+                       set={"numerics.scheme": "paper", "numerics.points": 41}, **common)
+    key = "wall.extensibility.width"
+    se = max(spectral.errors[key], paper.errors[key])
+    assert abs(spectral.estimates[key] - paper.estimates[key]) < 3 * se

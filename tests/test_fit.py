@@ -61,7 +61,7 @@ def observed(tmp_path: Path, seed: int = 0, noise: float = 0.005, points: int = 
         u = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
         mr, mz = np.concatenate((-r[4:0:-1], r)), np.concatenate((z[4:0:-1], z))
         spline = CubicSpline(np.concatenate((-u[4:0:-1], u)), np.column_stack((mr, mz)), axis=0)
-        uu = np.linspace(0.0, 2.0, points)
+        uu = np.linspace(0.0, min(2.0, 0.95 * u[-1]), points)  # on the outline: no extrapolation
         c, d = spline(uu), spline.derivative()(uu)
         normal = np.column_stack((-d[:, 1], d[:, 0])) / np.hypot(d[:, 0], d[:, 1])[:, None]
         p = c + noise * rng.standard_normal(points)[:, None] * normal

@@ -244,7 +244,7 @@ def read_observations(path, speeds=None) -> Observations:
 # ----------------------------------------------------------------------------- distances
 
 
-def _outline_spline(r: np.ndarray, z: np.ndarray):
+def _outline_spline(r: np.ndarray, z: np.ndarray, mirror: bool = True):
     """A smooth curve through an outline (pole first), parametrised by chord length, mirrored
     at the pole so that it stays symmetric there. Returns (spline, u of the last point)."""
     from scipy.interpolate import CubicSpline
@@ -253,17 +253,17 @@ def _outline_spline(r: np.ndarray, z: np.ndarray):
     keep = np.concatenate(([True], seg > 1e-14 * max(1.0, float(np.max(np.abs(z))))))
     r, z = r[keep], z[keep]
     u = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
-    m = min(4, len(r) - 1)
+    m = min(4, len(r) - 1) if mirror else 0
     uu = np.concatenate((-u[m:0:-1], u))
     pts = np.column_stack((np.concatenate((-r[m:0:-1], r)), np.concatenate((z[m:0:-1], z))))
     return CubicSpline(uu, pts, axis=0), float(u[-1]), u, r, z
 
 
-def signed_distances(r_sim, z_sim, r_obs, z_obs) -> np.ndarray:
-    """Signed distance from each observed point to the simulated outline (positive outside the
-    cell, length units): the point is projected onto a cubic spline through the outline."""
-    spline, u_end, u, rs, zs = _outline_spline(np.asarray(r_sim, float), np.asarray(z_sim, float))
-    px, pz = np.asarray(r_obs, float), np.asarray(z_obs, float)
+def _spline_distances(r_sim, z_sim, px, pz, mirror: bool = True, extend: bool = True):
+    """Signed distances to a cubic spline through (r_sim, z_sim) (``mirror``: it starts at the
+    pole), and whether each point projects beyond the spline's far end (``extend``: then the
+    distance is the normal distance to its end tangent)."""
+    spline, u_end, u, rs, zs = _outline_spline(np.asarray(r_sim, float), np.asarray(z_sim, float), mirror)
     d2 = (px[:, None] - rs[None, :]) ** 2 + (pz[:, None] - zs[None, :]) ** 2
     uk = u[np.argmin(d2, axis=1)]
     d1, dd = spline.derivative(1), spline.derivative(2)
@@ -281,9 +281,58 @@ def signed_distances(r_sim, z_sim, r_obs, z_obs) -> np.ndarray:
     dx, dz = px - c[:, 0], pz - c[:, 1]
     norm = np.hypot(c1[:, 0], c1[:, 1])
     nx, nz = -c1[:, 1] / norm, c1[:, 0] / norm  # outward normal of an outline that runs from the pole
-    dist = np.hypot(dx, dz)
-    sign = np.where(dx * nx + dz * nz >= 0.0, 1.0, -1.0)
-    return sign * dist
+    normal = dx * nx + dz * nz
+    dist = np.where(normal >= 0.0, 1.0, -1.0) * np.hypot(dx, dz)
+    beyond = (uk >= u_end) & ((dx * c1[:, 0] + dz * c1[:, 1]) > 0.0)
+    return (np.where(beyond, normal, dist) if extend else dist), beyond
+
+
+def _polyline_distances(qx, qz, px, pz) -> np.ndarray:
+    """Signed distances to the polyline q (positive on the outward side of a meridian that runs
+    away from the pole); beyond its last point, the normal distance to its last segment's line."""
+    ax, az = qx[:-1], qz[:-1]
+    dx, dz = np.diff(qx), np.diff(qz)
+    len2 = np.maximum(dx * dx + dz * dz, 1e-300)
+    tt = ((px[:, None] - ax) * dx + (pz[:, None] - az) * dz) / len2
+    last = np.zeros_like(tt, dtype=bool)
+    last[:, -1] = True
+    tc = np.where(last, np.maximum(tt, 0.0), np.clip(tt, 0.0, 1.0))  # the last segment goes on as a line
+    ex, ez = px[:, None] - (ax + tc * dx), pz[:, None] - (az + tc * dz)
+    dist = np.hypot(ex, ez)
+    j = np.argmin(dist, axis=1)
+    i = np.arange(len(px))
+    seg = np.sqrt(len2[j])
+    normal = (-dz[j] * ex[i, j] + dx[j] * ez[i, j]) / seg
+    return np.where(normal >= 0.0, 1.0, -1.0) * dist[i, j]
+
+
+def signed_distances(r_sim, z_sim, r_obs, z_obs, growth_points: Optional[int] = None) -> np.ndarray:
+    """Signed distance from each observed point to the simulated outline (positive outside the
+    cell, length units).
+
+    The growth zone (the first ``growth_points`` points; default: all) is a cubic spline
+    through its points, mirrored at the pole; a point is projected onto it by Newton's method.
+    The shank beyond it (the points the zone's end left behind, laid one by one as the tip
+    grows) is a second spline from the zone's end, without the laid point nearest to the end
+    when it lies within half a shank spacing of it (a near-double point would make the spline
+    wiggle), continued beyond its last point along its end tangent. Each point takes the
+    nearer of the two curves.
+    """
+    r_sim, z_sim = np.asarray(r_sim, float), np.asarray(z_sim, float)
+    px, pz = np.asarray(r_obs, float), np.asarray(z_obs, float)
+    n = len(r_sim) if growth_points is None else int(growth_points)
+    if n >= len(r_sim) - 1:
+        return _spline_distances(r_sim, z_sim, px, pz)[0]
+    d_zone, _ = _spline_distances(r_sim[:n], z_sim[:n], px, pz, extend=False)
+    sr, sz = r_sim[n - 1:], z_sim[n - 1:]
+    seg = np.hypot(np.diff(sr), np.diff(sz))
+    if len(sr) > 3 and seg[0] < 0.5 * float(np.median(seg[1:])):
+        sr, sz = np.delete(sr, 1), np.delete(sz, 1)
+    if len(sr) >= 3:
+        d_shank, _ = _spline_distances(sr, sz, px, pz, mirror=False)
+    else:
+        d_shank = _polyline_distances(sr, sz, px, pz)
+    return np.where(np.abs(d_shank) < np.abs(d_zone), d_shank, d_zone)
 
 
 # ----------------------------------------------------------------------------- the model
@@ -295,7 +344,8 @@ class RunFailed(RuntimeError):
 
 @dataclass
 class Simulated:
-    """The simulated outlines (time -> (r, z)) and tip speeds (time -> speed) of one run."""
+    """The simulated outlines (time -> (r, z, growth-zone points)) and tip speeds (time -> speed)
+    of one run."""
 
     outlines: dict
     speeds: dict
@@ -401,7 +451,7 @@ class Problem:
                 r, z = state.outline()
                 if not (np.all(np.isfinite(r)) and np.all(np.isfinite(z))):
                     raise NumericalInstability("the outline is not finite", state.time, None, state.steps)
-                outlines[tk] = (r.copy(), z.copy())
+                outlines[tk] = (r.copy(), z.copy(), int(state.points))
                 if round(tk, 15) in speed_times:
                     speeds[tk] = float(stepper.evaluate().velocity.normal[0])
         except NumericalInstability as exc:
@@ -419,13 +469,13 @@ class Problem:
         dist = np.empty(len(o.t))
         for tk in o.times:
             sel = o.t == tk
-            r_sim, z_sim = sim.outlines[float(tk)]
+            r_sim, z_sim, n_zone = sim.outlines[float(tk)]
             dist[sel], self.shifts[float(tk)] = self.distances(r_sim, z_sim, o.r[sel], o.z[sel],
-                                                               None if o.sigma is None else o.sigma[sel])
+                                                               None if o.sigma is None else o.sigma[sel], n_zone)
         dv = np.array([sim.speeds[float(tk)] - v for tk, v in zip(o.speed_t, o.speed)])
         return dist, dv
 
-    def distances(self, r_sim, z_sim, r_obs, z_obs, sigma=None) -> tuple[np.ndarray, float]:
+    def distances(self, r_sim, z_sim, r_obs, z_obs, sigma=None, zone: Optional[int] = None) -> tuple[np.ndarray, float]:
         """Signed distances of one observed outline and the axial shift applied to it.
 
         alignment "shift": the observed outline slides along the axis by the shift that
@@ -433,13 +483,13 @@ class Problem:
         solved by Gauss-Newton, starting with the poles together); "none": no shift.
         """
         if self.align == "none":
-            return signed_distances(r_sim, z_sim, r_obs, z_obs), 0.0
+            return signed_distances(r_sim, z_sim, r_obs, z_obs, zone), 0.0
         w2 = np.ones(len(r_obs)) if sigma is None else 1.0 / np.asarray(sigma) ** 2
         shift = float(z_sim[0] - z_obs[0])
         for _ in range(6):
-            d = signed_distances(r_sim, z_sim, r_obs, z_obs + shift)
+            d = signed_distances(r_sim, z_sim, r_obs, z_obs + shift, zone)
             h = 1e-6 * max(float(np.ptp(z_sim)), float(np.max(r_sim)), 1e-12)
-            dd = (signed_distances(r_sim, z_sim, r_obs, z_obs + shift + h) - d) / h
+            dd = (signed_distances(r_sim, z_sim, r_obs, z_obs + shift + h, zone) - d) / h
             den = float(np.sum(w2 * dd * dd))
             if den <= 0:
                 break
@@ -447,7 +497,7 @@ class Problem:
             shift += step
             if abs(step) < 1e-12 * max(1.0, abs(shift)):
                 break
-        return signed_distances(r_sim, z_sim, r_obs, z_obs + shift), shift
+        return signed_distances(r_sim, z_sim, r_obs, z_obs + shift, zone), shift
 
     @property
     def nuisance(self) -> int:
@@ -1080,7 +1130,7 @@ def plot_fit(result: FitResult, path: Path) -> None:
     times = o.times
     for k, tk in enumerate(times):
         c = cmap(k / max(len(times) - 1, 1))
-        r_sim, z_sim = result.simulated.outlines[float(tk)]
+        r_sim, z_sim, _ = result.simulated.outlines[float(tk)]
         sel = o.t == tk
         z_obs = o.z[sel] + result.shifts.get(float(tk), 0.0)
         ax.plot(r_sim, z_sim, "-", color=c, lw=1.2, label=f"t = {tk:g}")

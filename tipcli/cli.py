@@ -630,7 +630,8 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
         speed_sigma: Optional[str] = typer.Option(None, "--speed-sigma", metavar="SPEED", help=FIT_HELP["speed_sigma"]),
         starts: int = typer.Option(1, "--starts", metavar="N", help=FIT_HELP["starts"]),
         seed: int = typer.Option(0, "--seed", metavar="SEED", help="Seed of the extra starts."),
-        workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N", help=SWEEP_HELP["workers"]),
+        workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N", help="Starts run at once, with "
+                                              "--starts (default: the CPU cores; for --scheduler, its workers)."),
         executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", callback=_choice("local", "dask"),
                                                help=SWEEP_HELP["executor"]),
         scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", help=SWEEP_HELP["scheduler"]),

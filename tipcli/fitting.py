@@ -711,7 +711,7 @@ class FitResult:
             params[p.key] = {"estimate": self.estimates[p.key], "standard_error": self.errors[p.key],
                              "start": p.start, "low": p.low, "high": p.high}
         return {
-            "status": "completed" if self.best.get("status", 0) > 0 else "failed",
+            "status": "completed" if self.best.get("status", 0) > 0 else "stopped",
             "parameters": params,
             "correlation": {"keys": [p.key for p in self.free], "matrix": np.asarray(self.correlation).tolist()},
             "identifiable": self.uncertainty["identifiable"],
@@ -734,7 +734,7 @@ class FitResult:
             "starts": [{k: s.get(k) for k in ("x0", "x", "cost", "status", "message", "runs", "seconds")}
                        for s in self.starts],
             "starts_agree": self.starts_agree,
-            "runs": self.runs, "seconds": self.seconds,
+            "runs": self.runs, "failed_runs": self.problem.failures, "seconds": self.seconds,
             "alignment": self.problem.align, "scheme": sc.numerics.scheme, "points": sc.numerics.points,
             "tolerance": sc.numerics.tolerance, "units": units,
             "data": {"outlines": self.problem.obs.file, "tip_speeds": self.problem.obs.speed_file or None,
@@ -956,6 +956,12 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
                               "(local minima) or at other estimates; the best is reported")
         if failed:
             statements.append(f"{failed} start(s) failed")
+    if best.get("status") == 0:
+        statements.append(f"the fit stopped at its limit of {best.get('nfev')} evaluations before converging: the "
+                          "estimates are where it stopped")
+    if problem.failures:
+        statements.append(f"{problem.failures} run(s) failed numerically during the fit (they counted as a large "
+                          "misfit)")
     jcheck = None
     if check_jacobian:
         jcheck = _check_jacobian(problem, x, np.asarray(best["jac"]), np.asarray(best["fun"]), diff_step)

@@ -1,5 +1,5 @@
-"""Write the example data of docs/fitting.md: obs.csv (outlines at t = 0.1, 0.2, 0.3, z from
-each frame's pole, as a microscope gives them) and speeds.csv (tip speeds every 0.05), from
+"""Write the example data of docs/fitting.md: obs.csv (outlines at t = 0.1, 0.2, 0.3 in the
+scenario's frame, as a fixed camera gives them) and speeds.csv (tip speeds every 0.05), from
 truth.toml with noise: 0.005 radii along the normal of each point, 1% on each speed (seed 0).
 
     python scenarios/fit/make_data.py
@@ -17,7 +17,7 @@ HERE = Path(__file__).resolve().parent
 def main() -> None:
     result = tipcli.simulate(HERE / "truth.toml")
     rng = np.random.default_rng(0)
-    lines = ["# outlines of truth.toml with noise 0.005 (make_data.py); z from each frame's pole", "t,r,z"]
+    lines = ["# outlines of truth.toml with noise 0.005 (make_data.py), in the scenario's frame", "t,r,z"]
     for t, r, z in result.outlines:
         if not any(abs(t - k) < 1e-9 for k in (0.1, 0.2, 0.3)):
             continue
@@ -30,7 +30,6 @@ def main() -> None:
         normal = np.column_stack((-d[:, 1], d[:, 0])) / np.hypot(d[:, 0], d[:, 1])[:, None]
         p = c + 0.005 * rng.standard_normal(len(uu))[:, None] * normal
         p[0, 0] = 0.0
-        p[:, 1] -= p[0, 1]
         lines += [f"{t:.6g},{a:.6f},{b:.6f}" for a, b in p]
     (HERE / "obs.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
     h = result.history

@@ -494,6 +494,53 @@ def anisotropy(run_dirs: List[Path] = typer.Argument(..., metavar="RUN_DIR", hel
     _report_problems(folder)
 
 
+@app.command(epilog=_examples('tipcli paper --quick', 'tipcli paper --figure 8 --figure 10C --out runs/paper-8',
+                             'tipcli paper --out runs/paper --overwrite'))
+def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", metavar="ID",
+                                                     help="A figure to make (repeatable): 5, 6, 7, 8, 9, 10A..10E "
+                                                          "(10 for all five) or 11 (default: every figure)."),
+          out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output folder for index.md, "
+                                             "paper.json and each figure's PNG and CSV tables (default runs/paper/)."),
+          quick: bool = typer.Option(False, "--quick", help="Fewer points and a looser solver tolerance: the whole "
+                                                            "paper in about a minute."),
+          observed: Optional[Path] = typer.Option(None, "--observed", metavar="CELLS.csv", help="Observed cells for "
+                                                  "Fig. 11: CSV with columns name,S,A (default: the illustrative "
+                                                  "example scenarios/observed/fig11-illustrative.csv)."),
+          overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
+    """Every figure of Dumais et al. (2006) from the shipped scenarios, each beside what the paper says it
+    shows, the numbers that check it and whether the claim holds (DIR/index.md)."""
+    from .analysis.anisotropy import AnisotropyError, read_observations
+    from .paper import Settings, normalize_ids, write_paper
+
+    try:
+        ids = normalize_ids(figure)
+    except ValueError as exc:
+        _fail(f"--figure: {exc}")
+    if observed is not None:
+        try:
+            read_observations(observed)
+        except AnisotropyError as exc:
+            _fail(f"--observed: {exc}")
+    settings = Settings(quick=quick)
+    typer.echo(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}", err=True)
+    made = []
+
+    def write(folder):
+        made.extend(write_paper(folder, ids, settings, observed, log=lambda m: typer.echo(m, err=True))[1])
+
+    with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
+        out_dir = _written(folder, write)
+    held = [f for f in made if f.holds]
+    typer.echo(f"{len(held)} of {len(made)} figures hold every claim checked"
+               + ("" if len(held) == len(made) else ": not " + ", ".join(f"Fig. {f.id}" for f in made if not f.holds)))
+    typer.echo(f"results in {out_dir} (read {out_dir / 'index.md'})")
+    if any(f.error for f in made):
+        for f in made:
+            if f.error:
+                typer.echo(f"error: Fig. {f.id} could not be made: {f.error}", err=True)
+        raise typer.Exit(EXIT_NUMERICAL)
+
+
 def _quantity(text: Optional[str], kind: str, physical: bool, option: str) -> Optional[float]:
     """A number, or (in physical units) a number with a unit such as '0.3 MPa'."""
     if text is None:

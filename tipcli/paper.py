@@ -815,12 +815,20 @@ def figure_10c(ctx: Context) -> Figure:
         fig.notes.append(f"The run stops where the membrane model breaks down: {res.stop_reason}.")
 
     def extra(ax):
-        for snap_t, k in ((t[0], None),):
-            pass
-        ax.plot(p["s"], p["kappa_s"], label=f"kappa_s, t = {res.history['t'][-1]:.3g}")
-        ax.plot(t, kpole, "o-", ms=3, label="pole kappa_s against time (x axis: t)")
-        ax.set_xlabel("s (or t)")
-        ax.set_title("curvature")
+        from .core.geometry import three_point_curvature
+
+        plt = _plt()
+        cmap = plt.get_cmap("viridis")
+        snaps = res.run.snapshots
+        for snap in snaps:
+            n = snap.growth_points
+            s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(snap.r[:n]), np.diff(snap.z[:n])))))
+            ax.plot(s, three_point_curvature(snap.r[:n], snap.z[:n]), color=cmap(snap.time / max(snaps[-1].time, 1e-12)),
+                    lw=0.9)
+        ax.axhline(flank / 3.0, color="k", ls=":", lw=0.8, label="a third of the final flank maximum")
+        ax.set_xlabel("s")
+        ax.set_ylabel("kappa_s")
+        ax.set_title("kappa_s along the meridian in time (colour: t)")
         ax.legend(fontsize=7)
 
     _outline_panel(ctx, fig, res, "fig10c", "Fig. 10C: the extensibility maximum moves to the flank "

@@ -1,0 +1,175 @@
+"""The paper's figures (tipcli.paper): each claim checked by the numbers index.md prints.
+
+The quick settings (spectral scheme, 21 points) make every figure run in seconds; the runs of
+one figure are shared with the next through one Context (Fig. 6 follows Fig. 7's tip 1).
+"""
+import csv
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tipcli import paper
+from tipcli.cli import app
+from tipcli.core.constitutive import HillWall, TransverseWall
+
+
+@pytest.fixture(scope="module")
+def ctx(tmp_path_factory):
+    return paper.Context(tmp_path_factory.mktemp("paper"), paper.Settings(quick=True))
+
+
+def holds(fig, ctx):
+    """Every check of the figure holds, and its files were written with data in them."""
+    assert fig.checks
+    failing = [(c.claim, c.measured) for c in fig.checks if not c.holds]
+    assert not failing, failing
+    assert fig.holds
+    assert any(n.endswith(".png") for n in fig.files) and any(n.endswith(".csv") for n in fig.files)
+    for name in fig.files:
+        assert (ctx.work / name).stat().st_size > 0, name
+    return fig
+
+
+def rows(ctx, name):
+    with (ctx.work / name).open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_yield_locus_is_the_effective_stress_ellipse():
+    loc = paper.yield_locus(TransverseWall(0.5), yield_stress=2.0)
+    se = TransverseWall(0.5).effective_stress(loc["sigma_s"], loc["sigma_theta"])
+    assert np.allclose(se, 2.0)
+    # von Mises: uniaxial and equibiaxial yield at sigma_y, flow along (1, 1) at the equibiaxial point.
+    i = np.argmin(np.hypot(loc["sigma_s"] - 2.0, loc["sigma_theta"] - 2.0))
+    assert np.hypot(loc["sigma_s"][i] - 2.0, loc["sigma_theta"][i] - 2.0) < 1e-2
+    assert loc["flow_s"][i] == pytest.approx(loc["flow_theta"][i], abs=1e-2)
+    assert paper.yield_locus(HillWall(F=0.3, G=0.8, H=0.4))["normal_deviation_deg"] < 0.1
+
+
+def test_fig5_flow_is_normal_to_the_yield_locus(ctx):
+    fig = holds(paper.figure_5(ctx), ctx)
+    assert fig.numbers["largest angle between flow and locus normal (deg)"] < 0.1
+    assert fig.numbers["equibiaxial yield stress, nu = 0.5"] == pytest.approx(1.0)
+    walls = {r["wall"] for r in rows(ctx, "fig5-loci.csv")}
+    assert walls == {"Hill F=0.3 G=0.8 H=0.4", "nu = 0", "nu = 0.5", "nu = 0.9"}
+
+
+def test_fig7_three_tips_converge_to_the_analytic_shape(ctx):
+    fig = holds(paper.figure_7(ctx), ctx)
+    errors = {}
+    for r in rows(ctx, "fig7-error.csv"):
+        errors.setdefault(float(r["aspect"]), []).append(float(r["error_vs_analytic"]))
+    assert sorted(errors) == [0.7, 1.0, 1.5]
+    for aspect, err in errors.items():
+        assert err[-1] < 2e-3 and err[0] > 100 * err[-1]
+    # The three tips start apart and end together (a unique steady geometry).
+    firsts = [e[0] for e in errors.values()]
+    lasts = [e[-1] for e in errors.values()]
+    assert max(firsts) > 2 * min(firsts)
+    assert max(lasts) < 0.1 * min(firsts)
+
+
+def test_fig6_material_points_travel_from_the_dome_to_the_shank(ctx):
+    fig = holds(paper.figure_6(ctx), ctx)
+    assert fig.numbers["max |V_s| / U"] < 0.02
+    tracks = rows(ctx, "fig6-tracks.csv")
+    by_point = {}
+    for r in tracks:
+        by_point.setdefault(r["point"], []).append((float(r["s"]), float(r["z"])))
+    for path in by_point.values():
+        s = np.array([p[0] for p in path])
+        z = np.array([p[1] for p in path])
+        assert np.all(np.diff(s) >= -1e-12)  # away from the pole, never back
+        assert np.all(np.diff(z) >= -1e-9)  # carried forward with the tip, then at rest
+
+
+def test_fig8_extensibility_shifts_the_curvature_and_finds_the_hemisphere(ctx):
+    fig = holds(paper.figure_8(ctx), ctx)
+    members = rows(ctx, "fig8-members.csv")
+    assert len(members) == 5
+    centers = [float(m["center"]) for m in members]
+    aspects = [float(m["aspect"]) for m in members]
+    star = [m for m in members if float(m["center"]) not in (0.0, 0.2, 0.35, 0.5)]
+    assert len(star) == 1 and float(star[0]["aspect"]) == pytest.approx(1.0, abs=0.01)
+    assert 0.35 < float(star[0]["center"]) < 0.5
+    assert centers == sorted(centers) and aspects == sorted(aspects, reverse=True)
+    for m in members:  # steady: the run's tip speed is the full model's translating one
+        assert float(m["tip_speed"]) == pytest.approx(float(m["steady_full_tip_speed"]), rel=0.01)
+
+
+def test_fig9_flow_coupling_shapes_the_curvature(ctx):
+    fig = holds(paper.figure_9(ctx), ctx)
+    pairs = {(float(r["nu_pole"]), float(r["nu_end"])) for r in rows(ctx, "fig9-profiles.csv")}
+    assert pairs == {(0.0, 0.0), (0.25, 0.25), (0.5, 0.5), (0.0, 0.5), (0.5, 0.0)}
+    assert len(fig.checks) == 4
+
+
+@pytest.mark.parametrize("fid", ["10A", "10B", "10C", "10D", "10E"])
+def test_fig10_non_steady_morphogenesis(ctx, fid):
+    fig = holds(paper.FIGURES[fid](ctx), ctx)
+    outlines = rows(ctx, f"fig{fid.lower()}-outlines.csv")
+    assert len({r["t"] for r in outlines}) >= 3
+    if fid == "10B":
+        assert fig.numbers["radius of the swollen tip (largest r of the growth zone)"] > 1.3
+    if fid == "10C":
+        assert fig.numbers["pole / flank maximum"] < 1.0 / 3.0
+
+
+def test_fig11_anisotropy_space(ctx):
+    fig = holds(paper.figure_11(ctx), ctx)
+    by_kind = {}
+    for r in rows(ctx, "fig11-anisotropy.csv"):
+        by_kind.setdefault((r["curve"], r["kind"]), []).append(r)
+    transverse = by_kind[("fig9 (nu 0 -> 0.5)", "run")]
+    hill = by_kind[("nitella (Hill wall)", "run")]
+    assert {r["region"] for r in transverse} == {"transverse"}
+    assert "full" in {r["region"] for r in hill}
+    assert any("ILLUSTRATIVE" in n for n in fig.notes)
+    observed = [k for k in by_kind if k[1] == "observed"]
+    assert len(observed) == 4 and all("illustrative" in k[0] for k in observed)
+
+
+def test_normalize_ids():
+    assert paper.normalize_ids(None) == list(paper.FIGURE_IDS)
+    assert paper.normalize_ids(["10", "fig. 5"]) == ["5", "10A", "10B", "10C", "10D", "10E"]
+    with pytest.raises(ValueError, match="unknown figure"):
+        paper.normalize_ids(["12"])
+
+
+def test_paper_command_writes_the_index(tmp_path):
+    runner = CliRunner()
+    out = tmp_path / "paper"
+    res = runner.invoke(app, ["paper", "--figure", "5", "--figure", "10d", "--quick", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "2 of 2 figures hold" in res.output
+    index = (out / "index.md").read_text()
+    assert "Arrows indicate the direction of flow" in index  # the paper's words beside the figure
+    assert "![Fig. 5](fig5.png)" in index and "![Fig. 10D](fig10d.png)" in index
+    assert index.count("**Verdict: the claim holds.**") == 2
+    record = json.loads((out / "paper.json").read_text())
+    assert [f["id"] for f in record["figures"]] == ["5", "10D"]
+    assert record["provenance"]["tipcli_version"]
+    assert (out / "fig5.png").stat().st_size > 0 and (out / "fig10d-history.csv").is_file()
+    # A second run keeps the first result (the output policy) unless --overwrite.
+    again = runner.invoke(app, ["paper", "--figure", "5", "--quick", "--out", str(out)])
+    assert again.exit_code == 0 and (tmp_path / "paper-2" / "index.md").is_file()
+
+
+def test_paper_command_refuses_bad_input(tmp_path):
+    runner = CliRunner()
+    res = runner.invoke(app, ["paper", "--figure", "12", "--out", str(tmp_path / "x")])
+    assert res.exit_code == 2 and "unknown figure '12'" in res.output
+    bad = tmp_path / "cells.csv"
+    bad.write_text("name,S\nx,0.1\n")
+    res = runner.invoke(app, ["paper", "--observed", str(bad), "--out", str(tmp_path / "y")])
+    assert res.exit_code == 2 and "needs columns name,S,A" in res.output
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+@pytest.mark.slow
+def test_the_whole_paper_at_full_resolution_holds(tmp_path):
+    figures = paper.make_figures(None, tmp_path, paper.Settings(quick=False))
+    failing = {f.id: [(c.claim, c.measured) for c in f.checks if not c.holds] for f in figures if not f.holds}
+    assert not failing, failing

@@ -148,6 +148,9 @@ def test_paper_command_writes_the_index(tmp_path):
     assert "Arrows indicate the direction of flow" in index  # the paper's words beside the figure
     assert "![Fig. 5](fig5.png)" in index and "![Fig. 10D](fig10d.png)" in index
     assert index.count("**Verdict: the claim holds.**") == 2
+    for line in index.splitlines():  # every table row has two cells (a "|" in a name is escaped)
+        if line.startswith("| ") and "---" not in line and not line.startswith(("| figure", "| [Fig.")):
+            assert line.replace("\\|", "").count("|") == 3, line
     record = json.loads((out / "paper.json").read_text())
     assert [f["id"] for f in record["figures"]] == ["5", "10D"]
     assert record["provenance"]["tipcli_version"]

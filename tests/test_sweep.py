@@ -364,11 +364,11 @@ def test_the_sweeps_own_dask_workers_run_quietly():
     assert settings == [{"trim": None, "omp": "1", "profile": False}]
 
 
-@pytest.mark.parametrize("name, keys", [
-    ("fig8-sweep", ["wall.extensibility.center"]),
-    ("fig9-sweep", ["wall.flow_coupling.at_pole", "wall.flow_coupling.at_end"]),
+@pytest.mark.parametrize("name, keys, count", [
+    ("fig8-sweep", ["wall.extensibility.center"], 4),
+    ("fig9-sweep", ["wall.flow_coupling.at_pole", "wall.flow_coupling.at_end"], 5),
 ])
-def test_shipped_sweeps_resolve_to_four_distinct_members(name, keys):
+def test_shipped_sweeps_resolve_to_distinct_members(name, keys, count):
     from tipcli.sweep.design import design_from_table, plan_members
 
     path = SCEN / "sweeps" / f"{name}.toml"
@@ -377,5 +377,5 @@ def test_shipped_sweeps_resolve_to_four_distinct_members(name, keys):
     design = design_from_table(sc.sweep, path)
     assert design.keys == keys
     members, duplicates = plan_members(path, design)
-    assert len(members) == 4 and duplicates == 0 and not any(m.error for m in members)
-    assert len({m.id for m in members}) == 4
+    assert len(members) == count and duplicates == 0 and not any(m.error for m in members)
+    assert len({m.id for m in members}) == count

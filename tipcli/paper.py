@@ -970,6 +970,11 @@ def make_figures(ids, work: Path, settings: Settings, observed: Optional[Path] =
     return out
 
 
+def _cell(text: str) -> str:
+    """Text for a Markdown table cell (a "|" would end the cell)."""
+    return str(text).replace("|", "\\|")
+
+
 def index_markdown(figures: list, settings: Settings) -> str:
     """DIR/index.md: each figure beside the paper's words, the measured numbers and a verdict."""
     held = sum(f.holds for f in figures)
@@ -986,7 +991,7 @@ def index_markdown(figures: list, settings: Settings) -> str:
                 lines += [f"![Fig. {f.id}]({name})", ""]
         if f.numbers:
             lines += ["| measured | value |", "|---|---|"]
-            lines += [f"| {k} | {_fmt(v, 4)} |" for k, v in f.numbers.items()]
+            lines += [f"| {_cell(k)} | {_cell(_fmt(v, 6))} |" for k, v in f.numbers.items()]
             lines.append("")
         for c in f.checks:
             lines.append(f"- **{'holds' if c.holds else 'does not hold'}**: {c.claim}: {c.measured}")

@@ -131,6 +131,21 @@ def test_fig11_anisotropy_space(ctx):
     assert len(observed) == 4 and all("illustrative" in k[0] for k in observed)
 
 
+def test_an_interrupted_run_stops_the_paper_and_a_failed_one_is_reported(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    import tipcli.api
+
+    status = {"value": "interrupted"}
+    monkeypatch.setattr(tipcli.api, "simulate", lambda *a, **k: SimpleNamespace(
+        ok=False, status=status["value"], stop_reason="the implicit solver failed"))
+    with pytest.raises(KeyboardInterrupt):
+        paper.make_figures(["10A"], tmp_path, paper.Settings(quick=True))
+    status["value"] = "failed"
+    (fig,) = paper.make_figures(["10A"], tmp_path, paper.Settings(quick=True))
+    assert not fig.holds and "the implicit solver failed" in fig.error
+
+
 def test_normalize_ids():
     assert paper.normalize_ids(None) == list(paper.FIGURE_IDS)
     assert paper.normalize_ids(["10", "fig. 5"]) == ["5", "10A", "10B", "10C", "10D", "10E"]

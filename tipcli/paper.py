@@ -151,11 +151,19 @@ class Context:
         over = self.settings.overrides(extra)
         key = (str(scenario), tuple(sorted((k, repr(v)) for k, v in over.items())))
         if key not in self._runs:
-            result = api.simulate(scenario, set=over)
-            if not result.ok and not (allow_failed and result.status == "failed"):
-                raise PaperError(f"{scenario.name}: the run {result.status}: {result.stop_reason}")
+            result = _checked(api.simulate(scenario, set=over), scenario.name, allow_failed)
             self._runs[key] = result
         return self._runs[key]
+
+
+def _checked(result, what: str, allow_failed: bool = False):
+    """The result of a finished run; an interrupted run stops the paper (Ctrl-C, SIGTERM), a failed
+    one raises PaperError (unless ``allow_failed``)."""
+    if result.status == "interrupted":
+        raise KeyboardInterrupt
+    if not result.ok and not (allow_failed and result.status == "failed"):
+        raise PaperError(f"{what}: the run {result.status}: {result.stop_reason}")
+    return result
 
 
 # ----------------------------------------------------------------------------- measures
@@ -247,10 +255,8 @@ def _member_run(ctx: Context, sweep_file: Path, overrides: list):
 
     key = (str(sweep_file), tuple(overrides))
     if key not in ctx._runs:
-        result = api.simulate(sweep_file, set=overrides)
-        if not result.ok:
-            raise PaperError(f"{sweep_file.name} member {overrides[3:]}: {result.status}: {result.stop_reason}")
-        ctx._runs[key] = result
+        axes = [o for o in overrides if not o.startswith("numerics.")]
+        ctx._runs[key] = _checked(api.simulate(sweep_file, set=overrides), f"{sweep_file.name} member {axes}")
     return ctx._runs[key]
 
 

@@ -74,6 +74,10 @@ def test_fig7_three_tips_converge_to_the_analytic_shape(ctx):
 def test_fig6_material_points_travel_from_the_dome_to_the_shank(ctx):
     fig = holds(paper.figure_6(ctx), ctx)
     assert fig.numbers["max |V_s| / U"] < 0.02
+    # The run loop's own material points (MaterialPoints callback) retrace the steady-field paths.
+    assert fig.numbers["largest distance between the run-recorded and steady-field paths / s_N"] < 0.01
+    recorded = rows(ctx, "fig6-recorded.csv")
+    assert len({r["point"] for r in recorded}) == 7 and len(recorded) > 7 * 20
     tracks = rows(ctx, "fig6-tracks.csv")
     by_point = {}
     for r in tracks:

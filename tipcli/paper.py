@@ -557,7 +557,7 @@ def figure_6(ctx: Context) -> Figure:
     """Material points of the wall followed from near the pole to the shank, on Fig. 7's tip 1
     once it is steady (its own final velocities V_s, V_n)."""
     fig = Figure("6", TITLES["6"], QUOTES["6"])
-    name, aspect, res = _fig7_runs(ctx)[0]
+    res = _fig7_runs(ctx)[0][2]
     p = res.profile
     U = float(res.tip_speed)
     s_n = float(p["s"][-1])
@@ -852,10 +852,9 @@ def _outline_panel(ctx: Context, fig: Figure, res, stem: str, title: str, extra_
 def figure_10a(ctx: Context) -> Figure:
     fig = Figure("10A", TITLES["10A"], QUOTES["10A"])
     res = ctx.run(SCENARIOS / "fucus.toml")
-    t, kpole, r_end = _pole_curvatures(res)
+    _, kpole, r_end = _pole_curvatures(res)
     advance = float(res.history["tip_z"][-1] - res.history["tip_z"][0])
-    t0, r0, z0 = res.outlines[0]
-    radius = float(np.max(r0))
+    radius = float(np.max(res.outlines[0][1]))
     fig.numbers.update({"tip advance": advance, "sphere radius": radius, "pole curvature, start and end":
                         f"{kpole[0]:.3f}, {kpole[-1]:.3f}", "radius at the end of the growth zone, end": r_end[-1]})
     fig.check("a tip grows out of the sphere: the pole advances by more than the sphere's radius",
@@ -967,9 +966,7 @@ def figure_10e(ctx: Context) -> Figure:
     res = ctx.run(SCENARIOS / "beaded.toml")
     t, r, z = res.outlines[-1]
     n = res.run.snapshots[-1].growth_points
-    shank_r, shank_z = r[n:], z[n:]
-    keep = shank_z > shank_z.min() + 0.0  # the whole shank grown during the run
-    rr = shank_r[keep]
+    rr = r[n:]  # the shank, grown during the run from the base up
     interior = (rr[1:-1] > rr[:-2]) & (rr[1:-1] > rr[2:])
     beads = int(np.sum(interior))
     amp = float((rr.max() - rr.min()) / rr.mean()) if len(rr) else 0.0

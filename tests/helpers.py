@@ -17,3 +17,12 @@ def ellipse_points(a, b, t_end, n):
 
 def observed_order(e_coarse, e_fine):
     return float(np.log2(e_coarse / e_fine))
+
+
+def ctrl_c_default() -> None:
+    """For subprocesses that the tests interrupt: Ctrl-C (SIGINT) raises KeyboardInterrupt in the
+    child even when the test runner itself was started with SIGINT ignored (as a shell's
+    background job is), which Python would otherwise pass on to the child."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

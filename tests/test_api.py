@@ -96,10 +96,12 @@ def test_steady_honours_the_yield_stress_of_the_initial_shape():
     assert not np.allclose(on_initial.extensibility, on_steady.extensibility)
 
 
-def test_steady_takes_a_tip_speed_with_a_unit():
-    res = runner.invoke(app, ["steady", str(SCEN / "root-hair.toml"), "--tip-speed", "5 um/min", "--out",
-                              "/dev/null/x"])
-    assert res.exit_code == 2  # the folder is refused, after the quantity was read
+def test_steady_takes_a_tip_speed_with_a_unit(tmp_path):
+    res = runner.invoke(app, ["steady", str(SCEN / "root-hair.toml"), "--tip-speed", "0.5 um/s", "--out",
+                              str(tmp_path / "a")])
+    assert res.exit_code == 0, res.output
+    assert json.loads((tmp_path / "a" / "summary.json").read_text())["tip_speed"] == pytest.approx(30.0)
+    assert "tip speed 30 um/min" in res.output
     res = runner.invoke(app, ["steady", str(SCEN / "root-hair.toml"), "--tip-speed", "5 parsecs"])
     assert res.exit_code == 2 and "--tip-speed" in res.output
 

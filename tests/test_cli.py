@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import ctrl_c_default
 from typer.testing import CliRunner
 
 from tipcli.cli import app
@@ -136,7 +137,7 @@ def test_ctrl_c_writes_interrupted_results(tmp_path):
     out = tmp_path / "int"
     proc = subprocess.Popen([sys.executable, "-m", "tipcli", "run", str(SCEN / "fucus.toml"), "--out", str(out),
                              "--set", "stop.t_end=100", "--no-plots", "--progress", "plain"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=ctrl_c_default)
     for line in proc.stderr:  # wait for the first step ("  t=..."), however busy the machine is
         if line.startswith("  t="):
             break

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from helpers import ctrl_c_default
 from typer.testing import CliRunner
 
 from tipcli.cli import app
@@ -356,7 +357,7 @@ def test_a_run_refuses_a_folder_that_a_sweep_holds(tmp_path):
 
 def _start(args, cwd):
     return subprocess.Popen([sys.executable, "-m", "tipcli", *map(str, args)], cwd=cwd, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, preexec_fn=ctrl_c_default)
 
 
 def _wait_for_a_step(proc) -> None:

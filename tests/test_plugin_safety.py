@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+from helpers import ctrl_c_default
 from typer.testing import CliRunner
 
 from tipcli.cli import app
@@ -440,7 +441,7 @@ def test_ctrl_c_in_a_hanging_plugin_profile_at_check_gives_one_line_and_130(tmp_
     """)
     sc = scenario(tmp_path, extensibility='{ profile = "sleepy" }', top='plugins = ["plug.py"]')
     proc = subprocess.Popen([sys.executable, "-m", "tipcli", "check", str(sc), "--trust-plugins"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=ctrl_c_default)
     try:
         deadline = time.monotonic() + 120
         while not started.exists():  # wait until the profile is running, however busy the machine is

@@ -192,8 +192,9 @@ def build(sc: Scenario) -> BuiltScenario:
         if isinstance(yield_profile, FractionOfMinEffective):
             sigma_y = _yield_fraction(sc, model, outline, reference, yield_profile)
             model.yield_stress = Field(lambda s, t, sn, geom=None: np.full(np.shape(s), sigma_y), True, "yield_stress")
+            unit = f" {sc.unit('stress')}" if sc.physical else ""
             notes.append(f"yield stress = {yield_profile.fraction:g} x min effective stress on the "
-                         f"{yield_profile.on} shape = {sigma_y:.6g}")
+                         f"{yield_profile.on} shape = {sigma_y:.6g}{unit}")
         else:
             model.yield_stress = _field(w.yield_stress, "yield_stress", "wall.yield_stress", 0.0)
 

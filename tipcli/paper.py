@@ -201,15 +201,9 @@ def _fmt(value, digits: int = 3) -> str:
 
 def _csv(path: Path, columns, rows) -> None:
     """A CSV table: numbers as tipcli's other tables write them, labels as text."""
-    import csv
+    from .output.writer import write_csv
 
-    from .output.writer import _fmt as number
-
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(columns)
-        for row in rows:
-            w.writerow([x if isinstance(x, str) else number(x) for x in row])
+    write_csv(path, columns, rows)
 
 
 def _plt():

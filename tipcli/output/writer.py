@@ -78,8 +78,11 @@ def write_json(path: Path, data: dict) -> None:
 
 
 def _fmt(v) -> str:
+    """A table cell: integers as they are, other numbers to 10 significant digits, text as it is."""
     if v is None:
         return ""
+    if isinstance(v, str):
+        return v
     if isinstance(v, (int, np.integer)):
         return str(int(v))
     v = float(v)

@@ -162,8 +162,12 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
     if not np.all(np.isfinite(r)):
         raise SteadyStateError("the starting shape is not a valid outline for these wall properties")
     norm = float(np.linalg.norm(r))
+    # A residual this far below the starting one is round-off: no step can reduce it further.
+    round_off = 1e-10 * max(norm, 1.0)
     it = 0
     for it in range(1, max_iterations + 1):
+        if norm <= round_off:
+            break
         h = 1e-7 * np.maximum(np.abs(u), 1e-2)
         jac = (f(u[:, None] + np.diag(h)) - r[:, None]) / h
         if not np.all(np.isfinite(jac)):
@@ -181,7 +185,11 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
                 break
             lam *= 0.5
             if lam < 1e-6:
+                if norm <= round_off:
+                    break
                 raise SteadyStateError(f"the steady-state Newton iteration stalled (residual {norm:.3g})")
+        if lam < 1e-6:  # converged to round-off: the line search found nothing left to remove
+            break
         step = float(np.max(np.abs(lam * du)))
         u, r, norm = trial, rt, nt
         if step < tol:

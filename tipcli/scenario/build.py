@@ -165,7 +165,11 @@ def build(sc: Scenario) -> BuiltScenario:
     outline = initial_outline(sc)
     x = np.linspace(0.0, 1.0, sc.numerics.points)
     start = _initial_geometry(sc, x)
-    limits.check_resolution(sc, start)
+    from ..core.geometry import geometry as _grid_geometry
+
+    # Resolution is a property of the run's own points: their three-point curvature, which a
+    # corner in a table outline (resolved or not by the grid) does not make unbounded.
+    limits.check_resolution(sc, _grid_geometry(outline.r, outline.z, outline.closed))
     initial_shape = Shape.from_geometry(start, start.s)
     _check_ranges(sc, x, initial_shape)
     cautions = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, error_controlled)

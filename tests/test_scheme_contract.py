@@ -94,7 +94,7 @@ def test_an_option_of_another_scheme_in_a_scenario_is_an_error():
     with pytest.raises(ScenarioError, match="numerics.safety"):
         load_scenario(SCEN / "fucus.toml", ["numerics.scheme=spectral", "numerics.safety=0.3"])
     with pytest.raises(ScenarioError, match="numerics.tolerance"):
-        load_scenario(SCEN / "fucus.toml", ["numerics.tolerance=1e-6"])
+        load_scenario(SCEN / "fucus.toml", ["numerics.scheme=paper", "numerics.tolerance=1e-6"])
 
 
 def _imports(path):

@@ -296,7 +296,7 @@ def test_an_unresolved_shape_is_named_in_the_diagnosis(tmp_path):
 
 def test_tolerance_belongs_to_the_spectral_scheme():
     with pytest.raises(ScenarioError, match="numerics.tolerance"):
-        load_scenario(SCEN / "fucus.toml", ["numerics.tolerance=1e-6"])
+        load_scenario(SCEN / "fucus.toml", ["numerics.scheme=paper", "numerics.tolerance=1e-6"])
     sc = load_scenario(SCEN / "fucus.toml", ["numerics.scheme=spectral", "numerics.tolerance=1e-7",
                                              "numerics.accuracy=1e-4"])
     assert sc.numerics.tolerance == 1e-7 and sc.numerics.accuracy == 1e-4

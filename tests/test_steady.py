@@ -5,7 +5,8 @@ from tipcli.core.constitutive import TransverseWall
 from tipcli.core.equilibrium import membrane_stresses
 from tipcli.core.geometry import geometry
 from tipcli.core.kinematics import velocities
-from tipcli.core.steady import (SteadyStateError, steady_extensibility, steady_shape, steady_yield_stress)
+from tipcli.core.steady import (SteadyStateError, cumulative_quartic, steady_extensibility, steady_shape,
+                               steady_yield_stress)
 
 S_N = 0.5 * np.pi
 
@@ -30,15 +31,40 @@ def test_steady_shape_satisfies_the_normal_growth_condition(nu):
     assert g.s[-1] == pytest.approx(S_N, rel=1e-6)
 
 
-def test_steady_shape_converges_in_the_grid():
+def test_steady_shape_with_the_trapezoid_rule_converges_at_second_order():
     ref = steady_shape(nu_sin2, S_N, points=8001)
     errs = []
     for n in (201, 401, 801):
-        shape = steady_shape(nu_sin2, S_N, points=n)
+        shape = steady_shape(nu_sin2, S_N, points=n, quadrature="trapezoid")
         errs.append(np.max(np.abs(shape.kappa_s - ref.curvature_at(shape.s))) / ref.kappa_s[0])
     assert errs[-1] < 1e-5
     assert 1.7 < np.log2(errs[0] / errs[1]) < 2.3
     assert 1.8 < np.log2(errs[1] / errs[2]) < 2.3
+
+
+def test_cumulative_quartic_is_exact_for_cubics_and_fourth_order():
+    x = np.linspace(0.0, 2.0, 11)
+    cubic = 1.0 - 2.0 * x + 0.5 * x ** 2 + 3.0 * x ** 3
+    exact = x - x ** 2 + x ** 3 / 6.0 + 0.75 * x ** 4
+    assert np.allclose(cumulative_quartic(cubic, x), exact, rtol=0, atol=1e-13)
+    errs = []
+    for n in (41, 81, 161):
+        x = np.linspace(0.0, 2.0, n)
+        errs.append(np.max(np.abs(cumulative_quartic(np.cos(3 * x), x) - np.sin(3 * x) / 3.0)))
+    assert 3.8 < np.log2(errs[0] / errs[1]) < 4.3 and 3.8 < np.log2(errs[1] / errs[2]) < 4.3
+
+
+@pytest.mark.parametrize("nu", [nu_sin2, nu_quadratic])
+def test_steady_shape_is_a_reference_accurate_to_1e_11(nu):
+    """The default quadrature makes the analytic shape at the reference's 4001 points accurate to
+    1e-11 relative in kappa_s (against 8001 points), so that a work-precision study can show the
+    spectral scheme down to its own floor; its error falls at fourth order."""
+    s = np.linspace(0.0, S_N, 301)
+    fine = steady_shape(nu, S_N, points=8001).curvature_at(s)
+    err = {n: np.sqrt(np.mean((steady_shape(nu, S_N, points=n).curvature_at(s) - fine) ** 2)) / fine[0]
+           for n in (1001, 2001, 4001)}
+    assert err[4001] < 1e-11
+    assert np.log2(err[1001] / err[2001]) > 3.5
 
 
 def test_isotropic_flank_needs_nu_half_at_the_end():

@@ -27,9 +27,12 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-COLUMNS = ("scheme", "points", "tolerance", "error", "wall_seconds", "steps", "rhs_evaluations", "t_end", "status",
+COLUMNS = ("scheme", "points", "tolerance", "error", "wall_seconds", "cpu_seconds", "steps", "rhs_evaluations", "t_end", "status",
            "tip_speed", "error_basis")
 SPECTRAL_SAMPLES = 201
+# What a run costs in the study: its CPU time, which another load on the machine inflates far less
+# than its wall time (the wall time is recorded beside it).
+COST = "cpu_seconds"
 PAPER_NOMINAL_ORDER = 2.0
 TIME_NOMINAL_ORDER = 1.0
 
@@ -71,6 +74,7 @@ class Run:
     built: object
     result: object
     wall_seconds: float
+    cpu_seconds: float = float("nan")  # CPU time of this process over the run (all its threads)
 
     @property
     def ok(self) -> bool:
@@ -144,15 +148,15 @@ def load_configured(path, overrides: Sequence[str], config: Config, t_end: Optio
 
 def run_config(path, overrides: Sequence[str], config: Config, t_end: Optional[float] = None, rules: bool = True,
                callbacks: tuple = ()) -> Run:
-    """Build and run one configuration; wall_seconds is the stepping loop's."""
+    """Build and run one configuration; wall_seconds and cpu_seconds are the stepping loop's."""
     from .run import simulate
     from .scenario.build import build
 
     built = build(load_configured(path, overrides, config, t_end, rules))
-    t0 = _time.perf_counter()
+    t0, c0 = _time.perf_counter(), _time.process_time()
     result = simulate(built, callbacks=callbacks)
-    wall = _time.perf_counter() - t0
-    return Run(config=config, built=built, result=result, wall_seconds=wall)
+    wall, cpu = _time.perf_counter() - t0, _time.process_time() - c0
+    return Run(config=config, built=built, result=result, wall_seconds=wall, cpu_seconds=cpu)
 
 
 # --------------------------------------------------------------------------- orders
@@ -203,8 +207,8 @@ def _finite(v) -> bool:
 
 
 def pareto(rows: list[dict], scheme: str) -> list[dict]:
-    """The runs of ``scheme`` that no other run beats in both error and wall time."""
-    pts = sorted((r for r in rows if r["scheme"] == scheme and _finite(r["error"])), key=lambda r: r["wall_seconds"])
+    """The runs of ``scheme`` that no other run beats in both error and CPU time."""
+    pts = sorted((r for r in rows if r["scheme"] == scheme and _finite(r["error"])), key=lambda r: r[COST])
     front, best = [], np.inf
     for r in pts:
         if r["error"] < best:
@@ -219,21 +223,21 @@ def verdict(rows: list[dict], target: float) -> str:
     for scheme in sorted({r["scheme"] for r in rows}, key=_algebraic):
         good = [r for r in rows if r["scheme"] == scheme and _finite(r["error"]) and r["error"] <= target]
         if good:
-            best = min(good, key=lambda r: r["wall_seconds"])
-            options.append((best["wall_seconds"], scheme, best, False))
+            best = min(good, key=lambda r: r[COST])
+            options.append((best[COST], scheme, best, False))
     paper = sorted((r for r in rows if _algebraic(r["scheme"]) and _finite(r["error"])), key=lambda r: r["points"])
     paper_line = ""
     if paper and not any(_algebraic(o[1]) for o in options):
         est = extrapolate_paper(paper, target)
         if est is not None:
             n, wall = est
-            paper_line = f"; the paper scheme would need N = {n} (extrapolated), about {_duration(wall)}"
+            paper_line = f"; the paper scheme would need N = {n} (extrapolated), about {_duration(wall)} of CPU"
     if not options:
         return f"no run of the study reached {target:g}{paper_line}: add finer points to the ladder"
     options.sort(key=lambda o: o[0])
     wall, scheme, best, _ = options[0]
     tol = f", tolerance {best['tolerance']:g}" if best["tolerance"] is not None else ""
-    text = f"for {target:g} use scheme {scheme} at N = {best['points']}{tol}, about {_duration(wall)}"
+    text = f"for {target:g} use scheme {scheme} at N = {best['points']}{tol}, about {_duration(wall)} of CPU"
     others = [o for o in options[1:]]
     if others:
         w2, s2, b2, _ = others[0]
@@ -242,19 +246,19 @@ def verdict(rows: list[dict], target: float) -> str:
 
 
 def extrapolate_paper(paper: list[dict], target: float) -> Optional[tuple[int, float]]:
-    """N and wall time for the paper scheme to reach ``target``, from its ladder (error ~ (N-1)^-p,
-    wall ~ (N-1)^q fitted to the measured points)."""
-    pts = [r for r in paper if r["error"] > 0 and r["wall_seconds"] > 0]
+    """N and CPU time for the paper scheme to reach ``target``, from its ladder (error ~ (N-1)^-p,
+    CPU ~ (N-1)^q fitted to the measured points)."""
+    pts = [r for r in paper if r["error"] > 0 and r[COST] > 0]
     if len(pts) < 2:
         return None
     a, b = pts[-2], pts[-1]
     la, lb = math.log(a["points"] - 1), math.log(b["points"] - 1)
     p = (math.log(a["error"]) - math.log(b["error"])) / (lb - la)
-    q = (math.log(b["wall_seconds"]) - math.log(a["wall_seconds"])) / (lb - la)
+    q = (math.log(b[COST]) - math.log(a[COST])) / (lb - la)
     if not p > 0.5:
         return None
     n1 = (b["points"] - 1) * (b["error"] / target) ** (1.0 / p)
-    wall = b["wall_seconds"] * (n1 / (b["points"] - 1)) ** max(q, 0.0)
+    wall = b[COST] * (n1 / (b["points"] - 1)) ** max(q, 0.0)
     return int(math.ceil(n1)) + 1, float(wall)
 
 
@@ -322,12 +326,13 @@ def study(path, overrides: Sequence[str] = (), paper_points: Sequence[int] = DEF
         else:
             err = None
         row = {"scheme": cfg.scheme, "points": cfg.points, "tolerance": cfg.tolerance, "error": err,
-               "wall_seconds": run.wall_seconds, "steps": run.steps, "rhs_evaluations": run.rhs_evaluations,
+               "wall_seconds": run.wall_seconds, "cpu_seconds": run.cpu_seconds, "steps": run.steps, "rhs_evaluations": run.rhs_evaluations,
                "t_end": run.result.state.time, "status": run.result.status,
                "tip_speed": run.result.tip_speed, "error_basis": reference["kind"]}
         rows.append(row)
         e = "failed: " + run.result.stop_reason if err is None else f"error {err:.3e}"
-        log(f"  {cfg.label():34s} {e:18s} {run.wall_seconds:8.3f} s  {run.steps:7d} steps")
+        log(f"  {cfg.label():34s} {e:18s} {run.wall_seconds:8.3f} s wall {run.cpu_seconds:8.3f} s CPU  "
+            f"{run.steps:7d} steps")
     return Study(rows=rows, reference=reference, target=target)
 
 
@@ -397,23 +402,23 @@ def plot_study(st: Study, path: Path, scenario_name: str) -> None:
     colors = {"paper": "tab:red", "spectral": "tab:blue"}  # the ladder's two kinds: algebraic, spectral
     paper = sorted((r for r in st.rows if _algebraic(r["scheme"]) and _finite(r["error"])), key=lambda r: r["points"])
     if paper:
-        ax.loglog([r["wall_seconds"] for r in paper], [r["error"] for r in paper], "o-", color=colors["paper"],
+        ax.loglog([r[COST] for r in paper], [r["error"] for r in paper], "o-", color=colors["paper"],
                   label="paper (explicit move + re-mesh), N points")
         for r in paper:
-            ax.annotate(f"N={r['points']}", (r["wall_seconds"], r["error"]), textcoords="offset points",
+            ax.annotate(f"N={r['points']}", (r[COST], r["error"]), textcoords="offset points",
                         xytext=(4, 4), fontsize=7, color=colors["paper"])
     sp = [r for r in st.rows if not _algebraic(r["scheme"]) and _finite(r["error"])]
     if sp:
-        ax.loglog([r["wall_seconds"] for r in sp], [r["error"] for r in sp], ".", color=colors["spectral"],
+        ax.loglog([r[COST] for r in sp], [r["error"] for r in sp], ".", color=colors["spectral"],
                   alpha=0.35, label="spectral, every (N, tolerance)")
         front = pareto(st.rows, REFERENCE_SCHEME)
-        ax.loglog([r["wall_seconds"] for r in front], [r["error"] for r in front], "s-", color=colors["spectral"],
+        ax.loglog([r[COST] for r in front], [r["error"] for r in front], "s-", color=colors["spectral"],
                   label="spectral (Chebyshev + BDF), best (N, tolerance)")
         for r in front:
-            ax.annotate(f"{r['points']}, {r['tolerance']:.0e}", (r["wall_seconds"], r["error"]),
+            ax.annotate(f"{r['points']}, {r['tolerance']:.0e}", (r[COST], r["error"]),
                         textcoords="offset points", xytext=(4, -9), fontsize=7, color=colors["spectral"])
     ax.axhline(st.target, color="0.5", lw=0.8, ls=":")
-    ax.set_xlabel("wall time (s)")
+    ax.set_xlabel("CPU time of the run (s)")
     ax.set_ylabel("relative rms curvature error")
     basis = "analytic steady state" if st.reference.get("kind") == "analytic" else "converged reference run"
     from .output.plots import literal
@@ -492,10 +497,39 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None) -> tup
     return float(est), how
 
 
+SPECTRAL_FLOOR = 1e-9  # the smallest error a spectral run is asked for: below it round-off in
+# the finite-difference Jacobian and the BDF error control dominate (docs/performance.md)
+
+
+def reachable(scheme: str, target: float) -> Optional[str]:
+    """Why ``target`` is out of reach of ``scheme`` (None when it is not): the paper scheme would
+    need more points than it takes, the spectral one a tolerance below its floor."""
+    cls = _scheme(scheme)
+    if _algebraic(scheme):
+        need = plan(scheme, target).points
+        limit = min(cls.max_points or 2001, 2001)
+        if need > limit:
+            return (f"the {scheme} scheme would need about N = {need} points for {target:g} (error ~ "
+                    f"{PAPER_FLOOR_CONSTANT:g} / (N - 1)^2), more than the {limit} it takes; use the spectral "
+                    f"scheme (--set numerics.scheme=spectral) or ask for at least "
+                    f"{PAPER_FLOOR_CONSTANT / (limit - 1) ** 2:.2g}")
+        return None
+    if target < SPECTRAL_FLOOR:
+        return (f"{target:g} is below what the {scheme} scheme resolves ({SPECTRAL_FLOOR:g}: round-off in its "
+                f"Jacobian and time-step control); ask for at least {SPECTRAL_FLOOR:g}")
+    return None
+
+
 def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, callbacks: tuple = (),
                     log: Callable[[str], None] = print, max_attempts: int = 4) -> Run:
     """Run ``scheme`` at a resolution that reaches ``target``; the returned Run's result carries
-    ``accuracy`` (written to summary.json): the request, the estimate and how it was made."""
+    ``accuracy`` (written to summary.json): the request, what ran, the estimate for that run and
+    how it was made, every try, and whether the target was met (with a suggestion if not).
+
+    An unreachable target raises AccuracyError before anything runs."""
+    why = reachable(scheme, target)
+    if why is not None:
+        raise AccuracyError(f"accuracy {target:g} cannot be reached: {why}")
     cfg = plan(scheme, target)
     if _algebraic(cfg.scheme) and cfg.points > 81:
         log(f"note: the paper scheme needs about N = {cfg.points} points for {target:g}, and its cost grows like "
@@ -504,11 +538,16 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
     coarse: Optional[Run] = None
     attempts = []
     main = None
+    est, how = None, "the run did not finish"
     for attempt in range(1, max_attempts + 1):
-        log(f"accuracy {target:g}: run {attempt} with {cfg.label()}")
+        log(f"accuracy {target:g}: try {attempt} with {cfg.label()}")
         main = run_config(path, overrides, cfg, callbacks=callbacks)
         if not main.ok:
-            attempts.append({"config": cfg.label(), "status": main.result.status})
+            attempts.append({"try": attempt, "config": cfg.label(), "scheme": cfg.scheme, "points": cfg.points,
+                             "tolerance": cfg.tolerance, "status": main.result.status,
+                             "estimated_error": None, "wall_seconds": main.wall_seconds,
+                             "cpu_seconds": main.cpu_seconds})
+            est, how = None, f"the run {main.result.status}: {main.result.stop_reason}"
             break
         t_final = main.result.state.time
         coarser = None
@@ -524,26 +563,55 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
             raise AccuracyError(f"the coarser check run ({coarse.config.label()}) failed: "
                                 f"{coarse.result.stop_reason}")
         est, how = estimate_error(main, coarse, coarser)
-        attempts.append({"config": cfg.label(), "points": cfg.points, "tolerance": cfg.tolerance,
-                         "estimated_error": est, "wall_seconds": main.wall_seconds})
+        attempts.append({"try": attempt, "config": cfg.label(), "scheme": cfg.scheme, "points": cfg.points,
+                         "tolerance": cfg.tolerance, "status": main.result.status, "estimated_error": est,
+                         "estimated_by": how, "wall_seconds": main.wall_seconds, "cpu_seconds": main.cpu_seconds})
         log(f"  estimated error {est:.3g} ({'meets' if est <= target else 'misses'} {target:g}), "
             f"{main.wall_seconds:.2f} s")
-        if est <= target:
+        if est <= target or attempt == max_attempts:
             break
         nxt = _finer(cfg, est, target)
+        if nxt == cfg:  # nothing finer to try
+            break
         coarse, cfg = main, nxt
-    acc = {"requested": target, "scheme": cfg.scheme, "points": cfg.points, "tolerance": cfg.tolerance,
+    ran = main.config  # the files written are this run's
+    acc = {"requested": target, "scheme": ran.scheme, "points": ran.points, "tolerance": ran.tolerance,
            "meaning": "relative rms curvature error of the final state against the exact solution of the "
                       "model at the same time (the numerical error; error_vs_analytic, where present, is the "
                       "distance from the steady state and includes any transient not yet decayed)",
+           "estimated_error": est, "estimated_by": how, "met": bool(est is not None and est <= target),
            "attempts": attempts}
-    if attempts and "estimated_error" in attempts[-1]:
-        acc.update(estimated_error=attempts[-1]["estimated_error"], estimated_by=how,
-                   met=bool(attempts[-1]["estimated_error"] <= target))
+    if est is not None and est > target:
+        nxt = _finer(ran, est, target)
+        acc["suggestion"] = suggestion(nxt)
+    if est is not None:
         analytic = main.error_vs_analytic()
         if analytic is not None:
             acc["error_vs_analytic"] = analytic
-    else:
-        acc.update(estimated_error=None, estimated_by="the run did not finish", met=False)
     main.result.accuracy = acc
     return main
+
+
+def suggestion(cfg: Config) -> str:
+    """The --set options that run ``cfg``."""
+    out = f"--set numerics.points={cfg.points}"
+    if cfg.tolerance is not None:
+        out += f" --set numerics.tolerance={cfg.tolerance:g}"
+    return out
+
+
+def accuracy_report(acc: dict) -> tuple[str, Optional[str]]:
+    """The line that says what ran and its estimated error, and (when the target was missed) the
+    warning that says so, with what to try."""
+    tol = f", tolerance {acc['tolerance']:g}" if acc.get("tolerance") is not None else ""
+    ran = f"{acc['scheme']} N = {acc['points']}{tol}"
+    if acc.get("estimated_error") is None:
+        return (f"accuracy: {ran}: no estimate ({acc.get('estimated_by')}); requested {acc['requested']:g}",
+                f"target {acc['requested']:g} not met: {acc.get('estimated_by')}")
+    line = (f"accuracy: {ran} (the written files): estimated error {acc['estimated_error']:.3g}, requested "
+            f"{acc['requested']:g}, {'met' if acc['met'] else 'NOT met'} after {len(acc['attempts'])} "
+            f"tr{'y' if len(acc['attempts']) == 1 else 'ies'}")
+    if acc["met"]:
+        return line, None
+    return line, (f"target {acc['requested']:g} not met: estimated error {acc['estimated_error']:.3g} at {ran} (the written files); "
+                  f"try {acc.get('suggestion', 'more points')}")

@@ -228,6 +228,8 @@ def run(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
         accuracy: Optional[float] = typer.Option(None, "--accuracy", min=1e-12, max=0.1, metavar="ERROR",
                                                  help="Target relative rms curvature error: the run picks its "
                                                       "points (and tolerance) and reports the estimated error."),
+        max_tries: int = typer.Option(4, "--max-tries", min=1, max=20, metavar="N",
+                                      help="With --accuracy: at most this many resolutions are tried."),
         overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
         max_seconds: Optional[float] = typer.Option(None, "--max-seconds", metavar="SECONDS", help=BUDGET_HELP["seconds"]),
         max_memory_mb: Optional[float] = typer.Option(None, "--max-memory-mb", metavar="MB", help=BUDGET_HELP["memory"]),
@@ -238,12 +240,19 @@ def run(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
     budget_sets = _budget_sets(max_seconds, max_memory_mb)
     set_ = [*(set_ or []), *budget_sets]
     sc, built = _load(scenario, set_, plugin)
+    target = accuracy if accuracy is not None else sc.numerics.accuracy
+    if target is not None:  # an unreachable request is refused before anything runs or is written
+        from .accuracy import reachable
+
+        why = reachable(sc.numerics.scheme, target)
+        if why is not None:
+            _fail(f"accuracy {target:g} cannot be reached: {why}")
     _echo_notes(built)
     with _output(out, Path("runs") / sc.name, "run", overwrite) as folder:
-        _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check)
+        _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check, max_tries)
 
 
-def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check=False) -> None:
+def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check=False, max_tries=4) -> None:
     from .output.writer import write_run_folder
     from .progress import make_progress
     from .run import simulate
@@ -256,16 +265,18 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
 
         try:
             main = run_to_accuracy(scenario, set_ or [], target, sc.numerics.scheme, callbacks=(cb,) if cb else (),
-                                   log=lambda m: typer.echo(m, err=True))
+                                   log=lambda m: typer.echo(m, err=True), max_attempts=max_tries)
         except (AccuracyError, ScenarioError) as exc:
             _fail(str(exc))
         built, result = main.built, main.result
-        acc = result.accuracy
-        if acc.get("estimated_error") is not None:
-            typer.echo(f"accuracy: {acc['scheme']} N = {acc['points']}"
-                       + (f", tolerance {acc['tolerance']:g}" if acc.get("tolerance") else "")
-                       + f": estimated error {acc['estimated_error']:.3g} (requested {target:g})")
+        from .accuracy import accuracy_report
+
+        accuracy_line, accuracy_miss = accuracy_report(result.accuracy)
+        typer.echo(accuracy_line)
+        if accuracy_miss is not None:
+            typer.echo(f"warning: {accuracy_miss}", err=True)
     else:
+        accuracy_miss = None
         result = simulate(built, callbacks=(cb,) if cb else ())
     if cross_check:
         from .crosscheck import cross_check as run_cross_check
@@ -280,7 +291,10 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
     except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
         typer.echo(f"interrupted; results in {folder.path}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
-    if cb is None:  # a progress display has already said how the run ended: one status line per run
+    if target is not None:  # one final status line, with the accuracy outcome
+        typer.echo(f"{result.status}: {result.stop_reason}"
+                   + ("" if accuracy_miss is None else f"; accuracy target {target:g} not met"))
+    elif cb is None:  # a progress display has already said how the run ended: one status line per run
         typer.echo(f"{result.status}: {result.stop_reason}")
     typer.echo(f"results in {out_dir}")
     _report_problems(folder)

@@ -70,10 +70,11 @@ class PlainProgress:
             return
         self._last = now
         err = f" error={_fmt(m.error)}" if m.error is not None else ""
+        extra = "".join(f" {k.replace(' ', '_')}={_fmt(v)}" for k, v in m.scheme_metrics.items())
         eta = self.eta.update(m.wall_seconds, m.time)
         print(f"  t={m.time:.4g}/{self.t_end:g}{self.time_unit} ({100 * m.time / self.t_end:5.1f}%) step={m.steps} "
               f"dt={row['dt']:.3g} tip_speed={row['tip_speed']:.4g}{self.speed_unit} "
-              f"shape_change={_fmt(m.shape_change)}{err} "
+              f"shape_change={_fmt(m.shape_change)}{err}{extra} "
               f"eta={'-' if eta is None else format(eta, '.0f') + 's'}", file=self.stream, flush=True)
 
     def on_end(self, result):
@@ -136,6 +137,7 @@ class RichProgress:
             "shape change": _fmt(m.shape_change), "error vs analytic": _fmt(m.error),
             "wall time left": "-" if eta is None else f"~{eta:.0f} s",
         }
+        self.metrics.update((k, _fmt(v)) for k, v in m.scheme_metrics.items())
         self.live.update(self._render())
 
     def on_end(self, result):

@@ -26,3 +26,33 @@ def register_scheme(name: str):
 
 register_scheme("paper")(PaperStepper)
 register_scheme("spectral")(SpectralStepper)
+
+
+AUTO = "auto"
+# What ``scheme = "auto"`` tries, best first: the error-controlled spectral scheme wherever it
+# supports the scenario, the paper's own explicit scheme otherwise.
+AUTO_PREFERENCE = ("spectral", "paper")
+
+
+def choose_scheme(requested: str, given: tuple = ()) -> tuple[str, str]:
+    """The scheme that runs for ``numerics.scheme = requested`` and why, as (name, reason).
+
+    ``given`` lists the numerics options the scenario sets (``dt``, ``safety``, ``tolerance``):
+    "auto" takes the first scheme of AUTO_PREFERENCE that takes all of them, since an option
+    says which scheme the scenario was written for.
+    """
+    if requested != AUTO:
+        return requested, f"numerics.scheme = \"{requested}\" in the scenario"
+    for name in AUTO_PREFERENCE:
+        cls = SCHEMES[name]
+        foreign = [key for key in given if not cls.takes(key)]
+        if foreign:
+            continue
+        if name == AUTO_PREFERENCE[0]:
+            why = ("auto: the spectral scheme supports this scenario (error-controlled time steps, "
+                   "spectral convergence in the points; docs/performance.md)")
+        else:
+            opts = ", ".join(f"numerics.{k}" for k in given if not SCHEMES[AUTO_PREFERENCE[0]].takes(k))
+            why = f"auto: {opts} {'is an option' if ',' not in opts else 'are options'} of the paper scheme only"
+        return name, why
+    raise ValueError("no scheme takes all of " + ", ".join(given))

@@ -7,7 +7,7 @@ should stop; it answers with a reason (which becomes ``stop_reason``) or None.
 from __future__ import annotations
 
 import inspect
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from .plugin_failures import PluginFailure, Running, failure
@@ -22,7 +22,8 @@ class Monitor:
     time, steps, wall_seconds (s of computer time), tip_advance (length along the axis since
     the start), shape_change (rms d kappa_s/dt / kappa_s(0), 1/time), error (vs the analytic
     steady state, when there is one), pole_curvature (1/length), tip_speed (length/time), and
-    ``state``: the current CellState (read it, do not change it).
+    ``state``: the current CellState (read it, do not change it), and ``scheme_metrics``: the
+    scheme's own work and error figures (Scheme.metrics).
     """
 
     time: float
@@ -34,6 +35,7 @@ class Monitor:
     pole_curvature: Optional[float] = None
     tip_speed: Optional[float] = None
     state: Any = None
+    scheme_metrics: dict = field(default_factory=dict)  # the scheme's own (Scheme.metrics)
 
 
 STOP_RULES = Registry("stopping rule")

@@ -192,6 +192,11 @@ class Scheme(ABC):
         """Work done so far; ``rhs_evaluations`` counts evaluations of the model."""
         return {"steps": self.state.steps, "rhs_evaluations": self.state.steps}
 
+    def metrics(self) -> dict:
+        """What a progress display should show of this scheme's own work and error control, as
+        {label: number}; empty for a scheme with nothing beyond steps and step size."""
+        return {}
+
     def notes(self) -> list:
         """What the run should tell its user about its own accuracy (e.g. slow convergence), with
         what to do about it; empty when there is nothing to say."""

@@ -505,6 +505,13 @@ class SpectralStepper(Scheme):
                 "restarts": self.restarts, "collocation_points": self.collocation, "tolerance": self.tolerance,
                 "method": self.method}
 
+    def metrics(self) -> dict:
+        """Right-hand-side evaluations so far, and phi's coefficient tail (``resolution``): the
+        error estimate of the collocation, to set beside the tolerance that controls the steps."""
+        c = self.counters()
+        return {"rhs evaluations": c["rhs_evaluations"], "jacobians": c["jacobian_evaluations"],
+                "coefficient tail": self.resolution()}
+
     def step(self, t_max: float = np.inf) -> StepReport:
         st = self.state
         if not t_max > st.time:

@@ -17,6 +17,24 @@ from .equilibrium import membrane_stresses
 from .geometry import mirrored_spline
 from .kinematics import cumulative_trapezoid
 
+QUADRATURES = ("quartic", "trapezoid")
+
+
+def cumulative_quartic(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Running integral of y over the uniform grid x, starting at 0, fourth order in the spacing.
+
+    Each interval [x_i, x_i+1] is integrated exactly for the cubic through the four nearest
+    points: h/24 (-y_i-1 + 13 y_i + 13 y_i+1 - y_i+2) inside, the one-sided h/24 (9 y_0 + 19 y_1
+    - 5 y_2 + y_3) in the first interval and its mirror in the last. Needs at least 4 points.
+    """
+    y = np.asarray(y, dtype=float)
+    h = (x[-1] - x[0]) / (len(x) - 1)
+    parts = np.empty(len(y) - 1)
+    parts[1:-1] = -y[:-3] + 13.0 * y[1:-2] + 13.0 * y[2:-1] - y[3:]
+    parts[0] = 9.0 * y[0] + 19.0 * y[1] - 5.0 * y[2] + y[3]
+    parts[-1] = y[-4] - 5.0 * y[-3] + 19.0 * y[-2] + 9.0 * y[-1]
+    return np.concatenate(([0.0], np.cumsum(parts * (h / 24.0))))
+
 
 class SteadyStateError(ValueError):
     """The requested steady state does not exist or the iteration failed."""
@@ -72,13 +90,19 @@ def check_flow_coupling(nu: np.ndarray, tol: float = 1e-6) -> None:
 
 def steady_shape(flow_coupling: Callable[[np.ndarray], np.ndarray] | np.ndarray, growth_length: float,
                  points: int = 2001, tol: float = 1e-12, max_iterations: int = 20000,
-                 relaxation: float = 1.0) -> SteadyShape:
+                 relaxation: float = 1.0, quadrature: str = "quartic") -> SteadyShape:
     """Iterate Eq. 13 from a hemisphere of arc length ``growth_length`` to the steady shape.
 
     ``flow_coupling`` is a function of arc length or an array on the uniform grid. With
     ``relaxation`` = 1 this is the paper's plain iteration; a smaller value blends each new
     curvature with the last (same fixed point) for profiles where the plain one oscillates.
+    The integrals of Eq. 13 are taken by ``quadrature``: "quartic" (fourth order, the default:
+    the shape is then an accurate reference, about 1e-12 at 4001 points for a smooth profile)
+    or "trapezoid" (second order, about 1e-7 at 4001 points).
     """
+    if quadrature not in QUADRATURES:
+        raise ValueError(f"unknown quadrature {quadrature!r}; choose from {', '.join(QUADRATURES)}")
+    cumulative = cumulative_quartic if quadrature == "quartic" else cumulative_trapezoid
     s = np.linspace(0.0, growth_length, points)
     nu = np.asarray(flow_coupling(s) if callable(flow_coupling) else flow_coupling, dtype=float)
     if nu.shape != s.shape:
@@ -88,13 +112,13 @@ def steady_shape(flow_coupling: Callable[[np.ndarray], np.ndarray] | np.ndarray,
     kappa = np.full_like(s, target / growth_length)
     residual = np.inf
     for k in range(1, max_iterations + 1):
-        phi = cumulative_trapezoid(kappa, s)
-        r = cumulative_trapezoid(np.cos(phi), s)
+        phi = cumulative(kappa, s)
+        r = cumulative(np.cos(phi), s)
         ratio = np.empty_like(s)
         ratio[1:] = np.sin(phi[1:]) / r[1:]
         ratio[0] = kappa[0]
         new = (1.0 - 2.0 * nu) * ratio
-        new *= target / cumulative_trapezoid(new, s)[-1]
+        new *= target / cumulative(new, s)[-1]
         residual = float(np.max(np.abs(new - kappa)) / new[0])
         kappa = relaxation * new + (1.0 - relaxation) * kappa
         if not np.all(np.isfinite(kappa)):
@@ -104,9 +128,9 @@ def steady_shape(flow_coupling: Callable[[np.ndarray], np.ndarray] | np.ndarray,
     else:
         raise SteadyStateError(f"steady-state iteration did not converge in {max_iterations} iterations "
                                f"(residual {residual:.3g})")
-    phi = cumulative_trapezoid(kappa, s)
-    r = cumulative_trapezoid(np.cos(phi), s)
-    z = -cumulative_trapezoid(np.sin(phi), s)
+    phi = cumulative(kappa, s)
+    r = cumulative(np.cos(phi), s)
+    z = -cumulative(np.sin(phi), s)
     z -= z[-1]
     kt = np.empty_like(s)
     kt[1:] = np.sin(phi[1:]) / r[1:]

@@ -26,13 +26,53 @@ def literal(text) -> str:
     return str(text).replace("$", r"\$")
 
 
-def _save(fig, path: Path) -> None:
+PNG = {"dpi": 130, "pil_kwargs": {"compress_level": 1}}  # fast zlib: the pixels are the same
+SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+
+
+def _save(fig, path: Path, tight: bool = True) -> None:
+    """Write ``fig`` as PNG and close it. ``tight=False`` for a figure laid out by ``_margins``:
+    the tight bounding box costs a second full draw."""
     import matplotlib.pyplot as plt
 
     try:
-        fig.savefig(path, dpi=130, bbox_inches="tight")
+        if tight:
+            fig.savefig(path, dpi=PNG["dpi"], bbox_inches="tight")
+        else:
+            fig.savefig(path, **PNG)
     finally:
         plt.close(fig)
+
+
+def _margins(fig, left: float, right: float, bottom: float, top: float, **space) -> None:
+    """Fixed margins in inches (the layout of the run's figures, drawn once)."""
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left=left / w, right=1.0 - right / w, bottom=bottom / h, top=1.0 - top / h, **space)
+
+
+def _colorbar(fig, sm, label: str, right: float, height: float = 0.8):
+    """A colour bar in the right margin (``right`` inches wide), ``height`` of the axes' span."""
+    w, h = fig.get_size_inches()
+    box = fig.subplotpars
+    span = box.top - box.bottom
+    cax = fig.add_axes((1.0 - (right - 0.12) / w, box.bottom + 0.5 * (1 - height) * span, 0.16 / w, height * span))
+    fig.colorbar(sm, cax=cax, label=label)
+
+
+def power_of_ten(value, pos=None) -> str:
+    """Log-axis labels as 10 with a Unicode superscript (10\u207b\u00b3): no mathtext to parse."""
+    if not value > 0:
+        return ""
+    e = np.log10(value)
+    if abs(e - round(e)) > 1e-6:
+        return ""
+    return "10" + str(int(round(e))).translate(SUPERSCRIPT)
+
+
+def _log_labels(ax) -> None:
+    from matplotlib.ticker import FuncFormatter
+
+    ax.yaxis.set_major_formatter(FuncFormatter(power_of_ten))
 
 
 def draw_figures(figures, out: Path) -> list[str]:
@@ -67,9 +107,19 @@ def plot_run(built, result, out: Path) -> list[str]:
 
 
 def _shape_figure(plt, built, snaps, cmap, tmax, sm, L, T, path: Path) -> None:
-    """shape.png: outlines over time on both flanks, equal axes."""
+    """shape.png: outlines over time on both flanks, equal axes; the figure is sized to the cell."""
     sc = built.scenario
-    fig, ax = plt.subplots(figsize=(5.5, 6.5))
+    r_max = max(float(np.max(np.abs(snap.r))) for snap in snaps)
+    z_lo = min(float(np.min(snap.z)) for snap in snaps)
+    z_hi = max(float(np.max(snap.z)) for snap in snaps)
+    pad = 0.04 * max(2 * r_max, z_hi - z_lo, 1e-300)
+    xlim, ylim = (-r_max - pad, r_max + pad), (z_lo - pad, z_hi + pad)
+    height = 5.2
+    width = float(np.clip(height * (xlim[1] - xlim[0]) / (ylim[1] - ylim[0]), 1.8, 7.0))
+    left, right, bottom, top = 0.8, 1.15, 0.6, 0.45
+    fig = plt.figure(figsize=(width + left + right, height + bottom + top))
+    _margins(fig, left, right, bottom, top)
+    ax = fig.add_subplot()
     for k, snap in enumerate(snaps):
         color = cmap(snap.time / tmax)
         lw = 1.8 if k in (0, len(snaps) - 1) else 0.9
@@ -78,16 +128,21 @@ def _shape_figure(plt, built, snaps, cmap, tmax, sm, L, T, path: Path) -> None:
         n = snap.growth_points
         ax.plot([snap.r[n - 1], -snap.r[n - 1]], [snap.z[n - 1]] * 2, ls=":", color=color, lw=0.6)
     _overlay_reference(ax, sc, snaps[-1])
-    ax.set_aspect("equal")
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal", adjustable="box")
     from matplotlib.ticker import MaxNLocator
 
     ax.xaxis.set_major_locator(MaxNLocator(3, symmetric=True))
     ax.tick_params(axis="x", labelsize=8)
     ax.set_xlabel(f"r{L}")
     ax.set_ylabel(f"z{L}")
-    ax.set_title(f"{literal(sc.name)}: outlines at equal time steps")
-    fig.colorbar(sm, ax=ax, label=f"time{T}", shrink=0.7)
-    _save(fig, path)
+    import textwrap
+
+    ax.set_title(textwrap.fill(f"{literal(sc.name)}: outlines at equal time steps", int(9 * (width + 1.0))),
+                 fontsize=10)
+    _colorbar(fig, sm, f"time{T}", right, height=0.7)
+    _save(fig, path, tight=False)
 
 
 def _curvature_figure(plt, built, result, snaps, cmap, tmax, sm, L, T, path: Path) -> None:
@@ -96,7 +151,8 @@ def _curvature_figure(plt, built, result, snaps, cmap, tmax, sm, L, T, path: Pat
 
     sc = built.scenario
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    fig, ax = plt.subplots(figsize=(6.8, 4.2))
+    _margins(fig, 0.8, 1.15, 0.6, 0.4)
     for k, snap in enumerate(snaps):
         n = snap.growth_points
         g = geometry(snap.r[:n], snap.z[:n], built.state.closed)
@@ -116,8 +172,8 @@ def _curvature_figure(plt, built, result, snaps, cmap, tmax, sm, L, T, path: Pat
     ax.axhline(0, color="0.8", lw=0.6)
     ax.legend(frameon=False, fontsize=8)
     ax.set_title("meridional curvature over time")
-    fig.colorbar(sm, ax=ax, label=f"time{T}")
-    _save(fig, path)
+    _colorbar(fig, sm, f"time{T}", 1.15)
+    _save(fig, path, tight=False)
 
 
 def _convergence_figure(plt, sc, result, T, path: Path) -> None:
@@ -127,6 +183,7 @@ def _convergence_figure(plt, sc, result, T, path: Path) -> None:
     change = np.array([row["shape_change"] for row in h], dtype=float)
     speed = np.array([row["tip_speed"] for row in h], dtype=float)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.5, 5.5), sharex=True)
+    _margins(fig, 0.9, 0.25, 0.6, 0.4, hspace=0.1)
     ok = np.isfinite(change) & (change > 0)
     a1.semilogy(t[ok], change[ok], color="tab:blue", label="shape change |d kappa_s/dt| / kappa_s(0)")
     if h and "error_vs_analytic" in h[0]:
@@ -138,7 +195,8 @@ def _convergence_figure(plt, sc, result, T, path: Path) -> None:
     a2.plot(t, speed, color="tab:green")
     a2.set_ylabel(f"tip speed{_units(sc, 'speed')}")
     a2.set_xlabel(f"time{T}")
-    _save(fig, path)
+    _log_labels(a1)
+    _save(fig, path, tight=False)
 
 
 def _overlay_reference(ax, sc, final) -> None:

@@ -128,6 +128,7 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
         "tip_speed": result.tip_speed,
         "tip_advance": (result.state.tip_position - result.snapshots[0].z[0]) if result.snapshots else None,
         "scheme": sc.numerics.scheme,
+        "scheme_reason": sc.numerics.scheme_reason,
         "points": sc.numerics.points,
         "effects": built.effects,
         "notes": built.notes,

@@ -407,7 +407,8 @@ def describe_pipeline(b: BuiltScenario) -> list[str]:
     out.append("velocities: V_s(s_N) = 0, base at rest")
     mode = sc.growth_zone.boundary
     sw = "".join(f", switches to {m} at t={a:g}" for a, m in sc.growth_zone.switches)
-    out.append(lines["stepper"] + f", boundary {mode}{sw}")
+    why = f" [{sc.numerics.scheme_reason}]" if sc.numerics.scheme_reason else ""
+    out.append(lines["stepper"] + f", boundary {mode}{sw}{why}")
     out.append("wall thickness: constant")
     out.append("analytic reference: " + ("steady state (Eq. 13), error tracked" if b.reference is not None else "none"))
     return out

@@ -178,10 +178,11 @@ class WallSpec:
 
 @dataclass
 class NumericsSpec:
-    scheme: str
+    scheme: str  # the scheme that runs ("auto" resolved)
     points: int
     dt: Optional[float]
     safety: float
+    scheme_reason: str = ""  # why this scheme runs (the scenario's choice, or what "auto" found)
     tolerance: Optional[float] = None  # error tolerance of an error-controlled scheme ("spectral")
     accuracy: Optional[float] = None   # a requested error: the run picks points (and tolerance)
     max_seconds: Optional[float] = None    # wall-clock budget of the run (s); None: no limit
@@ -581,13 +582,17 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     wall_s.finish()
 
     num = top.section("numerics")
-    scheme = num.string("scheme", "paper")
-    from ..schemes import SCHEMES
+    requested = num.string("scheme", "auto")
+    from ..schemes import AUTO, SCHEMES, choose_scheme
 
-    if scheme not in SCHEMES:
-        close = difflib.get_close_matches(scheme, SCHEMES, n=1)
+    if requested not in SCHEMES and requested != AUTO:
+        known = [AUTO, *SCHEMES]
+        close = difflib.get_close_matches(requested, known, n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise num.error("scheme", f"unknown scheme '{scheme}'{hint} (known: {', '.join(SCHEMES)})")
+        raise num.error("scheme", f"unknown scheme '{requested}'{hint} (known: {', '.join(known)})")
+    scheme, scheme_reason = choose_scheme(requested, tuple(k for k in ("dt", "safety", "tolerance")
+                                                          if num.has(k) and num.raw(k) != "auto"))
+    num.resolved["scheme"] = scheme
     points = num.number("points", 41, integer=True, minimum=9, maximum=2001)
     dt_raw = num.raw("dt", "auto")
     if dt_raw == "auto":
@@ -611,6 +616,9 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         if num.has(key) and not scheme_cls.takes(key):
             raise num.error(key, f"scheme '{scheme}' does not use '{key}' (its options: "
                                  f"{', '.join(scheme_cls.options)}); remove it")
+    for key in ("safety", "dt"):  # a default the running scheme does not use is not part of the run
+        if not num.has(key) and not scheme_cls.takes(key):
+            num.resolved.pop(key, None)
     if scheme_cls.max_points is not None and points > scheme_cls.max_points:
         raise num.error("points", f"scheme '{scheme}' takes at most {scheme_cls.max_points} points, got {points}")
     accuracy = num.number("accuracy", None, positive=True, maximum=0.1)
@@ -657,7 +665,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         cell=CellSpec(shape=shape, radius=radius, aspect=aspect, file=file, turgor=turgor, wall_thickness=thickness),
         growth_zone=GrowthZoneSpec(arc_length=arc, boundary=boundary, switches=switches),
         wall=WallSpec(extensibility=extensibility, flow_coupling=flow, yield_stress=yield_stress, full=full),
-        numerics=NumericsSpec(scheme=scheme, points=points, dt=dt, safety=safety, tolerance=tolerance,
+        numerics=NumericsSpec(scheme=scheme, scheme_reason=scheme_reason, points=points, dt=dt, safety=safety, tolerance=tolerance,
                               accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb),
         stop=StopSpec(t_end=t_end, rules=rules),
         output=OutputSpec(every=every, history_every=history_every, outlines=outlines,

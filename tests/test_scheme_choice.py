@@ -1,0 +1,159 @@
+"""Which scheme runs (numerics.scheme = "auto", the default) and accuracy requests that say what
+ran: the written files, summary.json and the printed report describe the same run; a missed
+target is printed; an unreachable one is refused before anything is written."""
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from tipcli.cli import app
+from tipcli.scenario import load_scenario
+from tipcli.schemes import AUTO_PREFERENCE, SCHEMES, choose_scheme
+
+SCEN = Path(__file__).resolve().parent.parent / "scenarios"
+runner = CliRunner()
+
+SCENARIO = """
+name = "choice"
+[cell]
+shape = "hemisphere"
+radius = 1.0
+turgor = 1.0
+wall_thickness = 0.5
+[growth_zone]
+arc_length = 1.5707963
+boundary = "follows-tip"
+[wall]
+extensibility = {{ profile = "gaussian", scale = 1.0, width = 0.5 }}
+flow_coupling = 0.3
+[numerics]
+{numerics}
+[stop]
+t_end = 0.05
+"""
+
+
+def scenario(tmp_path, numerics: str) -> Path:
+    path = tmp_path / "choice.toml"
+    path.write_text(SCENARIO.format(numerics=numerics), encoding="utf-8")
+    return path
+
+
+def test_auto_prefers_a_registered_error_controlled_scheme():
+    assert all(name in SCHEMES for name in AUTO_PREFERENCE)
+    first = SCHEMES[AUTO_PREFERENCE[0]]
+    assert first.error_controlled and first.takes("tolerance")
+
+
+@pytest.mark.parametrize("numerics, scheme, why", [
+    ("", "spectral", "auto: the spectral scheme supports this scenario"),
+    ('scheme = "auto"\ntolerance = 1e-7', "spectral", "auto: the spectral scheme"),
+    ('dt = 1e-4', "spectral", "auto: the spectral scheme"),  # both take dt (a step cap for the spectral one)
+    ('dt = "auto"', "spectral", "auto: the spectral scheme"),
+    ('safety = 0.3', "paper", "numerics.safety is an option of the paper scheme only"),
+    ('scheme = "paper"', "paper", 'numerics.scheme = "paper" in the scenario'),
+    ('scheme = "spectral"', "spectral", 'numerics.scheme = "spectral" in the scenario'),
+])
+def test_the_scheme_that_runs_and_why(tmp_path, numerics, scheme, why):
+    sc = load_scenario(scenario(tmp_path, numerics))
+    assert sc.numerics.scheme == scheme
+    assert why in sc.numerics.scheme_reason
+    assert sc.resolved["numerics"]["scheme"] == scheme  # scenario.json records what ran, never "auto"
+    if scheme == "spectral":  # the paper scheme's defaults are not part of a spectral run
+        assert "safety" not in sc.resolved["numerics"]
+
+
+def test_choose_scheme_takes_the_scenario_at_its_word():
+    assert choose_scheme("paper", ("tolerance",))[0] == "paper"  # the loader then refuses the option
+    assert choose_scheme("auto", ("safety", "dt")) == ("paper", "auto: numerics.safety is an option of the "
+                                                                 "paper scheme only")
+
+
+def test_a_misspelt_scheme_is_refused_with_the_choices(tmp_path):
+    res = runner.invoke(app, ["check", str(scenario(tmp_path, 'scheme = "atuo"'))])
+    assert res.exit_code == 2
+    assert "unknown scheme 'atuo'; did you mean 'auto'?" in res.output and "paper" in res.output
+
+
+def test_the_shipped_main_job_runs_spectral_and_says_why(tmp_path):
+    out = tmp_path / "fucus"
+    res = runner.invoke(app, ["run", str(SCEN / "fucus.toml"), "--out", str(out), "--no-plots", "--progress", "none",
+                              "--set", "stop.t_end=0.3"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scheme"] == "spectral" and summary["scenario"]["numerics"]["scheme"] == "spectral"
+    assert summary["scheme_reason"].startswith("auto: the spectral scheme supports this scenario")
+    assert any("stepper: spectral" in e and "[auto: " in e for e in summary["effects"])
+    assert summary["solver"]["rhs_evaluations"] > 0
+    explained = runner.invoke(app, ["explain", str(SCEN / "fucus.toml")])
+    assert explained.exit_code == 0 and "auto: the spectral scheme supports this scenario" in explained.output
+
+
+def test_every_shipped_scenario_says_auto_or_why_not():
+    """The shipped scenarios run the spectral scheme through "auto", except one that exists to
+    show the paper's own method, and its description says so."""
+    for path in sorted(SCEN.glob("*.toml")):
+        sc = load_scenario(path)
+        if sc.numerics.scheme == "spectral":
+            assert sc.numerics.scheme_reason.startswith("auto:"), path
+        else:
+            assert "paper's own" in sc.description, path
+
+
+def _accuracy_run(tmp_path, *extra):
+    out = tmp_path / "acc"
+    res = runner.invoke(app, ["run", str(SCEN / "fucus.toml"), "--out", str(out), "--no-plots", "--progress", "none",
+                              "--set", "stop.t_end=0.3", "--accuracy", "1e-5", *extra])
+    return res, out
+
+
+def _same_run(out: Path, output: str) -> dict:
+    """The written files, summary.json and the printed line all name the same run."""
+    summary = json.loads((out / "summary.json").read_text())
+    acc = summary["accuracy"]
+    assert acc["scheme"] == summary["scheme"] == summary["scenario"]["numerics"]["scheme"]
+    assert acc["points"] == summary["points"] == summary["scenario"]["numerics"]["points"]
+    assert acc["tolerance"] == summary["scenario"]["numerics"]["tolerance"]
+    assert f"accuracy: {acc['scheme']} N = {acc['points']}, tolerance {acc['tolerance']:g} (the written files): " \
+           f"estimated error {acc['estimated_error']:.3g}" in output
+    last = acc["attempts"][-1]
+    assert (last["points"], last["tolerance"], last["estimated_error"]) == (acc["points"], acc["tolerance"],
+                                                                            acc["estimated_error"])
+    assert f"N = {acc['points']}" in summary["effects"][0] or f"at {acc['points']} " in summary["effects"][0]
+    return acc
+
+
+def test_an_accuracy_that_the_first_try_misses_reports_the_run_it_wrote(tmp_path):
+    res, out = _accuracy_run(tmp_path)
+    assert res.exit_code == 0, res.output
+    acc = _same_run(out, res.output)
+    first = acc["attempts"][0]
+    assert first["estimated_error"] > 1e-5 and "misses 1e-05" in res.output  # the first try's miss is printed
+    assert len(acc["attempts"]) > 1 and acc["met"] and acc["estimated_error"] <= 1e-5
+    assert all("cpu_seconds" in a and a["estimated_by"] for a in acc["attempts"])
+
+
+def test_a_missed_target_is_said_plainly(tmp_path):
+    res, out = _accuracy_run(tmp_path, "--max-tries", "1")
+    assert res.exit_code == 0, res.output
+    acc = _same_run(out, res.output)
+    assert not acc["met"] and acc["estimated_error"] > 1e-5 and len(acc["attempts"]) == 1
+    assert f"warning: target 1e-05 not met: estimated error {acc['estimated_error']:.3g} at spectral N = " \
+           f"{acc['points']}" in res.output
+    assert "try --set numerics.points=" in res.output and acc["suggestion"] in res.output
+    status = [line for line in res.output.splitlines() if line.startswith("completed:")]
+    assert status == ["completed: reached t_end = 0.3; accuracy target 1e-05 not met"]
+
+
+@pytest.mark.parametrize("scheme, target, needle", [
+    ("spectral", "1e-11", "below what the spectral scheme resolves"),
+    ("paper", "1e-9", "would need about N = "),
+])
+def test_an_unreachable_accuracy_is_refused_before_anything_is_written(tmp_path, scheme, target, needle):
+    out = tmp_path / "never"
+    res = runner.invoke(app, ["run", str(SCEN / "fucus.toml"), "--out", str(out), "--progress", "none",
+                              "--set", f"numerics.scheme={scheme}", "--accuracy", target])
+    assert res.exit_code == 2, res.output
+    assert f"error: accuracy {float(target):g} cannot be reached: " in res.output and needle in res.output
+    assert "Traceback" not in res.output and not out.exists()

@@ -231,6 +231,7 @@ def write_outline(path, r, z):
     np.savetxt(path, np.column_stack((r, z)), delimiter=",", header="r,z", comments="", fmt="%.12g")
 
 
+@pytest.mark.slow
 def test_round_trip_steady_shape_through_infer_and_run(steady, tmp_path):
     """Analytic steady tip -> infer -> run from a hemisphere -> the same tip, within 1% of its radius."""
     shape, ext = steady

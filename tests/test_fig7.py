@@ -26,7 +26,7 @@ def converge(shape, points, t_end=T_END):
     return case, ev, np.array(ssd), state
 
 
-def _check(shape, points, max_error):
+def _check(shape, points, max_error, speed_error=5e-3):
     case, ev, ssd, state = converge(shape, points)
     # The sum of squared differences falls over the run (allowing small wiggles between samples).
     assert ssd[-1] < 1e-3 * ssd[0]
@@ -34,10 +34,16 @@ def _check(shape, points, max_error):
     error = case.curvature_error(state.s, ev.geom.kappa_s)
     assert error < max_error
     # The tip speed tends to the prescribed one.
-    assert ev.velocity.normal[0] == pytest.approx(case.tip_speed, rel=5e-3)
+    assert ev.velocity.normal[0] == pytest.approx(case.tip_speed, rel=speed_error)
     return error
 
 
+@pytest.mark.parametrize("shape", ["hemisphere", "prolate", "oblate"])
+def test_fig7_converges_at_21_points(shape):
+    _check(shape, 21, 2.5e-3, speed_error=1e-2)  # second order: 4x the 41-point errors
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("shape", ["hemisphere", "prolate", "oblate"])
 def test_fig7_converges_at_41_points(shape):
     _check(shape, 41, 1e-3)

@@ -112,6 +112,7 @@ def test_plugin_file_from_the_command_line(tmp_path):
     assert not (tmp_path / "o2").exists()
 
 
+@pytest.mark.slow
 def test_installed_package_plugin_through_entry_points(tmp_path):
     import shutil
 

@@ -97,8 +97,10 @@ def test_beaded_shank_radius_alternates():
     assert np.ptp(r) > 0.1
 
 
-def test_steady_convergence_reaches_the_analytic_shape():
-    built, result = run("steady-convergence")
+@pytest.mark.parametrize("scheme", [pytest.param("paper", marks=pytest.mark.slow), "spectral"])
+def test_steady_convergence_reaches_the_analytic_shape(scheme):
+    """The scenario's own scheme (the paper's, 100 s) in the slow runs; the spectral one always."""
+    built, result = run("steady-convergence", f"numerics.scheme={scheme}")
     errors = [row["error_vs_analytic"] for row in result.history]
     assert errors[-1] < 1e-3 < errors[0]
     assert result.error_vs_analytic < 1e-3

@@ -116,6 +116,7 @@ def test_paper_scheme_is_second_order(case):
     assert np.all(np.abs(orders - 2.0) < 0.3), orders
 
 
+@pytest.mark.slow
 def test_both_schemes_converge_to_the_same_transient():
     """Fucus (a tip initiating on a sphere, far from any steady state), t = 0.5."""
     def run(scheme, points, *extra):
@@ -221,6 +222,7 @@ def test_closed_sphere_follows_the_closed_form_radius(nu, sigma_y):
     assert state.r[0] == 0.0 and state.r[-1] == 0.0
 
 
+@pytest.mark.slow
 def test_closed_meridian_agrees_with_the_paper_scheme():
     # Tip initiation on a whole sphere: the paper scheme converges (second order) to the spectral result.
     model = GrowthModel(extensibility=lambda s, t, s_n: np.exp(-0.5 * (s / s_n / 0.12) ** 2),
@@ -250,6 +252,7 @@ def test_stopping_rules_are_asked_at_every_spectral_step():
     assert [row["step"] for row in res.history] == list(range(len(res.history)))  # a row per step
 
 
+@pytest.mark.slow
 def test_a_tip_flattening_at_fixed_size_stops_at_the_flat_pole(tmp_path):
     # Constant extensibility, follow-tip: the dome widens into a flat disc of radius s_N and the
     # pole curvature reaches zero in finite time (docs/stability.md). The paper scheme would need

@@ -18,7 +18,11 @@ from tipcli.run import simulate
 from tipcli.scenario import ScenarioError, load_scenario
 from tipcli.scenario.build import build
 
-SCHEMES = sorted(STEPPERS)
+# The explicit paper scheme takes 30 s to several minutes on each hard case: its runs are slow
+# validation runs (`pytest -m slow`, run by CI after the default suite); every other scheme runs
+# each case in the default suite.
+SCHEMES = [pytest.param(name, marks=pytest.mark.slow) if not STEPPERS[name].error_controlled else name
+           for name in sorted(STEPPERS)]
 ROOT = Path(__file__).resolve().parents[2]
 
 BASE = """

@@ -237,6 +237,31 @@ def run(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
                                          "resolution and report how far its tip speed and pole curvature are "
                                          "(a note; a warning beyond 5%).")) -> None:
     """Run a scenario and write summary.json, CSV tables and PNG figures."""
+    figures = _figure_process(no_plots)
+    try:
+        _run_command(scenario, out, set_, progress, no_plots, plugin, accuracy, overwrite, max_seconds,
+                     max_memory_mb, cross_check, max_tries, figures)
+    finally:
+        if figures is not None:
+            figures.close()
+
+
+# The console entry point (``main``) lets ``run`` draw its figures in a second process that imports
+# matplotlib while the run computes (tipcli/output/figure_process.py); in-process callers (tests,
+# the API) draw them in the process itself.
+FIGURE_PROCESS = {"enabled": False}
+
+
+def _figure_process(no_plots: bool):
+    if no_plots or not FIGURE_PROCESS["enabled"]:
+        return None
+    from .output import figure_process
+
+    return figure_process.FigureProcess() if figure_process.available() else None
+
+
+def _run_command(scenario, out, set_, progress, no_plots, plugin, accuracy, overwrite, max_seconds, max_memory_mb,
+                 cross_check, max_tries, figures) -> None:
     budget_sets = _budget_sets(max_seconds, max_memory_mb)
     set_ = [*(set_ or []), *budget_sets]
     sc, built = _load(scenario, set_, plugin)
@@ -249,10 +274,11 @@ def run(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
             _fail(f"accuracy {target:g} cannot be reached: {why}")
     _echo_notes(built)
     with _output(out, Path("runs") / sc.name, "run", overwrite) as folder:
-        _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check, max_tries)
+        _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check, max_tries, figures)
 
 
-def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check=False, max_tries=4) -> None:
+def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check=False, max_tries=4,
+         figures=None) -> None:
     from .output.writer import write_run_folder
     from .progress import make_progress
     from .run import simulate
@@ -287,7 +313,7 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
     for note in built.stepper.notes():
         typer.echo(f"note: {note}", err=True)
     try:
-        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=not no_plots))
+        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=not no_plots, figures=figures))
     except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
         typer.echo(f"interrupted; results in {folder.path}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
@@ -879,6 +905,7 @@ def main() -> None:
             os.environ.setdefault(name, "1")
 
     signal.signal(signal.SIGTERM, _terminate)
+    FIGURE_PROCESS["enabled"] = os.environ.get("TIPCLI_FIGURE_PROCESS", "1") != "0"
     try:
         app()
     except KeyboardInterrupt:

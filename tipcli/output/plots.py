@@ -1,7 +1,9 @@
 """The run's figures: shape.png, curvature.png, convergence.png (matplotlib, no display)."""
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -91,27 +93,90 @@ def draw_figures(figures, out: Path) -> list[str]:
     return problems
 
 
+@dataclass
+class RunFigures:
+    """What the run's figures show, as plain data (picklable: a figure process draws it).
+
+    Lengths and times in the scenario's units; ``units`` maps length, time and speed to their
+    unit strings ("1" for a nondimensional scenario)."""
+
+    name: str
+    physical: bool
+    units: dict
+    closed: bool
+    snapshots: list          # (time, r, z, growth points) per recorded outline
+    history: dict            # arrays t, shape_change, tip_speed and (optionally) error
+    final_s: Optional[np.ndarray] = None
+    final_kappa_theta: Optional[np.ndarray] = None
+    reference: Optional[tuple] = None          # (s, kappa_s) of the analytic steady state
+    reference_outline: Optional[tuple] = None  # (r, z) of the scenario's reference outline
+
+    def unit(self, kind: str) -> str:
+        return self.units[kind]
+
+    def suffix(self, kind: str) -> str:
+        u = self.units[kind]
+        return "" if u == "1" else f" ({u})"
+
+
+def run_figures(built, result) -> RunFigures:
+    """The figures' data of a finished run."""
+    sc = built.scenario
+    h = result.history
+    history = {"t": np.array([row["t"] for row in h], dtype=float),
+               "shape_change": np.array([row["shape_change"] for row in h], dtype=float),
+               "tip_speed": np.array([row["tip_speed"] for row in h], dtype=float)}
+    if h and "error_vs_analytic" in h[0]:
+        history["error"] = np.array([row["error_vs_analytic"] for row in h], dtype=float)
+    final_s = final_kt = None
+    if result.final is not None:
+        final_s = np.asarray(result.final_s if result.final_s is not None else built.state.s, dtype=float)
+        final_kt = np.asarray(result.final.geom.kappa_theta, dtype=float)
+    ref = built.reference
+    return RunFigures(
+        name=str(sc.name), physical=bool(sc.physical),
+        units={k: sc.unit(k) for k in ("length", "time", "speed")}, closed=bool(built.state.closed),
+        snapshots=[(float(x.time), np.asarray(x.r), np.asarray(x.z), int(x.growth_points)) for x in result.snapshots],
+        history=history, final_s=final_s, final_kappa_theta=final_kt,
+        reference=None if ref is None else (np.asarray(ref.s), np.asarray(ref.kappa_s)),
+        reference_outline=_reference_outline(sc))
+
+
+def _reference_outline(sc) -> Optional[tuple]:
+    from ..analysis.outlines import scenario_reference
+    from ..scenario.tables import TableError
+
+    try:
+        ref = scenario_reference(sc)
+    except TableError:
+        return None
+    return None if ref is None else (np.asarray(ref[0]), np.asarray(ref[1]))
+
+
 def plot_run(built, result, out: Path) -> list[str]:
     """shape.png, curvature.png and convergence.png in ``out``; returns the figures that failed."""
+    return draw_run_figures(run_figures(built, result), out)
+
+
+def draw_run_figures(data: RunFigures, out: Path) -> list[str]:
+    """Draw the run's three figures from ``data``; returns the figures that failed."""
     plt = _plt()
-    sc = built.scenario
-    L, T = _units(sc, "length"), _units(sc, "time")
-    snaps = result.snapshots
+    snaps = data.snapshots
     cmap = plt.get_cmap("viridis")
-    tmax = max(snaps[-1].time, 1e-300)
+    tmax = max(snaps[-1][0], 1e-300)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, tmax))
-    return draw_figures((("shape.png", lambda path: _shape_figure(plt, built, snaps, cmap, tmax, sm, L, T, path)),
-                         ("curvature.png", lambda path: _curvature_figure(plt, built, result, snaps, cmap, tmax, sm,
-                                                                          L, T, path)),
-                         ("convergence.png", lambda path: _convergence_figure(plt, sc, result, T, path))), out)
+    return draw_figures((("shape.png", lambda path: _shape_figure(plt, data, cmap, tmax, sm, path)),
+                         ("curvature.png", lambda path: _curvature_figure(plt, data, cmap, tmax, sm, path)),
+                         ("convergence.png", lambda path: _convergence_figure(plt, data, path))), out)
 
 
-def _shape_figure(plt, built, snaps, cmap, tmax, sm, L, T, path: Path) -> None:
+def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None:
     """shape.png: outlines over time on both flanks, equal axes; the figure is sized to the cell."""
-    sc = built.scenario
-    r_max = max(float(np.max(np.abs(snap.r))) for snap in snaps)
-    z_lo = min(float(np.min(snap.z)) for snap in snaps)
-    z_hi = max(float(np.max(snap.z)) for snap in snaps)
+    snaps = data.snapshots
+    L, T = data.suffix("length"), data.suffix("time")
+    r_max = max(float(np.max(np.abs(r))) for _, r, _, _ in snaps)
+    z_lo = min(float(np.min(z)) for _, _, z, _ in snaps)
+    z_hi = max(float(np.max(z)) for _, _, z, _ in snaps)
     pad = 0.04 * max(2 * r_max, z_hi - z_lo, 1e-300)
     xlim, ylim = (-r_max - pad, r_max + pad), (z_lo - pad, z_hi + pad)
     height = 5.2
@@ -120,14 +185,13 @@ def _shape_figure(plt, built, snaps, cmap, tmax, sm, L, T, path: Path) -> None:
     fig = plt.figure(figsize=(width + left + right, height + bottom + top))
     _margins(fig, left, right, bottom, top)
     ax = fig.add_subplot()
-    for k, snap in enumerate(snaps):
-        color = cmap(snap.time / tmax)
+    for k, (time, r, z, n) in enumerate(snaps):
+        color = cmap(time / tmax)
         lw = 1.8 if k in (0, len(snaps) - 1) else 0.9
         for sign in (1, -1):
-            ax.plot(sign * snap.r, snap.z, color=color, lw=lw)
-        n = snap.growth_points
-        ax.plot([snap.r[n - 1], -snap.r[n - 1]], [snap.z[n - 1]] * 2, ls=":", color=color, lw=0.6)
-    _overlay_reference(ax, sc, snaps[-1])
+            ax.plot(sign * r, z, color=color, lw=lw)
+        ax.plot([r[n - 1], -r[n - 1]], [z[n - 1]] * 2, ls=":", color=color, lw=0.6)
+    _overlay_reference(ax, data.reference_outline, float(snaps[-1][2][0]))
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
     ax.set_aspect("equal", adjustable="box")
@@ -139,36 +203,32 @@ def _shape_figure(plt, built, snaps, cmap, tmax, sm, L, T, path: Path) -> None:
     ax.set_ylabel(f"z{L}")
     import textwrap
 
-    ax.set_title(textwrap.fill(f"{literal(sc.name)}: outlines at equal time steps", int(9 * (width + 1.0))),
+    ax.set_title(textwrap.fill(f"{literal(data.name)}: outlines at equal time steps", int(9 * (width + 1.0))),
                  fontsize=10)
     _colorbar(fig, sm, f"time{T}", right, height=0.7)
     _save(fig, path, tight=False)
 
 
-def _curvature_figure(plt, built, result, snaps, cmap, tmax, sm, L, T, path: Path) -> None:
+def _curvature_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None:
     """curvature.png: meridional curvature along the growth zone."""
     from ..core.geometry import geometry
 
-    sc = built.scenario
-
+    L, T = data.suffix("length"), data.suffix("time")
     fig, ax = plt.subplots(figsize=(6.8, 4.2))
     _margins(fig, 0.8, 1.15, 0.6, 0.4)
-    for k, snap in enumerate(snaps):
-        n = snap.growth_points
-        g = geometry(snap.r[:n], snap.z[:n], built.state.closed)
+    snaps = data.snapshots
+    for k, (time, r, z, n) in enumerate(snaps):
+        g = geometry(r[:n], z[:n], data.closed)
         s = np.linspace(0, g.s[-1], n)
         last = k == len(snaps) - 1
-        ax.plot(s, g.kappa_s, color=cmap(snap.time / tmax), lw=2.0 if last else 0.8,
+        ax.plot(s, g.kappa_s, color=cmap(time / tmax), lw=2.0 if last else 0.8,
                 label="kappa_s (final)" if last else None)
-    if result.final is not None:
-        ax.plot(result.final_s if result.final_s is not None else built.state.s, result.final.geom.kappa_theta,
-                color="0.3", ls="--", lw=1.2,
-                label="kappa_theta (final)")
-    if built.reference is not None:
-        ref = built.reference
-        ax.plot(ref.s, ref.kappa_s, color="crimson", ls="-.", lw=1.5, label="analytic steady state")
+    if data.final_kappa_theta is not None:
+        ax.plot(data.final_s, data.final_kappa_theta, color="0.3", ls="--", lw=1.2, label="kappa_theta (final)")
+    if data.reference is not None:
+        ax.plot(*data.reference, color="crimson", ls="-.", lw=1.5, label="analytic steady state")
     ax.set_xlabel(f"arc length from the pole s{L}")
-    ax.set_ylabel(f"curvature (1/{sc.unit('length')})" if sc.physical else "curvature")
+    ax.set_ylabel(f"curvature (1/{data.unit('length')})" if data.physical else "curvature")
     ax.axhline(0, color="0.8", lw=0.6)
     ax.legend(frameon=False, fontsize=8)
     ax.set_title("meridional curvature over time")
@@ -176,41 +236,33 @@ def _curvature_figure(plt, built, result, snaps, cmap, tmax, sm, L, T, path: Pat
     _save(fig, path, tight=False)
 
 
-def _convergence_figure(plt, sc, result, T, path: Path) -> None:
+def _convergence_figure(plt, data: RunFigures, path: Path) -> None:
     """convergence.png: shape change, analytic error and tip speed against time."""
-    h = result.history
-    t = np.array([row["t"] for row in h])
-    change = np.array([row["shape_change"] for row in h], dtype=float)
-    speed = np.array([row["tip_speed"] for row in h], dtype=float)
+    h = data.history
+    t, change, speed = h["t"], h["shape_change"], h["tip_speed"]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.5, 5.5), sharex=True)
     _margins(fig, 0.9, 0.25, 0.6, 0.4, hspace=0.1)
     ok = np.isfinite(change) & (change > 0)
     a1.semilogy(t[ok], change[ok], color="tab:blue", label="shape change |d kappa_s/dt| / kappa_s(0)")
-    if h and "error_vs_analytic" in h[0]:
-        err = np.array([row["error_vs_analytic"] for row in h], dtype=float)
-        a1.semilogy(t, err, color="crimson", label="error vs analytic")
+    if "error" in h:
+        a1.semilogy(t, h["error"], color="crimson", label="error vs analytic")
     a1.legend(frameon=False, fontsize=8)
     a1.set_ylabel("rate / error")
     a1.set_title("convergence")
     a2.plot(t, speed, color="tab:green")
-    a2.set_ylabel(f"tip speed{_units(sc, 'speed')}")
-    a2.set_xlabel(f"time{T}")
+    a2.set_ylabel(f"tip speed{data.suffix('speed')}")
+    a2.set_xlabel(f"time{data.suffix('time')}")
     _log_labels(a1)
     _save(fig, path, tight=False)
 
 
-def _overlay_reference(ax, sc, final) -> None:
+def _overlay_reference(ax, outline, pole_z: float) -> None:
     """The scenario's reference outline, dashed, shifted so its pole is on the final pole."""
-    from ..analysis.outlines import align_at_pole, scenario_reference
-    from ..scenario.tables import TableError
+    from ..analysis.outlines import align_at_pole
 
-    try:
-        ref = scenario_reference(sc)
-    except TableError:
+    if outline is None:
         return
-    if ref is None:
-        return
-    rr, rz = align_at_pole(ref[0], ref[1], float(final.z[0]))
+    rr, rz = align_at_pole(outline[0], outline[1], pole_z)
     for sign in (1, -1):
         ax.plot(sign * rr, rz, ls="--", color="crimson", lw=1.4,
                 label="reference outline (aligned at the final pole)" if sign == 1 else None)

@@ -164,11 +164,19 @@ def write_run(built, result, out, plots: bool = True, provenance: Optional[dict]
     return write_run_folder(built, result, out, plots, provenance).path
 
 
-def write_run_folder(built, result, out, plots: bool = True, provenance: Optional[dict] = None) -> OutputFolder:
-    """``write_run``, returning the OutputFolder (its ``problems`` name figures that failed)."""
+def write_run_folder(built, result, out, plots: bool = True, provenance: Optional[dict] = None,
+                     figures=None) -> OutputFolder:
+    """``write_run``, returning the OutputFolder (its ``problems`` name figures that failed).
+
+    ``figures``: a ``figure_process.FigureProcess`` that draws the figures while the tables are
+    written (None: drawn here, after the tables)."""
     summary = summary_dict(built, result, provenance)
 
     def fill(stage: Path) -> list:
+        if plots and figures is not None:
+            from .plots import run_figures
+
+            figures.start(run_figures(built, result), stage)
         write_json(stage / "scenario.json", built.scenario.resolved)
         if result.final is not None:
             write_csv(stage / "profile.csv", PROFILE_COLUMNS, profile_rows(built, result.final, result.final_s))
@@ -188,9 +196,12 @@ def write_run_folder(built, result, out, plots: bool = True, provenance: Optiona
         write_json(stage / "summary.json", summary)  # complete before any figure is tried
         problems = []
         if plots:
-            from .plots import plot_run
+            if figures is not None:
+                problems = figures.finish()
+            else:
+                from .plots import plot_run
 
-            problems = plot_run(built, result, stage)
+                problems = plot_run(built, result, stage)
             if problems:
                 write_json(stage / "summary.json", {**summary, "output_problems": problems})
         return problems

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
+from ..processes import die_with_parent
 from .design import Member, SweepError
 from .worker import OK_STATUSES, empty_record, run_member
 
@@ -59,24 +60,6 @@ def default_workers() -> int:
 
 
 WATCH_SECONDS = 0.5
-_PR_SET_PDEATHSIG = 1
-
-
-def die_with_parent() -> None:
-    """Linux: have the kernel kill this process (SIGKILL) when its parent process dies.
-
-    The pool's forkserver calls it at start (its parent is the sweep) and so does every worker
-    (its parent is the forkserver): a sweep killed even by SIGKILL takes its pool with it.
-    """
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    except (OSError, AttributeError):  # pragma: no cover - not Linux: the watch thread remains
-        pass
-
-
 def _gone(pid: int) -> bool:
     """True when process ``pid`` has ended (a zombie waiting to be reaped counts as ended)."""
     try:

@@ -1,0 +1,112 @@
+"""The figure process of `tipcli run` (tipcli/output/figure_process.py): the same figures as drawn
+in the process itself, a failure named, and no process left behind however the run ends."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.helpers import ctrl_c_default
+
+SCEN = Path(__file__).resolve().parent.parent / "scenarios"
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2,
+                                reason="the figure process is used on Linux with two or more cores")
+
+
+def tipcli(*args, figure_process=True, cwd=None):
+    env = {**os.environ, "TIPCLI_FIGURE_PROCESS": "1" if figure_process else "0"}
+    return subprocess.run([sys.executable, "-m", "tipcli", *map(str, args)], capture_output=True, text=True,
+                          env=env, cwd=cwd, timeout=300)
+
+
+def test_the_figure_process_draws_the_same_figures_as_the_run_itself(tmp_path):
+    outs = {}
+    for forked in (True, False):
+        out = tmp_path / ("forked" if forked else "here")
+        res = tipcli("run", SCEN / "fucus.toml", "--out", out, "--progress", "none", "--set", "stop.t_end=0.5",
+                     figure_process=forked)
+        assert res.returncode == 0, res.stderr
+        outs[forked] = out
+    for name in ("shape.png", "curvature.png", "convergence.png"):
+        a, b = (outs[True] / name).read_bytes(), (outs[False] / name).read_bytes()
+        assert a[:8] == b"\x89PNG\r\n\x1a\n" and len(a) > 10_000
+        assert a == b, name  # same data, same code: the same pixels
+    summary = json.loads((outs[True] / "summary.json").read_text())
+    assert "output_problems" not in summary
+
+
+def _script(tmp_path, body: str) -> subprocess.CompletedProcess:
+    code = ("import os, sys, signal\n"
+            "from pathlib import Path\n"
+            "from tipcli.output.figure_process import FigureProcess\n" + body)
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+
+
+def test_a_figure_process_that_cannot_draw_names_the_failure(tmp_path):
+    res = _script(tmp_path, "fp = FigureProcess()\n"
+                            "print(fp.draw('not figure data', Path('.')))\n")
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.startswith('["figures not written: AttributeError')
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except FileNotFoundError:
+        return False
+
+
+def _gone_within(pid: int, seconds: float = 60.0) -> bool:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if not _alive(pid):
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_an_unused_figure_process_is_killed_and_reaped(tmp_path):
+    res = _script(tmp_path, "fp = FigureProcess(); pid = fp.pid; fp.close()\n"
+                            "print(pid, os.path.exists(f'/proc/{pid}'))\n")
+    assert res.returncode == 0, res.stderr
+    pid, exists = res.stdout.split()
+    assert exists == "False"  # reaped, not a zombie
+
+
+def test_the_figure_process_dies_with_its_parent_even_on_sigkill(tmp_path):
+    res = _script(tmp_path, "fp = FigureProcess(); print(fp.pid, flush=True)\n"
+                            "os.kill(os.getpid(), signal.SIGKILL)\n")
+    assert res.returncode == -signal.SIGKILL
+    assert _gone_within(int(res.stdout.split()[0]))
+
+
+def _children(pid: int) -> list:
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children", encoding="ascii") as fh:
+            return [int(c) for c in fh.read().split()]
+    except FileNotFoundError:
+        return []
+
+
+def test_ctrl_c_during_a_run_leaves_no_figure_process(tmp_path):
+    out = tmp_path / "int"
+    proc = subprocess.Popen([sys.executable, "-m", "tipcli", "run", str(SCEN / "fucus.toml"), "--out", str(out),
+                             "--set", "stop.t_end=100", "--progress", "plain"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, preexec_fn=ctrl_c_default,
+                            start_new_session=True, env={**os.environ, "TIPCLI_FIGURE_PROCESS": "1"})
+    for line in proc.stderr:  # wait for the first step, however busy the machine is
+        if line.startswith("  t="):
+            break
+    children = _children(proc.pid)
+    assert len(children) == 1  # the figure process, importing matplotlib or waiting for the figures
+    os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C reaches the whole process group
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert all(_gone_within(c) for c in children)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and (out / "shape.png").exists()

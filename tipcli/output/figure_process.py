@@ -1,0 +1,146 @@
+"""A run's figures drawn in a second process that imports matplotlib while the run computes.
+
+matplotlib's import (about a third of a second) and the three figures (as much again) are most of
+what a short run costs beyond its imports of NumPy and SciPy. On a machine with a second core the
+command line forks a figure process before it loads the scenario: the child imports matplotlib at
+once, in parallel with the parent's imports, build and simulation, then waits for the figures'
+data (``plots.RunFigures``, plain arrays) on a pipe, draws them into the folder being written and
+answers with the list of figures that failed. Tables are written by the parent meanwhile.
+
+The child ignores Ctrl-C (the parent decides what an interrupt means), dies with its parent (also
+on SIGKILL), never runs the parent's exit handlers (``os._exit``), and is killed and reaped when
+the parent no longer needs it. Where fork is not available or safe (not Linux, other threads
+running, one core), figures are drawn in the process itself, as they are for the Python API.
+"""
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import sys
+import threading
+from pathlib import Path
+from typing import Optional
+
+
+def available() -> bool:
+    """Whether a figure process helps and is safe here: Linux, fork, no other thread, 2+ cores."""
+    if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
+        return False
+    if threading.active_count() != 1:  # fork copies only this thread: another's locks could hang the child
+        return False
+    try:
+        return len(os.sched_getaffinity(0)) > 1
+    except (AttributeError, OSError):  # pragma: no cover
+        return (os.cpu_count() or 1) > 1
+
+
+def _read_all(fd: int) -> bytes:
+    chunks = []
+    while True:
+        chunk = os.read(fd, 1 << 16)
+        if not chunk:
+            return b"".join(chunks)
+        chunks.append(chunk)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+class FigureProcess:
+    """One forked process that draws one run's figures (``draw``) or is dismissed (``close``)."""
+
+    def __init__(self):
+        to_child_r, self._to_child = os.pipe()
+        self._from_child, from_child_w = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - the child (its coverage is its answer, checked by the tests)
+            os.close(self._to_child)
+            os.close(self._from_child)
+            self._child(to_child_r, from_child_w)
+        self.pid: Optional[int] = pid
+        os.close(to_child_r)
+        os.close(from_child_w)
+
+    @staticmethod
+    def _child(inbox: int, outbox: int) -> None:  # pragma: no cover - runs in the child
+        problems = None
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            from ..processes import die_with_parent
+
+            die_with_parent()
+            from . import plots
+
+            try:
+                plots._plt()  # the import that overlaps the run
+            except Exception:  # noqa: BLE001 - said when the figures are drawn
+                pass
+            request = _read_all(inbox)
+            if request:
+                data, out = pickle.loads(request)
+                problems = plots.draw_run_figures(data, Path(out))
+        except BaseException as exc:  # noqa: BLE001 - the parent is told, whatever happened
+            problems = [f"figures not written: {type(exc).__name__}: {exc}"]
+        finally:
+            try:
+                if problems is not None:
+                    _write_all(outbox, pickle.dumps(problems))
+            finally:
+                os._exit(0)
+
+    def start(self, data, out: Path) -> None:
+        """Send ``data`` (``plots.RunFigures``) to be drawn into ``out``; ``finish`` waits for it."""
+        if self.pid is None or self._to_child < 0:
+            raise RuntimeError("this figure process has already been used")
+        try:
+            _write_all(self._to_child, pickle.dumps((data, str(out))))
+        finally:
+            os.close(self._to_child)
+            self._to_child = -1
+
+    def finish(self) -> list[str]:
+        """Wait for the figures sent by ``start``; returns the figures that failed."""
+        try:
+            reply = _read_all(self._from_child)
+        finally:
+            status = self._reap()
+        if not reply:
+            return [f"figures not written: the figure process ended without an answer (status {status})"]
+        return pickle.loads(reply)
+
+    def draw(self, data, out: Path) -> list[str]:
+        """``start`` then ``finish``."""
+        self.start(data, out)
+        return self.finish()
+
+    def close(self) -> None:
+        """Dismiss an unused child (kill and reap it); nothing if it has drawn already."""
+        if self.pid is None:
+            return
+        try:
+            os.kill(self.pid, signal.SIGKILL)
+        except ProcessLookupError:  # pragma: no cover
+            pass
+        self._reap()
+
+    def _reap(self) -> int:
+        for fd in (self._to_child, self._from_child):
+            if fd >= 0:
+                try:
+                    os.close(fd)
+                except OSError:  # pragma: no cover
+                    pass
+        self._to_child = self._from_child = -1
+        pid, self.pid = self.pid, None
+        while True:
+            try:
+                return os.waitpid(pid, 0)[1]
+            except InterruptedError:  # pragma: no cover
+                continue
+            except ChildProcessError:  # pragma: no cover
+                return 0

@@ -58,18 +58,23 @@ def rhs_cost(case, points: int, columns: int, calls: int = 200) -> float:
 
 
 def time_to(case, target: float, points: int = 17, tol: float = 1e-7, t_end: float = 12.0) -> float:
+    """Solver time until the error falls below ``target`` and stays below it to t_end (a first
+    crossing can be spurious: the error of a transient can dip under a target and rise again)."""
     init = case.initial("hemisphere", 2001)
     state = CellState.from_outline(case.initial("hemisphere", 41))
     stepper = SpectralStepper(case.model, state, tolerance=tol, points=points, initial=init)
     s = np.linspace(0.0, case.analytic.growth_length, 201)
-    wall = 0.0
+    wall, reached = 0.0, float("nan")
     while state.time < t_end:
         t0 = CLOCK()
         stepper.step(t_end)
         wall += CLOCK() - t0
-        if case.curvature_error(s, stepper.curvature_at(s)) < target:
-            return wall
-    return float("nan")
+        below = case.curvature_error(s, stepper.curvature_at(s)) < target
+        if below and reached != reached:  # nan: not below until now
+            reached = wall
+        elif not below:
+            reached = float("nan")
+    return reached
 
 
 def main(argv=None) -> int:

@@ -235,3 +235,32 @@ def test_the_command_line_runs_numpy_with_one_blas_thread(tmp_path):
     env["OPENBLAS_NUM_THREADS"] = "4"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert out.stdout.split()[-2] == "4"  # the user's own setting wins
+
+
+def test_a_run_in_a_python_session_limits_blas_to_one_thread_for_its_length(tmp_path):
+    """NumPy imported first with a multi-thread BLAS pool: during a run the pool has one thread
+    (threadpoolctl), after it as many as before."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numpy, threadpoolctl\n"
+            "from tipcli.scenario import load_scenario\n"
+            "from tipcli.scenario.build import build\n"
+            "from tipcli.run import simulate\n"
+            "def blas():\n"
+            "    return sorted({p['num_threads'] for p in threadpoolctl.threadpool_info() if p['user_api'] == 'blas'})\n"
+            "seen = []\n"
+            "class Watch:\n"
+            "    def on_start(self, built): seen.append(blas())\n"
+            "    def on_record(self, m, row): seen.append(blas())\n"
+            "    def on_end(self, result): pass\n"
+            f"built = build(load_scenario({str(SCEN / 'fucus.toml')!r}, ['stop.t_end=0.05']))\n"
+            "before = blas()\n"
+            "simulate(built, callbacks=(Watch(),))\n"
+            "print(before, sorted({tuple(s) for s in seen}), blas())\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    env["OPENBLAS_NUM_THREADS"] = "4"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    before, during, after = out.stdout.strip().split(" ", 1)[0], *out.stdout.strip().split(" ", 1)[1].rsplit(" ", 1)
+    assert during == "[(1,)]" and before == after, out.stdout  # (OpenBLAS caps the 4 at the cores)

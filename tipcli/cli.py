@@ -887,7 +887,7 @@ def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
-BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+from .processes import BLAS_THREADS  # noqa: E402
 
 
 def main() -> None:

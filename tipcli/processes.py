@@ -1,9 +1,30 @@
 """Small process helpers shared by the sweep pool and the figure process (Linux specifics)."""
 from __future__ import annotations
 
+import os
 import signal
+from contextlib import nullcontext
 
 _PR_SET_PDEATHSIG = 1
+# The environment variables that size the BLAS thread pools NumPy may load.
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_blas_thread():
+    """A context in which NumPy's linear algebra runs on one thread.
+
+    A run's dense systems are small (tens to a few hundred unknowns): a multi-threaded BLAS only
+    adds synchronisation, 3 to 17 times the CPU at 161 points (docs/performance.md). The command
+    line sets BLAS_THREADS before NumPy loads; a Python session that imported NumPy first gets
+    its pools limited here through threadpoolctl for the length of the run.
+    """
+    if all(os.environ.get(name) == "1" for name in BLAS_THREADS):
+        return nullcontext()
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - a dependency; without it the pools stay as they are
+        return nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def die_with_parent() -> None:

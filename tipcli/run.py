@@ -92,7 +92,15 @@ def _snapshot(state: CellState) -> Snapshot:
 
 
 def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
-    """Run ``built`` until t_end, a stopping rule, an interrupt or a numerical failure."""
+    """Run ``built`` until t_end, a stopping rule, an interrupt or a numerical failure (its
+    linear algebra on one BLAS thread: ``processes.one_blas_thread``)."""
+    from .processes import one_blas_thread
+
+    with one_blas_thread():
+        return _simulate(built, callbacks)
+
+
+def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
     sc = built.scenario
     stepper = built.stepper
     state = stepper.state

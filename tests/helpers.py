@@ -26,3 +26,40 @@ def ctrl_c_default() -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def toml_value(v, custom=None) -> str:
+    """A TOML value for ``v`` (bool, number with nan/inf, string, list, inline table); ``custom(v)``
+    may spell values of the caller's own types (None: not one of them)."""
+    import json
+    import math
+
+    if custom is not None:
+        spelt = custom(v)
+        if spelt is not None:
+            return spelt
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v == math.inf else ("-inf" if v == -math.inf else repr(v)))
+    if isinstance(v, int):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value(x, custom) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{json.dumps(str(k))} = {toml_value(x, custom)}" for k, x in v.items()) + " }"
+    raise TypeError(v)
+
+
+def dump_toml(data: dict, custom=None) -> str:
+    """Top-level keys, then one [table] per top-level table (deeper tables inline); keys quoted."""
+    import json
+
+    lines = [f"{json.dumps(k)} = {toml_value(v, custom)}" for k, v in data.items() if not isinstance(v, dict)]
+    for name, table in data.items():
+        if isinstance(table, dict):
+            lines += ["", f"[{json.dumps(name)}]"] + [f"{json.dumps(str(k))} = {toml_value(v, custom)}"
+                                                     for k, v in table.items()]
+    return "\n".join(lines) + "\n"

@@ -24,6 +24,8 @@ from typer.testing import CliRunner
 
 from tipcli.cli import app
 
+from tests.helpers import dump_toml as dump_helper, toml_value
+
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted((ROOT / "scenarios").glob("*.toml")) + sorted((ROOT / "scenarios" / "sweeps").glob("*.toml"))
 REGRESSIONS = json.loads((Path(__file__).parent / "data" / "fuzz_regressions.json").read_text())
@@ -46,31 +48,16 @@ class Deep:
         return f"Deep({self.depth})"
 
 
+def _deep(v: Any):
+    return "[" * v.depth + "1" + "]" * v.depth if isinstance(v, Deep) else None
+
+
 def _value(v: Any) -> str:
-    if isinstance(v, Deep):
-        return "[" * v.depth + "1" + "]" * v.depth
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v == math.inf else ("-inf" if v == -math.inf else repr(v)))
-    if isinstance(v, int):
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{json.dumps(str(k))} = {_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(v)
+    return toml_value(v, _deep)
 
 
 def dump_toml(data: dict) -> str:
-    """Top-level keys, then one [table] per top-level table (deeper tables inline)."""
-    lines = [f"{json.dumps(k)} = {_value(v)}" for k, v in data.items() if not isinstance(v, dict)]
-    for name, table in data.items():
-        if isinstance(table, dict):
-            lines += ["", f"[{json.dumps(name)}]"] + [f"{json.dumps(str(k))} = {_value(v)}" for k, v in table.items()]
-    return "\n".join(lines) + "\n"
+    return dump_helper(data, _deep)
 
 
 def leaves(node: Any, path: tuple = ()) -> list[tuple]:

@@ -20,6 +20,8 @@ from typer.testing import CliRunner
 
 from tipcli.cli import app
 
+from tests.helpers import dump_toml
+
 SCENARIO_NAME = "broken-case.toml"
 
 BASE: dict[str, Any] = {
@@ -36,27 +38,6 @@ STEADY_NU = {"profile": "cos2", "scale": -0.5, "offset": 0.5, "width": 1.0}
 
 # ----------------------------------------------------------------------------- a tiny TOML writer
 
-
-def _value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(v)
-
-
-def dump_toml(data: dict) -> str:
-    lines = [f"{k} = {_value(v)}" for k, v in data.items() if not isinstance(v, dict)]
-    for name, table in data.items():
-        if isinstance(table, dict):
-            lines += ["", f"[{name}]"] + [f"{k} = {_value(v)}" for k, v in table.items()]
-    return "\n".join(lines) + "\n"
 
 
 # ----------------------------------------------------------------------------- edits
@@ -125,7 +106,7 @@ TABLE_EXT = S("wall.extensibility", {"profile": "table", "file": "ext.csv"})
 CASES = [
     # --- TOML syntax and types
     Case("toml-syntax", text='name = "x"\n[cell\nshape = "hemisphere"\n', expect=("invalid TOML",)),
-    Case("toml-duplicate-key", text=dump_toml(BASE).replace("[numerics]\n", "[numerics]\npoints = 31\n"),
+    Case("toml-duplicate-key", text=dump_toml(BASE).replace("[\"numerics\"]\n", "[\"numerics\"]\npoints = 31\n"),
          expect=("invalid TOML",)),
     Case("string-for-number", [S("numerics.points", "many")], "numerics.points", ("must be a number",)),
     Case("string-for-number-physical", [PHYSICAL, S("cell.radius", "big")], "cell.radius",

@@ -284,7 +284,10 @@ class Table(Profile):
 
 
 class Precomputed(Profile):
-    """A profile tabulated on a uniform grid of x in [0, 1] (built by the scenario layer)."""
+    """A profile tabulated on a uniform grid of x in [0, 1] (built by the scenario layer), read
+    between its points by a cubic spline mirrored at the pole (a property is even in s there):
+    fourth order in the spacing, so that a table on the steady reference's grid is as accurate
+    as the reference itself (linear interpolation would leave an error of about 1e-7)."""
 
     profile_name = "precomputed"
 
@@ -292,9 +295,15 @@ class Precomputed(Profile):
         self.table = np.asarray(values, dtype=float)
         self.label = label
         self.x = np.linspace(0.0, 1.0, len(self.table))
+        self._spline = None
 
     def values(self, x):
-        return np.interp(x, self.x, self.table)
+        if self._spline is None:
+            from scipy.interpolate import CubicSpline
+
+            self._spline = CubicSpline(np.concatenate((-self.x[:0:-1], self.x)),
+                                       np.concatenate((self.table[:0:-1], self.table)))
+        return self._spline(np.clip(x, 0.0, 1.0))
 
 
 # Context-dependent profiles: resolved by the scenario layer (they need the whole scenario).

@@ -147,7 +147,7 @@ def test_a_missed_target_is_said_plainly(tmp_path):
 
 
 @pytest.mark.parametrize("scheme, target, needle", [
-    ("spectral", "1e-11", "below what the spectral scheme resolves"),
+    ("spectral", "1e-12", "below what the spectral scheme resolves"),
     ("paper", "1e-9", "would need about N = "),
 ])
 def test_an_unreachable_accuracy_is_refused_before_anything_is_written(tmp_path, scheme, target, needle):

@@ -497,8 +497,11 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None) -> tup
     return float(est), how
 
 
-SPECTRAL_FLOOR = 1e-9  # the smallest error a spectral run is asked for: below it round-off in
-# the finite-difference Jacobian and the BDF error control dominate (docs/performance.md)
+# The smallest error a spectral run is asked for. The finest tolerance a request gives the time
+# integrator is 1e-12 (_finer), and the estimate is the difference of two runs: below 1e-11 that
+# difference is round-off of the steps rather than an error (Fig. 7: 7.6e-12 between 25 and 33
+# points at 1e-11 and 1e-12; docs/performance.md).
+SPECTRAL_FLOOR = 1e-11
 
 
 def reachable(scheme: str, target: float) -> Optional[str]:
@@ -515,8 +518,9 @@ def reachable(scheme: str, target: float) -> Optional[str]:
                     f"{PAPER_FLOOR_CONSTANT / (limit - 1) ** 2:.2g}")
         return None
     if target < SPECTRAL_FLOOR:
-        return (f"{target:g} is below what the {scheme} scheme resolves ({SPECTRAL_FLOOR:g}: round-off in its "
-                f"Jacobian and time-step control); ask for at least {SPECTRAL_FLOOR:g}")
+        return (f"{target:g} is below what the {scheme} scheme resolves ({SPECTRAL_FLOOR:g}: its finest time "
+                f"tolerance is 1e-12, and runs that close differ by round-off); ask for at least "
+                f"{SPECTRAL_FLOOR:g}")
     return None
 
 

@@ -8,7 +8,7 @@ The stable Python API is what ``__all__`` names (see docs/python.md)::
 The names are imported on first use, so ``import tipcli`` (and ``tipcli --help``) stays light.
 """
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = ["__version__", "load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy",
            "fit", "Result", "SteadyResult", "Scenario", "ScenarioError"]

@@ -114,7 +114,7 @@ class Run:
 def load_configured(path, overrides: Sequence[str], config: Config, t_end: Optional[float] = None,
                     rules: bool = True):
     """The scenario at ``path`` with ``overrides``, its numerics replaced by ``config``."""
-    from .scenario.errors import ScenarioError
+    from .errors import ScenarioError
     from .scenario.load import apply_overrides, parse_scenario, tomllib
 
     path = Path(path)

@@ -326,7 +326,7 @@ def infer(outline: PathLike, tip_speed: float, *, turgor: float, wall_thickness:
     """The flow coupling and extensibility a measured steady outline implies
     (tipcli.analysis.infer.Inference); the outline is a CSV with columns r,z, pole first."""
     from .analysis.infer import infer as run_inference
-    from .analysis.outlines import read_outline
+    from .outlines import read_outline
 
     path = Path(outline)
     r, z = read_outline(path.parent, path.name)

@@ -174,7 +174,7 @@ def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed
 
 def refuse_or_note(sc, work: WorkEstimate, memory_budget: Optional[int]) -> list[str]:
     """Raise ScenarioError when the predicted work is absurd; return notes when it is large."""
-    from .scenario.errors import ScenarioError
+    from .errors import ScenarioError
 
     rules = {r.get("rule") for r in sc.stop.rules}
     if work.records > MAX_RECORDS:

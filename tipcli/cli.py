@@ -71,7 +71,7 @@ _plain_help_types()
 
 def _show_version(value: bool) -> None:
     if value:
-        from . import __version__
+        from ._version import __version__
 
         typer.echo(f"tipcli {__version__}")
         raise typer.Exit()
@@ -527,7 +527,7 @@ def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin"
 @app.command(epilog=_examples('tipcli version', 'tipcli --version'))
 def version() -> None:
     """Print the tipcli version."""
-    from . import __version__
+    from ._version import __version__
 
     typer.echo(__version__)
 
@@ -680,7 +680,7 @@ def _quantity(text: Optional[str], kind: str, physical: bool, option: str) -> Op
         pass
     if not physical:
         _fail(f"{option} {text!r}: give a plain number (the units are nondimensional)")
-    from .scenario.units import UnitError, convert
+    from .units import UnitError, convert
 
     try:
         return convert(text, kind)
@@ -721,8 +721,8 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
     """Infer the flow coupling and extensibility that a measured steady outline implies."""
     from .analysis.infer import InferenceError, write_inference
     from .analysis.infer import infer as run_inference
-    from .analysis.outlines import read_outline
-    from .scenario.tables import TableError
+    from .outlines import read_outline
+    from .tables import TableError
 
     physical = units == "um-MPa-min"
     speed = _quantity(tip_speed, "speed", physical, "--tip-speed")

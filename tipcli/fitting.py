@@ -27,7 +27,7 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
-from .scenario.errors import ScenarioError
+from .errors import ScenarioError
 
 CORRELATION_LIMIT = 0.99     # |correlation| above this: the two parameters are not told apart
 SINGULAR_LIMIT = 1e-3        # smallest / largest singular value of the column-scaled Jacobian
@@ -77,7 +77,7 @@ def _number_of(value: Any) -> Optional[float]:
     if isinstance(value, (int, float)):
         return float(value)
     if isinstance(value, str):
-        from .scenario.units import UnitError, convert
+        from .units import UnitError, convert
 
         for kind in ("length", "stress", "time", "speed"):
             try:

@@ -265,7 +265,7 @@ class Table(Profile):
 
     def bind(self, base_dir, growth_length: float) -> None:
         """Read the table (relative to ``base_dir``) and scale s by the growth zone length."""
-        from .scenario.tables import read_table
+        from .tables import read_table
 
         s, v = read_table(base_dir, self.file, ("s", "value"))
         self.s = s / growth_length

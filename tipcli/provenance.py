@@ -73,7 +73,7 @@ def provenance(command: Optional[list] = None, dask: bool = False, seed: Optiona
     ``command``: the command line (default: this process's). ``plugins``: the plugin record
     (default: every plugin loaded in this process). ``seed``: a random sweep's seed.
     """
-    from . import __version__
+    from ._version import __version__
 
     if plugins is None:
         from .plugins import provenance as plugin_provenance

@@ -109,7 +109,7 @@ class Parameter:
                 raise ParameterError(key, f"'{key}' must be one of {', '.join(map(str, self.choices))}, got {value!r}")
             return value
         if isinstance(value, str) and self.unit is not None and physical:
-            from .scenario.units import UnitError, convert
+            from .units import UnitError, convert
 
             try:
                 value = convert(value, self.unit)

@@ -12,7 +12,7 @@ from typing import Any, Optional
 
 from .plugin_failures import PluginFailure, Running, failure
 from .registry import Parameter, ParameterError, Registry, read_parameters, unknown_parameter
-from .scenario.errors import ScenarioError
+from .errors import ScenarioError
 
 
 @dataclass

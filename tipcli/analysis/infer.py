@@ -483,7 +483,7 @@ def scenario_text(inf: Inference, name: str, units: str, initial: str, points: i
 
 
 def summary(inf: Inference, outline_file, units: str, initial: str) -> dict:
-    from .. import __version__
+    from .._version import __version__
 
     fit = inf.fit
     return {

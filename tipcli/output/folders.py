@@ -83,7 +83,7 @@ def read_marker(folder: Path) -> Optional[dict]:
 
 
 def marker_data(kind: str, status: str) -> dict:
-    from .. import __version__
+    from .._version import __version__
 
     return {"tipcli": __version__, "kind": kind, "status": status, "pid": os.getpid(),
             "written": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}

@@ -143,8 +143,8 @@ def run_figures(built, result) -> RunFigures:
 
 
 def _reference_outline(sc) -> Optional[tuple]:
-    from ..analysis.outlines import scenario_reference
-    from ..scenario.tables import TableError
+    from ..outlines import scenario_reference
+    from ..tables import TableError
 
     try:
         ref = scenario_reference(sc)
@@ -258,7 +258,7 @@ def _convergence_figure(plt, data: RunFigures, path: Path) -> None:
 
 def _overlay_reference(ax, outline, pole_z: float) -> None:
     """The scenario's reference outline, dashed, shifted so its pole is on the final pole."""
-    from ..analysis.outlines import align_at_pole
+    from ..outlines import align_at_pole
 
     if outline is None:
         return

@@ -14,7 +14,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from .folders import OutputFolder, as_folder
 
 PROFILE_COLUMNS = ("s", "r", "z", "phi", "kappa_s", "kappa_theta", "sigma_s", "sigma_theta", "sigma_e",
@@ -143,7 +143,7 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
         "provenance": provenance,
     }
     if getattr(sc.output, "reference_outline", None):
-        from ..analysis.outlines import run_reference_summary
+        from ..outlines import run_reference_summary
 
         ref = run_reference_summary(built, result)
         summary["shape_distance"] = ref["distance"] if ref else None

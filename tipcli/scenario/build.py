@@ -19,10 +19,10 @@ from ..profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility,
 from ..schedule import Static, TimeProfile
 from ..budget import (MAX_OUTLINE_POINTS, RunBudget, WorkEstimate, default_memory_budget, predict_outline_points,
                       predict_work, refuse_or_note)
-from .errors import ScenarioError
+from ..errors import ScenarioError
 from . import limits
 from .load import Scenario
-from .tables import TableError, read_table
+from ..tables import TableError, read_table
 
 BOUNDARY = {"follows-tip": FOLLOW_TIP, "material": MATERIAL}
 STEADY_POINTS = 4001
@@ -337,7 +337,7 @@ def _steady_reference(sc: Scenario) -> SteadyShape:
 
 
 def _tip_speed(sc: Scenario, prof: SteadyExtensibility) -> float:
-    from .units import UnitError, convert
+    from ..units import UnitError, convert
 
     v = prof.tip_speed
     if isinstance(v, str):

@@ -11,7 +11,7 @@ from typing import Optional
 
 import numpy as np
 
-from .errors import ScenarioError
+from ..errors import ScenarioError
 
 # The yield function's coupling: nu for a transversely isotropic wall, H / sqrt((G+H)(F+H))
 # for a Hill wall (the off-diagonal of its plane-stress quadratic form, normalised). At 1 the

@@ -17,8 +17,8 @@ from ..names import check_name
 from ..profiles import PROFILES, Profile, ProfileError, make_profile
 from ..registry import Parameter, ParameterError
 from ..schedule import Alternating, Factor, Phased, Static, TimeProfile
-from .errors import ScenarioError
-from .units import BASE, UnitError, convert
+from ..errors import ScenarioError
+from ..units import BASE, UnitError, convert
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -649,8 +649,8 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     out.resolved["outlines"] = outlines
     reference = out.string("reference_outline")
     if reference is not None:
-        from ..analysis.outlines import read_outline
-        from .tables import TableError
+        from ..outlines import read_outline
+        from ..tables import TableError
 
         try:
             read_outline(path.parent, reference)

@@ -1,0 +1,120 @@
+"""The package's import graph has no cycle: neither between modules nor between packages
+(tipcli.core, tipcli.scenario, tipcli.output, ...), counting imports inside functions too. Small
+shared modules (units, tables, errors, outlines, _version, processes) sit at the bottom."""
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent / "tipcli"
+
+
+def _modules() -> dict:
+    out = {}
+    for path in ROOT.rglob("*.py"):
+        parts = ("tipcli",) + path.relative_to(ROOT).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        out[name] = path
+    return out
+
+
+def _targets(module: str, path: Path, node, modules: dict) -> set:
+    if isinstance(node, ast.Import):
+        return {a.name for a in node.names if a.name in modules}
+    if node.level:
+        base = module.split(".")
+        if path.name != "__init__.py":
+            base = base[:-1]
+        base = base[:len(base) - (node.level - 1)]
+        target = ".".join(base + ([node.module] if node.module else []))
+    else:
+        target = node.module or ""
+    subs = {f"{target}.{a.name}" for a in node.names if f"{target}.{a.name}" in modules}
+    if len(subs) == len(node.names):  # "from . import a, b": the submodules, not the package
+        return subs
+    return subs | ({target} if target in modules else set())
+
+
+def graph() -> dict:
+    modules = _modules()
+    edges = {}
+    for name, path in modules.items():
+        found = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                found |= _targets(name, path, node, modules)
+        edges[name] = found - {name}
+    return edges
+
+
+def cycles(edges: dict) -> list:
+    """The strongly connected components with more than one member (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in edges.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in list(edges):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def package(module: str) -> str:
+    return ".".join(module.split(".")[:2])
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_module_imports_another_that_imports_it_back():
+    edges = graph()
+    assert len(edges) > 40 and "tipcli.core.spectral" in edges
+    assert cycles(edges) == []
+
+
+def test_no_package_imports_another_that_imports_it_back():
+    edges = graph()
+    packages = {}
+    for a, targets in edges.items():
+        packages.setdefault(package(a), set()).update(package(b) for b in targets if package(b) != package(a))
+    assert cycles(packages) == []
+
+
+def test_the_shared_small_modules_import_nothing_of_the_package_above_them():
+    edges = graph()
+    for bottom in ("tipcli.units", "tipcli.tables", "tipcli.errors", "tipcli._version", "tipcli.processes"):
+        assert edges[bottom] == set(), (bottom, edges[bottom])
+    assert edges["tipcli.outlines"] == {"tipcli.tables"}
+
+
+def test_docs_model_md_names_every_module():
+    text = (ROOT.parent / "docs" / "model.md").read_text(encoding="utf-8")
+    missing = []
+    for path in sorted(ROOT.rglob("*.py")):
+        rel = path.relative_to(ROOT)
+        if len(rel.parts) > 1 and rel.name == "__init__.py":  # a subpackage's marker
+            continue
+        name = rel.name if rel.parts[0] == "core" or len(rel.parts) == 1 else "/".join(rel.parts)
+        short = rel.with_suffix("").name if len(rel.parts) > 1 and rel.parts[0] == "sweep" else None
+        if f"`{name}`" not in text and name not in text and not (short and f"`{short}`" in text):
+            missing.append(str(rel))
+    assert missing == []

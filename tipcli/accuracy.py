@@ -569,7 +569,8 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
         est, how = estimate_error(main, coarse, coarser)
         attempts.append({"try": attempt, "config": cfg.label(), "scheme": cfg.scheme, "points": cfg.points,
                          "tolerance": cfg.tolerance, "status": main.result.status, "estimated_error": est,
-                         "estimated_by": how, "wall_seconds": main.wall_seconds, "cpu_seconds": main.cpu_seconds})
+                         "estimated_by": how, "wall_seconds": main.wall_seconds, "cpu_seconds": main.cpu_seconds,
+                         "scheme_metrics": main.built.stepper.metrics(), "notes": main.built.stepper.notes()})
         log(f"  estimated error {est:.3g} ({'meets' if est <= target else 'misses'} {target:g}), "
             f"{main.wall_seconds:.2f} s")
         if est <= target or attempt == max_attempts:

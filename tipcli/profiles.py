@@ -303,7 +303,9 @@ class Precomputed(Profile):
 
             self._spline = CubicSpline(np.concatenate((-self.x[:0:-1], self.x)),
                                        np.concatenate((self.table[:0:-1], self.table)))
-        return self._spline(np.clip(x, 0.0, 1.0))
+        # Within the table's range: where the table reaches a bound (an extensibility falling to
+        # 0 at s_N) the cubic may overshoot it by round-off.
+        return np.clip(self._spline(np.clip(x, 0.0, 1.0)), self.table.min(), self.table.max())
 
 
 # Context-dependent profiles: resolved by the scenario layer (they need the whole scenario).

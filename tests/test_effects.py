@@ -9,7 +9,7 @@ from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
 
 SCEN = Path(__file__).resolve().parent.parent / "scenarios"
-QUICK = ["numerics.points=21", "stop.t_end=0.2"]
+QUICK = ["numerics.scheme=paper", "numerics.points=21", "stop.t_end=0.2"]  # a step per evaluation
 
 
 def _built(name, *overrides, path=None):

@@ -34,6 +34,7 @@ wall_thickness = 0.5
 extensibility = { profile = "cos2", scale = 1.0, width = 1.0 }
 WALL
 [numerics]
+scheme = "paper"  # the guards of the paper scheme; the spectral ones set it
 points = 21
 [stop]
 t_end = 0.05

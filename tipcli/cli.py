@@ -842,6 +842,105 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
     _report_problems(folder)
 
 
+OUTLINE_HELP = {
+    "images": "Micrographs in time order: PNG or TIFF files (a multi-page TIFF is a stack of frames), or a folder "
+              "of them (taken in numeric order of their names).",
+    "pixel_size": "Length of one pixel, e.g. '0.1 um' (a plain number: in um, or nondimensional with --units).",
+    "interval": "Time between frames, e.g. '10 s' (needed for more than one frame).",
+    "start": "Time of the first frame (default 0), e.g. '2 min': the frames' times in the scenario to fit.",
+    "tip": "The image direction the tip points (default auto: away from where the cell leaves the image, else "
+           "the narrower end).",
+    "spacing": "Pixels between the outline points written.",
+    "depth": "Write the outline down to this depth below the pole (a length; default: as far as the wall is seen).",
+    "invert": "The wall is darker than the background (bright field): invert the image first.",
+    "strict": "Refuse the whole series (exit 2, nothing written) when any frame is refused.",
+}
+
+
+@app.command(epilog=_examples('tipcli outline micrographs/ --pixel-size 0.1um --interval 10s',
+                              'tipcli outline stack.tif --pixel-size "0.16 um" --interval "30 s" --start "2 min" --out runs/cell-1',
+                              'tipcli outline scenarios/fit/micrographs --units nondimensional --pixel-size 0.04 --interval 0.05 --start 0.05'))
+def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTLINE_HELP["images"]),
+            pixel_size: str = typer.Option(..., "--pixel-size", metavar="LENGTH", help=OUTLINE_HELP["pixel_size"]),
+            interval: Optional[str] = typer.Option(None, "--interval", metavar="TIME", help=OUTLINE_HELP["interval"]),
+            start: Optional[str] = typer.Option(None, "--start", metavar="TIME", help=OUTLINE_HELP["start"]),
+            units: str = typer.Option("um-MPa-min", "--units", metavar="um-MPa-min|nondimensional",
+                                      callback=_choice("um-MPa-min", "nondimensional"),
+                                      help="Units of the options and of the outlines written (those of the "
+                                           "scenario to fit)."),
+            tip: str = typer.Option("auto", "--tip", metavar="auto|up|down|left|right",
+                                    callback=_choice("auto", "up", "down", "left", "right"), help=OUTLINE_HELP["tip"]),
+            spacing: float = typer.Option(2.0, "--spacing", metavar="PIXELS", help=OUTLINE_HELP["spacing"]),
+            depth: Optional[str] = typer.Option(None, "--depth", metavar="LENGTH", help=OUTLINE_HELP["depth"]),
+            invert: bool = typer.Option(False, "--invert", help=OUTLINE_HELP["invert"]),
+            strict: bool = typer.Option(False, "--strict", help=OUTLINE_HELP["strict"]),
+            no_overlays: bool = typer.Option(False, "--no-overlays", help="Skip the overlay PNG of each frame."),
+            out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output folder for obs.csv, "
+                                               "speeds.csv, frames.csv, summary.json and overlays/ (default "
+                                               "runs/<name>-outline/)."),
+            overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
+    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of
+    micrographs, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
+    physical = units == "um-MPa-min"
+    if out is not None and out.suffix.lower() == ".csv":
+        _fail(f"--out {out}: give a folder; obs.csv (for tipcli fit --data) is written into it")
+    px = _quantity(pixel_size, "length", physical, "--pixel-size")
+    dt = _quantity(interval, "time", physical, "--interval")
+    t0 = _quantity(start, "time", physical, "--start")
+    max_depth = _quantity(depth, "length", physical, "--depth")
+    from .analysis import micrographs as mg
+
+    try:
+        mg.require_images()
+    except mg.ImagesMissing as exc:
+        _fail(f"tipcli outline: {exc}")
+    settings = mg.Settings(pixel_size=px, spacing=spacing, tip=tip, invert=invert, depth=max_depth)
+    folder_name = _outline_name(images)
+    from .names import check_name
+
+    if check_name(folder_name, "name"):
+        folder_name = "micrographs"
+    with _output(out, Path("runs") / f"{folder_name}-outline", "outline", overwrite) as folder:
+        def on_frame(rec):
+            if rec.refused:
+                typer.echo(f"refused: {rec.label} (frame {rec.index + 1}, t = {rec.t:g}): {rec.refused}", err=True)
+
+        try:
+            series = mg.measure_series(images, settings, interval=dt, start=t0 or 0.0, units=units,
+                                       on_frame=on_frame)
+        except mg.MicrographError as exc:
+            _fail(str(exc))
+        except KeyboardInterrupt as exc:
+            _interrupted("reading the micrographs", exc)
+        refused = [f for f in series.frames if f.refused]
+        if not series.measured:
+            _fail(f"no frame could be measured ({len(refused)} refused); nothing was written")
+        if strict and refused:
+            _fail(f"--strict: {len(refused)} of {len(series.frames)} frames refused; nothing was written")
+        for note in series.notes + mg.asymmetry_notes(series):
+            typer.echo(f"note: {note}", err=True)
+        out_dir = _written(folder, lambda f: mg.write_outlines(series, f, overlays=not no_overlays))
+    L = "" if series.unit("length") == "1" else f" {series.unit('length')}"
+    radii = [f.outline.radius * px for f in series.measured]
+    typer.echo(f"{len(series.measured)} of {len(series.frames)} frames measured"
+               + (f" ({len(refused)} refused)" if refused else "")
+               + f"; radius {min(radii):.4g}..{max(radii):.4g}{L}"
+               + (f"; {len(series.speeds)} tip speeds" if series.speeds else ""))
+    speeds = f" --tip-speed {out_dir / 'speeds.csv'}" if series.speeds else ""
+    typer.echo(f"outlines in {out_dir / 'obs.csv'} (fit them with: tipcli fit SCENARIO --data {out_dir / 'obs.csv'}"
+               f"{speeds} --free KEY=LOW:HIGH)")
+    _report_problems(folder)
+
+
+def _outline_name(images: List[Path]) -> str:
+    """The default name of an outline folder: one file's stem, else the images' folder's name."""
+    if len(images) == 1 and not images[0].is_dir():
+        return images[0].stem
+    if len(images) == 1:
+        return images[0].resolve().name
+    return images[0].resolve().parent.name
+
+
 def _terminate(signum, frame) -> None:
     """SIGTERM is handled like Ctrl-C: the run stops and writes its last valid state."""
     raise KeyboardInterrupt

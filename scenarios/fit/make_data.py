@@ -1,6 +1,9 @@
 """Write the example data of docs/fitting.md: obs.csv (outlines at t = 0.1, 0.2, 0.3 in the
 scenario's frame, as a fixed camera gives them) and speeds.csv (tip speeds every 0.05), from
-truth.toml with noise: 0.005 radii along the normal of each point, 1% on each speed (seed 0).
+truth.toml with noise: 0.005 radii along the normal of each point, 1% on each speed (seed 0);
+and micrographs/frame-1.png ... frame-6.png (t = 0.05 ... 0.3): the cell as a fixed, tilted
+camera sees it, its wall a bright line blurred by 1.5 px with noise, 0.04 per pixel (needs the
+images extra: pip install "tipcli[images]").
 
     python scenarios/fit/make_data.py
 """
@@ -38,6 +41,35 @@ def main() -> None:
     rows = ["# tip speeds of truth.toml with 1% noise (make_data.py)", "t,speed"]
     rows += [f"{t:.6g},{v:.6f}" for t, v in zip(times, speeds)]
     (HERE / "speeds.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+    micrographs(result)
+
+
+def micrographs(result, pixel: float = 0.04, angle: float = 20.0) -> None:
+    """8-bit PNG frames of the true cell every 0.05 from t = 0.05 (seed 1)."""
+    from skimage import io
+
+    from tipcli.analysis.micrographs import render_micrograph
+
+    folder = HERE / "micrographs"
+    folder.mkdir(exist_ok=True)
+    rng = np.random.default_rng(1)
+    u = np.array([np.cos(np.radians(angle)), -np.sin(np.radians(angle))])
+    origin = np.array([34.0, 92.0])  # where the scenario's z = 0 lies on the axis, in px
+    k = 0
+    for t, r, z in result.outlines:
+        if t < 0.04:
+            continue
+        s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
+        spline = CubicSpline(np.concatenate((-s[4:0:-1], s)),
+                             np.column_stack((np.concatenate((-r[4:0:-1], r)), np.concatenate((z[4:0:-1], z)))),
+                             axis=0)
+        dense = spline(np.linspace(0.0, s[-1], 600))
+        dense[0, 0] = 0.0
+        img = render_micrograph(dense[:, 0], dense[:, 1], pixel_size=pixel, shape=(128, 144),
+                                pole=tuple(origin + z[0] / pixel * u), angle=angle, blur=1.5, background=0.15,
+                                noise=0.05, rng=rng)
+        k += 1
+        io.imsave(folder / f"frame-{k}.png", np.clip(img * 200, 0, 255).astype(np.uint8), check_contrast=False)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,922 @@
+"""Meridian outlines of a growing cell from a time series of micrographs (``tipcli outline``).
+
+Each frame shows the cell wall as a bright line on a darker background (a stained wall, or an
+image inverted with ``invert``). For every frame:
+
+1. **Segment**: Gaussian smoothing (2 px), Otsu's threshold, small specks dropped; the bright
+   objects are grouped (gaps under 4 px join) and the largest is the cell. No object that
+   stands out of the noise: "no cell found"; a second object at least a quarter as large:
+   "two cells". Where the wall leaves the image (the shank), its open end is closed along the
+   image border (the shorter closure) and the holes are filled: the cell's region.
+2. **Axis**: the principal axes of the region are candidates; the one about which the image
+   is most mirror-symmetric is refined (angle and offset) to the best mirror line.
+3. **Tip**: the end of the region away from where it leaves the image; a cell wholly in view
+   grows at its narrower end; ``tip`` (up, down, left, right) says it instead. A cell whose
+   wall reaches the border near its tip is refused.
+4. **Outline**: the wall's centre line is the ridge of the smoothed (1 px) intensity, found to
+   a fraction of a pixel (a parabola through the samples around the maximum): along rays from a
+   centre one tip radius behind the pole for the tip, along lines across the axis for the
+   shank. Each ridge point is moved outward by s^2 k / 2 (k the curvature of the traced wall
+   in the image, s the width of the ridge), the shift of a blurred curved line's ridge toward
+   its centre of curvature. The two sides are averaged: r is the mean distance from the axis,
+   z = 0 at the pole and negative down the flank. Their half difference is the asymmetry.
+
+Times are ``start + k * interval`` for the k-th frame of the series (refused frames keep
+their place). The tip speed between two measured frames is the pole's advance along the mean
+axis over the time between them, at the midpoint. Lengths and times are in the units given
+(um and min, or nondimensional). scikit-image and tifffile are imported on first use.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+INSTALL = 'pip install "tipcli[images]"'
+IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp")
+TIP_DIRECTIONS = ("auto", "up", "down", "left", "right")
+SEGMENT_SMOOTHING = 2.0     # px, Gaussian smoothing before the threshold
+RIDGE_SMOOTHING = 1.0       # px, Gaussian smoothing of the image whose ridge is the wall
+MIN_CONTRAST = 4.0          # wall over background, in units of the smoothed noise
+SECOND_OBJECT = 0.25        # a second object this large (relative to the cell) is a second cell
+ASYMMETRY_WARNING = 0.05    # largest half difference of the two sides, relative to the radius
+BORDER_MARGIN = 2.0         # px: ridge samples this close to the border are not trusted
+CURVATURE_SMOOTHING = 1.0   # points: Gaussian smoothing of the tangent angle before its curvature
+
+
+class ImagesMissing(RuntimeError):
+    """scikit-image or tifffile is not installed."""
+
+
+class MicrographError(ValueError):
+    """The series cannot be read (a file that is not an image, a bad setting): the message names it."""
+
+
+class FrameRefused(ValueError):
+    """One frame cannot be measured; the message says why."""
+
+
+def require_images():
+    """Import scikit-image and tifffile, or raise ImagesMissing saying how to install them."""
+    missing = []
+    modules = {}
+    for name in ("skimage", "tifffile"):
+        try:
+            modules[name] = __import__(name)
+        except ImportError:
+            missing.append("scikit-image" if name == "skimage" else name)
+    if missing:
+        raise ImagesMissing(f"reading micrographs needs {' and '.join(missing)}, which are not installed: "
+                            f"{INSTALL}")
+    return modules
+
+
+# ----------------------------------------------------------------------------- reading
+
+
+@dataclass
+class Frame:
+    """One image of the series: ``file``, ``page`` (its index inside a stack) and the pixels
+    (2-D float array, rows = y downward, columns = x)."""
+
+    file: Path
+    page: int
+    pixels: np.ndarray
+    pages: int = 1
+
+
+def _natural_key(path: Path):
+    return [int(p) if p.isdigit() else p.lower() for p in re.split(r"(\d+)", path.name)]
+
+
+def image_files(paths: Sequence[Path]) -> tuple[list[Path], list[str]]:
+    """The image files named by ``paths`` (a folder stands for its image files, in natural
+    order: frame-2 before frame-10), and notes. Raises MicrographError for a missing path."""
+    files, notes = [], []
+    for p in paths:
+        p = Path(p)
+        if p.is_dir():
+            found = sorted((f for f in p.iterdir() if f.is_file() and f.suffix.lower() in IMAGE_SUFFIXES),
+                           key=_natural_key)
+            if not found:
+                raise MicrographError(f"{p}: the folder holds no image files ({', '.join(IMAGE_SUFFIXES)})")
+            files.extend(found)
+        elif p.is_file():
+            files.append(p)
+        else:
+            raise MicrographError(f"{p}: no such file or folder")
+    given = [f for f in files]
+    if len(given) > 2 and given != sorted(given, key=_natural_key) and given == sorted(given, key=lambda f: f.name):
+        notes.append("the images are taken in the order given, which sorts names as text (e.g. "
+                     f"{given[1].name} before {sorted(given, key=_natural_key)[1].name}); number the files with "
+                     "leading zeros or give a folder to have them in numeric order")
+    return files, notes
+
+
+def _gray(array: np.ndarray, axes: str) -> list[np.ndarray]:
+    """2-D gray frames from an array whose axes are named (Y, X, S for colour, others: frames)."""
+    array = np.asarray(array)
+    if "S" in axes and array.shape[axes.index("S")] not in (3, 4):
+        axes = axes.replace("S", "Q")  # not colour: planes of a stack
+    if "S" in axes:  # colour samples: their mean (an alpha channel is left out)
+        i = axes.index("S")
+        n = array.shape[i]
+        array = np.take(array, range(min(n, 3)), axis=i).astype(float).mean(axis=i)
+        axes = axes.replace("S", "")
+    if "Y" not in axes or "X" not in axes:
+        raise ValueError(f"no image plane in an array of axes {axes}")
+    order = [i for i, a in enumerate(axes) if a not in "YX"] + [axes.index("Y"), axes.index("X")]
+    array = np.transpose(array, order)
+    return list(array.reshape((-1,) + array.shape[-2:]).astype(float))
+
+
+def read_frames(files: Sequence[Path]) -> list[Frame]:
+    """Every frame of ``files`` in order (a multi-page TIFF gives one frame per page).
+
+    Raises MicrographError naming the file when one cannot be read as an image: the frames'
+    times depend on their places in the series, so an unreadable file stops the whole series.
+    """
+    import warnings
+
+    mods = require_images()
+    tifffile = mods["tifffile"]
+    frames = []
+    for f in files:
+        try:
+            with warnings.catch_warnings():  # a reader's notes on a file it cannot read are not for the user
+                warnings.simplefilter("ignore")
+                planes = _read_planes(f, tifffile)
+        except (ImagesMissing, MicrographError):
+            raise
+        except Exception as exc:  # any reader's failure: not an image, truncated, unknown format
+            text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise MicrographError(f"{f}: cannot be read as an image ({text[:200]})") from None
+        if not planes:
+            raise MicrographError(f"{f}: the file holds no image")
+        for page, pixels in enumerate(planes):
+            if min(pixels.shape) < 16:
+                raise MicrographError(f"{f}: the image is {pixels.shape[1]} x {pixels.shape[0]} pixels; "
+                                      "at least 16 x 16 are needed")
+            frames.append(Frame(file=f, page=page, pixels=pixels, pages=len(planes)))
+    return frames
+
+
+def _read_planes(f: Path, tifffile) -> list[np.ndarray]:
+    """The gray frames of one file: tifffile for TIFF (every plane of its first series; a
+    trailing colour axis "C" is colour), scikit-image for the rest."""
+    if f.suffix.lower() in (".tif", ".tiff"):
+        with tifffile.TiffFile(f) as tif:
+            series = tif.series[0]
+            axes = series.axes
+            if axes.endswith("YXC"):
+                axes = axes[:-1] + "S"
+            if "C" in axes:
+                raise MicrographError(f"{f}: the TIFF holds {series.shape[axes.index('C')]} channels (axes "
+                                      f"{series.axes}): save the wall's channel on its own")
+            return _gray(series.asarray(), axes)
+    from skimage import io
+
+    a = np.asarray(io.imread(f))
+    if a.ndim == 2:
+        axes = "YX"
+    elif a.ndim == 3 and a.shape[-1] in (3, 4):
+        axes = "YXS"
+    elif a.ndim == 3:
+        axes = "QYX"
+    elif a.ndim == 4:
+        axes = "QYXS"
+    else:
+        raise ValueError(f"an array of {a.ndim} dimensions")
+    return _gray(a, axes)
+
+
+# ----------------------------------------------------------------------------- one frame
+
+
+@dataclass
+class Settings:
+    """How frames are measured. ``pixel_size`` (length per pixel), ``spacing`` (px between
+    outline points), ``tip`` (auto or the image direction the tip points), ``depth`` (largest
+    depth below the pole written, length; None: as far as the wall is in view)."""
+
+    pixel_size: float
+    spacing: float = 2.0
+    tip: str = "auto"
+    invert: bool = False
+    depth: Optional[float] = None
+
+
+@dataclass
+class FrameOutline:
+    """The measured outline of one frame (pixel units unless named otherwise).
+
+    ``r, z``: the averaged meridian, pole first (z = 0 at the pole, negative down the flank);
+    ``half_difference``: (right - left) / 2 at each point; ``pole``: (x, y) of the pole;
+    ``direction``: unit vector (x, y) from the base to the tip; ``left, right``: the traced wall
+    points (x, y) of the two sides; ``radius``: the largest r.
+    """
+
+    r: np.ndarray
+    z: np.ndarray
+    half_difference: np.ndarray
+    pole: np.ndarray
+    direction: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    radius: float
+    tip_rule: str
+    ridge_width: float
+    region_contour: Optional[np.ndarray] = None
+
+    @property
+    def asymmetry_rms(self) -> float:
+        return float(np.sqrt(np.mean(self.half_difference ** 2)))
+
+    @property
+    def asymmetry_max(self) -> float:
+        return float(np.max(np.abs(self.half_difference)))
+
+
+def _sample(image: np.ndarray, x, y) -> np.ndarray:
+    """Cubic-spline samples of a prefiltered image at points (x, y); NaN outside the image."""
+    from scipy.ndimage import map_coordinates
+
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    h, w = image.shape
+    out = map_coordinates(image, [y.ravel(), x.ravel()], order=3, mode="nearest", prefilter=False).reshape(x.shape)
+    outside = (x < BORDER_MARGIN) | (y < BORDER_MARGIN) | (x > w - 1 - BORDER_MARGIN) | (y > h - 1 - BORDER_MARGIN)
+    return np.where(outside, np.nan, out)
+
+
+def _noise(image: np.ndarray) -> float:
+    """The pixel noise: a robust spread of differences of horizontal neighbours."""
+    d = np.diff(image, axis=1).ravel()
+    return float(1.4826 * np.median(np.abs(d - np.median(d))) / math.sqrt(2.0))
+
+
+def _border_sequence(shape) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of the image border, once around (clockwise from the top left)."""
+    h, w = shape
+    top = [(0, c) for c in range(w)]
+    right = [(r, w - 1) for r in range(1, h)]
+    bottom = [(h - 1, c) for c in range(w - 2, -1, -1)]
+    left = [(r, 0) for r in range(h - 2, 0, -1)]
+    seq = np.array(top + right + bottom + left)
+    return seq[:, 0], seq[:, 1]
+
+
+def _fill_region(wall: np.ndarray):
+    """The cell's region (wall and inside) and the border pixels that close its open end
+    (None when the wall is a closed curve inside the image). FrameRefused when the wall
+    encloses nothing."""
+    from scipy.ndimage import binary_fill_holes
+
+    rows, cols = _border_sequence(wall.shape)
+    touch = wall[rows, cols]
+    if not touch.any():
+        region = binary_fill_holes(wall)
+        if region.sum() <= wall.sum() * 1.05:
+            raise FrameRefused("no cell found: the bright object does not enclose a region (is it a cell wall?)")
+        return region, None
+    n = len(touch)
+    start = int(np.argmax(touch))  # rotate so that the sequence starts on the wall
+    idx = (np.arange(n) + start) % n
+    t = touch[idx]
+    gaps, i = [], 0
+    while i < n:
+        if not t[i]:
+            j = i
+            while j < n and not t[j]:
+                j += 1
+            gaps.append(idx[i:j])
+            i = j
+        else:
+            i += 1
+    best = None
+    for gap in gaps:
+        closed = wall.copy()
+        closed[rows[gap], cols[gap]] = True
+        region = binary_fill_holes(closed)
+        inside = int(region.sum() - closed.sum())
+        if inside > 0.05 * wall.sum() and (best is None or inside < best[0]):
+            best = (inside, region, gap)
+    if best is None:
+        raise FrameRefused("no cell found: the bright object does not enclose a region with the image border "
+                           "(is it a cell wall?)")
+    region = best[1]
+    region[rows[best[2]], cols[best[2]]] = False
+    return region | wall, np.column_stack((cols[best[2]], rows[best[2]])).astype(float)
+
+
+def _mirror_score(image, pts, angle, offset, centre) -> float:
+    """Mean squared difference between the image at ``pts`` and at their mirror images in the
+    line through ``centre + offset * n`` along the direction ``angle``."""
+    u = np.array([math.cos(angle), math.sin(angle)])
+    n = np.array([-u[1], u[0]])
+    p0 = centre + offset * n
+    d = (pts - p0) @ n
+    mirrored = pts - 2.0 * d[:, None] * n
+    a = _sample(image, pts[:, 0], pts[:, 1])
+    b = _sample(image, mirrored[:, 0], mirrored[:, 1])
+    ok = np.isfinite(a) & np.isfinite(b)
+    if ok.sum() < 0.3 * len(pts):
+        return float("inf")
+    return float(np.mean((a[ok] - b[ok]) ** 2))
+
+
+def _ridge(profile: np.ndarray, step: float) -> Optional[tuple[float, float, float]]:
+    """Sub-sample position of the maximum of a sampled profile (a parabola through the three
+    samples around it), its height and the ridge's width (sqrt(-height / curvature) over the
+    baseline). None when the maximum is at an end or the profile leaves the image there."""
+    if not np.isfinite(profile).any():
+        return None
+    p = np.where(np.isfinite(profile), profile, -np.inf)
+    k = int(np.argmax(p))
+    if k == 0 or k == len(p) - 1 or not (np.isfinite(p[k - 1]) and np.isfinite(p[k + 1])):
+        return None
+    a, b, c = p[k - 1], p[k], p[k + 1]
+    curv = a - 2 * b + c
+    if curv >= 0:
+        return None
+    delta = 0.5 * (a - c) / curv
+    height = b - 0.125 * (a - c) ** 2 / curv
+    base = float(np.nanmin(profile))
+    width = math.sqrt(max(height - base, 0.0) / (-curv / step ** 2)) if height > base else float("nan")
+    return (k + delta) * step, float(height), width
+
+
+def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
+    """Measure one frame (see the module's description); FrameRefused with the reason otherwise."""
+    from scipy.ndimage import binary_dilation, gaussian_filter, label, spline_filter
+    from skimage.filters import threshold_otsu
+
+    img = np.asarray(pixels, dtype=float)
+    if not np.all(np.isfinite(img)):
+        raise FrameRefused("the image holds values that are not finite numbers")
+    if settings.invert:
+        img = -img
+    if np.ptp(img) == 0:
+        raise FrameRefused("no cell found: the image is uniform")
+    img = (img - img.min()) / np.ptp(img)
+    noise = _noise(img)
+    smooth = gaussian_filter(img, SEGMENT_SMOOTHING)
+    level = threshold_otsu(smooth)
+    bright = smooth > level
+    noise_smooth = noise / (2.0 * math.sqrt(math.pi) * SEGMENT_SMOOTHING)
+    contrast = float(np.median(smooth[bright]) - np.median(smooth[~bright]))
+    if contrast < MIN_CONTRAST * noise_smooth or bright.mean() > 0.5:
+        raise FrameRefused("no cell found: no bright wall stands out of the background "
+                           f"(contrast {contrast / max(noise_smooth, 1e-300):.1f} x the noise)")
+    groups, count = label(binary_dilation(bright, iterations=2), structure=np.ones((3, 3)))
+    sizes = np.bincount(groups[bright], minlength=count + 1)
+    sizes[0] = 0
+    specks = sizes < max(20, 2e-3 * img.size)
+    if specks[1:].all():
+        raise FrameRefused("no cell found: only specks are brighter than the background")
+    order = np.argsort(sizes)[::-1]
+    cell = int(order[0])
+    if count > 1 and sizes[order[1]] >= SECOND_OBJECT * sizes[cell]:
+        many = int(np.sum(sizes >= SECOND_OBJECT * sizes[cell]))
+        raise FrameRefused(f"two cells: {many} bright objects of similar size are in view "
+                           f"({sizes[cell]} and {sizes[order[1]]} px); crop the image to one cell")
+    wall = bright & (groups == cell)
+    region, closure = _fill_region(wall)
+
+    ridge_values = gaussian_filter(img, RIDGE_SMOOTHING)
+    ridge_image = spline_filter(ridge_values, order=3)
+    # --- the axis: the principal axis about which the image is most mirror-symmetric
+    ys, xs = np.nonzero(region)
+    pts_region = np.column_stack((xs, ys)).astype(float)
+    centre = pts_region.mean(axis=0)
+    evals, evecs = np.linalg.eigh(np.cov((pts_region - centre).T))
+    wy, wx = np.nonzero(wall)
+    wall_pts = np.column_stack((wx, wy)).astype(float)
+    if len(wall_pts) > 4000:
+        wall_pts = wall_pts[np.linspace(0, len(wall_pts) - 1, 4000).astype(int)]
+    candidates = [math.atan2(evecs[1, i], evecs[0, i]) for i in (1, 0)]
+    scores = [_mirror_score(ridge_image, wall_pts, a, 0.0, centre) for a in candidates]
+    from scipy.optimize import minimize
+
+    a0 = candidates[int(np.argmin(scores))]
+    scale = math.sqrt(max(evals[-1], 1.0))
+    res = minimize(lambda p: _mirror_score(ridge_image, wall_pts, a0 + p[0], p[1] * scale, centre),
+                   np.zeros(2), method="Nelder-Mead",
+                   options={"xatol": 1e-4, "fatol": 1e-12, "initial_simplex": [[0, 0], [0.08, 0], [0, 0.05]]})
+    angle, offset = a0 + float(res.x[0]), float(res.x[1]) * scale
+    u = np.array([math.cos(angle), math.sin(angle)])
+    n = np.array([-u[1], u[0]])
+    origin = centre + offset * n  # a point on the axis
+    # --- which end is the tip
+    s_region = (pts_region - origin) @ u
+    s_lo, s_hi = float(s_region.min()), float(s_region.max())
+    length = s_hi - s_lo
+    rule = settings.tip
+    if settings.tip != "auto":
+        want = {"up": (0.0, -1.0), "down": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}[settings.tip]
+        if u @ np.array(want) < 0:
+            u, n = -u, -n
+        rule = f"given ({settings.tip})"
+    elif closure is not None:
+        s_closure = float(np.mean((closure - origin) @ u))
+        if s_closure > 0.5 * (s_lo + s_hi):
+            u, n = -u, -n
+        rule = "away from where the cell leaves the image"
+    else:
+        b_region = (pts_region - origin) @ n
+
+        def width_at(sel):
+            return float(np.ptp(b_region[sel])) if sel.any() else 0.0
+
+        band = 0.15 * length
+        hi = width_at(s_region > s_hi - band)
+        lo = width_at(s_region < s_lo + band)
+        if lo < hi:
+            u, n = -u, -n
+        rule = "the narrower end"
+    s_region = (pts_region - origin) @ u
+    b_region = (pts_region - origin) @ n
+    s_tip = float(s_region.max())
+    half_width = 0.5 * float(np.ptp(b_region))
+    # radius: half the region's width near the tip end (at most the visible length)
+    near = s_region > s_tip - min(length, 4.0 * half_width)
+    widths = []
+    for s in np.arange(s_tip - 1.0, s_tip - min(length, 4.0 * half_width), -1.0):
+        sel = near & (np.abs(s_region - s) < 0.5)
+        if sel.sum() >= 2:
+            widths.append(float(np.ptp(b_region[sel])))
+    r0 = 0.5 * max(widths) if widths else half_width
+    r0 = max(min(r0, 0.9 * length), 3.0)
+    h, w = img.shape
+    # --- the wall must not reach the border near the tip
+    border = np.zeros_like(wall)
+    border[[0, -1], :] = True
+    border[:, [0, -1]] = True
+    by, bx = np.nonzero(wall & border)
+    if len(bx):
+        s_border = (np.column_stack((bx, by)) - origin) @ u
+        close = s_tip - s_border
+        if close.min() < r0 + 2.0:
+            raise FrameRefused(f"the cell touches the image border near its tip ({close.min():.0f} px from the "
+                               "pole): the tip must be wholly in view")
+    # --- the pole: the ridge along the axis
+    step = 0.1
+    along = np.arange(-1.5 * r0, 1.5 * r0, step)
+    tip_guess = origin + s_tip * u
+    line = tip_guess[None, :] + along[:, None] * u
+    found = _ridge(_sample(ridge_image, line[:, 0], line[:, 1]), step)
+    if found is None:
+        raise FrameRefused("the wall could not be found at the pole")
+    pole = tip_guess + (along[0] + found[0]) * u
+    centre_c = pole - r0 * u
+    # --- the tip: rays from centre_c
+    dtheta = settings.spacing / r0
+    thetas = np.arange(0.0, 0.5 * math.pi, dtheta)
+    thetas = np.append(thetas, 0.5 * math.pi) if 0.5 * math.pi - thetas[-1] > 0.3 * dtheta else thetas
+    window = max(3.0 * (RIDGE_SMOOTHING + 1.0), 0.35 * r0)
+    sides = {}
+    widths_found = []
+    heights = []
+    for sign in (1.0, -1.0):
+        rho_prev = r0
+        rhos = []
+        for th in thetas:
+            d = math.cos(th) * u + sign * math.sin(th) * n
+            rr = np.arange(max(0.2 * r0, rho_prev - window), rho_prev + window, step)
+            pts = centre_c[None, :] + rr[:, None] * d
+            profile = _sample(ridge_image, pts[:, 0], pts[:, 1])
+            got = _ridge(profile, step)
+            if got is None:
+                where = f"{math.degrees(th):.0f} deg from the axis"
+                if np.isnan(profile).any():
+                    raise FrameRefused(f"the cell touches the image border near its tip ({where}): the tip must be "
+                                       "wholly in view")
+                raise FrameRefused(f"the wall could not be traced around the tip ({where})")
+            rho_prev = rr[0] + got[0]
+            rhos.append(rho_prev)
+            heights.append(got[1])
+            widths_found.append(got[2])
+        sides[sign] = np.array(rhos)
+    peak = float(np.median(heights))
+    base_level = float(np.median(ridge_values[~region])) if (~region).any() else 0.0
+    # --- the shank: lines across the axis, from one tip radius below the pole down
+    depth_limit = math.inf if settings.depth is None else settings.depth / settings.pixel_size
+    depths, shank = [], {1.0: [], -1.0: []}
+    prev = {sign: float(sides[sign][-1]) for sign in (1.0, -1.0)}
+    d = r0 + settings.spacing
+    while d <= depth_limit + r0:
+        a = pole - d * u
+        row = {}
+        for sign in (1.0, -1.0):
+            bb = np.arange(max(0.2 * r0, prev[sign] - window), prev[sign] + window, step)
+            pts = a[None, :] + sign * bb[:, None] * n[None, :]
+            got = _ridge(_sample(ridge_image, pts[:, 0], pts[:, 1]), step)
+            if got is None or got[1] - base_level < 0.4 * (peak - base_level):
+                break  # the line leaves the image, or the wall fades: the outline ends here
+            row[sign] = (bb[0] + got[0], got[2])
+        if len(row) < 2:
+            break
+        depths.append(d)
+        for sign in (1.0, -1.0):
+            prev[sign] = row[sign][0]
+            shank[sign].append(row[sign][0])
+            widths_found.append(row[sign][1])
+        d += settings.spacing
+    ridge_w = float(np.nanmedian(widths_found))
+    # --- each side in the cell's frame: b from the axis, depth below the pole (px)
+    traced = {}
+    for sign in (1.0, -1.0):
+        rho = sides[sign]
+        b = np.concatenate((rho * np.sin(thetas), shank[sign]))
+        dd = np.concatenate((r0 - rho * np.cos(thetas), depths))
+        # along a ray that crosses the wall obliquely the maximum is not on the ridge: find each
+        # point again along the normal of the traced wall
+        nb, nd = _outward_normal(b, dd)
+        reach = max(3.0, 2.0 * ridge_w)
+        along = np.arange(-reach, reach + 0.5 * step, step)
+        for i in range(len(b)):
+            if i == 0:
+                continue  # the pole: the axis is its normal, and it was found along the axis
+            base = pole - dd[i] * u + sign * b[i] * n
+            normal = sign * nb[i] * n - nd[i] * u
+            line = base[None, :] + along[:, None] * normal[None, :]
+            got = _ridge(_sample(ridge_image, line[:, 0], line[:, 1]), step)
+            if got is not None and abs(along[0] + got[0]) < reach - 2 * step:
+                b[i] += (along[0] + got[0]) * nb[i]
+                dd[i] += (along[0] + got[0]) * nd[i]
+        # the ridge of a blurred curved line lies s^2 k / 2 toward its centre of curvature
+        kappa = _curvature(b, dd, CURVATURE_SMOOTHING)
+        nb, nd = _outward_normal(b, dd)
+        shift = 0.5 * ridge_w ** 2 * kappa
+        traced[sign] = (b + shift * nb, dd + shift * nd)
+    (b_r, d_r), (b_l, d_l) = traced[1.0], traced[-1.0]
+    cap = np.arange(len(b_r)) < len(thetas)
+    pole_depth = 0.5 * (d_r[0] + d_l[0])
+    r = 0.5 * (b_r + b_l)
+    z = -(0.5 * (d_r + d_l) - pole_depth)
+    r[0] = 0.0
+    radial = lambda b, dd: np.hypot(b, r0 - dd)  # noqa: E731 - distance from the rays' centre
+    half = np.where(cap, 0.5 * (radial(b_r, d_r) - radial(b_l, d_l)), 0.5 * (b_r - b_l))
+    half[0] = 0.0
+    keep = -z <= depth_limit * (1 + 1e-12)
+    if len(np.flatnonzero(keep)) < 3:
+        raise FrameRefused("the wall could be traced over fewer than 3 points")
+    r, z, half, b_r, d_r, b_l, d_l = (x[keep] for x in (r, z, half, b_r, d_r, b_l, d_l))
+
+    def to_image(b, dd, sign):
+        return pole[None, :] - dd[:, None] * u[None, :] + sign * b[:, None] * n[None, :]
+
+    from skimage.measure import find_contours
+
+    contours = find_contours(region.astype(float), 0.5)
+    return FrameOutline(r=r, z=z, half_difference=half, pole=pole - pole_depth * u, direction=u,
+                        right=to_image(b_r, d_r, 1.0), left=to_image(b_l, d_l, -1.0), radius=float(np.max(r)),
+                        tip_rule=rule, ridge_width=ridge_w,
+                        region_contour=max(contours, key=len)[:, ::-1] if contours else None)
+
+
+def _curvature(b: np.ndarray, d: np.ndarray, smoothing: float) -> np.ndarray:
+    """Curvature (1/px) of a traced side (b, depth), pole first: positive where it bends like a
+    tip. Its tangent angle is smoothed over ``smoothing`` points (odd about the pole)."""
+    from scipy.ndimage import gaussian_filter1d
+
+    if len(b) < 4:
+        return np.zeros_like(b)
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(b), np.diff(d)))))
+    phi = np.unwrap(np.arctan2(np.gradient(d, s), np.gradient(b, s)))
+    full = np.concatenate((-phi[:0:-1], phi))  # the other side of the pole: the mirror image
+    smooth = gaussian_filter1d(full, smoothing, mode="nearest")[len(phi) - 1:]
+    return np.gradient(smooth, s)
+
+
+def _outward_normal(b: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit normal (b, depth components) of a traced side, pointing out of the cell."""
+    tb, td = np.gradient(b), np.gradient(d)
+    norm = np.hypot(tb, td)
+    norm = np.where(norm > 0, norm, 1.0)
+    return td / norm, -tb / norm
+
+
+# ----------------------------------------------------------------------------- the series
+
+
+@dataclass
+class FrameRecord:
+    """One frame of the series: where it came from, its time, and its outline or the reason
+    it was refused."""
+
+    index: int
+    file: Path
+    page: int
+    pages: int
+    t: float
+    outline: Optional[FrameOutline] = None
+    refused: Optional[str] = None
+    shape: tuple = ()
+    pixels: Optional[np.ndarray] = None
+
+    @property
+    def label(self) -> str:
+        return self.file.name + (f" page {self.page + 1}" if self.pages > 1 else "")
+
+
+@dataclass
+class Series:
+    """The measured series: frames, settings, tip speeds (t, speed) and notes."""
+
+    frames: list
+    settings: Settings
+    start: float
+    interval: Optional[float]
+    units: str
+    speeds: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+    @property
+    def measured(self) -> list:
+        return [f for f in self.frames if f.outline is not None]
+
+    def unit(self, kind: str) -> str:
+        if self.units != "um-MPa-min":
+            return "1"
+        return {"length": "um", "time": "min", "speed": "um/min"}[kind]
+
+
+def measure_series(paths: Sequence[Path], settings: Settings, *, interval: Optional[float] = None,
+                   start: float = 0.0, units: str = "um-MPa-min",
+                   on_frame: Optional[Callable[[FrameRecord], None]] = None) -> Series:
+    """Read and measure every frame of ``paths`` (files or folders, in order).
+
+    Raises MicrographError when a file cannot be read or the settings do not fit the series
+    (several frames without an interval); a frame that cannot be measured is refused (its
+    ``refused`` says why) and the others go on. ``on_frame`` is called after each frame.
+    """
+    if not (settings.pixel_size > 0 and math.isfinite(settings.pixel_size)):
+        raise MicrographError("--pixel-size: must be a positive, finite length")
+    if not (settings.spacing >= 0.5 and math.isfinite(settings.spacing)):
+        raise MicrographError("--spacing: must be at least 0.5 pixels")
+    if settings.depth is not None and not (settings.depth > 0 and math.isfinite(settings.depth)):
+        raise MicrographError("--depth: must be a positive, finite length")
+    if settings.tip not in TIP_DIRECTIONS:
+        raise MicrographError(f"--tip {settings.tip!r} is not one of: {', '.join(TIP_DIRECTIONS)}")
+    if not (math.isfinite(start) and start >= 0):
+        raise MicrographError("--start: must be a time >= 0")
+    if interval is not None and not (interval > 0 and math.isfinite(interval)):
+        raise MicrographError("--interval: must be a positive, finite time")
+    files, notes = image_files(paths)
+    frames = read_frames(files)
+    if len(frames) > 1 and interval is None:
+        raise MicrographError(f"the series holds {len(frames)} frames: give the time between them with --interval")
+    series = Series(frames=[], settings=settings, start=start, interval=interval, units=units, notes=notes)
+    for k, fr in enumerate(frames):
+        rec = FrameRecord(index=k, file=fr.file, page=fr.page, pages=fr.pages, t=start + k * (interval or 0.0),
+                          shape=fr.pixels.shape, pixels=fr.pixels)
+        try:
+            rec.outline = measure_frame(fr.pixels, settings)
+        except FrameRefused as exc:
+            rec.refused = str(exc)
+        series.frames.append(rec)
+        if on_frame is not None:
+            on_frame(rec)
+    _tip_speeds(series)
+    return series
+
+
+def _tip_speeds(series: Series) -> None:
+    """Tip speeds between consecutive measured frames (the pole's advance along the mean axis),
+    and a note when the tips point different ways."""
+    done = series.measured
+    if not done:
+        return
+    mean = np.sum([f.outline.direction for f in done], axis=0)
+    mean = mean / max(np.linalg.norm(mean), 1e-300)
+    turned = [f for f in done if f.outline.direction @ mean < math.cos(math.radians(20))]
+    if turned:
+        series.notes.append("the axis of " + ", ".join(f.label for f in turned[:5]) + " turns more than 20 deg "
+                            "from the series' mean direction (the tip speeds are along the mean direction)")
+    if len(done) < 2:
+        return
+    if len({f.shape for f in done}) > 1:
+        series.notes.append("the frames differ in size: no tip speeds are written (the poles are not in one frame)")
+        return
+    px = series.settings.pixel_size
+    for a, b in zip(done[:-1], done[1:]):
+        dt = b.t - a.t
+        advance = float((b.outline.pole - a.outline.pole) @ mean) * px
+        series.speeds.append((0.5 * (a.t + b.t), advance / dt))
+
+
+def asymmetry_notes(series: Series) -> list[str]:
+    """Frames whose two sides differ by more than ASYMMETRY_WARNING of the radius."""
+    px = series.settings.pixel_size
+    L = "" if series.unit("length") == "1" else f" {series.unit('length')}"
+    out = []
+    for f in series.measured:
+        o = f.outline
+        if o.asymmetry_max > ASYMMETRY_WARNING * o.radius:
+            out.append(f"{f.label} (t = {f.t:g}): the two sides differ by up to {o.asymmetry_max * px:.3g}{L} "
+                       f"({100 * o.asymmetry_max / o.radius:.1f}% of the radius; rms {o.asymmetry_rms * px:.3g}{L}); "
+                       "the outline is their mean")
+    return out
+
+
+# ----------------------------------------------------------------------------- writing
+
+OBS_COLUMNS = ("t", "r", "z")
+FRAME_COLUMNS = ("frame", "file", "page", "t", "status", "reason", "points", "pole_x", "pole_y", "axis_angle",
+                 "radius", "depth", "asymmetry_rms", "asymmetry_max", "ridge_width", "tip_rule")
+
+
+def frame_rows(series: Series) -> list:
+    """Rows of frames.csv: one per frame (lengths in the series' units, pixels for positions)."""
+    px = series.settings.pixel_size
+    rows = []
+    for f in series.frames:
+        o = f.outline
+        if o is None:
+            rows.append((f.index + 1, str(f.file), f.page + 1, f.t, "refused", f.refused) + (None,) * 10)
+            continue
+        angle = math.degrees(math.atan2(-o.direction[1], o.direction[0]))  # counter-clockwise from +x, y up
+        rows.append((f.index + 1, str(f.file), f.page + 1, f.t, "measured", "", len(o.r), o.pole[0], o.pole[1],
+                     angle, o.radius * px, -o.z[-1] * px, o.asymmetry_rms * px, o.asymmetry_max * px,
+                     o.ridge_width, o.tip_rule))
+    return rows
+
+
+def summary(series: Series, provenance: dict) -> dict:
+    """summary.json of ``tipcli outline``."""
+    s = series.settings
+    L, T, V = (series.unit(k) for k in ("length", "time", "speed"))
+    frames = []
+    for row in frame_rows(series):
+        frames.append(dict(zip(FRAME_COLUMNS, row)))
+    return {
+        "kind": "outline",
+        "units": series.units,
+        "pixel_size": s.pixel_size, "interval": series.interval, "start": series.start,
+        "settings": {"spacing_px": s.spacing, "tip": s.tip, "invert": s.invert, "depth": s.depth,
+                     "segment_smoothing_px": SEGMENT_SMOOTHING, "ridge_smoothing_px": RIDGE_SMOOTHING,
+                     "asymmetry_warning": ASYMMETRY_WARNING},
+        "frames_total": len(series.frames), "frames_measured": len(series.measured),
+        "frames": frames,
+        "tip_speeds": [{"t": t, "speed": v} for t, v in series.speeds],
+        "columns": {"obs.csv": {"t": T, "r": L, "z": L}, "speeds.csv": {"t": T, "speed": V},
+                    "frames.csv": {"t": T, "pole_x": "px", "pole_y": "px", "axis_angle": "deg", "radius": L,
+                                   "depth": L, "asymmetry_rms": L, "asymmetry_max": L, "ridge_width": "px"}},
+        "definitions": {
+            "r, z": "the mean of the two sides of the wall's centre line: r from the axis, z along it from the pole "
+                    "(0 at the pole, negative toward the base)",
+            "asymmetry": "half the difference of the two sides (distance from the rays' centre at the tip, from the "
+                         "axis along the shank); rms and largest over the outline",
+            "tip speed": "the pole's advance along the series' mean axis between two measured frames over the time "
+                         "between them, at the midpoint",
+            "axis_angle": "direction from the base to the tip, counter-clockwise from the image's +x axis (y up)",
+        },
+        "notes": series.notes + asymmetry_notes(series),
+        "provenance": provenance,
+    }
+
+
+def write_outlines(series: Series, out, provenance: Optional[dict] = None, overlays: bool = True):
+    """Write obs.csv, speeds.csv, frames.csv, summary.json and overlays/frame-NNNN.png (tables
+    first) under the output policy; ``out``: a claimed OutputFolder or a path."""
+    from ..output.writer import write_csv, write_folder, write_json
+
+    if provenance is None:
+        from ..provenance import provenance as current
+
+        provenance = current()
+    info = summary(series, provenance)
+    px = series.settings.pixel_size
+
+    def fill(stage: Path) -> list:
+        rows = []
+        for f in series.measured:
+            o = f.outline
+            rows += [(f.t, 0.0 if i == 0 else o.r[i] * px, o.z[i] * px) for i in range(len(o.r))]
+        write_csv(stage / "obs.csv", OBS_COLUMNS, rows)
+        if series.speeds:
+            write_csv(stage / "speeds.csv", ("t", "speed"), series.speeds)
+        write_csv(stage / "frames.csv", FRAME_COLUMNS, frame_rows(series))
+        write_json(stage / "summary.json", info)
+        if not overlays:
+            return []
+        problems = []
+        (stage / "overlays").mkdir()
+        for f in series.frames:
+            name = f"overlays/frame-{f.index + 1:04d}.png"
+            try:
+                plot_overlay(f, series, stage / name)
+            except Exception as exc:  # a figure that fails loses nothing else
+                problems.append(f"{name}: {type(exc).__name__}: {exc}")
+        if problems:
+            write_json(stage / "summary.json", {**info, "output_problems": problems})
+        return problems
+
+    return write_folder(out, "outline", fill)
+
+
+def plot_overlay(frame: FrameRecord, series: Series, path: Path) -> None:
+    """The frame with the traced wall of both sides, the axis and the pole (or the reason it was
+    refused), for checking by eye."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..output.plots import literal
+
+    img = frame.pixels
+    h, w = img.shape
+    scale = min(8.0 / max(w, h), 0.05) * max(w, h) / max(w, h)
+    fig = plt.figure(figsize=(max(3.5, w * scale), max(3.5, h * scale) + 0.5))
+    ax = fig.add_axes([0.02, 0.02, 0.96, 0.86])
+    ax.imshow(img, cmap="gray", interpolation="nearest")
+    o = frame.outline
+    if o is None:
+        ax.set_title(literal(f"{frame.label}, t = {frame.t:g}: refused\n{frame.refused}"), fontsize=8, color="firebrick",
+                     wrap=True)
+    else:
+        if o.region_contour is not None:
+            ax.plot(o.region_contour[:, 0], o.region_contour[:, 1], "-", color="deepskyblue", lw=0.6, alpha=0.7)
+        ax.plot(o.right[:, 0], o.right[:, 1], ".-", color="orange", ms=2.5, lw=0.8)
+        ax.plot(o.left[:, 0], o.left[:, 1], ".-", color="magenta", ms=2.5, lw=0.8)
+        depth = max(float(-o.z[-1]), 1.0)
+        ends = np.array([o.pole + 0.25 * depth * o.direction, o.pole - 1.1 * depth * o.direction])
+        ax.plot(ends[:, 0], ends[:, 1], "--", color="yellow", lw=0.8)
+        ax.plot([o.pole[0]], [o.pole[1]], "+", color="red", ms=12, mew=1.5)
+        px = series.settings.pixel_size
+        L = "" if series.unit("length") == "1" else f" {series.unit('length')}"
+        ax.set_title(literal(f"{frame.label}, t = {frame.t:g}: {len(o.r)} points, radius {o.radius * px:.3g}{L}, "
+                             f"asymmetry {100 * o.asymmetry_max / o.radius:.1f}% (max)"), fontsize=8)
+    ax.set_xlim(-0.5, w - 0.5)
+    ax.set_ylim(h - 0.5, -0.5)
+    ax.set_axis_off()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+# ----------------------------------------------------------------------------- synthetic images
+
+
+def render_micrograph(r, z, *, pixel_size: float, shape=(128, 128), pole=(64.0, 24.0), angle: float = -90.0,
+                      blur: float = 1.5, wall: float = 1.0, background: float = 0.1, noise: float = 0.0,
+                      rng=None, skew: float = 0.0, oversample: int = 4, open_end: bool = True) -> np.ndarray:
+    """A synthetic micrograph of an outline (for tests and examples): the wall's centre line
+    (both sides of the meridian r(z), pole first, in length units) as a thin bright line,
+    blurred by a Gaussian of ``blur`` px, integrated over each pixel, on a ``background``, with
+    Gaussian ``noise`` (its standard deviation). ``pole``: (x, y) in px; ``angle``: the
+    direction the tip points, in degrees counter-clockwise from +x with y up (-90: down the
+    image). ``skew``: the tip bent sideways (an asymmetric cell): each point within two radii of
+    the pole moves across the axis by skew x radius x (1 - depth / (2 radius))^2. With
+    ``open_end`` the shank is continued straight beyond the outline's end, out of the image
+    (else the outline ends there: give one that comes back to the axis for a closed cell)."""
+    from scipy.ndimage import gaussian_filter
+
+    r, z = np.asarray(r, float), np.asarray(z, float)
+    depth = (z[0] - z) / pixel_size  # px below the pole
+    b = r / pixel_size
+    if open_end:
+        far = 2.0 * max(shape)
+        tb, td = b[-1] - b[-2], depth[-1] - depth[-2]
+        norm = math.hypot(tb, td)
+        b = np.append(b, b[-1] + far * tb / norm)
+        depth = np.append(depth, depth[-1] + far * td / norm)
+    a = math.radians(angle)
+    u = np.array([math.cos(a), -math.sin(a)])  # image x right, y down
+    n = np.array([-u[1], u[0]])
+    m = oversample
+    fine = np.zeros((shape[0] * m, shape[1] * m))
+    radius = float(np.max(b))
+    for sign in (1.0, -1.0):
+        side = sign * b + skew * radius * np.clip(1.0 - depth / (2.0 * radius), 0.0, None) ** 2
+        seg = np.hypot(np.diff(side), np.diff(depth))
+        count = np.maximum(1, np.ceil(seg / 0.05).astype(int))
+        pts = [np.column_stack((np.linspace(side[i], side[i + 1], c, endpoint=False),
+                                np.linspace(depth[i], depth[i + 1], c, endpoint=False), np.full(c, seg[i] / c)))
+               for i, c in enumerate(count)]
+        p = np.concatenate(pts)
+        if sign < 0:
+            p = p[1:]  # the pole's point once
+        xy = np.asarray(pole)[None, :] - p[:, 1:2] * u[None, :] + p[:, 0:1] * n[None, :]
+        # splat onto the fine grid (bilinear); fine pixel centres at (i + 0.5) / m - 0.5
+        fx, fy = (xy[:, 0] + 0.5) * m - 0.5, (xy[:, 1] + 0.5) * m - 0.5
+        x0, y0 = np.floor(fx).astype(int), np.floor(fy).astype(int)
+        wx, wy = fx - x0, fy - y0
+        for dx, dy, wgt in ((0, 0, (1 - wx) * (1 - wy)), (1, 0, wx * (1 - wy)), (0, 1, (1 - wx) * wy),
+                            (1, 1, wx * wy)):
+            xi, yi = x0 + dx, y0 + dy
+            ok = (xi >= 0) & (yi >= 0) & (xi < fine.shape[1]) & (yi < fine.shape[0])
+            np.add.at(fine, (yi[ok], xi[ok]), (wgt * p[:, 2])[ok])
+    fine = gaussian_filter(fine, blur * m, mode="constant") * m * m  # line density per fine pixel to intensity
+    img = fine.reshape(shape[0], m, shape[1], m).mean(axis=(1, 3))
+    peak = 1.0 / (math.sqrt(2.0 * math.pi) * blur)  # the peak of a straight line blurred by ``blur``
+    img = background + wall * img / peak
+    if noise:
+        rng = np.random.default_rng(0) if rng is None else rng
+        img = img + noise * rng.standard_normal(img.shape)
+    return img
+

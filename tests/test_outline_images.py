@@ -39,7 +39,7 @@ def distance_to_capped_cylinder(r, z, radius=1.0):
 
 
 def to_uint16(img):
-    return np.clip(img * 40000.0, 0, 65535).astype(np.uint16)
+    return np.clip(img * 25000.0, 0, 65535).astype(np.uint16)
 
 
 def save_png(path, img):
@@ -67,10 +67,10 @@ def test_a_tilted_capped_cylinder_comes_back_to_a_fraction_of_a_pixel(angle, pol
     o = mg.measure_frame(frame(angle, pole, noise=0.02), mg.Settings(pixel_size=PX))
     d = distance_to_capped_cylinder(o.r * PX, o.z * PX) / PX  # in pixels
     assert len(o.r) > 40 and -o.z[-1] * PX > 2.0  # the tip and two radii of shank
-    assert np.sqrt(np.mean(d ** 2)) < 0.06 and np.max(np.abs(d)) < 0.2, (np.sqrt(np.mean(d ** 2)), np.abs(d).max())
-    assert np.hypot(*(o.pole - pole)) < 0.15
+    assert np.sqrt(np.mean(d ** 2)) < 0.04 and np.max(np.abs(d)) < 0.1, (np.sqrt(np.mean(d ** 2)), np.abs(d).max())
+    assert np.hypot(*(o.pole - pole)) < 0.08
     a = np.radians(angle)
-    assert o.direction @ np.array([np.cos(a), -np.sin(a)]) > np.cos(np.radians(0.3))
+    assert o.direction @ np.array([np.cos(a), -np.sin(a)]) > np.cos(np.radians(0.1))
     assert o.tip_rule == "away from where the cell leaves the image"
     assert o.r[0] == 0.0 and o.z[0] == 0.0 and np.all(np.diff(o.z) < 0)
 
@@ -313,11 +313,12 @@ def scenario(path: Path, width=0.5, nu=0.5) -> Path:
     return path
 
 
-def micrographs(folder: Path, seed: int, noise: float = 0.05, first: float = 0.05) -> dict:
+def micrographs(folder: Path, seed: int, noise: float = 0.15, first: float = 0.05) -> dict:
     """Frames of the true scenario at t = first, ..., 0.2 as a fixed, tilted camera sees them:
-    each outline (a smooth curve through the simulated points) drawn as a blurred bright line
-    with noise; the scenario's z = 0 lies at one image point, so the pole moves from frame to
-    frame. Returns the true outlines by time."""
+    each outline (a smooth curve through the simulated points) drawn as a bright line (height 1)
+    blurred by 1.5 px on a background of 0.6 with noise (its standard deviation); the scenario's
+    z = 0 lies at one image point, so the pole moves from frame to frame. Returns the true
+    outlines by time."""
     truth = tipcli.simulate(scenario(folder / "truth.toml"), set={"numerics.tolerance": 1e-7})
     rng = np.random.default_rng(seed)
     angle = 20.0
@@ -334,7 +335,8 @@ def micrographs(folder: Path, seed: int, noise: float = 0.05, first: float = 0.0
         dense = spline(np.linspace(0.0, s[-1], 400))
         dense[0, 0] = 0.0
         img = mg.render_micrograph(dense[:, 0], dense[:, 1], pixel_size=PX, shape=(120, 140),
-                                   pole=tuple(origin + z[0] / PX * u), angle=angle, blur=1.5, noise=noise, rng=rng)
+                                   pole=tuple(origin + z[0] / PX * u), angle=angle, blur=1.5, background=0.6,
+                                   noise=noise, rng=rng)
         frames.append(to_uint16(img))
         outlines[round(float(t), 9)] = (r, z)
     tifffile.imwrite(folder / "cell.tif", np.stack(frames), photometric="minisblack")
@@ -351,7 +353,7 @@ def round_trip(folder: Path, seed: int, free: list, speeds: bool):
     for t, (r, z) in truth.items():  # the measured outlines lie on the true ones, to a fraction of a pixel
         sel = np.isclose(obs.t, t)
         d = fitting.signed_distances(r, z, obs.r[sel], obs.z[sel] + z[0]) / PX
-        assert np.sqrt(np.mean(d ** 2)) < 0.1 and np.max(np.abs(d)) < 0.35, (t, d)
+        assert np.sqrt(np.mean(d ** 2)) < 0.3 and np.max(np.abs(d)) < 1.0, (t, d)
     start = scenario(folder / "start.toml", width=0.6, nu=0.4 if "wall.flow_coupling" in " ".join(free) else 0.5)
     args = ["fit", str(start), "--data", str(folder / "outline" / "obs.csv"), "--out", str(folder / "fit"),
             "--progress", "none", "--no-plots"]

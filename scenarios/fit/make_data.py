@@ -54,7 +54,7 @@ def micrographs(result, pixel: float = 0.04, angle: float = 20.0) -> None:
     folder.mkdir(exist_ok=True)
     rng = np.random.default_rng(1)
     u = np.array([np.cos(np.radians(angle)), -np.sin(np.radians(angle))])
-    origin = np.array([34.0, 92.0])  # where the scenario's z = 0 lies on the axis, in px
+    origin = np.array([26.0, 86.0])  # where the scenario's z = 0 lies on the axis, in px
     k = 0
     for t, r, z in result.outlines:
         if t < 0.04:

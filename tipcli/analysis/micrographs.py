@@ -776,8 +776,20 @@ def summary(series: Series, provenance: dict) -> dict:
             "axis_angle": "direction from the base to the tip, counter-clockwise from the image's +x axis (y up)",
         },
         "notes": series.notes + asymmetry_notes(series),
-        "provenance": provenance,
+        "provenance": {**provenance, "packages": {**provenance.get("packages", {}), **_image_packages()}},
     }
+
+
+def _image_packages() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for name in ("scikit-image", "tifffile"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out
 
 
 def write_outlines(series: Series, out, provenance: Optional[dict] = None, overlays: bool = True):

@@ -87,7 +87,7 @@ def test_a_symmetric_cell_has_no_asymmetry_and_a_skewed_one_is_detected(tmp_path
     assert res.exit_code == 0, res.output
     assert "the two sides differ by up to" in res.output and "the outline is their mean" in res.output
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
-    assert summary["frames"][0]["asymmetry_max"] == pytest.approx(skewed.asymmetry_max * 0.05, rel=1e-6)  # um
+    assert summary["frames"][0]["asymmetry_max"] == pytest.approx(skewed.asymmetry_max * 0.05, rel=0.02)  # um, 16-bit
     assert any("differ by up to" in n for n in summary["notes"])
 
 
@@ -259,7 +259,8 @@ def test_without_scikit_image_the_command_says_how_to_install_it(tmp_path, monke
 
 
 def test_help_does_not_import_scikit_image_or_tifffile():
-    code = ("import sys; from tipcli.cli import app\ntry:\n    app(['outline', '--help'])\nexcept SystemExit:\n    pass\n"
+    code = ("import sys; from tipcli.cli import app\n"
+            "try:\n    app(['outline', '--help'])\nexcept SystemExit:\n    pass\n"
             "print(sorted({m.split('.')[0] for m in sys.modules} & {'skimage', 'tifffile', 'scipy', 'matplotlib'}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]"
@@ -272,7 +273,8 @@ def test_a_second_run_keeps_the_first_and_a_foreign_folder_is_refused(tmp_path):
     res = outline_cli(png, "--pixel-size", "0.2um", "--out", tmp_path / "o", "--no-overlays")
     assert res.exit_code == 0 and "o-2" in res.output
     first = json.loads((tmp_path / "o" / "summary.json").read_text())
-    assert first["pixel_size"] == 0.1 and json.loads((tmp_path / "o-2" / "summary.json").read_text())["pixel_size"] == 0.2
+    second = json.loads((tmp_path / "o-2" / "summary.json").read_text())
+    assert first["pixel_size"] == 0.1 and second["pixel_size"] == 0.2
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("keep")
@@ -388,5 +390,15 @@ def test_round_trip_standard_errors_cover_the_truth_over_noise_seeds(tmp_path):
             worst = max(worst, z)
             within2 += z < 2
             total += 1
+    print(f"round trip over 6 seeds: {within2} of {total} estimates within 2 standard errors, worst {worst:.2f}")
     assert worst < 4
     assert within2 >= 0.75 * total  # about 95% expected; 75% of 12 leaves room for chance
+
+
+def test_the_help_page_has_examples_and_readable_types():
+    res = runner.invoke(app, ["outline", "--help"], env={"COLUMNS": "140"})
+    assert res.exit_code == 0, res.output
+    examples = res.output[res.output.index("Examples:"):]
+    assert "tipcli outline micrographs/ --pixel-size 0.1um --interval 10s" in examples
+    for unreadable in ("<bool>", "<list[", "<path>", "<float>", "{IMAGES}"):
+        assert unreadable not in res.output, unreadable

@@ -450,7 +450,6 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
             widths.append(float(np.ptp(b_region[sel])))
     r0 = 0.5 * max(widths) if widths else half_width
     r0 = max(min(r0, 0.9 * length), 3.0)
-    h, w = img.shape
     # --- the wall must not reach the border near the tip
     border = np.zeros_like(wall)
     border[[0, -1], :] = True
@@ -507,7 +506,7 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
     depths, shank = [], {1.0: [], -1.0: []}
     prev = {sign: float(sides[sign][-1]) for sign in (1.0, -1.0)}
     d = r0 + settings.spacing
-    while d <= depth_limit + r0:
+    while d <= depth_limit + settings.spacing:
         a = pole - d * u
         row = {}
         for sign in (1.0, -1.0):
@@ -672,8 +671,9 @@ def measure_series(paths: Sequence[Path], settings: Settings, *, interval: Optio
         raise MicrographError(f"the series holds {len(frames)} frames: give the time between them with --interval")
     series = Series(frames=[], settings=settings, start=start, interval=interval, units=units, notes=notes)
     for k, fr in enumerate(frames):
-        rec = FrameRecord(index=k, file=fr.file, page=fr.page, pages=fr.pages, t=start + k * (interval or 0.0),
-                          shape=fr.pixels.shape, pixels=fr.pixels)
+        t = float(f"{start + k * (interval or 0.0):.12g}")  # 0.15, not 0.15000000000000002
+        rec = FrameRecord(index=k, file=fr.file, page=fr.page, pages=fr.pages, t=t, shape=fr.pixels.shape,
+                          pixels=fr.pixels)
         try:
             rec.outline = measure_frame(fr.pixels, settings)
         except FrameRefused as exc:
@@ -843,14 +843,14 @@ def plot_overlay(frame: FrameRecord, series: Series, path: Path) -> None:
 
     img = frame.pixels
     h, w = img.shape
-    scale = min(8.0 / max(w, h), 0.05) * max(w, h) / max(w, h)
+    scale = min(8.0 / max(w, h), 0.05)  # inches per image pixel: at most 8 inches, 5 px at 100 dpi
     fig = plt.figure(figsize=(max(3.5, w * scale), max(3.5, h * scale) + 0.5))
     ax = fig.add_axes([0.02, 0.02, 0.96, 0.86])
     ax.imshow(img, cmap="gray", interpolation="nearest")
     o = frame.outline
     if o is None:
-        ax.set_title(literal(f"{frame.label}, t = {frame.t:g}: refused\n{frame.refused}"), fontsize=8, color="firebrick",
-                     wrap=True)
+        ax.set_title(literal(f"{frame.label}, t = {frame.t:g}: refused\n{frame.refused}"), fontsize=8,
+                     color="firebrick", wrap=True)
     else:
         if o.region_contour is not None:
             ax.plot(o.region_contour[:, 0], o.region_contour[:, 1], "-", color="deepskyblue", lw=0.6, alpha=0.7)

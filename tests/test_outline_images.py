@@ -315,8 +315,8 @@ def scenario(path: Path, width=0.5, nu=0.5) -> Path:
     return path
 
 
-def micrographs(folder: Path, seed: int, noise: float = 0.15, first: float = 0.05) -> dict:
-    """Frames of the true scenario at t = first, ..., 0.2 as a fixed, tilted camera sees them:
+def micrographs(folder: Path, seed: int, noise: float = 0.15, first: float = 0.05, last: float = 0.2) -> dict:
+    """Frames of the true scenario at t = first, ..., last as a fixed, tilted camera sees them:
     each outline (a smooth curve through the simulated points) drawn as a bright line (height 1)
     blurred by 1.5 px on a background of 0.6 with noise (its standard deviation); the scenario's
     z = 0 lies at one image point, so the pole moves from frame to frame. Returns the true
@@ -328,7 +328,7 @@ def micrographs(folder: Path, seed: int, noise: float = 0.15, first: float = 0.0
     origin = np.array([30.0, 75.0])  # px of the scenario's z = 0 on the axis
     outlines, frames = {}, []
     for t, r, z in truth.outlines:
-        if t < first - 1e-9:
+        if not first - 1e-9 < t < last + 1e-9:
             continue
         s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
         spline = CubicSpline(np.concatenate((-s[4:0:-1], s)), np.column_stack((np.concatenate((-r[4:0:-1], r)),
@@ -345,9 +345,9 @@ def micrographs(folder: Path, seed: int, noise: float = 0.15, first: float = 0.0
     return outlines
 
 
-def round_trip(folder: Path, seed: int, free: list, speeds: bool):
+def round_trip(folder: Path, seed: int, free: list, speeds: bool, last: float = 0.2):
     """simulate -> micrographs -> tipcli outline -> tipcli fit from a perturbed start."""
-    truth = micrographs(folder, seed)
+    truth = micrographs(folder, seed, last=last)
     res = outline_cli(folder / "cell.tif", "--units", "nondimensional", "--pixel-size", PX, "--interval", 0.05,
                       "--start", 0.05, "--out", folder / "outline", "--no-overlays")
     assert res.exit_code == 0, res.output
@@ -370,12 +370,12 @@ def round_trip(folder: Path, seed: int, free: list, speeds: bool):
 
 def test_round_trip_from_micrographs_recovers_the_extensibility_width(tmp_path):
     t0 = time.perf_counter()
-    par = round_trip(tmp_path, seed=0, free=["wall.extensibility.width=0.2:1"], speeds=False)
+    par = round_trip(tmp_path, seed=0, free=["wall.extensibility.width=0.2:1"], speeds=False, last=0.15)
     seconds = time.perf_counter() - t0
     p = par["wall.extensibility.width"]
     assert p["start"] == 0.6 and 0 < p["standard_error"] < 0.01
     assert abs(p["estimate"] - 0.5) < 3 * p["standard_error"], p
-    print(f"round trip (4 frames, outline + fit of 1 key): {seconds:.1f} s")
+    print(f"round trip (3 frames, outline + fit of 1 key): {seconds:.1f} s")
 
 
 @pytest.mark.slow

@@ -254,7 +254,7 @@ def test_without_scikit_image_the_command_says_how_to_install_it(tmp_path, monke
     monkeypatch.setitem(sys.modules, "skimage", None)  # import skimage now raises ImportError
     res = outline_cli(png, "--pixel-size", "0.1um", "--out", tmp_path / "o")
     assert res.exit_code == 2, res.output
-    assert 'needs scikit-image, which are not installed: pip install "tipcli[images]"' in res.output
+    assert 'needs scikit-image, which is not installed: pip install "tipcli[images]"' in res.output
     assert not (tmp_path / "o").exists()
 
 

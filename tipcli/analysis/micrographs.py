@@ -70,7 +70,8 @@ def require_images():
         except ImportError:
             missing.append("scikit-image" if name == "skimage" else name)
     if missing:
-        raise ImagesMissing(f"reading micrographs needs {' and '.join(missing)}, which are not installed: "
+        verb = "is" if len(missing) == 1 else "are"
+        raise ImagesMissing(f"reading micrographs needs {' and '.join(missing)}, which {verb} not installed: "
                             f"{INSTALL}")
     return modules
 

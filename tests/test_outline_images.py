@@ -75,6 +75,17 @@ def test_a_tilted_capped_cylinder_comes_back_to_a_fraction_of_a_pixel(angle, pol
     assert o.r[0] == 0.0 and o.z[0] == 0.0 and np.all(np.diff(o.z) < 0)
 
 
+def test_an_uneven_illumination_as_bright_as_the_wall_changes_nothing():
+    img = frame(35.0, (80.2, 45.7), noise=0.02)
+    yy, xx = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    lit = img + xx / img.shape[1] + 0.5 * yy / img.shape[0]  # a ramp of 1.5 times the wall's brightness
+    flat = mg.measure_frame(img, mg.Settings(pixel_size=PX))
+    ramp = mg.measure_frame(lit, mg.Settings(pixel_size=PX))
+    d = distance_to_capped_cylinder(ramp.r * PX, ramp.z * PX) / PX
+    assert np.sqrt(np.mean(d ** 2)) < 0.04 and len(ramp.r) == len(flat.r)
+    assert np.hypot(*(ramp.pole - flat.pole)) < 0.05
+
+
 def test_a_symmetric_cell_has_no_asymmetry_and_a_skewed_one_is_detected(tmp_path):
     sym = mg.measure_frame(frame(35.0, (80.2, 45.7)), mg.Settings(pixel_size=PX))
     assert sym.asymmetry_max < 0.005 * sym.radius  # under 0.1 px on a 20 px radius

@@ -3,13 +3,15 @@
 Each frame shows the cell wall as a bright line on a darker background (a stained wall, or an
 image inverted with ``invert``). For every frame:
 
-1. **Segment**: Gaussian smoothing (2 px), Otsu's threshold, small specks dropped; the bright
+1. **Segment**: the image smoothed by 2 px less its smooth background (smoothed by 16 px, which
+   takes an uneven illumination away), Otsu's threshold, small specks dropped; the bright
    objects are grouped (gaps under 4 px join) and the largest is the cell. No object that
    stands out of the noise: "no cell found"; a second object at least a quarter as large:
    "two cells". Where the wall leaves the image (the shank), its open end is closed along the
    image border (the shorter closure) and the holes are filled: the cell's region.
 2. **Axis**: the principal axes of the region are candidates; the one about which the image
-   is most mirror-symmetric is refined (angle and offset) to the best mirror line.
+   (less its smooth background) is most mirror-symmetric is refined (angle and offset) to the
+   best mirror line.
 3. **Tip**: the end of the region away from where it leaves the image; a cell wholly in view
    grows at its narrower end; ``tip`` (up, down, left, right) says it instead. A cell whose
    wall reaches the border near its tip is refused.
@@ -40,6 +42,7 @@ INSTALL = 'pip install "tipcli[images]"'
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp")
 TIP_DIRECTIONS = ("auto", "up", "down", "left", "right")
 SEGMENT_SMOOTHING = 2.0     # px, Gaussian smoothing before the threshold
+BACKGROUND_SCALE = 16.0     # px: the background (and uneven illumination) is the image smoothed this much
 RIDGE_SMOOTHING = 1.0       # px, Gaussian smoothing of the image whose ridge is the wall
 MIN_CONTRAST = 4.0          # wall over background, in units of the smoothed noise
 SECOND_OBJECT = 0.25        # a second object this large (relative to the cell) is a second cell
@@ -364,7 +367,9 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
         raise FrameRefused("no cell found: the image is uniform")
     img = (img - img.min()) / np.ptp(img)
     noise = _noise(img)
-    smooth = gaussian_filter(img, SEGMENT_SMOOTHING)
+    # the wall stands out of the background at small scales: smoothed by 2 px less smoothed by 16 px
+    # (an uneven illumination, smooth over the image, is taken away)
+    smooth = gaussian_filter(img, SEGMENT_SMOOTHING) - gaussian_filter(img, BACKGROUND_SCALE, mode="nearest")
     level = threshold_otsu(smooth)
     bright = smooth > level
     noise_smooth = noise / (2.0 * math.sqrt(math.pi) * SEGMENT_SMOOTHING)
@@ -399,12 +404,14 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
     if len(wall_pts) > 4000:
         wall_pts = wall_pts[np.linspace(0, len(wall_pts) - 1, 4000).astype(int)]
     candidates = [math.atan2(evecs[1, i], evecs[0, i]) for i in (1, 0)]
-    scores = [_mirror_score(ridge_image, wall_pts, a, 0.0, centre) for a in candidates]
+    # the mirror image is compared without the smooth background (an uneven illumination is not symmetric)
+    flat = spline_filter(ridge_values - gaussian_filter(img, BACKGROUND_SCALE, mode="nearest"), order=3)
+    scores = [_mirror_score(flat, wall_pts, a, 0.0, centre) for a in candidates]
     from scipy.optimize import minimize
 
     a0 = candidates[int(np.argmin(scores))]
     scale = math.sqrt(max(evals[-1], 1.0))
-    res = minimize(lambda p: _mirror_score(ridge_image, wall_pts, a0 + p[0], p[1] * scale, centre),
+    res = minimize(lambda p: _mirror_score(flat, wall_pts, a0 + p[0], p[1] * scale, centre),
                    np.zeros(2), method="Nelder-Mead",
                    options={"xatol": 1e-4, "fatol": 1e-12, "initial_simplex": [[0, 0], [0.08, 0], [0, 0.05]]})
     angle, offset = a0 + float(res.x[0]), float(res.x[1]) * scale
@@ -497,11 +504,10 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
                 raise FrameRefused(f"the wall could not be traced around the tip ({where})")
             rho_prev = rr[0] + got[0]
             rhos.append(rho_prev)
-            heights.append(got[1])
+            heights.append(got[1] - float(np.nanmin(profile)))  # above the local background
             widths_found.append(got[2])
         sides[sign] = np.array(rhos)
     peak = float(np.median(heights))
-    base_level = float(np.median(ridge_values[~region])) if (~region).any() else 0.0
     # --- the shank: lines across the axis, from one tip radius below the pole down
     depth_limit = math.inf if settings.depth is None else settings.depth / settings.pixel_size
     depths, shank = [], {1.0: [], -1.0: []}
@@ -513,8 +519,9 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
         for sign in (1.0, -1.0):
             bb = np.arange(max(0.2 * r0, prev[sign] - window), prev[sign] + window, step)
             pts = a[None, :] + sign * bb[:, None] * n[None, :]
-            got = _ridge(_sample(ridge_image, pts[:, 0], pts[:, 1]), step)
-            if got is None or got[1] - base_level < 0.4 * (peak - base_level):
+            profile = _sample(ridge_image, pts[:, 0], pts[:, 1])
+            got = _ridge(profile, step)
+            if got is None or got[1] - float(np.nanmin(profile)) < 0.4 * peak:
                 break  # the line leaves the image, or the wall fades: the outline ends here
             row[sign] = (bb[0] + got[0], got[2])
         if len(row) < 2:

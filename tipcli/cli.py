@@ -924,7 +924,8 @@ def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTL
     radii = [f.outline.radius * px for f in series.measured]
     typer.echo(f"{len(series.measured)} of {len(series.frames)} frames measured"
                + (f" ({len(refused)} refused)" if refused else "")
-               + f"; radius {min(radii):.4g}..{max(radii):.4g}{L}"
+               + (f"; radius {min(radii):.4g}..{max(radii):.4g}{L}" if len(radii) > 1
+                  else f"; radius {radii[0]:.4g}{L}")
                + (f"; {len(series.speeds)} tip speeds" if series.speeds else ""))
     speeds = f" --tip-speed {out_dir / 'speeds.csv'}" if series.speeds else ""
     typer.echo(f"outlines in {out_dir / 'obs.csv'} (fit them with: tipcli fit SCENARIO --data {out_dir / 'obs.csv'}"

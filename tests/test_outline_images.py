@@ -152,6 +152,16 @@ def test_a_tiff_stack_gives_one_outline_per_page_with_times_and_tip_speeds_in_un
     assert io.imread(overlays[0]).ndim == 3  # a picture, in colour
 
 
+def test_a_stack_is_read_page_by_page_and_a_large_frame_keeps_only_a_preview(tmp_path):
+    stack = np.stack([to_uint16(frame(pole=(60.3, 70.6 + 3.0 * k))) for k in range(3)])
+    tifffile.imwrite(tmp_path / "s.tif", stack, imagej=True, metadata={"axes": "TYX"})
+    frames = list(mg.iter_frames([tmp_path / "s.tif"]))
+    assert [(f.page, f.pages) for f in frames] == [(0, 3), (1, 3), (2, 3)]
+    np.testing.assert_array_equal(frames[2].pixels, stack[2].astype(float))
+    small = mg._preview(np.random.default_rng(0).random((1100, 1300)))  # blocks of 3 x 3 pixels
+    assert small.dtype == np.uint8 and small.shape == (366, 433)
+
+
 def test_a_png_and_the_same_frame_in_a_stack_agree_and_a_folder_is_read_in_numeric_order(tmp_path):
     folder = tmp_path / "frames"
     folder.mkdir()
@@ -255,7 +265,8 @@ def test_bad_options_exit_2_with_one_message(tmp_path, args, needle):
 def test_several_frames_need_an_interval_and_missing_files_are_named(tmp_path):
     png = save_png(tmp_path / "cell.png", frame())
     res = outline_cli(png, png, "--pixel-size", "0.1um", "--out", tmp_path / "o")
-    assert res.exit_code == 2 and "the series holds 2 frames: give the time between them with --interval" in res.output
+    assert res.exit_code == 2
+    assert "the series holds more than one frame: give the time between them with --interval" in res.output
     res = outline_cli(tmp_path / "none.png", "--pixel-size", "0.1um", "--out", tmp_path / "o")
     assert res.exit_code == 2 and f"error: {tmp_path / 'none.png'}: no such file or folder" in res.output
 

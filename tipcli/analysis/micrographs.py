@@ -34,7 +34,7 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Optional, Sequence
+from typing import Callable, Iterator, Optional, Sequence
 
 import numpy as np
 
@@ -48,6 +48,7 @@ MIN_CONTRAST = 4.0          # wall over background, in units of the smoothed noi
 SECOND_OBJECT = 0.25        # a second object this large (relative to the cell) is a second cell
 ASYMMETRY_WARNING = 0.05    # largest half difference of the two sides, relative to the radius
 BORDER_MARGIN = 2.0         # px: ridge samples this close to the border are not trusted
+PREVIEW = 512               # px: the longer side of the image an overlay shows, at most
 CURVATURE_SMOOTHING = 1.0   # points: Gaussian smoothing of the tangent angle before its curvature
 
 
@@ -138,50 +139,79 @@ def _gray(array: np.ndarray, axes: str) -> list[np.ndarray]:
     return list(array.reshape((-1,) + array.shape[-2:]).astype(float))
 
 
-def read_frames(files: Sequence[Path]) -> list[Frame]:
-    """Every frame of ``files`` in order (a multi-page TIFF gives one frame per page).
+def iter_frames(files: Sequence[Path]) -> Iterator[Frame]:
+    """Every frame of ``files`` in order, one at a time (a multi-page TIFF gives one frame per
+    page, read page by page, so a long stack need not fit in memory).
 
     Raises MicrographError naming the file when one cannot be read as an image: the frames'
     times depend on their places in the series, so an unreadable file stops the whole series.
     """
-    import warnings
-
-    mods = require_images()
-    tifffile = mods["tifffile"]
-    frames = []
+    tifffile = require_images()["tifffile"]
     for f in files:
-        try:
-            with warnings.catch_warnings():  # a reader's notes on a file it cannot read are not for the user
-                warnings.simplefilter("ignore")
-                planes = _read_planes(f, tifffile)
-        except (ImagesMissing, MicrographError):
-            raise
-        except Exception as exc:  # any reader's failure: not an image, truncated, unknown format
-            text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise MicrographError(f"{f}: cannot be read as an image ({text[:200]})") from None
-        if not planes:
-            raise MicrographError(f"{f}: the file holds no image")
-        for page, pixels in enumerate(planes):
+        count = 0
+        for page, pages, pixels in _planes(f, tifffile):
             if min(pixels.shape) < 16:
                 raise MicrographError(f"{f}: the image is {pixels.shape[1]} x {pixels.shape[0]} pixels; "
                                       "at least 16 x 16 are needed")
-            frames.append(Frame(file=f, page=page, pixels=pixels, pages=len(planes)))
-    return frames
+            count += 1
+            yield Frame(file=f, page=page, pixels=pixels, pages=pages)
+        if not count:
+            raise MicrographError(f"{f}: the file holds no image")
+
+
+def read_frames(files: Sequence[Path]) -> list[Frame]:
+    """Every frame of ``files`` in order, all in memory (see iter_frames)."""
+    return list(iter_frames(files))
+
+
+def _reading(f: Path, read: Callable):
+    """``read()``, with a reader's failure (not an image, truncated, unknown format) as a
+    MicrographError naming the file, and the reader's warnings kept from the user."""
+    import warnings
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return read()
+    except (ImagesMissing, MicrographError):
+        raise
+    except Exception as exc:
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise MicrographError(f"{f}: cannot be read as an image ({text[:200]})") from None
+
+
+def _planes(f: Path, tifffile) -> Iterator[tuple[int, int, np.ndarray]]:
+    """(page, pages, gray frame) of one file. A TIFF whose first series has one page per frame is
+    read page by page; any other file at once."""
+    if f.suffix.lower() not in (".tif", ".tiff"):
+        planes = _reading(f, lambda: _read_planes(f, tifffile))
+        for page, pixels in enumerate(planes):
+            yield page, len(planes), pixels
+        return
+    tif = _reading(f, lambda: tifffile.TiffFile(f))
+    try:
+        series = _reading(f, lambda: tif.series[0])
+        axes = series.axes[:-1] + "S" if series.axes.endswith("YXC") else series.axes
+        if "C" in axes:
+            raise MicrographError(f"{f}: the TIFF holds {series.shape[axes.index('C')]} channels (axes "
+                                  f"{series.axes}): save the wall's channel on its own")
+        plane_axes = "YXS" if axes.endswith("YXS") else "YX"
+        n = int(np.prod([size for a, size in zip(axes, series.shape) if a not in "YXS"] or [1]))
+        pages = _reading(f, lambda: list(series.pages))
+        if n > 1 and len(pages) == n and all(p is not None for p in pages) and \
+                (plane_axes != "YXS" or series.shape[axes.index("S")] in (3, 4)):
+            for k, page in enumerate(pages):
+                yield k, n, _reading(f, lambda: _gray(page.asarray(), plane_axes))[0]
+            return
+        planes = _reading(f, lambda: _gray(series.asarray(), axes))
+        for k, pixels in enumerate(planes):
+            yield k, len(planes), pixels
+    finally:
+        tif.close()
 
 
 def _read_planes(f: Path, tifffile) -> list[np.ndarray]:
-    """The gray frames of one file: tifffile for TIFF (every plane of its first series; a
-    trailing colour axis "C" is colour), scikit-image for the rest."""
-    if f.suffix.lower() in (".tif", ".tiff"):
-        with tifffile.TiffFile(f) as tif:
-            series = tif.series[0]
-            axes = series.axes
-            if axes.endswith("YXC"):
-                axes = axes[:-1] + "S"
-            if "C" in axes:
-                raise MicrographError(f"{f}: the TIFF holds {series.shape[axes.index('C')]} channels (axes "
-                                      f"{series.axes}): save the wall's channel on its own")
-            return _gray(series.asarray(), axes)
+    """The gray frames of a file that is not a TIFF (scikit-image reads it)."""
     from skimage import io
 
     a = np.asarray(io.imread(f))
@@ -623,7 +653,7 @@ class FrameRecord:
     outline: Optional[FrameOutline] = None
     refused: Optional[str] = None
     shape: tuple = ()
-    pixels: Optional[np.ndarray] = None
+    preview: Optional[np.ndarray] = None  # 8-bit, at most PREVIEW px on its longer side: for the overlay
 
     @property
     def label(self) -> str:
@@ -674,14 +704,14 @@ def measure_series(paths: Sequence[Path], settings: Settings, *, interval: Optio
     if interval is not None and not (interval > 0 and math.isfinite(interval)):
         raise MicrographError("--interval: must be a positive, finite time")
     files, notes = image_files(paths)
-    frames = read_frames(files)
-    if len(frames) > 1 and interval is None:
-        raise MicrographError(f"the series holds {len(frames)} frames: give the time between them with --interval")
     series = Series(frames=[], settings=settings, start=start, interval=interval, units=units, notes=notes)
-    for k, fr in enumerate(frames):
+    for k, fr in enumerate(iter_frames(files)):
+        if k == 1 and interval is None:
+            raise MicrographError("the series holds more than one frame: give the time between them with "
+                                  "--interval")
         t = float(f"{start + k * (interval or 0.0):.12g}")  # 0.15, not 0.15000000000000002
         rec = FrameRecord(index=k, file=fr.file, page=fr.page, pages=fr.pages, t=t, shape=fr.pixels.shape,
-                          pixels=fr.pixels)
+                          preview=_preview(fr.pixels))
         try:
             rec.outline = measure_frame(fr.pixels, settings)
         except FrameRefused as exc:
@@ -691,6 +721,17 @@ def measure_series(paths: Sequence[Path], settings: Settings, *, interval: Optio
             on_frame(rec)
     _tip_speeds(series)
     return series
+
+
+def _preview(pixels: np.ndarray) -> np.ndarray:
+    """The frame for its overlay: 8-bit (0.5 and 99.5 percentiles stretched), block-averaged to at
+    most PREVIEW px on its longer side (the pixels themselves are not kept)."""
+    pixels = np.nan_to_num(np.asarray(pixels, dtype=float))
+    k = max(1, int(math.ceil(max(pixels.shape) / PREVIEW)))
+    h, w = (pixels.shape[0] // k) * k, (pixels.shape[1] // k) * k
+    small = pixels[:h, :w].reshape(h // k, k, w // k, k).mean(axis=(1, 3)) if k > 1 else pixels
+    lo, hi = np.percentile(small, (0.5, 99.5))
+    return np.clip(255.0 * (small - lo) / max(hi - lo, 1e-300), 0, 255).astype(np.uint8)
 
 
 def _tip_speeds(series: Series) -> None:
@@ -849,12 +890,14 @@ def plot_overlay(frame: FrameRecord, series: Series, path: Path) -> None:
 
     from ..output.plots import literal
 
-    img = frame.pixels
-    h, w = img.shape
+    h, w = frame.shape
     scale = min(8.0 / max(w, h), 0.05)  # inches per image pixel: at most 8 inches, 5 px at 100 dpi
     fig = plt.figure(figsize=(max(3.5, w * scale), max(3.5, h * scale) + 0.5))
     ax = fig.add_axes([0.02, 0.02, 0.96, 0.86])
-    ax.imshow(img, cmap="gray", interpolation="nearest")
+    # the preview covers the frame's pixels (block-averaged ones, when the frame is large)
+    k = max(1, int(math.ceil(max(h, w) / PREVIEW)))
+    ax.imshow(frame.preview, cmap="gray", interpolation="nearest", vmin=0, vmax=255,
+              extent=(-0.5, frame.preview.shape[1] * k - 0.5, frame.preview.shape[0] * k - 0.5, -0.5))
     o = frame.outline
     if o is None:
         ax.set_title(literal(f"{frame.label}, t = {frame.t:g}: refused\n{frame.refused}"), fontsize=8,

@@ -102,6 +102,18 @@ def test_a_symmetric_cell_has_no_asymmetry_and_a_skewed_one_is_detected(tmp_path
     assert any("differ by up to" in n for n in summary["notes"])
 
 
+def test_a_dark_wall_with_invert_and_a_shorter_depth():
+    img = frame(35.0, (80.2, 45.7), noise=0.02)
+    bright = mg.measure_frame(img, mg.Settings(pixel_size=PX))
+    dark = mg.measure_frame(2.0 - img, mg.Settings(pixel_size=PX, invert=True))  # bright field: a dark wall
+    np.testing.assert_allclose(dark.r, bright.r, atol=1e-9)
+    with pytest.raises(mg.FrameRefused):  # not inverted, the dark wall is not found as a cell
+        mg.measure_frame(2.0 - img, mg.Settings(pixel_size=PX))
+    short = mg.measure_frame(img, mg.Settings(pixel_size=PX, depth=1.5))  # 1.5 length units = 30 px
+    assert 1.5 - 2 * PX <= -short.z[-1] * PX <= 1.5
+    np.testing.assert_allclose(short.r, bright.r[:len(short.r)], atol=0.02)
+
+
 def test_tip_direction_without_a_border_and_as_given():
     r, z = capped_cylinder(length=1.5)
     closed_r = np.concatenate((r, np.linspace(1.0, 0.0, 40)[1:]))  # a flat base closes the cell

@@ -16,7 +16,8 @@ from tipcli.cli import app
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "scenarios"
 runner = CliRunner()
-COMMANDS = ["run", "check", "explain", "steady", "accuracy", "plugins", "version", "sweep", "anisotropy", "infer"]
+COMMANDS = ["run", "check", "explain", "steady", "accuracy", "plugins", "version", "sweep", "anisotropy", "infer", "fit",
+            "paper", "outline"]
 
 
 def test_version_and_short_help():

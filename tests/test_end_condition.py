@@ -64,16 +64,6 @@ def rms(a, b):
     return float(np.max(np.sqrt(np.mean((a - b) ** 2, axis=-1)) / np.abs(b[..., 0])))
 
 
-# The spectral scheme does not yet solve the paper's end condition: solving it through a
-# correction on its end point made the schemes agree here but destabilised three hard cases
-# (docs/model.md, "Known limits"), so the scheme keeps its outflow condition for now. These tests
-# record the disagreement (strict: they fail the suite the day the schemes agree, so that the
-# mark is taken away then).
-NOT_YET = pytest.mark.xfail(strict=True, reason="the spectral scheme keeps its outflow end condition "
-                                                "(docs/model.md, Known limits)")
-
-
-@NOT_YET
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_the_paper_scheme_converges_to_the_spectral_transient(case):
     """t = 0.1 from an oblate tip: the paper scheme closes in on the spectral solution at first
@@ -106,7 +96,6 @@ def test_the_spectral_scheme_converges_spectrally_on_the_open_end(case):
 
 
 @pytest.mark.slow
-@NOT_YET
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_spectral_default_and_paper_161_agree(case):
     """The issue's measure: spectral at its default resolution and paper at 161 points agree to

@@ -161,6 +161,8 @@ class ShapeEquations:
         self.closed = bool(closed)
         self.ops = closed_trigonometric(self.n) if self.closed else half_chebyshev(self.n)
         self.x = self.ops.x
+        # d^2/dx^2 of an even function at x = 1 (a row): the curvature diffusion's operand at s_N.
+        self._end_second = None if self.closed else self.ops.d_odd[-1] @ self.ops.d_even
         self.hill = model.hill is not None
         self.props = {"extensibility": _Property(model.extensibility)}
         if self.hill:
@@ -174,19 +176,45 @@ class ShapeEquations:
         self._last_props = None
 
     # -- state vector ------------------------------------------------------------------------
-    def pack(self, phi: np.ndarray, z_tip: float, s_n: Optional[float] = None) -> np.ndarray:
+    @property
+    def curvature_form(self) -> bool:
+        """Whether the unknowns are the curvatures (an open zone, with an end) or the angles."""
+        return not self.closed
+
+    @property
+    def shape_unknowns(self) -> int:
+        """How many entries of y describe the shape (before z_tip and s_N)."""
+        return self.n if self.curvature_form else self.n - 1
+
+    def pack(self, phi: np.ndarray, z_tip: float, s_n: Optional[float] = None,
+             slope: Optional[np.ndarray] = None) -> np.ndarray:
+        """The unknown vector of the shape phi (``slope`` = d phi/dx = s_N kappa_s on the points,
+        if known more accurately than by differentiating phi)."""
         tail = [z_tip] if s_n is None else [z_tip, s_n]
+        if self.curvature_form:
+            q = self.ops.d_odd @ np.asarray(phi, dtype=float) if slope is None else np.asarray(slope, dtype=float)
+            return np.concatenate((q, tail))
         return np.concatenate((np.asarray(phi, dtype=float)[1:], tail))
+
+    def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float):
+        """(phi, d phi/dx or None, z_tip, s_N), each with one column per state."""
+        y2 = y if y.ndim == 2 else y[:, None]
+        m = self.shape_unknowns
+        if self.curvature_form:
+            q = y2[:m]
+            phi = self.ops.int_even @ q
+        else:
+            q = None
+            phi = np.empty((self.n, y2.shape[1]))
+            phi[0] = 0.0
+            phi[1:] = y2[:m]
+        z_tip = y2[m]
+        s_n = y2[m + 1] if material else np.full(y2.shape[1], float(s_n_fixed))
+        return phi, q, z_tip, s_n
 
     def unpack(self, y: np.ndarray, material: bool, s_n_fixed: float):
         """(phi on all points, z_tip, s_N), each with one column per state."""
-        y2 = y if y.ndim == 2 else y[:, None]
-        k = y2.shape[1]
-        phi = np.empty((self.n, k))
-        phi[0] = 0.0
-        phi[1:] = y2[: self.n - 1]
-        z_tip = y2[self.n - 1]
-        s_n = y2[self.n] if material else np.full(k, float(s_n_fixed))
+        phi, _, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
         return phi, z_tip, s_n
 
     # -- properties --------------------------------------------------------------------------
@@ -252,11 +280,13 @@ class ShapeEquations:
 
     # -- the equations -----------------------------------------------------------------------
     def kinematics(self, phi: np.ndarray, s_n: np.ndarray, t: float, end: bool = True,
-                   z_tip: Optional[np.ndarray] = None) -> Kinematics:
-        """Curvatures, strain rates and velocities of the states ``phi`` (columns)."""
+                   z_tip: Optional[np.ndarray] = None, slope: Optional[np.ndarray] = None) -> Kinematics:
+        """Curvatures, strain rates and velocities of the states ``phi`` (columns); ``slope`` is
+        d phi/dx = s_N kappa_s on the points where it is an unknown (else phi is differentiated).
+        ``end``: also compute the end row's curvature-diffusion coefficient."""
         ops = self.ops
         self.evaluations += phi.shape[1]
-        kappa = (ops.d_odd @ phi) / s_n
+        kappa = (ops.d_odd @ phi if slope is None else slope) / s_n
         c, sn = np.cos(phi), np.sin(phi)
         r = (ops.int_even @ c) * s_n
         turgor = float(self.model.turgor(t))
@@ -285,24 +315,21 @@ class ShapeEquations:
             w = -(ops.int_even @ (kappa * v_n)) * s_n
             end_term = 0.0
             if end and not self.closed and np.any(ext[-1] != 0.0):
-                end_term = self._end_diffusion(wp, ext, ys, sigma_s, kappa, kt, s_n)
+                end_term = self._end_diffusion(wp, ext, ys, sigma_s, kappa, kt)
         return Kinematics(kappa_s=kappa, kappa_theta=kt, r=r, eps_s=eps_s, eps_theta=eps_t, v_s=v_s, v_n=v_n,
                           w=w, turgor=turgor, end_diffusion=end_term)
 
-    def _end_diffusion(self, wp, ext, ys, sigma_s, kappa, kt, s_n):
-        """The curvature-gradient part of dV_n/ds at s_N: (d V_n / d kappa_s) d kappa_s/ds.
+    def _end_diffusion(self, wp, ext, ys, sigma_s, kappa, kt):
+        """The curvature-diffusion coefficient at s_N: a = d V_n / d kappa_s at fixed kappa_theta.
 
-        The shape equation is parabolic where the wall flows, and nothing outside the zone fixes
-        the shape at its end. Where the extensibility vanishes at s_N (the usual case: the growth
-        zone ends where growth stops) the equation degenerates there into transport out of the
-        zone and needs no boundary condition, and this term is zero. Where it does not vanish,
-        the end point obeys the shape equation without this term: the outflow condition of a
-        diffusion with transport, continuous with the degenerate case. This is not yet the
-        paper scheme's condition (kappa_s'' = 0 at s_N, docs/model.md section 11): the two
-        schemes differ slightly where Phi(s_N) > 0 (see "Known limits" there).
+        V_n = (eps_theta - V_s cos(phi) / r) / kappa_theta, and only eps_theta depends on the
+        local kappa_s (V_s is an integral), so a = (d eps_theta / d kappa_s) / kappa_theta < 0
+        wherever the wall flows. The rate of the curvature, d kappa_s/dt = d/ds (d phi/dt),
+        contains -a d^2 kappa_s/ds^2: a diffusion of the curvature along the meridian. The end
+        condition of the growth zone (docs/model.md section 11) is the shape equation at s_N
+        without it. a = 0 where the wall does not flow at s_N (then there is nothing to remove).
         """
         e = -1
-        dk = (self.ops.d_even[e] @ kappa) / s_n
         wall = self.wall(tuple(v[e] for v in wp))
         h = 1e-6 * np.abs(kt[e])
         ss = sigma_s[e]
@@ -310,11 +337,21 @@ class ShapeEquations:
         rates = wall.strain_rates(np.stack((ss, ss)), np.stack((ss * (2.0 - kappa[e] / kt[e]),
                                                                 ss * (2.0 - (kappa[e] + h) / kt[e]))),
                                   ext[e], ys[e])
-        return (rates.theta[1] - rates.theta[0]) / h / kt[e] * dk
+        return (rates.theta[1] - rates.theta[0]) / h / kt[e]
 
     def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
-        phi, z_tip, s_n = self.unpack(y, material, s_n_fixed)
-        kin = self.kinematics(phi, s_n, t, z_tip=z_tip)
+        """dy/dt for the states y (one column each, or a single vector).
+
+        Open zone (the curvature form): the unknowns are q = d phi/dx = s_N kappa_s at all n
+        points, phi = integral of q. Every row but the last is the shape equation differentiated,
+        dq/dt = d/dx (d phi/dt|_x); the last row is the end condition, the same with the curvature
+        diffusion at s_N taken out: dq/dt(s_N) = d/dx (d phi/dt|_x)(s_N) + a q_xx(s_N) / s_N^2,
+        so that no interior row carries any share of it. A closed meridian (no end) keeps the
+        angles at the points other than the first pole as its unknowns.
+        """
+        phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
+        kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q)
+        m = self.shape_unknowns
         with np.errstate(invalid="ignore", over="ignore"):
             dvn = (self.ops.d_even @ kin.v_n) / s_n
             w = kin.w
@@ -322,12 +359,17 @@ class ShapeEquations:
                 s_dot = -w[-1]
                 w = w + self.x[:, None] * s_dot
             dphi = kin.kappa_s * w - dvn
-            dphi[-1] += kin.end_diffusion
-        out = np.empty((len(y), phi.shape[1]))
-        out[: self.n - 1] = dphi[1:]
-        out[self.n - 1] = kin.v_n[0]
+            out = np.empty((len(y), phi.shape[1]))
+            if q is None:
+                out[:m] = dphi[1:]
+            else:
+                dphi[0] = 0.0
+                out[:m] = self.ops.d_odd @ dphi
+                if not np.isscalar(kin.end_diffusion):
+                    out[m - 1] += kin.end_diffusion * (self._end_second @ q) / s_n ** 2
+        out[m] = kin.v_n[0]
         if material:
-            out[self.n] = s_dot
+            out[m + 1] = s_dot
         bad = ~valid_columns(kin, self.closed)
         if np.any(bad):
             out[:, bad] = np.nan
@@ -424,6 +466,8 @@ class SpectralStepper(Scheme):
         self._z_out = self._p_even @ ops.int_odd
         src = initial if initial is not None else state
         self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x, closed=self.closed)
+        # d phi/dx = s_N kappa_s on the points: the unknowns of an open zone (None when closed)
+        self._q = None if self.closed else self.eq.ops.d_odd @ self._phi
         self._z_tip = float(state.z[0])
         self._s_n = float(state.growth_length)
         self._solver = None
@@ -444,11 +488,13 @@ class SpectralStepper(Scheme):
         return self.boundary == MATERIAL
 
     def _vector(self) -> np.ndarray:
-        return self.eq.pack(self._phi, self._z_tip, self._s_n if self.material else None)
+        return self.eq.pack(self._phi, self._z_tip, self._s_n if self.material else None, slope=self._q)
 
     def _set_vector(self, y: np.ndarray) -> None:
-        phi, z_tip, s_n = self.eq.unpack(np.asarray(y, dtype=float), self._solver_mode == MATERIAL, self._s_n)
+        phi, q, z_tip, s_n = self.eq.unpack_slope(np.asarray(y, dtype=float), self._solver_mode == MATERIAL,
+                                                  self._s_n)
         self._phi = phi[:, 0].copy()
+        self._q = None if q is None else q[:, 0].copy()
         self._z_tip = float(z_tip[0])
         self._s_n = float(s_n[0])
 
@@ -483,7 +529,7 @@ class SpectralStepper(Scheme):
 
         y0 = self._vector()
         scale = np.ones_like(y0)
-        scale[eq.n - 1:] = self._s_n  # z_tip and s_N are lengths
+        scale[eq.shape_unknowns:] = self._s_n  # z_tip and s_N are lengths
         cls = BDF if self.method == "BDF" else Radau
         self._solver = cls(fun, t0, y0, t_bound, rtol=self.tolerance, atol=self.tolerance * scale,
                            vectorized=True, max_step=self.max_step)
@@ -510,7 +556,8 @@ class SpectralStepper(Scheme):
         if not t_max > st.time:
             raise ValueError("t_max must lie after the current time")
         eps = 1e-12 * max(1.0, abs(st.time))
-        start = (self._phi.copy(), self._z_tip, self._s_n, st.time, st.steps)
+        start = (self._phi.copy(), None if self._q is None else self._q.copy(), self._z_tip, self._s_n, st.time,
+                 st.steps)
         if self._solver is None or self._solver_mode != self.boundary:
             self._start_solver()
         if self._solver.t <= st.time + eps:
@@ -600,20 +647,20 @@ class SpectralStepper(Scheme):
         return NumericalInstability(what, exc.time, exc.where, exc.step)
 
     def _start_evaluation(self, start) -> Evaluation:
-        phi, z_tip, s_n, time, steps = start
+        phi, q, z_tip, s_n, time, steps = start
         if self._cached is not None and self._cached[0] == (steps, time):
             return self._cached[1]
-        return self._evaluation(phi, z_tip, s_n, time)
+        return self._evaluation(phi, z_tip, s_n, time, q)
 
     def _check(self, y, t) -> None:
         """Raise NumericalInstability unless the solver's new state is a valid outline."""
-        phi, _, s_n = self.eq.unpack(y, self._solver_mode == MATERIAL, self._s_n)
+        phi, q, _, s_n = self.eq.unpack_slope(y, self._solver_mode == MATERIAL, self._s_n)
         phi, s_n = phi[:, 0], float(s_n[0])
         ops = self.eq.ops
         s = self.eq.x * s_n
         if not np.all(np.isfinite(phi)) or not np.isfinite(s_n):
             raise NumericalInstability("non-finite state", float(t), None, self.state.steps)
-        kappa = (ops.d_odd @ phi) / s_n
+        kappa = (ops.d_odd @ phi if q is None else q[:, 0]) / s_n
         r = (ops.int_even @ np.cos(phi)) * s_n
         with np.errstate(divide="ignore", invalid="ignore"):
             kt = np.sin(phi) / r
@@ -662,7 +709,7 @@ class SpectralStepper(Scheme):
         st = self.state
         if self._cached is not None and self._cached[0] == (st.steps, st.time):
             return self._cached[1]
-        ev = self._evaluation(self._phi, self._z_tip, self._s_n, st.time)
+        ev = self._evaluation(self._phi, self._z_tip, self._s_n, st.time, self._q)
         try:
             check_evaluation(ev, st.time, st.steps)
         except NumericalInstability as exc:
@@ -675,10 +722,12 @@ class SpectralStepper(Scheme):
         """The flat-pole guard of every scheme (``scheme.check_pole``)."""
         self._guard_pole(pole, time, sigma)
 
-    def _evaluation(self, phi_c: np.ndarray, z_tip: float, s_n: float, time: float) -> Evaluation:
+    def _evaluation(self, phi_c: np.ndarray, z_tip: float, s_n: float, time: float,
+                    q: Optional[np.ndarray] = None) -> Evaluation:
         """The model on the uniform output grid: geometry and velocities interpolated from the
         collocation points, stresses and strain rates from the interpolated geometry."""
-        kin = self.eq.kinematics(phi_c[:, None], np.array([s_n]), time, end=False, z_tip=np.array([z_tip]))
+        kin = self.eq.kinematics(phi_c[:, None], np.array([s_n]), time, end=False, z_tip=np.array([z_tip]),
+                                 slope=None if q is None else q[:, None])
         s = self.x_out * s_n
         r, z = self._outline(phi_c, z_tip, s_n)
         phi = self._p_odd @ phi_c
@@ -717,6 +766,10 @@ class SpectralStepper(Scheme):
 
     def curvature_at(self, s: np.ndarray) -> np.ndarray:
         """kappa_s of the collocated solution at arc lengths s (spectral interpolation)."""
-        kappa = (self.eq.ops.d_odd @ self._phi) / self._s_n
-        return self.eq.ops.interpolate(kappa, np.asarray(s, dtype=float) / self._s_n, EVEN)
+        return self.eq.ops.interpolate(self.curvature(), np.asarray(s, dtype=float) / self._s_n, EVEN)
+
+    def curvature(self) -> np.ndarray:
+        """kappa_s on the collocation points (1/length)."""
+        q = self.eq.ops.d_odd @ self._phi if self._q is None else self._q
+        return q / self._s_n
 

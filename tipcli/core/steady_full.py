@@ -8,10 +8,11 @@ V_n(s) = U cos(phi(s)). On the arc-length frame of the spectral scheme that is t
     d phi/dt = kappa_s W - dV_n/ds = 0,    W = -integral_0^s kappa_s V_n      (then U = V_n(0))
 
 (V_n' = kappa_s W and W' = -kappa_s V_n with W(0) = 0 give V_n = U cos(phi), W = -U sin(phi)).
-The unknowns are phi on the half-Chebyshev points of ``spectral.ShapeEquations`` (phi(0) = 0
-by symmetry); the equations are the spectral scheme's d phi/dt = 0 at every other point, so the
-solution is exactly the steady state a time-dependent spectral run settles to (with the same
-treatment of the zone's end). They are solved by Newton's method with a finite-difference
+The unknowns are those of ``spectral.ShapeEquations``: q = d phi/dx = s_N kappa_s on the
+half-Chebyshev points, phi = integral of q (phi(0) = 0 by symmetry); the equations are the
+spectral scheme's dq/dt = 0 at every point, the last one being the end condition of the growth
+zone, so the solution is exactly the steady state a time-dependent spectral run settles to
+(d phi/dt = 0 on the zone, and kappa_s'' = 0 at s_N where the wall flows there). They are solved by Newton's method with a finite-difference
 Jacobian computed in one vectorised call and a backtracking line search, from a quarter circle
 of the zone's arc length; ``residual`` reports max |V_n - U cos(phi)| / U of the solution. Unlike the analytic
 path (``steady.steady_shape``) nothing assumes normal growth or builds the extensibility from
@@ -101,7 +102,8 @@ def _replace_wall(tip: "TranslatingTip", wall: float) -> "TranslatingTip":
 
 
 def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: float) -> np.ndarray:
-    """phi after the time-dependent spectral scheme has nearly settled, from a quarter circle."""
+    """(phi, d phi/dx) after the time-dependent spectral scheme has nearly settled, from a
+    quarter circle."""
     from .shapes import hemisphere_tip
     from .spectral import SpectralStepper
     from .stepper import CellState
@@ -113,12 +115,11 @@ def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: 
                          yield_stress=_at(model.yield_stress, time), turgor=lambda t: model.turgor(time),
                          thickness=model.thickness)
     stepper = SpectralStepper(frozen, CellState.from_outline(outline), tolerance=1e-6, points=points)
-    eq = stepper.eq
     last = None
     try:
         for _ in range(2000):
             stepper.step()
-            k = (eq.ops.d_odd @ stepper._phi) / growth_length
+            k = stepper.curvature()
             if last is not None:
                 t_scale = growth_length / max(abs(stepper.evaluate().velocity.normal[0]), 1e-300)
                 change = np.sqrt(np.mean((k - last[0]) ** 2)) / abs(k[0]) * t_scale / max(
@@ -128,7 +129,7 @@ def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: 
             last = (k, stepper.state.time)
     except Exception as exc:  # a failed relaxation leaves nothing better to start from
         raise SteadyStateError(f"no steady translating tip found: relaxing towards it failed ({exc})") from None
-    return stepper._phi.copy()
+    return stepper._phi.copy(), stepper._q.copy()
 
 
 def _at(profile, time):
@@ -144,20 +145,25 @@ def _at(profile, time):
 
 
 def _newton(model: GrowthModel, growth_length: float, points: int, time: float, tol: float, max_iterations: int,
-            guess: Optional[np.ndarray]) -> "TranslatingTip":
-    """Newton's method on d phi/dt = 0 at the collocation points (phi(0) = 0 is not an unknown)."""
+            guess) -> "TranslatingTip":
+    """Newton's method on dq/dt = 0 at the collocation points, q = d phi/dx (``guess``: phi, or
+    (phi, q), on the points; default the quarter circle)."""
     start = _time.perf_counter()
     eq = ShapeEquations(model, points)
-    n = eq.n
+    m = eq.shape_unknowns
     s_n = float(growth_length)
-    phi = 0.5 * np.pi * eq.x if guess is None else np.asarray(guess, dtype=float).copy()
+    if guess is None:
+        u = np.full(eq.n, 0.5 * np.pi)
+    elif isinstance(guess, tuple):
+        u = np.asarray(guess[1], dtype=float).copy()
+    else:
+        u = eq.ops.d_odd @ np.asarray(guess, dtype=float)
 
     def f(u: np.ndarray) -> np.ndarray:
-        """d phi/dt at points 1..n-1 for the columns of u (z_tip does not enter)."""
+        """dq/dt at the points for the columns of u (z_tip does not enter)."""
         y = np.vstack((u, np.zeros((1,) + u.shape[1:]))) if u.ndim == 2 else np.append(u, 0.0)
-        return eq.rhs(time, y, False, s_n)[: n - 1]
+        return eq.rhs(time, y, False, s_n)[:m]
 
-    u = phi[1:].copy()
     r = f(u)
     if not np.all(np.isfinite(r)):
         raise SteadyStateError("the starting shape is not a valid outline for these wall properties")
@@ -197,12 +203,12 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
     else:
         raise SteadyStateError(f"the steady-state Newton iteration did not converge in {max_iterations} "
                                f"iterations (residual {norm:.3g})")
-    phi = np.concatenate(([0.0], u))
-    kin = eq.kinematics(phi[:, None], np.array([s_n]), time)
+    phi = eq.ops.int_even @ u
+    kin = eq.kinematics(phi[:, None], np.array([s_n]), time, slope=u[:, None])
     speed = float(kin.v_n[0, 0])
     if not speed > 0.0:
         raise SteadyStateError("the steady shape does not grow at the pole (V_n(0) <= 0): no translating tip")
     # How far the solution is from a rigid translation, relative to the tip speed.
     translation = float(np.max(np.abs(kin.v_n[:, 0] - speed * np.cos(phi))) / speed)
     return TranslatingTip(s=eq.x * s_n, phi=phi, kappa_s=kin.kappa_s[:, 0], tip_speed=speed, iterations=it,
-                          residual=translation, wall_seconds=_time.perf_counter() - start, points=n, equations=eq)
+                          residual=translation, wall_seconds=_time.perf_counter() - start, points=eq.n, equations=eq)

@@ -6,14 +6,15 @@ import pytest
 
 from tipcli.core.model import GrowthModel, constant
 from tipcli.core.shapes import ellipse_tip
-from tipcli.core.spectral import SpectralStepper
+from tipcli.core.spectral import END_CONDITIONS, EXTRAPOLATED, OUTFLOW, SpectralStepper
 from tipcli.core.stepper import CellState, PaperStepper
 
 GROWTH_LENGTH = 0.5 * np.pi
 # The cheap tests start oblate: the start's curvature varies at s_N, so the end condition acts
 # at once (from a hemisphere, kappa_s'' = 0 everywhere and the closures part only after t ~ 0.2).
 OBLATE, HEMISPHERE = 0.8, 1.0
-SPECTRAL_DEFAULT = dict(points=41, tolerance=1e-6)  # a scenario's defaults (numerics.points, tolerance)
+# A scenario's defaults (numerics.points, tolerance), with the paper scheme's end condition.
+SPECTRAL_DEFAULT = dict(points=41, tolerance=1e-6, end_condition="extrapolated")
 
 
 def gaussian_extensibility(s, t, s_n):
@@ -82,13 +83,15 @@ def test_the_paper_scheme_converges_to_the_spectral_transient(case):
     assert rms(spectral[-1:], start) > 5 * e41
 
 
+@pytest.mark.parametrize("end", END_CONDITIONS)
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_the_spectral_scheme_converges_spectrally_on_the_open_end(case):
+def test_the_spectral_scheme_converges_spectrally_on_the_open_end(case, end):
     """At a tight tolerance the spectral scheme's error falls by orders of magnitude per few points
     (from a hemisphere: a start that meets the end condition, so no boundary layer forms at s_N)."""
     times = [0.5]
-    ref = curvature(case, "spectral", times, aspect=HEMISPHERE, points=21, tolerance=1e-11)
-    errors = [rms(curvature(case, "spectral", times, aspect=HEMISPHERE, points=n, tolerance=1e-11), ref)
+    ref = curvature(case, "spectral", times, aspect=HEMISPHERE, points=21, tolerance=1e-11, end_condition=end)
+    errors = [rms(curvature(case, "spectral", times, aspect=HEMISPHERE, points=n, tolerance=1e-11,
+                            end_condition=end), ref)
               for n in (5, 7, 9)]
     assert errors[0] > 100 * errors[2], errors
     assert errors[1] > errors[2]
@@ -104,3 +107,21 @@ def test_spectral_default_and_paper_161_agree(case):
     spectral = curvature(case, "spectral", times, aspect=HEMISPHERE, **SPECTRAL_DEFAULT)
     paper = curvature(case, "paper", times, aspect=HEMISPHERE, points=161)
     assert rms(paper, spectral) < 2e-4
+
+
+def test_the_outflow_condition_converges_to_a_different_transient():
+    """The default outflow condition is a different problem where Phi(s_N) > 0: against the
+    extrapolated condition the difference does not shrink with the points (docs/model.md)."""
+    times = [0.5]
+    ext = curvature("open end", "spectral", times, aspect=HEMISPHERE, points=17, tolerance=1e-9,
+                    end_condition=EXTRAPOLATED)
+    gaps = [rms(curvature("open end", "spectral", times, aspect=HEMISPHERE, points=n, tolerance=1e-9,
+                          end_condition=OUTFLOW), ext) for n in (13, 17)]
+    assert min(gaps) > 1e-3, gaps
+    assert gaps[1] > 0.5 * gaps[0], gaps
+
+
+def test_an_unknown_end_condition_is_refused():
+    state = CellState.from_outline(ellipse_tip(GROWTH_LENGTH, OBLATE, 17))
+    with pytest.raises(ValueError, match="end condition"):
+        SpectralStepper(model("open end"), state, end_condition="fixed")

@@ -39,6 +39,10 @@ DEFAULT_TOLERANCE = 1e-6
 UNRESOLVED_TAIL = 1e-3  # see SpectralStepper.resolution
 CLOSURE_TOLERANCE = 1e-6  # a closed meridian's far pole may drift off the axis by this much of s_N
 METHODS = ("BDF", "Radau")
+# The end of the growth zone where the wall flows there (docs/model.md section 11):
+OUTFLOW = "outflow"            # d phi/dt at s_N without the curvature-gradient term of dV_n/ds
+EXTRAPOLATED = "extrapolated"  # the paper's: d kappa_s/dt at s_N without the curvature diffusion
+END_CONDITIONS = (OUTFLOW, EXTRAPOLATED)
 
 
 # --------------------------------------------------------------------------- properties
@@ -153,16 +157,19 @@ class ShapeEquations:
     how the solvers build their finite-difference Jacobian in one call.
     """
 
-    def __init__(self, model: GrowthModel, points: int, closed: bool = False):
+    def __init__(self, model: GrowthModel, points: int, closed: bool = False, end_condition: str = OUTFLOW):
         self.model = model
         self.n = int(points)
         if self.n < 5:
             raise ValueError("the spectral scheme needs at least 5 points")
+        if end_condition not in END_CONDITIONS:
+            raise ValueError(f"unknown end condition {end_condition!r}; choose from {', '.join(END_CONDITIONS)}")
         self.closed = bool(closed)
+        self.end_condition = end_condition
         self.ops = closed_trigonometric(self.n) if self.closed else half_chebyshev(self.n)
         self.x = self.ops.x
         # d^2/dx^2 of an even function at x = 1 (a row): the curvature diffusion's operand at s_N.
-        self._end_second = None if self.closed else self.ops.d_odd[-1] @ self.ops.d_even
+        self._end_second = self.ops.d_odd[-1] @ self.ops.d_even if self.curvature_form else None
         self.hill = model.hill is not None
         self.props = {"extensibility": _Property(model.extensibility)}
         if self.hill:
@@ -178,8 +185,9 @@ class ShapeEquations:
     # -- state vector ------------------------------------------------------------------------
     @property
     def curvature_form(self) -> bool:
-        """Whether the unknowns are the curvatures (an open zone, with an end) or the angles."""
-        return not self.closed
+        """Whether the unknowns are the curvatures (the extrapolated end condition of an open zone)
+        or the angles (the outflow end condition, and a closed meridian, which has no end)."""
+        return not self.closed and self.end_condition == EXTRAPOLATED
 
     @property
     def shape_unknowns(self) -> int:
@@ -346,8 +354,10 @@ class ShapeEquations:
         points, phi = integral of q. Every row but the last is the shape equation differentiated,
         dq/dt = d/dx (d phi/dt|_x); the last row is the end condition, the same with the curvature
         diffusion at s_N taken out: dq/dt(s_N) = d/dx (d phi/dt|_x)(s_N) + a q_xx(s_N) / s_N^2,
-        so that no interior row carries any share of it. A closed meridian (no end) keeps the
-        angles at the points other than the first pole as its unknowns.
+        so that no interior row carries any share of it. With the outflow condition (the default)
+        and on a closed meridian (no end) the unknowns are the angles at the points other than
+        the pole, and the end row of d phi/dt leaves out the curvature-gradient part a kappa_s'
+        of dV_n/ds.
         """
         phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
         kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q)
@@ -361,6 +371,8 @@ class ShapeEquations:
             dphi = kin.kappa_s * w - dvn
             out = np.empty((len(y), phi.shape[1]))
             if q is None:
+                if not np.isscalar(kin.end_diffusion):  # outflow: no curvature gradient in dV_n/ds at s_N
+                    dphi[-1] += kin.end_diffusion * (self.ops.d_even[-1] @ kin.kappa_s) / s_n
                 out[:m] = dphi[1:]
             else:
                 dphi[0] = 0.0
@@ -435,18 +447,20 @@ class SpectralStepper(Scheme):
     ``step`` is one internal solver step, or the part of it up to ``t_max`` (the solver may then
     be ahead, and the state is its dense output at t_max). ``initial`` may give the initial
     outline more finely than the state does (it sets the initial phi); ``dt`` caps the step.
+    ``end_condition`` closes the growth zone at s_N where the wall flows there: "outflow" (the
+    default) or "extrapolated", the paper scheme's (docs/model.md section 11).
     """
 
     name = "spectral"
     error_controlled = True
     convergence = SPECTRAL
-    options = ("tolerance", "points", "method", "initial", "dt")
+    options = ("tolerance", "points", "method", "initial", "dt", "end_condition")
     min_points = 5
     samples = 201  # uniform points its curvature is compared on (``error_grid``)
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
-                 initial=None, dt: Optional[float] = None, **unused):
+                 initial=None, dt: Optional[float] = None, end_condition: str = OUTFLOW, **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
@@ -457,7 +471,7 @@ class SpectralStepper(Scheme):
         self.method = method
         self.max_step = np.inf if dt is None else float(dt)
         self.collocation = int(points) if points is not None else state.points
-        self.eq = ShapeEquations(model, self.collocation, closed=self.closed)
+        self.eq = ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition)
         ops = self.eq.ops
         self.x_out = np.linspace(0.0, 1.0, state.points)
         self._p_odd = ops.interpolation(self.x_out, ODD)
@@ -467,7 +481,7 @@ class SpectralStepper(Scheme):
         src = initial if initial is not None else state
         self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x, closed=self.closed)
         # d phi/dx = s_N kappa_s on the points: the unknowns of an open zone (None when closed)
-        self._q = None if self.closed else self.eq.ops.d_odd @ self._phi
+        self._q = self.eq.ops.d_odd @ self._phi if self.eq.curvature_form else None
         self._z_tip = float(state.z[0])
         self._s_n = float(state.growth_length)
         self._solver = None

@@ -8,11 +8,11 @@ V_n(s) = U cos(phi(s)). On the arc-length frame of the spectral scheme that is t
     d phi/dt = kappa_s W - dV_n/ds = 0,    W = -integral_0^s kappa_s V_n      (then U = V_n(0))
 
 (V_n' = kappa_s W and W' = -kappa_s V_n with W(0) = 0 give V_n = U cos(phi), W = -U sin(phi)).
-The unknowns are those of ``spectral.ShapeEquations``: q = d phi/dx = s_N kappa_s on the
-half-Chebyshev points, phi = integral of q (phi(0) = 0 by symmetry); the equations are the
-spectral scheme's dq/dt = 0 at every point, the last one being the end condition of the growth
-zone, so the solution is exactly the steady state a time-dependent spectral run settles to
-(d phi/dt = 0 on the zone, and kappa_s'' = 0 at s_N where the wall flows there). They are solved by Newton's method with a finite-difference
+The unknowns are those of ``spectral.ShapeEquations`` (phi at the half-Chebyshev points but
+the pole, or with the extrapolated end condition q = d phi/dx = s_N kappa_s at all of them);
+the equations are the spectral scheme's right-hand side = 0, the last row being the end
+condition of the growth zone, so the solution is exactly the steady state a time-dependent
+spectral run with the same points and end condition settles to. They are solved by Newton's method with a finite-difference
 Jacobian computed in one vectorised call and a backtracking line search, from a quarter circle
 of the zone's arc length; ``residual`` reports max |V_n - U cos(phi)| / U of the solution. Unlike the analytic
 path (``steady.steady_shape``) nothing assumes normal growth or builds the extensibility from
@@ -28,7 +28,7 @@ import numpy as np
 
 from .chebyshev import EVEN, ODD
 from .model import GrowthModel
-from .spectral import ShapeEquations
+from .spectral import OUTFLOW, ShapeEquations
 from .steady import SteadyShape, SteadyStateError
 
 
@@ -76,7 +76,7 @@ class TranslatingTip:
 
 def translating_tip(model: GrowthModel, growth_length: float, points: int = 17, time: float = 0.0,
                     tol: float = 1e-12, max_iterations: int = 60, guess: Optional[np.ndarray] = None,
-                    relax: bool = True) -> TranslatingTip:
+                    relax: bool = True, end_condition: str = OUTFLOW) -> TranslatingTip:
     """Solve V_n = U cos(phi) for the shape phi and the tip speed U (properties at ``time``).
 
     ``tol`` bounds the final Newton update (rad) and the residual relative to U. If Newton's
@@ -86,12 +86,12 @@ def translating_tip(model: GrowthModel, growth_length: float, points: int = 17, 
     """
     start = _time.perf_counter()
     try:
-        tip = _newton(model, growth_length, points, time, tol, max_iterations, guess)
+        tip = _newton(model, growth_length, points, time, tol, max_iterations, guess, end_condition)
     except SteadyStateError:
         if not relax:
             raise
         tip = _newton(model, growth_length, points, time, tol, max_iterations,
-                      _relaxed_guess(model, growth_length, points, time))
+                      _relaxed_guess(model, growth_length, points, time, end_condition), end_condition)
     return _replace_wall(tip, _time.perf_counter() - start)
 
 
@@ -101,7 +101,7 @@ def _replace_wall(tip: "TranslatingTip", wall: float) -> "TranslatingTip":
     return replace(tip, wall_seconds=wall)
 
 
-def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: float) -> np.ndarray:
+def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: float, end_condition: str):
     """(phi, d phi/dx) after the time-dependent spectral scheme has nearly settled, from a
     quarter circle."""
     from .shapes import hemisphere_tip
@@ -114,7 +114,8 @@ def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: 
                          hill=None if model.hill is None else tuple(_at(p, time) for p in model.hill),
                          yield_stress=_at(model.yield_stress, time), turgor=lambda t: model.turgor(time),
                          thickness=model.thickness)
-    stepper = SpectralStepper(frozen, CellState.from_outline(outline), tolerance=1e-6, points=points)
+    stepper = SpectralStepper(frozen, CellState.from_outline(outline), tolerance=1e-6, points=points,
+                              end_condition=end_condition)
     last = None
     try:
         for _ in range(2000):
@@ -129,7 +130,7 @@ def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: 
             last = (k, stepper.state.time)
     except Exception as exc:  # a failed relaxation leaves nothing better to start from
         raise SteadyStateError(f"no steady translating tip found: relaxing towards it failed ({exc})") from None
-    return stepper._phi.copy(), stepper._q.copy()
+    return stepper._phi.copy(), None if stepper._q is None else stepper._q.copy()
 
 
 def _at(profile, time):
@@ -145,19 +146,19 @@ def _at(profile, time):
 
 
 def _newton(model: GrowthModel, growth_length: float, points: int, time: float, tol: float, max_iterations: int,
-            guess) -> "TranslatingTip":
-    """Newton's method on dq/dt = 0 at the collocation points, q = d phi/dx (``guess``: phi, or
-    (phi, q), on the points; default the quarter circle)."""
+            guess, end_condition: str = OUTFLOW) -> "TranslatingTip":
+    """Newton's method on the scheme's right-hand side = 0 for its shape unknowns (``guess``:
+    phi, or (phi, d phi/dx), on the points; default the quarter circle)."""
     start = _time.perf_counter()
-    eq = ShapeEquations(model, points)
+    eq = ShapeEquations(model, points, end_condition=end_condition)
     m = eq.shape_unknowns
     s_n = float(growth_length)
-    if guess is None:
-        u = np.full(eq.n, 0.5 * np.pi)
-    elif isinstance(guess, tuple):
-        u = np.asarray(guess[1], dtype=float).copy()
+    phi0, q0 = (guess if isinstance(guess, tuple) else (guess, None)) if guess is not None else (0.5 * np.pi * eq.x, None)
+    phi0 = np.asarray(phi0, dtype=float)
+    if eq.curvature_form:
+        u = eq.ops.d_odd @ phi0 if q0 is None else np.asarray(q0, dtype=float).copy()
     else:
-        u = eq.ops.d_odd @ np.asarray(guess, dtype=float)
+        u = phi0[1:].copy()
 
     def f(u: np.ndarray) -> np.ndarray:
         """dq/dt at the points for the columns of u (z_tip does not enter)."""
@@ -203,8 +204,12 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
     else:
         raise SteadyStateError(f"the steady-state Newton iteration did not converge in {max_iterations} "
                                f"iterations (residual {norm:.3g})")
-    phi = eq.ops.int_even @ u
-    kin = eq.kinematics(phi[:, None], np.array([s_n]), time, slope=u[:, None])
+    if eq.curvature_form:
+        phi = eq.ops.int_even @ u
+        kin = eq.kinematics(phi[:, None], np.array([s_n]), time, slope=u[:, None])
+    else:
+        phi = np.concatenate(([0.0], u))
+        kin = eq.kinematics(phi[:, None], np.array([s_n]), time)
     speed = float(kin.v_n[0, 0])
     if not speed > 0.0:
         raise SteadyStateError("the steady shape does not grow at the pole (V_n(0) <= 0): no translating tip")

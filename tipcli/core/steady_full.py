@@ -87,12 +87,28 @@ def translating_tip(model: GrowthModel, growth_length: float, points: int = 17, 
     start = _time.perf_counter()
     try:
         tip = _newton(model, growth_length, points, time, tol, max_iterations, guess, end_condition)
-    except SteadyStateError:
+    except SteadyStateError as first:
         if not relax:
             raise
-        tip = _newton(model, growth_length, points, time, tol, max_iterations,
-                      _relaxed_guess(model, growth_length, points, time, end_condition), end_condition)
+        tip = None
+        # Relax further each time: the closer the start, the surer Newton's convergence.
+        for settle in RELAXATION:
+            try:
+                tip = _newton(model, growth_length, points, time, tol, max_iterations,
+                              _relaxed_guess(model, growth_length, points, time, end_condition, settle), end_condition)
+                break
+            except SteadyStateError as exc:
+                last = exc
+        if tip is None:
+            raise SteadyStateError(f"{first}; from shapes relaxed by the time-dependent spectral scheme: {last}. "
+                                   f"Try other points (--collocation, now {points}), or run the scenario with "
+                                   "tipcli run and a steady stopping rule") from None
     return _replace_wall(tip, _time.perf_counter() - start)
+
+
+# The relaxations tried in turn when Newton fails: the relative rate of shape change (per time
+# of one zone length at the tip speed) below which the time-dependent run is stopped.
+RELAXATION = (1e-3, 1e-6)
 
 
 def _replace_wall(tip: "TranslatingTip", wall: float) -> "TranslatingTip":
@@ -101,9 +117,10 @@ def _replace_wall(tip: "TranslatingTip", wall: float) -> "TranslatingTip":
     return replace(tip, wall_seconds=wall)
 
 
-def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: float, end_condition: str):
+def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: float, end_condition: str,
+                   settle: float = 1e-3):
     """(phi, d phi/dx) after the time-dependent spectral scheme has nearly settled, from a
-    quarter circle."""
+    quarter circle, once its relative rate of shape change falls below ``settle``."""
     from .shapes import hemisphere_tip
     from .spectral import SpectralStepper
     from .stepper import CellState
@@ -118,19 +135,31 @@ def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: 
                               end_condition=end_condition)
     last = None
     try:
-        for _ in range(2000):
+        for _ in range(20000):
             stepper.step()
             k = stepper.curvature()
             if last is not None:
                 t_scale = growth_length / max(abs(stepper.evaluate().velocity.normal[0]), 1e-300)
                 change = np.sqrt(np.mean((k - last[0]) ** 2)) / abs(k[0]) * t_scale / max(
                     stepper.state.time - last[1], 1e-300)
-                if change < 1e-3:
+                if change < settle:
                     break
             last = (k, stepper.state.time)
     except Exception as exc:  # a failed relaxation leaves nothing better to start from
         raise SteadyStateError(f"no steady translating tip found: relaxing towards it failed ({exc})") from None
     return stepper._phi.copy(), None if stepper._q is None else stepper._q.copy()
+
+
+def _jacobian_floor(eq: ShapeEquations, u: np.ndarray, time: float, s_n: float, m: int) -> float:
+    """The residual norm below which a stalled line search counts as converged: rates of shape
+    change of 1e-6 of the tip speed over the zone length at every point (the finite-difference
+    Jacobian is then no longer accurate enough to find a descent direction)."""
+    y = np.append(u, 0.0)
+    phi, q, _, _ = eq.unpack_slope(y, False, s_n)
+    kin = eq.kinematics(phi, np.array([s_n]), time, slope=q)
+    speed = abs(float(kin.v_n[0, 0]))
+    scale = eq.n ** 2 if eq.curvature_form else 1.0  # dq/dt rows are d/dx of d phi/dt
+    return 1e-6 * speed / s_n * scale * np.sqrt(m)
 
 
 def _at(profile, time):
@@ -192,7 +221,7 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
                 break
             lam *= 0.5
             if lam < 1e-6:
-                if norm <= round_off:
+                if norm <= round_off or norm <= _jacobian_floor(eq, u, time, s_n, m):
                     break
                 raise SteadyStateError(f"the steady-state Newton iteration stalled (residual {norm:.3g})")
         if lam < 1e-6:  # converged to round-off: the line search found nothing left to remove

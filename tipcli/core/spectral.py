@@ -623,6 +623,21 @@ class SpectralStepper(Scheme):
             return float(top)
         return float(c[-max(2, len(c) // 8):].max() / top)
 
+    def curvature_error_estimate(self) -> float:
+        """The error of kappa_s at the current state estimated from its own series, relative to
+        max |kappa_s|: the sum of the absolute values of the top eighth of kappa_s's Chebyshev
+        (trigonometric on a closed meridian) coefficients over max |kappa_s| on the points. It
+        bounds the truncation error when the coefficients decay geometrically; the time
+        integrator's error (about ``tolerance``) comes on top of it."""
+        kappa = self.curvature()
+        c = np.abs(self.eq.ops.coefficients(kappa, EVEN))
+        if self._q is None and not self.closed:  # kappa = d phi/ds has two degrees fewer than its interpolant
+            c = c[:-2]
+        top = float(np.max(np.abs(kappa)))
+        if not np.isfinite(top) or top == 0.0:
+            return float("inf")
+        return float(c[-max(2, len(c) // 8):].sum() / top)
+
     def suggested_points(self, phi: Optional[np.ndarray] = None) -> int:
         """Points at which phi's coefficient tail would fall to the tolerance, extrapolating the
         geometric decay of its odd Chebyshev coefficients over the upper half of the series."""

@@ -372,7 +372,7 @@ class ShapeEquations:
             out = np.empty((len(y), phi.shape[1]))
             if q is None:
                 if not np.isscalar(kin.end_diffusion):  # outflow: no curvature gradient in dV_n/ds at s_N
-                    dphi[-1] += kin.end_diffusion * (self.ops.d_even[-1] @ kin.kappa_s) / s_n
+                    dphi[-1] += kin.end_diffusion * ((self.ops.d_even[-1] @ kin.kappa_s) / s_n)
                 out[:m] = dphi[1:]
             else:
                 dphi[0] = 0.0

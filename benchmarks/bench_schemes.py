@@ -23,6 +23,7 @@ import argparse
 import time
 
 CLOCK = time.perf_counter  # --cpu: time.process_time (for a shared, loaded machine)
+SPECTRAL_OPTIONS: dict = {}  # --end-condition (left out, so that an older checkout runs too)
 
 import numpy as np
 
@@ -43,7 +44,7 @@ def paper_step(case, points: int, steps: int = 200, warmup: int = 20) -> float:
 
 
 def rhs_cost(case, points: int, columns: int, calls: int = 200) -> float:
-    eq = ShapeEquations(case.model, points)
+    eq = ShapeEquations(case.model, points, **SPECTRAL_OPTIONS)
     x = eq.x
     phi = 0.5 * np.pi * x  # the hemisphere of arc length pi/2
     y = eq.pack(phi, 1.0)
@@ -60,7 +61,7 @@ def rhs_cost(case, points: int, columns: int, calls: int = 200) -> float:
 def time_to(case, target: float, points: int = 17, tol: float = 1e-7, t_end: float = 12.0) -> float:
     init = case.initial("hemisphere", 2001)
     state = CellState.from_outline(case.initial("hemisphere", 41))
-    stepper = SpectralStepper(case.model, state, tolerance=tol, points=points, initial=init)
+    stepper = SpectralStepper(case.model, state, tolerance=tol, points=points, initial=init, **SPECTRAL_OPTIONS)
     s = np.linspace(0.0, case.analytic.growth_length, 201)
     wall = 0.0
     while state.time < t_end:
@@ -77,7 +78,11 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--cpu", action="store_true", help="CPU time of this process instead of wall time "
                         "(set OPENBLAS_NUM_THREADS=1 so that it is one thread's)")
+    parser.add_argument("--end-condition", default=None, help="the spectral scheme's end condition (outflow, "
+                        "extrapolated; default: the scheme's own)")
     args = parser.parse_args(argv)
+    if args.end_condition is not None:
+        SPECTRAL_OPTIONS["end_condition"] = args.end_condition
     global CLOCK
     if args.cpu:
         CLOCK = time.process_time
@@ -86,7 +91,7 @@ def main(argv=None) -> int:
     for n in (41, 81):
         rows.append((f"paper: time per step, N = {n}", min(paper_step(case, n) for _ in range(args.repeats)), "ms"))
     for n in (17, 41):
-        m = n  # unknowns: n - 1 angles and z_tip
+        m = n + (1 if args.end_condition == "extrapolated" else 0)  # unknowns: n - 1 angles (n slopes) and z_tip
         rows.append((f"spectral: rhs, 1 state, {n} points", min(rhs_cost(case, n, 1) for _ in range(args.repeats)), "us"))
         rows.append((f"spectral: rhs, {m} states, {n} points",
                      min(rhs_cost(case, n, m) for _ in range(args.repeats)), "us"))

@@ -152,14 +152,15 @@ def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: 
 
 def _jacobian_floor(eq: ShapeEquations, u: np.ndarray, time: float, s_n: float, m: int) -> float:
     """The residual norm below which a stalled line search counts as converged: rates of shape
-    change of 1e-6 of the tip speed over the zone length at every point (the finite-difference
+    change of 1e-6 of the tip speed over the zone length at every point, times (n / 17)^2 above
+    17 points, as the rows' round-off grows with the square of the points (the finite-difference
     Jacobian is then no longer accurate enough to find a descent direction)."""
     y = np.append(u, 0.0)
     phi, q, _, _ = eq.unpack_slope(y, False, s_n)
     kin = eq.kinematics(phi, np.array([s_n]), time, slope=q)
     speed = abs(float(kin.v_n[0, 0]))
     scale = eq.n ** 2 if eq.curvature_form else 1.0  # dq/dt rows are d/dx of d phi/dt
-    return 1e-6 * speed / s_n * scale * np.sqrt(m)
+    return 1e-6 * speed / s_n * scale * np.sqrt(m) * max(1.0, (eq.n / 17.0) ** 2)
 
 
 def _at(profile, time):

@@ -27,7 +27,8 @@ def long_run_tip_speed(sc, t_end=30.0):
 
 def check(path, overrides):
     sc = api.load(path, overrides)
-    full = api.steady(sc, mode="full", collocation=sc.numerics.points)
+    full = api.steady(sc, mode="full")  # at the sweep's numerics.points
+    assert full.extra["collocation_points"] == sc.numerics.points
     reference = long_run_tip_speed(sc)
     assert full.tip_speed == pytest.approx(reference, rel=1e-4), (overrides, full.tip_speed, reference)
 

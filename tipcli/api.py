@@ -206,13 +206,19 @@ class SteadyResult:
             folder.abandon()
 
 
+FULL_STEADY_MAX_DEFAULT_POINTS = 65  # a scenario of the paper scheme may have hundreds of points
+
+
 def steady(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overrides = None, *,
            mode: str = "analytic", tip_speed: Optional[float] = None, points: int = 2001,
-           collocation: int = 17) -> SteadyResult:
-    """The steady tip of a scenario (see SteadyResult); raises ScenarioError when it has none."""
+           collocation: Optional[int] = None) -> SteadyResult:
+    """The steady tip of a scenario (see SteadyResult); raises ScenarioError when it has none.
+    ``collocation``: the points of the full solve (default: the scenario's numerics.points, so
+    that it solves the steady state of the scenario's own spectral run, at most 65)."""
     sc = scenario if isinstance(scenario, Scenario) and set is None else load(scenario, set)
     if mode == "full":
-        return _steady_full(sc, points, collocation)
+        default = min(max(sc.numerics.points, 5), FULL_STEADY_MAX_DEFAULT_POINTS)
+        return _steady_full(sc, points, default if collocation is None else collocation)
     if mode != "analytic":
         raise ScenarioError(sc.file, "mode", f"unknown steady mode {mode!r} (known: analytic, full)")
     return _steady_analytic(sc, tip_speed, points)

@@ -351,8 +351,9 @@ def steady(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenar
                                            help="analytic: the normal-growth shape of the flow coupling (Eq. 13); "
                                                 "full: the translating shape and tip speed of the whole model with "
                                                 "the scenario's extensibility, flow coupling and yield stress."),
-           collocation: int = typer.Option(17, "--collocation", min=5, max=257, metavar="N",
-                                           help="Chebyshev points of the full solve."),
+           collocation: Optional[int] = typer.Option(None, "--collocation", min=5, max=257, metavar="N",
+                                           help="Chebyshev points of the full solve (default: the scenario's "
+                                                "numerics.points, at most 65)."),
            overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """The steady tip: analytic normal-growth shape (default) or the full model's translating shape."""

@@ -12,7 +12,8 @@ The unknowns are those of ``spectral.ShapeEquations`` (phi at the half-Chebyshev
 the pole, or with the extrapolated end condition q = d phi/dx = s_N kappa_s at all of them);
 the equations are the spectral scheme's right-hand side = 0, the last row being the end
 condition of the growth zone, so the solution is exactly the steady state a time-dependent
-spectral run with the same points and end condition settles to. They are solved by Newton's method with a finite-difference
+spectral run with the same points and end condition settles to. They are solved by Newton's
+method with a finite-difference
 Jacobian computed in one vectorised call and a backtracking line search, from a quarter circle
 of the zone's arc length; ``residual`` reports max |V_n - U cos(phi)| / U of the solution. Unlike the analytic
 path (``steady.steady_shape``) nothing assumes normal growth or builds the extensibility from
@@ -183,7 +184,9 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
     eq = ShapeEquations(model, points, end_condition=end_condition)
     m = eq.shape_unknowns
     s_n = float(growth_length)
-    phi0, q0 = (guess if isinstance(guess, tuple) else (guess, None)) if guess is not None else (0.5 * np.pi * eq.x, None)
+    if guess is None:
+        guess = 0.5 * np.pi * eq.x
+    phi0, q0 = guess if isinstance(guess, tuple) else (guess, None)
     phi0 = np.asarray(phi0, dtype=float)
     if eq.curvature_form:
         u = eq.ops.d_odd @ phi0 if q0 is None else np.asarray(q0, dtype=float).copy()

@@ -8,10 +8,12 @@ V_n(s) = U cos(phi(s)). On the arc-length frame of the spectral scheme that is t
     d phi/dt = kappa_s W - dV_n/ds = 0,    W = -integral_0^s kappa_s V_n      (then U = V_n(0))
 
 (V_n' = kappa_s W and W' = -kappa_s V_n with W(0) = 0 give V_n = U cos(phi), W = -U sin(phi)).
-The unknowns are phi on the half-Chebyshev points of ``spectral.ShapeEquations`` (phi(0) = 0
-by symmetry); the equations are the spectral scheme's d phi/dt = 0 at every other point, so the
-solution is exactly the steady state a time-dependent spectral run settles to (with the same
-treatment of the zone's end). They are solved by Newton's method with a finite-difference
+The unknowns are those of ``spectral.ShapeEquations`` (phi at the half-Chebyshev points but
+the pole, or with the extrapolated end condition q = d phi/dx = s_N kappa_s at all of them);
+the equations are the spectral scheme's right-hand side = 0, the last row being the end
+condition of the growth zone, so the solution is exactly the steady state a time-dependent
+spectral run with the same points and end condition settles to. They are solved by Newton's
+method with a finite-difference
 Jacobian computed in one vectorised call and a backtracking line search, from a quarter circle
 of the zone's arc length; ``residual`` reports max |V_n - U cos(phi)| / U of the solution. Unlike the analytic
 path (``steady.steady_shape``) nothing assumes normal growth or builds the extensibility from
@@ -27,7 +29,7 @@ import numpy as np
 
 from .chebyshev import EVEN, ODD
 from .model import GrowthModel
-from .spectral import ShapeEquations
+from .spectral import OUTFLOW, ShapeEquations
 from .steady import SteadyShape, SteadyStateError
 
 
@@ -75,7 +77,7 @@ class TranslatingTip:
 
 def translating_tip(model: GrowthModel, growth_length: float, points: int = 17, time: float = 0.0,
                     tol: float = 1e-12, max_iterations: int = 60, guess: Optional[np.ndarray] = None,
-                    relax: bool = True) -> TranslatingTip:
+                    relax: bool = True, end_condition: str = OUTFLOW) -> TranslatingTip:
     """Solve V_n = U cos(phi) for the shape phi and the tip speed U (properties at ``time``).
 
     ``tol`` bounds the final Newton update (rad) and the residual relative to U. If Newton's
@@ -85,13 +87,29 @@ def translating_tip(model: GrowthModel, growth_length: float, points: int = 17, 
     """
     start = _time.perf_counter()
     try:
-        tip = _newton(model, growth_length, points, time, tol, max_iterations, guess)
-    except SteadyStateError:
+        tip = _newton(model, growth_length, points, time, tol, max_iterations, guess, end_condition)
+    except SteadyStateError as first:
         if not relax:
             raise
-        tip = _newton(model, growth_length, points, time, tol, max_iterations,
-                      _relaxed_guess(model, growth_length, points, time))
+        tip = None
+        # Relax further each time: the closer the start, the surer Newton's convergence.
+        for settle in RELAXATION:
+            try:
+                tip = _newton(model, growth_length, points, time, tol, max_iterations,
+                              _relaxed_guess(model, growth_length, points, time, end_condition, settle), end_condition)
+                break
+            except SteadyStateError as exc:
+                last = exc
+        if tip is None:
+            raise SteadyStateError(f"{first}; from shapes relaxed by the time-dependent spectral scheme: {last}. "
+                                   f"Try other points (--collocation, now {points}), or run the scenario with "
+                                   "tipcli run and a steady stopping rule") from None
     return _replace_wall(tip, _time.perf_counter() - start)
+
+
+# The relaxations tried in turn when Newton fails: the relative rate of shape change (per time
+# of one zone length at the tip speed) below which the time-dependent run is stopped.
+RELAXATION = (1e-3, 1e-6)
 
 
 def _replace_wall(tip: "TranslatingTip", wall: float) -> "TranslatingTip":
@@ -100,8 +118,10 @@ def _replace_wall(tip: "TranslatingTip", wall: float) -> "TranslatingTip":
     return replace(tip, wall_seconds=wall)
 
 
-def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: float) -> np.ndarray:
-    """phi after the time-dependent spectral scheme has nearly settled, from a quarter circle."""
+def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: float, end_condition: str,
+                   settle: float = 1e-3):
+    """(phi, d phi/dx) after the time-dependent spectral scheme has nearly settled, from a
+    quarter circle, once its relative rate of shape change falls below ``settle``."""
     from .shapes import hemisphere_tip
     from .spectral import SpectralStepper
     from .stepper import CellState
@@ -112,23 +132,36 @@ def _relaxed_guess(model: GrowthModel, growth_length: float, points: int, time: 
                          hill=None if model.hill is None else tuple(_at(p, time) for p in model.hill),
                          yield_stress=_at(model.yield_stress, time), turgor=lambda t: model.turgor(time),
                          thickness=model.thickness)
-    stepper = SpectralStepper(frozen, CellState.from_outline(outline), tolerance=1e-6, points=points)
-    eq = stepper.eq
+    stepper = SpectralStepper(frozen, CellState.from_outline(outline), tolerance=1e-6, points=points,
+                              end_condition=end_condition)
     last = None
     try:
-        for _ in range(2000):
+        for _ in range(20000):
             stepper.step()
-            k = (eq.ops.d_odd @ stepper._phi) / growth_length
+            k = stepper.curvature()
             if last is not None:
                 t_scale = growth_length / max(abs(stepper.evaluate().velocity.normal[0]), 1e-300)
                 change = np.sqrt(np.mean((k - last[0]) ** 2)) / abs(k[0]) * t_scale / max(
                     stepper.state.time - last[1], 1e-300)
-                if change < 1e-3:
+                if change < settle:
                     break
             last = (k, stepper.state.time)
     except Exception as exc:  # a failed relaxation leaves nothing better to start from
         raise SteadyStateError(f"no steady translating tip found: relaxing towards it failed ({exc})") from None
-    return stepper._phi.copy()
+    return stepper._phi.copy(), None if stepper._q is None else stepper._q.copy()
+
+
+def _jacobian_floor(eq: ShapeEquations, u: np.ndarray, time: float, s_n: float, m: int) -> float:
+    """The residual norm below which a stalled line search counts as converged: rates of shape
+    change of 1e-6 of the tip speed over the zone length at every point, times (n / 17)^2 above
+    17 points, as the rows' round-off grows with the square of the points (the finite-difference
+    Jacobian is then no longer accurate enough to find a descent direction)."""
+    y = np.append(u, 0.0)
+    phi, q, _, _ = eq.unpack_slope(y, False, s_n)
+    kin = eq.kinematics(phi, np.array([s_n]), time, slope=q)
+    speed = abs(float(kin.v_n[0, 0]))
+    scale = eq.n ** 2 if eq.curvature_form else 1.0  # dq/dt rows are d/dx of d phi/dt
+    return 1e-6 * speed / s_n * scale * np.sqrt(m) * max(1.0, (eq.n / 17.0) ** 2)
 
 
 def _at(profile, time):
@@ -144,20 +177,27 @@ def _at(profile, time):
 
 
 def _newton(model: GrowthModel, growth_length: float, points: int, time: float, tol: float, max_iterations: int,
-            guess: Optional[np.ndarray]) -> "TranslatingTip":
-    """Newton's method on d phi/dt = 0 at the collocation points (phi(0) = 0 is not an unknown)."""
+            guess, end_condition: str = OUTFLOW) -> "TranslatingTip":
+    """Newton's method on the scheme's right-hand side = 0 for its shape unknowns (``guess``:
+    phi, or (phi, d phi/dx), on the points; default the quarter circle)."""
     start = _time.perf_counter()
-    eq = ShapeEquations(model, points)
-    n = eq.n
+    eq = ShapeEquations(model, points, end_condition=end_condition)
+    m = eq.shape_unknowns
     s_n = float(growth_length)
-    phi = 0.5 * np.pi * eq.x if guess is None else np.asarray(guess, dtype=float).copy()
+    if guess is None:
+        guess = 0.5 * np.pi * eq.x
+    phi0, q0 = guess if isinstance(guess, tuple) else (guess, None)
+    phi0 = np.asarray(phi0, dtype=float)
+    if eq.curvature_form:
+        u = eq.ops.d_odd @ phi0 if q0 is None else np.asarray(q0, dtype=float).copy()
+    else:
+        u = phi0[1:].copy()
 
     def f(u: np.ndarray) -> np.ndarray:
-        """d phi/dt at points 1..n-1 for the columns of u (z_tip does not enter)."""
+        """dq/dt at the points for the columns of u (z_tip does not enter)."""
         y = np.vstack((u, np.zeros((1,) + u.shape[1:]))) if u.ndim == 2 else np.append(u, 0.0)
-        return eq.rhs(time, y, False, s_n)[: n - 1]
+        return eq.rhs(time, y, False, s_n)[:m]
 
-    u = phi[1:].copy()
     r = f(u)
     if not np.all(np.isfinite(r)):
         raise SteadyStateError("the starting shape is not a valid outline for these wall properties")
@@ -185,7 +225,7 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
                 break
             lam *= 0.5
             if lam < 1e-6:
-                if norm <= round_off:
+                if norm <= round_off or norm <= _jacobian_floor(eq, u, time, s_n, m):
                     break
                 raise SteadyStateError(f"the steady-state Newton iteration stalled (residual {norm:.3g})")
         if lam < 1e-6:  # converged to round-off: the line search found nothing left to remove
@@ -197,12 +237,16 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
     else:
         raise SteadyStateError(f"the steady-state Newton iteration did not converge in {max_iterations} "
                                f"iterations (residual {norm:.3g})")
-    phi = np.concatenate(([0.0], u))
-    kin = eq.kinematics(phi[:, None], np.array([s_n]), time)
+    if eq.curvature_form:
+        phi = eq.ops.int_even @ u
+        kin = eq.kinematics(phi[:, None], np.array([s_n]), time, slope=u[:, None])
+    else:
+        phi = np.concatenate(([0.0], u))
+        kin = eq.kinematics(phi[:, None], np.array([s_n]), time)
     speed = float(kin.v_n[0, 0])
     if not speed > 0.0:
         raise SteadyStateError("the steady shape does not grow at the pole (V_n(0) <= 0): no translating tip")
     # How far the solution is from a rigid translation, relative to the tip speed.
     translation = float(np.max(np.abs(kin.v_n[:, 0] - speed * np.cos(phi))) / speed)
     return TranslatingTip(s=eq.x * s_n, phi=phi, kappa_s=kin.kappa_s[:, 0], tip_speed=speed, iterations=it,
-                          residual=translation, wall_seconds=_time.perf_counter() - start, points=n, equations=eq)
+                          residual=translation, wall_seconds=_time.perf_counter() - start, points=eq.n, equations=eq)

@@ -490,10 +490,12 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None) -> tup
                + f" (same final time): difference {diff:.3g} / ({r:.3g}^p - 1) with p = {order:.2f} ({seen}, "
                  f"at most the nominal 2)")
     else:
-        est = diff
-        how = (f"difference from a coarser run (N = {coarse.config.points}, tolerance {coarse.config.tolerance:g}) "
-               f"at the same final time: an upper estimate, since the spectral scheme converges faster than "
-               f"geometrically in N and about linearly in the tolerance")
+        tail = main.built.stepper.error_estimate()
+        est = diff if tail is None or not math.isfinite(tail) else max(diff, tail)
+        how = (f"the larger of the difference from a coarser run (N = {coarse.config.points}, tolerance "
+               f"{coarse.config.tolerance:g}) at the same final time, {diff:.3g} (an upper estimate, since the "
+               f"spectral scheme converges faster than geometrically in N and about linearly in the tolerance)"
+               + ("" if tail is None else f", and the truncation error its own coefficient tail gives, {tail:.3g}"))
     return float(est), how
 
 

@@ -192,6 +192,11 @@ class Scheme(ABC):
         """Work done so far; ``rhs_evaluations`` counts evaluations of the model."""
         return {"steps": self.state.steps, "rhs_evaluations": self.state.steps}
 
+    def error_estimate(self) -> Optional[float]:
+        """The scheme's own estimate of the relative error of kappa_s in the current state from
+        its discretisation (a spectral series' tail, say), or None when it has none."""
+        return None
+
     def metrics(self) -> dict:
         """What a progress display should show of this scheme's own work and error control, as
         {label: number}; empty for a scheme with nothing beyond steps and step size."""

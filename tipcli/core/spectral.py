@@ -630,6 +630,10 @@ class SpectralStepper(Scheme):
             return float(top)
         return float(c[-max(2, len(c) // 8):].max() / top)
 
+    def error_estimate(self) -> Optional[float]:
+        """``curvature_error_estimate`` (the Scheme contract's name for it)."""
+        return self.curvature_error_estimate()
+
     def curvature_error_estimate(self) -> float:
         """The error of kappa_s at the current state estimated from its own series, relative to
         max |kappa_s|: the sum of the absolute values of the top eighth of kappa_s's Chebyshev

@@ -223,8 +223,9 @@ def build(sc: Scenario) -> BuiltScenario:
         raise ScenarioError(sc.file, "growth_zone.boundary",
                             "a growth zone covering the whole sphere needs boundary = \"material\"")
     cls = SCHEMES[sc.numerics.scheme]
-    given = dict(safety=sc.numerics.safety, dt=sc.numerics.dt, tolerance=sc.numerics.tolerance)
-    kwargs = {k: v for k, v in given.items() if cls.takes(k)}
+    given = dict(safety=sc.numerics.safety, dt=sc.numerics.dt, tolerance=sc.numerics.tolerance,
+                 end_condition=sc.numerics.end_condition)
+    kwargs = {k: v for k, v in given.items() if cls.takes(k) and not (k == "end_condition" and v is None)}
     if cls.takes("initial"):
         # A scheme that reads the initial shape between its points gets it finely sampled.
         kwargs["initial"] = initial_outline(sc, points=max(1001, sc.numerics.points))

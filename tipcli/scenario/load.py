@@ -183,6 +183,7 @@ class NumericsSpec:
     dt: Optional[float]
     safety: float
     scheme_reason: str = ""  # why this scheme runs (the scenario's choice, or what "auto" found)
+    end_condition: Optional[str] = None  # the spectral scheme's end of the growth zone (None: its default)
     tolerance: Optional[float] = None  # error tolerance of an error-controlled scheme ("spectral")
     accuracy: Optional[float] = None   # a requested error: the run picks points (and tolerance)
     max_seconds: Optional[float] = None    # wall-clock budget of the run (s); None: no limit
@@ -590,7 +591,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         close = difflib.get_close_matches(requested, known, n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise num.error("scheme", f"unknown scheme '{requested}'{hint} (known: {', '.join(known)})")
-    scheme, scheme_reason = choose_scheme(requested, tuple(k for k in ("dt", "safety", "tolerance")
+    scheme, scheme_reason = choose_scheme(requested, tuple(k for k in ("dt", "safety", "tolerance", "end_condition")
                                                           if num.has(k) and num.raw(k) != "auto"))
     num.resolved["scheme"] = scheme
     points = num.number("points", 41, integer=True, minimum=9, maximum=2001)
@@ -608,11 +609,12 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
 
     safety = num.number("safety", 0.5, positive=True, maximum=SAFETY_MAX)
     tolerance = num.number("tolerance", None, positive=True, maximum=0.1)
+    end_condition = num.string("end_condition", None, choices=("outflow", "extrapolated"))
     scheme_cls = SCHEMES[scheme]
     if tolerance is not None and not scheme_cls.takes("tolerance"):
         raise num.error("tolerance", f"'tolerance' is the error tolerance of an error-controlled scheme; "
                                      f"scheme '{scheme}' has none: its accuracy is set by 'points'")
-    for key in ("safety", "dt"):
+    for key in ("safety", "dt", "end_condition"):
         if num.has(key) and not scheme_cls.takes(key):
             raise num.error(key, f"scheme '{scheme}' does not use '{key}' (its options: "
                                  f"{', '.join(scheme_cls.options)}); remove it")
@@ -665,7 +667,8 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         cell=CellSpec(shape=shape, radius=radius, aspect=aspect, file=file, turgor=turgor, wall_thickness=thickness),
         growth_zone=GrowthZoneSpec(arc_length=arc, boundary=boundary, switches=switches),
         wall=WallSpec(extensibility=extensibility, flow_coupling=flow, yield_stress=yield_stress, full=full),
-        numerics=NumericsSpec(scheme=scheme, scheme_reason=scheme_reason, points=points, dt=dt, safety=safety, tolerance=tolerance,
+        numerics=NumericsSpec(scheme=scheme, scheme_reason=scheme_reason, end_condition=end_condition, points=points,
+                              dt=dt, safety=safety, tolerance=tolerance,
                               accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb),
         stop=StopSpec(t_end=t_end, rules=rules),
         output=OutputSpec(every=every, history_every=history_every, outlines=outlines,

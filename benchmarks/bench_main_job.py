@@ -6,7 +6,7 @@ For each scheme it measures, over several repeats (best and median):
 - the whole process, from the shell to the last file written (figures included),
 - the error against a converged reference: the final meridional curvature, rms over the growth
   zone relative to the pole curvature, and the tip advance, against the spectral scheme at
-  129 points and tolerance 1e-10 run to the same time.
+  161 points and tolerance 1e-10 run to the same time (its output points contain the runs' 41).
 
 Usage: python benchmarks/bench_main_job.py [--repeats 5] [--scenario scenarios/fucus.toml]
 Run it on an otherwise idle machine: the timings are wall-clock.
@@ -30,7 +30,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import cpu_model  # noqa: E402
 
 SCHEMES = {"paper": ["numerics.scheme=paper"], "spectral": ["numerics.scheme=spectral"]}
-REFERENCE = ["numerics.scheme=spectral", "numerics.points=129", "numerics.tolerance=1e-10"]
+# 161 points: its uniform output points contain the 41 of the runs (160 = 4 x 40), so the
+# curvatures are compared at the same arc lengths, with no interpolation error.
+REFERENCE = ["numerics.scheme=spectral", "numerics.points=161", "numerics.tolerance=1e-10"]
 
 
 def run(scenario: Path, sets: list[str], out: Path, plots: bool = True) -> tuple[float, dict, dict]:

@@ -51,6 +51,7 @@ def test_fig7_converges_at_41_points(shape):
 
 @pytest.mark.slow
 def test_fig7_error_falls_at_second_order():
-    errors = [_check("hemisphere", n, 2.5e-3, speed_error=1e-2) for n in (21, 41, 81)]  # 161 points: 45 min
+    # 161 points took 45 minutes; 21 points has the 21-point test's bounds, 41 and 81 the 41-point ones.
+    errors = [_check("hemisphere", n, *((2.5e-3, 1e-2) if n == 21 else (1e-3, 5e-3))) for n in (21, 41, 81)]
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(orders > 1.6), (errors, orders)

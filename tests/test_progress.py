@@ -58,3 +58,22 @@ def test_no_time_left_is_guessed_before_there_is_a_rate():
     assert left == pytest.approx((100.0 - 20.0) / 2.0)
     eta.update(11.0, 22.0)
     assert eta.update(12.0, 100.0) == 0.0
+
+
+def test_an_error_controlled_scheme_shows_its_own_metrics():
+    """Plain and rich displays of a spectral run show its rhs evaluations, Jacobians and
+    coefficient tail; the paper scheme has none of these."""
+    spectral = build(load_scenario(SCEN / "fucus.toml", ["numerics.scheme=spectral", "stop.t_end=0.2"]))
+    buf = io.StringIO()
+    simulate(spectral, callbacks=(PlainProgress(stream=buf, interval=0.0),))
+    steps = [line for line in buf.getvalue().splitlines() if line.startswith("  t=")]
+    evaluations = [int(line.split("rhs_evaluations=")[1].split()[0]) for line in steps]
+    assert len(steps) > 2 and evaluations == sorted(evaluations) and evaluations[-1] > evaluations[0]
+    assert all("jacobians=" in line and "coefficient_tail=" in line for line in steps)
+    rich = io.StringIO()
+    simulate(build(load_scenario(SCEN / "fucus.toml", ["numerics.scheme=spectral", "stop.t_end=0.2"])),
+             callbacks=(RichProgress(console=Console(file=rich, force_terminal=True, width=160)),))
+    assert "rhs evaluations" in rich.getvalue() and "coefficient tail" in rich.getvalue()
+    paper = io.StringIO()
+    simulate(_built(), callbacks=(PlainProgress(stream=paper, interval=0.0),))
+    assert "rhs_evaluations=" not in paper.getvalue()

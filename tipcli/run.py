@@ -176,7 +176,8 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
                                   tip_advance=state.tip_position - z0,
                                   shape_change=row["shape_change"] if row["shape_change"] is not None else float("inf"),
                                   error=row.get("error_vs_analytic"), pole_curvature=float(ev.geom.kappa_s[0]),
-                                  tip_speed=row["tip_speed"], state=state, scheme_metrics=stepper.metrics())
+                                  tip_speed=row["tip_speed"], state=state,
+                                  scheme_metrics=stepper.metrics() if callbacks else {})
                 for cb in callbacks:
                     cb.on_record(monitor, row)
                 fired = _ask_rules(rules, monitor)

@@ -494,6 +494,7 @@ class SpectralStepper(Scheme):
         self.lu_decompositions = 0
         self.restarts = 0
         self._worst_tail = 0.0
+        self._last_tail = 0.0  # ``resolution`` at the last solver step
         self._sync_state()
 
     # -- state <-> vector --------------------------------------------------------------------
@@ -566,11 +567,12 @@ class SpectralStepper(Scheme):
                 "method": self.method}
 
     def metrics(self) -> dict:
-        """Right-hand-side evaluations so far, and phi's coefficient tail (``resolution``): the
-        error estimate of the collocation, to set beside the tolerance that controls the steps."""
+        """Right-hand-side evaluations so far, and phi's coefficient tail (``resolution``) at the
+        last solver step: the error estimate of the collocation, to set beside the tolerance that
+        controls the steps."""
         c = self.counters()
         return {"rhs evaluations": c["rhs_evaluations"], "jacobians": c["jacobian_evaluations"],
-                "coefficient tail": self.resolution()}
+                "coefficient tail": self._last_tail}
 
     def step(self, t_max: float = np.inf) -> StepReport:
         st = self.state
@@ -616,7 +618,8 @@ class SpectralStepper(Scheme):
         self.solver_steps += 1
         self._dense = self._solver.dense_output()
         phi, _, _ = self.eq.unpack(self._solver.y, self._solver_mode == MATERIAL, self._s_n)
-        self._worst_tail = max(self._worst_tail, self.resolution(phi[:, 0]))
+        self._last_tail = self.resolution(phi[:, 0])
+        self._worst_tail = max(self._worst_tail, self._last_tail)
         self._check(self._solver.y, self._solver.t)
 
     def resolution(self, phi: Optional[np.ndarray] = None) -> float:

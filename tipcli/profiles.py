@@ -299,10 +299,9 @@ class Precomputed(Profile):
 
     def values(self, x):
         if self._spline is None:
-            from scipy.interpolate import CubicSpline
+            from .core.geometry import even_spline
 
-            self._spline = CubicSpline(np.concatenate((-self.x[:0:-1], self.x)),
-                                       np.concatenate((self.table[:0:-1], self.table)))
+            self._spline = even_spline(self.x, self.table)
         # Within the table's range: where the table reaches a bound (an extensibility falling to
         # 0 at s_N) the cubic may overshoot it by round-off.
         return np.clip(self._spline(np.clip(x, 0.0, 1.0)), self.table.min(), self.table.max())

@@ -129,6 +129,15 @@ def geometry(r: np.ndarray, z: np.ndarray, closed: bool = False) -> Geometry:
     return Geometry(r=r, z=z, s=s, phi=phi, kappa_s=kappa_s, kappa_theta=kappa_theta, closed=closed)
 
 
+def even_spline(u: np.ndarray, values: np.ndarray):
+    """A cubic spline of ``values`` against u (0 at the pole, increasing), mirrored at the pole as
+    a function even in u (a curvature, a wall property), so that it has no free end condition
+    there. Returns the ``scipy.interpolate.CubicSpline``."""
+    from scipy.interpolate import CubicSpline
+
+    return CubicSpline(np.concatenate((-u[:0:-1], u)), np.concatenate((values[:0:-1], values)))
+
+
 def mirrored_spline(u: np.ndarray, r: np.ndarray, z: np.ndarray, closed: bool = False):
     """A cubic spline of (r, z) against the parameter u (0 at the pole, increasing), mirrored at
     the pole (r odd, z even there) and, for a closed meridian, at the second pole as well, so

@@ -14,7 +14,7 @@ import numpy as np
 
 from .constitutive import TransverseWall
 from .equilibrium import membrane_stresses
-from .geometry import mirrored_spline
+from .geometry import even_spline, mirrored_spline
 from .kinematics import cumulative_trapezoid
 
 QUADRATURES = ("quartic", "trapezoid")
@@ -59,12 +59,8 @@ class SteadyShape:
         return float(self.s[-1])
 
     def curvature_at(self, s: np.ndarray) -> np.ndarray:
-        """Meridional curvature interpolated (cubic) at arc lengths s."""
-        from scipy.interpolate import CubicSpline
-
-        ss = np.concatenate((-self.s[:0:-1], self.s))
-        kk = np.concatenate((self.kappa_s[:0:-1], self.kappa_s))
-        return CubicSpline(ss, kk)(np.asarray(s, dtype=float))
+        """Meridional curvature interpolated (cubic, mirrored at the pole) at arc lengths s."""
+        return even_spline(self.s, self.kappa_s)(np.asarray(s, dtype=float))
 
     def outline_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(r, z) interpolated (cubic) at arc lengths s."""

@@ -110,6 +110,22 @@ def test_help_does_not_import_matplotlib_or_scipy():
     assert res.returncode == 0 and "run" in res.stdout
 
 
+def test_the_main_job_runs_without_importing_scipy(tmp_path):
+    """`tipcli run scenarios/fucus.toml` (the spectral scheme, its own spline and integrator)
+    imports no SciPy: about a second of start-up on a small machine. The figures are drawn in
+    the process itself here, so matplotlib's import is counted in and allowed."""
+    code = ("import sys\nfrom tipcli.cli import app\n"
+            "try:\n    app(sys.argv[1:])\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'scipy', 'pydantic'}))")
+    res = subprocess.run([sys.executable, "-c", code, "run", str(SCEN / "fucus.toml"), "--out", str(tmp_path / "o"),
+                          "--progress", "none", "--set", "stop.t_end=0.5"], capture_output=True, text=True,
+                         cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["scheme"] == "spectral"
+    assert "scipy" not in res.stdout, res.stdout
+    assert (tmp_path / "o" / "shape.png").stat().st_size > 10_000
+
+
 def test_subprocess_run_prints_plain_progress_when_not_a_terminal(tmp_path):
     out = tmp_path / "p"
     res = subprocess.run([sys.executable, "-m", "tipcli", "run", str(SCEN / "fucus.toml"), "--out", str(out),

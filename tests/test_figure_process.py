@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 
 from tests.helpers import ctrl_c_default
+from tipcli.output.figure_process import SHARES
+from tipcli.output.plots import RUN_FIGURES
 
 SCEN = Path(__file__).resolve().parent.parent / "scenarios"
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2,
@@ -37,6 +39,11 @@ def test_the_figure_process_draws_the_same_figures_as_the_run_itself(tmp_path):
         assert a == b, name  # same data, same code: the same pixels
     summary = json.loads((outs[True] / "summary.json").read_text())
     assert "output_problems" not in summary
+
+
+def test_the_figure_processes_share_the_figures_out():
+    names = [name for share in SHARES for name in share]
+    assert sorted(names) == sorted(RUN_FIGURES)  # each figure drawn once, by one process
 
 
 def _script(tmp_path, body: str) -> subprocess.CompletedProcess:
@@ -103,7 +110,7 @@ def test_ctrl_c_during_a_run_leaves_no_figure_process(tmp_path):
         if line.startswith("  t="):
             break
     children = _children(proc.pid)
-    assert len(children) == 1  # the figure process, importing matplotlib or waiting for the figures
+    assert len(children) == len(SHARES)  # the figure processes, importing matplotlib or waiting for the figures
     os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C reaches the whole process group
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err

@@ -257,7 +257,7 @@ def _figure_process(no_plots: bool):
         return None
     from .output import figure_process
 
-    return figure_process.FigureProcess() if figure_process.available() else None
+    return figure_process.FigureProcesses() if figure_process.available() else None
 
 
 def _run_command(scenario, out, set_, progress, no_plots, plugin, accuracy, overwrite, max_seconds, max_memory_mb,

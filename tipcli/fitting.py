@@ -247,7 +247,7 @@ def read_observations(path, speeds=None) -> Observations:
 def _outline_spline(r: np.ndarray, z: np.ndarray, mirror: bool = True):
     """A smooth curve through an outline (pole first), parametrised by chord length, mirrored
     at the pole so that it stays symmetric there. Returns (spline, u of the last point)."""
-    from scipy.interpolate import CubicSpline
+    from .core.interpolation import CubicSpline
 
     seg = np.hypot(np.diff(r), np.diff(z))
     keep = np.concatenate(([True], seg > 1e-14 * max(1.0, float(np.max(np.abs(z))))))
@@ -256,7 +256,7 @@ def _outline_spline(r: np.ndarray, z: np.ndarray, mirror: bool = True):
     m = min(4, len(r) - 1) if mirror else 0
     uu = np.concatenate((-u[m:0:-1], u))
     pts = np.column_stack((np.concatenate((-r[m:0:-1], r)), np.concatenate((z[m:0:-1], z))))
-    return CubicSpline(uu, pts, axis=0), float(u[-1]), u, r, z
+    return CubicSpline(uu, pts), float(u[-1]), u, r, z
 
 
 def _spline_distances(r_sim, z_sim, px, pz, mirror: bool = True, extend: bool = True):
@@ -266,9 +266,8 @@ def _spline_distances(r_sim, z_sim, px, pz, mirror: bool = True, extend: bool = 
     spline, u_end, u, rs, zs = _outline_spline(np.asarray(r_sim, float), np.asarray(z_sim, float), mirror)
     d2 = (px[:, None] - rs[None, :]) ** 2 + (pz[:, None] - zs[None, :]) ** 2
     uk = u[np.argmin(d2, axis=1)]
-    d1, dd = spline.derivative(1), spline.derivative(2)
     for _ in range(8):  # Newton on (C(u) - P) . C'(u) = 0
-        c, c1, c2 = spline(uk), d1(uk), dd(uk)
+        c, c1, c2 = spline(uk), spline(uk, 1), spline(uk, 2)
         gx, gz = c[:, 0] - px, c[:, 1] - pz
         g = gx * c1[:, 0] + gz * c1[:, 1]
         h = c1[:, 0] ** 2 + c1[:, 1] ** 2 + gx * c2[:, 0] + gz * c2[:, 1]
@@ -277,7 +276,7 @@ def _spline_distances(r_sim, z_sim, px, pz, mirror: bool = True, extend: bool = 
         uk = np.clip(uk - step, 0.0, u_end)
         if np.max(np.abs(step)) < 1e-13 * max(u_end, 1.0):
             break
-    c, c1 = spline(uk), d1(uk)
+    c, c1 = spline(uk), spline(uk, 1)
     dx, dz = px - c[:, 0], pz - c[:, 1]
     norm = np.hypot(c1[:, 0], c1[:, 1])
     nx, nz = -c1[:, 1] / norm, c1[:, 0] / norm  # outward normal of an outline that runs from the pole

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .interpolation import CubicSpline
+
 
 @dataclass(frozen=True)
 class Geometry:
@@ -132,9 +134,7 @@ def geometry(r: np.ndarray, z: np.ndarray, closed: bool = False) -> Geometry:
 def even_spline(u: np.ndarray, values: np.ndarray):
     """A cubic spline of ``values`` against u (0 at the pole, increasing), mirrored at the pole as
     a function even in u (a curvature, a wall property), so that it has no free end condition
-    there. Returns the ``scipy.interpolate.CubicSpline``."""
-    from scipy.interpolate import CubicSpline
-
+    there. Returns the ``interpolation.CubicSpline``."""
     return CubicSpline(np.concatenate((-u[:0:-1], u)), np.concatenate((values[:0:-1], values)))
 
 
@@ -142,9 +142,7 @@ def mirrored_spline(u: np.ndarray, r: np.ndarray, z: np.ndarray, closed: bool = 
     """A cubic spline of (r, z) against the parameter u (0 at the pole, increasing), mirrored at
     the pole (r odd, z even there) and, for a closed meridian, at the second pole as well, so
     that it has the outline's symmetry instead of free end conditions. Returns the
-    ``scipy.interpolate.CubicSpline`` of the columns (r, z)."""
-    from scipy.interpolate import CubicSpline
-
+    ``interpolation.CubicSpline`` of the columns (r, z)."""
     end = float(u[-1])
     uu = np.concatenate((-u[:0:-1], u))
     rr = np.concatenate((-r[:0:-1], r))

@@ -213,7 +213,7 @@ class Scheme(ABC):
 
     def curvature_at(self, s: np.ndarray) -> np.ndarray:
         """kappa_s at arc lengths s: the nodes' curvature, by a cubic spline mirrored at the pole."""
-        from scipy.interpolate import CubicSpline
+        from .interpolation import CubicSpline
 
         k = np.asarray(self.evaluate().geom.kappa_s, dtype=float)
         xs = np.linspace(0.0, self.state.growth_length, len(k))

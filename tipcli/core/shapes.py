@@ -120,7 +120,7 @@ def sphere(radius: float, growth_length: float, points: int) -> Outline:
 
 def from_table(r, z, growth_length: float, points: int) -> Outline:
     """An outline from tabulated (r, z) points, pole first, resampled by a cubic spline."""
-    from scipy.interpolate import CubicSpline
+    from .interpolation import CubicSpline
 
     r = np.asarray(r, dtype=float)
     z = np.asarray(z, dtype=float)

@@ -12,8 +12,8 @@ re-parametrisation velocity W, with dW/ds = -kappa_s V_n and W(0) = 0. Then
 and r = integral cos(phi), z = z_tip - integral sin(phi). When the boundary follows the material
 the zone length changes, d s_N/dt = integral_0^{s_N} eps_s ds = integral kappa_s V_n ds, and the
 frame is the scaled coordinate x = s / s_N, which adds x ds_N/dt to W. The method of lines gives
-a stiff system of ODEs (the shape equation is parabolic), integrated by the error-controlled
-implicit solvers of ``scipy.integrate`` (BDF by default, or Radau), with a finite-difference
+a stiff system of ODEs (the shape equation is parabolic), integrated by an error-controlled
+implicit solver (``integrator.BDF`` by default, or SciPy's Radau), with a finite-difference
 Jacobian computed in one vectorised call. See docs/model.md, section 11.
 """
 from __future__ import annotations
@@ -29,6 +29,7 @@ from .chebyshev import EVEN, ODD, half_chebyshev
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
 from .equilibrium import membrane_stresses
 from .geometry import Geometry, mirrored_spline
+from .integrator import BDF
 from .kinematics import Velocities, velocities_from_integral, velocity_integrand
 from .trigonometric import closed_trigonometric
 from .model import Evaluation, Field, GrowthModel, NumericalInstability
@@ -39,6 +40,7 @@ DEFAULT_TOLERANCE = 1e-6
 UNRESOLVED_TAIL = 1e-3  # see SpectralStepper.resolution
 CLOSURE_TOLERANCE = 1e-6  # a closed meridian's far pole may drift off the axis by this much of s_N
 METHODS = ("BDF", "Radau")
+INTEGRATORS = {"BDF": "variable-order BDF", "Radau": "Radau IIA from scipy.integrate"}
 # The end of the growth zone where the wall flows there (docs/model.md section 11):
 OUTFLOW = "outflow"            # d phi/dt at s_N without the curvature-gradient term of dV_n/ds
 EXTRAPOLATED = "extrapolated"  # the paper's: d kappa_s/dt at s_N without the curvature diffusion
@@ -438,8 +440,8 @@ class _LazyEvaluation(Evaluation):
 
 class SpectralStepper(Scheme):
     """Chebyshev collocation in s (the pole exact by symmetry) and an implicit, error-controlled
-    integrator in time (``method`` "BDF" or "Radau" from scipy.integrate; ``tolerance`` is its
-    rtol, and its atol in units of the angle and of the zone length).
+    integrator in time (``method`` "BDF", ``integrator.BDF``, or "Radau", SciPy's;
+    ``tolerance`` is its rtol, and its atol in units of the angle and of the zone length).
 
     ``points`` is the number of collocation points on [0, s_N] (default: the state's). The state
     keeps ``state.points`` points at uniform arc length, computed from the collocated solution,
@@ -528,8 +530,6 @@ class SpectralStepper(Scheme):
 
     # -- the solver --------------------------------------------------------------------------
     def _start_solver(self) -> None:
-        from scipy.integrate import BDF, Radau
-
         if self._solver is not None:
             self._count(self._solver)
             self.restarts += 1
@@ -545,9 +545,14 @@ class SpectralStepper(Scheme):
         y0 = self._vector()
         scale = np.ones_like(y0)
         scale[eq.shape_unknowns:] = self._s_n  # z_tip and s_N are lengths
-        cls = BDF if self.method == "BDF" else Radau
-        self._solver = cls(fun, t0, y0, t_bound, rtol=self.tolerance, atol=self.tolerance * scale,
-                           vectorized=True, max_step=self.max_step)
+        if self.method == "BDF":
+            self._solver = BDF(fun, t0, y0, t_bound, rtol=self.tolerance, atol=self.tolerance * scale,
+                               max_step=self.max_step)
+        else:
+            from scipy.integrate import Radau
+
+            self._solver = Radau(fun, t0, y0, t_bound, rtol=self.tolerance, atol=self.tolerance * scale,
+                                 vectorized=True, max_step=self.max_step)
         self._solver_mode = self.boundary
         self._dense = None
 
@@ -800,8 +805,8 @@ class SpectralStepper(Scheme):
         where = ("uniform points of a trigonometric series (closed meridian; both poles exact by symmetry)"
                  if self.closed else "half-Chebyshev points (spectral; pole exact by symmetry)")
         return {"geometry": f"geometry: phi(s) at {n} {where}, written out at {self.state.points} uniform points",
-                "stepper": f"stepper: spectral (method of lines on the arc-length frame, {self.method} from "
-                           f"scipy.integrate, tolerance {self.tolerance:g})"
+                "stepper": f"stepper: spectral (method of lines on the arc-length frame, {INTEGRATORS[self.method]}, "
+                           f"tolerance {self.tolerance:g})"
                            + ("" if not np.isfinite(self.max_step) else f", step at most {self.max_step:g}")}
 
     def error_grid(self) -> np.ndarray:

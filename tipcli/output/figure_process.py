@@ -1,11 +1,11 @@
-"""A run's figures drawn in a second process that imports matplotlib while the run computes.
+"""A run's figures drawn in forked processes that import matplotlib while the run computes.
 
-matplotlib's import (about a third of a second) and the three figures (as much again) are most of
-what a short run costs beyond its imports of NumPy and SciPy. On a machine with a second core the
-command line forks a figure process before it loads the scenario: the child imports matplotlib at
-once, in parallel with the parent's imports, build and simulation, then waits for the figures'
-data (``plots.RunFigures``, plain arrays) on a pipe, draws them into the folder being written and
-answers with the list of figures that failed. Tables are written by the parent meanwhile.
+matplotlib's import and the three figures cost more than a short run itself. On a machine with a
+second core the command line forks two figure processes before it loads the scenario
+(``FigureProcesses``): each child imports matplotlib at once, in parallel with the parent's
+imports, build and simulation, then waits for the figures' data (``plots.RunFigures``, plain
+arrays) on a pipe, draws its share of the figures (``SHARES``) into the folder being written
+and answers with the list of figures that failed. Tables are written by the parent meanwhile.
 
 The child ignores Ctrl-C (the parent decides what an interrupt means), dies with its parent (also
 on SIGKILL), never runs the parent's exit handlers (``os._exit``), and is killed and reaped when
@@ -50,10 +50,17 @@ def _write_all(fd: int, data: bytes) -> None:
         view = view[os.write(fd, view):]
 
 
-class FigureProcess:
-    """One forked process that draws one run's figures (``draw``) or is dismissed (``close``)."""
+# The figures each process draws: about equal drawing times (the curvature figure recomputes
+# every snapshot's geometry; the shape figure and the convergence figure are quicker).
+SHARES = (("curvature.png",), ("shape.png", "convergence.png"))
 
-    def __init__(self):
+
+class FigureProcess:
+    """One forked process that draws one run's figures (those named in ``names``; all by
+    default) with ``draw``, or is dismissed (``close``)."""
+
+    def __init__(self, names: Optional[tuple] = None):
+        self.names = names
         to_child_r, self._to_child = os.pipe()
         self._from_child, from_child_w = os.pipe()
         pid = os.fork()
@@ -82,8 +89,8 @@ class FigureProcess:
                 pass
             request = _read_all(inbox)
             if request:
-                data, out = pickle.loads(request)
-                problems = plots.draw_run_figures(data, Path(out))
+                data, out, names = pickle.loads(request)
+                problems = plots.draw_run_figures(data, Path(out), *(() if names is None else (names,)))
         except BaseException as exc:  # noqa: BLE001 - the parent is told, whatever happened
             problems = [f"figures not written: {type(exc).__name__}: {exc}"]
         finally:
@@ -98,7 +105,7 @@ class FigureProcess:
         if self.pid is None or self._to_child < 0:
             raise RuntimeError("this figure process has already been used")
         try:
-            _write_all(self._to_child, pickle.dumps((data, str(out))))
+            _write_all(self._to_child, pickle.dumps((data, str(out), self.names)))
         finally:
             os.close(self._to_child)
             self._to_child = -1
@@ -144,3 +151,35 @@ class FigureProcess:
                 continue
             except ChildProcessError:  # pragma: no cover
                 return 0
+
+
+class FigureProcesses:
+    """Several figure processes, one per share of the figures (``SHARES``), used as one: the
+    same ``start``, ``finish``, ``draw`` and ``close`` as a ``FigureProcess``."""
+
+    def __init__(self, shares: tuple = SHARES):
+        self.processes: list[FigureProcess] = []
+        try:
+            for names in shares:
+                self.processes.append(FigureProcess(names))
+        except BaseException:
+            self.close()
+            raise
+
+    def start(self, data, out: Path) -> None:
+        for process in self.processes:
+            process.start(data, out)
+
+    def finish(self) -> list[str]:
+        problems: list[str] = []
+        for process in self.processes:
+            problems += process.finish()
+        return problems
+
+    def draw(self, data, out: Path) -> list[str]:
+        self.start(data, out)
+        return self.finish()
+
+    def close(self) -> None:
+        for process in self.processes:
+            process.close()

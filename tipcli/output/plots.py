@@ -29,6 +29,9 @@ def literal(text) -> str:
 
 
 PNG = {"dpi": 130, "pil_kwargs": {"compress_level": 1}}  # fast zlib: the pixels are the same
+# A title at a fixed height above its axes: matplotlib otherwise measures every tick label of
+# the axes to place it (a third of a figure's drawing time).
+TITLE = {"y": 1.0, "pad": 6.0}
 SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
 
 
@@ -158,16 +161,21 @@ def plot_run(built, result, out: Path) -> list[str]:
     return draw_run_figures(run_figures(built, result), out)
 
 
-def draw_run_figures(data: RunFigures, out: Path) -> list[str]:
-    """Draw the run's three figures from ``data``; returns the figures that failed."""
+RUN_FIGURES = ("shape.png", "curvature.png", "convergence.png")
+
+
+def draw_run_figures(data: RunFigures, out: Path, names=RUN_FIGURES) -> list[str]:
+    """Draw the run's figures (those of ``RUN_FIGURES`` named in ``names``) from ``data``;
+    returns the figures that failed."""
     plt = _plt()
     snaps = data.snapshots
     cmap = plt.get_cmap("viridis")
     tmax = max(snaps[-1][0], 1e-300)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, tmax))
-    return draw_figures((("shape.png", lambda path: _shape_figure(plt, data, cmap, tmax, sm, path)),
-                         ("curvature.png", lambda path: _curvature_figure(plt, data, cmap, tmax, sm, path)),
-                         ("convergence.png", lambda path: _convergence_figure(plt, data, path))), out)
+    drawers = (("shape.png", lambda path: _shape_figure(plt, data, cmap, tmax, sm, path)),
+               ("curvature.png", lambda path: _curvature_figure(plt, data, cmap, tmax, sm, path)),
+               ("convergence.png", lambda path: _convergence_figure(plt, data, path)))
+    return draw_figures(tuple(d for d in drawers if d[0] in names), out)
 
 
 def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None:
@@ -204,7 +212,7 @@ def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None:
     import textwrap
 
     ax.set_title(textwrap.fill(f"{literal(data.name)}: outlines at equal time steps", int(9 * (width + 1.0))),
-                 fontsize=10)
+                 fontsize=10, **TITLE)
     _colorbar(fig, sm, f"time{T}", right, height=0.7)
     _save(fig, path, tight=False)
 
@@ -231,7 +239,7 @@ def _curvature_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None
     ax.set_ylabel(f"curvature (1/{data.unit('length')})" if data.physical else "curvature")
     ax.axhline(0, color="0.8", lw=0.6)
     ax.legend(frameon=False, fontsize=8)
-    ax.set_title("meridional curvature over time")
+    ax.set_title("meridional curvature over time", **TITLE)
     _colorbar(fig, sm, f"time{T}", 1.15)
     _save(fig, path, tight=False)
 
@@ -248,7 +256,7 @@ def _convergence_figure(plt, data: RunFigures, path: Path) -> None:
         a1.semilogy(t, h["error"], color="crimson", label="error vs analytic")
     a1.legend(frameon=False, fontsize=8)
     a1.set_ylabel("rate / error")
-    a1.set_title("convergence")
+    a1.set_title("convergence", **TITLE)
     a2.plot(t, speed, color="tab:green")
     a2.set_ylabel(f"tip speed{data.suffix('speed')}")
     a2.set_xlabel(f"time{data.suffix('time')}")

@@ -29,6 +29,11 @@ GAMMA = np.concatenate(([0.0], np.cumsum(1.0 / np.arange(1, MAX_ORDER + 1))))
 ALPHA = (1.0 - KAPPA) * GAMMA
 ERROR_CONST = KAPPA * GAMMA + 1.0 / np.arange(1, MAX_ORDER + 2)
 EPS = np.finfo(float).eps
+# The adaptive increments of the finite-difference Jacobian (relative to the size of f where a
+# column changes most): below JAC_LOST the difference is round-off; below JAC_SMALL or above
+# JAC_LARGE the next increment is ten times larger or smaller.
+JAC_LOST, JAC_SMALL, JAC_LARGE = EPS ** 0.875, EPS ** 0.75, EPS ** 0.25
+JAC_MIN_FACTOR = 1e3 * EPS
 
 
 class NonFiniteJacobian(ValueError):
@@ -79,6 +84,7 @@ class BDF:
         self.status = "running"
         self.newton_tol = max(10.0 * EPS / self.rtol, min(0.03, self.rtol ** 0.5))
         n = len(self.y)
+        self._jac_factor = np.full(n, math.sqrt(EPS))
         f0 = self._single(self.t, self.y)
         self.h = first_step if first_step is not None else self._initial_step(f0)
         self.order = 1
@@ -98,18 +104,61 @@ class BDF:
         return np.asarray(self._fun(t, y[:, None]), dtype=float)[:, 0]
 
     def _jacobian(self, t: float, y: np.ndarray, f: np.ndarray) -> np.ndarray:
-        """Forward differences, all columns in one call of fun; the step of each unknown is
-        sqrt(eps) times its size, or times atol / rtol (its typical size) if it is smaller."""
-        threshold = self.atol / self.rtol
-        delta = math.sqrt(EPS) * np.maximum(np.abs(y), threshold)
-        delta = (y + delta) - y  # exactly representable
-        self.nfev += 1
+        """One-sided differences with adaptive increments (Salane's scheme, as in MATLAB's numjac;
+        Shampine and Reichelt 1997, section 7), all columns in one call of fun.
+
+        Unknown j is moved by factor_j max(|y_j|, atol_j) in the direction of f_j, the way the
+        solution moves (so where the right-hand side has a kink, a yield front, the difference
+        sees the side the step goes to). Each column's factor is kept from call to call and
+        adapted by the size of its largest difference against the size of f there: a
+        difference lost in round-off is retried at once with ten times the increment, a small
+        one gets a larger increment next time, a large one (truncation) a smaller one.
+        """
         self.njev += 1
-        values = np.asarray(self._fun(t, y[:, None] + np.diag(delta)), dtype=float)
-        jac = (values - f[:, None]) / delta
+        size = np.where(f >= 0.0, 1.0, -1.0) * np.maximum(np.abs(y), self.atol)
+        factor = self._jac_factor
+        step = (y + factor * size) - y
+        while np.any(step == 0.0):  # below the resolution of y: grow until it moves
+            zero = step == 0.0
+            factor[zero] *= 10.0
+            step[zero] = (y[zero] + factor[zero] * size[zero]) - y[zero]
+        diff, biggest, level = self._differences(t, y, f, step)
+        lost = np.flatnonzero(biggest < JAC_LOST * level)
+        if len(lost):
+            retry = (y[lost] + 10.0 * factor[lost] * size[lost]) - y[lost]
+            wide = np.zeros_like(step)
+            wide[lost] = retry
+            new_diff, new_biggest, new_level = self._differences(t, y, f, wide, lost)
+            better = new_biggest * level[lost] > biggest[lost] * new_level
+            use = lost[better]
+            factor[use] *= 10.0
+            step[use] = retry[better]
+            diff[:, use] = new_diff[:, better]
+            biggest[use], level[use] = new_biggest[better], new_level[better]
+        jac = diff / step
+        factor[biggest < JAC_SMALL * level] *= 10.0
+        factor[biggest > JAC_LARGE * level] *= 0.1
+        np.maximum(factor, JAC_MIN_FACTOR, out=factor)
         if not np.all(np.isfinite(jac)):
             raise NonFiniteJacobian("the finite-difference Jacobian is not finite")
         return jac
+
+    def _differences(self, t: float, y: np.ndarray, f: np.ndarray, step: np.ndarray,
+                     columns: Optional[np.ndarray] = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """f(y + step_j e_j) - f for the columns j (all by default), each column's largest
+        |difference| and the size of f in that row."""
+        cols = np.arange(len(y)) if columns is None else columns
+        moved = np.repeat(y[:, None], len(cols), axis=1)
+        moved[cols, np.arange(len(cols))] += step[cols]
+        self.nfev += 1
+        values = np.asarray(self._fun(t, moved), dtype=float)
+        diff = values - f[:, None]
+        with np.errstate(invalid="ignore"):
+            row = np.argmax(np.abs(np.nan_to_num(diff, nan=np.inf)), axis=0)
+        k = np.arange(len(cols))
+        biggest = np.abs(diff[row, k])
+        level = np.maximum(np.abs(f[row]), np.abs(values[row, k]))
+        return diff, biggest, level
 
     def _initial_step(self, f0: np.ndarray) -> float:
         """The starting step of Hairer, Norsett and Wanner (Solving ODEs I, II.4) for order 1."""

@@ -261,8 +261,12 @@ def test_a_tip_flattening_at_fixed_size_stops_at_the_flat_pole(tmp_path):
 
     disc = make(tmp_path, name="disc", extensibility='{ profile = "constant", value = 1.0 }', t_end=1.0)
     ends = {}
+    # The approach to a flat pole is singular (the stress grows as 1 / kappa_s(0)): at the default
+    # tolerance 1e-6 the time integrator's error in the flat-pole time reaches a few 1e-3, at 1e-8
+    # about 1e-4, so the spatial resolution is compared at 1e-8.
     for n in (25, 49):
-        res = simulate(build(load_scenario(disc, ["numerics.scheme=spectral", f"numerics.points={n}"])))
+        res = simulate(build(load_scenario(disc, ["numerics.scheme=spectral", f"numerics.points={n}",
+                                                  "numerics.tolerance=1e-8"])))
         assert res.status == "failed" and "pole flattened" in res.diagnosis["what"]
         assert res.diagnosis["where_s"] == 0.0
         ends[n] = res.diagnosis["time"]

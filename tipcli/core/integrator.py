@@ -252,7 +252,11 @@ class BDF:
             scale = self.atol + self.rtol * np.abs(y_new)
             error_norm = _rms(ERROR_CONST[order] * d / scale)
             if error_norm > 1.0:
+                # Newton converged with this iteration matrix: keep it for the shorter step
+                # (refactorised only when Newton fails, the step is accepted or the order changes).
+                matrix = self._inverse
                 self._change_step(max(MIN_FACTOR, safety * error_norm ** (-1.0 / (order + 1))))
+                self._inverse = matrix
                 continue
             break
         # accepted: update the differences to the new point

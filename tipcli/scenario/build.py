@@ -176,7 +176,11 @@ def build(sc: Scenario) -> BuiltScenario:
     notes: list[str] = list(cautions)
 
     turgor_prop = sc.cell.turgor
-    turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))
+    if turgor_prop.time_constant:  # evaluated once, not at every right-hand side
+        pressure = float(turgor_prop(np.zeros(1), 0.0)[0])
+        turgor = (lambda t: pressure)
+    else:
+        turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))
     fields = {}
     flow = _field(w.flow_coupling, "flow_coupling", "wall.flow_coupling", None, 1.0) if w.flow_coupling is not None else None
     hill = tuple(_field(p, n, f"wall.full.{n}") for p, n in zip(w.full, "FGH")) if w.full is not None else None

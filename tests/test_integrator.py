@@ -7,7 +7,7 @@ from scipy.integrate import BDF as ScipyBDF
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline as ScipySpline
 
-from tipcli.core.integrator import BDF, NonFiniteJacobian
+from tipcli.core.integrator import BDF, INVERSE_MAX, NonFiniteJacobian
 from tipcli.core.interpolation import CubicSpline
 
 
@@ -69,9 +69,10 @@ def heat_equation(n=30):
     return a, u0, lambda t: v @ (np.exp(w * t) * (v.T @ u0))
 
 
-@pytest.mark.parametrize("tol", [1e-4, 1e-7, 1e-10])
-def test_a_stiff_linear_system_is_integrated_to_its_tolerance(tol):
-    a, u0, exact = heat_equation()
+@pytest.mark.parametrize("tol, n", [(1e-4, 30), (1e-7, 30), (1e-10, 30), (1e-7, INVERSE_MAX + 20)])
+def test_a_stiff_linear_system_is_integrated_to_its_tolerance(tol, n):
+    """Also above INVERSE_MAX unknowns, where the iteration matrix is LU-factorised."""
+    a, u0, exact = heat_equation(n)
     solver = BDF(lambda t, u: a @ u, 0.0, u0, 0.3, rtol=tol, atol=tol)
     worst = 0.0
     while solver.status == "running":

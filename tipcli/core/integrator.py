@@ -29,6 +29,7 @@ GAMMA = np.concatenate(([0.0], np.cumsum(1.0 / np.arange(1, MAX_ORDER + 1))))
 ALPHA = (1.0 - KAPPA) * GAMMA
 ERROR_CONST = KAPPA * GAMMA + 1.0 / np.arange(1, MAX_ORDER + 2)
 EPS = np.finfo(float).eps
+INVERSE_MAX = 128  # unknowns up to which the iteration matrix is inverted rather than LU-factorised
 # The adaptive increments of the finite-difference Jacobian (relative to the size of f where a
 # column changes most): below JAC_LOST the difference is round-off; below JAC_SMALL or above
 # JAC_LARGE the next increment is ten times larger or smaller.
@@ -94,7 +95,7 @@ class BDF:
         self.n_equal_steps = 0
         self.J = self._jacobian(self.t, self.y, f0)
         self.jac_current = True
-        self._inverse: Optional[np.ndarray] = None
+        self._factors: Optional[np.ndarray] = None
         self._dense_state = None
         self._eye = np.eye(n)
 
@@ -175,10 +176,24 @@ class BDF:
         return min(100.0 * h0, h1, self.max_step, self.t_bound - self.t)
 
     def _solve(self, c: float, rhs: np.ndarray) -> np.ndarray:
-        if self._inverse is None:
-            self._inverse = np.linalg.inv(self._eye - c * self.J)
+        """Solve (I - c J) x = rhs with the iteration matrix's factorisation, made once per
+        matrix: its inverse for a small system (no import, a product per Newton iteration), the
+        LU factors of ``scipy.linalg`` above ``INVERSE_MAX`` unknowns, where the inverse would
+        cost three times the factorisation."""
+        if self._factors is None:
+            matrix = self._eye - c * self.J
+            if len(matrix) <= INVERSE_MAX:
+                self._factors = np.linalg.inv(matrix)
+            else:
+                from scipy.linalg import lu_factor
+
+                self._factors = lu_factor(matrix, check_finite=False)
             self.nlu += 1
-        return self._inverse @ rhs
+        if isinstance(self._factors, tuple):
+            from scipy.linalg import lu_solve
+
+            return lu_solve(self._factors, rhs, check_finite=False)
+        return self._factors @ rhs
 
     def _newton(self, t_new: float, y_predict: np.ndarray, psi: np.ndarray, c: float,
                 scale: np.ndarray) -> tuple[bool, int, np.ndarray, np.ndarray]:
@@ -208,7 +223,7 @@ class BDF:
         _respace(self.D, self.order, factor)
         self.h *= factor
         self.n_equal_steps = 0
-        self._inverse = None
+        self._factors = None
 
     # -- stepping ------------------------------------------------------------------------
     def step(self) -> Optional[str]:
@@ -244,7 +259,7 @@ class BDF:
                     break
                 self.J = self._jacobian(t_new, y_predict, f_predict)
                 self.jac_current = True
-                self._inverse = None
+                self._factors = None
             if not converged:
                 self._change_step(0.5)
                 continue
@@ -254,9 +269,9 @@ class BDF:
             if error_norm > 1.0:
                 # Newton converged with this iteration matrix: keep it for the shorter step
                 # (refactorised only when Newton fails, the step is accepted or the order changes).
-                matrix = self._inverse
+                matrix = self._factors
                 self._change_step(max(MIN_FACTOR, safety * error_norm ** (-1.0 / (order + 1))))
-                self._inverse = matrix
+                self._factors = matrix
                 continue
             break
         # accepted: update the differences to the new point

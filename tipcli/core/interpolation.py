@@ -4,11 +4,13 @@ The outlines, the initial shapes and the tabulated wall properties are read thro
 interpolant (mirrored at the pole by ``geometry.even_spline`` and ``geometry.mirrored_spline``,
 so that the pole is an interior point and only the far ends use the not-a-knot rule). It is the
 same interpolant as ``scipy.interpolate.CubicSpline``'s default (the test suite checks the two
-to round-off); having it here keeps SciPy out of a run's start-up.
+to round-off); having it here keeps SciPy out of a short run's start-up.
 """
 from __future__ import annotations
 
 import numpy as np
+
+BANDED_MIN = 200  # knots from which the slopes are solved by scipy.linalg.solve_banded
 
 
 class CubicSpline:
@@ -87,8 +89,17 @@ def _tridiagonal(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np
     """Solve the tridiagonal system (row i: lower[i] u[i-1] + diag[i] u[i] + upper[i] u[i+1] =
     rhs[i]) by elimination without pivoting (the spline's systems are diagonally dominant but for
     their end rows, whose pivots stay positive). The recurrences run over Python floats: at a few
-    thousand knots that is faster than NumPy row by row."""
+    thousand knots that is faster than NumPy row by row. Above ``BANDED_MIN`` knots SciPy's
+    banded solver does it faster still (it is imported only then)."""
     m = len(diag)
+    if m >= BANDED_MIN:
+        from scipy.linalg import solve_banded
+
+        bands = np.zeros((3, m))
+        bands[0, 1:] = upper[:-1]
+        bands[1] = diag
+        bands[2, :-1] = lower[1:]
+        return solve_banded((1, 1), bands, rhs, check_finite=False)
     lo, di, up = lower.tolist(), diag.tolist(), upper.tolist()
     factor = [0.0] * m
     pivot = [0.0] * m

@@ -396,7 +396,11 @@ def test_flattening_pole_stops_cleanly_with_a_diagnosis(tmp_path, scheme):
     summary = json.loads((out / "summary.json").read_text())
     d = summary["diagnosis"]
     assert summary["status"] == "failed"
-    assert "pole flattened" in d["what"] and d["where_s"] == 0.0 and 0.1 < d["time"] < 5.0
+    # The pole's flattening blows the growth up in finite time (t = 0.618, both schemes): the flat-
+    # pole guard fires, or the explicit step breaks in the last steps before it, and then the
+    # diagnosis says that the pole was flattening.
+    assert ("pole flattened" in d["what"] and d["where_s"] == 0.0) or "while the pole was flattening" in d["what"]
+    assert 0.61 < d["time"] < 0.63
     assert d["last_good_time"] <= d["time"]
     for name in ("profile.csv", "history.csv", "outline.csv"):
         text = (out / name).read_text().lower()

@@ -118,10 +118,27 @@ class PaperStepper(Scheme):
         if self._cached is not None and self._cached[0] == (st.steps, st.time):
             return self._cached[1]
         ev = self.model.evaluate(st.r, st.z, st.time, st.closed, s_grid=st.s)
-        check_evaluation(ev, st.time, st.steps)
+        try:
+            check_evaluation(ev, st.time, st.steps)
+        except NumericalInstability as exc:
+            raise self._while_flattening(exc) from None
         self._guard_pole(float(ev.geom.kappa_s[0]), st.time, float(ev.sigma_s[0]))
         self._cached = ((st.steps, st.time), ev)
         return ev
+
+    def _while_flattening(self, exc: NumericalInstability) -> NumericalInstability:
+        """``exc``, saying so when the last good state's pole was within twice the flat-pole
+        limit: a flattening pole's unbounded stress blows the growth up in finite time, and the
+        explicit step can break elsewhere (a wall folded back at the far end of the zone) in
+        the last steps before the pole guard fires."""
+        last = None if self._cached is None else float(self._cached[1].geom.kappa_s[0])
+        initial = self._initial_pole
+        if last is None or initial is None or not last < 2.0 * FLAT_POLE_RATIO * initial:
+            return exc
+        return NumericalInstability(f"{exc.what}, while the pole was flattening: kappa_s(0) had fallen to {last:.3g}, "
+                                    f"{last / initial:.2g} of its initial {initial:.3g} (the flat-pole limit is "
+                                    f"{FLAT_POLE_RATIO:g}); the membrane stress at a flat pole is unbounded",
+                                    exc.time, exc.where, exc.step)
 
     def describe(self) -> dict:
         closed = ", closed meridian (two poles)" if self.state.closed else ""

@@ -96,7 +96,7 @@ def main(argv=None) -> int:
     for n in (41, 81):
         rows.append((f"paper: time per step, N = {n}", min(paper_step(case, n) for _ in range(args.repeats)), "ms"))
     for n in (17, 41):
-        m = n + (1 if args.end_condition == "extrapolated" else 0)  # unknowns: n - 1 angles (n slopes) and z_tip
+        m = n + (0 if args.end_condition == "outflow" else 1)  # unknowns: n - 1 angles (and q_N) and z_tip
         rows.append((f"spectral: rhs, 1 state, {n} points", min(rhs_cost(case, n, 1) for _ in range(args.repeats)), "us"))
         rows.append((f"spectral: rhs, {m} states, {n} points",
                      min(rhs_cost(case, n, m) for _ in range(args.repeats)), "us"))

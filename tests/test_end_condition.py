@@ -6,15 +6,15 @@ import pytest
 
 from tipcli.core.model import GrowthModel, constant
 from tipcli.core.shapes import ellipse_tip
-from tipcli.core.spectral import END_CONDITIONS, EXTRAPOLATED, OUTFLOW, SpectralStepper
+from tipcli.core.spectral import END_CONDITIONS, EXTRAPOLATED, OUTFLOW, ShapeEquations, SpectralStepper
 from tipcli.core.stepper import CellState, PaperStepper
 
 GROWTH_LENGTH = 0.5 * np.pi
 # The cheap tests start oblate: the start's curvature varies at s_N, so the end condition acts
 # at once (from a hemisphere, kappa_s'' = 0 everywhere and the closures part only after t ~ 0.2).
 OBLATE, HEMISPHERE = 0.8, 1.0
-# A scenario's defaults (numerics.points, tolerance), with the paper scheme's end condition.
-SPECTRAL_DEFAULT = dict(points=41, tolerance=1e-6, end_condition="extrapolated")
+# A scenario's defaults (numerics.points, tolerance); the default end condition is the paper scheme's.
+SPECTRAL_DEFAULT = dict(points=41, tolerance=1e-6)
 
 
 def gaussian_extensibility(s, t, s_n):
@@ -110,7 +110,7 @@ def test_spectral_default_and_paper_161_agree(case):
 
 
 def test_the_outflow_condition_converges_to_a_different_transient():
-    """The default outflow condition is a different problem where Phi(s_N) > 0: against the
+    """The outflow condition (an option) is a different problem where Phi(s_N) > 0: against the
     extrapolated condition the difference does not shrink with the points (docs/model.md)."""
     times = [0.5]
     ext = curvature("open end", "spectral", times, aspect=HEMISPHERE, points=17, tolerance=1e-9,
@@ -125,3 +125,50 @@ def test_an_unknown_end_condition_is_refused():
     state = CellState.from_outline(ellipse_tip(GROWTH_LENGTH, OBLATE, 17))
     with pytest.raises(ValueError, match="end condition"):
         SpectralStepper(model("open end"), state, end_condition="fixed")
+
+
+def test_the_extrapolated_condition_is_the_default():
+    state = CellState.from_outline(ellipse_tip(GROWTH_LENGTH, OBLATE, 17))
+    assert SpectralStepper(model("open end"), state).eq.end_condition == EXTRAPOLATED
+    assert ShapeEquations(model("open end"), 9).end_condition == EXTRAPOLATED
+
+
+def test_the_end_slope_completes_the_angles_to_a_polynomial_of_one_degree_more():
+    """The angles at the points but the pole and the end slope q_N fix the odd polynomial of degree
+    2n - 1 through them: its derivative on the points is exact for such a polynomial."""
+    n = 9
+    eq = ShapeEquations(model("open end"), n)
+    x = eq.x
+    top = np.zeros(2 * n)
+    top[-1] = 0.3  # 0.3 T_{2n-1}(x), odd
+    phi = np.polynomial.chebyshev.chebval(x, top) - 0.7 * x ** 5 + 1.2 * x
+    slope = np.polynomial.chebyshev.chebval(x, np.polynomial.chebyshev.chebder(top)) - 3.5 * x ** 4 + 1.2
+    assert np.max(np.abs(eq.slopes(phi[:, None], np.array([slope[-1]]))[:, 0] - slope)) < 1e-11
+    # ... while the angles alone (the degree 2n - 3 interpolant) miss it by far
+    assert np.max(np.abs(eq.ops.d_odd @ phi - slope)) > 1e-2
+    y = eq.pack(phi, 0.0, slope=slope)
+    assert len(y) == n + 1 and np.array_equal(y[:n], slope)
+    back, q, _, _ = eq.unpack_slope(y, False, GROWTH_LENGTH)
+    assert np.max(np.abs(back[:, 0] - phi)) < 1e-12 and np.array_equal(q[:, 0], slope)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_the_end_row_is_the_curvature_rate_without_its_diffusion(case):
+    """On a smooth state the end row, computed locally at s_N, is d/dx (d phi/dt) + a q_xx / s_N^2
+    at x = 1 computed spectrally (a = d V_n / d kappa_s): the paper's end condition."""
+    n = 25
+    eq = ShapeEquations(model(case), n)
+    x = eq.x
+    # A smooth shape whose curvature varies at s_N: phi = (pi/2 + 0.2) x - 0.2 x^3
+    y = eq.pack((0.5 * np.pi + 0.2) * x - 0.2 * x ** 3, 0.0, slope=0.5 * np.pi + 0.2 - 0.6 * x ** 2)
+    s_n = np.array([GROWTH_LENGTH])
+    phi, q, _, _ = eq.unpack_slope(y, False, GROWTH_LENGTH)
+    kin = eq.kinematics(phi, s_n, 0.0, slope=q, end=True)
+    ops = eq.ops
+    dphi = kin.kappa_s * kin.w - (ops.d_even @ kin.v_n) / s_n
+    spectral = (ops.d_odd[-1] @ dphi + kin.end_diffusion * ((ops.d_odd @ ops.d_even)[-1] @ q) / s_n ** 2)[0]
+    end_row = eq.rhs(0.0, y, False, GROWTH_LENGTH)[n - 1]
+    assert abs(kin.end_diffusion[0]) > 0.1  # the wall flows at s_N: the condition is not empty
+    assert end_row == pytest.approx(spectral, rel=1e-5, abs=1e-6)
+    # ... and the curvature diffusion it leaves out is not small there
+    assert abs(kin.end_diffusion[0] * ((ops.d_odd @ ops.d_even)[-1] @ q)[0] / GROWTH_LENGTH ** 2) > 1e-3

@@ -162,10 +162,10 @@ def test_an_unreachable_accuracy_is_refused_before_anything_is_written(tmp_path,
 def test_the_end_condition_is_a_spectral_option_of_the_scenario(tmp_path):
     from tipcli.scenario.build import build
 
-    built = build(load_scenario(scenario(tmp_path, 'end_condition = "extrapolated"')))
-    assert built.scenario.numerics.scheme == "spectral" and built.stepper.eq.end_condition == "extrapolated"
-    assert build(load_scenario(scenario(tmp_path, ""))).stepper.eq.end_condition == "outflow"
+    built = build(load_scenario(scenario(tmp_path, 'end_condition = "outflow"')))
+    assert built.scenario.numerics.scheme == "spectral" and built.stepper.eq.end_condition == "outflow"
+    assert build(load_scenario(scenario(tmp_path, ""))).stepper.eq.end_condition == "extrapolated"
     res = runner.invoke(app, ["check", str(scenario(tmp_path, 'scheme = "paper"\nend_condition = "outflow"'))])
     assert res.exit_code == 2 and "numerics.end_condition" in res.output and "does not use" in res.output
     res = runner.invoke(app, ["check", str(scenario(tmp_path, 'end_condition = "free"'))])
-    assert res.exit_code == 2 and "outflow, extrapolated" in res.output
+    assert res.exit_code == 2 and "extrapolated, outflow" in res.output

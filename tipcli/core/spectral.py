@@ -40,9 +40,34 @@ UNRESOLVED_TAIL = 1e-3  # see SpectralStepper.resolution
 CLOSURE_TOLERANCE = 1e-6  # a closed meridian's far pole may drift off the axis by this much of s_N
 METHODS = ("BDF", "Radau")
 # The end of the growth zone where the wall flows there (docs/model.md section 11):
+EXTRAPOLATED = "extrapolated"  # the paper's (the default): d kappa_s/dt at s_N without the curvature diffusion
 OUTFLOW = "outflow"            # d phi/dt at s_N without the curvature-gradient term of dV_n/ds
-EXTRAPOLATED = "extrapolated"  # the paper's: d kappa_s/dt at s_N without the curvature diffusion
-END_CONDITIONS = (OUTFLOW, EXTRAPOLATED)
+END_CONDITIONS = (EXTRAPOLATED, OUTFLOW)
+# The end condition's local derivatives along the meridian at s_N (``ShapeEquations._end_rate``).
+# The wall properties' slope and curvature at s_N: one-sided differences of the profiles over
+# s_N (1 - k PROPERTY_STEP), k = 0..4 (fourth and third order; they do not depend on the state).
+PROPERTY_STEP = 1e-3
+# The derivatives of the strain rates along the local continuation of the shape: central
+# differences of sixth order over s_N + k END_SPAN l, k = -3..3, with the local length at s_N
+# l = ((kappa_s^2 (1 + 1/sin(phi)^2) + 1/r^2 + 1/s_N^2)^2 + kappa_s'^2)^(-1/4): over the points the
+# continuation's angle, radius, sin(phi) and curvature change by a few percent at most. The continuation is a polynomial
+# in s, so the points may lie beyond s_N, and they are far enough apart for round-off not to make
+# the end row noisy (about 1e-14 relative), which an implicit solver's Newton iteration would see.
+END_SPAN = 0.05
+
+
+def _stencil(offsets: np.ndarray, order: int) -> np.ndarray:
+    """Weights w with sum_k w_k f(k h) = h^order f^(order)(0) + O(h^len(offsets))."""
+    powers = np.vander(offsets, len(offsets), increasing=True).T
+    rhs = np.zeros(len(offsets))
+    rhs[order] = math.factorial(order)
+    return np.linalg.solve(powers, rhs)
+
+
+_PROPERTY_OFFSETS = -np.arange(5.0)
+_PROPERTY_WEIGHTS = (_stencil(_PROPERTY_OFFSETS, 1), _stencil(_PROPERTY_OFFSETS, 2))
+_END_OFFSETS = np.arange(-3.0, 4.0)
+_END_FIRST, _END_SECOND = _stencil(_END_OFFSETS, 1), _stencil(_END_OFFSETS, 2)
 
 
 # --------------------------------------------------------------------------- properties
@@ -147,17 +172,22 @@ class Kinematics:
     w: np.ndarray
     turgor: float
     end_diffusion: np.ndarray
+    properties: tuple = ()  # (extensibility, wall parameters, yield stress) on the points
 
 
 class ShapeEquations:
     """d phi/dt, d z_tip/dt (and d s_N/dt) on ``points`` half-Chebyshev points.
 
-    The unknown vector is y = (phi_1 .. phi_{n-1}, z_tip[, s_N]): phi at every point but the
-    pole (where it is 0). ``rhs`` accepts y of shape (m,) or (m, k): k states at once, which is
-    how the solvers build their finite-difference Jacobian in one call.
+    The unknown vector is y = (q_0 .. q_{n-1}, z_tip[, s_N]) with the extrapolated end condition
+    of an open zone: the slopes q = d phi/dx = s_N kappa_s at all points (phi = integral of q, an
+    odd polynomial of degree 2n - 1); with the outflow condition and on a closed meridian it is
+    (phi_1 .. phi_{n-1}, z_tip[, s_N]), phi at every point but the pole (where it is 0). ``rhs``
+    accepts y of shape (m,) or (m, k): k states at once, which is how the solvers build their
+    finite-difference Jacobian in one call.
     """
 
-    def __init__(self, model: GrowthModel, points: int, closed: bool = False, end_condition: str = OUTFLOW):
+    def __init__(self, model: GrowthModel, points: int, closed: bool = False, end_condition: str = EXTRAPOLATED,
+                 growth_length: Optional[float] = None):
         self.model = model
         self.n = int(points)
         if self.n < 5:
@@ -168,10 +198,20 @@ class ShapeEquations:
         self.end_condition = end_condition
         self.ops = closed_trigonometric(self.n) if self.closed else half_chebyshev(self.n)
         self.x = self.ops.x
-        # d^2/dx^2 of an even function at x = 1 (a row): the curvature diffusion's operand at s_N.
-        self._end_second = self.ops.d_odd[-1] @ self.ops.d_even if self.curvature_form else None
-        self.hill = model.hill is not None
         self.props = {"extensibility": _Property(model.extensibility)}
+        # Where the wall cannot flow at s_N (an extensibility constant in time and 0 at s_N) the
+        # end condition is empty: the angle unknowns then solve the same problem, more cheaply.
+        ext = self.props["extensibility"]
+        self.end_inert = bool(growth_length is not None and ext.constant and not ext.uses_shape
+                              and ext("s_N", np.array([float(growth_length)]), 0.0, float(growth_length))[0] == 0.0)
+        if self.slope_form:
+            # d phi/dx of the odd polynomial of degree 2n - 1 that vanishes at the points and has
+            # slope 1 at x = 1, (1 - x^2) U_{2n-3}(x) / (-2 (2n - 2)): 1/2 (-1)^(n-1-k) at x_k, 1 at x_{n-1}.
+            k = np.arange(self.n)
+            self._hermite = 0.5 * (-1.0) ** (self.n - 1 - k)
+            self._hermite[-1] = 1.0
+        self._end_gradient = self.ops.d_even[-1]  # d/dx of an even function at x = 1 (a row)
+        self.hill = model.hill is not None
         if self.hill:
             self.props.update({k: _Property(p) for k, p in zip("FGH", model.hill)})
         elif model.flow_coupling is not None:
@@ -184,31 +224,45 @@ class ShapeEquations:
 
     # -- state vector ------------------------------------------------------------------------
     @property
-    def curvature_form(self) -> bool:
-        """Whether the unknowns are the curvatures (the extrapolated end condition of an open zone)
-        or the angles (the outflow end condition, and a closed meridian, which has no end)."""
-        return not self.closed and self.end_condition == EXTRAPOLATED
+    def slope_form(self) -> bool:
+        """Whether the unknowns are the slopes q = s_N kappa_s at all points (the extrapolated end
+        condition of an open zone) or the angles (outflow; a closed meridian, which has no end;
+        and an end where the wall cannot flow, ``end_inert``, where the condition is empty)."""
+        return not self.closed and self.end_condition == EXTRAPOLATED and not self.end_inert
 
     @property
     def shape_unknowns(self) -> int:
         """How many entries of y describe the shape (before z_tip and s_N)."""
-        return self.n if self.curvature_form else self.n - 1
+        return self.n if self.slope_form else self.n - 1
+
+    def shape_vector(self, phi: np.ndarray, slope: Optional[np.ndarray] = None) -> np.ndarray:
+        """The shape part of y for the angles phi on the points (``slope`` = d phi/dx = s_N kappa_s
+        on the points, if known more accurately than by differentiating phi)."""
+        phi = np.asarray(phi, dtype=float)
+        if not self.slope_form:
+            return phi[1:].copy()
+        return (self.ops.d_odd @ phi) if slope is None else np.array(slope, dtype=float)
 
     def pack(self, phi: np.ndarray, z_tip: float, s_n: Optional[float] = None,
              slope: Optional[np.ndarray] = None) -> np.ndarray:
-        """The unknown vector of the shape phi (``slope`` = d phi/dx = s_N kappa_s on the points,
-        if known more accurately than by differentiating phi)."""
+        """The unknown vector of the shape phi (``slope`` as for ``shape_vector``)."""
         tail = [z_tip] if s_n is None else [z_tip, s_n]
-        if self.curvature_form:
-            q = self.ops.d_odd @ np.asarray(phi, dtype=float) if slope is None else np.asarray(slope, dtype=float)
-            return np.concatenate((q, tail))
-        return np.concatenate((np.asarray(phi, dtype=float)[1:], tail))
+        return np.concatenate((self.shape_vector(phi, slope), tail))
+
+    def slopes(self, phi: np.ndarray, q_end: np.ndarray) -> np.ndarray:
+        """d phi/dx on the points of the odd polynomial of degree 2n - 1 through the angles
+        ``phi`` (columns) with slope ``q_end`` at x = 1: the degree 2n - 3 interpolant's
+        derivative plus the multiple of the polynomial vanishing at all points that gives q_end.
+        (Applied to rates: the rates of the slopes when the angles change at d phi/dt and the end
+        slope at d q_N/dt.)"""
+        d = self.ops.d_odd @ phi
+        return d + self._hermite[:, None] * (q_end - d[-1])
 
     def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float):
         """(phi, d phi/dx or None, z_tip, s_N), each with one column per state."""
         y2 = y if y.ndim == 2 else y[:, None]
         m = self.shape_unknowns
-        if self.curvature_form:
+        if self.slope_form:
             q = y2[:m]
             phi = self.ops.int_even @ q
         else:
@@ -325,7 +379,7 @@ class ShapeEquations:
             if end and not self.closed and np.any(ext[-1] != 0.0):
                 end_term = self._end_diffusion(wp, ext, ys, sigma_s, kappa, kt)
         return Kinematics(kappa_s=kappa, kappa_theta=kt, r=r, eps_s=eps_s, eps_theta=eps_t, v_s=v_s, v_n=v_n,
-                          w=w, turgor=turgor, end_diffusion=end_term)
+                          w=w, turgor=turgor, end_diffusion=end_term, properties=(ext, wp, ys))
 
     def _end_diffusion(self, wp, ext, ys, sigma_s, kappa, kt):
         """The curvature-diffusion coefficient at s_N: a = d V_n / d kappa_s at fixed kappa_theta.
@@ -347,22 +401,91 @@ class ShapeEquations:
                                   ext[e], ys[e])
         return (rates.theta[1] - rates.theta[0]) / h / kt[e]
 
+    def _end_properties(self, t: float, s_n: np.ndarray, kin: Kinematics) -> list:
+        """[(p, dp/ds, d^2p/ds^2) at s_N] for extensibility, wall parameters..., yield stress, one
+        column per state. From the profiles themselves (``PROPERTY_STEP``): the collocation points
+        need not resolve a property for its derivatives at s_N to be right. Profiles that read
+        the shape are differentiated on the collocation points instead."""
+        if self.shape_dependent:
+            ext, wp, ys = kin.properties
+            d1, d2 = self._end_gradient, self.ops.d_odd[-1] @ self.ops.d_even
+            out = []
+            for a in (ext, *wp, ys):
+                a = np.broadcast_to(a, kin.kappa_s.shape)
+                out.append((a[-1], (d1 @ a) / s_n, (d2 @ a) / s_n ** 2))
+            return out
+        x = 1.0 + PROPERTY_STEP * _PROPERTY_OFFSETS
+        out = None
+        for v in sorted(set(s_n.tolist())):
+            cols = s_n == v
+            ext, wp, ys = self.properties("end", v * x, t, float(v))
+            h = PROPERTY_STEP * v
+            vals = [(a[0], (_PROPERTY_WEIGHTS[0] @ a) / h, (_PROPERTY_WEIGHTS[1] @ a) / h ** 2)
+                    for a in (np.asarray(b, dtype=float) for b in (ext, *wp, ys))]
+            if out is None:
+                out = [tuple(np.empty(len(s_n)) for _ in range(3)) for _ in vals]
+            for dst, src in zip(out, vals):
+                for d, v_ in zip(dst, src):
+                    d[cols] = v_
+        return out
+
+    def _end_rate(self, t: float, phi: np.ndarray, kin: Kinematics, s_n: np.ndarray, w_end: np.ndarray,
+                  dw_end: np.ndarray) -> np.ndarray:
+        """d kappa_s/dt at s_N without the curvature diffusion (1/(length time)), one per column:
+        d/ds (d phi/dt) + (dV_n/d kappa_s) d^2 kappa_s/ds^2 at s_N, the end condition.
+
+        With d phi/dt = kappa_s W - dV_n/ds and V_n = E - cos(phi) I (E = eps_theta / kappa_theta,
+        I = integral_{s_N}^s of the velocity integrand h, so I(s_N) = 0 and I' = h):
+
+            d/ds (d phi/dt) = kappa_s' W + kappa_s W' - E'' + (cos(phi) I)'',
+            (cos(phi) I)'' = -2 sin(phi) kappa_s h + cos(phi) h'
+
+        E depends on kappa_s only locally, so E'' = (d E/d kappa_s) kappa_s'' + (the rest), and
+        the end condition is the rest: E'' along the local continuation of the state at s_N, with
+        the curvature on its tangent line (kappa_s'' = 0), kappa_theta and phi on their Taylor
+        polynomials of second order (kappa_theta' = cos(phi) (kappa_s - kappa_theta) / r, and its
+        derivative) and the wall properties on theirs (``_end_properties``). Only kappa_s'(s_N)
+        is a spectral derivative; E'' and h' are central differences along the continuation
+        (``END_SPAN``, in units of the local length at s_N). ``w_end`` and ``dw_end`` are the frame velocity W and its derivative W'
+        at s_N.
+        """
+        e = -1
+        k, kt, r, ph = kin.kappa_s[e], kin.kappa_theta[e], kin.r[e], phi[e]
+        dk = (self._end_gradient @ kin.kappa_s) / s_n
+        c, sn = np.cos(ph), np.sin(ph)
+        dkt = c * (k - kt) / r
+        d2kt = -sn * k * (k - kt) / r + c * (dk - dkt) / r - c * c * (k - kt) / r ** 2
+        step = END_SPAN * ((k * k * (1.0 + 1.0 / (sn * sn)) + 1.0 / (r * r) + 1.0 / (s_n * s_n)) ** 2
+                           + dk * dk) ** -0.25
+        ds = _END_OFFSETS[:, None] * step[None, :]
+        props = [p0 + p1 * ds + 0.5 * p2 * ds ** 2 for p0, p1, p2 in self._end_properties(t, s_n, kin)]
+        kappa = k + dk * ds
+        kappa_t = kt + dkt * ds + 0.5 * d2kt * ds ** 2
+        angle = ph + k * ds + 0.5 * dk * ds ** 2
+        sigma_s, sigma_t = membrane_stresses(kappa, kappa_t, kin.turgor, self.model.thickness)
+        rates = self.wall(tuple(props[1:-1])).strain_rates(sigma_s, sigma_t, props[0], props[-1])
+        e_rate = rates.theta / kappa_t
+        h = (rates.s - kappa / kappa_t * rates.theta) / np.sin(angle)  # ``velocity_integrand`` off the pole
+        d2e = (_END_SECOND @ e_rate) / step ** 2
+        dh = (_END_FIRST @ h) / step
+        return dk * w_end + k * dw_end - d2e - 2.0 * sn * k * h[3] + c * dh
+
     def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
         """dy/dt for the states y (one column each, or a single vector).
 
-        Open zone (the curvature form): the unknowns are q = d phi/dx = s_N kappa_s at all n
-        points, phi = integral of q. Every row but the last is the shape equation differentiated,
-        dq/dt = d/dx (d phi/dt|_x); the last row is the end condition, the same with the curvature
-        diffusion at s_N taken out: dq/dt(s_N) = d/dx (d phi/dt|_x)(s_N) + a q_xx(s_N) / s_N^2,
-        so that no interior row carries any share of it. With the outflow condition (the default)
-        and on a closed meridian (no end) the unknowns are the angles at the points other than
-        the pole, and the end row of d phi/dt leaves out the curvature-gradient part a kappa_s'
-        of dV_n/ds.
+        The angles obey the shape equation d phi/dt|_x = kappa_s (W + x ds_N/dt) - dV_n/ds at
+        every point, s_N included. With the extrapolated end condition (an open zone) the end
+        slope q_N = s_N kappa_s(s_N) obeys the end condition, dq_N/dt = s_N ``_end_rate``, and
+        the rows are the rates of the slopes q of the odd polynomial of degree 2n - 1 through
+        these angles and this end slope (``slopes``). With the outflow condition the rows are
+        d phi/dt, whose end row leaves out the curvature-gradient part a kappa_s' of dV_n/ds.
+        A closed meridian has no end.
         """
         phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
-        kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q)
+        kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=not self.slope_form)
         m = self.shape_unknowns
-        with np.errstate(invalid="ignore", over="ignore"):
+        s_dot = 0.0
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
             dvn = (self.ops.d_even @ kin.v_n) / s_n
             w = kin.w
             if material:
@@ -376,9 +499,8 @@ class ShapeEquations:
                 out[:m] = dphi[1:]
             else:
                 dphi[0] = 0.0
-                out[:m] = self.ops.d_odd @ dphi
-                if not np.isscalar(kin.end_diffusion):
-                    out[m - 1] += kin.end_diffusion * (self._end_second @ q) / s_n ** 2
+                dw_end = -kin.kappa_s[-1] * kin.v_n[-1] + s_dot / s_n
+                out[:m] = self.slopes(dphi, s_n * self._end_rate(t, phi, kin, s_n, w[-1], dw_end))
         out[m] = kin.v_n[0]
         if material:
             out[m + 1] = s_dot
@@ -447,8 +569,8 @@ class SpectralStepper(Scheme):
     ``step`` is one internal solver step, or the part of it up to ``t_max`` (the solver may then
     be ahead, and the state is its dense output at t_max). ``initial`` may give the initial
     outline more finely than the state does (it sets the initial phi); ``dt`` caps the step.
-    ``end_condition`` closes the growth zone at s_N where the wall flows there: "outflow" (the
-    default) or "extrapolated", the paper scheme's (docs/model.md section 11).
+    ``end_condition`` closes the growth zone at s_N where the wall flows there: "extrapolated"
+    (the default), the paper scheme's, or "outflow", a different problem (docs/model.md section 11).
     """
 
     name = "spectral"
@@ -460,7 +582,7 @@ class SpectralStepper(Scheme):
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
-                 initial=None, dt: Optional[float] = None, end_condition: str = OUTFLOW, **unused):
+                 initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED, **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
@@ -471,7 +593,8 @@ class SpectralStepper(Scheme):
         self.method = method
         self.max_step = np.inf if dt is None else float(dt)
         self.collocation = int(points) if points is not None else state.points
-        self.eq = ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition)
+        self.eq = ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition,
+                                 growth_length=state.growth_length)
         ops = self.eq.ops
         self.x_out = np.linspace(0.0, 1.0, state.points)
         self._p_odd = ops.interpolation(self.x_out, ODD)
@@ -480,8 +603,8 @@ class SpectralStepper(Scheme):
         self._z_out = self._p_even @ ops.int_odd
         src = initial if initial is not None else state
         self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x, closed=self.closed)
-        # d phi/dx = s_N kappa_s on the points: the unknowns of an open zone (None when closed)
-        self._q = self.eq.ops.d_odd @ self._phi if self.eq.curvature_form else None
+        # d phi/dx = s_N kappa_s on the points, where the end slope is an unknown (else None)
+        self._q = self.eq.ops.d_odd @ self._phi if self.eq.slope_form else None
         self._z_tip = float(state.z[0])
         self._s_n = float(state.growth_length)
         self._solver = None

@@ -9,7 +9,8 @@ V_n(s) = U cos(phi(s)). On the arc-length frame of the spectral scheme that is t
 
 (V_n' = kappa_s W and W' = -kappa_s V_n with W(0) = 0 give V_n = U cos(phi), W = -U sin(phi)).
 The unknowns are those of ``spectral.ShapeEquations`` (phi at the half-Chebyshev points but
-the pole, or with the extrapolated end condition q = d phi/dx = s_N kappa_s at all of them);
+the pole, or with the extrapolated end condition the slopes q = d phi/dx = s_N kappa_s at all of
+them);
 the equations are the spectral scheme's right-hand side = 0, the last row being the end
 condition of the growth zone, so the solution is exactly the steady state a time-dependent
 spectral run with the same points and end condition settles to. They are solved by Newton's
@@ -29,7 +30,7 @@ import numpy as np
 
 from .chebyshev import EVEN, ODD
 from .model import GrowthModel
-from .spectral import OUTFLOW, ShapeEquations
+from .spectral import EXTRAPOLATED, ShapeEquations
 from .steady import SteadyShape, SteadyStateError
 
 
@@ -77,7 +78,7 @@ class TranslatingTip:
 
 def translating_tip(model: GrowthModel, growth_length: float, points: int = 17, time: float = 0.0,
                     tol: float = 1e-12, max_iterations: int = 60, guess: Optional[np.ndarray] = None,
-                    relax: bool = True, end_condition: str = OUTFLOW) -> TranslatingTip:
+                    relax: bool = True, end_condition: str = EXTRAPOLATED) -> TranslatingTip:
     """Solve V_n = U cos(phi) for the shape phi and the tip speed U (properties at ``time``).
 
     ``tol`` bounds the final Newton update (rad) and the residual relative to U. If Newton's
@@ -160,7 +161,7 @@ def _jacobian_floor(eq: ShapeEquations, u: np.ndarray, time: float, s_n: float, 
     phi, q, _, _ = eq.unpack_slope(y, False, s_n)
     kin = eq.kinematics(phi, np.array([s_n]), time, slope=q)
     speed = abs(float(kin.v_n[0, 0]))
-    scale = eq.n ** 2 if eq.curvature_form else 1.0  # dq/dt rows are d/dx of d phi/dt
+    scale = eq.n ** 2 if eq.slope_form else 1.0  # the slope rows are d/dx of d phi/dt
     return 1e-6 * speed / s_n * scale * np.sqrt(m) * max(1.0, (eq.n / 17.0) ** 2)
 
 
@@ -177,24 +178,20 @@ def _at(profile, time):
 
 
 def _newton(model: GrowthModel, growth_length: float, points: int, time: float, tol: float, max_iterations: int,
-            guess, end_condition: str = OUTFLOW) -> "TranslatingTip":
+            guess, end_condition: str = EXTRAPOLATED) -> "TranslatingTip":
     """Newton's method on the scheme's right-hand side = 0 for its shape unknowns (``guess``:
     phi, or (phi, d phi/dx), on the points; default the quarter circle)."""
     start = _time.perf_counter()
-    eq = ShapeEquations(model, points, end_condition=end_condition)
+    eq = ShapeEquations(model, points, end_condition=end_condition, growth_length=growth_length)
     m = eq.shape_unknowns
     s_n = float(growth_length)
     if guess is None:
         guess = 0.5 * np.pi * eq.x
     phi0, q0 = guess if isinstance(guess, tuple) else (guess, None)
-    phi0 = np.asarray(phi0, dtype=float)
-    if eq.curvature_form:
-        u = eq.ops.d_odd @ phi0 if q0 is None else np.asarray(q0, dtype=float).copy()
-    else:
-        u = phi0[1:].copy()
+    u = eq.shape_vector(np.asarray(phi0, dtype=float), q0)
 
     def f(u: np.ndarray) -> np.ndarray:
-        """dq/dt at the points for the columns of u (z_tip does not enter)."""
+        """The shape rows of the right-hand side for the columns of u (z_tip does not enter)."""
         y = np.vstack((u, np.zeros((1,) + u.shape[1:]))) if u.ndim == 2 else np.append(u, 0.0)
         return eq.rhs(time, y, False, s_n)[:m]
 
@@ -237,12 +234,9 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
     else:
         raise SteadyStateError(f"the steady-state Newton iteration did not converge in {max_iterations} "
                                f"iterations (residual {norm:.3g})")
-    if eq.curvature_form:
-        phi = eq.ops.int_even @ u
-        kin = eq.kinematics(phi[:, None], np.array([s_n]), time, slope=u[:, None])
-    else:
-        phi = np.concatenate(([0.0], u))
-        kin = eq.kinematics(phi[:, None], np.array([s_n]), time)
+    phi, q, _, _ = eq.unpack_slope(np.append(u, 0.0), False, s_n)
+    kin = eq.kinematics(phi, np.array([s_n]), time, slope=q)
+    phi = phi[:, 0]
     speed = float(kin.v_n[0, 0])
     if not speed > 0.0:
         raise SteadyStateError("the steady shape does not grow at the pole (V_n(0) <= 0): no translating tip")

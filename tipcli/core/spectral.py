@@ -221,6 +221,7 @@ class ShapeEquations:
         self.shape_dependent = any(p.uses_shape for p in self.props.values())
         self.evaluations = 0
         self._last_props = None
+        self._end_models: dict = {}
 
     # -- state vector ------------------------------------------------------------------------
     @property
@@ -414,19 +415,31 @@ class ShapeEquations:
                 a = np.broadcast_to(a, kin.kappa_s.shape)
                 out.append((a[-1], (d1 @ a) / s_n, (d2 @ a) / s_n ** 2))
             return out
-        x = 1.0 + PROPERTY_STEP * _PROPERTY_OFFSETS
-        out = None
-        for v in sorted(set(s_n.tolist())):
+        values = sorted(set(s_n.tolist()))
+        if len(values) == 1:
+            return self._end_property_models(t, values[0])
+        out = [tuple(np.empty(len(s_n)) for _ in range(3)) for _ in self._end_property_models(t, values[0])]
+        for v in values:
             cols = s_n == v
-            ext, wp, ys = self.properties("end", v * x, t, float(v))
-            h = PROPERTY_STEP * v
-            vals = [(a[0], (_PROPERTY_WEIGHTS[0] @ a) / h, (_PROPERTY_WEIGHTS[1] @ a) / h ** 2)
-                    for a in (np.asarray(b, dtype=float) for b in (ext, *wp, ys))]
-            if out is None:
-                out = [tuple(np.empty(len(s_n)) for _ in range(3)) for _ in vals]
-            for dst, src in zip(out, vals):
-                for d, v_ in zip(dst, src):
-                    d[cols] = v_
+            for dst, src in zip(out, self._end_property_models(t, v)):
+                for d, value in zip(dst, src):
+                    d[cols] = value
+        return out
+
+    def _end_property_models(self, t: float, s_n: float) -> list:
+        """``_end_properties`` for one zone length (numbers; the last few are kept)."""
+        key = (float(t), float(s_n))
+        hit = self._end_models.get(key)
+        if hit is not None:
+            return hit
+        x = 1.0 + PROPERTY_STEP * _PROPERTY_OFFSETS
+        ext, wp, ys = self.properties("end", s_n * x, t, s_n)
+        h = PROPERTY_STEP * s_n
+        out = [(float(a[0]), float(_PROPERTY_WEIGHTS[0] @ a) / h, float(_PROPERTY_WEIGHTS[1] @ a) / h ** 2)
+               for a in (np.asarray(b, dtype=float) for b in (ext, *wp, ys))]
+        if len(self._end_models) > 8:
+            self._end_models.clear()
+        self._end_models[key] = out
         return out
 
     def _end_rate(self, t: float, phi: np.ndarray, kin: Kinematics, s_n: np.ndarray, w_end: np.ndarray,

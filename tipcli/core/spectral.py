@@ -50,9 +50,10 @@ PROPERTY_STEP = 1e-3
 # The derivatives of the strain rates along the local continuation of the shape: central
 # differences of sixth order over s_N + k END_SPAN l, k = -3..3, with the local length at s_N
 # l = ((kappa_s^2 (1 + 1/sin(phi)^2) + 1/r^2 + 1/s_N^2)^2 + kappa_s'^2)^(-1/4): over the points the
-# continuation's angle, radius, sin(phi) and curvature change by a few percent at most. The continuation is a polynomial
-# in s, so the points may lie beyond s_N, and they are far enough apart for round-off not to make
-# the end row noisy (about 1e-14 relative), which an implicit solver's Newton iteration would see.
+# continuation's angle, radius, sin(phi) and curvature change by a few percent at most. The
+# continuation is a polynomial in s, so the points may lie beyond s_N, and they are far enough
+# apart for round-off not to make the end row noisy (about 1e-14 relative), which an implicit
+# solver's Newton iteration would see.
 END_SPAN = 0.05
 
 
@@ -459,8 +460,8 @@ class ShapeEquations:
         polynomials of second order (kappa_theta' = cos(phi) (kappa_s - kappa_theta) / r, and its
         derivative) and the wall properties on theirs (``_end_properties``). Only kappa_s'(s_N)
         is a spectral derivative; E'' and h' are central differences along the continuation
-        (``END_SPAN``, in units of the local length at s_N). ``w_end`` and ``dw_end`` are the frame velocity W and its derivative W'
-        at s_N.
+        (``END_SPAN``, in units of the local length at s_N). ``w_end`` and ``dw_end`` are the
+        frame velocity W and its derivative W' at s_N.
         """
         e = -1
         k, kt, r, ph = kin.kappa_s[e], kin.kappa_theta[e], kin.r[e], phi[e]

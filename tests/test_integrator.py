@@ -20,10 +20,11 @@ def test_the_spline_is_scipys_not_a_knot_spline(knots):
     x = np.sort(rng.uniform(-2.0, 3.0, knots))
     y = rng.normal(size=(knots, 2))
     at = np.linspace(-2.5, 3.5, 301)  # extrapolation included
-    ours, theirs = CubicSpline(x, y), ScipySpline(x, y)
-    for nu in range(4):
-        scale = max(1.0, float(np.max(np.abs(theirs(at, nu)))))
-        assert np.max(np.abs(ours(at, nu) - theirs(at, nu))) < 1e-11 * scale, nu
+    theirs = ScipySpline(x, y)
+    for ours in (CubicSpline(x, y), CubicSpline(x, y, banded=True)):
+        for nu in range(4):
+            scale = max(1.0, float(np.max(np.abs(theirs(at, nu)))))
+            assert np.max(np.abs(ours(at, nu) - theirs(at, nu))) < 1e-11 * scale, nu
 
 
 def test_the_spline_reproduces_a_cubic_and_keeps_the_shape_of_its_input():

@@ -138,7 +138,8 @@ def even_spline(u: np.ndarray, values: np.ndarray):
     return CubicSpline(np.concatenate((-u[:0:-1], u)), np.concatenate((values[:0:-1], values)))
 
 
-def mirrored_spline(u: np.ndarray, r: np.ndarray, z: np.ndarray, closed: bool = False):
+def mirrored_spline(u: np.ndarray, r: np.ndarray, z: np.ndarray, closed: bool = False,
+                    banded: bool = False):
     """A cubic spline of (r, z) against the parameter u (0 at the pole, increasing), mirrored at
     the pole (r odd, z even there) and, for a closed meridian, at the second pole as well, so
     that it has the outline's symmetry instead of free end conditions. Returns the
@@ -151,7 +152,7 @@ def mirrored_spline(u: np.ndarray, r: np.ndarray, z: np.ndarray, closed: bool = 
         uu = np.concatenate((uu, 2.0 * end - u[-2::-1]))
         rr = np.concatenate((rr, -r[-2::-1]))
         zz = np.concatenate((zz, z[-2::-1]))
-    return CubicSpline(uu, np.column_stack((rr, zz)))
+    return CubicSpline(uu, np.column_stack((rr, zz)), banded=banded)
 
 
 def spline_geometry(r: np.ndarray, z: np.ndarray, s_out: np.ndarray, closed: bool = False) -> Geometry:

@@ -4,23 +4,23 @@ The outlines, the initial shapes and the tabulated wall properties are read thro
 interpolant (mirrored at the pole by ``geometry.even_spline`` and ``geometry.mirrored_spline``,
 so that the pole is an interior point and only the far ends use the not-a-knot rule). It is the
 same interpolant as ``scipy.interpolate.CubicSpline``'s default (the test suite checks the two
-to round-off); having it here keeps SciPy out of a short run's start-up.
+to round-off); having it here keeps SciPy out of a run's start-up.
 """
 from __future__ import annotations
 
 import numpy as np
-
-BANDED_MIN = 200  # knots from which the slopes are solved by scipy.linalg.solve_banded
 
 
 class CubicSpline:
     """The C2 piecewise cubic through (x_i, y_i) whose third derivative is also continuous at
     x_1 and x_{m-2} (not-a-knot). ``y`` may have trailing dimensions (columns interpolated
     together). Beyond the knots the end pieces are extended. With 3 knots it is the parabola,
-    with 2 the straight line through them.
+    with 2 the straight line through them. ``banded``: solve for the slopes with
+    ``scipy.linalg.solve_banded``, faster from a few hundred knots but an import of a few
+    tenths of a second (worth it where a spline is made at every step of a long run).
     """
 
-    def __init__(self, x, y):
+    def __init__(self, x, y, banded: bool = False):
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
         if x.ndim != 1 or len(x) < 2 or y.shape[0] != len(x):
@@ -32,7 +32,7 @@ class CubicSpline:
         self._tail = y.shape[1:]
         values = y.reshape(len(x), -1)
         delta = np.diff(values, axis=0) / h[:, None]
-        slopes = _slopes(h, delta)
+        slopes = _slopes(h, delta, banded)
         hh = h[:, None]
         # y = y_i + s_i t + c2 t^2 + c3 t^3 with t = x - x_i on piece i
         self._c = (values[:-1], slopes[:-1], (3.0 * delta - 2.0 * slopes[:-1] - slopes[1:]) / hh,
@@ -58,7 +58,7 @@ class CubicSpline:
         return out.reshape(x.shape + self._tail)
 
 
-def _slopes(h: np.ndarray, delta: np.ndarray) -> np.ndarray:
+def _slopes(h: np.ndarray, delta: np.ndarray, banded: bool = False) -> np.ndarray:
     """The spline's first derivative at every knot (one column per interpolated column)."""
     m = len(h) + 1
     if m == 2:
@@ -82,17 +82,7 @@ def _slopes(h: np.ndarray, delta: np.ndarray) -> np.ndarray:
     a, b = h[-1], h[-2]
     lower[-1], diag[-1] = a + b, b
     rhs[-1] = (a * a * delta[-2] + (2.0 * (a + b) + a) * b * delta[-1]) / (a + b)
-    return _tridiagonal(lower, diag, upper, rhs)
-
-
-def _tridiagonal(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Solve the tridiagonal system (row i: lower[i] u[i-1] + diag[i] u[i] + upper[i] u[i+1] =
-    rhs[i]) by elimination without pivoting (the spline's systems are diagonally dominant but for
-    their end rows, whose pivots stay positive). The recurrences run over Python floats: at a few
-    thousand knots that is faster than NumPy row by row. Above ``BANDED_MIN`` knots SciPy's
-    banded solver does it faster still (it is imported only then)."""
-    m = len(diag)
-    if m >= BANDED_MIN:
+    if banded:
         from scipy.linalg import solve_banded
 
         bands = np.zeros((3, m))
@@ -100,21 +90,35 @@ def _tridiagonal(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np
         bands[1] = diag
         bands[2, :-1] = lower[1:]
         return solve_banded((1, 1), bands, rhs, check_finite=False)
-    lo, di, up = lower.tolist(), diag.tolist(), upper.tolist()
-    factor = [0.0] * m
-    pivot = [0.0] * m
-    pivot[0] = di[0]
-    for i in range(1, m):
-        factor[i] = lo[i] / pivot[i - 1]
-        pivot[i] = di[i] - factor[i] * up[i - 1]
+    return _tridiagonal(lower, diag, upper, rhs)
+
+
+def _tridiagonal(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve the tridiagonal system (row i: lower[i] u[i-1] + diag[i] u[i] + upper[i] u[i+1] =
+    rhs[i]) by elimination without pivoting (the spline's systems are diagonally dominant but for
+    their end rows, whose pivots stay positive). The recurrences run over Python floats: for the
+    few thousand knots of a spline that is faster than NumPy row by row, and needs no SciPy."""
+    lo, up = lower.tolist(), upper.tolist()
+    factors = [0.0]
+    pivots = [float(diag[0])]
+    pivot = pivots[0]
+    for l_i, d_i, u_prev in zip(lo[1:], diag[1:].tolist(), up[:-1]):
+        f = l_i / pivot
+        pivot = d_i - f * u_prev
+        factors.append(f)
+        pivots.append(pivot)
     out = np.empty_like(rhs)
     for col in range(rhs.shape[1]):
-        d = rhs[:, col].tolist()
-        for i in range(1, m):
-            d[i] -= factor[i] * d[i - 1]
-        u = [0.0] * m
-        u[-1] = d[-1] / pivot[-1]
-        for i in range(m - 2, -1, -1):
-            u[i] = (d[i] - up[i] * u[i + 1]) / pivot[i]
-        out[:, col] = u
+        values = rhs[:, col].tolist()
+        prev = values[0]
+        forward = [prev]
+        for f, v in zip(factors[1:], values[1:]):
+            prev = v - f * prev
+            forward.append(prev)
+        u = forward[-1] / pivots[-1]
+        back = [u]
+        for w, p, u_i in zip(reversed(forward[:-1]), reversed(pivots[:-1]), reversed(up[:-1])):
+            u = (w - u_i * u) / p
+            back.append(u)
+        out[:, col] = back[::-1]
     return out

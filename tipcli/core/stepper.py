@@ -77,6 +77,9 @@ def _thin_append(r_new, z_new, shank_r, shank_z, spacing):
     return np.concatenate((keep_r[::-1], shank_r)), np.concatenate((keep_z[::-1], shank_z))
 
 
+BANDED_REMESH = 100  # points from which ``remesh`` solves its spline with scipy.linalg
+
+
 def remesh(r: np.ndarray, z: np.ndarray, new_length: Optional[float], points: int, closed: bool):
     """Fit a cubic spline through (r, z) by chord length, mirrored at the pole (and at a
     closing second pole), and sample ``points`` points uniformly on [0, new_length].
@@ -86,7 +89,8 @@ def remesh(r: np.ndarray, z: np.ndarray, new_length: Optional[float], points: in
     u = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
     total = float(u[-1])
     length = total if new_length is None else new_length
-    out = mirrored_spline(u, r, z, closed)(np.linspace(0.0, length, points))
+    # At every step of a long run: from 100 points SciPy's banded solver pays for its import.
+    out = mirrored_spline(u, r, z, closed, banded=points >= BANDED_REMESH)(np.linspace(0.0, length, points))
     new_r, new_z = out[:, 0].copy(), out[:, 1].copy()
     new_r[0] = 0.0
     if closed:

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from tests.helpers import ctrl_c_default
-from tipcli.output.figure_process import SHARES
+from tipcli.output.figure_process import SHARES, shares
 from tipcli.output.plots import RUN_FIGURES
 
 SCEN = Path(__file__).resolve().parent.parent / "scenarios"
@@ -42,8 +42,29 @@ def test_the_figure_process_draws_the_same_figures_as_the_run_itself(tmp_path):
 
 
 def test_the_figure_processes_share_the_figures_out():
-    names = [name for share in SHARES for name in share]
-    assert sorted(names) == sorted(RUN_FIGURES)  # each figure drawn once, by one process
+    for groups in SHARES.values():
+        names = [name for share in groups for name in share]
+        assert sorted(names) == sorted(RUN_FIGURES)  # each figure drawn once, by one process
+    assert len(shares(2)) == 1 and len(shares(8)) == 2
+
+
+def test_two_figure_processes_draw_what_one_draws(tmp_path):
+    """The split used on four cores or more, run here: the same files as one process draws."""
+    code = ("import sys, pickle\nfrom pathlib import Path\n"
+            "from tipcli.scenario import load_scenario\nfrom tipcli.scenario.build import build\n"
+            "from tipcli.run import simulate\nfrom tipcli.output.plots import run_figures\n"
+            "from tipcli.output.figure_process import FigureProcesses, SHARES\n"
+            "built = build(load_scenario(Path(sys.argv[1]), ['stop.t_end=0.5']))\n"
+            "data = run_figures(built, simulate(built))\n"
+            "for k in (1, 2):\n"
+            "    out = Path(sys.argv[2]) / str(k); out.mkdir()\n"
+            "    print(k, FigureProcesses(SHARES[k]).draw(data, out))\n")
+    res = subprocess.run([sys.executable, "-c", code, str(SCEN / "fucus.toml"), str(tmp_path)], capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split("\n")[:2] == ["1 []", "2 []"]
+    for name in RUN_FIGURES:
+        assert (tmp_path / "1" / name).read_bytes() == (tmp_path / "2" / name).read_bytes(), name
 
 
 def _script(tmp_path, body: str) -> subprocess.CompletedProcess:
@@ -110,7 +131,7 @@ def test_ctrl_c_during_a_run_leaves_no_figure_process(tmp_path):
         if line.startswith("  t="):
             break
     children = _children(proc.pid)
-    assert len(children) == len(SHARES)  # the figure processes, importing matplotlib or waiting for the figures
+    assert len(children) == len(shares())  # the figure processes, importing matplotlib or waiting for the figures
     os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C reaches the whole process group
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err

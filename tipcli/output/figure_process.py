@@ -1,8 +1,8 @@
 """A run's figures drawn in forked processes that import matplotlib while the run computes.
 
 matplotlib's import and the three figures cost more than a short run itself. On a machine with a
-second core the command line forks two figure processes before it loads the scenario
-(``FigureProcesses``): each child imports matplotlib at once, in parallel with the parent's
+second core the command line forks a figure process (two with four cores or more) before it
+loads the scenario (``FigureProcesses``): each child imports matplotlib at once, in parallel with the parent's
 imports, build and simulation, then waits for the figures' data (``plots.RunFigures``, plain
 arrays) on a pipe, draws its share of the figures (``SHARES``) into the folder being written
 and answers with the list of figures that failed. Tables are written by the parent meanwhile.
@@ -50,9 +50,23 @@ def _write_all(fd: int, data: bytes) -> None:
         view = view[os.write(fd, view):]
 
 
-# The figures each process draws: about equal drawing times (the curvature figure recomputes
-# every snapshot's geometry; the shape figure and the convergence figure are quicker).
-SHARES = (("curvature.png",), ("shape.png", "convergence.png"))
+# The figures each process draws. With four cores or more, two processes of about equal drawing
+# times (the curvature figure recomputes every snapshot's geometry; the shape and convergence
+# figures are quicker). With two or three, one process draws all three: on two cores a second
+# one competes with the run for the CPU while both import matplotlib, and the main job took
+# 3.1-3.6 s with two against 2.7-2.9 s with one (docs/performance.md).
+SHARES = {1: (("shape.png", "curvature.png", "convergence.png"),),
+          2: (("curvature.png",), ("shape.png", "convergence.png"))}
+
+
+def shares(cores: Optional[int] = None) -> tuple:
+    """The figures' shares for a machine with ``cores`` cores (this one's by default)."""
+    if cores is None:
+        try:
+            cores = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):  # pragma: no cover
+            cores = os.cpu_count() or 1
+    return SHARES[2 if cores >= 4 else 1]
 
 
 class FigureProcess:
@@ -154,13 +168,13 @@ class FigureProcess:
 
 
 class FigureProcesses:
-    """Several figure processes, one per share of the figures (``SHARES``), used as one: the
-    same ``start``, ``finish``, ``draw`` and ``close`` as a ``FigureProcess``."""
+    """Figure processes, one per share of the figures (``shares()``), used as one: the same
+    ``start``, ``finish``, ``draw`` and ``close`` as a ``FigureProcess``."""
 
-    def __init__(self, shares: tuple = SHARES):
+    def __init__(self, groups: Optional[tuple] = None):
         self.processes: list[FigureProcess] = []
         try:
-            for names in shares:
+            for names in (shares() if groups is None else groups):
                 self.processes.append(FigureProcess(names))
         except BaseException:
             self.close()

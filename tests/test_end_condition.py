@@ -101,7 +101,7 @@ def test_the_spectral_scheme_converges_spectrally_on_the_open_end(case, end):
 @pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_spectral_default_and_paper_161_agree(case):
-    """The issue's measure: spectral at its default resolution and paper at 161 points agree to
+    """The agreement required of the schemes: spectral at its default resolution and paper at 161 points agree to
     2e-4 rms in kappa_s (relative to the pole curvature) at equal times."""
     times = [0.25, 0.5]
     spectral = curvature(case, "spectral", times, aspect=HEMISPHERE, **SPECTRAL_DEFAULT)

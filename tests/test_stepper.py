@@ -117,3 +117,24 @@ def test_closed_meridian_rejects_follow_tip():
     model = GrowthModel(extensibility=constant(1.0))
     with pytest.raises(ValueError):
         PaperStepper(model, CellState.from_outline(sphere(1.0, np.pi, 21)))
+
+
+def test_a_step_that_breaks_while_the_pole_flattens_says_so():
+    """A fault found after a step whose start had the pole within twice the flat-pole limit is
+    reported with the flattening pole (the cause); further from the limit it is left as it is."""
+    import dataclasses
+
+    from tipcli.core.scheme import FLAT_POLE_RATIO
+
+    model = GrowthModel(extensibility=constant(1.0), flow_coupling=constant(0.5), turgor=lambda t: 1.0,
+                        thickness=0.05)
+    stepper = PaperStepper(model, CellState.from_outline(hemisphere_tip(1.0, 0.5 * np.pi, 21)))
+    ev = stepper.evaluate()  # the initial pole curvature, 1
+    fault = NumericalInstability("circumferential curvature became non-positive", 0.6, 12.0, 99)
+    for pole, flagged in ((1.5 * FLAT_POLE_RATIO, True), (3.0 * FLAT_POLE_RATIO, False)):
+        kappa = ev.geom.kappa_s.copy()
+        kappa[0] = pole * ev.geom.kappa_s[0]
+        stepper._cached = (stepper._cached[0], dataclasses.replace(ev, geom=dataclasses.replace(ev.geom, kappa_s=kappa)))
+        out = stepper._while_flattening(fault)
+        assert ("while the pole was flattening" in out.what) is flagged
+        assert (out.time, out.where, out.step) == (0.6, 12.0, 99)

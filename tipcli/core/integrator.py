@@ -46,6 +46,11 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
+# Backward differencing of order+1 values: row j holds the coefficients (-1)^l C(j, l).
+_DIFFERENCING = [np.array([[(-1) ** l * math.comb(j, l) if l <= j else 0.0 for l in range(k + 1)]
+                           for j in range(k + 1)]) for k in range(MAX_ORDER + 1)]
+
+
 def _respace(differences: np.ndarray, order: int, factor: float) -> None:
     """Re-space the backward differences D[0..order] (at step h) in place to the step
     factor * h: the values of their interpolating polynomial at t_n - m factor h, m = 0..order,
@@ -55,9 +60,7 @@ def _respace(differences: np.ndarray, order: int, factor: float) -> None:
     basis = np.ones((order + 1, order + 1))
     for j in range(1, order + 1):  # Newton's backward form: prod_{l<j} (u + l) / (l + 1)
         basis[:, j] = basis[:, j - 1] * (u + j - 1) / j
-    diff = np.array([[(-1) ** l * math.comb(j, l) if l <= j else 0.0 for l in range(order + 1)]
-                     for j in range(order + 1)])
-    differences[:order + 1] = (diff @ basis) @ differences[:order + 1]
+    differences[:order + 1] = (_DIFFERENCING[order] @ basis) @ differences[:order + 1]
 
 
 class BDF:

@@ -104,7 +104,7 @@ class FigureProcess:
             request = _read_all(inbox)
             if request:
                 data, out, names = pickle.loads(request)
-                problems = plots.draw_run_figures(data, Path(out), *(() if names is None else (names,)))
+                problems = plots.draw_run_figures(data, Path(out), names or plots.RUN_FIGURES)
         except BaseException as exc:  # noqa: BLE001 - the parent is told, whatever happened
             problems = [f"figures not written: {type(exc).__name__}: {exc}"]
         finally:

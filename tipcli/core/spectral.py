@@ -176,6 +176,10 @@ class Kinematics:
     turgor: float
     end_diffusion: np.ndarray
     properties: tuple = ()  # (extensibility, wall parameters, yield stress) on the points
+    # The local continuation at s_N (``ShapeEquations._continuation``), when asked for:
+    # (kappa_s'(s_N), the step l END_SPAN, eps_theta / kappa_theta and the velocity integrand on
+    # its seven points, cos(phi) and sin(phi) at s_N), one column per state.
+    continuation: Optional[tuple] = None
 
 
 class ShapeEquations:
@@ -346,11 +350,15 @@ class ShapeEquations:
 
     # -- the equations -----------------------------------------------------------------------
     def kinematics(self, phi: np.ndarray, s_n: np.ndarray, t: float, end: bool = True,
-                   z_tip: Optional[np.ndarray] = None, slope: Optional[np.ndarray] = None) -> Kinematics:
+                   z_tip: Optional[np.ndarray] = None, slope: Optional[np.ndarray] = None,
+                   continuation: bool = False) -> Kinematics:
         """Curvatures, strain rates and velocities of the states ``phi`` (columns); ``slope`` is
         d phi/dx = s_N kappa_s on the points where it is an unknown (else phi is differentiated).
-        ``end``: also compute the end row's curvature-diffusion coefficient."""
+        ``end``: also compute the end row's curvature-diffusion coefficient; ``continuation``: also
+        the strain rates on the local continuation of the state at s_N (for ``_end_rate``), in
+        the same calls to the stresses, the flow rule and the velocity integrand."""
         ops = self.ops
+        n = self.n
         self.evaluations += phi.shape[1]
         kappa = (ops.d_odd @ phi if slope is None else slope) / s_n
         c, sn = np.cos(phi), np.sin(phi)
@@ -370,20 +378,29 @@ class ShapeEquations:
                 return Geometry(r=r[:, j], z=z[:, j], s=s_n[j] * self.x, phi=phi[:, j], kappa_s=kappa[:, j],
                                 kappa_theta=kt[:, j], closed=self.closed)
 
-        ext, wp, ys = self._column_properties(t, s_n, shapes)
+        props = self._column_properties(t, s_n, shapes)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            sigma_s, sigma_theta = membrane_stresses(kappa, kt, turgor, self.model.thickness)
+            if continuation:
+                rows, *at_end = self._continuation(t, phi, kappa, kt, r, c, sn, s_n, props)
+                kappa_all, kt_all, sin_all, ext, wp, ys = rows[0], rows[1], rows[2], rows[3], tuple(rows[4:-1]), rows[-1]
+            else:
+                kappa_all, kt_all, sin_all, (ext, wp, ys) = kappa, kt, sn, props
+            sigma_s, sigma_theta = membrane_stresses(kappa_all, kt_all, turgor, self.model.thickness)
             rates = self.wall(wp).strain_rates(sigma_s, sigma_theta, ext, ys)
-            eps_s, eps_t = rates.s, rates.theta
-            h = velocity_integrand(eps_s, eps_t, kappa, kt, sn, self.closed)
+            h_all = velocity_integrand(rates.s, rates.theta, kappa_all, kt_all, sin_all, self.closed)
+            eps_s, eps_t, h = rates.s[:n], rates.theta[:n], h_all[:n]
             big_h = (ops.int_odd @ h) * s_n
             v_s, v_n = velocities_from_integral(big_h - big_h[-1], eps_t, kt, sn, c)
             w = -(ops.int_even @ (kappa * v_n)) * s_n
             end_term = 0.0
-            if end and not self.closed and np.any(ext[-1] != 0.0):
-                end_term = self._end_diffusion(wp, ext, ys, sigma_s, kappa, kt)
+            if end and not self.closed and np.any(props[0][-1] != 0.0):
+                end_term = self._end_diffusion(props[1], props[0], props[2], sigma_s[:n], kappa, kt)
+            cont = None
+            if continuation:
+                dk, step, ce, se = at_end
+                cont = (dk, step, rates.theta[n:] / kt_all[n:], h_all[n:], ce, se)
         return Kinematics(kappa_s=kappa, kappa_theta=kt, r=r, eps_s=eps_s, eps_theta=eps_t, v_s=v_s, v_n=v_n,
-                          w=w, turgor=turgor, end_diffusion=end_term, properties=(ext, wp, ys))
+                          w=w, turgor=turgor, end_diffusion=end_term, properties=props, continuation=cont)
 
     def _end_diffusion(self, wp, ext, ys, sigma_s, kappa, kt):
         """The curvature-diffusion coefficient at s_N: a = d V_n / d kappa_s at fixed kappa_theta.
@@ -405,32 +422,28 @@ class ShapeEquations:
                                   ext[e], ys[e])
         return (rates.theta[1] - rates.theta[0]) / h / kt[e]
 
-    def _end_properties(self, t: float, s_n: np.ndarray, kin: Kinematics) -> list:
-        """[(p, dp/ds, d^2p/ds^2) at s_N] for extensibility, wall parameters..., yield stress, one
-        column per state. From the profiles themselves (``PROPERTY_STEP``): the collocation points
-        need not resolve a property for its derivatives at s_N to be right. Profiles that read
-        the shape are differentiated on the collocation points instead."""
+    def _end_properties(self, t: float, s_n: np.ndarray, props: tuple) -> np.ndarray:
+        """(p, dp/ds, d^2p/ds^2) at s_N of the extensibility, the wall parameters and the yield
+        stress: an array (properties, 3, states or 1). From the profiles themselves
+        (``PROPERTY_STEP``): the collocation points need not resolve a property for its
+        derivatives at s_N to be right. Profiles that read the shape are differentiated on the
+        collocation points instead (``props``, the properties there)."""
         if self.shape_dependent:
-            ext, wp, ys = kin.properties
+            ext, wp, ys = props
             d1, d2 = self._end_gradient, self.ops.d_odd[-1] @ self.ops.d_even
-            out = []
-            for a in (ext, *wp, ys):
-                a = np.broadcast_to(a, kin.kappa_s.shape)
-                out.append((a[-1], (d1 @ a) / s_n, (d2 @ a) / s_n ** 2))
-            return out
+            shape = (self.n, len(s_n))
+            return np.array([(a[-1], (d1 @ a) / s_n, (d2 @ a) / s_n ** 2)
+                             for a in (np.broadcast_to(a, shape) for a in (ext, *wp, ys))])
         values = sorted(set(s_n.tolist()))
         if len(values) == 1:
             return self._end_property_models(t, values[0])
-        out = [tuple(np.empty(len(s_n)) for _ in range(3)) for _ in self._end_property_models(t, values[0])]
+        out = np.empty(self._end_property_models(t, values[0]).shape[:2] + (len(s_n),))
         for v in values:
-            cols = s_n == v
-            for dst, src in zip(out, self._end_property_models(t, v)):
-                for d, value in zip(dst, src):
-                    d[cols] = value
+            out[:, :, s_n == v] = self._end_property_models(t, v)
         return out
 
-    def _end_property_models(self, t: float, s_n: float) -> list:
-        """``_end_properties`` for one zone length (numbers; the last few are kept)."""
+    def _end_property_models(self, t: float, s_n: float) -> np.ndarray:
+        """``_end_properties`` for one zone length, shape (properties, 3, 1); the last few are kept."""
         key = (float(t), float(s_n))
         hit = self._end_models.get(key)
         if hit is not None:
@@ -438,15 +451,55 @@ class ShapeEquations:
         x = 1.0 + PROPERTY_STEP * _PROPERTY_OFFSETS
         ext, wp, ys = self.properties("end", s_n * x, t, s_n)
         h = PROPERTY_STEP * s_n
-        out = [(float(a[0]), float(_PROPERTY_WEIGHTS[0] @ a) / h, float(_PROPERTY_WEIGHTS[1] @ a) / h ** 2)
-               for a in (np.asarray(b, dtype=float) for b in (ext, *wp, ys))]
+        values = np.array([np.broadcast_to(np.asarray(b, dtype=float), x.shape) for b in (ext, *wp, ys)])
+        rise = values - values[:, :1]  # the weights sum to 0: a constant has no slope, not a round-off one
+        out = np.stack((values[:, 0], rise @ _PROPERTY_WEIGHTS[0] / h, rise @ _PROPERTY_WEIGHTS[1] / h ** 2),
+                       axis=1)[:, :, None]
         if len(self._end_models) > 8:
             self._end_models.clear()
         self._end_models[key] = out
         return out
 
-    def _end_rate(self, t: float, phi: np.ndarray, kin: Kinematics, s_n: np.ndarray, w_end: np.ndarray,
-                  dw_end: np.ndarray) -> np.ndarray:
+    def _continuation(self, t: float, phi, kappa, kt, r, c, sn, s_n, props):
+        """The local continuation of the states at s_N for the end condition (``_end_rate``).
+
+        On s_N + k END_SPAN l, k = -3..3, the curvature on its tangent line (kappa_s'' = 0),
+        kappa_theta and phi on their Taylor polynomials of second order (kappa_theta' = cos(phi)
+        (kappa_s - kappa_theta) / r, and its derivative) and the wall properties on theirs
+        (``_end_properties``). Returns (rows, kappa_s'(s_N), the step l END_SPAN, cos(phi) and
+        sin(phi) at s_N): rows is an
+        array (kappa_s, kappa_theta, sin(phi), extensibility, wall parameters..., yield stress) x
+        (the n points, then the seven of the continuation) x states, so that the stresses, the
+        flow rule and the velocity integrand are computed once on both."""
+        n = self.n
+        end = (kappa[-1], kt[-1], r[-1], phi[-1], sn[-1], c[-1], (self._end_gradient @ kappa) / s_n, s_n)
+        if phi.shape[1] == 1:  # one state (a Newton iteration's call): the same formulas on Python floats
+            end = tuple(float(v[0]) for v in end)
+        k, kte, re, ph, se, ce, dk, length = end
+        gap = k - kte
+        dkt = ce * gap / re
+        d2kt = (ce * (dk - 2.0 * dkt) - se * k * gap) / re
+        step = END_SPAN * ((k * k * (1.0 + 1.0 / (se * se)) + 1.0 / (re * re) + 1.0 / (length * length)) ** 2
+                           + dk * dk) ** -0.25
+        ds = _END_OFFSETS[:, None] * step
+        ds2 = 0.5 * ds * ds
+        ext, wp, ys = props
+        coef = self._end_properties(t, s_n, props)
+        rows = np.empty((5 + len(wp), n + len(_END_OFFSETS), phi.shape[1]))
+        rows[0, :n] = kappa
+        rows[0, n:] = k + dk * ds
+        rows[1, :n] = kt
+        rows[1, n:] = kte + dkt * ds + d2kt * ds2
+        rows[2, :n] = sn
+        rows[2, n:] = np.sin(ph + k * ds + dk * ds2)
+        rows[3, :n] = ext
+        for i, a in enumerate(wp):
+            rows[4 + i, :n] = a
+        rows[-1, :n] = ys
+        rows[3:, n:] = coef[:, 0, None] + coef[:, 1, None] * ds + coef[:, 2, None] * ds2
+        return rows, dk, step, ce, se
+
+    def _end_rate(self, kin: Kinematics, w_end: np.ndarray, dw_end: np.ndarray) -> np.ndarray:
         """d kappa_s/dt at s_N without the curvature diffusion (1/(length time)), one per column:
         d/ds (d phi/dt) + (dV_n/d kappa_s) d^2 kappa_s/ds^2 at s_N, the end condition.
 
@@ -457,32 +510,15 @@ class ShapeEquations:
             (cos(phi) I)'' = -2 sin(phi) kappa_s h + cos(phi) h'
 
         E depends on kappa_s only locally, so E'' = (d E/d kappa_s) kappa_s'' + (the rest), and
-        the end condition is the rest: E'' along the local continuation of the state at s_N, with
-        the curvature on its tangent line (kappa_s'' = 0), kappa_theta and phi on their Taylor
-        polynomials of second order (kappa_theta' = cos(phi) (kappa_s - kappa_theta) / r, and its
-        derivative) and the wall properties on theirs (``_end_properties``). Only kappa_s'(s_N)
+        the end condition is the rest: E'' along the local continuation of the state at s_N
+        (``_continuation``: the curvature on its tangent line, kappa_s'' = 0). Only kappa_s'(s_N)
         is a spectral derivative; E'' and h' are central differences along the continuation
         (``END_SPAN``, in units of the local length at s_N). ``w_end`` and ``dw_end`` are the
         frame velocity W and its derivative W' at s_N.
         """
-        e = -1
-        k, kt, r, ph = kin.kappa_s[e], kin.kappa_theta[e], kin.r[e], phi[e]
-        dk = (self._end_gradient @ kin.kappa_s) / s_n
-        c, sn = np.cos(ph), np.sin(ph)
-        dkt = c * (k - kt) / r
-        d2kt = -sn * k * (k - kt) / r + c * (dk - dkt) / r - c * c * (k - kt) / r ** 2
-        step = END_SPAN * ((k * k * (1.0 + 1.0 / (sn * sn)) + 1.0 / (r * r) + 1.0 / (s_n * s_n)) ** 2
-                           + dk * dk) ** -0.25
-        ds = _END_OFFSETS[:, None] * step[None, :]
-        props = [p0 + p1 * ds + 0.5 * p2 * ds ** 2 for p0, p1, p2 in self._end_properties(t, s_n, kin)]
-        kappa = k + dk * ds
-        kappa_t = kt + dkt * ds + 0.5 * d2kt * ds ** 2
-        angle = ph + k * ds + 0.5 * dk * ds ** 2
-        sigma_s, sigma_t = membrane_stresses(kappa, kappa_t, kin.turgor, self.model.thickness)
-        rates = self.wall(tuple(props[1:-1])).strain_rates(sigma_s, sigma_t, props[0], props[-1])
-        e_rate = rates.theta / kappa_t
-        h = (rates.s - kappa / kappa_t * rates.theta) / np.sin(angle)  # ``velocity_integrand`` off the pole
-        d2e = (_END_SECOND @ e_rate) / step ** 2
+        dk, step, e_rate, h, c, sn = kin.continuation
+        k = kin.kappa_s[-1]
+        d2e = (_END_SECOND @ e_rate) / (step * step)
         dh = (_END_FIRST @ h) / step
         return dk * w_end + k * dw_end - d2e - 2.0 * sn * k * h[3] + c * dh
 
@@ -498,7 +534,8 @@ class ShapeEquations:
         A closed meridian has no end.
         """
         phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
-        kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=not self.slope_form)
+        kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=not self.slope_form,
+                              continuation=self.slope_form)
         m = self.shape_unknowns
         s_dot = 0.0
         with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
@@ -516,19 +553,19 @@ class ShapeEquations:
             else:
                 dphi[0] = 0.0
                 dw_end = -kin.kappa_s[-1] * kin.v_n[-1] + s_dot / s_n
-                out[:m] = self.slopes(dphi, s_n * self._end_rate(t, phi, kin, s_n, w[-1], dw_end))
+                out[:m] = self.slopes(dphi, s_n * self._end_rate(kin, w[-1], dw_end))
         out[m] = kin.v_n[0]
         if material:
             out[m + 1] = s_dot
-        bad = ~valid_columns(kin, self.closed)
-        if np.any(bad):
-            out[:, bad] = np.nan
+        ok = valid_columns(kin, self.closed)
+        if not ok.all():
+            out[:, ~ok] = np.nan
         return out if y.ndim == 2 else out[:, 0]
 
 
 def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
     """Columns that are a valid outline: finite, and none of ``scheme.outline_faults``."""
-    ok = np.all(np.isfinite(kin.v_n), axis=0) & np.all(np.isfinite(kin.kappa_s), axis=0)
+    ok = np.isfinite(kin.v_n).all(axis=0) & np.isfinite(kin.kappa_s).all(axis=0)
     for _, _, bad in outline_faults(kin.r, kin.kappa_s, kin.kappa_theta, closed)[1:]:
         ok &= ~bad.any(axis=0)
     return ok

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import GrowthModel, constant, tabulated
+from .model import Field, GrowthModel, constant, tabulated
 from .shapes import Outline, ellipse_tip
 from .steady import SteadyShape, steady_extensibility, steady_shape, steady_yield_stress
 
@@ -24,6 +24,12 @@ INITIAL_ASPECTS = {"hemisphere": 1.0, "prolate": 1.5, "oblate": 0.7}
 def fig7_flow_coupling(s, t=0.0, s_n=GROWTH_LENGTH):
     """nu(s) = sin^2(pi s / (2 s_N)) / 2: 0 at the pole, 1/2 at the end of the growth zone."""
     return 0.5 * np.sin(0.5 * np.pi * np.asarray(s) / s_n) ** 2
+
+
+def _constant_in_time(profile, name: str) -> Field:
+    """A profile (s, t, s_N) of the case as a Field that says it does not change in time (as a
+    scenario's does), so that a scheme computes it once per grid."""
+    return Field(lambda s, t, s_n, geom=None: profile(s, t, s_n), time_constant=True, name=name)
 
 
 @dataclass(frozen=True)
@@ -56,6 +62,8 @@ def steady_case(flow_coupling=fig7_flow_coupling, growth_length: float = GROWTH_
     shape = steady_shape(lambda s: flow_coupling(s, 0.0, growth_length), growth_length, points=reference_points)
     sigma_y = steady_yield_stress(shape, turgor, thickness, yield_fraction)
     phi_ext = steady_extensibility(shape, tip_speed, turgor, thickness, sigma_y)
-    model = GrowthModel(extensibility=tabulated(phi_ext), flow_coupling=flow_coupling,
-                        yield_stress=constant(sigma_y), turgor=lambda t: turgor, thickness=thickness)
+    model = GrowthModel(extensibility=_constant_in_time(tabulated(phi_ext), "extensibility"),
+                        flow_coupling=_constant_in_time(flow_coupling, "flow_coupling"),
+                        yield_stress=_constant_in_time(constant(sigma_y), "yield_stress"),
+                        turgor=lambda t: turgor, thickness=thickness)
     return SteadyCase(model=model, analytic=shape, tip_speed=tip_speed, yield_stress=sigma_y)

@@ -12,7 +12,12 @@ Measures, each as the best of ``--repeats`` timings:
     41 points, for one state and for a block of as many states as there are unknowns (the
     finite-difference Jacobian's call);
 (c) spectral scheme: wall time from the hemisphere until the rms curvature error against the
-    analytic steady state first falls below 1e-5 (17 points, tolerance 1e-7).
+    analytic steady state falls below 1e-5 for good (17 points, tolerance 1e-7);
+(d) spectral scheme where the growth-zone end condition acts (the extensibility
+    exp(-x^2 / (2 0.7^2)), x = s / s_N, 0.36 of its peak at s_N; flow coupling 0.3): wall time of
+    the transient from an oblate tip (aspect 0.8) to t = 1 at a scenario's default resolution
+    (41 points, tolerance 1e-6), with its solver steps and right-hand-side calls. The Fig. 7
+    case has Phi(s_N) = 0, where the condition is empty and the scheme keeps the angle unknowns.
 
 Only public names used since before the scheme contract, so the same file times an older
 checkout too (run it with that checkout first on ``sys.path``). Wall-clock: use an idle machine.
@@ -28,6 +33,8 @@ SPECTRAL_OPTIONS: dict = {}  # --end-condition (left out, so that an older check
 import numpy as np
 
 from tipcli.core.spectral import ShapeEquations, SpectralStepper
+from tipcli.core.model import GrowthModel, constant
+from tipcli.core.shapes import ellipse_tip
 from tipcli.core.stepper import CellState, PaperStepper
 from tipcli.core.validation import steady_case
 
@@ -78,6 +85,26 @@ def time_to(case, target: float, points: int = 17, tol: float = 1e-7, t_end: flo
     return reached
 
 
+def open_end_model() -> GrowthModel:
+    """The case of (d): the extensibility does not vanish at s_N."""
+    return GrowthModel(extensibility=lambda s, t, s_n: np.exp(-0.5 * (np.asarray(s) / (0.7 * s_n)) ** 2),
+                       flow_coupling=constant(0.3), turgor=lambda t: 1.0, thickness=0.5)
+
+
+def open_end_transient(points: int = 41, tol: float = 1e-6, t_end: float = 1.0) -> tuple[float, int, int]:
+    """(solver time, solver steps, rhs calls) of (d)."""
+    length = 0.5 * np.pi
+    state = CellState.from_outline(ellipse_tip(length, 0.8, 41))
+    stepper = SpectralStepper(open_end_model(), state, tolerance=tol, points=points,
+                              initial=ellipse_tip(length, 0.8, 1001), **SPECTRAL_OPTIONS)
+    t0 = CLOCK()
+    while state.time < t_end:
+        stepper.step(t_end)
+    wall = CLOCK() - t0
+    counts = stepper.counters()
+    return wall, counts["solver_steps"], counts["rhs_evaluations"]
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=5)
@@ -102,6 +129,10 @@ def main(argv=None) -> int:
                      min(rhs_cost(case, n, m) for _ in range(args.repeats)), "us"))
     rows.append(("spectral: time to 1e-5 (17 points, tol 1e-7)", min(time_to(case, 1e-5) for _ in range(args.repeats)),
                  "ms"))
+    runs = [open_end_transient() for _ in range(args.repeats)]
+    best = min(runs)
+    rows.append((f"spectral, end condition acting: transient to t = 1 (41 points, tol 1e-6; {best[1]} steps, "
+                 f"{best[2]} rhs calls)", best[0], "ms"))
     for name, value, unit in rows:
         scale = 1e3 if unit == "ms" else 1e6
         print(f"| {name} | {value * scale:.3g} {unit} |")

@@ -138,3 +138,49 @@ def test_ctrl_c_during_a_run_leaves_no_figure_process(tmp_path):
     assert all(_gone_within(c) for c in children)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and (out / "shape.png").exists()
+
+
+def test_only_a_run_that_draws_figures_forks_early():
+    from tipcli.launch import draws_figures
+
+    assert draws_figures(["run", "a.toml"]) and draws_figures(["run", "a.toml", "--out", "x", "--accuracy", "1e-4"])
+    assert not draws_figures([]) and not draws_figures(["check", "a.toml"]) and not draws_figures(["--help"])
+    assert not draws_figures(["run", "a.toml", "--no-plots"]) and not draws_figures(["run", "-h"])
+    assert not draws_figures(["sweep", "run"])  # "run" is not the command here
+
+
+@pytest.mark.parametrize("args", [["run", "missing.toml"], ["run", "--progress", "sideways", "missing.toml"]])
+def test_a_run_that_fails_before_it_starts_leaves_no_early_figure_process(tmp_path, args):
+    """The entry point forks the figure process before the command line is parsed; a run refused
+    by its own checks or by the parser dismisses it (killed and reaped), and writes nothing."""
+    code = ("import os, sys\nsys.argv = ['tipcli', *sys.argv[1:]]\nfrom tipcli.launch import main\n"
+            "try:\n    main()\nexcept SystemExit as exc:\n    code = exc.code\n"
+            "pid = os.getpid()\n"
+            "print(code, open(f'/proc/{pid}/task/{pid}/children').read().split())\n")
+    res = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120,
+                         cwd=tmp_path, env={**os.environ, "TIPCLI_FIGURE_PROCESS": "1"})
+    assert res.returncode == 0, res.stderr
+    code, children = res.stdout.strip().split(" ", 1)
+    assert code != "0" and children == "[]"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_figures_are_drawn_by_helpers_and_a_failing_one_is_named(tmp_path):
+    """Each figure after the first is drawn by a forked helper (the run has ended: the cores are
+    free); a helper whose figure fails says which, and the others are still drawn."""
+    code = ("import os, sys\nfrom pathlib import Path\n"
+            "from tipcli.output.figure_process import _draw_in_parallel\n"
+            "log = Path(sys.argv[1])\n"
+            "def draw(share):\n"
+            "    with log.open('a') as fh:\n"
+            "        fh.write(f'{share[0]} {os.getpid()}\\n')\n"
+            "    if share[0] == 'b.png':\n"
+            "        raise ValueError('no ink')\n"
+            "    return []\n"
+            "print(_draw_in_parallel(draw, ('a.png', 'b.png', 'c.png')))\n")
+    log = tmp_path / "log.txt"
+    res = subprocess.run([sys.executable, "-c", code, str(log)], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "['b.png not written: ValueError: no ink']"
+    drawn = dict(line.split() for line in log.read_text().splitlines())
+    assert sorted(drawn) == ["a.png", "b.png", "c.png"] and len(set(drawn.values())) == 3

@@ -1,5 +1,5 @@
 """``python -m tipcli`` runs the command line."""
-from tipcli.cli import main
+from tipcli.launch import main
 
 if __name__ == "__main__":
     main()

@@ -247,14 +247,20 @@ def run(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
 
 
 # The console entry point (``main``) lets ``run`` draw its figures in a second process that imports
-# matplotlib while the run computes (tipcli/output/figure_process.py); in-process callers (tests,
-# the API) draw them in the process itself.
-FIGURE_PROCESS = {"enabled": False}
+# matplotlib while the run computes (tipcli/output/figure_process.py); ``launch.main`` forks it
+# before this module is imported ("early"). In-process callers (tests, the API) draw them in the
+# process itself.
+FIGURE_PROCESS = {"enabled": False, "early": None}
 
 
 def _figure_process(no_plots: bool):
+    early, FIGURE_PROCESS["early"] = FIGURE_PROCESS["early"], None
     if no_plots or not FIGURE_PROCESS["enabled"]:
+        if early is not None:
+            early.close()
         return None
+    if early is not None:
+        return early
     from .output import figure_process
 
     return figure_process.FigureProcesses() if figure_process.available() else None
@@ -991,12 +997,13 @@ def _terminate(signum, frame) -> None:
 from .processes import BLAS_THREADS  # noqa: E402
 
 
-def main() -> None:
-    """Console entry point.
+def main(figures=None) -> None:
+    """The command line (``launch.main`` is the console entry point).
 
     A run's linear algebra is small dense systems, which a multi-threaded BLAS only slows down
     (3 to 17 times the CPU at 161 points); parallelism comes from sweeps. So the command line
-    runs NumPy with one BLAS thread unless the environment already says otherwise.
+    runs NumPy with one BLAS thread unless the environment already says otherwise. ``figures``:
+    a figure process forked for the ``run`` command before this module was imported.
     """
     import os
     import signal
@@ -1007,6 +1014,7 @@ def main() -> None:
 
     signal.signal(signal.SIGTERM, _terminate)
     FIGURE_PROCESS["enabled"] = os.environ.get("TIPCLI_FIGURE_PROCESS", "1") != "0"
+    FIGURE_PROCESS["early"] = figures
     try:
         app()
     except KeyboardInterrupt:

@@ -1,11 +1,13 @@
 """A run's figures drawn in forked processes that import matplotlib while the run computes.
 
 matplotlib's import and the three figures cost more than a short run itself. On a machine with a
-second core the command line forks a figure process (two with four cores or more) before it
-loads the scenario (``FigureProcesses``): each child imports matplotlib at once, in parallel with the parent's
-imports, build and simulation, then waits for the figures' data (``plots.RunFigures``, plain
-arrays) on a pipe, draws its share of the figures (``SHARES``) into the folder being written
-and answers with the list of figures that failed. Tables are written by the parent meanwhile.
+second core the console entry point (``launch.py``) forks a figure process (two with four cores or
+more) before the command line is imported (``FigureProcesses``): each child imports matplotlib at
+once, in parallel with the parent's imports, build and simulation, then waits for the figures'
+data (``plots.RunFigures``, plain arrays) on a pipe, draws its share of the figures (``SHARES``)
+into the folder being written, each figure after the first in a forked helper (the run has ended
+by then, so the cores are free), and answers with the list of figures that failed. Tables are
+written by the parent meanwhile.
 
 The child ignores Ctrl-C (the parent decides what an interrupt means), dies with its parent (also
 on SIGKILL), never runs the parent's exit handlers (``os._exit``), and is killed and reaped when
@@ -62,11 +64,53 @@ SHARES = {1: (("shape.png", "curvature.png", "convergence.png"),),
 def shares(cores: Optional[int] = None) -> tuple:
     """The figures' shares for a machine with ``cores`` cores (this one's by default)."""
     if cores is None:
-        try:
-            cores = len(os.sched_getaffinity(0))
-        except (AttributeError, OSError):  # pragma: no cover
-            cores = os.cpu_count() or 1
+        cores = _cores()
     return SHARES[2 if cores >= 4 else 1]
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover
+        return os.cpu_count() or 1
+
+
+def _draw_in_parallel(draw, names: tuple) -> list:  # pragma: no cover - runs in a figure process
+    """``draw(share)`` for each of ``names``, the first here and each other one in a forked helper:
+    by the time the data arrives the run has ended, so the cores are free for the drawing, and
+    the helpers share this process's imported matplotlib. Returns the figures that failed."""
+    helpers = []
+    if _cores() > 1:
+        for name in names[1:]:
+            inbox, outbox = os.pipe()
+            pid = os.fork()
+            if pid == 0:
+                os.close(inbox)
+                problems = [f"{name} not written: the figure helper failed"]
+                try:
+                    from ..processes import die_with_parent
+
+                    die_with_parent()
+                    problems = draw((name,))
+                except BaseException as exc:  # noqa: BLE001 - the figure process is told
+                    problems = [f"{name} not written: {type(exc).__name__}: {exc}"]
+                finally:
+                    try:
+                        _write_all(outbox, pickle.dumps(problems))
+                    finally:
+                        os._exit(0)
+            os.close(outbox)
+            helpers.append((name, pid, inbox))
+    problems = list(draw(names[:1] if helpers else names))
+    for name, pid, inbox in helpers:
+        try:
+            reply = _read_all(inbox)
+        finally:
+            os.close(inbox)
+            os.waitpid(pid, 0)
+        problems += pickle.loads(reply) if reply else [f"{name} not written: the figure helper ended without "
+                                                       "an answer"]
+    return problems
 
 
 class FigureProcess:
@@ -104,7 +148,8 @@ class FigureProcess:
             request = _read_all(inbox)
             if request:
                 data, out, names = pickle.loads(request)
-                problems = plots.draw_run_figures(data, Path(out), names or plots.RUN_FIGURES)
+                problems = _draw_in_parallel(lambda share: plots.draw_run_figures(data, Path(out), share),
+                                             tuple(names or plots.RUN_FIGURES))
         except BaseException as exc:  # noqa: BLE001 - the parent is told, whatever happened
             problems = [f"figures not written: {type(exc).__name__}: {exc}"]
         finally:

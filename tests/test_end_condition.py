@@ -172,3 +172,51 @@ def test_the_end_row_is_the_curvature_rate_without_its_diffusion(case):
     assert end_row == pytest.approx(spectral, rel=1e-5, abs=1e-6)
     # ... and the curvature diffusion it leaves out is not small there
     assert abs(kin.end_diffusion[0] * ((ops.d_odd @ ops.d_even)[-1] @ q)[0] / GROWTH_LENGTH ** 2) > 1e-3
+
+
+def test_where_the_wall_cannot_flow_at_s_n_the_angle_form_solves_the_same_problem():
+    """An extensibility constant in time and 0 at s_N (the Fig. 7 case) makes the end condition
+    empty: the scheme keeps the angle unknowns (``end_inert``), and its transient is the slope
+    form's, which the same profiles get when they cannot say that they are constant in time."""
+    from tipcli.core.model import GrowthModel
+    from tipcli.core.validation import steady_case
+
+    case = steady_case()
+    plain = GrowthModel(extensibility=lambda s, t, s_n: case.model.extensibility.fn(s, t, s_n),
+                        flow_coupling=lambda s, t, s_n: case.model.flow_coupling.fn(s, t, s_n),
+                        yield_stress=lambda s, t, s_n: case.model.yield_stress.fn(s, t, s_n),
+                        turgor=case.model.turgor, thickness=case.model.thickness)
+    s = np.linspace(0.0, case.analytic.growth_length, 101)
+    out = {}
+    for name, m in (("inert", case.model), ("slope", plain)):
+        state = CellState.from_outline(case.initial("oblate", 41))
+        stepper = SpectralStepper(m, state, points=17, tolerance=1e-9, initial=case.initial("oblate", 1001))
+        assert stepper.eq.slope_form == (name == "slope")
+        while state.time < 0.5:
+            stepper.step(0.5)
+        out[name] = stepper.curvature_at(s)
+    assert rms(out["inert"], out["slope"]) < 1e-6
+    assert rms(out["inert"], case.analytic.curvature_at(s)) > 1e-3  # still in its transient
+
+
+def test_the_end_condition_acts_where_the_extensibility_is_not_zero_or_changes_in_time():
+    from tipcli.core.model import Field, GrowthModel
+
+    state = CellState.from_outline(ellipse_tip(GROWTH_LENGTH, OBLATE, 17))
+    vanishing = lambda s, t, s_n, geom=None: 1.0 - (np.asarray(s) / s_n) ** 2  # noqa: E731 - exactly 0 at s_N
+    growing = lambda s, t, s_n, geom=None: (1.0 + t) * vanishing(s, t, s_n)  # noqa: E731
+    for fn, constant_in_time, slope_form in ((vanishing, True, False), (growing, False, True),
+                                             (gaussian_extensibility, True, True)):
+        field = Field(lambda s, t, s_n, geom=None, f=fn: f(s, t, s_n), time_constant=constant_in_time)
+        stepper = SpectralStepper(GrowthModel(extensibility=field, flow_coupling=constant(0.3)), state)
+        assert stepper.eq.slope_form == slope_form, fn
+
+
+def test_a_constant_property_has_no_slope_at_s_n():
+    """The property derivatives at s_N are one-sided differences of the profiles; those of a
+    constant are exactly 0 (not round-off), so that the end row of a constant wall is exact."""
+    eq = ShapeEquations(model("yield stress"), 9)
+    coef = eq._end_property_models(0.0, GROWTH_LENGTH)  # (extensibility, flow coupling, yield stress) x 3
+    assert coef.shape == (3, 3, 1)
+    assert np.array_equal(coef[1:, 1:, 0], np.zeros((2, 2))) and list(coef[1:, 0, 0]) == [0.4, 0.5]
+    assert coef[0, 1, 0] < 0.0 and coef[0, 0, 0] == pytest.approx(gaussian_extensibility(GROWTH_LENGTH, 0, GROWTH_LENGTH))

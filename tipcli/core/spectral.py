@@ -472,31 +472,36 @@ class ShapeEquations:
         (the n points, then the seven of the continuation) x states, so that the stresses, the
         flow rule and the velocity integrand are computed once on both."""
         n = self.n
-        end = (kappa[-1], kt[-1], r[-1], phi[-1], sn[-1], c[-1], (self._end_gradient @ kappa) / s_n, s_n)
+        dk = (self._end_gradient @ kappa) / s_n
         if phi.shape[1] == 1:  # one state (a Newton iteration's call): the same formulas on Python floats
-            end = tuple(float(v[0]) for v in end)
-        k, kte, re, ph, se, ce, dk, length = end
+            k, kte, re, ph = float(kappa[-1, 0]), float(kt[-1, 0]), float(r[-1, 0]), float(phi[-1, 0])
+            se, ce, dk, length = float(sn[-1, 0]), float(c[-1, 0]), float(dk[0]), float(s_n[0])
+        else:
+            k, kte, re, ph, se, ce, length = kappa[-1], kt[-1], r[-1], phi[-1], sn[-1], c[-1], s_n
         gap = k - kte
         dkt = ce * gap / re
         d2kt = (ce * (dk - 2.0 * dkt) - se * k * gap) / re
         step = END_SPAN * ((k * k * (1.0 + 1.0 / (se * se)) + 1.0 / (re * re) + 1.0 / (length * length)) ** 2
                            + dk * dk) ** -0.25
         ds = _END_OFFSETS[:, None] * step
-        ds2 = 0.5 * ds * ds
         ext, wp, ys = props
-        coef = self._end_properties(t, s_n, props)
+        # (value, slope, curvature) at s_N of kappa_s, kappa_theta, phi and the properties, then
+        # their polynomials on the continuation's points, all at once
+        taylor = np.empty((5 + len(wp), 3, phi.shape[1]))
+        taylor[0, 0], taylor[0, 1], taylor[0, 2] = k, dk, 0.0
+        taylor[1, 0], taylor[1, 1], taylor[1, 2] = kte, dkt, d2kt
+        taylor[2, 0], taylor[2, 1], taylor[2, 2] = ph, k, dk
+        taylor[3:] = self._end_properties(t, s_n, props)
         rows = np.empty((5 + len(wp), n + len(_END_OFFSETS), phi.shape[1]))
+        rows[:, n:] = taylor[:, 0, None] + taylor[:, 1, None] * ds + taylor[:, 2, None] * (0.5 * ds * ds)
+        np.sin(rows[2, n:], out=rows[2, n:])
         rows[0, :n] = kappa
-        rows[0, n:] = k + dk * ds
         rows[1, :n] = kt
-        rows[1, n:] = kte + dkt * ds + d2kt * ds2
         rows[2, :n] = sn
-        rows[2, n:] = np.sin(ph + k * ds + dk * ds2)
         rows[3, :n] = ext
         for i, a in enumerate(wp):
             rows[4 + i, :n] = a
         rows[-1, :n] = ys
-        rows[3:, n:] = coef[:, 0, None] + coef[:, 1, None] * ds + coef[:, 2, None] * ds2
         return rows, dk, step, ce, se
 
     def _end_rate(self, kin: Kinematics, w_end: np.ndarray, dw_end: np.ndarray) -> np.ndarray:

@@ -177,9 +177,28 @@ class Scheme(ABC):
     def step(self, t_max: float = np.inf) -> StepReport:
         """Advance the state by one step, never past t_max."""
 
-    @abstractmethod
     def evaluate(self) -> Evaluation:
-        """The model evaluated on the current state, checked (NumericalInstability if invalid)."""
+        """The model evaluated on the current state, checked (NumericalInstability if invalid)
+        and guarded against a flattening pole; cached until the state moves."""
+        st = self.state
+        if self._cached is not None and self._cached[0] == (st.steps, st.time):
+            return self._cached[1]
+        ev = self._evaluate_state()
+        try:
+            check_evaluation(ev, st.time, st.steps)
+        except NumericalInstability as exc:
+            raise self._diagnosis(exc) from None
+        self._guard_pole(float(ev.geom.kappa_s[0]), st.time, float(ev.sigma_s[0]))
+        self._cached = ((st.steps, st.time), ev)
+        return ev
+
+    @abstractmethod
+    def _evaluate_state(self) -> Evaluation:
+        """The model on the current state, unchecked (``evaluate`` checks and caches it)."""
+
+    def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
+        """``exc``, with what this scheme can say about why the state failed (as it is here)."""
+        return exc
 
     def _guard_pole(self, pole: float, time: float, sigma: Optional[float] = None) -> None:
         self._initial_pole = check_pole(self._initial_pole, pole, time, self.state.steps, sigma)

@@ -33,7 +33,7 @@ from .integrator import BDF
 from .kinematics import Velocities, velocities_from_integral, velocity_integrand
 from .trigonometric import closed_trigonometric
 from .model import Evaluation, Field, GrowthModel, NumericalInstability
-from .scheme import (FOLLOW_TIP, MATERIAL, SPECTRAL, CellState, Scheme, StepReport, check_evaluation,
+from .scheme import (FOLLOW_TIP, MATERIAL, SPECTRAL, CellState, Scheme, StepReport,
                      outline_faults, raise_first_fault)
 
 DEFAULT_TOLERANCE = 1e-6
@@ -895,7 +895,7 @@ class SpectralStepper(Scheme):
         if self.closed:
             kt[-1] = kappa[-1]
         raise_first_fault(outline_faults(r, kappa, kt, self.closed), s, float(t), self.state.steps)
-        self._check_pole(float(kappa[0]), float(t))
+        self._guard_pole(float(kappa[0]), float(t))
         if self.closed:
             if kappa[-1] <= 0.0:
                 raise NumericalInstability("the far pole flattened (kappa_s(s_N) <= 0): the membrane stress there "
@@ -932,22 +932,11 @@ class SpectralStepper(Scheme):
         st.shank_r, st.shank_z = np.array(sr), np.array(sz)
 
     # -- evaluation on the state's grid -------------------------------------------------------
-    def evaluate(self) -> Evaluation:
-        st = self.state
-        if self._cached is not None and self._cached[0] == (st.steps, st.time):
-            return self._cached[1]
-        ev = self._evaluation(self._phi, self._z_tip, self._s_n, st.time, self._q)
-        try:
-            check_evaluation(ev, st.time, st.steps)
-        except NumericalInstability as exc:
-            raise self._with_resolution(exc) from None
-        self._check_pole(float(ev.geom.kappa_s[0]), st.time, float(ev.sigma_s[0]))
-        self._cached = ((st.steps, st.time), ev)
-        return ev
+    def _evaluate_state(self) -> Evaluation:
+        return self._evaluation(self._phi, self._z_tip, self._s_n, self.state.time, self._q)
 
-    def _check_pole(self, pole: float, time: float, sigma: Optional[float] = None) -> None:
-        """The flat-pole guard of every scheme (``scheme.check_pole``)."""
-        self._guard_pole(pole, time, sigma)
+    def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
+        return self._with_resolution(exc)
 
     def _evaluation(self, phi_c: np.ndarray, z_tip: float, s_n: float, time: float,
                     q: Optional[np.ndarray] = None) -> Evaluation:

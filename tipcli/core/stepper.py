@@ -12,7 +12,7 @@ import numpy as np
 from .geometry import mirrored_spline
 from .model import Evaluation, GrowthModel, NumericalInstability
 from .scheme import (BOUNDARY_MODES, FLAT_POLE_RATIO, FOLLOW_TIP, MATERIAL, CellState, Scheme, Stepper,  # noqa: F401
-                     StepReport, check_evaluation, check_pole)
+                     StepReport, check_pole)
 
 # The largest ``safety`` of the paper scheme's automatic step. At 1.0 the step is the classical
 # explicit-diffusion limit ds^2 / (2 D) for the estimate D of ``stable_time_step`` (which counts
@@ -116,19 +116,12 @@ class PaperStepper(Scheme):
         self.fixed_dt = dt
         self.unsafe = unsafe
 
-    def evaluate(self) -> Evaluation:
-        """The model evaluated on the current state (cached until the state moves)."""
+    def _evaluate_state(self) -> Evaluation:
         st = self.state
-        if self._cached is not None and self._cached[0] == (st.steps, st.time):
-            return self._cached[1]
-        ev = self.model.evaluate(st.r, st.z, st.time, st.closed, s_grid=st.s)
-        try:
-            check_evaluation(ev, st.time, st.steps)
-        except NumericalInstability as exc:
-            raise self._while_flattening(exc) from None
-        self._guard_pole(float(ev.geom.kappa_s[0]), st.time, float(ev.sigma_s[0]))
-        self._cached = ((st.steps, st.time), ev)
-        return ev
+        return self.model.evaluate(st.r, st.z, st.time, st.closed, s_grid=st.s)
+
+    def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
+        return self._while_flattening(exc)
 
     def _while_flattening(self, exc: NumericalInstability) -> NumericalInstability:
         """``exc``, saying so when the last good state's pole was within twice the flat-pole

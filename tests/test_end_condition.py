@@ -220,3 +220,21 @@ def test_a_constant_property_has_no_slope_at_s_n():
     assert coef.shape == (3, 3, 1)
     assert np.array_equal(coef[1:, 1:, 0], np.zeros((2, 2))) and list(coef[1:, 0, 0]) == [0.4, 0.5]
     assert coef[0, 1, 0] < 0.0 and coef[0, 0, 0] == pytest.approx(gaussian_extensibility(GROWTH_LENGTH, 0, GROWTH_LENGTH))
+
+
+@pytest.mark.parametrize("columns", [1, 4])
+def test_properties_that_read_the_shape_give_the_same_end_row(columns):
+    """Profiles that read the shape are evaluated state by state and their slopes at s_N taken on
+    the collocation points; for smooth profiles that is the end row of the profile differences."""
+    rates = []
+    for reads_shape in (False, True):
+        eq = ShapeEquations(model("graded coupling"), 25)
+        if reads_shape:  # the same profiles, treated as a shape-reading plugin's would be
+            eq.shape_dependent = True
+            for prop in eq.props.values():
+                prop.uses_shape = True
+        x = eq.x
+        y = eq.pack((0.5 * np.pi + 0.2) * x - 0.2 * x ** 3, 0.0, slope=0.5 * np.pi + 0.2 - 0.6 * x ** 2)
+        block = np.repeat(y[:, None], columns, axis=1) + 1e-3 * np.arange(columns)[None, :]
+        rates.append(eq.rhs(0.1, block, False, GROWTH_LENGTH))
+    assert np.max(np.abs(rates[0] - rates[1])) < 1e-7 * np.max(np.abs(rates[0]))

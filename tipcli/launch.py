@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import sys
+
 from .processes import BLAS_THREADS
 
 HELP_FLAGS = ("-h", "--help")

@@ -14,10 +14,14 @@ from tipcli.core.interpolation import CubicSpline
 # --------------------------------------------------------------------------- the spline
 
 
-@pytest.mark.parametrize("knots", [2, 3, 4, 5, 12, 400])
+@pytest.mark.parametrize("knots", [2, 3, 4, 5, 12, 400, 1001, 16001])
 def test_the_spline_is_scipys_not_a_knot_spline(knots):
+    """Whichever way its slopes are found: recurrences (below ``CYCLIC_REDUCTION`` knots),
+    cyclic reduction (from it), or SciPy's banded solver."""
     rng = np.random.default_rng(knots)
     x = np.sort(rng.uniform(-2.0, 3.0, knots))
+    if np.min(np.diff(x)) < 1e-9:  # knots too close for a fair comparison of round-off
+        x = np.linspace(-2.0, 3.0, knots) + rng.uniform(0.0, 0.4, knots) * 5.0 / knots
     y = rng.normal(size=(knots, 2))
     at = np.linspace(-2.5, 3.5, 301)  # extrapolation included
     theirs = ScipySpline(x, y)
@@ -25,6 +29,22 @@ def test_the_spline_is_scipys_not_a_knot_spline(knots):
         for nu in range(4):
             scale = max(1.0, float(np.max(np.abs(theirs(at, nu)))))
             assert np.max(np.abs(ours(at, nu) - theirs(at, nu))) < 1e-11 * scale, nu
+
+
+@pytest.mark.parametrize("knots", [4, 5, 6, 7, 8, 9, 33])
+def test_cyclic_reduction_solves_the_spline_system_of_any_size(knots, monkeypatch):
+    """Cyclic reduction on the small systems too (odd and even sizes at every level), against
+    the recurrences: both solve the same system."""
+    import tipcli.core.interpolation as interpolation
+
+    rng = np.random.default_rng(knots)
+    x = np.cumsum(rng.uniform(0.05, 1.0, knots))
+    y = rng.normal(size=(knots, 3))
+    recurrences = CubicSpline(x, y)(x, 1)
+    monkeypatch.setattr(interpolation, "CYCLIC_REDUCTION", 3)
+    reduced = CubicSpline(x, y)(x, 1)
+    assert np.max(np.abs(reduced - recurrences)) < 1e-12 * np.max(np.abs(recurrences))
+    assert np.max(np.abs(reduced - ScipySpline(x, y)(x, 1))) < 1e-12 * np.max(np.abs(recurrences))
 
 
 def test_the_spline_reproduces_a_cubic_and_keeps_the_shape_of_its_input():

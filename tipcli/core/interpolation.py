@@ -10,6 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+# From this many knots the slopes are found by cyclic reduction (NumPy operations on halving
+# systems) rather than by recurrences over Python floats (faster below it).
+CYCLIC_REDUCTION = 500
+
 
 class CubicSpline:
     """The C2 piecewise cubic through (x_i, y_i) whose third derivative is also continuous at
@@ -90,14 +94,16 @@ def _slopes(h: np.ndarray, delta: np.ndarray, banded: bool = False) -> np.ndarra
         bands[1] = diag
         bands[2, :-1] = lower[1:]
         return solve_banded((1, 1), bands, rhs, check_finite=False)
+    if m > CYCLIC_REDUCTION:
+        return _cyclic_reduction(lower, diag, upper, rhs)
     return _tridiagonal(lower, diag, upper, rhs)
 
 
 def _tridiagonal(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """Solve the tridiagonal system (row i: lower[i] u[i-1] + diag[i] u[i] + upper[i] u[i+1] =
     rhs[i]) by elimination without pivoting (the spline's systems are diagonally dominant but for
-    their end rows, whose pivots stay positive). The recurrences run over Python floats: for the
-    few thousand knots of a spline that is faster than NumPy row by row, and needs no SciPy."""
+    their end rows, whose pivots stay positive). The recurrences run over Python floats: below
+    ``CYCLIC_REDUCTION`` knots that is faster than NumPy operations, and needs no SciPy."""
     lo, up = lower.tolist(), upper.tolist()
     factors = [0.0]
     pivots = [float(diag[0])]
@@ -121,4 +127,64 @@ def _tridiagonal(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np
             u = (w - u_i * u) / p
             back.append(u)
         out[:, col] = back[::-1]
+    return out
+
+
+def _cyclic_reduction(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """The spline's tridiagonal system (as for ``_tridiagonal``, m >= 4) by cyclic reduction. The
+    two end rows, the only ones that are not diagonally dominant, are eliminated into their
+    neighbours first; what is left is strictly diagonally dominant, which cyclic reduction
+    keeps so at every level."""
+    d = np.array(diag, dtype=float)
+    r = np.array(rhs, dtype=float)
+    f = lower[1] / d[0]  # row 1 -= f row 0: row 1 no longer refers to u[0]
+    d[1] -= f * upper[0]
+    r[1] -= f * r[0]
+    g = upper[-2] / d[-1]  # row m-2 -= g row m-1: it no longer refers to u[m-1]
+    d[-2] -= g * lower[-1]
+    r[-2] -= g * r[-1]
+    a = np.array(lower[1:-1], dtype=float)
+    c = np.array(upper[1:-1], dtype=float)
+    a[0] = c[-1] = 0.0
+    out = np.empty_like(r)
+    out[1:-1] = _reduce(a, d[1:-1], c, r[1:-1])
+    out[0] = (r[0] - upper[0] * out[1]) / d[0]
+    out[-1] = (r[-1] - lower[-1] * out[-2]) / d[-1]
+    return out
+
+
+def _reduce(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Solve a_i u_{i-1} + b_i u_i + c_i u_{i+1} = d_i (a_0 = c_{m-1} = 0, diagonally dominant):
+    the even rows, freed of the odd unknowns by their odd neighbours, form a system of half the
+    size; the odd unknowns follow from the even ones."""
+    m = len(b)
+    if m == 1:
+        return d / b[0]
+    if m == 2:
+        det = b[0] * b[1] - c[0] * a[1]
+        return np.stack(((b[1] * d[0] - c[0] * d[1]) / det, (b[0] * d[1] - a[1] * d[0]) / det))
+    ae, be, ce, de = a[0::2], b[0::2], c[0::2], d[0::2]  # rows 0, 2, 4, ...
+    ao, bo, co, do = a[1::2], b[1::2], c[1::2], d[1::2]  # rows 1, 3, 5, ...
+    ne, no = len(be), len(bo)
+    alpha = np.zeros(ne)  # even row 2j takes alpha x row 2j-1 and gamma x row 2j+1
+    alpha[1:] = -ae[1:] / bo[:ne - 1]
+    gamma = np.zeros(ne)
+    gamma[:no] = -ce[:no] / bo
+    a2 = np.zeros(ne)
+    a2[1:] = alpha[1:] * ao[:ne - 1]
+    c2 = np.zeros(ne)
+    c2[:no] = gamma[:no] * co
+    b2 = be.copy()
+    b2[1:] += alpha[1:] * co[:ne - 1]
+    b2[:no] += gamma[:no] * ao
+    d2 = de.copy()
+    d2[1:] += alpha[1:, None] * do[:ne - 1]
+    d2[:no] += gamma[:no, None] * do
+    even = _reduce(a2, b2, c2, d2)
+    odd = do - ao[:, None] * even[:no]
+    k = min(no, ne - 1)  # the odd rows that have an even row after them
+    odd[:k] -= co[:k, None] * even[1:k + 1]
+    out = np.empty_like(d)
+    out[0::2] = even
+    out[1::2] = odd / bo[:, None]
     return out

@@ -163,9 +163,18 @@ def spline_geometry(r: np.ndarray, z: np.ndarray, s_out: np.ndarray, closed: boo
     This is how quantities that define the problem (a yield stress set from the initial shape,
     the initial shape a profile reads) are computed, so that they do not depend on a scheme's grid.
     """
+    return geometry_on_spline(outline_spline(r, z, closed), s_out, closed)
+
+
+def outline_spline(r: np.ndarray, z: np.ndarray, closed: bool = False):
+    """``mirrored_spline`` of the meridian through (r, z) against its arc length."""
     r = np.asarray(r, dtype=float)
     z = np.asarray(z, dtype=float)
-    spline = mirrored_spline(arc_length(r, z), r, z, closed)
+    return mirrored_spline(arc_length(r, z), r, z, closed)
+
+
+def geometry_on_spline(spline, s_out: np.ndarray, closed: bool = False) -> Geometry:
+    """``spline_geometry`` from an ``outline_spline`` already made (one spline, many grids)."""
     s_out = np.asarray(s_out, dtype=float)
     pos, d1, d2 = spline(s_out), spline(s_out, 1), spline(s_out, 2)
     speed = np.hypot(d1[:, 0], d1[:, 1])

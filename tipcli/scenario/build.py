@@ -164,7 +164,8 @@ def build(sc: Scenario) -> BuiltScenario:
     _check_outline_size(sc, max(1001, sc.numerics.points) if error_controlled else sc.numerics.points)
     outline = initial_outline(sc)
     x = np.linspace(0.0, 1.0, sc.numerics.points)
-    start = _initial_geometry(sc, x)
+    fine_shape = _InitialShape(sc)
+    start = fine_shape.at(x)
     from ..core.geometry import geometry as _grid_geometry
 
     # Resolution is a property of the run's own points: their three-point curvature, which a
@@ -198,7 +199,7 @@ def build(sc: Scenario) -> BuiltScenario:
     # Yield stress.
     if w.yield_stress is not None:
         if isinstance(yield_profile, FractionOfMinEffective):
-            sigma_y = _yield_fraction(sc, model, outline, reference, yield_profile)
+            sigma_y = _yield_fraction(fine_shape, model, reference, yield_profile)
             model.yield_stress = Field(lambda s, t, sn, geom=None: np.full(np.shape(s), sigma_y), True, "yield_stress")
             unit = f" {sc.unit('stress')}" if sc.physical else ""
             notes.append(f"yield stress = {yield_profile.fraction:g} x min effective stress on the "
@@ -361,17 +362,26 @@ def _tip_speed(sc: Scenario, prof: SteadyExtensibility) -> float:
 SHAPE_SAMPLES = 8001
 
 
-def _initial_geometry(sc: Scenario, x: Optional[np.ndarray] = None):
-    """The initial shape at x = s / s_N (default SHAPE_SAMPLES uniform points), its curvatures from
-    a finely sampled outline's spline (not the three-point curvature of the run's own points)."""
-    from ..core.geometry import spline_geometry
+class _InitialShape:
+    """The initial shape from the spline of a finely sampled outline (SHAPE_SAMPLES points), made
+    once per build: its curvatures are not the three-point curvature of the run's own points."""
 
-    fine = initial_outline(sc, points=SHAPE_SAMPLES)
-    x = np.linspace(0.0, 1.0, SHAPE_SAMPLES) if x is None else x
-    return spline_geometry(fine.r, fine.z, x * fine.growth_length, fine.closed)
+    def __init__(self, sc: Scenario):
+        from ..core.geometry import outline_spline
+
+        fine = initial_outline(sc, points=SHAPE_SAMPLES)
+        self.length, self.closed = fine.growth_length, fine.closed
+        self._spline = outline_spline(fine.r, fine.z, fine.closed)
+
+    def at(self, x: Optional[np.ndarray] = None):
+        """The Geometry at x = s / s_N (default SHAPE_SAMPLES uniform points)."""
+        from ..core.geometry import geometry_on_spline
+
+        x = np.linspace(0.0, 1.0, SHAPE_SAMPLES) if x is None else x
+        return geometry_on_spline(self._spline, x * self.length, self.closed)
 
 
-def _yield_fraction(sc, model, outline, reference, prof: FractionOfMinEffective) -> float:
+def _yield_fraction(fine_shape: _InitialShape, model, reference, prof: FractionOfMinEffective) -> float:
     """fraction x min sigma_e over the initial (or steady) shape, to the accuracy of a fine sampling:
     the same value at every resolution of every scheme."""
     from ..core.constitutive import TransverseWall
@@ -382,7 +392,7 @@ def _yield_fraction(sc, model, outline, reference, prof: FractionOfMinEffective)
         ks, kt, s = reference.kappa_s, reference.kappa_theta, reference.s
         wall = TransverseWall(reference.flow_coupling)
     else:
-        g = _initial_geometry(sc)
+        g = fine_shape.at()
         ks, kt, s = g.kappa_s, g.kappa_theta, g.s
         wall = model.wall_at(s, 0.0, float(s[-1]))
     sigma_s, sigma_theta = membrane_stresses(ks, kt, model.turgor(0.0), model.thickness)

@@ -201,6 +201,8 @@ CASES = [
     Case("unknown-shape", [S("cell.shape", "hemisphre")], "cell.shape", ("did you mean 'hemisphere'",)),
     Case("ellipse-without-aspect", [S("cell.shape", "ellipse")], "cell.aspect", ("aspect",)),
     Case("unknown-boundary", [S("growth_zone.boundary", "fixed")], "growth_zone.boundary", ("must be one of",)),
+    Case("unknown-end-condition", [S("numerics.end_condition", "fixed")], "numerics.end_condition",
+         ("extrapolated", "outflow")),
     Case("switch-bad-boundary", [S("growth_zone.switch", [{"at": 0.005, "boundary": "materal"}])],
          "growth_zone.switch[0].boundary", ("did you mean 'material'",)),
     Case("switch-times-decrease", [S("growth_zone.switch", [{"at": 0.005, "boundary": "material"},

@@ -609,7 +609,9 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
 
     safety = num.number("safety", 0.5, positive=True, maximum=SAFETY_MAX)
     tolerance = num.number("tolerance", None, positive=True, maximum=0.1)
-    end_condition = num.string("end_condition", None, choices=("extrapolated", "outflow"))
+    from ..core.spectral import END_CONDITIONS
+
+    end_condition = num.string("end_condition", None, choices=END_CONDITIONS)
     scheme_cls = SCHEMES[scheme]
     if tolerance is not None and not scheme_cls.takes("tolerance"):
         raise num.error("tolerance", f"'tolerance' is the error tolerance of an error-controlled scheme; "

@@ -3,7 +3,9 @@
 matplotlib's import and the three figures cost more than a short run itself. On a machine with a
 second core the console entry point (``launch.py``) forks a figure process (two with four cores or
 more) before the command line is imported (``FigureProcesses``): each child imports matplotlib at
-once, in parallel with the parent's imports, build and simulation, then waits for the figures'
+once (without the property lists of matplotlib's ``set`` docstrings, ``_without_setter_docs``),
+in parallel with the parent's imports, build and simulation, makes the figures' frames (what does
+not depend on the data: ``plots.make_frames``) while the run goes on, then waits for the figures'
 data (``plots.RunFigures``, plain arrays) on a pipe, draws its share of the figures (``SHARES``)
 into the folder being written, each figure after the first in a forked helper (the run has ended
 by then, so the cores are free), and answers with the list of figures that failed. Tables are
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import select
 import signal
 import sys
 import threading
@@ -35,6 +38,11 @@ def available() -> bool:
         return len(os.sched_getaffinity(0)) > 1
     except (AttributeError, OSError):  # pragma: no cover
         return (os.cpu_count() or 1) > 1
+
+
+def _readable(fd: int) -> bool:
+    """Whether reading ``fd`` would not block (data, or the other end closed)."""
+    return bool(select.select([fd], [], [], 0)[0])
 
 
 def _read_all(fd: int) -> bytes:
@@ -73,6 +81,24 @@ def _cores() -> int:
         return len(os.sched_getaffinity(0))
     except (AttributeError, OSError):  # pragma: no cover
         return os.cpu_count() or 1
+
+
+def _without_setter_docs() -> None:  # pragma: no cover - runs in a figure process
+    """For a figure process only, before matplotlib's artists are imported: no property list in
+    the docstrings of their ``set`` methods.
+
+    matplotlib writes, as it imports each artist class, a docstring for its ``set`` method that
+    lists every property with its accepted values (``matplotlib.artist.kwdoc``, which reads every
+    setter's docstring): about a quarter of its import here (0.25 s of 1.0). A process that only
+    draws never shows a docstring, so there the list is empty; what is drawn does not change (the
+    same PNG bytes as drawn in the run's own process, tests/test_figure_process.py). Nothing is
+    changed where matplotlib has no such function, and never in the user's own process."""
+    try:
+        import matplotlib.artist as artist
+    except Exception:  # noqa: BLE001 - a missing or broken matplotlib is said when the figures are drawn
+        return
+    if callable(getattr(artist, "kwdoc", None)):
+        artist.kwdoc = lambda *args, **kwargs: ""
 
 
 def _draw_in_parallel(draw, names: tuple) -> list:  # pragma: no cover - runs in a figure process
@@ -125,13 +151,13 @@ class FigureProcess:
         if pid == 0:  # pragma: no cover - the child (its coverage is its answer, checked by the tests)
             os.close(self._to_child)
             os.close(self._from_child)
-            self._child(to_child_r, from_child_w)
+            self._child(to_child_r, from_child_w, names)
         self.pid: Optional[int] = pid
         os.close(to_child_r)
         os.close(from_child_w)
 
     @staticmethod
-    def _child(inbox: int, outbox: int) -> None:  # pragma: no cover - runs in the child
+    def _child(inbox: int, outbox: int, names: Optional[tuple]) -> None:  # pragma: no cover - runs in the child
         problems = None
         try:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -139,16 +165,20 @@ class FigureProcess:
             from ..processes import die_with_parent
 
             die_with_parent()
+            _without_setter_docs()
             from . import plots
 
+            frames: dict = {}
             try:
                 plots._plt()  # the import that overlaps the run
+                # then, while the run goes on, what of the figures does not depend on its data
+                frames = plots.make_frames(tuple(names or plots.RUN_FIGURES), ready=lambda: _readable(inbox))
             except Exception:  # noqa: BLE001 - said when the figures are drawn
                 pass
             request = _read_all(inbox)
             if request:
                 data, out, names = pickle.loads(request)
-                problems = _draw_in_parallel(lambda share: plots.draw_run_figures(data, Path(out), share),
+                problems = _draw_in_parallel(lambda share: plots.draw_run_figures(data, Path(out), share, frames),
                                              tuple(names or plots.RUN_FIGURES))
         except BaseException as exc:  # noqa: BLE001 - the parent is told, whatever happened
             problems = [f"figures not written: {type(exc).__name__}: {exc}"]

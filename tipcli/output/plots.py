@@ -164,21 +164,102 @@ def plot_run(built, result, out: Path) -> list[str]:
 RUN_FIGURES = ("shape.png", "curvature.png", "convergence.png")
 
 
-def draw_run_figures(data: RunFigures, out: Path, names=RUN_FIGURES) -> list[str]:
+def draw_run_figures(data: RunFigures, out: Path, names=RUN_FIGURES, frames: Optional[dict] = None) -> list[str]:
     """Draw the run's figures (those of ``RUN_FIGURES`` named in ``names``) from ``data``;
-    returns the figures that failed."""
+    returns the figures that failed. ``frames``: frames made before the data (``make_frames``),
+    by figure name; a figure without one makes its own, the same way."""
     plt = _plt()
     snaps = data.snapshots
     cmap = plt.get_cmap("viridis")
     tmax = max(snaps[-1][0], 1e-300)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, tmax))
-    drawers = (("shape.png", lambda path: _shape_figure(plt, data, cmap, tmax, sm, path)),
-               ("curvature.png", lambda path: _curvature_figure(plt, data, cmap, tmax, sm, path)),
-               ("convergence.png", lambda path: _convergence_figure(plt, data, path)))
+    frames = frames if frames is not None else {}
+
+    def frame(name):
+        made = frames.pop(name, None)
+        return made if made is not None else FRAMES[name](plt)
+
+    drawers = (("shape.png", lambda path: _shape_figure(plt, data, cmap, tmax, sm, path, frame("shape.png"))),
+               ("curvature.png", lambda path: _curvature_figure(plt, data, cmap, tmax, sm, path,
+                                                                frame("curvature.png"))),
+               ("convergence.png", lambda path: _convergence_figure(plt, data, path, frame("convergence.png"))))
     return draw_figures(tuple(d for d in drawers if d[0] in names), out)
 
 
-def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None:
+# Ticks made with a frame, before the data: about as many as a run's figure draws (an axis makes
+# more where its data need them and leaves the others undrawn); a log axis has minor ticks too.
+FRAME_TICKS = {"major": 9, "minor": 48}
+
+
+def _ticks(axis, minor: bool = False) -> None:
+    axis.get_major_ticks(FRAME_TICKS["major"])
+    if minor:
+        axis.get_minor_ticks(FRAME_TICKS["minor"])
+
+
+def _shape_frame(plt):
+    """The shape figure before its data: figure, equal-aspect axes and their ticks (the figure is
+    sized to the cell when the data are there)."""
+    from matplotlib.ticker import MaxNLocator
+
+    fig = plt.figure(figsize=(7.0, 6.25))
+    ax = fig.add_subplot()
+    ax.set_aspect("equal", adjustable="box")
+    ax.xaxis.set_major_locator(MaxNLocator(3, symmetric=True))
+    ax.tick_params(axis="x", labelsize=8)
+    _ticks(ax.xaxis)
+    _ticks(ax.yaxis)
+    return fig, ax
+
+
+def _curvature_frame(plt):
+    """The curvature figure before its data: figure, axes, margins, zero line, title, ticks."""
+    fig, ax = plt.subplots(figsize=(6.8, 4.2))
+    _margins(fig, 0.8, 1.15, 0.6, 0.4)
+    ax.axhline(0, color="0.8", lw=0.6)
+    ax.set_title("meridional curvature over time", **TITLE)
+    _ticks(ax.xaxis)
+    _ticks(ax.yaxis)
+    return fig, ax
+
+
+def _convergence_frame(plt):
+    """The convergence figure before its data: two axes sharing time, the upper one logarithmic
+    with its labels, the title, the ticks."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.5, 5.5), sharex=True)
+    _margins(fig, 0.9, 0.25, 0.6, 0.4, hspace=0.1)
+    a1.set_yscale("log")
+    _log_labels(a1)
+    a1.set_ylabel("rate / error")
+    a1.set_title("convergence", **TITLE)
+    for ax in (a1, a2):
+        _ticks(ax.xaxis)
+    _ticks(a1.yaxis, minor=True)
+    _ticks(a2.yaxis)
+    return fig, (a1, a2)
+
+
+FRAMES = {"shape.png": _shape_frame, "curvature.png": _curvature_frame, "convergence.png": _convergence_frame}
+
+
+def make_frames(names=RUN_FIGURES, ready=lambda: False) -> dict:
+    """The frames of the figures ``names`` (what does not depend on a run's data: figures, axes,
+    scales, ticks), made while a figure process waits for the data; the costliest first, and no
+    more once ``ready()`` says the data have arrived. A frame that fails is left out (the figure
+    makes its own, and says what failed)."""
+    plt = _plt()
+    frames = {}
+    for name in ("convergence.png", "curvature.png", "shape.png"):
+        if name not in names or ready():
+            continue
+        try:
+            frames[name] = FRAMES[name](plt)
+        except Exception:  # noqa: BLE001 - made again, and named, when the figure is drawn
+            pass
+    return frames
+
+
+def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
     """shape.png: outlines over time on both flanks, equal axes; the figure is sized to the cell."""
     snaps = data.snapshots
     L, T = data.suffix("length"), data.suffix("time")
@@ -190,9 +271,9 @@ def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None:
     height = 5.2
     width = float(np.clip(height * (xlim[1] - xlim[0]) / (ylim[1] - ylim[0]), 1.8, 7.0))
     left, right, bottom, top = 0.8, 1.15, 0.6, 0.45
-    fig = plt.figure(figsize=(width + left + right, height + bottom + top))
+    fig, ax = frame
+    fig.set_size_inches(width + left + right, height + bottom + top)
     _margins(fig, left, right, bottom, top)
-    ax = fig.add_subplot()
     for k, (time, r, z, n) in enumerate(snaps):
         color = cmap(time / tmax)
         lw = 1.8 if k in (0, len(snaps) - 1) else 0.9
@@ -202,11 +283,6 @@ def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None:
     _overlay_reference(ax, data.reference_outline, float(snaps[-1][2][0]))
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
-    ax.set_aspect("equal", adjustable="box")
-    from matplotlib.ticker import MaxNLocator
-
-    ax.xaxis.set_major_locator(MaxNLocator(3, symmetric=True))
-    ax.tick_params(axis="x", labelsize=8)
     ax.set_xlabel(f"r{L}")
     ax.set_ylabel(f"z{L}")
     import textwrap
@@ -217,13 +293,12 @@ def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None:
     _save(fig, path, tight=False)
 
 
-def _curvature_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None:
+def _curvature_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
     """curvature.png: meridional curvature along the growth zone."""
     from ..core.geometry import geometry
 
     L, T = data.suffix("length"), data.suffix("time")
-    fig, ax = plt.subplots(figsize=(6.8, 4.2))
-    _margins(fig, 0.8, 1.15, 0.6, 0.4)
+    fig, ax = frame
     snaps = data.snapshots
     for k, (time, r, z, n) in enumerate(snaps):
         g = geometry(r[:n], z[:n], data.closed)
@@ -237,30 +312,24 @@ def _curvature_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path) -> None
         ax.plot(*data.reference, color="crimson", ls="-.", lw=1.5, label="analytic steady state")
     ax.set_xlabel(f"arc length from the pole s{L}")
     ax.set_ylabel(f"curvature (1/{data.unit('length')})" if data.physical else "curvature")
-    ax.axhline(0, color="0.8", lw=0.6)
     ax.legend(frameon=False, fontsize=8)
-    ax.set_title("meridional curvature over time", **TITLE)
     _colorbar(fig, sm, f"time{T}", 1.15)
     _save(fig, path, tight=False)
 
 
-def _convergence_figure(plt, data: RunFigures, path: Path) -> None:
+def _convergence_figure(plt, data: RunFigures, path: Path, frame) -> None:
     """convergence.png: shape change, analytic error and tip speed against time."""
     h = data.history
     t, change, speed = h["t"], h["shape_change"], h["tip_speed"]
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.5, 5.5), sharex=True)
-    _margins(fig, 0.9, 0.25, 0.6, 0.4, hspace=0.1)
+    fig, (a1, a2) = frame
     ok = np.isfinite(change) & (change > 0)
-    a1.semilogy(t[ok], change[ok], color="tab:blue", label="shape change |d kappa_s/dt| / kappa_s(0)")
+    a1.plot(t[ok], change[ok], color="tab:blue", label="shape change |d kappa_s/dt| / kappa_s(0)")
     if "error" in h:
-        a1.semilogy(t, h["error"], color="crimson", label="error vs analytic")
+        a1.plot(t, h["error"], color="crimson", label="error vs analytic")
     a1.legend(frameon=False, fontsize=8)
-    a1.set_ylabel("rate / error")
-    a1.set_title("convergence", **TITLE)
     a2.plot(t, speed, color="tab:green")
     a2.set_ylabel(f"tip speed{data.suffix('speed')}")
     a2.set_xlabel(f"time{data.suffix('time')}")
-    _log_labels(a1)
     _save(fig, path, tight=False)
 
 

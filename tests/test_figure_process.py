@@ -184,3 +184,19 @@ def test_the_figures_are_drawn_by_helpers_and_a_failing_one_is_named(tmp_path):
     assert res.stdout.strip() == "['b.png not written: ValueError: no ink']"
     drawn = dict(line.split() for line in log.read_text().splitlines())
     assert sorted(drawn) == ["a.png", "b.png", "c.png"] and len(set(drawn.values())) == 3
+
+
+def test_only_a_figure_process_imports_matplotlib_without_its_property_lists():
+    probe = ("import sys\n"
+             "from tipcli.output import figure_process, plots\n"
+             "if sys.argv[1] == 'figure-process':\n"
+             "    figure_process._without_setter_docs()\n"
+             "plots._plt()\n"
+             "from matplotlib.lines import Line2D\n"
+             "print('Properties:' in (Line2D.set.__doc__ or ''))\n")
+    seen = {}
+    for where in ("figure-process", "user"):
+        res = subprocess.run([sys.executable, "-c", probe, where], capture_output=True, text=True, timeout=120)
+        assert res.returncode == 0, res.stderr
+        seen[where] = res.stdout.strip()
+    assert seen == {"figure-process": "False", "user": "True"}

@@ -553,3 +553,13 @@ def test_steady_modes_write_their_own_folders_and_keep_earlier_ones(tmp_path, mo
     assert names == ["steady-convergence-steady", "steady-convergence-steady-2", "steady-convergence-steady-full"]
     full = json.loads((tmp_path / "runs" / "steady-convergence-steady-full" / "summary.json").read_text())
     assert full["mode"] == "full" and full["provenance"]["command"]
+
+
+def test_package_versions_are_read_from_the_metadata_header():
+    from importlib.metadata import version
+
+    from tipcli.provenance import PACKAGES, _version
+
+    for name in PACKAGES:
+        assert _version(name) == version(name), name
+    assert _version("no-such-package-for-tipcli") is None

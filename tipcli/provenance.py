@@ -21,12 +21,20 @@ def started_utc(when: Optional[float] = None) -> str:
 
 
 def _version(package: str) -> Optional[str]:
-    from importlib.metadata import PackageNotFoundError, version
+    """The installed version of ``package`` (None if it is not installed), read from the header of
+    its metadata: ``importlib.metadata.version`` parses the whole file, long description included
+    (8 ms for SciPy's here, 1 ms for its header)."""
+    from importlib.metadata import PackageNotFoundError, distribution
 
     try:
-        return version(package)
+        dist = distribution(package)
     except PackageNotFoundError:
         return None
+    text = dist.read_text("METADATA") or dist.read_text("PKG-INFO") or ""
+    for line in text.split("\n\n", 1)[0].splitlines():
+        if line.startswith("Version:"):
+            return line.split(":", 1)[1].strip()
+    return dist.version
 
 
 def git_commit() -> Optional[dict]:

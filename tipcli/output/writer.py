@@ -170,13 +170,14 @@ def write_run_folder(built, result, out, plots: bool = True, provenance: Optiona
 
     ``figures``: a ``figure_process.FigureProcess`` that draws the figures while the tables are
     written (None: drawn here, after the tables)."""
-    summary = summary_dict(built, result, provenance)
+    summary = {}
 
     def fill(stage: Path) -> list:
-        if plots and figures is not None:
+        if plots and figures is not None:  # first: the figures are the longest part of the writing
             from .plots import run_figures
 
             figures.start(run_figures(built, result), stage)
+        summary.update(summary_dict(built, result, provenance))
         write_json(stage / "scenario.json", built.scenario.resolved)
         if result.final is not None:
             write_csv(stage / "profile.csv", PROFILE_COLUMNS, profile_rows(built, result.final, result.final_s))

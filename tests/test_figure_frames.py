@@ -60,6 +60,7 @@ def test_the_wide_history_needs_more_ticks_than_a_frame_makes(figures, tmp_path)
     finally:
         plots._save = plots._save.original
     assert len(upper.yaxis.minorTicks) > made  # the axis made what its data needed
+    plt.close(fig)
 
 
 def _keeping(save, plt):
@@ -103,3 +104,26 @@ def test_a_frame_that_fails_is_left_out_and_made_again_by_its_figure(figures, tm
     assert problems == ["curvature.png not written: RuntimeError: no frame"]
     assert (out / "shape.png").exists() and (out / "convergence.png").exists()
     assert not (out / "curvature.png").exists()
+
+
+def test_a_figure_that_fails_while_drawing_leaves_the_other_frames_open(figures, tmp_path, monkeypatch):
+    import matplotlib.pyplot as plt
+
+    data = figures[0]
+    alone = draw(data, tmp_path / "alone")
+    open_before = set(plt.get_fignums())
+    frames = plots.make_frames()
+    waiting = frames["convergence.png"][0]
+
+    def broken(*args):
+        raise RuntimeError("cannot draw")
+
+    monkeypatch.setattr(plots, "_curvature_figure", broken)
+    out = tmp_path / "out"
+    out.mkdir()
+    problems = plots.draw_run_figures(data, out, plots.RUN_FIGURES, frames)
+    assert problems == ["curvature.png not written: RuntimeError: cannot draw"]
+    assert (out / "convergence.png").read_bytes() == alone["convergence.png"]
+    assert (out / "shape.png").read_bytes() == alone["shape.png"]
+    assert waiting.number not in plt.get_fignums()  # drawn, then closed
+    assert set(plt.get_fignums()) == open_before  # the failed figure's frame was closed too

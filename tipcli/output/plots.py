@@ -80,9 +80,10 @@ def _log_labels(ax) -> None:
     ax.yaxis.set_major_formatter(FuncFormatter(power_of_ten))
 
 
-def draw_figures(figures, out: Path) -> list[str]:
+def draw_figures(figures, out: Path, keep=lambda: ()) -> list[str]:
     """Draw each ``(file name, function(path))`` into ``out``; a figure that fails is skipped and
-    named in the returned list of problems, so that one broken figure loses nothing else."""
+    named in the returned list of problems, so that one broken figure loses nothing else.
+    ``keep()``: figures left open when one fails (frames still to be drawn into)."""
     problems = []
     for name, draw in figures:
         try:
@@ -90,7 +91,10 @@ def draw_figures(figures, out: Path) -> list[str]:
         except Exception as exc:  # matplotlib, fonts, a full disk: the tables are already safe
             import matplotlib.pyplot as plt
 
-            plt.close("all")
+            kept = {id(fig) for fig in keep()}
+            for number in plt.get_fignums():
+                if id(plt.figure(number)) not in kept:
+                    plt.close(number)
             (out / name).unlink(missing_ok=True)
             problems.append(f"{name} not written: {type(exc).__name__}: {exc}")
     return problems
@@ -183,7 +187,8 @@ def draw_run_figures(data: RunFigures, out: Path, names=RUN_FIGURES, frames: Opt
                ("curvature.png", lambda path: _curvature_figure(plt, data, cmap, tmax, sm, path,
                                                                 frame("curvature.png"))),
                ("convergence.png", lambda path: _convergence_figure(plt, data, path, frame("convergence.png"))))
-    return draw_figures(tuple(d for d in drawers if d[0] in names), out)
+    return draw_figures(tuple(d for d in drawers if d[0] in names), out,
+                        keep=lambda: [made[0] for made in frames.values()])
 
 
 # Ticks made with a frame, before the data: about as many as a run's figure draws (an axis makes

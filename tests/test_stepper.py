@@ -135,6 +135,6 @@ def test_a_step_that_breaks_while_the_pole_flattens_says_so():
         kappa = ev.geom.kappa_s.copy()
         kappa[0] = pole * ev.geom.kappa_s[0]
         stepper._cached = (stepper._cached[0], dataclasses.replace(ev, geom=dataclasses.replace(ev.geom, kappa_s=kappa)))
-        out = stepper._while_flattening(fault)
+        out = stepper._diagnosis(fault)
         assert ("while the pole was flattening" in out.what) is flagged
         assert (out.time, out.where, out.step) == (0.6, 12.0, 99)

@@ -773,7 +773,7 @@ class SpectralStepper(Scheme):
             try:
                 self._advance_solver()
             except NumericalInstability as exc:
-                raise self._with_resolution(exc) from None
+                raise self._diagnosis(exc) from None
         solver = self._solver
         if solver.t <= t_max + eps:
             t_new, y_new, limit = solver.t, solver.y, "error control"
@@ -862,7 +862,7 @@ class SpectralStepper(Scheme):
                 f"it (a kink at the pole, a sharp neck or too few points); numerics.points = "
                 f"{self.suggested_points()} or more is suggested"]
 
-    def _with_resolution(self, exc: NumericalInstability) -> NumericalInstability:
+    def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
         """``exc``, saying so when the last good shape was no longer resolved: then the failure
         may be the grid's rather than the cell's."""
         tail = self.resolution()
@@ -934,9 +934,6 @@ class SpectralStepper(Scheme):
     # -- evaluation on the state's grid -------------------------------------------------------
     def _evaluate_state(self) -> Evaluation:
         return self._evaluation(self._phi, self._z_tip, self._s_n, self.state.time, self._q)
-
-    def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
-        return self._with_resolution(exc)
 
     def _evaluation(self, phi_c: np.ndarray, z_tip: float, s_n: float, time: float,
                     q: Optional[np.ndarray] = None) -> Evaluation:

@@ -121,9 +121,6 @@ class PaperStepper(Scheme):
         return self.model.evaluate(st.r, st.z, st.time, st.closed, s_grid=st.s)
 
     def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
-        return self._while_flattening(exc)
-
-    def _while_flattening(self, exc: NumericalInstability) -> NumericalInstability:
         """``exc``, saying so when the last good state's pole was within twice the flat-pole
         limit: a flattening pole's unbounded stress blows the growth up in finite time, and the
         explicit step can break elsewhere (a wall folded back at the far end of the zone) in

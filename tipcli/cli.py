@@ -994,7 +994,7 @@ def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
-from .processes import BLAS_THREADS  # noqa: E402
+from .processes import one_blas_thread_unless_set  # noqa: E402
 
 
 def main(figures=None) -> None:
@@ -1008,10 +1008,7 @@ def main(figures=None) -> None:
     import os
     import signal
 
-    if "numpy" not in sys.modules:
-        for name in BLAS_THREADS:
-            os.environ.setdefault(name, "1")
-
+    one_blas_thread_unless_set()
     signal.signal(signal.SIGTERM, _terminate)
     FIGURE_PROCESS["enabled"] = os.environ.get("TIPCLI_FIGURE_PROCESS", "1") != "0"
     FIGURE_PROCESS["early"] = figures

@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 import sys
 
-from .processes import BLAS_THREADS
+from .processes import one_blas_thread_unless_set
 
 HELP_FLAGS = ("-h", "--help")
 
@@ -36,9 +36,7 @@ def early_figure_process(args: list):
 
 def main() -> None:
     """Console entry point: one BLAS thread (see cli.main), an early figure process, the command line."""
-    if "numpy" not in sys.modules:  # before the figure process imports NumPy too
-        for name in BLAS_THREADS:
-            os.environ.setdefault(name, "1")
+    one_blas_thread_unless_set()  # before the figure process imports NumPy too
     early = early_figure_process(sys.argv[1:])
     try:
         from . import cli

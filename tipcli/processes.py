@@ -10,6 +10,16 @@ _PR_SET_PDEATHSIG = 1
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
+def one_blas_thread_unless_set() -> None:
+    """Before NumPy is imported: one BLAS thread for the command line (``one_blas_thread``),
+    unless the environment already sizes the pools. Nothing once NumPy is loaded."""
+    import sys
+
+    if "numpy" not in sys.modules:
+        for name in BLAS_THREADS:
+            os.environ.setdefault(name, "1")
+
+
 def one_blas_thread():
     """A context in which NumPy's linear algebra runs on one thread.
 

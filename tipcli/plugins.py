@@ -110,8 +110,9 @@ def load_installed(force: bool = False) -> list[str]:
     from importlib.metadata import entry_points
 
     problems = []
+    installed = entry_points()  # read once for every group: each reading scans every installed package
     for group, registry in ENTRY_POINT_GROUPS.items():
-        for ep in entry_points(group=group):
+        for ep in installed.select(group=group):
             dist = getattr(ep, "dist", None)
             source = f"package {dist.name}" if dist is not None else f"package entry point {ep.value}"
             before = _names()

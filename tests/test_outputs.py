@@ -563,3 +563,22 @@ def test_package_versions_are_read_from_the_metadata_header():
     for name in PACKAGES:
         assert _version(name) == version(name), name
     assert _version("no-such-package-for-tipcli") is None
+
+
+def test_table_cells_are_written_the_same_from_every_kind_of_number(tmp_path):
+    """A cell is the number to 10 significant digits whatever its type (Python or NumPy float,
+    float32, integer), +inf as "inf", NaN and -inf empty; a whole column formats as its cells."""
+    import math
+
+    import numpy as np
+
+    from tipcli.output.writer import _floats, _fmt, write_csv
+
+    cells = [0.1, np.float64(0.1), np.float32(0.5), 3, np.int64(3), True, None, "growth", math.inf,
+             np.float64(-math.inf), math.nan, np.float64(math.nan), 1.0 / 3.0, -2.5e-300]
+    assert [_fmt(c) for c in cells] == ["0.1", "0.1", "0.5", "3", "3", "1", "", "growth", "inf", "", "", "",
+                                        "0.3333333333", "-2.5e-300"]
+    column = np.array([0.1, 1.0 / 3.0, math.inf, -math.inf, math.nan, 12345678901.0])
+    assert _floats(column) == [_fmt(v) for v in column] == [_fmt(float(v)) for v in column]
+    write_csv(tmp_path / "t.csv", ("a", "b"), [(np.float64(0.25), None), (2, "x")])
+    assert (tmp_path / "t.csv").read_bytes() == b"a,b\r\n0.25,\r\n2,x\r\n"

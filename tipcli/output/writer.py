@@ -79,6 +79,8 @@ def write_json(path: Path, data: dict) -> None:
 
 def _fmt(v) -> str:
     """A table cell: integers as they are, other numbers to 10 significant digits, text as it is."""
+    if type(v) is float or type(v) is np.float64:  # most cells (a float64 formats as a float)
+        return f"{v:.10g}" if math.isfinite(v) else _not_finite(v)
     if v is None:
         return ""
     if isinstance(v, str):
@@ -87,16 +89,25 @@ def _fmt(v) -> str:
         return str(int(v))
     v = float(v)
     if not math.isfinite(v):
-        return "inf" if v == math.inf else ""
+        return _not_finite(v)
     return f"{v:.10g}"
+
+
+def _not_finite(v: float) -> str:
+    """The cell of a non-finite number: "inf" for +inf (a bound that is open), empty otherwise."""
+    return "inf" if v == math.inf else ""
+
+
+def _floats(values) -> list[str]:
+    """The cells of a column of numbers (as ``_fmt``, for a whole array at once)."""
+    return [f"{v:.10g}" if math.isfinite(v) else _not_finite(v) for v in np.asarray(values, dtype=float).tolist()]
 
 
 def write_csv(path: Path, columns, rows) -> None:
     with path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(columns)
-        for row in rows:
-            w.writerow([_fmt(x) for x in row])
+        w.writerows([_fmt(x) for x in row] for row in rows)
 
 
 def profile_rows(built, ev, s=None):
@@ -185,15 +196,13 @@ def write_run_folder(built, result, out, plots: bool = True, provenance: Optiona
         if built.reference is not None:
             hist_cols.append("error_vs_analytic")
         write_csv(stage / "history.csv", hist_cols, ([row.get(c) for c in hist_cols] for row in result.history))
-        rows = []
-        for snap in result.snapshots:
-            for i, (r, z) in enumerate(zip(snap.r, snap.z)):
-                rows.append((snap.time, i, r, z, "growth" if i < snap.growth_points else "shank"))
         with (stage / "outline.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(("t", "index", "r", "z", "region"))
-            for t, i, r, z, region in rows:
-                w.writerow((_fmt(t), i, _fmt(r), _fmt(z), region))
+            for snap in result.snapshots:
+                n = len(snap.r)
+                regions = ["growth" if i < snap.growth_points else "shank" for i in range(n)]
+                w.writerows(zip([_fmt(snap.time)] * n, range(n), _floats(snap.r), _floats(snap.z), regions))
         write_json(stage / "summary.json", summary)  # complete before any figure is tried
         problems = []
         if plots:

@@ -149,6 +149,21 @@ def test_only_a_run_that_draws_figures_forks_early():
     assert not draws_figures(["sweep", "run"])  # "run" is not the command here
 
 
+def test_numpy_is_imported_before_the_fork_only_for_a_run_that_draws_figures():
+    """The figure process inherits NumPy from the entry point (imported once for both); every
+    other command starts as light as before."""
+    code = ("import sys\nfrom tipcli.launch import early_figure_process\n"
+            "early = early_figure_process(sys.argv[1:])\n"
+            "print(early is not None, 'numpy' in sys.modules)\n"
+            "early is None or early.close()\n")
+    for args, expected in ((["check", "a.toml"], "False False"), (["run", "a.toml", "--no-plots"], "False False"),
+                           (["run", "a.toml"], "True True" if len(os.sched_getaffinity(0)) > 1 else "False False")):
+        res = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120,
+                             env={**os.environ, "TIPCLI_FIGURE_PROCESS": "1"})
+        assert res.returncode == 0, res.stderr
+        assert res.stdout.strip() == expected, args
+
+
 @pytest.mark.parametrize("args", [["run", "missing.toml"], ["run", "--progress", "sideways", "missing.toml"]])
 def test_a_run_that_fails_before_it_starts_leaves_no_early_figure_process(tmp_path, args):
     """The entry point forks the figure process before the command line is parsed; a run refused

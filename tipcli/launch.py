@@ -5,8 +5,10 @@ and a run's figures need matplotlib, whose import takes longer than a short run.
 command is ``tipcli run`` with figures, the figure process (``output.figure_process``) is forked
 here, first of all, and imports matplotlib while this process imports the rest and runs; the
 ``run`` command then sends its figures to it. Any other command, or a run without figures,
-starts nothing here. Only standard-library modules and tipcli's light process helpers are
-imported before the fork.
+starts nothing here. Before the fork only standard-library modules, tipcli's light process
+helpers and NumPy are imported: both processes need NumPy, and imported once it costs the
+figure process nothing (on a busy machine, where the two processes share the CPU, that is a
+tenth of a second).
 """
 from __future__ import annotations
 
@@ -31,7 +33,11 @@ def early_figure_process(args: list):
         return None
     from .output import figure_process
 
-    return figure_process.FigureProcesses() if figure_process.available() else None
+    if not figure_process.available():
+        return None
+    import numpy  # noqa: F401 - both processes need it: imported once, before the fork
+
+    return figure_process.FigureProcesses()
 
 
 def main() -> None:

@@ -5,7 +5,8 @@ second core the console entry point (``launch.py``) forks a figure process (two 
 more) before the command line is imported (``FigureProcesses``): each child imports matplotlib at
 once (without the property lists of matplotlib's ``set`` docstrings, ``_without_setter_docs``),
 in parallel with the parent's imports, build and simulation, makes the figures' frames (what does
-not depend on the data: ``plots.make_frames``) while the run goes on, then waits for the figures'
+not depend on the data: ``plots.make_frames``) and imports what drawing them needs
+(``plots.import_for_drawing``) while the run goes on, then waits for the figures'
 data (``plots.RunFigures``, plain arrays) on a pipe, draws its share of the figures (``SHARES``)
 into the folder being written, each figure after the first in a forked helper (the run has ended
 by then, so the cores are free), and answers with the list of figures that failed. Tables are
@@ -173,6 +174,8 @@ class FigureProcess:
                 plots._plt()  # the import that overlaps the run
                 # then, while the run goes on, what of the figures does not depend on its data
                 frames = plots.make_frames(tuple(names or plots.RUN_FIGURES), ready=lambda: _readable(inbox))
+                if not _readable(inbox):
+                    plots.import_for_drawing()
             except Exception:  # noqa: BLE001 - said when the figures are drawn
                 pass
             request = _read_all(inbox)

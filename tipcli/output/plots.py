@@ -264,6 +264,20 @@ def make_frames(names=RUN_FIGURES, ready=lambda: False) -> dict:
     return frames
 
 
+def import_for_drawing() -> None:
+    """Import now what drawing the run's figures imports (the curvature's geometry, the outline
+    overlay, Pillow's image formats): a figure process does it while it waits for the data, once
+    for itself and the helpers it forks."""
+    import textwrap  # noqa: F401
+
+    from PIL import Image
+
+    from ..core import geometry  # noqa: F401
+    from .. import outlines  # noqa: F401
+
+    Image.preinit()
+
+
 def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
     """shape.png: outlines over time on both flanks, equal axes; the figure is sized to the cell."""
     snaps = data.snapshots

@@ -8,6 +8,9 @@ For each scheme it measures, over several repeats (best and median):
   zone relative to the pole curvature, and the tip advance, against the spectral scheme at
   161 points and tolerance 1e-10 run to the same time (its output points contain the runs' 41).
 
+It also times a fixed piece of work (``SPEED_REFERENCE``) between the spectral runs, as a
+reading of the machine's speed at the time.
+
 Usage: python benchmarks/bench_main_job.py [--repeats 5] [--scenario scenarios/fucus.toml]
 Run it on an otherwise idle machine: the timings are wall-clock.
 """
@@ -53,6 +56,19 @@ def run(scenario: Path, sets: list[str], out: Path, plots: bool = True) -> tuple
     return whole, summary, profile
 
 
+# A fixed piece of work to read the machine's speed by, beside the timings: a fresh process that
+# imports what the main job's processes import. This host's speed varies by up to two times from
+# hour to hour; the whole process against this reference is what stays comparable.
+SPEED_REFERENCE = "import typer, numpy, matplotlib.pyplot"
+
+
+def reference_seconds() -> float:
+    """Seconds of a fresh ``python -c SPEED_REFERENCE``."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-c", SPEED_REFERENCE], check=True, cwd=ROOT)
+    return time.perf_counter() - start
+
+
 def curvature_error(profile: dict, ref: dict) -> float:
     """rms(kappa_s - reference) / reference pole curvature, on the run's own points."""
     s_ref = ref["s"] / ref["s"][-1]
@@ -75,7 +91,7 @@ def main() -> int:
         _, ref_summary, ref = run(args.scenario, REFERENCE + [f"stop.t_end={t_stop!r}", "stop.rules=[]"],
                                   tmp / "ref", plots=False)
         ref_advance = ref_summary["tip_advance"]
-        rows = {}
+        rows, references = {}, []
         for name, sets in SCHEMES.items():
             sets = sets + [f"stop.t_end={t_stop!r}", "stop.rules=[]"]
             wholes, runs = [], []
@@ -83,6 +99,8 @@ def main() -> int:
                 whole, summary, profile = run(args.scenario, sets, tmp / name)
                 wholes.append(whole)
                 runs.append(summary["wall_seconds"])
+                if name == "spectral":  # read between the runs it is compared with
+                    references.append(reference_seconds())
             rows[name] = {
                 "run_best": min(runs), "run_median": statistics.median(runs),
                 "whole_best": min(wholes), "whole_median": statistics.median(wholes),
@@ -100,6 +118,10 @@ def main() -> int:
         p, sp = rows["paper"], rows["spectral"]
         print(f"\nratios paper / spectral: run {p['run_best'] / sp['run_best']:.0f}x, whole process "
               f"{p['whole_best'] / sp['whole_best']:.1f}x, curvature error {p['curvature_error'] / sp['curvature_error']:.0f}x")
+        ref_best, ref_median = min(references), statistics.median(references)
+        print(f"\nthe machine's speed meanwhile: `python -c \"{SPEED_REFERENCE}\"` {ref_best:.2f} / {ref_median:.2f} s; "
+              f"the spectral whole process is {sp['whole_best'] / ref_best:.2f} / {sp['whole_median'] / ref_median:.2f} "
+              "times that")
     return 0
 
 

@@ -95,3 +95,25 @@ def test_extensibility_needs_stress_above_yield():
     shape = steady_shape(nu_sin2, S_N, points=401)
     with pytest.raises(SteadyStateError, match="yield"):
         steady_extensibility(shape, 1.0, 1.0, 0.5, yield_stress=1e6)
+
+
+def test_the_reference_splines_are_made_once_and_interpolate_as_a_fresh_one():
+    """A run compares itself with its reference at every step: the splines of the steady shape
+    are made once, and interpolate exactly as splines made afresh (also after pickling, as a
+    sweep's worker receives them)."""
+    import pickle
+
+    from tipcli.core.geometry import even_spline, mirrored_spline
+
+    shape = steady_shape(nu_sin2, S_N, points=401)
+    s = np.linspace(0.0, shape.growth_length, 37)
+    kappa = shape.curvature_at(s)
+    r, z = shape.outline_at(s)
+    assert shape._curvature_spline is shape._curvature_spline and shape._outline_spline is shape._outline_spline
+    np.testing.assert_array_equal(kappa, even_spline(shape.s, shape.kappa_s)(s))
+    fresh = mirrored_spline(shape.s, shape.r, shape.z)(s)
+    np.testing.assert_array_equal(r, fresh[:, 0])
+    np.testing.assert_array_equal(z, fresh[:, 1])
+    again = pickle.loads(pickle.dumps(shape))
+    np.testing.assert_array_equal(again.curvature_at(s), kappa)
+    np.testing.assert_array_equal(again.outline_at(s)[1], z)

@@ -8,6 +8,7 @@ The extensibility that makes the shape translate at speed U follows from V_n = U
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -60,12 +61,22 @@ class SteadyShape:
 
     def curvature_at(self, s: np.ndarray) -> np.ndarray:
         """Meridional curvature interpolated (cubic, mirrored at the pole) at arc lengths s."""
-        return even_spline(self.s, self.kappa_s)(np.asarray(s, dtype=float))
+        return self._curvature_spline(np.asarray(s, dtype=float))
 
     def outline_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(r, z) interpolated (cubic) at arc lengths s."""
-        out = mirrored_spline(self.s, self.r, self.z)(np.asarray(s, dtype=float))
+        out = self._outline_spline(np.asarray(s, dtype=float))
         return out[..., 0], out[..., 1]
+
+    # The splines are made once per shape (a run compares itself with its reference at every
+    # step; the reference has thousands of points).
+    @cached_property
+    def _curvature_spline(self):
+        return even_spline(self.s, self.kappa_s)
+
+    @cached_property
+    def _outline_spline(self):
+        return mirrored_spline(self.s, self.r, self.z)
 
 
 def check_flow_coupling(nu: np.ndarray, tol: float = 1e-6) -> None:

@@ -183,3 +183,19 @@ def test_the_spectral_scheme_follows_the_same_transient_with_scipys_bdf():
         finals.append(solver.y)
     assert np.max(np.abs(finals[0] - finals[1])) < 1e-6
     assert np.max(np.abs(finals[0] - y0)) > 1e-2  # the shape changed meanwhile
+
+
+def test_a_property_of_the_right_shape_is_used_as_it_is_and_a_number_is_broadcast():
+    """``model.shaped``: a property array that has the grid's shape is passed on as it is (no
+    view, no copy), a single number becomes a read-only array of the grid's shape, and integers
+    become floats."""
+    from tipcli.core.model import shaped
+
+    a = np.linspace(0.0, 1.0, 5)
+    assert shaped(a, (5,)) is a
+    b = shaped(2.0, (5,))
+    assert b.shape == (5,) and not b.flags.writeable and np.all(b == 2.0)
+    c = shaped([1, 2, 3], (3,))
+    assert c.dtype == float and c.tolist() == [1.0, 2.0, 3.0]
+    with pytest.raises(ValueError):
+        shaped(np.ones(4), (5,))

@@ -102,7 +102,8 @@ class Profile:
     def __call__(self, x, t: float = 0.0, shape: Shape | None = None) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if self.source == "built-in":
-            return np.broadcast_to(np.asarray(self._values(x, t, shape), dtype=float), np.shape(x))
+            v = np.asarray(self._values(x, t, shape), dtype=float)
+            return v if v.shape == x.shape else np.broadcast_to(v, x.shape)
         # Plugin code: whatever it raises (sys.exit included) and whatever it returns is checked.
         label = self.display_name()
         try:

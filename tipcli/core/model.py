@@ -76,10 +76,10 @@ class GrowthModel:
 
     def wall_at(self, s: np.ndarray, t: float, s_n: float, geom: Optional[Geometry] = None):
         if self.hill is not None:
-            F, G, H = (np.broadcast_to(np.asarray(_call(p, s, t, s_n, geom), dtype=float), s.shape) for p in self.hill)
+            F, G, H = (shaped(_call(p, s, t, s_n, geom), s.shape) for p in self.hill)
             return HillWall(F=F, G=G, H=H)
         nu = _call(self.flow_coupling, s, t, s_n, geom) if self.flow_coupling is not None else DEFAULT_FLOW_COUPLING
-        return TransverseWall(np.broadcast_to(np.asarray(nu, dtype=float), s.shape))
+        return TransverseWall(shaped(nu, s.shape))
 
     def evaluate(self, r: np.ndarray, z: np.ndarray, t: float, closed: bool = False,
                  s_grid: Optional[np.ndarray] = None) -> Evaluation:
@@ -94,16 +94,23 @@ class GrowthModel:
         turgor = float(self.turgor(t))
         sigma_s, sigma_theta = membrane_stresses(geom.kappa_s, geom.kappa_theta, turgor, self.thickness)
         wall = self.wall_at(s, t, s_n, geom)
-        phi_ext = np.broadcast_to(np.asarray(_call(self.extensibility, s, t, s_n, geom), dtype=float), s.shape)
+        phi_ext = shaped(_call(self.extensibility, s, t, s_n, geom), s.shape)
         if self.yield_stress is None:
             sigma_y = np.zeros_like(s)
         else:
-            sigma_y = np.broadcast_to(np.asarray(_call(self.yield_stress, s, t, s_n, geom), dtype=float), s.shape)
+            sigma_y = shaped(_call(self.yield_stress, s, t, s_n, geom), s.shape)
         rates = wall.strain_rates(sigma_s, sigma_theta, phi_ext, sigma_y)
         vel = velocities(geom, rates.s, rates.theta)
         return Evaluation(geom=geom, sigma_s=sigma_s, sigma_theta=sigma_theta, rates=rates, velocity=vel,
                           extensibility=np.asarray(phi_ext), yield_stress=np.asarray(sigma_y), wall=wall,
                           turgor=turgor, thickness=self.thickness)
+
+
+def shaped(values, shape) -> np.ndarray:
+    """``values`` as floats of ``shape``: the array itself when it has that shape already, else a
+    read-only broadcast of it (a single number for every point). Never written into."""
+    a = np.asarray(values, dtype=float)
+    return a if a.shape == shape else np.broadcast_to(a, shape)
 
 
 def _call(profile, s, t, s_n, geom):
@@ -139,7 +146,7 @@ class Field:
             if key == self._key:
                 return self._value
         self.evaluations += 1
-        value = np.broadcast_to(np.asarray(self.fn(s, t, s_n, geom), dtype=float), np.shape(s))
+        value = shaped(self.fn(s, t, s_n, geom), np.shape(s))
         if self.time_constant:
             self._key, self._value = key, value
         return value

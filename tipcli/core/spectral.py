@@ -32,7 +32,7 @@ from .geometry import Geometry, mirrored_spline
 from .integrator import BDF
 from .kinematics import Velocities, velocities_from_integral, velocity_integrand
 from .trigonometric import closed_trigonometric
-from .model import Evaluation, Field, GrowthModel, NumericalInstability
+from .model import Evaluation, Field, GrowthModel, NumericalInstability, shaped
 from .scheme import (FOLLOW_TIP, MATERIAL, SPECTRAL, CellState, Scheme, StepReport,
                      outline_faults, raise_first_fault)
 
@@ -110,7 +110,7 @@ class _Property:
         raw = self.fn(s, t, s_n, geom) if self.field is not None else self.fn(s, t, s_n)
         if self.field is not None:
             self.field.evaluations += 1
-        return np.array(np.broadcast_to(np.asarray(raw, dtype=float), np.shape(s)))
+        return np.array(shaped(raw, np.shape(s)))
 
 
 def schedule_breakpoints(model: GrowthModel) -> list:
@@ -451,7 +451,7 @@ class ShapeEquations:
         x = 1.0 + PROPERTY_STEP * _PROPERTY_OFFSETS
         ext, wp, ys = self.properties("end", s_n * x, t, s_n)
         h = PROPERTY_STEP * s_n
-        values = np.array([np.broadcast_to(np.asarray(b, dtype=float), x.shape) for b in (ext, *wp, ys)])
+        values = np.array([shaped(b, x.shape) for b in (ext, *wp, ys)])
         rise = values - values[:, :1]  # the weights sum to 0: a constant has no slope, not a round-off one
         out = np.stack((values[:, 0], rise @ _PROPERTY_WEIGHTS[0] / h, rise @ _PROPERTY_WEIGHTS[1] / h ** 2),
                        axis=1)[:, :, None]

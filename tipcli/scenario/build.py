@@ -10,7 +10,7 @@ from typing import Optional
 import numpy as np
 
 from ..core import shapes
-from ..core.model import Field, GrowthModel, PropertyFailure
+from ..core.model import Field, GrowthModel, PropertyFailure, shaped
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
 from ..core.scheme import FOLLOW_TIP, MATERIAL, CellState, Scheme
 from ..plugin_failures import PluginFailure
@@ -129,16 +129,15 @@ def _field(prop: TimeProfile, name: str, key: str = "", minimum=None, maximum=No
         if v.shape not in ((), x.shape):
             raise PropertyFailure(f"{key}: {_label(prop)} returned an array of shape {v.shape}, "
                                   f"expected {x.shape}", t)
-        v = np.broadcast_to(v, x.shape)
-        bad = ~np.isfinite(v)
-        if np.any(bad):
-            i = int(np.argmax(bad))
+        v = shaped(v, x.shape)
+        if not np.isfinite(v).all():
+            i = int(np.argmax(~np.isfinite(v)))
             raise PropertyFailure(f"{key}: {_label(prop)} returned a non-finite value", t, float(s[i]))
-        if minimum is not None and np.any(v < minimum):
+        if minimum is not None and (v < minimum).any():
             i = int(np.argmin(v))
             raise PropertyFailure(f"{key}: {_label(prop)} returned {v[i]:.4g}, below the allowed "
                                   f"minimum {minimum:g}", t, float(s[i]))
-        if maximum is not None and np.any(v >= maximum):
+        if maximum is not None and (v >= maximum).any():
             i = int(np.argmax(v))
             raise PropertyFailure(f"{key}: {_label(prop)} returned {v[i]:.4g}, outside the allowed range "
                                   f"(must stay below {maximum:g})", t, float(s[i]))

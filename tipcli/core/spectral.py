@@ -920,7 +920,7 @@ class SpectralStepper(Scheme):
         m = int(min(max(np.ceil(2.0 * np.hypot(r[1] - r[0], z[1] - z[0]) / spacing), 1), 400))
         if m > 1:
             r, z = self._end_points(self._dense(np.linspace(t0, t1, m + 1)))
-        sr, sz = list(st.shank_r), list(st.shank_z)
+        sr, sz = st.shank_r.tolist(), st.shank_z.tolist()  # Python floats: the same values, quicker to walk
         for pr, pz in zip(r[1:], z[1:]):
             # A zone that got shorter retreats onto its shank: drop what it covers again.
             while len(sr) >= 2 and np.hypot(pr - sr[1], pz - sz[1]) < np.hypot(sr[0] - sr[1], sz[0] - sz[1]):

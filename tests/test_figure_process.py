@@ -151,17 +151,25 @@ def test_only_a_run_that_draws_figures_forks_early():
 
 def test_numpy_is_imported_before_the_fork_only_for_a_run_that_draws_figures():
     """The figure process inherits NumPy from the entry point (imported once for both); every
-    other command starts as light as before."""
+    other command starts as light as before, and so does a run whose environment asks for BLAS
+    threads (NumPy would start them as it loads, and a fork copies no thread)."""
     code = ("import sys\nfrom tipcli.launch import early_figure_process\n"
+            "from tipcli.processes import one_blas_thread_unless_set\n"
+            "one_blas_thread_unless_set()\n"
             "early = early_figure_process(sys.argv[1:])\n"
             "print(early is not None, 'numpy' in sys.modules)\n"
             "early is None or early.close()\n")
-    for args, expected in ((["check", "a.toml"], "False False"), (["run", "a.toml", "--no-plots"], "False False"),
-                           (["run", "a.toml"], "True True" if len(os.sched_getaffinity(0)) > 1 else "False False")):
+    forks = len(os.sched_getaffinity(0)) > 1
+    quiet = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+                                                              "MKL_NUM_THREADS")}
+    cases = ((["check", "a.toml"], {}, "False False"), (["run", "a.toml", "--no-plots"], {}, "False False"),
+             (["run", "a.toml"], {}, f"{forks} {forks}"),
+             (["run", "a.toml"], {"OPENBLAS_NUM_THREADS": "2"}, f"{forks} False"))
+    for args, blas, expected in cases:
         res = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120,
-                             env={**os.environ, "TIPCLI_FIGURE_PROCESS": "1"})
+                             env={**quiet, **blas, "TIPCLI_FIGURE_PROCESS": "1"})
         assert res.returncode == 0, res.stderr
-        assert res.stdout.strip() == expected, args
+        assert res.stdout.strip() == expected, (args, blas)
 
 
 @pytest.mark.parametrize("args", [["run", "missing.toml"], ["run", "--progress", "sideways", "missing.toml"]])

@@ -8,14 +8,15 @@ here, first of all, and imports matplotlib while this process imports the rest a
 starts nothing here. Before the fork only standard-library modules, tipcli's light process
 helpers and NumPy are imported: both processes need NumPy, and imported once it costs the
 figure process nothing (on a busy machine, where the two processes share the CPU, that is a
-tenth of a second).
+tenth of a second). Where the environment asks for BLAS threads, NumPy would start them as it
+loads, and a fork copies no thread: then the figure process imports NumPy itself, as before.
 """
 from __future__ import annotations
 
 import os
 import sys
 
-from .processes import one_blas_thread_unless_set
+from .processes import blas_pools_single, one_blas_thread_unless_set
 
 HELP_FLAGS = ("-h", "--help")
 
@@ -35,7 +36,8 @@ def early_figure_process(args: list):
 
     if not figure_process.available():
         return None
-    import numpy  # noqa: F401 - both processes need it: imported once, before the fork
+    if blas_pools_single():  # NumPy then loads no BLAS threads, which a fork would not copy
+        import numpy  # noqa: F401 - both processes need it: imported once, before the fork
 
     return figure_process.FigureProcesses()
 

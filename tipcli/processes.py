@@ -20,6 +20,12 @@ def one_blas_thread_unless_set() -> None:
             os.environ.setdefault(name, "1")
 
 
+def blas_pools_single() -> bool:
+    """Whether the environment sizes every BLAS pool to one thread (NumPy then starts no BLAS
+    threads as it loads)."""
+    return all(os.environ.get(name) == "1" for name in BLAS_THREADS)
+
+
 def one_blas_thread():
     """A context in which NumPy's linear algebra runs on one thread.
 
@@ -28,7 +34,7 @@ def one_blas_thread():
     line sets BLAS_THREADS before NumPy loads; a Python session that imported NumPy first gets
     its pools limited here through threadpoolctl for the length of the run.
     """
-    if all(os.environ.get(name) == "1" for name in BLAS_THREADS):
+    if blas_pools_single():
         return nullcontext()
     try:
         from threadpoolctl import threadpool_limits

@@ -210,16 +210,27 @@ def test_the_figures_are_drawn_by_helpers_and_a_failing_one_is_named(tmp_path):
 
 
 def test_only_a_figure_process_imports_matplotlib_without_its_property_lists():
-    probe = ("import sys\n"
+    """In a figure process the ``set`` of an artist has neither the property list in its
+    docstring nor one keyword per property in its signature, and works the same: its keywords
+    and their aliases are read as before. The user's own process keeps both."""
+    probe = ("import inspect, sys\n"
              "from tipcli.output import figure_process, plots\n"
              "if sys.argv[1] == 'figure-process':\n"
              "    figure_process._without_setter_docs()\n"
              "plots._plt()\n"
              "from matplotlib.lines import Line2D\n"
-             "print('Properties:' in (Line2D.set.__doc__ or ''))\n")
+             "from matplotlib.text import Text\n"
+             "line = Line2D([0, 1], [0, 1])\n"
+             "line.set(color='red', lw=2.5, ls='--')\n"
+             "text = Text(0, 0, 'a')\n"
+             "text.set(fontsize=7, c='blue')\n"
+             "works = (line.get_color(), line.get_linewidth(), line.get_linestyle(), text.get_fontsize(),"
+             " text.get_color()) == ('red', 2.5, '--', 7.0, 'blue')\n"
+             "print('Properties:' in (Line2D.set.__doc__ or ''), 'color' in inspect.signature(Line2D.set).parameters,"
+             " works)\n")
     seen = {}
     for where in ("figure-process", "user"):
         res = subprocess.run([sys.executable, "-c", probe, where], capture_output=True, text=True, timeout=120)
         assert res.returncode == 0, res.stderr
         seen[where] = res.stdout.strip()
-    assert seen == {"figure-process": "False", "user": "True"}
+    assert seen == {"figure-process": "False False True", "user": "True True True"}

@@ -52,27 +52,8 @@ def test_the_wide_history_needs_more_ticks_than_a_frame_makes(figures, tmp_path)
     assert made == plots.FRAME_TICKS["minor"]
     out = tmp_path / "wide"
     out.mkdir()
-    import matplotlib.pyplot as plt
-
-    plots._save = _keeping(plots._save, plt)  # look at the axes after they are drawn
-    try:
-        assert plots.draw_run_figures(wide, out, ("convergence.png",), frames) == []
-    finally:
-        plots._save = plots._save.original
+    assert plots.draw_run_figures(wide, out, ("convergence.png",), frames) == []
     assert len(upper.yaxis.minorTicks) > made  # the axis made what its data needed
-    plt.close(fig)
-
-
-def _keeping(save, plt):
-    def keep(fig, path, tight=True):
-        close, plt.close = plt.close, lambda *a: None
-        try:
-            save(fig, path, tight)
-        finally:
-            plt.close = close
-
-    keep.original = save
-    return keep
 
 
 def test_no_frame_is_made_once_the_data_are_there():
@@ -85,14 +66,10 @@ def test_no_frame_is_made_once_the_data_are_there():
 
     frames = plots.make_frames(ready=ready)
     assert list(frames) == ["convergence.png"]  # the costliest is made first
-    for fig, _ in frames.values():
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
 
 
 def test_a_frame_that_fails_is_left_out_and_made_again_by_its_figure(figures, tmp_path, monkeypatch):
-    def broken(plt):
+    def broken():
         raise RuntimeError("no frame")
 
     monkeypatch.setitem(plots.FRAMES, "curvature.png", broken)
@@ -106,14 +83,10 @@ def test_a_frame_that_fails_is_left_out_and_made_again_by_its_figure(figures, tm
     assert not (out / "curvature.png").exists()
 
 
-def test_a_figure_that_fails_while_drawing_leaves_the_other_frames_open(figures, tmp_path, monkeypatch):
-    import matplotlib.pyplot as plt
-
+def test_a_figure_that_fails_while_drawing_leaves_the_other_frames_to_be_drawn(figures, tmp_path, monkeypatch):
     data = figures[0]
     alone = draw(data, tmp_path / "alone")
-    open_before = set(plt.get_fignums())
     frames = plots.make_frames()
-    waiting = frames["convergence.png"][0]
 
     def broken(*args):
         raise RuntimeError("cannot draw")
@@ -125,5 +98,45 @@ def test_a_figure_that_fails_while_drawing_leaves_the_other_frames_open(figures,
     assert problems == ["curvature.png not written: RuntimeError: cannot draw"]
     assert (out / "convergence.png").read_bytes() == alone["convergence.png"]
     assert (out / "shape.png").read_bytes() == alone["shape.png"]
-    assert waiting.number not in plt.get_fignums()  # drawn, then closed
-    assert set(plt.get_fignums()) == open_before  # the failed figure's frame was closed too
+
+
+def test_the_run_figures_leave_a_pyplot_session_as_it_was(figures, tmp_path):
+    """The run's figures are made without pyplot: in a session that uses pyplot (the Python
+    API), its open figures and its backend are as they were, and no figure is left open."""
+    code = ("import pickle, sys\n"
+            "import matplotlib\nmatplotlib.use('svg')\nimport matplotlib.pyplot as plt\n"
+            "mine = plt.figure()\n"
+            "from tipcli.output import plots\n"
+            "data = pickle.loads(open(sys.argv[1], 'rb').read())\n"
+            "problems = plots.draw_run_figures(data, __import__('pathlib').Path(sys.argv[2]))\n"
+            "print(problems, plt.get_fignums() == [mine.number], matplotlib.get_backend())\n")
+    import pickle
+    import subprocess
+    import sys
+
+    (tmp_path / "data.pkl").write_bytes(pickle.dumps(figures[0]))
+    (tmp_path / "out").mkdir()
+    res = subprocess.run([sys.executable, "-c", code, str(tmp_path / "data.pkl"), str(tmp_path / "out")],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "[] True svg"
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(plots.RUN_FIGURES)
+
+
+def test_a_failing_pyplot_figure_closes_only_what_it_opened(tmp_path):
+    """A figure made through pyplot that fails is closed (with any other figure it opened);
+    figures that were open before it stay open."""
+    from tipcli.output.plots import _plt, draw_figures
+
+    plt = _plt()
+    before = plt.figure()
+
+    def failing(path):
+        plt.figure()
+        plt.figure()
+        raise RuntimeError("no ink")
+
+    problems = draw_figures((("a.png", failing),), tmp_path)
+    assert problems == ["a.png not written: RuntimeError: no ink"]
+    assert plt.get_fignums() == [before.number]
+    plt.close(before)

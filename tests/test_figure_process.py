@@ -217,7 +217,7 @@ def test_only_a_figure_process_imports_matplotlib_without_its_property_lists():
              "from tipcli.output import figure_process, plots\n"
              "if sys.argv[1] == 'figure-process':\n"
              "    figure_process._without_setter_docs()\n"
-             "plots._plt()\n"
+             "plots.load_matplotlib()\n"
              "from matplotlib.lines import Line2D\n"
              "from matplotlib.text import Text\n"
              "line = Line2D([0, 1], [0, 1])\n"

@@ -183,7 +183,7 @@ class FigureProcess:
 
             frames: dict = {}
             try:
-                plots._plt()  # the import that overlaps the run
+                plots.load_matplotlib()  # the import that overlaps the run
                 # then, while the run goes on, what of the figures does not depend on its data
                 frames = plots.make_frames(tuple(names or plots.RUN_FIGURES), ready=lambda: _readable(inbox))
                 if not _readable(inbox):

@@ -1,6 +1,13 @@
-"""The run's figures: shape.png, curvature.png, convergence.png (matplotlib, no display)."""
+"""The run's figures: shape.png, curvature.png, convergence.png (matplotlib, no display).
+
+The run's figures are matplotlib ``Figure`` objects made directly, not through pyplot: no
+pyplot import (a tenth of a second in a figure process), no figure left in a user's pyplot
+session, no change of its backend. The other figures of tipcli (steady states, sweeps, studies)
+are made through ``_plt()``, pyplot with the Agg backend.
+"""
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -15,6 +22,29 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def load_matplotlib() -> None:
+    """Import what the run's figures are drawn with (a figure process does it first of all)."""
+    import matplotlib.backends.backend_agg  # noqa: F401 - savefig's PNG canvas
+    import matplotlib.colorbar  # noqa: F401
+    import matplotlib.figure  # noqa: F401
+
+
+def _figure(**kwargs):
+    """A matplotlib Figure of its own (not through pyplot)."""
+    from matplotlib.figure import Figure
+
+    return Figure(**kwargs)
+
+
+def _close(fig) -> None:
+    """Release ``fig``: a figure made through pyplot is closed there; one made directly
+    (``_figure``) is only dropped."""
+    if getattr(fig.canvas, "manager", None) is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
 
 
 def _units(sc, kind):
@@ -38,15 +68,13 @@ SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074
 def _save(fig, path: Path, tight: bool = True) -> None:
     """Write ``fig`` as PNG and close it. ``tight=False`` for a figure laid out by ``_margins``:
     the tight bounding box costs a second full draw."""
-    import matplotlib.pyplot as plt
-
     try:
         if tight:
             fig.savefig(path, dpi=PNG["dpi"], bbox_inches="tight")
         else:
             fig.savefig(path, **PNG)
     finally:
-        plt.close(fig)
+        _close(fig)
 
 
 def _margins(fig, left: float, right: float, bottom: float, top: float, **space) -> None:
@@ -80,20 +108,24 @@ def _log_labels(ax) -> None:
     ax.yaxis.set_major_formatter(FuncFormatter(power_of_ten))
 
 
-def draw_figures(figures, out: Path, keep=lambda: ()) -> list[str]:
+def _pyplot_figures() -> set:
+    """The numbers of the figures open in pyplot (none where pyplot is not imported)."""
+    plt = sys.modules.get("matplotlib.pyplot")
+    return set(plt.get_fignums()) if plt is not None else set()
+
+
+def draw_figures(figures, out: Path) -> list[str]:
     """Draw each ``(file name, function(path))`` into ``out``; a figure that fails is skipped and
-    named in the returned list of problems, so that one broken figure loses nothing else.
-    ``keep()``: figures left open when one fails (frames still to be drawn into)."""
+    named in the returned list of problems, so that one broken figure loses nothing else."""
     problems = []
     for name, draw in figures:
+        before = _pyplot_figures()
         try:
             draw(out / name)
         except Exception as exc:  # matplotlib, fonts, a full disk: the tables are already safe
-            import matplotlib.pyplot as plt
-
-            kept = {id(fig) for fig in keep()}
-            for number in plt.get_fignums():
-                if id(plt.figure(number)) not in kept:
+            plt = sys.modules.get("matplotlib.pyplot")
+            if plt is not None:  # what the failed figure opened through pyplot is closed
+                for number in set(plt.get_fignums()) - before:
                     plt.close(number)
             (out / name).unlink(missing_ok=True)
             problems.append(f"{name} not written: {type(exc).__name__}: {exc}")
@@ -172,23 +204,24 @@ def draw_run_figures(data: RunFigures, out: Path, names=RUN_FIGURES, frames: Opt
     """Draw the run's figures (those of ``RUN_FIGURES`` named in ``names``) from ``data``;
     returns the figures that failed. ``frames``: frames made before the data (``make_frames``),
     by figure name; a figure without one makes its own, the same way."""
-    plt = _plt()
+    import matplotlib
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
     snaps = data.snapshots
-    cmap = plt.get_cmap("viridis")
+    cmap = matplotlib.colormaps["viridis"]
     tmax = max(snaps[-1][0], 1e-300)
-    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, tmax))
+    sm = ScalarMappable(cmap=cmap, norm=Normalize(0, tmax))
     frames = frames if frames is not None else {}
 
     def frame(name):
         made = frames.pop(name, None)
-        return made if made is not None else FRAMES[name](plt)
+        return made if made is not None else FRAMES[name]()
 
-    drawers = (("shape.png", lambda path: _shape_figure(plt, data, cmap, tmax, sm, path, frame("shape.png"))),
-               ("curvature.png", lambda path: _curvature_figure(plt, data, cmap, tmax, sm, path,
-                                                                frame("curvature.png"))),
-               ("convergence.png", lambda path: _convergence_figure(plt, data, path, frame("convergence.png"))))
-    return draw_figures(tuple(d for d in drawers if d[0] in names), out,
-                        keep=lambda: [made[0] for made in frames.values()])
+    drawers = (("shape.png", lambda path: _shape_figure(data, cmap, tmax, sm, path, frame("shape.png"))),
+               ("curvature.png", lambda path: _curvature_figure(data, cmap, tmax, sm, path, frame("curvature.png"))),
+               ("convergence.png", lambda path: _convergence_figure(data, path, frame("convergence.png"))))
+    return draw_figures(tuple(d for d in drawers if d[0] in names), out)
 
 
 # Ticks made with a frame, before the data: about as many as a run's figure draws (an axis makes
@@ -202,12 +235,12 @@ def _ticks(axis, minor: bool = False) -> None:
         axis.get_minor_ticks(FRAME_TICKS["minor"])
 
 
-def _shape_frame(plt):
+def _shape_frame():
     """The shape figure before its data: figure, equal-aspect axes and their ticks (the figure is
     sized to the cell when the data are there)."""
     from matplotlib.ticker import MaxNLocator
 
-    fig = plt.figure(figsize=(7.0, 6.25))
+    fig = _figure(figsize=(7.0, 6.25))
     ax = fig.add_subplot()
     ax.set_aspect("equal", adjustable="box")
     ax.xaxis.set_major_locator(MaxNLocator(3, symmetric=True))
@@ -217,9 +250,10 @@ def _shape_frame(plt):
     return fig, ax
 
 
-def _curvature_frame(plt):
+def _curvature_frame():
     """The curvature figure before its data: figure, axes, margins, zero line, title, ticks."""
-    fig, ax = plt.subplots(figsize=(6.8, 4.2))
+    fig = _figure(figsize=(6.8, 4.2))
+    ax = fig.subplots()
     _margins(fig, 0.8, 1.15, 0.6, 0.4)
     ax.axhline(0, color="0.8", lw=0.6)
     ax.set_title("meridional curvature over time", **TITLE)
@@ -228,10 +262,11 @@ def _curvature_frame(plt):
     return fig, ax
 
 
-def _convergence_frame(plt):
+def _convergence_frame():
     """The convergence figure before its data: two axes sharing time, the upper one logarithmic
     with its labels, the title, the ticks."""
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.5, 5.5), sharex=True)
+    fig = _figure(figsize=(6.5, 5.5))
+    a1, a2 = fig.subplots(2, 1, sharex=True)
     _margins(fig, 0.9, 0.25, 0.6, 0.4, hspace=0.1)
     a1.set_yscale("log")
     _log_labels(a1)
@@ -252,13 +287,12 @@ def make_frames(names=RUN_FIGURES, ready=lambda: False) -> dict:
     scales, ticks), made while a figure process waits for the data; the costliest first, and no
     more once ``ready()`` says the data have arrived. A frame that fails is left out (the figure
     makes its own, and says what failed)."""
-    plt = _plt()
     frames = {}
     for name in ("convergence.png", "curvature.png", "shape.png"):
         if name not in names or ready():
             continue
         try:
-            frames[name] = FRAMES[name](plt)
+            frames[name] = FRAMES[name]()
         except Exception:  # noqa: BLE001 - made again, and named, when the figure is drawn
             pass
     return frames
@@ -278,7 +312,7 @@ def import_for_drawing() -> None:
     Image.preinit()
 
 
-def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
+def _shape_figure(data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
     """shape.png: outlines over time on both flanks, equal axes; the figure is sized to the cell."""
     snaps = data.snapshots
     L, T = data.suffix("length"), data.suffix("time")
@@ -312,7 +346,7 @@ def _shape_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path, frame) -> N
     _save(fig, path, tight=False)
 
 
-def _curvature_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
+def _curvature_figure(data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
     """curvature.png: meridional curvature along the growth zone."""
     from ..core.geometry import geometry
 
@@ -336,7 +370,7 @@ def _curvature_figure(plt, data: RunFigures, cmap, tmax, sm, path: Path, frame) 
     _save(fig, path, tight=False)
 
 
-def _convergence_figure(plt, data: RunFigures, path: Path, frame) -> None:
+def _convergence_figure(data: RunFigures, path: Path, frame) -> None:
     """convergence.png: shape change, analytic error and tip speed against time."""
     h = data.history
     t, change, speed = h["t"], h["shape_change"], h["tip_speed"]

@@ -140,16 +140,14 @@ def preload() -> None:
     """Import what members need, once per worker process (numpy, scipy, the model, matplotlib)."""
     import importlib.metadata  # noqa: F401  (plugin discovery)
 
-    import scipy.interpolate  # noqa: F401  (imported lazily by the steppers and shapes)
+    import scipy.linalg  # noqa: F401  (imported lazily: the banded remesh, the integrator's LU)
 
-    from ..output import writer  # noqa: F401
+    from ..output import plots, writer
     from ..run import simulate  # noqa: F401
     from ..scenario.build import build  # noqa: F401
 
     try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot  # noqa: F401
+        plots.load_matplotlib()  # what a member's figures are drawn with
+        plots.import_for_drawing()
     except ImportError:  # pragma: no cover - matplotlib is a dependency
         pass

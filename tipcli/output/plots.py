@@ -8,6 +8,7 @@ are made through ``_plt()``, pyplot with the Agg backend.
 from __future__ import annotations
 
 import sys
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -123,10 +124,8 @@ def draw_figures(figures, out: Path) -> list[str]:
         try:
             draw(out / name)
         except Exception as exc:  # matplotlib, fonts, a full disk: the tables are already safe
-            plt = sys.modules.get("matplotlib.pyplot")
-            if plt is not None:  # what the failed figure opened through pyplot is closed
-                for number in set(plt.get_fignums()) - before:
-                    plt.close(number)
+            for number in _pyplot_figures() - before:  # what the failed figure opened through pyplot
+                sys.modules["matplotlib.pyplot"].close(number)
             (out / name).unlink(missing_ok=True)
             problems.append(f"{name} not written: {type(exc).__name__}: {exc}")
     return problems
@@ -302,8 +301,6 @@ def import_for_drawing() -> None:
     """Import now what drawing the run's figures imports (the curvature's geometry, the outline
     overlay, Pillow's image formats): a figure process does it while it waits for the data, once
     for itself and the helpers it forks."""
-    import textwrap  # noqa: F401
-
     from PIL import Image
 
     from ..core import geometry  # noqa: F401
@@ -338,8 +335,6 @@ def _shape_figure(data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
     ax.set_ylim(*ylim)
     ax.set_xlabel(f"r{L}")
     ax.set_ylabel(f"z{L}")
-    import textwrap
-
     ax.set_title(textwrap.fill(f"{literal(data.name)}: outlines at equal time steps", int(9 * (width + 1.0))),
                  fontsize=10, **TITLE)
     _colorbar(fig, sm, f"time{T}", right, height=0.7)

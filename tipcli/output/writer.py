@@ -100,7 +100,7 @@ def _not_finite(v: float) -> str:
 
 def _floats(values) -> list[str]:
     """The cells of a column of numbers (as ``_fmt``, for a whole array at once)."""
-    return [f"{v:.10g}" if math.isfinite(v) else _not_finite(v) for v in np.asarray(values, dtype=float).tolist()]
+    return [_fmt(v) for v in np.asarray(values, dtype=float).tolist()]  # Python floats: the fast path
 
 
 def write_csv(path: Path, columns, rows) -> None:

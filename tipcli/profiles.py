@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .core.model import shaped
 from .plugin_failures import PluginFailure, Running, failure
 from .registry import Parameter, ParameterError, Registry, read_parameters, unknown_parameter
 
@@ -102,8 +103,7 @@ class Profile:
     def __call__(self, x, t: float = 0.0, shape: Shape | None = None) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if self.source == "built-in":
-            v = np.asarray(self._values(x, t, shape), dtype=float)
-            return v if v.shape == x.shape else np.broadcast_to(v, x.shape)
+            return shaped(self._values(x, t, shape), x.shape)
         # Plugin code: whatever it raises (sys.exit included) and whatever it returns is checked.
         label = self.display_name()
         try:

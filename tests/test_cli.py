@@ -103,7 +103,8 @@ def test_numerical_failure_exits_3_with_diagnosis(tmp_path):
 
 
 def test_help_does_not_import_matplotlib_or_scipy():
-    code = "import sys; from tipcli.cli import app; print(any(m.split('.')[0] in ('matplotlib', 'scipy') for m in sys.modules))"
+    code = ("import sys; from tipcli.cli import app; "
+            "print(any(m.split('.')[0] in ('matplotlib', 'scipy', 'pydantic') for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
     res = subprocess.run([sys.executable, "-m", "tipcli", "--help"], capture_output=True, text=True)
@@ -112,8 +113,10 @@ def test_help_does_not_import_matplotlib_or_scipy():
 
 def test_the_main_job_runs_without_importing_scipy(tmp_path):
     """`tipcli run scenarios/fucus.toml` (the spectral scheme, its own spline and integrator)
-    imports no SciPy: about a second of start-up on a small machine. The figures are drawn in
-    the process itself here, so matplotlib's import is counted in and allowed."""
+    imports no SciPy: about a second of start-up on a small machine; nor pydantic (typer 0.29
+    coerces every parameter through it, 0.2 s more: pyproject.toml keeps typer below 0.27).
+    The figures are drawn in the process itself here, so matplotlib's import is counted in and
+    allowed."""
     code = ("import sys\nfrom tipcli.cli import app\n"
             "try:\n    app(sys.argv[1:])\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
             "print(sorted({m.split('.')[0] for m in sys.modules} & {'scipy', 'pydantic'}))")
@@ -122,7 +125,7 @@ def test_the_main_job_runs_without_importing_scipy(tmp_path):
                          cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["scheme"] == "spectral"
-    assert "scipy" not in res.stdout, res.stdout
+    assert "scipy" not in res.stdout and "pydantic" not in res.stdout, res.stdout
     assert (tmp_path / "o" / "shape.png").stat().st_size > 10_000
 
 

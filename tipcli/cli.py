@@ -39,36 +39,6 @@ def _choice(*allowed: str):
     return check
 
 
-def _plain_help_types() -> None:
-    """Help in the usual convention: a flag shows no type (not ``<bool>``), an argument shows its
-    name (``SCENARIO``, not ``{SCENARIO}`` and ``<path>``). Typer's display hooks, where present."""
-    from typer import core
-
-    option = getattr(core, "TyperOption", None)
-    if option is not None and hasattr(option, "display_type_rich"):
-        shown = option.display_type_rich
-
-        def option_type(self, ctx):
-            if getattr(self, "is_flag", False) and self.metavar is None:
-                return None
-            return shown(self, ctx)
-
-        option.display_type_rich = option_type
-    argument = getattr(core, "TyperArgument", None)
-    if argument is not None and hasattr(argument, "_usage_display_name"):
-        def usage_name(self):
-            name = self.display_name_raw
-            name = name if self.required else f"[{name}]"
-            return name + ("..." if self.nargs != 1 else "")
-
-        argument._usage_display_name = usage_name
-    if argument is not None and hasattr(argument, "display_type_rich"):
-        argument.display_type_rich = lambda self, ctx: None
-
-
-_plain_help_types()
-
-
 def _show_version(value: bool) -> None:
     if value:
         from ._version import __version__

@@ -102,7 +102,7 @@ def test_numerical_failure_exits_3_with_diagnosis(tmp_path):
         assert "nan" not in (out / name).read_text().lower()
 
 
-def test_help_does_not_import_matplotlib_or_scipy():
+def test_help_does_not_import_matplotlib_scipy_or_pydantic():
     code = ("import sys; from tipcli.cli import app; "
             "print(any(m.split('.')[0] in ('matplotlib', 'scipy', 'pydantic') for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

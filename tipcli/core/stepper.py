@@ -14,12 +14,32 @@ from .model import Evaluation, GrowthModel, NumericalInstability
 from .scheme import (BOUNDARY_MODES, FLAT_POLE_RATIO, FOLLOW_TIP, MATERIAL, CellState, Scheme, Stepper,  # noqa: F401
                      StepReport, check_pole)
 
-# The largest ``safety`` of the paper scheme's automatic step. At 1.0 the step is the classical
-# explicit-diffusion limit ds^2 / (2 D) for the estimate D of ``stable_time_step`` (which counts
-# the excess-stress term twice when there is no yield stress); up to it, runs agree with runs at
-# safety 0.25 to well within the scheme's spatial error, and at 1.5 they are 20% off
-# (docs/stability.md, "Limits and guards").
+# The largest ``safety`` of the paper scheme's automatic step (its declared limit, ``PaperStepper.limits``).
+# At 1.0 the step is the classical explicit-diffusion limit ds^2 / (2 D) for the estimate D of
+# ``stable_time_step``, which takes the wall's own response to a hoop-stress change into account
+# (``hoop_diffusion``): measured stable up to 1.0 for flow couplings 0 to 0.92 and Hill walls, and
+# within the scheme's spatial error of runs at 0.25 (docs/stability.md, "The safety factor over the
+# flow coupling"). Without that term a flow coupling of 0.9 was unstable from 0.75.
 SAFETY_MAX = 1.0
+# ``hoop_diffusion`` / HOOP_MARGIN bounds the diffusion coefficient of the step from below: the
+# largest hoop response a stable run at safety 1 had, relative to the step's estimate, was 0.41
+# (nu = 0.5), and the smallest unstable one 0.65 (nu = 0.8 at safety 1.0; 0.69 at nu = 0.9, 0.75).
+HOOP_MARGIN = 0.4
+
+
+def hoop_diffusion(ev: Evaluation) -> np.ndarray:
+    """The local diffusion coefficient of the wall's normal motion (length^2 / time), from the
+    constitutive law itself: a normal perturbation w changes kappa_s by -w'' and, at fixed
+    kappa_theta, sigma_theta by sigma_s w'' / kappa_theta (equilibrium), so V_n changes by
+    (d eps_theta / d sigma_theta) sigma_s / kappa_theta^2 w''. It grows with the flow coupling
+    (3.5 times from nu = 0 to 0.92 at an isotropically stressed pole) and with a Hill wall's scale."""
+    g = ev.geom
+    sig_t = np.asarray(ev.sigma_theta, dtype=float)
+    h = 1e-7 * np.maximum(np.abs(sig_t), 1e-300)
+    rates = ev.wall.strain_rates(np.stack((ev.sigma_s, ev.sigma_s)), np.stack((sig_t, sig_t + h)),
+                                 ev.extensibility, ev.yield_stress)
+    slope = (rates.theta[1] - rates.theta[0]) / h
+    return np.maximum(slope, 0.0) * np.abs(ev.sigma_s) / g.kappa_theta**2
 
 
 def wall_stress_scale(wall) -> np.ndarray | float:
@@ -42,15 +62,17 @@ def stable_time_step(ev: Evaluation, spacing: float, safety: float = 0.5) -> tup
     A normal perturbation w of the wall changes kappa_s by -w'', the hoop stress by
     sigma_s w''/kappa_theta and so V_n by about Phi sigma_s / kappa_theta^2 * w'': the scheme
     is a diffusion with local coefficient D = Phi sigma_s (1 + excess/sigma_e) / kappa_theta^2,
-    stable for dt < ds^2 / (2 D). A second limit keeps any point from moving more than a
-    fraction of the spacing in one step. A Hill wall multiplies D by its stress scale
-    (``wall_stress_scale``).
+    stable for dt < ds^2 / (2 D). A Hill wall multiplies D by its stress scale
+    (``wall_stress_scale``). Where the wall's own hoop response (``hoop_diffusion``, which
+    counts the flow coupling) exceeds HOOP_MARGIN x D, it sets D instead. A second limit keeps
+    any point from moving more than a fraction of the spacing in one step.
     """
     g = ev.geom
     sigma_e = np.maximum(ev.rates.effective_stress, 1e-300)
     active = ev.rates.excess_stress > 0.0
     stiffness = np.where(active, ev.extensibility * np.abs(ev.sigma_s) * (1.0 + ev.rates.excess_stress / sigma_e)
                          * wall_stress_scale(ev.wall) / g.kappa_theta**2, 0.0)
+    stiffness = np.maximum(stiffness, np.where(active, hoop_diffusion(ev) / HOOP_MARGIN, 0.0))
     i_d = int(np.argmax(stiffness))
     dt_diff = safety * spacing**2 / stiffness[i_d] if stiffness[i_d] > 0 else np.inf
     speed = np.hypot(ev.velocity.normal, ev.velocity.tangential)
@@ -108,10 +130,14 @@ class PaperStepper(Scheme):
     name = "paper"
     order = 2.0
     options = ("safety", "dt", "unsafe")
+    limits = {"safety": SAFETY_MAX}  # the largest value of an option the scheme is stable at
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  safety: float = 0.5, dt: Optional[float] = None, unsafe: bool = False, **unused):
         super().__init__(model, state, boundary, **unused)
+        if not 0.0 < safety <= self.limits["safety"]:
+            raise ValueError(f"numerics.safety = {safety:g} is outside (0, {self.limits['safety']:g}]: above "
+                             f"{self.limits['safety']:g} the paper scheme's step is unstable (docs/stability.md)")
         self.safety = safety
         self.fixed_dt = dt
         self.unsafe = unsafe
@@ -173,21 +199,25 @@ class PaperStepper(Scheme):
             r, z, _, total = remesh(moved_r, moved_z, None, n, st.closed)
             st.r, st.z, st.growth_length = r, z, total
             return
-        fit_r, fit_z = moved_r, moved_z
-        u_end = float(np.sum(np.hypot(np.diff(moved_r), np.diff(moved_z))))
-        if u_end < st.growth_length and len(st.shank_r):
-            # The zone shrank: borrow the start of the shank so the spline reaches s_N.
-            fit_r = np.concatenate((moved_r, st.shank_r))
-            fit_z = np.concatenate((moved_z, st.shank_z))
-        r, z, u, _ = remesh(fit_r, fit_z, st.growth_length, n, False)
-        leaving = u[:n] > st.growth_length
-        if fit_r is moved_r:
+        r, z, u, _ = remesh(moved_r, moved_z, st.growth_length, n, False)
+        if u[-1] < st.growth_length:
+            # The zone shrank (MODEL.md section 10): its end moved by V_n n like every point, and the
+            # re-mesh continues the moved zone to s_N along its own end piece, so the end's curvature
+            # is extrapolated from inside the zone; the resting shank stays out of the fit. The
+            # shank points the continued zone now covers are dropped.
+            st.shank_r, st.shank_z = _retreat(r[-1], z[-1], st.shank_r, st.shank_z)
+        else:
+            leaving = u[:n] > st.growth_length
             st.shank_r, st.shank_z = _thin_append(moved_r[leaving], moved_z[leaving], st.shank_r, st.shank_z,
                                                   st.spacing)
-        else:
-            # Drop the shank points now inside the growth zone.
-            used = np.searchsorted(u, st.growth_length, side="right") - n
-            st.shank_r, st.shank_z = st.shank_r[max(used, 0):], st.shank_z[max(used, 0):]
         st.r, st.z = r, z
 
 
+def _retreat(end_r: float, end_z: float, shank_r: np.ndarray, shank_z: np.ndarray):
+    """The shank without the points a zone ending at (end_r, end_z) covers: a point goes while the
+    end is nearer its successor than it is itself (the rule the spectral scheme's shank follows)."""
+    k = 0
+    while (len(shank_r) - k >= 2 and np.hypot(end_r - shank_r[k + 1], end_z - shank_z[k + 1])
+           < np.hypot(shank_r[k] - shank_r[k + 1], shank_z[k] - shank_z[k + 1])):
+        k += 1
+    return shank_r[k:], shank_z[k:]

@@ -93,10 +93,14 @@ def test_the_shipped_main_job_runs_spectral_and_says_why(tmp_path):
 def test_every_shipped_scenario_says_auto_or_why_not():
     """The shipped scenarios run the spectral scheme through "auto", except one that exists to
     show the paper's own method, and its description says so."""
+    from tipcli.scenario.build import build
+
     for path in sorted(SCEN.glob("*.toml")):
-        sc = load_scenario(path)
+        sc = build(load_scenario(path)).scenario
         if sc.numerics.scheme == "spectral":
             assert sc.numerics.scheme_reason.startswith("auto:"), path
+        elif sc.numerics.scheme_reason.startswith("auto:"):  # auto's choice where the solution is not smooth
+            assert "the solution is not smooth inside the growth zone at " in sc.numerics.scheme_reason, path
         else:
             assert "paper's own" in sc.description, path
 
@@ -169,3 +173,71 @@ def test_the_end_condition_is_a_spectral_option_of_the_scenario(tmp_path):
     assert res.exit_code == 2 and "numerics.end_condition" in res.output and "does not use" in res.output
     res = runner.invoke(app, ["check", str(scenario(tmp_path, 'end_condition = "free"'))])
     assert res.exit_code == 2 and "extrapolated, outflow" in res.output
+
+
+CASES = Path(__file__).resolve().parent / "stability" / "cases"
+
+
+@pytest.mark.parametrize("case, place", [("narrow-ring", "support edge of the extensibility at s = 0.3925"),
+                                         ("yield-band", "yield front of the wall at s = 1.1"),
+                                         ("neck", "support edge of the extensibility at s = 0.96")])
+def test_auto_runs_the_paper_scheme_where_the_solution_is_not_smooth_and_says_where(case, place):
+    from tipcli.scenario.build import build
+
+    built = build(load_scenario(CASES / f"{case}.toml"))
+    sc = built.scenario
+    assert sc.numerics.scheme == "paper" and built.stepper.name == "paper"
+    assert sc.numerics.scheme_reason.startswith("auto: the paper scheme, because the solution is not smooth")
+    assert place in sc.numerics.scheme_reason
+    assert sc.resolved["numerics"]["scheme"] == "paper" and sc.resolved["numerics"]["safety"] == 0.5
+    explained = runner.invoke(app, ["explain", str(CASES / f"{case}.toml")])
+    assert explained.exit_code == 0 and place in explained.output
+
+
+def test_auto_keeps_the_spectral_scheme_for_a_smooth_case_and_for_a_spectral_option():
+    from tipcli.scenario.build import build
+
+    assert build(load_scenario(CASES / "zone-shrink.toml")).stepper.name == "spectral"
+    kept = build(load_scenario(CASES / "narrow-ring.toml", ["numerics.tolerance=1e-7"]))
+    assert kept.stepper.name == "spectral"  # the option says which scheme the scenario was written for
+
+
+def _run_cli(tmp_path, path, *sets):
+    out = tmp_path / "out"
+    args = ["run", str(path), "--out", str(out), "--no-plots", "--progress", "none"]
+    for s in sets:
+        args += ["--set", s]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    return res, json.loads((out / "summary.json").read_text())
+
+
+def test_a_run_that_misses_its_accuracy_says_so_in_its_final_status_line(tmp_path):
+    """The narrow ring on the spectral scheme at 41 points: its estimate (a coarser run, as its own
+    tail is far above the accuracy) misses the default 1e-3 by far more than twice."""
+    res, summary = _run_cli(tmp_path, CASES / "narrow-ring.toml", 'numerics.scheme="spectral"')
+    est = summary["error_estimate"]
+    assert est["stated_accuracy"] == 1e-3 and est["stated_by"] == "the default accuracy"
+    assert est["met"] is False and est["value"] > 2e-3 and "coarser run" in est["basis"]
+    assert any("support edge of the extensibility at s = 0.3925" in p for p in est["non_smooth"])
+    lines = res.output.splitlines()
+    assert any(line.startswith("warning: estimated error ") and "misses the stated accuracy 0.001" in line
+               for line in lines)
+    status = [line for line in lines if line.startswith("completed:")]
+    assert status == [f"completed: reached t_end = 0.3; accuracy 0.001 not met (estimated error {est['value']:.2g})"]
+
+
+def test_a_resolved_smooth_run_states_its_estimate_without_a_second_run(tmp_path):
+    res, summary = _run_cli(tmp_path, SCEN / "fucus.toml", "stop.t_end=0.3")
+    est = summary["error_estimate"]
+    assert est["met"] is True and est["value"] < 1e-4 and est["basis"].startswith("the scheme's own resolution")
+    assert "warning" not in res.output and est["non_smooth"] == []
+
+
+def test_a_paper_run_estimates_its_error_from_coarser_runs(tmp_path):
+    res, summary = _run_cli(tmp_path, CASES / "zone-shrink.toml", 'numerics.scheme="paper"', "stop.t_end=0.2",
+                            "numerics.points=21")
+    est = summary["error_estimate"]
+    assert "Richardson estimate from the runs at N = 11 and 9" in est["basis"] or "N = 11" in est["basis"]
+    assert est["value"] > 0 and est["met"] == (est["value"] <= 1e-3)
+    assert "tip_speed_difference" in est

@@ -622,3 +622,138 @@ def accuracy_report(acc: dict) -> tuple[str, Optional[str]]:
         return line, None
     return line, (f"target {acc['requested']:g} not met: estimated error {acc['estimated_error']:.3g} at {ran} (the written files); "
                   f"try {acc.get('suggestion', 'more points')}")
+
+
+# --------------------------------------------------------------------------- every run's own error
+
+
+# The accuracy a run states when its scenario asks for none (numerics.accuracy): the relative rms
+# curvature error of the final state (the measure of this module), 1e-3.
+DEFAULT_ACCURACY = 1e-3
+MISS_FACTOR = 2.0  # an estimate this many times the stated accuracy is reported as a miss
+# A spectral run whose own resolution estimate is below this fraction of the stated accuracy is
+# taken at its word; above it a coarser run is made as well and the larger estimate kept.
+RESOLVED_FRACTION = 0.1
+
+Rerun = Callable[[Config, float], Run]
+
+
+def rerun_from(source, overrides: Sequence[str] = ()) -> Rerun:
+    """A ``Rerun`` (config, t_end) -> Run of the scenario at ``source`` (a TOML path) with
+    ``overrides``, its stopping rules off, as the estimates below need."""
+    def rerun(cfg: Config, t_end: float) -> Run:
+        return run_config(source, list(overrides), cfg, t_end=t_end, rules=False)
+
+    return rerun
+
+
+def config_of(built) -> Config:
+    """The Config a built scenario runs (scheme, points and, for an error-controlled scheme, its
+    tolerance)."""
+    num = built.scenario.numerics
+    tol = getattr(built.stepper, "tolerance", None) if built.stepper.error_controlled else None
+    return Config(num.scheme, int(num.points), None if tol is None else float(tol))
+
+
+def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Sequence = ()) -> dict:
+    """The estimated error of a finished run, for summary.json (``error_estimate``).
+
+    The relative rms curvature error of the final state (this module's measure), estimated from
+    the scheme's own resolution estimate (a spectral series' tail) where it shows the state
+    resolved well below the stated accuracy, else from a coarser run to the same time (Richardson
+    with the observed order for an algebraic scheme; the difference itself for a spectral one, the
+    larger of it and the tail). The stated accuracy is numerics.accuracy, or DEFAULT_ACCURACY.
+    ``places``: where the solution is not smooth (``core.nonsmooth``), named in the result."""
+    sc = built.scenario
+    stated = sc.numerics.accuracy if sc.numerics.accuracy is not None else DEFAULT_ACCURACY
+    out = {"value": None, "measure": "relative rms kappa_s error of the final state",
+           "stated_accuracy": stated,
+           "stated_by": "numerics.accuracy" if sc.numerics.accuracy is not None else "the default accuracy",
+           "met": None, "basis": None, "non_smooth": [p.describe() for p in places]}
+    if result.final is None or result.status not in ("completed", "stopped"):
+        out["basis"] = f"none: the run {result.status}"
+        return out
+    stepper = built.stepper
+    main = Run(config=config_of(built), built=built, result=result, wall_seconds=result.wall_seconds)
+    tail = stepper.error_estimate()
+    tail = None if tail is None or not math.isfinite(tail) else float(tail)
+    value, basis = None, None
+    if tail is not None:
+        value, basis = tail, f"the scheme's own resolution estimate ({tail:.3g})"
+    needs_run = tail is None or tail > RESOLVED_FRACTION * stated
+    if needs_run and rerun is not None:
+        t_final = result.state.time
+        cfg = main.config
+        try:
+            coarse = rerun(_coarser(cfg), t_final)
+            coarser = None
+            if _algebraic(cfg.scheme) and coarse.ok:
+                quarter = _coarser(coarse.config)
+                if quarter.points < coarse.config.points:
+                    coarser = rerun(quarter, t_final)
+                    coarser = coarser if coarser.ok else None
+        except Exception as exc:  # a coarser run the scenario refuses: the estimate says so
+            coarse, why = None, f"{type(exc).__name__}: {exc}"
+        else:
+            why = None if coarse.ok else f"the coarser run {coarse.result.status}: {coarse.result.stop_reason}"
+        if coarse is not None and coarse.ok:
+            est, how = estimate_error(main, coarse, coarser)
+            out["tip_speed_difference"] = _relative_difference(result.tip_speed, coarse.result.tip_speed)
+            if value is None or est > value:
+                value, basis = est, how
+            else:
+                basis += f"; {how}"
+        elif value is None:
+            basis = f"none: {why}"
+    elif needs_run and value is None:
+        basis = "none: the scheme has no resolution estimate and no coarser run could be made"
+    out["value"], out["basis"] = value, basis
+    if value is not None:
+        out["met"] = bool(value <= stated)
+        out["missed_by"] = value / stated
+    return out
+
+
+def _relative_difference(a, b) -> Optional[float]:
+    if a is None or b is None:
+        return None
+    scale = max(abs(a), abs(b), 1e-300)
+    return abs(a - b) / scale
+
+
+def misses(estimate: Optional[dict]) -> bool:
+    """Whether an ``error_estimate`` misses its stated accuracy by more than MISS_FACTOR, or has
+    no value at all for a run that finished."""
+    if not estimate:
+        return False
+    if estimate.get("value") is None:
+        return not str(estimate.get("basis", "")).startswith("none: the run")
+    return estimate["value"] > MISS_FACTOR * estimate["stated_accuracy"]
+
+
+def miss_line(estimate: dict) -> str:
+    """The warning for a run that ``misses``: the estimate, the accuracy, where the solution is not
+    smooth, and what to do."""
+    if estimate.get("value") is None:
+        return f"this run's error could not be estimated ({estimate.get('basis')})"
+    where = estimate.get("non_smooth") or []
+    text = (f"estimated error {estimate['value']:.2g} misses the stated accuracy {estimate['stated_accuracy']:g} "
+            f"({estimate['stated_by']}) by {estimate['missed_by']:.3g}x")
+    if where:
+        text += "; the solution is not smooth at: " + "; ".join(where)
+    return text
+
+
+def error_estimate_of_request(acc: dict, built) -> dict:
+    """``error_estimate`` of a run that asked for an accuracy (``run_to_accuracy``'s record)."""
+    est = acc.get("estimated_error")
+    out = {"value": est, "measure": "relative rms kappa_s error of the final state",
+           "stated_accuracy": acc["requested"], "stated_by": "the accuracy requested", "met": acc.get("met"),
+           "basis": acc.get("estimated_by"), "non_smooth": []}
+    if est is not None:
+        out["missed_by"] = est / acc["requested"]
+    try:
+        out["non_smooth"] = [p.describe() for p in built.stepper.places()]
+    except Exception:  # the last state cannot be evaluated (a failed run): no places to name
+        pass
+    return out

@@ -156,7 +156,9 @@ def simulate(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overri
         folder = claim(Path(out), "run", overwrite=overwrite)
     try:
         cb = make_progress(progress or "none")
-        result = _result(built, step_loop(built, callbacks=(cb,) if cb else ()))
+        run = step_loop(built, callbacks=(cb,) if cb else ())
+        _estimate(scenario, set, built, run)
+        result = _result(built, run)
         if folder is not None:
             from .output.writer import write_run_folder
 
@@ -165,6 +167,18 @@ def simulate(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overri
         if folder is not None:
             folder.abandon()
     return result
+
+
+def _estimate(source, overrides, built, run) -> None:
+    """The run's own error estimate (accuracy.run_error_estimate) on ``run``: with coarser runs of
+    the same file where the scheme needs them (a dict scenario has only the scheme's own estimate)."""
+    from .accuracy import rerun_from, run_error_estimate
+
+    rerun = None
+    if isinstance(source, (str, Path)) and (overrides is None or not isinstance(overrides, Mapping)):
+        rerun = rerun_from(Path(source), [str(o) for o in (overrides or [])])
+    places = built.stepper.places() if run.final is not None and run.status != "failed" else ()
+    run.error_estimate = run_error_estimate(built, run, rerun, places)
 
 
 @dataclass

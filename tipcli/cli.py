@@ -280,6 +280,12 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
     else:
         accuracy_miss = None
         result = simulate(built, callbacks=(cb,) if cb else ())
+    estimate = _error_estimate(scenario, set_, built, result)
+    estimate_miss = target is None and _misses(estimate)
+    if estimate_miss:
+        from .accuracy import miss_line
+
+        typer.echo(f"warning: {miss_line(estimate)}", err=True)
     if cross_check:
         from .crosscheck import cross_check as run_cross_check
 
@@ -296,8 +302,10 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
     if target is not None:  # one final status line, with the accuracy outcome
         typer.echo(f"{result.status}: {result.stop_reason}"
                    + ("" if accuracy_miss is None else f"; accuracy target {target:g} not met"))
-    elif cb is None:  # a progress display has already said how the run ended: one status line per run
-        typer.echo(f"{result.status}: {result.stop_reason}")
+    elif cb is None or estimate_miss:  # a progress display has already said how the run ended, but not this
+        typer.echo(f"{result.status}: {result.stop_reason}"
+                   + ("" if not estimate_miss else f"; accuracy {estimate['stated_accuracy']:g} not met "
+                      f"(estimated error {_estimate_text(estimate)})"))
     typer.echo(f"results in {out_dir}")
     _report_problems(folder)
     if result.status == "failed":
@@ -311,6 +319,31 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         raise typer.Exit(EXIT_NUMERICAL)
     if result.status == "interrupted":
         raise typer.Exit(EXIT_INTERRUPTED)
+
+
+def _error_estimate(scenario, set_, built, result) -> dict:
+    """The run's own error estimate (accuracy.run_error_estimate), kept on ``result`` for summary.json;
+    a run that asked for an accuracy has made it already."""
+    from .accuracy import error_estimate_of_request, rerun_from, run_error_estimate
+
+    acc = getattr(result, "accuracy", None)
+    if acc is not None:
+        estimate = error_estimate_of_request(acc, built)
+    else:
+        estimate = run_error_estimate(built, result, rerun_from(scenario, set_ or []),
+                                      places=built.stepper.places() if result.status in ("completed", "stopped") else ())
+    result.error_estimate = estimate
+    return estimate
+
+
+def _misses(estimate) -> bool:
+    from .accuracy import misses
+
+    return misses(estimate)
+
+
+def _estimate_text(estimate) -> str:
+    return "unknown" if estimate.get("value") is None else f"{estimate['value']:.2g}"
 
 
 @app.command(epilog=_examples('tipcli check scenarios/fucus.toml', 'tipcli check my-cell.toml --set numerics.points=81',

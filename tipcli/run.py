@@ -52,6 +52,8 @@ class RunResult:
     error_vs_analytic: Optional[float] = None
     field_evaluations: dict = field(default_factory=dict)
     final_s: Optional[np.ndarray] = None  # nominal arc length of ``final``'s grid
+    # The run's own error estimate (accuracy.run_error_estimate), once the caller has made it.
+    error_estimate: Optional[dict] = None
 
     @property
     def tip_speed(self) -> Optional[float]:

@@ -56,3 +56,47 @@ def choose_scheme(requested: str, given: tuple = ()) -> tuple[str, str]:
             why = f"auto: {opts} {'is an option' if ',' not in opts else 'are options'} of the paper scheme only"
         return name, why
     raise ValueError("no scheme takes all of " + ", ".join(given))
+
+
+# What makes ``auto`` leave the spectral scheme: places inside the zone where the solution is not
+# smooth (core.nonsmooth). A global Chebyshev basis converges only algebraically there and to the
+# wrong answer at practical resolutions (a ring two 41-point spacings wide: tip speed 1.8% off at
+# 161 points; a yield band: 3%), while the paper scheme's uniform points converge at about its
+# design order (docs/stability.md, "Where the solution is not smooth"). A kink at the pole alone
+# does not (the spectral scheme's note says so, and it converges there).
+AUTO_AVOIDS = ("yield front", "profile kink", "support edge")
+
+
+def reconsider_auto(sc, model, state, paper_accepts) -> list:
+    """``numerics.scheme = "auto"`` once the model is built: where the scenario holds places inside
+    the zone at which the solution is not smooth, run the paper scheme instead of the spectral one
+    and say why (``sc.numerics`` and ``sc.resolved`` are updated). Only when auto chose the spectral
+    scheme for want of any option, and ``paper_accepts()`` (the paper scheme's own limits) holds.
+    Returns the places found (all of them, whichever scheme runs)."""
+    import numpy as np
+
+    from .core.nonsmooth import places as find_places
+
+    num = sc.numerics
+    if not num.scheme_reason.startswith("auto:") or "not smooth" in num.scheme_reason:
+        return []
+    ev = model.evaluate(state.r, state.z, state.time, state.closed, s_grid=state.s)
+    found = find_places(model, ev, state.s, state.time, (0.0, sc.stop.t_end))
+    ext = np.asarray(ev.extensibility, dtype=float)
+    inside = [p for p in found if p.cause in AUTO_AVOIDS and 0.0 < p.x < 1.0
+              and (p.what == "extensibility" or float(np.interp(p.x, state.s / state.s[-1], ext)) > 0.0)]
+    if not inside or num.scheme != AUTO_PREFERENCE[0] or num.tolerance is not None or num.end_condition is not None:
+        return found
+    if not paper_accepts():
+        num.scheme_reason += ("; the solution is not smooth at " + "; ".join(p.describe() for p in inside)
+                              + ", where the spectral scheme converges slowly, but the paper scheme does not "
+                                "take this scenario: the run's error estimate says how far off it is")
+        return found
+    num.scheme = AUTO_PREFERENCE[1]
+    num.scheme_reason = ("auto: the paper scheme, because the solution is not smooth inside the growth zone at "
+                         + "; ".join(p.describe() for p in inside)
+                         + ": a global spectral basis converges only algebraically there, the paper scheme's "
+                           "uniform points at about its design order (docs/stability.md)")
+    sc.resolved.setdefault("numerics", {})["scheme"] = num.scheme
+    sc.resolved["numerics"].setdefault("safety", num.safety)
+    return found

@@ -226,6 +226,15 @@ class Scheme(ABC):
         what to do about it; empty when there is nothing to say."""
         return []
 
+    def places(self, times: Optional[tuple] = None) -> list:
+        """Where the solution of the current state is not smooth (``nonsmooth.places``): the
+        property profiles' kinks and support edges at ``times`` (default: the start and now), the
+        state's yield fronts and necks."""
+        from .nonsmooth import places
+
+        st = self.state
+        return places(self.model, self.evaluate(), st.s, st.time, times or (0.0, st.time))
+
     def error_grid(self) -> np.ndarray:
         """x = s / s_N of the points the scheme's curvature is compared on (its own nodes)."""
         return np.linspace(0.0, 1.0, self.state.points)

@@ -857,10 +857,22 @@ class SpectralStepper(Scheme):
         error is then set by the points, not the tolerance, with the resolution suggested."""
         if not self._worst_tail > self.tolerance:
             return []
-        return [f"slow convergence: phi's spectral coefficient tail reached {self._worst_tail:.1g} of the largest, "
-                f"above the tolerance {self.tolerance:g}, so {self.collocation} points do not resolve the shape to "
-                f"it (a kink at the pole, a sharp neck or too few points); numerics.points = "
-                f"{self.suggested_points()} or more is suggested"]
+        head = (f"slow convergence: phi's spectral coefficient tail reached {self._worst_tail:.1g} of the largest, "
+                f"above the tolerance {self.tolerance:g}, so {self.collocation} points do not resolve the shape to it")
+        try:
+            found = [p for p in self.places() if p.x > 0.0 or p.cause != "neck"]
+        except NumericalInstability:  # the last state is not an outline: nothing to locate on it
+            found = []
+        inside = [p for p in found if 0.0 < p.x < 1.0 and p.cause != "kink at the pole"]
+        if inside:
+            # docs/stability.md, "Where the solution is not smooth": measured on the cases of
+            # tests/stability/cases, the paper scheme converges at about order 2 there, this one not.
+            return [f"{head}: the solution is not smooth at " + "; ".join(p.describe() for p in found)
+                    + "; a global spectral basis converges only algebraically there, and more points barely help: "
+                      "the paper scheme converges there (numerics.scheme = \"paper\", about second order in the "
+                      "spacing; double numerics.points to check it)"]
+        why = "; ".join(p.describe() for p in found) if found else "a sharp feature or too few points"
+        return [f"{head} ({why}); numerics.points = {self.suggested_points()} or more is suggested"]
 
     def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
         """``exc``, saying so when the last good shape was no longer resolved: then the failure

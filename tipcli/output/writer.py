@@ -161,6 +161,8 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
         summary["reference_outline"] = ref
     if built.stepper.error_controlled:  # an error-controlled scheme reports its solver's work
         summary["solver"] = built.stepper.counters()
+    if getattr(result, "error_estimate", None) is not None:  # the run's own error (accuracy.run_error_estimate)
+        summary["error_estimate"] = result.error_estimate
     if getattr(result, "accuracy", None) is not None:  # a run asked for an accuracy
         summary["accuracy"] = result.accuracy
     return summary

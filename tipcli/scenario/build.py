@@ -14,7 +14,7 @@ from ..core.model import Field, GrowthModel, PropertyFailure, shaped
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
 from ..core.scheme import FOLLOW_TIP, MATERIAL, CellState, Scheme
 from ..plugin_failures import PluginFailure
-from ..schemes import SCHEMES
+from ..schemes import SCHEMES, reconsider_auto
 from ..profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
 from ..schedule import Static, TimeProfile
 from ..budget import (MAX_OUTLINE_POINTS, RunBudget, WorkEstimate, default_memory_budget, predict_outline_points,
@@ -226,6 +226,14 @@ def build(sc: Scenario) -> BuiltScenario:
     if state.closed and boundary == FOLLOW_TIP:
         raise ScenarioError(sc.file, "growth_zone.boundary",
                             "a growth zone covering the whole sphere needs boundary = \"material\"")
+    def paper_accepts() -> bool:
+        try:
+            limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, False)
+        except ScenarioError:
+            return False
+        return True
+
+    reconsider_auto(sc, model, state, paper_accepts)  # "auto" where the solution is not smooth
     cls = SCHEMES[sc.numerics.scheme]
     given = dict(safety=sc.numerics.safety, dt=sc.numerics.dt, tolerance=sc.numerics.tolerance,
                  end_condition=sc.numerics.end_condition)

@@ -635,6 +635,11 @@ MISS_FACTOR = 2.0  # an estimate this many times the stated accuracy is reported
 # taken at its word; above it a coarser run is made as well and the larger estimate kept.
 RESOLVED_FRACTION = 0.1
 
+# The global error of the error-controlled integrator in this measure, per unit of its tolerance:
+# measured 22 on tests/stability/cases/zone-shrink.toml (2.2e-5 at tolerance 1e-6 against a run
+# at 1e-9, with the spatial error 1e-12).
+TOLERANCE_FACTOR = 30.0
+
 Rerun = Callable[[Config, float], Run]
 
 
@@ -680,6 +685,11 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     value, basis = None, None
     if tail is not None:
         value, basis = tail, f"the scheme's own resolution estimate ({tail:.3g})"
+        tol = main.config.tolerance
+        if tol is not None:  # the error-controlled time integration's share
+            value += TOLERANCE_FACTOR * tol
+            basis += f" plus {TOLERANCE_FACTOR:g} x its tolerance {tol:g} for the time integration"
+    tail = value
     needs_run = tail is None or tail > RESOLVED_FRACTION * stated
     if needs_run and rerun is not None:
         t_final = result.state.time

@@ -1,0 +1,48 @@
+"""A run's own error estimate covers its error on the hard cases, at the defaults a user gets.
+
+The reference is the paper scheme at 161 points where the solution is not smooth (it converges
+at about second order there; docs/stability.md), the spectral scheme at 81 points and tolerance
+1e-9 on the smooth zone-shrink case (where its runs at 41 to 161 points agree to 2e-5). The
+estimate must be within the factor by which a run is reported as missing its accuracy, and a run
+whose actual error misses the accuracy by more than that factor must say so. Each case runs the
+reference (half a minute to several minutes): slow validation runs.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tipcli import api
+from tipcli.accuracy import MISS_FACTOR, misses
+
+CASES = Path(__file__).resolve().parent / "cases"
+REFERENCE = {"zone-shrink": ['numerics.scheme="spectral"', "numerics.points=81", "numerics.tolerance=1e-9"]}
+
+
+def _curvature(result, x):
+    stepper = result.built.stepper
+    return stepper.curvature_at(x * result.run.state.growth_length)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["zone-shrink", "neck", "yield-band", "narrow-ring"])
+def test_the_default_run_knows_its_error(case):
+    path = CASES / f"{case}.toml"
+    run = api.simulate(path)
+    ref = api.simulate(path, REFERENCE.get(case, ['numerics.scheme="paper"', "numerics.points=161"]))
+    assert run.ok and ref.ok
+    x = run.built.stepper.error_grid()
+    k_ref = _curvature(ref, x)
+    actual = float(np.sqrt(np.mean((_curvature(run, x) - k_ref) ** 2)) / abs(k_ref[0]))
+    est = run.summary["error_estimate"]
+    assert est["value"] is not None and est["value"] > 0
+    assert actual <= MISS_FACTOR * est["value"], (actual, est)  # it covers the error
+    if est["met"]:  # a run that says it meets its accuracy does
+        assert actual <= est["stated_accuracy"], (actual, est)
+    else:  # a run that says it misses is not a blanket alarm, and says so on its status line
+        assert est["value"] <= 10 * actual, (actual, est)
+        assert misses(est) == (est["value"] > MISS_FACTOR * est["stated_accuracy"])
+    if actual > MISS_FACTOR * est["stated_accuracy"]:
+        assert misses(est) and est["met"] is False

@@ -3,6 +3,7 @@ tolerance (a kink when mirrored at the pole), with the resolution it suggests.""
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tipcli.run import simulate
 from tipcli.scenario import load_scenario
@@ -55,3 +56,49 @@ def test_the_curvature_error_estimate_follows_the_resolution():
         assert actual < 10 * out[n][0], (n, actual, out[n][0])
         assert out[n][0] < 100 * max(actual, 1e-12), (n, actual, out[n][0])
     assert out[13][0] < 0.3 * out[9][0]
+
+
+CASES = Path(__file__).resolve().parent / "stability" / "cases"
+
+
+def test_the_note_names_the_place_and_the_cause_and_what_converges_there():
+    built = build(load_scenario(CASES / "narrow-ring.toml", ['numerics.scheme="spectral"']))
+    simulate(built)
+    (note,) = [n for n in built.stepper.notes() if n.startswith("slow convergence")]
+    assert "support edge of the extensibility at s = 0.3925 (x = s/s_N = 0.250), t = 0" in note
+    assert "support edge of the extensibility at s = 0.55 (x = s/s_N = 0.350), t = 0" in note
+    assert 'numerics.scheme = "paper"' in note and "more points barely help" in note
+
+
+def test_without_a_place_inside_the_zone_the_note_suggests_points():
+    built = build(load_scenario(SCEN / "fig9.toml", SHORT))  # the flow coupling's kink at the pole only
+    simulate(built)
+    (note,) = [n for n in built.stepper.notes() if n.startswith("slow convergence")]
+    assert "kink at the pole of the flow coupling" in note and "numerics.points = " in note
+    assert 'numerics.scheme = "paper"' not in note
+
+
+def _rms(a, b):
+    return float(np.sqrt(np.mean((a - b) ** 2)) / abs(b[0]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["narrow-ring", "neck", "yield-band"])
+def test_what_the_note_suggests_converges_there(case):
+    """The suggestion is verified: the paper scheme's curvature converges at about second order
+    at the support edges and yield fronts (successive differences at 41, 81, 161 points fall by
+    three or more; measured 4.0, 3.3, 3.5), faster than the spectral scheme's (2.8, 1.7, 1.4), and
+    the spectral scheme at 161 points is farther from the paper scheme's 161 than that is from
+    its own 81 (3.1e-2 against 1.8e-2 on the ring)."""
+    x = np.linspace(0.0, 1.0, 201)
+    out = {}
+    for scheme in ("paper", "spectral"):
+        for n in (41, 81, 161):
+            built = build(load_scenario(CASES / f"{case}.toml", [f'numerics.scheme="{scheme}"', f"numerics.points={n}"]))
+            res = simulate(built)
+            assert res.status == "completed"
+            out[scheme, n] = built.stepper.curvature_at(x * res.state.growth_length)
+    paper = _rms(out["paper", 41], out["paper", 81]) / _rms(out["paper", 81], out["paper", 161])
+    spectral = _rms(out["spectral", 41], out["spectral", 81]) / _rms(out["spectral", 81], out["spectral", 161])
+    assert paper > 3.0 and paper > spectral, (paper, spectral)
+    assert _rms(out["spectral", 161], out["paper", 161]) > _rms(out["paper", 81], out["paper", 161])

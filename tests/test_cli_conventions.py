@@ -168,7 +168,7 @@ def test_summary_json_names_the_unit_of_every_csv_column(tmp_path):
     for name in ("profile.csv", "history.csv", "outline.csv"):
         with (out / name).open() as fh:
             header = next(csv.reader(fh))
-        assert set(header) <= set(columns[name]), name
+        assert header == list(columns[name]), name  # every column named, and no column it does not have
     assert columns["profile.csv"]["kappa_s"] == "1/um" and columns["history.csv"]["tip_speed"] == "um/min"
     assert columns["profile.csv"]["extensibility"] == "1/(MPa min)"
 

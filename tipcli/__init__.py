@@ -3,7 +3,7 @@
 The stable Python API is what ``__all__`` names (see docs/python.md)::
 
     import tipcli
-    result = tipcli.simulate("scenarios/fucus.toml", set={"stop.t_end": 1.0})
+    result = tipcli.simulate("fucus", set={"stop.t_end": 1.0})  # a shipped scenario, or a TOML file
 
 The names are imported on first use, so ``import tipcli`` (and ``tipcli --help``) stays light.
 """

@@ -5,7 +5,7 @@ the same numbers and write the same files::
 
     import tipcli
 
-    sc = tipcli.load("scenarios/fucus.toml", set={"stop.t_end": 1.0})
+    sc = tipcli.load("fucus", set={"stop.t_end": 1.0})  # a shipped scenario's name, or a file
     result = tipcli.simulate(sc)
     result.profile["kappa_s"]          # a NumPy array along the final meridian
     result.write("runs/fucus-notebook")
@@ -41,9 +41,22 @@ def _override_list(values: Overrides) -> list[str]:
     return [str(v) for v in values]
 
 
+def _scenario_file(source: PathLike) -> Path:
+    """The scenario file ``source`` names: a file, or the name of a shipped scenario
+    (``tipcli scenarios`` lists them) where no such file exists."""
+    from .shipped import ShippedError, scenario_path
+
+    try:
+        return scenario_path(source)
+    except ShippedError as exc:
+        message = str(exc)
+        raise ScenarioError(source, "", message.split(": ", 1)[1] if message.startswith(f"{source}: ") else message) from None
+
+
 def load(source: Union[PathLike, Mapping[str, Any], Scenario], set: Overrides = None, *,
          plugins: Sequence[PathLike] = (), base_dir: Optional[PathLike] = None) -> Scenario:
-    """A validated scenario from a TOML file, a dict of the same tables, or another scenario.
+    """A validated scenario from a TOML file (or a shipped scenario's name: "fucus"), a dict of the
+    same tables, or another scenario.
 
     ``set``: values changed by their dotted keys, as ``--set`` takes them: a dict
     (``{"stop.t_end": 2.0}``) or strings (``["stop.t_end=2"]``). ``plugins``: plugin files to
@@ -70,7 +83,7 @@ def load(source: Union[PathLike, Mapping[str, Any], Scenario], set: Overrides = 
         load_scenario_plugins(data, path)
         sc = parse_scenario(data, path)
     else:
-        sc = load_scenario(Path(source), overrides)
+        sc = load_scenario(_scenario_file(source), overrides)
     sc.overrides = tuple(overrides)
     return sc
 
@@ -298,7 +311,7 @@ def work_precision(scenario: PathLike, set: Overrides = None, *, quick: bool = F
     """A work-precision study of both schemes (tipcli.accuracy.Study: rows, reference, report)."""
     from . import accuracy as acc
 
-    return acc.study(Path(scenario), _override_list(set),
+    return acc.study(_scenario_file(scenario), _override_list(set),
                      acc.QUICK_PAPER if quick else acc.DEFAULT_PAPER,
                      acc.QUICK_SPECTRAL if quick else acc.DEFAULT_SPECTRAL,
                      acc.QUICK_TOLERANCES if quick else acc.DEFAULT_TOLERANCES,
@@ -320,7 +333,7 @@ def parameter_sweep(scenario: PathLike, *, grid: Optional[Mapping[str, Sequence]
     def axes(table):
         return [f"{k}={','.join(toml_value(v) for v in values)}" for k, values in (table or {}).items()]
 
-    opts = SweepOptions(scenario=Path(scenario), out=Path(out) if out is not None else None, grid=axes(grid),
+    opts = SweepOptions(scenario=_scenario_file(scenario), out=Path(out) if out is not None else None, grid=axes(grid),
                         zipped=axes(zipped), sets=_override_list(set), workers=workers, executor=executor,
                         resume=resume, overwrite=overwrite, plots=plots, gallery=gallery, progress=progress)
     return run_sweep(opts)
@@ -377,7 +390,7 @@ def fit(scenario: PathLike, data: PathLike, free: Union[Mapping[str, Sequence[fl
 
         folder = claim(Path(out), "fit", overwrite=overwrite)
     try:
-        result = fitting.fit(Path(scenario), Path(data), items, set=_override_list(set), speeds=tip_speeds,
+        result = fitting.fit(_scenario_file(scenario), Path(data), items, set=_override_list(set), speeds=tip_speeds,
                              align=align, starts=starts, seed=seed, workers=workers, executor=executor,
                              sigma=sigma, speed_sigma=speed_sigma)
         if folder is not None:

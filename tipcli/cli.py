@@ -19,8 +19,8 @@ app = typer.Typer(add_completion=True, no_args_is_help=True, pretty_exceptions_e
                   context_settings={"help_option_names": ["-h", "--help"]},
                   help="Simulate tip growth of walled cells (anisotropic-viscoplastic thin shell, "
                        "Dumais et al. 2006).",
-                  epilog="Examples:\n\n  tipcli run scenarios/fucus.toml\n\n  tipcli check scenarios/fig9.toml\n\n"
-                         "  tipcli sweep scenarios/sweeps/fig8-sweep.toml --workers 2\n\n"
+                  epilog="Examples:\n\n  tipcli scenarios\n\n  tipcli run fucus\n\n  tipcli check fig9\n\n"
+                         "  tipcli sweep fig8-sweep --workers 2\n\n"
                          "Documentation: README.md and docs/ (docs/python.md for the Python API).")
 
 
@@ -37,6 +37,44 @@ def _choice(*allowed: str):
         return value
 
     return check
+
+
+def _choices(*allowed: str) -> dict:
+    """An option's check of its value (one of ``allowed``, in plain words) and its shell completion."""
+    def complete(incomplete: str):
+        return [value for value in allowed if value.startswith(incomplete)]
+
+    return {"callback": _choice(*allowed), "autocompletion": complete}
+
+
+SCENARIO_HELP = "Scenario TOML file, or the name of a shipped scenario (tipcli scenarios lists them)."
+
+
+def _scenario_file(value: Optional[Path]) -> Optional[Path]:
+    """A SCENARIO argument: the file, or the shipped scenario a bare name (not a file) names."""
+    if value is None:
+        return None
+    from .shipped import ShippedError, scenario_path
+
+    try:
+        return scenario_path(value)
+    except ShippedError as exc:
+        _fail(str(exc))
+
+
+def _complete_scenario(incomplete: str):
+    """Shipped scenarios' names (the shell completes file names where none matches)."""
+    from .shipped import ShippedError, names
+
+    try:
+        return [name for name in names() if name.startswith(incomplete)]
+    except ShippedError:
+        return []
+
+
+def _scenario_argument(help: str = SCENARIO_HELP):
+    return typer.Argument(..., metavar="SCENARIO", help=help, callback=_scenario_file,
+                          autocompletion=_complete_scenario)
 
 
 def _show_version(value: bool) -> None:
@@ -188,11 +226,11 @@ def _echo_notes(built) -> None:
         typer.echo(f"note: {note}", err=True)
 
 
-@app.command(epilog=_examples('tipcli run scenarios/fucus.toml', 'tipcli run scenarios/fig9.toml --set wall.flow_coupling.at_end=0.3 --out runs/fig9-0.3', 'tipcli run scenarios/root-hair.toml --set "stop.t_end=10 min" --progress plain'))
-def run(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+@app.command(epilog=_examples('tipcli run fucus', 'tipcli run fig9 --set wall.flow_coupling.at_end=0.3 --out runs/fig9-0.3', 'tipcli run root-hair --set "stop.t_end=10 min" --progress plain', 'tipcli run my-cell.toml'))
+def run(scenario: Path = _scenario_argument(),
         out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>/)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-        progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", callback=_choice("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
+        progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", **_choices("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
         no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG figures."),
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
         accuracy: Optional[float] = typer.Option(None, "--accuracy", min=1e-12, max=0.1, metavar="ERROR",
@@ -313,9 +351,9 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         raise typer.Exit(EXIT_INTERRUPTED)
 
 
-@app.command(epilog=_examples('tipcli check scenarios/fucus.toml', 'tipcli check my-cell.toml --set numerics.points=81',
-                             'tipcli check scenarios/moving-ring.toml --trust-plugins'))
-def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+@app.command(epilog=_examples('tipcli check fucus', 'tipcli check my-cell.toml --set numerics.points=81',
+                             'tipcli check moving-ring --trust-plugins'))
+def check(scenario: Path = _scenario_argument(),
           set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
           trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
@@ -334,8 +372,8 @@ def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenari
         typer.echo(f"  not checked: {note}")
 
 
-@app.command(epilog=_examples('tipcli explain scenarios/pulsatile.toml'))
-def explain(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+@app.command(epilog=_examples('tipcli explain pulsatile'))
+def explain(scenario: Path = _scenario_argument(),
             set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
             plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
             trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
@@ -354,8 +392,8 @@ def explain(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scena
         typer.echo(f"  not checked: {note}")
 
 
-@app.command(epilog=_examples('tipcli steady scenarios/fig9.toml', 'tipcli steady scenarios/root-hair.toml --tip-speed "5 um/min"', 'tipcli steady scenarios/fig8.toml --mode full'))
-def steady(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+@app.command(epilog=_examples('tipcli steady fig9', 'tipcli steady root-hair --tip-speed "5 um/min"', 'tipcli steady fig8 --mode full'))
+def steady(scenario: Path = _scenario_argument(),
            out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-steady/)."),
            set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
            tip_speed: Optional[str] = typer.Option(None, "--tip-speed", metavar="SPEED",
@@ -363,7 +401,7 @@ def steady(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenar
                                                         "quantity such as '5 um/min' (default: the scenario's, else 1)."),
            points: int = typer.Option(2001, "--points", metavar="N", help="Grid points of the steady-state iteration (analytic) or of "
                                                  "the written profile (full)."),
-           mode: str = typer.Option("analytic", "--mode", metavar="analytic|full", callback=_choice("analytic", "full"),
+           mode: str = typer.Option("analytic", "--mode", metavar="analytic|full", **_choices("analytic", "full"),
                                            help="analytic: the normal-growth shape of the flow coupling (Eq. 13); "
                                                 "full: the translating shape and tip speed of the whole model with "
                                                 "the scenario's extensibility, flow coupling and yield stress."),
@@ -422,9 +460,9 @@ def _unit(sc, kind: str) -> str:
     return f" {sc.unit(kind)}"
 
 
-@app.command(name="accuracy", epilog=_examples('tipcli accuracy scenarios/steady-convergence.toml --quick', 'tipcli accuracy scenarios/fucus.toml --t-end 0.5 --target 1e-5'))
+@app.command(name="accuracy", epilog=_examples('tipcli accuracy steady-convergence --quick', 'tipcli accuracy fucus --t-end 0.5 --target 1e-5'))
 def accuracy_command(
-        scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+        scenario: Path = _scenario_argument(),
         out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-accuracy/)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
         quick: bool = typer.Option(False, "--quick", help="A shorter ladder (about a third of the time)."),
@@ -479,7 +517,7 @@ def _accuracy(scenario, set_, sc, folder, quick, paper_points, spectral_points, 
     _report_problems(folder)
 
 
-@app.command(name="plugins", epilog=_examples('tipcli plugins', 'tipcli plugins --plugin plugins/ring.py'))
+@app.command(name="plugins", epilog=_examples('tipcli plugins', 'tipcli plugins --plugin my_profiles.py'))
 def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """List every registered profile and stopping rule with its source and parameters."""
     from .plugins import disabled_reason
@@ -509,8 +547,54 @@ def version() -> None:
     typer.echo(__version__)
 
 
+scenarios_app = typer.Typer(no_args_is_help=False, invoke_without_command=True,
+                            context_settings={"help_option_names": ["-h", "--help"]},
+                            epilog=_examples("tipcli scenarios", "tipcli scenarios copy fucus",
+                                             "tipcli scenarios copy moving-ring my-cells",
+                                             "tipcli run fucus"))
+app.add_typer(scenarios_app, name="scenarios")
+
+
+@scenarios_app.callback()
+def scenarios(ctx: typer.Context) -> None:
+    """List the shipped scenarios: name, the paper's figure, what it shows (tipcli run NAME runs one)."""
+    if ctx.invoked_subcommand is not None:
+        return
+    from .shipped import ShippedError, catalogue, scenarios_folder
+
+    try:
+        entries = catalogue()
+    except ShippedError as exc:
+        _fail(str(exc))
+    width = max(len(e.name) for e in entries)
+    figure = max(len(e.figure) for e in entries)
+    typer.echo(f"{'name':<{width}}  {'paper':<{figure}}  what it shows")
+    for e in entries:
+        typer.echo(f"{e.name:<{width}}  {e.figure:<{figure}}  {e.shows}")
+    typer.echo(f"\nRun one with `tipcli run NAME`; `tipcli scenarios copy NAME [DIR]` writes an editable copy "
+               f"(and the files it needs). They are in {scenarios_folder()}.")
+
+
+@scenarios_app.command(name="copy", epilog=_examples("tipcli scenarios copy fucus",
+                                                     "tipcli scenarios copy fit-cell fit-example"))
+def scenarios_copy(name: str = typer.Argument(..., metavar="NAME", help="A shipped scenario (tipcli scenarios lists them).",
+                                              autocompletion=_complete_scenario),
+                   folder: Path = typer.Argument(Path("."), metavar="DIR", help="Folder to write the copy into "
+                                                 "(made if needed; default: the working directory).")) -> None:
+    """Write an editable copy of a shipped scenario, and the files it needs, into DIR (nothing that exists is replaced)."""
+    from .shipped import ShippedError, copy
+
+    try:
+        written = copy(name, folder)
+    except ShippedError as exc:
+        _fail(str(exc))
+    typer.echo(f"{written[0]}" + (f" and {len(written) - 1} file(s) it needs" if len(written) > 1 else ""))
+    typer.echo(f"run it with: tipcli run {written[0]}")
+
+
 SWEEP_HELP = {
-    "scenario": "Scenario TOML file (its sweep table gives the axes when no axis option is given).",
+    "scenario": "Scenario TOML file, or the name of a shipped scenario (its sweep table gives the axes when no "
+                "axis option is given).",
     "out": "Sweep directory (default runs/<name>-sweep/).",
     "grid": "Axis K=v1,v2,...: every value, crossed with the other axes (repeatable).",
     "zip": "Axis K=v1,v2,...: moves together with the other --zip axes, value by value (repeatable).",
@@ -524,8 +608,8 @@ SWEEP_HELP = {
 }
 
 
-@app.command(epilog=_examples('tipcli sweep scenarios/sweeps/fig8-sweep.toml --workers 2', 'tipcli sweep scenarios/fig8.toml --grid wall.extensibility.center=0,0.2,0.35 --out runs/fig8-grid', 'tipcli sweep scenarios/sweeps/fig8-sweep.toml --resume'))
-def sweep(scenario: Path = typer.Argument(..., metavar="SCENARIO", help=SWEEP_HELP["scenario"]),
+@app.command(epilog=_examples('tipcli sweep fig8-sweep --workers 2', 'tipcli sweep fig8 --grid wall.extensibility.center=0,0.2,0.35 --out runs/fig8-grid', 'tipcli sweep fig8-sweep --resume'))
+def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
           out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help=SWEEP_HELP["out"]),
           grid: Optional[List[str]] = typer.Option(None, "--grid", metavar="K=v1,v2,...", help=SWEEP_HELP["grid"]),
           zip_: Optional[List[str]] = typer.Option(None, "--zip", metavar="K=v1,v2,...", help=SWEEP_HELP["zip"]),
@@ -534,14 +618,14 @@ def sweep(scenario: Path = typer.Argument(..., metavar="SCENARIO", help=SWEEP_HE
           range_: Optional[List[str]] = typer.Option(None, "--range", metavar="K=lo:hi", help=SWEEP_HELP["range"]),
           set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SWEEP_HELP["set"]),
           workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N", help=SWEEP_HELP["workers"]),
-          executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", callback=_choice("local", "dask"),
+          executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", **_choices("local", "dask"),
                                                  help=SWEEP_HELP["executor"]),
           scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", help=SWEEP_HELP["scheduler"]),
           resume: bool = typer.Option(False, "--resume", help="Skip members whose results are complete."),
           overwrite: bool = typer.Option(False, "--overwrite", help="Rerun every member into an existing sweep "
                                          "folder (default: a new numbered folder beside it)."),
           fail_fast: bool = typer.Option(False, "--fail-fast", help="Cancel the members not started once one fails."),
-          progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", callback=_choice("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
+          progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", **_choices("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
           no_plots: bool = typer.Option(False, "--no-plots", help="Skip the members' PNG figures."),
           no_gallery: bool = typer.Option(False, "--no-gallery", help="Skip DIR/gallery.png."),
           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
@@ -611,10 +695,9 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
                                                             "paper in about a minute."),
           observed: Optional[Path] = typer.Option(None, "--observed", metavar="CELLS.csv", help="Observed cells for "
                                                   "Fig. 11: CSV with columns name,S,A (default: the illustrative "
-                                                  "example scenarios/observed/fig11-illustrative.csv)."),
+                                                  "example shipped as scenarios/observed/fig11-illustrative.csv)."),
           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
-    """Every figure of Dumais et al. (2006) from the shipped scenarios, each beside what the paper says it
-    shows, the numbers that check it and whether the claim holds (DIR/index.md)."""
+    """Every figure of Dumais et al. (2006) from the shipped scenarios, each beside what the paper says it shows, the numbers that check it and whether the claim holds (DIR/index.md)."""
     from .analysis.anisotropy import AnisotropyError, read_observations
     from .paper import Settings, normalize_ids, write_paper
 
@@ -680,10 +763,10 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
                                         "units), 'gcv', or 'auto' (GCV, then more smoothing until the curvature "
                                         "noise is at most 1% of 1/R)."),
           units: str = typer.Option("um-MPa-min", "--units", metavar="um-MPa-min|nondimensional",
-                                    callback=_choice("um-MPa-min", "nondimensional"), help="Units of the outline, the "
+                                    **_choices("um-MPa-min", "nondimensional"), help="Units of the outline, the "
                                            "options and the scenario written."),
           initial: str = typer.Option("table", "--initial", metavar="table|hemisphere",
-                                      callback=_choice("table", "hemisphere"), help="Initial shape of the "
+                                      **_choices("table", "hemisphere"), help="Initial shape of the "
                                                "scenario: the smoothed outline (table) or a hemisphere."),
           points: int = typer.Option(41, "--points", metavar="N", help="numerics.points of the scenario written."),
           table_points: int = typer.Option(201, "--table-points", metavar="N", help="Rows of the profile tables."),
@@ -773,13 +856,13 @@ FIT_HELP = {
 }
 
 
-@app.command(epilog=_examples('tipcli fit cell.toml --data obs.csv --free wall.extensibility.width=0.2:1 --free wall.flow_coupling=0.1:0.9',
+@app.command(epilog=_examples('tipcli scenarios copy fit-cell fit', 'cd fit', 'tipcli fit cell.toml --data obs.csv --free wall.extensibility.width=0.2:1 --free wall.flow_coupling=0.1:0.9',
                               'tipcli fit cell.toml --data obs.csv --tip-speed speeds.csv --free cell.turgor=0.1:1 --starts 4 --workers 2'))
-def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file (the model)."),
+def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or the name of a shipped scenario."),
         data: Path = typer.Option(..., "--data", metavar="OBS.csv", help=FIT_HELP["data"]),
         free: List[str] = typer.Option(..., "--free", metavar="KEY=LOW:HIGH", help=FIT_HELP["free"]),
         tip_speed: Optional[Path] = typer.Option(None, "--tip-speed", metavar="SPEEDS.csv", help=FIT_HELP["tip_speed"]),
-        align: str = typer.Option("shift", "--align", metavar="shift|none", callback=_choice("shift", "none"),
+        align: str = typer.Option("shift", "--align", metavar="shift|none", **_choices("shift", "none"),
                                   help=FIT_HELP["align"]),
         sigma: Optional[str] = typer.Option(None, "--sigma", metavar="LENGTH", help=FIT_HELP["sigma"]),
         speed_sigma: Optional[str] = typer.Option(None, "--speed-sigma", metavar="SPEED", help=FIT_HELP["speed_sigma"]),
@@ -787,12 +870,12 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
         seed: int = typer.Option(0, "--seed", metavar="SEED", help="Seed of the extra starts."),
         workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N", help="Starts run at once, with "
                                               "--starts (default: the CPU cores; for --scheduler, its workers)."),
-        executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", callback=_choice("local", "dask"),
+        executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", **_choices("local", "dask"),
                                                help=SWEEP_HELP["executor"]),
         scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", help=SWEEP_HELP["scheduler"]),
         out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-fit/)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-        progress: str = typer.Option("auto", "--progress", metavar="auto|plain|none", callback=_choice("auto", "rich", "plain", "none"),
+        progress: str = typer.Option("auto", "--progress", metavar="auto|plain|none", **_choices("auto", "rich", "plain", "none"),
                                      help="Progress: one line per iteration on stderr (auto, plain), or none."),
         no_plots: bool = typer.Option(False, "--no-plots", help="Skip fit.png."),
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
@@ -876,17 +959,17 @@ OUTLINE_HELP = {
 
 @app.command(epilog=_examples('tipcli outline micrographs/ --pixel-size 0.1um --interval 10s',
                               'tipcli outline stack.tif --pixel-size "0.16 um" --interval "30 s" --start "2 min" --out runs/cell-1',
-                              'tipcli outline scenarios/fit/micrographs --units nondimensional --pixel-size 0.04 --interval 0.05 --start 0.05'))
+                              'tipcli scenarios copy fit-cell fit', 'tipcli outline fit/micrographs --units nondimensional --pixel-size 0.04 --interval 0.05 --start 0.05'))
 def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTLINE_HELP["images"]),
             pixel_size: str = typer.Option(..., "--pixel-size", metavar="LENGTH", help=OUTLINE_HELP["pixel_size"]),
             interval: Optional[str] = typer.Option(None, "--interval", metavar="TIME", help=OUTLINE_HELP["interval"]),
             start: Optional[str] = typer.Option(None, "--start", metavar="TIME", help=OUTLINE_HELP["start"]),
             units: str = typer.Option("um-MPa-min", "--units", metavar="um-MPa-min|nondimensional",
-                                      callback=_choice("um-MPa-min", "nondimensional"),
+                                      **_choices("um-MPa-min", "nondimensional"),
                                       help="Units of the options and of the outlines written (those of the "
                                            "scenario to fit)."),
             tip: str = typer.Option("auto", "--tip", metavar="auto|up|down|left|right",
-                                    callback=_choice("auto", "up", "down", "left", "right"), help=OUTLINE_HELP["tip"]),
+                                    **_choices("auto", "up", "down", "left", "right"), help=OUTLINE_HELP["tip"]),
             spacing: float = typer.Option(2.0, "--spacing", metavar="PIXELS", help=OUTLINE_HELP["spacing"]),
             depth: Optional[str] = typer.Option(None, "--depth", metavar="LENGTH", help=OUTLINE_HELP["depth"]),
             invert: bool = typer.Option(False, "--invert", help=OUTLINE_HELP["invert"]),
@@ -896,8 +979,7 @@ def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTL
                                                "speeds.csv, frames.csv, summary.json and overlays/ (default "
                                                "runs/<name>-outline/)."),
             overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
-    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of
-    micrographs, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
+    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of micrographs, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
     physical = units == "um-MPa-min"
     if out is not None and out.suffix.lower() == ".csv":
         _fail(f"--out {out}: give a folder; obs.csv (for tipcli fit --data) is written into it")

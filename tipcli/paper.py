@@ -22,8 +22,10 @@ from typing import Callable, Optional
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = ROOT / "scenarios"
+from .shipped import scenarios_folder
+
+SCENARIOS = scenarios_folder()  # the shipped scenarios: in the installed package, or the checkout's
+ROOT = SCENARIOS.parent
 OBSERVED_EXAMPLE = SCENARIOS / "observed" / "fig11-illustrative.csv"
 FIGURE_IDS = ("5", "6", "7", "8", "9", "10A", "10B", "10C", "10D", "10E", "11")
 

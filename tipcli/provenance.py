@@ -37,12 +37,13 @@ def _version(package: str) -> Optional[str]:
     return dist.version
 
 
-def git_commit() -> Optional[dict]:
-    """The commit of the checkout tipcli runs from (None when installed from a package).
+def git_commit(root: Optional[Path] = None) -> Optional[dict]:
+    """The commit and branch of the git checkout at ``root`` (default: the one tipcli runs from;
+    None where there is none, as for an installed package).
 
     Read from the ``.git`` folder directly, so no ``git`` program is needed.
     """
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parent.parent if root is None else Path(root)
     git = root / ".git"
     if git.is_file():  # a worktree: "gitdir: PATH"
         try:
@@ -74,6 +75,61 @@ def git_commit() -> Optional[dict]:
     return None
 
 
+BUILD_RECORD = "build.json"  # in tipcli/_shipped/: the commit a wheel was built from (setup.py writes it)
+
+
+def _pip_record() -> Optional[dict]:
+    """pip's record of where the installed tipcli came from (``direct_url.json``), if any."""
+    import json
+    from importlib.metadata import distributions
+
+    for dist in distributions(name="tipcli"):  # an egg-info folder of a source tree has none: the next
+        try:
+            text = dist.read_text("direct_url.json")
+            if text:
+                return json.loads(text)
+        except (OSError, ValueError):
+            continue
+    return None
+
+
+def installation() -> dict:
+    """How this tipcli is installed, and its git commit where there is one.
+
+    ``install``: "package" (a built wheel, installed: its files are inside site-packages),
+    "editable" (``pip install -e``: the checkout's files) or "checkout" (run from a source tree
+    without installing). ``git``: the commit and branch of the checkout (editable, checkout), the
+    commit the wheel was built from where its build recorded one, or the commit pip installed it
+    from (``pip install git+URL``); None where none is known. ``git_from`` says which of the
+    three ("checkout", "build", "pip") or None.
+    """
+    import json
+
+    here = Path(__file__).resolve().parent
+    packaged = here / "_shipped"
+    if (packaged / "scenarios").is_dir():
+        git, where = None, None
+        try:
+            record = json.loads((packaged / BUILD_RECORD).read_text(encoding="utf-8"))
+            if record.get("commit"):
+                git, where = {"commit": record["commit"], "branch": record.get("branch")}, "build"
+        except (OSError, ValueError, AttributeError):
+            pass
+        vcs = (_pip_record() or {}).get("vcs_info") or {}
+        if git is None and vcs.get("commit_id"):
+            git, where = {"commit": vcs["commit_id"], "branch": vcs.get("requested_revision")}, "pip"
+        return {"install": "package", "git": git, "git_from": where}
+    git = git_commit(here.parent)
+    record = _pip_record() or {}
+    editable = bool((record.get("dir_info") or {}).get("editable"))
+    if editable:
+        from urllib.parse import unquote, urlparse
+
+        url = urlparse(record.get("url", ""))
+        editable = url.scheme == "file" and Path(unquote(url.path)).resolve() == here.parent
+    return {"install": "editable" if editable else "checkout", "git": git, "git_from": "checkout" if git else None}
+
+
 def provenance(command: Optional[list] = None, dask: bool = False, seed: Optional[int] = None,
                plugins: Optional[list] = None) -> dict:
     """The provenance record of this process's result.
@@ -91,7 +147,7 @@ def provenance(command: Optional[list] = None, dask: bool = False, seed: Optiona
         "command": list(sys.argv) if command is None else list(command),
         "started_utc": started_utc(),
         "tipcli_version": __version__,
-        "git": git_commit(),
+        **installation(),
         "python": platform.python_version(),
         "python_implementation": platform.python_implementation(),
         "platform": platform.platform(),

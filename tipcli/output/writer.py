@@ -10,7 +10,7 @@ import csv
 import json
 import math
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 import numpy as np
 
@@ -42,9 +42,15 @@ def write_folder(out, kind: str, fill: Callable[[Path], Optional[list]], status:
 HISTORY_COLUMNS = ("step", "t", "dt", "tip_z", "tip_speed", "shape_change", "growth_length", "error_vs_analytic")
 
 
-def column_units(sc) -> dict:
+def history_columns(built) -> list:
+    """The columns of a run's history.csv: error_vs_analytic only where the run has an analytic reference."""
+    return [c for c in HISTORY_COLUMNS if c != "error_vs_analytic" or built.reference is not None]
+
+
+def column_units(sc, history_cols: Optional[Sequence[str]] = None) -> dict:
     """The unit of every column of profile.csv, history.csv and outline.csv, in the scenario's
-    units ("1": a pure number), for summary.json's ``columns``: the CSV headers stay plain names."""
+    units ("1": a pure number), for summary.json's ``columns``: the CSV headers stay plain names.
+    ``history_cols``: the columns history.csv has (default: all that it can have)."""
     L, S, T, V = (sc.unit(k) for k in ("length", "stress", "time", "speed"))
     one = "1"
 
@@ -56,6 +62,8 @@ def column_units(sc) -> dict:
                "extensibility": one if S == one else f"1/({S} {T})", "flow_coupling": one, "yield_stress": S}
     history = {"step": one, "t": T, "dt": T, "tip_z": L, "tip_speed": V, "shape_change": per(T),
                "growth_length": L, "error_vs_analytic": one}
+    if history_cols is not None:
+        history = {k: u for k, u in history.items() if k in history_cols}
     outline = {"t": T, "index": one, "r": L, "z": L, "region": "growth|shank"}
     return {"profile.csv": profile, "history.csv": history, "outline.csv": outline}
 
@@ -144,7 +152,7 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
         "effects": built.effects,
         "notes": built.notes,
         "units": {k: sc.unit(k) for k in ("length", "stress", "time", "speed")},
-        "columns": column_units(sc),
+        "columns": column_units(sc, history_columns(built)),
         "error_vs_analytic": result.error_vs_analytic,
         "diagnosis": result.diagnosis,
         "field_evaluations": result.field_evaluations,
@@ -192,9 +200,7 @@ def write_run_folder(built, result, out, plots: bool = True, provenance: Optiona
         write_json(stage / "scenario.json", built.scenario.resolved)
         if result.final is not None:
             write_csv(stage / "profile.csv", PROFILE_COLUMNS, profile_rows(built, result.final, result.final_s))
-        hist_cols = ["step", "t", "dt", "tip_z", "tip_speed", "shape_change", "growth_length"]
-        if built.reference is not None:
-            hist_cols.append("error_vs_analytic")
+        hist_cols = history_columns(built)
         write_csv(stage / "history.csv", hist_cols, ([row.get(c) for c in hist_cols] for row in result.history))
         with (stage / "outline.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)

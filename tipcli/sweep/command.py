@@ -166,7 +166,7 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
     if opts.executor == "local" and opts.scheduler:
         raise SweepError("--scheduler is for the dask executor: give --executor dask or leave --executor out")
     if opts.executor == "dask" and importlib.util.find_spec("distributed") is None:
-        raise SweepError("the dask executor needs the optional package 'distributed': pip install '.[dask]' in the tipcli checkout (or pip install distributed)")
+        raise SweepError("the dask executor needs the optional package 'distributed': pip install 'tipcli[dask]' (in a checkout: pip install '.[dask]')")
     if opts.workers is not None and opts.workers < 1:
         raise SweepError(f"--workers must be at least 1, got {opts.workers}")
     plugins = _load_plugin_files(opts.plugins)

@@ -149,7 +149,7 @@ class SweepExecutor:
             import distributed
         except ImportError:
             raise SweepError("the dask executor needs the optional package 'distributed': "
-                             "pip install '.[dask]' in the tipcli checkout (or pip install distributed)") from None
+                             "pip install 'tipcli[dask]' (in a checkout: pip install '.[dask]')") from None
         try:
             if self.scheduler:
                 self._client = distributed.Client(self.scheduler, timeout="20s")

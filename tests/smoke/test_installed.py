@@ -57,7 +57,7 @@ def test_the_installed_package_is_the_one_imported(tmp_path):
 def test_the_main_job_runs_by_name_with_figures_and_provenance(tmp_path):
     res = tipcli("run", "fucus", "--progress", "plain", cwd=tmp_path)
     out = tmp_path / "runs" / "fucus"
-    assert f"results in {Path('runs') / 'fucus'}" in res.stdout
+    assert f"results in {out}" in res.stdout
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["scheme"] == "spectral"
     assert Path(summary["scenario_file"]).name == "fucus.toml" and "_shipped" in summary["scenario_file"]
@@ -115,11 +115,12 @@ def test_outline_and_fit_on_the_shipped_example(tmp_path):
     assert "6 of 6 frames measured" in res.stdout
     assert is_png(tmp_path / "outline" / "overlays" / "frame-0006.png")
     res = tipcli("fit", "fit/cell.toml", "--data", "fit/obs.csv", "--tip-speed", "fit/speeds.csv", "--align", "none",
-                 "--free", "wall.extensibility.width=0.2:1", "--free", "wall.flow_coupling=0.1:0.9", "--out", "f",
-                 cwd=tmp_path)
+                 "--free", "cell.radius=0.8:1.3", "--free", "wall.extensibility.width=0.2:1",
+                 "--free", "wall.flow_coupling=0.1:0.9", "--out", "f", cwd=tmp_path)
     estimates = dict(re.findall(r"^(\S+) = (\S+) \+- ", res.stdout, re.M))
-    assert abs(float(estimates["wall.extensibility.width"]) - 0.5) < 0.05
-    assert abs(float(estimates["wall.flow_coupling"]) - 0.5) < 0.05
+    truth = {"cell.radius": 1.0, "wall.extensibility.width": 0.5, "wall.flow_coupling": 0.5}  # fit/truth.toml
+    for key, value in truth.items():
+        assert abs(float(estimates[key]) - value) < 0.02, (key, estimates)
     assert json.loads((tmp_path / "f" / "fit.json").read_text())["provenance"]["install"] == "package"
 
 

@@ -307,3 +307,41 @@ def test_a_run_in_a_python_session_limits_blas_to_one_thread_for_its_length(tmp_
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     before, during, after = out.stdout.strip().split(" ", 1)[0], *out.stdout.strip().split(" ", 1)[1].rsplit(" ", 1)
     assert during == "[(1,)]" and before == after, out.stdout  # (OpenBLAS caps the 4 at the cores)
+
+
+def test_the_plain_coercion_gives_the_values_and_refusals_of_typers_own():
+    """typer 0.29 coerces through pydantic; tipcli's plain coercion (cli_coercion) must give the
+    same value, or refuse the same input, for every parameter of every command."""
+    import typer
+    import typer.main
+
+    from tipcli import cli_coercion
+
+    coercion_module = pytest.importorskip("typer._coercion", reason="this typer coerces through click's types")
+    samples = ["abc", "3", "-2", "0.5", "1e-4", "1e-13", "25", "inf", "-inf", "nan", "a/b.toml", ".", "", "true", "0",
+               "yes", "off", " 3 ", "3.0", "3.5", "1e3", "1_000", "+4", "0x10", "\u0663"]
+
+    def walk(command):
+        yield command
+        for sub in getattr(command, "commands", {}).values():
+            yield from walk(sub)
+
+    compared = 0
+    for command in walk(typer.main.get_command(app)):
+        for param in command.params:
+            ours = cli_coercion.plain_coercion(param)
+            if ours is None:
+                continue
+            theirs = coercion_module.build_runtime_param(param.type_descriptor)
+            many = param.multiple or param.nargs == -1
+            for sample in samples + [True, False, None, 3, 2.5]:
+                value = None if sample is None else ((sample,) if many else sample)
+                results = []
+                for runtime in (ours, theirs):
+                    try:
+                        results.append(("value", runtime.coerce(value, param=param, ctx=None)))
+                    except typer.BadParameter:
+                        results.append(("refused", None))
+                assert str(results[0]) == str(results[1]), (command.name, param.name, sample, results)  # nan == nan
+                compared += 1
+    assert compared > 500

@@ -13,9 +13,11 @@ from typing import Iterator, List, Optional
 
 import typer
 
+from .cli_coercion import PlainGroup
+
 EXIT_OK, EXIT_INVALID, EXIT_NUMERICAL, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
 
-app = typer.Typer(add_completion=True, no_args_is_help=True, pretty_exceptions_enable=False,
+app = typer.Typer(cls=PlainGroup, add_completion=True, no_args_is_help=True, pretty_exceptions_enable=False,
                   context_settings={"help_option_names": ["-h", "--help"]},
                   help="Simulate tip growth of walled cells (anisotropic-viscoplastic thin shell, "
                        "Dumais et al. 2006).",

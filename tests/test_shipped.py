@@ -172,3 +172,15 @@ def test_option_values_and_scenario_names_complete_in_the_shell():
     assert complete("tipcli fit cell.toml --align ") == ["shift", "none"]
     assert complete("tipcli run fig") == ["fig8", "fig9", "fig8-sweep", "fig9-sweep"]
     assert complete("tipcli scenarios copy moving") == ["moving-ring"]
+
+
+def test_a_command_that_writes_nothing_leaves_no_folder_behind(tmp_path, monkeypatch):
+    """The output folder is claimed before the work (runs/<name> and runs/ made for it); a command
+    that then stops with nothing written removes what the claim made."""
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(app, ["accuracy", "fucus", "--t-end", "-1"])
+    assert res.exit_code == 2 and "--t-end" in res.output
+    assert list(tmp_path.iterdir()) == []
+    (tmp_path / "runs").mkdir()  # a folder that was there is kept
+    res = runner.invoke(app, ["accuracy", "fucus", "--t-end", "-1"])
+    assert res.exit_code == 2 and [p.name for p in tmp_path.iterdir()] == ["runs"] and not any((tmp_path / "runs").iterdir())

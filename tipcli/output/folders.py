@@ -155,6 +155,7 @@ class OutputFolder:
     _lock: Optional[object] = None
     in_sweep: bool = False
     created: bool = False  # this claim created the folder
+    made_parents: tuple = ()  # the folders above it that this claim created (deepest first)
 
     problems: list = field(default_factory=list)  # parts of the results that could not be written
 
@@ -185,6 +186,8 @@ class OutputFolder:
                 (self.path / MARKER).unlink()
                 if self.created:
                     self.path.rmdir()
+                    for parent in self.made_parents:  # e.g. runs/, made for a result never written
+                        parent.rmdir()
             except OSError:
                 pass
         self.release()
@@ -239,8 +242,28 @@ def claim(requested: Path, kind: str, overwrite: bool = False, in_sweep: bool = 
     """Claim the output folder for ``requested`` before any work is done (see the module's policy).
 
     ``in_sweep``: the folder is a sweep's member, written by the sweep that holds the lock.
-    Raises OutputError when the folder is refused or cannot be created.
+    Raises OutputError when the folder is refused or cannot be created. The folders above it
+    that the claim creates are removed again when it is abandoned (and when it fails), if empty.
     """
+    above = Path(os.path.abspath(Path(requested).expanduser())).parent if str(requested).strip() else None
+    missing = []
+    while above is not None and not above.exists() and above != above.parent:
+        missing.append(above)
+        above = above.parent
+    try:
+        folder = _claim(requested, kind, overwrite, in_sweep)
+    except OutputError:
+        for parent in missing:
+            try:
+                parent.rmdir()
+            except OSError:
+                break
+        raise
+    folder.made_parents = tuple(missing)
+    return folder
+
+
+def _claim(requested: Path, kind: str, overwrite: bool, in_sweep: bool) -> OutputFolder:
     text = str(requested)
     if not text.strip():
         raise OutputError("the output folder is empty: give a folder name, e.g. --out runs/my-run")

@@ -2,6 +2,7 @@
 micrograph comes back to a fraction of a pixel; asymmetry is measured; stacks, units and bad
 images; and the round trip simulate -> render -> outline -> fit recovers the wall property."""
 import json
+import re
 import subprocess
 import sys
 import time
@@ -107,8 +108,11 @@ def test_a_dark_wall_with_invert_and_a_shorter_depth():
     bright = mg.measure_frame(img, mg.Settings(pixel_size=PX))
     dark = mg.measure_frame(2.0 - img, mg.Settings(pixel_size=PX, invert=True))  # bright field: a dark wall
     np.testing.assert_allclose(dark.r, bright.r, atol=1e-9)
-    with pytest.raises(mg.FrameRefused):  # not inverted, the dark wall is not found as a cell
-        mg.measure_frame(2.0 - img, mg.Settings(pixel_size=PX))
+    with pytest.raises(mg.FrameRefused):  # taken for a bright wall, the dark wall is not found as a cell
+        mg.measure_frame(2.0 - img, mg.Settings(pixel_size=PX, contrast="bright-wall"))
+    found = mg.measure_frame(2.0 - img, mg.Settings(pixel_size=PX))  # auto finds it a dark wall
+    assert found.contrast == "dark-wall" and "darker part is a line" in found.contrast_reason
+    np.testing.assert_allclose(found.r, bright.r, atol=1e-9)
     short = mg.measure_frame(img, mg.Settings(pixel_size=PX, depth=1.5))  # 1.5 length units = 30 px
     assert 1.5 - 2 * PX <= -short.z[-1] * PX <= 1.5
     np.testing.assert_allclose(short.r, bright.r[:len(short.r)], atol=0.02)
@@ -205,9 +209,11 @@ def _two_cells():
 
 BAD = {
     "uniform": (lambda: np.full((80, 80), 0.3), "no cell found: the image is uniform"),
-    "noise": (lambda: 0.3 + 0.05 * np.random.default_rng(1).standard_normal((80, 80)), "no bright wall stands out"),
+    "noise": (lambda: 0.3 + 0.05 * np.random.default_rng(1).standard_normal((80, 80)), "no cell found: no "),
+    # a few photons a pixel: most neighbours are equal, and the contrast is still said in a few digits
+    "photons": (lambda: np.random.default_rng(2).poisson(0.3, (80, 80)) / 4.0, "no cell found: no "),
     "tip-cut": (lambda: frame(pole=(60.3, 106.0)), "touches the image border near its tip"),
-    "two-cells": (_two_cells, "two cells: 2 bright objects"),
+    "two-cells": (_two_cells, "two cells: 2 objects of similar size are in view as a bright wall"),
 }
 
 
@@ -220,6 +226,9 @@ def test_a_bad_image_is_refused_with_its_reason_and_exit_2_when_nothing_is_left(
     assert f"refused: {case}.png (frame 1, t = 0): " in res.output and reason in res.output
     assert "error: no frame could be measured (1 refused); nothing was written" in res.output
     assert "Traceback" not in res.output and not (tmp_path / "o").exists()
+    assert not re.search(r"\d{6}", res.output.split(": ", 1)[1]), res.output  # no 300-digit contrast
+    if case in ("noise", "photons"):  # auto says what it took the image for, and that no other kind fits
+        assert "(--contrast auto took it for a " in res.output and "finds a cell either)" in res.output
 
 
 def test_bad_frames_are_skipped_the_others_written_and_strict_refuses_the_series(tmp_path):
@@ -253,7 +262,8 @@ def test_a_file_that_is_not_an_image_refuses_the_series(tmp_path, content, needl
     bad.write_bytes(content)
     res = outline_cli(good, bad, "--pixel-size", "0.05um", "--interval", "10s", "--out", tmp_path / "o")
     assert res.exit_code == 2, res.output
-    lines = [line for line in res.output.splitlines() if line.strip()]
+    assert res.output.startswith("contrast: bright-wall from good.png (frame 1): its brighter part is a line")
+    lines = [line for line in res.output.splitlines() if line.strip() and not line.startswith("contrast: ")]
     assert len(lines) == 1 and lines[0].startswith(f"error: {bad}: {needle}"), res.output
     assert not (tmp_path / "o").exists()
 

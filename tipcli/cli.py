@@ -861,24 +861,35 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
 
 OUTLINE_HELP = {
     "images": "Micrographs in time order: PNG or TIFF files (a multi-page TIFF is a stack of frames), or a folder "
-              "of them (taken in numeric order of their names).",
-    "pixel_size": "Length of one pixel, e.g. '0.1 um' (a plain number: in um, or nondimensional with --units).",
-    "interval": "Time between frames, e.g. '10 s' (needed for more than one frame).",
-    "start": "Time of the first frame (default 0), e.g. '2 min': the frames' times in the scenario to fit.",
+              "of them (taken in numeric order of their names). None with --contour.",
+    "pixel_size": "Length of one pixel, e.g. '0.1 um' (a plain number: in um, or nondimensional with --units). "
+                  "With --contour: needed when its x, y are in pixels.",
+    "interval": "Time between frames with its unit, e.g. '10 s' (needed for more than one frame; a plain number "
+                "only with --units nondimensional).",
+    "start": "Time of the first frame with its unit (default 0), e.g. '2 min': the frames' times in the scenario to "
+             "fit (a plain number only with --units nondimensional).",
+    "contrast": "What the images show: a wall line brighter or darker than the background (bright-wall, "
+                "dark-wall), or a filled cell brighter or darker than it (bright-cell, dark-cell); auto decides "
+                "from each image and says which and why.",
+    "contour": "Read outlines traced elsewhere instead of images: a CSV or text table with x and y columns (pixels, "
+               "or a length unit in the header: 'x [um]'), optionally a frame or time column for a series; or an "
+               "ImageJ/Fiji ROI file (.roi, or a .zip of them: needs the roifile package).",
     "tip": "The image direction the tip points (default auto: away from where the cell leaves the image, else "
            "the narrower end).",
     "spacing": "Pixels between the outline points written.",
     "depth": "Write the outline down to this depth below the pole (a length; default: as far as the wall is seen).",
-    "invert": "The wall is darker than the background (bright field): invert the image first.",
+    "invert": "The wall is darker than the background (bright field): the same as --contrast dark-wall.",
     "strict": "Refuse the whole series (exit 2, nothing written) when any frame is refused.",
 }
 
 
 @app.command(epilog=_examples('tipcli outline micrographs/ --pixel-size 0.1um --interval 10s',
                               'tipcli outline stack.tif --pixel-size "0.16 um" --interval "30 s" --start "2 min" --out runs/cell-1',
-                              'tipcli outline scenarios/fit/micrographs --units nondimensional --pixel-size 0.04 --interval 0.05 --start 0.05'))
-def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTLINE_HELP["images"]),
-            pixel_size: str = typer.Option(..., "--pixel-size", metavar="LENGTH", help=OUTLINE_HELP["pixel_size"]),
+                              'tipcli outline scenarios/fit/micrographs --units nondimensional --pixel-size 0.04 --interval 0.05 --start 0.05',
+                              'tipcli outline --contour tip-xy.csv --pixel-size 0.1um --interval 10s'))
+def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES", help=OUTLINE_HELP["images"]),
+            pixel_size: Optional[str] = typer.Option(None, "--pixel-size", metavar="LENGTH",
+                                                     help=OUTLINE_HELP["pixel_size"]),
             interval: Optional[str] = typer.Option(None, "--interval", metavar="TIME", help=OUTLINE_HELP["interval"]),
             start: Optional[str] = typer.Option(None, "--start", metavar="TIME", help=OUTLINE_HELP["start"]),
             units: str = typer.Option("um-MPa-min", "--units", metavar="um-MPa-min|nondimensional",
@@ -890,6 +901,10 @@ def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTL
             spacing: float = typer.Option(2.0, "--spacing", metavar="PIXELS", help=OUTLINE_HELP["spacing"]),
             depth: Optional[str] = typer.Option(None, "--depth", metavar="LENGTH", help=OUTLINE_HELP["depth"]),
             invert: bool = typer.Option(False, "--invert", help=OUTLINE_HELP["invert"]),
+            contrast: str = typer.Option("auto", "--contrast", metavar="auto|bright-wall|dark-wall|bright-cell|dark-cell",
+                                         callback=_choice("auto", "bright-wall", "dark-wall", "bright-cell", "dark-cell"),
+                                         help=OUTLINE_HELP["contrast"]),
+            contour: Optional[Path] = typer.Option(None, "--contour", metavar="FILE", help=OUTLINE_HELP["contour"]),
             strict: bool = typer.Option(False, "--strict", help=OUTLINE_HELP["strict"]),
             no_overlays: bool = typer.Option(False, "--no-overlays", help="Skip the overlay PNG of each frame."),
             out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output folder for obs.csv, "
@@ -899,8 +914,24 @@ def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTL
     """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of
     micrographs, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
     physical = units == "um-MPa-min"
+    images = list(images or [])
     if out is not None and out.suffix.lower() == ".csv":
         _fail(f"--out {out}: give a folder; obs.csv (for tipcli fit --data) is written into it")
+    if contour is not None and images:
+        _fail("give images or --contour FILE, not both")
+    if contour is None and not images:
+        _fail("give the micrographs (IMAGES), or --contour FILE for outlines traced elsewhere")
+    if contour is None and pixel_size is None:
+        _fail("--pixel-size: give the length of one pixel, e.g. '0.1 um'")
+    for option, text in (("--interval", interval), ("--start", start)):
+        # a plain number of minutes from someone who meant seconds is 60 times off: a unit is asked for
+        try:
+            plain = float(text) if text is not None else None
+        except ValueError:
+            plain = None
+        if physical and plain not in (None, 0.0):
+            _fail(f"{option} {text}: give the unit, e.g. '{text} s' or '{text} min' (a plain number is taken only "
+                  "with --units nondimensional)")
     px = _quantity(pixel_size, "length", physical, "--pixel-size")
     dt = _quantity(interval, "time", physical, "--interval")
     t0 = _quantity(start, "time", physical, "--start")
@@ -911,20 +942,33 @@ def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTL
         mg.require_images()
     except mg.ImagesMissing as exc:
         _fail(f"tipcli outline: {exc}")
-    settings = mg.Settings(pixel_size=px, spacing=spacing, tip=tip, invert=invert, depth=max_depth)
-    folder_name = _outline_name(images)
+    settings = mg.Settings(pixel_size=px if px is not None else 0.0, spacing=spacing, tip=tip, invert=invert,
+                           depth=max_depth, contrast=contrast)
+    folder_name = contour.stem if contour is not None else _outline_name(images)
     from .names import check_name
 
     if check_name(folder_name, "name"):
         folder_name = "micrographs"
     with _output(out, Path("runs") / f"{folder_name}-outline", "outline", overwrite) as folder:
+        said = {"contrast": None}
+
         def on_frame(rec):
             if rec.refused:
                 typer.echo(f"refused: {rec.label} (frame {rec.index + 1}, t = {rec.t:g}): {rec.refused}", err=True)
+            elif contour is None and rec.outline.contrast != said["contrast"]:  # said once, and again when it changes
+                said["contrast"] = rec.outline.contrast
+                why = "" if rec.outline.contrast_reason == "given" else f": {rec.outline.contrast_reason}"
+                typer.echo(f"contrast: {rec.outline.contrast} from {rec.label} (frame {rec.index + 1}){why}", err=True)
 
         try:
-            series = mg.measure_series(images, settings, interval=dt, start=t0 or 0.0, units=units,
-                                       on_frame=on_frame)
+            if contour is not None:
+                from .analysis import contours
+
+                series = contours.measure_contours(contour, settings, interval=dt, start=t0 or 0.0, units=units,
+                                                   pixel_size_given=px is not None, on_frame=on_frame)
+            else:
+                series = mg.measure_series(images, settings, interval=dt, start=t0 or 0.0, units=units,
+                                           on_frame=on_frame)
         except mg.MicrographError as exc:
             _fail(str(exc))
         except KeyboardInterrupt as exc:
@@ -938,7 +982,7 @@ def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTL
             typer.echo(f"note: {note}", err=True)
         out_dir = _written(folder, lambda f: mg.write_outlines(series, f, overlays=not no_overlays))
     L = "" if series.unit("length") == "1" else f" {series.unit('length')}"
-    radii = [f.outline.radius * px for f in series.measured]
+    radii = [f.outline.radius * series.settings.pixel_size for f in series.measured]
     typer.echo(f"{len(series.measured)} of {len(series.frames)} frames measured"
                + (f" ({len(refused)} refused)" if refused else "")
                + (f"; radius {min(radii):.4g}..{max(radii):.4g}{L}" if len(radii) > 1

@@ -50,6 +50,8 @@ ASYMMETRY_WARNING = 0.05    # largest half difference of the two sides, relative
 BORDER_MARGIN = 2.0         # px: ridge samples this close to the border are not trusted
 PREVIEW = 512               # px: the longer side of the image an overlay shows, at most
 CURVATURE_SMOOTHING = 1.0   # points: Gaussian smoothing of the tangent angle before its curvature
+# pixel sizes accepted (length units): 0.1 nm to 100 um; nondimensional, a millionth of a radius to one radius
+PIXEL_SIZES = {"um-MPa-min": (1e-4, 100.0), "nondimensional": (1e-6, 1.0)}
 
 
 class ImagesMissing(RuntimeError):
@@ -167,17 +169,48 @@ def read_frames(files: Sequence[Path]) -> list[Frame]:
 def _reading(f: Path, read: Callable):
     """``read()``, with a reader's failure (not an image, truncated, unknown format) as a
     MicrographError naming the file, and the reader's warnings kept from the user."""
+    import logging
     import warnings
 
+    logged = _log_catcher()
+    log = logging.getLogger("tifffile")
+    propagate = log.propagate
+    log.addHandler(logged)
+    log.propagate = False
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return read()
+            out = read()
     except (ImagesMissing, MicrographError):
         raise
     except Exception as exc:
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        if isinstance(exc, (IndexError, KeyError)) or logged.messages:
+            text = "the file is damaged or truncated" + (f": {logged.messages[0]}" if logged.messages else "")
         raise MicrographError(f"{f}: cannot be read as an image ({text[:200]})") from None
+    finally:
+        log.removeHandler(logged)
+        log.propagate = propagate
+    if logged.messages:  # tifffile read past a damage (a broken chain of pages): frames may be missing
+        raise MicrographError(f"{f}: cannot be read as an image (the file is damaged or truncated: "
+                              f"{logged.messages[0][:160]})")
+    return out
+
+
+def _log_catcher():
+    """A logging handler that keeps the warnings of a reader (tifffile logs the damage it reads past)."""
+    import logging
+
+    class Catcher(logging.Handler):
+        def __init__(self):
+            super().__init__(logging.WARNING)
+            self.messages = []
+
+        def emit(self, record):
+            text = record.getMessage().strip()
+            self.messages.append(text.splitlines()[0] if text else record.levelname)
+
+    return Catcher()
 
 
 def _planes(f: Path, tifffile) -> Iterator[tuple[int, int, np.ndarray]]:
@@ -242,6 +275,12 @@ class Settings:
     tip: str = "auto"
     invert: bool = False
     depth: Optional[float] = None
+    contrast: str = "auto"
+
+    @property
+    def kind(self) -> str:
+        """The contrast to measure with: ``invert`` stands for a dark wall."""
+        return "dark-wall" if self.invert and self.contrast == "auto" else self.contrast
 
 
 @dataclass
@@ -265,6 +304,8 @@ class FrameOutline:
     tip_rule: str
     ridge_width: float
     region_contour: Optional[np.ndarray] = None
+    contrast: str = ""
+    contrast_reason: str = ""
 
     @property
     def asymmetry_rms(self) -> float:
@@ -289,7 +330,11 @@ def _sample(image: np.ndarray, x, y) -> np.ndarray:
 def _noise(image: np.ndarray) -> float:
     """The pixel noise: a robust spread of differences of horizontal neighbours."""
     d = np.diff(image, axis=1).ravel()
-    return float(1.4826 * np.median(np.abs(d - np.median(d))) / math.sqrt(2.0))
+    robust = 1.4826 * np.median(np.abs(d - np.median(d))) / math.sqrt(2.0)
+    lo, hi = np.percentile(d, (1, 99))
+    spread = float(np.std(d[(d >= lo) & (d <= hi)])) / math.sqrt(2.0)
+    # counts of a few photons: most neighbours equal, the median spread zero; the trimmed spread is not
+    return float(robust if robust > 0.2 * spread else spread)
 
 
 def _border_sequence(shape) -> tuple[np.ndarray, np.ndarray]:
@@ -303,7 +348,7 @@ def _border_sequence(shape) -> tuple[np.ndarray, np.ndarray]:
     return seq[:, 0], seq[:, 1]
 
 
-def _fill_region(wall: np.ndarray):
+def _fill_region(wall: np.ndarray, word: str = "bright wall"):
     """The cell's region (wall and inside) and the border pixels that close its open end
     (None when the wall is a closed curve inside the image). FrameRefused when the wall
     encloses nothing."""
@@ -314,7 +359,7 @@ def _fill_region(wall: np.ndarray):
     if not touch.any():
         region = binary_fill_holes(wall)
         if region.sum() <= wall.sum() * 1.05:
-            raise FrameRefused("no cell found: the bright object does not enclose a region (is it a cell wall?)")
+            raise FrameRefused(f"no cell found: the {word} does not enclose a region (is it a cell wall?)")
         return region, None
     n = len(touch)
     start = int(np.argmax(touch))  # rotate so that the sequence starts on the wall
@@ -339,7 +384,7 @@ def _fill_region(wall: np.ndarray):
         if inside > 0.05 * wall.sum() and (best is None or inside < best[0]):
             best = (inside, region, gap)
     if best is None:
-        raise FrameRefused("no cell found: the bright object does not enclose a region with the image border "
+        raise FrameRefused(f"no cell found: the {word} does not enclose a region with the image border "
                            "(is it a cell wall?)")
     region = best[1]
     region[rows[best[2]], cols[best[2]]] = False
@@ -383,47 +428,267 @@ def _ridge(profile: np.ndarray, step: float) -> Optional[tuple[float, float, flo
     return (k + delta) * step, float(height), width
 
 
-def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
-    """Measure one frame (see the module's description); FrameRefused with the reason otherwise."""
-    from scipy.ndimage import binary_dilation, gaussian_filter, label, spline_filter
-    from skimage.filters import threshold_otsu
+CONTRASTS = ("auto", "bright-wall", "dark-wall", "bright-cell", "dark-cell")
+KINDS = CONTRASTS[1:]
+KIND_WORDS = {"bright-wall": "bright wall", "dark-wall": "dark wall", "bright-cell": "cell brighter than the background",
+              "dark-cell": "cell darker than the background"}
+WALL_THICKNESS = 12.0      # px: a part of the image thinner than this is a wall line, a thicker one a filled cell
+EDGE_SMOOTHING = 2.0       # px, Gaussian smoothing of the image whose steepest descent is a filled cell's edge
+EDGE_BAND = 4.0            # px: a filled cell's edge is sought this near the boundary of its segmented region
 
+
+class SettingRefused(FrameRefused):
+    """A setting that does not fit the frame (and so no frame like it): the message names the option."""
+
+
+@dataclass
+class _Segmented:
+    """A segmented frame: ``image`` (normalised, the cell or wall bright), ``edge`` (pixels on the
+    cell's boundary or wall, for the mirror line), ``region`` (the cell), ``closure`` (border
+    pixels where the cell leaves the image, or None), ``touch`` (the cell's pixels that lie on the
+    image border), ``flat`` (prefiltered image compared with its mirror image), ``profile(x, y,
+    direction)`` (samples whose maximum along an outward line is the boundary), ``boundary``
+    (the word for it in messages)."""
+
+    image: np.ndarray
+    edge: np.ndarray
+    region: np.ndarray
+    closure: Optional[np.ndarray]
+    touch: np.ndarray
+    flat: np.ndarray
+    profile: Callable
+    boundary: str
+
+
+def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
+    """Measure one frame (see the module's description); FrameRefused with the reason otherwise.
+    With ``contrast = "auto"`` the image's kind is decided first (``detect_contrast``); when that
+    kind cannot be measured, the refusal names a ``--contrast`` that can, if one can."""
     img = np.asarray(pixels, dtype=float)
     if not np.all(np.isfinite(img)):
         raise FrameRefused("the image holds values that are not finite numbers")
-    if settings.invert:
-        img = -img
     if np.ptp(img) == 0:
         raise FrameRefused("no cell found: the image is uniform")
     img = (img - img.min()) / np.ptp(img)
+    contrast = settings.kind
+    if contrast != "auto":
+        o = _measure_kind(img, contrast, settings)
+        o.contrast, o.contrast_reason = contrast, "given"
+        return o
+    kind, why = detect_contrast(img)
+    try:
+        o = _measure_kind(img, kind, settings)
+    except SettingRefused:
+        raise
+    except FrameRefused as exc:
+        for other in KINDS:
+            if other == kind:
+                continue
+            try:
+                _measure_kind(img, other, settings)
+            except FrameRefused:
+                continue
+            raise FrameRefused(f"{exc} (--contrast auto took it for a {KIND_WORDS[kind]}: {why}; "
+                               f"--contrast {other} measures it)") from None
+        raise FrameRefused(f"{exc} (--contrast auto took it for a {KIND_WORDS[kind]}: {why}; no other --contrast "
+                           f"({', '.join(k for k in KINDS if k != kind)}) finds a cell either)") from None
+    o.contrast, o.contrast_reason = kind, why
+    return o
+
+
+def detect_contrast(img: np.ndarray) -> tuple[str, str]:
+    """The kind of a frame (normalised to 0..1) and why: the image smoothed by 2 px is split at
+    Otsu's threshold (less a quadratic surface: an uneven illumination) into a brighter and a darker part, and the largest connected piece of each
+    is measured (its thickness: twice the largest distance from its edge, small gaps closed).
+    A part thinner than WALL_THICKNESS is a wall line of that brightness; when neither is, the
+    cell is the part that meets less of the image border (the background surrounds it)."""
+    from scipy.ndimage import binary_closing, distance_transform_edt, gaussian_filter, label
+    from skimage.filters import threshold_otsu
+
+    smooth = gaussian_filter(img, SEGMENT_SMOOTHING)
+    # an uneven illumination is taken away first: a quadratic surface fitted to the middle 60% of
+    # the pixels (the cell or wall, brighter or darker than the rest, falls outside it)
+    keep = np.ones(img.shape, bool)
+    for _ in range(3):
+        rest = smooth - _surface(smooth, keep)
+        lo, hi = np.percentile(rest, (20, 80))
+        keep = (rest >= lo) & (rest <= hi)
+    smooth = rest
+    level = threshold_otsu(smooth)
+    rows, cols = _border_sequence(img.shape)
+    parts = {}
+    for name, mask in (("brighter", smooth > level), ("darker", smooth <= level)):
+        groups, count = label(mask, structure=np.ones((3, 3)))
+        if count == 0:
+            parts[name] = (0.0, 1.0)
+            continue
+        big = groups == 1 + int(np.argmax(np.bincount(groups.ravel())[1:]))
+        big = big | binary_closing(big, iterations=2)
+        parts[name] = (2.0 * float(distance_transform_edt(big).max()), float(mask[rows, cols].mean()))
+    (tb, fb), (td, fd) = parts["brighter"], parts["darker"]
+    if tb < WALL_THICKNESS <= td:
+        return "bright-wall", f"its brighter part is a line {tb:.0f} px wide (a filled cell is over {WALL_THICKNESS:g})"
+    if td < WALL_THICKNESS <= tb:
+        return "dark-wall", f"its darker part is a line {td:.0f} px wide (a filled cell is over {WALL_THICKNESS:g})"
+    if tb >= WALL_THICKNESS and td >= WALL_THICKNESS:
+        if fb <= fd:
+            return "bright-cell", (f"its brighter part is {tb:.0f} px across (a wall line is under {WALL_THICKNESS:g}) "
+                                   f"and meets {100 * fb:.0f}% of the image border, the darker {100 * fd:.0f}%")
+        return "dark-cell", (f"its darker part is {td:.0f} px across (a wall line is under {WALL_THICKNESS:g}) "
+                             f"and meets {100 * fd:.0f}% of the image border, the brighter {100 * fb:.0f}%")
+    return "bright-wall", f"neither part is wider than a wall line ({tb:.0f} and {td:.0f} px)"
+
+
+def _measure_kind(img: np.ndarray, kind: str, settings: Settings) -> FrameOutline:
+    work = img if kind.startswith("bright") else 1.0 - img
+    seg = _segment_wall(work, kind) if kind.endswith("wall") else _segment_cell(work, kind)
+    return _trace(seg, settings)
+
+
+def _contrast_text(contrast: float, noise: float) -> str:
+    """'12.3 x the noise', with no 300-digit number when the noise is near zero."""
+    ratio = contrast / noise if noise > 0 else math.inf
+    if not math.isfinite(ratio) or abs(ratio) >= 1e4:
+        return "the image has no measurable noise"
+    return f"contrast {ratio:.1f} x the noise"
+
+
+def _segment_wall(img: np.ndarray, kind: str) -> _Segmented:
+    """Step 1 for a wall line (bright in ``img``)."""
+    from scipy.ndimage import binary_dilation, gaussian_filter, label, spline_filter
+    from skimage.filters import threshold_otsu
+
+    word = KIND_WORDS[kind]
     noise = _noise(img)
     # the wall stands out of the background at small scales: smoothed by 2 px less smoothed by 16 px
     # (an uneven illumination, smooth over the image, is taken away)
-    smooth = gaussian_filter(img, SEGMENT_SMOOTHING) - gaussian_filter(img, BACKGROUND_SCALE, mode="nearest")
+    background = gaussian_filter(img, BACKGROUND_SCALE, mode="nearest")
+    smooth = gaussian_filter(img, SEGMENT_SMOOTHING) - background
     level = threshold_otsu(smooth)
     bright = smooth > level
     noise_smooth = noise / (2.0 * math.sqrt(math.pi) * SEGMENT_SMOOTHING)
     contrast = float(np.median(smooth[bright]) - np.median(smooth[~bright]))
     if contrast < MIN_CONTRAST * noise_smooth or bright.mean() > 0.5:
-        raise FrameRefused("no cell found: no bright wall stands out of the background "
-                           f"(contrast {contrast / max(noise_smooth, 1e-300):.1f} x the noise)")
+        raise FrameRefused(f"no cell found: no {word} stands out of the background "
+                           f"({_contrast_text(contrast, noise_smooth)})")
     groups, count = label(binary_dilation(bright, iterations=2), structure=np.ones((3, 3)))
     sizes = np.bincount(groups[bright], minlength=count + 1)
     sizes[0] = 0
     specks = sizes < max(20, 2e-3 * img.size)
     if specks[1:].all():
-        raise FrameRefused("no cell found: only specks are brighter than the background")
+        raise FrameRefused(f"no cell found: only specks stand out of the background as a {word}")
     order = np.argsort(sizes)[::-1]
     cell = int(order[0])
     if count > 1 and sizes[order[1]] >= SECOND_OBJECT * sizes[cell]:
         many = int(np.sum(sizes >= SECOND_OBJECT * sizes[cell]))
-        raise FrameRefused(f"two cells: {many} bright objects of similar size are in view "
+        raise FrameRefused(f"two cells: {many} objects of similar size are in view as a {word} "
                            f"({sizes[cell]} and {sizes[order[1]]} px); crop the image to one cell")
     wall = bright & (groups == cell)
-    region, closure = _fill_region(wall)
-
+    region, closure = _fill_region(wall, word)
     ridge_values = gaussian_filter(img, RIDGE_SMOOTHING)
     ridge_image = spline_filter(ridge_values, order=3)
+    # the mirror image is compared without the smooth background (an uneven illumination is not symmetric)
+    flat = spline_filter(ridge_values - background, order=3)
+    return _Segmented(image=img, edge=wall, region=region, closure=closure, touch=wall, flat=flat,
+                      profile=lambda x, y, d: _sample(ridge_image, x, y), boundary="wall")
+
+
+def _surface(values: np.ndarray, where: np.ndarray) -> np.ndarray:
+    """The quadratic surface a + b x + c y + d x^2 + e xy + f y^2 fitted (least squares) to
+    ``values`` at the pixels ``where``, over the whole image."""
+    h, w = values.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    x, y = (xx - w / 2) / w, (yy - h / 2) / h
+    basis = np.stack([np.ones_like(x), x, y, x * x, x * y, y * y], axis=-1)
+    sel = np.flatnonzero(where.ravel())
+    if len(sel) > 20000:
+        sel = sel[np.linspace(0, len(sel) - 1, 20000).astype(int)]
+    coef, *_ = np.linalg.lstsq(basis.reshape(-1, 6)[sel], values.ravel()[sel], rcond=None)
+    return basis @ coef
+
+
+def _segment_cell(img: np.ndarray, kind: str) -> _Segmented:
+    """Step 1 for a filled cell (bright in ``img``): the image smoothed by 2 px, less a quadratic
+    surface fitted to the background around the cell (an uneven illumination), cut halfway
+    between the background's and the cell's median; specks opened away, the largest object is
+    the cell and its holes (vacuoles, dark inclusions) are filled. Its boundary is the steepest
+    descent of the image smoothed by 1.5 px across it."""
+    from scipy.ndimage import (binary_closing, binary_dilation, binary_erosion, binary_fill_holes, binary_opening,
+                               distance_transform_edt, gaussian_filter, label, spline_filter)
+    from skimage.filters import threshold_otsu
+
+    word = KIND_WORDS[kind]
+    noise = _noise(img)
+    noise_smooth = noise / (2.0 * math.sqrt(math.pi) * SEGMENT_SMOOTHING)
+    smooth = gaussian_filter(img, SEGMENT_SMOOTHING)
+    inside = smooth > threshold_otsu(smooth)
+    flat = smooth
+    for _ in range(2):
+        outside = ~binary_dilation(inside, iterations=4)
+        if outside.mean() < 0.05:
+            break
+        flat = smooth - _surface(smooth, outside)
+        cut = 0.5 * (np.median(flat[inside]) + np.median(flat[outside]))
+        inside = flat > cut
+    outside = ~binary_dilation(inside, iterations=4)
+    if not inside.any() or not outside.any():
+        raise FrameRefused(f"no cell found: no {word} stands out (the image is one level)")
+    contrast = float(np.median(flat[inside]) - np.median(flat[outside]))
+    if contrast < MIN_CONTRAST * noise_smooth:
+        raise FrameRefused(f"no cell found: no {word} stands out of it ({_contrast_text(contrast, noise_smooth)})")
+    mask = binary_opening(inside, iterations=1)
+    groups, count = label(mask, structure=np.ones((3, 3)))
+    if count == 0:
+        raise FrameRefused(f"no cell found: only specks stand out as a {word}")
+    sizes = np.bincount(groups.ravel())
+    sizes[0] = 0
+    order = np.argsort(sizes)[::-1]
+    if sizes[order[0]] < max(20, 2e-3 * img.size):
+        raise FrameRefused(f"no cell found: only specks stand out as a {word}")
+    if count > 1 and sizes[order[1]] >= SECOND_OBJECT * sizes[order[0]]:
+        many = int(np.sum(sizes >= SECOND_OBJECT * sizes[order[0]]))
+        raise FrameRefused(f"two cells: {many} objects of similar size are in view as a {word} "
+                           f"({sizes[order[0]]} and {sizes[order[1]]} px); crop the image to one cell")
+    region = groups == order[0]
+    region = binary_fill_holes(region | binary_closing(region, iterations=2))
+    if region.mean() > 0.75:
+        raise FrameRefused(f"no cell found: the {word} would fill {100 * region.mean():.0f}% of the image "
+                           "(is the background in view?)")
+    thickness = 2.0 * float(distance_transform_edt(region).max())
+    if thickness < WALL_THICKNESS:
+        raise FrameRefused(f"no cell found: the {word} is a line {thickness:.0f} px wide, not a filled cell "
+                           f"(try --contrast {kind.split('-')[0]}-wall)")
+    rows, cols = _border_sequence(img.shape)
+    on_border = region[rows, cols]
+    closure = np.column_stack((cols[on_border], rows[on_border])).astype(float) if on_border.any() else None
+    touch = np.zeros_like(region)
+    touch[rows[on_border], cols[on_border]] = True
+    edge = region & ~binary_erosion(region)
+    edge[rows, cols] = False
+    gx = spline_filter(gaussian_filter(img, EDGE_SMOOTHING, order=(0, 1)), order=3)
+    gy = spline_filter(gaussian_filter(img, EDGE_SMOOTHING, order=(1, 0)), order=3)
+    magnitude = spline_filter(np.hypot(gaussian_filter(img, EDGE_SMOOTHING, order=(0, 1)),
+                                       gaussian_filter(img, EDGE_SMOOTHING, order=(1, 0))), order=3)
+
+    # the edge is sought only near the segmented region's boundary (within about EDGE_BAND px),
+    # so that a speck or an inclusion inside the cell does not take it
+    band = spline_filter(gaussian_filter(region.astype(float), 0.5 * EDGE_BAND), order=3)
+
+    def descent(x, y, d):  # the fall of the image along d (outward): largest on the cell's edge
+        fall = -(d[0] * _sample(gx, x, y) + d[1] * _sample(gy, x, y))
+        near = np.abs(_sample(band, x, y) - 0.5) < 0.48
+        return np.where(near | np.isnan(fall), fall, np.minimum(fall, 0.0))
+
+    return _Segmented(image=img, edge=edge, region=region, closure=closure, touch=touch, flat=magnitude,
+                      profile=descent, boundary="cell's edge")
+
+
+def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
+    """Axis, tip and outline of a segmented frame (steps 2 to 4 of the module's description)."""
+    from scipy.ndimage import gaussian_filter, spline_filter
+
+    img, wall, region, closure, prof = seg.image, seg.edge, seg.region, seg.closure, seg.profile
+    flat = seg.flat
     # --- the axis: the principal axis about which the image is most mirror-symmetric
     ys, xs = np.nonzero(region)
     pts_region = np.column_stack((xs, ys)).astype(float)
@@ -434,8 +699,6 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
     if len(wall_pts) > 4000:
         wall_pts = wall_pts[np.linspace(0, len(wall_pts) - 1, 4000).astype(int)]
     candidates = [math.atan2(evecs[1, i], evecs[0, i]) for i in (1, 0)]
-    # the mirror image is compared without the smooth background (an uneven illumination is not symmetric)
-    flat = spline_filter(ridge_values - gaussian_filter(img, BACKGROUND_SCALE, mode="nearest"), order=3)
     scores = [_mirror_score(flat, wall_pts, a, 0.0, centre) for a in candidates]
     from scipy.optimize import minimize
 
@@ -488,11 +751,14 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
             widths.append(float(np.ptp(b_region[sel])))
     r0 = 0.5 * max(widths) if widths else half_width
     r0 = max(min(r0, 0.9 * length), 3.0)
+    if settings.spacing > 0.5 * r0:
+        raise SettingRefused(f"--spacing {settings.spacing:g} px is too coarse for a tip of radius {r0:.1f} px: give "
+                             f"at most {0.5 * r0:.1f} (a tip needs at least three points)")
     # --- the wall must not reach the border near the tip
-    border = np.zeros_like(wall)
+    border = np.zeros_like(region)
     border[[0, -1], :] = True
     border[:, [0, -1]] = True
-    by, bx = np.nonzero(wall & border)
+    by, bx = np.nonzero(seg.touch & border)
     if len(bx):
         s_border = (np.column_stack((bx, by)) - origin) @ u
         close = s_tip - s_border
@@ -504,9 +770,9 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
     along = np.arange(-1.5 * r0, 1.5 * r0, step)
     tip_guess = origin + s_tip * u
     line = tip_guess[None, :] + along[:, None] * u
-    found = _ridge(_sample(ridge_image, line[:, 0], line[:, 1]), step)
+    found = _ridge(prof(line[:, 0], line[:, 1], u), step)
     if found is None:
-        raise FrameRefused("the wall could not be found at the pole")
+        raise FrameRefused(f"the {seg.boundary} could not be found at the pole")
     pole = tip_guess + (along[0] + found[0]) * u
     centre_c = pole - r0 * u
     # --- the tip: rays from centre_c
@@ -524,14 +790,14 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
             d = math.cos(th) * u + sign * math.sin(th) * n
             rr = np.arange(max(0.2 * r0, rho_prev - window), rho_prev + window, step)
             pts = centre_c[None, :] + rr[:, None] * d
-            profile = _sample(ridge_image, pts[:, 0], pts[:, 1])
+            profile = prof(pts[:, 0], pts[:, 1], d)
             got = _ridge(profile, step)
             if got is None:
                 where = f"{math.degrees(th):.0f} deg from the axis"
                 if np.isnan(profile).any():
                     raise FrameRefused(f"the cell touches the image border near its tip ({where}): the tip must be "
                                        "wholly in view")
-                raise FrameRefused(f"the wall could not be traced around the tip ({where})")
+                raise FrameRefused(f"the {seg.boundary} could not be traced around the tip ({where})")
             rho_prev = rr[0] + got[0]
             rhos.append(rho_prev)
             heights.append(got[1] - float(np.nanmin(profile)))  # above the local background
@@ -549,7 +815,7 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
         for sign in (1.0, -1.0):
             bb = np.arange(max(0.2 * r0, prev[sign] - window), prev[sign] + window, step)
             pts = a[None, :] + sign * bb[:, None] * n[None, :]
-            profile = _sample(ridge_image, pts[:, 0], pts[:, 1])
+            profile = prof(pts[:, 0], pts[:, 1], sign * n)
             got = _ridge(profile, step)
             if got is None or got[1] - float(np.nanmin(profile)) < 0.4 * peak:
                 break  # the line leaves the image, or the wall fades: the outline ends here
@@ -580,7 +846,7 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
             base = pole - dd[i] * u + sign * b[i] * n
             normal = sign * nb[i] * n - nd[i] * u
             line = base[None, :] + along[:, None] * normal[None, :]
-            got = _ridge(_sample(ridge_image, line[:, 0], line[:, 1]), step)
+            got = _ridge(prof(line[:, 0], line[:, 1], normal), step)
             if got is not None and abs(along[0] + got[0]) < reach - 2 * step:
                 b[i] += (along[0] + got[0]) * nb[i]
                 dd[i] += (along[0] + got[0]) * nd[i]
@@ -600,7 +866,7 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
     half[0] = 0.0
     keep = -z <= depth_limit * (1 + 1e-12)
     if len(np.flatnonzero(keep)) < 3:
-        raise FrameRefused("the wall could be traced over fewer than 3 points")
+        raise FrameRefused(f"the {seg.boundary} could be traced over fewer than 3 points")
     r, z, half, b_r, d_r, b_l, d_l = (x[keep] for x in (r, z, half, b_r, d_r, b_l, d_l))
 
     def to_image(b, dd, sign):
@@ -691,18 +957,7 @@ def measure_series(paths: Sequence[Path], settings: Settings, *, interval: Optio
     (several frames without an interval); a frame that cannot be measured is refused (its
     ``refused`` says why) and the others go on. ``on_frame`` is called after each frame.
     """
-    if not (settings.pixel_size > 0 and math.isfinite(settings.pixel_size)):
-        raise MicrographError("--pixel-size: must be a positive, finite length")
-    if not (settings.spacing >= 0.5 and math.isfinite(settings.spacing)):
-        raise MicrographError("--spacing: must be at least 0.5 pixels")
-    if settings.depth is not None and not (settings.depth > 0 and math.isfinite(settings.depth)):
-        raise MicrographError("--depth: must be a positive, finite length")
-    if settings.tip not in TIP_DIRECTIONS:
-        raise MicrographError(f"--tip {settings.tip!r} is not one of: {', '.join(TIP_DIRECTIONS)}")
-    if not (math.isfinite(start) and start >= 0):
-        raise MicrographError("--start: must be a time >= 0")
-    if interval is not None and not (interval > 0 and math.isfinite(interval)):
-        raise MicrographError("--interval: must be a positive, finite time")
+    check_settings(settings, start=start, interval=interval, units=units)
     files, notes = image_files(paths)
     series = Series(frames=[], settings=settings, start=start, interval=interval, units=units, notes=notes)
     for k, fr in enumerate(iter_frames(files)):
@@ -714,6 +969,9 @@ def measure_series(paths: Sequence[Path], settings: Settings, *, interval: Optio
                           preview=_preview(fr.pixels))
         try:
             rec.outline = measure_frame(fr.pixels, settings)
+        except SettingRefused as exc:
+            raise MicrographError(f"{fr.file.name}" + (f" page {fr.page + 1}" if fr.pages > 1 else "")
+                                  + f": {exc}") from None
         except FrameRefused as exc:
             rec.refused = str(exc)
         series.frames.append(rec)
@@ -721,6 +979,32 @@ def measure_series(paths: Sequence[Path], settings: Settings, *, interval: Optio
             on_frame(rec)
     _tip_speeds(series)
     return series
+
+
+def check_settings(settings: Settings, *, start: float, interval: Optional[float], units: str) -> None:
+    """MicrographError naming the option when a setting is out of its range."""
+    if not (settings.pixel_size > 0 and math.isfinite(settings.pixel_size)):
+        raise MicrographError("--pixel-size: must be a positive, finite length")
+    low, high = PIXEL_SIZES[units]
+    if not low <= settings.pixel_size <= high:
+        unit = "" if units != "um-MPa-min" else " um"
+        raise MicrographError(f"--pixel-size {settings.pixel_size:g}{unit}: a pixel of a micrograph of a growing tip "
+                              f"lies between {low:g} and {high:g}{unit}" + (" (lengths in cell radii)"
+                                                                            if units != "um-MPa-min" else ""))
+    if settings.contrast not in CONTRASTS:
+        raise MicrographError(f"--contrast {settings.contrast!r} is not one of: {', '.join(CONTRASTS)}")
+    if settings.invert and settings.contrast not in ("auto", "dark-wall"):
+        raise MicrographError(f"--invert says the wall is dark; --contrast {settings.contrast} says otherwise: give one")
+    if not (settings.spacing >= 0.5 and math.isfinite(settings.spacing)):
+        raise MicrographError("--spacing: must be at least 0.5 pixels")
+    if settings.depth is not None and not (settings.depth > 0 and math.isfinite(settings.depth)):
+        raise MicrographError("--depth: must be a positive, finite length")
+    if settings.tip not in TIP_DIRECTIONS:
+        raise MicrographError(f"--tip {settings.tip!r} is not one of: {', '.join(TIP_DIRECTIONS)}")
+    if not (math.isfinite(start) and start >= 0):
+        raise MicrographError("--start: must be a time >= 0")
+    if interval is not None and not (interval > 0 and math.isfinite(interval)):
+        raise MicrographError("--interval: must be a positive, finite time")
 
 
 def _preview(pixels: np.ndarray) -> np.ndarray:
@@ -776,7 +1060,8 @@ def asymmetry_notes(series: Series) -> list[str]:
 
 OBS_COLUMNS = ("t", "r", "z")
 FRAME_COLUMNS = ("frame", "file", "page", "t", "status", "reason", "points", "pole_x", "pole_y", "axis_angle",
-                 "radius", "depth", "asymmetry_rms", "asymmetry_max", "ridge_width", "tip_rule")
+                 "radius", "depth", "asymmetry_rms", "asymmetry_max", "ridge_width", "tip_rule", "contrast",
+                 "contrast_reason")
 
 
 def frame_rows(series: Series) -> list:
@@ -786,12 +1071,12 @@ def frame_rows(series: Series) -> list:
     for f in series.frames:
         o = f.outline
         if o is None:
-            rows.append((f.index + 1, str(f.file), f.page + 1, f.t, "refused", f.refused) + (None,) * 10)
+            rows.append((f.index + 1, str(f.file), f.page + 1, f.t, "refused", f.refused) + (None,) * 12)
             continue
         angle = math.degrees(math.atan2(-o.direction[1], o.direction[0]))  # counter-clockwise from +x, y up
         rows.append((f.index + 1, str(f.file), f.page + 1, f.t, "measured", "", len(o.r), o.pole[0], o.pole[1],
                      angle, o.radius * px, -o.z[-1] * px, o.asymmetry_rms * px, o.asymmetry_max * px,
-                     o.ridge_width, o.tip_rule))
+                     o.ridge_width, o.tip_rule, o.contrast, o.contrast_reason))
     return rows
 
 
@@ -806,7 +1091,8 @@ def summary(series: Series, provenance: dict) -> dict:
         "kind": "outline",
         "units": series.units,
         "pixel_size": s.pixel_size, "interval": series.interval, "start": series.start,
-        "settings": {"spacing_px": s.spacing, "tip": s.tip, "invert": s.invert, "depth": s.depth,
+        "settings": {"spacing_px": s.spacing, "tip": s.tip, "invert": s.invert, "contrast": s.contrast,
+                     "depth": s.depth,
                      "segment_smoothing_px": SEGMENT_SMOOTHING, "ridge_smoothing_px": RIDGE_SMOOTHING,
                      "asymmetry_warning": ASYMMETRY_WARNING},
         "frames_total": len(series.frames), "frames_measured": len(series.measured),
@@ -886,6 +1172,7 @@ def plot_overlay(frame: FrameRecord, series: Series, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.patches
     import matplotlib.pyplot as plt
 
     from ..output.plots import literal
@@ -896,8 +1183,11 @@ def plot_overlay(frame: FrameRecord, series: Series, path: Path) -> None:
     ax = fig.add_axes([0.02, 0.02, 0.96, 0.86])
     # the preview covers the frame's pixels (block-averaged ones, when the frame is large)
     k = max(1, int(math.ceil(max(h, w) / PREVIEW)))
-    ax.imshow(frame.preview, cmap="gray", interpolation="nearest", vmin=0, vmax=255,
-              extent=(-0.5, frame.preview.shape[1] * k - 0.5, frame.preview.shape[0] * k - 0.5, -0.5))
+    if frame.preview is not None:
+        ax.imshow(frame.preview, cmap="gray", interpolation="nearest", vmin=0, vmax=255,
+                  extent=(-0.5, frame.preview.shape[1] * k - 0.5, frame.preview.shape[0] * k - 0.5, -0.5))
+    else:  # a contour read from a file: drawn on a dark ground, in its image's coordinates
+        ax.add_patch(matplotlib.patches.Rectangle((-0.5, -0.5), w, h, color="0.15"))
     o = frame.outline
     if o is None:
         ax.set_title(literal(f"{frame.label}, t = {frame.t:g}: refused\n{frame.refused}"), fontsize=8,
@@ -983,3 +1273,109 @@ def render_micrograph(r, z, *, pixel_size: float, shape=(128, 128), pole=(64.0, 
         img = img + noise * rng.standard_normal(img.shape)
     return img
 
+
+
+def _cell_polygon(r, z, pixel_size, shape, pole, angle):
+    """Image points (x, y) of a cell's outline, both sides of the meridian r(z) (pole first,
+    length units), its shank continued straight far out of the image and closed there."""
+    r, z = np.asarray(r, float), np.asarray(z, float)
+    depth = (z[0] - z) / pixel_size
+    b = r / pixel_size
+    far = 3.0 * max(shape)
+    tb, td = b[-1] - b[-2], depth[-1] - depth[-2]
+    norm = math.hypot(tb, td)
+    b = np.append(b, b[-1] + far * tb / norm)
+    depth = np.append(depth, depth[-1] + far * td / norm)
+    a = math.radians(angle)
+    u = np.array([math.cos(a), -math.sin(a)])
+    n = np.array([-u[1], u[0]])
+    side = np.concatenate((b[::-1], -b[1:]))
+    dd = np.concatenate((depth[::-1], depth[1:]))
+    return np.asarray(pole)[None, :] - dd[:, None] * u[None, :] + side[:, None] * n[None, :], u, n
+
+
+def render_cell(r, z, *, pixel_size: float, shape=(128, 128), pole=(64.0, 24.0), angle: float = -90.0,
+                blur: float = 1.5, cell: float = 1.0, background: float = 0.1, apex: float = 0.0,
+                vacuoles: int = 0, speckle: float = 0.0, illumination: float = 0.0, photons: Optional[float] = None,
+                noise: float = 0.0, rng=None, oversample: int = 4) -> np.ndarray:
+    """A synthetic micrograph of a filled cell (for tests and examples): the region inside the
+    outline (both sides of the meridian r(z), pole first, length units; the shank continued out
+    of the image) at brightness ``cell`` on a ``background``, blurred by a Gaussian of ``blur``
+    px and integrated over each pixel. ``apex``: the cytoplasm brighter by this fraction near
+    the pole (a clear zone, falling off over one radius); ``vacuoles``: that many dark
+    inclusions (a third as bright, half a radius across) down the shank, kept a third of a
+    radius inside the edge; ``speckle``: a granular texture of the cytoplasm (relative
+    spread, 1 px grains); ``illumination``: a brightness that varies by this fraction across
+    the image (a ramp); ``photons``: Poisson (shot) noise with this many counts at brightness
+    1 (the image is then in counts); ``noise``: Gaussian noise of this standard deviation.
+    ``pole`` and ``angle`` as in render_micrograph."""
+    from scipy.ndimage import gaussian_filter
+    from skimage.draw import polygon
+
+    rng = np.random.default_rng(0) if rng is None else rng
+    m = oversample
+    pts, u, nrm = _cell_polygon(r, z, pixel_size, shape, pole, angle)
+    fy, fx = (pts[:, 1] + 0.5) * m - 0.5, (pts[:, 0] + 0.5) * m - 0.5
+    inside = np.zeros((shape[0] * m, shape[1] * m))
+    rr, cc = polygon(fy, fx, inside.shape)
+    inside[rr, cc] = 1.0
+    yy, xx = np.mgrid[0:shape[0] * m, 0:shape[1] * m]
+    gx, gy = (xx + 0.5) / m - 0.5, (yy + 0.5) / m - 0.5  # image coordinates of the fine pixels
+    radius = float(np.max(r)) / pixel_size
+    level = np.full(inside.shape, cell)
+    if apex:
+        d = np.hypot(gx - pole[0], gy - pole[1])
+        level *= 1.0 + apex * np.exp(-0.5 * (d / radius) ** 2)
+    for k in range(vacuoles):
+        depth = radius * (2.2 + 1.3 * k + 0.3 * rng.random())
+        across = (rng.random() - 0.5) * 0.5 * radius  # within a quarter radius of the axis
+        c = np.asarray(pole) - depth * u + across * nrm
+        size = 0.5 * radius * (0.8 + 0.4 * rng.random())
+        e = ((gx - c[0]) * u[0] + (gy - c[1]) * u[1]) ** 2 / (1.6 * size) ** 2 + \
+            ((gx - c[0]) * nrm[0] + (gy - c[1]) * nrm[1]) ** 2 / (0.5 * size) ** 2
+        level = np.where(e < 1.0, level / 3.0, level)
+    if speckle:
+        grains = gaussian_filter(rng.standard_normal(inside.shape), m)
+        level *= np.clip(1.0 + speckle * grains / grains.std(), 0.05, None)
+    fine = background + (level - background) * inside
+    fine = gaussian_filter(fine, blur * m, mode="nearest")
+    img = fine.reshape(shape[0], m, shape[1], m).mean(axis=(1, 3))
+    if illumination:
+        ramp = np.linspace(-0.5, 0.5, shape[1])[None, :] + 0.5 * np.linspace(-0.5, 0.5, shape[0])[:, None]
+        img = img * (1.0 + illumination * ramp)
+    if photons:
+        img = rng.poisson(np.clip(img, 0, None) * photons).astype(float)
+    if noise:
+        img = img + noise * rng.standard_normal(img.shape)
+    return img
+
+
+def render_bright_field(r, z, *, pixel_size: float, shape=(128, 128), pole=(64.0, 24.0), angle: float = -90.0,
+                        blur: float = 1.5, wall: float = 0.5, halo: float = 0.25, halo_offset: float = 3.0,
+                        halo_blur: float = 2.5, background: float = 1.0, inside: float = 0.0, noise: float = 0.0,
+                        rng=None) -> np.ndarray:
+    """A synthetic bright-field micrograph (for tests and examples): the wall's centre line
+    ``wall`` darker than a bright ``background``, blurred by ``blur`` px, with a bright halo
+    (``halo`` brighter, ``halo_offset`` px outside the wall, blurred by ``halo_blur``) and the
+    cell's inside ``inside`` darker than the background; Gaussian ``noise``."""
+    r, z = np.asarray(r, float), np.asarray(z, float)
+    line = render_micrograph(r, z, pixel_size=pixel_size, shape=shape, pole=pole, angle=angle, blur=blur, wall=1.0,
+                             background=0.0)
+    # the halo: the outline moved outward along its normal by halo_offset px
+    tr, tz = np.gradient(r), np.gradient(z)
+    norm = np.hypot(tr, tz)
+    nr, nz = -tz / norm, tr / norm  # outward: away from the axis, toward +z at the pole
+    nr[0], nz[0] = 0.0, 1.0
+    off = halo_offset * pixel_size
+    a = math.radians(angle)
+    shifted = (pole[0] + halo_offset * math.cos(a), pole[1] - halo_offset * math.sin(a))  # the halo's pole
+    ring = render_micrograph(r + off * nr, z + off * nz, pixel_size=pixel_size, shape=shape, pole=shifted, angle=angle,
+                             blur=halo_blur, wall=1.0, background=0.0)
+    img = background - wall * line + halo * ring
+    if inside:
+        img = img - inside * (render_cell(r, z, pixel_size=pixel_size, shape=shape, pole=pole, angle=angle,
+                                          blur=blur, cell=1.0, background=0.0))
+    if noise:
+        rng = np.random.default_rng(0) if rng is None else rng
+        img = img + noise * rng.standard_normal(img.shape)
+    return img

@@ -506,13 +506,15 @@ def detect_contrast(img: np.ndarray) -> tuple[str, str]:
     from skimage.filters import threshold_otsu
 
     smooth = gaussian_filter(img, SEGMENT_SMOOTHING)
-    # an uneven illumination is taken away first: a quadratic surface fitted to the middle 60% of
-    # the pixels (the cell or wall, brighter or darker than the rest, falls outside it)
-    keep = np.ones(img.shape, bool)
-    for _ in range(3):
+    # an uneven illumination is taken away first: a plane fitted to all pixels, then a quadratic
+    # surface fitted to the larger of the two parts Otsu's threshold splits the rest into (the
+    # background, mostly), twice
+    rest = smooth - _surface(smooth, np.ones(img.shape, bool), terms=3)
+    for _ in range(2):
+        level = threshold_otsu(rest)
+        keep = rest > level
+        keep = keep if keep.mean() >= 0.5 else ~keep
         rest = smooth - _surface(smooth, keep)
-        lo, hi = np.percentile(rest, (20, 80))
-        keep = (rest >= lo) & (rest <= hi)
     smooth = rest
     level = threshold_otsu(smooth)
     rows, cols = _border_sequence(img.shape)
@@ -593,17 +595,17 @@ def _segment_wall(img: np.ndarray, kind: str) -> _Segmented:
                       profile=lambda x, y, d: _sample(ridge_image, x, y), boundary="wall")
 
 
-def _surface(values: np.ndarray, where: np.ndarray) -> np.ndarray:
-    """The quadratic surface a + b x + c y + d x^2 + e xy + f y^2 fitted (least squares) to
-    ``values`` at the pixels ``where``, over the whole image."""
+def _surface(values: np.ndarray, where: np.ndarray, terms: int = 6) -> np.ndarray:
+    """The quadratic surface a + b x + c y + d x^2 + e xy + f y^2 (its first ``terms`` terms: 3
+    for a plane) fitted (least squares) to ``values`` at the pixels ``where``, over the whole image."""
     h, w = values.shape
     yy, xx = np.mgrid[0:h, 0:w]
     x, y = (xx - w / 2) / w, (yy - h / 2) / h
-    basis = np.stack([np.ones_like(x), x, y, x * x, x * y, y * y], axis=-1)
+    basis = np.stack([np.ones_like(x), x, y, x * x, x * y, y * y][:terms], axis=-1)
     sel = np.flatnonzero(where.ravel())
     if len(sel) > 20000:
         sel = sel[np.linspace(0, len(sel) - 1, 20000).astype(int)]
-    coef, *_ = np.linalg.lstsq(basis.reshape(-1, 6)[sel], values.ravel()[sel], rcond=None)
+    coef, *_ = np.linalg.lstsq(basis.reshape(-1, terms)[sel], values.ravel()[sel], rcond=None)
     return basis @ coef
 
 

@@ -124,12 +124,23 @@ def bright_field(pole, seed=0, noise=0.03):
                                   halo=0.25, halo_offset=3.0, noise=noise, rng=np.random.default_rng(seed))
 
 
-def test_a_bright_field_wall_with_a_halo_is_found_dark_and_traced_within_half_a_pixel():
-    o = mg.measure_frame(bright_field((60.3, 85.6)), mg.Settings(pixel_size=PX))
+@pytest.mark.parametrize("angle, pole", [(-90.0, (60.3, 85.6)), (35.0, (80.2, 45.7)), (160.0, (30.6, 50.1))])
+def test_a_bright_field_wall_with_a_halo_is_found_dark_and_traced_to_a_tenth_of_a_pixel(angle, pole):
+    r, z = capped_cylinder()
+    img = mg.render_bright_field(r, z, pixel_size=PX, shape=(110, 120), pole=pole, angle=angle, noise=0.03)
+    o = mg.measure_frame(img, mg.Settings(pixel_size=PX))
     assert o.contrast == "dark-wall" and "darker part is a line" in o.contrast_reason
     d = distance_to_capped_cylinder(o.r * PX, o.z * PX) / PX
-    # the halo outside pulls the traced wall inward by about a third of a pixel
-    assert np.sqrt(np.mean(d ** 2)) < 0.5 and -0.5 < np.mean(d) < 0.0, (np.sqrt(np.mean(d ** 2)), np.mean(d))
+    assert np.sqrt(np.mean(d ** 2)) < 0.1 and abs(np.mean(d)) < 0.06, (np.sqrt(np.mean(d ** 2)), np.mean(d))
+    # the halo pulls the ridge inward by about a third of a pixel: that is what the mean profile corrects
+    uncorrected = mg.LOBE_MIN
+    try:
+        mg.LOBE_MIN = np.inf
+        raw = mg.measure_frame(img, mg.Settings(pixel_size=PX))
+    finally:
+        mg.LOBE_MIN = uncorrected
+    d_raw = distance_to_capped_cylinder(raw.r * PX, raw.z * PX) / PX
+    assert -0.45 < np.mean(d_raw) < -0.2
 
 
 def test_a_bright_field_series_is_measured_with_no_option_but_the_pixel_size_and_the_interval(tmp_path):
@@ -322,3 +333,70 @@ def test_a_damaged_tiff_is_named_in_one_line_without_the_readers_log(tmp_path):
             (name, res.output)
         assert "list index out of range" not in res.output and "TiffPages" not in res.output.split("(", 1)[0]
         assert not (tmp_path / "o").exists()
+
+
+# ----------------------------------------------------------------------------- through the fit
+
+
+def kind_frames(folder: Path, kind: str, seed: int, first=0.05, last=0.15) -> dict:
+    """Frames of the true scenario (test_outline_images.scenario) as a tilted camera sees it, drawn
+    as ``kind``: a filled fluorescent cell (shot noise of 40 counts, a bright apex, a vacuole,
+    speckle, uneven light) or a bright-field wall with a halo. Returns the true outlines by time."""
+    import tipcli
+    from scipy.interpolate import CubicSpline
+    from test_outline_images import scenario
+
+    truth = tipcli.simulate(scenario(folder / "truth.toml"), set={"numerics.tolerance": 1e-7})
+    rng = np.random.default_rng(seed)
+    angle = 20.0
+    u = np.array([np.cos(np.radians(angle)), -np.sin(np.radians(angle))])
+    origin = np.array([30.0, 75.0])
+    outlines, frames = {}, []
+    for t, r, z in truth.outlines:
+        if not first - 1e-9 < t < last + 1e-9:
+            continue
+        s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
+        spline = CubicSpline(np.concatenate((-s[4:0:-1], s)), np.column_stack((np.concatenate((-r[4:0:-1], r)),
+                                                                                np.concatenate((z[4:0:-1], z)))),
+                             axis=0)
+        dense = spline(np.linspace(0.0, s[-1], 400))
+        dense[0, 0] = 0.0
+        pole = tuple(origin + z[0] / PX * u)
+        if kind == "bright-cell":
+            img = mg.render_cell(dense[:, 0], dense[:, 1], pixel_size=PX, shape=(120, 140), pole=pole, angle=angle,
+                                 blur=1.5, apex=0.5, vacuoles=1, speckle=0.2, illumination=0.3, photons=40.0,
+                                 rng=rng) / 40.0
+        else:
+            img = mg.render_bright_field(dense[:, 0], dense[:, 1], pixel_size=PX, shape=(120, 140), pole=pole,
+                                         angle=angle, noise=0.05, rng=rng)
+        frames.append(to_uint16(0.5 * img))
+        outlines[round(float(t), 9)] = (r, z)
+    tifffile.imwrite(folder / "cell.tif", np.stack(frames), photometric="minisblack")
+    return outlines
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["bright-cell", "dark-wall"])
+def test_through_the_fit_each_kind_recovers_the_extensibility_width(tmp_path, kind):
+    from test_outline_images import scenario
+
+    truth = kind_frames(tmp_path, kind, seed=0)
+    res = outline_cli(tmp_path / "cell.tif", "--units", "nondimensional", "--pixel-size", PX, "--interval", 0.05,
+                      "--start", 0.05, "--out", tmp_path / "outline", "--no-overlays")
+    assert res.exit_code == 0, res.output
+    assert f"contrast: {kind}" in res.output
+    obs = fitting.read_observations(tmp_path / "outline" / "obs.csv")
+    for t, (r, z) in truth.items():
+        sel = np.isclose(obs.t, t)
+        d = fitting.signed_distances(r, z, obs.r[sel], obs.z[sel] + z[0]) / PX
+        print(f"{kind} t = {t}: {np.sqrt(np.mean(d ** 2)):.3f} px rms, largest {np.abs(d).max():.3f}, "
+              f"mean {d.mean():+.3f}")
+        assert np.sqrt(np.mean(d ** 2)) < 0.6 and np.max(np.abs(d)) < 2.0, (t, d)
+    start = scenario(tmp_path / "start.toml", width=0.6, nu=0.5)
+    res = runner.invoke(app, ["fit", str(start), "--data", str(tmp_path / "outline" / "obs.csv"), "--out",
+                              str(tmp_path / "fit"), "--progress", "none", "--no-plots", "--free",
+                              "wall.extensibility.width=0.2:1"])
+    assert res.exit_code == 0, res.output
+    p = json.loads((tmp_path / "fit" / "fit.json").read_text())["parameters"]["wall.extensibility.width"]
+    print(f"{kind}: width {p['estimate']:.4f} +- {p['standard_error']:.4f} (truth 0.5)")
+    assert abs(p["estimate"] - 0.5) < 3 * p["standard_error"], p

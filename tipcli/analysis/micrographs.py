@@ -852,6 +852,15 @@ def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
             if got is not None and abs(along[0] + got[0]) < reach - 2 * step:
                 b[i] += (along[0] + got[0]) * nb[i]
                 dd[i] += (along[0] + got[0]) * nd[i]
+        traced[sign] = (b, dd)
+    # a lobe beside the wall (the halo of a bright-field wall, a cytoplasm brighter than the
+    # background) moves the ridge off the wall's centre: the mean profile across the wall says by
+    # how much (``lobe_bias``), and every point is moved back
+    bias = _lobe_bias(traced, pole, u, n, prof, ridge_w) if seg.boundary == "wall" else 0.0
+    for sign in (1.0, -1.0):
+        b, dd = traced[sign]
+        nb, nd = _outward_normal(b, dd)
+        b, dd = b - bias * nb, dd - bias * nd
         # the ridge of a blurred curved line lies s^2 k / 2 toward its centre of curvature
         kappa = _curvature(b, dd, CURVATURE_SMOOTHING)
         nb, nd = _outward_normal(b, dd)
@@ -881,6 +890,65 @@ def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
                         right=to_image(b_r, d_r, 1.0), left=to_image(b_l, d_l, -1.0), radius=float(np.max(r)),
                         tip_rule=rule, ridge_width=ridge_w,
                         region_contour=max(contours, key=len)[:, ::-1] if contours else None)
+
+
+LOBE_MIN = 0.1  # a lobe beside the wall smaller than this (relative to the wall's height) is not corrected
+
+
+def _lobe_bias(traced: dict, pole, u, n, prof: Callable, ridge_w: float) -> float:
+    """How far (px, outward positive) the ridge lies from the wall's centre because of a lobe
+    beside it. The profiles across the traced wall (along its normals, both sides) are
+    averaged and fitted with a line (the wall: a Gaussian) and a lobe (a Gaussian of either
+    sign on either side) on a sloping background; the bias is where the fitted wall and lobe
+    together peak less the wall's centre. 0 when the lobe is under LOBE_MIN of the wall or the
+    fit fails."""
+    from scipy.optimize import least_squares
+
+    x = np.arange(-10.0, 10.0 + 1e-9, 0.25)
+    rows = []
+    for sign, (b, dd) in traced.items():
+        nb, nd = _outward_normal(b, dd)
+        for i in range(1, len(b)):
+            base = pole - dd[i] * u + sign * b[i] * n
+            normal = sign * nb[i] * n - nd[i] * u
+            line = base[None, :] + x[:, None] * normal[None, :]
+            p = prof(line[:, 0], line[:, 1], normal)
+            if np.all(np.isfinite(p)):
+                rows.append(p)
+    if len(rows) < 5:
+        return 0.0
+    mean = np.mean(rows, axis=0)
+    height = float(mean[len(x) // 2] - np.min(mean))
+    if not height > 0:
+        return 0.0
+
+    def gauss(c, w):
+        return np.exp(-0.5 * ((x - c) / w) ** 2)
+
+    def model(q):
+        c0, c1, a, x0, w, h, xh, wh = q
+        return c0 + c1 * x + a * gauss(x0, w) + h * gauss(xh, wh)
+
+    best = None
+    for side in (1.0, -1.0):
+        for h0 in (0.3 * height, -0.3 * height):
+            q0 = [float(np.min(mean)), 0.0, height, 0.0, ridge_w, h0, side * 3.0, 2.0]
+            lo = [-np.inf, -np.inf, 0.0, -1.5, 0.5, -2 * height, -9.0 if side < 0 else 1.0, 0.8]
+            hi = [np.inf, np.inf, 3 * height, 1.5, 4.0, 2 * height, -1.0 if side < 0 else 9.0, 5.0]
+            try:
+                fit = least_squares(lambda q: model(q) - mean, q0, bounds=(lo, hi))
+            except ValueError:
+                continue
+            if best is None or fit.cost < best.cost:
+                best = fit
+    if best is None or not best.success:
+        return 0.0
+    c0, c1, a, x0, w, h, xh, wh = best.x
+    if abs(h) < LOBE_MIN * a or abs(xh - x0) < w:
+        return 0.0  # no lobe, or one the wall's own shape absorbs: nothing to correct
+    fine = np.arange(x0 - 2 * w, x0 + 2 * w, 0.005)
+    both = a * np.exp(-0.5 * ((fine - x0) / w) ** 2) + h * np.exp(-0.5 * ((fine - xh) / wh) ** 2)
+    return float(fine[int(np.argmax(both))] - x0)
 
 
 def _curvature(b: np.ndarray, d: np.ndarray, smoothing: float) -> np.ndarray:

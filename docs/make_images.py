@@ -66,7 +66,7 @@ def kind_images() -> None:
         "dark-cell": 30 * mg.render_cell(r, z, pixel_size=0.04, shape=(140, 160), pole=(95.0, 105.0), angle=-70.0,
                                          cell=0.35, background=1.0, vacuoles=1, photons=60.0,
                                          rng=np.random.default_rng(1)) / 60.0,
-        "bright-field": 120 * mg.render_bright_field(r, z, pixel_size=0.04, shape=(140, 160), pole=(60.0, 100.0),
+        "bright-field": 120 * mg.render_bright_field(r, z, pixel_size=0.04, shape=(140, 160), pole=(80.0, 50.0),
                                                      angle=60.0, noise=0.03, rng=np.random.default_rng(2)),
     }
     with tempfile.TemporaryDirectory() as tmp:
@@ -79,7 +79,7 @@ def kind_images() -> None:
                             str(out)], check=True, cwd=ROOT)
             shutil.copyfile(out / "overlays" / "frame-0001.png", IMAGES / f"outline-{name}.png")
         # a contour traced elsewhere: both flanks of the bright-field cell, in pixels, as a table
-        pts, _, _ = mg._cell_polygon(r, z, 0.04, (140, 160), (60.0, 100.0), 60.0)
+        pts, _, _ = mg._cell_polygon(r, z, 0.04, (140, 160), (80.0, 50.0), 60.0)
         pts = pts[(pts[:, 0] >= 0) & (pts[:, 0] <= 159) & (pts[:, 1] >= 0) & (pts[:, 1] <= 139)]
         table = Path(tmp) / "tip-xy.csv"
         table.write_text("x,y\n" + "".join(f"{x:.3f},{y:.3f}\n" for x, y in pts[::3]))

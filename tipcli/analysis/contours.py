@@ -7,8 +7,8 @@ For every contour:
 
 1. **Axis**: the contour's principal axes are candidates; the one about which the contour is
    most nearly its own mirror image (the mean squared distance of the mirrored points to the
-   contour, the worst tenth left out: the ends cut by the image border) is refined (angle and
-   offset) to the best mirror line.
+   contour, each capped at 3 px, then 0.5 px: the flanks may be cut by the image border at different depths)
+   is refined (angle and offset) to the best mirror line.
 2. **Tip**: the free end. An open contour (the cell leaves the image) grows away from its two
    ends; a closed one at its narrower end; ``tip`` says it instead. The pole is where the axis
    crosses the contour at that end.
@@ -152,15 +152,18 @@ def _resample(pts: np.ndarray, step: float) -> np.ndarray:
     return np.column_stack((np.interp(q, s, pts[:, 0]), np.interp(q, s, pts[:, 1])))
 
 
-def _mirror_misfit(dense: np.ndarray, tree, angle: float, offset: float, centre: np.ndarray) -> float:
+def _mirror_misfit(dense: np.ndarray, tree, angle: float, offset: float, centre: np.ndarray,
+                   cap: float = 3.0) -> float:
+    """Mean squared distance (px^2) of the mirrored contour to the contour, each distance capped
+    at MIRROR_CAP: the part of a longer flank that has no partner (the flanks cut by the image
+    border at different depths) counts the same for every axis near the right one."""
     u = np.array([math.cos(angle), math.sin(angle)])
     n = np.array([-u[1], u[0]])
     p0 = centre + offset * n
     d = (dense - p0) @ n
     mirrored = dense - 2.0 * d[:, None] * n
     dist, _ = tree.query(mirrored)
-    dist = np.sort(dist)[: max(3, int(0.9 * len(dist)))]  # the ends cut by the image border left out
-    return float(np.mean(dist ** 2))
+    return float(np.mean(np.minimum(dist, cap) ** 2))
 
 
 def _first_crossing(values: np.ndarray, level: float, start: int = 0) -> Optional[tuple[int, float]]:
@@ -201,6 +204,10 @@ def measure_contour(xy: np.ndarray, settings: Settings) -> FrameOutline:
     res = minimize(lambda p: _mirror_misfit(dense, tree, a0 + p[0], p[1] * scale, centre), np.zeros(2),
                    method="Nelder-Mead", options={"xatol": 1e-5, "fatol": 1e-12,
                                                   "initial_simplex": [[0, 0], [0.08, 0], [0, 0.05]]})
+    # then again with a tighter cap: near the right axis only the matched points count
+    res = minimize(lambda p: _mirror_misfit(dense, tree, a0 + p[0], p[1] * scale, centre, cap=0.5), res.x,
+                   method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-14,
+                                                  "initial_simplex": [res.x, res.x + [0.005, 0], res.x + [0, 0.003]]})
     angle, offset = a0 + float(res.x[0]), float(res.x[1]) * scale
     u = np.array([math.cos(angle), math.sin(angle)])
     n = np.array([-u[1], u[0]])

@@ -637,7 +637,7 @@ def _segment_cell(img: np.ndarray, kind: str) -> _Segmented:
         raise FrameRefused(f"no cell found: no {word} stands out (the image is one level)")
     contrast = float(np.median(flat[inside]) - np.median(flat[outside]))
     if contrast < MIN_CONTRAST * noise_smooth:
-        raise FrameRefused(f"no cell found: no {word} stands out of it ({_contrast_text(contrast, noise_smooth)})")
+        raise FrameRefused(f"no cell found: no {word} stands out ({_contrast_text(contrast, noise_smooth)})")
     mask = binary_opening(inside, iterations=1)
     groups, count = label(mask, structure=np.ones((3, 3)))
     if count == 0:

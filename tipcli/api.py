@@ -28,6 +28,37 @@ PathLike = Union[str, Path]
 Overrides = Union[Mapping[str, Any], Sequence[str], None]
 
 
+def _plain_set_value(key: str, value: Any) -> Any:
+    """A ``set`` value as a scenario file holds it: a number (numpy scalars become Python ones), a
+    string, a boolean, or a list or table of them; raises ScenarioError for anything else."""
+    import numbers
+
+    from .errors import ScenarioError
+
+    import numpy as np
+
+    if isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        return float(value)
+    if isinstance(value, (list, tuple)):
+        return [_plain_set_value(key, item) for item in value]
+    if isinstance(value, Mapping):
+        out = {}
+        for k, item in value.items():
+            if not isinstance(k, str):
+                raise ScenarioError("set", key, f"the table given for '{key}' has a key {k!r} that is not a string")
+            out[k] = _plain_set_value(f"{key}.{k}", item)
+        return out
+    kind = type(value).__name__
+    raise ScenarioError("set", key, f"'{key}' is given a value of type {kind}; a scenario value is a number, "
+                                    "a string, a boolean, or a list or table of them")
+
+
 def _override_list(values: Overrides) -> list[str]:
     """``{"wall.flow_coupling": 0.3}`` or ``["wall.flow_coupling=0.3"]`` as ``--set`` strings."""
     if values is None:
@@ -35,7 +66,7 @@ def _override_list(values: Overrides) -> list[str]:
     if isinstance(values, Mapping):
         from .sweep.design import toml_value
 
-        return [f"{key}={toml_value(value)}" for key, value in values.items()]
+        return [f"{key}={toml_value(_plain_set_value(str(key), value))}" for key, value in values.items()]
     if isinstance(values, str):
         return [values]
     return [str(v) for v in values]

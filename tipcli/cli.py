@@ -809,7 +809,7 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
     try:
         problem = fitting.prepare(scenario, data, free, set=set_ or [], speeds=tip_speed, align=align,
                                   plugins=[str(p) for p in plugin or []], sigma=point_sigma, speed_sigma=v_sigma,
-                                  starts=starts)
+                                  starts=starts, seed=seed)
     except ScenarioError as exc:
         _fail(str(exc))
     for note in problem.notes:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import difflib
 import math
+import re
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -168,10 +169,17 @@ class Observations:
         return cls(**arr, file=d.get("file", ""), speed_file=d.get("speed_file", ""))
 
 
+# A header cell shown back in an error: a plain column name (anything else may be a file's contents).
+_HEADER_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_ .()-]{0,31}$")
+
+
 def _read_columns(path: Path, required: Sequence[str], optional: Sequence[str]) -> dict:
     """The numeric columns of a CSV file (``#`` comment lines allowed); ScenarioError otherwise."""
-    if not path.is_file():
-        raise ScenarioError(path, "", "data file not found")
+    from .tables import file_problem
+
+    problem = file_problem(path)
+    if problem is not None:
+        raise ScenarioError(path, "", f"data file {problem}")
     try:
         with path.open(newline="", encoding="utf-8-sig") as fh:
             lines = [(i + 1, line) for i, line in enumerate(fh) if line.strip() and not line.lstrip().startswith("#")]
@@ -183,8 +191,11 @@ def _read_columns(path: Path, required: Sequence[str], optional: Sequence[str]) 
     header = [h.strip() for h in next(csv.reader([lines[0][1]]))]
     missing = [c for c in required if c not in header]
     if missing:
-        raise ScenarioError(path, "", f"needs the columns {', '.join(required)} (optional: {', '.join(optional)}); "
-                                      f"the header has {', '.join(header) or 'nothing'}")
+        named = all(_HEADER_NAME.match(h) for h in header) and len(header) <= 20
+        has = f"the header has {', '.join(header)}" if named and header else \
+            "its first line is not a header of column names"
+        raise ScenarioError(path, "", f"needs the columns {', '.join(required)} (optional: {', '.join(optional)}) "
+                                      f"named in its first line; {has}")
     wanted = [c for c in list(required) + list(optional) if c in header]
     index = {c: header.index(c) for c in wanted}
     out: dict = {c: [] for c in wanted}
@@ -197,7 +208,8 @@ def _read_columns(path: Path, required: Sequence[str], optional: Sequence[str]) 
             try:
                 value = float(text)
             except ValueError:
-                raise ScenarioError(path, "", f"line {lineno}: column {c}: {text!r} is not a number") from None
+                shown = f"{text!r} " if len(text) <= 24 and text.isprintable() else ""
+                raise ScenarioError(path, "", f"line {lineno}: column {c}: {shown}is not a number") from None
             if not math.isfinite(value):
                 raise ScenarioError(path, "", f"line {lineno}: column {c}: {text!r} is not a finite number")
             out[c].append(value)
@@ -237,6 +249,10 @@ def read_observations(path, speeds=None) -> Observations:
             raise ScenarioError(spath, "", "column t: times must not be negative")
         if len(np.unique(sc["t"])) != len(sc["t"]):
             raise ScenarioError(spath, "", "column t: each time may have one tip speed only")
+        if np.any(sc["speed"] < 0):
+            i = int(np.argmin(sc["speed"]))
+            raise ScenarioError(spath, "", f"column speed: tip speeds must not be negative (the tip advances "
+                                           f"along +z in every run), got {sc['speed'][i]:g} at t = {sc['t'][i]:g}")
         obs.speed_t, obs.speed, obs.speed_sigma, obs.speed_file = sc["t"], sc["speed"], sc.get("sigma"), str(spath)
     return obs
 
@@ -762,9 +778,23 @@ def _start_points(free: Sequence[FreeParameter], n: int, seed: int) -> list[list
     return pts
 
 
+def _check_seed(seed, file) -> None:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ScenarioError(file, "", f"--seed must be a non-negative integer, got {seed!r}")
+
+
+def _check_bound(file: Path, sets: list) -> None:
+    """A bound is checked as ``tipcli check`` checks the scenario at it: loaded, then built (the
+    model's limits, ranges and predicted work), not run. Raises ScenarioError."""
+    from .scenario.build import build
+    from .scenario.load import load_scenario
+
+    build(load_scenario(file, sets))
+
+
 def prepare(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=None, align: str = "shift",
             plugins: Sequence[str] = (), sigma: Optional[float] = None, speed_sigma: Optional[float] = None,
-            starts: int = 1) -> Problem:
+            starts: int = 1, seed: int = 0) -> Problem:
     """Check the scenario, the free keys and the data and return the fit Problem (no run yet).
 
     ``free``: ``KEY=LOW:HIGH`` strings; the start is the scenario's own value of each key
@@ -779,6 +809,7 @@ def prepare(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), spe
         raise ScenarioError(file, "", "give at least one free parameter: --free KEY=LOW:HIGH")
     if starts < 1:
         raise ScenarioError(file, "", f"--starts must be at least 1, got {starts}")
+    _check_seed(seed, file)
     for value, name in ((sigma, "--sigma"), (speed_sigma, "--speed-sigma")):
         if value is not None and not (value > 0 and math.isfinite(value)):
             raise ScenarioError(file, "", f"{name} must be a positive number, got {value:g}")
@@ -810,17 +841,18 @@ def prepare(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), spe
                                            f"the bounds; widen them or set a start with --set {key}=VALUE")
         for bound, which in ((low, "low"), (high, "high")):
             try:
-                load_scenario(file, list(set) + [f"{key}={bound!r}"])
+                _check_bound(file, list(set) + [f"{key}={bound!r}"])
             except ScenarioError as exc:
                 raise ScenarioError(file, key, f"--free {item}: the {which} bound {bound:g} is not a valid value: "
                                                f"{exc.message}") from None
         params.append(FreeParameter(key, low, high, start))
     obs = read_observations(data, speeds)
     t_end = sc.stop.t_end
-    late = obs.all_times[obs.all_times > t_end * (1 + 1e-12)]
-    if len(late):
-        raise ScenarioError(Path(data), "", f"the data hold times up to t = {late.max():g}, after the scenario's "
-                                            f"t_end = {t_end:g}; raise it with --set stop.t_end=...")
+    for times, where in ((obs.t, Path(data)), (obs.speed_t, Path(obs.speed_file or data))):
+        late = times[times > t_end * (1 + 1e-12)] if times is not None else np.empty(0)
+        if len(late):
+            raise ScenarioError(where, "", f"the data hold times up to t = {late.max():g}, after the scenario's "
+                                           f"t_end = {t_end:g}; raise it with --set stop.t_end=...")
     m = len(obs.t) + len(obs.speed)
     unknowns = len(params) + (len(obs.times) if align == "shift" else 0)
     if m <= unknowns:
@@ -862,6 +894,7 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
             on_iteration: Optional[Callable[[dict], None]] = None,
             on_start_done: Optional[Callable[[int, dict], None]] = None, check_jacobian: bool = True) -> FitResult:
     """Fit a prepared Problem (see ``fit``)."""
+    _check_seed(seed, problem.file)
     t0 = time.perf_counter()
     params, obs = problem.free, problem.obs
     sigma, speed_sigma = problem.point_sigma, problem.speed_sigma

@@ -15,6 +15,37 @@ class TableError(ValueError):
     """A table file is missing or malformed."""
 
 
+def file_problem(path) -> str | None:
+    """Why ``path`` cannot be read as an input file, in a few words (None when it is a regular
+    file): missing, a directory, a device or pipe, a name too long for the file system, or not
+    accessible. Never raises, never reads the file."""
+    import errno
+    import os
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return "not found"
+    except NotADirectoryError:
+        return "not found (a folder on its path is a file)"
+    except PermissionError:
+        return "not accessible (permission denied)"
+    except OSError as exc:
+        if exc.errno == errno.ENAMETOOLONG:
+            return "has a name too long for the file system"
+        if exc.errno == errno.ELOOP:
+            return "is a loop of symbolic links"
+        return f"cannot be opened ({exc.strerror or type(exc).__name__})"
+    except ValueError:  # a NUL character in the name
+        return "has a name the file system cannot hold (it contains a NUL character)"
+    if stat.S_ISDIR(mode):
+        return "is a folder, not a file"
+    if not stat.S_ISREG(mode):
+        return "is not a regular file (a device, pipe or socket)"
+    return None
+
+
 def read_table(base_dir, name: str, columns: tuple[str, ...], sorted_by: str | None = None):
     """Read the named numeric columns of a CSV file relative to ``base_dir``.
 
@@ -22,8 +53,11 @@ def read_table(base_dir, name: str, columns: tuple[str, ...], sorted_by: str | N
     strictly increasing.
     """
     path = Path(base_dir) / name
-    if not path.is_file():
-        raise TableError(f"table file '{name}' not found (looked in {path.parent})")
+    problem = file_problem(path)
+    if problem is not None:
+        shown = name if len(str(name)) <= 80 else str(name)[:60] + "..."
+        raise TableError(f"table file '{shown}' {problem}" + (f" (looked in {path.parent})"
+                                                              if problem.startswith("not found") else ""))
     try:
         with path.open(newline="", encoding="utf-8-sig") as fh:  # a BOM is not part of the header
             rows = list(csv.reader(row for row in fh if row.strip() and not row.lstrip().startswith("#")))

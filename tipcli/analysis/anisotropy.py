@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -128,8 +129,10 @@ def run_curve(run_dir, label: Optional[str] = None, growth_tol: float = 1e-9) ->
     ``growth_tol`` is relative to the largest |eps_s| + |eps_theta| of the run.
     """
     d = Path(run_dir)
+    from ..tables import file_problem
+
     prof = d / "profile.csv"
-    if not prof.is_file():
+    if file_problem(prof) is not None:
         raise AnisotropyError(f"{d}: no profile.csv (is it a tipcli run directory of a run that finished?)")
     p = _read_profile(prof)
     s, ss, st, es, et = (p[k] for k in ("s", "sigma_s", "sigma_theta", "eps_s", "eps_theta"))
@@ -172,9 +175,12 @@ class Observation:
 
 def read_observations(path) -> list[Observation]:
     """Observed cells from a CSV with columns name,S,A (lines starting with # are skipped)."""
+    from ..tables import file_problem
+
     path = Path(path)
-    if not path.is_file():
-        raise AnisotropyError(f"{path}: observations file not found")
+    problem = file_problem(path)
+    if problem is not None:
+        raise AnisotropyError(f"{path}: observations file {problem}")
     try:
         with path.open(newline="", encoding="utf-8") as fh:
             lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
@@ -184,15 +190,16 @@ def read_observations(path) -> list[Observation]:
     header = [h.strip() for h in (reader.fieldnames or [])]
     missing = [c for c in ("name", "S", "A") if c not in header]
     if missing:
-        raise AnisotropyError(f"{path}: needs columns name,S,A; header is {','.join(header) or '(none)'}")
+        named = len(header) <= 20 and all(re.match(r"^[A-Za-z_][A-Za-z0-9_ .()-]{0,31}$", h) for h in header)
+        has = f"header is {','.join(header)}" if named and header else "its first line is not a header of column names"
+        raise AnisotropyError(f"{path}: needs columns name,S,A named in its first line; {has}")
     reader.fieldnames = header
     out = []
     for i, row in enumerate(reader, start=2):
         try:
             S, A = float(row["S"]), float(row["A"])
         except (TypeError, ValueError):
-            raise AnisotropyError(f"{path}: row {i}: S and A must be numbers, got {row.get('S')!r}, "
-                                  f"{row.get('A')!r}") from None
+            raise AnisotropyError(f"{path}: row {i}: S and A must be numbers") from None
         if not (math.isfinite(S) and math.isfinite(A)):
             raise AnisotropyError(f"{path}: row {i}: S and A must be finite")
         out.append(Observation(name=(row["name"] or "").strip() or f"row {i}", S=S, A=A))
@@ -329,6 +336,8 @@ def anisotropy_report(run_dirs, observed=None, out=Path("runs") / "anisotropy") 
     from ..output.writer import write_folder, write_json
     from ..provenance import provenance
 
+    if not run_dirs:
+        raise AnisotropyError("give at least one run folder (each with the profile.csv of a finished run)")
     curves = [run_curve(d) for d in run_dirs]
     labels = [c.label for c in curves]
     for c in curves:  # two runs of the same scenario: tell them apart by their directories

@@ -454,9 +454,12 @@ def load_scenario(path, overrides: Optional[list[str]] = None, trust_plugins: bo
     ``trust_plugins``; otherwise they are only read, what they register stands in by name and
     ``Scenario.unloaded_plugins`` says what was not checked.
     """
+    from ..tables import file_problem
+
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(path, "", "scenario file not found")
+    problem = file_problem(path)
+    if problem is not None:
+        raise ScenarioError(path, "", f"scenario file {problem}")
     try:
         data = _parse_toml(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:

@@ -374,10 +374,14 @@ def test_property_numbers_that_overflow_are_refused(tmp_path):
     p = scenario(tmp_path, text=BASE.replace("WALL", "flow_coupling = 0.5").replace(
         'extensibility = { profile = "cos2", scale = 1.0, width = 1.0 }', "extensibility = 1e308"))
     refused(p, "wall.extensibility", "too large")
-    # As a profile parameter the value is evaluated and checked: finite, so the work decides.
+    # As a profile parameter the value is evaluated and checked: finite, but its products with
+    # the stresses would overflow.
     p = scenario(tmp_path, name="b.toml", text=BASE.replace("WALL", "flow_coupling = 0.5").replace(
         'extensibility = { profile = "cos2", scale = 1.0, width = 1.0 }',
         'extensibility = { profile = "constant", value = 1e300 }'))
+    refused(p, "wall.extensibility", "overflow")
+    # Below that bound the work decides.
+    p.write_text(p.read_text().replace("1e300", "1e90"))
     refused(p, "stop.t_end", "time steps")
 
 

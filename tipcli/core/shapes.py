@@ -118,19 +118,38 @@ def sphere(radius: float, growth_length: float, points: int) -> Outline:
     return _sample(curve, np.pi, growth_length, points, growth_length / (points - 1))
 
 
-def from_table(r, z, growth_length: float, points: int) -> Outline:
-    """An outline from tabulated (r, z) points, pole first, resampled by a cubic spline."""
-    from .interpolation import CubicSpline
-
+def check_outline_points(r, z) -> None:
+    """An outline the model describes: at least 4 points, pole first (r = 0), one flank (r >= 0),
+    no repeated points, and z decreasing from the pole (the tip points to +z; the meridian
+    does not fold back). Raises ValueError saying which point breaks which rule."""
     r = np.asarray(r, dtype=float)
     z = np.asarray(z, dtype=float)
     if r.ndim != 1 or r.shape != z.shape or len(r) < 4:
         raise ValueError("an outline table needs at least 4 (r, z) points")
+    scale = max(float(np.max(np.abs(r))), float(np.ptp(z)), 1e-300)
     if abs(r[0]) > 1e-9 * max(1.0, np.max(np.abs(r))):
         raise ValueError("an outline table must start at the pole (r = 0)")
+    if np.any(r < -1e-9 * scale):
+        i = int(np.argmin(r))
+        raise ValueError(f"point {i + 1} has r = {r[i]:.4g}: an outline is one flank, r >= 0 (the axis is r = 0)")
     u = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
     if np.any(np.diff(u) <= 0):
         raise ValueError("an outline table has repeated points")
+    rise = np.diff(z)
+    if np.any(rise > 1e-9 * scale):
+        i = int(np.argmax(rise > 1e-9 * scale))
+        raise ValueError(f"z rises from point {i + 1} to point {i + 2} ({z[i]:.4g} to {z[i + 1]:.4g}): an outline "
+                         f"runs from the pole (its largest z: the tip points to +z) with z decreasing")
+
+
+def from_table(r, z, growth_length: float, points: int) -> Outline:
+    """An outline from tabulated (r, z) points, pole first, resampled by a cubic spline."""
+    from .interpolation import CubicSpline
+
+    check_outline_points(r, z)
+    r = np.asarray(r, dtype=float)
+    z = np.asarray(z, dtype=float)
+    u = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
     uu = np.concatenate((-u[:0:-1], u))
     spl_r = CubicSpline(uu, np.concatenate((-r[:0:-1], r)))
     spl_z = CubicSpline(uu, np.concatenate((z[:0:-1], z)))

@@ -85,6 +85,7 @@ def _bind_tables(sc: Scenario, prop: Optional[TimeProfile], key: str) -> None:
                 p.bind(sc.file.parent, sc.growth_zone.arc_length)
             except TableError as exc:
                 raise ScenarioError(sc.file, f"{key}.file", str(exc)) from None
+            limits.check_magnitude(sc.file, f"{key}.file", p.v, f"the values of table file '{p.file}'")
 
 
 class PluginPropertyFailure(PropertyFailure):
@@ -158,9 +159,10 @@ def build(sc: Scenario) -> BuiltScenario:
         for key, prop in zip("FGH", w.full):
             _bind_tables(sc, prop, f"wall.full.{key}")
     limits.check_factors(sc)
-    limits.check_growth_zone(sc)
+    table = _outline_table(sc)
+    limits.check_growth_zone(sc, table)
     error_controlled = SCHEMES[sc.numerics.scheme].error_controlled
-    _check_outline_size(sc, max(1001, sc.numerics.points) if error_controlled else sc.numerics.points)
+    _check_outline_size(sc, max(1001, sc.numerics.points) if error_controlled else sc.numerics.points, table)
     outline = initial_outline(sc)
     x = np.linspace(0.0, 1.0, sc.numerics.points)
     fine_shape = _InitialShape(sc)
@@ -250,14 +252,25 @@ def build(sc: Scenario) -> BuiltScenario:
     return built
 
 
-def _check_outline_size(sc: Scenario, initial_points: int) -> None:
+def _outline_table(sc: Scenario):
+    """The (r, z) points of a table outline, checked as an outline (None for other shapes)."""
+    if sc.cell.shape != "table":
+        return None
+    try:
+        r, z = read_table(sc.file.parent, sc.cell.file, ("r", "z"), sorted_by=False)
+        shapes.check_outline_points(r, z)
+    except TableError as exc:
+        raise ScenarioError(sc.file, "cell.file", str(exc)) from None
+    except ValueError as exc:
+        raise ScenarioError(sc.file, "cell.file", f"{sc.cell.file}: {exc}") from None
+    return r, z
+
+
+def _check_outline_size(sc: Scenario, initial_points: int, table=None) -> None:
     """Refuse an initial outline too large to build (the shank is sampled at the grid spacing)."""
     length = None
-    if sc.cell.shape == "table":
-        try:
-            r, z = read_table(sc.file.parent, sc.cell.file, ("r", "z"), sorted_by=False)
-        except TableError as exc:
-            raise ScenarioError(sc.file, "cell.file", str(exc)) from None
+    if table is not None:
+        r, z = table
         length = float(np.sum(np.hypot(np.diff(r), np.diff(z))))
     n = predict_outline_points(sc, initial_points, length)
     if n > MAX_OUTLINE_POINTS:
@@ -294,6 +307,7 @@ def _check_ranges(sc: Scenario, x: np.ndarray, shape: Shape) -> None:
     times = np.linspace(0.0, sc.stop.t_end, 41)
     checks = [("wall.extensibility", w.extensibility, 0.0, None), ("wall.yield_stress", w.yield_stress, 0.0, None),
               ("wall.flow_coupling", w.flow_coupling, -1.0, 1.0), ("cell.turgor", sc.cell.turgor, 0.0, None)]
+    checks += [(f"wall.full.{n}", p, None, None) for n, p in zip("FGH", w.full or ())]
     for key, prop, lo, hi in checks:
         if prop is None or any(p.needs_context and not isinstance(p, Table) for p in prop.profiles()):
             continue
@@ -312,11 +326,12 @@ def _check_ranges(sc: Scenario, x: np.ndarray, shape: Shape) -> None:
             if not np.all(np.isfinite(v)):
                 raise ScenarioError(sc.file, key, f"'{key}' is not finite at t = {t:g}: {_label(prop)} "
                                                   "returned a non-finite value")
+            limits.check_magnitude(sc.file, key, v, f"its values at t = {t:g} ({_label(prop)})")
             if key == "wall.flow_coupling":
                 if np.any(v <= lo) or np.any(v >= hi):
                     raise ScenarioError(sc.file, key, f"flow coupling must lie in (-1, 1); it reaches "
                                                       f"{v.min():.3g}..{v.max():.3g} at t = {t:g}")
-            elif np.any(v < lo):
+            elif lo is not None and np.any(v < lo):
                 raise ScenarioError(sc.file, key, f"'{key}' must not be negative; it reaches {v.min():.3g} at "
                                                   f"t = {t:g} ({_label(prop)} returned a value below the allowed "
                                                   f"minimum {lo:g})")

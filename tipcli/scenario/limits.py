@@ -27,26 +27,93 @@ PAPER_COUPLING_MAX = 0.92
 # F and G must agree at the pole (the meridional and circumferential directions coincide
 # there); relative tolerance of that check.
 POLE_FG_TOLERANCE = 1e-6
-# The growth zone of a hemisphere may reach at most this many radii onto the cylinder (the
-# length of the outline's shank): beyond, the "tip" is a long growing tube.
+# The growth zone may reach at most this many radii past the dome onto the cylinder (the
+# length of the outline's shank), for every shape: beyond, the "tip" is a long growing tube.
 CYLINDER_RADII = 2.0
 # The initial outline may turn at most this much (radians) between neighbouring grid points.
 MAX_TURN_PER_SPACING = 0.5
 # A periodic factor whose run spans more periods than this has lost its phase to round-off.
 MAX_PERIODS = 1e9
+# The largest magnitude of a property value (extensibility, yield stress, turgor, Hill
+# coefficient): the model multiplies at most three such numbers together (sigma_e^2 is a
+# coefficient times a stress squared, the rates are Phi times a stress over the radius), so at
+# 1e100 every product stays below 1e300, finite in double precision.
+MAX_PROPERTY_VALUE = 1e100
 
 
-def check_growth_zone(sc) -> None:
+def check_magnitude(file, key: str, values, where: str) -> None:
+    """Refuse property values beyond MAX_PROPERTY_VALUE (``where`` says which values)."""
+    v = np.abs(np.asarray(values, dtype=float))
+    if v.size and float(np.max(v)) > MAX_PROPERTY_VALUE:
+        raise ScenarioError(file, key, f"{where} reach {float(np.max(v)):.3g}, above {MAX_PROPERTY_VALUE:g}: the "
+                                       f"model multiplies such values together (stresses squared, extensibility "
+                                       f"times stress) and their products would overflow")
+
+
+def quarter_ellipse_length(radius: float, aspect: float) -> float:
+    """Arc length from the pole to the equator of the ellipse r = radius sin t, z = aspect radius cos t."""
+    t = np.linspace(0.0, 0.5 * math.pi, 4097)
+    return float(radius * np.sum(np.hypot(np.diff(np.sin(t)), aspect * np.diff(np.cos(t)))))
+
+
+def tip_extent(r: np.ndarray, z: np.ndarray) -> tuple[float, float, float]:
+    """The part of an outline (pole first) that the tip model describes, as (longest growth
+    zone, the outline's radius, length of its dome).
+
+    The dome runs from the pole to where the outline first comes within 1e-3 of its largest
+    radius; the tip goes on CYLINDER_RADII of that radius along the outline. An outline that
+    closes on the axis again (a sphere) is a tip over its whole length.
+    """
+    r, z = np.asarray(r, dtype=float), np.asarray(z, dtype=float)
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
+    radius = float(np.max(r))
+    if radius <= 0 or r[-1] < 1e-3 * radius:
+        return float(s[-1]), radius, float(s[-1])
+    dome = float(s[int(np.argmax(r >= (1 - 1e-3) * radius))])
+    return dome + CYLINDER_RADII * radius, radius, dome
+
+
+def _stated_extent(sc, table=None) -> tuple[float, float, float, str]:
+    """tip_extent of the outline the scenario states: the dome of ``cell.radius`` (a hemisphere,
+    or an ellipse of ``cell.aspect``) on its cylinder, or the table's own outline."""
+    c = sc.cell
+    if c.shape == "table":
+        longest, radius, dome = tip_extent(*table)
+        return longest, radius, dome, f"the outline in {c.file} (radius {radius:.4g})"
+    if c.shape == "sphere":
+        return math.pi * c.radius, c.radius, math.pi * c.radius, f"the sphere of radius {c.radius:g}"
+    aspect = c.aspect if c.shape == "ellipse" else 1.0
+    dome = quarter_ellipse_length(c.radius, aspect) if c.shape == "ellipse" else 0.5 * math.pi * c.radius
+    what = (f"the ellipse of radius {c.radius:g} and aspect {aspect:g}, whose dome is {dome:.4g} long"
+            if c.shape == "ellipse" else f"the hemisphere of radius {c.radius:g}")
+    return dome + CYLINDER_RADII * c.radius, c.radius, dome, what
+
+
+def check_growth_zone(sc, table=None) -> None:
     """Growth-zone length against the outline and the thin-shell model (before any outline
-    is built)."""
+    is built): the zone must lie within the tip of the outline the scenario states (its dome and
+    at most CYLINDER_RADII of its radius onto the cylinder; the whole of a sphere), for every
+    shape. ``table``: the (r, z) points of a table outline."""
     c, arc = sc.cell, sc.growth_zone.arc_length
-    if c.shape == "hemisphere":
-        longest = (0.5 * math.pi + CYLINDER_RADII) * c.radius
-        if arc > longest * (1 + 1e-9):
+    if c.shape != "table" or table is not None:
+        longest, radius, dome, what = _stated_extent(sc, table)
+        if arc > longest * (1 + 1e-9) and c.shape != "sphere":
             raise ScenarioError(sc.file, "growth_zone.arc_length",
-                                f"a growth zone of {arc:g} reaches {arc / c.radius - 0.5 * math.pi:.3g} radii onto the "
-                                f"cylinder; the tip model allows at most {CYLINDER_RADII:g} (arc_length <= "
-                                f"(pi/2 + {CYLINDER_RADII:g}) x radius = {longest:g})")
+                                f"a growth zone of {arc:g} reaches {(arc - dome) / radius:.3g} radii onto the "
+                                f"cylinder of {what}; the tip model allows at most {CYLINDER_RADII:g} "
+                                f"(arc_length <= {longest:.6g})")
+        if c.shape == "table" and radius > 0 and c.wall_thickness >= radius:
+            raise ScenarioError(sc.file, "cell.wall_thickness",
+                                f"the wall ({c.wall_thickness:g}) is not thinner than the radius of {what}: "
+                                f"the thin-shell model needs a wall much thinner than the cell")
+    if c.shape == "ellipse":
+        # The ellipse is shaped so that its quarter has the growth zone's arc length: its radius.
+        built = arc / quarter_ellipse_length(1.0, c.aspect)
+        if c.wall_thickness >= built:
+            raise ScenarioError(sc.file, "growth_zone.arc_length",
+                                f"a growth zone of {arc:g} makes an ellipse of radius {built:.4g} (its quarter has "
+                                f"the zone's arc length), not thicker than its wall ({c.wall_thickness:g}): the "
+                                f"thin-shell model needs a wall much thinner than the cell")
     if arc <= c.wall_thickness:
         raise ScenarioError(sc.file, "growth_zone.arc_length",
                             f"a growth zone of {arc:g} is not longer than the wall is thick ({c.wall_thickness:g}): "

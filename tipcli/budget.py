@@ -15,6 +15,8 @@ import time
 from dataclasses import dataclass, field
 from typing import Optional
 
+import numpy as np
+
 from .core.model import NumericalInstability
 
 MAX_RECORDS = 1e6          # recorded times (output.every) in one run
@@ -26,6 +28,96 @@ WARN_MEMORY = 2**30        # a note: the run will hold more than 1 GiB
 BYTES_PER_POINT = 16       # one (r, z) point of a recorded outline
 BYTES_PER_ROW = 600        # one history row (a dict of floats)
 MEMORY_FRACTION = 0.75     # default memory budget: this fraction of the machine's memory
+MAX_SECONDS = 6 * 3600.0   # a run predicted to take longer is refused unless a budget bounds it
+WARN_SECONDS = 60.0        # a note: the run will take minutes
+BYTES_PER_OUTLINE_ROW = 48  # one row of outline.csv (t, index, r, z, region)
+BYTES_PER_HISTORY_ROW = 110  # one row of history.csv
+# An error-controlled (implicit) scheme takes about this many steps per unit of the largest
+# strain rate times the time (measured on the shipped scenarios with the spectral scheme at
+# tolerance 1e-6: 107-212 steps for 1.8-23 units), plus its start-up steps.
+STEPS_PER_RATE_TIME = 10.0
+STARTUP_STEPS = 100.0
+
+
+def record_shank_limit(growth_points: int) -> int:
+    """Most shank points one recorded outline holds: the shank beyond the growth zone is
+    sampled, not written point by point (a follows-tip run adds a point every time wall leaves
+    the zone, tens of thousands over a long run)."""
+    return max(2 * int(growth_points), 64)
+
+
+def bounded_record(r: np.ndarray, z: np.ndarray, growth_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """The outline (growth zone then shank) with its shank sampled to at most
+    ``record_shank_limit`` points: the shank next to the zone (half the limit) point by point,
+    the rest at even steps of index, the base point always kept."""
+    limit = record_shank_limit(growth_points)
+    n_shank = len(r) - growth_points
+    if n_shank <= limit:
+        return r, z
+    near = limit // 2
+    far = np.unique(np.linspace(growth_points + near, len(r) - 1, limit - near).round().astype(int))
+    keep = np.concatenate((np.arange(growth_points + near), far))
+    return r[keep], z[keep]
+
+
+def _paper_step_seconds(points: int) -> float:
+    # Measured: 1-3.4 ms a step at 41-161 points (overhead-bound; load 2-6 on 2 cores).
+    return 1.0e-3 + 2.0e-6 * points
+
+
+def _spectral_step_seconds(points: int) -> float:
+    # Measured: 6-12 ms a step at 41-161 points (load 6 on 2 cores); dense Chebyshev algebra
+    # makes large meshes grow faster than linearly.
+    return 4.0e-3 + 2.0e-3 * (points / 100.0) ** 2
+
+
+STEP_COSTS = {"paper": _paper_step_seconds, "spectral": _spectral_step_seconds}
+
+
+def register_step_cost(scheme: str, seconds_per_step) -> None:
+    """Set the predicted wall-clock seconds of one step of ``scheme`` as a function of the
+    points (used by ``predict_seconds``; a scheme's own cost model replaces the default)."""
+    STEP_COSTS[scheme] = seconds_per_step
+
+
+def predict_seconds(scheme: str, points: int, steps: Optional[float]) -> Optional[float]:
+    """Predicted wall-clock seconds of ``steps`` steps of ``scheme`` at ``points`` points (None
+    when the steps are unknown). An unknown scheme costs as the paper scheme does."""
+    if steps is None:
+        return None
+    cost = STEP_COSTS.get(scheme, _paper_step_seconds)(int(points))
+    return float(steps) * cost
+
+
+def predict_steps(error_controlled: bool, horizon: float, every: float, first_step: Optional[float],
+                  step_cap: Optional[float], rate: float) -> Optional[float]:
+    """Time steps to reach ``horizon``.
+
+    An explicit scheme: its stable step on the initial state (``first_step``; the stiffness its
+    values imply), capped by the recording interval. An error-controlled scheme: at least one
+    step per ``step_cap`` (a fixed largest step) and per recorded time, and about
+    STEPS_PER_RATE_TIME steps per unit of ``rate`` (the largest strain rate, 1/time) times the
+    time. None when nothing can be said.
+    """
+    if not error_controlled:
+        if first_step is None:
+            return None
+        return horizon / min(first_step, every) if first_step > 0 else math.inf
+    counts = [horizon / every, STARTUP_STEPS + STEPS_PER_RATE_TIME * rate * horizon]
+    if step_cap is not None and step_cap > 0:
+        counts.append(horizon / step_cap)
+    steps = max(counts)
+    return steps if math.isfinite(steps) else math.inf
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.3g} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.3g} min"
+    if seconds < 3 * 86400:
+        return f"{seconds / 3600:.3g} h"
+    return f"{seconds / 86400:.3g} days"
 
 
 class BudgetExceeded(NumericalInstability):
@@ -68,8 +160,8 @@ def _gib(n: float) -> str:
 
 @dataclass
 class WorkEstimate:
-    """What a scenario asks for: points, recorded outlines, steps (None when the scheme
-    chooses its own), tip advance in zone lengths, and bytes held at the end."""
+    """What a scenario asks for: points, recorded outlines, steps (None when unknown), tip
+    advance in zone lengths, bytes held at the end, wall-clock seconds and bytes written."""
 
     outline_points: int
     records: float
@@ -77,10 +169,13 @@ class WorkEstimate:
     advance: Optional[float]
     memory: float
     notes: list[str] = field(default_factory=list)
+    seconds: Optional[float] = None
+    output_bytes: float = 0.0
 
     def as_dict(self) -> dict:
         return {"outline_points": self.outline_points, "records": self.records, "steps": self.steps,
-                "tip_advance_zone_lengths": self.advance, "memory_bytes": self.memory}
+                "tip_advance_zone_lengths": self.advance, "memory_bytes": self.memory,
+                "seconds": self.seconds, "output_bytes": self.output_bytes}
 
 
 @dataclass
@@ -146,11 +241,16 @@ def predict_outline_points(sc, initial_points: int, table_length: Optional[float
     return initial_points + (int(math.ceil(ratio)) if math.isfinite(ratio) and ratio < 1e18 else 10**18)
 
 
-def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed: float) -> WorkEstimate:
+def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed: float, *,
+                 error_controlled: bool = False, rate: float = 0.0, growth_points: Optional[int] = None,
+                 scheme: Optional[str] = None) -> WorkEstimate:
     """The work of the whole run from its settings and its first state.
 
-    ``first_step`` is the scheme's stable step on the initial state (None for a scheme that
-    chooses its own steps); ``tip_speed`` the initial tip speed (length/time).
+    ``first_step`` is an explicit scheme's stable step on the initial state (None for a scheme
+    that chooses its own steps); ``tip_speed`` the initial tip speed (length/time); ``rate`` the
+    largest strain rate on the initial state (1/time), from which an error-controlled scheme's
+    steps are estimated; ``growth_points`` the points of the growth zone (the recorded shank is
+    bounded by them: ``record_shank_limit``).
     """
     t_end, every = sc.stop.t_end, sc.output.every
     records = t_end / every
@@ -160,16 +260,21 @@ def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed
         length = rules["tip-length"].get("length")
         if isinstance(length, (int, float)):
             horizon = min(horizon, float(length) / tip_speed)
-    steps = None
-    if first_step is not None:  # a step of 0 (rates that overflow) is infinitely many steps
-        steps = horizon / min(first_step, every) if first_step > 0 else math.inf
-        if "max-steps" in rules and isinstance(rules["max-steps"].get("steps"), (int, float)):
-            steps = min(steps, float(rules["max-steps"]["steps"]))
+    steps = predict_steps(error_controlled, horizon, every, first_step, sc.numerics.dt, rate)
+    if steps is not None and "max-steps" in rules and isinstance(rules["max-steps"].get("steps"), (int, float)):
+        steps = min(steps, float(rules["max-steps"]["steps"]))
     advance = abs(tip_speed) * horizon / sc.growth_zone.arc_length
     kept = (min(records, horizon / every) + 2) if sc.output.outlines else 2
     rows = (steps / sc.output.history_every if steps is not None else 0.0) + min(records, horizon / every)
+    if error_controlled and steps is not None:
+        rows = steps + min(records, horizon / every)  # it records at every step
     memory = kept * outline_points * BYTES_PER_POINT + rows * BYTES_PER_ROW
-    return WorkEstimate(outline_points=outline_points, records=records, steps=steps, advance=advance, memory=memory)
+    points = growth_points if growth_points is not None else sc.numerics.points
+    per_record = min(outline_points, points + record_shank_limit(points) + 1)
+    written = kept * per_record * BYTES_PER_OUTLINE_ROW + rows * BYTES_PER_HISTORY_ROW
+    seconds = predict_seconds(scheme or sc.numerics.scheme, sc.numerics.points, steps)
+    return WorkEstimate(outline_points=outline_points, records=records, steps=steps, advance=advance, memory=memory,
+                        seconds=seconds, output_bytes=written)
 
 
 def refuse_or_note(sc, work: WorkEstimate, memory_budget: Optional[int]) -> list[str]:
@@ -182,12 +287,24 @@ def refuse_or_note(sc, work: WorkEstimate, memory_budget: Optional[int]) -> list
                             f"output.every = {sc.output.every:g} asks for {work.records:.3g} recorded times up to "
                             f"t_end = {sc.stop.t_end:g} (at most {MAX_RECORDS:g}); every step also lands on "
                             f"each of them")
-    bounded = bool(rules & {"max-steps", "wall-clock"})
+    bounded = bool(rules & {"max-steps", "wall-clock"}) or sc.numerics.max_seconds is not None
     if work.steps is not None and work.steps > MAX_STEPS and not bounded:
         raise ScenarioError(sc.file, "stop.t_end",
                             f"the run would take about {work.steps:.3g} time steps (t_end = {sc.stop.t_end:g} "
                             f"over a stable step of {sc.stop.t_end / work.steps:.3g} at the start; at most "
                             f"{MAX_STEPS:g}): shorten t_end or check the turgor, extensibility and points")
+    if work.seconds is not None and work.seconds > MAX_SECONDS and not bounded:
+        raise ScenarioError(sc.file, "stop.t_end",
+                            f"the run would take about {_duration(work.seconds)} ({work.steps:.3g} time steps of "
+                            f"the {sc.numerics.scheme} scheme at {sc.numerics.points} points; at most "
+                            f"{_duration(MAX_SECONDS)} without a budget): shorten t_end, check the values "
+                            f"(a stiff wall needs tiny steps), or give a wall-clock budget with --max-seconds "
+                            f"(numerics.max_seconds) to run it for that long")
+    if work.output_bytes > sc.output.max_mb * 2**20:
+        raise ScenarioError(sc.file, "output.every",
+                            f"the run would write about {work.output_bytes / 2**20:.3g} MiB of outlines and history "
+                            f"(more than output.max_mb = {sc.output.max_mb:g}): record less often (output.every), "
+                            f"set output.outlines = false, or raise output.max_mb")
     if work.advance is not None and work.advance > MAX_ADVANCE and not bounded:
         raise ScenarioError(sc.file, "stop.t_end",
                             f"at its initial tip speed the cell would advance {work.advance:.3g} growth-zone "
@@ -200,7 +317,10 @@ def refuse_or_note(sc, work: WorkEstimate, memory_budget: Optional[int]) -> list
                             f"budget of {_gib(memory_budget)}: record less often, set output.outlines = false, "
                             f"or raise numerics.max_memory_mb")
     notes = []
-    if work.steps is not None and work.steps > WARN_STEPS:
+    if work.seconds is not None and work.seconds > WARN_SECONDS:
+        notes.append(f"the run will take about {_duration(work.seconds)} ({work.steps:.3g} time steps); "
+                     f"numerics.max_seconds or --max-seconds bounds its wall-clock time")
+    elif work.steps is not None and work.steps > WARN_STEPS:
         notes.append(f"the run will take about {work.steps:.3g} time steps (hours); numerics.max_seconds "
                      f"or --max-seconds bounds its wall-clock time")
     if work.memory > WARN_MEMORY:

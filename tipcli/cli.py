@@ -288,8 +288,12 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         typer.echo(("warning: " if check.disagrees else "note: ") + check.note(), err=True)
     for note in built.stepper.notes():
         typer.echo(f"note: {note}", err=True)
+    plots = not no_plots
+    if plots and (result.diagnosis or {}).get("budget"):  # the budget bounds the command, writing included
+        plots = False
+        typer.echo("note: figures not drawn: the run used up its budget (the tables hold what it computed)", err=True)
     try:
-        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=not no_plots, figures=figures))
+        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=plots, figures=figures))
     except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
         typer.echo(f"interrupted; results in {folder.path}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
@@ -324,9 +328,12 @@ def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenari
     _echo_notes(built)
     work = built.work
     if work is not None:
+        from .budget import _duration
+
         steps = f", about {work.steps:.3g} steps" if work.steps is not None else ""
+        took = f" (about {_duration(work.seconds)})" if work.seconds is not None else ""
         typer.echo(f"predicted work: {work.outline_points} outline points, {work.records:.3g} recorded times"
-                   f"{steps}, {work.memory / 2**20:.3g} MiB held")
+                   f"{steps}{took}, {work.memory / 2**20:.3g} MiB held, {work.output_bytes / 2**20:.3g} MiB written")
     partly = " as far as it can be checked without its plugins" if sc.unloaded_plugins else ""
     typer.echo(f"{scenario}: ok{partly} ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
                f"t_end {sc.stop.t_end:g}{_unit(sc, 'time')})")

@@ -87,7 +87,10 @@ def _ask_rules(rules, monitor) -> Optional[str]:
 
 
 def _snapshot(state: CellState) -> Snapshot:
-    r, z = state.outline()
+    """The outline now, its shank sampled (``budget.bounded_record``): a record is bounded in points."""
+    from .budget import bounded_record
+
+    r, z = bounded_record(*state.outline(), state.points)
     return Snapshot(time=state.time, r=r.copy(), z=z.copy(), growth_points=state.points)
 
 
@@ -191,10 +194,14 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
                     snapshots.append(_snapshot(state))
                 next_snapshot += every
     except NumericalInstability as exc:
+        from .budget import BudgetExceeded
+
         status, reason = "failed", str(exc)
         diagnosis = {"what": exc.what, "where_s": exc.where, "time": exc.time, "step": exc.step}
         if getattr(exc, "plugin", None):
             diagnosis["plugin"] = exc.plugin
+        if isinstance(exc, BudgetExceeded):
+            diagnosis["budget"] = True
     except RuleFailure as exc:
         status, reason = "failed", str(exc)
         diagnosis = {"what": str(exc), "rule": exc.rule, "where_s": None, "time": state.time, "step": state.steps}
@@ -217,11 +224,14 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
     if status == "failed":
         # Report the last valid state, never the broken one.
         if last_good is not None:
+            from .budget import bounded_record
+
             final, length, t_good = last_good
             final_s = np.linspace(0.0, length, len(final.geom.r))
-            snapshots.append(Snapshot(time=t_good, r=np.concatenate((final.geom.r, state.shank_r)),
-                                      z=np.concatenate((final.geom.z, state.shank_z)),
-                                      growth_points=len(final.geom.r)))
+            if not snapshots or snapshots[-1].time < t_good:  # a state is recorded once
+                r, z = bounded_record(np.concatenate((final.geom.r, state.shank_r)),
+                                      np.concatenate((final.geom.z, state.shank_z)), len(final.geom.r))
+                snapshots.append(Snapshot(time=t_good, r=r, z=z, growth_points=len(final.geom.r)))
             if diagnosis is not None:
                 diagnosis["last_good_time"] = t_good
     elif not sc.output.outlines or snapshots[-1].time < state.time:

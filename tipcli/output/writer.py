@@ -199,7 +199,11 @@ def write_run_folder(built, result, out, plots: bool = True, provenance: Optiona
         with (stage / "outline.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(("t", "index", "r", "z", "region"))
+            last = None
             for snap in result.snapshots:
+                if last is not None and snap.time <= last:  # a record is written once
+                    continue
+                last = snap.time
                 n = len(snap.r)
                 regions = ["growth" if i < snap.growth_points else "shank" for i in range(n)]
                 w.writerows(zip([_fmt(snap.time)] * n, range(n), _floats(snap.r), _floats(snap.z), regions))

@@ -281,21 +281,35 @@ def _check_outline_size(sc: Scenario, initial_points: int, table=None) -> None:
 
 
 def _predict(sc: Scenario, stepper: Scheme, outline_points: int, memory: Optional[int]) -> WorkEstimate:
-    """The run's work from its first state; refuses absurd work (ScenarioError)."""
+    """The run's work from its first state; refuses absurd work (ScenarioError).
+
+    The initial state must evaluate to finite rates: the properties' products overflowing there
+    (each value within its own range) are refused here, naming the keys, not at t = 0 of the run.
+    """
     from ..core.model import NumericalInstability
     from ..core.stepper import stable_time_step
 
     try:
-        ev = stepper.evaluate()
-    except NumericalInstability:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            ev = stepper.evaluate()
+    except NumericalInstability:  # the run stops at t = 0 with its diagnosis (a plugin's, say)
         return WorkEstimate(outline_points, sc.stop.t_end / sc.output.every, None, None, 0.0)
+    rates = np.concatenate((np.ravel(ev.rates.s), np.ravel(ev.rates.theta), np.ravel(ev.velocity.normal)))
+    if not np.all(np.isfinite(rates)):
+        raise ScenarioError(sc.file, "wall", "the strain rates on the initial shape are not finite: the values "
+                                             "of cell.turgor and the wall's properties multiply to more than "
+                                             "double precision holds; check their sizes together")
     first = None
     if not stepper.error_controlled:
-        first, _, _ = stable_time_step(ev, stepper.state.spacing, sc.numerics.safety)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            first, _, _ = stable_time_step(ev, stepper.state.spacing, sc.numerics.safety)
         if sc.numerics.dt is not None:
             first = min(first, sc.numerics.dt)
         first = first if np.isfinite(first) else None
-    work = predict_work(sc, outline_points, first, float(ev.velocity.normal[0]))
+    rate = float(np.max(np.abs(np.concatenate((np.ravel(ev.rates.s), np.ravel(ev.rates.theta))))))
+    work = predict_work(sc, outline_points, first, float(ev.velocity.normal[0]),
+                        error_controlled=stepper.error_controlled, rate=rate,
+                        growth_points=len(stepper.state.r), scheme=sc.numerics.scheme)
     work.notes = refuse_or_note(sc, work, memory)
     return work
 

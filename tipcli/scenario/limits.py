@@ -24,6 +24,10 @@ from ..errors import ScenarioError
 # paper scheme is refused.
 COUPLING_WARN = 0.9
 PAPER_COUPLING_MAX = 0.92
+# Beyond the largest coupling any scheme was shown to converge at, every scheme is refused: at
+# 1 - 1e-18 (a Hill H of 9.2e18) the spectral scheme's steps shrank to 3e-11 and the run would
+# have taken about 1e11 of them.
+COUPLING_MAX = 0.999
 # F and G must agree at the pole (the meridional and circumferential directions coincide
 # there); relative tolerance of that check.
 POLE_FG_TOLERANCE = 1e-6
@@ -144,7 +148,7 @@ def check_wall(sc, x: np.ndarray, times: np.ndarray, shape, error_controlled: bo
     """Positive definite yield function, F = G at the pole, and the coupling below its limits.
 
     Returns notes for a coupling above COUPLING_WARN; raises ScenarioError beyond the limits
-    (PAPER_COUPLING_MAX for a scheme that is not ``error_controlled``).
+    (COUPLING_MAX for every scheme, PAPER_COUPLING_MAX for a scheme that is not ``error_controlled``).
     """
     w = sc.wall
     worst, worst_t = -np.inf, 0.0
@@ -179,6 +183,12 @@ def check_wall(sc, x: np.ndarray, times: np.ndarray, shape, error_controlled: bo
             worst, worst_t = float(coupling[i]), float(t)
     key = "wall.full" if w.full is not None else "wall.flow_coupling"
     what = ("the Hill wall's coupling H / sqrt((G + H)(F + H))" if w.full is not None else "the flow coupling")
+    if worst > COUPLING_MAX * (1 + 1e-12):
+        raise ScenarioError(sc.file, key,
+                            f"{what} reaches {worst:.10g} (t = {worst_t:g}); every scheme takes at most "
+                            f"{COUPLING_MAX:g}: at 1 the yield function degenerates (an equal-biaxial stress does "
+                            f"not yield the wall) and near it the shape changes so fast that a run would "
+                            f"take a practically endless number of tiny steps")
     if worst > PAPER_COUPLING_MAX and not error_controlled:
         raise ScenarioError(sc.file, key,
                             f"{what} reaches {worst:.4g} (t = {worst_t:g}); the paper scheme takes at most "

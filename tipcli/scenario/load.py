@@ -202,6 +202,7 @@ class OutputSpec:
     history_every: int
     outlines: bool
     reference_outline: Optional[str] = None  # CSV r,z next to the scenario; compared with the final outline
+    max_mb: float = 1024.0  # the run's files (outline.csv, history.csv, ...) predicted larger are refused (MiB)
 
 
 @dataclass
@@ -654,6 +655,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     if not isinstance(outlines, bool):
         raise out.error("outlines", "'outlines' must be true or false")
     out.resolved["outlines"] = outlines
+    max_mb = out.number("max_mb", 1024.0, positive=True)
     reference = out.string("reference_outline")
     if reference is not None:
         from ..outlines import read_outline
@@ -677,7 +679,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
                               accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb),
         stop=StopSpec(t_end=t_end, rules=rules),
         output=OutputSpec(every=every, history_every=history_every, outlines=outlines,
-                          reference_outline=reference),
+                          reference_outline=reference, max_mb=max_mb),
         file=path, resolved=top.resolved, sweep=sweep,
     )
 

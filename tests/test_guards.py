@@ -187,7 +187,7 @@ def test_coarse_grid_that_does_not_resolve_the_outline_is_refused(tmp_path):
     (["cell.turgor=9.2e18"], "stop.t_end", "time steps"),
     (["stop.t_end=1e308"], "stop.t_end", "too large"),
     (["stop.t_end=1e90"], "output.every", "recorded times"),
-    (["stop.t_end=1e9", "output.every=1e4", "numerics.scheme='spectral'"], "stop.t_end", "growth-zone lengths"),
+    (["stop.t_end=1e9", "output.every=1e4", "numerics.scheme='spectral'"], "stop.t_end", "time steps"),
     (["growth_zone.arc_length=1e308"], "growth_zone.arc_length", "too large"),
     (["growth_zone.arc_length=5e-324"], "growth_zone.arc_length", "too small"),
     (["cell.radius=1e308"], "cell.radius", "too large"),

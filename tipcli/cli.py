@@ -641,8 +641,11 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
     def write(folder):
         made.extend(write_paper(folder, ids, settings, observed, log=lambda m: typer.echo(m, err=True))[1])
 
-    with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
-        out_dir = _written(folder, write)
+    try:
+        with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
+            out_dir = _written(folder, write)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept
+        _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
     held = [f for f in made if f.holds]
     typer.echo(f"{len(held)} of {len(made)} figures hold every claim checked"
                + ("" if len(held) == len(made) else ": not " + ", ".join(f"Fig. {f.id}" for f in made if not f.holds)))

@@ -591,6 +591,8 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     from ..schemes import AUTO, SCHEMES, choose_scheme
 
     if requested not in SCHEMES and requested != AUTO:
+        if requested in SCHEMES.broken:  # an installed scheme that failed to load: say why
+            raise num.error("scheme", SCHEMES.unknown(requested))
         known = [AUTO, *SCHEMES]
         close = difflib.get_close_matches(requested, known, n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""

@@ -111,6 +111,27 @@ def _local_context():
     return multiprocessing.get_context("spawn")
 
 
+def _drop_unstarted_clusters() -> None:
+    """Close the Dask clusters of this process that an interrupt caught while they started, and
+    forget them: distributed's own exit hook would close them again and fail on workers that never
+    started (an AssertionError printed after "interrupted")."""
+    import logging
+
+    quiet_dask_logs()
+    # The workers' start-up tasks end in errors nobody waits for now: asyncio would print each.
+    logging.getLogger("asyncio").setLevel(logging.CRITICAL)
+    try:
+        from distributed.deploy.spec import SpecCluster
+    except ImportError:  # pragma: no cover - distributed was importable a moment ago
+        return
+    for cluster in list(getattr(SpecCluster, "_instances", ())):
+        try:
+            cluster.close(timeout=5)
+        except BaseException:  # noqa: BLE001 - a cluster that never started cannot close cleanly
+            pass
+        SpecCluster._instances.discard(cluster)
+
+
 class SweepExecutor:
     """A ``concurrent.futures.Executor`` for members and the number of members it runs at once.
 
@@ -145,6 +166,14 @@ class SweepExecutor:
         return self
 
     def _start_dask(self) -> None:
+        try:
+            self._start_dask_cluster()
+        except KeyboardInterrupt:  # while the cluster starts: no half-started cluster left to atexit
+            _drop_unstarted_clusters()
+            self._client = self._cluster = None
+            raise
+
+    def _start_dask_cluster(self) -> None:
         try:
             import distributed
         except ImportError:

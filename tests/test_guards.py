@@ -398,3 +398,309 @@ def test_a_step_that_no_longer_advances_the_time_fails_instead_of_spinning(tmp_p
     res = simulate(built)
     assert res.status == "failed" and "no longer advances the time" in res.diagnosis["what"]
     assert res.state.steps == 1
+
+
+# ----------------------------------------------------------------------------- what check accepts, run does right
+
+ROOT = Path(__file__).resolve().parent.parent
+FIT = ROOT / "scenarios" / "fit"
+
+
+def _ellipse(tmp_path, aspect, arc, name="ell.toml"):
+    text = BASE.replace("WALL", "flow_coupling = 0.5").replace('shape = "hemisphere"',
+                                                               f'shape = "ellipse"\naspect = {aspect}')
+    text = text.replace("[wall]", f'[growth_zone]\narc_length = {arc}\nboundary = "follows-tip"\n[wall]')
+    return scenario(tmp_path, text=text.replace("wall_thickness = 0.5", "wall_thickness = 0.1"), name=name)
+
+
+def test_ellipse_growth_zone_is_limited_like_every_other_tip(tmp_path):
+    """An ellipse took any growth-zone length (arc_length = 100 on radius 1: a tip speed of 10531,
+    7.47 at arc length 3, no note). The zone must lie within the dome of the stated radius and 2
+    radii onto its cylinder, the rule of the hemisphere."""
+    refused(_ellipse(tmp_path, 1.5, 100), "growth_zone.arc_length", "radii onto the cylinder", "ellipse")
+    refused(_ellipse(tmp_path, 0.5, 4, "b.toml"), "growth_zone.arc_length", "2.79 radii")
+    res = cli("check", _ellipse(tmp_path, 1.5, 3, "c.toml"))
+    assert res.exit_code == 0, res.output
+
+
+def test_table_outline_growth_zone_is_limited_by_its_own_radius(tmp_path):
+    t = np.linspace(0, np.pi / 2, 40)
+    r = np.concatenate((np.sin(t), np.ones(40)))
+    z = np.concatenate((np.cos(t), -np.linspace(0.1, 4, 40)))
+    p = _table_scenario(tmp_path, "r,z\n" + "\n".join(f"{a:.9g},{b:.9g}" for a, b in zip(r, z)) + "\n")
+    assert cli("check", p).exit_code == 0
+    refused(p, "growth_zone.arc_length", "radii onto the cylinder", sets=["growth_zone.arc_length=4.0"])
+    # The same outline twice as wide allows a zone twice as long.
+    p2 = scenario(tmp_path, name="wide.toml", text=p.read_text().replace('"o.csv"', '"w.csv"'))
+    (tmp_path / "w.csv").write_text("r,z\n" + "\n".join(f"{2 * a:.9g},{2 * b:.9g}" for a, b in zip(r, z)) + "\n")
+    assert cli("check", p2, "--set", "growth_zone.arc_length=4.0").exit_code == 0
+
+
+@pytest.mark.parametrize("rows,words", [
+    ([(0, 1), (0.5, 0.8), (-0.9, 0.3), (1, 0), (1, -1)], ("point 3", "r >= 0")),
+    ([(0, -1), (0.5, -0.8), (0.9, -0.3), (1, 0), (1, 1)], ("z rises", "decreasing")),
+])
+def test_table_outline_must_be_one_flank_falling_from_the_pole(tmp_path, rows, words):
+    """Negative r, or z growing away from the pole, passed check and failed at t = 0 (exit 3)."""
+    p = _table_scenario(tmp_path, "r,z\n" + "\n".join(f"{a},{b}" for a, b in rows) + "\n")
+    refused(p, "cell.file", "o.csv", *words)
+    refused(p, "cell.file", *words, command="run")
+
+
+def test_property_table_whose_products_overflow_is_refused_without_a_warning(tmp_path):
+    (tmp_path / "ext.csv").write_text("s,value\n0,1e308\n0.5,1e308\n1.5,0\n")
+    p = scenario(tmp_path, text=BASE.replace("WALL", "flow_coupling = 0.5").replace(
+        'extensibility = { profile = "cos2", scale = 1.0, width = 1.0 }',
+        'extensibility = { profile = "table", file = "ext.csv" }'))
+    refused(p, "wall.extensibility.file", "ext.csv", "overflow")
+
+
+def test_hill_coupling_at_one_is_refused_for_every_scheme(tmp_path):
+    """wall.full.H = 2^63 - 1 passed check and ran for ever (its steps shrank to 3e-11)."""
+    nitella = ROOT / "scenarios" / "nitella.toml"
+    line = refused(nitella, "wall.full", "at most 0.999", sets=["wall.full.H=9223372036854775807"])
+    assert "every scheme" in line
+    refused(nitella, "wall.full", "at most 0.999", sets=["wall.full.H=1e6", "numerics.scheme='spectral'"])
+
+
+def test_a_fixed_tiny_step_is_predicted_said_and_refused_beyond_hours(tmp_path):
+    """dt = 1e-9 to t = 1e-4 ran past 150 s with no word; longer runs must be refused, with the
+    option that allows them."""
+    p = scenario(tmp_path)
+    for scheme in ("paper", "spectral"):
+        res = cli("check", p, "--set", f"numerics.scheme='{scheme}'", "--set", "numerics.dt=1e-9",
+                  "--set", "stop.t_end=1e-4", "--set", "output.every=1e-4")
+        assert res.exit_code == 0, res.output
+        line = next(x for x in res.output.splitlines() if x.startswith("predicted work"))
+        assert "about 1e+05 steps" in line and "min" in line or "s)" in line, line
+        assert any(x.startswith("note: the run will take about") for x in res.output.splitlines()), res.output
+        sets = [f"numerics.scheme='{scheme}'", "numerics.dt=1e-9", "stop.t_end=0.1", "output.every=0.01"]
+        refused(p, "stop.t_end", "--max-seconds", "time steps", sets=sets)
+        res = cli("check", p, *[x for s in sets + ["numerics.max_seconds=10"] for x in ("--set", s)])
+        assert res.exit_code == 0, res.output
+
+
+def test_check_predicts_steps_for_the_spectral_scheme(tmp_path):
+    res = cli("check", scenario(tmp_path), "--set", "numerics.scheme='spectral'")
+    line = next(x for x in res.output.splitlines() if x.startswith("predicted work"))
+    assert "steps" in line and "MiB written" in line, line
+
+
+def test_bounded_record_samples_the_shank_and_keeps_the_zone_and_the_base():
+    from tipcli.budget import bounded_record, record_shank_limit
+
+    n, shank = 41, 47519
+    r = np.concatenate((np.sin(np.linspace(0, np.pi / 2, n)), np.ones(shank)))
+    z = np.concatenate((np.cos(np.linspace(0, np.pi / 2, n)), -np.arange(1, shank + 1) * 0.04))
+    br, bz = bounded_record(r, z, n)
+    assert len(br) <= n + record_shank_limit(n) + 1
+    assert np.array_equal(br[:n], r[:n]) and bz[-1] == z[-1]  # every zone point, the base
+    assert np.all(np.diff(bz) < 0)  # still an outline, in order
+    small = bounded_record(r[:n + 10], z[:n + 10], n)
+    assert len(small[0]) == n + 10  # a short shank is kept point by point
+
+
+def test_a_spent_budget_writes_each_record_once_bounded_and_valid(tmp_path):
+    """A budget that stopped the run right after a recorded step wrote that record twice, and a
+    record held every shank point (47,519 points, 211-377 MB)."""
+    import csv
+    from collections import Counter
+
+    out = tmp_path / "out"
+    res = cli("run", scenario(tmp_path), "--set", "stop.t_end=2", "--set", "output.every=1e-4",
+              "--set", "numerics.points=21", "--max-seconds", "1", "--out", out, "--progress", "none")
+    assert res.exit_code == 3, res.output
+    assert "figures not drawn" in res.output and not list(out.glob("*.png"))
+    with (out / "outline.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    keys = Counter((row["t"], row["index"]) for row in rows)
+    assert keys and max(keys.values()) == 1
+    per_record = Counter(row["t"] for row in rows)
+    assert max(per_record.values()) <= 21 + 64 + 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["diagnosis"]["budget"] and "wall-clock budget" in summary["diagnosis"]["what"]
+
+
+def test_a_long_shank_is_recorded_sampled(tmp_path):
+    """A shank of thousands of points (what a long follows-tip run lays behind its zone) is
+    recorded sampled, in order, with the zone and the base point."""
+    from tipcli.budget import record_shank_limit
+
+    built = build(load_scenario(scenario(tmp_path), ["stop.t_end=0.02", "output.every=0.01"]))
+    st = built.stepper.state
+    extra = 5000
+    st.shank_r = np.concatenate((st.shank_r, np.full(extra, st.shank_r[-1])))
+    st.shank_z = np.concatenate((st.shank_z, st.shank_z[-1] - 0.01 * np.arange(1, extra + 1)))
+    res = simulate(built)
+    assert res.status == "completed" and len(res.snapshots) >= 3
+    for snap in res.snapshots:
+        assert len(snap.r) - snap.growth_points <= record_shank_limit(21)
+        assert np.all(np.diff(snap.z[snap.growth_points:]) < 0)
+        assert snap.z[-1] == pytest.approx(st.shank_z[-1])
+
+
+# -- files and options
+
+
+def _fit(*args):
+    return cli("fit", FIT / "cell.toml", "--data", FIT / "obs.csv", "--free", "wall.flow_coupling=0.1:0.9", *args)
+
+
+def test_fit_seed_must_be_non_negative(tmp_path):
+    res = _fit("--starts", "2", "--seed", "-1", "--out", tmp_path / "o")
+    assert res.exit_code == 2 and "--seed" in res.output and "Traceback" not in res.output, res.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_fit_bounds_are_checked_against_the_model_limits(tmp_path):
+    res = cli("fit", FIT / "cell.toml", "--data", FIT / "obs.csv", "--free", "wall.flow_coupling=-5:5",
+              "--out", tmp_path / "o")
+    errors = [x for x in res.output.splitlines() if x.startswith("error:")]
+    assert res.exit_code == 2 and len(errors) == 1 and "Traceback" not in res.output, res.output
+    assert "low bound -5" in errors[0] and "(-1, 1)" in errors[0]
+
+
+def test_fit_tip_speed_file_errors_name_that_file(tmp_path):
+    late = tmp_path / "late.csv"
+    late.write_text("t,speed\n99,1\n")
+    res = _fit("--tip-speed", late, "--out", tmp_path / "o")
+    assert res.exit_code == 2 and "late.csv" in res.output and "obs.csv" not in res.output, res.output
+    neg = tmp_path / "neg.csv"
+    neg.write_text("t,speed\n0.1,-2\n")
+    res = _fit("--tip-speed", neg, "--out", tmp_path / "o")
+    assert res.exit_code == 2 and "neg.csv" in res.output and "negative" in res.output, res.output
+
+
+def test_data_files_that_are_not_files_are_named_for_what_they_are(tmp_path):
+    for target, words in ((tmp_path, "folder"), (Path("/dev/zero"), "not a regular file"),
+                          (tmp_path / "missing.csv", "not found"),
+                          (tmp_path / ("x" * 300 + ".csv"), "too long")):
+        res = cli("fit", FIT / "cell.toml", "--data", target, "--free", "wall.flow_coupling=0.1:0.9",
+                  "--out", tmp_path / "o")
+        assert res.exit_code == 2 and words in res.output and "Traceback" not in res.output, res.output
+
+
+def test_no_file_contents_are_echoed(tmp_path):
+    secret = tmp_path / "secret.txt"
+    secret.write_text("root:x:0:0:hunter2:/root:/bin/bash\nline two\n")
+    res = cli("fit", FIT / "cell.toml", "--data", secret, "--free", "wall.flow_coupling=0.1:0.9", "--out", tmp_path / "o")
+    assert res.exit_code == 2 and "hunter2" not in res.output and "secret.txt" in res.output, res.output
+    res = cli("paper", "--observed", secret, "--figure", "11", "--out", tmp_path / "p")
+    assert res.exit_code == 2 and "hunter2" not in res.output and "secret.txt" in res.output, res.output
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,r,z\n0,0,hunter2\n")
+    res = cli("fit", FIT / "cell.toml", "--data", bad, "--free", "wall.flow_coupling=0.1:0.9", "--out", tmp_path / "o")
+    assert res.exit_code == 2 and "line 2" in res.output, res.output
+
+
+def test_long_scenario_and_table_names_get_one_clear_error(tmp_path):
+    long_name = "s" * 300 + ".toml"
+    res = cli("check", tmp_path / long_name)
+    errors = [x for x in res.output.splitlines() if x.startswith("error:")]
+    assert res.exit_code == 2 and len(errors) == 1 and "too long" in errors[0], res.output
+    p = _table_scenario(tmp_path, "r,z\n0,1\n")
+    p.write_text(p.read_text().replace('"o.csv"', '"' + "t" * 300 + '.csv"'))
+    refused(p, "cell.file", "too long")
+
+
+def test_failed_scheme_entry_point_gives_its_reason(tmp_path):
+    import subprocess
+    import sys
+
+    site = tmp_path / "site"
+    dist = site / "tipcli_badscheme-0.1.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: tipcli-badscheme\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[tipcli.schemes]\nfancy = tipcli_badscheme_mod:Fancy\n")
+    (site / "tipcli_badscheme_mod.py").write_text("raise ImportError('needs a compiled solver')\n")
+    p = scenario(tmp_path, text=BASE.replace("WALL", "flow_coupling = 0.5").replace('scheme = "paper"', 'scheme = "fancy"'))
+    env = {**__import__("os").environ, "PYTHONPATH": str(site)}
+    res = subprocess.run([sys.executable, "-m", "tipcli", "check", str(p)], capture_output=True, text=True, env=env)
+    assert res.returncode == 2, res.stderr
+    error = [x for x in res.stderr.splitlines() if x.startswith("error:")]
+    assert len(error) == 1 and "failed to load" in error[0] and "needs a compiled solver" in error[0], res.stderr
+
+
+def test_anisotropy_of_no_runs_is_an_error_and_writes_nothing(tmp_path):
+    import tipcli
+    from tipcli.analysis.anisotropy import AnisotropyError
+
+    with pytest.raises(AnisotropyError, match="at least one run"):
+        tipcli.anisotropy([], out=tmp_path / "a")
+    assert not (tmp_path / "a").exists()
+
+
+def test_set_values_must_be_scenario_values(tmp_path):
+    import tipcli
+
+    p = scenario(tmp_path)
+    with pytest.raises(ScenarioError, match="type object"):
+        tipcli.simulate(p, set={"stop.t_end": object()})
+    res = tipcli.simulate(p, set={"stop.t_end": np.float64(0.02), "numerics.points": np.int64(21)})
+    assert res.ok and res.summary["t_end"] == pytest.approx(0.02)
+
+
+def _wait_for(predicate, timeout=120.0):
+    import time
+
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_paper_stopped_by_sigterm_says_interrupted(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    err = tmp_path / "err.txt"
+    with err.open("w") as fh:
+        proc = subprocess.Popen([sys.executable, "-m", "tipcli", "paper", "--quick", "--figure", "8", "--out",
+                                 str(tmp_path / "p")], stdout=subprocess.DEVNULL, stderr=fh)
+        try:
+            assert _wait_for(lambda: "tipcli paper:" in err.read_text())  # the figures have started
+            proc.send_signal(signal.SIGTERM)
+            code = proc.wait(timeout=120)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    text = err.read_text()
+    assert code == 130 and "interrupted" in text and "Traceback" not in text, text
+    assert not (tmp_path / "p").exists()
+
+
+def test_dask_cluster_interrupted_while_it_starts_leaves_no_exit_error(tmp_path):
+    """Ctrl-C once the cluster has its workers but before the executor is up: one clean exit (the
+    window where distributed's exit hook failed is narrower than this test can aim at)."""
+    pytest.importorskip("distributed")
+    import subprocess
+    import sys
+
+    script = tmp_path / "start.py"
+    script.write_text(
+        "import os, signal, threading, time\n"
+        "from distributed.deploy.spec import SpecCluster\n"
+        "from tipcli.sweep.execute import SweepExecutor\n"
+        "def interrupt():\n"
+        "    while not any(getattr(c, 'workers', None) for c in list(SpecCluster._instances)):\n"
+        "        time.sleep(0.01)\n"
+        "    os.kill(os.getpid(), signal.SIGINT)\n"
+        "if __name__ == '__main__':\n"
+        "    threading.Thread(target=interrupt, daemon=True).start()\n"
+        "    try:\n"
+        "        SweepExecutor('dask', 2).__enter__()\n"
+        "    except KeyboardInterrupt:\n"
+        "        print('interrupted')\n")
+    res = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300,
+                         preexec_fn=_sigint_default)
+    assert "interrupted" in res.stdout, res.stdout + res.stderr
+    assert "AssertionError" not in res.stderr and "Exception ignored" not in res.stderr, res.stderr
+
+
+def _sigint_default():
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

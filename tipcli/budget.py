@@ -264,15 +264,20 @@ def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed
     if steps is not None and "max-steps" in rules and isinstance(rules["max-steps"].get("steps"), (int, float)):
         steps = min(steps, float(rules["max-steps"]["steps"]))
     advance = abs(tip_speed) * horizon / sc.growth_zone.arc_length
-    kept = (min(records, horizon / every) + 2) if sc.output.outlines else 2
-    rows = (steps / sc.output.history_every if steps is not None else 0.0) + min(records, horizon / every)
-    if error_controlled and steps is not None:
-        rows = steps + min(records, horizon / every)  # it records at every step
+    seconds = predict_seconds(scheme or sc.numerics.scheme, sc.numerics.points, steps)
+    # A wall-clock budget ends the run early: what it holds and writes is bounded by it too.
+    done = 1.0
+    if sc.numerics.max_seconds is not None and seconds is not None and seconds > sc.numerics.max_seconds:
+        done = sc.numerics.max_seconds / seconds
+    done_steps = steps * done if steps is not None else None
+    kept = (min(records, horizon / every) * done + 2) if sc.output.outlines else 2
+    rows = (done_steps / sc.output.history_every if done_steps is not None else 0.0) + min(records, horizon / every) * done
+    if error_controlled and done_steps is not None:
+        rows = done_steps + min(records, horizon / every) * done  # it records at every step
     memory = kept * outline_points * BYTES_PER_POINT + rows * BYTES_PER_ROW
     points = growth_points if growth_points is not None else sc.numerics.points
     per_record = min(outline_points, points + record_shank_limit(points) + 1)
     written = kept * per_record * BYTES_PER_OUTLINE_ROW + rows * BYTES_PER_HISTORY_ROW
-    seconds = predict_seconds(scheme or sc.numerics.scheme, sc.numerics.points, steps)
     return WorkEstimate(outline_points=outline_points, records=records, steps=steps, advance=advance, memory=memory,
                         seconds=seconds, output_bytes=written)
 

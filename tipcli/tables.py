@@ -46,39 +46,27 @@ def file_problem(path) -> str | None:
     return None
 
 
-def read_table(base_dir, name: str, columns: tuple[str, ...], sorted_by: str | None = None):
-    """Read the named numeric columns of a CSV file relative to ``base_dir``.
-
-    ``sorted_by`` (default: the first column, for two-column tables of s,value) must be
-    strictly increasing.
-    """
-    path = Path(base_dir) / name
-    problem = file_problem(path)
-    if problem is not None:
-        shown = name if len(str(name)) <= 80 else str(name)[:60] + "..."
-        raise TableError(f"table file '{shown}' {problem}" + (f" (looked in {path.parent})"
-                                                              if problem.startswith("not found") else ""))
+def _fast_columns(lines: list, idx: list, width: int):
+    """The columns ``idx`` of plain numeric CSV lines (NumPy's parser: 400,000 rows in well under
+    a second), or None when any line is not plain numbers (quoted, short, text)."""
+    if not lines:
+        return np.empty((0, len(idx)))
     try:
-        with path.open(newline="", encoding="utf-8-sig") as fh:  # a BOM is not part of the header
-            rows = list(csv.reader(row for row in fh if row.strip() and not row.lstrip().startswith("#")))
-    except OSError as exc:
-        raise TableError(f"cannot read table file '{name}': {exc.strerror or type(exc).__name__}") from None
-    except UnicodeDecodeError:
-        raise TableError(f"table file '{name}' is not UTF-8 text (a CSV file with columns "
-                         f"{', '.join(columns)} is expected)") from None
+        arr = np.loadtxt(lines, delimiter=",", usecols=idx, ndmin=2, dtype=float, comments=None)
+    except (ValueError, IndexError):
+        return None
+    return arr if arr.shape == (len(lines), len(idx)) else None
+
+
+def _slow_columns(lines: list, name: str, columns, idx) -> list:
+    """Row by row, for the message of the first row that is not numbers."""
+    try:
+        rows = list(csv.reader(lines))
     except csv.Error:
         raise TableError(f"table file '{name}' cannot be read as CSV (columns {', '.join(columns)} "
                          "are expected)") from None
-    if not rows:
-        raise TableError(f"table file '{name}' is empty")
-    header = [h.strip() for h in rows[0]]
-    missing = [c for c in columns if c not in header]
-    if missing:
-        raise TableError(f"table file '{name}' needs columns {', '.join(columns)}, named in its first line "
-                         f"(comma-separated); no column there is named {', '.join(missing)}")
-    idx = [header.index(c) for c in columns]
     data = []
-    for lineno, row in enumerate(rows[1:], start=2):
+    for lineno, row in enumerate(rows, start=2):
         for c, i in zip(columns, idx):
             try:
                 float(row[i])
@@ -87,7 +75,63 @@ def read_table(base_dir, name: str, columns: tuple[str, ...], sorted_by: str | N
             except ValueError:
                 raise TableError(f"table file '{name}' row {lineno} is not numeric (column '{c}')") from None
         data.append([float(row[i]) for i in idx])
-    arr = np.array(data, dtype=float)
+    return data
+
+
+_CACHE: dict = {}  # (path, columns, sorted_by, mtime, size) -> columns: a build reads one file several times
+_CACHE_SIZE = 4
+
+
+def read_table(base_dir, name: str, columns: tuple[str, ...], sorted_by: str | None = None):
+    """Read the named numeric columns of a CSV file relative to ``base_dir``.
+
+    ``sorted_by`` (default: the first column, for two-column tables of s,value) must be
+    strictly increasing. A file read before and unchanged since (same size and modification
+    time) is not parsed again.
+    """
+    import os
+
+    path = Path(base_dir) / name
+    problem = file_problem(path)
+    if problem is not None:
+        shown = name if len(str(name)) <= 80 else str(name)[:60] + "..."
+        raise TableError(f"table file '{shown}' {problem}" + (f" (looked in {path.parent})"
+                                                              if problem.startswith("not found") else ""))
+    st = os.stat(path)
+    key = (str(path.resolve()), tuple(columns), sorted_by, st.st_mtime_ns, st.st_size)
+    if key not in _CACHE:
+        if len(_CACHE) >= _CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[key] = _read_table(path, name, columns, sorted_by)
+    return tuple(c.copy() for c in _CACHE[key])
+
+
+def _read_table(path: Path, name: str, columns: tuple[str, ...], sorted_by):
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as fh:  # a BOM is not part of the header
+            lines = [row for row in fh if row.strip() and not row.lstrip().startswith("#")]
+        header_row = next(csv.reader(lines[:1]), None)
+    except OSError as exc:
+        raise TableError(f"cannot read table file '{name}': {exc.strerror or type(exc).__name__}") from None
+    except UnicodeDecodeError:
+        raise TableError(f"table file '{name}' is not UTF-8 text (a CSV file with columns "
+                         f"{', '.join(columns)} is expected)") from None
+    except csv.Error:
+        raise TableError(f"table file '{name}' cannot be read as CSV (columns {', '.join(columns)} "
+                         "are expected)") from None
+    if header_row is None:
+        raise TableError(f"table file '{name}' is empty")
+    header = [h.strip() for h in header_row]
+    missing = [c for c in columns if c not in header]
+    if missing:
+        raise TableError(f"table file '{name}' needs columns {', '.join(columns)}, named in its first line "
+                         f"(comma-separated); no column there is named {', '.join(missing)}")
+    idx = [header.index(c) for c in columns]
+    arr = _fast_columns(lines[1:], idx, len(header))
+    if arr is None:  # something to report: the row-by-row reading says which row and column
+        data = _slow_columns(lines[1:], name, columns, idx)
+        arr = np.array(data, dtype=float)
+    arr = arr.reshape(-1, len(columns))
     if len(arr) < 2:
         raise TableError(f"table file '{name}' needs at least two rows")
     if not np.all(np.isfinite(arr)):

@@ -328,8 +328,12 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         typer.echo(("warning: " if check.disagrees else "note: ") + check.note(), err=True)
     for note in built.stepper.notes():
         typer.echo(f"note: {note}", err=True)
+    plots = not no_plots
+    if plots and (result.diagnosis or {}).get("budget"):  # the budget bounds the command, writing included
+        plots = False
+        typer.echo("note: figures not drawn: the run used up its budget (the tables hold what it computed)", err=True)
     try:
-        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=not no_plots, figures=figures))
+        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=plots, figures=figures))
     except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
         typer.echo(f"interrupted; results in {folder.path}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
@@ -364,9 +368,12 @@ def check(scenario: Path = _scenario_argument(),
     _echo_notes(built)
     work = built.work
     if work is not None:
+        from .budget import _duration
+
         steps = f", about {work.steps:.3g} steps" if work.steps is not None else ""
+        took = f" (about {_duration(work.seconds)})" if work.seconds is not None else ""
         typer.echo(f"predicted work: {work.outline_points} outline points, {work.records:.3g} recorded times"
-                   f"{steps}, {work.memory / 2**20:.3g} MiB held")
+                   f"{steps}{took}, {work.memory / 2**20:.3g} MiB held, {work.output_bytes / 2**20:.3g} MiB written")
     partly = " as far as it can be checked without its plugins" if sc.unloaded_plugins else ""
     typer.echo(f"{scenario}: ok{partly} ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
                f"t_end {sc.stop.t_end:g}{_unit(sc, 'time')})")
@@ -719,8 +726,11 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
     def write(folder):
         made.extend(write_paper(folder, ids, settings, observed, log=lambda m: typer.echo(m, err=True))[1])
 
-    with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
-        out_dir = _written(folder, write)
+    try:
+        with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
+            out_dir = _written(folder, write)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept
+        _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
     held = [f for f in made if f.holds]
     typer.echo(f"{len(held)} of {len(made)} figures hold every claim checked"
                + ("" if len(held) == len(made) else ": not " + ", ".join(f"Fig. {f.id}" for f in made if not f.holds)))
@@ -894,7 +904,7 @@ def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or 
     try:
         problem = fitting.prepare(scenario, data, free, set=set_ or [], speeds=tip_speed, align=align,
                                   plugins=[str(p) for p in plugin or []], sigma=point_sigma, speed_sigma=v_sigma,
-                                  starts=starts)
+                                  starts=starts, seed=seed)
     except ScenarioError as exc:
         _fail(str(exc))
     for note in problem.notes:

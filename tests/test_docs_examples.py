@@ -207,6 +207,19 @@ def _micrographs_to_fit(tmp_path, monkeypatch):
     return outline + "\n" + fit
 
 
+def _filled_tube(tmp_path, monkeypatch):
+    """The contrast line of a rendered fluorescent pollen tube (tests/test_outline_kinds.py's frame, seed 0)."""
+    pytest.importorskip("skimage")
+    import numpy as np
+    from skimage import io
+
+    from tests.test_outline_kinds import fluorescent_tube
+
+    img, _ = fluorescent_tube(0)
+    io.imsave(tmp_path / "tube.png", np.clip(img, 0, 255).astype(np.uint8), check_contrast=False)
+    return _cli(tmp_path, monkeypatch, "outline", "tube.png", "--pixel-size", "0.04um", "--out", "o")
+
+
 def _not_identifiable(tmp_path, monkeypatch):
     _cli(tmp_path, monkeypatch, "scenarios", "copy", "fit-cell", "scenarios/fit")
     monkeypatch.chdir(tmp_path)
@@ -237,6 +250,7 @@ PRODUCERS: Dict[str, Case] = {
     "tipcli check scenarios/my-cell.toml (a width of -0.2)": Case(_negative_width),
     "tipcli check scenarios/my-sweep.toml (sample for samples)": Case(_misspelt_sweep_key),
     "tipcli sweep fig8-sweep --progress plain --workers 2": Case(_sweep_progress, slow=True),
+    "tipcli outline tube.png --pixel-size 0.04um (a filled fluorescent tube)": Case(_filled_tube),
     "tipcli outline ... and tipcli fit ... above": Case(_micrographs_to_fit, rtol=1e-3, slow=True),
     "tipcli fit scenarios/fit/cell.toml --data scenarios/fit/obs.csv --free wall.extensibility.scale=0.1:10 "
     "--free cell.turgor=0.1:10": Case(_not_identifiable, slow=True),
@@ -272,7 +286,7 @@ def test_the_printed_output_is_what_the_code_prints(key, tmp_path, monkeypatch):
     problems = differences(block.text, output, case.rtol)
     assert problems == [], f"{block} ({key}) is not what the code prints:\n" + "\n".join(problems) + \
         f"\n--- the output:\n{output}"
-    if key.startswith("tipcli outline"):
+    if key.startswith("tipcli outline ... and tipcli fit"):
         _check_the_fit_words(block, output)
 
 

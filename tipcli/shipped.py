@@ -94,7 +94,12 @@ def scenario_path(value: Union[str, Path]) -> Path:
     path, not a name), else the shipped scenario of that name. Raises ShippedError for a bare name
     that is neither a file nor a shipped scenario."""
     path = Path(value)
-    if path.exists() or not is_bare_name(str(value)):
+    if not is_bare_name(str(value)):
+        return path
+    try:
+        if path.exists():
+            return path
+    except OSError:  # a name the file system refuses (too long): the scenario reader says why
         return path
     entry = find(str(value))
     if entry is None:

@@ -333,7 +333,8 @@ def test_cross_check_agrees_on_a_smooth_tip(tmp_path):
     assert res.exit_code == 0, res.output
     notes = json.loads((out / "summary.json").read_text())["notes"]
     line = next(n for n in notes if n.startswith("cross-check with scheme 'spectral' at 17 points"))
-    assert "disagree" not in line and "warning:" not in res.output
+    # (the run's own error estimate may warn that 21 points miss the default accuracy; the check does not)
+    assert "disagree" not in line and "warning: cross-check" not in res.output
     apart = [float(x) for x in __import__("re").findall(r"\(([0-9.eE+-]+)% apart\)", line)]
     assert len(apart) == 2 and max(apart) < 1.0
 

@@ -241,3 +241,14 @@ def test_a_paper_run_estimates_its_error_from_coarser_runs(tmp_path):
     assert "Richardson estimate from the runs at N = 11 and 9" in est["basis"] or "N = 11" in est["basis"]
     assert est["value"] > 0 and est["met"] == (est["value"] <= 1e-3)
     assert "tip_speed_difference" in est
+
+
+def test_a_run_at_the_coarsest_grid_says_it_has_no_estimate(tmp_path):
+    """At 9 points (the fewest a scenario takes) there is no coarser run to compare with: the paper
+    scheme's run says its error could not be estimated, on stderr and on its status line."""
+    res, summary = _run_cli(tmp_path, CASES / "zone-shrink.toml", 'numerics.scheme="paper"', "stop.t_end=0.05",
+                            "numerics.points=9")
+    est = summary["error_estimate"]
+    assert est["value"] is None and est["met"] is None and "coarsest" in est["basis"]
+    assert "warning: this run's error could not be estimated" in res.output
+    assert "accuracy 0.001 not met (estimated error unknown)" in res.output

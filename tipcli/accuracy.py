@@ -691,6 +691,11 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
             basis += f" plus {TOLERANCE_FACTOR:g} x its tolerance {tol:g} for the time integration"
     tail = value
     needs_run = tail is None or tail > RESOLVED_FRACTION * stated
+    if needs_run and _coarser(main.config).points >= main.config.points:
+        if value is None:
+            basis = (f"none: {main.config.points} points are the coarsest the estimate compares with "
+                     f"(a coarser run would have as many)")
+        needs_run = False
     if needs_run and rerun is not None:
         t_final = result.state.time
         cfg = main.config

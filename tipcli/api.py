@@ -221,8 +221,12 @@ def _estimate(source, overrides, built, run) -> None:
     rerun = None
     if isinstance(source, (str, Path)) and (overrides is None or not isinstance(overrides, Mapping)):
         rerun = rerun_from(Path(source), [str(o) for o in (overrides or [])])
-    places = built.stepper.places() if run.final is not None and run.status != "failed" else ()
-    run.error_estimate = run_error_estimate(built, run, rerun, places)
+    try:
+        places = built.stepper.places() if run.final is not None and run.status != "failed" else ()
+        run.error_estimate = run_error_estimate(built, run, rerun, places)
+    except Exception as exc:  # the estimate never breaks a finished run: it says it has none
+        run.error_estimate = {"value": None, "basis": f"none: the estimate failed ({type(exc).__name__}: {exc})",
+                              "met": None, "non_smooth": []}
 
 
 @dataclass

@@ -374,8 +374,13 @@ def _error_estimate(scenario, set_, built, result) -> dict:
     if acc is not None:
         estimate = error_estimate_of_request(acc, built)
     else:
-        estimate = run_error_estimate(built, result, rerun_from(scenario, set_ or []),
-                                      places=built.stepper.places() if result.status in ("completed", "stopped") else ())
+        try:
+            places = built.stepper.places() if result.status in ("completed", "stopped") else ()
+            estimate = run_error_estimate(built, result, rerun_from(scenario, set_ or []), places=places)
+        except Exception as exc:  # the estimate never breaks a finished run: it says it has none
+            estimate = {"value": None, "basis": f"none: the estimate failed ({type(exc).__name__}: {exc})",
+                        "stated_accuracy": getattr(built.scenario.numerics, "accuracy", None) or 1e-3,
+                        "met": None, "non_smooth": []}
     result.error_estimate = estimate
     return estimate
 

@@ -167,6 +167,7 @@ def test_option_values_and_scenario_names_complete_in_the_shell():
         return res.output.split()
 
     assert complete("tipcli run fucus --progress ") == ["auto", "rich", "plain", "none"]
+    assert complete("tipcli run fucu --progress ") == ["auto", "rich", "plain", "none"]  # no error for a partial name
     assert complete("tipcli sweep fig8 --executor ") == ["local", "dask"]
     assert complete("tipcli outline x.png --tip ") == ["auto", "up", "down", "left", "right"]
     assert complete("tipcli fit cell.toml --align ") == ["shift", "none"]

@@ -52,10 +52,10 @@ def _choices(*allowed: str) -> dict:
 SCENARIO_HELP = "Scenario TOML file, or the name of a shipped scenario (tipcli scenarios lists them)."
 
 
-def _scenario_file(value: Optional[Path]) -> Optional[Path]:
+def _scenario_file(ctx: typer.Context, value: Optional[Path]) -> Optional[Path]:
     """A SCENARIO argument: the file, or the shipped scenario a bare name (not a file) names."""
-    if value is None:
-        return None
+    if value is None or ctx.resilient_parsing:  # (shell completion parses a partial command line)
+        return value
     from .shipped import ShippedError, scenario_path
 
     try:

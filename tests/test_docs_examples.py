@@ -46,7 +46,7 @@ RTOL = 1e-2
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
 MARKER = re.compile(r"<!--\s*(output of|file|checked):\s*(.*?)\s*-->\s*$")
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
-WALL_TIME = re.compile(r"\d+(?:\.\d+)?\s?s\b(?!\w)|\d+(?:\.\d+)?/s\b|eta \S+")
+WALL_TIME = re.compile(r"(?:eta\s)?\d+(?:\.\d+)?\s?s\b(?!\w)|\d+(?:\.\d+)?/s\b")
 runner = CliRunner()
 
 
@@ -86,7 +86,7 @@ def _pattern(doc_line: str) -> tuple:
         if token == "...":
             parts.append(".*?")
         elif token == "\0":
-            parts.append(r"(?:\S+(?:\s?s|/s))")
+            parts.append(r"(?:eta\s)?\S+?\s?/?s")
         else:
             parts.append(r"([-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)")
             numbers.append(token)
@@ -102,8 +102,9 @@ def _same(doc: str, got: str, rtol: float) -> bool:
     return abs(a - b) <= rtol * max(abs(a), abs(b)) + 1e-300
 
 
-def differences(doc: str, output: str, rtol: float) -> List[str]:
-    """What in the doc's block the output does not show (empty: they agree)."""
+def differences(doc: str, output: str, rtol: float, any_order: bool = False) -> List[str]:
+    """What in the doc's block the output does not show (empty: they agree). ``any_order``: the
+    doc's lines may come in any order (members of a sweep finish in the order the machine lets them)."""
     lines = [line.strip() for line in output.splitlines() if line.strip()]
     problems, at = [], 0
     doc_lines: List[str] = []
@@ -123,7 +124,7 @@ def differences(doc: str, output: str, rtol: float) -> List[str]:
                 if bad:
                     problems.append(f"{doc_line.strip()!r}: the code prints {lines[i]!r} "
                                     f"({', '.join(f'{d} -> {g}' for d, g in bad)})")
-                at = i + 1
+                at = 0 if any_order else i + 1
                 break
         else:
             problems.append(f"{doc_line.strip()!r} is not printed (after line {at} of the output)")
@@ -137,7 +138,14 @@ def test_the_comparison_catches_a_changed_number_and_skips_times():
     assert differences("cell.radius = 0.9 +- 0.00019", out, 1e-3)  # a changed estimate
     assert differences("rms distance 0.00144, 41 runs, 48.2 s", out, 1e-3)  # a changed count
     assert differences("rms distance 0.00144, ... runs, 1 s", out, 1e-3) == []
+    assert differences("x | 0.16/s eta 19 s (15.2 s)", "x | 0.383/s eta 8 s (5.3 s)", 1e-3) == []
     assert differences("a line the code never prints", out, 1e-3)
+    assert differences("rms distance 0.00144, 43 runs, 1 s\ncell.radius = 0.999869 +- 0.00019", out, 1e-3)
+    assert differences("rms distance 0.00144, 43 runs, 1 s\ncell.radius = 0.999869 +- 0.00019", out, 1e-3, True) == []
+    progress = "  [1/2] abc x=0: done | done 1 running 1 failed 0 |\n  [2/2] def x=1: done | done 2 running 0 failed 0 |"
+    doc = "  [1/2] def x=1: done | done 1 running 1 failed 0 |"
+    assert differences(doc, progress, 1e-3, True)
+    assert differences(_finishing_order(doc), _finishing_order(progress), 1e-3, True) == []
 
 
 # ----------------------------------------------------------------------------- producing
@@ -228,6 +236,14 @@ class Case:
     produce: Callable
     rtol: float = RTOL
     slow: bool = False
+    scrub: Optional[Callable[[str], str]] = None  # applied to the doc's block and the output alike
+    any_order: bool = False
+
+
+def _finishing_order(text: str) -> str:
+    """A sweep's progress lines without what depends on which member finished first."""
+    text = re.sub(r"\[\d+/(\d+)\]", r"[k/\1]", text)
+    return re.sub(r"\| done \d+ running \d+ failed \d+ \|", "| done, running, failed |", text)
 
 
 # The marker's text -> how to produce that output. The text says what ran; the case reproduces it.
@@ -236,7 +252,8 @@ PRODUCERS: Dict[str, Case] = {
     "tipcli check two-zones.toml --trust-plugins (line 19 of my_profiles.py divides by zero)": Case(_plugins_error),
     "tipcli check scenarios/my-cell.toml (a width of -0.2)": Case(_negative_width),
     "tipcli check scenarios/my-sweep.toml (sample for samples)": Case(_misspelt_sweep_key),
-    "tipcli sweep fig8-sweep --progress plain --workers 2": Case(_sweep_progress, slow=True),
+    "tipcli sweep fig8-sweep --progress plain --workers 2": Case(_sweep_progress, slow=True, scrub=_finishing_order,
+                                                               any_order=True),
     "tipcli outline ... and tipcli fit ... above": Case(_micrographs_to_fit, rtol=1e-3, slow=True),
     "tipcli fit scenarios/fit/cell.toml --data scenarios/fit/obs.csv --free wall.extensibility.scale=0.1:10 "
     "--free cell.turgor=0.1:10": Case(_not_identifiable, slow=True),
@@ -269,7 +286,8 @@ def test_the_printed_output_is_what_the_code_prints(key, tmp_path, monkeypatch):
     case = PRODUCERS[key]
     block = next(b for b in _marked_blocks() if b.marker[1] == key)
     output = case.produce(tmp_path, monkeypatch)
-    problems = differences(block.text, output, case.rtol)
+    scrub = case.scrub or (lambda text: text)
+    problems = differences(scrub(block.text), scrub(output), case.rtol, case.any_order)
     assert problems == [], f"{block} ({key}) is not what the code prints:\n" + "\n".join(problems) + \
         f"\n--- the output:\n{output}"
     if key.startswith("tipcli outline"):

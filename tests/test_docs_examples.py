@@ -224,6 +224,18 @@ def _not_identifiable(tmp_path, monkeypatch):
     return res.output
 
 
+def _fluorescent_tube(tmp_path, monkeypatch):
+    pytest.importorskip("skimage")
+    import numpy as np
+    from skimage import io
+
+    from test_outline_kinds import fluorescent_tube
+
+    image, _ = fluorescent_tube(0)
+    io.imsave(tmp_path / "tube.png", np.clip(image, 0, 255).astype(np.uint8), check_contrast=False)
+    return _cli(tmp_path, monkeypatch, "outline", "tube.png", "--pixel-size", "0.04um")
+
+
 def _bench_fit(tmp_path, monkeypatch):
     res = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_fit.py")], cwd=tmp_path,
                          capture_output=True, text=True)
@@ -258,6 +270,8 @@ PRODUCERS: Dict[str, Case] = {
     "tipcli fit scenarios/fit/cell.toml --data scenarios/fit/obs.csv --free wall.extensibility.scale=0.1:10 "
     "--free cell.turgor=0.1:10": Case(_not_identifiable, slow=True),
     "python benchmarks/bench_fit.py": Case(_bench_fit, rtol=1e-3, slow=True),
+    "tipcli outline tube.png --pixel-size 0.04um (the fluorescent tube of tests/test_outline_kinds.py, seed 0)":
+        Case(_fluorescent_tube),
 }
 
 
@@ -290,7 +304,7 @@ def test_the_printed_output_is_what_the_code_prints(key, tmp_path, monkeypatch):
     problems = differences(scrub(block.text), scrub(output), case.rtol, case.any_order)
     assert problems == [], f"{block} ({key}) is not what the code prints:\n" + "\n".join(problems) + \
         f"\n--- the output:\n{output}"
-    if key.startswith("tipcli outline"):
+    if case.produce is _micrographs_to_fit:
         _check_the_fit_words(block, output)
 
 

@@ -62,6 +62,9 @@ def test_tipcli_run_by_name_from_another_folder(tmp_path, monkeypatch):
     assert res.exit_code == 0, res.output
     summary = json.loads((tmp_path / "runs" / "fucus" / "summary.json").read_text())
     assert Path(summary["scenario_file"]) == SCEN / "fucus.toml"
+    (tmp_path / "fucus.toml").write_text((SCEN / "fucus.toml").read_text().replace("t_end = 3.0", "t_end = 0.5"))
+    res = runner.invoke(app, ["check", "fucus"])  # the shipped one runs, and a note says so
+    assert res.exit_code == 0 and "t_end 3" in res.output and "note: fucus is the shipped scenario" in res.output
     res = runner.invoke(app, ["check", "fucuss"])
     assert res.exit_code == 2 and "nor a shipped scenario" in res.output and "fucus" in res.output
     assert not (tmp_path / "runs" / "fucuss").exists()

@@ -59,9 +59,13 @@ def _scenario_file(ctx: typer.Context, value: Optional[Path]) -> Optional[Path]:
     from .shipped import ShippedError, scenario_path
 
     try:
-        return scenario_path(value)
+        path = scenario_path(value)
     except ShippedError as exc:
         _fail(str(exc))
+    own = Path(f"{value}.toml")
+    if path != value and own.is_file():  # a copy here of the same name is not what runs
+        typer.echo(f"note: {value} is the shipped scenario ({path}); to use {own} give its file name: {own}", err=True)
+    return path
 
 
 def _complete_scenario(incomplete: str):

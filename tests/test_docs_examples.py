@@ -158,6 +158,15 @@ def _cli(tmp_path: Path, monkeypatch, *args, code: int = 0) -> str:
     return res.output.replace(str(tmp_path) + "/", "")
 
 
+def _process(tmp_path: Path, *args, code: int = 0) -> str:
+    """The command in a process of its own (one that imports plugin files: their profiles would stay
+    registered in this one)."""
+    res = subprocess.run([sys.executable, "-m", "tipcli", *map(str, args)], cwd=tmp_path, capture_output=True,
+                         text=True)
+    assert res.returncode == code, res.stdout + res.stderr
+    return (res.stdout + res.stderr).replace(str(tmp_path) + "/", "")
+
+
 def _page_files(page: Path, folder: Path) -> None:
     """The input files a page shows (``<!-- file: NAME -->`` before their blocks), written to ``folder``."""
     for b in blocks(page):
@@ -176,7 +185,7 @@ def _plugins_error(tmp_path, monkeypatch):
     assert code[18].strip().startswith("return")  # line 19: the profile's return
     code[18] = "        return self.pole / (self.edge - self.edge)"
     (tmp_path / "my_profiles.py").write_text("\n".join(code) + "\n")
-    return _cli(tmp_path, monkeypatch, "check", "two-zones.toml", "--trust-plugins", code=2)
+    return _process(tmp_path, "check", "two-zones.toml", "--trust-plugins", code=2)
 
 
 def _negative_width(tmp_path, monkeypatch):

@@ -187,6 +187,22 @@ def test_a_contour_comes_back_exactly_and_asymmetry_is_reported():
     assert 0.3 < o.asymmetry_max < 0.7
 
 
+def test_a_closed_contour_grows_at_its_narrower_end():
+    th = np.linspace(0.0, np.pi, 200)
+    cap = np.column_stack((20 * np.cos(th), 20 * np.sin(th)))  # the pole at (0, 20), the cap's centre at 0
+    flank_a = np.column_stack((np.full(80, -20.0), np.linspace(0, -40, 80)))
+    base = np.column_stack((np.linspace(-20, 20, 60), np.full(60, -40.0)))  # a flat base, wider than the tip
+    flank_b = np.column_stack((np.full(80, 20.0), np.linspace(-40, 0, 80)))
+    loop = np.vstack((cap, flank_a[1:], base[1:], flank_b[1:-1]))
+    a = np.radians(30.0)
+    pts = loop @ np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]).T + [70.0, 70.0]
+    o = ct.measure_contour(pts, mg.Settings(pixel_size=PX))
+    assert o.tip_rule == "the narrower end"
+    assert o.direction @ np.array([-np.sin(a), np.cos(a)]) > np.cos(np.radians(0.05))
+    d = distance_to_capped_cylinder(o.r * PX, o.z * PX) / PX
+    assert np.max(np.abs(d)) < 0.005 and 50 < -o.z[-1] < 60  # down to the base's corner
+
+
 def test_images_and_their_contours_give_the_same_obs_csv_within_the_tracing_error(tmp_path):
     r, z = capped_cylinder(length=6.0)
     shape = (110, 120)

@@ -912,7 +912,8 @@ def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES"
                                                "runs/<name>-outline/)."),
             overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of
-    micrographs, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
+    micrographs (a wall line or a filled cell, found automatically) or of contours traced elsewhere, in the
+    format fit and infer read; an overlay PNG per frame for checking by eye."""
     physical = units == "um-MPa-min"
     images = list(images or [])
     if out is not None and out.suffix.lower() == ".csv":

@@ -1,7 +1,12 @@
 """Meridian outlines of a growing cell from a time series of micrographs (``tipcli outline``).
 
-Each frame shows the cell wall as a bright line on a darker background (a stained wall, or an
-image inverted with ``invert``). For every frame:
+A frame shows the wall as a line brighter or darker than the background (``bright-wall``,
+``dark-wall``: a stained wall, bright field), or the cell filled, brighter or darker than it
+(``bright-cell``, ``dark-cell``: a cytoplasmic or membrane marker). ``Settings.contrast`` says
+which; ``auto`` decides from the image (``detect_contrast``). A dark kind is measured on the
+image inverted. A filled cell is segmented by ``_segment_cell`` (its region, holes filled) and
+its boundary is the steepest descent of the image across the region's edge; the steps below
+are those of a wall, and 2 to 4 are shared. For every frame:
 
 1. **Segment**: the image smoothed by 2 px less its smooth background (smoothed by 16 px, which
    takes an uneven illumination away), Otsu's threshold, small specks dropped; the bright
@@ -21,7 +26,9 @@ image inverted with ``invert``). For every frame:
    shank. Each ridge point is moved outward by s^2 k / 2 (k the curvature of the traced wall
    in the image, s the width of the ridge), the shift of a blurred curved line's ridge toward
    its centre of curvature. The two sides are averaged: r is the mean distance from the axis,
-   z = 0 at the pole and negative down the flank. Their half difference is the asymmetry.
+   z = 0 at the pole and negative down the flank. Their half difference is the asymmetry. A
+   lobe beside a wall (a bright-field halo) is measured on the mean profile across the wall and
+   its pull on the ridge taken off (``_lobe_bias``).
 
 Times are ``start + k * interval`` for the k-th frame of the series (refused frames keep
 their place). The tip speed between two measured frames is the pole's advance along the mean

@@ -60,12 +60,14 @@ def read_contour_table(path: Path) -> tuple[dict, dict]:
     except OSError as exc:
         raise MicrographError(f"{path}: cannot be read ({exc.strerror or exc})") from None
     if b"\0" in raw[:4096]:
-        raise MicrographError(f"{path}: not a text table of x, y (a binary file; an ImageJ ROI file ends in .roi or .zip)")
+        raise MicrographError(f"{path}: not a text table of x, y (a binary file; an ImageJ ROI file ends in .roi "
+                              "or .zip)")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise MicrographError(f"{path}: not a text table of x, y (not UTF-8 text)") from None
-    lines = [(k + 1, line) for k, line in enumerate(text.splitlines()) if line.strip() and not line.lstrip().startswith("#")]
+    lines = [(k + 1, line) for k, line in enumerate(text.splitlines())
+             if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
         raise MicrographError(f"{path}: the file holds no contour points")
     sep = "," if "," in lines[0][1] else ("\t" if "\t" in lines[0][1] else None)
@@ -129,7 +131,8 @@ def read_roi(path: Path) -> list[tuple[int, np.ndarray]]:
     try:
         rois = roifile.ImagejRoi.fromfile(path)
     except Exception as exc:  # a damaged or foreign file
-        raise MicrographError(f"{path}: cannot be read as an ImageJ ROI file ({str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__})") from None
+        why = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
+        raise MicrographError(f"{path}: cannot be read as an ImageJ ROI file ({why})") from None
     rois = rois if isinstance(rois, list) else [rois]
     out = []
     for k, roi in enumerate(rois):
@@ -374,7 +377,8 @@ def measure_contours(path: Path, settings: Settings, *, interval: Optional[float
             tu = col_units.get(tname)
             if physical and tu is None:
                 raise MicrographError(f"{path}: the {tname} column has no unit: name it in the header, e.g. "
-                                      f"'{tname} [s]' or '{tname} [min]' (a plain time only with --units nondimensional)")
+                                      f"'{tname} [s]' or '{tname} [min]' (a plain time only with --units "
+                                      "nondimensional)")
             if tu is not None and not physical:
                 raise MicrographError(f"{path}: the {tname} column is in {tu}, but the units are nondimensional")
             factor = 1.0

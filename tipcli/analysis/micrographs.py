@@ -437,8 +437,8 @@ def _ridge(profile: np.ndarray, step: float) -> Optional[tuple[float, float, flo
 
 CONTRASTS = ("auto", "bright-wall", "dark-wall", "bright-cell", "dark-cell")
 KINDS = CONTRASTS[1:]
-KIND_WORDS = {"bright-wall": "bright wall", "dark-wall": "dark wall", "bright-cell": "cell brighter than the background",
-              "dark-cell": "cell darker than the background"}
+KIND_WORDS = {"bright-wall": "bright wall", "dark-wall": "dark wall",
+              "bright-cell": "cell brighter than the background", "dark-cell": "cell darker than the background"}
 WALL_THICKNESS = 12.0      # px: a part of the image thinner than this is a wall line, a thicker one a filled cell
 EDGE_SMOOTHING = 2.0       # px, Gaussian smoothing of the image whose steepest descent is a filled cell's edge
 EDGE_BAND = 4.0            # px: a filled cell's edge is sought this near the boundary of its segmented region
@@ -505,8 +505,8 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
 
 def detect_contrast(img: np.ndarray) -> tuple[str, str]:
     """The kind of a frame (normalised to 0..1) and why: the image smoothed by 2 px is split at
-    Otsu's threshold (less a quadratic surface: an uneven illumination) into a brighter and a darker part, and the largest connected piece of each
-    is measured (its thickness: twice the largest distance from its edge, small gaps closed).
+    Otsu's threshold (less a quadratic surface: an uneven illumination) into a brighter and a
+    darker part, and the largest connected piece of each is measured (its thickness: twice the largest distance from its edge, small gaps closed).
     A part thinner than WALL_THICKNESS is a wall line of that brightness; when neither is, the
     cell is the part that meets less of the image border (the background surrounds it)."""
     from scipy.ndimage import binary_closing, distance_transform_edt, gaussian_filter, label
@@ -694,8 +694,6 @@ def _segment_cell(img: np.ndarray, kind: str) -> _Segmented:
 
 def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
     """Axis, tip and outline of a segmented frame (steps 2 to 4 of the module's description)."""
-    from scipy.ndimage import gaussian_filter, spline_filter
-
     img, wall, region, closure, prof = seg.image, seg.edge, seg.region, seg.closure, seg.profile
     flat = seg.flat
     # --- the axis: the principal axis about which the image is most mirror-symmetric
@@ -1071,7 +1069,8 @@ def check_settings(settings: Settings, *, start: float, interval: Optional[float
     if settings.contrast not in CONTRASTS:
         raise MicrographError(f"--contrast {settings.contrast!r} is not one of: {', '.join(CONTRASTS)}")
     if settings.invert and settings.contrast not in ("auto", "dark-wall"):
-        raise MicrographError(f"--invert says the wall is dark; --contrast {settings.contrast} says otherwise: give one")
+        raise MicrographError(f"--invert says the wall is dark; --contrast {settings.contrast} says otherwise: "
+                              "give one")
     if not (settings.spacing >= 0.5 and math.isfinite(settings.spacing)):
         raise MicrographError("--spacing: must be at least 0.5 pixels")
     if settings.depth is not None and not (settings.depth > 0 and math.isfinite(settings.depth)):

@@ -270,6 +270,26 @@ def test_an_imagej_roi_file_is_read(tmp_path):
     assert np.max(np.abs(d)) < 0.01  # ImageJ keeps sub-pixel coordinates as floats
 
 
+def test_images_or_a_contour_not_both_and_a_bad_contour_in_a_series_keeps_its_place(tmp_path):
+    r, z = capped_cylinder()
+    good = true_contour(r, z, (60.3, 85.6), -90.0, (110, 120))
+    table = tmp_path / "c.csv"
+    rows = [(1, x, y) for x, y in good] + [(2, x, 30.0) for x in np.linspace(10, 100, 30)]  # frame 2: a straight line
+    rows += [(3, x, y + 3.0) for x, y in good]
+    table.write_text("frame,x,y\n" + "".join(f"{f},{x:.4f},{y:.4f}\n" for f, x, y in rows))
+    res = outline_cli("--contour", table, "--pixel-size", "0.05um", "--interval", "1 min", "--out", tmp_path / "o")
+    assert res.exit_code == 0, res.output
+    assert "refused: c.csv contour 2 (frame 2, t = 1): " in res.output and "2 of 3 frames measured" in res.output
+    obs = fitting.read_observations(tmp_path / "o" / "obs.csv", tmp_path / "o" / "speeds.csv")
+    assert sorted(set(obs.t)) == [0.0, 2.0] and obs.speed == pytest.approx([3 * 0.05 / 2], rel=1e-3)
+    res = outline_cli(tmp_path / "x.png", "--contour", table, "--pixel-size", "0.05um")
+    assert res.exit_code == 2 and "give images or --contour FILE, not both" in res.output
+    res = outline_cli("--pixel-size", "0.05um")
+    assert res.exit_code == 2 and "give the micrographs (IMAGES), or --contour FILE" in res.output
+    res = outline_cli("--contour", table, "--interval", "1 min")
+    assert res.exit_code == 2 and "--pixel-size: the x, y of c.csv are in pixels" in res.output
+
+
 @pytest.mark.parametrize("text, needle", [
     ("x,y\n1,2\n", "has 1 distinct points"),
     ("a,b\n1,2\n", "no 'x' column (the header has: a, b)"),

@@ -433,7 +433,8 @@ def measure_contours(path: Path, settings: Settings, *, interval: Optional[float
     shape = (int(math.ceil(top[1])) + 8, int(math.ceil(top[0])) + 8)
     series = Series(frames=[], settings=settings, start=start, interval=interval, units=units, notes=notes)
     for index, (c, t) in enumerate(zip(contours, t_of)):
-        rec = FrameRecord(index=index, file=path, page=index, pages=len(contours), t=t, shape=shape, preview=None)
+        rec = FrameRecord(index=index, file=path, page=index, pages=len(contours), t=t, shape=shape, preview=None,
+                          part="contour")
         try:
             rec.outline = measure_contour(c, settings)
         except FrameRefused as exc:

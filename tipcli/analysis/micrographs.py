@@ -995,10 +995,11 @@ class FrameRecord:
     refused: Optional[str] = None
     shape: tuple = ()
     preview: Optional[np.ndarray] = None  # 8-bit, at most PREVIEW px on its longer side: for the overlay
+    part: str = "page"  # what one of several frames of a file is: a page of a stack, a contour of a table
 
     @property
     def label(self) -> str:
-        return self.file.name + (f" page {self.page + 1}" if self.pages > 1 else "")
+        return self.file.name + (f" {self.part} {self.page + 1}" if self.pages > 1 else "")
 
 
 @dataclass

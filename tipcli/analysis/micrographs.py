@@ -901,12 +901,13 @@ LOBE_MIN = 0.1  # a lobe beside the wall smaller than this (relative to the wall
 
 
 def _lobe_bias(traced: dict, pole, u, n, prof: Callable, ridge_w: float) -> float:
-    """How far (px, outward positive) the ridge lies from the wall's centre because of a lobe
-    beside it. The profiles across the traced wall (along its normals, both sides) are
-    averaged and fitted with a line (the wall: a Gaussian) and a lobe (a Gaussian of either
-    sign on either side) on a sloping background; the bias is where the fitted wall and lobe
-    together peak less the wall's centre. 0 when the lobe is under LOBE_MIN of the wall or the
-    fit fails."""
+    """How far (px, outward positive) the ridge lies from the wall's centre because of a dip
+    beside it (a halo around a wall, seen inverted). The profiles across the traced wall (along
+    its normals, both sides) are averaged and fitted with a line (the wall: a Gaussian) and a
+    lobe (a Gaussian of either sign on either side) on a sloping background; the bias is where
+    the fitted wall and lobe together peak less the wall's centre. 0 when the lobe is not a dip
+    at least LOBE_MIN as deep as the wall is high, lies within the wall's width, or the fit
+    fails."""
     from scipy.optimize import least_squares
 
     x = np.arange(-10.0, 10.0 + 1e-9, 0.25)
@@ -949,8 +950,10 @@ def _lobe_bias(traced: dict, pole, u, n, prof: Callable, ridge_w: float) -> floa
     if best is None or not best.success:
         return 0.0
     c0, c1, a, x0, w, h, xh, wh = best.x
-    if abs(h) < LOBE_MIN * a or abs(xh - x0) < w:
-        return 0.0  # no lobe, or one the wall's own shape absorbs: nothing to correct
+    if -h < LOBE_MIN * a or abs(xh - x0) < w or min(abs(xh - 1.0), abs(xh + 1.0)) < 1e-3:
+        # no lobe, or one of the wall's own sign overlapping it (the wall's own shape, or noise):
+        # only a dip beside the line (a halo, seen inverted) is taken off
+        return 0.0
     fine = np.arange(x0 - 2 * w, x0 + 2 * w, 0.005)
     both = a * np.exp(-0.5 * ((fine - x0) / w) ** 2) + h * np.exp(-0.5 * ((fine - xh) / wh) ** 2)
     return float(fine[int(np.argmax(both))] - x0)

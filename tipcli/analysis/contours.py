@@ -155,7 +155,7 @@ def _resample(pts: np.ndarray, step: float) -> np.ndarray:
     return np.column_stack((np.interp(q, s, pts[:, 0]), np.interp(q, s, pts[:, 1])))
 
 
-def _mirror_misfit(dense: np.ndarray, tree, angle: float, offset: float, centre: np.ndarray,
+def _mirror_misfit(probe: np.ndarray, tree, angle: float, offset: float, centre: np.ndarray,
                    cap: float = 3.0) -> float:
     """Mean squared distance (px^2) of the mirrored contour to the contour, each distance capped
     at MIRROR_CAP: the part of a longer flank that has no partner (the flanks cut by the image
@@ -163,8 +163,8 @@ def _mirror_misfit(dense: np.ndarray, tree, angle: float, offset: float, centre:
     u = np.array([math.cos(angle), math.sin(angle)])
     n = np.array([-u[1], u[0]])
     p0 = centre + offset * n
-    d = (dense - p0) @ n
-    mirrored = dense - 2.0 * d[:, None] * n
+    d = (probe - p0) @ n
+    mirrored = probe - 2.0 * d[:, None] * n
     dist, _ = tree.query(mirrored)
     return float(np.mean(np.minimum(dist, cap) ** 2))
 
@@ -197,18 +197,19 @@ def measure_contour(xy: np.ndarray, settings: Settings) -> FrameOutline:
     if closed:
         pts = np.vstack((pts, pts[:1]))
     dense = _resample(pts, 0.05)
-    tree = cKDTree(dense)
+    tree = cKDTree(dense)  # the contour, densely: a mirrored point's distance to it to 0.001 px
+    probe = _resample(pts, 0.5)  # the points mirrored
     centre = dense.mean(axis=0)
     evals, evecs = np.linalg.eigh(np.cov((dense - centre).T))
     candidates = [math.atan2(evecs[1, i], evecs[0, i]) for i in (1, 0)]
-    scores = [_mirror_misfit(dense, tree, a, 0.0, centre) for a in candidates]
+    scores = [_mirror_misfit(probe, tree, a, 0.0, centre) for a in candidates]
     a0 = candidates[int(np.argmin(scores))]
     scale = math.sqrt(max(evals[-1], 1.0))
-    res = minimize(lambda p: _mirror_misfit(dense, tree, a0 + p[0], p[1] * scale, centre), np.zeros(2),
+    res = minimize(lambda p: _mirror_misfit(probe, tree, a0 + p[0], p[1] * scale, centre), np.zeros(2),
                    method="Nelder-Mead", options={"xatol": 1e-5, "fatol": 1e-12,
                                                   "initial_simplex": [[0, 0], [0.08, 0], [0, 0.05]]})
     # then again with a tighter cap: near the right axis only the matched points count
-    res = minimize(lambda p: _mirror_misfit(dense, tree, a0 + p[0], p[1] * scale, centre, cap=0.5), res.x,
+    res = minimize(lambda p: _mirror_misfit(probe, tree, a0 + p[0], p[1] * scale, centre, cap=0.5), res.x,
                    method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-14,
                                                   "initial_simplex": [res.x, res.x + [0.005, 0], res.x + [0, 0.003]]})
     angle, offset = a0 + float(res.x[0]), float(res.x[1]) * scale

@@ -198,14 +198,16 @@ def _reading(f: Path, read: Callable):
     finally:
         log.removeHandler(logged)
         log.propagate = propagate
-    if logged.messages:  # tifffile read past a damage (a broken chain of pages): frames may be missing
+    damage = [m for m in logged.messages if re.search(r"offset|IFD|corrupt|truncat|failed to read|TiffPages", m)]
+    if damage:  # tifffile read past a damage (a broken chain of pages): frames may be missing
         raise MicrographError(f"{f}: cannot be read as an image (the file is damaged or truncated: "
-                              f"{logged.messages[0][:160]})")
+                              f"{damage[0][:160]})")
     return out
 
 
 def _log_catcher():
-    """A logging handler that keeps the warnings of a reader (tifffile logs the damage it reads past)."""
+    """A logging handler that keeps the warnings of a reader (tifffile logs the damage it reads past,
+    and quirks of metadata, which are not shown)."""
     import logging
 
     class Catcher(logging.Handler):

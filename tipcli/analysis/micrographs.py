@@ -1,7 +1,12 @@
 """Meridian outlines of a growing cell from a time series of micrographs (``tipcli outline``).
 
-Each frame shows the cell wall as a bright line on a darker background (a stained wall, or an
-image inverted with ``invert``). For every frame:
+A frame shows the wall as a line brighter or darker than the background (``bright-wall``,
+``dark-wall``: a stained wall, bright field), or the cell filled, brighter or darker than it
+(``bright-cell``, ``dark-cell``: a cytoplasmic or membrane marker). ``Settings.contrast`` says
+which; ``auto`` decides from the image (``detect_contrast``). A dark kind is measured on the
+image inverted. A filled cell is segmented by ``_segment_cell`` (its region, holes filled) and
+its boundary is the steepest descent of the image across the region's edge; the steps below
+are those of a wall, and 2 to 4 are shared. For every frame:
 
 1. **Segment**: the image smoothed by 2 px less its smooth background (smoothed by 16 px, which
    takes an uneven illumination away), Otsu's threshold, small specks dropped; the bright
@@ -21,7 +26,9 @@ image inverted with ``invert``). For every frame:
    shank. Each ridge point is moved outward by s^2 k / 2 (k the curvature of the traced wall
    in the image, s the width of the ridge), the shift of a blurred curved line's ridge toward
    its centre of curvature. The two sides are averaged: r is the mean distance from the axis,
-   z = 0 at the pole and negative down the flank. Their half difference is the asymmetry.
+   z = 0 at the pole and negative down the flank. Their half difference is the asymmetry. A
+   lobe beside a wall (a bright-field halo) is measured on the mean profile across the wall and
+   its pull on the ridge taken off (``_lobe_bias``).
 
 Times are ``start + k * interval`` for the k-th frame of the series (refused frames keep
 their place). The tip speed between two measured frames is the pole's advance along the mean
@@ -191,14 +198,16 @@ def _reading(f: Path, read: Callable):
     finally:
         log.removeHandler(logged)
         log.propagate = propagate
-    if logged.messages:  # tifffile read past a damage (a broken chain of pages): frames may be missing
+    damage = [m for m in logged.messages if re.search(r"offset|IFD|corrupt|truncat|failed to read|TiffPages", m)]
+    if damage:  # tifffile read past a damage (a broken chain of pages): frames may be missing
         raise MicrographError(f"{f}: cannot be read as an image (the file is damaged or truncated: "
-                              f"{logged.messages[0][:160]})")
+                              f"{damage[0][:160]})")
     return out
 
 
 def _log_catcher():
-    """A logging handler that keeps the warnings of a reader (tifffile logs the damage it reads past)."""
+    """A logging handler that keeps the warnings of a reader (tifffile logs the damage it reads past,
+    and quirks of metadata, which are not shown)."""
     import logging
 
     class Catcher(logging.Handler):
@@ -430,8 +439,8 @@ def _ridge(profile: np.ndarray, step: float) -> Optional[tuple[float, float, flo
 
 CONTRASTS = ("auto", "bright-wall", "dark-wall", "bright-cell", "dark-cell")
 KINDS = CONTRASTS[1:]
-KIND_WORDS = {"bright-wall": "bright wall", "dark-wall": "dark wall", "bright-cell": "cell brighter than the background",
-              "dark-cell": "cell darker than the background"}
+KIND_WORDS = {"bright-wall": "bright wall", "dark-wall": "dark wall",
+              "bright-cell": "cell brighter than the background", "dark-cell": "cell darker than the background"}
 WALL_THICKNESS = 12.0      # px: a part of the image thinner than this is a wall line, a thicker one a filled cell
 EDGE_SMOOTHING = 2.0       # px, Gaussian smoothing of the image whose steepest descent is a filled cell's edge
 EDGE_BAND = 4.0            # px: a filled cell's edge is sought this near the boundary of its segmented region
@@ -498,8 +507,8 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
 
 def detect_contrast(img: np.ndarray) -> tuple[str, str]:
     """The kind of a frame (normalised to 0..1) and why: the image smoothed by 2 px is split at
-    Otsu's threshold (less a quadratic surface: an uneven illumination) into a brighter and a darker part, and the largest connected piece of each
-    is measured (its thickness: twice the largest distance from its edge, small gaps closed).
+    Otsu's threshold (less a quadratic surface: an uneven illumination) into a brighter and a
+    darker part, and the largest connected piece of each is measured (its thickness: twice the largest distance from its edge, small gaps closed).
     A part thinner than WALL_THICKNESS is a wall line of that brightness; when neither is, the
     cell is the part that meets less of the image border (the background surrounds it)."""
     from scipy.ndimage import binary_closing, distance_transform_edt, gaussian_filter, label
@@ -687,8 +696,6 @@ def _segment_cell(img: np.ndarray, kind: str) -> _Segmented:
 
 def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
     """Axis, tip and outline of a segmented frame (steps 2 to 4 of the module's description)."""
-    from scipy.ndimage import gaussian_filter, spline_filter
-
     img, wall, region, closure, prof = seg.image, seg.edge, seg.region, seg.closure, seg.profile
     flat = seg.flat
     # --- the axis: the principal axis about which the image is most mirror-symmetric
@@ -896,12 +903,13 @@ LOBE_MIN = 0.1  # a lobe beside the wall smaller than this (relative to the wall
 
 
 def _lobe_bias(traced: dict, pole, u, n, prof: Callable, ridge_w: float) -> float:
-    """How far (px, outward positive) the ridge lies from the wall's centre because of a lobe
-    beside it. The profiles across the traced wall (along its normals, both sides) are
-    averaged and fitted with a line (the wall: a Gaussian) and a lobe (a Gaussian of either
-    sign on either side) on a sloping background; the bias is where the fitted wall and lobe
-    together peak less the wall's centre. 0 when the lobe is under LOBE_MIN of the wall or the
-    fit fails."""
+    """How far (px, outward positive) the ridge lies from the wall's centre because of a dip
+    beside it (a halo around a wall, seen inverted). The profiles across the traced wall (along
+    its normals, both sides) are averaged and fitted with a line (the wall: a Gaussian) and a
+    lobe (a Gaussian of either sign on either side) on a sloping background; the bias is where
+    the fitted wall and lobe together peak less the wall's centre. 0 when the lobe is not a dip
+    at least LOBE_MIN as deep as the wall is high, lies within the wall's width, or the fit
+    fails."""
     from scipy.optimize import least_squares
 
     x = np.arange(-10.0, 10.0 + 1e-9, 0.25)
@@ -944,8 +952,10 @@ def _lobe_bias(traced: dict, pole, u, n, prof: Callable, ridge_w: float) -> floa
     if best is None or not best.success:
         return 0.0
     c0, c1, a, x0, w, h, xh, wh = best.x
-    if abs(h) < LOBE_MIN * a or abs(xh - x0) < w:
-        return 0.0  # no lobe, or one the wall's own shape absorbs: nothing to correct
+    if -h < LOBE_MIN * a or abs(xh - x0) < w or min(abs(xh - 1.0), abs(xh + 1.0)) < 1e-3:
+        # no lobe, or one of the wall's own sign overlapping it (the wall's own shape, or noise):
+        # only a dip beside the line (a halo, seen inverted) is taken off
+        return 0.0
     fine = np.arange(x0 - 2 * w, x0 + 2 * w, 0.005)
     both = a * np.exp(-0.5 * ((fine - x0) / w) ** 2) + h * np.exp(-0.5 * ((fine - xh) / wh) ** 2)
     return float(fine[int(np.argmax(both))] - x0)
@@ -990,10 +1000,11 @@ class FrameRecord:
     refused: Optional[str] = None
     shape: tuple = ()
     preview: Optional[np.ndarray] = None  # 8-bit, at most PREVIEW px on its longer side: for the overlay
+    part: str = "page"  # what one of several frames of a file is: a page of a stack, a contour of a table
 
     @property
     def label(self) -> str:
-        return self.file.name + (f" page {self.page + 1}" if self.pages > 1 else "")
+        return self.file.name + (f" {self.part} {self.page + 1}" if self.pages > 1 else "")
 
 
 @dataclass
@@ -1064,7 +1075,8 @@ def check_settings(settings: Settings, *, start: float, interval: Optional[float
     if settings.contrast not in CONTRASTS:
         raise MicrographError(f"--contrast {settings.contrast!r} is not one of: {', '.join(CONTRASTS)}")
     if settings.invert and settings.contrast not in ("auto", "dark-wall"):
-        raise MicrographError(f"--invert says the wall is dark; --contrast {settings.contrast} says otherwise: give one")
+        raise MicrographError(f"--invert says the wall is dark; --contrast {settings.contrast} says otherwise: "
+                              "give one")
     if not (settings.spacing >= 0.5 and math.isfinite(settings.spacing)):
         raise MicrographError("--spacing: must be at least 0.5 pixels")
     if settings.depth is not None and not (settings.depth > 0 and math.isfinite(settings.depth)):

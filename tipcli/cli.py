@@ -52,16 +52,20 @@ def _choices(*allowed: str) -> dict:
 SCENARIO_HELP = "Scenario TOML file, or the name of a shipped scenario (tipcli scenarios lists them)."
 
 
-def _scenario_file(value: Optional[Path]) -> Optional[Path]:
+def _scenario_file(ctx: typer.Context, value: Optional[Path]) -> Optional[Path]:
     """A SCENARIO argument: the file, or the shipped scenario a bare name (not a file) names."""
-    if value is None:
-        return None
+    if value is None or ctx.resilient_parsing:  # (shell completion parses a partial command line)
+        return value
     from .shipped import ShippedError, scenario_path
 
     try:
-        return scenario_path(value)
+        path = scenario_path(value)
     except ShippedError as exc:
         _fail(str(exc))
+    own = Path(f"{value}.toml")
+    if path != value and own.is_file():  # a copy here of the same name is not what runs
+        typer.echo(f"note: {value} is the shipped scenario ({path}); to use {own} give its file name: {own}", err=True)
+    return path
 
 
 def _complete_scenario(incomplete: str):

@@ -187,6 +187,22 @@ def test_a_contour_comes_back_exactly_and_asymmetry_is_reported():
     assert 0.3 < o.asymmetry_max < 0.7
 
 
+def test_a_closed_contour_grows_at_its_narrower_end():
+    th = np.linspace(0.0, np.pi, 200)
+    cap = np.column_stack((20 * np.cos(th), 20 * np.sin(th)))  # the pole at (0, 20), the cap's centre at 0
+    flank_a = np.column_stack((np.full(80, -20.0), np.linspace(0, -40, 80)))
+    base = np.column_stack((np.linspace(-20, 20, 60), np.full(60, -40.0)))  # a flat base, wider than the tip
+    flank_b = np.column_stack((np.full(80, 20.0), np.linspace(-40, 0, 80)))
+    loop = np.vstack((cap, flank_a[1:], base[1:], flank_b[1:-1]))
+    a = np.radians(30.0)
+    pts = loop @ np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]).T + [70.0, 70.0]
+    o = ct.measure_contour(pts, mg.Settings(pixel_size=PX))
+    assert o.tip_rule == "the narrower end"
+    assert o.direction @ np.array([-np.sin(a), np.cos(a)]) > np.cos(np.radians(0.05))
+    d = distance_to_capped_cylinder(o.r * PX, o.z * PX) / PX
+    assert np.max(np.abs(d)) < 0.005 and 50 < -o.z[-1] < 60  # down to the base's corner
+
+
 def test_images_and_their_contours_give_the_same_obs_csv_within_the_tracing_error(tmp_path):
     r, z = capped_cylinder(length=6.0)
     shape = (110, 120)
@@ -252,6 +268,26 @@ def test_an_imagej_roi_file_is_read(tmp_path):
     obs = fitting.read_observations(tmp_path / "o" / "obs.csv")
     d = distance_to_capped_cylinder(obs.r, obs.z) / 0.05
     assert np.max(np.abs(d)) < 0.01  # ImageJ keeps sub-pixel coordinates as floats
+
+
+def test_images_or_a_contour_not_both_and_a_bad_contour_in_a_series_keeps_its_place(tmp_path):
+    r, z = capped_cylinder()
+    good = true_contour(r, z, (60.3, 85.6), -90.0, (110, 120))
+    table = tmp_path / "c.csv"
+    rows = [(1, x, y) for x, y in good] + [(2, x, 30.0) for x in np.linspace(10, 100, 30)]  # frame 2: a straight line
+    rows += [(3, x, y + 3.0) for x, y in good]
+    table.write_text("frame,x,y\n" + "".join(f"{f},{x:.4f},{y:.4f}\n" for f, x, y in rows))
+    res = outline_cli("--contour", table, "--pixel-size", "0.05um", "--interval", "1 min", "--out", tmp_path / "o")
+    assert res.exit_code == 0, res.output
+    assert "refused: c.csv contour 2 (frame 2, t = 1): " in res.output and "2 of 3 frames measured" in res.output
+    obs = fitting.read_observations(tmp_path / "o" / "obs.csv", tmp_path / "o" / "speeds.csv")
+    assert sorted(set(obs.t)) == [0.0, 2.0] and obs.speed == pytest.approx([3 * 0.05 / 2], rel=1e-3)
+    res = outline_cli(tmp_path / "x.png", "--contour", table, "--pixel-size", "0.05um")
+    assert res.exit_code == 2 and "give images or --contour FILE, not both" in res.output
+    res = outline_cli("--pixel-size", "0.05um")
+    assert res.exit_code == 2 and "give the micrographs (IMAGES), or --contour FILE" in res.output
+    res = outline_cli("--contour", table, "--interval", "1 min")
+    assert res.exit_code == 2 and "--pixel-size: the x, y of c.csv are in pixels" in res.output
 
 
 @pytest.mark.parametrize("text, needle", [

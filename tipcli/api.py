@@ -28,6 +28,37 @@ PathLike = Union[str, Path]
 Overrides = Union[Mapping[str, Any], Sequence[str], None]
 
 
+def _plain_set_value(key: str, value: Any) -> Any:
+    """A ``set`` value as a scenario file holds it: a number (numpy scalars become Python ones), a
+    string, a boolean, or a list or table of them; raises ScenarioError for anything else."""
+    import numbers
+
+    from .errors import ScenarioError
+
+    import numpy as np
+
+    if isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        return float(value)
+    if isinstance(value, (list, tuple)):
+        return [_plain_set_value(key, item) for item in value]
+    if isinstance(value, Mapping):
+        out = {}
+        for k, item in value.items():
+            if not isinstance(k, str):
+                raise ScenarioError("set", key, f"the table given for '{key}' has a key {k!r} that is not a string")
+            out[k] = _plain_set_value(f"{key}.{k}", item)
+        return out
+    kind = type(value).__name__
+    raise ScenarioError("set", key, f"'{key}' is given a value of type {kind}; a scenario value is a number, "
+                                    "a string, a boolean, or a list or table of them")
+
+
 def _override_list(values: Overrides) -> list[str]:
     """``{"wall.flow_coupling": 0.3}`` or ``["wall.flow_coupling=0.3"]`` as ``--set`` strings."""
     if values is None:
@@ -35,7 +66,7 @@ def _override_list(values: Overrides) -> list[str]:
     if isinstance(values, Mapping):
         from .sweep.design import toml_value
 
-        return [f"{key}={toml_value(value)}" for key, value in values.items()]
+        return [f"{key}={toml_value(_plain_set_value(str(key), value))}" for key, value in values.items()]
     if isinstance(values, str):
         return [values]
     return [str(v) for v in values]
@@ -169,7 +200,9 @@ def simulate(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overri
         folder = claim(Path(out), "run", overwrite=overwrite)
     try:
         cb = make_progress(progress or "none")
-        result = _result(built, step_loop(built, callbacks=(cb,) if cb else ()))
+        run = step_loop(built, callbacks=(cb,) if cb else ())
+        _estimate(scenario, set, built, run)
+        result = _result(built, run)
         if folder is not None:
             from .output.writer import write_run_folder
 
@@ -178,6 +211,18 @@ def simulate(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overri
         if folder is not None:
             folder.abandon()
     return result
+
+
+def _estimate(source, overrides, built, run) -> None:
+    """The run's own error estimate (accuracy.run_error_estimate) on ``run``: with coarser runs of
+    the same file where the scheme needs them (a dict scenario has only the scheme's own estimate)."""
+    from .accuracy import rerun_from, run_error_estimate
+
+    rerun = None
+    if isinstance(source, (str, Path)) and (overrides is None or not isinstance(overrides, Mapping)):
+        rerun = rerun_from(Path(source), [str(o) for o in (overrides or [])])
+    places = built.stepper.places() if run.final is not None and run.status != "failed" else ()
+    run.error_estimate = run_error_estimate(built, run, rerun, places)
 
 
 @dataclass

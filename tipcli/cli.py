@@ -324,6 +324,12 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
     else:
         accuracy_miss = None
         result = simulate(built, callbacks=(cb,) if cb else ())
+    estimate = _error_estimate(scenario, set_, built, result)
+    estimate_miss = target is None and _misses(estimate)
+    if estimate_miss:
+        from .accuracy import miss_line
+
+        typer.echo(f"warning: {miss_line(estimate)}", err=True)
     if cross_check:
         from .crosscheck import cross_check as run_cross_check
 
@@ -332,16 +338,22 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         typer.echo(("warning: " if check.disagrees else "note: ") + check.note(), err=True)
     for note in built.stepper.notes():
         typer.echo(f"note: {note}", err=True)
+    plots = not no_plots
+    if plots and (result.diagnosis or {}).get("budget"):  # the budget bounds the command, writing included
+        plots = False
+        typer.echo("note: figures not drawn: the run used up its budget (the tables hold what it computed)", err=True)
     try:
-        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=not no_plots, figures=figures))
+        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=plots, figures=figures))
     except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
         typer.echo(f"interrupted; results in {folder.path}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
     if target is not None:  # one final status line, with the accuracy outcome
         typer.echo(f"{result.status}: {result.stop_reason}"
                    + ("" if accuracy_miss is None else f"; accuracy target {target:g} not met"))
-    elif cb is None:  # a progress display has already said how the run ended: one status line per run
-        typer.echo(f"{result.status}: {result.stop_reason}")
+    elif cb is None or estimate_miss:  # a progress display has already said how the run ended, but not this
+        typer.echo(f"{result.status}: {result.stop_reason}"
+                   + ("" if not estimate_miss else f"; accuracy {estimate['stated_accuracy']:g} not met "
+                      f"(estimated error {_estimate_text(estimate)})"))
     typer.echo(f"results in {out_dir}")
     _report_problems(folder)
     if result.status == "failed":
@@ -357,6 +369,31 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         raise typer.Exit(EXIT_INTERRUPTED)
 
 
+def _error_estimate(scenario, set_, built, result) -> dict:
+    """The run's own error estimate (accuracy.run_error_estimate), kept on ``result`` for summary.json;
+    a run that asked for an accuracy has made it already."""
+    from .accuracy import error_estimate_of_request, rerun_from, run_error_estimate
+
+    acc = getattr(result, "accuracy", None)
+    if acc is not None:
+        estimate = error_estimate_of_request(acc, built)
+    else:
+        estimate = run_error_estimate(built, result, rerun_from(scenario, set_ or []),
+                                      places=built.stepper.places() if result.status in ("completed", "stopped") else ())
+    result.error_estimate = estimate
+    return estimate
+
+
+def _misses(estimate) -> bool:
+    from .accuracy import misses
+
+    return misses(estimate)
+
+
+def _estimate_text(estimate) -> str:
+    return "unknown" if estimate.get("value") is None else f"{estimate['value']:.2g}"
+
+
 @app.command(epilog=_examples('tipcli check fucus', 'tipcli check my-cell.toml --set numerics.points=81',
                              'tipcli check moving-ring --trust-plugins'))
 def check(scenario: Path = _scenario_argument(),
@@ -368,9 +405,12 @@ def check(scenario: Path = _scenario_argument(),
     _echo_notes(built)
     work = built.work
     if work is not None:
+        from .budget import _duration
+
         steps = f", about {work.steps:.3g} steps" if work.steps is not None else ""
+        took = f" (about {_duration(work.seconds)})" if work.seconds is not None else ""
         typer.echo(f"predicted work: {work.outline_points} outline points, {work.records:.3g} recorded times"
-                   f"{steps}, {work.memory / 2**20:.3g} MiB held")
+                   f"{steps}{took}, {work.memory / 2**20:.3g} MiB held, {work.output_bytes / 2**20:.3g} MiB written")
     partly = " as far as it can be checked without its plugins" if sc.unloaded_plugins else ""
     typer.echo(f"{scenario}: ok{partly} ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
                f"t_end {sc.stop.t_end:g}{_unit(sc, 'time')})")
@@ -723,8 +763,11 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
     def write(folder):
         made.extend(write_paper(folder, ids, settings, observed, log=lambda m: typer.echo(m, err=True))[1])
 
-    with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
-        out_dir = _written(folder, write)
+    try:
+        with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
+            out_dir = _written(folder, write)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept
+        _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
     held = [f for f in made if f.holds]
     typer.echo(f"{len(held)} of {len(made)} figures hold every claim checked"
                + ("" if len(held) == len(made) else ": not " + ", ".join(f"Fig. {f.id}" for f in made if not f.holds)))
@@ -898,7 +941,7 @@ def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or 
     try:
         problem = fitting.prepare(scenario, data, free, set=set_ or [], speeds=tip_speed, align=align,
                                   plugins=[str(p) for p in plugin or []], sigma=point_sigma, speed_sigma=v_sigma,
-                                  starts=starts)
+                                  starts=starts, seed=seed)
     except ScenarioError as exc:
         _fail(str(exc))
     for note in problem.notes:
@@ -1000,7 +1043,7 @@ def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES"
                                                "speeds.csv, frames.csv, summary.json and overlays/ (default "
                                                "runs/<name>-outline/)."),
             overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
-    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of micrographs, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
+    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of micrographs (a wall line or a filled cell, found automatically) or of contours traced elsewhere, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
     physical = units == "um-MPa-min"
     images = list(images or [])
     if out is not None and out.suffix.lower() == ".csv":

@@ -169,6 +169,8 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
         summary["reference_outline"] = ref
     if built.stepper.error_controlled:  # an error-controlled scheme reports its solver's work
         summary["solver"] = built.stepper.counters()
+    if getattr(result, "error_estimate", None) is not None:  # the run's own error (accuracy.run_error_estimate)
+        summary["error_estimate"] = result.error_estimate
     if getattr(result, "accuracy", None) is not None:  # a run asked for an accuracy
         summary["accuracy"] = result.accuracy
     return summary
@@ -205,7 +207,11 @@ def write_run_folder(built, result, out, plots: bool = True, provenance: Optiona
         with (stage / "outline.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(("t", "index", "r", "z", "region"))
+            last = None
             for snap in result.snapshots:
+                if last is not None and snap.time <= last:  # a record is written once
+                    continue
+                last = snap.time
                 n = len(snap.r)
                 regions = ["growth" if i < snap.growth_points else "shank" for i in range(n)]
                 w.writerows(zip([_fmt(snap.time)] * n, range(n), _floats(snap.r), _floats(snap.z), regions))

@@ -202,6 +202,7 @@ class OutputSpec:
     history_every: int
     outlines: bool
     reference_outline: Optional[str] = None  # CSV r,z next to the scenario; compared with the final outline
+    max_mb: float = 1024.0  # the run's files (outline.csv, history.csv, ...) predicted larger are refused (MiB)
 
 
 @dataclass
@@ -454,9 +455,12 @@ def load_scenario(path, overrides: Optional[list[str]] = None, trust_plugins: bo
     ``trust_plugins``; otherwise they are only read, what they register stands in by name and
     ``Scenario.unloaded_plugins`` says what was not checked.
     """
+    from ..tables import file_problem
+
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(path, "", "scenario file not found")
+    problem = file_problem(path)
+    if problem is not None:
+        raise ScenarioError(path, "", f"scenario file {problem}")
     try:
         data = _parse_toml(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
@@ -587,6 +591,8 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     from ..schemes import AUTO, SCHEMES, choose_scheme
 
     if requested not in SCHEMES and requested != AUTO:
+        if requested in SCHEMES.broken:  # an installed scheme that failed to load: say why
+            raise num.error("scheme", SCHEMES.unknown(requested))
         known = [AUTO, *SCHEMES]
         close = difflib.get_close_matches(requested, known, n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
@@ -651,6 +657,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     if not isinstance(outlines, bool):
         raise out.error("outlines", "'outlines' must be true or false")
     out.resolved["outlines"] = outlines
+    max_mb = out.number("max_mb", 1024.0, positive=True)
     reference = out.string("reference_outline")
     if reference is not None:
         from ..outlines import read_outline
@@ -674,7 +681,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
                               accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb),
         stop=StopSpec(t_end=t_end, rules=rules),
         output=OutputSpec(every=every, history_every=history_every, outlines=outlines,
-                          reference_outline=reference),
+                          reference_outline=reference, max_mb=max_mb),
         file=path, resolved=top.resolved, sweep=sweep,
     )
 

@@ -85,8 +85,12 @@ def test_a_copy_brings_its_plugin_files_and_checks_from_there(tmp_path):
     copy = tmp_path / "mine" / "moving-ring.toml"
     assert _toml(copy)["plugins"] == ["plugins/ring.py", "plugins/pole_settled.py"]
     assert (tmp_path / "mine" / "plugins" / "ring.py").read_bytes() == (ROOT / "plugins" / "ring.py").read_bytes()
-    res = runner.invoke(app, ["check", str(copy), "--trust-plugins"])
-    assert res.exit_code == 0 and "ok" in res.output and "not checked" not in res.output, res.output
+    # in a process of its own: the copy's plugin file defines the shipped file's names again, which
+    # one process refuses as a duplicate (tests/test_plugins.py)
+    res = subprocess.run([sys.executable, "-m", "tipcli", "check", str(copy), "--trust-plugins"],
+                         capture_output=True, text=True, cwd=tmp_path)
+    out = res.stdout + res.stderr
+    assert res.returncode == 0 and "ok" in out and "not checked" not in out, out
 
 
 def test_a_copy_of_the_fitting_example_brings_its_data(tmp_path):

@@ -143,6 +143,24 @@ def test_a_bright_field_wall_with_a_halo_is_found_dark_and_traced_to_a_tenth_of_
     assert -0.45 < np.mean(d_raw) < -0.2
 
 
+def test_a_wall_around_a_darker_inside_and_a_membrane_marker_are_walls_not_filled_cells():
+    r, z = capped_cylinder()
+    where = dict(pixel_size=PX, shape=(110, 120), pole=(80.2, 45.7), angle=35.0)
+    # bright field, the inside a fifth darker than the background: the dark part is thick, yet a wall
+    o = mg.measure_frame(mg.render_bright_field(r, z, noise=0.03, inside=0.2, **where), mg.Settings(pixel_size=PX))
+    assert o.contrast == "dark-wall" and "but its edge is a line" in o.contrast_reason
+    d = distance_to_capped_cylinder(o.r * PX, o.z * PX) / PX
+    assert np.sqrt(np.mean(d ** 2)) < 0.25  # the darker inside pulls the ridge inward by 0.15 px
+    as_cell = mg.measure_frame(mg.render_bright_field(r, z, noise=0.03, inside=0.2, **where),
+                               mg.Settings(pixel_size=PX, contrast="dark-cell"))
+    d_cell = distance_to_capped_cylinder(as_cell.r * PX, as_cell.z * PX) / PX
+    assert np.mean(d_cell) > 0.5  # the region's edge is the wall's outer flank: what auto avoids
+    # a membrane marker: a bright line around a dimmer cytoplasm
+    img = mg.render_micrograph(r, z, background=0.0, **where) + mg.render_cell(r, z, cell=0.4, background=0.1, **where)
+    o = mg.measure_frame(img, mg.Settings(pixel_size=PX))
+    assert o.contrast == "bright-wall" and "but its edge is a line" in o.contrast_reason
+
+
 def test_a_bright_field_series_is_measured_with_no_option_but_the_pixel_size_and_the_interval(tmp_path):
     folder = tmp_path / "bf"
     folder.mkdir()

@@ -501,8 +501,59 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
                                f"--contrast {other} measures it)") from None
         raise FrameRefused(f"{exc} (--contrast auto took it for a {KIND_WORDS[kind]}: {why}; no other --contrast "
                            f"({', '.join(k for k in KINDS if k != kind)}) finds a cell either)") from None
+    if kind.endswith("cell"):
+        # a filled region whose edge is a line standing out of both sides (a wall around a darker or
+        # brighter inside, a membrane marker) is a wall: its centre, not its outer flank, is the outline
+        work = img if kind.startswith("bright") else 1.0 - img
+        excess = _edge_line(work, o)
+        if excess > EDGE_LINE:
+            wall = kind.replace("cell", "wall")
+            try:
+                w = _measure_kind(img, wall, settings)
+            except FrameRefused:
+                pass
+            else:
+                w.contrast = wall
+                w.contrast_reason = (f"{why}, but its edge is a line {100 * excess:.0f}% of the step above the inside: "
+                                     "a wall")
+                return w
     o.contrast, o.contrast_reason = kind, why
     return o
+
+
+EDGE_LINE = 0.15  # a filled cell's edge standing this far (of the step) above its inside is a wall line
+
+
+def _edge_line(work: np.ndarray, o: "FrameOutline") -> float:
+    """How far a line along a filled cell's traced edge stands above the cell's inside, relative to
+    the step from the inside to the background: the profiles across the edge (the image smoothed by
+    1 px, along the directions from the axis) averaged; the largest value within 6 px inside the
+    edge less the inside's level (6 to 8 px inside). About 0 for a filled cell."""
+    from scipy.ndimage import gaussian_filter, spline_filter
+
+    image = spline_filter(gaussian_filter(work, RIDGE_SMOOTHING), order=3)
+    x = np.arange(-8.0, 4.0 + 1e-9, 0.25)
+    rows = []
+    for pts in (o.right, o.left):
+        for p in pts[1:]:
+            behind = max(float((o.pole - p) @ o.direction), o.radius)
+            out = p - (o.pole - behind * o.direction)
+            norm = float(np.hypot(*out))
+            if norm == 0:
+                continue
+            line = p[None, :] + x[:, None] * (out / norm)[None, :]
+            v = _sample(image, line[:, 0], line[:, 1])
+            if np.all(np.isfinite(v)):
+                rows.append(v)
+    if len(rows) < 5:
+        return 0.0
+    mean = np.mean(rows, axis=0)
+    inside = float(np.mean(mean[x <= -6.0]))
+    outside = float(np.mean(mean[x >= 3.0]))
+    step = inside - outside
+    if not step > 0:
+        return 0.0
+    return float((np.max(mean[(x > -6.0) & (x <= 0.0)]) - inside) / step)
 
 
 def detect_contrast(img: np.ndarray) -> tuple[str, str]:

@@ -2,7 +2,7 @@
 
 A frame shows the wall as a line brighter or darker than the background (``bright-wall``,
 ``dark-wall``: a stained wall, bright field), or the cell filled, brighter or darker than it
-(``bright-cell``, ``dark-cell``: a cytoplasmic or membrane marker). ``Settings.contrast`` says
+(``bright-cell``, ``dark-cell``: a cytoplasmic marker; a membrane marker draws a line). ``Settings.contrast`` says
 which; ``auto`` decides from the image (``detect_contrast``). A dark kind is measured on the
 image inverted. A filled cell is segmented by ``_segment_cell`` (its region, holes filled) and
 its boundary is the steepest descent of the image across the region's edge; the steps below

@@ -308,6 +308,23 @@ def test_images_or_a_contour_not_both_and_a_bad_contour_in_a_series_keeps_its_pl
     assert res.exit_code == 2 and "--pixel-size: the x, y of c.csv are in pixels" in res.output
 
 
+def test_a_zip_of_imagej_rois_is_a_series_in_the_order_of_their_time_positions(tmp_path):
+    roifile = pytest.importorskip("roifile")
+    r, z = capped_cylinder()
+    rois = []
+    for k in (2, 1):  # written out of order: the time position orders them
+        roi = roifile.ImagejRoi.frompoints(true_contour(r, z, (60.3, 70.6 + 4.0 * k), -90.0, (110, 120)))
+        roi.roitype = roifile.ROI_TYPE.POLYLINE
+        roi.t_position = k
+        rois.append(roi)
+    roifile.roiwrite(tmp_path / "tips.zip", rois, name=["b", "a"])
+    res = outline_cli("--contour", tmp_path / "tips.zip", "--pixel-size", "0.05um", "--interval", "10 s", "--out",
+                      tmp_path / "o")
+    assert res.exit_code == 0, res.output
+    obs = fitting.read_observations(tmp_path / "o" / "obs.csv", tmp_path / "o" / "speeds.csv")
+    assert obs.speed == pytest.approx([4 * 0.05 * 6.0], rel=1e-3)  # 4 px of 50 nm in 10 s, forward in time
+
+
 @pytest.mark.parametrize("text, needle", [
     ("x,y\n1,2\n", "has 1 distinct points"),
     ("a,b\n1,2\n", "no 'x' column (the header has: a, b)"),

@@ -121,8 +121,8 @@ def read_contour_table(path: Path) -> tuple[dict, dict]:
 
 
 def read_roi(path: Path) -> list[tuple[int, np.ndarray]]:
-    """(frame, points in px) of each ROI of an ImageJ/Fiji ROI file or a .zip of them; the frame
-    is the ROI's time (or stack) position, else its place in the file."""
+    """(frame, points in px) of each ROI of an ImageJ/Fiji ROI file or a .zip of them, in the order
+    of their frames: the ROI's time (or stack) position, else its place in the file."""
     try:
         import roifile
     except ImportError:
@@ -142,6 +142,11 @@ def read_roi(path: Path) -> list[tuple[int, np.ndarray]]:
                                   "(a line or polygon of at least 5 points is needed)")
         frame = int(getattr(roi, "t_position", 0) or getattr(roi, "position", 0) or (k + 1))
         out.append((frame, pts))
+    out.sort(key=lambda item: item[0])
+    frames = [f for f, _ in out]
+    twice = sorted({f for f in frames if frames.count(f) > 1})
+    if twice:
+        raise MicrographError(f"{path}: several ROIs at frame {twice[0]}: one outline per frame is read")
     return out
 
 

@@ -412,7 +412,8 @@ def test_a_damaged_tiff_is_named_in_one_line_without_the_readers_log(tmp_path):
 def kind_frames(folder: Path, kind: str, seed: int, first=0.05, last=0.15) -> dict:
     """Frames of the true scenario (test_outline_images.scenario) as a tilted camera sees it, drawn
     as ``kind``: a filled fluorescent cell (shot noise of 40 counts, a bright apex, a vacuole,
-    speckle, uneven light) or a bright-field wall with a halo. Returns the true outlines by time."""
+    speckle, uneven light), the same cell darker than the background, or a bright-field wall
+    with a halo. Returns the true outlines by time."""
     import tipcli
     from scipy.interpolate import CubicSpline
     from test_outline_images import scenario
@@ -433,10 +434,12 @@ def kind_frames(folder: Path, kind: str, seed: int, first=0.05, last=0.15) -> di
         dense = spline(np.linspace(0.0, s[-1], 400))
         dense[0, 0] = 0.0
         pole = tuple(origin + z[0] / PX * u)
-        if kind == "bright-cell":
+        if kind.endswith("cell"):
             img = mg.render_cell(dense[:, 0], dense[:, 1], pixel_size=PX, shape=(120, 140), pole=pole, angle=angle,
                                  blur=1.5, apex=0.5, vacuoles=1, speckle=0.2, illumination=0.3, photons=40.0,
                                  rng=rng) / 40.0
+            if kind == "dark-cell":  # a cell darker than the background, the same shot noise
+                img = 2.0 - img
         else:
             img = mg.render_bright_field(dense[:, 0], dense[:, 1], pixel_size=PX, shape=(120, 140), pole=pole,
                                          angle=angle, noise=0.05, rng=rng)
@@ -447,7 +450,7 @@ def kind_frames(folder: Path, kind: str, seed: int, first=0.05, last=0.15) -> di
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", ["bright-cell", "dark-wall"])
+@pytest.mark.parametrize("kind", ["bright-cell", "dark-cell", "dark-wall"])
 def test_through_the_fit_each_kind_recovers_the_extensibility_width(tmp_path, kind):
     from test_outline_images import scenario
 

@@ -288,3 +288,56 @@ def test_the_paper_scheme_gives_the_same_fit_within_errors(tmp_path):
     key = "wall.extensibility.width"
     se = max(spectral.errors[key], paper.errors[key])
     assert abs(spectral.estimates[key] - paper.estimates[key]) < 3 * se
+
+
+# ----------------------------------------------------------------------------- the example data
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "scenarios" / "fit"
+DATA_TOLERANCE = 5e-5  # 1% of the points' noise (0.005); the files' six decimals round by 5e-7
+
+
+def _make_data():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_data", EXAMPLE / "make_data.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_example_data_are_the_current_codes_truth_at_their_stated_resolution():
+    # Rerun truth.toml at the resolution provenance.json states, draw the same noise, and compare
+    # with the shipped files: a change of the code that moves the truth by more than 1% of the
+    # noise fails here (then run make_data.py again and say why in the commit).
+    md = _make_data()
+    record = json.loads((EXAMPLE / "provenance.json").read_text())
+    assert record["points"] > load_scenario(EXAMPLE / "cell.toml").numerics.points  # finer than the fit's runs
+    assert len(record["commit"]) == 40
+    outlines, speeds = md.truth(record["points"], record["tolerance"])
+    rows, speed_rows = md.observations(outlines, speeds, seed=record["outlines"]["seed"],
+                                       noise=record["outlines"]["noise"],
+                                       speed_noise=record["tip_speeds"]["relative_noise"])
+    obs = fitting.read_observations(EXAMPLE / "obs.csv", EXAMPLE / "speeds.csv")
+    expected = np.array(rows)
+    np.testing.assert_allclose(obs.t, expected[:, 0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.column_stack((obs.r, obs.z)), expected[:, 1:], rtol=0, atol=DATA_TOLERANCE)
+    np.testing.assert_allclose(obs.speed, [v for _, v in speed_rows], rtol=DATA_TOLERANCE / 3.5)
+    # The same comparison fails for runs at the fit's resolution (13 points): it can tell.
+    coarse, coarse_speeds = md.truth(13, 1e-7)
+    wrong = np.array(md.observations(coarse, coarse_speeds, seed=record["outlines"]["seed"])[0])
+    assert np.max(np.abs(wrong[:, 1:] - np.column_stack((obs.r, obs.z)))) > 4 * DATA_TOLERANCE
+
+
+def test_the_example_micrographs_are_drawn_from_the_same_truth(tmp_path):
+    pytest.importorskip("skimage")
+    from skimage import io
+
+    md = _make_data()
+    record = json.loads((EXAMPLE / "provenance.json").read_text())
+    outlines, _ = md.truth(record["points"], record["tolerance"], times=md.FRAME_TIMES)
+    folder = tmp_path / "micrographs"
+    md.micrographs(outlines, folder, seed=record["micrographs"]["seed"], noise=record["micrographs"]["noise"])
+    for k in range(1, len(md.FRAME_TIMES) + 1):
+        new = io.imread(folder / f"frame-{k}.png").astype(int)
+        shipped = io.imread(EXAMPLE / "micrographs" / f"frame-{k}.png").astype(int)
+        assert np.max(np.abs(new - shipped)) <= 1, k  # one grey level of rounding

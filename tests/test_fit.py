@@ -1,6 +1,7 @@
 """tipcli fit: a round trip from simulated, noisy outlines back to the wall properties, honest
 uncertainty (standard errors, a non-identifiable pair), the output files and bad input."""
 import json
+import math
 import time
 from pathlib import Path
 
@@ -341,3 +342,64 @@ def test_the_example_micrographs_are_drawn_from_the_same_truth(tmp_path):
         new = io.imread(folder / f"frame-{k}.png").astype(int)
         shipped = io.imread(EXAMPLE / "micrographs" / f"frame-{k}.png").astype(int)
         assert np.max(np.abs(new - shipped)) <= 1, k  # one grey level of rounding
+
+
+# ----------------------------------------------------------------------------- what the error bars hold
+
+
+def test_the_sandwich_covariance_grows_with_correlated_neighbours_and_matches_their_true_spread():
+    # Residuals of a straight-line fit, each the mean of three neighbouring draws (correlated at
+    # lags 1 and 2): the independent-noise error is too small, the sandwich one is about right.
+    rng = np.random.default_rng(5)
+    n, groups = 60, 4
+    x = np.tile(np.linspace(-1, 1, n), groups)
+    jac = np.column_stack((np.ones_like(x), x))
+    slopes, independent, sandwich = [], [], []
+    for _ in range(400):
+        e = np.concatenate([np.convolve(rng.standard_normal(n + 2), np.ones(3) / 3, "valid") for _ in range(groups)])
+        beta, *_ = np.linalg.lstsq(jac, e, rcond=None)
+        res = e - jac @ beta
+        slopes.append(beta[1])
+        dof = len(e) - 2
+        independent.append(math.sqrt(np.linalg.inv(jac.T @ jac)[1, 1] * (res @ res) / dof))
+        cov = fitting.correlated_covariance(jac, res, [np.arange(g * n, (g + 1) * n) for g in range(groups)], dof)
+        sandwich.append(math.sqrt(cov[1, 1]))
+    true = np.std(slopes)
+    assert np.mean(independent) < 0.7 * true  # the neighbours' correlation hides from the independent error
+    assert np.mean(sandwich) == pytest.approx(true, rel=0.2)
+    # independent residuals: the sandwich agrees with the independent-noise error
+    e = rng.standard_normal(len(x))
+    res = e - jac @ np.linalg.lstsq(jac, e, rcond=None)[0]
+    cov = fitting.correlated_covariance(jac, res, [np.arange(g * n, (g + 1) * n) for g in range(groups)], len(x) - 2)
+    plain = np.linalg.inv(jac.T @ jac) * (res @ res) / (len(x) - 2)
+    assert np.sqrt(np.diag(cov)) == pytest.approx(np.sqrt(np.diag(plain)), rel=0.3)
+
+
+def test_a_fit_with_speeds_reports_its_two_stages_and_its_error_budget(tmp_path):
+    truth = tipcli.simulate(scenario(tmp_path / "truth.toml"), set={"numerics.tolerance": 1e-7})
+    times = np.array([0.1, 0.2])
+    v = np.interp(times, truth.history["t"], truth.history["tip_speed"]) * np.array([1.01, 0.995])
+    speeds = tmp_path / "speeds.csv"
+    speeds.write_text("t,speed\n" + "".join(f"{float(t)!r},{float(s)!r}\n" for t, s in zip(times, v)))
+    data = observed(tmp_path, seed=7, points=8)
+    out = tmp_path / "fitted"
+    res = runner.invoke(app, ["fit", str(scenario(tmp_path / "start.toml", width=0.55)), "--data", str(data),
+                              "--tip-speed", str(speeds), "--free", "wall.extensibility.width=0.2:1",
+                              "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "stage 1/2, iteration 1" in res.output and "stage 2/2, iteration 1" in res.output
+    assert "stages: 1. " in res.output and "; 2. reweighted by the sigmas" in res.output
+    summary = json.loads((out / "fit.json").read_text())
+    one, two = summary["stages"]
+    assert one["stage"] == 1 and two["stage"] == 2
+    assert one["iterations"] + two["iterations"] == summary["iterations"]
+    assert two["start"] == one["estimate"]  # stage 2 goes on from stage 1's optimum
+    assert two["sigma_outline"] != pytest.approx(one["sigma_outline"])  # in other weights: its misfit is its own
+    par = summary["parameters"]["wall.extensibility.width"]
+    budget = par["error_budget"]
+    assert par["standard_error"] == pytest.approx(math.hypot(budget["noise"], budget["discretisation"]), rel=1e-12)
+    assert budget["noise"] >= budget["noise_if_independent"] > 0
+    assert summary["discretisation"]["fine_points"] == 17 and summary["discretisation"]["points"] == 9
+    bars = " ".join(summary["error_bars"]["include"])
+    assert "discretisation" in bars and "axial shifts" in bars and "correlated" in bars
+    assert any("bias of the observed outlines" in x for x in summary["error_bars"]["exclude"])

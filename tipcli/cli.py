@@ -818,7 +818,8 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
 
     def on_iteration(info):
         if not quiet:
-            typer.echo(f"  iteration {info['iteration']}: misfit {info['cost']:.6g}, runs {info['runs']}, "
+            stage = f"stage {info['stage']}/{info['stages']}, " if info.get("stages", 1) > 1 else ""
+            typer.echo(f"  {stage}iteration {info['iteration']}: misfit {info['cost']:.6g}, runs {info['runs']}, "
                        f"{info['seconds']:.1f} s", err=True)
 
     def on_start_done(i, record):
@@ -853,6 +854,10 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
     summary = result.summary()["misfit"]
     length = "" if units("length") == "1" else f" {units('length')}"
     typer.echo(f"rms distance {summary['rms_distance']:.4g}{length}, {result.runs} runs, {result.seconds:.1f} s")
+    stages = result.best.get("stages") or []
+    if len(stages) > 1:
+        typer.echo("stages: " + "; ".join(f"{st['stage']}. {st['weights']}: {st['iterations']} iterations, "
+                                          f"{st['runs']} runs, misfit {st['cost']:.4g}" for st in stages))
     for text in result.statements:
         typer.echo(f"note: {text}")
     typer.echo(f"results in {out_dir} (run the fitted scenario with: tipcli run {out_dir / 'scenario.toml'})")

@@ -385,11 +385,14 @@ class Problem:
         self._weights = None
         self._cache: list = []  # the last few runs, by parameter values
         self.notes: list[str] = []
-        num = self.data.get("numerics") if isinstance(self.data.get("numerics"), dict) else {}
-        # Runs inside the fit: the spectral scheme at a tight tolerance, so that the misfit is smooth
-        # at the finite-difference step (the fitted scenario keeps the scenario's own numerics).
+        from .scenario.load import parse_scenario
+
+        numerics = parse_scenario(self.data, self.file).numerics
+        # Runs inside the fit: the spectral scheme (named, or chosen by "auto") at a tight tolerance,
+        # so that the misfit is smooth at the finite-difference step (the fitted scenario keeps the
+        # scenario's own numerics).
         self.run_overrides: list[str] = []
-        if num.get("scheme") == "spectral" and "tolerance" not in num:
+        if numerics.scheme == "spectral" and numerics.tolerance is None:
             self.run_overrides.append(f"numerics.tolerance={FIT_TOLERANCE!r}")
         self.shifts: dict = {}  # time -> axial shift of the observed outline in the last residuals
 
@@ -595,13 +598,43 @@ def solve_start(spec: dict, x0: list) -> dict:
 # ----------------------------------------------------------------------------- uncertainty
 
 
+def newey_west_lags(n: int) -> int:
+    """The Newey-West rule for the number of lags of a series of n residuals: floor(4 (n/100)^(2/9))."""
+    return int(math.floor(4.0 * (max(n, 1) / 100.0) ** (2.0 / 9.0)))
+
+
+def correlated_covariance(jac: np.ndarray, fun: np.ndarray, groups: Sequence[np.ndarray], dof: int) -> np.ndarray:
+    """The sandwich covariance (J^T J)^-1 M (J^T J)^-1 of residuals that may be correlated with
+    their neighbours inside each group (the points of one outline, in order): M sums the products
+    of the score terms J_i e_i at lags up to the Newey-West number, with Bartlett weights (a
+    positive semi-definite estimate); times m / dof."""
+    jac = np.asarray(jac, dtype=float)
+    m, n = jac.shape
+    score = jac * np.asarray(fun, dtype=float)[:, None]
+    meat = np.zeros((n, n))
+    for g in groups:
+        g = np.asarray(g, dtype=int)
+        sg = score[g]
+        meat += sg.T @ sg
+        for lag in range(1, min(newey_west_lags(len(g)), len(g) - 1) + 1):
+            w = 1.0 - lag / (newey_west_lags(len(g)) + 1.0)
+            c = sg[lag:].T @ sg[:-lag]
+            meat += w * (c + c.T)
+    bread = np.linalg.pinv(jac.T @ jac)
+    return bread @ meat @ bread * (m / max(dof, 1))
+
+
 def uncertainty(jac: np.ndarray, fun: np.ndarray, keys: Sequence[str], x: np.ndarray, scaled: bool,
-                active: Optional[Sequence[int]] = None, nuisance: int = 0) -> dict:
+                active: Optional[Sequence[int]] = None, nuisance: int = 0,
+                groups: Optional[Sequence[np.ndarray]] = None) -> dict:
     """Standard errors, correlations, singular values and plain statements from the Jacobian.
 
     ``scaled``: multiply the covariance by chi2/(m - n) (sigmas estimated from the residuals);
     otherwise the sigmas are taken as given (absolute). ``nuisance``: parameters solved inside
-    the misfit (they use up degrees of freedom).
+    the misfit (they use up degrees of freedom). ``groups`` (with ``scaled``): the rows of each
+    series of neighbouring residuals (one outline, pole first); each standard error is then the
+    larger of the independent-noise one and the one that allows each residual to correlate with
+    its neighbours (``correlated_covariance``), as the points of a traced outline do.
     """
     jac = np.asarray(jac, dtype=float)
     fun = np.asarray(fun, dtype=float)
@@ -638,6 +671,12 @@ def uncertainty(jac: np.ndarray, fun: np.ndarray, keys: Sequence[str], x: np.nda
         d = np.sqrt(np.diag(cov_s))
         corr[np.ix_(live, live)] = cov_s / np.outer(d, d)
         se_all[live] = d / norms[live] * math.sqrt(factor)
+        se_independent = se_all.copy()
+        if groups is not None and scaled and dof > 0:
+            hac = correlated_covariance(jac[:, live], fun, groups, dof)
+            se_all[live] = np.maximum(se_all[live], np.sqrt(np.maximum(np.diag(hac), 0.0)))
+    else:
+        se_independent = se_all.copy()
     for i in range(n):
         for j in range(i + 1, n):
             if np.isfinite(corr[i, j]) and abs(corr[i, j]) > CORRELATION_LIMIT:
@@ -656,7 +695,9 @@ def uncertainty(jac: np.ndarray, fun: np.ndarray, keys: Sequence[str], x: np.nda
             if a:
                 statements.append(f"{keys[i]} ended at its {'low' if a < 0 else 'high'} bound: the optimum may lie "
                                   "outside the bounds and its standard error assumes an interior optimum")
-    return {"standard_errors": errors, "correlation": corr.tolist(), "singular_values": sv.tolist(),
+    return {"standard_errors": errors, "independent_standard_errors": [
+                None if e is None else float(v) for e, v in zip(errors, se_independent)],
+            "correlation": corr.tolist(), "singular_values": sv.tolist(),
             "relative_singular_values": ratio.tolist(), "chi2": chi2, "degrees_of_freedom": dof,
             "residual_variance_factor": factor, "statements": statements,
             "identifiable": not weak and not bool(dead.any())}
@@ -694,6 +735,8 @@ class FitResult:
     jacobian_check: Optional[dict]
     sigma: dict
     shifts: dict = field(default_factory=dict)
+    noise_errors: dict = field(default_factory=dict)
+    discretisation: Optional[dict] = None
     written: Optional[Path] = None
     notes: list = field(default_factory=list)
 
@@ -701,19 +744,52 @@ class FitResult:
     def scenario(self):
         return self.problem.scenario(self.best["x"])
 
+    def error_bars(self) -> dict:
+        """What the standard errors include and what they do not (fit.json ``error_bars``)."""
+        pr = self.problem
+        given = "given" if pr.sigma_given else "estimated from the residuals (chi2 / degrees of freedom)"
+        include = [f"the noise of the observed points and tip speeds, as independent errors, their sigmas {given}",
+                   "the linearised (Jacobian) propagation of that noise: estimate +- 2 standard errors is an "
+                   "approximate 95% interval where the misfit is nearly quadratic over it"]
+        if not pr.sigma_given:
+            include.append("noise correlated between neighbouring points of an outline (as a traced outline's is): "
+                           "each standard error is the larger of the independent-noise one and a Newey-West "
+                           "(Bartlett-weighted) sandwich estimate over neighbours along each outline")
+        if pr.nuisance:
+            include.append(f"the {pr.nuisance} axial shifts (one per time), solved inside the misfit: the Jacobian "
+                           "is that of the misfit minimised over them, and they count in the degrees of freedom")
+        if self.discretisation is not None:
+            include.append(f"the runs' discretisation: the estimate's move from {self.discretisation['points']} to "
+                           f"{self.discretisation['fine_points']} points, added in quadrature (error_budget)")
+        exclude = ["a bias of the observed outlines themselves (an outline traced from micrographs: its error is "
+                   "shared by neighbouring points; docs/fitting.md measures it on synthetic images)",
+                   "errors of the scenario's fixed values and of the model itself"]
+        if self.discretisation is None:
+            exclude.append("the runs' discretisation (not checked)")
+        return {"include": include, "exclude": exclude,
+                "coverage": "measured by benchmarks/bench_coverage.py (docs/fitting.md, 'Do the error bars cover "
+                            "the truth?')"}
+
     def summary(self) -> dict:
         """The content of fit.json (without provenance)."""
         sc = self.scenario
         units = {k: sc.unit(k) for k in ("length", "stress", "time", "speed")}
         params = {}
         for p in self.free:
+            i = self.problem.keys.index(p.key)
             params[p.key] = {"estimate": self.estimates[p.key], "standard_error": self.errors[p.key],
+                             "error_budget": {"noise": self.noise_errors.get(p.key),
+                                              "noise_if_independent": self.uncertainty.get(
+                                                  "independent_standard_errors", [None] * len(self.free))[i],
+                                              "discretisation": (self.discretisation["shift"][i]
+                                                                 if self.discretisation else None)},
                              "start": p.start, "low": p.low, "high": p.high}
         return {
             "status": "completed" if self.best.get("status", 0) > 0 else "stopped",
             "parameters": params,
             "correlation": {"keys": [p.key for p in self.free], "matrix": np.asarray(self.correlation).tolist()},
             "identifiable": self.uncertainty["identifiable"],
+            "error_bars": self.error_bars(),
             "statements": self.statements,
             "misfit": {"cost": self.best["cost"], "chi2": self.uncertainty["chi2"],
                        "degrees_of_freedom": self.uncertainty["degrees_of_freedom"],
@@ -724,7 +800,8 @@ class FitResult:
             "sigma": self.sigma,
             "singular_values": self.uncertainty["relative_singular_values"],
             "residuals_per_time": self.per_time,
-            "iterations": self.best.get("iterations"), "optimizer": {"method": "scipy.optimize.least_squares trf",
+            "iterations": self.best.get("iterations"), "stages": self.best.get("stages"),
+            "discretisation": self.discretisation, "optimizer": {"method": "scipy.optimize.least_squares trf",
                                                                     "status": self.best.get("status"),
                                                                     "message": self.best.get("message"),
                                                                     "diff_step": self.diff_step,
@@ -842,7 +919,8 @@ def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=
         starts: int = 1, seed: int = 0, workers: Optional[int] = None, executor: str = "local",
         scheduler: Optional[str] = None, plugins: Sequence[str] = (), sigma: Optional[float] = None,
         speed_sigma: Optional[float] = None, on_iteration: Optional[Callable[[dict], None]] = None,
-        on_start_done: Optional[Callable[[int, dict], None]] = None, check_jacobian: bool = True) -> FitResult:
+        on_start_done: Optional[Callable[[int, dict], None]] = None, check_jacobian: bool = True,
+        check_discretisation: bool = True) -> FitResult:
     """Fit the ``free`` keys (``KEY=LOW:HIGH`` strings) of ``scenario`` to the outlines in
     ``data`` (CSV t,r,z[,sigma]) and the tip speeds in ``speeds`` (CSV t,speed[,sigma]).
 
@@ -854,14 +932,17 @@ def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=
     problem = prepare(scenario, data, free, set=set, speeds=speeds, align=align, plugins=plugins, sigma=sigma,
                       speed_sigma=speed_sigma, starts=starts)
     return run_fit(problem, starts=starts, seed=seed, workers=workers, executor=executor, scheduler=scheduler,
-                   on_iteration=on_iteration, on_start_done=on_start_done, check_jacobian=check_jacobian)
+                   on_iteration=on_iteration, on_start_done=on_start_done, check_jacobian=check_jacobian,
+                   check_discretisation=check_discretisation)
 
 
 def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Optional[int] = None,
             executor: str = "local", scheduler: Optional[str] = None,
             on_iteration: Optional[Callable[[dict], None]] = None,
-            on_start_done: Optional[Callable[[int, dict], None]] = None, check_jacobian: bool = True) -> FitResult:
-    """Fit a prepared Problem (see ``fit``)."""
+            on_start_done: Optional[Callable[[int, dict], None]] = None, check_jacobian: bool = True,
+            check_discretisation: bool = True) -> FitResult:
+    """Fit a prepared Problem (see ``fit``). ``check_discretisation``: one run at twice the points
+    at the optimum; the estimate's move is carried in the standard errors (``discretisation``)."""
     t0 = time.perf_counter()
     params, obs = problem.free, problem.obs
     sigma, speed_sigma = problem.point_sigma, problem.speed_sigma
@@ -874,10 +955,21 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
     diff_step = problem.diff_step()
 
     def refine(x0, on_it=None):
-        rec = solve(problem, x0, on_iteration=on_it)
-        if not problem.sigma_given and len(obs.speed):
+        two = not problem.sigma_given and len(obs.speed)
+        first = ("outlines and tip speeds, each group weighted by 1% of its largest value" if two
+                 else "the given weights")
+
+        def staged(k):
+            if on_it is None:
+                return None
+            return lambda info: on_it({**info, "stage": k, "stages": 2 if two else 1})
+
+        rec = solve(problem, x0, on_iteration=staged(1))
+        rec["stages"] = [_stage_record(problem, rec, 1, first)]
+        if two:
             # Two groups of residuals in different units: estimate each group's sigma from its
-            # residuals at the optimum, reweight, and go on from there.
+            # residuals at the optimum, reweight, and go on from there (stage 2; its misfit is in
+            # the new weights, so it is not comparable with stage 1's).
             dist, dv = problem.raw_residuals(problem.simulate(rec["x"]))
             n_l, n_v = len(dist), len(dv)
             share = len(params) * np.array([n_l, n_v]) / (n_l + n_v)
@@ -886,7 +978,10 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
             problem._weights = (np.full(n_l, 1.0 / s_l) if obs.sigma is None and sigma is None else problem.weights()[0],
                                 np.full(n_v, 1.0 / s_v) if obs.speed_sigma is None and speed_sigma is None
                                 else problem.weights()[1])
-            rec2 = solve(problem, rec["x"], on_iteration=on_it)
+            rec2 = solve(problem, rec["x"], on_iteration=staged(2))
+            rec2["stages"] = rec["stages"] + [_stage_record(
+                problem, rec2, 2, f"reweighted by the sigmas estimated at stage 1's optimum (outline {s_l:.3g}, "
+                                  f"speed {s_v:.3g})")]
             for k in ("runs", "seconds", "nfev", "iterations"):
                 rec2[k] = rec2.get(k, 0) + rec.get(k, 0)
             rec = rec2
@@ -929,10 +1024,28 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
     best = min(ok, key=lambda r: r["cost"]) if len(records) == 1 else records[-1]
     x = np.asarray(best["x"], dtype=float)
     keys = [p.key for p in params]
+    groups = [np.flatnonzero(obs.t == tk) for tk in obs.times]
+    if len(obs.speed):
+        groups.append(len(obs.t) + np.argsort(obs.speed_t))
     unc = uncertainty(np.asarray(best["jac"]), np.asarray(best["fun"]), keys, x, scaled=not problem.sigma_given,
-                      active=best.get("active_mask"), nuisance=problem.nuisance)
+                      active=best.get("active_mask"), nuisance=problem.nuisance, groups=groups)
     statements = list(unc["statements"])
-    se = unc["standard_errors"]
+    noise_se = list(unc["standard_errors"])
+    se = list(noise_se)
+    disc = (discretisation(problem, x, np.asarray(best["jac"]), np.asarray(best["fun"]))
+            if check_discretisation else None)
+    if disc is not None:
+        for i, k in enumerate(keys):
+            d = disc["shift"][i]
+            if noise_se[i] is not None:
+                se[i] = math.hypot(noise_se[i], d)
+                if abs(d) > 0.5 * noise_se[i]:
+                    statements.append(f"the runs' discretisation moves {k} by {d:+.2g} ({abs(d) / noise_se[i]:.1f} "
+                                      f"noise standard errors) from {disc['points']} to {disc['fine_points']} points: "
+                                      "carried in its standard error; raise numerics.points to shrink it")
+    elif check_discretisation:
+        statements.append("the runs' discretisation could not be checked (the run at twice the points failed or the "
+                          "scheme takes no more points): the standard errors count the noise only")
     agree = None
     if starts > 1:
         finals = [r for r in records[:-1] if r.get("x") is not None]
@@ -992,11 +1105,51 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
         if sigma_info["speed"]:
             sigma_info["speed"] *= s
     return FitResult(problem=problem, free=params, estimates=dict(zip(keys, x.tolist())),
-                     errors=dict(zip(keys, se)), correlation=np.asarray(unc["correlation"]), uncertainty=unc,
+                     errors=dict(zip(keys, se)), noise_errors=dict(zip(keys, noise_se)), discretisation=disc, correlation=np.asarray(unc["correlation"]), uncertainty=unc,
                      best=best, starts=records, starts_agree=agree, statements=statements, per_time=per_time,
                      point_residuals=dist, speed_residuals=dv, simulated=sim, runs=problem.runs,
                      seconds=time.perf_counter() - t0, diff_step=diff_step, jacobian_check=jcheck,
                      sigma=sigma_info, shifts=dict(problem.shifts), notes=notes)
+
+
+def _stage_record(problem: Problem, rec: dict, stage: int, weights: str) -> dict:
+    """One stage of a fit: its weights, iterations, runs and misfit (in that stage's weights)."""
+    fun = np.asarray(rec["fun"], dtype=float)
+    wl, wv = problem.weights()
+    return {"stage": stage, "weights": weights, "sigma_outline": float(1.0 / np.median(wl)) if len(wl) else None,
+            "sigma_speed": float(1.0 / np.median(wv)) if len(wv) else None, "iterations": rec.get("iterations"),
+            "runs": rec.get("runs"), "function_evaluations": rec.get("nfev"), "start": rec.get("x0"),
+            "estimate": rec.get("x"), "cost": rec.get("cost"), "chi2": float(fun @ fun), "status": rec.get("status")}
+
+
+def discretisation(problem: Problem, x: np.ndarray, jac: np.ndarray, fun: np.ndarray) -> Optional[dict]:
+    """How far the estimate moves when the runs are made at about twice the points (and a tenth
+    of the spectral scheme's tolerance): one Gauss-Newton step from the optimum with the fine
+    residuals, dx = -J^+ (r_fine - r). None when the finer run fails or cannot be made."""
+    sc = problem.scenario(x)
+    points = 2 * sc.numerics.points - 1
+    from .schemes import SCHEMES
+
+    limit = SCHEMES[sc.numerics.scheme].max_points
+    if limit is not None:
+        points = min(points, limit)
+    if points <= sc.numerics.points:
+        return None
+    fine = Problem.from_spec(problem.spec())
+    fine.run_overrides = [o for o in problem.run_overrides if not o.startswith("numerics.tolerance=")]
+    fine.run_overrides.append(f"numerics.points={points}")
+    if sc.numerics.scheme == "spectral":
+        fine.run_overrides.append(f"numerics.tolerance={0.1 * (sc.numerics.tolerance or FIT_TOLERANCE)!r}")
+    try:
+        r_fine = fine.raw_residuals(fine.simulate(x))
+    except (RunFailed, ScenarioError):
+        return None
+    wl, wv = problem.weights()
+    delta = np.concatenate((r_fine[0] * wl, r_fine[1] * wv)) - fun
+    dx = -np.linalg.lstsq(jac, delta, rcond=None)[0]
+    problem.runs += fine.runs
+    return {"points": int(sc.numerics.points), "fine_points": int(points), "shift": dx.tolist(),
+            "residual_change_rms": float(np.sqrt(np.mean(delta ** 2))), "seconds": fine.run_seconds}
 
 
 def _check_jacobian(problem: Problem, x: np.ndarray, jac: np.ndarray, fun: np.ndarray, step: float) -> dict:

@@ -37,15 +37,16 @@ ANGLE = 20.0         # the camera's tilt (degrees)
 IMAGE_NOISE = 0.05   # per pixel (the wall's brightness is 1)
 
 
-def truth(points: int = POINTS, tolerance: float = TOLERANCE, times=None):
-    """The true run, stopped exactly at each time: (outlines {t: (r, z, zone points)},
-    speeds {t: tip speed}), from the fit's own run loop (``fitting.Problem.simulate``)."""
+def truth(points: int = POINTS, tolerance: float = TOLERANCE, times=None, scenario=None):
+    """The true run of ``scenario`` (default truth.toml), stopped exactly at each time: (outlines
+    {t: (r, z, zone points)}, speeds {t: tip speed}), from the fit's own run loop
+    (``fitting.Problem.simulate``)."""
     from tipcli import fitting
 
     times = np.array(sorted(set(OUTLINE_TIMES) | set(FRAME_TIMES)) if times is None else times, dtype=float)
     obs = fitting.Observations(t=times, r=np.zeros(len(times)), z=np.zeros(len(times)), sigma=None,
                                speed_t=np.array(SPEED_TIMES), speed=np.ones(len(SPEED_TIMES)))
-    problem = fitting.Problem(HERE / "truth.toml", [f"numerics.points={points}", f"numerics.tolerance={tolerance!r}"],
+    problem = fitting.Problem(scenario or HERE / "truth.toml", [f"numerics.points={points}", f"numerics.tolerance={tolerance!r}"],
                               [], obs, align="none")
     sim = problem.simulate([])
     return sim.outlines, sim.speeds

@@ -1,0 +1,124 @@
+"""On-demand coverage study of ``tipcli fit``'s error bars: do estimate +- 2 standard errors
+cover the truth as often as they claim (about 95%)?
+
+Usage::
+
+    python benchmarks/bench_coverage.py                 # 20 noise seeds per case (about 40 min, busy machine)
+    python benchmarks/bench_coverage.py --seeds 2       # a quick look
+    python benchmarks/bench_coverage.py --cases yield --speeds without
+
+For each case the true scenario is run at 41 points (``scenarios/fit/make_data.py``), drawn as
+six micrographs per noise seed (as the shipped example: a fixed camera tilted by 20 degrees,
+0.04 length units per pixel, the wall blurred by 1.5 px, noise 0.05 per pixel), traced by
+``tipcli outline`` (``measure_series``) and fitted by ``tipcli fit`` (``cell.radius``,
+``wall.extensibility.width``, ``wall.flow_coupling`` from ``scenarios/fit/cell.toml``'s start,
+default alignment ``shift``), once with the traced tip speeds and once without. Cases:
+
+- ``example``: ``scenarios/fit/truth.toml`` (radius 1, width 0.5, flow coupling 0.5);
+- ``yield``: the same with a yield stress of half the initial shape's smallest effective stress.
+
+Prints every fit (estimate, standard error, distance from the truth in standard errors), then
+per case and variant the share of 2-standard-error intervals that cover the truth, with the
+full standard errors and with the independent-noise part alone (``error_budget``).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import math
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "scenarios" / "fit"
+TRUTH = {"cell.radius": 1.0, "wall.extensibility.width": 0.5, "wall.flow_coupling": 0.5}
+FREE = ["cell.radius=0.8:1.3", "wall.extensibility.width=0.2:1", "wall.flow_coupling=0.1:0.9"]
+YIELD = 'yield_stress = { profile = "fraction-of-min-effective", fraction = 0.5, on = "initial" }'
+
+
+def _make_data():
+    spec = importlib.util.spec_from_file_location("make_data", EXAMPLE / "make_data.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def case_files(case: str, folder: Path) -> tuple[Path, Path]:
+    """(truth, start) scenario files of a case."""
+    if case == "example":
+        return EXAMPLE / "truth.toml", EXAMPLE / "cell.toml"
+    out = []
+    for name in ("truth.toml", "cell.toml"):
+        text = (EXAMPLE / name).read_text(encoding="utf-8")
+        line = next(x for x in text.splitlines() if x.startswith("flow_coupling"))
+        (folder / name).write_text(text.replace(line, line + "\n" + YIELD), encoding="utf-8")
+        out.append(folder / name)
+    return out[0], out[1]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--first-seed", type=int, default=100)
+    ap.add_argument("--cases", nargs="+", default=["example", "yield"], choices=["example", "yield"])
+    ap.add_argument("--speeds", nargs="+", default=["with", "without"], choices=["with", "without"])
+    args = ap.parse_args()
+
+    import tipcli
+    from tipcli.analysis.micrographs import Settings, measure_series, write_outlines
+
+    md = _make_data()
+    print(f"load average {os.getloadavg()[0]:.2f}; {args.seeds} seeds ({args.first_seed}...), cases {args.cases}, "
+          f"tip speeds {args.speeds}", flush=True)
+    table: dict = {}
+    t_all = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for case in args.cases:
+            folder = tmp / case
+            folder.mkdir()
+            truth_file, start_file = case_files(case, folder)
+            outlines, _ = md.truth(times=md.FRAME_TIMES, scenario=truth_file)
+            for seed in range(args.first_seed, args.first_seed + args.seeds):
+                run = folder / f"seed-{seed}"
+                run.mkdir()
+                md.micrographs(outlines, run / "micrographs", seed=seed)
+                series = measure_series([run / "micrographs"], Settings(pixel_size=md.PIXEL), interval=0.05,
+                                        start=0.05, units="nondimensional")
+                write_outlines(series, run / "outline", overlays=False)
+                for variant in args.speeds:
+                    t0 = time.perf_counter()
+                    speeds = run / "outline" / "speeds.csv" if variant == "with" else None
+                    res = tipcli.fit(start_file, run / "outline" / "obs.csv", FREE, tip_speeds=speeds)
+                    row = []
+                    for key, true in TRUTH.items():
+                        est, se = res.estimates[key], res.errors[key]
+                        noise = res.uncertainty["independent_standard_errors"][res.problem.keys.index(key)]
+                        row.append((key, est, se, noise))
+                    table.setdefault((case, variant), []).append(row)
+                    text = "; ".join(f"{k.split('.')[-1]} {e:.5f} +- {s:.2g} ({(e - TRUTH[k]) / s:+.2f} se)"
+                                     if s else f"{k.split('.')[-1]} {e:.5f} (no se)" for k, e, s, _ in row)
+                    print(f"{case:8s} {variant:7s} seed {seed}: {text}  [{res.runs} runs, "
+                          f"{time.perf_counter() - t0:.0f} s]", flush=True)
+    print(f"\ncoverage of the truth by estimate +- 2 standard errors (load average {os.getloadavg()[0]:.2f}, "
+          f"{(time.perf_counter() - t_all) / 60:.0f} min in all):")
+    for (case, variant), rows in table.items():
+        intervals = [(e, s, n, TRUTH[k]) for row in rows for k, e, s, n in row]
+        full = sum(s is not None and abs(e - t) <= 2 * s for e, s, n, t in intervals)
+        noise = sum(n is not None and abs(e - t) <= 2 * n for e, s, n, t in intervals)
+        z = np.array([(e - t) / s for e, s, n, t in intervals if s])
+        per_key = ", ".join(
+            f"{k.split('.')[-1]} {sum(s is not None and abs(e - TRUTH[k]) <= 2 * s for kk, e, s, _ in (r[i] for r in rows) if kk == k)}/{len(rows)}"
+            for i, k in enumerate(TRUTH))
+        print(f"  {case:8s} {variant:7s} tip speeds: {full}/{len(intervals)} = {100 * full / len(intervals):.0f}% "
+              f"(independent noise alone: {100 * noise / len(intervals):.0f}%); {per_key}; rms z {math.sqrt(np.mean(z ** 2)):.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

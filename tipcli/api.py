@@ -211,14 +211,17 @@ FULL_STEADY_MAX_DEFAULT_POINTS = 65  # a scenario of the paper scheme may have h
 
 def steady(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overrides = None, *,
            mode: str = "analytic", tip_speed: Optional[float] = None, points: int = 2001,
-           collocation: Optional[int] = None) -> SteadyResult:
+           collocation: Optional[int] = None, tolerance: Optional[float] = None) -> SteadyResult:
     """The steady tip of a scenario (see SteadyResult); raises ScenarioError when it has none.
     ``collocation``: the points of the full solve (default: the scenario's numerics.points, so
-    that it solves the steady state of the scenario's own spectral run, at most 65)."""
+    that it solves the steady state of the scenario's own spectral run, at most 65).
+    ``tolerance``: the full solve's relative tip-speed error (default 1e-5): estimated from a
+    solve at 2N - 1 points, refined until it is met, up to 129 points (``extra["error_estimate"]``
+    says whether)."""
     sc = scenario if isinstance(scenario, Scenario) and set is None else load(scenario, set)
     if mode == "full":
         default = min(max(sc.numerics.points, 5), FULL_STEADY_MAX_DEFAULT_POINTS)
-        return _steady_full(sc, points, default if collocation is None else collocation)
+        return _steady_full(sc, points, default if collocation is None else collocation, tolerance)
     if mode != "analytic":
         raise ScenarioError(sc.file, "mode", f"unknown steady mode {mode!r} (known: analytic, full)")
     return _steady_analytic(sc, tip_speed, points)
@@ -255,9 +258,9 @@ def _steady_analytic(sc: Scenario, tip_speed: Optional[float], points: int) -> S
                         yield_stress=ys)
 
 
-def _steady_full(sc: Scenario, points: int, collocation: int) -> SteadyResult:
+def _steady_full(sc: Scenario, points: int, collocation: int, tolerance: Optional[float] = None) -> SteadyResult:
     from .core.steady import SteadyStateError
-    from .core.steady_full import translating_tip
+    from .core.steady_full import FULL_TOLERANCE, refined_translating_tip
     from .scenario.build import build
 
     built = build(sc)
@@ -272,7 +275,8 @@ def _steady_full(sc: Scenario, points: int, collocation: int) -> SteadyResult:
     if built.state.closed:
         raise ScenarioError(sc.file, "growth_zone.arc_length", "a closed meridian has no translating steady state")
     try:
-        tip = translating_tip(built.model, sc.growth_zone.arc_length, points=collocation)
+        tip, accuracy = refined_translating_tip(built.model, sc.growth_zone.arc_length, collocation,
+                                                tolerance=FULL_TOLERANCE if tolerance is None else tolerance)
     except SteadyStateError as exc:
         raise ScenarioError(sc.file, "wall", str(exc)) from None
     s = np.linspace(0.0, sc.growth_zone.arc_length, points)
@@ -283,7 +287,7 @@ def _steady_full(sc: Scenario, points: int, collocation: int) -> SteadyResult:
     shape = tip.on_grid(points, nu)
     ext = np.asarray(model.extensibility.fn(s, 0.0, s[-1], None), dtype=float)
     extra = {"mode": "full", "collocation_points": tip.points, "newton_iterations": tip.iterations,
-             "solve_seconds": tip.wall_seconds}
+             "solve_seconds": tip.wall_seconds, "error_estimate": accuracy.to_dict()}
     if built.reference is not None:
         ref = built.reference
         extra["error_vs_analytic"] = float(np.sqrt(np.mean((tip.curvature_at(ref.s) - ref.kappa_s) ** 2))

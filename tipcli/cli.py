@@ -370,6 +370,9 @@ def steady(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenar
            collocation: Optional[int] = typer.Option(None, "--collocation", min=5, max=257, metavar="N",
                                            help="Chebyshev points of the full solve (default: the scenario's "
                                                 "numerics.points, at most 65)."),
+           tolerance: Optional[float] = typer.Option(None, "--tolerance", min=1e-12, max=0.1, metavar="REL",
+                                           help="Full mode: the relative tip-speed error to refine to, estimated "
+                                                "from a solve at 2N - 1 points (default 1e-5; at most 129 points)."),
            overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """The steady tip: analytic normal-growth shape (default) or the full model's translating shape."""
@@ -384,7 +387,8 @@ def steady(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenar
     from .plugin_failures import PluginFailure
 
     try:
-        result = api.steady(sc, mode=mode, tip_speed=speed, points=points, collocation=collocation)
+        result = api.steady(sc, mode=mode, tip_speed=speed, points=points, collocation=collocation,
+                            tolerance=tolerance)
     except ScenarioError as exc:
         _fail(str(exc))
     except PluginFailure as exc:
@@ -402,6 +406,15 @@ def steady(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenar
                    f"{extra['newton_iterations']} Newton iterations on {extra['collocation_points']} points in "
                    f"{1e3 * extra['solve_seconds']:.1f} ms, radius {shape.r[-1]:.5g}{_unit(sc, 'length')}, "
                    f"pole curvature {shape.kappa_s[0]:.5g}{_unit(sc, 'curvature')}")
+        est = extra["error_estimate"]
+        if est["check_points"] is None:
+            typer.echo(f"note: no error estimate: {est['points']} points leave no room for a check at "
+                       f"{2 * est['points'] - 1} (at most 129)", err=True)
+        else:
+            typer.echo(f"error estimate (from {est['points']} and {est['check_points']} points): tip speed "
+                       f"{est['tip_speed']:.2g} relative, curvature {est['curvature']:.2g} of the pole's; "
+                       + (f"meets the tolerance {est['tolerance']:g}" if est["met"] else
+                          f"does NOT meet the tolerance {est['tolerance']:g} (refinement stops at 129 points)"))
         if "error_vs_analytic" in extra:
             typer.echo(f"error vs the analytic steady state: {extra['error_vs_analytic']:.3g}")
     else:

@@ -244,3 +244,64 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
     translation = float(np.max(np.abs(kin.v_n[:, 0] - speed * np.cos(phi))) / speed)
     return TranslatingTip(s=eq.x * s_n, phi=phi, kappa_s=kin.kappa_s[:, 0], tip_speed=speed, iterations=it,
                           residual=translation, wall_seconds=_time.perf_counter() - start, points=eq.n, equations=eq)
+
+
+FULL_TOLERANCE = 1e-5   # default relative error of the tip speed that the full solve refines to
+ROUND_OFF = 1e-11       # relative floor of the estimate: Newton's tolerance (1e-12) and round-off
+MAX_COLLOCATION = 129   # the most points refinement goes to (a 241-point solve was off by 1% in round-off)
+SAFETY = 2.0            # the estimate is SAFETY x |U(N) - U(2N-1)|: it bounds U(N)'s error when the
+                        # error falls at least like 1/N (algebraic convergence at a kink, yield front)
+
+
+@dataclass(frozen=True)
+class SteadyAccuracy:
+    """The error estimate of a full steady solve: from the solution at ``points`` and at
+    ``check_points`` (2 points - 1). ``tip_speed``: SAFETY |U(N) - U(2N-1)| / U(2N-1), at least
+    ROUND_OFF; ``curvature``: SAFETY rms |kappa_N - kappa_2N-1| / |kappa(0)| over the zone (stated,
+    not refined on); ``met``: tip_speed <= tolerance; ``steps``: (points, tip speed, estimate)
+    of each level tried."""
+
+    points: int
+    check_points: Optional[int]
+    tip_speed: float
+    curvature: float
+    tolerance: float
+    met: bool
+    steps: tuple
+
+    def to_dict(self) -> dict:
+        return {"points": self.points, "check_points": self.check_points, "tip_speed": self.tip_speed,
+                "curvature": self.curvature, "tolerance": self.tolerance, "met": self.met,
+                "safety_factor": SAFETY, "steps": [list(s) for s in self.steps]}
+
+
+def estimate_error(coarse: TranslatingTip, fine: TranslatingTip) -> tuple[float, float]:
+    """(relative tip-speed error, relative rms curvature error) of ``coarse``, from ``fine``."""
+    speed = SAFETY * abs(coarse.tip_speed - fine.tip_speed) / abs(fine.tip_speed)
+    s = np.linspace(0.0, fine.growth_length, 201)
+    kf = fine.curvature_at(s)
+    curv = SAFETY * float(np.sqrt(np.mean((coarse.curvature_at(s) - kf) ** 2)) / max(abs(kf[0]), 1e-300))
+    return max(speed, ROUND_OFF), curv
+
+
+def refined_translating_tip(model: GrowthModel, growth_length: float, points: int,
+                            tolerance: float = FULL_TOLERANCE, max_points: int = MAX_COLLOCATION,
+                            **options) -> tuple[TranslatingTip, SteadyAccuracy]:
+    """``translating_tip`` at ``points`` with its error estimated from a solve at 2 points - 1;
+    while the estimate of the tip speed's relative error exceeds ``tolerance``, the finer solve
+    becomes the answer and is checked in turn, up to ``max_points``. Returns the last solution
+    checked and its SteadyAccuracy (``met`` False when ``max_points`` came first)."""
+    tip = translating_tip(model, growth_length, points=points, **options)
+    steps = []
+    while True:
+        m = 2 * tip.points - 1
+        if m > max_points:
+            last = steps[-1] if steps else (tip.points, tip.tip_speed, None)
+            return tip, SteadyAccuracy(tip.points, None, last[2] if last[2] is not None else float("nan"), float("nan"),
+                                       tolerance, False, tuple(steps))
+        fine = translating_tip(model, growth_length, points=m, **options)
+        speed, curv = estimate_error(tip, fine)
+        steps.append((tip.points, tip.tip_speed, speed))
+        if speed <= tolerance or 2 * m - 1 > max_points:
+            return tip, SteadyAccuracy(tip.points, m, speed, curv, tolerance, speed <= tolerance, tuple(steps))
+        tip = fine

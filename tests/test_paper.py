@@ -195,3 +195,30 @@ def test_the_whole_paper_at_full_resolution_holds(tmp_path):
     figures = paper.make_figures(None, tmp_path, paper.Settings(quick=False))
     failing = {f.id: [(c.claim, c.measured) for c in f.checks if not c.holds] for f in figures if not f.holds}
     assert not failing, failing
+
+
+# ----------------------------------------------------------------------------- checks that a wrong result fails
+
+
+def _dome(r_of_s, z_of_s, k_of_s, s_n=np.pi / 2, n=401):
+    s = np.linspace(0.0, s_n, n)
+    return {"s": s, "r": r_of_s(s), "z": z_of_s(s), "kappa_s": k_of_s(s)}
+
+
+def test_fig10c_flattening_check_fails_for_a_hemisphere_and_a_prolate_tip():
+    hemisphere = _dome(np.sin, np.cos, np.ones_like)
+    m = paper.flattening(hemisphere)
+    assert m["pole_radius"] == pytest.approx(1.0) and m["sag_ratio"] == pytest.approx(1.0, abs=1e-4)
+    assert not paper.flattening_check(m)[1]
+    # a prolate half-ellipse (semi-axes 1 across, 1.5 along): sharper at the pole
+    t = np.linspace(0.0, np.pi / 2, 2001)
+    r, z = np.sin(t), 1.5 * np.cos(t)
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
+    k = 1.5 / (1.5 ** 2 * np.sin(t) ** 2 + np.cos(t) ** 2) ** 1.5
+    assert not paper.flattening_check(paper.flattening({"s": s, "r": r, "z": z, "kappa_s": k}))[1]
+    # an oblate half-ellipse flat enough at its apex (1 across, 0.3 along) passes
+    z = 0.3 * np.cos(t)
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
+    k = 0.3 / (0.3 ** 2 * np.sin(t) ** 2 + np.cos(t) ** 2) ** 1.5
+    m = paper.flattening({"s": s, "r": r, "z": z, "kappa_s": k})
+    assert m["pole_radius"] == pytest.approx(1 / 0.3, rel=1e-3) and paper.flattening_check(m)[1]

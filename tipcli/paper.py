@@ -188,6 +188,34 @@ def dome_measures(profile: dict) -> dict:
             "curvature_range": float(np.max(k[dome]) / np.min(k[dome]))}
 
 
+HEMISPHERE_SAG = 1.0 - math.sqrt(0.75)  # a hemisphere's dome height over r = R/2, in R
+
+
+def flattening(profile: dict) -> dict:
+    """How flat a tip's apex is, from its final meridian (s, r, z, kappa_s): ``pole_radius`` (the
+    pole's radius of curvature in units of the radius at the end of the growth zone; 1 for a
+    hemisphere), ``sag_ratio`` (the dome's drop from the pole to r = R/2 over a hemisphere's, 0.134
+    R), ``pole_over_flank`` (kappa_s at the pole over its largest value) and ``flank_x`` (where
+    that maximum lies, x = s / s_N)."""
+    s, r, z, k = (np.asarray(profile[n], dtype=float) for n in ("s", "r", "z", "kappa_s"))
+    radius = float(r[-1])
+    rising = np.flatnonzero(np.diff(r) <= 0)
+    end = int(rising[0]) + 1 if len(rising) else len(r)  # the first stretch along which r grows
+    z_half = float(np.interp(0.5 * radius, r[:end], z[:end]))
+    return {"pole_radius": float(1.0 / k[0] / radius) if k[0] > 0 else math.inf,
+            "sag_ratio": float((z[0] - z_half) / (HEMISPHERE_SAG * radius)),
+            "pole_over_flank": float(k[0] / np.max(k)), "flank_x": float(s[int(np.argmax(k))] / s[-1])}
+
+
+def flattening_check(m: dict) -> tuple[str, bool]:
+    """The claim 'the tip flattens' as a number a round tip fails: the pole's radius of
+    curvature at least twice the cell's, the dome sagging at r = R/2 at most 70% of a
+    hemisphere's, and the pole curvature under a third of the flank maximum."""
+    text = (f"pole radius of curvature {m['pole_radius']:.2f} R; drop to r = R/2 {m['sag_ratio']:.2f} of a "
+            f"hemisphere's; pole / flank kappa_s {m['pole_over_flank']:.3f}")
+    return text, m["pole_radius"] >= 2.0 and m["sag_ratio"] <= 0.7 and m["pole_over_flank"] < 1.0 / 3.0
+
+
 def _fmt(value, digits: int = 3) -> str:
     if value is None:
         return "-"
@@ -902,8 +930,12 @@ def figure_10c(ctx: Context) -> Figure:
     fig.numbers.update({"pole curvature, start and end": f"{kpole[0]:.3f}, {p['kappa_s'][0]:.3f}",
                         "flank maximum of kappa_s (at x)": f"{flank:.3f} (x = {x_flank:.2f})",
                         "pole / flank maximum": ratio, "run": f"{res.status}: {res.stop_reason}"})
-    fig.check("the tip flattens: the pole curvature falls under a third of the flank maximum",
-              f"pole / flank = {ratio:.3f}", ratio < 1.0 / 3.0)
+    flat = flattening(p)
+    fig.numbers["pole radius of curvature (cell radii); dome drop at r = R/2 over a hemisphere's"] = \
+        f"{flat['pole_radius']:.2f}; {flat['sag_ratio']:.2f}"
+    fig.check("the tip flattens: the apex is flat between shoulders (pole radius of curvature at least 2 cell "
+              "radii, the dome at r = R/2 dropping at most 70% of a hemisphere's, pole curvature under a third of "
+              "the flank maximum)", *flattening_check(flat))
     fig.check("the curvature maximum moves from the pole to the flank", f"at x = {x_flank:.2f}", x_flank > 0.2)
     if res.status == "failed":
         fig.notes.append(f"The run stops where the membrane model breaks down: {res.stop_reason}.")

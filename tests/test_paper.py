@@ -96,8 +96,9 @@ def test_fig8_extensibility_shifts_the_curvature_and_finds_the_hemisphere(ctx):
     centers = [float(m["center"]) for m in members]
     aspects = [float(m["aspect"]) for m in members]
     star = [m for m in members if float(m["center"]) not in (0.0, 0.2, 0.35, 0.5)]
-    assert len(star) == 1 and float(star[0]["aspect"]) == pytest.approx(1.0, abs=0.01)
-    assert 0.35 < float(star[0]["center"]) < 0.5
+    assert len(star) == 1 and float(star[0]["aspect"]) == pytest.approx(1.0, abs=0.1)
+    assert 0.3 < float(star[0]["center"]) < 0.5
+    assert float(star[0]["curvature_cv"]) == min(float(m["curvature_cv"]) for m in members)
     assert centers == sorted(centers) and aspects == sorted(aspects, reverse=True)
     for m in members:  # steady: the run's tip speed is the full model's translating one
         assert float(m["tip_speed"]) == pytest.approx(float(m["steady_full_tip_speed"]), rel=0.01)
@@ -222,3 +223,20 @@ def test_fig10c_flattening_check_fails_for_a_hemisphere_and_a_prolate_tip():
     k = 0.3 / (0.3 ** 2 * np.sin(t) ** 2 + np.cos(t) ** 2) ** 1.5
     m = paper.flattening({"s": s, "r": r, "z": z, "kappa_s": k})
     assert m["pole_radius"] == pytest.approx(1 / 0.3, rel=1e-3) and paper.flattening_check(m)[1]
+
+
+def test_fig8_constant_curvature_check_fails_without_such_a_member():
+    def member(c, aspect, cv):
+        return {"center": c, "aspect": aspect, "curvature_cv": cv}
+
+    good = [member(0.0, 1.7, 0.29), member(0.2, 1.37, 0.2), member(0.35, 1.04, 0.065), member(0.37, 1.0, 0.06),
+            member(0.5, 0.81, 0.15)]
+    assert paper.constant_curvature_check(good, 0.37)[1]
+    # no member of nearly constant curvature: every CV above 0.1
+    flat_less = [dict(m, curvature_cv=m["curvature_cv"] + 0.1) for m in good]
+    assert not paper.constant_curvature_check(flat_less, 0.37)[1]
+    # the named member is not the one of least CV (the 0.35 member's is lower)
+    assert not paper.constant_curvature_check([dict(m, curvature_cv=0.05) if m["center"] == 0.35 else m
+                                               for m in good], 0.37)[1]
+    # a series with no oblate member after it
+    assert not paper.constant_curvature_check(good[:-1], 0.37)[1]

@@ -403,3 +403,44 @@ def test_a_fit_with_speeds_reports_its_two_stages_and_its_error_budget(tmp_path)
     bars = " ".join(summary["error_bars"]["include"])
     assert "discretisation" in bars and "axial shifts" in bars and "correlated" in bars
     assert any("bias of the observed outlines" in x for x in summary["error_bars"]["exclude"])
+
+
+# ----------------------------------------------------------------------------- the page's example
+
+DOCS = Path(__file__).resolve().parent.parent / "docs" / "fitting.md"
+MICROGRAPH_TRUTH = {"cell.radius": 1.0, "wall.extensibility.width": 0.5, "wall.flow_coupling": 0.5}
+
+
+def _page_example():
+    """The estimates docs/fitting.md prints for its micrographs example, and the distances from
+    the truth in standard errors it states."""
+    import re
+
+    text = DOCS.read_text(encoding="utf-8")
+    section = text[text.index("## From micrographs"):text.index("### What the images must show")]
+    printed = {k: (float(v), float(e)) for k, v, e in re.findall(r"^(\S+) = ([-\d.]+) \+- ([\d.e-]+)$", section, re.M)}
+    stated = re.search(r"within two of its standard errors \(([-+\d.]+), ([-+\d.]+) and ([-+\d.]+)\)", section)
+    return printed, [float(x) for x in stated.groups()]
+
+
+@pytest.mark.slow
+def test_the_micrographs_example_of_the_page_prints_what_a_fresh_run_gives(tmp_path, monkeypatch):
+    pytest.importorskip("skimage")
+    printed, stated = _page_example()
+    assert set(printed) == set(MICROGRAPH_TRUTH)
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(app, ["outline", str(EXAMPLE / "micrographs"), "--units", "nondimensional", "--pixel-size",
+                              "0.04", "--interval", "0.05", "--start", "0.05", "--out", "runs/micrographs-outline"])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["fit", str(EXAMPLE / "cell.toml"), "--data", "runs/micrographs-outline/obs.csv",
+                              "--tip-speed", "runs/micrographs-outline/speeds.csv", "--free", "cell.radius=0.8:1.3",
+                              "--free", "wall.extensibility.width=0.2:1", "--free", "wall.flow_coupling=0.1:0.9",
+                              "--progress", "none"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((tmp_path / "runs" / "fit-cell-fit" / "fit.json").read_text())
+    for (key, (value, se)), z in zip(printed.items(), stated):
+        fresh = summary["parameters"][key]
+        assert value == pytest.approx(fresh["estimate"], abs=0.05 * se), key  # the printed digits, run again
+        assert se == pytest.approx(fresh["standard_error"], rel=0.05), key    # two significant digits
+        assert abs(value - MICROGRAPH_TRUTH[key]) <= 2 * se, key               # the page's claim
+        assert z == pytest.approx((value - MICROGRAPH_TRUTH[key]) / se, abs=0.06), key

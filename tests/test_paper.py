@@ -240,3 +240,16 @@ def test_fig8_constant_curvature_check_fails_without_such_a_member():
                                                for m in good], 0.37)[1]
     # a series with no oblate member after it
     assert not paper.constant_curvature_check(good[:-1], 0.37)[1]
+
+
+def test_fig11_checks_fail_for_a_wall_other_than_the_one_claimed():
+    S = np.linspace(0.0, 0.3, 30)
+    nu = np.linspace(0.0, 0.5, 30)  # a graded transversely isotropic wall, Eq. 17: A = S (1 + nu) / (1 - nu)
+    A = S * (1 + nu) / (1 - nu)
+    assert paper.flow_coupling_check(S, A, nu)[1]
+    assert not paper.flow_coupling_check(S, 3 * S, nu)[1]  # an isotropic wall's rates, claimed graded
+    # the fully anisotropic claim: an isotropic wall (A = 3 S) and a transversely isotropic one fail
+    assert not paper.anisotropic_check(S, 3 * S)[1]
+    assert not paper.anisotropic_check(S, A)[1]
+    hill_like = np.where(S > 0.1, -0.5 * S, 3 * S)  # meridional contraction on the flank
+    assert paper.anisotropic_check(S, hill_like)[1]

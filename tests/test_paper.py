@@ -253,3 +253,34 @@ def test_fig11_checks_fail_for_a_wall_other_than_the_one_claimed():
     assert not paper.anisotropic_check(S, A)[1]
     hill_like = np.where(S > 0.1, -0.5 * S, 3 * S)  # meridional contraction on the flank
     assert paper.anisotropic_check(S, hill_like)[1]
+
+
+def test_fig5_checks_fail_for_a_flow_rule_that_is_not_the_potentials_gradient():
+    from tipcli.core.constitutive import _flow
+
+    right = [HillWall(F=0.3, G=0.8, H=0.4), TransverseWall(0.0), TransverseWall(0.5), TransverseWall(0.9)]
+    checks = paper.flow_rule_checks(right)
+    assert all(holds for _, holds, _ in checks.values())
+
+    class NonNormal(TransverseWall):
+        """The von Mises locus with the flow of nu = 0.2: not normal to its own locus."""
+
+        def flow_direction(self, sigma_s, sigma_theta):
+            return TransverseWall(0.2).flow_direction(sigma_s, sigma_theta)
+
+    class Leaky(TransverseWall):
+        """Flows below its yield stress (the excess taken as sigma_e, not sigma_e - sigma_y)."""
+
+        def strain_rates(self, sigma_s, sigma_theta, extensibility, yield_stress):
+            return super().strain_rates(sigma_s, sigma_theta, extensibility, 0.0 * yield_stress)
+
+    class Thickening(TransverseWall):
+        """A thinning rate that does not balance the in-plane rates."""
+
+        def strain_rates(self, sigma_s, sigma_theta, extensibility, yield_stress):
+            ds, dt, dn = self.flow_direction(np.asarray(sigma_s, float), np.asarray(sigma_theta, float))
+            return _flow(ds, dt, 0.5 * dn, self.effective_stress(sigma_s, sigma_theta), extensibility, yield_stress)
+
+    assert not paper.flow_rule_checks(right + [NonNormal(0.5)])["normal"][1]
+    assert not paper.flow_rule_checks(right + [Leaky(0.5)])["inside"][1]
+    assert not paper.flow_rule_checks(right + [Thickening(0.5)])["volume"][1]

@@ -310,6 +310,29 @@ def yield_locus(wall, yield_stress: float = 1.0, points: int = 721) -> dict:
             "normal_deviation_deg": float(deviation.max())}
 
 
+def flow_rule_checks(walls) -> dict:
+    """Fig. 5's claims for wall models (each with effective_stress, flow_direction and
+    strain_rates): name -> (measured text, holds, number). ``normal``: the flow direction the
+    runs use against the normal of the locus traced from the effective stress (a flow rule that
+    is not the potential's gradient fails); ``inside``: no strain rate inside the locus;
+    ``volume``: the run's three strain rates sum to zero (a thinning rate that does not balance
+    the in-plane rates fails)."""
+    worst = max(yield_locus(w)["normal_deviation_deg"] for w in walls)
+    g = np.linspace(-2.0, 2.0, 81)
+    S, T = np.meshgrid(g, g)
+    inside_max, volume_max = 0.0, 0.0
+    for w in walls:
+        rates = w.strain_rates(S, T, 1.0, 1.0)
+        inside = rates.effective_stress < 1.0
+        inside_max = max(inside_max, float(np.max(rates.magnitude()[inside])))
+        flowing = ~inside & (rates.magnitude() > 0)
+        volume_max = max(volume_max, float(np.max(np.abs(rates.s + rates.theta + rates.n)[flowing]
+                                                  / rates.magnitude()[flowing])))
+    return {"normal": (f"largest deviation from the normal {worst:.2g} deg", worst < 0.1, worst),
+            "inside": (f"largest |eps| inside {inside_max:.2g}", inside_max == 0.0, inside_max),
+            "volume": (f"largest |sum| / |eps| {volume_max:.2g}", volume_max < 1e-12, volume_max)}
+
+
 def figure_5(ctx: Context) -> Figure:
     """Yield loci of an anisotropic (Hill) wall and of transversely isotropic walls (nu = 0, 0.5,
     0.9), with the flow directions the simulation's constitutive code gives on them."""
@@ -324,27 +347,15 @@ def figure_5(ctx: Context) -> Figure:
         rows += [(name, a, b, c, d) for a, b, c, d in zip(loc["sigma_s"], loc["sigma_theta"], loc["flow_s"],
                                                           loc["flow_theta"])]
     _csv(ctx.work / "fig5-loci.csv", ("wall", "sigma_s", "sigma_theta", "flow_s", "flow_theta"), rows)
-    worst = max(loc["normal_deviation_deg"] for loc in loci.values())
+    checks = flow_rule_checks([w for _, w in walls])
+    worst, inside_max, volume_max = checks["normal"][2], checks["inside"][2], checks["volume"][2]
     fig.numbers["largest angle between flow and locus normal (deg)"] = worst
-    fig.check("the flow direction is perpendicular to the yield locus (every wall, every point)",
-              f"largest deviation from the normal {worst:.2g} deg", worst < 0.1)
-    # Flow only on or outside the locus, and at constant volume, from the strain rates the run uses.
-    g = np.linspace(-2.0, 2.0, 81)
-    S, T = np.meshgrid(g, g)
-    inside_max, volume_max = 0.0, 0.0
-    for _, w in walls:
-        rates = w.strain_rates(S, T, 1.0, 1.0)
-        inside = rates.effective_stress < 1.0
-        inside_max = max(inside_max, float(np.max(rates.magnitude()[inside])))
-        flowing = ~inside & (rates.magnitude() > 0)
-        volume_max = max(volume_max, float(np.max(np.abs(rates.s + rates.theta + rates.n)[flowing]
-                                                  / rates.magnitude()[flowing])))
     fig.numbers["largest strain rate inside a locus"] = inside_max
     fig.numbers["largest |eps_s + eps_theta + eps_n| / |eps| outside"] = volume_max
-    fig.check("the wall flows only for stresses on or outside the yield locus", f"largest |eps| inside {inside_max:.2g}",
-              inside_max == 0.0)
-    fig.check("the strain rates sum to zero (constant volume, the text after Eq. 4)",
-              f"largest |sum| / |eps| {volume_max:.2g}", volume_max < 1e-12)
+    fig.check("the flow direction (the wall model's flow_direction, used by every run) is perpendicular to the "
+              "yield locus drawn from its effective_stress (every wall, every point)", *checks["normal"][:2])
+    fig.check("the wall flows only for stresses on or outside the yield locus", *checks["inside"][:2])
+    fig.check("the strain rates sum to zero (constant volume, the text after Eq. 4)", *checks["volume"][:2])
     # Equibiaxial yield stress grows with nu: the nu = 0 and nu -> 1 loci are the two extremes.
     equi = {nu: float(1.0 / TransverseWall(nu).effective_stress(1.0, 1.0)) for nu in (0.0, 0.5, 0.9)}
     fig.numbers.update({f"equibiaxial yield stress, nu = {nu:g}": v for nu, v in equi.items()})

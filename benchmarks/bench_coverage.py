@@ -6,13 +6,16 @@ Usage::
     python benchmarks/bench_coverage.py                 # 20 noise seeds per case (about 40 min, busy machine)
     python benchmarks/bench_coverage.py --seeds 2       # a quick look
     python benchmarks/bench_coverage.py --cases yield --speeds without
+    python benchmarks/bench_coverage.py --linearised    # each fit one Gauss-Newton step from the truth
 
 For each case the true scenario is run at 41 points (``scenarios/fit/make_data.py``), drawn as
 six micrographs per noise seed (as the shipped example: a fixed camera tilted by 20 degrees,
 0.04 length units per pixel, the wall blurred by 1.5 px, noise 0.05 per pixel), traced by
 ``tipcli outline`` (``measure_series``) and fitted by ``tipcli fit`` (``cell.radius``,
-``wall.extensibility.width``, ``wall.flow_coupling`` from ``scenarios/fit/cell.toml``'s start,
-default alignment ``shift``), once with the traced tip speeds and once without. Cases:
+``wall.extensibility.width``, ``wall.flow_coupling`` of ``scenarios/fit/cell.toml``, default
+alignment ``shift``; started at the truth and without the Jacobian check to save runs: the
+optimum is studied, not the optimiser's path), once with the traced tip speeds and once
+without. Cases:
 
 - ``example``: ``scenarios/fit/truth.toml`` (radius 1, width 0.5, flow coupling 0.5);
 - ``yield``: the same with a yield stress of half the initial shape's smallest effective stress.
@@ -61,15 +64,67 @@ def case_files(case: str, folder: Path) -> tuple[Path, Path]:
     return out[0], out[1]
 
 
+class Linearised:
+    """The fit linearised at the truth, for many seeds at the cost of a few runs: the runs at the
+    truth, at the truth moved by a relative step along each key, and at twice the points are
+    made once per case (the simulated outlines do not depend on the data); each seed's estimate
+    is then one Gauss-Newton step from the truth, its error bars those ``tipcli fit`` computes
+    (``fitting.uncertainty`` with the same groups, sigmas and discretisation term)."""
+
+    def __init__(self, fitting, start_file: Path, obs_file: Path, speeds_file: Path, step: float = 3e-4):
+        x0 = np.array(list(TRUTH.values()))
+        problem = self._problem(fitting, start_file, obs_file, speeds_file)  # runs stopped at every time
+        self.x0, self.h = x0, step * np.maximum(np.abs(x0), 1.0)
+        self.sims = [problem.simulate(x0)] + [problem.simulate(x0 + self.h[i] * np.eye(len(x0))[i])
+                                              for i in range(len(x0))]
+        sc = problem.scenario(x0)
+        fine = fitting.Problem.from_spec(problem.spec())
+        fine.run_overrides = [f"numerics.points={2 * sc.numerics.points - 1}",
+                              f"numerics.tolerance={0.1 * (sc.numerics.tolerance or fitting.FIT_TOLERANCE)!r}"]
+        self.fine = fine.simulate(x0)
+        self.fitting, self.start_file = fitting, start_file
+
+    @staticmethod
+    def _problem(fitting, start_file, obs_file, speeds):
+        return fitting.prepare(start_file, obs_file, FREE, set=[f"{k}={v!r}" for k, v in TRUTH.items()], speeds=speeds)
+
+    def fit(self, obs_file: Path, speeds) -> list:
+        f = self.fitting
+        pr = self._problem(f, self.start_file, obs_file, speeds)
+        raw = [np.concatenate(pr.raw_residuals(sim)) for sim in self.sims]
+        r0, fine = raw[0], np.concatenate(pr.raw_residuals(self.fine))
+        jac = np.column_stack([(raw[i + 1] - r0) / self.h[i] for i in range(len(self.x0))])
+        n_l, n_v = len(pr.obs.t), len(pr.obs.speed)
+        w = np.concatenate(pr.weights())
+        for _ in range(2 if n_v else 1):  # stage 1, then (with speeds) stage 2's sigmas, as the fit does
+            dx = -np.linalg.lstsq(jac * w[:, None], r0 * w, rcond=None)[0]
+            res = r0 + jac @ dx
+            if n_v:
+                share = len(self.x0) * np.array([n_l, n_v]) / (n_l + n_v)
+                w = np.concatenate((np.full(n_l, 1 / math.sqrt(res[:n_l] @ res[:n_l] / (n_l - share[0]))),
+                                    np.full(n_v, 1 / math.sqrt(res[n_l:] @ res[n_l:] / (n_v - share[1])))))
+        dx = -np.linalg.lstsq(jac * w[:, None], r0 * w, rcond=None)[0]
+        jw, fw = jac * w[:, None], (r0 + jac @ dx) * w
+        groups = [np.flatnonzero(pr.obs.t == tk) for tk in pr.obs.times]
+        if n_v:
+            groups.append(n_l + np.argsort(pr.obs.speed_t))
+        unc = f.uncertainty(jw, fw, pr.keys, self.x0 + dx, scaled=True, nuisance=pr.nuisance, groups=groups)
+        disc = -np.linalg.lstsq(jw, (fine - r0) * w, rcond=None)[0]
+        return [(k, float(self.x0[i] + dx[i]), math.hypot(unc["standard_errors"][i], disc[i]),
+                 unc["independent_standard_errors"][i]) for i, k in enumerate(pr.keys)]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--first-seed", type=int, default=100)
     ap.add_argument("--cases", nargs="+", default=["example", "yield"], choices=["example", "yield"])
     ap.add_argument("--speeds", nargs="+", default=["with", "without"], choices=["with", "without"])
+    ap.add_argument("--linearised", action="store_true",
+                    help="each fit as one Gauss-Newton step from the truth (a few runs per case, not per seed)")
     args = ap.parse_args()
 
-    import tipcli
+    from tipcli import fitting
     from tipcli.analysis.micrographs import Settings, measure_series, write_outlines
 
     md = _make_data()
@@ -84,6 +139,7 @@ def main() -> int:
             folder.mkdir()
             truth_file, start_file = case_files(case, folder)
             outlines, _ = md.truth(times=md.FRAME_TIMES, scenario=truth_file)
+            linear = None
             for seed in range(args.first_seed, args.first_seed + args.seeds):
                 run = folder / f"seed-{seed}"
                 run.mkdir()
@@ -94,16 +150,25 @@ def main() -> int:
                 for variant in args.speeds:
                     t0 = time.perf_counter()
                     speeds = run / "outline" / "speeds.csv" if variant == "with" else None
-                    res = tipcli.fit(start_file, run / "outline" / "obs.csv", FREE, tip_speeds=speeds)
-                    row = []
-                    for key, true in TRUTH.items():
-                        est, se = res.estimates[key], res.errors[key]
-                        noise = res.uncertainty["independent_standard_errors"][res.problem.keys.index(key)]
-                        row.append((key, est, se, noise))
+                    # Started at the truth (the optimum, not the optimiser's path, is studied) and
+                    # without the Jacobian check, to halve the runs; the discretisation check stays.
+                    if args.linearised:
+                        if linear is None:
+                            linear = Linearised(fitting, start_file, run / "outline" / "obs.csv",
+                                                run / "outline" / "speeds.csv")
+                        row, runs = linear.fit(run / "outline" / "obs.csv", speeds), 0
+                    else:
+                        res = fitting.fit(start_file, run / "outline" / "obs.csv", FREE, speeds=speeds,
+                                          set=[f"{k}={v!r}" for k, v in TRUTH.items()], check_jacobian=False)
+                        row, runs = [], res.runs
+                        for key, true in TRUTH.items():
+                            est, se = res.estimates[key], res.errors[key]
+                            noise = res.uncertainty["independent_standard_errors"][res.problem.keys.index(key)]
+                            row.append((key, est, se, noise))
                     table.setdefault((case, variant), []).append(row)
                     text = "; ".join(f"{k.split('.')[-1]} {e:.5f} +- {s:.2g} ({(e - TRUTH[k]) / s:+.2f} se)"
                                      if s else f"{k.split('.')[-1]} {e:.5f} (no se)" for k, e, s, _ in row)
-                    print(f"{case:8s} {variant:7s} seed {seed}: {text}  [{res.runs} runs, "
+                    print(f"{case:8s} {variant:7s} seed {seed}: {text}  [{runs} runs, "
                           f"{time.perf_counter() - t0:.0f} s]", flush=True)
     print(f"\ncoverage of the truth by estimate +- 2 standard errors (load average {os.getloadavg()[0]:.2f}, "
           f"{(time.perf_counter() - t_all) / 60:.0f} min in all):")

@@ -284,3 +284,19 @@ def test_fig5_checks_fail_for_a_flow_rule_that_is_not_the_potentials_gradient():
     assert not paper.flow_rule_checks(right + [NonNormal(0.5)])["normal"][1]
     assert not paper.flow_rule_checks(right + [Leaky(0.5)])["inside"][1]
     assert not paper.flow_rule_checks(right + [Thickening(0.5)])["volume"][1]
+
+
+def test_fig10e_bead_count_counts_interior_maxima_and_a_smooth_shank_has_none():
+    x = np.linspace(0.0, 6 * np.pi, 200)
+    assert paper.bead_count(1.0 + 0.2 * np.sin(x)) == 3
+    assert paper.bead_count(np.linspace(1.0, 1.2, 50)) == 0  # a tapering shank: no bead
+    assert paper.bead_count(np.full(50, 1.0)) == 0
+
+
+def test_fig10b_and_10e_report_their_resolution(ctx):
+    fig = paper.figure_10b(ctx)
+    assert any("NOT resolved" in n for n in fig.notes)
+    assert fig.numbers["kappa_s at the end of the growth zone (the neck at the stalk)"] < 0
+    fig = paper.figure_10e(ctx)
+    assert any("counted at 41 points" in c.claim for c in fig.checks)
+    assert fig.numbers["local maxima of the shank radius (beads), at 41 points"] == 3  # converged (4 at 21)

@@ -938,6 +938,12 @@ def figure_10b(ctx: Context) -> Figure:
               f"{swollen:.3f} against {radius0:.3f}", swollen > 1.3 * radius0)
     fig.check("and adopts a spherical shape (kappa_s even to 15% over the inner half of the growth zone)",
               f"{evenness:.3f}", evenness < 0.15)
+    neck = float(p["kappa_s"][-1])
+    fig.numbers["kappa_s at the end of the growth zone (the neck at the stalk)"] = neck
+    fig.notes.append(f"The neck where the swollen tip meets the stalk is NOT resolved and not claimed: kappa_s at the "
+                     f"zone's end is {neck:.3g} at {len(p['s'])} points and sharpens with the points (-10.9 at 21, "
+                     "-15.3 at 41, -18.5 at 81 points, measured): the neck tends to a corner. The checks above use the "
+                     "inner half of the zone, which has converged.")
 
     def extra(ax):
         ax.plot(p["s"], p["kappa_s"], label="kappa_s")
@@ -1019,19 +1025,38 @@ def figure_10d(ctx: Context) -> Figure:
     return fig
 
 
+BEAD_POINTS = 41  # the points from which the bead count of Fig. 10E has converged
+
+
+def _shank_radius(res) -> np.ndarray:
+    """r along the shank of a run's last outline (grown during the run from the base up)."""
+    _, r, _ = res.outlines[-1]
+    return np.asarray(r[res.run.snapshots[-1].growth_points:], dtype=float)
+
+
+def bead_count(r_shank) -> int:
+    """Beads: the interior local maxima of the shank radius."""
+    rr = np.asarray(r_shank, dtype=float)
+    return int(np.sum((rr[1:-1] > rr[:-2]) & (rr[1:-1] > rr[2:])))
+
+
 def figure_10e(ctx: Context) -> Figure:
     fig = Figure("10E", TITLES["10E"], QUOTES["10E"])
     res = ctx.run(SCENARIOS / "beaded.toml")
-    t, r, z = res.outlines[-1]
-    n = res.run.snapshots[-1].growth_points
-    rr = r[n:]  # the shank, grown during the run from the base up
-    interior = (rr[1:-1] > rr[:-2]) & (rr[1:-1] > rr[2:])
-    beads = int(np.sum(interior))
+    rr = _shank_radius(res)
     amp = float((rr.max() - rr.min()) / rr.mean()) if len(rr) else 0.0
+    # The count has converged at 41 points (3 beads at 41 and at 81, 4 at 21: measured), so it is
+    # taken at 41 points or more whatever the settings.
+    counted = res if ctx.settings.points >= BEAD_POINTS else ctx.run(
+        SCENARIOS / "beaded.toml", {"numerics.points": BEAD_POINTS, "numerics.tolerance": 1e-6})
+    beads = bead_count(_shank_radius(counted))
     fig.numbers.update({"shank radius, min and max": f"{rr.min():.3f}, {rr.max():.3f}" if len(rr) else "-",
-                        "local maxima of the shank radius (beads)": beads})
+                        f"local maxima of the shank radius (beads), at {max(ctx.settings.points, BEAD_POINTS)} "
+                        "points": beads,
+                        "beads at this figure's points": bead_count(rr)})
     fig.check("the shank is beaded: its radius varies by more than 10%", f"(max - min) / mean = {amp:.3f}", amp > 0.10)
-    fig.check("with at least two beads", f"{beads} local maxima", beads >= 2)
+    fig.check(f"with at least two beads (counted at {max(ctx.settings.points, BEAD_POINTS)} points, where the count "
+              "has converged: 3 at 41 and 81 points)", f"{beads} local maxima", beads >= 2)
     _outline_panel(ctx, fig, res, "fig10e", "Fig. 10E: two extensibility profiles alternate (beaded.toml)")
     return fig
 

@@ -419,7 +419,8 @@ def _page_example():
     text = DOCS.read_text(encoding="utf-8")
     section = text[text.index("## From micrographs"):text.index("### What the images must show")]
     printed = {k: (float(v), float(e)) for k, v, e in re.findall(r"^(\S+) = ([-\d.]+) \+- ([\d.e-]+)$", section, re.M)}
-    stated = re.search(r"within two of its standard errors \(([-+\d.]+), ([-+\d.]+) and ([-+\d.]+)\)", section)
+    stated = re.search(r"within\s+two\s+of\s+its\s+standard\s+errors\s+\(([-+\d.]+),\s+([-+\d.]+)\s+and\s+([-+\d.]+)\)",
+                       section)
     return printed, [float(x) for x in stated.groups()]
 
 

@@ -13,14 +13,16 @@ from typing import Iterator, List, Optional
 
 import typer
 
+from .cli_coercion import PlainGroup
+
 EXIT_OK, EXIT_INVALID, EXIT_NUMERICAL, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
 
-app = typer.Typer(add_completion=True, no_args_is_help=True, pretty_exceptions_enable=False,
+app = typer.Typer(cls=PlainGroup, add_completion=True, no_args_is_help=True, pretty_exceptions_enable=False,
                   context_settings={"help_option_names": ["-h", "--help"]},
                   help="Simulate tip growth of walled cells (anisotropic-viscoplastic thin shell, "
                        "Dumais et al. 2006).",
-                  epilog="Examples:\n\n  tipcli run scenarios/fucus.toml\n\n  tipcli check scenarios/fig9.toml\n\n"
-                         "  tipcli sweep scenarios/sweeps/fig8-sweep.toml --workers 2\n\n"
+                  epilog="Examples:\n\n  tipcli scenarios\n\n  tipcli run fucus\n\n  tipcli check fig9\n\n"
+                         "  tipcli sweep fig8-sweep --workers 2\n\n"
                          "Documentation: README.md and docs/ (docs/python.md for the Python API).")
 
 
@@ -37,6 +39,48 @@ def _choice(*allowed: str):
         return value
 
     return check
+
+
+def _choices(*allowed: str) -> dict:
+    """An option's check of its value (one of ``allowed``, in plain words) and its shell completion."""
+    def complete(incomplete: str):
+        return [value for value in allowed if value.startswith(incomplete)]
+
+    return {"callback": _choice(*allowed), "autocompletion": complete}
+
+
+SCENARIO_HELP = "Scenario TOML file, or the name of a shipped scenario (tipcli scenarios lists them)."
+
+
+def _scenario_file(ctx: typer.Context, value: Optional[Path]) -> Optional[Path]:
+    """A SCENARIO argument: the file, or the shipped scenario a bare name (not a file) names."""
+    if value is None or ctx.resilient_parsing:  # (shell completion parses a partial command line)
+        return value
+    from .shipped import ShippedError, scenario_path
+
+    try:
+        path = scenario_path(value)
+    except ShippedError as exc:
+        _fail(str(exc))
+    own = Path(f"{value}.toml")
+    if path != value and own.is_file():  # a copy here of the same name is not what runs
+        typer.echo(f"note: {value} is the shipped scenario ({path}); to use {own} give its file name: {own}", err=True)
+    return path
+
+
+def _complete_scenario(incomplete: str):
+    """Shipped scenarios' names (the shell completes file names where none matches)."""
+    from .shipped import ShippedError, names
+
+    try:
+        return [name for name in names() if name.startswith(incomplete)]
+    except ShippedError:
+        return []
+
+
+def _scenario_argument(help: str = SCENARIO_HELP):
+    return typer.Argument(..., metavar="SCENARIO", help=help, callback=_scenario_file,
+                          autocompletion=_complete_scenario)
 
 
 def _show_version(value: bool) -> None:
@@ -188,11 +232,11 @@ def _echo_notes(built) -> None:
         typer.echo(f"note: {note}", err=True)
 
 
-@app.command(epilog=_examples('tipcli run scenarios/fucus.toml', 'tipcli run scenarios/fig9.toml --set wall.flow_coupling.at_end=0.3 --out runs/fig9-0.3', 'tipcli run scenarios/root-hair.toml --set "stop.t_end=10 min" --progress plain'))
-def run(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+@app.command(epilog=_examples('tipcli run fucus', 'tipcli run fig9 --set wall.flow_coupling.at_end=0.3 --out runs/fig9-0.3', 'tipcli run root-hair --set "stop.t_end=10 min" --progress plain', 'tipcli run my-cell.toml'))
+def run(scenario: Path = _scenario_argument(),
         out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>/)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-        progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", callback=_choice("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
+        progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", **_choices("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
         no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG figures."),
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
         accuracy: Optional[float] = typer.Option(None, "--accuracy", min=1e-12, max=0.1, metavar="ERROR",
@@ -280,6 +324,12 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
     else:
         accuracy_miss = None
         result = simulate(built, callbacks=(cb,) if cb else ())
+    estimate = _error_estimate(scenario, set_, built, result)
+    estimate_miss = target is None and _misses(estimate)
+    if estimate_miss:
+        from .accuracy import miss_line
+
+        typer.echo(f"warning: {miss_line(estimate)}", err=True)
     if cross_check:
         from .crosscheck import cross_check as run_cross_check
 
@@ -288,16 +338,22 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         typer.echo(("warning: " if check.disagrees else "note: ") + check.note(), err=True)
     for note in built.stepper.notes():
         typer.echo(f"note: {note}", err=True)
+    plots = not no_plots
+    if plots and (result.diagnosis or {}).get("budget"):  # the budget bounds the command, writing included
+        plots = False
+        typer.echo("note: figures not drawn: the run used up its budget (the tables hold what it computed)", err=True)
     try:
-        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=not no_plots, figures=figures))
+        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=plots, figures=figures))
     except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
         typer.echo(f"interrupted; results in {folder.path}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
     if target is not None:  # one final status line, with the accuracy outcome
         typer.echo(f"{result.status}: {result.stop_reason}"
                    + ("" if accuracy_miss is None else f"; accuracy target {target:g} not met"))
-    elif cb is None:  # a progress display has already said how the run ended: one status line per run
-        typer.echo(f"{result.status}: {result.stop_reason}")
+    elif cb is None or estimate_miss:  # a progress display has already said how the run ended, but not this
+        typer.echo(f"{result.status}: {result.stop_reason}"
+                   + ("" if not estimate_miss else f"; accuracy {estimate['stated_accuracy']:g} not met "
+                      f"(estimated error {_estimate_text(estimate)})"))
     typer.echo(f"results in {out_dir}")
     _report_problems(folder)
     if result.status == "failed":
@@ -313,9 +369,34 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         raise typer.Exit(EXIT_INTERRUPTED)
 
 
-@app.command(epilog=_examples('tipcli check scenarios/fucus.toml', 'tipcli check my-cell.toml --set numerics.points=81',
-                             'tipcli check scenarios/moving-ring.toml --trust-plugins'))
-def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+def _error_estimate(scenario, set_, built, result) -> dict:
+    """The run's own error estimate (accuracy.run_error_estimate), kept on ``result`` for summary.json;
+    a run that asked for an accuracy has made it already."""
+    from .accuracy import error_estimate_of_request, rerun_from, run_error_estimate
+
+    acc = getattr(result, "accuracy", None)
+    if acc is not None:
+        estimate = error_estimate_of_request(acc, built)
+    else:
+        estimate = run_error_estimate(built, result, rerun_from(scenario, set_ or []),
+                                      places=built.stepper.places() if result.status in ("completed", "stopped") else ())
+    result.error_estimate = estimate
+    return estimate
+
+
+def _misses(estimate) -> bool:
+    from .accuracy import misses
+
+    return misses(estimate)
+
+
+def _estimate_text(estimate) -> str:
+    return "unknown" if estimate.get("value") is None else f"{estimate['value']:.2g}"
+
+
+@app.command(epilog=_examples('tipcli check fucus', 'tipcli check my-cell.toml --set numerics.points=81',
+                             'tipcli check moving-ring --trust-plugins'))
+def check(scenario: Path = _scenario_argument(),
           set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
           trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
@@ -324,9 +405,12 @@ def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenari
     _echo_notes(built)
     work = built.work
     if work is not None:
+        from .budget import _duration
+
         steps = f", about {work.steps:.3g} steps" if work.steps is not None else ""
+        took = f" (about {_duration(work.seconds)})" if work.seconds is not None else ""
         typer.echo(f"predicted work: {work.outline_points} outline points, {work.records:.3g} recorded times"
-                   f"{steps}, {work.memory / 2**20:.3g} MiB held")
+                   f"{steps}{took}, {work.memory / 2**20:.3g} MiB held, {work.output_bytes / 2**20:.3g} MiB written")
     partly = " as far as it can be checked without its plugins" if sc.unloaded_plugins else ""
     typer.echo(f"{scenario}: ok{partly} ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
                f"t_end {sc.stop.t_end:g}{_unit(sc, 'time')})")
@@ -334,8 +418,8 @@ def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenari
         typer.echo(f"  not checked: {note}")
 
 
-@app.command(epilog=_examples('tipcli explain scenarios/pulsatile.toml'))
-def explain(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+@app.command(epilog=_examples('tipcli explain pulsatile'))
+def explain(scenario: Path = _scenario_argument(),
             set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
             plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
             trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
@@ -354,8 +438,8 @@ def explain(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scena
         typer.echo(f"  not checked: {note}")
 
 
-@app.command(epilog=_examples('tipcli steady scenarios/fig9.toml', 'tipcli steady scenarios/root-hair.toml --tip-speed "5 um/min"', 'tipcli steady scenarios/fig8.toml --mode full'))
-def steady(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+@app.command(epilog=_examples('tipcli steady fig9', 'tipcli steady root-hair --tip-speed "5 um/min"', 'tipcli steady fig8 --mode full'))
+def steady(scenario: Path = _scenario_argument(),
            out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-steady/)."),
            set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
            tip_speed: Optional[str] = typer.Option(None, "--tip-speed", metavar="SPEED",
@@ -363,7 +447,7 @@ def steady(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenar
                                                         "quantity such as '5 um/min' (default: the scenario's, else 1)."),
            points: int = typer.Option(2001, "--points", metavar="N", help="Grid points of the steady-state iteration (analytic) or of "
                                                  "the written profile (full)."),
-           mode: str = typer.Option("analytic", "--mode", metavar="analytic|full", callback=_choice("analytic", "full"),
+           mode: str = typer.Option("analytic", "--mode", metavar="analytic|full", **_choices("analytic", "full"),
                                            help="analytic: the normal-growth shape of the flow coupling (Eq. 13); "
                                                 "full: the translating shape and tip speed of the whole model with "
                                                 "the scenario's extensibility, flow coupling and yield stress."),
@@ -435,9 +519,9 @@ def _unit(sc, kind: str) -> str:
     return f" {sc.unit(kind)}"
 
 
-@app.command(name="accuracy", epilog=_examples('tipcli accuracy scenarios/steady-convergence.toml --quick', 'tipcli accuracy scenarios/fucus.toml --t-end 0.5 --target 1e-5'))
+@app.command(name="accuracy", epilog=_examples('tipcli accuracy steady-convergence --quick', 'tipcli accuracy fucus --t-end 0.5 --target 1e-5'))
 def accuracy_command(
-        scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file."),
+        scenario: Path = _scenario_argument(),
         out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-accuracy/)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
         quick: bool = typer.Option(False, "--quick", help="A shorter ladder (about a third of the time)."),
@@ -492,7 +576,7 @@ def _accuracy(scenario, set_, sc, folder, quick, paper_points, spectral_points, 
     _report_problems(folder)
 
 
-@app.command(name="plugins", epilog=_examples('tipcli plugins', 'tipcli plugins --plugin plugins/ring.py'))
+@app.command(name="plugins", epilog=_examples('tipcli plugins', 'tipcli plugins --plugin my_profiles.py'))
 def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """List every registered profile and stopping rule with its source and parameters."""
     from .plugins import disabled_reason
@@ -522,8 +606,54 @@ def version() -> None:
     typer.echo(__version__)
 
 
+scenarios_app = typer.Typer(no_args_is_help=False, invoke_without_command=True,
+                            context_settings={"help_option_names": ["-h", "--help"]},
+                            epilog=_examples("tipcli scenarios", "tipcli scenarios copy fucus",
+                                             "tipcli scenarios copy moving-ring my-cells",
+                                             "tipcli run fucus"))
+app.add_typer(scenarios_app, name="scenarios")
+
+
+@scenarios_app.callback()
+def scenarios(ctx: typer.Context) -> None:
+    """List the shipped scenarios: name, the paper's figure, what it shows (tipcli run NAME runs one)."""
+    if ctx.invoked_subcommand is not None:
+        return
+    from .shipped import ShippedError, catalogue, scenarios_folder
+
+    try:
+        entries = catalogue()
+    except ShippedError as exc:
+        _fail(str(exc))
+    width = max(len(e.name) for e in entries)
+    figure = max(len(e.figure) for e in entries)
+    typer.echo(f"{'name':<{width}}  {'paper':<{figure}}  what it shows")
+    for e in entries:
+        typer.echo(f"{e.name:<{width}}  {e.figure:<{figure}}  {e.shows}")
+    typer.echo(f"\nRun one with `tipcli run NAME`; `tipcli scenarios copy NAME [DIR]` writes an editable copy "
+               f"(and the files it needs). They are in {scenarios_folder()}.")
+
+
+@scenarios_app.command(name="copy", epilog=_examples("tipcli scenarios copy fucus",
+                                                     "tipcli scenarios copy fit-cell fit-example"))
+def scenarios_copy(name: str = typer.Argument(..., metavar="NAME", help="A shipped scenario (tipcli scenarios lists them).",
+                                              autocompletion=_complete_scenario),
+                   folder: Path = typer.Argument(Path("."), metavar="DIR", help="Folder to write the copy into "
+                                                 "(made if needed; default: the working directory).")) -> None:
+    """Write an editable copy of a shipped scenario, and the files it needs, into DIR (nothing that exists is replaced)."""
+    from .shipped import ShippedError, copy
+
+    try:
+        written = copy(name, folder)
+    except ShippedError as exc:
+        _fail(str(exc))
+    typer.echo(f"{written[0]}" + (f" and {len(written) - 1} file(s) it needs" if len(written) > 1 else ""))
+    typer.echo(f"run it with: tipcli run {written[0]}")
+
+
 SWEEP_HELP = {
-    "scenario": "Scenario TOML file (its sweep table gives the axes when no axis option is given).",
+    "scenario": "Scenario TOML file, or the name of a shipped scenario (its sweep table gives the axes when no "
+                "axis option is given).",
     "out": "Sweep directory (default runs/<name>-sweep/).",
     "grid": "Axis K=v1,v2,...: every value, crossed with the other axes (repeatable).",
     "zip": "Axis K=v1,v2,...: moves together with the other --zip axes, value by value (repeatable).",
@@ -537,8 +667,8 @@ SWEEP_HELP = {
 }
 
 
-@app.command(epilog=_examples('tipcli sweep scenarios/sweeps/fig8-sweep.toml --workers 2', 'tipcli sweep scenarios/fig8.toml --grid wall.extensibility.center=0,0.2,0.35 --out runs/fig8-grid', 'tipcli sweep scenarios/sweeps/fig8-sweep.toml --resume'))
-def sweep(scenario: Path = typer.Argument(..., metavar="SCENARIO", help=SWEEP_HELP["scenario"]),
+@app.command(epilog=_examples('tipcli sweep fig8-sweep --workers 2', 'tipcli sweep fig8 --grid wall.extensibility.center=0,0.2,0.35 --out runs/fig8-grid', 'tipcli sweep fig8-sweep --resume'))
+def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
           out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help=SWEEP_HELP["out"]),
           grid: Optional[List[str]] = typer.Option(None, "--grid", metavar="K=v1,v2,...", help=SWEEP_HELP["grid"]),
           zip_: Optional[List[str]] = typer.Option(None, "--zip", metavar="K=v1,v2,...", help=SWEEP_HELP["zip"]),
@@ -547,14 +677,14 @@ def sweep(scenario: Path = typer.Argument(..., metavar="SCENARIO", help=SWEEP_HE
           range_: Optional[List[str]] = typer.Option(None, "--range", metavar="K=lo:hi", help=SWEEP_HELP["range"]),
           set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SWEEP_HELP["set"]),
           workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N", help=SWEEP_HELP["workers"]),
-          executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", callback=_choice("local", "dask"),
+          executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", **_choices("local", "dask"),
                                                  help=SWEEP_HELP["executor"]),
           scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", help=SWEEP_HELP["scheduler"]),
           resume: bool = typer.Option(False, "--resume", help="Skip members whose results are complete."),
           overwrite: bool = typer.Option(False, "--overwrite", help="Rerun every member into an existing sweep "
                                          "folder (default: a new numbered folder beside it)."),
           fail_fast: bool = typer.Option(False, "--fail-fast", help="Cancel the members not started once one fails."),
-          progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", callback=_choice("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
+          progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", **_choices("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
           no_plots: bool = typer.Option(False, "--no-plots", help="Skip the members' PNG figures."),
           no_gallery: bool = typer.Option(False, "--no-gallery", help="Skip DIR/gallery.png."),
           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
@@ -624,10 +754,9 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
                                                             "paper in about a minute."),
           observed: Optional[Path] = typer.Option(None, "--observed", metavar="CELLS.csv", help="Observed cells for "
                                                   "Fig. 11: CSV with columns name,S,A (default: the illustrative "
-                                                  "example scenarios/observed/fig11-illustrative.csv)."),
+                                                  "example shipped as scenarios/observed/fig11-illustrative.csv)."),
           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
-    """Every figure of Dumais et al. (2006) from the shipped scenarios, each beside what the paper says it
-    shows, the numbers that check it and whether the claim holds (DIR/index.md)."""
+    """Every figure of Dumais et al. (2006) from the shipped scenarios, each beside what the paper says it shows, the numbers that check it and whether the claim holds (DIR/index.md)."""
     from .analysis.anisotropy import AnisotropyError, read_observations
     from .paper import Settings, normalize_ids, write_paper
 
@@ -647,8 +776,11 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
     def write(folder):
         made.extend(write_paper(folder, ids, settings, observed, log=lambda m: typer.echo(m, err=True))[1])
 
-    with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
-        out_dir = _written(folder, write)
+    try:
+        with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
+            out_dir = _written(folder, write)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept
+        _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
     held = [f for f in made if f.holds]
     typer.echo(f"{len(held)} of {len(made)} figures hold every claim checked"
                + ("" if len(held) == len(made) else ": not " + ", ".join(f"Fig. {f.id}" for f in made if not f.holds)))
@@ -693,10 +825,10 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
                                         "units), 'gcv', or 'auto' (GCV, then more smoothing until the curvature "
                                         "noise is at most 1% of 1/R)."),
           units: str = typer.Option("um-MPa-min", "--units", metavar="um-MPa-min|nondimensional",
-                                    callback=_choice("um-MPa-min", "nondimensional"), help="Units of the outline, the "
+                                    **_choices("um-MPa-min", "nondimensional"), help="Units of the outline, the "
                                            "options and the scenario written."),
           initial: str = typer.Option("table", "--initial", metavar="table|hemisphere",
-                                      callback=_choice("table", "hemisphere"), help="Initial shape of the "
+                                      **_choices("table", "hemisphere"), help="Initial shape of the "
                                                "scenario: the smoothed outline (table) or a hemisphere."),
           points: int = typer.Option(41, "--points", metavar="N", help="numerics.points of the scenario written."),
           table_points: int = typer.Option(201, "--table-points", metavar="N", help="Rows of the profile tables."),
@@ -786,13 +918,13 @@ FIT_HELP = {
 }
 
 
-@app.command(epilog=_examples('tipcli fit cell.toml --data obs.csv --free wall.extensibility.width=0.2:1 --free wall.flow_coupling=0.1:0.9',
+@app.command(epilog=_examples('tipcli scenarios copy fit-cell fit', 'cd fit', 'tipcli fit cell.toml --data obs.csv --free wall.extensibility.width=0.2:1 --free wall.flow_coupling=0.1:0.9',
                               'tipcli fit cell.toml --data obs.csv --tip-speed speeds.csv --free cell.turgor=0.1:1 --starts 4 --workers 2'))
-def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario TOML file (the model)."),
+def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or the name of a shipped scenario."),
         data: Path = typer.Option(..., "--data", metavar="OBS.csv", help=FIT_HELP["data"]),
         free: List[str] = typer.Option(..., "--free", metavar="KEY=LOW:HIGH", help=FIT_HELP["free"]),
         tip_speed: Optional[Path] = typer.Option(None, "--tip-speed", metavar="SPEEDS.csv", help=FIT_HELP["tip_speed"]),
-        align: str = typer.Option("shift", "--align", metavar="shift|none", callback=_choice("shift", "none"),
+        align: str = typer.Option("shift", "--align", metavar="shift|none", **_choices("shift", "none"),
                                   help=FIT_HELP["align"]),
         sigma: Optional[str] = typer.Option(None, "--sigma", metavar="LENGTH", help=FIT_HELP["sigma"]),
         speed_sigma: Optional[str] = typer.Option(None, "--speed-sigma", metavar="SPEED", help=FIT_HELP["speed_sigma"]),
@@ -800,12 +932,12 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
         seed: int = typer.Option(0, "--seed", metavar="SEED", help="Seed of the extra starts."),
         workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N", help="Starts run at once, with "
                                               "--starts (default: the CPU cores; for --scheduler, its workers)."),
-        executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", callback=_choice("local", "dask"),
+        executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", **_choices("local", "dask"),
                                                help=SWEEP_HELP["executor"]),
         scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", help=SWEEP_HELP["scheduler"]),
         out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-fit/)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-        progress: str = typer.Option("auto", "--progress", metavar="auto|plain|none", callback=_choice("auto", "rich", "plain", "none"),
+        progress: str = typer.Option("auto", "--progress", metavar="auto|plain|none", **_choices("auto", "rich", "plain", "none"),
                                      help="Progress: one line per iteration on stderr (auto, plain), or none."),
         no_plots: bool = typer.Option(False, "--no-plots", help="Skip fit.png."),
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
@@ -822,7 +954,7 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
     try:
         problem = fitting.prepare(scenario, data, free, set=set_ or [], speeds=tip_speed, align=align,
                                   plugins=[str(p) for p in plugin or []], sigma=point_sigma, speed_sigma=v_sigma,
-                                  starts=starts)
+                                  starts=starts, seed=seed)
     except ScenarioError as exc:
         _fail(str(exc))
     for note in problem.notes:
@@ -879,46 +1011,76 @@ def fit(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenario 
 
 OUTLINE_HELP = {
     "images": "Micrographs in time order: PNG or TIFF files (a multi-page TIFF is a stack of frames), or a folder "
-              "of them (taken in numeric order of their names).",
-    "pixel_size": "Length of one pixel, e.g. '0.1 um' (a plain number: in um, or nondimensional with --units).",
-    "interval": "Time between frames, e.g. '10 s' (needed for more than one frame).",
-    "start": "Time of the first frame (default 0), e.g. '2 min': the frames' times in the scenario to fit.",
+              "of them (taken in numeric order of their names). None with --contour.",
+    "pixel_size": "Length of one pixel, e.g. '0.1 um' (a plain number: in um, or nondimensional with --units). "
+                  "With --contour: needed when its x, y are in pixels.",
+    "interval": "Time between frames with its unit, e.g. '10 s' (needed for more than one frame; a plain number "
+                "only with --units nondimensional).",
+    "start": "Time of the first frame with its unit (default 0), e.g. '2 min': the frames' times in the scenario to "
+             "fit (a plain number only with --units nondimensional).",
+    "contrast": "What the images show: a wall line brighter or darker than the background (bright-wall, "
+                "dark-wall), or a filled cell brighter or darker than it (bright-cell, dark-cell); auto decides "
+                "from each image and says which and why.",
+    "contour": "Read outlines traced elsewhere instead of images: a CSV or text table with x and y columns (pixels, "
+               "or a length unit in the header: 'x (um)'), optionally a frame or time column for a series; or an "
+               "ImageJ/Fiji ROI file (.roi, or a .zip of them: needs the roifile package).",
     "tip": "The image direction the tip points (default auto: away from where the cell leaves the image, else "
            "the narrower end).",
     "spacing": "Pixels between the outline points written.",
     "depth": "Write the outline down to this depth below the pole (a length; default: as far as the wall is seen).",
-    "invert": "The wall is darker than the background (bright field): invert the image first.",
+    "invert": "The wall is darker than the background (bright field): the same as --contrast dark-wall.",
     "strict": "Refuse the whole series (exit 2, nothing written) when any frame is refused.",
 }
 
 
 @app.command(epilog=_examples('tipcli outline micrographs/ --pixel-size 0.1um --interval 10s',
                               'tipcli outline stack.tif --pixel-size "0.16 um" --interval "30 s" --start "2 min" --out runs/cell-1',
-                              'tipcli outline scenarios/fit/micrographs --units nondimensional --pixel-size 0.04 --interval 0.05 --start 0.05'))
-def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTLINE_HELP["images"]),
-            pixel_size: str = typer.Option(..., "--pixel-size", metavar="LENGTH", help=OUTLINE_HELP["pixel_size"]),
+                              'tipcli scenarios copy fit-cell fit', 'tipcli outline fit/micrographs --units nondimensional --pixel-size 0.04 --interval 0.05 --start 0.05',
+                              'tipcli outline --contour tip-xy.csv --pixel-size 0.1um --interval 10s'))
+def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES", help=OUTLINE_HELP["images"]),
+            pixel_size: Optional[str] = typer.Option(None, "--pixel-size", metavar="LENGTH",
+                                                     help=OUTLINE_HELP["pixel_size"]),
             interval: Optional[str] = typer.Option(None, "--interval", metavar="TIME", help=OUTLINE_HELP["interval"]),
             start: Optional[str] = typer.Option(None, "--start", metavar="TIME", help=OUTLINE_HELP["start"]),
             units: str = typer.Option("um-MPa-min", "--units", metavar="um-MPa-min|nondimensional",
-                                      callback=_choice("um-MPa-min", "nondimensional"),
+                                      **_choices("um-MPa-min", "nondimensional"),
                                       help="Units of the options and of the outlines written (those of the "
                                            "scenario to fit)."),
             tip: str = typer.Option("auto", "--tip", metavar="auto|up|down|left|right",
-                                    callback=_choice("auto", "up", "down", "left", "right"), help=OUTLINE_HELP["tip"]),
+                                    **_choices("auto", "up", "down", "left", "right"), help=OUTLINE_HELP["tip"]),
             spacing: float = typer.Option(2.0, "--spacing", metavar="PIXELS", help=OUTLINE_HELP["spacing"]),
             depth: Optional[str] = typer.Option(None, "--depth", metavar="LENGTH", help=OUTLINE_HELP["depth"]),
             invert: bool = typer.Option(False, "--invert", help=OUTLINE_HELP["invert"]),
+            contrast: str = typer.Option("auto", "--contrast", metavar="auto|bright-wall|dark-wall|bright-cell|dark-cell",
+                                         **_choices("auto", "bright-wall", "dark-wall", "bright-cell", "dark-cell"),
+                                         help=OUTLINE_HELP["contrast"]),
+            contour: Optional[Path] = typer.Option(None, "--contour", metavar="FILE", help=OUTLINE_HELP["contour"]),
             strict: bool = typer.Option(False, "--strict", help=OUTLINE_HELP["strict"]),
             no_overlays: bool = typer.Option(False, "--no-overlays", help="Skip the overlay PNG of each frame."),
             out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output folder for obs.csv, "
                                                "speeds.csv, frames.csv, summary.json and overlays/ (default "
                                                "runs/<name>-outline/)."),
             overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
-    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of
-    micrographs, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
+    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of micrographs (a wall line or a filled cell, found automatically) or of contours traced elsewhere, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
     physical = units == "um-MPa-min"
+    images = list(images or [])
     if out is not None and out.suffix.lower() == ".csv":
         _fail(f"--out {out}: give a folder; obs.csv (for tipcli fit --data) is written into it")
+    if contour is not None and images:
+        _fail("give images or --contour FILE, not both")
+    if contour is None and not images:
+        _fail("give the micrographs (IMAGES), or --contour FILE for outlines traced elsewhere")
+    if contour is None and pixel_size is None:
+        _fail("--pixel-size: give the length of one pixel, e.g. '0.1 um'")
+    for option, text in (("--interval", interval), ("--start", start)):
+        # a plain number of minutes from someone who meant seconds is 60 times off: a unit is asked for
+        try:
+            plain = float(text) if text is not None else None
+        except ValueError:
+            plain = None
+        if physical and plain not in (None, 0.0):
+            _fail(f"{option} {text}: give the unit, e.g. '{text} s' or '{text} min' (a plain number is taken only "
+                  "with --units nondimensional)")
     px = _quantity(pixel_size, "length", physical, "--pixel-size")
     dt = _quantity(interval, "time", physical, "--interval")
     t0 = _quantity(start, "time", physical, "--start")
@@ -929,20 +1091,33 @@ def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTL
         mg.require_images()
     except mg.ImagesMissing as exc:
         _fail(f"tipcli outline: {exc}")
-    settings = mg.Settings(pixel_size=px, spacing=spacing, tip=tip, invert=invert, depth=max_depth)
-    folder_name = _outline_name(images)
+    settings = mg.Settings(pixel_size=px if px is not None else 0.0, spacing=spacing, tip=tip, invert=invert,
+                           depth=max_depth, contrast=contrast)
+    folder_name = contour.stem if contour is not None else _outline_name(images)
     from .names import check_name
 
     if check_name(folder_name, "name"):
         folder_name = "micrographs"
     with _output(out, Path("runs") / f"{folder_name}-outline", "outline", overwrite) as folder:
+        said = {"contrast": None}
+
         def on_frame(rec):
             if rec.refused:
                 typer.echo(f"refused: {rec.label} (frame {rec.index + 1}, t = {rec.t:g}): {rec.refused}", err=True)
+            elif contour is None and rec.outline.contrast != said["contrast"]:  # said once, and again when it changes
+                said["contrast"] = rec.outline.contrast
+                why = "" if rec.outline.contrast_reason == "given" else f": {rec.outline.contrast_reason}"
+                typer.echo(f"contrast: {rec.outline.contrast} from {rec.label} (frame {rec.index + 1}){why}", err=True)
 
         try:
-            series = mg.measure_series(images, settings, interval=dt, start=t0 or 0.0, units=units,
-                                       on_frame=on_frame)
+            if contour is not None:
+                from .analysis import contours
+
+                series = contours.measure_contours(contour, settings, interval=dt, start=t0 or 0.0, units=units,
+                                                   pixel_size_given=px is not None, on_frame=on_frame)
+            else:
+                series = mg.measure_series(images, settings, interval=dt, start=t0 or 0.0, units=units,
+                                           on_frame=on_frame)
         except mg.MicrographError as exc:
             _fail(str(exc))
         except KeyboardInterrupt as exc:
@@ -956,7 +1131,7 @@ def outline(images: List[Path] = typer.Argument(..., metavar="IMAGES", help=OUTL
             typer.echo(f"note: {note}", err=True)
         out_dir = _written(folder, lambda f: mg.write_outlines(series, f, overlays=not no_overlays))
     L = "" if series.unit("length") == "1" else f" {series.unit('length')}"
-    radii = [f.outline.radius * px for f in series.measured]
+    radii = [f.outline.radius * series.settings.pixel_size for f in series.measured]
     typer.echo(f"{len(series.measured)} of {len(series.frames)} frames measured"
                + (f" ({len(refused)} refused)" if refused else "")
                + (f"; radius {min(radii):.4g}..{max(radii):.4g}{L}" if len(radii) > 1

@@ -222,6 +222,9 @@ def build(sc: Scenario) -> BuiltScenario:
         w.extensibility = Static(pre)
         notes.append(f"extensibility built so the analytic steady shape translates at {speed:g}")
     model.extensibility = _field(w.extensibility, "extensibility", "wall.extensibility", 0.0)
+    junction = limits.dome_junction_notes(sc, fine_shape.at(), table)
+    notes.extend(junction)
+    cautions.extend(junction)
 
     state = CellState.from_outline(outline)
     boundary = BOUNDARY[sc.growth_zone.boundary]

@@ -455,6 +455,13 @@ def test_property_table_whose_products_overflow_is_refused_without_a_warning(tmp
     refused(p, "wall.extensibility.file", "ext.csv", "overflow")
 
 
+def test_stress_scale_that_overflows_when_squared_is_refused_without_a_warning(tmp_path):
+    """turgor 1e100 on a wall of 1e-99 (each within its own range) passed check with overflow
+    warnings, no predicted steps and a yield stress of NaN."""
+    fig9 = ROOT / "scenarios" / "fig9.toml"
+    refused(fig9, "cell.turgor", "P R / (2 delta)", "overflow", sets=["cell.turgor=1e100", "cell.wall_thickness=1e-99"])
+
+
 def test_hill_coupling_at_one_is_refused_for_every_scheme(tmp_path):
     """wall.full.H = 2^63 - 1 passed check and ran for ever (its steps shrank to 3e-11)."""
     nitella = ROOT / "scenarios" / "nitella.toml"

@@ -174,6 +174,7 @@ def build(sc: Scenario) -> BuiltScenario:
     limits.check_resolution(sc, _grid_geometry(outline.r, outline.z, outline.closed))
     initial_shape = Shape.from_geometry(start, start.s)
     _check_ranges(sc, x, initial_shape)
+    limits.check_stress_scale(sc, table)
     cautions = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, error_controlled)
     notes: list[str] = list(cautions)
 
@@ -295,8 +296,11 @@ def _predict(sc: Scenario, stepper: Scheme, outline_points: int, memory: Optiona
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             ev = stepper.evaluate()
-    except NumericalInstability:  # the run stops at t = 0 with its diagnosis (a plugin's, say)
+    except PropertyFailure:  # a property (a plugin's, say) fails: the run stops at t = 0 with its diagnosis
         return WorkEstimate(outline_points, sc.stop.t_end / sc.output.every, None, None, 0.0)
+    except NumericalInstability as exc:
+        raise ScenarioError(sc.file, "wall", f"the initial state cannot be evaluated ({exc.what}): check the sizes "
+                                             f"of cell.turgor and the wall's properties together") from None
     rates = np.concatenate((np.ravel(ev.rates.s), np.ravel(ev.rates.theta), np.ravel(ev.velocity.normal)))
     if not np.all(np.isfinite(rates)):
         raise ScenarioError(sc.file, "wall", "the strain rates on the initial shape are not finite: the values "

@@ -45,6 +45,31 @@ MAX_PERIODS = 1e9
 MAX_PROPERTY_VALUE = 1e100
 
 
+def check_stress_scale(sc, table=None) -> None:
+    """The wall stress scale P R / (2 delta) (R the outline's radius) must stay within
+    MAX_PROPERTY_VALUE: the effective stress squares it (turgor 1e100 on a wall of 1e-99 once
+    passed check with overflow warnings and no prediction)."""
+    c = sc.cell
+    if c.shape == "table" and table is not None:
+        radius = float(np.max(np.abs(table[0])))
+    elif c.shape == "ellipse":
+        radius = sc.growth_zone.arc_length / quarter_ellipse_length(1.0, c.aspect)
+    else:
+        radius = c.radius
+    turgor = c.turgor
+    if radius is None or turgor is None or any(p.needs_context for p in turgor.profiles()):
+        return
+    times = np.linspace(0.0, sc.stop.t_end, 41)
+    with np.errstate(over="ignore"):
+        pressure = max(abs(float(turgor(np.zeros(1), t)[0])) for t in times)
+        scale = pressure * radius / (2.0 * c.wall_thickness)
+    if not scale <= MAX_PROPERTY_VALUE:
+        raise ScenarioError(sc.file, "cell.turgor",
+                            f"the wall stress P R / (2 delta) reaches {scale:.3g} (turgor {pressure:.3g}, radius "
+                            f"{radius:.3g}, wall {c.wall_thickness:.3g}), above {MAX_PROPERTY_VALUE:g}: the effective "
+                            f"stress squares it and would overflow; check the turgor and the wall thickness")
+
+
 def check_magnitude(file, key: str, values, where: str) -> None:
     """Refuse property values beyond MAX_PROPERTY_VALUE (``where`` says which values)."""
     v = np.abs(np.asarray(values, dtype=float))

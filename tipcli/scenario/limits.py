@@ -45,6 +45,31 @@ MAX_PERIODS = 1e9
 MAX_PROPERTY_VALUE = 1e100
 
 
+def check_stress_scale(sc, table=None) -> None:
+    """The wall stress scale P R / (2 delta) (R the outline's radius) must stay within
+    MAX_PROPERTY_VALUE: the effective stress squares it (turgor 1e100 on a wall of 1e-99 once
+    passed check with overflow warnings and no prediction)."""
+    c = sc.cell
+    if c.shape == "table" and table is not None:
+        radius = float(np.max(np.abs(table[0])))
+    elif c.shape == "ellipse":
+        radius = sc.growth_zone.arc_length / quarter_ellipse_length(1.0, c.aspect)
+    else:
+        radius = c.radius
+    turgor = c.turgor
+    if radius is None or turgor is None or any(p.needs_context for p in turgor.profiles()):
+        return
+    times = np.linspace(0.0, sc.stop.t_end, 41)
+    with np.errstate(over="ignore"):
+        pressure = max(abs(float(turgor(np.zeros(1), t)[0])) for t in times)
+        scale = pressure * radius / (2.0 * c.wall_thickness)
+    if not scale <= MAX_PROPERTY_VALUE:
+        raise ScenarioError(sc.file, "cell.turgor",
+                            f"the wall stress P R / (2 delta) reaches {scale:.3g} (turgor {pressure:.3g}, radius "
+                            f"{radius:.3g}, wall {c.wall_thickness:.3g}), above {MAX_PROPERTY_VALUE:g}: the effective "
+                            f"stress squares it and would overflow; check the turgor and the wall thickness")
+
+
 def check_magnitude(file, key: str, values, where: str) -> None:
     """Refuse property values beyond MAX_PROPERTY_VALUE (``where`` says which values)."""
     v = np.abs(np.asarray(values, dtype=float))
@@ -122,6 +147,40 @@ def check_growth_zone(sc, table=None) -> None:
         raise ScenarioError(sc.file, "growth_zone.arc_length",
                             f"a growth zone of {arc:g} is not longer than the wall is thick ({c.wall_thickness:g}): "
                             f"the thin-shell model needs lengths much larger than the thickness")
+
+
+def dome_junction_notes(sc, geom, table=None) -> list[str]:
+    """A note when the growth zone reaches past the end of a dome whose curvature does not fall
+    to 0 there (a hemisphere's zone onto its cylinder, a table outline's dome meeting its
+    cylinder): the initial curvature jumps inside the zone, and every scheme converges only
+    algebraically there (a table of aspect 0.5 with a zone of 3: tip speeds 2.5066 and 2.5001 at
+    41 and 81 points). ``geom``: the initial shape finely sampled over the zone."""
+    c, arc = sc.cell, sc.growth_zone.arc_length
+    if c.shape == "hemisphere":
+        dome = 0.5 * math.pi * c.radius
+    elif c.shape == "table" and table is not None:
+        _, _, dome = tip_extent(*table)
+    else:
+        return []  # an ellipse's zone is its dome; a sphere's curvature is constant
+    if not arc > dome * (1 + 1e-6):
+        return []
+    s, kappa = np.asarray(geom.s, dtype=float), np.abs(np.asarray(geom.kappa_s, dtype=float))
+    on_dome = s <= dome
+    if not on_dome.any():
+        return []
+    top = float(np.max(kappa[on_dome]))
+    before = float(np.interp(0.98 * dome, s, kappa))
+    if not (top > 0 and before > 0.1 * top):
+        return []  # the dome blends into its cylinder smoothly
+    x = np.linspace(0.0, 1.0, 201)
+    phi = _values(sc.wall.extensibility, x, 0.0, None)  # a steady-extensibility is built by now
+    if phi is not None and np.max(np.abs(phi)) > 0:
+        near = np.abs(x - dome / arc) <= 0.05
+        if float(np.max(np.abs(phi[near]))) < 1e-2 * float(np.max(np.abs(phi))):
+            return []  # the wall hardly grows there: the jump does not move
+    return [f"growth_zone.arc_length: the zone reaches past the end of the dome (s = {dome:.4g}), where the "
+            f"initial curvature drops from {before:.3g} to 0: there every scheme converges only slowly with "
+            f"the points; confirm the answer with a finer run (numerics.points)"]
 
 
 def check_resolution(sc, geom) -> None:

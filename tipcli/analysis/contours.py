@@ -35,7 +35,7 @@ X_NAMES = ("x",)
 Y_NAMES = ("y",)
 FRAME_NAMES = ("frame", "slice", "position", "index", "n")
 TIME_NAMES = ("t", "time")
-ROI_INSTALL = "pip install roifile"
+ROI_INSTALL = "pip install \"tipcli[images]\""
 
 
 # ----------------------------------------------------------------------------- reading

@@ -46,7 +46,7 @@ RTOL = 1e-2
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
 MARKER = re.compile(r"<!--\s*(output of|file|checked):\s*(.*?)\s*-->\s*$")
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
-WALL_TIME = re.compile(r"\d+(?:\.\d+)?\s?s\b(?!\w)|\d+(?:\.\d+)?/s\b|eta \S+")
+WALL_TIME = re.compile(r"(?:eta\s)?\d+(?:\.\d+)?\s?s\b(?!\w)|\d+(?:\.\d+)?/s\b")
 runner = CliRunner()
 
 
@@ -86,7 +86,7 @@ def _pattern(doc_line: str) -> tuple:
         if token == "...":
             parts.append(".*?")
         elif token == "\0":
-            parts.append(r"(?:\S+(?:\s?s|/s))")
+            parts.append(r"(?:eta\s)?\S+?\s?/?s")
         else:
             parts.append(r"([-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)")
             numbers.append(token)
@@ -102,8 +102,9 @@ def _same(doc: str, got: str, rtol: float) -> bool:
     return abs(a - b) <= rtol * max(abs(a), abs(b)) + 1e-300
 
 
-def differences(doc: str, output: str, rtol: float) -> List[str]:
-    """What in the doc's block the output does not show (empty: they agree)."""
+def differences(doc: str, output: str, rtol: float, any_order: bool = False) -> List[str]:
+    """What in the doc's block the output does not show (empty: they agree). ``any_order``: the
+    doc's lines may come in any order (members of a sweep finish in the order the machine lets them)."""
     lines = [line.strip() for line in output.splitlines() if line.strip()]
     problems, at = [], 0
     doc_lines: List[str] = []
@@ -123,7 +124,7 @@ def differences(doc: str, output: str, rtol: float) -> List[str]:
                 if bad:
                     problems.append(f"{doc_line.strip()!r}: the code prints {lines[i]!r} "
                                     f"({', '.join(f'{d} -> {g}' for d, g in bad)})")
-                at = i + 1
+                at = 0 if any_order else i + 1
                 break
         else:
             problems.append(f"{doc_line.strip()!r} is not printed (after line {at} of the output)")
@@ -137,7 +138,14 @@ def test_the_comparison_catches_a_changed_number_and_skips_times():
     assert differences("cell.radius = 0.9 +- 0.00019", out, 1e-3)  # a changed estimate
     assert differences("rms distance 0.00144, 41 runs, 48.2 s", out, 1e-3)  # a changed count
     assert differences("rms distance 0.00144, ... runs, 1 s", out, 1e-3) == []
+    assert differences("x | 0.16/s eta 19 s (15.2 s)", "x | 0.383/s eta 8 s (5.3 s)", 1e-3) == []
     assert differences("a line the code never prints", out, 1e-3)
+    assert differences("rms distance 0.00144, 43 runs, 1 s\ncell.radius = 0.999869 +- 0.00019", out, 1e-3)
+    assert differences("rms distance 0.00144, 43 runs, 1 s\ncell.radius = 0.999869 +- 0.00019", out, 1e-3, True) == []
+    progress = "  [1/2] abc x=0: done | done 1 running 1 failed 0 |\n  [2/2] def x=1: done | done 2 running 0 failed 0 |"
+    doc = "  [1/2] def x=1: done | done 1 running 1 failed 0 |"
+    assert differences(doc, progress, 1e-3, True)
+    assert differences(_finishing_order(doc), _finishing_order(progress), 1e-3, True) == []
 
 
 # ----------------------------------------------------------------------------- producing
@@ -148,6 +156,15 @@ def _cli(tmp_path: Path, monkeypatch, *args, code: int = 0) -> str:
     res = runner.invoke(app, [str(a) for a in args])
     assert res.exit_code == code, res.output
     return res.output.replace(str(tmp_path) + "/", "")
+
+
+def _process(tmp_path: Path, *args, code: int = 0) -> str:
+    """The command in a process of its own (one that imports plugin files: their profiles would stay
+    registered in this one)."""
+    res = subprocess.run([sys.executable, "-m", "tipcli", *map(str, args)], cwd=tmp_path, capture_output=True,
+                         text=True)
+    assert res.returncode == code, res.stdout + res.stderr
+    return (res.stdout + res.stderr).replace(str(tmp_path) + "/", "")
 
 
 def _page_files(page: Path, folder: Path) -> None:
@@ -168,7 +185,7 @@ def _plugins_error(tmp_path, monkeypatch):
     assert code[18].strip().startswith("return")  # line 19: the profile's return
     code[18] = "        return self.pole / (self.edge - self.edge)"
     (tmp_path / "my_profiles.py").write_text("\n".join(code) + "\n")
-    return _cli(tmp_path, monkeypatch, "check", "two-zones.toml", "--trust-plugins", code=2)
+    return _process(tmp_path, "check", "two-zones.toml", "--trust-plugins", code=2)
 
 
 def _negative_width(tmp_path, monkeypatch):
@@ -207,19 +224,6 @@ def _micrographs_to_fit(tmp_path, monkeypatch):
     return outline + "\n" + fit
 
 
-def _filled_tube(tmp_path, monkeypatch):
-    """The contrast line of a rendered fluorescent pollen tube (tests/test_outline_kinds.py's frame, seed 0)."""
-    pytest.importorskip("skimage")
-    import numpy as np
-    from skimage import io
-
-    from tests.test_outline_kinds import fluorescent_tube
-
-    img, _ = fluorescent_tube(0)
-    io.imsave(tmp_path / "tube.png", np.clip(img, 0, 255).astype(np.uint8), check_contrast=False)
-    return _cli(tmp_path, monkeypatch, "outline", "tube.png", "--pixel-size", "0.04um", "--out", "o")
-
-
 def _not_identifiable(tmp_path, monkeypatch):
     _cli(tmp_path, monkeypatch, "scenarios", "copy", "fit-cell", "scenarios/fit")
     monkeypatch.chdir(tmp_path)
@@ -227,6 +231,18 @@ def _not_identifiable(tmp_path, monkeypatch):
                               "wall.extensibility.scale=0.1:10", "--free", "cell.turgor=0.1:10", "--progress", "none"])
     assert res.exit_code == 0, res.output
     return res.output
+
+
+def _fluorescent_tube(tmp_path, monkeypatch):
+    pytest.importorskip("skimage")
+    import numpy as np
+    from skimage import io
+
+    from test_outline_kinds import fluorescent_tube
+
+    image, _ = fluorescent_tube(0)
+    io.imsave(tmp_path / "tube.png", np.clip(image, 0, 255).astype(np.uint8), check_contrast=False)
+    return _cli(tmp_path, monkeypatch, "outline", "tube.png", "--pixel-size", "0.04um")
 
 
 def _bench_fit(tmp_path, monkeypatch):
@@ -241,6 +257,14 @@ class Case:
     produce: Callable
     rtol: float = RTOL
     slow: bool = False
+    scrub: Optional[Callable[[str], str]] = None  # applied to the doc's block and the output alike
+    any_order: bool = False
+
+
+def _finishing_order(text: str) -> str:
+    """A sweep's progress lines without what depends on which member finished first."""
+    text = re.sub(r"\[\d+/(\d+)\]", r"[k/\1]", text)
+    return re.sub(r"\| done \d+ running \d+ failed \d+ \|", "| done, running, failed |", text)
 
 
 # The marker's text -> how to produce that output. The text says what ran; the case reproduces it.
@@ -249,12 +273,14 @@ PRODUCERS: Dict[str, Case] = {
     "tipcli check two-zones.toml --trust-plugins (line 19 of my_profiles.py divides by zero)": Case(_plugins_error),
     "tipcli check scenarios/my-cell.toml (a width of -0.2)": Case(_negative_width),
     "tipcli check scenarios/my-sweep.toml (sample for samples)": Case(_misspelt_sweep_key),
-    "tipcli sweep fig8-sweep --progress plain --workers 2": Case(_sweep_progress, slow=True),
-    "tipcli outline tube.png --pixel-size 0.04um (a filled fluorescent tube)": Case(_filled_tube),
+    "tipcli sweep fig8-sweep --progress plain --workers 2": Case(_sweep_progress, slow=True, scrub=_finishing_order,
+                                                               any_order=True),
     "tipcli outline ... and tipcli fit ... above": Case(_micrographs_to_fit, rtol=1e-3, slow=True),
     "tipcli fit scenarios/fit/cell.toml --data scenarios/fit/obs.csv --free wall.extensibility.scale=0.1:10 "
     "--free cell.turgor=0.1:10": Case(_not_identifiable, slow=True),
     "python benchmarks/bench_fit.py": Case(_bench_fit, rtol=1e-3, slow=True),
+    "tipcli outline tube.png --pixel-size 0.04um (the fluorescent tube of tests/test_outline_kinds.py, seed 0)":
+        Case(_fluorescent_tube),
 }
 
 
@@ -283,10 +309,11 @@ def test_the_printed_output_is_what_the_code_prints(key, tmp_path, monkeypatch):
     case = PRODUCERS[key]
     block = next(b for b in _marked_blocks() if b.marker[1] == key)
     output = case.produce(tmp_path, monkeypatch)
-    problems = differences(block.text, output, case.rtol)
+    scrub = case.scrub or (lambda text: text)
+    problems = differences(scrub(block.text), scrub(output), case.rtol, case.any_order)
     assert problems == [], f"{block} ({key}) is not what the code prints:\n" + "\n".join(problems) + \
         f"\n--- the output:\n{output}"
-    if key.startswith("tipcli outline ... and tipcli fit"):
+    if case.produce is _micrographs_to_fit:
         _check_the_fit_words(block, output)
 
 

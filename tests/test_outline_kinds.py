@@ -143,6 +143,24 @@ def test_a_bright_field_wall_with_a_halo_is_found_dark_and_traced_to_a_tenth_of_
     assert -0.45 < np.mean(d_raw) < -0.2
 
 
+def test_a_wall_around_a_darker_inside_and_a_membrane_marker_are_walls_not_filled_cells():
+    r, z = capped_cylinder()
+    where = dict(pixel_size=PX, shape=(110, 120), pole=(80.2, 45.7), angle=35.0)
+    # bright field, the inside a fifth darker than the background: the dark part is thick, yet a wall
+    o = mg.measure_frame(mg.render_bright_field(r, z, noise=0.03, inside=0.2, **where), mg.Settings(pixel_size=PX))
+    assert o.contrast == "dark-wall" and "but its edge is a line" in o.contrast_reason
+    d = distance_to_capped_cylinder(o.r * PX, o.z * PX) / PX
+    assert np.sqrt(np.mean(d ** 2)) < 0.25  # the darker inside pulls the ridge inward by 0.15 px
+    as_cell = mg.measure_frame(mg.render_bright_field(r, z, noise=0.03, inside=0.2, **where),
+                               mg.Settings(pixel_size=PX, contrast="dark-cell"))
+    d_cell = distance_to_capped_cylinder(as_cell.r * PX, as_cell.z * PX) / PX
+    assert np.mean(d_cell) > 0.5  # the region's edge is the wall's outer flank: what auto avoids
+    # a membrane marker: a bright line around a dimmer cytoplasm
+    img = mg.render_micrograph(r, z, background=0.0, **where) + mg.render_cell(r, z, cell=0.4, background=0.1, **where)
+    o = mg.measure_frame(img, mg.Settings(pixel_size=PX))
+    assert o.contrast == "bright-wall" and "but its edge is a line" in o.contrast_reason
+
+
 def test_a_bright_field_series_is_measured_with_no_option_but_the_pixel_size_and_the_interval(tmp_path):
     folder = tmp_path / "bf"
     folder.mkdir()
@@ -185,6 +203,22 @@ def test_a_contour_comes_back_exactly_and_asymmetry_is_reported():
     c[right, 0] += np.exp(-0.5 * ((c[right, 1] - 75.0) / 4.0) ** 2)
     o = ct.measure_contour(c, mg.Settings(pixel_size=PX))
     assert 0.3 < o.asymmetry_max < 0.7
+
+
+def test_a_closed_contour_grows_at_its_narrower_end():
+    th = np.linspace(0.0, np.pi, 200)
+    cap = np.column_stack((20 * np.cos(th), 20 * np.sin(th)))  # the pole at (0, 20), the cap's centre at 0
+    flank_a = np.column_stack((np.full(80, -20.0), np.linspace(0, -40, 80)))
+    base = np.column_stack((np.linspace(-20, 20, 60), np.full(60, -40.0)))  # a flat base, wider than the tip
+    flank_b = np.column_stack((np.full(80, 20.0), np.linspace(-40, 0, 80)))
+    loop = np.vstack((cap, flank_a[1:], base[1:], flank_b[1:-1]))
+    a = np.radians(30.0)
+    pts = loop @ np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]).T + [70.0, 70.0]
+    o = ct.measure_contour(pts, mg.Settings(pixel_size=PX))
+    assert o.tip_rule == "the narrower end"
+    assert o.direction @ np.array([-np.sin(a), np.cos(a)]) > np.cos(np.radians(0.05))
+    d = distance_to_capped_cylinder(o.r * PX, o.z * PX) / PX
+    assert np.max(np.abs(d)) < 0.005 and 50 < -o.z[-1] < 60  # down to the base's corner
 
 
 def test_images_and_their_contours_give_the_same_obs_csv_within_the_tracing_error(tmp_path):
@@ -252,6 +286,43 @@ def test_an_imagej_roi_file_is_read(tmp_path):
     obs = fitting.read_observations(tmp_path / "o" / "obs.csv")
     d = distance_to_capped_cylinder(obs.r, obs.z) / 0.05
     assert np.max(np.abs(d)) < 0.01  # ImageJ keeps sub-pixel coordinates as floats
+
+
+def test_images_or_a_contour_not_both_and_a_bad_contour_in_a_series_keeps_its_place(tmp_path):
+    r, z = capped_cylinder()
+    good = true_contour(r, z, (60.3, 85.6), -90.0, (110, 120))
+    table = tmp_path / "c.csv"
+    rows = [(1, x, y) for x, y in good] + [(2, x, 30.0) for x in np.linspace(10, 100, 30)]  # frame 2: a straight line
+    rows += [(3, x, y + 3.0) for x, y in good]
+    table.write_text("frame,x,y\n" + "".join(f"{f},{x:.4f},{y:.4f}\n" for f, x, y in rows))
+    res = outline_cli("--contour", table, "--pixel-size", "0.05um", "--interval", "1 min", "--out", tmp_path / "o")
+    assert res.exit_code == 0, res.output
+    assert "refused: c.csv contour 2 (frame 2, t = 1): " in res.output and "2 of 3 frames measured" in res.output
+    obs = fitting.read_observations(tmp_path / "o" / "obs.csv", tmp_path / "o" / "speeds.csv")
+    assert sorted(set(obs.t)) == [0.0, 2.0] and obs.speed == pytest.approx([3 * 0.05 / 2], rel=1e-3)
+    res = outline_cli(tmp_path / "x.png", "--contour", table, "--pixel-size", "0.05um")
+    assert res.exit_code == 2 and "give images or --contour FILE, not both" in res.output
+    res = outline_cli("--pixel-size", "0.05um")
+    assert res.exit_code == 2 and "give the micrographs (IMAGES), or --contour FILE" in res.output
+    res = outline_cli("--contour", table, "--interval", "1 min")
+    assert res.exit_code == 2 and "--pixel-size: the x, y of c.csv are in pixels" in res.output
+
+
+def test_a_zip_of_imagej_rois_is_a_series_in_the_order_of_their_time_positions(tmp_path):
+    roifile = pytest.importorskip("roifile")
+    r, z = capped_cylinder()
+    rois = []
+    for k in (2, 1):  # written out of order: the time position orders them
+        roi = roifile.ImagejRoi.frompoints(true_contour(r, z, (60.3, 70.6 + 4.0 * k), -90.0, (110, 120)))
+        roi.roitype = roifile.ROI_TYPE.POLYLINE
+        roi.t_position = k
+        rois.append(roi)
+    roifile.roiwrite(tmp_path / "tips.zip", rois, name=["b", "a"])
+    res = outline_cli("--contour", tmp_path / "tips.zip", "--pixel-size", "0.05um", "--interval", "10 s", "--out",
+                      tmp_path / "o")
+    assert res.exit_code == 0, res.output
+    obs = fitting.read_observations(tmp_path / "o" / "obs.csv", tmp_path / "o" / "speeds.csv")
+    assert obs.speed == pytest.approx([4 * 0.05 * 6.0], rel=1e-3)  # 4 px of 50 nm in 10 s, forward in time
 
 
 @pytest.mark.parametrize("text, needle", [
@@ -341,7 +412,8 @@ def test_a_damaged_tiff_is_named_in_one_line_without_the_readers_log(tmp_path):
 def kind_frames(folder: Path, kind: str, seed: int, first=0.05, last=0.15) -> dict:
     """Frames of the true scenario (test_outline_images.scenario) as a tilted camera sees it, drawn
     as ``kind``: a filled fluorescent cell (shot noise of 40 counts, a bright apex, a vacuole,
-    speckle, uneven light) or a bright-field wall with a halo. Returns the true outlines by time."""
+    speckle, uneven light), the same cell darker than the background, or a bright-field wall
+    with a halo. Returns the true outlines by time."""
     import tipcli
     from scipy.interpolate import CubicSpline
     from test_outline_images import scenario
@@ -362,10 +434,12 @@ def kind_frames(folder: Path, kind: str, seed: int, first=0.05, last=0.15) -> di
         dense = spline(np.linspace(0.0, s[-1], 400))
         dense[0, 0] = 0.0
         pole = tuple(origin + z[0] / PX * u)
-        if kind == "bright-cell":
+        if kind.endswith("cell"):
             img = mg.render_cell(dense[:, 0], dense[:, 1], pixel_size=PX, shape=(120, 140), pole=pole, angle=angle,
                                  blur=1.5, apex=0.5, vacuoles=1, speckle=0.2, illumination=0.3, photons=40.0,
                                  rng=rng) / 40.0
+            if kind == "dark-cell":  # a cell darker than the background, the same shot noise
+                img = 2.0 - img
         else:
             img = mg.render_bright_field(dense[:, 0], dense[:, 1], pixel_size=PX, shape=(120, 140), pole=pole,
                                          angle=angle, noise=0.05, rng=rng)
@@ -376,7 +450,7 @@ def kind_frames(folder: Path, kind: str, seed: int, first=0.05, last=0.15) -> di
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", ["bright-cell", "dark-wall"])
+@pytest.mark.parametrize("kind", ["bright-cell", "dark-cell", "dark-wall"])
 def test_through_the_fit_each_kind_recovers_the_extensibility_width(tmp_path, kind):
     from test_outline_images import scenario
 

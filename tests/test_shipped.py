@@ -62,6 +62,9 @@ def test_tipcli_run_by_name_from_another_folder(tmp_path, monkeypatch):
     assert res.exit_code == 0, res.output
     summary = json.loads((tmp_path / "runs" / "fucus" / "summary.json").read_text())
     assert Path(summary["scenario_file"]) == SCEN / "fucus.toml"
+    (tmp_path / "fucus.toml").write_text((SCEN / "fucus.toml").read_text().replace("t_end = 3.0", "t_end = 0.5"))
+    res = runner.invoke(app, ["check", "fucus"])  # the shipped one runs, and a note says so
+    assert res.exit_code == 0 and "t_end 3" in res.output and "note: fucus is the shipped scenario" in res.output
     res = runner.invoke(app, ["check", "fucuss"])
     assert res.exit_code == 2 and "nor a shipped scenario" in res.output and "fucus" in res.output
     assert not (tmp_path / "runs" / "fucuss").exists()
@@ -82,8 +85,12 @@ def test_a_copy_brings_its_plugin_files_and_checks_from_there(tmp_path):
     copy = tmp_path / "mine" / "moving-ring.toml"
     assert _toml(copy)["plugins"] == ["plugins/ring.py", "plugins/pole_settled.py"]
     assert (tmp_path / "mine" / "plugins" / "ring.py").read_bytes() == (ROOT / "plugins" / "ring.py").read_bytes()
-    res = runner.invoke(app, ["check", str(copy), "--trust-plugins"])
-    assert res.exit_code == 0 and "ok" in res.output and "not checked" not in res.output, res.output
+    # in a process of its own: the copy's plugin file defines the shipped file's names again, which
+    # one process refuses as a duplicate (tests/test_plugins.py)
+    res = subprocess.run([sys.executable, "-m", "tipcli", "check", str(copy), "--trust-plugins"],
+                         capture_output=True, text=True, cwd=tmp_path)
+    out = res.stdout + res.stderr
+    assert res.returncode == 0 and "ok" in out and "not checked" not in out, out
 
 
 def test_a_copy_of_the_fitting_example_brings_its_data(tmp_path):
@@ -167,6 +174,7 @@ def test_option_values_and_scenario_names_complete_in_the_shell():
         return res.output.split()
 
     assert complete("tipcli run fucus --progress ") == ["auto", "rich", "plain", "none"]
+    assert complete("tipcli run fucu --progress ") == ["auto", "rich", "plain", "none"]  # no error for a partial name
     assert complete("tipcli sweep fig8 --executor ") == ["local", "dask"]
     assert complete("tipcli outline x.png --tip ") == ["auto", "up", "down", "left", "right"]
     assert complete("tipcli fit cell.toml --align ") == ["shift", "none"]

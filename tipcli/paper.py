@@ -190,6 +190,34 @@ def dome_measures(profile: dict) -> dict:
             "curvature_range": float(np.max(k[dome]) / np.min(k[dome]))}
 
 
+HEMISPHERE_SAG = 1.0 - math.sqrt(0.75)  # a hemisphere's dome height over r = R/2, in R
+
+
+def flattening(profile: dict) -> dict:
+    """How flat a tip's apex is, from its final meridian (s, r, z, kappa_s): ``pole_radius`` (the
+    pole's radius of curvature in units of the radius at the end of the growth zone; 1 for a
+    hemisphere), ``sag_ratio`` (the dome's drop from the pole to r = R/2 over a hemisphere's, 0.134
+    R), ``pole_over_flank`` (kappa_s at the pole over its largest value) and ``flank_x`` (where
+    that maximum lies, x = s / s_N)."""
+    s, r, z, k = (np.asarray(profile[n], dtype=float) for n in ("s", "r", "z", "kappa_s"))
+    radius = float(r[-1])
+    rising = np.flatnonzero(np.diff(r) <= 0)
+    end = int(rising[0]) + 1 if len(rising) else len(r)  # the first stretch along which r grows
+    z_half = float(np.interp(0.5 * radius, r[:end], z[:end]))
+    return {"pole_radius": float(1.0 / k[0] / radius) if k[0] > 0 else math.inf,
+            "sag_ratio": float((z[0] - z_half) / (HEMISPHERE_SAG * radius)),
+            "pole_over_flank": float(k[0] / np.max(k)), "flank_x": float(s[int(np.argmax(k))] / s[-1])}
+
+
+def flattening_check(m: dict) -> tuple[str, bool]:
+    """The claim 'the tip flattens' as a number a round tip fails: the pole's radius of
+    curvature at least twice the cell's, the dome sagging at r = R/2 at most 70% of a
+    hemisphere's, and the pole curvature under a third of the flank maximum."""
+    text = (f"pole radius of curvature {m['pole_radius']:.2f} R; drop to r = R/2 {m['sag_ratio']:.2f} of a "
+            f"hemisphere's; pole / flank kappa_s {m['pole_over_flank']:.3f}")
+    return text, m["pole_radius"] >= 2.0 and m["sag_ratio"] <= 0.7 and m["pole_over_flank"] < 1.0 / 3.0
+
+
 def _fmt(value, digits: int = 3) -> str:
     if value is None:
         return "-"
@@ -284,6 +312,29 @@ def yield_locus(wall, yield_stress: float = 1.0, points: int = 721) -> dict:
             "normal_deviation_deg": float(deviation.max())}
 
 
+def flow_rule_checks(walls) -> dict:
+    """Fig. 5's claims for wall models (each with effective_stress, flow_direction and
+    strain_rates): name -> (measured text, holds, number). ``normal``: the flow direction the
+    runs use against the normal of the locus traced from the effective stress (a flow rule that
+    is not the potential's gradient fails); ``inside``: no strain rate inside the locus;
+    ``volume``: the run's three strain rates sum to zero (a thinning rate that does not balance
+    the in-plane rates fails)."""
+    worst = max(yield_locus(w)["normal_deviation_deg"] for w in walls)
+    g = np.linspace(-2.0, 2.0, 81)
+    S, T = np.meshgrid(g, g)
+    inside_max, volume_max = 0.0, 0.0
+    for w in walls:
+        rates = w.strain_rates(S, T, 1.0, 1.0)
+        inside = rates.effective_stress < 1.0
+        inside_max = max(inside_max, float(np.max(rates.magnitude()[inside])))
+        flowing = ~inside & (rates.magnitude() > 0)
+        volume_max = max(volume_max, float(np.max(np.abs(rates.s + rates.theta + rates.n)[flowing]
+                                                  / rates.magnitude()[flowing])))
+    return {"normal": (f"largest deviation from the normal {worst:.2g} deg", worst < 0.1, worst),
+            "inside": (f"largest |eps| inside {inside_max:.2g}", inside_max == 0.0, inside_max),
+            "volume": (f"largest |sum| / |eps| {volume_max:.2g}", volume_max < 1e-12, volume_max)}
+
+
 def figure_5(ctx: Context) -> Figure:
     """Yield loci of an anisotropic (Hill) wall and of transversely isotropic walls (nu = 0, 0.5,
     0.9), with the flow directions the simulation's constitutive code gives on them."""
@@ -298,27 +349,15 @@ def figure_5(ctx: Context) -> Figure:
         rows += [(name, a, b, c, d) for a, b, c, d in zip(loc["sigma_s"], loc["sigma_theta"], loc["flow_s"],
                                                           loc["flow_theta"])]
     _csv(ctx.work / "fig5-loci.csv", ("wall", "sigma_s", "sigma_theta", "flow_s", "flow_theta"), rows)
-    worst = max(loc["normal_deviation_deg"] for loc in loci.values())
+    checks = flow_rule_checks([w for _, w in walls])
+    worst, inside_max, volume_max = checks["normal"][2], checks["inside"][2], checks["volume"][2]
     fig.numbers["largest angle between flow and locus normal (deg)"] = worst
-    fig.check("the flow direction is perpendicular to the yield locus (every wall, every point)",
-              f"largest deviation from the normal {worst:.2g} deg", worst < 0.1)
-    # Flow only on or outside the locus, and at constant volume, from the strain rates the run uses.
-    g = np.linspace(-2.0, 2.0, 81)
-    S, T = np.meshgrid(g, g)
-    inside_max, volume_max = 0.0, 0.0
-    for _, w in walls:
-        rates = w.strain_rates(S, T, 1.0, 1.0)
-        inside = rates.effective_stress < 1.0
-        inside_max = max(inside_max, float(np.max(rates.magnitude()[inside])))
-        flowing = ~inside & (rates.magnitude() > 0)
-        volume_max = max(volume_max, float(np.max(np.abs(rates.s + rates.theta + rates.n)[flowing]
-                                                  / rates.magnitude()[flowing])))
     fig.numbers["largest strain rate inside a locus"] = inside_max
     fig.numbers["largest |eps_s + eps_theta + eps_n| / |eps| outside"] = volume_max
-    fig.check("the wall flows only for stresses on or outside the yield locus", f"largest |eps| inside {inside_max:.2g}",
-              inside_max == 0.0)
-    fig.check("the strain rates sum to zero (constant volume, the text after Eq. 4)",
-              f"largest |sum| / |eps| {volume_max:.2g}", volume_max < 1e-12)
+    fig.check("the flow direction (the wall model's flow_direction, used by every run) is perpendicular to the "
+              "yield locus drawn from its effective_stress (every wall, every point)", *checks["normal"][:2])
+    fig.check("the wall flows only for stresses on or outside the yield locus", *checks["inside"][:2])
+    fig.check("the strain rates sum to zero (constant volume, the text after Eq. 4)", *checks["volume"][:2])
     # Equibiaxial yield stress grows with nu: the nu = 0 and nu -> 1 loci are the two extremes.
     equi = {nu: float(1.0 / TransverseWall(nu).effective_stress(1.0, 1.0)) for nu in (0.0, 0.5, 0.9)}
     fig.numbers.update({f"equibiaxial yield stress, nu = {nu:g}": v for nu, v in equi.items()})
@@ -638,24 +677,42 @@ FIG8_SWEEP = SCENARIOS / "sweeps" / "fig8-sweep.toml"
 FIG9_SWEEP = SCENARIOS / "sweeps" / "fig9-sweep.toml"
 
 
-def hemispherical_center(ctx: Context, bracket=(0.35, 0.5)) -> tuple:
-    """The extensibility peak position x* for which Fig. 8's steady tip is a hemisphere (dome
-    aspect 1), by Brent's method on the sweep's scenario; returns (x*, its run, evaluations)."""
-    from scipy.optimize import brentq
+def constant_curvature_center(ctx: Context, bracket=(0.3, 0.5)) -> tuple:
+    """The extensibility centre x* whose steady Fig. 8 tip has the most nearly constant curvature
+    (the least CV of kappa_s over the dome), as the paper describes its middle member, by
+    bounded Brent minimisation on the sweep's scenario; returns (x*, its run, evaluations)."""
+    from scipy.optimize import minimize_scalar
 
     runs = {}
 
-    def aspect_minus_one(c):
+    def cv(c):
         c = float(round(c, 6))
-        res = _member_run(ctx, FIG8_SWEEP, _set_strings(ctx.settings.overrides({"wall.extensibility.center": c})))
-        runs[c] = res
-        return dome_measures(res.profile)["aspect"] - 1.0
+        if c not in runs:
+            runs[c] = _member_run(ctx, FIG8_SWEEP, _set_strings(ctx.settings.overrides({"wall.extensibility.center": c})))
+        return dome_measures(runs[c].profile)["curvature_cv"]
 
-    xtol = 5e-3 if ctx.settings.quick else 1e-3
-    c = float(round(brentq(aspect_minus_one, *bracket, xtol=xtol), 6))
-    if c not in runs:
-        aspect_minus_one(c)
+    xatol = 5e-3 if ctx.settings.quick else 1e-3
+    c = float(round(minimize_scalar(cv, bounds=bracket, method="bounded", options={"xatol": xatol}).x, 6))
+    cv(c)
     return c, runs[c], len(runs)
+
+
+def constant_curvature_check(table: list, star_center: float) -> tuple[str, bool]:
+    """Fig. 8's middle member: the member of least curvature CV is ``star_center``'s, its CV is
+    under 0.1 and under every other member's, it is nearly a hemisphere (aspect within 10% of 1)
+    and the series has prolate members (aspect above 1.1) before it and oblate ones (below 0.9)
+    after it. A series without a constant-curvature member fails."""
+    by_center = sorted(table, key=lambda m: m["center"])
+    best = min(by_center, key=lambda m: m["curvature_cv"])
+    star = next(m for m in by_center if m["center"] == star_center)
+    i = by_center.index(star)
+    others = [m["curvature_cv"] for m in by_center if m is not star]
+    text = (f"least CV {best['curvature_cv']:.3f} at x_max = {best['center']:.3g} (aspect {best['aspect']:.3f}); "
+            f"the others' " + ", ".join(f"{m['curvature_cv']:.3f}" for m in by_center if m is not star))
+    holds = (best is star and star["curvature_cv"] < 0.1 and all(star["curvature_cv"] < v for v in others)
+             and abs(star["aspect"] - 1.0) < 0.1 and any(m["aspect"] > 1.1 for m in by_center[:i])
+             and any(m["aspect"] < 0.9 for m in by_center[i + 1:]))
+    return text, holds
 
 
 def figure_8(ctx: Context) -> Figure:
@@ -667,7 +724,7 @@ def figure_8(ctx: Context) -> Figure:
     members = []
     for params, overrides in _sweep_members(FIG8_SWEEP, ctx.settings.overrides()):
         members.append((float(params["wall.extensibility.center"]), _member_run(ctx, FIG8_SWEEP, overrides)))
-    c_star, res_star, evals = hemispherical_center(ctx)
+    c_star, res_star, evals = constant_curvature_center(ctx)
     members.append((c_star, res_star))
     members.sort(key=lambda m: m[0])
     rows, table = [], []
@@ -686,11 +743,11 @@ def figure_8(ctx: Context) -> Figure:
          [(m["center"], m["aspect"], m["peak_x"], m["pole_curvature"], m["curvature_cv"], m["curvature_range"], m["t"],
            m["tip_speed"], m["steady_tip_speed"]) for m in table])
     for m in table:
-        tag = " (hemispherical, root find)" if m["center"] == c_star else ""
+        tag = " (least curvature CV, minimised)" if m["center"] == c_star else ""
         fig.numbers[f"x_max = {m['center']:.4g}{tag}"] = (f"aspect {m['aspect']:.3f}, curvature peak at x = "
                                                           f"{m['peak_x']:.2f}, kappa_s CV over the dome "
                                                           f"{m['curvature_cv']:.3f}, steady at t = {m['t']:.3g}")
-    fig.numbers["hemispherical member: extensibility peak x*"] = f"{c_star:.4f} ({evals} runs of the root find)"
+    fig.numbers["constant-curvature member: extensibility centre x*"] = f"{c_star:.4f} ({evals} runs of the minimisation)"
     speed_err = max(abs(m["tip_speed"] / m["steady_tip_speed"] - 1.0) for m in table)
     fig.check("every member runs to its steady state (the steady rule stops it; tip speed within 1% of "
               "`tipcli steady --mode full`)",
@@ -705,17 +762,20 @@ def figure_8(ctx: Context) -> Figure:
               "peak x: " + ", ".join(f"{x:.2f}" for x in peaks),
               all(a <= b + 1e-9 for a, b in zip(peaks, peaks[1:])) and peaks[0] == 0.0 and peaks[-1] > 0.3)
     star = next(m for m in table if m["center"] == c_star)
-    others = [m["curvature_cv"] for m in table if m["center"] in (table[0]["center"], table[1]["center"],
-                                                                   table[-1]["center"])]
-    fig.check(f"the hemispherical tip (x* = {c_star:.3f}) has nearly constant curvature along the dome "
-              f"(CV over x <= {DOME:g} under 0.1 and below the prolate and oblate members')",
-              f"CV {star['curvature_cv']:.3f} (max/min {star['curvature_range']:.2f}); others "
-              + ", ".join(f"{v:.3f}" for v in others),
-              star["curvature_cv"] < 0.1 and star["curvature_cv"] < min(others))
-    _draw_members(ctx.work / "fig8.png", members, lambda c: f"x_max = {c:.3g}" + (" (x*)" if c == c_star else ""),
-                  "Fig. 8: extensibility maximum at x_max (Gaussian, width 0.25), nu = 0.3")
+    fig.check(f"the middle tip (x* = {c_star:.3f}, found as the least curvature CV over x <= {DOME:g}) is a "
+              "hemisphere of nearly constant curvature (CV under 0.1 and under every other member's, aspect "
+              "within 10% of 1), between prolate and oblate members", *constant_curvature_check(table, c_star))
+    peak_x = {c: float(res.profile["s"][int(np.argmax(res.profile["extensibility"]))] / res.profile["s"][-1])
+              for c, res in members}
+    _draw_members(ctx.work / "fig8.png", members,
+                  lambda c: (f"extensibility peak at x = {peak_x[c]:.2f}" + (f" (Gaussian centre {c:.3g})"
+                                                                          if abs(peak_x[c] - c) > 0.01 else "")
+                             + (" (x*)" if c == c_star else "")),
+                  "Fig. 8: a Gaussian extensibility (width 0.25) centred at x_max, nu = 0.3; the labels say where "
+                  "its maximum lies (the pole, for a centre closer to it than about its width)")
     fig.files += ["fig8.png", "fig8-profiles.csv", "fig8-members.csv"]
-    fig.notes.append(f"The fifth member is the tip whose dome aspect is 1 (a hemisphere): x* = {c_star:.4f}. Its "
+    fig.notes.append(f"The fifth member is the tip of least curvature CV: x* = {c_star:.4f}, aspect "
+                     f"{star['aspect']:.3f}. Its "
                      f"curvature is constant to {star['curvature_cv']:.1%} (CV) over x <= {DOME:g} and falls to "
                      f"{star['curvature_range']:.2f}x less beyond, where the growth zone meets the shank.")
     return fig
@@ -880,6 +940,12 @@ def figure_10b(ctx: Context) -> Figure:
               f"{swollen:.3f} against {radius0:.3f}", swollen > 1.3 * radius0)
     fig.check("and adopts a spherical shape (kappa_s even to 15% over the inner half of the growth zone)",
               f"{evenness:.3f}", evenness < 0.15)
+    neck = float(p["kappa_s"][-1])
+    fig.numbers["kappa_s at the end of the growth zone (the neck at the stalk)"] = neck
+    fig.notes.append(f"The neck where the swollen tip meets the stalk is NOT resolved and not claimed: kappa_s at the "
+                     f"zone's end is {neck:.3g} at {len(p['s'])} points and sharpens with the points (-10.9 at 21, "
+                     "-15.3 at 41, -18.5 at 81 points, measured): the neck tends to a corner. The checks above use the "
+                     "inner half of the zone, which has converged.")
 
     def extra(ax):
         ax.plot(p["s"], p["kappa_s"], label="kappa_s")
@@ -904,8 +970,12 @@ def figure_10c(ctx: Context) -> Figure:
     fig.numbers.update({"pole curvature, start and end": f"{kpole[0]:.3f}, {p['kappa_s'][0]:.3f}",
                         "flank maximum of kappa_s (at x)": f"{flank:.3f} (x = {x_flank:.2f})",
                         "pole / flank maximum": ratio, "run": f"{res.status}: {res.stop_reason}"})
-    fig.check("the tip flattens: the pole curvature falls under a third of the flank maximum",
-              f"pole / flank = {ratio:.3f}", ratio < 1.0 / 3.0)
+    flat = flattening(p)
+    fig.numbers["pole radius of curvature (cell radii); dome drop at r = R/2 over a hemisphere's"] = \
+        f"{flat['pole_radius']:.2f}; {flat['sag_ratio']:.2f}"
+    fig.check("the tip flattens: the apex is flat between shoulders (pole radius of curvature at least 2 cell "
+              "radii, the dome at r = R/2 dropping at most 70% of a hemisphere's, pole curvature under a third of "
+              "the flank maximum)", *flattening_check(flat))
     fig.check("the curvature maximum moves from the pole to the flank", f"at x = {x_flank:.2f}", x_flank > 0.2)
     if res.status == "failed":
         fig.notes.append(f"The run stops where the membrane model breaks down: {res.stop_reason}.")
@@ -957,24 +1027,70 @@ def figure_10d(ctx: Context) -> Figure:
     return fig
 
 
+BEAD_POINTS = 41  # the points from which the bead count of Fig. 10E has converged
+
+
+def _shank_radius(res) -> np.ndarray:
+    """r along the shank of a run's last outline (grown during the run from the base up)."""
+    _, r, _ = res.outlines[-1]
+    return np.asarray(r[res.run.snapshots[-1].growth_points:], dtype=float)
+
+
+def bead_count(r_shank) -> int:
+    """Beads: the interior local maxima of the shank radius."""
+    rr = np.asarray(r_shank, dtype=float)
+    return int(np.sum((rr[1:-1] > rr[:-2]) & (rr[1:-1] > rr[2:])))
+
+
 def figure_10e(ctx: Context) -> Figure:
     fig = Figure("10E", TITLES["10E"], QUOTES["10E"])
     res = ctx.run(SCENARIOS / "beaded.toml")
-    t, r, z = res.outlines[-1]
-    n = res.run.snapshots[-1].growth_points
-    rr = r[n:]  # the shank, grown during the run from the base up
-    interior = (rr[1:-1] > rr[:-2]) & (rr[1:-1] > rr[2:])
-    beads = int(np.sum(interior))
+    rr = _shank_radius(res)
     amp = float((rr.max() - rr.min()) / rr.mean()) if len(rr) else 0.0
+    # The count has converged at 41 points (3 beads at 41 and at 81, 4 at 21: measured), so it is
+    # taken at 41 points or more whatever the settings.
+    counted = res if ctx.settings.points >= BEAD_POINTS else ctx.run(
+        SCENARIOS / "beaded.toml", {"numerics.points": BEAD_POINTS, "numerics.tolerance": 1e-6})
+    beads = bead_count(_shank_radius(counted))
     fig.numbers.update({"shank radius, min and max": f"{rr.min():.3f}, {rr.max():.3f}" if len(rr) else "-",
-                        "local maxima of the shank radius (beads)": beads})
+                        f"local maxima of the shank radius (beads), at {max(ctx.settings.points, BEAD_POINTS)} "
+                        "points": beads,
+                        "beads at this figure's points": bead_count(rr)})
     fig.check("the shank is beaded: its radius varies by more than 10%", f"(max - min) / mean = {amp:.3f}", amp > 0.10)
-    fig.check("with at least two beads", f"{beads} local maxima", beads >= 2)
+    fig.check(f"with at least two beads (counted at {max(ctx.settings.points, BEAD_POINTS)} points, where the count "
+              "has converged: 3 at 41 and 81 points)", f"{beads} local maxima", beads >= 2)
     _outline_panel(ctx, fig, res, "fig10e", "Fig. 10E: two extensibility profiles alternate (beaded.toml)")
     return fig
 
 
 # ----------------------------------------------------------------------------- Fig. 11
+
+
+def flow_coupling_check(S, A, nu_expected, tol: float = 2e-3) -> tuple[str, bool]:
+    """Fig. 11, a transversely isotropic wall: Eq. 11 gives back its flow coupling from the run's
+    own stress and strain-rate anisotropies, nu = (A - S) / (A + S) = the scenario's nu(s) at every
+    growing point (the apex, S = A = 0, excluded), and the points lie in the wedge 0 <= nu < 1.
+    A run whose strain rates came from another wall (an isotropic one, nu = 1/2) fails."""
+    from .analysis.anisotropy import implied_flow_coupling, in_transverse_wedge
+
+    S, A, nu_expected = (np.asarray(v, dtype=float) for v in (S, A, nu_expected))
+    nu = implied_flow_coupling(S, A)
+    ok = np.isfinite(nu) & (np.abs(S) + np.abs(A) > 1e-6)
+    worst = float(np.max(np.abs(nu[ok] - nu_expected[ok]))) if ok.any() else math.inf
+    inside = int(np.sum(in_transverse_wedge(S, A)))
+    return (f"largest |nu(Eq. 11) - nu(s)| {worst:.2g} over {int(ok.sum())} points; {inside} of {len(S)} in the wedge",
+            bool(ok.any()) and worst <= tol and inside == len(S))
+
+
+def anisotropic_check(S, A) -> tuple[str, bool]:
+    """Fig. 11, a fully anisotropic (Hill) wall: some of its growing points lie where no
+    transversely isotropic wall can (meridional contraction, A > 1 or A < S for S > 0: region
+    'full' or 'negative-nu'), at least a tenth of them. An isotropic wall (A = 3 S) fails."""
+    from .analysis.anisotropy import region
+
+    reg = region(np.asarray(S, dtype=float), np.asarray(A, dtype=float))
+    out = int(np.sum(reg != "transverse"))
+    return f"{out} of {len(reg)} points outside the wedge", len(reg) > 0 and out >= max(1, len(reg) // 10)
 
 
 def figure_11(ctx: Context) -> Figure:
@@ -1006,11 +1122,14 @@ def figure_11(ctx: Context) -> Figure:
         f"{max(float(transverse.S.max()), float(hill.S.max())):.3f}"
     for o in obs:
         fig.numbers[f"observed {o.name}"] = f"S = {o.S:.3g}, A = {o.A:.3g}: {o.region}"
-    fig.check("a transversely isotropic wall stays in the shaded wedge (every growing point)",
-              f"{t_in} of {len(transverse.S)}", len(transverse.S) > 0 and t_in == len(transverse.S))
+    fig9 = runs[0][1].profile
+    nu_expected = np.interp(transverse.s, np.asarray(fig9["s"], dtype=float), np.asarray(fig9["flow_coupling"], dtype=float))
+    fig.check("a transversely isotropic wall lies in the wedge on the line of its own flow coupling (Eq. 11 gives "
+              "back the scenario's nu(s) from the run's S and A at every growing point)",
+              *flow_coupling_check(transverse.S, transverse.A, nu_expected))
     fig.check("a fully anisotropic (Hill) wall reaches the region no transversely isotropic wall can "
-              "(meridional extension under S > 0, as in Nitella)",
-              f"{h_out} of {len(hill.S)} points", h_out > 0)
+              "(meridional extension under S > 0, as in Nitella; at least a tenth of its growing points)",
+              *anisotropic_check(hill.S, hill.A))
     fig.check("the stress anisotropy of a tip stays at or below 1/3",
               f"max S {max(float(transverse.S.max()), float(hill.S.max())):.4f}",
               max(float(transverse.S.max()), float(hill.S.max())) <= 1.0 / 3.0 + 1e-3)

@@ -85,11 +85,12 @@ def _rms(a, b):
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ["narrow-ring", "neck", "yield-band"])
 def test_what_the_note_suggests_converges_there(case):
-    """The suggestion is verified: the paper scheme's curvature converges at about second order
-    at the support edges and yield fronts (successive differences at 41, 81, 161 points fall by
-    three or more; measured 4.0, 3.3, 3.5), faster than the spectral scheme's (2.8, 1.7, 1.4), and
-    the spectral scheme at 161 points is farther from the paper scheme's 161 than that is from
-    its own 81 (3.1e-2 against 1.8e-2 on the ring)."""
+    """The suggestion is verified: the paper scheme's curvature converges at the support edges and
+    the yield fronts (successive differences at 41, 81, 161 points fall by three or more; measured
+    4.0, 3.3, 3.5; at the yield band's fronts it slows beyond 161 points, 1.3 to 321, which the note
+    says), faster than the spectral scheme's (2.8, 1.7, 1.4), and the spectral scheme at 161 points
+    is farther from the paper scheme's 161 than that is from its own 81 (3.1e-2 against 1.8e-2 on
+    the ring)."""
     x = np.linspace(0.0, 1.0, 201)
     out = {}
     for scheme in ("paper", "spectral"):

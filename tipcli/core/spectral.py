@@ -866,11 +866,15 @@ class SpectralStepper(Scheme):
         inside = [p for p in found if 0.0 < p.x < 1.0 and p.cause != "kink at the pole"]
         if inside:
             # docs/stability.md, "Where the solution is not smooth": measured on the cases of
-            # tests/stability/cases, the paper scheme converges at about order 2 there, this one not.
+            # tests/stability/cases, the paper scheme converges at about order 2 at a profile's
+            # breaks and slowly at a yield front, this one at neither.
+            fronts = any(p.cause == "yield front" for p in inside)
+            how = ("it converges there, slowly at a yield front (about order 0.5 to 1 in the spacing on a measured "
+                   "case)" if fronts else "it converges there at about second order in the spacing")
             return [f"{head}: the solution is not smooth at " + "; ".join(p.describe() for p in found)
                     + "; a global spectral basis converges only algebraically there, and more points barely help: "
-                      "the paper scheme converges there (numerics.scheme = \"paper\", about second order in the "
-                      "spacing; double numerics.points to check it)"]
+                      f"use the paper scheme (numerics.scheme = \"paper\"; {how}; double numerics.points to "
+                      "check it)"]
         why = "; ".join(p.describe() for p in found) if found else "a sharp feature or too few points"
         return [f"{head} ({why}); numerics.points = {self.suggested_points()} or more is suggested"]
 

@@ -680,8 +680,8 @@ def test_paper_stopped_by_sigterm_says_interrupted(tmp_path):
 
 
 def test_dask_cluster_interrupted_while_it_starts_leaves_no_exit_error(tmp_path):
-    """Ctrl-C once the cluster has its workers but before the executor is up: one clean exit (the
-    window where distributed's exit hook failed is narrower than this test can aim at)."""
+    """Ctrl-C once the cluster has its workers but before the executor is up: one clean exit
+    (the window where distributed's exit hook failed is aimed at by the next test)."""
     pytest.importorskip("distributed")
     import subprocess
     import sys
@@ -711,3 +711,31 @@ def _sigint_default():
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def test_dask_sweep_interrupted_while_its_workers_start_prints_one_line(tmp_path):
+    """Ctrl-C while the local cluster spawns its worker processes: "interrupted", exit 130, and
+    no AssertionError from distributed's exit hook after it."""
+    psutil = pytest.importorskip("psutil")
+    pytest.importorskip("distributed")
+    import signal
+    import subprocess
+    import sys
+
+    err = tmp_path / "err.txt"
+    with err.open("w") as fh:
+        proc = subprocess.Popen([sys.executable, "-m", "tipcli", "sweep",
+                                 str(ROOT / "scenarios" / "sweeps" / "fig8-sweep.toml"), "--executor", "dask",
+                                 "--workers", "2", "--out", str(tmp_path / "s"), "--progress", "none"],
+                                stdout=subprocess.DEVNULL, stderr=fh, preexec_fn=_sigint_default)
+        try:
+            me = psutil.Process(proc.pid)
+            assert _wait_for(lambda: proc.poll() is not None or len(me.children(recursive=True)) >= 2)
+            proc.send_signal(signal.SIGINT)
+            code = proc.wait(timeout=120)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    text = err.read_text()
+    assert code == 130 and "interrupted" in text, text
+    assert "AssertionError" not in text and "Exception ignored" not in text and "Traceback" not in text, text

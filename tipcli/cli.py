@@ -720,13 +720,13 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
         except AnisotropyError as exc:
             _fail(f"--observed: {exc}")
     settings = Settings(quick=quick)
-    typer.echo(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}", err=True)
     made = []
 
     def write(folder):
         made.extend(write_paper(folder, ids, settings, observed, log=lambda m: typer.echo(m, err=True))[1])
 
     try:
+        typer.echo(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}", err=True)
         with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
             out_dir = _written(folder, write)
     except KeyboardInterrupt:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept

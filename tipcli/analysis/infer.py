@@ -192,9 +192,11 @@ def _fit_once(u, r, z, smoothing, curvature_noise):
             D2 = BSpline(t, np.eye(len(BtB)), 3).derivative(2)(ug)
 
             def curvature_se(f):
-                # f''(u_g) = D2 A^-1 B^T y: its standard error is noise x the norm of each row.
-                rows = np.asarray(B @ cho_solve_banded(f[5], D2.T))
-                return noise * radius * float(np.sqrt(np.mean(np.sum(rows**2, axis=0))))
+                # f''(u_g) = D2 A^-1 B^T y: its standard error is noise x the norm of each row,
+                # |B X_j|^2 = X_j^T (B^T B) X_j (X = A^-1 D2^T): no product with the n data rows.
+                X = cho_solve_banded(f[5], D2.T)
+                norms = np.einsum("ij,ij->j", X, BtB @ X)
+                return noise * radius * float(np.sqrt(np.mean(np.maximum(norms, 0.0))))
 
             # The standard error falls as ell grows: bisect for the first ell that meets the target.
             lo, hi = k, len(fits) - 1

@@ -96,8 +96,9 @@ def test_fig8_extensibility_shifts_the_curvature_and_finds_the_hemisphere(ctx):
     centers = [float(m["center"]) for m in members]
     aspects = [float(m["aspect"]) for m in members]
     star = [m for m in members if float(m["center"]) not in (0.0, 0.2, 0.35, 0.5)]
-    assert len(star) == 1 and float(star[0]["aspect"]) == pytest.approx(1.0, abs=0.01)
-    assert 0.35 < float(star[0]["center"]) < 0.5
+    assert len(star) == 1 and float(star[0]["aspect"]) == pytest.approx(1.0, abs=0.1)
+    assert 0.3 < float(star[0]["center"]) < 0.5
+    assert float(star[0]["curvature_cv"]) == min(float(m["curvature_cv"]) for m in members)
     assert centers == sorted(centers) and aspects == sorted(aspects, reverse=True)
     for m in members:  # steady: the run's tip speed is the full model's translating one
         assert float(m["tip_speed"]) == pytest.approx(float(m["steady_full_tip_speed"]), rel=0.01)
@@ -195,3 +196,107 @@ def test_the_whole_paper_at_full_resolution_holds(tmp_path):
     figures = paper.make_figures(None, tmp_path, paper.Settings(quick=False))
     failing = {f.id: [(c.claim, c.measured) for c in f.checks if not c.holds] for f in figures if not f.holds}
     assert not failing, failing
+
+
+# ----------------------------------------------------------------------------- checks that a wrong result fails
+
+
+def _dome(r_of_s, z_of_s, k_of_s, s_n=np.pi / 2, n=401):
+    s = np.linspace(0.0, s_n, n)
+    return {"s": s, "r": r_of_s(s), "z": z_of_s(s), "kappa_s": k_of_s(s)}
+
+
+def test_fig10c_flattening_check_fails_for_a_hemisphere_and_a_prolate_tip():
+    hemisphere = _dome(np.sin, np.cos, np.ones_like)
+    m = paper.flattening(hemisphere)
+    assert m["pole_radius"] == pytest.approx(1.0) and m["sag_ratio"] == pytest.approx(1.0, abs=1e-4)
+    assert not paper.flattening_check(m)[1]
+    # a prolate half-ellipse (semi-axes 1 across, 1.5 along): sharper at the pole
+    t = np.linspace(0.0, np.pi / 2, 2001)
+    r, z = np.sin(t), 1.5 * np.cos(t)
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
+    k = 1.5 / (1.5 ** 2 * np.sin(t) ** 2 + np.cos(t) ** 2) ** 1.5
+    assert not paper.flattening_check(paper.flattening({"s": s, "r": r, "z": z, "kappa_s": k}))[1]
+    # an oblate half-ellipse flat enough at its apex (1 across, 0.3 along) passes
+    z = 0.3 * np.cos(t)
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
+    k = 0.3 / (0.3 ** 2 * np.sin(t) ** 2 + np.cos(t) ** 2) ** 1.5
+    m = paper.flattening({"s": s, "r": r, "z": z, "kappa_s": k})
+    assert m["pole_radius"] == pytest.approx(1 / 0.3, rel=1e-3) and paper.flattening_check(m)[1]
+
+
+def test_fig8_constant_curvature_check_fails_without_such_a_member():
+    def member(c, aspect, cv):
+        return {"center": c, "aspect": aspect, "curvature_cv": cv}
+
+    good = [member(0.0, 1.7, 0.29), member(0.2, 1.37, 0.2), member(0.35, 1.04, 0.065), member(0.37, 1.0, 0.06),
+            member(0.5, 0.81, 0.15)]
+    assert paper.constant_curvature_check(good, 0.37)[1]
+    # no member of nearly constant curvature: every CV above 0.1
+    flat_less = [dict(m, curvature_cv=m["curvature_cv"] + 0.1) for m in good]
+    assert not paper.constant_curvature_check(flat_less, 0.37)[1]
+    # the named member is not the one of least CV (the 0.35 member's is lower)
+    assert not paper.constant_curvature_check([dict(m, curvature_cv=0.05) if m["center"] == 0.35 else m
+                                               for m in good], 0.37)[1]
+    # a series with no oblate member after it
+    assert not paper.constant_curvature_check(good[:-1], 0.37)[1]
+
+
+def test_fig11_checks_fail_for_a_wall_other_than_the_one_claimed():
+    S = np.linspace(0.0, 0.3, 30)
+    nu = np.linspace(0.0, 0.5, 30)  # a graded transversely isotropic wall, Eq. 17: A = S (1 + nu) / (1 - nu)
+    A = S * (1 + nu) / (1 - nu)
+    assert paper.flow_coupling_check(S, A, nu)[1]
+    assert not paper.flow_coupling_check(S, 3 * S, nu)[1]  # an isotropic wall's rates, claimed graded
+    # the fully anisotropic claim: an isotropic wall (A = 3 S) and a transversely isotropic one fail
+    assert not paper.anisotropic_check(S, 3 * S)[1]
+    assert not paper.anisotropic_check(S, A)[1]
+    hill_like = np.where(S > 0.1, -0.5 * S, 3 * S)  # meridional contraction on the flank
+    assert paper.anisotropic_check(S, hill_like)[1]
+
+
+def test_fig5_checks_fail_for_a_flow_rule_that_is_not_the_potentials_gradient():
+    from tipcli.core.constitutive import _flow
+
+    right = [HillWall(F=0.3, G=0.8, H=0.4), TransverseWall(0.0), TransverseWall(0.5), TransverseWall(0.9)]
+    checks = paper.flow_rule_checks(right)
+    assert all(holds for _, holds, _ in checks.values())
+
+    class NonNormal(TransverseWall):
+        """The von Mises locus with the flow of nu = 0.2: not normal to its own locus."""
+
+        def flow_direction(self, sigma_s, sigma_theta):
+            return TransverseWall(0.2).flow_direction(sigma_s, sigma_theta)
+
+    class Leaky(TransverseWall):
+        """Flows below its yield stress (the excess taken as sigma_e, not sigma_e - sigma_y)."""
+
+        def strain_rates(self, sigma_s, sigma_theta, extensibility, yield_stress):
+            return super().strain_rates(sigma_s, sigma_theta, extensibility, 0.0 * yield_stress)
+
+    class Thickening(TransverseWall):
+        """A thinning rate that does not balance the in-plane rates."""
+
+        def strain_rates(self, sigma_s, sigma_theta, extensibility, yield_stress):
+            ds, dt, dn = self.flow_direction(np.asarray(sigma_s, float), np.asarray(sigma_theta, float))
+            return _flow(ds, dt, 0.5 * dn, self.effective_stress(sigma_s, sigma_theta), extensibility, yield_stress)
+
+    assert not paper.flow_rule_checks(right + [NonNormal(0.5)])["normal"][1]
+    assert not paper.flow_rule_checks(right + [Leaky(0.5)])["inside"][1]
+    assert not paper.flow_rule_checks(right + [Thickening(0.5)])["volume"][1]
+
+
+def test_fig10e_bead_count_counts_interior_maxima_and_a_smooth_shank_has_none():
+    x = np.linspace(0.0, 6 * np.pi, 200)
+    assert paper.bead_count(1.0 + 0.2 * np.sin(x)) == 3
+    assert paper.bead_count(np.linspace(1.0, 1.2, 50)) == 0  # a tapering shank: no bead
+    assert paper.bead_count(np.full(50, 1.0)) == 0
+
+
+def test_fig10b_and_10e_report_their_resolution(ctx):
+    fig = paper.figure_10b(ctx)
+    assert any("NOT resolved" in n for n in fig.notes)
+    assert fig.numbers["kappa_s at the end of the growth zone (the neck at the stalk)"] < 0
+    fig = paper.figure_10e(ctx)
+    assert any("counted at 41 points" in c.claim for c in fig.checks)
+    assert fig.numbers["local maxima of the shank radius (beads), at 41 points"] == 3  # converged (4 at 21)

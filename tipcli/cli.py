@@ -52,16 +52,20 @@ def _choices(*allowed: str) -> dict:
 SCENARIO_HELP = "Scenario TOML file, or the name of a shipped scenario (tipcli scenarios lists them)."
 
 
-def _scenario_file(value: Optional[Path]) -> Optional[Path]:
+def _scenario_file(ctx: typer.Context, value: Optional[Path]) -> Optional[Path]:
     """A SCENARIO argument: the file, or the shipped scenario a bare name (not a file) names."""
-    if value is None:
-        return None
+    if value is None or ctx.resilient_parsing:  # (shell completion parses a partial command line)
+        return value
     from .shipped import ShippedError, scenario_path
 
     try:
-        return scenario_path(value)
+        path = scenario_path(value)
     except ShippedError as exc:
         _fail(str(exc))
+    own = Path(f"{value}.toml")
+    if path != value and own.is_file():  # a copy here of the same name is not what runs
+        typer.echo(f"note: {value} is the shipped scenario ({path}); to use {own} give its file name: {own}", err=True)
+    return path
 
 
 def _complete_scenario(incomplete: str):
@@ -320,6 +324,12 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
     else:
         accuracy_miss = None
         result = simulate(built, callbacks=(cb,) if cb else ())
+    estimate = _error_estimate(scenario, set_, built, result)
+    estimate_miss = target is None and _misses(estimate)
+    if estimate_miss:
+        from .accuracy import miss_line
+
+        typer.echo(f"warning: {miss_line(estimate)}", err=True)
     if cross_check:
         from .crosscheck import cross_check as run_cross_check
 
@@ -340,8 +350,10 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
     if target is not None:  # one final status line, with the accuracy outcome
         typer.echo(f"{result.status}: {result.stop_reason}"
                    + ("" if accuracy_miss is None else f"; accuracy target {target:g} not met"))
-    elif cb is None:  # a progress display has already said how the run ended: one status line per run
-        typer.echo(f"{result.status}: {result.stop_reason}")
+    elif cb is None or estimate_miss:  # a progress display has already said how the run ended, but not this
+        typer.echo(f"{result.status}: {result.stop_reason}"
+                   + ("" if not estimate_miss else f"; accuracy {estimate['stated_accuracy']:g} not met "
+                      f"(estimated error {_estimate_text(estimate)})"))
     typer.echo(f"results in {out_dir}")
     _report_problems(folder)
     if result.status == "failed":
@@ -355,6 +367,36 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         raise typer.Exit(EXIT_NUMERICAL)
     if result.status == "interrupted":
         raise typer.Exit(EXIT_INTERRUPTED)
+
+
+def _error_estimate(scenario, set_, built, result) -> dict:
+    """The run's own error estimate (accuracy.run_error_estimate), kept on ``result`` for summary.json;
+    a run that asked for an accuracy has made it already."""
+    from .accuracy import error_estimate_of_request, rerun_from, run_error_estimate
+
+    acc = getattr(result, "accuracy", None)
+    if acc is not None:
+        estimate = error_estimate_of_request(acc, built)
+    else:
+        try:
+            places = built.stepper.places() if result.status in ("completed", "stopped") else ()
+            estimate = run_error_estimate(built, result, rerun_from(scenario, set_ or []), places=places)
+        except Exception as exc:  # the estimate never breaks a finished run: it says it has none
+            estimate = {"value": None, "basis": f"none: the estimate failed ({type(exc).__name__}: {exc})",
+                        "stated_accuracy": getattr(built.scenario.numerics, "accuracy", None) or 1e-3,
+                        "met": None, "non_smooth": []}
+    result.error_estimate = estimate
+    return estimate
+
+
+def _misses(estimate) -> bool:
+    from .accuracy import misses
+
+    return misses(estimate)
+
+
+def _estimate_text(estimate) -> str:
+    return "unknown" if estimate.get("value") is None else f"{estimate['value']:.2g}"
 
 
 @app.command(epilog=_examples('tipcli check fucus', 'tipcli check my-cell.toml --set numerics.points=81',
@@ -417,6 +459,9 @@ def steady(scenario: Path = _scenario_argument(),
            collocation: Optional[int] = typer.Option(None, "--collocation", min=5, max=257, metavar="N",
                                            help="Chebyshev points of the full solve (default: the scenario's "
                                                 "numerics.points, at most 65)."),
+           tolerance: Optional[float] = typer.Option(None, "--tolerance", min=1e-12, max=0.1, metavar="REL",
+                                           help="Full mode: the relative tip-speed error to refine to, estimated "
+                                                "from a solve at 2N - 1 points (default 1e-5; at most 129 points)."),
            overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """The steady tip: analytic normal-growth shape (default) or the full model's translating shape."""
@@ -431,7 +476,8 @@ def steady(scenario: Path = _scenario_argument(),
     from .plugin_failures import PluginFailure
 
     try:
-        result = api.steady(sc, mode=mode, tip_speed=speed, points=points, collocation=collocation)
+        result = api.steady(sc, mode=mode, tip_speed=speed, points=points, collocation=collocation,
+                            tolerance=tolerance)
     except ScenarioError as exc:
         _fail(str(exc))
     except PluginFailure as exc:
@@ -449,6 +495,15 @@ def steady(scenario: Path = _scenario_argument(),
                    f"{extra['newton_iterations']} Newton iterations on {extra['collocation_points']} points in "
                    f"{1e3 * extra['solve_seconds']:.1f} ms, radius {shape.r[-1]:.5g}{_unit(sc, 'length')}, "
                    f"pole curvature {shape.kappa_s[0]:.5g}{_unit(sc, 'curvature')}")
+        est = extra["error_estimate"]
+        if est["check_points"] is None:
+            typer.echo(f"note: no error estimate: {est['points']} points leave no room for a check at "
+                       f"{2 * est['points'] - 1} (at most 129)", err=True)
+        else:
+            typer.echo(f"error estimate (from {est['points']} and {est['check_points']} points): tip speed "
+                       f"{est['tip_speed']:.2g} relative, curvature {est['curvature']:.2g} of the pole's; "
+                       + (f"meets the tolerance {est['tolerance']:g}" if est["met"] else
+                          f"does NOT meet the tolerance {est['tolerance']:g} (refinement stops at 129 points)"))
         if "error_vs_analytic" in extra:
             typer.echo(f"error vs the analytic steady state: {extra['error_vs_analytic']:.3g}")
     else:
@@ -913,7 +968,8 @@ def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or 
 
     def on_iteration(info):
         if not quiet:
-            typer.echo(f"  iteration {info['iteration']}: misfit {info['cost']:.6g}, runs {info['runs']}, "
+            stage = f"stage {info['stage']}/{info['stages']}, " if info.get("stages", 1) > 1 else ""
+            typer.echo(f"  {stage}iteration {info['iteration']}: misfit {info['cost']:.6g}, runs {info['runs']}, "
                        f"{info['seconds']:.1f} s", err=True)
 
     def on_start_done(i, record):
@@ -948,6 +1004,10 @@ def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or 
     summary = result.summary()["misfit"]
     length = "" if units("length") == "1" else f" {units('length')}"
     typer.echo(f"rms distance {summary['rms_distance']:.4g}{length}, {result.runs} runs, {result.seconds:.1f} s")
+    stages = result.best.get("stages") or []
+    if len(stages) > 1:
+        typer.echo("stages: " + "; ".join(f"{st['stage']}. {st['weights']}: {st['iterations']} iterations, "
+                                          f"{st['runs']} runs, misfit {st['cost']:.4g}" for st in stages))
     for text in result.statements:
         typer.echo(f"note: {text}")
     typer.echo(f"results in {out_dir} (run the fitted scenario with: tipcli run {out_dir / 'scenario.toml'})")
@@ -1006,7 +1066,7 @@ def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES"
                                                "speeds.csv, frames.csv, summary.json and overlays/ (default "
                                                "runs/<name>-outline/)."),
             overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
-    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of micrographs, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
+    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of micrographs (a wall line or a filled cell, found automatically) or of contours traced elsewhere, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
     physical = units == "um-MPa-min"
     images = list(images or [])
     if out is not None and out.suffix.lower() == ".csv":

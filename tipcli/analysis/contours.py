@@ -60,12 +60,14 @@ def read_contour_table(path: Path) -> tuple[dict, dict]:
     except OSError as exc:
         raise MicrographError(f"{path}: cannot be read ({exc.strerror or exc})") from None
     if b"\0" in raw[:4096]:
-        raise MicrographError(f"{path}: not a text table of x, y (a binary file; an ImageJ ROI file ends in .roi or .zip)")
+        raise MicrographError(f"{path}: not a text table of x, y (a binary file; an ImageJ ROI file ends in .roi "
+                              "or .zip)")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise MicrographError(f"{path}: not a text table of x, y (not UTF-8 text)") from None
-    lines = [(k + 1, line) for k, line in enumerate(text.splitlines()) if line.strip() and not line.lstrip().startswith("#")]
+    lines = [(k + 1, line) for k, line in enumerate(text.splitlines())
+             if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
         raise MicrographError(f"{path}: the file holds no contour points")
     sep = "," if "," in lines[0][1] else ("\t" if "\t" in lines[0][1] else None)
@@ -119,8 +121,8 @@ def read_contour_table(path: Path) -> tuple[dict, dict]:
 
 
 def read_roi(path: Path) -> list[tuple[int, np.ndarray]]:
-    """(frame, points in px) of each ROI of an ImageJ/Fiji ROI file or a .zip of them; the frame
-    is the ROI's time (or stack) position, else its place in the file."""
+    """(frame, points in px) of each ROI of an ImageJ/Fiji ROI file or a .zip of them, in the order
+    of their frames: the ROI's time (or stack) position, else its place in the file."""
     try:
         import roifile
     except ImportError:
@@ -129,7 +131,8 @@ def read_roi(path: Path) -> list[tuple[int, np.ndarray]]:
     try:
         rois = roifile.ImagejRoi.fromfile(path)
     except Exception as exc:  # a damaged or foreign file
-        raise MicrographError(f"{path}: cannot be read as an ImageJ ROI file ({str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__})") from None
+        why = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
+        raise MicrographError(f"{path}: cannot be read as an ImageJ ROI file ({why})") from None
     rois = rois if isinstance(rois, list) else [rois]
     out = []
     for k, roi in enumerate(rois):
@@ -139,6 +142,11 @@ def read_roi(path: Path) -> list[tuple[int, np.ndarray]]:
                                   "(a line or polygon of at least 5 points is needed)")
         frame = int(getattr(roi, "t_position", 0) or getattr(roi, "position", 0) or (k + 1))
         out.append((frame, pts))
+    out.sort(key=lambda item: item[0])
+    frames = [f for f, _ in out]
+    twice = sorted({f for f in frames if frames.count(f) > 1})
+    if twice:
+        raise MicrographError(f"{path}: several ROIs at frame {twice[0]}: one outline per frame is read")
     return out
 
 
@@ -152,7 +160,7 @@ def _resample(pts: np.ndarray, step: float) -> np.ndarray:
     return np.column_stack((np.interp(q, s, pts[:, 0]), np.interp(q, s, pts[:, 1])))
 
 
-def _mirror_misfit(dense: np.ndarray, tree, angle: float, offset: float, centre: np.ndarray,
+def _mirror_misfit(probe: np.ndarray, tree, angle: float, offset: float, centre: np.ndarray,
                    cap: float = 3.0) -> float:
     """Mean squared distance (px^2) of the mirrored contour to the contour, each distance capped
     at MIRROR_CAP: the part of a longer flank that has no partner (the flanks cut by the image
@@ -160,8 +168,8 @@ def _mirror_misfit(dense: np.ndarray, tree, angle: float, offset: float, centre:
     u = np.array([math.cos(angle), math.sin(angle)])
     n = np.array([-u[1], u[0]])
     p0 = centre + offset * n
-    d = (dense - p0) @ n
-    mirrored = dense - 2.0 * d[:, None] * n
+    d = (probe - p0) @ n
+    mirrored = probe - 2.0 * d[:, None] * n
     dist, _ = tree.query(mirrored)
     return float(np.mean(np.minimum(dist, cap) ** 2))
 
@@ -194,18 +202,19 @@ def measure_contour(xy: np.ndarray, settings: Settings) -> FrameOutline:
     if closed:
         pts = np.vstack((pts, pts[:1]))
     dense = _resample(pts, 0.05)
-    tree = cKDTree(dense)
+    tree = cKDTree(dense)  # the contour, densely: a mirrored point's distance to it to 0.001 px
+    probe = _resample(pts, 0.5)  # the points mirrored
     centre = dense.mean(axis=0)
     evals, evecs = np.linalg.eigh(np.cov((dense - centre).T))
     candidates = [math.atan2(evecs[1, i], evecs[0, i]) for i in (1, 0)]
-    scores = [_mirror_misfit(dense, tree, a, 0.0, centre) for a in candidates]
+    scores = [_mirror_misfit(probe, tree, a, 0.0, centre) for a in candidates]
     a0 = candidates[int(np.argmin(scores))]
     scale = math.sqrt(max(evals[-1], 1.0))
-    res = minimize(lambda p: _mirror_misfit(dense, tree, a0 + p[0], p[1] * scale, centre), np.zeros(2),
+    res = minimize(lambda p: _mirror_misfit(probe, tree, a0 + p[0], p[1] * scale, centre), np.zeros(2),
                    method="Nelder-Mead", options={"xatol": 1e-5, "fatol": 1e-12,
                                                   "initial_simplex": [[0, 0], [0.08, 0], [0, 0.05]]})
     # then again with a tighter cap: near the right axis only the matched points count
-    res = minimize(lambda p: _mirror_misfit(dense, tree, a0 + p[0], p[1] * scale, centre, cap=0.5), res.x,
+    res = minimize(lambda p: _mirror_misfit(probe, tree, a0 + p[0], p[1] * scale, centre, cap=0.5), res.x,
                    method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-14,
                                                   "initial_simplex": [res.x, res.x + [0.005, 0], res.x + [0, 0.003]]})
     angle, offset = a0 + float(res.x[0]), float(res.x[1]) * scale
@@ -374,7 +383,8 @@ def measure_contours(path: Path, settings: Settings, *, interval: Optional[float
             tu = col_units.get(tname)
             if physical and tu is None:
                 raise MicrographError(f"{path}: the {tname} column has no unit: name it in the header, e.g. "
-                                      f"'{tname} [s]' or '{tname} [min]' (a plain time only with --units nondimensional)")
+                                      f"'{tname} [s]' or '{tname} [min]' (a plain time only with --units "
+                                      "nondimensional)")
             if tu is not None and not physical:
                 raise MicrographError(f"{path}: the {tname} column is in {tu}, but the units are nondimensional")
             factor = 1.0
@@ -429,7 +439,8 @@ def measure_contours(path: Path, settings: Settings, *, interval: Optional[float
     shape = (int(math.ceil(top[1])) + 8, int(math.ceil(top[0])) + 8)
     series = Series(frames=[], settings=settings, start=start, interval=interval, units=units, notes=notes)
     for index, (c, t) in enumerate(zip(contours, t_of)):
-        rec = FrameRecord(index=index, file=path, page=index, pages=len(contours), t=t, shape=shape, preview=None)
+        rec = FrameRecord(index=index, file=path, page=index, pages=len(contours), t=t, shape=shape, preview=None,
+                          part="contour")
         try:
             rec.outline = measure_contour(c, settings)
         except FrameRefused as exc:

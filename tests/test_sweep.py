@@ -252,6 +252,81 @@ def test_resume_after_a_kill_keeps_complete_members_and_reruns_the_rest(tmp_path
     assert (out / "gallery.png").exists()
 
 
+# ----------------------------------------------------------------------------- figures and processes
+
+QUICK = ["--set", "numerics.points=21", "--set", "stop.t_end=0.2", "--progress", "none"]
+MEMBER_PNGS = ["convergence.png", "curvature.png", "shape.png"]
+
+
+def pngs(directory: Path) -> list[str]:
+    return sorted(p.name for p in directory.glob("*.png"))
+
+
+def test_members_write_their_tables_and_no_figures_unless_asked(tmp_path):
+    out = tmp_path / "tables"
+    res = sweep(FIG8, "--out", out, "--grid", "wall.flow_coupling=0.3,0.4", "--workers", 2, *QUICK)
+    assert res.exit_code == 0, res.output
+    members = sorted((out / "members").iterdir())
+    assert len(members) == 2
+    for m in members:
+        assert pngs(m) == []
+        assert {"summary.json", "profile.csv", "history.csv", "outline.csv"} <= {p.name for p in m.iterdir()}
+    # The sweep's own picture and table are always written.
+    assert (out / "gallery.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [r["status"] for r in rows(out)] == ["completed"] * 2
+    # --member-figures: every member draws the figures of tipcli run.
+    res = sweep(FIG8, "--out", tmp_path / "figures", "--grid", "wall.flow_coupling=0.3,0.4", "--workers", 2,
+                "--member-figures", *QUICK, "--no-gallery")
+    assert res.exit_code == 0, res.output
+    for m in (tmp_path / "figures" / "members").iterdir():
+        assert pngs(m) == MEMBER_PNGS
+        assert all((m / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for name in MEMBER_PNGS)
+
+
+def test_the_sweep_table_may_ask_for_member_figures(tmp_path):
+    scenario = tmp_path / "figs.toml"
+    scenario.write_text(FIG8.read_text() + '\n[sweep]\nmember_figures = true\n'
+                        'grid = { "wall.flow_coupling" = [0.3] }\n')
+    res = sweep(scenario, "--out", tmp_path / "a", *QUICK, "--no-gallery")
+    assert res.exit_code == 0, res.output
+    (member,) = (tmp_path / "a" / "members").iterdir()
+    assert pngs(member) == MEMBER_PNGS
+    # --no-plots wins over the table; axes on the command line keep the table's choice.
+    res = sweep(scenario, "--out", tmp_path / "b", "--no-plots", *QUICK, "--no-gallery")
+    assert res.exit_code == 0 and pngs(next((tmp_path / "b" / "members").iterdir())) == []
+    res = sweep(scenario, "--out", tmp_path / "c", "--grid", "wall.flow_coupling=0.35", *QUICK, "--no-gallery")
+    assert res.exit_code == 0 and pngs(next((tmp_path / "c" / "members").iterdir())) == MEMBER_PNGS
+    scenario.write_text(scenario.read_text().replace("member_figures = true", 'member_figures = "yes"'))
+    res = sweep(scenario, "--out", tmp_path / "d", *QUICK)
+    assert res.exit_code == 2 and "[sweep.member_figures]" in res.output and "true or false" in res.output
+    assert not (tmp_path / "d").exists()
+
+
+def test_a_small_sweep_starts_one_worker_per_member_at_most(tmp_path):
+    res = sweep(FIG8, "--out", tmp_path / "one", "--grid", "wall.flow_coupling=0.3", "--workers", 2,
+                *QUICK[:4], "--progress", "plain", "--no-gallery")
+    assert res.exit_code == 0, res.output
+    assert "local process pool, 1 worker" in res.output and "2 workers" not in res.output
+
+
+def test_a_worker_keeps_its_imports_between_members(tmp_path):
+    """The pool's workers run member after member: three members on one worker, one process."""
+    from tipcli.sweep.command import SweepOptions, run_sweep
+
+    outcome = run_sweep(SweepOptions(scenario=FIG8, out=tmp_path / "w", grid=["wall.flow_coupling=0.3,0.35,0.4"],
+                                     sets=["numerics.points=21", "stop.t_end=0.2"], workers=1, progress="none",
+                                     gallery=False))
+    assert outcome.exit_code == 0
+    workers = {r["worker"] for r in outcome.records.values()}
+    assert len(workers) == 1 and os.getpid() not in workers
+    # Two workers share four members between them.
+    outcome = run_sweep(SweepOptions(scenario=FIG8, out=tmp_path / "w2",
+                                     grid=["wall.flow_coupling=0.3,0.35,0.4,0.45"],
+                                     sets=["numerics.points=21", "stop.t_end=0.2"], workers=2, progress="none",
+                                     gallery=False))
+    assert outcome.exit_code == 0 and 1 <= len({r["worker"] for r in outcome.records.values()}) <= 2
+
+
 # ----------------------------------------------------------------------------- display
 
 
@@ -332,11 +407,13 @@ def test_dask_executor_on_a_local_cluster(tmp_path):
                                               "(pip install 'tipcli[dask]')")
     out = tmp_path / "dask"
     res = sweep(FIG8, "--out", out, "--executor", "dask", "--workers", 2,
-                "--grid", "wall.extensibility.center=0.0,0.3", *TINY[:4], "--progress", "plain", "--no-plots",
-                "--no-gallery")
+                "--grid", "wall.extensibility.center=0.0,0.3", *TINY[:4], "--progress", "plain")
     assert res.exit_code == 0, res.output
     assert "local Dask cluster, 2 workers" in res.output
     assert [r["status"] for r in rows(out)] == ["completed", "completed"]
+    # The same outputs as on the process pool: tables in the members, the gallery in the sweep.
+    assert all(pngs(m) == [] and (m / "profile.csv").is_file() for m in (out / "members").iterdir())
+    assert (out / "gallery.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # The same members as the process pool would give: same ids.
     local = tmp_path / "local"
     res = sweep(FIG8, "--out", local, "--grid", "wall.extensibility.center=0.0,0.3", "--workers", 1, *TINY)

@@ -308,11 +308,12 @@ def work_precision(scenario: PathLike, set: Overrides = None, *, quick: bool = F
 def parameter_sweep(scenario: PathLike, *, grid: Optional[Mapping[str, Sequence]] = None,
           zipped: Optional[Mapping[str, Sequence]] = None, set: Overrides = None, out: Optional[PathLike] = None,
           workers: Optional[int] = None, executor: str = "local", resume: bool = False, overwrite: bool = False,
-          plots: bool = False, gallery: bool = True, progress: str = "none"):
+          plots: Optional[bool] = None, gallery: bool = True, progress: str = "none"):
     """Run a parameter sweep (tipcli.sweep.command.SweepOutcome: its folder, members and records).
 
     ``grid``/``zipped``: dotted key -> values, as ``--grid``/``--zip``; without either, the
-    scenario's own ``[sweep]`` table.
+    scenario's own ``[sweep]`` table. ``plots``: each member's PNGs (None: the ``[sweep]``
+    table's ``member_figures``, false by default); ``gallery``: the sweep's gallery.png.
     """
     from .sweep.command import SweepOptions, run_sweep
     from .sweep.design import toml_value

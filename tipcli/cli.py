@@ -542,7 +542,11 @@ def sweep(scenario: Path = typer.Argument(..., metavar="SCENARIO", help=SWEEP_HE
                                          "folder (default: a new numbered folder beside it)."),
           fail_fast: bool = typer.Option(False, "--fail-fast", help="Cancel the members not started once one fails."),
           progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", callback=_choice("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
-          no_plots: bool = typer.Option(False, "--no-plots", help="Skip the members' PNG figures."),
+          member_figures: bool = typer.Option(False, "--member-figures", help="Draw each member's PNG figures too "
+                                              "(default: members write their tables; the [sweep] table's "
+                                              "member_figures = true asks for them as well)."),
+          no_plots: bool = typer.Option(False, "--no-plots", help="No PNG figures in the members (overrides "
+                                        "member_figures = true)."),
           no_gallery: bool = typer.Option(False, "--no-gallery", help="Skip DIR/gallery.png."),
           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """Run a parameter sweep in parallel: summary.csv, gallery.png and one run directory per member."""
@@ -556,7 +560,8 @@ def sweep(scenario: Path = typer.Argument(..., metavar="SCENARIO", help=SWEEP_HE
                         samples=random, seed=seed, sets=set_ or [], workers=workers, executor=kind,
                         scheduler=scheduler, resume=resume, fail_fast=fail_fast, progress=progress,
                         overwrite=overwrite,
-                        plots=not no_plots, gallery=not no_gallery, plugins=list(plugin or []))
+                        plots=False if no_plots else (True if member_figures else None), gallery=not no_gallery,
+                        plugins=list(plugin or []))
     try:
         outcome = run_sweep(opts)
     except (ScenarioError, SweepError) as exc:

@@ -682,7 +682,8 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
 def _sweep_table(top: Section) -> dict:
     """The optional [sweep] table (axes for ``tipcli sweep``; a single run ignores it).
 
-    Returns {} or {"grid": {...}, "zip": {...}, "random": None | {"samples", "seed", "ranges"}};
+    Returns {} or {"grid": {...}, "zip": {...}, "random": None | {"samples", "seed", "ranges"},
+    "member_figures": bool}
     the axis values themselves are checked by ``tipcli.sweep.design``. The table is not part
     of ``resolved``: it does not describe one run.
     """
@@ -709,6 +710,10 @@ def _sweep_table(top: Section) -> dict:
             raise rnd.error("ranges", "'ranges' must be a table of key = [low, high] or \"log:low:high\"")
         rnd.finish()
         tables["random"] = {"samples": samples, "seed": seed, "ranges": ranges}
+    figures = sec.raw("member_figures", False)  # each member's PNGs (tables always)
+    if not isinstance(figures, bool):
+        raise sec.error("member_figures", "'member_figures' must be true or false")
+    tables["member_figures"] = figures
     sec.finish()
     if not (tables["grid"] or tables["zip"] or tables["random"]):
         raise sec.error("grid", "the [sweep] table declares no axis: give grid, zip or random")

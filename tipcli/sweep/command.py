@@ -45,7 +45,7 @@ class SweepOptions:
     fail_fast: bool = False
     progress: str = "auto"
     overwrite: bool = False  # rerun every member into an existing sweep folder
-    plots: bool = True
+    plots: Optional[bool] = None  # each member's PNGs; None: the [sweep] table's member_figures (false)
     gallery: bool = True
     plugins: list = field(default_factory=list)  # plugin files (.py), loaded here and in every worker
 
@@ -65,6 +65,14 @@ class SweepOutcome:
 
 def _say(text: str) -> None:
     print(text, file=sys.stdout, flush=True)
+
+
+def member_figures(opts: SweepOptions, scenario) -> bool:
+    """Whether the members draw their PNGs: the option if given, else the [sweep] table's
+    ``member_figures`` (default false: members write their tables, the sweep its gallery)."""
+    if opts.plots is not None:
+        return bool(opts.plots)
+    return bool((scenario.sweep or {}).get("member_figures", False))
 
 
 def sweep_design(opts: SweepOptions, scenario) -> SweepDesign:
@@ -138,6 +146,22 @@ def reconcile(tasks: list, records: dict) -> None:
             records[t.member.id] = own
         elif t.member.id not in records:
             records[t.member.id] = empty_record("interrupted", "not finished: the sweep was interrupted")
+
+
+def _import_for_gallery() -> None:
+    """Import matplotlib for gallery.png in a background thread while the members run (the workers
+    are up: nothing forks from this process any more), rather than after them."""
+    import threading
+
+    def load() -> None:
+        try:
+            from ..output.plots import _plt
+
+            _plt()
+        except Exception:  # the gallery reports its own failure when it is drawn
+            pass
+
+    threading.Thread(target=load, name="tipcli-gallery-import", daemon=True).start()
 
 
 def _load_plugin_files(files: list) -> list[str]:
@@ -252,15 +276,19 @@ def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins,
         interrupted = False
         save(force=True)
         run_seconds = run_cpu = 0.0
+        # No more worker processes than members to run.
         workers = min(opts.workers or default_workers(), max(1, len(tasks)))
-        pool = SweepExecutor(opts.executor, workers, opts.scheduler)
+        figures = member_figures(opts, base)
+        pool = SweepExecutor(opts.executor, workers, opts.scheduler, figures=figures)
         if tasks:
             with pool:
                 start = counts.started = time.perf_counter()  # the members phase starts once the pool is up
                 cpu_start = time.process_time()
+                if opts.gallery:
+                    _import_for_gallery()
                 display.start(counts, base.name, pool.description)
                 try:
-                    run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, opts.plots, opts.fail_fast,
+                    run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, figures, opts.fail_fast,
                               on_done, on_tick, plugins=plugins, provenance=record)
                 except KeyboardInterrupt:
                     interrupted = counts.interrupted = True

@@ -88,7 +88,7 @@ def _watch_sweep(sweep_pid: int) -> None:
     threading.Thread(target=watch, name="tipcli-sweep-watch", daemon=True).start()
 
 
-def _init_local_worker(sweep_pid: Optional[int] = None) -> None:
+def _init_local_worker(sweep_pid: Optional[int] = None, figures: bool = False) -> None:
     """Process-pool worker start: leave Ctrl-C to the sweep (it stops the workers), end with the
     sweep, and preload (a no-op when the forkserver has preloaded)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -99,14 +99,19 @@ def _init_local_worker(sweep_pid: Optional[int] = None) -> None:
         _watch_sweep(sweep_pid)
     from .worker import preload
 
-    preload()
+    preload(figures)
 
 
-def _local_context():
-    """forkserver where available (a fork of a process with threads is unsafe), else spawn."""
+def _local_context(figures: bool = False):
+    """forkserver where available (a fork of a process with threads is unsafe), else spawn.
+
+    The forkserver imports what members need (matplotlib only when they draw figures) once, and
+    every worker is forked from it with those imports; it starts with this process's first pool
+    (later pools of the same process share it, and import what it lacks themselves).
+    """
     if "forkserver" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["tipcli.sweep._preload"])
+        ctx.set_forkserver_preload(["tipcli.sweep._preload_figures" if figures else "tipcli.sweep._preload"])
         return ctx
     return multiprocessing.get_context("spawn")
 
@@ -116,11 +121,14 @@ class SweepExecutor:
 
     kind "local": a process pool of ``workers`` processes. kind "dask": the executor of a
     ``distributed.Client`` connected to ``scheduler`` or to a LocalCluster of ``workers``
-    single-threaded worker processes started for the sweep (and closed after it).
+    single-threaded worker processes started for the sweep (and closed after it). ``figures``: the
+    members draw their figures (the workers then import matplotlib as they start).
     """
 
-    def __init__(self, kind: str = "local", workers: Optional[int] = None, scheduler: Optional[str] = None):
+    def __init__(self, kind: str = "local", workers: Optional[int] = None, scheduler: Optional[str] = None,
+                 figures: bool = False):
         self.kind = kind
+        self.figures = figures
         self.workers = workers or default_workers()
         self.scheduler = scheduler
         self.executor: Optional[Executor] = None
@@ -133,8 +141,9 @@ class SweepExecutor:
         if self.kind == "local":
             from concurrent.futures import ProcessPoolExecutor
 
-            self.executor = ProcessPoolExecutor(max_workers=self.workers, mp_context=_local_context(),
-                                                initializer=_init_local_worker, initargs=(os.getpid(),))
+            self.executor = ProcessPoolExecutor(max_workers=self.workers, mp_context=_local_context(self.figures),
+                                                initializer=_init_local_worker,
+                                                initargs=(os.getpid(), self.figures))
             # Start the workers now (they start lazily), so that the members phase is members only.
             wait([self.executor.submit(int) for _ in range(self.workers)])
             self.description = f"local process pool, {self.workers} worker{'s' * (self.workers != 1)}"
@@ -166,7 +175,7 @@ class SweepExecutor:
             raise SweepError(f"could not connect to {where}: {exc}") from None
         from .worker import preload
 
-        self._client.run(preload)
+        self._client.run(preload, self.figures)
         threads = sum(self._client.nthreads().values())
         self.slots = max(1, threads)
         self.executor = self._client.get_executor(pure=False)

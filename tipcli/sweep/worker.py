@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import time
 from pathlib import Path
 from typing import Any, Optional
@@ -86,7 +87,7 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True,
 
     Returns the member's record: status, stop_reason, the metrics (scenario units; wall_seconds
     is the simulation's computer time in s), ``elapsed``, the worker's whole wall time on it (s),
-    and ``cpu_seconds``, the CPU time it used (s).
+    ``cpu_seconds``, the CPU time it used (s), and ``worker``, the id of the process that ran it.
     """
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
@@ -133,19 +134,24 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True,
         record = empty_record("failed", f"{type(exc).__name__}: {exc}")
     record["elapsed"] = time.perf_counter() - start
     record["cpu_seconds"] = time.process_time() - cpu_start
+    record["worker"] = os.getpid()
     return record
 
 
-def preload() -> None:
-    """Import what members need, once per worker process (numpy, scipy, the model, matplotlib)."""
+def preload(figures: bool = False) -> None:
+    """Import what members need, once per worker process: numpy, scipy, the model and the
+    writers, and with ``figures`` matplotlib and what drawing needs (members that write only
+    their tables never import it)."""
     import importlib.metadata  # noqa: F401  (plugin discovery)
 
     import scipy.linalg  # noqa: F401  (imported lazily: the banded remesh, the integrator's LU)
 
-    from ..output import plots, writer
+    from ..output import plots, writer  # noqa: F401
     from ..run import simulate  # noqa: F401
     from ..scenario.build import build  # noqa: F401
 
+    if not figures:
+        return
     try:
         plots.load_matplotlib()  # what a member's figures are drawn with
         plots.import_for_drawing()

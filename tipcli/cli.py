@@ -87,6 +87,24 @@ def _load_plugins(plugin_files: Optional[List[Path]]) -> None:
         _interrupted("loading plugins", exc)
 
 
+def _predicted_cost(sc, built, show: bool):
+    """The run's predicted cost (its scheme's cost model, ``tipcli/cost.py``); printed with ``show``;
+    exit 2 with the prediction when the run would take too long for no budget given."""
+    from .cost import predict_cost, refusal
+    from .errors import ScenarioError
+
+    try:
+        cost = predict_cost(sc, built)
+    except KeyboardInterrupt as exc:
+        _interrupted("predicting the run's cost", exc)
+    if cost is not None and show:
+        typer.echo(f"predicted cost: {cost.describe()}")
+    why = refusal(sc, cost)
+    if why is not None:
+        _fail(str(ScenarioError(sc.file, "numerics.points", why)))
+    return cost
+
+
 def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional[List[Path]] = None,
           build: bool = True, trust_plugins: bool = True):
     """The scenario (and, with ``build``, the assembled run); exit 2 with one message when invalid."""
@@ -241,6 +259,7 @@ def _run_command(scenario, out, set_, progress, no_plots, plugin, accuracy, over
     budget_sets = _budget_sets(max_seconds, max_memory_mb)
     set_ = [*(set_ or []), *budget_sets]
     sc, built = _load(scenario, set_, plugin)
+    _predicted_cost(sc, built, show=False)
     target = accuracy if accuracy is not None else sc.numerics.accuracy
     if target is not None:  # an unreachable request is refused before anything runs or is written
         from .accuracy import reachable
@@ -327,6 +346,7 @@ def check(scenario: Path = typer.Argument(..., metavar="SCENARIO", help="Scenari
         steps = f", about {work.steps:.3g} steps" if work.steps is not None else ""
         typer.echo(f"predicted work: {work.outline_points} outline points, {work.records:.3g} recorded times"
                    f"{steps}, {work.memory / 2**20:.3g} MiB held")
+    _predicted_cost(sc, built, show=True)
     partly = " as far as it can be checked without its plugins" if sc.unloaded_plugins else ""
     typer.echo(f"{scenario}: ok{partly} ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
                f"t_end {sc.stop.t_end:g}{_unit(sc, 'time')})")

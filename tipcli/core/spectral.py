@@ -26,6 +26,7 @@ from typing import Optional
 import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
+from .cost import spectral_cost
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
 from .equilibrium import membrane_stresses
 from .geometry import Geometry, mirrored_spline
@@ -636,6 +637,10 @@ class SpectralStepper(Scheme):
     convergence = SPECTRAL
     options = ("tolerance", "points", "method", "initial", "dt", "end_condition")
     min_points = 5
+    # Beyond 1025 points one Jacobian costs seconds and the main job's steps collapse already at
+    # 1025 (core/cost.py); ``cost_model`` predicts a run's computer time for check and run.
+    max_points = 1025
+    cost_model = staticmethod(spectral_cost)
     samples = 201  # uniform points its curvature is compared on (``error_grid``)
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,

@@ -9,6 +9,7 @@ from typing import Optional
 
 import numpy as np
 
+from .cost import paper_cost
 from .geometry import mirrored_spline
 from .model import Evaluation, GrowthModel, NumericalInstability
 from .scheme import (BOUNDARY_MODES, FLAT_POLE_RATIO, FOLLOW_TIP, MATERIAL, CellState, Scheme, Stepper,  # noqa: F401
@@ -108,6 +109,7 @@ class PaperStepper(Scheme):
     name = "paper"
     order = 2.0
     options = ("safety", "dt", "unsafe")
+    cost_model = staticmethod(paper_cost)  # a run's computer time from its steps (core/cost.py)
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  safety: float = 0.5, dt: Optional[float] = None, unsafe: bool = False, **unused):

@@ -1,0 +1,102 @@
+"""The cost a run predicts before it starts, and the runs refused for it."""
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from tipcli.cli import app
+from tipcli.core.cost import SPECTRAL_VERIFIED_POINTS, paper_cost, spectral_cost
+from tipcli.cost import DEFAULT_MAX_SECONDS, PILOT_POINTS, predict_cost
+from tipcli.schemes import SCHEMES
+from tipcli.scenario import load_scenario
+from tipcli.scenario.build import build
+
+runner = CliRunner()
+FUCUS = str(Path(__file__).resolve().parent.parent / "scenarios" / "fucus.toml")
+WORK = {"solver_steps": 107, "jacobian_evaluations": 4, "lu_decompositions": 25, "rhs_evaluations": 280,
+        "collocation_points": 65}
+
+
+def test_every_shipped_scheme_declares_a_cost_model():
+    for name in ("spectral", "paper"):
+        assert callable(SCHEMES[name].cost_model)
+
+
+def test_the_spectral_cost_grows_as_the_cube_of_the_points_and_is_made_of_its_parts():
+    small, large = spectral_cost(257, WORK), spectral_cost(513, WORK)
+    assert small.steps == large.steps == 107
+    assert 0 < small.setup_seconds < small.seconds < large.seconds
+    # Jacobians and factorisations are O(m^3), the right-hand sides O(m^2), the rest of a step O(m):
+    # doubling the points costs 2 to 8 times as much, and nearly 8 times on large meshes.
+    assert 2.0 < (large.seconds - large.setup_seconds) / (small.seconds - small.setup_seconds) < 8.0
+    assert 6.0 < spectral_cost(8193, WORK).seconds / spectral_cost(4097, WORK).seconds < 8.0
+    more = spectral_cost(513, {**WORK, "jacobian_evaluations": 8})
+    assert more.seconds > large.seconds
+    assert "107 steps" in large.describe() and "pilot run at 65 points" in large.describe()
+    # Beyond the points it was measured to finish, a prediction is a lower bound and says so.
+    assert large.beyond is None
+    beyond = spectral_cost(SPECTRAL_VERIFIED_POINTS + 256, WORK)
+    assert beyond.beyond and beyond.describe().startswith("at least ")
+    # Without counts: the set-up and a typical step.
+    typical = spectral_cost(41, None)
+    assert typical.steps is None and "per time step" in typical.describe()
+
+
+def test_the_paper_cost_is_its_steps_times_a_step():
+    one, many = paper_cost(41, {"steps": 1000}), paper_cost(41, {"steps": 4000})
+    assert many.seconds == pytest.approx(4 * one.seconds)
+    assert paper_cost(161, {"steps": 1000}).seconds > one.seconds
+
+
+def test_a_pilot_counts_about_the_work_of_the_run_itself():
+    """The error control takes about as many steps at PILOT_POINTS as at the run's points: the
+    pilot's counts, and the prediction made of them, are those of the run within a third."""
+    from tipcli.run import simulate
+
+    sc = load_scenario(FUCUS, ["numerics.points=161", "numerics.scheme=spectral"])
+    built = build(sc)
+    cost = predict_cost(sc, built)
+    simulate(built)
+    counts = built.stepper.counters()
+    assert cost.steps == pytest.approx(counts["solver_steps"], rel=0.34)
+    assert "pilot run at %d points" % PILOT_POINTS in cost.basis
+    own = spectral_cost(161, counts)
+    assert cost.seconds == pytest.approx(own.seconds, rel=0.34)
+
+
+def test_check_prints_the_predicted_cost(tmp_path):
+    res = runner.invoke(app, ["check", FUCUS, "--set", "numerics.points=257"])
+    assert res.exit_code == 0, res.output
+    line = next(l for l in res.output.splitlines() if l.startswith("predicted cost: "))
+    assert "of computer time" in line and "steps at" in line and "pilot run" in line
+
+
+@pytest.mark.parametrize("command", ["check", "run"])
+def test_a_large_mesh_is_refused_with_its_prediction_and_the_option_that_allows_it(tmp_path, command):
+    out = tmp_path / "out"
+    args = [command, FUCUS, "--set", "numerics.points=1025"] + (["--out", str(out)] if command == "run" else [])
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2, res.output
+    assert "[numerics.points]" in res.output and "at 1025 points would take at least" in res.output
+    assert "numerics.max_seconds" in res.output and "--max-seconds" in res.output
+    assert "Traceback" not in res.output
+    assert not out.exists()  # nothing written
+    # More points than the scheme can do: the loader's limit.
+    res = runner.invoke(app, ["check", FUCUS, "--set", "numerics.points=1100"])
+    assert res.exit_code == 2 and "at most 1025 points" in res.output
+
+
+def test_a_budget_allows_what_the_prediction_refuses():
+    res = runner.invoke(app, ["check", FUCUS, "--set", "numerics.points=1025", "--set", "numerics.max_seconds=120"])
+    assert res.exit_code == 0, res.output
+    assert "predicted cost: at least" in res.output
+
+
+def test_an_explicit_run_predicted_over_the_default_limit_is_refused_unless_bounded():
+    sets = ["--set", "numerics.scheme=paper", "--set", "numerics.points=161"]
+    res = runner.invoke(app, ["check", FUCUS, *sets])
+    assert res.exit_code == 2, res.output
+    assert f"more than the default limit of {DEFAULT_MAX_SECONDS:g} s" in res.output
+    bounded = runner.invoke(app, ["check", FUCUS, *sets, "--set",
+                                  'stop.rules=[{ rule = "max-steps", steps = 1000 }]'])
+    assert bounded.exit_code == 0, bounded.output

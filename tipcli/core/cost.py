@@ -1,0 +1,115 @@
+"""What a run costs at the resolution it asks for, predicted before it starts.
+
+Each scheme declares its cost model (``Scheme.cost_model``): the computer time of a run from
+its points and the work its time integration will do (time steps, and for the implicit
+spectral scheme the Jacobians, factorisations and right-hand sides of its solver). The unit
+costs are measured on this project's machine by ``benchmarks/bench_spectral_cost.py``
+(CPU seconds of one core, one BLAS thread), each as c2 m^2 + c3 m^3 in the m points:
+
+- the spectral set-up is O(m^2) (``chebyshev.half_chebyshev`` and the output interpolants);
+- a right-hand side is a few dense products of the n x n operators with the state: O(m^2);
+- a Jacobian is the right-hand side of all m columns at once: O(m^3), as is a factorisation.
+
+The prediction is as good as the work counts it is given; a slower or busier machine takes
+longer (the wall-clock budget, ``numerics.max_seconds``, still bounds the run itself).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+# (c2, c3) of c2 m^2 + c3 m^3 CPU seconds, m = the points; fitted by bench_spectral_cost.py on the
+# main job from 129 to 1025 points (2026-12-23, load average 9 on 2 cores: an upper side).
+SPECTRAL_UNIT_COSTS = {
+    "setup": (7.9e-7, 0.0),
+    "rhs": (1.04e-8, 0.0),
+    "jacobian": (1.06e-7, 6.6e-10),
+    "lu": (8.5e-9, 4.0e-11),
+}
+# The explicit paper scheme: CPU seconds per step, and per step and point (vectorised along the
+# meridian): the main job from 21 to 161 points, 1.24-1.47 ms a step (2026-12-23, load average 9).
+PAPER_SECONDS_PER_POINT_STEP = 2.0e-6
+PAPER_SECONDS_PER_STEP = 1.2e-3
+
+
+# The main job (scenarios/fucus.toml) finishes in about 107 solver steps from 65 to 769 points; at
+# 1025 its steps collapse near t = 0.65 (to 1e-6 and below: not finished after 500 s). Above this
+# many points a prediction from a pilot's counts is only a lower bound.
+SPECTRAL_VERIFIED_POINTS = 769
+# Per-step work besides the solver's (the evaluation recorded at each step, the output outline,
+# Python), as c0 + c1 m seconds (the main job's runs at 257 and 513 points against their solver
+# work); and the solver's typical work per step, for a prediction without a pilot.
+SPECTRAL_PER_STEP = (5.0e-4, 1.6e-5)
+TYPICAL_PER_STEP = {"jacobian_evaluations": 0.04, "lu_decompositions": 0.24, "rhs_evaluations": 2.7}
+
+
+@dataclass(frozen=True)
+class Cost:
+    """A predicted run: computer time (s) and what it is made of."""
+
+    seconds: float                # set-up and time integration (s of one core)
+    setup_seconds: float          # building the operators (s)
+    steps: Optional[float]        # time steps (None: not counted, ``seconds`` is the cost per step)
+    basis: str                    # how the work was counted
+    beyond: Optional[str] = None  # why the prediction is only a lower bound (None: it is a prediction)
+
+    def describe(self) -> str:
+        if self.steps is None:
+            return (f"{_seconds(self.setup_seconds)} of set-up and about {_seconds(self.seconds)} of computer "
+                    f"time per time step ({self.basis})")
+        per = (self.seconds - self.setup_seconds) / self.steps if self.steps else 0.0
+        bound = "at least " if self.beyond else "about "
+        return (f"{bound}{_seconds(self.seconds)} of computer time ({_seconds(self.setup_seconds)} set-up, "
+                f"{self.steps:.3g} steps at {_seconds(per)} each; {self.basis})")
+
+
+def _seconds(s: float) -> str:
+    if s >= 3600:
+        return f"{s / 3600:.3g} h"
+    if s >= 60:
+        return f"{s / 60:.3g} min"
+    if s >= 0.1:
+        return f"{s:.3g} s"
+    return f"{s * 1e3:.3g} ms"
+
+
+def _unit(key: str, m: int) -> float:
+    c2, c3 = SPECTRAL_UNIT_COSTS[key]
+    return c2 * m * m + c3 * m ** 3
+
+
+def spectral_cost(points: int, counters: Optional[dict]) -> Cost:
+    """The spectral scheme at ``points`` collocation points, from the work counters of its solver
+    (``SpectralStepper.counters``: solver_steps, jacobian_evaluations, lu_decompositions,
+    rhs_evaluations) of a pilot run; without them, the set-up and the cost of a typical step."""
+    m = int(points)
+    setup = _unit("setup", m)
+    per_step_extra = SPECTRAL_PER_STEP[0] + SPECTRAL_PER_STEP[1] * m
+
+    def solver_work(c: dict) -> float:
+        return (c["jacobian_evaluations"] * _unit("jacobian", m) + c["lu_decompositions"] * _unit("lu", m)
+                + c["rhs_evaluations"] * _unit("rhs", m))
+
+    if counters is None:
+        per = solver_work(TYPICAL_PER_STEP) + per_step_extra
+        return Cost(seconds=per, setup_seconds=setup, steps=None, basis="a typical step of the main job")
+    steps = float(counters.get("solver_steps", counters.get("steps", 0)))
+    total = setup + solver_work(counters) + steps * per_step_extra
+    basis = f"the solver's work counted on a pilot run at {counters.get('collocation_points', '?')} points"
+    if counters.get("scaled_from_t") is not None:
+        basis += f", scaled from t = {counters['scaled_from_t']:.3g}"
+    beyond = None
+    if m > SPECTRAL_VERIFIED_POINTS:
+        beyond = (f"above {SPECTRAL_VERIFIED_POINTS} points the solver's steps can collapse where a pilot run's "
+                  f"do not (the main job at 1025 points did not finish in 500 s)")
+    return Cost(seconds=total, setup_seconds=setup, steps=steps, basis=basis, beyond=beyond)
+
+
+def paper_cost(points: int, counters: Optional[dict]) -> Cost:
+    """The paper's explicit scheme at ``points`` points taking ``counters["steps"]`` steps."""
+    per = PAPER_SECONDS_PER_STEP + PAPER_SECONDS_PER_POINT_STEP * points
+    if not counters or counters.get("steps") is None:
+        return Cost(seconds=per, setup_seconds=0.0, steps=None, basis="the explicit step")
+    steps = float(counters["steps"])
+    return Cost(seconds=steps * per, setup_seconds=0.0, steps=steps,
+                basis="steps from the stable step of the initial state")

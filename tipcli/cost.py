@@ -1,0 +1,84 @@
+"""The predicted cost of a run, for ``check`` (which prints it) and ``run`` (which refuses one
+that would take longer than ``DEFAULT_MAX_SECONDS`` unless a wall-clock budget allows it).
+
+The scheme's own cost model (``cost_model``, in ``core/cost.py``) turns the work its time
+integration will do into computer time at the requested points. An explicit scheme's steps are
+predicted from its first state (``budget.predict_work``); an error-controlled scheme chooses its
+own steps, so their number (and its solver's Jacobians and factorisations) is counted on a pilot
+run of the same scenario at ``PILOT_POINTS`` points, which the error control makes take about
+as many steps as the run itself (measured on the main job from 65 to 769 points:
+benchmarks/bench_spectral_cost.py). A scheme without a cost model is not predicted.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+DEFAULT_MAX_SECONDS = 300.0  # a run predicted to take longer is refused unless numerics.max_seconds allows it
+PILOT_POINTS = 65            # points of the pilot run that counts an error-controlled scheme's work
+PILOT_SECONDS = 30.0         # the pilot's own wall-clock budget (its counts are scaled up when it stops early)
+PILOT_ABOVE = 129            # below this many points the run costs about what a pilot would: no pilot
+
+
+def _pilot_counters(sc) -> Optional[dict]:
+    """The work counters of the scheme on the scenario at PILOT_POINTS points, scaled to t_end
+    when the pilot stops early on its budget (None when the pilot fails)."""
+    from .processes import one_blas_thread
+    from .run import simulate
+    from .scenario import ScenarioError, load_scenario
+    from .scenario.build import build
+
+    sets = list(sc.overrides) + [f"numerics.points={PILOT_POINTS}", f"numerics.scheme={sc.numerics.scheme}",
+                                 f"numerics.max_seconds={PILOT_SECONDS}"]
+    try:
+        pilot = build(load_scenario(sc.file, sets))
+        with one_blas_thread():
+            result = simulate(pilot)
+    except (ScenarioError, ValueError, ArithmeticError):
+        return None
+    counters = dict(pilot.stepper.counters())
+    reached = result.state.time
+    if result.status == "failed" and not (result.diagnosis or {}).get("what", "").startswith("the run went over"):
+        return None  # it failed numerically: the run will say why, a prediction would not help
+    if reached < sc.stop.t_end and result.status != "stopped" and reached > 0:
+        scale = sc.stop.t_end / reached
+        counters = {k: (v * scale if isinstance(v, (int, float)) and not isinstance(v, bool) else v)
+                    for k, v in counters.items()}
+        counters["scaled_from_t"] = reached
+    counters["steps"] = counters.get("solver_steps", result.state.steps)
+    return counters
+
+
+def predict_cost(sc, built):
+    """The run's predicted cost (``core.cost.Cost``) at its points, or None when its scheme has no
+    cost model or its work cannot be counted before it runs."""
+    model = getattr(type(built.stepper), "cost_model", None)
+    if model is None:
+        return None
+    points = sc.numerics.points
+    if not built.stepper.error_controlled:
+        work = built.work
+        if work is None or work.steps is None or not math.isfinite(work.steps):
+            return None
+        return model(points, {"steps": work.steps})
+    if points <= PILOT_ABOVE:
+        return model(points, None)
+    counters = _pilot_counters(sc)
+    return model(points, counters) if counters is not None else None
+
+
+def refusal(sc, cost) -> Optional[str]:
+    """Why the run is refused for its cost (None when it may run): its prediction is over
+    DEFAULT_MAX_SECONDS, or is a lower bound beyond what the scheme was measured to finish, and
+    neither numerics.max_seconds nor a max-steps or wall-clock stopping rule bounds it."""
+    if cost is None or sc.numerics.max_seconds is not None:
+        return None
+    if {r.get("rule") for r in sc.stop.rules} & {"max-steps", "wall-clock"}:
+        return None
+    if cost.seconds <= DEFAULT_MAX_SECONDS and not cost.beyond:
+        return None
+    why = (f"more than the default limit of {DEFAULT_MAX_SECONDS:g} s" if cost.seconds > DEFAULT_MAX_SECONDS
+           else cost.beyond)
+    return (f"the {sc.numerics.scheme} scheme at {sc.numerics.points} points would take {cost.describe()}: {why}. "
+            f"Set numerics.max_seconds (or --max-seconds for tipcli run) to run it within that wall-clock "
+            f"budget, or use fewer points")

@@ -193,6 +193,10 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
         raise SweepError("the dask executor needs the optional package 'distributed': pip install '.[dask]' in the tipcli checkout (or pip install distributed)")
     if opts.workers is not None and opts.workers < 1:
         raise SweepError(f"--workers must be at least 1, got {opts.workers}")
+    if opts.executor == "local":
+        from .execute import start_local_workers_early
+
+        start_local_workers_early(figures=bool(opts.plots))
     plugins = _load_plugin_files(opts.plugins)
     base = load_scenario(opts.scenario, opts.sets)
     design = sweep_design(opts, base)

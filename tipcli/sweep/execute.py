@@ -116,6 +116,21 @@ def _local_context(figures: bool = False):
     return multiprocessing.get_context("spawn")
 
 
+def start_local_workers_early(figures: bool = False) -> None:
+    """Start the process pool's forkserver now, so that it imports what members need while this
+    process loads the scenario and plans the members (on a second core: in parallel). The pool
+    forks its workers from it later; nothing happens where there is no forkserver."""
+    ctx = _local_context(figures)
+    if ctx.get_start_method() != "forkserver":
+        return
+    from multiprocessing import forkserver
+
+    try:
+        forkserver.ensure_running()
+    except (OSError, ValueError):  # pragma: no cover - the pool will start it, or say why
+        pass
+
+
 class SweepExecutor:
     """A ``concurrent.futures.Executor`` for members and the number of members it runs at once.
 

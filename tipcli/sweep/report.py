@@ -230,9 +230,13 @@ def write_gallery(path: Path, members, records: dict, keys: list[str], members_d
     h_curve = col_w * 0.75
     h_gap = 0.25 + 0.16 * label_lines  # room for the titles (in) above each outline row
     fig_h = blocks * (h_shape + h_curve + h_gap + 0.45) + 0.5
-    fig = plt.figure(figsize=(col_w * ncols + 0.8, fig_h))
+    fig_w = col_w * ncols + 0.8
+    fig = plt.figure(figsize=(fig_w, fig_h))
+    # Margins in inches (room for the axis labels and ticks): the figure is saved as laid out, not
+    # measured for a tight box, which would draw it twice.
     outer = fig.add_gridspec(blocks, 1, hspace=(h_gap + 0.2) / (h_shape + h_curve),
-                             top=1 - (h_gap + 0.25) / fig_h, bottom=0.45 / fig_h)
+                             top=1 - (h_gap + 0.25) / fig_h, bottom=0.45 / fig_h,
+                             left=0.75 / fig_w, right=1 - 0.12 / fig_w)
     inner = [outer[b].subgridspec(2, ncols, height_ratios=[h_shape, h_curve], wspace=0.12,
                                   hspace=0.45 / ((h_shape + h_curve) / 2)) for b in range(blocks)]
     shape_axes, curve_axes = [], []
@@ -287,6 +291,6 @@ def write_gallery(path: Path, members, records: dict, keys: list[str], members_d
         curve_axes[0].set_ylim(k_lo - pad, k_hi + pad)
     curve_axes[0].legend(frameon=False, fontsize=6, loc="best")
     fig.suptitle(f"{literal(title)}: final tips and their curvature{note}", fontsize=10)
-    fig.savefig(path, dpi=130, bbox_inches="tight")
+    fig.savefig(path, dpi=130)
     plt.close(fig)
     return path

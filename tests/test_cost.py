@@ -100,3 +100,15 @@ def test_an_explicit_run_predicted_over_the_default_limit_is_refused_unless_boun
     bounded = runner.invoke(app, ["check", FUCUS, *sets, "--set",
                                   'stop.rules=[{ rule = "max-steps", steps = 1000 }]'])
     assert bounded.exit_code == 0, bounded.output
+
+
+def test_the_pilot_never_runs_plugin_files_a_check_does_not_trust(tmp_path):
+    from test_plugin_safety import MARKER_PLUGIN, plugin, scenario, tag
+
+    name, marker = f"p-{tag(tmp_path)}", tmp_path / "ran.txt"
+    plugin(tmp_path, MARKER_PLUGIN.format(marker=str(marker), name=name))
+    sc = scenario(tmp_path, extensibility=f'{{ profile = "{name}", scale = 2.0 }}', top='plugins = ["plug.py"]')
+    res = runner.invoke(app, ["check", str(sc), "--set", "numerics.points=257", "--set", "numerics.scheme=spectral"])
+    assert res.exit_code == 0, res.output
+    assert not marker.exists()
+    assert "per time step" in res.output  # no pilot: the cost of a typical step

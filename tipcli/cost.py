@@ -31,10 +31,12 @@ def _pilot_counters(sc) -> Optional[dict]:
     sets = list(sc.overrides) + [f"numerics.points={PILOT_POINTS}", f"numerics.scheme={sc.numerics.scheme}",
                                  f"numerics.max_seconds={PILOT_SECONDS}"]
     try:
-        pilot = build(load_scenario(sc.file, sets))
+        pilot = build(load_scenario(sc.file, sets, trust_plugins=not sc.unloaded_plugins))
         with one_blas_thread():
             result = simulate(pilot)
-    except (ScenarioError, ValueError, ArithmeticError):
+    except ScenarioError:
+        return None
+    except Exception:  # a prediction never stops a check; the run reports its own failures
         return None
     counters = dict(pilot.stepper.counters())
     reached = result.state.time
@@ -61,7 +63,8 @@ def predict_cost(sc, built):
         if work is None or work.steps is None or not math.isfinite(work.steps):
             return None
         return model(points, {"steps": work.steps})
-    if points <= PILOT_ABOVE:
+    if points <= PILOT_ABOVE or sc.unloaded_plugins:
+        # A small run costs what its pilot would; plugin files not trusted are never run.
         return model(points, None)
     counters = _pilot_counters(sc)
     return model(points, counters) if counters is not None else None

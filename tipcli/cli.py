@@ -563,8 +563,8 @@ def sweep(scenario: Path = typer.Argument(..., metavar="SCENARIO", help=SWEEP_HE
           fail_fast: bool = typer.Option(False, "--fail-fast", help="Cancel the members not started once one fails."),
           progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", callback=_choice("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
           member_figures: bool = typer.Option(False, "--member-figures", help="Draw each member's PNG figures too "
-                                              "(default: members write their tables; the [sweep] table's "
-                                              "member_figures = true asks for them as well)."),
+                                              "(default: members write their tables; member_figures = true "
+                                              "in the scenario's sweep table asks for them as well)."),
           no_plots: bool = typer.Option(False, "--no-plots", help="No PNG figures in the members (overrides "
                                         "member_figures = true)."),
           no_gallery: bool = typer.Option(False, "--no-gallery", help="Skip DIR/gallery.png."),

@@ -112,3 +112,11 @@ def test_the_pilot_never_runs_plugin_files_a_check_does_not_trust(tmp_path):
     assert res.exit_code == 0, res.output
     assert not marker.exists()
     assert "per time step" in res.output  # no pilot: the cost of a typical step
+
+
+def test_a_run_within_its_prediction_runs(tmp_path):
+    out = tmp_path / "run"
+    res = runner.invoke(app, ["run", FUCUS, "--set", "numerics.points=161", "--set", "stop.t_end=0.1",
+                              "--out", str(out), "--progress", "none", "--no-plots"])
+    assert res.exit_code == 0, res.output
+    assert (out / "summary.json").is_file() and "error:" not in res.output

@@ -6,7 +6,7 @@ from typer.testing import CliRunner
 
 from tipcli.cli import app
 from tipcli.core.cost import SPECTRAL_VERIFIED_POINTS, paper_cost, spectral_cost
-from tipcli.cost import DEFAULT_MAX_SECONDS, PILOT_POINTS, predict_cost
+from tipcli.cost import PILOT_POINTS, predict_cost
 from tipcli.schemes import SCHEMES
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
@@ -37,7 +37,7 @@ def test_the_spectral_cost_grows_as_the_cube_of_the_points_and_is_made_of_its_pa
     assert large.beyond is None
     beyond = spectral_cost(SPECTRAL_VERIFIED_POINTS + 256, WORK)
     assert beyond.beyond and beyond.describe().startswith("at least ")
-    # Without counts: the set-up and a typical step.
+    # Without counts: the set-up and a typical step (what budget multiplies its steps by).
     typical = spectral_cost(41, None)
     assert typical.steps is None and "per time step" in typical.describe()
 
@@ -90,17 +90,23 @@ def test_a_budget_allows_what_the_prediction_refuses():
     res = runner.invoke(app, ["check", FUCUS, "--set", "numerics.points=1025", "--set", "numerics.max_seconds=120"])
     assert res.exit_code == 0, res.output
     assert "predicted cost: at least" in res.output
+    # Below PILOT_ABOVE points no pilot runs: budget's prediction stands alone.
+    res = runner.invoke(app, ["check", FUCUS])
+    assert res.exit_code == 0 and "predicted work: " in res.output and "predicted cost:" not in res.output
 
 
-def test_an_explicit_run_predicted_over_the_default_limit_is_refused_unless_bounded():
-    sets = ["--set", "numerics.scheme=paper", "--set", "numerics.points=161"]
-    res = runner.invoke(app, ["check", FUCUS, *sets])
-    assert res.exit_code == 2, res.output
-    assert f"more than the default limit of {DEFAULT_MAX_SECONDS:g} s" in res.output
-    bounded = runner.invoke(app, ["check", FUCUS, *sets, "--set",
-                                  'stop.rules=[{ rule = "max-steps", steps = 1000 }]'])
-    assert bounded.exit_code == 0, bounded.output
+def test_the_budget_predicts_seconds_with_each_schemes_own_cost_model():
+    """check's predicted seconds are the steps times the scheme's cost per step."""
+    from tipcli.budget import predict_seconds
 
+    assert predict_seconds("paper", 161, 1000) == pytest.approx(paper_cost(161, {"steps": 1000}).seconds)
+    assert predict_seconds("spectral", 257, 100) == pytest.approx(100 * spectral_cost(257, None).seconds)
+    res = runner.invoke(app, ["check", FUCUS, "--set", "numerics.scheme=paper", "--set", "numerics.points=81"])
+    assert res.exit_code == 0, res.output
+    line = next(l for l in res.output.splitlines() if l.startswith("predicted work: "))
+    steps = float(line.split("about ")[1].split(" steps")[0])
+    seconds = paper_cost(81, {"steps": steps}).seconds
+    assert f"(about {seconds:.3g} s)" in line or f"(about {seconds / 60:.3g} min)" in line
 
 def test_the_pilot_never_runs_plugin_files_a_check_does_not_trust(tmp_path):
     from test_plugin_safety import MARKER_PLUGIN, plugin, scenario, tag
@@ -111,7 +117,7 @@ def test_the_pilot_never_runs_plugin_files_a_check_does_not_trust(tmp_path):
     res = runner.invoke(app, ["check", str(sc), "--set", "numerics.points=257", "--set", "numerics.scheme=spectral"])
     assert res.exit_code == 0, res.output
     assert not marker.exists()
-    assert "per time step" in res.output  # no pilot: the cost of a typical step
+    assert "predicted cost:" not in res.output  # no pilot: budget's prediction from the steps only
 
 
 def test_a_run_within_its_prediction_runs(tmp_path):

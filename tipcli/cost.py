@@ -1,20 +1,20 @@
-"""The predicted cost of a run, for ``check`` (which prints it) and ``run`` (which refuses one
-that would take longer than ``DEFAULT_MAX_SECONDS`` unless a wall-clock budget allows it).
+"""The cost of a large error-controlled run counted before it starts, for ``check`` (which
+prints it) and ``run``; both refuse the run with it when it is too long or beyond what the scheme
+was measured to finish, unless a wall-clock budget bounds it.
 
-The scheme's own cost model (``cost_model``, in ``core/cost.py``) turns the work its time
-integration will do into computer time at the requested points. An explicit scheme's steps are
-predicted from its first state (``budget.predict_work``); an error-controlled scheme chooses its
-own steps, so their number (and its solver's Jacobians and factorisations) is counted on a pilot
-run of the same scenario at ``PILOT_POINTS`` points, which the error control makes take about
-as many steps as the run itself (measured on the main job from 65 to 769 points:
-benchmarks/bench_spectral_cost.py). A scheme without a cost model is not predicted.
+Every scheme's cost per step (``cost_model``, in ``core/cost.py``) is what ``budget`` predicts
+the run's seconds with, from the steps it predicts before building anything. An error-controlled
+scheme chooses its own steps, so above ``PILOT_ABOVE`` points their number (and its solver's
+Jacobians and factorisations, which cost O(n^3) each) is counted on a pilot run of the same
+scenario at ``PILOT_POINTS`` points, which the error control makes take about as many steps as
+the run itself (measured on the main job from 65 to 769 points: benchmarks/bench_spectral_cost.py).
 """
 from __future__ import annotations
 
 import math
 from typing import Optional
 
-DEFAULT_MAX_SECONDS = 300.0  # a run predicted to take longer is refused unless numerics.max_seconds allows it
+from .budget import MAX_SECONDS as DEFAULT_MAX_SECONDS  # the one limit of a run without a budget
 PILOT_POINTS = 65            # points of the pilot run that counts an error-controlled scheme's work
 PILOT_SECONDS = 30.0         # the pilot's own wall-clock budget (its counts are scaled up when it stops early)
 PILOT_ABOVE = 129            # below this many points the run costs about what a pilot would: no pilot
@@ -52,20 +52,13 @@ def _pilot_counters(sc) -> Optional[dict]:
 
 
 def predict_cost(sc, built):
-    """The run's predicted cost (``core.cost.Cost``) at its points, or None when its scheme has no
-    cost model or its work cannot be counted before it runs."""
+    """The cost (``core.cost.Cost``) of an error-controlled run above PILOT_ABOVE points, counted
+    on a pilot; None otherwise (``budget``'s prediction from the steps then stands alone)."""
     model = getattr(type(built.stepper), "cost_model", None)
-    if model is None:
-        return None
     points = sc.numerics.points
-    if not built.stepper.error_controlled:
-        work = built.work
-        if work is None or work.steps is None or not math.isfinite(work.steps):
-            return None
-        return model(points, {"steps": work.steps})
-    if points <= PILOT_ABOVE or sc.unloaded_plugins:
+    if model is None or not built.stepper.error_controlled or points <= PILOT_ABOVE or sc.unloaded_plugins:
         # A small run costs what its pilot would; plugin files not trusted are never run.
-        return model(points, None)
+        return None
     counters = _pilot_counters(sc)
     return model(points, counters) if counters is not None else None
 
@@ -80,8 +73,10 @@ def refusal(sc, cost) -> Optional[str]:
         return None
     if cost.seconds <= DEFAULT_MAX_SECONDS and not cost.beyond:
         return None
-    why = (f"more than the default limit of {DEFAULT_MAX_SECONDS:g} s" if cost.seconds > DEFAULT_MAX_SECONDS
-           else cost.beyond)
+    from .budget import _duration
+
+    why = (f"more than the {_duration(DEFAULT_MAX_SECONDS)} a run may take without a budget"
+           if cost.seconds > DEFAULT_MAX_SECONDS else cost.beyond)
     return (f"the {sc.numerics.scheme} scheme at {sc.numerics.points} points would take {cost.describe()}: {why}. "
             f"Set numerics.max_seconds (or --max-seconds for tipcli run) to run it within that wall-clock "
             f"budget, or use fewer points")

@@ -333,7 +333,8 @@ def test_cross_check_agrees_on_a_smooth_tip(tmp_path):
     assert res.exit_code == 0, res.output
     notes = json.loads((out / "summary.json").read_text())["notes"]
     line = next(n for n in notes if n.startswith("cross-check with scheme 'spectral' at 17 points"))
-    assert "disagree" not in line and "warning:" not in res.output
+    # (the run's own error estimate may warn that 21 points miss the default accuracy; the check does not)
+    assert "disagree" not in line and "warning: cross-check" not in res.output
     apart = [float(x) for x in __import__("re").findall(r"\(([0-9.eE+-]+)% apart\)", line)]
     assert len(apart) == 2 and max(apart) < 1.0
 
@@ -453,6 +454,13 @@ def test_property_table_whose_products_overflow_is_refused_without_a_warning(tmp
         'extensibility = { profile = "cos2", scale = 1.0, width = 1.0 }',
         'extensibility = { profile = "table", file = "ext.csv" }'))
     refused(p, "wall.extensibility.file", "ext.csv", "overflow")
+
+
+def test_stress_scale_that_overflows_when_squared_is_refused_without_a_warning(tmp_path):
+    """turgor 1e100 on a wall of 1e-99 (each within its own range) passed check with overflow
+    warnings, no predicted steps and a yield stress of NaN."""
+    fig9 = ROOT / "scenarios" / "fig9.toml"
+    refused(fig9, "cell.turgor", "P R / (2 delta)", "overflow", sets=["cell.turgor=1e100", "cell.wall_thickness=1e-99"])
 
 
 def test_hill_coupling_at_one_is_refused_for_every_scheme(tmp_path):

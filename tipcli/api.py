@@ -200,7 +200,9 @@ def simulate(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overri
         folder = claim(Path(out), "run", overwrite=overwrite)
     try:
         cb = make_progress(progress or "none")
-        result = _result(built, step_loop(built, callbacks=(cb,) if cb else ()))
+        run = step_loop(built, callbacks=(cb,) if cb else ())
+        _estimate(scenario, set, built, run)
+        result = _result(built, run)
         if folder is not None:
             from .output.writer import write_run_folder
 
@@ -209,6 +211,22 @@ def simulate(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overri
         if folder is not None:
             folder.abandon()
     return result
+
+
+def _estimate(source, overrides, built, run) -> None:
+    """The run's own error estimate (accuracy.run_error_estimate) on ``run``: with coarser runs of
+    the same file where the scheme needs them (a dict scenario has only the scheme's own estimate)."""
+    from .accuracy import rerun_from, run_error_estimate
+
+    rerun = None
+    if isinstance(source, (str, Path)) and (overrides is None or not isinstance(overrides, Mapping)):
+        rerun = rerun_from(Path(source), [str(o) for o in (overrides or [])])
+    try:
+        places = built.stepper.places() if run.final is not None and run.status != "failed" else ()
+        run.error_estimate = run_error_estimate(built, run, rerun, places)
+    except Exception as exc:  # the estimate never breaks a finished run: it says it has none
+        run.error_estimate = {"value": None, "basis": f"none: the estimate failed ({type(exc).__name__}: {exc})",
+                              "met": None, "non_smooth": []}
 
 
 @dataclass
@@ -255,14 +273,17 @@ FULL_STEADY_MAX_DEFAULT_POINTS = 65  # a scenario of the paper scheme may have h
 
 def steady(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overrides = None, *,
            mode: str = "analytic", tip_speed: Optional[float] = None, points: int = 2001,
-           collocation: Optional[int] = None) -> SteadyResult:
+           collocation: Optional[int] = None, tolerance: Optional[float] = None) -> SteadyResult:
     """The steady tip of a scenario (see SteadyResult); raises ScenarioError when it has none.
     ``collocation``: the points of the full solve (default: the scenario's numerics.points, so
-    that it solves the steady state of the scenario's own spectral run, at most 65)."""
+    that it solves the steady state of the scenario's own spectral run, at most 65).
+    ``tolerance``: the full solve's relative tip-speed error (default 1e-5): estimated from a
+    solve at 2N - 1 points, refined until it is met, up to 129 points (``extra["error_estimate"]``
+    says whether)."""
     sc = scenario if isinstance(scenario, Scenario) and set is None else load(scenario, set)
     if mode == "full":
         default = min(max(sc.numerics.points, 5), FULL_STEADY_MAX_DEFAULT_POINTS)
-        return _steady_full(sc, points, default if collocation is None else collocation)
+        return _steady_full(sc, points, default if collocation is None else collocation, tolerance)
     if mode != "analytic":
         raise ScenarioError(sc.file, "mode", f"unknown steady mode {mode!r} (known: analytic, full)")
     return _steady_analytic(sc, tip_speed, points)
@@ -299,9 +320,9 @@ def _steady_analytic(sc: Scenario, tip_speed: Optional[float], points: int) -> S
                         yield_stress=ys)
 
 
-def _steady_full(sc: Scenario, points: int, collocation: int) -> SteadyResult:
+def _steady_full(sc: Scenario, points: int, collocation: int, tolerance: Optional[float] = None) -> SteadyResult:
     from .core.steady import SteadyStateError
-    from .core.steady_full import translating_tip
+    from .core.steady_full import FULL_TOLERANCE, refined_translating_tip
     from .scenario.build import build
 
     built = build(sc)
@@ -316,7 +337,8 @@ def _steady_full(sc: Scenario, points: int, collocation: int) -> SteadyResult:
     if built.state.closed:
         raise ScenarioError(sc.file, "growth_zone.arc_length", "a closed meridian has no translating steady state")
     try:
-        tip = translating_tip(built.model, sc.growth_zone.arc_length, points=collocation)
+        tip, accuracy = refined_translating_tip(built.model, sc.growth_zone.arc_length, collocation,
+                                                tolerance=FULL_TOLERANCE if tolerance is None else tolerance)
     except SteadyStateError as exc:
         raise ScenarioError(sc.file, "wall", str(exc)) from None
     s = np.linspace(0.0, sc.growth_zone.arc_length, points)
@@ -327,7 +349,7 @@ def _steady_full(sc: Scenario, points: int, collocation: int) -> SteadyResult:
     shape = tip.on_grid(points, nu)
     ext = np.asarray(model.extensibility.fn(s, 0.0, s[-1], None), dtype=float)
     extra = {"mode": "full", "collocation_points": tip.points, "newton_iterations": tip.iterations,
-             "solve_seconds": tip.wall_seconds}
+             "solve_seconds": tip.wall_seconds, "error_estimate": accuracy.to_dict()}
     if built.reference is not None:
         ref = built.reference
         extra["error_vs_analytic"] = float(np.sqrt(np.mean((tip.curvature_at(ref.s) - ref.kappa_s) ** 2))

@@ -14,7 +14,7 @@ from ..core.model import Field, GrowthModel, PropertyFailure, shaped
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
 from ..core.scheme import FOLLOW_TIP, MATERIAL, CellState, Scheme
 from ..plugin_failures import PluginFailure
-from ..schemes import SCHEMES
+from ..schemes import SCHEMES, reconsider_auto
 from ..profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
 from ..schedule import Static, TimeProfile
 from ..budget import (MAX_OUTLINE_POINTS, RunBudget, WorkEstimate, default_memory_budget, predict_outline_points,
@@ -174,6 +174,7 @@ def build(sc: Scenario) -> BuiltScenario:
     limits.check_resolution(sc, _grid_geometry(outline.r, outline.z, outline.closed))
     initial_shape = Shape.from_geometry(start, start.s)
     _check_ranges(sc, x, initial_shape)
+    limits.check_stress_scale(sc, table)
     cautions = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, error_controlled)
     notes: list[str] = list(cautions)
 
@@ -222,12 +223,24 @@ def build(sc: Scenario) -> BuiltScenario:
         w.extensibility = Static(pre)
         notes.append(f"extensibility built so the analytic steady shape translates at {speed:g}")
     model.extensibility = _field(w.extensibility, "extensibility", "wall.extensibility", 0.0)
+    junction = limits.dome_junction_notes(sc, fine_shape.at(), table)
+    notes.extend(junction)
+    cautions.extend(junction)
 
     state = CellState.from_outline(outline)
     boundary = BOUNDARY[sc.growth_zone.boundary]
     if state.closed and boundary == FOLLOW_TIP:
         raise ScenarioError(sc.file, "growth_zone.boundary",
                             "a growth zone covering the whole sphere needs boundary = \"material\"")
+
+    def paper_accepts() -> bool:
+        try:
+            limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, False)
+        except ScenarioError:
+            return False
+        return True
+
+    reconsider_auto(sc, model, state, paper_accepts)  # "auto" where the solution is not smooth
     cls = SCHEMES[sc.numerics.scheme]
     given = dict(safety=sc.numerics.safety, dt=sc.numerics.dt, tolerance=sc.numerics.tolerance,
                  end_condition=sc.numerics.end_condition)
@@ -292,8 +305,11 @@ def _predict(sc: Scenario, stepper: Scheme, outline_points: int, memory: Optiona
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             ev = stepper.evaluate()
-    except NumericalInstability:  # the run stops at t = 0 with its diagnosis (a plugin's, say)
+    except PropertyFailure:  # a property (a plugin's, say) fails: the run stops at t = 0 with its diagnosis
         return WorkEstimate(outline_points, sc.stop.t_end / sc.output.every, None, None, 0.0)
+    except NumericalInstability as exc:
+        raise ScenarioError(sc.file, "wall", f"the initial state cannot be evaluated ({exc.what}): check the sizes "
+                                             f"of cell.turgor and the wall's properties together") from None
     rates = np.concatenate((np.ravel(ev.rates.s), np.ravel(ev.rates.theta), np.ravel(ev.velocity.normal)))
     if not np.all(np.isfinite(rates)):
         raise ScenarioError(sc.file, "wall", "the strain rates on the initial shape are not finite: the values "

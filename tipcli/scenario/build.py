@@ -216,10 +216,10 @@ def build(sc: Scenario) -> BuiltScenario:
         if model.yield_stress is not None:
             ys = np.asarray(model.yield_stress(reference.s, 0.0, reference.growth_length), dtype=float)
         try:
-            table = steady_extensibility(reference, speed, turgor(0.0), sc.cell.wall_thickness, ys)
+            steady_table = steady_extensibility(reference, speed, turgor(0.0), sc.cell.wall_thickness, ys)
         except SteadyStateError as exc:
             raise ScenarioError(sc.file, "wall.extensibility", str(exc)) from None
-        pre = Precomputed(table, f"steady-extensibility (tip speed {speed:g})")
+        pre = Precomputed(steady_table, f"steady-extensibility (tip speed {speed:g})")
         w.extensibility = Static(pre)
         notes.append(f"extensibility built so the analytic steady shape translates at {speed:g}")
     model.extensibility = _field(w.extensibility, "extensibility", "wall.extensibility", 0.0)

@@ -4,6 +4,9 @@ The stable Python API is what ``__all__`` names (see docs/python.md)::
 
     import tipcli
     result = tipcli.simulate("fucus", set={"stop.t_end": 1.0})  # a shipped scenario, or a TOML file
+    again = tipcli.open(result.write("runs/fucus"))              # a run folder read back
+
+Use ``import tipcli`` (not ``from tipcli import *``, which would hide the built-in ``open``).
 
 The names are imported on first use, so ``import tipcli`` (and ``tipcli --help``) stays light.
 """
@@ -11,13 +14,17 @@ The names are imported on first use, so ``import tipcli`` (and ``tipcli --help``
 from ._version import __version__
 
 __all__ = ["__version__", "load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy",
-           "fit", "Result", "SteadyResult", "Scenario", "ScenarioError"]
+           "fit", "open", "Result", "SteadyResult", "Scenario", "ScenarioError"]
 
 _API = {"load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy", "fit", "Result",
         "SteadyResult"}
 
 
 def __getattr__(name):
+    if name == "open":  # a run folder read back (api.open_run); no module of tipcli binds the name
+        from .api import open_run
+
+        return open_run
     if name in _API:
         from . import api
 

@@ -119,13 +119,15 @@ def load(source: Union[PathLike, Mapping[str, Any], Scenario], set: Overrides = 
     return sc
 
 
-@dataclass
+@dataclass(repr=False)
 class Result:
     """A finished run: its status, the arrays of its last state and its history.
 
     ``profile``: name -> array along the final meridian (the columns of profile.csv);
     ``history``: name -> array over the recorded steps (history.csv); ``outlines``: the
-    recorded outlines as ``(t, r, z)``; ``units``: unit of length, stress, time and speed.
+    recorded outlines as ``(t, r, z)``; ``units``: unit of length, stress, time and speed;
+    ``summary``: what summary.json holds (``summary["columns"]``: the unit of every column).
+    A result read back from a folder (``tipcli.open``) has no ``built``/``run``.
     """
 
     status: str
@@ -136,9 +138,19 @@ class Result:
     history: dict
     outlines: list
     summary: dict
-    built: Any = field(repr=False)
-    run: Any = field(repr=False)
+    built: Any = None
+    run: Any = None
     written: Optional[Path] = None
+
+    def __repr__(self) -> str:
+        from .results import result_repr
+
+        return result_repr(self)
+
+    def _repr_html_(self) -> str:
+        from .results import result_html
+
+        return result_html(self)
 
     @property
     def ok(self) -> bool:
@@ -146,37 +158,63 @@ class Result:
 
     @property
     def tip_speed(self) -> Optional[float]:
-        return self.run.tip_speed
+        """The tip speed of the last state (``units["speed"]``)."""
+        if self.run is not None:
+            return self.run.tip_speed
+        return self.summary.get("tip_speed")
+
+    def to_dataframe(self, table: str = "history"):
+        """``table`` ("history" or "profile") as a pandas DataFrame (units in ``df.attrs["units"]``);
+        needs pandas (``pip install "tipcli[xarray]"``)."""
+        from .results import to_dataframe
+
+        return to_dataframe(self, table)
+
+    def to_xarray(self):
+        """An xarray Dataset: the final profile along ``s``, the history along ``t``, every
+        variable's ``units`` and ``long_name`` in its attrs, the scenario and provenance in the
+        Dataset's attrs; needs xarray (``pip install "tipcli[xarray]"``)."""
+        from .output.fields import dataset
+
+        return dataset(self.profile, self.history, self.summary)
 
     def write(self, out: PathLike, overwrite: bool = False, plots: bool = True) -> Path:
         """Write the files of ``tipcli run`` into ``out`` (see docs/outputs.md: an earlier result
-        is kept unless ``overwrite``); returns the folder written."""
+        is kept unless ``overwrite``), and fields.nc where xarray is installed; returns the folder
+        written."""
         from .output.folders import claim
         from .output.writer import write_run_folder
 
+        if self.built is None or self.run is None:
+            raise ValueError(f"this result was read from {self.written}: it is written there already "
+                             "(tipcli writes a run folder from the run itself)")
         folder = claim(Path(out), "run", overwrite=overwrite)
         try:
-            self.written = write_run_folder(self.built, self.run, folder, plots=plots).path
+            self.written = write_run_folder(self.built, self.run, folder, plots=plots, fields=True,
+                                            provenance=self.summary.get("provenance")).path
         finally:
             folder.abandon()
         return self.written
 
 
 def _result(built, run) -> Result:
-    from .output.writer import PROFILE_COLUMNS, profile_rows, summary_dict
+    from .output.writer import run_tables, summary_dict
 
     sc = built.scenario
-    profile = {}
-    if run.final is not None:
-        rows = profile_rows(built, run.final, run.final_s)
-        for i, name in enumerate(PROFILE_COLUMNS):
-            profile[name] = np.array([np.nan if row[i] is None else row[i] for row in rows], dtype=float)
-    keys = list(run.history[0]) if run.history else []
-    history = {k: np.array([row.get(k, np.nan) for row in run.history], dtype=float) for k in keys}
+    profile, history = run_tables(built, run)
     outlines = [(snap.time, snap.r.copy(), snap.z.copy()) for snap in run.snapshots]
     return Result(status=run.status, stop_reason=run.stop_reason, scheme=sc.numerics.scheme,
                   units={k: sc.unit(k) for k in ("length", "stress", "time", "speed")}, profile=profile,
                   history=history, outlines=outlines, summary=summary_dict(built, run), built=built, run=run)
+
+
+def open_run(path: PathLike) -> Result:
+    """A run folder tipcli wrote (``tipcli run``, ``simulate(out=...)``, ``Result.write``) read
+    back as a Result: its tables, summary, units and outlines (``tipcli.open``). Raises
+    ``tipcli.results.ResultsError`` (a ValueError) for a folder that is not one."""
+    from .results import read_run
+
+    return Result(**read_run(path))
 
 
 def simulate(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overrides = None, *,
@@ -206,7 +244,8 @@ def simulate(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overri
         if folder is not None:
             from .output.writer import write_run_folder
 
-            result.written = write_run_folder(built, result.run, folder, plots=plots).path
+            result.written = write_run_folder(built, result.run, folder, plots=plots, fields=True,
+                                              provenance=result.summary.get("provenance")).path
     finally:
         if folder is not None:
             folder.abandon()

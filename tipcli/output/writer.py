@@ -15,6 +15,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from .._version import __version__
+from .fields import clean as _clean
 from .folders import OutputFolder, as_folder
 
 PROFILE_COLUMNS = ("s", "r", "z", "phi", "kappa_s", "kappa_theta", "sigma_s", "sigma_theta", "sigma_e",
@@ -68,19 +69,6 @@ def column_units(sc, history_cols: Optional[Sequence[str]] = None) -> dict:
     return {"profile.csv": profile, "history.csv": history, "outline.csv": outline}
 
 
-def _clean(value):
-    """JSON-safe value: numpy scalars to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def write_json(path: Path, data: dict) -> None:
     path.write_text(json.dumps(_clean(data), indent=2) + "\n", encoding="utf-8")
 
@@ -128,6 +116,19 @@ def profile_rows(built, ev, s=None):
             ev.rates.s, ev.rates.theta, ev.velocity.tangential, ev.velocity.normal, ev.extensibility, nu,
             ev.yield_stress)
     return list(zip(*cols))
+
+
+def run_tables(built, result) -> tuple[dict, dict]:
+    """The run's profile (name -> array along the final meridian, the columns of profile.csv) and
+    history (name -> array over the recorded rows, the columns of history.csv), as floats."""
+    profile = {}
+    if result.final is not None:
+        rows = profile_rows(built, result.final, result.final_s)
+        for i, name in enumerate(PROFILE_COLUMNS):
+            profile[name] = np.array([np.nan if row[i] is None else row[i] for row in rows], dtype=float)
+    keys = list(result.history[0]) if result.history else []
+    history = {k: np.array([row.get(k, np.nan) for row in result.history], dtype=float) for k in keys}
+    return profile, history
 
 
 def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
@@ -186,11 +187,12 @@ def write_run(built, result, out, plots: bool = True, provenance: Optional[dict]
 
 
 def write_run_folder(built, result, out, plots: bool = True, provenance: Optional[dict] = None,
-                     figures=None) -> OutputFolder:
+                     figures=None, fields: bool = False) -> OutputFolder:
     """``write_run``, returning the OutputFolder (its ``problems`` name figures that failed).
 
     ``figures``: a ``figure_process.FigureProcess`` that draws the figures while the tables are
-    written (None: drawn here, after the tables)."""
+    written (None: drawn here, after the tables). ``fields``: also write fields.nc where xarray
+    is installed (tipcli.output.fields)."""
     summary = {}
 
     def fill(stage: Path) -> list:
@@ -215,6 +217,11 @@ def write_run_folder(built, result, out, plots: bool = True, provenance: Optiona
                 n = len(snap.r)
                 regions = ["growth" if i < snap.growth_points else "shank" for i in range(n)]
                 w.writerows(zip([_fmt(snap.time)] * n, range(n), _floats(snap.r), _floats(snap.z), regions))
+        if fields:
+            from .fields import available, write_fields
+
+            if available():
+                write_fields(stage, *run_tables(built, result), _clean(summary))
         write_json(stage / "summary.json", summary)  # complete before any figure is tried
         problems = []
         if plots:

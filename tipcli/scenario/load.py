@@ -224,6 +224,17 @@ class Scenario:
     overrides: tuple = ()  # the --set values applied to the file, in order
     unloaded_plugins: list = field(default_factory=list)  # what was not checked: plugin files not loaded
 
+    def __repr__(self) -> str:
+        """One line (the dataclass's own repr is kilobytes): name, file, units, scheme, points,
+        end time and the changed keys."""
+        unit = self.unit("time")
+        t_end = f"{self.stop.t_end:g}" if isinstance(self.stop.t_end, (int, float)) else str(self.stop.t_end)
+        changed = f", set={list(self.overrides)!r}" if self.overrides else ""
+        text = (f"<tipcli.Scenario {self.name!r} from {str(self.file)!r}: units {self.units}, scheme "
+                f"{self.numerics.scheme}, {self.numerics.points} points, t_end {t_end}"
+                f"{'' if unit == '1' else ' ' + unit}{changed}>")
+        return text if len(text) < 990 else text[:985] + " ...>"
+
     @property
     def physical(self) -> bool:
         return self.units != "nondimensional"

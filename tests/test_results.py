@@ -1,0 +1,168 @@
+"""A run's result in a notebook: its short repr, pandas tables, the xarray Dataset with units,
+fields.nc, and a run folder read back by tipcli.open (tipcli.results, tipcli.output.fields)."""
+from __future__ import annotations
+
+import builtins
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tipcli
+from tipcli.results import ResultsError
+
+ROOT = Path(__file__).resolve().parents[1]
+SCEN = ROOT / "scenarios"
+QUICK = {"stop.t_end": 0.05, "numerics.points": 21}
+
+
+@pytest.fixture(scope="module")
+def fucus():
+    return tipcli.simulate(SCEN / "fucus.toml", set=QUICK)
+
+
+@pytest.fixture(scope="module")
+def physical():
+    """A scenario in physical units (um, MPa, min): the units the Dataset must carry."""
+    return tipcli.simulate(SCEN / "root-hair.toml", set={"stop.t_end": 0.02, "numerics.points": 21})
+
+
+def test_the_repr_is_short_and_says_what_ran_how_it_ended_and_where_it_went(fucus, tmp_path):
+    text = repr(fucus)
+    assert len(text) < 1000
+    assert "fucus" in text and fucus.status in text and fucus.stop_reason in text
+    assert "not written" in text
+    assert f"tip speed: {fucus.tip_speed:.4g}" in text
+    html = fucus._repr_html_()
+    assert html.startswith("<table>") and "<th" in html and fucus.status in html and len(html) < 3000
+    written = fucus.write(tmp_path / "run", plots=False)
+    assert str(written) in repr(fucus)
+
+
+def test_the_repr_carries_the_units_of_a_physical_run(physical):
+    text = repr(physical)
+    assert len(text) < 1000 and "um/min" in text and " min" in text
+
+
+def test_a_scenario_repr_is_one_short_line():
+    sc = tipcli.load(SCEN / "fucus.toml", set={"stop.t_end": 0.5})
+    text = repr(sc)
+    assert len(text) < 1000 and "\n" not in text
+    assert "'fucus'" in text and "stop.t_end=0.5" in text and str(sc.numerics.points) in text
+
+
+def test_to_dataframe_gives_the_tables_with_their_units(fucus):
+    pd = pytest.importorskip("pandas")
+    hist = fucus.to_dataframe()
+    assert isinstance(hist, pd.DataFrame) and list(hist.columns) == list(fucus.history)
+    assert np.array_equal(hist["t"].to_numpy(), fucus.history["t"])
+    prof = fucus.to_dataframe("profile")
+    assert len(prof) == 21 and np.array_equal(prof["kappa_s"].to_numpy(), fucus.profile["kappa_s"])
+    assert prof.attrs["units"]["kappa_s"] == fucus.summary["columns"]["profile.csv"]["kappa_s"]
+    with pytest.raises(ValueError, match="known: history, profile"):
+        fucus.to_dataframe("outline")
+
+
+def test_without_pandas_or_xarray_the_error_names_the_extra(fucus, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
+    monkeypatch.setitem(sys.modules, "xarray", None)
+    with pytest.raises(ImportError, match=r'pip install "tipcli\[xarray\]"'):
+        fucus.to_dataframe()
+    with pytest.raises(ImportError, match=r"xarray is not installed"):
+        fucus.to_xarray()
+
+
+def test_to_xarray_has_the_fields_along_s_and_the_history_along_t_with_units(physical):
+    pytest.importorskip("xarray")
+    ds = physical.to_xarray()
+    cols = physical.summary["columns"]
+    assert ds["kappa_s"].dims == ("s",) and ds["tip_speed"].dims == ("t",)
+    assert np.array_equal(ds["s"].values, physical.profile["s"])
+    assert np.array_equal(ds["sigma_s"].values, physical.profile["sigma_s"])
+    assert np.array_equal(ds["tip_z"].values, physical.history["tip_z"])
+    for name in list(ds.data_vars) + list(ds.coords):
+        table = "profile.csv" if ds[name].dims == ("s",) else "history.csv"
+        assert ds[name].attrs["units"] == cols[table][name], name
+        assert ds[name].attrs["long_name"] and ds[name].attrs["long_name"] != name, name
+    assert ds["kappa_s"].attrs["units"] == "1/um" and ds["sigma_s"].attrs["units"] == "MPa"
+    assert ds["t"].attrs["units"] == "min" and ds["tip_speed"].attrs["units"] == "um/min"
+    assert ds.attrs["status"] == physical.status and ds.attrs["Conventions"].startswith("CF")
+    assert json.loads(ds.attrs["scenario"])["name"] == physical.summary["scenario"]["name"]
+    assert json.loads(ds.attrs["provenance"]) == json.loads(json.dumps(physical.summary["provenance"]))
+
+
+def test_write_adds_fields_nc_that_xarray_opens_with_units_and_scenario(physical, tmp_path, monkeypatch):
+    xr = pytest.importorskip("xarray")
+    for lib in ("netCDF4", "h5netcdf"):  # as after a plain pip install xarray: SciPy's NetCDF 3 only
+        monkeypatch.setitem(sys.modules, lib, None)
+    folder = physical.write(tmp_path / "root", plots=False)
+    path = folder / "fields.nc"
+    assert path.read_bytes()[:3] == b"CDF"  # NetCDF 3 (SciPy's writer)
+    with xr.open_dataset(path) as ds:  # the engine xarray picks itself
+        assert np.array_equal(ds["kappa_s"].values, physical.profile["kappa_s"])
+        assert np.array_equal(ds["t"].values, physical.history["t"])
+        assert ds["sigma_theta"].attrs["units"] == "MPa"
+        assert ds["sigma_theta"].attrs["long_name"] == "circumferential wall stress"
+        assert json.loads(ds.attrs["scenario"]) == json.loads((folder / "scenario.json").read_text())
+    with xr.open_dataset(path, engine="scipy") as ds:
+        xr.testing.assert_identical(ds.load(), physical.to_xarray())
+
+
+def test_open_reads_a_run_folder_back_into_the_same_result(physical, tmp_path):
+    xr = pytest.importorskip("xarray")
+    folder = tipcli.simulate(SCEN / "root-hair.toml", set={"stop.t_end": 0.02, "numerics.points": 21},
+                             out=tmp_path / "api", plots=False).written
+    again = tipcli.open(folder)
+    assert isinstance(again, tipcli.Result)
+    assert (again.status, again.stop_reason, again.scheme) == (physical.status, physical.stop_reason, physical.scheme)
+    assert again.units == physical.units and list(again.history) == list(physical.history)
+    assert again.tip_speed == pytest.approx(physical.tip_speed, rel=1e-12)
+    assert len(again.outlines) == len({t for t, _, _ in physical.outlines})
+    assert np.allclose(again.outlines[-1][1], physical.outlines[-1][1], rtol=1e-9)
+    assert len(repr(again)) < 1000 and str(folder) in repr(again)
+    written = physical.write(tmp_path / "written", plots=False)
+    xr.testing.assert_identical(tipcli.open(written).to_xarray(), physical.to_xarray())
+
+
+def test_open_without_fields_nc_reads_the_csv_files_to_their_ten_digits(physical, tmp_path):
+    xr = pytest.importorskip("xarray")
+    folder = physical.write(tmp_path / "run", plots=False)
+    (folder / "fields.nc").unlink()
+    again = tipcli.open(folder)
+    xr.testing.assert_allclose(again.to_xarray(), physical.to_xarray(), rtol=1e-9)
+    assert again.to_xarray().attrs == physical.to_xarray().attrs
+    with pytest.raises(ValueError, match="written there already"):
+        again.write(tmp_path / "copy")
+
+
+def test_open_refuses_a_folder_tipcli_did_not_write(tmp_path):
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "history.csv").write_text("t\n0\n")
+    with pytest.raises(ResultsError, match=r"mine: not a folder tipcli wrote"):
+        tipcli.open(tmp_path / "mine")
+    with pytest.raises(ResultsError, match="no such folder"):
+        tipcli.open(tmp_path / "missing")
+    steady = tipcli.steady(SCEN / "fig9.toml", points=101).write(tmp_path / "steady")
+    with pytest.raises(ResultsError, match="a 'steady' folder; tipcli.open reads run folders"):
+        tipcli.open(steady)
+
+
+def test_tipcli_open_leaves_the_builtin_open_alone():
+    assert "open" in tipcli.__all__ and tipcli.open is not builtins.open
+    assert tipcli.open.__module__ == "tipcli.api"
+    import importlib
+
+    api = importlib.import_module("tipcli.api")
+    assert "open" not in vars(api) and "open" not in vars(tipcli)
+
+
+def test_help_imports_neither_xarray_pandas_matplotlib_nor_scipy():
+    code = ("import sys\nfrom tipcli.launch import main\nsys.argv = ['tipcli', '--help']\n"
+            "try:\n    main()\nexcept SystemExit:\n    pass\n"
+            "print('HEAVY', sorted({m.split('.')[0] for m in sys.modules} & "
+            "{'xarray', 'pandas', 'matplotlib', 'scipy'}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert "Usage" in out and out.strip().splitlines()[-1] == "HEAVY []"

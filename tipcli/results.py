@@ -1,0 +1,174 @@
+"""A run's result as a notebook shows it: a short repr and an HTML table, its tables as pandas
+DataFrames, and a run folder read back (``tipcli.open``); the xarray Dataset and fields.nc are
+``tipcli.output.fields``.
+
+pandas is optional (``pip install "tipcli[xarray]"``): it is imported only inside
+``to_dataframe``, so ``import tipcli`` and ``tipcli --help`` stay light.
+"""
+from __future__ import annotations
+
+import html
+import json
+import math
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+
+class ResultsError(ValueError):
+    """A folder cannot be read back as a tipcli result; the message names the folder and why."""
+
+
+def _number(value) -> Optional[str]:
+    if value is None:
+        return None
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    return f"{v:.4g}" if math.isfinite(v) else str(v)
+
+
+def _with_unit(value, unit: str) -> str:
+    text = _number(value)
+    if text is None:
+        return "none"
+    return text if unit in ("1", "") else f"{text} {unit}"
+
+
+def key_numbers(result) -> list[tuple[str, str]]:
+    """(label, value with its unit) of what a result shows first: the scenario, how it ended, the
+    key numbers and where it was written."""
+    s = result.summary
+    u = result.units
+    rows = [("scenario", str(s.get("scenario", {}).get("name") or Path(str(s.get("scenario_file", "?"))).stem)),
+            ("status", f"{result.status}: {result.stop_reason}" if result.stop_reason else result.status),
+            ("scheme", f"{result.scheme}, {s.get('points')} points"),
+            ("t_end", f"{_with_unit(s.get('t_end'), u.get('time', '1'))} "
+                      f"(asked {_with_unit(s.get('t_end_requested'), u.get('time', '1'))})"),
+            ("steps", str(s.get("steps"))),
+            ("tip speed", _with_unit(s.get("tip_speed"), u.get("speed", "1"))),
+            ("tip advance", _with_unit(s.get("tip_advance"), u.get("length", "1")))]
+    est = s.get("error_estimate")
+    if isinstance(est, dict) and est.get("value") is not None:
+        rows.append(("error estimate", _number(est["value"]) + (" (met)" if est.get("met") else
+                                                                 " (missed)" if est.get("met") is False else "")))
+    if s.get("wall_seconds") is not None:
+        rows.append(("wall time", f"{_number(s['wall_seconds'])} s"))
+    rows.append(("written", str(result.written) if result.written is not None else "not written"))
+    return rows
+
+
+def result_repr(result) -> str:
+    """A few lines: what ran, how it ended, the key numbers with units, where it was written."""
+    rows = key_numbers(result)
+    head = f"<tipcli.Result {rows[0][1]}: {rows[1][1]}>"
+    body = "\n".join(f"  {label}: {value}" for label, value in rows[2:])
+    text = head + "\n" + body
+    return text if len(text) < 990 else text[:985] + " ...>"
+
+
+def result_html(result) -> str:
+    """The key numbers as a small HTML table (a notebook's rich display)."""
+    rows = "".join(f"<tr><th style='text-align:left'>{html.escape(label)}</th>"
+                   f"<td style='text-align:left'>{html.escape(value)}</td></tr>" for label, value in key_numbers(result))
+    return f"<table><caption>tipcli.Result</caption>{rows}</table>"
+
+
+# ----------------------------------------------------------------------------- tables
+
+
+def _columns(result, table: str) -> dict:
+    return (result.summary.get("columns") or {}).get(f"{table}.csv") or {}
+
+
+def to_dataframe(result, table: str = "history"):
+    """``table`` ("history" or "profile") as a pandas DataFrame, one column per CSV column; the
+    units are in ``df.attrs["units"]``."""
+    from .output.fields import require
+
+    pd = require("pandas")
+    data = {"history": result.history, "profile": result.profile}
+    if table not in data:
+        raise ValueError(f"unknown table {table!r} (known: history, profile)")
+    df = pd.DataFrame({k: np.asarray(v) for k, v in data[table].items()})
+    units = _columns(result, table)
+    df.attrs["units"] = {k: units.get(k, "") for k in df.columns}
+    return df
+
+
+# ----------------------------------------------------------------------------- reading back
+
+
+def _read_csv_table(path: Path) -> dict:
+    import csv
+
+    with path.open(newline="", encoding="utf-8") as fh:
+        reader = csv.reader(fh)
+        header = next(reader, None)
+        if header is None:
+            return {}
+        rows = list(reader)
+    return {name: np.array([float(row[i]) if i < len(row) and row[i] != "" else np.nan for row in rows], dtype=float)
+            for i, name in enumerate(header)}
+
+
+def _read_outlines(path: Path) -> list:
+    tables: dict = {}
+    import csv
+
+    with path.open(newline="", encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            t = float(row["t"])
+            tables.setdefault(t, ([], []))
+            tables[t][0].append(float(row["r"]))
+            tables[t][1].append(float(row["z"]))
+    return [(t, np.array(r), np.array(z)) for t, (r, z) in tables.items()]
+
+
+def _ordered(values: dict, columns: dict) -> dict:
+    """``values`` in the order of the CSV columns (the order a run's Result has)."""
+    order = list(columns) + [k for k in values if k not in columns]
+    return {k: values[k] for k in order if k in values}
+
+
+def read_run(path) -> dict:
+    """The pieces of a ``tipcli.Result`` read from a run folder tipcli wrote (``tipcli run``,
+    ``tipcli.simulate(out=...)``): status, tables, summary, units and outlines. The arrays come
+    from ``fields.nc`` where it was written and xarray is installed (the run's own numbers),
+    otherwise from the CSV files (10 significant digits). Raises ResultsError for a folder that
+    is not a complete run folder of tipcli."""
+    from .output import fields
+    from .output.folders import MARKER, read_marker
+
+    folder = Path(path)
+    if not folder.is_dir():
+        raise ResultsError(f"{folder}: no such folder (tipcli.open reads a run folder tipcli wrote)")
+    mark = read_marker(folder)
+    if mark is None:
+        raise ResultsError(f"{folder}: not a folder tipcli wrote (it has no {MARKER} mark); "
+                           "tipcli.open reads the folders of tipcli run and tipcli.simulate(out=...)")
+    if mark.get("kind") != "run":
+        raise ResultsError(f"{folder}: a '{mark.get('kind')}' folder; tipcli.open reads run folders "
+                           "(tipcli run, tipcli.simulate(out=...)) only")
+    if mark.get("status") != "written":
+        raise ResultsError(f"{folder}: its results were not completely written (mark: {mark.get('status')})")
+    try:
+        summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ResultsError(f"{folder}: summary.json cannot be read ({exc})") from None
+    if not isinstance(summary, dict):
+        raise ResultsError(f"{folder}: summary.json does not hold a table")
+    columns = summary.get("columns") or {}
+    if (folder / fields.FIELDS_FILE).is_file() and fields.available():
+        profile, history = fields.read_fields(folder / fields.FIELDS_FILE)
+    else:
+        profile = _read_csv_table(folder / "profile.csv") if (folder / "profile.csv").is_file() else {}
+        history = _read_csv_table(folder / "history.csv") if (folder / "history.csv").is_file() else {}
+    outlines = _read_outlines(folder / "outline.csv") if (folder / "outline.csv").is_file() else []
+    return dict(status=summary.get("status", mark.get("result", "")), stop_reason=summary.get("stop_reason", ""),
+                scheme=summary.get("scheme", ""), units=dict(summary.get("units") or {}),
+                profile=_ordered(profile, columns.get("profile.csv") or {}),
+                history=_ordered(history, columns.get("history.csv") or {}), outlines=outlines,
+                summary=summary, written=folder)

@@ -62,8 +62,13 @@ def test_to_dataframe_gives_the_tables_with_their_units(fucus):
     prof = fucus.to_dataframe("profile")
     assert len(prof) == 21 and np.array_equal(prof["kappa_s"].to_numpy(), fucus.profile["kappa_s"])
     assert prof.attrs["units"]["kappa_s"] == fucus.summary["columns"]["profile.csv"]["kappa_s"]
-    with pytest.raises(ValueError, match="known: history, profile"):
-        fucus.to_dataframe("outline")
+    outline = fucus.to_dataframe("outline")
+    assert list(outline.columns) == ["t", "index", "r", "z"] and outline.attrs["units"]["r"] == "1"
+    last = fucus.outlines[-1]
+    final = outline[outline["t"] == last[0]]
+    assert np.array_equal(final["r"].to_numpy(), last[1]) and final["index"].tolist() == list(range(len(last[1])))
+    with pytest.raises(ValueError, match="known: history, profile, outline"):
+        fucus.to_dataframe("outlines")
 
 
 def test_without_pandas_or_xarray_the_error_names_the_extra(fucus, monkeypatch):
@@ -122,6 +127,12 @@ def test_open_reads_a_run_folder_back_into_the_same_result(physical, tmp_path):
     assert again.tip_speed == pytest.approx(physical.tip_speed, rel=1e-12)
     assert len(again.outlines) == len({t for t, _, _ in physical.outlines})
     assert np.allclose(again.outlines[-1][1], physical.outlines[-1][1], rtol=1e-9)
+    import csv  # the outline table is outline.csv's rows (xarray brings pandas)
+
+    with (folder / "outline.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    table = physical.to_dataframe("outline")
+    assert len(table) == len(rows) and np.allclose(table["z"], [float(r["z"]) for r in rows], rtol=1e-9)
     assert len(repr(again)) < 1000 and str(folder) in repr(again)
     written = physical.write(tmp_path / "written", plots=False)
     xr.testing.assert_identical(tipcli.open(written).to_xarray(), physical.to_xarray())
@@ -166,3 +177,15 @@ def test_help_imports_neither_xarray_pandas_matplotlib_nor_scipy():
             "{'xarray', 'pandas', 'matplotlib', 'scipy'}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert "Usage" in out and out.strip().splitlines()[-1] == "HEAVY []"
+
+
+def test_without_xarray_a_run_is_written_without_fields_nc_and_read_back_from_its_csv(physical, tmp_path,
+                                                                                        monkeypatch):
+    monkeypatch.setitem(sys.modules, "xarray", None)
+    folder = physical.write(tmp_path / "plain", plots=False)
+    assert not (folder / "fields.nc").exists() and (folder / "profile.csv").is_file()
+    again = tipcli.open(folder)
+    assert list(again.profile) == list(physical.profile)
+    for name, values in physical.profile.items():
+        assert np.allclose(again.profile[name], values, rtol=1e-9, equal_nan=True), name
+    assert np.allclose(again.history["tip_z"], physical.history["tip_z"], rtol=1e-9)

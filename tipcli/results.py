@@ -83,15 +83,34 @@ def _columns(result, table: str) -> dict:
     return (result.summary.get("columns") or {}).get(f"{table}.csv") or {}
 
 
+def _outline_table(outlines) -> dict:
+    """The recorded outlines as the columns of outline.csv (an outline recorded twice at one time
+    once, as outline.csv has it)."""
+    kept, last = [], None
+    for t, r, z in outlines:
+        if last is None or t > last:
+            kept.append((t, r, z))
+            last = t
+    if not kept:
+        return {"t": np.zeros(0), "index": np.zeros(0, dtype=int), "r": np.zeros(0), "z": np.zeros(0)}
+    return {"t": np.concatenate([np.full(len(r), t, dtype=float) for t, r, _ in kept]),
+            "index": np.concatenate([np.arange(len(r)) for _, r, _ in kept]),
+            "r": np.concatenate([np.asarray(r, dtype=float) for _, r, _ in kept]),
+            "z": np.concatenate([np.asarray(z, dtype=float) for _, _, z in kept])}
+
+
 def to_dataframe(result, table: str = "history"):
-    """``table`` ("history" or "profile") as a pandas DataFrame, one column per CSV column; the
-    units are in ``df.attrs["units"]``."""
+    """``table`` ("history", "profile" or "outline": t, index, r, z of every recorded outline, as
+    outline.csv) as a pandas DataFrame, one column per CSV column; the units are in
+    ``df.attrs["units"]``."""
     from .output.fields import require
 
     pd = require("pandas")
     data = {"history": result.history, "profile": result.profile}
+    if table == "outline":
+        data["outline"] = _outline_table(result.outlines)
     if table not in data:
-        raise ValueError(f"unknown table {table!r} (known: history, profile)")
+        raise ValueError(f"unknown table {table!r} (known: history, profile, outline)")
     df = pd.DataFrame({k: np.asarray(v) for k, v in data[table].items()})
     units = _columns(result, table)
     df.attrs["units"] = {k: units.get(k, "") for k in df.columns}

@@ -118,10 +118,12 @@ def dataset(profile: dict, history: dict, summary: dict):
 
 
 def available() -> bool:
-    """True where xarray is installed (fields.nc is written)."""
-    import importlib.util
-
-    return importlib.util.find_spec("xarray") is not None
+    """True where xarray can be imported (fields.nc is written)."""
+    try:
+        import xarray  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def write_fields(folder: Path, profile: dict, history: dict, summary: dict) -> Optional[Path]:

@@ -131,6 +131,24 @@ def _load_plugins(plugin_files: Optional[List[Path]]) -> None:
         _interrupted("loading plugins", exc)
 
 
+def _predicted_cost(sc, built, show: bool):
+    """The run's predicted cost (its scheme's cost model, ``tipcli/cost.py``); printed with ``show``;
+    exit 2 with the prediction when the run would take too long for no budget given."""
+    from .cost import predict_cost, refusal
+    from .errors import ScenarioError
+
+    try:
+        cost = predict_cost(sc, built)
+    except KeyboardInterrupt as exc:
+        _interrupted("predicting the run's cost", exc)
+    if cost is not None and show:
+        typer.echo(f"predicted cost: {cost.describe()}")
+    why = refusal(sc, cost)
+    if why is not None:
+        _fail(str(ScenarioError(sc.file, "numerics.points", why)))
+    return cost
+
+
 def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional[List[Path]] = None,
           build: bool = True, trust_plugins: bool = True):
     """The scenario (and, with ``build``, the assembled run); exit 2 with one message when invalid."""
@@ -285,6 +303,7 @@ def _run_command(scenario, out, set_, progress, no_plots, plugin, accuracy, over
     budget_sets = _budget_sets(max_seconds, max_memory_mb)
     set_ = [*(set_ or []), *budget_sets]
     sc, built = _load(scenario, set_, plugin)
+    _predicted_cost(sc, built, show=False)
     target = accuracy if accuracy is not None else sc.numerics.accuracy
     if target is not None:  # an unreachable request is refused before anything runs or is written
         from .accuracy import reachable
@@ -416,6 +435,7 @@ def check(scenario: Path = _scenario_argument(),
         took = f" (about {_duration(work.seconds)})" if work.seconds is not None else ""
         typer.echo(f"predicted work: {work.outline_points} outline points, {work.records:.3g} recorded times"
                    f"{steps}{took}, {work.memory / 2**20:.3g} MiB held, {work.output_bytes / 2**20:.3g} MiB written")
+    _predicted_cost(sc, built, show=True)
     partly = " as far as it can be checked without its plugins" if sc.unloaded_plugins else ""
     typer.echo(f"{scenario}: ok{partly} ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
                f"t_end {sc.stop.t_end:g}{_unit(sc, 'time')})")
@@ -690,7 +710,11 @@ def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
                                          "folder (default: a new numbered folder beside it)."),
           fail_fast: bool = typer.Option(False, "--fail-fast", help="Cancel the members not started once one fails."),
           progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", **_choices("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
-          no_plots: bool = typer.Option(False, "--no-plots", help="Skip the members' PNG figures."),
+          member_figures: bool = typer.Option(False, "--member-figures", help="Draw each member's PNG figures too "
+                                              "(default: members write their tables; member_figures = true "
+                                              "in the scenario's sweep table asks for them as well)."),
+          no_plots: bool = typer.Option(False, "--no-plots", help="No PNG figures in the members (overrides "
+                                        "member_figures = true)."),
           no_gallery: bool = typer.Option(False, "--no-gallery", help="Skip DIR/gallery.png."),
           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """Run a parameter sweep in parallel: summary.csv, gallery.png and one run directory per member."""
@@ -704,7 +728,8 @@ def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
                         samples=random, seed=seed, sets=set_ or [], workers=workers, executor=kind,
                         scheduler=scheduler, resume=resume, fail_fast=fail_fast, progress=progress,
                         overwrite=overwrite,
-                        plots=not no_plots, gallery=not no_gallery, plugins=list(plugin or []))
+                        plots=False if no_plots else (True if member_figures else None), gallery=not no_gallery,
+                        plugins=list(plugin or []))
     try:
         outcome = run_sweep(opts)
     except (ScenarioError, SweepError) as exc:
@@ -775,13 +800,13 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
         except AnisotropyError as exc:
             _fail(f"--observed: {exc}")
     settings = Settings(quick=quick)
-    typer.echo(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}", err=True)
     made = []
 
     def write(folder):
         made.extend(write_paper(folder, ids, settings, observed, log=lambda m: typer.echo(m, err=True))[1])
 
     try:
+        typer.echo(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}", err=True)
         with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
             out_dir = _written(folder, write)
     except KeyboardInterrupt:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept

@@ -19,6 +19,11 @@ def register_scheme(name: str):
         if not (isinstance(cls, type) and issubclass(cls, Scheme)):
             raise TypeError(f"scheme '{name}' must be a subclass of tipcli.core.scheme.Scheme, got {cls!r}")
         cls.name = name
+        model = getattr(cls, "cost_model", None)
+        if model is not None:  # its own cost per step replaces budget's default for the scheme
+            from .budget import register_step_cost
+
+            register_step_cost(name, lambda points, model=model: model(points, None).seconds)
         return SCHEMES.add(name, cls)
 
     return deco

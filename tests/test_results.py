@@ -189,3 +189,32 @@ def test_without_xarray_a_run_is_written_without_fields_nc_and_read_back_from_it
     for name, values in physical.profile.items():
         assert np.allclose(again.profile[name], values, rtol=1e-9, equal_nan=True), name
     assert np.allclose(again.history["tip_z"], physical.history["tip_z"], rtol=1e-9)
+
+
+def test_plot_gives_the_figures_of_the_run_folder_as_matplotlib_figures(tmp_path):
+    import io
+
+    from matplotlib.figure import Figure
+    from matplotlib.image import imread
+
+    from tipcli.output.plots import PNG, RUN_FIGURES
+
+    result = tipcli.simulate(SCEN / "fucus.toml", set={"stop.t_end": 0.3, "numerics.points": 21},
+                             out=tmp_path / "run")
+    figs = result.plot()
+    assert list(figs) == list(RUN_FIGURES) and all(isinstance(f, Figure) for f in figs.values())
+    assert "matplotlib.pyplot" not in sys.modules or all(f.canvas.manager is None for f in figs.values())
+    again = tipcli.open(result.written).plot()
+
+    def pixels(fig):
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", **PNG)
+        buf.seek(0)
+        return imread(buf)
+
+    for name in RUN_FIGURES:  # the same pixels as the PNG the run wrote, also from the folder read back
+        written = imread(result.written / name)
+        assert np.array_equal(pixels(figs[name]), written), name
+        # read back, the outlines have outline.csv's ten digits: a few edge pixels may differ
+        differ = np.any(pixels(again[name]) != written, axis=2)
+        assert differ.shape == written.shape[:2] and differ.mean() < 1e-4, (name, int(differ.sum()))

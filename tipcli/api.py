@@ -178,6 +178,16 @@ class Result:
 
         return dataset(self.profile, self.history, self.summary)
 
+    def plot(self) -> dict:
+        """The run's figures (shape, curvature, convergence) as matplotlib Figures, made directly
+        (not through pyplot), by the file name a run folder gives them: ``r.plot()["shape.png"]``.
+        A result read back (``tipcli.open``) draws them from its folder's tables and outlines
+        (without the analytic reference curve, which needs the scenario built)."""
+        from .output.plots import figures
+        from .results import figure_data
+
+        return figures(figure_data(self))
+
     def write(self, out: PathLike, overwrite: bool = False, plots: bool = True) -> Path:
         """Write the files of ``tipcli run`` into ``out`` (see docs/outputs.md: an earlier result
         is kept unless ``overwrite``), and fields.nc where xarray is installed; returns the folder

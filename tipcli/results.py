@@ -146,6 +146,45 @@ def _read_outlines(path: Path) -> list:
     return [(t, np.array(r), np.array(z)) for t, (r, z) in tables.items()]
 
 
+def _growth_points(path: Path) -> dict:
+    """Time -> the number of growth-zone points of each outline of outline.csv."""
+    import csv
+
+    counts: dict = {}
+    with path.open(newline="", encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            t = float(row["t"])
+            counts[t] = counts.get(t, 0) + (row.get("region") == "growth")
+    return counts
+
+
+def figure_data(result):
+    """What the run's figures show (tipcli.output.plots.RunFigures): from the run itself, or for a
+    result read back from its folder, from the folder's tables and outlines."""
+    from .output.plots import RunFigures, run_figures
+
+    if result.built is not None and result.run is not None:
+        return run_figures(result.built, result.run)
+    if not result.outlines or result.written is None or not (Path(result.written) / "outline.csv").is_file():
+        raise ResultsError(f"{result.written}: no recorded outline to draw")
+    counts = _growth_points(Path(result.written) / "outline.csv")
+    snaps = [(float(t), r, z, int(counts.get(t, len(r))) or len(r)) for t, r, z in result.outlines]
+    last_t, last_r, _, last_n = snaps[-1]
+    # a closed meridian (a whole cell) ends on the axis at its second pole, with no shank
+    closed = last_n == len(last_r) and abs(last_r[-1]) <= 1e-9 * max(float(np.max(np.abs(last_r))), 1e-300)
+    h = result.history
+    history = {k: np.asarray(h[k], dtype=float) for k in ("t", "shape_change", "tip_speed") if k in h}
+    if "error_vs_analytic" in h:
+        history["error"] = np.asarray(h["error_vs_analytic"], dtype=float)
+    u = result.units
+    prof = result.profile
+    return RunFigures(name=str((result.summary.get("scenario") or {}).get("name", "run")),
+                      physical=u.get("length", "1") != "1",
+                      units={k: u.get(k, "1") for k in ("length", "time", "speed")}, closed=bool(closed),
+                      snapshots=snaps, history=history, final_s=prof.get("s"),
+                      final_kappa_theta=prof.get("kappa_theta"))
+
+
 def _ordered(values: dict, columns: dict) -> dict:
     """``values`` in the order of the CSV columns (the order a run's Result has)."""
     order = list(columns) + [k for k in values if k not in columns]

@@ -68,7 +68,9 @@ SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074
 
 def _save(fig, path: Path, tight: bool = True) -> None:
     """Write ``fig`` as PNG and close it. ``tight=False`` for a figure laid out by ``_margins``:
-    the tight bounding box costs a second full draw."""
+    the tight bounding box costs a second full draw. ``path`` None: kept as it is (``figures``)."""
+    if path is None:
+        return
     try:
         if tight:
             fig.savefig(path, dpi=PNG["dpi"], bbox_inches="tight")
@@ -203,6 +205,17 @@ def draw_run_figures(data: RunFigures, out: Path, names=RUN_FIGURES, frames: Opt
     """Draw the run's figures (those of ``RUN_FIGURES`` named in ``names``) from ``data``;
     returns the figures that failed. ``frames``: frames made before the data (``make_frames``),
     by figure name; a figure without one makes its own, the same way."""
+    frames = frames if frames is not None else {}
+
+    def frame(name):
+        made = frames.pop(name, None)
+        return made if made is not None else FRAMES[name]()
+
+    return draw_figures(tuple(d for d in _drawers(data, frame) if d[0] in names), out)
+
+
+def _drawers(data: RunFigures, frame) -> tuple:
+    """(file name, draw(path)) of each run figure; ``frame(name)`` gives its (figure, axes)."""
     import matplotlib
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import Normalize
@@ -211,16 +224,24 @@ def draw_run_figures(data: RunFigures, out: Path, names=RUN_FIGURES, frames: Opt
     cmap = matplotlib.colormaps["viridis"]
     tmax = max(snaps[-1][0], 1e-300)
     sm = ScalarMappable(cmap=cmap, norm=Normalize(0, tmax))
-    frames = frames if frames is not None else {}
+    return (("shape.png", lambda path: _shape_figure(data, cmap, tmax, sm, path, frame("shape.png"))),
+            ("curvature.png", lambda path: _curvature_figure(data, cmap, tmax, sm, path, frame("curvature.png"))),
+            ("convergence.png", lambda path: _convergence_figure(data, path, frame("convergence.png"))))
+
+
+def figures(data: RunFigures, names=RUN_FIGURES) -> dict:
+    """The run's figures as matplotlib Figures (made directly, not through pyplot, and not saved),
+    by the file name a run folder gives them."""
+    made = {}
 
     def frame(name):
-        made = frames.pop(name, None)
-        return made if made is not None else FRAMES[name]()
+        made[name] = FRAMES[name]()
+        return made[name]
 
-    drawers = (("shape.png", lambda path: _shape_figure(data, cmap, tmax, sm, path, frame("shape.png"))),
-               ("curvature.png", lambda path: _curvature_figure(data, cmap, tmax, sm, path, frame("curvature.png"))),
-               ("convergence.png", lambda path: _convergence_figure(data, path, frame("convergence.png"))))
-    return draw_figures(tuple(d for d in drawers if d[0] in names), out)
+    for name, draw in _drawers(data, frame):
+        if name in names:
+            draw(None)
+    return {name: made[name][0] for name in names if name in made}
 
 
 # Ticks made with a frame, before the data: about as many as a run's figure draws (an axis makes

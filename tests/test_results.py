@@ -218,3 +218,15 @@ def test_plot_gives_the_figures_of_the_run_folder_as_matplotlib_figures(tmp_path
         # read back, the outlines have outline.csv's ten digits: a few edge pixels may differ
         differ = np.any(pixels(again[name]) != written, axis=2)
         assert differ.shape == written.shape[:2] and differ.mean() < 1e-4, (name, int(differ.sum()))
+
+
+def test_a_failed_run_shows_its_diagnosis_and_reads_back_the_same(tmp_path):
+    xr = pytest.importorskip("xarray")
+    result = tipcli.simulate(SCEN / "phycomyces.toml", set={"numerics.points": 21, "stop.t_end": 3},
+                             out=tmp_path / "blow", plots=False)
+    assert result.status == "failed"
+    text = repr(result)
+    assert len(text) < 1000 and "failed: the pole flattened" in text and str(result.written) in text
+    again = tipcli.open(result.written)
+    assert again.status == "failed" and again.summary["diagnosis"] == result.summary["diagnosis"]
+    xr.testing.assert_identical(again.to_xarray(), result.to_xarray())

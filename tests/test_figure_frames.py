@@ -129,6 +129,7 @@ def test_a_failing_pyplot_figure_closes_only_what_it_opened(tmp_path):
     from tipcli.output.plots import _plt, draw_figures
 
     plt = _plt()
+    already = plt.get_fignums()  # another test of this process (a docs example) may have left its own open
     before = plt.figure()
 
     def failing(path):
@@ -138,5 +139,5 @@ def test_a_failing_pyplot_figure_closes_only_what_it_opened(tmp_path):
 
     problems = draw_figures((("a.png", failing),), tmp_path)
     assert problems == ["a.png not written: RuntimeError: no ink"]
-    assert plt.get_fignums() == [before.number]
+    assert plt.get_fignums() == already + [before.number]
     plt.close(before)

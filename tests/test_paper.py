@@ -11,6 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tipcli import paper
+from tipcli.paper import fig5, fig6, fig7, fig8, fig9, fig10b, fig10c, fig10e, fig11
 from tipcli.cli import app
 from tipcli.core.constitutive import HillWall, TransverseWall
 
@@ -38,18 +39,18 @@ def rows(ctx, name):
 
 
 def test_yield_locus_is_the_effective_stress_ellipse():
-    loc = paper.yield_locus(TransverseWall(0.5), yield_stress=2.0)
+    loc = fig5.yield_locus(TransverseWall(0.5), yield_stress=2.0)
     se = TransverseWall(0.5).effective_stress(loc["sigma_s"], loc["sigma_theta"])
     assert np.allclose(se, 2.0)
     # von Mises: uniaxial and equibiaxial yield at sigma_y, flow along (1, 1) at the equibiaxial point.
     i = np.argmin(np.hypot(loc["sigma_s"] - 2.0, loc["sigma_theta"] - 2.0))
     assert np.hypot(loc["sigma_s"][i] - 2.0, loc["sigma_theta"][i] - 2.0) < 1e-2
     assert loc["flow_s"][i] == pytest.approx(loc["flow_theta"][i], abs=1e-2)
-    assert paper.yield_locus(HillWall(F=0.3, G=0.8, H=0.4))["normal_deviation_deg"] < 0.1
+    assert fig5.yield_locus(HillWall(F=0.3, G=0.8, H=0.4))["normal_deviation_deg"] < 0.1
 
 
 def test_fig5_flow_is_normal_to_the_yield_locus(ctx):
-    fig = holds(paper.figure_5(ctx), ctx)
+    fig = holds(fig5.figure_5(ctx), ctx)
     assert fig.numbers["largest angle between flow and locus normal (deg)"] < 0.1
     assert fig.numbers["equibiaxial yield stress, nu = 0.5"] == pytest.approx(1.0)
     walls = {r["wall"] for r in rows(ctx, "fig5-loci.csv")}
@@ -57,7 +58,7 @@ def test_fig5_flow_is_normal_to_the_yield_locus(ctx):
 
 
 def test_fig7_three_tips_converge_to_the_analytic_shape(ctx):
-    fig = holds(paper.figure_7(ctx), ctx)
+    fig = holds(fig7.figure_7(ctx), ctx)
     errors = {}
     for r in rows(ctx, "fig7-error.csv"):
         errors.setdefault(float(r["aspect"]), []).append(float(r["error_vs_analytic"]))
@@ -72,7 +73,7 @@ def test_fig7_three_tips_converge_to_the_analytic_shape(ctx):
 
 
 def test_fig6_material_points_travel_from_the_dome_to_the_shank(ctx):
-    fig = holds(paper.figure_6(ctx), ctx)
+    fig = holds(fig6.figure_6(ctx), ctx)
     assert fig.numbers["max |V_s| / U"] < 0.02
     # The run loop's own material points (MaterialPoints callback) retrace the steady-field paths.
     assert fig.numbers["largest distance between the run-recorded and steady-field paths / s_N"] < 0.01
@@ -90,7 +91,7 @@ def test_fig6_material_points_travel_from_the_dome_to_the_shank(ctx):
 
 
 def test_fig8_extensibility_shifts_the_curvature_and_finds_the_hemisphere(ctx):
-    fig = holds(paper.figure_8(ctx), ctx)
+    fig = holds(fig8.figure_8(ctx), ctx)
     members = rows(ctx, "fig8-members.csv")
     assert len(members) == 5
     centers = [float(m["center"]) for m in members]
@@ -105,7 +106,7 @@ def test_fig8_extensibility_shifts_the_curvature_and_finds_the_hemisphere(ctx):
 
 
 def test_fig9_flow_coupling_shapes_the_curvature(ctx):
-    fig = holds(paper.figure_9(ctx), ctx)
+    fig = holds(fig9.figure_9(ctx), ctx)
     pairs = {(float(r["nu_pole"]), float(r["nu_end"])) for r in rows(ctx, "fig9-profiles.csv")}
     assert pairs == {(0.0, 0.0), (0.25, 0.25), (0.5, 0.5), (0.0, 0.5), (0.5, 0.0)}
     assert len(fig.checks) == 4
@@ -123,7 +124,7 @@ def test_fig10_non_steady_morphogenesis(ctx, fid):
 
 
 def test_fig11_anisotropy_space(ctx):
-    fig = holds(paper.figure_11(ctx), ctx)
+    fig = holds(fig11.figure_11(ctx), ctx)
     by_kind = {}
     for r in rows(ctx, "fig11-anisotropy.csv"):
         by_kind.setdefault((r["curve"], r["kind"]), []).append(r)
@@ -208,21 +209,21 @@ def _dome(r_of_s, z_of_s, k_of_s, s_n=np.pi / 2, n=401):
 
 def test_fig10c_flattening_check_fails_for_a_hemisphere_and_a_prolate_tip():
     hemisphere = _dome(np.sin, np.cos, np.ones_like)
-    m = paper.flattening(hemisphere)
+    m = fig10c.flattening(hemisphere)
     assert m["pole_radius"] == pytest.approx(1.0) and m["sag_ratio"] == pytest.approx(1.0, abs=1e-4)
-    assert not paper.flattening_check(m)[1]
+    assert not fig10c.flattening_check(m)[1]
     # a prolate half-ellipse (semi-axes 1 across, 1.5 along): sharper at the pole
     t = np.linspace(0.0, np.pi / 2, 2001)
     r, z = np.sin(t), 1.5 * np.cos(t)
     s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
     k = 1.5 / (1.5 ** 2 * np.sin(t) ** 2 + np.cos(t) ** 2) ** 1.5
-    assert not paper.flattening_check(paper.flattening({"s": s, "r": r, "z": z, "kappa_s": k}))[1]
+    assert not fig10c.flattening_check(fig10c.flattening({"s": s, "r": r, "z": z, "kappa_s": k}))[1]
     # an oblate half-ellipse flat enough at its apex (1 across, 0.3 along) passes
     z = 0.3 * np.cos(t)
     s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
     k = 0.3 / (0.3 ** 2 * np.sin(t) ** 2 + np.cos(t) ** 2) ** 1.5
-    m = paper.flattening({"s": s, "r": r, "z": z, "kappa_s": k})
-    assert m["pole_radius"] == pytest.approx(1 / 0.3, rel=1e-3) and paper.flattening_check(m)[1]
+    m = fig10c.flattening({"s": s, "r": r, "z": z, "kappa_s": k})
+    assert m["pole_radius"] == pytest.approx(1 / 0.3, rel=1e-3) and fig10c.flattening_check(m)[1]
 
 
 def test_fig8_constant_curvature_check_fails_without_such_a_member():
@@ -231,35 +232,35 @@ def test_fig8_constant_curvature_check_fails_without_such_a_member():
 
     good = [member(0.0, 1.7, 0.29), member(0.2, 1.37, 0.2), member(0.35, 1.04, 0.065), member(0.37, 1.0, 0.06),
             member(0.5, 0.81, 0.15)]
-    assert paper.constant_curvature_check(good, 0.37)[1]
+    assert fig8.constant_curvature_check(good, 0.37)[1]
     # no member of nearly constant curvature: every CV above 0.1
     flat_less = [dict(m, curvature_cv=m["curvature_cv"] + 0.1) for m in good]
-    assert not paper.constant_curvature_check(flat_less, 0.37)[1]
+    assert not fig8.constant_curvature_check(flat_less, 0.37)[1]
     # the named member is not the one of least CV (the 0.35 member's is lower)
-    assert not paper.constant_curvature_check([dict(m, curvature_cv=0.05) if m["center"] == 0.35 else m
+    assert not fig8.constant_curvature_check([dict(m, curvature_cv=0.05) if m["center"] == 0.35 else m
                                                for m in good], 0.37)[1]
     # a series with no oblate member after it
-    assert not paper.constant_curvature_check(good[:-1], 0.37)[1]
+    assert not fig8.constant_curvature_check(good[:-1], 0.37)[1]
 
 
 def test_fig11_checks_fail_for_a_wall_other_than_the_one_claimed():
     S = np.linspace(0.0, 0.3, 30)
     nu = np.linspace(0.0, 0.5, 30)  # a graded transversely isotropic wall, Eq. 17: A = S (1 + nu) / (1 - nu)
     A = S * (1 + nu) / (1 - nu)
-    assert paper.flow_coupling_check(S, A, nu)[1]
-    assert not paper.flow_coupling_check(S, 3 * S, nu)[1]  # an isotropic wall's rates, claimed graded
+    assert fig11.flow_coupling_check(S, A, nu)[1]
+    assert not fig11.flow_coupling_check(S, 3 * S, nu)[1]  # an isotropic wall's rates, claimed graded
     # the fully anisotropic claim: an isotropic wall (A = 3 S) and a transversely isotropic one fail
-    assert not paper.anisotropic_check(S, 3 * S)[1]
-    assert not paper.anisotropic_check(S, A)[1]
+    assert not fig11.anisotropic_check(S, 3 * S)[1]
+    assert not fig11.anisotropic_check(S, A)[1]
     hill_like = np.where(S > 0.1, -0.5 * S, 3 * S)  # meridional contraction on the flank
-    assert paper.anisotropic_check(S, hill_like)[1]
+    assert fig11.anisotropic_check(S, hill_like)[1]
 
 
 def test_fig5_checks_fail_for_a_flow_rule_that_is_not_the_potentials_gradient():
     from tipcli.core.constitutive import _flow
 
     right = [HillWall(F=0.3, G=0.8, H=0.4), TransverseWall(0.0), TransverseWall(0.5), TransverseWall(0.9)]
-    checks = paper.flow_rule_checks(right)
+    checks = fig5.flow_rule_checks(right)
     assert all(holds for _, holds, _ in checks.values())
 
     class NonNormal(TransverseWall):
@@ -281,22 +282,22 @@ def test_fig5_checks_fail_for_a_flow_rule_that_is_not_the_potentials_gradient():
             ds, dt, dn = self.flow_direction(np.asarray(sigma_s, float), np.asarray(sigma_theta, float))
             return _flow(ds, dt, 0.5 * dn, self.effective_stress(sigma_s, sigma_theta), extensibility, yield_stress)
 
-    assert not paper.flow_rule_checks(right + [NonNormal(0.5)])["normal"][1]
-    assert not paper.flow_rule_checks(right + [Leaky(0.5)])["inside"][1]
-    assert not paper.flow_rule_checks(right + [Thickening(0.5)])["volume"][1]
+    assert not fig5.flow_rule_checks(right + [NonNormal(0.5)])["normal"][1]
+    assert not fig5.flow_rule_checks(right + [Leaky(0.5)])["inside"][1]
+    assert not fig5.flow_rule_checks(right + [Thickening(0.5)])["volume"][1]
 
 
 def test_fig10e_bead_count_counts_interior_maxima_and_a_smooth_shank_has_none():
     x = np.linspace(0.0, 6 * np.pi, 200)
-    assert paper.bead_count(1.0 + 0.2 * np.sin(x)) == 3
-    assert paper.bead_count(np.linspace(1.0, 1.2, 50)) == 0  # a tapering shank: no bead
-    assert paper.bead_count(np.full(50, 1.0)) == 0
+    assert fig10e.bead_count(1.0 + 0.2 * np.sin(x)) == 3
+    assert fig10e.bead_count(np.linspace(1.0, 1.2, 50)) == 0  # a tapering shank: no bead
+    assert fig10e.bead_count(np.full(50, 1.0)) == 0
 
 
 def test_fig10b_and_10e_report_their_resolution(ctx):
-    fig = paper.figure_10b(ctx)
+    fig = fig10b.figure_10b(ctx)
     assert any("NOT resolved" in n for n in fig.notes)
     assert fig.numbers["kappa_s at the end of the growth zone (the neck at the stalk)"] < 0
-    fig = paper.figure_10e(ctx)
+    fig = fig10e.figure_10e(ctx)
     assert any("counted at 41 points" in c.claim for c in fig.checks)
     assert fig.numbers["local maxima of the shank radius (beads), at 41 points"] == 3  # converged (4 at 21)

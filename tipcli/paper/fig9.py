@@ -1,0 +1,88 @@
+"""Fig. 9: the flow coupling nu, constant or graded along the meridian, and the tip's curvature.
+"""
+from __future__ import annotations
+
+from .drawing import draw_members, write_table
+from .measures import dome_measures
+from .record import Figure
+from .runs import _sweep_members, Context, PaperError, SCENARIOS
+
+TITLE = "Flow coupling and tip shape"
+# the paper's words (Dumais, Shaw, Steele, Long and Ray 2006, Int. J. Dev. Biol. 50: 209-222)
+QUOTE = ("Raising the value of nu when it is constant along the meridian tends to make the distribution of "
+         "curvature more uniform although the tip geometry is not very sensitive to such changes (Fig. "
+         "9A-C). [...] A gradual increase of nu from the pole to the equator favors a high curvature at "
+         "the pole while a gradual decrease of nu favors a shift of curvature toward the equator (Fig. 9D "
+         "and E).")
+
+
+FIG9_SWEEP = SCENARIOS / "sweeps" / "fig9-sweep.toml"
+
+
+def flow_coupling_checks(table: dict) -> list:
+    """Fig. 9's four claims, (claim, measured text, holds) each, from the dome measures
+    (``dome_measures``) of a sweep's members keyed by (nu at the pole, nu at the end of the growth
+    zone): three or more constant members, one rising and one falling. A larger constant nu
+    evens the curvature (its CV falls); the constants' aspects span less than the graded pair's;
+    the rising member's pole curvature is above every constant's and its curvature centroid below
+    theirs; the falling member's pole curvature is below every constant's and its curvature peak
+    beyond theirs. A series in which nu does not act so fails (tests/test_paper_checks.py)."""
+    const = sorted((k for k in table if k[0] == k[1]), key=lambda k: k[0])
+    rising = [k for k in table if k[1] > k[0]]
+    falling = [k for k in table if k[1] < k[0]]
+    if len(const) < 3 or not rising or not falling:
+        raise PaperError(f"{FIG9_SWEEP}: needs three constant, one rising and one falling member")
+    out = []
+    cvs = [table[k]["curvature_cv"] for k in const]
+    out.append(("raising a constant nu makes the curvature more uniform",
+                "CV " + " > ".join(f"{v:.3f}" for v in cvs) + " for nu = " + ", ".join(f"{k[0]:g}" for k in const),
+                all(a > b for a, b in zip(cvs, cvs[1:]))))
+    const_span = max(table[k]["aspect"] for k in const) - min(table[k]["aspect"] for k in const)
+    graded_span = abs(table[rising[0]]["aspect"] - table[falling[0]]["aspect"])
+    out.append(("the tip geometry is not very sensitive to a constant nu; grading nu matters more",
+                f"aspect span {const_span:.3f} (constants) against {graded_span:.3f} (rising vs falling)",
+                const_span < graded_span))
+    r, fl = table[rising[0]], table[falling[0]]
+    pole_max = max(table[k]["pole_curvature"] for k in const)
+    pole_min = min(table[k]["pole_curvature"] for k in const)
+    cen = [table[k]["curvature_centroid"] for k in const]
+    out.append(("nu rising from the pole favours a high curvature at the pole (pole curvature above, curvature "
+                "centroid below every constant nu's)",
+                f"pole kappa_s {r['pole_curvature']:.3f} (constants {pole_min:.3f}..{pole_max:.3f}), centroid x = "
+                f"{r['curvature_centroid']:.3f} (constants {min(cen):.3f}..{max(cen):.3f})",
+                r["pole_curvature"] > pole_max and r["curvature_centroid"] < min(cen)))
+    const_peaks = [table[k]["peak_x"] for k in const]
+    out.append(("nu falling from the pole shifts the curvature toward the equator (pole curvature below every "
+                "constant nu's; the curvature peak leaves the pole)",
+                f"pole kappa_s {fl['pole_curvature']:.3f}, peak at x = {fl['peak_x']:.2f} (constants: "
+                + ", ".join(f"{v:.2f}" for v in const_peaks) + f"); centroid x = {fl['curvature_centroid']:.3f}",
+                fl["pole_curvature"] < pole_min and fl["peak_x"] > max(const_peaks)))
+    return out
+
+
+def figure_9(ctx: Context) -> Figure:
+    """The sweep fig9-sweep.toml: three constant flow couplings and two graded ones."""
+    fig = Figure("9", TITLE, QUOTE)
+    members = []
+    for params, overrides in _sweep_members(FIG9_SWEEP, ctx.settings.overrides()):
+        pole, end = float(params["wall.flow_coupling.at_pole"]), float(params["wall.flow_coupling.at_end"])
+        members.append(((pole, end), ctx.member_run(FIG9_SWEEP, overrides)))
+    rows, table = [], {}
+    for (pole, end), res in members:
+        m = dome_measures(res.profile)
+        m["stopped"] = res.status == "stopped"
+        table[(pole, end)] = m
+        p = res.profile
+        rows += [(pole, end, *vals) for vals in zip(p["s"], p["r"], p["z"], p["kappa_s"], p["flow_coupling"])]
+        kind = "constant" if pole == end else ("rising" if end > pole else "falling")
+        fig.numbers[f"nu {kind} {pole:g} -> {end:g}"] = (f"aspect {m['aspect']:.3f}, pole kappa_s "
+                                                          f"{m['pole_curvature']:.3f}, peak at x = {m['peak_x']:.2f}, "
+                                                          f"CV {m['curvature_cv']:.3f}")
+    write_table(ctx.work / "fig9-profiles.csv", ("nu_pole", "nu_end", "s", "r", "z", "kappa_s", "flow_coupling"), rows)
+    for claim, measured, holds in flow_coupling_checks(table):
+        fig.check(claim, measured, holds)
+    draw_members(ctx.work / "fig9.png", members, lambda k: f"nu {k[0]:g} -> {k[1]:g}",
+                  "Fig. 9: flow coupling nu from the pole to the end of the growth zone", "flow_coupling")
+    fig.files += ["fig9.png", "fig9-profiles.csv"]
+    return fig
+

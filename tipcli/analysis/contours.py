@@ -29,7 +29,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from .micrographs import (FrameOutline, FrameRecord, FrameRefused, MicrographError, Series, Settings, _tip_speeds,
-                          check_settings)
+                          check_settings, given_tip_direction)
 
 X_NAMES = ("x",)
 Y_NAMES = ("y",)
@@ -224,10 +224,7 @@ def measure_contour(xy: np.ndarray, settings: Settings) -> FrameOutline:
     s_all = (dense - origin) @ u
     rule = settings.tip
     if settings.tip != "auto":
-        want = {"up": (0.0, -1.0), "down": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}[settings.tip]
-        if u @ np.array(want) < 0:
-            u, n = -u, -n
-        rule = f"given ({settings.tip})"
+        u, n, rule = given_tip_direction(u, n, settings.tip)
     elif not closed:
         ends = 0.5 * (pts[0] + pts[-1])
         if (ends - origin) @ u > 0.5 * (s_all.min() + s_all.max()):

@@ -745,42 +745,107 @@ def _segment_cell(img: np.ndarray, kind: str) -> _Segmented:
                       profile=descent, boundary="cell's edge")
 
 
+TIP_VECTORS = {"up": (0.0, -1.0), "down": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}  # image x right, y down
+
+
+def given_tip_direction(u: np.ndarray, n: np.ndarray, tip: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """The axis (u, n) turned so that u points where ``tip`` (up, down, left, right) says the
+    tip points in the image, and the rule's words for the record."""
+    if u @ np.array(TIP_VECTORS[tip]) < 0:
+        u, n = -u, -n
+    return u, n, f"given ({tip})"
+
+
+@dataclass
+class _Axis:
+    """A frame's mirror axis: ``u`` (unit, toward the tip once oriented), ``n`` (u turned by 90
+    degrees), ``origin`` (a point on the axis, px), ``rule`` (how the tip's end was chosen)."""
+
+    u: np.ndarray
+    n: np.ndarray
+    origin: np.ndarray
+    rule: str = ""
+
+
+@dataclass
+class _Cap:
+    """The wall traced around the tip: ``thetas`` (ray angles from the axis), ``sides`` (sign ->
+    distance of the wall from the rays' centre, px, per ray), the ridge ``heights`` above the
+    local background and ``widths`` (px) found on the way."""
+
+    thetas: np.ndarray
+    sides: dict
+    heights: list
+    widths: list
+
+
+@dataclass
+class _Shank:
+    """The wall traced along the shank: ``depths`` below the pole (px), ``sides`` (sign ->
+    distance from the axis, px, per depth) and the ridge ``widths`` (px) found on the way."""
+
+    depths: list
+    sides: dict
+    widths: list
+
+
 def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
-    """Axis, tip and outline of a segmented frame (steps 2 to 4 of the module's description)."""
-    img, wall, region, closure, prof = seg.image, seg.edge, seg.region, seg.closure, seg.profile
-    flat = seg.flat
-    # --- the axis: the principal axis about which the image is most mirror-symmetric
+    """Axis, tip and outline of a segmented frame (steps 2 to 4 of the module's description), in
+    named stages."""
+    pts_region = _region_points(seg.region)
+    axis, length = _orient_tip(_mirror_axis(seg, pts_region), pts_region, seg.closure, settings)
+    s_tip, r0 = _tip_radius(pts_region, axis, length, settings)
+    _refuse_border_near_tip(seg, axis, s_tip, r0)
+    pole = _find_pole(seg, axis, s_tip, r0)
+    window = max(3.0 * (RIDGE_SMOOTHING + 1.0), 0.35 * r0)
+    cap = _trace_cap(seg, axis, pole, r0, window, settings)
+    depth_limit = math.inf if settings.depth is None else settings.depth / settings.pixel_size
+    shank = _trace_shank(seg, axis, pole, r0, window, cap, depth_limit, settings)
+    ridge_w = float(np.nanmedian(cap.widths + shank.widths))
+    traced = _refine_on_normals(seg, axis, pole, r0, cap, shank, ridge_w)
+    traced = _remove_ridge_bias(seg, axis, pole, traced, ridge_w)
+    return _averaged_outline(seg, axis, pole, r0, len(cap.thetas), traced, depth_limit, ridge_w)
+
+
+def _region_points(region: np.ndarray) -> np.ndarray:
+    """The (x, y) pixel coordinates of a region's pixels."""
     ys, xs = np.nonzero(region)
-    pts_region = np.column_stack((xs, ys)).astype(float)
+    return np.column_stack((xs, ys)).astype(float)
+
+
+def _mirror_axis(seg: "_Segmented", pts_region: np.ndarray) -> _Axis:
+    """Step 2: the principal axis of the region about which the image (``seg.flat``, at the wall's
+    pixels) is most mirror-symmetric, refined (angle and offset) to the best mirror line."""
+    from scipy.optimize import minimize
+
     centre = pts_region.mean(axis=0)
     evals, evecs = np.linalg.eigh(np.cov((pts_region - centre).T))
-    wy, wx = np.nonzero(wall)
+    wy, wx = np.nonzero(seg.edge)
     wall_pts = np.column_stack((wx, wy)).astype(float)
     if len(wall_pts) > 4000:
         wall_pts = wall_pts[np.linspace(0, len(wall_pts) - 1, 4000).astype(int)]
     candidates = [math.atan2(evecs[1, i], evecs[0, i]) for i in (1, 0)]
-    scores = [_mirror_score(flat, wall_pts, a, 0.0, centre) for a in candidates]
-    from scipy.optimize import minimize
-
+    scores = [_mirror_score(seg.flat, wall_pts, a, 0.0, centre) for a in candidates]
     a0 = candidates[int(np.argmin(scores))]
     scale = math.sqrt(max(evals[-1], 1.0))
-    res = minimize(lambda p: _mirror_score(flat, wall_pts, a0 + p[0], p[1] * scale, centre),
+    res = minimize(lambda p: _mirror_score(seg.flat, wall_pts, a0 + p[0], p[1] * scale, centre),
                    np.zeros(2), method="Nelder-Mead",
                    options={"xatol": 1e-4, "fatol": 1e-12, "initial_simplex": [[0, 0], [0.08, 0], [0, 0.05]]})
     angle, offset = a0 + float(res.x[0]), float(res.x[1]) * scale
     u = np.array([math.cos(angle), math.sin(angle)])
     n = np.array([-u[1], u[0]])
-    origin = centre + offset * n  # a point on the axis
-    # --- which end is the tip
+    return _Axis(u, n, centre + offset * n)
+
+
+def _orient_tip(axis: _Axis, pts_region: np.ndarray, closure, settings: Settings) -> tuple[_Axis, float]:
+    """Step 3: the axis turned toward the tip (``settings.tip`` when given; else away from where
+    the cell leaves the image; else the narrower end), and the region's length along it (px)."""
+    u, n, origin = axis.u, axis.n, axis.origin
     s_region = (pts_region - origin) @ u
     s_lo, s_hi = float(s_region.min()), float(s_region.max())
     length = s_hi - s_lo
-    rule = settings.tip
     if settings.tip != "auto":
-        want = {"up": (0.0, -1.0), "down": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}[settings.tip]
-        if u @ np.array(want) < 0:
-            u, n = -u, -n
-        rule = f"given ({settings.tip})"
+        u, n, rule = given_tip_direction(u, n, settings.tip)
     elif closure is not None:
         s_closure = float(np.mean((closure - origin) @ u))
         if s_closure > 0.5 * (s_lo + s_hi):
@@ -798,11 +863,17 @@ def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
         if lo < hi:
             u, n = -u, -n
         rule = "the narrower end"
-    s_region = (pts_region - origin) @ u
-    b_region = (pts_region - origin) @ n
+    return _Axis(u, n, origin, rule), length
+
+
+def _tip_radius(pts_region: np.ndarray, axis: _Axis, length: float, settings: Settings) -> tuple[float, float]:
+    """The region's end along the axis (s_tip, px) and the tip radius r0 (px): half the region's
+    width near the tip end, at most 0.9 of the visible length, at least 3 px. SettingRefused when
+    ``settings.spacing`` is too coarse for it."""
+    s_region = (pts_region - axis.origin) @ axis.u
+    b_region = (pts_region - axis.origin) @ axis.n
     s_tip = float(s_region.max())
     half_width = 0.5 * float(np.ptp(b_region))
-    # radius: half the region's width near the tip end (at most the visible length)
     near = s_region > s_tip - min(length, 4.0 * half_width)
     widths = []
     for s in np.arange(s_tip - 1.0, s_tip - min(length, 4.0 * half_width), -1.0):
@@ -814,35 +885,49 @@ def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
     if settings.spacing > 0.5 * r0:
         raise SettingRefused(f"--spacing {settings.spacing:g} px is too coarse for a tip of radius {r0:.1f} px: give "
                              f"at most {0.5 * r0:.1f} (a tip needs at least three points)")
-    # --- the wall must not reach the border near the tip
-    border = np.zeros_like(region)
+    return s_tip, r0
+
+
+def _refuse_border_near_tip(seg: "_Segmented", axis: _Axis, s_tip: float, r0: float) -> None:
+    """FrameRefused when the cell's pixels on the image border lie within a tip radius (and 2 px)
+    of the tip's end: the tip must be wholly in view."""
+    border = np.zeros_like(seg.region)
     border[[0, -1], :] = True
     border[:, [0, -1]] = True
     by, bx = np.nonzero(seg.touch & border)
     if len(bx):
-        s_border = (np.column_stack((bx, by)) - origin) @ u
+        s_border = (np.column_stack((bx, by)) - axis.origin) @ axis.u
         close = s_tip - s_border
         if close.min() < r0 + 2.0:
             raise FrameRefused(f"the cell touches the image border near its tip ({close.min():.0f} px from the "
                                "pole): the tip must be wholly in view")
-    # --- the pole: the ridge along the axis
-    step = 0.1
+
+
+RIDGE_STEP = 0.1  # px between the samples of a profile across the wall
+
+
+def _find_pole(seg: "_Segmented", axis: _Axis, s_tip: float, r0: float) -> np.ndarray:
+    """Step 4 at the pole: the ridge of the boundary along the axis, near the region's end (x, y px)."""
+    step = RIDGE_STEP
     along = np.arange(-1.5 * r0, 1.5 * r0, step)
-    tip_guess = origin + s_tip * u
-    line = tip_guess[None, :] + along[:, None] * u
-    found = _ridge(prof(line[:, 0], line[:, 1], u), step)
+    tip_guess = axis.origin + s_tip * axis.u
+    line = tip_guess[None, :] + along[:, None] * axis.u
+    found = _ridge(seg.profile(line[:, 0], line[:, 1], axis.u), step)
     if found is None:
         raise FrameRefused(f"the {seg.boundary} could not be found at the pole")
-    pole = tip_guess + (along[0] + found[0]) * u
+    return tip_guess + (along[0] + found[0]) * axis.u
+
+
+def _trace_cap(seg: "_Segmented", axis: _Axis, pole: np.ndarray, r0: float, window: float,
+               settings: Settings) -> _Cap:
+    """Step 4 around the tip: the ridge along rays from a centre one tip radius behind the pole,
+    ``settings.spacing`` px apart along the wall, each sought within ``window`` px of the last."""
+    u, n, step = axis.u, axis.n, RIDGE_STEP
     centre_c = pole - r0 * u
-    # --- the tip: rays from centre_c
     dtheta = settings.spacing / r0
     thetas = np.arange(0.0, 0.5 * math.pi, dtheta)
     thetas = np.append(thetas, 0.5 * math.pi) if 0.5 * math.pi - thetas[-1] > 0.3 * dtheta else thetas
-    window = max(3.0 * (RIDGE_SMOOTHING + 1.0), 0.35 * r0)
-    sides = {}
-    widths_found = []
-    heights = []
+    cap = _Cap(thetas=thetas, sides={}, heights=[], widths=[])
     for sign in (1.0, -1.0):
         rho_prev = r0
         rhos = []
@@ -850,7 +935,7 @@ def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
             d = math.cos(th) * u + sign * math.sin(th) * n
             rr = np.arange(max(0.2 * r0, rho_prev - window), rho_prev + window, step)
             pts = centre_c[None, :] + rr[:, None] * d
-            profile = prof(pts[:, 0], pts[:, 1], d)
+            profile = seg.profile(pts[:, 0], pts[:, 1], d)
             got = _ridge(profile, step)
             if got is None:
                 where = f"{math.degrees(th):.0f} deg from the axis"
@@ -860,14 +945,21 @@ def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
                 raise FrameRefused(f"the {seg.boundary} could not be traced around the tip ({where})")
             rho_prev = rr[0] + got[0]
             rhos.append(rho_prev)
-            heights.append(got[1] - float(np.nanmin(profile)))  # above the local background
-            widths_found.append(got[2])
-        sides[sign] = np.array(rhos)
-    peak = float(np.median(heights))
-    # --- the shank: lines across the axis, from one tip radius below the pole down
-    depth_limit = math.inf if settings.depth is None else settings.depth / settings.pixel_size
-    depths, shank = [], {1.0: [], -1.0: []}
-    prev = {sign: float(sides[sign][-1]) for sign in (1.0, -1.0)}
+            cap.heights.append(got[1] - float(np.nanmin(profile)))  # above the local background
+            cap.widths.append(got[2])
+        cap.sides[sign] = np.array(rhos)
+    return cap
+
+
+def _trace_shank(seg: "_Segmented", axis: _Axis, pole: np.ndarray, r0: float, window: float, cap: _Cap,
+                 depth_limit: float, settings: Settings) -> _Shank:
+    """Step 4 along the shank: the ridge along lines across the axis, from one tip radius below the
+    pole down, ``settings.spacing`` px apart, until a line leaves the image, the wall fades below
+    0.4 of the cap's median height or ``depth_limit`` (px) is passed."""
+    u, n, step = axis.u, axis.n, RIDGE_STEP
+    peak = float(np.median(cap.heights))
+    shank = _Shank(depths=[], sides={1.0: [], -1.0: []}, widths=[])
+    prev = {sign: float(cap.sides[sign][-1]) for sign in (1.0, -1.0)}
     d = r0 + settings.spacing
     while d <= depth_limit + settings.spacing:
         a = pole - d * u
@@ -875,57 +967,76 @@ def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
         for sign in (1.0, -1.0):
             bb = np.arange(max(0.2 * r0, prev[sign] - window), prev[sign] + window, step)
             pts = a[None, :] + sign * bb[:, None] * n[None, :]
-            profile = prof(pts[:, 0], pts[:, 1], sign * n)
+            profile = seg.profile(pts[:, 0], pts[:, 1], sign * n)
             got = _ridge(profile, step)
             if got is None or got[1] - float(np.nanmin(profile)) < 0.4 * peak:
                 break  # the line leaves the image, or the wall fades: the outline ends here
             row[sign] = (bb[0] + got[0], got[2])
         if len(row) < 2:
             break
-        depths.append(d)
+        shank.depths.append(d)
         for sign in (1.0, -1.0):
             prev[sign] = row[sign][0]
-            shank[sign].append(row[sign][0])
-            widths_found.append(row[sign][1])
+            shank.sides[sign].append(row[sign][0])
+            shank.widths.append(row[sign][1])
         d += settings.spacing
-    ridge_w = float(np.nanmedian(widths_found))
-    # --- each side in the cell's frame: b from the axis, depth below the pole (px)
+    return shank
+
+
+def _refine_on_normals(seg: "_Segmented", axis: _Axis, pole: np.ndarray, r0: float, cap: _Cap, shank: _Shank,
+                       ridge_w: float) -> dict:
+    """Each side in the cell's frame, sign -> (b from the axis, depth below the pole) in px. Along
+    a ray that crosses the wall obliquely the maximum is not on the ridge: every point but the
+    pole (found along the axis, its normal) is found again along the normal of the traced wall."""
+    u, n, step = axis.u, axis.n, RIDGE_STEP
     traced = {}
     for sign in (1.0, -1.0):
-        rho = sides[sign]
-        b = np.concatenate((rho * np.sin(thetas), shank[sign]))
-        dd = np.concatenate((r0 - rho * np.cos(thetas), depths))
-        # along a ray that crosses the wall obliquely the maximum is not on the ridge: find each
-        # point again along the normal of the traced wall
+        rho = cap.sides[sign]
+        b = np.concatenate((rho * np.sin(cap.thetas), shank.sides[sign]))
+        dd = np.concatenate((r0 - rho * np.cos(cap.thetas), shank.depths))
         nb, nd = _outward_normal(b, dd)
         reach = max(3.0, 2.0 * ridge_w)
         along = np.arange(-reach, reach + 0.5 * step, step)
-        for i in range(len(b)):
-            if i == 0:
-                continue  # the pole: the axis is its normal, and it was found along the axis
+        for i in range(1, len(b)):
             base = pole - dd[i] * u + sign * b[i] * n
             normal = sign * nb[i] * n - nd[i] * u
             line = base[None, :] + along[:, None] * normal[None, :]
-            got = _ridge(prof(line[:, 0], line[:, 1], normal), step)
+            got = _ridge(seg.profile(line[:, 0], line[:, 1], normal), step)
             if got is not None and abs(along[0] + got[0]) < reach - 2 * step:
                 b[i] += (along[0] + got[0]) * nb[i]
                 dd[i] += (along[0] + got[0]) * nd[i]
         traced[sign] = (b, dd)
-    # a lobe beside the wall (the halo of a bright-field wall, a cytoplasm brighter than the
-    # background) moves the ridge off the wall's centre: the mean profile across the wall says by
-    # how much (``lobe_bias``), and every point is moved back
-    bias = _lobe_bias(traced, pole, u, n, prof, ridge_w) if seg.boundary == "wall" else 0.0
+    return traced
+
+
+def _remove_ridge_bias(seg: "_Segmented", axis: _Axis, pole: np.ndarray, traced: dict, ridge_w: float) -> dict:
+    """The traced sides moved onto the wall's centre. A lobe beside the wall (the halo of a
+    bright-field wall, a cytoplasm brighter than the background) moves the ridge off the centre:
+    the mean profile across the wall says by how much (``_lobe_bias``) and every point is moved
+    back; and the ridge of a blurred curved line lies s^2 k / 2 toward its centre of curvature."""
+    bias = _lobe_bias(traced, pole, axis.u, axis.n, seg.profile, ridge_w) if seg.boundary == "wall" else 0.0
+    out = {}
     for sign in (1.0, -1.0):
         b, dd = traced[sign]
         nb, nd = _outward_normal(b, dd)
         b, dd = b - bias * nb, dd - bias * nd
-        # the ridge of a blurred curved line lies s^2 k / 2 toward its centre of curvature
         kappa = _curvature(b, dd, CURVATURE_SMOOTHING)
         nb, nd = _outward_normal(b, dd)
         shift = 0.5 * ridge_w ** 2 * kappa
-        traced[sign] = (b + shift * nb, dd + shift * nd)
+        out[sign] = (b + shift * nb, dd + shift * nd)
+    return out
+
+
+def _averaged_outline(seg: "_Segmented", axis: _Axis, pole: np.ndarray, r0: float, cap_points: int, traced: dict,
+                      depth_limit: float, ridge_w: float) -> FrameOutline:
+    """The frame's outline from its two traced sides: r their mean distance from the axis, z = 0
+    at the pole, their half difference (on the cap, of the distances from the rays' centre), cut
+    at ``depth_limit`` (px); FrameRefused with fewer than 3 points."""
+    from skimage.measure import find_contours
+
+    u, n = axis.u, axis.n
     (b_r, d_r), (b_l, d_l) = traced[1.0], traced[-1.0]
-    cap = np.arange(len(b_r)) < len(thetas)
+    cap = np.arange(len(b_r)) < cap_points
     pole_depth = 0.5 * (d_r[0] + d_l[0])
     r = 0.5 * (b_r + b_l)
     z = -(0.5 * (d_r + d_l) - pole_depth)
@@ -941,12 +1052,10 @@ def _trace(seg: "_Segmented", settings: Settings) -> FrameOutline:
     def to_image(b, dd, sign):
         return pole[None, :] - dd[:, None] * u[None, :] + sign * b[:, None] * n[None, :]
 
-    from skimage.measure import find_contours
-
-    contours = find_contours(region.astype(float), 0.5)
+    contours = find_contours(seg.region.astype(float), 0.5)
     return FrameOutline(r=r, z=z, half_difference=half, pole=pole - pole_depth * u, direction=u,
                         right=to_image(b_r, d_r, 1.0), left=to_image(b_l, d_l, -1.0), radius=float(np.max(r)),
-                        tip_rule=rule, ridge_width=ridge_w,
+                        tip_rule=axis.rule, ridge_width=ridge_w,
                         region_contour=max(contours, key=len)[:, ::-1] if contours else None)
 
 
@@ -1348,6 +1457,20 @@ def plot_overlay(frame: FrameRecord, series: Series, path: Path) -> None:
 # ----------------------------------------------------------------------------- synthetic images
 
 
+def _image_meridian(r, z, pixel_size: float) -> tuple[np.ndarray, np.ndarray]:
+    """A meridian r(z) (pole first, length units) in px: (distance from the axis, depth below the pole)."""
+    r, z = np.asarray(r, float), np.asarray(z, float)
+    return r / pixel_size, (z[0] - z) / pixel_size
+
+
+def _continued_straight(b: np.ndarray, depth: np.ndarray, far: float) -> tuple[np.ndarray, np.ndarray]:
+    """A meridian (b, depth in px) with one more point ``far`` px beyond its end, along its last
+    segment: the shank continued straight (out of the image)."""
+    tb, td = b[-1] - b[-2], depth[-1] - depth[-2]
+    norm = math.hypot(tb, td)
+    return np.append(b, b[-1] + far * tb / norm), np.append(depth, depth[-1] + far * td / norm)
+
+
 def render_micrograph(r, z, *, pixel_size: float, shape=(128, 128), pole=(64.0, 24.0), angle: float = -90.0,
                       blur: float = 1.5, wall: float = 1.0, background: float = 0.1, noise: float = 0.0,
                       rng=None, skew: float = 0.0, oversample: int = 4, open_end: bool = True) -> np.ndarray:
@@ -1362,15 +1485,9 @@ def render_micrograph(r, z, *, pixel_size: float, shape=(128, 128), pole=(64.0, 
     (else the outline ends there: give one that comes back to the axis for a closed cell)."""
     from scipy.ndimage import gaussian_filter
 
-    r, z = np.asarray(r, float), np.asarray(z, float)
-    depth = (z[0] - z) / pixel_size  # px below the pole
-    b = r / pixel_size
+    b, depth = _image_meridian(r, z, pixel_size)
     if open_end:
-        far = 2.0 * max(shape)
-        tb, td = b[-1] - b[-2], depth[-1] - depth[-2]
-        norm = math.hypot(tb, td)
-        b = np.append(b, b[-1] + far * tb / norm)
-        depth = np.append(depth, depth[-1] + far * td / norm)
+        b, depth = _continued_straight(b, depth, 2.0 * max(shape))
     a = math.radians(angle)
     u = np.array([math.cos(a), -math.sin(a)])  # image x right, y down
     n = np.array([-u[1], u[0]])
@@ -1407,18 +1524,10 @@ def render_micrograph(r, z, *, pixel_size: float, shape=(128, 128), pole=(64.0, 
     return img
 
 
-
 def _cell_polygon(r, z, pixel_size, shape, pole, angle):
     """Image points (x, y) of a cell's outline, both sides of the meridian r(z) (pole first,
     length units), its shank continued straight far out of the image and closed there."""
-    r, z = np.asarray(r, float), np.asarray(z, float)
-    depth = (z[0] - z) / pixel_size
-    b = r / pixel_size
-    far = 3.0 * max(shape)
-    tb, td = b[-1] - b[-2], depth[-1] - depth[-2]
-    norm = math.hypot(tb, td)
-    b = np.append(b, b[-1] + far * tb / norm)
-    depth = np.append(depth, depth[-1] + far * td / norm)
+    b, depth = _continued_straight(*_image_meridian(r, z, pixel_size), 3.0 * max(shape))
     a = math.radians(angle)
     u = np.array([math.cos(a), -math.sin(a)])
     n = np.array([-u[1], u[0]])

@@ -264,6 +264,22 @@ def claim(requested: Path, kind: str, overwrite: bool = False, in_sweep: bool = 
 
 
 def _claim(requested: Path, kind: str, overwrite: bool, in_sweep: bool) -> OutputFolder:
+    requested, real = _target(requested, in_sweep)
+    try:
+        real.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"output folder {requested}: cannot create {real.parent}: {exc.strerror or exc}") from None
+    _remove_stale_stages(real)
+    for i in range(1, MAX_NUMBERED):
+        folder = _try_candidate(_numbered(real, i), requested, kind, overwrite, in_sweep, i)
+        if folder is not None:
+            return folder
+    raise OutputError(f"output folder {requested}: no free numbered folder left next to it")
+
+
+def _target(requested, in_sweep: bool) -> tuple[Path, Path]:
+    """The requested folder as a Path and as an absolute one (its parent resolved); OutputError
+    for a name that cannot be a folder, a protected place or one inside a running sweep."""
     text = str(requested)
     if not text.strip():
         raise OutputError("the output folder is empty: give a folder name, e.g. --out runs/my-run")
@@ -286,66 +302,85 @@ def _claim(requested: Path, kind: str, overwrite: bool, in_sweep: bool) -> Outpu
         sweep = _sweep_holding(real)
         if sweep is not None:
             raise OutputError(f"output folder {requested}: refused, the sweep running in {sweep} holds it")
+    return requested, real
+
+
+def _try_candidate(candidate: Path, requested: Path, kind: str, overwrite: bool, in_sweep: bool,
+                   number: int) -> Optional[OutputFolder]:
+    """The ``number``-th folder for ``requested`` claimed, or None to try the next one. The first
+    (the folder asked for) raises OutputError where it is refused; a numbered one is passed over."""
+    first = number == 1
+    if candidate.is_symlink() or (candidate.exists() and not candidate.is_dir()):
+        if first:
+            what = "a symbolic link" if candidate.is_symlink() else "an existing file, not a folder"
+            raise OutputError(f"output folder {requested}: refused, it is {what}; give a folder name")
+        return None
+    if not candidate.exists():
+        return _claim_new(candidate, requested, kind, overwrite, in_sweep, number)
+    mark = read_marker(candidate)
+    entries = _entries(candidate, requested)  # a folder that cannot be read is refused
+    if mark is None:
+        return _claim_unmarked(candidate, entries, requested, kind, overwrite, in_sweep, number)
+    return _claim_marked(candidate, mark, requested, kind, overwrite, in_sweep, number)
+
+
+def _claim_new(candidate: Path, requested: Path, kind: str, overwrite: bool, in_sweep: bool,
+               number: int) -> Optional[OutputFolder]:
+    """Create ``candidate`` and claim it (None when another process made or marked it first)."""
     try:
-        real.parent.mkdir(parents=True, exist_ok=True)
+        os.mkdir(candidate)
+    except FileExistsError:
+        return None  # another process claimed it a moment ago
     except OSError as exc:
-        raise OutputError(f"output folder {requested}: cannot create {real.parent}: {exc.strerror or exc}") from None
-    _remove_stale_stages(real)
-    for i in range(1, MAX_NUMBERED):
-        candidate = _numbered(real, i)
-        first = i == 1
-        if candidate.is_symlink() or (candidate.exists() and not candidate.is_dir()):
-            if first:
-                what = "a symbolic link" if candidate.is_symlink() else "an existing file, not a folder"
-                raise OutputError(f"output folder {requested}: refused, it is {what}; give a folder name")
-            continue
-        if not candidate.exists():
-            try:
-                os.mkdir(candidate)
-            except FileExistsError:
-                continue  # another process claimed it a moment ago
-            except OSError as exc:
-                raise OutputError(f"output folder {requested}: cannot be created: {exc.strerror or exc}") from None
-            folder = _claimed(candidate, requested, kind, overwrite, in_sweep, i, replaces=False)
-            if folder is None:  # another process marked the new folder first
-                continue
-            folder.created = True
-            return folder
-        mark = read_marker(candidate)
-        try:
-            entries = list(candidate.iterdir())
-        except OSError as exc:
-            raise OutputError(f"output folder {requested}: cannot be read: {exc.strerror or exc}") from None
-        if mark is None:
-            if [p.name for p in entries] == [MARKER]:  # another process is claiming it this instant
-                continue
-            if not entries:  # an empty folder: tipcli may write into it
-                folder = _claimed(candidate, requested, kind, overwrite, in_sweep, i, replaces=False)
-                if folder is not None:
-                    return folder
-                continue
-            if first:
-                raise OutputError(f"output folder {requested}: refused, it holds files tipcli did not write "
-                                  f"({_listing(candidate)}); give a new or empty folder")
-            continue
-        if mark.get("kind") != kind:
-            if first:
-                raise OutputError(f"output folder {requested}: refused, it holds the results of a tipcli "
-                                  f"{mark.get('kind')}, not of a {kind}; give another folder")
-            continue
-        if is_locked(candidate / MARKER):
-            if first and overwrite:
-                raise OutputError(f"output folder {requested}: another tipcli process (pid {mark.get('pid')}) "
-                                  "is writing to it; wait for it or give another folder")
-            continue
-        complete = mark.get("status") == "written" and mark.get("result", "completed") in OK_STATUSES
-        stale_claim = mark.get("status") == "claimed"  # claimed by a process that died: nothing in it
-        if stale_claim or (overwrite and first):
-            folder = _claimed(candidate, requested, kind, overwrite, in_sweep, i, replaces=complete, existing=True)
-            if folder is not None:
-                return folder
-            continue
-    raise OutputError(f"output folder {requested}: no free numbered folder left next to it")
+        raise OutputError(f"output folder {requested}: cannot be created: {exc.strerror or exc}") from None
+    folder = _claimed(candidate, requested, kind, overwrite, in_sweep, number, replaces=False)
+    if folder is not None:  # else another process marked the new folder first
+        folder.created = True
+    return folder
+
+
+def _entries(candidate: Path, requested: Path) -> list:
+    """What a folder holds; OutputError when it cannot be read."""
+    try:
+        return list(candidate.iterdir())
+    except OSError as exc:
+        raise OutputError(f"output folder {requested}: cannot be read: {exc.strerror or exc}") from None
+
+
+def _claim_unmarked(candidate: Path, entries: list, requested: Path, kind: str, overwrite: bool, in_sweep: bool,
+                    number: int) -> Optional[OutputFolder]:
+    """An existing folder without tipcli's mark (holding ``entries``): claimed when empty; refused
+    (the first) when it holds anything else."""
+    if [p.name for p in entries] == [MARKER]:  # another process is claiming it this instant
+        return None
+    if not entries:  # an empty folder: tipcli may write into it
+        return _claimed(candidate, requested, kind, overwrite, in_sweep, number, replaces=False)
+    if number == 1:
+        raise OutputError(f"output folder {requested}: refused, it holds files tipcli did not write "
+                          f"({_listing(candidate)}); give a new or empty folder")
+    return None
+
+
+def _claim_marked(candidate: Path, mark: dict, requested: Path, kind: str, overwrite: bool, in_sweep: bool,
+                  number: int) -> Optional[OutputFolder]:
+    """A folder tipcli wrote: claimed when its claim is stale, or with ``overwrite`` when it is
+    the first, holds a ``kind`` result and no other process is writing it."""
+    first = number == 1
+    if mark.get("kind") != kind:
+        if first:
+            raise OutputError(f"output folder {requested}: refused, it holds the results of a tipcli "
+                              f"{mark.get('kind')}, not of a {kind}; give another folder")
+        return None
+    if is_locked(candidate / MARKER):
+        if first and overwrite:
+            raise OutputError(f"output folder {requested}: another tipcli process (pid {mark.get('pid')}) "
+                              "is writing to it; wait for it or give another folder")
+        return None
+    complete = mark.get("status") == "written" and mark.get("result", "completed") in OK_STATUSES
+    stale_claim = mark.get("status") == "claimed"  # claimed by a process that died: nothing in it
+    if stale_claim or (overwrite and first):
+        return _claimed(candidate, requested, kind, overwrite, in_sweep, number, replaces=complete, existing=True)
+    return None
 
 
 def _remove_stale_stages(real: Path) -> None:

@@ -197,34 +197,78 @@ def write_gallery(path: Path, members, records: dict, keys: list[str], members_d
     """
     from ..output.plots import _plt, literal
 
-    plt = _plt()
-    shown = list(members)
-    note = ""
-    if len(shown) > GALLERY_MAX:
-        step = (len(shown) - 1) / (GALLERY_MAX - 1)
-        shown = [shown[round(i * step)] for i in range(GALLERY_MAX)]
-        note = f" ({GALLERY_MAX} of {len(members)} shown)"
+    shown, note = _gallery_shown(members)
     data = []
     for m in shown:
         d = members_dir / m.id
         data.append((m, records.get(m.id) or {"status": "pending"}, _final_outline(d / "outline.csv"),
                      _profile(d / "profile.csv")))
+    extent = _gallery_extent(data)
+    if extent is None:
+        return None
+    radius, depth, profiles = extent
+    unit = _length_unit(members_dir, shown)
+    plt = _plt()
+    fig, inner, ncols = _gallery_figure(plt, len(shown), len(keys), radius, depth)
+    names = short_names(keys)
+    shape_axes, curve_axes = [], []
+    for i, (m, rec, outline, prof) in enumerate(data):
+        b, c = divmod(i, ncols)
+        ax = fig.add_subplot(inner[b][0, c], sharex=shape_axes[0] if shape_axes else None,
+                             sharey=shape_axes[0] if shape_axes else None)
+        axk = fig.add_subplot(inner[b][1, c], sharex=curve_axes[0] if curve_axes else None,
+                              sharey=curve_axes[0] if curve_axes else None)
+        shape_axes.append(ax)
+        curve_axes.append(axk)
+        ok = rec.get("status") in OK_STATUSES
+        color = "C0" if ok else "crimson"
+        ax.set_title(literal("\n".join(f"{names[k]} = {format_value(m.parameters.get(k))}" for k in keys)),
+                     fontsize=7.5)
+        _draw_member_outline(ax, m, rec, outline, color, ok)
+        _draw_member_curvature(axk, prof, color)
+        _label_member_axes(ax, axk, unit, first_column=c == 0)
+    shape_axes[0].set_xlim(-1.15 * radius, 1.15 * radius)
+    shape_axes[0].set_ylim(-(depth + 0.6 * radius), 0.15 * radius)
+    _scale_curvature_axes(curve_axes[0], profiles)
+    fig.suptitle(f"{literal(title)}: final tips and their curvature{note}", fontsize=10)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def _gallery_shown(members) -> tuple[list, str]:
+    """The members the gallery shows (at most GALLERY_MAX, evenly spaced in sweep order) and the
+    note for its title when not all are."""
+    shown = list(members)
+    if len(shown) <= GALLERY_MAX:
+        return shown, ""
+    step = (len(shown) - 1) / (GALLERY_MAX - 1)
+    return [shown[round(i * step)] for i in range(GALLERY_MAX)], f" ({GALLERY_MAX} of {len(members)} shown)"
+
+
+def _gallery_extent(data: list) -> Optional[tuple]:
+    """(largest radius, largest growth-zone depth, the finished members' profiles) that scale the
+    gallery's shared axes: over the members that finished (a blown-up failure would dwarf them),
+    or over every outline when none did; None when no member has an outline."""
     outlines = [o for _, _, o, _ in data if o is not None]
     if not outlines:
         return None
-    # Scale the shared axes to the members that finished (a blown-up failure would dwarf them).
     good = [(o, p) for _, rec, o, p in data if o is not None and rec.get("status") in OK_STATUSES]
     if good:
         outlines = [o for o, _ in good]
     profiles = [p for _, p in good if p is not None]
-    unit = _length_unit(members_dir, shown)
-    lu = f" ({unit})" if unit else ""
     radius = max(max(r[:n] or r) for r, _, n in outlines)
     depth = max((z[0] - z[max(n, 1) - 1]) for r, z, n in outlines)
-    ncols = min(len(shown), GALLERY_COLUMNS)
-    blocks = math.ceil(len(shown) / ncols)
-    names = short_names(keys)
-    label_lines = max(1, len(keys))
+    return radius, depth, profiles
+
+
+def _gallery_figure(plt, count: int, label_lines: int, radius: float, depth: float) -> tuple:
+    """The gallery's figure and grid: blocks of up to GALLERY_COLUMNS members, each block an
+    outline row (its height from the outlines' depth over their width) above a curvature row;
+    returns (figure, the blocks' 2 x ncols grids, ncols)."""
+    ncols = min(count, GALLERY_COLUMNS)
+    blocks = math.ceil(count / ncols)
+    label_lines = max(1, label_lines)
     col_w = 1.8  # inches per member
     h_shape = col_w * (depth + 0.75 * radius) / (2.3 * radius)
     h_curve = col_w * 0.75
@@ -239,58 +283,59 @@ def write_gallery(path: Path, members, records: dict, keys: list[str], members_d
                              left=0.75 / fig_w, right=1 - 0.12 / fig_w)
     inner = [outer[b].subgridspec(2, ncols, height_ratios=[h_shape, h_curve], wspace=0.12,
                                   hspace=0.45 / ((h_shape + h_curve) / 2)) for b in range(blocks)]
-    shape_axes, curve_axes = [], []
-    for i, (m, rec, outline, prof) in enumerate(data):
-        b, c = divmod(i, ncols)
-        ax = fig.add_subplot(inner[b][0, c], sharex=shape_axes[0] if shape_axes else None,
-                             sharey=shape_axes[0] if shape_axes else None)
-        axk = fig.add_subplot(inner[b][1, c], sharex=curve_axes[0] if curve_axes else None,
-                              sharey=curve_axes[0] if curve_axes else None)
-        shape_axes.append(ax)
-        curve_axes.append(axk)
-        ok = rec.get("status") in OK_STATUSES
-        color = "C0" if ok else "crimson"
-        ax.set_title(literal("\n".join(f"{names[k]} = {format_value(m.parameters.get(k))}" for k in keys)),
-                     fontsize=7.5)
-        if outline is not None:
-            r, z, n = outline
-            z0 = z[0]
-            zz = [v - z0 for v in z]
-            for sign in (1, -1):
-                ax.plot([sign * v for v in r[:n]], zz[:n], color=color, lw=1.6)
-                ax.plot([sign * v for v in r[n - 1:]], zz[n - 1:], color="0.55", lw=1.0)
-            ax.plot([r[n - 1], -r[n - 1]], [zz[n - 1]] * 2, ls=":", color="0.5", lw=0.6)
-        if not ok:
-            ax.text(0.5, 0.45, rec.get("status", "?"), transform=ax.transAxes, ha="center", va="center",
-                    color="crimson", fontsize=9, fontweight="bold")
-        ax.text(0.03, 0.97, m.id[:8], transform=ax.transAxes, fontsize=5.5, color="0.5", family="monospace",
-                va="top")
-        ax.set_aspect("equal", adjustable="box")
-        ax.tick_params(labelsize=6.5)
-        if prof is not None:
-            axk.plot(prof["s"], prof["kappa_s"], color=color, lw=1.4, label=r"$\kappa_s$")
-            axk.plot(prof["s"], prof["kappa_theta"], color="0.35", lw=1.0, ls="--", label=r"$\kappa_\theta$")
-        axk.axhline(0, color="0.85", lw=0.6)
-        axk.tick_params(labelsize=6.5)
-        if c == 0:
-            ax.set_ylabel(f"z - z(tip){lu}", fontsize=7)
-            axk.set_ylabel(f"curvature{' (1/' + unit + ')' if unit else ''}", fontsize=7)
-        else:
-            ax.tick_params(labelleft=False)
-            axk.tick_params(labelleft=False)
-        ax.set_xlabel(f"r{lu}", fontsize=7)
-        axk.set_xlabel(f"s{lu}", fontsize=7)
-    shape_axes[0].set_xlim(-1.15 * radius, 1.15 * radius)
-    shape_axes[0].set_ylim(-(depth + 0.6 * radius), 0.15 * radius)
+    return fig, inner, ncols
+
+
+def _draw_member_outline(ax, member, rec: dict, outline, color: str, ok: bool) -> None:
+    """One member's final outline (growth zone in ``color``, shank grey, both flanks, the tip at
+    z = 0), its status over it when it did not finish and its id in the corner."""
+    if outline is not None:
+        r, z, n = outline
+        z0 = z[0]
+        zz = [v - z0 for v in z]
+        for sign in (1, -1):
+            ax.plot([sign * v for v in r[:n]], zz[:n], color=color, lw=1.6)
+            ax.plot([sign * v for v in r[n - 1:]], zz[n - 1:], color="0.55", lw=1.0)
+        ax.plot([r[n - 1], -r[n - 1]], [zz[n - 1]] * 2, ls=":", color="0.5", lw=0.6)
+    if not ok:
+        ax.text(0.5, 0.45, rec.get("status", "?"), transform=ax.transAxes, ha="center", va="center",
+                color="crimson", fontsize=9, fontweight="bold")
+    ax.text(0.03, 0.97, member.id[:8], transform=ax.transAxes, fontsize=5.5, color="0.5", family="monospace",
+            va="top")
+    ax.set_aspect("equal", adjustable="box")
+    ax.tick_params(labelsize=6.5)
+
+
+def _draw_member_curvature(axk, prof, color: str) -> None:
+    """One member's kappa_s(s) (in ``color``) and kappa_theta(s) (dashed), over a zero line."""
+    if prof is not None:
+        axk.plot(prof["s"], prof["kappa_s"], color=color, lw=1.4, label=r"$\kappa_s$")
+        axk.plot(prof["s"], prof["kappa_theta"], color="0.35", lw=1.0, ls="--", label=r"$\kappa_\theta$")
+    axk.axhline(0, color="0.85", lw=0.6)
+    axk.tick_params(labelsize=6.5)
+
+
+def _label_member_axes(ax, axk, unit: str, first_column: bool) -> None:
+    """Axis labels in ``unit``; the y labels and tick labels on the first column only."""
+    lu = f" ({unit})" if unit else ""
+    if first_column:
+        ax.set_ylabel(f"z - z(tip){lu}", fontsize=7)
+        axk.set_ylabel(f"curvature{' (1/' + unit + ')' if unit else ''}", fontsize=7)
+    else:
+        ax.tick_params(labelleft=False)
+        axk.tick_params(labelleft=False)
+    ax.set_xlabel(f"r{lu}", fontsize=7)
+    axk.set_xlabel(f"s{lu}", fontsize=7)
+
+
+def _scale_curvature_axes(axk, profiles: list) -> None:
+    """The shared curvature axes over the finished members' profiles (zero always in view), and
+    their legend."""
     if profiles:
         s_max = max(max(p["s"]) for p in profiles)
         k_lo = min(0.0, min(min(p["kappa_s"] + p["kappa_theta"]) for p in profiles))
         k_hi = max(max(p["kappa_s"] + p["kappa_theta"]) for p in profiles)
         pad = 0.06 * (k_hi - k_lo or 1.0)
-        curve_axes[0].set_xlim(0.0, s_max)
-        curve_axes[0].set_ylim(k_lo - pad, k_hi + pad)
-    curve_axes[0].legend(frameon=False, fontsize=6, loc="best")
-    fig.suptitle(f"{literal(title)}: final tips and their curvature{note}", fontsize=10)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+        axk.set_xlim(0.0, s_max)
+        axk.set_ylim(k_lo - pad, k_hi + pad)
+    axk.legend(frameon=False, fontsize=6, loc="best")

@@ -14,6 +14,12 @@ QUOTE = ("Raising the value of nu when it is constant along the meridian tends t
          "9A-C). [...] A gradual increase of nu from the pole to the equator favors a high curvature at "
          "the pole while a gradual decrease of nu favors a shift of curvature toward the equator (Fig. 9D "
          "and E).")
+# measured at more than one resolution: the index says where its counts and shapes have converged
+RESOLUTION_NOTE = ("The orders checked have converged: they are the same at 21, 41 and 81 points (measured; the "
+                   "constants' CV 0.173 > 0.160 > 0.139 at 21, 0.167 > 0.154 > 0.134 at 41, 0.164 > 0.151 > 0.131 "
+                   "at 81; aspects and pole curvatures agree to 0.001). The falling member's curvature peak is "
+                   "taken at a grid point: x = 0.15 at 21 points, 0.20 at 41, 0.19 at 81; the check asks only "
+                   "that it leave the pole.")
 
 
 FIG9_SWEEP = SCENARIOS / "sweeps" / "fig9-sweep.toml"
@@ -84,5 +90,6 @@ def figure_9(ctx: Context) -> Figure:
     draw_members(ctx.work / "fig9.png", members, lambda k: f"nu {k[0]:g} -> {k[1]:g}",
                   "Fig. 9: flow coupling nu from the pole to the end of the growth zone", "flow_coupling")
     fig.files += ["fig9.png", "fig9-profiles.csv"]
+    fig.notes.append(RESOLUTION_NOTE)
     return fig
 

@@ -29,7 +29,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from .micrographs import (FrameOutline, FrameRecord, FrameRefused, MicrographError, Series, Settings, _tip_speeds,
-                          check_settings, given_tip_direction)
+                          SettingRefused, check_settings, given_tip_direction)
 
 X_NAMES = ("x",)
 Y_NAMES = ("y",)
@@ -55,6 +55,45 @@ def read_contour_table(path: Path) -> tuple[dict, dict]:
     """Columns (name: array) and units (name: unit or None) of a contour table. Lines starting
     with '#' are comments; commas, tabs or spaces separate the values. Without a header, two
     columns are x, y and three are frame, x, y."""
+    lines = _table_lines(path)
+    sep = "," if "," in lines[0][1] else ("\t" if "\t" in lines[0][1] else None)
+
+    def cells(line):
+        return [c.strip() for c in (line.split(sep) if sep else line.split())]
+
+    first = cells(lines[0][1])
+    names, units, headed = _header(path, first)
+    body = lines[1:] if headed else lines
+    rows = [_table_row(path, number_, cells(line), names) for number_, line in body]
+    if not rows:
+        raise MicrographError(f"{path}: the file holds no contour points")
+    data = np.array(rows, dtype=float)
+    return {n: data[:, i] for i, n in enumerate(names)}, units
+
+
+def _header(path: Path, first: list) -> tuple[list, dict, bool]:
+    """(column names, units, whether ``first`` is a header) from a table's first line: a line of
+    numbers is data (two columns are x, y, three frame, x, y); else it names the columns, with
+    units in brackets. MicrographError without an x or a y column."""
+    if all(_number(c) is not None for c in first if c):
+        names = {2: ["x", "y"], 3: ["frame", "x", "y"]}.get(len(first))
+        if names is None:
+            raise MicrographError(f"{path}: a table without a header has two columns (x, y) or three (frame, x, y), "
+                                  f"not {len(first)}: name them in a first line, e.g. 'frame,x,y'")
+        units, headed = {h: None for h in names}, False
+    else:
+        parsed = [_column(c) for c in first]
+        names = [n for n, _ in parsed]
+        units, headed = {n: u for n, u in parsed}, True
+    for want in ("x", "y"):
+        if want not in names:
+            raise MicrographError(f"{path}: no '{want}' column (the header has: {', '.join(c for c in first if c)})")
+    return names, units, headed
+
+
+def _table_lines(path: Path) -> list:
+    """(line number, text) of a text table's lines that are neither empty nor comments;
+    MicrographError for a file that cannot be read, is binary or not UTF-8, or holds no line."""
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -70,54 +109,31 @@ def read_contour_table(path: Path) -> tuple[dict, dict]:
              if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
         raise MicrographError(f"{path}: the file holds no contour points")
-    sep = "," if "," in lines[0][1] else ("\t" if "\t" in lines[0][1] else None)
+    return lines
 
-    def cells(line):
-        return [c.strip() for c in (line.split(sep) if sep else line.split())]
 
-    first = cells(lines[0][1])
+def _number(c: str) -> Optional[float]:
+    try:
+        return float(c)
+    except ValueError:
+        return None
 
-    def number(c):
-        try:
-            return float(c)
-        except ValueError:
-            return None
 
-    if all(number(c) is not None for c in first if c):
-        header = {2: ["x", "y"], 3: ["frame", "x", "y"]}.get(len(first))
-        if header is None:
-            raise MicrographError(f"{path}: a table without a header has two columns (x, y) or three (frame, x, y), "
-                                  f"not {len(first)}: name them in a first line, e.g. 'frame,x,y'")
-        units = {h: None for h in header}
-        names = header
-        body = lines
-    else:
-        parsed = [_column(c) for c in first]
-        names = [n for n, _ in parsed]
-        units = {n: u for n, u in parsed}
-        body = lines[1:]
-    for want in ("x", "y"):
-        if want not in names:
-            raise MicrographError(f"{path}: no '{want}' column (the header has: {', '.join(c for c in first if c)})")
-    rows = []
-    for number_, line in body:
-        values = cells(line)
-        if len(values) != len(first):
-            raise MicrographError(f"{path} line {number_}: {len(values)} values where the header has {len(first)}")
-        row = []
-        for name, c in zip(names, values):
-            if name in ("x", "y") + FRAME_NAMES + TIME_NAMES:
-                v = number(c)
-                if v is None or not math.isfinite(v):
-                    raise MicrographError(f"{path} line {number_}: {name} = {c[:40]!r} is not a finite number")
-                row.append(v)
-            else:
-                row.append(math.nan)  # another column (a row number, a label): not read
-        rows.append(row)
-    if not rows:
-        raise MicrographError(f"{path}: the file holds no contour points")
-    data = np.array(rows, dtype=float)
-    return {n: data[:, i] for i, n in enumerate(names)}, units
+def _table_row(path: Path, number_: int, values: list, names: list) -> list:
+    """One line's values: x, y, frame and time as finite numbers, other columns (a row number, a
+    label) NaN, not read; MicrographError for a line of another width or a value that is not."""
+    if len(values) != len(names):
+        raise MicrographError(f"{path} line {number_}: {len(values)} values where the header has {len(names)}")
+    row = []
+    for name, c in zip(names, values):
+        if name in ("x", "y") + FRAME_NAMES + TIME_NAMES:
+            v = _number(c)
+            if v is None or not math.isfinite(v):
+                raise MicrographError(f"{path} line {number_}: {name} = {c[:40]!r} is not a finite number")
+            row.append(v)
+        else:
+            row.append(math.nan)  # another column (a row number, a label): not read
+    return row
 
 
 def read_roi(path: Path) -> list[tuple[int, np.ndarray]]:
@@ -188,15 +204,40 @@ def _first_crossing(values: np.ndarray, level: float, start: int = 0) -> Optiona
 
 def measure_contour(xy: np.ndarray, settings: Settings) -> FrameOutline:
     """The meridian of one 2-D contour (x, y in px, image coordinates: y down); FrameRefused
-    with the reason otherwise."""
-    from scipy.optimize import minimize
-    from scipy.spatial import cKDTree
+    with the reason otherwise. In stages: the mirror axis, the tip's end, the pole, the two
+    flanks in the cell's frame, the tip radius, the cap along rays and the shank across the axis."""
+    pts = _distinct_points(xy)
+    closed, pts, dense, u, n, origin = _contour_axis(pts)
+    u, n, rule = _orient_contour(u, n, origin, pts, dense, closed, settings)
+    pole, i = _contour_pole(pts, origin, u, n)
+    frame = _flank_frames(_flanks(pts, pole, i, closed, n), pole, u, n)
+    r0 = _contour_tip_radius(frame, settings)
+    dtheta = settings.spacing / r0
+    thetas = np.arange(0.0, 0.5 * math.pi, dtheta)
+    thetas = np.append(thetas, 0.5 * math.pi) if 0.5 * math.pi - thetas[-1] > 0.3 * dtheta else thetas
+    depth_limit = math.inf if settings.depth is None else settings.depth / settings.pixel_size
+    traced = {sign: _follow_cap(bb, dd, r0, thetas) for sign, (bb, dd) in frame.items()}
+    depths, shank = _follow_shank(traced, r0, depth_limit, settings.spacing)
+    return _contour_outline(xy, traced, depths, shank, len(thetas), r0, depth_limit, pole, u, n, rule)
 
+
+def _distinct_points(xy: np.ndarray) -> np.ndarray:
+    """The contour's points without repeats of the one before; FrameRefused under 5."""
     pts = np.asarray(xy, dtype=float)
     keep = np.concatenate(([True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9))
     pts = pts[keep]
     if len(pts) < 5:
         raise FrameRefused(f"the contour has {len(pts)} distinct points; at least 5 are needed")
+    return pts
+
+
+def _contour_axis(pts: np.ndarray) -> tuple:
+    """(closed, the points (closed: the first again at the end), the contour every 0.05 px, u, n,
+    a point on the axis): the contour's mirror axis, the principal axis about which the mirrored
+    contour lies nearest the contour, refined twice (the second time near the right axis only)."""
+    from scipy.optimize import minimize
+    from scipy.spatial import cKDTree
+
     seg = np.hypot(*np.diff(pts, axis=0).T)
     closed = math.hypot(*(pts[-1] - pts[0])) <= 2.0 * max(float(np.median(seg)), 1.0)
     if closed:
@@ -220,25 +261,31 @@ def measure_contour(xy: np.ndarray, settings: Settings) -> FrameOutline:
     angle, offset = a0 + float(res.x[0]), float(res.x[1]) * scale
     u = np.array([math.cos(angle), math.sin(angle)])
     n = np.array([-u[1], u[0]])
-    origin = centre + offset * n
+    return closed, pts, dense, u, n, centre + offset * n
+
+
+def _orient_contour(u, n, origin, pts, dense, closed: bool, settings: Settings) -> tuple:
+    """(u, n, rule): the axis turned toward the tip: ``settings.tip`` when given; else away from
+    an open contour's ends; else the narrower end of a closed one."""
     s_all = (dense - origin) @ u
-    rule = settings.tip
     if settings.tip != "auto":
-        u, n, rule = given_tip_direction(u, n, settings.tip)
-    elif not closed:
+        return given_tip_direction(u, n, settings.tip)
+    if not closed:
         ends = 0.5 * (pts[0] + pts[-1])
         if (ends - origin) @ u > 0.5 * (s_all.min() + s_all.max()):
             u, n = -u, -n
-        rule = "away from the contour's open ends"
-    else:
-        b_all = (dense - origin) @ n
-        band = 0.15 * float(np.ptp(s_all))
-        hi = float(np.ptp(b_all[s_all > s_all.max() - band]))
-        lo = float(np.ptp(b_all[s_all < s_all.min() + band]))
-        if lo < hi:
-            u, n = -u, -n
-        rule = "the narrower end"
-    # the pole: where the axis crosses the contour farthest along u
+        return u, n, "away from the contour's open ends"
+    b_all = (dense - origin) @ n
+    band = 0.15 * float(np.ptp(s_all))
+    hi = float(np.ptp(b_all[s_all > s_all.max() - band]))
+    lo = float(np.ptp(b_all[s_all < s_all.min() + band]))
+    if lo < hi:
+        u, n = -u, -n
+    return u, n, "the narrower end"
+
+
+def _contour_pole(pts, origin, u, n) -> tuple:
+    """(pole, i): where the axis crosses the contour farthest along u, on the segment i."""
     b = (pts - origin) @ n
     s = (pts - origin) @ u
     cross = np.flatnonzero(np.sign(b[:-1]) * np.sign(b[1:]) <= 0)
@@ -248,8 +295,12 @@ def measure_contour(xy: np.ndarray, settings: Settings) -> FrameOutline:
     s_cross = s[cross] + w * (s[cross + 1] - s[cross])
     k = int(np.argmax(s_cross))
     i, wk = int(cross[k]), float(w[k])
-    pole = pts[i] + wk * (pts[i + 1] - pts[i])
-    # the two flanks from the pole: forward along the contour and backward
+    return pts[i] + wk * (pts[i + 1] - pts[i]), i
+
+
+def _flanks(pts, pole, i: int, closed: bool, n) -> dict:
+    """The two flanks from the pole (side +1 or -1 of the axis -> points, pole first): forward
+    along the contour and backward; a closed contour's each half the loop."""
     if closed:
         loop = pts[:-1]
         m = len(loop)
@@ -268,46 +319,59 @@ def measure_contour(xy: np.ndarray, settings: Settings) -> FrameOutline:
         flanks[side] = branch
     if len(flanks) < 2:
         raise FrameRefused("both flanks of the contour lie on one side of its axis")
-    # each flank in the cell's frame: b from the axis, depth below the pole (px)
-    frame = {sign: (sign * ((br - pole) @ n), -((br - pole) @ u)) for sign, br in flanks.items()}
+    return flanks
+
+
+def _flank_frames(flanks: dict, pole, u, n) -> dict:
+    """Each flank in the cell's frame: sign -> (b from the axis, depth below the pole), px."""
+    return {sign: (sign * ((br - pole) @ n), -((br - pole) @ u)) for sign, br in flanks.items()}
+
+
+def _contour_tip_radius(frame: dict, settings: Settings) -> float:
+    """The tip radius (px): the flanks' mean largest distance from the axis near the tip (within
+    the traced length and four half widths), at most 0.9 of the length, at least 3 px;
+    SettingRefused when ``settings.spacing`` is too coarse for it."""
     length = float(min(np.max(dd) for _, dd in frame.values()))
     half_width = 0.5 * sum(float(np.max(bb)) for bb, _ in frame.values())  # the flanks' mean
     near = min(length, 4.0 * half_width)
     r0 = 0.5 * sum(float(np.max(bb[dd <= near])) for bb, dd in frame.values())
     r0 = max(min(r0, 0.9 * length), 3.0)
     if settings.spacing > 0.5 * r0:
-        from .micrographs import SettingRefused
-
         raise SettingRefused(f"--spacing {settings.spacing:g} px is too coarse for a tip of radius {r0:.1f} px: give "
                              f"at most {0.5 * r0:.1f} (a tip needs at least three points)")
-    dtheta = settings.spacing / r0
-    thetas = np.arange(0.0, 0.5 * math.pi, dtheta)
-    thetas = np.append(thetas, 0.5 * math.pi) if 0.5 * math.pi - thetas[-1] > 0.3 * dtheta else thetas
-    depth_limit = math.inf if settings.depth is None else settings.depth / settings.pixel_size
-    traced = {}
-    for sign, (bb, dd) in frame.items():
-        phi = np.arctan2(bb, r0 - dd)  # angle from the axis seen from the rays' centre
-        rho = np.hypot(bb, r0 - dd)
-        cap_b, cap_d, start = [], [], 0
-        for th in thetas:
-            if th == 0.0:
-                cap_b.append(0.0)
-                cap_d.append(0.0)
-                continue
-            got = _first_crossing(phi, th, start)
-            if got is None:
-                raise FrameRefused(f"the contour could not be followed around the tip ({math.degrees(th):.0f} deg "
-                                   "from the axis)")
-            j, f = got
-            start = j
-            rr = rho[j] + f * (rho[j + 1] - rho[j])
-            cap_b.append(rr * math.sin(th))
-            cap_d.append(r0 - rr * math.cos(th))
-        traced[sign] = (cap_b, cap_d, bb, dd, start)
+    return r0
+
+
+def _follow_cap(bb, dd, r0: float, thetas) -> tuple:
+    """One flank around the tip: where it crosses the rays at ``thetas`` from a centre one tip
+    radius behind the pole; (cap b, cap depth, the flank's b and depth, the segment reached)."""
+    phi = np.arctan2(bb, r0 - dd)  # angle from the axis seen from the rays' centre
+    rho = np.hypot(bb, r0 - dd)
+    cap_b, cap_d, start = [], [], 0
+    for th in thetas:
+        if th == 0.0:
+            cap_b.append(0.0)
+            cap_d.append(0.0)
+            continue
+        got = _first_crossing(phi, th, start)
+        if got is None:
+            raise FrameRefused(f"the contour could not be followed around the tip ({math.degrees(th):.0f} deg "
+                               "from the axis)")
+        j, f = got
+        start = j
+        rr = rho[j] + f * (rho[j + 1] - rho[j])
+        cap_b.append(rr * math.sin(th))
+        cap_d.append(r0 - rr * math.cos(th))
+    return cap_b, cap_d, bb, dd, start
+
+
+def _follow_shank(traced: dict, r0: float, depth_limit: float, spacing: float) -> tuple:
+    """(depths, sign -> b per depth): both flanks where they cross lines across the axis every
+    ``spacing`` px from one tip radius below the pole, until one flank ends or ``depth_limit``."""
     depths, shank = [], {1.0: [], -1.0: []}
     starts = {sign: traced[sign][4] for sign in traced}
-    d = r0 + settings.spacing
-    while d <= depth_limit + settings.spacing:
+    d = r0 + spacing
+    while d <= depth_limit + spacing:
         row = {}
         for sign in (1.0, -1.0):
             _, _, bb, dd, _ = traced[sign]
@@ -322,10 +386,17 @@ def measure_contour(xy: np.ndarray, settings: Settings) -> FrameOutline:
         for sign in (1.0, -1.0):
             shank[sign].append(row[sign][0])
             starts[sign] = row[sign][1]
-        d += settings.spacing
+        d += spacing
+    return depths, shank
+
+
+def _contour_outline(xy, traced: dict, depths: list, shank: dict, cap_points: int, r0: float, depth_limit: float,
+                     pole, u, n, rule: str) -> FrameOutline:
+    """The outline from the two followed flanks: r their mean distance from the axis, z = 0 at the
+    pole, their half difference, cut at ``depth_limit``; FrameRefused with fewer than 3 points."""
     (b_r, d_r), (b_l, d_l) = ((np.concatenate((traced[sg][0], shank[sg])), np.concatenate((traced[sg][1], depths)))
                               for sg in (1.0, -1.0))
-    cap = np.arange(len(b_r)) < len(thetas)
+    cap = np.arange(len(b_r)) < cap_points
     r = 0.5 * (b_r + b_l)
     z = -0.5 * (d_r + d_l)
     r[0], z[0] = 0.0, 0.0
@@ -346,6 +417,7 @@ def measure_contour(xy: np.ndarray, settings: Settings) -> FrameOutline:
                         contrast_reason="read from a file")
 
 
+
 # ----------------------------------------------------------------------------- the series
 
 
@@ -355,83 +427,21 @@ def measure_contours(path: Path, settings: Settings, *, interval: Optional[float
     """Read a contour file and measure each of its contours (one per frame or time), as
     ``measure_series`` does for images. Raises MicrographError when the file cannot be read or
     its units or times are not given."""
-    from ..units import UnitError, convert
-
     path = Path(path)
     if not path.is_file():
         raise MicrographError(f"{path}: no such file" + (" (--contour takes a file)" if path.is_dir() else ""))
     physical = units == "um-MPa-min"
     notes = []
-    times: Optional[np.ndarray] = None
     if path.suffix.lower() in (".roi", ".zip"):
         frames_read = read_roi(path)
         keys = np.array([f for f, _ in frames_read], dtype=float)
         contours = [p for _, p in frames_read]
-        length_unit = None
+        length_unit, times = None, None
     else:
-        cols, col_units = read_contour_table(path)
-        ux, uy = col_units.get("x"), col_units.get("y")
-        if ux != uy:
-            raise MicrographError(f"{path}: x is in {ux or 'pixels'} and y in {uy or 'pixels'}: give both in one unit")
-        length_unit = ux
-        tname = next((c for c in TIME_NAMES if c in cols), None)
-        fname = next((c for c in FRAME_NAMES if c in cols), None)
-        if tname is not None:
-            tu = col_units.get(tname)
-            if physical and tu is None:
-                raise MicrographError(f"{path}: the {tname} column has no unit: name it in the header, e.g. "
-                                      f"'{tname} [s]' or '{tname} [min]' (a plain time only with --units "
-                                      "nondimensional)")
-            if tu is not None and not physical:
-                raise MicrographError(f"{path}: the {tname} column is in {tu}, but the units are nondimensional")
-            factor = 1.0
-            if tu is not None:
-                try:
-                    factor = convert(f"1 {tu}", "time")
-                except UnitError as exc:
-                    raise MicrographError(f"{path}: column {tname}: {exc}") from None
-            key = cols[tname] * factor
-            times = key
-        elif fname is not None:
-            key = cols[fname]
-        else:
-            key = np.zeros(len(cols["x"]))
-        xy = np.column_stack((cols["x"], cols["y"]))
-        order = list(dict.fromkeys(key.tolist()))  # in the file's order
-        keys = np.array(order, dtype=float)
-        contours = [xy[key == k] for k in order]
-    if length_unit is not None:
-        if not physical:
-            raise MicrographError(f"{path}: x and y are in {length_unit}, but the units are nondimensional: give them "
-                                  "in pixels with --pixel-size")
-        try:
-            per = convert(f"1 {length_unit}", "length")
-        except UnitError as exc:
-            raise MicrographError(f"{path}: columns x, y: {exc}") from None
-        if not pixel_size_given:
-            spacing = np.concatenate([np.hypot(*np.diff(c, axis=0).T) for c in contours if len(c) > 1])
-            step = float(np.median(spacing[spacing > 0])) * per if np.any(spacing > 0) else per
-            settings.pixel_size = float(f"{step:.4g}")
-            notes.append(f"no --pixel-size: the contour's median point spacing ({settings.pixel_size:g} um) is taken "
-                         "as the pixel (for --spacing and the overlays)")
-        contours = [c * per / settings.pixel_size for c in contours]
-    elif not pixel_size_given:
-        raise MicrographError(f"--pixel-size: the x, y of {path.name} are in pixels (no unit in the header): give "
-                              "the length of one pixel, or the unit in the header, e.g. 'x [um]'")
+        keys, contours, length_unit, times = _table_contours(path, physical)
+    contours = _in_pixels(path, contours, length_unit, physical, settings, pixel_size_given, notes)
     check_settings(settings, start=start, interval=interval, units=units)
-    if times is None:
-        if len(keys) > 1 and interval is None:
-            raise MicrographError(f"{path}: the file holds {len(keys)} contours: give the time between frames with "
-                                  "--interval (or a time column, e.g. 't [s]')")
-        if len(keys) > 1 and np.any(np.diff(keys) <= 0):
-            raise MicrographError(f"{path}: the frames are not in increasing order")
-        t_of = [float(f"{start + (k - keys[0]) * (interval or 0.0):.12g}") for k in keys]
-    else:
-        if interval is not None:
-            notes.append("--interval is not used: the file gives each contour's time")
-        if len(keys) > 1 and np.any(np.diff(keys) <= 0):
-            raise MicrographError(f"{path}: the times are not in increasing order")
-        t_of = [float(f"{start + k:.12g}") for k in keys]
+    t_of = _contour_times(path, keys, times is not None, start, interval, notes)
     top = np.max([c.max(axis=0) for c in contours], axis=0)
     shape = (int(math.ceil(top[1])) + 8, int(math.ceil(top[0])) + 8)
     series = Series(frames=[], settings=settings, start=start, interval=interval, units=units, notes=notes)
@@ -441,8 +451,6 @@ def measure_contours(path: Path, settings: Settings, *, interval: Optional[float
         try:
             rec.outline = measure_contour(c, settings)
         except FrameRefused as exc:
-            from .micrographs import SettingRefused
-
             if isinstance(exc, SettingRefused):
                 raise MicrographError(f"{path.name} contour {index + 1}: {exc}") from None
             rec.refused = str(exc)
@@ -451,3 +459,89 @@ def measure_contours(path: Path, settings: Settings, *, interval: Optional[float
             on_frame(rec)
     _tip_speeds(series)
     return series
+
+
+def _table_contours(path: Path, physical: bool) -> tuple:
+    """(keys, contours, length unit or None, times or None) of a contour table: one contour per
+    time (a time column, in its unit), per frame (a frame column) or one in all, in the file's
+    order; x and y in one unit."""
+    cols, col_units = read_contour_table(path)
+    ux, uy = col_units.get("x"), col_units.get("y")
+    if ux != uy:
+        raise MicrographError(f"{path}: x is in {ux or 'pixels'} and y in {uy or 'pixels'}: give both in one unit")
+    tname = next((c for c in TIME_NAMES if c in cols), None)
+    fname = next((c for c in FRAME_NAMES if c in cols), None)
+    times = None
+    if tname is not None:
+        key = cols[tname] * _time_factor(path, tname, col_units.get(tname), physical)
+        times = key
+    elif fname is not None:
+        key = cols[fname]
+    else:
+        key = np.zeros(len(cols["x"]))
+    xy = np.column_stack((cols["x"], cols["y"]))
+    order = list(dict.fromkeys(key.tolist()))  # in the file's order
+    return np.array(order, dtype=float), [xy[key == k] for k in order], ux, times
+
+
+def _time_factor(path: Path, tname: str, unit: Optional[str], physical: bool) -> float:
+    """The time column's unit in minutes (1 for a plain time with nondimensional units)."""
+    from ..units import UnitError, convert
+
+    if physical and unit is None:
+        raise MicrographError(f"{path}: the {tname} column has no unit: name it in the header, e.g. "
+                              f"'{tname} [s]' or '{tname} [min]' (a plain time only with --units "
+                              "nondimensional)")
+    if unit is not None and not physical:
+        raise MicrographError(f"{path}: the {tname} column is in {unit}, but the units are nondimensional")
+    if unit is None:
+        return 1.0
+    try:
+        return convert(f"1 {unit}", "time")
+    except UnitError as exc:
+        raise MicrographError(f"{path}: column {tname}: {exc}") from None
+
+
+def _in_pixels(path: Path, contours: list, length_unit: Optional[str], physical: bool, settings: Settings,
+               pixel_size_given: bool, notes: list) -> list:
+    """The contours in px: those given in a length unit divided by the pixel size (without
+    --pixel-size, the median point spacing is taken as the pixel and ``notes`` says so); those in
+    pixels as they are, which needs --pixel-size."""
+    from ..units import UnitError, convert
+
+    if length_unit is None:
+        if not pixel_size_given:
+            raise MicrographError(f"--pixel-size: the x, y of {path.name} are in pixels (no unit in the header): give "
+                                  "the length of one pixel, or the unit in the header, e.g. 'x [um]'")
+        return contours
+    if not physical:
+        raise MicrographError(f"{path}: x and y are in {length_unit}, but the units are nondimensional: give them "
+                              "in pixels with --pixel-size")
+    try:
+        per = convert(f"1 {length_unit}", "length")
+    except UnitError as exc:
+        raise MicrographError(f"{path}: columns x, y: {exc}") from None
+    if not pixel_size_given:
+        spacing = np.concatenate([np.hypot(*np.diff(c, axis=0).T) for c in contours if len(c) > 1])
+        step = float(np.median(spacing[spacing > 0])) * per if np.any(spacing > 0) else per
+        settings.pixel_size = float(f"{step:.4g}")
+        notes.append(f"no --pixel-size: the contour's median point spacing ({settings.pixel_size:g} um) is taken "
+                     "as the pixel (for --spacing and the overlays)")
+    return [c * per / settings.pixel_size for c in contours]
+
+
+def _contour_times(path: Path, keys, timed: bool, start: float, interval: Optional[float], notes: list) -> list:
+    """Each contour's time: ``start`` plus its time column (``timed``), else ``start`` plus its
+    frame's place times ``interval`` (needed for more than one contour); keys must increase."""
+    if not timed:
+        if len(keys) > 1 and interval is None:
+            raise MicrographError(f"{path}: the file holds {len(keys)} contours: give the time between frames with "
+                                  "--interval (or a time column, e.g. 't [s]')")
+        if len(keys) > 1 and np.any(np.diff(keys) <= 0):
+            raise MicrographError(f"{path}: the frames are not in increasing order")
+        return [float(f"{start + (k - keys[0]) * (interval or 0.0):.12g}") for k in keys]
+    if interval is not None:
+        notes.append("--interval is not used: the file gives each contour's time")
+    if len(keys) > 1 and np.any(np.diff(keys) <= 0):
+        raise MicrographError(f"{path}: the times are not in increasing order")
+    return [float(f"{start + k:.12g}") for k in keys]

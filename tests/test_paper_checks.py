@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tipcli.core.geometry import three_point_curvature
-from tipcli.paper import PaperError, fig6, fig7, fig9, fig10a, fig10d
+from tipcli.paper import PaperError, fig6, fig7, fig8, fig9, fig10a, fig10d
 
 # ----------------------------------------------------------------------------- Fig. 6
 
@@ -182,3 +182,20 @@ def test_fig10d_checks_fail_for_steady_growth_one_burst_another_pace_or_a_changi
     assert not fig10d.pulsation_checks(slower, 0.5)[0][2]
     cycling = fig10d.pulsation_measures(*_pulsing(aspect=lambda t: 1.0 + 0.2 * np.sin(2 * np.pi * t / 0.5)))
     assert [c[2] for c in fig10d.pulsation_checks(cycling, 0.5)] == [True, False]
+
+
+# ----------------------------------------------------------------------------- Fig. 8 (the series)
+
+
+def _fig8(aspects=(1.71, 1.37, 1.05, 1.04, 0.79), peaks=(0.0, 0.0, 0.4, 0.4, 0.57), stopped=(True,) * 5,
+          speeds=(1.0,) * 5):
+    return [{"aspect": a, "peak_x": x, "stopped": s, "tip_speed": v, "steady_tip_speed": 1.0}
+            for a, x, s, v in zip(aspects, peaks, stopped, speeds)]
+
+
+def test_fig8_series_checks_fail_for_an_unsteady_member_no_oblate_tip_or_a_peak_left_at_the_pole():
+    assert [c[2] for c in fig8.extensibility_checks(_fig8())] == [True] * 3
+    assert not fig8.extensibility_checks(_fig8(stopped=(True, True, False, True, True)))[0][2]
+    assert not fig8.extensibility_checks(_fig8(speeds=(1.0, 1.0, 1.0, 1.02, 1.0)))[0][2]
+    assert not fig8.extensibility_checks(_fig8(aspects=(1.71, 1.37, 1.2, 1.1, 1.0)))[1][2]  # never oblate
+    assert not fig8.extensibility_checks(_fig8(peaks=(0.0,) * 5))[2][2]  # the curvature stays at the pole

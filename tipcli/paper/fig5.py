@@ -90,40 +90,42 @@ def figure_5(ctx: Context) -> Figure:
     fig.check("the loci widen along sigma_s = sigma_theta as nu rises (nu = 0 and nu -> 1 the extremes)",
               ", ".join(f"nu {nu:g}: {v:.3g}" for nu, v in equi.items()), equi[0.0] < equi[0.5] < equi[0.9])
 
-    def draw(path: Path) -> None:
-        plt = pyplot()
-        f, axes = plt.subplots(1, 2, figsize=(10, 5))
-        for ax, names, title in ((axes[0], [walls[0][0]], "(A) anisotropic wall"),
-                                 (axes[1], [n for n, _ in walls[1:]], "(B) transversely isotropic walls")):
-            if ax is axes[1]:
-                t = np.linspace(0, 3.2, 2)
-                ax.fill_between(t, t, 2 * t, color="0.85", label="tip-growing cell: sigma_s <= sigma_theta <= 2 sigma_s")
-            for name in names:
-                loc = loci[name]
-                line, = ax.plot(np.append(loc["sigma_s"], loc["sigma_s"][0]),
-                                np.append(loc["sigma_theta"], loc["sigma_theta"][0]), label=name)
-                sel = slice(0, None, 24)
-                if ax is axes[1]:
-                    keep = (loc["sigma_s"] > 0) & (loc["sigma_theta"] >= loc["sigma_s"]) \
-                        & (loc["sigma_theta"] <= 2 * loc["sigma_s"])
-                    idx = np.flatnonzero(keep)[::6]
-                else:
-                    idx = np.arange(len(loc["sigma_s"]))[sel]
-                ax.quiver(loc["sigma_s"][idx], loc["sigma_theta"][idx], loc["flow_s"][idx], loc["flow_theta"][idx],
-                          color=line.get_color(), angles="xy", scale=12, width=0.004)
-            ax.axhline(0, color="0.6", lw=0.5)
-            ax.axvline(0, color="0.6", lw=0.5)
-            ax.set_aspect("equal")
-            ax.set_xlim(-3.3, 3.3)
-            ax.set_ylim(-3.3, 3.3)
-            ax.set_xlabel("sigma_s / sigma_y")
-            ax.set_ylabel("sigma_theta / sigma_y")
-            ax.set_title(title)
-            ax.legend(fontsize=7, loc="lower right")
-        save(f, path)
-
-    draw(ctx.work / "fig5.png")
+    _draw(ctx.work / "fig5.png", walls, loci)
     fig.files += ["fig5.png", "fig5-loci.csv"]
     fig.notes.append("nu = 1 is degenerate (two parallel lines); nu = 0.9 stands for the upper extreme.")
     return fig
 
+
+def _draw(path: Path, walls: list, loci: dict) -> None:
+    """fig5.png: (A) the Hill wall's locus, (B) the transversely isotropic walls', with their flow
+    directions (B: over the stresses of a tip-growing cell)."""
+    plt = pyplot()
+    f, axes = plt.subplots(1, 2, figsize=(10, 5))
+    for ax, names, title in ((axes[0], [walls[0][0]], "(A) anisotropic wall"),
+                             (axes[1], [n for n, _ in walls[1:]], "(B) transversely isotropic walls")):
+        if ax is axes[1]:
+            t = np.linspace(0, 3.2, 2)
+            ax.fill_between(t, t, 2 * t, color="0.85", label="tip-growing cell: sigma_s <= sigma_theta <= 2 sigma_s")
+        for name in names:
+            loc = loci[name]
+            line, = ax.plot(np.append(loc["sigma_s"], loc["sigma_s"][0]),
+                            np.append(loc["sigma_theta"], loc["sigma_theta"][0]), label=name)
+            sel = slice(0, None, 24)
+            if ax is axes[1]:
+                keep = (loc["sigma_s"] > 0) & (loc["sigma_theta"] >= loc["sigma_s"]) \
+                    & (loc["sigma_theta"] <= 2 * loc["sigma_s"])
+                idx = np.flatnonzero(keep)[::6]
+            else:
+                idx = np.arange(len(loc["sigma_s"]))[sel]
+            ax.quiver(loc["sigma_s"][idx], loc["sigma_theta"][idx], loc["flow_s"][idx], loc["flow_theta"][idx],
+                      color=line.get_color(), angles="xy", scale=12, width=0.004)
+        ax.axhline(0, color="0.6", lw=0.5)
+        ax.axvline(0, color="0.6", lw=0.5)
+        ax.set_aspect("equal")
+        ax.set_xlim(-3.3, 3.3)
+        ax.set_ylim(-3.3, 3.3)
+        ax.set_xlabel("sigma_s / sigma_y")
+        ax.set_ylabel("sigma_theta / sigma_y")
+        ax.set_title(title)
+        ax.legend(fontsize=7, loc="lower right")
+    save(f, path)

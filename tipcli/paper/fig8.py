@@ -59,19 +59,34 @@ def constant_curvature_check(table: list, star_center: float) -> tuple[str, bool
     return text, holds
 
 
-def figure_8(ctx: Context) -> Figure:
-    """The sweep fig8-sweep.toml (extensibility maximum at x = 0, 0.2, 0.35, 0.5) and a fifth
-    member, the hemispherical tip, found by a root find; every member runs to its steady state."""
+def extensibility_checks(table: list) -> list:
+    """Fig. 8's claims about the series, (claim, measured text, holds) each, from its members'
+    numbers in order of the extensibility centre (``dome_measures`` with ``stopped``,
+    ``tip_speed`` and ``steady_tip_speed``): every member steady (stopped by the steady rule, its
+    tip speed within 1% of the full model's translating solution), the aspect falling from prolate
+    (above 1.2) to oblate (below 0.9), and the curvature peak moving off the pole with the
+    extensibility maximum."""
+    speed_err = max(abs(m["tip_speed"] / m["steady_tip_speed"] - 1.0) for m in table)
+    aspects = [m["aspect"] for m in table]
+    peaks = [m["peak_x"] for m in table]
+    return [("every member runs to its steady state (the steady rule stops it; tip speed within 1% of "
+             "`tipcli steady --mode full`)",
+             f"{sum(m['stopped'] for m in table)} of {len(table)} stopped by the steady rule; largest tip-speed "
+             f"difference {speed_err:.2%}", all(m["stopped"] for m in table) and speed_err < 0.01),
+            ("moving the extensibility maximum from the pole to the flank turns a prolate tip oblate",
+             " > ".join(f"{a:.3f}" for a in aspects),
+             all(a > b for a, b in zip(aspects, aspects[1:])) and aspects[0] > 1.2 and aspects[-1] < 0.9),
+            ("the curvature maximum follows the extensibility maximum away from the pole",
+             "peak x: " + ", ".join(f"{x:.2f}" for x in peaks),
+             all(a <= b + 1e-9 for a, b in zip(peaks, peaks[1:])) and peaks[0] == 0.0 and peaks[-1] > 0.3)]
+
+
+def _member_table(members: list) -> list:
+    """Each member's dome measures with its centre, tip speed, the full steady model's tip speed
+    (``tipcli.steady``), whether the steady rule stopped it and its final time."""
     from .. import api
 
-    fig = Figure("8", TITLE, QUOTE)
-    members = []
-    for params, overrides in _sweep_members(FIG8_SWEEP, ctx.settings.overrides()):
-        members.append((float(params["wall.extensibility.center"]), ctx.member_run(FIG8_SWEEP, overrides)))
-    c_star, res_star, evals = constant_curvature_center(ctx)
-    members.append((c_star, res_star))
-    members.sort(key=lambda m: m[0])
-    rows, table = [], []
+    table = []
     for c, res in members:
         m = dome_measures(res.profile)
         full = api.steady(FIG8_SWEEP, set={"wall.extensibility.center": c}, mode="full")
@@ -79,48 +94,61 @@ def figure_8(ctx: Context) -> Figure:
                  stopped=res.status == "stopped" and res.stop_reason.startswith("steady"),
                  t=float(res.history["t"][-1]))
         table.append(m)
+    return table
+
+
+def _write_tables(ctx: Context, members: list, table: list) -> None:
+    """fig8-profiles.csv (every member's final meridian) and fig8-members.csv (their numbers)."""
+    rows = []
+    for c, res in members:
         p = res.profile
         rows += [(c, *vals) for vals in zip(p["s"], p["r"], p["z"], p["kappa_s"], p["extensibility"])]
     write_table(ctx.work / "fig8-profiles.csv", ("center", "s", "r", "z", "kappa_s", "extensibility"), rows)
     write_table(ctx.work / "fig8-members.csv", ("center", "aspect", "peak_x", "pole_curvature", "curvature_cv",
-                                         "curvature_range", "t_steady", "tip_speed", "steady_full_tip_speed"),
-         [(m["center"], m["aspect"], m["peak_x"], m["pole_curvature"], m["curvature_cv"], m["curvature_range"], m["t"],
-           m["tip_speed"], m["steady_tip_speed"]) for m in table])
+                                                "curvature_range", "t_steady", "tip_speed", "steady_full_tip_speed"),
+                [(m["center"], m["aspect"], m["peak_x"], m["pole_curvature"], m["curvature_cv"], m["curvature_range"],
+                  m["t"], m["tip_speed"], m["steady_tip_speed"]) for m in table])
+
+
+def figure_8(ctx: Context) -> Figure:
+    """The sweep fig8-sweep.toml (extensibility maximum at x = 0, 0.2, 0.35, 0.5) and a fifth
+    member, the tip of most nearly constant curvature; every member runs to its steady state."""
+    fig = Figure("8", TITLE, QUOTE)
+    members = [(float(params["wall.extensibility.center"]), ctx.member_run(FIG8_SWEEP, overrides))
+               for params, overrides in _sweep_members(FIG8_SWEEP, ctx.settings.overrides())]
+    c_star, res_star, evals = constant_curvature_center(ctx)
+    members.append((c_star, res_star))
+    members.sort(key=lambda m: m[0])
+    table = _member_table(members)
+    _write_tables(ctx, members, table)
     for m in table:
         tag = " (least curvature CV, minimised)" if m["center"] == c_star else ""
         fig.numbers[f"x_max = {m['center']:.4g}{tag}"] = (f"aspect {m['aspect']:.3f}, curvature peak at x = "
                                                           f"{m['peak_x']:.2f}, kappa_s CV over the dome "
                                                           f"{m['curvature_cv']:.3f}, steady at t = {m['t']:.3g}")
     fig.numbers["constant-curvature member: extensibility centre x*"] = f"{c_star:.4f} ({evals} runs of the minimisation)"
-    speed_err = max(abs(m["tip_speed"] / m["steady_tip_speed"] - 1.0) for m in table)
-    fig.check("every member runs to its steady state (the steady rule stops it; tip speed within 1% of "
-              "`tipcli steady --mode full`)",
-              f"{sum(m['stopped'] for m in table)} of {len(table)} stopped by the steady rule; largest tip-speed "
-              f"difference {speed_err:.2%}", all(m["stopped"] for m in table) and speed_err < 0.01)
-    aspects = [m["aspect"] for m in table]
-    fig.check("moving the extensibility maximum from the pole to the flank turns a prolate tip oblate",
-              " > ".join(f"{a:.3f}" for a in aspects),
-              all(a > b for a, b in zip(aspects, aspects[1:])) and aspects[0] > 1.2 and aspects[-1] < 0.9)
-    peaks = [m["peak_x"] for m in table]
-    fig.check("the curvature maximum follows the extensibility maximum away from the pole",
-              "peak x: " + ", ".join(f"{x:.2f}" for x in peaks),
-              all(a <= b + 1e-9 for a, b in zip(peaks, peaks[1:])) and peaks[0] == 0.0 and peaks[-1] > 0.3)
-    star = next(m for m in table if m["center"] == c_star)
+    for claim, measured, holds in extensibility_checks(table):
+        fig.check(claim, measured, holds)
     fig.check(f"the middle tip (x* = {c_star:.3f}, found as the least curvature CV over x <= {DOME:g}) is a "
               "hemisphere of nearly constant curvature (CV under 0.1 and under every other member's, aspect "
               "within 10% of 1), between prolate and oblate members", *constant_curvature_check(table, c_star))
-    peak_x = {c: float(res.profile["s"][int(np.argmax(res.profile["extensibility"]))] / res.profile["s"][-1])
-              for c, res in members}
-    draw_members(ctx.work / "fig8.png", members,
-                  lambda c: (f"extensibility peak at x = {peak_x[c]:.2f}" + (f" (Gaussian centre {c:.3g})"
-                                                                          if abs(peak_x[c] - c) > 0.01 else "")
-                             + (" (x*)" if c == c_star else "")),
-                  "Fig. 8: a Gaussian extensibility (width 0.25) centred at x_max, nu = 0.3; the labels say where "
-                  "its maximum lies (the pole, for a centre closer to it than about its width)")
+    _draw(ctx.work / "fig8.png", members, c_star)
     fig.files += ["fig8.png", "fig8-profiles.csv", "fig8-members.csv"]
+    star = next(m for m in table if m["center"] == c_star)
     fig.notes.append(f"The fifth member is the tip of least curvature CV: x* = {c_star:.4f}, aspect "
                      f"{star['aspect']:.3f}. Its "
                      f"curvature is constant to {star['curvature_cv']:.1%} (CV) over x <= {DOME:g} and falls to "
                      f"{star['curvature_range']:.2f}x less beyond, where the growth zone meets the shank.")
     return fig
 
+
+def _draw(path, members: list, c_star: float) -> None:
+    """fig8.png, each member labelled by where its extensibility maximum really lies."""
+    peak_x = {c: float(res.profile["s"][int(np.argmax(res.profile["extensibility"]))] / res.profile["s"][-1])
+              for c, res in members}
+    draw_members(path, members,
+                 lambda c: (f"extensibility peak at x = {peak_x[c]:.2f}" + (f" (Gaussian centre {c:.3g})"
+                                                                         if abs(peak_x[c] - c) > 0.01 else "")
+                            + (" (x*)" if c == c_star else "")),
+                 "Fig. 8: a Gaussian extensibility (width 0.25) centred at x_max, nu = 0.3; the labels say where "
+                 "its maximum lies (the pole, for a centre closer to it than about its width)")

@@ -38,32 +38,46 @@ def flow_coupling_checks(table: dict) -> list:
     falling = [k for k in table if k[1] < k[0]]
     if len(const) < 3 or not rising or not falling:
         raise PaperError(f"{FIG9_SWEEP}: needs three constant, one rising and one falling member")
-    out = []
-    cvs = [table[k]["curvature_cv"] for k in const]
-    out.append(("raising a constant nu makes the curvature more uniform",
-                "CV " + " > ".join(f"{v:.3f}" for v in cvs) + " for nu = " + ", ".join(f"{k[0]:g}" for k in const),
-                all(a > b for a, b in zip(cvs, cvs[1:]))))
-    const_span = max(table[k]["aspect"] for k in const) - min(table[k]["aspect"] for k in const)
-    graded_span = abs(table[rising[0]]["aspect"] - table[falling[0]]["aspect"])
-    out.append(("the tip geometry is not very sensitive to a constant nu; grading nu matters more",
-                f"aspect span {const_span:.3f} (constants) against {graded_span:.3f} (rising vs falling)",
-                const_span < graded_span))
-    r, fl = table[rising[0]], table[falling[0]]
-    pole_max = max(table[k]["pole_curvature"] for k in const)
-    pole_min = min(table[k]["pole_curvature"] for k in const)
-    cen = [table[k]["curvature_centroid"] for k in const]
-    out.append(("nu rising from the pole favours a high curvature at the pole (pole curvature above, curvature "
-                "centroid below every constant nu's)",
-                f"pole kappa_s {r['pole_curvature']:.3f} (constants {pole_min:.3f}..{pole_max:.3f}), centroid x = "
-                f"{r['curvature_centroid']:.3f} (constants {min(cen):.3f}..{max(cen):.3f})",
-                r["pole_curvature"] > pole_max and r["curvature_centroid"] < min(cen)))
-    const_peaks = [table[k]["peak_x"] for k in const]
-    out.append(("nu falling from the pole shifts the curvature toward the equator (pole curvature below every "
-                "constant nu's; the curvature peak leaves the pole)",
-                f"pole kappa_s {fl['pole_curvature']:.3f}, peak at x = {fl['peak_x']:.2f} (constants: "
-                + ", ".join(f"{v:.2f}" for v in const_peaks) + f"); centroid x = {fl['curvature_centroid']:.3f}",
-                fl["pole_curvature"] < pole_min and fl["peak_x"] > max(const_peaks)))
-    return out
+    constants = [table[k] for k in const]
+    return [_uniformity_check(constants, [k[0] for k in const]),
+            _sensitivity_check(constants, table[rising[0]], table[falling[0]]),
+            _rising_check(constants, table[rising[0]]), _falling_check(constants, table[falling[0]])]
+
+
+def _uniformity_check(constants: list, nus: list) -> tuple:
+    cvs = [m["curvature_cv"] for m in constants]
+    return ("raising a constant nu makes the curvature more uniform",
+            "CV " + " > ".join(f"{v:.3f}" for v in cvs) + " for nu = " + ", ".join(f"{nu:g}" for nu in nus),
+            all(a > b for a, b in zip(cvs, cvs[1:])))
+
+
+def _sensitivity_check(constants: list, rising: dict, falling: dict) -> tuple:
+    aspects = [m["aspect"] for m in constants]
+    const_span = max(aspects) - min(aspects)
+    graded_span = abs(rising["aspect"] - falling["aspect"])
+    return ("the tip geometry is not very sensitive to a constant nu; grading nu matters more",
+            f"aspect span {const_span:.3f} (constants) against {graded_span:.3f} (rising vs falling)",
+            const_span < graded_span)
+
+
+def _rising_check(constants: list, r: dict) -> tuple:
+    poles = [m["pole_curvature"] for m in constants]
+    cen = [m["curvature_centroid"] for m in constants]
+    return ("nu rising from the pole favours a high curvature at the pole (pole curvature above, curvature "
+            "centroid below every constant nu's)",
+            f"pole kappa_s {r['pole_curvature']:.3f} (constants {min(poles):.3f}..{max(poles):.3f}), centroid x = "
+            f"{r['curvature_centroid']:.3f} (constants {min(cen):.3f}..{max(cen):.3f})",
+            r["pole_curvature"] > max(poles) and r["curvature_centroid"] < min(cen))
+
+
+def _falling_check(constants: list, fl: dict) -> tuple:
+    poles = [m["pole_curvature"] for m in constants]
+    const_peaks = [m["peak_x"] for m in constants]
+    return ("nu falling from the pole shifts the curvature toward the equator (pole curvature below every "
+            "constant nu's; the curvature peak leaves the pole)",
+            f"pole kappa_s {fl['pole_curvature']:.3f}, peak at x = {fl['peak_x']:.2f} (constants: "
+            + ", ".join(f"{v:.2f}" for v in const_peaks) + f"); centroid x = {fl['curvature_centroid']:.3f}",
+            fl["pole_curvature"] < min(poles) and fl["peak_x"] > max(const_peaks))
 
 
 def figure_9(ctx: Context) -> Figure:

@@ -38,25 +38,32 @@ def index_markdown(figures: list, settings: Settings) -> str:
     for f in figures:
         lines.append(f"| [Fig. {f.id}](#fig-{f.id.lower()}) | {f.title} | {'holds' if f.holds else 'does not hold'} |")
     for f in figures:
-        lines += ["", f"## Fig. {f.id}: {f.title}", f'<a id="fig-{f.id.lower()}"></a>', "",
-                  f"> {f.quote} (Dumais et al. 2006)", ""]
-        for name in f.files:
-            if name.endswith(".png"):
-                lines += [f"![Fig. {f.id}]({name})", ""]
-        if f.numbers:
-            lines += ["| measured | value |", "|---|---|"]
-            lines += [f"| {_cell(k)} | {_cell(_fmt(v, 6))} |" for k, v in f.numbers.items()]
-            lines.append("")
-        for c in f.checks:
-            lines.append(f"- **{'holds' if c.holds else 'does not hold'}**: {c.claim}: {c.measured}")
-        lines.append("")
-        lines.append(f"**Verdict: the claim {'holds' if f.holds else 'does not hold'}.**")
-        for note in f.notes:
-            lines += ["", f"Note: {note}"]
-        tables = [n for n in f.files if not n.endswith(".png")]
-        if tables:
-            lines += ["", "Data: " + ", ".join(f"[{n}]({n})" for n in tables)]
+        lines += _section(f)
     return "\n".join(lines) + "\n"
+
+
+def _section(f) -> list:
+    """One figure's lines of index.md: the paper's words, the PNG, the numbers, one line per
+    check, the verdict, the notes and the tables."""
+    lines = ["", f"## Fig. {f.id}: {f.title}", f'<a id="fig-{f.id.lower()}"></a>', "",
+             f"> {f.quote} (Dumais et al. 2006)", ""]
+    for name in f.files:
+        if name.endswith(".png"):
+            lines += [f"![Fig. {f.id}]({name})", ""]
+    if f.numbers:
+        lines += ["| measured | value |", "|---|---|"]
+        lines += [f"| {_cell(k)} | {_cell(_fmt(v, 6))} |" for k, v in f.numbers.items()]
+        lines.append("")
+    for c in f.checks:
+        lines.append(f"- **{'holds' if c.holds else 'does not hold'}**: {c.claim}: {c.measured}")
+    lines.append("")
+    lines.append(f"**Verdict: the claim {'holds' if f.holds else 'does not hold'}.**")
+    for note in f.notes:
+        lines += ["", f"Note: {note}"]
+    tables = [n for n in f.files if not n.endswith(".png")]
+    if tables:
+        lines += ["", "Data: " + ", ".join(f"[{n}]({n})" for n in tables)]
+    return lines
 
 
 def paper_record(figures: list, settings: Settings) -> dict:

@@ -490,35 +490,50 @@ def measure_frame(pixels: np.ndarray, settings: Settings) -> FrameOutline:
     except SettingRefused:
         raise
     except FrameRefused as exc:
-        for other in KINDS:
-            if other == kind:
-                continue
-            try:
-                _measure_kind(img, other, settings)
-            except FrameRefused:
-                continue
-            raise FrameRefused(f"{exc} (--contrast auto took it for a {KIND_WORDS[kind]}: {why}; "
-                               f"--contrast {other} measures it)") from None
-        raise FrameRefused(f"{exc} (--contrast auto took it for a {KIND_WORDS[kind]}: {why}; no other --contrast "
-                           f"({', '.join(k for k in KINDS if k != kind)}) finds a cell either)") from None
+        raise _refusal_naming_another_contrast(img, kind, why, exc, settings) from None
     if kind.endswith("cell"):
-        # a filled region whose edge is a line standing out of both sides (a wall around a darker or
-        # brighter inside, a membrane marker) is a wall: its centre, not its outer flank, is the outline
-        work = img if kind.startswith("bright") else 1.0 - img
-        excess = _edge_line(work, o)
-        if excess > EDGE_LINE:
-            wall = kind.replace("cell", "wall")
-            try:
-                w = _measure_kind(img, wall, settings)
-            except FrameRefused:
-                pass
-            else:
-                w.contrast = wall
-                w.contrast_reason = (f"{why}, but its edge is a line {100 * excess:.0f}% of the step above the inside: "
-                                     "a wall")
-                return w
+        wall = _wall_around_cell(img, kind, why, o, settings)
+        if wall is not None:
+            return wall
     o.contrast, o.contrast_reason = kind, why
     return o
+
+
+def _refusal_naming_another_contrast(img: np.ndarray, kind: str, why: str, exc: FrameRefused,
+                                     settings: Settings) -> FrameRefused:
+    """The refusal of a frame ``detect_contrast`` took for ``kind``, naming the first other
+    --contrast that measures it, or saying that none does."""
+    for other in KINDS:
+        if other == kind:
+            continue
+        try:
+            _measure_kind(img, other, settings)
+        except FrameRefused:
+            continue
+        return FrameRefused(f"{exc} (--contrast auto took it for a {KIND_WORDS[kind]}: {why}; "
+                            f"--contrast {other} measures it)")
+    return FrameRefused(f"{exc} (--contrast auto took it for a {KIND_WORDS[kind]}: {why}; no other --contrast "
+                        f"({', '.join(k for k in KINDS if k != kind)}) finds a cell either)")
+
+
+def _wall_around_cell(img: np.ndarray, kind: str, why: str, o: "FrameOutline",
+                      settings: Settings) -> Optional["FrameOutline"]:
+    """A filled region whose edge is a line standing out of both sides (a wall around a darker or
+    brighter inside, a membrane marker) is a wall: its centre, not its outer flank, is the
+    outline. The frame measured as that wall, or None when the edge is no line or the wall cannot
+    be measured."""
+    work = img if kind.startswith("bright") else 1.0 - img
+    excess = _edge_line(work, o)
+    if not excess > EDGE_LINE:
+        return None
+    wall = kind.replace("cell", "wall")
+    try:
+        w = _measure_kind(img, wall, settings)
+    except FrameRefused:
+        return None
+    w.contrast = wall
+    w.contrast_reason = f"{why}, but its edge is a line {100 * excess:.0f}% of the step above the inside: a wall"
+    return w
 
 
 EDGE_LINE = 0.15  # a filled cell's edge standing this far (of the step) above its inside is a wall line

@@ -93,26 +93,9 @@ def print_table(members, records: dict, keys: list[str], console=None) -> None:
     from rich.table import Table
 
     console = console or Console(width=None if sys.stdout.isatty() else 160)
-    names = short_names(keys)
     recs = [records.get(m.id) or {"status": "pending", "stop_reason": ""} for m in members]
-    columns = [("member", [m.id for m in members], "left")]
-    columns += [(names[k], [format_value(m.parameters.get(k)) for m in members], "right") for k in keys]
-    columns.append(("status", [r["status"] for r in recs], "left"))
-    for key, label, spec in TABLE_METRICS:
-        values = [r.get(key) for r in recs]
-        if key == "error_vs_analytic" and all(v is None for v in values):
-            continue
-        columns.append((label, ["-" if v is None else (str(v) if spec is None else format(v, spec)) for v in values],
-                        "right"))
-
-    def width(cols):
-        return sum(max([len(h)] + [len(c) for c in cells]) + 2 for h, cells, _ in cols)
-
-    for label in DROP_ORDER:
-        if width(columns) <= console.width - 4:
-            break
-        columns = [c for c in columns if c[0] != label]
-    room = console.width - width(columns) - 4
+    columns = _fitted(_table_columns(members, recs, keys), console.width)
+    room = console.width - _width(columns) - 4
     reasons = [r.get("stop_reason") or "" for r in recs]
     table = Table(title="sweep summary", box=box.SIMPLE_HEAD, header_style="bold", pad_edge=False)
     for header, cells, justify in columns:
@@ -128,6 +111,36 @@ def print_table(members, records: dict, keys: list[str], console=None) -> None:
         cells[status_at] = f"[{styles.get(rec['status'], 'red')}]{cells[status_at]}[/]"
         table.add_row(*cells)
     console.print(table)
+
+
+def _table_columns(members, recs: list, keys: list[str]) -> list:
+    """(header, cells, justify) of the summary table: the member, its parameters, its status and
+    the metrics (the error against the analytic shape only where some member has one)."""
+    names = short_names(keys)
+    columns = [("member", [m.id for m in members], "left")]
+    columns += [(names[k], [format_value(m.parameters.get(k)) for m in members], "right") for k in keys]
+    columns.append(("status", [r["status"] for r in recs], "left"))
+    for key, label, spec in TABLE_METRICS:
+        values = [r.get(key) for r in recs]
+        if key == "error_vs_analytic" and all(v is None for v in values):
+            continue
+        columns.append((label, ["-" if v is None else (str(v) if spec is None else format(v, spec)) for v in values],
+                        "right"))
+    return columns
+
+
+def _width(cols) -> int:
+    """The characters the columns take, two of padding each."""
+    return sum(max([len(h)] + [len(c) for c in cells]) + 2 for h, cells, _ in cols)
+
+
+def _fitted(columns: list, width: int) -> list:
+    """The columns with metrics left out, in DROP_ORDER, until they fit ``width`` less 4."""
+    for label in DROP_ORDER:
+        if _width(columns) <= width - 4:
+            break
+        columns = [c for c in columns if c[0] != label]
+    return columns
 
 
 def short_names(keys: list[str]) -> dict[str, str]:

@@ -232,24 +232,30 @@ def _planes(f: Path, tifffile) -> Iterator[tuple[int, int, np.ndarray]]:
         return
     tif = _reading(f, lambda: tifffile.TiffFile(f))
     try:
-        series = _reading(f, lambda: tif.series[0])
-        axes = series.axes[:-1] + "S" if series.axes.endswith("YXC") else series.axes
-        if "C" in axes:
-            raise MicrographError(f"{f}: the TIFF holds {series.shape[axes.index('C')]} channels (axes "
-                                  f"{series.axes}): save the wall's channel on its own")
-        plane_axes = "YXS" if axes.endswith("YXS") else "YX"
-        n = int(np.prod([size for a, size in zip(axes, series.shape) if a not in "YXS"] or [1]))
-        pages = _reading(f, lambda: list(series.pages))
-        if n > 1 and len(pages) == n and all(p is not None for p in pages) and \
-                (plane_axes != "YXS" or series.shape[axes.index("S")] in (3, 4)):
-            for k, page in enumerate(pages):
-                yield k, n, _reading(f, lambda: _gray(page.asarray(), plane_axes))[0]
-            return
-        planes = _reading(f, lambda: _gray(series.asarray(), axes))
-        for k, pixels in enumerate(planes):
-            yield k, len(planes), pixels
+        yield from _tiff_planes(f, tif)
     finally:
         tif.close()
+
+
+def _tiff_planes(f: Path, tif) -> Iterator[tuple[int, int, np.ndarray]]:
+    """(page, pages, gray frame) of an open TIFF: page by page when its first series has one page
+    per frame, else the series at once; MicrographError for a TIFF of several channels."""
+    series = _reading(f, lambda: tif.series[0])
+    axes = series.axes[:-1] + "S" if series.axes.endswith("YXC") else series.axes
+    if "C" in axes:
+        raise MicrographError(f"{f}: the TIFF holds {series.shape[axes.index('C')]} channels (axes "
+                              f"{series.axes}): save the wall's channel on its own")
+    plane_axes = "YXS" if axes.endswith("YXS") else "YX"
+    n = int(np.prod([size for a, size in zip(axes, series.shape) if a not in "YXS"] or [1]))
+    pages = _reading(f, lambda: list(series.pages))
+    if n > 1 and len(pages) == n and all(p is not None for p in pages) and \
+            (plane_axes != "YXS" or series.shape[axes.index("S")] in (3, 4)):
+        for k, page in enumerate(pages):
+            yield k, n, _reading(f, lambda: _gray(page.asarray(), plane_axes))[0]
+        return
+    planes = _reading(f, lambda: _gray(series.asarray(), axes))
+    for k, pixels in enumerate(planes):
+        yield k, len(planes), pixels
 
 
 def _read_planes(f: Path, tifffile) -> list[np.ndarray]:
@@ -690,8 +696,7 @@ def _segment_cell(img: np.ndarray, kind: str) -> _Segmented:
     between the background's and the cell's median; specks opened away, the largest object is
     the cell and its holes (vacuoles, dark inclusions) are filled. Its boundary is the steepest
     descent of the image smoothed by 1.5 px across it."""
-    from scipy.ndimage import (binary_closing, binary_dilation, binary_erosion, binary_fill_holes, binary_opening,
-                               distance_transform_edt, gaussian_filter, label, spline_filter)
+    from scipy.ndimage import binary_dilation, binary_erosion, gaussian_filter, spline_filter
     from skimage.filters import threshold_otsu
 
     word = KIND_WORDS[kind]
@@ -713,28 +718,7 @@ def _segment_cell(img: np.ndarray, kind: str) -> _Segmented:
     contrast = float(np.median(flat[inside]) - np.median(flat[outside]))
     if contrast < MIN_CONTRAST * noise_smooth:
         raise FrameRefused(f"no cell found: no {word} stands out ({_contrast_text(contrast, noise_smooth)})")
-    mask = binary_opening(inside, iterations=1)
-    groups, count = label(mask, structure=np.ones((3, 3)))
-    if count == 0:
-        raise FrameRefused(f"no cell found: only specks stand out as a {word}")
-    sizes = np.bincount(groups.ravel())
-    sizes[0] = 0
-    order = np.argsort(sizes)[::-1]
-    if sizes[order[0]] < max(20, 2e-3 * img.size):
-        raise FrameRefused(f"no cell found: only specks stand out as a {word}")
-    if count > 1 and sizes[order[1]] >= SECOND_OBJECT * sizes[order[0]]:
-        many = int(np.sum(sizes >= SECOND_OBJECT * sizes[order[0]]))
-        raise FrameRefused(f"two cells: {many} objects of similar size are in view as a {word} "
-                           f"({sizes[order[0]]} and {sizes[order[1]]} px); crop the image to one cell")
-    region = groups == order[0]
-    region = binary_fill_holes(region | binary_closing(region, iterations=2))
-    if region.mean() > 0.75:
-        raise FrameRefused(f"no cell found: the {word} would fill {100 * region.mean():.0f}% of the image "
-                           "(is the background in view?)")
-    thickness = 2.0 * float(distance_transform_edt(region).max())
-    if thickness < WALL_THICKNESS:
-        raise FrameRefused(f"no cell found: the {word} is a line {thickness:.0f} px wide, not a filled cell "
-                           f"(try --contrast {kind.split('-')[0]}-wall)")
+    region = _cell_region(inside, img.size, word, kind)
     rows, cols = _border_sequence(img.shape)
     on_border = region[rows, cols]
     closure = np.column_stack((cols[on_border], rows[on_border])).astype(float) if on_border.any() else None
@@ -758,6 +742,37 @@ def _segment_cell(img: np.ndarray, kind: str) -> _Segmented:
 
     return _Segmented(image=img, edge=edge, region=region, closure=closure, touch=touch, flat=magnitude,
                       profile=descent, boundary="cell's edge")
+
+
+def _cell_region(inside: np.ndarray, size: int, word: str, kind: str) -> np.ndarray:
+    """The cell's region from the pixels above the cut (``inside``; ``size`` the image's pixels):
+    specks opened away, the largest object with its holes filled. FrameRefused for specks only,
+    two objects of similar size, a region filling the image or one as thin as a wall line."""
+    from scipy.ndimage import binary_closing, binary_fill_holes, binary_opening, distance_transform_edt, label
+
+    mask = binary_opening(inside, iterations=1)
+    groups, count = label(mask, structure=np.ones((3, 3)))
+    if count == 0:
+        raise FrameRefused(f"no cell found: only specks stand out as a {word}")
+    sizes = np.bincount(groups.ravel())
+    sizes[0] = 0
+    order = np.argsort(sizes)[::-1]
+    if sizes[order[0]] < max(20, 2e-3 * size):
+        raise FrameRefused(f"no cell found: only specks stand out as a {word}")
+    if count > 1 and sizes[order[1]] >= SECOND_OBJECT * sizes[order[0]]:
+        many = int(np.sum(sizes >= SECOND_OBJECT * sizes[order[0]]))
+        raise FrameRefused(f"two cells: {many} objects of similar size are in view as a {word} "
+                           f"({sizes[order[0]]} and {sizes[order[1]]} px); crop the image to one cell")
+    region = groups == order[0]
+    region = binary_fill_holes(region | binary_closing(region, iterations=2))
+    if region.mean() > 0.75:
+        raise FrameRefused(f"no cell found: the {word} would fill {100 * region.mean():.0f}% of the image "
+                           "(is the background in view?)")
+    thickness = 2.0 * float(distance_transform_edt(region).max())
+    if thickness < WALL_THICKNESS:
+        raise FrameRefused(f"no cell found: the {word} is a line {thickness:.0f} px wide, not a filled cell "
+                           f"(try --contrast {kind.split('-')[0]}-wall)")
+    return region
 
 
 TIP_VECTORS = {"up": (0.0, -1.0), "down": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}  # image x right, y down
@@ -1085,8 +1100,6 @@ def _lobe_bias(traced: dict, pole, u, n, prof: Callable, ridge_w: float) -> floa
     the fitted wall and lobe together peak less the wall's centre. 0 when the lobe is not a dip
     at least LOBE_MIN as deep as the wall is high, lies within the wall's width, or the fit
     fails."""
-    from scipy.optimize import least_squares
-
     x = np.arange(-10.0, 10.0 + 1e-9, 0.25)
     rows = []
     for sign, (b, dd) in traced.items():
@@ -1104,6 +1117,24 @@ def _lobe_bias(traced: dict, pole, u, n, prof: Callable, ridge_w: float) -> floa
     height = float(mean[len(x) // 2] - np.min(mean))
     if not height > 0:
         return 0.0
+    best = _fit_wall_and_lobe(x, mean, height, ridge_w)
+    if best is None or not best.success:
+        return 0.0
+    c0, c1, a, x0, w, h, xh, wh = best.x
+    if -h < LOBE_MIN * a or abs(xh - x0) < w or min(abs(xh - 1.0), abs(xh + 1.0)) < 1e-3:
+        # no lobe, or one of the wall's own sign overlapping it (the wall's own shape, or noise):
+        # only a dip beside the line (a halo, seen inverted) is taken off
+        return 0.0
+    fine = np.arange(x0 - 2 * w, x0 + 2 * w, 0.005)
+    both = a * np.exp(-0.5 * ((fine - x0) / w) ** 2) + h * np.exp(-0.5 * ((fine - xh) / wh) ** 2)
+    return float(fine[int(np.argmax(both))] - x0)
+
+
+def _fit_wall_and_lobe(x: np.ndarray, mean: np.ndarray, height: float, ridge_w: float):
+    """The least-squares fit of a mean profile across the wall (samples ``mean`` at ``x`` px) by a
+    sloping background, the wall (a Gaussian of ``height`` about 0, width near ``ridge_w``) and a
+    lobe (a Gaussian of either sign on either side): the best of the four starts, or None."""
+    from scipy.optimize import least_squares
 
     def gauss(c, w):
         return np.exp(-0.5 * ((x - c) / w) ** 2)
@@ -1124,16 +1155,7 @@ def _lobe_bias(traced: dict, pole, u, n, prof: Callable, ridge_w: float) -> floa
                 continue
             if best is None or fit.cost < best.cost:
                 best = fit
-    if best is None or not best.success:
-        return 0.0
-    c0, c1, a, x0, w, h, xh, wh = best.x
-    if -h < LOBE_MIN * a or abs(xh - x0) < w or min(abs(xh - 1.0), abs(xh + 1.0)) < 1e-3:
-        # no lobe, or one of the wall's own sign overlapping it (the wall's own shape, or noise):
-        # only a dip beside the line (a halo, seen inverted) is taken off
-        return 0.0
-    fine = np.arange(x0 - 2 * w, x0 + 2 * w, 0.005)
-    both = a * np.exp(-0.5 * ((fine - x0) / w) ** 2) + h * np.exp(-0.5 * ((fine - xh) / wh) ** 2)
-    return float(fine[int(np.argmax(both))] - x0)
+    return best
 
 
 def _curvature(b: np.ndarray, d: np.ndarray, smoothing: float) -> np.ndarray:
@@ -1239,14 +1261,29 @@ def measure_series(paths: Sequence[Path], settings: Settings, *, interval: Optio
 
 def check_settings(settings: Settings, *, start: float, interval: Optional[float], units: str) -> None:
     """MicrographError naming the option when a setting is out of its range."""
-    if not (settings.pixel_size > 0 and math.isfinite(settings.pixel_size)):
+    _check_pixel_size(settings.pixel_size, units)
+    _check_options(settings)
+    if not (math.isfinite(start) and start >= 0):
+        raise MicrographError("--start: must be a time >= 0")
+    if interval is not None and not (interval > 0 and math.isfinite(interval)):
+        raise MicrographError("--interval: must be a positive, finite time")
+
+
+def _check_pixel_size(pixel_size: float, units: str) -> None:
+    """MicrographError when ``pixel_size`` is not a pixel of a micrograph of a tip in ``units``."""
+    if not (pixel_size > 0 and math.isfinite(pixel_size)):
         raise MicrographError("--pixel-size: must be a positive, finite length")
     low, high = PIXEL_SIZES[units]
-    if not low <= settings.pixel_size <= high:
+    if not low <= pixel_size <= high:
         unit = "" if units != "um-MPa-min" else " um"
-        raise MicrographError(f"--pixel-size {settings.pixel_size:g}{unit}: a pixel of a micrograph of a growing tip "
+        raise MicrographError(f"--pixel-size {pixel_size:g}{unit}: a pixel of a micrograph of a growing tip "
                               f"lies between {low:g} and {high:g}{unit}" + (" (lengths in cell radii)"
                                                                             if units != "um-MPa-min" else ""))
+
+
+def _check_options(settings: Settings) -> None:
+    """MicrographError naming the option when --contrast, --invert, --spacing, --depth or --tip
+    is out of its range."""
     if settings.contrast not in CONTRASTS:
         raise MicrographError(f"--contrast {settings.contrast!r} is not one of: {', '.join(CONTRASTS)}")
     if settings.invert and settings.contrast not in ("auto", "dark-wall"):
@@ -1258,10 +1295,6 @@ def check_settings(settings: Settings, *, start: float, interval: Optional[float
         raise MicrographError("--depth: must be a positive, finite length")
     if settings.tip not in TIP_DIRECTIONS:
         raise MicrographError(f"--tip {settings.tip!r} is not one of: {', '.join(TIP_DIRECTIONS)}")
-    if not (math.isfinite(start) and start >= 0):
-        raise MicrographError("--start: must be a time >= 0")
-    if interval is not None and not (interval > 0 and math.isfinite(interval)):
-        raise MicrographError("--interval: must be a positive, finite time")
 
 
 def _preview(pixels: np.ndarray) -> np.ndarray:

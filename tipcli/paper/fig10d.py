@@ -16,7 +16,7 @@ QUOTE = ("Pulsatile growth in a tip-growing cell. [...] the tip geometry remains
          "periodic bursts of growth [...] simulated by rescaling a given wall extensibility profile over "
          "time.")
 # measured at more than one resolution: the index says where its counts and shapes have converged
-RESOLUTION_NOTE = ("The count has converged: 5 bursts, spaced 0.500 to 0.501, at 21 and at 41 points; the "
+RESOLUTION_NOTE = ("The count has converged: 5 bursts, spaced 0.499 to 0.501, at 21 and at 41 points; the "
                    "swing 19.0-fold and the pole curvature's variation 2.4e-4 at 21, 41 and 81 points (measured).")
 
 

@@ -36,16 +36,14 @@ COST = "cpu_seconds"
 PAPER_NOMINAL_ORDER = 2.0
 TIME_NOMINAL_ORDER = 1.0
 
+# The built-in schemes' declared ladders (``Scheme.ladder``), for callers that pass a ladder to
+# ``study`` rather than asking for the declared ones (``study(..., quick=...)``); a test keeps them equal.
 DEFAULT_PAPER = (11, 21, 41)
 DEFAULT_SPECTRAL = (9, 11, 13, 15, 17, 21)
 DEFAULT_TOLERANCES = (1e-4, 1e-6, 1e-8)
 QUICK_PAPER = (11, 21)
 QUICK_SPECTRAL = (9, 11, 13, 17)
 QUICK_TOLERANCES = (1e-4, 1e-7)
-REFERENCE = (41, 1e-10)
-REFERENCE_SCHEME = "spectral"  # the scheme of reference runs and of the spectral ladder
-LADDER_SCHEME = "paper"        # the scheme of the algebraic ladder
-REFERENCE_CHECK = (33, 1e-9)
 
 
 class AccuracyError(RuntimeError):
@@ -162,16 +160,20 @@ def run_config(path, overrides: Sequence[str], config: Config, t_end: Optional[f
 # --------------------------------------------------------------------------- orders
 
 
-def paper_orders(rows: list[dict]) -> list[tuple[int, int, float]]:
-    """p = log(e1/e2) / log((N2-1)/(N1-1)) for successive paper points."""
-    pts = sorted((r["points"], r["error"]) for r in rows if _algebraic(r["scheme"]) and _finite(r["error"]))
+def _scheme_rows(rows: list[dict], scheme: str) -> list[dict]:
+    return [r for r in rows if r["scheme"] == scheme and _finite(r["error"])]
+
+
+def paper_orders(rows: list[dict], scheme: str) -> list[tuple[int, int, float]]:
+    """p = log(e1/e2) / log((N2-1)/(N1-1)) for successive points of the algebraic ``scheme``."""
+    pts = sorted((r["points"], r["error"]) for r in _scheme_rows(rows, scheme))
     return [(a, b, math.log(ea / eb) / math.log((b - 1) / (a - 1))) for (a, ea), (b, eb) in zip(pts, pts[1:])
             if ea > 0 and eb > 0]
 
 
-def spectral_rates(rows: list[dict]) -> list[tuple[int, int, float]]:
+def spectral_rates(rows: list[dict], scheme: str) -> list[tuple[int, int, float]]:
     """Decay per added point, ln(e1/e2)/(N2-N1), at the tightest tolerance (exponential convergence)."""
-    sp = [r for r in rows if not _algebraic(r["scheme"]) and _finite(r["error"])]
+    sp = _scheme_rows(rows, scheme)
     if not sp:
         return []
     tol = min(r["tolerance"] for r in sp)
@@ -179,9 +181,9 @@ def spectral_rates(rows: list[dict]) -> list[tuple[int, int, float]]:
     return [(a, b, math.log(ea / eb) / (b - a)) for (a, ea), (b, eb) in zip(pts, pts[1:]) if ea > 0 and eb > 0]
 
 
-def tolerance_orders(rows: list[dict]) -> list[tuple[float, float, float]]:
+def tolerance_orders(rows: list[dict], scheme: str) -> list[tuple[float, float, float]]:
     """q = log(e1/e2)/log(tol1/tol2) at the largest N (the time integration's error vs tolerance)."""
-    sp = [r for r in rows if not _algebraic(r["scheme"]) and _finite(r["error"])]
+    sp = [r for r in _scheme_rows(rows, scheme) if r["tolerance"] is not None]
     if not sp:
         return []
     n = max(r["points"] for r in sp)
@@ -193,6 +195,12 @@ def _scheme(name: str):
     from .schemes import SCHEMES
 
     return SCHEMES[name]
+
+
+def _preferred() -> str:
+    from .schemes import preferred_scheme
+
+    return preferred_scheme()
 
 
 def _algebraic(name: str) -> bool:
@@ -225,13 +233,15 @@ def verdict(rows: list[dict], target: float) -> str:
         if good:
             best = min(good, key=lambda r: r[COST])
             options.append((best[COST], scheme, best, False))
-    paper = sorted((r for r in rows if _algebraic(r["scheme"]) and _finite(r["error"])), key=lambda r: r["points"])
+    reached = {o[1] for o in options}
     paper_line = ""
-    if paper and not any(_algebraic(o[1]) for o in options):
-        est = extrapolate_paper(paper, target)
+    for scheme in dict.fromkeys(r["scheme"] for r in rows):  # an algebraic scheme that did not get there
+        if not _algebraic(scheme) or scheme in reached:
+            continue
+        est = extrapolate_paper(sorted(_scheme_rows(rows, scheme), key=lambda r: r["points"]), target)
         if est is not None:
             n, wall = est
-            paper_line = f"; the paper scheme would need N = {n} (extrapolated), about {_duration(wall)} of CPU"
+            paper_line += f"; the {scheme} scheme would need N = {n} (extrapolated), about {_duration(wall)} of CPU"
     if not options:
         return f"no run of the study reached {target:g}{paper_line}: add finer points to the ladder"
     options.sort(key=lambda o: o[0])
@@ -283,53 +293,96 @@ class Study:
     lines: list = field(default_factory=list)
 
 
-def study(path, overrides: Sequence[str] = (), paper_points: Sequence[int] = DEFAULT_PAPER,
-          spectral_points: Sequence[int] = DEFAULT_SPECTRAL, tolerances: Sequence[float] = DEFAULT_TOLERANCES,
-          t_end: Optional[float] = None, target: float = 1e-4, log: Callable[[str], None] = print) -> Study:
-    """Run the ladders and measure each run's error (see the module docstring)."""
-    base = load_configured(path, overrides, Config(REFERENCE_SCHEME, 17, 1e-6), t_end, rules=False)
+def study_configs(paper_points: Optional[Sequence[int]] = None, spectral_points: Optional[Sequence[int]] = None,
+                  tolerances: Optional[Sequence[float]] = None, quick: bool = False,
+                  schemes: Optional[Sequence[str]] = None) -> list:
+    """The runs of a study: every scheme's declared ladder (``Scheme.ladder``; the quick one with
+    ``quick``), in registry order, for the registered schemes that declare one (or ``schemes``).
+    ``paper_points`` replaces the points of the algebraically converging schemes' ladders,
+    ``spectral_points`` and ``tolerances`` those of the spectrally converging ones."""
+    from .schemes import SCHEMES
+
+    names = list(schemes) if schemes is not None else [n for n, cls in SCHEMES.items() if cls.ladder is not None]
+    configs = []
+    for name in names:
+        cls = SCHEMES[name]
+        if cls.ladder is None:
+            raise AccuracyError(f"scheme '{name}' declares no work-precision ladder")
+        given = (paper_points, None) if _algebraic(name) else (spectral_points, tolerances)
+        pts, tols = (None if v is None else tuple(v) for v in given)
+        configs += [Config(name, n, tol) for n, tol in cls.ladder.configs(quick, pts, tols)]
+    return configs
+
+
+def reference_scheme() -> str:
+    """The scheme whose converged run is the reference where there is no analytic one: the first
+    of ``auto``'s preference (then of the registry) that declares ``reference_runs``."""
+    from .schemes import SCHEMES, auto_preference
+
+    for name in [*auto_preference(), *SCHEMES]:
+        if SCHEMES[name].reference_runs is not None:
+            return name
+    raise AccuracyError("no registered scheme declares a reference run")
+
+
+def _reference(path, overrides, t_end, log) -> tuple[dict, Optional[Run], float]:
+    """What the study's errors are measured against: (the reference's record, its run or None for
+    the analytic steady state, the end time of every run)."""
+    from .schemes import SCHEMES
     from .scenario.build import build
 
-    has_analytic = build(base).reference is not None
+    name = reference_scheme()
+    (points, tol), (check_points, check_tol) = SCHEMES[name].reference_runs
+    base = load_configured(path, overrides, Config(name, check_points, check_tol), t_end, rules=False)
     t_final = base.stop.t_end
     reference: dict = {"t_end": t_final, "time_unit": base.unit("time")}
-    ref_run = None
-    if has_analytic:
+    if build(base).reference is not None:
         reference.update(kind="analytic", description="the analytic steady state of the scenario (Eq. 13)")
-    else:
-        log(f"reference: spectral N={REFERENCE[0]}, tolerance {REFERENCE[1]:g}, to t = {t_final:g} ...")
-        ref_run = run_config(path, overrides, Config(REFERENCE_SCHEME, *REFERENCE), t_end, rules=False)
-        if not ref_run.ok:
-            raise AccuracyError(f"the reference run failed: {ref_run.result.stop_reason}")
-        check = run_config(path, overrides, Config(REFERENCE_SCHEME, *REFERENCE_CHECK), t_end, rules=False)
-        self_error = check.error_against(ref_run) if check.ok else None
-        reference.update(kind="reference run", scheme=REFERENCE_SCHEME, points=REFERENCE[0], tolerance=REFERENCE[1],
-                         wall_seconds=ref_run.wall_seconds, steps=ref_run.steps,
-                         check=f"spectral N={REFERENCE_CHECK[0]}, tolerance {REFERENCE_CHECK[1]:g}",
-                         difference_from_check=self_error,
-                         description=f"a converged spectral run (N = {REFERENCE[0]}, tolerance {REFERENCE[1]:g}); "
-                                     f"it differs from one at N = {REFERENCE_CHECK[0]}, tolerance "
-                                     f"{REFERENCE_CHECK[1]:g} by {self_error:.2g}" if self_error is not None else
-                                     "a converged spectral run")
-        log(f"  reference took {ref_run.wall_seconds:.2f} s; check difference {self_error:.2g}"
-            if self_error is not None else "  reference done")
-    if spectral_points and tolerances:  # warm-up: the first run of a process pays for imports and caches
-        run_config(path, overrides, Config(REFERENCE_SCHEME, spectral_points[0], tolerances[0]), 0.01 * t_final,
-                   rules=False)
+        return reference, None, t_final
+    log(f"reference: {name} N={points}, tolerance {tol:g}, to t = {t_final:g} ...")
+    ref_run = run_config(path, overrides, Config(name, points, tol), t_end, rules=False)
+    if not ref_run.ok:
+        raise AccuracyError(f"the reference run failed: {ref_run.result.stop_reason}")
+    check = run_config(path, overrides, Config(name, check_points, check_tol), t_end, rules=False)
+    self_error = check.error_against(ref_run) if check.ok else None
+    what = f"a converged {name} run"
+    reference.update(kind="reference run", scheme=name, points=points, tolerance=tol,
+                     wall_seconds=ref_run.wall_seconds, steps=ref_run.steps,
+                     check=f"{name} N={check_points}, tolerance {check_tol:g}", difference_from_check=self_error,
+                     description=f"{what} (N = {points}, tolerance {tol:g}); it differs from one at N = "
+                                 f"{check_points}, tolerance {check_tol:g} by {self_error:.2g}"
+                                 if self_error is not None else what)
+    log(f"  reference took {ref_run.wall_seconds:.2f} s; check difference {self_error:.2g}"
+        if self_error is not None else "  reference done")
+    return reference, ref_run, t_final
+
+
+def study(path, overrides: Sequence[str] = (), paper_points: Optional[Sequence[int]] = None,
+          spectral_points: Optional[Sequence[int]] = None, tolerances: Optional[Sequence[float]] = None,
+          t_end: Optional[float] = None, target: float = 1e-4, log: Callable[[str], None] = print,
+          quick: bool = False, schemes: Optional[Sequence[str]] = None) -> Study:
+    """Run the ladders (``study_configs``) and measure each run's error (see the module docstring)."""
+    from .schemes import SCHEMES
+
+    configs = study_configs(paper_points, spectral_points, tolerances, quick, schemes)
+    reference, ref_run, t_final = _reference(path, overrides, t_end, log)
+    warmed = set()
+    for cfg in configs:  # warm-up: the first run of a process pays for imports and caches
+        if SCHEMES[cfg.scheme].error_controlled and cfg.scheme not in warmed:
+            warmed.add(cfg.scheme)
+            run_config(path, overrides, cfg, 0.01 * t_final, rules=False)
     rows = []
-    configs = [Config(LADDER_SCHEME, n) for n in paper_points]
-    configs += [Config(REFERENCE_SCHEME, n, tol) for tol in tolerances for n in spectral_points]
     for cfg in configs:
         run = run_config(path, overrides, cfg, t_end, rules=False)
         if run.ok:
-            err = run.error_vs_analytic() if has_analytic else run.error_against(ref_run)
+            err = run.error_vs_analytic() if ref_run is None else run.error_against(ref_run)
         else:
             err = None
-        row = {"scheme": cfg.scheme, "points": cfg.points, "tolerance": cfg.tolerance, "error": err,
-               "wall_seconds": run.wall_seconds, "cpu_seconds": run.cpu_seconds, "steps": run.steps, "rhs_evaluations": run.rhs_evaluations,
-               "t_end": run.result.state.time, "status": run.result.status,
-               "tip_speed": run.result.tip_speed, "error_basis": reference["kind"]}
-        rows.append(row)
+        rows.append({"scheme": cfg.scheme, "points": cfg.points, "tolerance": cfg.tolerance, "error": err,
+                     "wall_seconds": run.wall_seconds, "cpu_seconds": run.cpu_seconds, "steps": run.steps,
+                     "rhs_evaluations": run.rhs_evaluations, "t_end": run.result.state.time,
+                     "status": run.result.status, "tip_speed": run.result.tip_speed,
+                     "error_basis": reference["kind"]})
         e = "failed: " + run.result.stop_reason if err is None else f"error {err:.3e}"
         log(f"  {cfg.label():34s} {e:18s} {run.wall_seconds:8.3f} s wall {run.cpu_seconds:8.3f} s CPU  "
             f"{run.steps:7d} steps")
@@ -339,20 +392,23 @@ def study(path, overrides: Sequence[str] = (), paper_points: Sequence[int] = DEF
 def report_lines(st: Study) -> list[str]:
     """Observed orders and the verdict, as printed by ``tipcli accuracy``."""
     lines = []
-    po = paper_orders(st.rows)
-    if po:
-        lines.append("paper scheme, observed order p = log(e1/e2)/log((N2-1)/(N1-1)) (nominal 2): "
-                     + ", ".join(f"{a}->{b}: {p:.2f}" for a, b, p in po))
-    sr = spectral_rates(st.rows)
-    if sr:
-        lines.append("spectral scheme, error decay per added point ln(e1/e2)/(N2-N1) at its tightest tolerance "
-                     "(nominal: exponential, i.e. a positive rate until the tolerance floor): "
-                     + ", ".join(f"{a}->{b}: {r:.2f}" for a, b, r in sr))
-    to = tolerance_orders(st.rows)
-    if to:
-        lines.append("spectral scheme, error vs tolerance q = log(e1/e2)/log(tol1/tol2) at its largest N "
-                     "(nominal 1 while the time error dominates): "
-                     + ", ".join(f"{a:g}->{b:g}: {q:.2f}" for a, b, q in to))
+    for scheme in dict.fromkeys(r["scheme"] for r in st.rows):
+        if _algebraic(scheme):
+            po = paper_orders(st.rows, scheme)
+            if po:
+                lines.append(f"{scheme} scheme, observed order p = log(e1/e2)/log((N2-1)/(N1-1)) (nominal "
+                             f"{_scheme(scheme).order:g}): " + ", ".join(f"{a}->{b}: {p:.2f}" for a, b, p in po))
+            continue
+        sr = spectral_rates(st.rows, scheme)
+        if sr:
+            lines.append(f"{scheme} scheme, error decay per added point ln(e1/e2)/(N2-N1) at its tightest tolerance "
+                         "(nominal: exponential, i.e. a positive rate until the tolerance floor): "
+                         + ", ".join(f"{a}->{b}: {r:.2f}" for a, b, r in sr))
+        to = tolerance_orders(st.rows, scheme)
+        if to:
+            lines.append(f"{scheme} scheme, error vs tolerance q = log(e1/e2)/log(tol1/tol2) at its largest N "
+                         "(nominal 1 while the time error dominates): "
+                         + ", ".join(f"{a:g}->{b:g}: {q:.2f}" for a, b, q in to))
     lines.append("verdict: " + verdict(st.rows, st.target))
     return lines
 
@@ -392,6 +448,10 @@ def write_study(st: Study, out, scenario_name: str) -> list[Path]:
             if (folder.path / name).exists()]
 
 
+# Colours of the schemes in the study's figure, in the order they appear (the built-in ones first).
+SCHEME_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+
+
 def plot_study(st: Study, path: Path, scenario_name: str) -> None:
     import matplotlib
 
@@ -399,24 +459,8 @@ def plot_study(st: Study, path: Path, scenario_name: str) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    colors = {"paper": "tab:red", "spectral": "tab:blue"}  # the ladder's two kinds: algebraic, spectral
-    paper = sorted((r for r in st.rows if _algebraic(r["scheme"]) and _finite(r["error"])), key=lambda r: r["points"])
-    if paper:
-        ax.loglog([r[COST] for r in paper], [r["error"] for r in paper], "o-", color=colors["paper"],
-                  label="paper (explicit move + re-mesh), N points")
-        for r in paper:
-            ax.annotate(f"N={r['points']}", (r[COST], r["error"]), textcoords="offset points",
-                        xytext=(4, 4), fontsize=7, color=colors["paper"])
-    sp = [r for r in st.rows if not _algebraic(r["scheme"]) and _finite(r["error"])]
-    if sp:
-        ax.loglog([r[COST] for r in sp], [r["error"] for r in sp], ".", color=colors["spectral"],
-                  alpha=0.35, label="spectral, every (N, tolerance)")
-        front = pareto(st.rows, REFERENCE_SCHEME)
-        ax.loglog([r[COST] for r in front], [r["error"] for r in front], "s-", color=colors["spectral"],
-                  label="spectral (Chebyshev + BDF), best (N, tolerance)")
-        for r in front:
-            ax.annotate(f"{r['points']}, {r['tolerance']:.0e}", (r[COST], r["error"]),
-                        textcoords="offset points", xytext=(4, -9), fontsize=7, color=colors["spectral"])
+    for scheme, color in zip(dict.fromkeys(r["scheme"] for r in st.rows), SCHEME_COLORS * 4):
+        (_plot_ladder if _algebraic(scheme) else _plot_cloud)(ax, st.rows, scheme, color)
     ax.axhline(st.target, color="0.5", lw=0.8, ls=":")
     ax.set_xlabel("CPU time of the run (s)")
     ax.set_ylabel("relative rms curvature error")
@@ -430,6 +474,38 @@ def plot_study(st: Study, path: Path, scenario_name: str) -> None:
     ax.legend(frameon=False, fontsize=8, loc="best")
     fig.savefig(path, dpi=130, bbox_inches="tight")
     plt.close(fig)
+
+
+def _label(scheme: str) -> str:
+    what = _scheme(scheme).description
+    return f"{scheme} ({what})" if what else scheme
+
+
+def _plot_ladder(ax, rows: list, scheme: str, color: str) -> None:
+    """An algebraic scheme's ladder: one line through its points."""
+    pts = sorted(_scheme_rows(rows, scheme), key=lambda r: r["points"])
+    if not pts:
+        return
+    ax.loglog([r[COST] for r in pts], [r["error"] for r in pts], "o-", color=color, label=f"{_label(scheme)}, N points")
+    for r in pts:
+        ax.annotate(f"N={r['points']}", (r[COST], r["error"]), textcoords="offset points",
+                    xytext=(4, 4), fontsize=7, color=color)
+
+
+def _plot_cloud(ax, rows: list, scheme: str, color: str) -> None:
+    """A scheme of points and tolerances: every run, and the best ones as a line."""
+    pts = _scheme_rows(rows, scheme)
+    if not pts:
+        return
+    ax.loglog([r[COST] for r in pts], [r["error"] for r in pts], ".", color=color,
+              alpha=0.35, label=f"{scheme}, every (N, tolerance)")
+    front = pareto(rows, scheme)
+    ax.loglog([r[COST] for r in front], [r["error"] for r in front], "s-", color=color,
+              label=f"{_label(scheme)}, best (N, tolerance)")
+    for r in front:
+        tol = "" if r["tolerance"] is None else f", {r['tolerance']:.0e}"
+        ax.annotate(f"{r['points']}{tol}", (r[COST], r["error"]), textcoords="offset points", xytext=(4, -9),
+                    fontsize=7, color=color)
 
 
 # --------------------------------------------------------------------------- accuracy as a request
@@ -514,9 +590,10 @@ def reachable(scheme: str, target: float) -> Optional[str]:
         need = plan(scheme, target).points
         limit = min(cls.max_points or 2001, 2001)
         if need > limit:
+            fast = _preferred()
             return (f"the {scheme} scheme would need about N = {need} points for {target:g} (error ~ "
-                    f"{PAPER_FLOOR_CONSTANT:g} / (N - 1)^2), more than the {limit} it takes; use the spectral "
-                    f"scheme (--set numerics.scheme=spectral) or ask for at least "
+                    f"{PAPER_FLOOR_CONSTANT:g} / (N - 1)^2), more than the {limit} it takes; use the {fast} "
+                    f"scheme (--set numerics.scheme={fast}) or ask for at least "
                     f"{PAPER_FLOOR_CONSTANT / (limit - 1) ** 2:.2g}")
         return None
     if target < SPECTRAL_FLOOR:
@@ -538,8 +615,9 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
         raise AccuracyError(f"accuracy {target:g} cannot be reached: {why}")
     cfg = plan(scheme, target)
     if _algebraic(cfg.scheme) and cfg.points > 81:
-        log(f"note: the paper scheme needs about N = {cfg.points} points for {target:g}, and its cost grows like "
-            f"N^3: expect minutes to hours; the spectral scheme (--set numerics.scheme=spectral) gets there in "
+        fast = _preferred()
+        log(f"note: the {cfg.scheme} scheme needs about N = {cfg.points} points for {target:g}, and its cost grows "
+            f"like N^3: expect minutes to hours; the {fast} scheme (--set numerics.scheme={fast}) gets there in "
             f"about a second")
     coarse: Optional[Run] = None
     attempts = []

@@ -60,32 +60,22 @@ def bounded_record(r: np.ndarray, z: np.ndarray, growth_points: int) -> tuple[np
     return r[keep], z[keep]
 
 
-def _paper_step_seconds(points: int) -> float:
-    # Measured: 1-3.4 ms a step at 41-161 points (overhead-bound; load 2-6 on 2 cores).
+def _default_step_seconds(points: int) -> float:
+    """One step of a scheme without a cost model: as an explicit step costs (measured: 1-3.4 ms a
+    step of the paper scheme at 41-161 points, overhead-bound; load 2-6 on 2 cores)."""
     return 1.0e-3 + 2.0e-6 * points
-
-
-def _spectral_step_seconds(points: int) -> float:
-    # Measured: 6-12 ms a step at 41-161 points (load 6 on 2 cores); dense Chebyshev algebra
-    # makes large meshes grow faster than linearly.
-    return 4.0e-3 + 2.0e-3 * (points / 100.0) ** 2
-
-
-STEP_COSTS = {"paper": _paper_step_seconds, "spectral": _spectral_step_seconds}
-
-
-def register_step_cost(scheme: str, seconds_per_step) -> None:
-    """Set the predicted wall-clock seconds of one step of ``scheme`` as a function of the
-    points (used by ``predict_seconds``; a scheme's own cost model replaces the default)."""
-    STEP_COSTS[scheme] = seconds_per_step
 
 
 def predict_seconds(scheme: str, points: int, steps: Optional[float]) -> Optional[float]:
     """Predicted wall-clock seconds of ``steps`` steps of ``scheme`` at ``points`` points (None
-    when the steps are unknown). An unknown scheme costs as the paper scheme does."""
+    when the steps are unknown): the scheme's own cost per step (its ``cost_model``), or a
+    default explicit step for a scheme without one."""
     if steps is None:
         return None
-    cost = STEP_COSTS.get(scheme, _paper_step_seconds)(int(points))
+    from .schemes import SCHEMES
+
+    model = SCHEMES[scheme].cost_model if scheme in SCHEMES else None
+    cost = model(int(points), None).seconds if model is not None else _default_step_seconds(int(points))
     return float(steps) * cost
 
 

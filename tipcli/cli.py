@@ -177,6 +177,7 @@ def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional
         typer.echo(f"warning: {sc.file}: {text}", err=True)
     if built is not None:
         built.notes.extend(f"warning: {text}" for text in warnings)
+        sc = built.scenario  # what runs (build leaves the loaded scenario as it is)
     return sc, built
 
 

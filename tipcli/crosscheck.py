@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Optional
 
-COARSE_POINTS = {"paper": 21, "spectral": 17}
 DISAGREEMENT = 0.05  # relative difference in tip speed or pole curvature that makes a warning
 MIN_SECONDS = 30.0   # wall-clock budget of the check run: at least this, or 3x the main run
 
@@ -51,39 +50,53 @@ def _relative(a: float, b: float) -> float:
     return abs(a - b) / scale
 
 
+def partner(scheme: str) -> tuple[str, int]:
+    """The scheme that checks ``scheme`` and the points it runs at: (name, points), as the schemes
+    declare them (``cross_check_with``, ``cross_check_points``). ValueError when it has none."""
+    from .schemes import SCHEMES
+
+    other = SCHEMES[scheme].cross_check_with
+    if other is None or other not in SCHEMES:
+        raise ValueError(f"scheme '{scheme}' names no registered scheme to cross-check it with"
+                         + (f" ('{other}' is not registered)" if other else ""))
+    return other, SCHEMES[other].cross_check_points
+
+
+def check_overrides(data: dict, scheme: str, other: str) -> None:
+    """Take out of the scenario's [numerics] the options of ``scheme``'s resolution (its
+    tolerance, step, safety: the check runs at its own) and the requested accuracy; the options
+    that say which problem is solved stay (``Option.problem``), refused by ``other`` if it cannot
+    solve it."""
+    from .schemes import SCHEMES
+
+    numerics = data.get("numerics")
+    if not isinstance(numerics, dict):
+        return
+    for key, opt in {**SCHEMES[other].numerics, **SCHEMES[scheme].numerics}.items():
+        if not opt.problem:
+            numerics.pop(key, None)
+    numerics.pop("accuracy", None)
+
+
 def cross_check(path, overrides: list[str], scheme: str, result, log: Callable[[str], None] = lambda m: None
                 ) -> CrossCheck:
-    """Run ``path`` (with ``overrides``) on the scheme other than ``scheme`` to the time the main
-    ``result`` reached, and compare. Never raises for a scenario the other scheme refuses."""
-    from pathlib import Path
-
-    from .run import simulate
-    from .scenario import ScenarioError
-    from .scenario.build import build
-    from .scenario.load import apply_overrides, load_scenario_plugins, parse_scenario
-
-    other = "spectral" if scheme == "paper" else "paper"
-    points = COARSE_POINTS[other]
+    """Run ``path`` (with ``overrides``) on the scheme that checks ``scheme`` (``partner``) to the
+    time the main ``result`` reached, and compare. Never raises for a scenario the other scheme
+    refuses."""
+    try:
+        other, points = partner(scheme)
+    except ValueError as exc:
+        return CrossCheck(scheme="none", points=0, problem=str(exc))
     check = CrossCheck(scheme=other, points=points)
     if result.final is None or result.status == "failed":
         check.problem = "the main run did not finish"
         return check
     t = float(result.state.time)
-    seconds = max(MIN_SECONDS, 3.0 * float(result.wall_seconds))
-    extra = [f'numerics.scheme="{other}"', f"numerics.points={points}", f"stop.t_end={t!r}",
-             f"output.every={t!r}", "output.outlines=false", "stop.rules=[]", f"numerics.max_seconds={seconds!r}"]
-    try:
-        data = apply_overrides(_raw(Path(path)), overrides, path)
-        numerics = data.setdefault("numerics", {})
-        if isinstance(numerics, dict):
-            for key in ("tolerance", "accuracy", "dt"):  # settings of one scheme only
-                numerics.pop(key, None)
-        data = apply_overrides(data, extra, path)
-        load_scenario_plugins(data, Path(path))
-        built = build(parse_scenario(data, Path(path)))
-    except ScenarioError as exc:
-        check.problem = exc.message
+    built = _checking_run(path, overrides, scheme, other, points, t, float(result.wall_seconds), check)
+    if built is None:
         return check
+    from .run import simulate
+
     log(f"cross-check: running scheme '{other}' at {points} points to t = {t:g}")
     res = simulate(built)
     if res.status != "completed" or res.final is None:
@@ -96,6 +109,29 @@ def cross_check(path, overrides: list[str], scheme: str, result, log: Callable[[
     check.tip_speed_difference = _relative(check.tip_speed, main_speed)
     check.pole_curvature_difference = _relative(check.pole_curvature, main_pole)
     return check
+
+
+def _checking_run(path, overrides, scheme: str, other: str, points: int, t: float, main_seconds: float,
+                  check: CrossCheck):
+    """The built scenario of the check run (None, with ``check.problem`` set, when it is refused)."""
+    from pathlib import Path
+
+    from .scenario import ScenarioError
+    from .scenario.build import build
+    from .scenario.load import apply_overrides, load_scenario_plugins, parse_scenario
+
+    seconds = max(MIN_SECONDS, 3.0 * main_seconds)
+    extra = [f'numerics.scheme="{other}"', f"numerics.points={points}", f"stop.t_end={t!r}",
+             f"output.every={t!r}", "output.outlines=false", "stop.rules=[]", f"numerics.max_seconds={seconds!r}"]
+    try:
+        data = apply_overrides(_raw(Path(path)), overrides, path)
+        check_overrides(data, scheme, other)
+        data = apply_overrides(data, extra, path)
+        load_scenario_plugins(data, Path(path))
+        return build(parse_scenario(data, Path(path)))
+    except ScenarioError as exc:
+        check.problem = exc.message
+        return None
 
 
 def _raw(path):

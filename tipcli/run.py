@@ -105,148 +105,205 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
         return _simulate(built, callbacks)
 
 
+class _Recorder:
+    """The history rows and recorded outlines of a run, as the loop makes them."""
+
+    def __init__(self, built: BuiltScenario):
+        self.built = built
+        self.state = built.stepper.state
+        self.outlines = built.scenario.output.outlines
+        self.history: list[dict] = []
+        self.snapshots = [_snapshot(self.state)]
+        self.last_dt = 0.0
+        self.last_row_step = -1
+        self._last_kappa: Optional[np.ndarray] = None
+        self._last_t: Optional[float] = None
+
+    def record(self, ev: Evaluation) -> dict:
+        """A history row of the current state (evaluated as ``ev``)."""
+        state = self.state
+        k = ev.geom.kappa_s
+        if self._last_kappa is not None and state.time > self._last_t and len(self._last_kappa) == len(k):
+            change = float(np.sqrt(np.mean((k - self._last_kappa) ** 2)) / abs(k[0]) / (state.time - self._last_t))
+        else:
+            change = None  # nothing to compare with (the first record): written empty
+        self._last_kappa, self._last_t = k.copy(), state.time
+        self.last_row_step = state.steps
+        row = {"step": state.steps, "t": state.time, "dt": self.last_dt, "tip_z": state.tip_position,
+               "tip_speed": float(ev.velocity.normal[0]), "shape_change": change,
+               "growth_length": state.growth_length}
+        err = self.built.error_vs_analytic(state.s, k)
+        if err is not None:
+            row["error_vs_analytic"] = err
+        self.history.append(row)
+        return row
+
+    def outline(self) -> None:
+        """Record the outline now, when the scenario records outlines."""
+        if self.outlines:
+            self.snapshots.append(_snapshot(self.state))
+
+
+@dataclass
+class _Ending:
+    """How the loop ended: status, reason, diagnosis (for a failure) and the last valid state as
+    (evaluation, growth length, time)."""
+
+    status: str = "completed"
+    reason: str = ""
+    diagnosis: Optional[dict] = None
+    last_good: Optional[tuple] = None
+
+    def failed(self, exc: Exception) -> None:
+        """The run failed with ``exc`` (a NumericalInstability or a RuleFailure)."""
+        self.status, self.reason = "failed", str(exc)
+        if isinstance(exc, RuleFailure):
+            self.diagnosis = {"what": str(exc), "rule": exc.rule, "where_s": None, "time": None, "step": None}
+            plugin = exc.plugin
+        else:
+            self.diagnosis = {"what": exc.what, "where_s": exc.where, "time": exc.time, "step": exc.step}
+            plugin = getattr(exc, "plugin", None)
+        if plugin:
+            self.diagnosis["plugin"] = plugin
+        from .budget import BudgetExceeded
+
+        if isinstance(exc, BudgetExceeded):
+            self.diagnosis["budget"] = True
+
+
 def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
-    sc = built.scenario
     stepper = built.stepper
     state = stepper.state
-    rules = build_rules(sc.stop.rules)
-    t_end = sc.stop.t_end
-    switches = list(sc.growth_zone.switches)
-    every = sc.output.every
-    # An error-controlled scheme takes few, long steps: record (and ask the stopping rules) at
-    # every one, or a rule could fire many steps late.
-    hist_every = 1 if stepper.error_controlled else sc.output.history_every
     for cb in callbacks:
         cb.on_start(built)
     start = _time.perf_counter()
-    z0 = state.tip_position
-    history: list[dict] = []
-    snapshots = [_snapshot(state)]
-    next_snapshot = every
-    status, reason, diagnosis = "completed", f"reached t_end = {t_end:g}", None
-    last_kappa, last_t = None, None
-    last_row_step = -1
-
-    def record(ev: Evaluation) -> dict:
-        nonlocal last_kappa, last_t, last_row_step
-        k = ev.geom.kappa_s
-        if last_kappa is not None and state.time > last_t and len(last_kappa) == len(k):
-            change = float(np.sqrt(np.mean((k - last_kappa) ** 2)) / abs(k[0]) / (state.time - last_t))
-        else:
-            change = None  # nothing to compare with (the first record): written empty
-        last_kappa, last_t = k.copy(), state.time
-        last_row_step = state.steps
-        row = {"step": state.steps, "t": state.time, "dt": last_dt, "tip_z": state.tip_position,
-               "tip_speed": float(ev.velocity.normal[0]), "shape_change": change,
-               "growth_length": state.growth_length}
-        err = built.error_vs_analytic(state.s, k)
-        if err is not None:
-            row["error_vs_analytic"] = err
-        history.append(row)
-        return row
-
-    last_dt = 0.0
-    largest_dt = 0.0
-    last_good = None  # (evaluation, growth length, time) of the last state known to be valid
-    budget = built.budget
-    if budget is not None:
-        budget.start()
+    rec = _Recorder(built)
+    end = _Ending(reason=f"reached t_end = {built.scenario.stop.t_end:g}")
+    if built.budget is not None:
+        built.budget.start()
     try:
-        ev = stepper.evaluate()
-        record(ev)
-        while state.time < t_end * (1 - 1e-12):
-            while switches and state.time >= switches[0][0] - 1e-12 * max(1.0, t_end):
-                stepper.boundary = BOUNDARY[switches.pop(0)[1]]
-            t_max = min(t_end, next_snapshot, switches[0][0] if switches else np.inf)
-            before_length, before_time = state.growth_length, state.time
-            report = stepper.step(t_max)
-            if not state.time > before_time:
-                raise NumericalInstability(f"the time step ({report.dt:.3g}) no longer advances the time "
-                                           f"{before_time:.17g} in double precision", state.time, None, state.steps)
-            if budget is not None:
-                budget.check(state)
-            last_dt = report.dt
-            last_good = (report.evaluation, before_length, state.time - report.dt)
-            if report.limited_by in ("diffusion", "displacement"):
-                largest_dt = max(largest_dt, report.dt)
-                if report.dt < COLLAPSE_RATIO * largest_dt:
-                    raise NumericalInstability(
-                        f"the time step collapsed to {report.dt:.3g} ({COLLAPSE_RATIO:g} of its largest value, "
-                        f"{report.limited_by} limit)", state.time, report.limiting_s, state.steps)
-            hit_snapshot = state.time >= next_snapshot * (1 - 1e-12)
-            if state.steps % hist_every == 0 or hit_snapshot or state.time >= t_end * (1 - 1e-12):
-                ev = stepper.evaluate()
-                row = record(ev)
-                monitor = Monitor(time=state.time, steps=state.steps, wall_seconds=_time.perf_counter() - start,
-                                  tip_advance=state.tip_position - z0,
-                                  shape_change=row["shape_change"] if row["shape_change"] is not None else float("inf"),
-                                  error=row.get("error_vs_analytic"), pole_curvature=float(ev.geom.kappa_s[0]),
-                                  tip_speed=row["tip_speed"], state=state,
-                                  scheme_metrics=stepper.metrics() if callbacks else {})
-                for cb in callbacks:
-                    cb.on_record(monitor, row)
-                fired = _ask_rules(rules, monitor)
-                if fired:
-                    status, reason = "stopped", fired
-                    if sc.output.outlines:
-                        snapshots.append(_snapshot(state))
-                    break
-            if hit_snapshot:
-                if sc.output.outlines:
-                    snapshots.append(_snapshot(state))
-                next_snapshot += every
+        _loop(built, callbacks, rec, end, start)
     except NumericalInstability as exc:
-        from .budget import BudgetExceeded
-
-        status, reason = "failed", str(exc)
-        diagnosis = {"what": exc.what, "where_s": exc.where, "time": exc.time, "step": exc.step}
-        if getattr(exc, "plugin", None):
-            diagnosis["plugin"] = exc.plugin
-        if isinstance(exc, BudgetExceeded):
-            diagnosis["budget"] = True
+        end.failed(exc)
     except RuleFailure as exc:
-        status, reason = "failed", str(exc)
-        diagnosis = {"what": str(exc), "rule": exc.rule, "where_s": None, "time": state.time, "step": state.steps}
-        if exc.plugin:
-            diagnosis["plugin"] = exc.plugin
+        end.failed(exc)
+        end.diagnosis.update(time=state.time, step=state.steps)
     except KeyboardInterrupt:
-        status, reason = "interrupted", f"interrupted by the user at t = {state.time:g}"
-    final = None
-    if status != "failed":
-        try:
-            final = stepper.evaluate()
-            if last_row_step != state.steps:
-                record(final)
-        except NumericalInstability as exc:
-            status, reason = "failed", str(exc)
-            diagnosis = {"what": exc.what, "where_s": exc.where, "time": exc.time, "step": exc.step}
-            if getattr(exc, "plugin", None):
-                diagnosis["plugin"] = exc.plugin
-    final_s = state.s
-    if status == "failed":
-        # Report the last valid state, never the broken one.
-        if last_good is not None:
-            from .budget import bounded_record
-
-            final, length, t_good = last_good
-            final_s = np.linspace(0.0, length, len(final.geom.r))
-            if not snapshots or snapshots[-1].time < t_good:  # a state is recorded once
-                r, z = bounded_record(np.concatenate((final.geom.r, state.shank_r)),
-                                      np.concatenate((final.geom.z, state.shank_z)), len(final.geom.r))
-                snapshots.append(Snapshot(time=t_good, r=r, z=z, growth_points=len(final.geom.r)))
-            if diagnosis is not None:
-                diagnosis["last_good_time"] = t_good
-    elif not sc.output.outlines or snapshots[-1].time < state.time:
-        snapshots.append(_snapshot(state))
-    snapshots = [snap for snap in snapshots if np.all(np.isfinite(snap.r)) and np.all(np.isfinite(snap.z))]
-    err = None
-    if final is not None:
-        err = built.error_vs_analytic(final_s, final.geom.kappa_s)
+        end.status, end.reason = "interrupted", f"interrupted by the user at t = {state.time:g}"
+    final, final_s = _final(built, rec, end)
+    snapshots = [snap for snap in rec.snapshots if np.all(np.isfinite(snap.r)) and np.all(np.isfinite(snap.z))]
+    err = built.error_vs_analytic(final_s, final.geom.kappa_s) if final is not None else None
     evals = {k: f.evaluations for k, f in built.fields.items() if f is not None}
-    result = RunResult(status=status, stop_reason=reason, state=state, final=final, history=history,
-                       snapshots=snapshots, wall_seconds=_time.perf_counter() - start, diagnosis=diagnosis,
+    result = RunResult(status=end.status, stop_reason=end.reason, state=state, final=final, history=rec.history,
+                       snapshots=snapshots, wall_seconds=_time.perf_counter() - start, diagnosis=end.diagnosis,
                        error_vs_analytic=err, field_evaluations=evals, final_s=final_s)
     built.notes.extend(note for note in stepper.notes() if note not in built.notes)
     for cb in callbacks:
         cb.on_end(result)
     return result
+
+
+def _loop(built: BuiltScenario, callbacks: tuple, rec: _Recorder, end: _Ending, start: float) -> None:
+    """Step until t_end or a stopping rule (``end`` says which); raises what stops it otherwise."""
+    sc, stepper = built.scenario, built.stepper
+    state = stepper.state
+    rules = build_rules(sc.stop.rules)
+    t_end, every = sc.stop.t_end, sc.output.every
+    switches = list(sc.growth_zone.switches)
+    # An error-controlled scheme takes few, long steps: record (and ask the stopping rules) at
+    # every one, or a rule could fire many steps late.
+    hist_every = 1 if stepper.error_controlled else sc.output.history_every
+    z0 = state.tip_position
+    next_snapshot = every
+    largest_dt = 0.0
+    rec.record(stepper.evaluate())
+    while state.time < t_end * (1 - 1e-12):
+        while switches and state.time >= switches[0][0] - 1e-12 * max(1.0, t_end):
+            stepper.boundary = BOUNDARY[switches.pop(0)[1]]
+        t_max = min(t_end, next_snapshot, switches[0][0] if switches else np.inf)
+        before_length, before_time = state.growth_length, state.time
+        report = stepper.step(t_max)
+        _check_step(built, report, before_time)
+        rec.last_dt = report.dt
+        end.last_good = (report.evaluation, before_length, state.time - report.dt)
+        largest_dt = _check_collapse(report, largest_dt, state)
+        hit_snapshot = state.time >= next_snapshot * (1 - 1e-12)
+        if state.steps % hist_every == 0 or hit_snapshot or state.time >= t_end * (1 - 1e-12):
+            monitor = _monitor(built, rec, z0, start, bool(callbacks))
+            for cb in callbacks:
+                cb.on_record(monitor, rec.history[-1])
+            fired = _ask_rules(rules, monitor)
+            if fired:
+                end.status, end.reason = "stopped", fired
+                rec.outline()
+                return
+        if hit_snapshot:
+            rec.outline()
+            next_snapshot += every
+
+
+def _check_step(built: BuiltScenario, report, before_time: float) -> None:
+    """Raise NumericalInstability when the step did not advance the time, and BudgetExceeded when
+    the run is over its budget."""
+    state = built.stepper.state
+    if not state.time > before_time:
+        raise NumericalInstability(f"the time step ({report.dt:.3g}) no longer advances the time "
+                                   f"{before_time:.17g} in double precision", state.time, None, state.steps)
+    if built.budget is not None:
+        built.budget.check(state)
+
+
+def _check_collapse(report, largest_dt: float, state: CellState) -> float:
+    """Raise NumericalInstability when a stability-limited step collapsed below COLLAPSE_RATIO of
+    the largest so far (the state is blowing up); returns the largest."""
+    if report.limited_by in ("diffusion", "displacement"):
+        largest_dt = max(largest_dt, report.dt)
+        if report.dt < COLLAPSE_RATIO * largest_dt:
+            raise NumericalInstability(
+                f"the time step collapsed to {report.dt:.3g} ({COLLAPSE_RATIO:g} of its largest value, "
+                f"{report.limited_by} limit)", state.time, report.limiting_s, state.steps)
+    return largest_dt
+
+
+def _monitor(built: BuiltScenario, rec: _Recorder, z0: float, start: float, watched: bool) -> Monitor:
+    """Record the current state and what the stopping rules and callbacks see of it."""
+    stepper = built.stepper
+    state = stepper.state
+    ev = stepper.evaluate()
+    row = rec.record(ev)
+    return Monitor(time=state.time, steps=state.steps, wall_seconds=_time.perf_counter() - start,
+                   tip_advance=state.tip_position - z0,
+                   shape_change=row["shape_change"] if row["shape_change"] is not None else float("inf"),
+                   error=row.get("error_vs_analytic"), pole_curvature=float(ev.geom.kappa_s[0]),
+                   tip_speed=row["tip_speed"], state=state, scheme_metrics=stepper.metrics() if watched else {})
+
+
+def _final(built: BuiltScenario, rec: _Recorder, end: _Ending) -> tuple[Optional[Evaluation], np.ndarray]:
+    """The final evaluation and its grid's arc length: the last state's (recorded once), or for a
+    failed run the last valid state's, never the broken one."""
+    stepper = built.stepper
+    state = stepper.state
+    final = None
+    if end.status != "failed":
+        try:
+            final = stepper.evaluate()
+            if rec.last_row_step != state.steps:
+                rec.record(final)
+        except NumericalInstability as exc:
+            end.failed(exc)
+    if end.status != "failed":
+        if not rec.outlines or rec.snapshots[-1].time < state.time:
+            rec.snapshots.append(_snapshot(state))
+        return final, state.s
+    if end.last_good is None:
+        return None, state.s
+    from .budget import bounded_record
+
+    final, length, t_good = end.last_good
+    if not rec.snapshots or rec.snapshots[-1].time < t_good:  # a state is recorded once
+        r, z = bounded_record(np.concatenate((final.geom.r, state.shank_r)),
+                              np.concatenate((final.geom.z, state.shank_z)), len(final.geom.r))
+        rec.snapshots.append(Snapshot(time=t_good, r=r, z=z, growth_points=len(final.geom.r)))
+    if end.diagnosis is not None:
+        end.diagnosis["last_good_time"] = t_good
+    return final, np.linspace(0.0, length, len(final.geom.r))

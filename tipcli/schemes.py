@@ -1,65 +1,171 @@
 """The scheme registry: name -> ``Scheme`` class, like the profile and stopping-rule registries.
 
 A third scheme is one module with a ``Scheme`` subclass and one ``register_scheme`` line (or an
-entry point in the ``tipcli.schemes`` group). Nothing outside this registry compares scheme names.
+entry point in the ``tipcli.schemes`` group). It declares its capabilities (``core.scheme``:
+its ``[numerics]`` options, its cross-check partner, its accuracy-study ladder, its cost model,
+its place in ``auto``), and the layers above ask for them through this registry: nothing
+outside the core and this module compares scheme names.
 """
 from __future__ import annotations
 
-from .core.scheme import Scheme
-from .core.spectral import SpectralStepper
+from typing import Sequence
+
+from .core.scheme import ALGEBRAIC, CAPABILITIES, SPECTRAL, Ladder, Option, Scheme
+from .core.spectral import END_CONDITIONS, SpectralStepper
 from .core.stepper import PaperStepper
-from .registry import Registry
+from .registry import PluginError, Registry
 
 SCHEMES = Registry("scheme")
 
 
-def register_scheme(name: str):
-    """Class decorator: register a ``Scheme`` subclass under ``name`` (sets ``cls.name``)."""
+def register_scheme(name: str, **declared):
+    """Class decorator: register a ``Scheme`` subclass under ``name`` (sets ``cls.name``).
+
+    ``declared`` gives capabilities (``core.scheme.CAPABILITIES``) for a class that does not
+    declare them itself; they are checked (PluginError for a malformed declaration)."""
+    unknown = sorted(set(declared) - set(CAPABILITIES))
+    if unknown:
+        raise TypeError(f"register_scheme('{name}'): unknown capabilities {', '.join(unknown)} "
+                        f"(known: {', '.join(CAPABILITIES)})")
+
     def deco(cls):
         if not (isinstance(cls, type) and issubclass(cls, Scheme)):
             raise TypeError(f"scheme '{name}' must be a subclass of tipcli.core.scheme.Scheme, got {cls!r}")
         cls.name = name
-        model = getattr(cls, "cost_model", None)
-        if model is not None:  # its own cost per step replaces budget's default for the scheme
-            from .budget import register_step_cost
-
-            register_step_cost(name, lambda points, model=model: model(points, None).seconds)
+        for key, value in declared.items():
+            setattr(cls, key, staticmethod(value) if key == "cost_model" and value is not None else value)
+        problem = declaration_problem(cls)
+        if problem:
+            raise PluginError(f"scheme '{name}' ({cls.__qualname__}): {problem}")
         return SCHEMES.add(name, cls)
 
     return deco
 
 
+def declaration_problem(cls) -> str:
+    """What is wrong with a scheme's declared capabilities, in words ("" when they are usable)."""
+    if not isinstance(cls.numerics, dict) or not all(isinstance(k, str) and isinstance(v, Option)
+                                                     for k, v in cls.numerics.items()):
+        return "'numerics' must be a dict of [numerics] key -> tipcli.core.scheme.Option(...)"
+    if set(cls.numerics) & set(COMMON_NUMERICS):
+        return f"'numerics' may not redeclare the keys every scheme reads ({', '.join(COMMON_NUMERICS)})"
+    missing = [k for k in cls.numerics if not cls.takes(k)]
+    if missing:
+        return f"it declares [numerics] keys its constructor does not take ({', '.join(missing)}): add them to 'options'"
+    if cls.ladder is not None and not isinstance(cls.ladder, Ladder):
+        return "'ladder' must be a tipcli.core.scheme.Ladder or None"
+    if cls.cross_check_with is not None and not isinstance(cls.cross_check_with, str):
+        return "'cross_check_with' must be the registry name of another scheme or None"
+    if isinstance(cls.cross_check_points, bool) or not isinstance(cls.cross_check_points, int) \
+            or cls.cross_check_points < cls.min_points:
+        return f"'cross_check_points' must be a whole number of at least min_points ({cls.min_points})"
+    if cls.auto_rank is not None and (isinstance(cls.auto_rank, bool) or not isinstance(cls.auto_rank, int)):
+        return "'auto_rank' must be a whole number or None"
+    if cls.convergence not in (ALGEBRAIC, SPECTRAL):
+        return f"'convergence' must be {ALGEBRAIC!r} or {SPECTRAL!r}"
+    return ""
+
+
+# The [numerics] keys every scheme reads (the scenario reader reads them itself); each scheme's
+# own keys are its ``numerics`` declaration.
+COMMON_NUMERICS = ("scheme", "points", "accuracy", "max_seconds", "max_memory_mb")
+
 register_scheme("paper")(PaperStepper)
-register_scheme("spectral")(SpectralStepper)
+register_scheme(
+    "spectral",
+    numerics={
+        "tolerance": Option(None, positive=True, maximum=0.1,
+                            doc="relative tolerance of the error-controlled time integration"),
+        "dt": Option(None, positive=True, time=True, auto=True, doc="the largest time step (\"auto\": none)"),
+        "end_condition": Option(None, kind="string", choices=END_CONDITIONS, problem=True,
+                                doc="how the growth zone ends at s_N where the wall flows there"),
+    },
+    cross_check_with="paper", cross_check_points=17,
+    ladder=Ladder(points=(9, 11, 13, 15, 17, 21), quick_points=(9, 11, 13, 17), tolerances=(1e-4, 1e-6, 1e-8),
+                  quick_tolerances=(1e-4, 1e-7)),
+    reference_runs=((41, 1e-10), (33, 1e-9)),
+    auto_rank=0,  # auto's first choice wherever it supports the scenario (docs/performance.md)
+    description="Chebyshev + BDF",
+)(SpectralStepper)
 
 
 AUTO = "auto"
-# What ``scheme = "auto"`` tries, best first: the error-controlled spectral scheme wherever it
-# supports the scenario, the paper's own explicit scheme otherwise.
-AUTO_PREFERENCE = ("spectral", "paper")
+
+
+def auto_preference() -> tuple:
+    """What ``scheme = "auto"`` tries, best first: the registered schemes that declare an
+    ``auto_rank``, lowest first (the error-controlled spectral scheme, then the paper's)."""
+    ranked = [(cls.auto_rank, name) for name, cls in SCHEMES.items() if cls.auto_rank is not None]
+    return tuple(name for _, name in sorted(ranked))
+
+
+class _Preference(Sequence):
+    """``auto_preference()`` as a sequence that follows the registry."""
+
+    def __getitem__(self, index):
+        return auto_preference()[index]
+
+    def __len__(self) -> int:
+        return len(auto_preference())
+
+
+AUTO_PREFERENCE = _Preference()
+
+
+def preferred_scheme() -> str:
+    """The scheme ``auto`` runs where every scheme supports the scenario (for runs that name
+    their scheme explicitly, such as the paper's figures)."""
+    return auto_preference()[0]
+
+
+def tolerance_controlled(name: str) -> bool:
+    """Whether scheme ``name`` chooses its steps by an error control whose tolerance the scenario
+    sets (``numerics.tolerance``): its runs are smooth in their parameters at a fixed tolerance."""
+    cls = SCHEMES[name]
+    return bool(cls.error_controlled and "tolerance" in cls.numerics)
+
+
+def reads(name: str, key: str) -> bool:
+    """Whether scheme ``name`` reads the ``[numerics]`` key ``key`` (one of its declared options)."""
+    return key in SCHEMES[name].numerics
+
+
+def scheme_options() -> dict:
+    """Every registered scheme's [numerics] keys: key -> the names of the schemes that read it."""
+    out: dict = {}
+    for name, cls in SCHEMES.items():
+        for key in cls.numerics:
+            out.setdefault(key, []).append(name)
+    return out
+
+
+def _why_first(name: str) -> str:
+    cls = SCHEMES[name]
+    traits = []
+    if cls.error_controlled:
+        traits.append("error-controlled time steps")
+    traits.append("spectral convergence in the points" if cls.convergence == SPECTRAL
+                  else f"convergence of order {cls.order:g} in the spacing")
+    return f"auto: the {name} scheme supports this scenario ({', '.join(traits)}; docs/performance.md)"
 
 
 def choose_scheme(requested: str, given: tuple = ()) -> tuple[str, str]:
     """The scheme that runs for ``numerics.scheme = requested`` and why, as (name, reason).
 
-    ``given`` lists the numerics options the scenario sets (``dt``, ``safety``, ``tolerance``):
-    "auto" takes the first scheme of AUTO_PREFERENCE that takes all of them, since an option
-    says which scheme the scenario was written for.
+    ``given`` lists the schemes' numerics options the scenario sets (``dt``, ``safety``,
+    ``tolerance``): "auto" takes the first scheme of ``auto_preference()`` that reads all of
+    them, since an option says which scheme the scenario was written for.
     """
     if requested != AUTO:
         return requested, f"numerics.scheme = \"{requested}\" in the scenario"
-    for name in AUTO_PREFERENCE:
-        cls = SCHEMES[name]
-        foreign = [key for key in given if not cls.takes(key)]
-        if foreign:
+    order = auto_preference()
+    for name in order:
+        if any(not reads(name, key) for key in given):
             continue
-        if name == AUTO_PREFERENCE[0]:
-            why = ("auto: the spectral scheme supports this scenario (error-controlled time steps, "
-                   "spectral convergence in the points; docs/performance.md)")
-        else:
-            opts = ", ".join(f"numerics.{k}" for k in given if not SCHEMES[AUTO_PREFERENCE[0]].takes(k))
-            why = f"auto: {opts} {'is an option' if ',' not in opts else 'are options'} of the paper scheme only"
-        return name, why
+        if name == order[0]:
+            return name, _why_first(name)
+        opts = ", ".join(f"numerics.{k}" for k in given if not reads(order[0], k))
+        return name, f"auto: {opts} {'is an option' if ',' not in opts else 'are options'} of the {name} scheme only"
     raise ValueError("no scheme takes all of " + ", ".join(given))
 
 
@@ -72,36 +178,63 @@ def choose_scheme(requested: str, given: tuple = ()) -> tuple[str, str]:
 AUTO_AVOIDS = ("yield front", "profile kink", "support edge")
 
 
-def reconsider_auto(sc, model, state, paper_accepts) -> list:
-    """``numerics.scheme = "auto"`` once the model is built: where the scenario holds places inside
-    the zone at which the solution is not smooth, run the paper scheme instead of the spectral one
-    and say why (``sc.numerics`` and ``sc.resolved`` are updated). Only when auto chose the spectral
-    scheme for want of any option, and ``paper_accepts()`` (the paper scheme's own limits) holds.
-    Returns the places found (all of them, whichever scheme runs)."""
+def _places_inside(sc, model, state) -> tuple[list, list]:
+    """(every place where the initial solution is not smooth, those of them AUTO_AVOIDS inside the
+    zone where the wall grows)."""
     import numpy as np
 
     from .core.nonsmooth import places as find_places
 
-    num = sc.numerics
-    if not num.scheme_reason.startswith("auto:") or "not smooth" in num.scheme_reason:
-        return []
     ev = model.evaluate(state.r, state.z, state.time, state.closed, s_grid=state.s)
     found = find_places(model, ev, state.s, state.time, (0.0, sc.stop.t_end))
     ext = np.asarray(ev.extensibility, dtype=float)
     inside = [p for p in found if p.cause in AUTO_AVOIDS and 0.0 < p.x < 1.0
               and (p.what == "extensibility" or float(np.interp(p.x, state.s / state.s[-1], ext)) > 0.0)]
-    if not inside or num.scheme != AUTO_PREFERENCE[0] or num.tolerance is not None or num.end_condition is not None:
+    return found, inside
+
+
+def _fallback(num) -> str:
+    """The scheme auto falls back to where the solution is not smooth: the next of its
+    preference that converges algebraically, when its first converges spectrally and the
+    scenario gave none of the first's own options ("" when there is none)."""
+    order = auto_preference()
+    if len(order) < 2 or num.scheme != order[0] or SCHEMES[order[0]].convergence != SPECTRAL:
+        return ""
+    nxt = next((n for n in order[1:] if SCHEMES[n].convergence == ALGEBRAIC), "")
+    if not nxt or any(not reads(nxt, key) for key in num.given):
+        return ""
+    return nxt
+
+
+def reconsider_auto(sc, model, state, fallback_accepts) -> list:
+    """``numerics.scheme = "auto"`` once the model is built: where the scenario holds places inside
+    the zone at which the solution is not smooth, run the paper scheme instead of the spectral one
+    and say why (``sc.numerics`` and ``sc.resolved`` are updated: give it the scenario to run, not
+    the caller's). Only when auto chose the spectral scheme for want of any option, and
+    ``fallback_accepts()`` (the paper scheme's own limits) holds. Returns the places found (all of
+    them, whichever scheme runs)."""
+    num = sc.numerics
+    if not num.scheme_reason.startswith("auto:") or "not smooth" in num.scheme_reason:
+        return []
+    found, inside = _places_inside(sc, model, state)
+    fallback = _fallback(num)
+    if not inside or not fallback:
         return found
-    if not paper_accepts():
-        num.scheme_reason += ("; the solution is not smooth at " + "; ".join(p.describe() for p in inside)
-                              + ", where the spectral scheme converges slowly, but the paper scheme does not "
-                                "take this scenario: the run's error estimate says how far off it is")
+    where = "; ".join(p.describe() for p in inside)
+    if not fallback_accepts():
+        num.scheme_reason += (f"; the solution is not smooth at {where}, where the {num.scheme} scheme converges "
+                              f"slowly, but the {fallback} scheme does not take this scenario: the run's error "
+                              "estimate says how far off it is")
         return found
-    num.scheme = AUTO_PREFERENCE[1]
-    num.scheme_reason = ("auto: the paper scheme, because the solution is not smooth inside the growth zone at "
-                         + "; ".join(p.describe() for p in inside)
-                         + ": a global spectral basis converges only algebraically there, the paper scheme's "
-                           "uniform points at about its design order (docs/stability.md)")
-    sc.resolved.setdefault("numerics", {})["scheme"] = num.scheme
-    sc.resolved["numerics"].setdefault("safety", num.safety)
+    num.scheme = fallback
+    num.scheme_reason = (f"auto: the {fallback} scheme, because the solution is not smooth inside the growth zone "
+                         f"at {where}: a global spectral basis converges only algebraically there, the {fallback} "
+                         "scheme's uniform points at about its design order (docs/stability.md)")
+    declared = SCHEMES[fallback].numerics
+    num.options = {k: (num.options.get(k) if k in num.given else opt.default) for k, opt in declared.items()}
+    resolved = sc.resolved.setdefault("numerics", {})
+    resolved["scheme"] = fallback
+    for key, value in num.options.items():
+        if value is not None:
+            resolved.setdefault(key, value)
     return found

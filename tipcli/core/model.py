@@ -130,12 +130,18 @@ class Field:
     A ``time_constant`` field is computed once per grid (the grid is fixed by the number of
     points and s_N) and reused; ``evaluations`` counts how often it was really computed.
     ``fn(s, t, s_N, geom)`` also receives the current geometry (None when not known).
+    What a scheme may ask of a time-varying property: ``breakpoints``, the times at which it
+    changes abruptly (a time, or ("every", period, ramp[, shift]) for a periodic change), and
+    ``uses_shape``, whether its values depend on the geometry it is given.
     """
 
-    def __init__(self, fn: Profile, time_constant: bool = False, name: str = ""):
+    def __init__(self, fn: Profile, time_constant: bool = False, name: str = "", breakpoints: tuple = (),
+                 uses_shape: bool = False):
         self.fn = fn
         self.time_constant = time_constant
         self.name = name
+        self.breakpoints = tuple(breakpoints)
+        self.uses_shape = bool(uses_shape)
         self.evaluations = 0
         self._key = None
         self._value = None

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -135,6 +135,57 @@ def check_pole(initial: Optional[float], pole: float, time: float, step: int,
     return initial
 
 
+@dataclass(frozen=True)
+class Option:
+    """One ``[numerics]`` key a scheme reads, as the scenario reader checks it.
+
+    kind: "number", "integer" or "string"; ``time``: a number may also be a time quantity in a
+    physical scenario; ``auto``: the string "auto" stands for the default (``dt = "auto"``);
+    ``default`` None: unset unless the scenario gives it (the scheme's own default then holds).
+    ``problem``: the key says which problem is solved (an end condition), not how finely; a
+    cross-check run keeps it, where it replaces the options of resolution with its own.
+    """
+
+    default: Any = None
+    kind: str = "number"
+    minimum: Optional[float] = None
+    maximum: Optional[float] = None
+    positive: bool = False
+    choices: Optional[tuple] = None
+    time: bool = False
+    auto: bool = False
+    problem: bool = False
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Ladder:
+    """The resolutions a scheme runs at in a work-precision study: points (and, for a scheme
+    with a time tolerance, tolerances), in full and in a quick variant. Tolerance None: the
+    scheme has none."""
+
+    points: tuple
+    quick_points: tuple
+    tolerances: tuple = (None,)
+    quick_tolerances: tuple = (None,)
+
+    def configs(self, quick: bool = False, points: Optional[tuple] = None,
+                tolerances: Optional[tuple] = None) -> list:
+        """(points, tolerance) of every run, tolerances outermost; ``points``/``tolerances``
+        replace the declared ones."""
+        pts = points if points is not None else (self.quick_points if quick else self.points)
+        tols = tolerances if tolerances is not None else (self.quick_tolerances if quick else self.tolerances)
+        if self.tolerances == (None,):
+            tols = (None,)
+        return [(int(n), tol) for tol in tols for n in pts]
+
+
+# What a scheme may declare about itself besides its contract (``register_scheme`` takes them as
+# keywords too): read by the scenario reader, the budget, the cross-check and the accuracy study.
+CAPABILITIES = ("numerics", "cross_check_with", "cross_check_points", "ladder", "reference_runs", "auto_rank",
+                "cost_model", "description")
+
+
 class Scheme(ABC):
     """The contract every time-stepping scheme meets.
 
@@ -142,6 +193,16 @@ class Scheme(ABC):
     error control, so the run loop records every step), ``convergence`` (ALGEBRAIC or SPECTRAL)
     and ``order`` (the nominal order in the spacing of an algebraic scheme), ``options`` (the
     keyword options it takes; any other is a ValueError), ``min_points``/``max_points``.
+
+    Its capabilities (CAPABILITIES), which nothing outside the core and the registry reads by
+    the scheme's name: ``numerics`` (the ``[numerics]`` keys it reads, name -> Option; the
+    scenario's values reach the constructor as keywords), ``cross_check_with`` (the registry name
+    of the scheme whose coarse run checks it) and ``cross_check_points`` (its points when it is the
+    check), ``ladder`` (its work-precision ladder, a Ladder; None: not in the study),
+    ``reference_runs`` ((points, tolerance) of a converged reference run and of its check; None:
+    it makes none), ``auto_rank`` (its place in ``scheme = "auto"``'s preference, lowest first;
+    None: auto never picks it), ``cost_model`` ((points, counters) -> core.cost.Cost; None: a
+    default cost per step) and ``description`` (a few words for legends).
     """
 
     name = "abstract"
@@ -151,6 +212,14 @@ class Scheme(ABC):
     options: tuple = ()
     min_points = 3
     max_points: Optional[int] = None
+    numerics: dict = {}
+    cross_check_with: Optional[str] = None
+    cross_check_points = 21
+    ladder: Optional[Ladder] = None
+    reference_runs: Optional[tuple] = None
+    auto_rank: Optional[int] = None
+    cost_model = None
+    description = ""
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP, **options):
         unused = sorted(set(options) - set(self.options))
@@ -172,6 +241,11 @@ class Scheme(ABC):
     def takes(cls, option: str) -> bool:
         """Whether ``option`` is one of this scheme's options."""
         return option in cls.options
+
+    def first_step(self) -> Optional[float]:
+        """The size of the step it takes first from the current state, for the work predicted
+        before a run (None: its error control chooses it, or it cannot say)."""
+        return None
 
     @abstractmethod
     def step(self, t_max: float = np.inf) -> StepReport:

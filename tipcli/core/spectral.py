@@ -89,9 +89,7 @@ class _Property:
         self.field = fn if isinstance(fn, Field) else None
         self.fn = fn.fn if isinstance(fn, Field) else fn
         self.constant = bool(self.field is not None and self.field.time_constant)
-        schedule = getattr(fn, "schedule", None)
-        self.uses_shape = bool(schedule is not None and any(getattr(p, "uses_shape", False)
-                                                            for p in schedule.profiles()))
+        self.uses_shape = bool(self.field is not None and self.field.uses_shape)
         self._cache: dict = {}
 
     def __call__(self, grid: str, s: np.ndarray, t: float, s_n: float, geom: Optional[Geometry] = None) -> np.ndarray:
@@ -117,27 +115,16 @@ class _Property:
 def schedule_breakpoints(model: GrowthModel) -> list:
     """Times at which a property schedule switches or a ramp ends (kinks or jumps in time).
 
-    Read from the ``schedule`` attribute the scenario layer puts on each ``Field``; a model
-    built by hand has none, and the error control then finds the kinks by itself.
+    Read from each ``Field``'s declared ``breakpoints``; a model built of plain functions has
+    none, and the error control then finds the kinks by itself.
     """
     out = []
     fields = [model.extensibility, model.flow_coupling, model.yield_stress]
     if model.hill is not None:
         fields += list(model.hill)
     for f in fields:
-        sch = getattr(f, "schedule", None)
-        if sch is None:
-            continue
-        starts = getattr(sch, "starts", None)
-        if starts is not None:
-            for a, ramp in zip(sch.starts, sch.ramps):
-                out += [a, a + ramp] if ramp > 0 else [a]
-        every = getattr(sch, "every", None)
-        if every is not None:
-            out.append(("every", float(every), float(getattr(sch, "ramp", 0.0))))
-        factor = getattr(sch, "factor", None)
-        if factor is not None and factor.wave == "square":
-            out.append(("every", 0.5 * factor.period, 0.0, -factor.phase * factor.period / (2 * math.pi)))
+        if isinstance(f, Field):
+            out += list(f.breakpoints)
     return out
 
 

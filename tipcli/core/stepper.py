@@ -12,8 +12,8 @@ import numpy as np
 from .cost import paper_cost
 from .geometry import mirrored_spline
 from .model import Evaluation, GrowthModel, NumericalInstability
-from .scheme import (BOUNDARY_MODES, FLAT_POLE_RATIO, FOLLOW_TIP, MATERIAL, CellState, Scheme, Stepper,  # noqa: F401
-                     StepReport, check_pole)
+from .scheme import (BOUNDARY_MODES, FLAT_POLE_RATIO, FOLLOW_TIP, MATERIAL, CellState, Ladder, Option,  # noqa: F401
+                     Scheme, Stepper, StepReport, check_pole)
 
 # The largest ``safety`` of the paper scheme's automatic step (its declared limit, ``PaperStepper.limits``).
 # At 1.0 the step is the classical explicit-diffusion limit ds^2 / (2 D) for the estimate D of
@@ -133,6 +133,17 @@ class PaperStepper(Scheme):
     options = ("safety", "dt", "unsafe")
     limits = {"safety": SAFETY_MAX}  # the largest value of an option the scheme is stable at
     cost_model = staticmethod(paper_cost)  # a run's computer time from its steps (core/cost.py)
+    description = "explicit move + re-mesh"
+    numerics = {
+        "safety": Option(0.5, positive=True, maximum=SAFETY_MAX,
+                         doc="fraction of the state-based stable step the automatic step takes"),
+        "dt": Option(None, positive=True, time=True, auto=True,
+                     doc="a fixed time step (\"auto\": the state-based stable step)"),
+    }
+    cross_check_with = "spectral"  # a scheme that shares nothing with it but the model
+    cross_check_points = 21
+    ladder = Ladder(points=(11, 21, 41), quick_points=(11, 21))
+    auto_rank = 1  # auto's choice where the spectral scheme converges slowly (tipcli.schemes)
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  safety: float = 0.5, dt: Optional[float] = None, unsafe: bool = False, **unused):
@@ -147,6 +158,15 @@ class PaperStepper(Scheme):
     def _evaluate_state(self) -> Evaluation:
         st = self.state
         return self.model.evaluate(st.r, st.z, st.time, st.closed, s_grid=st.s)
+
+    def first_step(self) -> Optional[float]:
+        """The stable step of the current state (``stable_time_step``), or the fixed ``dt`` when
+        smaller; None when no part of the wall grows."""
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            dt, _, _ = stable_time_step(self.evaluate(), self.state.spacing, self.safety)
+        if self.fixed_dt is not None:
+            dt = min(dt, self.fixed_dt)
+        return float(dt) if np.isfinite(dt) else None
 
     def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
         """``exc``, saying so when the last good state's pole was within twice the flat-pole

@@ -4,7 +4,9 @@ Only the stages the scenario declares are assembled; ``describe_pipeline`` lists
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import copy
+import math
+from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import numpy as np
@@ -144,20 +146,33 @@ def _field(prop: TimeProfile, name: str, key: str = "", minimum=None, maximum=No
                                   f"(must stay below {maximum:g})", t, float(s[i]))
         return v
 
-    fld = Field(fn, time_constant=prop.time_constant, name=name)
-    fld.schedule = prop  # lets a stepper see switch times and shape-dependent profiles
-    return fld
+    return Field(fn, time_constant=prop.time_constant, name=name, breakpoints=breakpoints(prop),
+                 uses_shape=wants_shape)
+
+
+def breakpoints(prop: TimeProfile) -> tuple:
+    """The times at which a property changes abruptly, as ``Field.breakpoints`` declares them: a
+    phase's start and the end of its ramp; ("every", period, ramp) for alternation; ("every",
+    half period, 0, shift) for a square-wave factor."""
+    out: list = []
+    for start, ramp in zip(getattr(prop, "starts", ()), getattr(prop, "ramps", ())):
+        out += [start, start + ramp] if ramp > 0 else [start]
+    every = getattr(prop, "every", None)
+    if every is not None:
+        out.append(("every", float(every), float(getattr(prop, "ramp", 0.0))))
+    factor = prop.factor
+    if factor is not None and factor.wave == "square":
+        out.append(("every", 0.5 * factor.period, 0.0, -factor.phase * factor.period / (2 * math.pi)))
+    return tuple(out)
 
 
 def build(sc: Scenario) -> BuiltScenario:
-    """Assemble the run for scenario ``sc`` (raises ScenarioError for inconsistent settings)."""
-    w = sc.wall
-    for key, prop in (("wall.extensibility", w.extensibility), ("wall.flow_coupling", w.flow_coupling),
-                      ("wall.yield_stress", w.yield_stress), ("cell.turgor", sc.cell.turgor)):
-        _bind_tables(sc, prop, key)
-    if w.full is not None:
-        for key, prop in zip("FGH", w.full):
-            _bind_tables(sc, prop, f"wall.full.{key}")
+    """Assemble the run for scenario ``sc`` (raises ScenarioError for inconsistent settings).
+
+    ``sc`` itself is left as it is: the scenario that runs (auto's final choice of scheme, an
+    extensibility computed for a steady shape) is ``BuiltScenario.scenario``, a copy."""
+    sc = _own_copy(sc)
+    _bind_all_tables(sc)
     limits.check_factors(sc)
     table = _outline_table(sc)
     limits.check_growth_zone(sc, table)
@@ -166,93 +181,30 @@ def build(sc: Scenario) -> BuiltScenario:
     outline = initial_outline(sc)
     x = np.linspace(0.0, 1.0, sc.numerics.points)
     fine_shape = _InitialShape(sc)
-    start = fine_shape.at(x)
-    from ..core.geometry import geometry as _grid_geometry
-
-    # Resolution is a property of the run's own points: their three-point curvature, which a
-    # corner in a table outline (resolved or not by the grid) does not make unbounded.
-    limits.check_resolution(sc, _grid_geometry(outline.r, outline.z, outline.closed))
-    initial_shape = Shape.from_geometry(start, start.s)
-    _check_ranges(sc, x, initial_shape)
-    limits.check_stress_scale(sc, table)
+    initial_shape = _checked_initial_shape(sc, outline, fine_shape, x, table)
     cautions = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, error_controlled)
     notes: list[str] = list(cautions)
-
-    turgor_prop = sc.cell.turgor
-    if turgor_prop.time_constant:  # evaluated once, not at every right-hand side
-        pressure = float(turgor_prop(np.zeros(1), 0.0)[0])
-        turgor = (lambda t: pressure)
-    else:
-        turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))
-    fields = {}
-    flow = _field(w.flow_coupling, "flow_coupling", "wall.flow_coupling", None, 1.0) if w.flow_coupling is not None else None
-    hill = tuple(_field(p, n, f"wall.full.{n}") for p, n in zip(w.full, "FGH")) if w.full is not None else None
-    model = GrowthModel(extensibility=lambda s, t, sn: 0.0, flow_coupling=flow, hill=hill, yield_stress=None,
-                        turgor=turgor, thickness=sc.cell.wall_thickness)
-
-    reference = None
-    ext_profile = w.extensibility.profiles()[0]
-    yield_profile = w.yield_stress.profiles()[0] if w.yield_stress is not None else None
-    needs_steady = isinstance(ext_profile, SteadyExtensibility) or (
-        isinstance(yield_profile, FractionOfMinEffective) and yield_profile.on == "steady")
-    if needs_steady:
-        reference = _steady_reference(sc)
-
-    # Yield stress.
-    if w.yield_stress is not None:
-        if isinstance(yield_profile, FractionOfMinEffective):
-            sigma_y = _yield_fraction(fine_shape, model, reference, yield_profile)
-            model.yield_stress = Field(lambda s, t, sn, geom=None: np.full(np.shape(s), sigma_y), True, "yield_stress")
-            unit = f" {sc.unit('stress')}" if sc.physical else ""
-            notes.append(f"yield stress = {yield_profile.fraction:g} x min effective stress on the "
-                         f"{yield_profile.on} shape = {sigma_y:.6g}{unit}")
-        else:
-            model.yield_stress = _field(w.yield_stress, "yield_stress", "wall.yield_stress", 0.0)
-
-    # Extensibility.
-    if isinstance(ext_profile, SteadyExtensibility):
-        speed = _tip_speed(sc, ext_profile)
-        ys = 0.0
-        if model.yield_stress is not None:
-            ys = np.asarray(model.yield_stress(reference.s, 0.0, reference.growth_length), dtype=float)
-        try:
-            steady_table = steady_extensibility(reference, speed, turgor(0.0), sc.cell.wall_thickness, ys)
-        except SteadyStateError as exc:
-            raise ScenarioError(sc.file, "wall.extensibility", str(exc)) from None
-        pre = Precomputed(steady_table, f"steady-extensibility (tip speed {speed:g})")
-        w.extensibility = Static(pre)
-        notes.append(f"extensibility built so the analytic steady shape translates at {speed:g}")
-    model.extensibility = _field(w.extensibility, "extensibility", "wall.extensibility", 0.0)
+    model, reference = _assemble_model(sc, fine_shape, notes)
     junction = limits.dome_junction_notes(sc, fine_shape.at(), table)
     notes.extend(junction)
     cautions.extend(junction)
-
     state = CellState.from_outline(outline)
     boundary = BOUNDARY[sc.growth_zone.boundary]
     if state.closed and boundary == FOLLOW_TIP:
         raise ScenarioError(sc.file, "growth_zone.boundary",
                             "a growth zone covering the whole sphere needs boundary = \"material\"")
 
-    def paper_accepts() -> bool:
+    def fallback_accepts() -> bool:
         try:
             limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, False)
         except ScenarioError:
             return False
         return True
 
-    reconsider_auto(sc, model, state, paper_accepts)  # "auto" where the solution is not smooth
-    cls = SCHEMES[sc.numerics.scheme]
-    given = dict(safety=sc.numerics.safety, dt=sc.numerics.dt, tolerance=sc.numerics.tolerance,
-                 end_condition=sc.numerics.end_condition)
-    kwargs = {k: v for k, v in given.items() if cls.takes(k) and not (k == "end_condition" and v is None)}
-    if cls.takes("initial"):
-        # A scheme that reads the initial shape between its points gets it finely sampled.
-        kwargs["initial"] = initial_outline(sc, points=max(1001, sc.numerics.points))
-    try:
-        stepper = cls(model, state, boundary=boundary, **kwargs)
-    except ValueError as exc:
-        raise ScenarioError(sc.file, "numerics.scheme", str(exc)) from None
-    fields = {"extensibility": model.extensibility, "flow_coupling": flow, "yield_stress": model.yield_stress}
+    reconsider_auto(sc, model, state, fallback_accepts)  # "auto" where the solution is not smooth
+    stepper = _make_stepper(sc, model, state, boundary)
+    fields = {"extensibility": model.extensibility, "flow_coupling": model.flow_coupling,
+              "yield_stress": model.yield_stress}
     memory = (int(sc.numerics.max_memory_mb * 2**20) if sc.numerics.max_memory_mb is not None
               else default_memory_budget())
     work = _predict(sc, stepper, len(state.r) + len(state.shank_r), memory)
@@ -263,6 +215,106 @@ def build(sc: Scenario) -> BuiltScenario:
                           budget=RunBudget(seconds=sc.numerics.max_seconds, memory=memory), work=work)
     built.effects = describe_pipeline(built)
     return built
+
+
+def _own_copy(sc: Scenario) -> Scenario:
+    """A copy of ``sc`` that building may change (its numerics, resolved record and wall) without
+    changing the caller's scenario; the property profiles themselves are shared."""
+    numerics = replace(sc.numerics, options=dict(sc.numerics.options))
+    return replace(sc, numerics=numerics, wall=replace(sc.wall), resolved=copy.deepcopy(sc.resolved))
+
+
+def _bind_all_tables(sc: Scenario) -> None:
+    """Read the table files of every table profile (relative to the scenario)."""
+    w = sc.wall
+    for key, prop in (("wall.extensibility", w.extensibility), ("wall.flow_coupling", w.flow_coupling),
+                      ("wall.yield_stress", w.yield_stress), ("cell.turgor", sc.cell.turgor)):
+        _bind_tables(sc, prop, key)
+    if w.full is not None:
+        for key, prop in zip("FGH", w.full):
+            _bind_tables(sc, prop, f"wall.full.{key}")
+
+
+def _checked_initial_shape(sc: Scenario, outline, fine_shape: "_InitialShape", x: np.ndarray, table) -> Shape:
+    """The initial shape the profiles see at x, once the outline's resolution, the properties'
+    ranges and the stress scale are checked (ScenarioError otherwise)."""
+    from ..core.geometry import geometry as _grid_geometry
+
+    start = fine_shape.at(x)
+    # Resolution is a property of the run's own points: their three-point curvature, which a
+    # corner in a table outline (resolved or not by the grid) does not make unbounded.
+    limits.check_resolution(sc, _grid_geometry(outline.r, outline.z, outline.closed))
+    initial_shape = Shape.from_geometry(start, start.s)
+    _check_ranges(sc, x, initial_shape)
+    limits.check_stress_scale(sc, table)
+    return initial_shape
+
+
+def _assemble_model(sc: Scenario, fine_shape: "_InitialShape", notes: list) -> tuple[GrowthModel, Optional[SteadyShape]]:
+    """The growth model of the scenario's properties and its analytic steady reference (or None);
+    appends what it decided (a yield stress, a computed extensibility) to ``notes``."""
+    w = sc.wall
+    turgor_prop = sc.cell.turgor
+    if turgor_prop.time_constant:  # evaluated once, not at every right-hand side
+        pressure = float(turgor_prop(np.zeros(1), 0.0)[0])
+        turgor = (lambda t: pressure)
+    else:
+        turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))
+    flow = _field(w.flow_coupling, "flow_coupling", "wall.flow_coupling", None, 1.0) if w.flow_coupling is not None else None
+    hill = tuple(_field(p, n, f"wall.full.{n}") for p, n in zip(w.full, "FGH")) if w.full is not None else None
+    model = GrowthModel(extensibility=lambda s, t, sn: 0.0, flow_coupling=flow, hill=hill, yield_stress=None,
+                        turgor=turgor, thickness=sc.cell.wall_thickness)
+    ext_profile = w.extensibility.profiles()[0]
+    yield_profile = w.yield_stress.profiles()[0] if w.yield_stress is not None else None
+    needs_steady = isinstance(ext_profile, SteadyExtensibility) or (
+        isinstance(yield_profile, FractionOfMinEffective) and yield_profile.on == "steady")
+    reference = _steady_reference(sc) if needs_steady else None
+    if w.yield_stress is not None:
+        model.yield_stress = _yield_field(sc, model, fine_shape, reference, notes)
+    if isinstance(ext_profile, SteadyExtensibility):
+        w.extensibility = _steady_extensibility(sc, model, reference, ext_profile)
+        notes.append(f"extensibility built so the analytic steady shape translates at {_tip_speed(sc, ext_profile):g}")
+    model.extensibility = _field(w.extensibility, "extensibility", "wall.extensibility", 0.0)
+    return model, reference
+
+
+def _yield_field(sc: Scenario, model: GrowthModel, fine_shape: "_InitialShape", reference, notes: list) -> Field:
+    """The yield stress: a profile, or a fraction of the least effective stress on a shape."""
+    prop = sc.wall.yield_stress
+    profile = prop.profiles()[0]
+    if not isinstance(profile, FractionOfMinEffective):
+        return _field(prop, "yield_stress", "wall.yield_stress", 0.0)
+    sigma_y = _yield_fraction(fine_shape, model, reference, profile)
+    unit = f" {sc.unit('stress')}" if sc.physical else ""
+    notes.append(f"yield stress = {profile.fraction:g} x min effective stress on the "
+                 f"{profile.on} shape = {sigma_y:.6g}{unit}")
+    return Field(lambda s, t, sn, geom=None: np.full(np.shape(s), sigma_y), True, "yield_stress")
+
+
+def _steady_extensibility(sc: Scenario, model: GrowthModel, reference: SteadyShape, prof) -> Static:
+    """The extensibility under which the analytic steady shape translates at the profile's tip speed."""
+    speed = _tip_speed(sc, prof)
+    ys = 0.0
+    if model.yield_stress is not None:
+        ys = np.asarray(model.yield_stress(reference.s, 0.0, reference.growth_length), dtype=float)
+    try:
+        steady_table = steady_extensibility(reference, speed, model.turgor(0.0), sc.cell.wall_thickness, ys)
+    except SteadyStateError as exc:
+        raise ScenarioError(sc.file, "wall.extensibility", str(exc)) from None
+    return Static(Precomputed(steady_table, f"steady-extensibility (tip speed {speed:g})"))
+
+
+def _make_stepper(sc: Scenario, model: GrowthModel, state: CellState, boundary: str) -> Scheme:
+    """The scheme that runs, given the scenario's values of the options it declares."""
+    cls = SCHEMES[sc.numerics.scheme]
+    kwargs = {k: v for k, v in sc.numerics.options.items() if k in cls.numerics and v is not None}
+    if cls.takes("initial"):
+        # A scheme that reads the initial shape between its points gets it finely sampled.
+        kwargs["initial"] = initial_outline(sc, points=max(1001, sc.numerics.points))
+    try:
+        return cls(model, state, boundary=boundary, **kwargs)
+    except ValueError as exc:
+        raise ScenarioError(sc.file, "numerics.scheme", str(exc)) from None
 
 
 def _outline_table(sc: Scenario):
@@ -300,7 +352,6 @@ def _predict(sc: Scenario, stepper: Scheme, outline_points: int, memory: Optiona
     (each value within its own range) are refused here, naming the keys, not at t = 0 of the run.
     """
     from ..core.model import NumericalInstability
-    from ..core.stepper import stable_time_step
 
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -315,13 +366,7 @@ def _predict(sc: Scenario, stepper: Scheme, outline_points: int, memory: Optiona
         raise ScenarioError(sc.file, "wall", "the strain rates on the initial shape are not finite: the values "
                                              "of cell.turgor and the wall's properties multiply to more than "
                                              "double precision holds; check their sizes together")
-    first = None
-    if not stepper.error_controlled:
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            first, _, _ = stable_time_step(ev, stepper.state.spacing, sc.numerics.safety)
-        if sc.numerics.dt is not None:
-            first = min(first, sc.numerics.dt)
-        first = first if np.isfinite(first) else None
+    first = stepper.first_step()
     rate = float(np.max(np.abs(np.concatenate((np.ravel(ev.rates.s), np.ravel(ev.rates.theta))))))
     work = predict_work(sc, outline_points, first, float(ev.velocity.normal[0]),
                         error_controlled=stepper.error_controlled, rate=rate,

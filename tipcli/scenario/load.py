@@ -178,16 +178,37 @@ class WallSpec:
 
 @dataclass
 class NumericsSpec:
+    """[numerics]: the keys every scheme reads, and ``options``, the running scheme's own keys as it
+    declares them (``Scheme.numerics``; None: unset, the scheme's default holds)."""
+
     scheme: str  # the scheme that runs ("auto" resolved)
     points: int
-    dt: Optional[float]
-    safety: float
     scheme_reason: str = ""  # why this scheme runs (the scenario's choice, or what "auto" found)
-    end_condition: Optional[str] = None  # the spectral scheme's end of the growth zone (None: its default)
-    tolerance: Optional[float] = None  # error tolerance of an error-controlled scheme ("spectral")
+    options: dict = field(default_factory=dict)  # the running scheme's options: key -> value
+    given: tuple = ()  # the schemes' option keys the scenario sets (not "auto"), which "auto" went by
     accuracy: Optional[float] = None   # a requested error: the run picks points (and tolerance)
     max_seconds: Optional[float] = None    # wall-clock budget of the run (s); None: no limit
     max_memory_mb: Optional[float] = None  # memory budget (MiB); None: a share of the machine's memory
+
+    @property
+    def dt(self) -> Optional[float]:
+        """A fixed (or largest) time step; None: the scheme's own."""
+        return self.options.get("dt")
+
+    @property
+    def safety(self) -> Optional[float]:
+        """The fraction of its stable step an explicit scheme takes (None: a scheme without one)."""
+        return self.options.get("safety")
+
+    @property
+    def tolerance(self) -> Optional[float]:
+        """The error tolerance of an error-controlled scheme (None: unset or none)."""
+        return self.options.get("tolerance")
+
+    @property
+    def end_condition(self) -> Optional[str]:
+        """How the growth zone ends at s_N, for a scheme that reads it (None: its default)."""
+        return self.options.get("end_condition")
 
 
 @dataclass
@@ -527,9 +548,25 @@ def load_scenario_plugins(data: dict, path: Path) -> list[str]:
 
 
 def parse_scenario(data: dict, path: Path) -> Scenario:
+    """The typed scenario of TOML ``data`` read from ``path``: one reader per table."""
     check_values(data, path)
     top = Section(data, "", path)
-    name = top.string("name", path.stem)
+    name, description, units = _read_top(top)
+    cell = _read_cell(top.section("cell", required=True))
+    growth_zone = _read_growth_zone(top.section("growth_zone"), cell)
+    wall = _read_wall(top.section("wall", required=True))
+    numerics = read_numerics(top.section("numerics"))
+    stop = _read_stop(top.section("stop", required=True))
+    output = _read_output(top.section("output"), stop.t_end)
+    sweep = _sweep_table(top)
+    top.finish()
+    return Scenario(name=name, description=description, units=units, cell=cell, growth_zone=growth_zone, wall=wall,
+                    numerics=numerics, stop=stop, output=output, file=path, resolved=top.resolved, sweep=sweep)
+
+
+def _read_top(top: Section) -> tuple[str, str, str]:
+    """The top-level keys: (name, description, units); sets whether the scenario is physical."""
+    name = top.string("name", top.file.stem)
     bad_name = check_name(name, "scenario name")
     if bad_name:
         raise top.error("name", f"{bad_name}: the name becomes the folder runs/<name>/")
@@ -538,23 +575,29 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     plugin_files = top.raw("plugins", [])
     if plugin_files:
         top.resolved["plugins"] = list(plugin_files)
-    physical = units != "nondimensional"
-    top.physical = physical
+    top.physical = units != "nondimensional"
+    return name, description, units
 
-    cell_s = top.section("cell", required=True)
-    shape = cell_s.string("shape", required=True, choices=SHAPES)
-    radius = cell_s.number("radius", kind="length", positive=True, required=shape != "table")
-    aspect = cell_s.number("aspect", 1.0, positive=True) if shape == "ellipse" else 1.0
-    file = cell_s.string("file", required=True) if shape == "table" else None
-    if shape == "ellipse" and not cell_s.has("aspect"):
-        raise cell_s.error("aspect", "an ellipse needs 'aspect' (axial over radial semi-axis)")
-    turgor = _scalar_property(cell_s, "turgor", "stress", required=True)
-    thickness = cell_s.number("wall_thickness", kind="length", positive=True, required=True)
-    cell_s.finish()
+
+def _read_cell(sec: Section) -> CellSpec:
+    """[cell]: the initial shape, turgor and wall thickness."""
+    shape = sec.string("shape", required=True, choices=SHAPES)
+    radius = sec.number("radius", kind="length", positive=True, required=shape != "table")
+    aspect = sec.number("aspect", 1.0, positive=True) if shape == "ellipse" else 1.0
+    file = sec.string("file", required=True) if shape == "table" else None
+    if shape == "ellipse" and not sec.has("aspect"):
+        raise sec.error("aspect", "an ellipse needs 'aspect' (axial over radial semi-axis)")
+    turgor = _scalar_property(sec, "turgor", "stress", required=True)
+    thickness = sec.number("wall_thickness", kind="length", positive=True, required=True)
+    sec.finish()
     if radius is not None and thickness >= radius:
-        raise cell_s.error("wall_thickness", "the wall must be thinner than the cell radius (thin shell)")
+        raise sec.error("wall_thickness", "the wall must be thinner than the cell radius (thin shell)")
+    return CellSpec(shape=shape, radius=radius, aspect=aspect, file=file, turgor=turgor, wall_thickness=thickness)
 
-    gz = top.section("growth_zone")
+
+def _read_growth_zone(gz: Section, cell: CellSpec) -> GrowthZoneSpec:
+    """[growth_zone]: its arc length, boundary mode and the switches between modes."""
+    shape, radius = cell.shape, cell.radius
     default_arc = None
     if shape in ("hemisphere", "ellipse") and radius is not None:
         default_arc = 0.5 * math.pi * radius
@@ -563,12 +606,12 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         raise gz.error("arc_length", f"the growth zone cannot be longer than the sphere's meridian "
                                      f"(pi * radius = {math.pi * radius:g})")
     boundary = gz.string("boundary", "follows-tip", choices=BOUNDARIES)
-    switches = []
     raw_sw = gz.raw("switch", [])
     if not isinstance(raw_sw, list):
         raise gz.error("switch", "'switch' must be a list of { at = t, boundary = mode } tables")
+    switches: list[tuple[float, str]] = []
     for i, item in enumerate(raw_sw):
-        ssec = Section(item, f"growth_zone.switch[{i}]", path, physical)
+        ssec = Section(item, f"growth_zone.switch[{i}]", gz.file, gz.physical)
         at = ssec.number("at", kind="time", minimum=0.0, required=True)
         mode = ssec.string("boundary", required=True, choices=BOUNDARIES)
         ssec.finish()
@@ -577,91 +620,46 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         switches.append((at, mode))
     gz.resolved["switch"] = [{"at": a, "boundary": m} for a, m in switches]
     gz.finish()
+    return GrowthZoneSpec(arc_length=arc, boundary=boundary, switches=switches)
 
-    wall_s = top.section("wall", required=True)
-    extensibility = read_property(wall_s, "extensibility", allow_context=True, required=True)
-    _check_profile_kind(wall_s, "extensibility", extensibility, allowed_context=("steady-extensibility", "table"))
-    full = None
-    if wall_s.has("full"):
-        if wall_s.has("flow_coupling"):
-            raise wall_s.error("full", "give either 'flow_coupling' (transverse wall) or 'full' (Hill F, G, H)")
-        fsec = wall_s.section("full")
+
+def _read_wall(sec: Section) -> WallSpec:
+    """[wall]: extensibility, and a transversely isotropic (flow_coupling) or Hill (full) wall."""
+    extensibility = read_property(sec, "extensibility", allow_context=True, required=True)
+    _check_profile_kind(sec, "extensibility", extensibility, allowed_context=("steady-extensibility", "table"))
+    full = flow = None
+    if sec.has("full"):
+        if sec.has("flow_coupling"):
+            raise sec.error("full", "give either 'flow_coupling' (transverse wall) or 'full' (Hill F, G, H)")
+        fsec = sec.section("full")
         full = tuple(read_property(fsec, c, required=True) for c in ("F", "G", "H"))
         fsec.finish()
-        flow = None
     else:
-        flow = read_property(wall_s, "flow_coupling", default=0.5)
-        _check_profile_kind(wall_s, "flow_coupling", flow, allowed_context=("table",))
-    yield_stress = read_property(wall_s, "yield_stress", allow_context=True)
+        flow = read_property(sec, "flow_coupling", default=0.5)
+        _check_profile_kind(sec, "flow_coupling", flow, allowed_context=("table",))
+    yield_stress = read_property(sec, "yield_stress", allow_context=True)
     if yield_stress is not None:
-        _check_profile_kind(wall_s, "yield_stress", yield_stress, allowed_context=("fraction-of-min-effective", "table"))
-    wall_s.finish()
+        _check_profile_kind(sec, "yield_stress", yield_stress, allowed_context=("fraction-of-min-effective", "table"))
+    sec.finish()
+    return WallSpec(extensibility=extensibility, flow_coupling=flow, yield_stress=yield_stress, full=full)
 
-    num = top.section("numerics")
-    requested = num.string("scheme", "auto")
-    from ..schemes import AUTO, SCHEMES, choose_scheme
 
-    if requested not in SCHEMES and requested != AUTO:
-        if requested in SCHEMES.broken:  # an installed scheme that failed to load: say why
-            raise num.error("scheme", SCHEMES.unknown(requested))
-        known = [AUTO, *SCHEMES]
-        close = difflib.get_close_matches(requested, known, n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise num.error("scheme", f"unknown scheme '{requested}'{hint} (known: {', '.join(known)})")
-    scheme, scheme_reason = choose_scheme(requested, tuple(k for k in ("dt", "safety", "tolerance", "end_condition")
-                                                          if num.has(k) and num.raw(k) != "auto"))
-    num.resolved["scheme"] = scheme
-    points = num.number("points", 41, integer=True, minimum=9, maximum=2001)
-    dt_raw = num.raw("dt", "auto")
-    if dt_raw == "auto":
-        dt = None
-        num.resolved["dt"] = "auto"
-    elif isinstance(dt_raw, str) and physical:
-        dt = num.number("dt", kind="time", positive=True)
-    else:
-        if isinstance(dt_raw, str):
-            raise num.error("dt", f"'dt' must be a positive number or \"auto\", got {dt_raw!r}")
-        dt = num.number("dt", positive=True)
-    from ..core.stepper import SAFETY_MAX
+def _read_stop(stop: Section) -> StopSpec:
+    """[stop]: the end time and the stopping rules (read through the rule registry)."""
+    from ..stopping import make_rule_spec
 
-    safety = num.number("safety", 0.5, positive=True, maximum=SAFETY_MAX)
-    tolerance = num.number("tolerance", None, positive=True, maximum=0.1)
-    from ..core.spectral import END_CONDITIONS
-
-    end_condition = num.string("end_condition", None, choices=END_CONDITIONS)
-    scheme_cls = SCHEMES[scheme]
-    if tolerance is not None and not scheme_cls.takes("tolerance"):
-        raise num.error("tolerance", f"'tolerance' is the error tolerance of an error-controlled scheme; "
-                                     f"scheme '{scheme}' has none: its accuracy is set by 'points'")
-    for key in ("safety", "dt", "end_condition"):
-        if num.has(key) and not scheme_cls.takes(key):
-            raise num.error(key, f"scheme '{scheme}' does not use '{key}' (its options: "
-                                 f"{', '.join(scheme_cls.options)}); remove it")
-    for key in ("safety", "dt"):  # a default the running scheme does not use is not part of the run
-        if not num.has(key) and not scheme_cls.takes(key):
-            num.resolved.pop(key, None)
-    if scheme_cls.max_points is not None and points > scheme_cls.max_points:
-        raise num.error("points", f"scheme '{scheme}' takes at most {scheme_cls.max_points} points, got {points}")
-    accuracy = num.number("accuracy", None, positive=True, maximum=0.1)
-    max_seconds = num.number("max_seconds", None, positive=True)
-    max_memory_mb = num.number("max_memory_mb", None, positive=True)
-    num.finish()
-
-    stop = top.section("stop", required=True)
     t_end = stop.number("t_end", kind="time", positive=True, required=True)
     rules_raw = stop.raw("rules", [])
     if not isinstance(rules_raw, list):
         raise stop.error("rules", "'rules' must be a list of tables such as { rule = \"steady\", tolerance = 1e-3 }")
-    from ..stopping import STOP_RULES, make_rule_spec
-
-    rules = []
-    for i, item in enumerate(rules_raw):
-        rules.append(make_rule_spec(item, f"stop.rules[{i}]", path, physical))
+    rules = [make_rule_spec(item, f"stop.rules[{i}]", stop.file, stop.physical) for i, item in enumerate(rules_raw)]
     stop.resolved["rules"] = copy.deepcopy(rules)
     stop.finish()
-    del STOP_RULES
+    return StopSpec(t_end=t_end, rules=rules)
 
-    out = top.section("output")
+
+def _read_output(out: Section, t_end: float) -> OutputSpec:
+    """[output]: what is recorded, how often, and the reference outline to compare with."""
     every = out.number("every", t_end / 10.0, kind="time", positive=True)
     history_every = out.number("history_every", 20, integer=True, minimum=1)
     outlines = out.raw("outlines", True)
@@ -675,26 +673,88 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         from ..tables import TableError
 
         try:
-            read_outline(path.parent, reference)
+            read_outline(out.file.parent, reference)
         except TableError as exc:
             raise out.error("reference_outline", str(exc)) from None
     out.finish()
-    sweep = _sweep_table(top)
-    top.finish()
+    return OutputSpec(every=every, history_every=history_every, outlines=outlines, reference_outline=reference,
+                      max_mb=max_mb)
 
-    return Scenario(
-        name=name, description=description, units=units,
-        cell=CellSpec(shape=shape, radius=radius, aspect=aspect, file=file, turgor=turgor, wall_thickness=thickness),
-        growth_zone=GrowthZoneSpec(arc_length=arc, boundary=boundary, switches=switches),
-        wall=WallSpec(extensibility=extensibility, flow_coupling=flow, yield_stress=yield_stress, full=full),
-        numerics=NumericsSpec(scheme=scheme, scheme_reason=scheme_reason, end_condition=end_condition, points=points,
-                              dt=dt, safety=safety, tolerance=tolerance,
-                              accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb),
-        stop=StopSpec(t_end=t_end, rules=rules),
-        output=OutputSpec(every=every, history_every=history_every, outlines=outlines,
-                          reference_outline=reference, max_mb=max_mb),
-        file=path, resolved=top.resolved, sweep=sweep,
-    )
+
+# ----------------------------------------------------------------------------- [numerics]
+
+
+def read_numerics(num: Section) -> NumericsSpec:
+    """[numerics]: the scheme (``auto`` resolved, ``schemes.choose_scheme``), the keys every
+    scheme reads, and the running scheme's own options as it declares them (``Scheme.numerics``);
+    a key only other schemes read is refused, naming the scheme that runs."""
+    from ..schemes import SCHEMES, choose_scheme, scheme_options
+
+    requested = _requested_scheme(num)
+    declared = scheme_options()  # key -> the schemes that read it
+    given = tuple(k for k in declared if num.has(k) and num.raw(k) != "auto")
+    try:
+        scheme, scheme_reason = choose_scheme(requested, given)
+    except ValueError:
+        raise num.error(given[0], "no scheme reads all of " + ", ".join(f"numerics.{k}" for k in given)
+                        + ": they are options of different schemes") from None
+    num.resolved["scheme"] = scheme
+    points = num.number("points", 41, integer=True, minimum=9, maximum=2001)
+    cls = SCHEMES[scheme]
+    options = {key: _read_option(num, key, opt) for key, opt in cls.numerics.items()}
+    for key in declared:
+        if key in cls.numerics:
+            continue
+        num.seen.add(key)
+        if num.has(key):
+            raise num.error(key, _foreign_option(scheme, cls, key))
+    if cls.max_points is not None and points > cls.max_points:
+        raise num.error("points", f"scheme '{scheme}' takes at most {cls.max_points} points, got {points}")
+    accuracy = num.number("accuracy", None, positive=True, maximum=0.1)
+    max_seconds = num.number("max_seconds", None, positive=True)
+    max_memory_mb = num.number("max_memory_mb", None, positive=True)
+    num.finish()
+    return NumericsSpec(scheme=scheme, points=points, scheme_reason=scheme_reason, options=options, given=given,
+                        accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb)
+
+
+def _requested_scheme(num: Section) -> str:
+    """numerics.scheme as written ("auto" by default), refused with the known names when unknown."""
+    from ..schemes import AUTO, SCHEMES
+
+    requested = num.string("scheme", AUTO)
+    if requested not in SCHEMES and requested != AUTO:
+        if requested in SCHEMES.broken:  # an installed scheme that failed to load: say why
+            raise num.error("scheme", SCHEMES.unknown(requested))
+        known = [AUTO, *SCHEMES]
+        close = difflib.get_close_matches(requested, known, n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise num.error("scheme", f"unknown scheme '{requested}'{hint} (known: {', '.join(known)})")
+    return requested
+
+
+def _foreign_option(scheme: str, cls, key: str) -> str:
+    """Why a [numerics] key another scheme reads is refused for ``scheme``."""
+    if key == "tolerance":
+        return (f"'tolerance' is the error tolerance of an error-controlled scheme; scheme '{scheme}' has none: "
+                f"its accuracy is set by 'points'")
+    return f"scheme '{scheme}' does not use '{key}' (its options: {', '.join(cls.options)}); remove it"
+
+
+def _read_option(num: Section, key: str, opt) -> Any:
+    """One declared option (``core.scheme.Option``) of the running scheme, checked as it declares."""
+    if opt.auto and num.raw(key, "auto") == "auto":
+        num.resolved[key] = "auto"
+        return None
+    if opt.kind == "string":
+        return num.string(key, opt.default, choices=opt.choices)
+    raw = num.raw(key)
+    if isinstance(raw, str) and not (opt.time and num.physical):
+        if opt.auto:
+            raise num.error(key, f"'{key}' must be a positive number or \"auto\", got {raw!r}")
+        raise num.error(key, f"'{key}' must be a number, got {raw!r}")
+    return num.number(key, opt.default, kind="time" if opt.time else None, minimum=opt.minimum, maximum=opt.maximum,
+                      positive=opt.positive, integer=opt.kind == "integer")
 
 
 def _sweep_table(top: Section) -> dict:

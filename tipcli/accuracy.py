@@ -121,8 +121,10 @@ def load_configured(path, overrides: Sequence[str], config: Config, t_end: Optio
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError(path, "", f"cannot read the scenario: {exc}") from None
     data = apply_overrides(data, list(overrides), path)
+    from .schemes import foreign_options
+
     num = dict(data.get("numerics", {}) or {})
-    for key in ("tolerance", "accuracy", "scheme", "points"):
+    for key in ("tolerance", "accuracy", "scheme", "points", *foreign_options(config.scheme)):
         num.pop(key, None)
     num["scheme"] = config.scheme
     num["points"] = int(config.points)
@@ -135,12 +137,9 @@ def load_configured(path, overrides: Sequence[str], config: Config, t_end: Optio
     if not rules:
         stop["rules"] = []
     data["stop"] = stop
-    try:
-        from .scenario.load import load_scenario_plugins
-    except ImportError:  # pragma: no cover - older loader without scenario plugins
-        load_scenario_plugins = None
-    if load_scenario_plugins is not None:
-        load_scenario_plugins(data, path)
+    from .scenario.load import load_scenario_plugins
+
+    load_scenario_plugins(data, path)
     return parse_scenario(data, path)
 
 

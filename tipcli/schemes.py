@@ -139,6 +139,17 @@ def scheme_options() -> dict:
     return out
 
 
+def foreign_options(name: str) -> list:
+    """The [numerics] keys of the other schemes' resolution that scheme ``name`` does not read: a
+    scenario written for another scheme drops them when it is run with ``name`` (the keys that say
+    which problem is solved, ``Option.problem``, stay, and ``name`` refuses them if it must)."""
+    own = SCHEMES[name].numerics
+    out = []
+    for other, cls in SCHEMES.items():
+        out += [k for k, opt in cls.numerics.items() if k not in own and not opt.problem and k not in out]
+    return out
+
+
 def _why_first(name: str) -> str:
     cls = SCHEMES[name]
     traits = []

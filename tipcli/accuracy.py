@@ -232,15 +232,7 @@ def verdict(rows: list[dict], target: float) -> str:
         if good:
             best = min(good, key=lambda r: r[COST])
             options.append((best[COST], scheme, best, False))
-    reached = {o[1] for o in options}
-    paper_line = ""
-    for scheme in dict.fromkeys(r["scheme"] for r in rows):  # an algebraic scheme that did not get there
-        if not _algebraic(scheme) or scheme in reached:
-            continue
-        est = extrapolate_paper(sorted(_scheme_rows(rows, scheme), key=lambda r: r["points"]), target)
-        if est is not None:
-            n, wall = est
-            paper_line += f"; the {scheme} scheme would need N = {n} (extrapolated), about {_duration(wall)} of CPU"
+    paper_line = _extrapolated(rows, target, {o[1] for o in options})
     if not options:
         return f"no run of the study reached {target:g}{paper_line}: add finer points to the ladder"
     options.sort(key=lambda o: o[0])
@@ -252,6 +244,19 @@ def verdict(rows: list[dict], target: float) -> str:
         w2, s2, b2, _ = others[0]
         text += f" ({s2} needs N = {b2['points']}, about {_duration(w2)}: {w2 / max(wall, 1e-12):.0f}x longer)"
     return text + paper_line
+
+
+def _extrapolated(rows: list[dict], target: float, reached: set) -> str:
+    """What the algebraic schemes that did not reach ``target`` would need, extrapolated ("" if none)."""
+    text = ""
+    for scheme in dict.fromkeys(r["scheme"] for r in rows):
+        if not _algebraic(scheme) or scheme in reached:
+            continue
+        est = extrapolate_paper(sorted(_scheme_rows(rows, scheme), key=lambda r: r["points"]), target)
+        if est is not None:
+            n, wall = est
+            text += f"; the {scheme} scheme would need N = {n} (extrapolated), about {_duration(wall)} of CPU"
+    return text
 
 
 def extrapolate_paper(paper: list[dict], target: float) -> Optional[tuple[int, float]]:
@@ -619,37 +624,17 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
             f"like N^3: expect minutes to hours; the {fast} scheme (--set numerics.scheme={fast}) gets there in "
             f"about a second")
     coarse: Optional[Run] = None
-    attempts = []
-    main = None
-    est, how = None, "the run did not finish"
+    attempts: list = []
     for attempt in range(1, max_attempts + 1):
         log(f"accuracy {target:g}: try {attempt} with {cfg.label()}")
         main = run_config(path, overrides, cfg, callbacks=callbacks)
         if not main.ok:
-            attempts.append({"try": attempt, "config": cfg.label(), "scheme": cfg.scheme, "points": cfg.points,
-                             "tolerance": cfg.tolerance, "status": main.result.status,
-                             "estimated_error": None, "wall_seconds": main.wall_seconds,
-                             "cpu_seconds": main.cpu_seconds})
             est, how = None, f"the run {main.result.status}: {main.result.stop_reason}"
+            attempts.append(_attempt(attempt, main, None, how))
             break
-        t_final = main.result.state.time
-        coarser = None
-        if _algebraic(cfg.scheme):  # always at half (and a quarter of) the intervals: a safe Richardson ratio
-            coarse = run_config(path, overrides, _coarser(cfg), t_end=t_final, rules=False)
-            quarter = _coarser(coarse.config)
-            if quarter.points < coarse.config.points and quarter.points >= 6 and coarse.ok:
-                coarser = run_config(path, overrides, quarter, t_end=t_final, rules=False)
-                coarser = coarser if coarser.ok else None
-        elif coarse is None or abs(coarse.result.state.time - t_final) > 1e-9 * max(1.0, t_final):
-            coarse = run_config(path, overrides, _coarser(cfg), t_end=t_final, rules=False)
-        if not coarse.ok:
-            raise AccuracyError(f"the coarser check run ({coarse.config.label()}) failed: "
-                                f"{coarse.result.stop_reason}")
+        coarse, coarser = _check_runs(path, overrides, main, coarse)
         est, how = estimate_error(main, coarse, coarser)
-        attempts.append({"try": attempt, "config": cfg.label(), "scheme": cfg.scheme, "points": cfg.points,
-                         "tolerance": cfg.tolerance, "status": main.result.status, "estimated_error": est,
-                         "estimated_by": how, "wall_seconds": main.wall_seconds, "cpu_seconds": main.cpu_seconds,
-                         "scheme_metrics": main.built.stepper.metrics(), "notes": main.built.stepper.notes()})
+        attempts.append(_attempt(attempt, main, est, how))
         log(f"  estimated error {est:.3g} ({'meets' if est <= target else 'misses'} {target:g}), "
             f"{main.wall_seconds:.2f} s")
         if est <= target or attempt == max_attempts:
@@ -658,7 +643,44 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
         if nxt == cfg:  # nothing finer to try
             break
         coarse, cfg = main, nxt
-    ran = main.config  # the files written are this run's
+    main.result.accuracy = _request_record(target, main, est, how, attempts)
+    return main
+
+
+def _check_runs(path, overrides, main: Run, coarse: Optional[Run]) -> tuple[Run, Optional[Run]]:
+    """The coarser runs that estimate ``main``'s error, to its final time: an algebraic scheme's at
+    half and a quarter of the intervals (a safe Richardson ratio; the quarter None when it cannot
+    be made), a spectral one's one rung down (``coarse``, the previous try, when it ended at the
+    same time). AccuracyError when the coarser run fails."""
+    cfg, t_final = main.config, main.result.state.time
+    coarser = None
+    if _algebraic(cfg.scheme):
+        coarse = run_config(path, overrides, _coarser(cfg), t_end=t_final, rules=False)
+        quarter = _coarser(coarse.config)
+        if quarter.points < coarse.config.points and quarter.points >= 6 and coarse.ok:
+            coarser = run_config(path, overrides, quarter, t_end=t_final, rules=False)
+            coarser = coarser if coarser.ok else None
+    elif coarse is None or abs(coarse.result.state.time - t_final) > 1e-9 * max(1.0, t_final):
+        coarse = run_config(path, overrides, _coarser(cfg), t_end=t_final, rules=False)
+    if not coarse.ok:
+        raise AccuracyError(f"the coarser check run ({coarse.config.label()}) failed: {coarse.result.stop_reason}")
+    return coarse, coarser
+
+
+def _attempt(attempt: int, main: Run, est: Optional[float], how: str) -> dict:
+    """One try of ``run_to_accuracy``, for its record."""
+    cfg = main.config
+    out = {"try": attempt, "config": cfg.label(), "scheme": cfg.scheme, "points": cfg.points,
+           "tolerance": cfg.tolerance, "status": main.result.status, "estimated_error": est}
+    if est is None:
+        return {**out, "wall_seconds": main.wall_seconds, "cpu_seconds": main.cpu_seconds}
+    return {**out, "estimated_by": how, "wall_seconds": main.wall_seconds, "cpu_seconds": main.cpu_seconds,
+            "scheme_metrics": main.built.stepper.metrics(), "notes": main.built.stepper.notes()}
+
+
+def _request_record(target: float, main: Run, est: Optional[float], how: str, attempts: list) -> dict:
+    """``accuracy`` of summary.json: the request, the run whose files are written, its estimate."""
+    ran = main.config
     acc = {"requested": target, "scheme": ran.scheme, "points": ran.points, "tolerance": ran.tolerance,
            "meaning": "relative rms curvature error of the final state against the exact solution of the "
                       "model at the same time (the numerical error; error_vs_analytic, where present, is the "
@@ -666,14 +688,12 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
            "estimated_error": est, "estimated_by": how, "met": bool(est is not None and est <= target),
            "attempts": attempts}
     if est is not None and est > target:
-        nxt = _finer(ran, est, target)
-        acc["suggestion"] = suggestion(nxt)
+        acc["suggestion"] = suggestion(_finer(ran, est, target))
     if est is not None:
         analytic = main.error_vs_analytic()
         if analytic is not None:
             acc["error_vs_analytic"] = analytic
-    main.result.accuracy = acc
-    return main
+    return acc
 
 
 def suggestion(cfg: Config) -> str:
@@ -746,57 +766,23 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     with the observed order for an algebraic scheme; the difference itself for a spectral one, the
     larger of it and the tail). The stated accuracy is numerics.accuracy, or DEFAULT_ACCURACY.
     ``places``: where the solution is not smooth (``core.nonsmooth``), named in the result."""
-    sc = built.scenario
-    stated = sc.numerics.accuracy if sc.numerics.accuracy is not None else DEFAULT_ACCURACY
-    out = {"value": None, "measure": "relative rms kappa_s error of the final state",
-           "stated_accuracy": stated,
-           "stated_by": "numerics.accuracy" if sc.numerics.accuracy is not None else "the default accuracy",
+    asked = built.scenario.numerics.accuracy
+    stated = asked if asked is not None else DEFAULT_ACCURACY
+    out = {"value": None, "measure": "relative rms kappa_s error of the final state", "stated_accuracy": stated,
+           "stated_by": "the default accuracy" if asked is None else "numerics.accuracy",
            "met": None, "basis": None, "non_smooth": [p.describe() for p in places]}
     if result.final is None or result.status not in ("completed", "stopped"):
         out["basis"] = f"none: the run {result.status}"
         return out
-    stepper = built.stepper
     main = Run(config=config_of(built), built=built, result=result, wall_seconds=result.wall_seconds)
-    tail = stepper.error_estimate()
-    tail = None if tail is None or not math.isfinite(tail) else float(tail)
-    value, basis = None, None
-    if tail is not None:
-        value, basis = tail, f"the scheme's own resolution estimate ({tail:.3g})"
-        tol = main.config.tolerance
-        if tol is not None:  # the error-controlled time integration's share
-            value += TOLERANCE_FACTOR * tol
-            basis += f" plus {TOLERANCE_FACTOR:g} x its tolerance {tol:g} for the time integration"
-    tail = value
-    needs_run = tail is None or tail > RESOLVED_FRACTION * stated
+    value, basis = _own_estimate(built.stepper, main.config.tolerance)
+    needs_run = value is None or value > RESOLVED_FRACTION * stated
     if needs_run and _coarser(main.config).points >= main.config.points:
-        if value is None:
-            basis = (f"none: {main.config.points} points are the coarsest the estimate compares with "
-                     f"(a coarser run would have as many)")
+        basis = basis or (f"none: {main.config.points} points are the coarsest the estimate compares with "
+                          f"(a coarser run would have as many)")
         needs_run = False
     if needs_run and rerun is not None:
-        t_final = result.state.time
-        cfg = main.config
-        try:
-            coarse = rerun(_coarser(cfg), t_final)
-            coarser = None
-            if _algebraic(cfg.scheme) and coarse.ok:
-                quarter = _coarser(coarse.config)
-                if quarter.points < coarse.config.points:
-                    coarser = rerun(quarter, t_final)
-                    coarser = coarser if coarser.ok else None
-        except Exception as exc:  # a coarser run the scenario refuses: the estimate says so
-            coarse, why = None, f"{type(exc).__name__}: {exc}"
-        else:
-            why = None if coarse.ok else f"the coarser run {coarse.result.status}: {coarse.result.stop_reason}"
-        if coarse is not None and coarse.ok:
-            est, how = estimate_error(main, coarse, coarser)
-            out["tip_speed_difference"] = _relative_difference(result.tip_speed, coarse.result.tip_speed)
-            if value is None or est > value:
-                value, basis = est, how
-            else:
-                basis += f"; {how}"
-        elif value is None:
-            basis = f"none: {why}"
+        value, basis = _with_coarser_run(out, main, rerun, value, basis)
     elif needs_run and value is None:
         basis = "none: the scheme has no resolution estimate and no coarser run could be made"
     out["value"], out["basis"] = value, basis
@@ -804,6 +790,51 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
         out["met"] = bool(value <= stated)
         out["missed_by"] = value / stated
     return out
+
+
+def _with_coarser_run(out: dict, main: Run, rerun: Rerun, value: Optional[float], basis: Optional[str]):
+    """(value, basis) once a coarser run to the same time is compared: the larger of its estimate
+    and the scheme's own; the tip speed difference goes to ``out``."""
+    coarse, coarser, why = _rerun_coarser(rerun, main.config, main.result.state.time)
+    if coarse is None:
+        return (value, basis) if value is not None else (None, f"none: {why}")
+    est, how = estimate_error(main, coarse, coarser)
+    out["tip_speed_difference"] = _relative_difference(main.result.tip_speed, coarse.result.tip_speed)
+    if value is None or est > value:
+        return est, how
+    return value, f"{basis}; {how}"
+
+
+def _own_estimate(stepper, tolerance: Optional[float]) -> tuple[Optional[float], Optional[str]]:
+    """The scheme's own resolution estimate of the run's error, with an error-controlled time
+    integration's share (TOLERANCE_FACTOR x its tolerance): (value, how), or (None, None)."""
+    tail = stepper.error_estimate()
+    if tail is None or not math.isfinite(tail):
+        return None, None
+    value, basis = float(tail), f"the scheme's own resolution estimate ({tail:.3g})"
+    if tolerance is not None:
+        value += TOLERANCE_FACTOR * tolerance
+        basis += f" plus {TOLERANCE_FACTOR:g} x its tolerance {tolerance:g} for the time integration"
+    return value, basis
+
+
+def _rerun_coarser(rerun: Rerun, cfg: Config, t_final: float) -> tuple[Optional[Run], Optional[Run], Optional[str]]:
+    """The coarser run (and, for an algebraic scheme, the one a rung below it) to ``t_final``, as
+    (coarse, coarser, why): coarse None, and why it could not be made, when it failed or the
+    scenario refused it; coarser None when it could not be made."""
+    try:
+        coarse = rerun(_coarser(cfg), t_final)
+        coarser = None
+        if _algebraic(cfg.scheme) and coarse.ok:
+            quarter = _coarser(coarse.config)
+            if quarter.points < coarse.config.points:
+                coarser = rerun(quarter, t_final)
+                coarser = coarser if coarser.ok else None
+    except Exception as exc:  # a coarser run the scenario refuses: the estimate says so
+        return None, None, f"{type(exc).__name__}: {exc}"
+    if not coarse.ok:
+        return None, None, f"the coarser run {coarse.result.status}: {coarse.result.stop_reason}"
+    return coarse, coarser, None
 
 
 def _relative_difference(a, b) -> Optional[float]:

@@ -231,6 +231,18 @@ def predict_outline_points(sc, initial_points: int, table_length: Optional[float
     return initial_points + (int(math.ceil(ratio)) if math.isfinite(ratio) and ratio < 1e18 else 10**18)
 
 
+def _rule_bounds(sc, tip_speed: float) -> tuple[float, Optional[float]]:
+    """(the time the run is predicted to reach: t_end, or sooner where a tip-length rule fires at
+    the initial tip speed; the steps a max-steps rule allows, or None)."""
+    rules = {r.get("rule"): r for r in sc.stop.rules}
+    horizon = sc.stop.t_end
+    length = rules.get("tip-length", {}).get("length")
+    if tip_speed > 0 and isinstance(length, (int, float)):
+        horizon = min(horizon, float(length) / tip_speed)
+    steps = rules.get("max-steps", {}).get("steps")
+    return horizon, (float(steps) if isinstance(steps, (int, float)) else None)
+
+
 def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed: float, *,
                  error_controlled: bool = False, rate: float = 0.0, growth_points: Optional[int] = None,
                  scheme: Optional[str] = None) -> WorkEstimate:
@@ -244,15 +256,10 @@ def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed
     """
     t_end, every = sc.stop.t_end, sc.output.every
     records = t_end / every
-    rules = {r.get("rule"): r for r in sc.stop.rules}
-    horizon = t_end
-    if "tip-length" in rules and tip_speed > 0:
-        length = rules["tip-length"].get("length")
-        if isinstance(length, (int, float)):
-            horizon = min(horizon, float(length) / tip_speed)
+    horizon, step_limit = _rule_bounds(sc, tip_speed)
     steps = predict_steps(error_controlled, horizon, every, first_step, sc.numerics.dt, rate)
-    if steps is not None and "max-steps" in rules and isinstance(rules["max-steps"].get("steps"), (int, float)):
-        steps = min(steps, float(rules["max-steps"]["steps"]))
+    if steps is not None and step_limit is not None:
+        steps = min(steps, step_limit)
     advance = abs(tip_speed) * horizon / sc.growth_zone.arc_length
     seconds = predict_seconds(scheme or sc.numerics.scheme, sc.numerics.points, steps)
     # A wall-clock budget ends the run early: what it holds and writes is bounded by it too.
@@ -274,6 +281,12 @@ def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed
 
 def refuse_or_note(sc, work: WorkEstimate, memory_budget: Optional[int]) -> list[str]:
     """Raise ScenarioError when the predicted work is absurd; return notes when it is large."""
+    _refuse(sc, work, memory_budget)
+    return _notes(work)
+
+
+def _refuse(sc, work: WorkEstimate, memory_budget: Optional[int]) -> None:
+    """Raise ScenarioError, naming the key to change, when the predicted work is absurd."""
     from .errors import ScenarioError
 
     rules = {r.get("rule") for r in sc.stop.rules}
@@ -311,6 +324,10 @@ def refuse_or_note(sc, work: WorkEstimate, memory_budget: Optional[int]) -> list
                             f"({work.outline_points} points x {work.records:.3g} records), more than its memory "
                             f"budget of {_gib(memory_budget)}: record less often, set output.outlines = false, "
                             f"or raise numerics.max_memory_mb")
+
+
+def _notes(work: WorkEstimate) -> list[str]:
+    """Notes on large predicted work: minutes or hours, more than WARN_MEMORY held."""
     notes = []
     if work.seconds is not None and work.seconds > WARN_SECONDS:
         notes.append(f"the run will take about {_duration(work.seconds)} ({work.steps:.3g} time steps); "

@@ -53,37 +53,46 @@ class Parameter:
         """What is wrong with this declaration, in words, or None when it is usable."""
         if self.kind not in KINDS:
             return f"kind must be one of {', '.join(KINDS)}, got {self.kind!r}"
-        if self.kind == "string":
-            for attr in ("minimum", "maximum", "unit"):
-                if getattr(self, attr) is not None:
-                    return f"a string parameter cannot have {attr} (set kind=\"number\" for numbers)"
-            if self.positive:
-                return "a string parameter cannot be positive (set kind=\"number\" for numbers)"
-            if self.choices is not None and (not isinstance(self.choices, (tuple, list)) or not self.choices
-                                             or not all(isinstance(c, str) for c in self.choices)):
-                return f"choices must be a non-empty tuple of strings, got {self.choices!r}"
-        else:
-            if self.choices is not None:
-                return "choices are for string parameters (kind=\"string\")"
-            if self.unit is not None and self.unit not in UNIT_KINDS:
-                return f"unit must be one of {', '.join(UNIT_KINDS)}, got {self.unit!r}"
-            for attr in ("minimum", "maximum"):
-                bound = getattr(self, attr)
-                if bound is not None and (isinstance(bound, bool) or not isinstance(bound, (int, float))
-                                          or not math.isfinite(bound)):
-                    return f"{attr} must be a finite number, got {bound!r}"
-            if self.minimum is not None and self.maximum is not None and self.minimum > self.maximum:
-                return f"minimum {self.minimum:g} is above maximum {self.maximum:g}"
+        found = self._string_problem() if self.kind == "string" else self._number_problem()
+        if found:
+            return found
         if not isinstance(self.positive, bool):
             return f"positive must be True or False, got {self.positive!r}"
-        if not self.required:
-            if self.kind != "string" and isinstance(self.default, str):
-                return (f"the default {self.default!r} is not a number; a {self.kind} parameter needs a "
-                        f"numeric default (in the scenario's units) or kind=\"string\"")
-            try:
-                self.read("default", self.default, physical=False)
-            except ParameterError as exc:
-                return f"the default does not satisfy the declaration: {exc}"
+        return None if self.required else self._default_problem()
+
+    def _string_problem(self) -> Optional[str]:
+        for attr in ("minimum", "maximum", "unit"):
+            if getattr(self, attr) is not None:
+                return f"a string parameter cannot have {attr} (set kind=\"number\" for numbers)"
+        if self.positive:
+            return "a string parameter cannot be positive (set kind=\"number\" for numbers)"
+        if self.choices is not None and (not isinstance(self.choices, (tuple, list)) or not self.choices
+                                         or not all(isinstance(c, str) for c in self.choices)):
+            return f"choices must be a non-empty tuple of strings, got {self.choices!r}"
+        return None
+
+    def _number_problem(self) -> Optional[str]:
+        if self.choices is not None:
+            return "choices are for string parameters (kind=\"string\")"
+        if self.unit is not None and self.unit not in UNIT_KINDS:
+            return f"unit must be one of {', '.join(UNIT_KINDS)}, got {self.unit!r}"
+        for attr in ("minimum", "maximum"):
+            bound = getattr(self, attr)
+            if bound is not None and (isinstance(bound, bool) or not isinstance(bound, (int, float))
+                                      or not math.isfinite(bound)):
+                return f"{attr} must be a finite number, got {bound!r}"
+        if self.minimum is not None and self.maximum is not None and self.minimum > self.maximum:
+            return f"minimum {self.minimum:g} is above maximum {self.maximum:g}"
+        return None
+
+    def _default_problem(self) -> Optional[str]:
+        if self.kind != "string" and isinstance(self.default, str):
+            return (f"the default {self.default!r} is not a number; a {self.kind} parameter needs a "
+                    f"numeric default (in the scenario's units) or kind=\"string\"")
+        try:
+            self.read("default", self.default, physical=False)
+        except ParameterError as exc:
+            return f"the default does not satisfy the declaration: {exc}"
         return None
 
     def describe(self) -> str:
@@ -102,6 +111,8 @@ class Parameter:
         return ", ".join(parts)
 
     def read(self, key: str, value: Any, physical: bool = True) -> Any:
+        """``value`` checked against the declaration (a quantity string converted to the unit's
+        base in a ``physical`` scenario); ParameterError naming ``key`` when it does not fit."""
         if self.kind == "string":
             if not isinstance(value, str):
                 raise ParameterError(key, f"'{key}' must be a string, got {value!r}")
@@ -124,13 +135,16 @@ class Parameter:
             if not value.is_integer():
                 raise ParameterError(key, f"'{key}' must be a whole number, got {value:g}")
             value = int(value)
+        self._check_range(key, value)
+        return value
+
+    def _check_range(self, key: str, value: float) -> None:
         if self.positive and value <= 0:
             raise ParameterError(key, f"'{key}' must be positive, got {value:g}")
         if self.minimum is not None and value < self.minimum:
             raise ParameterError(key, f"'{key}' must be at least {self.minimum:g}, got {value:g}")
         if self.maximum is not None and value > self.maximum:
             raise ParameterError(key, f"'{key}' must be at most {self.maximum:g}, got {value:g}")
-        return value
 
 
 def read_parameters(declared: dict, given: dict, owner: str, physical: bool = True) -> dict:

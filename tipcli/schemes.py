@@ -44,6 +44,10 @@ def register_scheme(name: str, **declared):
 
 def declaration_problem(cls) -> str:
     """What is wrong with a scheme's declared capabilities, in words ("" when they are usable)."""
+    return _numerics_problem(cls) or _capability_problem(cls)
+
+
+def _numerics_problem(cls) -> str:
     if not isinstance(cls.numerics, dict) or not all(isinstance(k, str) and isinstance(v, Option)
                                                      for k, v in cls.numerics.items()):
         return "'numerics' must be a dict of [numerics] key -> tipcli.core.scheme.Option(...)"
@@ -52,18 +56,24 @@ def declaration_problem(cls) -> str:
     missing = [k for k in cls.numerics if not cls.takes(k)]
     if missing:
         return f"it declares [numerics] keys its constructor does not take ({', '.join(missing)}): add them to 'options'"
-    if cls.ladder is not None and not isinstance(cls.ladder, Ladder):
-        return "'ladder' must be a tipcli.core.scheme.Ladder or None"
-    if cls.cross_check_with is not None and not isinstance(cls.cross_check_with, str):
-        return "'cross_check_with' must be the registry name of another scheme or None"
-    if isinstance(cls.cross_check_points, bool) or not isinstance(cls.cross_check_points, int) \
-            or cls.cross_check_points < cls.min_points:
-        return f"'cross_check_points' must be a whole number of at least min_points ({cls.min_points})"
-    if cls.auto_rank is not None and (isinstance(cls.auto_rank, bool) or not isinstance(cls.auto_rank, int)):
-        return "'auto_rank' must be a whole number or None"
-    if cls.convergence not in (ALGEBRAIC, SPECTRAL):
-        return f"'convergence' must be {ALGEBRAIC!r} or {SPECTRAL!r}"
     return ""
+
+
+def _whole(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _capability_problem(cls) -> str:
+    checks = (
+        (cls.ladder is None or isinstance(cls.ladder, Ladder), "'ladder' must be a tipcli.core.scheme.Ladder or None"),
+        (cls.cross_check_with is None or isinstance(cls.cross_check_with, str),
+         "'cross_check_with' must be the registry name of another scheme or None"),
+        (_whole(cls.cross_check_points) and cls.cross_check_points >= cls.min_points,
+         f"'cross_check_points' must be a whole number of at least min_points ({cls.min_points})"),
+        (cls.auto_rank is None or _whole(cls.auto_rank), "'auto_rank' must be a whole number or None"),
+        (cls.convergence in (ALGEBRAIC, SPECTRAL), f"'convergence' must be {ALGEBRAIC!r} or {SPECTRAL!r}"),
+    )
+    return next((message for ok, message in checks if not ok), "")
 
 
 # The [numerics] keys every scheme reads (the scenario reader reads them itself); each scheme's

@@ -387,32 +387,43 @@ def _check_ranges(sc: Scenario, x: np.ndarray, shape: Shape) -> None:
         if prop is None or any(p.needs_context and not isinstance(p, Table) for p in prop.profiles()):
             continue
         for t in times:
-            try:
-                v = np.asarray(prop(x, t, shape), dtype=float)
-            except PluginFailure as exc:
-                raise ScenarioError(sc.file, key, f"plugin error: {exc} (evaluated at t = {t:g} on the "
-                                                  "initial shape)") from None
-            except Exception as exc:
-                raise ScenarioError(sc.file, key, f"{_label(prop)} failed at t = {t:g}: "
-                                                  f"{type(exc).__name__}: {exc}") from None
-            if v.shape not in ((), x.shape):
-                raise ScenarioError(sc.file, key, f"{_label(prop)} returned an array of shape {v.shape}, "
-                                                  f"expected {x.shape}")
-            if not np.all(np.isfinite(v)):
-                raise ScenarioError(sc.file, key, f"'{key}' is not finite at t = {t:g}: {_label(prop)} "
-                                                  "returned a non-finite value")
-            limits.check_magnitude(sc.file, key, v, f"its values at t = {t:g} ({_label(prop)})")
-            if key == "wall.flow_coupling":
-                if np.any(v <= lo) or np.any(v >= hi):
-                    raise ScenarioError(sc.file, key, f"flow coupling must lie in (-1, 1); it reaches "
-                                                      f"{v.min():.3g}..{v.max():.3g} at t = {t:g}")
-            elif lo is not None and np.any(v < lo):
-                raise ScenarioError(sc.file, key, f"'{key}' must not be negative; it reaches {v.min():.3g} at "
-                                                  f"t = {t:g} ({_label(prop)} returned a value below the allowed "
-                                                  f"minimum {lo:g})")
+            _check_range(sc, key, prop, _sampled(sc, key, prop, x, t, shape), t, lo, hi)
     if sc.cell.turgor is not None and all(not p.needs_context for p in sc.cell.turgor.profiles()):
         if min(float(sc.cell.turgor(np.zeros(1), t)[0]) for t in times) <= 0:
             raise ScenarioError(sc.file, "cell.turgor", "turgor must stay positive")
+
+
+def _sampled(sc: Scenario, key: str, prop: TimeProfile, x: np.ndarray, t: float, shape: Shape) -> np.ndarray:
+    """The values of property ``key`` at x and time t, of the right shape and finite (ScenarioError)."""
+    try:
+        v = np.asarray(prop(x, t, shape), dtype=float)
+    except PluginFailure as exc:
+        raise ScenarioError(sc.file, key, f"plugin error: {exc} (evaluated at t = {t:g} on the "
+                                          "initial shape)") from None
+    except Exception as exc:
+        raise ScenarioError(sc.file, key, f"{_label(prop)} failed at t = {t:g}: "
+                                          f"{type(exc).__name__}: {exc}") from None
+    if v.shape not in ((), x.shape):
+        raise ScenarioError(sc.file, key, f"{_label(prop)} returned an array of shape {v.shape}, "
+                                          f"expected {x.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ScenarioError(sc.file, key, f"'{key}' is not finite at t = {t:g}: {_label(prop)} "
+                                          "returned a non-finite value")
+    return v
+
+
+def _check_range(sc: Scenario, key: str, prop: TimeProfile, v: np.ndarray, t: float, lo, hi) -> None:
+    """Property ``key``'s values ``v`` at time t lie in its range: a magnitude that can be computed
+    with, in (-1, 1) for the flow coupling, not below ``lo`` for the others (ScenarioError)."""
+    limits.check_magnitude(sc.file, key, v, f"its values at t = {t:g} ({_label(prop)})")
+    if key == "wall.flow_coupling":
+        if np.any(v <= lo) or np.any(v >= hi):
+            raise ScenarioError(sc.file, key, f"flow coupling must lie in (-1, 1); it reaches "
+                                              f"{v.min():.3g}..{v.max():.3g} at t = {t:g}")
+    elif lo is not None and np.any(v < lo):
+        raise ScenarioError(sc.file, key, f"'{key}' must not be negative; it reaches {v.min():.3g} at "
+                                          f"t = {t:g} ({_label(prop)} returned a value below the allowed "
+                                          f"minimum {lo:g})")
 
 
 def _steady_reference(sc: Scenario) -> SteadyShape:

@@ -203,6 +203,27 @@ def _values(prop, x, t, shape) -> Optional[np.ndarray]:
     return np.broadcast_to(np.asarray(prop(x, t, shape), dtype=float), x.shape)
 
 
+def _hill_coupling(sc, x: np.ndarray, t: float, F: np.ndarray, G: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """The Hill wall's coupling H / sqrt((G + H)(F + H)) at x and time t, once its yield function is
+    checked positive definite and isotropic in the plane at the pole (ScenarioError otherwise)."""
+    gh, fh = G + H, F + H
+    det = F * G + G * H + H * F
+    if np.any(gh <= 0) or np.any(fh <= 0) or np.any(det <= 0):
+        i = int(np.argmin(np.minimum(np.minimum(gh, fh), det)))
+        raise ScenarioError(sc.file, "wall.full",
+                            f"the Hill coefficients do not make a positive definite yield function at "
+                            f"x = {x[i]:.3g}, t = {t:g} (F = {F[i]:.4g}, G = {G[i]:.4g}, H = {H[i]:.4g}): "
+                            f"it needs G + H > 0, F + H > 0 and FG + GH + HF > 0, or some stresses "
+                            f"would not yield the wall at all")
+    scale = max(abs(F[0]), abs(G[0]), 1e-300)
+    if abs(F[0] - G[0]) > POLE_FG_TOLERANCE * scale:
+        raise ScenarioError(sc.file, "wall.full",
+                            f"F = {F[0]:.6g} and G = {G[0]:.6g} differ at the pole (t = {t:g}): the meridional "
+                            f"and circumferential directions coincide there, so the wall must be "
+                            f"isotropic in its plane (F = G), or the velocities are singular at the pole")
+    return H / np.sqrt(gh * fh)
+
+
 def check_wall(sc, x: np.ndarray, times: np.ndarray, shape, error_controlled: bool = False) -> list[str]:
     """Positive definite yield function, F = G at the pole, and the coupling below its limits.
 
@@ -214,29 +235,11 @@ def check_wall(sc, x: np.ndarray, times: np.ndarray, shape, error_controlled: bo
     for t in times:
         if w.full is not None:
             vals = [_values(p, x, t, shape) for p in w.full]
-            if any(v is None for v in vals):
-                continue
-            F, G, H = vals
-            gh, fh = G + H, F + H
-            det = F * G + G * H + H * F
-            if np.any(gh <= 0) or np.any(fh <= 0) or np.any(det <= 0):
-                i = int(np.argmin(np.minimum(np.minimum(gh, fh), det)))
-                raise ScenarioError(sc.file, "wall.full",
-                                    f"the Hill coefficients do not make a positive definite yield function at "
-                                    f"x = {x[i]:.3g}, t = {t:g} (F = {F[i]:.4g}, G = {G[i]:.4g}, H = {H[i]:.4g}): "
-                                    f"it needs G + H > 0, F + H > 0 and FG + GH + HF > 0, or some stresses "
-                                    f"would not yield the wall at all")
-            scale = max(abs(F[0]), abs(G[0]), 1e-300)
-            if abs(F[0] - G[0]) > POLE_FG_TOLERANCE * scale:
-                raise ScenarioError(sc.file, "wall.full",
-                                    f"F = {F[0]:.6g} and G = {G[0]:.6g} differ at the pole (t = {t:g}): the meridional "
-                                    f"and circumferential directions coincide there, so the wall must be "
-                                    f"isotropic in its plane (F = G), or the velocities are singular at the pole")
-            coupling = H / np.sqrt(gh * fh)
+            coupling = None if any(v is None for v in vals) else _hill_coupling(sc, x, t, *vals)
         else:
             coupling = _values(w.flow_coupling, x, t, shape)
-            if coupling is None:
-                continue
+        if coupling is None:
+            continue
         i = int(np.argmax(coupling))
         if coupling[i] > worst:
             worst, worst_t = float(coupling[i]), float(t)

@@ -420,38 +420,9 @@ def read_property(parent: Section, name: str, *, allow_context: bool = False, re
         factor = _factor(sec)
         if sec.has("phases") and sec.has("alternate"):
             raise sec.error("phases", "give either 'phases' or 'alternate', not both")
-        if sec.has("phases"):
-            phases = sec.raw("phases")
-            if not isinstance(phases, list) or not phases:
-                raise sec.error("phases", "'phases' must be a non-empty list of profile tables with 'at'")
-            starts, ramps, profs = [], [], []
-            for i, ph in enumerate(phases):
-                pkey = f"{key}.phases[{i}]"
-                if not isinstance(ph, dict):
-                    raise ScenarioError(file, pkey, "each phase must be a table")
-                ph = dict(ph)
-                psec = Section({k: ph.pop(k) for k in ("at", "ramp") if k in ph}, pkey, file, parent.physical)
-                at = psec.number("at", 0.0 if i == 0 else None, kind="time", minimum=0.0, required=i > 0)
-                ramp = psec.number("ramp", 0.0, kind="time", minimum=0.0)
-                if starts and at <= starts[-1]:
-                    raise ScenarioError(file, f"{pkey}.at", "phase start times must increase")
-                if i == 0 and at != 0.0:
-                    raise ScenarioError(file, f"{pkey}.at", "the first phase must start at t = 0")
-                starts.append(at)
-                ramps.append(ramp)
-                profs.append(_profile(ph, pkey, file, False))
-            sec.finish()
-            return Phased(starts, ramps, profs, factor)
-        alt = sec.raw("alternate")
-        if not isinstance(alt, list) or len(alt) < 2:
-            raise sec.error("alternate", "'alternate' must list at least two profile tables")
-        every = sec.number("every", kind="time", positive=True, required=True)
-        ramp = sec.number("ramp", 0.0, kind="time", minimum=0.0)
-        if ramp > every:
-            raise sec.error("ramp", "'ramp' must not exceed 'every'")
-        profs = [_profile(p, f"{key}.alternate[{i}]", file, False) for i, p in enumerate(alt)]
+        prop = _phased(sec, factor) if sec.has("phases") else _alternating(sec, factor)
         sec.finish()
-        return Alternating(profs, every, ramp, factor)
+        return prop
     factor = None
     if isinstance(spec, dict) and "factor" in spec:
         spec = dict(spec)
@@ -459,6 +430,45 @@ def read_property(parent: Section, name: str, *, allow_context: bool = False, re
         factor = _factor(fsec)
     prof = _profile(spec, key, file, allow_context)
     return Static(prof, factor)
+
+
+def _phased(sec: Section, factor: Optional[Factor]) -> Phased:
+    """A property's ``phases``: profiles that take over at increasing times ``at`` (the first at 0),
+    each blended in over its ``ramp``."""
+    key, file = sec.path, sec.file
+    phases = sec.raw("phases")
+    if not isinstance(phases, list) or not phases:
+        raise sec.error("phases", "'phases' must be a non-empty list of profile tables with 'at'")
+    starts, ramps, profs = [], [], []
+    for i, ph in enumerate(phases):
+        pkey = f"{key}.phases[{i}]"
+        if not isinstance(ph, dict):
+            raise ScenarioError(file, pkey, "each phase must be a table")
+        ph = dict(ph)
+        psec = Section({k: ph.pop(k) for k in ("at", "ramp") if k in ph}, pkey, file, sec.physical)
+        at = psec.number("at", 0.0 if i == 0 else None, kind="time", minimum=0.0, required=i > 0)
+        ramp = psec.number("ramp", 0.0, kind="time", minimum=0.0)
+        if starts and at <= starts[-1]:
+            raise ScenarioError(file, f"{pkey}.at", "phase start times must increase")
+        if i == 0 and at != 0.0:
+            raise ScenarioError(file, f"{pkey}.at", "the first phase must start at t = 0")
+        starts.append(at)
+        ramps.append(ramp)
+        profs.append(_profile(ph, pkey, file, False))
+    return Phased(starts, ramps, profs, factor)
+
+
+def _alternating(sec: Section, factor: Optional[Factor]) -> Alternating:
+    """A property's ``alternate``: profiles that take turns, each held ``every``, blended over ``ramp``."""
+    alt = sec.raw("alternate")
+    if not isinstance(alt, list) or len(alt) < 2:
+        raise sec.error("alternate", "'alternate' must list at least two profile tables")
+    every = sec.number("every", kind="time", positive=True, required=True)
+    ramp = sec.number("ramp", 0.0, kind="time", minimum=0.0)
+    if ramp > every:
+        raise sec.error("ramp", "'ramp' must not exceed 'every'")
+    profs = [_profile(p, f"{sec.path}.alternate[{i}]", sec.file, False) for i, p in enumerate(alt)]
+    return Alternating(profs, every, ramp, factor)
 
 
 def _scalar_property(parent: Section, name: str, kind: str, required: bool) -> Optional[TimeProfile]:

@@ -252,11 +252,14 @@ def check_wall(sc, x: np.ndarray, times: np.ndarray, shape, error_controlled: bo
                             f"not yield the wall) and near it the shape changes so fast that a run would "
                             f"take a practically endless number of tiny steps")
     if worst > PAPER_COUPLING_MAX and not error_controlled:
+        from ..schemes import preferred_scheme
+
         raise ScenarioError(sc.file, key,
                             f"{what} reaches {worst:.4g} (t = {worst_t:g}); the paper scheme takes at most "
                             f"{PAPER_COUPLING_MAX:g}: near 1 the yield function degenerates (an equal-biaxial stress "
                             f"barely yields the wall), the meridional rate changes sign close to the pole and the "
-                            f"paper scheme's answer depends on its grid there; use numerics.scheme = \"spectral\"")
+                            f"paper scheme's answer depends on its grid there; use numerics.scheme = "
+                            f"\"{preferred_scheme()}\"")
     if worst > COUPLING_WARN:
         return [f"{key}: {what} reaches {worst:.4g} (above {COUPLING_WARN:g}): the meridional rate changes sign "
                 f"close to the pole and the answer depends on the resolution more than elsewhere; confirm it "

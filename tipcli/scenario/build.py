@@ -18,7 +18,7 @@ from ..core.scheme import FOLLOW_TIP, MATERIAL, CellState, Scheme
 from ..plugin_failures import PluginFailure
 from ..schemes import SCHEMES, reconsider_auto
 from ..profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
-from ..schedule import Static, TimeProfile
+from ..schedule import Alternating, Phased, Static, TimeProfile
 from ..budget import (MAX_OUTLINE_POINTS, RunBudget, WorkEstimate, default_memory_budget, predict_outline_points,
                       predict_work, refuse_or_note)
 from ..errors import ScenarioError
@@ -155,11 +155,11 @@ def breakpoints(prop: TimeProfile) -> tuple:
     phase's start and the end of its ramp; ("every", period, ramp) for alternation; ("every",
     half period, 0, shift) for a square-wave factor."""
     out: list = []
-    for start, ramp in zip(getattr(prop, "starts", ()), getattr(prop, "ramps", ())):
-        out += [start, start + ramp] if ramp > 0 else [start]
-    every = getattr(prop, "every", None)
-    if every is not None:
-        out.append(("every", float(every), float(getattr(prop, "ramp", 0.0))))
+    if isinstance(prop, Phased):
+        for start, ramp in zip(prop.starts, prop.ramps):
+            out += [start, start + ramp] if ramp > 0 else [start]
+    if isinstance(prop, Alternating):
+        out.append(("every", float(prop.every), float(prop.ramp)))
     factor = prop.factor
     if factor is not None and factor.wave == "square":
         out.append(("every", 0.5 * factor.period, 0.0, -factor.phase * factor.period / (2 * math.pi)))

@@ -29,7 +29,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from .micrographs import (FrameOutline, FrameRecord, FrameRefused, MicrographError, Series, Settings, _tip_speeds,
-                          SettingRefused, check_settings, given_tip_direction)
+                          SettingRefused, add_frame, check_settings, given_tip_direction)
 
 X_NAMES = ("x",)
 Y_NAMES = ("y",)
@@ -448,15 +448,7 @@ def measure_contours(path: Path, settings: Settings, *, interval: Optional[float
     for index, (c, t) in enumerate(zip(contours, t_of)):
         rec = FrameRecord(index=index, file=path, page=index, pages=len(contours), t=t, shape=shape, preview=None,
                           part="contour")
-        try:
-            rec.outline = measure_contour(c, settings)
-        except FrameRefused as exc:
-            if isinstance(exc, SettingRefused):
-                raise MicrographError(f"{path.name} contour {index + 1}: {exc}") from None
-            rec.refused = str(exc)
-        series.frames.append(rec)
-        if on_frame is not None:
-            on_frame(rec)
+        add_frame(series, rec, lambda: measure_contour(c, settings), f"{path.name} contour {index + 1}", on_frame)
     _tip_speeds(series)
     return series
 

@@ -1245,18 +1245,26 @@ def measure_series(paths: Sequence[Path], settings: Settings, *, interval: Optio
         t = float(f"{start + k * (interval or 0.0):.12g}")  # 0.15, not 0.15000000000000002
         rec = FrameRecord(index=k, file=fr.file, page=fr.page, pages=fr.pages, t=t, shape=fr.pixels.shape,
                           preview=_preview(fr.pixels))
-        try:
-            rec.outline = measure_frame(fr.pixels, settings)
-        except SettingRefused as exc:
-            raise MicrographError(f"{fr.file.name}" + (f" page {fr.page + 1}" if fr.pages > 1 else "")
-                                  + f": {exc}") from None
-        except FrameRefused as exc:
-            rec.refused = str(exc)
-        series.frames.append(rec)
-        if on_frame is not None:
-            on_frame(rec)
+        where = f"{fr.file.name}" + (f" page {fr.page + 1}" if fr.pages > 1 else "")
+        add_frame(series, rec, lambda: measure_frame(fr.pixels, settings), where, on_frame)
     _tip_speeds(series)
     return series
+
+
+def add_frame(series: "Series", rec: "FrameRecord", measure: Callable[[], "FrameOutline"], where: str,
+              on_frame: Optional[Callable[["FrameRecord"], None]]) -> None:
+    """``rec`` with the outline ``measure()`` gives (or why the frame was refused) added to
+    ``series``, then handed to ``on_frame``. A setting that fits no frame (SettingRefused) stops
+    the series: MicrographError naming ``where``."""
+    try:
+        rec.outline = measure()
+    except SettingRefused as exc:
+        raise MicrographError(f"{where}: {exc}") from None
+    except FrameRefused as exc:
+        rec.refused = str(exc)
+    series.frames.append(rec)
+    if on_frame is not None:
+        on_frame(rec)
 
 
 def check_settings(settings: Settings, *, start: float, interval: Optional[float], units: str) -> None:

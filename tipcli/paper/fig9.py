@@ -39,9 +39,11 @@ def flow_coupling_checks(table: dict) -> list:
     if len(const) < 3 or not rising or not falling:
         raise PaperError(f"{FIG9_SWEEP}: needs three constant, one rising and one falling member")
     constants = [table[k] for k in const]
+    poles = [m["pole_curvature"] for m in constants]
     return [_uniformity_check(constants, [k[0] for k in const]),
             _sensitivity_check(constants, table[rising[0]], table[falling[0]]),
-            _rising_check(constants, table[rising[0]]), _falling_check(constants, table[falling[0]])]
+            _rising_check(table[rising[0]], poles, [m["curvature_centroid"] for m in constants]),
+            _falling_check(table[falling[0]], poles, [m["peak_x"] for m in constants])]
 
 
 def _uniformity_check(constants: list, nus: list) -> tuple:
@@ -60,24 +62,22 @@ def _sensitivity_check(constants: list, rising: dict, falling: dict) -> tuple:
             const_span < graded_span)
 
 
-def _rising_check(constants: list, r: dict) -> tuple:
-    poles = [m["pole_curvature"] for m in constants]
-    cen = [m["curvature_centroid"] for m in constants]
+def _rising_check(r: dict, poles: list, cen: list) -> tuple:
+    """The rising member ``r`` against the constants' pole curvatures and curvature centroids."""
+    text = (f"pole kappa_s {r['pole_curvature']:.3f} (constants {min(poles):.3f}..{max(poles):.3f}), centroid x = "
+            f"{r['curvature_centroid']:.3f} (constants {min(cen):.3f}..{max(cen):.3f})")
     return ("nu rising from the pole favours a high curvature at the pole (pole curvature above, curvature "
-            "centroid below every constant nu's)",
-            f"pole kappa_s {r['pole_curvature']:.3f} (constants {min(poles):.3f}..{max(poles):.3f}), centroid x = "
-            f"{r['curvature_centroid']:.3f} (constants {min(cen):.3f}..{max(cen):.3f})",
+            "centroid below every constant nu's)", text,
             r["pole_curvature"] > max(poles) and r["curvature_centroid"] < min(cen))
 
 
-def _falling_check(constants: list, fl: dict) -> tuple:
-    poles = [m["pole_curvature"] for m in constants]
-    const_peaks = [m["peak_x"] for m in constants]
+def _falling_check(fl: dict, poles: list, peaks: list) -> tuple:
+    """The falling member ``fl`` against the constants' pole curvatures and curvature peaks."""
+    text = (f"pole kappa_s {fl['pole_curvature']:.3f}, peak at x = {fl['peak_x']:.2f} (constants: "
+            + ", ".join(f"{v:.2f}" for v in peaks) + f"); centroid x = {fl['curvature_centroid']:.3f}")
     return ("nu falling from the pole shifts the curvature toward the equator (pole curvature below every "
-            "constant nu's; the curvature peak leaves the pole)",
-            f"pole kappa_s {fl['pole_curvature']:.3f}, peak at x = {fl['peak_x']:.2f} (constants: "
-            + ", ".join(f"{v:.2f}" for v in const_peaks) + f"); centroid x = {fl['curvature_centroid']:.3f}",
-            fl["pole_curvature"] < min(poles) and fl["peak_x"] > max(const_peaks))
+            "constant nu's; the curvature peak leaves the pole)", text,
+            fl["pole_curvature"] < min(poles) and fl["peak_x"] > max(peaks))
 
 
 def figure_9(ctx: Context) -> Figure:

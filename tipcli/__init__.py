@@ -3,12 +3,13 @@
 The stable Python API is what ``__all__`` names (see docs/python.md)::
 
     import tipcli
-    result = tipcli.simulate("fucus", set={"stop.t_end": 1.0})  # a shipped scenario, or a TOML file
+    result = tipcli.simulate("fucus", overrides={"stop.t_end": 1.0})  # a shipped scenario, or a TOML file
     again = tipcli.open(result.write("runs/fucus"))              # a run folder read back
 
 Use ``import tipcli`` (not ``from tipcli import *``, which would hide the built-in ``open``).
 
-The names are imported on first use, so ``import tipcli`` (and ``tipcli --help``) stays light.
+The names are imported on first use (``tipcli.api`` is the table of where each one is), so
+``import tipcli`` (and ``tipcli --help``) stays light.
 """
 
 from ._version import __version__
@@ -17,23 +18,17 @@ __all__ = ["__version__", "load", "simulate", "steady", "work_precision", "param
            "fit", "open", "Result", "SteadyResult", "Scenario", "ScenarioError"]
 
 _API = {"load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy", "fit", "Result",
-        "SteadyResult"}
+        "SteadyResult", "Scenario", "ScenarioError"}
 
 
 def __getattr__(name):
     if name == "open":  # a run folder read back (api.open_run); no module of tipcli binds the name
-        from .api import open_run
+        name = "open_run"
+    elif name not in _API:
+        raise AttributeError(f"module 'tipcli' has no attribute {name!r}")
+    from . import api
 
-        return open_run
-    if name in _API:
-        from . import api
-
-        return getattr(api, name)
-    if name in ("Scenario", "ScenarioError"):
-        from . import scenario
-
-        return getattr(scenario, name)
-    raise AttributeError(f"module 'tipcli' has no attribute {name!r}")
+    return getattr(api, name)
 
 
 def __dir__():

@@ -1,11 +1,13 @@
-"""The command line: a thin layer over the scenario, run and output layers.
+"""The command line: typer options, printing, and one mapping from errors to exit codes.
 
-Heavy modules (numpy's users, scipy, matplotlib) are imported inside the commands so that
-``tipcli --help`` starts quickly.
+Each command calls its function of the Python API (``tipcli.api``: the use cases, the same code
+a Python caller runs) with ``Messages`` that print its notes and warnings as they come, prints
+what it returns, and ends with the exit code of the error it raised (``_ending``). The API finds
+each command's module on first use, so ``tipcli --help`` imports none of them.
 """
 from __future__ import annotations
 
-import math
+import signal
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -13,10 +15,12 @@ from typing import Iterator, List, Optional
 
 import typer
 
+from . import api
 from .cli_coercion import PlainGroup
 
-EXIT_OK, EXIT_INVALID, EXIT_NUMERICAL, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
-
+EXIT_OK, EXIT_INVALID, EXIT_NUMERICAL, EXIT_OUTPUT, EXIT_INTERRUPTED = (api.EXIT_OK, api.EXIT_INVALID,
+                                                                         api.EXIT_NUMERICAL, api.EXIT_OUTPUT,
+                                                                         api.EXIT_INTERRUPTED)
 app = typer.Typer(cls=PlainGroup, add_completion=True, no_args_is_help=True, pretty_exceptions_enable=False,
                   context_settings={"help_option_names": ["-h", "--help"]},
                   help="Simulate tip growth of walled cells (anisotropic-viscoplastic thin shell, "
@@ -56,26 +60,16 @@ def _scenario_file(ctx: typer.Context, value: Optional[Path]) -> Optional[Path]:
     """A SCENARIO argument: the file, or the shipped scenario a bare name (not a file) names."""
     if value is None or ctx.resilient_parsing:  # (shell completion parses a partial command line)
         return value
-    from .shipped import ShippedError, scenario_path
-
-    try:
-        path = scenario_path(value)
-    except ShippedError as exc:
-        _fail(str(exc))
-    own = Path(f"{value}.toml")
-    if path != value and own.is_file():  # a copy here of the same name is not what runs
-        typer.echo(f"note: {value} is the shipped scenario ({path}); to use {own} give its file name: {own}", err=True)
+    with _ending():
+        path, note = api.resolve_scenario(value)
+    if note is not None:
+        _err(f"note: {note}")
     return path
 
 
 def _complete_scenario(incomplete: str):
     """Shipped scenarios' names (the shell completes file names where none matches)."""
-    from .shipped import ShippedError, names
-
-    try:
-        return [name for name in names() if name.startswith(incomplete)]
-    except ShippedError:
-        return []
+    return [name for name in api.scenario_names() if name.startswith(incomplete)]
 
 
 def _scenario_argument(help: str = SCENARIO_HELP):
@@ -85,9 +79,7 @@ def _scenario_argument(help: str = SCENARIO_HELP):
 
 def _show_version(value: bool) -> None:
     if value:
-        from ._version import __version__
-
-        typer.echo(f"tipcli {__version__}")
+        typer.echo(f"tipcli {api.version()}")
         raise typer.Exit()
 
 
@@ -97,128 +89,56 @@ def _main_options(version: bool = typer.Option(False, "--version", "-V", callbac
     """Simulate tip growth of walled cells (anisotropic-viscoplastic thin shell, Dumais et al. 2006)."""
 
 
+def _err(text: str) -> None:
+    typer.echo(text, err=True)
+
+
+def _messages() -> "api.Messages":
+    """A command's notes and warnings on stderr, its running lines on stdout, as they come."""
+    return api.Messages(err=_err, out=lambda text: typer.echo(text))
+
+
+@contextmanager
+def _ending() -> Iterator[None]:
+    """The one mapping from errors to exit codes: an error of a command (it carries its
+    ``exit_code``) is one line ``error: ...`` on stderr and that exit code; Ctrl-C is 130."""
+    try:
+        yield
+    except api.Interrupted as exc:
+        _err(str(exc) if exc.plain else f"error: {exc}")
+        raise typer.Exit(exc.exit_code)
+    except Exception as exc:
+        code = getattr(exc, "exit_code", None)
+        if not isinstance(exc, api.TipcliError) and not (code and type(exc).__module__.startswith("tipcli.")):
+            raise
+        _err(f"error: {exc}")
+        raise typer.Exit(code)
+
+
 def _fail(message: str, code: int = EXIT_INVALID) -> None:
-    typer.echo(f"error: {message}", err=True)
+    _err(f"error: {message}")
     raise typer.Exit(code)
 
 
-def _interrupted(during: str, exc: Optional[BaseException] = None) -> None:
-    """Ctrl-C outside a run's stepping loop: one line (naming the plugin code that was running), exit 130."""
-    from .plugin_failures import running
-
-    busy = running(exc)
-    _fail(f"interrupted while {during}" + (f" ({busy} was running)" if busy else ""), 130)
-
-
-def _load_plugins(plugin_files: Optional[List[Path]]) -> None:
-    """Installed plugins (warn when broken) and --plugin files (error when broken)."""
-    import warnings
-
-    from .plugins import PluginError, load_file, load_installed
-
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            problems = load_installed()
-        for problem in problems:
-            typer.echo(f"warning: {problem}", err=True)
-        for f in plugin_files or []:
-            try:
-                load_file(f)
-            except PluginError as exc:
-                _fail(f"--plugin {f}: {exc}")
-    except KeyboardInterrupt as exc:
-        _interrupted("loading plugins", exc)
+def _problems(result) -> None:
+    """Figures that could not be drawn (the tables are complete): exit 4, after the final lines."""
+    if getattr(result, "problems", None):
+        folder = result.written if hasattr(result, "written") else result["written"]
+        _fail(f"some figures could not be drawn (the tables in {folder} are complete): " + "; ".join(result.problems),
+              EXIT_OUTPUT)
 
 
-def _predicted_cost(sc, built, show: bool):
-    """The run's predicted cost (its scheme's cost model, ``tipcli/cost.py``); printed with ``show``;
-    exit 2 with the prediction when the run would take too long for no budget given."""
-    from .cost import predict_cost, refusal
-    from .errors import ScenarioError
-
-    try:
-        cost = predict_cost(sc, built)
-    except KeyboardInterrupt as exc:
-        _interrupted("predicting the run's cost", exc)
-    if cost is not None and show:
-        typer.echo(f"predicted cost: {cost.describe()}")
-    why = refusal(sc, cost)
-    if why is not None:
-        _fail(str(ScenarioError(sc.file, "numerics.points", why)))
-    return cost
-
-
-def _load(scenario: Path, overrides: Optional[List[str]], plugin_files: Optional[List[Path]] = None,
-          build: bool = True, trust_plugins: bool = True):
-    """The scenario (and, with ``build``, the assembled run); exit 2 with one message when invalid."""
-    from .scenario import ScenarioError, load_scenario
-    from .scenario.build import build as assemble
-
-    from .plugin_failures import SlowPluginNote
-
-    _load_plugins(plugin_files)
-    sc = None
-    try:
-        with SlowPluginNote(lambda text: typer.echo(text, err=True)):
-            sc = load_scenario(scenario, overrides or [], trust_plugins=trust_plugins)
-            built = assemble(sc) if build else None
-    except ScenarioError as exc:
-        if sc is not None and any(n.startswith("profile ") for n in sc.unloaded_plugins):  # a stand-in's values?
-            _fail(f"{exc} (checked without the scenario's plugin files, whose profiles stand in with the value 0: "
-                  "pass --trust-plugins to check with them)")
-        _fail(str(exc))
-    except KeyboardInterrupt as exc:
-        _interrupted(f"loading {scenario}", exc)
-    from .scenario.ranges import range_warnings
-
-    warnings = range_warnings(sc)
-    for text in warnings:
-        typer.echo(f"warning: {sc.file}: {text}", err=True)
-    if built is not None:
-        built.notes.extend(f"warning: {text}" for text in warnings)
-    return sc, built
+def _unit(units: dict, kind: str) -> str:
+    """' um' etc. after a number of a physical scenario; '' in nondimensional ones."""
+    if units.get("length", "1") == "1":
+        return ""
+    if kind == "curvature":
+        return f" 1/{units['length']}"
+    return f" {units[kind]}"
 
 
 OVERWRITE_HELP = ("Replace an earlier tipcli result in the output folder (default: keep it and write to "
                   "the next free numbered folder beside it).")
-
-
-@contextmanager
-def _output(out: Optional[Path], default: Path, kind: str, overwrite: bool) -> Iterator:
-    """Claim the output folder before any work is done (exit 2 when it is refused); the claim is
-    undone when nothing gets written. See tipcli.output.folders for the policy."""
-    from .output.folders import OutputError, claim
-
-    try:
-        folder = claim(out if out is not None else default, kind, overwrite=overwrite)
-    except OutputError as exc:
-        _fail(str(exc))
-    try:
-        yield folder
-    finally:
-        folder.abandon()
-
-
-def _written(folder, write) -> Path:
-    """Call ``write(folder)``; a failure while writing exits 4 with one message. Figures that
-    failed are reported (the tables are kept) and also exit 4, after the final lines."""
-    from .output.folders import OutputWriteError
-
-    try:
-        write(folder)
-    except OutputWriteError as exc:
-        _fail(f"{exc}; nothing was written", EXIT_OUTPUT)
-    for note in folder.notes:
-        typer.echo(f"note: {note}", err=True)
-    return folder.path
-
-
-def _report_problems(folder) -> None:
-    if folder.problems:
-        typer.echo(f"error: some figures could not be drawn (the tables in {folder.path} are complete): "
-                   + "; ".join(folder.problems), err=True)
-        raise typer.Exit(EXIT_OUTPUT)
 
 
 PLUGIN_HELP = "A plugin file (.py) that registers profiles or stopping rules (repeatable). It is Python code: it runs."
@@ -234,24 +154,9 @@ BUDGET_HELP = {
 }
 
 
-def _budget_sets(max_seconds: Optional[float], max_memory_mb: Optional[float]) -> List[str]:
-    """The budget options as --set overrides (validated with the scenario)."""
-    out = []
-    if max_seconds is not None:
-        out.append(f"numerics.max_seconds={max_seconds!r}")
-    if max_memory_mb is not None:
-        out.append(f"numerics.max_memory_mb={max_memory_mb!r}")
-    return out
-
-
-def _echo_notes(built) -> None:
-    """The notes that qualify the answer (model limits, predicted work) go to stderr too."""
-    for note in getattr(built, "cautions", []):
-        typer.echo(f"note: {note}", err=True)
-
-
 @app.command(epilog=_examples('tipcli run fucus', 'tipcli run fig9 --set wall.flow_coupling.at_end=0.3 --out runs/fig9-0.3', 'tipcli run root-hair --set "stop.t_end=10 min" --progress plain', 'tipcli run my-cell.toml'))
-def run(scenario: Path = _scenario_argument(),
+def run(ctx: typer.Context,
+        scenario: Path = _scenario_argument(),
         out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>/)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
         progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", **_choices("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
@@ -269,153 +174,35 @@ def run(scenario: Path = _scenario_argument(),
                                          "resolution and report how far its tip speed and pole curvature are "
                                          "(a note; a warning beyond 5%).")) -> None:
     """Run a scenario and write summary.json, CSV tables and PNG figures."""
-    figures = _figure_process(no_plots)
-    try:
-        _run_command(scenario, out, set_, progress, no_plots, plugin, accuracy, overwrite, max_seconds,
-                     max_memory_mb, cross_check, max_tries, figures)
-    finally:
-        if figures is not None:
-            figures.close()
+    sink = ctx.obj if isinstance(ctx.obj, api.FigureSink) else None
+    with _ending():
+        result = api.simulate(scenario, set_, progress=progress, out=out or api.DEFAULT, overwrite=overwrite,
+                              plots=not no_plots, fields=False, accuracy=accuracy, max_tries=max_tries,
+                              cross_check=cross_check, max_seconds=max_seconds, max_memory_mb=max_memory_mb,
+                              plugins=plugin or (), figures=sink, messages=_messages())
+    _print_run(result)
 
 
-# The console entry point (``main``) lets ``run`` draw its figures in a second process that imports
-# matplotlib while the run computes (tipcli/output/figure_process.py); ``launch.main`` forks it
-# before this module is imported ("early"). In-process callers (tests, the API) draw them in the
-# process itself.
-FIGURE_PROCESS = {"enabled": False, "early": None}
-
-
-def _figure_process(no_plots: bool):
-    early, FIGURE_PROCESS["early"] = FIGURE_PROCESS["early"], None
-    if no_plots or not FIGURE_PROCESS["enabled"]:
-        if early is not None:
-            early.close()
-        return None
-    if early is not None:
-        return early
-    from .output import figure_process
-
-    return figure_process.FigureProcesses() if figure_process.available() else None
-
-
-def _run_command(scenario, out, set_, progress, no_plots, plugin, accuracy, overwrite, max_seconds, max_memory_mb,
-                 cross_check, max_tries, figures) -> None:
-    budget_sets = _budget_sets(max_seconds, max_memory_mb)
-    set_ = [*(set_ or []), *budget_sets]
-    sc, built = _load(scenario, set_, plugin)
-    _predicted_cost(sc, built, show=False)
-    target = accuracy if accuracy is not None else sc.numerics.accuracy
-    if target is not None:  # an unreachable request is refused before anything runs or is written
-        from .accuracy import reachable
-
-        why = reachable(sc.numerics.scheme, target)
-        if why is not None:
-            _fail(f"accuracy {target:g} cannot be reached: {why}")
-    _echo_notes(built)
-    with _output(out, Path("runs") / sc.name, "run", overwrite) as folder:
-        _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check, max_tries, figures)
-
-
-def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check=False, max_tries=4,
-         figures=None) -> None:
-    from .output.writer import write_run_folder
-    from .progress import make_progress
-    from .run import simulate
-
-    cb = make_progress(progress)
-    target = accuracy if accuracy is not None else sc.numerics.accuracy
-    if target is not None:
-        from .accuracy import AccuracyError, run_to_accuracy
-        from .scenario import ScenarioError
-
-        try:
-            main = run_to_accuracy(scenario, set_ or [], target, sc.numerics.scheme, callbacks=(cb,) if cb else (),
-                                   log=lambda m: typer.echo(m, err=True), max_attempts=max_tries)
-        except (AccuracyError, ScenarioError) as exc:
-            _fail(str(exc))
-        built, result = main.built, main.result
-        from .accuracy import accuracy_report
-
-        accuracy_line, accuracy_miss = accuracy_report(result.accuracy)
-        typer.echo(accuracy_line)
-        if accuracy_miss is not None:
-            typer.echo(f"warning: {accuracy_miss}", err=True)
-    else:
-        accuracy_miss = None
-        result = simulate(built, callbacks=(cb,) if cb else ())
-    estimate = _error_estimate(scenario, set_, built, result)
-    estimate_miss = target is None and _misses(estimate)
-    if estimate_miss:
-        from .accuracy import miss_line
-
-        typer.echo(f"warning: {miss_line(estimate)}", err=True)
-    if cross_check:
-        from .crosscheck import cross_check as run_cross_check
-
-        check = run_cross_check(scenario, set_, sc.numerics.scheme, result, log=lambda m: typer.echo(m, err=True))
-        built.notes.append(check.note())
-        typer.echo(("warning: " if check.disagrees else "note: ") + check.note(), err=True)
-    for note in built.stepper.notes():
-        typer.echo(f"note: {note}", err=True)
-    plots = not no_plots
-    if plots and (result.diagnosis or {}).get("budget"):  # the budget bounds the command, writing included
-        plots = False
-        typer.echo("note: figures not drawn: the run used up its budget (the tables hold what it computed)", err=True)
-    try:
-        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=plots, figures=figures))
-    except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
-        typer.echo(f"interrupted; results in {folder.path}", err=True)
-        raise typer.Exit(EXIT_INTERRUPTED)
+def _print_run(result) -> None:
+    """A run's final lines, then its exit: 3 failed, 130 interrupted, 4 figures missing."""
+    target, est = result.accuracy_target, result.estimate_miss
     if target is not None:  # one final status line, with the accuracy outcome
         typer.echo(f"{result.status}: {result.stop_reason}"
-                   + ("" if accuracy_miss is None else f"; accuracy target {target:g} not met"))
-    elif cb is None or estimate_miss:  # a progress display has already said how the run ended, but not this
+                   + ("" if result.accuracy_miss is None else f"; accuracy target {target:g} not met"))
+    elif not result.progress_shown or est:  # a progress display has said how the run ended, but not this
+        value = "unknown" if est is None or est.get("value") is None else f"{est['value']:.2g}"
         typer.echo(f"{result.status}: {result.stop_reason}"
-                   + ("" if not estimate_miss else f"; accuracy {estimate['stated_accuracy']:g} not met "
-                      f"(estimated error {_estimate_text(estimate)})"))
-    typer.echo(f"results in {out_dir}")
-    _report_problems(folder)
+                   + ("" if not est else f"; accuracy {est['stated_accuracy']:g} not met (estimated error {value})"))
+    typer.echo(f"results in {result.written}")
+    _problems(result)
     if result.status == "failed":
-        d = result.diagnosis or {}
+        d = result.run.diagnosis or {}
         where = "" if d.get("where_s") is None else f" at s = {d['where_s']:.4g}"
         if d.get("plugin"):
-            typer.echo(f"error: plugin error, the run stopped at t = {d.get('time'):.6g}: {d.get('what')}", err=True)
-            raise typer.Exit(EXIT_NUMERICAL)
-        typer.echo(f"error: the simulation failed numerically: {d.get('what')}{where}, t = {d.get('time'):.6g}",
-                   err=True)
-        raise typer.Exit(EXIT_NUMERICAL)
+            _fail(f"plugin error, the run stopped at t = {d.get('time'):.6g}: {d.get('what')}", EXIT_NUMERICAL)
+        _fail(f"the simulation failed numerically: {d.get('what')}{where}, t = {d.get('time'):.6g}", EXIT_NUMERICAL)
     if result.status == "interrupted":
         raise typer.Exit(EXIT_INTERRUPTED)
-
-
-def _error_estimate(scenario, set_, built, result) -> dict:
-    """The run's own error estimate (accuracy.run_error_estimate), kept on ``result`` for summary.json;
-    a run that asked for an accuracy has made it already."""
-    from .accuracy import error_estimate_of_request, rerun_from, run_error_estimate
-
-    acc = getattr(result, "accuracy", None)
-    if acc is not None:
-        estimate = error_estimate_of_request(acc, built)
-    else:
-        try:
-            places = built.stepper.places() if result.status in ("completed", "stopped") else ()
-            estimate = run_error_estimate(built, result, rerun_from(scenario, set_ or []), places=places)
-        except Exception as exc:  # the estimate never breaks a finished run: it says it has none
-            estimate = {"value": None, "basis": f"none: the estimate failed ({type(exc).__name__}: {exc})",
-                        "stated_accuracy": getattr(built.scenario.numerics, "accuracy", None) or 1e-3,
-                        "met": None, "non_smooth": []}
-    result.error_estimate = estimate
-    return estimate
-
-
-def _misses(estimate) -> bool:
-    from .accuracy import misses
-
-    return misses(estimate)
-
-
-def _estimate_text(estimate) -> str:
-    return "unknown" if estimate.get("value") is None else f"{estimate['value']:.2g}"
 
 
 @app.command(epilog=_examples('tipcli check fucus', 'tipcli check my-cell.toml --set numerics.points=81',
@@ -425,21 +212,21 @@ def check(scenario: Path = _scenario_argument(),
           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
           trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
     """Validate a scenario without running it (nor the plugin files it names, unless --trust-plugins)."""
-    sc, built = _load(scenario, set_, plugin, trust_plugins=trust_plugins)
-    _echo_notes(built)
-    work = built.work
+    with _ending():
+        found = api.check(scenario, set_, plugins=plugin or (), trust_plugins=trust_plugins, messages=_messages())
+    work = found.work
     if work is not None:
-        from .budget import _duration
-
-        steps = f", about {work.steps:.3g} steps" if work.steps is not None else ""
-        took = f" (about {_duration(work.seconds)})" if work.seconds is not None else ""
-        typer.echo(f"predicted work: {work.outline_points} outline points, {work.records:.3g} recorded times"
-                   f"{steps}{took}, {work.memory / 2**20:.3g} MiB held, {work.output_bytes / 2**20:.3g} MiB written")
-    _predicted_cost(sc, built, show=True)
-    partly = " as far as it can be checked without its plugins" if sc.unloaded_plugins else ""
-    typer.echo(f"{scenario}: ok{partly} ({sc.name}: {sc.cell.shape}, {sc.numerics.points} points, "
-               f"t_end {sc.stop.t_end:g}{_unit(sc, 'time')})")
-    for note in sc.unloaded_plugins:
+        steps = f", about {work['steps']:.3g} steps" if work["steps"] is not None else ""
+        took = f" (about {work['duration']})" if work["duration"] is not None else ""
+        typer.echo(f"predicted work: {work['outline_points']} outline points, {work['records']:.3g} recorded times"
+                   f"{steps}{took}, {work['memory_mib']:.3g} MiB held, {work['output_mib']:.3g} MiB written")
+    if found.cost is not None:
+        typer.echo(f"predicted cost: {found.cost}")
+    partly = " as far as it can be checked without its plugins" if found.not_checked else ""
+    unit = f" {found.time_unit}" if found.time_unit else ""
+    typer.echo(f"{scenario}: ok{partly} ({found.name}: {found.shape}, {found.points} points, "
+               f"t_end {found.t_end:g}{unit})")
+    for note in found.not_checked:
         typer.echo(f"  not checked: {note}")
 
 
@@ -449,17 +236,19 @@ def explain(scenario: Path = _scenario_argument(),
             plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
             trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
     """Print the per-step pipeline the scenario assembles (plugin files it names are not run unless --trust-plugins)."""
-    sc, built = _load(scenario, set_, plugin, trust_plugins=trust_plugins)
-    typer.echo(f"{sc.name}: {sc.description}".rstrip(": "))
-    typer.echo(f"units: {sc.units}" + (f" (length {sc.unit('length')}, stress {sc.unit('stress')}, time "
-                                       f"{sc.unit('time')}, speed {sc.unit('speed')})" if sc.physical else ""))
-    for i, stage in enumerate(built.effects, 1):
+    with _ending():
+        ex = api.explain(scenario, set_, plugins=plugin or (), trust_plugins=trust_plugins, messages=_messages())
+    typer.echo(f"{ex.name}: {ex.description}".rstrip(": "))
+    names = ex.unit_names
+    typer.echo(f"units: {ex.units}" + (f" (length {names['length']}, stress {names['stress']}, time "
+                                       f"{names['time']}, speed {names['speed']})" if names else ""))
+    for i, stage in enumerate(ex.stages, 1):
         typer.echo(f"  {i}. {stage}")
-    for note in built.notes:
+    for note in ex.notes:
         typer.echo(f"  note: {note}")
-    rules = ", ".join(r["rule"] for r in sc.stop.rules) or "none"
-    typer.echo(f"stop: t_end = {sc.stop.t_end:g}{_unit(sc, 'time')}; rules: {rules}")
-    for note in sc.unloaded_plugins:
+    unit = f" {ex.time_unit}" if ex.time_unit else ""
+    typer.echo(f"stop: t_end = {ex.t_end:g}{unit}; rules: {', '.join(ex.stop_rules) or 'none'}")
+    for note in ex.not_checked:
         typer.echo(f"  not checked: {note}")
 
 
@@ -485,63 +274,41 @@ def steady(scenario: Path = _scenario_argument(),
            overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """The steady tip: analytic normal-growth shape (default) or the full model's translating shape."""
-    from . import api
-    from .output.writer import write_steady
-    from .scenario import ScenarioError
+    with _ending():
+        result = api.steady(scenario, set_, mode=mode, tip_speed=tip_speed, points=points, collocation=collocation,
+                            tolerance=tolerance, out=out or api.DEFAULT, overwrite=overwrite, plugins=plugin or (),
+                            messages=_messages())
+    units = {k: result.scenario.unit(k) for k in ("length", "speed")} if result.scenario.physical else {}
+    (_print_full_steady if mode == "full" else _print_analytic_steady)(result, units)
+    typer.echo(f"results in {result.written}")
+    _problems(result)
 
-    sc, _ = _load(scenario, set_, plugin, build=False)
-    speed = _quantity(tip_speed, "speed", sc.physical, "--tip-speed")
-    if speed is not None and not (speed > 0 and speed < float("inf")):
-        _fail(f"--tip-speed {tip_speed}: must be a positive, finite speed")
-    from .plugin_failures import PluginFailure
 
-    try:
-        result = api.steady(sc, mode=mode, tip_speed=speed, points=points, collocation=collocation,
-                            tolerance=tolerance)
-    except ScenarioError as exc:
-        _fail(str(exc))
-    except PluginFailure as exc:
-        _fail(f"plugin error: {exc}", EXIT_NUMERICAL)
-    except KeyboardInterrupt as exc:
-        _interrupted("computing the steady state", exc)
-    default = Path("runs") / (f"{sc.name}-steady-full" if mode == "full" else f"{sc.name}-steady")
-    with _output(out, default, "steady", overwrite) as folder:
-        out_dir = _written(folder, lambda f: write_steady(sc, result.shape, result.extensibility, result.tip_speed,
-                                                          f, extra=result.extra))
-    shape = result.shape
-    if mode == "full":
-        extra = result.extra
-        typer.echo(f"full steady state: tip speed {result.tip_speed:.8g}{_unit(sc, 'speed')}, "
-                   f"{extra['newton_iterations']} Newton iterations on {extra['collocation_points']} points in "
-                   f"{1e3 * extra['solve_seconds']:.1f} ms, radius {shape.r[-1]:.5g}{_unit(sc, 'length')}, "
-                   f"pole curvature {shape.kappa_s[0]:.5g}{_unit(sc, 'curvature')}")
-        est = extra["error_estimate"]
-        if est["check_points"] is None:
-            typer.echo(f"note: no error estimate: {est['points']} points leave no room for a check at "
-                       f"{2 * est['points'] - 1} (at most 129)", err=True)
-        else:
-            typer.echo(f"error estimate (from {est['points']} and {est['check_points']} points): tip speed "
-                       f"{est['tip_speed']:.2g} relative, curvature {est['curvature']:.2g} of the pole's; "
-                       + (f"meets the tolerance {est['tolerance']:g}" if est["met"] else
-                          f"does NOT meet the tolerance {est['tolerance']:g} (refinement stops at 129 points)"))
-        if "error_vs_analytic" in extra:
-            typer.echo(f"error vs the analytic steady state: {extra['error_vs_analytic']:.3g}")
+def _print_full_steady(result, units: dict) -> None:
+    shape, extra = result.shape, result.extra
+    typer.echo(f"full steady state: tip speed {result.tip_speed:.8g}{_unit(units, 'speed')}, "
+               f"{extra['newton_iterations']} Newton iterations on {extra['collocation_points']} points in "
+               f"{1e3 * extra['solve_seconds']:.1f} ms, radius {shape.r[-1]:.5g}{_unit(units, 'length')}, "
+               f"pole curvature {shape.kappa_s[0]:.5g}{_unit(units, 'curvature')}")
+    est = extra["error_estimate"]
+    if est["check_points"] is None:
+        _err(f"note: no error estimate: {est['points']} points leave no room for a check at "
+             f"{2 * est['points'] - 1} (at most 129)")
     else:
-        typer.echo(f"steady state: {shape.iterations} iterations, residual {shape.residual:.2g}, "
-                   f"radius {shape.r[-1]:.5g}{_unit(sc, 'length')}, pole curvature "
-                   f"{shape.kappa_s[0]:.5g}{_unit(sc, 'curvature')}, tip speed {result.tip_speed:.8g}"
-                   f"{_unit(sc, 'speed')}")
-    typer.echo(f"results in {out_dir}")
-    _report_problems(folder)
+        typer.echo(f"error estimate (from {est['points']} and {est['check_points']} points): tip speed "
+                   f"{est['tip_speed']:.2g} relative, curvature {est['curvature']:.2g} of the pole's; "
+                   + (f"meets the tolerance {est['tolerance']:g}" if est["met"] else
+                      f"does NOT meet the tolerance {est['tolerance']:g} (refinement stops at 129 points)"))
+    if "error_vs_analytic" in extra:
+        typer.echo(f"error vs the analytic steady state: {extra['error_vs_analytic']:.3g}")
 
 
-def _unit(sc, kind: str) -> str:
-    """' um' etc. after a number of a physical scenario; '' in nondimensional ones."""
-    if not sc.physical:
-        return ""
-    if kind == "curvature":
-        return f" 1/{sc.unit('length')}"
-    return f" {sc.unit(kind)}"
+def _print_analytic_steady(result, units: dict) -> None:
+    shape = result.shape
+    typer.echo(f"steady state: {shape.iterations} iterations, residual {shape.residual:.2g}, "
+               f"radius {shape.r[-1]:.5g}{_unit(units, 'length')}, pole curvature "
+               f"{shape.kappa_s[0]:.5g}{_unit(units, 'curvature')}, tip speed {result.tip_speed:.8g}"
+               f"{_unit(units, 'speed')}")
 
 
 @app.command(name="accuracy", epilog=_examples('tipcli accuracy steady-convergence --quick', 'tipcli accuracy fucus --t-end 0.5 --target 1e-5'))
@@ -563,61 +330,29 @@ def accuracy_command(
         overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """Work-precision study: error against wall time for both schemes (accuracy.csv, accuracy.png)."""
-    sc, built = _load(scenario, set_, plugin)
-    with _output(out, Path("runs") / f"{sc.name}-accuracy", "accuracy", overwrite) as folder:
-        _accuracy(scenario, set_, sc, folder, quick, paper_points, spectral_points, tolerances, t_end, target)
+    with _ending():
+        st = api.work_precision(scenario, set_, quick=quick, paper_points=paper_points, spectral_points=spectral_points,
+                                tolerances=tolerances, t_end=t_end, target=target, out=out or api.DEFAULT,
+                                overwrite=overwrite, plugins=plugin or (), messages=_messages())
+    typer.echo(f"results in {st.written}")
+    _problems(st)
 
-
-def _accuracy(scenario, set_, sc, folder, quick, paper_points, spectral_points, tolerances, t_end, target) -> None:
-    t_end = _quantity(t_end, "time", sc.physical, "--t-end")
-    if t_end is not None and not (0 < t_end < float("inf")):
-        _fail("--t-end: must be a positive, finite time")
-    from . import accuracy as acc
-
-    def ladder(text, default, cast):
-        if text is None:
-            return default
-        try:
-            return tuple(cast(v) for v in text.split(",") if v.strip())
-        except ValueError:
-            _fail(f"cannot read the ladder {text!r}: give comma-separated numbers")
-
-    pp = ladder(paper_points, acc.QUICK_PAPER if quick else acc.DEFAULT_PAPER, int)
-    spp = ladder(spectral_points, acc.QUICK_SPECTRAL if quick else acc.DEFAULT_SPECTRAL, int)
-    tols = ladder(tolerances, acc.QUICK_TOLERANCES if quick else acc.DEFAULT_TOLERANCES, float)
-    typer.echo(f"work-precision study of {sc.name}: paper N = {', '.join(map(str, pp))}; spectral N = "
-               f"{', '.join(map(str, spp))} x tolerance {', '.join(f'{t:g}' for t in tols)}")
-    from .scenario import ScenarioError
-
-    try:
-        st = acc.study(scenario, set_ or [], pp, spp, tols, t_end=t_end, target=target, log=typer.echo)
-    except (acc.AccuracyError, ScenarioError) as exc:
-        _fail(str(exc))
-    typer.echo(f"error against: {st.reference['description']}")
-    for line in acc.report_lines(st):
-        typer.echo(line)
-    out_dir = _written(folder, lambda f: acc.write_study(st, f, sc.name))
-    typer.echo(f"results in {out_dir}")
-    _report_problems(folder)
 
 
 @app.command(name="plugins", epilog=_examples('tipcli plugins', 'tipcli plugins --plugin my_profiles.py'))
 def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """List every registered profile and stopping rule with its source and parameters."""
-    from .plugins import disabled_reason
-
-    _load_plugins(plugin)
-    if disabled_reason():
-        typer.echo(f"{disabled_reason()}: only the built-ins are listed")
     from rich.console import Console
     from rich.table import Table
 
-    from .plugins import catalogue
-
+    with _ending():
+        found = api.plugin_catalogue(plugin or (), messages=_messages())
+    if found.disabled:
+        typer.echo(f"{found.disabled}: only the built-ins are listed")
     table = Table(title="tipcli profiles and stopping rules", show_lines=False)
     for col in ("kind", "name", "source", "parameters", "description"):
         table.add_column(col, overflow="fold")
-    for row in catalogue():
+    for row in found.rows:
         params = "\n".join(f"{k}: {v}" for k, v in row["parameters"].items()) or "-"
         table.add_row(row["kind"], row["name"], row["source"], params, row["summary"])
     Console(width=160).print(table)
@@ -626,9 +361,7 @@ def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin"
 @app.command(epilog=_examples('tipcli version', 'tipcli --version'))
 def version() -> None:
     """Print the tipcli version."""
-    from ._version import __version__
-
-    typer.echo(__version__)
+    typer.echo(api.version())
 
 
 scenarios_app = typer.Typer(no_args_is_help=False, invoke_without_command=True,
@@ -644,19 +377,16 @@ def scenarios(ctx: typer.Context) -> None:
     """List the shipped scenarios: name, the paper's figure, what it shows (tipcli run NAME runs one)."""
     if ctx.invoked_subcommand is not None:
         return
-    from .shipped import ShippedError, catalogue, scenarios_folder
-
-    try:
-        entries = catalogue()
-    except ShippedError as exc:
-        _fail(str(exc))
+    with _ending():
+        shipped = api.shipped_scenarios()
+    entries = shipped.entries
     width = max(len(e.name) for e in entries)
     figure = max(len(e.figure) for e in entries)
     typer.echo(f"{'name':<{width}}  {'paper':<{figure}}  what it shows")
     for e in entries:
         typer.echo(f"{e.name:<{width}}  {e.figure:<{figure}}  {e.shows}")
     typer.echo(f"\nRun one with `tipcli run NAME`; `tipcli scenarios copy NAME [DIR]` writes an editable copy "
-               f"(and the files it needs). They are in {scenarios_folder()}.")
+               f"(and the files it needs). They are in {shipped.folder}.")
 
 
 @scenarios_app.command(name="copy", epilog=_examples("tipcli scenarios copy fucus",
@@ -666,12 +396,8 @@ def scenarios_copy(name: str = typer.Argument(..., metavar="NAME", help="A shipp
                    folder: Path = typer.Argument(Path("."), metavar="DIR", help="Folder to write the copy into "
                                                  "(made if needed; default: the working directory).")) -> None:
     """Write an editable copy of a shipped scenario, and the files it needs, into DIR (nothing that exists is replaced)."""
-    from .shipped import ShippedError, copy
-
-    try:
-        written = copy(name, folder)
-    except ShippedError as exc:
-        _fail(str(exc))
+    with _ending():
+        written = api.copy_scenario(name, folder)
     typer.echo(f"{written[0]}" + (f" and {len(written) - 1} file(s) it needs" if len(written) > 1 else ""))
     typer.echo(f"run it with: tipcli run {written[0]}")
 
@@ -718,24 +444,13 @@ def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
           no_gallery: bool = typer.Option(False, "--no-gallery", help="Skip DIR/gallery.png."),
           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """Run a parameter sweep in parallel: summary.csv, gallery.png and one run directory per member."""
-    from .scenario import ScenarioError
-    from .sweep import SweepError
-    from .sweep.command import SweepOptions, run_sweep
-
-    _load_plugins(None)  # installed plugins: the scenario is read here before the workers read it
-    kind = executor if executor is not None else ("dask" if scheduler else "local")
-    opts = SweepOptions(scenario=scenario, out=out, grid=grid or [], zipped=zip_ or [], ranges=range_ or [],
-                        samples=random, seed=seed, sets=set_ or [], workers=workers, executor=kind,
-                        scheduler=scheduler, resume=resume, fail_fast=fail_fast, progress=progress,
-                        overwrite=overwrite,
-                        plots=False if no_plots else (True if member_figures else None), gallery=not no_gallery,
-                        plugins=list(plugin or []))
-    try:
-        outcome = run_sweep(opts)
-    except (ScenarioError, SweepError) as exc:
-        _fail(str(exc))
-    except KeyboardInterrupt:  # before or after the members ran
-        _fail("interrupted", 130)
+    with _ending():
+        outcome = api.parameter_sweep(scenario, grid=grid or [], zipped=zip_ or [], ranges=range_ or [],
+                                      samples=random, seed=seed, overrides=set_ or [], out=out, workers=workers,
+                                      executor=executor, scheduler=scheduler, resume=resume, fail_fast=fail_fast,
+                                      overwrite=overwrite, plots=False if no_plots else (True if member_figures else None),
+                                      gallery=not no_gallery, progress=progress, plugins=plugin or (),
+                                      messages=_messages())
     if outcome.exit_code:
         raise typer.Exit(outcome.exit_code)
 
@@ -749,20 +464,8 @@ def anisotropy(run_dirs: List[Path] = typer.Argument(..., metavar="RUN_DIR", hel
                                                   "anisotropy.csv and summary.json (default runs/anisotropy/)."),
                overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Fig. 11: stress anisotropy S against strain-rate anisotropy A along each run's meridian."""
-    from .analysis.anisotropy import AnisotropyError, anisotropy_report
-
-    if out is not None and out.suffix.lower() == ".png":
-        _fail(f"--out {out}: give a folder; anisotropy.png and anisotropy.csv are written into it")
-    report = {}
-
-    def write(folder):
-        try:
-            report.update(anisotropy_report(run_dirs, observed, folder))
-        except AnisotropyError as exc:
-            _fail(str(exc))
-
-    with _output(out, Path("runs") / "anisotropy", "anisotropy", overwrite) as folder:
-        _written(folder, write)
+    with _ending():
+        report = api.anisotropy(run_dirs, observed, out=out, overwrite=overwrite, messages=_messages())
     for run_info in report["runs"]:
         outside = run_info["points"] - run_info["transverse"]
         typer.echo(f"{run_info['label']}: {run_info['points']} growing points ({run_info['skipped']} skipped), "
@@ -770,7 +473,9 @@ def anisotropy(run_dirs: List[Path] = typer.Argument(..., metavar="RUN_DIR", hel
     for o in report["observed"]:
         typer.echo(f"observed {o['name']}: S = {o['S']:.4g}, A = {o['A']:.4g}: {o['region']}")
     typer.echo(f"figure in {report['png']}, curves in {report['csv']}")
-    _report_problems(folder)
+    if report["problems"]:
+        _fail(f"some figures could not be drawn (the tables in {report['written']} are complete): "
+              + "; ".join(report["problems"]), EXIT_OUTPUT)
 
 
 @app.command(epilog=_examples('tipcli paper --quick', 'tipcli paper --figure 8 --figure 10C --out runs/paper-8',
@@ -787,57 +492,18 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
                                                   "example shipped as scenarios/observed/fig11-illustrative.csv)."),
           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Every figure of Dumais et al. (2006) from the shipped scenarios, each beside what the paper says it shows, the numbers that check it and whether the claim holds (DIR/index.md)."""
-    from .analysis.anisotropy import AnisotropyError, read_observations
-    from .paper import Settings, normalize_ids, write_paper
-
-    try:
-        ids = normalize_ids(figure)
-    except ValueError as exc:
-        _fail(f"--figure: {exc}")
-    if observed is not None:
-        try:
-            read_observations(observed)
-        except AnisotropyError as exc:
-            _fail(f"--observed: {exc}")
-    settings = Settings(quick=quick)
-    made = []
-
-    def write(folder):
-        made.extend(write_paper(folder, ids, settings, observed, log=lambda m: typer.echo(m, err=True))[1])
-
-    try:
-        typer.echo(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}", err=True)
-        with _output(out, Path("runs") / "paper", "paper", overwrite) as folder:
-            out_dir = _written(folder, write)
-    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept
-        _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
-    held = [f for f in made if f.holds]
-    typer.echo(f"{len(held)} of {len(made)} figures hold every claim checked"
-               + ("" if len(held) == len(made) else ": not " + ", ".join(f"Fig. {f.id}" for f in made if not f.holds)))
-    typer.echo(f"results in {out_dir} (read {out_dir / 'index.md'})")
-    if any(f.error for f in made):
-        for f in made:
-            if f.error:
-                typer.echo(f"error: Fig. {f.id} could not be made: {f.error}", err=True)
-        raise typer.Exit(EXIT_NUMERICAL)
-
-
-def _quantity(text: Optional[str], kind: str, physical: bool, option: str) -> Optional[float]:
-    """A number, or (in physical units) a number with a unit such as '0.3 MPa'."""
-    if text is None:
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        pass
-    if not physical:
-        _fail(f"{option} {text!r}: give a plain number (the units are nondimensional)")
-    from .units import UnitError, convert
-
-    try:
-        return convert(text, kind)
-    except UnitError as exc:
-        _fail(f"{option}: {exc}")
+    with _ending():
+        made = api.paper(figure, out=out, quick=quick, observed=observed, overwrite=overwrite, messages=_messages())
+    held, figures = made.held, made.figures
+    typer.echo(f"{len(held)} of {len(figures)} figures hold every claim checked"
+               + ("" if len(held) == len(figures) else ": not " + ", ".join(f"Fig. {f.id}" for f in figures
+                                                                            if not f.holds)))
+    typer.echo(f"results in {made.written} (read {made.written / 'index.md'})")
+    for f in figures:
+        if f.error:
+            _err(f"error: Fig. {f.id} could not be made: {f.error}")
+    if made.exit_code:
+        raise typer.Exit(made.exit_code)
 
 
 @app.command(epilog=_examples('tipcli infer my-tip.csv --tip-speed "1.5 um/min" --turgor "0.3 MPa"', 'tipcli infer outline.csv --tip-speed 1 --units nondimensional --out runs/my-tip'))
@@ -871,54 +537,11 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
                                              "runs/<name>/)."),
           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Infer the flow coupling and extensibility that a measured steady outline implies."""
-    from .analysis.infer import InferenceError, write_inference
-    from .analysis.infer import infer as run_inference
-    from .outlines import read_outline
-    from .tables import TableError
-
-    physical = units == "um-MPa-min"
-    speed = _quantity(tip_speed, "speed", physical, "--tip-speed")
-    p = _quantity(turgor, "stress", physical, "--turgor")
-    d = _quantity(wall_thickness, "length", physical, "--wall-thickness")
-    s_n = _quantity(growth_length, "length", physical, "--growth-length")
-    stop = _quantity(t_end, "time", physical, "--t-end")
-    p = p if p is not None else (0.3 if physical else 1.0)
-    d = d if d is not None else (0.2 if physical else 0.5)
-    if physical:
-        from .scenario.ranges import speed_warning, turgor_warning
-
-        for text in turgor_warning(p) + speed_warning(speed):
-            typer.echo(f"warning: {text}", err=True)
-    if smoothing in ("auto", "gcv"):
-        strength = smoothing
-    else:
-        strength = _quantity(smoothing, "length", physical, "--smoothing")
-        if not strength >= 0:
-            _fail(f"--smoothing {smoothing}: the smoothing length must be >= 0")
-    if points < 9 or points > 2001:
-        _fail(f"--points {points}: must lie between 9 and 2001")
-    if stop is not None and not (stop > 0 and math.isfinite(stop)):
-        _fail(f"--t-end {t_end}: must be a positive, finite time")
-    if speed is not None and not (speed > 0 and math.isfinite(speed)):
-        _fail(f"--tip-speed {tip_speed}: must be a positive, finite speed")
-    try:
-        r, z = read_outline(outline.parent, outline.name, _quantity(time, "time", physical, "--time"))
-    except TableError as exc:
-        _fail(f"{outline}: {exc}")
-    try:
-        result = run_inference(r, z, speed, p, d, growth_length=s_n, yield_fraction=yield_fraction,
-                               smoothing=strength, points=table_points)
-    except InferenceError as exc:
-        _fail(f"{outline}: {exc}")
-    scenario_name = name or f"{outline.stem}-inferred"
-    from .names import check_name
-
-    if check_name(scenario_name, "scenario name"):
-        _fail(f"--name: {check_name(scenario_name, 'scenario name')}")
-    with _output(out, Path("runs") / scenario_name, "infer", overwrite) as folder:
-        out_dir = _written(folder, lambda f: write_inference(result, outline, f, name=scenario_name,
-                                                              units=units, initial=initial,
-                                                              points=points, t_end=stop))
+    with _ending():
+        result = api.infer(outline, tip_speed, turgor=turgor, wall_thickness=wall_thickness,
+                           growth_length=growth_length, yield_fraction=yield_fraction, smoothing=smoothing, units=units,
+                           initial=initial, points=points, table_points=table_points, t_end=t_end, name=name,
+                           time=time, out=out or api.DEFAULT, overwrite=overwrite, messages=_messages())
     fit = result.fit
     typer.echo(f"smoothing length {fit.smoothing_length:.4g} ({fit.method}; lambda {fit.lam:.3g}), "
                f"rms residual {fit.rms_residual:.3g}")
@@ -930,8 +553,8 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
         typer.echo(f"note: {key}: {info['points']} point(s) regularised: {info['why']}")
     for note in result.notes:
         typer.echo(f"note: {note}")
-    typer.echo(f"results in {out_dir} (run it with: tipcli run {out_dir / 'scenario.toml'})")
-    _report_problems(folder)
+    typer.echo(f"results in {result.written} (run it with: tipcli run {result.written / 'scenario.toml'})")
+    _problems(result)
 
 
 FIT_HELP = {
@@ -973,61 +596,24 @@ def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or 
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
         overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Fit scenario values to observed outlines at several times (and tip speeds), with error bars."""
-    from . import fitting
-    from .scenario import ScenarioError
+    with _ending():
+        result = api.fit(scenario, data, free, overrides=set_ or [], tip_speeds=tip_speed, align=align, starts=starts,
+                         seed=seed, workers=workers, executor=executor, scheduler=scheduler, sigma=sigma,
+                         speed_sigma=speed_sigma, out=out or api.DEFAULT, overwrite=overwrite, plots=not no_plots,
+                         progress=progress, plugins=plugin or (), messages=_messages())
+    _print_fit(result)
+    typer.echo(f"results in {result.written} (run the fitted scenario with: tipcli run "
+               f"{result.written / 'scenario.toml'})")
+    _problems(result)
 
-    sc, _ = _load(scenario, set_, plugin, build=False)
-    point_sigma = _quantity(sigma, "length", sc.physical, "--sigma")
-    v_sigma = _quantity(speed_sigma, "speed", sc.physical, "--speed-sigma")
-    if workers is not None and workers < 1:
-        _fail(f"--workers {workers}: give at least 1")
-    try:
-        problem = fitting.prepare(scenario, data, free, set=set_ or [], speeds=tip_speed, align=align,
-                                  plugins=[str(p) for p in plugin or []], sigma=point_sigma, speed_sigma=v_sigma,
-                                  starts=starts, seed=seed)
-    except ScenarioError as exc:
-        _fail(str(exc))
-    for note in problem.notes:
-        typer.echo(f"note: {note}", err=True)
-    quiet = progress == "none"
 
-    def on_iteration(info):
-        if not quiet:
-            stage = f"stage {info['stage']}/{info['stages']}, " if info.get("stages", 1) > 1 else ""
-            typer.echo(f"  {stage}iteration {info['iteration']}: misfit {info['cost']:.6g}, runs {info['runs']}, "
-                       f"{info['seconds']:.1f} s", err=True)
-
-    def on_start_done(i, record):
-        if not quiet and starts > 1:
-            state = "failed: " + record.get("message", "") if record.get("x") is None else f"misfit {record['cost']:.6g}"
-            typer.echo(f"  start {i + 1}/{starts}: {state} ({record.get('runs', 0)} runs)", err=True)
-
-    kind = executor if executor is not None else ("dask" if scheduler else "local")
-    with _output(out, Path("runs") / f"{sc.name}-fit", "fit", overwrite) as folder:
-        if not quiet:
-            typer.echo(f"tipcli: fitting {', '.join(problem.keys)} of {sc.name} to {len(problem.obs.t)} points at "
-                       f"{len(problem.obs.times)} times" + (f" and {len(problem.obs.speed)} tip speeds"
-                                                             if len(problem.obs.speed) else ""), err=True)
-        try:
-            result = fitting.run_fit(problem, starts=starts, seed=seed, workers=workers, executor=kind,
-                                     scheduler=scheduler, on_iteration=on_iteration, on_start_done=on_start_done)
-        except fitting.RunFailed as exc:
-            _fail(f"{scenario}: {exc}", EXIT_NUMERICAL)
-        except KeyboardInterrupt:
-            _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
-        except Exception as exc:  # an executor that cannot start (a missing dask, a scheduler away)
-            from .sweep import SweepError
-
-            if isinstance(exc, SweepError):
-                _fail(str(exc))
-            raise
-        out_dir = _written(folder, lambda f: fitting.write_fit(result, f, plots=not no_plots))
-    units = sc.unit
-    for key in problem.keys:
+def _print_fit(result) -> None:
+    for key in result.estimates:
         est, se = result.estimates[key], result.errors[key]
         typer.echo(f"{key} = {est:.6g}" + (f" +- {se:.2g}" if se is not None else " (not identifiable)"))
     summary = result.summary()["misfit"]
-    length = "" if units("length") == "1" else f" {units('length')}"
+    length = result.scenario.unit("length")
+    length = "" if length == "1" else f" {length}"
     typer.echo(f"rms distance {summary['rms_distance']:.4g}{length}, {result.runs} runs, {result.seconds:.1f} s")
     stages = result.best.get("stages") or []
     if len(stages) > 1:
@@ -1035,8 +621,6 @@ def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or 
                                           f"{st['runs']} runs, misfit {st['cost']:.4g}" for st in stages))
     for text in result.statements:
         typer.echo(f"note: {text}")
-    typer.echo(f"results in {out_dir} (run the fitted scenario with: tipcli run {out_dir / 'scenario.toml'})")
-    _report_problems(folder)
 
 
 OUTLINE_HELP = {
@@ -1092,74 +676,12 @@ def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES"
                                                "runs/<name>-outline/)."),
             overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of micrographs (a wall line or a filled cell, found automatically) or of contours traced elsewhere, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
-    physical = units == "um-MPa-min"
-    images = list(images or [])
-    if out is not None and out.suffix.lower() == ".csv":
-        _fail(f"--out {out}: give a folder; obs.csv (for tipcli fit --data) is written into it")
-    if contour is not None and images:
-        _fail("give images or --contour FILE, not both")
-    if contour is None and not images:
-        _fail("give the micrographs (IMAGES), or --contour FILE for outlines traced elsewhere")
-    if contour is None and pixel_size is None:
-        _fail("--pixel-size: give the length of one pixel, e.g. '0.1 um'")
-    for option, text in (("--interval", interval), ("--start", start)):
-        # a plain number of minutes from someone who meant seconds is 60 times off: a unit is asked for
-        try:
-            plain = float(text) if text is not None else None
-        except ValueError:
-            plain = None
-        if physical and plain not in (None, 0.0):
-            _fail(f"{option} {text}: give the unit, e.g. '{text} s' or '{text} min' (a plain number is taken only "
-                  "with --units nondimensional)")
-    px = _quantity(pixel_size, "length", physical, "--pixel-size")
-    dt = _quantity(interval, "time", physical, "--interval")
-    t0 = _quantity(start, "time", physical, "--start")
-    max_depth = _quantity(depth, "length", physical, "--depth")
-    from .analysis import micrographs as mg
-
-    try:
-        mg.require_images()
-    except mg.ImagesMissing as exc:
-        _fail(f"tipcli outline: {exc}")
-    settings = mg.Settings(pixel_size=px if px is not None else 0.0, spacing=spacing, tip=tip, invert=invert,
-                           depth=max_depth, contrast=contrast)
-    folder_name = contour.stem if contour is not None else _outline_name(images)
-    from .names import check_name
-
-    if check_name(folder_name, "name"):
-        folder_name = "micrographs"
-    with _output(out, Path("runs") / f"{folder_name}-outline", "outline", overwrite) as folder:
-        said = {"contrast": None}
-
-        def on_frame(rec):
-            if rec.refused:
-                typer.echo(f"refused: {rec.label} (frame {rec.index + 1}, t = {rec.t:g}): {rec.refused}", err=True)
-            elif contour is None and rec.outline.contrast != said["contrast"]:  # said once, and again when it changes
-                said["contrast"] = rec.outline.contrast
-                why = "" if rec.outline.contrast_reason == "given" else f": {rec.outline.contrast_reason}"
-                typer.echo(f"contrast: {rec.outline.contrast} from {rec.label} (frame {rec.index + 1}){why}", err=True)
-
-        try:
-            if contour is not None:
-                from .analysis import contours
-
-                series = contours.measure_contours(contour, settings, interval=dt, start=t0 or 0.0, units=units,
-                                                   pixel_size_given=px is not None, on_frame=on_frame)
-            else:
-                series = mg.measure_series(images, settings, interval=dt, start=t0 or 0.0, units=units,
-                                           on_frame=on_frame)
-        except mg.MicrographError as exc:
-            _fail(str(exc))
-        except KeyboardInterrupt as exc:
-            _interrupted("reading the micrographs", exc)
-        refused = [f for f in series.frames if f.refused]
-        if not series.measured:
-            _fail(f"no frame could be measured ({len(refused)} refused); nothing was written")
-        if strict and refused:
-            _fail(f"--strict: {len(refused)} of {len(series.frames)} frames refused; nothing was written")
-        for note in series.notes + mg.asymmetry_notes(series):
-            typer.echo(f"note: {note}", err=True)
-        out_dir = _written(folder, lambda f: mg.write_outlines(series, f, overlays=not no_overlays))
+    with _ending():
+        series = api.outline(images or [], pixel_size=pixel_size, interval=interval, start=start, units=units, tip=tip,
+                             spacing=spacing, depth=depth, invert=invert, contrast=contrast, contour=contour,
+                             strict=strict, overlays=not no_overlays, out=out or api.DEFAULT, overwrite=overwrite,
+                             messages=_messages())
+    refused = [f for f in series.frames if f.refused]
     L = "" if series.unit("length") == "1" else f" {series.unit('length')}"
     radii = [f.outline.radius * series.settings.pixel_size for f in series.measured]
     typer.echo(f"{len(series.measured)} of {len(series.frames)} frames measured"
@@ -1167,19 +689,11 @@ def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES"
                + (f"; radius {min(radii):.4g}..{max(radii):.4g}{L}" if len(radii) > 1
                   else f"; radius {radii[0]:.4g}{L}")
                + (f"; {len(series.speeds)} tip speeds" if series.speeds else ""))
+    out_dir = series.written
     speeds = f" --tip-speed {out_dir / 'speeds.csv'}" if series.speeds else ""
     typer.echo(f"outlines in {out_dir / 'obs.csv'} (fit them with: tipcli fit SCENARIO --data {out_dir / 'obs.csv'}"
                f"{speeds} --free KEY=LOW:HIGH)")
-    _report_problems(folder)
-
-
-def _outline_name(images: List[Path]) -> str:
-    """The default name of an outline folder: one file's stem, else the images' folder's name."""
-    if len(images) == 1 and not images[0].is_dir():
-        return images[0].stem
-    if len(images) == 1:
-        return images[0].resolve().name
-    return images[0].resolve().parent.name
+    _problems(series)
 
 
 def _terminate(signum, frame) -> None:
@@ -1187,29 +701,25 @@ def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
-from .processes import one_blas_thread_unless_set  # noqa: E402
-
-
-def main(figures=None) -> None:
-    """The command line (``launch.main`` is the console entry point).
+def main(figures: Optional["api.FigureSink"] = None) -> None:
+    """The command line (``launch.main`` is the console entry point; ``figures``: its figure sink,
+    else one made here from the environment).
 
     A run's linear algebra is small dense systems, which a multi-threaded BLAS only slows down
     (3 to 17 times the CPU at 161 points); parallelism comes from sweeps. So the command line
-    runs NumPy with one BLAS thread unless the environment already says otherwise. ``figures``:
-    a figure process forked for the ``run`` command before this module was imported.
+    runs NumPy with one BLAS thread unless the environment already says otherwise.
     """
-    import os
-    import signal
-
-    one_blas_thread_unless_set()
+    api.one_blas_thread_unless_set()
     signal.signal(signal.SIGTERM, _terminate)
-    FIGURE_PROCESS["enabled"] = os.environ.get("TIPCLI_FIGURE_PROCESS", "1") != "0"
-    FIGURE_PROCESS["early"] = figures
+    sink = figures if figures is not None else api.FigureSink.from_environment()
     try:
-        app()
+        app(obj=sink)
     except KeyboardInterrupt:
-        typer.echo("interrupted", err=True)
+        _err("interrupted")
         sys.exit(EXIT_INTERRUPTED)
+    finally:
+        if figures is None:
+            sink.close()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -287,3 +287,49 @@ class FigureProcesses:
     def close(self) -> None:
         for process in self.processes:
             process.close()
+
+
+class FigureSink:
+    """Where a command's run figures are drawn: made once at the entrance (the console entry
+    point, ``launch.main``) and handed down to the use case that writes them.
+
+    ``enabled``: figures may go to a forked figure process (the console entry point on a
+    machine where that is safe and helps; off with ``TIPCLI_FIGURE_PROCESS=0``); otherwise, as
+    for the Python API and in-process callers, they are drawn in the process itself. ``early``:
+    a figure process forked before the command line was imported, for the run that asks for it.
+    """
+
+    ENV = "TIPCLI_FIGURE_PROCESS"
+
+    def __init__(self, enabled: bool = False, early: Optional[FigureProcesses] = None):
+        self.enabled = enabled
+        self._early = early
+
+    @classmethod
+    def from_environment(cls, environ=None) -> "FigureSink":
+        """The sink the environment asks for (the one place ``TIPCLI_FIGURE_PROCESS`` is read)."""
+        environ = os.environ if environ is None else environ
+        return cls(enabled=environ.get(cls.ENV, "1") != "0")
+
+    def fork_early(self) -> None:
+        """Fork the figure process now, before the heavy imports, where it is enabled and safe."""
+        if self.enabled and self._early is None and available():
+            self._early = FigureProcesses()
+
+    def for_run(self, plots: bool):
+        """The figure process that draws a run's figures (the early one, else one forked now),
+        or None (drawn in this process); the caller closes it after the run is written."""
+        early, self._early = self._early, None
+        if not plots or not self.enabled:
+            if early is not None:
+                early.close()
+            return None
+        if early is not None:
+            return early
+        return FigureProcesses() if available() else None
+
+    def close(self) -> None:
+        """Dismiss an early process nobody used (the command failed before it ran)."""
+        early, self._early = self._early, None
+        if early is not None:
+            early.close()

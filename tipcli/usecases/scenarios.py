@@ -1,0 +1,165 @@
+"""Scenarios read and checked (``load``, ``check``, ``explain``), the shipped ones listed and
+copied, the registered profiles and stopping rules listed, and the version."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Sequence
+
+from .._version import __version__
+from ..budget import _duration
+from ..errors import CommandError, ScenarioError
+from ..plugins import catalogue as plugin_rows
+from ..plugins import PluginError, disabled_reason, load_file
+from ..shipped import ShippedError
+from ..shipped import catalogue as shipped_catalogue
+from ..shipped import copy as copy_shipped
+from ..shipped import names as shipped_names
+from ..shipped import scenarios_folder
+from .common import (Messages, Overrides, PathLike, checked_cost, load_checked, load_plugins, load_source,
+                     messages_or_quiet, override_list)
+
+
+def load(source, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (),
+         base_dir: Optional[PathLike] = None, set: Overrides = None):  # noqa: A002 - the old spelling
+    """A validated scenario from a TOML file (or a shipped scenario's name: "fucus"), a dict of the
+    same tables, or another scenario.
+
+    ``overrides``: values changed by their dotted keys, as ``--set`` takes them: a dict
+    (``{"stop.t_end": 2.0}``) or strings (``["stop.t_end=2"]``); ``set=`` is the old spelling.
+    ``plugins``: plugin files to load first (they run Python code). ``base_dir``: where a dict
+    scenario's relative files (tables, plugins) are looked up (default: the working directory).
+    """
+    for f in plugins:
+        try:
+            load_file(f)
+        except PluginError as exc:
+            raise ScenarioError(Path(f), "plugins", str(exc)) from None
+    return load_source(source, override_list(overrides if overrides is not None else set), base_dir=base_dir)
+
+
+@dataclass
+class Check:
+    """What ``tipcli check`` found: the scenario is valid (else ScenarioError), its predicted
+    work and cost, and what could not be checked without running its plugin files."""
+
+    name: str
+    file: Path
+    shape: str
+    points: int
+    t_end: float
+    time_unit: str
+    work: Optional[dict]
+    cost: Optional[str]
+    not_checked: list
+    notes: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
+
+
+def _work(work) -> Optional[dict]:
+    if work is None:
+        return None
+    return {"outline_points": work.outline_points, "records": work.records, "steps": work.steps,
+            "duration": _duration(work.seconds) if work.seconds is not None else None,
+            "memory_mib": work.memory / 2**20, "output_mib": work.output_bytes / 2**20}
+
+
+def check(scenario, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (), trust_plugins: bool = False,
+          messages: Optional[Messages] = None) -> Check:
+    """Validate a scenario without running it (nor the plugin files it names, unless
+    ``trust_plugins``); raises ScenarioError (or CommandError) when it is invalid."""
+    messages = messages_or_quiet(messages)
+    load_plugins(plugins, messages)
+    sc, built = load_checked(scenario, override_list(overrides), messages, trust_plugins=trust_plugins)
+    for note in getattr(built, "cautions", []):
+        messages.note(note)
+    cost = checked_cost(sc, built)
+    return Check(name=sc.name, file=sc.file, shape=sc.cell.shape, points=sc.numerics.points, t_end=sc.stop.t_end,
+                 time_unit=sc.unit("time") if sc.physical else "", work=_work(built.work),
+                 cost=cost.describe() if cost is not None else None, not_checked=list(sc.unloaded_plugins),
+                 notes=messages.notes, warnings=messages.warnings)
+
+
+@dataclass
+class Explanation:
+    """What ``tipcli explain`` prints: the per-step pipeline the scenario assembles."""
+
+    name: str
+    description: str
+    units: str
+    unit_names: Optional[dict]
+    stages: list
+    notes: list
+    stop_rules: list
+    t_end: float
+    time_unit: str
+    not_checked: list
+
+
+def explain(scenario, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (), trust_plugins: bool = False,
+            messages: Optional[Messages] = None) -> Explanation:
+    """The per-step pipeline a scenario assembles (its stages, notes and stopping rules)."""
+    messages = messages_or_quiet(messages)
+    load_plugins(plugins, messages)
+    sc, built = load_checked(scenario, override_list(overrides), messages, trust_plugins=trust_plugins)
+    names = {k: sc.unit(k) for k in ("length", "stress", "time", "speed")} if sc.physical else None
+    return Explanation(name=sc.name, description=sc.description, units=sc.units, unit_names=names,
+                       stages=[str(stage) for stage in built.effects], notes=list(built.notes),
+                       stop_rules=[r["rule"] for r in sc.stop.rules], t_end=sc.stop.t_end,
+                       time_unit=sc.unit("time") if sc.physical else "", not_checked=list(sc.unloaded_plugins))
+
+
+@dataclass
+class Shipped:
+    """The shipped scenarios: ``entries`` (name, file, figure, shows) and the ``folder`` they are in."""
+
+    entries: list
+    folder: Path
+
+
+def shipped_scenarios() -> Shipped:
+    """The shipped scenarios (``tipcli scenarios``)."""
+    try:
+        return Shipped(entries=list(shipped_catalogue()), folder=scenarios_folder())
+    except ShippedError as exc:
+        raise CommandError(str(exc)) from None
+
+
+def copy_scenario(name: str, folder: PathLike = ".") -> list[Path]:
+    """Write an editable copy of a shipped scenario, and the files it needs, into ``folder``
+    (nothing that exists is replaced); returns the files written, the scenario first."""
+    try:
+        return copy_shipped(name, folder)
+    except ShippedError as exc:
+        raise CommandError(str(exc)) from None
+
+
+@dataclass
+class Catalogue:
+    """The registered profiles and stopping rules (``rows``: kind, name, source, parameters,
+    summary); ``disabled``: why plugins are not loaded, if they are not."""
+
+    rows: list
+    disabled: Optional[str]
+    warnings: list = field(default_factory=list)
+
+
+def plugin_catalogue(plugins: Sequence[PathLike] = (), messages: Optional[Messages] = None) -> Catalogue:
+    """Every registered profile and stopping rule with its source and parameters, after loading
+    the installed plugins and ``plugins``."""
+    messages = messages_or_quiet(messages)
+    load_plugins(plugins, messages)
+    return Catalogue(rows=plugin_rows(), disabled=disabled_reason(), warnings=messages.warnings)
+
+
+def version() -> str:
+    """tipcli's version."""
+    return __version__
+
+
+def scenario_names() -> list[str]:
+    """The shipped scenarios' names (none where the shipped folder cannot be read)."""
+    try:
+        return list(shipped_names())
+    except ShippedError:
+        return []

@@ -1,0 +1,260 @@
+"""The studies made of many runs: the work-precision study (``tipcli accuracy``), a parameter
+sweep, a fit to observed outlines and the paper's figures."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Optional, Sequence, Union
+
+from .. import accuracy as acc
+from .. import fitting
+from ..analysis.anisotropy import AnisotropyError, read_observations
+from ..errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted, ScenarioError
+from ..paper import Settings, normalize_ids, write_paper
+from ..sweep import SweepError
+from ..sweep.command import SweepOptions, run_sweep
+from ..sweep.design import toml_value
+from .common import (Messages, Overrides, PathLike, claimed, load_checked, load_plugins, messages_or_quiet,
+                     override_list, quantity, scenario_file, write_into)
+
+Ladder = Union[str, Sequence[float], None]
+
+
+def _ladder(value: Ladder, default: tuple, cast) -> tuple:
+    """A ladder given as numbers or as comma-separated text ("11,21,41")."""
+    if value is None:
+        return default
+    try:
+        items = value.split(",") if isinstance(value, str) else value
+        return tuple(cast(v) for v in items if str(v).strip())
+    except ValueError:
+        raise CommandError(f"cannot read the ladder {value!r}: give comma-separated numbers") from None
+
+
+def work_precision(scenario, overrides: Overrides = None, *, quick: bool = False, paper_points: Ladder = None,
+                   spectral_points: Ladder = None, tolerances: Ladder = None, t_end=None, target: float = 1e-4,
+                   out=None, overwrite: bool = False, plugins=(), messages: Optional[Messages] = None, log=None,
+                   set: Overrides = None):  # noqa: A002 - the old spelling
+    """A work-precision study of both schemes (tipcli.accuracy.Study: rows, reference, report;
+    ``written``: its folder). ``t_end``: a number or a quantity ("5 min"). ``out``: also write
+    accuracy.csv and accuracy.png there ("default": runs/<name>-accuracy/). ``log``: where the
+    study's progress goes (default: ``messages.out``)."""
+    messages = messages_or_quiet(messages)
+    load_plugins(plugins, messages)
+    wanted = override_list(overrides if overrides is not None else set)
+    sc, _ = load_checked(scenario, wanted, messages)
+    with (claimed(None if out == "default" else out, Path("runs") / f"{sc.name}-accuracy", "accuracy", overwrite)
+          if out is not None else _no_folder()) as folder:
+        stop = quantity(t_end, "time", sc.physical, "--t-end")
+        if stop is not None and not (0 < stop < float("inf")):
+            raise CommandError("--t-end: must be a positive, finite time")
+        pp = _ladder(paper_points, acc.QUICK_PAPER if quick else acc.DEFAULT_PAPER, int)
+        spp = _ladder(spectral_points, acc.QUICK_SPECTRAL if quick else acc.DEFAULT_SPECTRAL, int)
+        tols = _ladder(tolerances, acc.QUICK_TOLERANCES if quick else acc.DEFAULT_TOLERANCES, float)
+        messages.out(f"work-precision study of {sc.name}: paper N = {', '.join(map(str, pp))}; spectral N = "
+                     f"{', '.join(map(str, spp))} x tolerance {', '.join(f'{t:g}' for t in tols)}")
+        try:
+            st = acc.study(sc.file, list(sc.overrides), pp, spp, tols, t_end=stop, target=target,
+                           log=log or messages.out)
+        except acc.AccuracyError as exc:
+            raise CommandError(str(exc)) from None
+        messages.out(f"error against: {st.reference['description']}")
+        for line in acc.report_lines(st):
+            messages.out(line)
+        st.written, st.problems = None, []
+        if folder is not None:
+            st.written = write_into(folder, lambda f: acc.write_study(st, f, sc.name), messages)
+            st.problems = list(folder.problems)
+    return st
+
+
+class _no_folder:
+    """The context of a study that writes nothing: its folder is None."""
+
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return False
+
+
+def _axes(table) -> list[str]:
+    """Sweep axes given as {key: values} or as "K=v1,v2" strings."""
+    if table is None:
+        return []
+    if isinstance(table, Mapping):
+        return [f"{k}={','.join(toml_value(v) for v in values)}" for k, values in table.items()]
+    return [table] if isinstance(table, str) else [str(v) for v in table]
+
+
+def parameter_sweep(scenario, *, grid=None, zipped=None, ranges=None, samples: Optional[int] = None,
+                    seed: Optional[int] = None, overrides: Overrides = None, out: Optional[PathLike] = None,
+                    workers: Optional[int] = None, executor: Optional[str] = None, scheduler: Optional[str] = None,
+                    resume: bool = False, fail_fast: bool = False, overwrite: bool = False,
+                    plots: Optional[bool] = None, gallery: bool = True, progress: str = "none", plugins=(),
+                    messages: Optional[Messages] = None, set: Overrides = None):  # noqa: A002 - the old spelling
+    """Run a parameter sweep (tipcli.sweep.command.SweepOutcome: its folder, members, records and
+    ``exit_code``).
+
+    ``grid``/``zipped``: dotted key -> values (or "K=v1,v2" strings), as ``--grid``/``--zip``;
+    ``ranges`` ("K=lo:hi") with ``samples`` random members; without any, the scenario's own
+    ``[sweep]`` table. ``plots``: each member's PNGs (None: the ``[sweep]`` table's
+    ``member_figures``, false by default); ``gallery``: the sweep's gallery.png.
+    """
+    messages = messages_or_quiet(messages)
+    load_plugins((), messages)  # installed plugins: the scenario is read here before the workers read it
+    kind = executor if executor is not None else ("dask" if scheduler else "local")
+    opts = SweepOptions(scenario=scenario_file(scenario), out=Path(out) if out is not None else None,
+                        grid=_axes(grid), zipped=_axes(zipped), ranges=_axes(ranges), samples=samples, seed=seed,
+                        sets=override_list(overrides if overrides is not None else set), workers=workers,
+                        executor=kind, scheduler=scheduler, resume=resume, fail_fast=fail_fast, progress=progress,
+                        overwrite=overwrite, plots=plots, gallery=gallery, plugins=list(plugins or []))
+    try:
+        return run_sweep(opts)
+    except SweepError as exc:
+        raise CommandError(str(exc)) from None
+    except KeyboardInterrupt as exc:  # before or after the members ran
+        if isinstance(exc, Interrupted):
+            raise
+        raise Interrupted("interrupted") from None
+
+
+def _free_items(free) -> list[str]:
+    if isinstance(free, Mapping):
+        return [f"{k}={float(lo)!r}:{float(hi)!r}" for k, (lo, hi) in free.items()]
+    return [free] if isinstance(free, str) else [str(v) for v in free]
+
+
+def _fit_progress(messages: Messages, starts: int, quiet: bool):
+    """The fit's callbacks: one line per iteration and per start on ``messages.err``."""
+    def on_iteration(info):
+        if not quiet:
+            stage = f"stage {info['stage']}/{info['stages']}, " if info.get("stages", 1) > 1 else ""
+            messages.err(f"  {stage}iteration {info['iteration']}: misfit {info['cost']:.6g}, runs {info['runs']}, "
+                         f"{info['seconds']:.1f} s")
+
+    def on_start_done(i, record):
+        if not quiet and starts > 1:
+            state = "failed: " + record.get("message", "") if record.get("x") is None else f"misfit {record['cost']:.6g}"
+            messages.err(f"  start {i + 1}/{starts}: {state} ({record.get('runs', 0)} runs)")
+
+    return on_iteration, on_start_done
+
+
+@dataclass
+class _FitRequest:
+    starts: int
+    seed: int
+    workers: Optional[int]
+    executor: str
+    scheduler: Optional[str]
+    quiet: bool
+
+
+def _run_fit(problem, sc, req: _FitRequest, messages: Messages):
+    on_iteration, on_start_done = _fit_progress(messages, req.starts, req.quiet)
+    if not req.quiet:
+        obs = problem.obs
+        messages.err(f"tipcli: fitting {', '.join(problem.keys)} of {sc.name} to {len(obs.t)} points at "
+                     f"{len(obs.times)} times" + (f" and {len(obs.speed)} tip speeds" if len(obs.speed) else ""))
+    try:
+        return fitting.run_fit(problem, starts=req.starts, seed=req.seed, workers=req.workers, executor=req.executor,
+                               scheduler=req.scheduler, on_iteration=on_iteration, on_start_done=on_start_done)
+    except fitting.RunFailed as exc:
+        raise CommandError(f"{sc.file}: {exc}", EXIT_NUMERICAL) from None
+    except SweepError as exc:  # an executor that cannot start (a missing dask, a scheduler away)
+        raise CommandError(str(exc)) from None
+    except KeyboardInterrupt:
+        raise Interrupted("interrupted; nothing was written") from None
+
+
+def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_speeds: Optional[PathLike] = None,
+        align: str = "shift", starts: int = 1, seed: int = 0, workers: Optional[int] = None,
+        executor: Optional[str] = None, scheduler: Optional[str] = None, sigma=None, speed_sigma=None,
+        out: Optional[PathLike] = None, overwrite: bool = False, plots: bool = True, progress: str = "none",
+        plugins=(), messages: Optional[Messages] = None, set: Overrides = None):  # noqa: A002 - the old spelling
+    """Fit scenario keys to observed outlines at several times (tipcli.fitting.FitResult).
+
+    ``free``: {"wall.flow_coupling": (0.1, 0.9)} or ["wall.flow_coupling=0.1:0.9"] (bounds in
+    the scenario's units; the start is the scenario's value). ``data``: CSV t,r,z[,sigma];
+    ``tip_speeds``: CSV t,speed[,sigma]; ``sigma``/``speed_sigma``: numbers or quantities.
+    ``out``: also write fit.json, fit.csv, residuals.csv, scenario.toml and fit.png there
+    ("default": runs/<name>-fit/; see docs/fitting.md). ``progress``: "none" or a line per
+    iteration on ``messages.err``.
+    """
+    messages = messages_or_quiet(messages)
+    wanted = override_list(overrides if overrides is not None else set)
+    load_plugins(plugins, messages)
+    sc, _ = load_checked(scenario, wanted, messages, build=False)
+    point_sigma = quantity(sigma, "length", sc.physical, "--sigma")
+    v_sigma = quantity(speed_sigma, "speed", sc.physical, "--speed-sigma")
+    if workers is not None and workers < 1:
+        raise CommandError(f"--workers {workers}: give at least 1")
+    problem = fitting.prepare(sc.file, Path(data), _free_items(free), set=wanted, speeds=tip_speeds, align=align,
+                              plugins=[str(p) for p in plugins or []], sigma=point_sigma, speed_sigma=v_sigma,
+                              starts=starts, seed=seed)
+    for note in problem.notes:
+        messages.note(note)
+    kind = executor if executor is not None else ("dask" if scheduler else "local")
+    req = _FitRequest(starts, seed, workers, kind, scheduler, progress == "none")
+    if out is None:
+        result = _run_fit(problem, sc, req, messages)
+        result.written = None
+        return result
+    with claimed(None if out == "default" else out, Path("runs") / f"{sc.name}-fit", "fit", overwrite) as folder:
+        result = _run_fit(problem, sc, req, messages)
+        result.written = write_into(folder, lambda f: fitting.write_fit(result, f, plots=plots), messages)
+        result.problems = list(folder.problems)
+    return result
+
+
+@dataclass
+class Paper:
+    """The paper's figures made: ``figures`` (each with ``id``, ``holds``, ``error``), the folder
+    ``written`` (index.md, paper.json, each figure's PNG and CSV tables)."""
+
+    figures: list
+    written: Path
+    problems: list = field(default_factory=list)
+
+    @property
+    def held(self) -> list:
+        return [f for f in self.figures if f.holds]
+
+    @property
+    def exit_code(self) -> int:
+        """3 when a figure could not be made, else 0."""
+        return EXIT_NUMERICAL if any(f.error for f in self.figures) else 0
+
+
+def paper(figures: Optional[Sequence[str]] = None, *, out=None, quick: bool = False,
+          observed: Optional[PathLike] = None, overwrite: bool = False,
+          messages: Optional[Messages] = None) -> Paper:
+    """Every figure of Dumais et al. (2006) (or those of ``figures``: "5", "8", "10A", ...) from
+    the shipped scenarios, with the checks of the paper's claims, written into ``out``
+    (default runs/paper/)."""
+    messages = messages_or_quiet(messages)
+    try:
+        ids = normalize_ids(figures)
+    except ValueError as exc:
+        raise CommandError(f"--figure: {exc}") from None
+    if observed is not None:
+        try:
+            read_observations(Path(observed))
+        except AnisotropyError as exc:
+            raise CommandError(f"--observed: {exc}") from None
+    settings = Settings(quick=quick)
+    made: list = []
+
+    def write(folder):
+        made.extend(write_paper(folder, ids, settings, Path(observed) if observed else None, log=messages.err)[1])
+
+    try:
+        messages.err(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}")
+        with claimed(None if out in (None, "default") else out, Path("runs") / "paper", "paper", overwrite) as folder:
+            written = write_into(folder, write, messages)
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept
+        if isinstance(exc, Interrupted):
+            raise
+        raise Interrupted("interrupted; nothing was written") from None
+    return Paper(figures=made, written=written, problems=list(folder.problems))

@@ -118,3 +118,47 @@ def test_docs_model_md_names_every_module():
         if f"`{name}`" not in text and name not in text and not (short and f"`{short}`" in text):
             missing.append(str(rel))
     assert missing == []
+
+
+def _top_imports(path: Path) -> set:
+    """The modules a file imports (at any depth of its code), by their absolute names."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = "tipcli" + (f".{node.module}" if node.module else "")
+                found |= {f"{base}.{a.name}" if not node.module else base for a in node.names}
+            else:
+                found.add(node.module or "")
+    return found
+
+
+def test_the_command_line_imports_only_the_api():
+    """cli.py parses options, prints and maps errors to exit codes: every command's work is a
+    function of tipcli.api (its own typer helpers, cli_coercion, beside it)."""
+    allowed_tipcli = {"tipcli.api", "tipcli.cli_coercion"}
+    stdlib = {"__future__", "signal", "sys", "contextlib", "pathlib", "typing"}
+    imports = _top_imports(ROOT / "cli.py")
+    ours = {m for m in imports if m.split(".")[0] == "tipcli"}
+    others = {m.split(".")[0] for m in imports - ours}
+    assert ours == allowed_tipcli, ours
+    assert others <= stdlib | {"typer", "rich"}, others - stdlib
+    assert "tipcli.api" in ours
+
+
+def test_the_api_finds_every_name_in_one_table():
+    """tipcli.api imports no use case at import time (only the light errors module) and every
+    name of its table resolves."""
+    import tipcli.api as api
+
+    assert _top_imports(ROOT / "api.py") & {m for m in _modules()} <= {"tipcli.errors"}
+    for name in api.TABLE:
+        assert getattr(api, name) is not None, name
+    import inspect
+
+    for name in ("simulate", "steady", "fit", "work_precision", "parameter_sweep", "infer", "outline",
+                 "anisotropy", "paper", "check", "explain", "load"):
+        parameters = inspect.signature(getattr(api, name)).parameters
+        assert not set(parameters) & {"set", "open", "input", "type", "id", "range", "zip"}, name

@@ -62,6 +62,8 @@ def __getattr__(name: str):
     except KeyError:
         raise AttributeError(f"module 'tipcli.api' has no attribute {name!r}") from None
     value = getattr(importlib.import_module(module), attribute)
+    if module.startswith("tipcli.usecases.") and not name.startswith("_"):
+        value.__module__ = __name__  # its public home (pickling and help find it here too)
     globals()[name] = value  # found once
     return value
 

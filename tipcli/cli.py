@@ -196,7 +196,7 @@ def _print_run(result) -> None:
     typer.echo(f"results in {result.written}")
     _problems(result)
     if result.status == "failed":
-        d = result.run.diagnosis or {}
+        d = result.diagnosis
         where = "" if d.get("where_s") is None else f" at s = {d['where_s']:.4g}"
         if d.get("plugin"):
             _fail(f"plugin error, the run stopped at t = {d.get('time'):.6g}: {d.get('what')}", EXIT_NUMERICAL)

@@ -236,3 +236,16 @@ def checked_cost(sc, built, messages: Optional[Messages] = None):
     if why is not None:
         raise ScenarioError(sc.file, "numerics.points", why)
     return cost
+
+
+def given_overrides(overrides: Overrides, old: dict, function: str) -> Overrides:
+    """``overrides``, or the same given by its old spelling ``set=`` (which shadowed a builtin;
+    still taken), from a function's other keywords ``old``."""
+    unknown = sorted(k for k in old if k != "set")
+    if unknown:
+        raise TypeError(f"{function}() got an unexpected keyword argument {unknown[0]!r}")
+    if "set" not in old:
+        return overrides
+    if overrides is not None:
+        raise TypeError(f"{function}() got both overrides= and its old spelling set=")
+    return old["set"]

@@ -10,14 +10,14 @@ from typing import Any, Optional
 from ..accuracy import (AccuracyError, accuracy_report, error_estimate_of_request, miss_line, misses, reachable,
                         rerun_from, run_error_estimate, run_to_accuracy)
 from ..crosscheck import cross_check as run_cross_check
-from ..errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted, ScenarioError
+from ..errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted
 from ..output.writer import run_tables, summary_dict, write_run_folder
 from ..progress import make_progress
 from ..results import read_run, result_html, result_repr
 from ..run import simulate as step_loop
 from ..scenario.build import build
 from ..scenario.load import Scenario
-from .common import (Messages, Overrides, PathLike, checked_cost, claimed, load_checked, load_plugins,
+from .common import (Messages, given_overrides, Overrides, PathLike, checked_cost, claimed, load_checked, load_plugins,
                      messages_or_quiet, override_list, write_into)
 
 DEFAULT = "default"  # ``out=DEFAULT``: the command line's folder, runs/<name>/
@@ -72,6 +72,13 @@ class Result:
         if self.status == "interrupted":
             return EXIT_INTERRUPTED
         return 4 if self.problems else 0
+
+    @property
+    def diagnosis(self) -> dict:
+        """Why and where a failed run failed (``what``, ``time``, ``where_s``, ``plugin``); {} otherwise."""
+        if self.run is not None:
+            return dict(self.run.diagnosis or {})
+        return dict(self.summary.get("diagnosis") or {})
 
     @property
     def tip_speed(self) -> Optional[float]:
@@ -236,7 +243,7 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
              overwrite: bool = False, plots: bool = True, fields: bool = True, accuracy: Optional[float] = None,
              max_tries: int = 4, cross_check: bool = False, max_seconds: Optional[float] = None,
              max_memory_mb: Optional[float] = None, plugins=(), figures=None,
-             messages: Optional[Messages] = None, set: Overrides = None) -> Result:  # noqa: A002 - old spelling
+             messages: Optional[Messages] = None, **old) -> Result:
     """Run a scenario (a path, a shipped scenario's name, a dict or a loaded Scenario); returns its
     Result (a failed run too: ``status``, ``exit_code``).
 
@@ -249,7 +256,7 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
     (``tipcli.output.figure_process.FigureSink``; None: figures drawn in this process).
     Raises ScenarioError or CommandError (``exit_code``) for input refused before the run."""
     messages = messages_or_quiet(messages)
-    wanted = override_list(overrides if overrides is not None else set) + budget_overrides(max_seconds, max_memory_mb)
+    wanted = override_list(given_overrides(overrides, old, "simulate")) + budget_overrides(max_seconds, max_memory_mb)
     if isinstance(scenario, Scenario) and not wanted and not plugins:
         sc, built = scenario, build(scenario)
     else:

@@ -16,12 +16,12 @@ from ..shipped import catalogue as shipped_catalogue
 from ..shipped import copy as copy_shipped
 from ..shipped import names as shipped_names
 from ..shipped import scenarios_folder
-from .common import (Messages, Overrides, PathLike, checked_cost, load_checked, load_plugins, load_source,
+from .common import (Messages, given_overrides, Overrides, PathLike, checked_cost, load_checked, load_plugins, load_source,
                      messages_or_quiet, override_list)
 
 
 def load(source, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (),
-         base_dir: Optional[PathLike] = None, set: Overrides = None):  # noqa: A002 - the old spelling
+         base_dir: Optional[PathLike] = None, **old):
     """A validated scenario from a TOML file (or a shipped scenario's name: "fucus"), a dict of the
     same tables, or another scenario.
 
@@ -35,7 +35,7 @@ def load(source, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (
             load_file(f)
         except PluginError as exc:
             raise ScenarioError(Path(f), "plugins", str(exc)) from None
-    return load_source(source, override_list(overrides if overrides is not None else set), base_dir=base_dir)
+    return load_source(source, override_list(given_overrides(overrides, old, "load")), base_dir=base_dir)
 
 
 @dataclass

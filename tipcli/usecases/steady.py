@@ -16,7 +16,7 @@ from ..plugin_failures import PluginFailure
 from ..profiles import FractionOfMinEffective, SteadyExtensibility
 from ..scenario.build import build
 from ..scenario.load import Scenario
-from .common import (Messages, Overrides, PathLike, claimed, interrupted, load_checked, load_plugins,
+from .common import (Messages, given_overrides, Overrides, PathLike, claimed, interrupted, load_checked, load_plugins,
                      messages_or_quiet, override_list, quantity, write_into)
 
 
@@ -66,7 +66,7 @@ FULL_STEADY_MAX_DEFAULT_POINTS = 65  # a scenario of the paper scheme may have h
 
 def steady(scenario, overrides: Overrides = None, *, mode: str = "analytic", tip_speed=None, points: int = 2001,
            collocation: Optional[int] = None, tolerance: Optional[float] = None, out=None, overwrite: bool = False,
-           plugins=(), messages: Optional[Messages] = None, set: Overrides = None) -> SteadyResult:  # noqa: A002
+           plugins=(), messages: Optional[Messages] = None, **old) -> SteadyResult:
     """The steady tip of a scenario (see SteadyResult); raises ScenarioError when it has none.
     ``tip_speed``: a number or (in physical units) a quantity such as "5 um/min".
     ``collocation``: the points of the full solve (default: the scenario's numerics.points, so
@@ -76,7 +76,7 @@ def steady(scenario, overrides: Overrides = None, *, mode: str = "analytic", tip
     says whether). ``out``: also write profile.csv, summary.json and shape.png there
     (``"default"``: runs/<name>-steady/ or runs/<name>-steady-full/)."""
     messages = messages_or_quiet(messages)
-    wanted = override_list(overrides if overrides is not None else set)
+    wanted = override_list(given_overrides(overrides, old, "steady"))
     if isinstance(scenario, Scenario) and not wanted and not plugins:
         sc = scenario
     else:

@@ -4,17 +4,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Optional, Sequence, Union
+from typing import Mapping, Optional, Sequence, Union
 
 from .. import accuracy as acc
 from .. import fitting
 from ..analysis.anisotropy import AnisotropyError, read_observations
-from ..errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted, ScenarioError
+from ..errors import EXIT_NUMERICAL, CommandError, Interrupted
 from ..paper import Settings, normalize_ids, write_paper
 from ..sweep import SweepError
 from ..sweep.command import SweepOptions, run_sweep
 from ..sweep.design import toml_value
-from .common import (Messages, Overrides, PathLike, claimed, load_checked, load_plugins, messages_or_quiet,
+from .common import (Messages, given_overrides, Overrides, PathLike, claimed, load_checked, load_plugins, messages_or_quiet,
                      override_list, quantity, scenario_file, write_into)
 
 Ladder = Union[str, Sequence[float], None]
@@ -34,14 +34,14 @@ def _ladder(value: Ladder, default: tuple, cast) -> tuple:
 def work_precision(scenario, overrides: Overrides = None, *, quick: bool = False, paper_points: Ladder = None,
                    spectral_points: Ladder = None, tolerances: Ladder = None, t_end=None, target: float = 1e-4,
                    out=None, overwrite: bool = False, plugins=(), messages: Optional[Messages] = None, log=None,
-                   set: Overrides = None):  # noqa: A002 - the old spelling
+                   **old):
     """A work-precision study of both schemes (tipcli.accuracy.Study: rows, reference, report;
     ``written``: its folder). ``t_end``: a number or a quantity ("5 min"). ``out``: also write
     accuracy.csv and accuracy.png there ("default": runs/<name>-accuracy/). ``log``: where the
     study's progress goes (default: ``messages.out``)."""
     messages = messages_or_quiet(messages)
     load_plugins(plugins, messages)
-    wanted = override_list(overrides if overrides is not None else set)
+    wanted = override_list(given_overrides(overrides, old, "work_precision"))
     sc, _ = load_checked(scenario, wanted, messages)
     with (claimed(None if out == "default" else out, Path("runs") / f"{sc.name}-accuracy", "accuracy", overwrite)
           if out is not None else _no_folder()) as folder:
@@ -92,7 +92,7 @@ def parameter_sweep(scenario, *, grid=None, zipped=None, ranges=None, samples: O
                     workers: Optional[int] = None, executor: Optional[str] = None, scheduler: Optional[str] = None,
                     resume: bool = False, fail_fast: bool = False, overwrite: bool = False,
                     plots: Optional[bool] = None, gallery: bool = True, progress: str = "none", plugins=(),
-                    messages: Optional[Messages] = None, set: Overrides = None):  # noqa: A002 - the old spelling
+                    messages: Optional[Messages] = None, **old):
     """Run a parameter sweep (tipcli.sweep.command.SweepOutcome: its folder, members, records and
     ``exit_code``).
 
@@ -106,7 +106,7 @@ def parameter_sweep(scenario, *, grid=None, zipped=None, ranges=None, samples: O
     kind = executor if executor is not None else ("dask" if scheduler else "local")
     opts = SweepOptions(scenario=scenario_file(scenario), out=Path(out) if out is not None else None,
                         grid=_axes(grid), zipped=_axes(zipped), ranges=_axes(ranges), samples=samples, seed=seed,
-                        sets=override_list(overrides if overrides is not None else set), workers=workers,
+                        sets=override_list(given_overrides(overrides, old, "parameter_sweep")), workers=workers,
                         executor=kind, scheduler=scheduler, resume=resume, fail_fast=fail_fast, progress=progress,
                         overwrite=overwrite, plots=plots, gallery=gallery, plugins=list(plugins or []))
     try:
@@ -172,7 +172,7 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
         align: str = "shift", starts: int = 1, seed: int = 0, workers: Optional[int] = None,
         executor: Optional[str] = None, scheduler: Optional[str] = None, sigma=None, speed_sigma=None,
         out: Optional[PathLike] = None, overwrite: bool = False, plots: bool = True, progress: str = "none",
-        plugins=(), messages: Optional[Messages] = None, set: Overrides = None):  # noqa: A002 - the old spelling
+        plugins=(), messages: Optional[Messages] = None, **old):
     """Fit scenario keys to observed outlines at several times (tipcli.fitting.FitResult).
 
     ``free``: {"wall.flow_coupling": (0.1, 0.9)} or ["wall.flow_coupling=0.1:0.9"] (bounds in
@@ -183,7 +183,7 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
     iteration on ``messages.err``.
     """
     messages = messages_or_quiet(messages)
-    wanted = override_list(overrides if overrides is not None else set)
+    wanted = override_list(given_overrides(overrides, old, "fit"))
     load_plugins(plugins, messages)
     sc, _ = load_checked(scenario, wanted, messages, build=False)
     point_sigma = quantity(sigma, "length", sc.physical, "--sigma")

@@ -20,7 +20,6 @@ from ..plugins import PluginError, load_file, load_installed
 from ..scenario.load import Scenario, apply_overrides, load_scenario, load_scenario_plugins, parse_scenario
 from ..scenario.ranges import range_warnings
 from ..shipped import ShippedError, scenario_path
-from ..sweep.design import toml_value
 from ..units import UnitError, convert
 from .values import plain_value
 
@@ -67,6 +66,10 @@ def override_list(values: Overrides) -> list[str]:
     if values is None:
         return []
     if isinstance(values, Mapping):
+        # imported here: only a Python caller's dict needs it, and the sweep package takes 0.1 s
+        # of every command's start-up on this machine
+        from ..sweep.design import toml_value
+
         return [f"{key}={toml_value(plain_value(str(key), value))}" for key, value in values.items()]
     if isinstance(values, str):
         return [values]
@@ -181,14 +184,6 @@ def write_into(folder, write: Callable, messages: Messages) -> Path:
     for note in folder.notes:
         messages.note(note)
     return folder.path
-
-
-def figure_problems_error(folder) -> Optional[CommandError]:
-    """The error (exit 4) of figures that could not be drawn, or None."""
-    if not folder.problems:
-        return None
-    return CommandError(f"some figures could not be drawn (the tables in {folder.path} are complete): "
-                        + "; ".join(folder.problems), EXIT_OUTPUT)
 
 
 def quantity(text: Optional[Union[str, float]], kind: str, physical: bool, option: str) -> Optional[float]:

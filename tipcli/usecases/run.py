@@ -1,5 +1,11 @@
 """``tipcli run`` and ``tipcli.simulate``: load, check the cost, run (to an accuracy, with a
-cross-check), estimate the run's own error, write the folder; and the Result it returns."""
+cross-check), estimate the run's own error, write the folder; and the Result it returns.
+
+Three imports are made where they are used, for the start-up of ``tipcli run`` (each is a few
+hundredths of a second, a tenth on a busy machine, that the main job does not need): the
+cross-check (``--cross-check`` only) and the result's repr and tables (``tipcli.results``: a
+Python caller's).
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -9,11 +15,9 @@ from typing import Any, Optional
 
 from ..accuracy import (AccuracyError, accuracy_report, error_estimate_of_request, miss_line, misses, reachable,
                         rerun_from, run_error_estimate, run_to_accuracy)
-from ..crosscheck import cross_check as run_cross_check
 from ..errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted
 from ..output.writer import run_tables, summary_dict, write_run_folder
 from ..progress import make_progress
-from ..results import read_run, result_html, result_repr
 from ..run import simulate as step_loop
 from ..scenario.build import build
 from ..scenario.load import Scenario
@@ -55,9 +59,13 @@ class Result:
     progress_shown: bool = False  # a progress display has said how the run ended
 
     def __repr__(self) -> str:
+        from ..results import result_repr
+
         return result_repr(self)
 
     def _repr_html_(self) -> str:
+        from ..results import result_html
+
         return result_html(self)
 
     @property
@@ -139,6 +147,8 @@ def open_run(path: PathLike) -> Result:
     """A run folder tipcli wrote (``tipcli run``, ``simulate(out=...)``, ``Result.write``) read
     back as a Result: its tables, summary, units and outlines (``tipcli.open``). Raises
     ``tipcli.results.ResultsError`` (a ValueError) for a folder that is not one."""
+    from ..results import read_run
+
     return Result(**read_run(path))
 
 
@@ -207,6 +217,8 @@ def _said_after_the_run(sc, built, run, req: _Request, messages: Messages) -> Op
     if missed is not None:
         messages.warning(miss_line(estimate))
     if req.cross_check:
+        from ..crosscheck import cross_check as run_cross_check
+
         check = run_cross_check(sc.file, list(sc.overrides), sc.numerics.scheme, run, log=messages.err)
         built.notes.append(check.note())
         (messages.warning if check.disagrees else messages.note)(check.note())

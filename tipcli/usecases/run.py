@@ -8,7 +8,7 @@ Python caller's).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from contextlib import nullcontext
 from typing import Any, Optional
@@ -18,6 +18,7 @@ from ..accuracy import (AccuracyError, accuracy_report, error_estimate_of_reques
 from ..errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted
 from ..output.writer import run_tables, summary_dict, write_run_folder
 from ..progress import make_progress
+from ..provenance import provenance as current_provenance
 from ..run import simulate as step_loop
 from ..scenario.build import build
 from ..scenario.load import Scenario
@@ -27,7 +28,6 @@ from .common import (Messages, given_overrides, Overrides, PathLike, checked_cos
 DEFAULT = "default"  # ``out=DEFAULT``: the command line's folder, runs/<name>/
 
 
-@dataclass(repr=False)
 class Result:
     """A finished run: its status, the arrays of its last state and its history.
 
@@ -39,24 +39,27 @@ class Result:
     A result read back from a folder (``tipcli.open``) has no ``built``/``run``.
     """
 
-    status: str
-    stop_reason: str
-    scheme: str
-    units: dict
-    profile: dict
-    history: dict
-    outlines: list
-    summary: dict
-    built: Any = None
-    run: Any = None
-    written: Optional[Path] = None
-    notes: list = field(default_factory=list)
-    warnings: list = field(default_factory=list)
-    problems: list = field(default_factory=list)
-    accuracy_target: Optional[float] = None  # the accuracy the run was asked for
-    accuracy_miss: Optional[str] = None  # why that accuracy was not met
-    estimate_miss: Optional[dict] = None  # the run's own error estimate, where it misses the stated accuracy
-    progress_shown: bool = False  # a progress display has said how the run ended
+    def __init__(self, status: str, stop_reason: str, scheme: str, units: dict, profile: dict, history: dict,
+                 outlines: list, summary: Optional[dict] = None, built: Any = None, run: Any = None,
+                 written: Optional[Path] = None, provenance: Optional[dict] = None):
+        self.status, self.stop_reason, self.scheme, self.units = status, stop_reason, scheme, units
+        self.profile, self.history, self.outlines = profile, history, outlines
+        self.built, self.run, self.written = built, run, written
+        self._summary, self._provenance = summary, provenance
+        self.notes: list = []
+        self.warnings: list = []
+        self.problems: list = []
+        self.accuracy_target: Optional[float] = None  # the accuracy the run was asked for
+        self.accuracy_miss: Optional[str] = None  # why that accuracy was not met
+        self.estimate_miss: Optional[dict] = None  # the run's own error estimate, where it misses the stated one
+        self.progress_shown = False  # a progress display has said how the run ended
+
+    @property
+    def summary(self) -> dict:
+        """What summary.json holds (made on first use: its provenance is the one written)."""
+        if self._summary is None and self.built is not None and self.run is not None:
+            self._summary = summary_dict(self.built, self.run, self._provenance)
+        return self._summary if self._summary is not None else {}
 
     def __repr__(self) -> str:
         from ..results import result_repr
@@ -133,14 +136,16 @@ class Result:
         return self.written
 
 
-def result_of(built, run) -> Result:
-    """The Result of a finished ``run`` of ``built``."""
+def result_of(built, run, provenance: Optional[dict] = None) -> Result:
+    """The Result of a finished ``run`` of ``built`` (its summary made on first use, with
+    ``provenance``: default this process's)."""
     sc = built.scenario
     profile, history = run_tables(built, run)
     outlines = [(snap.time, snap.r.copy(), snap.z.copy()) for snap in run.snapshots]
     return Result(status=run.status, stop_reason=run.stop_reason, scheme=sc.numerics.scheme,
                   units={k: sc.unit(k) for k in ("length", "stress", "time", "speed")}, profile=profile,
-                  history=history, outlines=outlines, summary=summary_dict(built, run), built=built, run=run)
+                  history=history, outlines=outlines, built=built, run=run,
+                  provenance=provenance if provenance is not None else current_provenance())
 
 
 def open_run(path: PathLike) -> Result:
@@ -238,7 +243,7 @@ def _write(result: Result, folder, plots: bool, fields: bool, figures, messages:
 
     def write(f):
         written["folder"] = write_run_folder(built, run, f, plots=plots, figures=process, fields=fields,
-                                             provenance=result.summary.get("provenance"))
+                                             provenance=result._provenance)
 
     try:
         path = write_into(folder, write, messages)

@@ -285,3 +285,14 @@ def test_the_figure_sink_is_handed_down_not_read_from_the_environment(monkeypatc
     import tipcli.cli as cli_module
 
     assert not hasattr(cli_module, "FIGURE_PROCESS")
+
+
+def test_the_command_line_imports_a_commands_module_only_when_it_runs():
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom tipcli.cli import app\n"
+            "try:\n    app(['--help'])\nexcept SystemExit:\n    pass\n"
+            "print(sorted(m for m in sys.modules if m.startswith('tipcli.usecases') or m in ('numpy', 'matplotlib')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    assert out.stdout.strip().splitlines()[-1] == "[]"

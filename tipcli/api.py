@@ -51,6 +51,7 @@ TABLE = {
     "FigureSink": ("tipcli.output.figure_process", "FigureSink"),
     "one_blas_thread_unless_set": ("tipcli.processes", "one_blas_thread_unless_set"),
     "_result": ("tipcli.usecases.run", "result_of"),  # the Result of a run made elsewhere (tipcli.paper)
+    "_override_list": ("tipcli.usecases.common", "override_list"),  # overrides as --set strings (tipcli.paper)
 }
 
 DEFAULT = "default"  # ``out=DEFAULT``: the command line's default folder (runs/<name>...)

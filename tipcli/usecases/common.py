@@ -162,12 +162,13 @@ def load_checked(source, overrides: list[str], messages: Messages, build: bool =
 
 @contextmanager
 def claimed(out: Optional[PathLike], default: Path, kind: str, overwrite: bool) -> Iterator:
-    """The output folder claimed before any work is done (CommandError when it is refused); the
+    """The output folder claimed before any work is done (OutputError, exit code 2, when it is refused); the
     claim is undone when nothing gets written (tipcli.output.folders has the policy)."""
     try:
         folder = claim(Path(out) if out is not None else default, kind, overwrite=overwrite)
-    except OutputError as exc:
-        raise CommandError(str(exc)) from None
+    except OutputError as exc:  # kept as it is (a Python caller may catch it), with its exit code
+        exc.exit_code = EXIT_INVALID
+        raise
     try:
         yield folder
     finally:

@@ -203,15 +203,6 @@ def quantity(text: Optional[Union[str, float]], kind: str, physical: bool, optio
         raise CommandError(f"{option}: {exc}") from None
 
 
-def unit_suffix(sc, kind: str) -> str:
-    """' um' etc. after a number of a physical scenario; '' in nondimensional ones."""
-    if not sc.physical:
-        return ""
-    if kind == "curvature":
-        return f" 1/{sc.unit('length')}"
-    return f" {sc.unit(kind)}"
-
-
 def resolve_scenario(source: PathLike) -> tuple[Path, Optional[str]]:
     """The scenario file ``source`` names and, where a bare name runs a shipped scenario while a
     file of that name is here, the note that says so (ScenarioError for neither)."""

@@ -342,7 +342,7 @@ def accuracy_command(
 @app.command(name="plugins", epilog=_examples('tipcli plugins', 'tipcli plugins --plugin my_profiles.py'))
 def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
     """List every registered profile and stopping rule with its source and parameters."""
-    from rich.console import Console
+    from rich.console import Console  # only this command prints a table: tipcli --help imports no rich
     from rich.table import Table
 
     with _ending():

@@ -157,7 +157,7 @@ def load_checked(source, overrides: list[str], messages: Messages, build: bool =
         messages.warning(f"{sc.file}: {text}")
         if built is not None:
             built.notes.append(f"warning: {text}")
-    return sc, built
+    return (built.scenario if built is not None else sc), built  # what runs (build leaves sc as it is)
 
 
 @contextmanager

@@ -275,7 +275,8 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
     messages = messages_or_quiet(messages)
     wanted = override_list(given_overrides(overrides, old, "simulate")) + budget_overrides(max_seconds, max_memory_mb)
     if isinstance(scenario, Scenario) and not wanted and not plugins:
-        sc, built = scenario, build(scenario)
+        built = build(scenario)
+        sc = built.scenario  # what runs (build leaves the loaded scenario as it is)
     else:
         load_plugins(plugins, messages)
         sc, built = load_checked(scenario, wanted, messages)

@@ -92,6 +92,12 @@ def reconsider_auto(sc, model, state, paper_accepts) -> list:
               and (p.what == "extensibility" or float(np.interp(p.x, state.s / state.s[-1], ext)) > 0.0)]
     if not inside or num.scheme != AUTO_PREFERENCE[0] or num.tolerance is not None or num.end_condition is not None:
         return found
+    from .core.elements import auto_reason  # the spectral scheme's elements take support edges
+
+    kept = auto_reason(model, state, sc.growth_zone.boundary == "follows-tip", inside)
+    if kept:
+        num.scheme_reason = kept
+        return found
     if not paper_accepts():
         num.scheme_reason += ("; the solution is not smooth at " + "; ".join(p.describe() for p in inside)
                               + ", where the spectral scheme converges slowly, but the paper scheme does not "

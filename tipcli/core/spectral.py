@@ -645,7 +645,8 @@ class SpectralStepper(Scheme):
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
-                 initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED, **unused):
+                 initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED,
+                 breaks: Optional[list] = None, **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
@@ -656,8 +657,18 @@ class SpectralStepper(Scheme):
         self.method = method
         self.max_step = np.inf if dt is None else float(dt)
         self.collocation = int(points) if points is not None else state.points
-        self.eq = ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition,
-                                 growth_length=state.growth_length)
+        self.breaks = self._element_breaks(model, state, boundary, end_condition) if breaks is None else list(breaks)
+        if self.breaks:
+            from .element_equations import ElementShapeEquations
+            from .elements import default_points
+
+            if points is None:
+                self.collocation = default_points(self.collocation, len(self.breaks) + 1)
+            self.eq = ElementShapeEquations(model, self.collocation, self.breaks, growth_length=state.growth_length)
+            self.collocation = self.eq.n
+        else:
+            self.eq = ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition,
+                                     growth_length=state.growth_length)
         ops = self.eq.ops
         self.x_out = np.linspace(0.0, 1.0, state.points)
         self._p_odd = ops.interpolation(self.x_out, ODD)
@@ -668,6 +679,8 @@ class SpectralStepper(Scheme):
         self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x, closed=self.closed)
         # d phi/dx = s_N kappa_s on the points, where the end slope is an unknown (else None)
         self._q = self.eq.ops.d_odd @ self._phi if self.eq.slope_form else None
+        if self.breaks:  # the patched element boundaries' slopes follow from the others
+            self._q = self.eq.full_slopes(self.eq.shape_vector(self._phi, self._q))
         self._z_tip = float(state.z[0])
         self._s_n = float(state.growth_length)
         self._solver = None
@@ -682,6 +695,16 @@ class SpectralStepper(Scheme):
         self._worst_tail = 0.0
         self._last_tail = 0.0  # ``resolution`` at the last solver step
         self._sync_state()
+
+    def _element_breaks(self, model, state, boundary, end_condition) -> list:
+        """Element boundaries at the support edges of the property profiles (``core.elements``)
+        for a zone of fixed length (follow-tip) with the extrapolated end condition; none where
+        the profiles have places the elements cannot take, which then stay with the global basis."""
+        if self.closed or boundary != FOLLOW_TIP or end_condition != EXTRAPOLATED:
+            return []
+        from .elements import element_breaks
+
+        return element_breaks(model, float(state.growth_length))[0]
 
     # -- state <-> vector --------------------------------------------------------------------
     @property
@@ -816,6 +839,10 @@ class SpectralStepper(Scheme):
         series coefficients (Chebyshev; trigonometric on a closed meridian) over the largest one
         (about 1e-6 or less for a resolved shape)."""
         phi = self._phi if phi is None else phi
+        if self.breaks:  # on elements: the worst element's tail over its own largest coefficient
+            from .elements import tail_ratio
+
+            return tail_ratio(self.eq.ops.pieces(phi, ODD))
         c = np.abs(self.eq.ops.coefficients(phi, ODD))
         top = c.max()
         if not np.isfinite(top) or top == 0.0:
@@ -833,6 +860,13 @@ class SpectralStepper(Scheme):
         bounds the truncation error when the coefficients decay geometrically; the time
         integrator's error (about ``tolerance``) comes on top of it."""
         kappa = self.curvature()
+        if self.breaks:  # on elements: the worst element's tail
+            from .elements import tail_sum
+
+            top = float(np.max(np.abs(kappa)))
+            if not np.isfinite(top) or top == 0.0:
+                return float("inf")
+            return tail_sum(self.eq.ops.pieces(kappa, EVEN)) / top
         c = np.abs(self.eq.ops.coefficients(kappa, EVEN))
         if self._q is None and not self.closed:  # kappa = d phi/ds has two degrees fewer than its interpolant
             c = c[:-2]
@@ -845,6 +879,8 @@ class SpectralStepper(Scheme):
         """Points at which phi's coefficient tail would fall to the tolerance, extrapolating the
         geometric decay of its odd Chebyshev coefficients over the upper half of the series."""
         phi = self._phi if phi is None else phi
+        if self.breaks:
+            return 2 * self.collocation
         c = np.abs(self.eq.ops.coefficients(phi, ODD))[1::2]
         top = c.max()
         tail = c[len(c) // 2:] / top
@@ -869,6 +905,10 @@ class SpectralStepper(Scheme):
         except NumericalInstability:  # the last state is not an outline: nothing to locate on it
             found = []
         inside = [p for p in found if 0.0 < p.x < 1.0 and p.cause != "kink at the pole"]
+        if self.breaks:  # the places at an element boundary are where the basis has its break
+            from .elements import covered
+
+            inside = [p for p in inside if not covered(p, self.breaks)]
         if inside:
             # docs/stability.md, "Where the solution is not smooth": measured on the cases of
             # tests/stability/cases, the paper scheme converges at about order 2 at a profile's
@@ -881,6 +921,8 @@ class SpectralStepper(Scheme):
                       f"use the paper scheme (numerics.scheme = \"paper\"; {how}; double numerics.points to "
                       "check it)"]
         why = "; ".join(p.describe() for p in found) if found else "a sharp feature or too few points"
+        if self.breaks:
+            why = f"on spectral elements with boundaries at x = {', '.join(f'{b.x:.3f}' for b in self.breaks)}; {why}"
         return [f"{head} ({why}); numerics.points = {self.suggested_points()} or more is suggested"]
 
     def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
@@ -990,6 +1032,11 @@ class SpectralStepper(Scheme):
         n = self.collocation
         where = ("uniform points of a trigonometric series (closed meridian; both poles exact by symmetry)"
                  if self.closed else "half-Chebyshev points (spectral; pole exact by symmetry)")
+        if self.breaks:
+            from .elements import describe_breaks
+
+            where = (f"nodes of {len(self.breaks) + 1} spectral elements (pole exact by symmetry) with boundaries at "
+                     + describe_breaks(self.breaks, self._s_n))
         return {"geometry": f"geometry: phi(s) at {n} {where}, written out at {self.state.points} uniform points",
                 "stepper": f"stepper: spectral (method of lines on the arc-length frame, {INTEGRATORS[self.method]}, "
                            f"tolerance {self.tolerance:g})"

@@ -1,0 +1,354 @@
+"""Spectral elements in s with their boundaries where a property profile's support ends.
+
+A global Chebyshev basis converges only algebraically where the shape is not smooth (MODEL.md
+section 10). Where a property profile has the edge of its support (a ``cos2`` window: the profile
+is exactly constant on one side, its second derivative jumps), and the profile does not change
+in time on a zone of fixed length, the place is fixed in x = s / s_N. This module puts an element
+boundary there: piecewise Chebyshev collocation on [0, b_1], [b_1, b_2], ..., [b_k, 1], the first
+element on the half-Chebyshev points of ``chebyshev.half_chebyshev`` (the pole exact by
+symmetry), the others on Chebyshev-Lobatto points. The unknowns are the slopes q = s_N kappa_s at
+the nodes, as in the global scheme (``spectral.ShapeEquations``); phi is their integral, so the
+outline is continuous and has no corner at an element boundary.
+
+Two kinds of boundary, by what the wall does there (docs/model.md section 11):
+
+- ``PATCHED``: the wall flows at the boundary (the extensibility is not zero there). The shape
+  equation is a diffusion of the curvature on both sides, its coefficients continuous with their
+  slope (a support edge: the profile and its slope are continuous, its curvature jumps), so
+  kappa_s and d kappa_s/ds are continuous and only d^2 kappa_s/ds^2 jumps. The boundary node
+  carries no equation of its own: its q follows from the continuity of dq/dx (patching).
+- ``UPWIND``: the extensibility vanishes at the boundary and beyond it (a support that ends inside
+  the zone). The diffusion vanishes there on both sides and the shape beyond is carried by the
+  wall's flow relative to the frame, u = V_s - W = integral_0^s eps_s: kappa_s is continuous,
+  its slope jumps. The boundary node takes the shape equation of the side the wall comes from.
+
+Where the extensibility vanishes on the pole side of an edge (a ring around a rigid cap), kappa_s
+itself jumps; that edge, a kink in a profile's slope, a yield front and a profile that changes in
+time are not handled here (``element_breaks`` names them as unhandled).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from numpy.polynomial import chebyshev as C
+
+from .chebyshev import EVEN, ODD, half_chebyshev
+from .nonsmooth import NECK, NECK_REACH, SAMPLES, SUPPORT_EDGE, Place, property_places
+
+PATCHED = "patched"
+UPWIND = "upwind"
+MIN_NODES = 9          # nodes of an element at least (a first element's half points: at least 6)
+MIN_FIRST = 6
+EDGE_MARGIN = 0.02     # element boundaries at least this far (in x) from the pole, the end and each other
+DEFAULT_DEGREE = 40    # polynomial degree per element by default (``default_points``)
+FLAT_SAMPLES = 6       # samples of the profile that must be exactly equal on the flat side of an edge
+
+
+@dataclass(frozen=True)
+class Break:
+    """An element boundary at x = s / s_N: a support edge of ``what``, patched or upwind."""
+
+    x: float
+    kind: str
+    what: str
+
+
+def _profile(field):
+    """The profile function of a model property, as f(s, t, s_N)."""
+    if hasattr(field, "fn") and hasattr(field, "time_constant"):
+        return lambda s, t, s_n: field.fn(s, t, s_n, None)
+    return field
+
+
+def _fields(model) -> dict:
+    out = {"extensibility": model.extensibility}
+    if model.hill is not None:
+        out.update(zip(("F", "G", "H"), model.hill))
+    elif model.flow_coupling is not None:
+        out["flow coupling"] = model.flow_coupling
+    if model.yield_stress is not None:
+        out["yield stress"] = model.yield_stress
+    return out
+
+
+def _values(fn, x: np.ndarray, s_n: float) -> np.ndarray:
+    return np.broadcast_to(np.asarray(fn(np.asarray(x, dtype=float) * s_n, 0.0, s_n), dtype=float),
+                           np.shape(x)).copy()
+
+
+def locate_edge(fn, x0: float, s_n: float) -> Optional[float]:
+    """The support edge near x0 of the profile ``fn`` to round-off, or None if it is not one: the
+    profile must be exactly constant on one side (``FLAT_SAMPLES`` samples of ``SAMPLES``). The edge
+    is where it leaves that constant, by bisection."""
+    h = 1.0 / (SAMPLES - 1)
+    offsets = h * np.arange(3, 3 + FLAT_SAMPLES)
+    left, right = _values(fn, x0 - offsets, s_n), _values(fn, x0 + offsets, s_n)
+    if np.ptp(right) == 0.0 and np.ptp(left) != 0.0:
+        flat, a, b = right[0], x0 - offsets[0], x0 + offsets[0]   # a: inside the support, b: on the flat side
+    elif np.ptp(left) == 0.0 and np.ptp(right) != 0.0:
+        flat, a, b = left[0], x0 + offsets[0], x0 - offsets[0]
+    else:
+        return None
+    if _values(fn, np.array([a]), s_n)[0] == flat:
+        return None
+    for _ in range(80):
+        mid = 0.5 * (a + b)
+        if mid in (a, b):
+            break
+        if _values(fn, np.array([mid]), s_n)[0] == flat:
+            b = mid
+        else:
+            a = mid
+    return float(0.5 * (a + b))
+
+
+def element_breaks(model, s_n: float) -> tuple[list, list]:
+    """(breaks, unhandled): the element boundaries for the model's property profiles on a zone of
+    length s_N that does not change (``Break``s, sorted), and the places (``nonsmooth.Place``)
+    inside the zone that elements cannot take. Breaks are only returned when nothing is
+    unhandled: a partly fitted discretisation would still converge only algebraically."""
+    fields = _fields(model)
+    found = [p for p in property_places(model, s_n, (0.0,)) if 0.0 < p.x < 1.0]
+    if not found:
+        return [], []
+    if any(getattr(f, "time_constant", False) is not True or getattr(getattr(f, "schedule", None), "uses_shape", False)
+           for f in fields.values()):
+        return [], found
+    ext = _profile(model.extensibility)
+    breaks: list[Break] = []
+    unhandled: list[Place] = []
+    for p in found:
+        fn = _profile(fields.get(p.what, model.extensibility))
+        x = locate_edge(fn, p.x, s_n) if p.cause == SUPPORT_EDGE else None
+        if x is None or not EDGE_MARGIN <= x <= 1.0 - EDGE_MARGIN:
+            unhandled.append(p)
+            continue
+        at, below = _values(ext, np.array([x, x - 1e-6]), s_n)
+        if at > 0.0:
+            kind = PATCHED
+        elif below > 0.0 and not np.any(_values(ext, np.linspace(x, 1.0, 64), s_n) != 0.0):
+            kind = UPWIND  # the wall flows on the pole side only: the flow carries the shape outwards
+        else:
+            unhandled.append(p)
+            continue
+        if any(abs(x - b.x) < 1e-9 for b in breaks):
+            continue
+        breaks.append(Break(x=x, kind=kind, what=p.what))
+    breaks.sort(key=lambda b: b.x)
+    xs = [0.0] + [b.x for b in breaks] + [1.0]
+    if unhandled or min(np.diff(xs)) < EDGE_MARGIN:
+        return [], unhandled or found
+    return breaks, []
+
+
+# --------------------------------------------------------------------------- one Lobatto element
+
+
+def _lobatto_element(p: int):
+    """(t, weights, D, Q, inverse Vandermonde) of p + 1 Chebyshev-Lobatto points ascending on
+    [-1, 1]: D differentiates, Q integrates from -1, the last maps values to coefficients."""
+    t = -np.cos(np.pi * np.arange(p + 1) / p)
+    t[0], t[-1] = -1.0, 1.0
+    w = (-1.0) ** np.arange(p + 1)
+    w[0] *= 0.5
+    w[-1] *= 0.5
+    dt = t[:, None] - t[None, :]
+    np.fill_diagonal(dt, 1.0)
+    D = (w[None, :] / w[:, None]) / dt
+    np.fill_diagonal(D, 0.0)
+    np.fill_diagonal(D, -D.sum(axis=1))
+    inverse = np.linalg.inv(C.chebvander(t, p))
+    Q = C.chebvander(t, p + 1) @ C.chebint(np.eye(p + 1), lbnd=-1.0, axis=0) @ inverse
+    return t, w, D, Q, inverse
+
+
+def _barycentric_rows(tq: np.ndarray, t: np.ndarray, w: np.ndarray) -> np.ndarray:
+    dx = tq[:, None] - t[None, :]
+    hit = dx == 0.0
+    dx[hit] = 1.0
+    L = w / dx
+    L /= L.sum(axis=1, keepdims=True)
+    rows = np.flatnonzero(hit.any(axis=1))
+    if rows.size:
+        L[rows] = hit[rows]
+    return L
+
+
+def default_points(points: int, elements: int) -> int:
+    """The nodes an element discretisation uses by default for a scenario of ``points`` points:
+    at least ``DEFAULT_DEGREE`` in polynomial degree per element."""
+    return max(int(points), DEFAULT_DEGREE // 2 + 1 + DEFAULT_DEGREE * (elements - 1))
+
+
+def element_sizes(points: int, bounds: list) -> list:
+    """Nodes per element for ``points`` nodes in all (shared boundary nodes counted once): the
+    same polynomial degree in each element, whatever its length (a half-Chebyshev element of m
+    points has degree 2 m - 2), each at least ``MIN_NODES`` (``MIN_FIRST`` for the first).
+    Equal degrees, not equal spacing: on the narrow ring of docs/stability.md a share by length
+    starved the ring's element and diverged (tip speed 0.591, 0.605, 0.616, 0.623 at 41, 61,
+    81, 121 nodes), an equal share converges spectrally (5e-3, 2.3e-4, 1.2e-5, 2e-7 rms)."""
+    lengths = np.diff(bounds)
+    weights = np.ones_like(lengths)
+    weights[0] = 0.5
+    k = len(lengths)
+    share = points + (k - 1)  # boundary nodes are counted in both neighbours
+    sizes = np.maximum(np.round(share * weights / weights.sum()).astype(int), MIN_NODES)
+    sizes[0] = max(sizes[0], MIN_FIRST)
+    while sizes.sum() > share and np.any(sizes > MIN_NODES):
+        sizes[int(np.argmax(sizes - MIN_NODES))] -= 1
+    while sizes.sum() < share:
+        sizes[int(np.argmax(weights / sizes))] += 1
+    return [int(v) for v in sizes]
+
+
+class PiecewiseChebyshev:
+    """Collocation operators on elements [b_0 = 0, b_1], ..., [b_k, 1] (n nodes in all, each
+    element boundary a shared node): the same names as ``chebyshev.HalfChebyshev`` (``x``,
+    ``d_odd``, ``d_even``, ``int_even``, ``int_odd``, ``interpolation``), the parity used in the
+    first element only. Derivative rows at a boundary node average its two sides; ``left`` and
+    ``right`` hold each side's own row (the same as ``d_odd`` away from the boundaries)."""
+
+    def __init__(self, bounds: list, sizes: list):
+        self.bounds = [float(b) for b in bounds]
+        self.sizes = list(sizes)
+        self.half = half_chebyshev(sizes[0])
+        b0 = self.bounds[1]
+        xs = [b0 * self.half.x]
+        self.lobatto = []
+        for (a, b), m in zip(zip(self.bounds[1:-1], self.bounds[2:]), sizes[1:]):
+            el = _lobatto_element(m - 1)
+            self.lobatto.append(el)
+            xs.append(a + (b - a) * 0.5 * (el[0][1:] + 1.0))
+        self.x = np.concatenate(xs)
+        self.x[-1] = 1.0
+        self.n = len(self.x)
+        starts = np.cumsum([0] + [m - 1 for m in sizes])
+        self.nodes = [np.arange(s, s + m) for s, m in zip(starts[:-1], sizes)]  # node indices per element
+        self.boundary_nodes = [int(ix[-1]) for ix in self.nodes[:-1]]
+        n = self.n
+        left = {ODD: np.zeros((n, n)), EVEN: np.zeros((n, n))}
+        right = {ODD: np.zeros((n, n)), EVEN: np.zeros((n, n))}
+        ints = {ODD: np.zeros((n, n)), EVEN: np.zeros((n, n))}
+        ix = self.nodes[0]
+        for parity, d, integral in ((ODD, self.half.d_odd, self.half.int_odd), (EVEN, self.half.d_even,
+                                                                                  self.half.int_even)):
+            # d_odd differentiates an odd function; int_even integrates an even one (-> odd values)
+            left[parity][np.ix_(ix, ix)] = d / b0
+            right[parity][np.ix_(ix, ix)] = d / b0
+        ints[EVEN][np.ix_(ix, ix)] = self.half.int_even * b0
+        ints[ODD][np.ix_(ix, ix)] = self.half.int_odd * b0
+        for e, ((a, b), el) in enumerate(zip(zip(self.bounds[1:-1], self.bounds[2:]), self.lobatto), start=1):
+            ix = self.nodes[e]
+            _, _, D, Q, _ = el
+            for parity in (ODD, EVEN):
+                block = D * (2.0 / (b - a))
+                rows = left[parity]
+                rows[ix[1:]] = 0.0
+                rows[np.ix_(ix[1:], ix)] = block[1:]
+                right[parity][ix] = 0.0
+                right[parity][np.ix_(ix, ix)] = block
+                ints[parity][ix[1:]] = ints[parity][ix[0]]  # the integral up to the element's start
+                ints[parity][np.ix_(ix[1:], ix)] += Q[1:] * (0.5 * (b - a))
+        self.left, self.right = left, right
+        self.d_odd = 0.5 * (left[ODD] + right[ODD])
+        self.d_even = 0.5 * (left[EVEN] + right[EVEN])
+        self.d_even[0] = 0.0  # an odd result vanishes at the pole
+        self.int_even, self.int_odd = ints[EVEN], ints[ODD]
+        self.int_even[0] = 0.0
+        for v in (self.d_odd, self.d_even, self.int_even, self.int_odd, *left.values(), *right.values()):
+            v.setflags(write=False)
+
+    def element_of(self, xq: np.ndarray) -> np.ndarray:
+        """The element each x lies in (the last for x >= 1, the first for x <= 0)."""
+        return np.clip(np.searchsorted(self.bounds, xq, side="right") - 1, 0, len(self.sizes) - 1)
+
+    def interpolation(self, xq, parity: int) -> np.ndarray:
+        """Matrix giving the piecewise interpolant of a function of ``parity`` at the points xq."""
+        xq = np.asarray(xq, dtype=float)
+        flat = xq.reshape(-1)
+        out = np.zeros((flat.size, self.n))
+        which = self.element_of(flat)
+        for e in np.unique(which):
+            rows = np.flatnonzero(which == e)
+            ix = self.nodes[e]
+            if e == 0:
+                out[np.ix_(rows, ix)] = self.half.interpolation(flat[rows] / self.bounds[1], parity)
+            else:
+                a, b = self.bounds[e], self.bounds[e + 1]
+                t, w = self.lobatto[e - 1][0], self.lobatto[e - 1][1]
+                out[np.ix_(rows, ix)] = _barycentric_rows(2.0 * (flat[rows] - a) / (b - a) - 1.0, t, w)
+        return out.reshape(xq.shape + (self.n,))
+
+    def interpolate(self, values: np.ndarray, xq, parity: int) -> np.ndarray:
+        return self.interpolation(xq, parity) @ values
+
+    def pieces(self, values: np.ndarray, parity: int) -> list:
+        """The Chebyshev coefficients of each element's interpolant (the first with ``parity``)."""
+        out = [self.half.coefficients(values[self.nodes[0]], parity)]
+        for e, el in enumerate(self.lobatto, start=1):
+            out.append(el[4] @ values[self.nodes[e]])
+        return out
+
+
+def patching(ops: PiecewiseChebyshev, kinds: list) -> tuple[np.ndarray, np.ndarray]:
+    """(free node indices, P): the full slope vector is P @ (its values at the free nodes). Each
+    ``PATCHED`` boundary node's slope is set by continuity of its derivative (a linear condition
+    on its elements' nodes)."""
+    n = ops.n
+    patched = [i for i, kind in zip(ops.boundary_nodes, kinds) if kind == PATCHED]
+    free = np.array([i for i in range(n) if i not in patched], dtype=int)
+    P = np.zeros((n, len(free)))
+    P[free, np.arange(len(free))] = 1.0
+    if patched:
+        cond = ops.left[EVEN][patched] - ops.right[EVEN][patched]  # dq/dx from the left minus from the right
+        P[patched] = -np.linalg.solve(cond[:, patched], cond[:, free])
+    P.setflags(write=False)
+    return free, P
+
+
+def covered(place, breaks: list) -> bool:
+    """Whether an element boundary sits at ``place`` (a ``nonsmooth.Place``): a support edge at a
+    boundary, or a neck formed beside one (within ``nonsmooth.NECK_REACH``)."""
+    reach = NECK_REACH if place.cause == NECK else 1e-3
+    return place.cause in (SUPPORT_EDGE, NECK) and any(abs(place.x - b.x) < reach for b in breaks)
+
+
+def auto_reason(model, state, follows_tip: bool, places: list) -> str:
+    """Why ``numerics.scheme = "auto"`` keeps the spectral scheme where the solution is not smooth
+    at ``places`` (``nonsmooth.Place``s inside the zone): the scheme puts element boundaries at
+    every one of them. Empty when it does not (a yield front, a slope kink, a material zone...)."""
+    if not follows_tip or state.closed:
+        return ""
+    breaks, _ = element_breaks(model, float(state.growth_length))
+    if not breaks or not all(covered(p, breaks) for p in places):
+        return ""
+    return ("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution is not smooth "
+            "inside the growth zone, at " + "; ".join(p.describe() for p in places)
+            + " (boundaries at " + describe_breaks(breaks, float(state.growth_length))
+            + "): it converges there as on a smooth shape, the paper scheme at about second order "
+              "(docs/stability.md)")
+
+
+def describe_breaks(breaks: list, s_n: float) -> str:
+    """'x = 0.250 (patched), ...' for ``tipcli explain`` and a scheme reason."""
+    return ", ".join(f"s = {b.x * s_n:.4g} (x = {b.x:.3f}, {b.kind}, support edge of the {b.what})" for b in breaks)
+
+
+def tail_ratio(pieces: list) -> float:
+    """The largest of the top eighth of each element's coefficients over that element's largest."""
+    worst = 0.0
+    for c in pieces:
+        c = np.abs(c)
+        top = c.max()
+        if not np.isfinite(top):
+            return float(top)
+        if top > 0.0:
+            worst = max(worst, float(c[-max(2, len(c) // 8):].max() / top))
+    return worst
+
+
+def tail_sum(pieces: list) -> float:
+    """The largest over the elements of the sum of the top eighth of its coefficients' magnitudes."""
+    return max(float(np.abs(c)[-max(2, len(c) // 8):].sum()) for c in pieces)

@@ -62,12 +62,23 @@ CASES = Path(__file__).resolve().parent / "stability" / "cases"
 
 
 def test_the_note_names_the_place_and_the_cause_and_what_converges_there():
-    built = build(load_scenario(CASES / "narrow-ring.toml", ['numerics.scheme="spectral"']))
+    built = build(load_scenario(CASES / "yield-band.toml", ['numerics.scheme="spectral"']))
     simulate(built)
     (note,) = [n for n in built.stepper.notes() if n.startswith("slow convergence")]
-    assert "support edge of the extensibility at s = 0.3925 (x = s/s_N = 0.250), t = 0" in note
-    assert "support edge of the extensibility at s = 0.55 (x = s/s_N = 0.350), t = 0" in note
+    assert note.count("yield front of the wall at s = ") == 2 and ", t = 0.3" in note
     assert 'numerics.scheme = "paper"' in note and "more points barely help" in note
+
+
+def test_on_elements_the_note_does_not_send_the_run_to_the_paper_scheme():
+    """The narrow ring's support edges are element boundaries (core/elements.py), where the
+    spectral scheme converges as on a smooth shape: its note, if any, names them and asks for
+    points, not for the paper scheme."""
+    built = build(load_scenario(CASES / "narrow-ring.toml", ['numerics.scheme="spectral"']))
+    simulate(built)
+    assert built.stepper.breaks
+    for note in (n for n in built.stepper.notes() if n.startswith("slow convergence")):
+        assert "on spectral elements with boundaries at x = 0.250, 0.350" in note
+        assert 'numerics.scheme = "paper"' not in note and "numerics.points = " in note
 
 
 def test_without_a_place_inside_the_zone_the_note_suggests_points():
@@ -83,7 +94,7 @@ def _rms(a, b):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", ["narrow-ring", "neck", "yield-band"])
+@pytest.mark.parametrize("case", ["yield-band"])
 def test_what_the_note_suggests_converges_there(case):
     """The suggestion is verified: the paper scheme's curvature converges at the support edges and
     the yield fronts (successive differences at 41, 81, 161 points fall by three or more; measured

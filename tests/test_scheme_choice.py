@@ -178,18 +178,25 @@ def test_the_end_condition_is_a_spectral_option_of_the_scenario(tmp_path):
 CASES = Path(__file__).resolve().parent / "stability" / "cases"
 
 
-@pytest.mark.parametrize("case, place", [("narrow-ring", "support edge of the extensibility at s = 0.3925"),
-                                         ("yield-band", "yield front of the wall at s = 1.1"),
+@pytest.mark.parametrize("case, place", [("yield-band", "yield front of the wall at s = 1.1"),
+                                         ("narrow-ring", "support edge of the extensibility at s = 0.3925"),
                                          ("neck", "support edge of the extensibility at s = 0.96")])
-def test_auto_runs_the_paper_scheme_where_the_solution_is_not_smooth_and_says_where(case, place):
+def test_auto_says_which_scheme_runs_where_the_solution_is_not_smooth_and_where(case, place):
+    """A yield front: the paper scheme. The support edges of the ring and the neck: the spectral
+    scheme, on elements with their boundaries there (tests/test_spectral_elements.py)."""
     from tipcli.scenario.build import build
 
     built = build(load_scenario(CASES / f"{case}.toml"))
     sc = built.scenario
-    assert sc.numerics.scheme == "paper" and built.stepper.name == "paper"
-    assert sc.numerics.scheme_reason.startswith("auto: the paper scheme, because the solution is not smooth")
+    if case == "yield-band":
+        assert sc.numerics.scheme == "paper" and built.stepper.name == "paper"
+        assert sc.numerics.scheme_reason.startswith("auto: the paper scheme, because the solution is not smooth")
+        assert sc.resolved["numerics"]["scheme"] == "paper" and sc.resolved["numerics"]["safety"] == 0.5
+    else:
+        assert sc.numerics.scheme == "spectral" and built.stepper.name == "spectral" and built.stepper.breaks
+        assert sc.numerics.scheme_reason.startswith("auto: the spectral scheme, on spectral elements whose "
+                                                    "boundaries sit where the solution is not smooth")
     assert place in sc.numerics.scheme_reason
-    assert sc.resolved["numerics"]["scheme"] == "paper" and sc.resolved["numerics"]["safety"] == 0.5
     explained = runner.invoke(app, ["explain", str(CASES / f"{case}.toml")])
     assert explained.exit_code == 0 and place in explained.output
 
@@ -213,13 +220,13 @@ def _run_cli(tmp_path, path, *sets):
 
 
 def test_a_run_that_misses_its_accuracy_says_so_in_its_final_status_line(tmp_path):
-    """The narrow ring on the spectral scheme at 41 points: its estimate (a coarser run, as its own
+    """The yield band on the spectral scheme at 41 points: its estimate (a coarser run, as its own
     tail is far above the accuracy) misses the default 1e-3 by far more than twice."""
-    res, summary = _run_cli(tmp_path, CASES / "narrow-ring.toml", 'numerics.scheme="spectral"')
+    res, summary = _run_cli(tmp_path, CASES / "yield-band.toml", 'numerics.scheme="spectral"')
     est = summary["error_estimate"]
     assert est["stated_accuracy"] == 1e-3 and est["stated_by"] == "the default accuracy"
     assert est["met"] is False and est["value"] > 2e-3 and "coarser run" in est["basis"]
-    assert any("support edge of the extensibility at s = 0.3925" in p for p in est["non_smooth"])
+    assert any("yield front of the wall at s = " in p for p in est["non_smooth"])
     lines = res.output.splitlines()
     assert any(line.startswith("warning: estimated error ") and "misses the stated accuracy 0.001" in line
                for line in lines)

@@ -125,10 +125,10 @@ def element_breaks(model, s_n: float) -> tuple[list, list]:
         if x is None or not EDGE_MARGIN <= x <= 1.0 - EDGE_MARGIN:
             unhandled.append(p)
             continue
-        at, below = _values(ext, np.array([x, x - 1e-6]), s_n)
-        if at > 0.0:
+        below, above = _values(ext, np.array([x - 1e-6, x + 1e-6]), s_n)
+        if below > 0.0 and above > 0.0:
             kind = PATCHED
-        elif below > 0.0 and not np.any(_values(ext, np.linspace(x, 1.0, 64), s_n) != 0.0):
+        elif below > 0.0 and not np.any(_values(ext, np.linspace(x + 1e-6, 1.0, 64), s_n) != 0.0):
             kind = UPWIND  # the wall flows on the pole side only: the flow carries the shape outwards
         else:
             unhandled.append(p)

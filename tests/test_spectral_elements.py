@@ -1,0 +1,157 @@
+"""Spectral elements at the support edges of the property profiles (core/elements.py): the
+operators, where the boundaries go, and convergence on the narrow ring and the neck of
+docs/stability.md, where a global Chebyshev basis converges only algebraically."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tipcli.core import elements
+from tipcli.core.chebyshev import EVEN, ODD
+from tipcli.core.elements import PATCHED, UPWIND, Break, PiecewiseChebyshev, element_sizes, patching
+from tipcli.core.spectral import SpectralStepper
+from tipcli.core.stepper import CellState
+from tipcli.run import simulate
+from tipcli.scenario import load_scenario
+from tipcli.scenario.build import build, initial_outline
+
+CASES = Path(__file__).resolve().parent / "stability" / "cases"
+X = np.linspace(0.0, 1.0, 201)
+
+
+def test_the_piecewise_operators_are_exact_to_round_off_on_smooth_functions():
+    bounds = [0.0, 0.25, 0.35, 1.0]
+    ops = PiecewiseChebyshev(bounds, element_sizes(41, bounds))
+    x = ops.x
+    assert ops.n == 41 and np.all(np.diff(x) > 0) and x[0] == 0.0 and x[-1] == 1.0
+    assert [x[i] for i in ops.boundary_nodes] == [0.25, 0.35]
+    even, odd = np.cos(3 * x), np.sin(2 * x)
+    for rows in (ops.d_even, ops.left[EVEN], ops.right[EVEN]):
+        assert np.max(np.abs(rows @ even + 3 * np.sin(3 * x))) < 1e-11
+    assert np.max(np.abs(ops.d_odd @ odd - 2 * np.cos(2 * x))) < 1e-11
+    assert np.max(np.abs(ops.int_even @ even - np.sin(3 * x) / 3)) < 1e-14
+    assert np.max(np.abs(ops.int_odd @ odd - (1 - np.cos(2 * x)) / 2)) < 1e-14
+    xq = np.linspace(0.0, 1.0, 57)
+    assert np.max(np.abs(ops.interpolate(even, xq, EVEN) - np.cos(3 * xq))) < 1e-14
+    assert np.max(np.abs(ops.interpolate(odd, xq, ODD) - np.sin(2 * xq))) < 1e-14
+
+
+def test_patching_keeps_the_slope_continuous_and_an_upwind_boundary_free():
+    bounds = [0.0, 0.4, 1.0]
+    ops = PiecewiseChebyshev(bounds, element_sizes(31, bounds))
+    free, P = patching(ops, [PATCHED])
+    (b,) = ops.boundary_nodes
+    assert b not in free and len(free) == ops.n - 1
+    q = np.cos(2 * ops.x)  # smooth: patching gives back its value at the boundary
+    assert abs((P @ q[free])[b] - q[b]) < 1e-12
+    kinked = np.where(ops.x < 0.4, 1.0, 1.0 + (ops.x - 0.4) ** 2)  # C1 across 0.4
+    assert abs((P @ kinked[free])[b] - 1.0) < 1e-12
+    free, P = patching(ops, [UPWIND])
+    assert len(free) == ops.n and np.array_equal(P, np.eye(ops.n))
+
+
+@pytest.mark.parametrize("case, breaks", [("narrow-ring", [(0.25, PATCHED), (0.35, PATCHED)]),
+                                          ("neck", [(0.8, UPWIND)])])
+def test_the_boundaries_sit_on_the_support_edges_to_round_off(case, breaks):
+    built = build(load_scenario(CASES / f"{case}.toml", ['numerics.scheme="spectral"']))
+    found = built.stepper.breaks
+    assert [b.kind for b in found] == [k for _, k in breaks]
+    assert [b.x for b in found] == pytest.approx([x for x, _ in breaks], abs=1e-9)
+
+
+@pytest.mark.parametrize("case", ["yield-band", "zone-shrink"])
+def test_no_elements_where_there_is_no_support_edge(case):
+    built = build(load_scenario(CASES / f"{case}.toml", ['numerics.scheme="spectral"']))
+    assert built.stepper.breaks == []
+
+
+def test_a_ring_around_a_rigid_cap_is_left_to_the_global_basis():
+    """Where the extensibility vanishes on the pole side of an edge kappa_s itself jumps there,
+    which neither kind of boundary takes: no elements, and the edge is named as unhandled."""
+    built = build(load_scenario(CASES / "narrow-ring.toml", ['numerics.scheme="spectral"',
+                                                             "wall.extensibility.offset=0.0"]))
+    assert built.stepper.breaks == []
+    breaks, unhandled = elements.element_breaks(built.model, built.state.growth_length)
+    assert breaks == [] and [round(p.x, 2) for p in unhandled] == [0.25]  # the cap's edge; 0.35 is upwind
+
+
+def element_run(case: str, nodes: int, *sets):
+    """The case on the spectral scheme with ``nodes`` collocation nodes (elements as it chooses)."""
+    built = build(load_scenario(CASES / f"{case}.toml", ['numerics.scheme="spectral"', *sets]))
+    sc = built.scenario
+    state = CellState.from_outline(initial_outline(sc))
+    built.stepper = SpectralStepper(built.model, state, points=nodes, initial=initial_outline(sc, 1001))
+    built.state = state
+    res = simulate(built)
+    assert res.status == "completed"
+    stepper = built.stepper
+    return float(stepper.evaluate().velocity.normal[0]), stepper.curvature_at(X * state.growth_length), stepper
+
+
+def _rms(a, b):
+    return float(np.sqrt(np.mean((a - b) ** 2)) / abs(b[0]))
+
+
+def test_a_smooth_case_gives_the_same_answer_with_an_element_boundary(monkeypatch):
+    """An element boundary where nothing happens (x = 0.4 on zone-shrink, which flows at s_N) changes
+    the answer by less than the global basis' own error at 41 points (1.1e-4 in tip speed)."""
+    v_global, k_global, _ = element_run("zone-shrink", 41)
+    monkeypatch.setattr(elements, "element_breaks", lambda model, s_n: ([Break(0.4, PATCHED, "test")], []))
+    v_el, k_el, stepper = element_run("zone-shrink", 41)
+    assert stepper.breaks and stepper.eq.end_inert is False
+    assert abs(v_el / v_global - 1) < 3e-4
+    assert _rms(k_el, k_global) < 1e-4
+
+
+def test_the_narrow_ring_converges_spectrally_on_elements():
+    """Tip speed and kappa_s at 61, 81 and 121 nodes: the differences fall by 20 and 60 times
+    (measured 2.3e-4, 1.2e-5, 2e-7 rms against 241 nodes); the global basis' differences at
+    41 to 161 points stay at 1e-2 to 1e-1 (docs/stability.md)."""
+    runs = {n: element_run("narrow-ring", n) for n in (61, 81, 121)}
+    d1 = _rms(runs[61][1], runs[121][1])
+    d2 = _rms(runs[81][1], runs[121][1])
+    assert d1 < 1e-3 and d2 < d1 / 10, (d1, d2)
+    assert abs(runs[81][0] / runs[121][0] - 1) < 1e-4
+    assert abs(runs[121][0] - 0.58149) < 1e-3 * 0.58149  # the paper scheme at 321 points
+
+
+def test_the_neck_converges_on_elements():
+    """The neck's support edge ends inside the zone (an upwind boundary): tip speed to 1e-6 at 41
+    and 81 nodes, kappa_s within 1e-3 rms of 121 nodes at 61 (measured 3.6e-4); it converges at about
+    second order, not spectrally, because the start of the edge's flow leaves a kink that the wall
+    carries outward (at x = 0.935 by t = 1)."""
+    v41, k41, _ = element_run("neck", 41)
+    v61, k61, _ = element_run("neck", 61)
+    v121, k121, _ = element_run("neck", 121)
+    assert abs(v41 / v121 - 1) < 1e-5 and abs(v61 / v121 - 1) < 1e-5
+    assert _rms(k61, k121) < 1e-3 and _rms(k41, k121) > _rms(k61, k121)
+
+
+@pytest.mark.parametrize("case", ["narrow-ring", "neck"])
+def test_auto_keeps_the_spectral_scheme_on_elements_and_says_why(case):
+    built = build(load_scenario(CASES / f"{case}.toml"))
+    sc = built.scenario
+    assert sc.numerics.scheme == "spectral" and built.stepper.name == "spectral" and built.stepper.breaks
+    why = sc.numerics.scheme_reason
+    assert why.startswith("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution "
+                          "is not smooth")
+    assert "support edge of the extensibility at s = " in why
+    assert "spectral elements" in built.stepper.describe()["geometry"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["narrow-ring", "neck"])
+def test_the_paper_scheme_converges_to_the_elements_answer(case):
+    """Both schemes converge to the same answer: the paper scheme's distance from the elements
+    at 121 nodes falls from 81 to 161 points (second order at the ring; slower at the neck's edge,
+    where its cubic splines meet the kink), and its tip speed is within 0.1% of theirs."""
+    v_el, k_el, _ = element_run(case, 121)
+    out = {}
+    for n in (81, 161):
+        built = build(load_scenario(CASES / f"{case}.toml", ['numerics.scheme="paper"', f"numerics.points={n}"]))
+        res = simulate(built)
+        assert res.status == "completed"
+        out[n] = (float(built.stepper.evaluate().velocity.normal[0]),
+                  built.stepper.curvature_at(X * res.state.growth_length))
+    assert _rms(out[161][1], k_el) < 0.6 * _rms(out[81][1], k_el)
+    assert abs(out[161][0] / v_el - 1) < 1e-3

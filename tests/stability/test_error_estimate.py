@@ -3,7 +3,8 @@
 The reference is the paper scheme at 161 points on the yield band (it converges, slowly, there;
 docs/stability.md), the spectral scheme at 81 points and tolerance 1e-9 on the smooth zone-shrink
 case (where its runs at 41 to 161 points agree to 2e-5), and the spectral scheme on elements at
-161 nodes and tolerance 1e-9 on the ring and the neck (within 1e-4 of 241 nodes; the paper
+numerics.points = 81 (121 nodes on the neck, 201 on the ring) and tolerance 1e-9 on the ring and
+the neck (within 1.4e-4 and 4e-7 of 241 nodes; the paper
 scheme at 161 points is 3e-3 from it at the neck, 6e-2 at its support edge, and converges to it:
 tests/test_spectral_elements.py). The
 estimate must be within the factor by which a run is reported as missing its accuracy, and a run
@@ -21,7 +22,7 @@ from tipcli import api
 from tipcli.accuracy import MISS_FACTOR, misses
 
 CASES = Path(__file__).resolve().parent / "cases"
-ELEMENTS = ['numerics.scheme="spectral"', "numerics.points=161", "numerics.tolerance=1e-9"]
+ELEMENTS = ['numerics.scheme="spectral"', "numerics.points=81", "numerics.tolerance=1e-9"]  # 121 and 201 nodes
 REFERENCE = {"zone-shrink": ['numerics.scheme="spectral"', "numerics.points=81", "numerics.tolerance=1e-9"],
              "neck": ELEMENTS, "narrow-ring": ELEMENTS}
 

@@ -42,7 +42,6 @@ UPWIND = "upwind"
 MIN_NODES = 9          # nodes of an element at least (a first element's half points: at least 6)
 MIN_FIRST = 6
 EDGE_MARGIN = 0.02     # element boundaries at least this far (in x) from the pole, the end and each other
-DEFAULT_DEGREE = 40    # polynomial degree per element by default (``default_points``)
 FLAT_SAMPLES = 6       # samples of the profile that must be exactly equal on the flat side of an edge
 
 
@@ -177,9 +176,11 @@ def _barycentric_rows(tq: np.ndarray, t: np.ndarray, w: np.ndarray) -> np.ndarra
 
 
 def default_points(points: int, elements: int) -> int:
-    """The nodes an element discretisation uses by default for a scenario of ``points`` points:
-    at least ``DEFAULT_DEGREE`` in polynomial degree per element."""
-    return max(int(points), DEFAULT_DEGREE // 2 + 1 + DEFAULT_DEGREE * (elements - 1))
+    """The nodes an element discretisation uses for a scenario of ``points`` points: each element
+    gets the polynomial degree points - 1 that the global basis gives the whole zone (61 nodes
+    for 41 points and one boundary, 101 for two), so a coarser scenario is a coarser run."""
+    degree = max(int(points) - 1, 2 * (MIN_FIRST - 1), MIN_NODES - 1)
+    return degree // 2 + 1 + degree * (elements - 1)
 
 
 def element_sizes(points: int, bounds: list) -> list:

@@ -722,6 +722,10 @@ class SpectralStepper(Scheme):
     outline more finely than the state does (it sets the initial phi); ``dt`` caps the step.
     ``end_condition`` closes the growth zone at s_N where the wall flows there: "extrapolated"
     (the default), the paper scheme's, or "outflow", a different problem (docs/model.md section 11).
+    ``breaks`` (``elements.Break``s) puts element boundaries at x = s/s_N; by default they are
+    the support edges of the profiles that ``elements.element_breaks`` takes (none where it takes
+    none), with ``elements.default_points`` nodes unless ``points`` is given (docs/model.md
+    section 14).
     """
 
     name = "spectral"

@@ -241,6 +241,12 @@ def reconsider_auto(sc, model, state, fallback_accepts) -> list:
     fallback = _fallback(num)
     if not inside or not fallback:
         return found
+    # a scheme that puts its own discretisation at the places keeps them (the spectral scheme's elements)
+    keeps = getattr(SCHEMES[num.scheme], "keeps_places", None)
+    kept = keeps(model, state, sc.growth_zone.boundary == "follows-tip", inside) if keeps else ""
+    if kept:
+        num.scheme_reason = kept
+        return found
     where = "; ".join(p.describe() for p in inside)
     if not fallback_accepts():
         num.scheme_reason += (f"; the solution is not smooth at {where}, where the {num.scheme} scheme converges "

@@ -26,6 +26,7 @@ from typing import Optional
 import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
+from .elements import UPWIND, PiecewiseChebyshev, element_sizes, patching
 from .cost import spectral_cost
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
 from .equilibrium import membrane_stresses
@@ -556,6 +557,97 @@ class ShapeEquations:
         return out if y.ndim == 2 else out[:, 0]
 
 
+# --------------------------------------------------------------------------- on spectral elements
+
+
+class ElementShapeEquations(ShapeEquations):
+    """``ShapeEquations`` on elements with boundaries at ``breaks`` (``elements.Break``), on
+    ``points`` nodes in all, for an open zone with the extrapolated end condition.
+
+    The unknowns are the slopes q = d phi/dx = s_N kappa_s at the free nodes (all but the patched
+    element boundaries, whose q follows by ``elements.patching``), then z_tip (and s_N). At every
+    free node q obeys d q/dt = d/dx (d phi/dt), the derivative of the element's interpolant of
+    d phi/dt = kappa_s W - dV_n/ds: at an upwind boundary the element the wall comes from (the sign
+    of u = V_s - W there), at the pole the first element's (phi is odd), at s_N the last element's,
+    or, where the wall flows at s_N, the extrapolated end condition of the global scheme
+    (``ShapeEquations._end_rate``: MODEL.md section 10).
+    """
+
+    def __init__(self, model, points: int, breaks: list, growth_length: Optional[float] = None):
+        super().__init__(model, points, closed=False, end_condition=EXTRAPOLATED, growth_length=growth_length)
+        self.breaks = list(breaks)
+        bounds = [0.0] + [b.x for b in self.breaks] + [1.0]
+        self.ops = PiecewiseChebyshev(bounds, element_sizes(self.n, bounds))
+        self.n = self.ops.n
+        self.x = self.ops.x
+        self._end_gradient = self.ops.left[EVEN][-1]
+        self.free, self.patch = patching(self.ops, [b.kind for b in self.breaks])
+        self._upwind = [(i, b) for i, b in zip(self.ops.boundary_nodes, self.breaks) if b.kind == UPWIND]
+        # d/dx of an odd function (d phi/dt -> d q/dt), each row from one element: the left one
+        # by default (the pole's element at the pole, the last at s_N)
+        self._rate_rows = np.array(self.ops.left[ODD])
+        self._right_rows = self.ops.right[ODD]
+
+    @property
+    def slope_form(self) -> bool:
+        return True
+
+    @property
+    def shape_unknowns(self) -> int:
+        return len(self.free)
+
+    def shape_vector(self, phi: np.ndarray, slope: Optional[np.ndarray] = None) -> np.ndarray:
+        q = self.ops.d_odd @ np.asarray(phi, dtype=float) if slope is None else np.asarray(slope, dtype=float)
+        return q[self.free].copy()
+
+    def full_slopes(self, q_free: np.ndarray) -> np.ndarray:
+        """q at every node from its values at the free nodes."""
+        return self.patch @ q_free
+
+    def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float):
+        y2 = y if y.ndim == 2 else y[:, None]
+        m = self.shape_unknowns
+        q = self.patch @ y2[:m]
+        phi = self.ops.int_even @ q
+        z_tip = y2[m]
+        s_n = y2[m + 1] if material else np.full(y2.shape[1], float(s_n_fixed))
+        return phi, q, z_tip, s_n
+
+    def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
+        phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
+        flows = not self.end_inert
+        kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=False, continuation=flows)
+        m = self.shape_unknowns
+        s_dot = 0.0
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            dvn = (self.ops.d_even @ kin.v_n) / s_n
+            w = kin.w
+            if material:
+                s_dot = -w[-1]
+                w = w + self.x[:, None] * s_dot
+            for i, _ in self._upwind:  # dV_n/ds from the side the wall comes from
+                inward = (kin.v_s[i] - w[i]) < 0.0
+                dvn[i] = np.where(inward, self.ops.right[EVEN][i] @ kin.v_n, self.ops.left[EVEN][i] @ kin.v_n) / s_n
+            dphi = kin.kappa_s * w - dvn
+            dphi[0] = 0.0
+            qdot = self._rate_rows @ dphi
+            for i, _ in self._upwind:
+                inward = (kin.v_s[i] - w[i]) < 0.0
+                qdot[i] = np.where(inward, self._right_rows[i] @ dphi, qdot[i])
+            if flows:
+                dw_end = -kin.kappa_s[-1] * kin.v_n[-1] + s_dot / s_n
+                qdot[-1] = s_n * self._end_rate(kin, w[-1], dw_end)
+            out = np.empty((len(y), phi.shape[1]))
+            out[:m] = qdot[self.free]
+        out[m] = kin.v_n[0]
+        if material:
+            out[m + 1] = s_dot
+        ok = valid_columns(kin, self.closed)
+        if not ok.all():
+            out[:, ~ok] = np.nan
+        return out if y.ndim == 2 else out[:, 0]
+
+
 def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
     """Columns that are a valid outline: finite, and none of ``scheme.outline_faults``."""
     ok = np.isfinite(kin.v_n).all(axis=0) & np.isfinite(kin.kappa_s).all(axis=0)
@@ -617,6 +709,10 @@ class SpectralStepper(Scheme):
     outline more finely than the state does (it sets the initial phi); ``dt`` caps the step.
     ``end_condition`` closes the growth zone at s_N where the wall flows there: "extrapolated"
     (the default), the paper scheme's, or "outflow", a different problem (docs/model.md section 11).
+    ``breaks`` (``elements.Break``s) puts element boundaries at x = s/s_N; by default they are
+    the support edges of the profiles that ``elements.element_breaks`` takes (none where it takes
+    none), with ``elements.default_points`` nodes unless ``points`` is given (docs/model.md
+    section 14).
     """
 
     name = "spectral"
@@ -632,7 +728,8 @@ class SpectralStepper(Scheme):
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
-                 initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED, **unused):
+                 initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED,
+                 breaks: Optional[list] = None, **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
@@ -643,8 +740,17 @@ class SpectralStepper(Scheme):
         self.method = method
         self.max_step = np.inf if dt is None else float(dt)
         self.collocation = int(points) if points is not None else state.points
-        self.eq = ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition,
-                                 growth_length=state.growth_length)
+        self.breaks = self._element_breaks(model, state, boundary, end_condition) if breaks is None else list(breaks)
+        if self.breaks:
+            from .elements import default_points
+
+            if points is None:
+                self.collocation = default_points(self.collocation, len(self.breaks) + 1)
+            self.eq = ElementShapeEquations(model, self.collocation, self.breaks, growth_length=state.growth_length)
+            self.collocation = self.eq.n
+        else:
+            self.eq = ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition,
+                                     growth_length=state.growth_length)
         ops = self.eq.ops
         self.x_out = np.linspace(0.0, 1.0, state.points)
         self._p_odd = ops.interpolation(self.x_out, ODD)
@@ -655,6 +761,8 @@ class SpectralStepper(Scheme):
         self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x, closed=self.closed)
         # d phi/dx = s_N kappa_s on the points, where the end slope is an unknown (else None)
         self._q = self.eq.ops.d_odd @ self._phi if self.eq.slope_form else None
+        if self.breaks:  # the patched element boundaries' slopes follow from the others
+            self._q = self.eq.full_slopes(self.eq.shape_vector(self._phi, self._q))
         self._z_tip = float(state.z[0])
         self._s_n = float(state.growth_length)
         self._solver = None
@@ -669,6 +777,24 @@ class SpectralStepper(Scheme):
         self._worst_tail = 0.0
         self._last_tail = 0.0  # ``resolution`` at the last solver step
         self._sync_state()
+
+    @staticmethod
+    def keeps_places(model, state, follows_tip: bool, places: list) -> str:
+        """Why ``auto`` keeps this scheme at ``places`` where the solution is not smooth (its
+        elements put boundaries at every one of them: ``elements.auto_reason``), or ""."""
+        from .elements import auto_reason
+
+        return auto_reason(model, state, follows_tip, places)
+
+    def _element_breaks(self, model, state, boundary, end_condition) -> list:
+        """Element boundaries at the support edges of the property profiles (``core.elements``)
+        for a zone of fixed length (follow-tip) with the extrapolated end condition; none where
+        the profiles have places the elements cannot take, which then stay with the global basis."""
+        if self.closed or boundary != FOLLOW_TIP or end_condition != EXTRAPOLATED:
+            return []
+        from .elements import element_breaks
+
+        return element_breaks(model, float(state.growth_length))[0]
 
     # -- state <-> vector --------------------------------------------------------------------
     @property
@@ -803,6 +929,10 @@ class SpectralStepper(Scheme):
         series coefficients (Chebyshev; trigonometric on a closed meridian) over the largest one
         (about 1e-6 or less for a resolved shape)."""
         phi = self._phi if phi is None else phi
+        if self.breaks:  # on elements: the worst element's tail over its own largest coefficient
+            from .elements import tail_ratio
+
+            return tail_ratio(self.eq.ops.pieces(phi, ODD))
         c = np.abs(self.eq.ops.coefficients(phi, ODD))
         top = c.max()
         if not np.isfinite(top) or top == 0.0:
@@ -820,6 +950,13 @@ class SpectralStepper(Scheme):
         bounds the truncation error when the coefficients decay geometrically; the time
         integrator's error (about ``tolerance``) comes on top of it."""
         kappa = self.curvature()
+        if self.breaks:  # on elements: the worst element's tail
+            from .elements import tail_sum
+
+            top = float(np.max(np.abs(kappa)))
+            if not np.isfinite(top) or top == 0.0:
+                return float("inf")
+            return tail_sum(self.eq.ops.pieces(kappa, EVEN)) / top
         c = np.abs(self.eq.ops.coefficients(kappa, EVEN))
         if self._q is None and not self.closed:  # kappa = d phi/ds has two degrees fewer than its interpolant
             c = c[:-2]
@@ -832,6 +969,8 @@ class SpectralStepper(Scheme):
         """Points at which phi's coefficient tail would fall to the tolerance, extrapolating the
         geometric decay of its odd Chebyshev coefficients over the upper half of the series."""
         phi = self._phi if phi is None else phi
+        if self.breaks:
+            return 2 * self.collocation
         c = np.abs(self.eq.ops.coefficients(phi, ODD))[1::2]
         top = c.max()
         tail = c[len(c) // 2:] / top
@@ -856,6 +995,10 @@ class SpectralStepper(Scheme):
         except NumericalInstability:  # the last state is not an outline: nothing to locate on it
             found = []
         inside = [p for p in found if 0.0 < p.x < 1.0 and p.cause != "kink at the pole"]
+        if self.breaks:  # the places at an element boundary are where the basis has its break
+            from .elements import covered
+
+            inside = [p for p in inside if not covered(p, self.breaks)]
         if inside:
             # docs/stability.md, "Where the solution is not smooth": measured on the cases of
             # tests/stability/cases, the paper scheme converges at about order 2 at a profile's
@@ -868,6 +1011,8 @@ class SpectralStepper(Scheme):
                       f"use the paper scheme (numerics.scheme = \"paper\"; {how}; double numerics.points to "
                       "check it)"]
         why = "; ".join(p.describe() for p in found) if found else "a sharp feature or too few points"
+        if self.breaks:
+            why = f"on spectral elements with boundaries at x = {', '.join(f'{b.x:.3f}' for b in self.breaks)}; {why}"
         return [f"{head} ({why}); numerics.points = {self.suggested_points()} or more is suggested"]
 
     def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
@@ -977,6 +1122,11 @@ class SpectralStepper(Scheme):
         n = self.collocation
         where = ("uniform points of a trigonometric series (closed meridian; both poles exact by symmetry)"
                  if self.closed else "half-Chebyshev points (spectral; pole exact by symmetry)")
+        if self.breaks:
+            from .elements import describe_breaks
+
+            where = (f"nodes of {len(self.breaks) + 1} spectral elements (pole exact by symmetry) with boundaries at "
+                     + describe_breaks(self.breaks, self._s_n))
         return {"geometry": f"geometry: phi(s) at {n} {where}, written out at {self.state.points} uniform points",
                 "stepper": f"stepper: spectral (method of lines on the arc-length frame, {INTEGRATORS[self.method]}, "
                            f"tolerance {self.tolerance:g})"

@@ -70,7 +70,7 @@ def paper_record(figures: list, settings: Settings) -> dict:
     """paper.json: every figure's checks and numbers, with provenance."""
     from ..provenance import provenance
 
-    return {"settings": {"quick": settings.quick, "scheme": "spectral", "points": settings.points,
+    return {"settings": {"quick": settings.quick, "scheme": settings.scheme, "points": settings.points,
                          "tolerance": settings.tolerance},
             "figures": [{"id": f.id, "title": f.title, "holds": f.holds, "seconds": f.seconds, "files": f.files,
                          "numbers": {k: v if isinstance(v, (int, float, str)) else str(v) for k, v in f.numbers.items()},

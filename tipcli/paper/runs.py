@@ -1,8 +1,8 @@
 """The runs the figures share: the shipped scenarios, how hard to work (``Settings``) and the
 runs already made (``Context``).
 
-The runs pass their scheme explicitly (``numerics.scheme = "spectral"`` with its points and
-tolerance), so they do not depend on the default scheme.
+The runs name their scheme explicitly (the one ``auto`` prefers, with its points and tolerance),
+so they do not depend on the scenario's default scheme.
 """
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
 
+from ..schemes import preferred_scheme
 from ..shipped import scenarios_folder
 
 SCENARIOS = scenarios_folder()  # the shipped scenarios: in the installed package, or the checkout's
@@ -34,14 +35,19 @@ class Settings:
     def tolerance(self) -> float:
         return 1e-4 if self.quick else 1e-6
 
+    @property
+    def scheme(self) -> str:
+        """The scheme the figures run, named explicitly: the one ``auto`` prefers (error-controlled)."""
+        return preferred_scheme()
+
     def overrides(self, extra: Optional[dict] = None) -> dict:
         """The scheme, given explicitly, and ``extra``."""
-        out = {"numerics.scheme": "spectral", "numerics.points": self.points, "numerics.tolerance": self.tolerance}
+        out = {"numerics.scheme": self.scheme, "numerics.points": self.points, "numerics.tolerance": self.tolerance}
         out.update(extra or {})
         return out
 
     def describe(self) -> str:
-        return (f"{'quick' if self.quick else 'full'}: spectral scheme, {self.points} points, "
+        return (f"{'quick' if self.quick else 'full'}: {self.scheme} scheme, {self.points} points, "
                 f"tolerance {self.tolerance:g}")
 
 

@@ -141,6 +141,7 @@ class Result:
     built: Any = None
     run: Any = None
     written: Optional[Path] = None
+    fields: dict = field(default_factory=dict)  # [output] fields over time: t; arc_length and each field on (t, s)
 
     def __repr__(self) -> str:
         from .results import result_repr
@@ -171,12 +172,13 @@ class Result:
         return to_dataframe(self, table)
 
     def to_xarray(self):
-        """An xarray Dataset: the final profile along ``s``, the history along ``t``, every
+        """An xarray Dataset: the fields of ``[output] fields`` over time on ``(t, s)``, the rest
+        of the final profile along ``s``, the history along ``step`` (times in ``t_step``), every
         variable's ``units`` and ``long_name`` in its attrs, the scenario and provenance in the
         Dataset's attrs; needs xarray (``pip install "tipcli[xarray]"``)."""
         from .output.fields import dataset
 
-        return dataset(self.profile, self.history, self.summary)
+        return dataset(self.profile, self.history, self.summary, self.fields)
 
     def plot(self) -> dict:
         """The run's figures (shape, curvature, convergence) as matplotlib Figures, made directly
@@ -215,7 +217,8 @@ def _result(built, run) -> Result:
     outlines = [(snap.time, snap.r.copy(), snap.z.copy()) for snap in run.snapshots]
     return Result(status=run.status, stop_reason=run.stop_reason, scheme=sc.numerics.scheme,
                   units={k: sc.unit(k) for k in ("length", "stress", "time", "speed")}, profile=profile,
-                  history=history, outlines=outlines, summary=summary_dict(built, run), built=built, run=run)
+                  history=history, outlines=outlines, summary=summary_dict(built, run), built=built, run=run,
+                  fields=run.fields)
 
 
 def open_run(path: PathLike) -> Result:

@@ -20,7 +20,7 @@ from typing import Optional
 
 import numpy as np
 
-from .tables import TableError, read_table
+from .tables import TableError, column_name, read_table
 
 DEFINITION = ("largest distance from a point of the final growth zone to the reference outline "
               "(polyline), after shifting the reference along the axis so the poles coincide; "
@@ -33,7 +33,7 @@ def _header(path: Path) -> list[str]:
         with path.open(newline="", encoding="utf-8-sig") as fh:
             for line in fh:
                 if line.strip() and not line.lstrip().startswith("#"):
-                    return [h.strip() for h in next(csv.reader([line]))]
+                    return [column_name(h) for h in next(csv.reader([line]))]
     except (OSError, UnicodeDecodeError):
         pass
     return []

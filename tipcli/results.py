@@ -99,18 +99,32 @@ def _outline_table(outlines) -> dict:
             "z": np.concatenate([np.asarray(z, dtype=float) for _, _, z in kept])}
 
 
+def _fields_long(fields: dict) -> dict:
+    """The fields over time as the columns of fields.csv (t, index, s, each field)."""
+    if not fields:
+        return {"t": np.zeros(0), "index": np.zeros(0, dtype=int), "s": np.zeros(0)}
+    ok = np.isfinite(fields["arc_length"])
+    n = fields["arc_length"].shape[1]
+    out = {"t": np.repeat(fields["t"], n)[ok.ravel()], "index": np.tile(np.arange(n), len(fields["t"]))[ok.ravel()],
+           "s": fields["arc_length"][ok]}
+    out.update((k, v[ok]) for k, v in fields.items() if k not in ("t", "arc_length"))
+    return out
+
+
 def to_dataframe(result, table: str = "history"):
-    """``table`` ("history", "profile" or "outline": t, index, r, z of every recorded outline, as
-    outline.csv) as a pandas DataFrame, one column per CSV column; the units are in
-    ``df.attrs["units"]``."""
+    """``table`` ("history", "profile", "outline": t, index, r, z of every recorded outline, as
+    outline.csv, or "fields": t, index, s and the fields over time, as fields.csv) as a pandas
+    DataFrame, one column per CSV column; the units are in ``df.attrs["units"]``."""
     from .output.fields import require
 
     pd = require("pandas")
     data = {"history": result.history, "profile": result.profile}
     if table == "outline":
         data["outline"] = _outline_table(result.outlines)
+    if table == "fields":
+        data["fields"] = _fields_long(result.fields)
     if table not in data:
-        raise ValueError(f"unknown table {table!r} (known: history, profile, outline)")
+        raise ValueError(f"unknown table {table!r} (known: history, profile, outline, fields)")
     df = pd.DataFrame({k: np.asarray(v) for k, v in data[table].items()})
     units = _columns(result, table)
     df.attrs["units"] = {k: units.get(k, "") for k in df.columns}
@@ -120,41 +134,64 @@ def to_dataframe(result, table: str = "history"):
 # ----------------------------------------------------------------------------- reading back
 
 
-def _read_csv_table(path: Path) -> dict:
+def _csv_rows(path: Path) -> tuple[list, list]:
+    """The column names (their units left off: ``t [min]`` -> ``t``, docs/outputs.md) and rows of
+    a CSV file tipcli wrote."""
     import csv
+
+    from .tables import column_name
 
     with path.open(newline="", encoding="utf-8") as fh:
         reader = csv.reader(fh)
         header = next(reader, None)
-        if header is None:
-            return {}
         rows = list(reader)
+    return ([column_name(h) for h in header] if header is not None else []), rows
+
+
+def _read_csv_table(path: Path) -> dict:
+    header, rows = _csv_rows(path)
     return {name: np.array([float(row[i]) if i < len(row) and row[i] != "" else np.nan for row in rows], dtype=float)
             for i, name in enumerate(header)}
 
 
 def _read_outlines(path: Path) -> list:
     tables: dict = {}
-    import csv
-
-    with path.open(newline="", encoding="utf-8") as fh:
-        for row in csv.DictReader(fh):
-            t = float(row["t"])
-            tables.setdefault(t, ([], []))
-            tables[t][0].append(float(row["r"]))
-            tables[t][1].append(float(row["z"]))
+    header, rows = _csv_rows(path)
+    it, ir, iz = (header.index(c) for c in ("t", "r", "z"))
+    for row in rows:
+        t = float(row[it])
+        tables.setdefault(t, ([], []))
+        tables[t][0].append(float(row[ir]))
+        tables[t][1].append(float(row[iz]))
     return [(t, np.array(r), np.array(z)) for t, (r, z) in tables.items()]
+
+
+def _read_fields_csv(path: Path) -> dict:
+    """fields.csv (one row per time and point) as the fields over time: t (T,), arc_length and
+    each field (T, N), a time with fewer points padded with NaN (as the run's own table)."""
+    from .output.recording import stack
+
+    table = _read_csv_table(path)
+    names = [k for k in table if k not in ("t", "index", "s")]
+    times, grids, values = [], [], {n: [] for n in names}
+    t = table.get("t", np.zeros(0))
+    for time in dict.fromkeys(t.tolist()):
+        keep = t == time
+        times.append(time)
+        grids.append(table["s"][keep])
+        for n in names:
+            values[n].append(table[n][keep])
+    return stack(times, grids, values)
 
 
 def _growth_points(path: Path) -> dict:
     """Time -> the number of growth-zone points of each outline of outline.csv."""
-    import csv
-
     counts: dict = {}
-    with path.open(newline="", encoding="utf-8") as fh:
-        for row in csv.DictReader(fh):
-            t = float(row["t"])
-            counts[t] = counts.get(t, 0) + (row.get("region") == "growth")
+    header, rows = _csv_rows(path)
+    it, ig = header.index("t"), header.index("region")
+    for row in rows:
+        t = float(row[it])
+        counts[t] = counts.get(t, 0) + (row[ig] == "growth")
     return counts
 
 
@@ -220,13 +257,42 @@ def read_run(path) -> dict:
         raise ResultsError(f"{folder}: summary.json does not hold a table")
     columns = summary.get("columns") or {}
     if (folder / fields.FIELDS_FILE).is_file() and fields.available():
-        profile, history = fields.read_fields(folder / fields.FIELDS_FILE)
+        profile, history, over_time = fields.read_fields(folder / fields.FIELDS_FILE)
     else:
         profile = _read_csv_table(folder / "profile.csv") if (folder / "profile.csv").is_file() else {}
         history = _read_csv_table(folder / "history.csv") if (folder / "history.csv").is_file() else {}
+        over_time = _read_fields_csv(folder / "fields.csv") if (folder / "fields.csv").is_file() else {}
     outlines = _read_outlines(folder / "outline.csv") if (folder / "outline.csv").is_file() else []
     return dict(status=summary.get("status", mark.get("result", "")), stop_reason=summary.get("stop_reason", ""),
                 scheme=summary.get("scheme", ""), units=dict(summary.get("units") or {}),
                 profile=_ordered(profile, columns.get("profile.csv") or {}),
                 history=_ordered(history, columns.get("history.csv") or {}), outlines=outlines,
-                summary=summary, written=folder)
+                fields=over_time, summary=summary, written=folder)
+
+
+def make_movie(source, out=None) -> Path:
+    """growth.gif of a run (tipcli.output.movie): ``source`` a run folder tipcli wrote (``tipcli
+    movie RUN_DIR``) or a Result; written into ``out`` (default: the run's folder). Returns the
+    movie's path. Raises ResultsError for a folder that is not a run folder or a run with no
+    recorded outline."""
+    from types import SimpleNamespace
+
+    from .output.movie import MOVIE_FILE, movie_data, movie_data_of, write_movie
+
+    if isinstance(source, (str, Path)):
+        result = SimpleNamespace(**read_run(source), built=None, run=None)
+    else:
+        result = source
+    if result.built is not None and result.run is not None:
+        data = movie_data(result.built, result.run)
+    else:
+        if not result.outlines or result.written is None:
+            raise ResultsError(f"{result.written}: no recorded outline to make a movie of")
+        data = movie_data_of(result, _growth_points(Path(result.written) / "outline.csv"))
+    if not data.frames:
+        raise ResultsError("the run recorded no outline to make a movie of")
+    target = Path(out) if out is not None else (Path(result.written) if result.written is not None else None)
+    if target is None:
+        raise ValueError("this result was not written: give the folder for the movie (out=...)")
+    target.mkdir(parents=True, exist_ok=True)
+    return write_movie(data, target / MOVIE_FILE)

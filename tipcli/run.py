@@ -54,6 +54,8 @@ class RunResult:
     final_s: Optional[np.ndarray] = None  # nominal arc length of ``final``'s grid
     # The run's own error estimate (accuracy.run_error_estimate), once the caller has made it.
     error_estimate: Optional[dict] = None
+    # The fields of ``[output] fields`` over time (tipcli.output.recording.FieldRecorder.table).
+    fields: dict = field(default_factory=dict)
 
     @property
     def tip_speed(self) -> Optional[float]:
@@ -99,10 +101,15 @@ def _snapshot(state: CellState) -> Snapshot:
 def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     """Run ``built`` until t_end, a stopping rule, an interrupt or a numerical failure (its
     linear algebra on one BLAS thread: ``processes.one_blas_thread``)."""
+    from .output.recording import FieldRecorder
     from .processes import one_blas_thread
 
+    recorder = FieldRecorder.for_run(built)  # None when [output] fields is empty
     with one_blas_thread():
-        return _simulate(built, callbacks)
+        result = _simulate(built, tuple(callbacks) + ((recorder,) if recorder else ()))
+    if recorder is not None:
+        result.fields = recorder.table()
+    return result
 
 
 def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:

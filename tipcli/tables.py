@@ -15,6 +15,21 @@ class TableError(ValueError):
     """A table file is missing or malformed."""
 
 
+def split_header(cell: str) -> tuple[str, str | None]:
+    """A CSV header cell as (name, unit): ``"t [min]"`` -> ("t", "min"); a cell without a unit in
+    square brackets -> (name, None). The convention of every CSV tipcli writes (docs/outputs.md)."""
+    text = cell.strip()
+    if text.endswith("]") and " [" in text:
+        name, _, unit = text[:-1].rpartition(" [")
+        return name.strip(), unit.strip()
+    return text, None
+
+
+def column_name(cell: str) -> str:
+    """The column name of a CSV header cell, its unit left off (``"t [min]"`` -> ``"t"``)."""
+    return split_header(cell)[0]
+
+
 def file_problem(path) -> str | None:
     """Why ``path`` cannot be read as an input file, in a few words (None when it is a regular
     file): missing, a directory, a device or pipe, a name too long for the file system, or not
@@ -121,7 +136,7 @@ def _read_table(path: Path, name: str, columns: tuple[str, ...], sorted_by):
                          "are expected)") from None
     if header_row is None:
         raise TableError(f"table file '{name}' is empty")
-    header = [h.strip() for h in header_row]
+    header = [column_name(h) for h in header_row]
     missing = [c for c in columns if c not in header]
     if missing:
         raise TableError(f"table file '{name}' needs columns {', '.join(columns)}, named in its first line "

@@ -97,24 +97,61 @@ def _attrs(summary: dict) -> dict:
     return attrs
 
 
-def dataset(profile: dict, history: dict, summary: dict):
-    """The run as an xarray Dataset: the final profile's fields along ``s``, the history along
-    ``t``; each variable's ``units`` (UDUNITS strings as summary.json's ``columns`` has them, "1":
-    a pure number) and ``long_name`` in its attrs; the scenario and provenance (JSON) in the
+def dataset(profile: dict, history: dict, summary: dict, fields: Optional[dict] = None):
+    """The run as an xarray Dataset.
+
+    - the fields of ``[output] fields`` over time on ``(t, s)``: ``t`` the output times, ``s`` the
+      points along the meridian (pole first; its coordinate is the final state's arc length, and
+      ``arc_length(t, s)`` each record's own, as the growth zone may lengthen);
+    - the final profile's other columns (profile.csv) along ``s``;
+    - the history (history.csv) along ``step``, its times in the coordinate ``t_step``.
+
+    Each variable's ``units`` (UDUNITS strings as summary.json's ``columns`` has them, "1": a pure
+    number) and ``long_name`` are in its attrs; the scenario and provenance (JSON) in the
     Dataset's attrs."""
     xr = require("xarray")
     data_vars, coords = {}, {}
     columns = summary.get("columns") or {}
-    for table, values, dim in (("profile", profile, "s"), ("history", history, "t")):
-        if dim not in values:  # a run that failed before its first state has no profile
-            continue
-        units = columns.get(f"{table}.csv") or {}
-        names = LONG_NAMES[table]
-        for name, array in values.items():
-            attrs = {"units": units.get(name, ""), "long_name": names.get(name, name)}
-            var = xr.Variable((dim,), np.asarray(array, dtype=float), attrs)
-            (coords if name == dim else data_vars)[name] = var
+    units = {**(columns.get("profile.csv") or {})}
+    fields = fields or {}
+    over_time = [k for k in fields if k not in ("t", "arc_length")]
+    if "s" in profile:
+        coords["s"] = xr.Variable(("s",), np.asarray(profile["s"], dtype=float), _var_attrs("profile", "s", units))
+        for name, array in profile.items():
+            if name != "s" and name not in over_time:
+                data_vars[name] = xr.Variable(("s",), np.asarray(array, dtype=float),
+                                              _var_attrs("profile", name, units))
+    if over_time:
+        t_unit = (columns.get("history.csv") or {}).get("t", "")
+        coords["t"] = xr.Variable(("t",), np.asarray(fields["t"], dtype=float),
+                                  {"units": t_unit, "long_name": "output time"})
+        coords["arc_length"] = xr.Variable(("t", "s"), np.asarray(fields["arc_length"], dtype=float),
+                                           {"units": units.get("s", ""),
+                                            "long_name": "arc length from the pole of each point at each time"})
+        if "s" not in coords or len(coords["s"]) != fields["arc_length"].shape[1]:  # points varied
+            coords["s"] = xr.Variable(("s",), np.nanmax(fields["arc_length"], axis=0), _var_attrs("profile", "s", units))
+        for name in over_time:
+            attrs = _var_attrs("profile", name, units)
+            attrs["long_name"] += " over time"
+            data_vars[name] = xr.Variable(("t", "s"), np.asarray(fields[name], dtype=float), attrs)
+    hist_units = columns.get("history.csv") or {}
+    if "step" in history:
+        coords["step"] = xr.Variable(("step",), np.asarray(history["step"]).astype(np.int64),
+                                     _var_attrs("history", "step", hist_units))
+        for name, array in history.items():
+            if name == "step":
+                continue
+            attrs = _var_attrs("history", name, hist_units)
+            if name == "t":
+                attrs["long_name"] = "time of the recorded step"
+                coords["t_step"] = xr.Variable(("step",), np.asarray(array, dtype=float), attrs)
+            else:
+                data_vars[name] = xr.Variable(("step",), np.asarray(array, dtype=float), attrs)
     return xr.Dataset(data_vars, coords=coords, attrs=_attrs(summary))
+
+
+def _var_attrs(table: str, name: str, units: dict) -> dict:
+    return {"units": units.get(name, ""), "long_name": LONG_NAMES[table].get(name, name)}
 
 
 def available() -> bool:
@@ -126,21 +163,35 @@ def available() -> bool:
     return True
 
 
-def write_fields(folder: Path, profile: dict, history: dict, summary: dict) -> Optional[Path]:
+def write_fields(folder: Path, profile: dict, history: dict, summary: dict,
+                 fields: Optional[dict] = None) -> Optional[Path]:
     """Write ``fields.nc`` (the ``dataset``) into ``folder`` where xarray is installed; None where
     it is not. NetCDF 3 through SciPy: readable by ``xarray.open_dataset`` with no other library."""
     if not available():
         return None
     path = Path(folder) / FIELDS_FILE
-    dataset(profile, history, summary).to_netcdf(path, engine="scipy", format="NETCDF3_64BIT")
+    dataset(profile, history, summary, fields).to_netcdf(path, engine="scipy", format="NETCDF3_64BIT")
     return path
 
 
-def read_fields(path: Path) -> tuple[dict, dict]:
-    """The profile and history arrays of a ``fields.nc`` (exactly the numbers the run held)."""
+def read_fields(path: Path) -> tuple[dict, dict, dict]:
+    """The profile, history and fields over time of a ``fields.nc`` (exactly the numbers the run
+    held), as ``tipcli.Result`` has them."""
     xr = require("xarray")
     with xr.open_dataset(path, engine="scipy") as ds:
         ds.load()
+        over_time = [str(k) for k in ds.data_vars if ds[k].dims == ("t", "s")]
+        fields = {}
+        if over_time:
+            fields = {"t": ds["t"].values.astype(float), "arc_length": ds["arc_length"].values.astype(float)}
+            fields.update((k, ds[k].values.astype(float)) for k in over_time)
         profile = {str(k): ds[k].values.astype(float) for k in ds.variables if ds[k].dims == ("s",)}
-        history = {str(k): ds[k].values.astype(float) for k in ds.variables if ds[k].dims == ("t",)}
-    return profile, history
+        if over_time and "s" in profile:  # the final profile's recorded columns: the last record
+            n = len(profile["s"])
+            profile.update((k, fields[k][-1, :n].copy()) for k in over_time)
+        history = {}
+        if "step" in ds.variables:
+            history["step"] = ds["step"].values.astype(float)
+            history["t"] = ds["t_step"].values.astype(float)
+            history.update((str(k), ds[k].values.astype(float)) for k in ds.data_vars if ds[k].dims == ("step",))
+    return profile, history, fields

@@ -9,12 +9,14 @@ from __future__ import annotations
 import csv
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 import numpy as np
 
 from .._version import __version__
+from .columns import headers
 from .fields import clean as _clean
 from .folders import OutputFolder, as_folder
 
@@ -40,6 +42,7 @@ def write_folder(out, kind: str, fill: Callable[[Path], Optional[list]], status:
     return folder
 
 
+OUTLINE_COLUMNS = ("t", "index", "r", "z", "region")
 HISTORY_COLUMNS = ("step", "t", "dt", "tip_z", "tip_speed", "shape_change", "growth_length", "error_vs_analytic")
 
 
@@ -48,10 +51,11 @@ def history_columns(built) -> list:
     return [c for c in HISTORY_COLUMNS if c != "error_vs_analytic" or built.reference is not None]
 
 
-def column_units(sc, history_cols: Optional[Sequence[str]] = None) -> dict:
-    """The unit of every column of profile.csv, history.csv and outline.csv, in the scenario's
-    units ("1": a pure number), for summary.json's ``columns``: the CSV headers stay plain names.
-    ``history_cols``: the columns history.csv has (default: all that it can have)."""
+def column_units(sc, history_cols: Optional[Sequence[str]] = None, fields: Sequence[str] = ()) -> dict:
+    """The unit of every column of profile.csv, history.csv, outline.csv and fields.csv, in the
+    scenario's units ("1": a pure number), as summary.json's ``columns`` and the CSV headers
+    (``name [unit]``, tipcli.output.columns) give them. ``history_cols``: the columns history.csv
+    has (default: all that it can have); ``fields``: the fields fields.csv has."""
     L, S, T, V = (sc.unit(k) for k in ("length", "stress", "time", "speed"))
     one = "1"
 
@@ -66,7 +70,10 @@ def column_units(sc, history_cols: Optional[Sequence[str]] = None) -> dict:
     if history_cols is not None:
         history = {k: u for k, u in history.items() if k in history_cols}
     outline = {"t": T, "index": one, "r": L, "z": L, "region": "growth|shank"}
-    return {"profile.csv": profile, "history.csv": history, "outline.csv": outline}
+    units = {"profile.csv": profile, "history.csv": history, "outline.csv": outline}
+    if fields:
+        units["fields.csv"] = {"t": T, "index": one, "s": L, **{name: profile[name] for name in fields}}
+    return units
 
 
 def write_json(path: Path, data: dict) -> None:
@@ -99,10 +106,12 @@ def _floats(values) -> list[str]:
     return [_fmt(v) for v in np.asarray(values, dtype=float).tolist()]  # Python floats: the fast path
 
 
-def write_csv(path: Path, columns, rows) -> None:
+def write_csv(path: Path, columns, rows, units: Optional[dict] = None) -> None:
+    """A CSV table: ``columns`` as its header, each ``name [unit]`` with its unit from ``units``
+    (tipcli.output.columns; a column without one is text and keeps its plain name)."""
     with path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(columns)
+        w.writerow(headers(columns, units) if units is not None else columns)
         w.writerows([_fmt(x) for x in row] for row in rows)
 
 
@@ -153,7 +162,7 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
         "effects": built.effects,
         "notes": built.notes,
         "units": {k: sc.unit(k) for k in ("length", "stress", "time", "speed")},
-        "columns": column_units(sc, history_columns(built)),
+        "columns": column_units(sc, history_columns(built), [k for k in result.fields if k not in ("t", "arc_length")]),
         "error_vs_analytic": result.error_vs_analytic,
         "diagnosis": result.diagnosis,
         "field_evaluations": result.field_evaluations,
@@ -178,7 +187,8 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
 
 
 def write_run(built, result, out, plots: bool = True, provenance: Optional[dict] = None) -> Path:
-    """Write summary.json, scenario.json, profile.csv, history.csv, outline.csv and the PNGs.
+    """Write summary.json, scenario.json, profile.csv, history.csv, outline.csv, fields.csv and
+    the PNGs (the files of ``RUN_WRITERS``).
 
     ``out``: a claimed OutputFolder or a path. Returns the folder the results went to (an
     interrupted or failed run never replaces a complete earlier result: see folders.py).
@@ -186,53 +196,151 @@ def write_run(built, result, out, plots: bool = True, provenance: Optional[dict]
     return write_run_folder(built, result, out, plots, provenance).path
 
 
+@dataclass
+class RunOutput:
+    """What a run's writers write from: the built scenario, the run, its summary (summary.json)
+    and what was asked (figures, fields.nc, the movie)."""
+
+    built: object
+    result: object
+    summary: dict
+    plots: bool = True
+    fields_nc: bool = False
+    movie: bool = False
+    figures: object = None  # a figure_process.FigureProcess drawing the PNGs, or None (drawn here)
+
+    @property
+    def units(self) -> dict:
+        return self.summary["columns"]
+
+
+@dataclass(frozen=True)
+class Writer:
+    """One output of a run: the file(s) it writes, ``write(run, stage)`` (returns the problems of
+    a figure that failed, or None), and ``wanted(run)``: whether this run writes it."""
+
+    name: str
+    write: Callable[[RunOutput, Path], Optional[list]]
+    wanted: Callable[[RunOutput], bool] = lambda run: True
+
+
+def _scenario_json(run: RunOutput, stage: Path) -> None:
+    write_json(stage / "scenario.json", run.built.scenario.resolved)
+
+
+def _profile_csv(run: RunOutput, stage: Path) -> None:
+    res = run.result
+    write_csv(stage / "profile.csv", PROFILE_COLUMNS, profile_rows(run.built, res.final, res.final_s),
+              run.units["profile.csv"])
+
+
+def _history_csv(run: RunOutput, stage: Path) -> None:
+    cols = list(run.units["history.csv"])
+    write_csv(stage / "history.csv", cols, ([row.get(c) for c in cols] for row in run.result.history),
+              run.units["history.csv"])
+
+
+def _outline_csv(run: RunOutput, stage: Path) -> None:
+    units = {k: u for k, u in run.units["outline.csv"].items() if k != "region"}  # region: text
+    with (stage / "outline.csv").open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(headers(OUTLINE_COLUMNS, units))
+        last = None
+        for snap in run.result.snapshots:
+            if last is not None and snap.time <= last:  # a record is written once
+                continue
+            last = snap.time
+            n = len(snap.r)
+            regions = ["growth" if i < snap.growth_points else "shank" for i in range(n)]
+            w.writerows(zip([_fmt(snap.time)] * n, range(n), _floats(snap.r), _floats(snap.z), regions))
+
+
+def _fields_csv(run: RunOutput, stage: Path) -> None:
+    """fields.csv: the fields of ``[output] fields`` at every output time, one row per point."""
+    table = run.result.fields
+    names = [k for k in table if k not in ("t", "arc_length")]
+    units = run.units["fields.csv"]
+    with (stage / "fields.csv").open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(headers(["t", "index", "s", *names], units))
+        for i, t in enumerate(table["t"].tolist()):
+            s = table["arc_length"][i]
+            n = int(np.count_nonzero(np.isfinite(s)))  # a record with fewer points is padded
+            cols = [_floats(table[name][i, :n]) for name in names]
+            w.writerows(zip([_fmt(t)] * n, range(n), _floats(s[:n]), *cols))
+
+
+def _fields_nc(run: RunOutput, stage: Path) -> None:
+    from .fields import write_fields
+
+    write_fields(stage, *run_tables(run.built, run.result), _clean(run.summary), run.result.fields)
+
+
+def _fields_nc_wanted(run: RunOutput) -> bool:
+    if not run.fields_nc:
+        return False
+    from .fields import available
+
+    return available()
+
+
+def _summary_json(run: RunOutput, stage: Path) -> None:
+    write_json(stage / "summary.json", run.summary)  # complete before any figure is tried
+
+
+def _run_figures(run: RunOutput, stage: Path) -> list:
+    if run.figures is not None:
+        return run.figures.finish()
+    from .plots import plot_run
+
+    return plot_run(run.built, run.result, stage)
+
+
+def _growth_movie(run: RunOutput, stage: Path) -> list:
+    from .movie import MOVIE_FILE, movie_data, write_movie
+    from .plots import draw_figures
+
+    data = movie_data(run.built, run.result)
+    return draw_figures(((MOVIE_FILE, lambda path: write_movie(data, path)),), stage)
+
+
+# A run's outputs, in the order they are written: the tables and summary.json first, the
+# pictures last (a picture that fails is named in summary.json and loses nothing else).
+# A new format is one function and one entry here.
+RUN_WRITERS = (
+    Writer("scenario.json", _scenario_json),
+    Writer("profile.csv", _profile_csv, lambda run: run.result.final is not None),
+    Writer("history.csv", _history_csv),
+    Writer("outline.csv", _outline_csv),
+    Writer("fields.csv", _fields_csv, lambda run: bool(run.result.fields)),
+    Writer("fields.nc", _fields_nc, _fields_nc_wanted),
+    Writer("summary.json", _summary_json),
+    Writer("shape.png curvature.png convergence.png", _run_figures, lambda run: run.plots),
+    Writer("growth.gif", _growth_movie, lambda run: run.movie),
+)
+
+
 def write_run_folder(built, result, out, plots: bool = True, provenance: Optional[dict] = None,
-                     figures=None, fields: bool = False) -> OutputFolder:
+                     figures=None, fields: bool = False, movie: bool = False) -> OutputFolder:
     """``write_run``, returning the OutputFolder (its ``problems`` name figures that failed).
 
     ``figures``: a ``figure_process.FigureProcess`` that draws the figures while the tables are
     written (None: drawn here, after the tables). ``fields``: also write fields.nc where xarray
-    is installed (tipcli.output.fields)."""
-    summary = {}
+    is installed (tipcli.output.fields). ``movie``: also write growth.gif (tipcli.output.movie)."""
 
     def fill(stage: Path) -> list:
         if plots and figures is not None:  # first: the figures are the longest part of the writing
             from .plots import run_figures
 
             figures.start(run_figures(built, result), stage)
-        summary.update(summary_dict(built, result, provenance))
-        write_json(stage / "scenario.json", built.scenario.resolved)
-        if result.final is not None:
-            write_csv(stage / "profile.csv", PROFILE_COLUMNS, profile_rows(built, result.final, result.final_s))
-        hist_cols = history_columns(built)
-        write_csv(stage / "history.csv", hist_cols, ([row.get(c) for c in hist_cols] for row in result.history))
-        with (stage / "outline.csv").open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(("t", "index", "r", "z", "region"))
-            last = None
-            for snap in result.snapshots:
-                if last is not None and snap.time <= last:  # a record is written once
-                    continue
-                last = snap.time
-                n = len(snap.r)
-                regions = ["growth" if i < snap.growth_points else "shank" for i in range(n)]
-                w.writerows(zip([_fmt(snap.time)] * n, range(n), _floats(snap.r), _floats(snap.z), regions))
-        if fields:
-            from .fields import available, write_fields
-
-            if available():
-                write_fields(stage, *run_tables(built, result), _clean(summary))
-        write_json(stage / "summary.json", summary)  # complete before any figure is tried
+        run = RunOutput(built, result, summary_dict(built, result, provenance), plots=plots, fields_nc=fields,
+                        movie=movie, figures=figures)
         problems = []
-        if plots:
-            if figures is not None:
-                problems = figures.finish()
-            else:
-                from .plots import plot_run
-
-                problems = plot_run(built, result, stage)
-            if problems:
-                write_json(stage / "summary.json", {**summary, "output_problems": problems})
+        for writer in RUN_WRITERS:
+            if writer.wanted(run):
+                problems += writer.write(run, stage) or []
+        if problems:
+            write_json(stage / "summary.json", {**run.summary, "output_problems": problems})
         return problems
 
     return write_folder(out, "run", fill, result.status)
@@ -247,14 +355,15 @@ def write_steady(scenario, shape, extensibility: Optional[np.ndarray], tip_speed
     def fill(stage: Path) -> list:
         cols = ("s", "r", "z", "phi", "kappa_s", "kappa_theta", "flow_coupling", "extensibility")
         ext = extensibility if extensibility is not None else [None] * len(shape.s)
+        units = column_units(scenario)["profile.csv"]
         write_csv(stage / "profile.csv", cols, zip(shape.s, shape.r, shape.z, shape.phi, shape.kappa_s,
-                                                   shape.kappa_theta, shape.flow_coupling, ext))
+                                                   shape.kappa_theta, shape.flow_coupling, ext), units)
         write_json(stage / "summary.json", {
             "status": "completed", "iterations": shape.iterations, "residual": shape.residual,
             "growth_length": shape.growth_length, "radius": float(shape.r[-1]), "pole_curvature": float(shape.kappa_s[0]),
             "tip_speed": tip_speed, "points": len(shape.s), "tipcli_version": __version__,
             "units": {k: scenario.unit(k) for k in ("length", "stress", "time", "speed")},
-            "columns": {"profile.csv": {k: column_units(scenario)["profile.csv"][k] for k in cols}},
+            "columns": {"profile.csv": {k: units[k] for k in cols}},
             "scenario_file": str(scenario.file), "scenario": scenario.resolved, **(extra or {}),
             "provenance": provenance(),
         })

@@ -203,6 +203,7 @@ class OutputSpec:
     outlines: bool
     reference_outline: Optional[str] = None  # CSV r,z next to the scenario; compared with the final outline
     max_mb: float = 1024.0  # the run's files (outline.csv, history.csv, ...) predicted larger are refused (MiB)
+    fields: tuple = ()  # fields recorded along the meridian at every output time (tipcli.output.recording)
 
 
 @dataclass
@@ -669,6 +670,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
         raise out.error("outlines", "'outlines' must be true or false")
     out.resolved["outlines"] = outlines
     max_mb = out.number("max_mb", 1024.0, positive=True)
+    fields = _output_fields(out)
     reference = out.string("reference_outline")
     if reference is not None:
         from ..outlines import read_outline
@@ -692,9 +694,23 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
                               accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb),
         stop=StopSpec(t_end=t_end, rules=rules),
         output=OutputSpec(every=every, history_every=history_every, outlines=outlines,
-                          reference_outline=reference, max_mb=max_mb),
+                          reference_outline=reference, max_mb=max_mb, fields=fields),
         file=path, resolved=top.resolved, sweep=sweep,
     )
+
+
+def _output_fields(out: Section) -> tuple:
+    """``[output] fields``: names of fields to record over time (tipcli.output.recording)."""
+    from ..output.recording import DEFAULT_FIELDS, FIELDS, unknown_fields
+
+    names = out.raw("fields", list(DEFAULT_FIELDS))
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise out.error("fields", "'fields' must be a list of field names, e.g. [\"kappa_s\", \"sigma_s\"]")
+    bad = unknown_fields(names)
+    if bad:
+        raise out.error("fields", f"unknown field {bad[0]!r} (known: {', '.join(FIELDS)})")
+    out.resolved["fields"] = list(dict.fromkeys(names))
+    return tuple(dict.fromkeys(names))
 
 
 def _sweep_table(top: Section) -> dict:

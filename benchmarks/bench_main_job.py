@@ -17,7 +17,6 @@ Run it on an otherwise idle machine: the timings are wall-clock.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import statistics
 import subprocess
@@ -50,8 +49,9 @@ def run(scenario: Path, sets: list[str], out: Path, plots: bool = True) -> tuple
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
     whole = time.perf_counter() - start
     summary = json.loads((out / "summary.json").read_text())
-    with (out / "profile.csv").open() as fh:
-        rows = list(csv.DictReader(fh))
+    from tipcli.output.columns import read_rows
+
+    rows = read_rows(out / "profile.csv")[0]
     profile = {k: np.array([float(r[k]) for r in rows]) for k in ("s", "kappa_s")}
     return whole, summary, profile
 

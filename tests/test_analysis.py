@@ -1,6 +1,5 @@
 """Analysis commands: the anisotropy space (Fig. 11), reference outlines, and inferring wall
 properties from a measured steady outline (round trip and noise)."""
-import csv
 import json
 import shutil
 from pathlib import Path
@@ -40,12 +39,15 @@ def runs(tmp_path_factory):
 
 
 def read_rows(path):
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+    from tipcli.output.columns import read_rows as rows_by_name  # headers "name [unit]"
+
+    return rows_by_name(path)[0]
 
 
 def profile(run_dir):
-    return np.genfromtxt(run_dir / "profile.csv", delimiter=",", names=True)
+    from tipcli.output.columns import read_columns
+
+    return read_columns(run_dir / "profile.csv")
 
 
 # ----------------------------------------------------------------------------- anisotropy space

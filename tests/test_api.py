@@ -42,10 +42,9 @@ def test_run_returns_arrays_equal_to_the_files_the_cli_writes(tmp_path):
     res = runner.invoke(app, ["run", str(SCEN / "fucus.toml"), "--out", str(out), "--set", "stop.t_end=0.05",
                               "--set", "numerics.points=21", "--no-plots", "--progress", "none"])
     assert res.exit_code == 0, res.output
-    import csv
+    from tipcli.output.columns import read_rows
 
-    with (out / "profile.csv").open() as fh:
-        rows = list(csv.DictReader(fh))
+    rows = read_rows(out / "profile.csv")[0]
     assert np.allclose([float(r["kappa_s"]) for r in rows], result.profile["kappa_s"], rtol=1e-9)
     written = result.write(tmp_path / "api", plots=False)
     assert json.loads((written / "summary.json").read_text())["tip_speed"] == pytest.approx(result.tip_speed)

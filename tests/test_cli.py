@@ -13,6 +13,8 @@ from helpers import ctrl_c_default
 from typer.testing import CliRunner
 
 from tipcli.cli import app
+from tipcli.output.columns import read_columns
+from tipcli.tables import column_name
 
 ROOT = Path(__file__).resolve().parent.parent
 SCEN = ROOT / "scenarios"
@@ -36,16 +38,16 @@ def test_run_writes_every_result_file(tmp_path):
     assert summary["t_end"] == pytest.approx(0.3)
     assert summary["points"] == 21  # the override is in the resolved scenario too
     assert summary["scenario"]["numerics"]["points"] == 21
-    header = (out / "profile.csv").read_text().splitlines()[0].split(",")
+    header = [column_name(h) for h in (out / "profile.csv").read_text().splitlines()[0].split(",")]
     assert header == ["s", "r", "z", "phi", "kappa_s", "kappa_theta", "sigma_s", "sigma_theta", "sigma_e",
                       "eps_s", "eps_theta", "v_s", "v_n", "extensibility", "flow_coupling", "yield_stress"]
-    profile = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
-    assert len(profile) == 21 and np.all(np.isfinite(profile["kappa_s"]))
+    profile = read_columns(out / "profile.csv")
+    assert len(profile["s"]) == 21 and np.all(np.isfinite(profile["kappa_s"]))
     assert profile["r"][0] == 0.0 and profile["v_s"][-1] == 0.0
-    hist = np.genfromtxt(out / "history.csv", delimiter=",", names=True)
+    hist = read_columns(out / "history.csv")
     assert hist["t"][-1] == pytest.approx(0.3) and np.all(np.diff(hist["t"]) > 0)
     outline = (out / "outline.csv").read_text().splitlines()
-    assert outline[0] == "t,index,r,z,region" and any(line.endswith("shank") for line in outline)
+    assert outline[0] == "t [1],index [1],r [1],z [1],region" and any(line.endswith("shank") for line in outline)
     for png in ("shape.png", "curvature.png", "convergence.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -57,7 +59,7 @@ def test_steady_convergence_summary_has_analytic_error(tmp_path):
     assert res.exit_code == 0, res.output
     summary = json.loads((out / "summary.json").read_text())
     assert 0 < summary["error_vs_analytic"] < 0.5
-    assert "error_vs_analytic" in (out / "history.csv").read_text().splitlines()[0]
+    assert "error_vs_analytic [1]" in (out / "history.csv").read_text().splitlines()[0]
 
 
 def test_check_and_explain(tmp_path):
@@ -77,7 +79,7 @@ def test_steady_command(tmp_path):
     assert res.exit_code == 0, res.output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["iterations"] > 1 and summary["residual"] < 1e-10
-    prof = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
+    prof = read_columns(out / "profile.csv")
     assert prof["phi"][-1] == pytest.approx(np.pi / 2, abs=1e-9)
     assert prof["extensibility"][-1] == 0 and prof["extensibility"].max() > 0
     assert (out / "shape.png").exists()

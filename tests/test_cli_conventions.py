@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 from tipcli import __version__
 from tipcli.cli import app
+from tipcli.tables import column_name, split_header
 
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "scenarios"
@@ -207,10 +208,13 @@ def test_summary_json_names_the_unit_of_every_csv_column(tmp_path):
                               "--set", "numerics.points=21", "--no-plots", "--progress", "none"])
     assert res.exit_code == 0, res.output
     columns = json.loads((out / "summary.json").read_text())["columns"]
-    for name in ("profile.csv", "history.csv", "outline.csv"):
+    for name in ("profile.csv", "history.csv", "outline.csv", "fields.csv"):
         with (out / name).open() as fh:
             header = next(csv.reader(fh))
-        assert header == list(columns[name]), name  # every column named, and no column it does not have
+        assert [column_name(h) for h in header] == list(columns[name]), name  # every column, no other
+        for cell in header:  # each says its unit, the one summary.json gives (a text column: none)
+            key, unit = split_header(cell)
+            assert unit == (None if key == "region" else columns[name][key]), (name, cell)
     assert columns["profile.csv"]["kappa_s"] == "1/um" and columns["history.csv"]["tip_speed"] == "um/min"
     assert columns["profile.csv"]["extensibility"] == "1/(MPa min)"
 

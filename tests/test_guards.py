@@ -287,7 +287,7 @@ def test_history_first_shape_change_is_empty_not_inf(tmp_path):
     res = cli("run", scenario(tmp_path), "--out", out, "--progress", "none", "--no-plots")
     assert res.exit_code == 0, res.output
     lines = (out / "history.csv").read_text().splitlines()
-    col = lines[0].split(",").index("shape_change")
+    col = lines[0].split(",").index("shape_change [1]")
     assert lines[1].split(",")[col] == ""
     assert all(math.isfinite(float(line.split(",")[col])) for line in lines[2:])
     assert "inf" not in "\n".join(lines).lower()
@@ -511,7 +511,6 @@ def test_bounded_record_samples_the_shank_and_keeps_the_zone_and_the_base():
 def test_a_spent_budget_writes_each_record_once_bounded_and_valid(tmp_path):
     """A budget that stopped the run right after a recorded step wrote that record twice, and a
     record held every shank point (47,519 points, 211-377 MB)."""
-    import csv
     from collections import Counter
 
     out = tmp_path / "out"
@@ -519,8 +518,9 @@ def test_a_spent_budget_writes_each_record_once_bounded_and_valid(tmp_path):
               "--set", "numerics.points=21", "--max-seconds", "1", "--out", out, "--progress", "none")
     assert res.exit_code == 3, res.output
     assert "figures not drawn" in res.output and not list(out.glob("*.png"))
-    with (out / "outline.csv").open() as fh:
-        rows = list(csv.DictReader(fh))
+    from tipcli.output.columns import read_rows
+
+    rows = read_rows(out / "outline.csv")[0]
     keys = Counter((row["t"], row["index"]) for row in rows)
     assert keys and max(keys.values()) == 1
     per_record = Counter(row["t"] for row in rows)

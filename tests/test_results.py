@@ -80,19 +80,33 @@ def test_without_pandas_or_xarray_the_error_names_the_extra(fucus, monkeypatch):
         fucus.to_xarray()
 
 
-def test_to_xarray_has_the_fields_along_s_and_the_history_along_t_with_units(physical):
+def test_to_xarray_has_the_fields_over_time_on_t_s_the_profile_on_s_the_history_on_step(physical):
     pytest.importorskip("xarray")
     ds = physical.to_xarray()
     cols = physical.summary["columns"]
-    assert ds["kappa_s"].dims == ("s",) and ds["tip_speed"].dims == ("t",)
+    fields = physical.fields
+    assert physical.built.scenario.output.fields == ("kappa_s", "extensibility")  # the default
+    assert ds["kappa_s"].dims == ("t", "s") and ds["extensibility"].dims == ("t", "s")
+    assert ds["sigma_s"].dims == ("s",) and ds["tip_speed"].dims == ("step",)
     assert np.array_equal(ds["s"].values, physical.profile["s"])
     assert np.array_equal(ds["sigma_s"].values, physical.profile["sigma_s"])
+    assert np.array_equal(ds["kappa_s"].values, fields["kappa_s"])
+    assert np.array_equal(ds["kappa_s"].values[-1], physical.profile["kappa_s"])  # the last record: the final state
+    assert np.array_equal(ds["t"].values, fields["t"]) and ds["t"].values[-1] == physical.history["t"][-1]
     assert np.array_equal(ds["tip_z"].values, physical.history["tip_z"])
+    assert np.array_equal(ds["t_step"].values, physical.history["t"])
     for name in list(ds.data_vars) + list(ds.coords):
-        table = "profile.csv" if ds[name].dims == ("s",) else "history.csv"
-        assert ds[name].attrs["units"] == cols[table][name], name
+        if name in ("t", "arc_length"):
+            table, column = "fields.csv", {"t": "t", "arc_length": "s"}[name]
+        elif name == "t_step":
+            table, column = "history.csv", "t"
+        else:
+            table = "history.csv" if ds[name].dims == ("step",) else "profile.csv"
+            column = name
+        assert ds[name].attrs["units"] == cols[table][column], name
         assert ds[name].attrs["long_name"] and ds[name].attrs["long_name"] != name, name
     assert ds["kappa_s"].attrs["units"] == "1/um" and ds["sigma_s"].attrs["units"] == "MPa"
+    assert ds["extensibility"].attrs["units"] == "1/(MPa min)"
     assert ds["t"].attrs["units"] == "min" and ds["tip_speed"].attrs["units"] == "um/min"
     assert ds.attrs["status"] == physical.status and ds.attrs["Conventions"].startswith("CF")
     assert json.loads(ds.attrs["scenario"])["name"] == physical.summary["scenario"]["name"]
@@ -107,8 +121,9 @@ def test_write_adds_fields_nc_that_xarray_opens_with_units_and_scenario(physical
     path = folder / "fields.nc"
     assert path.read_bytes()[:3] == b"CDF"  # NetCDF 3 (SciPy's writer)
     with xr.open_dataset(path) as ds:  # the engine xarray picks itself
-        assert np.array_equal(ds["kappa_s"].values, physical.profile["kappa_s"])
-        assert np.array_equal(ds["t"].values, physical.history["t"])
+        assert np.array_equal(ds["kappa_s"].values, physical.fields["kappa_s"])
+        assert np.array_equal(ds["sigma_s"].values, physical.profile["sigma_s"])
+        assert np.array_equal(ds["t_step"].values, physical.history["t"])
         assert ds["sigma_theta"].attrs["units"] == "MPa"
         assert ds["sigma_theta"].attrs["long_name"] == "circumferential wall stress"
         assert json.loads(ds.attrs["scenario"]) == json.loads((folder / "scenario.json").read_text())
@@ -127,10 +142,9 @@ def test_open_reads_a_run_folder_back_into_the_same_result(physical, tmp_path):
     assert again.tip_speed == pytest.approx(physical.tip_speed, rel=1e-12)
     assert len(again.outlines) == len({t for t, _, _ in physical.outlines})
     assert np.allclose(again.outlines[-1][1], physical.outlines[-1][1], rtol=1e-9)
-    import csv  # the outline table is outline.csv's rows (xarray brings pandas)
+    from tipcli.output.columns import read_rows  # the outline table is outline.csv's rows (xarray brings pandas)
 
-    with (folder / "outline.csv").open() as fh:
-        rows = list(csv.DictReader(fh))
+    rows = read_rows(folder / "outline.csv")[0]
     table = physical.to_dataframe("outline")
     assert len(table) == len(rows) and np.allclose(table["z"], [float(r["z"]) for r in rows], rtol=1e-9)
     assert len(repr(again)) < 1000 and str(folder) in repr(again)

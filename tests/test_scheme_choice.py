@@ -147,7 +147,7 @@ def test_a_missed_target_is_said_plainly(tmp_path):
            f"{acc['points']}" in res.output
     assert "try --set numerics.points=" in res.output and acc["suggestion"] in res.output
     status = [line for line in res.output.splitlines() if line.startswith("completed:")]
-    assert status == ["completed: reached t_end = 0.3; accuracy target 1e-05 not met"]
+    assert status == ["completed: reached t_end = 0.3 (nondimensional); accuracy target 1e-05 not met"]
 
 
 @pytest.mark.parametrize("scheme, target, needle", [
@@ -224,7 +224,7 @@ def test_a_run_that_misses_its_accuracy_says_so_in_its_final_status_line(tmp_pat
     assert any(line.startswith("warning: estimated error ") and "misses the stated accuracy 0.001" in line
                for line in lines)
     status = [line for line in lines if line.startswith("completed:")]
-    assert status == [f"completed: reached t_end = 0.3; accuracy 0.001 not met (estimated error {est['value']:.2g})"]
+    assert status == [f"completed: reached t_end = 0.3 (nondimensional); accuracy 0.001 not met (estimated error {est['value']:.2g})"]
 
 
 def test_a_resolved_smooth_run_states_its_estimate_without_a_second_run(tmp_path):

@@ -424,7 +424,9 @@ def test_steady_command_full_mode(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["mode"] == "full" and summary["error_vs_analytic"] < 1e-6
     assert summary["tip_speed"] == pytest.approx(1.0, rel=1e-6)
-    prof = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
+    from tipcli.output.columns import read_columns
+
+    prof = read_columns(out / "profile.csv")
     assert prof["phi"][-1] == pytest.approx(np.pi / 2, abs=1e-6)
     # Time-varying properties have no translating steady state: a clear error.
     res = runner.invoke(app, ["steady", str(SCEN / "pulsatile.toml"), "--mode", "full", "--out", str(tmp_path / "b")])

@@ -2,7 +2,6 @@
 
 Members are tiny (21 points, t_end 0.2) so that the whole file runs in well under a minute.
 """
-import csv
 import io
 import json
 import os
@@ -37,8 +36,9 @@ def sweep(*args):
 
 
 def rows(out: Path) -> list[dict]:
-    with (out / "summary.csv").open(newline="") as fh:
-        return list(csv.DictReader(fh))
+    from tipcli.output.columns import read_rows  # headers "name [unit]"
+
+    return read_rows(out / "summary.csv")[0]
 
 
 def plan(out: Path) -> dict:

@@ -188,7 +188,9 @@ def _read_columns(path: Path, required: Sequence[str], optional: Sequence[str]) 
     if not lines:
         raise ScenarioError(path, "", "the file is empty: it needs a header line with columns "
                                       f"{', '.join(required)}")
-    header = [h.strip() for h in next(csv.reader([lines[0][1]]))]
+    from .tables import column_name
+
+    header = [column_name(h) for h in next(csv.reader([lines[0][1]]))]  # "t [min]" -> "t"
     missing = [c for c in required if c not in header]
     if missing:
         named = all(_HEADER_NAME.match(h) for h in header) and len(header) <= 20
@@ -1269,6 +1271,7 @@ def fitted_scenario_text(result: FitResult) -> str:
 def write_fit(result: FitResult, out, provenance: Optional[dict] = None, plots: bool = True):
     """Write fit.json, fit.csv, residuals.csv, scenario.toml and fit.png (tables first);
     ``out``: a claimed OutputFolder or a path. Returns the OutputFolder."""
+    from .output.columns import fit_units
     from .output.writer import write_csv, write_folder, write_json
 
     if provenance is None:
@@ -1283,9 +1286,10 @@ def write_fit(result: FitResult, out, provenance: Optional[dict] = None, plots: 
         (stage / "scenario.toml").write_text(fitted_scenario_text(result), encoding="utf-8")
         rows = [(o.t[i], o.r[i], o.z[i], o.z[i] + result.shifts.get(float(o.t[i]), 0.0), result.point_residuals[i])
                 for i in range(len(o.t))]
-        write_csv(stage / "residuals.csv", ("t", "r", "z", "z_aligned", "distance"), rows)
+        units = fit_units(result.scenario)  # headers name [unit] (output/columns.py)
+        write_csv(stage / "residuals.csv", ("t", "r", "z", "z_aligned", "distance"), rows, units)
         cols = ["t", "points", "rms_distance", "max_distance", "shift", "observed_speed", "simulated_speed", "speed_residual"]
-        write_csv(stage / "fit.csv", cols, ([row.get(c) for c in cols] for row in result.per_time))
+        write_csv(stage / "fit.csv", cols, ([row.get(c) for c in cols] for row in result.per_time), units)
         if not plots:
             return []
         try:

@@ -98,6 +98,11 @@ def _snapshot(state: CellState) -> Snapshot:
     return Snapshot(time=state.time, r=r.copy(), z=z.copy(), growth_points=state.points)
 
 
+def _time_text(t: float, sc) -> str:
+    """A time for a message, with its unit: "10 min", or "10 (nondimensional)"."""
+    return f"{t:g} {sc.unit('time')}" if sc.physical else f"{t:g} (nondimensional)"
+
+
 def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     """Run ``built`` until t_end, a stopping rule, an interrupt or a numerical failure (its
     linear algebra on one BLAS thread: ``processes.one_blas_thread``)."""
@@ -130,7 +135,7 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
     history: list[dict] = []
     snapshots = [_snapshot(state)]
     next_snapshot = every
-    status, reason, diagnosis = "completed", f"reached t_end = {t_end:g}", None
+    status, reason, diagnosis = "completed", f"reached t_end = {_time_text(t_end, sc)}", None
     last_kappa, last_t = None, None
     last_row_step = -1
 
@@ -217,7 +222,7 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
         if exc.plugin:
             diagnosis["plugin"] = exc.plugin
     except KeyboardInterrupt:
-        status, reason = "interrupted", f"interrupted by the user at t = {state.time:g}"
+        status, reason = "interrupted", f"interrupted by the user at t = {_time_text(state.time, sc)}"
     final = None
     if status != "failed":
         try:

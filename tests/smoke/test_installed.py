@@ -70,7 +70,7 @@ def test_the_main_job_runs_by_name_with_figures_and_provenance(tmp_path):
         assert is_png(out / name), name
     with (out / "history.csv").open() as fh:
         header = next(csv.reader(fh))
-    assert header == list(summary["columns"]["history.csv"])
+    assert header == [f"{k} [{u}]" for k, u in summary["columns"]["history.csv"].items()]
 
 
 def test_the_shipped_scenarios_are_listed(tmp_path):

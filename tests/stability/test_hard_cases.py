@@ -406,7 +406,9 @@ def test_flattening_pole_stops_cleanly_with_a_diagnosis(tmp_path, scheme):
         text = (out / name).read_text().lower()
         assert "nan" not in text, name
         assert "inf" not in text, name  # (history.csv's first shape_change, with nothing to compare, is empty)
-    prof = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
+    from tipcli.output.columns import read_columns
+
+    prof = read_columns(out / "profile.csv")
     assert np.all(np.isfinite(prof["kappa_s"])) and np.all(np.isfinite(prof["v_n"]))
     # The same singularity at the same time as a finer run of the most accurate scheme.
     _, finer = run(p, "spectral", "numerics.points=49")

@@ -23,3 +23,57 @@ def headers(columns: Iterable[str], units: Mapping[str, Optional[str]]) -> list[
     """The header row of ``columns``, each with its unit from ``units`` (a column not there is
     text: its name alone)."""
     return [header(c, units.get(c)) for c in columns]
+
+
+def read_rows(path) -> tuple[list[dict], dict]:
+    """A CSV file tipcli wrote, through this convention: its rows as dicts keyed by column name
+    (text, as ``csv.DictReader`` gives them) and each column's unit (None for a text column)."""
+    import csv
+    from pathlib import Path
+
+    with Path(path).open(newline="", encoding="utf-8") as fh:
+        reader = csv.reader(fh)
+        cells = next(reader, [])
+        parts = [split_header(c) for c in cells]
+        names = [name for name, _ in parts]
+        rows = [dict(zip(names, row)) for row in reader]
+    return rows, {name: unit for name, unit in parts}
+
+
+def read_columns(path) -> dict:
+    """The columns of a CSV file tipcli wrote, by name (units left off): numbers as float arrays
+    (an empty cell is NaN), a text column as a list of strings."""
+    import numpy as np
+
+    rows, units = read_rows(path)
+    out = {}
+    for name, unit in units.items():
+        cells = [row.get(name, "") for row in rows]
+        if unit is None and any(c and not _is_number(c) for c in cells):
+            out[name] = cells
+        else:
+            out[name] = np.array([float(c) if c != "" else np.nan for c in cells], dtype=float)
+    return out
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def sweep_units(scenario) -> dict:
+    """The units of a sweep's summary.csv metrics (tipcli.sweep.worker.METRICS), in the
+    scenario's units; the member and axis columns are text (an axis value as it was given)."""
+    L, T, V = (scenario.unit(k) for k in ("length", "time", "speed"))
+    return {"steps": "1", "wall_seconds": "s", "tip_speed": V, "pole_curvature": "1" if L == "1" else f"1/{L}",
+            "dome_length": L, "dome_width": L, "error_vs_analytic": "1"}
+
+
+def fit_units(scenario) -> dict:
+    """The units of the columns of a fit's residuals.csv and fit.csv, in the scenario's units."""
+    L, T, V = (scenario.unit(k) for k in ("length", "time", "speed"))
+    return {"t": T, "r": L, "z": L, "z_aligned": L, "distance": L, "points": "1", "rms_distance": L,
+            "max_distance": L, "shift": L, "observed_speed": V, "simulated_speed": V, "speed_residual": V}

@@ -379,6 +379,32 @@ def _profile(spec: Any, key: str, file, allow_context: bool) -> Profile:
     return prof
 
 
+SCHEDULE_TIMES = ("at", "ramp", "every", "period")  # the time keys of phases, alternations and factors
+SELF_READ = {"tip_speed": "speed"}  # quantities a profile reads itself (steady-extensibility), by unit kind
+
+
+def _in_base_units(spec: Any) -> Any:
+    """A property's table as scenario.json records it: every quantity string ("5 min", "1 um/min")
+    converted to the scenario's units (the schedule's times, the profiles' declared parameters).
+    A string that does not convert is kept as written: reading the property reports it."""
+    if isinstance(spec, list):
+        return [_in_base_units(v) for v in spec]
+    if not isinstance(spec, dict):
+        return spec
+    name = spec.get("profile", "constant" if "value" in spec else None)
+    declared = PROFILES[name].parameters if isinstance(name, str) and name in PROFILES else {}
+    out = {}
+    for key, value in spec.items():
+        kind = "time" if key in SCHEDULE_TIMES else getattr(declared.get(key), "unit", None) or SELF_READ.get(key)
+        if isinstance(value, str) and kind:
+            try:
+                value = convert(value, kind)
+            except (UnitError, ValueError):
+                pass
+        out[key] = _in_base_units(value)
+    return out
+
+
 def read_property(parent: Section, name: str, *, allow_context: bool = False, required: bool = False,
                   default: Any = None) -> Optional[TimeProfile]:
     """A property: a number, a profile table, or a table with ``phases`` or ``alternate``
@@ -394,7 +420,7 @@ def read_property(parent: Section, name: str, *, allow_context: bool = False, re
         spec = parent.data[name]
     key = parent.key(name)
     file = parent.file
-    parent.resolved[name] = copy.deepcopy(spec)
+    parent.resolved[name] = _in_base_units(copy.deepcopy(spec)) if parent.physical else copy.deepcopy(spec)
     if isinstance(spec, dict) and ("phases" in spec or "alternate" in spec):
         sec = Section(spec, key, file, parent.physical)
         factor = _factor(sec)

@@ -216,6 +216,7 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
 def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins, provenance) -> "SweepOutcome":
     from .display import Counts, make_sweep_progress
     from .execute import SweepExecutor, Task, default_workers, run_tasks
+    from ..output.columns import sweep_units
     from .report import print_table, write_gallery, write_summary_csv
 
     out_dir = folder.path
@@ -258,7 +259,7 @@ def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins,
             now = time.perf_counter()
             if force or now - last_write[0] >= SUMMARY_EVERY:
                 last_write[0] = now
-                write_summary_csv(out_dir / "summary.csv", members, records, keys)
+                write_summary_csv(out_dir / "summary.csv", members, records, keys, sweep_units(base))
 
         def on_done(member: Member, record: dict, running: int) -> None:
             records[member.id] = record

@@ -8,6 +8,7 @@ import os
 from pathlib import Path
 from typing import Any, Optional
 
+from ..output.columns import headers, read_rows
 from .design import format_value, toml_value
 from .worker import METRICS, OK_STATUSES
 
@@ -58,7 +59,7 @@ def summary_rows(members, records: dict, keys: list[str]) -> list[list[str]]:
     return rows
 
 
-def write_summary_csv(path: Path, members, records: dict, keys: list[str]) -> None:
+def write_summary_csv(path: Path, members, records: dict, keys: list[str], units: Optional[dict] = None) -> None:
     """summary.csv: member id, one column per axis, then status, stop reason and the metrics.
 
     Metrics in the scenario's units: steps, wall_seconds (s of computer time), tip_speed
@@ -69,7 +70,7 @@ def write_summary_csv(path: Path, members, records: dict, keys: list[str]) -> No
 
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(["member", *keys, *RESULT_COLUMNS])
+    w.writerow(headers(["member", *keys, *RESULT_COLUMNS], units or {}))  # name [unit]: output/columns.py
     w.writerows(summary_rows(members, records, keys))
     write_atomic(path, buf.getvalue())
 
@@ -151,8 +152,7 @@ def short_names(keys: list[str]) -> dict[str, str]:
 def _read_csv(path: Path) -> Optional[list[dict]]:
     if not path.is_file():
         return None
-    with path.open(newline="", encoding="utf-8") as fh:
-        return list(csv.DictReader(fh))
+    return read_rows(path)[0]  # by column name, units left off (output/columns.py)
 
 
 def _final_outline(path: Path):

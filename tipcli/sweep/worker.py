@@ -6,7 +6,6 @@ returned as a failed record with its message.
 """
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
@@ -39,8 +38,9 @@ def _profile_metrics(path: Path) -> dict:
     out = {"pole_curvature": None, "dome_length": None, "dome_width": None}
     if not path.is_file():
         return out
-    with path.open(newline="", encoding="utf-8") as fh:
-        rows = list(csv.DictReader(fh))
+    from ..output.columns import read_rows
+
+    rows = read_rows(path)[0]  # by column name, units left off (output/columns.py)
     if not rows:
         return out
     r = [_float(row["r"]) for row in rows]

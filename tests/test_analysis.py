@@ -81,7 +81,7 @@ def test_anisotropy_command_plots_runs_and_observed_cells(runs, tmp_path):
     # fig9's points are S and A of its profile.csv and lie on Eq. 17 with its own flow coupling.
     p = profile(runs["fig9"])
     fig9 = by[("fig9", "run")]
-    assert len(fig9) == len(p)
+    assert len(fig9) == len(p["s"])
     S = np.array([float(r["S"]) for r in fig9])
     A = np.array([float(r["A"]) for r in fig9])
     assert np.allclose(S, (p["sigma_theta"] - p["sigma_s"]) / (p["sigma_theta"] + p["sigma_s"]))
@@ -106,7 +106,7 @@ def test_points_that_do_not_grow_are_skipped(runs, tmp_path):
     rows = [r for r in read_rows(out / "anisotropy.csv") if r["kind"] == "run"]
     p = profile(runs["fucus"])
     assert p["eps_s"][-1] == 0 and p["eps_theta"][-1] == 0
-    assert len(rows) == len(p) - 1 and "(1 skipped)" in res.output
+    assert len(rows) == len(p["s"]) - 1 and "(1 skipped)" in res.output
     assert all(np.isfinite(float(r["A"])) for r in rows)
 
 

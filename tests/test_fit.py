@@ -157,7 +157,7 @@ def test_fit_command_writes_fit_json_tables_figure_and_a_runnable_scenario(tmp_p
     fitted = load_scenario(out / "scenario.toml")
     assert fitted.resolved["wall"]["extensibility"]["width"] == pytest.approx(par["estimate"], rel=1e-12)
     residuals = (out / "residuals.csv").read_text().splitlines()
-    assert residuals[0] == "t,r,z,z_aligned,distance" and len(residuals) == 1 + 20
+    assert residuals[0] == "t [1],r [1],z [1],z_aligned [1],distance [1]" and len(residuals) == 1 + 20
     assert len((out / "fit.csv").read_text().splitlines()) == 3
     assert (out / "fit.png").stat().st_size > 10000
     check = runner.invoke(app, ["check", str(out / "scenario.toml")])

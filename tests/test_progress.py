@@ -1,5 +1,6 @@
 """The live rich display and its plain fallback report the run's metrics."""
 import io
+import re
 from pathlib import Path
 
 import pytest
@@ -60,20 +61,37 @@ def test_no_time_left_is_guessed_before_there_is_a_rate():
     assert eta.update(12.0, 100.0) == 0.0
 
 
-def test_an_error_controlled_scheme_shows_its_own_metrics():
-    """Plain and rich displays of a spectral run show its rhs evaluations, Jacobians and
-    coefficient tail; the paper scheme has none of these."""
+def test_plain_lines_say_time_tip_speed_shape_change_and_time_left_and_no_solver_internals():
+    buf = io.StringIO()
+    simulate(build(load_scenario(SCEN / "root-hair.toml", ["stop.t_end=0.02", "numerics.points=21"])),
+             callbacks=(PlainProgress(stream=buf, interval=0.0),))
+    steps = [line for line in buf.getvalue().splitlines() if line.startswith("  t=")]
+    assert len(steps) > 2
+    for line in steps:
+        assert re.fullmatch(r"  t=\S+/0.02 min \(\s*\d+\.\d%\) tip_speed=\S+ um/min shape_change=(-|\S+/min)( error=\S+)? "
+                            r"left=(-|\d+ s|\d+ min|\S+ h)", line), line
+    assert "step=" not in buf.getvalue() and "rhs_evaluations" not in buf.getvalue()
+
+
+def test_an_error_controlled_scheme_shows_its_own_metrics_when_verbose():
+    """Verbose plain and rich displays of a spectral run show its rhs evaluations, Jacobians and
+    coefficient tail; the paper scheme has none of these; without verbose neither shows them."""
     spectral = build(load_scenario(SCEN / "fucus.toml", ["numerics.scheme=spectral", "stop.t_end=0.2"]))
     buf = io.StringIO()
-    simulate(spectral, callbacks=(PlainProgress(stream=buf, interval=0.0),))
+    simulate(spectral, callbacks=(PlainProgress(stream=buf, interval=0.0, verbose=True),))
     steps = [line for line in buf.getvalue().splitlines() if line.startswith("  t=")]
     evaluations = [int(line.split("rhs_evaluations=")[1].split()[0]) for line in steps]
     assert len(steps) > 2 and evaluations == sorted(evaluations) and evaluations[-1] > evaluations[0]
     assert all("jacobians=" in line and "coefficient_tail=" in line for line in steps)
     rich = io.StringIO()
     simulate(build(load_scenario(SCEN / "fucus.toml", ["numerics.scheme=spectral", "stop.t_end=0.2"])),
-             callbacks=(RichProgress(console=Console(file=rich, force_terminal=True, width=160)),))
+             callbacks=(RichProgress(console=Console(file=rich, force_terminal=True, width=160), verbose=True),))
     assert "rhs evaluations" in rich.getvalue() and "coefficient tail" in rich.getvalue()
     paper = io.StringIO()
-    simulate(_built(), callbacks=(PlainProgress(stream=paper, interval=0.0),))
-    assert "rhs_evaluations=" not in paper.getvalue()
+    simulate(_built(), callbacks=(PlainProgress(stream=paper, interval=0.0, verbose=True),))
+    assert "rhs_evaluations=" not in paper.getvalue() and "step=" in paper.getvalue()
+    quiet, quiet_rich = io.StringIO(), io.StringIO()
+    simulate(build(load_scenario(SCEN / "fucus.toml", ["numerics.scheme=spectral", "stop.t_end=0.2"])),
+             callbacks=(PlainProgress(stream=quiet, interval=0.0),
+                        RichProgress(console=Console(file=quiet_rich, force_terminal=True, width=160))))
+    assert "rhs_evaluations" not in quiet.getvalue() and "rhs evaluations" not in quiet_rich.getvalue()

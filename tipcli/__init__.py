@@ -14,9 +14,9 @@ The names are imported on first use, so ``import tipcli`` (and ``tipcli --help``
 from ._version import __version__
 
 __all__ = ["__version__", "load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy",
-           "fit", "open", "Result", "SteadyResult", "Scenario", "ScenarioError"]
+           "fit", "open", "movie", "Result", "SteadyResult", "Scenario", "ScenarioError"]
 
-_API = {"load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy", "fit", "Result",
+_API = {"load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy", "fit", "movie", "Result",
         "SteadyResult"}
 
 

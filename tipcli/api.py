@@ -190,6 +190,11 @@ class Result:
 
         return figures(figure_data(self))
 
+    def movie(self, out: Optional[PathLike] = None) -> Path:
+        """Write growth.gif of this run into ``out`` (default: where the run was written); see
+        ``tipcli.movie``."""
+        return movie(self, out)
+
     def write(self, out: PathLike, overwrite: bool = False, plots: bool = True) -> Path:
         """Write the files of ``tipcli run`` into ``out`` (see docs/outputs.md: an earlier result
         is kept unless ``overwrite``), and fields.nc where xarray is installed; returns the folder
@@ -228,6 +233,17 @@ def open_run(path: PathLike) -> Result:
     from .results import read_run
 
     return Result(**read_run(path))
+
+
+def movie(run: Union[PathLike, "Result"], out: Optional[PathLike] = None) -> Path:
+    """growth.gif of a run (``tipcli movie RUN_DIR``): the outline over time, the growth zone
+    coloured by its extensibility (growth.mp4 too where ffmpeg is installed). ``run``: a run
+    folder tipcli wrote, or a Result; ``out``: the folder for the movie (default: the run's).
+    Returns the movie's path; raises ``tipcli.results.ResultsError`` (a ValueError) for a folder
+    that is not a run folder."""
+    from .results import make_movie
+
+    return make_movie(run, None if out is None else Path(out))
 
 
 def simulate(scenario: Union[PathLike, Mapping[str, Any], Scenario], set: Overrides = None, *,

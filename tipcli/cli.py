@@ -267,12 +267,16 @@ def run(scenario: Path = _scenario_argument(),
         max_memory_mb: Optional[float] = typer.Option(None, "--max-memory-mb", metavar="MB", help=BUDGET_HELP["memory"]),
         cross_check: bool = typer.Option(False, "--cross-check", help="Also run the other scheme at a coarse "
                                          "resolution and report how far its tip speed and pole curvature are "
-                                         "(a note; a warning beyond 5%).")) -> None:
+                                         "(a note; a warning beyond 5%)."),
+        movie: bool = typer.Option(False, "--movie", help="Also write growth.gif: the outline over time, coloured "
+                                   "by the extensibility (growth.mp4 too where ffmpeg is installed)."),
+        verbose: bool = typer.Option(False, "--verbose", help="Progress also shows the solver's own work (step, "
+                                     "step size, evaluations).")) -> None:
     """Run a scenario and write summary.json, CSV tables and PNG figures."""
     figures = _figure_process(no_plots)
     try:
         _run_command(scenario, out, set_, progress, no_plots, plugin, accuracy, overwrite, max_seconds,
-                     max_memory_mb, cross_check, max_tries, figures)
+                     max_memory_mb, cross_check, max_tries, figures, movie=movie, verbose=verbose)
     finally:
         if figures is not None:
             figures.close()
@@ -299,7 +303,7 @@ def _figure_process(no_plots: bool):
 
 
 def _run_command(scenario, out, set_, progress, no_plots, plugin, accuracy, overwrite, max_seconds, max_memory_mb,
-                 cross_check, max_tries, figures) -> None:
+                 cross_check, max_tries, figures, movie=False, verbose=False) -> None:
     budget_sets = _budget_sets(max_seconds, max_memory_mb)
     set_ = [*(set_ or []), *budget_sets]
     sc, built = _load(scenario, set_, plugin)
@@ -313,16 +317,17 @@ def _run_command(scenario, out, set_, progress, no_plots, plugin, accuracy, over
             _fail(f"accuracy {target:g} cannot be reached: {why}")
     _echo_notes(built)
     with _output(out, Path("runs") / sc.name, "run", overwrite) as folder:
-        _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check, max_tries, figures)
+        _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check, max_tries, figures,
+             movie=movie, verbose=verbose)
 
 
 def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_check=False, max_tries=4,
-         figures=None) -> None:
+         figures=None, movie=False, verbose=False) -> None:
     from .output.writer import write_run_folder
     from .progress import make_progress
     from .run import simulate
 
-    cb = make_progress(progress)
+    cb = make_progress(progress, verbose)
     target = accuracy if accuracy is not None else sc.numerics.accuracy
     if target is not None:
         from .accuracy import AccuracyError, run_to_accuracy
@@ -362,7 +367,8 @@ def _run(scenario, set_, sc, built, folder, progress, no_plots, accuracy, cross_
         plots = False
         typer.echo("note: figures not drawn: the run used up its budget (the tables hold what it computed)", err=True)
     try:
-        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=plots, figures=figures))
+        out_dir = _written(folder, lambda f: write_run_folder(built, result, f, plots=plots, figures=figures,
+                                                              movie=movie))
     except KeyboardInterrupt:  # an interrupt while writing waits until the results are safe
         typer.echo(f"interrupted; results in {folder.path}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED)
@@ -738,6 +744,20 @@ def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
         _fail("interrupted", 130)
     if outcome.exit_code:
         raise typer.Exit(outcome.exit_code)
+
+
+@app.command(epilog=_examples('tipcli movie runs/fucus', 'tipcli movie runs/root-hair --out talks/'))
+def movie(run_dir: Path = typer.Argument(..., metavar="RUN_DIR", help="A run folder tipcli wrote (tipcli run)."),
+          out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
+                                             help="Folder for growth.gif (default: RUN_DIR).")) -> None:
+    """Write growth.gif of a run already written: the outline over time, coloured by the extensibility."""
+    from .api import movie as make_movie
+
+    try:
+        path = make_movie(run_dir, out=out)
+    except (ValueError, OSError) as exc:
+        _fail(str(exc))
+    typer.echo(f"movie in {path}")
 
 
 @app.command(epilog=_examples('tipcli anisotropy runs/fig9 runs/nitella --out runs/fig11', 'tipcli anisotropy runs/root-hair --observed cells.csv'))

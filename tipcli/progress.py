@@ -1,4 +1,10 @@
-"""Progress reporting for runs: a live rich display on a terminal, plain lines elsewhere."""
+"""Progress reporting for runs: a live rich display on a terminal, plain lines elsewhere.
+
+What a run shows by default is what its user follows: the simulated time with its unit, the tip
+speed, how fast the shape still changes, the error against an analytic reference where there is
+one, and the wall time left. The solver's own work (step number, step size, right-hand-side
+evaluations, Jacobians, the coefficient tail of the spectral scheme) is shown with ``verbose``
+(``tipcli run --verbose``)."""
 from __future__ import annotations
 
 import sys
@@ -46,12 +52,31 @@ def _units(sc) -> tuple[str, str]:
     return f" {sc.unit('time')}", f" {sc.unit('speed')}"
 
 
-class PlainProgress:
-    """One line per ``interval`` seconds of wall time (and at the start and the end)."""
+def _per_time(sc) -> str:
+    """The unit of a rate of shape change: '/min', or '' in a nondimensional scenario."""
+    return f"/{sc.unit('time')}" if sc.physical else ""
 
-    def __init__(self, stream=None, interval: float = 2.0):
+
+def wall_time_text(seconds: Optional[float]) -> str:
+    """Wall time left as a person says it: '-' (no estimate yet), '40 s', '12 min', '2.5 h'."""
+    if seconds is None:
+        return "-"
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+class PlainProgress:
+    """One line per ``interval`` seconds of wall time (and at the start and the end):
+    ``t=1.2/40 min (3.0%) tip_speed=1.01 um/min shape_change=0.012/min left=35 s``; with
+    ``verbose`` also the step, its size and the scheme's own metrics."""
+
+    def __init__(self, stream=None, interval: float = 2.0, verbose: bool = False):
         self.stream = stream or sys.stderr
         self.interval = interval
+        self.verbose = verbose
         self._last = -1e9
         self._start = 0.0
 
@@ -59,6 +84,7 @@ class PlainProgress:
         sc = built.scenario
         self.t_end = sc.stop.t_end
         self.time_unit, self.speed_unit = _units(sc)
+        self.per_time = _per_time(sc)
         self.eta = Eta(self.t_end)
         self._start = time.perf_counter()
         print(f"tipcli: running {sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points) to t = {self.t_end:g}"
@@ -70,12 +96,15 @@ class PlainProgress:
             return
         self._last = now
         err = f" error={_fmt(m.error)}" if m.error is not None else ""
-        extra = "".join(f" {k.replace(' ', '_')}={_fmt(v)}" for k, v in m.scheme_metrics.items())
+        change = "-" if row.get("shape_change") is None else f"{_fmt(m.shape_change)}{self.per_time}"
         eta = self.eta.update(m.wall_seconds, m.time)
-        print(f"  t={m.time:.4g}/{self.t_end:g}{self.time_unit} ({100 * m.time / self.t_end:5.1f}%) step={m.steps} "
-              f"dt={row['dt']:.3g} tip_speed={row['tip_speed']:.4g}{self.speed_unit} "
-              f"shape_change={_fmt(m.shape_change)}{err}{extra} "
-              f"eta={'-' if eta is None else format(eta, '.0f') + 's'}", file=self.stream, flush=True)
+        solver = ""
+        if self.verbose:  # the solver's own work
+            solver = f" step={m.steps} dt={row['dt']:.3g}{self.time_unit}" + "".join(
+                f" {k.replace(' ', '_')}={_fmt(v)}" for k, v in m.scheme_metrics.items())
+        print(f"  t={m.time:.4g}/{self.t_end:g}{self.time_unit} ({100 * m.time / self.t_end:5.1f}%) "
+              f"tip_speed={row['tip_speed']:.4g}{self.speed_unit} shape_change={change}{err} "
+              f"left={wall_time_text(eta)}{solver}", file=self.stream, flush=True)
 
     def on_end(self, result):
         print(f"tipcli: {result.status}: {result.stop_reason} ({result.state.steps} steps, "
@@ -85,11 +114,12 @@ class PlainProgress:
 class RichProgress:
     """A live panel: progress bar towards t_end and the run's convergence metrics."""
 
-    def __init__(self, console=None):
+    def __init__(self, console=None, verbose: bool = False):
         from rich.console import Console
 
         self.console = console or Console(stderr=True)
         self.live = None
+        self.verbose = verbose
 
     def on_start(self, built):
         from rich.live import Live
@@ -98,6 +128,7 @@ class RichProgress:
         sc = built.scenario
         self.t_end = sc.stop.t_end
         self.time_unit, self.speed_unit = _units(sc)
+        self.per_time = _per_time(sc)
         self.eta = Eta(self.t_end)
         self.title = f"{sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points)"
         self.progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
@@ -131,13 +162,15 @@ class RichProgress:
         self._last = now
         self.progress.update(self.task, completed=min(m.time, self.t_end))
         eta = self.eta.update(m.wall_seconds, m.time)
+        change = "-" if row.get("shape_change") is None else f"{_fmt(m.shape_change)}{self.per_time}"
         self.metrics = {
             "time": f"{m.time:.4g} / {self.t_end:g}{self.time_unit}", "step": str(m.steps),
             "dt": f"{row['dt']:.3g}{self.time_unit}", "tip speed": f"{row['tip_speed']:.4g}{self.speed_unit}",
-            "shape change": _fmt(m.shape_change), "error vs analytic": _fmt(m.error),
-            "wall time left": "-" if eta is None else f"~{eta:.0f} s",
+            "shape change": change, "error vs analytic": _fmt(m.error),
+            "wall time left": "-" if eta is None else f"~{wall_time_text(eta)}",
         }
-        self.metrics.update((k, _fmt(v)) for k, v in m.scheme_metrics.items())
+        if self.verbose:  # the solver's own work
+            self.metrics.update((k, _fmt(v)) for k, v in m.scheme_metrics.items())
         self.live.update(self._render())
 
     def on_end(self, result):
@@ -153,10 +186,11 @@ class RichProgress:
                            f"({result.state.steps} steps, {result.wall_seconds:.1f} s)")
 
 
-def make_progress(mode: str):
-    """'auto' (rich on a terminal, plain otherwise), 'rich', 'plain' or 'none'."""
+def make_progress(mode: str, verbose: bool = False):
+    """'auto' (rich on a terminal, plain otherwise), 'rich', 'plain' or 'none'; ``verbose``: also
+    the solver's own work."""
     if mode == "none":
         return None
     if mode == "auto":
         mode = "rich" if sys.stderr.isatty() else "plain"
-    return RichProgress() if mode == "rich" else PlainProgress()
+    return RichProgress(verbose=verbose) if mode == "rich" else PlainProgress(verbose=verbose)

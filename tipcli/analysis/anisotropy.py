@@ -28,6 +28,7 @@ from typing import Optional
 import numpy as np
 
 from ..core.constitutive import strain_rate_anisotropy
+from ..tables import column_name
 from ..core.equilibrium import stress_anisotropy
 
 REGIONS = ("transverse", "negative-nu", "full")
@@ -103,7 +104,7 @@ def _read_profile(path: Path) -> dict:
         rows = list(csv.reader(fh))
     if not rows:
         raise AnisotropyError(f"{path}: empty file")
-    header = [h.strip() for h in rows[0]]
+    header = [column_name(h) for h in rows[0]]  # "s [um]" -> "s" (docs/outputs.md)
     need = ("s", "sigma_s", "sigma_theta", "eps_s", "eps_theta")
     missing = [c for c in need if c not in header]
     if missing:
@@ -187,7 +188,7 @@ def read_observations(path) -> list[Observation]:
     except (OSError, UnicodeDecodeError) as exc:
         raise AnisotropyError(f"{path}: cannot read: {exc}") from None
     reader = csv.DictReader(lines)
-    header = [h.strip() for h in (reader.fieldnames or [])]
+    header = [column_name(h) for h in (reader.fieldnames or [])]
     missing = [c for c in ("name", "S", "A") if c not in header]
     if missing:
         named = len(header) <= 20 and all(re.match(r"^[A-Za-z_][A-Za-z0-9_ .()-]{0,31}$", h) for h in header)

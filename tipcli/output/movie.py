@@ -15,9 +15,9 @@ import numpy as np
 
 MOVIE_FILE = "growth.gif"
 MP4_FILE = "growth.mp4"
-FRAME_INCHES = (5.0, 5.0)
-FRAME_DPI = 96  # 480 x 480 pixels
-FPS = 8
+FRAME_HEIGHT = 5.0  # inches; the width follows the cell's extent (and the colour bar)
+FRAME_DPI = 96
+FPS = 4
 
 
 @dataclass
@@ -65,12 +65,12 @@ def movie_data_of(result, growth_points: dict) -> MovieData:
 
 
 def _suffix(unit: str) -> str:
-    return "" if unit == "1" else f" ({unit})"
+    return f" ({unit})"
 
 
 def _extensibility_label(data: MovieData) -> str:
     if not data.physical:
-        return "extensibility (1, nondimensional)"
+        return "extensibility (1)"
     return f"extensibility (1/({data.units['stress']} {data.units['time']}))"
 
 
@@ -93,11 +93,16 @@ def frames_figure(data: MovieData):
     hi = max(float(np.max(e)) for e in ext) if ext else 1.0
     norm = Normalize(lo, hi if hi > lo else lo + max(abs(lo), 1.0) * 1e-6)
     cmap = matplotlib.colormaps["plasma"]
-    fig = Figure(figsize=FRAME_INCHES)
-    ax = fig.add_axes((0.14, 0.1, 0.62, 0.8))
+    left, right, bottom, top = 0.75, 1.45, 0.55, 0.45  # inches around the axes
+    height = FRAME_HEIGHT - bottom - top
+    width = float(np.clip(height * (2 * (r_max + pad)) / (z_hi - z_lo + 2 * pad), 1.5, 8.0))
+    size = (round((width + left + right) * FRAME_DPI / 2) * 2 / FRAME_DPI, FRAME_HEIGHT)  # even pixels (mp4)
+    fig = Figure(figsize=size)
+    W = size[0]
+    ax = fig.add_axes((left / W, bottom / FRAME_HEIGHT, width / W, height / FRAME_HEIGHT))
     L, T = _suffix(data.units["length"]), data.units["time"]
     if ext:
-        cax = fig.add_axes((0.8, 0.2, 0.035, 0.6))
+        cax = fig.add_axes(((left + width + 0.25) / W, 0.2, 0.15 / W, 0.6))
         fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), cax=cax, label=_extensibility_label(data))
     first = frames[0]
 
@@ -113,10 +118,10 @@ def frames_figure(data: MovieData):
             pts = np.column_stack((sign * r[:n], z[:n]))
             segs = np.stack((pts[:-1], pts[1:]), axis=1)
             if e is not None:
-                lc = LineCollection(segs, cmap=cmap, norm=norm, linewidths=3.0)
+                lc = LineCollection(segs, cmap=cmap, norm=norm, linewidths=3.0, capstyle="round")
                 lc.set_array(0.5 * (e[:-1] + e[1:]))
             else:
-                lc = LineCollection(segs, colors="tab:orange", linewidths=3.0)
+                lc = LineCollection(segs, colors="tab:orange", linewidths=3.0, capstyle="round")
             ax.add_collection(lc)
         ax.set_xlabel(f"r{L}")
         ax.set_ylabel(f"z{L}")

@@ -49,8 +49,8 @@ def _close(fig) -> None:
 
 
 def _units(sc, kind):
-    u = sc.unit(kind)
-    return "" if u == "1" else f" ({u})"
+    """`` (um)`` after an axis label; `` (1)`` in a nondimensional scenario."""
+    return f" ({sc.unit(kind)})"
 
 
 def literal(text) -> str:
@@ -150,13 +150,14 @@ class RunFigures:
     final_kappa_theta: Optional[np.ndarray] = None
     reference: Optional[tuple] = None          # (s, kappa_s) of the analytic steady state
     reference_outline: Optional[tuple] = None  # (r, z) of the scenario's reference outline
+    imposed: tuple = ()  # (label, unit, t, values) of each property the scenario varies in time
 
     def unit(self, kind: str) -> str:
         return self.units[kind]
 
     def suffix(self, kind: str) -> str:
-        u = self.units[kind]
-        return "" if u == "1" else f" ({u})"
+        """`` (um)`` after an axis label; `` (1)`` in a nondimensional scenario."""
+        return f" ({self.units[kind]})"
 
 
 def run_figures(built, result) -> RunFigures:
@@ -179,7 +180,43 @@ def run_figures(built, result) -> RunFigures:
         snapshots=[(float(x.time), np.asarray(x.r), np.asarray(x.z), int(x.growth_points)) for x in result.snapshots],
         history=history, final_s=final_s, final_kappa_theta=final_kt,
         reference=None if ref is None else (np.asarray(ref.s), np.asarray(ref.kappa_s)),
-        reference_outline=_reference_outline(sc))
+        reference_outline=_reference_outline(sc), imposed=imposed_properties(built, result, history["t"]))
+
+
+IMPOSED_POINTS = 400  # times at which a time-varying property is evaluated for the figure
+
+
+def imposed_properties(built, result, times) -> tuple:
+    """(label, unit, t, values) of each property the scenario varies in time, for the figure
+    beside the tip speed: turgor as it is; a wall property along the meridian by its largest
+    value (the recorded extensibility where ``[output] fields`` has it)."""
+    sc = built.scenario
+    times = np.asarray(times, dtype=float)
+    if len(times) > IMPOSED_POINTS:
+        times = np.linspace(times[0], times[-1], IMPOSED_POINTS)
+    S, T = sc.unit("stress"), sc.unit("time")
+    ext_unit = "1" if S == "1" else f"1/({S} {T})"
+    w = sc.wall
+    props = (("turgor", S, sc.cell.turgor, False), ("extensibility, largest along the meridian", ext_unit,
+                                                     w.extensibility, True),
+             ("flow coupling, largest along the meridian", "1", w.flow_coupling, True),
+             ("yield stress, largest along the meridian", S, w.yield_stress, True))
+    x = np.linspace(0.0, 1.0, 41)
+    out = []
+    for label, unit, prop, along in props:
+        if prop is None or getattr(prop, "time_constant", True) or not callable(prop):
+            continue
+        fields = getattr(result, "fields", None) or {}
+        try:
+            values = np.array([float(np.max(prop(x if along else np.zeros(1), float(t)))) for t in times])
+        except Exception:  # noqa: BLE001 - a profile that needs the cell's shape: as recorded, if it was
+            if along and label.startswith("extensibility") and "extensibility" in fields:
+                out.append((label, unit, np.asarray(fields["t"]), np.nanmax(fields["extensibility"], axis=1)))
+            continue
+        if np.all(values == values[0]):  # time-varying in form only
+            continue
+        out.append((label, unit, times, values))
+    return tuple(out)
 
 
 def _reference_outline(sc) -> Optional[tuple]:
@@ -290,7 +327,6 @@ def _convergence_frame():
     _margins(fig, 0.9, 0.25, 0.6, 0.4, hspace=0.1)
     a1.set_yscale("log")
     _log_labels(a1)
-    a1.set_ylabel("rate / error")
     a1.set_title("convergence", **TITLE)
     for ax in (a1, a2):
         _ticks(ax.xaxis)
@@ -351,7 +387,11 @@ def _shape_figure(data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
         for sign in (1, -1):
             ax.plot(sign * r, z, color=color, lw=lw)
         ax.plot([r[n - 1], -r[n - 1]], [z[n - 1]] * 2, ls=":", color=color, lw=0.6)
-    _overlay_reference(ax, data.reference_outline, float(snaps[-1][2][0]))
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], ls=":", color="0.35", lw=0.8, label="end of the growth zone (each time)")]
+    handles += _overlay_reference(ax, data.reference_outline, float(snaps[-1][2][0]))
+    ax.legend(handles=handles, frameon=True, framealpha=0.85, fontsize=7, loc="best")
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
     ax.set_xlabel(f"r{L}")
@@ -380,39 +420,83 @@ def _curvature_figure(data: RunFigures, cmap, tmax, sm, path: Path, frame) -> No
     if data.reference is not None:
         ax.plot(*data.reference, color="crimson", ls="-.", lw=1.5, label="analytic steady state")
     ax.set_xlabel(f"arc length from the pole s{L}")
-    ax.set_ylabel(f"curvature (1/{data.unit('length')})" if data.physical else "curvature")
+    ax.set_ylabel(f"curvature (1/{data.unit('length')})" if data.physical else "curvature (1)")
     ax.legend(frameon=False, fontsize=8)
     _colorbar(fig, sm, f"time{T}", 1.15)
     _save(fig, path, tight=False)
 
 
 def _convergence_figure(data: RunFigures, path: Path, frame) -> None:
-    """convergence.png: shape change, analytic error and tip speed against time."""
+    """convergence.png: shape change (and the error against the analytic steady state) and the
+    tip speed against time, and beside the tip speed the properties the scenario varies in time.
+
+    The shape change is a rate over the interval between two records, drawn at the interval's
+    middle: drawn at its end it would lag by half an interval, and the short interval after each
+    output time (a step cut to land on it) would show as a kink."""
     h = data.history
     t, change, speed = h["t"], h["shape_change"], h["tip_speed"]
     fig, (a1, a2) = frame
-    ok = np.isfinite(change) & (change > 0)
-    a1.plot(t[ok], change[ok], color="tab:blue", label="shape change |d kappa_s/dt| / kappa_s(0)")
+    if "error" in h or data.imposed:  # room for the second axis on the right
+        _margins(fig, 0.9, 0.9, 0.6, 0.4, hspace=0.1)
+    mid = np.concatenate(([np.nan], 0.5 * (t[1:] + t[:-1]))) if len(t) else t
+    ok = np.isfinite(change) & (change > 0) & np.isfinite(mid)
+    per_time = "1" if data.unit("time") == "1" else f"1/{data.unit('time')}"
+    a1.plot(mid[ok], change[ok], color="tab:blue", label="shape change, rms |d kappa_s/dt| / kappa_s(0)")
+    a1.set_ylabel(f"shape change ({per_time})")
+    handles, labels = a1.get_legend_handles_labels()
     if "error" in h:
-        a1.plot(t, h["error"], color="crimson", label="error vs analytic")
-    a1.legend(frameon=False, fontsize=8)
-    a2.plot(t, speed, color="tab:green")
-    a2.set_ylabel(f"tip speed{data.suffix('speed')}")
-    a2.set_xlabel(f"time{data.suffix('time')}")
+        a3 = a1.twinx()
+        a3.set_yscale("log")
+        _log_labels(a3)
+        a3.plot(t, h["error"], color="crimson", label="error vs analytic steady state")
+        a3.set_ylabel("relative error (1)", color="crimson")
+        more = a3.get_legend_handles_labels()
+        handles, labels = handles + more[0], labels + more[1]
+    a1.legend(handles, labels, frameon=False, fontsize=8)
+    a2.plot(t, speed, color="tab:green", label="tip speed")
+    a2.set_ylabel(f"tip speed ({data.unit('speed')})", color="tab:green")
+    a2.set_xlabel(f"time ({data.unit('time')})")
+    _imposed_axis(a2, data.imposed)
     _save(fig, path, tight=False)
 
 
+IMPOSED_COLOURS = ("tab:purple", "tab:brown", "tab:olive", "tab:gray")
+
+
+def _imposed_axis(ax, imposed) -> None:
+    """The properties the scenario varies in time on a second axis beside the tip speed: one
+    property in its unit; several relative to their first value."""
+    if not imposed:
+        return
+    twin = ax.twinx()
+    relative = len(imposed) > 1
+    for (label, unit, t, values), colour in zip(imposed, IMPOSED_COLOURS):
+        v = np.asarray(values, dtype=float)
+        if relative:
+            v = v / v[0] if v[0] != 0 else v
+        twin.plot(t, v, color=colour, ls="--", lw=1.2, label=label if relative else f"{label} (imposed)")
+    if relative:
+        twin.set_ylabel("imposed, relative to t = 0 (1)")
+    else:
+        label, unit = imposed[0][0], imposed[0][1]
+        twin.set_ylabel(f"{label.split(',')[0]} ({unit})", color=IMPOSED_COLOURS[0])
+    lines = ax.get_legend_handles_labels()
+    more = twin.get_legend_handles_labels()
+    twin.legend(lines[0] + more[0], lines[1] + more[1], frameon=True, framealpha=0.85, fontsize=7, loc="best")
+
+
 def _overlay_reference(ax, outline, pole_z: float) -> None:
-    """The scenario's reference outline, dashed, shifted so its pole is on the final pole."""
+    """The scenario's reference outline, dashed, shifted so its pole is on the final pole;
+    returns its legend handle (none without a reference)."""
     from ..outlines import align_at_pole
 
     if outline is None:
-        return
+        return []
     rr, rz = align_at_pole(outline[0], outline[1], pole_z)
-    for sign in (1, -1):
-        ax.plot(sign * rr, rz, ls="--", color="crimson", lw=1.4,
-                label="reference outline (aligned at the final pole)" if sign == 1 else None)
-    ax.legend(frameon=True, framealpha=0.85, fontsize=7, loc="best")
+    lines = [ax.plot(sign * rr, rz, ls="--", color="crimson", lw=1.4,
+                     label="reference outline (aligned at the final pole)" if sign == 1 else None)[0]
+             for sign in (1, -1)]
+    return lines[:1]
 
 
 def plot_steady(sc, shape, extensibility, out: Path, mode: str = "analytic", tip_speed=None) -> list[str]:
@@ -431,24 +515,25 @@ def _steady_figure(sc, shape, extensibility, path: Path, mode: str, tip_speed) -
     a1.set_aspect("equal")
     a1.set_xlabel(f"r{L}")
     a1.set_ylabel(f"z{L}")
-    speed = "" if tip_speed is None else f", tip speed {tip_speed:.4g}{_units(sc, 'speed')}"
+    speed_unit = "" if sc.unit("speed") == "1" else f" {sc.unit('speed')}"
+    speed = "" if tip_speed is None else f", tip speed {tip_speed:.4g}{speed_unit}"
     a1.set_title("analytic steady shape (Eq. 13)" if mode == "analytic" else f"translating steady tip{speed}",
                  fontsize=10)
     a2.plot(shape.s, shape.kappa_s, label="kappa_s")
     a2.plot(shape.s, shape.kappa_theta, ls="--", label="kappa_theta")
     a2.set_xlabel(f"arc length from the pole s{L}")
-    a2.set_ylabel(f"curvature (1/{sc.unit('length')})" if sc.physical else "curvature")
+    a2.set_ylabel(f"curvature (1/{sc.unit('length')})" if sc.physical else "curvature (1)")
     a2.set_title("curvatures", fontsize=10)
     a2.legend(frameon=False, fontsize=8)
     nu = np.asarray(shape.flow_coupling, dtype=float) if shape.flow_coupling is not None else None
     if nu is not None and nu.shape == np.shape(shape.s):
         a3.plot(shape.s, nu, color="tab:green", label="flow coupling nu")
-    a3.set_ylabel("flow coupling nu", color="tab:green")
+    a3.set_ylabel("flow coupling nu (1)", color="tab:green")
     a3.set_xlabel(f"arc length from the pole s{L}")
     if extensibility is not None:
         ax = a3.twinx()
         ax.plot(shape.s, np.asarray(extensibility, dtype=float), color="tab:purple", ls="-.")
-        unit = f" (1/({sc.unit('stress')} {sc.unit('time')}))" if sc.physical else ""
+        unit = f" (1/({sc.unit('stress')} {sc.unit('time')}))" if sc.physical else " (1)"
         ax.set_ylabel(f"extensibility Phi{unit}", color="tab:purple")
     a3.set_title("wall properties", fontsize=10)
     fig.suptitle(literal(sc.name), fontsize=11)

@@ -13,17 +13,24 @@ reading of the machine's speed at the time.
 
 Usage: python benchmarks/bench_main_job.py [--repeats 5] [--scenario scenarios/fucus.toml]
 Run it on an otherwise idle machine: the timings are wall-clock.
+
+``--before SRC`` instead compares this checkout with another source tree (an export of an
+earlier commit: ``git archive COMMIT | tar -x -C SRC``), the default scheme only, in interleaved
+repeats (before, after, after with ``output.fields=[]``, ...), so that a busy machine slows each
+alike; it prints the best and median whole process and run time of each, and the load average.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -37,16 +44,19 @@ SCHEMES = {"paper": ["numerics.scheme=paper"], "spectral": ["numerics.scheme=spe
 REFERENCE = ["numerics.scheme=spectral", "numerics.points=161", "numerics.tolerance=1e-10"]
 
 
-def run(scenario: Path, sets: list[str], out: Path, plots: bool = True) -> tuple[float, dict, dict]:
-    """Run the command in a fresh process; return (whole-process seconds, summary, profile)."""
+def run(scenario: Path, sets: list[str], out: Path, plots: bool = True, source: Optional[Path] = None
+        ) -> tuple[float, dict, dict]:
+    """Run the command in a fresh process (of the tipcli in ``source``, default this checkout);
+    return (whole-process seconds, summary, profile)."""
     cmd = [sys.executable, "-m", "tipcli", "run", str(scenario), "--out", str(out), "--progress", "none",
            "--overwrite"]
     for item in sets:
         cmd += ["--set", item]
     if not plots:
         cmd.append("--no-plots")
+    env = {**os.environ, "PYTHONPATH": str(source if source is not None else ROOT)}
     start = time.perf_counter()
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT, env=env)
     whole = time.perf_counter() - start
     summary = json.loads((out / "summary.json").read_text())
     from tipcli.output.columns import read_rows
@@ -76,11 +86,39 @@ def curvature_error(profile: dict, ref: dict) -> float:
     return float(np.sqrt(np.mean((profile["kappa_s"] - kappa) ** 2)) / abs(ref["kappa_s"][0]))
 
 
+def compare(before: Path, scenario: Path, repeats: int) -> None:
+    """Interleaved repeats of the default run: ``before``'s tipcli, this one, and this one with no
+    fields recorded over time."""
+    cases = {"before": ([], before), "after": ([], None), "after, fields = []": (["output.fields=[]"], None)}
+    whole = {k: [] for k in cases}
+    own = {k: [] for k in cases}
+    loads = [os.getloadavg()[0]]
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeats):
+            for name, (sets, source) in cases.items():
+                seconds, summary, _ = run(scenario, sets, Path(tmp) / "r", source=source)
+                whole[name].append(seconds)
+                own[name].append(summary["wall_seconds"])
+            loads.append(os.getloadavg()[0])
+    print(f"machine: {cpu_model()}; load average (1 min) {min(loads):.1f} to {max(loads):.1f} over the runs")
+    print(f"\n{scenario.name}, default scheme, {repeats} interleaved repeats, best / median:\n")
+    print("| case | whole process (s) | run (s) |")
+    print("|---|---|---|")
+    for name in cases:
+        print(f"| {name} | {min(whole[name]):.2f} / {statistics.median(whole[name]):.2f} | "
+              f"{min(own[name]):.3f} / {statistics.median(own[name]):.3f} |")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "fucus.toml")
+    ap.add_argument("--before", type=Path, default=None, metavar="SRC",
+                    help="compare with the tipcli of this source tree (interleaved)")
     args = ap.parse_args()
+    if args.before is not None:
+        compare(args.before.resolve(), args.scenario, args.repeats)
+        return 0
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         print(f"machine: {cpu_model()}; Python {sys.version.split()[0]}, NumPy {np.__version__}")

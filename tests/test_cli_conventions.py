@@ -245,7 +245,8 @@ def test_the_steady_figure_says_what_it_shows(tmp_path, monkeypatch):
     titles = [t for t, _ in shown["shape.png"]]
     assert titles[0].startswith("translating steady tip") and "analytic" not in titles[0]
     labels = [y for _, y in shown["shape.png"]]
-    assert "curvature" in labels and "flow coupling nu" in labels and "extensibility Phi" in labels
+    # every axis says its unit; "(1)": a nondimensional scenario's own scales
+    assert "curvature (1)" in labels and "flow coupling nu (1)" in labels and "extensibility Phi (1)" in labels
 
 
 def test_infer_names_an_outline_file_with_several_times_and_takes_time(tmp_path):

@@ -155,3 +155,16 @@ def test_tipcli_movie_of_a_run_folder_and_run_with_movie(recorded, tmp_path):
                               "--out", str(out), *[a for k, v in ROOT_HAIR.items() for a in ("--set", f"{k}={v}")]])
     assert res.exit_code == 0, res.output
     assert len(_frames(out / "growth.gif")) == 6
+
+
+def test_one_units_type_for_scenarios_and_results(recorded):
+    from tipcli.units import Units
+
+    sc = recorded.built.scenario
+    assert isinstance(sc.units, Units) and isinstance(recorded.units, Units)
+    assert sc.units == "um-MPa-min" and str(sc.units) == "um-MPa-min" and sc.units["time"] == "min"
+    assert recorded.units == sc.units and recorded.units["speed"] == "um/min"
+    again = tipcli.open(recorded.written)
+    assert isinstance(again.units, Units) and again.units == recorded.units
+    flat = tipcli.load(SCEN / "fucus.toml").units
+    assert flat == "nondimensional" and dict(flat) == {"length": "1", "stress": "1", "time": "1", "speed": "1"}

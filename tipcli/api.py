@@ -125,7 +125,8 @@ class Result:
 
     ``profile``: name -> array along the final meridian (the columns of profile.csv);
     ``history``: name -> array over the recorded steps (history.csv); ``outlines``: the
-    recorded outlines as ``(t, r, z)``; ``units``: unit of length, stress, time and speed;
+    recorded outlines as ``(t, r, z)``; ``units``: the scenario's ``tipcli.units.Units`` (its
+    system, and the unit of length, stress, time and speed: ``units["time"]``);
     ``summary``: what summary.json holds (``summary["columns"]``: the unit of every column).
     A result read back from a folder (``tipcli.open``) has no ``built``/``run``.
     """
@@ -133,7 +134,7 @@ class Result:
     status: str
     stop_reason: str
     scheme: str
-    units: dict
+    units: Any  # tipcli.units.Units
     profile: dict
     history: dict
     outlines: list
@@ -221,7 +222,7 @@ def _result(built, run) -> Result:
     profile, history = run_tables(built, run)
     outlines = [(snap.time, snap.r.copy(), snap.z.copy()) for snap in run.snapshots]
     return Result(status=run.status, stop_reason=run.stop_reason, scheme=sc.numerics.scheme,
-                  units={k: sc.unit(k) for k in ("length", "stress", "time", "speed")}, profile=profile,
+                  units=sc.units, profile=profile,
                   history=history, outlines=outlines, summary=summary_dict(built, run), built=built, run=run,
                   fields=run.fields)
 

@@ -236,6 +236,7 @@ def read_run(path) -> dict:
     is not a complete run folder of tipcli."""
     from .output import fields
     from .output.folders import MARKER, read_marker
+    from .units import Units
 
     folder = Path(path)
     if not folder.is_dir():
@@ -264,7 +265,7 @@ def read_run(path) -> dict:
         over_time = _read_fields_csv(folder / "fields.csv") if (folder / "fields.csv").is_file() else {}
     outlines = _read_outlines(folder / "outline.csv") if (folder / "outline.csv").is_file() else []
     return dict(status=summary.get("status", mark.get("result", "")), stop_reason=summary.get("stop_reason", ""),
-                scheme=summary.get("scheme", ""), units=dict(summary.get("units") or {}),
+                scheme=summary.get("scheme", ""), units=Units.of(summary.get("units") or {}),
                 profile=_ordered(profile, columns.get("profile.csv") or {}),
                 history=_ordered(history, columns.get("history.csv") or {}), outlines=outlines,
                 fields=over_time, summary=summary, written=folder)

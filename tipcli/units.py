@@ -6,6 +6,7 @@ a string such as "0.3 MPa", "300 kPa", "2 h" or "1.5 um/min" is converted to tho
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 
 LENGTH = {"nm": 1e-3, "um": 1.0, "µm": 1.0, "mm": 1e3, "cm": 1e4, "m": 1e6}
 STRESS = {"Pa": 1e-6, "kPa": 1e-3, "MPa": 1.0, "GPa": 1e3, "bar": 0.1}
@@ -18,6 +19,56 @@ _QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\s
 
 class UnitError(ValueError):
     """A quantity string could not be understood."""
+
+
+class Units(Mapping):
+    """The units of a scenario and of everything a run of it gives: the unit system's name
+    (``str(units)``: "um-MPa-min" or "nondimensional") and the unit of each kind
+    (``units["time"]``: "min"; "1" in a nondimensional scenario). ``Scenario.units`` and
+    ``Result.units`` are both one; it equals its system's name and a mapping of the same units."""
+
+    __slots__ = ("system", "_table")
+
+    def __init__(self, system: str = "um-MPa-min"):
+        self.system = str(system)
+        physical = self.system != "nondimensional"
+        self._table = {k: (u if physical else "1") for k, u in BASE.items()}
+
+    @classmethod
+    def of(cls, table: Mapping) -> "Units":
+        """The Units whose table is ``table`` (summary.json's ``units``)."""
+        return cls("nondimensional" if dict(table).get("length", "um") == "1" else "um-MPa-min")
+
+    def __getitem__(self, kind: str) -> str:
+        return self._table[kind]
+
+    def __iter__(self):
+        return iter(self._table)
+
+    def __len__(self) -> int:
+        return len(self._table)
+
+    def __eq__(self, other) -> bool:
+        if isinstance(other, str):
+            return self.system == other
+        if isinstance(other, Mapping):
+            return dict(self._table) == dict(other)
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self.system)
+
+    def __str__(self) -> str:
+        return self.system
+
+    def __format__(self, spec: str) -> str:
+        return format(self.system, spec)
+
+    def __repr__(self) -> str:
+        return f"Units({self.system!r}: " + ", ".join(f"{k} {u}" for k, u in self._table.items()) + ")"
+
+    def __reduce__(self):
+        return (Units, (self.system,))
 
 
 def convert(text: str, kind: str) -> float:

@@ -1277,9 +1277,9 @@ def write_outlines(series: Series, out, provenance: Optional[dict] = None, overl
         for f in series.measured:
             o = f.outline
             rows += [(f.t, 0.0 if i == 0 else o.r[i] * px, o.z[i] * px) for i in range(len(o.r))]
-        write_csv(stage / "obs.csv", OBS_COLUMNS, rows)
+        write_csv(stage / "obs.csv", OBS_COLUMNS, rows, info["columns"]["obs.csv"])  # headers name [unit]
         if series.speeds:
-            write_csv(stage / "speeds.csv", ("t", "speed"), series.speeds)
+            write_csv(stage / "speeds.csv", ("t", "speed"), series.speeds, info["columns"]["speeds.csv"])
         write_csv(stage / "frames.csv", FRAME_COLUMNS, frame_rows(series))
         write_json(stage / "summary.json", info)
         if not overlays:

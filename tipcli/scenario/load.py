@@ -18,7 +18,7 @@ from ..profiles import PROFILES, Profile, ProfileError, make_profile
 from ..registry import Parameter, ParameterError
 from ..schedule import Alternating, Factor, Phased, Static, TimeProfile
 from ..errors import ScenarioError
-from ..units import BASE, UnitError, convert
+from ..units import BASE, UnitError, Units, convert
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -212,7 +212,7 @@ class Scenario:
 
     name: str
     description: str
-    units: str
+    units: Units  # the unit system (equal to its name, "um-MPa-min" or "nondimensional") and each kind's unit
     cell: CellSpec
     growth_zone: GrowthZoneSpec
     wall: WallSpec
@@ -711,7 +711,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     top.finish()
 
     return Scenario(
-        name=name, description=description, units=units,
+        name=name, description=description, units=Units(units),
         cell=CellSpec(shape=shape, radius=radius, aspect=aspect, file=file, turgor=turgor, wall_thickness=thickness),
         growth_zone=GrowthZoneSpec(arc_length=arc, boundary=boundary, switches=switches),
         wall=WallSpec(extensibility=extensibility, flow_coupling=flow, yield_stress=yield_stress, full=full),

@@ -250,9 +250,11 @@ def test_round_trip_steady_shape_through_infer_and_run(steady, tmp_path):
     # approaches its cylinder so slowly that its true end, pi/2, cannot be told from the shape).
     end = np.interp(0.5 * np.pi - np.radians(0.25), shape.phi, shape.s)
     assert summary["growth_length"] == pytest.approx(end, abs=5e-3)
-    nu = np.genfromtxt(out / "flow_coupling.csv", delimiter=",", names=True)
+    from tipcli.output.columns import read_columns
+
+    nu = read_columns(out / "flow_coupling.csv")
     assert np.max(np.abs(nu["value"] - fig7_flow_coupling(nu["s"]))) < 2e-3
-    phi = np.genfromtxt(out / "extensibility.csv", delimiter=",", names=True)
+    phi = read_columns(out / "extensibility.csv")
     truth = np.interp(phi["s"], shape.s, ext)
     assert np.max(np.abs(phi["value"] - truth)) < 0.01 * truth.max()
     assert summary["yield_stress"] == pytest.approx(steady_yield_stress(shape, 1.0, 0.5, 0.5), rel=1e-3)
@@ -305,7 +307,9 @@ def test_infer_regularises_and_reports(tmp_path):
     assert summary["smoothing"]["method"] == "given" and summary["smoothing"]["smoothing_length"] == 0.02
     assert summary["tip_speed"] == 2.0 and summary["wall_thickness"] == pytest.approx(0.2)
     assert summary["clipped"]["flow_coupling_below_0"]["points"] > 0
-    nu = np.genfromtxt(out / "flow_coupling.csv", delimiter=",", names=True)["value"]
+    from tipcli.output.columns import read_columns
+
+    nu = read_columns(out / "flow_coupling.csv")["value"]
     assert nu.min() == 0.0 and nu.max() <= 0.5
     assert "regularised" in res.output
     # The scenario written is valid.

@@ -544,15 +544,22 @@ def write_inference(inf: Inference, outline_path: Path, out_dir, *, name: str, u
 
     t_end = float(t_end) if t_end is not None else 3.0 * inf.growth_length / inf.tip_speed
 
+    from ..output.columns import quantity_units
+    from ..units import Units
+
+    u = quantity_units(Units(units))  # every header names its unit: "s [um]" (docs/outputs.md)
+
     def fill(stage: Path) -> list:
-        write_csv(stage / "flow_coupling.csv", ("s", "value"), zip(inf.s, inf.flow_coupling))
-        write_csv(stage / "extensibility.csv", ("s", "value"), zip(inf.s, inf.extensibility))
+        write_csv(stage / "flow_coupling.csv", ("s", "value"), zip(inf.s, inf.flow_coupling),
+                  {"s": u["s"], "value": u["flow_coupling"]})
+        write_csv(stage / "extensibility.csv", ("s", "value"), zip(inf.s, inf.extensibility),
+                  {"s": u["s"], "value": u["extensibility"]})
         sr, sz = _shank(inf, 2.0 * max(inf.radius, inf.growth_length / 4), len(inf.s))
-        write_csv(stage / "outline.csv", ("r", "z"), zip(np.concatenate((inf.r, sr)), np.concatenate((inf.z, sz))))
+        write_csv(stage / "outline.csv", ("r", "z"), zip(np.concatenate((inf.r, sr)), np.concatenate((inf.z, sz))), u)
         shutil.copyfile(outline_path, stage / "measured.csv")
         cols = ("s", "r", "z", "phi", "kappa_s", "kappa_theta", "nu_raw", "flow_coupling", "sigma_s",
                 "sigma_theta", "sigma_e", "extensibility")
-        write_csv(stage / "profile.csv", cols, zip(*(getattr(inf, c) for c in cols)))
+        write_csv(stage / "profile.csv", cols, zip(*(getattr(inf, c) for c in cols)), u)
         (stage / "scenario.toml").write_text(
             scenario_text(inf, name, units, initial, points, t_end, Path(outline_path).name), encoding="utf-8")
         write_json(stage / "summary.json", {**summary(inf, outline_path, units, initial),

@@ -77,3 +77,18 @@ def fit_units(scenario) -> dict:
     L, T, V = (scenario.unit(k) for k in ("length", "time", "speed"))
     return {"t": T, "r": L, "z": L, "z_aligned": L, "distance": L, "points": "1", "rms_distance": L,
             "max_distance": L, "shift": L, "observed_speed": V, "simulated_speed": V, "speed_residual": V}
+
+
+def quantity_units(units: Mapping[str, str]) -> dict:
+    """The unit of each quantity of a meridian's columns (s, r, z, phi, the curvatures, stresses,
+    strain rates, velocities and wall properties) from a scenario's ``units`` (length, stress,
+    time, speed: a ``tipcli.units.Units``); "1" for a pure number."""
+    L, S, T, V = (units[k] for k in ("length", "stress", "time", "speed"))
+
+    def per(u: str) -> str:
+        return "1" if u == "1" else f"1/{u}"
+
+    return {"s": L, "r": L, "z": L, "phi": "rad", "kappa_s": per(L), "kappa_theta": per(L), "sigma_s": S,
+            "sigma_theta": S, "sigma_e": S, "eps_s": per(T), "eps_theta": per(T), "v_s": V, "v_n": V,
+            "extensibility": "1" if S == "1" else f"1/({S} {T})", "flow_coupling": "1", "nu_raw": "1",
+            "yield_stress": S}

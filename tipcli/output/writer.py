@@ -16,7 +16,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from .._version import __version__
-from .columns import headers
+from .columns import headers, quantity_units
 from .fields import clean as _clean
 from .folders import OutputFolder, as_folder
 
@@ -56,16 +56,11 @@ def column_units(sc, history_cols: Optional[Sequence[str]] = None, fields: Seque
     scenario's units ("1": a pure number), as summary.json's ``columns`` and the CSV headers
     (``name [unit]``, tipcli.output.columns) give them. ``history_cols``: the columns history.csv
     has (default: all that it can have); ``fields``: the fields fields.csv has."""
-    L, S, T, V = (sc.unit(k) for k in ("length", "stress", "time", "speed"))
+    L, T, V = (sc.unit(k) for k in ("length", "time", "speed"))
     one = "1"
-
-    def per(u: str) -> str:
-        return one if u == one else f"1/{u}"
-
-    profile = {"s": L, "r": L, "z": L, "phi": "rad", "kappa_s": per(L), "kappa_theta": per(L), "sigma_s": S,
-               "sigma_theta": S, "sigma_e": S, "eps_s": per(T), "eps_theta": per(T), "v_s": V, "v_n": V,
-               "extensibility": one if S == one else f"1/({S} {T})", "flow_coupling": one, "yield_stress": S}
-    history = {"step": one, "t": T, "dt": T, "tip_z": L, "tip_speed": V, "shape_change": per(T),
+    quantities = quantity_units({k: sc.unit(k) for k in ("length", "stress", "time", "speed")})
+    profile = {k: quantities[k] for k in PROFILE_COLUMNS}
+    history = {"step": one, "t": T, "dt": T, "tip_z": L, "tip_speed": V, "shape_change": quantities["eps_s"],
                "growth_length": L, "error_vs_analytic": one}
     if history_cols is not None:
         history = {k: u for k, u in history.items() if k in history_cols}

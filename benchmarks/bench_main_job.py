@@ -56,7 +56,8 @@ def run(scenario: Path, sets: list[str], out: Path, plots: bool = True, source: 
         cmd.append("--no-plots")
     env = {**os.environ, "PYTHONPATH": str(source if source is not None else ROOT)}
     start = time.perf_counter()
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT, env=env)
+    # in the source tree: ``python -m`` puts the working folder first on the path
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=source or ROOT, env=env)
     whole = time.perf_counter() - start
     summary = json.loads((out / "summary.json").read_text())
     from tipcli.output.columns import read_rows
@@ -90,22 +91,33 @@ def compare(before: Path, scenario: Path, repeats: int) -> None:
     """Interleaved repeats of the default run: ``before``'s tipcli, this one, and this one with no
     fields recorded over time."""
     cases = {"before": ([], before), "after": ([], None), "after, fields = []": (["output.fields=[]"], None)}
+    import resource
+
     whole = {k: [] for k in cases}
     own = {k: [] for k in cases}
+    cpu = {k: [] for k in cases}  # CPU seconds of the process and its figure processes: less load-bound
     loads = [os.getloadavg()[0]]
+
+    def cpu_seconds() -> float:
+        use = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return use.ru_utime + use.ru_stime
+
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(repeats):
             for name, (sets, source) in cases.items():
+                before_cpu = cpu_seconds()
                 seconds, summary, _ = run(scenario, sets, Path(tmp) / "r", source=source)
+                cpu[name].append(cpu_seconds() - before_cpu)
                 whole[name].append(seconds)
                 own[name].append(summary["wall_seconds"])
             loads.append(os.getloadavg()[0])
     print(f"machine: {cpu_model()}; load average (1 min) {min(loads):.1f} to {max(loads):.1f} over the runs")
     print(f"\n{scenario.name}, default scheme, {repeats} interleaved repeats, best / median:\n")
-    print("| case | whole process (s) | run (s) |")
-    print("|---|---|---|")
+    print("| case | whole process (s) | its CPU time (s) | run (s) |")
+    print("|---|---|---|---|")
     for name in cases:
         print(f"| {name} | {min(whole[name]):.2f} / {statistics.median(whole[name]):.2f} | "
+              f"{min(cpu[name]):.2f} / {statistics.median(cpu[name]):.2f} | "
               f"{min(own[name]):.3f} / {statistics.median(own[name]):.3f} |")
 
 
@@ -117,7 +129,7 @@ def main() -> int:
                     help="compare with the tipcli of this source tree (interleaved)")
     args = ap.parse_args()
     if args.before is not None:
-        compare(args.before.resolve(), args.scenario, args.repeats)
+        compare(args.before.resolve(), args.scenario.resolve(), args.repeats)
         return 0
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

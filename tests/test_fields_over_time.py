@@ -168,3 +168,23 @@ def test_one_units_type_for_scenarios_and_results(recorded):
     assert isinstance(again.units, Units) and again.units == recorded.units
     flat = tipcli.load(SCEN / "fucus.toml").units
     assert flat == "nondimensional" and dict(flat) == {"length": "1", "stress": "1", "time": "1", "speed": "1"}
+
+
+def test_to_dataframe_fields_is_fields_csv(recorded):
+    pytest.importorskip("pandas")
+    df = recorded.to_dataframe("fields")
+    assert list(df.columns) == ["t", "index", "s", "kappa_s", "sigma_s", "v_n"]
+    assert len(df) == recorded.fields["kappa_s"].size and df.attrs["units"]["sigma_s"] == "MPa"
+    disk = read_columns(recorded.written / "fields.csv")
+    assert np.allclose(df["sigma_s"], disk["sigma_s"], rtol=1e-9) and np.array_equal(df["index"], disk["index"])
+
+
+def test_infer_tables_name_their_units_and_a_scenario_reads_them(tmp_path):
+    run = tipcli.simulate(SCEN / "steady-convergence.toml", set={"numerics.points": 21, "stop.t_end": 2.0},
+                          out=tmp_path / "r", plots=False)
+    res = runner.invoke(app, ["infer", str(run.written / "outline.csv"), "--tip-speed", "1", "--units",
+                              "nondimensional", "--time", "2", "--out", str(tmp_path / "i")])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "i" / "extensibility.csv").read_text().startswith("s [1],value [1]\n")
+    sc = tipcli.load(next((tmp_path / "i").glob("*.toml")))  # its table profiles read "s [1],value [1]"
+    assert sc.name

@@ -180,11 +180,15 @@ def test_to_dataframe_fields_is_fields_csv(recorded):
 
 
 def test_infer_tables_name_their_units_and_a_scenario_reads_them(tmp_path):
-    run = tipcli.simulate(SCEN / "steady-convergence.toml", set={"numerics.points": 21, "stop.t_end": 2.0},
-                          out=tmp_path / "r", plots=False)
-    res = runner.invoke(app, ["infer", str(run.written / "outline.csv"), "--tip-speed", "1", "--units",
-                              "nondimensional", "--time", "2", "--out", str(tmp_path / "i")])
+    run = tipcli.simulate(SCEN / "steady-convergence.toml", set={"numerics.points": 21, "stop.t_end": 2.0})
+    t, r, z = run.outlines[-1]
+    n = 21  # the growth zone and a little of the shank, with units in the header
+    lines = ["r [1],z [1]"] + [f"{float(a)!r},{float(b)!r}" for a, b in zip(r[:n + 5], z[:n + 5])]
+    (tmp_path / "tip.csv").write_text("\n".join(lines) + "\n")
+    res = runner.invoke(app, ["infer", str(tmp_path / "tip.csv"), "--tip-speed", "1", "--units", "nondimensional",
+                              "--out", str(tmp_path / "i")])
     assert res.exit_code == 0, res.output
     assert (tmp_path / "i" / "extensibility.csv").read_text().startswith("s [1],value [1]\n")
-    sc = tipcli.load(next((tmp_path / "i").glob("*.toml")))  # its table profiles read "s [1],value [1]"
-    assert sc.name
+    assert (tmp_path / "i" / "profile.csv").read_text().startswith("s [1],r [1],z [1],phi [rad],")
+    sc = tipcli.load(tmp_path / "i" / "scenario.toml")  # its table profiles read "s [1],value [1]"
+    assert sc.wall.extensibility.profiles()[0].profile_name == "table"

@@ -462,7 +462,7 @@ def scenario_text(inf: Inference, name: str, units: str, initial: str, points: i
         "",
         "[wall]",
         "# nu = (1 - kappa_s / kappa_theta) / 2 and the extensibility for steady translation at "
-        f"{inf.tip_speed:g}, see summary.json",
+        f"{inf.tip_speed:g}{'' if units == 'nondimensional' else ' um/min'}, see summary.json",
         'flow_coupling = { profile = "table", file = "flow_coupling.csv" }',
         'extensibility = { profile = "table", file = "extensibility.csv" }',
         f"yield_stress = {_toml_number(inf.yield_stress)}   # {inf.yield_fraction:g} x the smallest effective "
@@ -611,7 +611,8 @@ def plot_inference(inf: Inference, path: Path, units: str) -> None:
     a.plot(inf.s, inf.extensibility, color="tab:green")
     a.set_xlabel(f"s{L}")
     a.set_ylabel("extensibility" + ("" if units == "nondimensional" else " (1/(MPa min))"))
-    a.set_title(f"extensibility for steady translation at {inf.tip_speed:g}")
+    a.set_title(f"extensibility for steady translation at {inf.tip_speed:g}"
+                + ("" if units == "nondimensional" else " um/min"))
     fig.tight_layout()
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)

@@ -198,7 +198,7 @@ def _growth_points(path: Path) -> dict:
 def figure_data(result):
     """What the run's figures show (tipcli.output.plots.RunFigures): from the run itself, or for a
     result read back from its folder, from the folder's tables and outlines."""
-    from .output.plots import RunFigures, run_figures
+    from .output.plots import RunFigures, recorded_curvatures, run_figures
 
     if result.built is not None and result.run is not None:
         return run_figures(result.built, result.run)
@@ -219,7 +219,7 @@ def figure_data(result):
                       physical=u.get("length", "1") != "1",
                       units={k: u.get(k, "1") for k in ("length", "time", "speed")}, closed=bool(closed),
                       snapshots=snaps, history=history, final_s=prof.get("s"),
-                      final_kappa_theta=prof.get("kappa_theta"))
+                      final_kappa_theta=prof.get("kappa_theta"), curvatures=recorded_curvatures(result.fields))
 
 
 def _ordered(values: dict, columns: dict) -> dict:

@@ -151,6 +151,7 @@ class RunFigures:
     reference: Optional[tuple] = None          # (s, kappa_s) of the analytic steady state
     reference_outline: Optional[tuple] = None  # (r, z) of the scenario's reference outline
     imposed: tuple = ()  # (label, unit, t, values) of each property the scenario varies in time
+    curvatures: tuple = ()  # (t, s, kappa_s) of each record of kappa_s over time ([output] fields)
 
     def unit(self, kind: str) -> str:
         return self.units[kind]
@@ -180,7 +181,20 @@ def run_figures(built, result) -> RunFigures:
         snapshots=[(float(x.time), np.asarray(x.r), np.asarray(x.z), int(x.growth_points)) for x in result.snapshots],
         history=history, final_s=final_s, final_kappa_theta=final_kt,
         reference=None if ref is None else (np.asarray(ref.s), np.asarray(ref.kappa_s)),
-        reference_outline=_reference_outline(sc), imposed=imposed_properties(built, result, history["t"]))
+        reference_outline=_reference_outline(sc), imposed=imposed_properties(built, result, history["t"]),
+        curvatures=recorded_curvatures(getattr(result, "fields", None)))
+
+
+def recorded_curvatures(fields: Optional[dict]) -> tuple:
+    """(t, s, kappa_s) of each record of the meridional curvature over time, the model's own
+    values (``[output] fields`` with kappa_s); () where it was not recorded."""
+    if not fields or "kappa_s" not in fields:
+        return ()
+    out = []
+    for t, s, k in zip(fields["t"], fields["arc_length"], fields["kappa_s"]):
+        keep = np.isfinite(s)
+        out.append((float(t), np.asarray(s[keep]), np.asarray(k[keep])))
+    return tuple(out)
 
 
 IMPOSED_POINTS = 400  # times at which a time-varying property is evaluated for the figure
@@ -403,17 +417,20 @@ def _shape_figure(data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
 
 
 def _curvature_figure(data: RunFigures, cmap, tmax, sm, path: Path, frame) -> None:
-    """curvature.png: meridional curvature along the growth zone."""
+    """curvature.png: meridional curvature along the growth zone at each output time: the
+    model's own values where kappa_s was recorded over time, else measured on the outlines."""
     from ..core.geometry import geometry
 
     L, T = data.suffix("length"), data.suffix("time")
     fig, ax = frame
-    snaps = data.snapshots
-    for k, (time, r, z, n) in enumerate(snaps):
-        g = geometry(r[:n], z[:n], data.closed)
-        s = np.linspace(0, g.s[-1], n)
-        last = k == len(snaps) - 1
-        ax.plot(s, g.kappa_s, color=cmap(time / tmax), lw=2.0 if last else 0.8,
+    curves = list(data.curvatures)
+    if not curves:
+        for time, r, z, n in data.snapshots:
+            g = geometry(r[:n], z[:n], data.closed)
+            curves.append((time, np.linspace(0, g.s[-1], n), g.kappa_s))
+    for k, (time, s, kappa) in enumerate(curves):
+        last = k == len(curves) - 1
+        ax.plot(s, kappa, color=cmap(time / tmax), lw=2.0 if last else 0.8,
                 label="kappa_s (final)" if last else None)
     if data.final_kappa_theta is not None:
         ax.plot(data.final_s, data.final_kappa_theta, color="0.3", ls="--", lw=1.2, label="kappa_theta (final)")

@@ -1,6 +1,5 @@
 """Analysis commands: the anisotropy space (Fig. 11), reference outlines, and inferring wall
 properties from a measured steady outline (round trip and noise)."""
-import csv
 import json
 import shutil
 from pathlib import Path
@@ -40,12 +39,15 @@ def runs(tmp_path_factory):
 
 
 def read_rows(path):
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+    from tipcli.output.columns import read_rows as rows_by_name  # headers "name [unit]"
+
+    return rows_by_name(path)[0]
 
 
 def profile(run_dir):
-    return np.genfromtxt(run_dir / "profile.csv", delimiter=",", names=True)
+    from tipcli.output.columns import read_columns
+
+    return read_columns(run_dir / "profile.csv")
 
 
 # ----------------------------------------------------------------------------- anisotropy space
@@ -79,7 +81,7 @@ def test_anisotropy_command_plots_runs_and_observed_cells(runs, tmp_path):
     # fig9's points are S and A of its profile.csv and lie on Eq. 17 with its own flow coupling.
     p = profile(runs["fig9"])
     fig9 = by[("fig9", "run")]
-    assert len(fig9) == len(p)
+    assert len(fig9) == len(p["s"])
     S = np.array([float(r["S"]) for r in fig9])
     A = np.array([float(r["A"]) for r in fig9])
     assert np.allclose(S, (p["sigma_theta"] - p["sigma_s"]) / (p["sigma_theta"] + p["sigma_s"]))
@@ -104,7 +106,7 @@ def test_points_that_do_not_grow_are_skipped(runs, tmp_path):
     rows = [r for r in read_rows(out / "anisotropy.csv") if r["kind"] == "run"]
     p = profile(runs["fucus"])
     assert p["eps_s"][-1] == 0 and p["eps_theta"][-1] == 0
-    assert len(rows) == len(p) - 1 and "(1 skipped)" in res.output
+    assert len(rows) == len(p["s"]) - 1 and "(1 skipped)" in res.output
     assert all(np.isfinite(float(r["A"])) for r in rows)
 
 
@@ -248,9 +250,11 @@ def test_round_trip_steady_shape_through_infer_and_run(steady, tmp_path):
     # approaches its cylinder so slowly that its true end, pi/2, cannot be told from the shape).
     end = np.interp(0.5 * np.pi - np.radians(0.25), shape.phi, shape.s)
     assert summary["growth_length"] == pytest.approx(end, abs=5e-3)
-    nu = np.genfromtxt(out / "flow_coupling.csv", delimiter=",", names=True)
+    from tipcli.output.columns import read_columns
+
+    nu = read_columns(out / "flow_coupling.csv")
     assert np.max(np.abs(nu["value"] - fig7_flow_coupling(nu["s"]))) < 2e-3
-    phi = np.genfromtxt(out / "extensibility.csv", delimiter=",", names=True)
+    phi = read_columns(out / "extensibility.csv")
     truth = np.interp(phi["s"], shape.s, ext)
     assert np.max(np.abs(phi["value"] - truth)) < 0.01 * truth.max()
     assert summary["yield_stress"] == pytest.approx(steady_yield_stress(shape, 1.0, 0.5, 0.5), rel=1e-3)
@@ -303,7 +307,9 @@ def test_infer_regularises_and_reports(tmp_path):
     assert summary["smoothing"]["method"] == "given" and summary["smoothing"]["smoothing_length"] == 0.02
     assert summary["tip_speed"] == 2.0 and summary["wall_thickness"] == pytest.approx(0.2)
     assert summary["clipped"]["flow_coupling_below_0"]["points"] > 0
-    nu = np.genfromtxt(out / "flow_coupling.csv", delimiter=",", names=True)["value"]
+    from tipcli.output.columns import read_columns
+
+    nu = read_columns(out / "flow_coupling.csv")["value"]
     assert nu.min() == 0.0 and nu.max() <= 0.5
     assert "regularised" in res.output
     # The scenario written is valid.

@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 
 from tipcli import api
 from tipcli.cli import app
+from tipcli.output.columns import read_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "scenarios"
@@ -143,7 +144,7 @@ def test_anisotropy_writes_the_same_files_both_ways(short_run, tmp_path):
 
 
 def _outline_of(run: Path, t: float) -> Path:
-    rows = [r for r in csv.DictReader((run / "outline.csv").open()) if float(r["t"]) == t]
+    rows = [r for r in read_rows(run / "outline.csv")[0] if float(r["t"]) == t]
     path = run.parent / f"outline-{t}.csv"
     path.write_text("r,z\n" + "".join(f"{r['r']},{r['z']}\n" for r in rows))
     return path

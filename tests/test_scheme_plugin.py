@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from tipcli.output.columns import read_rows
+
 PLUGIN = Path(__file__).resolve().parent / "data" / "half_step_scheme.py"
 TIPCLI = Path(__file__).resolve().parent.parent / "tipcli"
 
@@ -95,9 +97,8 @@ def test_fit(tmp_path, cell):
     truth = tmp_path / "truth"
     res = tipcli("run", cell, "--plugin", PLUGIN, "--out", truth, "--no-plots", "--progress", "none", *fast)
     assert res.returncode == 0, res.stderr
-    with (truth / "outline.csv").open() as fh:  # the growth zone's points
-        rows = [r for r in csv.DictReader(fh) if float(r["t"]) > 0 and r["region"] == "growth"
-]
+    rows = [r for r in read_rows(truth / "outline.csv")[0]  # the growth zone's points
+            if float(r["t"]) > 0 and r["region"] == "growth"]
     data = tmp_path / "obs.csv"
     data.write_text("t,r,z\n" + "".join(f"{r['t']},{r['r']},{r['z']}\n" for r in rows), encoding="utf-8")
     start = tmp_path / "start.toml"

@@ -15,10 +15,10 @@ The names are imported on first use (``tipcli.api`` is the table of where each o
 from ._version import __version__
 
 __all__ = ["__version__", "load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy",
-           "fit", "open", "Result", "SteadyResult", "Scenario", "ScenarioError"]
+           "fit", "open", "movie", "Result", "SteadyResult", "Scenario", "ScenarioError"]
 
-_API = {"load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy", "fit", "Result",
-        "SteadyResult", "Scenario", "ScenarioError"}
+_API = {"load", "simulate", "steady", "work_precision", "parameter_sweep", "infer", "anisotropy", "fit", "movie",
+        "Result", "SteadyResult", "Scenario", "ScenarioError"}
 
 
 def __getattr__(name):

@@ -36,6 +36,7 @@ TABLE = {
     "resolve_scenario": ("tipcli.usecases.common", "resolve_scenario"),
     "simulate": ("tipcli.usecases.run", "simulate"),
     "open_run": ("tipcli.usecases.run", "open_run"),
+    "movie": ("tipcli.usecases.run", "movie"),
     "Result": ("tipcli.usecases.run", "Result"),
     "steady": ("tipcli.usecases.steady", "steady"),
     "SteadyResult": ("tipcli.usecases.steady", "SteadyResult"),

@@ -172,14 +172,19 @@ def run(ctx: typer.Context,
         max_memory_mb: Optional[float] = typer.Option(None, "--max-memory-mb", metavar="MB", help=BUDGET_HELP["memory"]),
         cross_check: bool = typer.Option(False, "--cross-check", help="Also run the other scheme at a coarse "
                                          "resolution and report how far its tip speed and pole curvature are "
-                                         "(a note; a warning beyond 5%).")) -> None:
+                                         "(a note; a warning beyond 5%)."),
+        movie: bool = typer.Option(False, "--movie", help="Also write growth.gif: the outline over time, coloured "
+                                   "by the extensibility (growth.mp4 too where ffmpeg is installed)."),
+        verbose: bool = typer.Option(False, "--verbose", help="Progress also shows the solver's own work (step, "
+                                     "step size, evaluations).")) -> None:
     """Run a scenario and write summary.json, CSV tables and PNG figures."""
     sink = ctx.obj if isinstance(ctx.obj, api.FigureSink) else None
     with _ending():
         result = api.simulate(scenario, set_, progress=progress, out=out or api.DEFAULT, overwrite=overwrite,
                               plots=not no_plots, fields=False, accuracy=accuracy, max_tries=max_tries,
                               cross_check=cross_check, max_seconds=max_seconds, max_memory_mb=max_memory_mb,
-                              plugins=plugin or (), figures=sink, messages=_messages())
+                              plugins=plugin or (), figures=sink, messages=_messages(), movie=movie,
+                              verbose=verbose)
     _print_run(result)
 
 
@@ -453,6 +458,16 @@ def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
                                       messages=_messages())
     if outcome.exit_code:
         raise typer.Exit(outcome.exit_code)
+
+
+@app.command(epilog=_examples('tipcli movie runs/fucus', 'tipcli movie runs/root-hair --out talks/'))
+def movie(run_dir: Path = typer.Argument(..., metavar="RUN_DIR", help="A run folder tipcli wrote (tipcli run)."),
+          out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
+                                             help="Folder for growth.gif (default: RUN_DIR).")) -> None:
+    """Write growth.gif of a run already written: the outline over time, coloured by the extensibility."""
+    with _ending():
+        path = api.movie(run_dir, out=out)
+    typer.echo(f"movie in {path}")
 
 
 @app.command(epilog=_examples('tipcli anisotropy runs/fig9 runs/nitella --out runs/fig11', 'tipcli anisotropy runs/root-hair --observed cells.csv'))

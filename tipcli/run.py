@@ -54,6 +54,8 @@ class RunResult:
     final_s: Optional[np.ndarray] = None  # nominal arc length of ``final``'s grid
     # The run's own error estimate (accuracy.run_error_estimate), once the caller has made it.
     error_estimate: Optional[dict] = None
+    # The fields of ``[output] fields`` over time (tipcli.output.recording.FieldRecorder.table).
+    fields: dict = field(default_factory=dict)
 
     @property
     def tip_speed(self) -> Optional[float]:
@@ -96,13 +98,23 @@ def _snapshot(state: CellState) -> Snapshot:
     return Snapshot(time=state.time, r=r.copy(), z=z.copy(), growth_points=state.points)
 
 
+def _time_text(t: float, sc) -> str:
+    """A time for a message, with its unit: "10 min", or "10 (nondimensional)"."""
+    return f"{t:g} {sc.unit('time')}" if sc.physical else f"{t:g} (nondimensional)"
+
+
 def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     """Run ``built`` until t_end, a stopping rule, an interrupt or a numerical failure (its
     linear algebra on one BLAS thread: ``processes.one_blas_thread``)."""
+    from .output.recording import FieldRecorder
     from .processes import one_blas_thread
 
+    recorder = FieldRecorder.for_run(built)  # None when [output] fields is empty
     with one_blas_thread():
-        return _simulate(built, callbacks)
+        result = _simulate(built, tuple(callbacks) + ((recorder,) if recorder else ()))
+    if recorder is not None:
+        result.fields = recorder.table()
+    return result
 
 
 class _Recorder:
@@ -178,7 +190,7 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
         cb.on_start(built)
     start = _time.perf_counter()
     rec = _Recorder(built)
-    end = _Ending(reason=f"reached t_end = {built.scenario.stop.t_end:g}")
+    end = _Ending(reason=f"reached t_end = {_time_text(built.scenario.stop.t_end, built.scenario)}")
     if built.budget is not None:
         built.budget.start()
     try:
@@ -189,7 +201,7 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
         end.failed(exc)
         end.diagnosis.update(time=state.time, step=state.steps)
     except KeyboardInterrupt:
-        end.status, end.reason = "interrupted", f"interrupted by the user at t = {state.time:g}"
+        end.status, end.reason = "interrupted", f"interrupted by the user at t = {_time_text(state.time, built.scenario)}"
     final, final_s = _final(built, rec, end)
     snapshots = [snap for snap in rec.snapshots if np.all(np.isfinite(snap.r)) and np.all(np.isfinite(snap.z))]
     err = built.error_vs_analytic(final_s, final.geom.kappa_s) if final is not None else None

@@ -462,7 +462,7 @@ def scenario_text(inf: Inference, name: str, units: str, initial: str, points: i
         "",
         "[wall]",
         "# nu = (1 - kappa_s / kappa_theta) / 2 and the extensibility for steady translation at "
-        f"{inf.tip_speed:g}, see summary.json",
+        f"{inf.tip_speed:g}{'' if units == 'nondimensional' else ' um/min'}, see summary.json",
         'flow_coupling = { profile = "table", file = "flow_coupling.csv" }',
         'extensibility = { profile = "table", file = "extensibility.csv" }',
         f"yield_stress = {_toml_number(inf.yield_stress)}   # {inf.yield_fraction:g} x the smallest effective "
@@ -544,15 +544,22 @@ def write_inference(inf: Inference, outline_path: Path, out_dir, *, name: str, u
 
     t_end = float(t_end) if t_end is not None else 3.0 * inf.growth_length / inf.tip_speed
 
+    from ..output.columns import quantity_units
+    from ..units import Units
+
+    u = quantity_units(Units(units))  # every header names its unit: "s [um]" (docs/outputs.md)
+
     def fill(stage: Path) -> list:
-        write_csv(stage / "flow_coupling.csv", ("s", "value"), zip(inf.s, inf.flow_coupling))
-        write_csv(stage / "extensibility.csv", ("s", "value"), zip(inf.s, inf.extensibility))
+        write_csv(stage / "flow_coupling.csv", ("s", "value"), zip(inf.s, inf.flow_coupling),
+                  {"s": u["s"], "value": u["flow_coupling"]})
+        write_csv(stage / "extensibility.csv", ("s", "value"), zip(inf.s, inf.extensibility),
+                  {"s": u["s"], "value": u["extensibility"]})
         sr, sz = _shank(inf, 2.0 * max(inf.radius, inf.growth_length / 4), len(inf.s))
-        write_csv(stage / "outline.csv", ("r", "z"), zip(np.concatenate((inf.r, sr)), np.concatenate((inf.z, sz))))
+        write_csv(stage / "outline.csv", ("r", "z"), zip(np.concatenate((inf.r, sr)), np.concatenate((inf.z, sz))), u)
         shutil.copyfile(outline_path, stage / "measured.csv")
         cols = ("s", "r", "z", "phi", "kappa_s", "kappa_theta", "nu_raw", "flow_coupling", "sigma_s",
                 "sigma_theta", "sigma_e", "extensibility")
-        write_csv(stage / "profile.csv", cols, zip(*(getattr(inf, c) for c in cols)))
+        write_csv(stage / "profile.csv", cols, zip(*(getattr(inf, c) for c in cols)), u)
         (stage / "scenario.toml").write_text(
             scenario_text(inf, name, units, initial, points, t_end, Path(outline_path).name), encoding="utf-8")
         write_json(stage / "summary.json", {**summary(inf, outline_path, units, initial),
@@ -604,7 +611,8 @@ def plot_inference(inf: Inference, path: Path, units: str) -> None:
     a.plot(inf.s, inf.extensibility, color="tab:green")
     a.set_xlabel(f"s{L}")
     a.set_ylabel("extensibility" + ("" if units == "nondimensional" else " (1/(MPa min))"))
-    a.set_title(f"extensibility for steady translation at {inf.tip_speed:g}")
+    a.set_title(f"extensibility for steady translation at {inf.tip_speed:g}"
+                + ("" if units == "nondimensional" else " um/min"))
     fig.tight_layout()
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)

@@ -18,7 +18,7 @@ from ..profiles import PROFILES, Profile, ProfileError, make_profile
 from ..registry import Parameter, ParameterError
 from ..schedule import Alternating, Factor, Phased, Static, TimeProfile
 from ..errors import ScenarioError
-from ..units import BASE, UnitError, convert
+from ..units import BASE, UnitError, Units, convert
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -224,6 +224,7 @@ class OutputSpec:
     outlines: bool
     reference_outline: Optional[str] = None  # CSV r,z next to the scenario; compared with the final outline
     max_mb: float = 1024.0  # the run's files (outline.csv, history.csv, ...) predicted larger are refused (MiB)
+    fields: tuple = ()  # fields recorded along the meridian at every output time (tipcli.output.recording)
 
 
 @dataclass
@@ -232,7 +233,7 @@ class Scenario:
 
     name: str
     description: str
-    units: str
+    units: Units  # the unit system (equal to its name, "um-MPa-min" or "nondimensional") and each kind's unit
     cell: CellSpec
     growth_zone: GrowthZoneSpec
     wall: WallSpec
@@ -399,6 +400,32 @@ def _profile(spec: Any, key: str, file, allow_context: bool) -> Profile:
     return prof
 
 
+SCHEDULE_TIMES = ("at", "ramp", "every", "period")  # the time keys of phases, alternations and factors
+SELF_READ = {"tip_speed": "speed"}  # quantities a profile reads itself (steady-extensibility), by unit kind
+
+
+def _in_base_units(spec: Any) -> Any:
+    """A property's table as scenario.json records it: every quantity string ("5 min", "1 um/min")
+    converted to the scenario's units (the schedule's times, the profiles' declared parameters).
+    A string that does not convert is kept as written: reading the property reports it."""
+    if isinstance(spec, list):
+        return [_in_base_units(v) for v in spec]
+    if not isinstance(spec, dict):
+        return spec
+    name = spec.get("profile", "constant" if "value" in spec else None)
+    declared = PROFILES[name].parameters if isinstance(name, str) and name in PROFILES else {}
+    out = {}
+    for key, value in spec.items():
+        kind = "time" if key in SCHEDULE_TIMES else getattr(declared.get(key), "unit", None) or SELF_READ.get(key)
+        if isinstance(value, str) and kind:
+            try:
+                value = convert(value, kind)
+            except (UnitError, ValueError):
+                pass
+        out[key] = _in_base_units(value)
+    return out
+
+
 def read_property(parent: Section, name: str, *, allow_context: bool = False, required: bool = False,
                   default: Any = None) -> Optional[TimeProfile]:
     """A property: a number, a profile table, or a table with ``phases`` or ``alternate``
@@ -414,7 +441,7 @@ def read_property(parent: Section, name: str, *, allow_context: bool = False, re
         spec = parent.data[name]
     key = parent.key(name)
     file = parent.file
-    parent.resolved[name] = copy.deepcopy(spec)
+    parent.resolved[name] = _in_base_units(copy.deepcopy(spec)) if parent.physical else copy.deepcopy(spec)
     if isinstance(spec, dict) and ("phases" in spec or "alternate" in spec):
         sec = Section(spec, key, file, parent.physical)
         factor = _factor(sec)
@@ -570,7 +597,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     output = _read_output(top.section("output"), stop.t_end)
     sweep = _sweep_table(top)
     top.finish()
-    return Scenario(name=name, description=description, units=units, cell=cell, growth_zone=growth_zone, wall=wall,
+    return Scenario(name=name, description=description, units=Units(units), cell=cell, growth_zone=growth_zone, wall=wall,
                     numerics=numerics, stop=stop, output=output, file=path, resolved=top.resolved, sweep=sweep)
 
 
@@ -677,6 +704,7 @@ def _read_output(out: Section, t_end: float) -> OutputSpec:
         raise out.error("outlines", "'outlines' must be true or false")
     out.resolved["outlines"] = outlines
     max_mb = out.number("max_mb", 1024.0, positive=True)
+    fields = _output_fields(out)
     reference = out.string("reference_outline")
     if reference is not None:
         from ..outlines import read_outline
@@ -688,7 +716,7 @@ def _read_output(out: Section, t_end: float) -> OutputSpec:
             raise out.error("reference_outline", str(exc)) from None
     out.finish()
     return OutputSpec(every=every, history_every=history_every, outlines=outlines, reference_outline=reference,
-                      max_mb=max_mb)
+                      max_mb=max_mb, fields=fields)
 
 
 # ----------------------------------------------------------------------------- [numerics]
@@ -765,6 +793,20 @@ def _read_option(num: Section, key: str, opt) -> Any:
         raise num.error(key, f"'{key}' must be a number, got {raw!r}")
     return num.number(key, opt.default, kind="time" if opt.time else None, minimum=opt.minimum, maximum=opt.maximum,
                       positive=opt.positive, integer=opt.kind == "integer")
+
+
+def _output_fields(out: Section) -> tuple:
+    """``[output] fields``: names of fields to record over time (tipcli.output.recording)."""
+    from ..output.recording import DEFAULT_FIELDS, FIELDS, unknown_fields
+
+    names = out.raw("fields", list(DEFAULT_FIELDS))
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise out.error("fields", "'fields' must be a list of field names, e.g. [\"kappa_s\", \"sigma_s\"]")
+    bad = unknown_fields(names)
+    if bad:
+        raise out.error("fields", f"unknown field {bad[0]!r} (known: {', '.join(FIELDS)})")
+    out.resolved["fields"] = list(dict.fromkeys(names))
+    return tuple(dict.fromkeys(names))
 
 
 def _sweep_table(top: Section) -> dict:

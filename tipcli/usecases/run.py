@@ -33,17 +33,20 @@ class Result:
 
     ``profile``: name -> array along the final meridian (the columns of profile.csv);
     ``history``: name -> array over the recorded steps (history.csv); ``outlines``: the
-    recorded outlines as ``(t, r, z)``; ``units``: unit of length, stress, time and speed;
+    recorded outlines as ``(t, r, z)``; ``units``: the scenario's ``tipcli.units.Units`` (its
+    system, and the unit of length, stress, time and speed: ``units["time"]``); ``fields``: the
+    fields of ``[output] fields`` over time (``t``; ``arc_length`` and each field on ``(t, s)``);
     ``summary``: what summary.json holds (``summary["columns"]``: the unit of every column).
     ``notes``/``warnings``: what the run said; ``problems``: figures that could not be drawn.
     A result read back from a folder (``tipcli.open``) has no ``built``/``run``.
     """
 
-    def __init__(self, status: str, stop_reason: str, scheme: str, units: dict, profile: dict, history: dict,
+    def __init__(self, status: str, stop_reason: str, scheme: str, units: Any, profile: dict, history: dict,
                  outlines: list, summary: Optional[dict] = None, built: Any = None, run: Any = None,
-                 written: Optional[Path] = None, provenance: Optional[dict] = None):
+                 written: Optional[Path] = None, provenance: Optional[dict] = None, fields: Optional[dict] = None):
         self.status, self.stop_reason, self.scheme, self.units = status, stop_reason, scheme, units
         self.profile, self.history, self.outlines = profile, history, outlines
+        self.fields = fields if fields is not None else {}
         self.built, self.run, self.written = built, run, written
         self._summary, self._provenance = summary, provenance
         self.notes: list = []
@@ -106,12 +109,13 @@ class Result:
         return to_dataframe(self, table)
 
     def to_xarray(self):
-        """An xarray Dataset: the final profile along ``s``, the history along ``t``, every
+        """An xarray Dataset: the fields of ``[output] fields`` over time on ``(t, s)``, the rest
+        of the final profile along ``s``, the history along ``step`` (times in ``t_step``), every
         variable's ``units`` and ``long_name`` in its attrs, the scenario and provenance in the
         Dataset's attrs; needs xarray (``pip install "tipcli[xarray]"``)."""
         from ..output.fields import dataset
 
-        return dataset(self.profile, self.history, self.summary)
+        return dataset(self.profile, self.history, self.summary, self.fields)
 
     def plot(self) -> dict:
         """The run's figures (shape, curvature, convergence) as matplotlib Figures, made directly
@@ -122,6 +126,11 @@ class Result:
         from ..results import figure_data
 
         return figures(figure_data(self))
+
+    def movie(self, out: Optional[PathLike] = None) -> Path:
+        """Write growth.gif of this run into ``out`` (default: where the run was written); see
+        ``tipcli.movie``."""
+        return movie(self, out)
 
     def write(self, out: PathLike, overwrite: bool = False, plots: bool = True) -> Path:
         """Write the files of ``tipcli run`` into ``out`` (see docs/outputs.md: an earlier result
@@ -143,9 +152,8 @@ def result_of(built, run, provenance: Optional[dict] = None) -> Result:
     profile, history = run_tables(built, run)
     outlines = [(snap.time, snap.r.copy(), snap.z.copy()) for snap in run.snapshots]
     return Result(status=run.status, stop_reason=run.stop_reason, scheme=sc.numerics.scheme,
-                  units={k: sc.unit(k) for k in ("length", "stress", "time", "speed")}, profile=profile,
-                  history=history, outlines=outlines, built=built, run=run,
-                  provenance=provenance if provenance is not None else current_provenance())
+                  units=sc.units, profile=profile, history=history, outlines=outlines, built=built, run=run,
+                  provenance=provenance if provenance is not None else current_provenance(), fields=run.fields)
 
 
 def open_run(path: PathLike) -> Result:
@@ -155,6 +163,20 @@ def open_run(path: PathLike) -> Result:
     from ..results import read_run
 
     return Result(**read_run(path))
+
+
+def movie(run, out: Optional[PathLike] = None) -> Path:
+    """growth.gif of a run (``tipcli movie RUN_DIR``): the outline over time, the growth zone
+    coloured by its extensibility (growth.mp4 too where ffmpeg is installed). ``run``: a run
+    folder tipcli wrote, or a Result; ``out``: the folder for the movie (default: the run's).
+    Returns the movie's path; raises CommandError for a folder that is not a run folder or a
+    movie that cannot be written."""
+    from ..results import make_movie
+
+    try:
+        return make_movie(run, None if out is None else Path(out))
+    except (ValueError, OSError) as exc:
+        raise CommandError(str(exc)) from None
 
 
 def budget_overrides(max_seconds: Optional[float], max_memory_mb: Optional[float]) -> list[str]:
@@ -196,6 +218,7 @@ class _Request:
     cross_check: bool
     plots: bool
     callbacks: tuple
+    movie: bool = False
 
 
 def _stepped(sc, built, req: _Request, messages: Messages):
@@ -232,7 +255,7 @@ def _said_after_the_run(sc, built, run, req: _Request, messages: Messages) -> Op
     return missed
 
 
-def _write(result: Result, folder, plots: bool, fields: bool, figures, messages: Messages) -> Path:
+def _write(result: Result, folder, plots: bool, fields: bool, figures, messages: Messages, movie: bool = False) -> Path:
     """Write the run's folder (its figures to the figure sink's process, if it has one)."""
     built, run = result.built, result.run
     if plots and (run.diagnosis or {}).get("budget"):  # the budget bounds the command, writing included
@@ -243,7 +266,7 @@ def _write(result: Result, folder, plots: bool, fields: bool, figures, messages:
 
     def write(f):
         written["folder"] = write_run_folder(built, run, f, plots=plots, figures=process, fields=fields,
-                                             provenance=result._provenance)
+                                             provenance=result._provenance, movie=movie)
 
     try:
         path = write_into(folder, write, messages)
@@ -260,7 +283,7 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
              overwrite: bool = False, plots: bool = True, fields: bool = True, accuracy: Optional[float] = None,
              max_tries: int = 4, cross_check: bool = False, max_seconds: Optional[float] = None,
              max_memory_mb: Optional[float] = None, plugins=(), figures=None,
-             messages: Optional[Messages] = None, **old) -> Result:
+             messages: Optional[Messages] = None, movie: bool = False, verbose: bool = False, **old) -> Result:
     """Run a scenario (a path, a shipped scenario's name, a dict or a loaded Scenario); returns its
     Result (a failed run too: ``status``, ``exit_code``).
 
@@ -271,6 +294,7 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
     ``accuracy``: a target relative rms curvature error (the run picks its points); ``cross_check``:
     also run the other scheme coarsely and compare. ``figures``: a figure sink
     (``tipcli.output.figure_process.FigureSink``; None: figures drawn in this process).
+    ``movie``: with ``out``, also growth.gif; ``verbose``: progress shows the solver's own work.
     Raises ScenarioError or CommandError (``exit_code``) for input refused before the run."""
     messages = messages_or_quiet(messages)
     wanted = override_list(given_overrides(overrides, old, "simulate")) + budget_overrides(max_seconds, max_memory_mb)
@@ -291,7 +315,7 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
     folder_of = (lambda: claimed(None, Path("runs") / sc.name, "run", overwrite)) if out == DEFAULT else (
         (lambda: claimed(out, Path(str(out)), "run", overwrite)) if out is not None else nullcontext)
     with folder_of() as folder:
-        cb = make_progress(progress or "none")
+        cb = make_progress(progress or "none", verbose)
         req = _Request(target, max_tries, cross_check, plots, (cb,) if cb else ())
         built, run, accuracy_miss = _stepped(sc, built, req, messages)
         estimate_miss = _said_after_the_run(sc, built, run, req, messages)
@@ -300,5 +324,5 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
         result.accuracy_target, result.accuracy_miss, result.estimate_miss = target, accuracy_miss, estimate_miss
         result.progress_shown = cb is not None
         if folder is not None:
-            result.written = _write(result, folder, plots, fields, figures, messages)
+            result.written = _write(result, folder, plots, fields, figures, messages, movie)
     return result

@@ -56,14 +56,14 @@ def true_curve(r: np.ndarray, z: np.ndarray, zone: int):
     """The true outline as a function of a parameter u (chord length, from the pole): the zone's
     spline (mirrored at the pole) up to the zone's end, then the shank's. Returns (curve, u_end);
     curve(u) gives (points, unit outward normals)."""
-    from tipcli.fitting import _outline_spline
+    from tipcli.fitting.distances import outline_spline
 
-    zone_spline, u_zone, *_ = _outline_spline(r[:zone], z[:zone])
+    zone_spline, u_zone, *_ = outline_spline(r[:zone], z[:zone])
     sr, sz = r[zone - 1:], z[zone - 1:]
     seg = np.hypot(np.diff(sr), np.diff(sz))
     if len(sr) > 3 and seg[0] < 0.5 * float(np.median(seg[1:])):  # as the fit does: no near-double point
         sr, sz = np.delete(sr, 1), np.delete(sz, 1)
-    shank_spline, u_shank, *_ = _outline_spline(sr, sz, mirror=False)
+    shank_spline, u_shank, *_ = outline_spline(sr, sz, mirror=False)
 
     def curve(u):
         u = np.asarray(u, dtype=float)

@@ -1,0 +1,88 @@
+"""tipcli fit on the sweep executors: the Jacobian's columns and the checks' runs at once, with
+the estimates of the runs made one after another."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import least_squares
+
+from tipcli import fitting
+from tipcli.fitting.optimiser import difference_points
+from tipcli.fitting.runs import FitRuns, problem_key, run_in_worker
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "scenarios" / "fit"
+FREE = ["cell.radius=0.8:1.3", "wall.extensibility.width=0.2:1", "wall.flow_coupling=0.1:0.9"]
+
+
+def _problem(**kw):
+    return fitting.prepare(EXAMPLE / "cell.toml", EXAMPLE / "obs.csv", kw.pop("free", FREE),
+                           speeds=EXAMPLE / "speeds.csv", align="none", **kw)
+
+
+def test_the_jacobian_points_are_the_ones_least_squares_evaluates():
+    # A cheap residual function: every point least_squares evaluates is recorded, and the points of
+    # each Jacobian must be the ones difference_points predicts (so that they start in advance).
+    seen = []
+
+    def fun(x):
+        seen.append(np.array(x))
+        return np.array([x[0] - 0.3, 2.0 * (x[1] - 0.7) + x[0] ** 2, np.sin(x[0] * x[1]), 0.1 * x[1]])
+
+    lo, hi = np.array([0.0, 0.5]), np.array([1.0, 0.60001])  # the start is near a bound: its step flips
+    res = least_squares(fun, [0.9, 0.6], jac="2-point", bounds=(lo, hi), diff_step=1e-4, method="trf")
+    assert res.success
+    predicted = {p.tobytes() for x in seen for p in difference_points(x, 1e-4, (lo, hi), 4)}
+    # each column point least_squares asked for was predicted from a point it evaluated before
+    columns = [x for x in seen if x.tobytes() in predicted]
+    assert len(columns) >= 2 * res.njev
+    near_bound = [p for x in seen for p in difference_points(x, 1e-4, (lo, hi), 4) if p[1] < x[1]]
+    assert near_bound  # the rule steps backwards at the high bound, as scipy does
+
+
+def test_a_worker_run_gives_the_runs_here_and_keeps_its_problem():
+    problem = _problem()
+    spec = problem.spec()
+    x = [1.05, 0.55, 0.45]
+    record = run_in_worker(problem_key(spec), spec, x)
+    dist, dv = problem.raw_residuals(problem.simulate(x))
+    np.testing.assert_array_equal(record["dist"], dist)
+    np.testing.assert_array_equal(record["dv"], dv)
+    again = run_in_worker(problem_key(spec), spec, x)  # the worker's problem kept its run
+    assert again["sim"] is record["sim"]
+    spec_fine = {**spec, "run_overrides": spec["run_overrides"] + ["numerics.points=25"]}
+    assert problem_key(spec_fine) != problem_key(spec)
+    assert problem_key({**spec, "weights": [[1.0], [2.0]]}) == problem_key(spec)  # raw runs ignore weights
+
+
+def test_a_failed_or_invalid_run_in_a_worker_is_a_record_not_an_exception():
+    problem = _problem()
+    spec = problem.spec()
+    record = run_in_worker(problem_key(spec), spec, [1.0, 0.5, 1.5])  # flow coupling outside (-1, 1)
+    assert "scenario_error" in record and "flow_coupling" in record["scenario_error"][1]
+
+
+@pytest.mark.slow
+def test_the_shipped_fit_on_two_workers_gives_the_estimates_of_one(tmp_path):
+    serial = fitting.run_fit(_problem())
+    parallel = fitting.run_fit(_problem(), workers=2)
+    for key in serial.estimates:
+        assert parallel.estimates[key] == pytest.approx(serial.estimates[key], rel=1e-6, abs=0)
+        assert parallel.errors[key] == pytest.approx(serial.errors[key], rel=1e-6, abs=0)
+        assert parallel.noise_errors[key] == pytest.approx(serial.noise_errors[key], rel=1e-6, abs=0)
+    np.testing.assert_allclose(parallel.best["jac"], serial.best["jac"], rtol=1e-6, atol=0)
+    np.testing.assert_allclose(parallel.discretisation["shift"], serial.discretisation["shift"], rtol=1e-6)
+    assert parallel.jacobian_check["relative_difference"] == pytest.approx(
+        serial.jacobian_check["relative_difference"], rel=1e-6)
+    assert [s["iterations"] for s in parallel.best["stages"]] == [s["iterations"] for s in serial.best["stages"]]
+    assert parallel.statements == serial.statements
+    assert parallel.per_time == serial.per_time
+
+
+def test_serial_runs_are_made_here_and_count():
+    problem = _problem(free=["wall.flow_coupling=0.1:0.9"])
+    runs = FitRuns()
+    assert not runs.parallel
+    before = problem.runs
+    out = runs.raw(problem, [[0.45], [0.45], [0.5]])
+    assert problem.runs == before + 2  # the repeated point is the problem's kept run
+    np.testing.assert_array_equal(out[0][0], out[1][0])

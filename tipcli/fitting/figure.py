@@ -1,0 +1,108 @@
+"""fit.png: the observed outlines over the fitted ones, and the residuals per time.
+
+``fit_figure`` takes what the figure shows from a FitResult as plain data (``FitFigure``,
+picklable), and ``draw_fit`` draws it, in this process or in another one.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..output.plots import literal
+
+
+@dataclass
+class FitFigure:
+    """What fit.png shows, in the scenario's units: per observed time the fitted outline and the
+    aligned observed points, the residual rows, the tip speeds and the estimates' line."""
+
+    name: str
+    units: dict                # length, time, speed -> unit string ("1": nondimensional)
+    outlines: list             # (t, r_sim, z_sim, r_obs, z_obs aligned) per outline time
+    per_time: list             # rows of FitResult.per_time
+    speed_t: np.ndarray
+    speed: np.ndarray
+    speed_fitted: np.ndarray
+    estimates: str             # "key = value +- error; ..."
+
+    def suffix(self, kind: str) -> str:
+        u = self.units[kind]
+        return "" if u == "1" else f" ({u})"
+
+
+def fit_figure(result) -> FitFigure:
+    """The data of fit.png from a FitResult."""
+    o = result.problem.obs
+    sc = result.scenario
+    outlines = []
+    for tk in o.times:
+        r_sim, z_sim, _ = result.simulated.outlines[float(tk)]
+        sel = o.t == tk
+        outlines.append((float(tk), np.asarray(r_sim), np.asarray(z_sim), o.r[sel],
+                         o.z[sel] + result.shifts.get(float(tk), 0.0)))
+    text = "; ".join(f"{k} = {v:.4g}" + (f" ± {result.errors[k]:.2g}" if result.errors[k] else " (not identifiable)")
+                     for k, v in result.estimates.items())
+    return FitFigure(name=str(sc.name), units={k: sc.unit(k) for k in ("length", "time", "speed")},
+                     outlines=outlines, per_time=list(result.per_time), speed_t=np.asarray(o.speed_t),
+                     speed=np.asarray(o.speed), speed_fitted=np.asarray(o.speed + result.speed_residuals),
+                     estimates=text)
+
+
+def _outline_panel(ax, data: FitFigure, cmap) -> None:
+    lu = data.suffix("length")
+    for k, (tk, r_sim, z_sim, r_obs, z_obs) in enumerate(data.outlines):
+        c = cmap(k / max(len(data.outlines) - 1, 1))
+        ax.plot(r_sim, z_sim, "-", color=c, lw=1.2, label=f"t = {tk:g}")
+        ax.plot(-r_sim, z_sim, "-", color=c, lw=0.6, alpha=0.4)
+        ax.plot(r_obs, z_obs, "o", ms=3, mfc="none", color=c)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"r{lu}")
+    ax.set_ylabel(f"z{lu}")
+    ax.set_title(literal(f"{data.name}: observed (points) and fitted (lines)"))
+    ax.legend(fontsize=7, loc="lower left")
+
+
+def _residual_panel(ax, data: FitFigure) -> None:
+    rows = [row for row in data.per_time if row["rms_distance"] is not None]
+    ax.plot([row["t"] for row in rows], [row["rms_distance"] for row in rows], "o-", label="rms distance")
+    ax.plot([row["t"] for row in rows], [row["max_distance"] for row in rows], "s--", ms=3, label="largest distance")
+    ax.set_xlabel(f"t{data.suffix('time')}")
+    ax.set_ylabel(f"distance to the fitted outline{data.suffix('length')}")
+    ax.set_title("residual per time")
+    ax.legend(fontsize=8)
+
+
+def _speed_panel(ax, data: FitFigure) -> None:
+    ax.plot(data.speed_t, data.speed, "o", label="observed")
+    ax.plot(data.speed_t, data.speed_fitted, "-", label="fitted")
+    ax.set_xlabel("t")
+    ax.set_ylabel("tip speed" + data.suffix("speed"))
+    ax.set_title("tip speed")
+    ax.legend(fontsize=8)
+
+
+def draw_fit(data: FitFigure, path: Path) -> None:
+    """Draw fit.png from ``data`` into ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    has_speed = len(data.speed) > 0
+    fig, axes = plt.subplots(1, 3 if has_speed else 2, figsize=(13 if has_speed else 10, 5))
+    _outline_panel(axes[0], data, plt.get_cmap("viridis"))
+    _residual_panel(axes[1], data)
+    if has_speed:
+        _speed_panel(axes[2], data)
+    fig.suptitle(literal(data.estimates), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_fit(result, path: Path) -> None:
+    """fit.png: observed outlines (points) over the fitted outlines at each time, and the rms
+    distance (and tip-speed residual) per time."""
+    draw_fit(fit_figure(result), path)

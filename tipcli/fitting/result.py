@@ -1,0 +1,132 @@
+"""The result of a fit (``FitResult``) and the content of fit.json."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from .problem import Problem, Simulated
+
+
+@dataclass
+class FitResult:
+    """A finished fit: the estimates by key, their errors and correlations, the residuals.
+
+    ``estimates``/``errors``: key -> value (scenario units; error None where the parameter is
+    not identifiable); ``statements``: plain sentences about identifiability and agreement;
+    ``per_time``: one row per observed time (rms distance, points, speed residual).
+    """
+
+    problem: Problem
+    free: list
+    estimates: dict
+    errors: dict
+    correlation: np.ndarray
+    uncertainty: dict
+    best: dict
+    starts: list
+    starts_agree: Optional[bool]
+    statements: list
+    per_time: list
+    point_residuals: np.ndarray
+    speed_residuals: np.ndarray
+    simulated: Simulated
+    runs: int
+    seconds: float
+    diff_step: float
+    jacobian_check: Optional[dict]
+    sigma: dict
+    shifts: dict = field(default_factory=dict)
+    noise_errors: dict = field(default_factory=dict)
+    discretisation: Optional[dict] = None
+    written: Optional[Path] = None
+    notes: list = field(default_factory=list)
+
+    @property
+    def scenario(self):
+        return self.problem.scenario(self.best["x"])
+
+    def error_bars(self) -> dict:
+        """What the standard errors include and what they do not (fit.json ``error_bars``)."""
+        pr = self.problem
+        given = "given" if pr.sigma_given else "estimated from the residuals (chi2 / degrees of freedom)"
+        include = [f"the noise of the observed points and tip speeds, as independent errors, their sigmas {given}",
+                   "the linearised (Jacobian) propagation of that noise: estimate +- 2 standard errors is an "
+                   "approximate 95% interval where the misfit is nearly quadratic over it"]
+        if not pr.sigma_given:
+            include.append("noise correlated between neighbouring points of an outline (as a traced outline's is): "
+                           "each standard error is the larger of the independent-noise one and a Newey-West "
+                           "(Bartlett-weighted) sandwich estimate over neighbours along each outline")
+        if pr.nuisance:
+            include.append(f"the {pr.nuisance} axial shifts (one per time), solved inside the misfit: the Jacobian "
+                           "is that of the misfit minimised over them, and they count in the degrees of freedom")
+        if self.discretisation is not None:
+            include.append(f"the runs' discretisation: the estimate's move from {self.discretisation['points']} to "
+                           f"{self.discretisation['fine_points']} points, added in quadrature (error_budget)")
+        exclude = ["a bias of the observed outlines themselves (an outline traced from micrographs: its error is "
+                   "shared by neighbouring points; docs/fitting.md measures it on synthetic images)",
+                   "errors of the scenario's fixed values and of the model itself"]
+        if self.discretisation is None:
+            exclude.append("the runs' discretisation (not checked)")
+        return {"include": include, "exclude": exclude,
+                "coverage": "measured by benchmarks/bench_coverage.py (docs/fitting.md, 'Do the error bars cover "
+                            "the truth?')"}
+
+    def summary(self) -> dict:
+        """The content of fit.json (without provenance)."""
+        sc = self.scenario
+        units = {k: sc.unit(k) for k in ("length", "stress", "time", "speed")}
+        params = {}
+        for p in self.free:
+            i = self.problem.keys.index(p.key)
+            params[p.key] = {"estimate": self.estimates[p.key], "standard_error": self.errors[p.key],
+                             "error_budget": {"noise": self.noise_errors.get(p.key),
+                                              "noise_if_independent": self.uncertainty.get(
+                                                  "independent_standard_errors", [None] * len(self.free))[i],
+                                              "discretisation": (self.discretisation["shift"][i]
+                                                                 if self.discretisation else None)},
+                             "start": p.start, "low": p.low, "high": p.high}
+        return {
+            "status": "completed" if self.best.get("status", 0) > 0 else "stopped",
+            "parameters": params,
+            "correlation": {"keys": [p.key for p in self.free], "matrix": np.asarray(self.correlation).tolist()},
+            "identifiable": self.uncertainty["identifiable"],
+            "error_bars": self.error_bars(),
+            "statements": self.statements,
+            "misfit": {"cost": self.best["cost"], "chi2": self.uncertainty["chi2"],
+                       "degrees_of_freedom": self.uncertainty["degrees_of_freedom"],
+                       "rms_distance": float(np.sqrt(np.mean(self.point_residuals ** 2))),
+                       "rms_speed": (float(np.sqrt(np.mean(self.speed_residuals ** 2)))
+                                     if len(self.speed_residuals) else None),
+                       "definition": MISFIT_DEFINITION},
+            "sigma": self.sigma,
+            "singular_values": self.uncertainty["relative_singular_values"],
+            "residuals_per_time": self.per_time,
+            "iterations": self.best.get("iterations"), "stages": self.best.get("stages"),
+            "discretisation": self.discretisation, "optimizer": {"method": "scipy.optimize.least_squares trf",
+                                                                    "status": self.best.get("status"),
+                                                                    "message": self.best.get("message"),
+                                                                    "diff_step": self.diff_step,
+                                                                    "function_evaluations": self.best.get("nfev")},
+            "jacobian_check": self.jacobian_check,
+            "starts": [{k: s.get(k) for k in ("x0", "x", "cost", "status", "message", "runs", "seconds")}
+                       for s in self.starts],
+            "starts_agree": self.starts_agree,
+            "runs": self.runs, "failed_runs": self.problem.failures, "seconds": self.seconds,
+            "alignment": self.problem.align, "scheme": sc.numerics.scheme, "points": sc.numerics.points,
+            "tolerance": sc.numerics.tolerance, "units": units,
+            "data": {"outlines": self.problem.obs.file, "tip_speeds": self.problem.obs.speed_file or None,
+                     "times": self.problem.obs.times.tolist(), "points": int(len(self.problem.obs.t)),
+                     "speeds": int(len(self.problem.obs.speed))},
+            "scenario_file": str(self.problem.file), "overrides": self.problem.sets,
+            "notes": self.notes,
+        }
+
+
+MISFIT_DEFINITION = ("sum of squares of: the signed distance of each observed outline point to the simulated "
+                     "outline at the same time (positive outside; with alignment 'shift' each observed outline first "
+                     "slides along the axis by its best least-squares shift), divided by the point's sigma; and of each "
+                     "observed tip speed minus the simulated one, divided by its sigma; cost = half that sum")
+

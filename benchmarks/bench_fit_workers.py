@@ -10,8 +10,14 @@ Each round runs the whole command (``tipcli fit ... --workers N --out DIR``) onc
 count, in alternating order, as a fresh process, and times it (wall clock, from the process's
 start to its end: imports, the fit, the files and fit.png). It prints each time with the load
 average (1 min) before it, each round's ratio of the first worker count's time to each other's,
-their median, and whether every fit gave the same estimates (to 1e-6 relative). On a machine
-shared with other work the ratios vary from round to round: read them with the load beside them.
+their median, and whether every fit gave the same estimates (to 1e-6 relative).
+
+On a machine shared with other work the ratios vary from round to round: read them with the
+load beside them, and with the parallel capacity measured before each round: the wall time of
+one CPU-bound process alone against two at once, as 2 t_one / t_two (2.0: a second core was
+free for this command; 1.0: the processes of this session shared one core's worth of CPU, as
+the kernel's per-session fair share, autogroup, gives when other sessions keep the cores busy;
+then no number of workers can make the command faster).
 """
 from __future__ import annotations
 
@@ -54,6 +60,21 @@ def one_fit(workers: int, out: Path) -> tuple[float, dict]:
     return seconds, {k: v["estimate"] for k, v in summary["parameters"].items()}
 
 
+SPIN = "x = 0\nfor i in range(4_000_000):\n    x += i * i\n"
+
+
+def parallel_capacity() -> float:
+    """2 t_one / t_two of a CPU-bound loop: one process alone, then two at once."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-c", SPIN], check=True)
+    one = time.perf_counter() - start
+    start = time.perf_counter()
+    both = [subprocess.Popen([sys.executable, "-c", SPIN]) for _ in range(2)]
+    for p in both:
+        p.wait()
+    return 2.0 * one / (time.perf_counter() - start)
+
+
 def same(a: dict, b: dict) -> bool:
     return all(abs(a[k] - b[k]) <= 1e-6 * abs(b[k]) for k in b)
 
@@ -68,10 +89,14 @@ def main() -> int:
     ratios: dict = {w: [] for w in args.workers[1:]}
     reference = None
     agree = True
+    capacities: list = []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.rounds):
             order = args.workers if k % 2 == 0 else list(reversed(args.workers))
             times = {}
+            capacity = parallel_capacity()
+            capacities.append(capacity)
+            print(f"round {k + 1}: parallel capacity {capacity:.2f} (2.0: a second core free)")
             for w in order:
                 load = os.getloadavg()[0]
                 times[w], estimates = one_fit(w, Path(tmp) / f"w{w}")
@@ -85,6 +110,8 @@ def main() -> int:
     for w, values in ratios.items():
         print(f"--workers {args.workers[0]} / --workers {w}: median {statistics.median(values):.2f}x, "
               f"rounds {', '.join(f'{v:.2f}' for v in values)}")
+    print(f"parallel capacity: median {statistics.median(capacities):.2f}, rounds "
+          f"{', '.join(f'{c:.2f}' for c in capacities)}")
     print(f"the same estimates in every fit (1e-6 relative): {'yes' if agree else 'NO'}")
     return 0 if agree else 1
 

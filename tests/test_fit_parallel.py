@@ -1,5 +1,8 @@
 """tipcli fit on the sweep executors: the Jacobian's columns and the checks' runs at once, with
 the estimates of the runs made one after another."""
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -86,3 +89,44 @@ def test_serial_runs_are_made_here_and_count():
     out = runs.raw(problem, [[0.45], [0.45], [0.5]])
     assert problem.runs == before + 2  # the repeated point is the problem's kept run
     np.testing.assert_array_equal(out[0][0], out[1][0])
+
+
+# ----------------------------------------------------------------------------- fit.png off the critical path
+
+FIGURE_SCRIPT = """
+import sys
+from pathlib import Path
+import numpy as np
+from tipcli.fitting.figure import FitFigure, FitFigureProcess, draw_problems
+a = np.linspace(0.0, 1.2, 30)
+outlines = [(t, np.sin(a), np.cos(a) + t, np.sin(a[::3]), np.cos(a[::3]) + t + 0.01) for t in (0.1, 0.2)]
+rows = [{"t": t, "rms_distance": 0.01, "max_distance": 0.02} for t in (0.1, 0.2)]
+data = FitFigure("cell", {"length": "um", "time": "min", "speed": "um/min"}, outlines, rows,
+                 np.array([0.1, 0.2]), np.array([1.0, 1.1]), np.array([1.01, 1.09]), "a = 1 +- 0.1")
+here, there = Path(sys.argv[1]) / "here", Path(sys.argv[1]) / "there"
+here.mkdir(); there.mkdir()
+print(draw_problems(data, here))
+print(FitFigureProcess().draw(data, there))
+print(FitFigureProcess().draw("not figure data", there))
+"""
+
+
+def test_the_fit_figure_process_draws_what_this_process_draws(tmp_path):
+    res = subprocess.run([sys.executable, "-c", FIGURE_SCRIPT, str(tmp_path)], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert lines[:2] == ["[]", "[]"]
+    assert (tmp_path / "here" / "fit.png").read_bytes() == (tmp_path / "there" / "fit.png").read_bytes()
+    assert lines[2].startswith("[\"fit.png: AttributeError")  # a failure is named, not raised
+
+
+@pytest.mark.slow
+def test_the_command_line_draws_fit_png_in_its_figure_process(tmp_path):
+    out = tmp_path / "fit"
+    res = subprocess.run([sys.executable, "-m", "tipcli", "fit", str(EXAMPLE / "cell.toml"), "--data",
+                          str(EXAMPLE / "obs.csv"), "--free", "wall.flow_coupling=0.1:0.9", "--out", str(out),
+                          "--progress", "none"], capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert (out / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "output_problems" not in json.loads((out / "fit.json").read_text())

@@ -960,8 +960,9 @@ def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or 
         speed_sigma: Optional[str] = typer.Option(None, "--speed-sigma", metavar="SPEED", help=FIT_HELP["speed_sigma"]),
         starts: int = typer.Option(1, "--starts", metavar="N", help=FIT_HELP["starts"]),
         seed: int = typer.Option(0, "--seed", metavar="SEED", help="Seed of the extra starts."),
-        workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N", help="Starts run at once, with "
-                                              "--starts (default: the CPU cores; for --scheduler, its workers)."),
+        workers: Optional[int] = typer.Option(None, "--workers", "-j", metavar="N", help="Runs at once: the starts "
+                                              "(with --starts) or the Jacobian's columns (default: one for one start, "
+                                              "the CPU cores with --starts; for --scheduler, its workers)."),
         executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", **_choices("local", "dask"),
                                                help=SWEEP_HELP["executor"]),
         scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", help=SWEEP_HELP["scheduler"]),
@@ -1003,25 +1004,32 @@ def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or 
             typer.echo(f"  start {i + 1}/{starts}: {state} ({record.get('runs', 0)} runs)", err=True)
 
     kind = executor if executor is not None else ("dask" if scheduler else "local")
-    with _output(out, Path("runs") / f"{sc.name}-fit", "fit", overwrite) as folder:
-        if not quiet:
-            typer.echo(f"tipcli: fitting {', '.join(problem.keys)} of {sc.name} to {len(problem.obs.t)} points at "
-                       f"{len(problem.obs.times)} times" + (f" and {len(problem.obs.speed)} tip speeds"
-                                                             if len(problem.obs.speed) else ""), err=True)
-        try:
-            result = fitting.run_fit(problem, starts=starts, seed=seed, workers=workers, executor=kind,
-                                     scheduler=scheduler, on_iteration=on_iteration, on_start_done=on_start_done)
-        except fitting.RunFailed as exc:
-            _fail(f"{scenario}: {exc}", EXIT_NUMERICAL)
-        except KeyboardInterrupt:
-            _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
-        except Exception as exc:  # an executor that cannot start (a missing dask, a scheduler away)
-            from .sweep import SweepError
+    # fit.png: drawn by a figure process that imports matplotlib while the fit runs
+    figures = fitting.fit_figure_process() if FIGURE_PROCESS["enabled"] and not no_plots else None
+    try:
+        with _output(out, Path("runs") / f"{sc.name}-fit", "fit", overwrite) as folder:
+            if not quiet:
+                typer.echo(f"tipcli: fitting {', '.join(problem.keys)} of {sc.name} to {len(problem.obs.t)} points at "
+                           f"{len(problem.obs.times)} times" + (f" and {len(problem.obs.speed)} tip speeds"
+                                                                 if len(problem.obs.speed) else ""), err=True)
+            try:
+                result = fitting.run_fit(problem, starts=starts, seed=seed, workers=workers, executor=kind,
+                                         scheduler=scheduler, on_iteration=on_iteration, on_start_done=on_start_done)
+            except fitting.RunFailed as exc:
+                _fail(f"{scenario}: {exc}", EXIT_NUMERICAL)
+            except KeyboardInterrupt:
+                _fail("interrupted; nothing was written", EXIT_INTERRUPTED)
+            except Exception as exc:  # an executor that cannot start (a missing dask, a scheduler away)
+                from .sweep import SweepError
 
-            if isinstance(exc, SweepError):
-                _fail(str(exc))
-            raise
-        out_dir = _written(folder, lambda f: fitting.write_fit(result, f, plots=not no_plots))
+                if isinstance(exc, SweepError):
+                    _fail(str(exc))
+                raise
+            out_dir = _written(folder, lambda f: fitting.write_fit(result, f, plots=not no_plots,
+                                                                             figures=figures))
+    finally:
+        if figures is not None:
+            figures.close()
     units = sc.unit
     for key in problem.keys:
         est, se = result.estimates[key], result.errors[key]

@@ -21,25 +21,43 @@ values and the residuals), ``runs`` (runs here or on the sweep executors), ``opt
 start, the weighting stages, several starts), ``uncertainty`` (standard errors, correlations,
 the discretisation and Jacobian checks), ``result`` (FitResult, fit.json), ``procedure``
 (prepare, fit, run_fit), ``report`` (the files) and ``figure`` (fit.png).
-"""
-from .distances import signed_distances
-from .figure import FitFigure, draw_fit, fit_figure, plot_fit
-from .observations import Observations, read_observations
-from .optimiser import fit_stages, solve, solve_start, start_points
-from .parameters import FreeParameter, parse_free, scenario_value
-from .problem import FIT_TOLERANCE, PAPER_DIFF_STEP, Problem, RunFailed, Simulated
-from .procedure import AGREE_COST, AGREE_SE, ALIGNMENTS, fit, prepare, run_fit, uses_executor
-from .report import fitted_scenario_text, toml_text, write_fit
-from .result import MISFIT_DEFINITION, FitResult
-from .runs import FitRuns
-from .uncertainty import (CORRELATION_LIMIT, SINGULAR_LIMIT, check_jacobian, correlated_covariance, discretisation,
-                          newey_west_lags, uncertainty)
 
-__all__ = [
-    "AGREE_COST", "AGREE_SE", "ALIGNMENTS", "CORRELATION_LIMIT", "FIT_TOLERANCE", "MISFIT_DEFINITION",
-    "PAPER_DIFF_STEP", "SINGULAR_LIMIT", "FitFigure", "FitResult", "FitRuns", "FreeParameter", "Observations",
-    "Problem", "RunFailed", "Simulated", "check_jacobian", "correlated_covariance", "discretisation", "draw_fit",
-    "fit", "fit_figure", "fit_stages", "fitted_scenario_text", "newey_west_lags", "parse_free", "plot_fit",
-    "prepare", "read_observations", "run_fit", "scenario_value", "signed_distances", "solve", "solve_start",
-    "start_points", "toml_text", "uncertainty", "uses_executor", "write_fit",
-]
+The names below are the package's; each is imported from its module on first use, so that a
+worker process that only runs the model (``runs.run_in_worker``) imports no optimiser, report
+or figure (scipy.optimize alone is 0.3-1.2 s of a worker's start).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+
+# name -> the module of this package that defines it
+_WHERE = {
+    **dict.fromkeys(['signed_distances'], 'distances'),
+    **dict.fromkeys(['FitFigure', 'FitFigureProcess', 'draw_fit', 'fit_figure', 'fit_figure_process', 'plot_fit'],
+                    'figure'),
+    **dict.fromkeys(['Observations', 'read_observations'], 'observations'),
+    **dict.fromkeys(['fit_stages', 'solve', 'solve_start', 'start_points'], 'optimiser'),
+    **dict.fromkeys(['FreeParameter', 'parse_free', 'scenario_value'], 'parameters'),
+    **dict.fromkeys(['FIT_TOLERANCE', 'PAPER_DIFF_STEP', 'Problem', 'RunFailed', 'Simulated'], 'problem'),
+    **dict.fromkeys(['AGREE_COST', 'AGREE_SE', 'ALIGNMENTS', 'fit', 'prepare', 'run_fit', 'uses_executor'], 'procedure'),
+    **dict.fromkeys(['fitted_scenario_text', 'toml_text', 'write_fit'], 'report'),
+    **dict.fromkeys(['MISFIT_DEFINITION', 'FitResult'], 'result'),
+    **dict.fromkeys(['FitRuns'], 'runs'),
+    **dict.fromkeys(['CORRELATION_LIMIT', 'SINGULAR_LIMIT', 'check_jacobian', 'correlated_covariance', 'discretisation', 'newey_west_lags', 'uncertainty'], 'uncertainty'),
+}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'tipcli.fitting' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))

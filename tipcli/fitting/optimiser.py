@@ -92,6 +92,7 @@ def solve(problem: Problem, x0, on_iteration: Optional[Callable[[dict], None]] =
     if runs is not None and runs.parallel:
         objective = Objective(problem, runs, step, (lo, hi))
         res = least_squares(objective, x0, workers=objective.map, **options)
+        runs.drop_queued()  # the columns of a last point it did not accept
     else:
         res = least_squares(problem.residuals, x0, **options)
     return {"x": res.x.tolist(), "x0": x0.tolist(), "cost": float(res.cost), "jac": np.asarray(res.jac).tolist(),

@@ -10,7 +10,7 @@ from ..output.writer import write_csv, write_folder, write_json
 from ..provenance import provenance as current_provenance
 from ..scenario.load import apply_overrides
 from ..sweep.design import toml_value
-from .figure import plot_fit
+from .figure import draw_problems, fit_figure
 from .result import FitResult
 
 
@@ -68,31 +68,35 @@ def fitted_scenario_text(result: FitResult) -> str:
     return toml_text(data, header)
 
 
-def write_fit(result: FitResult, out, provenance: Optional[dict] = None, plots: bool = True):
+def _tables(result: FitResult, stage: Path, summary: dict) -> None:
+    """fit.json, scenario.toml, residuals.csv and fit.csv into ``stage``."""
+    o = result.problem.obs
+    write_json(stage / "fit.json", summary)
+    (stage / "scenario.toml").write_text(fitted_scenario_text(result), encoding="utf-8")
+    rows = [(o.t[i], o.r[i], o.z[i], o.z[i] + result.shifts.get(float(o.t[i]), 0.0), result.point_residuals[i])
+            for i in range(len(o.t))]
+    write_csv(stage / "residuals.csv", ("t", "r", "z", "z_aligned", "distance"), rows)
+    cols = ["t", "points", "rms_distance", "max_distance", "shift", "observed_speed", "simulated_speed", "speed_residual"]
+    write_csv(stage / "fit.csv", cols, ([row.get(c) for c in cols] for row in result.per_time))
+
+
+def write_fit(result: FitResult, out, provenance: Optional[dict] = None, plots: bool = True, figures=None):
     """Write fit.json, fit.csv, residuals.csv, scenario.toml and fit.png (tables first);
-    ``out``: a claimed OutputFolder or a path. Returns the OutputFolder."""
+    ``out``: a claimed OutputFolder or a path. ``figures``: a FitFigureProcess that draws
+    fit.png (while the tables are written), else it is drawn here. Returns the OutputFolder."""
     if provenance is None:
         provenance = current_provenance()
     summary = {**result.summary(), "provenance": provenance}
 
     def fill(stage: Path) -> list:
-        o = result.problem.obs
-        write_json(stage / "fit.json", summary)
-        (stage / "scenario.toml").write_text(fitted_scenario_text(result), encoding="utf-8")
-        rows = [(o.t[i], o.r[i], o.z[i], o.z[i] + result.shifts.get(float(o.t[i]), 0.0), result.point_residuals[i])
-                for i in range(len(o.t))]
-        write_csv(stage / "residuals.csv", ("t", "r", "z", "z_aligned", "distance"), rows)
-        cols = ["t", "points", "rms_distance", "max_distance", "shift", "observed_speed", "simulated_speed", "speed_residual"]
-        write_csv(stage / "fit.csv", cols, ([row.get(c) for c in cols] for row in result.per_time))
+        if plots and figures is not None:
+            figures.start(fit_figure(result), stage)
+        _tables(result, stage, summary)
         if not plots:
             return []
-        try:
-            plot_fit(result, stage / "fit.png")
-        except Exception as exc:  # a figure that fails loses nothing else
-            problems = [f"fit.png: {type(exc).__name__}: {exc}"]
+        problems = figures.finish() if figures is not None else draw_problems(fit_figure(result), stage)
+        if problems:
             write_json(stage / "fit.json", {**summary, "output_problems": problems})
-            return problems
-        return []
+        return problems
 
     return write_folder(out, "fit", fill, summary["status"])
-

@@ -190,8 +190,16 @@ class FitRuns:
         """The weighted residual vector at each of ``xs`` (a failed run: the problem's penalty)."""
         return [problem.penalty() if r is None else problem.weighted(*r) for r in self.raw(problem, xs)]
 
-    def close(self) -> None:
-        """Forget the queued runs (the running ones end in their workers)."""
+    def drop_queued(self) -> None:
+        """Forget the runs queued on speculation and not started (an optimiser that has stopped
+        will not ask for them); the running ones end in their workers and are kept."""
+        for k in self._queue:
+            self._points.pop(k, None)
         self._queue.clear()
+
+    def close(self) -> None:
+        """Forget the queued runs and cancel what has not started (the running ones end in their
+        workers)."""
+        self.drop_queued()
         for fut in list(self._running):
             fut.cancel()

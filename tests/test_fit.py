@@ -122,6 +122,28 @@ def test_round_trip_recovers_two_wall_properties_within_their_standard_errors(tm
     print(f"round trip: {result.runs} runs, {seconds:.1f} s")
 
 
+def test_an_optimum_on_a_bound_gets_a_profile_interval_beside_the_linearised_one(tmp_path):
+    # The data's width is 0.5; the high bound 0.45 holds the optimum on it. The linearised interval
+    # passes the bound; the profile likelihood's stops there and, below, where chi2 has risen by
+    # four residual variances (faster than the quadratic about the bound says: the valley's floor
+    # lies beyond the bound).
+    data = observed(tmp_path, seed=0, points=10)
+    start = scenario(tmp_path / "start.toml", width=0.44)
+    key = "wall.extensibility.width"
+    result = fitting.fit(start, data, [f"{key}=0.3:0.45"], align="none", check_discretisation=False)
+    assert result.best["active_mask"] == [1]
+    prof = result.profiles[key]
+    assert prof["high"] == 0.45 and prof["high_at_bound"] and not prof["low_at_bound"]
+    low, high = prof["linearised"]
+    assert high > 0.45  # the linearised interval is not allowed above the bound
+    assert abs(prof["chi2_rise"][0] - prof["chi2_rise_wanted"]) <= 0.05 * prof["chi2_rise_wanted"]
+    assert low < prof["low"] < 0.45 and prof["differs"]  # the profile's end differs from the linearised one
+    summary = result.summary()
+    assert summary["parameters"][key]["profile_interval"] == prof
+    assert any("profile-likelihood" in s and "ended at its high bound" in s for s in result.statements)
+    assert any("profile-likelihood" in s for s in summary["error_bars"]["include"])
+
+
 def test_a_product_of_two_parameters_is_reported_as_not_identifiable(tmp_path):
     # Without a yield stress every rate is extensibility x stress, and stress is turgor x geometry:
     # only the product scale x turgor shows in the outlines.

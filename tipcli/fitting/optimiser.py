@@ -46,25 +46,28 @@ def difference_points(x, step: float, bounds: tuple, m: int) -> list[np.ndarray]
 
 class Objective:
     """The residual function of ``least_squares`` and the map of its Jacobian's columns, on
-    ``runs``; with parallel runs a new point's columns are queued with it."""
+    ``runs``; with parallel runs a new point's columns are queued with it. ``embed``: the
+    problem's parameter vector of the optimiser's (default: the same; a profile fixes one)."""
 
-    def __init__(self, problem: Problem, runs: FitRuns, step: float, bounds: tuple):
+    def __init__(self, problem: Problem, runs: FitRuns, step: float, bounds: tuple,
+                 embed: Optional[Callable] = None):
         self.problem, self.runs, self.step, self.bounds = problem, runs, step, bounds
-        self._zeros = np.zeros(len(problem.obs.t) + len(problem.obs.speed))
+        self.embed = embed or (lambda y: np.asarray(y, dtype=float))
+        self._m = len(problem.obs.t) + len(problem.obs.speed)
 
     def columns(self, x) -> list[np.ndarray]:
-        """The points of the Jacobian at ``x`` (``difference_points``)."""
-        return difference_points(x, self.step, self.bounds, len(self._zeros))
+        """The points of the Jacobian at ``x`` (``difference_points``), in the problem's parameters."""
+        return [self.embed(p) for p in difference_points(x, self.step, self.bounds, self._m)]
 
     def __call__(self, x) -> np.ndarray:
         if self.runs.parallel:
-            self.runs.prefetch(self.problem, [np.asarray(x, dtype=float)] + self.columns(x), replace=True)
-        return self.runs.weighted(self.problem, [x])[0]
+            self.runs.prefetch(self.problem, [self.embed(x)] + self.columns(x), replace=True)
+        return self.runs.weighted(self.problem, [self.embed(x)])[0]
 
     def map(self, fun, xs) -> list[np.ndarray]:
         """``workers`` of ``least_squares``: the residuals at the Jacobian's points (``fun``, the
         optimiser's wrapper of this objective, is not shipped: the runs are)."""
-        return self.runs.weighted(self.problem, [np.asarray(x, dtype=float) for x in xs])
+        return self.runs.weighted(self.problem, [self.embed(x) for x in xs])
 
 
 def solve(problem: Problem, x0, on_iteration: Optional[Callable[[dict], None]] = None,

@@ -19,6 +19,7 @@ from .observations import Observations, read_observations
 from .optimiser import fit_stages, run_starts, start_points
 from .parameters import FreeParameter, parse_free, scenario_value
 from .problem import Problem, RunFailed
+from .profile import profile_intervals, profile_statements
 from .result import FitResult
 from .runs import FitRuns
 from .uncertainty import check_jacobian as jacobian_check
@@ -138,7 +139,7 @@ def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=
         scheduler: Optional[str] = None, plugins: Sequence[str] = (), sigma: Optional[float] = None,
         speed_sigma: Optional[float] = None, on_iteration: Optional[Callable[[dict], None]] = None,
         on_start_done: Optional[Callable[[int, dict], None]] = None, check_jacobian: bool = True,
-        check_discretisation: bool = True) -> FitResult:
+        check_discretisation: bool = True, check_profile: bool = True) -> FitResult:
     """Fit the ``free`` keys (``KEY=LOW:HIGH`` strings) of ``scenario`` to the outlines in
     ``data`` (CSV t,r,z[,sigma]) and the tip speeds in ``speeds`` (CSV t,speed[,sigma]).
 
@@ -151,7 +152,7 @@ def fit(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), speeds=
                       speed_sigma=speed_sigma, starts=starts)
     return run_fit(problem, starts=starts, seed=seed, workers=workers, executor=executor, scheduler=scheduler,
                    on_iteration=on_iteration, on_start_done=on_start_done, check_jacobian=check_jacobian,
-                   check_discretisation=check_discretisation)
+                   check_discretisation=check_discretisation, check_profile=check_profile)
 
 
 def uses_executor(starts: int, workers: Optional[int], executor: str, scheduler: Optional[str]) -> bool:
@@ -306,9 +307,11 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
             executor: str = "local", scheduler: Optional[str] = None,
             on_iteration: Optional[Callable[[dict], None]] = None,
             on_start_done: Optional[Callable[[int, dict], None]] = None, check_jacobian: bool = True,
-            check_discretisation: bool = True) -> FitResult:
+            check_discretisation: bool = True, check_profile: bool = True) -> FitResult:
     """Fit a prepared Problem (see ``fit``). ``check_discretisation``: one run at twice the points
     at the optimum; the estimate's move is carried in the standard errors (``discretisation``).
+    ``check_profile``: the profile-likelihood interval of each parameter strongly correlated
+    with another or ended at a bound (``profile.profile_intervals``; none otherwise).
 
     The runs: here, one after another, for one start with ``workers`` None or 1; otherwise on a
     SweepExecutor (``executor`` "local": a process pool of ``workers``, default the CPU cores;
@@ -332,21 +335,31 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
             best = records[-1]
             disc, jcheck = _checks(problem, best, runs, diff_step, check_jacobian, check_discretisation)
             sim = runs.simulated(problem, best["x"])
+            unc = _uncertainty(problem, best)
+            profiles = profile_intervals(problem, best, unc, runs, diff_step) if check_profile else {}
         finally:
             runs.close()
-    return _result(problem, records, best, sim, disc, jcheck, check_discretisation, diff_step, t0)
+    return _result(problem, records, best, sim, unc, (disc, jcheck, profiles), check_discretisation, diff_step, t0)
 
 
-def _result(problem: Problem, records: list, best: dict, sim, disc, jcheck, checked: bool, diff_step: float,
-            t0: float) -> FitResult:
-    """The FitResult of a finished fit: the uncertainty at the best record, statements, residuals."""
+def _uncertainty(problem: Problem, best: dict) -> dict:
+    """``uncertainty`` at the best record, with the fit's groups, scaling and nuisance count."""
+    return uncertainty(np.asarray(best["jac"]), np.asarray(best["fun"]), problem.keys,
+                       np.asarray(best["x"], dtype=float), scaled=not problem.sigma_given,
+                       active=best.get("active_mask"), nuisance=problem.nuisance, groups=_groups(problem.obs))
+
+
+def _result(problem: Problem, records: list, best: dict, sim, unc: dict, checks: tuple, checked: bool,
+            diff_step: float, t0: float) -> FitResult:
+    """The FitResult of a finished fit: the uncertainty at the best record, statements, residuals.
+    ``checks``: the discretisation check, the Jacobian check and the profile intervals."""
     x = np.asarray(best["x"], dtype=float)
     keys = problem.keys
-    unc = uncertainty(np.asarray(best["jac"]), np.asarray(best["fun"]), keys, x, scaled=not problem.sigma_given,
-                      active=best.get("active_mask"), nuisance=problem.nuisance, groups=_groups(problem.obs))
+    disc, jcheck, profiles = checks
     se, noise_se, said = _error_budget(problem, unc, disc, checked)
     agree, agreement = _agreement(records, best, se, problem.free)
-    statements = list(unc["statements"]) + said + agreement + _run_statements(problem, best, jcheck)
+    statements = (list(unc["statements"]) + said + agreement + _run_statements(problem, best, jcheck)
+                  + profile_statements(profiles))
     dist, dv = problem.raw_residuals(sim)
     return FitResult(problem=problem, free=problem.free, estimates=dict(zip(keys, x.tolist())),
                      errors=dict(zip(keys, se)), noise_errors=dict(zip(keys, noise_se)), discretisation=disc,
@@ -354,4 +367,5 @@ def _result(problem: Problem, records: list, best: dict, sim, disc, jcheck, chec
                      starts_agree=agree, statements=statements, per_time=_per_time(problem, sim, dist, dv),
                      point_residuals=dist, speed_residuals=dv, simulated=sim, runs=problem.runs,
                      seconds=time.perf_counter() - t0, diff_step=diff_step, jacobian_check=jcheck,
-                     sigma=_sigma_info(problem, unc), shifts=dict(problem.shifts), notes=problem.notes)
+                     sigma=_sigma_info(problem, unc), shifts=dict(problem.shifts), notes=problem.notes,
+                     profiles=profiles)

@@ -43,6 +43,7 @@ class FitResult:
     discretisation: Optional[dict] = None
     written: Optional[Path] = None
     notes: list = field(default_factory=list)
+    profiles: dict = field(default_factory=dict)   # key -> profile-likelihood interval (profile.py)
 
     @property
     def scenario(self):
@@ -65,6 +66,11 @@ class FitResult:
         if self.discretisation is not None:
             include.append(f"the runs' discretisation: the estimate's move from {self.discretisation['points']} to "
                            f"{self.discretisation['fine_points']} points, added in quadrature (error_budget)")
+        if self.profiles:
+            include.append(f"a profile-likelihood interval for {', '.join(self.profiles)} (strongly correlated "
+                           "or ended at a bound, where the linearised one is not honest): where chi2, minimised "
+                           "over the other parameters, has risen by 4 residual variances (profile_interval; the "
+                           "noise as independent, without the discretisation)")
         exclude = ["a bias of the observed outlines themselves (an outline traced from micrographs: its error is "
                    "shared by neighbouring points; docs/fitting.md measures it on synthetic images)",
                    "errors of the scenario's fixed values and of the model itself"]
@@ -87,6 +93,7 @@ class FitResult:
                                                   "independent_standard_errors", [None] * len(self.free))[i],
                                               "discretisation": (self.discretisation["shift"][i]
                                                                  if self.discretisation else None)},
+                             "profile_interval": self.profiles.get(p.key),
                              "start": p.start, "low": p.low, "high": p.high}
         return {
             "status": "completed" if self.best.get("status", 0) > 0 else "stopped",

@@ -15,8 +15,8 @@ their median, and whether every fit gave the same estimates (to 1e-6 relative).
 On a machine shared with other work the ratios vary from round to round: read them with the
 load beside them, and with the parallel capacity measured before each round: the wall time of
 one CPU-bound process alone against two at once, as 2 t_one / t_two (2.0: a second core was
-free for this command; 1.0: the processes of this session shared one core's worth of CPU, as
-the kernel's per-session fair share, autogroup, gives when other sessions keep the cores busy;
+free for this command; 1.0: the processes of this login session shared one core's worth of CPU,
+as the kernel's per-session fair share, autogroup, gives when other sessions keep the cores busy;
 then no number of workers can make the command faster).
 """
 from __future__ import annotations

@@ -130,3 +130,14 @@ def test_the_command_line_draws_fit_png_in_its_figure_process(tmp_path):
     assert res.returncode == 0, res.stderr
     assert (out / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "output_problems" not in json.loads((out / "fit.json").read_text())
+
+
+def test_every_name_of_the_package_is_what_its_module_defines_after_every_module_is_imported():
+    import importlib
+    import pkgutil
+    import types
+
+    for info in pkgutil.iter_modules(fitting.__path__):
+        importlib.import_module(f"tipcli.fitting.{info.name}")  # sets the package's attribute of that name
+    for name in fitting.__all__:
+        assert not isinstance(getattr(fitting, name), types.ModuleType), name

@@ -18,13 +18,14 @@ nothing of the command line; ``tipcli fit`` and ``tipcli.fit`` call ``fit``.
 Its modules, by concern: ``parameters`` (the free keys), ``observations`` (reading the data),
 ``distances`` (a point's signed distance to an outline), ``problem`` (the model run at parameter
 values and the residuals), ``runs`` (runs here or on the sweep executors), ``optimiser`` (one
-start, the weighting stages, several starts), ``uncertainty`` (standard errors, correlations,
+start, the weighting stages, several starts), ``standard_errors`` (standard errors, correlations,
 the discretisation and Jacobian checks), ``profile`` (profile-likelihood intervals), ``result`` (FitResult, fit.json), ``procedure``
 (prepare, fit, run_fit), ``report`` (the files) and ``figure`` (fit.png).
 
 The names below are the package's; each is imported from its module on first use, so that a
 worker process that only runs the model (``runs.run_in_worker``) imports no optimiser, report
-or figure (scipy.optimize alone is 0.3-1.2 s of a worker's start).
+or figure (scipy.optimize alone is 0.3-1.2 s of a worker's start). No module is named as one
+of these names: importing a module sets the package's attribute of its name.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ _WHERE = {
     **dict.fromkeys(['MISFIT_DEFINITION', 'FitResult'], 'result'),
     **dict.fromkeys(['PROFILE_CORRELATION', 'PROFILE_LEVEL', 'profile_intervals'], 'profile'),
     **dict.fromkeys(['FitRuns'], 'runs'),
-    **dict.fromkeys(['CORRELATION_LIMIT', 'SINGULAR_LIMIT', 'check_jacobian', 'correlated_covariance', 'discretisation', 'newey_west_lags', 'uncertainty'], 'uncertainty'),
+    **dict.fromkeys(['CORRELATION_LIMIT', 'SINGULAR_LIMIT', 'check_jacobian', 'correlated_covariance', 'discretisation', 'newey_west_lags', 'uncertainty'], 'standard_errors'),
 }
 __all__ = sorted(_WHERE)
 

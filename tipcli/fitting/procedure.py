@@ -22,8 +22,8 @@ from .problem import Problem, RunFailed
 from .profile import profile_intervals, profile_statements
 from .result import FitResult
 from .runs import FitRuns
-from .uncertainty import check_jacobian as jacobian_check
-from .uncertainty import discretisation, fine_problem, jacobian_points, uncertainty
+from .standard_errors import check_jacobian as jacobian_check
+from .standard_errors import discretisation, fine_problem, jacobian_points, uncertainty
 
 if sys.version_info >= (3, 11):
     import tomllib

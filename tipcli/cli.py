@@ -588,7 +588,8 @@ FIT_HELP = {
 
 @app.command(epilog=_examples('tipcli scenarios copy fit-cell fit', 'cd fit', 'tipcli fit cell.toml --data obs.csv --free wall.extensibility.width=0.2:1 --free wall.flow_coupling=0.1:0.9',
                               'tipcli fit cell.toml --data obs.csv --tip-speed speeds.csv --free cell.turgor=0.1:1 --starts 4 --workers 2'))
-def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or the name of a shipped scenario."),
+def fit(ctx: typer.Context,
+        scenario: Path = _scenario_argument("Scenario TOML file (the model), or the name of a shipped scenario."),
         data: Path = typer.Option(..., "--data", metavar="OBS.csv", help=FIT_HELP["data"]),
         free: List[str] = typer.Option(..., "--free", metavar="KEY=LOW:HIGH", help=FIT_HELP["free"]),
         tip_speed: Optional[Path] = typer.Option(None, "--tip-speed", metavar="SPEEDS.csv", help=FIT_HELP["tip_speed"]),
@@ -615,7 +616,8 @@ def fit(scenario: Path = _scenario_argument("Scenario TOML file (the model), or 
         result = api.fit(scenario, data, free, overrides=set_ or [], tip_speeds=tip_speed, align=align, starts=starts,
                          seed=seed, workers=workers, executor=executor, scheduler=scheduler, sigma=sigma,
                          speed_sigma=speed_sigma, out=out or api.DEFAULT, overwrite=overwrite, plots=not no_plots,
-                         progress=progress, plugins=plugin or (), messages=_messages())
+                         progress=progress, plugins=plugin or (), messages=_messages(),
+                         figures=ctx.obj if isinstance(ctx.obj, api.FigureSink) else None)
     _print_fit(result)
     typer.echo(f"results in {result.written} (run the fitted scenario with: tipcli run "
                f"{result.written / 'scenario.toml'})")

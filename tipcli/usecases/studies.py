@@ -172,7 +172,7 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
         align: str = "shift", starts: int = 1, seed: int = 0, workers: Optional[int] = None,
         executor: Optional[str] = None, scheduler: Optional[str] = None, sigma=None, speed_sigma=None,
         out: Optional[PathLike] = None, overwrite: bool = False, plots: bool = True, progress: str = "none",
-        plugins=(), messages: Optional[Messages] = None, **old):
+        plugins=(), messages: Optional[Messages] = None, figures=None, **old):
     """Fit scenario keys to observed outlines at several times (tipcli.fitting.FitResult).
 
     ``free``: {"wall.flow_coupling": (0.1, 0.9)} or ["wall.flow_coupling=0.1:0.9"] (bounds in
@@ -180,7 +180,8 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
     ``tip_speeds``: CSV t,speed[,sigma]; ``sigma``/``speed_sigma``: numbers or quantities.
     ``out``: also write fit.json, fit.csv, residuals.csv, scenario.toml and fit.png there
     ("default": runs/<name>-fit/; see docs/fitting.md). ``progress``: "none" or a line per
-    iteration on ``messages.err``.
+    iteration on ``messages.err``. ``figures``: a figure sink (``FigureSink``); where it is enabled,
+    fit.png is drawn by a process forked before the fit (it imports matplotlib meanwhile).
     """
     messages = messages_or_quiet(messages)
     wanted = override_list(given_overrides(overrides, old, "fit"))
@@ -202,8 +203,14 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
         result.written = None
         return result
     with claimed(None if out == "default" else out, Path("runs") / f"{sc.name}-fit", "fit", overwrite) as folder:
-        result = _run_fit(problem, sc, req, messages)
-        result.written = write_into(folder, lambda f: fitting.write_fit(result, f, plots=plots), messages)
+        process = fitting.fit_figure_process() if plots and figures is not None and figures.enabled else None
+        try:
+            result = _run_fit(problem, sc, req, messages)
+            result.written = write_into(folder, lambda f: fitting.write_fit(result, f, plots=plots, figures=process),
+                                        messages)
+        finally:
+            if process is not None:
+                process.close()
         result.problems = list(folder.problems)
     return result
 

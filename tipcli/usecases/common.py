@@ -83,7 +83,8 @@ def scenario_file(source: PathLike) -> Path:
         return scenario_path(source)
     except ShippedError as exc:
         message = str(exc)
-        raise ScenarioError(source, "", message.split(": ", 1)[1] if message.startswith(f"{source}: ") else message) from None
+        raise ScenarioError(source, "", message.split(": ", 1)[1] if message.startswith(f"{source}: ")
+                            else message) from None
 
 
 def shipped_copy_note(source: PathLike, path: Path) -> Optional[str]:

@@ -16,8 +16,8 @@ from ..shipped import catalogue as shipped_catalogue
 from ..shipped import copy as copy_shipped
 from ..shipped import names as shipped_names
 from ..shipped import scenarios_folder
-from .common import (Messages, given_overrides, Overrides, PathLike, checked_cost, load_checked, load_plugins, load_source,
-                     messages_or_quiet, override_list)
+from .common import (Messages, given_overrides, Overrides, PathLike, checked_cost, load_checked, load_plugins,
+                     load_source, messages_or_quiet, override_list)
 
 
 def load(source, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (),

@@ -120,7 +120,8 @@ def _steady_analytic(sc: Scenario, tip_speed: Optional[float], points: int) -> S
     ext = w.extensibility.profiles()[0]
     speed = tip_speed
     if speed is None:
-        speed = float(ext.tip_speed) if isinstance(ext, SteadyExtensibility) and not isinstance(ext.tip_speed, str) else 1.0
+        speed = (float(ext.tip_speed) if isinstance(ext, SteadyExtensibility) and not isinstance(ext.tip_speed, str)
+                 else 1.0)
     try:
         shape = steady_shape(lambda s: w.flow_coupling(s / s_n, 0.0), s_n, points=points)
         turgor = float(sc.cell.turgor(np.zeros(1), 0.0)[0])

@@ -14,8 +14,8 @@ from ..paper import Settings, normalize_ids, write_paper
 from ..sweep import SweepError
 from ..sweep.command import SweepOptions, run_sweep
 from ..sweep.design import toml_value
-from .common import (Messages, given_overrides, Overrides, PathLike, claimed, load_checked, load_plugins, messages_or_quiet,
-                     override_list, quantity, scenario_file, write_into)
+from .common import (Messages, given_overrides, Overrides, PathLike, claimed, load_checked, load_plugins,
+                     messages_or_quiet, override_list, quantity, scenario_file, write_into)
 
 Ladder = Union[str, Sequence[float], None]
 
@@ -135,7 +135,8 @@ def _fit_progress(messages: Messages, starts: int, quiet: bool):
 
     def on_start_done(i, record):
         if not quiet and starts > 1:
-            state = "failed: " + record.get("message", "") if record.get("x") is None else f"misfit {record['cost']:.6g}"
+            state = ("failed: " + record.get("message", "") if record.get("x") is None
+                     else f"misfit {record['cost']:.6g}")
             messages.err(f"  start {i + 1}/{starts}: {state} ({record.get('runs', 0)} runs)")
 
     return on_iteration, on_start_done

@@ -22,13 +22,40 @@ from .common import (Messages, given_overrides, Overrides, PathLike, checked_cos
 
 def load(source, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (),
          base_dir: Optional[PathLike] = None, **old):
-    """A validated scenario from a TOML file (or a shipped scenario's name: "fucus"), a dict of the
-    same tables, or another scenario.
+    """A validated scenario from a TOML file, a shipped scenario's name, a dict or another scenario.
 
-    ``overrides``: values changed by their dotted keys, as ``--set`` takes them: a dict
-    (``{"stop.t_end": 2.0}``) or strings (``["stop.t_end=2"]``); ``set=`` is the old spelling.
-    ``plugins``: plugin files to load first (they run Python code). ``base_dir``: where a dict
-    scenario's relative files (tables, plugins) are looked up (default: the working directory).
+    Parameters
+    ----------
+    source : str, Path, Mapping or Scenario
+        A TOML file, a shipped scenario's name ("fucus"), a dict of the same tables, or another
+        scenario (loaded again with its own overrides and these).
+    overrides : Mapping or sequence of str, optional
+        Values changed by their dotted keys, as ``--set`` takes them: a dict
+        (``{"stop.t_end": 2.0}``) or strings (``["stop.t_end=2"]``), in the scenario's units.
+        ``set=`` is the old spelling, still taken.
+    plugins : sequence of str or Path, optional
+        Plugin files to load first (they run Python code).
+    base_dir : str or Path, optional
+        Where a dict scenario's relative files (tables, plugins) are looked up (default: the
+        working directory).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    ScenarioError
+        For a file, key or value the scenario reader refuses, or a plugin file that fails to load.
+    TypeError
+        For an unknown keyword, or both ``overrides=`` and ``set=``.
+
+    Examples
+    --------
+    >>> import tipcli
+    >>> sc = tipcli.load("fucus", overrides={"stop.t_end": 1.0})
+    >>> stiffer = tipcli.load(sc, overrides={"wall.extensibility.scale": 0.5})
     """
     for f in plugins:
         try:
@@ -66,8 +93,33 @@ def _work(work) -> Optional[dict]:
 
 def check(scenario, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (), trust_plugins: bool = False,
           messages: Optional[Messages] = None) -> Check:
-    """Validate a scenario without running it (nor the plugin files it names, unless
-    ``trust_plugins``); raises ScenarioError (or CommandError) when it is invalid."""
+    """Validate a scenario without running it (``tipcli check``).
+
+    Parameters
+    ----------
+    scenario : str, Path, Mapping or Scenario
+        The scenario, as ``load`` takes it.
+    overrides : Mapping or sequence of str, optional
+        Dotted keys changed, as ``--set`` takes them.
+    plugins : sequence of str or Path, optional
+        Plugin files to load first (they run Python code).
+    trust_plugins : bool, optional
+        Also run the plugin files the scenario names (default: they are read, not run).
+    messages : Messages, optional
+        Where the check's notes and warnings go (default: kept on the result only).
+
+    Returns
+    -------
+    Check
+        The scenario's size, its predicted work and cost, and what was not checked.
+
+    Raises
+    ------
+    ScenarioError
+        When the scenario is invalid, or would take too long for no budget given.
+    CommandError
+        For a plugin file that fails to load, or a value refused with stand-in plugins.
+    """
     messages = messages_or_quiet(messages)
     load_plugins(plugins, messages)
     sc, built = load_checked(scenario, override_list(overrides), messages, trust_plugins=trust_plugins)
@@ -98,7 +150,33 @@ class Explanation:
 
 def explain(scenario, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (), trust_plugins: bool = False,
             messages: Optional[Messages] = None) -> Explanation:
-    """The per-step pipeline a scenario assembles (its stages, notes and stopping rules)."""
+    """The per-step pipeline a scenario assembles (``tipcli explain``).
+
+    Parameters
+    ----------
+    scenario : str, Path, Mapping or Scenario
+        The scenario, as ``load`` takes it.
+    overrides : Mapping or sequence of str, optional
+        Dotted keys changed, as ``--set`` takes them.
+    plugins : sequence of str or Path, optional
+        Plugin files to load first (they run Python code).
+    trust_plugins : bool, optional
+        Also run the plugin files the scenario names (default: they are read, not run).
+    messages : Messages, optional
+        Where the notes and warnings go (default: kept only).
+
+    Returns
+    -------
+    Explanation
+        Its stages, notes and stopping rules, its end time (in ``time_unit``) and units.
+
+    Raises
+    ------
+    ScenarioError
+        When the scenario is invalid.
+    CommandError
+        For a plugin file that fails to load.
+    """
     messages = messages_or_quiet(messages)
     load_plugins(plugins, messages)
     sc, built = load_checked(scenario, override_list(overrides), messages, trust_plugins=trust_plugins)
@@ -118,7 +196,18 @@ class Shipped:
 
 
 def shipped_scenarios() -> Shipped:
-    """The shipped scenarios (``tipcli scenarios``)."""
+    """The shipped scenarios (``tipcli scenarios``).
+
+    Returns
+    -------
+    Shipped
+        Each scenario's name, file, figure and what it shows, and the folder they are in.
+
+    Raises
+    ------
+    CommandError
+        When the shipped scenarios cannot be read.
+    """
     try:
         return Shipped(entries=list(shipped_catalogue()), folder=scenarios_folder())
     except ShippedError as exc:
@@ -126,8 +215,27 @@ def shipped_scenarios() -> Shipped:
 
 
 def copy_scenario(name: str, folder: PathLike = ".") -> list[Path]:
-    """Write an editable copy of a shipped scenario, and the files it needs, into ``folder``
-    (nothing that exists is replaced); returns the files written, the scenario first."""
+    """Write an editable copy of a shipped scenario, and the files it needs, into ``folder``.
+
+    Nothing that exists is replaced: if any of the copy's files exists, nothing is written.
+
+    Parameters
+    ----------
+    name : str
+        The shipped scenario's name ("fucus").
+    folder : str or Path, optional
+        Where the copy goes (default: the working directory).
+
+    Returns
+    -------
+    list of Path
+        The files written, the scenario first.
+
+    Raises
+    ------
+    CommandError
+        For an unknown name, a destination that is not a folder, or a file that exists already.
+    """
     try:
         return copy_shipped(name, folder)
     except ShippedError as exc:
@@ -145,20 +253,49 @@ class Catalogue:
 
 
 def plugin_catalogue(plugins: Sequence[PathLike] = (), messages: Optional[Messages] = None) -> Catalogue:
-    """Every registered profile and stopping rule with its source and parameters, after loading
-    the installed plugins and ``plugins``."""
+    """Every registered profile and stopping rule with its source and parameters.
+
+    Parameters
+    ----------
+    plugins : sequence of str or Path, optional
+        Plugin files to load (after the installed plugins) before listing.
+    messages : Messages, optional
+        Where warnings about broken installed plugins go (default: kept only).
+
+    Returns
+    -------
+    Catalogue
+        The rows (kind, name, source, parameters, summary) and why plugins are off, if they are.
+
+    Raises
+    ------
+    CommandError
+        For a plugin file that fails to load.
+    """
     messages = messages_or_quiet(messages)
     load_plugins(plugins, messages)
     return Catalogue(rows=plugin_rows(), disabled=disabled_reason(), warnings=messages.warnings)
 
 
 def version() -> str:
-    """tipcli's version."""
+    """tipcli's version.
+
+    Returns
+    -------
+    str
+        The version string, as ``tipcli --version`` prints it.
+    """
     return __version__
 
 
 def scenario_names() -> list[str]:
-    """The shipped scenarios' names (none where the shipped folder cannot be read)."""
+    """The shipped scenarios' names.
+
+    Returns
+    -------
+    list of str
+        The names ``load`` takes; empty where the shipped folder cannot be read.
+    """
     try:
         return list(shipped_names())
     except ShippedError:

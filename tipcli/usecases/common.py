@@ -33,9 +33,20 @@ def _quiet(text: str) -> None:
 
 @dataclass
 class Messages:
-    """Where a command's lines go while it works: ``err`` (notes, warnings, a study's progress:
-    the command line's stderr) and ``out`` (lines the command prints as it goes: its stdout).
-    ``notes`` and ``warnings`` keep what was said, without the prefix."""
+    """Where a command's lines go while it works, and what it said.
+
+    Parameters
+    ----------
+    err : callable, optional
+        Takes each note, warning and line of a study's progress (the command line's stderr;
+        default: nobody prints them).
+    out : callable, optional
+        Takes the lines the command prints as it goes (the command line's stdout).
+    notes : list, optional
+        The notes said, without the prefix.
+    warnings : list, optional
+        The warnings said, without the prefix.
+    """
 
     err: Callable[[str], None] = _quiet
     out: Callable[[str], None] = _quiet
@@ -43,10 +54,24 @@ class Messages:
     warnings: list = field(default_factory=list)
 
     def note(self, text: str) -> None:
+        """Keep a note and say it on ``err`` as "note: ...".
+
+        Parameters
+        ----------
+        text : str
+            The note.
+        """
         self.notes.append(text)
         self.err(f"note: {text}")
 
     def warning(self, text: str) -> None:
+        """Keep a warning and say it on ``err`` as "warning: ...".
+
+        Parameters
+        ----------
+        text : str
+            The warning.
+        """
         self.warnings.append(text)
         self.err(f"warning: {text}")
 
@@ -205,8 +230,24 @@ def quantity(text: Optional[Union[str, float]], kind: str, physical: bool, optio
 
 
 def resolve_scenario(source: PathLike) -> tuple[Path, Optional[str]]:
-    """The scenario file ``source`` names and, where a bare name runs a shipped scenario while a
-    file of that name is here, the note that says so (ScenarioError for neither)."""
+    """The scenario file ``source`` names, and a note where a bare name hides a file of that name.
+
+    Parameters
+    ----------
+    source : str or Path
+        A scenario file, or a shipped scenario's name.
+
+    Returns
+    -------
+    tuple of (Path, str or None)
+        The file, and (where a bare name runs a shipped scenario while a file of that name is
+        here) the note that says so.
+
+    Raises
+    ------
+    ScenarioError
+        When ``source`` is neither a file nor a shipped scenario.
+    """
     path = scenario_file(source)
     return path, shipped_copy_note(source, path)
 

@@ -31,14 +31,41 @@ DEFAULT = "default"  # ``out=DEFAULT``: the command line's folder, runs/<name>/
 class Result:
     """A finished run: its status, the arrays of its last state and its history.
 
-    ``profile``: name -> array along the final meridian (the columns of profile.csv);
-    ``history``: name -> array over the recorded steps (history.csv); ``outlines``: the
-    recorded outlines as ``(t, r, z)``; ``units``: the scenario's ``tipcli.units.Units`` (its
-    system, and the unit of length, stress, time and speed: ``units["time"]``); ``fields``: the
-    fields of ``[output] fields`` over time (``t``; ``arc_length`` and each field on ``(t, s)``);
-    ``summary``: what summary.json holds (``summary["columns"]``: the unit of every column).
-    ``notes``/``warnings``: what the run said; ``problems``: figures that could not be drawn.
-    A result read back from a folder (``tipcli.open``) has no ``built``/``run``.
+    Made by ``simulate`` and ``open`` (not by hand). Every quantity is in the scenario's units
+    (``units``). ``notes``/``warnings``: what the run said; ``problems``: figures that could not
+    be drawn. A result read back from a folder (``tipcli.open``) has no ``built``/``run``.
+
+    Parameters
+    ----------
+    status : str
+        How the run ended: "completed", "stopped", "failed" or "interrupted".
+    stop_reason : str
+        Why it stopped, in words.
+    scheme : str
+        The scheme that ran.
+    units : tipcli.units.Units
+        The scenario's units: its system, and the unit of length, stress, time and speed
+        (``units["time"]``).
+    profile : dict
+        Name -> array along the final meridian (the columns of profile.csv).
+    history : dict
+        Name -> array over the recorded steps (history.csv).
+    outlines : list
+        The recorded outlines as ``(t, r, z)`` (time and lengths in ``units``).
+    summary : dict, optional
+        What summary.json holds (``summary["columns"]``: the unit of every column); made from
+        ``built`` and ``run`` on first use when not given.
+    built : object, optional
+        The assembled run (None for a result read back).
+    run : object, optional
+        The run loop's own result (None for a result read back).
+    written : Path, optional
+        The folder the run was written to.
+    provenance : dict, optional
+        The provenance written into summary.json.
+    fields : dict, optional
+        The fields of ``[output] fields`` over time (``t``; ``arc_length`` and each field on
+        ``(t, s)``).
     """
 
     def __init__(self, status: str, stop_reason: str, scheme: str, units: Any, profile: dict, history: dict,
@@ -76,6 +103,7 @@ class Result:
 
     @property
     def ok(self) -> bool:
+        """True when the run completed or was stopped by a stopping rule."""
         return self.status in ("completed", "stopped")
 
     @property
@@ -102,40 +130,101 @@ class Result:
         return self.summary.get("tip_speed")
 
     def to_dataframe(self, table: str = "history"):
-        """``table`` ("history" or "profile") as a pandas DataFrame (units in ``df.attrs["units"]``);
-        needs pandas (``pip install "tipcli[xarray]"``)."""
+        """A table of the run as a pandas DataFrame.
+
+        Needs pandas (``pip install "tipcli[xarray]"``).
+
+        Parameters
+        ----------
+        table : {"history", "profile"}, optional
+            The table: over the recorded steps, or along the final meridian.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Its columns, with their units in ``df.attrs["units"]``.
+        """
         from ..results import to_dataframe
 
         return to_dataframe(self, table)
 
     def to_xarray(self):
-        """An xarray Dataset: the fields of ``[output] fields`` over time on ``(t, s)``, the rest
-        of the final profile along ``s``, the history along ``step`` (times in ``t_step``), every
-        variable's ``units`` and ``long_name`` in its attrs, the scenario and provenance in the
-        Dataset's attrs; needs xarray (``pip install "tipcli[xarray]"``)."""
+        """The run as an xarray Dataset.
+
+        Needs xarray (``pip install "tipcli[xarray]"``).
+
+        Returns
+        -------
+        xarray.Dataset
+            The fields of ``[output] fields`` over time on ``(t, s)``, the rest of the final
+            profile along ``s``, the history along ``step`` (times in ``t_step``); every variable's
+            ``units`` and ``long_name`` in its attrs, the scenario and provenance in the Dataset's.
+        """
         from ..output.fields import dataset
 
         return dataset(self.profile, self.history, self.summary, self.fields)
 
     def plot(self) -> dict:
-        """The run's figures (shape, curvature, convergence) as matplotlib Figures, made directly
-        (not through pyplot), by the file name a run folder gives them: ``r.plot()["shape.png"]``.
-        A result read back (``tipcli.open``) draws them from its folder's tables and outlines
-        (without the analytic reference curve, which needs the scenario built)."""
+        """The run's figures (shape, curvature, convergence) as matplotlib Figures.
+
+        They are made directly (not through pyplot). A result read back (``tipcli.open``) draws
+        them from its folder's tables and outlines (without the analytic reference curve, which
+        needs the scenario built).
+
+        Returns
+        -------
+        dict
+            File name a run folder gives the figure -> Figure: ``r.plot()["shape.png"]``.
+        """
         from ..output.plots import figures
         from ..results import figure_data
 
         return figures(figure_data(self))
 
     def movie(self, out: Optional[PathLike] = None) -> Path:
-        """Write growth.gif of this run into ``out`` (default: where the run was written); see
-        ``tipcli.movie``."""
+        """Write growth.gif of this run (see ``tipcli.movie``).
+
+        Parameters
+        ----------
+        out : str or Path, optional
+            The folder for the movie (default: where the run was written).
+
+        Returns
+        -------
+        Path
+            The movie's path.
+
+        Raises
+        ------
+        CommandError
+            When the movie cannot be written.
+        """
         return movie(self, out)
 
     def write(self, out: PathLike, overwrite: bool = False, plots: bool = True) -> Path:
-        """Write the files of ``tipcli run`` into ``out`` (see docs/outputs.md: an earlier result
-        is kept unless ``overwrite``), and fields.nc where xarray is installed; returns the folder
-        written."""
+        """Write the files of ``tipcli run`` into a folder, and fields.nc where xarray is installed.
+
+        Parameters
+        ----------
+        out : str or Path
+            The folder (see docs/outputs.md).
+        overwrite : bool, optional
+            Replace an earlier result there (default: it is kept).
+        plots : bool, optional
+            Also draw the figures (PNG).
+
+        Returns
+        -------
+        Path
+            The folder written.
+
+        Raises
+        ------
+        ValueError
+            For a result read back from a folder (it is written there already).
+        OutputError
+            When the folder is refused (exit code 2).
+        """
         if self.built is None or self.run is None:
             raise ValueError(f"this result was read from {self.written}: it is written there already "
                              "(tipcli writes a run folder from the run itself)")
@@ -157,20 +246,62 @@ def result_of(built, run, provenance: Optional[dict] = None) -> Result:
 
 
 def open_run(path: PathLike) -> Result:
-    """A run folder tipcli wrote (``tipcli run``, ``simulate(out=...)``, ``Result.write``) read
-    back as a Result: its tables, summary, units and outlines (``tipcli.open``). Raises
-    ``tipcli.results.ResultsError`` (a ValueError) for a folder that is not one."""
+    """A run folder tipcli wrote, read back as a Result (``tipcli.open``).
+
+    Parameters
+    ----------
+    path : str or Path
+        A folder written by ``tipcli run``, ``simulate(out=...)`` or ``Result.write``.
+
+    Returns
+    -------
+    Result
+        Its tables, summary, units and outlines (no ``built``/``run``).
+
+    Raises
+    ------
+    tipcli.results.ResultsError
+        (a ValueError) for a folder that is not a run folder.
+
+    Examples
+    --------
+    >>> import tipcli
+    >>> again = tipcli.open("runs/fucus")
+    >>> again.status, again.units["speed"]
+    """
     from ..results import read_run
 
     return Result(**read_run(path))
 
 
 def movie(run, out: Optional[PathLike] = None) -> Path:
-    """growth.gif of a run (``tipcli movie RUN_DIR``): the outline over time, the growth zone
-    coloured by its extensibility (growth.mp4 too where ffmpeg is installed). ``run``: a run
-    folder tipcli wrote, or a Result; ``out``: the folder for the movie (default: the run's).
-    Returns the movie's path; raises CommandError for a folder that is not a run folder or a
-    movie that cannot be written."""
+    """growth.gif of a run (``tipcli movie RUN_DIR``).
+
+    The outline over time, the growth zone coloured by its extensibility (growth.mp4 too where
+    ffmpeg is installed).
+
+    Parameters
+    ----------
+    run : str, Path or Result
+        A run folder tipcli wrote, or a Result.
+    out : str or Path, optional
+        The folder for the movie (default: the run's).
+
+    Returns
+    -------
+    Path
+        The movie's path.
+
+    Raises
+    ------
+    CommandError
+        For a folder that is not a run folder, or a movie that cannot be written.
+
+    Examples
+    --------
+    >>> import tipcli
+    >>> gif = tipcli.movie("runs/fucus")  # runs/fucus/growth.gif
+    """
     from ..results import make_movie
 
     try:
@@ -284,18 +415,74 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
              max_tries: int = 4, cross_check: bool = False, max_seconds: Optional[float] = None,
              max_memory_mb: Optional[float] = None, plugins=(), figures=None,
              messages: Optional[Messages] = None, movie: bool = False, verbose: bool = False, **old) -> Result:
-    """Run a scenario (a path, a shipped scenario's name, a dict or a loaded Scenario); returns its
-    Result (a failed run too: ``status``, ``exit_code``).
+    """Run a scenario and return its Result (``tipcli run``).
 
-    ``overrides``: dotted keys changed, as ``--set`` takes them (a dict or ``key=value`` strings;
-    ``set=`` is the old spelling). ``progress``: None (quiet), "auto", "rich" or "plain".
-    ``out``: also write the files of ``tipcli run`` there (``DEFAULT``: runs/<name>/; the folder
-    is claimed before the run starts); ``fields``: with them fields.nc where xarray is installed.
-    ``accuracy``: a target relative rms curvature error (the run picks its points); ``cross_check``:
-    also run the other scheme coarsely and compare. ``figures``: a figure sink
-    (``tipcli.output.figure_process.FigureSink``; None: figures drawn in this process).
-    ``movie``: with ``out``, also growth.gif; ``verbose``: progress shows the solver's own work.
-    Raises ScenarioError or CommandError (``exit_code``) for input refused before the run."""
+    A failed run returns its Result too (``status``, ``exit_code``, ``diagnosis``).
+
+    Parameters
+    ----------
+    scenario : str, Path, Mapping or Scenario
+        A path, a shipped scenario's name, a dict of the TOML tables or a loaded Scenario.
+    overrides : Mapping or sequence of str, optional
+        Dotted keys changed, as ``--set`` takes them (a dict or ``key=value`` strings), in the
+        scenario's units; ``set=`` is the old spelling, still taken.
+    progress : {None, "auto", "rich", "plain"}, optional
+        How progress is shown (None: quiet).
+    out : str or Path, optional
+        Also write the files of ``tipcli run`` there (``DEFAULT``: runs/<name>/); the folder is
+        claimed before the run starts.
+    overwrite : bool, optional
+        Replace an earlier result in ``out`` (default: it is kept).
+    plots : bool, optional
+        With ``out``, also draw the figures.
+    fields : bool, optional
+        With ``out``, also fields.nc where xarray is installed.
+    accuracy : float, optional
+        A target relative rms curvature error (dimensionless); the run picks its points.
+    max_tries : int, optional
+        How many runs ``accuracy`` may take.
+    cross_check : bool, optional
+        Also run the other scheme coarsely and compare.
+    max_seconds : float, optional
+        The run's budget of wall time (s).
+    max_memory_mb : float, optional
+        The run's budget of memory (MB).
+    plugins : sequence of str or Path, optional
+        Plugin files to load first (they run Python code).
+    figures : FigureSink, optional
+        A figure sink (``tipcli.output.figure_process.FigureSink``; None: figures drawn in this
+        process).
+    messages : Messages, optional
+        Where notes, warnings and lines go while it runs (default: kept on the result only).
+    movie : bool, optional
+        With ``out``, also growth.gif.
+    verbose : bool, optional
+        Progress shows the solver's own work.
+
+    Returns
+    -------
+    Result
+        The finished run.
+
+    Raises
+    ------
+    ScenarioError
+        For a scenario refused before the run (``exit_code`` 2).
+    CommandError
+        For other input refused before the run, or an accuracy that cannot be reached
+        (``exit_code``).
+    OutputError
+        When ``out`` is refused.
+    Interrupted
+        For Ctrl-C (exit code 130).
+
+    Examples
+    --------
+    >>> import tipcli
+    >>> result = tipcli.simulate("fucus", overrides={"stop.t_end": 1.0, "numerics.points": 21})
+    >>> result.status, result.tip_speed, result.units["speed"]
+    >>> result.write("runs/fucus")
+    """
     messages = messages_or_quiet(messages)
     wanted = override_list(given_overrides(overrides, old, "simulate")) + budget_overrides(max_seconds, max_memory_mb)
     if isinstance(scenario, Scenario) and not wanted and not plugins:

@@ -446,7 +446,7 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
     max_seconds : float, optional
         The run's budget of wall time (s).
     max_memory_mb : float, optional
-        The run's budget of memory (MB).
+        The run's budget of memory (MiB; default: 3/4 of the machine's).
     plugins : sequence of str or Path, optional
         Plugin files to load first (they run Python code).
     figures : FigureSink, optional

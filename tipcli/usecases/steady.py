@@ -24,9 +24,36 @@ from .common import (Messages, given_overrides, Overrides, PathLike, claimed, in
 class SteadyResult:
     """A steady tip: the shape along the meridian and its tip speed.
 
-    ``mode``: "analytic" (the normal-growth shape of the flow coupling, Eq. 13, and the
-    extensibility that makes it translate at ``tip_speed``) or "full" (the translating shape
-    and tip speed of the whole model with the scenario's wall properties).
+    Made by ``steady``; every quantity is in the scenario's units. ``profile``: the shape's
+    columns (and the extensibility) as arrays along the meridian.
+
+    Parameters
+    ----------
+    mode : {"analytic", "full"}
+        "analytic": the normal-growth shape of the flow coupling (Eq. 13) and the extensibility
+        that makes it translate at ``tip_speed``; "full": the translating shape and tip speed of
+        the whole model with the scenario's wall properties.
+    scenario : Scenario
+        The scenario solved.
+    shape : object
+        The steady shape (``s``, ``r``, ``z``, ``phi``, ``kappa_s``, ``kappa_theta``,
+        ``flow_coupling`` along the meridian).
+    extensibility : numpy.ndarray or None
+        The extensibility along the meridian.
+    tip_speed : float
+        The tip speed (the scenario's unit of speed).
+    yield_stress : float or numpy.ndarray
+        The yield stress along the meridian (the scenario's unit of stress).
+    extra : dict, optional
+        What else the solve found (the full solve's points, iterations, error estimate).
+    written : Path, optional
+        The folder the result was written to.
+    notes : list, optional
+        What the command noted.
+    warnings : list, optional
+        What the command warned about.
+    problems : list, optional
+        Figures that could not be drawn.
     """
 
     mode: str
@@ -43,6 +70,7 @@ class SteadyResult:
 
     @property
     def profile(self) -> dict:
+        """The shape's columns (and the extensibility) as arrays along the meridian."""
         sh = self.shape
         out = {k: np.asarray(getattr(sh, k)) for k in ("s", "r", "z", "phi", "kappa_s", "kappa_theta",
                                                        "flow_coupling")}
@@ -51,7 +79,29 @@ class SteadyResult:
         return out
 
     def write(self, out: PathLike, overwrite: bool = False, messages: Optional[Messages] = None) -> Path:
-        """Write profile.csv, summary.json and shape.png into ``out``; returns the folder."""
+        """Write profile.csv, summary.json and shape.png into a folder.
+
+        Parameters
+        ----------
+        out : str or Path
+            The folder.
+        overwrite : bool, optional
+            Replace an earlier result there (default: it is kept).
+        messages : Messages, optional
+            Where the folder's notes go.
+
+        Returns
+        -------
+        Path
+            The folder written.
+
+        Raises
+        ------
+        OutputError
+            When the folder is refused.
+        CommandError
+            When writing fails (exit code 4).
+        """
         with claimed(out, Path(out), "steady", overwrite) as folder:
             self.written = write_into(folder, self._fill, messages_or_quiet(messages))
             self.problems = list(folder.problems)
@@ -67,14 +117,60 @@ FULL_STEADY_MAX_DEFAULT_POINTS = 65  # a scenario of the paper scheme may have h
 def steady(scenario, overrides: Overrides = None, *, mode: str = "analytic", tip_speed=None, points: int = 2001,
            collocation: Optional[int] = None, tolerance: Optional[float] = None, out=None, overwrite: bool = False,
            plugins=(), messages: Optional[Messages] = None, **old) -> SteadyResult:
-    """The steady tip of a scenario (see SteadyResult); raises ScenarioError when it has none.
-    ``tip_speed``: a number or (in physical units) a quantity such as "5 um/min".
-    ``collocation``: the points of the full solve (default: the scenario's numerics.points, so
-    that it solves the steady state of the scenario's own spectral run, at most 65).
-    ``tolerance``: the full solve's relative tip-speed error (default 1e-5): estimated from a
-    solve at 2N - 1 points, refined until it is met, up to 129 points (``extra["error_estimate"]``
-    says whether). ``out``: also write profile.csv, summary.json and shape.png there
-    (``"default"``: runs/<name>-steady/ or runs/<name>-steady-full/)."""
+    """The steady tip of a scenario (``tipcli steady``).
+
+    Parameters
+    ----------
+    scenario : str, Path, Mapping or Scenario
+        The scenario, as ``load`` takes it.
+    overrides : Mapping or sequence of str, optional
+        Dotted keys changed, as ``--set`` takes them; ``set=`` is the old spelling, still taken.
+    mode : {"analytic", "full"}, optional
+        The normal-growth shape of the flow coupling, or the whole model's translating tip (see
+        SteadyResult).
+    tip_speed : float or str, optional
+        The analytic tip speed: a number in the scenario's unit of speed or (in physical units) a
+        quantity such as "5 um/min" (default: the scenario's steady extensibility's, else 1).
+    points : int, optional
+        The points of the returned shape along the meridian.
+    collocation : int, optional
+        The points of the full solve (default: the scenario's numerics.points, so that it solves
+        the steady state of the scenario's own spectral run, at most 65).
+    tolerance : float, optional
+        The full solve's relative tip-speed error (default 1e-5): estimated from a solve at
+        2N - 1 points, refined until it is met, up to 129 points (``extra["error_estimate"]``
+        says whether).
+    out : str or Path, optional
+        Also write profile.csv, summary.json and shape.png there (``"default"``:
+        runs/<name>-steady/ or runs/<name>-steady-full/).
+    overwrite : bool, optional
+        Replace an earlier result in ``out``.
+    plugins : sequence of str or Path, optional
+        Plugin files to load first (they run Python code).
+    messages : Messages, optional
+        Where notes and warnings go (default: kept on the result only).
+
+    Returns
+    -------
+    SteadyResult
+        The steady shape and its tip speed.
+
+    Raises
+    ------
+    ScenarioError
+        When the scenario has no steady state (or is invalid).
+    CommandError
+        For a tip speed that is not a positive, finite speed, or a plugin that fails.
+    Interrupted
+        For Ctrl-C.
+
+    Examples
+    --------
+    >>> import tipcli
+    >>> tip = tipcli.steady("fig9")
+    >>> tip.tip_speed, tip.profile["kappa_s"][0]
+    >>> full = tipcli.steady("fig9", mode="full")
+    """
     messages = messages_or_quiet(messages)
     wanted = override_list(given_overrides(overrides, old, "steady"))
     if isinstance(scenario, Scenario) and not wanted and not plugins:

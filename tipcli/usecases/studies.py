@@ -35,10 +35,49 @@ def work_precision(scenario, overrides: Overrides = None, *, quick: bool = False
                    spectral_points: Ladder = None, tolerances: Ladder = None, t_end=None, target: float = 1e-4,
                    out=None, overwrite: bool = False, plugins=(), messages: Optional[Messages] = None, log=None,
                    **old):
-    """A work-precision study of both schemes (tipcli.accuracy.Study: rows, reference, report;
-    ``written``: its folder). ``t_end``: a number or a quantity ("5 min"). ``out``: also write
-    accuracy.csv and accuracy.png there ("default": runs/<name>-accuracy/). ``log``: where the
-    study's progress goes (default: ``messages.out``)."""
+    """A work-precision study of both schemes (``tipcli accuracy``).
+
+    Parameters
+    ----------
+    scenario : str, Path, Mapping or Scenario
+        The scenario, as ``load`` takes it.
+    overrides : Mapping or sequence of str, optional
+        Dotted keys changed, as ``--set`` takes them; ``set=`` is the old spelling, still taken.
+    quick : bool, optional
+        The short ladders (a few runs each).
+    paper_points : str or sequence of int, optional
+        The paper scheme's ladder of points ("11,21,41").
+    spectral_points : str or sequence of int, optional
+        The spectral scheme's ladder of points.
+    tolerances : str or sequence of float, optional
+        The spectral scheme's ladder of tolerances (dimensionless).
+    t_end : float or str, optional
+        The end time: a number in the scenario's unit of time or a quantity ("5 min").
+    target : float, optional
+        The relative rms curvature error the report asks what it costs to reach.
+    out : str or Path, optional
+        Also write accuracy.csv and accuracy.png there ("default": runs/<name>-accuracy/).
+    overwrite : bool, optional
+        Replace an earlier result in ``out``.
+    plugins : sequence of str or Path, optional
+        Plugin files to load first (they run Python code).
+    messages : Messages, optional
+        Where notes, warnings and the report's lines go.
+    log : callable, optional
+        Where the study's progress goes (default: ``messages.out``).
+
+    Returns
+    -------
+    tipcli.accuracy.Study
+        Its rows, reference and report; ``written``: its folder (or None).
+
+    Raises
+    ------
+    ScenarioError
+        For an invalid scenario.
+    CommandError
+        For a ladder or end time it cannot read, or a study that fails.
+    """
     messages = messages_or_quiet(messages)
     load_plugins(plugins, messages)
     wanted = override_list(given_overrides(overrides, old, "work_precision"))
@@ -93,13 +132,72 @@ def parameter_sweep(scenario, *, grid=None, zipped=None, ranges=None, samples: O
                     resume: bool = False, fail_fast: bool = False, overwrite: bool = False,
                     plots: Optional[bool] = None, gallery: bool = True, progress: str = "none", plugins=(),
                     messages: Optional[Messages] = None, **old):
-    """Run a parameter sweep (tipcli.sweep.command.SweepOutcome: its folder, members, records and
-    ``exit_code``).
+    """Run a parameter sweep (``tipcli sweep``).
 
-    ``grid``/``zipped``: dotted key -> values (or "K=v1,v2" strings), as ``--grid``/``--zip``;
-    ``ranges`` ("K=lo:hi") with ``samples`` random members; without any, the scenario's own
-    ``[sweep]`` table. ``plots``: each member's PNGs (None: the ``[sweep]`` table's
-    ``member_figures``, false by default); ``gallery``: the sweep's gallery.png.
+    Without ``grid``, ``zipped`` or ``ranges`` the scenario's own ``[sweep]`` table is swept.
+    Values are in the scenario's units.
+
+    Parameters
+    ----------
+    scenario : str or Path
+        A scenario file, or a shipped scenario's name.
+    grid : Mapping or sequence of str, optional
+        Dotted key -> values (or "K=v1,v2" strings), every combination, as ``--grid``.
+    zipped : Mapping or sequence of str, optional
+        Dotted key -> values taken together, as ``--zip``.
+    ranges : Mapping or sequence of str, optional
+        "K=lo:hi" ranges sampled at random.
+    samples : int, optional
+        How many random members ``ranges`` makes.
+    seed : int, optional
+        The random seed of ``ranges``.
+    overrides : Mapping or sequence of str, optional
+        Dotted keys changed in every member; ``set=`` is the old spelling, still taken.
+    out : str or Path, optional
+        The sweep's folder (default: runs/<name>-sweep/).
+    workers : int, optional
+        How many members run at once.
+    executor : {"local", "dask"}, optional
+        Where the members run (default: "dask" with a ``scheduler``, else "local").
+    scheduler : str, optional
+        A dask scheduler's address.
+    resume : bool, optional
+        Skip the members whose results in ``out`` are complete.
+    fail_fast : bool, optional
+        Cancel the members not started once one fails.
+    overwrite : bool, optional
+        Replace an earlier sweep in ``out``.
+    plots : bool, optional
+        Each member's PNGs (None: the ``[sweep]`` table's ``member_figures``, false by default).
+    gallery : bool, optional
+        The sweep's gallery.png.
+    progress : {"none", "auto", "rich", "plain"}, optional
+        How the sweep's progress is shown.
+    plugins : sequence of str or Path, optional
+        Plugin files every member loads (they run Python code).
+    messages : Messages, optional
+        Where warnings go.
+
+    Returns
+    -------
+    tipcli.sweep.command.SweepOutcome
+        Its folder, members, records and ``exit_code``.
+
+    Raises
+    ------
+    ScenarioError
+        For a scenario that cannot be found.
+    CommandError
+        For a sweep refused (axes, folder, executor).
+    Interrupted
+        For Ctrl-C.
+
+    Examples
+    --------
+    >>> import tipcli
+    >>> outcome = tipcli.parameter_sweep("fucus", grid={"wall.flow_coupling": [0.3, 0.5]},
+    ...                                  overrides={"stop.t_end": 0.5}, out="runs/fucus-sweep")
+    >>> outcome.exit_code
     """
     messages = messages_or_quiet(messages)
     load_plugins((), messages)  # installed plugins: the scenario is read here before the workers read it
@@ -174,15 +272,72 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
         executor: Optional[str] = None, scheduler: Optional[str] = None, sigma=None, speed_sigma=None,
         out: Optional[PathLike] = None, overwrite: bool = False, plots: bool = True, progress: str = "none",
         plugins=(), messages: Optional[Messages] = None, figures=None, **old):
-    """Fit scenario keys to observed outlines at several times (tipcli.fitting.FitResult).
+    """Fit scenario keys to observed outlines at several times (``tipcli fit``).
 
-    ``free``: {"wall.flow_coupling": (0.1, 0.9)} or ["wall.flow_coupling=0.1:0.9"] (bounds in
-    the scenario's units; the start is the scenario's value). ``data``: CSV t,r,z[,sigma];
-    ``tip_speeds``: CSV t,speed[,sigma]; ``sigma``/``speed_sigma``: numbers or quantities.
-    ``out``: also write fit.json, fit.csv, residuals.csv, scenario.toml and fit.png there
-    ("default": runs/<name>-fit/; see docs/fitting.md). ``progress``: "none" or a line per
-    iteration on ``messages.err``. ``figures``: a figure sink (``FigureSink``); where it is enabled,
-    fit.png is drawn by a process forked before the fit (it imports matplotlib meanwhile).
+    Parameters
+    ----------
+    scenario : str, Path, Mapping or Scenario
+        The scenario, as ``load`` takes it.
+    data : str or Path
+        The observed outlines: a CSV of t,r,z[,sigma] (the scenario's units).
+    free : Mapping or sequence of str
+        The keys fitted and their bounds, in the scenario's units: {"wall.flow_coupling": (0.1,
+        0.9)} or ["wall.flow_coupling=0.1:0.9"]; the start is the scenario's value.
+    overrides : Mapping or sequence of str, optional
+        Dotted keys changed, as ``--set`` takes them; ``set=`` is the old spelling, still taken.
+    tip_speeds : str or Path, optional
+        Observed tip speeds: a CSV of t,speed[,sigma].
+    align : {"shift", "none"}, optional
+        How the runs' outlines are aligned with the observed ones.
+    starts : int, optional
+        How many starts (the first is the scenario's values).
+    seed : int, optional
+        The random seed of the other starts.
+    workers : int, optional
+        How many runs at once (at least 1).
+    executor : {"local", "dask"}, optional
+        Where the runs go (default: "dask" with a ``scheduler``, else "local").
+    scheduler : str, optional
+        A dask scheduler's address.
+    sigma : float or str, optional
+        The outline points' standard error: a length (a number, or a quantity "0.1 um").
+    speed_sigma : float or str, optional
+        The tip speeds' standard error: a speed.
+    out : str or Path, optional
+        Also write fit.json, fit.csv, residuals.csv, scenario.toml and fit.png there
+        ("default": runs/<name>-fit/; see docs/fitting.md).
+    overwrite : bool, optional
+        Replace an earlier result in ``out``.
+    plots : bool, optional
+        With ``out``, also fit.png.
+    progress : str, optional
+        "none", or a line per iteration on ``messages.err``.
+    plugins : sequence of str or Path, optional
+        Plugin files to load first (they run Python code).
+    messages : Messages, optional
+        Where notes and progress go.
+    figures : FigureSink, optional
+        A figure sink; where it is enabled, fit.png is drawn by a process forked before the fit
+        (it imports matplotlib meanwhile).
+
+    Returns
+    -------
+    tipcli.fitting.FitResult
+        The fitted values, their intervals and misfit; ``written``: its folder (or None).
+
+    Raises
+    ------
+    ScenarioError
+        For an invalid scenario.
+    CommandError
+        For input refused, an executor that cannot start, or a run that fails (exit code 3).
+    Interrupted
+        For Ctrl-C (nothing is written).
+
+    Examples
+    --------
+    >>> import tipcli
+    >>> fitted = tipcli.fit("fucus", "obs.csv", {"wall.flow_coupling": (0.1, 0.9)})
     """
     messages = messages_or_quiet(messages)
     wanted = override_list(given_overrides(overrides, old, "fit"))
@@ -227,6 +382,7 @@ class Paper:
 
     @property
     def held(self) -> list:
+        """The figures whose claims hold."""
         return [f for f in self.figures if f.holds]
 
     @property
@@ -238,9 +394,35 @@ class Paper:
 def paper(figures: Optional[Sequence[str]] = None, *, out=None, quick: bool = False,
           observed: Optional[PathLike] = None, overwrite: bool = False,
           messages: Optional[Messages] = None) -> Paper:
-    """Every figure of Dumais et al. (2006) (or those of ``figures``: "5", "8", "10A", ...) from
-    the shipped scenarios, with the checks of the paper's claims, written into ``out``
-    (default runs/paper/)."""
+    """The figures of Dumais et al. (2006) from the shipped scenarios, with the checks of its claims.
+
+    Parameters
+    ----------
+    figures : sequence of str, optional
+        The figures to make ("5", "8", "10A", ...; default: every one).
+    out : str or Path, optional
+        The folder (default: runs/paper/).
+    quick : bool, optional
+        Fewer points and a looser solver tolerance.
+    observed : str or Path, optional
+        Observed cells for Fig. 11: a CSV with columns name,S,A.
+    overwrite : bool, optional
+        Replace an earlier result in ``out``.
+    messages : Messages, optional
+        Where the progress goes.
+
+    Returns
+    -------
+    Paper
+        The figures made and the folder written (index.md, paper.json, PNGs and CSV tables).
+
+    Raises
+    ------
+    CommandError
+        For an unknown figure or observations it cannot read.
+    Interrupted
+        For Ctrl-C (the figures made so far are not kept).
+    """
     messages = messages_or_quiet(messages)
     try:
         ids = normalize_ids(figures)

@@ -64,11 +64,60 @@ def infer(outline: PathLike, tip_speed, *, turgor: Quantity = None, wall_thickne
           units: str = "um-MPa-min", initial: str = "table", points: int = 41, table_points: int = 201,
           t_end: Quantity = None, name: Optional[str] = None, time: Quantity = None, out=None,
           overwrite: bool = False, messages: Optional[Messages] = None):
-    """The flow coupling and extensibility a measured steady outline implies
-    (tipcli.analysis.infer.Inference; ``written``: its folder). The outline is a CSV with columns
-    r,z, pole first (or a run's outline.csv: ``time`` picks one). Quantities are numbers in
-    ``units`` or (in um-MPa-min) text with a unit ("1.5 um/min"). ``out``: also write the
-    inferred scenario and its tables there ("default": runs/<name>/)."""
+    """The flow coupling and extensibility a measured steady outline implies (``tipcli infer``).
+
+    Quantities are numbers in ``units`` or (in um-MPa-min) text with a unit ("1.5 um/min").
+
+    Parameters
+    ----------
+    outline : str or Path
+        A CSV with columns r,z, pole first (or a run's outline.csv: ``time`` picks one).
+    tip_speed : float or str
+        The steady tip speed U (a speed).
+    turgor : float or str, optional
+        The turgor P (a stress; default 0.3 MPa, 1 nondimensional).
+    wall_thickness : float or str, optional
+        The wall thickness (a length; default 0.2 um, 0.5 nondimensional).
+    growth_length : float or str, optional
+        The growth zone's arc length s_N (a length; default: where the fitted outline comes
+        within 0.25 deg of parallel to the axis).
+    yield_fraction : float, optional
+        The yield stress as a fraction of the smallest effective stress on the growth zone,
+        0 <= F < 1.
+    smoothing : {"auto", "gcv"} or float or str, optional
+        The spline fit's smoothing length (a length), "gcv", or "auto" (GCV, then more
+        smoothing until the curvature noise is at most 1% of 1/R).
+    units : {"um-MPa-min", "nondimensional"}, optional
+        The units of the outline, the quantities and the scenario written.
+    initial : {"table", "hemisphere"}, optional
+        The written scenario's initial shape: the smoothed outline or a hemisphere.
+    points : int, optional
+        numerics.points of the scenario written (9 to 2001).
+    table_points : int, optional
+        Rows of the profile tables.
+    t_end : float or str, optional
+        stop.t_end of the scenario written (a time).
+    name : str, optional
+        The scenario's name (default: <outline>-inferred).
+    time : float or str, optional
+        For an outline file with a t column, the time whose outline is read.
+    out : str or Path, optional
+        Also write the inferred scenario and its tables there ("default": runs/<name>/).
+    overwrite : bool, optional
+        Replace an earlier result in ``out``.
+    messages : Messages, optional
+        Where notes and warnings go.
+
+    Returns
+    -------
+    tipcli.analysis.infer.Inference
+        The inferred profiles; ``written``: its folder (or None).
+
+    Raises
+    ------
+    CommandError
+        For an option refused, an outline that cannot be read, or an inference that fails.
+    """
     messages = messages_or_quiet(messages)
     physical = units == "um-MPa-min"
     given = _inputs(tip_speed, turgor, wall_thickness, growth_length, t_end, smoothing, physical, points, messages)

@@ -86,11 +86,61 @@ def outline(images: Sequence[PathLike] = (), *, pixel_size=None, interval=None, 
             units: str = "um-MPa-min", tip: str = "auto", spacing: float = 2.0, depth=None, invert: bool = False,
             contrast: str = "auto", contour: Optional[PathLike] = None, strict: bool = False,
             overlays: bool = True, out="default", overwrite: bool = False, messages: Optional[Messages] = None):
-    """Meridian outlines and tip speeds of a time series of micrographs (or of ``contour``, a file
-    of outlines traced elsewhere), written into ``out`` ("default": runs/<name>-outline/):
-    obs.csv, speeds.csv, frames.csv, summary.json and overlays/. Returns the measured series
-    (tipcli.analysis.micrographs.Series; ``written``: its folder). Lengths and times are
-    quantities ("0.1 um", "10 s") or, with ``units="nondimensional"``, numbers."""
+    """Meridian outlines and tip speeds of a time series of micrographs (``tipcli outline``).
+
+    Written into ``out``: obs.csv, speeds.csv, frames.csv, summary.json and overlays/. Lengths
+    and times are quantities ("0.1 um", "10 s") or, with ``units="nondimensional"``, numbers.
+
+    Parameters
+    ----------
+    images : sequence of str or Path, optional
+        Micrographs in time order: PNG or TIFF files (a multi-page TIFF is a stack of frames), or
+        a folder of them. None with ``contour``.
+    pixel_size : float or str, optional
+        The length of one pixel ("0.1 um"); with ``contour``, needed when its x, y are in pixels.
+    interval : float or str, optional
+        The time between frames ("10 s"; needed for more than one frame).
+    start : float or str, optional
+        The time of the first frame (default 0).
+    units : {"um-MPa-min", "nondimensional"}, optional
+        The units of the lengths and times.
+    tip : {"auto", "up", "down", "left", "right"}, optional
+        The image direction the tip points.
+    spacing : float, optional
+        Pixels between the outline points written.
+    depth : float or str, optional
+        Write the outline down to this depth below the pole (a length; default: as far as the
+        wall is seen).
+    invert : bool, optional
+        The wall is darker than the background (the same as ``contrast="dark-wall"``).
+    contrast : {"auto", "bright-wall", "dark-wall", "bright-cell", "dark-cell"}, optional
+        What the images show.
+    contour : str or Path, optional
+        Outlines traced elsewhere, read instead of images (a CSV or text table of x, y, or an
+        ImageJ ROI file).
+    strict : bool, optional
+        Refuse the whole series (nothing written) when any frame is refused.
+    overlays : bool, optional
+        Also the overlay PNG of each frame.
+    out : str or Path, optional
+        The folder ("default": runs/<name>-outline/).
+    overwrite : bool, optional
+        Replace an earlier result in ``out``.
+    messages : Messages, optional
+        Where notes and refused frames are said.
+
+    Returns
+    -------
+    tipcli.analysis.micrographs.Series
+        The measured series; ``written``: its folder.
+
+    Raises
+    ------
+    CommandError
+        For options refused, images that cannot be read, or no frame measured.
+    Interrupted
+        For Ctrl-C.
+    """
     messages = messages_or_quiet(messages)
     physical = units == "um-MPa-min"
     images = [Path(p) for p in images or ()]

@@ -62,6 +62,11 @@ def disabled_reason() -> Optional[str]:
 
     TIPCLI_DISABLE_PLUGINS unset, empty or "0" (spaces aside): on. Any other value, "false" and
     "no" included, turns them off: setting the variable at all means "no plugin code".
+
+    Returns
+    -------
+    str or None
+        The reason, naming the variable and its value; None when plugins are on.
     """
     value = os.environ.get(DISABLE_VARIABLE, "")
     if value.strip() in ("", "0"):
@@ -97,11 +102,22 @@ def _module_from(path: Path, ident: tuple[int, int]):
 
 
 def load_installed(force: bool = False) -> list[str]:
-    """Load plugins of installed packages once; returns warnings (broken plugins, names taken).
+    """Load the plugins of installed packages, once per process.
 
     A plugin that fails to import only warns: the failure is remembered, and a scenario that
     names it gets an error that says why it is missing. An entry point whose name is already
     taken (by a built-in or another package) is not used, with a warning.
+
+    Parameters
+    ----------
+    force : bool, optional
+        Read the entry points again, even when they were read already.
+
+    Returns
+    -------
+    list of str
+        The problems found (broken plugins, names taken); empty when plugins are disabled or
+        were loaded already.
     """
     global _installed_done
     if (_installed_done and not force) or disabled_reason():
@@ -186,11 +202,28 @@ def _record_package(dist, source: str, provides: list[str]) -> None:
 
 
 def load_file(path, relative_to=None) -> str:
-    """Import a plugin file (once per file); its decorators register what it defines. Returns
-    its source label ("file PATH", or "package NAME" when the file is a plugin package's module).
+    """Import a plugin file, once per file; its decorators register what it defines.
 
-    Raises PluginError naming the file when plugins are disabled, the file is missing, fails to
-    import (with the line of the file where it failed) or registers a name already taken.
+    Parameters
+    ----------
+    path : str or Path
+        The plugin file (a ``.py`` file).
+    relative_to : str or Path, optional
+        The folder a relative ``path`` is taken from (a scenario's folder; default: the working
+        directory).
+
+    Returns
+    -------
+    str
+        Its source label: "file PATH", or "package NAME" when the file is a plugin package's
+        module.
+
+    Raises
+    ------
+    PluginError
+        Naming the file, when plugins are disabled, the file is missing or not a ``.py`` file,
+        fails to import (with the line of the file where it failed) or registers a name already
+        taken.
     """
     reason = disabled_reason()
     if reason:
@@ -254,15 +287,26 @@ def _record_file(path: Path, data: bytes, provides: list[str]) -> None:
 def provenance() -> list[dict]:
     """Every plugin loaded in this process, in load order.
 
-    Files: {"kind": "file", "path": resolved absolute path, "sha256": hex digest of the bytes
-    that were run, "provides": [names]}; packages: {"kind": "package", "package": distribution
-    name, "version": its version, "provides": [names]}.
+    Returns
+    -------
+    list of dict
+        A copy, one entry per file or package. Files: {"kind": "file", "path": resolved absolute
+        path, "sha256": hex digest of the bytes that were run, "provides": [names]}; packages:
+        {"kind": "package", "package": distribution name, "version": its version, "provides":
+        [names]}.
     """
     return copy.deepcopy(_provenance)
 
 
 def catalogue() -> list[dict]:
-    """Every registered profile and stopping rule: kind, name, source, parameters, summary."""
+    """Every registered profile and stopping rule, and the plugins that failed to load.
+
+    Returns
+    -------
+    list of dict
+        One row each: ``kind``, ``name``, ``source`` ("built-in", "file ...", "package ..." or
+        "failed to load"), ``parameters`` (name -> description) and ``summary``.
+    """
     rows = []
     for kind, registry in (("profile", PROFILES), ("stopping rule", STOP_RULES)):
         for name, cls in sorted(registry.items()):
@@ -280,8 +324,23 @@ def catalogue() -> list[dict]:
 
 
 def declared_names(path) -> list[tuple[str, str]]:
-    """(kind, name) of what a plugin file registers with a literal name, found by reading its
-    source, not running it. Raises PluginError when it is not valid Python."""
+    """What a plugin file registers with a literal name, found by reading its source, not running it.
+
+    Parameters
+    ----------
+    path : str or Path
+        The plugin file.
+
+    Returns
+    -------
+    list of tuple of (str, str)
+        (kind, name): kind is "profile" or "stopping rule".
+
+    Raises
+    ------
+    PluginError
+        When the file cannot be read or is not valid Python.
+    """
     p = Path(path)
     try:
         tree = ast.parse(p.read_bytes(), filename=str(p))
@@ -322,11 +381,27 @@ def _stand_in(kind: str, name: str, label: str, notes: list) -> type:
 
 @contextlib.contextmanager
 def unloaded(files: list[tuple[str, Path]], option: str = "--trust-plugins") -> Iterator[list[str]]:
-    """Read a scenario's plugin files without running them: while the block runs, what each
-    registers (with a literal name) is known by name only, through a stand-in; other unknown
-    names say the files were not loaded. Yields the notes to show ("... not checked").
+    """Read a scenario's plugin files without running them, for the length of a ``with`` block.
 
-    ``files``: (path as written, resolved path). Raises PluginError for a missing or invalid file.
+    While the block runs, what each file registers (with a literal name) is known by name only,
+    through a stand-in; other unknown names say the files were not loaded.
+
+    Parameters
+    ----------
+    files : list of tuple of (str, Path)
+        Each file as the scenario writes it, and resolved.
+    option : str, optional
+        The option that would load them, named in the notes and errors.
+
+    Yields
+    ------
+    list of str
+        The notes to show ("... not checked"), filled while and after the block runs.
+
+    Raises
+    ------
+    PluginError
+        For a missing or invalid file.
     """
     notes: list[str] = []
     added: list[tuple[object, str]] = []

@@ -2,6 +2,8 @@
 (tipcli.core, tipcli.scenario, tipcli.output, ...), counting imports inside functions too. Small
 shared modules (units, tables, errors, outlines, _version, processes) sit at the bottom."""
 import ast
+
+import pytest
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent / "tipcli"
@@ -162,3 +164,53 @@ def test_the_api_finds_every_name_in_one_table():
                  "anisotropy", "paper", "check", "explain", "load"):
         parameters = inspect.signature(getattr(api, name)).parameters
         assert not set(parameters) & {"set", "open", "input", "type", "id", "range", "zip"}, name
+
+
+# docs/architecture.md's layers, bottom up: a module imports only its own layer and those below.
+LAYERS = [
+    ("shared leaves", {"tipcli.units", "tipcli.tables", "tipcli.errors", "tipcli.names", "tipcli.outlines",
+                       "tipcli._version", "tipcli.processes", "tipcli.plugin_failures"}),
+    ("core", {"tipcli.core"}),
+    ("extension registries", {"tipcli.registry", "tipcli.profiles", "tipcli.schedule", "tipcli.stopping",
+                              "tipcli.schemes", "tipcli.plugins", "tipcli.provenance"}),
+    ("output", {"tipcli.output", "tipcli.results"}),
+    ("scenario", {"tipcli.scenario", "tipcli.budget"}),
+    ("run", {"tipcli.run", "tipcli.cost", "tipcli.crosscheck", "tipcli.progress", "tipcli.shipped"}),
+    ("studies", {"tipcli.accuracy", "tipcli.fitting", "tipcli.sweep", "tipcli.analysis"}),
+    ("use cases", {"tipcli.usecases", "tipcli.paper"}),
+    ("faces", {"tipcli", "tipcli.api", "tipcli.cli", "tipcli.cli_coercion", "tipcli.launch", "tipcli.__main__"}),
+]
+
+
+def rank(module: str) -> int:
+    """The layer of ``module`` (its package's, for a module inside a subpackage)."""
+    parts = module.split(".")
+    for name in (".".join(parts[:2]), module):
+        for i, (_, members) in enumerate(LAYERS):
+            if name in members:
+                return i
+    raise KeyError(f"{module} is in no layer of docs/architecture.md")
+
+
+def test_every_module_is_in_a_layer_and_imports_none_above_it():
+    upward = []
+    for module, targets in graph().items():
+        upward += [f"{module} ({LAYERS[rank(module)][0]}) imports {t} ({LAYERS[rank(t)][0]})"
+                   for t in sorted(targets) if rank(t) > rank(module)]
+    assert upward == []
+
+
+def test_the_layer_check_finds_an_import_from_above():
+    assert rank("tipcli.core.spectral") < rank("tipcli.scenario.build") < rank("tipcli.usecases.run")
+    with pytest.raises(KeyError):
+        rank("tipcli.somewhere_new")
+
+
+def test_docs_architecture_md_names_every_layer_and_its_members():
+    text = (ROOT.parent / "docs" / "architecture.md").read_text(encoding="utf-8")
+    for layer, members in LAYERS:
+        assert f"| {layer} |" in text, layer
+        for m in members - {"tipcli"}:
+            short = m.split(".", 1)[1]
+            shown = f"`{short}.py`" if (ROOT / f"{short}.py").exists() else f"`{short}/`"
+            assert shown in text, (layer, shown)

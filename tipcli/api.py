@@ -43,7 +43,7 @@ TABLE = {
     "work_precision": ("tipcli.usecases.studies", "work_precision"),
     "parameter_sweep": ("tipcli.usecases.studies", "parameter_sweep"),
     "fit": ("tipcli.usecases.studies", "fit"),
-    "paper": ("tipcli.usecases.studies", "paper"),
+    "paper": ("tipcli.paper.command", "paper"),
     "infer": ("tipcli.usecases.infer", "infer"),
     "outline": ("tipcli.usecases.outline", "outline"),
     "anisotropy": ("tipcli.usecases.anisotropy", "anisotropy"),
@@ -51,8 +51,6 @@ TABLE = {
     "Scenario": ("tipcli.scenario.load", "Scenario"),
     "FigureSink": ("tipcli.output.figure_process", "FigureSink"),
     "one_blas_thread_unless_set": ("tipcli.processes", "one_blas_thread_unless_set"),
-    "_result": ("tipcli.usecases.run", "result_of"),  # the Result of a run made elsewhere (tipcli.paper)
-    "_override_list": ("tipcli.usecases.common", "override_list"),  # overrides as --set strings (tipcli.paper)
 }
 
 DEFAULT = "default"  # ``out=DEFAULT``: the command line's default folder (runs/<name>...)

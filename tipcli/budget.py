@@ -162,11 +162,6 @@ class WorkEstimate:
     seconds: Optional[float] = None
     output_bytes: float = 0.0
 
-    def as_dict(self) -> dict:
-        return {"outline_points": self.outline_points, "records": self.records, "steps": self.steps,
-                "tip_advance_zone_lengths": self.advance, "memory_bytes": self.memory,
-                "seconds": self.seconds, "output_bytes": self.output_bytes}
-
 
 @dataclass
 class RunBudget:

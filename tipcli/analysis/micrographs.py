@@ -168,11 +168,6 @@ def iter_frames(files: Sequence[Path]) -> Iterator[Frame]:
             raise MicrographError(f"{f}: the file holds no image")
 
 
-def read_frames(files: Sequence[Path]) -> list[Frame]:
-    """Every frame of ``files`` in order, all in memory (see iter_frames)."""
-    return list(iter_frames(files))
-
-
 def _reading(f: Path, read: Callable):
     """``read()``, with a reader's failure (not an image, truncated, unknown format) as a
     MicrographError naming the file, and the reader's warnings kept from the user."""

@@ -337,6 +337,3 @@ class Scheme(ABC):
         if cls.convergence == SPECTRAL:
             return max(cls.min_points, points - max(2, points // 5)), tolerance
         return max(cls.min_points, (points - 1) // 2 + 1), tolerance
-
-
-Stepper = Scheme  # the earlier name of the contract

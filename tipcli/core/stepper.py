@@ -13,7 +13,7 @@ from .cost import paper_cost
 from .geometry import mirrored_spline
 from .model import Evaluation, GrowthModel, NumericalInstability
 from .scheme import (BOUNDARY_MODES, FLAT_POLE_RATIO, FOLLOW_TIP, MATERIAL, CellState, Ladder, Option,  # noqa: F401
-                     Scheme, Stepper, StepReport, check_pole)
+                     Scheme, StepReport, check_pole)
 
 # The largest ``safety`` of the paper scheme's automatic step (its declared limit, ``PaperStepper.limits``).
 # At 1.0 the step is the classical explicit-diffusion limit ds^2 / (2 D) for the estimate D of

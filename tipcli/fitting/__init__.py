@@ -36,7 +36,7 @@ import importlib
 # name -> the module of this package that defines it
 _WHERE = {
     **dict.fromkeys(['signed_distances'], 'distances'),
-    **dict.fromkeys(['FitFigure', 'FitFigureProcess', 'draw_fit', 'fit_figure', 'fit_figure_process', 'plot_fit'],
+    **dict.fromkeys(['FitFigure', 'FitFigureProcess', 'draw_fit', 'fit_figure', 'fit_figure_process'],
                     'figure'),
     **dict.fromkeys(['Observations', 'read_observations'], 'observations'),
     **dict.fromkeys(['fit_stages', 'solve', 'solve_start', 'start_points'], 'optimiser'),

@@ -111,12 +111,6 @@ def draw_fit(data: FitFigure, path: Path) -> None:
     plt.close(fig)
 
 
-def plot_fit(result, path: Path) -> None:
-    """fit.png: observed outlines (points) over the fitted outlines at each time, and the rms
-    distance (and tip-speed residual) per time."""
-    draw_fit(fit_figure(result), path)
-
-
 def draw_problems(data: FitFigure, out: Path) -> list[str]:
     """Draw fit.png into the folder ``out``; the problems (none, or why it was not written)."""
     try:

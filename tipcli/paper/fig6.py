@@ -239,13 +239,14 @@ def _draw(path: Path, p: dict, U: float, tracks: list, recorded: list) -> None:
 
 def _recorded_tracks(ctx: Context, start_x) -> list:
     """Fig. 7's tip 1 run on past its steady state with ``MaterialPoints`` following the wall."""
-    from .. import api
     from ..run import simulate
     from ..scenario.build import build
+    from ..usecases.run import result_of
+    from ..usecases.scenarios import load
 
     over = ctx.settings.overrides({"cell.aspect": 1.5, "stop.t_end": 7.0, "stop.rules": [], "output.every": 0.05})
-    built = build(api.load(SCENARIOS / "steady-convergence.toml", set=over))
+    built = build(load(SCENARIOS / "steady-convergence.toml", overrides=over))
     points = MaterialPoints(start_x, start=lambda m: m.error is not None and m.error < 1e-3)
-    checked(api._result(built, simulate(built, callbacks=(points,))), "steady-convergence.toml (tracked)")
+    checked(result_of(built, simulate(built, callbacks=(points,))), "steady-convergence.toml (tracked)")
     return points.tracks
 

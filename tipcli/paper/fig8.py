@@ -84,12 +84,12 @@ def extensibility_checks(table: list) -> list:
 def _member_table(members: list) -> list:
     """Each member's dome measures with its centre, tip speed, the full steady model's tip speed
     (``tipcli.steady``), whether the steady rule stopped it and its final time."""
-    from .. import api
+    from ..usecases.steady import steady
 
     table = []
     for c, res in members:
         m = dome_measures(res.profile)
-        full = api.steady(FIG8_SWEEP, set={"wall.extensibility.center": c}, mode="full")
+        full = steady(FIG8_SWEEP, overrides={"wall.extensibility.center": c}, mode="full")
         m.update(center=c, tip_speed=float(res.tip_speed), steady_tip_speed=float(full.tip_speed),
                  stopped=res.status == "stopped" and res.stop_reason.startswith("steady"),
                  t=float(res.history["t"][-1]))

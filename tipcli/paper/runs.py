@@ -64,23 +64,23 @@ class Context:
 
     def run(self, scenario: Path, extra: Optional[dict] = None, allow_failed: bool = False):
         """``tipcli.simulate`` of ``scenario`` with the settings' scheme and ``extra`` overrides (cached)."""
-        from .. import api
+        from ..usecases.run import simulate
 
         over = self.settings.overrides(extra)
         key = (str(scenario), tuple(sorted((k, repr(v)) for k, v in over.items())))
         if key not in self._runs:
-            result = checked(api.simulate(scenario, set=over), scenario.name, allow_failed)
+            result = checked(simulate(scenario, overrides=over), scenario.name, allow_failed)
             self._runs[key] = result
         return self._runs[key]
 
     def member_run(self, sweep_file: Path, overrides: list):
         """Run one sweep member (its overrides are ``--set`` strings after the settings; cached)."""
-        from .. import api
+        from ..usecases.run import simulate
 
         key = (str(sweep_file), tuple(overrides))
         if key not in self._runs:
             axes = [o for o in overrides if not o.startswith("numerics.")]
-            self._runs[key] = checked(api.simulate(sweep_file, set=overrides), f"{sweep_file.name} member {axes}")
+            self._runs[key] = checked(simulate(sweep_file, overrides=overrides), f"{sweep_file.name} member {axes}")
         return self._runs[key]
 
 
@@ -96,10 +96,10 @@ def checked(result, what: str, allow_failed: bool = False):
 
 def _sweep_members(sweep_file: Path, sets: dict) -> list:
     """The members of a shipped sweep, planned by the sweep's own code: (parameters, overrides)."""
-    from .. import api
     from ..sweep.design import design_from_table, plan_members
+    from ..usecases.scenarios import load
 
-    sc = api.load(sweep_file)
+    sc = load(sweep_file)
     design = design_from_table(sc.sweep, sc.file)
     members, _ = plan_members(sweep_file, design, set_strings(sets))
     return [(m.parameters, m.overrides) for m in members]
@@ -107,6 +107,6 @@ def _sweep_members(sweep_file: Path, sets: dict) -> list:
 
 def set_strings(values: dict) -> list:
     """``--set`` strings (``name=value``) of an overrides mapping, as the API writes them."""
-    from ..api import _override_list
+    from ..usecases.common import override_list
 
-    return _override_list(values)
+    return override_list(values)

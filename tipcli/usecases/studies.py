@@ -1,16 +1,14 @@
 """The studies made of many runs: the work-precision study (``tipcli accuracy``), a parameter
-sweep, a fit to observed outlines and the paper's figures."""
+sweep and a fit to observed outlines (the paper's figures: ``tipcli.paper.command``)."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional, Sequence, Union
 
 from .. import accuracy as acc
 from .. import fitting
-from ..analysis.anisotropy import AnisotropyError, read_observations
 from ..errors import EXIT_NUMERICAL, CommandError, Interrupted
-from ..paper import Settings, normalize_ids, write_paper
 from ..sweep import SweepError
 from ..sweep.command import SweepOptions, run_sweep
 from ..sweep.design import toml_value
@@ -213,55 +211,3 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
                 process.close()
         result.problems = list(folder.problems)
     return result
-
-
-@dataclass
-class Paper:
-    """The paper's figures made: ``figures`` (each with ``id``, ``holds``, ``error``), the folder
-    ``written`` (index.md, paper.json, each figure's PNG and CSV tables)."""
-
-    figures: list
-    written: Path
-    problems: list = field(default_factory=list)
-
-    @property
-    def held(self) -> list:
-        return [f for f in self.figures if f.holds]
-
-    @property
-    def exit_code(self) -> int:
-        """3 when a figure could not be made, else 0."""
-        return EXIT_NUMERICAL if any(f.error for f in self.figures) else 0
-
-
-def paper(figures: Optional[Sequence[str]] = None, *, out=None, quick: bool = False,
-          observed: Optional[PathLike] = None, overwrite: bool = False,
-          messages: Optional[Messages] = None) -> Paper:
-    """Every figure of Dumais et al. (2006) (or those of ``figures``: "5", "8", "10A", ...) from
-    the shipped scenarios, with the checks of the paper's claims, written into ``out``
-    (default runs/paper/)."""
-    messages = messages_or_quiet(messages)
-    try:
-        ids = normalize_ids(figures)
-    except ValueError as exc:
-        raise CommandError(f"--figure: {exc}") from None
-    if observed is not None:
-        try:
-            read_observations(Path(observed))
-        except AnisotropyError as exc:
-            raise CommandError(f"--observed: {exc}") from None
-    settings = Settings(quick=quick)
-    made: list = []
-
-    def write(folder):
-        made.extend(write_paper(folder, ids, settings, Path(observed) if observed else None, log=messages.err)[1])
-
-    try:
-        messages.err(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}")
-        with claimed(None if out in (None, "default") else out, Path("runs") / "paper", "paper", overwrite) as folder:
-            written = write_into(folder, write, messages)
-    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept
-        if isinstance(exc, Interrupted):
-            raise
-        raise Interrupted("interrupted; nothing was written") from None
-    return Paper(figures=made, written=written, problems=list(folder.problems))

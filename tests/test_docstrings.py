@@ -1,7 +1,7 @@
 """Every public function and class of the Python API has a numpydoc docstring (issue 30).
 
-The names checked are those of ``tipcli.__all__`` and ``tipcli.api.TABLE`` that live in the
-use-case layer (``tipcli/usecases/``), the public methods of their classes, and the functions of
+The names checked are those of ``tipcli.__all__`` and ``tipcli.api.TABLE``, the public methods
+of their classes, and the functions of
 ``tipcli.plugins`` (the plugin API). Each has a one-line summary, a ``Parameters`` section that
 names every parameter of its signature (``self`` and ``*args``/``**kwargs`` catch-alls aside) and
 nothing else, and a ``Returns`` section (``Yields`` for a generator) where it returns something.
@@ -103,13 +103,14 @@ def problems(obj) -> list[str]:
 
 
 def _api_names() -> dict[str, object]:
-    """name -> object of every public name of tipcli and tipcli.api whose home is the use-case layer."""
+    """name -> object of every public name of tipcli and tipcli.api (functions and classes)."""
     names = {("open_run" if n == "open" else n) for n in tipcli.__all__ if not n.startswith("_")}
     names |= {n for n in tipcli.api.TABLE if not n.startswith("_")}
     out = {}
-    for name in sorted(names):
-        if name in tipcli.api.TABLE and tipcli.api.TABLE[name][0].startswith("tipcli.usecases."):
-            out[name] = getattr(tipcli.api, name)
+    for name in sorted(names - {"__version__"}):
+        obj = getattr(tipcli.api, name, None) or getattr(tipcli, name)
+        if inspect.isfunction(obj) or inspect.isclass(obj):
+            out[name] = obj
     return out
 
 

@@ -18,8 +18,17 @@ class TipcliError(Exception):
 
 
 class ScenarioError(TipcliError, ValueError):
-    """A scenario is malformed. ``file`` and ``key`` (dotted, e.g. "wall.extensibility.width")
-    say where; the message says what is wrong."""
+    """A scenario is malformed (exit code 2): where, and what is wrong.
+
+    Parameters
+    ----------
+    file : str or os.PathLike
+        The scenario file (or another input file) at fault.
+    key : str
+        The dotted key at fault, e.g. "wall.extensibility.width" ("" for the file as a whole).
+    message : str
+        What is wrong, in a sentence.
+    """
 
     def __init__(self, file, key: str, message: str):
         self.file = str(file)

@@ -11,8 +11,11 @@ BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def one_blas_thread_unless_set() -> None:
-    """Before NumPy is imported: one BLAS thread for the command line (``one_blas_thread``),
-    unless the environment already sizes the pools. Nothing once NumPy is loaded."""
+    """Size every BLAS pool to one thread before NumPy is imported, unless the environment sizes them.
+
+    The command line's runs solve small systems, where more BLAS threads only cost time
+    (``one_blas_thread``). Nothing happens once NumPy is loaded.
+    """
     import sys
 
     if "numpy" not in sys.modules:

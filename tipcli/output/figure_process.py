@@ -290,13 +290,19 @@ class FigureProcesses:
 
 
 class FigureSink:
-    """Where a command's run figures are drawn: made once at the entrance (the console entry
-    point, ``launch.main``) and handed down to the use case that writes them.
+    """Where a command's figures are drawn, made once at the entrance and handed down.
 
-    ``enabled``: figures may go to a forked figure process (the console entry point on a
-    machine where that is safe and helps; off with ``TIPCLI_FIGURE_PROCESS=0``); otherwise, as
-    for the Python API and in-process callers, they are drawn in the process itself. ``early``:
-    a figure process forked before the command line was imported, for the run that asks for it.
+    The console entry point (``launch.main``) makes it; the use case that writes figures asks it
+    for a figure process (``for_run``).
+
+    Parameters
+    ----------
+    enabled : bool
+        Figures may go to a forked figure process (the console entry point, on a machine where
+        that is safe and helps; off with ``TIPCLI_FIGURE_PROCESS=0``). Otherwise, as for the
+        Python API and in-process callers, they are drawn in the process itself.
+    early : FigureProcesses, optional
+        A figure process forked before the command line was imported, for the run that asks for it.
     """
 
     ENV = "TIPCLI_FIGURE_PROCESS"
@@ -317,8 +323,19 @@ class FigureSink:
             self._early = FigureProcesses()
 
     def for_run(self, plots: bool):
-        """The figure process that draws a run's figures (the early one, else one forked now),
-        or None (drawn in this process); the caller closes it after the run is written."""
+        """The figure process that draws a run's figures; the caller closes it after the run is written.
+
+        Parameters
+        ----------
+        plots : bool
+            Whether the run draws figures at all.
+
+        Returns
+        -------
+        FigureProcesses or None
+            The early process, else one forked now; None where the figures are drawn in this
+            process (figures off, the sink disabled, or forking not available).
+        """
         early, self._early = self._early, None
         if not plots or not self.enabled:
             if early is not None:

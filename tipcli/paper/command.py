@@ -36,9 +36,43 @@ class Paper:
 def paper(figures: Optional[Sequence[str]] = None, *, out=None, quick: bool = False,
           observed: Optional[PathLike] = None, overwrite: bool = False,
           messages: Optional[Messages] = None) -> Paper:
-    """Every figure of Dumais et al. (2006) (or those of ``figures``: "5", "8", "10A", ...) from
-    the shipped scenarios, with the checks of the paper's claims, written into ``out``
-    (default runs/paper/)."""
+    """Make the figures of Dumais et al. (2006) from the shipped scenarios, with their checks.
+
+    Parameters
+    ----------
+    figures : sequence of str, optional
+        The figures to make ("5", "8", "10A", ...); default every one.
+    out : str or os.PathLike, optional
+        The folder for index.md, paper.json and each figure's PNG and CSV tables (default, or
+        "default": runs/paper/).
+    quick : bool
+        Coarser runs (21 points, tolerance 1e-4) for a quick look; the index says which.
+    observed : str or os.PathLike, optional
+        A CSV of observed cells (name, S, A) drawn on Fig. 11; without it Fig. 11's points are
+        labelled illustrative.
+    overwrite : bool
+        Replace an earlier paper folder at ``out`` (one tipcli wrote).
+    messages : Messages, optional
+        Where progress lines go (default: nowhere).
+
+    Returns
+    -------
+    Paper
+        The figures made (each with its checks, ``holds`` and any error) and the folder written.
+
+    Raises
+    ------
+    CommandError
+        An unknown figure or an unreadable ``--observed`` file.
+    Interrupted
+        Ctrl-C or SIGTERM; nothing is written.
+
+    Examples
+    --------
+    >>> made = tipcli.api.paper(["8"], quick=True, out="runs/paper-8")  # doctest: +SKIP
+    >>> [f.id for f in made.held]  # doctest: +SKIP
+    ['8']
+    """
     messages = messages_or_quiet(messages)
     try:
         ids = normalize_ids(figures)

@@ -229,7 +229,31 @@ class OutputSpec:
 
 @dataclass
 class Scenario:
-    """A validated scenario; lengths, stresses and times in its units."""
+    """A validated scenario: what ``tipcli.load`` returns, its values in the scenario's units.
+
+    Parameters
+    ----------
+    name, description : str
+        The scenario's name (its output folder's) and its one-line description.
+    units : tipcli.units.Units
+        The unit system ("um-MPa-min" or "nondimensional"; ``units["time"]`` is a kind's unit).
+    cell, growth_zone, wall, numerics, stop, output
+        The tables ``[cell]`` (shape, radius, turgor, wall thickness), ``[growth_zone]``,
+        ``[wall]`` (the extensibility, flow coupling and yield stress as profiles),
+        ``[numerics]`` (the scheme, resolved from "auto", with its options), ``[stop]`` and
+        ``[output]``, typed and checked.
+    file : pathlib.Path
+        The TOML file it was read from (a dict scenario: a name for messages).
+    resolved : dict
+        The scenario as it runs, every default filled in and every quantity converted (what
+        scenario.json records).
+    sweep : dict
+        The optional ``[sweep]`` table (``tipcli sweep``'s axes; a single run ignores it).
+    overrides : tuple of str
+        The ``--set`` values applied to the file, in order.
+    unloaded_plugins : list
+        Plugin files the scenario names that were not loaded (what was not checked).
+    """
 
     name: str
     description: str
@@ -262,7 +286,18 @@ class Scenario:
         return self.units != "nondimensional"
 
     def unit(self, kind: str) -> str:
-        """Label of a unit kind ('length', 'stress', 'time', 'speed') for outputs."""
+        """The label of a unit kind for outputs.
+
+        Parameters
+        ----------
+        kind : str
+            "length", "stress", "time" or "speed".
+
+        Returns
+        -------
+        str
+            Its unit ("um", "MPa", "min", "um/min"), or "1" in a nondimensional scenario.
+        """
         return BASE[kind] if self.physical else "1"
 
 

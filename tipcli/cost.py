@@ -11,7 +11,6 @@ the run itself (measured on the main job from 65 to 769 points: benchmarks/bench
 """
 from __future__ import annotations
 
-import math
 from typing import Optional
 
 from .budget import MAX_SECONDS as DEFAULT_MAX_SECONDS  # the one limit of a run without a budget

@@ -46,8 +46,8 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
-# Backward differencing of order+1 values: row j holds the coefficients (-1)^l C(j, l).
-_DIFFERENCING = [np.array([[(-1) ** l * math.comb(j, l) if l <= j else 0.0 for l in range(k + 1)]
+# Backward differencing of order+1 values: row j holds the coefficients (-1)^m C(j, m).
+_DIFFERENCING = [np.array([[(-1) ** m * math.comb(j, m) if m <= j else 0.0 for m in range(k + 1)]
                            for j in range(k + 1)]) for k in range(MAX_ORDER + 1)]
 
 

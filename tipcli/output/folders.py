@@ -33,11 +33,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator, Optional
 
+from ..names import NAME_MAX
+
 MARKER = ".tipcli"
 SWEEP_LOCK = ".sweep.lock"
 OK_STATUSES = ("completed", "stopped")
 MAX_NUMBERED = 10000
-from ..names import NAME_MAX
 
 
 class OutputError(Exception):

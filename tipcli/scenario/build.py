@@ -257,9 +257,12 @@ def _assemble_model(sc: Scenario, fine_shape: "_InitialShape", notes: list) -> t
     turgor_prop = sc.cell.turgor
     if turgor_prop.time_constant:  # evaluated once, not at every right-hand side
         pressure = float(turgor_prop(np.zeros(1), 0.0)[0])
-        turgor = (lambda t: pressure)
+
+        def turgor(t):
+            return pressure
     else:
-        turgor = (lambda t: float(turgor_prop(np.zeros(1), t)[0]))
+        def turgor(t):
+            return float(turgor_prop(np.zeros(1), t)[0])
     flow = _field(w.flow_coupling, "flow_coupling", "wall.flow_coupling", None, 1.0) if w.flow_coupling is not None else None
     hill = tuple(_field(p, n, f"wall.full.{n}") for p, n in zip(w.full, "FGH")) if w.full is not None else None
     model = GrowthModel(extensibility=lambda s, t, sn: 0.0, flow_coupling=flow, hill=hill, yield_stress=None,

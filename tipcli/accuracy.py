@@ -27,8 +27,8 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-COLUMNS = ("scheme", "points", "tolerance", "error", "wall_seconds", "cpu_seconds", "steps", "rhs_evaluations", "t_end", "status",
-           "tip_speed", "error_basis")
+COLUMNS = ("scheme", "points", "tolerance", "error", "wall_seconds", "cpu_seconds", "steps", "rhs_evaluations",
+           "t_end", "status", "tip_speed", "error_basis")
 SPECTRAL_SAMPLES = 201
 # What a run costs in the study: its CPU time, which another load on the machine inflates far less
 # than its wall time (the wall time is recorded beside it).
@@ -472,8 +472,8 @@ def plot_study(st: Study, path: Path, scenario_name: str) -> None:
     from .output.plots import literal
 
     unit = st.reference.get("time_unit") or ""
-    ax.set_title(f"{literal(scenario_name)}: error vs cost at t = {st.reference['t_end']:g}{' ' + unit if unit and unit != '1' else ''}"
-                 f" (vs {basis})", fontsize=10)
+    ax.set_title(f"{literal(scenario_name)}: error vs cost at t = {st.reference['t_end']:g}"
+                 f"{' ' + unit if unit and unit != '1' else ''} (vs {basis})", fontsize=10)
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(frameon=False, fontsize=8, loc="best")
     fig.savefig(path, dpi=130, bbox_inches="tight")
@@ -717,8 +717,8 @@ def accuracy_report(acc: dict) -> tuple[str, Optional[str]]:
             f"tr{'y' if len(acc['attempts']) == 1 else 'ies'}")
     if acc["met"]:
         return line, None
-    return line, (f"target {acc['requested']:g} not met: estimated error {acc['estimated_error']:.3g} at {ran} (the written files); "
-                  f"try {acc.get('suggestion', 'more points')}")
+    return line, (f"target {acc['requested']:g} not met: estimated error {acc['estimated_error']:.3g} at {ran} "
+                  f"(the written files); try {acc.get('suggestion', 'more points')}")
 
 
 # --------------------------------------------------------------------------- every run's own error

@@ -268,7 +268,8 @@ def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed
         done = sc.numerics.max_seconds / seconds
     done_steps = steps * done if steps is not None else None
     kept = (min(records, horizon / every) * done + 2) if sc.output.outlines else 2
-    rows = (done_steps / sc.output.history_every if done_steps is not None else 0.0) + min(records, horizon / every) * done
+    rows = ((done_steps / sc.output.history_every if done_steps is not None else 0.0)
+            + min(records, horizon / every) * done)
     if error_controlled and done_steps is not None:
         rows = done_steps + min(records, horizon / every) * done  # it records at every step
     memory = kept * outline_points * BYTES_PER_POINT + rows * BYTES_PER_ROW

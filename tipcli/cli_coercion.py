@@ -43,7 +43,8 @@ class PlainCoercion:
         except (TypeError, ValueError, OverflowError):
             name = {int: "integer", float: "number"}.get(self.kind, self.kind.__name__)
             raise typer.BadParameter(f"{value!r} is not a valid {name}.", ctx=ctx, param=param) from None
-        if (self.minimum is not None and not self.minimum <= out) or (self.maximum is not None and not out <= self.maximum):
+        if ((self.minimum is not None and not self.minimum <= out)
+                or (self.maximum is not None and not out <= self.maximum)):
             lo = "" if self.minimum is None else f"{self.minimum}<="
             hi = "" if self.maximum is None else f"<={self.maximum}"
             raise typer.BadParameter(f"{out} is not in the range {lo}x{hi}.", ctx=ctx, param=param)

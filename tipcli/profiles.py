@@ -357,5 +357,7 @@ def make_profile(spec: dict) -> Profile:
         raise
     except BaseException as exc:  # a plugin's own validation failed, or its setup raised or exited
         if cls.source == "built-in":
-            raise ProfileError("profile", f"profile '{name}' rejected its parameters: {type(exc).__name__}: {exc}") from None
-        raise ProfileError("profile", "plugin error: " + str(failure(f"{cls.display_name()}, setting up,", exc))) from None
+            raise ProfileError("profile",
+                               f"profile '{name}' rejected its parameters: {type(exc).__name__}: {exc}") from None
+        raise ProfileError("profile",
+                           "plugin error: " + str(failure(f"{cls.display_name()}, setting up,", exc))) from None

@@ -72,7 +72,8 @@ def result_repr(result) -> str:
 def result_html(result) -> str:
     """The key numbers as a small HTML table (a notebook's rich display)."""
     rows = "".join(f"<tr><th style='text-align:left'>{html.escape(label)}</th>"
-                   f"<td style='text-align:left'>{html.escape(value)}</td></tr>" for label, value in key_numbers(result))
+                   f"<td style='text-align:left'>{html.escape(value)}</td></tr>"
+                   for label, value in key_numbers(result))
     return f"<table><caption>tipcli.Result</caption>{rows}</table>"
 
 

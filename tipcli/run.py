@@ -201,7 +201,8 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
         end.failed(exc)
         end.diagnosis.update(time=state.time, step=state.steps)
     except KeyboardInterrupt:
-        end.status, end.reason = "interrupted", f"interrupted by the user at t = {_time_text(state.time, built.scenario)}"
+        end.status, end.reason = ("interrupted",
+                                  f"interrupted by the user at t = {_time_text(state.time, built.scenario)}")
     final, final_s = _final(built, rec, end)
     snapshots = [snap for snap in rec.snapshots if np.all(np.isfinite(snap.r)) and np.all(np.isfinite(snap.z))]
     err = built.error_vs_analytic(final_s, final.geom.kappa_s) if final is not None else None

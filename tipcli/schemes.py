@@ -55,7 +55,8 @@ def _numerics_problem(cls) -> str:
         return f"'numerics' may not redeclare the keys every scheme reads ({', '.join(COMMON_NUMERICS)})"
     missing = [k for k in cls.numerics if not cls.takes(k)]
     if missing:
-        return f"it declares [numerics] keys its constructor does not take ({', '.join(missing)}): add them to 'options'"
+        return (f"it declares [numerics] keys its constructor does not take ({', '.join(missing)}): "
+                "add them to 'options'")
     return ""
 
 

@@ -160,7 +160,8 @@ class MaxSteps(StopRule):
 def make_rule_spec(item, key: str, file, physical: bool) -> dict:
     """Validate one rule table; returns its resolved parameters (with 'rule')."""
     if not isinstance(item, dict):
-        raise ScenarioError(file, key, "a stopping rule must be a table such as { rule = \"steady\", tolerance = 1e-3 }")
+        raise ScenarioError(file, key,
+                            "a stopping rule must be a table such as { rule = \"steady\", tolerance = 1e-3 }")
     item = dict(item)
     name = item.pop("rule", None)
     if name is None:

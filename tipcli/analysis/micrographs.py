@@ -580,7 +580,8 @@ def _edge_line(work: np.ndarray, o: "FrameOutline") -> float:
 def detect_contrast(img: np.ndarray) -> tuple[str, str]:
     """The kind of a frame (normalised to 0..1) and why: the image smoothed by 2 px is split at
     Otsu's threshold (less a quadratic surface: an uneven illumination) into a brighter and a
-    darker part, and the largest connected piece of each is measured (its thickness: twice the largest distance from its edge, small gaps closed).
+    darker part, and the largest connected piece of each is measured (its thickness: twice the largest
+    distance from its edge, small gaps closed).
     A part thinner than WALL_THICKNESS is a wall line of that brightness; when neither is, the
     cell is the part that meets less of the image border (the background surrounds it)."""
     from scipy.ndimage import binary_closing, distance_transform_edt, gaussian_filter, label

@@ -285,7 +285,8 @@ class ShapeEquations:
         if self.hill:
             wp = (p["F"](grid, s, t, s_n, geom), p["G"](grid, s, t, s_n, geom), p["H"](grid, s, t, s_n, geom))
         else:
-            wp = (p["flow_coupling"](grid, s, t, s_n, geom) if "flow_coupling" in p else np.full(np.shape(s), DEFAULT_FLOW_COUPLING),)
+            wp = (p["flow_coupling"](grid, s, t, s_n, geom) if "flow_coupling" in p
+                  else np.full(np.shape(s), DEFAULT_FLOW_COUPLING),)
         ys = p["yield_stress"](grid, s, t, s_n, geom) if "yield_stress" in p else np.zeros(np.shape(s))
         return ext, wp, ys
 
@@ -371,7 +372,8 @@ class ShapeEquations:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             if continuation:
                 rows, *at_end = self._continuation(t, phi, kappa, kt, r, c, sn, s_n, props)
-                kappa_all, kt_all, sin_all, ext, wp, ys = rows[0], rows[1], rows[2], rows[3], tuple(rows[4:-1]), rows[-1]
+                kappa_all, kt_all, sin_all, ext, wp, ys = (rows[0], rows[1], rows[2], rows[3],
+                                                           tuple(rows[4:-1]), rows[-1])
             else:
                 kappa_all, kt_all, sin_all, (ext, wp, ys) = kappa, kt, sn, props
             sigma_s, sigma_theta = membrane_stresses(kappa_all, kt_all, turgor, self.model.thickness)

@@ -19,8 +19,9 @@ Its modules, by concern: ``parameters`` (the free keys), ``observations`` (readi
 ``distances`` (a point's signed distance to an outline), ``problem`` (the model run at parameter
 values and the residuals), ``runs`` (runs here or on the sweep executors), ``optimiser`` (one
 start, the weighting stages, several starts), ``standard_errors`` (standard errors, correlations,
-the discretisation and Jacobian checks), ``profile`` (profile-likelihood intervals), ``result`` (FitResult, fit.json), ``procedure``
-(prepare, fit, run_fit), ``report`` (the files) and ``figure`` (fit.png).
+the discretisation and Jacobian checks), ``profile`` (profile-likelihood intervals), ``result``
+(FitResult, fit.json), ``procedure`` (prepare, fit, run_fit), ``report`` (the files) and ``figure``
+(fit.png).
 
 The names below are the package's; each is imported from its module on first use, so that a
 worker process that only runs the model (``runs.run_in_worker``) imports no optimiser, report
@@ -42,12 +43,14 @@ _WHERE = {
     **dict.fromkeys(['fit_stages', 'solve', 'solve_start', 'start_points'], 'optimiser'),
     **dict.fromkeys(['FreeParameter', 'parse_free', 'scenario_value'], 'parameters'),
     **dict.fromkeys(['FIT_TOLERANCE', 'PAPER_DIFF_STEP', 'Problem', 'RunFailed', 'Simulated'], 'problem'),
-    **dict.fromkeys(['AGREE_COST', 'AGREE_SE', 'ALIGNMENTS', 'fit', 'prepare', 'run_fit', 'uses_executor'], 'procedure'),
+    **dict.fromkeys(['AGREE_COST', 'AGREE_SE', 'ALIGNMENTS', 'fit', 'prepare', 'run_fit', 'uses_executor'],
+                    'procedure'),
     **dict.fromkeys(['fitted_scenario_text', 'toml_text', 'write_fit'], 'report'),
     **dict.fromkeys(['MISFIT_DEFINITION', 'FitResult'], 'result'),
     **dict.fromkeys(['PROFILE_CORRELATION', 'PROFILE_LEVEL', 'profile_intervals'], 'profile'),
     **dict.fromkeys(['FitRuns'], 'runs'),
-    **dict.fromkeys(['CORRELATION_LIMIT', 'SINGULAR_LIMIT', 'check_jacobian', 'correlated_covariance', 'discretisation', 'newey_west_lags', 'uncertainty'], 'standard_errors'),
+    **dict.fromkeys(['CORRELATION_LIMIT', 'SINGULAR_LIMIT', 'check_jacobian', 'correlated_covariance', 'discretisation',
+                     'newey_west_lags', 'uncertainty'], 'standard_errors'),
 }
 __all__ = sorted(_WHERE)
 

@@ -39,7 +39,8 @@ def _absolute_files(data: dict, base: Path) -> dict:
     if isinstance(data.get("plugins"), list):
         data["plugins"] = [p if Path(p).is_absolute() else str((base / p).resolve()) for p in data["plugins"]]
     out = data.get("output")
-    if isinstance(out, dict) and isinstance(out.get("reference_outline"), str) and not Path(out["reference_outline"]).is_absolute():
+    if (isinstance(out, dict) and isinstance(out.get("reference_outline"), str)
+            and not Path(out["reference_outline"]).is_absolute()):
         out["reference_outline"] = str((base / out["reference_outline"]).resolve())
     return data
 
@@ -78,7 +79,8 @@ def _tables(result: FitResult, stage: Path, summary: dict) -> None:
             for i in range(len(o.t))]
     units = fit_units(result.scenario)  # headers name [unit] (output/columns.py)
     write_csv(stage / "residuals.csv", ("t", "r", "z", "z_aligned", "distance"), rows, units)
-    cols = ["t", "points", "rms_distance", "max_distance", "shift", "observed_speed", "simulated_speed", "speed_residual"]
+    cols = ["t", "points", "rms_distance", "max_distance", "shift", "observed_speed", "simulated_speed",
+            "speed_residual"]
     write_csv(stage / "fit.csv", cols, ([row.get(c) for c in cols] for row in result.per_time), units)
 
 

@@ -133,7 +133,8 @@ class FitResult:
 
 
 MISFIT_DEFINITION = ("sum of squares of: the signed distance of each observed outline point to the simulated "
-                     "outline at the same time (positive outside; with alignment 'shift' each observed outline first "
-                     "slides along the axis by its best least-squares shift), divided by the point's sigma; and of each "
-                     "observed tip speed minus the simulated one, divided by its sigma; cost = half that sum")
+                     "outline at the same time (positive outside; with alignment 'shift' each observed outline "
+                     "first slides along the axis by its best least-squares shift), divided by the point's sigma; "
+                     "and of each observed tip speed minus the simulated one, divided by its sigma; cost = half that "
+                     "sum")
 

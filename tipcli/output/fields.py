@@ -129,7 +129,8 @@ def dataset(profile: dict, history: dict, summary: dict, fields: Optional[dict] 
                                            {"units": units.get("s", ""),
                                             "long_name": "arc length from the pole of each point at each time"})
         if "s" not in coords or len(coords["s"]) != fields["arc_length"].shape[1]:  # points varied
-            coords["s"] = xr.Variable(("s",), np.nanmax(fields["arc_length"], axis=0), _var_attrs("profile", "s", units))
+            coords["s"] = xr.Variable(("s",), np.nanmax(fields["arc_length"], axis=0),
+                                      _var_attrs("profile", "s", units))
         for name in over_time:
             attrs = _var_attrs("profile", name, units)
             attrs["long_name"] += " over time"

@@ -61,7 +61,8 @@ def movie_data_of(result, growth_points: dict) -> MovieData:
         n = int(growth_points.get(t, len(r))) or len(r)
         frames.append((float(t), np.asarray(r), np.asarray(z), n, _extensibility_at(result.fields, t, n)))
     name = str((result.summary.get("scenario") or {}).get("name", "run"))
-    return MovieData(name, frames, {k: u.get(k, "1") for k in ("length", "time", "stress")}, u.get("length", "1") != "1")
+    return MovieData(name, frames, {k: u.get(k, "1") for k in ("length", "time", "stress")},
+                     u.get("length", "1") != "1")
 
 
 def _suffix(unit: str) -> str:

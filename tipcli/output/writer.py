@@ -355,8 +355,9 @@ def write_steady(scenario, shape, extensibility: Optional[np.ndarray], tip_speed
                                                    shape.kappa_theta, shape.flow_coupling, ext), units)
         write_json(stage / "summary.json", {
             "status": "completed", "iterations": shape.iterations, "residual": shape.residual,
-            "growth_length": shape.growth_length, "radius": float(shape.r[-1]), "pole_curvature": float(shape.kappa_s[0]),
-            "tip_speed": tip_speed, "points": len(shape.s), "tipcli_version": __version__,
+            "growth_length": shape.growth_length, "radius": float(shape.r[-1]),
+            "pole_curvature": float(shape.kappa_s[0]), "tip_speed": tip_speed, "points": len(shape.s),
+            "tipcli_version": __version__,
             "units": {k: scenario.unit(k) for k in ("length", "stress", "time", "speed")},
             "columns": {"profile.csv": {k: units[k] for k in cols}},
             "scenario_file": str(scenario.file), "scenario": scenario.resolved, **(extra or {}),

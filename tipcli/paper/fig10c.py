@@ -77,8 +77,8 @@ def figure_10c(ctx: Context) -> Figure:
         for snap in snaps:
             n = snap.growth_points
             s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(snap.r[:n]), np.diff(snap.z[:n])))))
-            ax.plot(s, three_point_curvature(snap.r[:n], snap.z[:n]), color=cmap(snap.time / max(snaps[-1].time, 1e-12)),
-                    lw=0.9)
+            ax.plot(s, three_point_curvature(snap.r[:n], snap.z[:n]),
+                    color=cmap(snap.time / max(snaps[-1].time, 1e-12)), lw=0.9)
         ax.axhline(flank / 3.0, color="k", ls=":", lw=0.8, label="a third of the final flank maximum")
         ax.set_xlabel("s")
         ax.set_ylabel("kappa_s")

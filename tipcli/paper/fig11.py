@@ -57,7 +57,8 @@ def figure_11(ctx: Context) -> Figure:
 
     fig = Figure("11", TITLE, QUOTE)
     observed = ctx.observed or OBSERVED_EXAMPLE
-    runs = [("fig9 (nu 0 -> 0.5)", ctx.run(SCENARIOS / "fig9.toml")), ("nitella (Hill wall)", ctx.run(SCENARIOS / "nitella.toml"))]
+    runs = [("fig9 (nu 0 -> 0.5)", ctx.run(SCENARIOS / "fig9.toml")),
+            ("nitella (Hill wall)", ctx.run(SCENARIOS / "nitella.toml"))]
     with tempfile.TemporaryDirectory(prefix="tipcli-fig11-") as tmp:
         curves = []
         for label, res in runs:
@@ -79,7 +80,8 @@ def figure_11(ctx: Context) -> Figure:
     for o in obs:
         fig.numbers[f"observed {o.name}"] = f"S = {o.S:.3g}, A = {o.A:.3g}: {o.region}"
     fig9 = runs[0][1].profile
-    nu_expected = np.interp(transverse.s, np.asarray(fig9["s"], dtype=float), np.asarray(fig9["flow_coupling"], dtype=float))
+    nu_expected = np.interp(transverse.s, np.asarray(fig9["s"], dtype=float),
+                            np.asarray(fig9["flow_coupling"], dtype=float))
     fig.check("a transversely isotropic wall lies in the wedge on the line of its own flow coupling (Eq. 11 gives "
               "back the scenario's nu(s) from the run's S and A at every growing point)",
               *flow_coupling_check(transverse.S, transverse.A, nu_expected))

@@ -34,7 +34,8 @@ def yield_locus(wall, yield_stress: float = 1.0, points: int = 721) -> dict:
     tt = np.roll(sig_t, -1) - np.roll(sig_t, 1)
     cosang = np.abs(fs * ts + ft * tt) / (np.hypot(fs, ft) * np.hypot(ts, tt))
     deviation = np.degrees(np.arcsin(np.clip(cosang, 0.0, 1.0)))
-    return {"sigma_s": sig_s, "sigma_theta": sig_t, "flow_s": fs / np.hypot(fs, ft), "flow_theta": ft / np.hypot(fs, ft),
+    return {"sigma_s": sig_s, "sigma_theta": sig_t,
+            "flow_s": fs / np.hypot(fs, ft), "flow_theta": ft / np.hypot(fs, ft),
             "normal_deviation_deg": float(deviation.max())}
 
 

@@ -126,7 +126,8 @@ def figure_8(ctx: Context) -> Figure:
         fig.numbers[f"x_max = {m['center']:.4g}{tag}"] = (f"aspect {m['aspect']:.3f}, curvature peak at x = "
                                                           f"{m['peak_x']:.2f}, kappa_s CV over the dome "
                                                           f"{m['curvature_cv']:.3f}, steady at t = {m['t']:.3g}")
-    fig.numbers["constant-curvature member: extensibility centre x*"] = f"{c_star:.4f} ({evals} runs of the minimisation)"
+    fig.numbers["constant-curvature member: extensibility centre x*"] = (f"{c_star:.4f} "
+                                                                          f"({evals} runs of the minimisation)")
     for claim, measured, holds in extensibility_checks(table):
         fig.check(claim, measured, holds)
     fig.check(f"the middle tip (x* = {c_star:.3f}, found as the least curvature CV over x <= {DOME:g}) is a "

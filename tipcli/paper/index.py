@@ -73,7 +73,8 @@ def paper_record(figures: list, settings: Settings) -> dict:
     return {"settings": {"quick": settings.quick, "scheme": settings.scheme, "points": settings.points,
                          "tolerance": settings.tolerance},
             "figures": [{"id": f.id, "title": f.title, "holds": f.holds, "seconds": f.seconds, "files": f.files,
-                         "numbers": {k: v if isinstance(v, (int, float, str)) else str(v) for k, v in f.numbers.items()},
+                         "numbers": {k: v if isinstance(v, (int, float, str)) else str(v)
+                                     for k, v in f.numbers.items()},
                          "checks": [{"claim": c.claim, "measured": c.measured, "holds": c.holds} for c in f.checks],
                          "notes": f.notes} for f in figures],
             "provenance": provenance()}

@@ -250,7 +250,8 @@ def _checked_initial_shape(sc: Scenario, outline, fine_shape: "_InitialShape", x
     return initial_shape
 
 
-def _assemble_model(sc: Scenario, fine_shape: "_InitialShape", notes: list) -> tuple[GrowthModel, Optional[SteadyShape]]:
+def _assemble_model(sc: Scenario, fine_shape: "_InitialShape",
+                    notes: list) -> tuple[GrowthModel, Optional[SteadyShape]]:
     """The growth model of the scenario's properties and its analytic steady reference (or None);
     appends what it decided (a yield stress, a computed extensibility) to ``notes``."""
     w = sc.wall
@@ -263,7 +264,8 @@ def _assemble_model(sc: Scenario, fine_shape: "_InitialShape", notes: list) -> t
     else:
         def turgor(t):
             return float(turgor_prop(np.zeros(1), t)[0])
-    flow = _field(w.flow_coupling, "flow_coupling", "wall.flow_coupling", None, 1.0) if w.flow_coupling is not None else None
+    flow = (_field(w.flow_coupling, "flow_coupling", "wall.flow_coupling", None, 1.0)
+            if w.flow_coupling is not None else None)
     hill = tuple(_field(p, n, f"wall.full.{n}") for p, n in zip(w.full, "FGH")) if w.full is not None else None
     model = GrowthModel(extensibility=lambda s, t, sn: 0.0, flow_coupling=flow, hill=hill, yield_stress=None,
                         turgor=turgor, thickness=sc.cell.wall_thickness)
@@ -436,7 +438,8 @@ def _steady_reference(sc: Scenario) -> SteadyShape:
                             "the analytic steady state needs a transversely isotropic wall with a "
                             "flow_coupling that does not change in time")
     if sc.growth_zone.boundary != "follows-tip" or sc.growth_zone.switches:
-        raise ScenarioError(sc.file, "growth_zone.boundary", "the analytic steady state needs boundary = \"follows-tip\"")
+        raise ScenarioError(sc.file, "growth_zone.boundary",
+                            "the analytic steady state needs boundary = \"follows-tip\"")
     nu = w.flow_coupling
     try:
         return steady_shape(lambda s: nu(s / sc.growth_zone.arc_length, 0.0), sc.growth_zone.arc_length,
@@ -451,13 +454,15 @@ def _tip_speed(sc: Scenario, prof: SteadyExtensibility) -> float:
     v = prof.tip_speed
     if isinstance(v, str):
         if not sc.physical:
-            raise ScenarioError(sc.file, "wall.extensibility.tip_speed", "a unit was given but the scenario is nondimensional")
+            raise ScenarioError(sc.file, "wall.extensibility.tip_speed",
+                                "a unit was given but the scenario is nondimensional")
         try:
             v = convert(v, "speed")
         except UnitError as exc:
             raise ScenarioError(sc.file, "wall.extensibility.tip_speed", str(exc)) from None
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
-        raise ScenarioError(sc.file, "wall.extensibility.tip_speed", f"'tip_speed' must be a positive number, got {v!r}")
+        raise ScenarioError(sc.file, "wall.extensibility.tip_speed",
+                            f"'tip_speed' must be a positive number, got {v!r}")
     return float(v)
 
 

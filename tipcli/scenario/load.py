@@ -597,8 +597,9 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     output = _read_output(top.section("output"), stop.t_end)
     sweep = _sweep_table(top)
     top.finish()
-    return Scenario(name=name, description=description, units=Units(units), cell=cell, growth_zone=growth_zone, wall=wall,
-                    numerics=numerics, stop=stop, output=output, file=path, resolved=top.resolved, sweep=sweep)
+    return Scenario(name=name, description=description, units=Units(units), cell=cell, growth_zone=growth_zone,
+                    wall=wall, numerics=numerics, stop=stop, output=output, file=path, resolved=top.resolved,
+                    sweep=sweep)
 
 
 def _read_top(top: Section) -> tuple[str, str, str]:

@@ -190,7 +190,8 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
     if opts.executor == "local" and opts.scheduler:
         raise SweepError("--scheduler is for the dask executor: give --executor dask or leave --executor out")
     if opts.executor == "dask" and importlib.util.find_spec("distributed") is None:
-        raise SweepError("the dask executor needs the optional package 'distributed': pip install 'tipcli[dask]' (in a checkout: pip install '.[dask]')")
+        raise SweepError("the dask executor needs the optional package 'distributed': pip install 'tipcli[dask]' "
+                         "(in a checkout: pip install '.[dask]')")
     if opts.workers is not None and opts.workers < 1:
         raise SweepError(f"--workers must be at least 1, got {opts.workers}")
     if opts.executor == "local":

@@ -142,6 +142,7 @@ OVERWRITE_HELP = ("Replace an earlier tipcli result in the output folder (defaul
 
 
 PLUGIN_HELP = "A plugin file (.py) that registers profiles or stopping rules (repeatable). It is Python code: it runs."
+PROGRESS_HELP = "Progress display: rich on a terminal, plain lines otherwise (auto), or none."
 TRUST_HELP = ("Import the plugin files the scenario names in 'plugins' (Python code) to check what they "
               "define. Without it they are read, not run, and what they define is not checked.")
 
@@ -154,12 +155,17 @@ BUDGET_HELP = {
 }
 
 
-@app.command(epilog=_examples('tipcli run fucus', 'tipcli run fig9 --set wall.flow_coupling.at_end=0.3 --out runs/fig9-0.3', 'tipcli run root-hair --set "stop.t_end=10 min" --progress plain', 'tipcli run my-cell.toml'))
+@app.command(epilog=_examples('tipcli run fucus',
+                              'tipcli run fig9 --set wall.flow_coupling.at_end=0.3 --out runs/fig9-0.3',
+                              'tipcli run root-hair --set "stop.t_end=10 min" --progress plain',
+                              'tipcli run my-cell.toml'))
 def run(ctx: typer.Context,
         scenario: Path = _scenario_argument(),
-        out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>/)."),
+        out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
+                                           help="Output directory (default runs/<name>/)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-        progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", **_choices("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
+        progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none",
+                                     **_choices("auto", "rich", "plain", "none"), help=PROGRESS_HELP),
         no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG figures."),
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
         accuracy: Optional[float] = typer.Option(None, "--accuracy", min=1e-12, max=0.1, metavar="ERROR",
@@ -168,8 +174,10 @@ def run(ctx: typer.Context,
         max_tries: int = typer.Option(4, "--max-tries", min=1, max=20, metavar="N",
                                       help="With --accuracy: at most this many resolutions are tried."),
         overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
-        max_seconds: Optional[float] = typer.Option(None, "--max-seconds", metavar="SECONDS", help=BUDGET_HELP["seconds"]),
-        max_memory_mb: Optional[float] = typer.Option(None, "--max-memory-mb", metavar="MB", help=BUDGET_HELP["memory"]),
+        max_seconds: Optional[float] = typer.Option(None, "--max-seconds", metavar="SECONDS",
+                                                    help=BUDGET_HELP["seconds"]),
+        max_memory_mb: Optional[float] = typer.Option(None, "--max-memory-mb", metavar="MB",
+                                                      help=BUDGET_HELP["memory"]),
         cross_check: bool = typer.Option(False, "--cross-check", help="Also run the other scheme at a coarse "
                                          "resolution and report how far its tip speed and pole curvature are "
                                          "(a note; a warning beyond 5%)."),
@@ -257,15 +265,19 @@ def explain(scenario: Path = _scenario_argument(),
         typer.echo(f"  not checked: {note}")
 
 
-@app.command(epilog=_examples('tipcli steady fig9', 'tipcli steady root-hair --tip-speed "5 um/min"', 'tipcli steady fig8 --mode full'))
+@app.command(epilog=_examples('tipcli steady fig9', 'tipcli steady root-hair --tip-speed "5 um/min"',
+                              'tipcli steady fig8 --mode full'))
 def steady(scenario: Path = _scenario_argument(),
-           out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-steady/)."),
+           out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
+                                              help="Output directory (default runs/<name>-steady/)."),
            set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
            tip_speed: Optional[str] = typer.Option(None, "--tip-speed", metavar="SPEED",
                                                    help="Tip speed for the implied extensibility, a number or a "
-                                                        "quantity such as '5 um/min' (default: the scenario's, else 1)."),
-           points: int = typer.Option(2001, "--points", metavar="N", help="Grid points of the steady-state iteration (analytic) or of "
-                                                 "the written profile (full)."),
+                                                        "quantity such as '5 um/min' (default: the scenario's, "
+                                                        "else 1)."),
+           points: int = typer.Option(2001, "--points", metavar="N",
+                                      help="Grid points of the steady-state iteration (analytic) or of "
+                                           "the written profile (full)."),
            mode: str = typer.Option("analytic", "--mode", metavar="analytic|full", **_choices("analytic", "full"),
                                            help="analytic: the normal-growth shape of the flow coupling (Eq. 13); "
                                                 "full: the translating shape and tip speed of the whole model with "
@@ -316,21 +328,22 @@ def _print_analytic_steady(result, units: dict) -> None:
                f"{_unit(units, 'speed')}")
 
 
-@app.command(name="accuracy", epilog=_examples('tipcli accuracy steady-convergence --quick', 'tipcli accuracy fucus --t-end 0.5 --target 1e-5'))
+@app.command(name="accuracy", epilog=_examples('tipcli accuracy steady-convergence --quick',
+                                              'tipcli accuracy fucus --t-end 0.5 --target 1e-5'))
 def accuracy_command(
         scenario: Path = _scenario_argument(),
-        out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-accuracy/)."),
+        out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
+                                           help="Output directory (default runs/<name>-accuracy/)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
         quick: bool = typer.Option(False, "--quick", help="A shorter ladder (about a third of the time)."),
-        paper_points: Optional[str] = typer.Option(None, "--paper-points", metavar="N,N,...", help="Ladder of the paper scheme, "
-                                                                                 "e.g. 11,21,41."),
-        spectral_points: Optional[str] = typer.Option(None, "--spectral-points", metavar="N,N,...", help="Ladder of the spectral "
-                                                                                       "scheme, e.g. 7,9,13,17."),
-        tolerances: Optional[str] = typer.Option(None, "--tolerances", metavar="TOL,TOL,...", help="Tolerances of the spectral scheme, "
-                                                                             "e.g. 1e-4,1e-7."),
+        paper_points: Optional[str] = typer.Option(None, "--paper-points", metavar="N,N,...",
+                                                   help="Ladder of the paper scheme, e.g. 11,21,41."),
+        spectral_points: Optional[str] = typer.Option(None, "--spectral-points", metavar="N,N,...",
+                                                      help="Ladder of the spectral scheme, e.g. 7,9,13,17."),
+        tolerances: Optional[str] = typer.Option(None, "--tolerances", metavar="TOL,TOL,...",
+                                                 help="Tolerances of the spectral scheme, e.g. 1e-4,1e-7."),
         t_end: Optional[str] = typer.Option(None, "--t-end", metavar="TIME", help="End time of every run, a number or "
-                                            "a quantity such as '5 min' (default: the "
-                                                                     "scenario's t_end)."),
+                                            "a quantity such as '5 min' (default: the scenario's t_end)."),
         target: float = typer.Option(1e-4, "--target", metavar="ERROR", help="Error the verdict is about."),
         overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
@@ -345,7 +358,8 @@ def accuracy_command(
 
 
 @app.command(name="plugins", epilog=_examples('tipcli plugins', 'tipcli plugins --plugin my_profiles.py'))
-def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
+def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py",
+                                                                help=PLUGIN_HELP)) -> None:
     """List every registered profile and stopping rule with its source and parameters."""
     from rich.console import Console  # only this command prints a table: tipcli --help imports no rich
     from rich.table import Table
@@ -396,11 +410,13 @@ def scenarios(ctx: typer.Context) -> None:
 
 @scenarios_app.command(name="copy", epilog=_examples("tipcli scenarios copy fucus",
                                                      "tipcli scenarios copy fit-cell fit-example"))
-def scenarios_copy(name: str = typer.Argument(..., metavar="NAME", help="A shipped scenario (tipcli scenarios lists them).",
+def scenarios_copy(name: str = typer.Argument(..., metavar="NAME",
+                                              help="A shipped scenario (tipcli scenarios lists them).",
                                               autocompletion=_complete_scenario),
                    folder: Path = typer.Argument(Path("."), metavar="DIR", help="Folder to write the copy into "
                                                  "(made if needed; default: the working directory).")) -> None:
-    """Write an editable copy of a shipped scenario, and the files it needs, into DIR (nothing that exists is replaced)."""
+    """Write an editable copy of a shipped scenario, and the files it needs, into DIR (nothing that exists is
+    replaced)."""
     with _ending():
         written = api.copy_scenario(name, folder)
     typer.echo(f"{written[0]}" + (f" and {len(written) - 1} file(s) it needs" if len(written) > 1 else ""))
@@ -423,7 +439,9 @@ SWEEP_HELP = {
 }
 
 
-@app.command(epilog=_examples('tipcli sweep fig8-sweep --workers 2', 'tipcli sweep fig8 --grid wall.extensibility.center=0,0.2,0.35 --out runs/fig8-grid', 'tipcli sweep fig8-sweep --resume'))
+@app.command(epilog=_examples('tipcli sweep fig8-sweep --workers 2',
+                              'tipcli sweep fig8 --grid wall.extensibility.center=0,0.2,0.35 --out runs/fig8-grid',
+                              'tipcli sweep fig8-sweep --resume'))
 def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
           out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help=SWEEP_HELP["out"]),
           grid: Optional[List[str]] = typer.Option(None, "--grid", metavar="K=v1,v2,...", help=SWEEP_HELP["grid"]),
@@ -440,7 +458,8 @@ def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
           overwrite: bool = typer.Option(False, "--overwrite", help="Rerun every member into an existing sweep "
                                          "folder (default: a new numbered folder beside it)."),
           fail_fast: bool = typer.Option(False, "--fail-fast", help="Cancel the members not started once one fails."),
-          progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none", **_choices("auto", "rich", "plain", "none"), help="Progress display: rich on a terminal, plain lines otherwise (auto), or none."),
+          progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none",
+                                       **_choices("auto", "rich", "plain", "none"), help=PROGRESS_HELP),
           member_figures: bool = typer.Option(False, "--member-figures", help="Draw each member's PNG figures too "
                                               "(default: members write their tables; member_figures = true "
                                               "in the scenario's sweep table asks for them as well)."),
@@ -453,7 +472,8 @@ def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
         outcome = api.parameter_sweep(scenario, grid=grid or [], zipped=zip_ or [], ranges=range_ or [],
                                       samples=random, seed=seed, overrides=set_ or [], out=out, workers=workers,
                                       executor=executor, scheduler=scheduler, resume=resume, fail_fast=fail_fast,
-                                      overwrite=overwrite, plots=False if no_plots else (True if member_figures else None),
+                                      overwrite=overwrite,
+                                      plots=False if no_plots else (True if member_figures else None),
                                       gallery=not no_gallery, progress=progress, plugins=plugin or (),
                                       messages=_messages())
     if outcome.exit_code:
@@ -470,12 +490,15 @@ def movie(run_dir: Path = typer.Argument(..., metavar="RUN_DIR", help="A run fol
     typer.echo(f"movie in {path}")
 
 
-@app.command(epilog=_examples('tipcli anisotropy runs/fig9 runs/nitella --out runs/fig11', 'tipcli anisotropy runs/root-hair --observed cells.csv'))
+@app.command(epilog=_examples('tipcli anisotropy runs/fig9 runs/nitella --out runs/fig11',
+                              'tipcli anisotropy runs/root-hair --observed cells.csv'))
 def anisotropy(run_dirs: List[Path] = typer.Argument(..., metavar="RUN_DIR", help="Run directories "
                                                      "(each with the profile.csv of a finished run)."),
-               observed: Optional[Path] = typer.Option(None, "--observed", metavar="CELLS.csv", help="Observed cells: CSV with "
+               observed: Optional[Path] = typer.Option(None, "--observed", metavar="CELLS.csv",
+                                                       help="Observed cells: CSV with "
                                                        "columns name,S,A, drawn as labelled points."),
-               out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output folder for anisotropy.png, "
+               out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
+                                                  help="Output folder for anisotropy.png, "
                                                   "anisotropy.csv and summary.json (default runs/anisotropy/)."),
                overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Fig. 11: stress anisotropy S against strain-rate anisotropy A along each run's meridian."""
@@ -506,7 +529,8 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
                                                   "Fig. 11: CSV with columns name,S,A (default: the illustrative "
                                                   "example shipped as scenarios/observed/fig11-illustrative.csv)."),
           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
-    """Every figure of Dumais et al. (2006) from the shipped scenarios, each beside what the paper says it shows, the numbers that check it and whether the claim holds (DIR/index.md)."""
+    """Every figure of Dumais et al. (2006) from the shipped scenarios, each beside what the paper says it
+    shows, the numbers that check it and whether the claim holds (DIR/index.md)."""
     with _ending():
         made = api.paper(figure, out=out, quick=quick, observed=observed, overwrite=overwrite, messages=_messages())
     held, figures = made.held, made.figures
@@ -521,18 +545,26 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
         raise typer.Exit(made.exit_code)
 
 
-@app.command(epilog=_examples('tipcli infer my-tip.csv --tip-speed "1.5 um/min" --turgor "0.3 MPa"', 'tipcli infer outline.csv --tip-speed 1 --units nondimensional --out runs/my-tip'))
-def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measured steady outline: CSV with columns r,z, pole first."),
-          tip_speed: str = typer.Option(..., "--tip-speed", metavar="SPEED", help="Steady tip speed U (number, or e.g. '1 um/min')."),
-          turgor: Optional[str] = typer.Option(None, "--turgor", metavar="STRESS", help="Turgor P (default 0.3 MPa; 1 nondimensional)."),
-          wall_thickness: Optional[str] = typer.Option(None, "--wall-thickness", metavar="LENGTH", help="Wall thickness delta "
+@app.command(epilog=_examples('tipcli infer my-tip.csv --tip-speed "1.5 um/min" --turgor "0.3 MPa"',
+                              'tipcli infer outline.csv --tip-speed 1 --units nondimensional --out runs/my-tip'))
+def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv",
+                                         help="Measured steady outline: CSV with columns r,z, pole first."),
+          tip_speed: str = typer.Option(..., "--tip-speed", metavar="SPEED",
+                                        help="Steady tip speed U (number, or e.g. '1 um/min')."),
+          turgor: Optional[str] = typer.Option(None, "--turgor", metavar="STRESS",
+                                               help="Turgor P (default 0.3 MPa; 1 nondimensional)."),
+          wall_thickness: Optional[str] = typer.Option(None, "--wall-thickness", metavar="LENGTH",
+                                                       help="Wall thickness delta "
                                                        "(default 0.2 um; 0.5 nondimensional)."),
-          growth_length: Optional[str] = typer.Option(None, "--growth-length", metavar="LENGTH", help="Growth zone arc length s_N "
+          growth_length: Optional[str] = typer.Option(None, "--growth-length", metavar="LENGTH",
+                                                      help="Growth zone arc length s_N "
                                                       "(default: where the fitted outline comes within 0.25 deg "
                                                       "of parallel to the axis)."),
-          yield_fraction: float = typer.Option(0.5, "--yield-fraction", metavar="F", help="Yield stress as a fraction of the "
+          yield_fraction: float = typer.Option(0.5, "--yield-fraction", metavar="F",
+                                               help="Yield stress as a fraction of the "
                                                "smallest effective stress on the growth zone, 0 <= F < 1."),
-          smoothing: str = typer.Option("auto", "--smoothing", metavar="auto|gcv|LENGTH", help="Smoothing length of the spline fit (length "
+          smoothing: str = typer.Option("auto", "--smoothing", metavar="auto|gcv|LENGTH",
+                                        help="Smoothing length of the spline fit (length "
                                         "units), 'gcv', or 'auto' (GCV, then more smoothing until the curvature "
                                         "noise is at most 1% of 1/R)."),
           units: str = typer.Option("um-MPa-min", "--units", metavar="um-MPa-min|nondimensional",
@@ -545,7 +577,8 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv", help="Measu
           table_points: int = typer.Option(201, "--table-points", metavar="N", help="Rows of the profile tables."),
           t_end: Optional[str] = typer.Option(None, "--t-end", help="stop.t_end of the scenario (default: the "
                                               "time to advance 3 growth lengths)."),
-          name: Optional[str] = typer.Option(None, "--name", metavar="NAME", help="Scenario name (default <outline>-inferred)."),
+          name: Optional[str] = typer.Option(None, "--name", metavar="NAME",
+                                             help="Scenario name (default <outline>-inferred)."),
           time: Optional[str] = typer.Option(None, "--time", metavar="T", help="For an outline file with a t column "
                                              "(a run's outline.csv): the time of the outline to use."),
           out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default "
@@ -586,8 +619,11 @@ FIT_HELP = {
 }
 
 
-@app.command(epilog=_examples('tipcli scenarios copy fit-cell fit', 'cd fit', 'tipcli fit cell.toml --data obs.csv --free wall.extensibility.width=0.2:1 --free wall.flow_coupling=0.1:0.9',
-                              'tipcli fit cell.toml --data obs.csv --tip-speed speeds.csv --free cell.turgor=0.1:1 --starts 4 --workers 2'))
+@app.command(epilog=_examples('tipcli scenarios copy fit-cell fit', 'cd fit',
+                              'tipcli fit cell.toml --data obs.csv --free wall.extensibility.width=0.2:1 '
+                              '--free wall.flow_coupling=0.1:0.9',
+                              'tipcli fit cell.toml --data obs.csv --tip-speed speeds.csv --free cell.turgor=0.1:1 '
+                              '--starts 4 --workers 2'))
 def fit(ctx: typer.Context,
         scenario: Path = _scenario_argument("Scenario TOML file (the model), or the name of a shipped scenario."),
         data: Path = typer.Option(..., "--data", metavar="OBS.csv", help=FIT_HELP["data"]),
@@ -604,9 +640,11 @@ def fit(ctx: typer.Context,
         executor: Optional[str] = typer.Option(None, "--executor", metavar="local|dask", **_choices("local", "dask"),
                                                help=SWEEP_HELP["executor"]),
         scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", help=SWEEP_HELP["scheduler"]),
-        out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR", help="Output directory (default runs/<name>-fit/)."),
+        out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
+                                           help="Output directory (default runs/<name>-fit/)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-        progress: str = typer.Option("auto", "--progress", metavar="auto|plain|none", **_choices("auto", "rich", "plain", "none"),
+        progress: str = typer.Option("auto", "--progress", metavar="auto|plain|none",
+                                     **_choices("auto", "rich", "plain", "none"),
                                      help="Progress: one line per iteration on stderr (auto, plain), or none."),
         no_plots: bool = typer.Option(False, "--no-plots", help="Skip fit.png."),
         plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
@@ -665,8 +703,11 @@ OUTLINE_HELP = {
 
 
 @app.command(epilog=_examples('tipcli outline micrographs/ --pixel-size 0.1um --interval 10s',
-                              'tipcli outline stack.tif --pixel-size "0.16 um" --interval "30 s" --start "2 min" --out runs/cell-1',
-                              'tipcli scenarios copy fit-cell fit', 'tipcli outline fit/micrographs --units nondimensional --pixel-size 0.04 --interval 0.05 --start 0.05',
+                              'tipcli outline stack.tif --pixel-size "0.16 um" --interval "30 s" --start "2 min" '
+                              '--out runs/cell-1',
+                              'tipcli scenarios copy fit-cell fit',
+                              'tipcli outline fit/micrographs --units nondimensional --pixel-size 0.04 --interval 0.05 '
+                              '--start 0.05',
                               'tipcli outline --contour tip-xy.csv --pixel-size 0.1um --interval 10s'))
 def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES", help=OUTLINE_HELP["images"]),
             pixel_size: Optional[str] = typer.Option(None, "--pixel-size", metavar="LENGTH",
@@ -682,7 +723,8 @@ def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES"
             spacing: float = typer.Option(2.0, "--spacing", metavar="PIXELS", help=OUTLINE_HELP["spacing"]),
             depth: Optional[str] = typer.Option(None, "--depth", metavar="LENGTH", help=OUTLINE_HELP["depth"]),
             invert: bool = typer.Option(False, "--invert", help=OUTLINE_HELP["invert"]),
-            contrast: str = typer.Option("auto", "--contrast", metavar="auto|bright-wall|dark-wall|bright-cell|dark-cell",
+            contrast: str = typer.Option("auto", "--contrast",
+                                         metavar="auto|bright-wall|dark-wall|bright-cell|dark-cell",
                                          **_choices("auto", "bright-wall", "dark-wall", "bright-cell", "dark-cell"),
                                          help=OUTLINE_HELP["contrast"]),
             contour: Optional[Path] = typer.Option(None, "--contour", metavar="FILE", help=OUTLINE_HELP["contour"]),
@@ -692,7 +734,9 @@ def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES"
                                                "speeds.csv, frames.csv, summary.json and overlays/ (default "
                                                "runs/<name>-outline/)."),
             overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
-    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of micrographs (a wall line or a filled cell, found automatically) or of contours traced elsewhere, in the format fit and infer read; an overlay PNG per frame for checking by eye."""
+    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of
+    micrographs (a wall line or a filled cell, found automatically) or of contours traced elsewhere, in the
+    format fit and infer read; an overlay PNG per frame for checking by eye."""
     with _ending():
         series = api.outline(images or [], pixel_size=pixel_size, interval=interval, start=start, units=units, tip=tip,
                              spacing=spacing, depth=depth, invert=invert, contrast=contrast, contour=contour,

@@ -215,10 +215,9 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
 
 
 def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins, provenance) -> "SweepOutcome":
-    from .display import Counts, make_sweep_progress
-    from .execute import SweepExecutor, Task, default_workers, run_tasks
-    from ..output.columns import sweep_units
-    from .report import print_table, write_gallery, write_summary_csv
+    """The sweep in its claimed ``folder``: the plan, the members' records, the members run, the
+    report; each stage a function below."""
+    from .display import make_sweep_progress
 
     out_dir = folder.path
     for note in folder.notes:
@@ -234,90 +233,143 @@ def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins,
         if duplicates:
             _say(f"note: {duplicates} member{'s' * (duplicates != 1)} resolved to the same values as an "
                  "earlier one and will not run twice")
-        records: dict[str, dict] = {}
-        tasks: list[Task] = []
-        skipped = 0
-        for m in members:
-            if m.error:
-                records[m.id] = empty_record("failed", m.error)
-            elif opts.resume and is_complete(members_dir / m.id):
-                records[m.id] = read_member(members_dir / m.id)
-                skipped += 1
-            else:
-                tasks.append(Task(m, (members_dir / m.id).resolve()))
-        if opts.resume:
-            _say(f"resuming: {skipped} of {len(members)} members complete, {len(tasks)} to run")
-        counts = Counts(total=len(members), skipped=skipped, started=time.perf_counter())
-        counts.failed = counts.invalid = sum(1 for m in members if m.error)
-        if opts.fail_fast and counts.failed:
-            for t in tasks:
-                records[t.member.id] = empty_record("cancelled", "not run: an earlier member failed (--fail-fast)")
-            counts.cancelled, tasks = len(tasks), []
-        display = make_sweep_progress(opts.progress)
-        last_write = [0.0]
-
-        def save(force: bool = False) -> None:
-            now = time.perf_counter()
-            if force or now - last_write[0] >= SUMMARY_EVERY:
-                last_write[0] = now
-                write_summary_csv(out_dir / "summary.csv", members, records, keys, sweep_units(base))
-
-        def on_done(member: Member, record: dict, running: int) -> None:
-            records[member.id] = record
-            counts.running = running
-            status = record["status"]
-            if status in OK_STATUSES:
-                counts.done += 1
-            elif status == "cancelled":
-                counts.cancelled += 1
-            else:
-                counts.failed += 1
-            display.member_done(counts, member, record)
-            save()
-
-        def on_tick(running: int) -> None:
-            counts.running = running
-            display.tick(counts)
-
-        interrupted = False
-        save(force=True)
-        run_seconds = run_cpu = 0.0
-        # No more worker processes than members to run.
-        workers = min(opts.workers or default_workers(), max(1, len(tasks)))
-        figures = member_figures(opts, base)
-        pool = SweepExecutor(opts.executor, workers, opts.scheduler, figures=figures)
-        if tasks:
-            with pool:
-                start = counts.started = time.perf_counter()  # the members phase starts once the pool is up
-                cpu_start = time.process_time()
-                if opts.gallery:
-                    _import_for_gallery()
-                display.start(counts, base.name, pool.description)
-                try:
-                    run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, figures, opts.fail_fast,
-                              on_done, on_tick, plugins=plugins, provenance=record)
-                except KeyboardInterrupt:
-                    interrupted = counts.interrupted = True
-                    pool.abort()
-                finally:
-                    run_seconds, run_cpu = time.perf_counter() - start, time.process_time() - cpu_start
-                    counts.running = 0
-                    display.end(counts)
+        records, tasks, skipped = _first_records(opts, members, members_dir)
+        counts, tasks = _first_counts(opts, members, tasks, records, skipped)
+        tally = _Tally(out_dir / "summary.csv", members, records, keys, base, counts,
+                       make_sweep_progress(opts.progress))
+        tally.save(force=True)
+        interrupted, run_seconds, run_cpu = _run_members(opts, base, tasks, tally, plugins, record)
         reconcile(tasks, records)
-        save(force=True)
-        if interrupted:
-            left = sum(1 for t in tasks if records[t.member.id]["status"] not in OK_STATUSES)
-            _say(f"interrupted: {len(tasks) - left} of {len(tasks)} members finished; {left} to run with --resume")
-        print_table(members, records, keys)
-        if opts.gallery and not interrupted:
-            try:
-                write_gallery(out_dir / "gallery.png", members, records, keys, members_dir, base.name)
-            except Exception as exc:  # a figure problem must not hide the results
-                _say(f"warning: gallery.png not written: {type(exc).__name__}: {exc}")
-        bad = sum(1 for r in records.values() if r["status"] not in OK_STATUSES)
-        _say(f"{len(members) - bad} of {len(members)} members ok" + (f", {bad} not" if bad else ""))
-        _say(f"results in {out_dir}")
+        tally.save(force=True)
+        bad = _report(opts, out_dir, members, records, keys, tasks, base.name, interrupted)
         folder.mark_written("interrupted" if interrupted else ("failed" if bad else "completed"))
     code = EXIT_INTERRUPTED if interrupted else (EXIT_FAILED if bad else EXIT_OK)
     return SweepOutcome(out_dir=out_dir, members=members, records=records, skipped=skipped, exit_code=code,
                         run_seconds=run_seconds, run_cpu_seconds=run_cpu)
+
+
+def _first_records(opts: SweepOptions, members: list, members_dir: Path) -> tuple[dict, list, int]:
+    """The records known before any member runs (a member whose values did not load: failed; with
+    --resume, a complete member read back) and the tasks of the others: (records, tasks, skipped)."""
+    from .execute import Task
+
+    records: dict[str, dict] = {}
+    tasks: list[Task] = []
+    skipped = 0
+    for m in members:
+        if m.error:
+            records[m.id] = empty_record("failed", m.error)
+        elif opts.resume and is_complete(members_dir / m.id):
+            records[m.id] = read_member(members_dir / m.id)
+            skipped += 1
+        else:
+            tasks.append(Task(m, (members_dir / m.id).resolve()))
+    if opts.resume:
+        _say(f"resuming: {skipped} of {len(members)} members complete, {len(tasks)} to run")
+    return records, tasks, skipped
+
+
+def _first_counts(opts: SweepOptions, members: list, tasks: list, records: dict, skipped: int) -> tuple:
+    """The counts before the run, and the tasks left to run: with --fail-fast, none once a
+    member has failed to load (each is recorded as cancelled)."""
+    from .display import Counts
+
+    counts = Counts(total=len(members), skipped=skipped, started=time.perf_counter())
+    counts.failed = counts.invalid = sum(1 for m in members if m.error)
+    if opts.fail_fast and counts.failed:
+        for t in tasks:
+            records[t.member.id] = empty_record("cancelled", "not run: an earlier member failed (--fail-fast)")
+        counts.cancelled, tasks = len(tasks), []
+    return counts, tasks
+
+
+class _Tally:
+    """The members' records and counts as they finish: the progress display is told, and
+    summary.csv rewritten (at most every SUMMARY_EVERY seconds unless forced)."""
+
+    def __init__(self, path: Path, members: list, records: dict, keys: list, base, counts, display):
+        self.path, self.members, self.records, self.keys, self.base = path, members, records, keys, base
+        self.counts, self.display = counts, display
+        self.last_write = 0.0
+
+    def save(self, force: bool = False) -> None:
+        from ..output.columns import sweep_units
+        from .report import write_summary_csv
+
+        now = time.perf_counter()
+        if force or now - self.last_write >= SUMMARY_EVERY:
+            self.last_write = now
+            write_summary_csv(self.path, self.members, self.records, self.keys, sweep_units(self.base))
+
+    def on_done(self, member: Member, record: dict, running: int) -> None:
+        counts = self.counts
+        self.records[member.id] = record
+        counts.running = running
+        status = record["status"]
+        if status in OK_STATUSES:
+            counts.done += 1
+        elif status == "cancelled":
+            counts.cancelled += 1
+        else:
+            counts.failed += 1
+        self.display.member_done(counts, member, record)
+        self.save()
+
+    def on_tick(self, running: int) -> None:
+        self.counts.running = running
+        self.display.tick(self.counts)
+
+
+def _run_members(opts: SweepOptions, base, tasks: list, tally: _Tally, plugins: list,
+                 record: dict) -> tuple[bool, float, float]:
+    """Run ``tasks`` on the sweep's executor (no more workers than tasks); returns (interrupted,
+    wall seconds, CPU seconds of this process) of the members phase."""
+    from .execute import SweepExecutor, default_workers, run_tasks
+
+    counts, display = tally.counts, tally.display
+    interrupted = False
+    run_seconds = run_cpu = 0.0
+    # No more worker processes than members to run.
+    workers = min(opts.workers or default_workers(), max(1, len(tasks)))
+    figures = member_figures(opts, base)
+    pool = SweepExecutor(opts.executor, workers, opts.scheduler, figures=figures)
+    if not tasks:
+        return interrupted, run_seconds, run_cpu
+    with pool:
+        start = counts.started = time.perf_counter()  # the members phase starts once the pool is up
+        cpu_start = time.process_time()
+        if opts.gallery:
+            _import_for_gallery()
+        display.start(counts, base.name, pool.description)
+        try:
+            run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, figures, opts.fail_fast,
+                      tally.on_done, tally.on_tick, plugins=plugins, provenance=record)
+        except KeyboardInterrupt:
+            interrupted = counts.interrupted = True
+            pool.abort()
+        finally:
+            run_seconds, run_cpu = time.perf_counter() - start, time.process_time() - cpu_start
+            counts.running = 0
+            display.end(counts)
+    return interrupted, run_seconds, run_cpu
+
+
+def _report(opts: SweepOptions, out_dir: Path, members: list, records: dict, keys: list, tasks: list, name: str,
+            interrupted: bool) -> int:
+    """The table of members, gallery.png (unless interrupted) and the closing lines; returns how
+    many members are not ok."""
+    from .report import print_table, write_gallery
+
+    if interrupted:
+        left = sum(1 for t in tasks if records[t.member.id]["status"] not in OK_STATUSES)
+        _say(f"interrupted: {len(tasks) - left} of {len(tasks)} members finished; {left} to run with --resume")
+    print_table(members, records, keys)
+    if opts.gallery and not interrupted:
+        try:
+            write_gallery(out_dir / "gallery.png", members, records, keys, out_dir / "members", name)
+        except Exception as exc:  # a figure problem must not hide the results
+            _say(f"warning: gallery.png not written: {type(exc).__name__}: {exc}")
+    bad = sum(1 for r in records.values() if r["status"] not in OK_STATUSES)
+    _say(f"{len(members) - bad} of {len(members)} members ok" + (f", {bad} not" if bad else ""))
+    _say(f"results in {out_dir}")
+    return bad

@@ -415,8 +415,7 @@ def scenarios_copy(name: str = typer.Argument(..., metavar="NAME",
                                               autocompletion=_complete_scenario),
                    folder: Path = typer.Argument(Path("."), metavar="DIR", help="Folder to write the copy into "
                                                  "(made if needed; default: the working directory).")) -> None:
-    """Write an editable copy of a shipped scenario, and the files it needs, into DIR (nothing that exists is
-    replaced)."""
+    """Write an editable copy of a shipped scenario, and the files it needs, into DIR (nothing that exists is replaced)."""  # noqa: E501 - typer shows a docstring's line breaks in the list of commands
     with _ending():
         written = api.copy_scenario(name, folder)
     typer.echo(f"{written[0]}" + (f" and {len(written) - 1} file(s) it needs" if len(written) > 1 else ""))
@@ -529,8 +528,7 @@ def paper(figure: Optional[List[str]] = typer.Option(None, "--figure", "-f", met
                                                   "Fig. 11: CSV with columns name,S,A (default: the illustrative "
                                                   "example shipped as scenarios/observed/fig11-illustrative.csv)."),
           overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
-    """Every figure of Dumais et al. (2006) from the shipped scenarios, each beside what the paper says it
-    shows, the numbers that check it and whether the claim holds (DIR/index.md)."""
+    """Every figure of Dumais et al. (2006) from the shipped scenarios, each beside what the paper says it shows, the numbers that check it and whether the claim holds (DIR/index.md)."""  # noqa: E501 - typer shows a docstring's line breaks in the list of commands
     with _ending():
         made = api.paper(figure, out=out, quick=quick, observed=observed, overwrite=overwrite, messages=_messages())
     held, figures = made.held, made.figures
@@ -734,9 +732,7 @@ def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES"
                                                "speeds.csv, frames.csv, summary.json and overlays/ (default "
                                                "runs/<name>-outline/)."),
             overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
-    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of
-    micrographs (a wall line or a filled cell, found automatically) or of contours traced elsewhere, in the
-    format fit and infer read; an overlay PNG per frame for checking by eye."""
+    """Meridian outlines (r, z from the pole, both sides averaged) and tip speeds from a time series of micrographs (a wall line or a filled cell, found automatically) or of contours traced elsewhere, in the format fit and infer read; an overlay PNG per frame for checking by eye."""  # noqa: E501 - typer shows a docstring's line breaks in the list of commands
     with _ending():
         series = api.outline(images or [], pixel_size=pixel_size, interval=interval, start=start, units=units, tip=tip,
                              spacing=spacing, depth=depth, invert=invert, contrast=contrast, contour=contour,

@@ -14,4 +14,5 @@ def test_ruff_finds_nothing():
     done = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "--output-format", "concise",
                            "--config", str(ROOT / "pyproject.toml"), "tipcli", "plugins"],
                           cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, f"ruff check tipcli plugins found problems:\n{done.stdout}{done.stderr}"
+    if done.returncode != 0:
+        pytest.fail(f"ruff check tipcli plugins found problems:\n{done.stdout}{done.stderr}", pytrace=False)

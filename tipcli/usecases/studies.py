@@ -1,21 +1,19 @@
 """The studies made of many runs: the work-precision study (``tipcli accuracy``), a parameter
-sweep, a fit to observed outlines and the paper's figures."""
+sweep and a fit to observed outlines (the paper's figures: ``tipcli.paper.command``)."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional, Sequence, Union
 
 from .. import accuracy as acc
 from .. import fitting
-from ..analysis.anisotropy import AnisotropyError, read_observations
 from ..errors import EXIT_NUMERICAL, CommandError, Interrupted
-from ..paper import Settings, normalize_ids, write_paper
 from ..sweep import SweepError
 from ..sweep.command import SweepOptions, run_sweep
 from ..sweep.design import toml_value
-from .common import (Messages, given_overrides, Overrides, PathLike, claimed, load_checked, load_plugins, messages_or_quiet,
-                     override_list, quantity, scenario_file, write_into)
+from .common import (Messages, given_overrides, Overrides, PathLike, claimed, load_checked, load_plugins,
+                     messages_or_quiet, override_list, quantity, scenario_file, write_into)
 
 Ladder = Union[str, Sequence[float], None]
 
@@ -35,10 +33,49 @@ def work_precision(scenario, overrides: Overrides = None, *, quick: bool = False
                    spectral_points: Ladder = None, tolerances: Ladder = None, t_end=None, target: float = 1e-4,
                    out=None, overwrite: bool = False, plugins=(), messages: Optional[Messages] = None, log=None,
                    **old):
-    """A work-precision study of both schemes (tipcli.accuracy.Study: rows, reference, report;
-    ``written``: its folder). ``t_end``: a number or a quantity ("5 min"). ``out``: also write
-    accuracy.csv and accuracy.png there ("default": runs/<name>-accuracy/). ``log``: where the
-    study's progress goes (default: ``messages.out``)."""
+    """A work-precision study of both schemes (``tipcli accuracy``).
+
+    Parameters
+    ----------
+    scenario : str, Path, Mapping or Scenario
+        The scenario, as ``load`` takes it.
+    overrides : Mapping or sequence of str, optional
+        Dotted keys changed, as ``--set`` takes them; ``set=`` is the old spelling, still taken.
+    quick : bool, optional
+        The short ladders (a few runs each).
+    paper_points : str or sequence of int, optional
+        The paper scheme's ladder of points ("11,21,41").
+    spectral_points : str or sequence of int, optional
+        The spectral scheme's ladder of points.
+    tolerances : str or sequence of float, optional
+        The spectral scheme's ladder of tolerances (dimensionless).
+    t_end : float or str, optional
+        The end time: a number in the scenario's unit of time or a quantity ("5 min").
+    target : float, optional
+        The relative rms curvature error the report asks what it costs to reach.
+    out : str or Path, optional
+        Also write accuracy.csv and accuracy.png there ("default": runs/<name>-accuracy/).
+    overwrite : bool, optional
+        Replace an earlier result in ``out``.
+    plugins : sequence of str or Path, optional
+        Plugin files to load first (they run Python code).
+    messages : Messages, optional
+        Where notes, warnings and the report's lines go.
+    log : callable, optional
+        Where the study's progress goes (default: ``messages.out``).
+
+    Returns
+    -------
+    tipcli.accuracy.Study
+        Its rows, reference and report; ``written``: its folder (or None).
+
+    Raises
+    ------
+    ScenarioError
+        For an invalid scenario.
+    CommandError
+        For a ladder or end time it cannot read, or a study that fails.
+    """
     messages = messages_or_quiet(messages)
     load_plugins(plugins, messages)
     wanted = override_list(given_overrides(overrides, old, "work_precision"))
@@ -93,13 +130,72 @@ def parameter_sweep(scenario, *, grid=None, zipped=None, ranges=None, samples: O
                     resume: bool = False, fail_fast: bool = False, overwrite: bool = False,
                     plots: Optional[bool] = None, gallery: bool = True, progress: str = "none", plugins=(),
                     messages: Optional[Messages] = None, **old):
-    """Run a parameter sweep (tipcli.sweep.command.SweepOutcome: its folder, members, records and
-    ``exit_code``).
+    """Run a parameter sweep (``tipcli sweep``).
 
-    ``grid``/``zipped``: dotted key -> values (or "K=v1,v2" strings), as ``--grid``/``--zip``;
-    ``ranges`` ("K=lo:hi") with ``samples`` random members; without any, the scenario's own
-    ``[sweep]`` table. ``plots``: each member's PNGs (None: the ``[sweep]`` table's
-    ``member_figures``, false by default); ``gallery``: the sweep's gallery.png.
+    Without ``grid``, ``zipped`` or ``ranges`` the scenario's own ``[sweep]`` table is swept.
+    Values are in the scenario's units.
+
+    Parameters
+    ----------
+    scenario : str or Path
+        A scenario file, or a shipped scenario's name.
+    grid : Mapping or sequence of str, optional
+        Dotted key -> values (or "K=v1,v2" strings), every combination, as ``--grid``.
+    zipped : Mapping or sequence of str, optional
+        Dotted key -> values taken together, as ``--zip``.
+    ranges : Mapping or sequence of str, optional
+        "K=lo:hi" ranges sampled at random.
+    samples : int, optional
+        How many random members ``ranges`` makes.
+    seed : int, optional
+        The random seed of ``ranges``.
+    overrides : Mapping or sequence of str, optional
+        Dotted keys changed in every member; ``set=`` is the old spelling, still taken.
+    out : str or Path, optional
+        The sweep's folder (default: runs/<name>-sweep/).
+    workers : int, optional
+        How many members run at once.
+    executor : {"local", "dask"}, optional
+        Where the members run (default: "dask" with a ``scheduler``, else "local").
+    scheduler : str, optional
+        A dask scheduler's address.
+    resume : bool, optional
+        Skip the members whose results in ``out`` are complete.
+    fail_fast : bool, optional
+        Cancel the members not started once one fails.
+    overwrite : bool, optional
+        Replace an earlier sweep in ``out``.
+    plots : bool, optional
+        Each member's PNGs (None: the ``[sweep]`` table's ``member_figures``, false by default).
+    gallery : bool, optional
+        The sweep's gallery.png.
+    progress : {"none", "auto", "rich", "plain"}, optional
+        How the sweep's progress is shown.
+    plugins : sequence of str or Path, optional
+        Plugin files every member loads (they run Python code).
+    messages : Messages, optional
+        Where warnings go.
+
+    Returns
+    -------
+    tipcli.sweep.command.SweepOutcome
+        Its folder, members, records and ``exit_code``.
+
+    Raises
+    ------
+    ScenarioError
+        For a scenario that cannot be found.
+    CommandError
+        For a sweep refused (axes, folder, executor).
+    Interrupted
+        For Ctrl-C.
+
+    Examples
+    --------
+    >>> import tipcli
+    >>> outcome = tipcli.parameter_sweep("fucus", grid={"wall.flow_coupling": [0.3, 0.5]},
+    ...                                  overrides={"stop.t_end": 0.5}, out="runs/fucus-sweep")
+    >>> outcome.exit_code
     """
     messages = messages_or_quiet(messages)
     load_plugins((), messages)  # installed plugins: the scenario is read here before the workers read it
@@ -135,7 +231,8 @@ def _fit_progress(messages: Messages, starts: int, quiet: bool):
 
     def on_start_done(i, record):
         if not quiet and starts > 1:
-            state = "failed: " + record.get("message", "") if record.get("x") is None else f"misfit {record['cost']:.6g}"
+            state = ("failed: " + record.get("message", "") if record.get("x") is None
+                     else f"misfit {record['cost']:.6g}")
             messages.err(f"  start {i + 1}/{starts}: {state} ({record.get('runs', 0)} runs)")
 
     return on_iteration, on_start_done
@@ -173,15 +270,72 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
         executor: Optional[str] = None, scheduler: Optional[str] = None, sigma=None, speed_sigma=None,
         out: Optional[PathLike] = None, overwrite: bool = False, plots: bool = True, progress: str = "none",
         plugins=(), messages: Optional[Messages] = None, figures=None, **old):
-    """Fit scenario keys to observed outlines at several times (tipcli.fitting.FitResult).
+    """Fit scenario keys to observed outlines at several times (``tipcli fit``).
 
-    ``free``: {"wall.flow_coupling": (0.1, 0.9)} or ["wall.flow_coupling=0.1:0.9"] (bounds in
-    the scenario's units; the start is the scenario's value). ``data``: CSV t,r,z[,sigma];
-    ``tip_speeds``: CSV t,speed[,sigma]; ``sigma``/``speed_sigma``: numbers or quantities.
-    ``out``: also write fit.json, fit.csv, residuals.csv, scenario.toml and fit.png there
-    ("default": runs/<name>-fit/; see docs/fitting.md). ``progress``: "none" or a line per
-    iteration on ``messages.err``. ``figures``: a figure sink (``FigureSink``); where it is enabled,
-    fit.png is drawn by a process forked before the fit (it imports matplotlib meanwhile).
+    Parameters
+    ----------
+    scenario : str, Path, Mapping or Scenario
+        The scenario, as ``load`` takes it.
+    data : str or Path
+        The observed outlines: a CSV of t,r,z[,sigma] (the scenario's units).
+    free : Mapping or sequence of str
+        The keys fitted and their bounds, in the scenario's units: {"wall.flow_coupling": (0.1,
+        0.9)} or ["wall.flow_coupling=0.1:0.9"]; the start is the scenario's value.
+    overrides : Mapping or sequence of str, optional
+        Dotted keys changed, as ``--set`` takes them; ``set=`` is the old spelling, still taken.
+    tip_speeds : str or Path, optional
+        Observed tip speeds: a CSV of t,speed[,sigma].
+    align : {"shift", "none"}, optional
+        How the runs' outlines are aligned with the observed ones.
+    starts : int, optional
+        How many starts (the first is the scenario's values).
+    seed : int, optional
+        The random seed of the other starts.
+    workers : int, optional
+        How many runs at once (at least 1).
+    executor : {"local", "dask"}, optional
+        Where the runs go (default: "dask" with a ``scheduler``, else "local").
+    scheduler : str, optional
+        A dask scheduler's address.
+    sigma : float or str, optional
+        The outline points' standard error: a length (a number, or a quantity "0.1 um").
+    speed_sigma : float or str, optional
+        The tip speeds' standard error: a speed.
+    out : str or Path, optional
+        Also write fit.json, fit.csv, residuals.csv, scenario.toml and fit.png there
+        ("default": runs/<name>-fit/; see docs/fitting.md).
+    overwrite : bool, optional
+        Replace an earlier result in ``out``.
+    plots : bool, optional
+        With ``out``, also fit.png.
+    progress : str, optional
+        "none", or a line per iteration on ``messages.err``.
+    plugins : sequence of str or Path, optional
+        Plugin files to load first (they run Python code).
+    messages : Messages, optional
+        Where notes and progress go.
+    figures : FigureSink, optional
+        A figure sink; where it is enabled, fit.png is drawn by a process forked before the fit
+        (it imports matplotlib meanwhile).
+
+    Returns
+    -------
+    tipcli.fitting.FitResult
+        The fitted values, their intervals and misfit; ``written``: its folder (or None).
+
+    Raises
+    ------
+    ScenarioError
+        For an invalid scenario.
+    CommandError
+        For input refused, an executor that cannot start, or a run that fails (exit code 3).
+    Interrupted
+        For Ctrl-C (nothing is written).
+
+    Examples
+    --------
+    >>> import tipcli
+    >>> fitted = tipcli.fit("fucus", "obs.csv", {"wall.flow_coupling": (0.1, 0.9)})
     """
     messages = messages_or_quiet(messages)
     wanted = override_list(given_overrides(overrides, old, "fit"))
@@ -213,55 +367,3 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
                 process.close()
         result.problems = list(folder.problems)
     return result
-
-
-@dataclass
-class Paper:
-    """The paper's figures made: ``figures`` (each with ``id``, ``holds``, ``error``), the folder
-    ``written`` (index.md, paper.json, each figure's PNG and CSV tables)."""
-
-    figures: list
-    written: Path
-    problems: list = field(default_factory=list)
-
-    @property
-    def held(self) -> list:
-        return [f for f in self.figures if f.holds]
-
-    @property
-    def exit_code(self) -> int:
-        """3 when a figure could not be made, else 0."""
-        return EXIT_NUMERICAL if any(f.error for f in self.figures) else 0
-
-
-def paper(figures: Optional[Sequence[str]] = None, *, out=None, quick: bool = False,
-          observed: Optional[PathLike] = None, overwrite: bool = False,
-          messages: Optional[Messages] = None) -> Paper:
-    """Every figure of Dumais et al. (2006) (or those of ``figures``: "5", "8", "10A", ...) from
-    the shipped scenarios, with the checks of the paper's claims, written into ``out``
-    (default runs/paper/)."""
-    messages = messages_or_quiet(messages)
-    try:
-        ids = normalize_ids(figures)
-    except ValueError as exc:
-        raise CommandError(f"--figure: {exc}") from None
-    if observed is not None:
-        try:
-            read_observations(Path(observed))
-        except AnisotropyError as exc:
-            raise CommandError(f"--observed: {exc}") from None
-    settings = Settings(quick=quick)
-    made: list = []
-
-    def write(folder):
-        made.extend(write_paper(folder, ids, settings, Path(observed) if observed else None, log=messages.err)[1])
-
-    try:
-        messages.err(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}")
-        with claimed(None if out in (None, "default") else out, Path("runs") / "paper", "paper", overwrite) as folder:
-            written = write_into(folder, write, messages)
-    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept
-        if isinstance(exc, Interrupted):
-            raise
-        raise Interrupted("interrupted; nothing was written") from None
-    return Paper(figures=made, written=written, problems=list(folder.problems))

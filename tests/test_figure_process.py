@@ -149,10 +149,10 @@ def test_only_a_run_that_draws_figures_forks_early():
     assert not draws_figures(["sweep", "run"])  # "run" is not the command here
 
 
-def test_numpy_is_imported_before_the_fork_only_for_a_run_that_draws_figures():
-    """The figure process inherits NumPy from the entry point (imported once for both); every
-    other command starts as light as before, and so does a run whose environment asks for BLAS
-    threads (NumPy would start them as it loads, and a fork copies no thread)."""
+def test_the_entry_point_imports_no_numpy_before_the_fork():
+    """Each process imports NumPy itself: the entry point forks the figure process (for a run
+    that draws figures) with only the standard library and tipcli's light helpers loaded, whatever
+    the environment asks of the BLAS threads."""
     code = ("import sys\nfrom tipcli.launch import early_figure_process\n"
             "from tipcli.processes import one_blas_thread_unless_set\n"
             "one_blas_thread_unless_set()\n"
@@ -163,7 +163,7 @@ def test_numpy_is_imported_before_the_fork_only_for_a_run_that_draws_figures():
     quiet = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
                                                               "MKL_NUM_THREADS")}
     cases = ((["check", "a.toml"], {}, "False False"), (["run", "a.toml", "--no-plots"], {}, "False False"),
-             (["run", "a.toml"], {}, f"{forks} {forks}"),
+             (["run", "a.toml"], {}, f"{forks} False"),
              (["run", "a.toml"], {"OPENBLAS_NUM_THREADS": "2"}, f"{forks} False"))
     for args, blas, expected in cases:
         res = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120,

@@ -285,40 +285,39 @@ def _refuse(sc, work: WorkEstimate, memory_budget: Optional[int]) -> None:
     from .errors import ScenarioError
 
     rules = {r.get("rule") for r in sc.stop.rules}
-    if work.records > MAX_RECORDS:
-        raise ScenarioError(sc.file, "output.every",
-                            f"output.every = {sc.output.every:g} asks for {work.records:.3g} recorded times up to "
-                            f"t_end = {sc.stop.t_end:g} (at most {MAX_RECORDS:g}); every step also lands on "
-                            f"each of them")
     bounded = bool(rules & {"max-steps", "wall-clock"}) or sc.numerics.max_seconds is not None
-    if work.steps is not None and work.steps > MAX_STEPS and not bounded:
-        raise ScenarioError(sc.file, "stop.t_end",
-                            f"the run would take about {work.steps:.3g} time steps (t_end = {sc.stop.t_end:g} "
-                            f"over a stable step of {sc.stop.t_end / work.steps:.3g} at the start; at most "
-                            f"{MAX_STEPS:g}): shorten t_end or check the turgor, extensibility and points")
-    if work.seconds is not None and work.seconds > MAX_SECONDS and not bounded:
-        raise ScenarioError(sc.file, "stop.t_end",
-                            f"the run would take about {_duration(work.seconds)} ({work.steps:.3g} time steps of "
-                            f"the {sc.numerics.scheme} scheme at {sc.numerics.points} points; at most "
-                            f"{_duration(MAX_SECONDS)} without a budget): shorten t_end, check the values "
-                            f"(a stiff wall needs tiny steps), or give a wall-clock budget with --max-seconds "
-                            f"(numerics.max_seconds) to run it for that long")
-    if work.output_bytes > sc.output.max_mb * 2**20:
-        raise ScenarioError(sc.file, "output.every",
-                            f"the run would write about {work.output_bytes / 2**20:.3g} MiB of outlines and history "
-                            f"(more than output.max_mb = {sc.output.max_mb:g}): record less often (output.every), "
-                            f"set output.outlines = false, or raise output.max_mb")
-    if work.advance is not None and work.advance > MAX_ADVANCE and not bounded:
-        raise ScenarioError(sc.file, "stop.t_end",
-                            f"at its initial tip speed the cell would advance {work.advance:.3g} growth-zone "
-                            f"lengths by t_end = {sc.stop.t_end:g} (at most {MAX_ADVANCE:g}): shorten t_end, "
-                            f"or check the turgor and extensibility")
-    if memory_budget is not None and work.memory > memory_budget:
-        raise ScenarioError(sc.file, "output.every",
-                            f"the run would hold about {_gib(work.memory)} of outlines and history "
-                            f"({work.outline_points} points x {work.records:.3g} records), more than its memory "
-                            f"budget of {_gib(memory_budget)}: record less often, set output.outlines = false, "
-                            f"or raise numerics.max_memory_mb")
+    limits = (  # (whether the work is over the limit, the key to change, what is said), in order
+        (work.records > MAX_RECORDS, "output.every",
+         lambda: f"output.every = {sc.output.every:g} asks for {work.records:.3g} recorded times up to "
+                 f"t_end = {sc.stop.t_end:g} (at most {MAX_RECORDS:g}); every step also lands on "
+                 f"each of them"),
+        (work.steps is not None and work.steps > MAX_STEPS and not bounded, "stop.t_end",
+         lambda: f"the run would take about {work.steps:.3g} time steps (t_end = {sc.stop.t_end:g} "
+                 f"over a stable step of {sc.stop.t_end / work.steps:.3g} at the start; at most "
+                 f"{MAX_STEPS:g}): shorten t_end or check the turgor, extensibility and points"),
+        (work.seconds is not None and work.seconds > MAX_SECONDS and not bounded, "stop.t_end",
+         lambda: f"the run would take about {_duration(work.seconds)} ({work.steps:.3g} time steps of "
+                 f"the {sc.numerics.scheme} scheme at {sc.numerics.points} points; at most "
+                 f"{_duration(MAX_SECONDS)} without a budget): shorten t_end, check the values "
+                 f"(a stiff wall needs tiny steps), or give a wall-clock budget with --max-seconds "
+                 f"(numerics.max_seconds) to run it for that long"),
+        (work.output_bytes > sc.output.max_mb * 2**20, "output.every",
+         lambda: f"the run would write about {work.output_bytes / 2**20:.3g} MiB of outlines and history "
+                 f"(more than output.max_mb = {sc.output.max_mb:g}): record less often (output.every), "
+                 f"set output.outlines = false, or raise output.max_mb"),
+        (work.advance is not None and work.advance > MAX_ADVANCE and not bounded, "stop.t_end",
+         lambda: f"at its initial tip speed the cell would advance {work.advance:.3g} growth-zone "
+                 f"lengths by t_end = {sc.stop.t_end:g} (at most {MAX_ADVANCE:g}): shorten t_end, "
+                 f"or check the turgor and extensibility"),
+        (memory_budget is not None and work.memory > memory_budget, "output.every",
+         lambda: f"the run would hold about {_gib(work.memory)} of outlines and history "
+                 f"({work.outline_points} points x {work.records:.3g} records), more than its memory "
+                 f"budget of {_gib(memory_budget)}: record less often, set output.outlines = false, "
+                 f"or raise numerics.max_memory_mb"),
+    )
+    for over, key, message in limits:
+        if over:
+            raise ScenarioError(sc.file, key, message())
 
 
 def _notes(work: WorkEstimate) -> list[str]:

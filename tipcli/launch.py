@@ -6,18 +6,16 @@ sink (``output.figure_process.FigureSink``) is made here, first of all, and when
 ``tipcli run`` with figures it forks the figure process, which imports matplotlib while this
 process imports the rest and runs; the sink is handed to the command line, whose ``run`` sends
 its figures there. Any other command, or a run without figures, starts nothing here. Before the
-fork only standard-library modules, tipcli's light process helpers and NumPy are imported: both
-processes need NumPy, and imported once it costs the figure process nothing (on a busy machine,
-where the two processes share the CPU, that is a tenth of a second). Where the environment asks
-for BLAS threads, NumPy would start them as it loads, and a fork copies no thread: then the
-figure process imports NumPy itself, as before.
+fork only standard-library modules and tipcli's light process helpers are imported; each process
+imports NumPy itself (imported before the fork, to be shared, it made the main job no faster:
+docs/performance.md).
 """
 from __future__ import annotations
 
 import sys
 
 from .output.figure_process import FigureSink, available
-from .processes import blas_pools_single, one_blas_thread_unless_set
+from .processes import one_blas_thread_unless_set
 
 HELP_FLAGS = ("-h", "--help")
 
@@ -33,8 +31,6 @@ def figure_sink(args: list) -> FigureSink:
     is a run that draws figures (and a figure process helps and is safe)."""
     sink = FigureSink.from_environment()
     if sink.enabled and draws_figures(args) and available():
-        if blas_pools_single():  # NumPy then loads no BLAS threads, which a fork would not copy
-            import numpy  # noqa: F401 - both processes need it: imported once, before the fork
         sink.fork_early()
     return sink
 

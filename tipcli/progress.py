@@ -57,6 +57,17 @@ def _per_time(sc) -> str:
     return f"/{sc.unit('time')}" if sc.physical else ""
 
 
+def _begin(progress, built):
+    """Set on ``progress`` (either display) what a run's lines need: t_end, the units of times,
+    speeds and rates, and the estimator of the time left. Returns the run's scenario."""
+    sc = built.scenario
+    progress.t_end = sc.stop.t_end
+    progress.time_unit, progress.speed_unit = _units(sc)
+    progress.per_time = _per_time(sc)
+    progress.eta = Eta(progress.t_end)
+    return sc
+
+
 def wall_time_text(seconds: Optional[float]) -> str:
     """Wall time left as a person says it: '-' (no estimate yet), '40 s', '12 min', '2.5 h'."""
     if seconds is None:
@@ -81,11 +92,7 @@ class PlainProgress:
         self._start = 0.0
 
     def on_start(self, built):
-        sc = built.scenario
-        self.t_end = sc.stop.t_end
-        self.time_unit, self.speed_unit = _units(sc)
-        self.per_time = _per_time(sc)
-        self.eta = Eta(self.t_end)
+        sc = _begin(self, built)
         self._start = time.perf_counter()
         print(f"tipcli: running {sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points) to t = {self.t_end:g}"
               f"{self.time_unit}", file=self.stream, flush=True)
@@ -125,11 +132,7 @@ class RichProgress:
         from rich.live import Live
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-        sc = built.scenario
-        self.t_end = sc.stop.t_end
-        self.time_unit, self.speed_unit = _units(sc)
-        self.per_time = _per_time(sc)
-        self.eta = Eta(self.t_end)
+        sc = _begin(self, built)
         self.title = f"{sc.name} ({sc.numerics.scheme}, {sc.numerics.points} points)"
         self.progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
                                  TextColumn("{task.percentage:>5.1f}%"), TimeElapsedColumn(), console=self.console)

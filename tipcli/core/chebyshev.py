@@ -130,8 +130,12 @@ def _antiderivative_at_half_points(n: int, degrees: np.ndarray, coef: np.ndarray
 def _barycentric(xq: np.ndarray, y: np.ndarray) -> np.ndarray:
     """The matrix of the polynomial interpolant through the Lobatto points ``y`` at ``xq``
     (barycentric formula, weights (-1)^j halved at both ends): len(xq) x (M + 1)."""
-    m = y.size - 1
-    w = 1.0 / _signs(m)
+    return barycentric_rows(xq, y, 1.0 / _signs(y.size - 1))
+
+
+def barycentric_rows(xq: np.ndarray, y: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """The matrix of the interpolant through the points ``y`` with barycentric weights ``w`` at
+    ``xq`` (the global basis's and each element's): len(xq) x len(y)."""
     dx = xq[:, None] - y[None, :]
     hit = dx == 0.0
     dx[hit] = 1.0

@@ -34,7 +34,7 @@ from typing import Optional
 import numpy as np
 from numpy.polynomial import chebyshev as C
 
-from .chebyshev import EVEN, ODD, half_chebyshev
+from .chebyshev import EVEN, ODD, barycentric_rows, half_chebyshev
 from .nonsmooth import NECK, NECK_REACH, SAMPLES, SUPPORT_EDGE, Place, property_places
 
 PATCHED = "patched"
@@ -163,18 +163,6 @@ def _lobatto_element(p: int):
     return t, w, D, Q, inverse
 
 
-def _barycentric_rows(tq: np.ndarray, t: np.ndarray, w: np.ndarray) -> np.ndarray:
-    dx = tq[:, None] - t[None, :]
-    hit = dx == 0.0
-    dx[hit] = 1.0
-    L = w / dx
-    L /= L.sum(axis=1, keepdims=True)
-    rows = np.flatnonzero(hit.any(axis=1))
-    if rows.size:
-        L[rows] = hit[rows]
-    return L
-
-
 def default_points(points: int, elements: int) -> int:
     """The nodes an element discretisation uses for a scenario of ``points`` points: each element
     gets the polynomial degree points - 1 that the global basis gives the whole zone (61 nodes
@@ -279,7 +267,7 @@ class PiecewiseChebyshev:
             else:
                 a, b = self.bounds[e], self.bounds[e + 1]
                 t, w = self.lobatto[e - 1][0], self.lobatto[e - 1][1]
-                out[np.ix_(rows, ix)] = _barycentric_rows(2.0 * (flat[rows] - a) / (b - a) - 1.0, t, w)
+                out[np.ix_(rows, ix)] = barycentric_rows(2.0 * (flat[rows] - a) / (b - a) - 1.0, t, w)
         return out.reshape(xq.shape + (self.n,))
 
     def interpolate(self, values: np.ndarray, xq, parity: int) -> np.ndarray:

@@ -12,6 +12,7 @@ import numpy as np
 
 # From this many knots the slopes are found by cyclic reduction (NumPy operations on halving
 # systems) rather than by recurrences over Python floats (faster below it).
+# Kept: every build's 16 001-knot spline, 11 ms against 77 ms by recurrences, no SciPy import (docs/performance.md).
 CYCLIC_REDUCTION = 500
 
 
@@ -86,7 +87,7 @@ def _slopes(h: np.ndarray, delta: np.ndarray, banded: bool = False) -> np.ndarra
     a, b = h[-1], h[-2]
     lower[-1], diag[-1] = a + b, b
     rhs[-1] = (a * a * delta[-2] + (2.0 * (a + b) + a) * b * delta[-1]) / (a + b)
-    if banded:
+    if banded:  # kept: 0.25 ms against 0.62 ms by recurrences per remesh at 161 knots (docs/performance.md)
         from scipy.linalg import solve_banded
 
         bands = np.zeros((3, m))

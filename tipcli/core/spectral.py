@@ -531,13 +531,8 @@ class ShapeEquations:
         kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=not self.slope_form,
                               continuation=self.slope_form)
         m = self.shape_unknowns
-        s_dot = 0.0
         with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-            dvn = (self.ops.d_even @ kin.v_n) / s_n
-            w = kin.w
-            if material:
-                s_dot = -w[-1]
-                w = w + self.x[:, None] * s_dot
+            dvn, w, s_dot = self._wall_rates(kin, s_n, material)
             dphi = kin.kappa_s * w - dvn
             out = np.empty((len(y), phi.shape[1]))
             if q is None:
@@ -548,6 +543,23 @@ class ShapeEquations:
                 dphi[0] = 0.0
                 dw_end = -kin.kappa_s[-1] * kin.v_n[-1] + s_dot / s_n
                 out[:m] = self.slopes(dphi, s_n * self._end_rate(kin, w[-1], dw_end))
+        return self._finish(out, kin, s_dot, material, y)
+
+    def _wall_rates(self, kin: Kinematics, s_n, material: bool) -> tuple:
+        """(dV_n/ds, the wall's speed w relative to the grid, ds_N/dt): ds_N/dt = -w(s_N) on a
+        material zone, which moves the grid x s_N with it; 0 with s_N fixed."""
+        dvn = (self.ops.d_even @ kin.v_n) / s_n
+        w = kin.w
+        s_dot = 0.0
+        if material:
+            s_dot = -w[-1]
+            w = w + self.x[:, None] * s_dot
+        return dvn, w, s_dot
+
+    def _finish(self, out: np.ndarray, kin: Kinematics, s_dot, material: bool, y: np.ndarray) -> np.ndarray:
+        """The rates ``out`` with the rows of z_tip (and s_N) filled in, NaN in the columns that
+        are not a valid outline, in the shape of the states ``y``."""
+        m = self.shape_unknowns
         out[m] = kin.v_n[0]
         if material:
             out[m + 1] = s_dot
@@ -618,13 +630,8 @@ class ElementShapeEquations(ShapeEquations):
         flows = not self.end_inert
         kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=False, continuation=flows)
         m = self.shape_unknowns
-        s_dot = 0.0
         with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-            dvn = (self.ops.d_even @ kin.v_n) / s_n
-            w = kin.w
-            if material:
-                s_dot = -w[-1]
-                w = w + self.x[:, None] * s_dot
+            dvn, w, s_dot = self._wall_rates(kin, s_n, material)
             for i, _ in self._upwind:  # dV_n/ds from the side the wall comes from
                 inward = (kin.v_s[i] - w[i]) < 0.0
                 dvn[i] = np.where(inward, self.ops.right[EVEN][i] @ kin.v_n, self.ops.left[EVEN][i] @ kin.v_n) / s_n
@@ -639,13 +646,7 @@ class ElementShapeEquations(ShapeEquations):
                 qdot[-1] = s_n * self._end_rate(kin, w[-1], dw_end)
             out = np.empty((len(y), phi.shape[1]))
             out[:m] = qdot[self.free]
-        out[m] = kin.v_n[0]
-        if material:
-            out[m + 1] = s_dot
-        ok = valid_columns(kin, self.closed)
-        if not ok.all():
-            out[:, ~ok] = np.nan
-        return out if y.ndim == 2 else out[:, 0]
+        return self._finish(out, kin, s_dot, material, y)
 
 
 def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:

@@ -178,7 +178,7 @@ class FigureProcess:
             from ..processes import die_with_parent
 
             die_with_parent()
-            _without_setter_docs()
+            _without_setter_docs()  # kept: main job 7.1 s against 8.4 s without (medians of 9, docs/performance.md)
             from . import plots
 
             frames: dict = {}

@@ -7,27 +7,28 @@ With an empty list there is no recorder at all: nothing is computed or stored.
 """
 from __future__ import annotations
 
-from typing import Callable, Optional
+from typing import Optional
 
 import numpy as np
 
-# name -> (what it is, how to take it from an Evaluation). The units are column_units' (writer.py).
-FIELDS: dict[str, tuple[str, Callable]] = {
-    "r": ("distance from the axis", lambda ev: ev.geom.r),
-    "z": ("axial position", lambda ev: ev.geom.z),
-    "phi": ("angle of the outward normal to the axis", lambda ev: ev.geom.phi),
-    "kappa_s": ("meridional curvature", lambda ev: ev.geom.kappa_s),
-    "kappa_theta": ("circumferential curvature", lambda ev: ev.geom.kappa_theta),
-    "sigma_s": ("meridional wall stress", lambda ev: ev.sigma_s),
-    "sigma_theta": ("circumferential wall stress", lambda ev: ev.sigma_theta),
-    "sigma_e": ("effective wall stress", lambda ev: ev.rates.effective_stress),
-    "eps_s": ("meridional strain rate", lambda ev: ev.rates.s),
-    "eps_theta": ("circumferential strain rate", lambda ev: ev.rates.theta),
-    "v_s": ("tangential wall velocity", lambda ev: ev.velocity.tangential),
-    "v_n": ("normal wall velocity", lambda ev: ev.velocity.normal),
-    "extensibility": ("wall extensibility", lambda ev: ev.extensibility),
-    "flow_coupling": ("flow coupling", lambda ev: getattr(ev.wall, "flow_coupling", None)),
-    "yield_stress": ("yield stress", lambda ev: ev.yield_stress),
+# name -> (what it is, where an Evaluation holds it: a path of attributes, read by ``field_values``).
+# The units are column_units' (writer.py).
+FIELDS: dict[str, tuple[str, str]] = {
+    "r": ("distance from the axis", "geom.r"),
+    "z": ("axial position", "geom.z"),
+    "phi": ("angle of the outward normal to the axis", "geom.phi"),
+    "kappa_s": ("meridional curvature", "geom.kappa_s"),
+    "kappa_theta": ("circumferential curvature", "geom.kappa_theta"),
+    "sigma_s": ("meridional wall stress", "sigma_s"),
+    "sigma_theta": ("circumferential wall stress", "sigma_theta"),
+    "sigma_e": ("effective wall stress", "rates.effective_stress"),
+    "eps_s": ("meridional strain rate", "rates.s"),
+    "eps_theta": ("circumferential strain rate", "rates.theta"),
+    "v_s": ("tangential wall velocity", "velocity.tangential"),
+    "v_n": ("normal wall velocity", "velocity.normal"),
+    "extensibility": ("wall extensibility", "extensibility"),
+    "flow_coupling": ("flow coupling", "wall.flow_coupling"),
+    "yield_stress": ("yield stress", "yield_stress"),
 }
 # What the figures need: the curvature over time (curvature.png's quantity) and the extensibility
 # along the outline (growth.gif's colours).
@@ -42,7 +43,9 @@ def unknown_fields(names) -> list:
 def field_values(ev, name: str, points: int) -> np.ndarray:
     """The field ``name`` of an evaluation along its ``points`` points, as floats (a property
     given as one number is broadcast; one the model does not have is NaN)."""
-    value = FIELDS[name][1](ev)
+    value = ev
+    for attribute in FIELDS[name][1].split("."):
+        value = getattr(value, attribute, None)
     if value is None:
         return np.full(points, np.nan)
     return np.array(np.broadcast_to(np.asarray(value, dtype=float), (points,)), dtype=float)

@@ -140,10 +140,10 @@ def test_fig11_anisotropy_space(ctx):
 def test_an_interrupted_run_stops_the_paper_and_a_failed_one_is_reported(tmp_path, monkeypatch):
     from types import SimpleNamespace
 
-    import tipcli.api
+    import tipcli.usecases.run
 
     status = {"value": "interrupted"}
-    monkeypatch.setattr(tipcli.api, "simulate", lambda *a, **k: SimpleNamespace(
+    monkeypatch.setattr(tipcli.usecases.run, "simulate", lambda *a, **k: SimpleNamespace(
         ok=False, status=status["value"], stop_reason="the implicit solver failed"))
     with pytest.raises(KeyboardInterrupt):
         paper.make_figures(["10A"], tmp_path, paper.Settings(quick=True))

@@ -90,8 +90,8 @@ def paper(figures: Optional[Sequence[str]] = None, *, out=None, quick: bool = Fa
         made.extend(write_paper(folder, ids, settings, Path(observed) if observed else None, log=messages.err)[1])
 
     try:
+        messages.err(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}")
         with claimed(None if out in (None, "default") else out, Path("runs") / "paper", "paper", overwrite) as folder:
-            messages.err(f"tipcli paper: {len(ids)} figure(s), {settings.describe()}")  # once the folder is claimed
             written = write_into(folder, write, messages)
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: one line, and the figures made so far are not kept
         if isinstance(exc, Interrupted):

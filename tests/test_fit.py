@@ -59,6 +59,9 @@ def observed(tmp_path: Path, seed: int = 0, noise: float = 0.005, points: int = 
     for t, r, z in result.outlines:
         if t < 0.05:
             continue
+        # the zone's last point and the shank's first may coincide (each region lists it): once
+        step = np.concatenate(([1.0], np.hypot(np.diff(r), np.diff(z))))
+        r, z = r[step > 0], z[step > 0]
         u = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
         mr, mz = np.concatenate((-r[4:0:-1], r)), np.concatenate((z[4:0:-1], z))
         spline = CubicSpline(np.concatenate((-u[4:0:-1], u)), np.column_stack((mr, mz)), axis=0)

@@ -11,7 +11,7 @@ from typing import Optional, Protocol
 import numpy as np
 
 from .core.model import Evaluation, NumericalInstability
-from .core.scheme import CellState
+from .core.scheme import CellState, join_outline
 from .scenario.build import BOUNDARY, BuiltScenario
 from .plugin_failures import PluginFailure
 from .stopping import Monitor, build_rules, reason_to_stop
@@ -314,8 +314,8 @@ def _final(built: BuiltScenario, rec: _Recorder, end: _Ending) -> tuple[Optional
 
     final, length, t_good = end.last_good
     if not rec.snapshots or rec.snapshots[-1].time < t_good:  # a state is recorded once
-        r, z = bounded_record(np.concatenate((final.geom.r, state.shank_r)),
-                              np.concatenate((final.geom.z, state.shank_z)), len(final.geom.r))
+        r, z = bounded_record(*join_outline(final.geom.r, final.geom.z, state.shank_r, state.shank_z),
+                              len(final.geom.r))
         rec.snapshots.append(Snapshot(time=t_good, r=r, z=z, growth_points=len(final.geom.r)))
     if end.diagnosis is not None:
         end.diagnosis["last_good_time"] = t_good

@@ -30,6 +30,17 @@ BOUNDARY_MODES = (FOLLOW_TIP, MATERIAL)
 FLAT_POLE_RATIO = 1e-3
 
 
+def join_outline(r: np.ndarray, z: np.ndarray, shank_r: np.ndarray, shank_z: np.ndarray):
+    """The growth zone's points followed by the shank's, each point once: where the zone's end
+    has just laid the shank's first point (the same place, to rounding: within 1e-6 of the
+    zone's last spacing), that point is the zone's end and is not repeated."""
+    if len(shank_r) and len(r) >= 2:
+        last = np.hypot(r[-1] - r[-2], z[-1] - z[-2])
+        if np.hypot(shank_r[0] - r[-1], shank_z[0] - z[-1]) <= 1e-6 * last:
+            shank_r, shank_z = shank_r[1:], shank_z[1:]
+    return np.concatenate((r, shank_r)), np.concatenate((z, shank_z))
+
+
 @dataclass
 class CellState:
     """The cell at one time: growth zone p_0..p_N (pole first) and the shank behind it.
@@ -65,8 +76,8 @@ class CellState:
         return np.linspace(0.0, self.growth_length, len(self.r))
 
     def outline(self) -> tuple[np.ndarray, np.ndarray]:
-        """The whole meridian: growth zone then shank."""
-        return np.concatenate((self.r, self.shank_r)), np.concatenate((self.z, self.shank_z))
+        """The whole meridian: growth zone then shank (``join_outline``)."""
+        return join_outline(self.r, self.z, self.shank_r, self.shank_z)
 
     @property
     def tip_position(self) -> float:

@@ -77,6 +77,18 @@ def _scenario_argument(help: str = SCENARIO_HELP):
                           autocompletion=_complete_scenario)
 
 
+def _set_option():
+    return typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP)
+
+
+def _plugin_option():
+    return typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)
+
+
+def _trust_option():
+    return typer.Option(False, "--trust-plugins", help=TRUST_HELP)
+
+
 def _show_version(value: bool) -> None:
     if value:
         typer.echo(f"tipcli {api.version()}")
@@ -163,11 +175,11 @@ def run(ctx: typer.Context,
         scenario: Path = _scenario_argument(),
         out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
                                            help="Output directory (default runs/<name>/)."),
-        set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
+        set_: Optional[List[str]] = _set_option(),
         progress: str = typer.Option("auto", "--progress", metavar="auto|rich|plain|none",
                                      **_choices("auto", "rich", "plain", "none"), help=PROGRESS_HELP),
         no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG figures."),
-        plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
+        plugin: Optional[List[Path]] = _plugin_option(),
         accuracy: Optional[float] = typer.Option(None, "--accuracy", min=1e-12, max=0.1, metavar="ERROR",
                                                  help="Target relative rms curvature error: the run picks its "
                                                       "points (and tolerance) and reports the estimated error."),
@@ -220,10 +232,8 @@ def _print_run(result) -> None:
 
 @app.command(epilog=_examples('tipcli check fucus', 'tipcli check my-cell.toml --set numerics.points=81',
                              'tipcli check moving-ring --trust-plugins'))
-def check(scenario: Path = _scenario_argument(),
-          set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
-          trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
+def check(scenario: Path = _scenario_argument(), set_: Optional[List[str]] = _set_option(),
+          plugin: Optional[List[Path]] = _plugin_option(), trust_plugins: bool = _trust_option()) -> None:
     """Validate a scenario without running it (nor the plugin files it names, unless --trust-plugins)."""
     with _ending():
         found = api.check(scenario, set_, plugins=plugin or (), trust_plugins=trust_plugins, messages=_messages())
@@ -244,10 +254,8 @@ def check(scenario: Path = _scenario_argument(),
 
 
 @app.command(epilog=_examples('tipcli explain pulsatile'))
-def explain(scenario: Path = _scenario_argument(),
-            set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-            plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
-            trust_plugins: bool = typer.Option(False, "--trust-plugins", help=TRUST_HELP)) -> None:
+def explain(scenario: Path = _scenario_argument(), set_: Optional[List[str]] = _set_option(),
+            plugin: Optional[List[Path]] = _plugin_option(), trust_plugins: bool = _trust_option()) -> None:
     """Print the per-step pipeline the scenario assembles (plugin files it names are not run unless --trust-plugins)."""
     with _ending():
         ex = api.explain(scenario, set_, plugins=plugin or (), trust_plugins=trust_plugins, messages=_messages())
@@ -265,31 +273,34 @@ def explain(scenario: Path = _scenario_argument(),
         typer.echo(f"  not checked: {note}")
 
 
+STEADY_HELP = {
+    "tip_speed": "Tip speed for the implied extensibility, a number or a quantity such as '5 um/min' (default: the "
+                 "scenario's, else 1).",
+    "points": "Grid points of the steady-state iteration (analytic) or of the written profile (full).",
+    "mode": "analytic: the normal-growth shape of the flow coupling (Eq. 13); full: the translating shape and tip "
+            "speed of the whole model with the scenario's extensibility, flow coupling and yield stress.",
+    "collocation": "Chebyshev points of the full solve (default: the scenario's numerics.points, at most 65).",
+    "tolerance": "Full mode: the relative tip-speed error to refine to, estimated from a solve at 2N - 1 points "
+                 "(default 1e-5; at most 129 points).",
+}
+
+
 @app.command(epilog=_examples('tipcli steady fig9', 'tipcli steady root-hair --tip-speed "5 um/min"',
                               'tipcli steady fig8 --mode full'))
 def steady(scenario: Path = _scenario_argument(),
            out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
                                               help="Output directory (default runs/<name>-steady/)."),
-           set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
-           tip_speed: Optional[str] = typer.Option(None, "--tip-speed", metavar="SPEED",
-                                                   help="Tip speed for the implied extensibility, a number or a "
-                                                        "quantity such as '5 um/min' (default: the scenario's, "
-                                                        "else 1)."),
-           points: int = typer.Option(2001, "--points", metavar="N",
-                                      help="Grid points of the steady-state iteration (analytic) or of "
-                                           "the written profile (full)."),
+           set_: Optional[List[str]] = _set_option(),
+           tip_speed: Optional[str] = typer.Option(None, "--tip-speed", metavar="SPEED", help=STEADY_HELP["tip_speed"]),
+           points: int = typer.Option(2001, "--points", metavar="N", help=STEADY_HELP["points"]),
            mode: str = typer.Option("analytic", "--mode", metavar="analytic|full", **_choices("analytic", "full"),
-                                           help="analytic: the normal-growth shape of the flow coupling (Eq. 13); "
-                                                "full: the translating shape and tip speed of the whole model with "
-                                                "the scenario's extensibility, flow coupling and yield stress."),
+                                    help=STEADY_HELP["mode"]),
            collocation: Optional[int] = typer.Option(None, "--collocation", min=5, max=257, metavar="N",
-                                           help="Chebyshev points of the full solve (default: the scenario's "
-                                                "numerics.points, at most 65)."),
+                                                     help=STEADY_HELP["collocation"]),
            tolerance: Optional[float] = typer.Option(None, "--tolerance", min=1e-12, max=0.1, metavar="REL",
-                                           help="Full mode: the relative tip-speed error to refine to, estimated "
-                                                "from a solve at 2N - 1 points (default 1e-5; at most 129 points)."),
+                                                     help=STEADY_HELP["tolerance"]),
            overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
-           plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
+           plugin: Optional[List[Path]] = _plugin_option()) -> None:
     """The steady tip: analytic normal-growth shape (default) or the full model's translating shape."""
     with _ending():
         result = api.steady(scenario, set_, mode=mode, tip_speed=tip_speed, points=points, collocation=collocation,
@@ -334,7 +345,7 @@ def accuracy_command(
         scenario: Path = _scenario_argument(),
         out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
                                            help="Output directory (default runs/<name>-accuracy/)."),
-        set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
+        set_: Optional[List[str]] = _set_option(),
         quick: bool = typer.Option(False, "--quick", help="A shorter ladder (about a third of the time)."),
         paper_points: Optional[str] = typer.Option(None, "--paper-points", metavar="N,N,...",
                                                    help="Ladder of the paper scheme, e.g. 11,21,41."),
@@ -346,7 +357,7 @@ def accuracy_command(
                                             "a quantity such as '5 min' (default: the scenario's t_end)."),
         target: float = typer.Option(1e-4, "--target", metavar="ERROR", help="Error the verdict is about."),
         overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP),
-        plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
+        plugin: Optional[List[Path]] = _plugin_option()) -> None:
     """Work-precision study: error against wall time for both schemes (accuracy.csv, accuracy.png)."""
     with _ending():
         st = api.work_precision(scenario, set_, quick=quick, paper_points=paper_points, spectral_points=spectral_points,
@@ -358,8 +369,7 @@ def accuracy_command(
 
 
 @app.command(name="plugins", epilog=_examples('tipcli plugins', 'tipcli plugins --plugin my_profiles.py'))
-def plugins_command(plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py",
-                                                                help=PLUGIN_HELP)) -> None:
+def plugins_command(plugin: Optional[List[Path]] = _plugin_option()) -> None:
     """List every registered profile and stopping rule with its source and parameters."""
     from rich.console import Console  # only this command prints a table: tipcli --help imports no rich
     from rich.table import Table
@@ -465,7 +475,7 @@ def sweep(scenario: Path = _scenario_argument(SWEEP_HELP["scenario"]),
           no_plots: bool = typer.Option(False, "--no-plots", help="No PNG figures in the members (overrides "
                                         "member_figures = true)."),
           no_gallery: bool = typer.Option(False, "--no-gallery", help="Skip DIR/gallery.png."),
-          plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP)) -> None:
+          plugin: Optional[List[Path]] = _plugin_option()) -> None:
     """Run a parameter sweep in parallel: summary.csv, gallery.png and one run directory per member."""
     with _ending():
         outcome = api.parameter_sweep(scenario, grid=grid or [], zipped=zip_ or [], ranges=range_ or [],
@@ -640,12 +650,12 @@ def fit(ctx: typer.Context,
         scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", help=SWEEP_HELP["scheduler"]),
         out: Optional[Path] = typer.Option(None, "--out", "-o", metavar="DIR",
                                            help="Output directory (default runs/<name>-fit/)."),
-        set_: Optional[List[str]] = typer.Option(None, "--set", metavar="KEY=VALUE", help=SET_HELP),
+        set_: Optional[List[str]] = _set_option(),
         progress: str = typer.Option("auto", "--progress", metavar="auto|plain|none",
                                      **_choices("auto", "rich", "plain", "none"),
                                      help="Progress: one line per iteration on stderr (auto, plain), or none."),
         no_plots: bool = typer.Option(False, "--no-plots", help="Skip fit.png."),
-        plugin: Optional[List[Path]] = typer.Option(None, "--plugin", metavar="FILE.py", help=PLUGIN_HELP),
+        plugin: Optional[List[Path]] = _plugin_option(),
         overwrite: bool = typer.Option(False, "--overwrite", help=OVERWRITE_HELP)) -> None:
     """Fit scenario values to observed outlines at several times (and tip speeds), with error bars."""
     with _ending():

@@ -50,6 +50,7 @@ import numpy as np
 
 from ..core.constitutive import TransverseWall
 from ..core.equilibrium import membrane_stresses
+from ..core.geometry import MeridianProfile
 from ..core.steady import translation_extensibility
 
 NU_MIN, NU_MAX = 0.0, 0.5
@@ -235,16 +236,11 @@ def _cumtrapz(y, x):
 # ----------------------------------------------------------------------------- the inference
 
 
-@dataclass
-class Inference:
-    """The inferred profiles on a uniform grid s of the growth zone [0, s_N]."""
+@dataclass(frozen=True)
+class Inference(MeridianProfile):
+    """The inferred profiles on a uniform grid s of the growth zone [0, s_N]; ``written``: the
+    folder the command wrote them into (None: not written)."""
 
-    s: np.ndarray
-    r: np.ndarray
-    z: np.ndarray
-    phi: np.ndarray
-    kappa_s: np.ndarray
-    kappa_theta: np.ndarray
     nu_raw: np.ndarray
     flow_coupling: np.ndarray
     sigma_s: np.ndarray
@@ -264,6 +260,8 @@ class Inference:
     notes: list
     data_r: np.ndarray = field(repr=False, default=None)
     data_z: np.ndarray = field(repr=False, default=None)
+    written: Optional[Path] = None
+    problems: list = field(default_factory=list)  # figures that could not be drawn
 
     @property
     def radius(self) -> float:

@@ -46,6 +46,20 @@ class Geometry:
         return np.sin(self.phi), np.cos(self.phi)
 
 
+@dataclass(frozen=True)
+class MeridianProfile:
+    """A meridian sampled on a grid of arc length s from the pole (length unit): r, z (length),
+    phi (rad) and the two principal curvatures kappa_s, kappa_theta (1/length); the columns a
+    steady tip and an inferred one share."""
+
+    s: np.ndarray
+    r: np.ndarray
+    z: np.ndarray
+    phi: np.ndarray
+    kappa_s: np.ndarray
+    kappa_theta: np.ndarray
+
+
 def arc_length(r: np.ndarray, z: np.ndarray) -> np.ndarray:
     """Cumulative chord length from the first point (length unit)."""
     seg = np.hypot(np.diff(r), np.diff(z))

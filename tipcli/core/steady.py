@@ -15,7 +15,7 @@ import numpy as np
 
 from .constitutive import TransverseWall
 from .equilibrium import membrane_stresses
-from .geometry import even_spline, mirrored_spline
+from .geometry import MeridianProfile, even_spline, mirrored_spline
 from .kinematics import cumulative_trapezoid
 
 QUADRATURES = ("quartic", "trapezoid")
@@ -42,15 +42,9 @@ class SteadyStateError(ValueError):
 
 
 @dataclass(frozen=True)
-class SteadyShape:
+class SteadyShape(MeridianProfile):
     """The analytic steady tip on a uniform grid s (length unit)."""
 
-    s: np.ndarray
-    r: np.ndarray
-    z: np.ndarray
-    phi: np.ndarray
-    kappa_s: np.ndarray
-    kappa_theta: np.ndarray
     flow_coupling: np.ndarray
     iterations: int
     residual: float

@@ -27,6 +27,39 @@ PathLike = Union[str, Path]
 Overrides = Union[Mapping[str, Any], Sequence[str], None]
 
 
+# Docstring texts several use cases share word for word (the same parameter, the same meaning).
+# A docstring names one by a line that holds only "{name}"; ``shared_docs`` writes it in there.
+SHARED_DOCS = {
+    "scenario": "scenario : str, Path, Mapping or Scenario\n    The scenario, as ``load`` takes it.",
+    "overrides_or_set": ("overrides : Mapping or sequence of str, optional\n    Dotted keys changed, as ``--set`` "
+                         "takes them; ``set=`` is the old spelling, still taken."),
+    "plugins": "plugins : sequence of str or Path, optional\n    Plugin files to load first (they run Python code).",
+    "scenario_and_plugins": ("scenario : str, Path, Mapping or Scenario\n    The scenario, as ``load`` takes it.\n"
+                             "overrides : Mapping or sequence of str, optional\n    Dotted keys changed, as ``--set`` "
+                             "takes them.\nplugins : sequence of str or Path, optional\n    Plugin files to load first "
+                             "(they run Python code).\ntrust_plugins : bool, optional\n    Also run the plugin files "
+                             "the scenario names (default: they are read, not run)."),
+    "overwrite_kept": "overwrite : bool, optional\n    Replace an earlier result there (default: it is kept).",
+    "folder_written": "Returns\n-------\nPath\n    The folder written.",
+    "movie_path": "Returns\n-------\nPath\n    The movie's path.",
+}
+
+
+def shared_docs(fn: Callable) -> Callable:
+    """``fn`` with each "{name}" line of its docstring replaced by SHARED_DOCS[name], indented as that line."""
+    if fn.__doc__:
+        lines = []
+        for line in fn.__doc__.splitlines():
+            name = line.strip()
+            if not (name.startswith("{") and name.endswith("}")):
+                lines.append(line)
+                continue
+            indent = line[:len(line) - len(line.lstrip())]
+            lines += [indent + part if part else "" for part in SHARED_DOCS[name[1:-1]].splitlines()]
+        fn.__doc__ = "\n".join(lines)
+    return fn
+
+
 def _quiet(text: str) -> None:
     """A message nobody prints (it is still kept on the result)."""
 

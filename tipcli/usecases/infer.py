@@ -3,7 +3,7 @@ outline implies, and the scenario that runs them."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Optional, Union
 
@@ -131,15 +131,14 @@ def infer(outline: PathLike, tip_speed, *, turgor: Quantity = None, wall_thickne
                                yield_fraction=yield_fraction, smoothing=given.smoothing, points=table_points)
     except InferenceError as exc:
         raise CommandError(f"{path}: {exc}") from None
-    result.written, result.problems = None, []
     if out is None:
         return result
     scenario_name = name or f"{path.stem}-inferred"
     if check_name(scenario_name, "scenario name"):
         raise CommandError(f"--name: {check_name(scenario_name, 'scenario name')}")
     with claimed(None if out == "default" else out, Path("runs") / scenario_name, "infer", overwrite) as folder:
-        result.written = write_into(folder, lambda f: write_inference(
+        written = write_into(folder, lambda f: write_inference(
             result, path, f, name=scenario_name, units=units, initial=initial, points=points, t_end=given.t_end),
             messages)
-        result.problems = list(folder.problems)
-    return result
+        problems = list(folder.problems)
+    return replace(result, written=written, problems=problems)

@@ -23,7 +23,7 @@ from ..run import simulate as step_loop
 from ..scenario.build import build
 from ..scenario.load import Scenario
 from .common import (Messages, given_overrides, Overrides, PathLike, checked_cost, claimed, load_checked, load_plugins,
-                     messages_or_quiet, override_list, write_into)
+                     messages_or_quiet, override_list, shared_docs, write_into)
 
 DEFAULT = "default"  # ``out=DEFAULT``: the command line's folder, runs/<name>/
 
@@ -181,6 +181,7 @@ class Result:
 
         return figures(figure_data(self))
 
+    @shared_docs
     def movie(self, out: Optional[PathLike] = None) -> Path:
         """Write growth.gif of this run (see ``tipcli.movie``).
 
@@ -189,10 +190,7 @@ class Result:
         out : str or Path, optional
             The folder for the movie (default: where the run was written).
 
-        Returns
-        -------
-        Path
-            The movie's path.
+        {movie_path}
 
         Raises
         ------
@@ -201,6 +199,7 @@ class Result:
         """
         return movie(self, out)
 
+    @shared_docs
     def write(self, out: PathLike, overwrite: bool = False, plots: bool = True) -> Path:
         """Write the files of ``tipcli run`` into a folder, and fields.nc where xarray is installed.
 
@@ -208,15 +207,11 @@ class Result:
         ----------
         out : str or Path
             The folder (see docs/outputs.md).
-        overwrite : bool, optional
-            Replace an earlier result there (default: it is kept).
+        {overwrite_kept}
         plots : bool, optional
             Also draw the figures (PNG).
 
-        Returns
-        -------
-        Path
-            The folder written.
+        {folder_written}
 
         Raises
         ------
@@ -274,6 +269,7 @@ def open_run(path: PathLike) -> Result:
     return Result(**read_run(path))
 
 
+@shared_docs
 def movie(run, out: Optional[PathLike] = None) -> Path:
     """growth.gif of a run (``tipcli movie RUN_DIR``).
 
@@ -287,10 +283,7 @@ def movie(run, out: Optional[PathLike] = None) -> Path:
     out : str or Path, optional
         The folder for the movie (default: the run's).
 
-    Returns
-    -------
-    Path
-        The movie's path.
+    {movie_path}
 
     Raises
     ------

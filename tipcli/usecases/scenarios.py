@@ -17,7 +17,7 @@ from ..shipped import copy as copy_shipped
 from ..shipped import names as shipped_names
 from ..shipped import scenarios_folder
 from .common import (Messages, given_overrides, Overrides, PathLike, checked_cost, load_checked, load_plugins,
-                     load_source, messages_or_quiet, override_list)
+                     load_source, messages_or_quiet, override_list, shared_docs)
 
 
 def load(source, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (),
@@ -91,20 +91,14 @@ def _work(work) -> Optional[dict]:
             "memory_mib": work.memory / 2**20, "output_mib": work.output_bytes / 2**20}
 
 
+@shared_docs
 def check(scenario, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (), trust_plugins: bool = False,
           messages: Optional[Messages] = None) -> Check:
     """Validate a scenario without running it (``tipcli check``).
 
     Parameters
     ----------
-    scenario : str, Path, Mapping or Scenario
-        The scenario, as ``load`` takes it.
-    overrides : Mapping or sequence of str, optional
-        Dotted keys changed, as ``--set`` takes them.
-    plugins : sequence of str or Path, optional
-        Plugin files to load first (they run Python code).
-    trust_plugins : bool, optional
-        Also run the plugin files the scenario names (default: they are read, not run).
+    {scenario_and_plugins}
     messages : Messages, optional
         Where the check's notes and warnings go (default: kept on the result only).
 
@@ -148,20 +142,14 @@ class Explanation:
     not_checked: list
 
 
+@shared_docs
 def explain(scenario, overrides: Overrides = None, *, plugins: Sequence[PathLike] = (), trust_plugins: bool = False,
             messages: Optional[Messages] = None) -> Explanation:
     """The per-step pipeline a scenario assembles (``tipcli explain``).
 
     Parameters
     ----------
-    scenario : str, Path, Mapping or Scenario
-        The scenario, as ``load`` takes it.
-    overrides : Mapping or sequence of str, optional
-        Dotted keys changed, as ``--set`` takes them.
-    plugins : sequence of str or Path, optional
-        Plugin files to load first (they run Python code).
-    trust_plugins : bool, optional
-        Also run the plugin files the scenario names (default: they are read, not run).
+    {scenario_and_plugins}
     messages : Messages, optional
         Where the notes and warnings go (default: kept only).
 

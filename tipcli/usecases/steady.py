@@ -17,7 +17,7 @@ from ..profiles import FractionOfMinEffective, SteadyExtensibility
 from ..scenario.build import build
 from ..scenario.load import Scenario
 from .common import (Messages, given_overrides, Overrides, PathLike, claimed, interrupted, load_checked, load_plugins,
-                     messages_or_quiet, override_list, quantity, write_into)
+                     messages_or_quiet, override_list, quantity, shared_docs, write_into)
 
 
 @dataclass
@@ -78,6 +78,7 @@ class SteadyResult:
             out["extensibility"] = np.asarray(self.extensibility)
         return out
 
+    @shared_docs
     def write(self, out: PathLike, overwrite: bool = False, messages: Optional[Messages] = None) -> Path:
         """Write profile.csv, summary.json and shape.png into a folder.
 
@@ -85,15 +86,11 @@ class SteadyResult:
         ----------
         out : str or Path
             The folder.
-        overwrite : bool, optional
-            Replace an earlier result there (default: it is kept).
+        {overwrite_kept}
         messages : Messages, optional
             Where the folder's notes go.
 
-        Returns
-        -------
-        Path
-            The folder written.
+        {folder_written}
 
         Raises
         ------
@@ -114,6 +111,7 @@ class SteadyResult:
 FULL_STEADY_MAX_DEFAULT_POINTS = 65  # a scenario of the paper scheme may have hundreds of points
 
 
+@shared_docs
 def steady(scenario, overrides: Overrides = None, *, mode: str = "analytic", tip_speed=None, points: int = 2001,
            collocation: Optional[int] = None, tolerance: Optional[float] = None, out=None, overwrite: bool = False,
            plugins=(), messages: Optional[Messages] = None, **old) -> SteadyResult:
@@ -121,10 +119,8 @@ def steady(scenario, overrides: Overrides = None, *, mode: str = "analytic", tip
 
     Parameters
     ----------
-    scenario : str, Path, Mapping or Scenario
-        The scenario, as ``load`` takes it.
-    overrides : Mapping or sequence of str, optional
-        Dotted keys changed, as ``--set`` takes them; ``set=`` is the old spelling, still taken.
+    {scenario}
+    {overrides_or_set}
     mode : {"analytic", "full"}, optional
         The normal-growth shape of the flow coupling, or the whole model's translating tip (see
         SteadyResult).
@@ -145,8 +141,7 @@ def steady(scenario, overrides: Overrides = None, *, mode: str = "analytic", tip
         runs/<name>-steady/ or runs/<name>-steady-full/).
     overwrite : bool, optional
         Replace an earlier result in ``out``.
-    plugins : sequence of str or Path, optional
-        Plugin files to load first (they run Python code).
+    {plugins}
     messages : Messages, optional
         Where notes and warnings go (default: kept on the result only).
 

@@ -13,7 +13,7 @@ from ..sweep import SweepError
 from ..sweep.command import SweepOptions, run_sweep
 from ..sweep.design import toml_value
 from .common import (Messages, given_overrides, Overrides, PathLike, claimed, load_checked, load_plugins,
-                     messages_or_quiet, override_list, quantity, scenario_file, write_into)
+                     messages_or_quiet, override_list, quantity, scenario_file, shared_docs, write_into)
 
 Ladder = Union[str, Sequence[float], None]
 
@@ -29,6 +29,7 @@ def _ladder(value: Ladder, default: tuple, cast) -> tuple:
         raise CommandError(f"cannot read the ladder {value!r}: give comma-separated numbers") from None
 
 
+@shared_docs
 def work_precision(scenario, overrides: Overrides = None, *, quick: bool = False, paper_points: Ladder = None,
                    spectral_points: Ladder = None, tolerances: Ladder = None, t_end=None, target: float = 1e-4,
                    out=None, overwrite: bool = False, plugins=(), messages: Optional[Messages] = None, log=None,
@@ -37,10 +38,8 @@ def work_precision(scenario, overrides: Overrides = None, *, quick: bool = False
 
     Parameters
     ----------
-    scenario : str, Path, Mapping or Scenario
-        The scenario, as ``load`` takes it.
-    overrides : Mapping or sequence of str, optional
-        Dotted keys changed, as ``--set`` takes them; ``set=`` is the old spelling, still taken.
+    {scenario}
+    {overrides_or_set}
     quick : bool, optional
         The short ladders (a few runs each).
     paper_points : str or sequence of int, optional
@@ -57,8 +56,7 @@ def work_precision(scenario, overrides: Overrides = None, *, quick: bool = False
         Also write accuracy.csv and accuracy.png there ("default": runs/<name>-accuracy/).
     overwrite : bool, optional
         Replace an earlier result in ``out``.
-    plugins : sequence of str or Path, optional
-        Plugin files to load first (they run Python code).
+    {plugins}
     messages : Messages, optional
         Where notes, warnings and the report's lines go.
     log : callable, optional
@@ -265,6 +263,7 @@ def _run_fit(problem, sc, req: _FitRequest, messages: Messages):
         raise Interrupted("interrupted; nothing was written") from None
 
 
+@shared_docs
 def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_speeds: Optional[PathLike] = None,
         align: str = "shift", starts: int = 1, seed: int = 0, workers: Optional[int] = None,
         executor: Optional[str] = None, scheduler: Optional[str] = None, sigma=None, speed_sigma=None,
@@ -274,15 +273,13 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
 
     Parameters
     ----------
-    scenario : str, Path, Mapping or Scenario
-        The scenario, as ``load`` takes it.
+    {scenario}
     data : str or Path
         The observed outlines: a CSV of t,r,z[,sigma] (the scenario's units).
     free : Mapping or sequence of str
         The keys fitted and their bounds, in the scenario's units: {"wall.flow_coupling": (0.1,
         0.9)} or ["wall.flow_coupling=0.1:0.9"]; the start is the scenario's value.
-    overrides : Mapping or sequence of str, optional
-        Dotted keys changed, as ``--set`` takes them; ``set=`` is the old spelling, still taken.
+    {overrides_or_set}
     tip_speeds : str or Path, optional
         Observed tip speeds: a CSV of t,speed[,sigma].
     align : {"shift", "none"}, optional
@@ -310,8 +307,7 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
         With ``out``, also fit.png.
     progress : str, optional
         "none", or a line per iteration on ``messages.err``.
-    plugins : sequence of str or Path, optional
-        Plugin files to load first (they run Python code).
+    {plugins}
     messages : Messages, optional
         Where notes and progress go.
     figures : FigureSink, optional

@@ -20,7 +20,7 @@ import numpy as np
 
 from .core.model import shaped
 from .plugin_failures import PluginFailure, Running, failure
-from .registry import Parameter, ParameterError, Registry, read_parameters, unknown_parameter
+from .registry import Parameter, ParameterError, Registered, Registry, read_parameters, unknown_parameter
 
 
 class ProfileError(ParameterError):
@@ -65,15 +65,15 @@ class Shape:
         return cls(s=s, x=x, growth_length=float(s[-1]), **arrays)
 
 
-class Profile:
+class Profile(Registered):
     """Base class of profiles. Subclasses declare ``parameters`` (name -> Parameter) and
     implement ``values(x)``, ``values(x, t)`` or ``values(x, t, shape)``; ``setup`` may read
     parameters that need more than a type check."""
 
     profile_name = "abstract"
+    entry_kind, name_attribute = "profile", "profile_name"
     parameters: dict = {}
     needs_context = False
-    source = "built-in"
     uses_time = False
     uses_shape = False
 
@@ -144,22 +144,8 @@ class Profile:
                                 f"{x.size} points; {want}", self.info())
         return arr.astype(float)
 
-    @classmethod
-    def display_name(cls) -> str:
-        """"profile 'NAME'" and, for a plugin, where it comes from."""
-        return f"profile '{cls.profile_name}'" + ("" if cls.source == "built-in" else f" ({cls.source})")
-
-    @classmethod
-    def info(cls) -> dict:
-        return {"kind": "profile", "name": cls.profile_name, "source": cls.source}
-
     def values(self, x):  # pragma: no cover - overridden
         raise NotImplementedError
-
-    @classmethod
-    def summary(cls) -> str:
-        """First line of the docstring."""
-        return (inspect.getdoc(cls) or "").strip().splitlines()[0] if inspect.getdoc(cls) else ""
 
 
 def _check_profile_class(cls: type) -> str | None:

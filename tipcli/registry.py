@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import contextlib
 import difflib
+import inspect
 import math
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Optional
 
+from .core.scheme import ValueSpec
 _REQUIRED = object()
 KINDS = ("number", "integer", "string")
 UNIT_KINDS = ("length", "time", "stress", "speed")
@@ -29,7 +31,7 @@ class PluginError(RuntimeError):
 
 
 @dataclass(frozen=True)
-class Parameter:
+class Parameter(ValueSpec):
     """A typed, validated parameter of a profile or stopping rule.
 
     kind: "number", "integer" or "string"; unit: a unit kind ("length", "time", "stress",
@@ -37,10 +39,6 @@ class Parameter:
     """
 
     default: Any = _REQUIRED
-    kind: str = "number"
-    minimum: Optional[float] = None
-    maximum: Optional[float] = None
-    positive: bool = False
     unit: Optional[str] = None
     choices: Optional[tuple] = None
     doc: str = ""
@@ -187,6 +185,32 @@ def check_declarations(cls: type, what: str, name: str) -> None:
         problem = par.problem()
         if problem:
             raise PluginError(f"{owner}: parameter '{key}': {problem}")
+
+
+class Registered:
+    """What a registered class (a profile, a stopping rule) says of itself: the kind of entry
+    (``entry_kind``), the name it is registered under (its attribute ``name_attribute``) and
+    where it came from (``source``, set by ``Registry.add``)."""
+
+    entry_kind = "entry"
+    name_attribute = ""
+    source = "built-in"
+
+    @classmethod
+    def display_name(cls) -> str:
+        """"KIND 'NAME'" and, for a plugin, where it comes from."""
+        name = getattr(cls, cls.name_attribute)
+        return f"{cls.entry_kind} '{name}'" + ("" if cls.source == "built-in" else f" ({cls.source})")
+
+    @classmethod
+    def info(cls) -> dict:
+        return {"kind": cls.entry_kind, "name": getattr(cls, cls.name_attribute), "source": cls.source}
+
+    @classmethod
+    def summary(cls) -> str:
+        """First line of the docstring."""
+        doc = inspect.getdoc(cls) or ""
+        return doc.strip().splitlines()[0] if doc else ""
 
 
 class Registry:

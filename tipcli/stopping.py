@@ -6,12 +6,11 @@ should stop; it answers with a reason (which becomes ``stop_reason``) or None.
 """
 from __future__ import annotations
 
-import inspect
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from .plugin_failures import PluginFailure, Running, failure
-from .registry import Parameter, ParameterError, Registry, read_parameters, unknown_parameter
+from .registry import Parameter, ParameterError, Registered, Registry, read_parameters, unknown_parameter
 from .errors import ScenarioError
 
 
@@ -46,12 +45,12 @@ def register_stop_rule(name: str):
     return STOP_RULES.register(name, "rule_name")
 
 
-class StopRule:
+class StopRule(Registered):
     """Base class. Subclasses declare ``parameters`` (name -> Parameter) and ``check``."""
 
     rule_name = "abstract"
+    entry_kind, name_attribute = "stopping rule", "rule_name"
     parameters: dict = {}
-    source = "built-in"
 
     def __init__(self, **params):
         for key, value in params.items():
@@ -63,20 +62,6 @@ class StopRule:
 
     def check(self, monitor: Monitor) -> Optional[str]:  # pragma: no cover - overridden
         raise NotImplementedError
-
-    @classmethod
-    def summary(cls) -> str:
-        doc = inspect.getdoc(cls) or ""
-        return doc.strip().splitlines()[0] if doc else ""
-
-    @classmethod
-    def display_name(cls) -> str:
-        """"stopping rule 'NAME'" and, for a plugin, where it comes from."""
-        return f"stopping rule '{cls.rule_name}'" + ("" if cls.source == "built-in" else f" ({cls.source})")
-
-    @classmethod
-    def info(cls) -> dict:
-        return {"kind": "stopping rule", "name": cls.rule_name, "source": cls.source}
 
 
 STOP_RULES.base, STOP_RULES.method = StopRule, "check"

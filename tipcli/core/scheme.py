@@ -136,7 +136,20 @@ def check_pole(initial: Optional[float], pole: float, time: float, step: int,
 
 
 @dataclass(frozen=True)
-class Option:
+class ValueSpec:
+    """What a value a scenario gives may be: its default, kind ("number", "integer" or
+    "string"), bounds and sign. A scheme's ``Option`` and a profile's or stopping rule's
+    ``registry.Parameter`` add what each reads besides."""
+
+    default: Any = None
+    kind: str = "number"
+    minimum: Optional[float] = None
+    maximum: Optional[float] = None
+    positive: bool = False
+
+
+@dataclass(frozen=True)
+class Option(ValueSpec):
     """One ``[numerics]`` key a scheme reads, as the scenario reader checks it.
 
     kind: "number", "integer" or "string"; ``time``: a number may also be a time quantity in a
@@ -146,11 +159,6 @@ class Option:
     cross-check run keeps it, where it replaces the options of resolution with its own.
     """
 
-    default: Any = None
-    kind: str = "number"
-    minimum: Optional[float] = None
-    maximum: Optional[float] = None
-    positive: bool = False
     choices: Optional[tuple] = None
     time: bool = False
     auto: bool = False

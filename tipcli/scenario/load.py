@@ -176,6 +176,11 @@ class WallSpec:
     full: Optional[tuple[TimeProfile, TimeProfile, TimeProfile]]
 
 
+def _option(key: str, doc: str) -> property:
+    """A read-only attribute of NumericsSpec: the running scheme's option ``key`` (None where it has none)."""
+    return property(lambda self: self.options.get(key), doc=doc)
+
+
 @dataclass
 class NumericsSpec:
     """[numerics]: the keys every scheme reads, and ``options``, the running scheme's own keys as it
@@ -190,25 +195,11 @@ class NumericsSpec:
     max_seconds: Optional[float] = None    # wall-clock budget of the run (s); None: no limit
     max_memory_mb: Optional[float] = None  # memory budget (MiB); None: a share of the machine's memory
 
-    @property
-    def dt(self) -> Optional[float]:
-        """A fixed (or largest) time step; None: the scheme's own."""
-        return self.options.get("dt")
-
-    @property
-    def safety(self) -> Optional[float]:
-        """The fraction of its stable step an explicit scheme takes (None: a scheme without one)."""
-        return self.options.get("safety")
-
-    @property
-    def tolerance(self) -> Optional[float]:
-        """The error tolerance of an error-controlled scheme (None: unset or none)."""
-        return self.options.get("tolerance")
-
-    @property
-    def end_condition(self) -> Optional[str]:
-        """How the growth zone ends at s_N, for a scheme that reads it (None: its default)."""
-        return self.options.get("end_condition")
+    dt = _option("dt", "A fixed (or largest) time step; None: the scheme's own.")
+    safety = _option("safety", "The fraction of its stable step an explicit scheme takes (None: a scheme without one).")
+    tolerance = _option("tolerance", "The error tolerance of an error-controlled scheme (None: unset or none).")
+    end_condition = _option("end_condition", "How the growth zone ends at s_N, for a scheme that reads it "
+                                             "(None: its default).")
 
 
 @dataclass

@@ -92,10 +92,9 @@ class Messages:
         Parameters
         ----------
         text : str
-            The note.
+            The note: something worth knowing that asks for nothing (a default taken, a copy made).
         """
-        self.notes.append(text)
-        self.err(f"note: {text}")
+        self._keep(self.notes, "note", text)
 
     def warning(self, text: str) -> None:
         """Keep a warning and say it on ``err`` as "warning: ...".
@@ -103,10 +102,13 @@ class Messages:
         Parameters
         ----------
         text : str
-            The warning.
+            The warning (a value outside the range the paper measured, say).
         """
-        self.warnings.append(text)
-        self.err(f"warning: {text}")
+        self._keep(self.warnings, "warning", text)
+
+    def _keep(self, kept: list, kind: str, text: str) -> None:
+        kept.append(text)
+        self.err(f"{kind}: {text}")
 
 
 def messages_or_quiet(messages: Optional[Messages]) -> Messages:

@@ -147,6 +147,9 @@ def explain(scenario, overrides: Overrides = None, *, plugins: Sequence[PathLike
             messages: Optional[Messages] = None) -> Explanation:
     """The per-step pipeline a scenario assembles (``tipcli explain``).
 
+    Nothing is run: the stages are what each time step does, in order, with the scenario's
+    profiles, schedules and scheme.
+
     Parameters
     ----------
     {scenario_and_plugins}

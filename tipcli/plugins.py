@@ -101,6 +101,7 @@ def _module_from(path: Path, ident: tuple[int, int]):
     return None
 
 
+# whole: one pass over the entry points; each branch is a distinct failure (import, duplicate, type) warned once
 def load_installed(force: bool = False) -> list[str]:
     """Load the plugins of installed packages, once per process.
 
@@ -201,6 +202,7 @@ def _record_package(dist, source: str, provides: list[str]) -> None:
                         "version": dist.version if dist is not None else None, "provides": provides})
 
 
+# whole: one guard per way a plugin file can fail (missing, refused, not .py, a bad import), each with its own message
 def load_file(path, relative_to=None) -> str:
     """Import a plugin file, once per file; its decorators register what it defines.
 
@@ -380,6 +382,7 @@ def _stand_in(kind: str, name: str, label: str, notes: list) -> type:
 
 
 @contextlib.contextmanager
+# whole: a context manager whose set-up and tear-down must stay side by side (stand-ins added, then removed)
 def unloaded(files: list[tuple[str, Path]], option: str = "--trust-plugins") -> Iterator[list[str]]:
     """Read a scenario's plugin files without running them, for the length of a ``with`` block.
 

@@ -229,6 +229,7 @@ def _ordered(values: dict, columns: dict) -> dict:
     return {k: values[k] for k in order if k in values}
 
 
+# whole: a validator of a folder, one check per file it may hold, in the order the messages name them
 def read_run(path) -> dict:
     """The pieces of a ``tipcli.Result`` read from a run folder tipcli wrote (``tipcli run``,
     ``tipcli.simulate(out=...)``): status, tables, summary, units and outlines. The arrays come

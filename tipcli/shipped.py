@@ -148,6 +148,7 @@ def copy_plan(entry: Entry, dest: Path) -> Tuple[str, List[Tuple[Path, Path]]]:
     return text, pairs
 
 
+# whole: a copy is all or nothing, and its undo must see every file and folder it made
 def copy(name: str, dest: Union[str, Path] = ".") -> List[Path]:
     """Write an editable copy of the shipped scenario ``name`` into the folder ``dest`` (made if
     needed): ``dest/<its file name>`` and the files it needs. Nothing that exists is replaced:

@@ -122,18 +122,7 @@ def read_table(base_dir, name: str, columns: tuple[str, ...], sorted_by: str | N
 
 
 def _read_table(path: Path, name: str, columns: tuple[str, ...], sorted_by):
-    try:
-        with path.open(newline="", encoding="utf-8-sig") as fh:  # a BOM is not part of the header
-            lines = [row for row in fh if row.strip() and not row.lstrip().startswith("#")]
-        header_row = next(csv.reader(lines[:1]), None)
-    except OSError as exc:
-        raise TableError(f"cannot read table file '{name}': {exc.strerror or type(exc).__name__}") from None
-    except UnicodeDecodeError:
-        raise TableError(f"table file '{name}' is not UTF-8 text (a CSV file with columns "
-                         f"{', '.join(columns)} is expected)") from None
-    except csv.Error:
-        raise TableError(f"table file '{name}' cannot be read as CSV (columns {', '.join(columns)} "
-                         "are expected)") from None
+    lines, header_row = _table_lines(path, name, columns)
     if header_row is None:
         raise TableError(f"table file '{name}' is empty")
     header = [column_name(h) for h in header_row]
@@ -146,7 +135,28 @@ def _read_table(path: Path, name: str, columns: tuple[str, ...], sorted_by):
     if arr is None:  # something to report: the row-by-row reading says which row and column
         data = _slow_columns(lines[1:], name, columns, idx)
         arr = np.array(data, dtype=float)
-    arr = arr.reshape(-1, len(columns))
+    return _checked_rows(arr.reshape(-1, len(columns)), name, columns, sorted_by)
+
+
+def _table_lines(path: Path, name: str, columns: tuple[str, ...]):
+    """The file's lines that hold data or the header (no blank or # comment line), and its header row."""
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as fh:  # a BOM is not part of the header
+            lines = [row for row in fh if row.strip() and not row.lstrip().startswith("#")]
+        header_row = next(csv.reader(lines[:1]), None)
+    except OSError as exc:
+        raise TableError(f"cannot read table file '{name}': {exc.strerror or type(exc).__name__}") from None
+    except UnicodeDecodeError:
+        raise TableError(f"table file '{name}' is not UTF-8 text (a CSV file with columns "
+                         f"{', '.join(columns)} is expected)") from None
+    except csv.Error:
+        raise TableError(f"table file '{name}' cannot be read as CSV (columns {', '.join(columns)} "
+                         "are expected)") from None
+    return lines, header_row
+
+
+def _checked_rows(arr: np.ndarray, name: str, columns: tuple[str, ...], sorted_by):
+    """The table's columns, once it has two rows or more, all finite, and its sort column increases."""
     if len(arr) < 2:
         raise TableError(f"table file '{name}' needs at least two rows")
     if not np.all(np.isfinite(arr)):

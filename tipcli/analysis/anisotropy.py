@@ -174,6 +174,7 @@ class Observation:
         return str(region([self.S], [self.A], tol=1e-12)[0])
 
 
+# whole: a validator of one CSV file, one check per column and row problem
 def read_observations(path) -> list[Observation]:
     """Observed cells from a CSV with columns name,S,A (lines starting with # are skipped)."""
     from ..tables import file_problem
@@ -255,6 +256,7 @@ def write_curves_csv(path: Path, rows) -> None:
             w.writerow([fmt(x) for x in row])
 
 
+# whole: one figure drawn layer by layer (regions, curves, points, labels)
 def plot_anisotropy(curves, observations, path: Path, title: Optional[str] = None) -> None:
     from ..output.plots import literal
 

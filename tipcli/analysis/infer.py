@@ -140,6 +140,7 @@ def _banded(a: np.ndarray, u: int = 3) -> np.ndarray:
     return ab
 
 
+# whole: a numerical kernel (the penalised spline's banded system, set up and solved in one place)
 def _fit_once(u, r, z, smoothing, curvature_noise):
     from scipy.interpolate import BSpline
     from scipy.linalg import cho_solve_banded, cholesky_banded
@@ -284,12 +285,8 @@ def _ranges(s, mask) -> list:
     return out
 
 
-def infer(r, z, tip_speed: float, turgor: float, thickness: float, growth_length: Optional[float] = None,
-          yield_fraction: float = 0.5, smoothing="auto", points: int = 201) -> Inference:
-    """Flow coupling and extensibility implied by the steady outline (r, z) (pole first).
-
-    ``smoothing``: "auto" (or None), "gcv" or a smoothing length; see the module docstring.
-    """
+def _check_inputs(tip_speed: float, turgor: float, thickness: float, yield_fraction: float, points: int) -> None:
+    """InferenceError for an input out of its range."""
     if not (tip_speed > 0 and math.isfinite(tip_speed)):
         raise InferenceError(f"the tip speed must be a positive, finite number, got {tip_speed:g}")
     if not (turgor > 0 and thickness > 0 and math.isfinite(turgor) and math.isfinite(thickness)):
@@ -299,7 +296,10 @@ def infer(r, z, tip_speed: float, turgor: float, thickness: float, growth_length
                              "least-stressed point could not grow)")
     if points < 9:
         raise InferenceError("at least 9 table points are needed")
-    notes = []
+
+
+def _fitted(r, z, smoothing) -> OutlineFit:
+    """The smoothing spline through the outline, as ``smoothing`` asks (see ``infer``)."""
     if smoothing is None or smoothing == "auto":
         fit = fit_outline(r, z, None, CURVATURE_NOISE)
     elif smoothing == "gcv":
@@ -313,6 +313,12 @@ def infer(r, z, tip_speed: float, turgor: float, thickness: float, growth_length
                                  f"{radius:.4g}: it would smooth the dome itself away (wavelengths below "
                                  f"2 pi x the smoothing length are removed)")
         fit = fit_outline(r, z, float(smoothing))
+    return fit
+
+
+def _growth_zone(fit: OutlineFit, growth_length: Optional[float], notes: list):
+    """The fitted outline finely sampled (its parameter uf and arc length sf), its length, and the
+    growth zone's arc length s_N with where it comes from (a note added where it is the whole outline)."""
     uf = np.linspace(0.0, fit.u_max, FINE)
     d = fit.sample(uf)
     sf = _cumtrapz(np.hypot(d["r1"], d["z1"]), uf)
@@ -342,6 +348,50 @@ def infer(r, z, tip_speed: float, turgor: float, thickness: float, growth_length
         if s_n > total * (1 + 1e-9):
             raise InferenceError(f"the growth length {s_n:g} exceeds the length of the fitted outline {total:.6g}")
         s_n = min(s_n, total)
+    return uf, sf, total, s_n, source
+
+
+def _extensibility(s, phi, kappa_s, kappa_theta, nu, turgor: float, thickness: float, yield_fraction: float,
+                   tip_speed: float, clipped: dict):
+    """The stresses, the yield stress and the extensibility steady translation needs, with the
+    points where it is set to 0 recorded in ``clipped``."""
+    sigma_s, sigma_theta = membrane_stresses(kappa_s, kappa_theta, turgor, thickness)
+    wall = TransverseWall(nu)
+    sigma_e = wall.effective_stress(sigma_s, sigma_theta)
+    sigma_y = float(yield_fraction * np.min(sigma_e))
+    ext, excess, d_t = translation_extensibility(kappa_theta, phi, sigma_s, sigma_theta, wall, sigma_y, tip_speed)
+    cos_phi = np.cos(phi)
+    bad_dt = ~(d_t > 0) | ~(excess > 0)
+    if bad_dt.any():
+        clipped["extensibility_singular"] = {
+            "points": int(bad_dt.sum()), "s": _ranges(s, bad_dt), "to": 0.0,
+            "why": "sigma_theta - nu sigma_s <= 0 or sigma_e <= sigma_y: the flow rule cannot give the "
+                   "circumferential growth steady translation needs; set to 0"}
+    neg = (cos_phi < 0) & ~bad_dt
+    if neg.any():
+        clipped["extensibility_negative"] = {
+            "points": int(neg.sum()), "s": _ranges(s, neg), "to": 0.0,
+            "why": "phi > pi/2 (the outline bulges past the equator): translation would need the wall to "
+                   "shrink circumferentially; set to 0"}
+    ext = np.where(bad_dt | ~np.isfinite(ext), 0.0, np.maximum(ext, 0.0))
+    if abs(cos_phi[-1]) < 1e-6:
+        ext[-1] = 0.0
+    # A cubic (PCHIP) interpolation from a positive value down to an exact 0 can round to -1e-19,
+    # which the scenario's range check rejects: floor the table at 1e-12 of its maximum.
+    ext = np.maximum(ext, TABLE_FLOOR * float(ext.max()))
+    return sigma_s, sigma_theta, sigma_e, sigma_y, ext
+
+
+def infer(r, z, tip_speed: float, turgor: float, thickness: float, growth_length: Optional[float] = None,
+          yield_fraction: float = 0.5, smoothing="auto", points: int = 201) -> Inference:
+    """Flow coupling and extensibility implied by the steady outline (r, z) (pole first).
+
+    ``smoothing``: "auto" (or None), "gcv" or a smoothing length; see the module docstring.
+    """
+    _check_inputs(tip_speed, turgor, thickness, yield_fraction, points)
+    notes = []
+    fit = _fitted(r, z, smoothing)
+    uf, sf, total, s_n, source = _growth_zone(fit, growth_length, notes)
     s = np.linspace(0.0, s_n, points)
     uk = np.interp(s, sf, uf)
     g = fit.sample(uk)
@@ -380,30 +430,8 @@ def infer(r, z, tip_speed: float, turgor: float, thickness: float, growth_length
             "points": int(high.sum()), "s": _ranges(s, high), "to": NU_MAX, "max": float(nu_raw.max()),
             "why": "kappa_s < 0 (a neck, or noise near the cylinder) implies nu > 1/2; a steady tip that "
                    "meets its cylinder smoothly has nu <= 1/2"}
-    sigma_s, sigma_theta = membrane_stresses(kappa_s, kappa_theta, turgor, thickness)
-    wall = TransverseWall(nu)
-    sigma_e = wall.effective_stress(sigma_s, sigma_theta)
-    sigma_y = float(yield_fraction * np.min(sigma_e))
-    ext, excess, d_t = translation_extensibility(kappa_theta, phi, sigma_s, sigma_theta, wall, sigma_y, tip_speed)
-    cos_phi = np.cos(phi)
-    bad_dt = ~(d_t > 0) | ~(excess > 0)
-    if bad_dt.any():
-        clipped["extensibility_singular"] = {
-            "points": int(bad_dt.sum()), "s": _ranges(s, bad_dt), "to": 0.0,
-            "why": "sigma_theta - nu sigma_s <= 0 or sigma_e <= sigma_y: the flow rule cannot give the "
-                   "circumferential growth steady translation needs; set to 0"}
-    neg = (cos_phi < 0) & ~bad_dt
-    if neg.any():
-        clipped["extensibility_negative"] = {
-            "points": int(neg.sum()), "s": _ranges(s, neg), "to": 0.0,
-            "why": "phi > pi/2 (the outline bulges past the equator): translation would need the wall to "
-                   "shrink circumferentially; set to 0"}
-    ext = np.where(bad_dt | ~np.isfinite(ext), 0.0, np.maximum(ext, 0.0))
-    if abs(cos_phi[-1]) < 1e-6:
-        ext[-1] = 0.0
-    # A cubic (PCHIP) interpolation from a positive value down to an exact 0 can round to -1e-19,
-    # which the scenario's range check rejects: floor the table at 1e-12 of its maximum.
-    ext = np.maximum(ext, TABLE_FLOOR * float(ext.max()))
+    sigma_s, sigma_theta, sigma_e, sigma_y, ext = _extensibility(s, phi, kappa_s, kappa_theta, nu, turgor,
+                                                                thickness, yield_fraction, tip_speed, clipped)
     if abs(phi[-1] - 0.5 * np.pi) > 0.05:
         notes.append(f"the growth zone ends at phi = {np.degrees(phi[-1]):.1f} deg, not 90 deg: the shape is "
                      "not a tip on a cylinder there, so steady translation is only approximate")

@@ -103,6 +103,7 @@ def locate_edge(fn, x0: float, s_n: float) -> Optional[float]:
     return float(0.5 * (a + b))
 
 
+# whole: a numerical kernel; each branch is one kind of break place an element boundary takes or refuses
 def element_breaks(model, s_n: float) -> tuple[list, list]:
     """(breaks, unhandled): the element boundaries for the model's property profiles on a zone of
     length s_N that does not change (``Break``s, sorted), and the places (``nonsmooth.Place``)

@@ -229,6 +229,7 @@ class BDF:
         self._factors = None
 
     # -- stepping ------------------------------------------------------------------------
+    # whole: a numerical kernel (one BDF step: predict, Newton, error test, order and step choice)
     def step(self) -> Optional[str]:
         """Take one accepted step (None), or fail ("failed" status; the reason is returned)."""
         if self.status != "running":

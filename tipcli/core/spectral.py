@@ -986,6 +986,7 @@ class SpectralStepper(Scheme):
         extra = math.log(max(tail.max(), 1e-300) / self.tolerance) / -slope  # odd coefficients = points
         return int(min(max(n + math.ceil(extra), n + 2), 8 * n))
 
+    # whole: one note built from the run's figures; its branches are the cases it words
     def notes(self) -> list:
         """A note when phi's coefficient tail stayed above the tolerance (``resolution``): the run's
         error is then set by the points, not the tolerance, with the resolution suggested."""

@@ -177,6 +177,7 @@ def _at(profile, time):
     return lambda s, t, s_n: profile(s, time, s_n)
 
 
+# whole: a numerical kernel (Newton's iteration with its line search and its convergence tests)
 def _newton(model: GrowthModel, growth_length: float, points: int, time: float, tol: float, max_iterations: int,
             guess, end_condition: str = EXTRAPOLATED) -> "TranslatingTip":
     """Newton's method on the scheme's right-hand side = 0 for its shape unknowns (``guess``:

@@ -97,6 +97,7 @@ def _attrs(summary: dict) -> dict:
     return attrs
 
 
+# whole: one Dataset built variable by variable, each optional table adding its own
 def dataset(profile: dict, history: dict, summary: dict, fields: Optional[dict] = None):
     """The run as an xarray Dataset.
 

@@ -33,6 +33,7 @@ class Paper:
         return EXIT_NUMERICAL if any(f.error for f in self.figures) else 0
 
 
+# long for its numpydoc docstring (37 lines); its code is 25 lines
 def paper(figures: Optional[Sequence[str]] = None, *, out=None, quick: bool = False,
           observed: Optional[PathLike] = None, overwrite: bool = False,
           messages: Optional[Messages] = None) -> Paper:

@@ -146,6 +146,20 @@ class Range:
 
 def parse_range(key: str, text: Any, where: str) -> Range:
     """``lo:hi``, ``log:lo:hi`` or ``int:lo:hi`` (a string), or a [low, high] pair; raises ValueError."""
+    scale, (lo, hi) = _range_ends(text, where)
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ValueError(f"{where}: the ends of a range must be finite")
+    if not lo < hi:
+        raise ValueError(f"{where}: the low end must be below the high end, got {lo:g} and {hi:g}")
+    if scale == "log" and lo <= 0:
+        raise ValueError(f"{where}: a log range needs a positive low end, got {lo:g}")
+    if scale == "integer" and not (lo.is_integer() and hi.is_integer()):
+        raise ValueError(f"{where}: an integer range needs whole-number ends, got {lo:g} and {hi:g}")
+    return Range(key, lo, hi, scale)
+
+
+def _range_ends(text: Any, where: str) -> tuple[str, list[float]]:
+    """A range's scale ("linear", "log" or "integer") and its two ends as written, not yet checked."""
     if isinstance(text, (list, tuple)):
         if len(text) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in text):
             raise ValueError(f"{where}: a range is [low, high] with two numbers, got {toml_value(list(text))}")
@@ -164,16 +178,7 @@ def parse_range(key: str, text: Any, where: str) -> Range:
             raise ValueError(f"{where}: the ends of a range must be numbers, got '{text}'") from None
     else:
         raise ValueError(f"{where}: a range is [low, high] or a string \"lo:hi\", \"log:lo:hi\", \"int:lo:hi\"")
-    lo, hi = parts
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise ValueError(f"{where}: the ends of a range must be finite")
-    if not lo < hi:
-        raise ValueError(f"{where}: the low end must be below the high end, got {lo:g} and {hi:g}")
-    if scale == "log" and lo <= 0:
-        raise ValueError(f"{where}: a log range needs a positive low end, got {lo:g}")
-    if scale == "integer" and not (lo.is_integer() and hi.is_integer()):
-        raise ValueError(f"{where}: an integer range needs whole-number ends, got {lo:g} and {hi:g}")
-    return Range(key, lo, hi, scale)
+    return scale, parts
 
 
 @dataclass
@@ -195,6 +200,7 @@ class SweepDesign:
     def empty(self) -> bool:
         return not self.keys
 
+    # whole: a validator, one check per rule of a sweep's axes
     def check(self, fail) -> None:
         """Consistency checks; ``fail(kind, key, message)`` raises the caller's error."""
         seen = set()

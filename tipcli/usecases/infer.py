@@ -31,6 +31,7 @@ class _Inputs:
     smoothing: Union[str, float]
 
 
+# whole: a validator, one check per option, each with its own message
 def _inputs(tip_speed: Quantity, turgor: Quantity, wall_thickness: Quantity, growth_length: Quantity,
             t_end: Quantity, smoothing, physical: bool, points: int, messages: Messages) -> _Inputs:
     """The options read as numbers (with their units) and checked."""
@@ -59,6 +60,7 @@ def _inputs(tip_speed: Quantity, turgor: Quantity, wall_thickness: Quantity, gro
     return _Inputs(speed, p, d, s_n, stop, strength)
 
 
+# long for its numpydoc docstring (54 lines); its code is 24 lines
 def infer(outline: PathLike, tip_speed, *, turgor: Quantity = None, wall_thickness: Quantity = None,
           growth_length: Quantity = None, yield_fraction: float = 0.5, smoothing="auto",
           units: str = "um-MPa-min", initial: str = "table", points: int = 41, table_points: int = 201,

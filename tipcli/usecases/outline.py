@@ -82,6 +82,7 @@ def _measured(images, contour, settings, dt, t0, units, px_given: bool, strict: 
     return series
 
 
+# long for its numpydoc docstring (55 lines); its code is 24 lines
 def outline(images: Sequence[PathLike] = (), *, pixel_size=None, interval=None, start=None,
             units: str = "um-MPa-min", tip: str = "auto", spacing: float = 2.0, depth=None, invert: bool = False,
             contrast: str = "auto", contour: Optional[PathLike] = None, strict: bool = False,

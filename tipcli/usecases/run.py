@@ -403,6 +403,7 @@ def _write(result: Result, folder, plots: bool, fields: bool, figures, messages:
     return path
 
 
+# long for its numpydoc docstring (68 lines); its code is 30 lines
 def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] = None, out=None,
              overwrite: bool = False, plots: bool = True, fields: bool = True, accuracy: Optional[float] = None,
              max_tries: int = 4, cross_check: bool = False, max_seconds: Optional[float] = None,

@@ -112,6 +112,7 @@ FULL_STEADY_MAX_DEFAULT_POINTS = 65  # a scenario of the paper scheme may have h
 
 
 @shared_docs
+# long for its numpydoc docstring (51 lines); its code is 23 lines
 def steady(scenario, overrides: Overrides = None, *, mode: str = "analytic", tip_speed=None, points: int = 2001,
            collocation: Optional[int] = None, tolerance: Optional[float] = None, out=None, overwrite: bool = False,
            plugins=(), messages: Optional[Messages] = None, **old) -> SteadyResult:

@@ -30,6 +30,7 @@ def _ladder(value: Ladder, default: tuple, cast) -> tuple:
 
 
 @shared_docs
+# long for its numpydoc docstring (40 lines); its code is 27 lines
 def work_precision(scenario, overrides: Overrides = None, *, quick: bool = False, paper_points: Ladder = None,
                    spectral_points: Ladder = None, tolerances: Ladder = None, t_end=None, target: float = 1e-4,
                    out=None, overwrite: bool = False, plugins=(), messages: Optional[Messages] = None, log=None,
@@ -122,6 +123,7 @@ def _axes(table) -> list[str]:
     return [table] if isinstance(table, str) else [str(v) for v in table]
 
 
+# long for its numpydoc docstring (67 lines); its code is 16 lines
 def parameter_sweep(scenario, *, grid=None, zipped=None, ranges=None, samples: Optional[int] = None,
                     seed: Optional[int] = None, overrides: Overrides = None, out: Optional[PathLike] = None,
                     workers: Optional[int] = None, executor: Optional[str] = None, scheduler: Optional[str] = None,
@@ -264,6 +266,7 @@ def _run_fit(problem, sc, req: _FitRequest, messages: Messages):
 
 
 @shared_docs
+# long for its numpydoc docstring (64 lines); its code is 30 lines
 def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_speeds: Optional[PathLike] = None,
         align: str = "shift", starts: int = 1, seed: int = 0, workers: Optional[int] = None,
         executor: Optional[str] = None, scheduler: Optional[str] = None, sigma=None, speed_sigma=None,

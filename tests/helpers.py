@@ -63,3 +63,71 @@ def dump_toml(data: dict, custom=None) -> str:
             lines += ["", f"[{json.dumps(name)}]"] + [f"{json.dumps(str(k))} = {toml_value(v, custom)}"
                                                      for k, v in table.items()]
     return "\n".join(lines) + "\n"
+
+
+def cell_toml(width=0.5, nu=0.5, scale=1.0, turgor=1.0, scheme="spectral", points=9, numerics="", t_end=0.2,
+              every=0.1) -> str:
+    """The small cell the round-trip tests simulate and fit: a nondimensional hemisphere of radius 1
+    with a Gaussian extensibility centred on the pole; ``numerics``: more lines of its [numerics]."""
+    return f"""name = "cell"
+units = "nondimensional"
+
+[cell]
+shape = "hemisphere"
+radius = 1.0
+turgor = {turgor}
+wall_thickness = 0.05
+
+[wall]
+extensibility = {{ profile = "gaussian", scale = {scale}, center = 0.0, width = {width} }}
+flow_coupling = {nu}
+
+[numerics]
+scheme = "{scheme}"
+points = {points}
+{numerics}
+[stop]
+t_end = {t_end}
+
+[output]
+every = {every}
+"""
+
+
+def plugin_cell_toml(name, extensibility, rules, t_end, top="", output=None) -> str:
+    """The cell the plugin tests run (21 points, the default scheme): ``extensibility`` an inline
+    table, ``rules`` the stopping rules' inline tables, ``top`` lines before [cell] (such as a
+    ``plugins`` key) and ``output`` a last line (none when None)."""
+    text = f"""
+name = "{name}"
+units = "nondimensional"
+{top}
+[cell]
+shape = "hemisphere"
+radius = 1.0
+turgor = 1.0
+wall_thickness = 0.05
+[wall]
+extensibility = {extensibility}
+flow_coupling = 0.5
+[numerics]
+points = 21
+[stop]
+t_end = {t_end}
+rules = [{rules}]
+"""
+    return text if output is None else text + f"{output}\n"
+
+
+def dense_outline(r, z, points=400):
+    """The outline (r, z) (pole first) as a smooth curve: a cubic spline in arc length through its
+    points and their mirror images across the axis, at ``points`` arc lengths, the first on the axis."""
+    from scipy.interpolate import CubicSpline
+
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
+    spline = CubicSpline(np.concatenate((-s[4:0:-1], s)), np.column_stack((np.concatenate((-r[4:0:-1], r)),
+                                                                            np.concatenate((z[4:0:-1], z)))),
+                         axis=0)
+    dense = spline(np.linspace(0.0, s[-1], points))
+    dense[0, 0] = 0.0
+    return dense

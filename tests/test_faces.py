@@ -11,6 +11,7 @@ import math
 from pathlib import Path
 
 import pytest
+from helpers import cell_toml
 from typer.testing import CliRunner
 
 from tipcli import api
@@ -181,38 +182,13 @@ def test_outline_writes_the_same_files_both_ways(tmp_path):
     same_files(tmp_path / "cli", tmp_path / "api")
 
 
-CELL = """name = "cell"
-units = "nondimensional"
-
-[cell]
-shape = "hemisphere"
-radius = 1.0
-turgor = 1.0
-wall_thickness = 0.05
-
-[wall]
-extensibility = {{ profile = "gaussian", scale = 1.0, center = 0.0, width = {width} }}
-flow_coupling = 0.5
-
-[numerics]
-scheme = "spectral"
-points = 9
-
-[stop]
-t_end = 0.2
-
-[output]
-every = 0.1
-"""
-
-
 def test_fit_writes_the_same_files_both_ways(tmp_path):
-    (tmp_path / "truth.toml").write_text(CELL.format(width=0.5))
+    (tmp_path / "truth.toml").write_text(cell_toml(width=0.5))
     truth = api.simulate(tmp_path / "truth.toml", out=tmp_path / "truth", plots=False)
     rows = [(float(t), float(r[i]), float(z[i])) for t, r, z in truth.outlines if t > 0.05 for i in range(0, len(r), 2)]
     (tmp_path / "obs.csv").write_text("t,r,z\n" + "".join(f"{t!r},{a!r},{b!r}\n" for t, a, b in rows))
     start = tmp_path / "start.toml"
-    start.write_text(CELL.format(width=0.56))
+    start.write_text(cell_toml(width=0.56))
     cli("fit", start, "--data", tmp_path / "obs.csv", "--free", "wall.extensibility.width=0.2:1", "--progress",
         "none", "--out", tmp_path / "cli")
     result = api.fit(start, tmp_path / "obs.csv", {"wall.extensibility.width": (0.2, 1.0)}, out=tmp_path / "api")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import cell_toml
 from scipy.interpolate import CubicSpline
 from typer.testing import CliRunner
 
@@ -17,35 +18,11 @@ from tipcli.scenario import load_scenario
 
 runner = CliRunner()
 
-CELL = """name = "cell"
-units = "nondimensional"
-
-[cell]
-shape = "hemisphere"
-radius = 1.0
-turgor = {turgor}
-wall_thickness = 0.05
-
-[wall]
-extensibility = {{ profile = "gaussian", scale = {scale}, center = 0.0, width = {width} }}
-flow_coupling = {nu}
-
-[numerics]
-scheme = "spectral"
-points = 9
-
-[stop]
-t_end = 0.2
-
-[output]
-every = 0.1
-"""
-
 TRUTH = {"width": 0.5, "nu": 0.5, "scale": 1.0, "turgor": 1.0}
 
 
 def scenario(path: Path, **values) -> Path:
-    path.write_text(CELL.format(**{**TRUTH, **values}), encoding="utf-8")
+    path.write_text(cell_toml(**{**TRUTH, **values}), encoding="utf-8")
     return path
 
 

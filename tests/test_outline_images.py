@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.interpolate import CubicSpline
+from helpers import cell_toml, dense_outline
 from typer.testing import CliRunner
 
 pytest.importorskip("skimage")
@@ -329,33 +329,8 @@ def test_a_second_run_keeps_the_first_and_a_foreign_folder_is_refused(tmp_path):
 
 # ----------------------------------------------------------------------------- round trip
 
-CELL = """name = "cell"
-units = "nondimensional"
-
-[cell]
-shape = "hemisphere"
-radius = 1.0
-turgor = 1.0
-wall_thickness = 0.05
-
-[wall]
-extensibility = {{ profile = "gaussian", scale = 1.0, center = 0.0, width = {width} }}
-flow_coupling = {nu}
-
-[numerics]
-scheme = "spectral"
-points = 9
-
-[stop]
-t_end = 0.2
-
-[output]
-every = 0.05
-"""
-
-
 def scenario(path: Path, width=0.5, nu=0.5) -> Path:
-    path.write_text(CELL.format(width=width, nu=nu), encoding="utf-8")
+    path.write_text(cell_toml(width=width, nu=nu, every=0.05), encoding="utf-8")
     return path
 
 
@@ -374,12 +349,7 @@ def micrographs(folder: Path, seed: int, noise: float = 0.15, first: float = 0.0
     for t, r, z in truth.outlines:
         if not first - 1e-9 < t < last + 1e-9:
             continue
-        s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
-        spline = CubicSpline(np.concatenate((-s[4:0:-1], s)), np.column_stack((np.concatenate((-r[4:0:-1], r)),
-                                                                                np.concatenate((z[4:0:-1], z)))),
-                             axis=0)
-        dense = spline(np.linspace(0.0, s[-1], 400))
-        dense[0, 0] = 0.0
+        dense = dense_outline(r, z)
         img = mg.render_micrograph(dense[:, 0], dense[:, 1], pixel_size=PX, shape=(120, 140),
                                    pole=tuple(origin + z[0] / PX * u), angle=angle, blur=1.5, background=0.6,
                                    noise=noise, rng=rng)

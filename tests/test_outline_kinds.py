@@ -415,7 +415,7 @@ def kind_frames(folder: Path, kind: str, seed: int, first=0.05, last=0.15) -> di
     speckle, uneven light), the same cell darker than the background, or a bright-field wall
     with a halo. Returns the true outlines by time."""
     import tipcli
-    from scipy.interpolate import CubicSpline
+    from helpers import dense_outline
     from test_outline_images import scenario
 
     truth = tipcli.simulate(scenario(folder / "truth.toml"), set={"numerics.tolerance": 1e-7})
@@ -427,12 +427,7 @@ def kind_frames(folder: Path, kind: str, seed: int, first=0.05, last=0.15) -> di
     for t, r, z in truth.outlines:
         if not first - 1e-9 < t < last + 1e-9:
             continue
-        s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
-        spline = CubicSpline(np.concatenate((-s[4:0:-1], s)), np.column_stack((np.concatenate((-r[4:0:-1], r)),
-                                                                                np.concatenate((z[4:0:-1], z)))),
-                             axis=0)
-        dense = spline(np.linspace(0.0, s[-1], 400))
-        dense[0, 0] = 0.0
+        dense = dense_outline(r, z)
         pole = tuple(origin + z[0] / PX * u)
         if kind.endswith("cell"):
             img = mg.render_cell(dense[:, 0], dense[:, 1], pixel_size=PX, shape=(120, 140), pole=pole, angle=angle,

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import ctrl_c_default
+from helpers import ctrl_c_default, plugin_cell_toml
 from typer.testing import CliRunner
 
 from tipcli.cli import app
@@ -26,25 +26,6 @@ ROOT = Path(__file__).resolve().parent.parent
 PKG = Path(__file__).resolve().parent / "data" / "plugin_pkg"
 runner = CliRunner()
 
-BASE = """
-name = "{name}"
-units = "nondimensional"
-{top}
-[cell]
-shape = "hemisphere"
-radius = 1.0
-turgor = 1.0
-wall_thickness = 0.05
-[wall]
-extensibility = {extensibility}
-flow_coupling = 0.5
-[numerics]
-points = 21
-[stop]
-t_end = {t_end}
-rules = [{rules}]
-{output}
-"""
 COS2 = '{ profile = "cos2", scale = 1.0, width = 1.0 }'
 HEADER = ("import numpy as np\nimport sys, time\nfrom tipcli.plugins import Parameter, Profile, StopRule, "
           "register_profile, register_stop_rule\n")
@@ -52,8 +33,7 @@ HEADER = ("import numpy as np\nimport sys, time\nfrom tipcli.plugins import Para
 
 def scenario(directory, extensibility=COS2, rules="", top="", t_end=0.1, output="", name="s.toml"):
     p = Path(directory) / name
-    p.write_text(BASE.format(name=p.stem, extensibility=extensibility, rules=rules, top=top, t_end=t_end,
-                             output=output))
+    p.write_text(plugin_cell_toml(p.stem, extensibility, rules, t_end, top=top, output=output))
     return p
 
 

@@ -7,35 +7,17 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from helpers import plugin_cell_toml
 
 ROOT = Path(__file__).resolve().parent.parent
 SCEN = ROOT / "scenarios"
 PKG = Path(__file__).resolve().parent / "data" / "plugin_pkg"
 
-BASE = """
-name = "plug"
-units = "nondimensional"
-{plugins}
-[cell]
-shape = "hemisphere"
-radius = 1.0
-turgor = 1.0
-wall_thickness = 0.05
-[wall]
-extensibility = {extensibility}
-flow_coupling = 0.5
-[numerics]
-points = 21
-[stop]
-t_end = {t_end}
-rules = [{rules}]
-"""
-
 
 def scenario(tmp_path, extensibility='{ profile = "cos2", scale = 1.0, width = 1.0 }', rules="", plugins="",
              t_end=0.1, name="s.toml"):
     p = tmp_path / name
-    p.write_text(BASE.format(extensibility=extensibility, rules=rules, plugins=plugins, t_end=t_end))
+    p.write_text(plugin_cell_toml("plug", extensibility, rules, t_end, top=plugins))
     return p
 
 

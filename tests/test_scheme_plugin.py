@@ -9,36 +9,14 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import cell_toml
 
 from tipcli.output.columns import read_rows
 
 PLUGIN = Path(__file__).resolve().parent / "data" / "half_step_scheme.py"
 TIPCLI = Path(__file__).resolve().parent.parent / "tipcli"
-
-CELL = """name = "cell"
-units = "nondimensional"
-
-[cell]
-shape = "hemisphere"
-radius = 1.0
-turgor = 1.0
-wall_thickness = 0.05
-
-[wall]
-extensibility = { profile = "gaussian", scale = 1.0, center = 0.0, width = 0.5 }
-flow_coupling = 0.5
-
-[numerics]
-scheme = "half-step"
-points = 21
-fraction = 0.4
-
-[stop]
-t_end = 0.1
-
-[output]
-every = 0.05
-"""
+HALF_STEP = {"scheme": "half-step", "points": 21, "numerics": "fraction = 0.4\n", "t_end": 0.1, "every": 0.05}
+HALF_STEP_CELL = cell_toml(**HALF_STEP)
 
 
 def tipcli(*args):
@@ -49,7 +27,7 @@ def tipcli(*args):
 @pytest.fixture()
 def cell(tmp_path):
     path = tmp_path / "cell.toml"
-    path.write_text(CELL, encoding="utf-8")
+    path.write_text(HALF_STEP_CELL, encoding="utf-8")
     return path
 
 
@@ -102,7 +80,7 @@ def test_fit(tmp_path, cell):
     data = tmp_path / "obs.csv"
     data.write_text("t,r,z\n" + "".join(f"{r['t']},{r['r']},{r['z']}\n" for r in rows), encoding="utf-8")
     start = tmp_path / "start.toml"
-    start.write_text(CELL.replace("width = 0.5", "width = 0.58"), encoding="utf-8")
+    start.write_text(cell_toml(width=0.58, **HALF_STEP), encoding="utf-8")
     out = tmp_path / "fitted"
     res = tipcli("fit", start, "--plugin", PLUGIN, "--data", data, "--free", "wall.extensibility.width=0.2:1",
                  "--align", "none", "--out", out, "--progress", "none", *fast)

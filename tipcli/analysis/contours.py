@@ -136,6 +136,7 @@ def _table_row(path: Path, number_: int, values: list, names: list) -> list:
     return row
 
 
+# whole: a reader of one format; no roifile, a damaged file, a short ROI, a frame twice: each its own message
 def read_roi(path: Path) -> list[tuple[int, np.ndarray]]:
     """(frame, points in px) of each ROI of an ImageJ/Fiji ROI file or a .zip of them, in the order
     of their frames: the ROI's time (or stack) position, else its place in the file."""

@@ -200,6 +200,7 @@ def recorded_curvatures(fields: Optional[dict]) -> tuple:
 IMPOSED_POINTS = 400  # times at which a time-varying property is evaluated for the figure
 
 
+# whole: one pass over the properties; each is skipped, evaluated, or read from the recorded fields
 def imposed_properties(built, result, times) -> tuple:
     """(label, unit, t, values) of each property the scenario varies in time, for the figure
     beside the tip speed: turgor as it is; a wall property along the meridian by its largest

@@ -41,6 +41,7 @@ def constant_curvature_center(ctx: Context, bracket=(0.3, 0.5)) -> tuple:
     return c, runs[c], len(runs)
 
 
+# whole: one claim made of five conditions, each worded where it fails
 def constant_curvature_check(table: list, star_center: float) -> tuple[str, bool]:
     """Fig. 8's middle member: the member of least curvature CV is ``star_center``'s, its CV is
     under 0.1 and under every other member's, it is nearly a hemisphere (aspect within 10% of 1)
@@ -59,6 +60,7 @@ def constant_curvature_check(table: list, star_center: float) -> tuple[str, bool
     return text, holds
 
 
+# whole: one check per claim of the figure, each with its own measured text
 def extensibility_checks(table: list) -> list:
     """Fig. 8's claims about the series, (claim, measured text, holds) each, from its members'
     numbers in order of the extensibility centre (``dome_measures`` with ``stopped``,

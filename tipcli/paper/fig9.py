@@ -25,6 +25,7 @@ RESOLUTION_NOTE = ("The orders checked have converged: they are the same at 21, 
 FIG9_SWEEP = SCENARIOS / "sweeps" / "fig9-sweep.toml"
 
 
+# whole: one check per claim of the figure, each with its own measured text
 def flow_coupling_checks(table: dict) -> list:
     """Fig. 9's four claims, (claim, measured text, holds) each, from the dome measures
     (``dome_measures``) of a sweep's members keyed by (nu at the pole, nu at the end of the growth

@@ -3,7 +3,7 @@ outline implies, and the scenario that runs them."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Optional, Union
 
@@ -31,6 +31,7 @@ class _Inputs:
     smoothing: Union[str, float]
 
 
+# whole: a validator, one check per option, each with its own message
 def _inputs(tip_speed: Quantity, turgor: Quantity, wall_thickness: Quantity, growth_length: Quantity,
             t_end: Quantity, smoothing, physical: bool, points: int, messages: Messages) -> _Inputs:
     """The options read as numbers (with their units) and checked."""
@@ -59,6 +60,7 @@ def _inputs(tip_speed: Quantity, turgor: Quantity, wall_thickness: Quantity, gro
     return _Inputs(speed, p, d, s_n, stop, strength)
 
 
+# long for its numpydoc docstring (54 lines); its code is 24 lines
 def infer(outline: PathLike, tip_speed, *, turgor: Quantity = None, wall_thickness: Quantity = None,
           growth_length: Quantity = None, yield_fraction: float = 0.5, smoothing="auto",
           units: str = "um-MPa-min", initial: str = "table", points: int = 41, table_points: int = 201,
@@ -131,15 +133,14 @@ def infer(outline: PathLike, tip_speed, *, turgor: Quantity = None, wall_thickne
                                yield_fraction=yield_fraction, smoothing=given.smoothing, points=table_points)
     except InferenceError as exc:
         raise CommandError(f"{path}: {exc}") from None
-    result.written, result.problems = None, []
     if out is None:
         return result
     scenario_name = name or f"{path.stem}-inferred"
     if check_name(scenario_name, "scenario name"):
         raise CommandError(f"--name: {check_name(scenario_name, 'scenario name')}")
     with claimed(None if out == "default" else out, Path("runs") / scenario_name, "infer", overwrite) as folder:
-        result.written = write_into(folder, lambda f: write_inference(
+        written = write_into(folder, lambda f: write_inference(
             result, path, f, name=scenario_name, units=units, initial=initial, points=points, t_end=given.t_end),
             messages)
-        result.problems = list(folder.problems)
-    return result
+        problems = list(folder.problems)
+    return replace(result, written=written, problems=problems)

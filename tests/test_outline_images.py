@@ -157,7 +157,7 @@ def test_a_tiff_stack_gives_one_outline_per_page_with_times_and_tip_speeds_in_un
     r, z = read_outline(tmp_path / "o", "obs.csv", time=1.5)  # infer's reader, one time of the file
     assert r[0] == 0.0 and len(r) == np.sum(obs.t == 1.5)
     frames = (tmp_path / "o" / "frames.csv").read_text().splitlines()
-    assert frames[0].startswith("frame,file,page,t,status") and len(frames) == 4
+    assert frames[0].startswith("frame [1],file,page [1],t [min],status,") and len(frames) == 4
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["columns"]["obs.csv"] == {"t": "min", "r": "um", "z": "um"} and summary["pixel_size"] == 0.05
     assert summary["provenance"]["command"] and summary["frames_measured"] == 3

@@ -3,7 +3,6 @@
 The quick settings (spectral scheme, 21 points) make every figure run in seconds; the runs of
 one figure are shared with the next through one Context (Fig. 6 follows Fig. 7's tip 1).
 """
-import csv
 import json
 
 import numpy as np
@@ -34,8 +33,9 @@ def holds(fig, ctx):
 
 
 def rows(ctx, name):
-    with (ctx.work / name).open(newline="") as fh:
-        return list(csv.DictReader(fh))
+    from tipcli.output.columns import read_rows  # by column name: headers "name [unit]"
+
+    return read_rows(ctx.work / name)[0]
 
 
 def test_yield_locus_is_the_effective_stress_ellipse():

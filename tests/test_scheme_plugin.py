@@ -1,7 +1,6 @@
 """A third scheme registered from a plugin file (tests/data/half_step_scheme.py) runs through
 ``run``, ``accuracy``, ``run --cross-check`` and ``fit``: its [numerics] option, capabilities and
 ladder come from its own declaration, and no other file names it."""
-import csv
 import json
 import os
 import subprocess
@@ -82,8 +81,7 @@ def test_accuracy_study_runs_its_declared_ladder(tmp_path, cell):
     res = tipcli("accuracy", cell, "--plugin", PLUGIN, "--out", out, "--paper-points", "11,21",
                  "--spectral-points", "9,13", "--tolerances", "1e-5", "--t-end", "0.05")
     assert res.returncode == 0, res.stderr + res.stdout
-    with (out / "accuracy.csv").open() as fh:
-        rows = [r for r in csv.DictReader(fh) if r["scheme"] == "half-step"]
+    rows = [r for r in read_rows(out / "accuracy.csv")[0] if r["scheme"] == "half-step"]  # by name: "points [1]"
     assert [int(r["points"]) for r in rows] == [11, 21]
     assert all(r["status"] == "completed" and float(r["error"]) > 0 for r in rows)
     assert float(rows[1]["error"]) < float(rows[0]["error"])  # it converges with its points

@@ -20,6 +20,7 @@ from tipcli.core.model import GrowthModel, constant
 from tipcli.run import simulate
 from tipcli.scenario import ScenarioError, load_scenario
 from tipcli.scenario.build import build
+from tipcli.tables import column_name
 
 SCEN = Path(__file__).resolve().parent.parent / "scenarios"
 runner = CliRunner()
@@ -442,7 +443,7 @@ def test_accuracy_command_writes_its_table_and_figure(tmp_path):
                               "11", "--spectral-points", "9,11", "--tolerances", "1e-5", "--t-end", "2"])
     assert res.exit_code == 0, res.output
     lines = (out / "accuracy.csv").read_text().splitlines()
-    header = lines[0].split(",")
+    header = [column_name(h) for h in lines[0].split(",")]  # "points [1]" -> "points"
     for col in ("scheme", "points", "tolerance", "error", "wall_seconds", "steps", "rhs_evaluations"):
         assert col in header
     assert len(lines) == 1 + 3

@@ -339,7 +339,8 @@ def _reference(path, overrides, t_end, log) -> tuple[dict, Optional[Run], float]
     (points, tol), (check_points, check_tol) = SCHEMES[name].reference_runs
     base = load_configured(path, overrides, Config(name, check_points, check_tol), t_end, rules=False)
     t_final = base.stop.t_end
-    reference: dict = {"t_end": t_final, "time_unit": base.unit("time")}
+    reference: dict = {"t_end": t_final, "time_unit": base.unit("time"),
+                       "units": {k: base.unit(k) for k in ("length", "stress", "time", "speed")}}
     if build(base).reference is not None:
         reference.update(kind="analytic", description="the analytic steady state of the scenario (Eq. 13)")
         return reference, None, t_final
@@ -422,9 +423,13 @@ def write_study(st: Study, out, scenario_name: str) -> list[Path]:
     (a claimed OutputFolder or a path); returns the files written."""
     import csv
 
+    from .output.columns import accuracy_units, headers
     from .output.plots import draw_figures
     from .output.writer import write_folder, write_json
     from .provenance import provenance
+    from .units import Units
+
+    units = accuracy_units(Units.of(st.reference["units"]))  # the scenario's (``_reference``)
 
     def cell(v):
         if v is None:
@@ -439,12 +444,12 @@ def write_study(st: Study, out, scenario_name: str) -> list[Path]:
     def fill(stage: Path) -> list:
         with (stage / "accuracy.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
-            w.writerow(COLUMNS)
+            w.writerow(headers(COLUMNS, units))  # name [unit] (output/columns.py)
             for r in st.rows:
                 w.writerow([cell(r[c]) for c in COLUMNS])
         write_json(stage / "accuracy.json", {"reference": st.reference, "target": st.target,
                                              "report": report_lines(st), "rows": st.rows,
-                                             "provenance": provenance()})
+                                             "columns": {"accuracy.csv": units}, "provenance": provenance()})
         return draw_figures((("accuracy.png", lambda path: plot_study(st, path, scenario_name)),), stage)
 
     folder = write_folder(out, "accuracy", fill)

@@ -134,7 +134,16 @@ def _unit(units: dict, kind: str) -> str:
         return ""
     if kind == "curvature":
         return f" 1/{units['length']}"
+    if kind == "extensibility":
+        return f" 1/({units['stress']} {units['time']})"
+    if kind == "length^3":
+        return f" {units['length']}^3"
     return f" {units[kind]}"
+
+
+def _nondimensional(units: dict) -> str:
+    """' (nondimensional)' after a line of numbers of a nondimensional scenario, '' otherwise."""
+    return " (nondimensional)" if units.get("length", "1") == "1" else ""
 
 
 OVERWRITE_HELP = ("Replace an earlier tipcli result in the output folder (default: keep it and write to "
@@ -588,13 +597,19 @@ def infer(outline: Path = typer.Argument(..., metavar="OUTLINE.csv",
                            growth_length=growth_length, yield_fraction=yield_fraction, smoothing=smoothing, units=units,
                            initial=initial, points=points, table_points=table_points, t_end=t_end, name=name,
                            time=time, out=out or api.DEFAULT, overwrite=overwrite, messages=_messages())
-    fit = result.fit
-    typer.echo(f"smoothing length {fit.smoothing_length:.4g} ({fit.method}; lambda {fit.lam:.3g}), "
-               f"rms residual {fit.rms_residual:.3g}")
-    typer.echo(f"growth zone s_N = {result.growth_length:.5g} ({result.growth_length_source}), "
-               f"radius {result.radius:.5g}, pole curvature {result.kappa_s[0]:.5g}")
+    fit, u = result.fit, result.units
+    nd = _nondimensional(u)
+    typer.echo(f"smoothing length {fit.smoothing_length:.4g}{_unit(u, 'length')} ({fit.method}; lambda "
+               f"{fit.lam:.3g}{_unit(u, 'length^3')}), rms residual {fit.rms_residual:.3g}{_unit(u, 'length')}{nd}")
+    typer.echo(f"growth zone s_N = {result.growth_length:.5g}{_unit(u, 'length')} ({result.growth_length_source}), "
+               f"radius {result.radius:.5g}{_unit(u, 'length')}, pole curvature "
+               f"{result.kappa_s[0]:.5g}{_unit(u, 'curvature')}{nd}")
+    typer.echo(f"steady translation at tip speed {result.tip_speed:.5g}{_unit(u, 'speed')}, turgor "
+               f"{result.turgor:.4g}{_unit(u, 'stress')}, wall thickness "
+               f"{result.thickness:.4g}{_unit(u, 'length')}{nd}")
     typer.echo(f"flow coupling {result.flow_coupling.min():.3g}..{result.flow_coupling.max():.3g}; "
-               f"extensibility max {result.extensibility.max():.4g}; yield stress {result.yield_stress:.4g}")
+               f"extensibility max {result.extensibility.max():.4g}{_unit(u, 'extensibility')}; yield stress "
+               f"{result.yield_stress:.4g}{_unit(u, 'stress')}{nd}")
     for key, info in result.clipped.items():
         typer.echo(f"note: {key}: {info['points']} point(s) regularised: {info['why']}")
     for note in result.notes:

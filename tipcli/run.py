@@ -288,7 +288,8 @@ def _monitor(built: BuiltScenario, rec: _Recorder, z0: float, start: float, watc
                    tip_advance=state.tip_position - z0,
                    shape_change=row["shape_change"] if row["shape_change"] is not None else float("inf"),
                    error=row.get("error_vs_analytic"), pole_curvature=float(ev.geom.kappa_s[0]),
-                   tip_speed=row["tip_speed"], state=state, scheme_metrics=stepper.metrics() if watched else {})
+                   tip_speed=row["tip_speed"], state=state, scheme_metrics=stepper.metrics() if watched else {},
+                   units=built.scenario.units)
 
 
 def _final(built: BuiltScenario, rec: _Recorder, end: _Ending) -> tuple[Optional[Evaluation], np.ndarray]:

@@ -13,6 +13,7 @@ from typing import Any, Optional
 from .plugin_failures import PluginFailure, Running, failure
 from .registry import Parameter, ParameterError, Registry, read_parameters, unknown_parameter
 from .errors import ScenarioError
+from .units import nondimensional_note, with_unit
 
 
 @dataclass
@@ -22,8 +23,9 @@ class Monitor:
     time, steps, wall_seconds (s of computer time), tip_advance (length along the axis since
     the start), shape_change (rms d kappa_s/dt / kappa_s(0), 1/time), error (vs the analytic
     steady state, when there is one), pole_curvature (1/length), tip_speed (length/time), and
-    ``state``: the current CellState (read it, do not change it), and ``scheme_metrics``: the
-    scheme's own work and error figures (Scheme.metrics).
+    ``state``: the current CellState (read it, do not change it), ``scheme_metrics``: the
+    scheme's own work and error figures (Scheme.metrics), and ``units``: the scenario's units (a
+    ``tipcli.units.Units``, for a rule's message: ``tipcli.units.with_unit``; None when not known).
     """
 
     time: float
@@ -36,6 +38,7 @@ class Monitor:
     tip_speed: Optional[float] = None
     state: Any = None
     scheme_metrics: dict = field(default_factory=dict)  # the scheme's own (Scheme.metrics)
+    units: Any = None  # the scenario's tipcli.units.Units
 
 
 STOP_RULES = Registry("stopping rule")
@@ -117,7 +120,8 @@ class SteadyShape(StopRule):
 
     def check(self, m):
         if m.time >= self.after and m.shape_change < self.tolerance:
-            return f"steady: shape change {m.shape_change:.3g} below {self.tolerance:g}"
+            return (f"steady: shape change {with_unit(m.shape_change, 'rate', m.units, '.3g')} below "
+                    f"{with_unit(self.tolerance, 'rate', m.units)}{nondimensional_note(m.units)}")
         return None
 
 
@@ -129,7 +133,8 @@ class TipLength(StopRule):
 
     def check(self, m):
         if m.tip_advance >= self.length:
-            return f"tip advanced {m.tip_advance:.4g} (limit {self.length:g})"
+            return (f"tip advanced {with_unit(m.tip_advance, 'length', m.units, '.4g')} (limit "
+                    f"{with_unit(self.length, 'length', m.units)}){nondimensional_note(m.units)}")
         return None
 
 

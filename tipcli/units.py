@@ -71,6 +71,37 @@ class Units(Mapping):
         return (Units, (self.system,))
 
 
+# Units made of the base kinds, for messages: a rate of change, a curvature, an extensibility.
+DERIVED = {"rate": "1/{time}", "curvature": "1/{length}", "extensibility": "1/({stress} {time})",
+           "length^3": "{length}^3"}
+
+
+def unit_of(kind: str, units: Mapping) -> str:
+    """The unit of ``kind`` (a base kind, "speed", or one of ``DERIVED``) in ``units`` (a
+    ``Units`` or summary.json's table): "um/min", "1/min", "1/(MPa min)"; "1" in a
+    nondimensional scenario."""
+    if dict(units).get("length", "1") == "1":
+        return "1"
+    if kind in units:
+        return units[kind]
+    return DERIVED[kind].format(**dict(units))
+
+
+def with_unit(value: float, kind: str, units: Mapping | None, spec: str = "g") -> str:
+    """A number for a message with its unit beside it ("7.2 um/min", "0.3 MPa"); a number of a
+    nondimensional scenario (or where ``units`` is None) alone: say so once in the message
+    (``nondimensional_note``)."""
+    text = format(value, spec)
+    unit = "1" if units is None else unit_of(kind, units)
+    return text if unit == "1" else f"{text} {unit}"
+
+
+def nondimensional_note(units: Mapping | None) -> str:
+    """" (nondimensional)" for a message whose numbers are in a nondimensional scenario's own
+    scales, "" otherwise (their units are beside them)."""
+    return " (nondimensional)" if units is not None and dict(units).get("length") == "1" else ""
+
+
 def convert(text: str, kind: str) -> float:
     """Value of ``text`` ("<number> <unit>") in the base unit of ``kind``."""
     m = _QUANTITY.match(text)

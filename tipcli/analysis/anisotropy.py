@@ -28,7 +28,8 @@ from typing import Optional
 import numpy as np
 
 from ..core.constitutive import strain_rate_anisotropy
-from ..tables import column_name
+from ..tables import column_name, split_header
+from ..units import Units
 from ..core.equilibrium import stress_anisotropy
 
 REGIONS = ("transverse", "negative-nu", "full")
@@ -89,6 +90,7 @@ class RunCurve:
     skipped: int
     wall: str = "transverse"
     units: dict = field(default_factory=dict)
+    s_unit: Optional[str] = None  # the unit of s (profile.csv's header, else summary.json's); None: not known
 
     @property
     def nu(self) -> np.ndarray:
@@ -99,12 +101,14 @@ class RunCurve:
         return region(self.S, self.A, tol=1e-9)
 
 
-def _read_profile(path: Path) -> dict:
+def _read_profile(path: Path) -> tuple[dict, dict]:
+    """profile.csv's columns by name and each column's unit in its header (None: a bare name)."""
     with path.open(newline="", encoding="utf-8") as fh:
         rows = list(csv.reader(fh))
     if not rows:
         raise AnisotropyError(f"{path}: empty file")
-    header = [column_name(h) for h in rows[0]]  # "s [um]" -> "s" (docs/outputs.md)
+    parts = [split_header(h) for h in rows[0]]  # "s [um]" -> ("s", "um") (docs/outputs.md)
+    header = [name for name, _ in parts]
     need = ("s", "sigma_s", "sigma_theta", "eps_s", "eps_theta")
     missing = [c for c in need if c not in header]
     if missing:
@@ -118,7 +122,7 @@ def _read_profile(path: Path) -> dict:
                 cols[h].append(float(v) if v.strip() else math.nan)
             except ValueError:
                 cols[h].append(math.nan)
-    return {h: np.array(v, dtype=float) for h, v in cols.items()}
+    return {h: np.array(v, dtype=float) for h, v in cols.items()}, dict(parts)
 
 
 def run_curve(run_dir, label: Optional[str] = None, growth_tol: float = 1e-9) -> RunCurve:
@@ -135,7 +139,7 @@ def run_curve(run_dir, label: Optional[str] = None, growth_tol: float = 1e-9) ->
     prof = d / "profile.csv"
     if file_problem(prof) is not None:
         raise AnisotropyError(f"{d}: no profile.csv (is it a tipcli run directory of a run that finished?)")
-    p = _read_profile(prof)
+    p, header_units = _read_profile(prof)
     s, ss, st, es, et = (p[k] for k in ("s", "sigma_s", "sigma_theta", "eps_s", "eps_theta"))
     mag = np.abs(es) + np.abs(et)
     ok = np.isfinite(mag) & np.isfinite(ss) & np.isfinite(st)
@@ -159,8 +163,19 @@ def run_curve(run_dir, label: Optional[str] = None, growth_tol: float = 1e-9) ->
             units = info.get("units") or {}
         except (OSError, ValueError):
             pass
+    s_unit = header_units.get("s") or _length_unit(units)
     return RunCurve(label=name or d.name, directory=d, s=s[grow], S=S, A=A, skipped=int((~grow).sum()),
-                    wall=wall, units=units)
+                    wall=wall, units=units if isinstance(units, dict) else {}, s_unit=s_unit)
+
+
+def _length_unit(units) -> Optional[str]:
+    """The unit of length of summary.json's ``units``: a table (a run, a steady state) or a unit
+    system's name (an inferred folder); None when it says none."""
+    if isinstance(units, dict):
+        return units.get("length")
+    if isinstance(units, str) and units in ("um-MPa-min", "nondimensional"):
+        return Units(units)["length"]
+    return None
 
 
 @dataclass
@@ -225,12 +240,20 @@ def view_limits(curves, observations) -> tuple[tuple[float, float], tuple[float,
 LINES = {"isotropic wall (nu = 1/2): A = 3S": 3.0, "nu = 0: A = S": 1.0}
 
 
-def curve_rows(curves, observations, s_range) -> list[tuple]:
-    """Rows of the CSV: curve, kind, s, S, A, nu_implied, region."""
+def arc_length_unit(curves) -> str:
+    """The unit of anisotropy.csv's ``s``: the runs' unit of length (the first run's that is known
+    where they differ; "1" where none is known)."""
+    return next((c.s_unit for c in curves if c.s_unit is not None), "1")
+
+
+def curve_rows(curves, observations, s_range, s_unit: Optional[str] = None) -> list[tuple]:
+    """Rows of the CSV: curve, kind, s, S, A, nu_implied, region. With ``s_unit``, s is left empty
+    for a run whose arc length is in another unit (or an unknown one): one column, one unit."""
     rows = []
     for c in curves:
+        keep_s = s_unit is None or c.s_unit == s_unit
         for s, S, A, nu, reg in zip(c.s, c.S, c.A, c.nu, c.regions):
-            rows.append((c.label, "run", s, S, A, nu, reg))
+            rows.append((c.label, "run", s if keep_s else None, S, A, nu, reg))
     for o in observations:
         rows.append((o.name, "observed", None, o.S, o.A, float(implied_flow_coupling(o.S, o.A)), o.region))
     for name, slope in LINES.items():
@@ -239,7 +262,20 @@ def curve_rows(curves, observations, s_range) -> list[tuple]:
     return rows
 
 
-def write_curves_csv(path: Path, rows) -> None:
+CURVE_COLUMNS = ("curve", "kind", "s", "S", "A", "nu_implied", "region")
+
+
+def curve_units(s_unit: str) -> dict:
+    """The units of anisotropy.csv's numeric columns: s in the runs' unit of length, the
+    anisotropies and the implied flow coupling pure numbers (curve, kind, region: text)."""
+    return {"s": s_unit, "S": "1", "A": "1", "nu_implied": "1"}
+
+
+def write_curves_csv(path: Path, rows, s_unit: str = "1") -> None:
+    """anisotropy.csv (``curve_rows``), its header ``name [unit]`` (docs/outputs.md); ``s_unit``:
+    the unit of its s column (``arc_length_unit``)."""
+    from ..output.columns import headers
+
     def fmt(v):
         if v is None:
             return ""
@@ -250,7 +286,7 @@ def write_curves_csv(path: Path, rows) -> None:
 
     with Path(path).open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(("curve", "kind", "s", "S", "A", "nu_implied", "region"))
+        w.writerow(headers(CURVE_COLUMNS, curve_units(s_unit)))
         for row in rows:
             w.writerow([fmt(x) for x in row])
 
@@ -346,11 +382,16 @@ def anisotropy_report(run_dirs, observed=None, out=Path("runs") / "anisotropy") 
             c.label = f"{c.label} ({c.directory})"
     observations = read_observations(observed) if observed is not None else []
     s_range, _ = view_limits(curves, observations)
+    s_unit = arc_length_unit(curves)
+    other = [c.label for c in curves if c.s_unit != s_unit]
+    notes = [f"s is in {s_unit}; left empty in anisotropy.csv for runs in other units: {', '.join(other)}"] \
+        if other else []
 
     def fill(stage: Path) -> list:
-        write_curves_csv(stage / "anisotropy.csv", curve_rows(curves, observations, s_range))
+        write_curves_csv(stage / "anisotropy.csv", curve_rows(curves, observations, s_range, s_unit), s_unit)
         write_json(stage / "summary.json", {"runs": [str(d) for d in run_dirs],
                                             "observed": str(observed) if observed is not None else None,
+                                            "columns": {"anisotropy.csv": curve_units(s_unit)}, "notes": notes,
                                             "provenance": provenance()})
         return draw_figures((("anisotropy.png", lambda path: plot_anisotropy(curves, observations, path)),), stage)
 
@@ -363,5 +404,5 @@ def anisotropy_report(run_dirs, observed=None, out=Path("runs") / "anisotropy") 
                      **{r: int(np.sum(reg == r)) for r in REGIONS},
                      "S_range": [float(c.S.min()), float(c.S.max())] if len(c.S) else None,
                      "A_range": [float(c.A.min()), float(c.A.max())] if len(c.A) else None})
-    return {"png": out_png, "csv": out_csv, "folder": folder, "runs": runs,
+    return {"png": out_png, "csv": out_csv, "folder": folder, "runs": runs, "notes": notes,
             "observed": [{"name": o.name, "S": o.S, "A": o.A, "region": o.region} for o in observations]}

@@ -1393,8 +1393,9 @@ def summary(series: Series, provenance: dict) -> dict:
         "frames": frames,
         "tip_speeds": [{"t": t, "speed": v} for t, v in series.speeds],
         "columns": {"obs.csv": {"t": T, "r": L, "z": L}, "speeds.csv": {"t": T, "speed": V},
-                    "frames.csv": {"t": T, "pole_x": "px", "pole_y": "px", "axis_angle": "deg", "radius": L,
-                                   "depth": L, "asymmetry_rms": L, "asymmetry_max": L, "ridge_width": "px"}},
+                    "frames.csv": {"frame": "1", "page": "1", "t": T, "points": "1", "pole_x": "px", "pole_y": "px",
+                                   "axis_angle": "deg", "radius": L, "depth": L, "asymmetry_rms": L,
+                                   "asymmetry_max": L, "ridge_width": "px"}},
         "definitions": {
             "r, z": "the mean of the two sides of the wall's centre line: r from the axis, z along it from the pole "
                     "(0 at the pole, negative toward the base)",
@@ -1441,7 +1442,7 @@ def write_outlines(series: Series, out, provenance: Optional[dict] = None, overl
         write_csv(stage / "obs.csv", OBS_COLUMNS, rows, info["columns"]["obs.csv"])  # headers name [unit]
         if series.speeds:
             write_csv(stage / "speeds.csv", ("t", "speed"), series.speeds, info["columns"]["speeds.csv"])
-        write_csv(stage / "frames.csv", FRAME_COLUMNS, frame_rows(series))
+        write_csv(stage / "frames.csv", FRAME_COLUMNS, frame_rows(series), info["columns"]["frames.csv"])
         write_json(stage / "summary.json", info)
         if not overlays:
             return []

@@ -79,6 +79,14 @@ def fit_units(scenario) -> dict:
             "max_distance": L, "shift": L, "observed_speed": V, "simulated_speed": V, "speed_residual": V}
 
 
+def accuracy_units(units: Mapping[str, str]) -> dict:
+    """The units of the numeric columns of accuracy.csv (tipcli.accuracy.COLUMNS) from a scenario's
+    ``units`` (a ``tipcli.units.Units``): the error and the solver's tolerance are relative, the
+    wall and CPU times are seconds of computer time, t_end and tip_speed are the scenario's."""
+    return {"points": "1", "tolerance": "1", "error": "1", "wall_seconds": "s", "cpu_seconds": "s", "steps": "1",
+            "rhs_evaluations": "1", "t_end": units["time"], "tip_speed": units["speed"]}
+
+
 def quantity_units(units: Mapping[str, str]) -> dict:
     """The unit of each quantity of a meridian's columns (s, r, z, phi, the curvatures, stresses,
     strain rates, velocities and wall properties) from a scenario's ``units`` (length, stress,

@@ -9,11 +9,20 @@ from .record import Figure
 from .runs import Context
 
 
-def write_table(path: Path, columns, rows) -> None:
-    """A CSV table: numbers as tipcli's other tables write them, labels as text."""
+def write_table(path: Path, columns, rows, units: dict) -> None:
+    """A CSV table: numbers as tipcli's other tables write them, labels as text; each header
+    ``name [unit]`` with its unit from ``units`` (a column not there is text: docs/outputs.md)."""
     from ..output.writer import write_csv
 
-    write_csv(path, columns, rows)
+    write_csv(path, columns, rows, units)
+
+
+def run_units(res) -> dict:
+    """The unit of each quantity of a run's tables (s, r, z, the curvatures, stresses, strain rates,
+    velocities, wall properties, and t), in its scenario's units (``res.units``)."""
+    from ..output.columns import quantity_units
+
+    return {**quantity_units(res.units), "t": res.units["time"]}
 
 
 def pyplot():
@@ -68,8 +77,9 @@ def outline_panel(ctx: Context, fig: Figure, res, stem: str, title: str, extra_p
     rows = []
     for t, r, z in res.outlines:
         rows += [(t, a, b) for a, b in zip(r, z)]
-    write_table(ctx.work / f"{stem}-outlines.csv", ("t", "r", "z"), rows)
-    write_table(ctx.work / f"{stem}-history.csv", tuple(res.history), list(zip(*res.history.values())))
+    write_table(ctx.work / f"{stem}-outlines.csv", ("t", "r", "z"), rows, run_units(res))
+    write_table(ctx.work / f"{stem}-history.csv", tuple(res.history), list(zip(*res.history.values())),
+                res.summary["columns"]["history.csv"])  # the run's history.csv units (summary.json)
     plt = pyplot()
     ncols = 2 if extra_plot else 1
     f, axes = plt.subplots(1, ncols, figsize=(5 * ncols, 5.5))

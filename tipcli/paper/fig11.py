@@ -52,8 +52,8 @@ def anisotropic_check(S, A) -> tuple[str, bool]:
 def figure_11(ctx: Context) -> Figure:
     """Anisotropy space: a transversely isotropic run (Fig. 9, nu rising), the Hill-wall run
     nitella.toml and the observed cells (an illustrative example file unless ``--observed``)."""
-    from ..analysis.anisotropy import (curve_rows, plot_anisotropy, read_observations, run_curve, view_limits,
-                                      write_curves_csv)
+    from ..analysis.anisotropy import (arc_length_unit, curve_rows, plot_anisotropy, read_observations, run_curve,
+                                      view_limits, write_curves_csv)
 
     fig = Figure("11", TITLE, QUOTE)
     observed = ctx.observed or OBSERVED_EXAMPLE
@@ -67,7 +67,8 @@ def figure_11(ctx: Context) -> Figure:
             curves.append(run_curve(folder, label=label))
     obs = read_observations(observed)
     s_range, _ = view_limits(curves, obs)
-    write_curves_csv(ctx.work / "fig11-anisotropy.csv", curve_rows(curves, obs, s_range))
+    s_unit = arc_length_unit(curves)  # name [unit] headers, as anisotropy.csv's
+    write_curves_csv(ctx.work / "fig11-anisotropy.csv", curve_rows(curves, obs, s_range, s_unit), s_unit)
     plot_anisotropy(curves, obs, ctx.work / "fig11.png")
     fig.files += ["fig11.png", "fig11-anisotropy.csv"]
     transverse, hill = curves

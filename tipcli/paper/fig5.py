@@ -75,7 +75,9 @@ def figure_5(ctx: Context) -> Figure:
     for name, loc in loci.items():
         rows += [(name, a, b, c, d) for a, b, c, d in zip(loc["sigma_s"], loc["sigma_theta"], loc["flow_s"],
                                                           loc["flow_theta"])]
-    write_table(ctx.work / "fig5-loci.csv", ("wall", "sigma_s", "sigma_theta", "flow_s", "flow_theta"), rows)
+    # the stresses over the yield stress, the flow direction a unit vector: pure numbers
+    write_table(ctx.work / "fig5-loci.csv", ("wall", "sigma_s", "sigma_theta", "flow_s", "flow_theta"), rows,
+                {"sigma_s": "1", "sigma_theta": "1", "flow_s": "1", "flow_theta": "1"})
     checks = flow_rule_checks([w for _, w in walls])
     worst, inside_max, volume_max = checks["normal"][2], checks["inside"][2], checks["volume"][2]
     fig.numbers["largest angle between flow and locus normal (deg)"] = worst

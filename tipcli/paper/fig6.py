@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .drawing import pyplot, save, write_table
+from .drawing import pyplot, run_units, save, write_table
 from .fig7 import convergence_runs
 from .record import Figure
 from .runs import checked, Context, SCENARIOS
@@ -187,8 +187,9 @@ def figure_6(ctx: Context) -> Figure:
     s_n = float(p["s"][-1])
     starts = s_n * np.array([0.02, 0.05, 0.1, 0.2, 0.3, 0.45, 0.6])
     tracks = material_tracks(p, U, starts)
+    units = {**run_units(res), "point": "1"}
     write_table(ctx.work / "fig6-tracks.csv", ("point", "t", "s", "r", "z"),
-                [(i, t, s, r, z) for i, tr in enumerate(tracks) for t, s, r, z in zip(*tr)])
+                [(i, t, s, r, z) for i, tr in enumerate(tracks) for t, s, r, z in zip(*tr)], units)
     fig.numbers["tracked points"] = len(tracks)
     fig.numbers["time from s = 0.02 s_N to the shank"] = float(tracks[0][0][-1])
     fig.check("every tracked point moves from the dome to the non-growing shank (reaches s_N, at r = shank radius) "
@@ -203,7 +204,7 @@ def figure_6(ctx: Context) -> Figure:
     # within 1e-3 of the analytic shape, must retrace the steady-field paths.
     recorded = _recorded_tracks(ctx, starts / s_n)
     write_table(ctx.work / "fig6-recorded.csv", ("point", "t", "r", "z"),
-                [(i, t, r, z) for i, tr in enumerate(recorded) for t, r, z in zip(*tr)])
+                [(i, t, r, z) for i, tr in enumerate(recorded) for t, r, z in zip(*tr)], units)
     text, holds, deviation = retrace_check(recorded, tracks, s_n)
     fig.numbers["largest distance between the run-recorded and steady-field paths / s_N"] = deviation
     fig.check("the points the run loop itself moves retrace these paths (within 1% of s_N)", text, holds)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .drawing import pyplot, save, write_table
+from .drawing import pyplot, run_units, save, write_table
 from .record import Figure
 from .runs import Context, SCENARIOS
 
@@ -74,11 +74,12 @@ def figure_7(ctx: Context) -> Figure:
     for snap in runs[0][2].run.snapshots:
         s, k = _meridian_curvature(snap)
         rows += [(snap.time, a, b) for a, b in zip(s, k)]
-    write_table(ctx.work / "fig7-error.csv", ("aspect", "t", "error_vs_analytic"), hist_rows)
-    write_table(ctx.work / "fig7-tip1-curvature.csv", ("t", "s", "kappa_s"), rows)
+    units = {**run_units(runs[0][2]), "aspect": "1", "error_vs_analytic": "1"}  # the three tips share a scenario
+    write_table(ctx.work / "fig7-error.csv", ("aspect", "t", "error_vs_analytic"), hist_rows, units)
+    write_table(ctx.work / "fig7-tip1-curvature.csv", ("t", "s", "kappa_s"), rows, units)
     write_table(ctx.work / "fig7-outlines.csv", ("aspect", "t", "r", "z"),
                 [(a, o[0], r, z) for _, a, res in runs for o in (res.outlines[0], res.outlines[-1])
-                 for r, z in zip(o[1], o[2])])
+                 for r, z in zip(o[1], o[2])], units)
     tips = [(name, res.history["error_vs_analytic"], res.tip_speed) for name, _, res in runs]
     for claim, measured, holds in convergence_checks(tips, CONVERGED[ctx.settings.quick]):
         fig.check(claim, measured, holds)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .drawing import draw_members, write_table
+from .drawing import draw_members, run_units, write_table
 from .measures import DOME, dome_measures
 from .record import Figure
 from .runs import _sweep_members, Context, SCENARIOS, set_strings
@@ -103,11 +103,15 @@ def _write_tables(ctx: Context, members: list, table: list) -> None:
     for c, res in members:
         p = res.profile
         rows += [(c, *vals) for vals in zip(p["s"], p["r"], p["z"], p["kappa_s"], p["extensibility"])]
-    write_table(ctx.work / "fig8-profiles.csv", ("center", "s", "r", "z", "kappa_s", "extensibility"), rows)
+    u = run_units(members[0][1])  # the members share the sweep's scenario and its units
+    # the centre and peak_x are positions x = s / s_N; the aspect, CV and range ratios
+    units = {**u, "center": "1", "aspect": "1", "peak_x": "1", "pole_curvature": u["kappa_s"], "curvature_cv": "1",
+             "curvature_range": "1", "t_steady": u["t"], "tip_speed": u["v_n"], "steady_full_tip_speed": u["v_n"]}
+    write_table(ctx.work / "fig8-profiles.csv", ("center", "s", "r", "z", "kappa_s", "extensibility"), rows, units)
     write_table(ctx.work / "fig8-members.csv", ("center", "aspect", "peak_x", "pole_curvature", "curvature_cv",
                                                 "curvature_range", "t_steady", "tip_speed", "steady_full_tip_speed"),
                 [(m["center"], m["aspect"], m["peak_x"], m["pole_curvature"], m["curvature_cv"], m["curvature_range"],
-                  m["t"], m["tip_speed"], m["steady_tip_speed"]) for m in table])
+                  m["t"], m["tip_speed"], m["steady_tip_speed"]) for m in table], units)
 
 
 def figure_8(ctx: Context) -> Figure:

@@ -2,7 +2,7 @@
 """
 from __future__ import annotations
 
-from .drawing import draw_members, write_table
+from .drawing import draw_members, run_units, write_table
 from .measures import dome_measures
 from .record import Figure
 from .runs import _sweep_members, Context, PaperError, SCENARIOS
@@ -98,7 +98,9 @@ def figure_9(ctx: Context) -> Figure:
         fig.numbers[f"nu {kind} {pole:g} -> {end:g}"] = (f"aspect {m['aspect']:.3f}, pole kappa_s "
                                                           f"{m['pole_curvature']:.3f}, peak at x = {m['peak_x']:.2f}, "
                                                           f"CV {m['curvature_cv']:.3f}")
-    write_table(ctx.work / "fig9-profiles.csv", ("nu_pole", "nu_end", "s", "r", "z", "kappa_s", "flow_coupling"), rows)
+    units = {**run_units(members[0][1]), "nu_pole": "1", "nu_end": "1"}  # one sweep's scenario, its units
+    write_table(ctx.work / "fig9-profiles.csv", ("nu_pole", "nu_end", "s", "r", "z", "kappa_s", "flow_coupling"), rows,
+                units)
     for claim, measured, holds in flow_coupling_checks(table):
         fig.check(claim, measured, holds)
     draw_members(ctx.work / "fig9.png", members, lambda k: f"nu {k[0]:g} -> {k[1]:g}",

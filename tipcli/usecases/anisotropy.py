@@ -56,4 +56,6 @@ def anisotropy(run_dirs: Sequence[PathLike], observed: Optional[PathLike] = None
     with claimed(out, Path("runs") / "anisotropy", "anisotropy", overwrite) as folder:
         report["written"] = write_into(folder, write, messages)
         report["problems"] = list(folder.problems)
+    for text in report.get("notes", []):
+        messages.note(text)
     return report

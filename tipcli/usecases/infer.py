@@ -14,6 +14,7 @@ from ..names import check_name
 from ..outlines import read_outline
 from ..scenario.ranges import speed_warning, turgor_warning
 from ..tables import TableError
+from ..units import Units
 from .common import Messages, PathLike, claimed, messages_or_quiet, quantity, write_into
 
 Quantity = Union[str, float, None]
@@ -111,7 +112,8 @@ def infer(outline: PathLike, tip_speed, *, turgor: Quantity = None, wall_thickne
     Returns
     -------
     tipcli.analysis.infer.Inference
-        The inferred profiles; ``written``: its folder (or None).
+        The inferred profiles; ``written``: its folder (or None); ``units``: the units of its
+        numbers (a ``tipcli.units.Units``).
 
     Raises
     ------
@@ -131,7 +133,7 @@ def infer(outline: PathLike, tip_speed, *, turgor: Quantity = None, wall_thickne
                                yield_fraction=yield_fraction, smoothing=given.smoothing, points=table_points)
     except InferenceError as exc:
         raise CommandError(f"{path}: {exc}") from None
-    result.written, result.problems = None, []
+    result.written, result.problems, result.units = None, [], Units(units)
     if out is None:
         return result
     scenario_name = name or f"{path.stem}-inferred"

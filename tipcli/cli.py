@@ -218,11 +218,12 @@ def _print_run(result) -> None:
     typer.echo(f"results in {result.written}")
     _problems(result)
     if result.status == "failed":
-        d = result.diagnosis
-        where = "" if d.get("where_s") is None else f" at s = {d['where_s']:.4g}"
+        d, u = result.diagnosis, result.units
+        where = "" if d.get("where_s") is None else f" at s = {d['where_s']:.4g}{_unit(u, 'length')}"
+        t = f"t = {d.get('time'):.6g}{_unit(u, 'time')}{_nondimensional(u)}"
         if d.get("plugin"):
-            _fail(f"plugin error, the run stopped at t = {d.get('time'):.6g}: {d.get('what')}", EXIT_NUMERICAL)
-        _fail(f"the simulation failed numerically: {d.get('what')}{where}, t = {d.get('time'):.6g}", EXIT_NUMERICAL)
+            _fail(f"plugin error, the run stopped at {t}: {d.get('what')}", EXIT_NUMERICAL)
+        _fail(f"the simulation failed numerically: {d.get('what')}{where}, {t}", EXIT_NUMERICAL)
     if result.status == "interrupted":
         raise typer.Exit(EXIT_INTERRUPTED)
 

@@ -8,7 +8,9 @@ an error of either one shows as a disagreement. ``tipcli run --cross-check`` use
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
+
+from .units import nondimensional_note, with_unit
 
 DISAGREEMENT = 0.05  # relative difference in tip speed or pole curvature that makes a warning
 MIN_SECONDS = 30.0   # wall-clock budget of the check run: at least this, or 3x the main run
@@ -26,6 +28,7 @@ class CrossCheck:
     tip_speed_difference: Optional[float] = None
     pole_curvature_difference: Optional[float] = None
     problem: Optional[str] = None  # why there is no comparison
+    units: Any = None  # the scenario's tipcli.units.Units (for the note)
 
     @property
     def disagrees(self) -> bool:
@@ -37,8 +40,11 @@ class CrossCheck:
         label = f"cross-check with scheme '{self.scheme}' at {self.points} points"
         if self.problem is not None:
             return f"{label}: not possible: {self.problem}"
-        text = (f"{label}, t = {self.time:g}: tip speed {self.tip_speed:.6g} ({100 * self.tip_speed_difference:.2g}% "
-                f"apart), pole curvature {self.pole_curvature:.6g} ({100 * self.pole_curvature_difference:.2g}% apart)")
+        u = self.units
+        text = (f"{label}, t = {with_unit(self.time, 'time', u)}: tip speed "
+                f"{with_unit(self.tip_speed, 'speed', u, '.6g')} ({100 * self.tip_speed_difference:.2g}% apart), "
+                f"pole curvature {with_unit(self.pole_curvature, 'curvature', u, '.6g')} "
+                f"({100 * self.pole_curvature_difference:.2g}% apart){nondimensional_note(u)}")
         if self.disagrees:
             text += (f"; the schemes disagree by more than {100 * DISAGREEMENT:g}%: do not trust the answer "
                      f"before a finer run of both agrees")
@@ -97,7 +103,8 @@ def cross_check(path, overrides: list[str], scheme: str, result, log: Callable[[
         return check
     from .run import simulate
 
-    log(f"cross-check: running scheme '{other}' at {points} points to t = {t:g}")
+    check.units = built.scenario.units
+    log(f"cross-check: running scheme '{other}' at {points} points to t = {with_unit(t, 'time', check.units)}")
     res = simulate(built)
     if res.status != "completed" or res.final is None:
         check.problem = f"its run ended {res.status}: {res.stop_reason}"

@@ -25,6 +25,7 @@ from ..errors import ScenarioError
 from . import limits
 from .load import Scenario
 from ..tables import TableError, read_table
+from ..units import nondimensional_note, with_unit
 
 BOUNDARY = {"follows-tip": FOLLOW_TIP, "material": MATERIAL}
 STEADY_POINTS = 4001
@@ -278,7 +279,8 @@ def _assemble_model(sc: Scenario, fine_shape: "_InitialShape",
         model.yield_stress = _yield_field(sc, model, fine_shape, reference, notes)
     if isinstance(ext_profile, SteadyExtensibility):
         w.extensibility = _steady_extensibility(sc, model, reference, ext_profile)
-        notes.append(f"extensibility built so the analytic steady shape translates at {_tip_speed(sc, ext_profile):g}")
+        notes.append("extensibility built so the analytic steady shape translates at "
+                     f"{with_unit(_tip_speed(sc, ext_profile), 'speed', sc.units)}{nondimensional_note(sc.units)}")
     model.extensibility = _field(w.extensibility, "extensibility", "wall.extensibility", 0.0)
     return model, reference
 

@@ -334,6 +334,7 @@ def _reference(path, overrides, t_end, log) -> tuple[dict, Optional[Run], float]
     the analytic steady state, the end time of every run)."""
     from .schemes import SCHEMES
     from .scenario.build import build
+    from .units import nondimensional_note, with_unit
 
     name = reference_scheme()
     (points, tol), (check_points, check_tol) = SCHEMES[name].reference_runs
@@ -344,7 +345,8 @@ def _reference(path, overrides, t_end, log) -> tuple[dict, Optional[Run], float]
     if build(base).reference is not None:
         reference.update(kind="analytic", description="the analytic steady state of the scenario (Eq. 13)")
         return reference, None, t_final
-    log(f"reference: {name} N={points}, tolerance {tol:g}, to t = {t_final:g} ...")
+    log(f"reference: {name} N={points}, tolerance {tol:g}, to t = {with_unit(t_final, 'time', base.units)}"
+        f"{nondimensional_note(base.units)} ...")
     ref_run = run_config(path, overrides, Config(name, points, tol), t_end, rules=False)
     if not ref_run.ok:
         raise AccuracyError(f"the reference run failed: {ref_run.result.stop_reason}")

@@ -308,7 +308,7 @@ def _steady_extensibility(sc: Scenario, model: GrowthModel, reference: SteadySha
         steady_table = steady_extensibility(reference, speed, model.turgor(0.0), sc.cell.wall_thickness, ys)
     except SteadyStateError as exc:
         raise ScenarioError(sc.file, "wall.extensibility", str(exc)) from None
-    return Static(Precomputed(steady_table, f"steady-extensibility (tip speed {speed:g})"))
+    return Static(Precomputed(steady_table, f"steady-extensibility (tip speed {with_unit(speed, 'speed', sc.units)})"))
 
 
 def _make_stepper(sc: Scenario, model: GrowthModel, state: CellState, boundary: str) -> Scheme:

@@ -257,3 +257,27 @@ def test_a_physical_runs_stop_reason_and_infers_lines_carry_units(made, tmp_path
     assert "steady translation at tip speed 1 um/min, turgor 0.3 MPa, wall thickness 0.2 um" in res.output
     assert "extensibility max " in res.output and " 1/(MPa min); yield stress " in res.output
     assert " 1/um" in res.output and "rms residual " in res.output
+
+
+def test_the_paper_tables_of_a_sweeps_members_name_their_runs_units(tmp_path):
+    """fig8's tables (a sweep of the paper's, minutes to run in full) from members in um-MPa-min."""
+    from types import SimpleNamespace
+
+    from tipcli.paper import fig8
+    from tipcli.units import Units
+
+    s = np.linspace(0.0, 2.0, 5)
+    res = SimpleNamespace(units=Units("um-MPa-min"), profile={"s": s, "r": np.sin(s), "z": np.cos(s),
+                                                               "kappa_s": 1.0 + s, "extensibility": 2.0 - s})
+    member = {"center": 0.2, "aspect": 1.1, "peak_x": 0.0, "pole_curvature": 1.0, "curvature_cv": 0.1,
+              "curvature_range": 1.5, "t": 3.0, "tip_speed": 1.25, "steady_tip_speed": 1.2}
+    fig8._write_tables(SimpleNamespace(work=tmp_path), [(0.2, res)], [member])
+    assert units_of(tmp_path / "fig8-profiles.csv") == {"center": "1", "s": "um", "r": "um", "z": "um",
+                                                        "kappa_s": "1/um", "extensibility": "1/(MPa min)"}
+    assert units_of(tmp_path / "fig8-members.csv") == {
+        "center": "1", "aspect": "1", "peak_x": "1", "pole_curvature": "1/um", "curvature_cv": "1",
+        "curvature_range": "1", "t_steady": "min", "tip_speed": "um/min", "steady_full_tip_speed": "um/min"}
+    members = read_columns(tmp_path / "fig8-members.csv")
+    close(members["tip_speed"], [1.25])
+    close(members["steady_full_tip_speed"], [1.2])
+    close(read_columns(tmp_path / "fig8-profiles.csv")["extensibility"], 2.0 - s)

@@ -281,3 +281,26 @@ def test_the_paper_tables_of_a_sweeps_members_name_their_runs_units(tmp_path):
     close(members["tip_speed"], [1.25])
     close(members["steady_full_tip_speed"], [1.2])
     close(read_columns(tmp_path / "fig8-profiles.csv")["extensibility"], 2.0 - s)
+
+
+def test_the_sweep_table_names_the_units_of_its_metrics(made):
+    """The table a sweep prints at its end: each metric's header with its unit, as summary.csv's."""
+    import io
+    from types import SimpleNamespace
+
+    from rich.console import Console
+
+    from tipcli.scenario import load_scenario
+    from tipcli.output.columns import sweep_units
+    from tipcli.sweep.report import print_table
+
+    member = SimpleNamespace(id="76ec72533f44", parameters={"cell.turgor": "0.2 MPa"})
+    record = {"status": "completed", "stop_reason": "reached t_end = 2 min", "steps": 82, "wall_seconds": 1.5,
+              "tip_speed": 1.333, "pole_curvature": 0.39, "dome_length": 6.11, "dome_width": 8.6}
+    console = Console(file=io.StringIO(), width=200, record=True)
+    print_table([member], {member.id: record}, ["cell.turgor"], console=console,
+                units=sweep_units(load_scenario(SCEN / "root-hair.toml")))
+    text = console.export_text()
+    for header in ("tip speed [um/min]", "pole curv. [1/um]", "dome length [um]", "dome width [um]", "wall s"):
+        assert header in text, text
+    assert units_of(made["sweep"][0] / "summary.csv")["dome_width"] == "um"  # the same units as the table's

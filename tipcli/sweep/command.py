@@ -241,7 +241,7 @@ def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins,
         interrupted, run_seconds, run_cpu = _run_members(opts, base, tasks, tally, plugins, record)
         reconcile(tasks, records)
         tally.save(force=True)
-        bad = _report(opts, out_dir, members, records, keys, tasks, base.name, interrupted)
+        bad = _report(opts, out_dir, members, records, keys, tasks, base, interrupted)
         folder.mark_written("interrupted" if interrupted else ("failed" if bad else "completed"))
     code = EXIT_INTERRUPTED if interrupted else (EXIT_FAILED if bad else EXIT_OK)
     return SweepOutcome(out_dir=out_dir, members=members, records=records, skipped=skipped, exit_code=code,
@@ -354,19 +354,20 @@ def _run_members(opts: SweepOptions, base, tasks: list, tally: _Tally, plugins: 
     return interrupted, run_seconds, run_cpu
 
 
-def _report(opts: SweepOptions, out_dir: Path, members: list, records: dict, keys: list, tasks: list, name: str,
+def _report(opts: SweepOptions, out_dir: Path, members: list, records: dict, keys: list, tasks: list, base,
             interrupted: bool) -> int:
     """The table of members, gallery.png (unless interrupted) and the closing lines; returns how
     many members are not ok."""
+    from ..output.columns import sweep_units
     from .report import print_table, write_gallery
 
     if interrupted:
         left = sum(1 for t in tasks if records[t.member.id]["status"] not in OK_STATUSES)
         _say(f"interrupted: {len(tasks) - left} of {len(tasks)} members finished; {left} to run with --resume")
-    print_table(members, records, keys)
+    print_table(members, records, keys, units=sweep_units(base))  # the metrics' units in the headers
     if opts.gallery and not interrupted:
         try:
-            write_gallery(out_dir / "gallery.png", members, records, keys, out_dir / "members", name)
+            write_gallery(out_dir / "gallery.png", members, records, keys, out_dir / "members", base.name)
         except Exception as exc:  # a figure problem must not hide the results
             _say(f"warning: gallery.png not written: {type(exc).__name__}: {exc}")
     bad = sum(1 for r in records.values() if r["status"] not in OK_STATUSES)

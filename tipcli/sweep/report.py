@@ -83,9 +83,10 @@ DROP_ORDER = ("steps", "wall s", "length", "width", "error")
 REASON_MIN_WIDTH = 20
 
 
-def print_table(members, records: dict, keys: list[str], console=None) -> None:
+def print_table(members, records: dict, keys: list[str], console=None, units: Optional[dict] = None) -> None:
     """The summary as a rich table on stdout. Metrics that do not fit the terminal are left out
-    and the stop reason gets the width left (wrapped); summary.csv has every column."""
+    and the stop reason gets the width left (wrapped); summary.csv has every column. ``units``:
+    the metrics' units (``output.columns.sweep_units``), named in the headers ("tip speed [um/min]")."""
     import sys
 
     from rich import box
@@ -95,12 +96,13 @@ def print_table(members, records: dict, keys: list[str], console=None) -> None:
 
     console = console or Console(width=None if sys.stdout.isatty() else 160)
     recs = [records.get(m.id) or {"status": "pending", "stop_reason": ""} for m in members]
-    columns = _fitted(_table_columns(members, recs, keys), console.width)
+    columns = _fitted(_table_columns(members, recs, keys, units or {}), console.width)
     room = console.width - _width(columns) - 4
     reasons = [r.get("stop_reason") or "" for r in recs]
     table = Table(title="sweep summary", box=box.SIMPLE_HEAD, header_style="bold", pad_edge=False)
     for header, cells, justify in columns:
-        table.add_column(header, justify=justify, no_wrap=True, min_width=max([len(header)] + [len(c) for c in cells]))
+        table.add_column(escape(header), justify=justify, no_wrap=True,  # "[um/min]" is not markup
+                         min_width=max([len(header)] + [len(c) for c in cells]))
     if room >= REASON_MIN_WIDTH:
         columns.append(("stop reason", reasons, "left"))
         table.add_column("stop reason", overflow="fold", max_width=room)
@@ -114,7 +116,7 @@ def print_table(members, records: dict, keys: list[str], console=None) -> None:
     console.print(table)
 
 
-def _table_columns(members, recs: list, keys: list[str]) -> list:
+def _table_columns(members, recs: list, keys: list[str], units: Optional[dict] = None) -> list:
     """(header, cells, justify) of the summary table: the member, its parameters, its status and
     the metrics (the error against the analytic shape only where some member has one)."""
     names = short_names(keys)
@@ -125,8 +127,9 @@ def _table_columns(members, recs: list, keys: list[str]) -> list:
         values = [r.get(key) for r in recs]
         if key == "error_vs_analytic" and all(v is None for v in values):
             continue
-        columns.append((label, ["-" if v is None else (str(v) if spec is None else format(v, spec)) for v in values],
-                        "right"))
+        unit = "1" if key == "wall_seconds" else (units or {}).get(key, "1")  # "wall s" says its unit
+        columns.append((label if unit == "1" else f"{label} [{unit}]",
+                        ["-" if v is None else (str(v) if spec is None else format(v, spec)) for v in values], "right"))
     return columns
 
 
@@ -140,7 +143,7 @@ def _fitted(columns: list, width: int) -> list:
     for label in DROP_ORDER:
         if _width(columns) <= width - 4:
             break
-        columns = [c for c in columns if c[0] != label]
+        columns = [c for c in columns if c[0].split(" [")[0] != label]
     return columns
 
 

@@ -44,7 +44,7 @@ import math
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -263,6 +263,7 @@ class Inference(MeridianProfile):
     data_z: np.ndarray = field(repr=False, default=None)
     written: Optional[Path] = None
     problems: list = field(default_factory=list)  # figures that could not be drawn
+    units: Any = None  # the command's units (tipcli.units.Units), for what it prints
 
     @property
     def radius(self) -> float:

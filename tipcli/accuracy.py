@@ -749,9 +749,13 @@ Rerun = Callable[[Config, float], Run]
 
 def rerun_from(source, overrides: Sequence[str] = ()) -> Rerun:
     """A ``Rerun`` (config, t_end) -> Run of the scenario at ``source`` (a TOML path) with
-    ``overrides``, its stopping rules off, as the estimates below need."""
+    ``overrides``, its stopping rules off, as the estimates below need; KeyboardInterrupt where
+    that run was interrupted (an interrupt is never taken for a run that merely did not finish)."""
     def rerun(cfg: Config, t_end: float) -> Run:
-        return run_config(source, list(overrides), cfg, t_end=t_end, rules=False)
+        run = run_config(source, list(overrides), cfg, t_end=t_end, rules=False)
+        if run.result.status == "interrupted":  # Ctrl-C or SIGTERM during an estimate's run stops the command
+            raise KeyboardInterrupt
+        return run
 
     return rerun
 

@@ -106,6 +106,8 @@ def cross_check(path, overrides: list[str], scheme: str, result, log: Callable[[
     check.units = built.scenario.units
     log(f"cross-check: running scheme '{other}' at {points} points to t = {with_unit(t, 'time', check.units)}")
     res = simulate(built)
+    if res.status == "interrupted":  # the user's interrupt stops the command, not just the check
+        raise KeyboardInterrupt
     if res.status != "completed" or res.final is None:
         check.problem = f"its run ended {res.status}: {res.stop_reason}"
         return check

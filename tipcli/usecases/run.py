@@ -326,11 +326,18 @@ def error_estimate(sc, built, run) -> dict:
             rerun = rerun_from(sc.file, list(sc.overrides)) if sc.file.is_file() else None
             estimate = run_error_estimate(built, run, rerun, places=places)
         except Exception as exc:  # the estimate never breaks a finished run: it says it has none
-            estimate = {"value": None, "basis": f"none: the estimate failed ({type(exc).__name__}: {exc})",
-                        "stated_accuracy": getattr(built.scenario.numerics, "accuracy", None) or 1e-3,
-                        "met": None, "non_smooth": []}
+            estimate = _no_estimate(built, f"none: the estimate failed ({type(exc).__name__}: {exc})")
+        except KeyboardInterrupt:  # the run's state is whole: it is kept, as an interrupted run's is
+            estimate = _no_estimate(built, "none: interrupted while the error was estimated")
+            run.status = "interrupted"
+            run.stop_reason = f"interrupted by the user while its error was estimated ({run.stop_reason})"
     run.error_estimate = estimate
     return estimate
+
+
+def _no_estimate(built, basis: str) -> dict:
+    return {"value": None, "basis": basis, "met": None, "non_smooth": [],
+            "stated_accuracy": getattr(built.scenario.numerics, "accuracy", None) or 1e-3}
 
 
 @dataclass
@@ -371,7 +378,12 @@ def _said_after_the_run(sc, built, run, req: _Request, messages: Messages) -> Op
     if req.cross_check:
         from ..crosscheck import cross_check as run_cross_check
 
-        check = run_cross_check(sc.file, list(sc.overrides), sc.numerics.scheme, run, log=messages.err)
+        try:
+            check = run_cross_check(sc.file, list(sc.overrides), sc.numerics.scheme, run, log=messages.err)
+        except KeyboardInterrupt:  # as for the estimate: the run is kept, as interrupted
+            run.status = "interrupted"
+            run.stop_reason = f"interrupted by the user during its cross-check ({run.stop_reason})"
+            return missed
         built.notes.append(check.note())
         (messages.warning if check.disagrees else messages.note)(check.note())
     for note in built.stepper.notes():

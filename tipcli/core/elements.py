@@ -142,6 +142,32 @@ def element_breaks(model, s_n: float) -> tuple[list, list]:
     return breaks, []
 
 
+FRONT_BISECTIONS = 60  # halvings of a bracket between two nodes: to round-off in x
+
+
+def locate_fronts(excess, x: np.ndarray, values: np.ndarray, flows: np.ndarray) -> list[float]:
+    """x of every yield front inside the zone: where the excess stress g = sigma_e - sigma_y
+    changes sign between two neighbouring nodes at which the wall can flow (``flows``), located by
+    bisection on ``excess`` (g at an array of x, from the scheme's own interpolant of the shape).
+    g is smooth where the shape is (only the flow rule's (g)_+ has the kink), so the root of its
+    interpolant converges with the interpolant, not with the spacing as a linear guess does."""
+    x = np.asarray(x, dtype=float)
+    g = np.asarray(values, dtype=float)
+    ok = np.asarray(flows, dtype=bool)
+    i = np.flatnonzero((np.sign(g[:-1]) * np.sign(g[1:]) < 0) & ok[:-1] & ok[1:])
+    if not len(i):
+        return []
+    a, b, ga = x[i].copy(), x[i + 1].copy(), g[i].copy()
+    for _ in range(FRONT_BISECTIONS):
+        mid = 0.5 * (a + b)
+        gm = np.asarray(excess(mid), dtype=float)
+        left = np.sign(gm) == np.sign(ga)  # the root lies beyond mid
+        a = np.where(left, mid, a)
+        ga = np.where(left, gm, ga)
+        b = np.where(left, b, mid)
+    return [float(v) for v in 0.5 * (a + b)]
+
+
 # --------------------------------------------------------------------------- one Lobatto element
 
 

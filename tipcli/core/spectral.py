@@ -280,14 +280,20 @@ class ShapeEquations:
     def properties(self, grid: str, s: np.ndarray, t: float, s_n: float, geom: Optional[Geometry] = None):
         """(extensibility, wall parameters, yield stress) on the arc lengths s at time t; ``geom``
         is the current shape, for profiles that read it."""
+        return self._properties(lambda prop: prop(grid, s, t, s_n, geom), s)
+
+    def properties_at(self, s: np.ndarray, t: float, s_n: float, geom: Optional[Geometry] = None):
+        """``properties`` at arc lengths s that belong to no grid (computed, not cached)."""
+        return self._properties(lambda prop: prop._compute(s, t, s_n, geom if prop.uses_shape else None), s)
+
+    def _properties(self, value, s: np.ndarray):
         p = self.props
-        ext = p["extensibility"](grid, s, t, s_n, geom)
+        ext = value(p["extensibility"])
         if self.hill:
-            wp = (p["F"](grid, s, t, s_n, geom), p["G"](grid, s, t, s_n, geom), p["H"](grid, s, t, s_n, geom))
+            wp = (value(p["F"]), value(p["G"]), value(p["H"]))
         else:
-            wp = (p["flow_coupling"](grid, s, t, s_n, geom) if "flow_coupling" in p
-                  else np.full(np.shape(s), DEFAULT_FLOW_COUPLING),)
-        ys = p["yield_stress"](grid, s, t, s_n, geom) if "yield_stress" in p else np.zeros(np.shape(s))
+            wp = (value(p["flow_coupling"]) if "flow_coupling" in p else np.full(np.shape(s), DEFAULT_FLOW_COUPLING),)
+        ys = value(p["yield_stress"]) if "yield_stress" in p else np.zeros(np.shape(s))
         return ext, wp, ys
 
     def wall(self, wp: tuple):
@@ -1119,6 +1125,38 @@ class SpectralStepper(Scheme):
         return Evaluation(geom=geom, sigma_s=sig_s, sigma_theta=sig_t, rates=rates,
                           velocity=Velocities(tangential=v_s, normal=v_n), extensibility=np.asarray(ext),
                           yield_stress=np.asarray(ys), wall=wall, turgor=kin.turgor, thickness=self.model.thickness)
+
+    def _excess_at(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(sigma_e - sigma_y, the extensibility) of the current state at x = s / s_N, from the
+        collocated solution's interpolant (phi, r and kappa_s at x; stresses and the wall's
+        effective stress from the core's equilibrium and constitutive law, as on any grid)."""
+        ops, s_n, t = self.eq.ops, self._s_n, self.state.time
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        p_odd, p_even = ops.interpolation(x, ODD), ops.interpolation(x, EVEN)
+        phi = p_odd @ self._phi
+        r = (p_odd @ (ops.int_even @ np.cos(self._phi))) * s_n
+        z = self._z_tip - (p_even @ (ops.int_odd @ np.sin(self._phi))) * s_n
+        kappa = p_even @ self.curvature()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kt = np.where(x > 0.0, np.sin(phi) / np.where(x > 0.0, r, 1.0), kappa)
+            geom = Geometry(r=r, z=z, s=x * s_n, phi=phi, kappa_s=kappa, kappa_theta=kt, closed=False)
+            ext, wp, ys = self.eq.properties_at(x * s_n, t, s_n, geom)
+            sig_s, sig_t = membrane_stresses(kappa, kt, float(self.model.turgor(t)), self.model.thickness)
+            excess = self.eq.wall(wp).effective_stress(sig_s, sig_t) - np.broadcast_to(ys, x.shape)
+        return excess, np.broadcast_to(np.asarray(ext, dtype=float), x.shape)
+
+    def yield_fronts(self) -> list:
+        """Arc lengths of the current state's yield fronts inside the zone (where sigma_e crosses
+        sigma_y and the wall can flow), each by bisection on the collocated solution's interpolant
+        (``elements.locate_fronts``): to round-off in the interpolant, where the output grid's
+        linear guess (``nonsmooth.state_places``) is off by a fraction of its spacing squared."""
+        if self.model.yield_stress is None or self.closed:
+            return []
+        from .elements import locate_fronts
+
+        x = self.eq.x
+        g, ext = self._excess_at(x)
+        return [xf * self._s_n for xf in locate_fronts(lambda xq: self._excess_at(xq)[0], x, g, ext > 0.0)]
 
     def describe(self) -> dict:
         """Lines for ``tipcli explain``."""

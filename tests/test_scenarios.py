@@ -33,7 +33,7 @@ def snapshot_at(result, t):
 def test_every_scenario_is_covered():
     shipped = {p.stem for p in SCENARIOS.glob("*.toml")}
     tested = {"fucus", "phycomyces", "acetabularia", "pulsatile", "beaded", "steady-convergence",
-              "root-hair", "fig8", "fig9", "moving-ring", "nitella"}
+              "root-hair", "fig8", "fig9", "moving-ring", "nitella", "yield-band"}
     assert shipped == tested
 
 
@@ -144,3 +144,28 @@ def test_fig9_graded_flow_coupling_moves_curvature():
     assert np.argmax(k_r) == 0  # rising nu: the curvature peaks at the pole
     assert np.argmax(k_f) > 0  # falling nu: the peak moves towards the equator
     assert pole_share(falling) < pole_share(rising)
+
+
+def test_yield_band_fronts_close_in_and_the_curvature_jumps_where_they_meet():
+    from tipcli.core import nonsmooth
+
+    built = build(load_scenario(SCENARIOS / "yield-band.toml"))
+    stepper = built.stepper
+
+    def fronts():
+        ev = stepper.evaluate()
+        return [p.s for p in nonsmooth.state_places(ev, stepper.state.s, stepper.state.time)
+                if p.cause == nonsmooth.YIELD_FRONT]
+
+    start = fronts()
+    assert len(start) == 2 and start[1] - start[0] > 0.2  # a wide band at first
+    result = simulate(built)
+    assert result.status == "completed"
+    end = fronts()
+    assert len(end) <= 2 and (not end or end[-1] - end[0] < 0.1)  # closed in (or closed)
+    st = result.state
+    k = stepper.evaluate().geom.kappa_s
+    meet = 0.5 * (start[0] + start[1]) if not end else 0.5 * (end[0] + end[-1])
+    near = np.abs(st.s - meet) < 0.1
+    assert np.max(np.diff(k[near])) > 0.3  # a step of kappa_s within one spacing
+    assert np.max(np.abs(np.diff(k[~near & (st.s < 1.0)]))) < 0.1  # smooth elsewhere on the flank

@@ -48,3 +48,23 @@ def test_the_band_fronts_are_where_the_effective_stress_is_the_yield_stress():
 def test_no_fronts_without_a_yield_stress():
     stepper = build(load_scenario(CASE, ['numerics.scheme="spectral"', "wall.yield_stress=0.0"])).stepper
     assert stepper.yield_fronts() == []
+
+
+def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
+    """``tipcli run yield-band``: auto picks the paper scheme because of the fronts, and the run,
+    41 points against a kappa_s that jumps, says on its status line that it misses 1e-3."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from tipcli.cli import app
+
+    out = tmp_path / "band"
+    res = CliRunner().invoke(app, ["run", "yield-band", "--out", str(out), "--no-plots", "--progress", "none"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scheme"] == "paper"
+    assert "yield front of the wall at s = 1.109" in summary["scheme_reason"]
+    est = summary["error_estimate"]
+    assert est["met"] is False and est["value"] > 2 * est["stated_accuracy"]
+    assert "accuracy 0.001 not met" in res.output

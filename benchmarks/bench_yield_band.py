@@ -1,0 +1,127 @@
+"""The yield band (tests/stability/cases/yield-band.toml): its fronts over time, kappa_s across
+them, and each scheme's convergence, for docs/model.md section 14 and docs/performance.md.
+
+For each scheme and number of points it runs the case to t_end and records, every 0.005 in time,
+the yield fronts (``nonsmooth.state_places``: sign changes of sigma_e - sigma_y where the wall can
+flow), the tip speed and the smallest sigma_e - sigma_y inside the zone. Then it prints, against
+the finest paper-scheme run, the rms error in kappa_s (relative to the pole's) on the whole zone
+and away from where the fronts meet (|s - s_meet| > 0.05, 0.1, 0.2), the largest error and where
+it is, the tip speed and the CPU seconds of the stepping (``time.process_time``), with the load
+average beside each run (the machine may be shared). ``--figure PATH`` draws the fronts, the
+smallest excess stress and kappa_s at t_end.
+
+Usage: python benchmarks/bench_yield_band.py [--paper 41 81 161 321] [--spectral 41 81 161]
+       [--figure docs/images/yield-band.png]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+CASE = ROOT / "tests" / "stability" / "cases" / "yield-band.toml"
+SAMPLES = np.linspace(0.0, 1.0, 2001)
+
+
+def run(scheme: str, points: int) -> dict:
+    from tipcli.core import nonsmooth
+    from tipcli.scenario import load_scenario
+    from tipcli.scenario.build import build
+
+    built = build(load_scenario(CASE, [f'numerics.scheme="{scheme}"', f"numerics.points={points}"]))
+    stepper, st = built.stepper, built.stepper.state
+    t_end = built.scenario.stop.t_end
+    marks = list(np.arange(0.0, t_end + 1e-9, 0.005))
+    history = []
+    start = time.process_time()
+    while st.time < t_end * (1 - 1e-12):
+        stepper.step(t_end)
+        if st.time < marks[0] - 1e-12:
+            continue
+        while marks and st.time >= marks[0] - 1e-12:
+            marks.pop(0)
+        ev = stepper.evaluate()
+        g = np.asarray(ev.rates.effective_stress) - np.asarray(ev.yield_stress)
+        flows = np.asarray(ev.extensibility) > 0
+        fronts = [p.s for p in nonsmooth.state_places(ev, st.s, st.time) if p.cause == nonsmooth.YIELD_FRONT]
+        history.append((float(st.time), fronts, float(ev.velocity.normal[0]), float(np.min(g[flows]))))
+    cpu = time.process_time() - start
+    ev = stepper.evaluate()
+    return dict(scheme=scheme, points=points, cpu=cpu, load=os.getloadavg()[0], history=history,
+                s_n=float(st.growth_length), tip_speed=float(ev.velocity.normal[0]),
+                kappa=stepper.curvature_at(SAMPLES * st.growth_length), s=np.array(st.s),
+                kappa_nodes=np.asarray(ev.geom.kappa_s, dtype=float))
+
+
+def meeting_point(res: dict) -> float:
+    """Where the band's two fronts come closest (the band narrowest)."""
+    pairs = [(f[1] - f[0], 0.5 * (f[0] + f[1])) for _, f, _, _ in res["history"] if len(f) >= 2]
+    return min(pairs)[1]
+
+
+def report(runs: list, ref: dict) -> None:
+    s = SAMPLES * ref["s_n"]
+    meet = meeting_point(ref)
+    scale = abs(ref["kappa"][0])
+    print(f"reference: {ref['scheme']} at {ref['points']} points; the fronts meet near s = {meet:.3f}")
+    for res in runs:
+        e = res["kappa"] - ref["kappa"]
+        away = [np.sqrt(np.mean(e[np.abs(s - meet) > w] ** 2)) / scale for w in (0.05, 0.1, 0.2)]
+        i = int(np.argmax(np.abs(e)))
+        own = " (reference)" if res is ref else ""
+        print(f"{res['scheme']:8s} {res['points']:4d}{own}: tip speed {res['tip_speed']:.5f}, rms kappa_s "
+              f"{np.sqrt(np.mean(e ** 2)) / scale:.2e}, away from s_meet (0.05, 0.1, 0.2) "
+              + ", ".join(f"{v:.2e}" for v in away)
+              + f"; largest {abs(e[i]):.2e} at s = {s[i]:.3f}; CPU {res['cpu']:.1f} s at load {res['load']:.1f}")
+
+
+def figure(runs: list, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 3, figsize=(13, 4))
+    for res in runs:
+        label = f"{res['scheme']} {res['points']}"
+        t = [h[0] for h in res["history"]]
+        line, = ax[1].plot(t, [h[3] for h in res["history"]], lw=1, label=label)
+        for h in res["history"]:
+            ax[0].plot(h[1], [h[0]] * len(h[1]), ".", ms=2, color=line.get_color())
+        ax[2].plot(SAMPLES * res["s_n"], res["kappa"], lw=1, color=line.get_color(), label=label)
+    ax[0].set(xlabel="s of a yield front", ylabel="t", title="the band's fronts")
+    ax[1].axhline(0.0, color="k", lw=0.5)
+    ax[1].set(xlabel="t", ylabel="min sigma_e - sigma_y", title="the band's least excess stress")
+    ax[2].set(xlabel="s", ylabel="kappa_s at t_end", xlim=(0.9, runs[0]["s_n"]), ylim=(0.6, 2.2),
+              title="kappa_s across the band")
+    ax[1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--paper", type=int, nargs="*", default=[41, 81, 161])
+    ap.add_argument("--spectral", type=int, nargs="*", default=[41, 81, 161])
+    ap.add_argument("--figure", default=None)
+    args = ap.parse_args(argv)
+    print(f"load average {os.getloadavg()} on {os.cpu_count()} cores (the machine may be shared)")
+    runs = [run("paper", n) for n in args.paper] + [run("spectral", n) for n in args.spectral]
+    paper = [r for r in runs if r["scheme"] == "paper"]
+    ref = max(paper, key=lambda r: r["points"]) if paper else runs[-1]
+    report(runs, ref)
+    if args.figure:
+        figure([r for r in runs if r["scheme"] == "paper"] or runs, args.figure)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

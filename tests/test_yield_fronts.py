@@ -65,6 +65,7 @@ def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["scheme"] == "paper"
     assert "yield front of the wall at s = 1.109" in summary["scheme_reason"]
+    assert "order 1/2 in the rms curvature where a yield band leaves a jump" in summary["scheme_reason"]
     est = summary["error_estimate"]
     assert est["met"] is False and est["value"] > 2 * est["stated_accuracy"]
     assert "accuracy 0.001 not met" in res.output

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
+from .core.nonsmooth import YIELD_FRONT
 from .core.scheme import ALGEBRAIC, CAPABILITIES, SPECTRAL, Ladder, Option, Scheme
 from .core.spectral import END_CONDITIONS, SpectralStepper
 from .core.stepper import PaperStepper
@@ -255,9 +256,15 @@ def reconsider_auto(sc, model, state, fallback_accepts) -> list:
                               "estimate says how far off it is")
         return found
     num.scheme = fallback
+    # docs/model.md section 14: where a yield band closes, kappa_s jumps, and an rms error across a
+    # jump falls only as the square root of the spacing, whatever a scheme's order elsewhere
+    fronts = any(p.cause == YIELD_FRONT for p in inside)
+    how = ("at about its design order away from a yield front, and at about order 1/2 in the rms curvature where a "
+           "yield band leaves a jump in it (docs/model.md section 14; the run's error estimate says how far off it is)"
+           if fronts else "at about its design order (docs/stability.md)")
     num.scheme_reason = (f"auto: the {fallback} scheme, because the solution is not smooth inside the growth zone "
                          f"at {where}: a global spectral basis converges only algebraically there, the {fallback} "
-                         "scheme's uniform points at about its design order (docs/stability.md)")
+                         f"scheme's uniform points {how}")
     declared = SCHEMES[fallback].numerics
     num.options = {k: (num.options.get(k) if k in num.given else opt.default) for k, opt in declared.items()}
     resolved = sc.resolved.setdefault("numerics", {})

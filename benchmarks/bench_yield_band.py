@@ -63,9 +63,10 @@ def run(scheme: str, points: int) -> dict:
 
 
 def meeting_point(res: dict) -> float:
-    """Where the band's two fronts come closest (the band narrowest)."""
-    pairs = [(f[1] - f[0], 0.5 * (f[0] + f[1])) for _, f, _, _ in res["history"] if len(f) >= 2]
-    return min(pairs)[1]
+    """Where the band's fronts are at the last recorded time that has two: the middle of the
+    innermost and the outermost (the band is then one or two spacings wide)."""
+    last = [f for _, f, _, _ in res["history"] if len(f) >= 2][-1]
+    return 0.5 * (last[0] + last[-1])
 
 
 def report(runs: list, ref: dict) -> None:

@@ -69,3 +69,24 @@ def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
     est = summary["error_estimate"]
     assert est["met"] is False and est["value"] > 2 * est["stated_accuracy"]
     assert "accuracy 0.001 not met" in res.output
+
+
+@pytest.mark.slow
+def test_kappa_s_jumps_where_the_band_closes():
+    """The paper scheme at 81 and 161 points (a minute): at t = 0.3 kappa_s rises by more than
+    half the pole's curvature within two spacings near s = 1.25, at both resolutions (a steep but
+    smooth step would spread over more nodes as they get closer), and no such rise lies
+    anywhere else on the zone."""
+    from tipcli.run import simulate
+
+    for points in (81, 161):
+        built = build(load_scenario(CASE, ['numerics.scheme="paper"', f"numerics.points={points}"]))
+        assert simulate(built).status == "completed"
+        st = built.stepper.state
+        k = built.stepper.evaluate().geom.kappa_s
+        rise = k[2:] - k[:-2]  # over two spacings
+        i = int(np.argmax(rise))
+        assert rise[i] > 0.5 * k[0], (points, rise[i])
+        assert 1.2 < st.s[i + 1] < 1.3
+        elsewhere = np.abs(st.s[1:-1] - st.s[i + 1]) > 0.1
+        assert np.max(np.abs(rise[elsewhere])) < 0.2 * rise[i]

@@ -93,10 +93,13 @@ def check_evaluation(ev: Evaluation, time: float, step: int) -> None:
         ("non-finite velocity", ev.velocity.normal),
         ("non-finite velocity", ev.velocity.tangential),
     )
-    for what, arr in checks:
-        bad = ~np.isfinite(arr)
-        if np.any(bad):
-            raise NumericalInstability(what, time, float(g.s[np.argmax(bad)]), step)
+    # one test of all five arrays first (a recorded step makes it on every state); which array
+    # and where only when one of them is not finite
+    if not np.isfinite(np.concatenate([np.ravel(arr) for _, arr in checks])).all():
+        for what, arr in checks:
+            bad = ~np.isfinite(arr)
+            if np.any(bad):
+                raise NumericalInstability(what, time, float(g.s[np.argmax(bad)]), step)
     raise_first_fault(outline_faults(g.r, g.kappa_s, g.kappa_theta, g.closed), g.s, time, step)
 
 

@@ -26,9 +26,23 @@ class Outline:
     closed: bool = False
 
 
-def _sample(curve: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], t_end: float,
-            growth_length: float, points: int, shank_spacing: float) -> Outline:
-    """Sample a parametric curve t in [0, t_end] (pole at t = 0) by arc length."""
+# The arc-length tables of the last few curves (``_arc_table``), by the curve's parameters.
+_TABLES: dict = {}
+_TABLES_KEPT = 4
+
+
+def _arc_table(curve: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], t_end: float,
+               key=None) -> tuple[np.ndarray, np.ndarray]:
+    """(t, s): the parameter on a dense uniform grid of [0, t_end] and the arc length there.
+
+    ``key`` names the curve by its parameters (None: not kept). A scenario's build samples one
+    curve at several resolutions (the grid, the fine initial shape, the scheme's initial phi), and
+    a fit builds the same curve again for every run that keeps its shape: the table, the dense
+    part of the work, is made once for them (read-only, the same numbers)."""
+    if key is not None:
+        hit = _TABLES.get((key, float(t_end)))
+        if hit is not None:
+            return hit
     t = np.linspace(0.0, t_end, _DENSE)
     r, z = curve(t)
     s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))))
@@ -37,6 +51,20 @@ def _sample(curve: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], t_end:
     r2, z2 = curve(t2)
     s2 = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(r2), np.diff(z2)))))[::2]
     s = (4.0 * s2 - s) / 3.0
+    if key is not None:
+        t.flags.writeable = False
+        s.flags.writeable = False
+        if len(_TABLES) >= _TABLES_KEPT:
+            _TABLES.pop(next(iter(_TABLES)))
+        _TABLES[(key, float(t_end))] = (t, s)
+    return t, s
+
+
+def _sample(curve: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], t_end: float,
+            growth_length: float, points: int, shank_spacing: float, key=None) -> Outline:
+    """Sample a parametric curve t in [0, t_end] (pole at t = 0) by arc length (``key``: the
+    curve's parameters, for ``_arc_table``)."""
+    t, s = _arc_table(curve, t_end, key)
     total = s[-1]
     if growth_length > total * (1 + 1e-9):
         raise ValueError(f"growth zone arc length {growth_length:g} exceeds the outline length {total:g}")
@@ -78,7 +106,8 @@ def hemisphere_tip(radius: float, growth_length: float, points: int, shank_lengt
         z = np.where(on_dome, radius * np.cos(ang), -(t - quarter))
         return r, z
 
-    return _sample(curve, quarter + cyl, growth_length, points, growth_length / (points - 1))
+    return _sample(curve, quarter + cyl, growth_length, points, growth_length / (points - 1),
+                   key=("hemisphere", float(radius)))
 
 
 def ellipse_tip(growth_length: float, aspect: float, points: int, shank_length: float | None = None) -> Outline:
@@ -103,7 +132,8 @@ def ellipse_tip(growth_length: float, aspect: float, points: int, shank_length: 
         z = np.where(on_dome, b * np.cos(tc), -(t - half) * a)
         return r, z
 
-    return _sample(curve, half + shank_length / a, growth_length, points, growth_length / (points - 1))
+    return _sample(curve, half + shank_length / a, growth_length, points, growth_length / (points - 1),
+                   key=("ellipse", float(a), float(b)))
 
 
 def sphere(radius: float, growth_length: float, points: int) -> Outline:
@@ -115,7 +145,7 @@ def sphere(radius: float, growth_length: float, points: int) -> Outline:
         t = np.asarray(t, dtype=float)
         return radius * np.sin(t), radius * np.cos(t)
 
-    return _sample(curve, np.pi, growth_length, points, growth_length / (points - 1))
+    return _sample(curve, np.pi, growth_length, points, growth_length / (points - 1), key=("sphere", float(radius)))
 
 
 def check_outline_points(r, z) -> None:

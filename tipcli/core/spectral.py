@@ -215,8 +215,11 @@ class ShapeEquations:
         if model.yield_stress is not None:
             self.props["yield_stress"] = _Property(model.yield_stress)
         self.shape_dependent = any(p.uses_shape for p in self.props.values())
+        # every property constant in time: the properties on the points depend on s_N only
+        self.time_constant = all(p.constant for p in self.props.values())
         self.evaluations = 0
         self._last_props = None
+        self._fixed_lengths: dict = {}  # s_N of a fixed zone as the read-only array of one state
         self._end_models: dict = {}
 
     # -- state vector ------------------------------------------------------------------------
@@ -268,8 +271,22 @@ class ShapeEquations:
             phi[0] = 0.0
             phi[1:] = y2[:m]
         z_tip = y2[m]
-        s_n = y2[m + 1] if material else np.full(y2.shape[1], float(s_n_fixed))
+        s_n = y2[m + 1] if material else self._fixed_length(y2.shape[1], s_n_fixed)
         return phi, q, z_tip, s_n
+
+    def _fixed_length(self, states: int, s_n_fixed: float) -> np.ndarray:
+        """``np.full(states, s_n_fixed)``, read-only and kept for one state (a Newton iteration's
+        call makes it at every right-hand side)."""
+        if states != 1:
+            return np.full(states, float(s_n_fixed))
+        key = float(s_n_fixed)
+        hit = self._fixed_lengths.get(key)
+        if hit is None:
+            if len(self._fixed_lengths) > 8:
+                self._fixed_lengths.clear()
+            hit = self._fixed_lengths[key] = np.full(1, key)
+            hit.flags.writeable = False
+        return hit
 
     def unpack(self, y: np.ndarray, material: bool, s_n_fixed: float):
         """(phi on all points, z_tip, s_N), each with one column per state."""
@@ -303,7 +320,7 @@ class ShapeEquations:
         are evaluated column by column and never cached)."""
         if self.shape_dependent and shapes is not None:
             return self._shape_properties(t, s_n, shapes)
-        key = (t, s_n.tobytes())
+        key = (None if self.time_constant else t, s_n.tobytes())
         if self._last_props is not None and self._last_props[0] == key:
             return self._last_props[1]
         uniq = s_n[:1] if s_n.min() == s_n.max() else sorted(set(s_n.tolist()))
@@ -354,13 +371,10 @@ class ShapeEquations:
         c, sn = np.cos(phi), np.sin(phi)
         r = (ops.int_even @ c) * s_n
         turgor = float(self.model.turgor(t))
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            kt = sn / r
-            kt[0] = kappa[0]
-            if self.closed:  # the far pole: kappa_theta = kappa_s there as well
-                kt[-1] = kappa[-1]
         shapes = None
-        if self.shape_dependent:
+        if self.shape_dependent:  # the profiles read the shape: kappa_theta before them
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                kt = self._hoop_curvature(kappa, sn, r)
             z0 = np.zeros(phi.shape[1]) if z_tip is None else z_tip
             z = z0 - (ops.int_odd @ sn) * s_n
 
@@ -368,8 +382,11 @@ class ShapeEquations:
                 return Geometry(r=r[:, j], z=z[:, j], s=s_n[j] * self.x, phi=phi[:, j], kappa_s=kappa[:, j],
                                 kappa_theta=kt[:, j], closed=self.closed)
 
+        # (the profiles are evaluated outside the errstate below: their own warnings are theirs)
         props = self._column_properties(t, s_n, shapes)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            if shapes is None:
+                kt = self._hoop_curvature(kappa, sn, r)
             if continuation:
                 rows, *at_end = self._continuation(t, phi, kappa, kt, r, c, sn, s_n, props)
                 kappa_all, kt_all, sin_all, ext, wp, ys = (rows[0], rows[1], rows[2], rows[3],
@@ -392,6 +409,15 @@ class ShapeEquations:
                 cont = (dk, step, rates.theta[n:] / kt_all[n:], h_all[n:], ce, se)
         return Kinematics(kappa_s=kappa, kappa_theta=kt, r=r, eps_s=eps_s, eps_theta=eps_t, v_s=v_s, v_n=v_n,
                           w=w, turgor=turgor, end_diffusion=end_term, properties=props, continuation=cont)
+
+    def _hoop_curvature(self, kappa, sn, r) -> np.ndarray:
+        """kappa_theta = sin(phi) / r on the points, kappa_s at the pole (and at a far pole); call
+        it under ``np.errstate(divide="ignore", invalid="ignore")`` (r may be 0 at a pole)."""
+        kt = sn / r
+        kt[0] = kappa[0]
+        if self.closed:  # the far pole: kappa_theta = kappa_s there as well
+            kt[-1] = kappa[-1]
+        return kt
 
     def _end_diffusion(self, wp, ext, ys, sigma_s, kappa, kt):
         """The curvature-diffusion coefficient at s_N: a = d V_n / d kappa_s at fixed kappa_theta.

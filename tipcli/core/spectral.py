@@ -460,8 +460,9 @@ class ShapeEquations:
         return out
 
     def _end_property_models(self, t: float, s_n: float) -> np.ndarray:
-        """``_end_properties`` for one zone length, shape (properties, 3, 1); the last few are kept."""
-        key = (float(t), float(s_n))
+        """``_end_properties`` for one zone length, shape (properties, 3, 1); the last few are kept
+        (by the zone length alone when no property changes in time)."""
+        key = (None if self.time_constant else float(t), float(s_n))
         hit = self._end_models.get(key)
         if hit is not None:
             return hit
@@ -1130,14 +1131,14 @@ class SpectralStepper(Scheme):
         kt = np.empty_like(kappa)
         with np.errstate(divide="ignore", invalid="ignore"):
             kt[1:] = np.sin(phi[1:]) / r[1:]
-        kt[0] = kappa[0]
-        if self.closed:
-            kt[-1] = kappa[-1]
+            kt[0] = kappa[0]
+            if self.closed:
+                kt[-1] = kappa[-1]
+            # the stresses need the geometry only (the profiles below are evaluated outside the errstate)
+            sig_s, sig_t = membrane_stresses(kappa, kt, kin.turgor, self.model.thickness)
         geom = Geometry(r=r, z=z, s=s, phi=phi, kappa_s=kappa, kappa_theta=kt, closed=self.closed)
         ext, wp, ys = self.eq.properties("output", s, time, s_n, geom)
         wall = self.eq.wall(wp)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            sig_s, sig_t = membrane_stresses(kappa, kt, kin.turgor, self.model.thickness)
         rates = wall.strain_rates(sig_s, sig_t, ext, ys)
         v_s = self._p_odd @ kin.v_s[:, 0]
         v_n = self._p_even @ kin.v_n[:, 0]

@@ -130,3 +130,34 @@ def test_a_spectral_run_from_kept_tables_is_the_run_from_fresh_ones():
     r1, z1 = run()  # every outline of this build from the kept table
     np.testing.assert_array_equal(r0, r1)
     np.testing.assert_array_equal(z0, z1)
+
+
+def _write(tmp_path, extensibility: str) -> Path:
+    text = (SCEN / "fit" / "cell.toml").read_text()
+    text = text.replace('extensibility = { profile = "gaussian", scale = 1.0, center = 0.0, width = 0.6 }',
+                        f"extensibility = {extensibility}")
+    path = tmp_path / "cell.toml"
+    path.write_text(text)
+    return path
+
+
+def test_a_property_constant_in_time_is_range_checked_once_and_a_varying_one_at_every_time(tmp_path, monkeypatch):
+    from tipcli.scenario import ScenarioError, build as build_module
+
+    seen: dict = {}
+    original = build_module._sampled
+
+    def sampled(sc, key, prop, x, t, shape):
+        seen.setdefault(key, []).append(float(t))
+        return original(sc, key, prop, x, t, shape)
+
+    monkeypatch.setattr(build_module, "_sampled", sampled)
+    build(load_scenario(_write(tmp_path, '{ profile = "gaussian", scale = 1.0, center = 0.0, width = 0.6 }')))
+    assert seen["wall.extensibility"] == [0.0] and seen["wall.flow_coupling"] == [0.0]
+    # a factor that makes the extensibility negative after t = 0 is still found, at the time it is
+    seen.clear()
+    varying = ('{ profile = "gaussian", scale = 1.0, center = 0.0, width = 0.6, '
+               'factor = { wave = "sine", period = 0.3, mean = 0.5, amplitude = 1.0 } }')
+    with pytest.raises(ScenarioError, match="must not be negative") as info:
+        build(load_scenario(_write(tmp_path, varying)))
+    assert len(seen["wall.extensibility"]) > 1 and "at t = 0 " not in str(info.value)

@@ -391,7 +391,8 @@ def _check_ranges(sc: Scenario, x: np.ndarray, shape: Shape) -> None:
     for key, prop, lo, hi in checks:
         if prop is None or any(p.needs_context and not isinstance(p, Table) for p in prop.profiles()):
             continue
-        for t in times:
+        # a property constant in time (the run evaluates it once) has the same values at every time
+        for t in (times[:1] if prop.time_constant else times):
             _check_range(sc, key, prop, _sampled(sc, key, prop, x, t, shape), t, lo, hi)
     if sc.cell.turgor is not None and all(not p.needs_context for p in sc.cell.turgor.profiles()):
         if min(float(sc.cell.turgor(np.zeros(1), t)[0]) for t in times) <= 0:

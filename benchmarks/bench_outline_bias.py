@@ -113,7 +113,8 @@ def report(name: str, rows: list, frames: int) -> None:
         sel = (s >= lo) & (s < lo + 1.0)
         if sel.any():
             means.append(abs(float(np.mean(b[sel]))))
-            print(f"  {lo:+5.1f} to {lo + 1:+5.1f}: {np.mean(b[sel]):+.4f} (sd {np.std(b[sel]):.4f}, {sel.sum()} points)")
+            print(f"  {lo:+5.1f} to {lo + 1:+5.1f}: {np.mean(b[sel]):+.4f} "
+                  f"(sd {np.std(b[sel]):.4f}, {sel.sum()} points)")
     cap, far = b[(s < -8.0) & (s > -35.0)], b[s > 8.0]
     print(f"  the cap before -8 px: {np.mean(cap):+.4f}; the shank after +8 px: {np.mean(far):+.4f}; "
           f"largest mean near the junction {max(means):.4f} px")

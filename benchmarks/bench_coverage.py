@@ -88,11 +88,51 @@ class Linearised:
     def _problem(fitting, start_file, obs_file, speeds):
         return fitting.prepare(start_file, obs_file, FREE, set=[f"{k}={v!r}" for k, v in TRUTH.items()], speeds=speeds)
 
-    def fit(self, obs_file: Path, speeds) -> list:
+    def tracing_bias(self, md, folder: Path, settings, measure_series, write_outlines) -> dict:
+        """The tracer's bias on the model's own outlines, as a simulation-based correction would
+        estimate it: the fit's run at the truth (its outlines at every frame time) drawn as the
+        example's frames without noise (16-bit), traced the same way, and each traced point's
+        signed distance from that run's outline: {t: (depth below the pole, bias)}."""
+        from skimage import io
+
+        from tipcli.analysis.micrographs import render_micrograph
+
+        sim = self.sims[0]
+        frames = folder / "model-frames"
+        frames.mkdir()
+        u = np.array([np.cos(np.radians(md.ANGLE)), -np.sin(np.radians(md.ANGLE))])
+        for k, t in enumerate(md.FRAME_TIMES, start=1):
+            r, z, zone = sim.outlines[float(t)]
+            curve, u_end = md.true_curve(r, z, zone)
+            dense, _ = curve(np.linspace(0.0, u_end, 600))
+            dense[0, 0] = 0.0
+            img = render_micrograph(dense[:, 0], dense[:, 1], pixel_size=md.PIXEL, shape=(128, 144),
+                                    pole=tuple(np.array([26.0, 86.0]) + z[0] / md.PIXEL * u), angle=md.ANGLE,
+                                    blur=1.5, background=0.15)
+            io.imsave(frames / f"frame-{k}.png", np.clip(img * 25000, 0, 65535).astype(np.uint16),
+                      check_contrast=False)
+        series = measure_series([frames], settings, interval=0.05, start=0.05, units="nondimensional")
+        out = write_outlines(series, folder / "model-outline", overlays=False).path
+        pr = self._problem(self.fitting, self.start_file, out / "obs.csv", None)
+        dist, _ = pr.raw_residuals(sim)
+        bias = {}
+        for tk in pr.obs.times:
+            sel = pr.obs.t == tk
+            bias[float(tk)] = (pr.obs.z[sel][0] - pr.obs.z[sel], dist[sel])
+        return bias
+
+    def fit(self, obs_file: Path, speeds, bias: dict = None) -> list:
         f = self.fitting
         pr = self._problem(f, self.start_file, obs_file, speeds)
         raw = [np.concatenate(pr.raw_residuals(sim)) for sim in self.sims]
         r0, fine = raw[0], np.concatenate(pr.raw_residuals(self.fine))
+        if bias is not None:  # each traced point moved back by the tracer's bias on the model's outline
+            shift = np.zeros(len(r0))
+            for tk in pr.obs.times:
+                sel = np.flatnonzero(pr.obs.t == tk)
+                depth, b = bias[float(tk)]
+                shift[sel] = np.interp(pr.obs.z[sel][0] - pr.obs.z[sel], depth, b)
+            r0, fine = r0 - shift, fine - shift
         jac = np.column_stack([(raw[i + 1] - r0) / self.h[i] for i in range(len(self.x0))])
         n_l, n_v = len(pr.obs.t), len(pr.obs.speed)
         w = np.concatenate(pr.weights())
@@ -122,6 +162,8 @@ def main() -> int:
     ap.add_argument("--speeds", nargs="+", default=["with", "without"], choices=["with", "without"])
     ap.add_argument("--linearised", action="store_true",
                     help="each fit as one Gauss-Newton step from the truth (a few runs per case, not per seed)")
+    ap.add_argument("--tracing-correction", action="store_true",
+                    help="with --linearised: also each fit with the tracer's bias on the model's outlines taken off")
     args = ap.parse_args()
 
     from tipcli import fitting
@@ -139,7 +181,7 @@ def main() -> int:
             folder.mkdir()
             truth_file, start_file = case_files(case, folder)
             outlines, _ = md.truth(times=md.FRAME_TIMES, scenario=truth_file)
-            linear = None
+            linear = bias = None
             for seed in range(args.first_seed, args.first_seed + args.seeds):
                 run = folder / f"seed-{seed}"
                 run.mkdir()
@@ -157,6 +199,14 @@ def main() -> int:
                             linear = Linearised(fitting, start_file, run / "outline" / "obs.csv",
                                                 run / "outline" / "speeds.csv")
                         row, runs = linear.fit(run / "outline" / "obs.csv", speeds), 0
+                        if args.tracing_correction:
+                            if bias is None:
+                                bias = linear.tracing_bias(md, folder, Settings(pixel_size=md.PIXEL),
+                                                           measure_series, write_outlines)
+                            fixed = linear.fit(run / "outline" / "obs.csv", speeds, bias)
+                            table.setdefault((case, variant + ", corrected"), []).append(fixed)
+                            print(f"{case:8s} {variant:7s} seed {seed}, the tracing's bias taken off: " + "; ".join(
+                                f"{k.split('.')[-1]} {(e - TRUTH[k]) / s:+.2f} se" for k, e, s, _ in fixed), flush=True)
                     else:
                         res = fitting.fit(start_file, run / "outline" / "obs.csv", FREE, speeds=speeds,
                                           set=[f"{k}={v!r}" for k, v in TRUTH.items()], check_jacobian=False)
@@ -180,8 +230,10 @@ def main() -> int:
         per_key = ", ".join(
             f"{k.split('.')[-1]} {sum(s is not None and abs(e - TRUTH[k]) <= 2 * s for kk, e, s, _ in (r[i] for r in rows) if kk == k)}/{len(rows)}"
             for i, k in enumerate(TRUTH))
-        print(f"  {case:8s} {variant:7s} tip speeds: {full}/{len(intervals)} = {100 * full / len(intervals):.0f}% "
-              f"(independent noise alone: {100 * noise / len(intervals):.0f}%); {per_key}; rms z {math.sqrt(np.mean(z ** 2)):.2f}")
+        label = f"{variant.split(',')[0]:7s} tip speeds" + (", the tracing's bias taken off" if "," in variant else "")
+        print(f"  {case:8s} {label}: {full}/{len(intervals)} = {100 * full / len(intervals):.0f}% "
+              f"(independent noise alone: {100 * noise / len(intervals):.0f}%); {per_key}; "
+              f"rms z {math.sqrt(np.mean(z ** 2)):.2f}")
     return 0
 
 

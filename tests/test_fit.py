@@ -427,4 +427,4 @@ def test_a_fit_with_speeds_reports_its_two_stages_and_its_error_budget(tmp_path)
     assert summary["discretisation"]["fine_points"] == 17 and summary["discretisation"]["points"] == 9
     bars = " ".join(summary["error_bars"]["include"])
     assert "discretisation" in bars and "axial shifts" in bars and "correlated" in bars
-    assert any("bias of the observed outlines" in x for x in summary["error_bars"]["exclude"])
+    assert any("bias of the observed outlines" in x and "rounds a corner" in x for x in summary["error_bars"]["exclude"])

@@ -72,7 +72,9 @@ class FitResult:
                            "over the other parameters, has risen by 4 residual variances (profile_interval; the "
                            "noise as independent, without the discretisation)")
         exclude = ["a bias of the observed outlines themselves (an outline traced from micrographs: its error is "
-                   "shared by neighbouring points; docs/fitting.md measures it on synthetic images)",
+                   "shared by neighbouring points, and the blur of an image rounds a corner of the outline, as the "
+                   "simulated cell's where the growth zone meets the shank, the same in every frame; "
+                   "docs/fitting.md measures it on synthetic images)",
                    "errors of the scenario's fixed values and of the model itself"]
         if self.discretisation is None:
             exclude.append("the runs' discretisation (not checked)")

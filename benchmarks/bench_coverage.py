@@ -88,38 +88,16 @@ class Linearised:
     def _problem(fitting, start_file, obs_file, speeds):
         return fitting.prepare(start_file, obs_file, FREE, set=[f"{k}={v!r}" for k, v in TRUTH.items()], speeds=speeds)
 
-    def tracing_bias(self, md, folder: Path, settings, measure_series, write_outlines) -> dict:
+    def tracing_bias(self, obs_file: Path) -> dict:
         """The tracer's bias on the model's own outlines, as a simulation-based correction would
-        estimate it: the fit's run at the truth (its outlines at every frame time) drawn as the
-        example's frames without noise (16-bit), traced the same way, and each traced point's
-        signed distance from that run's outline: {t: (depth below the pole, bias)}."""
-        from skimage import io
+        estimate it (``fitting.tracing.model_bias``): the fit's run at the truth drawn as each
+        frame of the series was (its pole, axis and ridge width in ``summary.json``) without
+        noise, traced the same way: {t: (depth below the pole, bias)}."""
+        from tipcli.fitting import tracing
 
-        from tipcli.analysis.micrographs import render_micrograph
-
-        sim = self.sims[0]
-        frames = folder / "model-frames"
-        frames.mkdir()
-        u = np.array([np.cos(np.radians(md.ANGLE)), -np.sin(np.radians(md.ANGLE))])
-        for k, t in enumerate(md.FRAME_TIMES, start=1):
-            r, z, zone = sim.outlines[float(t)]
-            curve, u_end = md.true_curve(r, z, zone)
-            dense, _ = curve(np.linspace(0.0, u_end, 600))
-            dense[0, 0] = 0.0
-            img = render_micrograph(dense[:, 0], dense[:, 1], pixel_size=md.PIXEL, shape=(128, 144),
-                                    pole=tuple(np.array([26.0, 86.0]) + z[0] / md.PIXEL * u), angle=md.ANGLE,
-                                    blur=1.5, background=0.15)
-            io.imsave(frames / f"frame-{k}.png", np.clip(img * 25000, 0, 65535).astype(np.uint16),
-                      check_contrast=False)
-        series = measure_series([frames], settings, interval=0.05, start=0.05, units="nondimensional")
-        out = write_outlines(series, folder / "model-outline", overlays=False).path
-        pr = self._problem(self.fitting, self.start_file, out / "obs.csv", None)
-        dist, _ = pr.raw_residuals(sim)
-        bias = {}
-        for tk in pr.obs.times:
-            sel = pr.obs.t == tk
-            bias[float(tk)] = (pr.obs.z[sel][0] - pr.obs.z[sel], dist[sel])
-        return bias
+        pr = self._problem(self.fitting, self.start_file, obs_file, None)
+        return tracing.model_bias(self.sims[0].outlines, tracing.imaging(obs_file),
+                                  lambda r, z, ro, zo, zone: pr.distances(r, z, ro, zo, None, zone))
 
     def fit(self, obs_file: Path, speeds, bias: dict = None) -> list:
         f = self.fitting
@@ -127,11 +105,9 @@ class Linearised:
         raw = [np.concatenate(pr.raw_residuals(sim)) for sim in self.sims]
         r0, fine = raw[0], np.concatenate(pr.raw_residuals(self.fine))
         if bias is not None:  # each traced point moved back by the tracer's bias on the model's outline
-            shift = np.zeros(len(r0))
-            for tk in pr.obs.times:
-                sel = np.flatnonzero(pr.obs.t == tk)
-                depth, b = bias[float(tk)]
-                shift[sel] = np.interp(pr.obs.z[sel][0] - pr.obs.z[sel], depth, b)
+            from tipcli.fitting.tracing import bias_at
+
+            shift = np.concatenate((bias_at(pr.obs, bias), np.zeros(len(r0) - len(pr.obs.t))))
             r0, fine = r0 - shift, fine - shift
         jac = np.column_stack([(raw[i + 1] - r0) / self.h[i] for i in range(len(self.x0))])
         n_l, n_v = len(pr.obs.t), len(pr.obs.speed)
@@ -201,8 +177,7 @@ def main() -> int:
                         row, runs = linear.fit(run / "outline" / "obs.csv", speeds), 0
                         if args.tracing_correction:
                             if bias is None:
-                                bias = linear.tracing_bias(md, folder, Settings(pixel_size=md.PIXEL),
-                                                           measure_series, write_outlines)
+                                bias = linear.tracing_bias(run / "outline" / "obs.csv")
                             fixed = linear.fit(run / "outline" / "obs.csv", speeds, bias)
                             table.setdefault((case, variant + ", corrected"), []).append(fixed)
                             print(f"{case:8s} {variant:7s} seed {seed}, the tracing's bias taken off: " + "; ".join(

@@ -7,6 +7,7 @@ Usage::
     python benchmarks/bench_coverage.py --seeds 2       # a quick look
     python benchmarks/bench_coverage.py --cases yield --speeds without
     python benchmarks/bench_coverage.py --linearised    # each fit one Gauss-Newton step from the truth
+    python benchmarks/bench_coverage.py --linearised --tracing-correction   # and the tracer's bias
 
 For each case the true scenario is run at 41 points (``scenarios/fit/make_data.py``), drawn as
 six micrographs per noise seed (as the shipped example: a fixed camera tilted by 20 degrees,
@@ -19,6 +20,11 @@ without. Cases:
 
 - ``example``: ``scenarios/fit/truth.toml`` (radius 1, width 0.5, flow coupling 0.5);
 - ``yield``: the same with a yield stress of half the initial shape's smallest effective stress.
+
+The full fits carry the tracer's bias on the fitted outlines in their error bars as ``tipcli
+fit`` does for outlines traced by ``tipcli outline`` (``fitting.tracing``); with
+``--linearised --tracing-correction`` each seed is also fitted with that bias (of the run at the
+truth, each frame drawn as the series' was) taken off, and with its move carried in quadrature.
 
 Prints every fit (estimate, standard error, distance from the truth in standard errors), then
 per case and variant the share of 2-standard-error intervals that cover the truth, with the
@@ -139,7 +145,8 @@ def main() -> int:
     ap.add_argument("--linearised", action="store_true",
                     help="each fit as one Gauss-Newton step from the truth (a few runs per case, not per seed)")
     ap.add_argument("--tracing-correction", action="store_true",
-                    help="with --linearised: also each fit with the tracer's bias on the model's outlines taken off")
+                    help="with --linearised: also each fit with the tracer's bias on the model's outlines taken off, "
+                         "and with the move that would make carried in quadrature (as tipcli fit does)")
     args = ap.parse_args()
 
     from tipcli import fitting
@@ -180,6 +187,9 @@ def main() -> int:
                                 bias = linear.tracing_bias(run / "outline" / "obs.csv")
                             fixed = linear.fit(run / "outline" / "obs.csv", speeds, bias)
                             table.setdefault((case, variant + ", corrected"), []).append(fixed)
+                            # as `tipcli fit` carries it: the estimate's move were the bias taken off, in quadrature
+                            table.setdefault((case, variant + ", in quadrature"), []).append(
+                                [(k, e, math.hypot(s, ec - e), n) for (k, e, s, n), (_, ec, _, _) in zip(row, fixed)])
                             print(f"{case:8s} {variant:7s} seed {seed}, the tracing's bias taken off: " + "; ".join(
                                 f"{k.split('.')[-1]} {(e - TRUTH[k]) / s:+.2f} se" for k, e, s, _ in fixed), flush=True)
                     else:
@@ -205,7 +215,9 @@ def main() -> int:
         per_key = ", ".join(
             f"{k.split('.')[-1]} {sum(s is not None and abs(e - TRUTH[k]) <= 2 * s for kk, e, s, _ in (r[i] for r in rows) if kk == k)}/{len(rows)}"
             for i, k in enumerate(TRUTH))
-        label = f"{variant.split(',')[0]:7s} tip speeds" + (", the tracing's bias taken off" if "," in variant else "")
+        label = f"{variant.split(',')[0]:7s} tip speeds" + (
+            ", the tracing's bias taken off" if "corrected" in variant else
+            ", the tracing's bias in quadrature" if "quadrature" in variant else "")
         print(f"  {case:8s} {label}: {full}/{len(intervals)} = {100 * full / len(intervals):.0f}% "
               f"(independent noise alone: {100 * noise / len(intervals):.0f}%); {per_key}; "
               f"rms z {math.sqrt(np.mean(z ** 2)):.2f}")

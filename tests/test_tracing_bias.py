@@ -78,3 +78,22 @@ def test_the_simulated_tracing_bias_takes_off_the_rounded_corner(tmp_path):
     elsewhere = tracing.bias_at(problem.obs, bias)[~near] / md.PIXEL
     assert np.sqrt(np.mean(elsewhere ** 2)) < 0.02
     assert np.sqrt(np.mean(taken_off[~near] ** 2)) < 0.6 * np.sqrt(np.mean(dist[~near] ** 2))
+
+
+def test_the_tracing_term_is_carried_in_quadrature_and_said_where_it_matters():
+    import math
+
+    from tipcli.fitting.procedure import _error_budget
+
+    class Keys:
+        keys = ["cell.radius", "wall.flow_coupling", "wall.extensibility.scale"]
+
+    unc = {"standard_errors": [1.0, 1.0, None]}
+    disc = {"shift": [0.5, 0.0, 0.0], "points": 13, "fine_points": 25}
+    se, noise, said = _error_budget(Keys(), unc, disc, True, {"shift": [2.0, 0.1, 3.0], "frames": 6})
+    assert se[0] == pytest.approx(math.sqrt(1.0 + 0.25 + 4.0)) and se[1] == pytest.approx(math.hypot(1.0, 0.1))
+    assert se[2] is None and noise == [1.0, 1.0, None]
+    tracing_said = [s for s in said if "tracing's bias" in s]
+    assert len(tracing_said) == 1 and "cell.radius" in tracing_said[0]
+    assert "2.0 noise standard errors" in tracing_said[0]
+    assert _error_budget(Keys(), unc, disc, True, None)[0][0] == pytest.approx(math.hypot(1.0, 0.5))

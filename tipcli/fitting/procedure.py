@@ -25,6 +25,7 @@ from .result import FitResult
 from .runs import FitRuns
 from .standard_errors import check_jacobian as jacobian_check
 from .standard_errors import discretisation, fine_problem, jacobian_points, uncertainty
+from .tracing import tracing_check
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -195,15 +196,32 @@ def _checks(problem: Problem, best: dict, runs: FitRuns, step: float, jacobian: 
     return d, j
 
 
-def _error_budget(problem: Problem, unc: dict, disc: Optional[dict], checked: bool) -> tuple[list, list, list]:
-    """The standard errors (noise and discretisation in quadrature), the noise's alone, statements."""
+def _tracing(problem: Problem, best: dict, sim) -> Optional[dict]:
+    """The tracer's bias on the fitted model's outlines, as the estimate's move (``tracing_check``);
+    None for outlines not traced by ``tipcli outline``."""
+    return tracing_check(problem, np.asarray(best["x"], dtype=float), np.asarray(best["jac"]), sim)
+
+
+def _error_budget(problem: Problem, unc: dict, disc: Optional[dict], checked: bool,
+                  trace: Optional[dict] = None) -> tuple[list, list, list]:
+    """The standard errors (noise, discretisation and the tracing's bias in quadrature), the
+    noise's alone, statements."""
     noise_se = list(unc["standard_errors"])
     se, statements = list(noise_se), []
+    if trace is not None:
+        for i, k in enumerate(problem.keys):
+            b = trace["shift"][i]
+            if noise_se[i] is not None:
+                se[i] = math.hypot(se[i], b)
+                if abs(b) > 0.5 * noise_se[i]:
+                    statements.append(f"the tracing's bias on the fitted outlines (a corner the blur rounds) moves {k} "
+                                      f"by {b:+.2g} ({abs(b) / noise_se[i]:.1f} noise standard errors): carried in "
+                                      "its standard error")
     if disc is not None:
         for i, k in enumerate(problem.keys):
             d = disc["shift"][i]
             if noise_se[i] is not None:
-                se[i] = math.hypot(noise_se[i], d)
+                se[i] = math.hypot(se[i], d)
                 if abs(d) > 0.5 * noise_se[i]:
                     statements.append(f"the runs' discretisation moves {k} by {d:+.2g} ({abs(d) / noise_se[i]:.1f} "
                                       f"noise standard errors) from {disc['points']} to {disc['fine_points']} points: "
@@ -336,11 +354,13 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
             best = records[-1]
             disc, jcheck = _checks(problem, best, runs, diff_step, check_jacobian, check_discretisation)
             sim = runs.simulated(problem, best["x"])
+            trace = _tracing(problem, best, sim)
             unc = _uncertainty(problem, best)
             profiles = profile_intervals(problem, best, unc, runs, diff_step) if check_profile else {}
         finally:
             runs.close()
-    return _result(problem, records, best, sim, unc, (disc, jcheck, profiles), check_discretisation, diff_step, t0)
+    return _result(problem, records, best, sim, unc, (disc, jcheck, profiles, trace), check_discretisation,
+                   diff_step, t0)
 
 
 def _uncertainty(problem: Problem, best: dict) -> dict:
@@ -356,8 +376,8 @@ def _result(problem: Problem, records: list, best: dict, sim, unc: dict, checks:
     ``checks``: the discretisation check, the Jacobian check and the profile intervals."""
     x = np.asarray(best["x"], dtype=float)
     keys = problem.keys
-    disc, jcheck, profiles = checks
-    se, noise_se, said = _error_budget(problem, unc, disc, checked)
+    disc, jcheck, profiles, trace = checks
+    se, noise_se, said = _error_budget(problem, unc, disc, checked, trace)
     agree, agreement = _agreement(records, best, se, problem.free)
     statements = (list(unc["statements"]) + said + agreement + _run_statements(problem, best, jcheck)
                   + profile_statements(profiles))
@@ -369,4 +389,4 @@ def _result(problem: Problem, records: list, best: dict, sim, unc: dict, checks:
                      point_residuals=dist, speed_residuals=dv, simulated=sim, runs=problem.runs,
                      seconds=time.perf_counter() - t0, diff_step=diff_step, jacobian_check=jcheck,
                      sigma=_sigma_info(problem, unc), shifts=dict(problem.shifts), notes=problem.notes,
-                     profiles=profiles)
+                     profiles=profiles, tracing=trace)

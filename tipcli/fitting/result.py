@@ -44,6 +44,7 @@ class FitResult:
     written: Optional[Path] = None
     notes: list = field(default_factory=list)
     profiles: dict = field(default_factory=dict)   # key -> profile-likelihood interval (profile.py)
+    tracing: Optional[dict] = None   # the tracer's bias on the fitted outlines (tracing.py), or None
 
     @property
     def scenario(self):
@@ -66,15 +67,21 @@ class FitResult:
         if self.discretisation is not None:
             include.append(f"the runs' discretisation: the estimate's move from {self.discretisation['points']} to "
                            f"{self.discretisation['fine_points']} points, added in quadrature (error_budget)")
+        if self.tracing is not None:
+            include.append(f"the tracing's bias: the fitted model's outlines drawn as the {self.tracing['frames']} "
+                           "frames were (their pole, axis and ridge width) and traced again; the estimate's move "
+                           "were that bias taken off the observed points, added in quadrature (error_budget)")
         if self.profiles:
             include.append(f"a profile-likelihood interval for {', '.join(self.profiles)} (strongly correlated "
                            "or ended at a bound, where the linearised one is not honest): where chi2, minimised "
                            "over the other parameters, has risen by 4 residual variances (profile_interval; the "
                            "noise as independent, without the discretisation)")
-        exclude = ["a bias of the observed outlines themselves (an outline traced from micrographs: its error is "
-                   "shared by neighbouring points, and the blur of an image rounds a corner of the outline, as the "
-                   "simulated cell's where the growth zone meets the shank, the same in every frame; "
-                   "docs/fitting.md measures it on synthetic images)",
+        exclude = [("a bias of the observed outlines themselves beyond what a noise-free drawing of the model "
+                    "shows (the microscope's own image of a wall, other than a blurred line)") if self.tracing else
+                   ("a bias of the observed outlines themselves (an outline traced from micrographs: its error is "
+                    "shared by neighbouring points, and the blur of an image rounds a corner of the outline, as the "
+                    "simulated cell's where the growth zone meets the shank, the same in every frame; "
+                    "docs/fitting.md measures it on synthetic images)"),
                    "errors of the scenario's fixed values and of the model itself"]
         if self.discretisation is None:
             exclude.append("the runs' discretisation (not checked)")
@@ -94,7 +101,8 @@ class FitResult:
                                               "noise_if_independent": self.uncertainty.get(
                                                   "independent_standard_errors", [None] * len(self.free))[i],
                                               "discretisation": (self.discretisation["shift"][i]
-                                                                 if self.discretisation else None)},
+                                                                 if self.discretisation else None),
+                                              "tracing": self.tracing["shift"][i] if self.tracing else None},
                              "profile_interval": self.profiles.get(p.key),
                              "start": p.start, "low": p.low, "high": p.high}
         return {
@@ -114,6 +122,7 @@ class FitResult:
             "singular_values": self.uncertainty["relative_singular_values"],
             "residuals_per_time": self.per_time,
             "iterations": self.best.get("iterations"), "stages": self.best.get("stages"),
+            "tracing": self.tracing,
             "discretisation": self.discretisation, "optimizer": {"method": "scipy.optimize.least_squares trf",
                                                                     "status": self.best.get("status"),
                                                                     "message": self.best.get("message"),

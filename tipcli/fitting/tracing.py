@@ -2,7 +2,7 @@
 outlines traced from micrographs (``tipcli outline``).
 
 An outline traced from a blurred image is not the wall's centre line where the line bends
-faster than the blur resolves: the simulated cell's outline turns by 6 to 16 degrees at a
+faster than the blur resolves: the simulated cell's outline turns by 12 to 16 degrees at a
 point where the growth zone meets the shank (the zone's end tangent against the shank it has
 laid down), and the blur rounds that corner off, in every frame alike (docs/fitting.md,
 ``benchmarks/bench_outline_bias.py``). No tracing of the image can give the corner back, but
@@ -112,3 +112,23 @@ def bias_at(obs, bias: dict) -> np.ndarray:
             depth, b = bias[float(tk)]
             at[sel] = np.interp(obs.z[sel][0] - obs.z[sel], depth, b)
     return at
+
+
+def tracing_check(problem, x: np.ndarray, jac: np.ndarray, sim) -> Optional[dict]:
+    """How far the estimate would move were the tracer's bias on the fitted model's outlines
+    taken off the observed points (``model_bias`` at the optimum's run ``sim``): one
+    Gauss-Newton step, dx = J^+ (w b) (b the bias at each point, w its weight). None when the
+    outlines were not traced by ``tipcli outline`` from a wall's line (no ``summary.json``
+    beside them) or no frame could be drawn and traced again."""
+    info = imaging(problem.obs.file) if problem.obs.file else None
+    if info is None:
+        return None
+    bias = model_bias(sim.outlines, info, lambda r, z, ro, zo, zone: problem.distances(r, z, ro, zo, None, zone))
+    if not bias:
+        return None
+    at = bias_at(problem.obs, bias)
+    wl, wv = problem.weights()
+    dx = np.linalg.lstsq(jac, np.concatenate((at * wl, np.zeros(len(wv)))), rcond=None)[0]
+    px = info["pixel_size"]
+    return {"shift": dx.tolist(), "frames": len(bias), "largest_bias_px": float(np.max(np.abs(at)) / px),
+            "rms_bias_px": float(np.sqrt(np.mean(at ** 2)) / px)}

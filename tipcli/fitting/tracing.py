@@ -119,11 +119,16 @@ def tracing_check(problem, x: np.ndarray, jac: np.ndarray, sim) -> Optional[dict
     taken off the observed points (``model_bias`` at the optimum's run ``sim``): one
     Gauss-Newton step, dx = J^+ (w b) (b the bias at each point, w its weight). None when the
     outlines were not traced by ``tipcli outline`` from a wall's line (no ``summary.json``
-    beside them) or no frame could be drawn and traced again."""
+    beside them), scikit-image is missing, or no frame could be drawn and traced again."""
     info = imaging(problem.obs.file) if problem.obs.file else None
     if info is None:
         return None
-    bias = model_bias(sim.outlines, info, lambda r, z, ro, zo, zone: problem.distances(r, z, ro, zo, None, zone))
+    from ..analysis.micrographs import ImagesMissing
+
+    try:
+        bias = model_bias(sim.outlines, info, lambda r, z, ro, zo, zone: problem.distances(r, z, ro, zo, None, zone))
+    except ImagesMissing:  # outlines traced elsewhere and copied here, without the images extra
+        return None
     if not bias:
         return None
     at = bias_at(problem.obs, bias)

@@ -7,6 +7,7 @@ Usage::
     python benchmarks/bench_coverage.py --seeds 2       # a quick look
     python benchmarks/bench_coverage.py --cases yield --speeds without
     python benchmarks/bench_coverage.py --linearised    # each fit one Gauss-Newton step from the truth
+    python benchmarks/bench_coverage.py --linearised --tracing-correction   # and the tracer's bias
 
 For each case the true scenario is run at 41 points (``scenarios/fit/make_data.py``), drawn as
 six micrographs per noise seed (as the shipped example: a fixed camera tilted by 20 degrees,
@@ -19,6 +20,11 @@ without. Cases:
 
 - ``example``: ``scenarios/fit/truth.toml`` (radius 1, width 0.5, flow coupling 0.5);
 - ``yield``: the same with a yield stress of half the initial shape's smallest effective stress.
+
+The full fits carry the tracer's bias on the fitted outlines in their error bars as ``tipcli
+fit`` does for outlines traced by ``tipcli outline`` (``fitting.tracing``); with
+``--linearised --tracing-correction`` each seed is also fitted with that bias (of the run at the
+truth, each frame drawn as the series' was) taken off, and with its move carried in quadrature.
 
 Prints every fit (estimate, standard error, distance from the truth in standard errors), then
 per case and variant the share of 2-standard-error intervals that cover the truth, with the
@@ -88,11 +94,27 @@ class Linearised:
     def _problem(fitting, start_file, obs_file, speeds):
         return fitting.prepare(start_file, obs_file, FREE, set=[f"{k}={v!r}" for k, v in TRUTH.items()], speeds=speeds)
 
-    def fit(self, obs_file: Path, speeds) -> list:
+    def tracing_bias(self, obs_file: Path) -> dict:
+        """The tracer's bias on the model's own outlines, as a simulation-based correction would
+        estimate it (``fitting.tracing.model_bias``): the fit's run at the truth drawn as each
+        frame of the series was (its pole, axis and ridge width in ``summary.json``) without
+        noise, traced the same way: {t: (depth below the pole, bias)}."""
+        from tipcli.fitting import tracing
+
+        pr = self._problem(self.fitting, self.start_file, obs_file, None)
+        return tracing.model_bias(self.sims[0].outlines, tracing.imaging(obs_file),
+                                  lambda r, z, ro, zo, zone: pr.distances(r, z, ro, zo, None, zone))
+
+    def fit(self, obs_file: Path, speeds, bias: dict = None) -> list:
         f = self.fitting
         pr = self._problem(f, self.start_file, obs_file, speeds)
         raw = [np.concatenate(pr.raw_residuals(sim)) for sim in self.sims]
         r0, fine = raw[0], np.concatenate(pr.raw_residuals(self.fine))
+        if bias is not None:  # each traced point moved back by the tracer's bias on the model's outline
+            from tipcli.fitting.tracing import bias_at
+
+            shift = np.concatenate((bias_at(pr.obs, bias), np.zeros(len(r0) - len(pr.obs.t))))
+            r0, fine = r0 - shift, fine - shift
         jac = np.column_stack([(raw[i + 1] - r0) / self.h[i] for i in range(len(self.x0))])
         n_l, n_v = len(pr.obs.t), len(pr.obs.speed)
         w = np.concatenate(pr.weights())
@@ -122,6 +144,9 @@ def main() -> int:
     ap.add_argument("--speeds", nargs="+", default=["with", "without"], choices=["with", "without"])
     ap.add_argument("--linearised", action="store_true",
                     help="each fit as one Gauss-Newton step from the truth (a few runs per case, not per seed)")
+    ap.add_argument("--tracing-correction", action="store_true",
+                    help="with --linearised: also each fit with the tracer's bias on the model's outlines taken off, "
+                         "and with the move that would make carried in quadrature (as tipcli fit does)")
     args = ap.parse_args()
 
     from tipcli import fitting
@@ -139,7 +164,7 @@ def main() -> int:
             folder.mkdir()
             truth_file, start_file = case_files(case, folder)
             outlines, _ = md.truth(times=md.FRAME_TIMES, scenario=truth_file)
-            linear = None
+            linear = bias = None
             for seed in range(args.first_seed, args.first_seed + args.seeds):
                 run = folder / f"seed-{seed}"
                 run.mkdir()
@@ -157,6 +182,16 @@ def main() -> int:
                             linear = Linearised(fitting, start_file, run / "outline" / "obs.csv",
                                                 run / "outline" / "speeds.csv")
                         row, runs = linear.fit(run / "outline" / "obs.csv", speeds), 0
+                        if args.tracing_correction:
+                            if bias is None:
+                                bias = linear.tracing_bias(run / "outline" / "obs.csv")
+                            fixed = linear.fit(run / "outline" / "obs.csv", speeds, bias)
+                            table.setdefault((case, variant + ", corrected"), []).append(fixed)
+                            # as `tipcli fit` carries it: the estimate's move were the bias taken off, in quadrature
+                            table.setdefault((case, variant + ", in quadrature"), []).append(
+                                [(k, e, math.hypot(s, ec - e), n) for (k, e, s, n), (_, ec, _, _) in zip(row, fixed)])
+                            print(f"{case:8s} {variant:7s} seed {seed}, the tracing's bias taken off: " + "; ".join(
+                                f"{k.split('.')[-1]} {(e - TRUTH[k]) / s:+.2f} se" for k, e, s, _ in fixed), flush=True)
                     else:
                         res = fitting.fit(start_file, run / "outline" / "obs.csv", FREE, speeds=speeds,
                                           set=[f"{k}={v!r}" for k, v in TRUTH.items()], check_jacobian=False)
@@ -180,8 +215,12 @@ def main() -> int:
         per_key = ", ".join(
             f"{k.split('.')[-1]} {sum(s is not None and abs(e - TRUTH[k]) <= 2 * s for kk, e, s, _ in (r[i] for r in rows) if kk == k)}/{len(rows)}"
             for i, k in enumerate(TRUTH))
-        print(f"  {case:8s} {variant:7s} tip speeds: {full}/{len(intervals)} = {100 * full / len(intervals):.0f}% "
-              f"(independent noise alone: {100 * noise / len(intervals):.0f}%); {per_key}; rms z {math.sqrt(np.mean(z ** 2)):.2f}")
+        label = f"{variant.split(',')[0]:7s} tip speeds" + (
+            ", the tracing's bias taken off" if "corrected" in variant else
+            ", the tracing's bias in quadrature" if "quadrature" in variant else "")
+        print(f"  {case:8s} {label}: {full}/{len(intervals)} = {100 * full / len(intervals):.0f}% "
+              f"(independent noise alone: {100 * noise / len(intervals):.0f}%); {per_key}; "
+              f"rms z {math.sqrt(np.mean(z ** 2)):.2f}")
     return 0
 
 

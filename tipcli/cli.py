@@ -687,11 +687,14 @@ def fit(ctx: typer.Context,
 
 
 def _print_fit(result) -> None:
+    scenario = result.scenario
     for key in result.estimates:
         est, se = result.estimates[key], result.errors[key]
-        typer.echo(f"{key} = {est:.6g}" + (f" +- {se:.2g}" if se is not None else " (not identifiable)"))
+        unit = scenario.unit_of_key(key)
+        unit = "" if unit == "1" else f" {unit}"
+        typer.echo(f"{key} = {est:.6g}" + (f" +- {se:.2g}{unit}" if se is not None else f"{unit} (not identifiable)"))
     summary = result.summary()["misfit"]
-    length = result.scenario.unit("length")
+    length = scenario.unit("length")
     length = "" if length == "1" else f" {length}"
     typer.echo(f"rms distance {summary['rms_distance']:.4g}{length}, {result.runs} runs, {result.seconds:.1f} s")
     stages = result.best.get("stages") or []

@@ -73,6 +73,10 @@ class Profile(Registered):
     profile_name = "abstract"
     entry_kind, name_attribute = "profile", "profile_name"
     parameters: dict = {}
+    # The parameters that are values of the property the profile shapes, in its unit (an
+    # extensibility's scale is in 1/(MPa min)); the others (positions along x, widths,
+    # exponents) are pure numbers unless their Parameter declares a unit.
+    property_valued: tuple = ("value", "scale", "offset", "at_pole", "at_end")
     needs_context = False
     uses_time = False
     uses_shape = False
@@ -96,6 +100,15 @@ class Profile(Registered):
         if params:
             exc = unknown_parameter(params, self.parameters, owner)
             raise ProfileError(exc.key, str(exc))
+
+    @classmethod
+    def parameter_unit(cls, name: str, property_unit: str | None) -> str | None:
+        """The unit kind of parameter ``name`` when the profile shapes a property whose unit
+        kind is ``property_unit`` (None: a pure number)."""
+        declared = cls.parameters.get(name)
+        if declared is not None and declared.unit:
+            return declared.unit
+        return property_unit if name in cls.property_valued else None
 
     def setup(self, params: dict) -> None:
         """Read parameters beyond the declared ones (pop them from ``params``)."""

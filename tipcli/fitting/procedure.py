@@ -15,6 +15,7 @@ from ..plugins import PluginError, load_file
 from ..scenario.build import build
 from ..scenario.load import apply_overrides, load_scenario
 from ..schemes import preferred_scheme, tolerance_controlled
+from ..units import nondimensional_note, with_unit
 from ..sweep.execute import SweepExecutor, start_local_workers_early
 from .observations import Observations, read_observations
 from .optimiser import fit_stages, run_starts, start_points
@@ -88,13 +89,14 @@ def _free_parameters(file: Path, free: Sequence[str], sets: list, sc) -> list[Fr
     return params
 
 
-def _check_data(data, obs: Observations, t_end: float, free: int, align: str) -> None:
+def _check_data(data, obs: Observations, t_end: float, free: int, align: str, units=None) -> None:
     """The data lie within the scenario's time and outnumber the unknowns."""
     for times, where in ((obs.t, Path(data)), (obs.speed_t, Path(obs.speed_file or data))):
         late = times[times > t_end * (1 + 1e-12)] if times is not None else np.empty(0)
         if len(late):
-            raise ScenarioError(where, "", f"the data hold times up to t = {late.max():g}, after the scenario's "
-                                           f"t_end = {t_end:g}; raise it with --set stop.t_end=...")
+            raise ScenarioError(where, "", f"the data hold times up to t = {with_unit(late.max(), 'time', units)}, "
+                                           f"after the scenario's t_end = {with_unit(t_end, 'time', units)}"
+                                           f"{nondimensional_note(units)}; raise it with --set stop.t_end=...")
     m = len(obs.t) + len(obs.speed)
     shifts = len(obs.times) if align == "shift" else 0
     if m <= free + shifts:
@@ -129,7 +131,7 @@ def prepare(scenario, data, free: Sequence[str], *, set: Sequence[str] = (), spe
     sc = load_scenario(file, list(set))
     params = _free_parameters(file, free, list(set), sc)
     obs = read_observations(data, speeds)
-    _check_data(data, obs, sc.stop.t_end, len(params), align)
+    _check_data(data, obs, sc.stop.t_end, len(params), align, sc.units)
     problem = Problem(file, list(set), params, obs, align, plugins, sigma, speed_sigma)
     problem.notes.extend(_notes(sc))
     return problem

@@ -88,6 +88,7 @@ class FitResult:
         for p in self.free:
             i = self.problem.keys.index(p.key)
             params[p.key] = {"estimate": self.estimates[p.key], "standard_error": self.errors[p.key],
+                             "unit": sc.unit_of_key(p.key),
                              "error_budget": {"noise": self.noise_errors.get(p.key),
                                               "noise_if_independent": self.uncertainty.get(
                                                   "independent_standard_errors", [None] * len(self.free))[i],

@@ -18,7 +18,7 @@ from ..profiles import PROFILES, Profile, ProfileError, make_profile
 from ..registry import Parameter, ParameterError
 from ..schedule import Alternating, Factor, Phased, Static, TimeProfile
 from ..errors import ScenarioError
-from ..units import BASE, UnitError, Units, convert
+from ..units import BASE, UnitError, Units, convert, unit_of
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -49,6 +49,7 @@ class Section:
         self.data = dict(data)
         self.seen: set[str] = set()
         self.resolved: dict[str, Any] = {}
+        self.kinds: dict[str, Optional[str]] = {}  # dotted key -> the unit kind it was read in (None: a pure number)
 
     def key(self, name: str) -> str:
         return f"{self.path}.{name}" if self.path else name
@@ -86,6 +87,7 @@ class Section:
                minimum: Optional[float] = None, maximum: Optional[float] = None, positive: bool = False,
                integer: bool = False, required: bool = False) -> Optional[float]:
         self.seen.add(name)
+        self.kinds[self.key(name)] = kind
         if name not in self.data:
             return self._absent(name, default, required)
         value = self.data[name]
@@ -135,6 +137,7 @@ class Section:
         else:
             sub = Section(self.data[name], self.key(name), self.file, self.physical)
         self.resolved[name] = sub.resolved
+        sub.kinds = self.kinds
         return sub
 
     def finish(self) -> None:
@@ -260,6 +263,7 @@ class Scenario:
     sweep: dict = field(default_factory=dict)
     overrides: tuple = ()  # the --set values applied to the file, in order
     unloaded_plugins: list = field(default_factory=list)  # what was not checked: plugin files not loaded
+    unit_kinds: dict = field(default_factory=dict)  # dotted key -> the unit kind it was read in (None: a pure number)
 
     def __repr__(self) -> str:
         """One line (the dataclass's own repr is kilobytes): name, file, units, scheme, points,
@@ -290,6 +294,13 @@ class Scenario:
             Its unit ("um", "MPa", "min", "um/min"), or "1" in a nondimensional scenario.
         """
         return BASE[kind] if self.physical else "1"
+
+    def unit_of_key(self, key: str) -> str:
+        """The unit of the number at dotted ``key`` (e.g. "cell.radius": "um",
+        "wall.extensibility.scale": "1/(MPa min)") as the scenario's readers took it; "1" for a
+        pure number, a key not read as a number, or any key of a nondimensional scenario."""
+        kind = self.unit_kinds.get(key)
+        return "1" if kind is None else unit_of(kind, self.units)
 
 
 # ----------------------------------------------------------------------------- guards
@@ -452,10 +463,23 @@ def _in_base_units(spec: Any) -> Any:
     return out
 
 
+def _record_kinds(kinds: dict, key: str, spec: Any, kind: Optional[str]) -> None:
+    """Record the unit kind of each number of a property's ``spec`` read at ``key``: a number
+    is in the property's ``kind``; a profile's parameters as its class declares them."""
+    if not isinstance(spec, dict):
+        kinds[key] = kind
+        return
+    name = spec.get("profile", "constant" if "value" in spec else None)
+    if isinstance(name, str) and name in PROFILES:
+        cls = PROFILES[name]
+        for par in (*cls.parameters, *(k for k in spec if k in SELF_READ)):
+            kinds[f"{key}.{par}"] = SELF_READ.get(par) or cls.parameter_unit(par, kind)
+
+
 def read_property(parent: Section, name: str, *, allow_context: bool = False, required: bool = False,
-                  default: Any = None) -> Optional[TimeProfile]:
+                  default: Any = None, kind: Optional[str] = None) -> Optional[TimeProfile]:
     """A property: a number, a profile table, or a table with ``phases`` or ``alternate``
-    (each optionally with a periodic ``factor``)."""
+    (each optionally with a periodic ``factor``); ``kind``: its unit kind (None: a pure number)."""
     parent.seen.add(name)
     if name not in parent.data:
         if required:
@@ -467,6 +491,7 @@ def read_property(parent: Section, name: str, *, allow_context: bool = False, re
         spec = parent.data[name]
     key = parent.key(name)
     file = parent.file
+    _record_kinds(parent.kinds, key, spec, kind)
     parent.resolved[name] = _in_base_units(copy.deepcopy(spec)) if parent.physical else copy.deepcopy(spec)
     if isinstance(spec, dict) and ("phases" in spec or "alternate" in spec):
         sec = Section(spec, key, file, parent.physical)
@@ -530,9 +555,9 @@ def _scalar_property(parent: Section, name: str, kind: str, required: bool) -> O
         value = parent.number(name, kind=kind, positive=True)
         return Static(make_profile({"profile": "constant", "value": value}))
     if parent.has(name) and isinstance(parent.data[name], (int, float)) and not isinstance(parent.data[name], bool):
-        value = parent.number(name, positive=True)
+        value = parent.number(name, kind=kind, positive=True)
         return Static(make_profile({"profile": "constant", "value": value}))
-    prop = read_property(parent, name, required=required)
+    prop = read_property(parent, name, required=required, kind=kind)
     if prop is not None:
         for p in prop.profiles():
             if p.profile_name != "constant":
@@ -625,7 +650,7 @@ def parse_scenario(data: dict, path: Path) -> Scenario:
     top.finish()
     return Scenario(name=name, description=description, units=Units(units), cell=cell, growth_zone=growth_zone,
                     wall=wall, numerics=numerics, stop=stop, output=output, file=path, resolved=top.resolved,
-                    sweep=sweep)
+                    sweep=sweep, unit_kinds=dict(top.kinds))
 
 
 def _read_top(top: Section) -> tuple[str, str, str]:
@@ -689,7 +714,7 @@ def _read_growth_zone(gz: Section, cell: CellSpec) -> GrowthZoneSpec:
 
 def _read_wall(sec: Section) -> WallSpec:
     """[wall]: extensibility, and a transversely isotropic (flow_coupling) or Hill (full) wall."""
-    extensibility = read_property(sec, "extensibility", allow_context=True, required=True)
+    extensibility = read_property(sec, "extensibility", allow_context=True, required=True, kind="extensibility")
     _check_profile_kind(sec, "extensibility", extensibility, allowed_context=("steady-extensibility", "table"))
     full = flow = None
     if sec.has("full"):
@@ -701,7 +726,7 @@ def _read_wall(sec: Section) -> WallSpec:
     else:
         flow = read_property(sec, "flow_coupling", default=0.5)
         _check_profile_kind(sec, "flow_coupling", flow, allowed_context=("table",))
-    yield_stress = read_property(sec, "yield_stress", allow_context=True)
+    yield_stress = read_property(sec, "yield_stress", allow_context=True, kind="stress")
     if yield_stress is not None:
         _check_profile_kind(sec, "yield_stress", yield_stress, allowed_context=("fraction-of-min-effective", "table"))
     sec.finish()

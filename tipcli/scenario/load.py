@@ -247,6 +247,10 @@ class Scenario:
         The ``--set`` values applied to the file, in order.
     unloaded_plugins : list
         Plugin files the scenario names that were not loaded (what was not checked).
+    unit_kinds : dict
+        Each dotted key read as a number ("cell.radius", "wall.extensibility.scale") -> the unit
+        kind its reader took it in ("length", "extensibility"; None: a pure number);
+        ``unit_of_key`` gives the unit.
     """
 
     name: str

@@ -93,10 +93,11 @@ def test_the_printed_estimates_carry_their_units_and_fit_json_names_them(tmp_pat
     make = physical_cell if physical else cell_toml
     data = _observed(tmp_path, make())
     start = tmp_path / "start.toml"
-    start.write_text(make(scale=1.1), encoding="utf-8")
+    start.write_text(make(scale=1.05), encoding="utf-8")
     out = tmp_path / "fitted"
     res = runner.invoke(app, ["fit", str(start), "--data", str(data), "--free", "cell.radius=0.8:1.2",
-                              "--free", "wall.extensibility.scale=0.5:2", "--out", str(out), "--progress", "none"])
+                              "--free", "wall.extensibility.scale=0.5:2", "--align", "none", "--no-plots",
+                              "--out", str(out), "--progress", "none"])
     assert res.exit_code == 0, res.output
     lines = res.output.splitlines()
     radius = [line for line in lines if line.startswith("cell.radius = ")]

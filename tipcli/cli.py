@@ -688,11 +688,8 @@ def fit(ctx: typer.Context,
 
 def _print_fit(result) -> None:
     scenario = result.scenario
-    for key in result.estimates:
-        est, se = result.estimates[key], result.errors[key]
-        unit = scenario.unit_of_key(key)
-        unit = "" if unit == "1" else f" {unit}"
-        typer.echo(f"{key} = {est:.6g}" + (f" +- {se:.2g}{unit}" if se is not None else f"{unit} (not identifiable)"))
+    for text in result.estimate_texts().values():
+        typer.echo(text)
     summary = result.summary()["misfit"]
     length = scenario.unit("length")
     length = "" if length == "1" else f" {length}"

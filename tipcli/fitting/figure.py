@@ -51,8 +51,7 @@ def fit_figure(result) -> FitFigure:
         sel = o.t == tk
         outlines.append((float(tk), np.asarray(r_sim), np.asarray(z_sim), o.r[sel],
                          o.z[sel] + result.shifts.get(float(tk), 0.0)))
-    text = "; ".join(f"{k} = {v:.4g}" + (f" ± {result.errors[k]:.2g}" if result.errors[k] else " (not identifiable)")
-                     for k, v in result.estimates.items())
+    text = "; ".join(result.estimate_texts(digits=4, plus_minus="±").values())
     return FitFigure(name=str(sc.name), units={k: sc.unit(k) for k in ("length", "time", "speed")},
                      outlines=outlines, per_time=list(result.per_time), speed_t=np.asarray(o.speed_t),
                      speed=np.asarray(o.speed), speed_fitted=np.asarray(o.speed + result.speed_residuals),

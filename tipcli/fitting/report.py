@@ -63,8 +63,7 @@ def fitted_scenario_text(result: FitResult) -> str:
     pr = result.problem
     data = apply_overrides(pr.data, pr.overrides(result.best["x"]), pr.file)
     data = _absolute_files(data, pr.file.parent.resolve())
-    values = ", ".join(f"{k} = {v:.6g}" + (f" +- {result.errors[k]:.2g}" if result.errors[k] else "")
-                       for k, v in result.estimates.items())
+    values = ", ".join(result.estimate_texts().values())
     header = (f"Fitted by tipcli fit from {pr.file} to {pr.obs.file}\n{values}\n"
               "Run it with: tipcli run scenario.toml")
     return toml_text(data, header)

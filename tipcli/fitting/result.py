@@ -50,6 +50,18 @@ class FitResult:
     def scenario(self):
         return self.problem.scenario(self.best["x"])
 
+    def estimate_texts(self, digits: int = 6, plus_minus: str = "+-") -> dict:
+        """Each free key's estimate as text, with its standard error and its unit in the
+        scenario's units (none for a pure number or a nondimensional scenario):
+        ``{"cell.radius": "cell.radius = 1.00007 +- 0.00021 um", ...}``."""
+        scenario, texts = self.scenario, {}
+        for key, est in self.estimates.items():
+            se, unit = self.errors[key], scenario.unit_of_key(key)
+            unit = "" if unit == "1" else f" {unit}"
+            texts[key] = f"{key} = {est:.{digits}g}" + (f" {plus_minus} {se:.2g}{unit}" if se is not None
+                                                        else f"{unit} (not identifiable)")
+        return texts
+
     def error_bars(self) -> dict:
         """What the standard errors include and what they do not (fit.json ``error_bars``)."""
         pr = self.problem

@@ -300,9 +300,19 @@ class Scenario:
         return BASE[kind] if self.physical else "1"
 
     def unit_of_key(self, key: str) -> str:
-        """The unit of the number at dotted ``key`` (e.g. "cell.radius": "um",
-        "wall.extensibility.scale": "1/(MPa min)") as the scenario's readers took it; "1" for a
-        pure number, a key not read as a number, or any key of a nondimensional scenario."""
+        """The unit of the number at a dotted key, as the scenario's readers took it.
+
+        Parameters
+        ----------
+        key : str
+            A dotted key, e.g. "cell.radius" or "wall.extensibility.scale".
+
+        Returns
+        -------
+        str
+            Its unit in the scenario's units (e.g. "um", "1/(MPa min)"); "1" for a pure number, a
+            key not read as a number, or any key of a nondimensional scenario.
+        """
         kind = self.unit_kinds.get(key)
         return "1" if kind is None else unit_of(kind, self.units)
 

@@ -68,12 +68,15 @@ def test_an_interrupt_in_the_cross_check_ends_the_run_interrupted(monkeypatch):
     def simulate(built, *args, **kwargs):
         res = real(built, *args, **kwargs)
         made.append(built.scenario.numerics.scheme)
-        if len(made) == 2:  # the cross-check's run of the other scheme, after the main one
+        if built.scenario.numerics.scheme == "paper":  # the cross-check's run of the other scheme
             res.status, res.stop_reason = "interrupted", "interrupted by the user at t = 0.01"
         return res
 
     monkeypatch.setattr(run_layer, "simulate", simulate)
     res = tipcli.simulate(SCENARIO, overrides={"stop.t_end": 0.05}, cross_check=True)
-    assert made == ["spectral", "paper"], "the spectral run, then one run of the paper scheme"
+    # The main run is the spectral scheme's (it may or may not come through the patched name,
+    # as the use case bound it when first imported); the cross-check runs the paper scheme once.
+    assert made.count("paper") == 1 and set(made) <= {"spectral", "paper"}, made
+    assert res.scheme == "spectral"
     assert res.status == "interrupted" and res.exit_code == 130
     assert "during its cross-check" in res.stop_reason

@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _machine import cpu_model  # noqa: E402
+from _machine import cpu_model, parallel_capacity  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMAND = ["fit", "scenarios/fit/cell.toml", "--data", "scenarios/fit/obs.csv", "--tip-speed",
@@ -60,19 +60,6 @@ def one_fit(workers: int, out: Path) -> tuple[float, dict]:
     return seconds, {k: v["estimate"] for k, v in summary["parameters"].items()}
 
 
-SPIN = "x = 0\nfor i in range(4_000_000):\n    x += i * i\n"
-
-
-def parallel_capacity() -> float:
-    """2 t_one / t_two of a CPU-bound loop: one process alone, then two at once."""
-    start = time.perf_counter()
-    subprocess.run([sys.executable, "-c", SPIN], check=True)
-    one = time.perf_counter() - start
-    start = time.perf_counter()
-    both = [subprocess.Popen([sys.executable, "-c", SPIN]) for _ in range(2)]
-    for p in both:
-        p.wait()
-    return 2.0 * one / (time.perf_counter() - start)
 
 
 def same(a: dict, b: dict) -> bool:

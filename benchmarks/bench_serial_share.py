@@ -24,9 +24,11 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine import parallel_capacity  # noqa: E402
+
 ROOT = Path(__file__).resolve().parent.parent
 SWEEP = "scenarios/sweeps/fig8-sweep.toml"
-SPIN = "x = 0\nfor i in range(4_000_000):\n    x += i * i\n"
 CHILD = """
 import time
 start = time.perf_counter()
@@ -46,18 +48,6 @@ def main():
 if __name__ == "__main__":
     main()
 """
-
-
-def parallel_capacity() -> float:
-    """2 t_one / t_two of a CPU-bound loop: one process alone, then two at once."""
-    start = time.perf_counter()
-    subprocess.run([sys.executable, "-c", SPIN], check=True)
-    one = time.perf_counter() - start
-    start = time.perf_counter()
-    both = [subprocess.Popen([sys.executable, "-c", SPIN]) for _ in range(2)]
-    for p in both:
-        p.wait()
-    return 2.0 * one / (time.perf_counter() - start)
 
 
 def one_sweep(workers: int, tmp: Path) -> dict:

@@ -210,25 +210,23 @@ def _error_budget(problem: Problem, unc: dict, disc: Optional[dict], checked: bo
     noise's alone, statements."""
     noise_se = list(unc["standard_errors"])
     se, statements = list(noise_se), []
+    terms = []  # (the estimate's move per key, what a large one says)
     if trace is not None:
-        for i, k in enumerate(problem.keys):
-            b = trace["shift"][i]
-            if noise_se[i] is not None:
-                se[i] = math.hypot(se[i], b)
-                if abs(b) > 0.5 * noise_se[i]:
-                    statements.append(f"the tracing's bias on the fitted outlines (a corner the blur rounds) moves {k} "
-                                      f"by {b:+.2g} ({abs(b) / noise_se[i]:.1f} noise standard errors): carried in "
-                                      "its standard error")
+        terms.append((trace["shift"], lambda k, b, z: (
+            f"the tracing's bias on the fitted outlines (a corner the blur rounds) moves {k} by {b:+.2g} "
+            f"({z:.1f} noise standard errors): carried in its standard error")))
     if disc is not None:
+        terms.append((disc["shift"], lambda k, d, z: (
+            f"the runs' discretisation moves {k} by {d:+.2g} ({z:.1f} noise standard errors) from "
+            f"{disc['points']} to {disc['fine_points']} points: carried in its standard error; raise "
+            "numerics.points to shrink it")))
+    for shifts, says in terms:
         for i, k in enumerate(problem.keys):
-            d = disc["shift"][i]
             if noise_se[i] is not None:
-                se[i] = math.hypot(se[i], d)
-                if abs(d) > 0.5 * noise_se[i]:
-                    statements.append(f"the runs' discretisation moves {k} by {d:+.2g} ({abs(d) / noise_se[i]:.1f} "
-                                      f"noise standard errors) from {disc['points']} to {disc['fine_points']} points: "
-                                      "carried in its standard error; raise numerics.points to shrink it")
-    elif checked:
+                se[i] = math.hypot(se[i], shifts[i])
+                if abs(shifts[i]) > 0.5 * noise_se[i]:
+                    statements.append(says(k, shifts[i], abs(shifts[i]) / noise_se[i]))
+    if disc is None and checked:
         statements.append("the runs' discretisation could not be checked (the run at twice the points failed or the "
                           "scheme takes no more points): the standard errors count the noise only")
     return se, noise_se, statements

@@ -128,9 +128,16 @@ def _table_columns(members, recs: list, keys: list[str], units: Optional[dict] =
         if key == "error_vs_analytic" and all(v is None for v in values):
             continue
         unit = "1" if key == "wall_seconds" else (units or {}).get(key, "1")  # "wall s" says its unit
-        columns.append((label if unit == "1" else f"{label} [{unit}]",
-                        ["-" if v is None else (str(v) if spec is None else format(v, spec)) for v in values], "right"))
+        columns.append((label if unit == "1" else f"{label} [{unit}]", [_metric_cell(v, spec) for v in values],
+                        "right"))
     return columns
+
+
+def _metric_cell(value, spec: Optional[str]) -> str:
+    """A metric's cell: "-" where a member has none, else the value in its format."""
+    if value is None:
+        return "-"
+    return str(value) if spec is None else format(value, spec)
 
 
 def _width(cols) -> int:

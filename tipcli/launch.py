@@ -12,8 +12,10 @@ docs/performance.md).
 """
 from __future__ import annotations
 
+import signal
 import sys
 
+from .errors import EXIT_INTERRUPTED
 from .output.figure_process import FigureSink, available
 from .processes import one_blas_thread_unless_set
 
@@ -40,13 +42,28 @@ def early_figure_process(args: list):
     return figure_sink(args)._early
 
 
-def main() -> None:
-    """Console entry point: one BLAS thread (see cli.main), the figure sink, the command line."""
-    one_blas_thread_unless_set()  # before the figure process imports NumPy too
-    sink = figure_sink(sys.argv[1:])
-    try:
-        from . import cli
+def _terminate(signum, frame) -> None:
+    """SIGTERM is handled like Ctrl-C (the command line's own handler is the same)."""
+    raise KeyboardInterrupt
 
-        cli.main(figures=sink)
-    finally:
-        sink.close()  # unused (the command failed before it ran): dismissed
+
+def main() -> None:
+    """Console entry point: one BLAS thread (see cli.main), the figure sink, the command line.
+
+    Ctrl-C or SIGTERM from here on is one line and exit 130 wherever it lands: also while the
+    command line is still being imported, or while the figure process is dismissed, outside the
+    command's own handling (without this, Python printed a traceback and died by the signal).
+    """
+    signal.signal(signal.SIGTERM, _terminate)
+    try:
+        one_blas_thread_unless_set()  # before the figure process imports NumPy too
+        sink = figure_sink(sys.argv[1:])
+        try:
+            from . import cli
+
+            cli.main(figures=sink)
+        finally:
+            sink.close()  # unused (the command failed before it ran): dismissed
+    except KeyboardInterrupt:
+        sys.stderr.write("interrupted\n")
+        sys.exit(EXIT_INTERRUPTED)

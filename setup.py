@@ -2,7 +2,7 @@
 
 The scenarios and the plugin files they use are edited in ``scenarios/`` and ``plugins/`` at the
 top of the checkout (one copy, under version control). A wheel carries them as
-``tipcli/_shipped/scenarios`` and ``tipcli/_shipped/plugins``, where ``tipcli.shipped`` finds them
+``tipcli/_shipped/scenarios`` and ``tipcli/_shipped/plugins``, where ``tipcli.running.shipped`` finds them
 in an installed copy, with ``tipcli/_shipped/build.json``: the git commit the wheel was built
 from (a source distribution keeps it in ``build.json`` at its top for the wheel built from it).
 An editable install reads everything from the checkout, so nothing is copied for it. The rest
@@ -23,7 +23,7 @@ RECORD = "build.json"
 
 def build_record() -> dict:
     """The commit of the checkout being built, else the one its source distribution recorded."""
-    spec = importlib.util.spec_from_file_location("_tipcli_provenance", HERE / "tipcli" / "provenance.py")
+    spec = importlib.util.spec_from_file_location("_tipcli_provenance", HERE / "tipcli" / "extensions" / "provenance.py")
     provenance = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(provenance)
     git = provenance.git_commit(HERE)

@@ -106,7 +106,7 @@ def main(argv=None) -> int:
         c2, c3 = fit(ms, [u[key] for _, u in rows])
         model = cost.SPECTRAL_UNIT_COSTS[key]
         print(f"{key:9s} fitted c2 = {c2:.3e}, c3 = {c3:.3e}   (core/cost.py: c2 = {model[0]:.3e}, c3 = {model[1]:.3e})")
-    from tipcli.run import simulate
+    from tipcli.running.loop import simulate
     from tipcli.scenario import load_scenario
     from tipcli.scenario.build import build
 

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from tipcli.analysis.anisotropy import implied_flow_coupling, in_transverse_wedge, region
 from tipcli.analysis.infer import infer
-from tipcli.outlines import shape_distance
+from tipcli.common.outlines import shape_distance
 from tipcli.cli import app
 from tipcli.core.steady import steady_extensibility, steady_shape, steady_yield_stress
 from tipcli.core.validation import GROWTH_LENGTH, fig7_flow_coupling

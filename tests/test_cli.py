@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 
 from tipcli.cli import app
 from tipcli.output.columns import read_columns
-from tipcli.tables import column_name
+from tipcli.common.tables import column_name
 
 ROOT = Path(__file__).resolve().parent.parent
 SCEN = ROOT / "scenarios"

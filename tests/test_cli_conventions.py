@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 from tipcli import __version__
 from tipcli.cli import app
-from tipcli.tables import column_name, split_header
+from tipcli.common.tables import column_name, split_header
 
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "scenarios"
@@ -183,8 +183,8 @@ def test_the_table_check_catches_a_broken_table():
 def test_progress_check_and_explain_state_the_units(tmp_path):
     import io
 
-    from tipcli.progress import PlainProgress
-    from tipcli.run import simulate
+    from tipcli.running.progress import PlainProgress
+    from tipcli.running.loop import simulate
     from tipcli.scenario import load_scenario
     from tipcli.scenario.build import build
 
@@ -295,7 +295,7 @@ def test_a_run_in_a_python_session_limits_blas_to_one_thread_for_its_length(tmp_
     code = ("import numpy, threadpoolctl\n"
             "from tipcli.scenario import load_scenario\n"
             "from tipcli.scenario.build import build\n"
-            "from tipcli.run import simulate\n"
+            "from tipcli.running.loop import simulate\n"
             "def blas():\n"
             "    return sorted({p['num_threads'] for p in threadpoolctl.threadpool_info() if p['user_api'] == 'blas'})\n"
             "seen = []\n"

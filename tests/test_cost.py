@@ -6,8 +6,8 @@ from typer.testing import CliRunner
 
 from tipcli.cli import app
 from tipcli.core.cost import SPECTRAL_VERIFIED_POINTS, paper_cost, spectral_cost
-from tipcli.cost import PILOT_POINTS, predict_cost
-from tipcli.schemes import SCHEMES
+from tipcli.running.cost import PILOT_POINTS, predict_cost
+from tipcli.extensions.schemes import SCHEMES
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
 
@@ -51,7 +51,7 @@ def test_the_paper_cost_is_its_steps_times_a_step():
 def test_a_pilot_counts_about_the_work_of_the_run_itself():
     """The error control takes about as many steps at PILOT_POINTS as at the run's points: the
     pilot's counts, and the prediction made of them, are those of the run within a third."""
-    from tipcli.run import simulate
+    from tipcli.running.loop import simulate
 
     sc = load_scenario(FUCUS, ["numerics.points=161", "numerics.scheme=spectral"])
     built = build(sc)
@@ -97,7 +97,7 @@ def test_a_budget_allows_what_the_prediction_refuses():
 
 def test_the_budget_predicts_seconds_with_each_schemes_own_cost_model():
     """check's predicted seconds are the steps times the scheme's cost per step."""
-    from tipcli.budget import predict_seconds
+    from tipcli.scenario.budget import predict_seconds
 
     assert predict_seconds("paper", 161, 1000) == pytest.approx(paper_cost(161, {"steps": 1000}).seconds)
     assert predict_seconds("spectral", 257, 100) == pytest.approx(100 * spectral_cost(257, None).seconds)

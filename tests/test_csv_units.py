@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 from tipcli import api
 from tipcli.cli import app
 from tipcli.output.columns import read_columns, read_rows
-from tipcli.tables import split_header
+from tipcli.common.tables import split_header
 
 from helpers import cell_toml
 from test_faces import _contour
@@ -233,8 +233,8 @@ def test_older_tables_without_units_still_read(made, tmp_path):
 
 
 def test_stopping_rules_say_the_units_of_their_numbers():
-    from tipcli.stopping import Monitor, SteadyShape, TipLength
-    from tipcli.units import Units
+    from tipcli.extensions.stopping import Monitor, SteadyShape, TipLength
+    from tipcli.common.units import Units
 
     def monitor(units):
         return Monitor(time=3.0, steps=10, wall_seconds=0.1, tip_advance=2.5, shape_change=4e-5, units=units)
@@ -265,7 +265,7 @@ def test_the_paper_tables_of_a_sweeps_members_name_their_runs_units(tmp_path):
     from types import SimpleNamespace
 
     from tipcli.paper import fig8
-    from tipcli.units import Units
+    from tipcli.common.units import Units
 
     s = np.linspace(0.0, 2.0, 5)
     res = SimpleNamespace(units=Units("um-MPa-min"), profile={"s": s, "r": np.sin(s), "z": np.cos(s),

@@ -342,7 +342,7 @@ def test_the_readme_scenario_table_is_what_tipcli_scenarios_prints():
     table = [line for line in text[start:].splitlines()[1:]]
     table = table[2:table.index("")]
     rows = [[cell.strip().strip("`") for cell in line.strip("|").split("|")] for line in table]
-    from tipcli.shipped import catalogue
+    from tipcli.running.shipped import catalogue
 
     assert rows == [[e.name, e.figure, e.shows] for e in catalogue()]
     res = runner.invoke(app, ["scenarios"])

@@ -126,7 +126,7 @@ def _checked() -> dict[str, object]:
                     out[f"{name}.{attr}"] = value
     for name in tipcli.plugins.__all__:
         obj = getattr(tipcli.plugins, name)
-        if inspect.isfunction(obj) and obj.__module__ == "tipcli.plugins":
+        if inspect.isfunction(obj) and obj.__module__ == "tipcli.extensions.loader":
             out[f"plugins.{name}"] = obj
     return out
 

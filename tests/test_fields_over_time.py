@@ -14,7 +14,7 @@ from tipcli.cli import app
 from tipcli.output.columns import read_columns, read_rows
 from tipcli.output.recording import FieldRecorder
 from tipcli.scenario import ScenarioError
-from tipcli.tables import split_header
+from tipcli.common.tables import split_header
 
 SCEN = Path(__file__).resolve().parents[1] / "scenarios"
 ROOT_HAIR = {"stop.t_end": 0.02, "numerics.points": 21, "output.every": 0.004}
@@ -158,7 +158,7 @@ def test_tipcli_movie_of_a_run_folder_and_run_with_movie(recorded, tmp_path):
 
 
 def test_one_units_type_for_scenarios_and_results(recorded):
-    from tipcli.units import Units
+    from tipcli.common.units import Units
 
     sc = recorded.built.scenario
     assert isinstance(sc.units, Units) and isinstance(recorded.units, Units)

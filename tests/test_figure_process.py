@@ -52,7 +52,7 @@ def test_two_figure_processes_draw_what_one_draws(tmp_path):
     """The split used on four cores or more, run here: the same files as one process draws."""
     code = ("import sys, pickle\nfrom pathlib import Path\n"
             "from tipcli.scenario import load_scenario\nfrom tipcli.scenario.build import build\n"
-            "from tipcli.run import simulate\nfrom tipcli.output.plots import run_figures\n"
+            "from tipcli.running.loop import simulate\nfrom tipcli.output.plots import run_figures\n"
             "from tipcli.output.figure_process import FigureProcesses, SHARES\n"
             "built = build(load_scenario(Path(sys.argv[1]), ['stop.t_end=0.5']))\n"
             "data = run_figures(built, simulate(built))\n"
@@ -154,7 +154,7 @@ def test_the_entry_point_imports_no_numpy_before_the_fork():
     that draws figures) with only the standard library and tipcli's light helpers loaded, whatever
     the environment asks of the BLAS threads."""
     code = ("import sys\nfrom tipcli.launch import early_figure_process\n"
-            "from tipcli.processes import one_blas_thread_unless_set\n"
+            "from tipcli.common.processes import one_blas_thread_unless_set\n"
             "one_blas_thread_unless_set()\n"
             "early = early_figure_process(sys.argv[1:])\n"
             "print(early is not None, 'numpy' in sys.modules)\n"

@@ -298,7 +298,7 @@ def test_fit_bounds_are_refused_or_valid(key, low, high):
     """Every bound of a fit is a value ``check`` accepts, or the fit is refused before any run,
     with one message naming the key."""
     from tipcli import fitting
-    from tipcli.errors import ScenarioError
+    from tipcli.common.errors import ScenarioError
     from tipcli.scenario import load_scenario
     from tipcli.scenario.build import build
 
@@ -345,7 +345,7 @@ def _shape_scenario(workdir: Path, shape: str, aspect: float, length: float) -> 
 
 def _answers_agree(workdir: Path, shape: str, aspect: float, length: float) -> None:
     import tipcli
-    from tipcli.errors import ScenarioError
+    from tipcli.common.errors import ScenarioError
 
     data = _shape_scenario(workdir, shape, aspect, length)
     path = workdir / "scenarios" / "shapes.toml"

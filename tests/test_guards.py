@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 from tipcli.cli import app
 from tipcli.core.constitutive import HillWall, TransverseWall
 from tipcli.core.stepper import SAFETY_MAX, stable_time_step
-from tipcli.run import simulate
+from tipcli.running.loop import simulate
 from tipcli.scenario import ScenarioError, load_scenario
 from tipcli.scenario.build import build
 from tipcli.scenario.limits import COUPLING_WARN, PAPER_COUPLING_MAX
@@ -495,7 +495,7 @@ def test_check_predicts_steps_for_the_spectral_scheme(tmp_path):
 
 
 def test_bounded_record_samples_the_shank_and_keeps_the_zone_and_the_base():
-    from tipcli.budget import bounded_record, record_shank_limit
+    from tipcli.scenario.budget import bounded_record, record_shank_limit
 
     n, shank = 41, 47519
     r = np.concatenate((np.sin(np.linspace(0, np.pi / 2, n)), np.ones(shank)))
@@ -532,7 +532,7 @@ def test_a_spent_budget_writes_each_record_once_bounded_and_valid(tmp_path):
 def test_a_long_shank_is_recorded_sampled(tmp_path):
     """A shank of thousands of points (what a long follows-tip run lays behind its zone) is
     recorded sampled, in order, with the zone and the base point."""
-    from tipcli.budget import record_shank_limit
+    from tipcli.scenario.budget import record_shank_limit
 
     built = build(load_scenario(scenario(tmp_path), ["stop.t_end=0.02", "output.every=0.01"]))
     st = built.stepper.state

@@ -9,7 +9,7 @@ import json
 import pytest
 
 import tipcli
-import tipcli.accuracy as accuracy
+import tipcli.accuracy.ladder as accuracy
 from tipcli.paper.runs import checked
 
 SCENARIO = "scenarios/fucus.toml"
@@ -60,7 +60,7 @@ def test_a_coarser_run_that_fails_is_still_only_a_missing_estimate(monkeypatch):
 
 
 def test_an_interrupt_in_the_cross_check_ends_the_run_interrupted(monkeypatch):
-    import tipcli.run as run_layer
+    import tipcli.running.loop as run_layer
 
     real = run_layer.simulate
     made = []

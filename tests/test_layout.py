@@ -103,9 +103,9 @@ def test_no_package_imports_another_that_imports_it_back():
 
 def test_the_shared_small_modules_import_nothing_of_the_package_above_them():
     edges = graph()
-    for bottom in ("tipcli.units", "tipcli.tables", "tipcli.errors", "tipcli._version", "tipcli.processes"):
+    for bottom in ("tipcli.common.units", "tipcli.common.tables", "tipcli.common.errors", "tipcli._version", "tipcli.common.processes"):
         assert edges[bottom] == set(), (bottom, edges[bottom])
-    assert edges["tipcli.outlines"] == {"tipcli.tables"}
+    assert edges["tipcli.common.outlines"] == {"tipcli.common.tables"}
 
 
 def test_docs_model_md_names_every_module():
@@ -155,7 +155,7 @@ def test_the_api_finds_every_name_in_one_table():
     name of its table resolves."""
     import tipcli.api as api
 
-    assert _top_imports(ROOT / "api.py") & {m for m in _modules()} <= {"tipcli.errors"}
+    assert _top_imports(ROOT / "api.py") & {m for m in _modules()} <= {"tipcli.common.errors"}
     for name in api.TABLE:
         assert getattr(api, name) is not None, name
     import inspect
@@ -168,17 +168,16 @@ def test_the_api_finds_every_name_in_one_table():
 
 # docs/architecture.md's layers, bottom up: a module imports only its own layer and those below.
 LAYERS = [
-    ("shared leaves", {"tipcli.units", "tipcli.tables", "tipcli.errors", "tipcli.names", "tipcli.outlines",
-                       "tipcli._version", "tipcli.processes", "tipcli.plugin_failures"}),
+    ("shared leaves", {"tipcli.common", "tipcli._version"}),
     ("core", {"tipcli.core"}),
-    ("extension registries", {"tipcli.registry", "tipcli.profiles", "tipcli.schedule", "tipcli.stopping",
-                              "tipcli.schemes", "tipcli.plugins", "tipcli.provenance"}),
-    ("output", {"tipcli.output", "tipcli.results"}),
-    ("scenario", {"tipcli.scenario", "tipcli.budget"}),
-    ("run", {"tipcli.run", "tipcli.cost", "tipcli.crosscheck", "tipcli.progress", "tipcli.shipped"}),
+    ("extension registries", {"tipcli.extensions"}),
+    ("output", {"tipcli.output"}),
+    ("scenario", {"tipcli.scenario"}),
+    ("run", {"tipcli.running"}),
     ("studies", {"tipcli.accuracy", "tipcli.fitting", "tipcli.sweep", "tipcli.analysis"}),
     ("use cases", {"tipcli.usecases", "tipcli.paper"}),
-    ("faces", {"tipcli", "tipcli.api", "tipcli.cli", "tipcli.cli_coercion", "tipcli.launch", "tipcli.__main__"}),
+    ("faces", {"tipcli", "tipcli.api", "tipcli.cli", "tipcli.cli_coercion", "tipcli.launch", "tipcli.__main__",
+               "tipcli.plugins"}),
 ]
 
 

@@ -4,7 +4,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tipcli.run import simulate
+from tipcli.running.loop import simulate
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
 

@@ -152,7 +152,7 @@ def test_a_tiff_stack_gives_one_outline_per_page_with_times_and_tip_speeds_in_un
     assert np.max(obs.r[sel]) == pytest.approx(1.0, abs=0.01)  # um
     assert obs.speed_t == pytest.approx([1.25, 1.75])
     assert obs.speed == pytest.approx([3 * 0.05 / 0.5] * 2, rel=0.03)  # 3 px of 50 nm per 30 s, in um/min
-    from tipcli.outlines import read_outline
+    from tipcli.common.outlines import read_outline
 
     r, z = read_outline(tmp_path / "o", "obs.csv", time=1.5)  # infer's reader, one time of the file
     assert r[0] == 0.0 and len(r) == np.sum(obs.t == 1.5)

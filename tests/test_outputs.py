@@ -1,5 +1,5 @@
 """Nothing a user has is ever lost: the output-folder policy, failures while writing, signals,
-concurrent writers and provenance (tipcli.output.folders, tipcli.provenance)."""
+concurrent writers and provenance (tipcli.output.folders, tipcli.extensions.provenance)."""
 from __future__ import annotations
 
 import hashlib
@@ -146,7 +146,7 @@ def test_a_folder_of_another_kind_is_never_replaced(tmp_path):
 
 def test_an_interrupted_run_never_replaces_a_complete_result(tmp_path):
     from tipcli.output.writer import write_run
-    from tipcli.run import simulate
+    from tipcli.running.loop import simulate
     from tipcli.scenario import load_scenario
     from tipcli.scenario.build import build
 
@@ -527,7 +527,7 @@ def test_a_member_that_finished_while_the_sweep_stopped_keeps_its_own_status(tmp
     from tipcli.sweep.worker import empty_record
 
     from tipcli.output.writer import write_run
-    from tipcli.run import simulate
+    from tipcli.running.loop import simulate
     from tipcli.scenario import load_scenario
     from tipcli.scenario.build import build
 
@@ -558,7 +558,7 @@ def test_steady_modes_write_their_own_folders_and_keep_earlier_ones(tmp_path, mo
 def test_package_versions_are_read_from_the_metadata_header():
     from importlib.metadata import version
 
-    from tipcli.provenance import PACKAGES, _version
+    from tipcli.extensions.provenance import PACKAGES, _version
 
     for name in PACKAGES:
         assert _version(name) == version(name), name

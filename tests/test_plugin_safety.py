@@ -395,7 +395,7 @@ def test_parameter_declarations_are_checked_when_registered(tmp_path, declaratio
     assert f"profile '{name}'" in res.stderr and expect in res.stderr and "plug.py" in res.stderr
     assert f"line {line_of(plug, 'register')}" in res.stderr
     assert "Traceback" not in res.output
-    from tipcli.plugins import PROFILES
+    from tipcli.extensions.profiles import PROFILES
 
     assert name not in PROFILES  # nothing half-registered
 
@@ -440,7 +440,7 @@ def test_ctrl_c_in_a_hanging_plugin_profile_at_check_gives_one_line_and_130(tmp_
 
 
 def test_a_slow_plugin_profile_at_check_gets_a_note(tmp_path, monkeypatch):
-    import tipcli.plugin_failures as pf
+    import tipcli.common.plugin_failures as pf
 
     name, released = f"p-{tag(tmp_path)}", tmp_path / "release"
     plugin(tmp_path, f"""

@@ -6,8 +6,8 @@ from pathlib import Path
 import pytest
 from rich.console import Console
 
-from tipcli.progress import PlainProgress, RichProgress, make_progress
-from tipcli.run import simulate
+from tipcli.running.progress import PlainProgress, RichProgress, make_progress
+from tipcli.running.loop import simulate
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
 
@@ -47,7 +47,7 @@ def test_auto_mode_picks_plain_without_a_terminal():
 
 
 def test_no_time_left_is_guessed_before_there_is_a_rate():
-    from tipcli.progress import ETA_MIN_SECONDS, Eta
+    from tipcli.running.progress import ETA_MIN_SECONDS, Eta
 
     eta = Eta(t_end=100.0)
     assert eta.update(0.0, 0.0) is None

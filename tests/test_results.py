@@ -1,5 +1,5 @@
 """A run's result in a notebook: its short repr, pandas tables, the xarray Dataset with units,
-fields.nc, and a run folder read back by tipcli.open (tipcli.results, tipcli.output.fields)."""
+fields.nc, and a run folder read back by tipcli.open (tipcli.output.results, tipcli.output.fields)."""
 from __future__ import annotations
 
 import builtins
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import tipcli
-from tipcli.results import ResultsError
+from tipcli.output.results import ResultsError
 
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "scenarios"

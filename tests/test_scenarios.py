@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from tipcli.core.geometry import geometry
-from tipcli.run import simulate
+from tipcli.running.loop import simulate
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
 

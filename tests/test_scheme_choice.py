@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from tipcli.cli import app
 from tipcli.scenario import load_scenario
-from tipcli.schemes import AUTO_PREFERENCE, SCHEMES, choose_scheme
+from tipcli.extensions.schemes import AUTO_PREFERENCE, SCHEMES, choose_scheme
 
 SCEN = Path(__file__).resolve().parent.parent / "scenarios"
 runner = CliRunner()

@@ -9,7 +9,7 @@ from tipcli.core.model import Evaluation
 from tipcli.core.scheme import ALGEBRAIC, SPECTRAL, CellState, Scheme, StepReport
 from tipcli.core.validation import steady_case
 from tipcli.scenario import ScenarioError, load_scenario
-from tipcli.schemes import SCHEMES, register_scheme
+from tipcli.extensions.schemes import SCHEMES, register_scheme
 
 CORE = Path(__file__).resolve().parent.parent / "tipcli" / "core"
 SCEN = Path(__file__).resolve().parent.parent / "scenarios"

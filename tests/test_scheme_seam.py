@@ -5,14 +5,14 @@ from pathlib import Path
 
 import pytest
 
-from tipcli import accuracy
+from tipcli.accuracy import ladder as accuracy
 from tipcli.core.model import Field
 from tipcli.core.scheme import Option
 from tipcli.core.stepper import PaperStepper
-from tipcli.registry import PluginError
+from tipcli.extensions.registry import PluginError
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
-from tipcli.schemes import SCHEMES, foreign_options, preferred_scheme, register_scheme, tolerance_controlled
+from tipcli.extensions.schemes import SCHEMES, foreign_options, preferred_scheme, register_scheme, tolerance_controlled
 
 SCEN = Path(__file__).resolve().parent.parent / "scenarios"
 

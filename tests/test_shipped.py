@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from tipcli import shipped
+from tipcli.running import shipped
 from tipcli.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -137,7 +137,7 @@ def test_the_installed_layout_finds_its_scenarios_from_any_folder(tmp_path):
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     env = {**os.environ, "PYTHONPATH": str(site)}
-    code = ("import json, tipcli, tipcli.paper as paper, tipcli.shipped as s, tipcli.provenance as p\n"
+    code = ("import json, tipcli, tipcli.paper as paper, tipcli.running.shipped as s, tipcli.extensions.provenance as p\n"
             "print(json.dumps([tipcli.__file__, str(paper.SCENARIOS), s.source(), p.installation(),"
             " str(s.scenario_path('moving-ring'))]))")
     out = subprocess.run([sys.executable, "-c", code], cwd=elsewhere, env=env, capture_output=True, text=True)
@@ -145,7 +145,7 @@ def test_the_installed_layout_finds_its_scenarios_from_any_folder(tmp_path):
     where, scenarios, source, install, ring = json.loads(out.stdout)
     assert Path(where).is_relative_to(site) and Path(scenarios) == packaged / "scenarios" and source == "package"
     head = json.loads((packaged / "build.json").read_text())
-    from tipcli.provenance import git_commit
+    from tipcli.extensions.provenance import git_commit
 
     assert head == git_commit(ROOT)  # the commit the build was made from
     assert install == {"install": "package", "git": head if head.get("commit") else None,
@@ -157,7 +157,7 @@ def test_the_installed_layout_finds_its_scenarios_from_any_folder(tmp_path):
 
 
 def test_provenance_says_how_tipcli_is_installed_and_its_commit():
-    from tipcli.provenance import git_commit, installation, provenance
+    from tipcli.extensions.provenance import git_commit, installation, provenance
 
     record = provenance(command=["tipcli"], plugins=[])
     assert record["tipcli_version"] and record["install"] in ("editable", "checkout")

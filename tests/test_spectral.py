@@ -14,13 +14,13 @@ from tipcli.core.spectral import SpectralStepper
 from tipcli.core.trigonometric import closed_trigonometric
 from tipcli.core.steady_full import translating_tip
 from tipcli.core.stepper import MATERIAL, CellState, PaperStepper
-from tipcli.schemes import SCHEMES as STEPPERS
+from tipcli.extensions.schemes import SCHEMES as STEPPERS
 from tipcli.core.validation import steady_case
 from tipcli.core.model import GrowthModel, constant
-from tipcli.run import simulate
+from tipcli.running.loop import simulate
 from tipcli.scenario import ScenarioError, load_scenario
 from tipcli.scenario.build import build
-from tipcli.tables import column_name
+from tipcli.common.tables import column_name
 
 SCEN = Path(__file__).resolve().parent.parent / "scenarios"
 runner = CliRunner()

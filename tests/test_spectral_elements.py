@@ -11,7 +11,7 @@ from tipcli.core.chebyshev import EVEN, ODD
 from tipcli.core.elements import PATCHED, UPWIND, Break, PiecewiseChebyshev, element_sizes, patching
 from tipcli.core.spectral import SpectralStepper
 from tipcli.core.stepper import CellState
-from tipcli.run import simulate
+from tipcli.running.loop import simulate
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build, initial_outline
 

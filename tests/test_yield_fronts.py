@@ -77,7 +77,7 @@ def test_kappa_s_jumps_where_the_band_closes():
     half the pole's curvature within two spacings near s = 1.25, at both resolutions (a steep but
     smooth step would spread over more nodes as they get closer), and no such rise lies
     anywhere else on the zone."""
-    from tipcli.run import simulate
+    from tipcli.running.loop import simulate
 
     for points in (81, 161):
         built = build(load_scenario(CASE, ['numerics.scheme="paper"', f"numerics.points={points}"]))

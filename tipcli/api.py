@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import importlib
 
-from .errors import EXIT_INTERRUPTED, EXIT_INVALID, EXIT_NUMERICAL, EXIT_OK, EXIT_OUTPUT  # noqa: F401
-from .errors import CommandError, Interrupted, ScenarioError, TipcliError  # noqa: F401
+from .common.errors import EXIT_INTERRUPTED, EXIT_INVALID, EXIT_NUMERICAL, EXIT_OK, EXIT_OUTPUT  # noqa: F401
+from .common.errors import CommandError, Interrupted, ScenarioError, TipcliError  # noqa: F401
 
 # name -> (module, attribute): each command's function and its result
 TABLE = {
@@ -50,7 +50,7 @@ TABLE = {
     "Messages": ("tipcli.usecases.common", "Messages"),
     "Scenario": ("tipcli.scenario.load", "Scenario"),
     "FigureSink": ("tipcli.output.figure_process", "FigureSink"),
-    "one_blas_thread_unless_set": ("tipcli.processes", "one_blas_thread_unless_set"),
+    "one_blas_thread_unless_set": ("tipcli.common.processes", "one_blas_thread_unless_set"),
 }
 
 DEFAULT = "default"  # ``out=DEFAULT``: the command line's default folder (runs/<name>...)

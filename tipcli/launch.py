@@ -15,7 +15,7 @@ from __future__ import annotations
 import sys
 
 from .output.figure_process import FigureSink, available
-from .processes import one_blas_thread_unless_set
+from .common.processes import one_blas_thread_unless_set
 
 HELP_FLAGS = ("-h", "--help")
 

@@ -117,7 +117,7 @@ def micrographs(outlines: dict, folder: Path, seed: int = 1, noise: float = IMAG
 
 
 def main() -> None:
-    from tipcli.provenance import git_commit
+    from tipcli.extensions.provenance import git_commit
 
     commit = git_commit() or {}
     outlines, speeds = truth()

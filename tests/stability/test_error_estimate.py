@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from tipcli import api
-from tipcli.accuracy import MISS_FACTOR, misses
+from tipcli.accuracy.ladder import MISS_FACTOR, misses
 
 CASES = Path(__file__).resolve().parent / "cases"
 ELEMENTS = ['numerics.scheme="spectral"', "numerics.points=81", "numerics.tolerance=1e-9"]  # 121 and 201 nodes

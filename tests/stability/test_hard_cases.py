@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tipcli.schemes import SCHEMES as STEPPERS
-from tipcli.run import simulate
+from tipcli.extensions.schemes import SCHEMES as STEPPERS
+from tipcli.running.loop import simulate
 from tipcli.scenario import ScenarioError, load_scenario
 from tipcli.scenario.build import build
 

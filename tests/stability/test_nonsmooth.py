@@ -57,7 +57,7 @@ def test_the_yield_fronts_of_a_band_that_stops_yielding():
 
 def test_a_neck_is_named_with_its_curvature():
     built = build(load_scenario(CASES / "neck.toml", ['numerics.scheme="spectral"', "stop.t_end=1.0"]))
-    from tipcli.run import simulate
+    from tipcli.running.loop import simulate
 
     simulate(built)
     necks = [p for p in built.stepper.places() if p.cause == nonsmooth.NECK]

@@ -16,7 +16,7 @@ from tipcli.core import stepper as paper
 from tipcli.core.model import GrowthModel, constant
 from tipcli.core.scheme import CellState
 from tipcli.core.shapes import hemisphere_tip
-from tipcli.run import simulate
+from tipcli.running.loop import simulate
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
 

@@ -10,8 +10,8 @@ from tipcli.core.equilibrium import stress_anisotropy  # noqa: E402
 from tipcli.core.model import GrowthModel, constant  # noqa: E402
 from tipcli.core.shapes import ellipse_tip  # noqa: E402
 from tipcli.core.stepper import CellState  # noqa: E402
-from tipcli.schemes import SCHEMES as STEPPERS  # noqa: E402
-from tipcli.profiles import make_profile  # noqa: E402
+from tipcli.extensions.schemes import SCHEMES as STEPPERS  # noqa: E402
+from tipcli.extensions.profiles import make_profile  # noqa: E402
 
 profiles = st.one_of(
     st.builds(lambda c, w, a: {"profile": "gaussian", "scale": a, "center": c, "width": w},

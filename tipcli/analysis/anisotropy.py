@@ -28,8 +28,8 @@ from typing import Optional
 import numpy as np
 
 from ..core.constitutive import strain_rate_anisotropy
-from ..tables import column_name, split_header
-from ..units import Units
+from ..common.tables import column_name, split_header
+from ..common.units import Units
 from ..core.equilibrium import stress_anisotropy
 
 REGIONS = ("transverse", "negative-nu", "full")
@@ -134,7 +134,7 @@ def run_curve(run_dir, label: Optional[str] = None, growth_tol: float = 1e-9) ->
     ``growth_tol`` is relative to the largest |eps_s| + |eps_theta| of the run.
     """
     d = Path(run_dir)
-    from ..tables import file_problem
+    from ..common.tables import file_problem
 
     prof = d / "profile.csv"
     if file_problem(prof) is not None:
@@ -192,7 +192,7 @@ class Observation:
 # whole: a validator of one CSV file, one check per column and row problem
 def read_observations(path) -> list[Observation]:
     """Observed cells from a CSV with columns name,S,A (lines starting with # are skipped)."""
-    from ..tables import file_problem
+    from ..common.tables import file_problem
 
     path = Path(path)
     problem = file_problem(path)
@@ -373,7 +373,7 @@ def anisotropy_report(run_dirs, observed=None, out=Path("runs") / "anisotropy") 
     into the folder ``out`` (a claimed OutputFolder or a path); return what was found."""
     from ..output.plots import draw_figures
     from ..output.writer import write_folder, write_json
-    from ..provenance import provenance
+    from ..extensions.provenance import provenance
 
     if not run_dirs:
         raise AnisotropyError("give at least one run folder (each with the profile.csv of a finished run)")

@@ -479,7 +479,7 @@ def _table_contours(path: Path, physical: bool) -> tuple:
 
 def _time_factor(path: Path, tname: str, unit: Optional[str], physical: bool) -> float:
     """The time column's unit in minutes (1 for a plain time with nondimensional units)."""
-    from ..units import UnitError, convert
+    from ..common.units import UnitError, convert
 
     if physical and unit is None:
         raise MicrographError(f"{path}: the {tname} column has no unit: name it in the header, e.g. "
@@ -500,7 +500,7 @@ def _in_pixels(path: Path, contours: list, length_unit: Optional[str], physical:
     """The contours in px: those given in a length unit divided by the pixel size (without
     --pixel-size, the median point spacing is taken as the pixel and ``notes`` says so); those in
     pixels as they are, which needs --pixel-size."""
-    from ..units import UnitError, convert
+    from ..common.units import UnitError, convert
 
     if length_unit is None:
         if not pixel_size_given:

@@ -263,7 +263,7 @@ class Inference(MeridianProfile):
     data_z: np.ndarray = field(repr=False, default=None)
     written: Optional[Path] = None
     problems: list = field(default_factory=list)  # figures that could not be drawn
-    units: Any = None  # the command's units (tipcli.units.Units), for what it prints
+    units: Any = None  # the command's units (tipcli.common.units.Units), for what it prints
 
     @property
     def radius(self) -> float:
@@ -567,12 +567,12 @@ def write_inference(inf: Inference, outline_path: Path, out_dir, *, name: str, u
     OutputFolder or a path; atomically); returns the folder written."""
     from ..output.plots import draw_figures
     from ..output.writer import write_csv, write_folder, write_json
-    from ..provenance import provenance
+    from ..extensions.provenance import provenance
 
     t_end = float(t_end) if t_end is not None else 3.0 * inf.growth_length / inf.tip_speed
 
     from ..output.columns import quantity_units
-    from ..units import Units
+    from ..common.units import Units
 
     u = quantity_units(Units(units))  # every header names its unit: "s [um]" (docs/outputs.md)
 

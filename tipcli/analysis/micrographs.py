@@ -1428,7 +1428,7 @@ def write_outlines(series: Series, out, provenance: Optional[dict] = None, overl
     from ..output.writer import write_csv, write_folder, write_json
 
     if provenance is None:
-        from ..provenance import provenance as current
+        from ..extensions.provenance import provenance as current
 
         provenance = current()
     info = summary(series, provenance)

@@ -6,7 +6,7 @@ ask of a scheme (in the spirit of SciPy's ``OdeSolver``): whether its steps are 
 how its error falls with resolution (``convergence``, ``order``), the options it takes
 (anything else is an error), its description, its work counters, its curvature at any arc
 length, and how to make it finer or coarser for a work-precision ladder. Schemes are looked up
-by name in ``tipcli.schemes.SCHEMES``; this module knows none of them.
+by name in ``tipcli.extensions.schemes.SCHEMES``; this module knows none of them.
 """
 from __future__ import annotations
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..output import figure_process
 from ..output.plots import literal
-from ..processes import die_with_parent
+from ..common.processes import die_with_parent
 
 FIGURE = "fit.png"
 

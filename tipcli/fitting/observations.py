@@ -10,8 +10,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import ScenarioError
-from ..tables import column_name, file_problem
+from ..common.errors import ScenarioError
+from ..common.tables import column_name, file_problem
 
 OBSERVED_ARRAYS = ("t", "r", "z", "sigma", "speed_t", "speed", "speed_sigma")
 

@@ -6,8 +6,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Optional
 
-from ..errors import ScenarioError
-from ..units import UnitError, convert
+from ..common.errors import ScenarioError
+from ..common.units import UnitError, convert
 
 
 @dataclass

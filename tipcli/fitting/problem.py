@@ -15,10 +15,10 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..core.model import NumericalInstability
-from ..plugins import load_file
+from ..extensions.loader import load_file
 from ..scenario.build import BOUNDARY, build
 from ..scenario.load import apply_overrides, load_scenario_plugins, parse_scenario
-from ..schemes import tolerance_controlled
+from ..extensions.schemes import tolerance_controlled
 from .distances import signed_distances
 from .observations import Observations
 from .parameters import FreeParameter

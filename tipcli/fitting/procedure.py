@@ -10,12 +10,12 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from ..errors import ScenarioError
-from ..plugins import PluginError, load_file
+from ..common.errors import ScenarioError
+from ..extensions.loader import PluginError, load_file
 from ..scenario.build import build
 from ..scenario.load import apply_overrides, load_scenario
-from ..schemes import preferred_scheme, tolerance_controlled
-from ..units import nondimensional_note, with_unit
+from ..extensions.schemes import preferred_scheme, tolerance_controlled
+from ..common.units import nondimensional_note, with_unit
 from ..sweep.execute import SweepExecutor, start_local_workers_early
 from .observations import Observations, read_observations
 from .optimiser import fit_stages, run_starts, start_points

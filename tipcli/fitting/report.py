@@ -8,7 +8,7 @@ from typing import Optional
 
 from ..output.columns import fit_units
 from ..output.writer import write_csv, write_folder, write_json
-from ..provenance import provenance as current_provenance
+from ..extensions.provenance import provenance as current_provenance
 from ..scenario.load import apply_overrides
 from ..sweep.design import toml_value
 from .figure import draw_problems, fit_figure

@@ -19,7 +19,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..common.errors import ScenarioError
 from .problem import Problem, RunFailed
 
 # In a worker process: the problems it has run, by their key (a fit has one, its check of the

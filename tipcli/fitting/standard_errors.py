@@ -8,8 +8,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import ScenarioError
-from ..schemes import SCHEMES, tolerance_controlled
+from ..common.errors import ScenarioError
+from ..extensions.schemes import SCHEMES, tolerance_controlled
 from .problem import FIT_TOLERANCE, Problem, RunFailed
 from .runs import FitRuns
 

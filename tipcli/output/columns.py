@@ -4,14 +4,14 @@ A numeric column's header is its name, a space and its unit in square brackets: 
 ``tip_speed [um/min]``, ``kappa_s [1/um]``; a pure number (a count, a ratio, any column of a
 nondimensional scenario) has the unit ``[1]``. A text column (``region``, ``status``) has its
 name alone. Units are UDUNITS strings, as summary.json's ``columns`` and fields.nc have them.
-Readers take the name before the bracket (``tipcli.tables.column_name``), so a file with plain
+Readers take the name before the bracket (``tipcli.common.tables.column_name``), so a file with plain
 headers reads the same.
 """
 from __future__ import annotations
 
 from typing import Iterable, Mapping, Optional
 
-from ..tables import column_name, split_header  # noqa: F401 - the reading side, for the writers' callers
+from ..common.tables import column_name, split_header  # noqa: F401 - the reading side, for the writers' callers
 
 
 def header(name: str, unit: Optional[str]) -> str:
@@ -80,8 +80,8 @@ def fit_units(scenario) -> dict:
 
 
 def accuracy_units(units: Mapping[str, str]) -> dict:
-    """The units of the numeric columns of accuracy.csv (tipcli.accuracy.COLUMNS) from a scenario's
-    ``units`` (a ``tipcli.units.Units``): the error and the solver's tolerance are relative, the
+    """The units of the numeric columns of accuracy.csv (tipcli.accuracy.ladder.COLUMNS) from a scenario's
+    ``units`` (a ``tipcli.common.units.Units``): the error and the solver's tolerance are relative, the
     wall and CPU times are seconds of computer time, t_end and tip_speed are the scenario's."""
     return {"points": "1", "tolerance": "1", "error": "1", "wall_seconds": "s", "cpu_seconds": "s", "steps": "1",
             "rhs_evaluations": "1", "t_end": units["time"], "tip_speed": units["speed"]}
@@ -90,7 +90,7 @@ def accuracy_units(units: Mapping[str, str]) -> dict:
 def quantity_units(units: Mapping[str, str]) -> dict:
     """The unit of each quantity of a meridian's columns (s, r, z, phi, the curvatures, stresses,
     strain rates, velocities and wall properties) from a scenario's ``units`` (length, stress,
-    time, speed: a ``tipcli.units.Units``); "1" for a pure number."""
+    time, speed: a ``tipcli.common.units.Units``); "1" for a pure number."""
     L, S, T, V = (units[k] for k in ("length", "stress", "time", "speed"))
 
     def per(u: str) -> str:

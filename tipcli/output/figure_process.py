@@ -127,7 +127,7 @@ def _draw_in_parallel(draw, names: tuple) -> list:  # pragma: no cover - runs in
                 os.close(inbox)
                 problems = [f"{name} not written: the figure helper failed"]
                 try:
-                    from ..processes import die_with_parent
+                    from ..common.processes import die_with_parent
 
                     die_with_parent()
                     problems = draw((name,))
@@ -175,7 +175,7 @@ class FigureProcess:
         try:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
-            from ..processes import die_with_parent
+            from ..common.processes import die_with_parent
 
             die_with_parent()
             _without_setter_docs()  # kept: main job 7.1 s against 8.4 s without (medians of 9, docs/performance.md)

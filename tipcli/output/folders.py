@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator, Optional
 
-from ..names import NAME_MAX
+from ..common.names import NAME_MAX
 
 MARKER = ".tipcli"
 SWEEP_LOCK = ".sweep.lock"

@@ -3,7 +3,7 @@ coloured by the wall extensibility along it (the ``extensibility`` of ``[output]
 
 Written with matplotlib's PillowWriter (Pillow is a dependency of matplotlib); ``growth.mp4`` as
 well where matplotlib finds ffmpeg. Made on request: ``tipcli run ... --movie``, ``tipcli movie
-RUN_DIR`` (``tipcli.results.make_movie``) for a run already written, ``Result.movie()`` from Python.
+RUN_DIR`` (``tipcli.output.results.make_movie``) for a run already written, ``Result.movie()`` from Python.
 """
 from __future__ import annotations
 

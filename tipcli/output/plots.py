@@ -235,8 +235,8 @@ def imposed_properties(built, result, times) -> tuple:
 
 
 def _reference_outline(sc) -> Optional[tuple]:
-    from ..outlines import scenario_reference
-    from ..tables import TableError
+    from ..common.outlines import scenario_reference
+    from ..common.tables import TableError
 
     try:
         ref = scenario_reference(sc)
@@ -376,7 +376,7 @@ def import_for_drawing() -> None:
     from PIL import Image
 
     from ..core import geometry  # noqa: F401
-    from .. import outlines  # noqa: F401
+    from ..common import outlines  # noqa: F401
 
     Image.preinit()
 
@@ -506,7 +506,7 @@ def _imposed_axis(ax, imposed) -> None:
 def _overlay_reference(ax, outline, pole_z: float) -> None:
     """The scenario's reference outline, dashed, shifted so its pole is on the final pole;
     returns its legend handle (none without a reference)."""
-    from ..outlines import align_at_pole
+    from ..common.outlines import align_at_pole
 
     if outline is None:
         return []

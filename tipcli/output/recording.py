@@ -1,7 +1,7 @@
 """Fields over time: the fields named in ``[output] fields`` recorded along the meridian at every
 output time (``[output] every``, the times the outlines are recorded at) and at the run's last state.
 
-The recorder is a run callback (``tipcli.run.Callback``): it takes the evaluation the run loop
+The recorder is a run callback (``tipcli.running.loop.Callback``): it takes the evaluation the run loop
 has just made (cached by the scheme, so nothing is computed twice) and copies the named arrays.
 With an empty list there is no recorder at all: nothing is computed or stored.
 """

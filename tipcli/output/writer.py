@@ -136,9 +136,9 @@ def run_tables(built, result) -> tuple[dict, dict]:
 
 
 def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
-    """summary.json of a run; ``provenance`` defaults to this process's (tipcli.provenance)."""
+    """summary.json of a run; ``provenance`` defaults to this process's (tipcli.extensions.provenance)."""
     if provenance is None:
-        from ..provenance import provenance as current
+        from ..extensions.provenance import provenance as current
 
         provenance = current()
     sc = built.scenario
@@ -167,7 +167,7 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
         "provenance": provenance,
     }
     if getattr(sc.output, "reference_outline", None):
-        from ..outlines import run_reference_summary
+        from ..common.outlines import run_reference_summary
 
         ref = run_reference_summary(built, result)
         summary["shape_distance"] = ref["distance"] if ref else None
@@ -345,7 +345,7 @@ def write_steady(scenario, shape, extensibility: Optional[np.ndarray], tip_speed
                  extra: Optional[dict] = None) -> OutputFolder:
     """Results of ``tipcli steady``: profile.csv, summary.json, shape.png (``out``: a claimed
     OutputFolder or a path)."""
-    from ..provenance import provenance
+    from ..extensions.provenance import provenance
 
     def fill(stage: Path) -> list:
         cols = ("s", "r", "z", "phi", "kappa_s", "kappa_theta", "flow_coupling", "extensibility")

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 from ..analysis.anisotropy import AnisotropyError, read_observations
-from ..errors import EXIT_NUMERICAL, CommandError, Interrupted
+from ..common.errors import EXIT_NUMERICAL, CommandError, Interrupted
 from ..usecases.common import Messages, PathLike, claimed, messages_or_quiet, write_into
 from .index import write_paper
 from .runs import Settings

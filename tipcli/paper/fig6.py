@@ -56,7 +56,7 @@ def material_tracks(profile: dict, tip_speed: float, starts, dt: float = 0.005, 
 
 
 class MaterialPoints:
-    """A run callback (``tipcli.run.simulate(built, callbacks=...)``) that follows chosen wall
+    """A run callback (``tipcli.running.loop.simulate(built, callbacks=...)``) that follows chosen wall
     points as the run moves them, in the frame of the base.
 
     Once ``start(monitor)`` is true, points are placed at x = s / s_N in ``start_x`` on the current
@@ -240,7 +240,7 @@ def _draw(path: Path, p: dict, U: float, tracks: list, recorded: list) -> None:
 
 def _recorded_tracks(ctx: Context, start_x) -> list:
     """Fig. 7's tip 1 run on past its steady state with ``MaterialPoints`` following the wall."""
-    from ..run import simulate
+    from ..running.loop import simulate
     from ..scenario.build import build
     from ..usecases.run import result_of
     from ..usecases.scenarios import load

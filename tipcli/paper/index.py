@@ -68,7 +68,7 @@ def _section(f) -> list:
 
 def paper_record(figures: list, settings: Settings) -> dict:
     """paper.json: every figure's checks and numbers, with provenance."""
-    from ..provenance import provenance
+    from ..extensions.provenance import provenance
 
     return {"settings": {"quick": settings.quick, "scheme": settings.scheme, "points": settings.points,
                          "tolerance": settings.tolerance},

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
 
-from ..schemes import preferred_scheme
-from ..shipped import scenarios_folder
+from ..extensions.schemes import preferred_scheme
+from ..running.shipped import scenarios_folder
 
 SCENARIOS = scenarios_folder()  # the shipped scenarios: in the installed package, or the checkout's
 ROOT = SCENARIOS.parent

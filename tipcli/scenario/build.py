@@ -15,17 +15,17 @@ from ..core import shapes
 from ..core.model import Field, GrowthModel, PropertyFailure, shaped
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
 from ..core.scheme import FOLLOW_TIP, MATERIAL, CellState, Scheme
-from ..plugin_failures import PluginFailure
-from ..schemes import SCHEMES, reconsider_auto
-from ..profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
-from ..schedule import Alternating, Phased, Static, TimeProfile
-from ..budget import (MAX_OUTLINE_POINTS, RunBudget, WorkEstimate, default_memory_budget, predict_outline_points,
+from ..common.plugin_failures import PluginFailure
+from ..extensions.schemes import SCHEMES, reconsider_auto
+from ..extensions.profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
+from ..extensions.schedule import Alternating, Phased, Static, TimeProfile
+from .budget import (MAX_OUTLINE_POINTS, RunBudget, WorkEstimate, default_memory_budget, predict_outline_points,
                       predict_work, refuse_or_note)
-from ..errors import ScenarioError
+from ..common.errors import ScenarioError
 from . import limits
 from .load import Scenario
-from ..tables import TableError, read_table
-from ..units import nondimensional_note, with_unit
+from ..common.tables import TableError, read_table
+from ..common.units import nondimensional_note, with_unit
 
 BOUNDARY = {"follows-tip": FOLLOW_TIP, "material": MATERIAL}
 STEADY_POINTS = 4001
@@ -44,7 +44,7 @@ class BuiltScenario:
     notes: list[str] = field(default_factory=list)
     fields: dict = field(default_factory=dict)
     cautions: list[str] = field(default_factory=list)  # the notes that qualify the answer (also in notes)
-    budget: Optional[RunBudget] = None   # wall-clock and memory budget (tipcli.budget)
+    budget: Optional[RunBudget] = None   # wall-clock and memory budget (tipcli.scenario.budget)
     work: Optional[WorkEstimate] = None  # the work predicted before the run
 
     def error_vs_analytic(self, s: np.ndarray, kappa_s: np.ndarray) -> Optional[float]:
@@ -452,7 +452,7 @@ def _steady_reference(sc: Scenario) -> SteadyShape:
 
 
 def _tip_speed(sc: Scenario, prof: SteadyExtensibility) -> float:
-    from ..units import UnitError, convert
+    from ..common.units import UnitError, convert
 
     v = prof.tip_speed
     if isinstance(v, str):

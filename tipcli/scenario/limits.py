@@ -11,7 +11,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..common.errors import ScenarioError
 
 # The yield function's coupling: nu for a transversely isotropic wall, H / sqrt((G+H)(F+H))
 # for a Hill wall (the off-diagonal of its plane-stress quadratic form, normalised). At 1 the
@@ -252,7 +252,7 @@ def check_wall(sc, x: np.ndarray, times: np.ndarray, shape, error_controlled: bo
                             f"not yield the wall) and near it the shape changes so fast that a run would "
                             f"take a practically endless number of tiny steps")
     if worst > PAPER_COUPLING_MAX and not error_controlled:
-        from ..schemes import preferred_scheme
+        from ..extensions.schemes import preferred_scheme
 
         raise ScenarioError(sc.file, key,
                             f"{what} reaches {worst:.4g} (t = {worst_t:g}); the paper scheme takes at most "

@@ -13,12 +13,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
-from ..names import check_name
-from ..profiles import PROFILES, Profile, ProfileError, make_profile
-from ..registry import Parameter, ParameterError
-from ..schedule import Alternating, Factor, Phased, Static, TimeProfile
-from ..errors import ScenarioError
-from ..units import BASE, UnitError, Units, convert, unit_of
+from ..common.names import check_name
+from ..extensions.profiles import PROFILES, Profile, ProfileError, make_profile
+from ..extensions.registry import Parameter, ParameterError
+from ..extensions.schedule import Alternating, Factor, Phased, Static, TimeProfile
+from ..common.errors import ScenarioError
+from ..common.units import BASE, UnitError, Units, convert, unit_of
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -229,7 +229,7 @@ class Scenario:
     ----------
     name, description : str
         The scenario's name (its output folder's) and its one-line description.
-    units : tipcli.units.Units
+    units : tipcli.common.units.Units
         The unit system ("um-MPa-min" or "nondimensional"; ``units["time"]`` is a kind's unit).
     cell, growth_zone, wall, numerics, stop, output
         The tables ``[cell]`` (shape, radius, turgor, wall thickness), ``[growth_zone]``,
@@ -589,7 +589,7 @@ def load_scenario(path, overrides: Optional[list[str]] = None, trust_plugins: bo
     ``trust_plugins``; otherwise they are only read, what they register stands in by name and
     ``Scenario.unloaded_plugins`` says what was not checked.
     """
-    from ..tables import file_problem
+    from ..common.tables import file_problem
 
     path = Path(path)
     problem = file_problem(path)
@@ -607,7 +607,7 @@ def load_scenario(path, overrides: Optional[list[str]] = None, trust_plugins: bo
         load_scenario_plugins(data, path)
         sc = parse_scenario(data, path)
     else:
-        from ..plugins import PluginError, unloaded
+        from ..extensions.loader import PluginError, unloaded
 
         files = [(item, (path.parent / item).resolve()) for item in scenario_plugin_files(data, path)]
         try:
@@ -625,7 +625,7 @@ def scenario_plugin_files(data: dict, path: Path) -> list[str]:
     items = data.get("plugins", [])
     if not isinstance(items, list) or not all(isinstance(i, str) for i in items):
         raise ScenarioError(path, "plugins", "'plugins' must be a list of plugin file paths (strings)")
-    from ..plugins import disabled_reason
+    from ..extensions.loader import disabled_reason
 
     reason = disabled_reason()
     if items and reason:
@@ -638,7 +638,7 @@ def scenario_plugin_files(data: dict, path: Path) -> list[str]:
 def load_scenario_plugins(data: dict, path: Path) -> list[str]:
     """Import the plugin files a scenario lists in ``plugins`` (relative to the scenario)."""
     items = scenario_plugin_files(data, path)
-    from ..plugins import PluginError, load_file
+    from ..extensions.loader import PluginError, load_file
 
     sources = []
     for item in items:
@@ -749,7 +749,7 @@ def _read_wall(sec: Section) -> WallSpec:
 
 def _read_stop(stop: Section) -> StopSpec:
     """[stop]: the end time and the stopping rules (read through the rule registry)."""
-    from ..stopping import make_rule_spec
+    from ..extensions.stopping import make_rule_spec
 
     t_end = stop.number("t_end", kind="time", positive=True, required=True)
     rules_raw = stop.raw("rules", [])
@@ -773,8 +773,8 @@ def _read_output(out: Section, t_end: float) -> OutputSpec:
     fields = _output_fields(out)
     reference = out.string("reference_outline")
     if reference is not None:
-        from ..outlines import read_outline
-        from ..tables import TableError
+        from ..common.outlines import read_outline
+        from ..common.tables import TableError
 
         try:
             read_outline(out.file.parent, reference)
@@ -792,7 +792,7 @@ def read_numerics(num: Section) -> NumericsSpec:
     """[numerics]: the scheme (``auto`` resolved, ``schemes.choose_scheme``), the keys every
     scheme reads, and the running scheme's own options as it declares them (``Scheme.numerics``);
     a key only other schemes read is refused, naming the scheme that runs."""
-    from ..schemes import SCHEMES, choose_scheme, scheme_options
+    from ..extensions.schemes import SCHEMES, choose_scheme, scheme_options
 
     requested = _requested_scheme(num)
     declared = scheme_options()  # key -> the schemes that read it
@@ -824,7 +824,7 @@ def read_numerics(num: Section) -> NumericsSpec:
 
 def _requested_scheme(num: Section) -> str:
     """numerics.scheme as written ("auto" by default), refused with the known names when unknown."""
-    from ..schemes import AUTO, SCHEMES
+    from ..extensions.schemes import AUTO, SCHEMES
 
     requested = num.string("scheme", AUTO)
     if requested not in SCHEMES and requested != AUTO:

@@ -167,7 +167,7 @@ def _import_for_gallery() -> None:
 def _load_plugin_files(files: list) -> list[str]:
     """Load the ``--plugin`` files here (a broken one stops the sweep before it starts) and return
     their absolute paths, for the workers to load in turn."""
-    from ..plugins import PluginError, load_file
+    from ..extensions.loader import PluginError, load_file
 
     paths = []
     for f in files:
@@ -182,7 +182,7 @@ def _load_plugin_files(files: list) -> list[str]:
 def run_sweep(opts: SweepOptions) -> SweepOutcome:
     """Run a sweep end to end (raises ScenarioError or SweepError for invalid input)."""
     from ..output.folders import OutputError, claim
-    from ..provenance import provenance
+    from ..extensions.provenance import provenance
     from ..scenario import load_scenario
 
     if opts.executor not in ("local", "dask"):

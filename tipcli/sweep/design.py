@@ -301,7 +301,7 @@ def _flatten(table: dict, prefix: str = "") -> list[tuple[str, Any]]:
 
 def design_from_table(table: dict, file) -> SweepDesign:
     """The design of a scenario's [sweep] table (as read by the loader; raises ScenarioError)."""
-    from ..errors import ScenarioError
+    from ..common.errors import ScenarioError
 
     def fail(kind, key, message):
         where = f"sweep.{kind}" + (f".{key}" if key and kind != "random" else "")

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
-from ..processes import die_with_parent
+from ..common.processes import die_with_parent
 from .design import Member, SweepError
 from .worker import OK_STATUSES, empty_record, run_member
 

@@ -92,19 +92,19 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True,
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
         from ..output.writer import write_run
-        from ..run import simulate
+        from ..running.loop import simulate
         from ..scenario import ScenarioError, load_scenario
         from ..scenario.build import build
 
         import warnings
 
-        from ..plugins import PluginError, load_file, load_installed
+        from ..extensions.loader import PluginError, load_file, load_installed
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the sweep command already warned about broken ones
             load_installed()  # installed plugins reach every worker process
         from ..output.folders import OutputError, OutputWriteError, claim
-        from ..provenance import provenance as current_provenance
+        from ..extensions.provenance import provenance as current_provenance
 
         try:
             for f in plugins:
@@ -147,7 +147,7 @@ def preload(figures: bool = False) -> None:
     import scipy.linalg  # noqa: F401  (imported lazily: the banded remesh, the integrator's LU)
 
     from ..output import plots, writer  # noqa: F401
-    from ..run import simulate  # noqa: F401
+    from ..running.loop import simulate  # noqa: F401
     from ..scenario.build import build  # noqa: F401
 
     if not figures:

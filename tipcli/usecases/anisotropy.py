@@ -5,7 +5,7 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 from ..analysis.anisotropy import AnisotropyError, anisotropy_report
-from ..errors import EXIT_INVALID, CommandError
+from ..common.errors import EXIT_INVALID, CommandError
 from .common import Messages, PathLike, claimed, messages_or_quiet, write_into
 
 

@@ -12,15 +12,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Optional, Sequence, Union
 
-from ..cost import predict_cost, refusal
-from ..errors import EXIT_INVALID, EXIT_OUTPUT, CommandError, Interrupted, ScenarioError
+from ..running.cost import predict_cost, refusal
+from ..common.errors import EXIT_INVALID, EXIT_OUTPUT, CommandError, Interrupted, ScenarioError
 from ..output.folders import OutputError, OutputWriteError, claim
-from ..plugin_failures import SlowPluginNote, running
-from ..plugins import PluginError, load_file, load_installed
+from ..common.plugin_failures import SlowPluginNote, running
+from ..extensions.loader import PluginError, load_file, load_installed
 from ..scenario.load import Scenario, apply_overrides, load_scenario, load_scenario_plugins, parse_scenario
 from ..scenario.ranges import range_warnings
-from ..shipped import ShippedError, scenario_path
-from ..units import UnitError, convert
+from ..running.shipped import ShippedError, scenario_path
+from ..common.units import UnitError, convert
 from .values import plain_value
 
 PathLike = Union[str, Path]

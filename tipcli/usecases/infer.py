@@ -9,12 +9,12 @@ from typing import Optional, Union
 
 from ..analysis.infer import InferenceError, write_inference
 from ..analysis.infer import infer as run_inference
-from ..errors import CommandError
-from ..names import check_name
-from ..outlines import read_outline
+from ..common.errors import CommandError
+from ..common.names import check_name
+from ..common.outlines import read_outline
 from ..scenario.ranges import speed_warning, turgor_warning
-from ..tables import TableError
-from ..units import Units
+from ..common.tables import TableError
+from ..common.units import Units
 from .common import Messages, PathLike, claimed, messages_or_quiet, quantity, write_into
 
 Quantity = Union[str, float, None]
@@ -115,7 +115,7 @@ def infer(outline: PathLike, tip_speed, *, turgor: Quantity = None, wall_thickne
     -------
     tipcli.analysis.infer.Inference
         The inferred profiles; ``written``: its folder (or None); ``units``: the units of its
-        numbers (a ``tipcli.units.Units``).
+        numbers (a ``tipcli.common.units.Units``).
 
     Raises
     ------

@@ -7,8 +7,8 @@ from typing import Optional, Sequence
 
 from ..analysis import contours
 from ..analysis import micrographs as mg
-from ..errors import CommandError
-from ..names import check_name
+from ..common.errors import CommandError
+from ..common.names import check_name
 from .common import Messages, PathLike, claimed, interrupted, messages_or_quiet, quantity, write_into
 
 

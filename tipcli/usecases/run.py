@@ -3,7 +3,7 @@ cross-check), estimate the run's own error, write the folder; and the Result it 
 
 Three imports are made where they are used, for the start-up of ``tipcli run`` (each is a few
 hundredths of a second, a tenth on a busy machine, that the main job does not need): the
-cross-check (``--cross-check`` only) and the result's repr and tables (``tipcli.results``: a
+cross-check (``--cross-check`` only) and the result's repr and tables (``tipcli.output.results``: a
 Python caller's).
 """
 from __future__ import annotations
@@ -13,13 +13,13 @@ from pathlib import Path
 from contextlib import nullcontext
 from typing import Any, Optional
 
-from ..accuracy import (AccuracyError, accuracy_report, error_estimate_of_request, miss_line, misses, reachable,
+from ..accuracy.ladder import (AccuracyError, accuracy_report, error_estimate_of_request, miss_line, misses, reachable,
                         rerun_from, run_error_estimate, run_to_accuracy)
-from ..errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted
+from ..common.errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted
 from ..output.writer import run_tables, summary_dict, write_run_folder
-from ..progress import make_progress
-from ..provenance import provenance as current_provenance
-from ..run import simulate as step_loop
+from ..running.progress import make_progress
+from ..extensions.provenance import provenance as current_provenance
+from ..running.loop import simulate as step_loop
 from ..scenario.build import build
 from ..scenario.load import Scenario
 from .common import (Messages, given_overrides, Overrides, PathLike, checked_cost, claimed, load_checked, load_plugins,
@@ -43,7 +43,7 @@ class Result:
         Why it stopped, in words.
     scheme : str
         The scheme that ran.
-    units : tipcli.units.Units
+    units : tipcli.common.units.Units
         The scenario's units: its system, and the unit of length, stress, time and speed
         (``units["time"]``).
     profile : dict
@@ -92,12 +92,12 @@ class Result:
         return self._summary if self._summary is not None else {}
 
     def __repr__(self) -> str:
-        from ..results import result_repr
+        from ..output.results import result_repr
 
         return result_repr(self)
 
     def _repr_html_(self) -> str:
-        from ..results import result_html
+        from ..output.results import result_html
 
         return result_html(self)
 
@@ -144,7 +144,7 @@ class Result:
         pandas.DataFrame
             Its columns, with their units in ``df.attrs["units"]``.
         """
-        from ..results import to_dataframe
+        from ..output.results import to_dataframe
 
         return to_dataframe(self, table)
 
@@ -177,7 +177,7 @@ class Result:
             File name a run folder gives the figure -> Figure: ``r.plot()["shape.png"]``.
         """
         from ..output.plots import figures
-        from ..results import figure_data
+        from ..output.results import figure_data
 
         return figures(figure_data(self))
 
@@ -255,7 +255,7 @@ def open_run(path: PathLike) -> Result:
 
     Raises
     ------
-    tipcli.results.ResultsError
+    tipcli.output.results.ResultsError
         (a ValueError) for a folder that is not a run folder.
 
     Examples
@@ -264,7 +264,7 @@ def open_run(path: PathLike) -> Result:
     >>> again = tipcli.open("runs/fucus")
     >>> again.status, again.units["speed"]
     """
-    from ..results import read_run
+    from ..output.results import read_run
 
     return Result(**read_run(path))
 
@@ -295,7 +295,7 @@ def movie(run, out: Optional[PathLike] = None) -> Path:
     >>> import tipcli
     >>> gif = tipcli.movie("runs/fucus")  # runs/fucus/growth.gif
     """
-    from ..results import make_movie
+    from ..output.results import make_movie
 
     try:
         return make_movie(run, None if out is None else Path(out))
@@ -376,7 +376,7 @@ def _said_after_the_run(sc, built, run, req: _Request, messages: Messages) -> Op
     if missed is not None:
         messages.warning(miss_line(estimate))
     if req.cross_check:
-        from ..crosscheck import cross_check as run_cross_check
+        from ..running.crosscheck import cross_check as run_cross_check
 
         try:
             check = run_cross_check(sc.file, list(sc.overrides), sc.numerics.scheme, run, log=messages.err)

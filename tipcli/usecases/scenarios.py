@@ -7,15 +7,15 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 from .._version import __version__
-from ..budget import _duration
-from ..errors import CommandError, ScenarioError
-from ..plugins import catalogue as plugin_rows
-from ..plugins import PluginError, disabled_reason, load_file
-from ..shipped import ShippedError
-from ..shipped import catalogue as shipped_catalogue
-from ..shipped import copy as copy_shipped
-from ..shipped import names as shipped_names
-from ..shipped import scenarios_folder
+from ..scenario.budget import _duration
+from ..common.errors import CommandError, ScenarioError
+from ..extensions.loader import catalogue as plugin_rows
+from ..extensions.loader import PluginError, disabled_reason, load_file
+from ..running.shipped import ShippedError
+from ..running.shipped import catalogue as shipped_catalogue
+from ..running.shipped import copy as copy_shipped
+from ..running.shipped import names as shipped_names
+from ..running.shipped import scenarios_folder
 from .common import (Messages, given_overrides, Overrides, PathLike, checked_cost, load_checked, load_plugins,
                      load_source, messages_or_quiet, override_list, shared_docs)
 

@@ -10,10 +10,10 @@ import numpy as np
 
 from ..core.steady import SteadyStateError, steady_extensibility, steady_shape, steady_yield_stress
 from ..core.steady_full import FULL_TOLERANCE, refined_translating_tip
-from ..errors import EXIT_NUMERICAL, CommandError, ScenarioError
+from ..common.errors import EXIT_NUMERICAL, CommandError, ScenarioError
 from ..output.writer import write_steady
-from ..plugin_failures import PluginFailure
-from ..profiles import FractionOfMinEffective, SteadyExtensibility
+from ..common.plugin_failures import PluginFailure
+from ..extensions.profiles import FractionOfMinEffective, SteadyExtensibility
 from ..scenario.build import build
 from ..scenario.load import Scenario
 from .common import (Messages, given_overrides, Overrides, PathLike, claimed, interrupted, load_checked, load_plugins,

@@ -6,9 +6,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional, Sequence, Union
 
-from .. import accuracy as acc
+from ..accuracy import ladder as acc
 from .. import fitting
-from ..errors import EXIT_NUMERICAL, CommandError, Interrupted
+from ..common.errors import EXIT_NUMERICAL, CommandError, Interrupted
 from ..sweep import SweepError
 from ..sweep.command import SweepOptions, run_sweep
 from ..sweep.design import toml_value
@@ -65,7 +65,7 @@ def work_precision(scenario, overrides: Overrides = None, *, quick: bool = False
 
     Returns
     -------
-    tipcli.accuracy.Study
+    tipcli.accuracy.ladder.Study
         Its rows, reference and report; ``written``: its folder (or None).
 
     Raises

@@ -7,7 +7,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..common.errors import ScenarioError
 
 
 def plain_value(key: str, value: Any) -> Any:

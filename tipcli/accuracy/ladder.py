@@ -112,8 +112,8 @@ class Run:
 def load_configured(path, overrides: Sequence[str], config: Config, t_end: Optional[float] = None,
                     rules: bool = True):
     """The scenario at ``path`` with ``overrides``, its numerics replaced by ``config``."""
-    from .errors import ScenarioError
-    from .scenario.load import apply_overrides, parse_scenario, tomllib
+    from ..common.errors import ScenarioError
+    from ..scenario.load import apply_overrides, parse_scenario, tomllib
 
     path = Path(path)
     try:
@@ -121,7 +121,7 @@ def load_configured(path, overrides: Sequence[str], config: Config, t_end: Optio
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError(path, "", f"cannot read the scenario: {exc}") from None
     data = apply_overrides(data, list(overrides), path)
-    from .schemes import foreign_options
+    from ..extensions.schemes import foreign_options
 
     num = dict(data.get("numerics", {}) or {})
     for key in ("tolerance", "accuracy", "scheme", "points", *foreign_options(config.scheme)):
@@ -137,7 +137,7 @@ def load_configured(path, overrides: Sequence[str], config: Config, t_end: Optio
     if not rules:
         stop["rules"] = []
     data["stop"] = stop
-    from .scenario.load import load_scenario_plugins
+    from ..scenario.load import load_scenario_plugins
 
     load_scenario_plugins(data, path)
     return parse_scenario(data, path)
@@ -146,8 +146,8 @@ def load_configured(path, overrides: Sequence[str], config: Config, t_end: Optio
 def run_config(path, overrides: Sequence[str], config: Config, t_end: Optional[float] = None, rules: bool = True,
                callbacks: tuple = ()) -> Run:
     """Build and run one configuration; wall_seconds and cpu_seconds are the stepping loop's."""
-    from .run import simulate
-    from .scenario.build import build
+    from ..running.loop import simulate
+    from ..scenario.build import build
 
     built = build(load_configured(path, overrides, config, t_end, rules))
     t0, c0 = _time.perf_counter(), _time.process_time()
@@ -191,20 +191,20 @@ def tolerance_orders(rows: list[dict], scheme: str) -> list[tuple[float, float, 
 
 
 def _scheme(name: str):
-    from .schemes import SCHEMES
+    from ..extensions.schemes import SCHEMES
 
     return SCHEMES[name]
 
 
 def _preferred() -> str:
-    from .schemes import preferred_scheme
+    from ..extensions.schemes import preferred_scheme
 
     return preferred_scheme()
 
 
 def _algebraic(name: str) -> bool:
     """Whether scheme ``name`` converges algebraically (error ~ spacing^order) rather than spectrally."""
-    from .core.scheme import ALGEBRAIC
+    from ..core.scheme import ALGEBRAIC
 
     return _scheme(name).convergence == ALGEBRAIC
 
@@ -304,7 +304,7 @@ def study_configs(paper_points: Optional[Sequence[int]] = None, spectral_points:
     ``quick``), in registry order, for the registered schemes that declare one (or ``schemes``).
     ``paper_points`` replaces the points of the algebraically converging schemes' ladders,
     ``spectral_points`` and ``tolerances`` those of the spectrally converging ones."""
-    from .schemes import SCHEMES
+    from ..extensions.schemes import SCHEMES
 
     names = list(schemes) if schemes is not None else [n for n, cls in SCHEMES.items() if cls.ladder is not None]
     configs = []
@@ -321,7 +321,7 @@ def study_configs(paper_points: Optional[Sequence[int]] = None, spectral_points:
 def reference_scheme() -> str:
     """The scheme whose converged run is the reference where there is no analytic one: the first
     of ``auto``'s preference (then of the registry) that declares ``reference_runs``."""
-    from .schemes import SCHEMES, auto_preference
+    from ..extensions.schemes import SCHEMES, auto_preference
 
     for name in [*auto_preference(), *SCHEMES]:
         if SCHEMES[name].reference_runs is not None:
@@ -332,9 +332,9 @@ def reference_scheme() -> str:
 def _reference(path, overrides, t_end, log) -> tuple[dict, Optional[Run], float]:
     """What the study's errors are measured against: (the reference's record, its run or None for
     the analytic steady state, the end time of every run)."""
-    from .schemes import SCHEMES
-    from .scenario.build import build
-    from .units import nondimensional_note, with_unit
+    from ..extensions.schemes import SCHEMES
+    from ..scenario.build import build
+    from ..common.units import nondimensional_note, with_unit
 
     name = reference_scheme()
     (points, tol), (check_points, check_tol) = SCHEMES[name].reference_runs
@@ -369,7 +369,7 @@ def study(path, overrides: Sequence[str] = (), paper_points: Optional[Sequence[i
           t_end: Optional[float] = None, target: float = 1e-4, log: Callable[[str], None] = print,
           quick: bool = False, schemes: Optional[Sequence[str]] = None) -> Study:
     """Run the ladders (``study_configs``) and measure each run's error (see the module docstring)."""
-    from .schemes import SCHEMES
+    from ..extensions.schemes import SCHEMES
 
     configs = study_configs(paper_points, spectral_points, tolerances, quick, schemes)
     reference, ref_run, t_final = _reference(path, overrides, t_end, log)
@@ -425,11 +425,11 @@ def write_study(st: Study, out, scenario_name: str) -> list[Path]:
     (a claimed OutputFolder or a path); returns the files written."""
     import csv
 
-    from .output.columns import accuracy_units, headers
-    from .output.plots import draw_figures
-    from .output.writer import write_folder, write_json
-    from .provenance import provenance
-    from .units import Units
+    from ..output.columns import accuracy_units, headers
+    from ..output.plots import draw_figures
+    from ..output.writer import write_folder, write_json
+    from ..extensions.provenance import provenance
+    from ..common.units import Units
 
     units = accuracy_units(Units.of(st.reference["units"]))  # the scenario's (``_reference``)
 
@@ -476,7 +476,7 @@ def plot_study(st: Study, path: Path, scenario_name: str) -> None:
     ax.set_xlabel("CPU time of the run (s)")
     ax.set_ylabel("relative rms curvature error")
     basis = "analytic steady state" if st.reference.get("kind") == "analytic" else "converged reference run"
-    from .output.plots import literal
+    from ..output.plots import literal
 
     unit = st.reference.get("time_unit") or ""
     ax.set_title(f"{literal(scenario_name)}: error vs cost at t = {st.reference['t_end']:g}"

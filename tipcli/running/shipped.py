@@ -40,7 +40,7 @@ class Entry:
 def root() -> Path:
     """The folder holding ``scenarios/`` and ``plugins/``: the installed package's copy, else
     the checkout's (a checkout or an editable install)."""
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parent.parent  # the package's folder
     packaged = here / PACKAGED
     if (packaged / "scenarios" / CATALOGUE).is_file():
         return packaged

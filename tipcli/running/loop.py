@@ -10,11 +10,11 @@ from typing import Optional, Protocol
 
 import numpy as np
 
-from .core.model import Evaluation, NumericalInstability
-from .core.scheme import CellState, join_outline
-from .scenario.build import BOUNDARY, BuiltScenario
-from .plugin_failures import PluginFailure
-from .stopping import Monitor, build_rules, reason_to_stop
+from ..core.model import Evaluation, NumericalInstability
+from ..core.scheme import CellState, join_outline
+from ..scenario.build import BOUNDARY, BuiltScenario
+from ..common.plugin_failures import PluginFailure
+from ..extensions.stopping import Monitor, build_rules, reason_to_stop
 
 
 class Callback(Protocol):
@@ -92,7 +92,7 @@ def _ask_rules(rules, monitor) -> Optional[str]:
 
 def _snapshot(state: CellState) -> Snapshot:
     """The outline now, its shank sampled (``budget.bounded_record``): a record is bounded in points."""
-    from .budget import bounded_record
+    from ..scenario.budget import bounded_record
 
     r, z = bounded_record(*state.outline(), state.points)
     return Snapshot(time=state.time, r=r.copy(), z=z.copy(), growth_points=state.points)
@@ -106,8 +106,8 @@ def _time_text(t: float, sc) -> str:
 def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     """Run ``built`` until t_end, a stopping rule, an interrupt or a numerical failure (its
     linear algebra on one BLAS thread: ``processes.one_blas_thread``)."""
-    from .output.recording import FieldRecorder
-    from .processes import one_blas_thread
+    from ..output.recording import FieldRecorder
+    from ..common.processes import one_blas_thread
 
     recorder = FieldRecorder.for_run(built)  # None when [output] fields is empty
     with one_blas_thread():
@@ -177,7 +177,7 @@ class _Ending:
             plugin = getattr(exc, "plugin", None)
         if plugin:
             self.diagnosis["plugin"] = plugin
-        from .budget import BudgetExceeded
+        from ..scenario.budget import BudgetExceeded
 
         if isinstance(exc, BudgetExceeded):
             self.diagnosis["budget"] = True
@@ -311,7 +311,7 @@ def _final(built: BuiltScenario, rec: _Recorder, end: _Ending) -> tuple[Optional
         return final, state.s
     if end.last_good is None:
         return None, state.s
-    from .budget import bounded_record
+    from ..scenario.budget import bounded_record
 
     final, length, t_good = end.last_good
     if not rec.snapshots or rec.snapshots[-1].time < t_good:  # a state is recorded once

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from .core.nonsmooth import YIELD_FRONT
-from .core.scheme import ALGEBRAIC, CAPABILITIES, SPECTRAL, Ladder, Option, Scheme
-from .core.spectral import END_CONDITIONS, SpectralStepper
-from .core.stepper import PaperStepper
+from ..core.nonsmooth import YIELD_FRONT
+from ..core.scheme import ALGEBRAIC, CAPABILITIES, SPECTRAL, Ladder, Option, Scheme
+from ..core.spectral import END_CONDITIONS, SpectralStepper
+from ..core.stepper import PaperStepper
 from .registry import PluginError, Registry
 
 SCHEMES = Registry("scheme")
@@ -206,7 +206,7 @@ def _places_inside(sc, model, state) -> tuple[list, list]:
     zone where the wall grows)."""
     import numpy as np
 
-    from .core.nonsmooth import places as find_places
+    from ..core.nonsmooth import places as find_places
 
     ev = model.evaluate(state.r, state.z, state.time, state.closed, s_grid=state.s)
     found = find_places(model, ev, state.s, state.time, (0.0, sc.stop.t_end))

@@ -43,7 +43,7 @@ def git_commit(root: Optional[Path] = None) -> Optional[dict]:
 
     Read from the ``.git`` folder directly, so no ``git`` program is needed.
     """
-    root = Path(__file__).resolve().parent.parent if root is None else Path(root)
+    root = Path(__file__).resolve().parent.parent.parent if root is None else Path(root)
     git = root / ".git"
     if git.is_file():  # a worktree: "gitdir: PATH"
         try:
@@ -105,7 +105,7 @@ def installation() -> dict:
     """
     import json
 
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parent.parent  # the package's folder
     packaged = here / "_shipped"
     if (packaged / "scenarios").is_dir():
         git, where = None, None
@@ -137,10 +137,10 @@ def provenance(command: Optional[list] = None, dask: bool = False, seed: Optiona
     ``command``: the command line (default: this process's). ``plugins``: the plugin record
     (default: every plugin loaded in this process). ``seed``: a random sweep's seed.
     """
-    from ._version import __version__
+    from .._version import __version__
 
     if plugins is None:
-        from .plugins import provenance as plugin_provenance
+        from .loader import provenance as plugin_provenance
 
         plugins = plugin_provenance()
     record = {

@@ -9,10 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
-from .plugin_failures import PluginFailure, Running, failure
+from ..common.plugin_failures import PluginFailure, Running, failure
 from .registry import Parameter, ParameterError, Registered, Registry, read_parameters, unknown_parameter
-from .errors import ScenarioError
-from .units import nondimensional_note, with_unit
+from ..common.errors import ScenarioError
+from ..common.units import nondimensional_note, with_unit
 
 
 @dataclass
@@ -24,7 +24,7 @@ class Monitor:
     steady state, when there is one), pole_curvature (1/length), tip_speed (length/time), and
     ``state``: the current CellState (read it, do not change it), ``scheme_metrics``: the
     scheme's own work and error figures (Scheme.metrics), and ``units``: the scenario's units (a
-    ``tipcli.units.Units``, for a rule's message: ``tipcli.units.with_unit``; None when not known).
+    ``tipcli.common.units.Units``, for a rule's message: ``tipcli.common.units.with_unit``; None when not known).
     """
 
     time: float
@@ -37,7 +37,7 @@ class Monitor:
     tip_speed: Optional[float] = None
     state: Any = None
     scheme_metrics: dict = field(default_factory=dict)  # the scheme's own (Scheme.metrics)
-    units: Any = None  # the scenario's tipcli.units.Units
+    units: Any = None  # the scenario's tipcli.common.units.Units
 
 
 STOP_RULES = Registry("stopping rule")

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
-from .units import nondimensional_note, with_unit
+from ..common.units import nondimensional_note, with_unit
 
 DISAGREEMENT = 0.05  # relative difference in tip speed or pole curvature that makes a warning
 MIN_SECONDS = 30.0   # wall-clock budget of the check run: at least this, or 3x the main run
@@ -28,7 +28,7 @@ class CrossCheck:
     tip_speed_difference: Optional[float] = None
     pole_curvature_difference: Optional[float] = None
     problem: Optional[str] = None  # why there is no comparison
-    units: Any = None  # the scenario's tipcli.units.Units (for the note)
+    units: Any = None  # the scenario's tipcli.common.units.Units (for the note)
 
     @property
     def disagrees(self) -> bool:
@@ -59,7 +59,7 @@ def _relative(a: float, b: float) -> float:
 def partner(scheme: str) -> tuple[str, int]:
     """The scheme that checks ``scheme`` and the points it runs at: (name, points), as the schemes
     declare them (``cross_check_with``, ``cross_check_points``). ValueError when it has none."""
-    from .schemes import SCHEMES
+    from ..extensions.schemes import SCHEMES
 
     other = SCHEMES[scheme].cross_check_with
     if other is None or other not in SCHEMES:
@@ -73,7 +73,7 @@ def check_overrides(data: dict, scheme: str, other: str) -> None:
     tolerance, step, safety: the check runs at its own) and the requested accuracy; the options
     that say which problem is solved stay (``Option.problem``), refused by ``other`` if it cannot
     solve it."""
-    from .schemes import SCHEMES
+    from ..extensions.schemes import SCHEMES
 
     numerics = data.get("numerics")
     if not isinstance(numerics, dict):
@@ -101,7 +101,7 @@ def cross_check(path, overrides: list[str], scheme: str, result, log: Callable[[
     built = _checking_run(path, overrides, scheme, other, points, t, float(result.wall_seconds), check)
     if built is None:
         return check
-    from .run import simulate
+    from .loop import simulate
 
     check.units = built.scenario.units
     log(f"cross-check: running scheme '{other}' at {points} points to t = {with_unit(t, 'time', check.units)}")
@@ -125,9 +125,9 @@ def _checking_run(path, overrides, scheme: str, other: str, points: int, t: floa
     """The built scenario of the check run (None, with ``check.problem`` set, when it is refused)."""
     from pathlib import Path
 
-    from .scenario import ScenarioError
-    from .scenario.build import build
-    from .scenario.load import apply_overrides, load_scenario_plugins, parse_scenario
+    from ..scenario import ScenarioError
+    from ..scenario.build import build
+    from ..scenario.load import apply_overrides, load_scenario_plugins, parse_scenario
 
     seconds = max(MIN_SECONDS, 3.0 * main_seconds)
     extra = [f'numerics.scheme="{other}"', f"numerics.points={points}", f"stop.t_end={t!r}",
@@ -145,6 +145,6 @@ def _checking_run(path, overrides, scheme: str, other: str, points: int, t: floa
 
 def _raw(path):
     """The scenario file's TOML data (it has been read and checked once already)."""
-    from .scenario.load import _parse_toml
+    from ..scenario.load import _parse_toml
 
     return _parse_toml(path.read_text(encoding="utf-8"))

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import Optional
 
-from .budget import MAX_SECONDS as DEFAULT_MAX_SECONDS  # the one limit of a run without a budget
+from ..scenario.budget import MAX_SECONDS as DEFAULT_MAX_SECONDS  # the one limit of a run without a budget
 PILOT_POINTS = 65            # points of the pilot run that counts an error-controlled scheme's work
 PILOT_SECONDS = 30.0         # the pilot's own wall-clock budget (its counts are scaled up when it stops early)
 PILOT_ABOVE = 129            # below this many points the run costs about what a pilot would: no pilot
@@ -22,10 +22,10 @@ PILOT_ABOVE = 129            # below this many points the run costs about what a
 def _pilot_counters(sc) -> Optional[dict]:
     """The work counters of the scheme on the scenario at PILOT_POINTS points, scaled to t_end
     when the pilot stops early on its budget (None when the pilot fails)."""
-    from .processes import one_blas_thread
-    from .run import simulate
-    from .scenario import ScenarioError, load_scenario
-    from .scenario.build import build
+    from ..common.processes import one_blas_thread
+    from .loop import simulate
+    from ..scenario import ScenarioError, load_scenario
+    from ..scenario.build import build
 
     sets = list(sc.overrides) + [f"numerics.points={PILOT_POINTS}", f"numerics.scheme={sc.numerics.scheme}",
                                  f"numerics.max_seconds={PILOT_SECONDS}"]
@@ -72,7 +72,7 @@ def refusal(sc, cost) -> Optional[str]:
         return None
     if cost.seconds <= DEFAULT_MAX_SECONDS and not cost.beyond:
         return None
-    from .budget import _duration
+    from ..scenario.budget import _duration
 
     why = (f"more than the {_duration(DEFAULT_MAX_SECONDS)} a run may take without a budget"
            if cost.seconds > DEFAULT_MAX_SECONDS else cost.beyond)

@@ -15,7 +15,7 @@ from typing import Optional
 # Resolved paths of plugin files and of the directories (or module files) of plugin packages;
 # tipcli.plugins adds to them as it loads plugins.
 PLUGIN_PATHS: set[str] = set()
-_TIPCLI_DIR = str(Path(__file__).resolve().parent)
+_TIPCLI_DIR = str(Path(__file__).resolve().parent.parent)
 _RUNNING: list[str] = []  # labels of the plugin code running now (innermost last)
 _INTERRUPTED: list = [None, None]  # the KeyboardInterrupt last seen leaving plugin code, and that code's label
 

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Optional
 
-from .core.scheme import ValueSpec
+from ..core.scheme import ValueSpec
 _REQUIRED = object()
 KINDS = ("number", "integer", "string")
 UNIT_KINDS = ("length", "time", "stress", "speed")
@@ -118,7 +118,7 @@ class Parameter(ValueSpec):
                 raise ParameterError(key, f"'{key}' must be one of {', '.join(map(str, self.choices))}, got {value!r}")
             return value
         if isinstance(value, str) and self.unit is not None and physical:
-            from .units import UnitError, convert
+            from ..common.units import UnitError, convert
 
             try:
                 value = convert(value, self.unit)

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .core.model import shaped
-from .plugin_failures import PluginFailure, Running, failure
+from ..core.model import shaped
+from ..common.plugin_failures import PluginFailure, Running, failure
 from .registry import Parameter, ParameterError, Registered, Registry, read_parameters, unknown_parameter
 
 
@@ -265,7 +265,7 @@ class Table(Profile):
 
     def bind(self, base_dir, growth_length: float) -> None:
         """Read the table (relative to ``base_dir``) and scale s by the growth zone length."""
-        from .tables import read_table
+        from ..common.tables import read_table
 
         s, v = read_table(base_dir, self.file, ("s", "value"))
         self.s = s / growth_length
@@ -299,7 +299,7 @@ class Precomputed(Profile):
 
     def values(self, x):
         if self._spline is None:
-            from .core.geometry import even_spline
+            from ..core.geometry import even_spline
 
             self._spline = even_spline(self.x, self.table)
         # Within the table's range: where the table reaches a bound (an extensibility falling to

@@ -17,7 +17,7 @@ from typing import Optional
 
 import numpy as np
 
-from .core.model import NumericalInstability
+from ..core.model import NumericalInstability
 
 MAX_RECORDS = 1e6          # recorded times (output.every) in one run
 MAX_OUTLINE_POINTS = 1e6   # points of the initial outline, growth zone and shank
@@ -72,7 +72,7 @@ def predict_seconds(scheme: str, points: int, steps: Optional[float]) -> Optiona
     default explicit step for a scheme without one."""
     if steps is None:
         return None
-    from .schemes import SCHEMES
+    from ..extensions.schemes import SCHEMES
 
     model = SCHEMES[scheme].cost_model if scheme in SCHEMES else None
     cost = model(int(points), None).seconds if model is not None else _default_step_seconds(int(points))
@@ -283,7 +283,7 @@ def refuse_or_note(sc, work: WorkEstimate, memory_budget: Optional[int]) -> list
 
 def _refuse(sc, work: WorkEstimate, memory_budget: Optional[int]) -> None:
     """Raise ScenarioError, naming the key to change, when the predicted work is absurd."""
-    from .errors import ScenarioError
+    from ..common.errors import ScenarioError
 
     rules = {r.get("rule") for r in sc.stop.rules}
     bounded = bool(rules & {"max-steps", "wall-clock"}) or sc.numerics.max_seconds is not None

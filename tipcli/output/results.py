@@ -116,7 +116,7 @@ def to_dataframe(result, table: str = "history"):
     """``table`` ("history", "profile", "outline": t, index, r, z of every recorded outline, as
     outline.csv, or "fields": t, index, s and the fields over time, as fields.csv) as a pandas
     DataFrame, one column per CSV column; the units are in ``df.attrs["units"]``."""
-    from .output.fields import require
+    from .fields import require
 
     pd = require("pandas")
     data = {"history": result.history, "profile": result.profile}
@@ -140,7 +140,7 @@ def _csv_rows(path: Path) -> tuple[list, list]:
     a CSV file tipcli wrote."""
     import csv
 
-    from .tables import column_name
+    from ..common.tables import column_name
 
     with path.open(newline="", encoding="utf-8") as fh:
         reader = csv.reader(fh)
@@ -170,7 +170,7 @@ def _read_outlines(path: Path) -> list:
 def _read_fields_csv(path: Path) -> dict:
     """fields.csv (one row per time and point) as the fields over time: t (T,), arc_length and
     each field (T, N), a time with fewer points padded with NaN (as the run's own table)."""
-    from .output.recording import stack
+    from .recording import stack
 
     table = _read_csv_table(path)
     names = [k for k in table if k not in ("t", "index", "s")]
@@ -199,7 +199,7 @@ def _growth_points(path: Path) -> dict:
 def figure_data(result):
     """What the run's figures show (tipcli.output.plots.RunFigures): from the run itself, or for a
     result read back from its folder, from the folder's tables and outlines."""
-    from .output.plots import RunFigures, recorded_curvatures, run_figures
+    from .plots import RunFigures, recorded_curvatures, run_figures
 
     if result.built is not None and result.run is not None:
         return run_figures(result.built, result.run)
@@ -236,9 +236,9 @@ def read_run(path) -> dict:
     from ``fields.nc`` where it was written and xarray is installed (the run's own numbers),
     otherwise from the CSV files (10 significant digits). Raises ResultsError for a folder that
     is not a complete run folder of tipcli."""
-    from .output import fields
-    from .output.folders import MARKER, read_marker
-    from .units import Units
+    from . import fields
+    from .folders import MARKER, read_marker
+    from ..common.units import Units
 
     folder = Path(path)
     if not folder.is_dir():
@@ -280,7 +280,7 @@ def make_movie(source, out=None) -> Path:
     recorded outline."""
     from types import SimpleNamespace
 
-    from .output.movie import MOVIE_FILE, movie_data, movie_data_of, write_movie
+    from .movie import MOVIE_FILE, movie_data, movie_data_of, write_movie
 
     if isinstance(source, (str, Path)):
         result = SimpleNamespace(**read_run(source), built=None, run=None)

@@ -1,6 +1,7 @@
 """The package's import graph has no cycle: neither between modules nor between packages
-(tipcli.core, tipcli.scenario, tipcli.output, ...), counting imports inside functions too. Small
-shared modules (units, tables, errors, outlines, _version, processes) sit at the bottom."""
+(tipcli.core, tipcli.scenario, tipcli.output, ...), counting imports inside functions too. Each
+layer is a package (tipcli.common at the bottom: units, tables, errors, outlines, processes);
+only the faces sit at the top of tipcli/."""
 import ast
 
 import pytest
@@ -103,7 +104,8 @@ def test_no_package_imports_another_that_imports_it_back():
 
 def test_the_shared_small_modules_import_nothing_of_the_package_above_them():
     edges = graph()
-    for bottom in ("tipcli.common.units", "tipcli.common.tables", "tipcli.common.errors", "tipcli._version", "tipcli.common.processes"):
+    for bottom in ("tipcli.common.units", "tipcli.common.tables", "tipcli.common.errors", "tipcli._version",
+                   "tipcli.common.processes", "tipcli.common"):
         assert edges[bottom] == set(), (bottom, edges[bottom])
     assert edges["tipcli.common.outlines"] == {"tipcli.common.tables"}
 
@@ -166,7 +168,8 @@ def test_the_api_finds_every_name_in_one_table():
         assert not set(parameters) & {"set", "open", "input", "type", "id", "range", "zip"}, name
 
 
-# docs/architecture.md's layers, bottom up: a module imports only its own layer and those below.
+# docs/architecture.md's layers, bottom up: a module imports only its own layer and those below. A
+# layer is one or a few packages; the modules at the top of tipcli/ are the faces (and _version).
 LAYERS = [
     ("shared leaves", {"tipcli.common", "tipcli._version"}),
     ("core", {"tipcli.core"}),
@@ -182,7 +185,7 @@ LAYERS = [
 
 
 def rank(module: str) -> int:
-    """The layer of ``module`` (its package's, for a module inside a subpackage)."""
+    """The layer of ``module``: its package's, for a module inside a subpackage."""
     parts = module.split(".")
     for name in (".".join(parts[:2]), module):
         for i, (_, members) in enumerate(LAYERS):
@@ -203,6 +206,15 @@ def test_the_layer_check_finds_an_import_from_above():
     assert rank("tipcli.core.spectral") < rank("tipcli.scenario.build") < rank("tipcli.usecases.run")
     with pytest.raises(KeyError):
         rank("tipcli.somewhere_new")
+
+
+def test_only_the_faces_sit_at_the_top_of_the_package():
+    top = {m for m in _modules() if m.count(".") <= 1 and not (ROOT / f"{m.split('.')[-1]}").is_dir()}
+    faces = dict(LAYERS)["faces"] | {"tipcli._version"}
+    assert top - faces == set(), sorted(top - faces)
+    for layer, members in LAYERS[:-1]:
+        for m in members - {"tipcli._version"}:
+            assert (ROOT / m.split(".")[1] / "__init__.py").is_file(), (layer, m)
 
 
 def test_docs_architecture_md_names_every_layer_and_its_members():

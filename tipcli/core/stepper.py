@@ -143,7 +143,7 @@ class PaperStepper(Scheme):
     cross_check_with = "spectral"  # a scheme that shares nothing with it but the model
     cross_check_points = 21
     ladder = Ladder(points=(11, 21, 41), quick_points=(11, 21))
-    auto_rank = 1  # auto's choice where the spectral scheme converges slowly (tipcli.schemes)
+    auto_rank = 1  # auto's choice where the spectral scheme converges slowly (extensions/schemes.py)
 
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  safety: float = 0.5, dt: Optional[float] = None, unsafe: bool = False, **unused):

@@ -1,15 +1,7 @@
-"""The plugin API: register your own wall-property profiles and stopping rules.
+"""Loading plugins: the code that registers profiles, stopping rules and schemes of its own.
 
-A plugin is ordinary Python that uses the same decorators as tipcli's built-ins::
-
-    from tipcli.plugins import Parameter, Profile, register_profile
-
-    @register_profile("moving-ring")
-    class MovingRing(Profile):
-        \"\"\"A ring of high extensibility that moves from the pole to the flank.\"\"\"
-        parameters = {"scale": Parameter(1.0, positive=True), "speed": Parameter(0.1)}
-        def values(self, x, t):
-            ...
+A plugin uses the decorators and base classes of the registries beside this module; plugin
+authors import them (and ``load_file``, ``provenance`` ...) from the face ``tipcli.plugins``.
 
 Plugins are loaded from three places: installed packages (entry point groups
 ``tipcli.profiles`` and ``tipcli.stopping_rules``), files given with ``--plugin path.py``, and
@@ -36,16 +28,14 @@ from typing import Iterator, Optional
 
 import numpy as np
 
-from ..common.plugin_failures import PLUGIN_PATHS, PluginFailure, Running, display_path, location, what_happened
+from ..common.plugin_failures import PLUGIN_PATHS, Running, display_path, location, what_happened
 from ..core.scheme import Scheme
-from .profiles import PROFILES, Profile, Shape, register_profile
-from .schemes import SCHEMES, register_scheme
-from .registry import Parameter, PluginError
-from .stopping import STOP_RULES, Monitor, StopRule, register_stop_rule
+from .profiles import PROFILES, Profile
+from .schemes import SCHEMES
+from .registry import PluginError
+from .stopping import STOP_RULES, StopRule
 
-__all__ = ["Parameter", "Profile", "Shape", "register_profile", "StopRule", "Monitor", "register_stop_rule",
-           "PluginError", "PluginFailure", "load_installed", "load_file", "catalogue", "provenance",
-           "disabled_reason", "unloaded", "declared_names", "Scheme", "register_scheme"]
+__all__ = ["load_installed", "load_file", "catalogue", "provenance", "disabled_reason", "unloaded", "declared_names"]
 
 DISABLE_VARIABLE = "TIPCLI_DISABLE_PLUGINS"
 ENTRY_POINT_GROUPS = {"tipcli.profiles": PROFILES, "tipcli.stopping_rules": STOP_RULES, "tipcli.schemes": SCHEMES}

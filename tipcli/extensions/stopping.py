@@ -24,7 +24,7 @@ class Monitor:
     steady state, when there is one), pole_curvature (1/length), tip_speed (length/time), and
     ``state``: the current CellState (read it, do not change it), ``scheme_metrics``: the
     scheme's own work and error figures (Scheme.metrics), and ``units``: the scenario's units (a
-    ``tipcli.common.units.Units``, for a rule's message: ``tipcli.common.units.with_unit``; None when not known).
+    ``tipcli.plugins.Units``, for a rule's message: ``tipcli.plugins.with_unit``; None when not known).
     """
 
     time: float

@@ -28,8 +28,8 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .micrographs import (FrameOutline, FrameRecord, FrameRefused, MicrographError, Series, Settings, _tip_speeds,
-                          SettingRefused, add_frame, check_settings, given_tip_direction)
+from .micrographs import (FrameOutline, FrameRecord, FrameRefused, FrameSource, FrameTimes, MicrographError, Series,
+                          Settings, _speed_notes, SettingRefused, add_frame, check_settings, given_tip_direction)
 
 X_NAMES = ("x",)
 Y_NAMES = ("y",)
@@ -442,15 +442,16 @@ def measure_contours(path: Path, settings: Settings, *, interval: Optional[float
         keys, contours, length_unit, times = _table_contours(path, physical)
     contours = _in_pixels(path, contours, length_unit, physical, settings, pixel_size_given, notes)
     check_settings(settings, start=start, interval=interval, units=units)
-    t_of = _contour_times(path, keys, times is not None, start, interval, notes)
+    series_times = FrameTimes(start, interval)
+    t_of = _contour_times(path, keys, times is not None, series_times, notes)
     top = np.max([c.max(axis=0) for c in contours], axis=0)
     shape = (int(math.ceil(top[1])) + 8, int(math.ceil(top[0])) + 8)
-    series = Series(frames=[], settings=settings, start=start, interval=interval, units=units, notes=notes)
+    series = Series(frames=[], settings=settings, times=series_times, units=units, notes=notes)
     for index, (c, t) in enumerate(zip(contours, t_of)):
-        rec = FrameRecord(index=index, file=path, page=index, pages=len(contours), t=t, shape=shape, preview=None,
-                          part="contour")
+        rec = FrameRecord(index=index, source=FrameSource(path, index, len(contours), "contour"), t=t, shape=shape,
+                          preview=None)
         add_frame(series, rec, lambda: measure_contour(c, settings), f"{path.name} contour {index + 1}", on_frame)
-    _tip_speeds(series)
+    _speed_notes(series)
     return series
 
 
@@ -523,18 +524,18 @@ def _in_pixels(path: Path, contours: list, length_unit: Optional[str], physical:
     return [c * per / settings.pixel_size for c in contours]
 
 
-def _contour_times(path: Path, keys, timed: bool, start: float, interval: Optional[float], notes: list) -> list:
-    """Each contour's time: ``start`` plus its time column (``timed``), else ``start`` plus its
-    frame's place times ``interval`` (needed for more than one contour); keys must increase."""
+def _contour_times(path: Path, keys, timed: bool, times: FrameTimes, notes: list) -> list:
+    """Each contour's time: ``times.start`` plus its time column (``timed``), else the time of
+    its frame's place (``times.interval``, needed for more than one contour); keys must increase."""
     if not timed:
-        if len(keys) > 1 and interval is None:
+        if len(keys) > 1 and times.interval is None:
             raise MicrographError(f"{path}: the file holds {len(keys)} contours: give the time between frames with "
                                   "--interval (or a time column, e.g. 't [s]')")
         if len(keys) > 1 and np.any(np.diff(keys) <= 0):
             raise MicrographError(f"{path}: the frames are not in increasing order")
-        return [float(f"{start + (k - keys[0]) * (interval or 0.0):.12g}") for k in keys]
-    if interval is not None:
+        return [times.at(k - keys[0]) for k in keys]
+    if times.interval is not None:
         notes.append("--interval is not used: the file gives each contour's time")
     if len(keys) > 1 and np.any(np.diff(keys) <= 0):
         raise MicrographError(f"{path}: the times are not in increasing order")
-    return [float(f"{start + k:.12g}") for k in keys]
+    return [float(f"{times.start + k:.12g}") for k in keys]

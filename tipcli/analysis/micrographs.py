@@ -1179,38 +1179,80 @@ def _outward_normal(b: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarra
 # ----------------------------------------------------------------------------- the series
 
 
+@dataclass(frozen=True)
+class FrameSource:
+    """Where a frame came from: its file, and which of the file's ``pages`` frames it is
+    (``page``, from 0; ``part`` says what one of several is: a page of a stack, a contour of a
+    table)."""
+
+    file: Path
+    page: int = 0
+    pages: int = 1
+    part: str = "page"
+
+    @property
+    def label(self) -> str:
+        """The file's name, with the frame's place in it when the file holds several."""
+        return self.file.name + (f" {self.part} {self.page + 1}" if self.pages > 1 else "")
+
+
+@dataclass(frozen=True)
+class FrameTimes:
+    """When the frames were taken: the first one at ``start``, the others ``interval`` apart
+    (None: a single frame, or times a contour file gives)."""
+
+    start: float = 0.0
+    interval: Optional[float] = None
+
+    def at(self, place: float) -> float:
+        """The time of the frame ``place`` intervals after the first, rounded to 12 digits
+        (0.15, not 0.15000000000000002)."""
+        return float(f"{self.start + place * (self.interval or 0.0):.12g}")
+
+
 @dataclass
 class FrameRecord:
     """One frame of the series: where it came from, its time, and its outline or the reason
     it was refused."""
 
     index: int
-    file: Path
-    page: int
-    pages: int
+    source: FrameSource
     t: float
     outline: Optional[FrameOutline] = None
     refused: Optional[str] = None
     shape: tuple = ()
     preview: Optional[np.ndarray] = None  # 8-bit, at most PREVIEW px on its longer side: for the overlay
-    part: str = "page"  # what one of several frames of a file is: a page of a stack, a contour of a table
 
     @property
     def label(self) -> str:
-        return self.file.name + (f" {self.part} {self.page + 1}" if self.pages > 1 else "")
+        return self.source.label
 
 
 @dataclass
 class Series:
-    """The measured series: frames, settings, tip speeds (t, speed) and notes."""
+    """The measured series: frames, settings, the frames' times and notes; its tip speeds follow
+    from the measured frames (``speeds``)."""
 
     frames: list
     settings: Settings
-    start: float
-    interval: Optional[float]
+    times: FrameTimes
     units: str
-    speeds: list = field(default_factory=list)
     notes: list = field(default_factory=list)
+
+    @property
+    def speeds(self) -> list:
+        """Tip speeds (t, speed) between consecutive measured frames: the pole's advance along
+        the series' mean direction; none for fewer than two, or for frames of different sizes
+        (their poles are not in one frame)."""
+        done = self.measured
+        if len(done) < 2 or len({f.shape for f in done}) > 1:
+            return []
+        mean, px, out = _mean_direction(done), self.settings.pixel_size, []
+        for a, b in zip(done[:-1], done[1:]):
+            dt = b.t - a.t
+            advance = float((b.outline.pole - a.outline.pole) @ mean) * px
+            out.append((0.5 * (a.t + b.t), advance / dt))
+        return out
 
     @property
     def measured(self) -> list:
@@ -1233,17 +1275,16 @@ def measure_series(paths: Sequence[Path], settings: Settings, *, interval: Optio
     """
     check_settings(settings, start=start, interval=interval, units=units)
     files, notes = image_files(paths)
-    series = Series(frames=[], settings=settings, start=start, interval=interval, units=units, notes=notes)
+    times = FrameTimes(start, interval)
+    series = Series(frames=[], settings=settings, times=times, units=units, notes=notes)
     for k, fr in enumerate(iter_frames(files)):
         if k == 1 and interval is None:
             raise MicrographError("the series holds more than one frame: give the time between them with "
                                   "--interval")
-        t = float(f"{start + k * (interval or 0.0):.12g}")  # 0.15, not 0.15000000000000002
-        rec = FrameRecord(index=k, file=fr.file, page=fr.page, pages=fr.pages, t=t, shape=fr.pixels.shape,
-                          preview=_preview(fr.pixels))
-        where = f"{fr.file.name}" + (f" page {fr.page + 1}" if fr.pages > 1 else "")
-        add_frame(series, rec, lambda: measure_frame(fr.pixels, settings), where, on_frame)
-    _tip_speeds(series)
+        rec = FrameRecord(index=k, source=FrameSource(fr.file, fr.page, fr.pages), t=times.at(k),
+                          shape=fr.pixels.shape, preview=_preview(fr.pixels))
+        add_frame(series, rec, lambda: measure_frame(fr.pixels, settings), rec.label, on_frame)
+    _speed_notes(series)
     return series
 
 
@@ -1312,28 +1353,25 @@ def _preview(pixels: np.ndarray) -> np.ndarray:
     return np.clip(255.0 * (small - lo) / max(hi - lo, 1e-300), 0, 255).astype(np.uint8)
 
 
-def _tip_speeds(series: Series) -> None:
-    """Tip speeds between consecutive measured frames (the pole's advance along the mean axis),
-    and a note when the tips point different ways."""
+def _mean_direction(done: list) -> np.ndarray:
+    """The unit mean of the measured frames' tip directions."""
+    mean = np.sum([f.outline.direction for f in done], axis=0)
+    return mean / max(np.linalg.norm(mean), 1e-300)
+
+
+def _speed_notes(series: Series) -> None:
+    """The series' notes on its tip speeds: tips that point different ways, frames of different
+    sizes (no speeds then)."""
     done = series.measured
     if not done:
         return
-    mean = np.sum([f.outline.direction for f in done], axis=0)
-    mean = mean / max(np.linalg.norm(mean), 1e-300)
+    mean = _mean_direction(done)
     turned = [f for f in done if f.outline.direction @ mean < math.cos(math.radians(20))]
     if turned:
         series.notes.append("the axis of " + ", ".join(f.label for f in turned[:5]) + " turns more than 20 deg "
                             "from the series' mean direction (the tip speeds are along the mean direction)")
-    if len(done) < 2:
-        return
-    if len({f.shape for f in done}) > 1:
+    if len(done) >= 2 and len({f.shape for f in done}) > 1:
         series.notes.append("the frames differ in size: no tip speeds are written (the poles are not in one frame)")
-        return
-    px = series.settings.pixel_size
-    for a, b in zip(done[:-1], done[1:]):
-        dt = b.t - a.t
-        advance = float((b.outline.pole - a.outline.pole) @ mean) * px
-        series.speeds.append((0.5 * (a.t + b.t), advance / dt))
 
 
 def asymmetry_notes(series: Series) -> list[str]:
@@ -1365,11 +1403,11 @@ def frame_rows(series: Series) -> list:
     for f in series.frames:
         o = f.outline
         if o is None:
-            rows.append((f.index + 1, str(f.file), f.page + 1, f.t, "refused", f.refused) + (None,) * 12)
+            rows.append((f.index + 1, str(f.source.file), f.source.page + 1, f.t, "refused", f.refused) + (None,) * 12)
             continue
         angle = math.degrees(math.atan2(-o.direction[1], o.direction[0]))  # counter-clockwise from +x, y up
-        rows.append((f.index + 1, str(f.file), f.page + 1, f.t, "measured", "", len(o.r), o.pole[0], o.pole[1],
-                     angle, o.radius * px, -o.z[-1] * px, o.asymmetry_rms * px, o.asymmetry_max * px,
+        rows.append((f.index + 1, str(f.source.file), f.source.page + 1, f.t, "measured", "", len(o.r), o.pole[0],
+                     o.pole[1], angle, o.radius * px, -o.z[-1] * px, o.asymmetry_rms * px, o.asymmetry_max * px,
                      o.ridge_width, o.tip_rule, o.contrast, o.contrast_reason))
     return rows
 
@@ -1384,7 +1422,7 @@ def summary(series: Series, provenance: dict) -> dict:
     return {
         "kind": "outline",
         "units": series.units,
-        "pixel_size": s.pixel_size, "interval": series.interval, "start": series.start,
+        "pixel_size": s.pixel_size, "interval": series.times.interval, "start": series.times.start,
         "settings": {"spacing_px": s.spacing, "tip": s.tip, "invert": s.invert, "contrast": s.contrast,
                      "depth": s.depth,
                      "segment_smoothing_px": SEGMENT_SMOOTHING, "ridge_smoothing_px": RIDGE_SMOOTHING,

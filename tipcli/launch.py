@@ -17,7 +17,7 @@ import sys
 
 from .errors import EXIT_INTERRUPTED
 from .output.figure_process import FigureSink, available
-from .processes import one_blas_thread_unless_set
+from .common.processes import one_blas_thread_unless_set
 
 HELP_FLAGS = ("-h", "--help")
 

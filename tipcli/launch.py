@@ -15,9 +15,9 @@ from __future__ import annotations
 import signal
 import sys
 
-from .errors import EXIT_INTERRUPTED
-from .output.figure_process import FigureSink, available
+from .common.errors import EXIT_INTERRUPTED
 from .common.processes import one_blas_thread_unless_set
+from .output.figure_process import FigureSink, available
 
 HELP_FLAGS = ("-h", "--help")
 

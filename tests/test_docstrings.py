@@ -126,7 +126,7 @@ def _checked() -> dict[str, object]:
                     out[f"{name}.{attr}"] = value
     for name in tipcli.plugins.__all__:
         obj = getattr(tipcli.plugins, name)
-        if inspect.isfunction(obj) and obj.__module__ == "tipcli.extensions.loader":
+        if inspect.isfunction(obj):  # wherever it is defined: the plugin face is what plugin authors read
             out[f"plugins.{name}"] = obj
     return out
 
@@ -137,7 +137,8 @@ CHECKED = _checked()
 def test_the_names_checked_are_the_api():
     # the main entry points, a class and its methods, the plugin API: none of them slips out of the check
     for name in ("load", "simulate", "steady", "fit", "parameter_sweep", "open_run", "movie", "Result",
-                 "Result.write", "SteadyResult", "Messages", "plugins.load_file", "plugins.unloaded"):
+                 "Result.write", "SteadyResult", "Messages", "plugins.load_file", "plugins.unloaded", "plugins.register_profile",
+                 "plugins.register_stop_rule", "plugins.register_scheme", "plugins.with_unit"):
         assert name in CHECKED, name
     assert len(CHECKED) >= 35
 

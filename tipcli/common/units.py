@@ -88,9 +88,26 @@ def unit_of(kind: str, units: Mapping) -> str:
 
 
 def with_unit(value: float, kind: str, units: Mapping | None, spec: str = "g") -> str:
-    """A number for a message with its unit beside it ("7.2 um/min", "0.3 MPa"); a number of a
-    nondimensional scenario (or where ``units`` is None) alone: say so once in the message
-    (``nondimensional_note``)."""
+    """A number for a message with its unit beside it ("7.2 um/min", "0.3 MPa").
+
+    Parameters
+    ----------
+    value : float
+        The number, in the scenario's units.
+    kind : str
+        What it measures: a base kind ("length", "stress", "time"), "speed", or one of
+        ``DERIVED`` ("rate", "curvature", "extensibility", "length^3").
+    units : Mapping or None
+        The scenario's units (``Scenario.units``); None or a nondimensional scenario's give the
+        number alone: say so once in the message (``nondimensional_note``).
+    spec : str
+        The format specification of the number (``format(value, spec)``).
+
+    Returns
+    -------
+    str
+        The number and, where it has one, its unit.
+    """
     text = format(value, spec)
     unit = "1" if units is None else unit_of(kind, units)
     return text if unit == "1" else f"{text} {unit}"

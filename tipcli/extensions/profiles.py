@@ -31,7 +31,19 @@ PROFILES = Registry("profile")
 
 
 def register_profile(name: str):
-    """Class decorator: make a profile available under ``name`` in scenarios."""
+    """Class decorator: make a profile available under ``name`` in scenarios.
+
+    Parameters
+    ----------
+    name : str
+        The name a scenario gives as ``profile = "name"`` (unique among the profiles).
+
+    Returns
+    -------
+    Callable[[type], type]
+        The decorator: it registers a ``Profile`` subclass under ``name`` (setting its
+        ``profile_name``) and returns the class unchanged otherwise.
+    """
     return PROFILES.register(name, "profile_name")
 
 

@@ -22,8 +22,19 @@ SCHEMES = Registry("scheme")
 def register_scheme(name: str, **declared):
     """Class decorator: register a ``Scheme`` subclass under ``name`` (sets ``cls.name``).
 
-    ``declared`` gives capabilities (``core.scheme.CAPABILITIES``) for a class that does not
-    declare them itself; they are checked (PluginError for a malformed declaration)."""
+    Parameters
+    ----------
+    name : str
+        The name a scenario gives as ``[numerics] scheme = "name"``.
+    **declared
+        Capabilities (``core.scheme.CAPABILITIES``) for a class that does not declare them
+        itself; they are checked (PluginError for a malformed declaration).
+
+    Returns
+    -------
+    Callable[[type], type]
+        The decorator: it registers the class and returns it.
+    """
     unknown = sorted(set(declared) - set(CAPABILITIES))
     if unknown:
         raise TypeError(f"register_scheme('{name}'): unknown capabilities {', '.join(unknown)} "

@@ -44,7 +44,19 @@ STOP_RULES = Registry("stopping rule")
 
 
 def register_stop_rule(name: str):
-    """Class decorator: make a stopping rule available under ``name``."""
+    """Class decorator: make a stopping rule available under ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The name a scenario gives as ``rule = "name"`` in ``[stop] rules`` (unique among the rules).
+
+    Returns
+    -------
+    Callable[[type], type]
+        The decorator: it registers a ``StopRule`` subclass under ``name`` (setting its
+        ``rule_name``) and returns the class unchanged otherwise.
+    """
     return STOP_RULES.register(name, "rule_name")
 
 

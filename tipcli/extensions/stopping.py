@@ -49,13 +49,12 @@ def register_stop_rule(name: str):
     Parameters
     ----------
     name : str
-        The name a scenario gives as ``rule = "name"`` in ``[stop] rules`` (unique among the rules).
+        How ``[stop] rules`` names it: ``{ rule = "name", ... }``.
 
     Returns
     -------
     Callable[[type], type]
-        The decorator: it registers a ``StopRule`` subclass under ``name`` (setting its
-        ``rule_name``) and returns the class unchanged otherwise.
+        Registers the ``StopRule`` subclass it decorates (its ``rule_name`` set to ``name``).
     """
     return STOP_RULES.register(name, "rule_name")
 

@@ -148,20 +148,52 @@ def reconcile(tasks: list, records: dict) -> None:
             records[t.member.id] = empty_record("interrupted", "not finished: the sweep was interrupted")
 
 
-def _import_for_gallery() -> None:
-    """Import matplotlib for gallery.png in a background thread while the members run (the workers
-    are up: nothing forks from this process any more), rather than after them."""
-    import threading
+class _GalleryInBackground:
+    """gallery.png prepared in a thread while the members run (matplotlib's import, the figure,
+    its axes and ticks) and drawn member by member as they finish (``report.Gallery``), so that
+    after the last member only its lines, the scales and the file are left. The workers are up
+    when it starts: nothing forks from this process any more."""
 
-    def load() -> None:
+    def __init__(self, members: list, keys: list, members_dir: Path, title: str, records: dict):
+        import queue
+        import threading
+
+        from .report import Gallery
+
+        self.gallery = Gallery(members, keys, members_dir, title)
+        self.inbox: "queue.Queue" = queue.Queue()
+        self.failure: Optional[BaseException] = None
+        for member_id, record in records.items():  # known before the run: resumed, or not loaded
+            self.add(member_id, record)
+        self.thread = threading.Thread(target=self._work, name="tipcli-gallery", daemon=True)
+        self.thread.start()
+
+    def _work(self) -> None:
         try:
-            from ..output.plots import _plt
+            self.gallery.prepare(warm_up=True)
+            while (item := self.inbox.get()) is not None:
+                self.gallery.add(*item)
+        except Exception as exc:  # said when the gallery is written
+            self.failure = exc
 
-            _plt()
-        except Exception:  # the gallery reports its own failure when it is drawn
-            pass
+    def add(self, member_id: str, record: dict) -> None:
+        """A member finished: draw it when the thread gets to it."""
+        self.inbox.put((member_id, dict(record)))
 
-    threading.Thread(target=load, name="tipcli-gallery-import", daemon=True).start()
+    def stop(self, wait: bool = True) -> None:
+        """No more members: the thread ends once it has drawn those it was given (``wait``: for
+        it; an interrupted sweep leaves it, a daemon, to end with the process)."""
+        self.inbox.put(None)
+        if wait:
+            self.thread.join()
+
+    def finish(self, path: Path, records: dict) -> Optional[Path]:
+        """Wait for the thread, then write ``path`` (``Gallery.finish``); a failure in the thread
+        is raised here."""
+        self.stop()
+        if self.failure is not None:
+            raise self.failure
+        return self.gallery.finish(path, records)
 
 
 def _load_plugin_files(files: list) -> list[str]:
@@ -241,7 +273,7 @@ def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins,
         interrupted, run_seconds, run_cpu = _run_members(opts, base, tasks, tally, plugins, record)
         reconcile(tasks, records)
         tally.save(force=True)
-        bad = _report(opts, out_dir, members, records, keys, tasks, base, interrupted)
+        bad = _report(opts, out_dir, members, records, keys, tasks, base, interrupted, tally.gallery)
         folder.mark_written("interrupted" if interrupted else ("failed" if bad else "completed"))
     code = EXIT_INTERRUPTED if interrupted else (EXIT_FAILED if bad else EXIT_OK)
     return SweepOutcome(out_dir=out_dir, members=members, records=records, skipped=skipped, exit_code=code,
@@ -291,6 +323,7 @@ class _Tally:
         self.path, self.members, self.records, self.keys, self.base = path, members, records, keys, base
         self.counts, self.display = counts, display
         self.last_write = 0.0
+        self.gallery: Optional[_GalleryInBackground] = None  # told of each member as it finishes
 
     def save(self, force: bool = False) -> None:
         from ..output.columns import sweep_units
@@ -313,6 +346,8 @@ class _Tally:
         else:
             counts.failed += 1
         self.display.member_done(counts, member, record)
+        if self.gallery is not None:
+            self.gallery.add(member.id, record)
         self.save()
 
     def on_tick(self, running: int) -> None:
@@ -339,7 +374,8 @@ def _run_members(opts: SweepOptions, base, tasks: list, tally: _Tally, plugins: 
         start = counts.started = time.perf_counter()  # the members phase starts once the pool is up
         cpu_start = time.process_time()
         if opts.gallery:
-            _import_for_gallery()
+            tally.gallery = _GalleryInBackground(tally.members, tally.keys, tasks[0].out_dir.parent, base.name,
+                                                 tally.records)
         display.start(counts, base.name, pool.description)
         try:
             run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, figures, opts.fail_fast,
@@ -355,9 +391,9 @@ def _run_members(opts: SweepOptions, base, tasks: list, tally: _Tally, plugins: 
 
 
 def _report(opts: SweepOptions, out_dir: Path, members: list, records: dict, keys: list, tasks: list, base,
-            interrupted: bool) -> int:
-    """The table of members, gallery.png (unless interrupted) and the closing lines; returns how
-    many members are not ok."""
+            interrupted: bool, gallery: Optional[_GalleryInBackground] = None) -> int:
+    """The table of members, gallery.png (unless interrupted; ``gallery``: the one drawn while the
+    members ran, else drawn now) and the closing lines; returns how many members are not ok."""
     from ..output.columns import sweep_units
     from .report import print_table, write_gallery
 
@@ -365,9 +401,14 @@ def _report(opts: SweepOptions, out_dir: Path, members: list, records: dict, key
         left = sum(1 for t in tasks if records[t.member.id]["status"] not in OK_STATUSES)
         _say(f"interrupted: {len(tasks) - left} of {len(tasks)} members finished; {left} to run with --resume")
     print_table(members, records, keys, units=sweep_units(base))  # the metrics' units in the headers
+    if gallery is not None and interrupted:
+        gallery.stop(wait=False)
     if opts.gallery and not interrupted:
         try:
-            write_gallery(out_dir / "gallery.png", members, records, keys, out_dir / "members", base.name)
+            if gallery is not None:
+                gallery.finish(out_dir / "gallery.png", records)
+            else:
+                write_gallery(out_dir / "gallery.png", members, records, keys, out_dir / "members", base.name)
         except Exception as exc:  # a figure problem must not hide the results
             _say(f"warning: gallery.png not written: {type(exc).__name__}: {exc}")
     bad = sum(1 for r in records.values() if r["status"] not in OK_STATUSES)

@@ -216,47 +216,136 @@ def write_gallery(path: Path, members, records: dict, keys: list[str], members_d
     """gallery.png: each member's final tip outline (both flanks, equal axes, tips aligned at z = 0)
     in one row and its curvature profiles kappa_s(s), kappa_theta(s) below, labelled by parameter.
 
-    Sweeps of more than 48 members show 48 of them, evenly spaced in sweep order.
+    Sweeps of more than 48 members show 48 of them, evenly spaced in sweep order. The same picture
+    as a ``Gallery`` drawn as the members finish.
     """
-    from ..output.plots import _plt, literal
+    gallery = Gallery(members, keys, members_dir, title)
+    gallery.prepare()
+    return gallery.finish(path, records)
 
-    shown, note = _gallery_shown(members)
-    data = []
-    for m in shown:
-        d = members_dir / m.id
-        data.append((m, records.get(m.id) or {"status": "pending"}, _final_outline(d / "outline.csv"),
-                     _profile(d / "profile.csv")))
-    extent = _gallery_extent(data)
-    if extent is None:
-        return None
-    radius, depth, profiles = extent
-    unit = _length_unit(members_dir, shown)
-    plt = _plt()
-    fig, inner, ncols = _gallery_figure(plt, len(shown), len(keys), radius, depth)
-    names = short_names(keys)
-    shape_axes, curve_axes = [], []
-    for i, (m, rec, outline, prof) in enumerate(data):
-        b, c = divmod(i, ncols)
-        ax = fig.add_subplot(inner[b][0, c], sharex=shape_axes[0] if shape_axes else None,
-                             sharey=shape_axes[0] if shape_axes else None)
-        axk = fig.add_subplot(inner[b][1, c], sharex=curve_axes[0] if curve_axes else None,
-                              sharey=curve_axes[0] if curve_axes else None)
-        shape_axes.append(ax)
-        curve_axes.append(axk)
-        ok = rec.get("status") in OK_STATUSES
+
+class Gallery:
+    """gallery.png drawn a piece at a time: ``prepare`` (the figure, its axes, ticks and titles,
+    and what matplotlib loads on its first text: nothing of the members' results), ``add`` as
+    each member finishes (its outline and profiles read and drawn into its axes), ``finish``
+    (the members not added yet, the shared axes' scales, the layout, the file).
+
+    A sweep prepares it and adds its members in a thread while the members run, so that after
+    the last one only that member's lines, the scales and the saving are left. Whatever order the
+    members are added in, the picture is the one ``write_gallery`` draws.
+    """
+
+    def __init__(self, members, keys: list[str], members_dir: Path, title: str):
+        self.shown, self.note = _gallery_shown(members)
+        self.keys, self.members_dir, self.title = list(keys), Path(members_dir), title
+        self.fig = None
+        self.axes: dict = {}    # member id -> (outline axes, curvature axes, first column)
+        self.data: dict = {}    # member id -> (member, record, outline, profile) as drawn
+        self.ncols = 0
+
+    def prepare(self, warm_up: bool = False) -> None:
+        """The figure and each shown member's axes, titles and ticks (sized for now: ``finish``
+        lays them out for the outlines' extent); ``warm_up``: a small legend drawn too, for what
+        matplotlib loads on its first text (``_warm_up_text``)."""
+        from ..output.plots import TITLE, _figure, _ticks, literal
+
+        count = len(self.shown)
+        fig = self.fig = _figure()
+        inner, self.ncols = _gallery_grid(fig, count, len(self.keys), 1.0, 1.0)
+        names = short_names(self.keys)
+        first = None
+        for i, m in enumerate(self.shown):
+            b, c = divmod(i, self.ncols)
+            ax = fig.add_subplot(inner[b][0, c], sharex=first[0] if first else None,
+                                 sharey=first[0] if first else None)
+            axk = fig.add_subplot(inner[b][1, c], sharex=first[1] if first else None,
+                                  sharey=first[1] if first else None)
+            first = first or (ax, axk)
+            ax.set_title(literal("\n".join(f"{names[k]} = {format_value(m.parameters.get(k))}" for k in self.keys)),
+                         fontsize=7.5, **TITLE)
+            ax.text(0.03, 0.97, m.id[:8], transform=ax.transAxes, fontsize=5.5, color="0.5", family="monospace",
+                    va="top")
+            ax.set_aspect("equal", adjustable="box")
+            axk.axhline(0, color="0.85", lw=0.6)
+            for a in (ax, axk):
+                a.tick_params(labelsize=6.5)
+                _ticks(a.xaxis)
+                _ticks(a.yaxis)
+            self.axes[m.id] = (ax, axk, c == 0)
+        if warm_up:
+            _warm_up_text()
+
+    def add(self, member_id: str, record: dict) -> None:
+        """Draw a finished member (one not shown is ignored; one added already is left)."""
+        if member_id in self.data or member_id not in self.axes:
+            return
+        m = next(m for m in self.shown if m.id == member_id)
+        d = self.members_dir / member_id
+        outline, prof = _final_outline(d / "outline.csv"), _profile(d / "profile.csv")
+        self.data[member_id] = (m, dict(record), outline, prof)
+        ax, axk, _ = self.axes[member_id]
+        ok = record.get("status") in OK_STATUSES
         color = "C0" if ok else "crimson"
-        ax.set_title(literal("\n".join(f"{names[k]} = {format_value(m.parameters.get(k))}" for k in keys)),
-                     fontsize=7.5)
-        _draw_member_outline(ax, m, rec, outline, color, ok)
+        _draw_member_outline(ax, record, outline, color, ok)
         _draw_member_curvature(axk, prof, color)
-        _label_member_axes(ax, axk, unit, first_column=c == 0)
-    shape_axes[0].set_xlim(-1.15 * radius, 1.15 * radius)
-    shape_axes[0].set_ylim(-(depth + 0.6 * radius), 0.15 * radius)
-    _scale_curvature_axes(curve_axes[0], profiles)
-    fig.suptitle(f"{literal(title)}: final tips and their curvature{note}", fontsize=10)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+
+    def finish(self, path: Path, records: dict) -> Optional[Path]:
+        """Add the members not added yet and write ``path``; None (nothing written) when no member
+        has an outline. A member whose record changed since it was drawn is drawn again, with the
+        whole gallery."""
+        if any(m.id in self.data and self.data[m.id][1].get("status") != (records.get(m.id) or {}).get("status")
+               for m in self.shown):
+            return write_gallery(path, self.shown, records, self.keys, self.members_dir, self.title)
+        for m in self.shown:
+            self.add(m.id, records.get(m.id) or {"status": "pending"})
+        data = [self.data[m.id] for m in self.shown]
+        extent = _gallery_extent(data)
+        if extent is None:
+            return None
+        from ..output.plots import PNG, _close, literal
+
+        radius, depth, profiles = extent
+        fig = self.fig
+        inner, _ = _gallery_grid(fig, len(self.shown), len(self.keys), radius, depth)
+        unit = _length_unit(self.members_dir, self.shown)
+        for i, m in enumerate(self.shown):
+            ax, axk, first_column = self.axes[m.id]
+            b, c = divmod(i, self.ncols)
+            ax.set_subplotspec(inner[b][0, c])
+            axk.set_subplotspec(inner[b][1, c])
+            _label_member_axes(ax, axk, unit, first_column)
+        ax0, axk0, _ = self.axes[self.shown[0].id]
+        ax0.set_xlim(-1.15 * radius, 1.15 * radius)
+        ax0.set_ylim(-(depth + 0.6 * radius), 0.15 * radius)
+        _scale_curvature_axes(axk0, profiles)
+        fig.suptitle(f"{literal(self.title)}: final tips and their curvature{self.note}", fontsize=10)
+        try:
+            fig.savefig(path, **PNG)
+        finally:
+            _close(fig)
+            self.fig = None
+        return path
+
+
+def _warm_up_text() -> None:
+    """Draw the gallery's legend once on a small canvas of its resolution: matplotlib builds its
+    mathtext parser and loads the fonts on the first text it draws, which then costs no time when
+    the gallery is saved."""
+    from ..output.plots import PNG, _figure, _close
+
+    fig = _figure(figsize=(1.0, 1.0), dpi=PNG["dpi"])
+    ax = fig.add_subplot()
+    ax.plot([0, 1], [0, 1], label=r"$\kappa_s$")
+    ax.plot([0, 1], [1, 0], label=r"$\kappa_\theta$")
+    ax.legend(frameon=False, fontsize=6)
+    ax.set_title("0.5", fontsize=7.5)
+    ax.text(0, 0, "0", fontsize=5.5, family="monospace")
+    ax.tick_params(labelsize=6.5)
+    fig.suptitle("x", fontsize=10)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).draw()
+    _close(fig)
 
 
 def _gallery_shown(members) -> tuple[list, str]:
@@ -285,10 +374,10 @@ def _gallery_extent(data: list) -> Optional[tuple]:
     return radius, depth, profiles
 
 
-def _gallery_figure(plt, count: int, label_lines: int, radius: float, depth: float) -> tuple:
-    """The gallery's figure and grid: blocks of up to GALLERY_COLUMNS members, each block an
-    outline row (its height from the outlines' depth over their width) above a curvature row;
-    returns (figure, the blocks' 2 x ncols grids, ncols)."""
+def _gallery_grid(fig, count: int, label_lines: int, radius: float, depth: float) -> tuple:
+    """Size ``fig`` for the gallery and return its grid: blocks of up to GALLERY_COLUMNS members,
+    each block an outline row (its height from the outlines' depth over their width) above a
+    curvature row; returns (the blocks' 2 x ncols grids, ncols)."""
     ncols = min(count, GALLERY_COLUMNS)
     blocks = math.ceil(count / ncols)
     label_lines = max(1, label_lines)
@@ -298,7 +387,7 @@ def _gallery_figure(plt, count: int, label_lines: int, radius: float, depth: flo
     h_gap = 0.25 + 0.16 * label_lines  # room for the titles (in) above each outline row
     fig_h = blocks * (h_shape + h_curve + h_gap + 0.45) + 0.5
     fig_w = col_w * ncols + 0.8
-    fig = plt.figure(figsize=(fig_w, fig_h))
+    fig.set_size_inches(fig_w, fig_h)
     # Margins in inches (room for the axis labels and ticks): the figure is saved as laid out, not
     # measured for a tight box, which would draw it twice.
     outer = fig.add_gridspec(blocks, 1, hspace=(h_gap + 0.2) / (h_shape + h_curve),
@@ -306,12 +395,12 @@ def _gallery_figure(plt, count: int, label_lines: int, radius: float, depth: flo
                              left=0.75 / fig_w, right=1 - 0.12 / fig_w)
     inner = [outer[b].subgridspec(2, ncols, height_ratios=[h_shape, h_curve], wspace=0.12,
                                   hspace=0.45 / ((h_shape + h_curve) / 2)) for b in range(blocks)]
-    return fig, inner, ncols
+    return inner, ncols
 
 
-def _draw_member_outline(ax, member, rec: dict, outline, color: str, ok: bool) -> None:
+def _draw_member_outline(ax, rec: dict, outline, color: str, ok: bool) -> None:
     """One member's final outline (growth zone in ``color``, shank grey, both flanks, the tip at
-    z = 0), its status over it when it did not finish and its id in the corner."""
+    z = 0) and its status over it when it did not finish."""
     if outline is not None:
         r, z, n = outline
         z0 = z[0]
@@ -323,10 +412,6 @@ def _draw_member_outline(ax, member, rec: dict, outline, color: str, ok: bool) -
     if not ok:
         ax.text(0.5, 0.45, rec.get("status", "?"), transform=ax.transAxes, ha="center", va="center",
                 color="crimson", fontsize=9, fontweight="bold")
-    ax.text(0.03, 0.97, member.id[:8], transform=ax.transAxes, fontsize=5.5, color="0.5", family="monospace",
-            va="top")
-    ax.set_aspect("equal", adjustable="box")
-    ax.tick_params(labelsize=6.5)
 
 
 def _draw_member_curvature(axk, prof, color: str) -> None:
@@ -334,8 +419,6 @@ def _draw_member_curvature(axk, prof, color: str) -> None:
     if prof is not None:
         axk.plot(prof["s"], prof["kappa_s"], color=color, lw=1.4, label=r"$\kappa_s$")
         axk.plot(prof["s"], prof["kappa_theta"], color="0.35", lw=1.0, ls="--", label=r"$\kappa_\theta$")
-    axk.axhline(0, color="0.85", lw=0.6)
-    axk.tick_params(labelsize=6.5)
 
 
 def _label_member_axes(ax, axk, unit: str, first_column: bool) -> None:

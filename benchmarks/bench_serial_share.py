@@ -1,17 +1,22 @@
 """The serial share of a sweep: what of `tipcli sweep scenarios/sweeps/fig8-sweep.toml` does not
-run in parallel, measured with timestamps inside the command.
+run in parallel, measured with timestamps inside the command, and the command's speed-up.
 
 Usage::
 
     python benchmarks/bench_serial_share.py [--rounds 2] [--workers 1 2]
 
 Each round first reads the parallel capacity (2 t_one / t_two of a CPU-bound loop alone and then
-twice at once: 2.0 when a second core is free), then runs the sweep in a fresh process per worker
-count through ``tipcli.parameter_sweep`` (what the command calls). The child process prints its
-imports, the sweep call and the members phase (``SweepOutcome.run_seconds``: from the pool up to
-the last result); the whole is timed from outside. The serial share is (whole - members phase) /
-whole at one worker, and Amdahl's bound for two workers 1 / (f + (1 - f) / 2). Timings are
-wall-clock: the load average is printed beside each.
+twice at once: 2.0 when a second core is free), then, for each worker count, runs the command
+itself (``tipcli sweep SWEEP --workers N``, a fresh process, timed from its start to its end: the
+figure that the speed-up target is about) and the same sweep in a fresh Python process that
+starts as the command does (``launch.sweep_workers_early``, then ``tipcli.parameter_sweep``) and
+prints its imports, the sweep call, the pool's start, the members phase
+(``SweepOutcome.run_seconds``: from the pool up to the last result) and what comes after it (the
+table and gallery.png: ``SweepOutcome.phases``). The serial share is (whole - members phase) /
+whole at one worker, and Amdahl's bound for two workers 1 / (f + (1 - f) / 2). Each round ends
+with the command's ratio of the first worker count's time to each other's. Timings are
+wall-clock: the load average is printed beside each; on a machine shared with other work read
+them with the parallel capacity beside them.
 """
 from __future__ import annotations
 
@@ -36,12 +41,15 @@ start = time.perf_counter()
 
 def main():
     import json, sys
+    from tipcli.launch import sweep_workers_early
+    sweep_workers_early(["sweep"])  # what the command does first
     import tipcli
     sweep = tipcli.parameter_sweep
     imported = time.perf_counter()
     out = sweep(sys.argv[1], workers=int(sys.argv[2]), out=sys.argv[3], overwrite=True, progress="none")
     done = time.perf_counter()
     print(json.dumps({"imports": imported - start, "sweep": done - imported, "members": out.run_seconds,
+                      "pool": out.phases.get("pool start", 0.0), "after": out.phases.get("after the members", 0.0),
                       "exit": out.exit_code}))
 
 
@@ -63,25 +71,53 @@ def one_sweep(workers: int, tmp: Path) -> dict:
     return {"whole": whole, **inside, "load": os.getloadavg()[0]}
 
 
+def tipcli_command() -> list[str]:
+    """The console entry point next to this Python (an installed tipcli), else ``python -c``."""
+    script = Path(sys.executable).with_name("tipcli")
+    if script.exists():
+        return [str(script)]
+    return [sys.executable, "-c", "from tipcli.launch import main; main()"]
+
+
+def one_command(workers: int, tmp: Path) -> float:
+    """The wall time of the whole command ``tipcli sweep SWEEP --workers N``."""
+    start = time.perf_counter()
+    subprocess.run(tipcli_command() + ["sweep", SWEEP, "--workers", str(workers), "--out", str(tmp / f"cmd-{workers}"),
+                                       "--overwrite", "--progress", "none"],
+                   check=True, stdout=subprocess.DEVNULL, cwd=ROOT)
+    return time.perf_counter() - start
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     args = ap.parse_args()
     print(f"tipcli sweep {SWEEP}, {os.cpu_count()} cores")
-    print("| round | parallel capacity | workers | whole (s) | imports (s) | sweep (s) | members phase (s) "
-          "| serial share | Amdahl bound for 2 | load |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| round | parallel capacity | workers | command (s) | load | whole (s) | imports (s) | sweep (s) "
+          "| pool start (s) | members phase (s) | after the members (s) | serial share | Amdahl bound for 2 | load |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    ratios = []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.rounds):
             capacity = parallel_capacity()
+            command = {}
             for w in args.workers:
+                load = os.getloadavg()[0]
+                command[w] = one_command(w, Path(tmp))
                 r = one_sweep(w, Path(tmp))
                 share = (r["whole"] - r["members"]) / r["whole"]
                 bound = 1.0 / (share + (1.0 - share) / 2.0)
-                print(f"| {k + 1} | {capacity:.2f} | {w} | {r['whole']:.2f} | {r['imports']:.2f} | {r['sweep']:.2f} "
-                      f"| {r['members']:.2f} | {share:.0%} | {bound:.2f}x | {r['load']:.1f} |", flush=True)
+                print(f"| {k + 1} | {capacity:.2f} | {w} | {command[w]:.2f} | {load:.1f} | {r['whole']:.2f} "
+                      f"| {r['imports']:.2f} | {r['sweep']:.2f} "
+                      f"| {r['pool']:.2f} | {r['members']:.2f} | {r['after']:.2f} | {share:.0%} | {bound:.2f}x "
+                      f"| {r['load']:.1f} |", flush=True)
+            first = args.workers[0]
+            ratios.append((capacity, {w: command[first] / command[w] for w in args.workers[1:]}))
     print("serial share = (whole - members phase) / whole; read it at one worker")
+    for k, (capacity, by_workers) in enumerate(ratios):
+        print(f"round {k + 1} (parallel capacity {capacity:.2f}): the command, --workers {args.workers[0]} / "
+              + ", ".join(f"--workers {w}: {v:.2f}x" for w, v in by_workers.items()))
     return 0
 
 

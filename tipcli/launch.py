@@ -5,7 +5,9 @@ and a run's figures need matplotlib, whose import takes longer than a short run.
 sink (``output.figure_process.FigureSink``) is made here, first of all, and when the command is
 ``tipcli run`` with figures it forks the figure process, which imports matplotlib while this
 process imports the rest and runs; the sink is handed to the command line, whose ``run`` sends
-its figures there. Any other command, or a run without figures, starts nothing here. Before the
+its figures there. ``tipcli sweep`` on the process pool starts the pool's forkserver here instead
+(``sweep_workers_early``), which imports what the members need meanwhile. Any other command, or a
+run without figures, starts nothing here. Before the
 fork only standard-library modules and tipcli's light process helpers are imported; each process
 imports NumPy itself (imported before the fork, to be shared, it made the main job no faster:
 docs/performance.md).
@@ -40,10 +42,31 @@ def early_figure_process(args: list):
     return figure_sink(args)._early
 
 
+def sweeps_on_the_pool(args: list) -> bool:
+    """Whether the command line ``args`` is a sweep on the local process pool (not Dask, not help)."""
+    if not args or args[0] != "sweep" or any(a in HELP_FLAGS for a in args[1:]):
+        return False
+    rest = args[1:]
+    dask = any(a == "--executor=dask" or (a == "--executor" and rest[i + 1:i + 2] == ["dask"])
+               for i, a in enumerate(rest))
+    return not dask
+
+
+def sweep_workers_early(args: list) -> None:
+    """For a sweep on the process pool: start the pool's forkserver now, so that it imports NumPy,
+    SciPy and the model while this process imports the command line (``sweep.execute``)."""
+    if sweeps_on_the_pool(args):
+        from .sweep.execute import start_local_workers_early
+
+        start_local_workers_early(figures="--member-figures" in args)
+
+
 def main() -> None:
-    """Console entry point: one BLAS thread (see cli.main), the figure sink, the command line."""
+    """Console entry point: one BLAS thread (see cli.main), the figure sink or a sweep's workers,
+    the command line."""
     one_blas_thread_unless_set()  # before the figure process imports NumPy too
     sink = figure_sink(sys.argv[1:])
+    sweep_workers_early(sys.argv[1:])
     try:
         from . import cli
 

@@ -61,6 +61,7 @@ class SweepOutcome:
     exit_code: int
     run_seconds: float  # wall time of the members phase (s)
     run_cpu_seconds: float = 0.0  # CPU time of this process in the members phase (s)
+    phases: dict = field(default_factory=dict)  # wall s: "pool start", "after the members" (table, gallery)
 
 
 def _say(text: str) -> None:
@@ -270,14 +271,17 @@ def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins,
         tally = _Tally(out_dir / "summary.csv", members, records, keys, base, counts,
                        make_sweep_progress(opts.progress))
         tally.save(force=True)
-        interrupted, run_seconds, run_cpu = _run_members(opts, base, tasks, tally, plugins, record)
+        phases: dict = {}
+        interrupted, run_seconds, run_cpu = _run_members(opts, base, tasks, tally, plugins, record, phases)
+        after = time.perf_counter()
         reconcile(tasks, records)
         tally.save(force=True)
         bad = _report(opts, out_dir, members, records, keys, tasks, base, interrupted, tally.gallery)
         folder.mark_written("interrupted" if interrupted else ("failed" if bad else "completed"))
+        phases["after the members"] = time.perf_counter() - after
     code = EXIT_INTERRUPTED if interrupted else (EXIT_FAILED if bad else EXIT_OK)
     return SweepOutcome(out_dir=out_dir, members=members, records=records, skipped=skipped, exit_code=code,
-                        run_seconds=run_seconds, run_cpu_seconds=run_cpu)
+                        run_seconds=run_seconds, run_cpu_seconds=run_cpu, phases=phases)
 
 
 def _first_records(opts: SweepOptions, members: list, members_dir: Path) -> tuple[dict, list, int]:
@@ -356,9 +360,10 @@ class _Tally:
 
 
 def _run_members(opts: SweepOptions, base, tasks: list, tally: _Tally, plugins: list,
-                 record: dict) -> tuple[bool, float, float]:
+                 record: dict, phases: Optional[dict] = None) -> tuple[bool, float, float]:
     """Run ``tasks`` on the sweep's executor (no more workers than tasks); returns (interrupted,
-    wall seconds, CPU seconds of this process) of the members phase."""
+    wall seconds, CPU seconds of this process) of the members phase. ``phases`` is given the
+    wall time the pool took to start ("pool start")."""
     from .execute import SweepExecutor, default_workers, run_tasks
 
     counts, display = tally.counts, tally.display
@@ -370,8 +375,11 @@ def _run_members(opts: SweepOptions, base, tasks: list, tally: _Tally, plugins: 
     pool = SweepExecutor(opts.executor, workers, opts.scheduler, figures=figures)
     if not tasks:
         return interrupted, run_seconds, run_cpu
+    asked = time.perf_counter()
     with pool:
         start = counts.started = time.perf_counter()  # the members phase starts once the pool is up
+        if phases is not None:
+            phases["pool start"] = start - asked
         cpu_start = time.process_time()
         if opts.gallery:
             tally.gallery = _GalleryInBackground(tally.members, tally.keys, tasks[0].out_dir.parent, base.name,

@@ -16,7 +16,7 @@ from typing import Optional
 import numpy as np
 
 from ..output import figure_process
-from ..output.plots import literal
+from ..output.plots import TITLE, literal
 from ..processes import die_with_parent
 
 FIGURE = "fit.png"
@@ -68,7 +68,7 @@ def _outline_panel(ax, data: FitFigure, cmap) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel(f"r{lu}")
     ax.set_ylabel(f"z{lu}")
-    ax.set_title(literal(f"{data.name}: observed (points) and fitted (lines)"))
+    ax.set_title(literal(f"{data.name}: observed (points) and fitted (lines)"), **TITLE)
     ax.legend(fontsize=7, loc="lower left")
 
 
@@ -78,7 +78,7 @@ def _residual_panel(ax, data: FitFigure) -> None:
     ax.plot([row["t"] for row in rows], [row["max_distance"] for row in rows], "s--", ms=3, label="largest distance")
     ax.set_xlabel(f"t{data.suffix('time')}")
     ax.set_ylabel(f"distance to the fitted outline{data.suffix('length')}")
-    ax.set_title("residual per time")
+    ax.set_title("residual per time", **TITLE)
     ax.legend(fontsize=8)
 
 
@@ -87,8 +87,15 @@ def _speed_panel(ax, data: FitFigure) -> None:
     ax.plot(data.speed_t, data.speed_fitted, "-", label="fitted")
     ax.set_xlabel("t")
     ax.set_ylabel("tip speed" + data.suffix("speed"))
-    ax.set_title("tip speed")
+    ax.set_title("tip speed", **TITLE)
     ax.legend(fontsize=8)
+
+
+# Margins of fit.png in inches (its labels and ticks), laid out once: a tight layout measures
+# every label in a draw of its own, and a figure saved with one is drawn twice more.
+MARGINS = {"left": 0.8, "right": 0.25, "bottom": 0.6, "top": 0.7}
+PANEL_SPACE = 0.3  # between the panels, a fraction of a panel's width (room for a y label)
+PNG = {"dpi": 110, "pil_kwargs": {"compress_level": 1}}  # fast zlib: the pixels are the same
 
 
 def draw_fit(data: FitFigure, path: Path) -> None:
@@ -99,14 +106,17 @@ def draw_fit(data: FitFigure, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     has_speed = len(data.speed) > 0
-    fig, axes = plt.subplots(1, 3 if has_speed else 2, figsize=(13 if has_speed else 10, 5))
+    width, height = (13 if has_speed else 10), 5
+    fig, axes = plt.subplots(1, 3 if has_speed else 2, figsize=(width, height))
+    m = MARGINS
+    fig.subplots_adjust(left=m["left"] / width, right=1 - m["right"] / width, bottom=m["bottom"] / height,
+                        top=1 - m["top"] / height, wspace=PANEL_SPACE)
     _outline_panel(axes[0], data, plt.get_cmap("viridis"))
     _residual_panel(axes[1], data)
     if has_speed:
         _speed_panel(axes[2], data)
     fig.suptitle(literal(data.estimates), fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, **PNG)
     plt.close(fig)
 
 

@@ -9,7 +9,7 @@ Each round first reads the parallel capacity (2 t_one / t_two of a CPU-bound loo
 twice at once: 2.0 when a second core is free), then, for each worker count, runs the command
 itself (``tipcli sweep SWEEP --workers N``, a fresh process, timed from its start to its end: the
 figure that the speed-up target is about) and the same sweep in a fresh Python process that
-starts as the command does (``launch.sweep_workers_early``, then ``tipcli.parameter_sweep``) and
+starts as the command does (``launch.pool_early``, then ``tipcli.parameter_sweep``) and
 prints its imports, the sweep call, the pool's start, the members phase
 (``SweepOutcome.run_seconds``: from the pool up to the last result) and what comes after it (the
 table and gallery.png: ``SweepOutcome.phases``). The serial share is (whole - members phase) /
@@ -41,8 +41,8 @@ start = time.perf_counter()
 
 def main():
     import json, sys
-    from tipcli.launch import sweep_workers_early
-    sweep_workers_early(["sweep"])  # what the command does first
+    from tipcli.launch import pool_early
+    pool_early(["sweep"])  # what the command does first
     import tipcli
     sweep = tipcli.parameter_sweep
     imported = time.perf_counter()

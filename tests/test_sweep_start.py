@@ -1,4 +1,5 @@
-"""A sweep on the process pool starts the pool's forkserver before the command line is imported."""
+"""A sweep, or a fit with several workers or starts, on the process pool starts the pool's forkserver
+before the command line is imported."""
 from __future__ import annotations
 
 import json
@@ -8,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tipcli.launch import sweeps_on_the_pool
+from tipcli.launch import uses_the_pool
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -21,14 +22,23 @@ ROOT = Path(__file__).resolve().parent.parent
     (["sweep", "--help"], False),
     (["run", "a.toml"], False),
     ([], False),
+    (["fit", "a.toml", "--data", "o.csv"], False),
+    (["fit", "a.toml", "--workers", "1"], False),
+    (["fit", "a.toml", "--workers", "2"], True),
+    (["fit", "a.toml", "-j", "2"], True),
+    (["fit", "a.toml", "--workers=3"], True),
+    (["fit", "a.toml", "--starts", "4"], True),
+    (["fit", "a.toml", "--workers", "two"], False),
+    (["fit", "a.toml", "--workers", "2", "--scheduler", "tcp://x:8786"], False),
+    (["fit", "a.toml", "--starts", "4", "--executor", "dask"], False),
 ])
-def test_which_command_lines_are_sweeps_on_the_pool(args, expected):
-    assert sweeps_on_the_pool(args) is expected
+def test_which_command_lines_use_the_pool(args, expected):
+    assert uses_the_pool(args) is expected
 
 
 def test_the_forkserver_starts_first_and_this_process_imports_nothing_heavy():
-    code = ("import json, sys\nfrom multiprocessing import forkserver\nfrom tipcli.launch import sweep_workers_early\n"
-            "sweep_workers_early(sys.argv[1:])\n"
+    code = ("import json, sys\nfrom multiprocessing import forkserver\nfrom tipcli.launch import pool_early\n"
+            "pool_early(sys.argv[1:])\n"
             "print(json.dumps({'forkserver': forkserver._forkserver._forkserver_pid is not None,\n"
             "                  'heavy': [m for m in ('numpy', 'scipy', 'matplotlib', 'typer') if m in sys.modules]}))")
     for args, started in ((["sweep", "a.toml"], True), (["run", "a.toml"], False)):

@@ -5,8 +5,8 @@ and a run's figures need matplotlib, whose import takes longer than a short run.
 sink (``output.figure_process.FigureSink``) is made here, first of all, and when the command is
 ``tipcli run`` with figures it forks the figure process, which imports matplotlib while this
 process imports the rest and runs; the sink is handed to the command line, whose ``run`` sends
-its figures there. ``tipcli sweep`` on the process pool starts the pool's forkserver here instead
-(``sweep_workers_early``), which imports what the members need meanwhile. Any other command, or a
+its figures there. A sweep, or a fit with several workers or starts, on the process pool starts the pool's
+forkserver here instead (``pool_early``), which imports what the workers need meanwhile. Any other command, or a
 run without figures, starts nothing here. Before the
 fork only standard-library modules and tipcli's light process helpers are imported; each process
 imports NumPy itself (imported before the fork, to be shared, it made the main job no faster:
@@ -15,6 +15,7 @@ docs/performance.md).
 from __future__ import annotations
 
 import sys
+from typing import Optional
 
 from .output.figure_process import FigureSink, available
 from .processes import one_blas_thread_unless_set
@@ -42,31 +43,55 @@ def early_figure_process(args: list):
     return figure_sink(args)._early
 
 
-def sweeps_on_the_pool(args: list) -> bool:
-    """Whether the command line ``args`` is a sweep on the local process pool (not Dask, not help)."""
-    if not args or args[0] != "sweep" or any(a in HELP_FLAGS for a in args[1:]):
+def _option(args: list, names: tuple) -> Optional[str]:
+    """The value given to the option ``names`` in ``args`` ("--workers 2", "--workers=2"; the last
+    one given), or None."""
+    value = None
+    for i, a in enumerate(args):
+        for name in names:
+            if a == name and i + 1 < len(args):
+                value = args[i + 1]
+            elif a.startswith(name + "="):
+                value = a[len(name) + 1:]
+    return value
+
+
+def _more_than_one(text: Optional[str]) -> bool:
+    try:
+        return text is not None and int(text) > 1
+    except ValueError:  # the command line says what is wrong with it
+        return False
+
+
+def uses_the_pool(args: list) -> bool:
+    """Whether the command line ``args`` runs on the local process pool: a sweep, or a fit with
+    several workers or starts (not on Dask, not a help page)."""
+    if not args or args[0] not in ("sweep", "fit") or any(a in HELP_FLAGS for a in args[1:]):
         return False
     rest = args[1:]
-    dask = any(a == "--executor=dask" or (a == "--executor" and rest[i + 1:i + 2] == ["dask"])
-               for i, a in enumerate(rest))
-    return not dask
+    if _option(rest, ("--executor",)) == "dask" or _option(rest, ("--scheduler",)) is not None:
+        return False
+    if args[0] == "sweep":
+        return True
+    return _more_than_one(_option(rest, ("--workers", "-j"))) or _more_than_one(_option(rest, ("--starts",)))
 
 
-def sweep_workers_early(args: list) -> None:
-    """For a sweep on the process pool: start the pool's forkserver now, so that it imports NumPy,
-    SciPy and the model while this process imports the command line (``sweep.execute``)."""
-    if sweeps_on_the_pool(args):
+def pool_early(args: list) -> None:
+    """For a command on the process pool (``uses_the_pool``): start the pool's forkserver now, so
+    that it imports NumPy, SciPy and the model while this process imports the command line
+    (``sweep.execute``)."""
+    if uses_the_pool(args):
         from .sweep.execute import start_local_workers_early
 
-        start_local_workers_early(figures="--member-figures" in args)
+        start_local_workers_early(figures=args[0] == "sweep" and "--member-figures" in args)
 
 
 def main() -> None:
-    """Console entry point: one BLAS thread (see cli.main), the figure sink or a sweep's workers,
-    the command line."""
+    """Console entry point: one BLAS thread (see cli.main), the figure sink, the process pool's
+    forkserver, the command line."""
     one_blas_thread_unless_set()  # before the figure process imports NumPy too
     sink = figure_sink(sys.argv[1:])
-    sweep_workers_early(sys.argv[1:])
+    pool_early(sys.argv[1:])
     try:
         from . import cli
 

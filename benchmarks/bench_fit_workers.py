@@ -17,7 +17,9 @@ load beside them, and with the parallel capacity measured before each round: the
 one CPU-bound process alone against two at once, as 2 t_one / t_two (2.0: a second core was
 free for this command; 1.0: the processes of this login session shared one core's worth of CPU,
 as the kernel's per-session fair share, autogroup, gives when other sessions keep the cores busy;
-then no number of workers can make the command faster).
+then no number of workers can make the command faster). Beside each time: the CPU seconds of
+the command's processes, its runs and the fit's own seconds (fit.json): the same runs in more
+CPU seconds say the machine was slower (other work on the cores), not that the fit did more.
 """
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -49,15 +52,24 @@ def tipcli_command() -> list[str]:
     return [sys.executable, "-c", "from tipcli.launch import main; main()"]
 
 
-def one_fit(workers: int, out: Path) -> tuple[float, dict]:
-    """The wall time of the whole command and its estimates."""
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def one_fit(workers: int, out: Path) -> tuple[float, dict, dict]:
+    """The wall time of the whole command, its estimates, and what it did: the CPU seconds of
+    its processes (those it waited for: the command, its figure process and pool workers), its
+    runs and their seconds (fit.json)."""
+    cpu = _children_cpu()
     start = time.perf_counter()
     subprocess.run(tipcli_command() + COMMAND + ["--workers", str(workers), "--out", str(out), "--overwrite",
                                                  "--progress", "none"],
                    cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
     seconds = time.perf_counter() - start
     summary = json.loads((out / "fit.json").read_text(encoding="utf-8"))
-    return seconds, {k: v["estimate"] for k, v in summary["parameters"].items()}
+    work = {"cpu": _children_cpu() - cpu, "runs": summary.get("runs"), "fit_seconds": summary.get("seconds")}
+    return seconds, {k: v["estimate"] for k, v in summary["parameters"].items()}, work
 
 
 
@@ -86,10 +98,11 @@ def main() -> int:
             print(f"round {k + 1}: parallel capacity {capacity:.2f} (2.0: a second core free)")
             for w in order:
                 load = os.getloadavg()[0]
-                times[w], estimates = one_fit(w, Path(tmp) / f"w{w}")
+                times[w], estimates, work = one_fit(w, Path(tmp) / f"w{w}")
                 reference = reference or estimates
                 agree = agree and same(estimates, reference)
-                print(f"round {k + 1}: --workers {w}: {times[w]:.2f} s (load average {load:.2f} before)")
+                print(f"round {k + 1}: --workers {w}: {times[w]:.2f} s (load average {load:.2f} before); "
+                      f"CPU {work['cpu']:.2f} s, {work['runs']} runs, the fit itself {work['fit_seconds']:.2f} s")
             first = args.workers[0]
             for w in args.workers[1:]:
                 ratios[w].append(times[first] / times[w])

@@ -141,3 +141,50 @@ def test_every_name_of_the_package_is_what_its_module_defines_after_every_module
         importlib.import_module(f"tipcli.fitting.{info.name}")  # sets the package's attribute of that name
     for name in fitting.__all__:
         assert not isinstance(getattr(fitting, name), types.ModuleType), name
+
+
+# ----------------------------------------------------------------------------- the first run
+
+
+class _ThreadSlots:
+    """A stand-in for a SweepExecutor: two slots, the runs on threads of this process."""
+
+    def __init__(self):
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.slots = 2
+        self.executor = ThreadPoolExecutor(1)
+        self.submitted = []
+        submit = self.executor.submit
+
+        def recorded(fn, *args):
+            self.submitted.append(list(args[-1]))
+            return submit(fn, *args)
+
+        self.executor.submit = recorded
+
+
+def test_on_workers_the_first_run_starts_with_the_jacobians_columns_there():
+    from tipcli.fitting.optimiser import Objective
+    from tipcli.fitting.procedure import _first_run
+
+    problem = _problem()
+    pool = _ThreadSlots()
+    runs = FitRuns(pool)
+    step = problem.diff_step()
+    x0 = [p.start for p in problem.free]
+    _first_run(problem, runs, 1, step)
+    bounds = (np.array([p.low for p in problem.free]), np.array([p.high for p in problem.free]))
+    columns = [c.tolist() for c in Objective(problem, runs, step, bounds).columns(x0)]
+    assert pool.submitted == [x0, columns[0]]  # both slots busy from the start: the start and a column
+    runs.raw(problem, columns)  # what the optimiser asks for next: queued already, in this order
+    assert pool.submitted == [x0] + columns
+    assert problem.cached(x0) is not None  # kept here: the optimiser's first misfit costs no run
+    here = _problem()
+    np.testing.assert_array_equal(problem.raw_residuals(problem.cached(x0))[0],
+                                  here.raw_residuals(here.simulate(x0))[0])
+    several = _ThreadSlots()
+    _first_run(_problem(), FitRuns(several), 4, step)
+    assert several.submitted == [x0]  # several starts: each start's fit is a worker's
+    pool.executor.shutdown()
+    several.executor.shutdown()

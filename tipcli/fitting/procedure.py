@@ -18,7 +18,7 @@ from ..schemes import preferred_scheme, tolerance_controlled
 from ..units import nondimensional_note, with_unit
 from ..sweep.execute import SweepExecutor, start_local_workers_early
 from .observations import Observations, read_observations
-from .optimiser import fit_stages, run_starts, start_points
+from .optimiser import Objective, fit_stages, run_starts, start_points
 from .parameters import FreeParameter, parse_free, scenario_value
 from .problem import Problem, RunFailed
 from .profile import profile_intervals, profile_statements
@@ -341,15 +341,12 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
     t0 = time.perf_counter()
     pooled = uses_executor(starts, workers, executor, scheduler)
     if pooled and executor == "local":
-        start_local_workers_early()  # its imports overlap the first run here
-    try:
-        problem.simulate([p.start for p in problem.free])
-    except RunFailed as exc:
-        raise RunFailed(f"the scenario fails at its own values: {exc}") from None
+        start_local_workers_early()  # (the console entry point has started it already)
     diff_step = problem.diff_step()
     with _executor(starts, workers, executor, scheduler) as pool:
         runs = FitRuns(pool)
         try:
+            _first_run(problem, runs, starts, diff_step)
             records = _solve_all(problem, starts, seed, pool, runs, on_iteration, on_start_done)
             best = records[-1]
             disc, jcheck = _checks(problem, best, runs, diff_step, check_jacobian, check_discretisation)
@@ -361,6 +358,21 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
             runs.close()
     return _result(problem, records, best, sim, unc, (disc, jcheck, profiles, trace), check_discretisation,
                    diff_step, t0)
+
+
+def _first_run(problem: Problem, runs: FitRuns, starts: int, step: float) -> None:
+    """The run at the scenario's own values, before the fit (RunFailed when it fails: there is
+    nothing to fit from). On parallel runs it goes to the workers with the Jacobian's points
+    there, which a fit from one start asks for next: the run and its columns take about
+    (n + 1) / slots runs' time."""
+    x0 = [p.start for p in problem.free]
+    if runs.parallel and starts == 1:
+        bounds = (np.array([p.low for p in problem.free]), np.array([p.high for p in problem.free]))
+        runs.prefetch(problem, [x0] + Objective(problem, runs, step, bounds).columns(x0))
+    try:
+        runs.run_at(problem, x0)
+    except RunFailed as exc:
+        raise RunFailed(f"the scenario fails at its own values: {exc}") from None
 
 
 def _uncertainty(problem: Problem, best: dict) -> dict:

@@ -164,6 +164,22 @@ class FitRuns:
         return [self._result(self._done[k]) if k in self._done else self._here(problem, x)
                 for k, x in zip(keys, xs)]
 
+    def run_at(self, problem: Problem, x):
+        """The run at ``x`` (made on a worker when the runs are parallel, and waited for): its
+        ``Simulated``; RunFailed with the run's own message when it failed numerically,
+        ScenarioError for invalid values."""
+        if not self.parallel or problem.cached(x) is not None:
+            return problem.simulate(x)
+        k = self._key(problem, x)
+        if k not in self._done:
+            self._ask_first(problem, [k], [x])
+            self._wait([k])
+        record = self._done[k]
+        if "failed" in record:
+            raise RunFailed(record["failed"])
+        self._result(record)  # a ScenarioError is raised
+        return record["sim"]
+
     def simulated(self, problem: Problem, x):
         """The run at ``x``: a worker's, when it made it and it is still kept, else made here."""
         record = self._done.get(self._key(problem, x)) if self.parallel else None

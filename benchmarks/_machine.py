@@ -33,3 +33,45 @@ def parallel_capacity() -> float:
     for p in both:
         p.wait()
     return 2.0 * one / (time.perf_counter() - start)
+
+
+_PR_SET_CHILD_SUBREAPER = 36
+
+
+def adopt_orphans() -> bool:
+    """Linux: make this process the reaper of its descendants' orphans (a pool's forkserver, its
+    workers), so that ``run_timed`` can wait for them and count their CPU time. False where the
+    kernel does not offer it (then only the processes a command waits for are counted)."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(_PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _children_cpu() -> float:
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def run_timed(args: list, **kwargs) -> tuple[float, float, subprocess.CompletedProcess]:
+    """Run the command ``args`` (``subprocess.run`` keywords), then wait for the processes it
+    left (with ``adopt_orphans``: its pool's workers and forkserver); returns (wall seconds until
+    the command ended, CPU seconds of the command and every process it started, the completed
+    process)."""
+    import os
+
+    cpu = _children_cpu()
+    start = time.perf_counter()
+    done = subprocess.run(args, check=True, **kwargs)
+    wall = time.perf_counter() - start
+    while True:  # the orphans adopted end with the command (they die with their parent)
+        try:
+            os.wait()
+        except ChildProcessError:
+            break
+    return wall, _children_cpu() - cpu, done

@@ -27,16 +27,14 @@ import argparse
 import json
 import os
 import platform
-import resource
 import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _machine import cpu_model, parallel_capacity  # noqa: E402
+from _machine import adopt_orphans, cpu_model, parallel_capacity, run_timed  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMAND = ["fit", "scenarios/fit/cell.toml", "--data", "scenarios/fit/obs.csv", "--tip-speed",
@@ -52,23 +50,14 @@ def tipcli_command() -> list[str]:
     return [sys.executable, "-c", "from tipcli.launch import main; main()"]
 
 
-def _children_cpu() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
 def one_fit(workers: int, out: Path) -> tuple[float, dict, dict]:
     """The wall time of the whole command, its estimates, and what it did: the CPU seconds of
-    its processes (those it waited for: the command, its figure process and pool workers), its
-    runs and their seconds (fit.json)."""
-    cpu = _children_cpu()
-    start = time.perf_counter()
-    subprocess.run(tipcli_command() + COMMAND + ["--workers", str(workers), "--out", str(out), "--overwrite",
-                                                 "--progress", "none"],
-                   cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
-    seconds = time.perf_counter() - start
+    its processes (the command, its figure process, the pool's forkserver and workers), its
+    runs and the fit's own seconds (fit.json)."""
+    args = COMMAND + ["--workers", str(workers), "--out", str(out), "--overwrite", "--progress", "none"]
+    seconds, cpu, _ = run_timed(tipcli_command() + args, cwd=ROOT, stdout=subprocess.DEVNULL)
     summary = json.loads((out / "fit.json").read_text(encoding="utf-8"))
-    work = {"cpu": _children_cpu() - cpu, "runs": summary.get("runs"), "fit_seconds": summary.get("seconds")}
+    work = {"cpu": cpu, "runs": summary.get("runs"), "fit_seconds": summary.get("seconds")}
     return seconds, {k: v["estimate"] for k, v in summary["parameters"].items()}, work
 
 
@@ -83,6 +72,7 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     args = ap.parse_args()
+    adopt_orphans()  # the CPU time of the pool's processes is counted too
     print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     print("tipcli " + " ".join(COMMAND) + " --workers N")
     ratios: dict = {w: [] for w in args.workers[1:]}

@@ -26,11 +26,10 @@ import os
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _machine import parallel_capacity  # noqa: E402
+from _machine import adopt_orphans, parallel_capacity, run_timed  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SWEEP = "scenarios/sweeps/fig8-sweep.toml"
@@ -63,10 +62,8 @@ def one_sweep(workers: int, tmp: Path) -> dict:
     script = tmp / "child.py"
     script.write_text(CHILD)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    start = time.perf_counter()
-    done = subprocess.run([sys.executable, str(script), SWEEP, str(workers), str(tmp / f"sweep-{workers}")],
-                          check=True, capture_output=True, text=True, cwd=ROOT, env=env)
-    whole = time.perf_counter() - start
+    whole, _, done = run_timed([sys.executable, str(script), SWEEP, str(workers), str(tmp / f"sweep-{workers}")],
+                               capture_output=True, text=True, cwd=ROOT, env=env)
     inside = json.loads(done.stdout.strip().splitlines()[-1])
     return {"whole": whole, **inside, "load": os.getloadavg()[0]}
 
@@ -79,13 +76,12 @@ def tipcli_command() -> list[str]:
     return [sys.executable, "-c", "from tipcli.launch import main; main()"]
 
 
-def one_command(workers: int, tmp: Path) -> float:
-    """The wall time of the whole command ``tipcli sweep SWEEP --workers N``."""
-    start = time.perf_counter()
-    subprocess.run(tipcli_command() + ["sweep", SWEEP, "--workers", str(workers), "--out", str(tmp / f"cmd-{workers}"),
-                                       "--overwrite", "--progress", "none"],
-                   check=True, stdout=subprocess.DEVNULL, cwd=ROOT)
-    return time.perf_counter() - start
+def one_command(workers: int, tmp: Path) -> tuple[float, float]:
+    """The wall time of the whole command ``tipcli sweep SWEEP --workers N`` and the CPU time of
+    all its processes (the pool's forkserver and workers too)."""
+    args = ["sweep", SWEEP, "--workers", str(workers), "--out", str(tmp / f"cmd-{workers}"), "--overwrite",
+            "--progress", "none"]
+    return run_timed(tipcli_command() + args, stdout=subprocess.DEVNULL, cwd=ROOT)[:2]
 
 
 def main() -> int:
@@ -93,10 +89,12 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     args = ap.parse_args()
+    adopt_orphans()  # the CPU time of the pool's processes is counted too
     print(f"tipcli sweep {SWEEP}, {os.cpu_count()} cores")
-    print("| round | parallel capacity | workers | command (s) | load | whole (s) | imports (s) | sweep (s) "
-          "| pool start (s) | members phase (s) | after the members (s) | serial share | Amdahl bound for 2 | load |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| round | parallel capacity | workers | command (s) | its CPU (s) | load | whole (s) | imports (s) "
+          "| sweep (s) | pool start (s) | members phase (s) | after the members (s) | serial share "
+          "| Amdahl bound for 2 | load |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     ratios = []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.rounds):
@@ -104,12 +102,12 @@ def main() -> int:
             command = {}
             for w in args.workers:
                 load = os.getloadavg()[0]
-                command[w] = one_command(w, Path(tmp))
+                command[w], cpu = one_command(w, Path(tmp))
                 r = one_sweep(w, Path(tmp))
                 share = (r["whole"] - r["members"]) / r["whole"]
                 bound = 1.0 / (share + (1.0 - share) / 2.0)
-                print(f"| {k + 1} | {capacity:.2f} | {w} | {command[w]:.2f} | {load:.1f} | {r['whole']:.2f} "
-                      f"| {r['imports']:.2f} | {r['sweep']:.2f} "
+                print(f"| {k + 1} | {capacity:.2f} | {w} | {command[w]:.2f} | {cpu:.2f} | {load:.1f} "
+                      f"| {r['whole']:.2f} | {r['imports']:.2f} | {r['sweep']:.2f} "
                       f"| {r['pool']:.2f} | {r['members']:.2f} | {r['after']:.2f} | {share:.0%} | {bound:.2f}x "
                       f"| {r['load']:.1f} |", flush=True)
             first = args.workers[0]

@@ -5,7 +5,9 @@ and a run's figures need matplotlib, whose import takes longer than a short run.
 sink (``output.figure_process.FigureSink``) is made here, first of all, and when the command is
 ``tipcli run`` with figures it forks the figure process, which imports matplotlib while this
 process imports the rest and runs; the sink is handed to the command line, whose ``run`` sends
-its figures there. Any other command, or a run without figures, starts nothing here. Before the
+its figures there. A sweep, or a fit with several workers or starts, on the process pool starts the pool's
+forkserver here instead (``pool_early``), which imports what the workers need meanwhile. Any other command, or a
+run without figures, starts nothing here. Before the
 fork only standard-library modules and tipcli's light process helpers are imported; each process
 imports NumPy itself (imported before the fork, to be shared, it made the main job no faster:
 docs/performance.md).
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import signal
 import sys
+from typing import Optional
 
 from .common.errors import EXIT_INTERRUPTED
 from .common.processes import one_blas_thread_unless_set
@@ -42,13 +45,57 @@ def early_figure_process(args: list):
     return figure_sink(args)._early
 
 
+def _option(args: list, names: tuple) -> Optional[str]:
+    """The value given to the option ``names`` in ``args`` ("--workers 2", "--workers=2"; the last
+    one given), or None."""
+    value = None
+    for i, a in enumerate(args):
+        for name in names:
+            if a == name and i + 1 < len(args):
+                value = args[i + 1]
+            elif a.startswith(name + "="):
+                value = a[len(name) + 1:]
+    return value
+
+
+def _more_than_one(text: Optional[str]) -> bool:
+    try:
+        return text is not None and int(text) > 1
+    except ValueError:  # the command line says what is wrong with it
+        return False
+
+
+def uses_the_pool(args: list) -> bool:
+    """Whether the command line ``args`` runs on the local process pool: a sweep, or a fit with
+    several workers or starts (not on Dask, not a help page)."""
+    if not args or args[0] not in ("sweep", "fit") or any(a in HELP_FLAGS for a in args[1:]):
+        return False
+    rest = args[1:]
+    if _option(rest, ("--executor",)) == "dask" or _option(rest, ("--scheduler",)) is not None:
+        return False
+    if args[0] == "sweep":
+        return True
+    return _more_than_one(_option(rest, ("--workers", "-j"))) or _more_than_one(_option(rest, ("--starts",)))
+
+
+def pool_early(args: list) -> None:
+    """For a command on the process pool (``uses_the_pool``): start the pool's forkserver now, so
+    that it imports NumPy, SciPy and the model while this process imports the command line
+    (``sweep.execute``)."""
+    if uses_the_pool(args):
+        from .sweep.execute import start_local_workers_early
+
+        start_local_workers_early(figures=args[0] == "sweep" and "--member-figures" in args)
+
+
 def _terminate(signum, frame) -> None:
     """SIGTERM is handled like Ctrl-C (the command line's own handler is the same)."""
     raise KeyboardInterrupt
 
 
 def main() -> None:
-    """Console entry point: one BLAS thread (see cli.main), the figure sink, the command line.
+    """Console entry point: one BLAS thread (see cli.main), the figure sink, the process pool's
+    forkserver, the command line.
 
     Ctrl-C or SIGTERM from here on is one line and exit 130 wherever it lands: also while the
     command line is still being imported, or while the figure process is dismissed, outside the
@@ -58,6 +105,7 @@ def main() -> None:
     try:
         one_blas_thread_unless_set()  # before the figure process imports NumPy too
         sink = figure_sink(sys.argv[1:])
+        pool_early(sys.argv[1:])
         try:
             from . import cli
 

@@ -75,12 +75,14 @@ def test_a_ring_around_a_rigid_cap_is_left_to_the_global_basis():
     assert breaks == [] and [round(p.x, 2) for p in unhandled] == [0.25]  # the cap's edge; 0.35 is upwind
 
 
-def element_run(case: str, nodes: int, *sets):
-    """The case on the spectral scheme with ``nodes`` collocation nodes (elements as it chooses)."""
+def element_run(case: str, nodes: int, *sets, horizon=None):
+    """The case on the spectral scheme with ``nodes`` collocation nodes (elements as it chooses;
+    boundaries that move where ``horizon``, the run's end, is given)."""
     built = build(load_scenario(CASES / f"{case}.toml", ['numerics.scheme="spectral"', *sets]))
     sc = built.scenario
     state = CellState.from_outline(initial_outline(sc))
-    built.stepper = SpectralStepper(built.model, state, points=nodes, initial=initial_outline(sc, 1001))
+    built.stepper = SpectralStepper(built.model, state, points=nodes, initial=initial_outline(sc, 1001),
+                                    horizon=horizon)
     built.state = state
     res = simulate(built)
     assert res.status == "completed"
@@ -155,3 +157,28 @@ def test_the_paper_scheme_converges_to_the_elements_answer(case):
                   built.stepper.curvature_at(X * res.state.growth_length))
     assert _rms(out[161][1], k_el) < 0.6 * _rms(out[81][1], k_el)
     assert abs(out[161][0] / v_el - 1) < 1e-3
+
+
+class _SlidingBoundary:
+    """A prescribed motion for one element boundary: x_b = 0.3 + 0.2 t (patched)."""
+
+    breaks = [Break(0.3, PATCHED, "test")]
+
+    def at(self, t):
+        return np.array([0.3 + 0.2 * t]), np.array([0.2])
+
+
+def test_a_boundary_moving_through_a_smooth_shape_changes_nothing(monkeypatch):
+    """The nodes ride on an element boundary that slides from x = 0.3 to 0.5 over the run (an ALE
+    frame: dq/dt at a node gains (dx/dt) dq/dx): on the smooth zone-shrink case the answer is the
+    global basis' to its own error at 41 points. Without the frame's term the same run is off by
+    far more (the shape would be read at the wrong places)."""
+    v_global, k_global, _ = element_run("zone-shrink", 41)
+    monkeypatch.setattr(elements, "moving_breaks", lambda model, s_n, t_end: (_SlidingBoundary(), []))
+    v_el, k_el, stepper = element_run("zone-shrink", 41, horizon=1.0)
+    assert stepper.moving and stepper.eq.ops.bounds[1] == pytest.approx(0.3 + 0.2 * stepper.state.time)
+    assert abs(v_el / v_global - 1) < 3e-4
+    assert _rms(k_el, k_global) < 1e-4
+    monkeypatch.setattr(_SlidingBoundary, "at", lambda self, t: (np.array([0.3 + 0.2 * t]), np.zeros(1)))
+    v_frozen, k_frozen, _ = element_run("zone-shrink", 41, horizon=1.0)
+    assert _rms(k_frozen, k_global) > 10 * _rms(k_el, k_global)

@@ -29,6 +29,7 @@ time are not handled here (``element_breaks`` names them as unhandled).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Optional
 
 import numpy as np
@@ -72,8 +73,8 @@ def _fields(model) -> dict:
     return out
 
 
-def _values(fn, x: np.ndarray, s_n: float) -> np.ndarray:
-    return np.broadcast_to(np.asarray(fn(np.asarray(x, dtype=float) * s_n, 0.0, s_n), dtype=float),
+def _values(fn, x: np.ndarray, s_n: float, t: float = 0.0) -> np.ndarray:
+    return np.broadcast_to(np.asarray(fn(np.asarray(x, dtype=float) * s_n, t, s_n), dtype=float),
                            np.shape(x)).copy()
 
 
@@ -81,15 +82,10 @@ def locate_edge(fn, x0: float, s_n: float) -> Optional[float]:
     """The support edge near x0 of the profile ``fn`` to round-off, or None if it is not one: the
     profile must be exactly constant on one side (``FLAT_SAMPLES`` samples of ``SAMPLES``). The edge
     is where it leaves that constant, by bisection."""
-    h = 1.0 / (SAMPLES - 1)
-    offsets = h * np.arange(3, 3 + FLAT_SAMPLES)
-    left, right = _values(fn, x0 - offsets, s_n), _values(fn, x0 + offsets, s_n)
-    if np.ptp(right) == 0.0 and np.ptp(left) != 0.0:
-        flat, a, b = right[0], x0 - offsets[0], x0 + offsets[0]   # a: inside the support, b: on the flat side
-    elif np.ptp(left) == 0.0 and np.ptp(right) != 0.0:
-        flat, a, b = left[0], x0 + offsets[0], x0 - offsets[0]
-    else:
+    edge = _flat_side(fn, x0, s_n, 0.0)
+    if edge is None:
         return None
+    flat, a, b = edge
     if _values(fn, np.array([a]), s_n)[0] == flat:
         return None
     for _ in range(80):
@@ -103,7 +99,22 @@ def locate_edge(fn, x0: float, s_n: float) -> Optional[float]:
     return float(0.5 * (a + b))
 
 
-# whole: a numerical kernel; each branch is one kind of break place an element boundary takes or refuses
+def _flat_side(fn, x0: float, s_n: float, t: float) -> Optional[tuple]:
+    """(the flat value, a point inside the support, a point on the flat side) of a support edge
+    near x0 of the profile ``fn`` at time t, or None if the profile is not exactly constant on
+    one side of x0 (``FLAT_SAMPLES`` samples of ``SAMPLES``)."""
+    h = 1.0 / (SAMPLES - 1)
+    offsets = h * np.arange(3, 3 + FLAT_SAMPLES)
+    left, right = _values(fn, x0 - offsets, s_n, t), _values(fn, x0 + offsets, s_n, t)
+    if np.ptp(right) == 0.0 and np.ptp(left) != 0.0:
+        flat, a, b = right[0], x0 - offsets[0], x0 + offsets[0]   # a: inside the support, b: on the flat side
+    elif np.ptp(left) == 0.0 and np.ptp(right) != 0.0:
+        flat, a, b = left[0], x0 + offsets[0], x0 - offsets[0]
+    else:
+        return None
+    return float(flat), float(a), float(b)
+
+
 def element_breaks(model, s_n: float) -> tuple[list, list]:
     """(breaks, unhandled): the element boundaries for the model's property profiles on a zone of
     length s_N that does not change (``Break``s, sorted), and the places (``nonsmooth.Place``)
@@ -116,6 +127,13 @@ def element_breaks(model, s_n: float) -> tuple[list, list]:
     if any(getattr(f, "time_constant", False) is not True or getattr(getattr(f, "schedule", None), "uses_shape", False)
            for f in fields.values()):
         return [], found
+    return _classify(model, s_n, found)
+
+
+# whole: a numerical kernel; each branch is one kind of break place an element boundary takes or refuses
+def _classify(model, s_n: float, found: list) -> tuple[list, list]:
+    """``element_breaks`` for the places ``found`` of the profiles at t = 0."""
+    fields = _fields(model)
     ext = _profile(model.extensibility)
     breaks: list[Break] = []
     unhandled: list[Place] = []
@@ -141,6 +159,133 @@ def element_breaks(model, s_n: float) -> tuple[list, list]:
     if unhandled or min(np.diff(xs)) < EDGE_MARGIN:
         return [], unhandled or found
     return breaks, []
+
+
+# --------------------------------------------------------------------------- boundaries that move
+
+TRACK_SAMPLES = 513  # samples of a bracket in each round of a moving edge's search (it shrinks 512 times)
+TRACK_REACH = 4e-3   # half-width (in x) of the first bracket about the predicted edge; widened if it misses
+TRACK_STEP = 1e-5    # the time step of a boundary's velocity by a central difference
+TRACK_TIMES = 41     # times over the run at which a moving profile's edges are followed before it starts
+TRACK_KEEP = 64      # located positions kept (a Newton iteration asks for the same times again and again)
+
+
+class MovingBreaks:
+    """Element boundaries at support edges that move with a profile that changes in time: at
+    each time the edge of ``Break.what``'s profile is located by bisection (where it leaves its
+    flat value, on the side it was flat at t = 0), starting from the edge's last known position
+    and velocity, to round-off in x; its velocity dx_b/dt is a central difference of positions
+    (``TRACK_STEP``). The kinds stay those of t = 0."""
+
+    def __init__(self, model, s_n: float, breaks: list):
+        fields = _fields(model)
+        self.s_n = float(s_n)
+        self.breaks = list(breaks)
+        self._fns = [_profile(fields[b.what]) for b in self.breaks]
+        self._flat_right = []
+        for b, fn in zip(self.breaks, self._fns):
+            side = _flat_side(fn, b.x, self.s_n, 0.0)
+            self._flat_right.append(side is not None and side[2] > side[1])
+        self.restart()
+
+    def restart(self) -> None:
+        """Forget every position but those of t = 0 (where a run starts)."""
+        self._known: dict = {0.0: np.array([b.x for b in self.breaks])}
+        self._last = (0.0, self._known[0.0], np.zeros(len(self.breaks)))
+
+    def positions(self, t: float) -> Optional[np.ndarray]:
+        """x of every boundary at time t (ascending), or None where an edge is lost."""
+        t = max(float(t), 0.0)
+        hit = self._known.get(t)
+        if hit is not None:
+            return hit
+        t0, x0, v0 = self._last
+        out = np.empty(len(self.breaks))
+        for i, (fn, right) in enumerate(zip(self._fns, self._flat_right)):
+            x = _follow_edge(fn, x0[i] + v0[i] * (t - t0), right, self.s_n, t)
+            if x is None:
+                return None
+            out[i] = x
+        if len(self._known) > TRACK_KEEP:
+            self._known = {0.0: self._known[0.0]}
+        self._known[t] = out
+        return out
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(x_b, dx_b/dt) of every boundary at time t; ValueError where an edge is lost."""
+        t = float(t)
+        lo = max(t - TRACK_STEP, 0.0)
+        xs = [self.positions(v) for v in (lo, t, t + TRACK_STEP)]
+        if any(x is None for x in xs):
+            raise ValueError(f"a moving element boundary lost its support edge at t = {t:.6g}")
+        velocity = (xs[2] - xs[0]) / (t + TRACK_STEP - lo)
+        self._last = (t, xs[1], velocity)
+        return xs[1], velocity
+
+
+def _follow_edge(fn, guess: float, flat_right: bool, s_n: float, t: float) -> Optional[float]:
+    """The support edge of ``fn`` at time t near ``guess``, flat beyond it on the side given (its
+    flat value read there), or None if there is none within 0.25 in x."""
+    reach = TRACK_REACH
+    while reach < 0.25:
+        a, b = guess - reach, guess + reach
+        if not flat_right:
+            a, b = b, a  # a: inside the support, b: on the flat side
+        ends = _values(fn, np.array([a, b, b + (b - a)]), s_n, t)
+        if ends[1] == ends[2] and ends[0] != ends[1]:
+            flat = ends[1]
+            for _ in range(12):
+                xs = np.linspace(a, b, TRACK_SAMPLES)
+                inside = np.flatnonzero(_values(fn, xs, s_n, t) != flat)
+                k = int(inside[-1])  # the last sample still inside the support, seen from a
+                a, b = xs[k], xs[min(k + 1, TRACK_SAMPLES - 1)]
+                if abs(b - a) <= 4e-16:
+                    break
+            return float(0.5 * (a + b))
+        reach *= 4.0
+    return None
+
+
+def moving_breaks(model, s_n: float, t_end: float) -> tuple[Optional[MovingBreaks], list]:
+    """(the moving boundaries, the places they leave uncovered) for a model whose profiles change
+    in time on a zone of fixed length (follow-tip): the support edges at t = 0 that elements take
+    (``element_breaks``' rules), each followed over [0, t_end] (``TRACK_TIMES`` times) and checked
+    to keep its kind. (None, places) where no edge moves, or one is lost, changes its kind or comes
+    within ``EDGE_MARGIN`` of another boundary or an end; the places of the profiles at the same
+    times that no boundary follows are returned beside them (a partly fitted discretisation)."""
+    fields = _fields(model)
+    if all(getattr(f, "time_constant", False) is True for f in fields.values()) or any(
+            getattr(f, "uses_shape", False) for f in fields.values()) or not t_end > 0.0:
+        return None, []
+    start = [p for p in property_places(model, s_n, (0.0,)) if 0.0 < p.x < 1.0]
+    breaks, unhandled = _classify(model, s_n, start) if start else ([], [])
+    if not breaks:
+        return None, unhandled
+    motion = MovingBreaks(model, s_n, breaks)
+    ext = _profile(model.extensibility)
+    times = np.linspace(0.0, float(t_end), TRACK_TIMES)
+    moved = 0.0
+    where = {}
+    for t in times:
+        try:
+            xb, _ = motion.at(float(t))
+        except ValueError:
+            return None, start
+        where[float(t)] = xb
+        xs = np.concatenate(([0.0], xb, [1.0]))
+        if min(np.diff(xs)) < EDGE_MARGIN:
+            return None, start
+        for b, x in zip(breaks, xb):
+            below, above = _values(ext, np.array([x - 1e-6, x + 1e-6]), s_n, float(t))
+            if (b.kind == PATCHED) != (below > 0.0 and above > 0.0) or not below > 0.0:
+                return None, start
+        moved = max(moved, float(np.max(np.abs(xb - where[0.0]))))
+    if moved < 1e-9:
+        return None, start
+    later = property_places(model, s_n, tuple(times))
+    uncovered = [p for p in later if 0.0 < p.x < 1.0 and not any(abs(p.x - x) < 2e-3 for x in where[p.t])]
+    motion.restart()
+    return motion, uncovered
 
 
 FRONT_BISECTIONS = 60  # halvings of a bracket between two nodes: to round-off in x
@@ -172,6 +317,7 @@ def locate_fronts(excess, x: np.ndarray, values: np.ndarray, flows: np.ndarray) 
 # --------------------------------------------------------------------------- one Lobatto element
 
 
+@lru_cache(maxsize=32)
 def _lobatto_element(p: int):
     """(t, weights, D, Q, inverse Vandermonde) of p + 1 Chebyshev-Lobatto points ascending on
     [-1, 1]: D differentiates, Q integrates from -1, the last maps values to coefficients."""
@@ -187,6 +333,8 @@ def _lobatto_element(p: int):
     np.fill_diagonal(D, -D.sum(axis=1))
     inverse = np.linalg.inv(C.chebvander(t, p))
     Q = C.chebvander(t, p + 1) @ C.chebint(np.eye(p + 1), lbnd=-1.0, axis=0) @ inverse
+    for v in (t, w, D, Q, inverse):
+        v.setflags(write=False)
     return t, w, D, Q, inverse
 
 

@@ -218,6 +218,7 @@ class ShapeEquations:
         # every property constant in time: the properties on the points depend on s_N only
         self.time_constant = all(p.constant for p in self.props.values())
         self.evaluations = 0
+        self._grid = "colloc"  # the collocation points' name in the properties' caches
         self._last_props = None
         self._fixed_lengths: dict = {}  # s_N of a fixed zone as the read-only array of one state
         self._end_models: dict = {}
@@ -326,12 +327,12 @@ class ShapeEquations:
         are evaluated column by column and never cached)."""
         if self.shape_dependent and shapes is not None:
             return self._shape_properties(t, s_n, shapes)
-        key = (None if self.time_constant else t, s_n.tobytes())
+        key = (self._grid, None if self.time_constant else t, s_n.tobytes())
         if self._last_props is not None and self._last_props[0] == key:
             return self._last_props[1]
         uniq = s_n[:1] if s_n.min() == s_n.max() else sorted(set(s_n.tolist()))
         if len(uniq) == 1:
-            ext, wp, ys = self.properties("colloc", uniq[0] * self.x, t, float(uniq[0]))
+            ext, wp, ys = self.properties(self._grid, uniq[0] * self.x, t, float(uniq[0]))
             out = (ext[:, None], tuple(v[:, None] for v in wp), ys[:, None])
         else:
             k = len(s_n)
@@ -340,7 +341,7 @@ class ShapeEquations:
             wps = [np.empty((self.n, k)) for _ in range(3 if self.hill else 1)]
             for v in uniq:
                 cols = s_n == v
-                e, wp, y_ = self.properties("colloc", v * self.x, t, float(v))
+                e, wp, y_ = self.properties(self._grid, v * self.x, t, float(v))
                 ext[:, cols] = e[:, None]
                 ys[:, cols] = y_[:, None]
                 for dst, src in zip(wps, wp):
@@ -620,20 +621,54 @@ class ElementShapeEquations(ShapeEquations):
     (``ShapeEquations._end_rate``: MODEL.md section 10).
     """
 
-    def __init__(self, model, points: int, breaks: list, growth_length: Optional[float] = None):
+    def __init__(self, model, points: int, breaks: list, growth_length: Optional[float] = None, motion=None):
         super().__init__(model, points, closed=False, end_condition=EXTRAPOLATED, growth_length=growth_length)
         self.breaks = list(breaks)
+        self.motion = motion  # ``elements.MovingBreaks``, or None where the boundaries stay put
         bounds = [0.0] + [b.x for b in self.breaks] + [1.0]
-        self.ops = PiecewiseChebyshev(bounds, element_sizes(self.n, bounds))
+        self._sizes = element_sizes(self.n, bounds)
+        self._placed: dict = {}
+        self._use(PiecewiseChebyshev(bounds, self._sizes), np.zeros(len(self.breaks)))
         self.n = self.ops.n
-        self.x = self.ops.x
-        self._end_gradient = self.ops.left[EVEN][-1]
-        self.free, self.patch = patching(self.ops, [b.kind for b in self.breaks])
         self._upwind = [(i, b) for i, b in zip(self.ops.boundary_nodes, self.breaks) if b.kind == UPWIND]
+
+    def _use(self, ops: PiecewiseChebyshev, velocity: np.ndarray) -> None:
+        """Collocate on ``ops``, whose boundaries move at ``velocity`` (dx_b/dt, one per boundary)."""
+        self.ops = ops
+        self.x = ops.x
+        self._end_gradient = ops.left[EVEN][-1]
+        self.free, self.patch = patching(ops, [b.kind for b in self.breaks])
         # d/dx of an odd function (d phi/dt -> d q/dt), each row from one element: the left one
         # by default (the pole's element at the pole, the last at s_N)
-        self._rate_rows = np.array(self.ops.left[ODD])
-        self._right_rows = self.ops.right[ODD]
+        self._rate_rows = np.array(ops.left[ODD])
+        self._right_rows = ops.right[ODD]
+        # each node's velocity dx/dt, at a fixed place in its element (an ALE frame): the pole and
+        # s_N stay put, a boundary node moves with its boundary
+        ends = np.concatenate(([0.0], velocity, [0.0]))
+        self.node_velocity = np.zeros(ops.n)
+        for e, ix in enumerate(ops.nodes):
+            a, b = ops.bounds[e], ops.bounds[e + 1]
+            frac = (ops.x[ix] - a) / (b - a)
+            self.node_velocity[ix] = ends[e] + (ends[e + 1] - ends[e]) * frac
+        self.moving = bool(np.any(velocity != 0.0))
+        self._grid = ("colloc",) + tuple(ops.bounds) if self.motion is not None else "colloc"
+
+    def at(self, t: float) -> None:
+        """Put the nodes where the boundaries are at time t (nothing where they stay put)."""
+        if self.motion is None:
+            return
+        xb, velocity = self.motion.at(t)
+        key = (tuple(xb.tolist()), tuple(velocity.tolist()))
+        if key == self._placed.get("key"):
+            return
+        ops = self._placed.get(key[0])
+        if ops is None:
+            ops = PiecewiseChebyshev([0.0, *xb.tolist(), 1.0], self._sizes)
+            if len(self._placed) > 16:
+                self._placed.clear()
+            self._placed[key[0]] = ops
+        self._use(ops, velocity)
+        self._placed["key"] = key
 
     @property
     def slope_form(self) -> bool:
@@ -661,21 +696,30 @@ class ElementShapeEquations(ShapeEquations):
         return phi, q, z_tip, s_n
 
     def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
+        """dy/dt at the free nodes. Where the boundaries move (``motion``) each node keeps its place
+        in its element, so dq/dt at the node is d/dx (d phi/dt) + (dx/dt) dq/dx (an ALE frame), and
+        an upwind boundary takes the side the wall comes from relative to the moving boundary."""
+        self.at(t)
         phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
         flows = not self.end_inert
         kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=False, continuation=flows)
         m = self.shape_unknowns
+        ops = self.ops
         with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
             dvn, w, s_dot = self._wall_rates(kin, s_n, material)
+            inward = {i: (kin.v_s[i] - w[i] - s_n * self.node_velocity[i]) < 0.0 for i, _ in self._upwind}
             for i, _ in self._upwind:  # dV_n/ds from the side the wall comes from
-                inward = (kin.v_s[i] - w[i]) < 0.0
-                dvn[i] = np.where(inward, self.ops.right[EVEN][i] @ kin.v_n, self.ops.left[EVEN][i] @ kin.v_n) / s_n
+                dvn[i] = np.where(inward[i], ops.right[EVEN][i] @ kin.v_n, ops.left[EVEN][i] @ kin.v_n) / s_n
             dphi = kin.kappa_s * w - dvn
             dphi[0] = 0.0
             qdot = self._rate_rows @ dphi
             for i, _ in self._upwind:
-                inward = (kin.v_s[i] - w[i]) < 0.0
-                qdot[i] = np.where(inward, self._right_rows[i] @ dphi, qdot[i])
+                qdot[i] = np.where(inward[i], self._right_rows[i] @ dphi, qdot[i])
+            if self.moving:
+                slope = ops.left[EVEN] @ q
+                for i, _ in self._upwind:
+                    slope[i] = np.where(inward[i], ops.right[EVEN][i] @ q, slope[i])
+                qdot += self.node_velocity[:, None] * slope
             if flows:
                 dw_end = -kin.kappa_s[-1] * kin.v_n[-1] + s_dot / s_n
                 qdot[-1] = s_n * self._end_rate(kin, w[-1], dw_end)
@@ -754,7 +798,7 @@ class SpectralStepper(Scheme):
     name = "spectral"
     error_controlled = True
     convergence = SPECTRAL
-    options = ("tolerance", "points", "method", "initial", "dt", "end_condition")
+    options = ("tolerance", "points", "method", "initial", "dt", "end_condition", "horizon")
     min_points = 5
     # Beyond 1025 points one Jacobian costs seconds and the main job's steps collapse already at
     # 1025 (core/cost.py); ``cost_model`` predicts a run's computer time for check and run.
@@ -765,7 +809,7 @@ class SpectralStepper(Scheme):
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
                  initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED,
-                 breaks: Optional[list] = None, **unused):
+                 breaks: Optional[list] = None, horizon: Optional[float] = None, **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
@@ -777,22 +821,24 @@ class SpectralStepper(Scheme):
         self.max_step = np.inf if dt is None else float(dt)
         self.collocation = int(points) if points is not None else state.points
         self.breaks = self._element_breaks(model, state, boundary, end_condition) if breaks is None else list(breaks)
+        motion = None
+        if breaks is None and not self.breaks:
+            motion = self._moving_breaks(model, state, boundary, end_condition, horizon)
+            self.breaks = list(motion.breaks) if motion is not None else []
         if self.breaks:
             from .elements import default_points
 
             if points is None:
                 self.collocation = default_points(self.collocation, len(self.breaks) + 1)
-            self.eq = ElementShapeEquations(model, self.collocation, self.breaks, growth_length=state.growth_length)
+            self.eq = ElementShapeEquations(model, self.collocation, self.breaks, growth_length=state.growth_length,
+                                            motion=motion)
             self.collocation = self.eq.n
         else:
             self.eq = ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition,
                                      growth_length=state.growth_length)
-        ops = self.eq.ops
         self.x_out = np.linspace(0.0, 1.0, state.points)
-        self._p_odd = ops.interpolation(self.x_out, ODD)
-        self._p_even = ops.interpolation(self.x_out, EVEN)
-        self._r_out = self._p_odd @ ops.int_even
-        self._z_out = self._p_even @ ops.int_odd
+        self._out_ops = None
+        self._output_operators()
         src = initial if initial is not None else state
         self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x, closed=self.closed)
         # d phi/dx = s_N kappa_s on the points, where the end slope is an unknown (else None)
@@ -814,6 +860,28 @@ class SpectralStepper(Scheme):
         self._last_tail = 0.0  # ``resolution`` at the last solver step
         self._sync_state()
 
+    def _output_operators(self) -> None:
+        """The matrices from the nodes to the uniform output grid (again where the nodes moved)."""
+        ops = self.eq.ops
+        if ops is self._out_ops:
+            return
+        self._p_odd = ops.interpolation(self.x_out, ODD)
+        self._p_even = ops.interpolation(self.x_out, EVEN)
+        self._r_out = self._p_odd @ ops.int_even
+        self._z_out = self._p_even @ ops.int_odd
+        self._out_ops = ops
+
+    def _place(self, t: float) -> None:
+        """The nodes where the element boundaries are at time t (the output matrices follow when
+        next used)."""
+        if getattr(self.eq, "motion", None) is not None:
+            self.eq.at(t)
+
+    @property
+    def moving(self) -> bool:
+        """Whether the element boundaries move (with a profile that changes in time)."""
+        return getattr(self.eq, "motion", None) is not None
+
     @staticmethod
     def keeps_places(model, state, follows_tip: bool, places: list) -> str:
         """Why ``auto`` keeps this scheme at ``places`` where the solution is not smooth (its
@@ -832,6 +900,17 @@ class SpectralStepper(Scheme):
 
         return element_breaks(model, float(state.growth_length))[0]
 
+    def _moving_breaks(self, model, state, boundary, end_condition, horizon):
+        """Element boundaries that move with the support edges of profiles that change in time
+        (``elements.moving_breaks``, followed up to ``horizon``, the run's end), on a zone of
+        fixed length with the extrapolated end condition; None where there are none to follow."""
+        if (self.closed or boundary != FOLLOW_TIP or end_condition != EXTRAPOLATED or horizon is None
+                or not np.isfinite(horizon) or state.time != 0.0):
+            return None
+        from .elements import moving_breaks
+
+        return moving_breaks(model, float(state.growth_length), float(horizon))[0]
+
     # -- state <-> vector --------------------------------------------------------------------
     @property
     def material(self) -> bool:
@@ -849,6 +928,7 @@ class SpectralStepper(Scheme):
         self._s_n = float(s_n[0])
 
     def _outline(self, phi: np.ndarray, z_tip: float, s_n: float) -> tuple[np.ndarray, np.ndarray]:
+        self._output_operators()
         r = (self._r_out @ np.cos(phi)) * s_n
         r[0] = 0.0
         if self.closed:  # the far pole is on the axis (``_check`` watches the closure)
@@ -936,6 +1016,7 @@ class SpectralStepper(Scheme):
         if not self.material:
             self._lay_shank(st.time, t_new)
         dt = float(t_new - st.time)
+        self._place(t_new)
         self._set_vector(y_new)
         st.time = float(t_new)
         st.steps += 1
@@ -955,6 +1036,7 @@ class SpectralStepper(Scheme):
             raise NumericalInstability(f"the implicit solver failed ({msg})", st.time, None, st.steps)
         self.solver_steps += 1
         self._dense = self._solver.dense_output()
+        self._place(self._solver.t)
         phi, _, _ = self.eq.unpack(self._solver.y, self._solver_mode == MATERIAL, self._s_n)
         self._last_tail = self.resolution(phi[:, 0])
         self._worst_tail = max(self._worst_tail, self._last_tail)
@@ -1095,7 +1177,13 @@ class SpectralStepper(Scheme):
                 raise NumericalInstability(f"the meridian no longer closes on the axis: the far pole is {gap:.3g} "
                                            "off it", float(t), float(s_n), self.state.steps)
 
-    def _end_points(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _end_points(self, y: np.ndarray, times=None) -> tuple[np.ndarray, np.ndarray]:
+        if times is not None and self.moving:  # the nodes are placed at each time's boundaries
+            r, z = np.empty(len(times)), np.empty(len(times))
+            for j, t in enumerate(times):
+                self._place(float(t))
+                r[j:j + 1], z[j:j + 1] = self._end_points(y[:, [j]])
+            return r, z
         phi, z_tip, s_n = self.eq.unpack(y, self._solver_mode == MATERIAL, self._s_n)
         ops = self.eq.ops
         return (ops.int_even[-1] @ np.cos(phi)) * s_n, z_tip - (ops.int_odd[-1] @ np.sin(phi)) * s_n
@@ -1106,10 +1194,12 @@ class SpectralStepper(Scheme):
         if self._dense is None or t1 <= t0:
             return
         spacing = st.spacing
-        r, z = self._end_points(self._dense(np.array([t0, t1])))
+        times = np.array([t0, t1])
+        r, z = self._end_points(self._dense(times), times)
         m = int(min(max(np.ceil(2.0 * np.hypot(r[1] - r[0], z[1] - z[0]) / spacing), 1), 400))
         if m > 1:
-            r, z = self._end_points(self._dense(np.linspace(t0, t1, m + 1)))
+            times = np.linspace(t0, t1, m + 1)
+            r, z = self._end_points(self._dense(times), times)
         sr, sz = st.shank_r.tolist(), st.shank_z.tolist()  # Python floats: the same values, quicker to walk
         for pr, pz in zip(r[1:], z[1:]):
             # A zone that got shorter retreats onto its shank: drop what it covers again.
@@ -1129,6 +1219,17 @@ class SpectralStepper(Scheme):
                     q: Optional[np.ndarray] = None) -> Evaluation:
         """The model on the uniform output grid: geometry and velocities interpolated from the
         collocation points, stresses and strain rates from the interpolated geometry."""
+        if not self.moving:
+            return self._evaluation_here(phi_c, z_tip, s_n, time, q)
+        self._place(time)  # the nodes of that time (a step's start: the nodes had moved since)
+        try:
+            return self._evaluation_here(phi_c, z_tip, s_n, time, q)
+        finally:
+            self._place(self.state.time)
+
+    def _evaluation_here(self, phi_c: np.ndarray, z_tip: float, s_n: float, time: float,
+                         q: Optional[np.ndarray] = None) -> Evaluation:
+        self._output_operators()
         kin = self.eq.kinematics(phi_c[:, None], np.array([s_n]), time, end=False, z_tip=np.array([z_tip]),
                                  slope=None if q is None else q[:, None])
         s = self.x_out * s_n

@@ -318,6 +318,8 @@ def _make_stepper(sc: Scenario, model: GrowthModel, state: CellState, boundary: 
     if cls.takes("initial"):
         # A scheme that reads the initial shape between its points gets it finely sampled.
         kwargs["initial"] = initial_outline(sc, points=max(1001, sc.numerics.points))
+    if cls.takes("horizon"):  # a scheme that follows what the profiles do over the run
+        kwargs["horizon"] = sc.stop.t_end
     try:
         return cls(model, state, boundary=boundary, **kwargs)
     except ValueError as exc:

@@ -75,14 +75,14 @@ def test_a_ring_around_a_rigid_cap_is_left_to_the_global_basis():
     assert breaks == [] and [round(p.x, 2) for p in unhandled] == [0.25]  # the cap's edge; 0.35 is upwind
 
 
-def element_run(case: str, nodes: int, *sets, horizon=None):
+def element_run(case: str, nodes: int, *sets, horizon=None, moving_edges=False):
     """The case on the spectral scheme with ``nodes`` collocation nodes (elements as it chooses;
     boundaries that move where ``horizon``, the run's end, is given)."""
     built = build(load_scenario(CASES / f"{case}.toml", ['numerics.scheme="spectral"', *sets]))
     sc = built.scenario
     state = CellState.from_outline(initial_outline(sc))
     built.stepper = SpectralStepper(built.model, state, points=nodes, initial=initial_outline(sc, 1001),
-                                    horizon=horizon)
+                                    horizon=horizon, moving_edges=moving_edges)
     built.state = state
     res = simulate(built)
     assert res.status == "completed"
@@ -175,10 +175,40 @@ def test_a_boundary_moving_through_a_smooth_shape_changes_nothing(monkeypatch):
     far more (the shape would be read at the wrong places)."""
     v_global, k_global, _ = element_run("zone-shrink", 41)
     monkeypatch.setattr(elements, "moving_breaks", lambda model, s_n, t_end: (_SlidingBoundary(), []))
-    v_el, k_el, stepper = element_run("zone-shrink", 41, horizon=1.0)
+    v_el, k_el, stepper = element_run("zone-shrink", 41, horizon=1.0, moving_edges=True)
     assert stepper.moving and stepper.eq.ops.bounds[1] == pytest.approx(0.3 + 0.2 * stepper.state.time)
     assert abs(v_el / v_global - 1) < 3e-4
     assert _rms(k_el, k_global) < 1e-4
     monkeypatch.setattr(_SlidingBoundary, "at", lambda self, t: (np.array([0.3 + 0.2 * t]), np.zeros(1)))
-    v_frozen, k_frozen, _ = element_run("zone-shrink", 41, horizon=1.0)
+    v_frozen, k_frozen, _ = element_run("zone-shrink", 41, horizon=1.0, moving_edges=True)
     assert _rms(k_frozen, k_global) > 10 * _rms(k_el, k_global)
+
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def test_a_moving_support_edge_is_followed_to_round_off():
+    """moving-ring.toml's ring moves its centre from the pole at 0.5 per unit time until x = 0.3
+    (t = 0.6): its outer support edge, x = 0.6 + 0.5 t, is an upwind boundary that moves with it,
+    located at each time to round-off, its velocity by a central difference."""
+    built = build(load_scenario(SCENARIOS / "moving-ring.toml", ['numerics.scheme="spectral"']))
+    motion, _ = elements.moving_breaks(built.model, built.state.growth_length, 1.0)
+    assert [b.kind for b in motion.breaks] == [UPWIND]
+    for t in (0.0, 0.1, 0.37, 0.55):
+        x, v = motion.at(t)
+        assert abs(x[0] - (0.6 + 0.5 * t)) < 1e-12 and abs(v[0] - 0.5) < 1e-6
+    x, v = motion.at(0.9)
+    assert abs(x[0] - 0.9) < 1e-12 and abs(v[0]) < 1e-6
+
+
+def test_a_boundary_that_stays_put_changes_its_kind_with_the_amplitudes():
+    """beaded.toml: a narrow cos2 (its edge at x = 0.5) and one as wide as the zone take turns,
+    with ramps of 0.1 at t = 0.6, 1.2, ...: the edge is upwind while the narrow profile is alone
+    (nothing flows beyond it), patched while the wide one flows there too."""
+    built = build(load_scenario(SCENARIOS / "beaded.toml", ['numerics.scheme="spectral"']))
+    switching, unhandled = elements.switching_breaks(built.model, built.state.growth_length, 4.8)
+    assert unhandled == []
+    kinds = {t: [(round(b.x, 12), b.kind) for b in switching.breaks_at(t)] for t in (0.3, 0.65, 1.0, 1.25, 1.35)}
+    assert kinds == {0.3: [(0.5, UPWIND)], 0.65: [(0.5, PATCHED)], 1.0: [(0.5, PATCHED)],
+                     1.25: [(0.5, PATCHED)], 1.35: [(0.5, UPWIND)]}
+    assert elements.moving_breaks(built.model, built.state.growth_length, 4.8)[0] is None  # it does not move

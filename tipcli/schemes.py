@@ -245,7 +245,7 @@ def reconsider_auto(sc, model, state, fallback_accepts) -> list:
         return found
     # a scheme that puts its own discretisation at the places keeps them (the spectral scheme's elements)
     keeps = getattr(SCHEMES[num.scheme], "keeps_places", None)
-    kept = keeps(model, state, sc.growth_zone.boundary == "follows-tip", inside) if keeps else ""
+    kept = keeps(model, state, sc.growth_zone.boundary == "follows-tip", inside, sc.stop.t_end) if keeps else ""
     if kept:
         num.scheme_reason = kept
         return found

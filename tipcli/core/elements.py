@@ -36,7 +36,7 @@ import numpy as np
 from numpy.polynomial import chebyshev as C
 
 from .chebyshev import EVEN, ODD, barycentric_rows, half_chebyshev
-from .nonsmooth import NECK, NECK_REACH, SAMPLES, SUPPORT_EDGE, Place, property_places
+from .nonsmooth import NECK, NECK_REACH, SAMPLES, SUPPORT_EDGE, Place, profile_breaks, property_places
 
 PATCHED = "patched"
 UPWIND = "upwind"
@@ -78,21 +78,21 @@ def _values(fn, x: np.ndarray, s_n: float, t: float = 0.0) -> np.ndarray:
                            np.shape(x)).copy()
 
 
-def locate_edge(fn, x0: float, s_n: float) -> Optional[float]:
-    """The support edge near x0 of the profile ``fn`` to round-off, or None if it is not one: the
-    profile must be exactly constant on one side (``FLAT_SAMPLES`` samples of ``SAMPLES``). The edge
-    is where it leaves that constant, by bisection."""
-    edge = _flat_side(fn, x0, s_n, 0.0)
+def locate_edge(fn, x0: float, s_n: float, t: float = 0.0) -> Optional[float]:
+    """The support edge near x0 of the profile ``fn`` at time t to round-off, or None if it is not
+    one: the profile must be exactly constant on one side (``FLAT_SAMPLES`` samples of
+    ``SAMPLES``). The edge is where it leaves that constant, by bisection."""
+    edge = _flat_side(fn, x0, s_n, t)
     if edge is None:
         return None
     flat, a, b = edge
-    if _values(fn, np.array([a]), s_n)[0] == flat:
+    if _values(fn, np.array([a]), s_n, t)[0] == flat:
         return None
     for _ in range(80):
         mid = 0.5 * (a + b)
         if mid in (a, b):
             break
-        if _values(fn, np.array([mid]), s_n)[0] == flat:
+        if _values(fn, np.array([mid]), s_n, t)[0] == flat:
             b = mid
         else:
             a = mid
@@ -161,6 +161,82 @@ def _classify(model, s_n: float, found: list) -> tuple[list, list]:
     return breaks, []
 
 
+# --------------------------------------------------------------------------- boundaries whose kind changes
+
+SURVEY_TIMES = 161   # times over the run at which profiles that change in time are examined
+
+
+def boundary_kind(ext, x: float, s_n: float, t: float) -> Optional[str]:
+    """The kind of an element boundary at x at time t, from the extensibility ``ext`` there:
+    ``PATCHED`` where the wall flows on both sides, ``UPWIND`` where it flows on the pole side
+    only or on neither (the shape beyond is carried by the wall's flow) and nowhere beyond;
+    None where it flows beyond but not on the pole side (kappa_s itself jumps there)."""
+    below, above = _values(ext, np.array([x - 1e-6, x + 1e-6]), s_n, t)
+    if below > 0.0 and above > 0.0:
+        return PATCHED
+    if not np.any(_values(ext, np.linspace(x + 1e-6, 1.0, 64), s_n, t) != 0.0):
+        return UPWIND
+    return None
+
+
+class SwitchingBreaks:
+    """Element boundaries that stay put at the support edges of profiles that change in time
+    (amplitudes that rise and fall: ``schedule.Alternating``), each boundary's kind read from
+    the extensibility at the time asked (``boundary_kind``): it changes where an amplitude
+    reaches zero, at a schedule's breakpoint, where the scheme restarts its integrator."""
+
+    def __init__(self, model, s_n: float, xs: list, whats: list):
+        self.s_n = float(s_n)
+        self._ext = _profile(model.extensibility)
+        self._xs, self._whats = list(xs), list(whats)
+
+    def breaks_at(self, t: float) -> Optional[list]:
+        """The boundaries with their kinds at time t (None where one has no kind then)."""
+        kinds = [boundary_kind(self._ext, x, self.s_n, t) for x in self._xs]
+        if any(k is None for k in kinds):
+            return None
+        return [Break(x=x, kind=k, what=w) for x, k, w in zip(self._xs, kinds, self._whats)]
+
+
+def switching_breaks(model, s_n: float, t_end: float) -> tuple[Optional[SwitchingBreaks], list]:
+    """(the boundaries, the places left unhandled) for profiles that change in time on a zone of
+    fixed length (follow-tip) but whose support edges stay put: every edge found at any of
+    ``SURVEY_TIMES`` times over [0, t_end], located to round-off at each time it is found and
+    the same place at each, with a kind at each of those times. (None, places) where an edge
+    moves, another break is not a support edge, or a kind is missing at some time."""
+    fields = _fields(model)
+    if all(getattr(f, "time_constant", False) is True for f in fields.values()) or any(
+            getattr(f, "uses_shape", False) for f in fields.values()) or not t_end > 0.0:
+        return None, []
+    times = np.linspace(0.0, float(t_end), SURVEY_TIMES)
+    found = [p for p in property_places(model, s_n, tuple(times)) if 0.0 < p.x < 1.0]
+    if not found:
+        return None, []
+    xs: list = []
+    whats: list = []
+    for t in times:
+        for p in property_places(model, s_n, (float(t),)):
+            if not 0.0 < p.x < 1.0:
+                continue
+            x = locate_edge(_profile(fields[p.what]), p.x, s_n, float(t)) if p.cause == SUPPORT_EDGE else None
+            near = [v for v in xs if abs(v - p.x) < 0.01]
+            if x is None and near and p.cause == SUPPORT_EDGE and abs(near[0] - p.x) < 2e-3:
+                continue  # an edge met before, inside another profile's support now: not flat on either side
+            if x is None or (near and abs(near[0] - x) > 1e-9) or not EDGE_MARGIN <= x <= 1.0 - EDGE_MARGIN:
+                return None, found
+            if not near:
+                xs.append(x)
+                whats.append(p.what)
+    order = np.argsort(xs)
+    xs, whats = [xs[i] for i in order], [whats[i] for i in order]
+    if min(np.diff([0.0, *xs, 1.0])) < EDGE_MARGIN:
+        return None, found
+    switching = SwitchingBreaks(model, s_n, xs, whats)
+    if any(switching.breaks_at(float(t)) is None for t in times):
+        return None, found
+    return switching, []
+
+
 # --------------------------------------------------------------------------- boundaries that move
 
 TRACK_SAMPLES = 513  # samples of a bracket in each round of a moving edge's search (it shrinks 512 times)
@@ -203,8 +279,14 @@ class MovingBreaks:
         out = np.empty(len(self.breaks))
         for i, (fn, right) in enumerate(zip(self._fns, self._flat_right)):
             x = _follow_edge(fn, x0[i] + v0[i] * (t - t0), right, self.s_n, t)
-            if x is None:
-                return None
+            if x is None:  # far from the last time asked: start from the profile's breaks at t
+                near = [xb for xb, cause in profile_breaks(_values(fn, np.linspace(0.0, 1.0, SAMPLES), self.s_n, t))
+                        if cause == SUPPORT_EDGE]
+                if not near:
+                    return None
+                x = _follow_edge(fn, min(near, key=lambda xb: abs(xb - x0[i])), right, self.s_n, t)
+                if x is None:
+                    return None
             out[i] = x
         if len(self._known) > TRACK_KEEP:
             self._known = {0.0: self._known[0.0]}
@@ -479,13 +561,16 @@ def covered(place, breaks: list) -> bool:
     return place.cause in (SUPPORT_EDGE, NECK) and any(abs(place.x - b.x) < reach for b in breaks)
 
 
-def auto_reason(model, state, follows_tip: bool, places: list) -> str:
+def auto_reason(model, state, follows_tip: bool, places: list, horizon: Optional[float] = None) -> str:
     """Why ``numerics.scheme = "auto"`` keeps the spectral scheme where the solution is not smooth
     at ``places`` (``nonsmooth.Place``s inside the zone): the scheme puts element boundaries at
-    every one of them. Empty when it does not (a yield front, a slope kink, a material zone...)."""
+    every one of them (for profiles that change in time, at each place's time over the run up to
+    ``horizon``). Empty when it does not (a yield front, a slope kink, a material zone...)."""
     if not follows_tip or state.closed:
         return ""
     breaks, _ = element_breaks(model, float(state.growth_length))
+    if not breaks and horizon is not None and np.isfinite(horizon) and state.time == 0.0:
+        return _changing_reason(model, float(state.growth_length), places, float(horizon))
     if not breaks or not all(covered(p, breaks) for p in places):
         return ""
     return ("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution is not smooth "
@@ -493,6 +578,24 @@ def auto_reason(model, state, follows_tip: bool, places: list) -> str:
             + " (boundaries at " + describe_breaks(breaks, float(state.growth_length))
             + "): it converges there as on a smooth shape, the paper scheme at about second order "
               "(docs/stability.md)")
+
+
+def _changing_reason(model, s_n: float, places: list, horizon: float) -> str:
+    """``auto_reason`` for profiles that change in time: boundaries that stay put while their kinds
+    change (``switching_breaks``) or that move with a support edge (``moving_breaks``), each
+    covering every place at the place's own time."""
+    switching, _ = switching_breaks(model, s_n, horizon)
+    if switching is not None:
+        if not all(covered(p, switching.breaks_at(p.t) or []) for p in places):
+            return ""
+        return ("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution is not "
+                "smooth inside the growth zone, at " + "; ".join(p.describe() for p in places)
+                + " (boundaries that stay put while the profiles' amplitudes change, each patched or upwind as the "
+                  "extensibility there is at each change: " + describe_breaks(switching.breaks_at(0.0) or [], s_n)
+                + " at t = 0): it converges there at about second order, where the wall carries a kink outward from "
+                  "an edge beyond which the flow has stopped, several times closer than the paper scheme at the same "
+                  "cost (docs/model.md section 14)")
+    return ""
 
 
 def describe_breaks(breaks: list, s_n: float) -> str:

@@ -798,7 +798,7 @@ class SpectralStepper(Scheme):
     name = "spectral"
     error_controlled = True
     convergence = SPECTRAL
-    options = ("tolerance", "points", "method", "initial", "dt", "end_condition", "horizon")
+    options = ("tolerance", "points", "method", "initial", "dt", "end_condition", "horizon", "moving_edges")
     min_points = 5
     # Beyond 1025 points one Jacobian costs seconds and the main job's steps collapse already at
     # 1025 (core/cost.py); ``cost_model`` predicts a run's computer time for check and run.
@@ -809,7 +809,8 @@ class SpectralStepper(Scheme):
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
                  initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED,
-                 breaks: Optional[list] = None, horizon: Optional[float] = None, **unused):
+                 breaks: Optional[list] = None, horizon: Optional[float] = None, moving_edges: bool = False,
+                 **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
@@ -822,9 +823,14 @@ class SpectralStepper(Scheme):
         self.collocation = int(points) if points is not None else state.points
         self.breaks = self._element_breaks(model, state, boundary, end_condition) if breaks is None else list(breaks)
         motion = None
+        self._switching = None  # ``elements.SwitchingBreaks``: boundaries that stay put, their kinds changing
         if breaks is None and not self.breaks:
-            motion = self._moving_breaks(model, state, boundary, end_condition, horizon)
-            self.breaks = list(motion.breaks) if motion is not None else []
+            motion, self._switching = self._changing_breaks(model, state, boundary, end_condition, horizon,
+                                                            moving_edges)
+            if motion is not None:
+                self.breaks = list(motion.breaks)
+            elif self._switching is not None:
+                self.breaks = self._switching.breaks_at(self._interval_time(state.time))
         if self.breaks:
             from .elements import default_points
 
@@ -883,12 +889,13 @@ class SpectralStepper(Scheme):
         return getattr(self.eq, "motion", None) is not None
 
     @staticmethod
-    def keeps_places(model, state, follows_tip: bool, places: list) -> str:
+    def keeps_places(model, state, follows_tip: bool, places: list, horizon: Optional[float] = None) -> str:
         """Why ``auto`` keeps this scheme at ``places`` where the solution is not smooth (its
-        elements put boundaries at every one of them: ``elements.auto_reason``), or ""."""
+        elements put boundaries at every one of them, over the run up to ``horizon``:
+        ``elements.auto_reason``), or ""."""
         from .elements import auto_reason
 
-        return auto_reason(model, state, follows_tip, places)
+        return auto_reason(model, state, follows_tip, places, horizon)
 
     def _element_breaks(self, model, state, boundary, end_condition) -> list:
         """Element boundaries at the support edges of the property profiles (``core.elements``)
@@ -900,16 +907,44 @@ class SpectralStepper(Scheme):
 
         return element_breaks(model, float(state.growth_length))[0]
 
-    def _moving_breaks(self, model, state, boundary, end_condition, horizon):
-        """Element boundaries that move with the support edges of profiles that change in time
-        (``elements.moving_breaks``, followed up to ``horizon``, the run's end), on a zone of
-        fixed length with the extrapolated end condition; None where there are none to follow."""
+    def _changing_breaks(self, model, state, boundary, end_condition, horizon, moving_edges: bool) -> tuple:
+        """(moving, switching): element boundaries for profiles that change in time, on a zone of
+        fixed length with the extrapolated end condition, surveyed up to ``horizon`` (the run's
+        end): where ``moving_edges`` is asked for, boundaries that move with the profiles' support
+        edges (``elements.moving_breaks``; not by default: on moving-ring.toml they go unstable
+        beyond 61 nodes, docs/model.md section 14), or, where the edges stay put while amplitudes
+        change, boundaries whose kinds change (``elements.switching_breaks``); (None, None) where
+        there are neither."""
         if (self.closed or boundary != FOLLOW_TIP or end_condition != EXTRAPOLATED or horizon is None
                 or not np.isfinite(horizon) or state.time != 0.0):
-            return None
-        from .elements import moving_breaks
+            return None, None
+        from .elements import moving_breaks, switching_breaks
 
-        return moving_breaks(model, float(state.growth_length), float(horizon))[0]
+        s_n = float(state.growth_length)
+        motion = moving_breaks(model, s_n, float(horizon))[0] if moving_edges else None
+        if motion is not None:
+            return motion, None
+        return None, switching_breaks(model, s_n, float(horizon))[0]
+
+    def _interval_time(self, t0: float) -> float:
+        """A time inside the integrator's interval from t0 (to the next schedule breakpoint, where
+        an amplitude may reach zero): where a boundary's kind is read for that interval."""
+        t1 = next_breakpoint(schedule_breakpoints(self.model), t0)
+        return 0.5 * (t0 + min(t1, t0 + 1.0))
+
+    def _switch_kinds(self, t0: float) -> None:
+        """Rebuild the element equations where a boundary's kind changes for the interval from t0
+        (the slopes carried over; a boundary that becomes patched takes the slope that makes its
+        derivative continuous)."""
+        if self._switching is None:
+            return
+        breaks = self._switching.breaks_at(self._interval_time(t0))
+        if breaks is None or [b.kind for b in breaks] == [b.kind for b in self.breaks]:
+            return
+        self.breaks = breaks
+        self.eq = ElementShapeEquations(self.model, self.collocation, breaks, growth_length=self._s_n)
+        self._q = self.eq.full_slopes(self._q[self.eq.free])
+        self._phi = self.eq.ops.int_even @ self._q
 
     # -- state <-> vector --------------------------------------------------------------------
     @property
@@ -946,6 +981,7 @@ class SpectralStepper(Scheme):
         if self._solver is not None:
             self._count(self._solver)
             self.restarts += 1
+        self._switch_kinds(self.state.time)
         material = self.material
         s_fixed = self._s_n
         eq = self.eq
@@ -1297,6 +1333,10 @@ class SpectralStepper(Scheme):
 
             where = (f"nodes of {len(self.breaks) + 1} spectral elements (pole exact by symmetry) with boundaries at "
                      + describe_breaks(self.breaks, self._s_n))
+            if self.moving:
+                where += " at this time, moving with the profile's support edge (the nodes on a moving frame)"
+            elif self._switching is not None:
+                where += " at this time, each boundary's kind read again where a schedule's amplitude changes"
         return {"geometry": f"geometry: phi(s) at {n} {where}, written out at {self.state.points} uniform points",
                 "stepper": f"stepper: spectral (method of lines on the arc-length frame, {INTEGRATORS[self.method]}, "
                            f"tolerance {self.tolerance:g})"

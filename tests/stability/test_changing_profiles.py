@@ -1,0 +1,53 @@
+"""Profiles that change in time (docs/model.md section 14): beaded.toml's support edge stays put
+while its kind changes with the schedule's amplitudes; the spectral scheme on elements converges
+there, at about second order while the narrow profile is alone (the wall carries a kink outward
+from the edge), where its global basis does not."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tipcli.core.spectral import SpectralStepper
+from tipcli.core.stepper import CellState
+from tipcli.run import simulate
+from tipcli.scenario import load_scenario
+from tipcli.scenario.build import build, initial_outline
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+X = np.linspace(0.0, 1.0, 401)
+
+
+def beaded(nodes: int, t_end: float, **kw):
+    """(tip speed, kappa_s on X, the stepper) of beaded.toml to t_end on ``nodes`` nodes."""
+    built = build(load_scenario(SCENARIOS / "beaded.toml", ['numerics.scheme="spectral"', f"stop.t_end={t_end}"]))
+    sc = built.scenario
+    state = CellState.from_outline(initial_outline(sc))
+    built.stepper = SpectralStepper(built.model, state, points=nodes, initial=initial_outline(sc, 1001),
+                                    horizon=t_end, **kw)
+    built.state = state
+    res = simulate(built)
+    assert res.status == "completed"
+    return float(built.stepper.evaluate().velocity.normal[0]), built.stepper.curvature_at(X * state.growth_length), \
+        built.stepper
+
+
+def _rms(a, b):
+    return float(np.sqrt(np.mean((a - b) ** 2)) / abs(b[0]))
+
+
+@pytest.mark.slow
+def test_beaded_converges_on_elements_whose_kind_changes():
+    """At t = 1.5 (the narrow profile alone since t = 1.3): measured 5.3e-3, 2.3e-3, 1.2e-3 rms at
+    61, 91, 121 nodes against 181 (about second order), the tip speed to 4e-6; the global basis
+    3.1e-2 and 1.2e-2 at 41 and 81 points, the paper scheme 1.5e-2 and 5.3e-3 at 81 and 161."""
+    v61, k61, s61 = beaded(61, 1.5)
+    v91, k91, _ = beaded(91, 1.5)
+    v121, k121, _ = beaded(121, 1.5)
+    assert [b.kind for b in s61.breaks] == ["upwind"] and s61.breaks[0].x == pytest.approx(0.5, abs=1e-12)
+    d61, d91 = _rms(k61, k121), _rms(k91, k121)
+    assert d61 < 1e-2 and d91 < 0.6 * d61, (d61, d91)
+    assert abs(v61 / v121 - 1) < 2e-5 and abs(v91 / v121 - 1) < 2e-5
+    v_global, k_global, _ = beaded(81, 1.5, breaks=[])
+    assert _rms(k_global, k121) > 1.5 * d61  # the global basis at 81 points is further off than elements at 61

@@ -208,16 +208,30 @@ def switching_breaks(model, s_n: float, t_end: float) -> tuple[Optional[Switchin
     if all(getattr(f, "time_constant", False) is True for f in fields.values()) or any(
             getattr(f, "uses_shape", False) for f in fields.values()) or not t_end > 0.0:
         return None, []
-    times = np.linspace(0.0, float(t_end), SURVEY_TIMES)
-    found = [p for p in property_places(model, s_n, tuple(times)) if 0.0 < p.x < 1.0]
+    key = (s_n, float(t_end))
+    if _SURVEYED.get("model") is model and _SURVEYED.get("key") == key:
+        return _SURVEYED["result"]
+    result = _switching_survey(model, fields, s_n, np.linspace(0.0, float(t_end), SURVEY_TIMES))
+    _SURVEYED.update(model=model, key=key, result=result)
+    return result
+
+
+_SURVEYED: dict = {}  # the last survey (``auto`` and the scheme it keeps ask for the same one)
+
+
+def _switching_survey(model, fields: dict, s_n: float, times: np.ndarray) -> tuple:
+    """``switching_breaks`` at ``times``."""
+    at = [[p for p in property_places(model, s_n, (float(t),)) if 0.0 < p.x < 1.0] for t in times]
+    found: list = []  # each place once, at the first time it is found
+    for p in (p for places in at for p in places):
+        if not any(q.what == p.what and abs(q.x - p.x) < 0.01 for q in found):
+            found.append(p)
     if not found:
         return None, []
     xs: list = []
     whats: list = []
-    for t in times:
-        for p in property_places(model, s_n, (float(t),)):
-            if not 0.0 < p.x < 1.0:
-                continue
+    for t, places in zip(times, at):
+        for p in places:
             x = locate_edge(_profile(fields[p.what]), p.x, s_n, float(t)) if p.cause == SUPPORT_EDGE else None
             near = [v for v in xs if abs(v - p.x) < 0.01]
             if x is None and near and p.cause == SUPPORT_EDGE and abs(near[0] - p.x) < 2e-3:

@@ -190,15 +190,18 @@ SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 def test_a_moving_support_edge_is_followed_to_round_off():
     """moving-ring.toml's ring moves its centre from the pole at 0.5 per unit time until x = 0.3
     (t = 0.6): its outer support edge, x = 0.6 + 0.5 t, is an upwind boundary that moves with it,
-    located at each time to round-off, its velocity by a central difference."""
+    located at each time to round-off, its velocity by a central difference; a patched boundary
+    stays put at half its least distance from the pole (x = 0.3), so that the pole's element
+    does not move."""
     built = build(load_scenario(SCENARIOS / "moving-ring.toml", ['numerics.scheme="spectral"']))
     motion, _ = elements.moving_breaks(built.model, built.state.growth_length, 1.0)
-    assert [b.kind for b in motion.breaks] == [UPWIND]
+    assert [b.kind for b in motion.breaks] == [PATCHED, UPWIND] and motion.fixed == (0,)
     for t in (0.0, 0.1, 0.37, 0.55):
         x, v = motion.at(t)
-        assert abs(x[0] - (0.6 + 0.5 * t)) < 1e-12 and abs(v[0] - 0.5) < 1e-6
+        assert abs(x[1] - (0.6 + 0.5 * t)) < 1e-12 and abs(v[1] - 0.5) < 1e-6
+        assert abs(x[0] - 0.3) < 1e-12 and v[0] == 0.0
     x, v = motion.at(0.9)
-    assert abs(x[0] - 0.9) < 1e-12 and abs(v[0]) < 1e-6
+    assert abs(x[1] - 0.9) < 1e-12 and abs(v[1]) < 1e-6
 
 
 def test_a_boundary_that_stays_put_changes_its_kind_with_the_amplitudes():

@@ -267,11 +267,12 @@ class MovingBreaks:
     and velocity, to round-off in x; its velocity dx_b/dt is a central difference of positions
     (``TRACK_STEP``). The kinds stay those of t = 0."""
 
-    def __init__(self, model, s_n: float, breaks: list):
+    def __init__(self, model, s_n: float, breaks: list, fixed: tuple = ()):
         fields = _fields(model)
         self.s_n = float(s_n)
         self.breaks = list(breaks)
-        self._fns = [_profile(fields[b.what]) for b in self.breaks]
+        self.fixed = tuple(fixed)  # indices of boundaries that stay put (``moving_breaks``' pole-side one)
+        self._fns = [_profile(fields.get(b.what, model.extensibility)) for b in self.breaks]
         self._flat_right = []
         for b, fn in zip(self.breaks, self._fns):
             side = _flat_side(fn, b.x, self.s_n, 0.0)
@@ -292,6 +293,9 @@ class MovingBreaks:
         t0, x0, v0 = self._last
         out = np.empty(len(self.breaks))
         for i, (fn, right) in enumerate(zip(self._fns, self._flat_right)):
+            if i in self.fixed:
+                out[i] = self.breaks[i].x
+                continue
             x = _follow_edge(fn, x0[i] + v0[i] * (t - t0), right, self.s_n, t)
             if x is None:  # far from the last time asked: start from the profile's breaks at t
                 near = [xb for xb, cause in profile_breaks(_values(fn, np.linspace(0.0, 1.0, SAMPLES), self.s_n, t))
@@ -380,8 +384,22 @@ def moving_breaks(model, s_n: float, t_end: float) -> tuple[Optional[MovingBreak
         return None, start
     later = property_places(model, s_n, tuple(times))
     uncovered = [p for p in later if 0.0 < p.x < 1.0 and not any(abs(p.x - x) < 2e-3 for x in where[p.t])]
-    motion.restart()
-    return motion, uncovered
+    return _with_fixed_first(model, s_n, motion, times, where), uncovered
+
+
+def _with_fixed_first(model, s_n: float, motion: MovingBreaks, times, where: dict) -> Optional[MovingBreaks]:
+    """``motion`` with a patched boundary that stays put at half the least distance of the first
+    moving boundary from the pole: on a first element (the pole's, half-Chebyshev) whose end moves
+    the moving ring went unstable beyond 61 nodes (its coefficient tail growing about three times
+    per 0.02 in time), and with this boundary it runs at 121 nodes with a tail of 1e-9 (docs/model.md
+    section 14). None where the wall does not flow on both sides of that place at every time."""
+    x_f = 0.5 * min(float(where[float(t)][0]) for t in times)
+    ext = _profile(model.extensibility)
+    if x_f < EDGE_MARGIN or any(boundary_kind(ext, x_f, s_n, float(t)) != PATCHED for t in times):
+        return None
+    first = Break(x=x_f, kind=PATCHED, what="pole-side element")
+    out = MovingBreaks(model, s_n, [first, *motion.breaks], fixed=(0,))
+    return out
 
 
 FRONT_BISECTIONS = 60  # halvings of a bracket between two nodes: to round-off in x

@@ -48,15 +48,15 @@ def test_the_capabilities_the_studies_ask_for():
     assert len(configs) == 2 + 4 * 2
 
 
-@pytest.mark.parametrize("name", ["moving-ring.toml", "root-hair.toml", "acetabularia.toml"])
+@pytest.mark.parametrize("name", ["yield-band.toml", "root-hair.toml", "acetabularia.toml"])
 def test_build_leaves_the_scenario_it_is_given_as_it_was(name):
-    """moving-ring: auto leaves the spectral scheme once built; root-hair: an extensibility computed
+    """yield-band: auto leaves the spectral scheme once built; root-hair: an extensibility computed
     for the steady shape; acetabularia: phases."""
     sc = load_scenario(SCEN / name)
     numerics, resolved, extensibility = copy.deepcopy(vars(sc.numerics)), copy.deepcopy(sc.resolved), sc.wall.extensibility
     built = build(sc)
     assert vars(sc.numerics) == numerics and sc.resolved == resolved and sc.wall.extensibility is extensibility
-    if name == "moving-ring.toml":
+    if name == "yield-band.toml":
         assert sc.numerics.scheme == "spectral" and built.scenario.numerics.scheme == "paper"
         assert built.scenario.resolved["numerics"]["safety"] == 0.5 and "safety" not in resolved["numerics"]
     if name == "root-hair.toml":

@@ -300,9 +300,10 @@ class MovingBreaks:
             if x is None:  # far from the last time asked: start from the profile's breaks at t
                 near = [xb for xb, cause in profile_breaks(_values(fn, np.linspace(0.0, 1.0, SAMPLES), self.s_n, t))
                         if cause == SUPPORT_EDGE]
-                if not near:
-                    return None
-                x = _follow_edge(fn, min(near, key=lambda xb: abs(xb - x0[i])), right, self.s_n, t)
+                for guess in sorted(near, key=lambda xb: abs(xb - x0[i])):
+                    x = _follow_edge(fn, guess, right, self.s_n, t)
+                    if x is not None:
+                        break
                 if x is None:
                     return None
             out[i] = x
@@ -627,7 +628,23 @@ def _changing_reason(model, s_n: float, places: list, horizon: float) -> str:
                 + " at t = 0): it converges there at about second order, where the wall carries a kink outward from "
                   "an edge beyond which the flow has stopped, several times closer than the paper scheme at the same "
                   "cost (docs/model.md section 14)")
-    return ""
+    motion, _ = moving_breaks(model, s_n, horizon)
+    if motion is None:
+        return ""
+    if not all(covered(p, _breaks_at(motion, p.t)) for p in places):
+        return ""
+    moving = [b for i, b in enumerate(motion.breaks) if i not in motion.fixed]
+    return ("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution is not smooth "
+            "inside the growth zone, at " + "; ".join(p.describe() for p in places)
+            + " (boundaries that move with the profiles' support edges, the nodes on a moving frame: "
+            + describe_breaks(moving, s_n) + " at t = 0, and one that stays put between them and the pole): it "
+              "converges there as on a smooth shape, the paper scheme at about second order (docs/model.md section 14)")
+
+
+def _breaks_at(motion: MovingBreaks, t: float) -> list:
+    """The boundaries of ``motion`` where they are at time t."""
+    x, _ = motion.at(t)
+    return [Break(x=float(v), kind=b.kind, what=b.what) for v, b in zip(x, motion.breaks)]
 
 
 def describe_breaks(breaks: list, s_n: float) -> str:

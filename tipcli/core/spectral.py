@@ -809,7 +809,7 @@ class SpectralStepper(Scheme):
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
                  initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED,
-                 breaks: Optional[list] = None, horizon: Optional[float] = None, moving_edges: bool = False,
+                 breaks: Optional[list] = None, horizon: Optional[float] = None, moving_edges: bool = True,
                  **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
@@ -910,11 +910,10 @@ class SpectralStepper(Scheme):
     def _changing_breaks(self, model, state, boundary, end_condition, horizon, moving_edges: bool) -> tuple:
         """(moving, switching): element boundaries for profiles that change in time, on a zone of
         fixed length with the extrapolated end condition, surveyed up to ``horizon`` (the run's
-        end): where ``moving_edges`` is asked for, boundaries that move with the profiles' support
-        edges (``elements.moving_breaks``; not by default: on moving-ring.toml they go unstable
-        beyond 61 nodes, docs/model.md section 14), or, where the edges stay put while amplitudes
-        change, boundaries whose kinds change (``elements.switching_breaks``); (None, None) where
-        there are neither."""
+        end): boundaries that move with the profiles' support edges (``elements.moving_breaks``;
+        unless ``moving_edges`` is False), or, where the edges stay put while amplitudes change,
+        boundaries whose kinds change (``elements.switching_breaks``); (None, None) where there
+        are neither."""
         if (self.closed or boundary != FOLLOW_TIP or end_condition != EXTRAPOLATED or horizon is None
                 or not np.isfinite(horizon) or state.time != 0.0):
             return None, None

@@ -51,3 +51,30 @@ def test_beaded_converges_on_elements_whose_kind_changes():
     assert abs(v61 / v121 - 1) < 2e-5 and abs(v91 / v121 - 1) < 2e-5
     v_global, k_global, _ = beaded(81, 1.5, breaks=[])
     assert _rms(k_global, k121) > 1.5 * d61  # the global basis at 81 points is further off than elements at 61
+
+
+def moving_ring(nodes: int, t_end: float):
+    """(tip speed, kappa_s on X, the stepper) of moving-ring.toml to t_end (no stopping rule)."""
+    built = build(load_scenario(SCENARIOS / "moving-ring.toml", ['numerics.scheme="spectral"', f"stop.t_end={t_end}",
+                                                                 "stop.rules=[]"]))
+    sc = built.scenario
+    state = CellState.from_outline(initial_outline(sc))
+    built.stepper = SpectralStepper(built.model, state, points=nodes, initial=initial_outline(sc, 1001),
+                                    horizon=t_end)
+    built.state = state
+    res = simulate(built)
+    assert res.status == "completed"
+    return float(built.stepper.evaluate().velocity.normal[0]), built.stepper.curvature_at(X * state.growth_length), \
+        built.stepper
+
+
+@pytest.mark.slow
+def test_the_moving_ring_converges_on_elements_that_move_with_its_edge():
+    """The ring's outer edge moves from x = 0.6 to 0.9 by t = 0.6; an upwind boundary moves with it
+    (a patched one stays put at x = 0.3). At t = 1, measured against 181 nodes: 1.5e-6 and 1.8e-6
+    rms at 61 and 91 nodes (the time integration's level, tolerance 1e-6), tip speed within 7e-7;
+    the paper scheme at 81 points is 2.0e-3 rms and 1.5e-4 in tip speed off."""
+    v61, k61, s61 = moving_ring(61, 1.0)
+    v91, k91, s91 = moving_ring(91, 1.0)
+    assert s61.moving and s61.eq.ops.bounds[1:3] == pytest.approx([0.3, 0.9], abs=1e-9)
+    assert _rms(k61, k91) < 2e-5 and abs(v61 / v91 - 1) < 5e-6

@@ -883,6 +883,14 @@ class SpectralStepper(Scheme):
         if getattr(self.eq, "motion", None) is not None:
             self.eq.at(t)
 
+    def current_breaks(self) -> list:
+        """The element boundaries where they are now (``breaks`` are where they were at the start)."""
+        if not self.moving:
+            return list(self.breaks)
+        from .elements import Break
+
+        return [Break(x=float(x), kind=b.kind, what=b.what) for x, b in zip(self.eq.ops.bounds[1:-1], self.breaks)]
+
     @property
     def moving(self) -> bool:
         """Whether the element boundaries move (with a profile that changes in time)."""
@@ -1152,7 +1160,7 @@ class SpectralStepper(Scheme):
         if self.breaks:  # the places at an element boundary are where the basis has its break
             from .elements import covered
 
-            inside = [p for p in inside if not covered(p, self.breaks)]
+            inside = [p for p in inside if not covered(p, self.current_breaks())]
         if inside:
             # docs/stability.md, "Where the solution is not smooth": measured on the cases of
             # tests/stability/cases, the paper scheme converges at about order 2 at a profile's
@@ -1166,7 +1174,8 @@ class SpectralStepper(Scheme):
                       "check it)"]
         why = "; ".join(p.describe() for p in found) if found else "a sharp feature or too few points"
         if self.breaks:
-            why = f"on spectral elements with boundaries at x = {', '.join(f'{b.x:.3f}' for b in self.breaks)}; {why}"
+            at = ", ".join(f"{b.x:.3f}" for b in self.current_breaks())
+            why = f"on spectral elements with boundaries at x = {at}; {why}"
         return [f"{head} ({why}); numerics.points = {self.suggested_points()} or more is suggested"]
 
     def _diagnosis(self, exc: NumericalInstability) -> NumericalInstability:
@@ -1331,7 +1340,7 @@ class SpectralStepper(Scheme):
             from .elements import describe_breaks
 
             where = (f"nodes of {len(self.breaks) + 1} spectral elements (pole exact by symmetry) with boundaries at "
-                     + describe_breaks(self.breaks, self._s_n))
+                     + describe_breaks(self.current_breaks(), self._s_n))
             if self.moving:
                 where += " at this time, moving with the profile's support edge (the nodes on a moving frame)"
             elif self._switching is not None:

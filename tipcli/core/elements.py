@@ -258,6 +258,7 @@ TRACK_REACH = 4e-3   # half-width (in x) of the first bracket about the predicte
 TRACK_STEP = 1e-5    # the time step of a boundary's velocity by a central difference
 TRACK_TIMES = 41     # times over the run at which a moving profile's edges are followed before it starts
 TRACK_KEEP = 64      # located positions kept (a Newton iteration asks for the same times again and again)
+POLE_SIDE = "pole-side element"  # ``Break.what`` of the boundary that stays put between the pole and a moving one
 
 
 class MovingBreaks:
@@ -398,7 +399,7 @@ def _with_fixed_first(model, s_n: float, motion: MovingBreaks, times, where: dic
     ext = _profile(model.extensibility)
     if x_f < EDGE_MARGIN or any(boundary_kind(ext, x_f, s_n, float(t)) != PATCHED for t in times):
         return None
-    first = Break(x=x_f, kind=PATCHED, what="pole-side element")
+    first = Break(x=x_f, kind=PATCHED, what=POLE_SIDE)
     out = MovingBreaks(model, s_n, [first, *motion.breaks], fixed=(0,))
     return out
 
@@ -649,7 +650,10 @@ def _breaks_at(motion: MovingBreaks, t: float) -> list:
 
 def describe_breaks(breaks: list, s_n: float) -> str:
     """'x = 0.250 (patched), ...' for ``tipcli explain`` and a scheme reason."""
-    return ", ".join(f"s = {b.x * s_n:.4g} (x = {b.x:.3f}, {b.kind}, support edge of the {b.what})" for b in breaks)
+    def where(b: Break) -> str:
+        return "where the pole's element ends" if b.what == POLE_SIDE else f"support edge of the {b.what}"
+
+    return ", ".join(f"s = {b.x * s_n:.4g} (x = {b.x:.3f}, {b.kind}, {where(b)})" for b in breaks)
 
 
 def tail_ratio(pieces: list) -> float:

@@ -1,7 +1,8 @@
 """Profiles that change in time (docs/model.md section 14): beaded.toml's support edge stays put
 while its kind changes with the schedule's amplitudes; the spectral scheme on elements converges
 there, at about second order while the narrow profile is alone (the wall carries a kink outward
-from the edge), where its global basis does not."""
+from the edge), where its global basis does not. moving-ring.toml's edge moves, and an element
+boundary with it (the nodes on a moving frame): it converges to the time integration's level."""
 from __future__ import annotations
 
 from pathlib import Path

@@ -29,13 +29,14 @@ time are not handled here (``element_breaks`` names them as unhandled).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Optional
 
 import numpy as np
 from numpy.polynomial import chebyshev as C
 
 from .chebyshev import EVEN, ODD, barycentric_rows, half_chebyshev
-from .nonsmooth import NECK, NECK_REACH, SAMPLES, SUPPORT_EDGE, Place, property_places
+from .nonsmooth import NECK, NECK_REACH, SAMPLES, SUPPORT_EDGE, Place, profile_breaks, property_places
 
 PATCHED = "patched"
 UPWIND = "upwind"
@@ -72,38 +73,48 @@ def _fields(model) -> dict:
     return out
 
 
-def _values(fn, x: np.ndarray, s_n: float) -> np.ndarray:
-    return np.broadcast_to(np.asarray(fn(np.asarray(x, dtype=float) * s_n, 0.0, s_n), dtype=float),
+def _values(fn, x: np.ndarray, s_n: float, t: float = 0.0) -> np.ndarray:
+    return np.broadcast_to(np.asarray(fn(np.asarray(x, dtype=float) * s_n, t, s_n), dtype=float),
                            np.shape(x)).copy()
 
 
-def locate_edge(fn, x0: float, s_n: float) -> Optional[float]:
-    """The support edge near x0 of the profile ``fn`` to round-off, or None if it is not one: the
-    profile must be exactly constant on one side (``FLAT_SAMPLES`` samples of ``SAMPLES``). The edge
-    is where it leaves that constant, by bisection."""
-    h = 1.0 / (SAMPLES - 1)
-    offsets = h * np.arange(3, 3 + FLAT_SAMPLES)
-    left, right = _values(fn, x0 - offsets, s_n), _values(fn, x0 + offsets, s_n)
-    if np.ptp(right) == 0.0 and np.ptp(left) != 0.0:
-        flat, a, b = right[0], x0 - offsets[0], x0 + offsets[0]   # a: inside the support, b: on the flat side
-    elif np.ptp(left) == 0.0 and np.ptp(right) != 0.0:
-        flat, a, b = left[0], x0 + offsets[0], x0 - offsets[0]
-    else:
+def locate_edge(fn, x0: float, s_n: float, t: float = 0.0) -> Optional[float]:
+    """The support edge near x0 of the profile ``fn`` at time t to round-off, or None if it is not
+    one: the profile must be exactly constant on one side (``FLAT_SAMPLES`` samples of
+    ``SAMPLES``). The edge is where it leaves that constant, by bisection."""
+    edge = _flat_side(fn, x0, s_n, t)
+    if edge is None:
         return None
-    if _values(fn, np.array([a]), s_n)[0] == flat:
+    flat, a, b = edge
+    if _values(fn, np.array([a]), s_n, t)[0] == flat:
         return None
     for _ in range(80):
         mid = 0.5 * (a + b)
         if mid in (a, b):
             break
-        if _values(fn, np.array([mid]), s_n)[0] == flat:
+        if _values(fn, np.array([mid]), s_n, t)[0] == flat:
             b = mid
         else:
             a = mid
     return float(0.5 * (a + b))
 
 
-# whole: a numerical kernel; each branch is one kind of break place an element boundary takes or refuses
+def _flat_side(fn, x0: float, s_n: float, t: float) -> Optional[tuple]:
+    """(the flat value, a point inside the support, a point on the flat side) of a support edge
+    near x0 of the profile ``fn`` at time t, or None if the profile is not exactly constant on
+    one side of x0 (``FLAT_SAMPLES`` samples of ``SAMPLES``)."""
+    h = 1.0 / (SAMPLES - 1)
+    offsets = h * np.arange(3, 3 + FLAT_SAMPLES)
+    left, right = _values(fn, x0 - offsets, s_n, t), _values(fn, x0 + offsets, s_n, t)
+    if np.ptp(right) == 0.0 and np.ptp(left) != 0.0:
+        flat, a, b = right[0], x0 - offsets[0], x0 + offsets[0]   # a: inside the support, b: on the flat side
+    elif np.ptp(left) == 0.0 and np.ptp(right) != 0.0:
+        flat, a, b = left[0], x0 + offsets[0], x0 - offsets[0]
+    else:
+        return None
+    return float(flat), float(a), float(b)
+
+
 def element_breaks(model, s_n: float) -> tuple[list, list]:
     """(breaks, unhandled): the element boundaries for the model's property profiles on a zone of
     length s_N that does not change (``Break``s, sorted), and the places (``nonsmooth.Place``)
@@ -116,6 +127,13 @@ def element_breaks(model, s_n: float) -> tuple[list, list]:
     if any(getattr(f, "time_constant", False) is not True or getattr(getattr(f, "schedule", None), "uses_shape", False)
            for f in fields.values()):
         return [], found
+    return _classify(model, s_n, found)
+
+
+# whole: a numerical kernel; each branch is one kind of break place an element boundary takes or refuses
+def _classify(model, s_n: float, found: list) -> tuple[list, list]:
+    """``element_breaks`` for the places ``found`` of the profiles at t = 0."""
+    fields = _fields(model)
     ext = _profile(model.extensibility)
     breaks: list[Break] = []
     unhandled: list[Place] = []
@@ -141,6 +159,249 @@ def element_breaks(model, s_n: float) -> tuple[list, list]:
     if unhandled or min(np.diff(xs)) < EDGE_MARGIN:
         return [], unhandled or found
     return breaks, []
+
+
+# --------------------------------------------------------------------------- boundaries whose kind changes
+
+SURVEY_TIMES = 161   # times over the run at which profiles that change in time are examined
+
+
+def boundary_kind(ext, x: float, s_n: float, t: float) -> Optional[str]:
+    """The kind of an element boundary at x at time t, from the extensibility ``ext`` there:
+    ``PATCHED`` where the wall flows on both sides, ``UPWIND`` where it flows on the pole side
+    only or on neither (the shape beyond is carried by the wall's flow) and nowhere beyond;
+    None where it flows beyond but not on the pole side (kappa_s itself jumps there)."""
+    below, above = _values(ext, np.array([x - 1e-6, x + 1e-6]), s_n, t)
+    if below > 0.0 and above > 0.0:
+        return PATCHED
+    if not np.any(_values(ext, np.linspace(x + 1e-6, 1.0, 64), s_n, t) != 0.0):
+        return UPWIND
+    return None
+
+
+class SwitchingBreaks:
+    """Element boundaries that stay put at the support edges of profiles that change in time
+    (amplitudes that rise and fall: ``schedule.Alternating``), each boundary's kind read from
+    the extensibility at the time asked (``boundary_kind``): it changes where an amplitude
+    reaches zero, at a schedule's breakpoint, where the scheme restarts its integrator."""
+
+    def __init__(self, model, s_n: float, xs: list, whats: list):
+        self.s_n = float(s_n)
+        self._ext = _profile(model.extensibility)
+        self._xs, self._whats = list(xs), list(whats)
+
+    def breaks_at(self, t: float) -> Optional[list]:
+        """The boundaries with their kinds at time t (None where one has no kind then)."""
+        kinds = [boundary_kind(self._ext, x, self.s_n, t) for x in self._xs]
+        if any(k is None for k in kinds):
+            return None
+        return [Break(x=x, kind=k, what=w) for x, k, w in zip(self._xs, kinds, self._whats)]
+
+
+def switching_breaks(model, s_n: float, t_end: float) -> tuple[Optional[SwitchingBreaks], list]:
+    """(the boundaries, the places left unhandled) for profiles that change in time on a zone of
+    fixed length (follow-tip) but whose support edges stay put: every edge found at any of
+    ``SURVEY_TIMES`` times over [0, t_end], located to round-off at each time it is found and
+    the same place at each, with a kind at each of those times. (None, places) where an edge
+    moves, another break is not a support edge, or a kind is missing at some time."""
+    fields = _fields(model)
+    if all(getattr(f, "time_constant", False) is True for f in fields.values()) or any(
+            getattr(f, "uses_shape", False) for f in fields.values()) or not t_end > 0.0:
+        return None, []
+    key = (s_n, float(t_end))
+    if _SURVEYED.get("model") is model and _SURVEYED.get("key") == key:
+        return _SURVEYED["result"]
+    result = _switching_survey(model, fields, s_n, np.linspace(0.0, float(t_end), SURVEY_TIMES))
+    _SURVEYED.update(model=model, key=key, result=result)
+    return result
+
+
+_SURVEYED: dict = {}  # the last survey (``auto`` and the scheme it keeps ask for the same one)
+
+
+def _switching_survey(model, fields: dict, s_n: float, times: np.ndarray) -> tuple:
+    """``switching_breaks`` at ``times``."""
+    at = [[p for p in property_places(model, s_n, (float(t),)) if 0.0 < p.x < 1.0] for t in times]
+    found: list = []  # each place once, at the first time it is found
+    for p in (p for places in at for p in places):
+        if not any(q.what == p.what and abs(q.x - p.x) < 0.01 for q in found):
+            found.append(p)
+    if not found:
+        return None, []
+    xs: list = []
+    whats: list = []
+    for t, places in zip(times, at):
+        for p in places:
+            x = locate_edge(_profile(fields[p.what]), p.x, s_n, float(t)) if p.cause == SUPPORT_EDGE else None
+            near = [v for v in xs if abs(v - p.x) < 0.01]
+            if x is None and near and p.cause == SUPPORT_EDGE and abs(near[0] - p.x) < 2e-3:
+                continue  # an edge met before, inside another profile's support now: not flat on either side
+            if x is None or (near and abs(near[0] - x) > 1e-9) or not EDGE_MARGIN <= x <= 1.0 - EDGE_MARGIN:
+                return None, found
+            if not near:
+                xs.append(x)
+                whats.append(p.what)
+    order = np.argsort(xs)
+    xs, whats = [xs[i] for i in order], [whats[i] for i in order]
+    if min(np.diff([0.0, *xs, 1.0])) < EDGE_MARGIN:
+        return None, found
+    switching = SwitchingBreaks(model, s_n, xs, whats)
+    if any(switching.breaks_at(float(t)) is None for t in times):
+        return None, found
+    return switching, []
+
+
+# --------------------------------------------------------------------------- boundaries that move
+
+TRACK_SAMPLES = 513  # samples of a bracket in each round of a moving edge's search (it shrinks 512 times)
+TRACK_REACH = 4e-3   # half-width (in x) of the first bracket about the predicted edge; widened if it misses
+TRACK_STEP = 1e-5    # the time step of a boundary's velocity by a central difference
+TRACK_TIMES = 41     # times over the run at which a moving profile's edges are followed before it starts
+TRACK_KEEP = 64      # located positions kept (a Newton iteration asks for the same times again and again)
+POLE_SIDE = "pole-side element"  # ``Break.what`` of the boundary that stays put between the pole and a moving one
+
+
+class MovingBreaks:
+    """Element boundaries at support edges that move with a profile that changes in time: at
+    each time the edge of ``Break.what``'s profile is located by bisection (where it leaves its
+    flat value, on the side it was flat at t = 0), starting from the edge's last known position
+    and velocity, to round-off in x; its velocity dx_b/dt is a central difference of positions
+    (``TRACK_STEP``). The kinds stay those of t = 0."""
+
+    def __init__(self, model, s_n: float, breaks: list, fixed: tuple = ()):
+        fields = _fields(model)
+        self.s_n = float(s_n)
+        self.breaks = list(breaks)
+        self.fixed = tuple(fixed)  # indices of boundaries that stay put (``moving_breaks``' pole-side one)
+        self._fns = [_profile(fields.get(b.what, model.extensibility)) for b in self.breaks]
+        self._flat_right = []
+        for b, fn in zip(self.breaks, self._fns):
+            side = _flat_side(fn, b.x, self.s_n, 0.0)
+            self._flat_right.append(side is not None and side[2] > side[1])
+        self.restart()
+
+    def restart(self) -> None:
+        """Forget every position but those of t = 0 (where a run starts)."""
+        self._known: dict = {0.0: np.array([b.x for b in self.breaks])}
+        self._last = (0.0, self._known[0.0], np.zeros(len(self.breaks)))
+
+    def positions(self, t: float) -> Optional[np.ndarray]:
+        """x of every boundary at time t (ascending), or None where an edge is lost."""
+        t = max(float(t), 0.0)
+        hit = self._known.get(t)
+        if hit is not None:
+            return hit
+        t0, x0, v0 = self._last
+        out = np.empty(len(self.breaks))
+        for i, (fn, right) in enumerate(zip(self._fns, self._flat_right)):
+            if i in self.fixed:
+                out[i] = self.breaks[i].x
+                continue
+            x = _follow_edge(fn, x0[i] + v0[i] * (t - t0), right, self.s_n, t)
+            if x is None:  # far from the last time asked: start from the profile's breaks at t
+                near = [xb for xb, cause in profile_breaks(_values(fn, np.linspace(0.0, 1.0, SAMPLES), self.s_n, t))
+                        if cause == SUPPORT_EDGE]
+                for guess in sorted(near, key=lambda xb: abs(xb - x0[i])):
+                    x = _follow_edge(fn, guess, right, self.s_n, t)
+                    if x is not None:
+                        break
+                if x is None:
+                    return None
+            out[i] = x
+        if len(self._known) > TRACK_KEEP:
+            self._known = {0.0: self._known[0.0]}
+        self._known[t] = out
+        return out
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(x_b, dx_b/dt) of every boundary at time t; ValueError where an edge is lost."""
+        t = float(t)
+        lo = max(t - TRACK_STEP, 0.0)
+        xs = [self.positions(v) for v in (lo, t, t + TRACK_STEP)]
+        if any(x is None for x in xs):
+            raise ValueError(f"a moving element boundary lost its support edge at t = {t:.6g}")
+        velocity = (xs[2] - xs[0]) / (t + TRACK_STEP - lo)
+        self._last = (t, xs[1], velocity)
+        return xs[1], velocity
+
+
+def _follow_edge(fn, guess: float, flat_right: bool, s_n: float, t: float) -> Optional[float]:
+    """The support edge of ``fn`` at time t near ``guess``, flat beyond it on the side given (its
+    flat value read there), or None if there is none within 0.25 in x."""
+    reach = TRACK_REACH
+    while reach < 0.25:
+        a, b = guess - reach, guess + reach
+        if not flat_right:
+            a, b = b, a  # a: inside the support, b: on the flat side
+        ends = _values(fn, np.array([a, b, b + (b - a)]), s_n, t)
+        if ends[1] == ends[2] and ends[0] != ends[1]:
+            flat = ends[1]
+            for _ in range(12):
+                xs = np.linspace(a, b, TRACK_SAMPLES)
+                inside = np.flatnonzero(_values(fn, xs, s_n, t) != flat)
+                k = int(inside[-1])  # the last sample still inside the support, seen from a
+                a, b = xs[k], xs[min(k + 1, TRACK_SAMPLES - 1)]
+                if abs(b - a) <= 4e-16:
+                    break
+            return float(0.5 * (a + b))
+        reach *= 4.0
+    return None
+
+
+def moving_breaks(model, s_n: float, t_end: float) -> tuple[Optional[MovingBreaks], list]:
+    """(the moving boundaries, the places they leave uncovered) for a model whose profiles change
+    in time on a zone of fixed length (follow-tip): the support edges at t = 0 that elements take
+    (``element_breaks``' rules), each followed over [0, t_end] (``TRACK_TIMES`` times) and checked
+    to keep its kind. (None, places) where no edge moves, or one is lost, changes its kind or comes
+    within ``EDGE_MARGIN`` of another boundary or an end; the places of the profiles at the same
+    times that no boundary follows are returned beside them (a partly fitted discretisation)."""
+    fields = _fields(model)
+    if all(getattr(f, "time_constant", False) is True for f in fields.values()) or any(
+            getattr(f, "uses_shape", False) for f in fields.values()) or not t_end > 0.0:
+        return None, []
+    start = [p for p in property_places(model, s_n, (0.0,)) if 0.0 < p.x < 1.0]
+    breaks, unhandled = _classify(model, s_n, start) if start else ([], [])
+    if not breaks:
+        return None, unhandled
+    motion = MovingBreaks(model, s_n, breaks)
+    ext = _profile(model.extensibility)
+    times = np.linspace(0.0, float(t_end), TRACK_TIMES)
+    moved = 0.0
+    where = {}
+    for t in times:
+        try:
+            xb, _ = motion.at(float(t))
+        except ValueError:
+            return None, start
+        where[float(t)] = xb
+        xs = np.concatenate(([0.0], xb, [1.0]))
+        if min(np.diff(xs)) < EDGE_MARGIN:
+            return None, start
+        for b, x in zip(breaks, xb):
+            below, above = _values(ext, np.array([x - 1e-6, x + 1e-6]), s_n, float(t))
+            if (b.kind == PATCHED) != (below > 0.0 and above > 0.0) or not below > 0.0:
+                return None, start
+        moved = max(moved, float(np.max(np.abs(xb - where[0.0]))))
+    if moved < 1e-9:
+        return None, start
+    later = property_places(model, s_n, tuple(times))
+    uncovered = [p for p in later if 0.0 < p.x < 1.0 and not any(abs(p.x - x) < 2e-3 for x in where[p.t])]
+    return _with_fixed_first(model, s_n, motion, times, where), uncovered
+
+
+def _with_fixed_first(model, s_n: float, motion: MovingBreaks, times, where: dict) -> Optional[MovingBreaks]:
+    """``motion`` with a patched boundary that stays put at half the least distance of the first
+    moving boundary from the pole: on a first element (the pole's, half-Chebyshev) whose end moves
+    the moving ring went unstable beyond 61 nodes (its coefficient tail growing about three times
+    per 0.02 in time), and with this boundary it runs at 121 nodes with a tail of 1e-9 (docs/model.md
+    section 14). None where the wall does not flow on both sides of that place at every time."""
+    x_f = 0.5 * min(float(where[float(t)][0]) for t in times)
+    ext = _profile(model.extensibility)
+    if x_f < EDGE_MARGIN or any(boundary_kind(ext, x_f, s_n, float(t)) != PATCHED for t in times):
+        return None
+    first = Break(x=x_f, kind=PATCHED, what=POLE_SIDE)
+    out = MovingBreaks(model, s_n, [first, *motion.breaks], fixed=(0,))
+    return out
 
 
 FRONT_BISECTIONS = 60  # halvings of a bracket between two nodes: to round-off in x
@@ -172,6 +433,7 @@ def locate_fronts(excess, x: np.ndarray, values: np.ndarray, flows: np.ndarray) 
 # --------------------------------------------------------------------------- one Lobatto element
 
 
+@lru_cache(maxsize=32)
 def _lobatto_element(p: int):
     """(t, weights, D, Q, inverse Vandermonde) of p + 1 Chebyshev-Lobatto points ascending on
     [-1, 1]: D differentiates, Q integrates from -1, the last maps values to coefficients."""
@@ -187,6 +449,8 @@ def _lobatto_element(p: int):
     np.fill_diagonal(D, -D.sum(axis=1))
     inverse = np.linalg.inv(C.chebvander(t, p))
     Q = C.chebvander(t, p + 1) @ C.chebint(np.eye(p + 1), lbnd=-1.0, axis=0) @ inverse
+    for v in (t, w, D, Q, inverse):
+        v.setflags(write=False)
     return t, w, D, Q, inverse
 
 
@@ -331,13 +595,16 @@ def covered(place, breaks: list) -> bool:
     return place.cause in (SUPPORT_EDGE, NECK) and any(abs(place.x - b.x) < reach for b in breaks)
 
 
-def auto_reason(model, state, follows_tip: bool, places: list) -> str:
+def auto_reason(model, state, follows_tip: bool, places: list, horizon: Optional[float] = None) -> str:
     """Why ``numerics.scheme = "auto"`` keeps the spectral scheme where the solution is not smooth
     at ``places`` (``nonsmooth.Place``s inside the zone): the scheme puts element boundaries at
-    every one of them. Empty when it does not (a yield front, a slope kink, a material zone...)."""
+    every one of them (for profiles that change in time, at each place's time over the run up to
+    ``horizon``). Empty when it does not (a yield front, a slope kink, a material zone...)."""
     if not follows_tip or state.closed:
         return ""
     breaks, _ = element_breaks(model, float(state.growth_length))
+    if not breaks and horizon is not None and np.isfinite(horizon) and state.time == 0.0:
+        return _changing_reason(model, float(state.growth_length), places, float(horizon))
     if not breaks or not all(covered(p, breaks) for p in places):
         return ""
     return ("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution is not smooth "
@@ -347,9 +614,46 @@ def auto_reason(model, state, follows_tip: bool, places: list) -> str:
               "(docs/stability.md)")
 
 
+def _changing_reason(model, s_n: float, places: list, horizon: float) -> str:
+    """``auto_reason`` for profiles that change in time: boundaries that stay put while their kinds
+    change (``switching_breaks``) or that move with a support edge (``moving_breaks``), each
+    covering every place at the place's own time."""
+    switching, _ = switching_breaks(model, s_n, horizon)
+    if switching is not None:
+        if not all(covered(p, switching.breaks_at(p.t) or []) for p in places):
+            return ""
+        return ("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution is not "
+                "smooth inside the growth zone, at " + "; ".join(p.describe() for p in places)
+                + " (boundaries that stay put while the profiles' amplitudes change, each patched or upwind as the "
+                  "extensibility there is at each change: " + describe_breaks(switching.breaks_at(0.0) or [], s_n)
+                + " at t = 0): it converges there at about second order, where the wall carries a kink outward from "
+                  "an edge beyond which the flow has stopped, several times closer than the paper scheme at the same "
+                  "cost (docs/model.md section 14)")
+    motion, _ = moving_breaks(model, s_n, horizon)
+    if motion is None:
+        return ""
+    if not all(covered(p, _breaks_at(motion, p.t)) for p in places):
+        return ""
+    moving = [b for i, b in enumerate(motion.breaks) if i not in motion.fixed]
+    return ("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution is not smooth "
+            "inside the growth zone, at " + "; ".join(p.describe() for p in places)
+            + " (boundaries that move with the profiles' support edges, the nodes on a moving frame: "
+            + describe_breaks(moving, s_n) + " at t = 0, and one that stays put between them and the pole): it "
+              "converges there as on a smooth shape, the paper scheme at about second order (docs/model.md section 14)")
+
+
+def _breaks_at(motion: MovingBreaks, t: float) -> list:
+    """The boundaries of ``motion`` where they are at time t."""
+    x, _ = motion.at(t)
+    return [Break(x=float(v), kind=b.kind, what=b.what) for v, b in zip(x, motion.breaks)]
+
+
 def describe_breaks(breaks: list, s_n: float) -> str:
     """'x = 0.250 (patched), ...' for ``tipcli explain`` and a scheme reason."""
-    return ", ".join(f"s = {b.x * s_n:.4g} (x = {b.x:.3f}, {b.kind}, support edge of the {b.what})" for b in breaks)
+    def where(b: Break) -> str:
+        return "where the pole's element ends" if b.what == POLE_SIDE else f"support edge of the {b.what}"
+
+    return ", ".join(f"s = {b.x * s_n:.4g} (x = {b.x:.3f}, {b.kind}, {where(b)})" for b in breaks)
 
 
 def tail_ratio(pieces: list) -> float:

@@ -12,7 +12,7 @@ import pytest
 
 from tipcli.core.spectral import SpectralStepper
 from tipcli.core.stepper import CellState
-from tipcli.run import simulate
+from tipcli.running.loop import simulate
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build, initial_outline
 

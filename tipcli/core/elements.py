@@ -222,12 +222,35 @@ _SURVEYED: dict = {}  # the last survey (``auto`` and the scheme it keeps ask fo
 def _switching_survey(model, fields: dict, s_n: float, times: np.ndarray) -> tuple:
     """``switching_breaks`` at ``times``."""
     at = [[p for p in property_places(model, s_n, (float(t),)) if 0.0 < p.x < 1.0] for t in times]
-    found: list = []  # each place once, at the first time it is found
+    found = _each_place_once(at)
+    if not found:
+        return None, []
+    located = _edges_at_every_time(fields, s_n, times, at)
+    if located is None:
+        return None, found
+    xs, whats = located
+    if min(np.diff([0.0, *xs, 1.0])) < EDGE_MARGIN:
+        return None, found
+    switching = SwitchingBreaks(model, s_n, xs, whats)
+    if any(switching.breaks_at(float(t)) is None for t in times):
+        return None, found
+    return switching, []
+
+
+def _each_place_once(at: list) -> list:
+    """The places of ``at`` (a list of places per time), each once, at the first time it is found."""
+    found: list = []
     for p in (p for places in at for p in places):
         if not any(q.what == p.what and abs(q.x - p.x) < 0.01 for q in found):
             found.append(p)
-    if not found:
-        return None, []
+    return found
+
+
+# whole: one pass over each time's places, each way a place is refused named where it is met
+def _edges_at_every_time(fields: dict, s_n: float, times: np.ndarray, at: list) -> Optional[tuple]:
+    """(x of each support edge, the property it is of), in x's order, located by bisection at each
+    of ``times``; None where a place is not such an edge, an edge moves, or one comes within
+    ``EDGE_MARGIN`` of an end."""
     xs: list = []
     whats: list = []
     for t, places in zip(times, at):
@@ -237,18 +260,12 @@ def _switching_survey(model, fields: dict, s_n: float, times: np.ndarray) -> tup
             if x is None and near and p.cause == SUPPORT_EDGE and abs(near[0] - p.x) < 2e-3:
                 continue  # an edge met before, inside another profile's support now: not flat on either side
             if x is None or (near and abs(near[0] - x) > 1e-9) or not EDGE_MARGIN <= x <= 1.0 - EDGE_MARGIN:
-                return None, found
+                return None
             if not near:
                 xs.append(x)
                 whats.append(p.what)
     order = np.argsort(xs)
-    xs, whats = [xs[i] for i in order], [whats[i] for i in order]
-    if min(np.diff([0.0, *xs, 1.0])) < EDGE_MARGIN:
-        return None, found
-    switching = SwitchingBreaks(model, s_n, xs, whats)
-    if any(switching.breaks_at(float(t)) is None for t in times):
-        return None, found
-    return switching, []
+    return [xs[i] for i in order], [whats[i] for i in order]
 
 
 # --------------------------------------------------------------------------- boundaries that move
@@ -355,38 +372,47 @@ def moving_breaks(model, s_n: float, t_end: float) -> tuple[Optional[MovingBreak
     to keep its kind. (None, places) where no edge moves, or one is lost, changes its kind or comes
     within ``EDGE_MARGIN`` of another boundary or an end; the places of the profiles at the same
     times that no boundary follows are returned beside them (a partly fitted discretisation)."""
-    fields = _fields(model)
-    if all(getattr(f, "time_constant", False) is True for f in fields.values()) or any(
-            getattr(f, "uses_shape", False) for f in fields.values()) or not t_end > 0.0:
+    if not _changes_in_time_alone(_fields(model)) or not t_end > 0.0:
         return None, []
     start = [p for p in property_places(model, s_n, (0.0,)) if 0.0 < p.x < 1.0]
     breaks, unhandled = _classify(model, s_n, start) if start else ([], [])
     if not breaks:
         return None, unhandled
     motion = MovingBreaks(model, s_n, breaks)
-    ext = _profile(model.extensibility)
     times = np.linspace(0.0, float(t_end), TRACK_TIMES)
-    moved = 0.0
+    where = _followed(motion, breaks, _profile(model.extensibility), s_n, times)
+    if where is None or max(float(np.max(np.abs(xb - where[0.0]))) for xb in where.values()) < 1e-9:
+        return None, start
+    later = property_places(model, s_n, tuple(times))
+    uncovered = [p for p in later if 0.0 < p.x < 1.0 and not any(abs(p.x - x) < 2e-3 for x in where[p.t])]
+    return _with_fixed_first(model, s_n, motion, times, where), uncovered
+
+
+def _changes_in_time_alone(fields: dict) -> bool:
+    """Whether some property changes in time and none depends on the shape."""
+    values = fields.values()
+    return not all(getattr(f, "time_constant", False) is True for f in values) and not any(
+        getattr(f, "uses_shape", False) for f in values)
+
+
+def _followed(motion: MovingBreaks, breaks: list, ext, s_n: float, times: np.ndarray) -> Optional[dict]:
+    """x of the moving boundaries at each of ``times`` (time -> array); None where one is lost,
+    comes within ``EDGE_MARGIN`` of another boundary or an end, or changes its kind (``ext``: the
+    extensibility's profile)."""
     where = {}
     for t in times:
         try:
             xb, _ = motion.at(float(t))
         except ValueError:
-            return None, start
+            return None
         where[float(t)] = xb
-        xs = np.concatenate(([0.0], xb, [1.0]))
-        if min(np.diff(xs)) < EDGE_MARGIN:
-            return None, start
+        if min(np.diff(np.concatenate(([0.0], xb, [1.0])))) < EDGE_MARGIN:
+            return None
         for b, x in zip(breaks, xb):
             below, above = _values(ext, np.array([x - 1e-6, x + 1e-6]), s_n, float(t))
             if (b.kind == PATCHED) != (below > 0.0 and above > 0.0) or not below > 0.0:
-                return None, start
-        moved = max(moved, float(np.max(np.abs(xb - where[0.0]))))
-    if moved < 1e-9:
-        return None, start
-    later = property_places(model, s_n, tuple(times))
-    uncovered = [p for p in later if 0.0 < p.x < 1.0 and not any(abs(p.x - x) < 2e-3 for x in where[p.t])]
-    return _with_fixed_first(model, s_n, motion, times, where), uncovered
+                return None
+    return where
 
 
 def _with_fixed_first(model, s_n: float, motion: MovingBreaks, times, where: dict) -> Optional[MovingBreaks]:

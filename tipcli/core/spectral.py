@@ -806,6 +806,8 @@ class SpectralStepper(Scheme):
     cost_model = staticmethod(spectral_cost)
     samples = 201  # uniform points its curvature is compared on (``error_grid``)
 
+    # whole: each option checked and wired once, in the order the next one needs it (the elements,
+    # fixed, switching or moving, decide which shape equations are built and on how many nodes)
     def __init__(self, model: GrowthModel, state: CellState, boundary: str = FOLLOW_TIP,
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
                  initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED,

@@ -22,12 +22,17 @@ def physical_cell(**values) -> str:
     return text.replace('units = "nondimensional"', PHYSICAL)
 
 
-def test_each_key_has_the_unit_its_reader_gave_it(tmp_path):
+def loaded(tmp_path, text: str):
+    """The scenario ``text``, written to cell.toml in ``tmp_path`` and read back."""
     path = tmp_path / "cell.toml"
+    path.write_text(text, encoding="utf-8")
+    return load_scenario(path)
+
+
+def test_each_key_has_the_unit_its_reader_gave_it(tmp_path):
     text = physical_cell().replace("turgor = 1.0", 'turgor = "300 kPa"')
     text = text.replace("flow_coupling = 0.5", 'flow_coupling = 0.5\nyield_stress = 0.02')
-    path.write_text(text, encoding="utf-8")
-    sc = load_scenario(path)
+    sc = loaded(tmp_path, text)
     assert sc.unit_of_key("cell.radius") == "um"
     assert sc.unit_of_key("cell.turgor") == "MPa"
     assert sc.unit_of_key("cell.wall_thickness") == "um"
@@ -44,13 +49,11 @@ def test_each_key_has_the_unit_its_reader_gave_it(tmp_path):
 
 
 def test_a_profiles_value_parameters_take_the_unit_of_the_property_it_shapes(tmp_path):
-    path = tmp_path / "cell.toml"
     text = physical_cell().replace(
         "flow_coupling = 0.5", 'flow_coupling = { profile = "linear", at_pole = 0.4, at_end = 0.6 }\n'
         'yield_stress = { profile = "gaussian", scale = 0.01, width = 0.3 }')
     text = text.replace("turgor = 1.0", "turgor = 0.5")  # a plain number: in the scenario's stress unit
-    path.write_text(text, encoding="utf-8")
-    sc = load_scenario(path)
+    sc = loaded(tmp_path, text)
     assert sc.unit_of_key("cell.turgor") == "MPa"
     assert sc.unit_of_key("wall.yield_stress.scale") == "MPa"
     assert sc.unit_of_key("wall.yield_stress.width") == "1"
@@ -58,9 +61,7 @@ def test_a_profiles_value_parameters_take_the_unit_of_the_property_it_shapes(tmp
 
 
 def test_a_nondimensional_scenario_gives_every_key_no_unit(tmp_path):
-    path = tmp_path / "cell.toml"
-    path.write_text(cell_toml(), encoding="utf-8")
-    sc = load_scenario(path)
+    sc = loaded(tmp_path, cell_toml())
     assert sc.unit_kinds["cell.radius"] == "length"  # what the key is, though it has no unit here
     for key in ("cell.radius", "cell.turgor", "wall.extensibility.scale", "wall.flow_coupling"):
         assert sc.unit_of_key(key) == "1"

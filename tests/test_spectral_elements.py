@@ -8,8 +8,8 @@ import pytest
 
 from tipcli.core import elements
 from tipcli.core.chebyshev import EVEN, ODD
-from tipcli.core.elements import PATCHED, UPWIND, Break, PiecewiseChebyshev, element_sizes, patching
-from tipcli.core.spectral import SpectralStepper
+from tipcli.core.elements import KINKED, PATCHED, UPWIND, Break, PiecewiseChebyshev, element_sizes, patching
+from tipcli.core.spectral import ElementShapeEquations, SpectralStepper
 from tipcli.core.stepper import CellState
 from tipcli.running.loop import simulate
 from tipcli.scenario import load_scenario
@@ -215,3 +215,87 @@ def test_a_boundary_that_stays_put_changes_its_kind_with_the_amplitudes():
     assert kinds == {0.3: [(0.5, UPWIND)], 0.65: [(0.5, PATCHED)], 1.0: [(0.5, PATCHED)],
                      1.25: [(0.5, PATCHED)], 1.35: [(0.5, UPWIND)]}
     assert elements.moving_breaks(built.model, built.state.growth_length, 4.8)[0] is None  # it does not move
+
+
+# --------------------------------------------------------------------------- kinks in a profile's slope
+
+TENT = 0.5, 1.0, 0.6, 0.5  # tests/stability/cases/tent.toml: offset, scale, centre, half-width (plugins/tent.py)
+
+
+def _tent(s, t, s_n):
+    offset, scale, c, w = TENT
+    x = s / s_n
+    return offset + scale * (np.maximum(0.0, 1.0 - np.abs(x - c) / w) + np.maximum(0.0, 1.0 - np.abs(x + c) / w))
+
+
+def test_a_kink_in_a_profile_is_located_to_round_off():
+    """From the guess of nonsmooth.profile_breaks (within a few samples of 4001) to round-off: a
+    tent's corners, a kink between two curved pieces; a jump of the value is not a kink."""
+    for guess, at in ((0.0995, 0.1), (0.1004, 0.1), (0.5997, 0.6), (0.6003, 0.6)):
+        assert abs(elements.locate_kink(_tent, guess, 1.57) - at) < 1e-14
+    a = 0.3141592653589793
+
+    def curved(s, t, s_n):
+        return np.where(s < a, np.cos(3 * s), np.cos(3 * a) + 0.7 * (s - a) + np.sin(s) - np.sin(a))
+
+    assert abs(elements.locate_kink(curved, 0.3143, 1.0) - a) < 1e-14
+    assert elements.locate_kink(lambda s, t, s_n: np.where(s < a, 0.0, 1.0) + s, a, 1.0) is None
+    assert elements.locate_kink(lambda s, t, s_n: np.cos(3 * s), a, 1.0) is None
+
+
+def test_the_tent_gets_a_kinked_boundary_at_each_corner():
+    built = build(load_scenario(CASES / "tent.toml", ['numerics.scheme="spectral"']))
+    found = built.stepper.breaks
+    assert [b.kind for b in found] == [KINKED, KINKED]
+    assert [b.x for b in found] == pytest.approx([0.1, 0.6], abs=1e-14)
+    assert built.stepper.collocation == elements.default_points(41, 3)
+
+
+FLOW_COUPLING_TENT = ['wall.extensibility={profile="gaussian",scale=1.0,width=0.7}',
+                      'wall.flow_coupling={profile="tent",scale=0.3,center=0.6,width=0.5,offset=0.2}']
+
+
+@pytest.mark.parametrize("sets", [[], FLOW_COUPLING_TENT], ids=["extensibility", "flow coupling"])
+def test_a_kinked_boundary_keeps_the_slope_of_the_normal_velocity_continuous(sets):
+    """Across a kink of a property's slope d phi/dt = kappa_s W - dV_n/ds stays continuous, so
+    dV_n/ds does, and kappa_s' jumps (the flux continuity of the curvature's diffusion). On the
+    start of the tent (extensibility, then flow coupling) dV_n/ds from the two elements agrees
+    at each kinked boundary to a hundredth of what a patched boundary there (kappa_s' continuous)
+    leaves, and the boundary's slope meets its own jump condition to round-off."""
+    built = build(load_scenario(CASES / "tent.toml", ['numerics.scheme="spectral"', *sets]))
+    st = built.stepper
+    patched = ElementShapeEquations(built.model, st.eq.n, [Break(b.x, PATCHED, b.what) for b in st.breaks],
+                                    growth_length=st.state.growth_length)
+    gaps = []
+    for eq in (st.eq, patched):
+        y = eq.pack(st._phi, float(st.state.z[0]), slope=st._q)
+        phi, q, z, s_n = eq.unpack_slope(y, False, st.state.growth_length)
+        kin = eq.kinematics(phi, s_n, 0.0, z_tip=z, slope=q, end=False)
+        ib = eq.ops.boundary_nodes
+        gaps.append(np.abs((eq.ops.right[EVEN][ib] - eq.ops.left[EVEN][ib]) @ kin.v_n)[:, 0])
+        if eq is st.eq:
+            jump = ((eq.ops.right[EVEN][ib] - eq.ops.left[EVEN][ib]) @ q)[:, 0]
+            assert np.max(np.abs(jump - eq._kink_jumps(q, phi, s_n)[:, 0])) < 1e-10 * np.max(np.abs(jump))
+            assert np.min(np.abs(jump)) > 0.1
+    assert np.all(gaps[0] < 1e-2 * gaps[1]), gaps
+
+
+@pytest.mark.parametrize("sets", [[], FLOW_COUPLING_TENT], ids=["extensibility", "flow coupling"])
+def test_auto_keeps_the_spectral_scheme_at_kinks_and_says_why(sets):
+    built = build(load_scenario(CASES / "tent.toml", sets))
+    sc = built.scenario
+    assert sc.numerics.scheme == "spectral" and [b.kind for b in built.stepper.breaks] == [KINKED, KINKED]
+    why = sc.numerics.scheme_reason
+    assert why.startswith("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution "
+                          "is not smooth")
+    assert "profile kink of the " in why and "kinked, kink in the slope of the " in why
+
+
+def test_a_kink_where_the_wall_stops_flowing_is_left_to_the_global_basis():
+    """A tent without its offset ends inside the zone with a corner: the wall stops flowing there,
+    which a kinked boundary does not take (auto runs the paper scheme)."""
+    built = build(load_scenario(CASES / "tent.toml", ["wall.extensibility.offset=0.0", "wall.extensibility.center=0.4",
+                                                      "wall.extensibility.width=0.3"]))
+    breaks, unhandled = elements.element_breaks(built.model, built.state.growth_length)
+    assert breaks == [] and unhandled
+    assert built.scenario.numerics.scheme == "paper"

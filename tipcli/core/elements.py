@@ -36,10 +36,11 @@ import numpy as np
 from numpy.polynomial import chebyshev as C
 
 from .chebyshev import EVEN, ODD, barycentric_rows, half_chebyshev
-from .nonsmooth import NECK, NECK_REACH, SAMPLES, SUPPORT_EDGE, Place, profile_breaks, property_places
+from .nonsmooth import NECK, NECK_REACH, PROFILE_KINK, SAMPLES, SUPPORT_EDGE, Place, profile_breaks, property_places
 
 PATCHED = "patched"
 UPWIND = "upwind"
+KINKED = "kinked"
 MIN_NODES = 9          # nodes of an element at least (a first element's half points: at least 6)
 MIN_FIRST = 6
 EDGE_MARGIN = 0.02     # element boundaries at least this far (in x) from the pole, the end and each other
@@ -115,6 +116,51 @@ def _flat_side(fn, x0: float, s_n: float, t: float) -> Optional[tuple]:
     return float(flat), float(a), float(b)
 
 
+KINK_ROUNDS = 12  # refinements of a kink's place, each on one-sided samples ten times closer to it
+
+
+def locate_kink(fn, x0: float, s_n: float, t: float = 0.0) -> Optional[float]:
+    """The kink (a jump of the slope, the value continuous) of the profile ``fn`` near x0 at time
+    t, to round-off, or None if there is none there. Each side is extrapolated by the parabola
+    through three samples at d, 2 d and 3 d from the current guess (on that side alone) and the
+    guess moves to where the two parabolas meet; d starts at three sample spacings of
+    ``SAMPLES`` (the guess of ``nonsmooth.profile_breaks`` is within two) and shrinks ten times a
+    round, so that the samples stay on their side while the parabolas' error (of order d^3)
+    vanishes. A profile whose sides do not meet within d of the guess (a jump of the value, or
+    no kink) is not a kink."""
+    x = float(x0)
+    d = 3.0 / (SAMPLES - 1)
+    offsets = np.array([1.0, 2.0, 3.0])
+    for _ in range(KINK_ROUNDS):
+        left = _values(fn, x - d * offsets, s_n, t)
+        right = _values(fn, x + d * offsets, s_n, t)
+        # each side's parabola in u = (x' - x) / d: p(u) = a + b u + c u^2 through u = -1, -2, -3 (left)
+        a_l, b_l, c_l = _parabola(-offsets, left)
+        a_r, b_r, c_r = _parabola(offsets, right)
+        da, db, dc = a_r - a_l, b_r - b_l, c_r - c_l
+        if db == 0.0:
+            return None
+        u = -da / db
+        for _ in range(4):  # Newton on the difference of the parabolas, from its linear root
+            u -= (da + db * u + dc * u * u) / (db + 2.0 * dc * u)
+        if not abs(u) <= 1.0:
+            return None
+        step = u * d
+        x += step
+        if abs(step) < 4e-16 or d < 1e-9:
+            break
+        d = max(0.1 * d, 10.0 * abs(step), 1e-9)
+    if not 0.0 < x < 1.0:
+        return None
+    return float(x)
+
+
+def _parabola(u: np.ndarray, p: np.ndarray) -> tuple:
+    """(a, b, c) of a + b u + c u^2 through the three points (u, p)."""
+    c, b, a = np.polyfit(u, p, 2)
+    return float(a), float(b), float(c)
+
+
 def element_breaks(model, s_n: float) -> tuple[list, list]:
     """(breaks, unhandled): the element boundaries for the model's property profiles on a zone of
     length s_N that does not change (``Break``s, sorted), and the places (``nonsmooth.Place``)
@@ -140,11 +186,18 @@ def _classify(model, s_n: float, found: list) -> tuple[list, list]:
     for p in found:
         fn = _profile(fields.get(p.what, model.extensibility))
         x = locate_edge(fn, p.x, s_n) if p.cause == SUPPORT_EDGE else None
+        if p.cause == PROFILE_KINK:
+            x = locate_kink(fn, p.x, s_n)
         if x is None or not EDGE_MARGIN <= x <= 1.0 - EDGE_MARGIN:
             unhandled.append(p)
             continue
         below, above = _values(ext, np.array([x - 1e-6, x + 1e-6]), s_n)
-        if below > 0.0 and above > 0.0:
+        if p.cause == PROFILE_KINK:
+            if not (below > 0.0 and above > 0.0):  # a kink where the wall stops flowing: not taken
+                unhandled.append(p)
+                continue
+            kind = KINKED  # the wall flows on both sides: kappa_s' jumps as the flux continuity asks
+        elif below > 0.0 and above > 0.0:
             kind = PATCHED
         elif below > 0.0 and not np.any(_values(ext, np.linspace(x + 1e-6, 1.0, 64), s_n) != 0.0):
             kind = UPWIND  # the wall flows on the pole side only: the flow carries the shape outwards
@@ -376,6 +429,8 @@ def moving_breaks(model, s_n: float, t_end: float) -> tuple[Optional[MovingBreak
         return None, []
     start = [p for p in property_places(model, s_n, (0.0,)) if 0.0 < p.x < 1.0]
     breaks, unhandled = _classify(model, s_n, start) if start else ([], [])
+    if any(b.kind == KINKED for b in breaks):
+        return None, start  # a kink followed in time is not taken
     if not breaks:
         return None, unhandled
     motion = MovingBreaks(model, s_n, breaks)
@@ -603,7 +658,7 @@ def patching(ops: PiecewiseChebyshev, kinds: list) -> tuple[np.ndarray, np.ndarr
     ``PATCHED`` boundary node's slope is set by continuity of its derivative (a linear condition
     on its elements' nodes)."""
     n = ops.n
-    patched = [i for i, kind in zip(ops.boundary_nodes, kinds) if kind == PATCHED]
+    patched = [i for i, kind in zip(ops.boundary_nodes, kinds) if kind in (PATCHED, KINKED)]
     free = np.array([i for i in range(n) if i not in patched], dtype=int)
     P = np.zeros((n, len(free)))
     P[free, np.arange(len(free))] = 1.0
@@ -614,10 +669,28 @@ def patching(ops: PiecewiseChebyshev, kinds: list) -> tuple[np.ndarray, np.ndarr
     return free, P
 
 
+def kink_offsets(ops: PiecewiseChebyshev, kinds: list) -> np.ndarray:
+    """S, one column per ``KINKED`` boundary: the full slope vector is P @ q_free + S @ J
+    (``patching``'s P), where J holds the jump of dq/dx across each kinked boundary, right side
+    minus left. Like a patched boundary's, a kinked boundary's slope has no equation of its own;
+    it is set by that jump instead of by a continuous derivative."""
+    held = [(i, kind) for i, kind in zip(ops.boundary_nodes, kinds) if kind in (PATCHED, KINKED)]
+    patched = [i for i, _ in held]
+    kinked = [k for k, (_, kind) in enumerate(held) if kind == KINKED]
+    S = np.zeros((ops.n, len(kinked)))
+    if kinked:
+        cond = ops.left[EVEN][patched] - ops.right[EVEN][patched]  # cond @ q = -J at a kinked node, 0 at a patched
+        S[patched] = -np.linalg.inv(cond[:, patched])[:, kinked]
+    S.setflags(write=False)
+    return S
+
+
 def covered(place, breaks: list) -> bool:
     """Whether an element boundary sits at ``place`` (a ``nonsmooth.Place``): a support edge at a
     boundary, or a neck formed beside one (within ``nonsmooth.NECK_REACH``)."""
     reach = NECK_REACH if place.cause == NECK else 1e-3
+    if place.cause == PROFILE_KINK:
+        return any(abs(place.x - b.x) < reach and b.kind == KINKED for b in breaks)
     return place.cause in (SUPPORT_EDGE, NECK) and any(abs(place.x - b.x) < reach for b in breaks)
 
 
@@ -677,7 +750,9 @@ def _breaks_at(motion: MovingBreaks, t: float) -> list:
 def describe_breaks(breaks: list, s_n: float) -> str:
     """'x = 0.250 (patched), ...' for ``tipcli explain`` and a scheme reason."""
     def where(b: Break) -> str:
-        return "where the pole's element ends" if b.what == POLE_SIDE else f"support edge of the {b.what}"
+        if b.what == POLE_SIDE:
+            return "where the pole's element ends"
+        return f"kink in the slope of the {b.what}" if b.kind == KINKED else f"support edge of the {b.what}"
 
     return ", ".join(f"s = {b.x * s_n:.4g} (x = {b.x:.3f}, {b.kind}, {where(b)})" for b in breaks)
 

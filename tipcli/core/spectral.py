@@ -26,7 +26,7 @@ from typing import Optional
 import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
-from .elements import UPWIND, PiecewiseChebyshev, element_sizes, patching
+from .elements import KINKED, UPWIND, PiecewiseChebyshev, element_sizes, kink_offsets, patching
 from .cost import spectral_cost
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
 from .equilibrium import membrane_stresses
@@ -631,6 +631,15 @@ class ElementShapeEquations(ShapeEquations):
         self._use(PiecewiseChebyshev(bounds, self._sizes), np.zeros(len(self.breaks)))
         self.n = self.ops.n
         self._upwind = [(i, b) for i, b in zip(self.ops.boundary_nodes, self.breaks) if b.kind == UPWIND]
+        self._kinked = [(i, b) for i, b in zip(self.ops.boundary_nodes, self.breaks) if b.kind == KINKED]
+        self._time = 0.0  # the time of the last right-hand side (the turgor a kinked boundary's slope reads)
+        if self._kinked:
+            if motion is not None or growth_length is None or not self.time_constant or self.shape_dependent:
+                raise ValueError("a kinked element boundary needs profiles that stay put on a zone of fixed length")
+            self._kink_offsets = kink_offsets(self.ops, [b.kind for b in self.breaks])
+            sides = [self._property_sides(b.x, float(growth_length)) for _, b in self._kinked]
+            self._kink_sides = tuple(np.array(v) for v in zip(*sides))
+            self._kink_nodes = [i for i, _ in self._kinked]
 
     def _use(self, ops: PiecewiseChebyshev, velocity: np.ndarray) -> None:
         """Collocate on ``ops``, whose boundaries move at ``velocity`` (dx_b/dt, one per boundary)."""
@@ -684,12 +693,75 @@ class ElementShapeEquations(ShapeEquations):
 
     def full_slopes(self, q_free: np.ndarray) -> np.ndarray:
         """q at every node from its values at the free nodes."""
-        return self.patch @ q_free
+        q = self.patch @ q_free
+        if self._kinked:
+            q = self._kink_patch(q[:, None], np.full(1, self._kink_length))[:, 0]
+        return q
+
+    # -- kinked boundaries: a kink in a profile's slope where the wall flows on both sides ------
+    KINK_STEP = 1e-5     # one-sided differences of the profiles at a kink, and of E in them (in x)
+    KINK_SWEEPS = 4      # fixed-point sweeps of a kinked boundary's slope (each gains about three digits)
+
+    def _property_sides(self, x_b: float, s_n: float) -> tuple:
+        """(p, dp/ds from the left, dp/ds from the right) of the extensibility, the wall parameters
+        and the yield stress at a kink x_b: second-order one-sided differences over ``KINK_STEP``."""
+        self._kink_length = s_n
+        h = self.KINK_STEP
+        s = s_n * (x_b + h * np.arange(-2.0, 3.0))
+        ext, wp, ys = self.properties_at(s, 0.0, s_n)
+        p = np.array([shaped(v, s.shape) for v in (ext, *wp, ys)])
+        left = (3.0 * p[:, 2] - 4.0 * p[:, 1] + p[:, 0]) / (2.0 * h * s_n)
+        right = (-3.0 * p[:, 2] + 4.0 * p[:, 3] - p[:, 4]) / (2.0 * h * s_n)
+        return p[:, 2], left, right
+
+    def _kink_jumps(self, q: np.ndarray, phi: np.ndarray, s_n: np.ndarray) -> np.ndarray:
+        """J: the jump (right minus left) of dq/dx = s_N^2 kappa_s' at each kinked boundary, one
+        column per state. Across a kink of the properties, d phi/dt = kappa_s W - dV_n/ds stays
+        continuous (phi is the integral of q) and so does dV_n/ds. V_n = E - cos(phi) I with
+        E = eps_theta / kappa_theta: the velocity integral I and its integrand are continuous with
+        the properties, and E depends on the place through the properties and through the local
+        kappa_s (at fixed kappa_theta, d E/d kappa_s = a, the curvature-diffusion coefficient).
+        So [dE/ds at fixed curvatures] + a [kappa_s'] = 0: J = -s_N^2 [dE/ds] / a, from the
+        stresses and the flow rule of ``equilibrium`` and ``constitutive`` at the boundary's state
+        (J = 0 where the wall does not flow there, a = 0)."""
+        ib = self._kink_nodes
+        kappa = q[ib] / s_n
+        r = (self.ops.int_even[ib] @ np.cos(phi)) * s_n
+        kt = np.sin(phi[ib]) / r
+        turgor = float(self.model.turgor(self._time))
+        ds = self.KINK_STEP * float(s_n[0])  # one zone length for all states (follow-tip)
+        p0, left, right = self._kink_sides  # (boundaries, properties) each
+        # rows: the properties moved along the right slope (+, -), the left slope (+, -), then at
+        # the boundary with kappa_s and kappa_s + dk (for a); each row (boundaries, states)
+        moved = np.stack((p0 + ds * right, p0 - ds * right, p0 + ds * left, p0 - ds * left, p0, p0))
+        dk = 1e-6 * np.abs(kt)
+        k = np.stack((kappa,) * 5 + (kappa + dk,))
+        t = np.broadcast_to(kt, k.shape)
+        sigma_s, sigma_theta = membrane_stresses(k, t, turgor, self.model.thickness)
+        wp = tuple(moved[:, :, 1 + i, None] for i in range(p0.shape[1] - 2))
+        e = self.wall(wp).strain_rates(sigma_s, sigma_theta, moved[:, :, 0, None], moved[:, :, -1, None]).theta / t
+        jump = ((e[0] - e[1]) - (e[2] - e[3])) / (2.0 * ds)
+        a = (e[5] - e[4]) / dk
+        ok = np.isfinite(a) & (a != 0.0)
+        return np.where(ok, -s_n ** 2 * jump / np.where(ok, a, 1.0), 0.0)
+
+    def _kink_patch(self, q: np.ndarray, s_n: np.ndarray) -> np.ndarray:
+        """The slopes q (columns) with each kinked boundary's slope set so that dq/dx jumps there
+        by ``_kink_jumps`` of the state (a fixed point: the jump depends on the boundary's own
+        curvature; its weight on it is the element's spacing over its degree squared, so each of
+        ``KINK_SWEEPS`` sweeps gains about three digits)."""
+        base = q
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            for _ in range(self.KINK_SWEEPS):
+                q = base + self._kink_offsets @ self._kink_jumps(q, self.ops.int_even @ q, s_n)
+        return q
 
     def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float):
         y2 = y if y.ndim == 2 else y[:, None]
         m = self.shape_unknowns
         q = self.patch @ y2[:m]
+        if self._kinked:
+            q = self._kink_patch(q, np.full(y2.shape[1], float(s_n_fixed)))
         phi = self.ops.int_even @ q
         z_tip = y2[m]
         s_n = y2[m + 1] if material else np.full(y2.shape[1], float(s_n_fixed))
@@ -700,6 +772,7 @@ class ElementShapeEquations(ShapeEquations):
         in its element, so dq/dt at the node is d/dx (d phi/dt) + (dx/dt) dq/dx (an ALE frame), and
         an upwind boundary takes the side the wall comes from relative to the moving boundary."""
         self.at(t)
+        self._time = t
         phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
         flows = not self.end_inert
         kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=False, continuation=flows)

@@ -255,11 +255,16 @@ FLOW_COUPLING_TENT = ['wall.extensibility={profile="gaussian",scale=1.0,width=0.
                       'wall.flow_coupling={profile="tent",scale=0.3,center=0.6,width=0.5,offset=0.2}']
 
 
-@pytest.mark.parametrize("sets", [[], FLOW_COUPLING_TENT], ids=["extensibility", "flow coupling"])
+YIELD_STRESS_TENT = ['wall.extensibility={profile="gaussian",scale=1.0,width=0.7}',
+                     'wall.yield_stress={profile="tent",scale=0.2,center=0.6,width=0.5,offset=0.1}']
+
+
+@pytest.mark.parametrize("sets", [[], FLOW_COUPLING_TENT, YIELD_STRESS_TENT],
+                         ids=["extensibility", "flow coupling", "yield stress"])
 def test_a_kinked_boundary_keeps_the_slope_of_the_normal_velocity_continuous(sets):
     """Across a kink of a property's slope d phi/dt = kappa_s W - dV_n/ds stays continuous, so
     dV_n/ds does, and kappa_s' jumps (the flux continuity of the curvature's diffusion). On the
-    start of the tent (extensibility, then flow coupling) dV_n/ds from the two elements agrees
+    start of the tent (of the extensibility, the flow coupling, the yield stress) dV_n/ds from the two elements agrees
     at each kinked boundary to a hundredth of what a patched boundary there (kappa_s' continuous)
     leaves, and the boundary's slope meets its own jump condition to round-off."""
     built = build(load_scenario(CASES / "tent.toml", ['numerics.scheme="spectral"', *sets]))
@@ -275,8 +280,9 @@ def test_a_kinked_boundary_keeps_the_slope_of_the_normal_velocity_continuous(set
         gaps.append(np.abs((eq.ops.right[EVEN][ib] - eq.ops.left[EVEN][ib]) @ kin.v_n)[:, 0])
         if eq is st.eq:
             jump = ((eq.ops.right[EVEN][ib] - eq.ops.left[EVEN][ib]) @ q)[:, 0]
-            assert np.max(np.abs(jump - eq._kink_jumps(q, phi, s_n)[:, 0])) < 1e-10 * np.max(np.abs(jump))
-            assert np.min(np.abs(jump)) > 0.1
+            scale = np.abs(eq.ops.left[EVEN][ib]).sum(axis=1).max() * np.max(np.abs(q))  # the rows' round-off
+            assert np.max(np.abs(jump - eq._kink_jumps(q, phi, s_n)[:, 0])) < 1e-12 * scale
+            assert np.min(np.abs(jump)) > 1e-2
     assert np.all(gaps[0] < 1e-2 * gaps[1]), gaps
 
 

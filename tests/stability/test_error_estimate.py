@@ -6,7 +6,8 @@ case (where its runs at 41 to 161 points agree to 2e-5), and the spectral scheme
 numerics.points = 81 (121 nodes on the neck, 201 on the ring) and tolerance 1e-9 on the ring and
 the neck (within 1.4e-4 and 4e-7 of 241 nodes; the paper
 scheme at 161 points is 3e-3 from it at the neck, 6e-2 at its support edge, and converges to it:
-tests/test_spectral_elements.py). The
+tests/test_spectral_elements.py), and on kinked elements at numerics.points = 31 and tolerance 1e-10
+on the tent (76 nodes, within 1e-7 of 121: tests/stability/test_kinks.py). The
 estimate must be within the factor by which a run is reported as missing its accuracy, and a run
 whose actual error misses the accuracy by more than that factor must say so. Each case runs the
 reference (half a minute to several minutes): slow validation runs.
@@ -24,7 +25,8 @@ from tipcli.accuracy.ladder import MISS_FACTOR, misses
 CASES = Path(__file__).resolve().parent / "cases"
 ELEMENTS = ['numerics.scheme="spectral"', "numerics.points=81", "numerics.tolerance=1e-9"]  # 121 and 201 nodes
 REFERENCE = {"zone-shrink": ['numerics.scheme="spectral"', "numerics.points=81", "numerics.tolerance=1e-9"],
-             "neck": ELEMENTS, "narrow-ring": ELEMENTS}
+             "neck": ELEMENTS, "narrow-ring": ELEMENTS,
+             "tent": ['numerics.scheme="spectral"', "numerics.points=31", "numerics.tolerance=1e-10"]}
 
 
 def _curvature(result, x):
@@ -33,7 +35,7 @@ def _curvature(result, x):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", ["zone-shrink", "neck", "yield-band", "narrow-ring"])
+@pytest.mark.parametrize("case", ["zone-shrink", "neck", "yield-band", "narrow-ring", "tent"])
 def test_the_default_run_knows_its_error(case):
     path = CASES / f"{case}.toml"
     run = api.simulate(path)

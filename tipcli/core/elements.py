@@ -10,7 +10,7 @@ symmetry), the others on Chebyshev-Lobatto points. The unknowns are the slopes q
 the nodes, as in the global scheme (``spectral.ShapeEquations``); phi is their integral, so the
 outline is continuous and has no corner at an element boundary.
 
-Two kinds of boundary, by what the wall does there (docs/model.md section 11):
+Three kinds of boundary, by what the wall and the profile do there (docs/model.md section 14):
 
 - ``PATCHED``: the wall flows at the boundary (the extensibility is not zero there). The shape
   equation is a diffusion of the curvature on both sides, its coefficients continuous with their
@@ -22,9 +22,14 @@ Two kinds of boundary, by what the wall does there (docs/model.md section 11):
   wall's flow relative to the frame, u = V_s - W = integral_0^s eps_s: kappa_s is continuous,
   its slope jumps. The boundary node takes the shape equation of the side the wall comes from.
 
+- ``KINKED``: a kink in a profile's slope (the profile continuous) where the wall flows on both
+  sides. d phi/dt, and so dV_n/ds, stays continuous while the properties' slope jumps, so
+  kappa_s is continuous and its slope jumps by what that asks; the boundary node's q is set by
+  that jump (``kink_offsets``; the jump itself is ``spectral.ElementShapeEquations._kink_jumps``).
+
 Where the extensibility vanishes on the pole side of an edge (a ring around a rigid cap), kappa_s
-itself jumps; that edge, a kink in a profile's slope, a yield front and a profile that changes in
-time are not handled here (``element_breaks`` names them as unhandled).
+itself jumps; that edge, a kink where the wall stops flowing, and a yield front are not handled
+here (``element_breaks`` names them as unhandled); profiles that change in time are, below.
 """
 from __future__ import annotations
 

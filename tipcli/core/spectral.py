@@ -613,7 +613,8 @@ class ElementShapeEquations(ShapeEquations):
     ``points`` nodes in all, for an open zone with the extrapolated end condition.
 
     The unknowns are the slopes q = d phi/dx = s_N kappa_s at the free nodes (all but the patched
-    element boundaries, whose q follows by ``elements.patching``), then z_tip (and s_N). At every
+    and kinked element boundaries, whose q follows by ``elements.patching``, at a kinked one with
+    the jump of dq/dx that ``_kink_jumps`` gives), then z_tip (and s_N). At every
     free node q obeys d q/dt = d/dx (d phi/dt), the derivative of the element's interpolant of
     d phi/dt = kappa_s W - dV_n/ds: at an upwind boundary the element the wall comes from (the sign
     of u = V_s - W there), at the pole the first element's (phi is odd), at s_N the last element's,

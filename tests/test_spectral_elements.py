@@ -8,7 +8,8 @@ import pytest
 
 from tipcli.core import elements
 from tipcli.core.chebyshev import EVEN, ODD
-from tipcli.core.elements import KINKED, PATCHED, UPWIND, Break, PiecewiseChebyshev, element_sizes, patching
+from tipcli.core.elements import (JUMP, KINKED, PATCHED, UPWIND, Break, PiecewiseChebyshev, SplitChebyshev,
+                                  element_sizes, patching)
 from tipcli.core.spectral import ElementShapeEquations, SpectralStepper
 from tipcli.core.stepper import CellState
 from tipcli.running.loop import simulate
@@ -305,3 +306,49 @@ def test_a_kink_where_the_wall_stops_flowing_is_left_to_the_global_basis():
     breaks, unhandled = elements.element_breaks(built.model, built.state.growth_length)
     assert breaks == [] and unhandled
     assert built.scenario.numerics.scheme == "paper"
+
+
+# --------------------------------------------------------------------------- a jump boundary (two nodes at one place)
+
+
+def test_split_operators_are_exact_on_smooth_functions_and_integrate_a_jump():
+    """Two nodes at a jump boundary, one per element: the operators are as exact as the shared
+    ones on smooth functions, and the integral of a step is continuous (phi of a jumping q)."""
+    bounds = [0.0, 0.25, 0.35, 1.0]
+    base = PiecewiseChebyshev(bounds, element_sizes(41, bounds))
+    ops = SplitChebyshev(base, [True, False])
+    x = ops.x
+    b = ops.boundary_nodes[0]
+    assert ops.n == base.n + 1 and x[b] == x[b + 1] == 0.25
+    even, odd = np.cos(3 * x), np.sin(2 * x)
+    for rows in (ops.d_even, ops.left[EVEN], ops.right[EVEN]):
+        assert np.max(np.abs(rows @ even + 3 * np.sin(3 * x))) < 1e-11
+    assert np.max(np.abs(ops.d_odd @ odd - 2 * np.cos(2 * x))) < 1e-11
+    assert np.max(np.abs(ops.int_even @ even - np.sin(3 * x) / 3)) < 1e-14
+    xq = np.linspace(0.0, 1.0, 57)
+    assert np.max(np.abs(ops.interpolate(even, xq, EVEN) - np.cos(3 * xq))) < 1e-14
+    step = np.where(np.arange(ops.n) <= b, 1.0, 2.0)  # 1 up to the jump's left node, 2 from its right one
+    assert np.max(np.abs(ops.int_even @ step - np.where(x <= 0.25, x, 0.25 + 2.0 * (x - 0.25)))) < 1e-14
+    assert np.max(np.abs(ops.d_even @ step)) < 1e-10
+    unsplit = SplitChebyshev(base, [False, False])
+    assert np.allclose(unsplit.int_even, base.int_even, atol=1e-15) and np.allclose(unsplit.d_odd, base.d_odd)
+
+
+def test_a_rigid_cap_keeps_its_shape_beside_a_jump_boundary():
+    """A ring around a rigid cap (the narrow ring without its offset: no extensibility on x < 0.25)
+    on a jump boundary at the cap's edge: on the cap d phi/dt = 0 (it translates), so its slopes
+    stay what they were while the flank's, beside it at the same place, change (kappa_s jumps).
+    Not chosen by default: on the flank side this does not converge yet (docs/model.md section 14)."""
+    built = build(load_scenario(CASES / "narrow-ring.toml", ["wall.extensibility.offset=0.0", "stop.t_end=0.02"]))
+    sc = built.scenario
+    state = CellState.from_outline(initial_outline(sc))
+    breaks = [Break(0.25, JUMP, "extensibility"), Break(0.35, UPWIND, "extensibility")]
+    built.stepper = SpectralStepper(built.model, state, points=41, tolerance=1e-8, initial=initial_outline(sc, 1001),
+                                    breaks=breaks)
+    built.state = state
+    stepper = built.stepper
+    b = stepper.eq.ops.boundary_nodes[0]
+    start = stepper._q.copy()
+    assert simulate(built).status == "completed"
+    assert np.max(np.abs(stepper._q[:b + 1] - start[:b + 1])) < 1e-8
+    assert abs(stepper._q[b + 1] - start[b + 1]) > 0.1 * abs(start[b + 1])

@@ -27,6 +27,12 @@ Three kinds of boundary, by what the wall and the profile do there (docs/model.m
   kappa_s is continuous and its slope jumps by what that asks; the boundary node's q is set by
   that jump (``kink_offsets``; the jump itself is ``spectral.ElementShapeEquations._kink_jumps``).
 
+- ``JUMP``: kappa_s itself may jump (two nodes at one place, ``SplitChebyshev``), each node with
+  its own element's equation; for places where the curvature's diffusion vanishes from both
+  sides (a rigid cap's edge, merged yield fronts). ``element_breaks`` does not choose it: on a
+  ring around a rigid cap it keeps the cap rigid but does not converge on the flank side
+  (docs/model.md section 14).
+
 Where the extensibility vanishes on the pole side of an edge (a ring around a rigid cap), kappa_s
 itself jumps; that edge, a kink where the wall stops flowing, and a yield front are not handled
 here (``element_breaks`` names them as unhandled); profiles that change in time are, below.
@@ -46,6 +52,7 @@ from .nonsmooth import NECK, NECK_REACH, PROFILE_KINK, SAMPLES, SUPPORT_EDGE, Pl
 PATCHED = "patched"
 UPWIND = "upwind"
 KINKED = "kinked"
+JUMP = "jump"
 MIN_NODES = 9          # nodes of an element at least (a first element's half points: at least 6)
 MIN_FIRST = 6
 EDGE_MARGIN = 0.02     # element boundaries at least this far (in x) from the pole, the end and each other
@@ -206,7 +213,7 @@ def _classify(model, s_n: float, found: list) -> tuple[list, list]:
             kind = PATCHED
         elif below > 0.0 and not np.any(_values(ext, np.linspace(x + 1e-6, 1.0, 64), s_n) != 0.0):
             kind = UPWIND  # the wall flows on the pole side only: the flow carries the shape outwards
-        else:
+        else:  # a rigid cap on the pole side: a ``JUMP`` boundary would do, but does not converge yet
             unhandled.append(p)
             continue
         if any(abs(x - b.x) < 1e-9 for b in breaks):
@@ -434,8 +441,8 @@ def moving_breaks(model, s_n: float, t_end: float) -> tuple[Optional[MovingBreak
         return None, []
     start = [p for p in property_places(model, s_n, (0.0,)) if 0.0 < p.x < 1.0]
     breaks, unhandled = _classify(model, s_n, start) if start else ([], [])
-    if any(b.kind == KINKED for b in breaks):
-        return None, start  # a kink followed in time is not taken
+    if any(b.kind in (KINKED, JUMP) for b in breaks):
+        return None, start  # a kink or a jump followed in time is not taken
     if not breaks:
         return None, unhandled
     motion = MovingBreaks(model, s_n, breaks)
@@ -652,6 +659,90 @@ class PiecewiseChebyshev:
 
     def pieces(self, values: np.ndarray, parity: int) -> list:
         """The Chebyshev coefficients of each element's interpolant (the first with ``parity``)."""
+        out = [self.half.coefficients(values[self.nodes[0]], parity)]
+        for e, el in enumerate(self.lobatto, start=1):
+            out.append(el[4] @ values[self.nodes[e]])
+        return out
+
+
+class SplitChebyshev:
+    """``PiecewiseChebyshev`` with two nodes at each ``JUMP`` boundary, one for each element, so
+    that a function may jump there (kappa_s at the edge of a rigid cap): the same names and
+    meaning, on n + (jumps) nodes. The two nodes of a jump share their x; each has its own
+    element's derivative rows (``left`` and ``right`` alike), and each element integrates and
+    interpolates its own nodes, so an integral (phi of q) is continuous across the jump."""
+
+    def __init__(self, base: PiecewiseChebyshev, split: list):
+        self.base = base
+        self.bounds, self.sizes, self.half, self.lobatto = base.bounds, base.sizes, base.half, base.lobatto
+        nodes, owner, boundary_nodes = [], [], []
+        for e, ix in enumerate(base.nodes):
+            start = 0 if e == 0 else len(owner) - (0 if split[e - 1] else 1)
+            own = np.arange(start, start + len(ix))
+            owner.extend(ix[len(owner) - start:].tolist())
+            nodes.append(own)
+            if e < len(base.nodes) - 1:
+                boundary_nodes.append(int(own[-1]))
+        self.nodes, self.boundary_nodes = nodes, boundary_nodes
+        self.owner = np.array(owner)
+        self.x = base.x[self.owner]
+        self.n = n = len(self.owner)
+        shared = {i for i, cut in zip(boundary_nodes, split) if not cut}
+        last = len(base.nodes) - 1
+        self.left, self.right = {}, {}
+        for parity in (ODD, EVEN):
+            left, right = np.zeros((n, n)), np.zeros((n, n))
+            for e, (ix, own) in enumerate(zip(base.nodes, nodes)):
+                block = np.array(base.left[parity][np.ix_(ix, ix)])  # element e's own derivative rows
+                if e > 0:
+                    block[0] = base.right[parity][ix[0], ix]
+                for k, node in enumerate(own):
+                    if k == 0 and e > 0 and node in shared:
+                        right[node, own] = block[0]  # a shared boundary's right side
+                    elif k == len(own) - 1 and e < last and node in shared:
+                        left[node, own] = block[-1]  # its left side
+                    else:
+                        left[node, own] = right[node, own] = block[k]
+            self.left[parity], self.right[parity] = left, right
+        self.d_odd = 0.5 * (self.left[ODD] + self.right[ODD])
+        self.d_even = 0.5 * (self.left[EVEN] + self.right[EVEN])
+        self.d_even[0] = 0.0
+        self.int_even = self._integral(base.int_even)
+        self.int_odd = self._integral(base.int_odd)
+        self.int_even[0] = 0.0
+        for v in (self.d_odd, self.d_even, self.int_even, self.int_odd, *self.left.values(), *self.right.values()):
+            v.setflags(write=False)
+
+    def _integral(self, base_int: np.ndarray) -> np.ndarray:
+        """The base's integral operator, each element integrating its own nodes from where the
+        element before it ends."""
+        out = np.zeros((self.n, self.n))
+        for e, (ix, own) in enumerate(zip(self.base.nodes, self.nodes)):
+            local = np.array(base_int[np.ix_(ix, ix)])
+            if e > 0:
+                local -= base_int[ix[0], ix][None, :]  # the element's own part, from its start
+                out[own] = out[self.nodes[e - 1][-1]].copy()[None, :]  # the integral up to its start
+            out[np.ix_(own, own)] += local
+        return out
+
+    def element_of(self, xq: np.ndarray) -> np.ndarray:
+        return self.base.element_of(xq)
+
+    def interpolation(self, xq, parity: int) -> np.ndarray:
+        xq = np.asarray(xq, dtype=float)
+        flat = xq.reshape(-1)
+        rows = self.base.interpolation(flat, parity)
+        out = np.zeros((flat.size, self.n))
+        which = self.element_of(flat)
+        for e in np.unique(which):
+            at = np.flatnonzero(which == e)
+            out[np.ix_(at, self.nodes[e])] = rows[np.ix_(at, self.base.nodes[e])]
+        return out.reshape(xq.shape + (self.n,))
+
+    def interpolate(self, values: np.ndarray, xq, parity: int) -> np.ndarray:
+        return self.interpolation(xq, parity) @ values
+
+    def pieces(self, values: np.ndarray, parity: int) -> list:
         out = [self.half.coefficients(values[self.nodes[0]], parity)]
         for e, el in enumerate(self.lobatto, start=1):
             out.append(el[4] @ values[self.nodes[e]])

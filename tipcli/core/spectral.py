@@ -26,7 +26,7 @@ from typing import Optional
 import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
-from .elements import KINKED, UPWIND, PiecewiseChebyshev, element_sizes, kink_offsets, patching
+from .elements import JUMP, KINKED, UPWIND, PiecewiseChebyshev, SplitChebyshev, element_sizes, kink_offsets, patching
 from .cost import spectral_cost
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
 from .equilibrium import membrane_stresses
@@ -629,7 +629,12 @@ class ElementShapeEquations(ShapeEquations):
         bounds = [0.0] + [b.x for b in self.breaks] + [1.0]
         self._sizes = element_sizes(self.n, bounds)
         self._placed: dict = {}
-        self._use(PiecewiseChebyshev(bounds, self._sizes), np.zeros(len(self.breaks)))
+        ops = PiecewiseChebyshev(bounds, self._sizes)
+        if any(b.kind == JUMP for b in self.breaks):  # two nodes at each jump of kappa_s, one per element
+            if motion is not None:
+                raise ValueError("a jump element boundary needs boundaries that stay put")
+            ops = SplitChebyshev(ops, [b.kind == JUMP for b in self.breaks])
+        self._use(ops, np.zeros(len(self.breaks)))
         self.n = self.ops.n
         self._upwind = [(i, b) for i, b in zip(self.ops.boundary_nodes, self.breaks) if b.kind == UPWIND]
         self._kinked = [(i, b) for i, b in zip(self.ops.boundary_nodes, self.breaks) if b.kind == KINKED]

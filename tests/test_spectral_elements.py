@@ -296,6 +296,7 @@ def test_auto_keeps_the_spectral_scheme_at_kinks_and_says_why(sets):
     assert why.startswith("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution "
                           "is not smooth")
     assert "profile kink of the " in why and "kinked, kink in the slope of the " in why
+    assert "the paper scheme at about first order at a kink" in why  # measured: docs/stability.md
 
 
 def test_a_kink_where_the_wall_stops_flowing_is_left_to_the_global_basis():

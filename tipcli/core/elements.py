@@ -802,10 +802,12 @@ def auto_reason(model, state, follows_tip: bool, places: list, horizon: Optional
         return _changing_reason(model, float(state.growth_length), places, float(horizon))
     if not breaks or not all(covered(p, breaks) for p in places):
         return ""
+    # measured: the paper scheme at about second order at support edges, first order at kinks (section 14)
+    paper = "first order at a kink" if any(b.kind == KINKED for b in breaks) else "second order"
     return ("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution is not smooth "
             "inside the growth zone, at " + "; ".join(p.describe() for p in places)
             + " (boundaries at " + describe_breaks(breaks, float(state.growth_length))
-            + "): it converges there as on a smooth shape, the paper scheme at about second order "
+            + f"): it converges there as on a smooth shape, the paper scheme at about {paper} "
               "(docs/stability.md)")
 
 

@@ -10,7 +10,7 @@ symmetry), the others on Chebyshev-Lobatto points. The unknowns are the slopes q
 the nodes, as in the global scheme (``spectral.ShapeEquations``); phi is their integral, so the
 outline is continuous and has no corner at an element boundary.
 
-Two kinds of boundary, by what the wall does there (docs/model.md section 11):
+Three kinds of boundary, by what the wall and the profile do there (docs/model.md section 14):
 
 - ``PATCHED``: the wall flows at the boundary (the extensibility is not zero there). The shape
   equation is a diffusion of the curvature on both sides, its coefficients continuous with their
@@ -22,9 +22,20 @@ Two kinds of boundary, by what the wall does there (docs/model.md section 11):
   wall's flow relative to the frame, u = V_s - W = integral_0^s eps_s: kappa_s is continuous,
   its slope jumps. The boundary node takes the shape equation of the side the wall comes from.
 
+- ``KINKED``: a kink in a profile's slope (the profile continuous) where the wall flows on both
+  sides. d phi/dt, and so dV_n/ds, stays continuous while the properties' slope jumps, so
+  kappa_s is continuous and its slope jumps by what that asks; the boundary node's q is set by
+  that jump (``kink_offsets``; the jump itself is ``spectral.ElementShapeEquations._kink_jumps``).
+
+- ``JUMP``: kappa_s itself may jump (two nodes at one place, ``SplitChebyshev``), each node with
+  its own element's equation; for places where the curvature's diffusion vanishes from both
+  sides (a rigid cap's edge, merged yield fronts). ``element_breaks`` does not choose it: on a
+  ring around a rigid cap it keeps the cap rigid but does not converge on the flank side
+  (docs/model.md section 14).
+
 Where the extensibility vanishes on the pole side of an edge (a ring around a rigid cap), kappa_s
-itself jumps; that edge, a kink in a profile's slope, a yield front and a profile that changes in
-time are not handled here (``element_breaks`` names them as unhandled).
+itself jumps; that edge, a kink where the wall stops flowing, and a yield front are not handled
+here (``element_breaks`` names them as unhandled); profiles that change in time are, below.
 """
 from __future__ import annotations
 
@@ -36,10 +47,12 @@ import numpy as np
 from numpy.polynomial import chebyshev as C
 
 from .chebyshev import EVEN, ODD, barycentric_rows, half_chebyshev
-from .nonsmooth import NECK, NECK_REACH, SAMPLES, SUPPORT_EDGE, Place, profile_breaks, property_places
+from .nonsmooth import NECK, NECK_REACH, PROFILE_KINK, SAMPLES, SUPPORT_EDGE, Place, profile_breaks, property_places
 
 PATCHED = "patched"
 UPWIND = "upwind"
+KINKED = "kinked"
+JUMP = "jump"
 MIN_NODES = 9          # nodes of an element at least (a first element's half points: at least 6)
 MIN_FIRST = 6
 EDGE_MARGIN = 0.02     # element boundaries at least this far (in x) from the pole, the end and each other
@@ -115,6 +128,51 @@ def _flat_side(fn, x0: float, s_n: float, t: float) -> Optional[tuple]:
     return float(flat), float(a), float(b)
 
 
+KINK_ROUNDS = 12  # refinements of a kink's place, each on one-sided samples ten times closer to it
+
+
+def locate_kink(fn, x0: float, s_n: float, t: float = 0.0) -> Optional[float]:
+    """The kink (a jump of the slope, the value continuous) of the profile ``fn`` near x0 at time
+    t, to round-off, or None if there is none there. Each side is extrapolated by the parabola
+    through three samples at d, 2 d and 3 d from the current guess (on that side alone) and the
+    guess moves to where the two parabolas meet; d starts at three sample spacings of
+    ``SAMPLES`` (the guess of ``nonsmooth.profile_breaks`` is within two) and shrinks ten times a
+    round, so that the samples stay on their side while the parabolas' error (of order d^3)
+    vanishes. A profile whose sides do not meet within d of the guess (a jump of the value, or
+    no kink) is not a kink."""
+    x = float(x0)
+    d = 3.0 / (SAMPLES - 1)
+    offsets = np.array([1.0, 2.0, 3.0])
+    for _ in range(KINK_ROUNDS):
+        left = _values(fn, x - d * offsets, s_n, t)
+        right = _values(fn, x + d * offsets, s_n, t)
+        # each side's parabola in u = (x' - x) / d: p(u) = a + b u + c u^2 through u = -1, -2, -3 (left)
+        a_l, b_l, c_l = _parabola(-offsets, left)
+        a_r, b_r, c_r = _parabola(offsets, right)
+        da, db, dc = a_r - a_l, b_r - b_l, c_r - c_l
+        if db == 0.0:
+            return None
+        u = -da / db
+        for _ in range(4):  # Newton on the difference of the parabolas, from its linear root
+            u -= (da + db * u + dc * u * u) / (db + 2.0 * dc * u)
+        if not abs(u) <= 1.0:
+            return None
+        step = u * d
+        x += step
+        if abs(step) < 4e-16 or d < 1e-9:
+            break
+        d = max(0.1 * d, 10.0 * abs(step), 1e-9)
+    if not 0.0 < x < 1.0:
+        return None
+    return float(x)
+
+
+def _parabola(u: np.ndarray, p: np.ndarray) -> tuple:
+    """(a, b, c) of a + b u + c u^2 through the three points (u, p)."""
+    c, b, a = np.polyfit(u, p, 2)
+    return float(a), float(b), float(c)
+
+
 def element_breaks(model, s_n: float) -> tuple[list, list]:
     """(breaks, unhandled): the element boundaries for the model's property profiles on a zone of
     length s_N that does not change (``Break``s, sorted), and the places (``nonsmooth.Place``)
@@ -140,15 +198,22 @@ def _classify(model, s_n: float, found: list) -> tuple[list, list]:
     for p in found:
         fn = _profile(fields.get(p.what, model.extensibility))
         x = locate_edge(fn, p.x, s_n) if p.cause == SUPPORT_EDGE else None
+        if p.cause == PROFILE_KINK:
+            x = locate_kink(fn, p.x, s_n)
         if x is None or not EDGE_MARGIN <= x <= 1.0 - EDGE_MARGIN:
             unhandled.append(p)
             continue
         below, above = _values(ext, np.array([x - 1e-6, x + 1e-6]), s_n)
-        if below > 0.0 and above > 0.0:
+        if p.cause == PROFILE_KINK:
+            if not (below > 0.0 and above > 0.0):  # a kink where the wall stops flowing: not taken
+                unhandled.append(p)
+                continue
+            kind = KINKED  # the wall flows on both sides: kappa_s' jumps as the flux continuity asks
+        elif below > 0.0 and above > 0.0:
             kind = PATCHED
         elif below > 0.0 and not np.any(_values(ext, np.linspace(x + 1e-6, 1.0, 64), s_n) != 0.0):
             kind = UPWIND  # the wall flows on the pole side only: the flow carries the shape outwards
-        else:
+        else:  # a rigid cap on the pole side: a ``JUMP`` boundary would do, but does not converge yet
             unhandled.append(p)
             continue
         if any(abs(x - b.x) < 1e-9 for b in breaks):
@@ -376,6 +441,8 @@ def moving_breaks(model, s_n: float, t_end: float) -> tuple[Optional[MovingBreak
         return None, []
     start = [p for p in property_places(model, s_n, (0.0,)) if 0.0 < p.x < 1.0]
     breaks, unhandled = _classify(model, s_n, start) if start else ([], [])
+    if any(b.kind in (KINKED, JUMP) for b in breaks):
+        return None, start  # a kink or a jump followed in time is not taken
     if not breaks:
         return None, unhandled
     motion = MovingBreaks(model, s_n, breaks)
@@ -598,12 +665,96 @@ class PiecewiseChebyshev:
         return out
 
 
+class SplitChebyshev:
+    """``PiecewiseChebyshev`` with two nodes at each ``JUMP`` boundary, one for each element, so
+    that a function may jump there (kappa_s at the edge of a rigid cap): the same names and
+    meaning, on n + (jumps) nodes. The two nodes of a jump share their x; each has its own
+    element's derivative rows (``left`` and ``right`` alike), and each element integrates and
+    interpolates its own nodes, so an integral (phi of q) is continuous across the jump."""
+
+    def __init__(self, base: PiecewiseChebyshev, split: list):
+        self.base = base
+        self.bounds, self.sizes, self.half, self.lobatto = base.bounds, base.sizes, base.half, base.lobatto
+        nodes, owner, boundary_nodes = [], [], []
+        for e, ix in enumerate(base.nodes):
+            start = 0 if e == 0 else len(owner) - (0 if split[e - 1] else 1)
+            own = np.arange(start, start + len(ix))
+            owner.extend(ix[len(owner) - start:].tolist())
+            nodes.append(own)
+            if e < len(base.nodes) - 1:
+                boundary_nodes.append(int(own[-1]))
+        self.nodes, self.boundary_nodes = nodes, boundary_nodes
+        self.owner = np.array(owner)
+        self.x = base.x[self.owner]
+        self.n = n = len(self.owner)
+        shared = {i for i, cut in zip(boundary_nodes, split) if not cut}
+        last = len(base.nodes) - 1
+        self.left, self.right = {}, {}
+        for parity in (ODD, EVEN):
+            left, right = np.zeros((n, n)), np.zeros((n, n))
+            for e, (ix, own) in enumerate(zip(base.nodes, nodes)):
+                block = np.array(base.left[parity][np.ix_(ix, ix)])  # element e's own derivative rows
+                if e > 0:
+                    block[0] = base.right[parity][ix[0], ix]
+                for k, node in enumerate(own):
+                    if k == 0 and e > 0 and node in shared:
+                        right[node, own] = block[0]  # a shared boundary's right side
+                    elif k == len(own) - 1 and e < last and node in shared:
+                        left[node, own] = block[-1]  # its left side
+                    else:
+                        left[node, own] = right[node, own] = block[k]
+            self.left[parity], self.right[parity] = left, right
+        self.d_odd = 0.5 * (self.left[ODD] + self.right[ODD])
+        self.d_even = 0.5 * (self.left[EVEN] + self.right[EVEN])
+        self.d_even[0] = 0.0
+        self.int_even = self._integral(base.int_even)
+        self.int_odd = self._integral(base.int_odd)
+        self.int_even[0] = 0.0
+        for v in (self.d_odd, self.d_even, self.int_even, self.int_odd, *self.left.values(), *self.right.values()):
+            v.setflags(write=False)
+
+    def _integral(self, base_int: np.ndarray) -> np.ndarray:
+        """The base's integral operator, each element integrating its own nodes from where the
+        element before it ends."""
+        out = np.zeros((self.n, self.n))
+        for e, (ix, own) in enumerate(zip(self.base.nodes, self.nodes)):
+            local = np.array(base_int[np.ix_(ix, ix)])
+            if e > 0:
+                local -= base_int[ix[0], ix][None, :]  # the element's own part, from its start
+                out[own] = out[self.nodes[e - 1][-1]].copy()[None, :]  # the integral up to its start
+            out[np.ix_(own, own)] += local
+        return out
+
+    def element_of(self, xq: np.ndarray) -> np.ndarray:
+        return self.base.element_of(xq)
+
+    def interpolation(self, xq, parity: int) -> np.ndarray:
+        xq = np.asarray(xq, dtype=float)
+        flat = xq.reshape(-1)
+        rows = self.base.interpolation(flat, parity)
+        out = np.zeros((flat.size, self.n))
+        which = self.element_of(flat)
+        for e in np.unique(which):
+            at = np.flatnonzero(which == e)
+            out[np.ix_(at, self.nodes[e])] = rows[np.ix_(at, self.base.nodes[e])]
+        return out.reshape(xq.shape + (self.n,))
+
+    def interpolate(self, values: np.ndarray, xq, parity: int) -> np.ndarray:
+        return self.interpolation(xq, parity) @ values
+
+    def pieces(self, values: np.ndarray, parity: int) -> list:
+        out = [self.half.coefficients(values[self.nodes[0]], parity)]
+        for e, el in enumerate(self.lobatto, start=1):
+            out.append(el[4] @ values[self.nodes[e]])
+        return out
+
+
 def patching(ops: PiecewiseChebyshev, kinds: list) -> tuple[np.ndarray, np.ndarray]:
     """(free node indices, P): the full slope vector is P @ (its values at the free nodes). Each
     ``PATCHED`` boundary node's slope is set by continuity of its derivative (a linear condition
     on its elements' nodes)."""
     n = ops.n
-    patched = [i for i, kind in zip(ops.boundary_nodes, kinds) if kind == PATCHED]
+    patched = [i for i, kind in zip(ops.boundary_nodes, kinds) if kind in (PATCHED, KINKED)]
     free = np.array([i for i in range(n) if i not in patched], dtype=int)
     P = np.zeros((n, len(free)))
     P[free, np.arange(len(free))] = 1.0
@@ -614,10 +765,28 @@ def patching(ops: PiecewiseChebyshev, kinds: list) -> tuple[np.ndarray, np.ndarr
     return free, P
 
 
+def kink_offsets(ops: PiecewiseChebyshev, kinds: list) -> np.ndarray:
+    """S, one column per ``KINKED`` boundary: the full slope vector is P @ q_free + S @ J
+    (``patching``'s P), where J holds the jump of dq/dx across each kinked boundary, right side
+    minus left. Like a patched boundary's, a kinked boundary's slope has no equation of its own;
+    it is set by that jump instead of by a continuous derivative."""
+    held = [(i, kind) for i, kind in zip(ops.boundary_nodes, kinds) if kind in (PATCHED, KINKED)]
+    patched = [i for i, _ in held]
+    kinked = [k for k, (_, kind) in enumerate(held) if kind == KINKED]
+    S = np.zeros((ops.n, len(kinked)))
+    if kinked:
+        cond = ops.left[EVEN][patched] - ops.right[EVEN][patched]  # cond @ q = -J at a kinked node, 0 at a patched
+        S[patched] = -np.linalg.inv(cond[:, patched])[:, kinked]
+    S.setflags(write=False)
+    return S
+
+
 def covered(place, breaks: list) -> bool:
     """Whether an element boundary sits at ``place`` (a ``nonsmooth.Place``): a support edge at a
     boundary, or a neck formed beside one (within ``nonsmooth.NECK_REACH``)."""
     reach = NECK_REACH if place.cause == NECK else 1e-3
+    if place.cause == PROFILE_KINK:
+        return any(abs(place.x - b.x) < reach and b.kind == KINKED for b in breaks)
     return place.cause in (SUPPORT_EDGE, NECK) and any(abs(place.x - b.x) < reach for b in breaks)
 
 
@@ -633,10 +802,12 @@ def auto_reason(model, state, follows_tip: bool, places: list, horizon: Optional
         return _changing_reason(model, float(state.growth_length), places, float(horizon))
     if not breaks or not all(covered(p, breaks) for p in places):
         return ""
+    # measured: the paper scheme at about second order at support edges, first order at kinks (section 14)
+    paper = "first order at a kink" if any(b.kind == KINKED for b in breaks) else "second order"
     return ("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution is not smooth "
             "inside the growth zone, at " + "; ".join(p.describe() for p in places)
             + " (boundaries at " + describe_breaks(breaks, float(state.growth_length))
-            + "): it converges there as on a smooth shape, the paper scheme at about second order "
+            + f"): it converges there as on a smooth shape, the paper scheme at about {paper} "
               "(docs/stability.md)")
 
 
@@ -677,7 +848,9 @@ def _breaks_at(motion: MovingBreaks, t: float) -> list:
 def describe_breaks(breaks: list, s_n: float) -> str:
     """'x = 0.250 (patched), ...' for ``tipcli explain`` and a scheme reason."""
     def where(b: Break) -> str:
-        return "where the pole's element ends" if b.what == POLE_SIDE else f"support edge of the {b.what}"
+        if b.what == POLE_SIDE:
+            return "where the pole's element ends"
+        return f"kink in the slope of the {b.what}" if b.kind == KINKED else f"support edge of the {b.what}"
 
     return ", ".join(f"s = {b.x * s_n:.4g} (x = {b.x:.3f}, {b.kind}, {where(b)})" for b in breaks)
 

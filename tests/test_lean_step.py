@@ -161,3 +161,37 @@ def test_a_property_constant_in_time_is_range_checked_once_and_a_varying_one_at_
     with pytest.raises(ScenarioError, match="must not be negative") as info:
         build(load_scenario(_write(tmp_path, varying)))
     assert len(seen["wall.extensibility"]) > 1 and "at t = 0 " not in str(info.value)
+
+
+def _evaluations_equal(a, b):
+    for name in ("r", "z", "s", "phi", "kappa_s", "kappa_theta"):
+        np.testing.assert_array_equal(getattr(a.geom, name), getattr(b.geom, name))
+    for name in ("sigma_s", "sigma_theta", "extensibility", "yield_stress"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    np.testing.assert_array_equal(a.rates.s, b.rates.s)
+    np.testing.assert_array_equal(a.rates.theta, b.rates.theta)
+    np.testing.assert_array_equal(a.velocity.normal, b.velocity.normal)
+    np.testing.assert_array_equal(a.velocity.tangential, b.velocity.tangential)
+
+
+@pytest.mark.parametrize("name", ["fucus.toml", "moving-ring.toml", "phycomyces.toml"])
+def test_the_evaluation_of_a_recorded_step_is_the_one_made_from_the_state_alone(name):
+    # the state's outline and the solver's unpacked step are reused: the numbers of a fresh evaluation
+    stepper = build(load_scenario(SCEN / name)).stepper
+    for _ in range(6):
+        stepper.step(0.25)
+        kept = stepper.evaluate()
+        fresh = stepper._evaluation(stepper._phi.copy(), stepper._z_tip, stepper._s_n, stepper.state.time,
+                                    None if stepper._q is None else stepper._q.copy())
+        _evaluations_equal(kept, fresh)
+        assert kept.geom.r is not stepper.state.r  # the evaluation's own arrays, not the state's
+
+
+def test_the_integrators_norm_is_numpys_root_mean_square():
+    from tipcli.core.integrator import _rms
+
+    rng = np.random.default_rng(3)
+    for n in (5, 13, 42, 513):
+        for _ in range(50):
+            x = rng.standard_normal(n) * 10.0 ** rng.uniform(-8, 8)
+            assert _rms(x) == float(np.sqrt(np.mean(np.square(x))))

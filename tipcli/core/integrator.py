@@ -43,7 +43,9 @@ class NonFiniteJacobian(ValueError):
 
 
 def _rms(x: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.square(x))))
+    """The root mean square of x: the sum and the division of ``np.mean``, without its checks (the
+    same float; a step computes a few)."""
+    return math.sqrt(float(np.add.reduce(np.square(x), axis=None)) / x.size)
 
 
 # Backward differencing of order+1 values: row j holds the coefficients (-1)^m C(j, m).

@@ -858,6 +858,7 @@ class SpectralStepper(Scheme):
         self._solver = None
         self._solver_mode = None
         self._dense = None
+        self._solved = None  # (the solver's y, its unpack_slope) after its last step
         self._breaks = schedule_breakpoints(model)
         self.solver_steps = 0
         self.rhs_evaluations = 0
@@ -964,8 +965,11 @@ class SpectralStepper(Scheme):
         return self.eq.pack(self._phi, self._z_tip, self._s_n if self.material else None, slope=self._q)
 
     def _set_vector(self, y: np.ndarray) -> None:
-        phi, q, z_tip, s_n = self.eq.unpack_slope(np.asarray(y, dtype=float), self._solver_mode == MATERIAL,
-                                                  self._s_n)
+        y = np.asarray(y, dtype=float)
+        if self._solved is not None and y is self._solved[0]:  # the solver's own step, unpacked once
+            phi, q, z_tip, s_n = self._solved[1]
+        else:
+            phi, q, z_tip, s_n = self.eq.unpack_slope(y, self._solver_mode == MATERIAL, self._s_n)
         self._phi = phi[:, 0].copy()
         self._q = None if q is None else q[:, 0].copy()
         self._z_tip = float(z_tip[0])
@@ -1082,10 +1086,12 @@ class SpectralStepper(Scheme):
         self.solver_steps += 1
         self._dense = self._solver.dense_output()
         self._place(self._solver.t)
-        phi, _, _ = self.eq.unpack(self._solver.y, self._solver_mode == MATERIAL, self._s_n)
-        self._last_tail = self.resolution(phi[:, 0])
+        y = self._solver.y
+        parts = self.eq.unpack_slope(y, self._solver_mode == MATERIAL, self._s_n)
+        self._solved = (y, parts)  # for the resolution, the check and the state (``_set_vector``)
+        self._last_tail = self.resolution(parts[0][:, 0])
         self._worst_tail = max(self._worst_tail, self._last_tail)
-        self._check(self._solver.y, self._solver.t)
+        self._check(parts, self._solver.t)
 
     def resolution(self, phi: Optional[np.ndarray] = None) -> float:
         """How well the collocation points resolve phi: the largest of the top eighth of its
@@ -1197,9 +1203,10 @@ class SpectralStepper(Scheme):
             return self._cached[1]
         return self._evaluation(phi, z_tip, s_n, time, q)
 
-    def _check(self, y, t) -> None:
-        """Raise NumericalInstability unless the solver's new state is a valid outline."""
-        phi, q, _, s_n = self.eq.unpack_slope(y, self._solver_mode == MATERIAL, self._s_n)
+    def _check(self, parts: tuple, t) -> None:
+        """Raise NumericalInstability unless the solver's new state (``parts``, its
+        ``ShapeEquations.unpack_slope``) is a valid outline."""
+        phi, q, _, s_n = parts
         phi, s_n = phi[:, 0], float(s_n[0])
         ops = self.eq.ops
         s = self.eq.x * s_n
@@ -1242,44 +1249,52 @@ class SpectralStepper(Scheme):
         spacing = st.spacing
         times = np.array([t0, t1])
         r, z = self._end_points(self._dense(times), times)
-        m = int(min(max(np.ceil(2.0 * np.hypot(r[1] - r[0], z[1] - z[0]) / spacing), 1), 400))
+        m = int(min(max(math.ceil(2.0 * math.hypot(r[1] - r[0], z[1] - z[0]) / spacing), 1), 400))
         if m > 1:
             times = np.linspace(t0, t1, m + 1)
             r, z = self._end_points(self._dense(times), times)
-        sr, sz = st.shank_r.tolist(), st.shank_z.tolist()  # Python floats: the same values, quicker to walk
-        for pr, pz in zip(r[1:], z[1:]):
+        # Python floats and math's functions: the same values, quicker to walk one at a time
+        sr, sz = st.shank_r.tolist(), st.shank_z.tolist()
+        hypot, half = math.hypot, 0.5 * spacing
+        changed = False
+        for pr, pz in zip(r[1:].tolist(), z[1:].tolist()):
             # A zone that got shorter retreats onto its shank: drop what it covers again.
-            while len(sr) >= 2 and np.hypot(pr - sr[1], pz - sz[1]) < np.hypot(sr[0] - sr[1], sz[0] - sz[1]):
+            while len(sr) >= 2 and hypot(pr - sr[1], pz - sz[1]) < hypot(sr[0] - sr[1], sz[0] - sz[1]):
                 sr.pop(0)
                 sz.pop(0)
-            if not sr or np.hypot(pr - sr[0], pz - sz[0]) >= 0.5 * spacing:
-                sr.insert(0, float(pr))
-                sz.insert(0, float(pz))
-        st.shank_r, st.shank_z = np.array(sr), np.array(sz)
+                changed = True
+            if not sr or hypot(pr - sr[0], pz - sz[0]) >= half:
+                sr.insert(0, pr)
+                sz.insert(0, pz)
+                changed = True
+        if changed:  # (most steps move the end by less than half a spacing: the shank stays as it is)
+            st.shank_r, st.shank_z = np.array(sr), np.array(sz)
 
     # -- evaluation on the state's grid -------------------------------------------------------
     def _evaluate_state(self) -> Evaluation:
-        return self._evaluation(self._phi, self._z_tip, self._s_n, self.state.time, self._q)
+        st = self.state  # its outline is the one ``_sync_state`` interpolated from this state (copied: its own)
+        return self._evaluation(self._phi, self._z_tip, self._s_n, st.time, self._q, outline=(st.r.copy(), st.z.copy()))
 
     def _evaluation(self, phi_c: np.ndarray, z_tip: float, s_n: float, time: float,
-                    q: Optional[np.ndarray] = None) -> Evaluation:
+                    q: Optional[np.ndarray] = None, outline: Optional[tuple] = None) -> Evaluation:
         """The model on the uniform output grid: geometry and velocities interpolated from the
-        collocation points, stresses and strain rates from the interpolated geometry."""
+        collocation points, stresses and strain rates from the interpolated geometry (``outline``:
+        its (r, z) there, when already known)."""
         if not self.moving:
-            return self._evaluation_here(phi_c, z_tip, s_n, time, q)
+            return self._evaluation_here(phi_c, z_tip, s_n, time, q, outline)
         self._place(time)  # the nodes of that time (a step's start: the nodes had moved since)
         try:
-            return self._evaluation_here(phi_c, z_tip, s_n, time, q)
+            return self._evaluation_here(phi_c, z_tip, s_n, time, q, outline)
         finally:
             self._place(self.state.time)
 
     def _evaluation_here(self, phi_c: np.ndarray, z_tip: float, s_n: float, time: float,
-                         q: Optional[np.ndarray] = None) -> Evaluation:
+                         q: Optional[np.ndarray] = None, outline: Optional[tuple] = None) -> Evaluation:
         self._output_operators()
         kin = self.eq.kinematics(phi_c[:, None], np.array([s_n]), time, end=False, z_tip=np.array([z_tip]),
                                  slope=None if q is None else q[:, None])
         s = self.x_out * s_n
-        r, z = self._outline(phi_c, z_tip, s_n)
+        r, z = self._outline(phi_c, z_tip, s_n) if outline is None else outline
         phi = self._p_odd @ phi_c
         kappa = self._p_even @ kin.kappa_s[:, 0]
         kt = np.empty_like(kappa)

@@ -736,15 +736,34 @@ def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
     return ok
 
 
+# The last few initial angles (``phi_from_outline``), by everything they are made of: a fit's runs
+# start the scheme again from the same outline wherever its free keys leave the shape as it is.
+_INITIAL_PHI: dict = {}
+_INITIAL_PHI_KEPT = 4
+
+
 def phi_from_outline(r: np.ndarray, z: np.ndarray, growth_length: float, x: np.ndarray,
                      closed: bool = False) -> np.ndarray:
     """The normal angle at x * s_N of an outline sampled at uniform arc length (pole first).
 
     A cubic spline through the points, mirrored at the pole (r odd, z even), and for a closed
-    meridian at the far pole as well, is differentiated.
+    meridian at the far pole as well, is differentiated. (Kept for the last few outlines, named by
+    their values: a copy of the same numbers.)
     """
     r = np.asarray(r, dtype=float)
     z = np.asarray(z, dtype=float)
+    x = np.asarray(x, dtype=float)
+    key = (r.tobytes(), z.tobytes(), float(growth_length), x.tobytes(), bool(closed))
+    hit = _INITIAL_PHI.get(key)
+    if hit is None:
+        hit = _phi_from_outline(r, z, growth_length, x, closed)
+        if len(_INITIAL_PHI) >= _INITIAL_PHI_KEPT:
+            _INITIAL_PHI.pop(next(iter(_INITIAL_PHI)))
+        _INITIAL_PHI[key] = hit
+    return hit.copy()
+
+
+def _phi_from_outline(r, z, growth_length: float, x, closed: bool) -> np.ndarray:
     spline = mirrored_spline(np.linspace(0.0, growth_length, len(r)), r, z, closed)
     d = spline(np.asarray(x) * growth_length, 1)
     phi = np.unwrap(np.arctan2(-d[:, 1], d[:, 0]))

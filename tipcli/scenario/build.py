@@ -55,9 +55,56 @@ class BuiltScenario:
         return float(np.sqrt(np.mean(diff**2)) / self.reference.kappa_s[0])
 
 
-def initial_outline(sc: Scenario, points: Optional[int] = None) -> shapes.Outline:
+# What a build makes of the cell's shape alone (its outlines at each resolution asked for, the
+# fine initial shape and its samples), kept for the last few shapes: a fit builds the same shape
+# again for every run whose free keys leave it as it is (a Jacobian's columns of the wall's keys).
+# Named by every value it is made of; a table outline is read from its file at every build.
+_SHAPES: dict = {}
+_SHAPES_KEPT = 4
+
+
+def shape_key(sc: Scenario) -> Optional[tuple]:
+    """The values the initial outline is made of (None for a table outline: not kept)."""
     c = sc.cell
+    if c.shape not in ("hemisphere", "ellipse", "sphere"):
+        return None
+    return tuple(None if v is None else float(v) for v in (c.radius, c.aspect, sc.growth_zone.arc_length)) + (c.shape,)
+
+
+def _kept_shape(sc: Scenario) -> Optional[dict]:
+    """The kept pieces of ``sc``'s shape (a dict, filled as they are made), or None (not kept)."""
+    key = shape_key(sc)
+    if key is None:
+        return None
+    kept = _SHAPES.get(key)
+    if kept is None:
+        if len(_SHAPES) >= _SHAPES_KEPT:
+            _SHAPES.pop(next(iter(_SHAPES)))
+        kept = _SHAPES[key] = {}
+    return kept
+
+
+def _read_only(*arrays) -> None:
+    for a in arrays:
+        a.flags.writeable = False
+
+
+def initial_outline(sc: Scenario, points: Optional[int] = None) -> shapes.Outline:
+    """The initial outline at ``points`` (default the scenario's) points of the growth zone; kept
+    with its shape (read-only) and given again while the shape's values stay the same."""
     n = sc.numerics.points if points is None else points
+    kept = _kept_shape(sc)
+    if kept is None:
+        return _make_outline(sc, n)
+    hit = kept.get(("outline", n))
+    if hit is None:
+        hit = kept[("outline", n)] = _make_outline(sc, n)
+        _read_only(hit.r, hit.z, hit.shank_r, hit.shank_z)
+    return hit
+
+
+def _make_outline(sc: Scenario, n: int) -> shapes.Outline:
+    c = sc.cell
     arc = sc.growth_zone.arc_length
     try:
         if c.shape == "hemisphere":
@@ -181,7 +228,7 @@ def build(sc: Scenario) -> BuiltScenario:
     _check_outline_size(sc, max(1001, sc.numerics.points) if error_controlled else sc.numerics.points, table)
     outline = initial_outline(sc)
     x = np.linspace(0.0, 1.0, sc.numerics.points)
-    fine_shape = _InitialShape(sc)
+    fine_shape = _InitialShape.of(sc)
     initial_shape = _checked_initial_shape(sc, outline, fine_shape, x, table)
     cautions = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, error_controlled)
     notes: list[str] = list(cautions)
@@ -485,13 +532,34 @@ class _InitialShape:
         fine = initial_outline(sc, points=SHAPE_SAMPLES)
         self.length, self.closed = fine.growth_length, fine.closed
         self._spline = outline_spline(fine.r, fine.z, fine.closed)
+        self._samples: dict = {}  # x's bytes (None: the default x) -> the Geometry there (read-only)
+
+    @classmethod
+    def of(cls, sc: Scenario) -> "_InitialShape":
+        """The initial shape of ``sc``: the one kept with its shape's values, or a new one."""
+        kept = _kept_shape(sc)
+        if kept is None:
+            return cls(sc)
+        hit = kept.get("fine")
+        if hit is None:
+            hit = kept["fine"] = cls(sc)
+        return hit
 
     def at(self, x: Optional[np.ndarray] = None):
-        """The Geometry at x = s / s_N (default SHAPE_SAMPLES uniform points)."""
+        """The Geometry at x = s / s_N (default SHAPE_SAMPLES uniform points); read-only, made
+        once for each x."""
         from ..core.geometry import geometry_on_spline
 
-        x = np.linspace(0.0, 1.0, SHAPE_SAMPLES) if x is None else x
-        return geometry_on_spline(self._spline, x * self.length, self.closed)
+        key = None if x is None else np.asarray(x, dtype=float).tobytes()
+        hit = self._samples.get(key)
+        if hit is None:
+            x = np.linspace(0.0, 1.0, SHAPE_SAMPLES) if x is None else np.asarray(x, dtype=float)
+            hit = geometry_on_spline(self._spline, x * self.length, self.closed)
+            _read_only(hit.r, hit.z, hit.s, hit.phi, hit.kappa_s, hit.kappa_theta)
+            if len(self._samples) > 8:
+                self._samples.clear()
+            self._samples[key] = hit
+        return hit
 
 
 def _yield_fraction(fine_shape: _InitialShape, model, reference, prof: FractionOfMinEffective) -> float:

@@ -209,7 +209,7 @@ class BDF:
         old_norm = None
         for k in range(NEWTON_MAXITER):
             f = self._single(t_new, y)
-            if not np.all(np.isfinite(f)):
+            if not np.logical_and.reduce(np.isfinite(f)):  # (the ufunc's reduction: no wrapper per iteration)
                 return False, k + 1, y, d
             dy = self._solve(c, c * f - psi - d)
             norm = _rms(dy / scale)

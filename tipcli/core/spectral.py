@@ -564,8 +564,8 @@ class ShapeEquations:
         A closed meridian has no end.
         """
         phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
-        kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=not self.slope_form,
-                              continuation=self.slope_form)
+        slope_form = self.slope_form
+        kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=not slope_form, continuation=slope_form)
         m = self.shape_unknowns
         with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
             dvn, w, s_dot = self._wall_rates(kin, s_n, material)
@@ -600,7 +600,7 @@ class ShapeEquations:
         if material:
             out[m + 1] = s_dot
         ok = valid_columns(kin, self.closed)
-        if not ok.all():
+        if not np.logical_and.reduce(ok):
             out[:, ~ok] = np.nan
         return out if y.ndim == 2 else out[:, 0]
 
@@ -729,10 +729,12 @@ class ElementShapeEquations(ShapeEquations):
 
 
 def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
-    """Columns that are a valid outline: finite, and none of ``scheme.outline_faults``."""
-    ok = np.isfinite(kin.v_n).all(axis=0) & np.isfinite(kin.kappa_s).all(axis=0)
+    """Columns that are a valid outline: finite, and none of ``scheme.outline_faults`` (the
+    ufuncs' reductions themselves: a right-hand side makes five)."""
+    ok = np.logical_and.reduce(np.isfinite(kin.v_n), axis=0)
+    ok &= np.logical_and.reduce(np.isfinite(kin.kappa_s), axis=0)
     for _, _, bad in outline_faults(kin.r, kin.kappa_s, kin.kappa_theta, closed)[1:]:
-        ok &= ~bad.any(axis=0)
+        ok &= ~np.logical_or.reduce(bad, axis=0)
     return ok
 
 

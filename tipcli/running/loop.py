@@ -4,6 +4,7 @@ It knows the stepper contract and the built scenario, nothing about files or ter
 """
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import dataclass, field
 from typing import Optional, Protocol
@@ -136,7 +137,9 @@ class _Recorder:
         state = self.state
         k = ev.geom.kappa_s
         if self._last_kappa is not None and state.time > self._last_t and len(self._last_kappa) == len(k):
-            change = float(np.sqrt(np.mean((k - self._last_kappa) ** 2)) / abs(k[0]) / (state.time - self._last_t))
+            # the rms of the change: np.mean's sum and division without its checks (the same float)
+            rms = math.sqrt(float(np.add.reduce((k - self._last_kappa) ** 2, axis=None)) / k.size)
+            change = float(rms / abs(k[0]) / (state.time - self._last_t))
         else:
             change = None  # nothing to compare with (the first record): written empty
         self._last_kappa, self._last_t = k.copy(), state.time
@@ -144,9 +147,8 @@ class _Recorder:
         row = {"step": state.steps, "t": state.time, "dt": self.last_dt, "tip_z": state.tip_position,
                "tip_speed": float(ev.velocity.normal[0]), "shape_change": change,
                "growth_length": state.growth_length}
-        err = self.built.error_vs_analytic(state.s, k)
-        if err is not None:
-            row["error_vs_analytic"] = err
+        if self.built.reference is not None:  # (the grid's arc lengths made only for it)
+            row["error_vs_analytic"] = self.built.error_vs_analytic(state.s, k)
         self.history.append(row)
         return row
 

@@ -204,6 +204,63 @@ def test_a_moving_support_edge_is_followed_to_round_off():
     assert abs(x[1] - 0.9) < 1e-12 and abs(v[1]) < 1e-6
 
 
+def test_operators_moved_to_new_bounds_are_those_built_there():
+    """Elements that move affinely keep their reference operators, each scaled by its length:
+    ``moved`` assembles at the new bounds exactly what building there from nothing gives, and
+    leaves the operators it came from as they were."""
+    sizes = element_sizes(61, [0.0, 0.3, 0.6, 1.0])
+    ops = PiecewiseChebyshev([0.0, 0.3, 0.6, 1.0], sizes)
+    before = {name: getattr(ops, name).copy() for name in ("x", "d_odd", "d_even", "int_even", "int_odd")}
+    for bounds in ([0.0, 0.3, 0.71, 1.0], [0.0, 0.27, 0.83, 1.0]):
+        moved, fresh = ops.moved(bounds), PiecewiseChebyshev(bounds, sizes)
+        for name in ("x", "d_odd", "d_even", "int_even", "int_odd"):
+            assert np.array_equal(getattr(moved, name), getattr(fresh, name)), name
+        for parity in (ODD, EVEN):
+            assert np.array_equal(moved.left[parity], fresh.left[parity])
+            assert np.array_equal(moved.right[parity], fresh.right[parity])
+        assert np.array_equal(patching(moved, [PATCHED, UPWIND])[1], patching(fresh, [PATCHED, UPWIND])[1])
+        x = moved.x  # and they are still exact on a smooth function at the new places
+        assert np.max(np.abs(moved.int_even @ np.cos(3 * x) - np.sin(3 * x) / 3)) < 1e-14
+    for name, value in before.items():
+        assert np.array_equal(getattr(ops, name), value)
+
+
+def _ring_edge_search():
+    built = build(load_scenario(SCENARIOS / "moving-ring.toml", ['numerics.scheme="spectral"']))
+    motion, _ = elements.moving_breaks(built.model, built.state.growth_length, 1.0)
+    return motion, motion._fns[1], motion._flat_right[1], motion.s_n
+
+
+def test_the_narrow_search_finds_the_robust_searchs_edge_with_fewer_evaluations():
+    """From a prediction within its bracket the narrow search finds the double the robust search
+    finds (the first flat one seen from inside), in one or two evaluations of the profile where
+    the robust one needs six; outside its bracket it says so and the robust search takes over."""
+    _, fn, right, s_n = _ring_edge_search()
+    for t in (0.1, 0.37, 0.9):
+        x_robust, calls_robust = elements._follow_edge(fn, min(0.6 + 0.5 * t, 0.9) + 1e-3, right, s_n, t)
+        for miss in (0.0, 3e-15, -2e-14, 4e-12):
+            x_near, calls = elements._edge_near(fn, x_robust + miss, elements.NEAR_REACH + 2 * abs(miss), right, s_n, t)
+            assert x_near == x_robust and calls <= 2 < calls_robust
+        assert abs(x_robust - min(0.6 + 0.5 * t, 0.9)) < 1e-15
+        assert elements._edge_near(fn, x_robust + 1e-9, elements.NEAR_REACH, right, s_n, t)[0] is None
+
+
+def test_an_edge_at_rest_is_found_at_the_same_double_and_has_no_velocity():
+    """After the ring stops (t = 0.6) its edge is found at one and the same double at every time,
+    whatever the prediction it is searched from, so its velocity is exactly zero (a velocity of
+    round-off over the central difference's step, 5e-12, would make the frame's term noise)."""
+    motion, _, _, _ = _ring_edge_search()
+    places, speeds = set(), set()
+    for t in np.concatenate((np.linspace(0.5, 0.62, 7), np.linspace(0.9, 0.6, 11), [0.75, 0.61])):
+        x, v = motion.at(float(t))
+        if t > 0.6 + elements.TRACK_STEP:
+            places.add(float(x[1]))
+            speeds.add(float(v[1]))
+    assert len(places) == 1 and abs(places.pop() - 0.9) < 1e-15
+    assert speeds == {0.0}
+    assert motion.calls < 6 * 3 * 20  # fewer evaluations than the robust search's six per place
+
+
 def test_a_boundary_that_stays_put_changes_its_kind_with_the_amplitudes():
     """beaded.toml: a narrow cos2 (its edge at x = 0.5) and one as wide as the zone take turns,
     with ramps of 0.1 at t = 0.6, 1.2, ...: the edge is upwind while the narrow profile is alone

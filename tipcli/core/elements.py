@@ -275,6 +275,9 @@ TRACK_REACH = 4e-3   # half-width (in x) of the first bracket about the predicte
 TRACK_STEP = 1e-5    # the time step of a boundary's velocity by a central difference
 TRACK_TIMES = 41     # times over the run at which a moving profile's edges are followed before it starts
 TRACK_KEEP = 64      # located positions kept (a Newton iteration asks for the same times again and again)
+NEAR_SAMPLES = 1025  # samples of the narrow bracket about a predicted edge (one call of the profile a round)
+NEAR_REACH = 4e-14   # its least half-width (in x): at x > 0.5 fewer doubles than NEAR_SAMPLES, found in one evaluation
+NEAR_MARGIN = 16.0   # its half-width over the last prediction's miss
 POLE_SIDE = "pole-side element"  # ``Break.what`` of the boundary that stays put between the pole and a moving one
 
 
@@ -295,12 +298,14 @@ class MovingBreaks:
         for b, fn in zip(self.breaks, self._fns):
             side = _flat_side(fn, b.x, self.s_n, 0.0)
             self._flat_right.append(side is not None and side[2] > side[1])
+        self.calls = 0  # evaluations of the profiles while following (the cost model counts them)
         self.restart()
 
     def restart(self) -> None:
         """Forget every position but those of t = 0 (where a run starts)."""
         self._known: dict = {0.0: np.array([b.x for b in self.breaks])}
         self._last = (0.0, self._known[0.0], np.zeros(len(self.breaks)))
+        self._miss = np.full(len(self.breaks), TRACK_REACH)  # how far each last prediction was off
 
     def positions(self, t: float) -> Optional[np.ndarray]:
         """x of every boundary at time t (ascending), or None where an edge is lost."""
@@ -314,16 +319,24 @@ class MovingBreaks:
             if i in self.fixed:
                 out[i] = self.breaks[i].x
                 continue
-            x = _follow_edge(fn, x0[i] + v0[i] * (t - t0), right, self.s_n, t)
+            guess = x0[i] + v0[i] * (t - t0)
+            reach = min(max(NEAR_MARGIN * self._miss[i], NEAR_REACH), TRACK_REACH)
+            x, calls = _edge_near(fn, guess, reach, right, self.s_n, t)
+            self.calls += calls
+            if x is None:  # the prediction missed by more than its bracket: the robust search
+                x, calls = _follow_edge(fn, guess, right, self.s_n, t)
+                self.calls += calls
             if x is None:  # far from the last time asked: start from the profile's breaks at t
                 near = [xb for xb, cause in profile_breaks(_values(fn, np.linspace(0.0, 1.0, SAMPLES), self.s_n, t))
                         if cause == SUPPORT_EDGE]
-                for guess in sorted(near, key=lambda xb: abs(xb - x0[i])):
-                    x = _follow_edge(fn, guess, right, self.s_n, t)
+                for start in sorted(near, key=lambda xb: abs(xb - x0[i])):
+                    x, calls = _follow_edge(fn, start, right, self.s_n, t)
+                    self.calls += calls
                     if x is not None:
                         break
                 if x is None:
                     return None
+            self._miss[i] = abs(x - guess)
             out[i] = x
         if len(self._known) > TRACK_KEEP:
             self._known = {0.0: self._known[0.0]}
@@ -342,27 +355,76 @@ class MovingBreaks:
         return xs[1], velocity
 
 
-def _follow_edge(fn, guess: float, flat_right: bool, s_n: float, t: float) -> Optional[float]:
-    """The support edge of ``fn`` at time t near ``guess``, flat beyond it on the side given (its
-    flat value read there), or None if there is none within 0.25 in x."""
+def _follow_edge(fn, guess: float, flat_right: bool, s_n: float, t: float) -> tuple[Optional[float], int]:
+    """(the support edge of ``fn`` at time t near ``guess``, flat beyond it on the side given (its
+    flat value read there), or None if there is none within 0.25 in x; the profile's evaluations)."""
     reach = TRACK_REACH
+    calls = 0
     while reach < 0.25:
         a, b = guess - reach, guess + reach
         if not flat_right:
             a, b = b, a  # a: inside the support, b: on the flat side
         ends = _values(fn, np.array([a, b, b + (b - a)]), s_n, t)
+        calls += 1
         if ends[1] == ends[2] and ends[0] != ends[1]:
             flat = ends[1]
             for _ in range(12):
-                xs = np.linspace(a, b, TRACK_SAMPLES)
+                xs = _floats_between(a, b, TRACK_SAMPLES)
+                last = xs is not None
+                xs = np.linspace(a, b, TRACK_SAMPLES) if xs is None else xs
                 inside = np.flatnonzero(_values(fn, xs, s_n, t) != flat)
+                calls += 1
                 k = int(inside[-1])  # the last sample still inside the support, seen from a
-                a, b = xs[k], xs[min(k + 1, TRACK_SAMPLES - 1)]
-                if abs(b - a) <= 4e-16:
+                a, b = xs[k], xs[min(k + 1, len(xs) - 1)]
+                if last:
                     break
-            return float(0.5 * (a + b))
+            return float(b), calls
         reach *= 4.0
-    return None
+    return None, calls
+
+
+def _edge_near(fn, guess: float, reach: float, flat_right: bool, s_n: float,
+               t: float) -> tuple[Optional[float], int]:
+    """(the support edge of ``fn`` at time t within ``reach`` of ``guess``, as ``_follow_edge``
+    finds it, or None where it is not inside that bracket; the profile's evaluations). The bracket
+    and a point beyond it on the flat side are sampled in one evaluation (``NEAR_SAMPLES``), and
+    each further round shrinks it as many times, to round-off."""
+    a, b = guess - reach, guess + reach
+    if not flat_right:
+        a, b = b, a  # a: inside the support, b: on the flat side
+    xs = np.linspace(a, b, NEAR_SAMPLES)
+    values = _values(fn, np.append(xs, b + (b - a)), s_n, t)
+    calls = 1
+    flat = values[-1]
+    if values[-2] != flat or values[0] == flat:
+        return None, calls
+    values = values[:-1]
+    last = False
+    for _ in range(12):
+        k = int(np.flatnonzero(values != flat)[-1])  # the last sample still inside the support, seen from a
+        a, b = xs[k], xs[k + 1]
+        if last:
+            break
+        xs = _floats_between(a, b, NEAR_SAMPLES)
+        last = xs is not None
+        xs = np.linspace(a, b, NEAR_SAMPLES) if xs is None else xs
+        values = _values(fn, xs, s_n, t)
+        calls += 1
+        if values[-1] != flat:
+            return None, calls  # not flat where it was (a profile that is not monotone there)
+    return float(b), calls
+
+
+def _floats_between(a: float, b: float, most: int) -> Optional[np.ndarray]:
+    """Every double from a to b (both included, in that order; 0 < a, b), or None where there are
+    more than ``most``. A search that ends by sampling them all finds the first flat double seen
+    from inside, the same whatever bracket it started from: an edge that stays put is found at
+    the same double at every time, and its velocity is exactly zero."""
+    lo, hi = np.array([min(a, b), max(a, b)]).view(np.int64)
+    if not 0.0 < min(a, b) or hi - lo + 1 > most:
+        return None
+    xs = np.arange(lo, hi + 1, dtype=np.int64).view(np.float64)
+    return xs if a <= b else xs[::-1]
 
 
 def moving_breaks(model, s_n: float, t_end: float) -> tuple[Optional[MovingBreaks], list]:
@@ -509,54 +571,87 @@ def element_sizes(points: int, bounds: list) -> list:
     return [int(v) for v in sizes]
 
 
+class _Reference:
+    """What the operators of elements of ``sizes`` nodes share whatever the elements' lengths: the
+    first element's half-Chebyshev operators on [0, 1], each other element's Lobatto operators on
+    [-1, 1], and where each element's nodes lie in the whole vector. The elements move affinely
+    (x = a + (b - a) xi), so the operators at any bounds are these, each element's scaled by its
+    length: ``PiecewiseChebyshev`` assembles them without building anything else."""
+
+    def __init__(self, sizes: tuple):
+        self.sizes = list(sizes)
+        self.half = half_chebyshev(sizes[0])
+        self.lobatto = [_lobatto_element(m - 1) for m in sizes[1:]]
+        self.unit = [el[0][1:] + 1.0 for el in self.lobatto]  # 2 xi of each element's nodes but its first
+        starts = np.cumsum([0] + [m - 1 for m in sizes])
+        self.starts = [int(s) for s in starts[:-1]]
+        self.n = int(starts[-1]) + 1
+        self.nodes = [np.arange(s, s + m) for s, m in zip(self.starts, sizes)]  # node indices per element
+        self.boundary_nodes = [int(ix[-1]) for ix in self.nodes[:-1]]
+        self.first = ((ODD, self.half.d_odd, self.half.int_odd), (EVEN, self.half.d_even, self.half.int_even))
+
+
+@lru_cache(maxsize=16)
+def _reference(sizes: tuple) -> _Reference:
+    return _Reference(sizes)
+
+
 class PiecewiseChebyshev:
     """Collocation operators on elements [b_0 = 0, b_1], ..., [b_k, 1] (n nodes in all, each
     element boundary a shared node): the same names as ``chebyshev.HalfChebyshev`` (``x``,
     ``d_odd``, ``d_even``, ``int_even``, ``int_odd``, ``interpolation``), the parity used in the
     first element only. Derivative rows at a boundary node average its two sides; ``left`` and
-    ``right`` hold each side's own row (the same as ``d_odd`` away from the boundaries)."""
+    ``right`` hold each side's own row (the same as ``d_odd`` away from the boundaries).
+
+    Each element's operators are its reference element's (``_Reference``, built once per layout
+    of sizes) scaled by its length: elements that move (``moved``) cost an assembly, no more."""
 
     def __init__(self, bounds: list, sizes: list):
+        ref = _reference(tuple(int(m) for m in sizes))
+        self._ref = ref
         self.bounds = [float(b) for b in bounds]
-        self.sizes = list(sizes)
-        self.half = half_chebyshev(sizes[0])
-        b0 = self.bounds[1]
+        self.sizes, self.half, self.lobatto = ref.sizes, ref.half, ref.lobatto
+        self.n, self.nodes, self.boundary_nodes = ref.n, ref.nodes, ref.boundary_nodes
+        self._assemble()
+
+    def moved(self, bounds: list) -> "PiecewiseChebyshev":
+        """The same elements with their boundaries at ``bounds``."""
+        out = object.__new__(PiecewiseChebyshev)
+        out.__dict__.update({k: v for k, v in self.__dict__.items() if k in _SHARED})
+        out.bounds = [float(b) for b in bounds]
+        out._assemble()
+        return out
+
+    # whole: one assembly, each element's reference blocks scaled by its length into the rows of its nodes
+    def _assemble(self) -> None:
+        ref, bounds, n = self._ref, self.bounds, self.n
+        b0 = bounds[1]
         xs = [b0 * self.half.x]
-        self.lobatto = []
-        for (a, b), m in zip(zip(self.bounds[1:-1], self.bounds[2:]), sizes[1:]):
-            el = _lobatto_element(m - 1)
-            self.lobatto.append(el)
-            xs.append(a + (b - a) * 0.5 * (el[0][1:] + 1.0))
+        for (a, b), unit in zip(zip(bounds[1:-1], bounds[2:]), ref.unit):
+            xs.append(a + (b - a) * 0.5 * unit)
         self.x = np.concatenate(xs)
         self.x[-1] = 1.0
-        self.n = len(self.x)
-        starts = np.cumsum([0] + [m - 1 for m in sizes])
-        self.nodes = [np.arange(s, s + m) for s, m in zip(starts[:-1], sizes)]  # node indices per element
-        self.boundary_nodes = [int(ix[-1]) for ix in self.nodes[:-1]]
-        n = self.n
         left = {ODD: np.zeros((n, n)), EVEN: np.zeros((n, n))}
         right = {ODD: np.zeros((n, n)), EVEN: np.zeros((n, n))}
         ints = {ODD: np.zeros((n, n)), EVEN: np.zeros((n, n))}
-        ix = self.nodes[0]
-        for parity, d, integral in ((ODD, self.half.d_odd, self.half.int_odd), (EVEN, self.half.d_even,
-                                                                                  self.half.int_even)):
+        m0 = ref.sizes[0]
+        for parity, d, integral in ref.first:
             # d_odd differentiates an odd function; int_even integrates an even one (-> odd values)
-            left[parity][np.ix_(ix, ix)] = d / b0
-            right[parity][np.ix_(ix, ix)] = d / b0
-        ints[EVEN][np.ix_(ix, ix)] = self.half.int_even * b0
-        ints[ODD][np.ix_(ix, ix)] = self.half.int_odd * b0
-        for e, ((a, b), el) in enumerate(zip(zip(self.bounds[1:-1], self.bounds[2:]), self.lobatto), start=1):
-            ix = self.nodes[e]
+            left[parity][:m0, :m0] = d / b0
+            right[parity][:m0, :m0] = d / b0
+        ints[EVEN][:m0, :m0] = self.half.int_even * b0
+        ints[ODD][:m0, :m0] = self.half.int_odd * b0
+        for (a, b), el, s, m in zip(zip(bounds[1:-1], bounds[2:]), ref.lobatto, ref.starts[1:], ref.sizes[1:]):
             _, _, D, Q, _ = el
+            block = D * (2.0 / (b - a))
+            rows, cols = slice(s + 1, s + m), slice(s, s + m)
+            grown = Q[1:] * (0.5 * (b - a))
             for parity in (ODD, EVEN):
-                block = D * (2.0 / (b - a))
-                rows = left[parity]
-                rows[ix[1:]] = 0.0
-                rows[np.ix_(ix[1:], ix)] = block[1:]
-                right[parity][ix] = 0.0
-                right[parity][np.ix_(ix, ix)] = block
-                ints[parity][ix[1:]] = ints[parity][ix[0]]  # the integral up to the element's start
-                ints[parity][np.ix_(ix[1:], ix)] += Q[1:] * (0.5 * (b - a))
+                left[parity][rows, cols] = block[1:]
+                right[parity][s] = 0.0
+                right[parity][cols, cols] = block
+                ints[parity][rows] = ints[parity][s]  # the integral up to the element's start
+                ints[parity][rows, cols] += grown
         self.left, self.right = left, right
         self.d_odd = 0.5 * (left[ODD] + right[ODD])
         self.d_even = 0.5 * (left[EVEN] + right[EVEN])
@@ -598,13 +693,18 @@ class PiecewiseChebyshev:
         return out
 
 
+_SHARED = ("_ref", "sizes", "half", "lobatto", "n", "nodes", "boundary_nodes")  # what ``moved`` keeps
+
+
 def patching(ops: PiecewiseChebyshev, kinds: list) -> tuple[np.ndarray, np.ndarray]:
     """(free node indices, P): the full slope vector is P @ (its values at the free nodes). Each
     ``PATCHED`` boundary node's slope is set by continuity of its derivative (a linear condition
     on its elements' nodes)."""
     n = ops.n
     patched = [i for i, kind in zip(ops.boundary_nodes, kinds) if kind == PATCHED]
-    free = np.array([i for i in range(n) if i not in patched], dtype=int)
+    keep = np.ones(n, dtype=bool)
+    keep[patched] = False
+    free = np.flatnonzero(keep)
     P = np.zeros((n, len(free)))
     P[free, np.arange(len(free))] = 1.0
     if patched:

@@ -627,7 +627,9 @@ class ElementShapeEquations(ShapeEquations):
         self.motion = motion  # ``elements.MovingBreaks``, or None where the boundaries stay put
         bounds = [0.0] + [b.x for b in self.breaks] + [1.0]
         self._sizes = element_sizes(self.n, bounds)
-        self._placed: dict = {}
+        self._placed = None  # (the boundaries, their velocities) where the nodes were last put
+        self._prior = None   # the operators of the place before (a step's evaluation goes back to its start)
+        self.placements = 0  # layouts assembled for moving boundaries (the cost model counts them)
         self._use(PiecewiseChebyshev(bounds, self._sizes), np.zeros(len(self.breaks)))
         self.n = self.ops.n
         self._upwind = [(i, b) for i, b in zip(self.ops.boundary_nodes, self.breaks) if b.kind == UPWIND]
@@ -658,17 +660,35 @@ class ElementShapeEquations(ShapeEquations):
         if self.motion is None:
             return
         xb, velocity = self.motion.at(t)
-        key = (tuple(xb.tolist()), tuple(velocity.tolist()))
-        if key == self._placed.get("key"):
+        key = (xb.tobytes(), velocity.tobytes())
+        if key == self._placed:
             return
-        ops = self._placed.get(key[0])
-        if ops is None:
-            ops = PiecewiseChebyshev([0.0, *xb.tolist(), 1.0], self._sizes)
-            if len(self._placed) > 16:
-                self._placed.clear()
-            self._placed[key[0]] = ops
-        self._use(ops, velocity)
-        self._placed["key"] = key
+        here = xb.tolist()
+        if self.ops.bounds[1:-1] == here:  # moved no further: the operators stand, the velocities change
+            self._use(self.ops, velocity)
+        elif self._prior is not None and self._prior.bounds[1:-1] == here:  # back where it was (an evaluation's time)
+            self._prior, ops = self.ops, self._prior
+            self._use(ops, velocity)
+        else:
+            self._prior = self.ops
+            self._use(self.ops.moved([0.0, *here, 1.0]), velocity)
+            self.placements += 1
+        self._placed = key
+
+    def layout(self, t: float) -> tuple:
+        """(the operators, P of ``elements.patching``) of the nodes where the boundaries are at
+        time t: their positions only (no velocity), for the zone's end between two steps."""
+        if self.motion is None:
+            return self.ops, self.patch
+        where = getattr(self.motion, "positions", None)  # a motion may tell its velocities only with its places
+        xb = where(t) if where is not None else self.motion.at(t)[0]
+        if xb is None:
+            raise ValueError(f"a moving element boundary lost its support edge at t = {float(t):.6g}")
+        if self.ops.bounds[1:-1] == xb.tolist():
+            return self.ops, self.patch
+        ops = self.ops.moved([0.0, *xb.tolist(), 1.0])
+        self.placements += 1
+        return ops, patching(ops, [b.kind for b in self.breaks])[1]
 
     @property
     def slope_form(self) -> bool:
@@ -846,6 +866,7 @@ class SpectralStepper(Scheme):
                                      growth_length=state.growth_length)
         self.x_out = np.linspace(0.0, 1.0, state.points)
         self._out_ops = None
+        self._out_prior = None  # the output matrices of the nodes' place before (moving boundaries)
         self._output_operators()
         src = initial if initial is not None else state
         self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x, closed=self.closed)
@@ -873,6 +894,13 @@ class SpectralStepper(Scheme):
         ops = self.eq.ops
         if ops is self._out_ops:
             return
+        if self._out_prior is not None and self._out_prior[0] is ops:  # back at the place before
+            self._out_prior, (_, self._p_odd, self._p_even, self._r_out, self._z_out) = (
+                (self._out_ops, self._p_odd, self._p_even, self._r_out, self._z_out), self._out_prior)
+            self._out_ops = ops
+            return
+        if self._out_ops is not None:
+            self._out_prior = (self._out_ops, self._p_odd, self._p_even, self._r_out, self._z_out)
         self._p_odd = ops.interpolation(self.x_out, ODD)
         self._p_even = ops.interpolation(self.x_out, EVEN)
         self._r_out = self._p_odd @ ops.int_even
@@ -1224,11 +1252,14 @@ class SpectralStepper(Scheme):
                                            "off it", float(t), float(s_n), self.state.steps)
 
     def _end_points(self, y: np.ndarray, times=None) -> tuple[np.ndarray, np.ndarray]:
-        if times is not None and self.moving:  # the nodes are placed at each time's boundaries
+        if times is not None and self.moving:  # the nodes where each time's boundaries are
             r, z = np.empty(len(times)), np.empty(len(times))
+            m = self.eq.shape_unknowns
             for j, t in enumerate(times):
-                self._place(float(t))
-                r[j:j + 1], z[j:j + 1] = self._end_points(y[:, [j]])
+                ops, patch = self.eq.layout(float(t))
+                phi = ops.int_even @ (patch @ y[:m, j])
+                r[j] = (ops.int_even[-1] @ np.cos(phi)) * self._s_n
+                z[j] = y[m, j] - (ops.int_odd[-1] @ np.sin(phi)) * self._s_n
             return r, z
         phi, z_tip, s_n = self.eq.unpack(y, self._solver_mode == MATERIAL, self._s_n)
         ops = self.eq.ops

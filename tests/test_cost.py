@@ -126,3 +126,57 @@ def test_a_run_within_its_prediction_runs(tmp_path):
                               "--out", str(out), "--progress", "none", "--no-plots"])
     assert res.exit_code == 0, res.output
     assert (out / "summary.json").is_file() and "error:" not in res.output
+
+
+ROOT = Path(__file__).resolve().parent.parent
+ELEMENT_CASES = ROOT / "tests" / "stability" / "cases"
+
+
+def _counted(path, sets=()):
+    """(the work predicted for the scenario, the layout it was predicted for, the run's counters)."""
+    from tipcli.running.loop import simulate
+
+    built = build(load_scenario(path, list(sets) + ['numerics.scheme="spectral"']))
+    work, layout = built.work, built.stepper.work_layout()
+    simulate(built)
+    return work, layout, built.stepper.counters()
+
+
+@pytest.mark.parametrize("case", ["narrow-ring", "neck"])
+def test_an_element_run_is_predicted_at_its_nodes_and_within_twice_its_steps(case):
+    """A run on spectral elements costs what its nodes cost (61 or 101 for 41 points), a step
+    more than a global one, and takes about ELEMENT_STARTUP_STEPS from its start: the steps
+    predicted are the run's within a factor of two, counted, not timed."""
+    from tipcli.core.cost import ELEMENT_PER_STEP
+
+    work, layout, counts = _counted(ELEMENT_CASES / f"{case}.toml")
+    assert layout["elements"] > 1 and layout["nodes"] == counts["collocation_points"] > 41
+    assert 0.5 < counts["solver_steps"] / work.steps < 2.0
+    at_nodes = spectral_cost(41, None, layout=layout)
+    assert at_nodes.seconds == pytest.approx(spectral_cost(layout["nodes"], None).seconds + ELEMENT_PER_STEP)
+    assert work.seconds == pytest.approx(work.steps * at_nodes.seconds) and work.seconds_beyond is None
+
+
+def test_each_restart_at_a_schedule_breakpoint_is_predicted_as_a_start():
+    """beaded.toml's profiles take turns at breakpoints (its first ramp ends at 0.1, then 0.6, 0.7,
+    1.2, 1.3 before t = 1.5): its
+    integrator starts again at each, as many starts as the prediction counts, and the steps follow
+    within a factor of two."""
+    work, layout, counts = _counted(ROOT / "scenarios" / "beaded.toml", ["stop.t_end=1.5"])
+    assert layout["breakpoints"] == pytest.approx([0.1, 0.6, 0.7, 1.2, 1.3])
+    assert counts["restarts"] == len(layout["breakpoints"])
+    assert 0.5 < counts["solver_steps"] / work.steps < 2.0
+
+
+def test_moving_boundaries_are_predicted_as_a_lower_bound_and_check_says_so():
+    """Where the boundaries move the steps are not predicted from the initial state: the
+    prediction is a lower bound on the steps the run counts, and says why."""
+    path = ROOT / "scenarios" / "moving-ring.toml"
+    work, layout, counts = _counted(path, ["stop.t_end=0.3"])
+    assert layout["moving"] and work.seconds_beyond and "lower" not in work.seconds_beyond
+    assert work.steps < counts["solver_steps"]
+    res = runner.invoke(app, ["check", str(path), "--trust-plugins", "--set", "stop.t_end=0.3",
+                              "--set", 'numerics.scheme="spectral"'])
+    assert res.exit_code == 0, res.output
+    line = next(l for l in res.output.splitlines() if l.startswith("predicted work: "))
+    assert "(at least " in line and "boundaries move" in line

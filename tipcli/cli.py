@@ -251,6 +251,8 @@ def check(scenario: Path = _scenario_argument(), set_: Optional[List[str]] = _se
     if work is not None:
         steps = f", about {work['steps']:.3g} steps" if work["steps"] is not None else ""
         took = f" (about {work['duration']})" if work["duration"] is not None else ""
+        if work["duration"] is not None and work.get("duration_beyond"):
+            took = f" (at least {work['duration']}: {work['duration_beyond']})"
         typer.echo(f"predicted work: {work['outline_points']} outline points, {work['records']:.3g} recorded times"
                    f"{steps}{took}, {work['memory_mib']:.3g} MiB held, {work['output_mib']:.3g} MiB written")
     if found.cost is not None:

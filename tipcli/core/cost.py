@@ -42,6 +42,22 @@ SPECTRAL_VERIFIED_POINTS = 769
 SPECTRAL_PER_STEP = (5.0e-4, 1.6e-5)
 TYPICAL_PER_STEP = {"jacobian_evaluations": 0.04, "lu_decompositions": 0.24, "rhs_evaluations": 2.7}
 
+# Runs on spectral elements (core/elements.py), counted at their nodes (not the scenario's points):
+# their work per step besides the solver's (the element right-hand side's boundary rows, the end
+# condition's property models, the evaluation at each recorded step), 3.2-3.9 ms a step, and the
+# steps of each start of the integrator (at t = 0 and at every schedule breakpoint: 119-209),
+# measured on narrow-ring, neck (tests/stability/cases/) and beaded.toml with
+# benchmarks/bench_element_cost.py (2026-12-24, load average 4-5 on 2 cores: an upper side).
+ELEMENT_PER_STEP = 3.5e-3
+ELEMENT_STARTUP_STEPS = 170.0
+# Boundaries that move with a profile's support edge: per step, the layouts assembled for the new
+# places (0.44), the profile's evaluations that follow the edges (6.2) and the properties at every
+# new place of the nodes; 5.5 ms a step on moving-ring.toml (the same measurement).
+MOVING_PER_STEP = 5.5e-3
+MOVING_BEYOND = ("the steps an implicit run takes while its element boundaries move, and after their motion "
+                 "stops, are not predicted from the initial state (moving-ring.toml took 6 to 10 times the steps "
+                 "predicted for it)")
+
 
 @dataclass(frozen=True)
 class Cost:
@@ -78,13 +94,20 @@ def _unit(key: str, m: int) -> float:
     return c2 * m * m + c3 * m ** 3
 
 
-def spectral_cost(points: int, counters: Optional[dict]) -> Cost:
+def spectral_cost(points: int, counters: Optional[dict], layout: Optional[dict] = None) -> Cost:
     """The spectral scheme at ``points`` collocation points, from the work counters of its solver
     (``SpectralStepper.counters``: solver_steps, jacobian_evaluations, lu_decompositions,
-    rhs_evaluations) of a pilot run; without them, the set-up and the cost of a typical step."""
-    m = int(points)
+    rhs_evaluations) of a pilot run; without them, the set-up and the cost of a typical step.
+    ``layout`` (``SpectralStepper.work_layout``) says what the run is made of: on spectral elements
+    the unit costs are those of its nodes, each step costs ``ELEMENT_PER_STEP`` more (and
+    ``MOVING_PER_STEP`` where the boundaries move, whose steps are then only a lower bound)."""
+    layout = layout or {}
+    m = int(layout.get("nodes") or points)
     setup = _unit("setup", m)
     per_step_extra = SPECTRAL_PER_STEP[0] + SPECTRAL_PER_STEP[1] * m
+    if layout.get("elements", 1) > 1:
+        per_step_extra += ELEMENT_PER_STEP + (MOVING_PER_STEP if layout.get("moving") else 0.0)
+    moving = MOVING_BEYOND if layout.get("moving") else None
 
     def solver_work(c: dict) -> float:
         return (c["jacobian_evaluations"] * _unit("jacobian", m) + c["lu_decompositions"] * _unit("lu", m)
@@ -92,13 +115,16 @@ def spectral_cost(points: int, counters: Optional[dict]) -> Cost:
 
     if counters is None:
         per = solver_work(TYPICAL_PER_STEP) + per_step_extra
-        return Cost(seconds=per, setup_seconds=setup, steps=None, basis="a typical step of the main job")
+        basis = "a typical step of the main job"
+        if layout.get("elements", 1) > 1:
+            basis = f"a typical step of a run on {layout['elements']} spectral elements, {m} nodes"
+        return Cost(seconds=per, setup_seconds=setup, steps=None, basis=basis, beyond=moving)
     steps = float(counters.get("solver_steps", counters.get("steps", 0)))
     total = setup + solver_work(counters) + steps * per_step_extra
     basis = f"the solver's work counted on a pilot run at {counters.get('collocation_points', '?')} points"
     if counters.get("scaled_from_t") is not None:
         basis += f", scaled from t = {counters['scaled_from_t']:.3g}"
-    beyond = None
+    beyond = moving
     if m > SPECTRAL_VERIFIED_POINTS:
         beyond = (f"above {SPECTRAL_VERIFIED_POINTS} points the solver's steps can collapse where a pilot run's "
                   f"do not (the main job at 1025 points did not finish in 500 s)")

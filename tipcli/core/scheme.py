@@ -264,6 +264,12 @@ class Scheme(ABC):
         """Whether ``option`` is one of this scheme's options."""
         return option in cls.options
 
+    def work_layout(self) -> dict:
+        """What the run is made of beyond its points, for the work and cost predicted before it
+        (``scenario.budget.predict_work``, told to the ``cost_model`` as ``layout=``): {} for a
+        scheme whose cost model needs nothing more."""
+        return {}
+
     def first_step(self) -> Optional[float]:
         """The size of the step it takes first from the current state, for the work predicted
         before a run (None: its error control chooses it, or it cannot say)."""

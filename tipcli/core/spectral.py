@@ -129,6 +129,9 @@ def schedule_breakpoints(model: GrowthModel) -> list:
     return out
 
 
+MAX_BREAKPOINTS_AHEAD = 100000  # breakpoints a prediction counts at most (a fast periodic schedule has many)
+
+
 def next_breakpoint(points: list, t: float) -> float:
     """The first breakpoint strictly after t (np.inf if none)."""
     best = np.inf
@@ -880,6 +883,7 @@ class SpectralStepper(Scheme):
         self._solver_mode = None
         self._dense = None
         self._breaks = schedule_breakpoints(model)
+        self._horizon = np.inf if horizon is None else float(horizon)  # the run's end, where given
         self.solver_steps = 0
         self.rhs_evaluations = 0
         self.jacobian_evaluations = 0
@@ -934,6 +938,22 @@ class SpectralStepper(Scheme):
         from .elements import auto_reason
 
         return auto_reason(model, state, follows_tip, places, horizon)
+
+    def work_layout(self) -> dict:
+        """Its nodes, elements (1: the global basis), whether the boundaries move, the schedule's
+        breakpoints ahead (the integrator restarts at each) and, on elements, the steps of a
+        start (``core.cost``: what the cost model and the predicted steps need)."""
+        from .cost import ELEMENT_STARTUP_STEPS
+
+        elements = len(self.breaks) + 1 if self.breaks else 1
+        ahead, t = [], self.state.time
+        while len(ahead) < MAX_BREAKPOINTS_AHEAD:
+            t = next_breakpoint(self._breaks, t)
+            if not t < self._horizon:
+                break
+            ahead.append(float(t))
+        return {"nodes": self.collocation, "elements": elements, "moving": self.moving, "breakpoints": ahead,
+                "startup_steps": ELEMENT_STARTUP_STEPS if elements > 1 else None}
 
     def _element_breaks(self, model, state, boundary, end_condition) -> list:
         """Element boundaries at the support edges of the property profiles (``core.elements``)

@@ -59,7 +59,10 @@ def predict_cost(sc, built):
         # A small run costs what its pilot would; plugin files not trusted are never run.
         return None
     counters = _pilot_counters(sc)
-    return model(points, counters) if counters is not None else None
+    if counters is None:
+        return None
+    layout = built.stepper.work_layout()  # the run's own nodes and elements, not the pilot's
+    return model(points, counters, layout=layout) if layout else model(points, counters)
 
 
 def refusal(sc, cost) -> Optional[str]:

@@ -66,34 +66,48 @@ def _default_step_seconds(points: int) -> float:
     return 1.0e-3 + 2.0e-6 * points
 
 
-def predict_seconds(scheme: str, points: int, steps: Optional[float]) -> Optional[float]:
+def predict_seconds(scheme: str, points: int, steps: Optional[float], layout: Optional[dict] = None) -> Optional[float]:
     """Predicted wall-clock seconds of ``steps`` steps of ``scheme`` at ``points`` points (None
-    when the steps are unknown): the scheme's own cost per step (its ``cost_model``), or a
-    default explicit step for a scheme without one."""
+    when the steps are unknown): the scheme's own cost per step (its ``cost_model``, told the
+    run's ``layout`` where the scheme gives one: ``Scheme.work_layout``), or a default explicit
+    step for a scheme without one."""
+    return predict_step_cost(scheme, points, steps, layout)[0]
+
+
+def predict_step_cost(scheme: str, points: int, steps: Optional[float],
+                      layout: Optional[dict] = None) -> tuple[Optional[float], Optional[str]]:
+    """(``predict_seconds``, why that is only a lower bound or None)."""
     if steps is None:
-        return None
+        return None, None
     from ..extensions.schemes import SCHEMES
 
     model = SCHEMES[scheme].cost_model if scheme in SCHEMES else None
-    cost = model(int(points), None).seconds if model is not None else _default_step_seconds(int(points))
-    return float(steps) * cost
+    if model is None:
+        return float(steps) * _default_step_seconds(int(points)), None
+    cost = model(int(points), None, layout=layout) if layout else model(int(points), None)
+    return float(steps) * cost.seconds, cost.beyond
 
 
 def predict_steps(error_controlled: bool, horizon: float, every: float, first_step: Optional[float],
-                  step_cap: Optional[float], rate: float) -> Optional[float]:
+                  step_cap: Optional[float], rate: float, layout: Optional[dict] = None) -> Optional[float]:
     """Time steps to reach ``horizon``.
 
     An explicit scheme: its stable step on the initial state (``first_step``; the stiffness its
     values imply), capped by the recording interval. An error-controlled scheme: at least one
     step per ``step_cap`` (a fixed largest step) and per recorded time, and about
     STEPS_PER_RATE_TIME steps per unit of ``rate`` (the largest strain rate, 1/time) times the
-    time. None when nothing can be said.
+    time, besides the steps of each start of its integrator (STARTUP_STEPS, or the scheme's own
+    ``layout["startup_steps"]``): at t = 0 and at each of ``layout["breakpoints"]`` (the schedule's,
+    where it restarts) before ``horizon``. None when nothing can be said.
     """
     if not error_controlled:
         if first_step is None:
             return None
         return horizon / min(first_step, every) if first_step > 0 else math.inf
-    counts = [horizon / every, STARTUP_STEPS + STEPS_PER_RATE_TIME * rate * horizon]
+    layout = layout or {}
+    starts = 1 + sum(1 for t in layout.get("breakpoints", ()) if 0.0 < t < horizon)
+    startup = layout.get("startup_steps") or STARTUP_STEPS
+    counts = [horizon / every, startup * starts + STEPS_PER_RATE_TIME * rate * horizon]
     if step_cap is not None and step_cap > 0:
         counts.append(horizon / step_cap)
     steps = max(counts)
@@ -161,6 +175,7 @@ class WorkEstimate:
     notes: list[str] = field(default_factory=list)
     seconds: Optional[float] = None
     output_bytes: float = 0.0
+    seconds_beyond: Optional[str] = None  # why ``seconds`` is only a lower bound (None: a prediction)
 
 
 @dataclass
@@ -240,23 +255,24 @@ def _rule_bounds(sc, tip_speed: float) -> tuple[float, Optional[float]]:
 
 def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed: float, *,
                  error_controlled: bool = False, rate: float = 0.0, growth_points: Optional[int] = None,
-                 scheme: Optional[str] = None) -> WorkEstimate:
+                 scheme: Optional[str] = None, layout: Optional[dict] = None) -> WorkEstimate:
     """The work of the whole run from its settings and its first state.
 
     ``first_step`` is an explicit scheme's stable step on the initial state (None for a scheme
     that chooses its own steps); ``tip_speed`` the initial tip speed (length/time); ``rate`` the
     largest strain rate on the initial state (1/time), from which an error-controlled scheme's
     steps are estimated; ``growth_points`` the points of the growth zone (the recorded shank is
-    bounded by them: ``record_shank_limit``).
+    bounded by them: ``record_shank_limit``); ``layout`` what the scheme's run is made of
+    (``Scheme.work_layout``: its nodes, elements, restarts), for its steps and its cost model.
     """
     t_end, every = sc.stop.t_end, sc.output.every
     records = t_end / every
     horizon, step_limit = _rule_bounds(sc, tip_speed)
-    steps = predict_steps(error_controlled, horizon, every, first_step, sc.numerics.dt, rate)
+    steps = predict_steps(error_controlled, horizon, every, first_step, sc.numerics.dt, rate, layout)
     if steps is not None and step_limit is not None:
         steps = min(steps, step_limit)
     advance = abs(tip_speed) * horizon / sc.growth_zone.arc_length
-    seconds = predict_seconds(scheme or sc.numerics.scheme, sc.numerics.points, steps)
+    seconds, beyond = predict_step_cost(scheme or sc.numerics.scheme, sc.numerics.points, steps, layout)
     # A wall-clock budget ends the run early: what it holds and writes is bounded by it too.
     done = 1.0
     if sc.numerics.max_seconds is not None and seconds is not None and seconds > sc.numerics.max_seconds:
@@ -272,7 +288,7 @@ def predict_work(sc, outline_points: int, first_step: Optional[float], tip_speed
     per_record = min(outline_points, points + record_shank_limit(points) + 1)
     written = kept * per_record * BYTES_PER_OUTLINE_ROW + rows * BYTES_PER_HISTORY_ROW
     return WorkEstimate(outline_points=outline_points, records=records, steps=steps, advance=advance, memory=memory,
-                        seconds=seconds, output_bytes=written)
+                        seconds=seconds, output_bytes=written, seconds_beyond=beyond)
 
 
 def refuse_or_note(sc, work: WorkEstimate, memory_budget: Optional[int]) -> list[str]:

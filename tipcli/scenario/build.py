@@ -379,7 +379,7 @@ def _predict(sc: Scenario, stepper: Scheme, outline_points: int, memory: Optiona
     rate = float(np.max(np.abs(np.concatenate((np.ravel(ev.rates.s), np.ravel(ev.rates.theta))))))
     work = predict_work(sc, outline_points, first, float(ev.velocity.normal[0]),
                         error_controlled=stepper.error_controlled, rate=rate,
-                        growth_points=len(stepper.state.r), scheme=sc.numerics.scheme)
+                        growth_points=len(stepper.state.r), scheme=sc.numerics.scheme, layout=stepper.work_layout())
     work.notes = refuse_or_note(sc, work, memory)
     return work
 

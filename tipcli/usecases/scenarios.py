@@ -88,6 +88,7 @@ def _work(work) -> Optional[dict]:
         return None
     return {"outline_points": work.outline_points, "records": work.records, "steps": work.steps,
             "duration": _duration(work.seconds) if work.seconds is not None else None,
+            "duration_beyond": work.seconds_beyond,
             "memory_mib": work.memory / 2**20, "output_mib": work.output_bytes / 2**20}
 
 

@@ -180,3 +180,17 @@ def test_moving_boundaries_are_predicted_as_a_lower_bound_and_check_says_so():
     assert res.exit_code == 0, res.output
     line = next(l for l in res.output.splitlines() if l.startswith("predicted work: "))
     assert "(at least " in line and "boundaries move" in line
+
+
+def test_check_does_not_predict_a_run_whose_profiles_stand_in_untrusted():
+    """Without --trust-plugins a plugin's profile stands in with the value 0 (nothing grows): the
+    steps and time predicted from it would be any run's but this one's, so check says it has not
+    predicted them, and --trust-plugins does."""
+    path = str(ROOT / "scenarios" / "moving-ring.toml")
+    res = runner.invoke(app, ["check", path])
+    assert res.exit_code == 0, res.output
+    line = next(l for l in res.output.splitlines() if l.startswith("predicted work: "))
+    assert "not predicted" in line and "--trust-plugins" in line and " steps (" not in line
+    res = runner.invoke(app, ["check", path, "--trust-plugins"])
+    line = next(l for l in res.output.splitlines() if l.startswith("predicted work: "))
+    assert "stand in" not in line and "steps (at least " in line

@@ -253,6 +253,8 @@ def check(scenario: Path = _scenario_argument(), set_: Optional[List[str]] = _se
         took = f" (about {work['duration']})" if work["duration"] is not None else ""
         if work["duration"] is not None and work.get("duration_beyond"):
             took = f" (at least {work['duration']}: {work['duration_beyond']})"
+        elif work.get("duration_unknown"):
+            took = f" ({work['duration_unknown']})"
         typer.echo(f"predicted work: {work['outline_points']} outline points, {work['records']:.3g} recorded times"
                    f"{steps}{took}, {work['memory_mib']:.3g} MiB held, {work['output_mib']:.3g} MiB written")
     if found.cost is not None:

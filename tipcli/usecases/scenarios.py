@@ -83,12 +83,20 @@ class Check:
     warnings: list = field(default_factory=list)
 
 
-def _work(work) -> Optional[dict]:
+STAND_IN_COST = ("its steps and time not predicted: the profiles of plugin files not run stand in with the value 0; "
+                 "--trust-plugins predicts them")
+
+
+def _work(work, stand_ins: bool = False) -> Optional[dict]:
+    """The predicted work as ``check`` says it; ``stand_ins``: a profile of a plugin file not run
+    stands in with the value 0, so the steps and the time predicted from it are not the run's."""
     if work is None:
         return None
-    return {"outline_points": work.outline_points, "records": work.records, "steps": work.steps,
-            "duration": _duration(work.seconds) if work.seconds is not None else None,
-            "duration_beyond": work.seconds_beyond,
+    known = work.seconds is not None and not stand_ins
+    return {"outline_points": work.outline_points, "records": work.records,
+            "steps": work.steps if not stand_ins else None,
+            "duration": _duration(work.seconds) if known else None,
+            "duration_beyond": work.seconds_beyond, "duration_unknown": STAND_IN_COST if stand_ins else None,
             "memory_mib": work.memory / 2**20, "output_mib": work.output_bytes / 2**20}
 
 
@@ -122,7 +130,8 @@ def check(scenario, overrides: Overrides = None, *, plugins: Sequence[PathLike] 
         messages.note(note)
     cost = checked_cost(sc, built)
     return Check(name=sc.name, file=sc.file, shape=sc.cell.shape, points=sc.numerics.points, t_end=sc.stop.t_end,
-                 time_unit=sc.unit("time") if sc.physical else "", work=_work(built.work),
+                 time_unit=sc.unit("time") if sc.physical else "",
+                 work=_work(built.work, any(n.startswith("profile ") for n in sc.unloaded_plugins)),
                  cost=cost.describe() if cost is not None else None, not_checked=list(sc.unloaded_plugins),
                  notes=messages.notes, warnings=messages.warnings)
 

@@ -186,10 +186,14 @@ def test_check_does_not_predict_a_run_whose_profiles_stand_in_untrusted():
     """Without --trust-plugins a plugin's profile stands in with the value 0 (nothing grows): the
     steps and time predicted from it would be any run's but this one's, so check says it has not
     predicted them, and --trust-plugins does."""
+    import subprocess
+    import sys
+
     path = str(ROOT / "scenarios" / "moving-ring.toml")
-    res = runner.invoke(app, ["check", path])
-    assert res.exit_code == 0, res.output
-    line = next(l for l in res.output.splitlines() if l.startswith("predicted work: "))
+    # a process of its own: in this one another test may have run the plugin file already
+    res = subprocess.run([sys.executable, "-m", "tipcli", "check", path], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    line = next(l for l in res.stdout.splitlines() if l.startswith("predicted work: "))
     assert "not predicted" in line and "--trust-plugins" in line and " steps (" not in line
     res = runner.invoke(app, ["check", path, "--trust-plugins"])
     line = next(l for l in res.output.splitlines() if l.startswith("predicted work: "))

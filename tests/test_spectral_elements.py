@@ -219,6 +219,9 @@ def test_operators_moved_to_new_bounds_are_those_built_there():
             assert np.array_equal(moved.left[parity], fresh.left[parity])
             assert np.array_equal(moved.right[parity], fresh.right[parity])
         assert np.array_equal(patching(moved, [PATCHED, UPWIND])[1], patching(fresh, [PATCHED, UPWIND])[1])
+        xq = np.linspace(0.0, 1.0, 41)
+        odd, even = moved.interpolations(xq)
+        assert np.array_equal(odd, fresh.interpolation(xq, ODD)) and np.array_equal(even, fresh.interpolation(xq, EVEN))
         x = moved.x  # and they are still exact on a smooth function at the new places
         assert np.max(np.abs(moved.int_even @ np.cos(3 * x) - np.sin(3 * x) / 3)) < 1e-14
     for name, value in before.items():

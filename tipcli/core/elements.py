@@ -392,14 +392,15 @@ def _edge_near(fn, guess: float, reach: float, flat_right: bool, s_n: float,
     a, b = guess - reach, guess + reach
     if not flat_right:
         a, b = b, a  # a: inside the support, b: on the flat side
-    xs = np.linspace(a, b, NEAR_SAMPLES)
+    xs = _floats_between(a, b, NEAR_SAMPLES)
+    last = xs is not None  # a bracket of few enough doubles is sampled at every one: found in this evaluation
+    xs = np.linspace(a, b, NEAR_SAMPLES) if xs is None else xs
     values = _values(fn, np.append(xs, b + (b - a)), s_n, t)
     calls = 1
     flat = values[-1]
     if values[-2] != flat or values[0] == flat:
         return None, calls
     values = values[:-1]
-    last = False
     for _ in range(12):
         k = int(np.flatnonzero(values != flat)[-1])  # the last sample still inside the support, seen from a
         a, b = xs[k], xs[k + 1]
@@ -681,6 +682,24 @@ class PiecewiseChebyshev:
                 t, w = self.lobatto[e - 1][0], self.lobatto[e - 1][1]
                 out[np.ix_(rows, ix)] = barycentric_rows(2.0 * (flat[rows] - a) / (b - a) - 1.0, t, w)
         return out.reshape(xq.shape + (self.n,))
+
+    def interpolations(self, xq) -> tuple[np.ndarray, np.ndarray]:
+        """(``interpolation(xq, ODD)``, ``interpolation(xq, EVEN)``): the parity matters in the
+        first element only, so each other element's rows are computed once for both."""
+        flat = np.asarray(xq, dtype=float).reshape(-1)
+        odd, even = np.zeros((flat.size, self.n)), np.zeros((flat.size, self.n))
+        which = self.element_of(flat)
+        for e in np.unique(which):
+            rows = np.flatnonzero(which == e)
+            at = np.ix_(rows, self.nodes[e])
+            if e == 0:
+                odd[at] = self.half.interpolation(flat[rows] / self.bounds[1], ODD)
+                even[at] = self.half.interpolation(flat[rows] / self.bounds[1], EVEN)
+            else:
+                a, b = self.bounds[e], self.bounds[e + 1]
+                t, w = self.lobatto[e - 1][0], self.lobatto[e - 1][1]
+                odd[at] = even[at] = barycentric_rows(2.0 * (flat[rows] - a) / (b - a) - 1.0, t, w)
+        return odd, even
 
     def interpolate(self, values: np.ndarray, xq, parity: int) -> np.ndarray:
         return self.interpolation(xq, parity) @ values

@@ -689,6 +689,8 @@ class ElementShapeEquations(ShapeEquations):
             raise ValueError(f"a moving element boundary lost its support edge at t = {float(t):.6g}")
         if self.ops.bounds[1:-1] == xb.tolist():
             return self.ops, self.patch
+        if self._prior is not None and self._prior.bounds[1:-1] == xb.tolist():  # the step's start
+            return self._prior, patching(self._prior, [b.kind for b in self.breaks])[1]
         ops = self.ops.moved([0.0, *xb.tolist(), 1.0])
         self.placements += 1
         return ops, patching(ops, [b.kind for b in self.breaks])[1]
@@ -905,8 +907,11 @@ class SpectralStepper(Scheme):
             return
         if self._out_ops is not None:
             self._out_prior = (self._out_ops, self._p_odd, self._p_even, self._r_out, self._z_out)
-        self._p_odd = ops.interpolation(self.x_out, ODD)
-        self._p_even = ops.interpolation(self.x_out, EVEN)
+        if hasattr(ops, "interpolations"):  # elements: both parities at once
+            self._p_odd, self._p_even = ops.interpolations(self.x_out)
+        else:
+            self._p_odd = ops.interpolation(self.x_out, ODD)
+            self._p_even = ops.interpolation(self.x_out, EVEN)
         self._r_out = self._p_odd @ ops.int_even
         self._z_out = self._p_even @ ops.int_odd
         self._out_ops = ops

@@ -51,9 +51,10 @@ TYPICAL_PER_STEP = {"jacobian_evaluations": 0.04, "lu_decompositions": 0.24, "rh
 ELEMENT_PER_STEP = 3.5e-3
 ELEMENT_STARTUP_STEPS = 170.0
 # Boundaries that move with a profile's support edge: per step, the layouts assembled for the new
-# places (0.44), the profile's evaluations that follow the edges (6.2) and the properties at every
-# new place of the nodes; 5.5 ms a step on moving-ring.toml (the same measurement).
-MOVING_PER_STEP = 5.5e-3
+# places (0.23), the profile's evaluations that follow the edges (3.3) and the properties at every
+# new place of the nodes; 4.5 ms a step more than the narrow ring's at the same 101 nodes on
+# moving-ring.toml (10.3 ms a step; the same benchmark, load average 2.3-3.1).
+MOVING_PER_STEP = 4.5e-3
 MOVING_BEYOND = ("the steps an implicit run takes while its element boundaries move, and after their motion "
                  "stops, are not predicted from the initial state (moving-ring.toml took 6 to 10 times the steps "
                  "predicted for it)")

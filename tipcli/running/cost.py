@@ -17,6 +17,7 @@ from ..scenario.budget import MAX_SECONDS as DEFAULT_MAX_SECONDS  # the one limi
 PILOT_POINTS = 65            # points of the pilot run that counts an error-controlled scheme's work
 PILOT_SECONDS = 30.0         # the pilot's own wall-clock budget (its counts are scaled up when it stops early)
 PILOT_ABOVE = 129            # below this many points the run costs about what a pilot would: no pilot
+UNSCALED = ("collocation_points", "tolerance")  # counters that are settings, not work done
 
 
 def _pilot_counters(sc) -> Optional[dict]:
@@ -41,10 +42,10 @@ def _pilot_counters(sc) -> Optional[dict]:
     reached = result.state.time
     if result.status == "failed" and not (result.diagnosis or {}).get("what", "").startswith("the run went over"):
         return None  # it failed numerically: the run will say why, a prediction would not help
-    if reached < sc.stop.t_end and result.status != "stopped" and reached > 0:
+    if reached < sc.stop.t_end * (1.0 - 1e-9) and result.status != "stopped" and reached > 0:
         scale = sc.stop.t_end / reached
-        counters = {k: (v * scale if isinstance(v, (int, float)) and not isinstance(v, bool) else v)
-                    for k, v in counters.items()}
+        counters = {k: (v * scale if isinstance(v, (int, float)) and not isinstance(v, bool)
+                        and k not in UNSCALED else v) for k, v in counters.items()}
         counters["scaled_from_t"] = reached
     counters["steps"] = counters.get("solver_steps", result.state.steps)
     return counters

@@ -198,3 +198,22 @@ def test_check_does_not_predict_a_run_whose_profiles_stand_in_untrusted():
     res = runner.invoke(app, ["check", path, "--trust-plugins"])
     line = next(l for l in res.output.splitlines() if l.startswith("predicted work: "))
     assert "stand in" not in line and "steps (at least " in line
+
+
+def test_a_pilot_of_an_element_run_is_scaled_to_its_nodes_as_a_lower_bound():
+    """On spectral elements the steps grow with the nodes (the neck: 327 at 97, 1,107 at 241): a
+    pilot's counts at fewer nodes are scaled by the nodes, and the prediction is a lower bound
+    that does not refuse the run."""
+    from tipcli.running.cost import refusal
+
+    layout = {"nodes": 241, "elements": 2, "moving": False}
+    pilot = {"solver_steps": 327, "rhs_evaluations": 900, "jacobian_evaluations": 2, "lu_decompositions": 60,
+             "collocation_points": 97}
+    cost = spectral_cost(161, pilot, layout=layout)
+    assert cost.steps == pytest.approx(327 * 241 / 97)
+    assert cost.lower and not cost.beyond and cost.describe().startswith("at least ")
+    assert cost.seconds > spectral_cost(161, pilot).seconds  # the run's nodes, not its points
+    sc = load_scenario(ELEMENT_CASES / "neck.toml", ["numerics.points=161"])
+    assert refusal(sc, cost) is None
+    same = spectral_cost(97, pilot, layout={**layout, "nodes": 97})  # at the pilot's own nodes: as counted
+    assert same.steps == 327 and same.lower is None

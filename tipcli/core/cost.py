@@ -55,7 +55,13 @@ ELEMENT_STARTUP_STEPS = 170.0
 # new place of the nodes; 4.5 ms a step more than the narrow ring's at the same 101 nodes on
 # moving-ring.toml (10.3 ms a step; the same benchmark, load average 2.3-3.1).
 MOVING_PER_STEP = 4.5e-3
-MOVING_BEYOND = ("the steps an implicit run takes while its element boundaries move, and after their motion "
+# On spectral elements the error control takes more steps at more nodes (the neck: 213, 327 and
+# 1,107 solver steps at 61, 97 and 241 nodes): a pilot's counts are scaled by the nodes, and the
+# prediction made of them is a lower bound (1.7 times under on the neck at 241 nodes).
+ELEMENT_GROWTH_LOWER = ("on spectral elements the solver's steps grow with the nodes faster than the pilot's counts "
+                         "scaled by them (the neck took 1,107 steps at 241 nodes, 327 at 97)")
+SOLVER_COUNTS = ("solver_steps", "steps", "rhs_evaluations", "jacobian_evaluations", "lu_decompositions")
+MOVING_LOWER = ("the steps an implicit run takes while its element boundaries move, and after their motion "
                  "stops, are not predicted from the initial state (moving-ring.toml took 6 to 10 times the steps "
                  "predicted for it)")
 
@@ -68,14 +74,18 @@ class Cost:
     setup_seconds: float          # building the operators (s)
     steps: Optional[float]        # time steps (None: not counted, ``seconds`` is the cost per step)
     basis: str                    # how the work was counted
-    beyond: Optional[str] = None  # why the prediction is only a lower bound (None: it is a prediction)
+    # why the prediction is only a lower bound (None: it is a prediction), ``beyond`` where the run
+    # may go beyond what the scheme was measured to finish (``running.cost.refusal`` refuses it
+    # without a budget), ``lower`` where that is no reason to refuse it
+    beyond: Optional[str] = None
+    lower: Optional[str] = None
 
     def describe(self) -> str:
         if self.steps is None:
             return (f"{_seconds(self.setup_seconds)} of set-up and about {_seconds(self.seconds)} of computer "
                     f"time per time step ({self.basis})")
         per = (self.seconds - self.setup_seconds) / self.steps if self.steps else 0.0
-        bound = "at least " if self.beyond else "about "
+        bound = "at least " if self.beyond or self.lower else "about "
         return (f"{bound}{_seconds(self.seconds)} of computer time ({_seconds(self.setup_seconds)} set-up, "
                 f"{self.steps:.3g} steps at {_seconds(per)} each; {self.basis})")
 
@@ -108,7 +118,7 @@ def spectral_cost(points: int, counters: Optional[dict], layout: Optional[dict] 
     per_step_extra = SPECTRAL_PER_STEP[0] + SPECTRAL_PER_STEP[1] * m
     if layout.get("elements", 1) > 1:
         per_step_extra += ELEMENT_PER_STEP + (MOVING_PER_STEP if layout.get("moving") else 0.0)
-    moving = MOVING_BEYOND if layout.get("moving") else None
+    moving = MOVING_LOWER if layout.get("moving") else None
 
     def solver_work(c: dict) -> float:
         return (c["jacobian_evaluations"] * _unit("jacobian", m) + c["lu_decompositions"] * _unit("lu", m)
@@ -119,17 +129,25 @@ def spectral_cost(points: int, counters: Optional[dict], layout: Optional[dict] 
         basis = "a typical step of the main job"
         if layout.get("elements", 1) > 1:
             basis = f"a typical step of a run on {layout['elements']} spectral elements, {m} nodes"
-        return Cost(seconds=per, setup_seconds=setup, steps=None, basis=basis, beyond=moving)
+        return Cost(seconds=per, setup_seconds=setup, steps=None, basis=basis, lower=moving)
+    pilot_nodes = counters.get("collocation_points")
+    growth = None
+    if layout.get("elements", 1) > 1 and isinstance(pilot_nodes, (int, float)) and 0 < pilot_nodes < m:
+        growth = m / float(pilot_nodes)  # on elements the steps grow with the nodes: scaled, and a lower bound
+        counters = {k: (v * growth if k in SOLVER_COUNTS else v) for k, v in counters.items()}
     steps = float(counters.get("solver_steps", counters.get("steps", 0)))
     total = setup + solver_work(counters) + steps * per_step_extra
     basis = f"the solver's work counted on a pilot run at {counters.get('collocation_points', '?')} points"
     if counters.get("scaled_from_t") is not None:
         basis += f", scaled from t = {counters['scaled_from_t']:.3g}"
-    beyond = moving
+    if growth is not None:
+        basis += f", times {growth:.3g} for the run's {m} nodes"
+    lower = moving or (ELEMENT_GROWTH_LOWER if growth is not None else None)
+    beyond = None
     if m > SPECTRAL_VERIFIED_POINTS:
         beyond = (f"above {SPECTRAL_VERIFIED_POINTS} points the solver's steps can collapse where a pilot run's "
                   f"do not (the main job at 1025 points did not finish in 500 s)")
-    return Cost(seconds=total, setup_seconds=setup, steps=steps, basis=basis, beyond=beyond)
+    return Cost(seconds=total, setup_seconds=setup, steps=steps, basis=basis, beyond=beyond, lower=lower)
 
 
 def paper_cost(points: int, counters: Optional[dict]) -> Cost:

@@ -85,7 +85,7 @@ def predict_step_cost(scheme: str, points: int, steps: Optional[float],
     if model is None:
         return float(steps) * _default_step_seconds(int(points)), None
     cost = model(int(points), None, layout=layout) if layout else model(int(points), None)
-    return float(steps) * cost.seconds, cost.beyond
+    return float(steps) * cost.seconds, cost.beyond or getattr(cost, "lower", None)
 
 
 def predict_steps(error_controlled: bool, horizon: float, every: float, first_step: Optional[float],

@@ -856,14 +856,9 @@ class SplitChebyshev:
             out[np.ix_(at, self.nodes[e])] = rows[np.ix_(at, self.base.nodes[e])]
         return out.reshape(xq.shape + (self.n,))
 
-    def interpolate(self, values: np.ndarray, xq, parity: int) -> np.ndarray:
-        return self.interpolation(xq, parity) @ values
-
-    def pieces(self, values: np.ndarray, parity: int) -> list:
-        out = [self.half.coefficients(values[self.nodes[0]], parity)]
-        for e, el in enumerate(self.lobatto, start=1):
-            out.append(el[4] @ values[self.nodes[e]])
-        return out
+    # the same as the base's on these nodes: each element's own nodes, the same element operators
+    interpolate = PiecewiseChebyshev.interpolate
+    pieces = PiecewiseChebyshev.pieces
 
 
 def patching(ops: PiecewiseChebyshev, kinds: list) -> tuple[np.ndarray, np.ndarray]:

@@ -35,10 +35,12 @@ QUIET_WORKERS = {
     "distributed.admin.tick.interval": "1s",
     # Dask's default also sets MALLOC_TRIM_THRESHOLD_=65536 in its workers, which makes glibc return
     # freed memory at once: a member then takes 3.5 times the page faults it takes alone.
-    # The workers' own log lines (a member cancelled by Ctrl-C, a worker closing) are Dask's
-    # housekeeping, not the sweep's news: the sweep reports what happened in its own words.
+    # The workers' own log lines (a member cancelled by Ctrl-C, a worker closing, a heartbeat that
+    # finds the scheduler gone while an interrupted sweep shuts its cluster down, logged at ERROR
+    # with a traceback) are Dask's housekeeping, not the sweep's news: a member's failure comes
+    # back through its future, and the sweep reports what happened in its own words.
     "distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1,
-                                            "DASK_LOGGING__DISTRIBUTED": "error"},
+                                            "DASK_LOGGING__DISTRIBUTED": "critical"},
 }
 
 

@@ -7,7 +7,7 @@ from scipy.integrate import BDF as ScipyBDF
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline as ScipySpline
 
-from tipcli.core.integrator import BDF, INVERSE_MAX, NonFiniteJacobian
+from tipcli.core.integrator import BDF, INVERSE_MAX, NonFiniteJacobian, unstable_modes
 from tipcli.core.interpolation import CubicSpline
 
 
@@ -199,3 +199,45 @@ def test_a_property_of_the_right_shape_is_used_as_it_is_and_a_number_is_broadcas
     assert c.dtype == float and c.tolist() == [1.0, 2.0, 3.0]
     with pytest.raises(ValueError):
         shaped(np.ones(4), (5,))
+
+
+def weakly_damped_oscillation(mu=50.0, omega=1500.0):
+    """A slow forced mode driving a fast oscillation that decays slowly (eigenvalues -mu +- i omega,
+    88 degrees from the negative real axis, where orders 3 to 5 are not stable at every step)."""
+    a = np.array([[-1.0, 0.0, 0.0], [1.0, -mu, omega], [0.0, -omega, -mu]])
+
+    def f(t, y):
+        forcing = np.array([np.cos(t), 0.0, 0.0])
+        return a @ y + (forcing[:, None] if np.ndim(y) == 2 else forcing)
+
+    return a, f
+
+
+def test_an_order_is_not_kept_at_the_edge_of_its_stability():
+    """The error control alone would hold order 3 at the largest step at which it keeps the
+    oscillation stable (about 40,000 steps to t = 20); the order choice leaves out an order whose
+    new step would amplify a mode of the Jacobian, so the run takes the A-stable order 2 and then
+    steps far beyond the oscillation's period."""
+    a, f = weakly_damped_oscillation()
+    t_end = 5.0
+    solver = BDF(f, 0.0, np.array([1.0, 0.0, 0.0]), t_end, rtol=1e-6, atol=1e-6)
+    lam = np.linalg.eigvals(a)
+    edge = min(h for h in np.geomspace(1e-5, 1e-2, 400) if unstable_modes(3, h * lam[lam.real < 0]))
+    steps = integrate(solver)
+    assert solver.status == "finished" and solver.stability_limited > 0
+    assert steps < 0.1 * t_end / edge, (steps, t_end / edge)
+    exact = solve_ivp(f, (0.0, t_end), [1.0, 0.0, 0.0], method="Radau", rtol=1e-11, atol=1e-13).y[:, -1]
+    assert np.max(np.abs(solver.y - exact)) < 1e-4
+
+
+def test_the_stability_sectors_of_the_orders_are_the_ndfs():
+    """Orders 1 and 2 are A-stable; orders 3, 4 and 5 amplify modes just beyond 80, 66 and 52 degrees
+    from the negative real axis (Shampine and Reichelt 1997, Table 1: 80, 66, 51) and no mode inside."""
+    radii = np.geomspace(1e-2, 1e3, 300)
+    for order, alpha in [(1, 90.0), (2, 90.0), (3, 80.4), (4, 66.2), (5, 51.8)]:
+        inside = np.radians(alpha - 1.0)
+        assert not unstable_modes(order, -radii * np.exp(1j * inside))
+        assert not unstable_modes(order, -radii * np.exp(-1j * inside))
+        if alpha < 90.0:
+            assert unstable_modes(order, -radii * np.exp(1j * np.radians(alpha + 1.0)))
+        assert not unstable_modes(order, np.array([-1e-12 + 0j]))

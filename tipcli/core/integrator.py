@@ -37,6 +37,61 @@ JAC_LOST, JAC_SMALL, JAC_LARGE = EPS ** 0.875, EPS ** 0.75, EPS ** 0.25
 JAC_MIN_FACTOR = 1e3 * EPS
 
 
+def _characteristic(order: int) -> np.ndarray:
+    """The coefficients of y_{n+1-m}, m = 0..order+1, in the NDF of this order at a constant step
+    for dy/dt = lambda y (the h lambda term left out): sum_j (1/j) nabla^j y_{n+1} minus
+    kappa gamma nabla^{order+1} y_{n+1}, the difference between the solution and the prediction."""
+    coef = np.zeros(order + 2)
+    for j in range(1, order + 1):
+        for m in range(j + 1):
+            coef[m] += (-1) ** m * math.comb(j, m) / j
+    for m in range(order + 2):
+        coef[m] -= KAPPA[order] * GAMMA[order] * (-1) ** m * math.comb(order + 1, m)
+    return coef
+
+
+_CHARACTERISTIC = [None] + [_characteristic(k) for k in range(1, MAX_ORDER + 1)]
+FIRST_NOT_A_STABLE = 3  # orders 1 and 2 are A-stable
+STABLE_ROOT = 1.0 + 1e-9  # a root of modulus 1 to round-off (lambda = 0) is stable
+
+
+def _stable_sector(order: int) -> float:
+    """The angle alpha (radians) of the order's A(alpha)-stability: every h lambda within alpha of
+    the negative real axis is damped. Read off the boundary of its region of stability, the
+    values of h lambda at which a root of the characteristic polynomial has modulus 1 (a fine
+    sampling of the unit circle; its least angle from the negative real axis in the left half-plane)."""
+    w = 1.0 - np.exp(-1j * np.linspace(1e-4, np.pi, 20001))  # nabla of exp(i theta n)
+    locus = sum(w ** j / j for j in range(1, order + 1)) - KAPPA[order] * GAMMA[order] * w ** (order + 1)
+    left = locus[locus.real < -1e-9]
+    return 0.5 * np.pi if len(left) == 0 else float(np.min(np.pi - np.abs(np.angle(left))))
+
+
+# From order 3 on a mode close enough to the imaginary axis (beyond 80 degrees from the negative
+# real axis at order 3, 66 at 4, 52 at 5) grows where |h lambda| is in a band of moderate sizes,
+# and the error control, which sees it grow, holds the step at the edge of that band at every
+# order it tries.
+SECTOR = [0.5 * np.pi] + [_stable_sector(k) for k in range(1, MAX_ORDER + 1)]
+
+
+def unstable_modes(order: int, h_lambda: np.ndarray) -> bool:
+    """Whether the NDF of this order at a constant step amplifies any of the modes h lambda (each
+    decaying, Re lambda < 0): a root of its characteristic polynomial outside the unit circle.
+    Only the modes outside the order's stable sector are tested (the companion matrices of those
+    in one eigenvalue call; most spectra have none)."""
+    if order < FIRST_NOT_A_STABLE or len(h_lambda) == 0:
+        return False
+    h_lambda = h_lambda[np.pi - np.abs(np.angle(h_lambda)) > SECTOR[order] - 1e-6]
+    if len(h_lambda) == 0:
+        return False
+    coef = _CHARACTERISTIC[order].astype(complex)
+    lead = coef[0] - h_lambda  # the coefficient of y_{n+1}
+    companion = np.zeros((len(h_lambda), order + 1, order + 1), dtype=complex)
+    companion[:, 0, :] = -coef[None, 1:] / lead[:, None]
+    companion[:, np.arange(1, order + 1), np.arange(order)] = 1.0
+    roots = np.linalg.eigvals(companion)
+    return bool(np.abs(roots).max() > STABLE_ROOT)
+
+
 class NonFiniteJacobian(ValueError):
     """The finite-difference Jacobian has a non-finite entry (the perturbed states left the
     region where the right-hand side is defined)."""
@@ -100,6 +155,7 @@ class BDF:
         self.n_equal_steps = 0
         self.J = self._jacobian(self.t, self.y, f0)
         self.jac_current = True
+        self.stability_limited = 0  # order choices that left out an order for its stability
         self._factors: Optional[np.ndarray] = None
         self._dense_state = None
         self._eye = np.eye(n)
@@ -147,6 +203,13 @@ class BDF:
         np.maximum(factor, JAC_MIN_FACTOR, out=factor)
         if not np.all(np.isfinite(jac)):
             raise NonFiniteJacobian("the finite-difference Jacobian is not finite")
+        # its eigenvalues, for the stability of the orders above 2 (a small system only: above
+        # INVERSE_MAX unknowns they would cost more than the factorisations)
+        # (the decaying modes only: one that grows in the solution may grow in the step)
+        self._spectrum = None
+        if len(y) <= INVERSE_MAX:
+            spectrum = np.linalg.eigvals(jac)
+            self._spectrum = spectrum[spectrum.real < 0.0]
         return jac
 
     def _differences(self, t: float, y: np.ndarray, f: np.ndarray, step: np.ndarray,
@@ -299,10 +362,32 @@ class BDF:
         upper = _rms(ERROR_CONST[order + 1] * D[order + 2] / scale) if order < MAX_ORDER else np.inf
         with np.errstate(divide="ignore"):
             factors = np.array([lower, error_norm, upper]) ** (-1.0 / (order + np.arange(3)))
+        factors = self._stable_choices(order, factors, safety)
         best = int(np.argmax(factors))
         self.order = order + best - 1
         self._change_step(min(MAX_FACTOR, safety * float(factors[best])))
         return None
+
+    def _stable_choices(self, order: int, factors: np.ndarray, safety: float) -> np.ndarray:
+        """The step factors of orders order-1, order, order+1, with those left out (0) whose
+        new step would amplify a mode of the last Jacobian (``unstable_modes``). Left to its error
+        estimates, the controller would keep such an order at the step where the mode neither
+        grows nor decays: the estimates of every order see that mode, none lets the step grow.
+        Order 1 and 2 are never left out; where only order - 1 remains, it is taken."""
+        if self._spectrum is None or order + 1 < FIRST_NOT_A_STABLE:
+            return factors
+        out = factors.copy()
+        for i in range(3):
+            q = order + i - 1
+            if q >= FIRST_NOT_A_STABLE and out[i] > 0.0:
+                h_new = self.h * min(MAX_FACTOR, safety * float(out[i]))
+                if unstable_modes(q, h_new * self._spectrum):
+                    out[i] = 0.0
+        if not np.any(out > 0.0):
+            out[0] = factors[0]
+        if not np.array_equal(out, factors):
+            self.stability_limited += 1
+        return out
 
     def dense_output(self) -> Callable:
         """The last step's interpolant: the polynomial through its backward differences;

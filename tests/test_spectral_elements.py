@@ -205,6 +205,38 @@ def test_a_moving_support_edge_is_followed_to_round_off():
     assert abs(x[1] - 0.9) < 1e-12 and abs(v[1]) < 1e-6
 
 
+def test_the_moving_ring_is_not_held_at_the_edge_of_an_orders_stability(monkeypatch):
+    """Beyond the ring's outer edge (x > 0.9 once it stops at t = 0.6) the wall does not flow and
+    the curvature is only carried along the meridian: the semi-discrete system has slowly decaying
+    oscillations there, h lambda up to 86 degrees from the negative real axis, beyond the 80 that
+    the integrator's order 3 keeps stable at every step. Left to its error estimates the order
+    choice held order 3 at the step where they neither grow nor decay (about 4.2e-4 from t = 1 on,
+    700 steps from t = 1 to 1.3); now that order is left out there and the steps pass far beyond
+    the edge of its stability."""
+    from tipcli.core import integrator
+
+    taken = []
+    plain = integrator.BDF.step
+
+    def step(solver):
+        t0 = solver.t
+        out = plain(solver)
+        taken.append((solver.t, solver.t - t0, solver))
+        return out
+
+    monkeypatch.setattr(integrator.BDF, "step", step)
+    built = build(load_scenario(SCENARIOS / "moving-ring.toml", ['numerics.scheme="spectral"', "stop.t_end=1.3"]))
+    assert simulate(built).state.time == pytest.approx(1.3)
+    late = [(t, h, solver) for t, h, solver in taken if t > 1.0]
+    solver = late[0][2]
+    lam = np.linalg.eigvals(solver.J)
+    lam = lam[lam.real < 0.0]
+    edge = min(h for h in np.geomspace(1e-5, 1.0, 500) if integrator.unstable_modes(3, h * lam))
+    assert solver.stability_limited > 0
+    assert max(h for _, h, _ in late) > 5.0 * edge, edge
+    assert len(late) < 0.2 * 0.3 / edge, (len(late), edge)
+
+
 def test_operators_moved_to_new_bounds_are_those_built_there():
     """Elements that move affinely keep their reference operators, each scaled by its length:
     ``moved`` assembles at the new bounds exactly what building there from nothing gives, and

@@ -155,7 +155,7 @@ class BDF:
         self.n_equal_steps = 0
         self.J = self._jacobian(self.t, self.y, f0)
         self.jac_current = True
-        self.stability_limited = 0  # order choices that left out an order for its stability
+        self.stability_limited = 0  # order choices whose best order was left out for its stability
         self._factors: Optional[np.ndarray] = None
         self._dense_state = None
         self._eye = np.eye(n)
@@ -373,16 +373,18 @@ class BDF:
         new step would amplify a mode of the last Jacobian (``unstable_modes``). Left to its error
         estimates, the controller would keep such an order at the step where the mode neither
         grows nor decays: the estimates of every order see that mode, none lets the step grow.
-        Order 1 and 2 are never left out; where only order - 1 remains, it is taken."""
+        Order 1 and 2 are never left out; where only order - 1 remains, it is taken. The orders
+        are tested best first, down to the first that is kept (the choice)."""
         if self._spectrum is None or order + 1 < FIRST_NOT_A_STABLE:
             return factors
         out = factors.copy()
-        for i in range(3):
-            q = order + i - 1
-            if q >= FIRST_NOT_A_STABLE and out[i] > 0.0:
-                h_new = self.h * min(MAX_FACTOR, safety * float(out[i]))
-                if unstable_modes(q, h_new * self._spectrum):
-                    out[i] = 0.0
+        for i in np.argsort(-factors, kind="stable"):  # the best first: the first kept is the choice
+            q = order + int(i) - 1
+            if q < FIRST_NOT_A_STABLE or not out[i] > 0.0:
+                break
+            if not unstable_modes(q, self.h * min(MAX_FACTOR, safety * float(out[i])) * self._spectrum):
+                break
+            out[i] = 0.0
         if not np.any(out > 0.0):
             out[0] = factors[0]
         if not np.array_equal(out, factors):

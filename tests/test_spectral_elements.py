@@ -237,6 +237,22 @@ def test_the_moving_ring_is_not_held_at_the_edge_of_an_orders_stability(monkeypa
     assert len(late) < 0.2 * 0.3 / edge, (len(late), edge)
 
 
+def test_a_slow_convergence_note_on_moving_boundaries_reads_each_place_at_its_time():
+    """The ring's outer edge is at x = 0.6 at the start and at rest at 0.9 from t = 0.6 on: a
+    place found at the start is read against the boundaries where they were then, not where they
+    are now (the note for a shape not resolved to the tolerance said "a global spectral basis ...
+    use the paper scheme" at the end of moving-ring.toml, a run on moving elements)."""
+    built = build(load_scenario(SCENARIOS / "moving-ring.toml", ['numerics.scheme="spectral"']))
+    stepper = built.stepper
+    stepper._worst_tail = 10.0 * stepper.tolerance  # a tail above the tolerance
+    assert "paper scheme" not in stepper.notes()[0]
+    assert any(p.t == 0.0 and abs(p.x - 0.6) < 1e-3 for p in stepper.places())
+    stepper.eq.at(0.7)  # the boundaries where they are once the ring has stopped
+    assert [round(b.x, 6) for b in stepper.current_breaks()] == [0.3, 0.9]
+    (note,) = stepper.notes()
+    assert "paper scheme" not in note and "on spectral elements with boundaries at x = 0.300, 0.900" in note, note
+
+
 def test_operators_moved_to_new_bounds_are_those_built_there():
     """Elements that move affinely keep their reference operators, each scaled by its length:
     ``moved`` assembles at the new bounds exactly what building there from nothing gives, and

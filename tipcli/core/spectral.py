@@ -1321,7 +1321,10 @@ class SpectralStepper(Scheme):
         if self.breaks:  # the places at an element boundary are where the basis has its break
             from .elements import covered
 
-            inside = [p for p in inside if not covered(p, self.current_breaks())]
+            # a place found at the start against the boundaries where they were then (moving ones
+            # have left it since), one found now against where they are now
+            start, now = list(self.breaks), self.current_breaks()
+            inside = [p for p in inside if not covered(p, start if p.t == 0.0 else now)]
         if inside:
             # docs/stability.md, "Where the solution is not smooth": measured on the cases of
             # tests/stability/cases, the paper scheme converges at about order 2 at a profile's

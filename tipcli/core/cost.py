@@ -62,8 +62,8 @@ ELEMENT_GROWTH_LOWER = ("on spectral elements the solver's steps grow with the n
                          "scaled by them (the neck took 1,107 steps at 241 nodes, 327 at 97)")
 SOLVER_COUNTS = ("solver_steps", "steps", "rhs_evaluations", "jacobian_evaluations", "lu_decompositions")
 MOVING_LOWER = ("the steps an implicit run takes while its element boundaries move, and after their motion "
-                 "stops, are not predicted from the initial state (moving-ring.toml took 6 to 10 times the steps "
-                 "predicted for it)")
+                 "stops, are not predicted from the initial state (moving-ring.toml took 3.3 times the steps "
+                 "predicted for it: 1,104 against 333)")
 
 
 @dataclass(frozen=True)

@@ -213,6 +213,7 @@ def weakly_damped_oscillation(mu=50.0, omega=1500.0):
     return a, f
 
 
+@pytest.mark.slow  # about 12 s: the default suite stays under 10 minutes
 def test_an_order_is_not_kept_at_the_edge_of_its_stability():
     """The error control alone would hold order 3 at the largest step at which it keeps the
     oscillation stable (about 40,000 steps to t = 20); the order choice leaves out an order whose

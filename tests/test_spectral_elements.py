@@ -205,6 +205,7 @@ def test_a_moving_support_edge_is_followed_to_round_off():
     assert abs(x[1] - 0.9) < 1e-12 and abs(v[1]) < 1e-6
 
 
+@pytest.mark.slow  # about 17 s: the default suite stays under 10 minutes
 def test_the_moving_ring_is_not_held_at_the_edge_of_an_orders_stability(monkeypatch):
     """Beyond the ring's outer edge (x > 0.9 once it stops at t = 0.6) the wall does not flow and
     the curvature is only carried along the meridian: the semi-discrete system has slowly decaying

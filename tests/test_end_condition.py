@@ -148,7 +148,7 @@ def test_the_end_slope_completes_the_angles_to_a_polynomial_of_one_degree_more()
     assert np.max(np.abs(eq.ops.d_odd @ phi - slope)) > 1e-2
     y = eq.pack(phi, 0.0, slope=slope)
     assert len(y) == n + 1 and np.array_equal(y[:n], slope)
-    back, q, _, _ = eq.unpack_slope(y, False, GROWTH_LENGTH)
+    back, q, _, _ = eq.unpack_slope(y, False, GROWTH_LENGTH, 0.0)
     assert np.max(np.abs(back[:, 0] - phi)) < 1e-12 and np.array_equal(q[:, 0], slope)
 
 
@@ -162,7 +162,7 @@ def test_the_end_row_is_the_curvature_rate_without_its_diffusion(case):
     # A smooth shape whose curvature varies at s_N: phi = (pi/2 + 0.2) x - 0.2 x^3
     y = eq.pack((0.5 * np.pi + 0.2) * x - 0.2 * x ** 3, 0.0, slope=0.5 * np.pi + 0.2 - 0.6 * x ** 2)
     s_n = np.array([GROWTH_LENGTH])
-    phi, q, _, _ = eq.unpack_slope(y, False, GROWTH_LENGTH)
+    phi, q, _, _ = eq.unpack_slope(y, False, GROWTH_LENGTH, 0.0)
     kin = eq.kinematics(phi, s_n, 0.0, slope=q, end=True)
     ops = eq.ops
     dphi = kin.kappa_s * kin.w - (ops.d_even @ kin.v_n) / s_n

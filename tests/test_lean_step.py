@@ -95,7 +95,7 @@ def test_one_state_calls_give_the_columns_of_a_many_state_call():
         single = eq.rhs(0.2, ys[:, j], False, 1.2)
         np.testing.assert_allclose(single, many[:, j], rtol=1e-12, atol=1e-14)
     # the zone length of a fixed zone is one read-only array, not written by the call
-    _, _, _, s_n = eq.unpack_slope(y, False, 1.2)
+    _, _, _, s_n = eq.unpack_slope(y, False, 1.2, 0.0)
     assert not s_n.flags.writeable and s_n[0] == 1.2
 
 

@@ -384,14 +384,14 @@ def test_a_kinked_boundary_keeps_the_slope_of_the_normal_velocity_continuous(set
     gaps = []
     for eq in (st.eq, patched):
         y = eq.pack(st._phi, float(st.state.z[0]), slope=st._q)
-        phi, q, z, s_n = eq.unpack_slope(y, False, st.state.growth_length)
+        phi, q, z, s_n = eq.unpack_slope(y, False, st.state.growth_length, 0.0)
         kin = eq.kinematics(phi, s_n, 0.0, z_tip=z, slope=q, end=False)
         ib = eq.ops.boundary_nodes
         gaps.append(np.abs((eq.ops.right[EVEN][ib] - eq.ops.left[EVEN][ib]) @ kin.v_n)[:, 0])
         if eq is st.eq:
             jump = ((eq.ops.right[EVEN][ib] - eq.ops.left[EVEN][ib]) @ q)[:, 0]
             scale = np.abs(eq.ops.left[EVEN][ib]).sum(axis=1).max() * np.max(np.abs(q))  # the rows' round-off
-            assert np.max(np.abs(jump - eq._kink_jumps(q, phi, s_n)[:, 0])) < 1e-12 * scale
+            assert np.max(np.abs(jump - eq._kink_jumps(q, phi, s_n, 0.0)[:, 0])) < 1e-12 * scale
             assert np.min(np.abs(jump)) > 1e-2
     assert np.all(gaps[0] < 1e-2 * gaps[1]), gaps
 
@@ -462,3 +462,26 @@ def test_a_rigid_cap_keeps_its_shape_beside_a_jump_boundary():
     assert simulate(built).status == "completed"
     assert np.max(np.abs(stepper._q[:b + 1] - start[:b + 1])) < 1e-8
     assert abs(stepper._q[b + 1] - start[b + 1]) > 0.1 * abs(start[b + 1])
+
+
+def test_a_kinked_boundary_reads_the_turgor_of_its_states_time():
+    """Above a yield stress the jump of kappa_s' at a kink depends on the turgor. With an
+    oscillating turgor the state reached at the end time (by the solver's interpolant, between
+    its steps) meets the jump condition at that time's turgor, not at another time's."""
+    sets = ['numerics.scheme="spectral"', "wall.yield_stress = 0.2",
+            "cell.turgor = { value = 1.0, factor = { period = 0.013, amplitude = 0.5 } }"]
+    built = build(load_scenario(CASES / "tent.toml", sets))
+    st = built.stepper
+    assert [b.kind for b in st.breaks] == [KINKED, KINKED]
+    simulate(built)
+    t_end = st.state.time
+    assert t_end == pytest.approx(0.02)
+    eq = st.eq
+    q, phi = st._q[:, None], st._phi[:, None]
+    s_n = np.full(1, st.state.growth_length)
+    ib = eq.ops.boundary_nodes
+    jump = ((eq.ops.right[EVEN][ib] - eq.ops.left[EVEN][ib]) @ q)[:, 0]
+    scale = np.abs(eq.ops.left[EVEN][ib]).sum(axis=1).max() * np.max(np.abs(q))
+    assert np.max(np.abs(jump - eq._kink_jumps(q, phi, s_n, t_end)[:, 0])) < 1e-12 * scale
+    other = eq._kink_jumps(q, phi, s_n, t_end + 0.004)[:, 0]  # where the turgor is another
+    assert np.max(np.abs(jump - other)) > 1e3 * 1e-12 * scale

@@ -235,6 +235,11 @@ class ShapeEquations:
         return not self.closed and self.end_condition == EXTRAPOLATED and not self.end_inert
 
     @property
+    def slopes_read_turgor(self) -> bool:
+        """Whether unpacking a state reads the turgor at its time (kinked element boundaries)."""
+        return False
+
+    @property
     def shape_unknowns(self) -> int:
         """How many entries of y describe the shape (before z_tip and s_N)."""
         return self.n if self.slope_form else self.n - 1
@@ -262,8 +267,9 @@ class ShapeEquations:
         d = self.ops.d_odd @ phi
         return d + self._hermite[:, None] * (q_end - d[-1])
 
-    def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float):
-        """(phi, d phi/dx or None, z_tip, s_N), each with one column per state."""
+    def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float, t: float):
+        """(phi, d phi/dx or None, z_tip, s_N), each with one column per state, for states at
+        time ``t`` (a kinked element boundary's slope depends on the turgor then)."""
         y2 = y if y.ndim == 2 else y[:, None]
         m = self.shape_unknowns
         if self.slope_form:
@@ -292,9 +298,9 @@ class ShapeEquations:
             hit.flags.writeable = False
         return hit
 
-    def unpack(self, y: np.ndarray, material: bool, s_n_fixed: float):
-        """(phi on all points, z_tip, s_N), each with one column per state."""
-        phi, _, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
+    def unpack(self, y: np.ndarray, material: bool, s_n_fixed: float, t: float):
+        """(phi on all points, z_tip, s_N), each with one column per state, at time ``t``."""
+        phi, _, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed, t)
         return phi, z_tip, s_n
 
     # -- properties --------------------------------------------------------------------------
@@ -566,7 +572,7 @@ class ShapeEquations:
         d phi/dt, whose end row leaves out the curvature-gradient part a kappa_s' of dV_n/ds.
         A closed meridian has no end.
         """
-        phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
+        phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed, t)
         slope_form = self.slope_form
         kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=not slope_form, continuation=slope_form)
         m = self.shape_unknowns
@@ -643,7 +649,6 @@ class ElementShapeEquations(ShapeEquations):
         self.n = self.ops.n
         self._upwind = [(i, b) for i, b in zip(self.ops.boundary_nodes, self.breaks) if b.kind == UPWIND]
         self._kinked = [(i, b) for i, b in zip(self.ops.boundary_nodes, self.breaks) if b.kind == KINKED]
-        self._time = 0.0  # the time of the last right-hand side (the turgor a kinked boundary's slope reads)
         if self._kinked:
             if motion is not None or growth_length is None or not self.time_constant or self.shape_dependent:
                 raise ValueError("a kinked element boundary needs profiles that stay put on a zone of fixed length")
@@ -715,6 +720,10 @@ class ElementShapeEquations(ShapeEquations):
         return True
 
     @property
+    def slopes_read_turgor(self) -> bool:
+        return bool(self._kinked)
+
+    @property
     def shape_unknowns(self) -> int:
         return len(self.free)
 
@@ -722,11 +731,11 @@ class ElementShapeEquations(ShapeEquations):
         q = self.ops.d_odd @ np.asarray(phi, dtype=float) if slope is None else np.asarray(slope, dtype=float)
         return q[self.free].copy()
 
-    def full_slopes(self, q_free: np.ndarray) -> np.ndarray:
-        """q at every node from its values at the free nodes."""
+    def full_slopes(self, q_free: np.ndarray, t: float) -> np.ndarray:
+        """q at every node from its values at the free nodes, for a state at time ``t``."""
         q = self.patch @ q_free
         if self._kinked:
-            q = self._kink_patch(q[:, None], np.full(1, self._kink_length))[:, 0]
+            q = self._kink_patch(q[:, None], np.full(1, self._kink_length), t)[:, 0]
         return q
 
     # -- kinked boundaries: a kink in a profile's slope where the wall flows on both sides ------
@@ -745,7 +754,7 @@ class ElementShapeEquations(ShapeEquations):
         right = (-3.0 * p[:, 2] + 4.0 * p[:, 3] - p[:, 4]) / (2.0 * h * s_n)
         return p[:, 2], left, right
 
-    def _kink_jumps(self, q: np.ndarray, phi: np.ndarray, s_n: np.ndarray) -> np.ndarray:
+    def _kink_jumps(self, q: np.ndarray, phi: np.ndarray, s_n: np.ndarray, t: float) -> np.ndarray:
         """J: the jump (right minus left) of dq/dx = s_N^2 kappa_s' at each kinked boundary, one
         column per state. Across a kink of the properties, d phi/dt = kappa_s W - dV_n/ds stays
         continuous (phi is the integral of q) and so does dV_n/ds. V_n = E - cos(phi) I with
@@ -759,7 +768,7 @@ class ElementShapeEquations(ShapeEquations):
         kappa = q[ib] / s_n
         r = (self.ops.int_even[ib] @ np.cos(phi)) * s_n
         kt = np.sin(phi[ib]) / r
-        turgor = float(self.model.turgor(self._time))
+        turgor = float(self.model.turgor(t))
         ds = self.KINK_STEP * float(s_n[0])  # one zone length for all states (follow-tip)
         p0, left, right = self._kink_sides  # (boundaries, properties) each
         # rows: the properties moved along the right slope (+, -), the left slope (+, -), then at
@@ -776,23 +785,23 @@ class ElementShapeEquations(ShapeEquations):
         ok = np.isfinite(a) & (a != 0.0)
         return np.where(ok, -s_n ** 2 * jump / np.where(ok, a, 1.0), 0.0)
 
-    def _kink_patch(self, q: np.ndarray, s_n: np.ndarray) -> np.ndarray:
-        """The slopes q (columns) with each kinked boundary's slope set so that dq/dx jumps there
-        by ``_kink_jumps`` of the state (a fixed point: the jump depends on the boundary's own
+    def _kink_patch(self, q: np.ndarray, s_n: np.ndarray, t: float) -> np.ndarray:
+        """The slopes q (columns) of states at time ``t`` with each kinked boundary's slope set so
+        that dq/dx jumps there by ``_kink_jumps`` of the state (a fixed point: the jump depends on the boundary's own
         curvature; its weight on it is the element's spacing over its degree squared, so each of
         ``KINK_SWEEPS`` sweeps gains about three digits)."""
         base = q
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for _ in range(self.KINK_SWEEPS):
-                q = base + self._kink_offsets @ self._kink_jumps(q, self.ops.int_even @ q, s_n)
+                q = base + self._kink_offsets @ self._kink_jumps(q, self.ops.int_even @ q, s_n, t)
         return q
 
-    def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float):
+    def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float, t: float):
         y2 = y if y.ndim == 2 else y[:, None]
         m = self.shape_unknowns
         q = self.patch @ y2[:m]
         if self._kinked:
-            q = self._kink_patch(q, np.full(y2.shape[1], float(s_n_fixed)))
+            q = self._kink_patch(q, np.full(y2.shape[1], float(s_n_fixed)), t)
         phi = self.ops.int_even @ q
         z_tip = y2[m]
         s_n = y2[m + 1] if material else np.full(y2.shape[1], float(s_n_fixed))
@@ -803,8 +812,7 @@ class ElementShapeEquations(ShapeEquations):
         in its element, so dq/dt at the node is d/dx (d phi/dt) + (dx/dt) dq/dx (an ALE frame), and
         an upwind boundary takes the side the wall comes from relative to the moving boundary."""
         self.at(t)
-        self._time = t
-        phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed)
+        phi, q, z_tip, s_n = self.unpack_slope(y, material, s_n_fixed, t)
         flows = not self.end_inert
         kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=False, continuation=flows)
         m = self.shape_unknowns
@@ -978,7 +986,7 @@ class SpectralStepper(Scheme):
         # d phi/dx = s_N kappa_s on the points, where the end slope is an unknown (else None)
         self._q = self.eq.ops.d_odd @ self._phi if self.eq.slope_form else None
         if self.breaks:  # the patched element boundaries' slopes follow from the others
-            self._q = self.eq.full_slopes(self.eq.shape_vector(self._phi, self._q))
+            self._q = self.eq.full_slopes(self.eq.shape_vector(self._phi, self._q), state.time)
         self._z_tip = float(state.z[0])
         self._s_n = float(state.growth_length)
         self._solver = None
@@ -1106,7 +1114,7 @@ class SpectralStepper(Scheme):
             return
         self.breaks = breaks
         self.eq = ElementShapeEquations(self.model, self.collocation, breaks, growth_length=self._s_n)
-        self._q = self.eq.full_slopes(self._q[self.eq.free])
+        self._q = self.eq.full_slopes(self._q[self.eq.free], t0)
         self._phi = self.eq.ops.int_even @ self._q
 
     # -- state <-> vector --------------------------------------------------------------------
@@ -1117,12 +1125,12 @@ class SpectralStepper(Scheme):
     def _vector(self) -> np.ndarray:
         return self.eq.pack(self._phi, self._z_tip, self._s_n if self.material else None, slope=self._q)
 
-    def _set_vector(self, y: np.ndarray) -> None:
+    def _set_vector(self, y: np.ndarray, t: float) -> None:
         y = np.asarray(y, dtype=float)
         if self._solved is not None and y is self._solved[0]:  # the solver's own step, unpacked once
             phi, q, z_tip, s_n = self._solved[1]
         else:
-            phi, q, z_tip, s_n = self.eq.unpack_slope(y, self._solver_mode == MATERIAL, self._s_n)
+            phi, q, z_tip, s_n = self.eq.unpack_slope(y, self._solver_mode == MATERIAL, self._s_n, t)
         self._phi = phi[:, 0].copy()
         self._q = None if q is None else q[:, 0].copy()
         self._z_tip = float(z_tip[0])
@@ -1219,7 +1227,7 @@ class SpectralStepper(Scheme):
             self._lay_shank(st.time, t_new)
         dt = float(t_new - st.time)
         self._place(t_new)
-        self._set_vector(y_new)
+        self._set_vector(y_new, t_new)
         st.time = float(t_new)
         st.steps += 1
         self._sync_state()
@@ -1240,7 +1248,7 @@ class SpectralStepper(Scheme):
         self._dense = self._solver.dense_output()
         self._place(self._solver.t)
         y = self._solver.y
-        parts = self.eq.unpack_slope(y, self._solver_mode == MATERIAL, self._s_n)
+        parts = self.eq.unpack_slope(y, self._solver_mode == MATERIAL, self._s_n, self._solver.t)
         self._solved = (y, parts)  # for the resolution, the check and the state (``_set_vector``)
         self._last_tail = self.resolution(parts[0][:, 0])
         self._worst_tail = max(self._worst_tail, self._last_tail)
@@ -1386,8 +1394,8 @@ class SpectralStepper(Scheme):
                 raise NumericalInstability(f"the meridian no longer closes on the axis: the far pole is {gap:.3g} "
                                            "off it", float(t), float(s_n), self.state.steps)
 
-    def _end_points(self, y: np.ndarray, times=None) -> tuple[np.ndarray, np.ndarray]:
-        if times is not None and self.moving:  # the nodes where each time's boundaries are
+    def _end_points(self, y: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.moving:  # the nodes where each time's boundaries are
             r, z = np.empty(len(times)), np.empty(len(times))
             m = self.eq.shape_unknowns
             for j, t in enumerate(times):
@@ -1396,7 +1404,12 @@ class SpectralStepper(Scheme):
                 r[j] = (ops.int_even[-1] @ np.cos(phi)) * self._s_n
                 z[j] = y[m, j] - (ops.int_odd[-1] @ np.sin(phi)) * self._s_n
             return r, z
-        phi, z_tip, s_n = self.eq.unpack(y, self._solver_mode == MATERIAL, self._s_n)
+        material = self._solver_mode == MATERIAL
+        if self.eq.slopes_read_turgor:  # each state's kinked slopes at its own time's turgor
+            parts = [self.eq.unpack(y[:, j:j + 1], material, self._s_n, float(t)) for j, t in enumerate(times)]
+            phi, z_tip, s_n = (np.concatenate(p, axis=-1) for p in zip(*parts))
+        else:
+            phi, z_tip, s_n = self.eq.unpack(y, material, self._s_n, float(times[0]))
         ops = self.eq.ops
         return (ops.int_even[-1] @ np.cos(phi)) * s_n, z_tip - (ops.int_odd[-1] @ np.sin(phi)) * s_n
 

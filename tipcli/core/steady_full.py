@@ -158,7 +158,7 @@ def _jacobian_floor(eq: ShapeEquations, u: np.ndarray, time: float, s_n: float, 
     17 points, as the rows' round-off grows with the square of the points (the finite-difference
     Jacobian is then no longer accurate enough to find a descent direction)."""
     y = np.append(u, 0.0)
-    phi, q, _, _ = eq.unpack_slope(y, False, s_n)
+    phi, q, _, _ = eq.unpack_slope(y, False, s_n, time)
     kin = eq.kinematics(phi, np.array([s_n]), time, slope=q)
     speed = abs(float(kin.v_n[0, 0]))
     scale = eq.n ** 2 if eq.slope_form else 1.0  # the slope rows are d/dx of d phi/dt
@@ -235,7 +235,7 @@ def _newton(model: GrowthModel, growth_length: float, points: int, time: float, 
     else:
         raise SteadyStateError(f"the steady-state Newton iteration did not converge in {max_iterations} "
                                f"iterations (residual {norm:.3g})")
-    phi, q, _, _ = eq.unpack_slope(np.append(u, 0.0), False, s_n)
+    phi, q, _, _ = eq.unpack_slope(np.append(u, 0.0), False, s_n, time)
     kin = eq.kinematics(phi, np.array([s_n]), time, slope=q)
     phi = phi[:, 0]
     speed = float(kin.v_n[0, 0])

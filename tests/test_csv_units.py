@@ -26,6 +26,7 @@ from test_faces import _contour
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "scenarios"
 runner = CliRunner()
+pytestmark = pytest.mark.xdist_group("csv_units")  # one worker builds ``made`` (every command once)
 SHORT = {"stop.t_end": 0.05, "numerics.points": 21}
 PHYSICAL = {"stop.t_end": 2.0, "numerics.points": 21}  # root-hair: um, MPa, min
 # every unit a table of these cases may name: the um-MPa-min scenarios' and series', pixels, degrees,

@@ -38,7 +38,9 @@ def _check(shape, points, max_error, speed_error=5e-3):
     return error
 
 
-@pytest.mark.parametrize("shape", ["hemisphere", "prolate", "oblate"])
+# the hemisphere in the default suite; the ellipses (about 9 s each) with the slow set
+@pytest.mark.parametrize("shape", ["hemisphere", pytest.param("prolate", marks=pytest.mark.slow),
+                                   pytest.param("oblate", marks=pytest.mark.slow)])
 def test_fig7_converges_at_21_points(shape):
     _check(shape, 21, 2.5e-3, speed_error=1e-2)  # second order: 4x the 41-point errors
 

@@ -157,16 +157,30 @@ def exercise(workdir: Path, scenario: Path, data: dict, tag: str, extra=()) -> t
     return checked.exit_code, ran
 
 
-@settings(max_examples=50, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
-@given(data=st.data())
-def test_mutated_shipped_scenarios_exit_cleanly(workdir, data):
+def _mutated(workdir, data):
     scenario = data.draw(st.sampled_from(SHIPPED), label="scenario")
     tree = tomllib.loads(scenario.read_text())
     path = data.draw(st.sampled_from(leaves(tree)), label="path")
     kind, value = data.draw(MUTATIONS, label="mutation")
     mutate(tree, path, kind, value)
     exercise(workdir, scenario, tree, "hyp")
+
+
+FUZZ_SETTINGS = dict(deadline=None, database=None,
+                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+
+
+@settings(max_examples=25, derandomize=True, **FUZZ_SETTINGS)
+@given(data=st.data())
+def test_mutated_shipped_scenarios_exit_cleanly(workdir, data):
+    _mutated(workdir, data)
+
+
+@pytest.mark.slow
+@settings(max_examples=150, derandomize=True, **FUZZ_SETTINGS)  # other draws than the test above
+@given(data=st.data())
+def test_many_more_mutated_shipped_scenarios_exit_cleanly(workdir, data):
+    _mutated(workdir, data)
 
 
 @pytest.mark.parametrize("case", REGRESSIONS, ids=[c["id"] for c in REGRESSIONS])

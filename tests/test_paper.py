@@ -112,7 +112,8 @@ def test_fig9_flow_coupling_shapes_the_curvature(ctx):
     assert len(fig.checks) == 4
 
 
-@pytest.mark.parametrize("fid", ["10A", "10B", "10C", "10D", "10E"])
+# 10E counts its beads on a 41-point run of beaded.toml at tolerance 1e-6 (about 30 s): a slow test
+@pytest.mark.parametrize("fid", ["10A", "10B", "10C", "10D", pytest.param("10E", marks=pytest.mark.slow)])
 def test_fig10_non_steady_morphogenesis(ctx, fid):
     fig = holds(paper.FIGURES[fid](ctx), ctx)
     outlines = rows(ctx, f"fig{fid.lower()}-outlines.csv")

@@ -84,6 +84,7 @@ def test_pulsatile_tip_speed_oscillates_with_the_imposed_period():
 
 def test_beaded_shank_radius_alternates():
     built, result = run("beaded", "numerics.points=25", "stop.t_end=3.6")
+    assert built.scenario.numerics.scheme == "spectral"  # auto: on elements whose boundaries switch
     st = result.state
     z0 = 0.0
     grown = st.shank_z > z0  # the part of the shank laid down during the run

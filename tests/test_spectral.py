@@ -339,12 +339,15 @@ def _pole_curvature(snap):
     return geometry(snap.r[:snap.growth_points], snap.z[:snap.growth_points]).kappa_s[0]
 
 
-def test_spectral_physics_outcomes_match_the_scenarios():
+def _fucus_tube():
     # Fucus: a narrow tube emerges from the sphere, whose base stays put.
     _, res = _run("fucus", "stop.t_end=1.5")
     st = res.state
     assert st.tip_position > 1.8 and st.r.max() < 0.9
     assert np.allclose(np.hypot(st.shank_r[-20:], st.shank_z[-20:]), 1.0, atol=1e-9)
+
+
+def _phycomyces_swells():
     # Phycomyces: after the switch to the material boundary the tip swells into a sphere.
     _, res = _run("phycomyces", "output.every=0.05")
     before = min(res.snapshots, key=lambda s: abs(s.time - 1.0))
@@ -353,10 +356,16 @@ def test_spectral_physics_outcomes_match_the_scenarios():
     assert after.r[:n].max() > 1.3 * before.r[:before.growth_points].max()
     assert _pole_curvature(after) < 0.8 * _pole_curvature(before)
     assert res.state.growth_length > 1.5 * 0.5 * np.pi
+
+
+def _acetabularia_flattens():
     # Acetabularia: the tip flattens when the extensibility maximum moves to the flank.
     _, res = _run("acetabularia", "stop.t_end=1.5", "output.every=0.25")
     assert _pole_curvature(res.snapshots[-1]) < 0.75 * _pole_curvature(min(res.snapshots,
                                                                             key=lambda s: abs(s.time - 0.5)))
+
+
+def _pulsatile_period():
     # Pulsatile: the tip speed oscillates with the imposed period.
     _, res = _run("pulsatile", "output.history_every=1")
     t = np.array([r["t"] for r in res.history])
@@ -365,12 +374,13 @@ def test_spectral_physics_outcomes_match_the_scenarios():
     t, v = t[late], v[late]
     peaks = [i for i in range(1, len(v) - 1) if v[i] > v[i - 1] and v[i] >= v[i + 1] and v[i] > np.median(v)]
     assert len(peaks) >= 3 and np.mean(np.diff(t[peaks])) == pytest.approx(0.5, rel=0.1)
-    # Beaded: the shank radius alternates.
-    _, res = _run("beaded", "stop.t_end=3.6")
-    r = res.state.shank_r[res.state.shank_z > 0.0]
-    d = np.sign(np.diff(np.convolve(r, np.ones(3) / 3, mode="valid")))
-    d = d[d != 0]
-    assert np.count_nonzero(d[1:] != d[:-1]) >= 4 and np.ptp(r) > 0.1
+
+
+# (beaded.toml's alternating shank radius: tests/test_scenarios.py, on the spectral elements auto picks)
+@pytest.mark.parametrize("outcome", [_fucus_tube, _phycomyces_swells, _acetabularia_flattens, _pulsatile_period],
+                         ids=["fucus", "phycomyces", "acetabularia", "pulsatile"])
+def test_spectral_physics_outcomes_match_the_scenarios(outcome):
+    outcome()
 
 
 def test_spectral_steady_scenarios_reach_the_analytic_state():

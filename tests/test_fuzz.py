@@ -89,8 +89,9 @@ def mutate(data: dict, path: tuple, kind: str, value: Any) -> dict:
         old = parent[last]
         if isinstance(old, (int, float)) and not isinstance(old, bool):
             parent[last] = float(old) * value
-    elif kind == "unknown" and isinstance(parent, dict):
-        parent[f"{last}_x"] = 1.0
+    elif kind == "unknown":  # a key beside it (a list's item has no neighbouring key: left as it is)
+        if isinstance(parent, dict):
+            parent[f"{last}_x"] = 1.0
     else:
         parent[last] = value
     return data

@@ -188,3 +188,38 @@ def test_on_workers_the_first_run_starts_with_the_jacobians_columns_there():
     assert several.submitted == [x0]  # several starts: each start's fit is a worker's
     pool.executor.shutdown()
     several.executor.shutdown()
+
+
+# ----------------------------------------------------------------------------- the critical path, in runs
+
+
+def test_the_critical_path_counts_a_point_and_its_columns_as_one_wave_on_two_slots():
+    # One free key: each point the optimiser accepts is its run and one column. On two slots they
+    # run together (one unit of the critical path); one after another they are two.
+    from tipcli.fitting.optimiser import fit_stages
+
+    free = ["wall.flow_coupling=0.1:0.9"]
+    serial_problem = _problem(free=free)
+    serial = fit_stages(serial_problem, [0.4])
+    pool = _ThreadSlots()
+    problem = _problem(free=free)
+    runs = FitRuns(pool)
+    parallel = fit_stages(problem, [0.4], runs=runs)
+    pool.executor.shutdown()
+    assert parallel["x"] == serial["x"]  # the same floats
+    made = len(pool.submitted)
+    assert problem.runs == made
+    assert made >= serial_problem.runs  # the same runs, and the columns of points not accepted
+    # the runs the optimiser waited for: about half of them, each accepted point's pair at once
+    assert runs.critical_path <= 0.5 * made + runs.unused + 1
+    assert runs.critical_path < 0.75 * serial_problem.runs
+    assert runs.unused == made - serial_problem.runs  # speculative runs never asked for
+
+
+def test_one_after_another_the_critical_path_is_every_run():
+    problem = _problem(free=["wall.flow_coupling=0.1:0.9"])
+    runs = FitRuns()
+    runs.raw(problem, [[0.45], [0.5], [0.45]])  # the third is the problem's kept run: no run
+    assert problem.runs == 2 and runs.critical_path == 2
+    runs.run_at(problem, [0.55])
+    assert runs.critical_path == 3 and runs.unused == 0

@@ -356,8 +356,12 @@ def run_fit(problem: Problem, *, starts: int = 1, seed: int = 0, workers: Option
             profiles = profile_intervals(problem, best, unc, runs, diff_step) if check_profile else {}
         finally:
             runs.close()
-    return _result(problem, records, best, sim, unc, (disc, jcheck, profiles, trace), check_discretisation,
-                   diff_step, t0)
+    result = _result(problem, records, best, sim, unc, (disc, jcheck, profiles, trace), check_discretisation,
+                     diff_step, t0)
+    if starts == 1:  # several starts run their fits on the workers, each one run after another
+        result.critical_path_runs = runs.critical_path if runs.parallel else float(problem.runs)
+        result.unused_runs = runs.unused
+    return result
 
 
 def _first_run(problem: Problem, runs: FitRuns, starts: int, step: float) -> None:

@@ -45,6 +45,10 @@ class FitResult:
     notes: list = field(default_factory=list)
     profiles: dict = field(default_factory=dict)   # key -> profile-likelihood interval (profile.py)
     tracing: Optional[dict] = None   # the tracer's bias on the fitted outlines (tracing.py), or None
+    # The runs on the critical path (each run one unit; FitRuns.critical_path) and the runs made on
+    # speculation and not used; None for a fit from several starts.
+    critical_path_runs: Optional[float] = None
+    unused_runs: Optional[int] = None
 
     @property
     def scenario(self):
@@ -145,7 +149,8 @@ class FitResult:
             "starts": [{k: s.get(k) for k in ("x0", "x", "cost", "status", "message", "runs", "seconds")}
                        for s in self.starts],
             "starts_agree": self.starts_agree,
-            "runs": self.runs, "failed_runs": self.problem.failures, "seconds": self.seconds,
+            "runs": self.runs, "failed_runs": self.problem.failures, "critical_path_runs": self.critical_path_runs,
+            "unused_runs": self.unused_runs, "seconds": self.seconds,
             "alignment": self.problem.align, "scheme": sc.numerics.scheme, "points": sc.numerics.points,
             "tolerance": sc.numerics.tolerance, "units": units,
             "data": {"outlines": self.problem.obs.file, "tip_speeds": self.problem.obs.speed_file or None,

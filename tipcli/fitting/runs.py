@@ -67,6 +67,13 @@ class FitRuns:
     ``prefetch(problem, xs)`` queues runs that will probably be asked for next (the Jacobian's
     points while the optimiser waits for its misfit) and drops the queued runs that were not
     asked for again; a run already started is never stopped.
+
+    ``critical_path``: the runs on the fit's critical path, counting every run as one unit of
+    time: a run starts when it is submitted and a slot is free, the optimiser goes on when the
+    runs it waits for have ended, and a run made here adds one. One after another it is the number
+    of runs; on two slots a point's run and its Jacobian's n columns count (n + 1) / 2. It depends
+    on the order of the runs, not on their times. ``unused``: runs finished on speculation that
+    were never asked for (the columns of points the optimiser did not accept).
     """
 
     def __init__(self, pool=None):
@@ -77,6 +84,11 @@ class FitRuns:
         self._points: dict = {}     # point key -> (problem, x)
         self._running: dict = {}    # Future -> point key
         self._done: dict = {}       # point key -> record
+        self._clock = 0.0           # the optimiser's time, in runs (critical_path)
+        self._free_at = [0.0] * self.slots  # when each slot is next free, in runs
+        self._ends: dict = {}       # point key -> when its run ends, in runs
+        self._asked: set = set()    # point keys whose records were asked for
+        self._speculative = 0       # runs finished that were not asked for when submitted
 
     @property
     def parallel(self) -> bool:
@@ -105,12 +117,39 @@ class FitRuns:
             self._queue.append(k)
         self._pump()
 
+    @property
+    def critical_path(self) -> float:
+        """The runs on the critical path so far (see the class)."""
+        return self._clock
+
+    @property
+    def unused(self) -> int:
+        """Runs finished on speculation whose results were never asked for."""
+        return self._speculative + sum(1 for k in self._done if k not in self._asked)
+
+    def _advance(self, keys: list) -> None:
+        """The optimiser has the records of ``keys``: it goes on once the last of their runs has
+        ended (in runs); they count as asked for."""
+        self._asked.update(keys)
+        self._clock = max([self._clock] + [self._ends[k] for k in keys if k in self._ends])
+
     def _pump(self) -> None:
         while self._queue and len(self._running) < self.slots:
             k = self._queue.pop(0)
             problem, x = self._points[k]
             key, spec, _ = self._specs[id(problem)]
             self._running[self.pool.executor.submit(run_in_worker, key, spec, x.tolist())] = k
+            slot = min(range(len(self._free_at)), key=self._free_at.__getitem__)
+            self._free_at[slot] = self._ends[k] = max(self._clock, self._free_at[slot]) + 1.0
+
+    def _here_counted(self, problem: Problem, make):
+        """``make()``, a run here (or the problem's kept run): one unit more on the critical path
+        when it ran."""
+        before = problem.runs
+        try:
+            return make()
+        finally:
+            self._clock += problem.runs - before
 
     def _collect(self, future: Future) -> None:
         k = self._running.pop(future)
@@ -138,6 +177,10 @@ class FitRuns:
         if len(self._done) > KEPT_RECORDS:  # the latest runs only
             for old in list(self._done)[:-KEPT_RECORDS // 2]:
                 del self._done[old]
+                if old not in self._asked:
+                    self._speculative += 1
+                self._asked.discard(old)
+                self._ends.pop(old, None)
 
     def _ask_first(self, problem: Problem, keys: list, xs: Sequence) -> None:
         """Queue the runs at ``xs`` (``keys``) not yet made or started before those queued."""
@@ -155,25 +198,30 @@ class FitRuns:
     def raw(self, problem: Problem, xs: Sequence) -> list[Optional[tuple]]:
         """(distances, speed differences) of a run at each of ``xs``; None where it failed."""
         if not self.parallel:
-            return [self._here(problem, x) for x in xs]
+            return [self._here_counted(problem, lambda x=x: self._here(problem, x)) for x in xs]
         self._forget_old()
         keys = [self._key(problem, x) for x in xs]
         away = [(k, x) for k, x in zip(keys, xs) if k not in self._done and problem.cached(x) is None]
         self._ask_first(problem, [k for k, _ in away], [x for _, x in away])
         self._wait([k for k, _ in away])
-        return [self._result(self._done[k]) if k in self._done else self._here(problem, x)
-                for k, x in zip(keys, xs)]
+        self._advance(keys)
+        return [self._result(self._done[k]) if k in self._done
+                else self._here_counted(problem, lambda x=x: self._here(problem, x)) for k, x in zip(keys, xs)]
 
     def run_at(self, problem: Problem, x):
         """The run at ``x`` (made on a worker when the runs are parallel, and waited for): its
         ``Simulated``; RunFailed with the run's own message when it failed numerically,
         ScenarioError for invalid values."""
-        if not self.parallel or problem.cached(x) is not None:
-            return problem.simulate(x)
+        if not self.parallel:
+            return self._here_counted(problem, lambda: problem.simulate(x))
         k = self._key(problem, x)
+        if problem.cached(x) is not None:
+            self._advance([k])
+            return problem.simulate(x)
         if k not in self._done:
             self._ask_first(problem, [k], [x])
             self._wait([k])
+        self._advance([k])
         record = self._done[k]
         if "failed" in record:
             raise RunFailed(record["failed"])
@@ -182,10 +230,12 @@ class FitRuns:
 
     def simulated(self, problem: Problem, x):
         """The run at ``x``: a worker's, when it made it and it is still kept, else made here."""
-        record = self._done.get(self._key(problem, x)) if self.parallel else None
+        key = self._key(problem, x) if self.parallel else None
+        record = self._done.get(key) if self.parallel else None
         if record is not None and "sim" in record:
+            self._advance([key])
             return record["sim"]
-        return problem.simulate(x)
+        return self._here_counted(problem, lambda: problem.simulate(x))
 
     @staticmethod
     def _here(problem: Problem, x) -> Optional[tuple]:

@@ -256,6 +256,17 @@ def report(procs: dict, main: int, wall: float, show_events: bool) -> dict:
     print(f"  whole command: {wall:.2f} s (from the process's creation: "
           f"{procs[main]['events'][-1][0] - t0:.2f} s to its last event)")
     figures["wall"] = wall
+    spans = sorted(span for spans in figures["runs"].values() for span in spans)
+    if spans:
+        begin, end = spans[0][0] - t0, max(b for _, b in spans) - t0
+        busy = sum(b - a for a, b in spans)
+        print(f"  critical path: {begin:.2f} s before the first member or run, {end - begin:.2f} s from it to the "
+              f"last one's end ({busy:.2f} s of runs in all: {busy / max(end - begin, 1e-9):.2f} at once on "
+              f"average), {wall - end:.2f} s after")
+        others = sum(c for k, c in figures["cpu"].items() if c is not None and not k.startswith("command")
+                     and not k.startswith("worker"))
+        print(f"  CPU besides the command and its workers (forkserver, figure process, ...): {others:.2f} s")
+        figures["phases"] = (begin, end - begin, wall - end)
     return figures
 
 
@@ -276,6 +287,13 @@ def one(command: list, workers: int, tmp: Path, show_events: bool) -> dict:
           f"(load average {load:.2f} before, {os.getloadavg()[0]:.2f} after)")
     figures = report(procs, main, wall, show_events)
     figures["load"] = load
+    summary = tmp / f"out-{command[0]}" / "fit.json"
+    if command[0] == "fit" and summary.exists():
+        import json
+
+        fitted = json.loads(summary.read_text())
+        print(f"  fit.json: {fitted.get('runs')} runs, {fitted.get('critical_path_runs')} on the critical path "
+              f"(each run one unit), {fitted.get('unused_runs')} made on speculation and not used")
     return figures
 
 

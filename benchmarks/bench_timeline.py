@@ -19,7 +19,8 @@ are wrapped as their modules are imported.
 It prints, per process relative to the command's start: its role, start, imports done, its
 runs or members (start-end), its end and CPU seconds; then the phases of the command's own
 process and how busy each process kept a core (CPU / lifetime). The load average (1 min)
-before each command is printed beside it: on a shared machine read the figures with it.
+before each command is printed beside it, and the parallel capacity before each round
+(``_machine.parallel_capacity``): on a shared machine read the figures with them.
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ from collections import defaultdict
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _machine import adopt_orphans, cpu_model, run_timed  # noqa: E402
+from _machine import adopt_orphans, cpu_model, parallel_capacity, run_timed  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 FIT = ["fit", "scenarios/fit/cell.toml", "--data", "scenarios/fit/obs.csv", "--tip-speed",
@@ -309,6 +310,8 @@ def main() -> int:
     commands = {"fit": [FIT], "sweep": [SWEEP], "both": [SWEEP, FIT]}[args.command]
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.rounds):
+            print(f"round {k + 1}: parallel capacity {parallel_capacity():.2f} (2 t_one / t_two of a CPU-bound "
+                  "loop; 2.0: a second core was free for this session)")
             for command in commands:
                 order = args.workers if k % 2 == 0 else list(reversed(args.workers))
                 for w in order:

@@ -10,7 +10,7 @@ Usage::
 Each command runs as a fresh process (the installed console entry point) with a
 ``sitecustomize`` module of this script's on its ``PYTHONPATH``: every Python process of the
 command (the command itself, the pool's forkserver and workers, the figure process) then writes
-time stamps into one log: its start (the process's creation, from /proc) and each fork, the
+time stamps into one log: its interpreter's start (or its fork), the
 imports done (the command line imported; the forkserver's preload), the beginning and end of
 each member, each model run, the optimiser's stages, the fit's checks, gallery.png's and
 fit.png's work, and its end with its CPU seconds. Nothing of tipcli is changed: the functions
@@ -60,23 +60,12 @@ SITECUSTOMIZE = textwrap.dedent('''
             _fd = os.open(_LOG, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         os.write(_fd, f"{time.time():.6f} {os.getpid()} {os.getppid()} {event}\\n".encode())
 
-    def _created():
-        with open("/proc/self/stat") as fh:
-            ticks = int(fh.read().rsplit(")", 1)[1].split()[19])
-        with open("/proc/stat") as fh:
-            boot = next(int(line.split()[1]) for line in fh if line.startswith("btime"))
-        return boot + ticks / os.sysconf("SC_CLK_TCK")
-
     def _cpu():
         t = os.times()
         return t.user + t.system
 
     if _LOG is not None:
-        try:
-            emit(f"created {_created():.3f} {' '.join(sys.argv)[:80]}")
-        except OSError:
-            emit("created ?")
-        emit("python up")
+        emit("python up " + " ".join(sys.argv)[:80])
         os.register_at_fork(after_in_child=lambda: emit("forked"))
         import atexit
         atexit.register(lambda: emit(f"exit cpu {_cpu():.3f}"))
@@ -215,11 +204,9 @@ def first(events: list, text: str):
     return next((t for t, e in events if e == text or e.startswith(text)), None)
 
 
-def report(procs: dict, main: int, wall: float, show_events: bool) -> dict:
-    """Print the timeline; returns figures of it (seconds from the command's start)."""
-    ev0 = procs[main]["events"]
-    created = [e for _, e in ev0 if e.startswith("created")]
-    t0 = float(created[0].split()[1]) if created and created[0].split()[1] != "?" else ev0[0][0]
+def report(procs: dict, main: int, wall: float, show_events: bool, t0: float) -> dict:
+    """Print the timeline; returns figures of it (seconds from ``t0``, the command's start as this
+    process saw it: /proc's creation times are in whole seconds since boot)."""
     role = roles(procs, main)
     order = sorted(procs, key=lambda p: procs[p]["events"][0][0])
     figures: dict = {"cpu": {}, "runs": {}}
@@ -254,8 +241,7 @@ def report(procs: dict, main: int, wall: float, show_events: bool) -> dict:
         if show_events:
             for t, e in ev:
                 print(f"{'':>24}{t - t0:7.3f} {e}")
-    print(f"  whole command: {wall:.2f} s (from the process's creation: "
-          f"{procs[main]['events'][-1][0] - t0:.2f} s to its last event)")
+    print(f"  whole command: {wall:.2f} s ({procs[main]['events'][-1][0] - t0:.2f} s to its last event)")
     figures["wall"] = wall
     spans = sorted(span for spans in figures["runs"].values() for span in spans)
     if spans:
@@ -281,12 +267,13 @@ def one(command: list, workers: int, tmp: Path, show_events: bool) -> dict:
     args = tipcli_command() + command + ["--workers", str(workers), "--out", str(tmp / f"out-{command[0]}"),
                                          "--overwrite", "--progress", "none"]
     load = os.getloadavg()[0]
+    t0 = time.time()
     wall, cpu, done = run_timed(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
     procs = read_log(log)
     main = next(pid for pid, p in procs.items() if p["ppid"] == os.getpid())
     print(f"{command[0]} --workers {workers}: {wall:.2f} s wall, {cpu:.2f} s CPU in all its processes "
           f"(load average {load:.2f} before, {os.getloadavg()[0]:.2f} after)")
-    figures = report(procs, main, wall, show_events)
+    figures = report(procs, main, wall, show_events, t0)
     figures["load"] = load
     summary = tmp / f"out-{command[0]}" / "fit.json"
     if command[0] == "fit" and summary.exists():

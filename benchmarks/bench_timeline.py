@@ -6,6 +6,7 @@ Usage::
     python benchmarks/bench_timeline.py                    # both commands, 1 and 2 workers, 1 round
     python benchmarks/bench_timeline.py --command fit --rounds 2
     python benchmarks/bench_timeline.py --command sweep --workers 2 --events   # every event
+    python benchmarks/bench_timeline.py --before /tmp/src    # and a source tree, interleaved
 
 Each command runs as a fresh process (the installed console entry point) with a
 ``sitecustomize`` module of this script's on its ``PYTHONPATH``: every Python process of the
@@ -257,13 +258,13 @@ def report(procs: dict, main: int, wall: float, show_events: bool, t0: float) ->
     return figures
 
 
-def one(command: list, workers: int, tmp: Path, show_events: bool) -> dict:
+def one(command: list, workers: int, tmp: Path, show_events: bool, source: str = "") -> dict:
     site = tmp / "site"
     site.mkdir(exist_ok=True)
     (site / "sitecustomize.py").write_text(SITECUSTOMIZE)
     log = tmp / f"timeline-{command[0]}-{workers}-{time.time_ns()}.log"
     env = {**os.environ, "TIPCLI_TIMELINE_LOG": str(log),
-           "PYTHONPATH": os.pathsep.join([str(site)] + [p for p in [os.environ.get("PYTHONPATH")] if p])}
+           "PYTHONPATH": os.pathsep.join([str(site)] + [p for p in [source, os.environ.get("PYTHONPATH")] if p])}
     args = tipcli_command() + command + ["--workers", str(workers), "--out", str(tmp / f"out-{command[0]}"),
                                          "--overwrite", "--progress", "none"]
     load = os.getloadavg()[0]
@@ -271,7 +272,8 @@ def one(command: list, workers: int, tmp: Path, show_events: bool) -> dict:
     wall, cpu, done = run_timed(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
     procs = read_log(log)
     main = next(pid for pid, p in procs.items() if p["ppid"] == os.getpid())
-    print(f"{command[0]} --workers {workers}: {wall:.2f} s wall, {cpu:.2f} s CPU in all its processes "
+    tree = f" ({source})" if source else ""
+    print(f"{command[0]} --workers {workers}{tree}: {wall:.2f} s wall, {cpu:.2f} s CPU in all its processes "
           f"(load average {load:.2f} before, {os.getloadavg()[0]:.2f} after)")
     figures = report(procs, main, wall, show_events, t0)
     figures["load"] = load
@@ -291,6 +293,8 @@ def main() -> int:
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--rounds", type=int, default=1)
     ap.add_argument("--events", action="store_true", help="print every event of every process")
+    ap.add_argument("--before", default="", help="a source tree (git archive COMMIT | tar -x -C DIR) run "
+                    "interleaved with this checkout, first on its PYTHONPATH")
     args = ap.parse_args()
     adopt_orphans()
     print(f"machine: {cpu_model()}, {os.cpu_count()} cores; the load average is printed beside each command")
@@ -302,7 +306,9 @@ def main() -> int:
             for command in commands:
                 order = args.workers if k % 2 == 0 else list(reversed(args.workers))
                 for w in order:
-                    one(command, w, Path(tmp), args.events)
+                    trees = ["", args.before] if args.before else [""]
+                    for source in (trees if k % 2 == 0 else trees[::-1]):
+                        one(command, w, Path(tmp), args.events, source)
     return 0
 
 

@@ -72,37 +72,3 @@ def test_the_background_gallery_says_what_failed_when_it_is_written(finished, tm
     with pytest.raises(RuntimeError, match="no figure today"):
         background.finish(tmp_path / "never.png", records)
     assert not (tmp_path / "never.png").exists()
-
-
-def test_the_gallery_is_prepared_while_the_pool_starts(tmp_path, monkeypatch):
-    # The gallery's thread is running when the pool is asked for (it uses the core this process
-    # leaves idle while the pool's forkserver imports); a pool that cannot start leaves no thread.
-    import threading
-
-    from tipcli.sweep import execute
-
-    seen = []
-    enter = execute.SweepExecutor.__enter__
-
-    def recorded(self):
-        seen.append(sorted(t.name for t in threading.enumerate()))
-        return enter(self)
-
-    monkeypatch.setattr(execute.SweepExecutor, "__enter__", recorded)
-    args = ["sweep", str(FIG8), "--grid", "wall.flow_coupling=0.3,0.5", "--set", "numerics.points=21", "--set",
-            "stop.t_end=0.2", "--workers", "1", "--progress", "none", "--no-plots"]
-    res = runner.invoke(app, args + ["--out", str(tmp_path / "sweep")])
-    assert res.exit_code == 0, res.output
-    assert "tipcli-gallery" in seen[0]
-    assert (tmp_path / "sweep" / "gallery.png").exists()
-
-    def refused(self):
-        raise execute.SweepError("no pool today")
-
-    monkeypatch.setattr(execute.SweepExecutor, "__enter__", refused)
-    res = runner.invoke(app, args + ["--out", str(tmp_path / "again")])
-    assert res.exit_code != 0 and "no pool today" in res.output
-    for t in threading.enumerate():
-        if t.name == "tipcli-gallery":
-            t.join(timeout=60)  # it ends once its preparation is done
-    assert not any(t.name == "tipcli-gallery" for t in threading.enumerate())

@@ -14,7 +14,6 @@ import json
 import shutil
 import sys
 import time
-from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -153,11 +152,8 @@ def reconcile(tasks: list, records: dict) -> None:
 class _GalleryInBackground:
     """gallery.png prepared in a thread while the members run (matplotlib's import, the figure,
     its axes and ticks) and drawn member by member as they finish (``report.Gallery``), so that
-    after the last member only its lines, the scales and the file are left. It starts as the pool
-    is asked for, so that matplotlib's import and the figure use the core this process leaves idle
-    while the pool's forkserver finishes its imports (at two workers and more the members then
-    find both cores). No worker is forked from this process (the pool's forkserver forks them, or
-    they are spawned; a Dask cluster spawns its own): a thread here is safe."""
+    after the last member only its lines, the scales and the file are left. The workers are up
+    when it starts: nothing forks from this process any more."""
 
     def __init__(self, members: list, keys: list, members_dir: Path, title: str, records: dict):
         import queue
@@ -379,22 +375,15 @@ def _run_members(opts: SweepOptions, base, tasks: list, tally: _Tally, plugins: 
     pool = SweepExecutor(opts.executor, workers, opts.scheduler, figures=figures)
     if not tasks:
         return interrupted, run_seconds, run_cpu
-    if opts.gallery:  # prepared while the pool starts and the members run
-        tally.gallery = _GalleryInBackground(tally.members, tally.keys, tasks[0].out_dir.parent, base.name,
-                                             tally.records)
     asked = time.perf_counter()
-    with ExitStack() as stack:
-        try:
-            stack.enter_context(pool)
-        except BaseException:  # the pool did not start (or Ctrl-C while it started): no gallery thread left
-            if tally.gallery is not None:
-                tally.gallery.stop(wait=False)
-                tally.gallery = None
-            raise
+    with pool:
         start = counts.started = time.perf_counter()  # the members phase starts once the pool is up
         if phases is not None:
             phases["pool start"] = start - asked
         cpu_start = time.process_time()
+        if opts.gallery:
+            tally.gallery = _GalleryInBackground(tally.members, tally.keys, tasks[0].out_dir.parent, base.name,
+                                                 tally.records)
         display.start(counts, base.name, pool.description)
         try:
             run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, figures, opts.fail_fast,

@@ -79,6 +79,10 @@ def test_the_shipped_fit_on_two_workers_gives_the_estimates_of_one(tmp_path):
     assert [s["iterations"] for s in parallel.best["stages"]] == [s["iterations"] for s in serial.best["stages"]]
     assert parallel.statements == serial.statements
     assert parallel.per_time == serial.per_time
+    # one after another every run is on the critical path; on two workers a point and its three
+    # columns are two runs' time, so about half (the first run, each point, the checks)
+    assert serial.critical_path_runs == serial.runs and serial.unused_runs == 0
+    assert parallel.critical_path_runs <= 0.55 * serial.runs
 
 
 def test_serial_runs_are_made_here_and_count():

@@ -4,6 +4,7 @@ target is printed; an unreachable one is refused before anything is written."""
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -259,3 +260,38 @@ def test_a_run_at_the_coarsest_grid_says_it_has_no_estimate(tmp_path):
     assert est["value"] is None and est["met"] is None and "coarsest" in est["basis"]
     assert "warning: this run's error could not be estimated" in res.output
     assert "accuracy 0.001 not met (estimated error unknown)" in res.output
+
+
+def test_the_spectral_ladder_jumps_to_where_the_fall_of_its_error_reaches_the_target():
+    from tipcli.accuracy.ladder import SPECTRAL_RUNG, _spectral_points
+
+    assert _spectral_points(17, 0.04, 1e-3, []) == 17 + SPECTRAL_RUNG  # nothing seen yet: one rung
+    assert _spectral_points(25, 0.05, 1e-3, [(17, 0.04)]) == 25 + SPECTRAL_RUNG  # not falling: one rung
+    # an error that halves from 17 to 25 points: algebraically (order 1.8) it needs about 136
+    # points, exponentially 25 + 8 log2(21) = 60; the larger, at most twice the points
+    assert _spectral_points(25, 0.021, 1e-3, [(17, 0.042)]) == 50
+    # close to the target: the larger prediction with a margin of 1.1
+    n, e0, e1, target = 40, 2e-3, 1.2e-3, 1e-3
+    p = np.log(e0 / e1) / np.log(n / 30)
+    algebraic = n * (e1 / target) ** (1 / p)
+    exponential = n + np.log(e1 / target) * 10 / np.log(e0 / e1)
+    assert _spectral_points(n, e1, target, [(30, e0)]) == int(np.ceil(1.1 * max(algebraic, exponential)))
+    assert max(algebraic, exponential) == algebraic  # a slow fall is algebraic
+
+
+def test_an_accuracy_request_on_a_neck_goes_past_the_rungs_and_checks_each_try_close_by(tmp_path):
+    """On a neck (spectral elements, converging at about order 1.8: docs/model.md section 14) the
+    tries jump to the points the error's fall asks for, and a try after a jump is checked against a
+    run four points coarser, not against the much coarser try before it."""
+    out = tmp_path / "neck"
+    res = runner.invoke(app, ["run", str(SCEN.parent / "tests" / "stability" / "cases" / "neck.toml"), "--out",
+                              str(out), "--progress", "none", "--no-plots", "--set", "wall.extensibility.width=0.6",
+                              "--accuracy", "1e-3"])
+    assert res.exit_code == 0, res.output
+    tries = json.loads((out / "summary.json").read_text())["accuracy"]["attempts"]
+    points = [t["points"] for t in tries]
+    assert points[:2] == [17, 25] and points[2] == 50 and len(points) == 4
+    for before, t in zip(tries, tries[1:]):
+        coarse = t["points"] - 4 if t["points"] - before["points"] > 8 else before["points"]
+        assert f"coarser run (N = {coarse}," in t["estimated_by"], t["estimated_by"]
+    assert tries[-1]["estimated_error"] < tries[2]["estimated_error"] < tries[1]["estimated_error"]

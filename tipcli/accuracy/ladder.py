@@ -27,6 +27,8 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from ..core.cost import SPECTRAL_VERIFIED_POINTS
+
 COLUMNS = ("scheme", "points", "tolerance", "error", "wall_seconds", "cpu_seconds", "steps", "rhs_evaluations",
            "t_end", "status", "tip_speed", "error_basis")
 SPECTRAL_SAMPLES = 201
@@ -548,11 +550,35 @@ def _coarser(cfg: Config) -> Config:
     return Config(cfg.scheme, max(cfg.points - 4, 9), _round(min(4.0 * cfg.tolerance, 1e-2)))
 
 
-def _finer(cfg: Config, estimate: float, target: float) -> Config:
+SPECTRAL_RUNG = 8  # the spectral scheme's usual step in points from one try to the next
+
+
+def _finer(cfg: Config, estimate: float, target: float, earlier: Sequence = ()) -> Config:
+    """The next try after ``cfg`` missed ``target`` with ``estimate``; ``earlier``: the (points,
+    estimate) of the tries before it."""
     if _algebraic(cfg.scheme):
         ratio = max(math.sqrt(max(estimate / target, 1.0)) * 1.1, 1.5)
         return Config(cfg.scheme, min(int(math.ceil(1 + (cfg.points - 1) * ratio)), 2001))
-    return Config(cfg.scheme, cfg.points + 8, _round(max(cfg.tolerance / 10.0, 1e-12)))
+    return Config(cfg.scheme, _spectral_points(cfg.points, estimate, target, earlier),
+                  _round(max(cfg.tolerance / 10.0, 1e-12)))
+
+
+def _spectral_points(points: int, estimate: float, target: float, earlier: Sequence) -> int:
+    """The spectral scheme's next rung: 8 points more, or, where the last two tries show how the
+    error falls, the points at which it would reach ``target`` (with a margin of 1.1), the larger
+    of an exponential and an algebraic fall (spectral elements converge algebraically where a
+    kink moves with the wall: docs/model.md section 14), at most twice the points."""
+    step = points + SPECTRAL_RUNG
+    seen = [(n, e) for n, e in earlier if e is not None and 0 < n < points and e > 0]
+    if not seen or not 0.0 < estimate < seen[-1][1] or estimate <= target:
+        return min(step, SPECTRAL_VERIFIED_POINTS)
+    n0, e0 = seen[-1]
+    fall = math.log(e0 / estimate)
+    miss = math.log(estimate / target)
+    exponential = points + miss * (points - n0) / fall
+    algebraic = points * math.exp(miss * math.log(points / n0) / fall)
+    want = int(math.ceil(1.1 * max(exponential, algebraic)))
+    return int(min(max(step, want), 2 * points, SPECTRAL_VERIFIED_POINTS))
 
 
 def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None) -> tuple[float, str]:
@@ -646,7 +672,7 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
             f"{main.wall_seconds:.2f} s")
         if est <= target or attempt == max_attempts:
             break
-        nxt = _finer(cfg, est, target)
+        nxt = _finer(cfg, est, target, [(a["points"], a["estimated_error"]) for a in attempts[:-1]])
         if nxt == cfg:  # nothing finer to try
             break
         coarse, cfg = main, nxt
@@ -667,7 +693,8 @@ def _check_runs(path, overrides, main: Run, coarse: Optional[Run]) -> tuple[Run,
         if quarter.points < coarse.config.points and quarter.points >= 6 and coarse.ok:
             coarser = run_config(path, overrides, quarter, t_end=t_final, rules=False)
             coarser = coarser if coarser.ok else None
-    elif coarse is None or abs(coarse.result.state.time - t_final) > 1e-9 * max(1.0, t_final):
+    elif (coarse is None or abs(coarse.result.state.time - t_final) > 1e-9 * max(1.0, t_final)
+          or coarse.config.points < cfg.points - SPECTRAL_RUNG):  # after a longer jump: a run close by
         coarse = run_config(path, overrides, _coarser(cfg), t_end=t_final, rules=False)
     if not coarse.ok:
         raise AccuracyError(f"the coarser check run ({coarse.config.label()}) failed: {coarse.result.stop_reason}")
@@ -695,7 +722,8 @@ def _request_record(target: float, main: Run, est: Optional[float], how: str, at
            "estimated_error": est, "estimated_by": how, "met": bool(est is not None and est <= target),
            "attempts": attempts}
     if est is not None and est > target:
-        acc["suggestion"] = suggestion(_finer(ran, est, target))
+        acc["suggestion"] = suggestion(_finer(ran, est, target, [(a["points"], a["estimated_error"])
+                                                                 for a in attempts[:-1]]))
     if est is not None:
         analytic = main.error_vs_analytic()
         if analytic is not None:

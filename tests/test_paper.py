@@ -295,10 +295,14 @@ def test_fig10e_bead_count_counts_interior_maxima_and_a_smooth_shank_has_none():
     assert fig10e.bead_count(np.full(50, 1.0)) == 0
 
 
-def test_fig10b_and_10e_report_their_resolution(ctx):
+def test_fig10b_reports_its_resolution(ctx):
     fig = fig10b.figure_10b(ctx)
     assert any("NOT resolved" in n for n in fig.notes)
     assert fig.numbers["kappa_s at the end of the growth zone (the neck at the stalk)"] < 0
+
+
+@pytest.mark.slow  # its 41-point run of beaded.toml at tolerance 1e-6 (as test_fig10_non_steady_morphogenesis[10E])
+def test_fig10e_reports_its_resolution(ctx):
     fig = fig10e.figure_10e(ctx)
     assert any("counted at 41 points" in c.claim for c in fig.checks)
     assert fig.numbers["local maxima of the shank radius (beads), at 41 points"] == 3  # converged (4 at 21)

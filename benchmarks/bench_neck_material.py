@@ -11,15 +11,20 @@ Pass 2 runs again on three elements: the support edge (fixed, upwind) and a seco
 boundary on the tabulated x_m(t) (a cubic Hermite interpolant of the path and its velocity).
 At t = 0 the two boundaries coincide, so pass 2 starts at a small time t_s from pass 1's state
 at t_s (its slopes interpolated onto pass 2's nodes), pass 1 at the same nodes unless
-``--start-fine`` takes it from the finest pass-1 run (what the start costs, separated).
+``--start-fine`` takes it from the finest pass-1 run (what the start costs, separated). Its
+nodes are shared by the scheme's rule (the same degree on each element), or with
+``--pole-nodes`` the pole's element gets as many as pass 1 gives it at the same total and the
+two others share the rest (the rule swapped in while the stepper is built, from this script).
 
 For W = 0.6 and 0.4 (``wall.extensibility.width``) it prints, at each number of nodes, the rms
 kappa_s error (``stepper.curvature_at`` on 2001 points of the zone) and the tip speed against
 the finest run of the same pass and against the finest run of the other, with the CPU seconds
-and the load average (the machine may be shared).
+and the load average (the machine may be shared); the rms is also given on the pole side of
+x_e, between x_e and x_m(t_end), and beyond x_m(t_end).
 
 Usage: python benchmarks/bench_neck_material.py [--quick] [--widths 0.6 0.4]
        [--nodes 41 61 81 121] [--fine 241] [--tolerance 1e-9] [--t-start 0.02] [--start-fine]
+       [--pole-nodes]
 """
 from __future__ import annotations
 
@@ -172,16 +177,32 @@ def pass_one(built, initial, nodes: int, tolerance: float, t_end: float, steps: 
     return out
 
 
-def pass_two(built, initial, nodes: int, tolerance: float, t_end: float, first: dict, path) -> dict:
-    """Pass 2 at ``nodes`` nodes from ``first``'s state at t_s, the second boundary on ``path``."""
+def pass_two(built, initial, nodes: int, tolerance: float, t_end: float, first: dict, path,
+             pole_rule: bool = False) -> dict:
+    """Pass 2 at ``nodes`` nodes from ``first``'s state at t_s, the second boundary on ``path``;
+    ``pole_rule``: the nodes shared as pass 1 shares them on the pole's element (else the scheme's
+    rule, the same degree on each element)."""
     from tipcli.core.chebyshev import EVEN
 
     start = first["start"]
     motion = MaterialPath(first["edge"], path, start["state"].time)
     state = copy.deepcopy(start["state"])
     cls = material_stepper_class()
-    stepper = cls(motion, built.model, state, boundary=built.stepper.boundary, tolerance=tolerance,
-                  points=nodes, initial=initial, horizon=t_end)
+    from tipcli.core import spectral
+
+    shared = spectral.element_sizes
+    if pole_rule:  # the pole's element as large as pass 1's at these nodes, the rest shared by the two others
+        def sizes(points: int, bounds: list) -> list:
+            first = shared(points, [0.0, bounds[1], 1.0])[0]
+            rest = points + 2 - first
+            return [first, rest - rest // 2, rest // 2]
+
+        spectral.element_sizes = sizes
+    try:
+        stepper = cls(motion, built.model, state, boundary=built.stepper.boundary, tolerance=tolerance,
+                      points=nodes, initial=initial, horizon=t_end)
+    finally:
+        spectral.element_sizes = shared
     eq = stepper.eq
     q = start["ops"].interpolate(start["q"], eq.x, EVEN)  # pass 1's slopes on pass 2's nodes
     stepper._q = eq.full_slopes(eq.shape_vector(None, q), state.time)
@@ -223,6 +244,8 @@ def main() -> None:
     ap.add_argument("--path-steps", type=int, default=200)
     ap.add_argument("--t-start", type=float, default=0.02)
     ap.add_argument("--start-fine", action="store_true", help="pass 2 starts from the finest pass-1 run")
+    ap.add_argument("--pole-nodes", action="store_true",
+                    help="pass 2 gives the pole's element as many nodes as pass 1 does (the rest shared equally)")
     args = ap.parse_args()
     if args.quick:
         args.widths, args.nodes, args.fine = [0.6], [41, 61], 81
@@ -244,7 +267,8 @@ def main() -> None:
         twos = []
         for n, first in zip(args.nodes + [args.fine], ones):
             seed = fine1 if args.start_fine else first
-            twos.append(pass_two(built, initial, n, args.tolerance, args.t_end, seed, first["path"]))
+            twos.append(pass_two(built, initial, n, args.tolerance, args.t_end, seed, first["path"],
+                                 args.pole_nodes))
         fine2 = twos[-1]
         places = (fine1["edge"].x, fine1["x_end"])
         table("before (one upwind boundary at x_e)", ones[:-1], fine1, fine2, *places)

@@ -152,8 +152,14 @@ def pass_one(built, initial, nodes: int, tolerance: float, t_end: float, steps: 
     start = None
     began = time.process_time()
 
+    edge_node = stepper.eq.ops.boundary_nodes[0]
+    history = {0.0: float(stepper._q[edge_node])}  # q = s_N kappa_s at the edge up to t_s
+    initial_q = (stepper.eq.ops, stepper._q.copy())
+
     def v_at(t, x):
         advance(stepper, t)
+        if t <= t_start + 1e-12:
+            history[float(t)] = float(stepper._q[edge_node])
         return meridional_velocity(stepper, x) / stepper._s_n
 
     for k in range(steps):
@@ -168,7 +174,7 @@ def pass_one(built, initial, nodes: int, tolerance: float, t_end: float, steps: 
         v_next = v_at(t0 + h, x1)
         if start is None and abs(times[k + 1] - t_start) < 1e-12:
             start = dict(state=copy.deepcopy(stepper.state), ops=stepper.eq.ops, q=stepper._q.copy(),
-                         z_tip=stepper._z_tip, s_n=stepper._s_n)
+                         z_tip=stepper._z_tip, s_n=stepper._s_n, history=dict(history), initial_q=initial_q)
     vs.append(v_next)
     cpu = time.process_time() - began
     path = CubicHermiteSpline(times, np.array(xs), np.array(vs))
@@ -177,8 +183,37 @@ def pass_one(built, initial, nodes: int, tolerance: float, t_end: float, steps: 
     return out
 
 
+def along_characteristics(q: np.ndarray, x: np.ndarray, start: dict, x_e: float, path) -> np.ndarray:
+    """The slopes at t_s beyond the support edge from the characteristics of the wall that does not
+    grow there (kappa_s is carried at the uniform velocity dx_m/dt): between x_e and x_m(t_s) the
+    edge's own value when that wall left it (pass 1's edge node, a cubic spline in time), beyond
+    x_m(t_s) the initial slopes moved out by x_m(t_s) - x_e; ``q`` (pass 1's, interpolated) is kept
+    on the pole side."""
+    from scipy.interpolate import CubicSpline
+    from scipy.optimize import brentq
+
+    from tipcli.core.chebyshev import EVEN
+
+    t_s = float(start["state"].time)
+    times = np.array(sorted(start["history"]))
+    edge = CubicSpline(times, np.array([start["history"][t] for t in times]))
+    moved = float(path(t_s)) - x_e
+    out = q.copy()
+    for j, xj in enumerate(x):
+        d = xj - x_e
+        if d <= 0.0:
+            continue
+        if d < moved:
+            left = brentq(lambda t: float(path(t)) - x_e - (moved - d), 0.0, t_s, xtol=1e-15)
+            out[j] = float(edge(left))
+    ops0, q0 = start["initial_q"]
+    beyond = x - x_e >= moved
+    out[beyond] = ops0.interpolate(q0, x[beyond] - moved, EVEN)
+    return out
+
+
 def pass_two(built, initial, nodes: int, tolerance: float, t_end: float, first: dict, path,
-             pole_rule: bool = False) -> dict:
+             pole_rule: bool = False, characteristics: bool = False) -> dict:
     """Pass 2 at ``nodes`` nodes from ``first``'s state at t_s, the second boundary on ``path``;
     ``pole_rule``: the nodes shared as pass 1 shares them on the pole's element (else the scheme's
     rule, the same degree on each element)."""
@@ -205,6 +240,8 @@ def pass_two(built, initial, nodes: int, tolerance: float, t_end: float, first: 
         spectral.element_sizes = shared
     eq = stepper.eq
     q = start["ops"].interpolate(start["q"], eq.x, EVEN)  # pass 1's slopes on pass 2's nodes
+    if characteristics:
+        q = along_characteristics(q, eq.x, start, first["edge"].x, path)
     stepper._q = eq.full_slopes(eq.shape_vector(None, q), state.time)
     stepper._phi = eq.ops.int_even @ stepper._q
     stepper._z_tip, stepper._s_n = start["z_tip"], start["s_n"]
@@ -244,6 +281,8 @@ def main() -> None:
     ap.add_argument("--path-steps", type=int, default=200)
     ap.add_argument("--t-start", type=float, default=0.02)
     ap.add_argument("--start-fine", action="store_true", help="pass 2 starts from the finest pass-1 run")
+    ap.add_argument("--characteristics", action="store_true",
+                    help="pass 2's start beyond the edge from the characteristics (else pass 1's state interpolated)")
     ap.add_argument("--pole-nodes", action="store_true",
                     help="pass 2 gives the pole's element as many nodes as pass 1 does (the rest shared equally)")
     args = ap.parse_args()
@@ -268,7 +307,7 @@ def main() -> None:
         for n, first in zip(args.nodes + [args.fine], ones):
             seed = fine1 if args.start_fine else first
             twos.append(pass_two(built, initial, n, args.tolerance, args.t_end, seed, first["path"],
-                                 args.pole_nodes))
+                                 args.pole_nodes, args.characteristics))
         fine2 = twos[-1]
         places = (fine1["edge"].x, fine1["x_end"])
         table("before (one upwind boundary at x_e)", ones[:-1], fine1, fine2, *places)

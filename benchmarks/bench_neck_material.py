@@ -10,11 +10,13 @@ grid, its stages at the grid's half steps). It prints x_m(t_end) and its change 
 Pass 2 runs again on three elements: the support edge (fixed, upwind) and a second upwind
 boundary on the tabulated x_m(t) (a cubic Hermite interpolant of the path and its velocity).
 At t = 0 the two boundaries coincide, so pass 2 starts at a small time t_s from pass 1's state
-at t_s (its slopes interpolated onto pass 2's nodes), pass 1 at the same nodes unless
-``--start-fine`` takes it from the finest pass-1 run (what the start costs, separated). Its
-nodes are shared by the scheme's rule (the same degree on each element), or with
-``--pole-nodes`` the pole's element gets as many as pass 1 gives it at the same total and the
-two others share the rest (the rule swapped in while the stepper is built, from this script).
+at t_s (pass 1 at the same nodes unless ``--start-fine`` takes the finest pass-1 run): on the
+pole side its slopes interpolated onto pass 2's nodes; beyond the edge from the
+characteristics of the wall that does not grow there (``along_characteristics``), or with
+``--interpolated-start`` pass 1's slopes interpolated there too (they carry its smeared kink).
+The pole's element gets as many nodes as pass 1 gives it at the same total and the two others
+share the rest (the rule swapped in while the stepper is built, from this script), or with
+``--equal-share`` the scheme's rule (the same degree on each element).
 
 For W = 0.6 and 0.4 (``wall.extensibility.width``) it prints, at each number of nodes, the rms
 kappa_s error (``stepper.curvature_at`` on 2001 points of the zone) and the tip speed against
@@ -24,7 +26,7 @@ x_e, between x_e and x_m(t_end), and beyond x_m(t_end).
 
 Usage: python benchmarks/bench_neck_material.py [--quick] [--widths 0.6 0.4]
        [--nodes 41 61 81 121] [--fine 241] [--tolerance 1e-9] [--t-start 0.02] [--start-fine]
-       [--pole-nodes]
+       [--interpolated-start] [--equal-share]
 """
 from __future__ import annotations
 
@@ -281,10 +283,10 @@ def main() -> None:
     ap.add_argument("--path-steps", type=int, default=200)
     ap.add_argument("--t-start", type=float, default=0.02)
     ap.add_argument("--start-fine", action="store_true", help="pass 2 starts from the finest pass-1 run")
-    ap.add_argument("--characteristics", action="store_true",
-                    help="pass 2's start beyond the edge from the characteristics (else pass 1's state interpolated)")
-    ap.add_argument("--pole-nodes", action="store_true",
-                    help="pass 2 gives the pole's element as many nodes as pass 1 does (the rest shared equally)")
+    ap.add_argument("--interpolated-start", action="store_true",
+                    help="pass 2 starts from pass 1's state interpolated (else from the characteristics)")
+    ap.add_argument("--equal-share", action="store_true",
+                    help="pass 2's nodes by the scheme's rule (else the pole's element gets as many as in pass 1)")
     args = ap.parse_args()
     if args.quick:
         args.widths, args.nodes, args.fine = [0.6], [41, 61], 81
@@ -307,7 +309,7 @@ def main() -> None:
         for n, first in zip(args.nodes + [args.fine], ones):
             seed = fine1 if args.start_fine else first
             twos.append(pass_two(built, initial, n, args.tolerance, args.t_end, seed, first["path"],
-                                 args.pole_nodes, args.characteristics))
+                                 not args.equal_share, not args.interpolated_start))
         fine2 = twos[-1]
         places = (fine1["edge"].x, fine1["x_end"])
         table("before (one upwind boundary at x_e)", ones[:-1], fine1, fine2, *places)

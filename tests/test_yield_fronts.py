@@ -90,3 +90,74 @@ def test_kappa_s_jumps_where_the_band_closes():
         assert 1.2 < st.s[i + 1] < 1.3
         elsewhere = np.abs(st.s[1:-1] - st.s[i + 1]) > 0.1
         assert np.max(np.abs(rise[elsewhere])) < 0.2 * rise[i]
+
+
+def _front_stepper(points: int, side: str = "band"):
+    """The spectral scheme on three elements whose two inner boundaries are the band's fronts
+    (``elements.FRONT``: unknowns of the system, moving to stay on sigma_e = sigma_y), started
+    from the fronts of the global basis at the same points and the finely sampled ellipse."""
+    import copy
+
+    from tipcli.core.spectral import SpectralStepper
+    from tipcli.scenario.build import initial_outline
+
+    built = build(load_scenario(CASE, ['numerics.scheme="spectral"', f"numerics.points={points}"]))
+    s_n = built.stepper.state.growth_length
+    breaks = [elements.Break(x=f / s_n, kind=elements.FRONT, what="yield front") for f in built.stepper.yield_fronts()]
+    return SpectralStepper(built.model, copy.deepcopy(built.stepper.state), breaks=breaks,
+                           points=elements.default_points(points, 3), tolerance=1e-8, front_side=side,
+                           initial=initial_outline(built.scenario, points=1001))
+
+
+def test_front_boundaries_stay_on_the_yield_stress_as_they_move():
+    """Each tracked front moves (dx_b/dt = -(dg/dt)/(dg/dx) from the band's side, with a drift
+    correction) and stays where the collocated solution's g = sigma_e - sigma_y is zero, while
+    the band's interior keeps g < 0 and the flowing side g > 0."""
+    stepper = _front_stepper(21)
+    eq, s_n = stepper.eq, stepper.state.growth_length
+    start = eq.fronts().copy()
+    seen = []
+    while stepper.state.time < 0.01 * (1 - 1e-12):
+        stepper.step(0.01)
+        q = stepper._q
+        phi = eq.ops.int_even @ q
+        xb = eq.fronts()
+        seen.append(np.max(np.abs(eq.excess_near(q, phi, s_n, stepper.state.time, xb))))
+        inside = eq.excess_near(q, phi, s_n, stepper.state.time, np.array([xb[0] + 1e-3, xb[1] - 1e-3]))
+        outside = eq.excess_near(q, phi, s_n, stepper.state.time, np.array([xb[0] - 1e-3, xb[1] + 1e-3]))
+        assert np.all(inside < 0.0) and np.all(outside > 0.0)
+    assert len(seen) > 5
+    # g's slope across the front is about 0.5 per unit x: within 1e-4 of the zero in x, 40 times
+    # closer than a node spacing of the band's element (the part left is the shared node's, its
+    # rate one side's while both elements integrate it, held by the drift correction)
+    assert max(seen) < 5e-5
+    assert np.all(np.abs(eq.fronts() - start) > 1e-4)  # both have moved
+    assert [b.x for b in stepper.current_breaks()] == eq.fronts().tolist()
+
+
+@pytest.mark.slow
+def test_kappa_s_jumps_at_the_outer_front_before_the_band_closes():
+    """Why a boundary with kappa_s continuous at a moving front does not converge there: at
+    t = 0.05, long before the fronts meet, the paper scheme at 81 and 161 points has g = sigma_e
+    - sigma_y at its outer front rise from below -0.01 on the band's side to a small positive
+    value on the flowing side within one or two spacings, with a step of kappa_s (beyond its
+    slope: about 0.027 at both) there that does not shrink with the spacing: the band keeps the curvature it had, the
+    flowing wall sits at its yield curvature, and kappa_s jumps between them (a front of Stefan's
+    kind), at both resolutions."""
+    steps = []
+    for points in (81, 161):
+        built = build(load_scenario(CASE, ['numerics.scheme="paper"', f"numerics.points={points}", "stop.t_end=0.05"]))
+        stepper, st = built.stepper, built.stepper.state
+        while st.time < 0.05 * (1 - 1e-12):
+            stepper.step(0.05)
+        ev = stepper.evaluate()
+        g = np.asarray(ev.rates.effective_stress) - np.asarray(ev.yield_stress)
+        k = np.asarray(ev.geom.kappa_s)
+        outer = max(_linear_fronts(stepper))
+        i = int(np.searchsorted(st.s, outer))  # the first node beyond it: the flowing side
+        assert g[i - 2] < -0.01 and 0.0 < g[i] < 0.005, (points, g[i - 3:i + 2])
+        # the rise over the two spacings to the flowing side's first node, less the band side's
+        # own slope over them (its last two nodes): what is left is the jump, not the slope
+        steps.append((k[i] - k[i - 2]) - 2.0 * (k[i - 2] - k[i - 3]))
+        assert steps[-1] > 0.015, (points, k[i - 3:i + 2])
+    assert steps[1] > 0.7 * steps[0]  # a steep but smooth rise would halve with the spacing

@@ -53,6 +53,7 @@ PATCHED = "patched"
 UPWIND = "upwind"
 KINKED = "kinked"
 JUMP = "jump"
+FRONT = "front"   # a boundary that moves with a yield front of the state (``spectral.FrontShapeEquations``)
 MIN_NODES = 9          # nodes of an element at least (a first element's half points: at least 6)
 MIN_FIRST = 6
 EDGE_MARGIN = 0.02     # element boundaries at least this far (in x) from the pole, the end and each other

@@ -26,7 +26,8 @@ from typing import Optional
 import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
-from .elements import JUMP, KINKED, UPWIND, PiecewiseChebyshev, SplitChebyshev, element_sizes, kink_offsets, patching
+from .elements import (FRONT, JUMP, KINKED, UPWIND, PiecewiseChebyshev, SplitChebyshev, element_sizes, kink_offsets,
+                       patching)
 from .cost import spectral_cost
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
 from .equilibrium import membrane_stresses
@@ -832,6 +833,190 @@ class ElementShapeEquations(ShapeEquations):
         return self._finish(out, kin, s_dot, material, y)
 
 
+class FrontShapeEquations(ElementShapeEquations):
+    """``ElementShapeEquations`` whose boundaries (all of the ``FRONT`` kind) move with the yield
+    fronts of the state itself: where g = sigma_e - sigma_y = 0 on the collocated solution.
+
+    Their places x_b are unknowns of the system, after the slopes: y = (q at every node, x_b,
+    z_tip). Each moves at dx_b/dt = -(dg/dt + g / ``FRONT_RELAX``) / (dg/dx), both from the band's
+    side of the front (the side where g < 0: its element's interpolant, to which the front is an
+    end), dg/dt from the state's own rates at the boundary node at its fixed place, the second term
+    holding the front on g = 0 against the integration's error. The nodes keep their places in
+    their elements (the ALE frame of moving boundaries, dq/dt = d/dx (d phi/dt) + (dx/dt) dq/dx).
+
+    At a front kappa_s is continuous (one node) and its slope free to jump; the node's own
+    equation is that of the side ``side`` names: "band" (the element where the wall does not
+    flow), "flow" (the other), or "upwind" (where the wall comes from relative to the moving
+    front, as at an upwind boundary)."""
+
+    FRONT_RELAX = 1e-2   # the time over which a front's drift off g = 0 is undone
+    FRONT_STEP = 1e-5    # one-sided differences of g along x into the band's element
+    RATE_STEP = 1e-6     # the difference in time of g at the front along the state's rates
+
+    def __init__(self, model, points: int, breaks: list, growth_length: float, side: str = "band"):
+        if any(b.kind != FRONT for b in breaks) or not breaks:
+            raise ValueError("front element boundaries only")
+        if side not in ("band", "flow", "upwind"):
+            raise ValueError(f"unknown side {side!r}")
+        super().__init__(model, points, breaks, growth_length=growth_length)
+        if not self.time_constant or self.shape_dependent or self.end_inert:
+            raise ValueError("fronts as element boundaries need profiles that stay put and an end that flows")
+        self.side = side
+        self._base = self.ops
+        self._fronts = len(self.breaks)
+        self._front_nodes = list(self.ops.boundary_nodes)
+        self._band_right = None  # per front: whether the band (g < 0) lies on its right
+        self._cached = {}
+
+    # -- the state vector: slopes at every node, then the fronts' places ---------------------
+    @property
+    def shape_unknowns(self) -> int:
+        return self.ops.n + self._fronts
+
+    def fronts(self) -> np.ndarray:
+        return np.array(self.ops.bounds[1:-1])
+
+    def shape_vector(self, phi: np.ndarray, slope: Optional[np.ndarray] = None) -> np.ndarray:
+        q = self.ops.d_odd @ np.asarray(phi, dtype=float) if slope is None else np.asarray(slope, dtype=float)
+        return np.concatenate((q, self.fronts()))
+
+    def full_slopes(self, q_free: np.ndarray) -> np.ndarray:
+        return np.asarray(q_free, dtype=float)[: self.ops.n]
+
+    def place(self, xb) -> None:
+        """Put the nodes where the fronts are at ``xb``."""
+        xb = [float(v) for v in np.asarray(xb, dtype=float)]
+        if self.ops.bounds[1:-1] == xb:
+            return
+        key = tuple(xb)
+        ops = self._cached.get(key)
+        if ops is None:
+            if len(self._cached) > 16:
+                self._cached.clear()
+            ops = self._cached[key] = self._base.moved([0.0, *xb, 1.0])
+            self.placements += 1
+        self.ops = ops
+        self.x = ops.x
+        self._end_gradient = ops.left[EVEN][-1]
+        self._rate_rows = ops.left[ODD]
+        self._right_rows = ops.right[ODD]
+        self._grid = ("colloc",) + tuple(ops.bounds)
+
+    def layout(self, t: float) -> tuple:
+        return self.ops, self.patch
+
+    def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float):
+        if material:
+            raise ValueError("fronts as element boundaries follow the tip")
+        y2 = y if y.ndim == 2 else y[:, None]
+        n = self.ops.n
+        self.place(y2[n:n + self._fronts, -1])
+        q = y2[:n]
+        phi = self.ops.int_even @ q
+        return phi, q, y2[n + self._fronts], np.full(y2.shape[1], float(s_n_fixed))
+
+    # -- the excess stress g on the band's side of a front -----------------------------------
+    def _excess(self, kappa, phi, r, s, t: float, s_n: float) -> np.ndarray:
+        """g = sigma_e - sigma_y at arc lengths s of the shape (kappa_s, phi, r) there."""
+        kappa, phi, r = (np.asarray(v, dtype=float) for v in (kappa, phi, r))
+        kt = np.sin(phi) / r
+        _, wp, ys = self.properties_at(np.asarray(s, dtype=float), t, s_n)
+        sig_s, sig_t = membrane_stresses(kappa, kt, float(self.model.turgor(t)), self.model.thickness)
+        return self.wall(wp).effective_stress(sig_s, sig_t) - ys
+
+    def _band_sides(self, q, phi, s_n: float, t: float) -> list:
+        """Whether the band (g < 0) lies on the right of each front, read once, at the start."""
+        if self._band_right is None:
+            out = []
+            for xb in self.fronts():
+                g = self.excess_near(q, phi, s_n, t, np.array([xb - 1e-3, xb + 1e-3]))
+                out.append(bool(g[1] < g[0]))
+            self._band_right = out
+        return self._band_right
+
+    def excess_near(self, q, phi, s_n: float, t: float, xq: np.ndarray) -> np.ndarray:
+        """g at the places xq on the collocated solution's interpolant (each x in its element)."""
+        ops = self.ops
+        p_odd, p_even = ops.interpolation(xq, ODD), ops.interpolation(xq, EVEN)
+        r = (p_odd @ (ops.int_even @ np.cos(phi))) * s_n
+        return self._excess(p_even @ q / s_n, p_odd @ phi, r, xq * s_n, t, s_n)
+
+    # -- the right-hand side, one state at a time (each has its own nodes) --------------------
+    def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
+        y2 = y if y.ndim == 2 else y[:, None]
+        out = np.empty_like(y2, dtype=float)
+        for j in range(y2.shape[1]):
+            out[:, j] = self._column(t, y2[:, j], material, s_n_fixed)
+        return out if y.ndim == 2 else out[:, 0]
+
+    def _column(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
+        self._time = t
+        phi, q, z_tip, s_n = self.unpack_slope(y[:, None], material, s_n_fixed)
+        ops = self.ops
+        n, sn = ops.n, float(s_n[0])
+        kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=False, continuation=True)
+        out = np.empty((len(y), 1))
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            dvn, w, s_dot = self._wall_rates(kin, s_n, material)
+            band_right = self._band_sides(q[:, 0], phi[:, 0], sn, t)
+            u = kin.v_s[:, 0] - w[:, 0]
+            rows = []
+            for i, right in zip(self._front_nodes, band_right):
+                rows.append(right if self.side == "band" else (not right) if self.side == "flow" else None)
+            # first the fixed-place rates: each front node's from its band side, for its velocity
+            dvn_band = dvn.copy()
+            for i, right in zip(self._front_nodes, band_right):
+                dvn_band[i] = (ops.right[EVEN][i] if right else ops.left[EVEN][i]) @ kin.v_n / s_n
+            dphi_band = kin.kappa_s * w - dvn_band
+            dphi_band[0] = 0.0
+            velocity = np.empty(self._fronts)
+            xb = self.fronts()
+            for k, (i, right) in enumerate(zip(self._front_nodes, band_right)):
+                qdot_b = (self._right_rows[i] if right else self._rate_rows[i]) @ dphi_band[:, 0]
+                rdot = -sn * (ops.int_even[i] @ (np.sin(phi[:, 0]) * dphi_band[:, 0]))
+                r_i = sn * (ops.int_even[i] @ np.cos(phi[:, 0]))
+                h = self.RATE_STEP
+                pair = np.array([-h, h])
+                g_pm = self._excess((q[i, 0] + pair * qdot_b) / sn, phi[i, 0] + pair * dphi_band[i, 0],
+                                    r_i + pair * rdot, np.full(2, sn * xb[k]), t, sn)
+                g_t = (g_pm[1] - g_pm[0]) / (2.0 * h)
+                d = self.FRONT_STEP * (1.0 if right else -1.0)
+                g3 = self.excess_near(q[:, 0], phi[:, 0], sn, t, xb[k] + d * np.arange(3.0))
+                g_x = (-3.0 * g3[0] + 4.0 * g3[1] - g3[2]) / (2.0 * d)
+                velocity[k] = -(g_t + g3[0] / self.FRONT_RELAX) / g_x
+            # each node's velocity at its fixed place in its element
+            ends = np.concatenate(([0.0], velocity, [0.0]))
+            node_v = np.zeros(n)
+            for e, ix in enumerate(ops.nodes):
+                a, b = ops.bounds[e], ops.bounds[e + 1]
+                node_v[ix] = ends[e] + (ends[e + 1] - ends[e]) * (ops.x[ix] - a) / (b - a)
+            self.node_velocity = node_v
+            # the fronts' own equations: the side chosen, or the side the wall comes from
+            for k, (i, right) in enumerate(zip(self._front_nodes, band_right)):
+                use_right = rows[k] if rows[k] is not None else bool(u[i] - sn * velocity[k] < 0.0)
+                rows[k] = use_right
+                dvn[i] = (ops.right[EVEN][i] if use_right else ops.left[EVEN][i]) @ kin.v_n / s_n
+            dphi = kin.kappa_s * w - dvn
+            dphi[0] = 0.0
+            qdot = self._rate_rows @ dphi
+            slope = ops.left[EVEN] @ q
+            for k, i in enumerate(self._front_nodes):
+                if rows[k]:
+                    qdot[i] = self._right_rows[i] @ dphi
+                    slope[i] = ops.right[EVEN][i] @ q
+            qdot += node_v[:, None] * slope
+            dw_end = -kin.kappa_s[-1] * kin.v_n[-1] + s_dot / s_n
+            qdot[-1] = s_n * self._end_rate(kin, w[-1], dw_end)
+            out[:n] = qdot
+            out[n:n + self._fronts, 0] = velocity
+            m = self.shape_unknowns
+            out[m] = kin.v_n[0]
+        ok = valid_columns(kin, False)
+        if not np.logical_and.reduce(ok):
+            out[:] = np.nan
+        return out[:, 0]
+
+
 def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
     """Columns that are a valid outline: finite, and none of ``scheme.outline_faults`` (the
     ufuncs' reductions themselves: a right-hand side makes five)."""
@@ -937,7 +1122,7 @@ class SpectralStepper(Scheme):
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
                  initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED,
                  breaks: Optional[list] = None, horizon: Optional[float] = None, moving_edges: bool = True,
-                 **unused):
+                 front_side: str = "band", **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
@@ -963,8 +1148,12 @@ class SpectralStepper(Scheme):
 
             if points is None:
                 self.collocation = default_points(self.collocation, len(self.breaks) + 1)
-            self.eq = ElementShapeEquations(model, self.collocation, self.breaks, growth_length=state.growth_length,
-                                            motion=motion)
+            if any(b.kind == FRONT for b in self.breaks):  # boundaries on the state's own yield fronts
+                self.eq = FrontShapeEquations(model, self.collocation, self.breaks, float(state.growth_length),
+                                              side=front_side)
+            else:
+                self.eq = ElementShapeEquations(model, self.collocation, self.breaks,
+                                                growth_length=state.growth_length, motion=motion)
             self.collocation = self.eq.n
         else:
             self.eq = ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition,
@@ -1025,9 +1214,12 @@ class SpectralStepper(Scheme):
 
     def current_breaks(self) -> list:
         """The element boundaries where they are now (``breaks`` are where they were at the start)."""
+        from .elements import Break
+
+        if isinstance(self.eq, FrontShapeEquations):
+            return [Break(x=float(x), kind=b.kind, what=b.what) for x, b in zip(self.eq.fronts(), self.breaks)]
         if not self.moving:
             return list(self.breaks)
-        from .elements import Break
 
         return [Break(x=float(x), kind=b.kind, what=b.what) for x, b in zip(self.eq.ops.bounds[1:-1], self.breaks)]
 

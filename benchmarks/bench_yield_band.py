@@ -10,8 +10,13 @@ it is, the tip speed and the CPU seconds of the stepping (``time.process_time``)
 average beside each run (the machine may be shared). ``--figure PATH`` draws the fronts, the
 smallest excess stress and kappa_s at t_end.
 
+``--fronts 21 31 41 61`` runs the spectral scheme on three elements whose inner boundaries move
+with the band's two fronts (``elements.FRONT``, ``spectral.FrontShapeEquations``: kappa_s
+continuous there, the fronts unknowns of the system) to ``--t-end`` (they cannot follow the
+fronts' merge), each against the finest of them and against the paper scheme at the same time.
+
 Usage: python benchmarks/bench_yield_band.py [--paper 41 81 161 321] [--spectral 41 81 161]
-       [--figure docs/images/yield-band.png]
+       [--fronts 21 31 41 61] [--t-end 0.05] [--figure docs/images/yield-band.png]
 """
 from __future__ import annotations
 
@@ -32,14 +37,37 @@ CASE = ROOT / "tests" / "stability" / "cases" / "yield-band.toml"
 SAMPLES = np.linspace(0.0, 1.0, 2001)
 
 
-def run(scheme: str, points: int) -> dict:
+def _front_stepper(points: int):
+    """The spectral scheme with its element boundaries on the band's fronts, started from the
+    global basis' fronts at the same points and the ellipse sampled on 1001 points."""
+    import copy
+
+    from tipcli.core import elements
+    from tipcli.core.spectral import SpectralStepper
+    from tipcli.scenario import load_scenario
+    from tipcli.scenario.build import build, initial_outline
+
+    built = build(load_scenario(CASE, ['numerics.scheme="spectral"', f"numerics.points={points}"]))
+    s_n = built.stepper.state.growth_length
+    breaks = [elements.Break(x=f / s_n, kind=elements.FRONT, what="yield front")
+              for f in built.stepper.yield_fronts()]
+    return SpectralStepper(built.model, copy.deepcopy(built.stepper.state), breaks=breaks,
+                           points=elements.default_points(points, 3), tolerance=1e-8,
+                           initial=initial_outline(built.scenario, points=1001))
+
+
+def run(scheme: str, points: int, t_end: float = None) -> dict:
     from tipcli.core import nonsmooth
     from tipcli.scenario import load_scenario
     from tipcli.scenario.build import build
 
-    built = build(load_scenario(CASE, [f'numerics.scheme="{scheme}"', f"numerics.points={points}"]))
-    stepper, st = built.stepper, built.stepper.state
-    t_end = built.scenario.stop.t_end
+    if scheme == "fronts":
+        stepper = _front_stepper(points)
+    else:
+        built = build(load_scenario(CASE, [f'numerics.scheme="{scheme}"', f"numerics.points={points}"]))
+        stepper = built.stepper
+        t_end = built.scenario.stop.t_end if t_end is None else t_end
+    st = stepper.state
     marks = list(np.arange(0.0, t_end + 1e-9, 0.005))
     history = []
     start = time.process_time()
@@ -52,11 +80,15 @@ def run(scheme: str, points: int) -> dict:
         ev = stepper.evaluate()
         g = np.asarray(ev.rates.effective_stress) - np.asarray(ev.yield_stress)
         flows = np.asarray(ev.extensibility) > 0
-        fronts = [p.s for p in nonsmooth.state_places(ev, st.s, st.time) if p.cause == nonsmooth.YIELD_FRONT]
+        if scheme == "fronts":
+            fronts = list(stepper.eq.fronts() * st.growth_length)
+        else:
+            fronts = [p.s for p in nonsmooth.state_places(ev, st.s, st.time) if p.cause == nonsmooth.YIELD_FRONT]
         history.append((float(st.time), fronts, float(ev.velocity.normal[0]), float(np.min(g[flows]))))
     cpu = time.process_time() - start
     ev = stepper.evaluate()
-    return dict(scheme=scheme, points=points, cpu=cpu, load=os.getloadavg()[0], history=history,
+    return dict(scheme=scheme, points=points, cpu=cpu,
+                nodes=getattr(stepper, "collocation", points), load=os.getloadavg()[0], history=history,
                 s_n=float(st.growth_length), tip_speed=float(ev.velocity.normal[0]),
                 kappa=stepper.curvature_at(SAMPLES * st.growth_length), s=np.array(st.s),
                 kappa_nodes=np.asarray(ev.geom.kappa_s, dtype=float))
@@ -113,9 +145,24 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--paper", type=int, nargs="*", default=[41, 81, 161])
     ap.add_argument("--spectral", type=int, nargs="*", default=[41, 81, 161])
+    ap.add_argument("--fronts", type=int, nargs="*", default=[])
+    ap.add_argument("--t-end", type=float, default=None, help="the end of every run (default the case's)")
     ap.add_argument("--figure", default=None)
     args = ap.parse_args(argv)
     print(f"load average {os.getloadavg()} on {os.cpu_count()} cores (the machine may be shared)")
+    if args.fronts:
+        t_end = 0.05 if args.t_end is None else args.t_end
+        tracked = [run("fronts", n, t_end) for n in args.fronts]
+        paper = [run("paper", n, t_end) for n in args.paper]
+        finest = max(tracked, key=lambda r: r["points"])
+        print(f"the fronts as element boundaries to t = {t_end}, against their finest run and the finest paper run")
+        for res in tracked:
+            print(f"fronts {res['points']:4d} points ({res['nodes']} nodes): places "
+                  + ", ".join(f"{v:.4f}" for v in res["history"][-1][1]))
+        report(tracked, finest)
+        if paper:
+            report(tracked + paper, max(paper, key=lambda r: r["points"]))
+        return
     runs = [run("paper", n) for n in args.paper] + [run("spectral", n) for n in args.spectral]
     paper = [r for r in runs if r["scheme"] == "paper"]
     ref = max(paper, key=lambda r: r["points"]) if paper else runs[-1]

@@ -37,9 +37,12 @@ CASE = ROOT / "tests" / "stability" / "cases" / "yield-band.toml"
 SAMPLES = np.linspace(0.0, 1.0, 2001)
 
 
-def _front_stepper(points: int):
+def _front_stepper(points: int, side: str = "band", inset: float = 1e-3):
     """The spectral scheme with its element boundaries on the band's fronts, started from the
-    global basis' fronts at the same points and the ellipse sampled on 1001 points."""
+    global basis' fronts at the same points and the ellipse sampled on 1001 points. ``side``
+    "jump": boundaries of the jump kind (``spectral.JumpFrontShapeEquations``), each started
+    ``inset`` (in x) inside the band, where kappa_s then jumps a little, so that its first speed
+    is finite."""
     import copy
 
     from tipcli.core import elements
@@ -49,20 +52,21 @@ def _front_stepper(points: int):
 
     built = build(load_scenario(CASE, ['numerics.scheme="spectral"', f"numerics.points={points}"]))
     s_n = built.stepper.state.growth_length
-    breaks = [elements.Break(x=f / s_n, kind=elements.FRONT, what="yield front")
-              for f in built.stepper.yield_fronts()]
+    shift = inset if side == "jump" else 0.0
+    breaks = [elements.Break(x=f / s_n + (shift if k % 2 == 0 else -shift), kind=elements.FRONT, what="yield front")
+              for k, f in enumerate(built.stepper.yield_fronts())]
     return SpectralStepper(built.model, copy.deepcopy(built.stepper.state), breaks=breaks,
-                           points=elements.default_points(points, 3), tolerance=1e-8,
+                           points=elements.default_points(points, 3), tolerance=1e-8, front_side=side,
                            initial=initial_outline(built.scenario, points=1001))
 
 
-def run(scheme: str, points: int, t_end: float = None) -> dict:
+def run(scheme: str, points: int, t_end: float = None, side: str = "band", inset: float = 1e-3) -> dict:
     from tipcli.core import nonsmooth
     from tipcli.scenario import load_scenario
     from tipcli.scenario.build import build
 
     if scheme == "fronts":
-        stepper = _front_stepper(points)
+        stepper = _front_stepper(points, side, inset)
     else:
         built = build(load_scenario(CASE, [f'numerics.scheme="{scheme}"', f"numerics.points={points}"]))
         stepper = built.stepper
@@ -147,15 +151,19 @@ def main(argv=None) -> None:
     ap.add_argument("--spectral", type=int, nargs="*", default=[41, 81, 161])
     ap.add_argument("--fronts", type=int, nargs="*", default=[])
     ap.add_argument("--t-end", type=float, default=None, help="the end of every run (default the case's)")
+    ap.add_argument("--jump", action="store_true", help="--fronts: boundaries of the jump kind")
+    ap.add_argument("--inset", type=float, default=1e-3, help="--jump: each front's start inside the band (x)")
     ap.add_argument("--figure", default=None)
     args = ap.parse_args(argv)
     print(f"load average {os.getloadavg()} on {os.cpu_count()} cores (the machine may be shared)")
     if args.fronts:
         t_end = 0.05 if args.t_end is None else args.t_end
-        tracked = [run("fronts", n, t_end) for n in args.fronts]
+        side = "jump" if args.jump else "band"
+        tracked = [run("fronts", n, t_end, side, args.inset) for n in args.fronts]
         paper = [run("paper", n, t_end) for n in args.paper]
         finest = max(tracked, key=lambda r: r["points"])
-        print(f"the fronts as element boundaries to t = {t_end}, against their finest run and the finest paper run")
+        print(f"the fronts as element boundaries ({side}) to t = {t_end}, against their finest run and the finest "
+              "paper run")
         for res in tracked:
             print(f"fronts {res['points']:4d} points ({res['nodes']} nodes): places "
                   + ", ".join(f"{v:.4f}" for v in res["history"][-1][1]))

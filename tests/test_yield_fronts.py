@@ -161,3 +161,50 @@ def test_kappa_s_jumps_at_the_outer_front_before_the_band_closes():
         steps.append((k[i] - k[i - 2]) - 2.0 * (k[i - 2] - k[i - 3]))
         assert steps[-1] > 0.015, (points, k[i - 3:i + 2])
     assert steps[1] > 0.7 * steps[0]  # a steep but smooth rise would halve with the spacing
+
+
+@pytest.mark.slow
+def test_jump_front_boundaries_hold_the_flowing_side_on_the_yield_stress():
+    """Fronts of Stefan's kind (``spectral.JumpFrontShapeEquations``): two nodes at each front;
+    the flowing side's slope is where g = 0 to round-off, the band's side keeps g < 0 and kappa_s
+    jumps between them; each front moves by the jump condition of a continuous phi (its rate
+    times the jump of q is minus the jump of d phi/dt), and phi stays continuous across it
+    (20 s: each state of the Jacobian's columns solves its own flowing sides' slopes)."""
+    import copy
+
+    from tipcli.core.spectral import JumpFrontShapeEquations, SpectralStepper
+    from tipcli.scenario.build import initial_outline
+
+    built = build(load_scenario(CASE, ['numerics.scheme="spectral"', "numerics.points=21"]))
+    s_n = built.stepper.state.growth_length
+    fronts = built.stepper.yield_fronts()
+    breaks = [elements.Break(x=f / s_n + (1e-3 if k == 0 else -1e-3), kind=elements.FRONT, what="yield front")
+              for k, f in enumerate(fronts)]
+    stepper = SpectralStepper(built.model, copy.deepcopy(built.stepper.state), breaks=breaks,
+                              points=elements.default_points(21, 3), tolerance=1e-8, front_side="jump",
+                              initial=initial_outline(built.scenario, points=1001))
+    eq = stepper.eq
+    assert isinstance(eq, JumpFrontShapeEquations)
+    start = eq.fronts().copy()
+    while stepper.state.time < 0.002 * (1 - 1e-12):
+        stepper.step(0.002)
+    q, t = stepper._q, stepper.state.time
+    phi = eq.ops.int_even @ q
+    r = s_n * (eq.ops.int_even @ np.cos(phi))
+    xb = eq.fronts()
+    for k, (f, b) in enumerate(zip(eq._flow_nodes, eq._band_nodes)):
+        assert phi[f] == pytest.approx(phi[b], abs=1e-13)
+        g_flow = eq._excess(q[f] / s_n, phi[f], r[f], s_n * xb[k], t, s_n)
+        g_band = eq._excess(q[b] / s_n, phi[b], r[b], s_n * xb[k], t, s_n)
+        assert abs(g_flow) < 1e-10 and g_band < -1e-4
+        assert abs(q[f] - q[b]) > 1e-3
+    y = stepper._vector()
+    rates = eq.rhs(t, y, False, s_n)
+    m = len(eq._free)
+    _, qq, _, _ = eq.unpack_slope(y, False, s_n)
+    kin = eq.kinematics(eq.ops.int_even @ qq, np.array([s_n]), t, end=False, slope=qq)
+    dphi = kin.kappa_s[:, 0] * kin.w[:, 0] - (eq.ops.d_even @ kin.v_n[:, 0]) / s_n
+    for k, (f, b) in enumerate(zip(eq._flow_nodes, eq._band_nodes)):
+        jump = qq[f, 0] - qq[b, 0]
+        assert rates[m + k] * jump == pytest.approx(-(dphi[f] - dphi[b]), rel=1e-6)
+    assert xb[0] > start[0] and xb[1] < start[1]  # the band narrows from both sides

@@ -1017,6 +1017,146 @@ class FrontShapeEquations(ElementShapeEquations):
         return out[:, 0]
 
 
+class JumpFrontShapeEquations(FrontShapeEquations):
+    """The fronts as boundaries of the jump kind (a front of Stefan's kind, docs/model.md section
+    14): two nodes at each front (``elements.SplitChebyshev`` on moving elements), the band's node
+    with its own element's equation, the flowing side's set by g = 0 there (no equation of its
+    own: Newton on its slope, phi and r continuous), and each front moving by the jump condition
+    of a continuous phi, dx_b/dt [q] = -[d phi/dt] ([.] the flowing side's value less the band's;
+    ``JUMP_FLOOR`` keeps it finite where the jump is still nought)."""
+
+    JUMP_FLOOR = 1e-6    # |[q]| below which a front's speed is held finite: [q] / ([q]^2 + floor^2)
+    NEWTON = 8           # iterations for the flowing side's slope at each front
+
+    def __init__(self, model, points: int, breaks: list, growth_length: float, band_right: list):
+        from .elements import Break
+
+        if any(b.kind != FRONT for b in breaks) or not breaks:
+            raise ValueError("front element boundaries only")
+        jumps = [Break(x=b.x, kind=JUMP, what=b.what) for b in breaks]
+        ElementShapeEquations.__init__(self, model, points, jumps, growth_length=growth_length)
+        self.breaks = list(breaks)
+        if not self.time_constant or self.shape_dependent or self.end_inert:
+            raise ValueError("fronts as element boundaries need profiles that stay put and an end that flows")
+        self.side = "jump"
+        self._base = self.ops.base
+        self._fronts = len(self.breaks)
+        self._band_right = list(band_right)
+        bn = self.ops.boundary_nodes
+        self._flow_nodes = [i if right else i + 1 for i, right in zip(bn, self._band_right)]
+        self._band_nodes = [i + 1 if right else i for i, right in zip(bn, self._band_right)]
+        self._front_nodes = self._band_nodes
+        keep = np.ones(self.ops.n, dtype=bool)
+        keep[self._flow_nodes] = False
+        self._free = np.flatnonzero(keep)
+        self._cached = {}
+        self._s_n0 = float(growth_length)
+
+    @property
+    def shape_unknowns(self) -> int:
+        return len(self._free) + self._fronts
+
+    def shape_vector(self, phi: np.ndarray, slope: Optional[np.ndarray] = None) -> np.ndarray:
+        q = self.ops.d_odd @ np.asarray(phi, dtype=float) if slope is None else np.asarray(slope, dtype=float)
+        return np.concatenate((q[self._free], self.fronts()))
+
+    def full_slopes(self, q_free: np.ndarray) -> np.ndarray:
+        q = np.zeros(self.ops.n)
+        q[self._free] = np.asarray(q_free, dtype=float)[: len(self._free)]
+        return self._complete(q, self._s_n0, self._time)
+
+    def place(self, xb) -> None:
+        xb = [float(v) for v in np.asarray(xb, dtype=float)]
+        if self.ops.bounds[1:-1] == xb:
+            return
+        key = tuple(xb)
+        ops = self._cached.get(key)
+        if ops is None:
+            if len(self._cached) > 16:
+                self._cached.clear()
+            ops = self._cached[key] = SplitChebyshev(self._base.moved([0.0, *xb, 1.0]), [True] * self._fronts)
+            self.placements += 1
+        self.ops = ops
+        self.x = ops.x
+        self._end_gradient = ops.left[EVEN][-1]
+        self._rate_rows = ops.left[ODD]
+        self._right_rows = ops.right[ODD]
+        self._grid = ("colloc",) + tuple(ops.bounds)
+
+    def _complete(self, q: np.ndarray, s_n: float, t: float) -> np.ndarray:
+        """q with each flowing side's node set where g = 0 (Newton, its derivative by a difference)."""
+        ops = self.ops
+        q = np.array(q, dtype=float)
+        xb = self.fronts()
+
+        def g_at(k):
+            i = self._flow_nodes[k]
+            phi = ops.int_even @ q
+            r = s_n * (ops.int_even[i] @ np.cos(phi))
+            return float(self._excess(q[i] / s_n, phi[i], r, s_n * xb[k], t, s_n))
+
+        for k, i in enumerate(self._flow_nodes):
+            if not np.isfinite(q[i]) or q[i] == 0.0:
+                q[i] = q[self._band_nodes[k]]
+            for _ in range(self.NEWTON):
+                g0 = g_at(k)
+                h = 1e-7 * max(abs(q[i]), 1.0)
+                q[i] += h
+                dg = (g_at(k) - g0) / h
+                q[i] -= h
+                if not np.isfinite(dg) or dg == 0.0:
+                    break
+                q[i] -= g0 / dg
+        return q
+
+    def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float):
+        if material:
+            raise ValueError("fronts as element boundaries follow the tip")
+        y2 = y if y.ndim == 2 else y[:, None]
+        m = len(self._free)
+        self.place(y2[m:m + self._fronts, -1])
+        q = np.empty((self.ops.n, y2.shape[1]))
+        for j in range(y2.shape[1]):
+            col = np.zeros(self.ops.n)
+            col[self._free] = y2[:m, j]
+            q[:, j] = self._complete(col, float(s_n_fixed), self._time)
+        phi = self.ops.int_even @ q
+        return phi, q, y2[m + self._fronts], np.full(y2.shape[1], float(s_n_fixed))
+
+    def _column(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
+        self._time = t
+        phi, q, z_tip, s_n = self.unpack_slope(y[:, None], material, s_n_fixed)
+        ops = self.ops
+        n = ops.n
+        kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=False, continuation=True)
+        out = np.empty((len(y), 1))
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            dvn, w, s_dot = self._wall_rates(kin, s_n, material)
+            dphi = kin.kappa_s * w - dvn
+            dphi[0] = 0.0
+            velocity = np.empty(self._fronts)
+            for k, (f, b) in enumerate(zip(self._flow_nodes, self._band_nodes)):
+                jump = q[f, 0] - q[b, 0]
+                velocity[k] = -(dphi[f, 0] - dphi[b, 0]) * jump / (jump * jump + self.JUMP_FLOOR ** 2)
+            ends = np.concatenate(([0.0], velocity, [0.0]))
+            node_v = np.zeros(n)
+            for e, ix in enumerate(ops.nodes):
+                a, b = ops.bounds[e], ops.bounds[e + 1]
+                node_v[ix] = ends[e] + (ends[e + 1] - ends[e]) * (ops.x[ix] - a) / (b - a)
+            self.node_velocity = node_v
+            qdot = self._rate_rows @ dphi + node_v[:, None] * (ops.left[EVEN] @ q)
+            dw_end = -kin.kappa_s[-1] * kin.v_n[-1] + s_dot / s_n
+            qdot[-1] = s_n * self._end_rate(kin, w[-1], dw_end)
+            m = len(self._free)
+            out[:m] = qdot[self._free]
+            out[m:m + self._fronts, 0] = velocity
+            out[m + self._fronts] = kin.v_n[0]
+        ok = valid_columns(kin, False)
+        if not np.logical_and.reduce(ok):
+            out[:] = np.nan
+        return out[:, 0]
+
+
 def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
     """Columns that are a valid outline: finite, and none of ``scheme.outline_faults`` (the
     ufuncs' reductions themselves: a right-hand side makes five)."""
@@ -1148,7 +1288,10 @@ class SpectralStepper(Scheme):
 
             if points is None:
                 self.collocation = default_points(self.collocation, len(self.breaks) + 1)
-            if any(b.kind == FRONT for b in self.breaks):  # boundaries on the state's own yield fronts
+            if any(b.kind == FRONT for b in self.breaks) and front_side == "jump":  # fronts of Stefan's kind
+                self.eq = JumpFrontShapeEquations(model, self.collocation, self.breaks, float(state.growth_length),
+                                                  band_right=[k % 2 == 0 for k in range(len(self.breaks))])
+            elif any(b.kind == FRONT for b in self.breaks):  # boundaries on the state's own yield fronts
                 self.eq = FrontShapeEquations(model, self.collocation, self.breaks, float(state.growth_length),
                                               side=front_side)
             else:

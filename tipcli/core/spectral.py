@@ -1242,7 +1242,10 @@ class SpectralStepper(Scheme):
     ``breaks`` (``elements.Break``s) puts element boundaries at x = s/s_N; by default they are
     the support edges of the profiles that ``elements.element_breaks`` takes (none where it takes
     none), with ``elements.default_points`` nodes unless ``points`` is given (docs/model.md
-    section 14).
+    section 14). Boundaries of the ``elements.FRONT`` kind in ``breaks`` move with the state's
+    own yield fronts: ``front_side`` "band" (or "flow", "upwind") keeps kappa_s continuous there
+    (``FrontShapeEquations``), "jump" lets it jump (``JumpFrontShapeEquations``); neither is
+    chosen by default (docs/model.md section 14, the yield band).
     """
 
     name = "spectral"

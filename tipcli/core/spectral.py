@@ -1028,7 +1028,7 @@ class JumpFrontShapeEquations(FrontShapeEquations):
     JUMP_FLOOR = 1e-6    # |[q]| below which a front's speed is held finite: [q] / ([q]^2 + floor^2)
     NEWTON = 8           # iterations for the flowing side's slope at each front
 
-    def __init__(self, model, points: int, breaks: list, growth_length: float, band_right: list):
+    def __init__(self, model, points: int, breaks: list, growth_length: float, band_right: Optional[list] = None):
         from .elements import Break
 
         if any(b.kind != FRONT for b in breaks) or not breaks:
@@ -1041,6 +1041,14 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         self.side = "jump"
         self._base = self.ops.base
         self._fronts = len(self.breaks)
+        self._cached = {}
+        self._s_n0 = float(growth_length)
+        self._band_right = None
+        if band_right is not None:
+            self._sides(band_right)
+
+    def _sides(self, band_right: list) -> None:
+        """Which node of each front is the band's and which the flowing side's."""
         self._band_right = list(band_right)
         bn = self.ops.boundary_nodes
         self._flow_nodes = [i if right else i + 1 for i, right in zip(bn, self._band_right)]
@@ -1049,8 +1057,6 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         keep = np.ones(self.ops.n, dtype=bool)
         keep[self._flow_nodes] = False
         self._free = np.flatnonzero(keep)
-        self._cached = {}
-        self._s_n0 = float(growth_length)
 
     @property
     def shape_unknowns(self) -> int:
@@ -1058,6 +1064,13 @@ class JumpFrontShapeEquations(FrontShapeEquations):
 
     def shape_vector(self, phi: np.ndarray, slope: Optional[np.ndarray] = None) -> np.ndarray:
         q = self.ops.d_odd @ np.asarray(phi, dtype=float) if slope is None else np.asarray(slope, dtype=float)
+        if self._band_right is None:  # read from the first state: the band is where g < 0
+            right = []
+            for k, xb in enumerate(self.fronts()):
+                g = self.excess_near(q, np.asarray(phi, dtype=float), self._s_n0, self._time,
+                                     np.array([xb - 1e-3, xb + 1e-3]))
+                right.append(bool(g[1] < g[0]))
+            self._sides(right)
         return np.concatenate((q[self._free], self.fronts()))
 
     def full_slopes(self, q_free: np.ndarray) -> np.ndarray:
@@ -1292,8 +1305,7 @@ class SpectralStepper(Scheme):
             if points is None:
                 self.collocation = default_points(self.collocation, len(self.breaks) + 1)
             if any(b.kind == FRONT for b in self.breaks) and front_side == "jump":  # fronts of Stefan's kind
-                self.eq = JumpFrontShapeEquations(model, self.collocation, self.breaks, float(state.growth_length),
-                                                  band_right=[k % 2 == 0 for k in range(len(self.breaks))])
+                self.eq = JumpFrontShapeEquations(model, self.collocation, self.breaks, float(state.growth_length))
             elif any(b.kind == FRONT for b in self.breaks):  # boundaries on the state's own yield fronts
                 self.eq = FrontShapeEquations(model, self.collocation, self.breaks, float(state.growth_length),
                                               side=front_side)

@@ -16,7 +16,7 @@ continuous there, the fronts unknowns of the system) to ``--t-end`` (they cannot
 fronts' merge), each against the finest of them and against the paper scheme at the same time.
 
 Usage: python benchmarks/bench_yield_band.py [--paper 41 81 161 321] [--spectral 41 81 161]
-       [--fronts 21 31 41 61] [--t-end 0.05] [--figure docs/images/yield-band.png]
+       [--fronts 21 31 41 61] [--jump] [--switch auto] [--t-end 0.05] [--figure docs/images/yield-band.png]
 """
 from __future__ import annotations
 
@@ -37,12 +37,14 @@ CASE = ROOT / "tests" / "stability" / "cases" / "yield-band.toml"
 SAMPLES = np.linspace(0.0, 1.0, 2001)
 
 
-def _front_stepper(points: int, side: str = "band", inset: float = 1e-3):
+def _front_stepper(points: int, side: str = "band", inset: float = 1e-3, switch=None):
     """The spectral scheme with its element boundaries on the band's fronts, started from the
     global basis' fronts at the same points and the ellipse sampled on 1001 points. ``side``
     "jump": boundaries of the jump kind (``spectral.JumpFrontShapeEquations``), each started
     ``inset`` (in x) inside the band, where kappa_s then jumps a little, so that its first speed
-    is finite."""
+    is finite. ``switch`` (jump only): "auto" changes a front's kind (the wall leaving the band,
+    or entering it) when the wall's speed relative to it changes sign; a list, a time for each
+    front (None: never), changes it then."""
     import copy
 
     from tipcli.core import elements
@@ -57,16 +59,17 @@ def _front_stepper(points: int, side: str = "band", inset: float = 1e-3):
               for k, f in enumerate(built.stepper.yield_fronts())]
     return SpectralStepper(built.model, copy.deepcopy(built.stepper.state), breaks=breaks,
                            points=elements.default_points(points, 3), tolerance=1e-8, front_side=side,
-                           initial=initial_outline(built.scenario, points=1001))
+                           initial=initial_outline(built.scenario, points=1001), front_switch=switch)
 
 
-def run(scheme: str, points: int, t_end: float = None, side: str = "band", inset: float = 1e-3) -> dict:
+def run(scheme: str, points: int, t_end: float = None, side: str = "band", inset: float = 1e-3,
+        switch=None) -> dict:
     from tipcli.core import nonsmooth
     from tipcli.scenario import load_scenario
     from tipcli.scenario.build import build
 
     if scheme == "fronts":
-        stepper = _front_stepper(points, side, inset)
+        stepper = _front_stepper(points, side, inset, switch)
     else:
         built = build(load_scenario(CASE, [f'numerics.scheme="{scheme}"', f"numerics.points={points}"]))
         stepper = built.stepper
@@ -91,7 +94,7 @@ def run(scheme: str, points: int, t_end: float = None, side: str = "band", inset
         history.append((float(st.time), fronts, float(ev.velocity.normal[0]), float(np.min(g[flows]))))
     cpu = time.process_time() - start
     ev = stepper.evaluate()
-    return dict(scheme=scheme, points=points, cpu=cpu,
+    return dict(scheme=scheme, points=points, cpu=cpu, switches=list(getattr(stepper, "front_switches", [])),
                 nodes=getattr(stepper, "collocation", points), load=os.getloadavg()[0], history=history,
                 s_n=float(st.growth_length), tip_speed=float(ev.velocity.normal[0]),
                 kappa=stepper.curvature_at(SAMPLES * st.growth_length), s=np.array(st.s),
@@ -153,20 +156,26 @@ def main(argv=None) -> None:
     ap.add_argument("--t-end", type=float, default=None, help="the end of every run (default the case's)")
     ap.add_argument("--jump", action="store_true", help="--fronts: boundaries of the jump kind")
     ap.add_argument("--inset", type=float, default=1e-3, help="--jump: each front's start inside the band (x)")
+    ap.add_argument("--switch", nargs="*", default=None,
+                    help="--jump: 'auto', or a time (or 'none') for each front at which it changes kind")
     ap.add_argument("--figure", default=None)
     args = ap.parse_args(argv)
     print(f"load average {os.getloadavg()} on {os.cpu_count()} cores (the machine may be shared)")
     if args.fronts:
         t_end = 0.05 if args.t_end is None else args.t_end
         side = "jump" if args.jump else "band"
-        tracked = [run("fronts", n, t_end, side, args.inset) for n in args.fronts]
+        switch = None
+        if args.switch is not None:
+            switch = "auto" if args.switch == ["auto"] else [None if v == "none" else float(v) for v in args.switch]
+        tracked = [run("fronts", n, t_end, side, args.inset, switch) for n in args.fronts]
         paper = [run("paper", n, t_end) for n in args.paper]
         finest = max(tracked, key=lambda r: r["points"])
         print(f"the fronts as element boundaries ({side}) to t = {t_end}, against their finest run and the finest "
               "paper run")
         for res in tracked:
             print(f"fronts {res['points']:4d} points ({res['nodes']} nodes): places "
-                  + ", ".join(f"{v:.4f}" for v in res["history"][-1][1]))
+                  + ", ".join(f"{v:.4f}" for v in res["history"][-1][1])
+                  + "".join(f"; front {k} {kind} from t = {t:.4f}" for t, k, kind in res["switches"]))
         report(tracked, finest)
         if paper:
             report(tracked + paper, max(paper, key=lambda r: r["points"]))

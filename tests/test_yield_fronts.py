@@ -208,3 +208,58 @@ def test_jump_front_boundaries_hold_the_flowing_side_on_the_yield_stress():
         jump = qq[f, 0] - qq[b, 0]
         assert rates[m + k] * jump == pytest.approx(-(dphi[f] - dphi[b]), rel=1e-6)
     assert xb[0] > start[0] and xb[1] < start[1]  # the band narrows from both sides
+
+
+def _jump_stepper(points: int, front_switch=None):
+    import copy
+
+    from tipcli.core.spectral import SpectralStepper
+    from tipcli.scenario.build import initial_outline
+
+    built = build(load_scenario(CASE, ['numerics.scheme="spectral"', f"numerics.points={points}"]))
+    s_n = built.stepper.state.growth_length
+    breaks = [elements.Break(x=f / s_n + (1e-3 if k == 0 else -1e-3), kind=elements.FRONT, what="yield front")
+              for k, f in enumerate(built.stepper.yield_fronts())]
+    return SpectralStepper(built.model, copy.deepcopy(built.stepper.state), breaks=breaks,
+                           points=elements.default_points(points, 3), tolerance=1e-8, front_side="jump",
+                           initial=initial_outline(built.scenario, points=1001), front_switch=front_switch)
+
+
+def test_an_entering_front_keeps_kappa_s_and_the_flux_continuous():
+    """A front where flowing wall enters the band (``spectral.ENTERING``): its two nodes share the
+    slope where g = 0, one unknown fewer than a leaving front's, and its speed is the one that
+    holds g' = 0 on the flowing side: along it, d g'/dt + g' / tau = -g'' dx_b/dt. At the start
+    both fronts are of the leaving kind, and at the inner one the wall's speed relative to it
+    says so (the outer one's first speed, from its start just inside the band, does not yet)."""
+    from tipcli.core.spectral import ENTERING, LEAVING
+
+    stepper = _jump_stepper(21)
+    eq, s_n, t = stepper.eq, stepper.state.growth_length, stepper.state.time
+    y = stepper._vector()
+    eq.rhs(t, y, False, s_n)
+    assert eq.kinds == [LEAVING, LEAVING] and eq.leaves[0]
+    assert eq.relative[0] < 0.0  # the inner front outruns the wall
+    free = len(eq._free)
+    stepper._set_front_kinds([ENTERING, LEAVING])
+    assert len(eq._free) == free - 1 and stepper.front_switches == [(t, 0, ENTERING)]
+    q = stepper._q
+    f, b = eq._flow_nodes[0], eq._band_nodes[0]
+    assert q[f] == q[b]
+    phi = eq.ops.int_even @ q
+    assert abs(eq.excess_nodes(q, phi, s_n, t)[f]) < 1e-10
+    y = stepper._vector()
+    rates = eq.rhs(t, y, False, s_n)
+    m = len(eq._free)
+    _, qq, _, _ = eq.unpack_slope(y, False, s_n)
+    gx, gxx = eq.flux_terms(0, qq[:, 0], eq.ops.int_even @ qq[:, 0], s_n, t)
+    # d g'/dt at the front's place along the rates, independently: a forward step of the slopes
+    kin = eq.kinematics(eq.ops.int_even @ qq, np.array([s_n]), t, end=False, slope=qq)
+    dphi = kin.kappa_s[:, 0] * kin.w[:, 0] - (eq.ops.d_even @ kin.v_n[:, 0]) / s_n
+    dphi[0] = 0.0
+    h = 1e-7
+    q1 = qq[:, 0] + h * (eq._rate_rows @ dphi)
+    gx1, _ = eq.flux_terms(0, q1, eq.ops.int_even @ q1, s_n, t + h)
+    assert abs(gxx) > 1e-3
+    assert rates[m] * gxx == pytest.approx(-((gx1 - gx) / h + gx / eq.FRONT_RELAX), rel=1e-3)
+    with pytest.raises(ValueError):
+        eq.set_kinds(["entering"])

@@ -114,6 +114,10 @@ class _Property:
         return np.array(shaped(raw, np.shape(s)))
 
 
+LEAVING = "leaving"    # a yield front where the wall leaves the band (kappa_s jumps there)
+ENTERING = "entering"  # one where flowing wall enters the band (kappa_s and the flux continuous)
+
+
 def schedule_breakpoints(model: GrowthModel) -> list:
     """Times at which a property schedule switches or a ramp ends (kinks or jumps in time).
 
@@ -916,10 +920,11 @@ class FrontShapeEquations(ElementShapeEquations):
         return phi, q, y2[n + self._fronts], np.full(y2.shape[1], float(s_n_fixed))
 
     # -- the excess stress g on the band's side of a front -----------------------------------
-    def _excess(self, kappa, phi, r, s, t: float, s_n: float) -> np.ndarray:
-        """g = sigma_e - sigma_y at arc lengths s of the shape (kappa_s, phi, r) there."""
+    def _excess(self, kappa, phi, r, s, t: float, s_n: float, kt=None) -> np.ndarray:
+        """g = sigma_e - sigma_y at arc lengths s of the shape (kappa_s, phi, r) there (kappa_theta
+        sin(phi) / r unless given)."""
         kappa, phi, r = (np.asarray(v, dtype=float) for v in (kappa, phi, r))
-        kt = np.sin(phi) / r
+        kt = np.sin(phi) / r if kt is None else np.asarray(kt, dtype=float)
         _, wp, ys = self.properties_at(np.asarray(s, dtype=float), t, s_n)
         sig_s, sig_t = membrane_stresses(kappa, kt, float(self.model.turgor(t)), self.model.thickness)
         return self.wall(wp).effective_stress(sig_s, sig_t) - ys
@@ -1023,12 +1028,20 @@ class JumpFrontShapeEquations(FrontShapeEquations):
     with its own element's equation, the flowing side's set by g = 0 there (no equation of its
     own: Newton on its slope, phi and r continuous), and each front moving by the jump condition
     of a continuous phi, dx_b/dt [q] = -[d phi/dt] ([.] the flowing side's value less the band's;
-    ``JUMP_FLOOR`` keeps it finite where the jump is still nought)."""
+    ``JUMP_FLOOR`` keeps it finite where the jump is still nought). That is a front where the
+    wall LEAVES the band (``LEAVING``). A front where flowing wall ENTERS the band (``ENTERING``)
+    keeps kappa_s continuous: both its nodes take the slope where g = 0, and it moves so that
+    the flux is continuous too, g' = 0 on the flowing side (its rate -(d g'/dt + g'/tau) / g'', all
+    from the flowing element's derivative rows). ``kinds`` names each front's kind; ``relative``
+    holds, after each evaluation, the wall's speed relative to each front (u - s_N dx_b/dt) and
+    ``leaves`` whether the wall then leaves the band there (``set_kinds`` changes them)."""
 
     JUMP_FLOOR = 1e-6    # |[q]| below which a front's speed is held finite: [q] / ([q]^2 + floor^2)
     NEWTON = 8           # iterations for the flowing side's slope at each front
+    CURVE_FLOOR = 1e-8   # |g''| below which an entering front's speed is held finite
 
-    def __init__(self, model, points: int, breaks: list, growth_length: float, band_right: Optional[list] = None):
+    def __init__(self, model, points: int, breaks: list, growth_length: float, band_right: Optional[list] = None,
+                 kinds: Optional[list] = None):
         from .elements import Break
 
         if any(b.kind != FRONT for b in breaks) or not breaks:
@@ -1044,6 +1057,11 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         self._cached = {}
         self._s_n0 = float(growth_length)
         self._band_right = None
+        self.kinds = [LEAVING] * self._fronts if kinds is None else list(kinds)
+        if any(k not in (LEAVING, ENTERING) for k in self.kinds) or len(self.kinds) != self._fronts:
+            raise ValueError(f"one kind of {LEAVING!r}, {ENTERING!r} for each front")
+        self.relative = np.zeros(self._fronts)
+        self.leaves = [True] * self._fronts
         if band_right is not None:
             self._sides(band_right)
 
@@ -1056,7 +1074,18 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         self._front_nodes = self._band_nodes
         keep = np.ones(self.ops.n, dtype=bool)
         keep[self._flow_nodes] = False
+        for b, kind in zip(self._band_nodes, self.kinds):
+            if kind == ENTERING:  # the band's node takes the flowing side's slope
+                keep[b] = False
         self._free = np.flatnonzero(keep)
+
+    def set_kinds(self, kinds: list) -> None:
+        """Change the fronts' kinds (the free unknowns change with them: restart the integrator)."""
+        if any(k not in (LEAVING, ENTERING) for k in kinds) or len(kinds) != self._fronts:
+            raise ValueError(f"one kind of {LEAVING!r}, {ENTERING!r} for each front")
+        self.kinds = list(kinds)
+        if self._band_right is not None:
+            self._sides(self._band_right)
 
     @property
     def shape_unknowns(self) -> int:
@@ -1109,18 +1138,56 @@ class JumpFrontShapeEquations(FrontShapeEquations):
             return float(self._excess(q[i] / s_n, phi[i], r, s_n * xb[k], t, s_n))
 
         for k, i in enumerate(self._flow_nodes):
-            if not np.isfinite(q[i]) or q[i] == 0.0:
-                q[i] = q[self._band_nodes[k]]
+            b = self._band_nodes[k]
+            entering = self.kinds[k] == ENTERING
+            if not np.isfinite(q[i]) or q[i] == 0.0:  # start from the nearest free node
+                q[i] = q[b] if not entering else q[i - 1] if self._band_right[k] else q[i + 1]
             for _ in range(self.NEWTON):
+                if entering:
+                    q[b] = q[i]
                 g0 = g_at(k)
                 h = 1e-7 * max(abs(q[i]), 1.0)
                 q[i] += h
+                if entering:
+                    q[b] = q[i]
                 dg = (g_at(k) - g0) / h
                 q[i] -= h
                 if not np.isfinite(dg) or dg == 0.0:
                     break
                 q[i] -= g0 / dg
+            if entering:
+                q[b] = q[i]
         return q
+
+    def excess_nodes(self, q: np.ndarray, phi: np.ndarray, s_n: float, t: float) -> np.ndarray:
+        """g = sigma_e - sigma_y at every node (each node with its own element's slope)."""
+        r = s_n * (self.ops.int_even @ np.cos(phi))
+        kappa = q / s_n
+        with np.errstate(invalid="ignore", divide="ignore"):
+            kt = np.sin(phi) / r
+        kt[0] = kappa[0]  # at the pole the hoop curvature is the meridional one
+        return self._excess(kappa, phi, r, self.x * s_n, t, s_n, kt=kt)
+
+    def flux_terms(self, k: int, q: np.ndarray, phi: np.ndarray, s_n: float, t: float) -> tuple:
+        """(g', g'') on the flowing side of front k, in x, from that element's derivative rows."""
+        g = self.excess_nodes(q, phi, s_n, t)
+        f = self._flow_nodes[k]
+        own = self.ops.nodes[0] if self._band_right[k] else self.ops.nodes[-1]
+        gx = self.ops.left[EVEN] @ np.where(np.isin(np.arange(self.ops.n), own), g, 0.0)
+        return float(gx[f]), float(self.ops.left[ODD][f] @ np.where(np.isin(np.arange(self.ops.n), own), gx, 0.0))
+
+    def _entering_speed(self, k: int, q, phi, dphi, s_n: float, t: float) -> float:
+        """dx_b/dt of an entering front k: holds g' = 0 on its flowing side (d g'/dt at the front's
+        fixed place along the state's own rates, a central difference in time, and g' relaxed over
+        ``FRONT_RELAX``)."""
+        ops = self.ops
+        qdot = self._rate_rows @ dphi
+        h = self.RATE_STEP
+        up = self.flux_terms(k, q + h * qdot, ops.int_even @ (q + h * qdot), s_n, t + h)[0]
+        down = self.flux_terms(k, q - h * qdot, ops.int_even @ (q - h * qdot), s_n, t - h)[0]
+        gx, gxx = self.flux_terms(k, q, phi, s_n, t)
+        gxx = gxx if abs(gxx) > self.CURVE_FLOOR else np.copysign(self.CURVE_FLOOR, gxx)
+        return -((up - down) / (2.0 * h) + gx / self.FRONT_RELAX) / gxx
 
     def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float):
         if material:
@@ -1149,8 +1216,15 @@ class JumpFrontShapeEquations(FrontShapeEquations):
             dphi[0] = 0.0
             velocity = np.empty(self._fronts)
             for k, (f, b) in enumerate(zip(self._flow_nodes, self._band_nodes)):
+                if self.kinds[k] == ENTERING:
+                    velocity[k] = self._entering_speed(k, q[:, 0], phi[:, 0], dphi[:, 0], float(s_n[0]), t)
+                    continue
                 jump = q[f, 0] - q[b, 0]
                 velocity[k] = -(dphi[f, 0] - dphi[b, 0]) * jump / (jump * jump + self.JUMP_FLOOR ** 2)
+            u = kin.v_s[:, 0] - w[:, 0]
+            for k, (b, right) in enumerate(zip(self._band_nodes, self._band_right)):
+                self.relative[k] = u[b] - float(s_n[0]) * velocity[k]
+                self.leaves[k] = bool(self.relative[k] < 0.0) if right else bool(self.relative[k] > 0.0)
             ends = np.concatenate(([0.0], velocity, [0.0]))
             node_v = np.zeros(n)
             for e, ix in enumerate(ops.nodes):
@@ -1278,7 +1352,7 @@ class SpectralStepper(Scheme):
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
                  initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED,
                  breaks: Optional[list] = None, horizon: Optional[float] = None, moving_edges: bool = True,
-                 front_side: str = "band", **unused):
+                 front_side: str = "band", front_switch=None, **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
@@ -1334,6 +1408,18 @@ class SpectralStepper(Scheme):
         self._solved = None  # (the solver's y, its unpack_slope) after its last step
         self._breaks = schedule_breakpoints(model)
         self._horizon = np.inf if horizon is None else float(horizon)  # the run's end, where given
+        # jump fronts whose kind (the wall leaving the band or entering it) changes: "auto" by the
+        # sign of the wall's speed relative to each front, or a time for each front (None: never)
+        self._front_switch = front_switch
+        self.front_switches = []  # (t, front, new kind)
+        self._restart = False
+        if front_switch is not None and not isinstance(self.eq, JumpFrontShapeEquations):
+            raise ValueError("front_switch needs fronts of the jump kind")
+        if front_switch is not None and front_switch != "auto":
+            if len(front_switch) != len(self.breaks):
+                raise ValueError("front_switch: one time (or None) for each front")
+            self._breaks = sorted(set(self._breaks) | {float(v) for v in front_switch if v is not None})
+        self._first_kinds = list(getattr(self.eq, "kinds", []))
         self.solver_steps = 0
         self.rhs_evaluations = 0
         self.jacobian_evaluations = 0
@@ -1493,11 +1579,48 @@ class SpectralStepper(Scheme):
         st.growth_length = self._s_n
 
     # -- the solver --------------------------------------------------------------------------
+    FRONT_HOLD = 1e-3  # the least time a jump front keeps its kind ("auto": no chatter at a start)
+
+    def _set_front_kinds(self, kinds: list) -> None:
+        """Give the jump fronts new kinds at the present time (an entering front's two nodes take
+        the slope where g = 0; the integrator restarts)."""
+        eq, t = self.eq, self.state.time
+        for k, (old, new) in enumerate(zip(eq.kinds, kinds)):
+            if old != new:
+                self.front_switches.append((float(t), k, new))
+        eq.set_kinds(kinds)
+        eq._time = t
+        self._q = eq._complete(self._q, self._s_n, t)
+        self._phi = eq.ops.int_even @ self._q
+        self._restart = True
+
+    def _timed_front_kinds(self) -> None:
+        """Fronts switched at given times: each front's kind for the interval from now."""
+        if self._front_switch is None or self._front_switch == "auto":
+            return
+        t = self.state.time
+        kinds = [(ENTERING if k0 == LEAVING else LEAVING) if ts is not None and t >= ts - 1e-12 else k0
+                 for k0, ts in zip(self._first_kinds, self._front_switch)]
+        if kinds != self.eq.kinds:
+            self._set_front_kinds(kinds)
+            self._restart = False  # called as the integrator starts
+
+    def _auto_switch_fronts(self, y: np.ndarray) -> None:
+        """After a step: a front whose wall now moves the other way relative to it changes kind."""
+        eq, t = self.eq, self.state.time
+        eq.rhs(t, y, False, self._s_n)  # the wall's speeds relative to the fronts, here
+        last = [max([0.0] + [ts for ts, f, _ in self.front_switches if f == k]) for k in range(len(eq.kinds))]
+        kinds = [(LEAVING if leaves else ENTERING) if t - t0 >= self.FRONT_HOLD else kind
+                 for leaves, kind, t0 in zip(eq.leaves, eq.kinds, last)]
+        if kinds != eq.kinds:
+            self._set_front_kinds(kinds)
+
     def _start_solver(self) -> None:
         if self._solver is not None:
             self._count(self._solver)
             self.restarts += 1
         self._switch_kinds(self.state.time)
+        self._timed_front_kinds()
         material = self.material
         s_fixed = self._s_n
         eq = self.eq
@@ -1551,7 +1674,8 @@ class SpectralStepper(Scheme):
         eps = 1e-12 * max(1.0, abs(st.time))
         start = (self._phi.copy(), None if self._q is None else self._q.copy(), self._z_tip, self._s_n, st.time,
                  st.steps)
-        if self._solver is None or self._solver_mode != self.boundary:
+        if self._solver is None or self._solver_mode != self.boundary or self._restart:
+            self._restart = False
             self._start_solver()
         if self._solver.t <= st.time + eps:
             if self._solver.status == "finished":  # reached a schedule breakpoint
@@ -1572,6 +1696,8 @@ class SpectralStepper(Scheme):
         self._set_vector(y_new)
         st.time = float(t_new)
         st.steps += 1
+        if self._front_switch == "auto" and limit == "error control":
+            self._auto_switch_fronts(y_new)
         self._sync_state()
         return StepReport(dt=dt, limited_by=limit, limiting_s=0.0,
                           evaluation=_LazyEvaluation(lambda: self._start_evaluation(start)))

@@ -263,3 +263,27 @@ def test_an_entering_front_keeps_kappa_s_and_the_flux_continuous():
     assert rates[m] * gxx == pytest.approx(-((gx1 - gx) / h + gx / eq.FRONT_RELAX), rel=1e-3)
     with pytest.raises(ValueError):
         eq.set_kinds(["entering"])
+
+
+@pytest.mark.slow
+def test_a_front_switched_at_a_given_time_enters_the_band_from_then_on():
+    """``front_switch``: the inner front changes kind at t = 0.002 exactly (the integrator stops
+    there and restarts), and from then on kappa_s is continuous and g = 0 there while the outer
+    front keeps its jump (a minute on a shared machine)."""
+    from tipcli.core.spectral import ENTERING, LEAVING
+
+    stepper = _jump_stepper(21, front_switch=[0.002, None])
+    eq, s_n = stepper.eq, stepper.state.growth_length
+    times = []
+    while stepper.state.time < 0.0028 * (1 - 1e-12):  # within its hold (``FRONT_HOLD``) after it
+        stepper.step(0.0028)
+        times.append(stepper.state.time)
+    assert any(abs(t - 0.002) < 1e-12 for t in times)
+    assert stepper.front_switches[0] == (pytest.approx(0.002, abs=1e-12), 0, ENTERING)
+    assert eq.kinds == [ENTERING, LEAVING]
+    q, t = stepper._q, stepper.state.time
+    phi = eq.ops.int_even @ q
+    g = eq.excess_nodes(q, phi, s_n, t)
+    (f0, f1), (b0, b1) = eq._flow_nodes, eq._band_nodes
+    assert q[f0] == q[b0] and abs(g[f0]) < 1e-10
+    assert abs(q[f1] - q[b1]) > 1e-3 and abs(g[f1]) < 1e-10 and g[b1] < -1e-4

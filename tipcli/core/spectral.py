@@ -1409,7 +1409,8 @@ class SpectralStepper(Scheme):
         self._breaks = schedule_breakpoints(model)
         self._horizon = np.inf if horizon is None else float(horizon)  # the run's end, where given
         # jump fronts whose kind (the wall leaving the band or entering it) changes: "auto" by the
-        # sign of the wall's speed relative to each front, or a time for each front (None: never)
+        # sign of the wall's speed relative to each front, or a time for each front (None: none)
+        # at which it changes, and then as with "auto"
         self._front_switch = front_switch
         self.front_switches = []  # (t, front, new kind)
         self._restart = False
@@ -1419,7 +1420,7 @@ class SpectralStepper(Scheme):
             if len(front_switch) != len(self.breaks):
                 raise ValueError("front_switch: one time (or None) for each front")
             self._breaks = sorted(set(self._breaks) | {float(v) for v in front_switch if v is not None})
-        self._first_kinds = list(getattr(self.eq, "kinds", []))
+        self._switched = set()  # the fronts whose given time has come
         self.solver_steps = 0
         self.rhs_evaluations = 0
         self.jacobian_evaluations = 0
@@ -1595,12 +1596,15 @@ class SpectralStepper(Scheme):
         self._restart = True
 
     def _timed_front_kinds(self) -> None:
-        """Fronts switched at given times: each front's kind for the interval from now."""
+        """Fronts switched at given times: a front whose time is now changes kind (from then on
+        it changes as with "auto")."""
         if self._front_switch is None or self._front_switch == "auto":
             return
         t = self.state.time
-        kinds = [(ENTERING if k0 == LEAVING else LEAVING) if ts is not None and t >= ts - 1e-12 else k0
-                 for k0, ts in zip(self._first_kinds, self._front_switch)]
+        due = [ts is not None and abs(t - ts) <= 1e-12 * max(1.0, t) and k not in self._switched
+               for k, ts in enumerate(self._front_switch)]
+        self._switched |= {k for k, d in enumerate(due) if d}
+        kinds = [(ENTERING if kind == LEAVING else LEAVING) if d else kind for kind, d in zip(self.eq.kinds, due)]
         if kinds != self.eq.kinds:
             self._set_front_kinds(kinds)
             self._restart = False  # called as the integrator starts
@@ -1696,7 +1700,7 @@ class SpectralStepper(Scheme):
         self._set_vector(y_new)
         st.time = float(t_new)
         st.steps += 1
-        if self._front_switch == "auto" and limit == "error control":
+        if self._front_switch is not None and limit == "error control":
             self._auto_switch_fronts(y_new)
         self._sync_state()
         return StepReport(dt=dt, limited_by=limit, limiting_s=0.0,

@@ -287,3 +287,23 @@ def test_a_front_switched_at_a_given_time_enters_the_band_from_then_on():
     (f0, f1), (b0, b1) = eq._flow_nodes, eq._band_nodes
     assert q[f0] == q[b0] and abs(g[f0]) < 1e-10
     assert abs(q[f1] - q[b1]) > 1e-3 and abs(g[f1]) < 1e-10 and g[b1] < -1e-4
+
+
+def test_a_sticking_front_moves_with_the_wall_and_keeps_its_jump():
+    """``spectral.STICKING``: a leaving front's nodes (the flowing side's at g = 0, the band's its
+    own) that moves with the wall, so the wall's speed relative to it is nought; a timed switch
+    may name it."""
+    from tipcli.core.spectral import LEAVING, STICKING
+
+    stepper = _jump_stepper(21, front_switch=[(0.015, STICKING), None])
+    assert 0.015 in stepper._breaks
+    eq, s_n, t = stepper.eq, stepper.state.growth_length, stepper.state.time
+    free = len(eq._free)
+    stepper._set_front_kinds([STICKING, LEAVING])
+    assert len(eq._free) == free
+    rates = eq.rhs(t, stepper._vector(), False, s_n)
+    assert eq.relative[0] == pytest.approx(0.0, abs=1e-12) and abs(eq.relative[1]) > 1e-2
+    m = len(eq._free)
+    assert rates[m] > 0.0  # the wall moves outwards there
+    q = stepper._q
+    assert abs(eq.excess_nodes(q, eq.ops.int_even @ q, s_n, t)[eq._flow_nodes[0]]) < 1e-10

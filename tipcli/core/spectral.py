@@ -116,6 +116,8 @@ class _Property:
 
 LEAVING = "leaving"    # a yield front where the wall leaves the band (kappa_s jumps there)
 ENTERING = "entering"  # one where flowing wall enters the band (kappa_s and the flux continuous)
+STICKING = "sticking"  # one moving with the wall, its jump of kappa_s carried with the material
+FRONT_KINDS = (LEAVING, ENTERING, STICKING)
 
 
 def schedule_breakpoints(model: GrowthModel) -> list:
@@ -1034,7 +1036,9 @@ class JumpFrontShapeEquations(FrontShapeEquations):
     the flux is continuous too, g' = 0 on the flowing side (its rate -(d g'/dt + g'/tau) / g'', all
     from the flowing element's derivative rows). ``kinds`` names each front's kind; ``relative``
     holds, after each evaluation, the wall's speed relative to each front (u - s_N dx_b/dt) and
-    ``leaves`` whether the wall then leaves the band there (``set_kinds`` changes them)."""
+    ``leaves`` whether the wall then leaves the band there (``set_kinds`` changes them). A
+    ``STICKING`` front is a leaving one that moves with the wall (its jump carried with the
+    material)."""
 
     JUMP_FLOOR = 1e-6    # |[q]| below which a front's speed is held finite: [q] / ([q]^2 + floor^2)
     NEWTON = 8           # iterations for the flowing side's slope at each front
@@ -1058,8 +1062,8 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         self._s_n0 = float(growth_length)
         self._band_right = None
         self.kinds = [LEAVING] * self._fronts if kinds is None else list(kinds)
-        if any(k not in (LEAVING, ENTERING) for k in self.kinds) or len(self.kinds) != self._fronts:
-            raise ValueError(f"one kind of {LEAVING!r}, {ENTERING!r} for each front")
+        if any(k not in FRONT_KINDS for k in self.kinds) or len(self.kinds) != self._fronts:
+            raise ValueError(f"one kind of {', '.join(FRONT_KINDS)} for each front")
         self.relative = np.zeros(self._fronts)
         self.leaves = [True] * self._fronts
         if band_right is not None:
@@ -1081,8 +1085,8 @@ class JumpFrontShapeEquations(FrontShapeEquations):
 
     def set_kinds(self, kinds: list) -> None:
         """Change the fronts' kinds (the free unknowns change with them: restart the integrator)."""
-        if any(k not in (LEAVING, ENTERING) for k in kinds) or len(kinds) != self._fronts:
-            raise ValueError(f"one kind of {LEAVING!r}, {ENTERING!r} for each front")
+        if any(k not in FRONT_KINDS for k in kinds) or len(kinds) != self._fronts:
+            raise ValueError(f"one kind of {', '.join(FRONT_KINDS)} for each front")
         self.kinds = list(kinds)
         if self._band_right is not None:
             self._sides(self._band_right)
@@ -1222,6 +1226,9 @@ class JumpFrontShapeEquations(FrontShapeEquations):
                 jump = q[f, 0] - q[b, 0]
                 velocity[k] = -(dphi[f, 0] - dphi[b, 0]) * jump / (jump * jump + self.JUMP_FLOOR ** 2)
             u = kin.v_s[:, 0] - w[:, 0]
+            for k, b in enumerate(self._band_nodes):
+                if self.kinds[k] == STICKING:  # with the wall at the band's node
+                    velocity[k] = u[b] / float(s_n[0])
             for k, (b, right) in enumerate(zip(self._band_nodes, self._band_right)):
                 self.relative[k] = u[b] - float(s_n[0]) * velocity[k]
                 self.leaves[k] = bool(self.relative[k] < 0.0) if right else bool(self.relative[k] > 0.0)
@@ -1419,7 +1426,8 @@ class SpectralStepper(Scheme):
         if front_switch is not None and front_switch != "auto":
             if len(front_switch) != len(self.breaks):
                 raise ValueError("front_switch: one time (or None) for each front")
-            self._breaks = sorted(set(self._breaks) | {float(v) for v in front_switch if v is not None})
+            self._breaks = sorted(set(self._breaks) | {float(v if np.isscalar(v) else v[0])
+                                                        for v in front_switch if v is not None})
         self._switched = set()  # the fronts whose given time has come
         self.solver_steps = 0
         self.rhs_evaluations = 0
@@ -1601,10 +1609,12 @@ class SpectralStepper(Scheme):
         if self._front_switch is None or self._front_switch == "auto":
             return
         t = self.state.time
+        when = [None if v is None else v if np.isscalar(v) else v[0] for v in self._front_switch]
         due = [ts is not None and abs(t - ts) <= 1e-12 * max(1.0, t) and k not in self._switched
-               for k, ts in enumerate(self._front_switch)]
+               for k, ts in enumerate(when)]
         self._switched |= {k for k, d in enumerate(due) if d}
-        kinds = [(ENTERING if kind == LEAVING else LEAVING) if d else kind for kind, d in zip(self.eq.kinds, due)]
+        kinds = [((ENTERING if kind == LEAVING else LEAVING) if np.isscalar(v) else v[1]) if d else kind
+                 for kind, d, v in zip(self.eq.kinds, due, self._front_switch)]
         if kinds != self.eq.kinds:
             self._set_front_kinds(kinds)
             self._restart = False  # called as the integrator starts
@@ -1614,7 +1624,7 @@ class SpectralStepper(Scheme):
         eq, t = self.eq, self.state.time
         eq.rhs(t, y, False, self._s_n)  # the wall's speeds relative to the fronts, here
         last = [max([0.0] + [ts for ts, f, _ in self.front_switches if f == k]) for k in range(len(eq.kinds))]
-        kinds = [(LEAVING if leaves else ENTERING) if t - t0 >= self.FRONT_HOLD else kind
+        kinds = [(LEAVING if leaves else ENTERING) if t - t0 >= self.FRONT_HOLD and kind != STICKING else kind
                  for leaves, kind, t0 in zip(eq.leaves, eq.kinds, last)]
         if kinds != eq.kinds:
             self._set_front_kinds(kinds)

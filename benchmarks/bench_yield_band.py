@@ -157,7 +157,8 @@ def main(argv=None) -> None:
     ap.add_argument("--jump", action="store_true", help="--fronts: boundaries of the jump kind")
     ap.add_argument("--inset", type=float, default=1e-3, help="--jump: each front's start inside the band (x)")
     ap.add_argument("--switch", nargs="*", default=None,
-                    help="--jump: 'auto', or a time (or 'none') for each front at which it changes kind")
+                    help="--jump: 'auto', 'sticky', or for each front a time at which it changes kind, TIME:KIND "
+                         "(KIND leaving, entering or sticking) or 'none'")
     ap.add_argument("--figure", default=None)
     args = ap.parse_args(argv)
     print(f"load average {os.getloadavg()} on {os.cpu_count()} cores (the machine may be shared)")
@@ -166,7 +167,9 @@ def main(argv=None) -> None:
         side = "jump" if args.jump else "band"
         switch = None
         if args.switch is not None:
-            switch = "auto" if args.switch == ["auto"] else [None if v == "none" else float(v) for v in args.switch]
+            switch = args.switch[0] if args.switch in (["auto"], ["sticky"]) else [
+                None if v == "none" else (float(v.split(":")[0]), v.split(":")[1]) if ":" in v else float(v)
+                for v in args.switch]
         tracked = [run("fronts", n, t_end, side, args.inset, switch) for n in args.fronts]
         paper = [run("paper", n, t_end) for n in args.paper]
         finest = max(tracked, key=lambda r: r["points"])

@@ -1226,8 +1226,13 @@ class JumpFrontShapeEquations(FrontShapeEquations):
                 jump = q[f, 0] - q[b, 0]
                 velocity[k] = -(dphi[f, 0] - dphi[b, 0]) * jump / (jump * jump + self.JUMP_FLOOR ** 2)
             u = kin.v_s[:, 0] - w[:, 0]
-            for k, b in enumerate(self._band_nodes):
+            self.jump_leaves = list(self.leaves)  # where the jump condition would let the wall leave
+            for k, (f, b, right) in enumerate(zip(self._flow_nodes, self._band_nodes, self._band_right)):
                 if self.kinds[k] == STICKING:  # with the wall at the band's node
+                    jump = q[f, 0] - q[b, 0]
+                    v_jump = -(dphi[f, 0] - dphi[b, 0]) * jump / (jump * jump + self.JUMP_FLOOR ** 2)
+                    rel = u[b] - float(s_n[0]) * v_jump
+                    self.jump_leaves[k] = bool(rel < 0.0) if right else bool(rel > 0.0)
                     velocity[k] = u[b] / float(s_n[0])
             for k, (b, right) in enumerate(zip(self._band_nodes, self._band_right)):
                 self.relative[k] = u[b] - float(s_n[0]) * velocity[k]
@@ -1415,15 +1420,17 @@ class SpectralStepper(Scheme):
         self._solved = None  # (the solver's y, its unpack_slope) after its last step
         self._breaks = schedule_breakpoints(model)
         self._horizon = np.inf if horizon is None else float(horizon)  # the run's end, where given
-        # jump fronts whose kind (the wall leaving the band or entering it) changes: "auto" by the
-        # sign of the wall's speed relative to each front, or a time for each front (None: none)
-        # at which it changes, and then as with "auto"
+        # jump fronts whose kind (the wall leaving the band, entering it, or moving with the front)
+        # changes: "auto" by the sign of the wall's speed relative to each front (leaving <->
+        # entering), "sticky" the same with a leaving front sticking to the wall where that sign
+        # turns and leaving again where its jump condition lets the wall leave, or a time for each
+        # front (None: none; or (time, kind)) at which it changes, and then as with "auto"
         self._front_switch = front_switch
         self.front_switches = []  # (t, front, new kind)
         self._restart = False
         if front_switch is not None and not isinstance(self.eq, JumpFrontShapeEquations):
             raise ValueError("front_switch needs fronts of the jump kind")
-        if front_switch is not None and front_switch != "auto":
+        if front_switch is not None and front_switch not in ("auto", "sticky"):
             if len(front_switch) != len(self.breaks):
                 raise ValueError("front_switch: one time (or None) for each front")
             self._breaks = sorted(set(self._breaks) | {float(v if np.isscalar(v) else v[0])
@@ -1606,7 +1613,7 @@ class SpectralStepper(Scheme):
     def _timed_front_kinds(self) -> None:
         """Fronts switched at given times: a front whose time is now changes kind (from then on
         it changes as with "auto")."""
-        if self._front_switch is None or self._front_switch == "auto":
+        if self._front_switch is None or self._front_switch in ("auto", "sticky"):
             return
         t = self.state.time
         when = [None if v is None else v if np.isscalar(v) else v[0] for v in self._front_switch]
@@ -1624,8 +1631,18 @@ class SpectralStepper(Scheme):
         eq, t = self.eq, self.state.time
         eq.rhs(t, y, False, self._s_n)  # the wall's speeds relative to the fronts, here
         last = [max([0.0] + [ts for ts, f, _ in self.front_switches if f == k]) for k in range(len(eq.kinds))]
-        kinds = [(LEAVING if leaves else ENTERING) if t - t0 >= self.FRONT_HOLD and kind != STICKING else kind
-                 for leaves, kind, t0 in zip(eq.leaves, eq.kinds, last)]
+        kinds = []
+        for k, (kind, t0) in enumerate(zip(eq.kinds, last)):
+            if t - t0 < self.FRONT_HOLD:
+                kinds.append(kind)
+            elif kind == STICKING:  # back to leaving where the jump condition lets the wall leave
+                kinds.append(LEAVING if eq.jump_leaves[k] else STICKING)
+            elif kind == LEAVING and not eq.leaves[k]:
+                kinds.append(STICKING if self._front_switch == "sticky" else ENTERING)
+            elif kind == ENTERING and eq.leaves[k]:
+                kinds.append(LEAVING)
+            else:
+                kinds.append(kind)
         if kinds != eq.kinds:
             self._set_front_kinds(kinds)
 

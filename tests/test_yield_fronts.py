@@ -90,3 +90,220 @@ def test_kappa_s_jumps_where_the_band_closes():
         assert 1.2 < st.s[i + 1] < 1.3
         elsewhere = np.abs(st.s[1:-1] - st.s[i + 1]) > 0.1
         assert np.max(np.abs(rise[elsewhere])) < 0.2 * rise[i]
+
+
+def _front_stepper(points: int, side: str = "band"):
+    """The spectral scheme on three elements whose two inner boundaries are the band's fronts
+    (``elements.FRONT``: unknowns of the system, moving to stay on sigma_e = sigma_y), started
+    from the fronts of the global basis at the same points and the finely sampled ellipse."""
+    import copy
+
+    from tipcli.core.spectral import SpectralStepper
+    from tipcli.scenario.build import initial_outline
+
+    built = build(load_scenario(CASE, ['numerics.scheme="spectral"', f"numerics.points={points}"]))
+    s_n = built.stepper.state.growth_length
+    breaks = [elements.Break(x=f / s_n, kind=elements.FRONT, what="yield front") for f in built.stepper.yield_fronts()]
+    return SpectralStepper(built.model, copy.deepcopy(built.stepper.state), breaks=breaks,
+                           points=elements.default_points(points, 3), tolerance=1e-8, front_side=side,
+                           initial=initial_outline(built.scenario, points=1001))
+
+
+def test_front_boundaries_stay_on_the_yield_stress_as_they_move():
+    """Each tracked front moves (dx_b/dt = -(dg/dt)/(dg/dx) from the band's side, with a drift
+    correction) and stays where the collocated solution's g = sigma_e - sigma_y is zero, while
+    the band's interior keeps g < 0 and the flowing side g > 0."""
+    stepper = _front_stepper(21)
+    eq, s_n = stepper.eq, stepper.state.growth_length
+    start = eq.fronts().copy()
+    seen = []
+    while stepper.state.time < 0.01 * (1 - 1e-12):
+        stepper.step(0.01)
+        q = stepper._q
+        phi = eq.ops.int_even @ q
+        xb = eq.fronts()
+        seen.append(np.max(np.abs(eq.excess_near(q, phi, s_n, stepper.state.time, xb))))
+        inside = eq.excess_near(q, phi, s_n, stepper.state.time, np.array([xb[0] + 1e-3, xb[1] - 1e-3]))
+        outside = eq.excess_near(q, phi, s_n, stepper.state.time, np.array([xb[0] - 1e-3, xb[1] + 1e-3]))
+        assert np.all(inside < 0.0) and np.all(outside > 0.0)
+    assert len(seen) > 5
+    # g's slope across the front is about 0.5 per unit x: within 1e-4 of the zero in x, 40 times
+    # closer than a node spacing of the band's element (the part left is the shared node's, its
+    # rate one side's while both elements integrate it, held by the drift correction)
+    assert max(seen) < 5e-5
+    assert np.all(np.abs(eq.fronts() - start) > 1e-4)  # both have moved
+    assert [b.x for b in stepper.current_breaks()] == eq.fronts().tolist()
+
+
+@pytest.mark.slow
+def test_kappa_s_jumps_at_the_outer_front_before_the_band_closes():
+    """Why a boundary with kappa_s continuous at a moving front does not converge there: at
+    t = 0.05, long before the fronts meet, the paper scheme at 81 and 161 points has g = sigma_e
+    - sigma_y at its outer front rise from below -0.01 on the band's side to a small positive
+    value on the flowing side within one or two spacings, with a step of kappa_s (beyond its
+    slope: about 0.027 at both) there that does not shrink with the spacing: the band keeps the curvature it had, the
+    flowing wall sits at its yield curvature, and kappa_s jumps between them (a front of Stefan's
+    kind), at both resolutions."""
+    steps = []
+    for points in (81, 161):
+        built = build(load_scenario(CASE, ['numerics.scheme="paper"', f"numerics.points={points}", "stop.t_end=0.05"]))
+        stepper, st = built.stepper, built.stepper.state
+        while st.time < 0.05 * (1 - 1e-12):
+            stepper.step(0.05)
+        ev = stepper.evaluate()
+        g = np.asarray(ev.rates.effective_stress) - np.asarray(ev.yield_stress)
+        k = np.asarray(ev.geom.kappa_s)
+        outer = max(_linear_fronts(stepper))
+        i = int(np.searchsorted(st.s, outer))  # the first node beyond it: the flowing side
+        assert g[i - 2] < -0.01 and 0.0 < g[i] < 0.005, (points, g[i - 3:i + 2])
+        # the rise over the two spacings to the flowing side's first node, less the band side's
+        # own slope over them (its last two nodes): what is left is the jump, not the slope
+        steps.append((k[i] - k[i - 2]) - 2.0 * (k[i - 2] - k[i - 3]))
+        assert steps[-1] > 0.015, (points, k[i - 3:i + 2])
+    assert steps[1] > 0.7 * steps[0]  # a steep but smooth rise would halve with the spacing
+
+
+@pytest.mark.slow
+def test_jump_front_boundaries_hold_the_flowing_side_on_the_yield_stress():
+    """Fronts of Stefan's kind (``spectral.JumpFrontShapeEquations``): two nodes at each front;
+    the flowing side's slope is where g = 0 to round-off, the band's side keeps g < 0 and kappa_s
+    jumps between them; each front moves by the jump condition of a continuous phi (its rate
+    times the jump of q is minus the jump of d phi/dt), and phi stays continuous across it
+    (20 s: each state of the Jacobian's columns solves its own flowing sides' slopes)."""
+    import copy
+
+    from tipcli.core.spectral import JumpFrontShapeEquations, SpectralStepper
+    from tipcli.scenario.build import initial_outline
+
+    built = build(load_scenario(CASE, ['numerics.scheme="spectral"', "numerics.points=21"]))
+    s_n = built.stepper.state.growth_length
+    fronts = built.stepper.yield_fronts()
+    breaks = [elements.Break(x=f / s_n + (1e-3 if k == 0 else -1e-3), kind=elements.FRONT, what="yield front")
+              for k, f in enumerate(fronts)]
+    stepper = SpectralStepper(built.model, copy.deepcopy(built.stepper.state), breaks=breaks,
+                              points=elements.default_points(21, 3), tolerance=1e-8, front_side="jump",
+                              initial=initial_outline(built.scenario, points=1001))
+    eq = stepper.eq
+    assert isinstance(eq, JumpFrontShapeEquations)
+    start = eq.fronts().copy()
+    while stepper.state.time < 0.002 * (1 - 1e-12):
+        stepper.step(0.002)
+    q, t = stepper._q, stepper.state.time
+    phi = eq.ops.int_even @ q
+    r = s_n * (eq.ops.int_even @ np.cos(phi))
+    xb = eq.fronts()
+    for k, (f, b) in enumerate(zip(eq._flow_nodes, eq._band_nodes)):
+        assert phi[f] == pytest.approx(phi[b], abs=1e-13)
+        g_flow = eq._excess(q[f] / s_n, phi[f], r[f], s_n * xb[k], t, s_n)
+        g_band = eq._excess(q[b] / s_n, phi[b], r[b], s_n * xb[k], t, s_n)
+        assert abs(g_flow) < 1e-10 and g_band < -1e-4
+        assert abs(q[f] - q[b]) > 1e-3
+    y = stepper._vector()
+    rates = eq.rhs(t, y, False, s_n)
+    m = len(eq._free)
+    _, qq, _, _ = eq.unpack_slope(y, False, s_n, t)
+    kin = eq.kinematics(eq.ops.int_even @ qq, np.array([s_n]), t, end=False, slope=qq)
+    dphi = kin.kappa_s[:, 0] * kin.w[:, 0] - (eq.ops.d_even @ kin.v_n[:, 0]) / s_n
+    for k, (f, b) in enumerate(zip(eq._flow_nodes, eq._band_nodes)):
+        jump = qq[f, 0] - qq[b, 0]
+        assert rates[m + k] * jump == pytest.approx(-(dphi[f] - dphi[b]), rel=1e-6)
+    assert xb[0] > start[0] and xb[1] < start[1]  # the band narrows from both sides
+
+
+def _jump_stepper(points: int, front_switch=None):
+    import copy
+
+    from tipcli.core.spectral import SpectralStepper
+    from tipcli.scenario.build import initial_outline
+
+    built = build(load_scenario(CASE, ['numerics.scheme="spectral"', f"numerics.points={points}"]))
+    s_n = built.stepper.state.growth_length
+    breaks = [elements.Break(x=f / s_n + (1e-3 if k == 0 else -1e-3), kind=elements.FRONT, what="yield front")
+              for k, f in enumerate(built.stepper.yield_fronts())]
+    return SpectralStepper(built.model, copy.deepcopy(built.stepper.state), breaks=breaks,
+                           points=elements.default_points(points, 3), tolerance=1e-8, front_side="jump",
+                           initial=initial_outline(built.scenario, points=1001), front_switch=front_switch)
+
+
+def test_an_entering_front_keeps_kappa_s_and_the_flux_continuous():
+    """A front where flowing wall enters the band (``spectral.ENTERING``): its two nodes share the
+    slope where g = 0, one unknown fewer than a leaving front's, and its speed is the one that
+    holds g' = 0 on the flowing side: along it, d g'/dt + g' / tau = -g'' dx_b/dt. At the start
+    both fronts are of the leaving kind, and at the inner one the wall's speed relative to it
+    says so (the outer one's first speed, from its start just inside the band, does not yet)."""
+    from tipcli.core.spectral import ENTERING, LEAVING
+
+    stepper = _jump_stepper(21)
+    eq, s_n, t = stepper.eq, stepper.state.growth_length, stepper.state.time
+    y = stepper._vector()
+    eq.rhs(t, y, False, s_n)
+    assert eq.kinds == [LEAVING, LEAVING] and eq.leaves[0]
+    assert eq.relative[0] < 0.0  # the inner front outruns the wall
+    free = len(eq._free)
+    stepper._set_front_kinds([ENTERING, LEAVING])
+    assert len(eq._free) == free - 1 and stepper.front_switches == [(t, 0, ENTERING)]
+    q = stepper._q
+    f, b = eq._flow_nodes[0], eq._band_nodes[0]
+    assert q[f] == q[b]
+    phi = eq.ops.int_even @ q
+    assert abs(eq.excess_nodes(q, phi, s_n, t)[f]) < 1e-10
+    y = stepper._vector()
+    rates = eq.rhs(t, y, False, s_n)
+    m = len(eq._free)
+    _, qq, _, _ = eq.unpack_slope(y, False, s_n, t)
+    gx, gxx = eq.flux_terms(0, qq[:, 0], eq.ops.int_even @ qq[:, 0], s_n, t)
+    # d g'/dt at the front's place along the rates, independently: a forward step of the slopes
+    kin = eq.kinematics(eq.ops.int_even @ qq, np.array([s_n]), t, end=False, slope=qq)
+    dphi = kin.kappa_s[:, 0] * kin.w[:, 0] - (eq.ops.d_even @ kin.v_n[:, 0]) / s_n
+    dphi[0] = 0.0
+    h = 1e-7
+    q1 = qq[:, 0] + h * (eq._rate_rows @ dphi)
+    gx1, _ = eq.flux_terms(0, q1, eq.ops.int_even @ q1, s_n, t + h)
+    assert abs(gxx) > 1e-3
+    assert rates[m] * gxx == pytest.approx(-((gx1 - gx) / h + gx / eq.FRONT_RELAX), rel=1e-3)
+    with pytest.raises(ValueError):
+        eq.set_kinds(["entering"])
+
+
+@pytest.mark.slow
+def test_a_front_switched_at_a_given_time_enters_the_band_from_then_on():
+    """``front_switch``: the inner front changes kind at t = 0.002 exactly (the integrator stops
+    there and restarts), and from then on kappa_s is continuous and g = 0 there while the outer
+    front keeps its jump (a minute on a shared machine)."""
+    from tipcli.core.spectral import ENTERING, LEAVING
+
+    stepper = _jump_stepper(21, front_switch=[0.002, None])
+    eq, s_n = stepper.eq, stepper.state.growth_length
+    times = []
+    while stepper.state.time < 0.0028 * (1 - 1e-12):  # within its hold (``FRONT_HOLD``) after it
+        stepper.step(0.0028)
+        times.append(stepper.state.time)
+    assert any(abs(t - 0.002) < 1e-12 for t in times)
+    assert stepper.front_switches[0] == (pytest.approx(0.002, abs=1e-12), 0, ENTERING)
+    assert eq.kinds == [ENTERING, LEAVING]
+    q, t = stepper._q, stepper.state.time
+    phi = eq.ops.int_even @ q
+    g = eq.excess_nodes(q, phi, s_n, t)
+    (f0, f1), (b0, b1) = eq._flow_nodes, eq._band_nodes
+    assert q[f0] == q[b0] and abs(g[f0]) < 1e-10
+    assert abs(q[f1] - q[b1]) > 1e-3 and abs(g[f1]) < 1e-10 and g[b1] < -1e-4
+
+
+def test_a_sticking_front_moves_with_the_wall_and_keeps_its_jump():
+    """``spectral.STICKING``: a leaving front's nodes (the flowing side's at g = 0, the band's its
+    own) that moves with the wall, so the wall's speed relative to it is nought; a timed switch
+    may name it."""
+    from tipcli.core.spectral import LEAVING, STICKING
+
+    stepper = _jump_stepper(21, front_switch=[(0.015, STICKING), None])
+    assert 0.015 in stepper._breaks
+    eq, s_n, t = stepper.eq, stepper.state.growth_length, stepper.state.time
+    free = len(eq._free)
+    stepper._set_front_kinds([STICKING, LEAVING])
+    assert len(eq._free) == free
+    rates = eq.rhs(t, stepper._vector(), False, s_n)
+    assert eq.relative[0] == pytest.approx(0.0, abs=1e-12) and abs(eq.relative[1]) > 1e-2
+    m = len(eq._free)
+    assert rates[m] > 0.0  # the wall moves outwards there
+    q = stepper._q
+    assert abs(eq.excess_nodes(q, eq.ops.int_even @ q, s_n, t)[eq._flow_nodes[0]]) < 1e-10

@@ -96,7 +96,6 @@ SITECUSTOMIZE = textwrap.dedent('''
             "tipcli.fitting.profile": [("profile_intervals", "profiles")],
             "tipcli.fitting.report": [("write_fit", "write_fit")],
             "tipcli.fitting.figure": [("draw_problems", "fit.png"), ("_import_pyplot", "matplotlib import")],
-            "tipcli.fitting.fit_process": [("draw_problems", "fit.png"), ("_import_pyplot", "matplotlib import")],
         }
 
         def _wrap(f, label):

@@ -172,38 +172,7 @@ def test_the_entry_point_imports_no_numpy_before_the_fork():
         assert res.stdout.strip() == expected, (args, blas)
 
 
-def test_only_a_fit_that_draws_fit_png_forks_its_figure_process_early():
-    from tipcli.launch import draws_a_fit_figure
-
-    assert draws_a_fit_figure(["fit", "a.toml", "--data", "d.csv"])
-    assert not draws_a_fit_figure(["fit", "a.toml", "--no-plots"]) and not draws_a_fit_figure(["fit", "--help"])
-    assert not draws_a_fit_figure(["run", "a.toml"]) and not draws_a_fit_figure(["sweep", "fit"]) and not draws_a_fit_figure([])
-
-
-def test_the_entry_point_forks_fit_pngs_process_before_numpy_and_the_sink_dismisses_it():
-    """For ``tipcli fit`` the entry point forks fit.png's process with only the standard library
-    and tipcli's light helpers loaded, keeps it for the fit, and dismisses it (killed and reaped)
-    when nobody takes it."""
-    code = ("import os, sys\nfrom tipcli.launch import figure_sink\n"
-            "from tipcli.fitting.fit_process import FIT_FIGURE_PROCESS, FitFigureProcess\n"
-            "sink = figure_sink(sys.argv[1:])\n"
-            "kept = sink._kept.get(FIT_FIGURE_PROCESS)\n"
-            "pid = os.getpid()\n"
-            "children = open(f'/proc/{pid}/task/{pid}/children').read().split()\n"
-            "print(isinstance(kept, FitFigureProcess), 'numpy' in sys.modules, len(children))\n"
-            "sink.close()\n"
-            "print(open(f'/proc/{pid}/task/{pid}/children').read().split())\n")
-    cases = ((["fit", "a.toml", "--data", "d.csv"], "True False 1"), (["fit", "a.toml", "--no-plots"], "False False 0"),
-             (["run", "a.toml", "--no-plots"], "False False 0"))
-    for args, expected in cases:
-        res = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120,
-                             env={**os.environ, "TIPCLI_FIGURE_PROCESS": "1"})
-        assert res.returncode == 0, res.stderr
-        assert res.stdout.splitlines() == [expected, "[]"], (args, res.stdout)
-
-
-@pytest.mark.parametrize("args", [["run", "missing.toml"], ["run", "--progress", "sideways", "missing.toml"],
-                                  ["fit", "missing.toml", "--data", "missing.csv", "--free", "cell.turgor=0.5:2"]])
+@pytest.mark.parametrize("args", [["run", "missing.toml"], ["run", "--progress", "sideways", "missing.toml"]])
 def test_a_run_that_fails_before_it_starts_leaves_no_early_figure_process(tmp_path, args):
     """The entry point forks the figure process before the command line is parsed; a run refused
     by its own checks or by the parser dismisses it (killed and reaped), and writes nothing."""

@@ -101,8 +101,7 @@ FIGURE_SCRIPT = """
 import sys
 from pathlib import Path
 import numpy as np
-from tipcli.fitting.figure import FitFigure
-from tipcli.fitting.fit_process import FitFigureProcess, draw_problems
+from tipcli.fitting.figure import FitFigure, FitFigureProcess, draw_problems
 a = np.linspace(0.0, 1.2, 30)
 outlines = [(t, np.sin(a), np.cos(a) + t, np.sin(a[::3]), np.cos(a[::3]) + t + 0.01) for t in (0.1, 0.2)]
 rows = [{"t": t, "rms_distance": 0.01, "max_distance": 0.02} for t in (0.1, 0.2)]

@@ -5,11 +5,10 @@ and a run's figures need matplotlib, whose import takes longer than a short run.
 sink (``output.figure_process.FigureSink``) is made here, first of all, and when the command is
 ``tipcli run`` with figures it forks the figure process, which imports matplotlib while this
 process imports the rest and runs; the sink is handed to the command line, whose ``run`` sends
-its figures there. ``tipcli fit`` with fit.png forks fit.png's process here the same way
-(``fitting.fit_process``), kept in the sink for the fit. A sweep, or a fit with several workers or
-starts, on the process pool starts the pool's forkserver here too (``pool_early``), which imports
-what the workers need meanwhile. Any other command, or a run without figures, starts nothing
-here. Before the fork only standard-library modules and tipcli's light process helpers are imported; each process
+its figures there. A sweep, or a fit with several workers or starts, on the process pool starts the pool's
+forkserver here instead (``pool_early``), which imports what the workers need meanwhile. Any other command, or a
+run without figures, starts nothing here. Before the
+fork only standard-library modules and tipcli's light process helpers are imported; each process
 imports NumPy itself (imported before the fork, to be shared, it made the main job no faster:
 docs/performance.md).
 """
@@ -32,22 +31,12 @@ def draws_figures(args: list) -> bool:
     return bool(args) and args[0] == "run" and not any(a == "--no-plots" or a in HELP_FLAGS for a in args[1:])
 
 
-def draws_a_fit_figure(args: list) -> bool:
-    """Whether ``args`` is a fit that draws fit.png: ``fit`` without ``--no-plots`` or a help flag."""
-    return bool(args) and args[0] == "fit" and not any(a == "--no-plots" or a in HELP_FLAGS for a in args[1:])
-
-
 def figure_sink(args: list) -> FigureSink:
     """The figure sink of the command ``args``, its figure process forked now where the command
-    is a run that draws figures or a fit that draws fit.png (and a figure process helps and is
-    safe)."""
+    is a run that draws figures (and a figure process helps and is safe)."""
     sink = FigureSink.from_environment()
     if sink.enabled and draws_figures(args) and available():
         sink.fork_early()
-    elif sink.enabled and draws_a_fit_figure(args) and available():
-        from .fitting.fit_process import FIT_FIGURE_PROCESS, FitFigureProcess
-
-        sink.keep(FIT_FIGURE_PROCESS, FitFigureProcess())
     return sink
 
 

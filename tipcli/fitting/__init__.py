@@ -20,8 +20,8 @@ Its modules, by concern: ``parameters`` (the free keys), ``observations`` (readi
 values and the residuals), ``runs`` (runs here or on the sweep executors), ``optimiser`` (one
 start, the weighting stages, several starts), ``standard_errors`` (standard errors, correlations,
 the discretisation and Jacobian checks), ``profile`` (profile-likelihood intervals), ``result``
-(FitResult, fit.json), ``procedure`` (prepare, fit, run_fit), ``report`` (the files), ``figure``
-(fit.png) and ``fit_process`` (the process that draws it, forked early).
+(FitResult, fit.json), ``procedure`` (prepare, fit, run_fit), ``report`` (the files) and ``figure``
+(fit.png).
 
 The names below are the package's; each is imported from its module on first use, so that a
 worker process that only runs the model (``runs.run_in_worker``) imports no optimiser, report
@@ -37,8 +37,8 @@ import importlib
 # name -> the module of this package that defines it
 _WHERE = {
     **dict.fromkeys(['signed_distances'], 'distances'),
-    **dict.fromkeys(['FitFigure', 'draw_fit', 'fit_figure'], 'figure'),
-    **dict.fromkeys(['FitFigureProcess', 'draw_problems', 'fit_figure_process'], 'fit_process'),
+    **dict.fromkeys(['FitFigure', 'FitFigureProcess', 'draw_fit', 'fit_figure', 'fit_figure_process'],
+                    'figure'),
     **dict.fromkeys(['Observations', 'read_observations'], 'observations'),
     **dict.fromkeys(['fit_stages', 'solve', 'solve_start', 'start_points'], 'optimiser'),
     **dict.fromkeys(['FreeParameter', 'parse_free', 'scenario_value'], 'parameters'),

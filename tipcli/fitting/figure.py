@@ -2,17 +2,24 @@
 
 ``fit_figure`` takes what the figure shows from a FitResult as plain data (``FitFigure``,
 picklable), and ``draw_fit`` draws it, in this process or in a figure process
-(``fit_process``: ``draw_problems`` there, and ``FitFigureProcess``, forked before the fit, which
-imports matplotlib while the fit runs).
+(``FitFigureProcess``: forked before the fit, it imports matplotlib while the fit runs).
 """
 from __future__ import annotations
 
+import os
+import pickle
+import signal
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
+from ..output import figure_process
 from ..output.plots import TITLE, literal
+from ..common.processes import die_with_parent
+
+FIGURE = "fit.png"
 
 
 @dataclass
@@ -111,3 +118,57 @@ def draw_fit(data: FitFigure, path: Path) -> None:
     fig.suptitle(literal(data.estimates), fontsize=9)
     fig.savefig(path, **PNG)
     plt.close(fig)
+
+
+def draw_problems(data: FitFigure, out: Path) -> list[str]:
+    """Draw fit.png into the folder ``out``; the problems (none, or why it was not written)."""
+    try:
+        draw_fit(data, Path(out) / FIGURE)
+    except Exception as exc:  # a figure that fails loses nothing else
+        return [f"{FIGURE}: {type(exc).__name__}: {exc}"]
+    return []
+
+
+def _import_pyplot() -> None:  # pragma: no cover - runs in a figure process
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # noqa: F401 - what draw_fit draws with
+    except Exception:  # noqa: BLE001 - a missing or broken matplotlib is said when the figure is drawn
+        pass
+
+
+class FitFigureProcess(figure_process.FigureProcess):
+    """A figure process (``output.figure_process.FigureProcess``) that draws fit.png: forked
+    before the fit, it imports matplotlib while the fit runs; ``draw(data, folder)`` (a
+    FitFigure) draws the figure there and returns its problems; ``close`` dismisses it."""
+
+    def __init__(self):
+        super().__init__(names=(FIGURE,))
+
+    @staticmethod
+    def _child(inbox: int, outbox: int, names: Optional[tuple]) -> None:  # pragma: no cover - the child
+        problems = None
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            die_with_parent()
+            _import_pyplot()  # the import that overlaps the fit
+            request = figure_process._read_all(inbox)
+            if request:
+                data, out, _ = pickle.loads(request)
+                problems = draw_problems(data, Path(out))
+        except BaseException as exc:  # noqa: BLE001 - the parent is told, whatever happened
+            problems = [f"{FIGURE}: {type(exc).__name__}: {exc}"]
+        finally:
+            try:
+                if problems is not None:
+                    figure_process._write_all(outbox, pickle.dumps(problems))
+            finally:
+                os._exit(0)
+
+
+def fit_figure_process() -> Optional[FitFigureProcess]:
+    """A FitFigureProcess where one helps and is safe (``figure_process.available``), else None."""
+    return FitFigureProcess() if figure_process.available() else None

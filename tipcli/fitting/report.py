@@ -11,8 +11,7 @@ from ..output.writer import write_csv, write_folder, write_json
 from ..extensions.provenance import provenance as current_provenance
 from ..scenario.load import apply_overrides
 from ..sweep.design import toml_value
-from .figure import fit_figure
-from .fit_process import draw_problems
+from .figure import draw_problems, fit_figure
 from .result import FitResult
 
 

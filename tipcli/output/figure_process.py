@@ -303,11 +303,6 @@ class FigureSink:
         Python API and in-process callers, they are drawn in the process itself.
     early : FigureProcesses, optional
         A figure process forked before the command line was imported, for the run that asks for it.
-
-    Notes
-    -----
-    Another command's figure process forked that early (fit.png's) is kept by name
-    (``keep``) until its use case takes it (``take``).
     """
 
     ENV = "TIPCLI_FIGURE_PROCESS"
@@ -315,34 +310,6 @@ class FigureSink:
     def __init__(self, enabled: bool = False, early: Optional[FigureProcesses] = None):
         self.enabled = enabled
         self._early = early
-        self._kept: dict = {}
-
-    def keep(self, name: str, process) -> None:
-        """Keep a figure process forked early for the use case that asks for it.
-
-        Parameters
-        ----------
-        name : str
-            What the use case asks for (``fitting.fit_process.FIT_FIGURE_PROCESS``).
-        process : FigureProcess
-            The process; ``close`` dismisses it if nobody takes it.
-        """
-        self._kept[name] = process
-
-    def take(self, name: str):
-        """The process kept as ``name``, now the caller's to close.
-
-        Parameters
-        ----------
-        name : str
-            What it was kept as.
-
-        Returns
-        -------
-        FigureProcess or None
-            The process, or None where none was kept.
-        """
-        return self._kept.pop(name, None)
 
     @classmethod
     def from_environment(cls, environ=None) -> "FigureSink":
@@ -381,6 +348,5 @@ class FigureSink:
     def close(self) -> None:
         """Dismiss an early process nobody used (the command failed before it ran)."""
         early, self._early = self._early, None
-        kept, self._kept = list(self._kept.values()), {}
-        for process in ([early] if early is not None else []) + kept:
-            process.close()
+        if early is not None:
+            early.close()

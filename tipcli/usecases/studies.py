@@ -265,17 +265,6 @@ def _run_fit(problem, sc, req: _FitRequest, messages: Messages):
         raise Interrupted("interrupted; nothing was written") from None
 
 
-def _fit_figure_process(figures):
-    """fit.png's figure process: the one the entry point forked first of all, else one forked
-    now; None where figures are drawn in this process (no sink, or a disabled one)."""
-    if figures is None or not figures.enabled:
-        return None
-    from ..fitting.fit_process import FIT_FIGURE_PROCESS
-
-    early = figures.take(FIT_FIGURE_PROCESS)
-    return early if early is not None else fitting.fit_figure_process()
-
-
 @shared_docs
 # long for its numpydoc docstring (64 lines); its code is 30 lines
 def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_speeds: Optional[PathLike] = None,
@@ -367,7 +356,7 @@ def fit(scenario, data: PathLike, free, *, overrides: Overrides = None, tip_spee
         result.written = None
         return result
     with claimed(None if out == "default" else out, Path("runs") / f"{sc.name}-fit", "fit", overwrite) as folder:
-        process = _fit_figure_process(figures) if plots else None
+        process = fitting.fit_figure_process() if plots and figures is not None and figures.enabled else None
         try:
             result = _run_fit(problem, sc, req, messages)
             result.written = write_into(folder, lambda f: fitting.write_fit(result, f, plots=plots, figures=process),

@@ -908,7 +908,7 @@ class FrontShapeEquations(ElementShapeEquations):
         if ops is None:
             if len(self._cached) > 16:
                 self._cached.clear()
-            ops = self._cached[key] = self._base.moved([0.0, *xb, 1.0])
+            ops = self._cached[key] = self._operators_at(xb)
             self.placements += 1
         self.ops = ops
         self.x = ops.x
@@ -916,6 +916,22 @@ class FrontShapeEquations(ElementShapeEquations):
         self._rate_rows = ops.left[ODD]
         self._right_rows = ops.right[ODD]
         self._grid = ("colloc",) + tuple(ops.bounds)
+
+    def _operators_at(self, xb: list):
+        """The elements' operators with the fronts at ``xb``."""
+        return self._base.moved([0.0, *xb, 1.0])
+
+    def _node_velocities(self, velocity: np.ndarray) -> np.ndarray:
+        """Each node's velocity at its fixed place in its element, the fronts moving at
+        ``velocity`` (the ends at rest); kept as ``node_velocity``."""
+        ops = self.ops
+        ends = np.concatenate(([0.0], velocity, [0.0]))
+        node_v = np.zeros(ops.n)
+        for e, ix in enumerate(ops.nodes):
+            a, b = ops.bounds[e], ops.bounds[e + 1]
+            node_v[ix] = ends[e] + (ends[e + 1] - ends[e]) * (ops.x[ix] - a) / (b - a)
+        self.node_velocity = node_v
+        return node_v
 
     def layout(self, t: float) -> tuple:
         return self.ops, self.patch
@@ -1000,13 +1016,7 @@ class FrontShapeEquations(ElementShapeEquations):
                 g3 = self.excess_near(q[:, 0], phi[:, 0], sn, t, xb[k] + d * np.arange(3.0))
                 g_x = (-3.0 * g3[0] + 4.0 * g3[1] - g3[2]) / (2.0 * d)
                 velocity[k] = -(g_t + g3[0] / self.FRONT_RELAX) / g_x
-            # each node's velocity at its fixed place in its element
-            ends = np.concatenate(([0.0], velocity, [0.0]))
-            node_v = np.zeros(n)
-            for e, ix in enumerate(ops.nodes):
-                a, b = ops.bounds[e], ops.bounds[e + 1]
-                node_v[ix] = ends[e] + (ends[e + 1] - ends[e]) * (ops.x[ix] - a) / (b - a)
-            self.node_velocity = node_v
+            node_v = self._node_velocities(velocity)
             # the fronts' own equations: the side chosen, or the side the wall comes from
             for k, (i, right) in enumerate(zip(self._front_nodes, band_right)):
                 use_right = rows[k] if rows[k] is not None else bool(u[i] - sn * velocity[k] < 0.0)
@@ -1121,23 +1131,9 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         q[self._free] = np.asarray(q_free, dtype=float)[: len(self._free)]
         return self._complete(q, self._s_n0, t)
 
-    def place(self, xb) -> None:
-        xb = [float(v) for v in np.asarray(xb, dtype=float)]
-        if self.ops.bounds[1:-1] == xb:
-            return
-        key = tuple(xb)
-        ops = self._cached.get(key)
-        if ops is None:
-            if len(self._cached) > 16:
-                self._cached.clear()
-            ops = self._cached[key] = SplitChebyshev(self._base.moved([0.0, *xb, 1.0]), [True] * self._fronts)
-            self.placements += 1
-        self.ops = ops
-        self.x = ops.x
-        self._end_gradient = ops.left[EVEN][-1]
-        self._rate_rows = ops.left[ODD]
-        self._right_rows = ops.right[ODD]
-        self._grid = ("colloc",) + tuple(ops.bounds)
+    def _operators_at(self, xb: list):
+        """Two nodes at each front: the moved elements split there."""
+        return SplitChebyshev(self._base.moved([0.0, *xb, 1.0]), [True] * self._fronts)
 
     def _complete(self, q: np.ndarray, s_n: float, t: float) -> np.ndarray:
         """q with each flowing side's node set where g = 0 (Newton, its derivative by a difference)."""
@@ -1221,7 +1217,6 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         self._time = t
         phi, q, z_tip, s_n = self.unpack_slope(y[:, None], material, s_n_fixed, t)
         ops = self.ops
-        n = ops.n
         kin = self.kinematics(phi, s_n, t, z_tip=z_tip, slope=q, end=False, continuation=True)
         out = np.empty((len(y), 1))
         with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
@@ -1247,12 +1242,7 @@ class JumpFrontShapeEquations(FrontShapeEquations):
             for k, (b, right) in enumerate(zip(self._band_nodes, self._band_right)):
                 self.relative[k] = u[b] - float(s_n[0]) * velocity[k]
                 self.leaves[k] = bool(self.relative[k] < 0.0) if right else bool(self.relative[k] > 0.0)
-            ends = np.concatenate(([0.0], velocity, [0.0]))
-            node_v = np.zeros(n)
-            for e, ix in enumerate(ops.nodes):
-                a, b = ops.bounds[e], ops.bounds[e + 1]
-                node_v[ix] = ends[e] + (ends[e + 1] - ends[e]) * (ops.x[ix] - a) / (b - a)
-            self.node_velocity = node_v
+            node_v = self._node_velocities(velocity)
             qdot = self._rate_rows @ dphi + node_v[:, None] * (ops.left[EVEN] @ q)
             dw_end = -kin.kappa_s[-1] * kin.v_n[-1] + s_dot / s_n
             qdot[-1] = s_n * self._end_rate(kin, w[-1], dw_end)

@@ -563,6 +563,11 @@ def _finer(cfg: Config, estimate: float, target: float, earlier: Sequence = ()) 
                   _round(max(cfg.tolerance / 10.0, 1e-12)))
 
 
+def _earlier(attempts: list) -> list:
+    """(points, estimated error) of each try before the last of ``attempts``."""
+    return [(a["points"], a["estimated_error"]) for a in attempts[:-1]]
+
+
 def _spectral_points(points: int, estimate: float, target: float, earlier: Sequence) -> int:
     """The spectral scheme's next rung: 8 points more, or, where the last two tries show how the
     error falls, the points at which it would reach ``target`` (with a margin of 1.1), the larger
@@ -672,7 +677,7 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
             f"{main.wall_seconds:.2f} s")
         if est <= target or attempt == max_attempts:
             break
-        nxt = _finer(cfg, est, target, [(a["points"], a["estimated_error"]) for a in attempts[:-1]])
+        nxt = _finer(cfg, est, target, _earlier(attempts))
         if nxt == cfg:  # nothing finer to try
             break
         coarse, cfg = main, nxt
@@ -722,8 +727,7 @@ def _request_record(target: float, main: Run, est: Optional[float], how: str, at
            "estimated_error": est, "estimated_by": how, "met": bool(est is not None and est <= target),
            "attempts": attempts}
     if est is not None and est > target:
-        acc["suggestion"] = suggestion(_finer(ran, est, target, [(a["points"], a["estimated_error"])
-                                                                 for a in attempts[:-1]]))
+        acc["suggestion"] = suggestion(_finer(ran, est, target, _earlier(attempts)))
     if est is not None:
         analytic = main.error_vs_analytic()
         if analytic is not None:

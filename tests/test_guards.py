@@ -708,6 +708,32 @@ def test_dask_cluster_interrupted_while_it_starts_leaves_no_exit_error(tmp_path)
     assert "AssertionError" not in res.stderr and "Exception ignored" not in res.stderr, res.stderr
 
 
+def test_an_interrupt_that_breaks_a_lock_while_the_cluster_starts_is_an_interrupt(monkeypatch):
+    """Ctrl-C inside threading.Condition.wait, while distributed waits for its cluster, can leave
+    "RuntimeError: release unlocked lock" raised while the KeyboardInterrupt is handled (seen on a
+    busy machine): the sweep takes it as the interrupt; any other RuntimeError stays what it is."""
+    from tipcli.sweep.execute import SweepExecutor
+
+    def broken_lock():
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise RuntimeError("release unlocked lock")
+
+    ex = SweepExecutor("dask", 2)
+    monkeypatch.setattr(ex, "_start_dask_cluster", broken_lock)
+    with pytest.raises(KeyboardInterrupt):
+        ex._start_dask()
+    assert ex._cluster is None and ex._client is None
+
+    def other():
+        raise RuntimeError("something else")
+
+    monkeypatch.setattr(ex, "_start_dask_cluster", other)
+    with pytest.raises(RuntimeError, match="something else"):
+        ex._start_dask()
+
+
 def _sigint_default():
     import signal
 

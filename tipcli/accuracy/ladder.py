@@ -28,6 +28,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from ..core.cost import SPECTRAL_VERIFIED_POINTS
+from ..core.nonsmooth import YIELD_FRONT
 
 COLUMNS = ("scheme", "points", "tolerance", "error", "wall_seconds", "cpu_seconds", "steps", "rhs_evaluations",
            "t_end", "status", "tip_speed", "error_basis")
@@ -36,6 +37,10 @@ SPECTRAL_SAMPLES = 201
 # than its wall time (the wall time is recorded beside it).
 COST = "cpu_seconds"
 PAPER_NOMINAL_ORDER = 2.0
+# Where a yield front lies in the zone, kappa_s jumps there (docs/model.md section 14, "The yield
+# band"): a jump smeared over one spacing h costs an rms error of order h^(1/2) whatever the
+# scheme's order elsewhere, so an algebraic scheme's Richardson estimate takes at most this order.
+JUMP_ORDER = 0.5
 TIME_NOMINAL_ORDER = 1.0
 
 # The built-in schemes' declared ladders (``Scheme.ladder``), for callers that pass a ladder to
@@ -586,27 +591,36 @@ def _spectral_points(points: int, estimate: float, target: float, earlier: Seque
     return int(min(max(step, want), 2 * points, SPECTRAL_VERIFIED_POINTS))
 
 
-def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None) -> tuple[float, str]:
+def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None,
+                   places: Sequence = ()) -> tuple[float, str]:
     """The main run's error from coarser runs at the same final time.
 
     Paper scheme: Richardson extrapolation from the run at half the intervals, with the order
     observed against a run at a quarter of them (``coarser``), at most the nominal 2 (2 when
-    there is no third run). Spectral scheme: the difference from the coarser run itself."""
+    there is no third run), and at most JUMP_ORDER where ``places`` (the main run's places where
+    the solution is not smooth, ``core.nonsmooth``) hold a yield front. Spectral scheme: the
+    difference from the coarser run itself."""
     diff = main.error_against(coarse)
     if _algebraic(main.config.scheme):
         r = (main.config.points - 1) / (coarse.config.points - 1)
-        order, seen = PAPER_NOMINAL_ORDER, "nominal"
+        cap, capped_by = PAPER_NOMINAL_ORDER, "at most the nominal 2"
+        front = next((p for p in places if p.cause == YIELD_FRONT), None)
+        if front is not None:
+            cap, capped_by = JUMP_ORDER, (f"at most {JUMP_ORDER:g}: kappa_s jumps at the {front.cause} at s = "
+                                          f"{front.s:.4g}, t = {front.t:.4g}, and a jump converges at order 1/2 "
+                                          f"in the rms")
+        order, seen = cap, "nominal"
         if coarser is not None and diff > 0:
             d2 = coarse.error_against(coarser)
             r2 = (coarse.config.points - 1) / (coarser.config.points - 1)
             if d2 > 0:
                 observed = math.log(d2 / diff) / math.log(r2)
-                order, seen = min(max(observed, 0.5), PAPER_NOMINAL_ORDER), f"observed {observed:.2f}"
+                order, seen = min(max(observed, 0.5), cap), f"observed {observed:.2f}"
         est = diff / (r ** order - 1.0)
         how = (f"Richardson estimate from the runs at N = {coarse.config.points}"
                + (f" and {coarser.config.points}" if coarser is not None else "")
                + f" (same final time): difference {diff:.3g} / ({r:.3g}^p - 1) with p = {order:.2f} ({seen}, "
-                 f"at most the nominal 2)")
+                 f"{capped_by})")
     else:
         tail = main.built.stepper.error_estimate()
         est = diff if tail is None or not math.isfinite(tail) else max(diff, tail)
@@ -671,7 +685,7 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
             attempts.append(_attempt(attempt, main, None, how))
             break
         coarse, coarser = _check_runs(path, overrides, main, coarse)
-        est, how = estimate_error(main, coarse, coarser)
+        est, how = estimate_error(main, coarse, coarser, main.built.stepper.places())
         attempts.append(_attempt(attempt, main, est, how))
         log(f"  estimated error {est:.3g} ({'meets' if est <= target else 'misses'} {target:g}), "
             f"{main.wall_seconds:.2f} s")
@@ -825,7 +839,7 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
                           f"(a coarser run would have as many)")
         needs_run = False
     if needs_run and rerun is not None:
-        value, basis = _with_coarser_run(out, main, rerun, value, basis)
+        value, basis = _with_coarser_run(out, main, rerun, value, basis, places)
     elif needs_run and value is None:
         basis = "none: the scheme has no resolution estimate and no coarser run could be made"
     out["value"], out["basis"] = value, basis
@@ -835,13 +849,14 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     return out
 
 
-def _with_coarser_run(out: dict, main: Run, rerun: Rerun, value: Optional[float], basis: Optional[str]):
+def _with_coarser_run(out: dict, main: Run, rerun: Rerun, value: Optional[float], basis: Optional[str],
+                      places: Sequence = ()):
     """(value, basis) once a coarser run to the same time is compared: the larger of its estimate
     and the scheme's own; the tip speed difference goes to ``out``."""
     coarse, coarser, why = _rerun_coarser(rerun, main.config, main.result.state.time)
     if coarse is None:
         return (value, basis) if value is not None else (None, f"none: {why}")
-    est, how = estimate_error(main, coarse, coarser)
+    est, how = estimate_error(main, coarse, coarser, places)
     out["tip_speed_difference"] = _relative_difference(main.result.tip_speed, coarse.result.tip_speed)
     if value is None or est > value:
         return est, how

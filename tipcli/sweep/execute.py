@@ -195,9 +195,20 @@ class SweepExecutor:
         try:
             self._start_dask_cluster()
         except KeyboardInterrupt:  # while the cluster starts: no half-started cluster left to atexit
-            _drop_unstarted_clusters()
-            self._client = self._cluster = None
+            self._drop_start()
             raise
+        except RuntimeError as exc:
+            # A Ctrl-C that lands inside threading.Condition.wait while distributed waits for its
+            # cluster leaves the lock released twice: "release unlocked lock", raised while the
+            # KeyboardInterrupt is handled. It is the interrupt, and is treated as one.
+            if not isinstance(exc.__context__, KeyboardInterrupt):
+                raise
+            self._drop_start()
+            raise KeyboardInterrupt from None
+
+    def _drop_start(self) -> None:
+        _drop_unstarted_clusters()
+        self._client = self._cluster = None
 
     def _start_dask_cluster(self) -> None:
         try:

@@ -317,3 +317,27 @@ def test_an_accuracy_request_on_a_neck_goes_past_the_rungs_and_checks_each_try_c
         coarse = t["points"] - 4 if t["points"] - before["points"] > 8 else before["points"]
         assert f"coarser run (N = {coarse}," in t["estimated_by"], t["estimated_by"]
     assert tries[-1]["estimated_error"] < tries[2]["estimated_error"] < tries[1]["estimated_error"]
+
+
+def test_a_yield_front_caps_the_order_of_the_paper_schemes_estimate_at_one_half():
+    """Where kappa_s jumps at a yield front its rms error falls at order 1/2 (docs/model.md
+    section 14, "The yield band"): the Richardson estimate takes at most that order there, and
+    says why; without the front's place the observed order stands (at most the nominal 2)."""
+    import math
+
+    from tipcli.accuracy.ladder import JUMP_ORDER, Config, estimate_error, run_config
+
+    runs = [run_config(CASES / "yield-band.toml", [], Config("paper", n), t_end=0.02, rules=False)
+            for n in (41, 21, 11)]
+    main, coarse, coarser = runs
+    places = main.built.stepper.places()
+    assert any(p.cause == "yield front" for p in places)
+    capped, how = estimate_error(main, coarse, coarser, places)
+    free, how_free = estimate_error(main, coarse, coarser)
+    diff = main.error_against(coarse)
+    observed = math.log(coarse.error_against(coarser) / diff) / math.log(2.0)
+    assert observed > JUMP_ORDER  # the coarse runs alone would claim a faster fall
+    assert capped == pytest.approx(diff / (2.0 ** JUMP_ORDER - 1.0), rel=1e-12)
+    assert free == pytest.approx(diff / (2.0 ** min(observed, 2.0) - 1.0), rel=1e-12)
+    assert capped > free
+    assert "at most 0.5: kappa_s jumps at the yield front at s = " in how and "at most the nominal 2" in how_free

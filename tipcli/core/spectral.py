@@ -26,8 +26,8 @@ from typing import Optional
 import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
-from .elements import (FRONT, JUMP, KINKED, UPWIND, PiecewiseChebyshev, SplitChebyshev, element_sizes, kink_offsets,
-                       patching)
+from .elements import (EDGE_MARGIN, FRONT, JUMP, KINKED, PATCHED, UPWIND, PiecewiseChebyshev, SplitChebyshev,
+                       element_sizes, kink_offsets, patching)
 from .cost import spectral_cost
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
 from .equilibrium import membrane_stresses
@@ -638,12 +638,13 @@ class ElementShapeEquations(ShapeEquations):
     (``ShapeEquations._end_rate``: MODEL.md section 10).
     """
 
-    def __init__(self, model, points: int, breaks: list, growth_length: Optional[float] = None, motion=None):
+    def __init__(self, model, points: int, breaks: list, growth_length: Optional[float] = None, motion=None,
+                 sizes: Optional[list] = None):
         super().__init__(model, points, closed=False, end_condition=EXTRAPOLATED, growth_length=growth_length)
         self.breaks = list(breaks)
         self.motion = motion  # ``elements.MovingBreaks``, or None where the boundaries stay put
         bounds = [0.0] + [b.x for b in self.breaks] + [1.0]
-        self._sizes = element_sizes(self.n, bounds)
+        self._sizes = element_sizes(self.n, bounds) if sizes is None else [int(m) for m in sizes]
         self._placed = None  # (the boundaries, their velocities) where the nodes were last put
         self._prior = None   # the operators of the place before (a step's evaluation goes back to its start)
         self.placements = 0  # layouts assembled for moving boundaries (the cost model counts them)
@@ -845,6 +846,156 @@ class ElementShapeEquations(ShapeEquations):
             out = np.empty((len(y), phi.shape[1]))
             out[:m] = qdot[self.free]
         return self._finish(out, kin, s_dot, material, y)
+
+
+class MaterialShapeEquations(ElementShapeEquations):
+    """``ElementShapeEquations`` on boundaries that stay put, the last an upwind support edge x_e
+    of the extensibility, with one more unknown: the place x_m of the wall that sat at the edge
+    at t = 0, y = (q at the free nodes, x_m, z_tip). Beyond the edge the wall does not grow and
+    moves outward at the uniform u = V_s - W, so dx_m/dt = u / s_N, read at the edge node. The
+    edge's start of flow at t = 0 leaves a kink in kappa_s's slope there, which the wall carries
+    along x_m (docs/model.md section 14).
+
+    Without ``PATH`` among ``breaks`` x_m is integrated alone, on the edge's elements. With it
+    (its x the state's x_m) an upwind boundary sits on x_m, placed from each state's own x_m: the
+    elements between the edge and x_m and beyond it move affinely with it (the ALE frame of moving
+    boundaries, dq/dt = d/dx (d phi/dt) + (dx/dt) dq/dx), and its node takes the pole side's
+    equation (the wall keeps its curvature on both sides, and moves with the boundary, so either
+    side's rate is right: one is chosen, always the same). ``sizes``: the nodes of each element
+    (by default ``element_sizes``)."""
+
+    PATH = "material path"
+
+    def __init__(self, model, points: int, breaks: list, growth_length: float, x_m: float,
+                 sizes: Optional[list] = None):
+        fixed = [b for b in breaks if b.what != self.PATH]
+        if not fixed or fixed[-1].kind != UPWIND or any(b.kind not in (PATCHED, UPWIND) for b in breaks):
+            raise ValueError("a material path starts at an upwind support edge, beyond patched or upwind ones")
+        super().__init__(model, points, breaks, growth_length=growth_length, sizes=sizes)
+        self.edge = fixed[-1]
+        self.edge_node = int(self.ops.boundary_nodes[len(fixed) - 1])
+        self.born = len(fixed) < len(self.breaks)
+        self._fixed_x = [b.x for b in fixed]
+        self._fixed_upwind = [i for i, b in zip(self.ops.boundary_nodes, self.breaks)
+                              if b.kind == UPWIND and b.what != self.PATH]
+        self.x_m = float(x_m)
+        self._base = self.ops
+        self._placed_at = {}  # x_m -> the layout's attributes there (a Newton iteration asks for the same again)
+        if self.born:
+            self.path_node = int(self.ops.boundary_nodes[-1])
+            self.place(self.x_m)
+
+    _LAYOUT = ("ops", "x", "_end_gradient", "free", "patch", "_rate_rows", "_right_rows", "node_velocity",
+               "moving", "_grid")
+
+    def place(self, x_m: float) -> None:
+        """Put the nodes where the path's boundary is at ``x_m`` (``node_velocity`` is then each
+        node's velocity per unit dx_m/dt)."""
+        x_m = float(x_m)
+        if not self.born or (self.ops.bounds[-2] == x_m and self._grid != "colloc"):
+            return
+        hit = self._placed_at.get(x_m)
+        if hit is None:
+            if len(self._placed_at) > 16:
+                self._placed_at.clear()
+            unit = np.zeros(len(self.breaks))
+            unit[-1] = 1.0
+            self._use(self._base.moved([0.0, *self._fixed_x, x_m, 1.0]), unit)
+            self._grid = ("colloc",) + tuple(self.ops.bounds)  # the properties' cache: these nodes
+            self.placements += 1
+            hit = self._placed_at[x_m] = {k: getattr(self, k) for k in self._LAYOUT}
+        self.__dict__.update(hit)
+
+    @property
+    def shape_unknowns(self) -> int:
+        return len(self.free) + 1
+
+    def shape_vector(self, phi: np.ndarray, slope: Optional[np.ndarray] = None) -> np.ndarray:
+        q = self.ops.d_odd @ np.asarray(phi, dtype=float) if slope is None else np.asarray(slope, dtype=float)
+        return np.concatenate((q[self.free], [self.x_m]))
+
+    def full_slopes(self, q_free: np.ndarray, t: float) -> np.ndarray:
+        return self.patch @ np.asarray(q_free, dtype=float)[: len(self.free)]
+
+    def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float, t: float):
+        """As ``ElementShapeEquations.unpack_slope``; the nodes (and ``x_m``) are the last state's."""
+        if material:
+            raise ValueError("a material path's boundary needs a zone that follows the tip")
+        y2 = y if y.ndim == 2 else y[:, None]
+        nf = len(self.free)
+        self.x_m = float(y2[nf, -1])
+        self.place(self.x_m)
+        q = self.patch @ y2[:nf]
+        return self.ops.int_even @ q, q, y2[nf + 1], np.full(y2.shape[1], float(s_n_fixed))
+
+    def end_points(self, y: np.ndarray, s_n: float) -> tuple[np.ndarray, np.ndarray]:
+        """(r, z) at s_N of the states y (columns), each on the nodes of its own x_m."""
+        nf, here = len(self.free), self.ops.bounds[-2]
+        r, z = np.empty(y.shape[1]), np.empty(y.shape[1])
+        for j in range(y.shape[1]):
+            self.place(y[nf, j])
+            phi = self.ops.int_even @ (self.patch @ y[:nf, j])
+            r[j] = (self.ops.int_even[-1] @ np.cos(phi)) * s_n
+            z[j] = y[nf + 1, j] - (self.ops.int_odd[-1] @ np.sin(phi)) * s_n
+        self.place(here)
+        return r, z
+
+    def rhs(self, t: float, y: np.ndarray, material: bool, s_n_fixed: float) -> np.ndarray:
+        """dy/dt; the states with the same x_m in one call, on the nodes of that x_m."""
+        if material:
+            raise ValueError("a material path's boundary needs a zone that follows the tip")
+        y2 = y if y.ndim == 2 else y[:, None]
+        if not self.born:
+            out = self._rates(t, y2, s_n_fixed)
+        else:
+            here = self.ops.bounds[-2]
+            xm = y2[len(self.free)]
+            out = np.empty((len(y2), y2.shape[1]))
+            for v in np.unique(xm):
+                cols = xm == v
+                self.place(v)
+                out[:, cols] = self._rates(t, y2[:, cols], s_n_fixed)
+            self.place(here)
+        return out if y.ndim == 2 else out[:, 0]
+
+    def _rates(self, t: float, y2: np.ndarray, s_n_fixed: float) -> np.ndarray:
+        nf, k = len(self.free), y2.shape[1]
+        ops = self.ops
+        q = self.patch @ y2[:nf]
+        phi = ops.int_even @ q
+        s_n = self._fixed_length(k, s_n_fixed)
+        flows = not self.end_inert
+        kin = self.kinematics(phi, s_n, t, z_tip=y2[nf + 1], slope=q, end=False, continuation=flows)
+        out = np.empty((nf + 2, k))
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            dvn, w, s_dot = self._wall_rates(kin, s_n, False)
+            u = kin.v_s - w
+            speed = u[self.edge_node] / s_n  # dx_m/dt: beyond the edge u is uniform
+            inward = {i: u[i] < 0.0 for i in self._fixed_upwind}
+            for i in self._fixed_upwind:  # dV_n/ds from the side the wall comes from
+                dvn[i] = np.where(inward[i], ops.right[EVEN][i] @ kin.v_n, ops.left[EVEN][i] @ kin.v_n) / s_n
+            if self.born:  # the path's node: its pole side
+                dvn[self.path_node] = (ops.left[EVEN][self.path_node] @ kin.v_n) / s_n
+            dphi = kin.kappa_s * w - dvn
+            dphi[0] = 0.0
+            qdot = self._rate_rows @ dphi
+            for i in self._fixed_upwind:
+                qdot[i] = np.where(inward[i], self._right_rows[i] @ dphi, qdot[i])
+            if self.born:
+                slope = ops.left[EVEN] @ q
+                for i in self._fixed_upwind:
+                    slope[i] = np.where(inward[i], ops.right[EVEN][i] @ q, slope[i])
+                qdot += self.node_velocity[:, None] * speed[None, :] * slope
+            if flows:
+                dw_end = -kin.kappa_s[-1] * kin.v_n[-1] + s_dot / s_n
+                qdot[-1] = s_n * self._end_rate(kin, w[-1], dw_end)
+            out[:nf] = qdot[self.free]
+            out[nf] = speed
+            out[nf + 1] = kin.v_n[0]
+        ok = valid_columns(kin, False)
+        if not np.logical_and.reduce(ok):
+            out[:, ~ok] = np.nan
+        return out
 
 
 class FrontShapeEquations(ElementShapeEquations):
@@ -1256,6 +1407,22 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         return out[:, 0]
 
 
+def _cubic_through(xs: np.ndarray, ys: np.ndarray, xq: np.ndarray) -> np.ndarray:
+    """The values at xq of the cubic through the four samples (xs ascending) nearest each of
+    them (fewer where there are fewer)."""
+    xs, ys, xq = (np.asarray(v, dtype=float) for v in (xs, ys, xq))
+    m = min(4, len(xs))
+    first = np.clip(np.searchsorted(xs, xq) - m // 2, 0, len(xs) - m)
+    out = np.zeros_like(xq)
+    for a in range(m):
+        weight = np.ones_like(xq)
+        for b in range(m):
+            if b != a:
+                weight *= (xq - xs[first + b]) / (xs[first + a] - xs[first + b])
+        out += weight * ys[first + a]
+    return out
+
+
 def valid_columns(kin: Kinematics, closed: bool = False) -> np.ndarray:
     """Columns that are a valid outline: finite, and none of ``scheme.outline_faults`` (the
     ufuncs' reductions themselves: a right-hand side makes five)."""
@@ -1364,7 +1531,7 @@ class SpectralStepper(Scheme):
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
                  initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED,
                  breaks: Optional[list] = None, horizon: Optional[float] = None, moving_edges: bool = True,
-                 front_side: str = "band", front_switch=None, **unused):
+                 front_side: str = "band", front_switch=None, material_path: bool = True, **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
         if method not in METHODS:
@@ -1377,6 +1544,10 @@ class SpectralStepper(Scheme):
         self.collocation = int(points) if points is not None else state.points
         self.breaks = self._element_breaks(model, state, boundary, end_condition) if breaks is None else list(breaks)
         motion = None
+        # the material path of the wall that sat at an upwind support edge at t = 0: "before" its
+        # boundary is born, "on" it, "after" it ended near s_N; None where it is not followed
+        self._path = None
+        self._path_due = False
         self._switching = None  # ``elements.SwitchingBreaks``: boundaries that stay put, their kinds changing
         if breaks is None and not self.breaks:
             motion, self._switching = self._changing_breaks(model, state, boundary, end_condition, horizon,
@@ -1395,6 +1566,11 @@ class SpectralStepper(Scheme):
             elif any(b.kind == FRONT for b in self.breaks):  # boundaries on the state's own yield fronts
                 self.eq = FrontShapeEquations(model, self.collocation, self.breaks, float(state.growth_length),
                                               side=front_side)
+            elif (material_path and breaks is None and motion is None and self._switching is None
+                  and self._path_applies(state)):  # and one boundary on the edge's outgoing kink, from t_s on
+                self.eq = MaterialShapeEquations(model, self.collocation, self.breaks, float(state.growth_length),
+                                                 x_m=self.breaks[-1].x, sizes=self._path_sizes())
+                self._path = "before"
             else:
                 self.eq = ElementShapeEquations(model, self.collocation, self.breaks,
                                                 growth_length=state.growth_length, motion=motion)
@@ -1412,6 +1588,10 @@ class SpectralStepper(Scheme):
         self._q = self.eq.ops.d_odd @ self._phi if self.eq.slope_form else None
         if self.breaks:  # the patched element boundaries' slopes follow from the others
             self._q = self.eq.full_slopes(self.eq.shape_vector(self._phi, self._q), state.time)
+        if self._path is not None:  # the edge's slope as the wall leaves it, and the start's slopes
+            self._path_history = {0.0: (0.0, float(self._q[self.eq.edge_node]))}
+            self._path_start = (self.eq.ops, self._q.copy())
+            self.path_changes = []  # (t, x_m, "born" or "ended")
         self._z_tip = float(state.z[0])
         self._s_n = float(state.growth_length)
         self._solver = None
@@ -1478,6 +1658,8 @@ class SpectralStepper(Scheme):
 
         if isinstance(self.eq, FrontShapeEquations):
             return [Break(x=float(x), kind=b.kind, what=b.what) for x, b in zip(self.eq.fronts(), self.breaks)]
+        if isinstance(self.eq, MaterialShapeEquations):
+            return [Break(x=float(x), kind=b.kind, what=b.what) for x, b in zip(self.eq.ops.bounds[1:-1], self.breaks)]
         if not self.moving:
             return list(self.breaks)
 
@@ -1560,6 +1742,97 @@ class SpectralStepper(Scheme):
         self.eq = ElementShapeEquations(self.model, self.collocation, breaks, growth_length=self._s_n)
         self._q = self.eq.full_slopes(self._q[self.eq.free], t0)
         self._phi = self.eq.ops.int_even @ self._q
+
+    # -- the material path of the support edge's outgoing kink (``MaterialShapeEquations``) ---
+    PATH_SAMPLES = 4  # the edge's slope recorded at this many times of each solver step before the birth
+
+    def _path_applies(self, state) -> bool:
+        """Whether a boundary follows the wall that left the outermost support edge at t = 0: that
+        edge upwind (the wall flows on its pole side only), the others patched or upwind (the
+        profiles stay put: ``element_breaks``), the run from t = 0, and room beyond the edge for
+        an element between it and the path and one beyond the path."""
+        kinds = [b.kind for b in self.breaks]
+        return bool(kinds and kinds[-1] == UPWIND and all(k in (PATCHED, UPWIND) for k in kinds)
+                    and state.time == 0.0 and not self.closed and self.breaks[-1].x < 1.0 - 3.0 * EDGE_MARGIN)
+
+    def _path_sizes(self) -> list:
+        """The nodes of each element where the path is followed: ``element_sizes``' share with twice
+        the pole's element's degree and half the last one's (the same nodes in all). What flows
+        beyond the edge is the edge node's slope, set by the pole's element, and beyond it the wall
+        keeps its shape (measured: docs/model.md section 14)."""
+        sizes = element_sizes(self.collocation, [0.0] + [b.x for b in self.breaks] + [1.0])
+        return [2 * sizes[0] - 1] + sizes[1:-1] + [(sizes[-1] + 1) // 2]
+
+    @property
+    def material_path(self) -> Optional[float]:
+        """x_m = s / s_N of the wall that sat at the outermost support edge at t = 0 (integrated
+        with the state), or None where the scheme does not follow it."""
+        return None if self._path is None else float(self.eq.x_m)
+
+    def _record_path(self, t0: float, t1: float) -> None:
+        """The edge node's slope and the path's distance from the edge at times of the solver's
+        step (t0, t1], for the path's boundary's start from the characteristics."""
+        eq = self.eq
+        times = np.linspace(t0, t1, self.PATH_SAMPLES + 1)[1:]
+        y = np.asarray(self._dense(times), dtype=float).reshape(len(self._solver.y), -1)
+        nf = len(eq.free)
+        q_edge = (eq.patch @ y[:nf])[eq.edge_node]
+        for t, xi, qe in zip(times.tolist(), (y[nf] - eq.edge.x).tolist(), q_edge.tolist()):
+            self._path_history[t] = (xi, qe)
+
+    def _path_watch(self) -> None:
+        """After a step: the path's boundary is due where x_m is ``EDGE_MARGIN`` beyond the edge
+        (born) or from s_N (ended); the change is made as the next step starts."""
+        x_m = float(self.eq.x_m)
+        if (self._path == "before" and x_m - self.eq.edge.x >= EDGE_MARGIN and x_m < 1.0 - EDGE_MARGIN) or (
+                self._path == "on" and x_m >= 1.0 - EDGE_MARGIN):
+            self._path_due = True
+
+    def _path_change(self) -> None:
+        """Give the path its boundary (its start from the characteristics of the wall beyond the
+        edge, which does not grow: between the edge and x_m the edge's own slope when that wall
+        left it, beyond x_m the slopes of t = 0 moved out with it; the pole side as it is), or
+        take it away near s_N (the slopes interpolated); the integrator restarts."""
+        from .elements import Break
+
+        self._path_due = False
+        old, t = self.eq, self.state.time
+        x_e, x_m = old.edge.x, float(old.x_m)
+        fixed = [b for b in self.breaks if b.what != MaterialShapeEquations.PATH]
+        if self._path == "before":
+            sizes = list(old._sizes) + [old._sizes[-1]]  # the pole's element keeps its degree; one more like the last
+            breaks = fixed + [Break(x=x_m, kind=UPWIND, what=MaterialShapeEquations.PATH)]
+            eq = MaterialShapeEquations(self.model, sum(sizes) - len(breaks), breaks, self._s_n, x_m=x_m, sizes=sizes)
+            q = self._path_characteristics(old, eq, x_e, x_m)
+            self._path, what = "on", "born"
+        else:
+            sizes = list(old._sizes[:-1])
+            breaks = fixed
+            eq = MaterialShapeEquations(self.model, sum(sizes) - len(breaks), breaks, self._s_n, x_m=x_m, sizes=sizes)
+            q = old.ops.interpolate(self._q, eq.x, EVEN)
+            self._path, what = "after", "ended"
+        self.path_changes.append((float(t), x_m, what))
+        self.eq, self.breaks = eq, breaks
+        self.collocation = eq.n
+        self._q = eq.full_slopes(q[eq.free], t)
+        self._phi = eq.ops.int_even @ self._q
+        self._solved = None
+        self._restart = True
+
+    def _path_characteristics(self, old, eq, x_e: float, x_m: float) -> np.ndarray:
+        """The slopes on ``eq``'s nodes at the path's birth (``_path_change``)."""
+        moved = x_m - x_e
+        x = eq.x
+        q = old.ops.interpolate(self._q, np.minimum(x, x_e), EVEN)  # the pole side as it is
+        xi, qe = (np.array(v) for v in zip(*sorted(v for v in self._path_history.values() if v[0] <= moved)))
+        keep = np.concatenate(([True], np.diff(xi) > 1e-14))
+        between = (x > x_e) & (x < x_m)
+        # the edge's slope against how far its t = 0 wall had gone, where that wall is now
+        q[between] = _cubic_through(xi[keep], qe[keep], moved - (x[between] - x_e))
+        ops0, q0 = self._path_start
+        beyond = x >= x_m
+        q[beyond] = ops0.interpolate(q0, x[beyond] - moved, EVEN)
+        return q
 
     # -- state <-> vector --------------------------------------------------------------------
     @property
@@ -1674,6 +1947,9 @@ class SpectralStepper(Scheme):
                                  vectorized=True, max_step=self.max_step)
         self._solver_mode = self.boundary
         self._dense = None
+        self._dense_start = t0
+        if self._path == "before":  # what a solver ahead of the state recorded is done again
+            self._path_history = {t: v for t, v in self._path_history.items() if t <= t0}
 
     def _count(self, solver) -> None:
         self.rhs_evaluations += solver.nfev
@@ -1703,8 +1979,10 @@ class SpectralStepper(Scheme):
         if not t_max > st.time:
             raise ValueError("t_max must lie after the current time")
         eps = 1e-12 * max(1.0, abs(st.time))
+        if self._path_due:
+            self._path_change()
         start = (self._phi.copy(), None if self._q is None else self._q.copy(), self._z_tip, self._s_n, st.time,
-                 st.steps)
+                 st.steps, (self.eq, self.eq.ops.bounds[-2]) if self._path is not None else None)
         if self._solver is None or self._solver_mode != self.boundary or self._restart:
             self._restart = False
             self._start_solver()
@@ -1729,6 +2007,8 @@ class SpectralStepper(Scheme):
         st.steps += 1
         if self._front_switch is not None and limit == "error control":
             self._auto_switch_fronts(y_new)
+        if self._path is not None:
+            self._path_watch()
         self._sync_state()
         return StepReport(dt=dt, limited_by=limit, limiting_s=0.0,
                           evaluation=_LazyEvaluation(lambda: self._start_evaluation(start)))
@@ -1744,7 +2024,11 @@ class SpectralStepper(Scheme):
         if self._solver.status == "failed":
             raise NumericalInstability(f"the implicit solver failed ({msg})", st.time, None, st.steps)
         self.solver_steps += 1
+        t_before = self._dense_start
         self._dense = self._solver.dense_output()
+        self._dense_start = self._solver.t
+        if self._path == "before":
+            self._record_path(t_before, self._solver.t)
         self._place(self._solver.t)
         y = self._solver.y
         parts = self.eq.unpack_slope(y, self._solver_mode == MATERIAL, self._s_n, self._solver.t)
@@ -1861,9 +2145,18 @@ class SpectralStepper(Scheme):
         return NumericalInstability(what, exc.time, exc.where, exc.step)
 
     def _start_evaluation(self, start) -> Evaluation:
-        phi, q, z_tip, s_n, time, steps = start
+        phi, q, z_tip, s_n, time, steps, path = start
         if self._cached is not None and self._cached[0] == (steps, time):
             return self._cached[1]
+        if path is not None:  # on the nodes of that state's material path
+            eq_now, here = self.eq, self.eq.ops.bounds[-2]
+            self.eq = path[0]
+            path[0].place(path[1])
+            try:
+                return self._evaluation(phi, z_tip, s_n, time, q)
+            finally:
+                self.eq = eq_now
+                eq_now.place(here)
         return self._evaluation(phi, z_tip, s_n, time, q)
 
     def _check(self, parts: tuple, t) -> None:
@@ -1894,6 +2187,8 @@ class SpectralStepper(Scheme):
                                            "off it", float(t), float(s_n), self.state.steps)
 
     def _end_points(self, y: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if isinstance(self.eq, MaterialShapeEquations) and self.eq.born:  # each state on its own nodes
+            return self.eq.end_points(y, self._s_n)
         if self.moving:  # the nodes where each time's boundaries are
             r, z = np.empty(len(times)), np.empty(len(times))
             m = self.eq.shape_unknowns

@@ -905,6 +905,20 @@ def covered(place, breaks: list) -> bool:
     return place.cause in (SUPPORT_EDGE, NECK) and any(abs(place.x - b.x) < reach for b in breaks)
 
 
+PATH_WHAT = "material path"  # ``Break.what`` of the boundary on the wall that left an upwind support edge at t = 0
+
+
+def follows_material_path(breaks: list, t0: float) -> bool:
+    """Whether the spectral scheme puts a boundary on the material path of the wall that sat at
+    the outermost of these (fixed) boundaries at t = 0: that one upwind (the wall flows on its pole
+    side only, so beyond it the wall keeps its shape and carries the kink in kappa_s's slope that
+    the edge's start of flow leaves), the others patched or upwind, the run from t = 0, and room
+    beyond the edge for an element between it and the path and one beyond the path."""
+    kinds = [b.kind for b in breaks]
+    return bool(kinds and kinds[-1] == UPWIND and all(k in (PATCHED, UPWIND) for k in kinds) and t0 == 0.0
+                and breaks[-1].x < 1.0 - 3.0 * EDGE_MARGIN)
+
+
 def auto_reason(model, state, follows_tip: bool, places: list, horizon: Optional[float] = None) -> str:
     """Why ``numerics.scheme = "auto"`` keeps the spectral scheme where the solution is not smooth
     at ``places`` (``nonsmooth.Place``s inside the zone): the scheme puts element boundaries at
@@ -919,9 +933,15 @@ def auto_reason(model, state, follows_tip: bool, places: list, horizon: Optional
         return ""
     # measured: the paper scheme at about second order at support edges, first order at kinks (section 14)
     paper = "first order at a kink" if any(b.kind == KINKED for b in breaks) else "second order"
+    path = ""
+    if follows_material_path(breaks, float(state.time)):
+        path = (f", and one on the material path of the wall that sat at the support edge at x = {breaks[-1].x:.3f} "
+                "at t = 0, which carries outward the kink in kappa_s's slope that the edge's start of flow leaves "
+                f"(from when that wall is {EDGE_MARGIN:g} of the zone beyond the edge to {EDGE_MARGIN:g} before its "
+                "end)")
     return ("auto: the spectral scheme, on spectral elements whose boundaries sit where the solution is not smooth "
             "inside the growth zone, at " + "; ".join(p.describe() for p in places)
-            + " (boundaries at " + describe_breaks(breaks, float(state.growth_length))
+            + " (boundaries at " + describe_breaks(breaks, float(state.growth_length)) + path
             + f"): it converges there as on a smooth shape, the paper scheme at about {paper} "
               "(docs/stability.md)")
 
@@ -939,8 +959,9 @@ def _changing_reason(model, s_n: float, places: list, horizon: float) -> str:
                 + " (boundaries that stay put while the profiles' amplitudes change, each patched or upwind as the "
                   "extensibility there is at each change: " + describe_breaks(switching.breaks_at(0.0) or [], s_n)
                 + " at t = 0): it converges there at about second order, where the wall carries a kink outward from "
-                  "an edge beyond which the flow has stopped, several times closer than the paper scheme at the same "
-                  "cost (docs/model.md section 14)")
+                  "an edge beyond which the flow has stopped (no boundary follows that kink's material path while "
+                  "the profiles change), several times closer than the paper scheme at the same cost (docs/model.md "
+                  "section 14)")
     motion, _ = moving_breaks(model, s_n, horizon)
     if motion is None:
         return ""
@@ -965,6 +986,8 @@ def describe_breaks(breaks: list, s_n: float) -> str:
     def where(b: Break) -> str:
         if b.what == POLE_SIDE:
             return "where the pole's element ends"
+        if b.what == PATH_WHAT:
+            return "on the material path of the wall that sat at the support edge at t = 0"
         return f"kink in the slope of the {b.what}" if b.kind == KINKED else f"support edge of the {b.what}"
 
     return ", ".join(f"s = {b.x * s_n:.4g} (x = {b.x:.3f}, {b.kind}, {where(b)})" for b in breaks)

@@ -26,8 +26,8 @@ from typing import Optional
 import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
-from .elements import (EDGE_MARGIN, FRONT, JUMP, KINKED, PATCHED, UPWIND, PiecewiseChebyshev, SplitChebyshev,
-                       element_sizes, kink_offsets, patching)
+from .elements import (EDGE_MARGIN, FRONT, JUMP, KINKED, PATCHED, PATH_WHAT, UPWIND, PiecewiseChebyshev,
+                       SplitChebyshev, element_sizes, follows_material_path, kink_offsets, patching)
 from .cost import spectral_cost
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
 from .equilibrium import membrane_stresses
@@ -864,7 +864,7 @@ class MaterialShapeEquations(ElementShapeEquations):
     side's rate is right: one is chosen, always the same). ``sizes``: the nodes of each element
     (by default ``element_sizes``)."""
 
-    PATH = "material path"
+    PATH = PATH_WHAT
 
     def __init__(self, model, points: int, breaks: list, growth_length: float, x_m: float,
                  sizes: Optional[list] = None):
@@ -1747,13 +1747,9 @@ class SpectralStepper(Scheme):
     PATH_SAMPLES = 4  # the edge's slope recorded at this many times of each solver step before the birth
 
     def _path_applies(self, state) -> bool:
-        """Whether a boundary follows the wall that left the outermost support edge at t = 0: that
-        edge upwind (the wall flows on its pole side only), the others patched or upwind (the
-        profiles stay put: ``element_breaks``), the run from t = 0, and room beyond the edge for
-        an element between it and the path and one beyond the path."""
-        kinds = [b.kind for b in self.breaks]
-        return bool(kinds and kinds[-1] == UPWIND and all(k in (PATCHED, UPWIND) for k in kinds)
-                    and state.time == 0.0 and not self.closed and self.breaks[-1].x < 1.0 - 3.0 * EDGE_MARGIN)
+        """Whether a boundary follows the wall that left the outermost support edge at t = 0
+        (``elements.follows_material_path``; the profiles stay put: ``element_breaks``)."""
+        return not self.closed and follows_material_path(self.breaks, float(state.time))
 
     def _path_sizes(self) -> list:
         """The nodes of each element where the path is followed: ``element_sizes``' share with twice
@@ -2328,6 +2324,11 @@ class SpectralStepper(Scheme):
                 where += " at this time, moving with the profile's support edge (the nodes on a moving frame)"
             elif self._switching is not None:
                 where += " at this time, each boundary's kind read again where a schedule's amplitude changes"
+            elif self._path == "before":
+                where += (f", and one on the material path of the wall that sat at the support edge at t = 0 "
+                          f"once it is {EDGE_MARGIN:g} beyond it (now at x = {self.eq.x_m:.3f})")
+            elif self._path == "on":
+                where += " at this time (the last moving with the wall, the nodes beyond the edge on a moving frame)"
         return {"geometry": f"geometry: phi(s) at {n} {where}, written out at {self.state.points} uniform points",
                 "stepper": f"stepper: spectral (method of lines on the arc-length frame, {INTEGRATORS[self.method]}, "
                            f"tolerance {self.tolerance:g})"

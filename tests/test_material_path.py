@@ -98,9 +98,10 @@ def _run(tmp_path, name: str, *sets: str):
     return res, json.loads((out / "summary.json").read_text())
 
 
-@pytest.mark.parametrize("width", [0.6, 0.5])
+@pytest.mark.parametrize("width", [0.6, 0.5, 0.4])
 def test_a_sharp_necks_default_run_meets_the_default_accuracy_and_says_so(tmp_path, width):
-    """W = 0.6 and 0.5 with default settings: kappa_s within 1e-3 rms (of its largest) of a run at
+    """W = 0.6, 0.5 and 0.4 with default settings (on the edge's elements alone they missed it,
+    1.4e-3, 3.5e-3 and 1.9e-2): kappa_s within 1e-3 rms (of its largest) of a run at
     twice the points and a tighter tolerance; the run's own estimate covers that and says met;
     ``auto`` keeps the spectral scheme and names the material path."""
     import tipcli

@@ -235,28 +235,6 @@ def test_a_run_that_misses_its_accuracy_says_so_in_its_final_status_line(tmp_pat
     assert status == [f"completed: reached t_end = 0.3 (nondimensional); accuracy 0.001 not met (estimated error {est['value']:.2g})"]
 
 
-def test_a_sharp_necks_default_run_covers_its_error_and_says_it_misses(tmp_path):
-    """A neck sharper than neck.toml's (width 0.5) on spectral elements converges slowly (a kink
-    the wall carries outward: docs/model.md section 14); the default run's own estimate covers its
-    error against a run at twice the points (itself within about 1e-3), and its final status line
-    says it misses."""
-    import tipcli
-
-    case = CASES / "neck.toml"
-    res, summary = _run_cli(tmp_path, case, "wall.extensibility.width=0.5")
-    est = summary["error_estimate"]
-    x = np.linspace(0.0, 1.0, 801)
-    ran, reference = (np.asarray(r.built.stepper.curvature_at(x * r.built.stepper.state.growth_length))
-                      for r in (tipcli.simulate(case, {"wall.extensibility.width": 0.5}),
-                                tipcli.simulate(case, {"wall.extensibility.width": 0.5, "numerics.points": 81,
-                                                       "numerics.tolerance": 1e-8})))
-    error = float(np.sqrt(np.mean((ran - reference) ** 2)) / abs(reference[0]))
-    assert summary["scheme"] == "spectral" and 2e-3 < error <= est["value"], (error, est)
-    assert est["met"] is False
-    status = [line for line in res.output.splitlines() if line.startswith("completed:")]
-    assert status and "accuracy 0.001 not met" in status[0]
-
-
 def test_a_resolved_smooth_run_states_its_estimate_without_a_second_run(tmp_path):
     res, summary = _run_cli(tmp_path, SCEN / "fucus.toml", "stop.t_end=0.3")
     est = summary["error_estimate"]
@@ -301,10 +279,14 @@ def test_the_spectral_ladder_jumps_to_where_the_fall_of_its_error_reaches_the_ta
     assert max(algebraic, exponential) == algebraic  # a slow fall is algebraic
 
 
-def test_an_accuracy_request_on_a_neck_goes_past_the_rungs_and_checks_each_try_close_by(tmp_path):
-    """On a neck (spectral elements, converging at about order 1.8: docs/model.md section 14) the
-    tries jump to the points the error's fall asks for, and a try after a jump is checked against a
-    run four points coarser, not against the much coarser try before it."""
+def test_an_accuracy_request_on_a_neck_goes_past_the_rungs_and_checks_each_try_close_by(tmp_path, monkeypatch):
+    """On a neck without the boundary on its outgoing kink's material path (spectral elements,
+    converging at about order 1.8 then: docs/model.md section 14) the tries jump to the points the
+    error's fall asks for, and a try after a jump is checked against a run four points coarser,
+    not against the much coarser try before it."""
+    from tipcli.core.spectral import SpectralStepper
+
+    monkeypatch.setattr(SpectralStepper, "_path_applies", lambda self, state: False)
     out = tmp_path / "neck"
     res = runner.invoke(app, ["run", str(SCEN.parent / "tests" / "stability" / "cases" / "neck.toml"), "--out",
                               str(out), "--progress", "none", "--no-plots", "--set", "wall.extensibility.width=0.6",

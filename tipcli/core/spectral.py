@@ -1801,6 +1801,8 @@ class SpectralStepper(Scheme):
             eq = MaterialShapeEquations(self.model, sum(sizes) - len(breaks), breaks, self._s_n, x_m=x_m, sizes=sizes)
             q = self._path_characteristics(old, eq, x_e, x_m)
             self._path, what = "on", "born"
+            # the tails so far were of the kink inside the edge's outer element, which the start above replaces
+            self._worst_tail = 0.0
         else:
             sizes = list(old._sizes[:-1])
             breaks = fixed

@@ -1745,6 +1745,7 @@ class SpectralStepper(Scheme):
 
     # -- the material path of the support edge's outgoing kink (``MaterialShapeEquations``) ---
     PATH_SAMPLES = 4  # the edge's slope recorded at this many times of each solver step before the birth
+    PATH_BIRTH = EDGE_MARGIN  # how far (in x) beyond the edge the path's boundary is born
 
     def _path_applies(self, state) -> bool:
         """Whether a boundary follows the wall that left the outermost support edge at t = 0
@@ -1777,10 +1778,10 @@ class SpectralStepper(Scheme):
             self._path_history[t] = (xi, qe)
 
     def _path_watch(self) -> None:
-        """After a step: the path's boundary is due where x_m is ``EDGE_MARGIN`` beyond the edge
-        (born) or from s_N (ended); the change is made as the next step starts."""
+        """After a step: the path's boundary is due where x_m is ``PATH_BIRTH`` beyond the edge
+        (born) or ``EDGE_MARGIN`` from s_N (ended); the change is made as the next step starts."""
         x_m = float(self.eq.x_m)
-        if (self._path == "before" and x_m - self.eq.edge.x >= EDGE_MARGIN and x_m < 1.0 - EDGE_MARGIN) or (
+        if (self._path == "before" and x_m - self.eq.edge.x >= self.PATH_BIRTH and x_m < 1.0 - EDGE_MARGIN) or (
                 self._path == "on" and x_m >= 1.0 - EDGE_MARGIN):
             self._path_due = True
 

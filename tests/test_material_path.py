@@ -119,3 +119,16 @@ def test_a_sharp_necks_default_run_meets_the_default_accuracy_and_says_so(tmp_pa
     assert est["met"] is True
     status = [line for line in res.output.splitlines() if line.startswith("completed:")]
     assert status and "not met" not in status[0]
+
+
+def test_the_path_is_dropped_where_the_zone_stops_following_the_tip():
+    """growth_zone.switch to a material zone while the path is followed: the run goes on on the
+    edge's elements alone (as it did before the path's boundary), no traceback."""
+    import tipcli
+
+    res = tipcli.simulate(CASE, {"wall.extensibility.width": 0.6, "stop.t_end": 0.4,
+                                 "growth_zone.switch": [{"at": 0.3, "boundary": "material"}]})
+    stepper = res.built.stepper
+    assert res.ok and [c[2] for c in stepper.path_changes] == ["born", "dropped"]
+    assert stepper.material_path is None and not isinstance(stepper.eq, MaterialShapeEquations)
+    assert abs(stepper.path_changes[1][0] - 0.3) < 1e-12

@@ -1591,6 +1591,7 @@ class SpectralStepper(Scheme):
         if self._path is not None:  # the edge's slope as the wall leaves it, and the start's slopes
             self._path_history = {0.0: (0.0, float(self._q[self.eq.edge_node]))}
             self._path_start = (self.eq.ops, self._q.copy())
+            self._path_nodes = self.eq.n  # the nodes without the path's boundary
             self.path_changes = []  # (t, x_m, "born" or "ended")
         self._z_tip = float(state.z[0])
         self._s_n = float(state.growth_length)
@@ -1818,6 +1819,22 @@ class SpectralStepper(Scheme):
         self._solved = None
         self._restart = True
 
+    def _path_drop(self) -> None:
+        """Stop following the path where the zone stops following the tip (``growth_zone.switch``):
+        the edge's elements as without it (the slopes interpolated; the integrator restarts)."""
+        old, t = self.eq, self.state.time
+        fixed = [b for b in self.breaks if b.what != MaterialShapeEquations.PATH]
+        eq = ElementShapeEquations(self.model, self._path_nodes, fixed, growth_length=self._s_n)
+        q = old.ops.interpolate(self._q, eq.x, EVEN)
+        self.path_changes.append((float(t), float(old.x_m), "dropped"))
+        self._path = None
+        self.eq, self.breaks = eq, fixed
+        self.collocation = eq.n
+        self._q = eq.full_slopes(q[eq.free], t)
+        self._phi = eq.ops.int_even @ self._q
+        self._solved = None
+        self._restart = True
+
     def _path_characteristics(self, old, eq, x_e: float, x_m: float) -> np.ndarray:
         """The slopes on ``eq``'s nodes at the path's birth (``_path_change``)."""
         moved = x_m - x_e
@@ -1980,6 +1997,8 @@ class SpectralStepper(Scheme):
         eps = 1e-12 * max(1.0, abs(st.time))
         if self._path_due:
             self._path_change()
+        if self._path is not None and self.boundary != FOLLOW_TIP:
+            self._path_drop()
         start = (self._phi.copy(), None if self._q is None else self._q.copy(), self._z_tip, self._s_n, st.time,
                  st.steps, (self.eq, self.eq.ops.bounds[-2]) if self._path is not None else None)
         if self._solver is None or self._solver_mode != self.boundary or self._restart:

@@ -1681,19 +1681,24 @@ class SpectralStepper(Scheme):
         return auto_reason(model, state, follows_tip, places, horizon)
 
     def work_layout(self) -> dict:
-        """Its nodes, elements (1: the global basis), whether the boundaries move, the schedule's
-        breakpoints ahead (the integrator restarts at each) and, on elements, the steps of a
-        start (``core.cost``: what the cost model and the predicted steps need)."""
+        """Its nodes, elements (1: the global basis; with a material path's boundary still to be
+        born, those it will have), whether the boundaries move, the schedule's breakpoints ahead
+        (the integrator restarts at each) and, on elements, the steps of a start (``core.cost``:
+        what the cost model and the predicted steps need)."""
         from .cost import ELEMENT_STARTUP_STEPS
 
         elements = len(self.breaks) + 1 if self.breaks else 1
+        nodes = self.collocation
+        if self._path == "before":  # most of the run is on the path's boundary too
+            elements += 1
+            nodes += self.eq._sizes[-1] - 1
         ahead, t = [], self.state.time
         while len(ahead) < MAX_BREAKPOINTS_AHEAD:
             t = next_breakpoint(self._breaks, t)
             if not t < self._horizon:
                 break
             ahead.append(float(t))
-        return {"nodes": self.collocation, "elements": elements, "moving": self.moving, "breakpoints": ahead,
+        return {"nodes": nodes, "elements": elements, "moving": self.moving, "breakpoints": ahead,
                 "startup_steps": ELEMENT_STARTUP_STEPS if elements > 1 else None}
 
     def _element_breaks(self, model, state, boundary, end_condition) -> list:

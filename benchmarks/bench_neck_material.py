@@ -1,8 +1,9 @@
 """The neck's outgoing kink (tests/stability/cases/neck.toml): does an element boundary that moves
 with the wall from the support edge make the spectral elements converge spectrally there?
 
-Pass 1 runs the neck as the spectral scheme does today (one upwind boundary at the
-extensibility's support edge x_e) and, on a time grid, integrates the material path x_m(t) of
+Pass 1 runs the neck on the edge's elements alone (one upwind boundary at the extensibility's
+support edge x_e: ``material_path=False``, the scheme's default before it followed the path
+itself) and, on a time grid, integrates the material path x_m(t) of
 the wall point that sat at x_e at t = 0 (dx_m/dt = u(x_m, t) / s_N, u = V_s - W the meridional
 velocity from the stepper's own kinematics, interpolated at x_m; classical Runge-Kutta on the
 grid, its stages at the grid's half steps). It prints x_m(t_end) and its change with the nodes.
@@ -146,7 +147,7 @@ def pass_one(built, initial, nodes: int, tolerance: float, t_end: float, steps: 
     s_n = float(state.growth_length)
     edge = element_breaks(built.model, s_n)[0][0]
     stepper = SpectralStepper(built.model, state, boundary=built.stepper.boundary, tolerance=tolerance,
-                              points=nodes, initial=initial, horizon=t_end)
+                              points=nodes, initial=initial, horizon=t_end, material_path=False)
     h = t_end / steps
     times = np.linspace(0.0, t_end, steps + 1)
     xs, vs = [edge.x], []

@@ -865,6 +865,7 @@ class MaterialShapeEquations(ElementShapeEquations):
     (by default ``element_sizes``)."""
 
     PATH = PATH_WHAT
+    PATH_ROOM = 1e-3  # the least length (in x) of an element beside the path's boundary; a state closer is refused
 
     def __init__(self, model, points: int, breaks: list, growth_length: float, x_m: float,
                  sizes: Optional[list] = None):
@@ -953,6 +954,9 @@ class MaterialShapeEquations(ElementShapeEquations):
             out = np.empty((len(y2), y2.shape[1]))
             for v in np.unique(xm):
                 cols = xm == v
+                if not self.edge.x + self.PATH_ROOM < v < 1.0 - self.PATH_ROOM:
+                    out[:, cols] = np.nan  # a trial state whose path leaves no element: the step shrinks
+                    continue
                 self.place(v)
                 out[:, cols] = self._rates(t, y2[:, cols], s_n_fixed)
             self.place(here)
@@ -1785,11 +1789,13 @@ class SpectralStepper(Scheme):
 
     def _path_watch(self) -> None:
         """After a step: the path's boundary is due where x_m is ``PATH_BIRTH`` beyond the edge
-        (born) or ``EDGE_MARGIN`` from s_N (ended); the change is made as the next step starts."""
+        (born), and to end where it is ``EDGE_MARGIN`` from s_N or back within half of it from the
+        edge; the change is made as the next step starts."""
         x_m = float(self.eq.x_m)
-        if (self._path == "before" and x_m - self.eq.edge.x >= self.PATH_BIRTH and x_m < 1.0 - EDGE_MARGIN) or (
-                self._path == "on" and x_m >= 1.0 - EDGE_MARGIN):
-            self._path_due = True
+        beyond = x_m - self.eq.edge.x
+        if (self._path == "before" and beyond >= self.PATH_BIRTH and x_m < 1.0 - EDGE_MARGIN) or (
+                self._path == "on" and (x_m >= 1.0 - EDGE_MARGIN or beyond < 0.5 * EDGE_MARGIN)):
+            self._path_due = True  # (back towards the edge: where the wall beyond it moves inward)
 
     def _path_change(self) -> None:
         """Give the path its boundary (its start from the characteristics of the wall beyond the

@@ -72,13 +72,15 @@ def main() -> None:
     for width in args.widths:
         ref = run(width, args.fine, 1e-9, args.t_end, True)
         scale = abs(ref["kappa"][0])
-        print(f"W = {width}: reference {ref['nodes']} nodes, tip speed {ref['tip_speed']:.8f}, born "
-              f"{[(round(t, 3), round(x, 4)) for t, x, _ in ref['changes'][:1]]}, {ref['cpu']:.1f} s, load {ref['load']}")
+        born = [(round(t, 3), round(x, 4)) for t, x, _ in ref["changes"][:1]]
+        print(f"W = {width}: reference {ref['nodes']} nodes, tip speed {ref['tip_speed']:.8f}, born {born}, "
+              f"{ref['cpu']:.1f} s, load {ref['load']}")
         for points in args.points:
             for name, path in (("before", False), ("after", True)):
                 r = run(width, points, args.tolerance, args.t_end, path)
                 e = r["kappa"] - ref["kappa"]
-                print(f"  {points:4d} points {name:6s} {r['nodes']:4d} nodes  rms {np.sqrt(np.mean(e ** 2)) / scale:.2e}  "
+                err = np.sqrt(np.mean(e ** 2)) / scale
+                print(f"  {points:4d} points {name:6s} {r['nodes']:4d} nodes  rms {err:.2e}  "
                       f"largest at x {SAMPLES[int(np.argmax(np.abs(e)))]:.3f}  tip speed {r['tip_speed']:.8f}  "
                       f"{r['steps']:4d} steps  cpu {r['cpu']:5.2f} s  load {r['load']}")
 

@@ -2358,8 +2358,10 @@ class SpectralStepper(Scheme):
             elif self._switching is not None:
                 where += " at this time, each boundary's kind read again where a schedule's amplitude changes"
             elif self._path == "before":
+                later = self.work_layout()
                 where += (f", and one on the material path of the wall that sat at the support edge at t = 0 "
-                          f"once it is {EDGE_MARGIN:g} beyond it (now at x = {self.eq.x_m:.3f})")
+                          f"once it is {self.PATH_BIRTH:g} beyond it (then {later['nodes']} nodes on "
+                          f"{later['elements']} elements; the path now at x = {self.eq.x_m:.3f})")
             elif self._path == "on":
                 where += " at this time (the last moving with the wall, the nodes beyond the edge on a moving frame)"
         return {"geometry": f"geometry: phi(s) at {n} {where}, written out at {self.state.points} uniform points",

@@ -307,3 +307,65 @@ def test_a_sticking_front_moves_with_the_wall_and_keeps_its_jump():
     assert rates[m] > 0.0  # the wall moves outwards there
     q = stepper._q
     assert abs(eq.excess_nodes(q, eq.ops.int_even @ q, s_n, t)[eq._flow_nodes[0]]) < 1e-10
+
+
+def test_a_detached_front_leaves_its_jump_with_the_material_and_enters_beside_it():
+    """``JumpFrontShapeEquations.detach`` (the "detach" rule of ``front_switch``): a front of the
+    jump kind whose flowing side's g dips below zero next to it (``dip``: the parabola of g, g'
+    and g'' there) splits in two. Its jump of kappa_s stays where it is as a ``CARRIED`` boundary
+    with the band on both sides: both nodes keep their slopes and their own equations, it moves
+    with the wall (against the wall's speed from the kinematics, independently), and kappa_s on
+    each side of it does not change while the band is rigid. An ``ENTERING`` front starts at the
+    dip's far end: g = 0 on its flowing side there and kappa_s continuous, and then it moves to
+    bring g' to zero on the flowing side."""
+    from tipcli.core.chebyshev import EVEN
+    from tipcli.core.spectral import CARRIED, ENTERING, LEAVING, STICKING
+
+    stepper = _jump_stepper(21, front_switch=[None, (1.0, STICKING, "detach")])
+    eq, s_n, t = stepper.eq, stepper.state.growth_length, stepper.state.time
+    stepper._set_front_kinds([LEAVING, STICKING])
+    q0 = stepper._q.copy()
+    f, b = eq._flow_nodes[1], eq._band_nodes[1]
+    gap = eq.dip(1, q0, eq.ops.int_even @ q0, s_n, t)  # the outer front, started just inside the band
+    assert 1e-4 < gap < 0.1
+    xb = eq.fronts()[1]
+    g_near = eq.excess_near(q0, eq.ops.int_even @ q0, s_n, t, xb + np.array([0.5, 1.5]) * gap)
+    assert g_near[0] < 0.0 < g_near[1]  # below zero inside the dip, above beyond it
+    n0 = eq.n
+    q = eq.detach(1, q0, gap)
+    stepper._q = eq._complete(q, s_n, t)
+    q = stepper._q
+    assert eq.kinds == [LEAVING, CARRIED, ENTERING]
+    assert eq.n == n0 + eq.ops.sizes[2] and len(eq.ops.sizes) == 4
+    assert eq.fronts()[1] == xb and eq.fronts()[2] == pytest.approx(xb + gap, abs=1e-15)
+    (_, c_new, e_flow), (_, c_band, e_band) = eq._flow_nodes, eq._band_nodes  # the new element's, the band's
+    assert (q[c_new], q[c_band]) == (q0[f], q0[b])  # the jump stays, each side its own slope
+    phi = eq.ops.int_even @ q
+    assert phi[c_new] == pytest.approx(phi[c_band], abs=1e-13)
+    g = eq.excess_nodes(q, phi, s_n, t)
+    assert q[e_flow] == q[e_band] and abs(g[e_flow]) < 1e-10
+    assert abs(q[e_flow] - q0[f]) > 1e-4  # not the carried jump's slope: the flowing side's
+    y = stepper._vector()
+    rates = eq.rhs(t, y, False, s_n)
+    m = len(eq._free)
+    _, qq, _, _ = eq.unpack_slope(y, False, s_n, t)
+    kin = eq.kinematics(eq.ops.int_even @ qq, np.array([s_n]), t, end=False, slope=qq)
+    u = kin.v_s[:, 0] - kin.w[:, 0]
+    assert abs(u[c_band]) > 0.1
+    assert rates[m + 1] * s_n == pytest.approx(u[c_band], abs=1e-8)
+    # the entering front's speed holds g' = 0 on its flowing side (g' relaxed over FRONT_RELAX)
+    gx, gxx = eq.flux_terms(2, qq[:, 0], eq.ops.int_even @ qq[:, 0], s_n, t)
+    dphi = kin.kappa_s[:, 0] * kin.w[:, 0] - (eq.ops.d_even @ kin.v_n[:, 0]) / s_n
+    dphi[0] = 0.0
+    h = 1e-7
+    q1 = qq[:, 0] + h * (eq._rate_rows @ dphi)
+    gx1, _ = eq.flux_terms(2, q1, eq.ops.int_even @ q1, s_n, t + h)
+    assert rates[m + 2] * gxx == pytest.approx(-((gx1 - gx) / h + gx / eq.FRONT_RELAX), rel=1e-3)
+    # kappa_s at the carried jump, on both sides, moving with the rigid wall: its rate there
+    # against the part of it the boundary's motion cancels, (dx_b/dt) dq/dx: on the old band's
+    # side to 1e-6; on the new element's (nine nodes on less than 1e-3 in x, where the second
+    # derivative of V_n amplifies its round-off some 1e10 times; measured 0.07) to 0.1
+    free = list(eq._free)
+    slope = eq.ops.left[EVEN] @ q
+    for node, tol in ((c_band, 1e-6), (c_new, 0.1)):
+        assert abs(rates[free.index(node)]) < tol * abs(rates[m + 1] * slope[node]), node

@@ -26,8 +26,8 @@ from typing import Optional
 import numpy as np
 
 from .chebyshev import EVEN, ODD, half_chebyshev
-from .elements import (FRONT, JUMP, KINKED, UPWIND, PiecewiseChebyshev, SplitChebyshev, element_sizes, kink_offsets,
-                       patching)
+from .elements import (FRONT, JUMP, KINKED, MIN_NODES, UPWIND, PiecewiseChebyshev, SplitChebyshev, element_sizes,
+                       kink_offsets, patching)
 from .cost import spectral_cost
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
 from .equilibrium import membrane_stresses
@@ -117,7 +117,9 @@ class _Property:
 LEAVING = "leaving"    # a yield front where the wall leaves the band (kappa_s jumps there)
 ENTERING = "entering"  # one where flowing wall enters the band (kappa_s and the flux continuous)
 STICKING = "sticking"  # one moving with the wall, its jump of kappa_s carried with the material
-FRONT_KINDS = (LEAVING, ENTERING, STICKING)
+CARRIED = "carried"    # not a front: a jump of kappa_s inside the band, moving with its rigid wall
+FRONT_KINDS = (LEAVING, ENTERING, STICKING, CARRIED)
+SWITCH_RULES = ("auto", "sticky", "detach")  # ``SpectralStepper(front_switch=...)``'s rules
 
 
 def schedule_breakpoints(model: GrowthModel) -> list:
@@ -1097,8 +1099,9 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         self._band_nodes = [i + 1 if right else i for i, right in zip(bn, self._band_right)]
         self._front_nodes = self._band_nodes
         keep = np.ones(self.ops.n, dtype=bool)
-        keep[self._flow_nodes] = False
-        for b, kind in zip(self._band_nodes, self.kinds):
+        for f, b, kind in zip(self._flow_nodes, self._band_nodes, self.kinds):
+            if kind != CARRIED:  # a carried jump's two nodes are both the band's, each on its own equation
+                keep[f] = False
             if kind == ENTERING:  # the band's node takes the flowing side's slope
                 keep[b] = False
         self._free = np.flatnonzero(keep)
@@ -1148,6 +1151,8 @@ class JumpFrontShapeEquations(FrontShapeEquations):
             return float(self._excess(q[i] / s_n, phi[i], r, s_n * xb[k], t, s_n))
 
         for k, i in enumerate(self._flow_nodes):
+            if self.kinds[k] == CARRIED:
+                continue
             b = self._band_nodes[k]
             entering = self.kinds[k] == ENTERING
             if not np.isfinite(q[i]) or q[i] == 0.0:  # start from the nearest free node
@@ -1182,7 +1187,7 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         """(g', g'') on the flowing side of front k, in x, from that element's derivative rows."""
         g = self.excess_nodes(q, phi, s_n, t)
         f = self._flow_nodes[k]
-        own = self.ops.nodes[0] if self._band_right[k] else self.ops.nodes[-1]
+        own = self.ops.nodes[k if self._band_right[k] else k + 1]  # boundary k ends element k, starts k + 1
         gx = self.ops.left[EVEN] @ np.where(np.isin(np.arange(self.ops.n), own), g, 0.0)
         return float(gx[f]), float(self.ops.left[ODD][f] @ np.where(np.isin(np.arange(self.ops.n), own), gx, 0.0))
 
@@ -1198,6 +1203,67 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         gx, gxx = self.flux_terms(k, q, phi, s_n, t)
         gxx = gxx if abs(gxx) > self.CURVE_FLOOR else np.copysign(self.CURVE_FLOOR, gxx)
         return -((up - down) / (2.0 * h) + gx / self.FRONT_RELAX) / gxx
+
+    def dip(self, k: int, q: np.ndarray, phi: np.ndarray, s_n: float, t: float) -> float:
+        """How far (in x) g dips below zero on the flowing side of jump front k, next to it: with
+        g = 0 at the front, g' and g'' there from ``flux_terms``, the width 2 |g'| / g'' of the
+        parabola's negative part where g' has the sign that takes g below zero into the flowing
+        side (0 where it has the other; ``DETACH_GAP`` where g'' does not bring g back up)."""
+        gx, gxx = self.flux_terms(k, q, phi, s_n, t)
+        inwards = gx if self._band_right[k] else -gx  # the slope of g going into the flowing side, negated
+        if not inwards > 0.0:
+            return 0.0
+        return 2.0 * inwards / gxx if gxx > 0.0 else self.DETACH_GAP
+
+    DETACH_GAP = 1e-3  # the width (in x) of the flowing side's dip at which a front detaches
+
+    def detach(self, k: int, q: np.ndarray, gap: float) -> np.ndarray:
+        """Front k (leaving or sticking) splits in two: its jump of kappa_s stays with the
+        material (``CARRIED``, moving with the wall), and an ``ENTERING`` front starts ``gap`` (in
+        x) into the flowing side, a new element of the band between them (``MIN_NODES`` nodes). Returns the slopes on the new nodes: each element's interpolant of the
+        old ones (at the carried jump each side its own node; the entering front's two nodes are
+        set where g = 0 by ``_complete``). The integrator must restart."""
+        old, xb = self.ops, self.fronts().tolist()
+        right = self._band_right[k]
+        flowing = k if right else k + 1  # the element the new one is cut from
+        sizes = list(old.sizes)
+        new_size = MIN_NODES  # a short element: more nodes would only amplify round-off in its derivative rows
+        at = k if right else k + 1  # the entering front's index among the new boundaries
+        x_e = xb[k] - gap if right else xb[k] + gap
+        far = old.bounds[flowing] if right else old.bounds[flowing + 1]  # the flowing element's other end
+        if not gap > 0.0 or abs(x_e - far) < 0.5 * abs(xb[k] - far):
+            raise ValueError(f"front {k} cannot detach: its flowing element is too short")
+        from .elements import Break
+
+        pair = [ENTERING, CARRIED] if right else [CARRIED, ENTERING]
+        marks = [Break(x=x_e, kind=FRONT, what="yield front"), Break(x=xb[k], kind=FRONT, what="material jump")]
+        marks = marks if right else marks[::-1]
+        self.kinds = self.kinds[:k] + pair + self.kinds[k + 1:]
+        self.breaks = self.breaks[:k] + marks + self.breaks[k + 1:]
+        sides = self._band_right[:k] + [right, right] + self._band_right[k + 1:]
+        xb = xb[:at] + [x_e] + xb[at:]
+        sizes.insert(k + 1, new_size)
+        self._base = PiecewiseChebyshev([0.0, *xb, 1.0], sizes)
+        self._cached = {}
+        self._fronts += 1
+        self.relative = np.insert(self.relative, at, 0.0)
+        self.leaves.insert(at, bool(self.leaves[min(k, len(self.leaves) - 1)]))
+        self.place(xb)
+        self.n = self.ops.n
+        self._sides(sides)
+        new = self.ops
+        q_new = np.empty(new.n)
+        for e, own in enumerate(new.nodes):
+            a, b = new.bounds[e], new.bounds[e + 1]
+            e_old = int(old.element_of(np.array([0.5 * (a + b)]))[0])
+            ends = old.nodes[e_old][[0, -1]]
+            ea, eb = old.bounds[e_old], old.bounds[e_old + 1]
+            for j in own:
+                if new.x[j] == ea or new.x[j] == eb:  # an old boundary: that side's own node
+                    q_new[j] = q[ends[0] if new.x[j] == ea else ends[1]]
+                else:
+                    q_new[j] = old.interpolation(np.array([new.x[j]]), EVEN)[0] @ q
+        return q_new
 
     def unpack_slope(self, y: np.ndarray, material: bool, s_n_fixed: float, t: float):
         if material:
@@ -1224,13 +1290,16 @@ class JumpFrontShapeEquations(FrontShapeEquations):
             dphi = kin.kappa_s * w - dvn
             dphi[0] = 0.0
             velocity = np.empty(self._fronts)
+            u = kin.v_s[:, 0] - w[:, 0]
             for k, (f, b) in enumerate(zip(self._flow_nodes, self._band_nodes)):
+                if self.kinds[k] == CARRIED:  # the material's own jump, with the wall
+                    velocity[k] = u[b] / float(s_n[0])
+                    continue
                 if self.kinds[k] == ENTERING:
                     velocity[k] = self._entering_speed(k, q[:, 0], phi[:, 0], dphi[:, 0], float(s_n[0]), t)
                     continue
                 jump = q[f, 0] - q[b, 0]
                 velocity[k] = -(dphi[f, 0] - dphi[b, 0]) * jump / (jump * jump + self.JUMP_FLOOR ** 2)
-            u = kin.v_s[:, 0] - w[:, 0]
             self.jump_leaves = list(self.leaves)  # where the jump condition would let the wall leave
             for k, (f, b, right) in enumerate(zip(self._flow_nodes, self._band_nodes, self._band_right)):
                 if self.kinds[k] == STICKING:  # with the wall at the band's node
@@ -1424,18 +1493,25 @@ class SpectralStepper(Scheme):
         # changes: "auto" by the sign of the wall's speed relative to each front (leaving <->
         # entering), "sticky" the same with a leaving front sticking to the wall where that sign
         # turns and leaving again where its jump condition lets the wall leave, or a time for each
-        # front (None: none; or (time, kind)) at which it changes, and then as with "auto"
+        # front (None: none; or (time, kind), or (time, kind, rule)) at which it changes, and then
+        # as with "auto" (or the rule named); "detach" is "sticky" with a sticking front whose
+        # flowing side's g dips below zero next to it splitting into a carried jump and an
+        # entering front (``JumpFrontShapeEquations.detach``)
         self._front_switch = front_switch
         self.front_switches = []  # (t, front, new kind)
         self._restart = False
         if front_switch is not None and not isinstance(self.eq, JumpFrontShapeEquations):
             raise ValueError("front_switch needs fronts of the jump kind")
-        if front_switch is not None and front_switch not in ("auto", "sticky"):
+        if front_switch is not None and front_switch not in SWITCH_RULES:
             if len(front_switch) != len(self.breaks):
                 raise ValueError("front_switch: one time (or None) for each front")
+            rules = [v[2] for v in front_switch if v is not None and not np.isscalar(v) and len(v) > 2]
+            if any(r not in SWITCH_RULES for r in rules):
+                raise ValueError(f"front_switch: a rule of {', '.join(SWITCH_RULES)} after a time and a kind")
             self._breaks = sorted(set(self._breaks) | {float(v if np.isscalar(v) else v[0])
                                                         for v in front_switch if v is not None})
         self._switched = set()  # the fronts whose given time has come
+        self._kind_times = [0.0] * len(self.breaks)  # when each front last changed kind
         self.solver_steps = 0
         self.rhs_evaluations = 0
         self.jacobian_evaluations = 0
@@ -1604,6 +1680,7 @@ class SpectralStepper(Scheme):
         for k, (old, new) in enumerate(zip(eq.kinds, kinds)):
             if old != new:
                 self.front_switches.append((float(t), k, new))
+                self._kind_times[k] = float(t)
         eq.set_kinds(kinds)
         eq._time = t
         self._q = eq._complete(self._q, self._s_n, t)
@@ -1613,7 +1690,8 @@ class SpectralStepper(Scheme):
     def _timed_front_kinds(self) -> None:
         """Fronts switched at given times: a front whose time is now changes kind (from then on
         it changes as with "auto")."""
-        if self._front_switch is None or self._front_switch in ("auto", "sticky"):
+        if self._front_switch is None or self._front_switch in SWITCH_RULES or len(self._switched) == len(
+                self._front_switch):
             return
         t = self.state.time
         when = [None if v is None else v if np.isscalar(v) else v[0] for v in self._front_switch]
@@ -1630,21 +1708,59 @@ class SpectralStepper(Scheme):
         """After a step: a front whose wall now moves the other way relative to it changes kind."""
         eq, t = self.eq, self.state.time
         eq.rhs(t, y, False, self._s_n)  # the wall's speeds relative to the fronts, here
-        last = [max([0.0] + [ts for ts, f, _ in self.front_switches if f == k]) for k in range(len(eq.kinds))]
         kinds = []
-        for k, (kind, t0) in enumerate(zip(eq.kinds, last)):
-            if t - t0 < self.FRONT_HOLD:
+        rules = self._front_rules()
+        for k, (kind, t0) in enumerate(zip(eq.kinds, self._kind_times)):
+            if t - t0 < self.FRONT_HOLD or kind == CARRIED:
                 kinds.append(kind)
-            elif kind == STICKING:  # back to leaving where the jump condition lets the wall leave
-                kinds.append(LEAVING if eq.jump_leaves[k] else STICKING)
+            elif kind == STICKING and eq.jump_leaves[k]:  # back to leaving where the jump condition lets the wall leave
+                kinds.append(LEAVING)
+            elif kind == STICKING and rules[k] == "detach" and self._detaches(k):
+                return
+            elif kind == STICKING:
+                kinds.append(STICKING)
             elif kind == LEAVING and not eq.leaves[k]:
-                kinds.append(STICKING if self._front_switch == "sticky" else ENTERING)
-            elif kind == ENTERING and eq.leaves[k]:
+                kinds.append(STICKING if rules[k] in ("sticky", "detach") else ENTERING)
+            elif kind == ENTERING and eq.leaves[k] and rules[k] != "detach":  # "detach": it stays (its [q] = 0)
                 kinds.append(LEAVING)
             else:
                 kinds.append(kind)
         if kinds != eq.kinds:
             self._set_front_kinds(kinds)
+
+    def _front_rules(self) -> list:
+        """The rule each front changes kind by after a step ("auto", "sticky" or "detach")."""
+        v = self._front_switch
+        if isinstance(v, str):
+            return [v] * len(self.eq.kinds)
+        return ["auto" if w is None or np.isscalar(w) or len(w) < 3 else w[2] for w in v]
+
+    def _detaches(self, k: int) -> bool:
+        """A sticking front whose flowing side's g dips below zero over ``DETACH_GAP`` next to it
+        splits: its jump stays with the material, an entering front starts at the dip's far end
+        (``JumpFrontShapeEquations.detach``). Whether it did."""
+        eq, t = self.eq, self.state.time
+        gap = eq.dip(k, self._q, eq.ops.int_even @ self._q, self._s_n, t)
+        if gap < eq.DETACH_GAP:
+            return False
+        at = k if eq._band_right[k] else k + 1  # the entering front's index
+        q = eq.detach(k, self._q, gap)
+        self.front_switches.append((float(t), at, ENTERING))
+        self.front_switches.append((float(t), k if at == k + 1 else k + 1, CARRIED))
+        self._kind_times.insert(at, float(t))
+        self._kind_times[k if at == k + 1 else k + 1] = float(t)
+        if not isinstance(self._front_switch, str):  # the new front has no time of its own
+            self._front_switch = self._front_switch[:at] + [None] + self._front_switch[at:]
+            rule = self._front_rules()[k if at == k + 1 else k + 1]
+            self._front_switch[at] = (float(t), ENTERING, rule)
+            self._switched = {j + (1 if j >= at else 0) for j in self._switched} | {at}
+        self.breaks = list(eq.breaks)
+        self.collocation = eq.n
+        eq._time = t
+        self._q = eq._complete(q, self._s_n, t)
+        self._phi = eq.ops.int_even @ self._q
+        self._restart = True
+        return True
 
     def _start_solver(self) -> None:
         if self._solver is not None:
@@ -1729,6 +1845,8 @@ class SpectralStepper(Scheme):
         st.steps += 1
         if self._front_switch is not None and limit == "error control":
             self._auto_switch_fronts(y_new)
+            if len(self._phi) != len(start[0]):  # a front detached: the start's nodes are gone
+                start = (self._phi.copy(), self._q.copy(), self._z_tip, self._s_n, st.time, st.steps)
         self._sync_state()
         return StepReport(dt=dt, limited_by=limit, limiting_s=0.0,
                           evaluation=_LazyEvaluation(lambda: self._start_evaluation(start)))

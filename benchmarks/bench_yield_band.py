@@ -43,8 +43,9 @@ def _front_stepper(points: int, side: str = "band", inset: float = 1e-3, switch=
     "jump": boundaries of the jump kind (``spectral.JumpFrontShapeEquations``), each started
     ``inset`` (in x) inside the band, where kappa_s then jumps a little, so that its first speed
     is finite. ``switch`` (jump only): "auto" changes a front's kind (the wall leaving the band,
-    or entering it) when the wall's speed relative to it changes sign; a list, a time for each
-    front (None: never), changes it then."""
+    or entering it) when the wall's speed relative to it changes sign, "sticky" and "detach" as
+    ``SpectralStepper``'s rules; a list, a time for each front (None: never; or (time, kind) or
+    (time, kind, rule)), changes it then."""
     import copy
 
     from tipcli.core import elements
@@ -157,8 +158,9 @@ def main(argv=None) -> None:
     ap.add_argument("--jump", action="store_true", help="--fronts: boundaries of the jump kind")
     ap.add_argument("--inset", type=float, default=1e-3, help="--jump: each front's start inside the band (x)")
     ap.add_argument("--switch", nargs="*", default=None,
-                    help="--jump: 'auto', 'sticky', or for each front a time at which it changes kind, TIME:KIND "
-                         "(KIND leaving, entering or sticking) or 'none'")
+                    help="--jump: 'auto', 'sticky', 'detach', or for each front a time at which it changes kind, "
+                         "TIME:KIND or TIME:KIND:RULE (KIND leaving, entering or sticking; RULE the one it follows "
+                         "from then on, auto, sticky or detach) or 'none'")
     ap.add_argument("--figure", default=None)
     args = ap.parse_args(argv)
     print(f"load average {os.getloadavg()} on {os.cpu_count()} cores (the machine may be shared)")
@@ -167,8 +169,8 @@ def main(argv=None) -> None:
         side = "jump" if args.jump else "band"
         switch = None
         if args.switch is not None:
-            switch = args.switch[0] if args.switch in (["auto"], ["sticky"]) else [
-                None if v == "none" else (float(v.split(":")[0]), v.split(":")[1]) if ":" in v else float(v)
+            switch = args.switch[0] if args.switch in (["auto"], ["sticky"], ["detach"]) else [
+                None if v == "none" else (float(v.split(":")[0]), *v.split(":")[1:]) if ":" in v else float(v)
                 for v in args.switch]
         tracked = [run("fronts", n, t_end, side, args.inset, switch) for n in args.fronts]
         paper = [run("paper", n, t_end) for n in args.paper]

@@ -353,12 +353,15 @@ def test_a_detached_front_leaves_its_jump_with_the_material_and_enters_beside_it
     u = kin.v_s[:, 0] - kin.w[:, 0]
     assert abs(u[c_band]) > 0.1
     assert rates[m + 1] * s_n == pytest.approx(u[c_band], abs=1e-8)
-    # the entering front's speed holds g' = 0 on its flowing side (g' relaxed over FRONT_RELAX)
+    # the entering front's speed holds g' = 0 on its flowing side (g' relaxed over FRONT_RELAX),
+    # its d g'/dt along the state's rates with the fronts' nodes kept where g = 0 (``slaved``)
+    assert eq.slaved == {2}
     gx, gxx = eq.flux_terms(2, qq[:, 0], eq.ops.int_even @ qq[:, 0], s_n, t)
     dphi = kin.kappa_s[:, 0] * kin.w[:, 0] - (eq.ops.d_even @ kin.v_n[:, 0]) / s_n
     dphi[0] = 0.0
     h = 1e-7
-    q1 = qq[:, 0] + h * (eq._rate_rows @ dphi)
+    q1 = eq._complete(qq[:, 0] + h * (eq._rate_rows @ dphi), s_n, t + h)
+    assert abs(eq.excess_nodes(q1, eq.ops.int_even @ q1, s_n, t + h)[e_flow]) < 1e-10
     gx1, _ = eq.flux_terms(2, q1, eq.ops.int_even @ q1, s_n, t + h)
     assert rates[m + 2] * gxx == pytest.approx(-((gx1 - gx) / h + gx / eq.FRONT_RELAX), rel=1e-3)
     # kappa_s at the carried jump, on both sides, moving with the rigid wall: its rate there

@@ -1088,6 +1088,9 @@ class JumpFrontShapeEquations(FrontShapeEquations):
             raise ValueError(f"one kind of {', '.join(FRONT_KINDS)} for each front")
         self.relative = np.zeros(self._fronts)
         self.leaves = [True] * self._fronts
+        # entering fronts whose d g'/dt takes the fronts' nodes where g = 0 (as the state does), not
+        # along their own rate rows: those a detachment made
+        self.slaved = set()
         if band_right is not None:
             self._sides(band_right)
 
@@ -1198,8 +1201,11 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         ops = self.ops
         qdot = self._rate_rows @ dphi
         h = self.RATE_STEP
-        up = self.flux_terms(k, q + h * qdot, ops.int_even @ (q + h * qdot), s_n, t + h)[0]
-        down = self.flux_terms(k, q - h * qdot, ops.int_even @ (q - h * qdot), s_n, t - h)[0]
+        q_up, q_down = q + h * qdot, q - h * qdot
+        if k in self.slaved:  # the fronts' nodes as the state has them: where g = 0, not by their rate rows
+            q_up, q_down = self._complete(q_up, s_n, t + h), self._complete(q_down, s_n, t - h)
+        up = self.flux_terms(k, q_up, ops.int_even @ q_up, s_n, t + h)[0]
+        down = self.flux_terms(k, q_down, ops.int_even @ q_down, s_n, t - h)[0]
         gx, gxx = self.flux_terms(k, q, phi, s_n, t)
         gxx = gxx if abs(gxx) > self.CURVE_FLOOR else np.copysign(self.CURVE_FLOOR, gxx)
         return -((up - down) / (2.0 * h) + gx / self.FRONT_RELAX) / gxx
@@ -1220,9 +1226,11 @@ class JumpFrontShapeEquations(FrontShapeEquations):
     def detach(self, k: int, q: np.ndarray, gap: float) -> np.ndarray:
         """Front k (leaving or sticking) splits in two: its jump of kappa_s stays with the
         material (``CARRIED``, moving with the wall), and an ``ENTERING`` front starts ``gap`` (in
-        x) into the flowing side, a new element of the band between them (``MIN_NODES`` nodes). Returns the slopes on the new nodes: each element's interpolant of the
-        old ones (at the carried jump each side its own node; the entering front's two nodes are
-        set where g = 0 by ``_complete``). The integrator must restart."""
+        x) into the flowing side, a new element of the band between them (``MIN_NODES`` nodes).
+        Returns the slopes on the new nodes: each element's interpolant of the old ones (at the
+        carried jump each side its own node; the entering front's two nodes are set where g = 0
+        by ``_complete``). The new entering front's speed is ``slaved``. The integrator must
+        restart."""
         old, xb = self.ops, self.fronts().tolist()
         right = self._band_right[k]
         flowing = k if right else k + 1  # the element the new one is cut from
@@ -1247,6 +1255,7 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         self._cached = {}
         self._fronts += 1
         self.relative = np.insert(self.relative, at, 0.0)
+        self.slaved = {j + (1 if j >= at else 0) for j in self.slaved} | {at}
         self.leaves.insert(at, bool(self.leaves[min(k, len(self.leaves) - 1)]))
         self.place(xb)
         self.n = self.ops.n

@@ -77,7 +77,7 @@ def run(scheme: str, points: int, t_end: float = None, side: str = "band", inset
         t_end = built.scenario.stop.t_end if t_end is None else t_end
     st = stepper.state
     marks = list(np.arange(0.0, t_end + 1e-9, 0.005))
-    history = []
+    history, inner = [], []
     start = time.process_time()
     while st.time < t_end * (1 - 1e-12):
         stepper.step(t_end)
@@ -90,16 +90,33 @@ def run(scheme: str, points: int, t_end: float = None, side: str = "band", inset
         flows = np.asarray(ev.extensibility) > 0
         if scheme == "fronts":
             fronts = list(stepper.eq.fronts() * st.growth_length)
+            inner.append((float(st.time), stepper.eq.kinds[0]) + _flowing_side(stepper))
         else:
             fronts = [p.s for p in nonsmooth.state_places(ev, st.s, st.time) if p.cause == nonsmooth.YIELD_FRONT]
         history.append((float(st.time), fronts, float(ev.velocity.normal[0]), float(np.min(g[flows]))))
     cpu = time.process_time() - start
     ev = stepper.evaluate()
     return dict(scheme=scheme, points=points, cpu=cpu, switches=list(getattr(stepper, "front_switches", [])),
-                nodes=getattr(stepper, "collocation", points), load=os.getloadavg()[0], history=history,
+                inner=inner, nodes=getattr(stepper, "collocation", points), load=os.getloadavg()[0], history=history,
                 s_n=float(st.growth_length), tip_speed=float(ev.velocity.normal[0]),
                 kappa=stepper.curvature_at(SAMPLES * st.growth_length), s=np.array(st.s),
                 kappa_nodes=np.asarray(ev.geom.kappa_s, dtype=float))
+
+
+def _flowing_side(stepper, reach: float = 0.06) -> tuple:
+    """The innermost front's flowing side (the pole's): (g', g'' there in x, the width of g's dip
+    below zero next to it, ``JumpFrontShapeEquations.dip``; and the least g on the interpolant
+    over ``reach`` in x towards the pole and its s), NaN where the front is not a jump front."""
+    eq = stepper.eq
+    if not hasattr(eq, "dip") or eq.kinds[0] == "carried":
+        return (np.nan,) * 5
+    q, s_n, t = stepper._q, stepper.state.growth_length, stepper.state.time
+    phi = eq.ops.int_even @ q
+    gx, gxx = eq.flux_terms(0, q, phi, s_n, t)
+    xs = eq.fronts()[0] - np.linspace(1e-6, reach, 1201)
+    g = eq.excess_near(q, phi, s_n, t, xs)
+    i = int(np.argmin(g))
+    return gx, gxx, eq.dip(0, q, phi, s_n, t), float(g[i]), float(xs[i] * s_n)
 
 
 def meeting_point(res: dict) -> float:
@@ -161,6 +178,9 @@ def main(argv=None) -> None:
                     help="--jump: 'auto', 'sticky', 'detach', or for each front a time at which it changes kind, "
                          "TIME:KIND or TIME:KIND:RULE (KIND leaving, entering or sticking; RULE the one it follows "
                          "from then on, auto, sticky or detach) or 'none'")
+    ap.add_argument("--flowing-side", action="store_true",
+                    help="--jump: print the innermost front's flowing side every 0.01 (g' and g'' at the front, "
+                         "the least g towards the pole)")
     ap.add_argument("--figure", default=None)
     args = ap.parse_args(argv)
     print(f"load average {os.getloadavg()} on {os.cpu_count()} cores (the machine may be shared)")
@@ -182,6 +202,13 @@ def main(argv=None) -> None:
                   + ", ".join(f"{v:.4f}" for v in res["history"][-1][1])
                   + "".join(f"; front {k} {kind} from t = {t:.4f}" for t, k, kind in res["switches"]))
         report(tracked, finest)
+        if args.flowing_side:
+            print("the innermost front's flowing side: t, its kind, g' and g'' there (x), the dip's width (x), "
+                  "the least g within 0.06 (x) towards the pole and its s")
+            for res in tracked:
+                for t, kind, gx, gxx, dip, g_min, s_min in res["inner"][1::2]:
+                    print(f"  {res['points']:3d} points t = {t:.3f} {kind:9s} g' {gx:+.3e} g'' {gxx:+.2e} "
+                          f"dip {dip:.1e} least g {g_min:+.2e} at s = {s_min:.4f}")
         if paper:
             report(tracked + paper, max(paper, key=lambda r: r["points"]))
         return

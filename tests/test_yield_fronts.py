@@ -332,10 +332,14 @@ def test_a_detached_front_leaves_its_jump_with_the_material_and_enters_beside_it
     g_near = eq.excess_near(q0, eq.ops.int_even @ q0, s_n, t, xb + np.array([0.5, 1.5]) * gap)
     assert g_near[0] < 0.0 < g_near[1]  # below zero inside the dip, above beyond it
     n0 = eq.n
-    q = eq.detach(1, q0, gap)
-    stepper._q = eq._complete(q, s_n, t)
+    assert not stepper._detaches(1)  # narrower than DETACH_GAP: it stays
+    eq.DETACH_GAP = 0.5 * gap
+    assert stepper._detaches(1)
     q = stepper._q
-    assert eq.kinds == [LEAVING, CARRIED, ENTERING]
+    assert eq.kinds == [LEAVING, CARRIED, ENTERING] and stepper._restart
+    assert stepper.front_switches[-2:] == [(t, 2, ENTERING), (t, 1, CARRIED)]
+    assert [b.what for b in stepper.current_breaks()] == ["yield front", "material jump", "yield front"]
+    assert len(stepper._front_switch) == 3 and stepper._front_rules() == ["auto", "detach", "detach"]
     assert eq.n == n0 + eq.ops.sizes[2] and len(eq.ops.sizes) == 4
     assert eq.fronts()[1] == xb and eq.fronts()[2] == pytest.approx(xb + gap, abs=1e-15)
     (_, c_new, e_flow), (_, c_band, e_band) = eq._flow_nodes, eq._band_nodes  # the new element's, the band's

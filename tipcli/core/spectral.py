@@ -1256,7 +1256,7 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         self._fronts += 1
         self.relative = np.insert(self.relative, at, 0.0)
         self.slaved = {j + (1 if j >= at else 0) for j in self.slaved} | {at}
-        self.leaves.insert(at, bool(self.leaves[min(k, len(self.leaves) - 1)]))
+        self.leaves.insert(at, False)  # read again at the next evaluation
         self.place(xb)
         self.n = self.ops.n
         self._sides(sides)
@@ -1752,16 +1752,15 @@ class SpectralStepper(Scheme):
         gap = eq.dip(k, self._q, eq.ops.int_even @ self._q, self._s_n, t)
         if gap < eq.DETACH_GAP:
             return False
-        at = k if eq._band_right[k] else k + 1  # the entering front's index
+        at = k if eq._band_right[k] else k + 1  # the new entering front's index
+        carried = k + 1 if at == k else k        # the old front's, now the carried jump's
         q = eq.detach(k, self._q, gap)
-        self.front_switches.append((float(t), at, ENTERING))
-        self.front_switches.append((float(t), k if at == k + 1 else k + 1, CARRIED))
+        self.front_switches += [(float(t), at, ENTERING), (float(t), carried, CARRIED)]
         self._kind_times.insert(at, float(t))
-        self._kind_times[k if at == k + 1 else k + 1] = float(t)
-        if not isinstance(self._front_switch, str):  # the new front has no time of its own
-            self._front_switch = self._front_switch[:at] + [None] + self._front_switch[at:]
-            rule = self._front_rules()[k if at == k + 1 else k + 1]
-            self._front_switch[at] = (float(t), ENTERING, rule)
+        self._kind_times[carried] = float(t)
+        if not isinstance(self._front_switch, str):  # the new front: its time has come, the old one's rule
+            rule = self._front_rules()[k]
+            self._front_switch = self._front_switch[:at] + [(float(t), ENTERING, rule)] + self._front_switch[at:]
             self._switched = {j + (1 if j >= at else 0) for j in self._switched} | {at}
         self.breaks = list(eq.breaks)
         self.collocation = eq.n
@@ -1854,7 +1853,7 @@ class SpectralStepper(Scheme):
         st.steps += 1
         if self._front_switch is not None and limit == "error control":
             self._auto_switch_fronts(y_new)
-            if len(self._phi) != len(start[0]):  # a front detached: the start's nodes are gone
+            if len(self._phi) != len(start[0]):  # a front detached: the start's nodes are gone (its end instead)
                 start = (self._phi.copy(), self._q.copy(), self._z_tip, self._s_n, st.time, st.steps)
         self._sync_state()
         return StepReport(dt=dt, limited_by=limit, limiting_s=0.0,

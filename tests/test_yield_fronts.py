@@ -376,3 +376,27 @@ def test_a_detached_front_leaves_its_jump_with_the_material_and_enters_beside_it
     slope = eq.ops.left[EVEN] @ q
     for node, tol in ((c_band, 1e-6), (c_new, 0.1)):
         assert abs(rates[free.index(node)]) < tol * abs(rates[m + 1] * slope[node]), node
+
+
+@pytest.mark.slow
+def test_the_band_inner_edge_is_a_zone_held_at_the_yield_stress():
+    """Why no point front converges at the band's inner edge (docs/model.md section 14, a
+    sticking front that detaches): at t = 0.04 the paper scheme at 161 and 321 points has the
+    wall on 1.105 < s < 1.125 within 1e-3 of its yield stress (g of either sign, closer at 321
+    points), between flowing wall (g > 1e-3 before s = 1.102) and the band (g < -2e-3 from s =
+    1.127): a zone 0.015 wide held at g = 0, not a jump of g at one point (half a minute)."""
+    inside = []
+    for points in (161, 321):
+        built = build(load_scenario(CASE, ['numerics.scheme="paper"', f"numerics.points={points}", "stop.t_end=0.04"]))
+        stepper, st = built.stepper, built.stepper.state
+        while st.time < 0.04 * (1 - 1e-12):
+            stepper.step(0.04)
+        ev = stepper.evaluate()
+        g = np.asarray(ev.rates.effective_stress) - np.asarray(ev.yield_stress)
+        s = np.asarray(st.s)
+        zone = (s > 1.105) & (s < 1.125)
+        assert zone.sum() >= 2, points
+        inside.append(np.max(np.abs(g[zone])))
+        assert inside[-1] < 1e-3, (points, g[zone])
+        assert g[np.flatnonzero(s < 1.102)[-1]] > 1e-3 and g[np.flatnonzero(s > 1.127)[0]] < -2e-3, points
+    assert inside[1] < 0.6 * inside[0]

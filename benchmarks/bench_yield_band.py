@@ -11,7 +11,7 @@ average beside each run (the machine may be shared). ``--figure PATH`` draws the
 smallest excess stress and kappa_s at t_end.
 
 ``--fronts 21 31 41 61`` runs the spectral scheme on three elements whose inner boundaries move
-with the band's two fronts (``elements.FRONT``, ``spectral.FrontShapeEquations``: kappa_s
+with the band's two fronts (``elements.FRONT``, ``fronts.FrontShapeEquations``: kappa_s
 continuous there, the fronts unknowns of the system) to ``--t-end`` (they cannot follow the
 fronts' merge), each against the finest of them and against the paper scheme at the same time.
 
@@ -40,7 +40,7 @@ SAMPLES = np.linspace(0.0, 1.0, 2001)
 def _front_stepper(points: int, side: str = "band", inset: float = 1e-3, switch=None):
     """The spectral scheme with its element boundaries on the band's fronts, started from the
     global basis' fronts at the same points and the ellipse sampled on 1001 points. ``side``
-    "jump": boundaries of the jump kind (``spectral.JumpFrontShapeEquations``), each started
+    "jump": boundaries of the jump kind (``fronts.JumpFrontShapeEquations``), each started
     ``inset`` (in x) inside the band, where kappa_s then jumps a little, so that its first speed
     is finite. ``switch`` (jump only): "auto" changes a front's kind (the wall leaving the band,
     or entering it) when the wall's speed relative to it changes sign, "sticky" and "detach" as
@@ -48,7 +48,7 @@ def _front_stepper(points: int, side: str = "band", inset: float = 1e-3, switch=
     (time, kind, rule)), changes it then."""
     import copy
 
-    from tipcli.core import elements
+    from tipcli.core import elements, fronts  # noqa: F401 - fronts: the boundaries' equations
     from tipcli.core.spectral import SpectralStepper
     from tipcli.scenario import load_scenario
     from tipcli.scenario.build import build, initial_outline

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import tipcli.core.fronts  # noqa: F401 - the equations of boundaries on yield fronts
 from tipcli.core import elements, nonsmooth
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
@@ -165,14 +166,15 @@ def test_kappa_s_jumps_at_the_outer_front_before_the_band_closes():
 
 @pytest.mark.slow
 def test_jump_front_boundaries_hold_the_flowing_side_on_the_yield_stress():
-    """Fronts of Stefan's kind (``spectral.JumpFrontShapeEquations``): two nodes at each front;
+    """Fronts of Stefan's kind (``fronts.JumpFrontShapeEquations``): two nodes at each front;
     the flowing side's slope is where g = 0 to round-off, the band's side keeps g < 0 and kappa_s
     jumps between them; each front moves by the jump condition of a continuous phi (its rate
     times the jump of q is minus the jump of d phi/dt), and phi stays continuous across it
     (20 s: each state of the Jacobian's columns solves its own flowing sides' slopes)."""
     import copy
 
-    from tipcli.core.spectral import JumpFrontShapeEquations, SpectralStepper
+    from tipcli.core.fronts import JumpFrontShapeEquations
+    from tipcli.core.spectral import SpectralStepper
     from tipcli.scenario.build import initial_outline
 
     built = build(load_scenario(CASE, ['numerics.scheme="spectral"', "numerics.points=21"]))
@@ -226,12 +228,12 @@ def _jump_stepper(points: int, front_switch=None):
 
 
 def test_an_entering_front_keeps_kappa_s_and_the_flux_continuous():
-    """A front where flowing wall enters the band (``spectral.ENTERING``): its two nodes share the
+    """A front where flowing wall enters the band (``elements.ENTERING``): its two nodes share the
     slope where g = 0, one unknown fewer than a leaving front's, and its speed is the one that
     holds g' = 0 on the flowing side: along it, d g'/dt + g' / tau = -g'' dx_b/dt. At the start
     both fronts are of the leaving kind, and at the inner one the wall's speed relative to it
     says so (the outer one's first speed, from its start just inside the band, does not yet)."""
-    from tipcli.core.spectral import ENTERING, LEAVING
+    from tipcli.core.elements import ENTERING, LEAVING
 
     stepper = _jump_stepper(21)
     eq, s_n, t = stepper.eq, stepper.state.growth_length, stepper.state.time
@@ -270,7 +272,7 @@ def test_a_front_switched_at_a_given_time_enters_the_band_from_then_on():
     """``front_switch``: the inner front changes kind at t = 0.002 exactly (the integrator stops
     there and restarts), and from then on kappa_s is continuous and g = 0 there while the outer
     front keeps its jump (a minute on a shared machine)."""
-    from tipcli.core.spectral import ENTERING, LEAVING
+    from tipcli.core.elements import ENTERING, LEAVING
 
     stepper = _jump_stepper(21, front_switch=[0.002, None])
     eq, s_n = stepper.eq, stepper.state.growth_length
@@ -290,10 +292,10 @@ def test_a_front_switched_at_a_given_time_enters_the_band_from_then_on():
 
 
 def test_a_sticking_front_moves_with_the_wall_and_keeps_its_jump():
-    """``spectral.STICKING``: a leaving front's nodes (the flowing side's at g = 0, the band's its
+    """``elements.STICKING``: a leaving front's nodes (the flowing side's at g = 0, the band's its
     own) that moves with the wall, so the wall's speed relative to it is nought; a timed switch
     may name it."""
-    from tipcli.core.spectral import LEAVING, STICKING
+    from tipcli.core.elements import LEAVING, STICKING
 
     stepper = _jump_stepper(21, front_switch=[(0.015, STICKING), None])
     assert 0.015 in stepper._breaks
@@ -319,7 +321,7 @@ def test_a_detached_front_leaves_its_jump_with_the_material_and_enters_beside_it
     dip's far end: g = 0 on its flowing side there and kappa_s continuous, and then it moves to
     bring g' to zero on the flowing side."""
     from tipcli.core.chebyshev import EVEN
-    from tipcli.core.spectral import CARRIED, ENTERING, LEAVING, STICKING
+    from tipcli.core.elements import CARRIED, ENTERING, LEAVING, STICKING
 
     stepper = _jump_stepper(21, front_switch=[None, (1.0, STICKING, "detach")])
     eq, s_n, t = stepper.eq, stepper.state.growth_length, stepper.state.time

@@ -53,7 +53,14 @@ PATCHED = "patched"
 UPWIND = "upwind"
 KINKED = "kinked"
 JUMP = "jump"
-FRONT = "front"   # a boundary that moves with a yield front of the state (``spectral.FrontShapeEquations``)
+FRONT = "front"   # a boundary that moves with a yield front of the state (``fronts.FrontShapeEquations``)
+# The kinds of a FRONT boundary of the jump kind (``fronts.JumpFrontShapeEquations``):
+LEAVING = "leaving"    # a yield front where the wall leaves the band (kappa_s jumps there)
+ENTERING = "entering"  # one where flowing wall enters the band (kappa_s and the flux continuous)
+STICKING = "sticking"  # one moving with the wall, its jump of kappa_s carried with the material
+CARRIED = "carried"    # not a front: a jump of kappa_s inside the band, moving with its rigid wall
+FRONT_KINDS = (LEAVING, ENTERING, STICKING, CARRIED)
+SWITCH_RULES = ("auto", "sticky", "detach")  # ``SpectralStepper(front_switch=...)``'s rules
 MIN_NODES = 9          # nodes of an element at least (a first element's half points: at least 6)
 MIN_FIRST = 6
 EDGE_MARGIN = 0.02     # element boundaries at least this far (in x) from the pole, the end and each other

@@ -98,7 +98,8 @@ def _run(tmp_path, name: str, *sets: str):
     return res, json.loads((out / "summary.json").read_text())
 
 
-@pytest.mark.parametrize("width", [0.6, 0.5, 0.4])
+@pytest.mark.parametrize("width", [pytest.param(0.6, marks=pytest.mark.slow), 0.5,
+                                   pytest.param(0.4, marks=pytest.mark.slow)])  # 0.5 by default: the suite's time
 def test_a_sharp_necks_default_run_meets_the_default_accuracy_and_says_so(tmp_path, width):
     """W = 0.6, 0.5 and 0.4 with default settings (on the edge's elements alone they missed it,
     1.4e-3, 3.5e-3 and 1.9e-2): kappa_s within 1e-3 rms (of its largest) of a run at

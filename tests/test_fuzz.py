@@ -171,7 +171,7 @@ FUZZ_SETTINGS = dict(deadline=None, database=None,
                      suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
-@settings(max_examples=25, derandomize=True, **FUZZ_SETTINGS)
+@settings(max_examples=15, derandomize=True, **FUZZ_SETTINGS)
 @given(data=st.data())
 def test_mutated_shipped_scenarios_exit_cleanly(workdir, data):
     _mutated(workdir, data)

@@ -131,3 +131,20 @@ def dense_outline(r, z, points=400):
     dense = spline(np.linspace(0.0, s[-1], points))
     dense[0, 0] = 0.0
     return dense
+
+
+def run_quietly(tmp_path, path, *sets, name: str = "out"):
+    """``tipcli run PATH --set ...`` in-process, no figures or progress: (result, summary.json)."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from tipcli.cli import app
+
+    out = tmp_path / name
+    args = ["run", str(path), "--out", str(out), "--no-plots", "--progress", "none"]
+    for s in sets:
+        args += ["--set", s]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    return res, json.loads((out / "summary.json").read_text())

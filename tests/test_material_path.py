@@ -4,21 +4,18 @@ its birth and end, and what the default run gets from it."""
 from __future__ import annotations
 
 import copy
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
-from tipcli.cli import app
+from helpers import run_quietly
 from tipcli.core.elements import EDGE_MARGIN, PATH_WHAT, UPWIND, element_sizes
 from tipcli.core.spectral import MaterialShapeEquations, SpectralStepper
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build, initial_outline
 
 CASE = Path(__file__).resolve().parent / "stability" / "cases" / "neck.toml"
-runner = CliRunner()
 
 
 def _built(width: float, *sets: str):
@@ -89,13 +86,7 @@ def test_the_path_is_not_followed_where_the_switch_is_off_or_the_edges_are_not_u
 
 
 def _run(tmp_path, name: str, *sets: str):
-    out = tmp_path / name
-    args = ["run", str(CASE), "--out", str(out), "--no-plots", "--progress", "none"]
-    for s in sets:
-        args += ["--set", s]
-    res = runner.invoke(app, args)
-    assert res.exit_code == 0, res.output
-    return res, json.loads((out / "summary.json").read_text())
+    return run_quietly(tmp_path, CASE, *sets, name=name)
 
 
 @pytest.mark.parametrize("width", [pytest.param(0.6, marks=pytest.mark.slow), 0.5,

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from helpers import run_quietly
 from tipcli.cli import app
 from tipcli.scenario import load_scenario
 from tipcli.extensions.schemes import AUTO_PREFERENCE, SCHEMES, choose_scheme
@@ -211,13 +212,7 @@ def test_auto_keeps_the_spectral_scheme_for_a_smooth_case_and_for_a_spectral_opt
 
 
 def _run_cli(tmp_path, path, *sets):
-    out = tmp_path / "out"
-    args = ["run", str(path), "--out", str(out), "--no-plots", "--progress", "none"]
-    for s in sets:
-        args += ["--set", s]
-    res = runner.invoke(app, args)
-    assert res.exit_code == 0, res.output
-    return res, json.loads((out / "summary.json").read_text())
+    return run_quietly(tmp_path, path, *sets)
 
 
 def test_a_run_that_misses_its_accuracy_says_so_in_its_final_status_line(tmp_path):

@@ -15,6 +15,17 @@ from tipcli.scenario.build import build
 CASE = Path(__file__).resolve().parent / "stability" / "cases" / "yield-band.toml"
 
 
+def _paper_at(points: int, t: float):
+    """The paper scheme on the yield band at ``points`` stepped to ``t``: (stepper, its evaluation,
+    g = sigma_e - sigma_y on its points)."""
+    built = build(load_scenario(CASE, ['numerics.scheme="paper"', f"numerics.points={points}", f"stop.t_end={t}"]))
+    stepper = built.stepper
+    while stepper.state.time < t * (1 - 1e-12):
+        stepper.step(t)
+    ev = stepper.evaluate()
+    return stepper, ev, np.asarray(ev.rates.effective_stress) - np.asarray(ev.yield_stress)
+
+
 def _linear_fronts(stepper):
     st = stepper.state
     return [p.s for p in nonsmooth.state_places(stepper.evaluate(), st.s, st.time) if p.cause == nonsmooth.YIELD_FRONT]
@@ -147,12 +158,8 @@ def test_kappa_s_jumps_at_the_outer_front_before_the_band_closes():
     kind), at both resolutions."""
     steps = []
     for points in (81, 161):
-        built = build(load_scenario(CASE, ['numerics.scheme="paper"', f"numerics.points={points}", "stop.t_end=0.05"]))
-        stepper, st = built.stepper, built.stepper.state
-        while st.time < 0.05 * (1 - 1e-12):
-            stepper.step(0.05)
-        ev = stepper.evaluate()
-        g = np.asarray(ev.rates.effective_stress) - np.asarray(ev.yield_stress)
+        stepper, ev, g = _paper_at(points, 0.05)
+        st = stepper.state
         k = np.asarray(ev.geom.kappa_s)
         outer = max(_linear_fronts(stepper))
         i = int(np.searchsorted(st.s, outer))  # the first node beyond it: the flowing side
@@ -389,12 +396,8 @@ def test_the_band_inner_edge_is_a_zone_held_at_the_yield_stress():
     1.127): a zone 0.015 wide held at g = 0, not a jump of g at one point (half a minute)."""
     inside = []
     for points in (161, 321):
-        built = build(load_scenario(CASE, ['numerics.scheme="paper"', f"numerics.points={points}", "stop.t_end=0.04"]))
-        stepper, st = built.stepper, built.stepper.state
-        while st.time < 0.04 * (1 - 1e-12):
-            stepper.step(0.04)
-        ev = stepper.evaluate()
-        g = np.asarray(ev.rates.effective_stress) - np.asarray(ev.yield_stress)
+        stepper, ev, g = _paper_at(points, 0.04)
+        st = stepper.state
         s = np.asarray(st.s)
         zone = (s > 1.105) & (s < 1.125)
         assert zone.sum() >= 2, points

@@ -1160,27 +1160,8 @@ class SpectralStepper(Scheme):
                 self.breaks = list(motion.breaks)
             elif self._switching is not None:
                 self.breaks = self._switching.breaks_at(self._interval_time(state.time))
-        if self.breaks:
-            from .elements import default_points
-
-            if points is None:
-                self.collocation = default_points(self.collocation, len(self.breaks) + 1)
-            if any(b.kind == FRONT for b in self.breaks):  # boundaries on the state's own yield fronts
-                equations = _front_equations(front_side)
-                at = (model, self.collocation, self.breaks, float(state.growth_length))
-                self.eq = equations(*at) if front_side == "jump" else equations(*at, side=front_side)
-            elif (material_path and breaks is None and motion is None and self._switching is None
-                  and self._path_applies(state)):  # and one boundary on the edge's outgoing kink, from t_s on
-                self.eq = MaterialShapeEquations(model, self.collocation, self.breaks, float(state.growth_length),
-                                                 x_m=self.breaks[-1].x, sizes=self._path_sizes())
-                self._path = "before"
-            else:
-                self.eq = ElementShapeEquations(model, self.collocation, self.breaks,
-                                                growth_length=state.growth_length, motion=motion)
-            self.collocation = self.eq.n
-        else:
-            self.eq = ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition,
-                                     growth_length=state.growth_length)
+        self.eq = self._equations(model, state, points, end_condition, breaks is None and motion is None,
+                                  motion, front_side, material_path)
         self.x_out = np.linspace(0.0, 1.0, state.points)
         self._out_ops = None
         self._out_prior = None  # the output matrices of the nodes' place before (moving boundaries)
@@ -1215,16 +1196,7 @@ class SpectralStepper(Scheme):
         self._front_switch = front_switch
         self.front_switches = []  # (t, front, new kind)
         self._restart = False
-        if front_switch is not None and self.eq.moving_fronts != "jump":
-            raise ValueError("front_switch needs fronts of the jump kind")
-        if front_switch is not None and front_switch not in SWITCH_RULES:
-            if len(front_switch) != len(self.breaks):
-                raise ValueError("front_switch: one time (or None) for each front")
-            rules = [v[2] for v in front_switch if v is not None and not np.isscalar(v) and len(v) > 2]
-            if any(r not in SWITCH_RULES for r in rules):
-                raise ValueError(f"front_switch: a rule of {', '.join(SWITCH_RULES)} after a time and a kind")
-            self._breaks = sorted(set(self._breaks) | {float(v if np.isscalar(v) else v[0])
-                                                        for v in front_switch if v is not None})
+        self._front_switches(front_switch)
         self._switched = set()  # the fronts whose given time has come
         self._kind_times = [0.0] * len(self.breaks)  # when each front last changed kind
         self.solver_steps = 0
@@ -1235,6 +1207,50 @@ class SpectralStepper(Scheme):
         self._worst_tail = 0.0
         self._last_tail = 0.0  # ``resolution`` at the last solver step
         self._sync_state()
+
+    def _equations(self, model, state: CellState, points: Optional[int], end_condition: str, own_breaks: bool,
+                   motion, front_side: str, material_path: bool) -> ShapeEquations:
+        """The shape equations on ``self.breaks``: a global basis without them, the yield fronts'
+        (``fronts``), elements with a boundary on the material path of an upwind edge's outgoing
+        kink (where the scheme found its own fixed boundaries), or plain elements (moving with
+        ``motion``)."""
+        if not self.breaks:
+            return ShapeEquations(model, self.collocation, closed=self.closed, end_condition=end_condition,
+                                  growth_length=state.growth_length)
+        from .elements import default_points
+
+        if points is None:
+            self.collocation = default_points(self.collocation, len(self.breaks) + 1)
+        s_n = float(state.growth_length)
+        if any(b.kind == FRONT for b in self.breaks):  # boundaries on the state's own yield fronts
+            equations = _front_equations(front_side)
+            at = (model, self.collocation, self.breaks, s_n)
+            eq = equations(*at) if front_side == "jump" else equations(*at, side=front_side)
+        elif material_path and own_breaks and self._switching is None and self._path_applies(state):
+            # and one boundary on the edge's outgoing kink, from t_s on
+            eq = MaterialShapeEquations(model, self.collocation, self.breaks, s_n, x_m=self.breaks[-1].x,
+                                        sizes=self._path_sizes())
+            self._path = "before"
+        else:
+            eq = ElementShapeEquations(model, self.collocation, self.breaks, growth_length=s_n, motion=motion)
+        self.collocation = eq.n
+        return eq
+
+    def _front_switches(self, front_switch) -> None:
+        """Check ``front_switch`` (see ``__init__``) and add its times to the breakpoints."""
+        if front_switch is None:
+            return
+        if self.eq.moving_fronts != "jump":
+            raise ValueError("front_switch needs fronts of the jump kind")
+        if front_switch in SWITCH_RULES:
+            return
+        if len(front_switch) != len(self.breaks):
+            raise ValueError("front_switch: one time (or None) for each front")
+        rules = [v[2] for v in front_switch if v is not None and not np.isscalar(v) and len(v) > 2]
+        if any(r not in SWITCH_RULES for r in rules):
+            raise ValueError(f"front_switch: a rule of {', '.join(SWITCH_RULES)} after a time and a kind")
+        self._breaks = sorted(set(self._breaks) | {float(v if np.isscalar(v) else v[0])
+                                                    for v in front_switch if v is not None})
 
     def _output_operators(self) -> None:
         """The matrices from the nodes to the uniform output grid (again where the nodes moved)."""

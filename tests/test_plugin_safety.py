@@ -591,6 +591,7 @@ def plugin_site(tmp_path_factory):
     return target
 
 
+@pytest.mark.xdist_group("plugin_site")  # one worker installs the package (``plugin_site``), not both
 @pytest.mark.parametrize("executor", ["local", "dask"])
 def test_installed_plugin_package_reaches_sweep_workers(tmp_path, plugin_site, executor):
     if executor == "dask":
@@ -613,6 +614,7 @@ def test_installed_plugin_package_reaches_sweep_workers(tmp_path, plugin_site, e
     assert "duplicate" not in res.stdout + res.stderr
 
 
+@pytest.mark.xdist_group("plugin_site")
 def test_installed_plugins_in_steady_check_and_the_listing(tmp_path, plugin_site):
     env = {"PYTHONPATH": str(plugin_site)}
     code = ("import json; from tipcli.plugins import load_installed, provenance; load_installed(); "

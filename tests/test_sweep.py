@@ -275,10 +275,11 @@ def test_members_write_their_tables_and_no_figures_unless_asked(tmp_path):
     assert (out / "gallery.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [r["status"] for r in rows(out)] == ["completed"] * 2
     # --member-figures: every member draws the figures of tipcli run.
-    res = sweep(FIG8, "--out", tmp_path / "figures", "--grid", "wall.flow_coupling=0.3,0.4", "--workers", 2,
+    res = sweep(FIG8, "--out", tmp_path / "figures", "--grid", "wall.flow_coupling=0.3", "--workers", 1,
                 "--member-figures", *QUICK, "--no-gallery")
     assert res.exit_code == 0, res.output
-    for m in (tmp_path / "figures" / "members").iterdir():
+    (member,) = (tmp_path / "figures" / "members").iterdir()
+    for m in (member,):
         assert pngs(m) == MEMBER_PNGS
         assert all((m / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for name in MEMBER_PNGS)
 

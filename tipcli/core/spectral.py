@@ -1445,6 +1445,11 @@ class SpectralStepper(Scheme):
             q = old.ops.interpolate(self._q, eq.x, EVEN)
             self._path, what = "after", "ended"
         self.path_changes.append((float(t), x_m, what))
+        self._take_layout(eq, breaks, q, t)
+
+    def _take_layout(self, eq, breaks: list, q: np.ndarray, t: float) -> None:
+        """Go on on ``eq`` (boundaries ``breaks``) from the slopes ``q`` on its nodes at time t: the
+        integrator restarts."""
         self.eq, self.breaks = eq, breaks
         self.collocation = eq.n
         self._q = eq.full_slopes(q[eq.free], t)
@@ -1461,12 +1466,7 @@ class SpectralStepper(Scheme):
         q = old.ops.interpolate(self._q, eq.x, EVEN)
         self.path_changes.append((float(t), float(old.x_m), "dropped"))
         self._path = None
-        self.eq, self.breaks = eq, fixed
-        self.collocation = eq.n
-        self._q = eq.full_slopes(q[eq.free], t)
-        self._phi = eq.ops.int_even @ self._q
-        self._solved = None
-        self._restart = True
+        self._take_layout(eq, fixed, q, t)
 
     def _path_characteristics(self, old, eq, x_e: float, x_m: float) -> np.ndarray:
         """The slopes on ``eq``'s nodes at the path's birth (``_path_change``)."""

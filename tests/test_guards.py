@@ -766,3 +766,27 @@ def test_dask_sweep_interrupted_while_its_workers_start_prints_one_line(tmp_path
     text = err.read_text()
     assert code == 130 and "interrupted" in text, text
     assert "AssertionError" not in text and "Exception ignored" not in text and "Traceback" not in text, text
+
+
+def test_an_interrupt_left_inside_an_exec_does_not_end_the_process_by_sigint(tmp_path):
+    """CPython ends a ``python -m`` process by SIGINT itself (status -2, silently) when a
+    KeyboardInterrupt once left code run by exec() from a string, as a SIGTERM landing while
+    dataclasses build a class does, even after the interrupt was handled: that made
+    ``python -m tipcli paper`` end with -2 instead of 130. After ``ignore_further_interrupts``
+    the process ends with the code it exits with."""
+    import subprocess
+    import sys
+
+    (tmp_path / "ends.py").write_text(
+        "import sys\n"
+        "from tipcli.common.processes import ignore_further_interrupts\n"
+        "try:\n"
+        "    exec('raise KeyboardInterrupt')\n"
+        "except KeyboardInterrupt:\n"
+        "    pass\n"
+        "if sys.argv[1:] == ['handled']:\n"
+        "    ignore_further_interrupts()\n"
+        "sys.exit(130)\n")
+    codes = [subprocess.run([sys.executable, "-m", "ends", *arg], cwd=tmp_path, timeout=120).returncode
+             for arg in ([], ["handled"])]
+    assert codes == [-2, 130]  # the first: CPython's own behaviour, which the second undoes

@@ -51,6 +51,7 @@ TABLE = {
     "Scenario": ("tipcli.scenario.load", "Scenario"),
     "FigureSink": ("tipcli.output.figure_process", "FigureSink"),
     "one_blas_thread_unless_set": ("tipcli.common.processes", "one_blas_thread_unless_set"),
+    "ignore_further_interrupts": ("tipcli.common.processes", "ignore_further_interrupts"),
 }
 
 DEFAULT = "default"  # ``out=DEFAULT``: the command line's default folder (runs/<name>...)

@@ -802,8 +802,13 @@ def main(figures: Optional["api.FigureSink"] = None) -> None:
     try:
         app(obj=sink)
     except KeyboardInterrupt:
+        api.ignore_further_interrupts()
         _err("interrupted")
         sys.exit(EXIT_INTERRUPTED)
+    except SystemExit as exc:  # a command that said it was interrupted: the process ends with 130
+        if exc.code == EXIT_INTERRUPTED:
+            api.ignore_further_interrupts()
+        raise
     finally:
         if figures is None:
             sink.close()

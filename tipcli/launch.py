@@ -19,7 +19,7 @@ import sys
 from typing import Optional
 
 from .common.errors import EXIT_INTERRUPTED
-from .common.processes import one_blas_thread_unless_set
+from .common.processes import ignore_further_interrupts, one_blas_thread_unless_set
 from .output.figure_process import FigureSink, available
 
 HELP_FLAGS = ("-h", "--help")
@@ -113,5 +113,6 @@ def main() -> None:
         finally:
             sink.close()  # unused (the command failed before it ran): dismissed
     except KeyboardInterrupt:
+        ignore_further_interrupts()
         sys.stderr.write("interrupted\n")
         sys.exit(EXIT_INTERRUPTED)

@@ -59,3 +59,18 @@ def die_with_parent() -> None:
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     except (OSError, AttributeError):  # pragma: no cover - not Linux: the callers' own checks remain
         pass
+
+
+def ignore_further_interrupts() -> None:
+    """Once a command ends because it was interrupted (exit 130), the process ends with 130.
+
+    A later Ctrl-C or SIGTERM while it winds down is ignored. And CPython marks a process to end
+    by SIGINT itself (exit status -2, no message) when a KeyboardInterrupt left code that exec()
+    ran from a string, as dataclasses do while a module is imported, even where the interrupt was
+    then handled; an exec() that completes clears that mark, so one is run here."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            signal.signal(sig, signal.SIG_IGN)
+        except (ValueError, OSError):  # pragma: no cover - not the main thread
+            pass
+    exec("")  # noqa: S102 - clears CPython's mark of an unhandled KeyboardInterrupt (above)

@@ -225,10 +225,18 @@ def load_checked(source, overrides: list[str], messages: Messages, build: bool =
 def claimed(out: Optional[PathLike], default: Path, kind: str, overwrite: bool) -> Iterator:
     """The output folder claimed before any work is done (OutputError, exit code 2, when it is refused); the
     claim is undone when nothing gets written (tipcli.output.folders has the policy)."""
+    from ..output.folders import deferred_signals
+
+    folder = None
     try:
-        folder = claim(Path(out) if out is not None else default, kind, overwrite=overwrite)
+        with deferred_signals():  # an interrupt while the folder is made lands once it is claimed
+            folder = claim(Path(out) if out is not None else default, kind, overwrite=overwrite)
     except OutputError as exc:  # kept as it is (a Python caller may catch it), with its exit code
         exc.exit_code = EXIT_INVALID
+        raise
+    except KeyboardInterrupt:  # then the claim is undone
+        if folder is not None:
+            folder.abandon()
         raise
     try:
         yield folder

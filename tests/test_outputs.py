@@ -17,7 +17,7 @@ from helpers import ctrl_c_default
 from typer.testing import CliRunner
 
 from tipcli.cli import app
-from tipcli.output.folders import MARKER, OutputError, claim, read_marker
+from tipcli.output.folders import MARKER, OutputError, claim, deferred_signals, read_marker
 
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "scenarios"
@@ -383,6 +383,65 @@ def test_a_signal_writes_the_last_state_as_interrupted(tmp_path, sig):
     assert summary["status"] == "interrupted" and 0 < summary["t_end"] < 100
     assert read_marker(out)["result"] == "interrupted"
     assert no_staging(tmp_path)
+
+
+class _Landed(Exception):
+    """Raised by the test's SIGTERM handler: the signal was not held."""
+
+
+def _signal_after_the_first_swap(monkeypatch, action):
+    """Make signal.signal run ``action`` once, right after the first handler it swaps."""
+    real_signal = signal.signal
+    done = []
+
+    def swap(sig, handler):
+        previous = real_signal(sig, handler)
+        if not done:
+            done.append(sig)
+            action()
+        return previous
+
+    monkeypatch.setattr(signal, "signal", swap)
+    return done
+
+
+@pytest.fixture
+def landing_sigterm():
+    """SIGTERM raises _Landed for the test's length; SIGINT's handler as it was."""
+    def landed(signum, frame):
+        raise _Landed
+
+    old_int = signal.getsignal(signal.SIGINT)
+    old_term = signal.signal(signal.SIGTERM, landed)
+    yield old_int, landed
+    signal.signal(signal.SIGTERM, old_term)
+
+
+def test_a_signal_between_the_two_handler_swaps_is_held_and_lands_afterwards(monkeypatch, landing_sigterm):
+    old_int, landed = landing_sigterm
+    main = threading.get_ident()
+    done = _signal_after_the_first_swap(monkeypatch, lambda: signal.pthread_kill(main, signal.SIGTERM))
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_signals():
+            assert done
+    monkeypatch.undo()
+    assert signal.getsignal(signal.SIGINT) is old_int
+    assert signal.getsignal(signal.SIGTERM) is landed
+
+
+def test_an_interrupt_that_lands_between_the_swaps_leaves_no_handler_swapped(monkeypatch, landing_sigterm):
+    old_int, landed = landing_sigterm
+
+    def lands():  # as a signal taken by another thread would, on the handler not yet swapped
+        raise _Landed
+
+    _signal_after_the_first_swap(monkeypatch, lands)
+    with pytest.raises(_Landed):
+        with deferred_signals():
+            pytest.fail("the body ran although the interrupt landed first")
+    monkeypatch.undo()
+    assert signal.getsignal(signal.SIGINT) is old_int
+    assert signal.getsignal(signal.SIGTERM) is landed
 
 
 @pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")

@@ -478,6 +478,31 @@ def _exchange(stage: Path, target: Path) -> None:
 
 # --- signals while writing ----------------------------------------------------------------------
 
+_HELD = (signal.SIGINT, signal.SIGTERM)
+
+
+def _swap_handlers(handlers: dict, swapped: dict) -> None:
+    """Install ``handlers`` (signal -> handler), recording each one replaced in ``swapped``.
+
+    The two signals are blocked in this thread meanwhile (where the platform can), so one that
+    arrives between two swaps waits and lands on the new handler. One that lands all the same
+    (through another thread) finds ``swapped`` up to date, for the caller's ``finally``.
+    """
+    block = getattr(signal, "pthread_sigmask", None)
+    if block is not None:
+        block(signal.SIG_BLOCK, _HELD)
+    try:
+        for sig, handler in handlers.items():
+            try:
+                swapped[sig] = signal.getsignal(sig)  # recorded first: the swap may be cut short
+                signal.signal(sig, signal.SIG_DFL if handler is None else handler)
+            except (ValueError, OSError):  # pragma: no cover
+                swapped.pop(sig, None)
+    finally:
+        if block is not None:
+            block(signal.SIG_UNBLOCK, _HELD)
+
+
 @contextmanager
 def deferred_signals() -> Iterator[None]:
     """Hold SIGINT and SIGTERM while results are written; an interrupt then lands afterwards."""
@@ -485,16 +510,15 @@ def deferred_signals() -> Iterator[None]:
         yield
         return
     caught: list[int] = []
-    old = {}
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        try:
-            old[sig] = signal.signal(sig, lambda signum, frame: caught.append(signum))
-        except (ValueError, OSError):  # pragma: no cover
-            pass
+
+    def hold(signum, frame):
+        caught.append(signum)
+
+    old: dict = {}
     try:
+        _swap_handlers({sig: hold for sig in _HELD}, old)
         yield
     finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
+        _swap_handlers(old, {})
         if caught:
             raise KeyboardInterrupt

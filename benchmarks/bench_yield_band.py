@@ -76,12 +76,12 @@ def run(scheme: str, points: int, t_end: float = None, side: str = "band", inset
         stepper = built.stepper
         t_end = built.scenario.stop.t_end if t_end is None else t_end
     st = stepper.state
-    marks = list(np.arange(0.0, t_end + 1e-9, 0.005))
+    marks = sorted(set(np.arange(0.0, t_end - 1e-9, 0.005).tolist()) | {t_end})  # and t_end itself
     history, inner = [], []
     start = time.process_time()
     while st.time < t_end * (1 - 1e-12):
         stepper.step(t_end)
-        if st.time < marks[0] - 1e-12:
+        if not marks or st.time < marks[0] - 1e-12:
             continue
         while marks and st.time >= marks[0] - 1e-12:
             marks.pop(0)
@@ -122,8 +122,11 @@ def _flowing_side(stepper, reach: float = 0.06) -> tuple:
 def meeting_point(res: dict) -> float:
     """Where the band's fronts are at the last recorded time that has two: the middle of the
     innermost and the outermost (the band is then one or two spacings wide)."""
-    last = [f for _, f, _, _ in res["history"] if len(f) >= 2][-1]
-    return 0.5 * (last[0] + last[-1])
+    both = [f for _, f, _, _ in res["history"] if len(f) >= 2]
+    if not both:  # a run too short for the band (or without one): the last front seen, if any
+        seen = [f for _, f, _, _ in res["history"] if f]
+        return float(seen[-1][0]) if seen else float("nan")
+    return 0.5 * (both[-1][0] + both[-1][-1])
 
 
 def report(runs: list, ref: dict) -> None:
@@ -212,7 +215,7 @@ def main(argv=None) -> None:
         if paper:
             report(tracked + paper, max(paper, key=lambda r: r["points"]))
         return
-    runs = [run("paper", n) for n in args.paper] + [run("spectral", n) for n in args.spectral]
+    runs = [run("paper", n, args.t_end) for n in args.paper] + [run("spectral", n, args.t_end) for n in args.spectral]
     paper = [r for r in runs if r["scheme"] == "paper"]
     ref = max(paper, key=lambda r: r["points"]) if paper else runs[-1]
     report(runs, ref)

@@ -602,7 +602,8 @@ def test_installed_plugin_package_reaches_sweep_workers(tmp_path, plugin_site, e
     sc = scenario(tmp_path, extensibility='{ profile = "demo-linear-ramp", peak = 1.0 }',
                   rules='{ rule = "demo-after-steps", count = 3 }', t_end=0.05, top=top)
     out = tmp_path / "sweep"
-    res = tipcli("sweep", sc, "--grid", "wall.extensibility.peak=1.0,1.5", "--workers", "2", "--executor", executor,
+    # one worker process is enough to show the package reaches the workers (both members run there)
+    res = tipcli("sweep", sc, "--grid", "wall.extensibility.peak=1.0,1.5", "--workers", "1", "--executor", executor,
                  "--out", out, "--no-plots", "--no-gallery", "--progress", "none",
                  env_extra={"PYTHONPATH": str(plugin_site)})
     assert res.returncode == 0, res.stdout + res.stderr

@@ -42,19 +42,26 @@ def summary(out):
 # ------------------------------------------------------------------ the three loading routes
 
 
-def test_shipped_scenario_loads_its_plugins_from_the_scenario_key(tmp_path):
-    out = tmp_path / "ring"
-    res = tipcli("run", SCEN / "moving-ring.toml", "--out", out, "--set", "numerics.points=21",
-                 "--set", "stop.t_end=0.6", "--no-plots")
+@pytest.fixture(scope="module")
+def ring_run(tmp_path_factory):
+    """The shipped moving-ring scenario run once (to its plugin rule's stop), as the command line runs it."""
+    out = tmp_path_factory.mktemp("ring") / "ring"
+    res = tipcli("run", SCEN / "moving-ring.toml", "--out", out, "--set", "numerics.points=21", "--no-plots")
+    return res, out
+
+
+@pytest.mark.xdist_group("plugins_ring")  # one worker makes ``ring_run`` for both tests
+def test_shipped_scenario_loads_its_plugins_from_the_scenario_key(ring_run):
+    res, out = ring_run
     assert res.returncode == 0, res.stderr
     s = summary(out)
     assert s["scenario"]["plugins"] == ["../plugins/ring.py", "../plugins/pole_settled.py"]
     assert "moving-ring" in " ".join(s["effects"]) and "plugins/ring.py" in " ".join(s["effects"])
 
 
-def test_plugin_stopping_rule_reason_is_the_stop_reason(tmp_path):
-    out = tmp_path / "ring"
-    res = tipcli("run", SCEN / "moving-ring.toml", "--out", out, "--set", "numerics.points=21", "--no-plots")
+@pytest.mark.xdist_group("plugins_ring")
+def test_plugin_stopping_rule_reason_is_the_stop_reason(ring_run):
+    res, out = ring_run
     assert res.returncode == 0, res.stderr
     s = summary(out)
     assert s["status"] == "stopped"
@@ -195,7 +202,7 @@ def test_profile_returning_garbage_is_caught_before_the_run(tmp_path, case):
                 {body}
     """)
     res = tipcli("run", scenario(tmp_path, extensibility=f'{{ profile = "bad-{case}" }}'), "--plugin", plug,
-                 "--out", tmp_path / "o")
+                 "--out", tmp_path / "o", "--no-plots")  # refused before the run: no figure process needed
     assert res.returncode == 2, res.stderr
     assert expect in res.stderr and f"bad-{case}" in res.stderr and "plug.py" in res.stderr
     assert "Traceback" not in res.stderr and not (tmp_path / "o").exists()

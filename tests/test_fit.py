@@ -387,7 +387,7 @@ def test_a_fit_with_speeds_reports_its_two_stages_and_its_error_budget(tmp_path)
     out = tmp_path / "fitted"
     res = runner.invoke(app, ["fit", str(scenario(tmp_path / "start.toml", width=0.55)), "--data", str(data),
                               "--tip-speed", str(speeds), "--free", "wall.extensibility.width=0.2:1",
-                              "--out", str(out)])
+                              "--out", str(out), "--no-plots"])  # fit.png: the test of the command above
     assert res.exit_code == 0, res.output
     assert "stage 1/2, iteration 1" in res.output and "stage 2/2, iteration 1" in res.output
     assert "stages: 1. " in res.output and "; 2. reweighted by the sigmas" in res.output

@@ -81,7 +81,7 @@ def test_fit(tmp_path, cell):
     start.write_text(cell_toml(width=0.58, **HALF_STEP), encoding="utf-8")
     out = tmp_path / "fitted"
     res = tipcli("fit", start, "--plugin", PLUGIN, "--data", data, "--free", "wall.extensibility.width=0.2:1",
-                 "--align", "none", "--out", out, "--progress", "none", *fast)
+                 "--align", "none", "--out", out, "--progress", "none", "--no-plots", *fast)  # fit.json only
     assert res.returncode == 0, res.stderr + res.stdout
     fit = json.loads((out / "fit.json").read_text())
     par = fit["parameters"]["wall.extensibility.width"]

@@ -16,18 +16,25 @@ def _built(name, *overrides, path=None):
     return build(load_scenario(path or SCEN / f"{name}.toml", [*QUICK, *overrides]))
 
 
-def test_disabled_yield_threshold_is_not_computed():
+@pytest.fixture(scope="module")
+def fucus_run():
+    """fucus, as the two tests below read it: its built model and its run (only read, never changed)."""
     built = _built("fucus")
+    return built, simulate(built)
+
+
+@pytest.mark.xdist_group("effects_fucus")  # one worker runs ``fucus_run`` for both tests
+def test_disabled_yield_threshold_is_not_computed(fucus_run):
+    built, result = fucus_run
     assert built.model.yield_stress is None
     assert "no yield threshold" in built.model.stages()
-    result = simulate(built)
     assert "yield_stress" not in result.field_evaluations
     assert np.all(result.final.yield_stress == 0)
 
 
-def test_constant_profiles_are_evaluated_once_and_time_varying_every_step():
-    built = _built("fucus")
-    result = simulate(built)
+@pytest.mark.xdist_group("effects_fucus")
+def test_constant_profiles_are_evaluated_once_and_time_varying_every_step(fucus_run):
+    _, result = fucus_run
     assert result.state.steps > 100
     assert result.field_evaluations["extensibility"] == 1
     assert result.field_evaluations["flow_coupling"] == 1

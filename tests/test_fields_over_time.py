@@ -180,7 +180,7 @@ def test_to_dataframe_fields_is_fields_csv(recorded):
 
 
 def test_infer_tables_name_their_units_and_a_scenario_reads_them(tmp_path):
-    run = tipcli.simulate(SCEN / "steady-convergence.toml", set={"numerics.points": 21, "stop.t_end": 2.0})
+    run = tipcli.simulate(SCEN / "steady-convergence.toml", set={"numerics.points": 21, "stop.t_end": 0.5})
     t, r, z = run.outlines[-1]
     n = 21  # the growth zone and a little of the shank, with units in the header
     lines = ["r [1],z [1]"] + [f"{float(a)!r},{float(b)!r}" for a, b in zip(r[:n + 5], z[:n + 5])]

@@ -76,11 +76,9 @@ def test_steady_reads_a_table_flow_coupling(tmp_path):
         'flow_coupling = { profile = "table", file = "nu.csv" }')
     scen = tmp_path / "tab.toml"
     scen.write_text(text)
-    res = runner.invoke(app, ["steady", str(scen), "--out", str(tmp_path / "st")])
-    assert res.exit_code == 0, res.output
-    table = json.loads((tmp_path / "st" / "summary.json").read_text())
+    table = tipcli.steady(scen)  # no folder: no shape.png (the same solve; tests/test_faces.py writes both ways)
     linear = tipcli.steady(SCEN / "fig9.toml")
-    assert table["pole_curvature"] == pytest.approx(linear.shape.kappa_s[0], rel=1e-4)
+    assert table.shape.kappa_s[0] == pytest.approx(linear.shape.kappa_s[0], rel=1e-4)
 
 
 def test_steady_honours_the_yield_stress_of_the_initial_shape():

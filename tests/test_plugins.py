@@ -95,7 +95,7 @@ def test_plugin_file_from_the_command_line(tmp_path):
     assert s["stop_reason"] == "after 0.05"
     assert s["field_evaluations"]["extensibility"] > 10  # shape-aware: evaluated every step
     # Without the plugin the name is unknown, with the nearest match offered.
-    res = tipcli("run", sc, "--out", tmp_path / "o2")
+    res = tipcli("run", sc, "--out", tmp_path / "o2", "--no-plots")  # refused before the run
     assert res.returncode == 2
     assert "unknown profile 'double-bump'" in res.stderr and "known:" in res.stderr
     assert not (tmp_path / "o2").exists()
@@ -255,6 +255,6 @@ def test_broken_installed_plugin_only_warns_when_unused(tmp_path):
     assert res.returncode == 0, res.stderr
     assert "warning" in res.stderr and "broken-thing" in res.stderr
     res = tipcli("run", scenario(tmp_path, extensibility='{ profile = "broken-thing" }', name="u.toml"),
-                 "--out", tmp_path / "o2", env_extra=env)
+                 "--out", tmp_path / "o2", "--no-plots", env_extra=env)  # refused before the run
     assert res.returncode == 2
     assert "failed to load" in res.stderr and "missing compiled extension" in res.stderr

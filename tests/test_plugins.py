@@ -42,19 +42,26 @@ def summary(out):
 # ------------------------------------------------------------------ the three loading routes
 
 
-def test_shipped_scenario_loads_its_plugins_from_the_scenario_key(tmp_path):
-    out = tmp_path / "ring"
-    res = tipcli("run", SCEN / "moving-ring.toml", "--out", out, "--set", "numerics.points=21",
-                 "--set", "stop.t_end=0.6", "--no-plots")
+@pytest.fixture(scope="module")
+def ring_run(tmp_path_factory):
+    """The shipped moving-ring scenario run once (to its plugin rule's stop), as the command line runs it."""
+    out = tmp_path_factory.mktemp("ring") / "ring"
+    res = tipcli("run", SCEN / "moving-ring.toml", "--out", out, "--set", "numerics.points=21", "--no-plots")
+    return res, out
+
+
+@pytest.mark.xdist_group("plugins_ring")  # one worker makes ``ring_run`` for both tests
+def test_shipped_scenario_loads_its_plugins_from_the_scenario_key(ring_run):
+    res, out = ring_run
     assert res.returncode == 0, res.stderr
     s = summary(out)
     assert s["scenario"]["plugins"] == ["../plugins/ring.py", "../plugins/pole_settled.py"]
     assert "moving-ring" in " ".join(s["effects"]) and "plugins/ring.py" in " ".join(s["effects"])
 
 
-def test_plugin_stopping_rule_reason_is_the_stop_reason(tmp_path):
-    out = tmp_path / "ring"
-    res = tipcli("run", SCEN / "moving-ring.toml", "--out", out, "--set", "numerics.points=21", "--no-plots")
+@pytest.mark.xdist_group("plugins_ring")
+def test_plugin_stopping_rule_reason_is_the_stop_reason(ring_run):
+    res, out = ring_run
     assert res.returncode == 0, res.stderr
     s = summary(out)
     assert s["status"] == "stopped"
@@ -88,7 +95,7 @@ def test_plugin_file_from_the_command_line(tmp_path):
     assert s["stop_reason"] == "after 0.05"
     assert s["field_evaluations"]["extensibility"] > 10  # shape-aware: evaluated every step
     # Without the plugin the name is unknown, with the nearest match offered.
-    res = tipcli("run", sc, "--out", tmp_path / "o2")
+    res = tipcli("run", sc, "--out", tmp_path / "o2", "--no-plots")  # refused before the run
     assert res.returncode == 2
     assert "unknown profile 'double-bump'" in res.stderr and "known:" in res.stderr
     assert not (tmp_path / "o2").exists()
@@ -195,7 +202,7 @@ def test_profile_returning_garbage_is_caught_before_the_run(tmp_path, case):
                 {body}
     """)
     res = tipcli("run", scenario(tmp_path, extensibility=f'{{ profile = "bad-{case}" }}'), "--plugin", plug,
-                 "--out", tmp_path / "o")
+                 "--out", tmp_path / "o", "--no-plots")  # refused before the run: no figure process needed
     assert res.returncode == 2, res.stderr
     assert expect in res.stderr and f"bad-{case}" in res.stderr and "plug.py" in res.stderr
     assert "Traceback" not in res.stderr and not (tmp_path / "o").exists()
@@ -248,6 +255,6 @@ def test_broken_installed_plugin_only_warns_when_unused(tmp_path):
     assert res.returncode == 0, res.stderr
     assert "warning" in res.stderr and "broken-thing" in res.stderr
     res = tipcli("run", scenario(tmp_path, extensibility='{ profile = "broken-thing" }', name="u.toml"),
-                 "--out", tmp_path / "o2", env_extra=env)
+                 "--out", tmp_path / "o2", "--no-plots", env_extra=env)  # refused before the run
     assert res.returncode == 2
     assert "failed to load" in res.stderr and "missing compiled extension" in res.stderr

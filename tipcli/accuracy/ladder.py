@@ -28,7 +28,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from ..core.cost import SPECTRAL_VERIFIED_POINTS
-from ..core.nonsmooth import YIELD_FRONT
+from ..core.nonsmooth import OUTLINE_JUMP, YIELD_FRONT
 
 COLUMNS = ("scheme", "points", "tolerance", "error", "wall_seconds", "cpu_seconds", "steps", "rhs_evaluations",
            "t_end", "status", "tip_speed", "error_basis")
@@ -556,6 +556,7 @@ def _coarser(cfg: Config) -> Config:
 
 
 SPECTRAL_RUNG = 8  # the spectral scheme's usual step in points from one try to the next
+OUTLINE_JUMP_ORDER = 1.0  # the spectral scheme's order taken where the initial curvature jumps
 
 
 def _finer(cfg: Config, estimate: float, target: float, earlier: Sequence = ()) -> Config:
@@ -599,7 +600,8 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None,
     observed against a run at a quarter of them (``coarser``), at most the nominal 2 (2 when
     there is no third run), and at most JUMP_ORDER where ``places`` (the main run's places where
     the solution is not smooth, ``core.nonsmooth``) hold a yield front. Spectral scheme: the
-    difference from the coarser run itself."""
+    difference from the coarser run itself; where the initial outline's curvature jumps, Richardson
+    at OUTLINE_JUMP_ORDER from it."""
     diff = main.error_against(coarse)
     if _algebraic(main.config.scheme):
         r = (main.config.points - 1) / (coarse.config.points - 1)
@@ -621,6 +623,15 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None,
                + (f" and {coarser.config.points}" if coarser is not None else "")
                + f" (same final time): difference {diff:.3g} / ({r:.3g}^p - 1) with p = {order:.2f} ({seen}, "
                  f"{capped_by})")
+    elif any(p.cause == OUTLINE_JUMP for p in places):
+        # measured (a hemisphere's zone onto its cylinder): about first order, not spectrally
+        r = (main.config.points - 1) / (coarse.config.points - 1)
+        jump = next(p for p in places if p.cause == OUTLINE_JUMP)
+        est = diff / (r ** OUTLINE_JUMP_ORDER - 1.0)
+        how = (f"Richardson estimate from the run at N = {coarse.config.points} (tolerance "
+               f"{coarse.config.tolerance:g}, same final time): difference {diff:.3g} / ({r:.3g}^p - 1) with "
+               f"p = {OUTLINE_JUMP_ORDER:g}, since "
+               f"the {jump.describe()} makes the spectral scheme converge algebraically")
     else:
         tail = main.built.stepper.error_estimate()
         est = diff if tail is None or not math.isfinite(tail) else max(diff, tail)
@@ -833,7 +844,9 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
         return out
     main = Run(config=config_of(built), built=built, result=result, wall_seconds=result.wall_seconds)
     value, basis = _own_estimate(built.stepper, main.config.tolerance)
-    needs_run = value is None or value > RESOLVED_FRACTION * stated
+    # a jump of the initial curvature leaves an error the final state's smoothness does not show
+    jump = any(p.cause == OUTLINE_JUMP for p in places)
+    needs_run = value is None or value > RESOLVED_FRACTION * stated or jump
     if needs_run and _coarser(main.config).points >= main.config.points:
         basis = basis or (f"none: {main.config.points} points are the coarsest the estimate compares with "
                           f"(a coarser run would have as many)")

@@ -20,6 +20,7 @@ PROFILE_KINK = "profile kink"
 SUPPORT_EDGE = "support edge"
 POLE_KINK = "kink at the pole"
 NECK = "neck"
+OUTLINE_JUMP = "curvature jump"  # of the initial outline (a dome's edge inside the zone)
 
 SAMPLES = 4001       # points of [0, 1] a profile is examined on
 SPIKE_RATIO = 8.0    # a finite difference this much above its neighbours' marks a jump in a derivative
@@ -124,6 +125,13 @@ def state_places(ev, s: np.ndarray, t: float) -> list[Place]:
     if k[i] < -NECK_CURVATURE * np.max(np.abs(k)):
         out.append(Place(s=float(s[i]), x=float(s[i]) / s_n, t=t, cause=NECK, what=f"outline, kappa_s = {k[i]:.3g}"))
     return out
+
+
+def outline_places(jumps, s_n: float) -> list[Place]:
+    """The initial outline's own curvature jumps (arc lengths ``jumps`` inside the zone), at t = 0.
+    Where the wall flows the shape equation smooths such a jump out at once, but a run remembers
+    how well its start resolved it: the final state's smoothness does not show that error."""
+    return [Place(s=float(j), x=float(j) / s_n, t=0.0, cause=OUTLINE_JUMP, what="initial outline") for j in jumps]
 
 
 def places(model, ev, s: np.ndarray, t: float, times: Optional[tuple] = None) -> list[Place]:

@@ -32,7 +32,7 @@ from .elements import (CARRIED, EDGE_MARGIN, ENTERING, FRONT, JUMP, KINKED, LEAV
 from .cost import spectral_cost
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
 from .equilibrium import membrane_stresses
-from .geometry import Geometry, mirrored_spline
+from .geometry import Geometry, mirrored_spline, spline_geometry
 from .integrator import BDF
 from .kinematics import Velocities, velocities_from_integral, velocity_integrand
 from .trigonometric import closed_trigonometric
@@ -1074,6 +1074,22 @@ def _phi_from_outline(r, z, growth_length: float, x, closed: bool) -> np.ndarray
     return phi
 
 
+SMOOTH_START = 2e-2  # the two initial slopes agree to this fraction where the outline is smooth (_start_slopes)
+
+
+def _initial_slopes(outline, x: np.ndarray) -> np.ndarray:
+    """s_N kappa_s at x * s_N of a finely sampled outline, from its own spline's curvature.
+
+    Where the slopes are the unknowns, the end slope's rate has no curvature diffusion (the end
+    condition, docs/model.md section 11), so an error in its initial value stays with the run.
+    Differentiating the interpolant of the initial angles instead amplifies their small error
+    near x = 1 (the spline's) about n^2 times: on an oblate tip (aspect 0.7) kappa_s(s_N) started
+    8.9e-4 off at 41 points and 1.7e-3 at 161, where the spline's curvature is right to 2e-5."""
+    s_n = float(outline.growth_length)
+    geom = spline_geometry(outline.r, outline.z, np.asarray(x, dtype=float) * s_n, closed=False)
+    return s_n * np.asarray(geom.kappa_s, dtype=float)
+
+
 # --------------------------------------------------------------------------- the stepper
 
 
@@ -1168,8 +1184,8 @@ class SpectralStepper(Scheme):
         self._output_operators()
         src = initial if initial is not None else state
         self._phi = phi_from_outline(src.r, src.z, src.growth_length, self.eq.x, closed=self.closed)
-        # d phi/dx = s_N kappa_s on the points, where the end slope is an unknown (else None)
-        self._q = self.eq.ops.d_odd @ self._phi if self.eq.slope_form else None
+        # d phi/dx = s_N kappa_s on the points, where the slopes are the unknowns (else None)
+        self._q = self._start_slopes(src) if self.eq.slope_form else None
         if self.breaks:  # the patched element boundaries' slopes follow from the others
             self._q = self.eq.full_slopes(self.eq.shape_vector(self._phi, self._q), state.time)
         if self._path is not None:  # the edge's slope as the wall leaves it, and the start's slopes
@@ -1305,6 +1321,26 @@ class SpectralStepper(Scheme):
         from .elements import auto_reason
 
         return auto_reason(model, state, follows_tip, places, horizon)
+
+    def _start_slopes(self, outline) -> np.ndarray:
+        """The initial slopes: the outline's own curvature (``_initial_slopes``) where the outline
+        is smooth at the nodes' resolution, else the derivative of the angles' interpolant.
+
+        Where kappa_s jumps inside the zone (a hemisphere's zone onto its cylinder) the angles are
+        the better start (phi is continuous there, and the slopes' integral would carry the jump's
+        interpolation error into the shape): against 161 points, 1.0e-3 rms kappa_s at t = 0.3 at
+        41 points, where the outline's curvature gives 8.4e-3. The two differ there by 0.15 to 0.4
+        of the largest slope at 21 to 321 points, and by at most 1e-3 on smooth outlines (an oblate
+        tip, a narrow ring on elements), hence SMOOTH_START. Boundaries that split a node in two
+        (a jump's, a front's: measured only, off by default) start from the angles too."""
+        from_angles = self.eq.ops.d_odd @ self._phi
+        if not all(b.kind in (PATCHED, UPWIND, KINKED) for b in self.breaks or ()):
+            return from_angles
+        from_outline = _initial_slopes(outline, self.eq.x)
+        scale = float(np.max(np.abs(from_outline)))
+        if not np.max(np.abs(from_outline - from_angles)) <= SMOOTH_START * scale:
+            return from_angles
+        return from_outline
 
     def work_layout(self) -> dict:
         """Its nodes, elements (1: the global basis; with a material path's boundary still to be

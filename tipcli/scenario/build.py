@@ -13,6 +13,7 @@ import numpy as np
 
 from ..core import shapes
 from ..core.model import Field, GrowthModel, PropertyFailure, shaped
+from ..core.nonsmooth import outline_places
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
 from ..core.scheme import FOLLOW_TIP, MATERIAL, CellState, Scheme
 from ..common.plugin_failures import PluginFailure
@@ -46,6 +47,7 @@ class BuiltScenario:
     cautions: list[str] = field(default_factory=list)  # the notes that qualify the answer (also in notes)
     budget: Optional[RunBudget] = None   # wall-clock and memory budget (tipcli.scenario.budget)
     work: Optional[WorkEstimate] = None  # the work predicted before the run
+    initial_places: list = field(default_factory=list)  # the initial outline's own (nonsmooth.outline_places)
 
     def error_vs_analytic(self, s: np.ndarray, kappa_s: np.ndarray) -> Optional[float]:
         """rms(kappa_s - analytic) / analytic pole curvature, when there is a reference."""
@@ -233,9 +235,11 @@ def build(sc: Scenario) -> BuiltScenario:
     cautions = limits.check_wall(sc, x, np.linspace(0.0, sc.stop.t_end, 41), initial_shape, error_controlled)
     notes: list[str] = list(cautions)
     model, reference = _assemble_model(sc, fine_shape, notes)
-    junction = limits.dome_junction_notes(sc, fine_shape.at(), table)
+    dome = limits.dome_junction(sc, fine_shape.at(), table)
+    junction = limits.dome_junction_notes(dome)
     notes.extend(junction)
     cautions.extend(junction)
+    initial_places = outline_places([dome[0]] if dome else [], float(sc.growth_zone.arc_length))
     state = CellState.from_outline(outline)
     boundary = BOUNDARY[sc.growth_zone.boundary]
     if state.closed and boundary == FOLLOW_TIP:
@@ -260,7 +264,8 @@ def build(sc: Scenario) -> BuiltScenario:
     cautions.extend(work.notes)
     built = BuiltScenario(scenario=sc, model=model, state=state, stepper=stepper, reference=reference,
                           effects=[], notes=notes, fields=fields, cautions=cautions,
-                          budget=RunBudget(seconds=sc.numerics.max_seconds, memory=memory), work=work)
+                          budget=RunBudget(seconds=sc.numerics.max_seconds, memory=memory), work=work,
+                          initial_places=initial_places)
     built.effects = describe_pipeline(built)
     return built
 

@@ -149,35 +149,44 @@ def check_growth_zone(sc, table=None) -> None:
                             f"the thin-shell model needs lengths much larger than the thickness")
 
 
-def dome_junction_notes(sc, geom, table=None) -> list[str]:
-    """A note when the growth zone reaches past the end of a dome whose curvature does not fall
-    to 0 there (a hemisphere's zone onto its cylinder, a table outline's dome meeting its
-    cylinder): the initial curvature jumps inside the zone, and every scheme converges only
-    algebraically there (a table of aspect 0.5 with a zone of 3: tip speeds 2.5066 and 2.5001 at
-    41 and 81 points). ``geom``: the initial shape finely sampled over the zone."""
+def dome_junction(sc, geom, table=None) -> Optional[tuple[float, float]]:
+    """(s, kappa_s before it) where the growth zone reaches past the end of a dome whose curvature
+    does not fall to 0 there (a hemisphere's zone onto its cylinder, a table outline's dome meeting
+    its cylinder) and the wall grows: the initial curvature jumps inside the zone, and every scheme
+    converges only algebraically there (a table of aspect 0.5 with a zone of 3: tip speeds 2.5066
+    and 2.5001 at 41 and 81 points). None elsewhere. ``geom``: the initial shape finely sampled
+    over the zone."""
     c, arc = sc.cell, sc.growth_zone.arc_length
     if c.shape == "hemisphere":
         dome = 0.5 * math.pi * c.radius
     elif c.shape == "table" and table is not None:
         _, _, dome = tip_extent(*table)
     else:
-        return []  # an ellipse's zone is its dome; a sphere's curvature is constant
+        return None  # an ellipse's zone is its dome; a sphere's curvature is constant
     if not arc > dome * (1 + 1e-6):
-        return []
+        return None
     s, kappa = np.asarray(geom.s, dtype=float), np.abs(np.asarray(geom.kappa_s, dtype=float))
     on_dome = s <= dome
     if not on_dome.any():
-        return []
+        return None
     top = float(np.max(kappa[on_dome]))
     before = float(np.interp(0.98 * dome, s, kappa))
     if not (top > 0 and before > 0.1 * top):
-        return []  # the dome blends into its cylinder smoothly
+        return None  # the dome blends into its cylinder smoothly
     x = np.linspace(0.0, 1.0, 201)
     phi = _values(sc.wall.extensibility, x, 0.0, None)  # a steady-extensibility is built by now
     if phi is not None and np.max(np.abs(phi)) > 0:
         near = np.abs(x - dome / arc) <= 0.05
         if float(np.max(np.abs(phi[near]))) < 1e-2 * float(np.max(np.abs(phi))):
-            return []  # the wall hardly grows there: the jump does not move
+            return None  # the wall hardly grows there: the jump does not move
+    return float(dome), before
+
+
+def dome_junction_notes(found: Optional[tuple[float, float]]) -> list[str]:
+    """The note of a ``dome_junction`` found (none where there is none)."""
+    if found is None:
+        return []
+    dome, before = found
     return [f"growth_zone.arc_length: the zone reaches past the end of the dome (s = {dome:.4g}), where the "
             f"initial curvature drops from {before:.3g} to 0: there every scheme converges only slowly with "
             f"the points; confirm the answer with a finer run (numerics.points)"]

@@ -322,7 +322,8 @@ def error_estimate(sc, built, run) -> dict:
         estimate = error_estimate_of_request(acc, built)
     else:
         try:
-            places = built.stepper.places() if run.status in ("completed", "stopped") else ()
+            places = (list(built.initial_places) + list(built.stepper.places())
+                      if run.status in ("completed", "stopped") else ())
             rerun = rerun_from(sc.file, list(sc.overrides)) if sc.file.is_file() else None
             estimate = run_error_estimate(built, run, rerun, places=places)
         except Exception as exc:  # the estimate never breaks a finished run: it says it has none

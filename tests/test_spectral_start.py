@@ -133,3 +133,21 @@ def test_the_estimate_of_a_run_from_a_curvature_jump_is_algebraic_and_covers_its
     error = np.sqrt(np.mean((k41 - k81) ** 2)) / abs(k81[0])
     assert error > 1e-4  # the start's error is there to be covered
     assert est["value"] >= error
+
+
+def test_an_accuracy_request_from_a_curvature_jump_estimates_each_try_at_first_order(tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from tipcli.cli import app
+
+    path = tmp_path / "cylinder.toml"
+    path.write_text(ONTO_THE_CYLINDER)
+    out = tmp_path / "run"
+    res = CliRunner().invoke(app, ["run", str(path), "--out", str(out), "--no-plots", "--progress", "none",
+                                   "--accuracy", "3e-3"])
+    assert res.exit_code == 0, res.output
+    est = json.loads((out / "summary.json").read_text())["error_estimate"]
+    assert "curvature jump of the initial outline" in est["non_smooth"][0]
+    assert "with p = 1, since the curvature jump of the initial outline" in est["basis"]

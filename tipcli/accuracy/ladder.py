@@ -696,7 +696,7 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
             attempts.append(_attempt(attempt, main, None, how))
             break
         coarse, coarser = _check_runs(path, overrides, main, coarse)
-        est, how = estimate_error(main, coarse, coarser, main.built.stepper.places())
+        est, how = estimate_error(main, coarse, coarser, run_places(main.built))
         attempts.append(_attempt(attempt, main, est, how))
         log(f"  estimated error {est:.3g} ({'meets' if est <= target else 'misses'} {target:g}), "
             f"{main.wall_seconds:.2f} s")
@@ -825,6 +825,12 @@ def config_of(built) -> Config:
     return Config(num.scheme, int(num.points), None if tol is None else float(tol))
 
 
+def run_places(built) -> list:
+    """Where a built run's solution is not smooth: its initial outline's own places (a curvature
+    jump) and its scheme's at its current state (``core.nonsmooth``)."""
+    return list(getattr(built, "initial_places", ())) + list(built.stepper.places())
+
+
 def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Sequence = ()) -> dict:
     """The estimated error of a finished run, for summary.json (``error_estimate``).
 
@@ -947,7 +953,7 @@ def error_estimate_of_request(acc: dict, built) -> dict:
     if est is not None:
         out["missed_by"] = est / acc["requested"]
     try:
-        out["non_smooth"] = [p.describe() for p in built.stepper.places()]
+        out["non_smooth"] = [p.describe() for p in run_places(built)]
     except Exception:  # the last state cannot be evaluated (a failed run): no places to name
         pass
     return out

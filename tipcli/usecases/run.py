@@ -14,7 +14,7 @@ from contextlib import nullcontext
 from typing import Any, Optional
 
 from ..accuracy.ladder import (AccuracyError, accuracy_report, error_estimate_of_request, miss_line, misses, reachable,
-                        rerun_from, run_error_estimate, run_to_accuracy)
+                        rerun_from, run_error_estimate, run_places, run_to_accuracy)
 from ..common.errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted
 from ..output.writer import run_tables, summary_dict, write_run_folder
 from ..running.progress import make_progress
@@ -322,8 +322,7 @@ def error_estimate(sc, built, run) -> dict:
         estimate = error_estimate_of_request(acc, built)
     else:
         try:
-            places = (list(built.initial_places) + list(built.stepper.places())
-                      if run.status in ("completed", "stopped") else ())
+            places = run_places(built) if run.status in ("completed", "stopped") else ()
             rerun = rerun_from(sc.file, list(sc.overrides)) if sc.file.is_file() else None
             estimate = run_error_estimate(built, run, rerun, places=places)
         except Exception as exc:  # the estimate never breaks a finished run: it says it has none

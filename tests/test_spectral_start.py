@@ -15,25 +15,18 @@ from tipcli.running.loop import simulate
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
 
-OBLATE = """name = "oblate-flowing-end"
-description = "An oblate tip whose extensibility does not vanish at s_N"
-units = "nondimensional"
-[cell]
-shape = "ellipse"
-aspect = 0.7
-radius = 1.0
-turgor = 1.0
-wall_thickness = 0.5
-[growth_zone]
-boundary = "follows-tip"
-[wall]
-extensibility = { profile = "gaussian", scale = 1.0, width = 0.7 }
-flow_coupling = 0.5
-[numerics]
-scheme = "spectral"
-[stop]
-t_end = 0.05
-"""
+def _scenario(name: str, shape: str, zone: str, width: float, t_end: float) -> str:
+    """A scenario with a Gaussian extensibility of ``width`` that flows at s_N (flow coupling 0.5)."""
+    return "\n".join([
+        f'name = "{name}"', 'description = "a tip whose extensibility does not vanish at s_N"',
+        'units = "nondimensional"',
+        "[cell]", *shape.split(";"), "radius = 1.0", "turgor = 1.0", "wall_thickness = 0.5",
+        "[growth_zone]", *([zone] if zone else []), 'boundary = "follows-tip"',
+        "[wall]", f'extensibility = {{ profile = "gaussian", scale = 1.0, width = {width} }}', "flow_coupling = 0.5",
+        "[numerics]", 'scheme = "spectral"', "[stop]", f"t_end = {t_end}", ""])
+
+
+OBLATE = _scenario("oblate-flowing-end", 'shape = "ellipse";aspect = 0.7', "", 0.7, 0.05)
 
 
 def exact_end_curvature(aspect: float, arc: float) -> float:
@@ -71,23 +64,9 @@ def test_runs_on_an_oblate_tip_with_a_flowing_end_converge_spectrally(oblate):
     assert error < 1e-5
 
 
-ONTO_THE_CYLINDER = """name = "onto-the-cylinder"
-description = "A hemisphere whose zone reaches onto its cylinder: kappa_s jumps from 1 to 0 at s = pi/2"
-units = "nondimensional"
-[cell]
-shape = "hemisphere"
-radius = 1.0
-turgor = 1.0
-wall_thickness = 0.5
-[growth_zone]
-arc_length = 2.2
-boundary = "follows-tip"
-[wall]
-extensibility = { profile = "gaussian", scale = 1.0, width = 0.6 }
-flow_coupling = 0.5
-[stop]
-t_end = 0.1
-"""
+# kappa_s jumps from 1 to 0 at s = pi/2, where the hemisphere meets its cylinder
+ONTO_THE_CYLINDER = _scenario("onto-the-cylinder", 'shape = "hemisphere"', "arc_length = 2.2", 0.6, 0.1).replace(
+    'scheme = "spectral"', 'scheme = "auto"')
 
 
 def test_an_outline_whose_curvature_jumps_starts_from_its_angles(tmp_path):

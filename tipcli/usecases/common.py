@@ -14,7 +14,7 @@ from typing import Any, Callable, Iterator, Mapping, Optional, Sequence, Union
 
 from ..running.cost import predict_cost, refusal
 from ..common.errors import EXIT_INVALID, EXIT_OUTPUT, CommandError, Interrupted, ScenarioError
-from ..output.folders import OutputError, OutputWriteError, claim
+from ..output.folders import OutputError, OutputWriteError, claim, deferred_signals
 from ..common.plugin_failures import SlowPluginNote, running
 from ..extensions.loader import PluginError, load_file, load_installed
 from ..scenario.load import Scenario, apply_overrides, load_scenario, load_scenario_plugins, parse_scenario
@@ -225,8 +225,6 @@ def load_checked(source, overrides: list[str], messages: Messages, build: bool =
 def claimed(out: Optional[PathLike], default: Path, kind: str, overwrite: bool) -> Iterator:
     """The output folder claimed before any work is done (OutputError, exit code 2, when it is refused); the
     claim is undone when nothing gets written (tipcli.output.folders has the policy)."""
-    from ..output.folders import deferred_signals
-
     folder = None
     try:
         with deferred_signals():  # an interrupt while the folder is made lands once it is claimed

@@ -848,10 +848,15 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     if result.final is None or result.status not in ("completed", "stopped"):
         out["basis"] = f"none: the run {result.status}"
         return out
+    withheld = built.stepper.estimate_withheld()
+    if withheld:
+        out["basis"] = f"none: {withheld}"
+        return out
     main = Run(config=config_of(built), built=built, result=result, wall_seconds=result.wall_seconds)
     value, basis = _own_estimate(built.stepper, main.config.tolerance)
-    # a jump of the initial curvature leaves an error the final state's smoothness does not show
-    jump = any(p.cause == OUTLINE_JUMP for p in places)
+    # a jump of the initial curvature leaves an error the final state's smoothness does not show,
+    # and so does a yield front's place (a spectral run that follows it: its elements are smooth)
+    jump = any(p.cause in (OUTLINE_JUMP, YIELD_FRONT) for p in places)
     needs_run = value is None or value > RESOLVED_FRACTION * stated or jump
     if needs_run and _coarser(main.config).points >= main.config.points:
         basis = basis or (f"none: {main.config.points} points are the coarsest the estimate compares with "

@@ -47,7 +47,8 @@ import numpy as np
 from numpy.polynomial import chebyshev as C
 
 from .chebyshev import EVEN, ODD, barycentric_rows, half_chebyshev
-from .nonsmooth import NECK, NECK_REACH, PROFILE_KINK, SAMPLES, SUPPORT_EDGE, Place, profile_breaks, property_places
+from .nonsmooth import (NECK, NECK_REACH, PROFILE_KINK, SAMPLES, SUPPORT_EDGE, YIELD_FRONT, Place, profile_breaks,
+                        property_places)
 
 PATCHED = "patched"
 UPWIND = "upwind"
@@ -903,10 +904,16 @@ def kink_offsets(ops: PiecewiseChebyshev, kinds: list) -> np.ndarray:
     return S
 
 
+FRONT_REACH = 0.03  # x: a yield front found on the output grid (41 points: spacing 0.025) lies this near its boundary
+
+
 def covered(place, breaks: list) -> bool:
     """Whether an element boundary sits at ``place`` (a ``nonsmooth.Place``): a support edge at a
-    boundary, or a neck formed beside one (within ``nonsmooth.NECK_REACH``)."""
+    boundary, a neck formed beside one (within ``nonsmooth.NECK_REACH``), or a yield front at a
+    boundary that moves with it (within FRONT_REACH)."""
     reach = NECK_REACH if place.cause == NECK else 1e-3
+    if place.cause == YIELD_FRONT:  # a boundary that moves with the front (located on the output grid)
+        return any(abs(place.x - b.x) < FRONT_REACH and b.kind == FRONT for b in breaks)
     if place.cause == PROFILE_KINK:
         return any(abs(place.x - b.x) < reach and b.kind == KINKED for b in breaks)
     return place.cause in (SUPPORT_EDGE, NECK) and any(abs(place.x - b.x) < reach for b in breaks)

@@ -1176,6 +1176,15 @@ class SpectralStepper(Scheme):
                 self.breaks = list(motion.breaks)
             elif self._switching is not None:
                 self.breaks = self._switching.breaks_at(self._interval_time(state.time))
+        # a boundary of the jump kind on the run's own yield front, where one front parts the
+        # yielding wall from a resting one that reaches the zone's end (``fronts.followed_front``)
+        self.follows_front = False
+        self.front_entered = None  # when the wall first entered the band at that front (it then no longer leaves it)
+        if (breaks is None and not self.breaks and motion is None and self._switching is None
+                and not self.closed and boundary == FOLLOW_TIP and end_condition == EXTRAPOLATED):
+            self.breaks = self._own_front(model, state, initial)
+            if self.breaks:
+                front_side, self.follows_front = "jump", True
         self.eq = self._equations(model, state, points, end_condition, breaks is None and motion is None,
                                   motion, front_side, material_path)
         self.x_out = np.linspace(0.0, 1.0, state.points)
@@ -1252,6 +1261,50 @@ class SpectralStepper(Scheme):
         self.collocation = eq.n
         return eq
 
+    @staticmethod
+    def _own_front(model, state, initial) -> list:
+        """The element boundary on the state's own yield front that the scheme follows
+        (``fronts.followed_front``), started ``fronts.FRONT_INSET`` inside the band; [] where
+        there is none to follow."""
+        from . import fronts
+        from .elements import Break
+
+        x_f = fronts.followed_front(model, state, initial)
+        if x_f is None:
+            return []
+        return [Break(x=x_f + fronts.FRONT_INSET, kind=FRONT, what="yield front")]
+
+    def _watch_front(self, y: np.ndarray) -> None:
+        """After a step of a run that follows its own yield front: the front must stay inside the
+        zone (else NumericalInstability, saying what to run instead), and the time the wall
+        first enters the band there is kept (``front_entered``: the boundary's kind is then no
+        longer the wall's, and the run's error is not estimated). In the first ``FRONT_HOLD`` the
+        front, started just inside the band, may move either way (its first two steps on an oblate
+        tip: the wall entering at +1.8 and +1.6, then leaving at -0.16 to -18)."""
+        from .fronts import FRONT_MARGIN
+
+        eq, st = self.eq, self.state
+        x_b = float(eq.fronts()[0])
+        if not 0.5 * FRONT_MARGIN < x_b < 1.0 - 0.5 * FRONT_MARGIN:
+            end = "the pole" if x_b < 0.5 else "the end of the growth zone"
+            raise NumericalInstability(
+                f"the yield front that the spectral elements follow reached x = s/s_N = {x_b:.3f}, "
+                f"{min(x_b, 1.0 - x_b):.3f} from {end}, where the scheme no longer follows it (its elements take one "
+                "front inside the zone): run this scenario with numerics.scheme = \"paper\"", st.time,
+                x_b * self._s_n, st.steps)
+        if self.front_entered is None and st.time >= self.FRONT_HOLD:  # past the start's first steps
+            eq.rhs(st.time, y, False, self._s_n)  # the wall's speed relative to the front, here
+            if not eq.leaves[0]:
+                self.front_entered = float(st.time)
+
+    def estimate_withheld(self) -> str:
+        if self.front_entered is None:
+            return ""
+        return (f"the wall entered the resting band at the yield front the spectral elements follow from t = "
+                f"{self.front_entered:.4g}, where their boundary keeps the kind of a front the wall leaves: the "
+                "answer is not that of a converging discretisation; run this scenario with numerics.scheme = "
+                "\"paper\"")
+
     def _front_switches(self, front_switch) -> None:
         """Check ``front_switch`` (see ``__init__``) and add its times to the breakpoints."""
         if front_switch is None:
@@ -1320,7 +1373,22 @@ class SpectralStepper(Scheme):
         ``elements.auto_reason``), or ""."""
         from .elements import auto_reason
 
-        return auto_reason(model, state, follows_tip, places, horizon)
+        reason = auto_reason(model, state, follows_tip, places, horizon)
+        if reason or not follows_tip or not places or any(p.cause != "yield front" for p in places):
+            return reason
+        from . import fronts
+
+        x_f = fronts.followed_front(model, state)
+        if x_f is None:
+            return ""
+        s_n = float(state.growth_length)
+        return ("auto: the spectral scheme, on two spectral elements whose boundary moves with the "
+                + "; ".join(p.describe() for p in places)
+                + f" (the wall yields from the pole to it and rests beyond it to the zone's end; at x = {x_f:.3f}, "
+                  f"s = {x_f * s_n:.4g} at t = 0), where kappa_s jumps: the boundary keeps the resting wall's curvature "
+                  "on its side and the yielding wall at its yield stress on the other, and moves by the jump "
+                  "condition; it converges there as on a smooth shape, the paper scheme at about order 1/2 in the rms "
+                  "curvature (docs/model.md section 14)")
 
     def _start_slopes(self, outline) -> np.ndarray:
         """The initial slopes: the outline's own curvature (``_initial_slopes``) where the outline
@@ -1331,10 +1399,14 @@ class SpectralStepper(Scheme):
         interpolation error into the shape): against 161 points, 1.0e-3 rms kappa_s at t = 0.3 at
         41 points, where the outline's curvature gives 8.4e-3. The two differ there by 0.15 to 0.4
         of the largest slope at 21 to 321 points, and by at most 1e-3 on smooth outlines (an oblate
-        tip, a narrow ring on elements), hence SMOOTH_START. Boundaries that split a node in two
-        (a jump's, a front's: measured only, off by default) start from the angles too."""
+        tip, a narrow ring on elements), hence SMOOTH_START. The run's own followed yield front
+        (``follows_front``) starts from the outline too: on an oblate tip its resting end's
+        kappa_s was 9.8e-5 off at t = 0.3 at 41 points from the angles, 3.7e-6 from the outline.
+        The other boundaries that split a node in two (a jump's, the experiments' fronts) start
+        from the angles."""
         from_angles = self.eq.ops.d_odd @ self._phi
-        if not all(b.kind in (PATCHED, UPWIND, KINKED) for b in self.breaks or ()):
+        smooth = (PATCHED, UPWIND, KINKED) + ((FRONT,) if self.follows_front else ())
+        if not all(b.kind in smooth for b in self.breaks or ()):
             return from_angles
         from_outline = _initial_slopes(outline, self.eq.x)
         scale = float(np.max(np.abs(from_outline)))
@@ -1731,6 +1803,8 @@ class SpectralStepper(Scheme):
         self._set_vector(y_new, t_new)
         st.time = float(t_new)
         st.steps += 1
+        if self.follows_front and limit == "error control":
+            self._watch_front(y_new)
         if self._front_switch is not None and limit == "error control":
             self._auto_switch_fronts(y_new)
             if len(self._phi) != len(start[0]):  # a front detached: the start's nodes are gone (its end instead)

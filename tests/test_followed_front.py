@@ -1,0 +1,149 @@
+"""One yield front ahead of a resting end (tests/stability/cases/yield-front.toml): the spectral
+scheme follows it with an element boundary of the jump kind (``fronts.followed_front``,
+``SpectralStepper.follows_front``). At t = 0 the wall yields from the pole to the front and rests
+beyond it to the end of the zone; as the front moves outwards kappa_s jumps there, the yielding
+side held at the yield stress (docs/model.md section 14)."""
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tipcli.core import fronts
+from tipcli.running.loop import simulate
+from tipcli.scenario import load_scenario
+from tipcli.scenario.build import build
+
+CASES = Path(__file__).resolve().parent / "stability" / "cases"
+CASE = CASES / "yield-front.toml"
+
+
+def _run(overrides=(), case=CASE):
+    built = build(load_scenario(case, list(overrides)))
+    res = simulate(built)
+    assert res.status == "completed", res.stop_reason
+    return built, res
+
+
+def _kappa_on(built, x):
+    st = built.stepper
+    return st.curvature_at(np.asarray(x) * st.state.growth_length)
+
+
+def test_auto_follows_one_front_ahead_of_a_resting_end():
+    built = build(load_scenario(CASE, []))
+    stepper = built.stepper
+    assert built.scenario.numerics.scheme == "spectral"
+    assert stepper.follows_front
+    assert [b.kind for b in stepper.breaks] == ["front"]
+    x_f = stepper.breaks[0].x - fronts.FRONT_INSET  # located on the finely sampled initial outline
+    assert fronts.followed_front(built.model, built.state) == pytest.approx(x_f, abs=1e-4)  # on 41 points
+    # where sigma_e = sigma_y on the initial ellipse (its stresses on 2001 points, paper scheme)
+    fine = build(load_scenario(CASE, ['numerics.scheme="paper"', "numerics.points=2001"]))
+    ev = fine.stepper.evaluate()
+    g = np.asarray(ev.rates.effective_stress) - np.asarray(ev.yield_stress)
+    i = np.flatnonzero(np.diff(np.sign(g)))[0]
+    s = fine.stepper.state.s
+    root = s[i] - g[i] * (s[i + 1] - s[i]) / (g[i + 1] - g[i])
+    assert x_f * s[-1] == pytest.approx(root, abs=1e-6)
+    reason = built.scenario.numerics.scheme_reason
+    assert "boundary moves with the yield front of the wall at s = 0.82" in reason
+    assert "rests beyond it to the zone's end" in reason
+
+
+@pytest.mark.parametrize("case, overrides", [
+    ("yield-band.toml", []),                                   # two fronts, the end flowing
+    ("yield-front.toml", ["wall.yield_stress=0.0"]),           # no front
+    ("yield-front.toml", ['cell.aspect=1.3']),                  # prolate: the tip rests, the flank yields
+    ("yield-front.toml", ["wall.yield_stress=0.9625"]),         # the front within FRONT_MARGIN of the end
+])
+def test_no_front_is_followed_but_one_ahead_of_a_resting_end(case, overrides):
+    built = build(load_scenario(CASES / case, ['numerics.scheme="spectral"', *overrides]))
+    assert fronts.followed_front(built.model, built.state) is None
+    assert not built.stepper.follows_front
+    assert not built.stepper.breaks
+
+
+def test_the_followed_front_holds_the_yielding_side_at_the_yield_stress():
+    built = build(load_scenario(CASE, ["numerics.points=21", "stop.t_end=0.05"]))
+    st = built.stepper
+    x0 = float(st.eq.fronts()[0])
+    while st.state.time < 0.05 * (1 - 1e-12):
+        st.step(0.05)
+    eq = st.eq
+    q = st._q
+    phi = eq.ops.int_even @ q
+    g = eq.excess_nodes(q, phi, st._s_n, st.state.time)
+    flow, band = eq._flow_nodes[0], eq._band_nodes[0]
+    assert abs(g[flow]) < 1e-9          # the yielding side at the yield stress
+    assert g[band] < -1e-3              # the resting side below it
+    assert q[band] - q[flow] > 1e-3     # kappa_s jumps: the resting wall keeps its higher curvature
+    assert float(eq.fronts()[0]) > x0 + 0.02  # the front moved outwards
+    assert eq.leaves[0] and eq.relative[0] < 0.0  # faster than the wall: the wall leaves the resting band
+    assert st.front_entered is None
+
+
+@pytest.mark.slow
+def test_runs_that_follow_the_front_converge_spectrally_to_the_paper_schemes_answer():
+    """21 and 31 points agree to 1e-5 rms in kappa_s on 401 points and 1e-6 in tip speed at t = 0.1;
+    the paper scheme's tip speed error against them falls with its points."""
+    t = ["stop.t_end=0.1"]
+    x = np.linspace(0.0, 1.0, 401)
+    (b21, r21), (b31, r31) = (_run([*t, f"numerics.points={n}", "numerics.tolerance=1e-9"]) for n in (21, 31))
+    k21, k31 = _kappa_on(b21, x), _kappa_on(b31, x)
+    # the two runs' fronts agree to 1e-6 in x, and the comparison keeps off the small stretch between them
+    f21, f31 = float(b21.stepper.eq.fronts()[0]), float(b31.stepper.eq.fronts()[0])
+    assert abs(f21 - f31) < 1e-6
+    away = np.abs(x - f31) > 2e-6
+    assert np.sqrt(np.mean((k21 - k31)[away] ** 2)) < 1e-5 * abs(k31[0])
+    assert r21.tip_speed == pytest.approx(r31.tip_speed, rel=1e-6)
+    paper = [_run([*t, 'numerics.scheme="paper"', f"numerics.points={n}"])[1].tip_speed for n in (41, 81)]
+    errors = [abs(v / r31.tip_speed - 1.0) for v in paper]
+    assert errors[1] < 0.5 * errors[0] and errors[1] < 1e-3
+
+
+def test_the_default_run_meets_its_accuracy_and_its_estimate_covers_its_error(tmp_path):
+    from typer.testing import CliRunner
+
+    from tipcli.cli import app
+
+    out = tmp_path / "front"
+    res = CliRunner().invoke(app, ["run", str(CASE), "--out", str(out), "--no-plots", "--progress", "none",
+                                   "--set", "stop.t_end=0.1"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "summary.json").read_text())
+    est = summary["error_estimate"]
+    assert summary["scheme"] == "spectral" and est["met"] is True
+    assert "coarser run" in est["basis"]
+    ref, _ = _run(["stop.t_end=0.1", "numerics.points=41", "numerics.tolerance=1e-9"])
+    profile = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
+    x = profile["s_1"] / profile["s_1"][-1]
+    error = np.sqrt(np.mean((profile["kappa_s_1"] - _kappa_on(ref, x)) ** 2)) / abs(profile["kappa_s_1"][0])
+    assert error <= est["value"] < 1e-3
+    assert summary["tip_speed"] == pytest.approx(ref.stepper.evaluate().velocity.normal[0], rel=2e-4)
+
+
+def test_a_front_that_reaches_the_end_of_the_zone_stops_the_run_with_a_diagnosis():
+    built = build(load_scenario(CASE, ["wall.yield_stress=0.975", "stop.t_end=2.0", "numerics.points=21"]))
+    assert built.stepper.follows_front
+    res = simulate(built)
+    assert res.status == "failed"
+    assert re.search(r"the yield front that the spectral elements follow reached x = s/s_N = 0\.9[78]\d, 0\.0[23]\d "
+                     r"from the end of the growth zone", res.stop_reason), res.stop_reason
+    assert 'numerics.scheme = "paper"' in res.stop_reason
+
+
+def test_a_run_whose_wall_entered_the_band_at_its_front_has_no_error_estimate():
+    """``front_entered`` (the wall's speed relative to the followed front turned): the boundary's
+    kind is then not the wall's, a coarser run would share the fault, so the estimate is withheld
+    and the run says it could not be estimated."""
+    from tipcli.accuracy.ladder import miss_line, misses, run_error_estimate
+
+    built, res = _run(["stop.t_end=0.02", "numerics.points=21"])
+    assert built.stepper.estimate_withheld() == ""
+    built.stepper.front_entered = 0.01
+    est = run_error_estimate(built, res)
+    assert est["value"] is None and est["met"] is None
+    assert est["basis"].startswith("none: the wall entered the resting band at the yield front")
+    assert misses(est) and "could not be estimated" in miss_line(est)

@@ -1385,10 +1385,10 @@ class SpectralStepper(Scheme):
         return ("auto: the spectral scheme, on two spectral elements whose boundary moves with the "
                 + "; ".join(p.describe() for p in places)
                 + f" (the wall yields from the pole to it and rests beyond it to the zone's end; at x = {x_f:.3f}, "
-                  f"s = {x_f * s_n:.4g} at t = 0), where kappa_s jumps: the boundary keeps the resting wall's curvature "
-                  "on its side and the yielding wall at its yield stress on the other, and moves by the jump "
-                  "condition; it converges there as on a smooth shape, the paper scheme at about order 1/2 in the rms "
-                  "curvature (docs/model.md section 14)")
+                  f"s = {x_f * s_n:.4g} at t = 0), where kappa_s jumps: the boundary keeps the resting wall's "
+                  "curvature on its side and the yielding wall at its yield stress on the other, and moves by the "
+                  "jump condition; it converges there as on a smooth shape, the paper scheme at about order 1/2 in the "
+                  "rms curvature (docs/model.md section 14)")
 
     def _start_slopes(self, outline) -> np.ndarray:
         """The initial slopes: the outline's own curvature (``_initial_slopes``) where the outline

@@ -1,5 +1,5 @@
 """One yield front ahead of a resting end (tests/stability/cases/yield-front.toml): the spectral
-scheme follows it with an element boundary of the jump kind (``fronts.followed_front``,
+scheme follows it with an element boundary of the jump kind (``spectral.followed_front``,
 ``SpectralStepper.follows_front``). At t = 0 the wall yields from the pole to the front and rests
 beyond it to the end of the zone; as the front moves outwards kappa_s jumps there, the yielding
 side held at the yield stress (docs/model.md section 14)."""
@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tipcli.core import fronts
+from tipcli.core import elements
+from tipcli.core.spectral import followed_front
 from tipcli.running.loop import simulate
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
@@ -37,8 +38,8 @@ def test_auto_follows_one_front_ahead_of_a_resting_end():
     assert built.scenario.numerics.scheme == "spectral"
     assert stepper.follows_front
     assert [b.kind for b in stepper.breaks] == ["front"]
-    x_f = stepper.breaks[0].x - fronts.FRONT_INSET  # located on the finely sampled initial outline
-    assert fronts.followed_front(built.model, built.state) == pytest.approx(x_f, abs=1e-4)  # on 41 points
+    x_f = stepper.breaks[0].x - elements.FRONT_INSET  # located on the finely sampled initial outline
+    assert followed_front(built.model, built.state) == pytest.approx(x_f, abs=1e-4)  # on 41 points
     # where sigma_e = sigma_y on the initial ellipse (its stresses on 2001 points, paper scheme)
     fine = build(load_scenario(CASE, ['numerics.scheme="paper"', "numerics.points=2001"]))
     ev = fine.stepper.evaluate()
@@ -60,7 +61,7 @@ def test_auto_follows_one_front_ahead_of_a_resting_end():
 ])
 def test_no_front_is_followed_but_one_ahead_of_a_resting_end(case, overrides):
     built = build(load_scenario(CASES / case, ['numerics.scheme="spectral"', *overrides]))
-    assert fronts.followed_front(built.model, built.state) is None
+    assert followed_front(built.model, built.state) is None
     assert not built.stepper.follows_front
     assert not built.stepper.breaks
 

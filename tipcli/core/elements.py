@@ -904,6 +904,14 @@ def kink_offsets(ops: PiecewiseChebyshev, kinds: list) -> np.ndarray:
     return S
 
 
+# A run's own yield front, followed by a boundary of the jump kind where the wall leaves the band
+# there (``spectral.followed_front``; docs/model.md section 14, "One yield front ahead of a resting
+# end"): on an oblate tip whose wall yields from the pole to the front and rests beyond it, starts
+# 3e-4, 1e-3 and 3e-3 inside the band gave the tip speed at t = 0.3 within 1e-7 of each other and
+# the front within 2e-7.
+FRONT_INSET = 1e-3   # x: where the front's boundary starts inside the band (its first speed finite)
+FRONT_MARGIN = 0.05  # x: how near the pole or the zone's end a followed front may be
+FRONT_SAMPLES = 401  # uniform points on which the initial excess stress is read for its signs
 FRONT_REACH = 0.03  # x: a yield front found on the output grid (41 points: spacing 0.025) lies this near its boundary
 
 

@@ -1,12 +1,15 @@
-"""Yield fronts as moving element boundaries: an experiment, off by default.
+"""Yield fronts as moving element boundaries.
 
 The spectral elements of ``spectral.ElementShapeEquations`` with inner boundaries on the yield
 fronts of the state itself (where g = sigma_e - sigma_y = 0 on the collocated solution), their
-places unknowns of the system. Reachable only through a ``breaks`` list of the
-``elements.FRONT`` kind given to ``spectral.SpectralStepper`` (``front_side``, ``front_switch``):
-no scenario option makes them, and ``auto`` runs the paper scheme on a yield band, because none of
-these kinds converges at the band's inner edge (docs/model.md section 14, from "Boundaries on the
-fronts", gives what each does, measured).
+places unknowns of the system. Importing this module registers their equations with
+``spectral.SpectralStepper`` (the scheme registry does). The scheme uses one of them by itself:
+a boundary of the jump kind on one front where the wall leaves a resting band that reaches the
+zone's end (``spectral.followed_front``; docs/model.md section 14, "One yield front ahead of a
+resting end"). The rest is an experiment, reachable only through a ``breaks`` list of the
+``elements.FRONT`` kind given to ``SpectralStepper`` (``front_side``, ``front_switch``): ``auto``
+runs the paper scheme on a yield band, because none of these kinds converges at the band's inner
+edge (docs/model.md section 14, from "Boundaries on the fronts", gives what each does, measured).
 """
 from __future__ import annotations
 
@@ -506,51 +509,6 @@ class JumpFrontShapeEquations(FrontShapeEquations):
         if not np.logical_and.reduce(ok):
             out[:] = np.nan
         return out[:, 0]
-
-
-# A run's own yield front, followed by a boundary of the jump kind where the wall leaves the band
-# there (docs/model.md section 14, "One yield front ahead of a resting end"): measured on an oblate
-# tip whose wall yields from the pole to the front and rests beyond it, starts 3e-4, 1e-3 and 3e-3
-# inside the band give the tip speed at t = 0.3 within 1e-7 of each other and the front within 2e-7.
-FRONT_INSET = 1e-3   # x: where the front's boundary starts inside the band (its first speed finite)
-FRONT_MARGIN = 0.05  # x: how near the pole or the zone's end a followed front may be
-FRONT_SAMPLES = 401  # uniform points on which the initial excess stress is read for its signs
-
-
-def followed_front(model, state, initial=None) -> Optional[float]:
-    """x = s/s_N of the initial yield front that ``SpectralStepper`` follows as an element
-    boundary of the jump kind (``JumpFrontShapeEquations``, the wall leaving the band), or None.
-
-    That is where, at t = 0, the wall yields (sigma_e > sigma_y) from the pole to one front and
-    rests beyond it to the zone's end, the front at least FRONT_MARGIN from both, the extensibility
-    positive on the whole zone, the profiles fixed in time and not reading the shape, on an open
-    meridian whose zone follows the tip with the extrapolated end condition (the caller's part).
-    A yield band (two fronts, the end flowing) or a resting tip is not taken: no kind of front
-    converges at a band's inner edge (section 14). ``initial``: the outline sampled finely (the
-    state's own points otherwise)."""
-    import copy
-
-    from .scheme import FOLLOW_TIP
-    from .spectral import SpectralStepper
-
-    if model.yield_stress is None or state.closed or state.time != 0.0:
-        return None
-    probe = SpectralStepper(model, copy.deepcopy(state), FOLLOW_TIP, breaks=[], initial=initial)
-    eq = probe.eq
-    if not eq.time_constant or eq.shape_dependent or eq.end_inert:
-        return None
-    found = probe.yield_fronts()
-    if len(found) != 1:
-        return None
-    x_f = found[0] / float(state.growth_length)
-    if not FRONT_MARGIN < x_f < 1.0 - FRONT_MARGIN:
-        return None
-    x = np.linspace(0.0, 1.0, FRONT_SAMPLES)
-    g, ext = probe._excess_at(x)
-    near = np.abs(x - x_f) < 1e-6
-    if not (np.all(ext > 0.0) and np.all(g[(x < x_f) & ~near] > 0.0) and np.all(g[(x > x_f) & ~near] < 0.0)):
-        return None
-    return float(x_f)
 
 
 FRONT_EQUATIONS["continuous"] = FrontShapeEquations

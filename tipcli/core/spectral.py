@@ -1130,8 +1130,11 @@ class SpectralStepper(Scheme):
     none), with ``elements.default_points`` nodes unless ``points`` is given (docs/model.md
     section 14). Boundaries of the ``elements.FRONT`` kind in ``breaks`` move with the state's
     own yield fronts: ``front_side`` "band" (or "flow", "upwind") keeps kappa_s continuous there
-    (``fronts.FrontShapeEquations``), "jump" lets it jump (``fronts.JumpFrontShapeEquations``); neither is
-    chosen by default (docs/model.md section 14, the yield band).
+    (``fronts.FrontShapeEquations``), "jump" lets it jump (``fronts.JumpFrontShapeEquations``).
+    Without ``breaks``, where one yield front parts the yielding wall from a resting one that
+    reaches the zone's end (``followed_front``), the scheme puts a boundary of the jump kind on
+    it (``follows_front``; docs/model.md section 14, "One yield front ahead of a resting end"); on
+    a yield band it puts none (section 14, "The yield band").
     """
 
     name = "spectral"
@@ -1177,7 +1180,7 @@ class SpectralStepper(Scheme):
             elif self._switching is not None:
                 self.breaks = self._switching.breaks_at(self._interval_time(state.time))
         # a boundary of the jump kind on the run's own yield front, where one front parts the
-        # yielding wall from a resting one that reaches the zone's end (``fronts.followed_front``)
+        # yielding wall from a resting one that reaches the zone's end (``followed_front``)
         self.follows_front = False
         self.front_entered = None  # when the wall first entered the band at that front (it then no longer leaves it)
         if (breaks is None and not self.breaks and motion is None and self._switching is None
@@ -1264,15 +1267,14 @@ class SpectralStepper(Scheme):
     @staticmethod
     def _own_front(model, state, initial) -> list:
         """The element boundary on the state's own yield front that the scheme follows
-        (``fronts.followed_front``), started ``fronts.FRONT_INSET`` inside the band; [] where
+        (``followed_front``), started ``elements.FRONT_INSET`` inside the band; [] where
         there is none to follow."""
-        from . import fronts
-        from .elements import Break
+        from .elements import FRONT_INSET, Break
 
-        x_f = fronts.followed_front(model, state, initial)
+        x_f = followed_front(model, state, initial)
         if x_f is None:
             return []
-        return [Break(x=x_f + fronts.FRONT_INSET, kind=FRONT, what="yield front")]
+        return [Break(x=x_f + FRONT_INSET, kind=FRONT, what="yield front")]
 
     def _watch_front(self, y: np.ndarray) -> None:
         """After a step of a run that follows its own yield front: the front must stay inside the
@@ -1281,7 +1283,7 @@ class SpectralStepper(Scheme):
         longer the wall's, and the run's error is not estimated). In the first ``FRONT_HOLD`` the
         front, started just inside the band, may move either way (its first two steps on an oblate
         tip: the wall entering at +1.8 and +1.6, then leaving at -0.16 to -18)."""
-        from .fronts import FRONT_MARGIN
+        from .elements import FRONT_MARGIN
 
         eq, st = self.eq, self.state
         x_b = float(eq.fronts()[0])
@@ -1376,9 +1378,7 @@ class SpectralStepper(Scheme):
         reason = auto_reason(model, state, follows_tip, places, horizon)
         if reason or not follows_tip or not places or any(p.cause != "yield front" for p in places):
             return reason
-        from . import fronts
-
-        x_f = fronts.followed_front(model, state)
+        x_f = followed_front(model, state)
         if x_f is None:
             return ""
         s_n = float(state.growth_length)
@@ -2154,3 +2154,38 @@ class SpectralStepper(Scheme):
         q = self.eq.ops.d_odd @ self._phi if self._q is None else self._q
         return q / self._s_n
 
+
+def followed_front(model, state, initial=None) -> Optional[float]:
+    """x = s/s_N of the initial yield front that ``SpectralStepper`` follows as an element
+    boundary of the jump kind (``fronts.JumpFrontShapeEquations``, the wall leaving the band), or None.
+
+    That is where, at t = 0, the wall yields (sigma_e > sigma_y) from the pole to one front and
+    rests beyond it to the zone's end, the front at least FRONT_MARGIN from both, the extensibility
+    positive on the whole zone, the profiles fixed in time and not reading the shape, on an open
+    meridian whose zone follows the tip with the extrapolated end condition (the caller's part).
+    A yield band (two fronts, the end flowing) or a resting tip is not taken: no kind of front
+    converges at a band's inner edge (section 14). ``initial``: the outline sampled finely (the
+    state's own points otherwise). None too where the boundary's equations are not registered
+    (``tipcli.core.fronts`` not imported; the scheme registry imports it)."""
+    import copy
+
+    from .elements import FRONT_MARGIN, FRONT_SAMPLES
+
+    if not FRONT_EQUATIONS or model.yield_stress is None or state.closed or state.time != 0.0:
+        return None
+    probe = SpectralStepper(model, copy.deepcopy(state), FOLLOW_TIP, breaks=[], initial=initial)
+    eq = probe.eq
+    if not eq.time_constant or eq.shape_dependent or eq.end_inert:
+        return None
+    found = probe.yield_fronts()
+    if len(found) != 1:
+        return None
+    x_f = found[0] / float(state.growth_length)
+    if not FRONT_MARGIN < x_f < 1.0 - FRONT_MARGIN:
+        return None
+    x = np.linspace(0.0, 1.0, FRONT_SAMPLES)
+    g, ext = probe._excess_at(x)
+    near = np.abs(x - x_f) < 1e-6
+    if not (np.all(ext > 0.0) and np.all(g[(x < x_f) & ~near] > 0.0) and np.all(g[(x > x_f) & ~near] < 0.0)):
+        return None
+    return float(x_f)

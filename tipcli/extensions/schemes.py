@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
+from ..core import fronts as _fronts  # noqa: F401 - registers the equations of boundaries on yield fronts
 from ..core.nonsmooth import YIELD_FRONT
 from ..core.scheme import ALGEBRAIC, CAPABILITIES, SPECTRAL, Ladder, Option, Scheme
 from ..core.spectral import END_CONDITIONS, SpectralStepper

@@ -33,7 +33,7 @@ def snapshot_at(result, t):
 def test_every_scenario_is_covered():
     shipped = {p.stem for p in SCENARIOS.glob("*.toml")}
     tested = {"fucus", "phycomyces", "acetabularia", "pulsatile", "beaded", "steady-convergence",
-              "root-hair", "fig8", "fig9", "moving-ring", "nitella", "yield-band"}
+              "root-hair", "fig8", "fig9", "moving-ring", "nitella", "yield-band", "yield-front"}
     assert shipped == tested
 
 
@@ -145,6 +145,23 @@ def test_fig9_graded_flow_coupling_moves_curvature():
     assert np.argmax(k_r) == 0  # rising nu: the curvature peaks at the pole
     assert np.argmax(k_f) > 0  # falling nu: the peak moves towards the equator
     assert pole_share(falling) < pole_share(rising)
+
+
+def test_the_shipped_yield_front_moves_out_into_the_resting_wall_and_the_curvature_jumps_there():
+    """The shipped copy of tests/stability/cases/yield-front.toml (tests/test_followed_front.py
+    checks its run converges): its front, followed by an element boundary, moves outwards."""
+    assert (SCENARIOS / "yield-front.toml").read_text() == (
+        Path(__file__).resolve().parent / "stability" / "cases" / "yield-front.toml").read_text()
+    built = build(load_scenario(SCENARIOS / "yield-front.toml", ["stop.t_end=0.1", "numerics.points=21"]))
+    stepper = built.stepper
+    assert stepper.follows_front
+    x0 = float(stepper.eq.fronts()[0])
+    result = simulate(built)
+    assert result.status == "completed"
+    eq = stepper.eq
+    assert float(eq.fronts()[0]) > x0 + 0.05
+    q = stepper._q
+    assert q[eq._band_nodes[0]] - q[eq._flow_nodes[0]] > 0.01  # kappa_s jumps up into the resting wall
 
 
 def test_yield_band_fronts_close_in_and_the_curvature_jumps_where_they_meet():

@@ -51,6 +51,7 @@ def test_auto_follows_one_front_ahead_of_a_resting_end():
     reason = built.scenario.numerics.scheme_reason
     assert "boundary moves with the yield front of the wall at s = 0.82" in reason
     assert "rests beyond it to the zone's end" in reason
+    assert "front, on the yield front, moving with it" in stepper.describe()["geometry"]  # tipcli explain
 
 
 @pytest.mark.parametrize("case, overrides", [

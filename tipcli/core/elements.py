@@ -1010,6 +1010,8 @@ def describe_breaks(breaks: list, s_n: float) -> str:
             return "where the pole's element ends"
         if b.what == PATH_WHAT:
             return "on the material path of the wall that sat at the support edge at t = 0"
+        if b.kind == FRONT:
+            return "on the yield front, moving with it"
         return f"kink in the slope of the {b.what}" if b.kind == KINKED else f"support edge of the {b.what}"
 
     return ", ".join(f"s = {b.x * s_n:.4g} (x = {b.x:.3f}, {b.kind}, {where(b)})" for b in breaks)

@@ -52,6 +52,13 @@ def test_auto_follows_one_front_ahead_of_a_resting_end():
     assert "boundary moves with the yield front of the wall at s = 0.82" in reason
     assert "rests beyond it to the zone's end" in reason
     assert "front, on the yield front, moving with it" in stepper.describe()["geometry"]  # tipcli explain
+    # the cost model counts the front's right-hand sides (each with its Newton), not the plain elements'
+    from tipcli.core.cost import FRONT_RHS_SECONDS, spectral_cost
+
+    layout = stepper.work_layout()
+    assert layout["fronts"] and layout["nodes"] == stepper.collocation
+    plain = spectral_cost(41, None, dict(layout, fronts=False)).seconds
+    assert spectral_cost(41, None, layout).seconds > plain + 2.7 * FRONT_RHS_SECONDS
 
 
 @pytest.mark.parametrize("case, overrides", [

@@ -55,6 +55,11 @@ ELEMENT_STARTUP_STEPS = 170.0
 # new place of the nodes; 4.5 ms a step more than the narrow ring's at the same 101 nodes on
 # moving-ring.toml (10.3 ms a step; the same benchmark, load average 2.3-3.1).
 MOVING_PER_STEP = 4.5e-3
+# A run that follows its own yield front (``SpectralStepper.follows_front``): each right-hand side
+# solves the flowing side's slope where g = 0 (Newton) and the front's speed, 5.8 ms at 32 and at
+# 62 nodes on yield-front.toml (0.43 ms for the main job's at 41 points), and its Jacobian is made
+# column by column of those, one per unknown (2026-12-24, load average 1.5 on 2 cores).
+FRONT_RHS_SECONDS = 5.8e-3
 # On spectral elements the error control takes more steps at more nodes (the neck: 213, 327 and
 # 1,107 solver steps at 61, 97 and 241 nodes): a pilot's counts are scaled by the nodes, and the
 # prediction made of them is a lower bound (1.7 times under on the neck at 241 nodes).
@@ -111,7 +116,8 @@ def spectral_cost(points: int, counters: Optional[dict], layout: Optional[dict] 
     rhs_evaluations) of a pilot run; without them, the set-up and the cost of a typical step.
     ``layout`` (``SpectralStepper.work_layout``) says what the run is made of: on spectral elements
     the unit costs are those of its nodes, each step costs ``ELEMENT_PER_STEP`` more (and
-    ``MOVING_PER_STEP`` where the boundaries move, whose steps are then only a lower bound)."""
+    ``MOVING_PER_STEP`` where the boundaries move, whose steps are then only a lower bound); where
+    it follows a yield front (``fronts``), each right-hand side costs ``FRONT_RHS_SECONDS``."""
     layout = layout or {}
     m = int(layout.get("nodes") or points)
     setup = _unit("setup", m)
@@ -120,7 +126,12 @@ def spectral_cost(points: int, counters: Optional[dict], layout: Optional[dict] 
         per_step_extra += ELEMENT_PER_STEP + (MOVING_PER_STEP if layout.get("moving") else 0.0)
     moving = MOVING_LOWER if layout.get("moving") else None
 
+    fronts = bool(layout.get("fronts"))
+
     def solver_work(c: dict) -> float:
+        if fronts:  # a right-hand side each, and each Jacobian one of them per unknown
+            return (c["jacobian_evaluations"] * (m + 2) * FRONT_RHS_SECONDS + c["lu_decompositions"] * _unit("lu", m)
+                    + c["rhs_evaluations"] * FRONT_RHS_SECONDS)
         return (c["jacobian_evaluations"] * _unit("jacobian", m) + c["lu_decompositions"] * _unit("lu", m)
                 + c["rhs_evaluations"] * _unit("rhs", m))
 

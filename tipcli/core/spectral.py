@@ -1432,7 +1432,8 @@ class SpectralStepper(Scheme):
             if not t < self._horizon:
                 break
             ahead.append(float(t))
-        return {"nodes": nodes, "elements": elements, "moving": self.moving, "breakpoints": ahead,
+        return {"nodes": nodes, "elements": elements, "moving": self.moving, "fronts": self.follows_front,
+                "breakpoints": ahead,
                 "startup_steps": ELEMENT_STARTUP_STEPS if elements > 1 else None}
 
     def _element_breaks(self, model, state, boundary, end_condition) -> list:

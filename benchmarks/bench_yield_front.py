@@ -56,7 +56,8 @@ def run(case, sets, scheme: str, points: int, tolerance=None, follow: bool = Tru
         stepper.step(t_end)
     cpu = time.process_time() - start
     ev = stepper.evaluate()
-    fronts = [] if not getattr(stepper, "follows_front", False) else list(stepper.eq.fronts() * stepper.state.growth_length)
+    follows = getattr(stepper, "follows_front", False)
+    fronts = list(stepper.eq.fronts() * stepper.state.growth_length) if follows else []
     return dict(scheme=scheme, points=points, follow=follow and getattr(stepper, "follows_front", False), cpu=cpu,
                 load=os.getloadavg()[0], stepper=stepper, tip_speed=float(ev.velocity.normal[0]),
                 s=np.array(stepper.state.s), kappa=np.asarray(ev.geom.kappa_s, dtype=float), fronts=fronts)

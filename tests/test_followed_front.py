@@ -143,16 +143,17 @@ def test_a_front_that_reaches_the_end_of_the_zone_stops_the_run_with_a_diagnosis
     assert 'numerics.scheme = "paper"' in res.stop_reason
 
 
-def test_a_run_whose_wall_entered_the_band_at_its_front_has_no_error_estimate():
-    """``front_entered`` (the wall's speed relative to the followed front turned): the boundary's
-    kind is then not the wall's, a coarser run would share the fault, so the estimate is withheld
-    and the run says it could not be estimated."""
-    from tipcli.accuracy.ladder import miss_line, misses, run_error_estimate
-
-    built, res = _run(["stop.t_end=0.02", "numerics.points=21"])
-    assert built.stepper.estimate_withheld() == ""
-    built.stepper.front_entered = 0.01
-    est = run_error_estimate(built, res)
-    assert est["value"] is None and est["met"] is None
-    assert est["basis"].startswith("none: the wall entered the resting band at the yield front")
-    assert misses(est) and "could not be estimated" in miss_line(est)
+@pytest.mark.slow
+def test_a_front_the_wall_turns_to_enter_stops_the_run_with_a_diagnosis():
+    """Where growth comes to a halt the front stops outrunning the wall (here at t = 0.95 at 41
+    points): the boundary's kind is no longer the wall's, so the run stops and says what to run."""
+    over = ["cell.aspect=0.819", "wall.flow_coupling=0.783",
+            'wall.extensibility={ profile = "gaussian", scale = 1.0, width = 1.043 }', "wall.yield_stress=0.7937",
+            "stop.t_end=1.0"]
+    built = build(load_scenario(CASE, over))
+    assert built.stepper.follows_front
+    res = simulate(built)
+    assert res.status == "failed"
+    assert "stopped moving out into the resting wall faster than the wall moves" in res.stop_reason
+    assert 'numerics.scheme = "paper"' in res.stop_reason
+    assert 0.9 < built.stepper.front_entered < 1.0

@@ -848,10 +848,6 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     if result.final is None or result.status not in ("completed", "stopped"):
         out["basis"] = f"none: the run {result.status}"
         return out
-    withheld = built.stepper.estimate_withheld()
-    if withheld:
-        out["basis"] = f"none: {withheld}"
-        return out
     main = Run(config=config_of(built), built=built, result=result, wall_seconds=result.wall_seconds)
     value, basis = _own_estimate(built.stepper, main.config.tolerance)
     # a jump of the initial curvature leaves an error the final state's smoothness does not show,

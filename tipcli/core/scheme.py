@@ -323,11 +323,6 @@ class Scheme(ABC):
         {label: number}; empty for a scheme with nothing beyond steps and step size."""
         return {}
 
-    def estimate_withheld(self) -> str:
-        """Why no error estimate of the run can be trusted (a coarser run would share the fault), or
-        "": a discretisation whose assumption the run broke says so here."""
-        return ""
-
     def notes(self) -> list:
         """What the run should tell its user about its own accuracy (e.g. slow convergence), with
         what to do about it; empty when there is nothing to say."""

@@ -1182,7 +1182,7 @@ class SpectralStepper(Scheme):
         # a boundary of the jump kind on the run's own yield front, where one front parts the
         # yielding wall from a resting one that reaches the zone's end (``followed_front``)
         self.follows_front = False
-        self.front_entered = None  # when the wall first entered the band at that front (it then no longer leaves it)
+        self.front_entered = None  # when the wall entered the resting part at that front (the run stops there)
         if (breaks is None and not self.breaks and motion is None and self._switching is None
                 and not self.closed and boundary == FOLLOW_TIP and end_condition == EXTRAPOLATED):
             self.breaks = self._own_front(model, state, initial)
@@ -1278,9 +1278,9 @@ class SpectralStepper(Scheme):
 
     def _watch_front(self, y: np.ndarray) -> None:
         """After a step of a run that follows its own yield front: the front must stay inside the
-        zone (else NumericalInstability, saying what to run instead), and the time the wall
-        first enters the band there is kept (``front_entered``: the boundary's kind is then no
-        longer the wall's, and the run's error is not estimated). In the first ``FRONT_HOLD`` the
+        zone, and the wall must keep leaving the resting part there (else NumericalInstability,
+        saying what to run instead: the boundary's kind would no longer be the wall's, and a
+        coarser run would share the fault; ``front_entered`` keeps the time). In the first ``FRONT_HOLD`` the
         front, started just inside the band, may move either way (its first two steps on an oblate
         tip: the wall entering at +1.8 and +1.6, then leaving at -0.16 to -18)."""
         from .elements import FRONT_MARGIN
@@ -1298,14 +1298,12 @@ class SpectralStepper(Scheme):
             eq.rhs(st.time, y, False, self._s_n)  # the wall's speed relative to the front, here
             if not eq.leaves[0]:
                 self.front_entered = float(st.time)
-
-    def estimate_withheld(self) -> str:
-        if self.front_entered is None:
-            return ""
-        return (f"the wall entered the resting band at the yield front the spectral elements follow from t = "
-                f"{self.front_entered:.4g}, where their boundary keeps the kind of a front the wall leaves: the "
-                "answer is not that of a converging discretisation; run this scenario with numerics.scheme = "
-                "\"paper\"")
+                raise NumericalInstability(
+                    f"the yield front that the spectral elements follow at x = s/s_N = {x_b:.3f} stopped moving out "
+                    "into the resting wall faster than the wall moves (the wall now enters the resting part there, "
+                    "as where growth comes to a halt), where the scheme's boundary, one the wall leaves, no longer "
+                    "applies: run this scenario with numerics.scheme = \"paper\"", st.time, x_b * self._s_n,
+                    st.steps)
 
     def _front_switches(self, front_switch) -> None:
         """Check ``front_switch`` (see ``__init__``) and add its times to the breakpoints."""

@@ -1183,6 +1183,7 @@ class SpectralStepper(Scheme):
         # yielding wall from a resting one that reaches the zone's end (``followed_front``)
         self.follows_front = False
         self.front_entered = None  # when the wall entered the resting part at that front (the run stops there)
+        self._entering = []  # the times of the steps since then, each with the wall entering
         if (breaks is None and not self.breaks and motion is None and self._switching is None
                 and not self.closed and boundary == FOLLOW_TIP and end_condition == EXTRAPOLATED):
             self.breaks = self._own_front(model, state, initial)
@@ -1278,9 +1279,10 @@ class SpectralStepper(Scheme):
 
     def _watch_front(self, y: np.ndarray) -> None:
         """After a step of a run that follows its own yield front: the front must stay inside the
-        zone, and the wall must keep leaving the resting part there (else NumericalInstability,
-        saying what to run instead: the boundary's kind would no longer be the wall's, and a
-        coarser run would share the fault; ``front_entered`` keeps the time). In the first ``FRONT_HOLD`` the
+        zone, and the wall must keep leaving the resting part there, entering it at no more than
+        ``FRONT_TURN_STEPS`` - 1 steps in a row (else NumericalInstability, saying what to run
+        instead: the boundary's kind would no longer be the wall's, and a coarser run would share
+        the fault; ``front_entered`` keeps the time). In the first ``FRONT_HOLD`` the
         front, started just inside the band, may move either way (its first two steps on an oblate
         tip: the wall entering at +1.8 and +1.6, then leaving at -0.16 to -18)."""
         from .elements import FRONT_MARGIN
@@ -1294,10 +1296,14 @@ class SpectralStepper(Scheme):
                 f"{min(x_b, 1.0 - x_b):.3f} from {end}, where the scheme no longer follows it (its elements take one "
                 "front inside the zone): run this scenario with numerics.scheme = \"paper\"", st.time,
                 x_b * self._s_n, st.steps)
-        if self.front_entered is None and st.time >= self.FRONT_HOLD:  # past the start's first steps
+        if st.time >= self.FRONT_HOLD:  # past the start's first steps
             eq.rhs(st.time, y, False, self._s_n)  # the wall's speed relative to the front, here
-            if not eq.leaves[0]:
-                self.front_entered = float(st.time)
+            if eq.leaves[0]:
+                self._entering = []
+                return
+            self._entering.append(float(st.time))
+            if len(self._entering) >= self.FRONT_TURN_STEPS:
+                self.front_entered = self._entering[0]
                 raise NumericalInstability(
                     f"the yield front that the spectral elements follow at x = s/s_N = {x_b:.3f} stopped moving out "
                     "into the resting wall faster than the wall moves (the wall now enters the resting part there, "
@@ -1625,6 +1631,10 @@ class SpectralStepper(Scheme):
 
     # -- the solver --------------------------------------------------------------------------
     FRONT_HOLD = 1e-3  # the least time a jump front keeps its kind ("auto": no chatter at a start)
+    # A followed front the wall enters at this many steps in a row has turned (where growth halts, on a
+    # random variant: runs of 3 to 35 steps from t = 0.9509, at relative speeds +0.1 to +9, the steps
+    # falling below 1e-9); one step alone is a front moving with the wall (once, at +1e-3, at t = 0.19).
+    FRONT_TURN_STEPS = 3
 
     def _set_front_kinds(self, kinds: list) -> None:
         """Give the jump fronts new kinds at the present time (an entering front's two nodes take

@@ -133,14 +133,71 @@ def test_the_default_run_meets_its_accuracy_and_its_estimate_covers_its_error(tm
     assert summary["tip_speed"] == pytest.approx(ref.stepper.evaluate().velocity.normal[0], rel=2e-4)
 
 
-def test_a_front_that_reaches_the_end_of_the_zone_stops_the_run_with_a_diagnosis():
-    built = build(load_scenario(CASE, ["wall.yield_stress=0.975", "stop.t_end=2.0", "numerics.points=21"]))
+END = ["wall.yield_stress=0.975", "stop.t_end=2.0", "numerics.points=21"]
+
+
+def test_a_front_that_reaches_the_end_of_the_zone_stops_the_spectral_scheme_with_a_diagnosis():
+    built = build(load_scenario(CASE, END + ['numerics.scheme="spectral"']))
     assert built.stepper.follows_front
     res = simulate(built)
-    assert res.status == "failed"
+    assert res.status == "failed" and res.diagnosis["scheme_limit"] in res.stop_reason
     assert re.search(r"the yield front that the spectral elements follow reached x = s/s_N = 0\.9[78]\d, 0\.0[23]\d "
                      r"from the end of the growth zone", res.stop_reason), res.stop_reason
     assert 'numerics.scheme = "paper"' in res.stop_reason
+    assert "running it again" not in res.stop_reason  # the scenario asked for this scheme
+    assert built.scenario.numerics.scheme == "spectral" and not built.fell_back
+
+
+def test_where_auto_chose_it_a_front_that_reaches_the_end_runs_again_on_the_paper_scheme():
+    """The limit is the elements' (one front inside the zone), not the cell's: a run whose scheme
+    ``auto`` chose is made again from its start on the paper scheme, the same run as one that asks
+    for it, and its scheme_reason says why."""
+    seen = []
+
+    class Ends:
+        def on_start(self, built):
+            seen.append(("start", built.scenario.numerics.scheme))
+
+        def on_record(self, monitor, row):
+            pass
+
+        def on_end(self, result):
+            seen.append((result.status, result.stop_reason))
+
+    built = build(load_scenario(CASE, END))
+    assert built.stepper.follows_front
+    res = simulate(built, callbacks=(Ends(),))
+    assert res.status == "completed", res.stop_reason
+    assert built.scenario.numerics.scheme == "paper" and type(built.stepper).__name__ == "PaperStepper"
+    reason = built.scenario.numerics.scheme_reason
+    assert reason.startswith("auto: the paper scheme, because the spectral scheme stopped at t = ")
+    assert "the yield front that the spectral elements follow reached x = s/s_N = 0.9" in reason
+    assert 'numerics.scheme = "paper"' not in reason  # the advice was taken
+    assert built.fell_back == reason and built.notes[0] == reason
+    assert built.scenario.resolved["numerics"]["scheme"] == "paper"
+    assert [s[0] for s in seen] == ["start", "failed", "start", "completed"]
+    assert seen[0][1] == "spectral" and seen[2][1] == "paper"
+    assert seen[1][1].endswith("; running it again from its start on the paper scheme")
+    paper = build(load_scenario(CASE, END + ['numerics.scheme="paper"']))
+    direct = simulate(paper)
+    assert res.state.time == direct.state.time and res.state.steps == direct.state.steps
+    np.testing.assert_array_equal(res.final.geom.kappa_s, direct.final.geom.kappa_s)
+
+
+def test_tipcli_run_says_that_it_ran_again_on_the_paper_scheme(tmp_path):
+    from typer.testing import CliRunner
+
+    from tipcli.cli import app
+
+    out = tmp_path / "again"
+    res = CliRunner().invoke(app, ["run", str(CASE), "--out", str(out), "--no-plots", "--progress", "none"]
+                             + [a for item in END for a in ("--set", item)])
+    assert res.exit_code == 0, res.output
+    assert "the run was made again from its start on the paper scheme" in res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scheme"] == "paper" and summary["status"] == "completed"
+    assert "stopped at t = " in summary["scheme_reason"] and summary["notes"][0] == summary["scheme_reason"]
+    assert summary["error_estimate"]["value"] is not None  # the paper scheme's own estimate, from its coarser runs
 
 
 @pytest.mark.slow
@@ -149,7 +206,7 @@ def test_a_front_the_wall_turns_to_enter_stops_the_run_with_a_diagnosis():
     points): the boundary's kind is no longer the wall's, so the run stops and says what to run."""
     over = ["cell.aspect=0.819", "wall.flow_coupling=0.783",
             'wall.extensibility={ profile = "gaussian", scale = 1.0, width = 1.043 }', "wall.yield_stress=0.7937",
-            "stop.t_end=1.0"]
+            "stop.t_end=1.0", 'numerics.scheme="spectral"']  # (auto runs it again on the paper scheme)
     built = build(load_scenario(CASE, over))
     assert built.stepper.follows_front
     res = simulate(built)

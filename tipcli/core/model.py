@@ -21,13 +21,17 @@ Profile = Callable[[np.ndarray, float, float], object]
 
 
 class NumericalInstability(RuntimeError):
-    """The state stopped being a valid cell outline; carries a diagnosis."""
+    """The state stopped being a valid cell outline; carries a diagnosis. ``scheme_limit``: where
+    the scheme's own discretisation, not the cell, reached what it can take, what that limit is
+    (another scheme may run the scenario); "" otherwise."""
 
-    def __init__(self, what: str, time: float, where: Optional[float] = None, step: Optional[int] = None):
+    def __init__(self, what: str, time: float, where: Optional[float] = None, step: Optional[int] = None,
+                 scheme_limit: str = ""):
         self.what = what
         self.time = time
         self.where = where
         self.step = step
+        self.scheme_limit = scheme_limit
         place = "" if where is None else f" at s = {where:.4g}"
         at_step = "" if step is None else f" (step {step})"
         super().__init__(f"{what}{place}, t = {time:.6g}{at_step}")

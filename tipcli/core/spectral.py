@@ -1292,11 +1292,9 @@ class SpectralStepper(Scheme):
         x_b = float(eq.fronts()[0])
         if not 0.5 * FRONT_MARGIN < x_b < 1.0 - 0.5 * FRONT_MARGIN:
             end = "the pole" if x_b < 0.5 else "the end of the growth zone"
-            raise NumericalInstability(
-                f"the yield front that the spectral elements follow reached x = s/s_N = {x_b:.3f}, "
-                f"{min(x_b, 1.0 - x_b):.3f} from {end}, where the scheme no longer follows it (its elements take one "
-                "front inside the zone): run this scenario with numerics.scheme = \"paper\"", st.time,
-                x_b * self._s_n, st.steps)
+            self._lost_front(f"the yield front that the spectral elements follow reached x = s/s_N = {x_b:.3f}, "
+                             f"{min(x_b, 1.0 - x_b):.3f} from {end}, where the scheme no longer follows it (its "
+                             "elements take one front inside the zone)", x_b)
         if st.time >= self.FRONT_HOLD:  # past the start's first steps
             eq.rhs(st.time, y, False, self._s_n)  # the wall's speed relative to the front, here
             if eq.leaves[0]:
@@ -1305,12 +1303,17 @@ class SpectralStepper(Scheme):
             self._entering.append(float(st.time))
             if len(self._entering) >= self.FRONT_TURN_STEPS:
                 self.front_entered = self._entering[0]
-                raise NumericalInstability(
-                    f"the yield front that the spectral elements follow at x = s/s_N = {x_b:.3f} stopped moving out "
-                    "into the resting wall faster than the wall moves (the wall now enters the resting part there, "
-                    "as where growth comes to a halt), where the scheme's boundary, one the wall leaves, no longer "
-                    "applies: run this scenario with numerics.scheme = \"paper\"", st.time, x_b * self._s_n,
-                    st.steps)
+                self._lost_front(f"the yield front that the spectral elements follow at x = s/s_N = {x_b:.3f} stopped "
+                                 "moving out into the resting wall faster than the wall moves (the wall now enters "
+                                 "the resting part there, as where growth comes to a halt), where the scheme's "
+                                 "boundary, one the wall leaves, no longer applies", x_b)
+
+    def _lost_front(self, what: str, x_b: float) -> None:
+        """Raise the NumericalInstability of a followed front the elements can no longer follow:
+        a limit of this discretisation (``scheme_limit``), not of the cell."""
+        st = self.state
+        raise NumericalInstability(f"{what}: run this scenario with numerics.scheme = \"paper\"", st.time,
+                                   x_b * self._s_n, st.steps, scheme_limit=what)
 
     def _front_switches(self, front_switch) -> None:
         """Check ``front_switch`` (see ``__init__``) and add its times to the breakpoints."""

@@ -267,21 +267,45 @@ def reconsider_auto(sc, model, state, fallback_accepts) -> list:
                               f"slowly, but the {fallback} scheme does not take this scenario: the run's error "
                               "estimate says how far off it is")
         return found
-    num.scheme = fallback
     # docs/model.md section 14: where a yield band closes, kappa_s jumps, and an rms error across a
     # jump falls only as the square root of the spacing, whatever a scheme's order elsewhere
     fronts = any(p.cause == YIELD_FRONT for p in inside)
     how = ("at about its design order away from a yield front, and at about order 1/2 in the rms curvature where a "
            "yield band leaves a jump in it (docs/model.md section 14; the run's error estimate says how far off it is)"
            if fronts else "at about its design order (docs/stability.md)")
-    num.scheme_reason = (f"auto: the {fallback} scheme, because the solution is not smooth inside the growth zone "
-                         f"at {where}: a global spectral basis converges only algebraically there, the {fallback} "
-                         f"scheme's uniform points {how}")
-    declared = SCHEMES[fallback].numerics
+    _switch(sc, fallback, f"auto: the {fallback} scheme, because the solution is not smooth inside the growth zone "
+                          f"at {where}: a global spectral basis converges only algebraically there, the {fallback} "
+                          f"scheme's uniform points {how}")
+    return found
+
+
+def _switch(sc, name: str, reason: str) -> None:
+    """Make ``sc`` (a scenario that building may change) run the scheme ``name`` for ``reason``,
+    with that scheme's own options at their defaults."""
+    num = sc.numerics
+    num.scheme, num.scheme_reason = name, reason
+    declared = SCHEMES[name].numerics
     num.options = {k: (num.options.get(k) if k in num.given else opt.default) for k, opt in declared.items()}
     resolved = sc.resolved.setdefault("numerics", {})
-    resolved["scheme"] = fallback
+    resolved["scheme"] = name
     for key, value in num.options.items():
         if value is not None:
             resolved.setdefault(key, value)
-    return found
+
+
+def scheme_after_limit(sc) -> str:
+    """The scheme that runs a scenario again, from its start, after ``auto``'s first choice
+    stopped at a limit of its own discretisation (``NumericalInstability.scheme_limit``: the
+    spectral scheme's followed yield front turned or reached an end), or "": only where ``auto``
+    chose the scheme and its fallback takes the scenario's options."""
+    num = sc.numerics
+    return _fallback(num) if num.scheme_reason.startswith("auto:") else ""
+
+
+def switch_after_limit(sc, name: str, what: str, time_text: str) -> None:
+    """Make ``sc`` (a copy building may change) run ``name`` after the limit ``what`` at
+    ``time_text``, saying so in its scheme_reason."""
+    first = sc.numerics.scheme
+    _switch(sc, name, f"auto: the {name} scheme, because the {first} scheme stopped at {time_text} at a limit of its "
+                      f"own discretisation ({what}); the run was made again from its start on the {name} scheme, "
+                      "which has no such limit")

@@ -13,7 +13,8 @@ import numpy as np
 
 from ..core.model import Evaluation, NumericalInstability
 from ..core.scheme import CellState, join_outline
-from ..scenario.build import BOUNDARY, BuiltScenario
+from ..scenario.build import BOUNDARY, BuiltScenario, rebuild_after_limit
+from ..extensions.schemes import scheme_after_limit
 from ..common.plugin_failures import PluginFailure
 from ..extensions.stopping import Monitor, build_rules, reason_to_stop
 
@@ -106,7 +107,26 @@ def _time_text(t: float, sc) -> str:
 
 def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     """Run ``built`` until t_end, a stopping rule, an interrupt or a numerical failure (its
-    linear algebra on one BLAS thread: ``processes.one_blas_thread``)."""
+    linear algebra on one BLAS thread: ``processes.one_blas_thread``).
+
+    Where ``auto`` chose the scheme and the run stopped at a limit of that scheme's own
+    discretisation (``NumericalInstability.scheme_limit``), ``built`` is rebuilt on the scheme
+    ``auto`` falls back to (``build.rebuild_after_limit``; its scheme_reason says why) and run
+    again from its start: the result is that run's."""
+    result = _recorded(built, callbacks)
+    diagnosis = result.diagnosis or {}
+    if result.status == "failed" and diagnosis.get("scheme_limit"):
+        again = scheme_after_limit(built.scenario)
+        at = f"t = {_time_text(diagnosis['time'], built.scenario)}"
+        if rebuild_after_limit(built, diagnosis["scheme_limit"], at):
+            return _recorded(built, callbacks)
+        result.stop_reason = result.stop_reason.replace(
+            f"; running it again from its start on the {again} scheme", f"; the {again} scheme does not take it")
+    return result
+
+
+def _recorded(built: BuiltScenario, callbacks: tuple) -> RunResult:
+    """One run of ``built`` with its fields recorded (``simulate``)."""
     from ..output.recording import FieldRecorder
     from ..common.processes import one_blas_thread
 
@@ -179,6 +199,8 @@ class _Ending:
             plugin = getattr(exc, "plugin", None)
         if plugin:
             self.diagnosis["plugin"] = plugin
+        if getattr(exc, "scheme_limit", ""):
+            self.diagnosis["scheme_limit"] = exc.scheme_limit
         from ..scenario.budget import BudgetExceeded
 
         if isinstance(exc, BudgetExceeded):
@@ -199,6 +221,9 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
         _loop(built, callbacks, rec, end, start)
     except NumericalInstability as exc:
         end.failed(exc)
+        again = scheme_after_limit(built.scenario) if exc.scheme_limit else ""
+        if again:  # simulate runs it again: the progress display says so as this run ends
+            end.reason += f"; running it again from its start on the {again} scheme"
     except RuleFailure as exc:
         end.failed(exc)
         end.diagnosis.update(time=state.time, step=state.steps)

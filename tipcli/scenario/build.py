@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field, replace
+from dataclasses import fields as dataclass_fields
 from typing import Optional
 
 import numpy as np
@@ -17,7 +18,7 @@ from ..core.nonsmooth import outline_places
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
 from ..core.scheme import FOLLOW_TIP, MATERIAL, CellState, Scheme
 from ..common.plugin_failures import PluginFailure
-from ..extensions.schemes import SCHEMES, reconsider_auto
+from ..extensions.schemes import SCHEMES, reconsider_auto, scheme_after_limit, switch_after_limit
 from ..extensions.profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
 from ..extensions.schedule import Alternating, Phased, Static, TimeProfile
 from .budget import (MAX_OUTLINE_POINTS, RunBudget, WorkEstimate, default_memory_budget, predict_outline_points,
@@ -48,6 +49,7 @@ class BuiltScenario:
     budget: Optional[RunBudget] = None   # wall-clock and memory budget (tipcli.scenario.budget)
     work: Optional[WorkEstimate] = None  # the work predicted before the run
     initial_places: list = field(default_factory=list)  # the initial outline's own (nonsmooth.outline_places)
+    fell_back: str = ""  # why the run was made again on another scheme (rebuild_after_limit), or ""
 
     def error_vs_analytic(self, s: np.ndarray, kappa_s: np.ndarray) -> Optional[float]:
         """rms(kappa_s - analytic) / analytic pole curvature, when there is a reference."""
@@ -268,6 +270,27 @@ def build(sc: Scenario) -> BuiltScenario:
                           initial_places=initial_places)
     built.effects = describe_pipeline(built)
     return built
+
+
+def rebuild_after_limit(built: BuiltScenario, what: str, time_text: str) -> str:
+    """Where ``auto`` chose ``built``'s scheme and it stopped at a limit of its own
+    discretisation (``what``, at ``time_text``): rebuild ``built`` in place, from the scenario's
+    start, on the scheme ``auto`` falls back to, and return that scheme's name; "" where there is
+    none or it refuses the scenario (``built`` is then as it was)."""
+    name = scheme_after_limit(built.scenario)
+    if not name:
+        return ""
+    sc = _own_copy(built.scenario)
+    switch_after_limit(sc, name, what, time_text)
+    try:
+        again = build(sc)
+    except ScenarioError:
+        return ""
+    again.notes.insert(0, sc.numerics.scheme_reason)
+    again.fell_back = sc.numerics.scheme_reason
+    for f in dataclass_fields(BuiltScenario):
+        setattr(built, f.name, getattr(again, f.name))
+    return name
 
 
 def _own_copy(sc: Scenario) -> Scenario:

@@ -355,7 +355,10 @@ class _Request:
 def _stepped(sc, built, req: _Request, messages: Messages):
     """Run ``built`` (to the accuracy asked for: then rebuilt at the points that meet it)."""
     if req.accuracy is None:
-        return built, step_loop(built, callbacks=req.callbacks), None
+        run = step_loop(built, callbacks=req.callbacks)
+        if built.fell_back:
+            messages.note(built.fell_back)
+        return built, run, None
     try:
         main = run_to_accuracy(sc.file, list(sc.overrides), req.accuracy, sc.numerics.scheme,
                                callbacks=req.callbacks, log=messages.err, max_attempts=req.max_tries)

@@ -592,6 +592,29 @@ def _spectral_points(points: int, estimate: float, target: float, earlier: Seque
     return int(min(max(step, want), 2 * points, SPECTRAL_VERIFIED_POINTS))
 
 
+def paper_order(main: Run, coarse: Run, coarser: Optional[Run] = None, places: Sequence = (),
+                diff: Optional[float] = None) -> tuple[float, str, str]:
+    """The order an algebraic scheme's Richardson estimate takes (``estimate_error``), as (order,
+    how it was found, what caps it): observed from the three runs, at least 1/2 and at most the
+    nominal 2, or JUMP_ORDER where ``places`` hold a yield front. ``diff``: main's difference from
+    coarse, when known."""
+    diff = main.error_against(coarse) if diff is None else diff
+    cap, capped_by = PAPER_NOMINAL_ORDER, "at most the nominal 2"
+    front = next((p for p in places if p.cause == YIELD_FRONT), None)
+    if front is not None:
+        cap, capped_by = JUMP_ORDER, (f"at most {JUMP_ORDER:g}: kappa_s jumps at the {front.cause} at s = "
+                                      f"{front.s:.4g}, t = {front.t:.4g}, and a jump converges at order 1/2 "
+                                      f"in the rms")
+    order, seen = cap, "nominal"
+    if coarser is not None and diff > 0:
+        d2 = coarse.error_against(coarser)
+        r2 = (coarse.config.points - 1) / (coarser.config.points - 1)
+        if d2 > 0:
+            observed = math.log(d2 / diff) / math.log(r2)
+            order, seen = min(max(observed, 0.5), cap), f"observed {observed:.2f}"
+    return order, seen, capped_by
+
+
 def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None,
                    places: Sequence = ()) -> tuple[float, str]:
     """The main run's error from coarser runs at the same final time.
@@ -605,19 +628,7 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None,
     diff = main.error_against(coarse)
     if _algebraic(main.config.scheme):
         r = (main.config.points - 1) / (coarse.config.points - 1)
-        cap, capped_by = PAPER_NOMINAL_ORDER, "at most the nominal 2"
-        front = next((p for p in places if p.cause == YIELD_FRONT), None)
-        if front is not None:
-            cap, capped_by = JUMP_ORDER, (f"at most {JUMP_ORDER:g}: kappa_s jumps at the {front.cause} at s = "
-                                          f"{front.s:.4g}, t = {front.t:.4g}, and a jump converges at order 1/2 "
-                                          f"in the rms")
-        order, seen = cap, "nominal"
-        if coarser is not None and diff > 0:
-            d2 = coarse.error_against(coarser)
-            r2 = (coarse.config.points - 1) / (coarser.config.points - 1)
-            if d2 > 0:
-                observed = math.log(d2 / diff) / math.log(r2)
-                order, seen = min(max(observed, 0.5), cap), f"observed {observed:.2f}"
+        order, seen, capped_by = paper_order(main, coarse, coarser, places, diff)
         est = diff / (r ** order - 1.0)
         how = (f"Richardson estimate from the runs at N = {coarse.config.points}"
                + (f" and {coarser.config.points}" if coarser is not None else "")
@@ -866,7 +877,41 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     if value is not None:
         out["met"] = bool(value <= stated)
         out["missed_by"] = value / stated
+        if not out["met"] and "order" in out and basis and basis.startswith("Richardson"):
+            out["suggestion"] = points_suggestion(main, value, stated, out["order"], out.pop("order_unseen", None))
+    out.pop("order_unseen", None)
     return out
+
+
+# The most points a suggestion offers as a run to make: the paper scheme's cost grows like N^3
+# (N points, steps of order h^2), about 20 minutes at N = 641 where N = 41 takes a third of a second.
+SUGGEST_AT_MOST = 641
+
+
+def points_suggestion(main: Run, value: float, target: float, order: float, unseen: Optional[str] = None) -> str:
+    """What an algebraic scheme's run that misses ``target`` with the estimated error ``value``
+    at the order ``order`` would need: N - 1 scaled by (value / target)^(1/order), and its time
+    at this run's cost (N^3). ``unseen``: the order observed where it was below the least the
+    estimate takes (the coarser runs too coarse to show it): then a run at twice the intervals."""
+    n = main.config.points
+    if unseen is not None:
+        return (f"the runs it compares are too coarse to show the {main.config.scheme} scheme's order ({unseen}): "
+                f"numerics.points = {2 * n - 1} gives an estimate to go by")
+    needed = 1 + math.ceil((n - 1) * (value / target) ** (1.0 / order))
+    seconds = main.wall_seconds * (needed / n) ** 3
+    cost = f"about {_duration(seconds)} at this run's cost, which grows like N^3"
+    if needed <= SUGGEST_AT_MOST:
+        return f"numerics.points = {needed} should meet it at the order {order:.2g} the estimate took ({cost})"
+    return (f"at the order {order:.2g} the estimate took the {main.config.scheme} scheme would need about "
+            f"N = {needed:.2g} points ({cost}): out of practical reach")
+
+
+def _duration(seconds: float) -> str:
+    """A rough duration: seconds, minutes, hours, days or years."""
+    for unit, size in (("years", 3.15e7), ("days", 86400.0), ("hours", 3600.0), ("minutes", 60.0)):
+        if seconds >= 2 * size:
+            return f"{seconds / size:.2g} {unit}"
+    return f"{seconds:.2g} s"
 
 
 def _with_coarser_run(out: dict, main: Run, rerun: Rerun, value: Optional[float], basis: Optional[str],
@@ -878,6 +923,10 @@ def _with_coarser_run(out: dict, main: Run, rerun: Rerun, value: Optional[float]
         return (value, basis) if value is not None else (None, f"none: {why}")
     est, how = estimate_error(main, coarse, coarser, places)
     out["tip_speed_difference"] = _relative_difference(main.result.tip_speed, coarse.result.tip_speed)
+    if _algebraic(main.config.scheme):
+        out["order"], seen, _ = paper_order(main, coarse, coarser, places)
+        if seen.startswith("observed") and float(seen.split()[1]) < out["order"]:  # raised to the least order
+            out["order_unseen"] = seen
     if value is None or est > value:
         return est, how
     return value, f"{basis}; {how}"
@@ -942,6 +991,10 @@ def miss_line(estimate: dict) -> str:
             f"({estimate['stated_by']}) by {estimate['missed_by']:.3g}x")
     if where:
         text += "; the solution is not smooth at: " + "; ".join(where)
+    if estimate.get("suggestion"):
+        text += "; " + estimate["suggestion"]
+    if estimate.get("tip_speed_difference") is not None:
+        text += f"; its tip speed differs from the coarser run's by {100 * estimate['tip_speed_difference']:.2g}%"
     return text
 
 

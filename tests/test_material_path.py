@@ -124,3 +124,27 @@ def test_the_path_is_dropped_where_the_zone_stops_following_the_tip():
     assert res.ok and [c[2] for c in stepper.path_changes] == ["born", "dropped"]
     assert stepper.material_path is None and not isinstance(stepper.eq, MaterialShapeEquations)
     assert abs(stepper.path_changes[1][0] - 0.3) < 1e-12
+
+
+def test_a_run_whose_path_boundary_ended_compares_a_coarser_run_and_its_estimate_covers_it():
+    """A short zone (1.001, the edge at x = 0.889): the path's boundary ends near s_N at t = 0.57
+    and the run stops at t = 0.66, while the kink, interpolated onto one element there, is still
+    in the zone. Its series' tail (4.5e-5) does not see that error (5.1e-4 rms against 81 points at
+    tolerance 1e-9); the estimate then compares a coarser run, says why, and covers it."""
+    import tipcli
+
+    sets = {"growth_zone.arc_length": 1.001, "wall.extensibility.width": 0.889, "wall.flow_coupling": 0.349,
+            "stop.t_end": 0.66}
+    res = tipcli.simulate(CASE, sets)
+    stepper = res.built.stepper
+    assert res.built.scenario.numerics.scheme == "spectral"
+    assert [c[2] for c in stepper.path_changes] == ["born", "ended"]
+    assert "the boundary on the support edge's material path ended at x = 0.98" in stepper.unseen_by_own_estimate()
+    est = res.run.error_estimate
+    assert "coarser run" in est["basis"] and "material path ended" in est["basis"]
+    ref = tipcli.simulate(CASE, {**sets, "numerics.points": 81, "numerics.tolerance": 1e-9})
+    x = np.linspace(0.0, 1.0, 201)
+    k = stepper.curvature_at(x * stepper.state.growth_length)
+    k_ref = ref.built.stepper.curvature_at(x * ref.built.stepper.state.growth_length)
+    error = float(np.sqrt(np.mean((k - k_ref) ** 2)) / abs(k_ref[0]))
+    assert 3 * stepper.error_estimate() < error <= est["value"]

@@ -864,13 +864,16 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     # a jump of the initial curvature leaves an error the final state's smoothness does not show,
     # and so does a yield front's place (a spectral run that follows it: its elements are smooth)
     jump = any(p.cause in (OUTLINE_JUMP, YIELD_FRONT) for p in places)
-    needs_run = value is None or value > RESOLVED_FRACTION * stated or jump
+    unseen = built.stepper.unseen_by_own_estimate()
+    needs_run = value is None or value > RESOLVED_FRACTION * stated or jump or bool(unseen)
     if needs_run and _coarser(main.config).points >= main.config.points:
         basis = basis or (f"none: {main.config.points} points are the coarsest the estimate compares with "
                           f"(a coarser run would have as many)")
         needs_run = False
     if needs_run and rerun is not None:
         value, basis = _with_coarser_run(out, main, rerun, value, basis, places)
+        if unseen and basis and not basis.startswith("none"):
+            basis = f"{basis} (a coarser run compared: {unseen})"
     elif needs_run and value is None:
         basis = "none: the scheme has no resolution estimate and no coarser run could be made"
     out["value"], out["basis"] = value, basis

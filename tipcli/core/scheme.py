@@ -318,6 +318,12 @@ class Scheme(ABC):
         its discretisation (a spectral series' tail, say), or None when it has none."""
         return None
 
+    def unseen_by_own_estimate(self) -> str:
+        """Why the run's error may be one that ``error_estimate`` does not see (an event of the
+        run that left an error its state's series does not show), so that a coarser run must be
+        compared; "" when there is none."""
+        return ""
+
     def metrics(self) -> dict:
         """What a progress display should show of this scheme's own work and error control, as
         {label: number}; empty for a scheme with nothing beyond steps and step size."""

@@ -1172,6 +1172,7 @@ class SpectralStepper(Scheme):
         # boundary is born, "on" it, "after" it ended near s_N; None where it is not followed
         self._path = None
         self._path_due = False
+        self.path_changes = []  # (t, x_m, "born", "ended" or "dropped")
         self._switching = None  # ``elements.SwitchingBreaks``: boundaries that stay put, their kinds changing
         if breaks is None and not self.breaks:
             motion, self._switching = self._changing_breaks(model, state, boundary, end_condition, horizon,
@@ -1495,6 +1496,7 @@ class SpectralStepper(Scheme):
     # -- the material path of the support edge's outgoing kink (``MaterialShapeEquations``) ---
     PATH_SAMPLES = 4  # the edge's slope recorded at this many times of each solver step before the birth
     PATH_BIRTH = EDGE_MARGIN  # how far (in x) beyond the edge the path's boundary is born
+    PATH_END = EDGE_MARGIN  # how far (in x) from s_N the path's boundary ends
 
     def _path_applies(self, state) -> bool:
         """Whether a boundary follows the wall that left the outermost support edge at t = 0
@@ -1533,7 +1535,7 @@ class SpectralStepper(Scheme):
         x_m = float(self.eq.x_m)
         beyond = x_m - self.eq.edge.x
         if (self._path == "before" and beyond >= self.PATH_BIRTH and x_m < 1.0 - EDGE_MARGIN) or (
-                self._path == "on" and (x_m >= 1.0 - EDGE_MARGIN or beyond < 0.5 * EDGE_MARGIN)):
+                self._path == "on" and (x_m >= 1.0 - self.PATH_END or beyond < 0.5 * EDGE_MARGIN)):
             self._path_due = True  # (back towards the edge: where the wall beyond it moves inward)
 
     def _path_change(self) -> None:
@@ -1870,6 +1872,19 @@ class SpectralStepper(Scheme):
     def error_estimate(self) -> Optional[float]:
         """``curvature_error_estimate`` (the Scheme contract's name for it)."""
         return self.curvature_error_estimate()
+
+    def unseen_by_own_estimate(self) -> str:
+        """Where the boundary on the support edge's material path ended near s_N in this run: its
+        slopes were interpolated across the kink onto one element there, an error that the
+        wall carries out of the zone over time and the series' tail does not show (a neck at
+        t_end just after the end: 5.1e-4 rms at 41 points, the tail 4.5e-5; the coarser run
+        differs by 6.5e-4)."""
+        ended = [(t, x) for t, x, what in self.path_changes if what == "ended"]
+        if not ended:
+            return ""
+        t, x = ended[-1]
+        return (f"the boundary on the support edge's material path ended at x = {x:.3f}, t = {t:.4g}, its slopes "
+                "interpolated across the kink there, which the series' tail does not show")
 
     def curvature_error_estimate(self) -> float:
         """The error of kappa_s at the current state estimated from its own series, relative to

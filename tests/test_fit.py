@@ -405,3 +405,20 @@ def test_a_fit_with_speeds_reports_its_two_stages_and_its_error_budget(tmp_path)
     bars = " ".join(summary["error_bars"]["include"])
     assert "discretisation" in bars and "axial shifts" in bars and "correlated" in bars
     assert any("bias of the observed outlines" in x and "rounds a corner" in x for x in summary["error_bars"]["exclude"])
+
+
+def test_a_combination_the_data_do_not_determine_is_written_the_same_way_every_time():
+    """The near-zero direction's sign is arbitrary (the SVD's) and its two weights equal: the
+    statement lists equal weights in the keys' order, the first positive, whichever sign comes out."""
+    from tipcli.fitting.standard_errors import _near_singular
+
+    rng = np.random.default_rng(3)
+    col = rng.normal(size=20)
+    other = rng.normal(size=20)
+    for sign in (1.0, -1.0):
+        jac = np.column_stack([col, sign * col * 2.0, other])
+        norms = np.linalg.norm(jac, axis=0)
+        _, _, _, weak, said = _near_singular(jac, norms, np.arange(3), ["a.x", "b.y", "c.z"])
+        assert weak == {0, 1} and len(said) == 1
+        expected = "0.71 a.x - 0.71 b.y" if sign > 0 else "0.71 a.x + 0.71 b.y"
+        assert f"the combination {expected} (each key" in said[0], said[0]

@@ -53,7 +53,11 @@ def _near_singular(jac: np.ndarray, norms: np.ndarray, live: np.ndarray, keys: S
     weak, statements = set(), []
     for k in np.flatnonzero(ratio < SINGULAR_LIMIT):
         v = vt[k]
-        order = [i for i in np.argsort(-np.abs(v)) if abs(v[i]) > 0.1]
+        # largest first, equal weights in the keys' order; a singular vector's sign is arbitrary:
+        # the first one listed is positive
+        order = sorted((i for i in range(len(v)) if abs(v[i]) > 0.1), key=lambda i: (-round(abs(v[i]), 6), i))
+        if order and v[order[0]] < 0:
+            v = -v
         involved = [int(live[i]) for i in order]
         weak.update(involved)
         combo = " ".join(f"{'+' if v[i] >= 0 else '-'} {abs(v[i]):.2f} {keys[live[i]]}" for i in order).lstrip("+ ")

@@ -175,6 +175,7 @@ def test_where_auto_chose_it_a_front_that_reaches_the_end_runs_again_on_the_pape
     assert 'numerics.scheme = "paper"' not in reason  # the advice was taken
     assert built.fell_back == reason and built.notes[0] == reason
     assert built.scenario.resolved["numerics"]["scheme"] == "paper"
+    assert built.budget._before > 0  # the command's budget counts the first run's seconds too
     assert [s[0] for s in seen] == ["start", "failed", "start", "completed"]
     assert seen[0][1] == "spectral" and seen[2][1] == "paper"
     assert seen[1][1].endswith("; running it again from its start on the paper scheme")

@@ -790,3 +790,30 @@ def test_an_interrupt_left_inside_an_exec_does_not_end_the_process_by_sigint(tmp
     codes = [subprocess.run([sys.executable, "-m", "ends", *arg], cwd=tmp_path, timeout=120).returncode
              for arg in ([], ["handled"])]
     assert codes == [-2, 130]  # the first: CPython's own behaviour, which the second undoes
+
+
+def test_a_budget_carried_from_an_earlier_run_counts_its_seconds():
+    """A run made again on another scheme (build.rebuild_after_limit) is bounded by what is left of
+    the command's budget, not by a new one."""
+    from types import SimpleNamespace
+
+    from tipcli.scenario.budget import BudgetExceeded, RunBudget
+
+    state = SimpleNamespace(steps=1, time=0.1)
+    first = RunBudget(seconds=50.0)
+    first.start()
+    first.check(state)
+    first._start -= 40.0  # as if the first run had taken 40 s
+    assert 40.0 <= first.spent() < 45.0
+    again = RunBudget(seconds=50.0)
+    again.carry(first)
+    again.start()
+    again.check(state)  # 40 s of 50 spent: goes on
+    again._start -= 11.0  # 11 s more: over
+    with pytest.raises(BudgetExceeded, match="wall-clock budget of 50 s"):
+        again.check(state)
+    fresh = RunBudget(seconds=50.0)
+    fresh.start()
+    fresh.check(state)
+    fresh._start -= 11.0
+    fresh.check(state)  # without the carry the same 11 s are within it

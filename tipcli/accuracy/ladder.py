@@ -928,7 +928,10 @@ def _with_coarser_run(out: dict, main: Run, rerun: Rerun, value: Optional[float]
     out["tip_speed_difference"] = _relative_difference(main.result.tip_speed, coarse.result.tip_speed)
     if _algebraic(main.config.scheme):
         out["order"], seen, _ = paper_order(main, coarse, coarser, places)
-        if seen.startswith("observed") and float(seen.split()[1]) < out["order"]:  # raised to the least order
+        # an order observed below the least the estimate takes: the coarser runs too coarse to show
+        # one, but at a yield front, whose order is 1/2, only well below it (0.46 is its order)
+        least = 0.5 * JUMP_ORDER if any(p.cause == YIELD_FRONT for p in places) else 0.5
+        if seen.startswith("observed") and float(seen.split()[1]) < least:
             out["order_unseen"] = seen
     if value is None or est > value:
         return est, how

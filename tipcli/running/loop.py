@@ -216,7 +216,7 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
     rec = _Recorder(built)
     end = _Ending(reason=f"reached t_end = {_time_text(built.scenario.stop.t_end, built.scenario)}")
     if built.budget is not None:
-        built.budget.start()
+        built.budget.start()  # (a run made again keeps what the first spent: build.rebuild_after_limit)
     try:
         _loop(built, callbacks, rec, end, start)
     except NumericalInstability as exc:

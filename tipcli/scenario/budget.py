@@ -187,12 +187,21 @@ class RunBudget:
     check_every: int = 16
     _start: Optional[float] = None
     _calls: int = 0
+    _before: float = 0.0  # seconds spent by an earlier run of the same command (``carry``)
 
     def start(self) -> None:
         """Reset the clock: it starts at the first ``check``, after the first step (whose time
         includes one-time imports, not work the scenario asks for)."""
         self._start = None
         self._calls = 0
+
+    def spent(self) -> float:
+        """Seconds counted against the budget so far."""
+        return self._before + (0.0 if self._start is None else time.perf_counter() - self._start)
+
+    def carry(self, earlier: "RunBudget") -> None:
+        """Count what ``earlier`` (the budget of a run this one repeats) has spent against this one."""
+        self._before = earlier.spent()
 
     def check(self, state) -> None:
         """Raise BudgetExceeded when the run is over its budget (cheap: the clock every call,
@@ -201,7 +210,7 @@ class RunBudget:
         if self._start is None:
             self._start = time.perf_counter()
         if self.seconds is not None:
-            spent = time.perf_counter() - self._start
+            spent = self._before + time.perf_counter() - self._start
             if spent > self.seconds:
                 raise BudgetExceeded(f"the run went over its wall-clock budget of {self.seconds:g} s "
                                      f"(numerics.max_seconds or --max-seconds) after {state.steps} steps; "

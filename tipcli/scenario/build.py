@@ -288,6 +288,8 @@ def rebuild_after_limit(built: BuiltScenario, what: str, time_text: str) -> str:
         return ""
     again.notes.insert(0, sc.numerics.scheme_reason)
     again.fell_back = sc.numerics.scheme_reason
+    if built.budget is not None and again.budget is not None:  # the budget bounds the command: both runs
+        again.budget.carry(built.budget)
     for f in dataclass_fields(BuiltScenario):
         setattr(built, f.name, getattr(again, f.name))
     return name

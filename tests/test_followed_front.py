@@ -215,3 +215,30 @@ def test_a_front_the_wall_turns_to_enter_stops_the_run_with_a_diagnosis():
     assert "stopped moving out into the resting wall faster than the wall moves" in res.stop_reason
     assert 'numerics.scheme = "paper"' in res.stop_reason
     assert 0.9 < built.stepper.front_entered < 1.0
+
+
+def test_an_accuracy_request_goes_on_on_the_paper_scheme_after_the_front_is_lost(tmp_path):
+    """``--accuracy``: a spectral try that stops at the followed front's limit is followed by the
+    paper scheme's tries; its miss says how many points its order (1/2 at the front) would need."""
+    import math
+
+    from typer.testing import CliRunner
+
+    from tipcli.cli import app
+
+    out = tmp_path / "acc"
+    sets = ["wall.yield_stress=0.975", "stop.t_end=2.0"]
+    res = CliRunner().invoke(app, ["run", str(CASE), "--out", str(out), "--no-plots", "--progress", "none",
+                                   "--accuracy", "1e-3", "--max-tries", "2"]
+                             + [a for item in sets for a in ("--set", item)])
+    assert res.exit_code == 0, res.output
+    acc = json.loads((out / "summary.json").read_text())["accuracy"]
+    first, second = acc["attempts"]
+    assert first["scheme"] == "spectral" and first["status"] == "failed"
+    assert "stopped at a limit of its own discretisation" in res.output
+    assert second["scheme"] == "paper" and second["status"] == "completed" and acc["scheme"] == "paper"
+    assert acc["met"] is False
+    needed = 1 + math.ceil((acc["points"] - 1) * (acc["estimated_error"] / 1e-3) ** 2)
+    assert acc["suggestion"] == (f"no practical number of points: about N = {needed:.2g} at the order 0.5 its "
+                                 "estimate took")
+    assert f"it needs {acc['suggestion']}" in res.output

@@ -682,10 +682,12 @@ def reachable(scheme: str, target: float) -> Optional[str]:
 
 
 def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, callbacks: tuple = (),
-                    log: Callable[[str], None] = print, max_attempts: int = 4) -> Run:
+                    log: Callable[[str], None] = print, max_attempts: int = 4, fallback: str = "") -> Run:
     """Run ``scheme`` at a resolution that reaches ``target``; the returned Run's result carries
     ``accuracy`` (written to summary.json): the request, what ran, the estimate for that run and
     how it was made, every try, and whether the target was met (with a suggestion if not).
+    ``fallback``: the scheme the tries go on with where one stops at a limit of ``scheme``'s own
+    discretisation (``NumericalInstability.scheme_limit``; ``auto``'s choice), or "".
 
     An unreachable target raises AccuracyError before anything runs."""
     why = reachable(scheme, target)
@@ -699,15 +701,25 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
             f"about a second")
     coarse: Optional[Run] = None
     attempts: list = []
+    order: Optional[float] = None
     for attempt in range(1, max_attempts + 1):
         log(f"accuracy {target:g}: try {attempt} with {cfg.label()}")
         main = run_config(path, overrides, cfg, callbacks=callbacks)
         if not main.ok:
             est, how = None, f"the run {main.result.status}: {main.result.stop_reason}"
             attempts.append(_attempt(attempt, main, None, how))
+            limit = (main.result.diagnosis or {}).get("scheme_limit")
+            if (limit and fallback and cfg.scheme != fallback and attempt < max_attempts
+                    and reachable(fallback, target) is None):
+                log(f"  the {cfg.scheme} scheme stopped at a limit of its own discretisation ({limit}): the "
+                    f"{fallback} scheme from here")
+                coarse, cfg = None, plan(fallback, target)
+                continue
             break
         coarse, coarser = _check_runs(path, overrides, main, coarse)
-        est, how = estimate_error(main, coarse, coarser, run_places(main.built))
+        places = run_places(main.built)
+        est, how = estimate_error(main, coarse, coarser, places)
+        order = paper_order(main, coarse, coarser, places)[0] if _algebraic(cfg.scheme) else None
         attempts.append(_attempt(attempt, main, est, how))
         log(f"  estimated error {est:.3g} ({'meets' if est <= target else 'misses'} {target:g}), "
             f"{main.wall_seconds:.2f} s")
@@ -717,7 +729,7 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
         if nxt == cfg:  # nothing finer to try
             break
         coarse, cfg = main, nxt
-    main.result.accuracy = _request_record(target, main, est, how, attempts)
+    main.result.accuracy = _request_record(target, main, est, how, attempts, order)
     return main
 
 
@@ -753,8 +765,10 @@ def _attempt(attempt: int, main: Run, est: Optional[float], how: str) -> dict:
             "scheme_metrics": main.built.stepper.metrics(), "notes": main.built.stepper.notes()}
 
 
-def _request_record(target: float, main: Run, est: Optional[float], how: str, attempts: list) -> dict:
-    """``accuracy`` of summary.json: the request, the run whose files are written, its estimate."""
+def _request_record(target: float, main: Run, est: Optional[float], how: str, attempts: list,
+                    order: Optional[float] = None) -> dict:
+    """``accuracy`` of summary.json: the request, the run whose files are written, its estimate.
+    ``order``: an algebraic scheme's order its estimate took (the suggestion's points at it)."""
     ran = main.config
     acc = {"requested": target, "scheme": ran.scheme, "points": ran.points, "tolerance": ran.tolerance,
            "meaning": "relative rms curvature error of the final state against the exact solution of the "
@@ -762,7 +776,12 @@ def _request_record(target: float, main: Run, est: Optional[float], how: str, at
                       "distance from the steady state and includes any transient not yet decayed)",
            "estimated_error": est, "estimated_by": how, "met": bool(est is not None and est <= target),
            "attempts": attempts}
-    if est is not None and est > target:
+    if est is not None and est > target and order is not None:
+        needed = 1 + math.ceil((ran.points - 1) * (est / target) ** (1.0 / order))
+        acc["suggestion"] = (suggestion(Config(ran.scheme, needed)) if needed <= SUGGEST_AT_MOST else
+                             f"no practical number of points: about N = {needed:.2g} at the order {order:.2g} its "
+                             "estimate took")
+    elif est is not None and est > target:
         acc["suggestion"] = suggestion(_finer(ran, est, target, _earlier(attempts)))
     if est is not None:
         analytic = main.error_vs_analytic()
@@ -792,8 +811,10 @@ def accuracy_report(acc: dict) -> tuple[str, Optional[str]]:
             f"tr{'y' if len(acc['attempts']) == 1 else 'ies'}")
     if acc["met"]:
         return line, None
+    advice = acc.get("suggestion", "more points")
+    advice = f"try {advice}" if not advice.startswith("no practical") else f"it needs {advice}"
     return line, (f"target {acc['requested']:g} not met: estimated error {acc['estimated_error']:.3g} at {ran} "
-                  f"(the written files); try {acc.get('suggestion', 'more points')}")
+                  f"(the written files); {advice}")
 
 
 # --------------------------------------------------------------------------- every run's own error

@@ -19,6 +19,7 @@ from ..common.errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Inte
 from ..output.writer import run_tables, summary_dict, write_run_folder
 from ..running.progress import make_progress
 from ..extensions.provenance import provenance as current_provenance
+from ..extensions.schemes import scheme_after_limit
 from ..running.loop import simulate as step_loop
 from ..scenario.build import build
 from ..scenario.load import Scenario
@@ -361,7 +362,8 @@ def _stepped(sc, built, req: _Request, messages: Messages):
         return built, run, None
     try:
         main = run_to_accuracy(sc.file, list(sc.overrides), req.accuracy, sc.numerics.scheme,
-                               callbacks=req.callbacks, log=messages.err, max_attempts=req.max_tries)
+                               callbacks=req.callbacks, log=messages.err, max_attempts=req.max_tries,
+                               fallback=scheme_after_limit(sc))
     except AccuracyError as exc:
         raise CommandError(str(exc)) from None
     line, miss = accuracy_report(main.result.accuracy)

@@ -69,7 +69,9 @@ def main(seed: int = 1, count: int = 10) -> None:
             est = summary["error_estimate"]
             rec.update(scheme=summary["scheme"], status=summary["status"], estimate=est.get("value"),
                        met=est.get("met"))
-        if summary and summary["status"] == "completed":
+        if summary and summary["notes"] and "stopped at t = " in summary["scheme_reason"]:
+            rec["fell_back"] = summary["scheme_reason"]  # made again on the paper scheme: no spectral reference
+        elif summary and summary["status"] == "completed":
             ref = build(load_scenario(path, ["numerics.points=61", "numerics.tolerance=1e-10"]))
             res = simulate(ref)
             x, k = kappa_s(run)

@@ -242,3 +242,30 @@ def test_an_accuracy_request_goes_on_on_the_paper_scheme_after_the_front_is_lost
     assert acc["suggestion"] == (f"no practical number of points: about N = {needed:.2g} at the order 0.5 its "
                                  "estimate took")
     assert f"it needs {acc['suggestion']}" in res.output
+
+
+HALT = ["cell.aspect=0.818", "wall.flow_coupling=0.843",
+        'wall.extensibility={ profile = "gaussian", scale = 1.0, width = 0.651 }', "wall.yield_stress=0.7279",
+        "stop.t_end=1.0"]
+
+
+def test_a_tip_speed_near_a_halt_says_how_uncertain_it_is_and_the_tolerance_that_fixes_it(tmp_path):
+    """Growth nearly stops (the tip speed falls 670 times by t = 1): kappa_s stays within 1e-6, but
+    the final speed's relative error is the time integration's (1.1% at the default tolerance). The
+    run says so with the tolerance that brings it below 1%, and that tolerance does."""
+    from helpers import run_quietly
+
+    res, summary = run_quietly(tmp_path, CASE, *HALT, name="halt")
+    speed = summary["error_estimate"]["tip_speed_uncertainty"]
+    match = re.search(r"note: the tip speed has fallen to 1/(\d+) of its largest by the end, and the time "
+                      r"integration's tolerance 1e-06 leaves it uncertain by about [\d.]+%.*numerics\.tolerance = "
+                      r"(1e-0\d) brings that below 1%", res.output.replace("\n", " "))
+    assert match, res.output
+    assert 500 < int(match.group(1)) < 900 and speed > 0.01
+    _, tight = _run(HALT + ["numerics.tolerance=1e-9"])
+    actual = abs(summary["tip_speed"] / tight.tip_speed - 1.0)
+    assert 0.005 < actual <= speed  # it was 1.1% off, and said so
+    better, better_summary = run_quietly(tmp_path, CASE, *HALT, f"numerics.tolerance={match.group(2)}", name="better")
+    assert "the tip speed has fallen" not in better.output
+    assert abs(better_summary["tip_speed"] / tight.tip_speed - 1.0) <= better_summary["error_estimate"][
+        "tip_speed_uncertainty"] <= 0.01

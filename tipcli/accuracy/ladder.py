@@ -832,6 +832,13 @@ RESOLVED_FRACTION = 0.1
 # measured 22 on tests/stability/cases/zone-shrink.toml (2.2e-5 at tolerance 1e-6 against a run
 # at 1e-9, with the spatial error 1e-12).
 TOLERANCE_FACTOR = 30.0
+# The tip speed's share of an error-controlled time integration, relative to the largest tip
+# speed of the run: where growth nearly halts the final speed is a small difference and its
+# relative error grows as it falls. Measured on a followed front whose tip speed fell from
+# 0.0142 to 2.14e-5 (benchmarks/audit_yield_front.py 7, its fifth case): 9, 21 and 27 x the
+# tolerance x the largest speed at tolerances 1e-6, 1e-7 and 1e-8.
+TIP_SPEED_TOLERANCE_FACTOR = 100.0
+TIP_SPEED_NOTE = 0.01  # a tip speed uncertain by more than this (relative) is said
 
 Rerun = Callable[[Config, float], Run]
 
@@ -898,6 +905,9 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     elif needs_run and value is None:
         basis = "none: the scheme has no resolution estimate and no coarser run could be made"
     out["value"], out["basis"] = value, basis
+    speed = tip_speed_uncertainty(result, main.config.tolerance)
+    if speed is not None:
+        out["tip_speed_uncertainty"] = speed
     if value is not None:
         out["met"] = bool(value <= stated)
         out["missed_by"] = value / stated
@@ -936,6 +946,31 @@ def _duration(seconds: float) -> str:
         if seconds >= 2 * size:
             return f"{seconds / size:.2g} {unit}"
     return f"{seconds:.2g} s"
+
+
+def tip_speed_uncertainty(result, tolerance: Optional[float]) -> Optional[float]:
+    """The relative uncertainty of the final tip speed that an error-controlled time integration
+    at ``tolerance`` leaves: TIP_SPEED_TOLERANCE_FACTOR x tolerance x the run's largest tip speed
+    over the final one (None without a tolerance or a speed)."""
+    final = result.tip_speed
+    speeds = [abs(row["tip_speed"]) for row in result.history if row.get("tip_speed") is not None]
+    if tolerance is None or final is None or not speeds or final == 0.0:
+        return None
+    return TIP_SPEED_TOLERANCE_FACTOR * tolerance * max(max(speeds), abs(final)) / abs(final)
+
+
+def tip_speed_note(estimate: dict, tolerance: Optional[float]) -> Optional[str]:
+    """What a run whose tip speed is uncertain by more than TIP_SPEED_NOTE should say, with the
+    tolerance that brings it below (None otherwise)."""
+    speed = estimate.get("tip_speed_uncertainty")
+    if speed is None or tolerance is None or speed <= TIP_SPEED_NOTE:
+        return None
+    better = 10.0 ** math.floor(math.log10(tolerance * TIP_SPEED_NOTE / speed))
+    fallen = speed / (TIP_SPEED_TOLERANCE_FACTOR * tolerance)
+    return (f"the tip speed has fallen to 1/{fallen:.3g} of its largest by the end, and the time integration's "
+            f"tolerance {tolerance:g} leaves it uncertain by about {100 * speed:.2g}% ({TIP_SPEED_TOLERANCE_FACTOR:g} "
+            f"x the tolerance x the largest speed over the final one); numerics.tolerance = {better:g} brings that "
+            f"below {100 * TIP_SPEED_NOTE:g}%")
 
 
 def _with_coarser_run(out: dict, main: Run, rerun: Rerun, value: Optional[float], basis: Optional[str],

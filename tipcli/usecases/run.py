@@ -14,7 +14,7 @@ from contextlib import nullcontext
 from typing import Any, Optional
 
 from ..accuracy.ladder import (AccuracyError, accuracy_report, error_estimate_of_request, miss_line, misses, reachable,
-                        rerun_from, run_error_estimate, run_places, run_to_accuracy)
+                        rerun_from, run_error_estimate, run_places, run_to_accuracy, tip_speed_note)
 from ..common.errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted
 from ..output.writer import run_tables, summary_dict, write_run_folder
 from ..running.progress import make_progress
@@ -380,6 +380,9 @@ def _said_after_the_run(sc, built, run, req: _Request, messages: Messages) -> Op
     missed = estimate if req.accuracy is None and misses(estimate) else None
     if missed is not None:
         messages.warning(miss_line(estimate))
+    speed = tip_speed_note(estimate, getattr(built.stepper, "tolerance", None))
+    if speed is not None:
+        messages.note(speed)
     if req.cross_check:
         from ..running.crosscheck import cross_check as run_cross_check
 

@@ -262,6 +262,7 @@ def test_a_tip_speed_near_a_halt_says_how_uncertain_it_is_and_the_tolerance_that
                       r"(1e-0\d) brings that below 1%", res.output.replace("\n", " "))
     assert match, res.output
     assert 500 < int(match.group(1)) < 900 and speed > 0.01
+    assert any(note.startswith("the tip speed has fallen to 1/") for note in summary["notes"])
     _, tight = _run(HALT + ["numerics.tolerance=1e-9"])
     actual = abs(summary["tip_speed"] / tight.tip_speed - 1.0)
     assert 0.005 < actual <= speed  # it was 1.1% off, and said so

@@ -382,6 +382,7 @@ def _said_after_the_run(sc, built, run, req: _Request, messages: Messages) -> Op
         messages.warning(miss_line(estimate))
     speed = tip_speed_note(estimate, getattr(built.stepper, "tolerance", None))
     if speed is not None:
+        built.notes.append(speed)  # (summary.json's notes too)
         messages.note(speed)
     if req.cross_check:
         from ..running.crosscheck import cross_check as run_cross_check

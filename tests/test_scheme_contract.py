@@ -66,6 +66,7 @@ def test_stepping_evaluating_and_reporting(case, name):
     assert work["rhs_evaluations"] >= 1
     grid = scheme.error_grid()
     assert grid[0] == 0.0 and grid[-1] == 1.0 and np.all(np.diff(grid) > 0)
+    assert scheme.unseen_by_own_estimate() == ""  # a smooth run leaves nothing its estimate misses
     # Its curvature anywhere: at the state's own points it is the evaluation's.
     s = state.s
     assert np.allclose(scheme.curvature_at(s), ev.geom.kappa_s, rtol=1e-9, atol=1e-12)

@@ -127,19 +127,21 @@ def test_the_path_is_dropped_where_the_zone_stops_following_the_tip():
 
 
 def test_a_run_whose_path_boundary_ended_compares_a_coarser_run_and_its_estimate_covers_it():
-    """A short zone (1.001, the edge at x = 0.889): the path's boundary ends near s_N at t = 0.57
-    and the run stops at t = 0.66, while the kink, interpolated onto one element there, is still
-    in the zone. Its series' tail (4.5e-5) does not see that error (5.1e-4 rms against 81 points at
-    tolerance 1e-9); the estimate then compares a coarser run, says why, and covers it."""
+    """A short zone (1.001, the edge at x = 0.889): the path's boundary ends near s_N at t = 0.66
+    and the run stops at t = 0.70, while the kink, interpolated onto one element there, is still
+    in the zone, an error the series' tail need not see (with the end 0.02 from s_N and t_end
+    0.66: 5.1e-4 rms, the tail 4.5e-5); the estimate then compares a coarser run, says why, and
+    covers it."""
     import tipcli
 
     sets = {"growth_zone.arc_length": 1.001, "wall.extensibility.width": 0.889, "wall.flow_coupling": 0.349,
-            "stop.t_end": 0.66}
+            "stop.t_end": 0.70}
     res = tipcli.simulate(CASE, sets)
     stepper = res.built.stepper
     assert res.built.scenario.numerics.scheme == "spectral"
     assert [c[2] for c in stepper.path_changes] == ["born", "ended"]
-    assert "the boundary on the support edge's material path ended at x = 0.98" in stepper.unseen_by_own_estimate()
+    assert 1.0 - SpectralStepper.PATH_END <= stepper.path_changes[1][1] < 1.0 - 0.5 * SpectralStepper.PATH_END
+    assert "the boundary on the support edge's material path ended at x = 0.99" in stepper.unseen_by_own_estimate()
     est = res.run.error_estimate
     assert "coarser run" in est["basis"] and "material path ended" in est["basis"]
     ref = tipcli.simulate(CASE, {**sets, "numerics.points": 81, "numerics.tolerance": 1e-9})
@@ -147,4 +149,23 @@ def test_a_run_whose_path_boundary_ended_compares_a_coarser_run_and_its_estimate
     k = stepper.curvature_at(x * stepper.state.growth_length)
     k_ref = ref.built.stepper.curvature_at(x * ref.built.stepper.state.growth_length)
     error = float(np.sqrt(np.mean((k - k_ref) ** 2)) / abs(k_ref[0]))
-    assert 3 * stepper.error_estimate() < error <= est["value"]
+    assert 5e-5 < error <= est["value"] < 1e-3
+
+
+def test_near_s_n_the_path_moves_at_most_a_quarter_of_its_end_margin_in_a_step():
+    """The path's end is seen after a step: near s_N the solver's steps are limited so that it
+    cannot be carried past its mark, or past s_N, by a long one (``_path_pace``)."""
+    built = _built(0.8, "stop.t_end=1.6", "numerics.tolerance=1e-4")
+    state = copy.deepcopy(built.state)
+    stepper = SpectralStepper(built.model, state, boundary=built.stepper.boundary, horizon=1.6, tolerance=1e-4,
+                              initial=initial_outline(built.scenario, points=1001))
+    seen = []
+    while state.time < 1.6 * (1 - 1e-13) and not any(c[2] == "ended" for c in stepper.path_changes):
+        stepper.step(1.6)
+        if stepper.material_path is not None and stepper._path == "on":
+            seen.append(stepper.material_path)
+    moves = np.diff(seen)
+    near = np.asarray(seen[1:]) > 1.0 - SpectralStepper.PATH_NEAR + 0.01  # (one step to see its speed)
+    assert near.sum() >= 4 and np.all(moves[near] <= 1.6 * SpectralStepper.PATH_STEP * SpectralStepper.PATH_END)
+    ended = [c for c in stepper.path_changes if c[2] == "ended"]
+    assert ended and 1.0 - SpectralStepper.PATH_END <= ended[0][1] < 1.0 - 0.5 * SpectralStepper.PATH_END

@@ -1173,6 +1173,7 @@ class SpectralStepper(Scheme):
         self._path = None
         self._path_due = False
         self.path_changes = []  # (t, x_m, "born", "ended" or "dropped")
+        self._path_last = None  # (t, x_m) after the last step, for ``_path_pace``
         self._switching = None  # ``elements.SwitchingBreaks``: boundaries that stay put, their kinds changing
         if breaks is None and not self.breaks:
             motion, self._switching = self._changing_breaks(model, state, boundary, end_condition, horizon,
@@ -1496,7 +1497,9 @@ class SpectralStepper(Scheme):
     # -- the material path of the support edge's outgoing kink (``MaterialShapeEquations``) ---
     PATH_SAMPLES = 4  # the edge's slope recorded at this many times of each solver step before the birth
     PATH_BIRTH = EDGE_MARGIN  # how far (in x) beyond the edge the path's boundary is born
-    PATH_END = EDGE_MARGIN  # how far (in x) from s_N the path's boundary ends
+    PATH_END = 0.005  # how far (in x) from s_N the path's boundary ends
+    PATH_NEAR = 4 * EDGE_MARGIN  # within this of s_N the path's boundary moves ...
+    PATH_STEP = 0.25  # ... at most this share of PATH_END in one solver step
 
     def _path_applies(self, state) -> bool:
         """Whether a boundary follows the wall that left the outermost support edge at t = 0
@@ -1533,10 +1536,24 @@ class SpectralStepper(Scheme):
         (born), and to end where it is ``EDGE_MARGIN`` from s_N or back within half of it from the
         edge; the change is made as the next step starts."""
         x_m = float(self.eq.x_m)
+        self._path_pace(x_m)
         beyond = x_m - self.eq.edge.x
         if (self._path == "before" and beyond >= self.PATH_BIRTH and x_m < 1.0 - EDGE_MARGIN) or (
                 self._path == "on" and (x_m >= 1.0 - self.PATH_END or beyond < 0.5 * EDGE_MARGIN)):
             self._path_due = True  # (back towards the edge: where the wall beyond it moves inward)
+
+    def _path_pace(self, x_m: float) -> None:
+        """Near s_N, limit the solver's steps so that the path's boundary moves at most
+        ``PATH_STEP`` x ``PATH_END`` in one (its speed from the last two steps): its end is seen
+        only after a step, and a step that carried it past s_N would leave an element of negative
+        width. Its end restarts the solver without the limit."""
+        t = float(self.state.time)
+        last, self._path_last = self._path_last, (t, x_m)
+        if self._path != "on" or self._solver is None or last is None or not t > last[0]:
+            return
+        speed = (x_m - last[1]) / (t - last[0])
+        if speed > 0.0 and x_m > 1.0 - self.PATH_NEAR:
+            self._solver.max_step = min(self.max_step, self.PATH_STEP * self.PATH_END / speed)
 
     def _path_change(self) -> None:
         """Give the path its boundary (its start from the characteristics of the wall beyond the

@@ -283,14 +283,25 @@ def extrapolate_paper(paper: list[dict], target: float) -> Optional[tuple[int, f
     return int(math.ceil(n1)) + 1, float(wall)
 
 
+def points_for(points: int, error: float, target: float, order: float) -> int:
+    """The points at which an algebraic scheme's ``error`` at ``points`` falls to ``target`` at
+    ``order``: N - 1 scaled by (error / target)^(1/order)."""
+    return 1 + math.ceil((points - 1) * (error / target) ** (1.0 / order))
+
+
 def _duration(seconds: float) -> str:
+    """A duration for a line of text: ms, s, min, h, then days and years (a suggestion out of reach)."""
     if seconds < 1.0:
         return f"{1e3 * seconds:.0f} ms"
     if seconds < 120:
         return f"{seconds:.1f} s"
     if seconds < 7200:
         return f"{seconds / 60:.0f} min"
-    return f"{seconds / 3600:.1f} h"
+    if seconds < 2 * 86400:
+        return f"{seconds / 3600:.1f} h"
+    if seconds < 2 * 3.15e7:
+        return f"{seconds / 86400:.0f} days"
+    return f"{seconds / 3.15e7:.2g} years"
 
 
 # --------------------------------------------------------------------------- the study
@@ -593,9 +604,9 @@ def _spectral_points(points: int, estimate: float, target: float, earlier: Seque
 
 
 def paper_order(main: Run, coarse: Run, coarser: Optional[Run] = None, places: Sequence = (),
-                diff: Optional[float] = None) -> tuple[float, str, str]:
-    """The order an algebraic scheme's Richardson estimate takes (``estimate_error``), as (order,
-    how it was found, what caps it): observed from the three runs, at least 1/2 and at most the
+                diff: Optional[float] = None) -> tuple[float, Optional[float], str]:
+    """The order an algebraic scheme's Richardson estimate takes, as (order, the order observed
+    from the three runs or None, what caps it): the observed one, at least 1/2 and at most the
     nominal 2, or JUMP_ORDER where ``places`` hold a yield front. ``diff``: main's difference from
     coarse, when known."""
     diff = main.error_against(coarse) if diff is None else diff
@@ -605,19 +616,27 @@ def paper_order(main: Run, coarse: Run, coarser: Optional[Run] = None, places: S
         cap, capped_by = JUMP_ORDER, (f"at most {JUMP_ORDER:g}: kappa_s jumps at the {front.cause} at s = "
                                       f"{front.s:.4g}, t = {front.t:.4g}, and a jump converges at order 1/2 "
                                       f"in the rms")
-    order, seen = cap, "nominal"
+    order, observed = cap, None
     if coarser is not None and diff > 0:
         d2 = coarse.error_against(coarser)
         r2 = (coarse.config.points - 1) / (coarser.config.points - 1)
         if d2 > 0:
             observed = math.log(d2 / diff) / math.log(r2)
-            order, seen = min(max(observed, 0.5), cap), f"observed {observed:.2f}"
-    return order, seen, capped_by
+            order = min(max(observed, 0.5), cap)
+    return order, observed, capped_by
 
 
 def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None,
                    places: Sequence = ()) -> tuple[float, str]:
-    """The main run's error from coarser runs at the same final time.
+    """(estimate, how) of ``estimate_with_order``."""
+    est, how, _ = estimate_with_order(main, coarse, coarser, places)
+    return est, how
+
+
+def estimate_with_order(main: Run, coarse: Run, coarser: Optional[Run] = None,
+                        places: Sequence = ()) -> tuple[float, str, Optional[tuple]]:
+    """The main run's error from coarser runs at the same final time, as (estimate, how, the
+    algebraic scheme's (order, observed order) of ``paper_order``, None for a spectral one).
 
     Paper scheme: Richardson extrapolation from the run at half the intervals, with the order
     observed against a run at a quarter of them (``coarser``), at most the nominal 2 (2 when
@@ -628,12 +647,14 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None,
     diff = main.error_against(coarse)
     if _algebraic(main.config.scheme):
         r = (main.config.points - 1) / (coarse.config.points - 1)
-        order, seen, capped_by = paper_order(main, coarse, coarser, places, diff)
+        order, observed, capped_by = paper_order(main, coarse, coarser, places, diff)
         est = diff / (r ** order - 1.0)
+        seen = "nominal" if observed is None else f"observed {observed:.2f}"
         how = (f"Richardson estimate from the runs at N = {coarse.config.points}"
                + (f" and {coarser.config.points}" if coarser is not None else "")
                + f" (same final time): difference {diff:.3g} / ({r:.3g}^p - 1) with p = {order:.2f} ({seen}, "
                  f"{capped_by})")
+        return float(est), how, (order, observed)
     elif any(p.cause == OUTLINE_JUMP for p in places):
         # measured (a hemisphere's zone onto its cylinder): about first order, not spectrally
         r = (main.config.points - 1) / (coarse.config.points - 1)
@@ -650,7 +671,7 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None,
                f"{coarse.config.tolerance:g}) at the same final time, {diff:.3g} (an upper estimate, since the "
                f"spectral scheme converges faster than geometrically in N and about linearly in the tolerance)"
                + ("" if tail is None else f", and the truncation error its own coefficient tail gives, {tail:.3g}"))
-    return float(est), how
+    return float(est), how, None
 
 
 # The smallest error a spectral run is asked for. The finest tolerance a request gives the time
@@ -717,9 +738,8 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
                 continue
             break
         coarse, coarser = _check_runs(path, overrides, main, coarse)
-        places = run_places(main.built)
-        est, how = estimate_error(main, coarse, coarser, places)
-        order = paper_order(main, coarse, coarser, places)[0] if _algebraic(cfg.scheme) else None
+        est, how, orders = estimate_with_order(main, coarse, coarser, run_places(main.built))
+        order = None if orders is None else orders[0]
         attempts.append(_attempt(attempt, main, est, how))
         log(f"  estimated error {est:.3g} ({'meets' if est <= target else 'misses'} {target:g}), "
             f"{main.wall_seconds:.2f} s")
@@ -777,7 +797,7 @@ def _request_record(target: float, main: Run, est: Optional[float], how: str, at
            "estimated_error": est, "estimated_by": how, "met": bool(est is not None and est <= target),
            "attempts": attempts}
     if est is not None and est > target and order is not None:
-        needed = 1 + math.ceil((ran.points - 1) * (est / target) ** (1.0 / order))
+        needed = points_for(ran.points, est, target, order)
         acc["suggestion"] = (suggestion(Config(ran.scheme, needed)) if needed <= SUGGEST_AT_MOST else
                              f"no practical number of points: about N = {needed:.2g} at the order {order:.2g} its "
                              "estimate took")
@@ -912,9 +932,17 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
         out["met"] = bool(value <= stated)
         out["missed_by"] = value / stated
         if not out["met"] and "order" in out and basis and basis.startswith("Richardson"):
-            out["suggestion"] = points_suggestion(main, value, stated, out["order"], out.pop("order_unseen", None))
-    out.pop("order_unseen", None)
+            out["suggestion"] = points_suggestion(main, value, stated, out["order"],
+                                                  _unseen_order(out.get("observed_order"), places))
     return out
+
+
+def _unseen_order(observed: Optional[float], places: Sequence) -> Optional[str]:
+    """The observed order, as text, where it is below the least the estimate takes (the coarser
+    runs too coarse to show one; at a yield front, whose order is 1/2, only well below it: 0.46
+    is its order), else None."""
+    least = 0.5 * JUMP_ORDER if any(p.cause == YIELD_FRONT for p in places) else 0.5
+    return None if observed is None or observed >= least else f"observed {observed:.2f}"
 
 
 # The most points a suggestion offers as a run to make: the paper scheme's cost grows like N^3
@@ -931,21 +959,13 @@ def points_suggestion(main: Run, value: float, target: float, order: float, unse
     if unseen is not None:
         return (f"the runs it compares are too coarse to show the {main.config.scheme} scheme's order ({unseen}): "
                 f"numerics.points = {2 * n - 1} gives an estimate to go by")
-    needed = 1 + math.ceil((n - 1) * (value / target) ** (1.0 / order))
+    needed = points_for(n, value, target, order)
     seconds = main.wall_seconds * (needed / n) ** 3
     cost = f"about {_duration(seconds)} at this run's cost, which grows like N^3"
     if needed <= SUGGEST_AT_MOST:
         return f"numerics.points = {needed} should meet it at the order {order:.2g} the estimate took ({cost})"
     return (f"at the order {order:.2g} the estimate took the {main.config.scheme} scheme would need about "
             f"N = {needed:.2g} points ({cost}): out of practical reach")
-
-
-def _duration(seconds: float) -> str:
-    """A rough duration: seconds, minutes, hours, days or years."""
-    for unit, size in (("years", 3.15e7), ("days", 86400.0), ("hours", 3600.0), ("minutes", 60.0)):
-        if seconds >= 2 * size:
-            return f"{seconds / size:.2g} {unit}"
-    return f"{seconds:.2g} s"
 
 
 def tip_speed_uncertainty(result, tolerance: Optional[float]) -> Optional[float]:
@@ -980,15 +1000,10 @@ def _with_coarser_run(out: dict, main: Run, rerun: Rerun, value: Optional[float]
     coarse, coarser, why = _rerun_coarser(rerun, main.config, main.result.state.time)
     if coarse is None:
         return (value, basis) if value is not None else (None, f"none: {why}")
-    est, how = estimate_error(main, coarse, coarser, places)
+    est, how, orders = estimate_with_order(main, coarse, coarser, places)
     out["tip_speed_difference"] = _relative_difference(main.result.tip_speed, coarse.result.tip_speed)
-    if _algebraic(main.config.scheme):
-        out["order"], seen, _ = paper_order(main, coarse, coarser, places)
-        # an order observed below the least the estimate takes: the coarser runs too coarse to show
-        # one, but at a yield front, whose order is 1/2, only well below it (0.46 is its order)
-        least = 0.5 * JUMP_ORDER if any(p.cause == YIELD_FRONT for p in places) else 0.5
-        if seen.startswith("observed") and float(seen.split()[1]) < least:
-            out["order_unseen"] = seen
+    if orders is not None:
+        out["order"], out["observed_order"] = orders
     if value is None or est > value:
         return est, how
     return value, f"{basis}; {how}"

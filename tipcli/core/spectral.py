@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from dataclasses import fields as dataclass_fields
-from typing import Optional
+from typing import NoReturn, Optional
 
 import numpy as np
 
@@ -1208,7 +1208,6 @@ class SpectralStepper(Scheme):
             self._path_history = {0.0: (0.0, float(self._q[self.eq.edge_node]))}
             self._path_start = (self.eq.ops, self._q.copy())
             self._path_nodes = self.eq.n  # the nodes without the path's boundary
-            self.path_changes = []  # (t, x_m, "born" or "ended")
         self._z_tip = float(state.z[0])
         self._s_n = float(state.growth_length)
         self._solver = None
@@ -1310,7 +1309,7 @@ class SpectralStepper(Scheme):
                                  "the resting part there, as where growth comes to a halt), where the scheme's "
                                  "boundary, one the wall leaves, no longer applies", x_b)
 
-    def _lost_front(self, what: str, x_b: float) -> None:
+    def _lost_front(self, what: str, x_b: float) -> NoReturn:
         """Raise the NumericalInstability of a followed front the elements can no longer follow:
         a limit of this discretisation (``scheme_limit``), not of the cell."""
         st = self.state
@@ -1533,8 +1532,8 @@ class SpectralStepper(Scheme):
 
     def _path_watch(self) -> None:
         """After a step: the path's boundary is due where x_m is ``PATH_BIRTH`` beyond the edge
-        (born), and to end where it is ``EDGE_MARGIN`` from s_N or back within half of it from the
-        edge; the change is made as the next step starts."""
+        (born), and to end where it is ``PATH_END`` from s_N or back within half of ``EDGE_MARGIN``
+        from the edge; the change is made as the next step starts."""
         x_m = float(self.eq.x_m)
         self._path_pace(x_m)
         beyond = x_m - self.eq.edge.x

@@ -120,9 +120,13 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
         at = f"t = {_time_text(diagnosis['time'], built.scenario)}"
         if rebuild_after_limit(built, diagnosis["scheme_limit"], at):
             return _recorded(built, callbacks)
-        result.stop_reason = result.stop_reason.replace(
-            f"; running it again from its start on the {again} scheme", f"; the {again} scheme does not take it")
+        result.stop_reason = result.stop_reason.replace(_again_text(again), f"; the {again} scheme does not take it")
     return result
+
+
+def _again_text(scheme: str) -> str:
+    """What a run that ``simulate`` makes again on ``scheme`` adds to its first run's stop reason."""
+    return f"; running it again from its start on the {scheme} scheme"
 
 
 def _recorded(built: BuiltScenario, callbacks: tuple) -> RunResult:
@@ -223,7 +227,7 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
         end.failed(exc)
         again = scheme_after_limit(built.scenario) if exc.scheme_limit else ""
         if again:  # simulate runs it again: the progress display says so as this run ends
-            end.reason += f"; running it again from its start on the {again} scheme"
+            end.reason += _again_text(again)
     except RuleFailure as exc:
         end.failed(exc)
         end.diagnosis.update(time=state.time, step=state.steps)

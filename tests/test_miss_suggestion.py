@@ -53,3 +53,10 @@ def test_coarser_runs_too_coarse_to_show_an_order_ask_for_twice_the_intervals():
     assert observed < 0.5 and est["order"] == 0.5  # raised to the least order the estimate takes
     assert est["suggestion"] == (f"the runs it compares are too coarse to show the paper scheme's order (observed "
                                  f"{observed:.2f}): numerics.points = 41 gives an estimate to go by")
+
+
+def test_durations_read_as_the_accuracy_verdict_prints_them_and_beyond():
+    from tipcli.accuracy.ladder import _duration
+
+    assert [_duration(x) for x in (0.25, 5.0, 600.0, 10800.0, 5 * 86400.0, 6.2e4 * 3.15e7)] == [
+        "250 ms", "5.0 s", "10 min", "3.0 h", "5 days", "6.2e+04 years"]

@@ -3,7 +3,7 @@ import pytest
 
 from helpers import ellipse_points
 from tipcli.core.constitutive import (HillWall, TransverseWall, flow_coupling_from_anisotropy,
-                                      strain_rate_anisotropy, transverse_anisotropy)
+                                      strain_rate_anisotropy, transverse_anisotropy, yield_curvatures)
 from tipcli.core.equilibrium import membrane_stresses, stress_anisotropy
 from tipcli.core.geometry import geometry
 from tipcli.core.kinematics import strain_rates_from_velocities, velocities
@@ -136,3 +136,49 @@ def test_uniform_hoop_rate_on_a_sphere_is_pure_normal_growth():
     v = velocities(g, eps, eps)
     assert np.allclose(v.tangential, 0.0, atol=1e-12)
     assert np.allclose(v.normal, 0.1 * R)
+
+
+def test_yield_curvatures_of_an_isotropic_wall_on_a_sphere():
+    """nu = 1/2, a sphere of radius R (kappa_theta = 1/R), P / (2 delta) = 1: sigma_s = R, and
+    sigma_e = sigma_y where sigma_theta = R/2 -+ sqrt(sigma_y^2 - 3 R^2 / 4); at sigma_y = R (the
+    sphere's own effective stress) the lower root is the sphere's kappa_s = 1/R itself."""
+    wall = TransverseWall(0.5)
+    for radius, sy in ((1.0, 1.0), (2.0, 2.5), (0.5, 0.6)):
+        lower, upper = yield_curvatures(wall, 1.0 / radius, 1.0, 0.5, sy)
+        root = np.sqrt(sy**2 - 0.75 * radius**2)
+        assert np.isclose(lower, (2.0 - (0.5 * radius + root) / radius) / radius)
+        assert np.isclose(upper, (2.0 - (0.5 * radius - root) / radius) / radius)
+    lower, _ = yield_curvatures(wall, 1.0, 1.0, 0.5, 1.0)
+    assert np.isclose(lower, 1.0)
+
+
+def test_yield_curvatures_put_the_wall_at_its_yield_stress_and_rest_it_between():
+    """On random walls of both kinds: sigma_e = sigma_y at both roots, below it halfway between
+    (the resting gap), above it outside; eps_theta > 0 below the gap and < 0 above it; and NaN where
+    the wall yields at every kappa_s."""
+    kt = rng.uniform(0.3, 2.0, 200)
+    thickness, turgor = 0.5, 1.0
+    for wall in (TransverseWall(rng.uniform(0.05, 0.9, 200)),
+                 HillWall(F=rng.uniform(0.2, 1.0, 200), G=rng.uniform(0.2, 1.0, 200), H=rng.uniform(0.05, 0.9, 200))):
+        sigma_s, _ = membrane_stresses(0.0, kt, turgor, thickness)
+        sy = sigma_s * rng.uniform(0.7, 1.5, 200)
+        lower, upper = yield_curvatures(wall, kt, turgor, thickness, sy)
+        ok = np.isfinite(lower)
+        assert 20 < np.count_nonzero(ok) < 200  # some walls yield at every curvature
+        hill = wall.as_hill() if hasattr(wall, "as_hill") else wall
+        least = np.sqrt((hill.G + hill.H) - hill.H**2 / (hill.F + hill.H)) * sigma_s  # sigma_e's least
+        assert np.all(least[~ok] > sy[~ok]) and np.all(least[ok] <= sy[ok])
+
+        def excess(q):
+            ss, st = membrane_stresses(q, kt, turgor, thickness)
+            return wall.effective_stress(ss, st) - sy, wall.strain_rates(ss, st, 1.0, sy).theta
+
+        for q in (lower, upper):
+            assert np.allclose(excess(q)[0][ok], 0.0, atol=1e-12)
+        gap = (upper - lower)[ok]
+        assert np.all(gap >= 0)
+        assert np.all(excess(0.5 * (lower + upper))[0][ok] <= 1e-12)
+        below, rate_below = excess(lower - 0.1)
+        above, rate_above = excess(upper + 0.1)
+        assert np.all(below[ok] > 0) and np.all(above[ok] > 0)
+        assert np.all(rate_below[ok] > 0) and np.all(rate_above[ok] < 0)

@@ -44,6 +44,50 @@ def test_at_a_yield_front_it_says_the_points_are_out_of_reach():
     assert "out of practical reach" in est["suggestion"]
     line = miss_line(est)
     assert f"its tip speed differs from the coarser run's by {100 * est['tip_speed_difference']:.2g}%" in line
+    assert any(p.startswith("yield jump of the wall (kappa_s ") for p in est["non_smooth"])
+
+
+def _tip_speed_points(est) -> int:
+    match = re.search(r"numerics\.points = (\d+) should bring it below 1%", est["tip_speed_suggestion"])
+    assert match, est.get("tip_speed_suggestion")
+    return int(match.group(1))
+
+
+def test_across_a_yield_jump_it_says_what_the_tip_speed_needs():
+    """The yield band at 41 points: kappa_s's rms is out of reach, but the tip speed converges at
+    first order, so the warning adds the points that bring the tip speed's error (its difference
+    from the 21-point run, at first order) to half of 1%; a run where the tip speed's difference
+    is below 1% (the 1-percent note's own threshold) adds nothing; without a yield jump (the Fig. 7
+    case) there is no such line."""
+    from types import SimpleNamespace
+
+    from tipcli.accuracy.ladder import TIP_SPEED_NOTE, Config, tip_speed_suggestion
+
+    est = _run("yield-band").run.error_estimate
+    error = est["tip_speed_difference"]  # (N - 1) / (N_coarse - 1) = 2: the error at first order
+    assert error > TIP_SPEED_NOTE
+    assert _tip_speed_points(est) == 1 + math.ceil(40 * error / (TIP_SPEED_NOTE / 2))
+    assert est["tip_speed_suggestion"] in miss_line(est)
+    run = SimpleNamespace(config=Config("paper", 41, None), wall_seconds=1.0)
+    assert tip_speed_suggestion(run, 0.9 * TIP_SPEED_NOTE) is None
+    assert tip_speed_suggestion(SimpleNamespace(config=Config("spectral", 41, 1e-6), wall_seconds=1.0), 0.1) is None
+    assert "would need about N = 8001 points" in tip_speed_suggestion(run, 1.0)
+    assert "tip_speed_suggestion" not in _run("steady-convergence", **{"numerics.points": 11}).run.error_estimate
+
+
+@pytest.mark.slow
+def test_the_points_it_suggests_bring_the_tip_speed_within_one_percent():
+    """Run what the yield band's warning suggests for its tip speed (about 210 points, half a
+    minute) against the first-order extrapolation of the paper scheme at 161 and 321 points
+    (the converged tip speed, about 0.2337; a minute and a half in all): within 1%, where the
+    default 41 points are 2.7% off."""
+    default = _run("yield-band")
+    needed = _tip_speed_points(default.run.error_estimate)
+    fine = _run("yield-band", **{"numerics.points": needed})
+    v161 = _run("yield-band", **{"numerics.points": 161}).tip_speed
+    v321 = _run("yield-band", **{"numerics.points": 321}).tip_speed
+    converged = v321 - (v161 - v321)
+    assert abs(fine.tip_speed / converged - 1.0) < 0.01 < abs(default.tip_speed / converged - 1.0)
 
 
 def test_coarser_runs_too_coarse_to_show_an_order_ask_for_twice_the_intervals():

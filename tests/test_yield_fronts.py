@@ -405,3 +405,38 @@ def test_the_band_inner_edge_is_a_zone_held_at_the_yield_stress():
         assert inside[-1] < 1e-3, (points, g[zone])
         assert g[np.flatnonzero(s < 1.102)[-1]] > 1e-3 and g[np.flatnonzero(s > 1.127)[0]] < -2e-3, points
     assert inside[1] < 0.6 * inside[0]
+
+
+def test_the_band_jump_crosses_the_wall_resting_gap():
+    """Why kappa_s jumps where the band closes (docs/model.md section 14, "The band as a Stefan
+    problem"): sigma_e is a parabola in kappa_s, so the wall rests on a gap of curvatures between
+    two yield curvatures (``constitutive.yield_curvatures``). At t = 0.3, at 41 and 81 points, the
+    one yield jump ``nonsmooth.state_places`` finds lies near s = 1.25; the flowing wall on its pole
+    side is below the gap (0 < g < 0.05, the yield stress being 1.16) and beyond it above the gap
+    (the same), within three spacings of each other; and kappa_s, each side carried to the jump
+    along its own slope, rises by the gap's width (to 8%: 4% at 41 points, 0.8% at 81): a jump
+    whose size the wall's law sets, not the grid. At t = 0 the ellipse, whose band is wide, has
+    none."""
+    from tipcli.core.constitutive import yield_curvatures
+
+    stepper, ev, _ = _paper_at(41, 1e-9)
+    assert not [p for p in stepper.places() if p.cause == nonsmooth.YIELD_JUMP]
+    for points in (41, 81):
+        stepper, ev, g = _paper_at(points, 0.3)
+        s = np.asarray(stepper.state.s)
+        k = np.asarray(ev.geom.kappa_s)
+        jumps = [p for p in nonsmooth.state_places(ev, s, stepper.state.time) if p.cause == nonsmooth.YIELD_JUMP]
+        assert len(jumps) == 1 and 1.2 < jumps[0].s < 1.3, (points, jumps)
+        lower, upper = yield_curvatures(ev.wall, ev.geom.kappa_theta, ev.turgor, ev.thickness,
+                                        np.broadcast_to(ev.yield_stress, s.shape))
+        near = np.abs(s - jumps[0].s) < 0.1
+        below = np.flatnonzero(near & (k < lower) & (s < jumps[0].s))[-1]   # the pole side's last node
+        above = np.flatnonzero(near & (k > upper) & (s > jumps[0].s))[0]    # the end side's first
+        assert above - below <= 3, (points, k[below:above + 1])
+        assert 0.0 < g[below] < 0.05 and 0.0 < g[above] < 0.05, (points, g[below], g[above])
+        # each side's kappa_s carried to the jump along its own slope, against the gap there
+        at = jumps[0].s
+        pole_side = k[below] + (k[below] - k[below - 1]) / (s[below] - s[below - 1]) * (at - s[below])
+        end_side = k[above] - (k[above + 1] - k[above]) / (s[above + 1] - s[above]) * (s[above] - at)
+        gap = np.interp(at, s, upper) - np.interp(at, s, lower)
+        assert abs((end_side - pole_side) / gap - 1.0) < 0.08, (points, end_side - pole_side, gap)

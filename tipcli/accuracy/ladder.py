@@ -28,7 +28,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from ..core.cost import SPECTRAL_VERIFIED_POINTS
-from ..core.nonsmooth import OUTLINE_JUMP, YIELD_FRONT
+from ..core.nonsmooth import OUTLINE_JUMP, YIELD_CAUSES, YIELD_JUMP
 
 COLUMNS = ("scheme", "points", "tolerance", "error", "wall_seconds", "cpu_seconds", "steps", "rhs_evaluations",
            "t_end", "status", "tip_speed", "error_basis")
@@ -611,9 +611,11 @@ def paper_order(main: Run, coarse: Run, coarser: Optional[Run] = None, places: S
     coarse, when known."""
     diff = main.error_against(coarse) if diff is None else diff
     cap, capped_by = PAPER_NOMINAL_ORDER, "at most the nominal 2"
-    front = next((p for p in places if p.cause == YIELD_FRONT), None)
+    yields = [p for p in places if p.cause in YIELD_CAUSES]
+    front = next((p for p in yields if p.cause == YIELD_JUMP), yields[0] if yields else None)
     if front is not None:
-        cap, capped_by = JUMP_ORDER, (f"at most {JUMP_ORDER:g}: kappa_s jumps at the {front.cause} at s = "
+        across = " across the wall's resting gap" if front.cause == YIELD_JUMP else f" at the {front.cause}"
+        cap, capped_by = JUMP_ORDER, (f"at most {JUMP_ORDER:g}: kappa_s jumps{across} at s = "
                                       f"{front.s:.4g}, t = {front.t:.4g}, and a jump converges at order 1/2 "
                                       f"in the rms")
     order, observed = cap, None
@@ -911,7 +913,7 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     value, basis = _own_estimate(built.stepper, main.config.tolerance)
     # a jump of the initial curvature leaves an error the final state's smoothness does not show,
     # and so does a yield front's place (a spectral run that follows it: its elements are smooth)
-    jump = any(p.cause in (OUTLINE_JUMP, YIELD_FRONT) for p in places)
+    jump = any(p.cause == OUTLINE_JUMP or p.cause in YIELD_CAUSES for p in places)
     unseen = built.stepper.unseen_by_own_estimate()
     needs_run = value is None or value > RESOLVED_FRACTION * stated or jump or bool(unseen)
     if needs_run and _coarser(main.config).points >= main.config.points:
@@ -934,14 +936,49 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
         if not out["met"] and "order" in out and basis and basis.startswith("Richardson"):
             out["suggestion"] = points_suggestion(main, value, stated, out["order"],
                                                   _unseen_order(out.get("observed_order"), places))
+        if not out["met"] and out.get("tip_speed_difference") and any(p.cause == YIELD_JUMP for p in places):
+            speed = tip_speed_suggestion(main, out["tip_speed_difference"])
+            if speed:
+                out["tip_speed_suggestion"] = speed
     return out
+
+
+# The tip speed's order where kappa_s jumps across the wall's resting gap: an integral over the
+# zone, it converges at about first order while the rms of kappa_s converges at order 1/2
+# (the yield band on the paper scheme: 2.7%, 1.6%, 0.74%, 0.37% off at 41, 81, 161, 321 points;
+# docs/model.md section 14). The suggestion aims at TIP_SPEED_NOTE / TIP_SPEED_MARGIN, the order
+# being a measured one.
+TIP_SPEED_ORDER = 1.0
+TIP_SPEED_MARGIN = 2.0
+
+
+def tip_speed_suggestion(main: Run, difference: float) -> Optional[str]:
+    """What an algebraic scheme's run across a yield jump needs for its tip speed to be within
+    TIP_SPEED_NOTE: its error taken at TIP_SPEED_ORDER from ``difference`` (relative, from the
+    coarser run), and the points that bring it to TIP_SPEED_NOTE / TIP_SPEED_MARGIN; None where
+    the error is already below TIP_SPEED_NOTE or the scheme is not algebraic."""
+    if not _algebraic(main.config.scheme):
+        return None
+    n = main.config.points
+    r = (n - 1) / (_coarser(main.config).points - 1)
+    error = difference / (r ** TIP_SPEED_ORDER - 1.0)
+    if error <= TIP_SPEED_NOTE:
+        return None
+    needed = points_for(n, error, TIP_SPEED_NOTE / TIP_SPEED_MARGIN, TIP_SPEED_ORDER)
+    head = (f"where kappa_s jumps across the wall's resting gap no fixed grid resolves it, but the tip speed, an "
+            f"integral over the zone, converges at about first order: its error is then about "
+            f"{100 * error:.2g}%")
+    cost = f"about {_duration(main.wall_seconds * (needed / n) ** 3)} at this run's cost, which grows like N^3"
+    if needed > SUGGEST_AT_MOST:
+        return f"{head}, and {100 * TIP_SPEED_NOTE:g}% would need about N = {needed} points ({cost})"
+    return f"{head}, and numerics.points = {needed} should bring it below {100 * TIP_SPEED_NOTE:g}% ({cost})"
 
 
 def _unseen_order(observed: Optional[float], places: Sequence) -> Optional[str]:
     """The observed order, as text, where it is below the least the estimate takes (the coarser
     runs too coarse to show one; at a yield front, whose order is 1/2, only well below it: 0.46
     is its order), else None."""
-    least = 0.5 * JUMP_ORDER if any(p.cause == YIELD_FRONT for p in places) else 0.5
+    least = 0.5 * JUMP_ORDER if any(p.cause in YIELD_CAUSES for p in places) else 0.5
     return None if observed is None or observed >= least else f"observed {observed:.2f}"
 
 
@@ -1072,6 +1109,8 @@ def miss_line(estimate: dict) -> str:
         text += "; " + estimate["suggestion"]
     if estimate.get("tip_speed_difference") is not None:
         text += f"; its tip speed differs from the coarser run's by {100 * estimate['tip_speed_difference']:.2g}%"
+    if estimate.get("tip_speed_suggestion"):
+        text += "; " + estimate["tip_speed_suggestion"]
     return text
 
 

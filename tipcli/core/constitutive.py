@@ -141,3 +141,27 @@ def flow_coupling_from_anisotropy(strain_anisotropy, stress_anisotropy) -> np.nd
     A = np.asarray(strain_anisotropy, dtype=float)
     S = np.asarray(stress_anisotropy, dtype=float)
     return (A - S) / (A + S)
+
+
+def yield_curvatures(wall, kappa_theta, turgor: float, thickness, yield_stress) -> tuple[np.ndarray, np.ndarray]:
+    """The two meridional curvatures at which the wall is at its yield stress (length^-1), as
+    (lower, upper), with kappa_theta, the turgor and the thickness held (equilibrium, Eqs. 9-10).
+
+    sigma_s does not depend on kappa_s and sigma_theta falls linearly with it, so sigma_e^2 is a
+    parabola in kappa_s whose least value is at sigma_theta = H sigma_s / (F + H) ((2 - nu)
+    kappa_theta for a transversely isotropic wall). Between the two roots the wall is below its
+    yield stress and rests; below the lower one its circumferential rate eps_theta is positive,
+    above the upper one negative. NaN where the wall yields at every kappa_s (no root)."""
+    from .equilibrium import membrane_stresses
+
+    hill = wall.as_hill() if hasattr(wall, "as_hill") else wall
+    kappa_theta = np.asarray(kappa_theta, dtype=float)
+    sigma_s, _ = membrane_stresses(0.0, kappa_theta, turgor, thickness)
+    f, g, h = (np.asarray(c, dtype=float) for c in (hill.F, hill.G, hill.H))
+    # (F + H) st^2 - 2 H ss st + (G + H) ss^2 - sy^2 = 0 for st = sigma_theta
+    a = f + h
+    disc = (h * sigma_s) ** 2 - a * ((g + h) * sigma_s**2 - np.asarray(yield_stress, dtype=float) ** 2)
+    root = np.sqrt(np.where(disc >= 0.0, disc, np.nan))
+    high_stress = (h * sigma_s + root) / a   # the larger sigma_theta: the smaller kappa_s
+    low_stress = (h * sigma_s - root) / a
+    return kappa_theta * (2.0 - high_stress / sigma_s), kappa_theta * (2.0 - low_stress / sigma_s)

@@ -47,8 +47,8 @@ import numpy as np
 from numpy.polynomial import chebyshev as C
 
 from .chebyshev import EVEN, ODD, barycentric_rows, half_chebyshev
-from .nonsmooth import (NECK, NECK_REACH, PROFILE_KINK, SAMPLES, SUPPORT_EDGE, YIELD_FRONT, Place, profile_breaks,
-                        property_places)
+from .nonsmooth import (NECK, NECK_REACH, PROFILE_KINK, SAMPLES, SUPPORT_EDGE, YIELD_CAUSES, Place,
+                        profile_breaks, property_places)
 
 PATCHED = "patched"
 UPWIND = "upwind"
@@ -920,7 +920,7 @@ def covered(place, breaks: list) -> bool:
     boundary, a neck formed beside one (within ``nonsmooth.NECK_REACH``), or a yield front at a
     boundary that moves with it (within FRONT_REACH)."""
     reach = NECK_REACH if place.cause == NECK else 1e-3
-    if place.cause == YIELD_FRONT:  # a boundary that moves with the front (located on the output grid)
+    if place.cause in YIELD_CAUSES:  # a boundary that moves with the front (located on the output grid)
         return any(abs(place.x - b.x) < FRONT_REACH and b.kind == FRONT for b in breaks)
     if place.cause == PROFILE_KINK:
         return any(abs(place.x - b.x) < reach and b.kind == KINKED for b in breaks)

@@ -5,7 +5,8 @@ and an explicit re-mesh by cubic splines loses order there too. The places are k
 scenario and the state: a property profile's kink or the edge of its support (found on the profile
 itself, so that tables and plugins count as well as the built-in profiles), a kink at the pole of
 a profile whose slope there is not zero (its mirror image has a corner), a yield front (where the
-effective stress crosses the yield stress: the strain rates' slope jumps), and a neck (negative
+effective stress crosses the yield stress: the strain rates' slope jumps), a yield jump (kappa_s
+across the gap of curvatures at which the wall rests, ``yield_jumps``), and a neck (negative
 meridional curvature, steep where it forms at a support edge).
 """
 from __future__ import annotations
@@ -21,6 +22,8 @@ SUPPORT_EDGE = "support edge"
 POLE_KINK = "kink at the pole"
 NECK = "neck"
 OUTLINE_JUMP = "curvature jump"  # of the initial outline (a dome's edge inside the zone)
+YIELD_JUMP = "yield jump"  # kappa_s across the resting gap between the wall's two yield curvatures
+YIELD_CAUSES = (YIELD_FRONT, YIELD_JUMP)  # the places a yield stress makes
 
 SAMPLES = 4001       # points of [0, 1] a profile is examined on
 SPIKE_RATIO = 8.0    # a finite difference this much above its neighbours' marks a jump in a derivative
@@ -28,6 +31,7 @@ NEIGHBOUR = 4        # how many samples away the neighbours are
 NECK_REACH = 0.1     # how far (in x) from a profile's break a neck counts as formed by it
 NECK_CURVATURE = 0.1  # a meridional curvature below -this x its largest magnitude is a neck
 POLE_SLOPE = 1e-2    # |dp/dx| at the pole, relative to its largest |dp/dx|, that makes a corner of the mirror image
+JUMP_SPACINGS = 3    # kappa_s crossing the wall's resting gap within this many spacings is a yield jump
 
 
 @dataclass(frozen=True)
@@ -120,10 +124,47 @@ def state_places(ev, s: np.ndarray, t: float) -> list[Place]:
             w = g[i] / (g[i] - g[i + 1]) if g[i] != g[i + 1] else 0.5
             sf = float(s[i] + w * (s[i + 1] - s[i]))
             out.append(Place(s=sf, x=sf / s_n, t=t, cause=YIELD_FRONT, what="wall"))
+    out.extend(yield_jumps(ev, s, t))
     k = np.asarray(ev.geom.kappa_s, dtype=float)
     i = 1 + int(np.argmin(k[1:-1])) if len(k) > 2 else 0
     if k[i] < -NECK_CURVATURE * np.max(np.abs(k)):
         out.append(Place(s=float(s[i]), x=float(s[i]) / s_n, t=t, cause=NECK, what=f"outline, kappa_s = {k[i]:.3g}"))
+    return out
+
+
+def yield_jumps(ev, s: np.ndarray, t: float) -> list[Place]:
+    """Where kappa_s crosses the wall's resting gap (``constitutive.yield_curvatures``) within
+    JUMP_SPACINGS spacings: from a node below the gap to one above it (or back), the nodes between
+    (if any) in it, at the largest step between neighbours there. Both sides flow at their yield
+    curvature: one stretching circumferentially, the other contracting. It is a front of Stefan's
+    kind whose latent range is the gap (docs/model.md section 14), which a fixed grid smears over
+    a spacing (an rms error of order h^(1/2))."""
+    from .constitutive import yield_curvatures
+
+    s = np.asarray(s, dtype=float)
+    ys = np.broadcast_to(np.asarray(ev.yield_stress, dtype=float), s.shape)
+    ext = np.broadcast_to(np.asarray(ev.extensibility, dtype=float), s.shape)
+    if not np.any(ys > 0) or len(s) < 3:
+        return []
+    k = np.asarray(ev.geom.kappa_s, dtype=float)
+    lower, upper = yield_curvatures(ev.wall, ev.geom.kappa_theta, ev.turgor, ev.thickness, ys)
+    with np.errstate(invalid="ignore"):
+        side = np.where(k < lower, -1, np.where(k > upper, 1, 0))  # 0: in the gap, or no gap (NaN)
+        side[~np.isfinite(lower) | (ext <= 0)] = 2  # no gap, or a wall that cannot flow: no phase
+    s_n = float(s[-1])
+    out = []
+    for i in np.flatnonzero(np.abs(side) == 1):
+        for j in range(i + 1, min(i + 1 + JUMP_SPACINGS, len(s))):
+            if side[j] != 0:
+                break
+        else:
+            continue
+        if side[j] != -side[i]:
+            continue
+        m = i + int(np.argmax(np.abs(np.diff(k[i:j + 1]))))
+        sj = 0.5 * float(s[m] + s[m + 1])
+        what = f"wall (kappa_s {k[i]:.3g} to {k[j]:.3g} across its resting gap {lower[m]:.3g} to {upper[m]:.3g})"
+        out.append(Place(s=sj, x=sj / s_n, t=t, cause=YIELD_JUMP, what=what))
     return out
 
 

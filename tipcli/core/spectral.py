@@ -37,7 +37,7 @@ from .integrator import BDF
 from .kinematics import Velocities, velocities_from_integral, velocity_integrand
 from .trigonometric import closed_trigonometric
 from .model import Evaluation, Field, GrowthModel, NumericalInstability, shaped
-from .nonsmooth import YIELD_FRONT
+from .nonsmooth import YIELD_CAUSES, YIELD_FRONT
 from .scheme import (FOLLOW_TIP, MATERIAL, SPECTRAL, CellState, Scheme, StepReport,
                      outline_faults, raise_first_fault)
 
@@ -1966,7 +1966,7 @@ class SpectralStepper(Scheme):
             # docs/stability.md, "Where the solution is not smooth": measured on the cases of
             # tests/stability/cases, the paper scheme converges at about order 2 at a profile's
             # breaks and slowly at a yield front, this one at neither.
-            fronts = any(p.cause == YIELD_FRONT for p in inside)
+            fronts = any(p.cause in YIELD_CAUSES for p in inside)
             how = ("it converges there, slowly at a yield front (about order 0.5 to 1 in the spacing on a measured "
                    "case)" if fronts else "it converges there at about second order in the spacing")
             return [f"{head}: the solution is not smooth at " + "; ".join(p.describe() for p in found)

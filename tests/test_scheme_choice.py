@@ -293,7 +293,17 @@ def test_an_accuracy_request_on_a_neck_goes_past_the_rungs_and_checks_each_try_c
     for before, t in zip(tries, tries[1:]):
         coarse = t["points"] - 4 if t["points"] - before["points"] > 8 else before["points"]
         assert f"coarser run (N = {coarse}," in t["estimated_by"], t["estimated_by"]
-    assert tries[-1]["estimated_error"] < tries[2]["estimated_error"] < tries[1]["estimated_error"]
+    # each try's estimate covers its error against 161 points (itself 2e-4 from 241): the error
+    # falls slowly here (1.35e-3 at 50 points, 7.2e-4 at 79), and the algebraic check's bound, from
+    # runs whose order is not yet the asymptotic one, may not fall with it
+    from tipcli.accuracy.ladder import Config, run_config
+
+    case, width = SCEN.parent / "tests" / "stability" / "cases" / "neck.toml", ["wall.extensibility.width=0.6"]
+    ref = run_config(case, width, Config("spectral", 161, 1e-9), rules=False)
+    assert tries[-1]["estimated_error"] < tries[1]["estimated_error"]
+    for t in tries[2:]:
+        error = run_config(case, width, Config("spectral", t["points"], t["tolerance"]), rules=False).error_against(ref)
+        assert t["estimated_error"] >= error, (t["points"], t["estimated_error"], error)
 
 
 def test_a_yield_front_caps_the_order_of_the_paper_schemes_estimate_at_one_half():

@@ -636,7 +636,7 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None,
 
 
 def estimate_with_order(main: Run, coarse: Run, coarser: Optional[Run] = None,
-                        places: Sequence = ()) -> tuple[float, str, Optional[tuple]]:
+                        places: Sequence = (), checks: Sequence = ()) -> tuple[float, str, Optional[tuple]]:
     """The main run's error from coarser runs at the same final time, as (estimate, how, the
     algebraic scheme's (order, observed order) of ``paper_order``, None for a spectral one).
 
@@ -644,8 +644,9 @@ def estimate_with_order(main: Run, coarse: Run, coarser: Optional[Run] = None,
     observed against a run at a quarter of them (``coarser``), at most the nominal 2 (2 when
     there is no third run), and at most JUMP_ORDER where ``places`` (the main run's places where
     the solution is not smooth, ``core.nonsmooth``) hold a yield front. Spectral scheme: the
-    difference from the coarser run itself; where the initial outline's curvature jumps, Richardson
-    at OUTLINE_JUMP_ORDER from it."""
+    difference from the coarser run itself, and at least the Richardson bound of ``checks`` (the
+    runs of ``algebraic_configs``: ``algebraic_bound``) where they are given; where the initial
+    outline's curvature jumps, Richardson at OUTLINE_JUMP_ORDER from it."""
     diff = main.error_against(coarse)
     if _algebraic(main.config.scheme):
         r = (main.config.points - 1) / (coarse.config.points - 1)
@@ -673,7 +674,82 @@ def estimate_with_order(main: Run, coarse: Run, coarser: Optional[Run] = None,
                f"{coarse.config.tolerance:g}) at the same final time, {diff:.3g} (an upper estimate, since the "
                f"spectral scheme converges faster than geometrically in N and about linearly in the tolerance)"
                + ("" if tail is None else f", and the truncation error its own coefficient tail gives, {tail:.3g}"))
+        if len(checks) == 2:
+            bound, why, orders = algebraic_bound(main, *checks)
+            if bound is not None and bound > est:
+                return bound, f"{why}, which is larger than {how}", orders
     return float(est), how, None
+
+
+# The spectral scheme's check for algebraic convergence (a neck or an edge of the flow that its
+# basis resolves slowly): two runs at about N / ALGEBRAIC_STEP and N / ALGEBRAIC_STEP^2 points. The
+# difference from a run at N - 4 is an upper estimate only where the scheme converges faster than
+# geometrically; where it converges as N^-p, it is about 4p/N of the error (phycomyces.toml: 0.12
+# of it at 41 points, 0.05 at 161; docs/model.md section 13).
+ALGEBRAIC_STEP = math.sqrt(2.0)
+ALGEBRAIC_LEAST_ORDER = 0.5
+# Below this observed order the check's runs are taken as too coarse to show the order, and a run
+# at 2N - 1 is asked for: on phycomyces.toml the order observed is 0.29, 0.88, 1.58 at 41, 81, 161
+# points, where the errors fall at about 2.7 from 161 to 241 points; a suggestion at 1.58 asked
+# for 2700 points where about 400 meet 1e-3.
+ALGEBRAIC_SEEN = 2.0
+
+
+def _same_parity(points: float, like: int) -> int:
+    k = int(round(points))
+    return k if k % 2 == like % 2 else k + 1
+
+
+def algebraic_configs(cfg: Config) -> list:
+    """The two runs of the algebraic check for a spectral ``cfg`` (at the coarser run's tolerance),
+    or [] for an algebraic scheme, or where the coarser of them would have fewer than 9 points."""
+    if _algebraic(cfg.scheme) or cfg.tolerance is None:
+        return []
+    tol = _coarser(cfg).tolerance
+    mid = _same_parity(cfg.points / ALGEBRAIC_STEP, cfg.points)
+    low = _same_parity(mid / ALGEBRAIC_STEP, cfg.points)
+    if low < 9 or mid >= cfg.points - 4:
+        return []
+    return [Config(cfg.scheme, mid, tol), Config(cfg.scheme, low, tol)]
+
+
+def _power_order(ratio: float, n: int, m: int, m2: int) -> Optional[float]:
+    """The p at which errors C k^-p give |u_m - u_m2| / |u_n - u_m| = ``ratio`` (bisection; the
+    ratio rises with p from log(m / m2) / log(n / m)), or None where ``ratio`` is at or below that."""
+    def f(p: float) -> float:
+        return (m2 ** -p - m ** -p) / (m ** -p - n ** -p)
+
+    lo, hi = 1e-6, 60.0
+    if not ratio > f(lo):
+        return None
+    if ratio >= f(hi):
+        return hi
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if f(mid) < ratio else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def algebraic_bound(main: Run, mid: Run, low: Run) -> tuple[Optional[float], str, Optional[tuple]]:
+    """The main run's error were its scheme converging algebraically, as (bound, how, (order, the
+    order observed or None)): Richardson from the run at ``mid`` points, at the order for which
+    errors C N^-p give the two differences' ratio (``_power_order``, against ``low``; at least
+    ALGEBRAIC_LEAST_ORDER). None where main and mid differ by no more than their time
+    integration's share (TOLERANCE_FACTOR x mid's tolerance): the difference says nothing of the
+    points then. Where the scheme converges geometrically the bound is above the error too (2.6 to
+    4.6 times it for errors falling 0.9 to 0.7 times a point), and above the difference from N - 4."""
+    d_mid = main.error_against(mid)
+    if not d_mid > TOLERANCE_FACTOR * (mid.config.tolerance or 0.0):
+        return None, "", None
+    d_low = mid.error_against(low)
+    n, m, m2 = main.config.points, mid.config.points, low.config.points
+    observed = _power_order(d_low / d_mid, n, m, m2)
+    order = ALGEBRAIC_LEAST_ORDER if observed is None else max(observed, ALGEBRAIC_LEAST_ORDER)
+    bound = d_mid / ((n / m) ** order - 1.0)
+    seen = "none observed" if observed is None else f"observed {observed:.2f}"
+    return float(bound), (f"Richardson estimate from the runs at N = {m} and {m2}, for a spectral scheme that "
+                          f"converges algebraically here: difference {d_mid:.3g} / (({n}/{m})^p - 1) with "
+                          f"p = {order:.2f} ({seen}, at least {ALGEBRAIC_LEAST_ORDER:g})"), (order, observed)
 
 
 # The smallest error a spectral run is asked for. The finest tolerance a request gives the time
@@ -740,8 +816,10 @@ def run_to_accuracy(path, overrides: Sequence[str], target: float, scheme: str, 
                 continue
             break
         coarse, coarser = _check_runs(path, overrides, main, coarse)
-        est, how, orders = estimate_with_order(main, coarse, coarser, run_places(main.built))
-        order = None if orders is None else orders[0]
+        places = run_places(main.built)
+        checks = _checks(lambda c, t: run_config(path, overrides, c, t_end=t, rules=False), main, places)
+        est, how, orders = estimate_with_order(main, coarse, coarser, places, checks)
+        order = None if orders is None or not _algebraic(cfg.scheme) else orders[0]
         attempts.append(_attempt(attempt, main, est, how))
         log(f"  estimated error {est:.3g} ({'meets' if est <= target else 'misses'} {target:g}), "
             f"{main.wall_seconds:.2f} s")
@@ -934,8 +1012,9 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
         out["met"] = bool(value <= stated)
         out["missed_by"] = value / stated
         if not out["met"] and "order" in out and basis and basis.startswith("Richardson"):
+            least = None if _algebraic(main.config.scheme) else ALGEBRAIC_SEEN
             out["suggestion"] = points_suggestion(main, value, stated, out["order"],
-                                                  _unseen_order(out.get("observed_order"), places))
+                                                  _unseen_order(out.get("observed_order"), places, least))
         if not out["met"] and out.get("tip_speed_difference") and any(p.cause == YIELD_JUMP for p in places):
             speed = tip_speed_suggestion(main, out["tip_speed_difference"])
             if speed:
@@ -974,11 +1053,12 @@ def tip_speed_suggestion(main: Run, difference: float) -> Optional[str]:
     return f"{head}, and numerics.points = {needed} should bring it below {100 * TIP_SPEED_NOTE:g}% ({cost})"
 
 
-def _unseen_order(observed: Optional[float], places: Sequence) -> Optional[str]:
+def _unseen_order(observed: Optional[float], places: Sequence, least: Optional[float] = None) -> Optional[str]:
     """The observed order, as text, where it is below the least the estimate takes (the coarser
     runs too coarse to show one; at a yield front, whose order is 1/2, only well below it: 0.46
-    is its order), else None."""
-    least = 0.5 * JUMP_ORDER if any(p.cause in YIELD_CAUSES for p in places) else 0.5
+    is its order), or below ``least`` where given, else None."""
+    if least is None:
+        least = 0.5 * JUMP_ORDER if any(p.cause in YIELD_CAUSES for p in places) else 0.5
     return None if observed is None or observed >= least else f"observed {observed:.2f}"
 
 
@@ -999,10 +1079,16 @@ def points_suggestion(main: Run, value: float, target: float, order: float, unse
     needed = points_for(n, value, target, order)
     seconds = main.wall_seconds * (needed / n) ** 3
     cost = f"about {_duration(seconds)} at this run's cost, which grows like N^3"
-    if needed <= SUGGEST_AT_MOST:
+    if _algebraic(main.config.scheme):
+        most, beyond = SUGGEST_AT_MOST, "out of practical reach"
+    else:
+        from ..core.cost import SPECTRAL_VERIFIED_POINTS
+
+        most, beyond = SPECTRAL_VERIFIED_POINTS, f"beyond the {SPECTRAL_VERIFIED_POINTS} points it is verified at"
+    if needed <= most:
         return f"numerics.points = {needed} should meet it at the order {order:.2g} the estimate took ({cost})"
     return (f"at the order {order:.2g} the estimate took the {main.config.scheme} scheme would need about "
-            f"N = {needed:.2g} points ({cost}): out of practical reach")
+            f"N = {needed:.2g} points ({cost}): {beyond}")
 
 
 def tip_speed_uncertainty(result, tolerance: Optional[float]) -> Optional[float]:
@@ -1037,13 +1123,25 @@ def _with_coarser_run(out: dict, main: Run, rerun: Rerun, value: Optional[float]
     coarse, coarser, why = _rerun_coarser(rerun, main.config, main.result.state.time)
     if coarse is None:
         return (value, basis) if value is not None else (None, f"none: {why}")
-    est, how, orders = estimate_with_order(main, coarse, coarser, places)
+    est, how, orders = estimate_with_order(main, coarse, coarser, places, _checks(rerun, main, places))
     out["tip_speed_difference"] = _relative_difference(main.result.tip_speed, coarse.result.tip_speed)
     if orders is not None:
         out["order"], out["observed_order"] = orders
     if value is None or est > value:
         return est, how
     return value, f"{basis}; {how}"
+
+
+def _checks(rerun: Rerun, main: Run, places: Sequence) -> list:
+    """The algebraic check's runs (``algebraic_configs``) to main's final time, where its estimate
+    uses them (a spectral run with no jump of the initial curvature); [] where one fails."""
+    if any(p.cause == OUTLINE_JUMP for p in places):
+        return []
+    try:
+        runs = [rerun(c, main.result.state.time) for c in algebraic_configs(main.config)]
+    except Exception:  # a check run the scenario refuses: the estimate goes without it
+        return []
+    return runs if all(r.ok for r in runs) else []
 
 
 def _own_estimate(stepper, tolerance: Optional[float]) -> tuple[Optional[float], Optional[str]]:

@@ -993,7 +993,11 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     # and so does a yield front's place (a spectral run that follows it: its elements are smooth)
     jump = any(p.cause == OUTLINE_JUMP or p.cause in YIELD_CAUSES for p in places)
     unseen = built.stepper.unseen_by_own_estimate()
-    needs_run = value is None or value > RESOLVED_FRACTION * stated or jump or bool(unseen)
+    # the tail is relative to the largest |kappa_s|, the measure to the pole's: where a neck is many
+    # times the pole's curvature (Fig. 10B: 34 times) the tail may look resolved in the measure's
+    # terms only because of that, so the check takes it at the pole's scale
+    scale = _pole_scale(main)
+    needs_run = (value is None or value * scale > RESOLVED_FRACTION * stated or jump or bool(unseen))
     if needs_run and _coarser(main.config).points >= main.config.points:
         basis = basis or (f"none: {main.config.points} points are the coarsest the estimate compares with "
                           f"(a coarser run would have as many)")
@@ -1051,6 +1055,15 @@ def tip_speed_suggestion(main: Run, difference: float) -> Optional[str]:
     if needed > SUGGEST_AT_MOST:
         return f"{head}, and {100 * TIP_SPEED_NOTE:g}% would need about N = {needed} points ({cost})"
     return f"{head}, and numerics.points = {needed} should bring it below {100 * TIP_SPEED_NOTE:g}% ({cost})"
+
+
+def _pole_scale(main: Run) -> float:
+    """max |kappa_s| over |kappa_s| at the pole on the run's error grid (at least 1; inf where the
+    pole's curvature is nought)."""
+    k = np.abs(main.curvature(main.grid()))
+    if not np.all(np.isfinite(k)) or k[0] == 0.0:
+        return float("inf")
+    return max(1.0, float(k.max() / k[0]))
 
 
 def _unseen_order(observed: Optional[float], places: Sequence, least: Optional[float] = None) -> Optional[str]:

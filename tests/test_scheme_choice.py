@@ -294,7 +294,7 @@ def test_an_accuracy_request_on_a_neck_goes_past_the_rungs_and_checks_each_try_c
         coarse = t["points"] - 4 if t["points"] - before["points"] > 8 else before["points"]
         assert f"coarser run (N = {coarse}," in t["estimated_by"], t["estimated_by"]
     # each try's estimate covers its error against 161 points (itself 2e-4 from 241): the error
-    # falls slowly here (1.35e-3 at 50 points, 7.2e-4 at 79), and the algebraic check's bound, from
+    # falls slowly here (1.35e-3 at 50 points, 9.3e-4 at 67), and the algebraic check's bound, from
     # runs whose order is not yet the asymptotic one, may not fall with it
     from tipcli.accuracy.ladder import Config, run_config
 

@@ -638,7 +638,8 @@ def estimate_error(main: Run, coarse: Run, coarser: Optional[Run] = None,
 def estimate_with_order(main: Run, coarse: Run, coarser: Optional[Run] = None,
                         places: Sequence = (), checks: Sequence = ()) -> tuple[float, str, Optional[tuple]]:
     """The main run's error from coarser runs at the same final time, as (estimate, how, the
-    algebraic scheme's (order, observed order) of ``paper_order``, None for a spectral one).
+    algebraic scheme's (order, observed order) of ``paper_order``; for a spectral one those of
+    ``algebraic_bound`` where that is the estimate, else None).
 
     Paper scheme: Richardson extrapolation from the run at half the intervals, with the order
     observed against a run at a quarter of them (``coarser``), at most the nominal 2 (2 when
@@ -996,8 +997,8 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     # the tail is relative to the largest |kappa_s|, the measure to the pole's: where a neck is many
     # times the pole's curvature (Fig. 10B: 34 times) the tail may look resolved in the measure's
     # terms only because of that, so the check takes it at the pole's scale
-    scale = _pole_scale(main)
-    needs_run = (value is None or value * scale > RESOLVED_FRACTION * stated or jump or bool(unseen))
+    at_pole = None if value is None else value + (_pole_scale(main) - 1.0) * built.stepper.error_estimate()
+    needs_run = at_pole is None or at_pole > RESOLVED_FRACTION * stated or jump or bool(unseen)
     if needs_run and _coarser(main.config).points >= main.config.points:
         basis = basis or (f"none: {main.config.points} points are the coarsest the estimate compares with "
                           f"(a coarser run would have as many)")
@@ -1081,9 +1082,10 @@ SUGGEST_AT_MOST = 641
 
 
 def points_suggestion(main: Run, value: float, target: float, order: float, unseen: Optional[str] = None) -> str:
-    """What an algebraic scheme's run that misses ``target`` with the estimated error ``value``
-    at the order ``order`` would need: N - 1 scaled by (value / target)^(1/order), and its time
-    at this run's cost (N^3). ``unseen``: the order observed where it was below the least the
+    """What a run that misses ``target`` with a Richardson estimate ``value`` at the order
+    ``order`` would need: N - 1 scaled by (value / target)^(1/order), and its time at this run's
+    cost (N^3); beyond SUGGEST_AT_MOST points (the paper scheme) or SPECTRAL_VERIFIED_POINTS, that
+    it is out of reach. ``unseen``: the order observed where it was below the least the
     estimate takes (the coarser runs too coarse to show it): then a run at twice the intervals."""
     n = main.config.points
     if unseen is not None:
@@ -1095,8 +1097,6 @@ def points_suggestion(main: Run, value: float, target: float, order: float, unse
     if _algebraic(main.config.scheme):
         most, beyond = SUGGEST_AT_MOST, "out of practical reach"
     else:
-        from ..core.cost import SPECTRAL_VERIFIED_POINTS
-
         most, beyond = SPECTRAL_VERIFIED_POINTS, f"beyond the {SPECTRAL_VERIFIED_POINTS} points it is verified at"
     if needed <= most:
         return f"numerics.points = {needed} should meet it at the order {order:.2g} the estimate took ({cost})"

@@ -63,7 +63,9 @@ def test_across_a_yield_jump_it_says_what_the_tip_speed_needs():
 
     from tipcli.accuracy.ladder import TIP_SPEED_NOTE, Config, tip_speed_suggestion
 
-    est = _run("yield-band").run.error_estimate
+    res = _run("yield-band")
+    est = res.run.error_estimate
+    assert any(est["tip_speed_suggestion"] in w for w in res.warnings)  # what the run prints
     error = est["tip_speed_difference"]  # (N - 1) / (N_coarse - 1) = 2: the error at first order
     assert error > TIP_SPEED_NOTE
     assert _tip_speed_points(est) == 1 + math.ceil(40 * error / (TIP_SPEED_NOTE / 2))

@@ -81,6 +81,7 @@ def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
     est = summary["error_estimate"]
     assert est["met"] is False and est["value"] > 2 * est["stated_accuracy"]
     assert "accuracy 0.001 not met" in res.output
+    assert "yield jump of the wall (kappa_s " in res.output and "the tip speed, an integral over the zone" in res.output
 
 
 @pytest.mark.slow

@@ -100,3 +100,26 @@ def test_fig_10b_default_run_estimates_an_error_that_covers_it():
     assert est["observed_order"] < 1.0
     assert "numerics.points = 81 gives an estimate to go by" in est["suggestion"]
     assert any("numerics.points = 81" in w for w in res.warnings)
+
+
+def test_a_tail_that_looks_resolved_only_beside_a_large_neck_is_checked():
+    """Fig. 10B at 321 points: the series tail is 4e-5 of the largest |kappa_s|, below a tenth of
+    1e-3, but the neck at s_N is 34 times the pole's curvature, and the measure is the pole's.
+    Taken at the pole's scale the tail is above a tenth of 1e-3, so the run compares a coarser
+    one and the check: its estimate covers the error against 481 points (tolerance 1e-10),
+    where the tail alone said 7e-5 against 6.5e-3 (seven seconds)."""
+    from tipcli.accuracy.ladder import RESOLVED_FRACTION, config_of
+    from tipcli.running.shipped import scenario_path
+
+    res = tipcli.simulate("phycomyces", overrides={"numerics.points": 321})
+    stepper = res.built.stepper
+    main = Run(config=config_of(res.built), built=res.built, result=res.run, wall_seconds=1.0)
+    k = np.abs(main.curvature(main.grid()))
+    assert stepper.error_estimate() < RESOLVED_FRACTION * 1e-3 < stepper.error_estimate() * k.max() / k[0]
+    est = res.run.error_estimate
+    assert "converges algebraically" in est["basis"]
+    ref = run_config(scenario_path("phycomyces"), [], Config("spectral", 481, 1e-10), rules=False,
+                     t_end=res.run.state.time)
+    truth = main.error_against(ref)
+    assert 1e-3 < truth <= est["value"] <= 3.0 * truth, (est["value"], truth)
+    assert est["met"] is False

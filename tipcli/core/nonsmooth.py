@@ -111,7 +111,7 @@ def property_places(model, s_n: float, times) -> list[Place]:
 
 
 def state_places(ev, s: np.ndarray, t: float) -> list[Place]:
-    """The yield fronts and necks of one evaluated state on its grid ``s``."""
+    """The yield fronts, yield jumps and necks of one evaluated state on its grid ``s``."""
     s = np.asarray(s, dtype=float)
     s_n = float(s[-1])
     out: list[Place] = []

@@ -337,7 +337,7 @@ class Scheme(ABC):
     def places(self, times: Optional[tuple] = None) -> list:
         """Where the solution of the current state is not smooth (``nonsmooth.places``): the
         property profiles' kinks and support edges at ``times`` (default: the start and now), the
-        state's yield fronts and necks."""
+        state's yield fronts, yield jumps and necks."""
         from .nonsmooth import places
 
         st = self.state

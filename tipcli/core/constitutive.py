@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .equilibrium import membrane_stresses
+
 # The flow coupling of a transversely isotropic wall that sets none: the isotropic (von Mises) wall.
 DEFAULT_FLOW_COUPLING = 0.5
 _TINY = np.finfo(float).tiny
@@ -152,8 +154,6 @@ def yield_curvatures(wall, kappa_theta, turgor: float, thickness, yield_stress) 
     kappa_theta for a transversely isotropic wall). Between the two roots the wall is below its
     yield stress and rests; below the lower one its circumferential rate eps_theta is positive,
     above the upper one negative. NaN where the wall yields at every kappa_s (no root)."""
-    from .equilibrium import membrane_stresses
-
     hill = wall.as_hill() if hasattr(wall, "as_hill") else wall
     kappa_theta = np.asarray(kappa_theta, dtype=float)
     sigma_s, _ = membrane_stresses(0.0, kappa_theta, turgor, thickness)

@@ -16,6 +16,8 @@ from typing import Optional
 
 import numpy as np
 
+from .constitutive import yield_curvatures
+
 YIELD_FRONT = "yield front"
 PROFILE_KINK = "profile kink"
 SUPPORT_EDGE = "support edge"
@@ -139,8 +141,6 @@ def yield_jumps(ev, s: np.ndarray, t: float) -> list[Place]:
     curvature: one stretching circumferentially, the other contracting. It is a front of Stefan's
     kind whose latent range is the gap (docs/model.md section 14), which a fixed grid smears over
     a spacing (an rms error of order h^(1/2))."""
-    from .constitutive import yield_curvatures
-
     s = np.asarray(s, dtype=float)
     ys = np.broadcast_to(np.asarray(ev.yield_stress, dtype=float), s.shape)
     ext = np.broadcast_to(np.asarray(ev.extensibility, dtype=float), s.shape)
@@ -154,12 +154,9 @@ def yield_jumps(ev, s: np.ndarray, t: float) -> list[Place]:
     s_n = float(s[-1])
     out = []
     for i in np.flatnonzero(np.abs(side) == 1):
-        for j in range(i + 1, min(i + 1 + JUMP_SPACINGS, len(s))):
-            if side[j] != 0:
-                break
-        else:
-            continue
-        if side[j] != -side[i]:
+        beyond = np.flatnonzero(side[i + 1:i + 1 + JUMP_SPACINGS] != 0)  # the first node out of the gap
+        j = i + 1 + int(beyond[0]) if len(beyond) else None
+        if j is None or side[j] != -side[i]:
             continue
         m = i + int(np.argmax(np.abs(np.diff(k[i:j + 1]))))
         sj = 0.5 * float(s[m] + s[m + 1])

@@ -56,6 +56,8 @@ def test_auto_prefers_a_registered_error_controlled_scheme():
     ('safety = 0.3', "paper", "numerics.safety is an option of the paper scheme only"),
     ('scheme = "paper"', "paper", 'numerics.scheme = "paper" in the scenario'),
     ('scheme = "spectral"', "spectral", 'numerics.scheme = "spectral" in the scenario'),
+    ('points = 1281', "paper", "auto: numerics.points = 1281 is more than the spectral scheme takes (1025)"),
+    ('points = 1025', "spectral", "auto: the spectral scheme"),
 ])
 def test_the_scheme_that_runs_and_why(tmp_path, numerics, scheme, why):
     sc = load_scenario(scenario(tmp_path, numerics))
@@ -70,6 +72,13 @@ def test_choose_scheme_takes_the_scenario_at_its_word():
     assert choose_scheme("paper", ("tolerance",))[0] == "paper"  # the loader then refuses the option
     assert choose_scheme("auto", ("safety", "dt")) == ("paper", "auto: numerics.safety is an option of the "
                                                                  "paper scheme only")
+
+
+def test_more_points_than_a_scheme_takes_are_refused_only_where_it_was_asked_for(tmp_path):
+    """auto runs the next scheme that takes the points; asked for by name, the scheme refuses them."""
+    res = runner.invoke(app, ["check", str(scenario(tmp_path, 'scheme = "spectral"\npoints = 1281'))])
+    assert res.exit_code == 2
+    assert "[numerics.points] scheme 'spectral' takes at most 1025 points, got 1281" in res.output
 
 
 def test_a_misspelt_scheme_is_refused_with_the_choices(tmp_path):

@@ -8,7 +8,7 @@ outside the core and this module compares scheme names.
 """
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Optional, Sequence
 
 from ..core import fronts as _fronts  # noqa: F401 - registers the equations of boundaries on yield fronts
 from ..core.nonsmooth import YIELD_FRONT
@@ -184,24 +184,34 @@ def _why_first(name: str) -> str:
     return f"auto: the {name} scheme supports this scenario ({', '.join(traits)}; docs/performance.md)"
 
 
-def choose_scheme(requested: str, given: tuple = ()) -> tuple[str, str]:
+def _takes_points(name: str, points: Optional[int]) -> bool:
+    most = SCHEMES[name].max_points
+    return points is None or most is None or points <= most
+
+
+def choose_scheme(requested: str, given: tuple = (), points: Optional[int] = None) -> tuple[str, str]:
     """The scheme that runs for ``numerics.scheme = requested`` and why, as (name, reason).
 
     ``given`` lists the schemes' numerics options the scenario sets (``dt``, ``safety``,
     ``tolerance``): "auto" takes the first scheme of ``auto_preference()`` that reads all of
-    them, since an option says which scheme the scenario was written for.
+    them, since an option says which scheme the scenario was written for, and that takes
+    ``points`` (its ``max_points``; the first that reads them all is returned where none does,
+    for the loader to refuse the points naming it).
     """
     if requested != AUTO:
         return requested, f"numerics.scheme = \"{requested}\" in the scenario"
     order = auto_preference()
-    for name in order:
-        if any(not reads(name, key) for key in given):
-            continue
-        if name == order[0]:
-            return name, _why_first(name)
-        opts = ", ".join(f"numerics.{k}" for k in given if not reads(order[0], k))
-        return name, f"auto: {opts} {'is an option' if ',' not in opts else 'are options'} of the {name} scheme only"
-    raise ValueError("no scheme takes all of " + ", ".join(given))
+    readers = [name for name in order if all(reads(name, key) for key in given)]
+    if not readers:
+        raise ValueError("no scheme takes all of " + ", ".join(given))
+    name = next((n for n in readers if _takes_points(n, points)), readers[0])
+    if name != readers[0]:
+        return name, (f"auto: numerics.points = {points} is more than the {readers[0]} scheme takes "
+                      f"({SCHEMES[readers[0]].max_points})")
+    if name == order[0]:
+        return name, _why_first(name)
+    opts = ", ".join(f"numerics.{k}" for k in given if not reads(order[0], k))
+    return name, f"auto: {opts} {'is an option' if ',' not in opts else 'are options'} of the {name} scheme only"
 
 
 # What makes ``auto`` leave the spectral scheme: places inside the zone where the solution is not

@@ -797,13 +797,13 @@ def read_numerics(num: Section) -> NumericsSpec:
     requested = _requested_scheme(num)
     declared = scheme_options()  # key -> the schemes that read it
     given = tuple(k for k in declared if num.has(k) and num.raw(k) != "auto")
+    points = num.number("points", 41, integer=True, minimum=9, maximum=2001)
     try:
-        scheme, scheme_reason = choose_scheme(requested, given)
+        scheme, scheme_reason = choose_scheme(requested, given, points)
     except ValueError:
         raise num.error(given[0], "no scheme reads all of " + ", ".join(f"numerics.{k}" for k in given)
                         + ": they are options of different schemes") from None
     num.resolved["scheme"] = scheme
-    points = num.number("points", 41, integer=True, minimum=9, maximum=2001)
     cls = SCHEMES[scheme]
     options = {key: _read_option(num, key, opt) for key, opt in cls.numerics.items()}
     for key in declared:

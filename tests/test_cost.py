@@ -81,9 +81,12 @@ def test_a_large_mesh_is_refused_with_its_prediction_and_the_option_that_allows_
     assert "numerics.max_seconds" in res.output and "--max-seconds" in res.output
     assert "Traceback" not in res.output
     assert not out.exists()  # nothing written
-    # More points than the scheme can do: the loader's limit.
-    res = runner.invoke(app, ["check", FUCUS, "--set", "numerics.points=1100"])
+    # More points than the scheme can do: the loader's limit where the scheme was asked for by name;
+    # auto runs the paper scheme there, whose predicted time refuses this one.
+    res = runner.invoke(app, ["check", FUCUS, "--set", "numerics.points=1100", "--set", "numerics.scheme=spectral"])
     assert res.exit_code == 2 and "at most 1025 points" in res.output
+    res = runner.invoke(app, ["check", FUCUS, "--set", "numerics.points=1100"])
+    assert res.exit_code == 2 and "time steps of the paper scheme at 1100 points" in res.output, res.output
 
 
 def test_a_budget_allows_what_the_prediction_refuses():

@@ -3,11 +3,13 @@ the points at the order its own estimate took, checked by running them, or that 
 reach, or that its coarser runs were too coarse to show an order."""
 import math
 import re
+from types import SimpleNamespace
 
 import pytest
 
 import tipcli
-from tipcli.accuracy.ladder import SUGGEST_AT_MOST, miss_line
+from tipcli.accuracy.ladder import miss_line
+from tipcli.scenario.load import MAX_POINTS
 
 PAPER = {"numerics.scheme": "paper"}
 
@@ -39,7 +41,7 @@ def test_at_a_yield_front_it_says_the_points_are_out_of_reach():
     est = res.run.error_estimate
     assert est["met"] is False and est["order"] == 0.5
     needed = 1 + math.ceil(40 * (est["value"] / 1e-3) ** 2)
-    assert needed > SUGGEST_AT_MOST
+    assert needed > MAX_POINTS
     assert f"would need about N = {needed:.2g} points" in est["suggestion"]
     assert "out of practical reach" in est["suggestion"]
     line = miss_line(est)
@@ -53,14 +55,38 @@ def _tip_speed_points(est) -> int:
     return int(match.group(1))
 
 
+def test_a_suggestion_costs_the_run_own_time_scaled_by_its_scheme_cost_model():
+    """The paper scheme's steps grow like (N - 1)^2 (its stable step goes as the spacing squared),
+    so a suggestion's time is the run's own, times that and its cost per step at either
+    resolution (``seconds_at``); a suggestion within the points a scenario takes and the time a run
+    may take is offered as a run to make, whatever its points (827 here, beyond the 641 that were
+    once the most a suggestion offered)."""
+    from tipcli.accuracy.ladder import Config, seconds_at
+    from tipcli.core.cost import paper_cost
+
+    short = {"stop.t_end": 0.004}
+    coarse, fine = (_run("yield-band", **short, **{"numerics.points": n}) for n in (41, 161))
+    assert fine.run.state.steps / coarse.run.state.steps == pytest.approx((160 / 40) ** 2, rel=0.05)
+    run = SimpleNamespace(config=Config("paper", 161, None), wall_seconds=2.0)
+    seconds, how = seconds_at(run, 641)
+    per = paper_cost(641, None).seconds / paper_cost(161, None).seconds
+    assert seconds == pytest.approx(2.0 * 16.0 * per) and how == "with steps growing like (N - 1)^2"
+    est = fine.run.error_estimate
+    match = re.search(r"numerics\.points = (\d+) should meet it at the order 0\.5 the estimate took \(about ([\d.]+) s at "
+                      r"this run's cost, with steps growing like \(N - 1\)\^2\)", est["suggestion"])
+    assert match, est["suggestion"]
+    needed = int(match.group(1))
+    assert 641 < needed <= MAX_POINTS and needed == 1 + math.ceil(160 * (est["value"] / 1e-3) ** 2)
+    assert float(match.group(2)) == pytest.approx(seconds_at(SimpleNamespace(
+        config=Config("paper", 161, None), wall_seconds=fine.run.wall_seconds), needed)[0], rel=0.01)
+
+
 def test_across_a_yield_jump_it_says_what_the_tip_speed_needs():
     """The yield band at 41 points: kappa_s's rms is out of reach, but the tip speed converges at
     first order, so the warning adds the points that bring the tip speed's error (its difference
     from the 21-point run, at first order) to half of 1%; a run where the tip speed's difference
     is below 1% (the 1-percent note's own threshold) adds nothing; without a yield jump (the Fig. 7
     case) there is no such line."""
-    from types import SimpleNamespace
-
     from tipcli.accuracy.ladder import TIP_SPEED_NOTE, Config, tip_speed_suggestion
 
     res = _run("yield-band")

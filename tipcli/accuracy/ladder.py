@@ -879,9 +879,10 @@ def _request_record(target: float, main: Run, est: Optional[float], how: str, at
            "attempts": attempts}
     if est is not None and est > target and order is not None:
         needed = points_for(ran.points, est, target, order)
-        acc["suggestion"] = (suggestion(Config(ran.scheme, needed)) if needed <= SUGGEST_AT_MOST else
+        seconds, how = seconds_at(main, needed)
+        acc["suggestion"] = (suggestion(Config(ran.scheme, needed)) if within_reach(main, needed, seconds) else
                              f"no practical number of points: about N = {needed:.2g} at the order {order:.2g} its "
-                             "estimate took")
+                             f"estimate took (about {_duration(seconds)} at this run's cost, {how})")
     elif est is not None and est > target:
         acc["suggestion"] = suggestion(_finer(ran, est, target, _earlier(attempts)))
     if est is not None:
@@ -1052,10 +1053,44 @@ def tip_speed_suggestion(main: Run, difference: float) -> Optional[str]:
     head = (f"where kappa_s jumps across the wall's resting gap no fixed grid resolves it, but the tip speed, an "
             f"integral over the zone, converges at about first order: its error is then about "
             f"{100 * error:.2g}%")
-    cost = f"about {_duration(main.wall_seconds * (needed / n) ** 3)} at this run's cost, which grows like N^3"
-    if needed > SUGGEST_AT_MOST:
+    seconds, how = seconds_at(main, needed)
+    cost = f"about {_duration(seconds)} at this run's cost, {how}"
+    if not within_reach(main, needed, seconds):
         return f"{head}, and {100 * TIP_SPEED_NOTE:g}% would need about N = {needed} points ({cost})"
     return f"{head}, and numerics.points = {needed} should bring it below {100 * TIP_SPEED_NOTE:g}% ({cost})"
+
+
+def seconds_at(main: Run, points: int) -> tuple[float, str]:
+    """The computer time (s) ``main``'s run would take at ``points``, and how it was scaled: its
+    own time times its scheme's cost model (``Scheme.cost_model``) at ``points`` over that at its
+    own points. An explicit scheme's steps grow like (N - 1)^2 (its stable step is of order the
+    spacing squared: 1,305 and 36,926 steps at 41 and 214 points on the yield band), an
+    error-controlled one's are taken as the run's own. Without a cost model, the time grows like
+    (N - 1)^3."""
+    cls = _scheme(main.config.scheme)
+    n = main.config.points
+    ratio = (points - 1) / (n - 1)
+    model = getattr(cls, "cost_model", None)
+    if model is None:
+        return main.wall_seconds * ratio ** 3, "which grows like N^3"
+    stepper = getattr(getattr(main, "built", None), "stepper", None)
+    counters = stepper.counters() if stepper is not None and hasattr(stepper, "counters") else None
+    if cls.error_controlled:
+        per = model(points, counters).seconds / model(n, counters).seconds
+        return main.wall_seconds * per, "with as many solver steps as this run took"
+    per = model(points, None).seconds / model(n, None).seconds  # one step at either
+    return main.wall_seconds * ratio ** 2 * per, "with steps growing like (N - 1)^2"
+
+
+def within_reach(main: Run, points: int, seconds: float) -> bool:
+    """Whether a suggestion of ``points`` taking ``seconds`` is one to make: at most the points a
+    scenario takes (and the scheme itself: beyond SPECTRAL_VERIFIED_POINTS a spectral run may
+    not finish) and at most the computer time a run may take without a budget."""
+    from ..scenario.budget import MAX_SECONDS
+    from ..scenario.load import MAX_POINTS
+
+    most = MAX_POINTS if _algebraic(main.config.scheme) else SPECTRAL_VERIFIED_POINTS
+    return points <= most and seconds <= MAX_SECONDS
 
 
 def _pole_scale(main: Run) -> float:
@@ -1076,30 +1111,25 @@ def _unseen_order(observed: Optional[float], places: Sequence, least: Optional[f
     return None if observed is None or observed >= least else f"observed {observed:.2f}"
 
 
-# The most points a suggestion offers as a run to make: the paper scheme's cost grows like N^3
-# (N points, steps of order h^2), about 20 minutes at N = 641 where N = 41 takes a third of a second.
-SUGGEST_AT_MOST = 641
-
-
 def points_suggestion(main: Run, value: float, target: float, order: float, unseen: Optional[str] = None) -> str:
     """What a run that misses ``target`` with a Richardson estimate ``value`` at the order
     ``order`` would need: N - 1 scaled by (value / target)^(1/order), and its time at this run's
-    cost (N^3); beyond SUGGEST_AT_MOST points (the paper scheme) or SPECTRAL_VERIFIED_POINTS, that
-    it is out of reach. ``unseen``: the order observed where it was below the least the
+    cost (``seconds_at``); where that is not ``within_reach``, that it is out of reach.
+    ``unseen``: the order observed where it was below the least the
     estimate takes (the coarser runs too coarse to show it): then a run at twice the intervals."""
     n = main.config.points
     if unseen is not None:
         return (f"the runs it compares are too coarse to show the {main.config.scheme} scheme's order ({unseen}): "
                 f"numerics.points = {2 * n - 1} gives an estimate to go by")
     needed = points_for(n, value, target, order)
-    seconds = main.wall_seconds * (needed / n) ** 3
-    cost = f"about {_duration(seconds)} at this run's cost, which grows like N^3"
-    if _algebraic(main.config.scheme):
-        most, beyond = SUGGEST_AT_MOST, "out of practical reach"
-    else:
-        most, beyond = SPECTRAL_VERIFIED_POINTS, f"beyond the {SPECTRAL_VERIFIED_POINTS} points it is verified at"
-    if needed <= most:
+    seconds, how = seconds_at(main, needed)
+    cost = f"about {_duration(seconds)} at this run's cost, {how}"
+    if within_reach(main, needed, seconds):
         return f"numerics.points = {needed} should meet it at the order {order:.2g} the estimate took ({cost})"
+    if _algebraic(main.config.scheme):
+        beyond = "out of practical reach"
+    else:
+        beyond = f"beyond the {SPECTRAL_VERIFIED_POINTS} points it is verified at"
     return (f"at the order {order:.2g} the estimate took the {main.config.scheme} scheme would need about "
             f"N = {needed:.2g} points ({cost}): {beyond}")
 

@@ -27,9 +27,11 @@ SPECTRAL_UNIT_COSTS = {
     "lu": (8.5e-9, 4.0e-11),
 }
 # The explicit paper scheme: CPU seconds per step, and per step and point (vectorised along the
-# meridian): the main job from 21 to 161 points, 1.24-1.47 ms a step (2026-12-23, load average 9).
-PAPER_SECONDS_PER_POINT_STEP = 2.0e-6
-PAPER_SECONDS_PER_STEP = 1.2e-3
+# meridian; overhead-bound below a few thousand points): the main job at 41, 161, 641 and 1281
+# points 0.53, 0.48, 0.75, 1.03 ms a step, the yield band 0.61, 0.85, 0.95, 1.02 ms (2026-12-24,
+# idle machine; at load average 9, 1.24-1.47 ms from 21 to 161 points).
+PAPER_SECONDS_PER_POINT_STEP = 3.5e-7
+PAPER_SECONDS_PER_STEP = 6.0e-4
 
 
 # The main job (scenarios/fucus.toml) finishes in about 107 solver steps from 65 to 769 points; at

@@ -35,6 +35,7 @@ UNIT_SYSTEMS = ("um-MPa-min", "nondimensional")
 MAX_NESTING = 32
 LARGEST_NUMBER = 1e100
 SMALLEST_NUMBER = 1e-100
+MAX_POINTS = 2001            # the most numerics.points a scenario takes (every scheme; a scheme may take fewer)
 
 
 class Section:
@@ -797,7 +798,7 @@ def read_numerics(num: Section) -> NumericsSpec:
     requested = _requested_scheme(num)
     declared = scheme_options()  # key -> the schemes that read it
     given = tuple(k for k in declared if num.has(k) and num.raw(k) != "auto")
-    points = num.number("points", 41, integer=True, minimum=9, maximum=2001)
+    points = num.number("points", 41, integer=True, minimum=9, maximum=MAX_POINTS)
     try:
         scheme, scheme_reason = choose_scheme(requested, given, points)
     except ValueError:

@@ -239,8 +239,9 @@ def test_an_accuracy_request_goes_on_on_the_paper_scheme_after_the_front_is_lost
     assert second["scheme"] == "paper" and second["status"] == "completed" and acc["scheme"] == "paper"
     assert acc["met"] is False
     needed = 1 + math.ceil((acc["points"] - 1) * (acc["estimated_error"] / 1e-3) ** 2)
-    assert acc["suggestion"] == (f"no practical number of points: about N = {needed:.2g} at the order 0.5 its "
-                                 "estimate took")
+    assert acc["suggestion"].startswith(f"no practical number of points: about N = {needed:.2g} at the order 0.5 "
+                                        "its estimate took (about ")
+    assert acc["suggestion"].endswith(" at this run's cost, with steps growing like (N - 1)^2)")
     assert f"it needs {acc['suggestion']}" in res.output
 
 

@@ -15,7 +15,8 @@ PAPER = {"numerics.scheme": "paper"}
 
 
 def _run(name, **over):
-    return tipcli.simulate(name, overrides={**PAPER, **over})
+    """The run at the points given (41 where none are: the shipped yield band leaves them to tipcli)."""
+    return tipcli.simulate(name, overrides={**PAPER, "numerics.points": 41, **over})
 
 
 def test_the_points_it_suggests_meet_the_accuracy():

@@ -63,8 +63,12 @@ def test_no_fronts_without_a_yield_stress():
 
 
 def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
-    """``tipcli run yield-band``: auto picks the paper scheme because of the fronts, and the run,
-    41 points against a kappa_s that jumps, says on its status line that it misses 1e-3."""
+    """``tipcli run yield-band`` (its points left to tipcli): auto picks the paper scheme because of
+    the fronts; the default 41 points leave the tip speed more than 1% off across the yield jump,
+    so the run is made again at the points its estimate says bring it within 1% (about 210, twenty
+    seconds), whose tip speed is within 1% of the 41-point run's extrapolated at first order and
+    whose own estimate finds it within 1%; kappa_s still misses 1e-3, and the status line says so.
+    The first run is kept in the summary. With the points given, the run is that one alone."""
     import json
 
     from typer.testing import CliRunner
@@ -78,10 +82,21 @@ def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
     assert summary["scheme"] == "paper"
     assert "yield front of the wall at s = 1.109" in summary["scheme_reason"]
     assert "order 1/2 in the rms curvature where a yield band leaves a jump" in summary["scheme_reason"]
+    first = summary["refined_from"]
+    assert first["points"] == 41 and first["error_estimate"]["tip_speed_error"] > 0.01
+    points = first["error_estimate"]["tip_speed_points"]
+    ran = json.loads((out / "scenario.json").read_text())["numerics"]["points"]
+    assert ran == points > 41
+    assert f"the run was made again at numerics.points = {points}" in res.output
     est = summary["error_estimate"]
     assert est["met"] is False and est["value"] > 2 * est["stated_accuracy"]
+    assert est["tip_speed_difference"] < 0.01 and "tip_speed_points" not in est  # within 1% by its own estimate
+    final, coarse = summary["tip_speed"], first["error_estimate"]["coarser_run"]
+    ratio = 40 / (coarse["points"] - 1)
+    extrapolated = first["tip_speed"] + (first["tip_speed"] - coarse["tip_speed"]) / (ratio - 1)  # first order
+    assert abs(final / extrapolated - 1.0) < 0.01 < abs(first["tip_speed"] / final - 1.0)
     assert "accuracy 0.001 not met" in res.output
-    assert "yield jump of the wall (kappa_s " in res.output and "the tip speed, an integral over the zone" in res.output
+    assert "yield jump of the wall (kappa_s " in res.output
 
 
 @pytest.mark.slow

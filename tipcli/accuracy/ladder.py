@@ -1025,6 +1025,10 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
             speed = tip_speed_suggestion(main, out["tip_speed_difference"])
             if speed:
                 out["tip_speed_suggestion"] = speed
+                error, needed, seconds, _ = tip_speed_need(main, out["tip_speed_difference"])
+                out["tip_speed_error"] = error
+                if within_reach(main, needed, seconds):
+                    out["tip_speed_points"], out["tip_speed_seconds"] = needed, seconds
     return out
 
 
@@ -1044,20 +1048,28 @@ def tip_speed_suggestion(main: Run, difference: float) -> Optional[str]:
     the error is already below TIP_SPEED_NOTE or the scheme is not algebraic."""
     if not _algebraic(main.config.scheme):
         return None
-    n = main.config.points
-    r = (n - 1) / (_coarser(main.config).points - 1)
-    error = difference / (r ** TIP_SPEED_ORDER - 1.0)
+    error, needed, seconds, how = tip_speed_need(main, difference)
     if error <= TIP_SPEED_NOTE:
         return None
-    needed = points_for(n, error, TIP_SPEED_NOTE / TIP_SPEED_MARGIN, TIP_SPEED_ORDER)
     head = (f"where kappa_s jumps across the wall's resting gap no fixed grid resolves it, but the tip speed, an "
             f"integral over the zone, converges at about first order: its error is then about "
             f"{100 * error:.2g}%")
-    seconds, how = seconds_at(main, needed)
     cost = f"about {_duration(seconds)} at this run's cost, {how}"
     if not within_reach(main, needed, seconds):
         return f"{head}, and {100 * TIP_SPEED_NOTE:g}% would need about N = {needed} points ({cost})"
     return f"{head}, and numerics.points = {needed} should bring it below {100 * TIP_SPEED_NOTE:g}% ({cost})"
+
+
+def tip_speed_need(main: Run, difference: float) -> tuple[float, int, float, str]:
+    """(the tip speed's relative error, the points that bring it to TIP_SPEED_NOTE /
+    TIP_SPEED_MARGIN, their computer time and how that was scaled: ``seconds_at``), the error
+    taken at TIP_SPEED_ORDER from ``difference``, relative to the coarser run's tip speed."""
+    n = main.config.points
+    r = (n - 1) / (_coarser(main.config).points - 1)
+    error = difference / (r ** TIP_SPEED_ORDER - 1.0)
+    needed = points_for(n, error, TIP_SPEED_NOTE / TIP_SPEED_MARGIN, TIP_SPEED_ORDER) if error > 0 else n
+    seconds, how = seconds_at(main, needed)
+    return error, needed, seconds, how
 
 
 def seconds_at(main: Run, points: int) -> tuple[float, str]:
@@ -1168,6 +1180,8 @@ def _with_coarser_run(out: dict, main: Run, rerun: Rerun, value: Optional[float]
         return (value, basis) if value is not None else (None, f"none: {why}")
     est, how, orders = estimate_with_order(main, coarse, coarser, places, _checks(rerun, main, places))
     out["tip_speed_difference"] = _relative_difference(main.result.tip_speed, coarse.result.tip_speed)
+    if coarse.result.tip_speed is not None:
+        out["coarser_run"] = {"points": coarse.config.points, "tip_speed": float(coarse.result.tip_speed)}
     if orders is not None:
         out["order"], out["observed_order"] = orders
     if value is None or est > value:

@@ -176,6 +176,8 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
         summary["solver"] = built.stepper.counters()
     if getattr(result, "error_estimate", None) is not None:  # the run's own error (accuracy.run_error_estimate)
         summary["error_estimate"] = result.error_estimate
+    if getattr(result, "refined_from", None) is not None:  # the default's run before it was made again
+        summary["refined_from"] = result.refined_from
     if getattr(result, "accuracy", None) is not None:  # a run asked for an accuracy
         summary["accuracy"] = result.accuracy
     return summary

@@ -198,6 +198,7 @@ class NumericsSpec:
     accuracy: Optional[float] = None   # a requested error: the run picks points (and tolerance)
     max_seconds: Optional[float] = None    # wall-clock budget of the run (s); None: no limit
     max_memory_mb: Optional[float] = None  # memory budget (MiB); None: a share of the machine's memory
+    points_given: bool = False  # numerics.points set by the scenario or an override (else tipcli's default)
 
     dt = _option("dt", "A fixed (or largest) time step; None: the scheme's own.")
     safety = _option("safety", "The fraction of its stable step an explicit scheme takes (None: a scheme without one).")
@@ -798,6 +799,7 @@ def read_numerics(num: Section) -> NumericsSpec:
     requested = _requested_scheme(num)
     declared = scheme_options()  # key -> the schemes that read it
     given = tuple(k for k in declared if num.has(k) and num.raw(k) != "auto")
+    points_given = num.has("points")
     points = num.number("points", 41, integer=True, minimum=9, maximum=MAX_POINTS)
     try:
         scheme, scheme_reason = choose_scheme(requested, given, points)
@@ -820,7 +822,8 @@ def read_numerics(num: Section) -> NumericsSpec:
     max_memory_mb = num.number("max_memory_mb", None, positive=True)
     num.finish()
     return NumericsSpec(scheme=scheme, points=points, scheme_reason=scheme_reason, options=options, given=given,
-                        accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb)
+                        accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb,
+                       points_given=points_given)
 
 
 def _requested_scheme(num: Section) -> str:

@@ -373,10 +373,50 @@ def _stepped(sc, built, req: _Request, messages: Messages):
     return main.built, main.result, miss
 
 
+# Across a yield jump (docs/model.md section 14) the rms of kappa_s converges at order 1/2, out of
+# reach of any fixed grid, and the tip speed at about first order. A run whose points tipcli chose
+# (the scenario does not set numerics.points) and whose tip speed its estimate finds more than 1%
+# off there is made once more at the points that bring it within 1% (``tip_speed_points``), where
+# that is predicted to take at most REFINE_SECONDS; otherwise its warning says what they would be.
+REFINE_SECONDS = 300.0
+
+
+def _across_a_yield_jump(sc, built, run, req: _Request, messages: Messages):
+    """(scenario, built, run) made again at the estimate's ``tip_speed_points``, the first run kept
+    in its summary (``refined_from``); None where the first run stands (its estimate made)."""
+    if req.accuracy is not None or sc.numerics.points_given or not sc.file.is_file():
+        return None
+    est = error_estimate(sc, built, run)
+    points, seconds = est.get("tip_speed_points"), est.get("tip_speed_seconds")
+    if points is None or seconds is None or seconds > REFINE_SECONDS or points <= sc.numerics.points:
+        return None
+    from ..accuracy.ladder import _duration
+    from ..scenario import load_scenario
+
+    note = (f"across the yield jump the default {sc.numerics.points} points left the tip speed about "
+            f"{100 * est['tip_speed_error']:.2g}% off (kappa_s's rms converges there only at order 1/2, the tip "
+            f"speed at about first order): the run was made again at numerics.points = {points} (predicted "
+            f"{_duration(seconds)}), which its estimate says bring it within 1%")
+    messages.note(note)
+    again = build(load_scenario(sc.file, list(sc.overrides) + [f"numerics.points={points}"],
+                                trust_plugins=not sc.unloaded_plugins))
+    again_built, again_run, _ = _stepped(again.scenario, again, req, messages)
+    again_built.notes.insert(0, note)
+    again_run.refined_from = {"points": sc.numerics.points, "tip_speed": _final_tip_speed(run),
+                              "wall_seconds": run.wall_seconds, "error_estimate": est}
+    return again_built.scenario, again_built, again_run
+
+
+def _final_tip_speed(run) -> Optional[float]:
+    speed = getattr(run, "tip_speed", None)
+    return None if speed is None else float(speed)
+
+
 def _said_after_the_run(sc, built, run, req: _Request, messages: Messages) -> Optional[dict]:
     """The run's error estimate (a warning where it misses), its cross-check and its scheme's
     notes; returns the estimate where it misses the stated accuracy."""
-    estimate = error_estimate(sc, built, run)
+    estimate = run.error_estimate if getattr(run, "error_estimate", None) is not None else error_estimate(
+        sc, built, run)
     missed = estimate if req.accuracy is None and misses(estimate) else None
     if missed is not None:
         messages.warning(miss_line(estimate))
@@ -520,6 +560,9 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
         cb = make_progress(progress or "none", verbose)
         req = _Request(target, max_tries, cross_check, plots, (cb,) if cb else ())
         built, run, accuracy_miss = _stepped(sc, built, req, messages)
+        again = _across_a_yield_jump(sc, built, run, req, messages)
+        if again is not None:
+            sc, built, run = again
         estimate_miss = _said_after_the_run(sc, built, run, req, messages)
         result = result_of(built, run)
         result.notes, result.warnings = messages.notes, messages.warnings

@@ -105,18 +105,39 @@ def test_across_a_yield_jump_it_says_what_the_tip_speed_needs():
 
 
 @pytest.mark.slow
-def test_the_points_it_suggests_bring_the_tip_speed_within_one_percent():
-    """Run what the yield band's warning suggests for its tip speed (about 210 points, half a
-    minute) against the first-order extrapolation of the paper scheme at 161 and 321 points
-    (the converged tip speed, about 0.2337; a minute and a half in all): within 1%, where the
-    default 41 points are 2.7% off."""
-    default = _run("yield-band")
+@pytest.mark.parametrize("t_end", [0.3, 0.15])
+def test_the_points_it_suggests_bring_the_tip_speed_within_one_percent(t_end):
+    """Run what the yield band's warning suggests for its tip speed against the first-order
+    extrapolation of the paper scheme at 161 and 321 points (three minutes in all at t = 0.3, one
+    at 0.15): within 1%, where the default 41 points are 2.7% off at t = 0.3 (after the fronts
+    merged: about 210 points suggested, the converged tip speed about 0.2337) and 1.5% at 0.15
+    (two fronts: about 120 points, 0.2881)."""
+    end = {"stop.t_end": t_end}
+    default = _run("yield-band", **end)
     needed = _tip_speed_points(default.run.error_estimate)
-    fine = _run("yield-band", **{"numerics.points": needed})
-    v161 = _run("yield-band", **{"numerics.points": 161}).tip_speed
-    v321 = _run("yield-band", **{"numerics.points": 321}).tip_speed
+    fine = _run("yield-band", **end, **{"numerics.points": needed})
+    v161 = _run("yield-band", **end, **{"numerics.points": 161}).tip_speed
+    v321 = _run("yield-band", **end, **{"numerics.points": 321}).tip_speed
     converged = v321 - (v161 - v321)
     assert abs(fine.tip_speed / converged - 1.0) < 0.01 < abs(default.tip_speed / converged - 1.0)
+
+
+def test_before_the_band_closes_its_fronts_say_what_the_tip_speed_needs_and_the_default_runs_it():
+    """The yield band at t = 0.15 (two fronts, no jump across the gap yet): the tip speed converges
+    at about first order at a yield front too, so the 41-point run's warning names the points that
+    bring it within 1%, and the default (its points left to tipcli) runs them: a note says so, the
+    first run is kept in ``refined_from`` and the second's own estimate finds its tip speed within
+    1%."""
+    end = {"stop.t_end": 0.15}
+    est = _run("yield-band", **end).run.error_estimate
+    assert est["tip_speed_suggestion"].startswith("where kappa_s jumps at a yield front no fixed grid resolves it")
+    assert est["tip_speed_place"] == "yield front" and est["tip_speed_error"] > 0.01
+    auto = tipcli.simulate("yield-band", overrides=end)
+    assert auto.run.refined_from["points"] == 41
+    assert auto.built.scenario.numerics.points == _tip_speed_points(est) == est["tip_speed_points"]
+    assert any(n.startswith("at the yield fronts the default 41 points left the tip speed about") for n in auto.notes)
+    again = auto.run.error_estimate
+    assert again["tip_speed_difference"] < 0.01 and "tip_speed_suggestion" not in again
 
 
 def test_coarser_runs_too_coarse_to_show_an_order_ask_for_twice_the_intervals():

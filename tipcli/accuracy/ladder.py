@@ -1021,29 +1021,33 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
             least = None if _algebraic(main.config.scheme) else ALGEBRAIC_SEEN
             out["suggestion"] = points_suggestion(main, value, stated, out["order"],
                                                   _unseen_order(out.get("observed_order"), places, least))
-        if not out["met"] and out.get("tip_speed_difference") and any(p.cause == YIELD_JUMP for p in places):
-            speed = tip_speed_suggestion(main, out["tip_speed_difference"])
+        yields = [p for p in places if p.cause in YIELD_CAUSES]
+        if not out["met"] and out.get("tip_speed_difference") and yields:
+            jump = any(p.cause == YIELD_JUMP for p in yields)
+            speed = tip_speed_suggestion(main, out["tip_speed_difference"], jump)
             if speed:
                 out["tip_speed_suggestion"] = speed
                 error, needed, seconds, _ = tip_speed_need(main, out["tip_speed_difference"])
                 out["tip_speed_error"] = error
+                out["tip_speed_place"] = YIELD_JUMP if jump else yields[0].cause
                 if within_reach(main, needed, seconds):
                     out["tip_speed_points"], out["tip_speed_seconds"] = needed, seconds
     return out
 
 
-# The tip speed's order where kappa_s jumps across the wall's resting gap: an integral over the
-# zone, it converges at about first order while the rms of kappa_s converges at order 1/2
-# (the yield band on the paper scheme: 2.7%, 1.6%, 0.74%, 0.37% off at 41, 81, 161, 321 points;
-# docs/model.md section 14). The suggestion aims at TIP_SPEED_NOTE / TIP_SPEED_MARGIN, the order
+# The tip speed's order where kappa_s jumps at a yield front or across the wall's resting gap: an
+# integral over the zone, it converges at about first order while the rms of kappa_s converges at
+# order 1/2 (the yield band on the paper scheme: 2.7%, 1.6%, 0.74%, 0.37% off at 41, 81, 161, 321
+# points at t = 0.3, after the fronts merged; at t = 0.15, before, 1.54%, 0.39%, 0.19% at 41, 161
+# and 321; docs/model.md section 14). The suggestion aims at TIP_SPEED_NOTE / TIP_SPEED_MARGIN, the order
 # being a measured one.
 TIP_SPEED_ORDER = 1.0
 TIP_SPEED_MARGIN = 2.0
 
 
-def tip_speed_suggestion(main: Run, difference: float) -> Optional[str]:
-    """What an algebraic scheme's run across a yield jump needs for its tip speed to be within
-    TIP_SPEED_NOTE: its error taken at TIP_SPEED_ORDER from ``difference`` (relative, from the
+def tip_speed_suggestion(main: Run, difference: float, jump: bool = True) -> Optional[str]:
+    """What an algebraic scheme's run across a yield jump (``jump``) or a yield front needs for its
+    tip speed to be within TIP_SPEED_NOTE: its error taken at TIP_SPEED_ORDER from ``difference`` (relative, from the
     coarser run), and the points that bring it to TIP_SPEED_NOTE / TIP_SPEED_MARGIN; None where
     the error is already below TIP_SPEED_NOTE or the scheme is not algebraic."""
     if not _algebraic(main.config.scheme):
@@ -1051,7 +1055,8 @@ def tip_speed_suggestion(main: Run, difference: float) -> Optional[str]:
     error, needed, seconds, how = tip_speed_need(main, difference)
     if error <= TIP_SPEED_NOTE:
         return None
-    head = (f"where kappa_s jumps across the wall's resting gap no fixed grid resolves it, but the tip speed, an "
+    where = "across the wall's resting gap" if jump else "at a yield front"
+    head = (f"where kappa_s jumps {where} no fixed grid resolves it, but the tip speed, an "
             f"integral over the zone, converges at about first order: its error is then about "
             f"{100 * error:.2g}%")
     cost = f"about {_duration(seconds)} at this run's cost, {how}"

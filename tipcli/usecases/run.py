@@ -373,15 +373,15 @@ def _stepped(sc, built, req: _Request, messages: Messages):
     return main.built, main.result, miss
 
 
-# Across a yield jump (docs/model.md section 14) the rms of kappa_s converges at order 1/2, out of
-# reach of any fixed grid, and the tip speed at about first order. A run whose points tipcli chose
-# (the scenario does not set numerics.points) and whose tip speed its estimate finds more than 1%
-# off there is made once more at the points that bring it within 1% (``tip_speed_points``), where
+# Across a yield jump or front (docs/model.md section 14) the rms of kappa_s converges at order 1/2,
+# out of reach of any fixed grid, and the tip speed at about first order. A run whose points tipcli
+# chose (the scenario does not set numerics.points) and whose tip speed its estimate finds more than
+# 1% off there is made once more at the points that bring it within 1% (``tip_speed_points``), where
 # that is predicted to take at most REFINE_SECONDS; otherwise its warning says what they would be.
 REFINE_SECONDS = 300.0
 
 
-def _across_a_yield_jump(sc, built, run, req: _Request, messages: Messages):
+def _across_a_yield_place(sc, built, run, req: _Request, messages: Messages):
     """(scenario, built, run) made again at the estimate's ``tip_speed_points``, the first run kept
     in its summary (``refined_from``); None where the first run stands (its estimate made)."""
     if req.accuracy is not None or sc.numerics.points_given or not sc.file.is_file():
@@ -393,7 +393,8 @@ def _across_a_yield_jump(sc, built, run, req: _Request, messages: Messages):
     from ..accuracy.ladder import _duration
     from ..scenario import load_scenario
 
-    note = (f"across the yield jump the default {sc.numerics.points} points left the tip speed about "
+    where = "across the yield jump" if est.get("tip_speed_place") == "yield jump" else "at the yield fronts"
+    note = (f"{where} the default {sc.numerics.points} points left the tip speed about "
             f"{100 * est['tip_speed_error']:.2g}% off (kappa_s's rms converges there only at order 1/2, the tip "
             f"speed at about first order): the run was made again at numerics.points = {points} (predicted "
             f"{_duration(seconds)}), which its estimate says bring it within 1%")
@@ -560,7 +561,7 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
         cb = make_progress(progress or "none", verbose)
         req = _Request(target, max_tries, cross_check, plots, (cb,) if cb else ())
         built, run, accuracy_miss = _stepped(sc, built, req, messages)
-        again = _across_a_yield_jump(sc, built, run, req, messages)
+        again = _across_a_yield_place(sc, built, run, req, messages)
         if again is not None:
             sc, built, run = again
         estimate_miss = _said_after_the_run(sc, built, run, req, messages)

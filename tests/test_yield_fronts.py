@@ -456,3 +456,17 @@ def test_the_band_jump_crosses_the_wall_resting_gap():
         end_side = k[above] - (k[above + 1] - k[above]) / (s[above + 1] - s[above]) * (s[above] - at)
         gap = np.interp(at, s, upper) - np.interp(at, s, lower)
         assert abs((end_side - pole_side) / gap - 1.0) < 0.08, (points, end_side - pole_side, gap)
+
+
+def test_check_says_a_yield_band_run_may_be_made_again_at_more_points():
+    """``tipcli check yield-band``: its points left to tipcli and a yield front at the start, the
+    check says the run may be made again at more points; with the points given, it does not."""
+    from typer.testing import CliRunner
+
+    from tipcli.cli import app
+
+    said = "numerics.points is left to tipcli and the wall has a yield front at s = 1.109"
+    res = CliRunner().invoke(app, ["check", "yield-band"])
+    assert res.exit_code == 0 and said in res.output and "the run is made again at the points" in res.output
+    res = CliRunner().invoke(app, ["check", "yield-band", "--set", "numerics.points=41"])
+    assert res.exit_code == 0 and "left to tipcli" not in res.output

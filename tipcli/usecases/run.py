@@ -381,6 +381,27 @@ def _stepped(sc, built, req: _Request, messages: Messages):
 REFINE_SECONDS = 300.0
 
 
+def may_run_again(sc, built) -> Optional[str]:
+    """What ``check`` says of a scenario whose run may be made again at more points across a yield
+    place (``_across_a_yield_place``): its points left to tipcli, no accuracy asked for, a scheme
+    that converges algebraically and a yield front in its initial state; None otherwise."""
+    from ..accuracy.ladder import _algebraic
+    from ..core.nonsmooth import YIELD_CAUSES
+
+    if sc.numerics.points_given or sc.numerics.accuracy is not None or not _algebraic(sc.numerics.scheme):
+        return None
+    try:
+        yields = [p for p in built.stepper.places() if p.cause in YIELD_CAUSES]
+    except Exception:  # a prediction never stops a check
+        return None
+    if not yields:
+        return None
+    return (f"numerics.points is left to tipcli and the wall has a {yields[0].cause} at s = {yields[0].s:.4g}: "
+            f"where the run's estimate finds its tip speed more than 1% off there, the run is made again at the "
+            f"points that bring it within 1% (when predicted to take at most {REFINE_SECONDS / 60:g} min), "
+            f"after the {sc.numerics.points} points predicted here")
+
+
 def _across_a_yield_place(sc, built, run, req: _Request, messages: Messages):
     """(scenario, built, run) made again at the estimate's ``tip_speed_points``, the first run kept
     in its summary (``refined_from``); None where the first run stands (its estimate made)."""

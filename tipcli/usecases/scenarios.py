@@ -129,6 +129,11 @@ def check(scenario, overrides: Overrides = None, *, plugins: Sequence[PathLike] 
     for note in getattr(built, "cautions", []):
         messages.note(note)
     cost = checked_cost(sc, built)
+    from .run import may_run_again
+
+    again = may_run_again(sc, built)
+    if again is not None:
+        messages.note(again)
     return Check(name=sc.name, file=sc.file, shape=sc.cell.shape, points=sc.numerics.points, t_end=sc.stop.t_end,
                  time_unit=sc.unit("time") if sc.physical else "",
                  work=_work(built.work, any(n.startswith("profile ") for n in sc.unloaded_plugins)),

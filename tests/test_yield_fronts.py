@@ -7,12 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import tipcli
 import tipcli.core.fronts  # noqa: F401 - the equations of boundaries on yield fronts
 from tipcli.core import elements, nonsmooth
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
 
 CASE = Path(__file__).resolve().parent / "stability" / "cases" / "yield-band.toml"
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def _paper_at(points: int, t: float):
@@ -470,3 +472,49 @@ def test_check_says_a_yield_band_run_may_be_made_again_at_more_points():
     assert res.exit_code == 0 and said in res.output and "the run is made again at the points" in res.output
     res = CliRunner().invoke(app, ["check", "yield-band", "--set", "numerics.points=41"])
     assert res.exit_code == 0 and "left to tipcli" not in res.output
+
+
+def test_a_default_made_again_that_fails_keeps_the_first_run(tmp_path):
+    """A stopping rule of a plugin file that fails once a run passes 5,000 steps: the yield band's
+    first run (41 points, 1,305 steps) completes, the run made again at about 210 points fails
+    at its 5,001st step, and the command keeps the first run's results (exit 0), saying so in a
+    warning and in summary.json's notes; nothing of the failed run is written."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from tipcli.cli import app
+
+    (tmp_path / "late.py").write_text(
+        "from tipcli.plugins import StopRule, register_stop_rule\n\n\n"
+        "@register_stop_rule(\"fails-late\")\n"
+        "class FailsLate(StopRule):\n"
+        "    parameters = {}\n\n"
+        "    def check(self, m):\n"
+        "        if m.steps > 5000:\n"
+        "            raise RuntimeError(\"this rule fails on long runs\")\n"
+        "        return None\n", encoding="utf-8")
+    text = (SCENARIOS / "yield-band.toml").read_text(encoding="utf-8")
+    text = 'plugins = ["late.py"]\n' + text.replace("t_end = 0.3", 't_end = 0.3\nrules = [{ rule = "fails-late" }]')
+    case = tmp_path / "band.toml"
+    case.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    res = CliRunner().invoke(app, ["run", str(case), "--out", str(out), "--no-plots", "--progress", "none"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert json.loads((out / "scenario.json").read_text())["numerics"]["points"] == 41
+    assert summary["status"] == "completed" and "refined_from" not in summary
+    kept = next(n for n in summary["notes"] if n.startswith("the run made again at numerics.points = "))
+    assert " failed (" in kept and kept.endswith("the results are the first run's, at 41 points")
+    assert "warning: the run made again at numerics.points = " in res.output
+    assert summary["error_estimate"]["tip_speed_points"] > 41  # the first run's own estimate
+
+
+def test_a_budget_too_small_for_the_points_needed_keeps_the_default_and_says_what_they_are():
+    """With a wall-clock budget below the time predicted for the points that bring the tip speed
+    within 1% (about 20 s; 3 s given), the run is not made again: its warning names those points."""
+    res = tipcli.simulate("yield-band", max_seconds=3.0)
+    est = res.run.error_estimate
+    assert est["tip_speed_seconds"] > 3.0 and res.run.refined_from is None
+    assert res.built.scenario.numerics.points == 41
+    assert any(est["tip_speed_suggestion"] in w for w in res.warnings)

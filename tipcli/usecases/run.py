@@ -411,6 +411,8 @@ def _across_a_yield_place(sc, built, run, req: _Request, messages: Messages):
     points, seconds = est.get("tip_speed_points"), est.get("tip_speed_seconds")
     if points is None or seconds is None or seconds > REFINE_SECONDS or points <= sc.numerics.points:
         return None
+    if sc.numerics.max_seconds is not None and seconds > sc.numerics.max_seconds:
+        return None  # the budget given would stop it: the warning says what it would need
     from ..accuracy.ladder import _duration
     from ..scenario import load_scenario
 
@@ -423,6 +425,17 @@ def _across_a_yield_place(sc, built, run, req: _Request, messages: Messages):
     again = build(load_scenario(sc.file, list(sc.overrides) + [f"numerics.points={points}"],
                                 trust_plugins=not sc.unloaded_plugins))
     again_built, again_run, _ = _stepped(again.scenario, again, req, messages)
+    if again_run.status != run.status:  # it failed or was interrupted: the first run's results stand
+        how = f"{again_run.status} ({again_run.stop_reason})"
+        kept = (f"the run made again at numerics.points = {points} {how}; the results are the first run's, at "
+                f"{sc.numerics.points} points")
+        (messages.note if again_run.status == "interrupted" else messages.warning)(kept)
+        built.notes.extend((note, kept))
+        if again_run.status == "interrupted":  # as an interrupted estimate: the whole first run, said so
+            run.status = "interrupted"
+            run.stop_reason = (f"interrupted by the user while it was made again at {points} points "
+                               f"({run.stop_reason})")
+        return None
     again_built.notes.insert(0, note)
     again_run.refined_from = {"points": sc.numerics.points, "tip_speed": _final_tip_speed(run),
                               "wall_seconds": run.wall_seconds, "error_estimate": est}

@@ -34,7 +34,7 @@ PHYSICAL = {"stop.t_end": 2.0, "numerics.points": 21}  # root-hair: um, MPa, min
 KNOWN_UNITS = {"1", "rad", "deg", "px", "s", "um", "min", "um/min", "MPa", "1/um", "1/min", "1/(MPa min)"}
 # the text columns (a name alone, no unit)
 TEXT = {"region", "status", "stop_reason", "member", "scheme", "error_basis", "file", "reason", "tip_rule",
-        "contrast", "contrast_reason", "curve", "kind", "wall"}
+        "contrast", "contrast_reason", "curve", "kind", "wall", "accuracy_met"}
 
 
 @pytest.fixture(scope="module")

@@ -28,7 +28,7 @@ runner = CliRunner()
 TINY = ["--set", "numerics.points=21", "--set", "stop.t_end=0.2", "--progress", "none", "--no-plots",
         "--no-gallery"]
 COLUMNS = ["status", "stop_reason", "steps", "wall_seconds", "tip_speed", "pole_curvature", "dome_length",
-           "dome_width", "error_vs_analytic"]
+           "dome_width", "error_vs_analytic", "error_estimate", "accuracy_met"]
 
 
 def sweep(*args):
@@ -67,6 +67,10 @@ def test_grid_is_the_cartesian_product_with_one_directory_per_member(tmp_path):
             {p.name for p in member.iterdir()}
         resolved = json.loads((member / "scenario.json").read_text())
         assert resolved["wall"]["flow_coupling"] == float(r["wall.flow_coupling"])
+        # every member estimates its own error, as tipcli run does
+        estimate = json.loads((member / "summary.json").read_text())["error_estimate"]
+        assert estimate["value"] > 0 and float(r["error_estimate"]) == pytest.approx(estimate["value"])
+        assert r["accuracy_met"] == ("true" if estimate["met"] else "false")
         assert resolved["numerics"]["points"] == 21  # --set applies to every member
         # The directory name is the stable hash of the member's resolved values.
         overrides = ["numerics.points=21", "stop.t_end=0.2",
@@ -457,3 +461,21 @@ def test_shipped_sweeps_resolve_to_distinct_members(name, keys, count):
     members, duplicates = plan_members(path, design)
     assert len(members) == count and duplicates == 0 and not any(m.error for m in members)
     assert len({m.id for m in members}) == count
+
+
+def test_members_that_miss_their_accuracy_are_counted_in_the_closing_lines(tmp_path):
+    """The yield band at 41 points misses 1e-3 more than a hundredfold (kappa_s jumps): each member
+    says so in summary.csv (error_estimate, accuracy_met false) and the sweep's closing lines count
+    them; members of a case that meets it (Fig. 8 at 21 points, t = 0.2) add no such line."""
+    out = tmp_path / "band"
+    res = sweep("yield-band", "--out", out, "--grid", "wall.yield_stress=1.15,1.16", "--set", "numerics.points=41",
+                "--workers", 2, "--no-plots")
+    assert res.exit_code == 0, res.output
+    table = rows(out)
+    assert all(r["accuracy_met"] == "false" and float(r["error_estimate"]) > 0.05 for r in table)
+    worst = max(float(r["error_estimate"]) for r in table) / 1e-3
+    assert (f"warning: 2 of 2 members miss their stated accuracy by more than 2x (by up to {worst:.3g}x"
+            in " ".join(res.output.split()))
+    fine = sweep(FIG8, "--out", tmp_path / "fine", "--grid", "wall.flow_coupling=0.3,0.45", *TINY)
+    assert fine.exit_code == 0 and "miss their stated accuracy" not in fine.output
+    assert all(r["accuracy_met"] == "true" for r in rows(tmp_path / "fine"))

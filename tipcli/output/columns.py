@@ -69,7 +69,7 @@ def sweep_units(scenario) -> dict:
     scenario's units; the member and axis columns are text (an axis value as it was given)."""
     L, T, V = (scenario.unit(k) for k in ("length", "time", "speed"))
     return {"steps": "1", "wall_seconds": "s", "tip_speed": V, "pole_curvature": "1" if L == "1" else f"1/{L}",
-            "dome_length": L, "dome_width": L, "error_vs_analytic": "1"}
+            "dome_length": L, "dome_width": L, "error_vs_analytic": "1", "error_estimate": "1"}
 
 
 def fit_units(scenario) -> dict:

@@ -402,6 +402,7 @@ def _report(opts: SweepOptions, out_dir: Path, members: list, records: dict, key
             interrupted: bool, gallery: Optional[_GalleryInBackground] = None) -> int:
     """The table of members, gallery.png (unless interrupted; ``gallery``: the one drawn while the
     members ran, else drawn now) and the closing lines; returns how many members are not ok."""
+    from ..accuracy.ladder import MISS_FACTOR
     from ..output.columns import sweep_units
     from .report import print_table, write_gallery
 
@@ -421,5 +422,11 @@ def _report(opts: SweepOptions, out_dir: Path, members: list, records: dict, key
             _say(f"warning: gallery.png not written: {type(exc).__name__}: {exc}")
     bad = sum(1 for r in records.values() if r["status"] not in OK_STATUSES)
     _say(f"{len(members) - bad} of {len(members)} members ok" + (f", {bad} not" if bad else ""))
+    missed = [r for r in records.values() if r["status"] in OK_STATUSES and (r.get("missed_by") or 0.0) > MISS_FACTOR]
+    if missed:
+        worst = max(r["missed_by"] for r in missed)
+        _say(f"warning: {len(missed)} of {len(members)} members miss their stated accuracy by more than "
+             f"{MISS_FACTOR:g}x (by up to {worst:.3g}x; each member's estimate is summary.csv's error_estimate and "
+             "its summary.json's error_estimate, which says what would meet it)")
     _say(f"results in {out_dir}")
     return bad

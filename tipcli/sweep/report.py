@@ -64,7 +64,9 @@ def write_summary_csv(path: Path, members, records: dict, keys: list[str], units
 
     Metrics in the scenario's units: steps, wall_seconds (s of computer time), tip_speed
     (length/time), pole_curvature (1/length), dome_length and dome_width (length),
-    error_vs_analytic (relative, when the scenario has an analytic reference).
+    error_vs_analytic (relative, when the scenario has an analytic reference), error_estimate (the
+    member's own estimate of its relative rms kappa_s error, summary.json's error_estimate) and
+    accuracy_met (whether that is within the stated accuracy).
     """
     import io
 
@@ -78,8 +80,9 @@ def write_summary_csv(path: Path, members, records: dict, keys: list[str], units
 # (record key, header, format); dropped from the end of DROP_ORDER first when the terminal is narrow.
 TABLE_METRICS = (("steps", "steps", None), ("wall_seconds", "wall s", ".2f"), ("tip_speed", "tip speed", ".4g"),
                  ("pole_curvature", "pole curv.", ".4g"), ("dome_length", "dome length", ".4g"),
-                 ("dome_width", "dome width", ".4g"), ("error_vs_analytic", "error", ".3g"))
-DROP_ORDER = ("steps", "wall s", "length", "width", "error")
+                 ("dome_width", "dome width", ".4g"), ("error_vs_analytic", "error", ".3g"),
+                 ("error_estimate", "est. error", ".2g"))
+DROP_ORDER = ("steps", "wall s", "length", "width", "error", "est. error")
 REASON_MIN_WIDTH = 20
 
 
@@ -125,7 +128,7 @@ def _table_columns(members, recs: list, keys: list[str], units: Optional[dict] =
     columns.append(("status", [r["status"] for r in recs], "left"))
     for key, label, spec in TABLE_METRICS:
         values = [r.get(key) for r in recs]
-        if key == "error_vs_analytic" and all(v is None for v in values):
+        if key in ("error_vs_analytic", "error_estimate") and all(v is None for v in values):
             continue
         unit = "1" if key == "wall_seconds" else (units or {}).get(key, "1")  # "wall s" says its unit
         columns.append((label if unit == "1" else f"{label} [{unit}]", [_metric_cell(v, spec) for v in values],

@@ -15,7 +15,7 @@ from typing import Any, Optional
 
 OK_STATUSES = ("completed", "stopped")
 METRICS = ("steps", "wall_seconds", "tip_speed", "pole_curvature", "dome_length", "dome_width",
-           "error_vs_analytic")
+           "error_vs_analytic", "error_estimate", "accuracy_met")
 
 
 def empty_record(status: str, reason: str) -> dict:
@@ -64,6 +64,9 @@ def read_member(directory: Path) -> Optional[dict]:
     record["diagnosis"] = summary.get("diagnosis")
     for key in ("steps", "wall_seconds", "tip_speed", "error_vs_analytic"):
         record[key] = summary.get(key)
+    estimate = summary.get("error_estimate") or {}
+    record["error_estimate"], record["accuracy_met"] = estimate.get("value"), estimate.get("met")
+    record["missed_by"] = estimate.get("missed_by")  # the estimate over the stated accuracy
     record.update(_profile_metrics(directory / "profile.csv"))
     return record
 
@@ -118,6 +121,7 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True,
         else:
             try:
                 result = simulate(built)
+                result.error_estimate = _estimate(scenario, overrides, built, result)
                 mine = current_provenance()
                 if provenance:
                     mine = {**mine, **{k: v for k, v in provenance.items() if k in ("command", "started_utc", "seed")}}
@@ -136,6 +140,21 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True,
     record["cpu_seconds"] = time.process_time() - cpu_start
     record["worker"] = os.getpid()
     return record
+
+
+def _estimate(scenario: str, overrides: list, built, result) -> dict:
+    """The member's own error estimate, as ``tipcli run`` makes it (``accuracy.run_error_estimate``:
+    the scheme's resolution estimate, or coarser runs of the member); it never fails the member."""
+    from ..accuracy.ladder import rerun_from, run_error_estimate, run_places
+
+    try:
+        places = run_places(built) if result.status in OK_STATUSES else ()
+        rerun = rerun_from(scenario, list(overrides)) if Path(scenario).is_file() else None
+        return run_error_estimate(built, result, rerun, places=places)
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # the estimate never breaks a finished member: it says it has none
+        return {"value": None, "met": None, "basis": f"none: the estimate failed ({type(exc).__name__}: {exc})"}
 
 
 def preload(figures: bool = False) -> None:

@@ -213,6 +213,11 @@ def _sweep_progress(tmp_path, monkeypatch):
     return res.stderr + res.stdout
 
 
+def _sweep_misses(tmp_path, monkeypatch):
+    return _cli(tmp_path, monkeypatch, "sweep", "yield-band", "--grid", "wall.yield_stress=1.15,1.16", "--set",
+                "numerics.points=41", "--no-plots", "--progress", "none", "--workers", "2", "--out", "s")
+
+
 def _micrographs_to_fit(tmp_path, monkeypatch):
     pytest.importorskip("skimage")
     _cli(tmp_path, monkeypatch, "scenarios", "copy", "fit-cell", "fit")
@@ -275,6 +280,7 @@ PRODUCERS: Dict[str, Case] = {
     "tipcli check scenarios/my-sweep.toml (sample for samples)": Case(_misspelt_sweep_key),
     "tipcli sweep fig8-sweep --progress plain --workers 2": Case(_sweep_progress, slow=True, scrub=_finishing_order,
                                                                any_order=True),
+    "tipcli sweep yield-band --grid wall.yield_stress=1.15,1.16 --set numerics.points=41": Case(_sweep_misses),
     "tipcli outline ... and tipcli fit ... above": Case(_micrographs_to_fit, rtol=1e-3, slow=True),
     "tipcli fit scenarios/fit/cell.toml --data scenarios/fit/obs.csv --free wall.extensibility.scale=0.1:10 "
     "--free cell.turgor=0.1:10": Case(_not_identifiable, slow=True),

@@ -56,7 +56,7 @@ class RunResult:
     final_s: Optional[np.ndarray] = None  # nominal arc length of ``final``'s grid
     # The run's own error estimate (accuracy.run_error_estimate), once the caller has made it.
     error_estimate: Optional[dict] = None
-    # The first run of a default made again at more points across a yield jump (usecases.run).
+    # The first run of a default made again at more points at a yield front or jump (usecases.run).
     refined_from: Optional[dict] = None
     # The fields of ``[output] fields`` over time (tipcli.output.recording.FieldRecorder.table).
     fields: dict = field(default_factory=dict)

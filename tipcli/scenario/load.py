@@ -823,7 +823,7 @@ def read_numerics(num: Section) -> NumericsSpec:
     num.finish()
     return NumericsSpec(scheme=scheme, points=points, scheme_reason=scheme_reason, options=options, given=given,
                         accuracy=accuracy, max_seconds=max_seconds, max_memory_mb=max_memory_mb,
-                       points_given=points_given)
+                        points_given=points_given)
 
 
 def _requested_scheme(num: Section) -> str:

@@ -132,9 +132,10 @@ def test_before_the_band_closes_its_fronts_say_what_the_tip_speed_needs_and_the_
     est = _run("yield-band", **end).run.error_estimate
     assert est["tip_speed_suggestion"].startswith("where kappa_s jumps at a yield front no fixed grid resolves it")
     assert est["tip_speed_place"] == "yield front" and est["tip_speed_error"] > 0.01
+    assert est["tip_speed_next"]["points"] == min(_tip_speed_points(est), 81)  # at most twice the intervals
     auto = tipcli.simulate("yield-band", overrides=end)
     assert auto.run.refined_from["points"] == 41
-    assert auto.built.scenario.numerics.points == _tip_speed_points(est) == est["tip_speed_points"]
+    assert auto.run.refined_from["runs"][0]["made_again"]["points"] == est["tip_speed_next"]["points"]
     assert any(n.startswith("at the yield fronts the default 41 points left the tip speed about") for n in auto.notes)
     again = auto.run.error_estimate
     assert again["tip_speed_difference"] < 0.01 and "tip_speed_suggestion" not in again

@@ -67,10 +67,11 @@ def test_no_fronts_without_a_yield_stress():
 def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
     """``tipcli run yield-band`` (its points left to tipcli): auto picks the paper scheme because of
     the fronts; the default 41 points leave the tip speed more than 1% off across the yield jump,
-    so the run is made again at the points its estimate says bring it within 1% (about 210, twenty
-    seconds), whose tip speed is within 1% of the 41-point run's extrapolated at first order and
-    whose own estimate finds it within 1%; kappa_s still misses 1e-3, and the status line says so.
-    The first run is kept in the summary. With the points given, the run is that one alone."""
+    so the run is made again, each time at the points its estimate says bring it within 1% but at
+    most twice the intervals (41, 81, then 161 points; twenty seconds), until its own estimate
+    finds it within 1%. Its tip speed is then within 1% of the 41-point run's extrapolated at first
+    order. kappa_s still misses 1e-3, and the status line says so. The runs before are kept in the
+    summary. With the points given, the run is that one alone."""
     import json
 
     from typer.testing import CliRunner
@@ -86,13 +87,15 @@ def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
     assert "order 1/2 in the rms curvature where a yield band leaves a jump" in summary["scheme_reason"]
     first = summary["refined_from"]
     assert first["points"] == 41 and first["error_estimate"]["tip_speed_error"] > 0.01
-    points = first["error_estimate"]["tip_speed_points"]
+    chain = [r["points"] for r in first["runs"]]
     ran = json.loads((out / "scenario.json").read_text())["numerics"]["points"]
-    assert ran == points > 41
-    assert f"the run was made again at numerics.points = {points}" in res.output
+    for run, after in zip(first["runs"], chain[1:] + [ran]):
+        assert run["tip_speed_error"] > 0.01 and run["made_again"]["points"] == after <= 2 * run["points"] - 1
+        assert f"the run was made again at numerics.points = {after}" in res.output
+    assert chain[0] == 41 and ran > chain[-1]
     est = summary["error_estimate"]
     assert est["met"] is False and est["value"] > 2 * est["stated_accuracy"]
-    assert est["tip_speed_difference"] < 0.01 and "tip_speed_points" not in est  # within 1% by its own estimate
+    assert est["tip_speed_difference"] < 0.01 and "tip_speed_next" not in est  # within 1% by its own estimate
     final, coarse = summary["tip_speed"], first["error_estimate"]["coarser_run"]
     ratio = 40 / (coarse["points"] - 1)
     extrapolated = first["tip_speed"] + (first["tip_speed"] - coarse["tip_speed"]) / (ratio - 1)  # first order
@@ -469,7 +472,7 @@ def test_check_says_a_yield_band_run_may_be_made_again_at_more_points():
 
     said = "numerics.points is left to tipcli and the wall has a yield front at s = 1.109"
     res = CliRunner().invoke(app, ["check", "yield-band"])
-    assert res.exit_code == 0 and said in res.output and "the run is made again at the points" in res.output
+    assert res.exit_code == 0 and said in res.output and "the run is made again at more points until" in res.output
     res = CliRunner().invoke(app, ["check", "yield-band", "--set", "numerics.points=41"])
     assert res.exit_code == 0 and "left to tipcli" not in res.output
 
@@ -505,16 +508,54 @@ def test_a_default_made_again_that_fails_keeps_the_first_run(tmp_path):
     assert json.loads((out / "scenario.json").read_text())["numerics"]["points"] == 41
     assert summary["status"] == "completed" and "refined_from" not in summary
     kept = next(n for n in summary["notes"] if n.startswith("the run made again at numerics.points = "))
-    assert " failed (" in kept and kept.endswith("the results are the first run's, at 41 points")
+    assert " failed (" in kept and kept.endswith("the results are the run's at 41 points")
     assert "warning: the run made again at numerics.points = " in res.output
     assert summary["error_estimate"]["tip_speed_points"] > 41  # the first run's own estimate
 
 
 def test_a_budget_too_small_for_the_points_needed_keeps_the_default_and_says_what_they_are():
-    """With a wall-clock budget below the time predicted for the points that bring the tip speed
-    within 1% (about 20 s; 3 s given), the run is not made again: its warning names those points."""
-    res = tipcli.simulate("yield-band", max_seconds=3.0)
+    """With a wall-clock budget of 1.5 s, a run is made again only at points predicted to take at
+    most that (81 points after 41 take about four times as long), and the last run's next step,
+    predicted to take longer, is not made: its warning names the points that would do."""
+    res = tipcli.simulate("yield-band", max_seconds=1.5)
+    made = [r["made_again"] for r in (res.run.refined_from or {}).get("runs", [])]
+    assert all(m["seconds"] <= 1.5 for m in made)
     est = res.run.error_estimate
-    assert est["tip_speed_seconds"] > 3.0 and res.run.refined_from is None
-    assert res.built.scenario.numerics.points == 41
+    assert est["tip_speed_next"]["seconds"] > 1.5 and res.built.scenario.numerics.points < est["tip_speed_next"]["points"]
     assert any(est["tip_speed_suggestion"] in w for w in res.warnings)
+
+
+def test_a_band_that_forms_during_the_run_is_run_again_on_the_paper_scheme():
+    """A yield stress of 1.12: at the start the wall yields everywhere, so auto picks the spectral
+    scheme, but a band forms during the run and kappa_s jumps across it by t = 0.3. The spectral
+    run's end holds yield fronts it does not resolve (a global basis converges only algebraically
+    there: its tip speed was 3.2% off), so the run is made again from its start on the paper
+    scheme, and its reason says why. Where the points are left to tipcli, that run is then made
+    again at more points as the yield band's is."""
+    start = build(load_scenario(SCENARIOS / "yield-band.toml", ["wall.yield_stress=1.12"]))
+    assert start.scenario.numerics.scheme == "spectral"  # nothing not smooth inside the zone at t = 0
+    res = tipcli.simulate("yield-band", overrides={"wall.yield_stress": 1.12, "numerics.points": 41})
+    assert res.scheme == "paper" and res.run.refined_from is None
+    reason = res.built.scenario.numerics.scheme_reason
+    assert reason.startswith("auto: the paper scheme, because the solution of the spectral scheme's run was not "
+                             "smooth inside the growth zone at its end (yield front of the wall at s = ")
+    assert "yield jump of the wall" in reason and reason.endswith("made again from its start on the paper scheme")
+    assert any(n == reason for n in res.notes)
+    assert res.run.error_estimate["tip_speed_place"] == "yield jump"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("yield_stress", [1.12, 1.20])
+def test_the_default_across_a_yield_band_is_within_one_percent_in_tip_speed(yield_stress):
+    """The yield band with other yield stresses, run as a user gets it (its points left to tipcli):
+    1.12, where the band forms during the run (auto starts on the spectral scheme, 3.2% off), and
+    1.20, where the default 41 points are 25% off and the first-order suggestion asks for 600
+    points where 161 are converged. Against the paper scheme's first-order extrapolation from 161
+    and 321 points (two minutes in all): within 1%."""
+    over = {"wall.yield_stress": yield_stress}
+    res = tipcli.simulate("yield-band", overrides=over)
+    v161, v321 = (tipcli.simulate("yield-band", overrides={**over, "numerics.scheme": "paper",
+                                                            "numerics.points": n}).tip_speed for n in (161, 321))
+    converged = v321 - (v161 - v321)
+    assert res.scheme == "paper" and res.run.refined_from is not None
+    assert abs(res.tip_speed / converged - 1.0) < 0.01

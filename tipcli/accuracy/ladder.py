@@ -1032,6 +1032,13 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
                 out["tip_speed_place"] = YIELD_JUMP if jump else yields[0].cause
                 if within_reach(main, needed, seconds):
                     out["tip_speed_points"], out["tip_speed_seconds"] = needed, seconds
+                # a step towards them of at most twice the intervals (the order is measured, not known:
+                # the next run's own estimate says whether more are needed, even where these are out
+                # of reach)
+                step = min(needed, 2 * main.config.points - 1)
+                step_seconds = seconds_at(main, step)[0]
+                if within_reach(main, step, step_seconds):
+                    out["tip_speed_next"] = {"points": step, "seconds": step_seconds}
     return out
 
 

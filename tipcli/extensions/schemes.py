@@ -312,6 +312,43 @@ def scheme_after_limit(sc) -> str:
     return _fallback(num) if num.scheme_reason.startswith("auto:") else ""
 
 
+def yield_places_unresolved(sc, stepper) -> list:
+    """The yield fronts and jumps inside the growth zone of ``stepper``'s current state that a run
+    ``auto`` gave to a spectrally converging scheme does not resolve (one that does not follow
+    them: a global basis, or elements whose boundaries are elsewhere); [] where auto did not
+    choose the scheme, the scheme converges algebraically or follows its front, or the state is
+    not an outline."""
+    from ..core.model import NumericalInstability
+    from ..core.nonsmooth import YIELD_CAUSES
+
+    num = sc.numerics
+    if not num.scheme_reason.startswith("auto:") or SCHEMES[num.scheme].convergence != SPECTRAL:
+        return []
+    if getattr(stepper, "follows_front", False):
+        return []
+    try:
+        return [p for p in stepper.places() if p.cause in YIELD_CAUSES and 0.0 < p.x < 1.0]
+    except NumericalInstability:
+        return []
+
+
+def run_as(sc, ran) -> None:
+    """Make ``sc`` (a scenario not yet built) run the scheme that the scenario ``ran`` ended with,
+    for the same reason (a run made again at other points keeps ``auto``'s final choice)."""
+    if sc.numerics.scheme != ran.numerics.scheme:
+        _switch(sc, ran.numerics.scheme, ran.numerics.scheme_reason)
+
+
+def switch_after_places(sc, name: str, where: str) -> None:
+    """Make ``sc`` (a copy building may change) run ``name`` because a yield front or jump
+    appeared during the run (``where``, described), saying so in its scheme_reason."""
+    first = sc.numerics.scheme
+    _switch(sc, name, f"auto: the {name} scheme, because the solution of the {first} scheme's run was not smooth "
+                      f"inside the growth zone at its end ({where}), where there was no yield front at the start: "
+                      f"a global spectral basis converges only algebraically there; the run was made again from "
+                      f"its start on the {name} scheme")
+
+
 def switch_after_limit(sc, name: str, what: str, time_text: str) -> None:
     """Make ``sc`` (a copy building may change) run ``name`` after the limit ``what`` at
     ``time_text``, saying so in its scheme_reason."""

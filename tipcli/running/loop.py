@@ -13,8 +13,8 @@ import numpy as np
 
 from ..core.model import Evaluation, NumericalInstability
 from ..core.scheme import CellState, join_outline
-from ..scenario.build import BOUNDARY, BuiltScenario, rebuild_after_limit
-from ..extensions.schemes import scheme_after_limit
+from ..scenario.build import BOUNDARY, BuiltScenario, rebuild_after_limit, rebuild_after_places
+from ..extensions.schemes import scheme_after_limit, yield_places_unresolved
 from ..common.plugin_failures import PluginFailure
 from ..extensions.stopping import Monitor, build_rules, reason_to_stop
 
@@ -117,6 +117,10 @@ def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
     again from its start: the result is that run's."""
     result = _recorded(built, callbacks)
     diagnosis = result.diagnosis or {}
+    if result.status in ("completed", "stopped"):
+        appeared = yield_places_unresolved(built.scenario, built.stepper)
+        if appeared and rebuild_after_places(built, "; ".join(p.describe() for p in appeared)):
+            return _recorded(built, callbacks)
     if result.status == "failed" and diagnosis.get("scheme_limit"):
         again = scheme_after_limit(built.scenario)
         at = f"t = {_time_text(diagnosis['time'], built.scenario)}"

@@ -18,7 +18,8 @@ from ..core.nonsmooth import outline_places
 from ..core.steady import SteadyShape, SteadyStateError, steady_extensibility, steady_shape
 from ..core.scheme import FOLLOW_TIP, MATERIAL, CellState, Scheme
 from ..common.plugin_failures import PluginFailure
-from ..extensions.schemes import SCHEMES, reconsider_auto, scheme_after_limit, switch_after_limit
+from ..extensions.schemes import (SCHEMES, reconsider_auto, scheme_after_limit, switch_after_limit,
+                                  switch_after_places)
 from ..extensions.profiles import FractionOfMinEffective, Precomputed, SteadyExtensibility, Shape, Table
 from ..extensions.schedule import Alternating, Phased, Static, TimeProfile
 from .budget import (MAX_OUTLINE_POINTS, RunBudget, WorkEstimate, default_memory_budget, predict_outline_points,
@@ -272,6 +273,18 @@ def build(sc: Scenario) -> BuiltScenario:
     return built
 
 
+def rebuild_after_places(built: BuiltScenario, where: str) -> str:
+    """As ``rebuild_after_limit``, where ``auto``'s spectral run ended with a yield front or jump
+    inside the zone that it does not resolve (``extensions.schemes.yield_places_unresolved``;
+    ``where`` describes it)."""
+    name = scheme_after_limit(built.scenario)
+    if not name:
+        return ""
+    sc = _own_copy(built.scenario)
+    switch_after_places(sc, name, where)
+    return _rebuilt(built, sc, name)
+
+
 def rebuild_after_limit(built: BuiltScenario, what: str, time_text: str) -> str:
     """Where ``auto`` chose ``built``'s scheme and it stopped at a limit of its own
     discretisation (``what``, at ``time_text``): rebuild ``built`` in place, from the scenario's
@@ -282,6 +295,11 @@ def rebuild_after_limit(built: BuiltScenario, what: str, time_text: str) -> str:
         return ""
     sc = _own_copy(built.scenario)
     switch_after_limit(sc, name, what, time_text)
+    return _rebuilt(built, sc, name)
+
+
+def _rebuilt(built: BuiltScenario, sc: Scenario, name: str) -> str:
+    """``built`` rebuilt in place from ``sc`` (switched to ``name``); "" where ``sc`` is refused."""
     try:
         again = build(sc)
     except ScenarioError:

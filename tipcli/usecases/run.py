@@ -376,8 +376,10 @@ def _stepped(sc, built, req: _Request, messages: Messages):
 # Across a yield jump or front (docs/model.md section 14) the rms of kappa_s converges at order 1/2,
 # out of reach of any fixed grid, and the tip speed at about first order. A run whose points tipcli
 # chose (the scenario does not set numerics.points) and whose tip speed its estimate finds more than
-# 1% off there is made once more at the points that bring it within 1% (``tip_speed_points``), where
-# that is predicted to take at most REFINE_SECONDS; otherwise its warning says what they would be.
+# 1% off there is made again, each time at the points its estimate says bring the tip speed within
+# 1% but at most twice the intervals (``tip_speed_next``), until the estimate finds it within 1%,
+# while the runs are predicted to take at most REFINE_SECONDS in all; otherwise its warning says
+# what they would be.
 REFINE_SECONDS = 300.0
 
 
@@ -397,49 +399,73 @@ def may_run_again(sc, built) -> Optional[str]:
     if not yields:
         return None
     return (f"numerics.points is left to tipcli and the wall has a {yields[0].cause} at s = {yields[0].s:.4g}: "
-            f"where the run's estimate finds its tip speed more than 1% off there, the run is made again at the "
-            f"points that bring it within 1% (when predicted to take at most {REFINE_SECONDS / 60:g} min), "
-            f"after the {sc.numerics.points} points predicted here")
+            f"where the run's estimate finds its tip speed more than 1% off there, the run is made again at more "
+            f"points until it finds it within 1% (when predicted to take at most {REFINE_SECONDS / 60:g} min in "
+            f"all), after the {sc.numerics.points} points predicted here")
 
 
 def _across_a_yield_place(sc, built, run, req: _Request, messages: Messages):
-    """(scenario, built, run) made again at the estimate's ``tip_speed_points``, the first run kept
-    in its summary (``refined_from``); None where the first run stands (its estimate made)."""
+    """(scenario, built, run) of the last run made again at more points (``REFINE_SECONDS``), the
+    runs before it kept in its summary (``refined_from``); None where the first run stands (its
+    estimate made)."""
     if req.accuracy is not None or sc.numerics.points_given or not sc.file.is_file():
         return None
     est = error_estimate(sc, built, run)
-    points, seconds = est.get("tip_speed_points"), est.get("tip_speed_seconds")
-    if points is None or seconds is None or seconds > REFINE_SECONDS or points <= sc.numerics.points:
+    earlier, spent = [], 0.0
+    ran_sc, ran_built, ran_run = built.scenario, built, run
+    while True:
+        step = est.get("tip_speed_next") or {}
+        points, seconds = step.get("points"), step.get("seconds")
+        n = ran_sc.numerics.points
+        if points is None or seconds is None or points <= n or spent + seconds > REFINE_SECONDS:
+            break
+        if sc.numerics.max_seconds is not None and seconds > sc.numerics.max_seconds:
+            break  # the budget given would stop it: the warning says what it would need
+        again, note = _made_again(sc, ran_sc, est, points, seconds, req, messages, first=not earlier)
+        if again[2].status not in ("completed", "stopped"):  # the run before it stands, said so
+            kept = (f"the run made again at numerics.points = {points} {again[2].status} ({again[2].stop_reason}); "
+                    f"the results are the run's at {n} points")
+            (messages.note if again[2].status == "interrupted" else messages.warning)(kept)
+            ran_built.notes.extend((note, kept))
+            if again[2].status == "interrupted":  # as an interrupted estimate: the whole run, said so
+                ran_run.status = "interrupted"
+                ran_run.stop_reason = (f"interrupted by the user while it was made again at {points} points "
+                                       f"({ran_run.stop_reason})")
+            break
+        earlier.append({"points": n, "tip_speed": _final_tip_speed(ran_run), "wall_seconds": ran_run.wall_seconds,
+                        "error_estimate": est})
+        spent += seconds
+        ran_sc, ran_built, ran_run = again
+        est = error_estimate(ran_sc, ran_built, ran_run)
+    if not earlier:
         return None
-    if sc.numerics.max_seconds is not None and seconds > sc.numerics.max_seconds:
-        return None  # the budget given would stop it: the warning says what it would need
+    ran_run.refined_from = {**earlier[0], "runs": [
+        {"points": e["points"], "tip_speed": e["tip_speed"], "wall_seconds": e["wall_seconds"],
+         "tip_speed_error": e["error_estimate"].get("tip_speed_error"),
+         "made_again": e["error_estimate"].get("tip_speed_next")} for e in earlier]}
+    return ran_sc, ran_built, ran_run
+
+
+def _made_again(sc, ran_sc, est: dict, points: int, seconds: float, req: _Request, messages: Messages,
+                first: bool) -> tuple:
+    """((scenario, built, run) of ``ran_sc`` made again at ``points``, the note that says so)."""
     from ..accuracy.ladder import _duration
+    from ..extensions.schemes import run_as
     from ..scenario import load_scenario
 
+    n = ran_sc.numerics.points
     where = "across the yield jump" if est.get("tip_speed_place") == "yield jump" else "at the yield fronts"
-    note = (f"{where} the default {sc.numerics.points} points left the tip speed about "
-            f"{100 * est['tip_speed_error']:.2g}% off (kappa_s's rms converges there only at order 1/2, the tip "
-            f"speed at about first order): the run was made again at numerics.points = {points} (predicted "
-            f"{_duration(seconds)}), which its estimate says bring it within 1%")
+    which = f"the default {n} points" if first else f"{n} points"
+    note = (f"{where} {which} left the tip speed about {100 * est['tip_speed_error']:.2g}% off (kappa_s's rms "
+            f"converges there only at order 1/2, the tip speed at about first order): the run was made again at "
+            f"numerics.points = {points} (predicted {_duration(seconds)})")
     messages.note(note)
-    again = build(load_scenario(sc.file, list(sc.overrides) + [f"numerics.points={points}"],
-                                trust_plugins=not sc.unloaded_plugins))
-    again_built, again_run, _ = _stepped(again.scenario, again, req, messages)
-    if again_run.status != run.status:  # it failed or was interrupted: the first run's results stand
-        how = f"{again_run.status} ({again_run.stop_reason})"
-        kept = (f"the run made again at numerics.points = {points} {how}; the results are the first run's, at "
-                f"{sc.numerics.points} points")
-        (messages.note if again_run.status == "interrupted" else messages.warning)(kept)
-        built.notes.extend((note, kept))
-        if again_run.status == "interrupted":  # as an interrupted estimate: the whole first run, said so
-            run.status = "interrupted"
-            run.stop_reason = (f"interrupted by the user while it was made again at {points} points "
-                               f"({run.stop_reason})")
-        return None
+    finer = load_scenario(sc.file, list(sc.overrides) + [f"numerics.points={points}"],
+                          trust_plugins=not sc.unloaded_plugins)
+    run_as(finer, ran_sc)  # the scheme the run before ended with (auto may have left its first choice)
+    again_built, again_run, _ = _stepped(finer, build(finer), req, messages)
     again_built.notes.insert(0, note)
-    again_run.refined_from = {"points": sc.numerics.points, "tip_speed": _final_tip_speed(run),
-                              "wall_seconds": run.wall_seconds, "error_estimate": est}
-    return again_built.scenario, again_built, again_run
+    return (again_built.scenario, again_built, again_run), note
 
 
 def _final_tip_speed(run) -> Optional[float]:

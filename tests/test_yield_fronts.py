@@ -68,7 +68,7 @@ def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
     """``tipcli run yield-band`` (its points left to tipcli): auto picks the paper scheme because of
     the fronts; the default 41 points leave the tip speed more than 1% off across the yield jump,
     so the run is made again, each time at the points its estimate says bring it within 1% but at
-    most twice the intervals (41, 81, then 161 points; twenty seconds), until its own estimate
+    most twice the intervals (41, 81, then 161 points; fifteen seconds), until its own estimate
     finds it within 1%. Its tip speed is then within 1% of the 41-point run's extrapolated at first
     order. kappa_s still misses 1e-3, and the status line says so. The runs before are kept in the
     summary. With the points given, the run is that one alone."""

@@ -125,9 +125,10 @@ def test_the_points_it_suggests_bring_the_tip_speed_within_one_percent(t_end):
 def test_before_the_band_closes_its_fronts_say_what_the_tip_speed_needs_and_the_default_runs_it():
     """The yield band at t = 0.15 (two fronts, no jump across the gap yet): the tip speed converges
     at about first order at a yield front too, so the 41-point run's warning names the points that
-    bring it within 1%, and the default (its points left to tipcli) runs them: a note says so, the
-    first run is kept in ``refined_from`` and the second's own estimate finds its tip speed within
-    1%."""
+    bring it within 1%, and the default (its points left to tipcli) runs towards them in steps of
+    at most twice the intervals: a note says so, the first run is kept in ``refined_from`` and the
+    last run's own estimate finds its tip speed within half of 1%, the margin the suggestion takes
+    (41, 81, then about 120 points)."""
     end = {"stop.t_end": 0.15}
     est = _run("yield-band", **end).run.error_estimate
     assert est["tip_speed_suggestion"].startswith("where kappa_s jumps at a yield front no fixed grid resolves it")
@@ -138,7 +139,7 @@ def test_before_the_band_closes_its_fronts_say_what_the_tip_speed_needs_and_the_
     assert auto.run.refined_from["runs"][0]["made_again"]["points"] == est["tip_speed_next"]["points"]
     assert any(n.startswith("at the yield fronts the default 41 points left the tip speed about") for n in auto.notes)
     again = auto.run.error_estimate
-    assert again["tip_speed_difference"] < 0.01 and "tip_speed_suggestion" not in again
+    assert again["tip_speed_difference"] < 0.005 and "tip_speed_next" not in again
 
 
 def test_coarser_runs_too_coarse_to_show_an_order_ask_for_twice_the_intervals():

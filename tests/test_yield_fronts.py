@@ -64,14 +64,15 @@ def test_no_fronts_without_a_yield_stress():
     assert stepper.yield_fronts() == []
 
 
+@pytest.mark.slow
 def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
     """``tipcli run yield-band`` (its points left to tipcli): auto picks the paper scheme because of
     the fronts; the default 41 points leave the tip speed more than 1% off across the yield jump,
-    so the run is made again, each time at the points its estimate says bring it within 1% but at
-    most twice the intervals (41, 81, then 161 points; fifteen seconds), until its own estimate
-    finds it within 1%. Its tip speed is then within 1% of the 41-point run's extrapolated at first
-    order. kappa_s still misses 1e-3, and the status line says so. The runs before are kept in the
-    summary. With the points given, the run is that one alone."""
+    so the run is made again, each time at the points its estimate says bring it within half of 1%
+    but at most twice the intervals (41, 81, 161, then about 270 points; a minute), until its own
+    estimate finds it within half of 1%. Its tip speed is then within 1% of the 41-point run's
+    extrapolated at first order. kappa_s still misses 1e-3, and the status line says so. The runs
+    before are kept in the summary. With the points given, the run is that one alone."""
     import json
 
     from typer.testing import CliRunner
@@ -90,12 +91,12 @@ def test_the_shipped_yield_band_runs_and_says_it_misses_its_accuracy(tmp_path):
     chain = [r["points"] for r in first["runs"]]
     ran = json.loads((out / "scenario.json").read_text())["numerics"]["points"]
     for run, after in zip(first["runs"], chain[1:] + [ran]):
-        assert run["tip_speed_error"] > 0.01 and run["made_again"]["points"] == after <= 2 * run["points"] - 1
+        assert run["tip_speed_error"] > 0.005 and run["made_again"]["points"] == after <= 2 * run["points"] - 1
         assert f"the run was made again at numerics.points = {after}" in res.output
     assert chain[0] == 41 and ran > chain[-1]
     est = summary["error_estimate"]
     assert est["met"] is False and est["value"] > 2 * est["stated_accuracy"]
-    assert est["tip_speed_difference"] < 0.01 and "tip_speed_next" not in est  # within 1% by its own estimate
+    assert est["tip_speed_difference"] < 0.005 and "tip_speed_next" not in est  # within half of 1%, by its own estimate
     final, coarse = summary["tip_speed"], first["error_estimate"]["coarser_run"]
     ratio = 40 / (coarse["points"] - 1)
     extrapolated = first["tip_speed"] + (first["tip_speed"] - coarse["tip_speed"]) / (ratio - 1)  # first order

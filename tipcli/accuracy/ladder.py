@@ -1022,24 +1022,35 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
             out["suggestion"] = points_suggestion(main, value, stated, out["order"],
                                                   _unseen_order(out.get("observed_order"), places, least))
         yields = [p for p in places if p.cause in YIELD_CAUSES]
-        if not out["met"] and out.get("tip_speed_difference") and yields:
-            jump = any(p.cause == YIELD_JUMP for p in yields)
-            speed = tip_speed_suggestion(main, out["tip_speed_difference"], jump)
-            if speed:
-                out["tip_speed_suggestion"] = speed
-                error, needed, seconds, _ = tip_speed_need(main, out["tip_speed_difference"])
-                out["tip_speed_error"] = error
-                out["tip_speed_place"] = YIELD_JUMP if jump else yields[0].cause
-                if within_reach(main, needed, seconds):
-                    out["tip_speed_points"], out["tip_speed_seconds"] = needed, seconds
-                # a step towards them of at most twice the intervals (the order is measured, not known:
-                # the next run's own estimate says whether more are needed, even where these are out
-                # of reach)
-                step = min(needed, 2 * main.config.points - 1)
-                step_seconds = seconds_at(main, step)[0]
-                if within_reach(main, step, step_seconds):
-                    out["tip_speed_next"] = {"points": step, "seconds": step_seconds}
+        if not out["met"] and out.get("tip_speed_difference") and yields and _algebraic(main.config.scheme):
+            _tip_speed_keys(out, main, any(p.cause == YIELD_JUMP for p in yields), yields[0].cause)
     return out
+
+
+def _tip_speed_keys(out: dict, main: Run, jump: bool, cause: str) -> None:
+    """The estimate's tip-speed keys at a yield place (``tip_speed_need``): ``tip_speed_error`` and
+    ``tip_speed_place`` where the error is above TIP_SPEED_NOTE / TIP_SPEED_MARGIN; the warning's
+    ``tip_speed_suggestion`` where it is above TIP_SPEED_NOTE, with ``tip_speed_points`` and
+    ``tip_speed_seconds`` where those are within reach; and ``tip_speed_next``, the step towards
+    them of at most twice the intervals that a default takes (``usecases.run``: the order is
+    measured, not known, and the next run's own estimate says whether more are needed), where
+    that step is within reach. The default aims at the suggestion's margin: the first-order error
+    from a coarse pair can fall short (the yield band to t = 0.5: 0.9% estimated at 81 points
+    from 41, 1.3% off)."""
+    error, needed, seconds, _ = tip_speed_need(main, out["tip_speed_difference"])
+    if error <= TIP_SPEED_NOTE / TIP_SPEED_MARGIN:
+        return
+    out["tip_speed_error"] = error
+    out["tip_speed_place"] = YIELD_JUMP if jump else cause
+    speed = tip_speed_suggestion(main, out["tip_speed_difference"], jump)
+    if speed:
+        out["tip_speed_suggestion"] = speed
+        if within_reach(main, needed, seconds):
+            out["tip_speed_points"], out["tip_speed_seconds"] = needed, seconds
+    step = min(needed, 2 * main.config.points - 1)
+    step_seconds = seconds_at(main, step)[0]
+    if step > main.config.points and within_reach(main, step, step_seconds):
+        out["tip_speed_next"] = {"points": step, "seconds": step_seconds}
 
 
 # The tip speed's order where kappa_s jumps at a yield front or across the wall's resting gap: an

@@ -560,3 +560,17 @@ def test_the_default_across_a_yield_band_is_within_one_percent_in_tip_speed(yiel
     converged = v321 - (v161 - v321)
     assert res.scheme == "paper" and res.run.refined_from is not None
     assert abs(res.tip_speed / converged - 1.0) < 0.01
+
+
+def test_a_coarse_pair_that_agrees_is_checked_at_twice_the_intervals():
+    """The yield band on an aspect of 0.65 (a band that forms during the run): the paper scheme's
+    41-point tip speed is 0.22% from its 21-point run's, well within the margin, yet 0.81% off the
+    converged one. A pair that coarse can agree by chance, so the default checks it at 81 points,
+    whose own estimate (0.57% from 41 points) asks for a few more (about ten seconds in all)."""
+    res = tipcli.simulate("yield-band", overrides={"cell.aspect": 0.65})
+    first = res.run.refined_from["runs"][0]
+    assert first["points"] == 41 and first["tip_speed_error"] < 0.005
+    assert first["made_again"]["points"] == 81 and first["made_again"]["check"] is True
+    assert any("from a pair of runs so coarse that they can agree by chance: the run was made again at "
+               "numerics.points = 81 to check it" in n for n in res.notes)
+    assert res.built.scenario.numerics.points >= 81 and "tip_speed_next" not in res.run.error_estimate

@@ -1038,7 +1038,13 @@ def _tip_speed_keys(out: dict, main: Run, jump: bool, cause: str) -> None:
     from a coarse pair can fall short (the yield band to t = 0.5: 0.9% estimated at 81 points
     from 41, 1.3% off)."""
     error, needed, seconds, _ = tip_speed_need(main, out["tip_speed_difference"])
+    n = main.config.points
     if error <= TIP_SPEED_NOTE / TIP_SPEED_MARGIN:
+        if n < TIP_SPEED_CHECKED_POINTS:  # a pair this coarse can agree by chance: a run at 2N - 1 checks it
+            step_seconds = seconds_at(main, 2 * n - 1)[0]
+            if within_reach(main, 2 * n - 1, step_seconds):
+                out["tip_speed_error"], out["tip_speed_place"] = error, YIELD_JUMP if jump else cause
+                out["tip_speed_next"] = {"points": 2 * n - 1, "seconds": step_seconds, "check": True}
         return
     out["tip_speed_error"] = error
     out["tip_speed_place"] = YIELD_JUMP if jump else cause
@@ -1061,6 +1067,10 @@ def _tip_speed_keys(out: dict, main: Run, jump: bool, cause: str) -> None:
 # being a measured one.
 TIP_SPEED_ORDER = 1.0
 TIP_SPEED_MARGIN = 2.0
+# Below this many points a tip speed within the margin of its coarser run's is checked by a run at
+# 2N - 1 before a default stops there: the yield band on an aspect of 0.65 is 0.22% from 21 points
+# at 41 and 0.81% off (0.56% from 161 points).
+TIP_SPEED_CHECKED_POINTS = 81
 
 
 def tip_speed_suggestion(main: Run, difference: float, jump: bool = True) -> Optional[str]:

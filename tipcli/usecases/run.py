@@ -456,9 +456,14 @@ def _made_again(sc, ran_sc, est: dict, points: int, seconds: float, req: _Reques
     n = ran_sc.numerics.points
     where = "across the yield jump" if est.get("tip_speed_place") == "yield jump" else "at the yield fronts"
     which = f"the default {n} points" if first else f"{n} points"
-    note = (f"{where} {which} left the tip speed about {100 * est['tip_speed_error']:.2g}% off (kappa_s's rms "
-            f"converges there only at order 1/2, the tip speed at about first order): the run was made again at "
-            f"numerics.points = {points} (predicted {_duration(seconds)})")
+    if (est.get("tip_speed_next") or {}).get("check"):
+        note = (f"{where} {which} left the tip speed about {100 * est['tip_speed_error']:.2g}% off by its estimate, "
+                f"from a pair of runs so coarse that they can agree by chance: the run was made again at "
+                f"numerics.points = {points} to check it (predicted {_duration(seconds)})")
+    else:
+        note = (f"{where} {which} left the tip speed about {100 * est['tip_speed_error']:.2g}% off (kappa_s's rms "
+                f"converges there only at order 1/2, the tip speed at about first order): the run was made again "
+                f"at numerics.points = {points} (predicted {_duration(seconds)})")
     messages.note(note)
     finer = load_scenario(sc.file, list(sc.overrides) + [f"numerics.points={points}"],
                           trust_plugins=not sc.unloaded_plugins)

@@ -958,6 +958,25 @@ def rerun_from(source, overrides: Sequence[str] = ()) -> Rerun:
     return rerun
 
 
+def finished_run_estimate(built, result, source, overrides: Sequence[str] = ()) -> dict:
+    """``run_error_estimate`` of a finished run of the scenario file ``source`` with ``overrides``:
+    with its places and, where the scheme needs them, coarser runs of that file (the scheme's own
+    estimate alone where ``source`` is not a file). An estimate that fails never breaks the run:
+    it says it has none (KeyboardInterrupt is let through, for the caller to keep the run)."""
+    try:
+        places = run_places(built) if result.status in ("completed", "stopped") else ()
+        rerun = rerun_from(source, list(overrides)) if Path(source).is_file() else None
+        return run_error_estimate(built, result, rerun, places=places)
+    except Exception as exc:
+        return no_estimate(built, f"none: the estimate failed ({type(exc).__name__}: {exc})")
+
+
+def no_estimate(built, basis: str) -> dict:
+    """An ``error_estimate`` that has no value, saying why (``basis``)."""
+    return {"value": None, "basis": basis, "met": None, "non_smooth": [],
+            "stated_accuracy": getattr(built.scenario.numerics, "accuracy", None) or DEFAULT_ACCURACY}
+
+
 def config_of(built) -> Config:
     """The Config a built scenario runs (scheme, points and, for an error-controlled scheme, its
     tolerance)."""

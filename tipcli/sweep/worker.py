@@ -94,6 +94,7 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True,
     """
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
+        from ..accuracy.ladder import finished_run_estimate  # the member's own error, as tipcli run makes it
         from ..output.writer import write_run
         from ..running.loop import simulate
         from ..scenario import ScenarioError, load_scenario
@@ -121,7 +122,7 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True,
         else:
             try:
                 result = simulate(built)
-                result.error_estimate = _estimate(scenario, overrides, built, result)
+                result.error_estimate = finished_run_estimate(built, result, scenario, overrides)
                 mine = current_provenance()
                 if provenance:
                     mine = {**mine, **{k: v for k, v in provenance.items() if k in ("command", "started_utc", "seed")}}
@@ -140,21 +141,6 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True,
     record["cpu_seconds"] = time.process_time() - cpu_start
     record["worker"] = os.getpid()
     return record
-
-
-def _estimate(scenario: str, overrides: list, built, result) -> dict:
-    """The member's own error estimate, as ``tipcli run`` makes it (``accuracy.run_error_estimate``:
-    the scheme's resolution estimate, or coarser runs of the member); it never fails the member."""
-    from ..accuracy.ladder import rerun_from, run_error_estimate, run_places
-
-    try:
-        places = run_places(built) if result.status in OK_STATUSES else ()
-        rerun = rerun_from(scenario, list(overrides)) if Path(scenario).is_file() else None
-        return run_error_estimate(built, result, rerun, places=places)
-    except KeyboardInterrupt:
-        raise
-    except Exception as exc:  # the estimate never breaks a finished member: it says it has none
-        return {"value": None, "met": None, "basis": f"none: the estimate failed ({type(exc).__name__}: {exc})"}
 
 
 def preload(figures: bool = False) -> None:

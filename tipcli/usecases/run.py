@@ -13,8 +13,8 @@ from pathlib import Path
 from contextlib import nullcontext
 from typing import Any, Optional
 
-from ..accuracy.ladder import (AccuracyError, accuracy_report, error_estimate_of_request, miss_line, misses, reachable,
-                        rerun_from, run_error_estimate, run_places, run_to_accuracy, tip_speed_note)
+from ..accuracy.ladder import (AccuracyError, accuracy_report, error_estimate_of_request, finished_run_estimate,
+                               miss_line, misses, no_estimate, reachable, run_to_accuracy, tip_speed_note)
 from ..common.errors import EXIT_INTERRUPTED, EXIT_NUMERICAL, CommandError, Interrupted
 from ..output.writer import run_tables, summary_dict, write_run_folder
 from ..running.progress import make_progress
@@ -323,22 +323,13 @@ def error_estimate(sc, built, run) -> dict:
         estimate = error_estimate_of_request(acc, built)
     else:
         try:
-            places = run_places(built) if run.status in ("completed", "stopped") else ()
-            rerun = rerun_from(sc.file, list(sc.overrides)) if sc.file.is_file() else None
-            estimate = run_error_estimate(built, run, rerun, places=places)
-        except Exception as exc:  # the estimate never breaks a finished run: it says it has none
-            estimate = _no_estimate(built, f"none: the estimate failed ({type(exc).__name__}: {exc})")
+            estimate = finished_run_estimate(built, run, sc.file, sc.overrides)
         except KeyboardInterrupt:  # the run's state is whole: it is kept, as an interrupted run's is
-            estimate = _no_estimate(built, "none: interrupted while the error was estimated")
+            estimate = no_estimate(built, "none: interrupted while the error was estimated")
             run.status = "interrupted"
             run.stop_reason = f"interrupted by the user while its error was estimated ({run.stop_reason})"
     run.error_estimate = estimate
     return estimate
-
-
-def _no_estimate(built, basis: str) -> dict:
-    return {"value": None, "basis": basis, "met": None, "non_smooth": [],
-            "stated_accuracy": getattr(built.scenario.numerics, "accuracy", None) or 1e-3}
 
 
 @dataclass
@@ -432,7 +423,7 @@ def _across_a_yield_place(sc, built, run, req: _Request, messages: Messages):
                 ran_run.stop_reason = (f"interrupted by the user while it was made again at {points} points "
                                        f"({ran_run.stop_reason})")
             break
-        earlier.append({"points": n, "tip_speed": _final_tip_speed(ran_run), "wall_seconds": ran_run.wall_seconds,
+        earlier.append({"points": n, "tip_speed": ran_run.tip_speed, "wall_seconds": ran_run.wall_seconds,
                         "error_estimate": est})
         spent += seconds
         ran_sc, ran_built, ran_run = again
@@ -471,11 +462,6 @@ def _made_again(sc, ran_sc, est: dict, points: int, seconds: float, req: _Reques
     again_built, again_run, _ = _stepped(finer, build(finer), req, messages)
     again_built.notes.insert(0, note)
     return (again_built.scenario, again_built, again_run), note
-
-
-def _final_tip_speed(run) -> Optional[float]:
-    speed = getattr(run, "tip_speed", None)
-    return None if speed is None else float(speed)
 
 
 def _said_after_the_run(sc, built, run, req: _Request, messages: Messages) -> Optional[dict]:

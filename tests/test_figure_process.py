@@ -81,6 +81,29 @@ def test_a_figure_process_that_cannot_draw_names_the_failure(tmp_path):
     assert res.stdout.startswith('["figures not written: AttributeError')
 
 
+def test_figures_a_killed_figure_process_could_not_be_given_are_drawn_here(tmp_path):
+    """A figure process killed from outside before the figures reach it (another SIGKILL, the
+    out-of-memory killer): the parent draws them itself, the same files."""
+    code = ("import os, signal, sys\nfrom pathlib import Path\n"
+            "from tipcli.scenario import load_scenario\nfrom tipcli.scenario.build import build\n"
+            "from tipcli.running.loop import simulate\nfrom tipcli.output.plots import run_figures\n"
+            "from tipcli.output.figure_process import FigureProcess\n"
+            "built = build(load_scenario(Path(sys.argv[1]), ['stop.t_end=0.5']))\n"
+            "data = run_figures(built, simulate(built))\n"
+            "for killed in (False, True):\n"
+            "    fp = FigureProcess()\n"
+            "    if killed:\n"
+            "        os.kill(fp.pid, signal.SIGKILL); os.waitid(os.P_PID, fp.pid, os.WEXITED | os.WNOWAIT)\n"
+            "    out = Path(sys.argv[2]) / str(killed); out.mkdir()\n"
+            "    print(killed, fp.draw(data, out), fp.pid)\n")
+    res = subprocess.run([sys.executable, "-c", code, str(SCEN / "fucus.toml"), str(tmp_path)], capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split("\n")[:2] == ["False [] None", "True [] None"]  # drawn, and the child reaped
+    for name in RUN_FIGURES:
+        assert (tmp_path / "True" / name).read_bytes() == (tmp_path / "False" / name).read_bytes(), name
+
+
 def _alive(pid: int) -> bool:
     try:
         with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
@@ -121,7 +144,11 @@ def _children(pid: int) -> list:
         return []
 
 
-def test_ctrl_c_during_a_run_leaves_no_figure_process(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupt_of_the_process_group_draws_the_figures_and_leaves_no_figure_process(tmp_path, sig):
+    """A terminal's Ctrl-C reaches the whole process group; so does the SIGTERM of ``timeout``
+    or of a batch system ending a job. The figure processes ignore both: the interrupted run's
+    last state is written, figures included."""
     out = tmp_path / "int"
     proc = subprocess.Popen([sys.executable, "-m", "tipcli", "run", str(SCEN / "fucus.toml"), "--out", str(out),
                              "--set", "stop.t_end=100", "--progress", "plain"], stdout=subprocess.PIPE,
@@ -132,12 +159,14 @@ def test_ctrl_c_during_a_run_leaves_no_figure_process(tmp_path):
             break
     children = _children(proc.pid)
     assert len(children) == len(shares())  # the figure processes, importing matplotlib or waiting for the figures
-    os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C reaches the whole process group
+    os.killpg(proc.pid, sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
+    assert "Traceback" not in err and "could not write" not in err
     assert all(_gone_within(c) for c in children)
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "interrupted" and (out / "shape.png").exists()
+    assert summary["status"] == "interrupted" and not summary.get("output_problems")
+    assert all((out / name).stat().st_size > 0 for name in ("shape.png", "curvature.png", "convergence.png"))
 
 
 def test_only_a_run_that_draws_figures_forks_early():

@@ -754,7 +754,7 @@ def test_dask_sweep_interrupted_while_its_workers_start_prints_one_line(tmp_path
         proc = subprocess.Popen([sys.executable, "-m", "tipcli", "sweep",
                                  str(ROOT / "scenarios" / "sweeps" / "fig8-sweep.toml"), "--executor", "dask",
                                  "--workers", "2", "--out", str(tmp_path / "s"), "--progress", "none"],
-                                stdout=subprocess.DEVNULL, stderr=fh, preexec_fn=_sigint_default)
+                                stdout=fh, stderr=subprocess.STDOUT, preexec_fn=_sigint_default)
         try:
             me = psutil.Process(proc.pid)
             assert _wait_for(lambda: proc.poll() is not None or len(me.children(recursive=True)) >= 2)
@@ -766,6 +766,9 @@ def test_dask_sweep_interrupted_while_its_workers_start_prints_one_line(tmp_path
     text = err.read_text()
     assert code == 130 and "interrupted" in text, text
     assert "AssertionError" not in text and "Exception ignored" not in text and "Traceback" not in text, text
+    summary = tmp_path / "s" / "summary.csv"
+    if summary.exists():  # the interrupt landed once the sweep had its folder: no member left "pending"
+        assert "pending" not in summary.read_text() and "to run with --resume" in text, text
 
 
 def test_an_interrupt_left_inside_an_exec_does_not_end_the_process_by_sigint(tmp_path):

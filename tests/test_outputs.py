@@ -492,8 +492,10 @@ def test_a_killed_sweep_leaves_no_process_behind(tmp_path, executor, sig):
     if executor == "dask":
         pytest.importorskip("distributed")
     out = tmp_path / "sw"
-    proc = _start(["sweep", SCEN / "fig8.toml", "--out", out, "--grid", "stop.t_end=0.02,50,51,52",
-                   "--set", "numerics.points=21", "--workers", "2", "--no-plots", "--no-gallery",
+    # A short first member, then three that take minutes: the signal lands while they run.
+    proc = _start(["sweep", SCEN / "fig8.toml", "--out", out, "--zip", "stop.t_end=0.02,6,6.1,6.2",
+                   "--zip", "numerics.points=21,401,401,401", "--set", "numerics.scheme=paper",
+                   "--workers", "2", "--no-plots", "--no-gallery",
                    "--progress", "plain", "--executor", executor], tmp_path)
     for line in proc.stderr:  # the first member finished: the pool and its workers are up
         if "[1/4]" in line:
@@ -515,6 +517,30 @@ def test_a_killed_sweep_leaves_no_process_behind(tmp_path, executor, sig):
         assert "pending" not in summary_csv and "interrupted" in summary_csv
         assert "to run with --resume" in out_text
         assert "distributed." not in err + out_text  # one line of the sweep's own, not Dask's log
+
+
+@pytest.mark.parametrize("executor", ["local", "dask"])
+def test_a_sweep_interrupted_after_its_last_member_says_so_and_keeps_every_result(tmp_path, executor):
+    """SIGTERM as the last member reports: the pool is closing (a Dask cluster takes a second),
+    or the report is being written. summary.csv still lists every member as finished, none as
+    pending, and the sweep says nothing is left to run."""
+    if executor == "dask":
+        pytest.importorskip("distributed")
+    out = tmp_path / "sw"
+    proc = _start(["sweep", SCEN / "fig8.toml", "--out", out, "--grid", "stop.t_end=0.02,0.03",
+                   "--set", "numerics.points=21", "--workers", "2", "--no-plots", "--no-gallery",
+                   "--progress", "plain", "--executor", executor], tmp_path)
+    for line in proc.stderr:
+        if "[2/2]" in line:
+            break
+    proc.send_signal(signal.SIGTERM)
+    out_text, err = proc.communicate(timeout=120)
+    assert "Traceback" not in err + out_text
+    assert proc.returncode in (0, 130), err
+    rows = (out / "summary.csv").read_text().splitlines()[1:]
+    assert len(rows) == 2 and all(",completed," in r for r in rows), rows
+    if proc.returncode == 130 and "interrupted after the members" in out_text:
+        assert "nothing is left to run" in out_text
 
 
 # ----------------------------------------------------------------------------- provenance

@@ -5,6 +5,7 @@ Members are tiny (21 points, t_end 0.2) so that the whole file runs in well unde
 import io
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -236,14 +237,19 @@ def test_resume_after_a_kill_keeps_complete_members_and_reruns_the_rest(tmp_path
     ids = [m["id"] for m in plan(out)["members"]]
     done = complete()
     assert ids[0] in done and len(done) < 3
+    left = [i for i in ids if i not in done]
     # What a member killed mid-write leaves: its claimed folder (no summary.json), a staging folder.
-    unfinished = [i for i in ids if i not in done][-1]
-    from tipcli.output.folders import claim
+    unfinished = left[-1]
+    from tipcli.output.folders import MARKER, claim
 
     claim(members / unfinished, "run", in_sweep=True).release()
     stage = members / f".{unfinished}.abc.partial"
     stage.mkdir()
     (stage / ".tipcli").write_text('{"kind": "run", "status": "staging"}')
+    if len(left) == 2:  # what a member killed as it claimed its folder leaves: an empty mark
+        shutil.rmtree(members / left[0], ignore_errors=True)
+        (members / left[0]).mkdir()
+        (members / left[0] / MARKER).write_text("")
 
     res = runner.invoke(app, args + ["--resume", "--progress", "none"])
     assert res.exit_code == 0, res.output
@@ -252,6 +258,7 @@ def test_resume_after_a_kill_keeps_complete_members_and_reruns_the_rest(tmp_path
         assert (members / mid / "summary.json").stat().st_mtime_ns == mtime  # not recomputed
     assert (members / unfinished / "summary.json").exists()
     assert not list(members.glob(".*"))
+    assert sorted(p.name for p in members.iterdir()) == sorted(ids)  # each member in its own folder
     assert [r["status"] for r in rows(out)] == ["completed"] * 3
     assert (out / "gallery.png").exists()
 

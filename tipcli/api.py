@@ -52,6 +52,7 @@ TABLE = {
     "FigureSink": ("tipcli.output.figure_process", "FigureSink"),
     "one_blas_thread_unless_set": ("tipcli.common.processes", "one_blas_thread_unless_set"),
     "ignore_further_interrupts": ("tipcli.common.processes", "ignore_further_interrupts"),
+    "handle_interrupts": ("tipcli.common.processes", "handle_interrupts"),
 }
 
 DEFAULT = "default"  # ``out=DEFAULT``: the command line's default folder (runs/<name>...)

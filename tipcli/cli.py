@@ -7,7 +7,6 @@ each command's module on first use, so ``tipcli --help`` imports none of them.
 """
 from __future__ import annotations
 
-import signal
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -783,11 +782,6 @@ def outline(images: Optional[List[Path]] = typer.Argument(None, metavar="IMAGES"
     _problems(series)
 
 
-def _terminate(signum, frame) -> None:
-    """SIGTERM is handled like Ctrl-C: the run stops and writes its last valid state."""
-    raise KeyboardInterrupt
-
-
 def main(figures: Optional["api.FigureSink"] = None) -> None:
     """The command line (``launch.main`` is the console entry point; ``figures``: its figure sink,
     else one made here from the environment).
@@ -797,7 +791,7 @@ def main(figures: Optional["api.FigureSink"] = None) -> None:
     runs NumPy with one BLAS thread unless the environment already says otherwise.
     """
     api.one_blas_thread_unless_set()
-    signal.signal(signal.SIGTERM, _terminate)
+    api.handle_interrupts()  # SIGTERM like Ctrl-C: a run stops and writes its last valid state
     sink = figures if figures is not None else api.FigureSink.from_environment()
     try:
         app(obj=sink)

@@ -14,12 +14,11 @@ docs/performance.md).
 """
 from __future__ import annotations
 
-import signal
 import sys
 from typing import Optional
 
 from .common.errors import EXIT_INTERRUPTED
-from .common.processes import ignore_further_interrupts, one_blas_thread_unless_set
+from .common.processes import handle_interrupts, ignore_further_interrupts, one_blas_thread_unless_set
 from .output.figure_process import FigureSink, available
 
 HELP_FLAGS = ("-h", "--help")
@@ -88,11 +87,6 @@ def pool_early(args: list) -> None:
         start_local_workers_early(figures=args[0] == "sweep" and "--member-figures" in args)
 
 
-def _terminate(signum, frame) -> None:
-    """SIGTERM is handled like Ctrl-C (the command line's own handler is the same)."""
-    raise KeyboardInterrupt
-
-
 def main() -> None:
     """Console entry point: one BLAS thread (see cli.main), the figure sink, the process pool's
     forkserver, the command line.
@@ -101,7 +95,7 @@ def main() -> None:
     command line is still being imported, or while the figure process is dismissed, outside the
     command's own handling (without this, Python printed a traceback and died by the signal).
     """
-    signal.signal(signal.SIGTERM, _terminate)
+    handle_interrupts()
     try:
         one_blas_thread_unless_set()  # before the figure process imports NumPy too
         sink = figure_sink(sys.argv[1:])

@@ -61,6 +61,45 @@ def die_with_parent() -> None:
         pass
 
 
+_interrupt_noted = False
+
+
+def on_interrupt(signum, frame) -> None:
+    """The command line's handler of SIGINT and SIGTERM: the interrupt is noted
+    (``interrupt_noted``), then raised as KeyboardInterrupt wherever the main thread is."""
+    global _interrupt_noted
+    _interrupt_noted = True
+    raise KeyboardInterrupt
+
+
+def interrupt_noted() -> bool:
+    """Whether this process was sent SIGINT or SIGTERM since ``handle_interrupts``. A loop that
+    asks stops even when the KeyboardInterrupt landed in a finaliser (a ``__del__``, a weakref
+    callback), where Python cannot raise it and goes on."""
+    return _interrupt_noted
+
+
+def handle_interrupts() -> None:
+    """For a command-line process: SIGTERM like Ctrl-C, both noted (``on_interrupt``).
+
+    SIGINT only where Python handles it (not where it was inherited ignored). A KeyboardInterrupt that lands in a finaliser, which Python would print as "Exception ignored
+    in ..." with a traceback, is left to the loops that ask ``interrupt_noted``."""
+    import sys
+
+    signal.signal(signal.SIGTERM, on_interrupt)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, on_interrupt)
+    if not getattr(sys.unraisablehook, "keeps_interrupts", False):
+        previous = sys.unraisablehook
+
+        def hook(unraisable) -> None:
+            if not isinstance(unraisable.exc_value, KeyboardInterrupt):
+                previous(unraisable)
+
+        hook.keeps_interrupts = True  # type: ignore[attr-defined]
+        sys.unraisablehook = hook
+
+
 def ignore_further_interrupts() -> None:
     """Once a command ends because it was interrupted (exit 130), the process ends with 130.
 

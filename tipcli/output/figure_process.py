@@ -12,7 +12,7 @@ into the folder being written, each figure after the first in a forked helper (t
 by then, so the cores are free), and answers with the list of figures that failed. Tables are
 written by the parent meanwhile.
 
-The child ignores Ctrl-C (the parent decides what an interrupt means), dies with its parent (also
+The child ignores Ctrl-C and SIGTERM (the parent decides what an interrupt means), dies with its parent (also
 on SIGKILL), never runs the parent's exit handlers (``os._exit``), and is killed and reaped when
 the parent no longer needs it. Where fork is not available or safe (not Linux, other threads
 running, one core), figures are drawn in the process itself, as they are for the Python API.
@@ -158,6 +158,7 @@ class FigureProcess:
 
     def __init__(self, names: Optional[tuple] = None):
         self.names = names
+        self._lost: Optional[tuple] = None  # (data, out) of figures the child could not be given
         to_child_r, self._to_child = os.pipe()
         self._from_child, from_child_w = os.pipe()
         pid = os.fork()
@@ -173,8 +174,10 @@ class FigureProcess:
     def _child(inbox: int, outbox: int, names: Optional[tuple]) -> None:  # pragma: no cover - runs in the child
         problems = None
         try:
+            # The parent decides what an interrupt means: a Ctrl-C, or a SIGTERM sent to the whole
+            # process group (``timeout``, a batch system ending a job), leaves the figures to draw.
             signal.signal(signal.SIGINT, signal.SIG_IGN)
-            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
             from ..common.processes import die_with_parent
 
             die_with_parent()
@@ -210,16 +213,24 @@ class FigureProcess:
             raise RuntimeError("this figure process has already been used")
         try:
             _write_all(self._to_child, pickle.dumps((data, str(out), self.names)))
+        except BrokenPipeError:  # the child is gone (killed from outside): finish draws them here
+            self._lost = (data, out)
         finally:
             os.close(self._to_child)
             self._to_child = -1
 
     def finish(self) -> list[str]:
-        """Wait for the figures sent by ``start``; returns the figures that failed."""
+        """Wait for the figures sent by ``start``; returns the figures that failed. Figures the
+        child could not be given (it had ended) are drawn in this process."""
         try:
             reply = _read_all(self._from_child)
         finally:
             status = self._reap()
+        lost, self._lost = self._lost, None
+        if lost is not None:
+            from . import plots
+
+            return plots.draw_run_figures(lost[0], Path(lost[1]), tuple(self.names or plots.RUN_FIGURES))
         if not reply:
             return [f"figures not written: the figure process ended without an answer (status {status})"]
         return pickle.loads(reply)

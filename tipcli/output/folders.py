@@ -209,7 +209,7 @@ class OutputFolder:
         if self.replaces_complete and status not in OK_STATUSES:
             old = self.path
             self.release()
-            moved = claim(self.requested, self.kind, overwrite=False, in_sweep=self.in_sweep)
+            moved = claim(self.requested, self.kind, overwrite=False, in_sweep=self.in_sweep, sibling=True)
             self.path, self._lock, self.replaces_complete = moved.path, moved._lock, False
             self.notes.append(f"{old} holds a complete earlier result; this {status} one went to {self.path}")
         parent = self.path.parent
@@ -239,10 +239,12 @@ class OutputFolder:
         return self.path
 
 
-def claim(requested: Path, kind: str, overwrite: bool = False, in_sweep: bool = False) -> OutputFolder:
+def claim(requested: Path, kind: str, overwrite: bool = False, in_sweep: bool = False,
+          sibling: bool = False) -> OutputFolder:
     """Claim the output folder for ``requested`` before any work is done (see the module's policy).
 
-    ``in_sweep``: the folder is a sweep's member, written by the sweep that holds the lock.
+    ``in_sweep``: the folder is a sweep's member, written by the sweep that holds the lock; it is
+    claimed in place (``sibling``: a numbered sibling may be taken, as for any other folder).
     Raises OutputError when the folder is refused or cannot be created. The folders above it
     that the claim creates are removed again when it is abandoned (and when it fails), if empty.
     """
@@ -252,7 +254,7 @@ def claim(requested: Path, kind: str, overwrite: bool = False, in_sweep: bool = 
         missing.append(above)
         above = above.parent
     try:
-        folder = _claim(requested, kind, overwrite, in_sweep)
+        folder = _claim(requested, kind, overwrite, in_sweep, sibling)
     except OutputError:
         for parent in missing:
             try:
@@ -264,18 +266,47 @@ def claim(requested: Path, kind: str, overwrite: bool = False, in_sweep: bool = 
     return folder
 
 
-def _claim(requested: Path, kind: str, overwrite: bool, in_sweep: bool) -> OutputFolder:
+def _claim(requested: Path, kind: str, overwrite: bool, in_sweep: bool, sibling: bool = False) -> OutputFolder:
     requested, real = _target(requested, in_sweep)
     try:
         real.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"output folder {requested}: cannot create {real.parent}: {exc.strerror or exc}") from None
     _remove_stale_stages(real)
+    if in_sweep and not sibling:  # a member's folder is the one the sweep reads back
+        return _claim_member(real, requested, kind, overwrite)
     for i in range(1, MAX_NUMBERED):
         folder = _try_candidate(_numbered(real, i), requested, kind, overwrite, in_sweep, i)
         if folder is not None:
             return folder
     raise OutputError(f"output folder {requested}: no free numbered folder left next to it")
+
+
+MEMBER_LOCK_SECONDS = 10.0
+
+
+def _claim_member(real: Path, requested: Path, kind: str, overwrite: bool) -> OutputFolder:
+    """A sweep member's folder, claimed in place. The sweep runs each member once and holds the
+    sweep's lock, so what looks like another claimer is what a killed sweep left: a member killed
+    between creating its mark and writing it (an empty mark, unlocked), or one whose worker is
+    still exiting (its lock goes within moments; waited for up to MEMBER_LOCK_SECONDS)."""
+    deadline = time.monotonic() + MEMBER_LOCK_SECONDS
+    while True:
+        mark_file = real / MARKER
+        if real.is_dir() and not real.is_symlink() and read_marker(real) is None and \
+                [p.name for p in _entries(real, requested)] == [MARKER] and not is_locked(mark_file):
+            folder = _claimed(real, requested, kind, overwrite, True, 1, replaces=False, existing=True)
+            if folder is not None:
+                folder._set_mark("claimed")
+                return folder
+        else:
+            folder = _try_candidate(real, requested, kind, overwrite, True, 1)
+            if folder is not None:
+                return folder
+        if time.monotonic() > deadline:
+            raise OutputError(f"output folder {requested}: another process has held it for "
+                              f"{MEMBER_LOCK_SECONDS:g} s; run the sweep again with --resume once it has ended")
+        time.sleep(0.05)
 
 
 def _target(requested, in_sweep: bool) -> tuple[Path, Path]:
@@ -373,7 +404,7 @@ def _claim_marked(candidate: Path, mark: dict, requested: Path, kind: str, overw
                               f"{mark.get('kind')}, not of a {kind}; give another folder")
         return None
     if is_locked(candidate / MARKER):
-        if first and overwrite:
+        if first and overwrite and not in_sweep:  # a sweep member waits for it (_claim_member)
             raise OutputError(f"output folder {requested}: another tipcli process (pid {mark.get('pid')}) "
                               "is writing to it; wait for it or give another folder")
         return None

@@ -16,6 +16,7 @@ from ..core.scheme import CellState, join_outline
 from ..scenario.build import BOUNDARY, BuiltScenario, rebuild_after_limit, rebuild_after_places
 from ..extensions.schemes import scheme_after_limit, yield_places_unresolved
 from ..common.plugin_failures import PluginFailure
+from ..common.processes import interrupt_noted
 from ..extensions.stopping import Monitor, build_rules, reason_to_stop
 
 
@@ -268,6 +269,8 @@ def _loop(built: BuiltScenario, callbacks: tuple, rec: _Recorder, end: _Ending, 
     largest_dt = 0.0
     rec.record(stepper.evaluate())
     while state.time < t_end * (1 - 1e-12):
+        if interrupt_noted():  # an interrupt that landed where Python could not raise it
+            raise KeyboardInterrupt
         while switches and state.time >= switches[0][0] - 1e-12 * max(1.0, t_end):
             stepper.boundary = BOUNDARY[switches.pop(0)[1]]
         t_max = min(t_end, next_snapshot, switches[0][0] if switches else np.inf)

@@ -376,25 +376,33 @@ def _run_members(opts: SweepOptions, base, tasks: list, tally: _Tally, plugins: 
     if not tasks:
         return interrupted, run_seconds, run_cpu
     asked = time.perf_counter()
-    with pool:
-        start = counts.started = time.perf_counter()  # the members phase starts once the pool is up
-        if phases is not None:
-            phases["pool start"] = start - asked
-        cpu_start = time.process_time()
-        if opts.gallery:
-            tally.gallery = _GalleryInBackground(tally.members, tally.keys, tasks[0].out_dir.parent, base.name,
-                                                 tally.records)
-        display.start(counts, base.name, pool.description)
-        try:
-            run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, figures, opts.fail_fast,
-                      tally.on_done, tally.on_tick, plugins=plugins, provenance=record)
-        except KeyboardInterrupt:
-            interrupted = counts.interrupted = True
-            pool.abort()
-        finally:
-            run_seconds, run_cpu = time.perf_counter() - start, time.process_time() - cpu_start
-            counts.running = 0
-            display.end(counts)
+    try:
+        with pool:
+            start = counts.started = time.perf_counter()  # the members phase starts once the pool is up
+            if phases is not None:
+                phases["pool start"] = start - asked
+            cpu_start = time.process_time()
+            if opts.gallery:
+                tally.gallery = _GalleryInBackground(tally.members, tally.keys, tasks[0].out_dir.parent, base.name,
+                                                     tally.records)
+            display.start(counts, base.name, pool.description)
+            try:
+                run_tasks(pool, str(Path(opts.scenario).resolve()), tasks, figures, opts.fail_fast,
+                          tally.on_done, tally.on_tick, plugins=plugins, provenance=record)
+            except KeyboardInterrupt:
+                interrupted = counts.interrupted = True
+                pool.abort()
+            finally:
+                run_seconds, run_cpu = time.perf_counter() - start, time.process_time() - cpu_start
+                counts.running = 0
+                display.end(counts)
+    except KeyboardInterrupt:  # while the pool started, or while it closed after the last member
+        interrupted = counts.interrupted = True
+        pool.abort()
+    from ..common.processes import interrupt_noted
+
+    if interrupt_noted():  # also one that landed where Python could not raise it (a finaliser)
+        interrupted = counts.interrupted = True
     return interrupted, run_seconds, run_cpu
 
 
@@ -408,7 +416,10 @@ def _report(opts: SweepOptions, out_dir: Path, members: list, records: dict, key
 
     if interrupted:
         left = sum(1 for t in tasks if records[t.member.id]["status"] not in OK_STATUSES)
-        _say(f"interrupted: {len(tasks) - left} of {len(tasks)} members finished; {left} to run with --resume")
+        if left:
+            _say(f"interrupted: {len(tasks) - left} of {len(tasks)} members finished; {left} to run with --resume")
+        else:
+            _say(f"interrupted after the members: all {len(tasks)} finished; nothing is left to run")
     print_table(members, records, keys, units=sweep_units(base))  # the metrics' units in the headers
     if gallery is not None and interrupted:
         gallery.stop(wait=False)

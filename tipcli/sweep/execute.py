@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
-from ..common.processes import die_with_parent
+from ..common.processes import die_with_parent, interrupt_noted
 from .design import Member, SweepError
 from .worker import OK_STATUSES, empty_record, run_member
 
@@ -255,15 +255,18 @@ class SweepExecutor:
 
     def close(self, block: bool = True) -> None:
         """Shut the executor down (waiting for running members when ``block``), then the cluster."""
+        # An interrupt in the middle of this leaves the rest to ``abort``: the executor is kept
+        # until it has shut down (abort stops its processes), the client and the cluster are
+        # forgotten before they close (not closed twice).
         if self.executor is not None:
             self.executor.shutdown(wait=block)
             self.executor = None
-        if self._client is not None:
-            self._client.close()
-            self._client = None
-        if self._cluster is not None:
-            self._cluster.close()
-            self._cluster = None
+        client, self._client = self._client, None
+        if client is not None:
+            client.close()
+        cluster, self._cluster = self._cluster, None
+        if cluster is not None:
+            cluster.close()
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
@@ -314,6 +317,8 @@ def run_tasks(pool: SweepExecutor, scenario: str, tasks: list[Task], plots: bool
                 continue
             in_flight[fut] = task
         done, _ = wait(list(in_flight), timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
+        if interrupt_noted():  # an interrupt that landed where Python could not raise it
+            raise KeyboardInterrupt
         for fut in done:
             task = in_flight.pop(fut)
             record = _record_of(fut)

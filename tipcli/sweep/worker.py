@@ -126,11 +126,12 @@ def run_member(scenario: str, overrides: list, out_dir: str, plots: bool = True,
                 mine = current_provenance()
                 if provenance:
                     mine = {**mine, **{k: v for k, v in provenance.items() if k in ("command", "started_utc", "seed")}}
-                write_run(built, result, folder, plots=plots, provenance=mine)
+                written = write_run(built, result, folder, plots=plots, provenance=mine)
             except OutputWriteError as exc:
                 record = empty_record("failed", str(exc))
-            else:
-                record = read_member(Path(out_dir)) or empty_record("failed", "the results could not be read back")
+            else:  # where they went: a failed rerun beside a complete result goes to a numbered sibling
+                record = read_member(written) or empty_record("failed", f"the results in {written} "
+                                                                        "could not be read back")
             finally:
                 folder.abandon()
     except KeyboardInterrupt:

@@ -48,20 +48,26 @@ def test_the_figure_processes_share_the_figures_out():
     assert len(shares(2)) == 1 and len(shares(8)) == 2
 
 
-def test_two_figure_processes_draw_what_one_draws(tmp_path):
-    """The split used on four cores or more, run here: the same files as one process draws."""
-    code = ("import sys, pickle\nfrom pathlib import Path\n"
+def _with_run_figures(tmp_path, body: str) -> subprocess.CompletedProcess:
+    """Run ``body`` in a fresh process after ``data``, a short fucus run's figure data, is made
+    (``sys.argv[2]``: ``tmp_path``)."""
+    code = ("import os, signal, sys\nfrom pathlib import Path\n"
             "from tipcli.scenario import load_scenario\nfrom tipcli.scenario.build import build\n"
             "from tipcli.running.loop import simulate\nfrom tipcli.output.plots import run_figures\n"
-            "from tipcli.output.figure_process import FigureProcesses, SHARES\n"
+            "from tipcli.output.figure_process import FigureProcess, FigureProcesses, SHARES\n"
             "built = build(load_scenario(Path(sys.argv[1]), ['stop.t_end=0.5']))\n"
-            "data = run_figures(built, simulate(built))\n"
-            "for k in (1, 2):\n"
-            "    out = Path(sys.argv[2]) / str(k); out.mkdir()\n"
-            "    print(k, FigureProcesses(SHARES[k]).draw(data, out))\n")
+            "data = run_figures(built, simulate(built))\n" + body)
     res = subprocess.run([sys.executable, "-c", code, str(SCEN / "fucus.toml"), str(tmp_path)], capture_output=True,
                          text=True, timeout=300)
     assert res.returncode == 0, res.stderr
+    return res
+
+
+def test_two_figure_processes_draw_what_one_draws(tmp_path):
+    """The split used on four cores or more, run here: the same files as one process draws."""
+    res = _with_run_figures(tmp_path, "for k in (1, 2):\n"
+                                      "    out = Path(sys.argv[2]) / str(k); out.mkdir()\n"
+                                      "    print(k, FigureProcesses(SHARES[k]).draw(data, out))\n")
     assert res.stdout.split("\n")[:2] == ["1 []", "2 []"]
     for name in RUN_FIGURES:
         assert (tmp_path / "1" / name).read_bytes() == (tmp_path / "2" / name).read_bytes(), name
@@ -84,21 +90,13 @@ def test_a_figure_process_that_cannot_draw_names_the_failure(tmp_path):
 def test_figures_a_killed_figure_process_could_not_be_given_are_drawn_here(tmp_path):
     """A figure process killed from outside before the figures reach it (another SIGKILL, the
     out-of-memory killer): the parent draws them itself, the same files."""
-    code = ("import os, signal, sys\nfrom pathlib import Path\n"
-            "from tipcli.scenario import load_scenario\nfrom tipcli.scenario.build import build\n"
-            "from tipcli.running.loop import simulate\nfrom tipcli.output.plots import run_figures\n"
-            "from tipcli.output.figure_process import FigureProcess\n"
-            "built = build(load_scenario(Path(sys.argv[1]), ['stop.t_end=0.5']))\n"
-            "data = run_figures(built, simulate(built))\n"
-            "for killed in (False, True):\n"
-            "    fp = FigureProcess()\n"
-            "    if killed:\n"
-            "        os.kill(fp.pid, signal.SIGKILL); os.waitid(os.P_PID, fp.pid, os.WEXITED | os.WNOWAIT)\n"
-            "    out = Path(sys.argv[2]) / str(killed); out.mkdir()\n"
-            "    print(killed, fp.draw(data, out), fp.pid)\n")
-    res = subprocess.run([sys.executable, "-c", code, str(SCEN / "fucus.toml"), str(tmp_path)], capture_output=True,
-                         text=True, timeout=300)
-    assert res.returncode == 0, res.stderr
+    res = _with_run_figures(tmp_path, "for killed in (False, True):\n"
+                                      "    fp = FigureProcess()\n"
+                                      "    if killed:\n"
+                                      "        os.kill(fp.pid, signal.SIGKILL)\n"
+                                      "        os.waitid(os.P_PID, fp.pid, os.WEXITED | os.WNOWAIT)\n"
+                                      "    out = Path(sys.argv[2]) / str(killed); out.mkdir()\n"
+                                      "    print(killed, fp.draw(data, out), fp.pid)\n")
     assert res.stdout.split("\n")[:2] == ["False [] None", "True [] None"]  # drawn, and the child reaped
     for name in RUN_FIGURES:
         assert (tmp_path / "True" / name).read_bytes() == (tmp_path / "False" / name).read_bytes(), name

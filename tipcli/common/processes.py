@@ -82,8 +82,9 @@ def interrupt_noted() -> bool:
 def handle_interrupts() -> None:
     """For a command-line process: SIGTERM like Ctrl-C, both noted (``on_interrupt``).
 
-    SIGINT only where Python handles it (not where it was inherited ignored). A KeyboardInterrupt that lands in a finaliser, which Python would print as "Exception ignored
-    in ..." with a traceback, is left to the loops that ask ``interrupt_noted``."""
+    SIGINT only where Python handles it (not where it was inherited ignored). A KeyboardInterrupt
+    that lands in a finaliser, which Python would print as "Exception ignored in ..." with a
+    traceback, is left to the loops that ask ``interrupt_noted``."""
     import sys
 
     signal.signal(signal.SIGTERM, on_interrupt)

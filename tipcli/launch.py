@@ -19,6 +19,7 @@ from typing import Optional
 
 from .common.errors import EXIT_INTERRUPTED
 from .common.processes import handle_interrupts, ignore_further_interrupts, one_blas_thread_unless_set
+from .common.streams import reader_proof_outputs
 from .output.figure_process import FigureSink, available
 
 HELP_FLAGS = ("-h", "--help")
@@ -94,8 +95,11 @@ def main() -> None:
     Ctrl-C or SIGTERM from here on is one line and exit 130 wherever it lands: also while the
     command line is still being imported, or while the figure process is dismissed, outside the
     command's own handling (without this, Python printed a traceback and died by the signal).
+    A reader of stdout or stderr that goes away (``tipcli run x | head -1``) leaves the command
+    to finish and write its results (``common.streams``).
     """
     handle_interrupts()
+    reader_proof_outputs()
     try:
         one_blas_thread_unless_set()  # before the figure process imports NumPy too
         sink = figure_sink(sys.argv[1:])

@@ -73,6 +73,18 @@ def test_the_main_job_runs_by_name_with_figures_and_provenance(tmp_path):
     assert header == [f"{k} [{u}]" for k, u in summary["columns"]["history.csv"].items()]
 
 
+def test_the_main_job_piped_into_a_reader_that_goes_away_is_written(tmp_path):
+    """``tipcli run fucus | head -1``: stdout and stderr lose their reader before the first line."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    proc = subprocess.Popen([TIPCLI, "run", "fucus", "--out", "piped", "--progress", "plain"], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    proc.stdout.close()
+    proc.stderr.close()
+    assert proc.wait(timeout=900) == 0
+    summary = json.loads((tmp_path / "piped" / "summary.json").read_text())
+    assert summary["status"] == "completed" and is_png(tmp_path / "piped" / "shape.png")
+
+
 def test_the_shipped_scenarios_are_listed(tmp_path):
     res = tipcli("scenarios", cwd=tmp_path)
     rows = {line.split()[0]: line for line in res.stdout.splitlines()[1:] if line.strip() and not line.startswith("Run ")}

@@ -98,6 +98,16 @@ def test_anisotropy_command_plots_runs_and_observed_cells(runs, tmp_path):
     assert "nitella: 21 growing points" in res.output and "20 outside" in res.output
 
 
+def test_observed_cells_from_a_spreadsheet_with_a_byte_order_mark(runs, tmp_path):
+    obs = tmp_path / "observed.csv"
+    obs.write_text("\ufeffname,S,A\nroot hair,0.25,0.9\n", encoding="utf-8")  # a spreadsheet's "CSV UTF-8"
+    out = tmp_path / "fig"
+    res = cli("anisotropy", runs["fig9"], "--observed", obs, "--out", out)
+    assert res.exit_code == 0, res.output
+    rows = [r for r in read_rows(out / "anisotropy.csv") if r["kind"] == "observed"]
+    assert [(r["curve"], r["region"]) for r in rows] == [("root hair", "transverse")]
+
+
 def test_points_that_do_not_grow_are_skipped(runs, tmp_path):
     # fucus: the cos2 extensibility of width 1 vanishes at the end of the growth zone.
     out = tmp_path / "f"

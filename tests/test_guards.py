@@ -282,6 +282,26 @@ def test_bom_in_a_csv_header_is_not_part_of_the_header(tmp_path):
     assert res.exit_code == 0, res.output
 
 
+def test_a_scenario_saved_with_a_byte_order_mark_runs_as_without_one(tmp_path):
+    """Some editors write a UTF-8 byte-order mark first: it is not part of the TOML. Every reader
+    of the file takes it alike, the coarser runs of the paper scheme's error estimate included."""
+    from tipcli.scenario import load_scenario
+    from tipcli.scenario.load import read_scenario_data
+
+    plain = scenario(tmp_path)
+    marked = tmp_path / "marked.toml"
+    marked.write_text("\ufeff" + plain.read_text(), encoding="utf-8")
+    assert marked.read_bytes()[:3] == b"\xef\xbb\xbf"
+    assert read_scenario_data(marked) == read_scenario_data(plain)
+    assert load_scenario(marked).numerics == load_scenario(plain).numerics
+    out = tmp_path / "out"
+    res = cli("run", marked, "--out", out, "--progress", "none", "--no-plots", "--set", "numerics.scheme=paper",
+              "--set", "numerics.points=21", "--set", "stop.t_end=0.2")
+    assert res.exit_code == 0, res.output
+    basis = json.loads((out / "summary.json").read_text())["error_estimate"]["basis"]
+    assert basis.startswith("Richardson estimate from the runs at N = 11"), basis  # coarser runs of the file
+
+
 def test_history_first_shape_change_is_empty_not_inf(tmp_path):
     out = tmp_path / "out"
     res = cli("run", scenario(tmp_path), "--out", out, "--progress", "none", "--no-plots")

@@ -120,11 +120,11 @@ def load_configured(path, overrides: Sequence[str], config: Config, t_end: Optio
                     rules: bool = True):
     """The scenario at ``path`` with ``overrides``, its numerics replaced by ``config``."""
     from ..common.errors import ScenarioError
-    from ..scenario.load import apply_overrides, parse_scenario, tomllib
+    from ..scenario.load import apply_overrides, parse_scenario, read_scenario_data, tomllib
 
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = read_scenario_data(path)
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError(path, "", f"cannot read the scenario: {exc}") from None
     data = apply_overrides(data, list(overrides), path)

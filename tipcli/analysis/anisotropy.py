@@ -199,7 +199,7 @@ def read_observations(path) -> list[Observation]:
     if problem is not None:
         raise AnisotropyError(f"{path}: observations file {problem}")
     try:
-        with path.open(newline="", encoding="utf-8") as fh:
+        with path.open(newline="", encoding="utf-8-sig") as fh:  # a BOM is not part of the header
             lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
     except (OSError, UnicodeDecodeError) as exc:
         raise AnisotropyError(f"{path}: cannot read: {exc}") from None

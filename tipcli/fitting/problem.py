@@ -6,7 +6,6 @@
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,16 +16,11 @@ import numpy as np
 from ..core.model import NumericalInstability
 from ..extensions.loader import load_file
 from ..scenario.build import BOUNDARY, build
-from ..scenario.load import apply_overrides, load_scenario_plugins, parse_scenario
+from ..scenario.load import apply_overrides, load_scenario_plugins, parse_scenario, read_scenario_data
 from ..extensions.schemes import tolerance_controlled
 from .distances import signed_distances
 from .observations import Observations
 from .parameters import FreeParameter
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 FIT_TOLERANCE = 1e-7         # the spectral scheme's tolerance inside a fit, unless the scenario sets one
 PAPER_DIFF_STEP = 1e-2       # relative finite-difference step for a fixed-step scheme
@@ -61,7 +55,7 @@ class Problem:
         self.plugins = [str(p) for p in plugins]
         for f in self.plugins:
             load_file(f)
-        raw = tomllib.loads(self.file.read_text(encoding="utf-8"))
+        raw = read_scenario_data(self.file)
         self.data = apply_overrides(raw, self.sets, self.file)
         load_scenario_plugins(self.data, self.file)
         self.runs = 0

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import sys
 import time
 from contextlib import nullcontext
 from pathlib import Path
@@ -13,7 +12,7 @@ import numpy as np
 from ..common.errors import ScenarioError
 from ..extensions.loader import PluginError, load_file
 from ..scenario.build import build
-from ..scenario.load import apply_overrides, load_scenario
+from ..scenario.load import apply_overrides, load_scenario, read_scenario_data
 from ..extensions.schemes import preferred_scheme, tolerance_controlled
 from ..common.units import nondimensional_note, with_unit
 from ..sweep.execute import SweepExecutor, start_local_workers_early
@@ -27,11 +26,6 @@ from .runs import FitRuns
 from .standard_errors import check_jacobian as jacobian_check
 from .standard_errors import discretisation, fine_problem, jacobian_points, uncertainty
 from .tracing import tracing_check
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 AGREE_COST = 1e-2            # starts agree: misfit within 1 % of the best ...
 AGREE_SE = 2.0               # ... and every estimate within 2 standard errors of the best
@@ -70,7 +64,7 @@ def _check_options(file: Path, free, align: str, starts: int, seed, sigma, speed
 
 def _free_parameters(file: Path, free: Sequence[str], sets: list, sc) -> list[FreeParameter]:
     """The free keys with their bounds and starts (the scenario's values); each bound checked."""
-    raw = apply_overrides(tomllib.loads(file.read_text(encoding="utf-8")), sets, file)
+    raw = apply_overrides(read_scenario_data(file), sets, file)
     params: list[FreeParameter] = []
     for item in free:
         key, low, high = parse_free(item, file)

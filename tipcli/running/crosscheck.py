@@ -145,6 +145,6 @@ def _checking_run(path, overrides, scheme: str, other: str, points: int, t: floa
 
 def _raw(path):
     """The scenario file's TOML data (it has been read and checked once already)."""
-    from ..scenario.load import _parse_toml
+    from ..scenario.load import read_scenario_data
 
-    return _parse_toml(path.read_text(encoding="utf-8"))
+    return read_scenario_data(path)

@@ -110,11 +110,9 @@ def scenario_path(value: Union[str, Path]) -> Path:
 
 def plugin_files(entry: Entry) -> List[str]:
     """The plugin files the scenario names in ``plugins`` (as written there)."""
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python < 3.11
-        import tomli as tomllib
-    data = tomllib.loads(entry.file.read_text(encoding="utf-8"))
+    from ..scenario.load import read_scenario_data
+
+    data = read_scenario_data(entry.file)
     plugins = data.get("plugins", [])
     return [plugins] if isinstance(plugins, str) else [str(p) for p in plugins]
 

@@ -356,6 +356,13 @@ def check_values(data: Any, file, path: str = "") -> None:
             stack.extend((v, f"{key}[{i}]", depth + 1) for i, v in enumerate(node))
 
 
+def read_scenario_data(path) -> dict:
+    """The TOML data of the scenario file ``path``. A leading byte-order mark, which some editors
+    write before UTF-8 text, is not part of it. Raises OSError, UnicodeDecodeError or
+    tomllib.TOMLDecodeError for the caller to word."""
+    return _parse_toml(Path(path).read_text(encoding="utf-8-sig"))
+
+
 def _parse_toml(text: str):
     """tomllib.loads, with nesting too deep for the parser reported as a TOMLDecodeError."""
     try:
@@ -598,7 +605,7 @@ def load_scenario(path, overrides: Optional[list[str]] = None, trust_plugins: bo
     if problem is not None:
         raise ScenarioError(path, "", f"scenario file {problem}")
     try:
-        data = _parse_toml(path.read_text(encoding="utf-8"))
+        data = read_scenario_data(path)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(path, "", f"invalid TOML: {exc}") from None
     except UnicodeDecodeError:

@@ -282,6 +282,18 @@ def test_bom_in_a_csv_header_is_not_part_of_the_header(tmp_path):
     assert res.exit_code == 0, res.output
 
 
+def test_a_flow_coupling_out_of_range_is_named_with_its_values(tmp_path):
+    refused(scenario(tmp_path, wall="flow_coupling = 1.0"), "wall.flow_coupling", "(-1, 1)", "it is 1 at t = 0")
+    ramp = 'flow_coupling = { profile = "linear", at_pole = 0.5, at_end = 1.25 }'
+    refused(scenario(tmp_path, wall=ramp), "wall.flow_coupling", "it ranges from 0.5 to 1.25 at t = 0")
+
+
+def test_a_number_written_as_text_is_named_as_such(tmp_path):
+    refused(scenario(tmp_path), "stop.t_end", "must be a number, not the text '0.2'", "without quotes",
+            sets=['stop.t_end="0.2"'])
+    refused(scenario(tmp_path), "stop.t_end", "has a unit ('2 min')", "nondimensional", sets=['stop.t_end="2 min"'])
+
+
 def test_a_scenario_saved_with_a_byte_order_mark_runs_as_without_one(tmp_path):
     """Some editors write a UTF-8 byte-order mark first: it is not part of the TOML. Every reader
     of the file takes it alike, the coarser runs of the paper scheme's error estimate included."""

@@ -523,8 +523,9 @@ def _check_range(sc: Scenario, key: str, prop: TimeProfile, v: np.ndarray, t: fl
     limits.check_magnitude(sc.file, key, v, f"its values at t = {t:g} ({_label(prop)})")
     if key == "wall.flow_coupling":
         if np.any(v <= lo) or np.any(v >= hi):
-            raise ScenarioError(sc.file, key, f"flow coupling must lie in (-1, 1); it reaches "
-                                              f"{v.min():.3g}..{v.max():.3g} at t = {t:g}")
+            low, high = float(np.min(v)), float(np.max(v))
+            values = f"is {low:.3g}" if low == high else f"ranges from {low:.3g} to {high:.3g}"
+            raise ScenarioError(sc.file, key, f"flow coupling must lie in (-1, 1); it {values} at t = {t:g}")
     elif lo is not None and np.any(v < lo):
         raise ScenarioError(sc.file, key, f"'{key}' must not be negative; it reaches {v.min():.3g} at "
                                           f"t = {t:g} ({_label(prop)} returned a value below the allowed "

@@ -94,7 +94,13 @@ class Section:
         value = self.data[name]
         if isinstance(value, str) and kind is not None:
             if not self.physical:
-                raise self.error(name, f"'{name}' has a unit ({value!r}) but the scenario is nondimensional")
+                try:
+                    float(value)
+                except ValueError:
+                    raise self.error(name, f"'{name}' has a unit ({value!r}) but the scenario is "
+                                           "nondimensional") from None
+                raise self.error(name, f"'{name}' must be a number, not the text {value!r}: "
+                                       f"{name} = {value.strip()}, without quotes")
             try:
                 value = convert(value, kind)
             except UnitError as exc:

@@ -422,3 +422,29 @@ def test_a_combination_the_data_do_not_determine_is_written_the_same_way_every_t
         assert weak == {0, 1} and len(said) == 1
         expected = "0.71 a.x - 0.71 b.y" if sign > 0 else "0.71 a.x + 0.71 b.y"
         assert f"the combination {expected} (each key" in said[0], said[0]
+
+
+def test_an_interrupted_fit_says_where_it_was(tmp_path):
+    """Ctrl-C during a fit writes nothing (a fit's results need its standard errors) but ends by
+    saying where the optimiser was: its latest iteration's parameters and misfit."""
+    import signal
+    import subprocess
+    import sys
+
+    from helpers import ctrl_c_default
+
+    out = tmp_path / "fit"
+    proc = subprocess.Popen([sys.executable, "-m", "tipcli", "fit", str(EXAMPLE / "cell.toml"), "--data",
+                             str(EXAMPLE / "obs.csv"), "--free", "wall.extensibility.width=0.2:1", "--free",
+                             "wall.flow_coupling=0.1:0.9", "--out", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, preexec_fn=ctrl_c_default, cwd=tmp_path)
+    for line in proc.stderr:  # the second iteration reported, however busy the machine is
+        if line.startswith("  iteration 2:"):
+            break
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
+    last = [ln for ln in err.splitlines() if ln.strip()][-1]
+    assert last.startswith("interrupted; nothing was written; where it was (iteration "), last
+    assert "wall.extensibility.width = " in last and "wall.flow_coupling = " in last and "no standard errors" in last
+    assert not out.exists()

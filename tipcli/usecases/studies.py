@@ -221,9 +221,13 @@ def _free_items(free) -> list[str]:
     return [free] if isinstance(free, str) else [str(v) for v in free]
 
 
-def _fit_progress(messages: Messages, starts: int, quiet: bool):
-    """The fit's callbacks: one line per iteration and per start on ``messages.err``."""
+def _fit_progress(messages: Messages, starts: int, quiet: bool, last: Optional[dict] = None):
+    """The fit's callbacks: one line per iteration and per start on ``messages.err``; ``last``
+    is given the latest iteration's record (its parameters ``x``, misfit, stage)."""
     def on_iteration(info):
+        if last is not None:
+            last.clear()
+            last.update(info)
         if not quiet:
             stage = f"stage {info['stage']}/{info['stages']}, " if info.get("stages", 1) > 1 else ""
             messages.err(f"  {stage}iteration {info['iteration']}: misfit {info['cost']:.6g}, runs {info['runs']}, "
@@ -248,8 +252,19 @@ class _FitRequest:
     quiet: bool
 
 
+def _where_it_was(problem, last: dict) -> str:
+    """Where an interrupted fit had got to (its latest iteration), for the line that ends it."""
+    if not last.get("x"):
+        return ""
+    values = ", ".join(f"{k} = {v:.6g}" for k, v in zip(problem.keys, last["x"]))
+    stage = f"stage {last['stage']}/{last['stages']}, " if last.get("stages", 1) > 1 else ""
+    return (f"; where it was ({stage}iteration {last['iteration']}, misfit {last['cost']:.6g}): {values} "
+            "(not converged, no standard errors)")
+
+
 def _run_fit(problem, sc, req: _FitRequest, messages: Messages):
-    on_iteration, on_start_done = _fit_progress(messages, req.starts, req.quiet)
+    last: dict = {}
+    on_iteration, on_start_done = _fit_progress(messages, req.starts, req.quiet, last)
     if not req.quiet:
         obs = problem.obs
         messages.err(f"tipcli: fitting {', '.join(problem.keys)} of {sc.name} to {len(obs.t)} points at "
@@ -262,7 +277,7 @@ def _run_fit(problem, sc, req: _FitRequest, messages: Messages):
     except SweepError as exc:  # an executor that cannot start (a missing dask, a scheduler away)
         raise CommandError(str(exc)) from None
     except KeyboardInterrupt:
-        raise Interrupted("interrupted; nothing was written") from None
+        raise Interrupted("interrupted; nothing was written" + _where_it_was(problem, last), plain=True) from None
 
 
 @shared_docs

@@ -618,6 +618,9 @@ def paper_order(main: Run, coarse: Run, coarser: Optional[Run] = None, places: S
         cap, capped_by = JUMP_ORDER, (f"at most {JUMP_ORDER:g}: kappa_s jumps{across} at s = "
                                       f"{front.s:.4g}, t = {front.t:.4g}, and a jump converges at order 1/2 "
                                       f"in the rms")
+        if front.cause == YIELD_JUMP:  # measured: benchmarks/bench_jump_estimate.py
+            capped_by += ("; across a jump it is an upper bound (on the yield band 1 to 19 times the error at "
+                          "the run's points, which varies with where they fall about the jump)")
     order, observed = cap, None
     if coarser is not None and diff > 0:
         d2 = coarse.error_against(coarser)

@@ -486,3 +486,16 @@ def test_members_that_miss_their_accuracy_are_counted_in_the_closing_lines(tmp_p
     fine = sweep(FIG8, "--out", tmp_path / "fine", "--grid", "wall.flow_coupling=0.3,0.45", *TINY)
     assert fine.exit_code == 0 and "miss their stated accuracy" not in fine.output
     assert all(r["accuracy_met"] == "true" for r in rows(tmp_path / "fine"))
+
+
+def test_resume_with_another_scenario_is_refused_and_changes_nothing(tmp_path):
+    out = tmp_path / "s"
+    first = sweep(str(FIG8), "--out", str(out), "--grid", "stop.t_end=0.1,0.2", *TINY)
+    assert first.exit_code == 0, first.output
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    other = sweep(str(SCEN / "fucus.toml"), "--out", str(out), "--grid", "stop.t_end=0.1,0.2", "--resume", *TINY)
+    assert other.exit_code == 2
+    assert f"which sweeps {FIG8}" in other.output and "another --out for a new sweep" in other.output
+    assert {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    again = sweep(str(FIG8), "--out", str(out), "--grid", "stop.t_end=0.1,0.2", "--resume", *TINY)
+    assert again.exit_code == 0 and "resuming: 2 of 2 members complete, 0 to run" in again.output

@@ -242,9 +242,23 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
     except OutputError as exc:
         raise SweepError(str(exc)) from None
     try:
+        if opts.resume:
+            _check_same_scenario(folder.path, opts.scenario)
         return _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins, provenance)
     finally:
         folder.release()
+
+
+def _check_same_scenario(out_dir: Path, scenario) -> None:
+    """--resume carries on the sweep in ``out_dir``: SweepError where its sweep.json names another
+    scenario file (its members would sit beside this sweep's, and its summary be replaced)."""
+    try:
+        before = json.loads((out_dir / "sweep.json").read_text(encoding="utf-8")).get("scenario")
+    except (OSError, ValueError, AttributeError):  # a new folder, or no plan written yet
+        return
+    if before and Path(before).resolve() != Path(scenario).resolve():
+        raise SweepError(f"--resume carries on the sweep in {out_dir}, which sweeps {before}; this command sweeps "
+                         f"{scenario}: give that scenario, or another --out for a new sweep")
 
 
 def _run_claimed(opts, folder, base, design, members, duplicates, keys, plugins, provenance) -> "SweepOutcome":

@@ -497,5 +497,8 @@ def test_resume_with_another_scenario_is_refused_and_changes_nothing(tmp_path):
     assert other.exit_code == 2
     assert f"which sweeps {FIG8}" in other.output and "another --out for a new sweep" in other.output
     assert {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
-    again = sweep(str(FIG8), "--out", str(out), "--grid", "stop.t_end=0.1,0.2", "--resume", *TINY)
+    moved = tmp_path / "elsewhere" / FIG8.name  # the same file moved (or a shipped one, installed again)
+    moved.parent.mkdir()
+    moved.write_text(FIG8.read_text())
+    again = sweep(str(moved), "--out", str(out), "--grid", "stop.t_end=0.1,0.2", "--resume", *TINY)
     assert again.exit_code == 0 and "resuming: 2 of 2 members complete, 0 to run" in again.output

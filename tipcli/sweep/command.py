@@ -250,13 +250,15 @@ def run_sweep(opts: SweepOptions) -> SweepOutcome:
 
 
 def _check_same_scenario(out_dir: Path, scenario) -> None:
-    """--resume carries on the sweep in ``out_dir``: SweepError where its sweep.json names another
-    scenario file (its members would sit beside this sweep's, and its summary be replaced)."""
+    """--resume carries on the sweep in ``out_dir``: SweepError where its sweep.json names a
+    scenario file of another name (its members would sit beside this sweep's, and its summary be
+    replaced). The name, not the path: the same file moved, or a shipped scenario from another
+    installation, carries on."""
     try:
         before = json.loads((out_dir / "sweep.json").read_text(encoding="utf-8")).get("scenario")
     except (OSError, ValueError, AttributeError):  # a new folder, or no plan written yet
         return
-    if before and Path(before).resolve() != Path(scenario).resolve():
+    if before and Path(before).name != Path(scenario).name:
         raise SweepError(f"--resume carries on the sweep in {out_dir}, which sweeps {before}; this command sweeps "
                          f"{scenario}: give that scenario, or another --out for a new sweep")
 

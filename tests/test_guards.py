@@ -852,3 +852,27 @@ def test_a_budget_carried_from_an_earlier_run_counts_its_seconds():
     fresh.check(state)
     fresh._start -= 11.0
     fresh.check(state)  # without the carry the same 11 s are within it
+
+
+def test_an_interrupt_that_lands_in_a_finaliser_is_noted_not_printed(tmp_path):
+    """Python cannot raise a KeyboardInterrupt out of a ``__del__`` (a library object's finaliser,
+    as a Dask future's is): it printed "Exception ignored ..." with a traceback and went on. The
+    command line's handler notes the signal, the loops that ask stop on it, and nothing is printed."""
+    import subprocess
+    import sys
+
+    (tmp_path / "lands.py").write_text(
+        "import os, signal\n"
+        "from tipcli.common.processes import handle_interrupts, interrupt_noted\n"
+        "handle_interrupts()\n"
+        "class Finalised:\n"
+        "    def __del__(self):\n"
+        "        os.kill(os.getpid(), signal.SIGTERM)\n"
+        "        for _ in range(10000):\n"
+        "            pass\n"
+        "f = Finalised()\n"
+        "del f\n"
+        "print('noted' if interrupt_noted() else 'lost')\n")
+    res = subprocess.run([sys.executable, str(tmp_path / "lands.py")], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "noted" and res.stderr == ""

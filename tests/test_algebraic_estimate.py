@@ -78,16 +78,16 @@ def test_differences_that_do_not_fall_take_the_least_order():
     assert bound == pytest.approx(main.error_against(mid) / ((41 / 29) ** ALGEBRAIC_LEAST_ORDER - 1.0))
 
 
-def test_fig_10b_default_run_estimates_an_error_that_covers_it():
-    """phycomyces.toml at its 41 points: a neck at s_N that the spectral basis resolves only
-    algebraically. Against the spectral scheme at 241 points (tolerance 1e-9; its own error is
+def test_fig_10b_at_41_points_estimates_an_error_that_covers_it():
+    """phycomyces.toml at 41 points (its default before it set 641): a neck at s_N that the
+    spectral basis resolves only algebraically. Against the spectral scheme at 241 points (tolerance 1e-9; its own error is
     about 1% of the default's), the difference from 37 points was 0.12 of the error; the estimate
     now covers it (within three times), says it misses 1e-3 and asks for a run at 81 points to see
     the order, since the check's runs show one below 1 (a few seconds)."""
     from tipcli.accuracy.ladder import config_of
     from tipcli.running.shipped import scenario_path
 
-    res = tipcli.simulate("phycomyces")
+    res = tipcli.simulate("phycomyces", overrides={"numerics.points": 41})
     est = res.run.error_estimate if hasattr(res.run, "error_estimate") else res.summary["error_estimate"]
     main = Run(config=config_of(res.built), built=res.built, result=res.run, wall_seconds=1.0)
     ref = run_config(scenario_path("phycomyces"), [], Config("spectral", 241, 1e-9), rules=False,
@@ -123,3 +123,21 @@ def test_a_tail_that_looks_resolved_only_beside_a_large_neck_is_checked():
     truth = main.error_against(ref)
     assert 1e-3 < truth <= est["value"] <= 3.0 * truth, (est["value"], truth)
     assert est["met"] is False
+
+
+@pytest.mark.slow
+def test_the_shipped_fig_10b_run_meets_its_accuracy_and_its_estimate_covers_its_error():
+    """``tipcli run phycomyces`` as a user gets it: 641 points, where the run's own estimate meets
+    1e-3 and covers its error against the spectral scheme at 769 points and tolerance 1e-10
+    (about 12 s, and half a minute for the reference)."""
+    from tipcli.accuracy.ladder import config_of
+    from tipcli.running.shipped import scenario_path
+
+    res = tipcli.simulate("phycomyces")
+    est = res.run.error_estimate
+    assert res.built.scenario.numerics.points == 641 and est["met"] is True and not res.warnings
+    main = Run(config=config_of(res.built), built=res.built, result=res.run, wall_seconds=1.0)
+    ref = run_config(scenario_path("phycomyces"), [], Config("spectral", 769, 1e-10), rules=False,
+                     t_end=res.run.state.time)
+    truth = main.error_against(ref)
+    assert truth <= est["value"] <= 1e-3, (truth, est["value"])

@@ -667,3 +667,44 @@ def test_table_cells_are_written_the_same_from_every_kind_of_number(tmp_path):
     assert _floats(column) == [_fmt(v) for v in column] == [_fmt(float(v)) for v in column]
     write_csv(tmp_path / "t.csv", ("a", "b"), [(np.float64(0.25), None), (2, "x")])
     assert (tmp_path / "t.csv").read_bytes() == b"a,b\r\n0.25,\r\n2,x\r\n"
+
+
+# ----------------------------------------------------------------------------- a sweep member's folder
+
+def test_a_sweep_member_waits_for_a_lock_left_by_an_exiting_worker_and_claims_its_own_folder(tmp_path):
+    """A worker of a killed sweep holds its member's lock until it has exited: the resumed member
+    waits for it and claims the same folder (never a numbered sibling the sweep would not read)."""
+    member = tmp_path / "members" / "abc"
+    held = claim(member, "run", in_sweep=True)  # an open file description of its own: a lock even here
+    released = threading.Event()
+
+    def exit_later():
+        released.wait(0.3)  # the other process ends a moment later
+        held.release()
+
+    threading.Thread(target=exit_later, daemon=True).start()
+    mine = claim(member, "run", overwrite=True, in_sweep=True)
+    assert mine.path == member.resolve() and not (tmp_path / "members" / "abc-2").exists()
+    assert read_marker(member)["status"] == "claimed" and read_marker(member)["pid"] == os.getpid()
+    mine.release()
+
+
+def test_a_sweep_member_whose_folder_stays_locked_is_refused_with_the_way_on(tmp_path, monkeypatch):
+    import tipcli.output.folders as folders
+
+    monkeypatch.setattr(folders, "MEMBER_LOCK_SECONDS", 0.2)
+    member = tmp_path / "members" / "abc"
+    held = claim(member, "run", in_sweep=True)
+    with pytest.raises(OutputError, match="another process has held it for 0.2 s; run the sweep again with --resume"):
+        claim(member, "run", overwrite=True, in_sweep=True)
+    assert sorted(p.name for p in member.parent.iterdir()) == ["abc"]
+    held.release()
+
+
+def test_a_sweep_member_claims_a_folder_left_with_an_empty_mark(tmp_path):
+    member = tmp_path / "members" / "abc"
+    member.mkdir(parents=True)
+    (member / MARKER).write_text("")  # a member killed between creating its mark and writing it
+    folder = claim(member, "run", overwrite=True, in_sweep=True)
+    assert folder.path == member.resolve() and read_marker(member)["status"] == "claimed"
+    folder.abandon()

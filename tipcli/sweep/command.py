@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
+from ..common.processes import interrupt_noted
 from .design import Member, SweepDesign, SweepError, design_from_options, design_from_table, plan_members
 from .worker import OK_STATUSES, empty_record, is_complete, read_member
 
@@ -415,8 +416,6 @@ def _run_members(opts: SweepOptions, base, tasks: list, tally: _Tally, plugins: 
     except KeyboardInterrupt:  # while the pool started, or while it closed after the last member
         interrupted = counts.interrupted = True
         pool.abort()
-    from ..common.processes import interrupt_noted
-
     if interrupt_noted():  # also one that landed where Python could not raise it (a finaliser)
         interrupted = counts.interrupted = True
     return interrupted, run_seconds, run_cpu

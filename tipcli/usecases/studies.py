@@ -221,6 +221,11 @@ def _free_items(free) -> list[str]:
     return [free] if isinstance(free, str) else [str(v) for v in free]
 
 
+def _stage(info: dict) -> str:
+    """The prefix "stage 1/2, " of an iteration of a two-stage fit; nothing for one stage."""
+    return f"stage {info['stage']}/{info['stages']}, " if info.get("stages", 1) > 1 else ""
+
+
 def _fit_progress(messages: Messages, starts: int, quiet: bool, last: Optional[dict] = None):
     """The fit's callbacks: one line per iteration and per start on ``messages.err``; ``last``
     is given the latest iteration's record (its parameters ``x``, misfit, stage)."""
@@ -229,9 +234,8 @@ def _fit_progress(messages: Messages, starts: int, quiet: bool, last: Optional[d
             last.clear()
             last.update(info)
         if not quiet:
-            stage = f"stage {info['stage']}/{info['stages']}, " if info.get("stages", 1) > 1 else ""
-            messages.err(f"  {stage}iteration {info['iteration']}: misfit {info['cost']:.6g}, runs {info['runs']}, "
-                         f"{info['seconds']:.1f} s")
+            messages.err(f"  {_stage(info)}iteration {info['iteration']}: misfit {info['cost']:.6g}, "
+                         f"runs {info['runs']}, {info['seconds']:.1f} s")
 
     def on_start_done(i, record):
         if not quiet and starts > 1:
@@ -257,8 +261,7 @@ def _where_it_was(problem, last: dict) -> str:
     if not last.get("x"):
         return ""
     values = ", ".join(f"{k} = {v:.6g}" for k, v in zip(problem.keys, last["x"]))
-    stage = f"stage {last['stage']}/{last['stages']}, " if last.get("stages", 1) > 1 else ""
-    return (f"; where it was ({stage}iteration {last['iteration']}, misfit {last['cost']:.6g}): {values} "
+    return (f"; where it was ({_stage(last)}iteration {last['iteration']}, misfit {last['cost']:.6g}): {values} "
             "(not converged, no standard errors)")
 
 

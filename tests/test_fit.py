@@ -447,4 +447,7 @@ def test_an_interrupted_fit_says_where_it_was(tmp_path):
     last = [ln for ln in err.splitlines() if ln.strip()][-1]
     assert last.startswith("interrupted; nothing was written; where it was (iteration "), last
     assert "wall.extensibility.width = " in last and "wall.flow_coupling = " in last and "no standard errors" in last
+    if "(iteration 2," in last:  # the line docs/fitting.md prints
+        assert ("where it was (iteration 2, misfit 328.532): wall.extensibility.width = 0.385007, "
+                "wall.flow_coupling = 0.756066 (not converged, no standard errors)") in last, last
     assert not out.exists()

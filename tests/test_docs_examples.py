@@ -17,7 +17,9 @@ marker's text), runs it in a fresh folder and compares:
 - each line of the block must match a line of the output, in order (the output may have more);
   ``...`` stands for any text;
 - numbers agree within the case's relative tolerance (RTOL unless the case says otherwise);
-  integers exactly;
+  integers exactly, but for an optimiser's counts (``44 runs``, ``6 iterations``): those follow
+  the last bits of the arithmetic, which differ between CPUs (NumPy's SIMD paths), and agree
+  within COUNT_RTOL or 1;
 - wall-clock times (``48.2 s``, ``0.16/s``) are not compared;
 - paths printed as the doc's relative paths (the temporary folder is taken out).
 
@@ -43,6 +45,7 @@ from tipcli.cli import app
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 RTOL = 1e-2
+COUNT_RTOL = 0.25
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
 MARKER = re.compile(r"<!--\s*(output of|file|checked):\s*(.*?)\s*-->\s*$")
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
@@ -89,17 +92,25 @@ def _pattern(doc_line: str) -> tuple:
             parts.append(r"(?:eta\s)?\S+?\s?/?s")
         else:
             parts.append(r"([-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)")
-            numbers.append(token)
+            count = re.fullmatch(r"\d+", token) and re.match(r"\s+(?:runs|iterations)\b", line[m.end():])
+            numbers.append(("count", token) if count else token)
         pos = m.end()
     parts.append(re.escape(line[pos:]))
     return re.compile("".join(parts).replace(r"\ ", r"\s+") + "$"), numbers
 
 
-def _same(doc: str, got: str, rtol: float) -> bool:
+def _same(doc, got: str, rtol: float) -> bool:
+    if isinstance(doc, tuple):  # an optimiser's count of runs or iterations
+        a, b = int(doc[1]), int(got)
+        return abs(a - b) <= max(1, COUNT_RTOL * max(a, b))
     if re.fullmatch(r"[-+]?\d+", doc):
         return int(doc) == int(got)
     a, b = float(doc), float(got)
     return abs(a - b) <= rtol * max(abs(a), abs(b)) + 1e-300
+
+
+def _text(number) -> str:
+    return number[1] if isinstance(number, tuple) else number
 
 
 def differences(doc: str, output: str, rtol: float, any_order: bool = False) -> List[str]:
@@ -123,7 +134,7 @@ def differences(doc: str, output: str, rtol: float, any_order: bool = False) -> 
                 bad = [(d, g) for d, g in zip(numbers, m.groups()) if not _same(d, g, rtol)]
                 if bad:
                     problems.append(f"{doc_line.strip()!r}: the code prints {lines[i]!r} "
-                                    f"({', '.join(f'{d} -> {g}' for d, g in bad)})")
+                                    f"({', '.join(f'{_text(d)} -> {g}' for d, g in bad)})")
                 at = 0 if any_order else i + 1
                 break
         else:
@@ -136,7 +147,12 @@ def test_the_comparison_catches_a_changed_number_and_skips_times():
     assert differences("note: a long\n      line of words", out, 1e-3) == []  # a wrapped line
     assert differences("cell.radius = 0.999869 +- 0.00019\nrms distance 0.00144, 43 runs, 48.2 s", out, 1e-3) == []
     assert differences("cell.radius = 0.9 +- 0.00019", out, 1e-3)  # a changed estimate
-    assert differences("rms distance 0.00144, 41 runs, 48.2 s", out, 1e-3)  # a changed count
+    assert differences("rms distance 0.00145, 43 runs, 48.2 s", out, 1e-3)  # a changed distance
+    assert differences("rms distance 0.00144, 38 runs, 48.2 s", out, 1e-3) == []  # an optimiser's count, within 25%
+    assert differences("rms distance 0.00144, 30 runs, 48.2 s", out, 1e-3)  # but not beyond
+    assert differences("6 of 6 frames", "6 of 5 frames", 1e-3)  # other integers exactly
+    assert differences("stages: 3 iterations, 13 runs", "stages: 4 iterations, 16 runs", 1e-3) == []
+    assert differences("stages: 3 iterations", "stages: 5 iterations", 1e-3)
     assert differences("rms distance 0.00144, ... runs, 1 s", out, 1e-3) == []
     assert differences("x | 0.16/s eta 19 s (15.2 s)", "x | 0.383/s eta 8 s (5.3 s)", 1e-3) == []
     assert differences("a line the code never prints", out, 1e-3)

@@ -236,7 +236,9 @@ def test_a_run_that_misses_its_accuracy_says_so_in_its_final_status_line(tmp_pat
     assert any(line.startswith("warning: estimated error ") and "misses the stated accuracy 0.001" in line
                for line in lines)
     status = [line for line in lines if line.startswith("completed:")]
-    assert status == [f"completed: reached t_end = 0.3 (nondimensional); accuracy 0.001 not met (estimated error {est['value']:.2g})"]
+    assert status == [f"completed: reached t_end = 0.3 (nondimensional); accuracy 0.001 not met (estimated error "
+                      f"{est['value']:.2g}); wall in compression from t = 0 (nondimensional) at s = 1.571 (outside "
+                      "the membrane model)"]  # its end, the oblate ellipse's equator (aspect 0.7): tests/test_compression.py
 
 
 def test_a_resolved_smooth_run_states_its_estimate_without_a_second_run(tmp_path):

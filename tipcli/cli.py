@@ -219,13 +219,16 @@ def run(ctx: typer.Context,
 def _print_run(result) -> None:
     """A run's final lines, then its exit: 3 failed, 130 interrupted, 4 figures missing."""
     target, est = result.accuracy_target, result.estimate_miss
+    compressed = result.compression_status()
+    outside = f"; {compressed}" if compressed else ""
     if target is not None:  # one final status line, with the accuracy outcome
         typer.echo(f"{result.status}: {result.stop_reason}"
-                   + ("" if result.accuracy_miss is None else f"; accuracy target {target:g} not met"))
-    elif not result.progress_shown or est:  # a progress display has said how the run ended, but not this
+                   + ("" if result.accuracy_miss is None else f"; accuracy target {target:g} not met") + outside)
+    elif not result.progress_shown or est or compressed:  # a progress display has said how the run ended, but not this
         value = "unknown" if est is None or est.get("value") is None else f"{est['value']:.2g}"
         typer.echo(f"{result.status}: {result.stop_reason}"
-                   + ("" if not est else f"; accuracy {est['stated_accuracy']:g} not met (estimated error {value})"))
+                   + ("" if not est else f"; accuracy {est['stated_accuracy']:g} not met (estimated error {value})")
+                   + outside)
     typer.echo(f"results in {result.written}")
     _problems(result)
     if result.status == "failed":
@@ -234,7 +237,7 @@ def _print_run(result) -> None:
         t = f"t = {d.get('time'):.6g}{_unit(u, 'time')}{_nondimensional(u)}"
         if d.get("plugin"):
             _fail(f"plugin error, the run stopped at {t}: {d.get('what')}", EXIT_NUMERICAL)
-        _fail(f"the simulation failed numerically: {d.get('what')}{where}, {t}", EXIT_NUMERICAL)
+        _fail(f"the simulation failed numerically: {d.get('what')}{where}, {t}{outside}", EXIT_NUMERICAL)
     if result.status == "interrupted":
         raise typer.Exit(EXIT_INTERRUPTED)
 

@@ -178,6 +178,8 @@ def summary_dict(built, result, provenance: Optional[dict] = None) -> dict:
         summary["error_estimate"] = result.error_estimate
     if getattr(result, "refined_from", None) is not None:  # the default's run before it was made again
         summary["refined_from"] = result.refined_from
+    if getattr(result, "compression", None) is not None:  # the wall in compression: outside the membrane model
+        summary["compression"] = result.compression
     if getattr(result, "accuracy", None) is not None:  # a run asked for an accuracy
         summary["accuracy"] = result.accuracy
     return summary

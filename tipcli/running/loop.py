@@ -11,6 +11,7 @@ from typing import Optional, Protocol
 
 import numpy as np
 
+from ..core.equilibrium import hoop_stress_ratio
 from ..core.model import Evaluation, NumericalInstability
 from ..core.scheme import CellState, join_outline
 from ..scenario.build import BOUNDARY, BuiltScenario, rebuild_after_limit, rebuild_after_places
@@ -61,6 +62,8 @@ class RunResult:
     refined_from: Optional[dict] = None
     # The fields of ``[output] fields`` over time (tipcli.output.recording.FieldRecorder.table).
     fields: dict = field(default_factory=dict)
+    # Where and when the wall was in compression on the recorded states (_Recorder.compression).
+    compression: Optional[dict] = None
 
     @property
     def tip_speed(self) -> Optional[float]:
@@ -70,6 +73,8 @@ class RunResult:
 
 
 COLLAPSE_RATIO = 1e-5  # a step this much smaller than the run's largest means the state is blowing up
+# sigma_theta / sigma_s below minus this is compression (round-off on a cylinder's end stays far above it)
+COMPRESSION_TOLERANCE = 1e-9
 
 
 class RuleFailure(RuntimeError):
@@ -106,6 +111,29 @@ def _snapshot(state: CellState) -> Snapshot:
 def _time_text(t: float, sc) -> str:
     """A time for a message, with its unit: "10 min", or "10 (nondimensional)"."""
     return f"{t:g} {sc.unit('time')}" if sc.physical else f"{t:g} (nondimensional)"
+
+
+def _length_text(s: float, sc) -> str:
+    return f"{s:.4g} {sc.unit('length')}" if sc.physical else f"{s:.4g}"
+
+
+def compression_warning(c: dict, sc) -> str:
+    """The warning for a run whose wall was in compression (``RunResult.compression``)."""
+    a, b = c["extent"]
+    extent = f"s = {_length_text(a, sc)}" if b - a < 1e-9 * max(1.0, abs(b)) else (
+        f"s = {_length_text(a, sc)} to {_length_text(b, sc)}")
+    return (f"the wall is in compression (its hoop stress sigma_theta < 0, where kappa_s > 2 kappa_theta) from "
+            f"t = {_time_text(c['first_time'], sc)} at s = {_length_text(c['first_s'], sc)}, at most "
+            f"sigma_theta = {c['ratio']:.2g} sigma_s on {extent} at t = {_time_text(c['time'], sc)}: the model "
+            "carries turgor by wall tension alone (a membrane, the paper's assumption iii) and a wall in "
+            "compression wrinkles or buckles, which it does not describe: the shape there is the model's "
+            "answer, not a cell's (docs/model.md, \"A wall in compression\")")
+
+
+def compression_status(c: dict, sc) -> str:
+    """The final status line's words for it."""
+    return (f"wall in compression from t = {_time_text(c['first_time'], sc)} at s = {_length_text(c['first_s'], sc)}"
+            " (outside the membrane model)")
 
 
 def simulate(built: BuiltScenario, callbacks: tuple = ()) -> RunResult:
@@ -162,6 +190,25 @@ class _Recorder:
         self.last_row_step = -1
         self._last_kappa: Optional[np.ndarray] = None
         self._last_t: Optional[float] = None
+        self.compression: Optional[dict] = None
+
+    def note_compression(self, ev: Evaluation, time: float) -> None:
+        """Keep where the hoop stress is compressive (sigma_theta < 0, the membrane's only way to be
+        in compression): the first time it was (``first_time``, ``first_s``) and the recorded state
+        where it was most (``time``, ``s``, ``ratio`` = sigma_theta / sigma_s there, ``extent``: the
+        arc lengths it spans then)."""
+        ratio = hoop_stress_ratio(ev.geom.kappa_s, ev.geom.kappa_theta)
+        i = int(np.argmin(ratio))
+        if not ratio[i] < -COMPRESSION_TOLERANCE:
+            return
+        s = ev.geom.s
+        where = s[ratio < -COMPRESSION_TOLERANCE]
+        c = self.compression
+        if c is None:
+            c = self.compression = {"first_time": float(time), "first_s": float(s[i])}
+        if "ratio" not in c or ratio[i] < c["ratio"]:
+            c.update(time=float(time), s=float(s[i]), ratio=float(ratio[i]),
+                     sigma_theta=float(ev.sigma_theta[i]), extent=[float(where.min()), float(where.max())])
 
     def record(self, ev: Evaluation) -> dict:
         """A history row of the current state (evaluated as ``ev``)."""
@@ -175,6 +222,7 @@ class _Recorder:
             change = None  # nothing to compare with (the first record): written empty
         self._last_kappa, self._last_t = k.copy(), state.time
         self.last_row_step = state.steps
+        self.note_compression(ev, state.time)
         row = {"step": state.steps, "t": state.time, "dt": self.last_dt, "tip_z": state.tip_position,
                "tip_speed": float(ev.velocity.normal[0]), "shape_change": change,
                "growth_length": state.growth_length}
@@ -247,7 +295,8 @@ def _simulate(built: BuiltScenario, callbacks: tuple) -> RunResult:
     evals = {k: f.evaluations for k, f in built.fields.items() if f is not None}
     result = RunResult(status=end.status, stop_reason=end.reason, state=state, final=final, history=rec.history,
                        snapshots=snapshots, wall_seconds=_time.perf_counter() - start, diagnosis=end.diagnosis,
-                       error_vs_analytic=err, field_evaluations=evals, final_s=final_s)
+                       error_vs_analytic=err, field_evaluations=evals, final_s=final_s,
+                       compression=rec.compression)
     built.notes.extend(note for note in stepper.notes() if note not in built.notes)
     for cb in callbacks:
         cb.on_end(result)
@@ -358,6 +407,9 @@ def _final(built: BuiltScenario, rec: _Recorder, end: _Ending) -> tuple[Optional
         r, z = bounded_record(*join_outline(final.geom.r, final.geom.z, state.shank_r, state.shank_z),
                               len(final.geom.r))
         rec.snapshots.append(Snapshot(time=t_good, r=r, z=z, growth_points=len(final.geom.r)))
+    rec.note_compression(final, t_good)
     if end.diagnosis is not None:
         end.diagnosis["last_good_time"] = t_good
+        if rec.compression is not None:
+            end.diagnosis["compression"] = rec.compression
     return final, np.linspace(0.0, length, len(final.geom.r))

@@ -20,7 +20,7 @@ from ..output.writer import run_tables, summary_dict, write_run_folder
 from ..running.progress import make_progress
 from ..extensions.provenance import provenance as current_provenance
 from ..extensions.schemes import scheme_after_limit
-from ..running.loop import simulate as step_loop
+from ..running.loop import compression_status, compression_warning, simulate as step_loop
 from ..scenario.build import build
 from ..scenario.load import Scenario
 from .common import (Messages, given_overrides, Overrides, PathLike, checked_cost, claimed, load_checked, load_plugins,
@@ -122,6 +122,27 @@ class Result:
         if self.run is not None:
             return dict(self.run.diagnosis or {})
         return dict(self.summary.get("diagnosis") or {})
+
+    @property
+    def compression(self) -> Optional[dict]:
+        """Where and when the wall was in compression (sigma_theta < 0: outside the membrane model;
+        ``first_time``, ``first_s``, and at its most ``time``, ``s``, ``ratio`` = sigma_theta /
+        sigma_s, ``extent``); None where it never was."""
+        if self.run is not None:
+            return getattr(self.run, "compression", None)
+        return self.summary.get("compression")
+
+    def compression_status(self) -> str:
+        """The final status line's words on a wall in compression.
+
+        Returns
+        -------
+        str
+            "wall in compression from t = ... at s = ... (outside the membrane model)", or ""
+            where the wall was never in compression (or the run was read back from its folder).
+        """
+        c = self.compression
+        return "" if c is None or self.built is None else compression_status(c, self.built.scenario)
 
     @property
     def tip_speed(self) -> Optional[float]:
@@ -467,6 +488,10 @@ def _made_again(sc, ran_sc, est: dict, points: int, seconds: float, req: _Reques
 def _said_after_the_run(sc, built, run, req: _Request, messages: Messages) -> Optional[dict]:
     """The run's error estimate (a warning where it misses), its cross-check and its scheme's
     notes; returns the estimate where it misses the stated accuracy."""
+    if getattr(run, "compression", None) is not None:
+        text = compression_warning(run.compression, sc)
+        messages.warning(text)
+        built.notes.append(f"warning: {text}")
     estimate = run.error_estimate if getattr(run, "error_estimate", None) is not None else error_estimate(
         sc, built, run)
     missed = estimate if req.accuracy is None and misses(estimate) else None

@@ -97,3 +97,17 @@ def test_the_python_result_and_the_folder_read_back_carry_it(tmp_path):
     fine = tipcli.simulate(BAND, overrides={"cell.aspect": 0.8, "stop.t_end": 0.01, "numerics.scheme": "paper",
                                             "numerics.points": 21})
     assert fine.compression is None
+
+
+def test_a_sweep_names_its_members_in_compression(tmp_path):
+    out = tmp_path / "sweep"
+    res = runner.invoke(app, ["sweep", str(BAND), "--grid", "cell.aspect=0.6,0.8", "--set", "numerics.points=21",
+                              "--set", "numerics.scheme=paper", "--set", "stop.t_end=0.01", "--workers", "2",
+                              "--progress", "none", "--no-plots", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "warning: the wall of 1 of 2 members is in compression at some time" in res.output
+    found = {}
+    for member in (out / "members").iterdir():
+        summary = json.loads((member / "summary.json").read_text())
+        found[summary["scenario"]["cell"]["aspect"]] = summary.get("compression")
+    assert found[0.8] is None and found[0.6]["first_time"] == 0.0

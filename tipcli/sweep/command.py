@@ -456,7 +456,8 @@ def _report(opts: SweepOptions, out_dir: Path, members: list, records: dict, key
              "its summary.json's error_estimate, which says what would meet it)")
     compressed = [r for r in records.values() if r.get("compression") is not None]
     if compressed:
-        _say(f"warning: the wall of {len(compressed)} of {len(members)} members is in compression at some time (sigma_theta < 0, "
-             "outside the membrane model; each member's summary.json's compression says where and when)")
+        _say(f"warning: the wall of {len(compressed)} of {len(members)} members is in compression at some time "
+             "(sigma_theta < 0, outside the membrane model; each member's summary.json's compression says where "
+             "and when)")
     _say(f"results in {out_dir}")
     return bad

@@ -111,3 +111,12 @@ def test_a_sweep_names_its_members_in_compression(tmp_path):
         summary = json.loads((member / "summary.json").read_text())
         found[summary["scenario"]["cell"]["aspect"]] = summary.get("compression")
     assert found[0.8] is None and found[0.6]["first_time"] == 0.0
+
+
+def test_check_says_so_of_the_start():
+    res = runner.invoke(app, ["check", str(BAND)])
+    assert res.exit_code == 0, res.output
+    line = [x for x in res.stderr.splitlines() if x.startswith("warning: the wall is in compression")]
+    assert line and "at t = 0 (nondimensional): sigma_theta down to -0.0" in line[0]
+    res = runner.invoke(app, ["check", str(ROOT / "scenarios" / "fucus.toml")])
+    assert res.exit_code == 0 and "compression" not in res.output

@@ -113,19 +113,39 @@ def _time_text(t: float, sc) -> str:
     return f"{t:g} {sc.unit('time')}" if sc.physical else f"{t:g} (nondimensional)"
 
 
+def compression_of(ev: Evaluation, time: float) -> Optional[dict]:
+    """Where the state ``ev`` (at ``time``) is in compression, or None: sigma_theta < 0 (sigma_s is
+    tensile wherever kappa_theta > 0), the least ``ratio`` = sigma_theta / sigma_s at ``s``, its
+    ``sigma_theta`` (stress), the ``extent`` [first, last] of the arc lengths in compression, with
+    ``first_time`` = ``time`` and ``first_s`` = the first of them (length)."""
+    ratio = hoop_stress_ratio(ev.geom.kappa_s, ev.geom.kappa_theta)
+    i = int(np.argmin(ratio))
+    if not ratio[i] < -COMPRESSION_TOLERANCE:
+        return None
+    where = ev.geom.s[ratio < -COMPRESSION_TOLERANCE]
+    return {"first_time": float(time), "first_s": float(ev.geom.s[i]), "time": float(time), "s": float(ev.geom.s[i]),
+            "ratio": float(ratio[i]), "sigma_theta": float(ev.sigma_theta[i]),
+            "extent": [float(where.min()), float(where.max())]}
+
+
 def _length_text(s: float, sc) -> str:
     return f"{s:.4g} {sc.unit('length')}" if sc.physical else f"{s:.4g}"
 
 
 def compression_warning(c: dict, sc) -> str:
-    """The warning for a run whose wall was in compression (``RunResult.compression``)."""
+    """The warning for a state or run whose wall was in compression (``compression_of``,
+    ``RunResult.compression``)."""
     a, b = c["extent"]
     extent = f"s = {_length_text(a, sc)}" if b - a < 1e-9 * max(1.0, abs(b)) else (
         f"s = {_length_text(a, sc)} to {_length_text(b, sc)}")
-    return (f"the wall is in compression (its hoop stress sigma_theta < 0, where kappa_s > 2 kappa_theta) from "
-            f"t = {_time_text(c['first_time'], sc)} at s = {_length_text(c['first_s'], sc)}, at most "
-            f"sigma_theta = {c['ratio']:.2g} sigma_s on {extent} at t = {_time_text(c['time'], sc)}: the model "
-            "carries turgor by wall tension alone (a membrane, the paper's assumption iii) and a wall in "
+    most = f"sigma_theta down to {c['ratio']:.2g} sigma_s (at s = {_length_text(c['s'], sc)}) on {extent}"
+    if c["time"] == c["first_time"]:
+        when = f"at t = {_time_text(c['time'], sc)}: {most}"
+    else:
+        when = (f"from t = {_time_text(c['first_time'], sc)} at s = {_length_text(c['first_s'], sc)}; at its most, "
+                f"t = {_time_text(c['time'], sc)}, {most}")
+    return (f"the wall is in compression (its hoop stress sigma_theta < 0, where kappa_s > 2 kappa_theta) {when}: "
+            "the model carries turgor by wall tension alone (a membrane, the paper's assumption iii) and a wall in "
             "compression wrinkles or buckles, which it does not describe: the shape there is the model's "
             "answer, not a cell's (docs/model.md, \"A wall in compression\")")
 
@@ -193,22 +213,15 @@ class _Recorder:
         self.compression: Optional[dict] = None
 
     def note_compression(self, ev: Evaluation, time: float) -> None:
-        """Keep where the hoop stress is compressive (sigma_theta < 0, the membrane's only way to be
-        in compression): the first time it was (``first_time``, ``first_s``) and the recorded state
-        where it was most (``time``, ``s``, ``ratio`` = sigma_theta / sigma_s there, ``extent``: the
-        arc lengths it spans then)."""
-        ratio = hoop_stress_ratio(ev.geom.kappa_s, ev.geom.kappa_theta)
-        i = int(np.argmin(ratio))
-        if not ratio[i] < -COMPRESSION_TOLERANCE:
+        """Keep where the hoop stress is compressive (``compression_of``): the first time it was
+        (``first_time``, ``first_s``) and the recorded state where it was most."""
+        now = compression_of(ev, time)
+        if now is None:
             return
-        s = ev.geom.s
-        where = s[ratio < -COMPRESSION_TOLERANCE]
-        c = self.compression
-        if c is None:
-            c = self.compression = {"first_time": float(time), "first_s": float(s[i])}
-        if "ratio" not in c or ratio[i] < c["ratio"]:
-            c.update(time=float(time), s=float(s[i]), ratio=float(ratio[i]),
-                     sigma_theta=float(ev.sigma_theta[i]), extent=[float(where.min()), float(where.max())])
+        if self.compression is None:
+            self.compression = now
+        elif now["ratio"] < self.compression["ratio"]:
+            self.compression.update({k: v for k, v in now.items() if not k.startswith("first_")})
 
     def record(self, ev: Evaluation) -> dict:
         """A history row of the current state (evaluated as ``ev``)."""

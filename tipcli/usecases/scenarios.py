@@ -128,6 +128,11 @@ def check(scenario, overrides: Overrides = None, *, plugins: Sequence[PathLike] 
     sc, built = load_checked(scenario, override_list(overrides), messages, trust_plugins=trust_plugins)
     for note in getattr(built, "cautions", []):
         messages.note(note)
+    from ..running.loop import compression_of, compression_warning
+
+    compressed = compression_of(built.stepper.evaluate(), built.stepper.state.time)
+    if compressed is not None:  # at the start (a run also says when it is later)
+        messages.warning(compression_warning(compressed, sc))
     cost = checked_cost(sc, built)
     from .run import may_run_again
 

@@ -13,7 +13,6 @@ tip speed's error against the extrapolated reference.
 
     python benchmarks/audit_yield_band.py [SEED] [COUNT]      (environment: OUT, the run folders)
 """
-import csv
 import json
 import os
 import re
@@ -28,6 +27,9 @@ import numpy as np
 from tipcli.scenario import load_scenario
 from tipcli.scenario.build import build
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from audit_yield_front import kappa_s as profile  # noqa: E402  (s / s_N and kappa_s of a run's profile.csv)
+
 ROOT = Path(__file__).resolve().parent.parent
 TEMPLATE = (ROOT / "scenarios" / "yield-band.toml").read_text()
 
@@ -36,14 +38,6 @@ def effective_stress(path: Path) -> np.ndarray:
     built = build(load_scenario(path, ['numerics.scheme="paper"', "wall.yield_stress=0.0",
                                        "numerics.points=201"]))
     return np.asarray(built.stepper.evaluate().rates.effective_stress)
-
-
-def profile(folder: Path) -> tuple:
-    rows = list(csv.reader(open(folder / "profile.csv")))
-    names = [h.split(" [")[0] for h in rows[0]]
-    a = np.array([[float(v) for v in r] for r in rows[1:]])
-    s, k = a[:, names.index("s")], a[:, names.index("kappa_s")]
-    return s / s[-1], k
 
 
 def tipcli_run(path: Path, out: Path, sets=()) -> tuple:

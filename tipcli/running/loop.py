@@ -116,8 +116,8 @@ def _time_text(t: float, sc) -> str:
 def compression_of(ev: Evaluation, time: float) -> Optional[dict]:
     """Where the state ``ev`` (at ``time``) is in compression, or None: sigma_theta < 0 (sigma_s is
     tensile wherever kappa_theta > 0), the least ``ratio`` = sigma_theta / sigma_s at ``s``, its
-    ``sigma_theta`` (stress), the ``extent`` [first, last] of the arc lengths in compression, with
-    ``first_time`` = ``time`` and ``first_s`` = the first of them (length)."""
+    ``sigma_theta`` (stress), the ``extent`` [first, last] of the arc lengths in compression
+    (length), with ``first_time`` = ``time`` and ``first_s`` = ``s``."""
     ratio = hoop_stress_ratio(ev.geom.kappa_s, ev.geom.kappa_theta)
     i = int(np.argmin(ratio))
     if not ratio[i] < -COMPRESSION_TOLERANCE:

@@ -94,9 +94,11 @@ def test_the_python_result_and_the_folder_read_back_carry_it(tmp_path):
     assert any("wall is in compression" in w for w in result.warnings)
     again = tipcli.open(tmp_path / "run")
     assert again.compression == json.loads(json.dumps(result.compression))  # as summary.json keeps it
+    assert "wall in compression: from t = 0 at s = 1.57" in repr(again)  # a notebook's first look says so
+    assert "wall in compression" in again._repr_html_()
     fine = tipcli.simulate(BAND, overrides={"cell.aspect": 0.8, "stop.t_end": 0.01, "numerics.scheme": "paper",
                                             "numerics.points": 21})
-    assert fine.compression is None
+    assert fine.compression is None and "compression" not in repr(fine)
 
 
 def test_a_sweep_names_its_members_in_compression(tmp_path):

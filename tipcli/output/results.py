@@ -54,6 +54,11 @@ def key_numbers(result) -> list[tuple[str, str]]:
     if isinstance(est, dict) and est.get("value") is not None:
         rows.append(("error estimate", _number(est["value"]) + (" (met)" if est.get("met") else
                                                                  " (missed)" if est.get("met") is False else "")))
+    c = s.get("compression")
+    if isinstance(c, dict):  # outside the membrane model (docs/model.md, "A wall in compression")
+        rows.append(("wall in compression", f"from t = {_with_unit(c.get('first_time'), u.get('time', '1'))} at s = "
+                                            f"{_with_unit(c.get('first_s'), u.get('length', '1'))} (outside the "
+                                            "membrane model)"))
     if s.get("wall_seconds") is not None:
         rows.append(("wall time", f"{_number(s['wall_seconds'])} s"))
     rows.append(("written", str(result.written) if result.written is not None else "not written"))

@@ -83,6 +83,8 @@ def test_a_failed_run_whose_wall_was_in_compression_names_it(tmp_path):
     error = [line for line in res.stderr.splitlines() if line.startswith("error: the simulation failed")]
     assert error and error[0].endswith("wall in compression from t = 0 (nondimensional) at s = 1.571 "
                                        "(outside the membrane model)")
+    for table in ("profile.csv", "history.csv", "outline.csv"):  # the last valid state, never a NaN
+        assert "nan" not in (tmp_path / "out" / table).read_text().lower()
 
 
 def test_the_python_result_and_the_folder_read_back_carry_it(tmp_path):

@@ -31,7 +31,7 @@ from .elements import (CARRIED, EDGE_MARGIN, ENTERING, FRONT, JUMP, KINKED, LEAV
                        kink_offsets, patching)
 from .cost import spectral_cost
 from .constitutive import DEFAULT_FLOW_COUPLING, HillWall, TransverseWall
-from .equilibrium import membrane_stresses
+from .equilibrium import hoop_stress_ratio, membrane_stresses
 from .geometry import Geometry, mirrored_spline, spline_geometry
 from .integrator import BDF
 from .kinematics import Velocities, velocities_from_integral, velocity_integrand
@@ -456,8 +456,8 @@ class ShapeEquations:
         h = 1e-6 * np.abs(kt[e])
         ss = sigma_s[e]
         # d eps_theta / d kappa_s at fixed kappa_theta: sigma_theta = sigma_s (2 - kappa_s / kappa_theta).
-        rates = wall.strain_rates(np.stack((ss, ss)), np.stack((ss * (2.0 - kappa[e] / kt[e]),
-                                                                ss * (2.0 - (kappa[e] + h) / kt[e]))),
+        rates = wall.strain_rates(np.stack((ss, ss)), np.stack((ss * hoop_stress_ratio(kappa[e], kt[e]),
+                                                                ss * hoop_stress_ratio(kappa[e] + h, kt[e]))),
                                   ext[e], ys[e])
         return (rates.theta[1] - rates.theta[0]) / h / kt[e]
 

@@ -11,7 +11,6 @@ from typing import Optional, Protocol
 
 import numpy as np
 
-from ..core.equilibrium import hoop_stress_ratio
 from ..core.model import Evaluation, NumericalInstability
 from ..core.scheme import CellState, join_outline
 from ..scenario.build import BOUNDARY, BuiltScenario, rebuild_after_limit, rebuild_after_places
@@ -118,7 +117,7 @@ def compression_of(ev: Evaluation, time: float) -> Optional[dict]:
     tensile wherever kappa_theta > 0), the least ``ratio`` = sigma_theta / sigma_s at ``s``, its
     ``sigma_theta`` (stress), the ``extent`` [first, last] of the arc lengths in compression
     (length), with ``first_time`` = ``time`` and ``first_s`` = ``s``."""
-    ratio = hoop_stress_ratio(ev.geom.kappa_s, ev.geom.kappa_theta)
+    ratio = ev.sigma_theta / ev.sigma_s  # the state's own stresses (equilibrium.hoop_stress_ratio)
     i = int(np.argmin(ratio))
     if not ratio[i] < -COMPRESSION_TOLERANCE:
         return None

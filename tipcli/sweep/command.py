@@ -454,7 +454,7 @@ def _report(opts: SweepOptions, out_dir: Path, members: list, records: dict, key
         _say(f"warning: {len(missed)} of {len(members)} members miss their stated accuracy by more than "
              f"{MISS_FACTOR:g}x (by up to {worst:.3g}x; each member's estimate is summary.csv's error_estimate and "
              "its summary.json's error_estimate, which says what would meet it)")
-    compressed = [r for r in records.values() if r.get("compression") is not None]
+    compressed = [r for r in records.values() if r.get("compressed_from") is not None]
     if compressed:
         _say(f"warning: the wall of {len(compressed)} of {len(members)} members is in compression at some time "
              "(sigma_theta < 0, outside the membrane model; each member's summary.json's compression says where "

@@ -67,7 +67,7 @@ def read_member(directory: Path) -> Optional[dict]:
     estimate = summary.get("error_estimate") or {}
     record["error_estimate"], record["accuracy_met"] = estimate.get("value"), estimate.get("met")
     record["missed_by"] = estimate.get("missed_by")  # the estimate over the stated accuracy
-    record["compression"] = (summary.get("compression") or {}).get("first_time")  # outside the membrane model
+    record["compressed_from"] = (summary.get("compression") or {}).get("first_time")  # outside the membrane model
     record.update(_profile_metrics(directory / "profile.csv"))
     return record
 

@@ -1020,7 +1020,9 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     # the tail is relative to the largest |kappa_s|, the measure to the pole's: where a neck is many
     # times the pole's curvature (Fig. 10B: 34 times) the tail may look resolved in the measure's
     # terms only because of that, so the check takes it at the pole's scale
-    at_pole = None if value is None else value + (_pole_scale(main) - 1.0) * built.stepper.error_estimate()
+    scale = _pole_scale(main)
+    at_pole = None if value is None else value + (scale - 1.0) * built.stepper.error_estimate()
+    unseen = unseen or _poorly_resolved_before(built.stepper, scale, stated)
     needs_run = at_pole is None or at_pole > RESOLVED_FRACTION * stated or jump or bool(unseen)
     if needs_run and _coarser(main.config).points >= main.config.points:
         basis = basis or (f"none: {main.config.points} points are the coarsest the estimate compares with "
@@ -1041,8 +1043,11 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
         out["missed_by"] = value / stated
         if not out["met"] and "order" in out and basis and basis.startswith("Richardson"):
             least = None if _algebraic(main.config.scheme) else ALGEBRAIC_SEEN
-            out["suggestion"] = points_suggestion(main, value, stated, out["order"],
-                                                  _unseen_order(out.get("observed_order"), places, least))
+            unseen_order = _unseen_order(out.get("observed_order"), places, least)
+            out["suggestion"] = points_suggestion(main, value, stated, out["order"], unseen_order)
+            step = points_next(main, value, stated, out["order"], unseen_order)
+            if step is not None:
+                out["points_next"] = step
         yields = [p for p in places if p.cause in YIELD_CAUSES]
         if not out["met"] and out.get("tip_speed_difference") and yields and _algebraic(main.config.scheme):
             _tip_speed_keys(out, main, any(p.cause == YIELD_JUMP for p in yields), yields[0].cause)
@@ -1160,6 +1165,20 @@ def within_reach(main: Run, points: int, seconds: float) -> bool:
     return points <= most and seconds <= MAX_SECONDS
 
 
+def _poorly_resolved_before(stepper, scale: float, stated: float) -> str:
+    """Why the final state's own estimate does not speak for the run where an earlier state's was
+    above RESOLVED_FRACTION of the stated accuracy (at the pole's ``scale``), the error made then
+    possibly kept to the end (``Scheme.largest_error_estimate``); "" otherwise."""
+    largest = stepper.largest_error_estimate()
+    if largest is None:
+        return ""
+    value, time = largest
+    if not value * scale > RESOLVED_FRACTION * stated:
+        return ""
+    return (f"the state at t = {time:.4g} was resolved only to {value:.2g} by its series' tail, and an error made "
+            f"then can last where nothing smooths it away (the zone's end, a resting wall)")
+
+
 def _pole_scale(main: Run) -> float:
     """max |kappa_s| over |kappa_s| at the pole on the run's error grid (at least 1; inf where the
     pole's curvature is nought)."""
@@ -1199,6 +1218,22 @@ def points_suggestion(main: Run, value: float, target: float, order: float, unse
         beyond = f"beyond the {SPECTRAL_VERIFIED_POINTS} points it is verified at"
     return (f"at the order {order:.2g} the estimate took the {main.config.scheme} scheme would need about "
             f"N = {needed:.2g} points ({cost}): {beyond}")
+
+
+def points_next(main: Run, value: float, target: float, order: float,
+                unseen: Optional[str] = None) -> Optional[dict]:
+    """The next run towards ``target`` for a default that misses it (``usecases.run``): at most
+    twice the intervals (the order is measured, not known: the next run's own estimate says
+    whether more are needed), where the points that would meet it (``points_suggestion``'s: twice
+    the intervals where the order was ``unseen``) are within reach; {"points", "seconds"} or None."""
+    n = main.config.points
+    needed = 2 * n - 1 if unseen is not None else points_for(n, value, target, order)
+    if not within_reach(main, needed, seconds_at(main, needed)[0]):
+        return None
+    step = min(needed, 2 * n - 1)
+    if step <= n:
+        return None
+    return {"points": step, "seconds": seconds_at(main, step)[0]}
 
 
 def tip_speed_uncertainty(result, tolerance: Optional[float]) -> Optional[float]:

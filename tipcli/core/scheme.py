@@ -318,6 +318,14 @@ class Scheme(ABC):
         its discretisation (a spectral series' tail, say), or None when it has none."""
         return None
 
+    def largest_error_estimate(self) -> Optional[tuple]:
+        """(value, time) of the largest ``error_estimate`` over the run's states so far, or None
+        when the scheme has none. An error made while the state was poorly resolved can outlast
+        it where nothing smooths it away (the zone's end, whose slope has no curvature diffusion;
+        a resting wall, which keeps its curvature), so the final state's estimate alone does not
+        speak for the run."""
+        return None
+
     def unseen_by_own_estimate(self) -> str:
         """Why the run's error may be one that ``error_estimate`` does not see (an event of the
         run that left an error its state's series does not show), so that a coarser run must be

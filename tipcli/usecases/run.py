@@ -385,19 +385,22 @@ def _stepped(sc, built, req: _Request, messages: Messages):
     return main.built, main.result, miss
 
 
+# A run whose points tipcli chose (the scenario does not set numerics.points, and asks for no
+# accuracy) is made again at more points where its own estimate says it misses, while the runs are
+# predicted to take at most REFINE_SECONDS in all; otherwise its warning says what they would be.
 # Across a yield jump or front (docs/model.md section 14) the rms of kappa_s converges at order 1/2,
-# out of reach of any fixed grid, and the tip speed at about first order. A run whose points tipcli
-# chose (the scenario does not set numerics.points) and whose tip speed its estimate finds more than
-# 1% off there is made again, each time at the points its estimate says bring the tip speed within
-# 1% but at most twice the intervals (``tip_speed_next``), until the estimate finds it within 1%,
-# while the runs are predicted to take at most REFINE_SECONDS in all; otherwise its warning says
-# what they would be.
+# out of reach of any fixed grid, and the tip speed at about first order: there a run whose tip
+# speed its estimate finds more than 1% off is made again, each time at the points its estimate says
+# bring the tip speed within 1% but at most twice the intervals (``tip_speed_next``), until the
+# estimate finds it within 1%. Elsewhere a run whose kappa_s misses the stated accuracy, where the
+# points that would meet it are within reach, is made again at them but at most twice the
+# intervals (``points_next``), until its estimate meets it.
 REFINE_SECONDS = 300.0
 
 
 def may_run_again(sc, built) -> Optional[str]:
     """What ``check`` says of a scenario whose run may be made again at more points across a yield
-    place (``_across_a_yield_place``): its points left to tipcli, no accuracy asked for, a scheme
+    place (``_made_again_at_more_points``): its points left to tipcli, no accuracy asked for, a scheme
     that converges algebraically and a yield front in its initial state; None otherwise."""
     from ..accuracy.ladder import _algebraic
     from ..core.nonsmooth import YIELD_CAUSES
@@ -416,17 +419,17 @@ def may_run_again(sc, built) -> Optional[str]:
             f"all), after the {sc.numerics.points} points predicted here")
 
 
-def _across_a_yield_place(sc, built, run, req: _Request, messages: Messages):
-    """(scenario, built, run) of the last run made again at more points (``REFINE_SECONDS``), the
-    runs before it kept in its summary (``refined_from``); None where the first run stands (its
-    estimate made)."""
+def _made_again_at_more_points(sc, built, run, req: _Request, messages: Messages):
+    """(scenario, built, run) of the last run made again at more points (``REFINE_SECONDS``: its
+    tip speed across a yield place, else its kappa_s), the runs before it kept in its summary
+    (``refined_from``); None where the first run stands (its estimate made)."""
     if req.accuracy is not None or sc.numerics.points_given or not sc.file.is_file():
         return None
     est = error_estimate(sc, built, run)
     earlier, spent = [], 0.0
     ran_sc, ran_built, ran_run = built.scenario, built, run
     while True:
-        step = est.get("tip_speed_next") or {}
+        step = est.get("tip_speed_next") or est.get("points_next") or {}
         points, seconds = step.get("points"), step.get("seconds")
         n = ran_sc.numerics.points
         if points is None or seconds is None or points <= n or spent + seconds > REFINE_SECONDS:
@@ -454,7 +457,8 @@ def _across_a_yield_place(sc, built, run, req: _Request, messages: Messages):
     ran_run.refined_from = {**earlier[0], "runs": [
         {"points": e["points"], "tip_speed": e["tip_speed"], "wall_seconds": e["wall_seconds"],
          "tip_speed_error": e["error_estimate"].get("tip_speed_error"),
-         "made_again": e["error_estimate"].get("tip_speed_next")} for e in earlier]}
+         "made_again": e["error_estimate"].get("tip_speed_next") or e["error_estimate"].get("points_next")}
+        for e in earlier]}
     return ran_sc, ran_built, ran_run
 
 
@@ -468,7 +472,11 @@ def _made_again(sc, ran_sc, est: dict, points: int, seconds: float, req: _Reques
     n = ran_sc.numerics.points
     where = "across the yield jump" if est.get("tip_speed_place") == "yield jump" else "at the yield fronts"
     which = f"the default {n} points" if first else f"{n} points"
-    if (est.get("tip_speed_next") or {}).get("check"):
+    if "tip_speed_next" not in est:
+        note = (f"{which} left kappa_s about {est['value']:.2g} off by the run's estimate, above the stated "
+                f"{est['stated_accuracy']:g}: the run was made again at numerics.points = {points} (predicted "
+                f"{_duration(seconds)})")
+    elif (est.get("tip_speed_next") or {}).get("check"):
         note = (f"{where} {which} left the tip speed about {100 * est['tip_speed_error']:.2g}% off by its estimate, "
                 f"from a pair of runs so coarse that they can agree by chance: the run was made again at "
                 f"numerics.points = {points} to check it (predicted {_duration(seconds)})")
@@ -637,7 +645,7 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
         cb = make_progress(progress or "none", verbose)
         req = _Request(target, max_tries, cross_check, plots, (cb,) if cb else ())
         built, run, accuracy_miss = _stepped(sc, built, req, messages)
-        again = _across_a_yield_place(sc, built, run, req, messages)
+        again = _made_again_at_more_points(sc, built, run, req, messages)
         if again is not None:
             sc, built, run = again
         estimate_miss = _said_after_the_run(sc, built, run, req, messages)

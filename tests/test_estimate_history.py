@@ -67,3 +67,17 @@ def test_a_default_that_meets_is_not_made_again(tmp_path):
     res = tipcli.simulate(left)
     assert res.run.refined_from is None and res.run.error_estimate["met"]
     assert res.built.scenario.numerics.points == 41
+
+
+def test_check_says_a_default_without_points_may_be_made_again(tmp_path):
+    from typer.testing import CliRunner
+
+    from tipcli.cli import app
+
+    left = tmp_path / "shrink.toml"
+    left.write_text(CASE.read_text().replace("points = 41", ""))
+    said = "numerics.points is left to tipcli: where the run's estimate misses the stated accuracy"
+    res = CliRunner().invoke(app, ["check", str(left)])
+    assert res.exit_code == 0 and said in res.output and "after the 41 points predicted here" in res.output
+    res = CliRunner().invoke(app, ["check", str(CASE)])  # the file sets its points
+    assert res.exit_code == 0 and "left to tipcli" not in res.output

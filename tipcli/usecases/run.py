@@ -399,20 +399,27 @@ REFINE_SECONDS = 300.0
 
 
 def may_run_again(sc, built) -> Optional[str]:
-    """What ``check`` says of a scenario whose run may be made again at more points across a yield
-    place (``_made_again_at_more_points``): its points left to tipcli, no accuracy asked for, a scheme
-    that converges algebraically and a yield front in its initial state; None otherwise."""
+    """What ``check`` says of a scenario whose run may be made again at more points
+    (``_made_again_at_more_points``): its points left to tipcli and no accuracy asked for (across a
+    yield place, with a scheme that converges algebraically and a yield front in its initial
+    state, for its tip speed); None otherwise."""
     from ..accuracy.ladder import _algebraic
     from ..core.nonsmooth import YIELD_CAUSES
 
-    if sc.numerics.points_given or sc.numerics.accuracy is not None or not _algebraic(sc.numerics.scheme):
+    if sc.numerics.points_given or sc.numerics.accuracy is not None:
         return None
+    generic = (f"numerics.points is left to tipcli: where the run's estimate misses the stated accuracy and the "
+               f"points that would meet it are within reach, the run is made again at more points (when predicted "
+               f"to take at most {REFINE_SECONDS / 60:g} min in all), after the {sc.numerics.points} points "
+               f"predicted here")
+    if not _algebraic(sc.numerics.scheme):
+        return generic
     try:
         yields = [p for p in built.stepper.places() if p.cause in YIELD_CAUSES]
     except Exception:  # a prediction never stops a check
-        return None
+        return generic
     if not yields:
-        return None
+        return generic
     return (f"numerics.points is left to tipcli and the wall has a {yields[0].cause} at s = {yields[0].s:.4g}: "
             f"where the run's estimate finds its tip speed more than 1% off there, the run is made again at more "
             f"points until it finds it within 1% (when predicted to take at most {REFINE_SECONDS / 60:g} min in "

@@ -121,6 +121,19 @@ def locate_edge(fn, x0: float, s_n: float, t: float = 0.0) -> Optional[float]:
     return float(0.5 * (a + b))
 
 
+# How far (in x) a curvature jump found by sampling (``nonsmooth.profile_breaks``: to a few of its
+# SAMPLES) may lie from the knot a profile declares there.
+KNOT_REACH = 16.0 / (SAMPLES - 1)
+
+
+def declared_knot(field, x0: float) -> Optional[float]:
+    """The knot the property ``field`` declares (``Field.knots``: a table's rows, where the
+    shape-preserving cubic keeps its value and slope and its curvature jumps, the class of a
+    support edge) within KNOT_REACH of x0, or None."""
+    near = [k for k in getattr(field, "knots", ()) if abs(k - x0) <= KNOT_REACH]
+    return min(near, key=lambda k: abs(k - x0)) if near else None
+
+
 def _flat_side(fn, x0: float, s_n: float, t: float) -> Optional[tuple]:
     """(the flat value, a point inside the support, a point on the flat side) of a support edge
     near x0 of the profile ``fn`` at time t, or None if the profile is not exactly constant on
@@ -205,8 +218,12 @@ def _classify(model, s_n: float, found: list) -> tuple[list, list]:
     breaks: list[Break] = []
     unhandled: list[Place] = []
     for p in found:
-        fn = _profile(fields.get(p.what, model.extensibility))
-        x = locate_edge(fn, p.x, s_n) if p.cause == SUPPORT_EDGE else None
+        field = fields.get(p.what, model.extensibility)
+        fn = _profile(field)
+        x = None
+        if p.cause == SUPPORT_EDGE:  # a knot the profile declares is exact; else the flat side's bisection
+            x = declared_knot(field, p.x)
+            x = locate_edge(fn, p.x, s_n) if x is None else x
         if p.cause == PROFILE_KINK:
             x = locate_kink(fn, p.x, s_n)
         if x is None or not EDGE_MARGIN <= x <= 1.0 - EDGE_MARGIN:

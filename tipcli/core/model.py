@@ -136,16 +136,18 @@ class Field:
     ``fn(s, t, s_N, geom)`` also receives the current geometry (None when not known).
     What a scheme may ask of a time-varying property: ``breakpoints``, the times at which it
     changes abruptly (a time, or ("every", period, ramp[, shift]) for a periodic change), and
-    ``uses_shape``, whether its values depend on the geometry it is given.
+    ``uses_shape``, whether its values depend on the geometry it is given; ``knots``, the x = s / s_N
+    at which a profile that does not change in time declares its curvature to jump (a table's rows).
     """
 
     def __init__(self, fn: Profile, time_constant: bool = False, name: str = "", breakpoints: tuple = (),
-                 uses_shape: bool = False):
+                 uses_shape: bool = False, knots: tuple = ()):
         self.fn = fn
         self.time_constant = time_constant
         self.name = name
         self.breakpoints = tuple(breakpoints)
         self.uses_shape = bool(uses_shape)
+        self.knots = tuple(knots)
         self.evaluations = 0
         self._key = None
         self._value = None

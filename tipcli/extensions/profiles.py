@@ -125,6 +125,11 @@ class Profile(Registered):
     def setup(self, params: dict) -> None:
         """Read parameters beyond the declared ones (pop them from ``params``)."""
 
+    def knots(self) -> tuple:
+        """x = s / s_N (on the initial zone) of the places where the profile's curvature jumps by
+        its construction, not found by sampling (a table's rows); () for none declared."""
+        return ()
+
     def __call__(self, x, t: float = 0.0, shape: Shape | None = None) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if self.source == "built-in":
@@ -282,6 +287,13 @@ class Table(Profile):
         s, v = read_table(base_dir, self.file, ("s", "value"))
         self.s = s / growth_length
         self.v = v
+
+    def knots(self) -> tuple:
+        """The table's rows inside the zone (0 < x < 1): the shape-preserving cubic is continuous
+        with its slope there, its curvature jumps (or its slope, where a row ends the table)."""
+        if self.s is None:
+            return ()
+        return tuple(float(x) for x in self.s if 0.0 < x < 1.0)
 
     def values(self, x):
         if self.s is None:

@@ -200,7 +200,16 @@ def _field(prop: TimeProfile, name: str, key: str = "", minimum=None, maximum=No
         return v
 
     return Field(fn, time_constant=prop.time_constant, name=name, breakpoints=breakpoints(prop),
-                 uses_shape=wants_shape)
+                 uses_shape=wants_shape, knots=knots(prop))
+
+
+def knots(prop: TimeProfile) -> tuple:
+    """The x of ``Field.knots``: a built-in profile's own (``Profile.knots``) where it is the
+    property's one profile and does not change in time, else ()."""
+    parts = list(prop.profiles())
+    if not prop.time_constant or len(parts) != 1 or getattr(parts[0], "source", "built-in") != "built-in":
+        return ()
+    return tuple(parts[0].knots())
 
 
 def breakpoints(prop: TimeProfile) -> tuple:

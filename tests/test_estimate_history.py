@@ -81,3 +81,17 @@ def test_check_says_a_default_without_points_may_be_made_again(tmp_path):
     assert res.exit_code == 0 and said in res.output and "after the 41 points predicted here" in res.output
     res = CliRunner().invoke(app, ["check", str(CASE)])  # the file sets its points
     assert res.exit_code == 0 and "left to tipcli" not in res.output
+
+
+def test_across_a_yield_place_kappa_s_asks_for_no_more_points(monkeypatch):
+    """Across a yield front kappa_s's rms converges at order 1/2 on any fixed grid: a default is
+    made again there for its tip speed only, never for kappa_s, even where the coarse runs were too
+    coarse to show an order (then the suggestion alone would be twice the intervals)."""
+    from tipcli.accuracy import ladder
+
+    monkeypatch.setattr(ladder, "_unseen_order", lambda *a, **k: "observed 0.10")
+    res = tipcli.simulate("yield-band", overrides={"stop.t_end": 0.02, "numerics.points": 21})
+    estimate = res.run.error_estimate
+    assert not estimate["met"] and any(p.startswith("yield front") for p in estimate["non_smooth"])
+    assert "numerics.points = 41 gives an estimate to go by" in estimate["suggestion"]
+    assert "points_next" not in estimate

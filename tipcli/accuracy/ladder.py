@@ -1041,17 +1041,17 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
     if value is not None:
         out["met"] = bool(value <= stated)
         out["missed_by"] = value / stated
+        yields = [p for p in places if p.cause in YIELD_CAUSES]
         if not out["met"] and "order" in out and basis and basis.startswith("Richardson"):
             least = None if _algebraic(main.config.scheme) else ALGEBRAIC_SEEN
             unseen_order = _unseen_order(out.get("observed_order"), places, least)
             out["suggestion"] = points_suggestion(main, value, stated, out["order"], unseen_order)
             # across a yield place kappa_s's rms converges at order 1/2 on any fixed grid, out of
             # reach: a default is made again there for its tip speed only (``tip_speed_next``)
-            across = _algebraic(main.config.scheme) and any(p.cause in YIELD_CAUSES for p in places)
+            across = bool(yields) and _algebraic(main.config.scheme)
             step = None if across else points_next(main, value, stated, out["order"], unseen_order)
             if step is not None:
                 out["points_next"] = step
-        yields = [p for p in places if p.cause in YIELD_CAUSES]
         if not out["met"] and out.get("tip_speed_difference") and yields and _algebraic(main.config.scheme):
             _tip_speed_keys(out, main, any(p.cause == YIELD_JUMP for p in yields), yields[0].cause)
     return out

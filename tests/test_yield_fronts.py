@@ -574,3 +574,44 @@ def test_a_coarse_pair_that_agrees_is_checked_at_twice_the_intervals():
     assert any("from a pair of runs so coarse that they can agree by chance: the run was made again at "
                "numerics.points = 81 to check it" in n for n in res.notes)
     assert res.built.scenario.numerics.points >= 81 and "tip_speed_next" not in res.run.error_estimate
+
+
+def _on_uniform_elements(count: int, degree: int, t: float = 0.3) -> float:
+    """The tip speed at ``t`` of the spectral scheme on ``count`` equal patched elements of degree
+    ``degree`` on the yield band, started from the scenario's outline."""
+    import copy
+
+    from tipcli.core.spectral import SpectralStepper
+    from tipcli.scenario.build import initial_outline
+
+    built = build(load_scenario(CASE, ['numerics.scheme="spectral"', "numerics.points=41"]))
+    breaks = [elements.Break(x=k / count, kind=elements.PATCHED, what="uniform element") for k in range(1, count)]
+    stepper = SpectralStepper(built.model, copy.deepcopy(built.stepper.state), breaks=breaks,
+                              points=elements.default_points(degree + 1, count),
+                              initial=initial_outline(built.scenario, points=1001))
+    while stepper.state.time < t * (1 - 1e-12):
+        stepper.step(t)
+    return float(stepper.evaluate().velocity.normal[0])
+
+
+@pytest.mark.slow
+def test_both_schemes_converge_to_the_same_tip_speed_on_the_yield_band():
+    """One physics across a jump (docs/model.md section 14, "Both schemes converge to the same
+    answer on the band"): at t = 0.3 the spectral scheme on 8 and on 16 equal elements of degree
+    20 (151 and 311 nodes) agrees with itself to 0.3% in tip speed and with the paper scheme's
+    first-order limit from 81 and 161 points to 0.3% (measured 0.14% and 0.03%), where its global
+    basis at 41 points, whose Gibbs oscillations about the jump spread over the whole zone, is
+    more than 2% off (measured 3.7%): the schemes differ by the discretisation of the jump, not by
+    their physics (about 40 s)."""
+    paper = [_paper_at(points, 0.3)[1].velocity.normal[0] for points in (81, 161)]
+    limit = 2.0 * paper[1] - paper[0]
+    coarse, fine = _on_uniform_elements(8, 20), _on_uniform_elements(16, 20)
+    assert abs(fine / coarse - 1.0) < 3e-3, (coarse, fine)
+    for value in (coarse, fine):
+        assert abs(value / limit - 1.0) < 3e-3, (value, limit, paper)
+    built = build(load_scenario(CASE, ['numerics.scheme="spectral"', "numerics.points=41"]))
+    stepper = built.stepper
+    assert not stepper.breaks  # the global basis
+    while stepper.state.time < 0.3 * (1 - 1e-12):
+        stepper.step(0.3)
+    assert abs(stepper.evaluate().velocity.normal[0] / limit - 1.0) > 2e-2

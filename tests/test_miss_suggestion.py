@@ -100,7 +100,8 @@ def test_across_a_yield_jump_it_says_what_the_tip_speed_needs():
     run = SimpleNamespace(config=Config("paper", 41, None), wall_seconds=1.0)
     assert tip_speed_suggestion(run, 0.9 * TIP_SPEED_NOTE) is None
     assert tip_speed_suggestion(SimpleNamespace(config=Config("spectral", 41, 1e-6), wall_seconds=1.0), 0.1) is None
-    assert "would need about N = 8001 points" in tip_speed_suggestion(run, 1.0)
+    far = tip_speed_suggestion(run, 1.0)
+    assert "would need about N = 8001 points" in far and 'numerics.elements = "uniform"' in far
     assert "tip_speed_suggestion" not in _run("steady-convergence", **{"numerics.points": 11}).run.error_estimate
 
 

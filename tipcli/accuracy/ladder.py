@@ -1048,13 +1048,19 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
             out["suggestion"] = points_suggestion(main, value, stated, out["order"], unseen_order)
             # across a yield place kappa_s's rms converges at order 1/2 on any fixed grid, out of
             # reach: a default is made again there for its tip speed only (``tip_speed_next``)
-            across = bool(yields) and _algebraic(main.config.scheme)
+            across = bool(yields) and (_algebraic(main.config.scheme) or _fixed_layout(built))
             step = None if across else points_next(main, value, stated, out["order"], unseen_order)
             if step is not None:
                 out["points_next"] = step
         if not out["met"] and out.get("tip_speed_difference") and yields and _algebraic(main.config.scheme):
             _tip_speed_keys(out, main, any(p.cause == YIELD_JUMP for p in yields), yields[0].cause)
     return out
+
+
+def _fixed_layout(built) -> bool:
+    """Whether the run's elements are a layout the scenario fixed (``numerics.elements``), which
+    converges at a fixed grid's order across a yield place, not the scheme's."""
+    return getattr(built.stepper, "elements", None) is not None
 
 
 def _tip_speed_keys(out: dict, main: Run, jump: bool, cause: str) -> None:
@@ -1119,7 +1125,9 @@ def tip_speed_suggestion(main: Run, difference: float, jump: bool = True) -> Opt
             f"{100 * error:.2g}%")
     cost = f"about {_duration(seconds)} at this run's cost, {how}"
     if not within_reach(main, needed, seconds):
-        return f"{head}, and {100 * TIP_SPEED_NOTE:g}% would need about N = {needed} points ({cost})"
+        return (f"{head}, and {100 * TIP_SPEED_NOTE:g}% would need about N = {needed} points ({cost}); on the "
+                f"yield bands measured, the spectral scheme on uniform elements (numerics.elements = \"uniform\", "
+                f"numerics.points = 81) came within 0.5% in seconds (docs/model.md section 14)")
     return f"{head}, and numerics.points = {needed} should bring it below {100 * TIP_SPEED_NOTE:g}% ({cost})"
 
 

@@ -644,6 +644,25 @@ def default_points(points: int, elements: int) -> int:
     return degree // 2 + 1 + degree * (elements - 1)
 
 
+UNIFORM = "uniform"  # ``numerics.elements``: equal elements of one degree (h-refinement)
+UNIFORM_DEGREE = 20  # their polynomial degree
+UNIFORM_SPAN = 5     # output spacings per element: 41 points, 8 elements (151 nodes); 81, 16 (311)
+
+
+def uniform_count(points: int) -> int:
+    """How many equal elements ``numerics.elements = "uniform"`` makes for ``points`` points."""
+    return max(2, int(round((int(points) - 1) / UNIFORM_SPAN)))
+
+
+def uniform_breaks(points: int) -> list:
+    """The patched boundaries x = k / K, k = 1 .. K - 1, of K = ``uniform_count(points)`` equal
+    elements. kappa_s and its slope are continuous at each; a jump of kappa_s (a yield band's)
+    then sits inside one element, whose oscillations about it stay there, where a global basis
+    spreads them over the whole zone (docs/model.md section 14)."""
+    count = uniform_count(points)
+    return [Break(x=k / count, kind=PATCHED, what="uniform element") for k in range(1, count)]
+
+
 def element_sizes(points: int, bounds: list) -> list:
     """Nodes per element for ``points`` nodes in all (shared boundary nodes counted once): the
     same polynomial degree in each element, whatever its length (a half-Chebyshev element of m

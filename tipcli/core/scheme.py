@@ -162,6 +162,14 @@ class ValueSpec:
     positive: bool = False
 
 
+class OptionError(ValueError):
+    """A scheme's option that does not fit the problem: ``key`` is its ``[numerics]`` key."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(message)
+        self.key = key
+
+
 @dataclass(frozen=True)
 class Option(ValueSpec):
     """One ``[numerics]`` key a scheme reads, as the scenario reader checks it.

@@ -38,7 +38,7 @@ from .kinematics import Velocities, velocities_from_integral, velocity_integrand
 from .trigonometric import closed_trigonometric
 from .model import Evaluation, Field, GrowthModel, NumericalInstability, shaped
 from .nonsmooth import YIELD_CAUSES, YIELD_FRONT
-from .scheme import (FOLLOW_TIP, MATERIAL, SPECTRAL, CellState, Scheme, StepReport,
+from .scheme import (FOLLOW_TIP, MATERIAL, SPECTRAL, CellState, OptionError, Scheme, StepReport,
                      outline_faults, raise_first_fault)
 
 DEFAULT_TOLERANCE = 1e-6
@@ -1141,7 +1141,8 @@ class SpectralStepper(Scheme):
     name = "spectral"
     error_controlled = True
     convergence = SPECTRAL
-    options = ("tolerance", "points", "method", "initial", "dt", "end_condition", "horizon", "moving_edges")
+    options = ("tolerance", "points", "method", "initial", "dt", "end_condition", "horizon", "moving_edges",
+               "elements")
     min_points = 5
     # Beyond 1025 points one Jacobian costs seconds and the main job's steps collapse already at
     # 1025 (core/cost.py); ``cost_model`` predicts a run's computer time for check and run.
@@ -1155,9 +1156,13 @@ class SpectralStepper(Scheme):
                  tolerance: Optional[float] = None, points: Optional[int] = None, method: str = "BDF",
                  initial=None, dt: Optional[float] = None, end_condition: str = EXTRAPOLATED,
                  breaks: Optional[list] = None, horizon: Optional[float] = None, moving_edges: bool = True,
-                 front_side: str = "band", front_switch=None, material_path: bool = True, **unused):
+                 front_side: str = "band", front_switch=None, material_path: bool = True,
+                 elements: Optional[str] = None, **unused):
         super().__init__(model, state, boundary, **unused)
         self.closed = bool(state.closed)
+        self.elements = elements
+        if elements is not None:
+            breaks, points = self._uniform_elements(elements, state, boundary, end_condition, breaks, points)
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
         self.tolerance = DEFAULT_TOLERANCE if tolerance is None else float(tolerance)
@@ -1445,6 +1450,24 @@ class SpectralStepper(Scheme):
         return {"nodes": nodes, "elements": elements, "moving": self.moving, "fronts": self.follows_front,
                 "breakpoints": ahead,
                 "startup_steps": ELEMENT_STARTUP_STEPS if elements > 1 else None}
+
+    def _uniform_elements(self, elements: str, state, boundary, end_condition, breaks, points) -> tuple:
+        """(breaks, nodes) of ``numerics.elements = "uniform"``: equal elements of degree
+        ``elements.UNIFORM_DEGREE``, as many as ``elements.uniform_count`` gives the scenario's
+        points (``elements.uniform_breaks``), in place of the scheme's own boundaries."""
+        from .elements import UNIFORM, UNIFORM_DEGREE, default_points, uniform_breaks
+
+        key = "numerics.elements"
+        if elements != UNIFORM:
+            raise OptionError(key, f"unknown layout {elements!r}; choose {UNIFORM!r} (or leave it unset for the "
+                                   "scheme's own elements)")
+        if breaks is not None:
+            raise OptionError(key, "give element boundaries or a layout, not both")
+        if self.closed or boundary != FOLLOW_TIP or end_condition != EXTRAPOLATED:
+            raise OptionError(key, "\"uniform\" needs an open meridian, a growth zone that follows the tip "
+                                   "(growth_zone.boundary = \"follows-tip\") and the extrapolated end condition")
+        breaks = uniform_breaks(state.points)
+        return breaks, (default_points(UNIFORM_DEGREE + 1, len(breaks) + 1) if points is None else points)
 
     def _element_breaks(self, model, state, boundary, end_condition) -> list:
         """Element boundaries at the support edges of the property profiles (``core.elements``)
@@ -1974,6 +1997,15 @@ class SpectralStepper(Scheme):
             # have left it since), one found now against where they are now
             start, now = list(self.breaks), self.current_breaks()
             inside = [p for p in inside if not covered(p, start if p.t == 0.0 else now)]
+        if inside and self.elements is not None:
+            fronts = any(p.cause in YIELD_CAUSES for p in inside)
+            how = ("across a yield band's jump of kappa_s the rms curvature converges at about order 1/2 on any fixed "
+                   "layout, the tip speed faster (docs/model.md section 14)" if fronts
+                   else "uniform elements converge there only algebraically; leave numerics.elements unset for "
+                        "elements with their boundaries on these places")
+            return [f"{head}: the solution is not smooth at " + "; ".join(p.describe() for p in found)
+                    + f", inside the {len(self.breaks) + 1} uniform elements (numerics.elements = \"uniform\"), whose "
+                      f"oscillations about it stay inside its element; {how}; double numerics.points to check it"]
         if inside:
             # docs/stability.md, "Where the solution is not smooth": measured on the cases of
             # tests/stability/cases, the paper scheme converges at about order 2 at a profile's
@@ -2177,7 +2209,12 @@ class SpectralStepper(Scheme):
         n = self.collocation
         where = ("uniform points of a trigonometric series (closed meridian; both poles exact by symmetry)"
                  if self.closed else "half-Chebyshev points (spectral; pole exact by symmetry)")
-        if self.breaks:
+        if self.elements is not None:
+            from .elements import UNIFORM_DEGREE
+
+            where = (f"nodes of {len(self.breaks) + 1} equal spectral elements of degree {UNIFORM_DEGREE} "
+                     "(numerics.elements = \"uniform\"; pole exact by symmetry)")
+        elif self.breaks:
             from .elements import describe_breaks
 
             where = (f"nodes of {len(self.breaks) + 1} spectral elements (pole exact by symmetry) with boundaries at "

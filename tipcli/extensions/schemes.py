@@ -13,6 +13,7 @@ from typing import Optional, Sequence
 from ..core import fronts as _fronts  # noqa: F401 - registers the equations of boundaries on yield fronts
 from ..core.nonsmooth import YIELD_FRONT
 from ..core.scheme import ALGEBRAIC, CAPABILITIES, SPECTRAL, Ladder, Option, Scheme
+from ..core.elements import UNIFORM
 from ..core.spectral import END_CONDITIONS, SpectralStepper
 from ..core.stepper import PaperStepper
 from .registry import PluginError, Registry
@@ -103,6 +104,9 @@ register_scheme(
         "dt": Option(None, positive=True, time=True, auto=True, doc="the largest time step (\"auto\": none)"),
         "end_condition": Option(None, kind="string", choices=END_CONDITIONS, problem=True,
                                 doc="how the growth zone ends at s_N where the wall flows there"),
+        "elements": Option(None, kind="string", choices=(UNIFORM,),
+                           doc="\"uniform\": equal elements of degree 20, (points - 1) / 5 of them, in place of the "
+                               "scheme's own (for a yield band, docs/model.md section 14)"),
     },
     cross_check_with="paper", cross_check_points=17,
     ladder=Ladder(points=(9, 11, 13, 15, 17, 21), quick_points=(9, 11, 13, 17), tolerances=(1e-4, 1e-6, 1e-8),
@@ -209,7 +213,8 @@ def choose_scheme(requested: str, given: tuple = (), points: Optional[int] = Non
         return name, (f"auto: numerics.points = {points} is more than the {readers[0]} scheme takes "
                       f"({SCHEMES[readers[0]].max_points})")
     if name == order[0]:
-        return name, _why_first(name)
+        own = ", ".join(f"numerics.{k}" for k in given)
+        return name, _why_first(name) + (f"; the scenario sets {own}" if own else "")
     opts = ", ".join(f"numerics.{k}" for k in given if not reads(order[0], k))
     return name, f"auto: {opts} {'is an option' if ',' not in opts else 'are options'} of the {name} scheme only"
 

@@ -427,7 +427,7 @@ def _make_stepper(sc: Scenario, model: GrowthModel, state: CellState, boundary: 
     try:
         return cls(model, state, boundary=boundary, **kwargs)
     except ValueError as exc:
-        raise ScenarioError(sc.file, "numerics.scheme", str(exc)) from None
+        raise ScenarioError(sc.file, getattr(exc, "key", "numerics.scheme"), str(exc)) from None
 
 
 def _outline_table(sc: Scenario):

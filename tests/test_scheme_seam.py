@@ -33,7 +33,8 @@ def test_a_malformed_declaration_is_refused_and_not_registered():
 def test_the_capabilities_the_studies_ask_for():
     assert preferred_scheme() == "spectral" and tolerance_controlled("spectral") and not tolerance_controlled("paper")
     assert SCHEMES["paper"].cross_check_with == "spectral" and SCHEMES["spectral"].cross_check_with == "paper"
-    assert foreign_options("paper") == ["tolerance"]  # the spectral end condition defines the problem: kept
+    # the spectral end condition defines the problem: kept; its tolerance and element layout are its resolution
+    assert foreign_options("paper") == ["tolerance", "elements"]
     assert set(foreign_options("spectral")) == {"safety"}
     assert accuracy.reference_scheme() == "spectral"
     # The ladders callers pass explicitly are the declared ones.

@@ -2013,10 +2013,12 @@ class SpectralStepper(Scheme):
             fronts = any(p.cause in YIELD_CAUSES for p in inside)
             how = ("it converges there, slowly at a yield front (about order 0.5 to 1 in the spacing on a measured "
                    "case)" if fronts else "it converges there at about second order in the spacing")
+            also = ("; or numerics.elements = \"uniform\", equal elements that keep the oscillations about a jump "
+                    "inside one and whose tip speed converges fast, docs/model.md section 14" if fronts else "")
             return [f"{head}: the solution is not smooth at " + "; ".join(p.describe() for p in found)
                     + "; a global spectral basis converges only algebraically there, and more points barely help: "
                       f"use the paper scheme (numerics.scheme = \"paper\"; {how}; double numerics.points to "
-                      "check it)"]
+                      f"check it{also})"]
         why = "; ".join(p.describe() for p in found) if found else "a sharp feature or too few points"
         if self.breaks:
             at = ", ".join(f"{b.x:.3f}" for b in self.current_breaks())

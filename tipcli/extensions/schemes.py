@@ -286,7 +286,9 @@ def reconsider_auto(sc, model, state, fallback_accepts) -> list:
     # jump falls only as the square root of the spacing, whatever a scheme's order elsewhere
     fronts = any(p.cause == YIELD_FRONT for p in inside)
     how = ("at about its design order away from a yield front, and at about order 1/2 in the rms curvature where a "
-           "yield band leaves a jump in it (docs/model.md section 14; the run's error estimate says how far off it is)"
+           "yield band leaves a jump in it (docs/model.md section 14; the run's error estimate says how far off it is; "
+           "numerics.elements = \"uniform\" runs the spectral scheme on equal elements instead, whose tip speed "
+           "converges faster there)"
            if fronts else "at about its design order (docs/stability.md)")
     _switch(sc, fallback, f"auto: the {fallback} scheme, because the solution is not smooth inside the growth zone "
                           f"at {where}: a global spectral basis converges only algebraically there, the {fallback} "

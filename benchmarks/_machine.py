@@ -75,3 +75,11 @@ def run_timed(args: list, **kwargs) -> tuple[float, float, subprocess.CompletedP
         except ChildProcessError:
             break
     return wall, _children_cpu() - cpu, done
+
+
+def stepped(stepper, t_end: float) -> float:
+    """Step ``stepper`` to ``t_end``; the CPU seconds of the stepping (``time.process_time``)."""
+    start = time.process_time()
+    while stepper.state.time < t_end * (1 - 1e-12):
+        stepper.step(t_end)
+    return time.process_time() - start

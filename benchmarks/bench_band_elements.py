@@ -20,7 +20,6 @@ import argparse
 import copy
 import os
 import sys
-import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -28,6 +27,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+
+from _machine import stepped  # noqa: E402  (benchmarks/ is on sys.path when run)
 
 ROOT = Path(__file__).resolve().parent.parent
 CASE = ROOT / "tests" / "stability" / "cases" / "yield-band.toml"
@@ -60,10 +61,7 @@ def run(case: Path, sets: list, scheme: str, points: int, degree: int = 0) -> di
         stepper = uniform_elements(built, points, degree)
         label = f"{points} elements of degree {degree} ({stepper.collocation} nodes)"
     t_end = built.scenario.stop.t_end
-    start = time.process_time()
-    while stepper.state.time < t_end * (1 - 1e-12):
-        stepper.step(t_end)
-    cpu = time.process_time() - start
+    cpu = stepped(stepper, t_end)
     ev = stepper.evaluate()
     s_n = float(stepper.state.growth_length)
     return dict(label=label, cpu=cpu, load=os.getloadavg()[0], tip_speed=float(ev.velocity.normal[0]),

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -28,6 +27,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+
+from _machine import stepped  # noqa: E402  (benchmarks/ is on sys.path when run)
 
 ROOT = Path(__file__).resolve().parent.parent
 CASE = ROOT / "tests" / "stability" / "cases" / "yield-front.toml"
@@ -51,10 +52,7 @@ def run(case, sets, scheme: str, points: int, tolerance=None, follow: bool = Tru
         stepper = SpectralStepper(built.model, copy.deepcopy(built.state), breaks=[], tolerance=tolerance,
                                   initial=initial_outline(built.scenario, points=max(1001, points)))
     t_end = built.scenario.stop.t_end
-    start = time.process_time()
-    while stepper.state.time < t_end * (1 - 1e-12):
-        stepper.step(t_end)
-    cpu = time.process_time() - start
+    cpu = stepped(stepper, t_end)
     ev = stepper.evaluate()
     follows = getattr(stepper, "follows_front", False)
     fronts = list(stepper.eq.fronts() * stepper.state.growth_length) if follows else []

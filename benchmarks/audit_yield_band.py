@@ -9,7 +9,8 @@ the zone and its value at s_N (20% to 80% of the way up), so that a band stops y
 end flows. Prints a JSON line per case: the scheme auto chose, the points of each run the default
 made, the status line, its own estimates (kappa_s and tip speed), the rms kappa_s error relative
 to the pole's on the run's output points (the reference interpolated linearly in s / s_N) and the
-tip speed's error against the extrapolated reference.
+tip speed's error against the extrapolated reference; and the tip speed of the spectral scheme on 16
+uniform elements (``numerics.elements = "uniform"``, 81 points) against the same reference.
 
     python benchmarks/audit_yield_band.py [SEED] [COUNT]      (environment: OUT, the run folders)
 """
@@ -106,6 +107,12 @@ def main(seed: int = 1, count: int = 6) -> None:
                    error=float(np.sqrt(np.mean((k - k_ref) ** 2)) / abs(k_ref[0])),
                    tip_speed=summary["tip_speed"], tip_speed_reference=v_ref,
                    tip_speed_error=float(summary["tip_speed"] / v_ref - 1.0))
+        # the spectral scheme on 16 uniform elements (docs/model.md section 14), against the same reference
+        _, uniform, _, uniform_wall = tipcli_run(path, out / f"{path.stem}-uniform",
+                                                 ['numerics.elements="uniform"', "numerics.points=81"])
+        if uniform is not None and uniform["status"] == "completed":
+            rec.update(uniform_tip_speed=uniform["tip_speed"], uniform_seconds=round(uniform_wall, 1),
+                       uniform_tip_speed_error=float(uniform["tip_speed"] / v_ref - 1.0))
         rec["covered"] = rec["estimate"] is not None and rec["error"] <= 2 * rec["estimate"]
         rec["tip_speed_covered"] = abs(rec["tip_speed_error"]) <= 2 * rec["tip_speed_estimate"]
         print(json.dumps(rec), flush=True)

@@ -252,17 +252,19 @@ HALT = ["cell.aspect=0.818", "wall.flow_coupling=0.843",
 
 def test_a_tip_speed_near_a_halt_says_how_uncertain_it_is_and_the_tolerance_that_fixes_it(tmp_path):
     """Growth nearly stops (the tip speed falls 670 times by t = 1): kappa_s stays within 1e-6, but
-    the final speed's relative error is the time integration's (1.1% at the default tolerance). The
-    run says so with the tolerance that brings it below 1%, and that tolerance does."""
+    the final speed's relative error is the time integration's (1.1% at tolerance 1e-6). A run
+    whose scenario sets that tolerance says so with the tolerance that brings it below 1%, and that
+    tolerance does; the default, whose tolerance is tipcli's, is made again at it
+    (tests/test_tip_speed_tolerance.py)."""
     from helpers import run_quietly
 
-    res, summary = run_quietly(tmp_path, CASE, *HALT, name="halt")
+    res, summary = run_quietly(tmp_path, CASE, *HALT, "numerics.tolerance=1e-6", name="halt")
     speed = summary["error_estimate"]["tip_speed_uncertainty"]
     match = re.search(r"note: the tip speed has fallen to 1/(\d+) of its largest by the end, and the time "
                       r"integration's tolerance 1e-06 leaves it uncertain by about [\d.]+%.*numerics\.tolerance = "
                       r"(1e-0\d) brings that below 1%", res.output.replace("\n", " "))
     assert match, res.output
-    assert 500 < int(match.group(1)) < 900 and speed > 0.01
+    assert 500 < int(match.group(1)) < 900 and speed > 0.01 and "refined_from" not in summary
     assert any(note.startswith("the tip speed has fallen to 1/") for note in summary["notes"])
     _, tight = _run(HALT + ["numerics.tolerance=1e-9"])
     actual = abs(summary["tip_speed"] / tight.tip_speed - 1.0)
@@ -271,3 +273,7 @@ def test_a_tip_speed_near_a_halt_says_how_uncertain_it_is_and_the_tolerance_that
     assert "the tip speed has fallen" not in better.output
     assert abs(better_summary["tip_speed"] / tight.tip_speed - 1.0) <= better_summary["error_estimate"][
         "tip_speed_uncertainty"] <= 0.01
+    default, default_summary = run_quietly(tmp_path, CASE, *HALT, name="default")
+    made = default_summary["refined_from"]["runs"]
+    assert [r["made_again"].get("tolerance") for r in made] == [float(match.group(2))]
+    assert default_summary["tip_speed"] == pytest.approx(better_summary["tip_speed"], rel=1e-12)

@@ -1258,13 +1258,44 @@ def tip_speed_uncertainty(result, tolerance: Optional[float]) -> Optional[float]
     return TIP_SPEED_TOLERANCE_FACTOR * tolerance * max(max(speeds), abs(final)) / abs(final)
 
 
-def tip_speed_note(estimate: dict, tolerance: Optional[float]) -> Optional[str]:
-    """What a run whose tip speed is uncertain by more than TIP_SPEED_NOTE should say, with the
-    tolerance that brings it below (None otherwise)."""
+# The finest tolerance a run left to tipcli is made again at for its tip speed (``tolerance_next``;
+# a request's finest is the same, _finer).
+TIP_SPEED_FINEST_TOLERANCE = 1e-12
+# The error-controlled integrator's steps grow like tolerance^(-1 / (k + 1)) at order k; a run made
+# again at a finer tolerance is predicted at k = 2, an upper bound for its orders 2 to 5 (the stalling
+# tip of docs/performance.md, "A tip speed that falls to nought": 137, 201, 279 steps at 1e-6, 1e-7,
+# 1e-8, an exponent of 1/6.5).
+TOLERANCE_STEPS_EXPONENT = 1.0 / 3.0
+
+
+def tolerance_for_tip_speed(estimate: dict, tolerance: Optional[float]) -> Optional[float]:
+    """The tolerance (a power of ten) at which the time integration leaves a run's tip speed
+    uncertain by at most TIP_SPEED_NOTE (``tip_speed_uncertainty``, which is proportional to the
+    tolerance), where it leaves more; None where it does not, or without a tolerance."""
     speed = estimate.get("tip_speed_uncertainty")
     if speed is None or tolerance is None or speed <= TIP_SPEED_NOTE:
         return None
-    better = 10.0 ** math.floor(math.log10(tolerance * TIP_SPEED_NOTE / speed))
+    return 10.0 ** math.floor(math.log10(tolerance * TIP_SPEED_NOTE / speed))
+
+
+def tolerance_next(main_seconds: float, estimate: dict, tolerance: Optional[float]) -> Optional[dict]:
+    """{"tolerance", "seconds"}: the finer tolerance a run whose tip speed its time integration
+    leaves uncertain by more than TIP_SPEED_NOTE is made again at, and that run's predicted
+    computer time (``TOLERANCE_STEPS_EXPONENT``); None where none is needed or the tolerance it
+    needs is below TIP_SPEED_FINEST_TOLERANCE (the tip speed has all but stopped: the note says so)."""
+    better = tolerance_for_tip_speed(estimate, tolerance)
+    if better is None or not TIP_SPEED_FINEST_TOLERANCE <= better < tolerance:
+        return None
+    return {"tolerance": better, "seconds": main_seconds * (tolerance / better) ** TOLERANCE_STEPS_EXPONENT}
+
+
+def tip_speed_note(estimate: dict, tolerance: Optional[float]) -> Optional[str]:
+    """What a run whose tip speed is uncertain by more than TIP_SPEED_NOTE should say, with the
+    tolerance that brings it below (None otherwise)."""
+    better = tolerance_for_tip_speed(estimate, tolerance)
+    if better is None:
+        return None
+    speed = estimate["tip_speed_uncertainty"]
     fallen = speed / (TIP_SPEED_TOLERANCE_FACTOR * tolerance)
     return (f"the tip speed has fallen to 1/{fallen:.3g} of its largest by the end, and the time integration's "
             f"tolerance {tolerance:g} leaves it uncertain by about {100 * speed:.2g}% ({TIP_SPEED_TOLERANCE_FACTOR:g} "

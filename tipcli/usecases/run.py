@@ -394,13 +394,17 @@ def _stepped(sc, built, req: _Request, messages: Messages):
 # bring the tip speed within 1% but at most twice the intervals (``tip_speed_next``), until the
 # estimate finds it within 1%. Elsewhere a run whose kappa_s misses the stated accuracy, where the
 # points that would meet it are within reach, is made again at them but at most twice the
-# intervals (``points_next``), until its estimate meets it.
+# intervals (``points_next``), until its estimate meets it. A run whose tip speed falls towards
+# nought (growth coming to a halt) and whose time integration's tolerance tipcli chose leaves its
+# final tip speed uncertain in proportion to the tolerance (``ladder.tip_speed_uncertainty``): where
+# that is more than 1%, it is made again at the tolerance that brings it within 1%
+# (``ladder.tolerance_next``).
 REFINE_SECONDS = 300.0
 
 
 def may_run_again(sc, built) -> Optional[str]:
     """What ``check`` says of a scenario whose run may be made again at more points
-    (``_made_again_at_more_points``): its points left to tipcli and no accuracy asked for (across a
+    (``_made_again_finer``): its points left to tipcli and no accuracy asked for (across a
     yield place, with a scheme that converges algebraically and a yield front in its initial
     state, for its tip speed); None otherwise."""
     from ..accuracy.ladder import _algebraic
@@ -426,74 +430,109 @@ def may_run_again(sc, built) -> Optional[str]:
             f"all), after the {sc.numerics.points} points predicted here")
 
 
-def _made_again_at_more_points(sc, built, run, req: _Request, messages: Messages):
-    """(scenario, built, run) of the last run made again at more points (``REFINE_SECONDS``: its
-    tip speed across a yield place, else its kappa_s), the runs before it kept in its summary
-    (``refined_from``); None where the first run stands (its estimate made)."""
-    if req.accuracy is not None or sc.numerics.points_given or not sc.file.is_file():
-        return None
-    est = error_estimate(sc, built, run)
-    earlier, spent = [], 0.0
-    ran_sc, ran_built, ran_run = built.scenario, built, run
-    while True:
+def _next_run(sc, ran_sc, ran_built, ran_run, est: dict) -> Optional[dict]:
+    """The run that ``ran_run`` (the last of ``sc``'s runs so far) is made again as, where its own
+    estimate says so: {"set" (the override), "seconds" (predicted), and "points" or "tolerance"}.
+    More points where the scenario leaves numerics.points to tipcli (``tip_speed_next`` across a
+    yield place, else ``points_next``); else, where it leaves numerics.tolerance to tipcli, the
+    finer tolerance at which the time integration leaves the tip speed within 1% (a tip speed that
+    falls towards nought: ``ladder.tolerance_next``). None where the run stands."""
+    from ..accuracy.ladder import tolerance_next
+
+    if not sc.numerics.points_given:
         step = est.get("tip_speed_next") or est.get("points_next") or {}
         points, seconds = step.get("points"), step.get("seconds")
-        n = ran_sc.numerics.points
-        if points is None or seconds is None or points <= n or spent + seconds > REFINE_SECONDS:
+        if points is not None and seconds is not None and points > ran_sc.numerics.points:
+            return {**step, "set": f"numerics.points={points}"}
+    if "tolerance" not in sc.numerics.given:
+        tolerance = getattr(ran_built.stepper, "tolerance", None)
+        finer = tolerance_next(ran_run.wall_seconds, est, tolerance)
+        if finer is not None:
+            return {"set": f"numerics.tolerance={finer['tolerance']:g}", **finer}
+    return None
+
+
+def _made_again_finer(sc, built, run, req: _Request, messages: Messages):
+    """(scenario, built, run) of the last run made again at more points or a finer tolerance
+    (``_next_run``; ``REFINE_SECONDS``), the runs before it kept in its summary (``refined_from``);
+    None where the first run stands (its estimate made)."""
+    if req.accuracy is not None or not sc.file.is_file():
+        return None
+    est = error_estimate(sc, built, run)
+    earlier, spent, sets = [], 0.0, []
+    ran_sc, ran_built, ran_run = built.scenario, built, run
+    while True:
+        step = _next_run(sc, ran_sc, ran_built, ran_run, est)
+        if step is None or spent + step["seconds"] > REFINE_SECONDS:
             break
-        if sc.numerics.max_seconds is not None and seconds > sc.numerics.max_seconds:
+        if sc.numerics.max_seconds is not None and step["seconds"] > sc.numerics.max_seconds:
             break  # the budget given would stop it: the warning says what it would need
-        again, note = _made_again(sc, ran_sc, est, points, seconds, req, messages, first=not earlier)
+        n = ran_sc.numerics.points
+        tolerance = getattr(ran_built.stepper, "tolerance", None)
+        again, note = _made_again(sc, ran_sc, ran_built, est, step, sets, req, messages, first=not earlier)
         if again[2].status not in ("completed", "stopped"):  # the run before it stands, said so
-            kept = (f"the run made again at numerics.points = {points} {again[2].status} ({again[2].stop_reason}); "
-                    f"the results are the run's at {n} points")
+            finer = "tolerance" in step
+            at = f"numerics.tolerance = {step['tolerance']:g}" if finer else f"numerics.points = {step['points']}"
+            kept = (f"the run made again at {at} {again[2].status} ({again[2].stop_reason}); "
+                    f"the results are the run's at {n} points" + (f", tolerance {tolerance:g}" if finer else ""))
             (messages.note if again[2].status == "interrupted" else messages.warning)(kept)
             ran_built.notes.extend((note, kept))
             if again[2].status == "interrupted":  # as an interrupted estimate: the whole run, said so
+                what = f"tolerance {step['tolerance']:g}" if finer else f"{step['points']} points"
                 ran_run.status = "interrupted"
-                ran_run.stop_reason = (f"interrupted by the user while it was made again at {points} points "
+                ran_run.stop_reason = (f"interrupted by the user while it was made again at {what} "
                                        f"({ran_run.stop_reason})")
             break
-        earlier.append({"points": n, "tip_speed": ran_run.tip_speed, "wall_seconds": ran_run.wall_seconds,
-                        "error_estimate": est})
-        spent += seconds
+        earlier.append({"points": n, "tolerance": tolerance, "tip_speed": ran_run.tip_speed,
+                        "wall_seconds": ran_run.wall_seconds, "error_estimate": est,
+                        "made_again": {k: v for k, v in step.items() if k != "set"}})
+        spent += step["seconds"]
+        sets.append(step["set"])
         ran_sc, ran_built, ran_run = again
         est = error_estimate(ran_sc, ran_built, ran_run)
     if not earlier:
         return None
-    ran_run.refined_from = {**earlier[0], "runs": [
-        {"points": e["points"], "tip_speed": e["tip_speed"], "wall_seconds": e["wall_seconds"],
-         "tip_speed_error": e["error_estimate"].get("tip_speed_error"),
-         "made_again": e["error_estimate"].get("tip_speed_next") or e["error_estimate"].get("points_next")}
+    first = {k: v for k, v in earlier[0].items() if k != "made_again"}
+    ran_run.refined_from = {**first, "runs": [
+        {"points": e["points"], "tolerance": e["tolerance"], "tip_speed": e["tip_speed"],
+         "wall_seconds": e["wall_seconds"], "tip_speed_error": e["error_estimate"].get("tip_speed_error"),
+         "tip_speed_uncertainty": e["error_estimate"].get("tip_speed_uncertainty"), "made_again": e["made_again"]}
         for e in earlier]}
     return ran_sc, ran_built, ran_run
 
 
-def _made_again(sc, ran_sc, est: dict, points: int, seconds: float, req: _Request, messages: Messages,
+def _made_again(sc, ran_sc, ran_built, est: dict, step: dict, sets: list, req: _Request, messages: Messages,
                 first: bool) -> tuple:
-    """((scenario, built, run) of ``ran_sc`` made again at ``points``, the note that says so)."""
-    from ..accuracy.ladder import _duration
+    """((scenario, built, run) of ``ran_sc`` made again as ``step`` says (``_next_run``) on top of
+    the earlier steps' ``sets``, the note that says so)."""
+    from ..accuracy.ladder import TIP_SPEED_TOLERANCE_FACTOR, _duration
     from ..extensions.schemes import run_as
     from ..scenario import load_scenario
 
     n = ran_sc.numerics.points
+    seconds = _duration(step["seconds"])
     where = "across the yield jump" if est.get("tip_speed_place") == "yield jump" else "at the yield fronts"
     which = f"the default {n} points" if first else f"{n} points"
-    if "tip_speed_next" not in est:
+    if "tolerance" in step:
+        tolerance, speed = ran_built.stepper.tolerance, est["tip_speed_uncertainty"]
+        note = (f"the tip speed had fallen to 1/{speed / (TIP_SPEED_TOLERANCE_FACTOR * tolerance):.3g} of its largest "
+                f"by the end, and the time integration's {'default ' if first else ''}tolerance {tolerance:g} left it "
+                f"uncertain by about {100 * speed:.2g}%: the run was made again at numerics.tolerance = "
+                f"{step['tolerance']:g} (predicted {seconds})")
+    elif "tip_speed_next" not in est:
         note = (f"{which} left kappa_s about {est['value']:.2g} off by the run's estimate, above the stated "
-                f"{est['stated_accuracy']:g}: the run was made again at numerics.points = {points} (predicted "
-                f"{_duration(seconds)})")
+                f"{est['stated_accuracy']:g}: the run was made again at numerics.points = {step['points']} "
+                f"(predicted {seconds})")
     elif (est.get("tip_speed_next") or {}).get("check"):
         note = (f"{where} {which} left the tip speed about {100 * est['tip_speed_error']:.2g}% off by its estimate, "
                 f"from a pair of runs so coarse that they can agree by chance: the run was made again at "
-                f"numerics.points = {points} to check it (predicted {_duration(seconds)})")
+                f"numerics.points = {step['points']} to check it (predicted {seconds})")
     else:
         note = (f"{where} {which} left the tip speed about {100 * est['tip_speed_error']:.2g}% off (kappa_s's rms "
                 f"converges there only at order 1/2, the tip speed at about first order): the run was made again "
-                f"at numerics.points = {points} (predicted {_duration(seconds)})")
+                f"at numerics.points = {step['points']} (predicted {seconds})")
     messages.note(note)
-    finer = load_scenario(sc.file, list(sc.overrides) + [f"numerics.points={points}"],
-                          trust_plugins=not sc.unloaded_plugins)
+    finer = load_scenario(sc.file, list(sc.overrides) + sets + [step["set"]], trust_plugins=not sc.unloaded_plugins)
     run_as(finer, ran_sc)  # the scheme the run before ended with (auto may have left its first choice)
     again_built, again_run, _ = _stepped(finer, build(finer), req, messages)
     again_built.notes.insert(0, note)
@@ -652,7 +691,7 @@ def simulate(scenario, overrides: Overrides = None, *, progress: Optional[str] =
         cb = make_progress(progress or "none", verbose)
         req = _Request(target, max_tries, cross_check, plots, (cb,) if cb else ())
         built, run, accuracy_miss = _stepped(sc, built, req, messages)
-        again = _made_again_at_more_points(sc, built, run, req, messages)
+        again = _made_again_finer(sc, built, run, req, messages)
         if again is not None:
             sc, built, run = again
         estimate_miss = _said_after_the_run(sc, built, run, req, messages)

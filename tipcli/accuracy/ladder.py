@@ -1052,9 +1052,48 @@ def run_error_estimate(built, result, rerun: Optional[Rerun] = None, places: Seq
             step = None if across else points_next(main, value, stated, out["order"], unseen_order)
             if step is not None:
                 out["points_next"] = step
+        elif not out["met"] and _unresolved_spectral(main, out, basis, places):
+            out["suggestion"] = unresolved_suggestion(main)
+            step = doubled_points(main)
+            if step is not None:
+                out["points_next"] = step
         if not out["met"] and out.get("tip_speed_difference") and yields and _algebraic(main.config.scheme):
             _tip_speed_keys(out, main, any(p.cause == YIELD_JUMP for p in yields), yields[0].cause)
     return out
+
+
+def _unresolved_spectral(main: Run, out: dict, basis: Optional[str], places: Sequence) -> bool:
+    """Whether a spectral run missed with the difference from a coarser run (or its own tail) and
+    no order to extrapolate: a smooth shape its points do not resolve yet (a narrow ring of a
+    Gaussian, a steep sigmoid), where the scheme converges faster than geometrically once they
+    do. Not across a yield place or a jump of the initial curvature (algebraic there), nor on a
+    layout the scenario fixed."""
+    return (not _algebraic(main.config.scheme) and "order" not in out and "coarser_run" in out
+            and bool(basis) and not basis.startswith("none") and not _fixed_layout(main.built)
+            and not any(p.cause == OUTLINE_JUMP or p.cause in YIELD_CAUSES for p in places))
+
+
+def unresolved_suggestion(main: Run) -> str:
+    """What a spectral run whose points do not resolve its shape yet needs: a run at twice the
+    intervals, whose own estimate says whether it meets the accuracy (no order is measured to
+    extrapolate by; where the shape is resolved the error falls faster than geometrically)."""
+    n = main.config.points
+    needed = 2 * n - 1
+    seconds, how = seconds_at(main, needed)
+    if not within_reach(main, needed, seconds):
+        return (f"its points do not resolve the shape yet, and twice the intervals, N = {needed}, are beyond the "
+                f"{SPECTRAL_VERIFIED_POINTS} points the spectral scheme is verified at or its time")
+    return (f"its points do not resolve the shape yet (no order to extrapolate by): numerics.points = {needed}, "
+            f"twice the intervals, gives a run whose own estimate says whether it meets it (about "
+            f"{_duration(seconds)} at this run's cost, {how})")
+
+
+def doubled_points(main: Run) -> Optional[dict]:
+    """{"points", "seconds"}: the run at twice the intervals a default that ``unresolved_suggestion``
+    describes is made again at, where within reach; else None."""
+    needed = 2 * main.config.points - 1
+    seconds = seconds_at(main, needed)[0]
+    return {"points": needed, "seconds": seconds} if within_reach(main, needed, seconds) else None
 
 
 def _fixed_layout(built) -> bool:

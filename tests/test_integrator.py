@@ -231,6 +231,32 @@ def test_an_order_is_not_kept_at_the_edge_of_its_stability():
     assert np.max(np.abs(solver.y - exact)) < 1e-4
 
 
+def test_a_large_system_held_at_the_edge_takes_its_spectrum_and_leaves_the_order_out():
+    """The same oscillation among INVERSE_MAX more unknowns that decay on their own: above
+    INVERSE_MAX the eigenvalues are taken only once the controller looks held at an edge
+    (STUCK_CHOICES choices), and then the run steps beyond the oscillation's period as the small
+    system does: 512 steps to t = 2, where without the spectrum it took 4,228."""
+    a, f3 = weakly_damped_oscillation()
+    rates = np.linspace(1.0, 10.0, INVERSE_MAX)
+
+    def f(t, y):
+        head = f3(t, y[:3])
+        return np.concatenate((head, -(rates[:, None] if np.ndim(y) == 2 else rates) * y[3:]))
+
+    t_end = 2.0
+    y0 = np.concatenate(([1.0, 0.0, 0.0], np.ones(INVERSE_MAX)))
+    solver = BDF(f, 0.0, y0, t_end, rtol=1e-6, atol=1e-6)
+    lam = np.linalg.eigvals(a)
+    edge = min(h for h in np.geomspace(1e-5, 1e-2, 400) if unstable_modes(3, h * lam[lam.real < 0]))
+    steps = integrate(solver)
+    assert len(y0) > INVERSE_MAX and solver.status == "finished"
+    assert solver.spectra_when_held > 0 and solver.stability_limited > 0
+    assert steps < 0.2 * t_end / edge, (steps, t_end / edge)
+    exact = solve_ivp(f3, (0.0, t_end), [1.0, 0.0, 0.0], method="Radau", rtol=1e-11, atol=1e-13).y[:, -1]
+    assert np.max(np.abs(solver.y[:3] - exact)) < 1e-4
+    assert np.max(np.abs(solver.y[3:] - np.exp(-rates * t_end))) < 1e-4
+
+
 def test_the_stability_sectors_of_the_orders_are_the_ndfs():
     """Orders 1 and 2 are A-stable; orders 3, 4 and 5 amplify modes just beyond 80, 66 and 52 degrees
     from the negative real axis (Shampine and Reichelt 1997, Table 1: 80, 66, 51) and no mode inside."""

@@ -71,3 +71,25 @@ def test_a_scenario_that_sets_its_points_is_told_to_double_them(tmp_path):
     assert "numerics.points = 81, twice the intervals" in estimate["suggestion"]
     assert any("misses the stated accuracy" in w and "numerics.points = 81, twice the intervals" in w
                for w in res.warnings)
+
+
+def test_a_run_made_again_that_takes_longer_than_predicted_stops_at_what_is_left(tmp_path, monkeypatch):
+    """The runs made again may take REFINE_SECONDS in all, measured as well as predicted: a
+    prediction can fall short (a moving narrow ring's run at 161 points took 440 s where its
+    81-point run predicted 18). Here the prediction is made to fall short on purpose (1 ms for the
+    81-point run), and what is left of a shortened allowance (20 ms, at least 0.1 s) stops it: the
+    41-point run stands, and the warning says why."""
+    from tipcli.accuracy import ladder
+    from tipcli.usecases import run as run_module
+
+    monkeypatch.setattr(ladder, "seconds_at", lambda main, points: (1e-3, "as set by the test"))
+    monkeypatch.setattr(run_module, "REFINE_SECONDS", 0.02)
+    path = _gaussian_ring(tmp_path, points=False)
+    res = tipcli.simulate(path)
+    assert res.status == "completed" and res.built.scenario.numerics.points == 41
+    assert res.run.refined_from is None
+    kept = [w for w in res.warnings if w.startswith("the run made again at numerics.points = 81 failed")]
+    assert kept and "the run's at 41 points" in kept[0]
+    assert ("wall-clock budget of 0.1 s (the 0.000333333 min that a default's runs made again at more points or "
+            "a finer tolerance may take in all)") in kept[0]
+    assert not res.run.error_estimate["met"]  # the run that stands says it misses

@@ -30,11 +30,24 @@ ALPHA = (1.0 - KAPPA) * GAMMA
 ERROR_CONST = KAPPA * GAMMA + 1.0 / np.arange(1, MAX_ORDER + 2)
 EPS = np.finfo(float).eps
 INVERSE_MAX = 128  # unknowns up to which the iteration matrix is inverted rather than LU-factorised
+# Above INVERSE_MAX unknowns a Jacobian's eigenvalues cost more than its factorisations (about 0.2 s
+# at 401): they are computed only once the controller looks held at a stability edge, when
+# STUCK_CHOICES choices in a row at an order above 2 have let the step grow by less than STUCK_GROWTH
+# (a narrow moving ring at 401 unknowns: 11,876 steps, its order 3 held at the edge, docs/performance.md).
+STUCK_CHOICES = 20
+STUCK_GROWTH = 1.3
 # The adaptive increments of the finite-difference Jacobian (relative to the size of f where a
 # column changes most): below JAC_LOST the difference is round-off; below JAC_SMALL or above
 # JAC_LARGE the next increment is ten times larger or smaller.
 JAC_LOST, JAC_SMALL, JAC_LARGE = EPS ** 0.875, EPS ** 0.75, EPS ** 0.25
 JAC_MIN_FACTOR = 1e3 * EPS
+
+
+def _decaying(jac: np.ndarray) -> np.ndarray:
+    """The eigenvalues of ``jac`` with negative real part (the decaying modes: one that grows in the
+    solution may grow in the step)."""
+    spectrum = np.linalg.eigvals(jac)
+    return spectrum[spectrum.real < 0.0]
 
 
 def _characteristic(order: int) -> np.ndarray:
@@ -156,6 +169,8 @@ class BDF:
         self.J = self._jacobian(self.t, self.y, f0)
         self.jac_current = True
         self.stability_limited = 0  # order choices whose best order was left out for its stability
+        self.spectra_when_held = 0  # eigenvalue calls of a large system made once its controller looked held
+        self._held = 0  # the choices in a row that looked held at a stability edge (STUCK_CHOICES)
         self._factors: Optional[np.ndarray] = None
         self._dense_state = None
         self._eye = np.eye(n)
@@ -203,13 +218,14 @@ class BDF:
         np.maximum(factor, JAC_MIN_FACTOR, out=factor)
         if not np.all(np.isfinite(jac)):
             raise NonFiniteJacobian("the finite-difference Jacobian is not finite")
-        # its eigenvalues, for the stability of the orders above 2 (a small system only: above
-        # INVERSE_MAX unknowns they would cost more than the factorisations)
-        # (the decaying modes only: one that grows in the solution may grow in the step)
+        # its eigenvalues, for the stability of the orders above 2 (above INVERSE_MAX unknowns only
+        # where the controller looks held at a stability edge: they cost more than the factorisations)
         self._spectrum = None
+        self._unsolved = None
         if len(y) <= INVERSE_MAX:
-            spectrum = np.linalg.eigvals(jac)
-            self._spectrum = spectrum[spectrum.real < 0.0]
+            self._spectrum = _decaying(jac)
+        else:
+            self._unsolved = jac  # its spectrum is taken where the controller looks held (_held_spectrum)
         return jac
 
     def _differences(self, t: float, y: np.ndarray, f: np.ndarray, step: np.ndarray,
@@ -368,6 +384,20 @@ class BDF:
         self._change_step(min(MAX_FACTOR, safety * float(factors[best])))
         return None
 
+    def _held_spectrum(self, order: int, factors: np.ndarray, safety: float) -> bool:
+        """Whether a large system's last Jacobian now has its spectrum (``_spectrum``): taken once
+        STUCK_CHOICES choices in a row at an order above 2 have let the step grow by less than
+        STUCK_GROWTH, the controller's look when an order is held at the edge of its stability."""
+        if order >= FIRST_NOT_A_STABLE and safety * float(factors.max()) < STUCK_GROWTH:
+            self._held += 1
+        else:
+            self._held = 0
+        if self._held < STUCK_CHOICES or self._unsolved is None:
+            return False
+        self._spectrum, self._unsolved = _decaying(self._unsolved), None
+        self.spectra_when_held += 1
+        return True
+
     def _stable_choices(self, order: int, factors: np.ndarray, safety: float) -> np.ndarray:
         """The step factors of orders order-1, order, order+1, with those left out (0) whose
         new step would amplify a mode of the last Jacobian (``unstable_modes``). Left to its error
@@ -375,7 +405,9 @@ class BDF:
         grows nor decays: the estimates of every order see that mode, none lets the step grow.
         Order 1 and 2 are never left out; where only order - 1 remains, it is taken. The orders
         are tested best first, down to the first that is kept (the choice)."""
-        if self._spectrum is None or order + 1 < FIRST_NOT_A_STABLE:
+        if order + 1 < FIRST_NOT_A_STABLE:
+            return factors
+        if self._spectrum is None and not self._held_spectrum(order, factors, safety):
             return factors
         out = factors.copy()
         for i in np.argsort(-factors, kind="stable"):  # the best first: the first kept is the choice

@@ -185,6 +185,8 @@ class RunBudget:
     seconds: Optional[float] = None
     memory: Optional[int] = None
     check_every: int = 16
+    # what set ``seconds``, for the message of a run that goes over it (``limit_seconds``)
+    seconds_source: str = "numerics.max_seconds or --max-seconds"
     _start: Optional[float] = None
     _calls: int = 0
     _before: float = 0.0  # seconds spent by an earlier run of the same command (``carry``)
@@ -198,6 +200,12 @@ class RunBudget:
     def spent(self) -> float:
         """Seconds counted against the budget so far."""
         return self._before + (0.0 if self._start is None else time.perf_counter() - self._start)
+
+    def limit_seconds(self, seconds: float, source: str) -> None:
+        """Allow at most ``seconds`` (of wall clock) where that is less than the budget has, saying
+        ``source`` when the run goes over it."""
+        if self.seconds is None or seconds < self.seconds:
+            self.seconds, self.seconds_source = seconds, source
 
     def carry(self, earlier: "RunBudget") -> None:
         """Count what ``earlier`` (the budget of a run this one repeats) has spent against this one."""
@@ -213,7 +221,7 @@ class RunBudget:
             spent = self._before + time.perf_counter() - self._start
             if spent > self.seconds:
                 raise BudgetExceeded(f"the run went over its wall-clock budget of {self.seconds:g} s "
-                                     f"(numerics.max_seconds or --max-seconds) after {state.steps} steps; "
+                                     f"({self.seconds_source}) after {state.steps} steps; "
                                      f"the scenario asks for more work than that", state.time, None, state.steps)
         if self.memory is not None and self._calls % self.check_every == 0:
             used = resident_memory()

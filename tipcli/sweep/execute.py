@@ -45,12 +45,16 @@ QUIET_WORKERS = {
 
 
 def quiet_dask_logs() -> None:
-    """Dask's warnings in this process (nanny, scheduler, client) only from errors up."""
+    """Dask's warnings in this process (nanny, scheduler, client) only from errors up, and none of
+    the event loop's callback tracebacks: an interrupt while the client closes cancels its pending
+    calls, and tornado would print each (``tornado.application``, "Exception in callback ...
+    sync.<locals>.cancel"). A member's failure is its record's, a cluster's the sweep's error."""
     import logging
 
     for name in ("distributed", "distributed.nanny", "distributed.scheduler", "distributed.core",
                  "distributed.worker", "distributed.client"):
         logging.getLogger(name).setLevel(logging.ERROR)
+    logging.getLogger("tornado.application").setLevel(logging.CRITICAL)
 
 
 def default_workers() -> int:
@@ -255,6 +259,8 @@ class SweepExecutor:
 
     def close(self, block: bool = True) -> None:
         """Shut the executor down (waiting for running members when ``block``), then the cluster."""
+        if self.kind == "dask":
+            quiet_dask_logs()  # an interrupt may land while it closes
         # An interrupt in the middle of this leaves the rest to ``abort``: the executor is kept
         # until it has shut down (abort stops its processes), the client and the cluster are
         # forgotten before they close (not closed twice).

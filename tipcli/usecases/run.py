@@ -469,7 +469,8 @@ def _made_again_finer(sc, built, run, req: _Request, messages: Messages):
             break  # the budget given would stop it: the warning says what it would need
         n = ran_sc.numerics.points
         tolerance = getattr(ran_built.stepper, "tolerance", None)
-        again, note = _made_again(sc, ran_sc, ran_built, est, step, sets, req, messages, first=not earlier)
+        again, note = _made_again(sc, ran_sc, ran_built, est, step, sets, req, messages, first=not earlier,
+                                  allowed=REFINE_SECONDS - spent)
         if again[2].status not in ("completed", "stopped"):  # the run before it stands, said so
             finer = "tolerance" in step
             at = f"numerics.tolerance = {step['tolerance']:g}" if finer else f"numerics.points = {step['points']}"
@@ -486,7 +487,7 @@ def _made_again_finer(sc, built, run, req: _Request, messages: Messages):
         earlier.append({"points": n, "tolerance": tolerance, "tip_speed": ran_run.tip_speed,
                         "wall_seconds": ran_run.wall_seconds, "error_estimate": est,
                         "made_again": {k: v for k, v in step.items() if k != "set"}})
-        spent += step["seconds"]
+        spent += max(step["seconds"], again[2].wall_seconds)  # what it was predicted to take, or took
         sets.append(step["set"])
         ran_sc, ran_built, ran_run = again
         est = error_estimate(ran_sc, ran_built, ran_run)
@@ -502,9 +503,12 @@ def _made_again_finer(sc, built, run, req: _Request, messages: Messages):
 
 
 def _made_again(sc, ran_sc, ran_built, est: dict, step: dict, sets: list, req: _Request, messages: Messages,
-                first: bool) -> tuple:
+                first: bool, allowed: float) -> tuple:
     """((scenario, built, run) of ``ran_sc`` made again as ``step`` says (``_next_run``) on top of
-    the earlier steps' ``sets``, the note that says so)."""
+    the earlier steps' ``sets``, the note that says so). The run may take ``allowed`` seconds of
+    wall clock, what is left of REFINE_SECONDS: a prediction can fall short (the steps of an
+    error-controlled run need not scale with its coarser run's), and one that goes over stops
+    there, the run before it standing."""
     from ..accuracy.ladder import TIP_SPEED_TOLERANCE_FACTOR, _duration
     from ..extensions.schemes import run_as
     from ..scenario import load_scenario
@@ -534,7 +538,12 @@ def _made_again(sc, ran_sc, ran_built, est: dict, step: dict, sets: list, req: _
     messages.note(note)
     finer = load_scenario(sc.file, list(sc.overrides) + sets + [step["set"]], trust_plugins=not sc.unloaded_plugins)
     run_as(finer, ran_sc)  # the scheme the run before ended with (auto may have left its first choice)
-    again_built, again_run, _ = _stepped(finer, build(finer), req, messages)
+    built = build(finer)
+    if built.budget is not None:
+        built.budget.limit_seconds(max(round(allowed, 1), 0.1), f"the {REFINE_SECONDS / 60:g} min that a default's "
+                                                                 "runs made again at more points or a finer tolerance "
+                                                                 "may take in all")
+    again_built, again_run, _ = _stepped(finer, built, req, messages)
     again_built.notes.insert(0, note)
     return (again_built.scenario, again_built, again_run), note
 

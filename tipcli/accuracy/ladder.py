@@ -1077,23 +1077,22 @@ def unresolved_suggestion(main: Run) -> str:
     """What a spectral run whose points do not resolve its shape yet needs: a run at twice the
     intervals, whose own estimate says whether it meets the accuracy (no order is measured to
     extrapolate by; where the shape is resolved the error falls faster than geometrically)."""
-    n = main.config.points
-    needed = 2 * n - 1
-    seconds, how = seconds_at(main, needed)
-    if not within_reach(main, needed, seconds):
+    needed = 2 * main.config.points - 1
+    step = doubled_points(main)
+    if step is None:
         return (f"its points do not resolve the shape yet, and twice the intervals, N = {needed}, are beyond the "
                 f"{SPECTRAL_VERIFIED_POINTS} points the spectral scheme is verified at or its time")
     return (f"its points do not resolve the shape yet (no order to extrapolate by): numerics.points = {needed}, "
             f"twice the intervals, gives a run whose own estimate says whether it meets it (about "
-            f"{_duration(seconds)} at this run's cost, {how})")
+            f"{_duration(step['seconds'])} at this run's cost, {step['how']})")
 
 
 def doubled_points(main: Run) -> Optional[dict]:
     """{"points", "seconds"}: the run at twice the intervals a default that ``unresolved_suggestion``
     describes is made again at, where within reach; else None."""
     needed = 2 * main.config.points - 1
-    seconds = seconds_at(main, needed)[0]
-    return {"points": needed, "seconds": seconds} if within_reach(main, needed, seconds) else None
+    seconds, how = seconds_at(main, needed)
+    return {"points": needed, "seconds": seconds, "how": how} if within_reach(main, needed, seconds) else None
 
 
 def _fixed_layout(built) -> bool:
@@ -1328,6 +1327,12 @@ def tolerance_next(main_seconds: float, estimate: dict, tolerance: Optional[floa
     return {"tolerance": better, "seconds": main_seconds * (tolerance / better) ** TOLERANCE_STEPS_EXPONENT}
 
 
+def tip_speed_fall(estimate: dict, tolerance: float) -> float:
+    """How many times the run's largest tip speed its final one is, from its uncertainty
+    (``tip_speed_uncertainty`` = TIP_SPEED_TOLERANCE_FACTOR x tolerance x that ratio)."""
+    return estimate["tip_speed_uncertainty"] / (TIP_SPEED_TOLERANCE_FACTOR * tolerance)
+
+
 def tip_speed_note(estimate: dict, tolerance: Optional[float]) -> Optional[str]:
     """What a run whose tip speed is uncertain by more than TIP_SPEED_NOTE should say, with the
     tolerance that brings it below (None otherwise)."""
@@ -1335,7 +1340,7 @@ def tip_speed_note(estimate: dict, tolerance: Optional[float]) -> Optional[str]:
     if better is None:
         return None
     speed = estimate["tip_speed_uncertainty"]
-    fallen = speed / (TIP_SPEED_TOLERANCE_FACTOR * tolerance)
+    fallen = tip_speed_fall(estimate, tolerance)
     return (f"the tip speed has fallen to 1/{fallen:.3g} of its largest by the end, and the time integration's "
             f"tolerance {tolerance:g} leaves it uncertain by about {100 * speed:.2g}% ({TIP_SPEED_TOLERANCE_FACTOR:g} "
             f"x the tolerance x the largest speed over the final one); numerics.tolerance = {better:g} brings that "

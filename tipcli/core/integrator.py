@@ -33,7 +33,8 @@ INVERSE_MAX = 128  # unknowns up to which the iteration matrix is inverted rathe
 # Above INVERSE_MAX unknowns a Jacobian's eigenvalues cost more than its factorisations (about 0.2 s
 # at 401): they are computed only once the controller looks held at a stability edge, when
 # STUCK_CHOICES choices in a row at an order above 2 have let the step grow by less than STUCK_GROWTH
-# (a narrow moving ring at 401 unknowns: 11,876 steps, its order 3 held at the edge, docs/performance.md).
+# (a weakly damped oscillation among 128 more unknowns: 4,228 steps to t = 2 without, 512 with it;
+# tests/test_integrator.py).
 STUCK_CHOICES = 20
 STUCK_GROWTH = 1.3
 # The adaptive increments of the finite-difference Jacobian (relative to the size of f where a

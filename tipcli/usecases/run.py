@@ -509,7 +509,7 @@ def _made_again(sc, ran_sc, ran_built, est: dict, step: dict, sets: list, req: _
     wall clock, what is left of REFINE_SECONDS: a prediction can fall short (the steps of an
     error-controlled run need not scale with its coarser run's), and one that goes over stops
     there, the run before it standing."""
-    from ..accuracy.ladder import TIP_SPEED_TOLERANCE_FACTOR, _duration
+    from ..accuracy.ladder import _duration, tip_speed_fall
     from ..extensions.schemes import run_as
     from ..scenario import load_scenario
 
@@ -519,7 +519,7 @@ def _made_again(sc, ran_sc, ran_built, est: dict, step: dict, sets: list, req: _
     which = f"the default {n} points" if first else f"{n} points"
     if "tolerance" in step:
         tolerance, speed = ran_built.stepper.tolerance, est["tip_speed_uncertainty"]
-        note = (f"the tip speed had fallen to 1/{speed / (TIP_SPEED_TOLERANCE_FACTOR * tolerance):.3g} of its largest "
+        note = (f"the tip speed had fallen to 1/{tip_speed_fall(est, tolerance):.3g} of its largest "
                 f"by the end, and the time integration's {'default ' if first else ''}tolerance {tolerance:g} left it "
                 f"uncertain by about {100 * speed:.2g}%: the run was made again at numerics.tolerance = "
                 f"{step['tolerance']:g} (predicted {seconds})")
